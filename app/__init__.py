@@ -1,0 +1,1 @@
+"""Furitsuke's Qt editor. Imports Qt only inside its modules, never here."""

@@ -1,0 +1,31 @@
+"""Furitsuke's engine: pure numpy/scipy/librosa, no Qt; usable from scripts, the CLI and tests.
+
+The public API is small and named for the domain; import from here:
+``Song``, ``Library``, ``Segment``, ``SearchSession``, ``Dance`` (see docs/ARCHITECTURE.md).
+Names resolve lazily so ``import engine`` stays fast.
+"""
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "Skeleton": "engine.skeleton",
+    "Motion": "engine.skeleton",
+    "CANONICAL": "engine.skeleton",
+    "Song": "engine.song",
+    "Library": "engine.library",
+    "Segment": "engine.library",
+    "SearchSession": "engine.search",
+    "Dance": "engine.compose",
+    "Progress": "engine.progress",
+    "InputError": "engine.errors",
+    "Cancelled": "engine.errors",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'engine' has no attribute {name!r}")
