@@ -1,0 +1,203 @@
+"""The editor's undo commands (see the package docstring).
+
+The ``*_command(model, ...)`` helpers read the model's current state and
+build the command with its before/after values; views call those and push the
+result on the one QUndoStack.
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+from PySide6.QtCore import QCoreApplication
+from PySide6.QtGui import QUndoCommand
+
+from ..models.project import EMPTY, BarState, ProjectModel
+
+
+def tr(text: str) -> str:
+    return QCoreApplication.translate("commands", text)
+
+
+def _bars_label(bars) -> str:
+    bars = sorted(bars)
+    if len(bars) == 1:
+        return tr("bar %1").replace("%1", str(bars[0] + 1))
+    return tr("bars %1–%2").replace("%1", str(bars[0] + 1)).replace("%2", str(bars[-1] + 1))
+
+
+class _BarStatesCommand(QUndoCommand):
+    """Replace some bars' states; undo puts the old ones back."""
+
+    def __init__(self, model: ProjectModel, old: dict[int, BarState], new: dict[int, BarState], text: str, parent=None):
+        super().__init__(text, parent)
+        self.model, self.old, self.new = model, dict(old), dict(new)
+
+    def redo(self):
+        self.model.set_bar_states(self.new)
+
+    def undo(self):
+        self.model.set_bar_states(self.old)
+
+
+class SetSegmentCommand(_BarStatesCommand):
+    """Assign a segment to a bar and lock it (the Set button)."""
+
+    def __init__(self, model: ProjectModel, bar: int, seg_id: int, label: Optional[str] = None):
+        old = {bar: model.bar(bar)}
+        new = {bar: BarState(segment=int(seg_id), locked=True, origin="user")}
+        text = tr("Set bar %1 to segment %2").replace("%1", str(bar + 1)).replace("%2", label or str(seg_id))
+        super().__init__(model, old, new, text)
+
+
+class LockCommand(_BarStatesCommand):
+    """Lock or unlock a range of bars. Empty bars cannot be locked and are skipped."""
+
+    def __init__(self, model: ProjectModel, bars, locked: bool):
+        bars = sorted(bars)
+        old, new = {}, {}
+        for b in bars:
+            st = model.bar(b)
+            if locked and st.segment is None:
+                continue
+            if st.locked != locked:
+                old[b] = st
+                new[b] = BarState(segment=st.segment, locked=locked, origin=st.origin)
+        text = (tr("Lock %1") if locked else tr("Unlock %1")).replace("%1", _bars_label(bars) if bars else "")
+        super().__init__(model, old, new, text)
+
+    @property
+    def changes_anything(self) -> bool:
+        return bool(self.new)
+
+
+class ClearBarCommand(_BarStatesCommand):
+    """Remove the assignment (and lock) of a range of bars."""
+
+    def __init__(self, model: ProjectModel, bars):
+        bars = sorted(bars)
+        old = {b: model.bar(b) for b in bars if model.bar(b) != EMPTY}
+        new = {b: EMPTY for b in old}
+        super().__init__(model, old, new, tr("Clear %1").replace("%1", _bars_label(bars) if bars else ""))
+
+    @property
+    def changes_anything(self) -> bool:
+        return bool(self.new)
+
+
+class _SessionCommand(QUndoCommand):
+    def __init__(self, model: ProjectModel, bar: int, before: Optional[dict], after: dict, text: str):
+        super().__init__(text)
+        self.model, self.bar, self.before, self.after = model, bar, before, after
+
+    def redo(self):
+        self.model.set_session(self.bar, self.after)
+
+    def undo(self):
+        self.model.set_session(self.bar, self.before)
+
+
+class SearchCommand(_SessionCommand):
+    """A Search press: the bar's session and page before and after. Redo re-applies
+    the stored page; it never searches again."""
+
+    def __init__(self, model: ProjectModel, bar: int, before: Optional[dict], after: dict):
+        n = int(after.get("session", {}).get("k", 0) or 0) if isinstance(after.get("session"), dict) else 0
+        text = tr("Search bar %1").replace("%1", str(bar + 1))
+        if n:
+            text += " " + tr("(search %1)").replace("%1", str(n))
+        super().__init__(model, bar, before, after, text)
+
+
+class MarkGoodCommand(_SessionCommand):
+    def __init__(self, model: ProjectModel, bar: int, seg_id: int, good: bool, before: Optional[dict], after: dict):
+        text = (tr("Mark segment %1 good in bar %2") if good else tr("Unmark segment %1 in bar %2"))
+        super().__init__(model, bar, before, after, text.replace("%1", str(seg_id)).replace("%2", str(bar + 1)))
+        self.seg_id, self.good = seg_id, good
+
+
+class GenerateCommand(QUndoCommand):
+    """Generate: the unlocked bars' old and new assignments and the old and new dance."""
+
+    def __init__(self, model: ProjectModel, dance):
+        super().__init__(tr("Generate dance"))
+        self.model = model
+        self.old_dance, self.new_dance = model.dance, dance
+        self.old, self.new = {}, {}
+        for b, seg in enumerate(dance.assignments):
+            st = model.bar(b)
+            if st.locked:
+                continue
+            new = BarState(segment=int(seg), locked=False, origin="generated")
+            if new != st:
+                self.old[b], self.new[b] = st, new
+
+    def redo(self):
+        self.model.set_bar_states(self.new)
+        self.model.set_dance(self.new_dance)
+
+    def undo(self):
+        self.model.set_bar_states(self.old)
+        self.model.set_dance(self.old_dance)
+
+
+class BeatGridCommand(QUndoCommand):
+    """Tempo / first-downbeat correction. The bar count may change, so the whole
+    grid state (grid, bars, sessions, dance) is kept before and after."""
+
+    def __init__(self, model: ProjectModel, bpm: Optional[float], first_downbeat: Optional[float]):
+        super().__init__(tr("Change beat grid"))
+        self.model = model
+        self.before = model.grid_state()
+        grid = {"bpm": bpm, "first_downbeat": first_downbeat}
+        new_song = model.song_for_grid(grid)
+        n = len(new_song.bars)
+        bars = model.bars()[:n] + [EMPTY] * max(0, n - model.n_bars)
+        sessions = {b: e for b, e in model.sessions().items() if b < n}
+        # The bars now cover other stretches of music: their sessions' music
+        # term and the dance are stale. Sessions keep their marks and pages (the
+        # user's work); the dance is regenerated by the next Generate.
+        self.after = {"grid": grid, "bars": bars, "sessions": sessions, "dance": None}
+        parts = []
+        if bpm is not None:
+            parts.append(tr("%1 BPM").replace("%1", f"{bpm:g}"))
+        if first_downbeat is not None:
+            parts.append(tr("first downbeat %1 s").replace("%1", f"{first_downbeat:.3f}"))
+        if parts:
+            self.setText(tr("Change beat grid (%1)").replace("%1", ", ".join(parts)))
+
+    def redo(self):
+        self.model.set_grid_state(self.after)
+
+    def undo(self):
+        self.model.set_grid_state(self.before)
+
+
+# ---------------------------------------------------------------- builders
+def set_segment_command(model: ProjectModel, bar: int, seg_id: int) -> SetSegmentCommand:
+    return SetSegmentCommand(model, bar, seg_id)
+
+
+def lock_command(model: ProjectModel, bars, locked: bool) -> LockCommand:
+    return LockCommand(model, bars, locked)
+
+
+def clear_command(model: ProjectModel, bars) -> ClearBarCommand:
+    return ClearBarCommand(model, bars)
+
+
+def mark_good_command(model: ProjectModel, bar: int, seg_id: int, good: bool) -> MarkGoodCommand:
+    before, after = model.entry_with_mark(bar, seg_id, good)
+    return MarkGoodCommand(model, bar, seg_id, good, before, after)
+
+
+def search_command(model: ProjectModel, bar: int) -> SearchCommand:
+    before, after = model.compute_search(bar)
+    return SearchCommand(model, bar, before, after)
+
+
+def generate_command(model: ProjectModel, dance) -> GenerateCommand:
+    return GenerateCommand(model, dance)
+
+
+def beat_grid_command(model: ProjectModel, bpm, first_downbeat) -> BeatGridCommand:
+    return BeatGridCommand(model, bpm, first_downbeat)

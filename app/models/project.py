@@ -1,0 +1,428 @@
+"""ProjectModel: everything a Furitsuke project is, with signals when it changes.
+
+State that undo and the project file cover (``snapshot()`` returns all of it):
+the song (path + hash), the library path, the beat-grid overrides, one
+``BarState`` per bar (segment, locked, origin), the search session of each bar
+that has one (``{"session": SearchSession JSON, "page": [ids], "marks": [ids]}``),
+the settings, and the generated dance. The dance is derived data: the file keeps
+the assignments it was built from and the editor rebuilds it on open.
+
+A bar that was never searched has no session entry: its first page is derived
+from the library and the bar's music (deterministic), so merely selecting a
+bar changes nothing. The first edit of the bar's search (a mark or a Search)
+stores the entry, through an undoable command.
+
+Views read this model and push commands (``app/commands``); commands call the
+setters below. Engine calls happen here, never in views.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+from PySide6.QtCore import QObject, Signal
+
+from .. import project_io
+
+DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30}
+PAGE_SIZE = 6
+
+
+@dataclass(frozen=True)
+class BarState:
+    """One bar of the timeline. ``origin`` is "user" (Set), "generated" or None."""
+
+    segment: Optional[int] = None
+    locked: bool = False
+    origin: Optional[str] = None
+
+    def to_json(self) -> dict:
+        return {"segment": self.segment, "locked": self.locked, "origin": self.origin}
+
+    @staticmethod
+    def from_json(d: dict) -> "BarState":
+        seg = d.get("segment")
+        origin = d.get("origin")
+        if origin not in (None, "user", "generated"):
+            origin = "user"
+        return BarState(segment=None if seg is None else int(seg), locked=bool(d.get("locked", False)), origin=origin)
+
+
+EMPTY = BarState()
+
+
+def _grid_key(grid: dict) -> tuple:
+    return (grid.get("bpm"), grid.get("first_downbeat"))
+
+
+def dance_digest(dance) -> Optional[str]:
+    """A hash of a dance's motion and assignments (exact state comparison in tests)."""
+    if dance is None:
+        return None
+    h = hashlib.sha256()
+    m = dance.motion
+    h.update(np.ascontiguousarray(m.root_pos, dtype=np.float64).tobytes())
+    h.update(np.ascontiguousarray(m.local_rot, dtype=np.float64).tobytes())
+    h.update(np.asarray(dance.assignments, dtype=np.int64).tobytes())
+    h.update(repr(float(dance.fps)).encode())
+    return h.hexdigest()
+
+
+class ProjectModel(QObject):
+    barsChanged = Signal()
+    selectionChanged = Signal()
+    songChanged = Signal()
+    libraryChanged = Signal()
+    danceChanged = Signal()
+    sessionChanged = Signal(int)
+    settingsChanged = Signal()
+    projectPathChanged = Signal()
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.project_path: Optional[str] = None
+        self.song = None  # engine.song.Song with the current grid applied
+        self._base_song = None  # the song as analysed, before overrides
+        self._songs_by_grid: dict = {}
+        self.song_path: Optional[str] = None
+        self.song_sha256: Optional[str] = None
+        self.library = None  # engine.library.Library
+        self.library_path: Optional[str] = None
+        self.grid = {"bpm": None, "first_downbeat": None}
+        self.settings = dict(DEFAULT_SETTINGS)
+        self._bars: list[BarState] = []
+        self._sessions: dict[int, dict] = {}
+        self.dance = None
+        self._selection: Optional[tuple[int, int]] = None
+        self.selected_candidate: Optional[int] = None
+        self._first_pages: dict[int, list[int]] = {}
+        self._fitted: dict = {}
+        self.is_demo = False
+
+    # ------------------------------------------------------------------ reading
+    @property
+    def n_bars(self) -> int:
+        return len(self._bars)
+
+    def bar(self, i: int) -> BarState:
+        return self._bars[i]
+
+    def bars(self) -> list[BarState]:
+        return list(self._bars)
+
+    def session_entry(self, bar: int) -> Optional[dict]:
+        e = self._sessions.get(bar)
+        return copy.deepcopy(e) if e is not None else None
+
+    def sessions(self) -> dict[int, dict]:
+        return copy.deepcopy(self._sessions)
+
+    def locked_assignments(self) -> dict[int, int]:
+        return {i: b.segment for i, b in enumerate(self._bars) if b.locked and b.segment is not None}
+
+    def selection(self) -> Optional[tuple[int, int]]:
+        return self._selection
+
+    @property
+    def selected_bar(self) -> Optional[int]:
+        return None if self._selection is None else self._selection[0]
+
+    def selected_bars(self) -> list[int]:
+        if self._selection is None:
+            return []
+        a, b = self._selection
+        return list(range(min(a, b), max(a, b) + 1))
+
+    def bar_time(self, bar: int) -> tuple[float, float]:
+        """(start, end) seconds of a bar."""
+        bb = self.song.bar_beats[bar]
+        return float(bb[0]), float(bb[4])
+
+    def bar_at_time(self, t: float) -> Optional[int]:
+        if self.song is None or self.n_bars == 0:
+            return None
+        starts = self.song.bar_beats[:, 0]
+        i = int(np.searchsorted(starts, t, side="right")) - 1
+        if i < 0 or t >= float(self.song.bar_beats[-1, 4]):
+            return None
+        return i
+
+    def snapshot(self) -> dict:
+        """All undoable/persistent state as plain data, for exact comparison."""
+        return {
+            "song_sha256": self.song_sha256,
+            "song_path": self.song_path,
+            "library_path": self.library_path,
+            "grid": dict(self.grid),
+            "settings": dict(self.settings),
+            "bars": [b.to_json() for b in self._bars],
+            "sessions": {str(k): json.loads(json.dumps(v, sort_keys=True)) for k, v in sorted(self._sessions.items())},
+            "dance": dance_digest(self.dance),
+        }
+
+    # ------------------------------------------------------------------ setters (used by commands)
+    def set_bar_states(self, changes: dict[int, BarState]) -> None:
+        if not changes:
+            return
+        for i, st in changes.items():
+            self._bars[i] = st
+        self.barsChanged.emit()
+
+    def set_session(self, bar: int, entry: Optional[dict]) -> None:
+        if entry is None:
+            self._sessions.pop(bar, None)
+        else:
+            self._sessions[bar] = copy.deepcopy(entry)
+        self.sessionChanged.emit(bar)
+
+    def set_dance(self, dance) -> None:
+        if dance is self.dance:
+            return
+        self.dance = dance
+        self.danceChanged.emit()
+
+    def grid_state(self) -> dict:
+        """Everything a beat-grid change replaces (see BeatGridCommand)."""
+        return {"grid": dict(self.grid), "bars": list(self._bars), "sessions": copy.deepcopy(self._sessions), "dance": self.dance}
+
+    def set_grid_state(self, state: dict) -> None:
+        self.grid = dict(state["grid"])
+        self.song = self.song_for_grid(self.grid)
+        self._bars = list(state["bars"])
+        self._sessions = copy.deepcopy(state["sessions"])
+        self.dance = state["dance"]
+        self._first_pages.clear()
+        self._fitted.clear()
+        if self._selection is not None and self._selection[1] >= len(self._bars):
+            self._selection = None
+        self.songChanged.emit()
+        self.barsChanged.emit()
+        self.danceChanged.emit()
+        self.selectionChanged.emit()
+
+    def set_settings(self, settings: dict) -> None:
+        self.settings = dict(settings)
+        self._first_pages.clear()
+        self._fitted.clear()
+        self.settingsChanged.emit()
+
+    def set_selection(self, first: Optional[int], last: Optional[int] = None) -> None:
+        """Select a bar (or the range first..last). Not part of the undo history."""
+        if first is None or self.n_bars == 0:
+            sel = None
+        else:
+            first = int(np.clip(first, 0, self.n_bars - 1))
+            last = first if last is None else int(np.clip(last, 0, self.n_bars - 1))
+            sel = (first, last)
+        if sel != self._selection:
+            self._selection = sel
+            self.selected_candidate = None
+            self.selectionChanged.emit()
+
+    def set_selected_candidate(self, seg_id: Optional[int]) -> None:
+        self.selected_candidate = seg_id
+        self.selectionChanged.emit()
+
+    # ------------------------------------------------------------------ song and library
+    def song_for_grid(self, grid: dict):
+        """The analysed song with the grid overrides applied (cached per grid)."""
+        if self._base_song is None:
+            return None
+        key = _grid_key(grid)
+        if key not in self._songs_by_grid:
+            if key == (None, None):
+                self._songs_by_grid[key] = self._base_song
+            else:
+                self._songs_by_grid[key] = self._base_song.with_grid(bpm=grid.get("bpm"), first_downbeat=grid.get("first_downbeat"))
+        return self._songs_by_grid[key]
+
+    def set_song(self, song, grid: Optional[dict] = None, *, keep_bars: Optional[list[BarState]] = None) -> None:
+        """Install an analysed song. Resets the bars unless ``keep_bars`` (from a
+        project file) is given. Not undoable: it starts a new timeline."""
+        self._base_song = song
+        self._songs_by_grid = {}
+        self.grid = dict(grid or {"bpm": None, "first_downbeat": None})
+        self.song = self.song_for_grid(self.grid)
+        self.song_path = str(song.path)
+        self.song_sha256 = song.sha256
+        n = len(self.song.bars)
+        if keep_bars is not None:
+            bars = list(keep_bars[:n]) + [EMPTY] * max(0, n - len(keep_bars))
+        else:
+            bars = [EMPTY] * n
+        self._bars = bars
+        if keep_bars is None:
+            self._sessions = {}
+        self.dance = None
+        self._selection = None
+        self._first_pages.clear()
+        self._fitted.clear()
+        self.songChanged.emit()
+        self.barsChanged.emit()
+        self.danceChanged.emit()
+        self.selectionChanged.emit()
+
+    def set_library(self, library, path=None) -> None:
+        if self.library is not None and self.library is not library:
+            try:
+                self.library.close()
+            except Exception:
+                pass
+        self.library = library
+        self.library_path = None if path is None else str(Path(path).resolve())
+        self._first_pages.clear()
+        self._fitted.clear()
+        self.libraryChanged.emit()
+
+    def reset(self) -> None:
+        """An empty project (File → New keeps the library)."""
+        self.project_path = None
+        self._base_song = None
+        self._songs_by_grid = {}
+        self.song = None
+        self.song_path = self.song_sha256 = None
+        self.grid = {"bpm": None, "first_downbeat": None}
+        self.settings = dict(DEFAULT_SETTINGS)
+        self._bars = []
+        self._sessions = {}
+        self.dance = None
+        self._selection = None
+        self.is_demo = False
+        self._first_pages.clear()
+        self._fitted.clear()
+        for sig in (self.songChanged, self.barsChanged, self.danceChanged, self.selectionChanged, self.settingsChanged, self.projectPathChanged):
+            sig.emit()
+
+    @property
+    def ready(self) -> bool:
+        return self.song is not None and self.library is not None and len(self.library) > 0
+
+    # ------------------------------------------------------------------ search (engine)
+    def _new_session(self, bar: int):
+        from engine.search import SearchSession
+
+        return SearchSession(
+            self.library, float(self.song.bar_intensity_norm[bar]), rho=float(self.settings["rho"]), page_size=PAGE_SIZE
+        )
+
+    def page(self, bar: int) -> list[int]:
+        """The candidates shown for a bar: its stored page, or the derived first page."""
+        e = self._sessions.get(bar)
+        if e is not None:
+            return list(e["page"])
+        if bar not in self._first_pages:
+            self._first_pages[bar] = [int(s) for s in self._new_session(bar).first_page()]
+        return list(self._first_pages[bar])
+
+    def marks(self, bar: int) -> list[int]:
+        e = self._sessions.get(bar)
+        return list(e["marks"]) if e is not None else []
+
+    def first_entry(self, bar: int) -> dict:
+        """The session entry of a bar showing its first page, unmarked."""
+        s = self._new_session(bar)
+        page = [int(x) for x in s.first_page()]
+        return {"session": s.to_json(), "page": page, "marks": []}
+
+    def entry_with_mark(self, bar: int, seg_id: int, good: bool) -> tuple[Optional[dict], dict]:
+        """(before, after) session entries for marking ``seg_id`` good or not."""
+        before = self.session_entry(bar)
+        after = copy.deepcopy(before) if before is not None else self.first_entry(bar)
+        marks = [m for m in after["marks"] if m != seg_id]
+        if good:
+            marks.append(int(seg_id))
+        after["marks"] = marks
+        return before, after
+
+    def compute_search(self, bar: int) -> tuple[Optional[dict], dict]:
+        """(before, after) session entries for one Search press on ``bar``: the
+        current page's marks are given as feedback and the next page is drawn."""
+        from engine.search import SearchSession
+
+        before = self.session_entry(bar)
+        start = before if before is not None else self.first_entry(bar)
+        session = SearchSession.from_json(copy.deepcopy(start["session"]), self.library)
+        page = [int(s) for s in session.search(good=list(start["marks"]))]
+        after = {"session": session.to_json(), "page": page, "marks": []}
+        return before, after
+
+    # ------------------------------------------------------------------ candidates (engine)
+    def fitted_candidate(self, seg_id: int, bar: int):
+        """The candidate's canonical motion stretched onto the bar's beats; time 0
+        is the bar's downbeat."""
+        key = (int(seg_id), int(bar), _grid_key(self.grid), int(self.settings["fps"]))
+        m = self._fitted.get(key)
+        if m is None:
+            from engine.compose import fit_segment
+
+            motion, beat_times = self.library.segment_motion(int(seg_id))
+            bb = np.asarray(self.song.bar_beats[bar], dtype=np.float64)
+            m = fit_segment(motion, beat_times, bb - bb[0], float(self.settings["fps"]))
+            if len(self._fitted) > 64:
+                self._fitted.clear()
+            self._fitted[key] = m
+        return m
+
+    def describe_segment(self, seg_id: int) -> str:
+        try:
+            s = self.library.segment(int(seg_id))
+        except Exception:
+            return str(seg_id)
+        name = Path(str(s.source_path)).stem
+        return f"{name} #{s.index}{' (mirrored)' if s.mirrored else ''}"
+
+    # ------------------------------------------------------------------ project file
+    def to_json(self, project_path=None) -> dict:
+        project_path = project_path or self.project_path
+        song = None
+        if self.song_path:
+            song = {
+                "path": project_io.relative_to_project(self.song_path, project_path),
+                "abs_path": str(Path(self.song_path).resolve()),
+                "sha256": self.song_sha256,
+            }
+        library = None
+        if self.library_path:
+            library = {
+                "path": project_io.relative_to_project(self.library_path, project_path),
+                "abs_path": self.library_path,
+            }
+        return {
+            "format": project_io.FORMAT,
+            "schema_version": project_io.SCHEMA_VERSION,
+            "song": song,
+            "library": library,
+            "grid": dict(self.grid),
+            "settings": dict(self.settings),
+            "bars": [b.to_json() for b in self._bars],
+            "sessions": {str(k): v for k, v in sorted(self._sessions.items())},
+            "dance": {"generated": self.dance is not None},
+        }
+
+    def apply_loaded(self, d: dict, project_path, song, library, library_path) -> None:
+        """Install a parsed (migrated) project document with its song and library
+        already opened. The dance is rebuilt afterwards by the caller."""
+        self.set_library(library, library_path)
+        bars = [BarState.from_json(b) for b in d.get("bars", [])]
+        self._sessions = {int(k): v for k, v in (d.get("sessions") or {}).items()}
+        self.settings = {**DEFAULT_SETTINGS, **(d.get("settings") or {})}
+        grid = d.get("grid") or {}
+        grid = {"bpm": grid.get("bpm"), "first_downbeat": grid.get("first_downbeat")}
+        if song is not None:
+            self.set_song(song, grid, keep_bars=bars)
+        self.project_path = None if project_path is None else str(project_path)
+        self.settingsChanged.emit()
+        self.projectPathChanged.emit()
+
+    def set_project_path(self, path) -> None:
+        self.project_path = None if path is None else str(Path(path).resolve())
+        self.projectPathChanged.emit()
+
+
+def with_segment(st: BarState, seg, *, locked=None, origin=None) -> BarState:
+    return replace(st, segment=seg, locked=st.locked if locked is None else locked, origin=origin)

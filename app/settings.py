@@ -1,0 +1,81 @@
+"""Where the editor keeps its files, and its QSettings.
+
+The user data folder is ``$FURITSUKE_HOME`` when set (tests, portable
+installs), else Qt's per-user application-data location. It holds the
+recovery file, the crash log, the song-analysis cache and the default library.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from PySide6.QtCore import QSettings, QStandardPaths
+
+ORGANIZATION = "Furitsuke"
+APPLICATION = "Furitsuke"
+
+
+def data_dir() -> Path:
+    """The user's data folder, created on first use."""
+    home = os.environ.get("FURITSUKE_HOME")
+    if home:
+        path = Path(home)
+    else:
+        loc = QStandardPaths.writableLocation(QStandardPaths.AppDataLocation)
+        path = Path(loc) if loc else Path.home() / ".furitsuke"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def recovery_path() -> Path:
+    return data_dir() / "recovery.furitsuke.json"
+
+
+def crash_log_path() -> Path:
+    return data_dir() / "crash.log"
+
+
+def cache_dir() -> Path:
+    path = data_dir() / "cache"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def default_library_path() -> Path:
+    return data_dir() / "library.sqlite"
+
+
+def settings() -> QSettings:
+    """The editor's QSettings. Under ``$FURITSUKE_HOME`` they live in an ini file
+    there, so that tests and portable installs never touch the user's registry."""
+    home = os.environ.get("FURITSUKE_HOME")
+    if home:
+        return QSettings(str(Path(home) / "settings.ini"), QSettings.IniFormat)
+    return QSettings(ORGANIZATION, APPLICATION)
+
+
+MAX_RECENT = 8
+
+
+def recent_projects() -> list[str]:
+    value = settings().value("recentProjects", [])
+    if isinstance(value, str):
+        value = [value]
+    return [str(v) for v in (value or []) if v]
+
+
+def add_recent_project(path: str) -> list[str]:
+    path = str(Path(path).resolve())
+    items = [p for p in recent_projects() if p != path]
+    items.insert(0, path)
+    items = items[:MAX_RECENT]
+    s = settings()
+    s.setValue("recentProjects", items)
+    s.setValue("lastProject", path)
+    s.sync()
+    return items
+
+
+def last_project() -> str | None:
+    value = settings().value("lastProject", "")
+    return str(value) if value else None
