@@ -79,26 +79,34 @@ def similarity(feats, row: int) -> np.ndarray:
     return sim
 
 
-def similarity_rows(feats, rows) -> np.ndarray:
-    """``Sim`` of every library segment against each of ``rows``: ``(N, R) float32``.
+def _eros(V, W, P, Wp) -> np.ndarray:
+    """``Sim`` of every row of ``V (n, K, D)`` (weights ``W (n, K)``) against every
+    row of ``P (R, K, D)`` (``Wp (R, K)``): ``(n, R) float32``, not yet clipped.
 
-    One BLAS product per eigen-index ``k`` over the whole library, i.e. a
-    single pass over the feature memory for all ``R`` rows together; this is
-    what the search uses to fold a page of picks into its running minimum.
+    One BLAS product per eigen-index ``k``, so all ``R`` rows go through the
+    memory of ``V`` in a single sweep (each ``V[:, k, :]`` is a strided view).
     """
-    V = feats.eig_vecs
-    W = feats.eig_vals
-    rows = np.asarray(rows, dtype=np.int64).reshape(-1)
-    N, K, _ = V.shape
-    out = np.zeros((N, len(rows)), dtype=np.float32)
-    if len(rows) == 0:
-        return out
-    P, Wp = V[rows], W[rows]  # (R, K, D), (R, K)
+    n, K, _ = V.shape
+    out = np.zeros((n, len(P)), dtype=np.float32)
     for k in range(K):
-        dots = np.abs(V[:, k, :] @ P[:, k, :].T)  # (N, R)
+        dots = np.abs(V[:, k, :] @ P[:, k, :].T)  # (n, R)
         dots *= W[:, k, None] + Wp[None, :, k]
         out += dots
     out *= 0.5
+    return out
+
+
+def similarity_rows(feats, rows) -> np.ndarray:
+    """``Sim`` of every library segment against each of ``rows``: ``(N, R) float32``.
+
+    A single pass over the feature memory for all ``R`` rows together; this is
+    what the search uses to fold a page of picks into its running minimum.
+    """
+    V, W = feats.eig_vecs, feats.eig_vals
+    rows = np.asarray(rows, dtype=np.int64).reshape(-1)
+    if len(rows) == 0:
+        return np.zeros((V.shape[0], 0), dtype=np.float32)
+    out = _eros(V, W, V[rows], W[rows])
     np.clip(out, 0.0, 1.0, out=out)
     out[rows, np.arange(len(rows))] = 1.0
     return out
@@ -109,9 +117,7 @@ def similarity_matrix(feats, rows_a, rows_b) -> np.ndarray:
     rows_a = np.asarray(rows_a, dtype=np.int64).reshape(-1)
     rows_b = np.asarray(rows_b, dtype=np.int64).reshape(-1)
     V, W = feats.eig_vecs, feats.eig_vals
-    dots = np.abs(np.einsum("akd,bkd->abk", V[rows_a], V[rows_b]))
-    sim = np.einsum("abk,abk->ab", W[rows_a][:, None, :] + W[rows_b][None, :, :], dots) * 0.5
-    sim = sim.astype(np.float32, copy=False)
+    sim = _eros(V[rows_a], W[rows_a], V[rows_b], W[rows_b])
     np.clip(sim, 0.0, 1.0, out=sim)
     sim[rows_a[:, None] == rows_b[None, :]] = 1.0
     return sim
