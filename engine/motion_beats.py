@@ -1,0 +1,282 @@
+"""A take's tempo and beats from its own kinematics, and 4-count cutting (SPEC §2).
+
+Kinematic beats are the local minima of the key joints' speed (the moments a
+dancer "hits" a pose). The method, per take:
+
+1. Weighted key-joint speed ``W(f)`` (paper eq. 2 weights, body heights/s),
+   resampled onto a fixed envelope clock (``ENV_RATE`` Hz) so the result does
+   not depend on the file's frame rate, and lightly smoothed.
+2. The *active* part: a leading T-pose calibration frame (a pose jump no body
+   can make in one frame) and leading/trailing stillness are left out.
+3. An onset-like envelope: an impulse at every speed minimum, as tall as the
+   minimum is deep (its prominence), blurred by a short Gaussian.
+4. Tempo: the envelope's normalised autocorrelation ``r(τ)``. A beat period
+   ``T`` scores the mean of ``r`` at ``T, 2T, 3T, 4T`` (a true beat repeats at
+   all its multiples; a half-period candidate scores only half of them), times
+   an octave prior (below). The best BPM on a fine log grid wins.
+5. Beat phase: librosa's dynamic-programming beat tracker on the same
+   envelope, at that tempo.
+
+**Octave choice.** Kinematic minima may come on every beat, on every other
+beat, or on half-beats. The prior is a log-normal bump centred on
+``PRIOR_CENTER_BPM`` = 127 BPM (the geometric centre of the 90–180 BPM range
+most dance music sits in) with a width of ``PRIOR_OCTAVES`` = 0.5 octave. With
+minima every 0.5 s this picks 120, not 60 or 240; minima every 1 s pick 120
+too (its half-period score is half, but the prior favours it more than
+twofold). Fundamentals near 180 BPM and their halves near 90 score alike:
+that is "octave candidates too close to call" and the take is marked
+uncertain. A user who knows better gives ``bpm`` and ``first_beat``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+from scipy.signal import find_peaks
+
+from .features import intensity_curve
+from .skeleton import CANONICAL_HEIGHT, Motion
+
+ENV_RATE = 200.0  # Hz: the envelope clock, independent of the file's fps
+SPEED_SMOOTH_S = 0.04  # Gaussian sigma applied to the speed curve, seconds
+IMPULSE_SIGMA_S = 0.03  # Gaussian sigma of each minimum's impulse, seconds
+MIN_BPM, MAX_BPM = 40.0, 320.0  # candidate grid (kinematic periods)
+PRIOR_CENTER_BPM = 127.0
+PRIOR_OCTAVES = 0.5
+N_HARMONICS = 4
+OCTAVE_TIE = 0.85  # second octave scoring above this fraction of the best: uncertain
+MIN_PERIODICITY = 0.15  # below this the take shows no clear periodicity: uncertain
+BEATS_PER_SEGMENT = 4
+
+
+@dataclass
+class MotionTempo:
+    """Tempo of one take.
+
+    ``bpm``; ``confidence`` in [0, 1]; ``uncertain``; ``beat_frames (B,)``
+    float frame positions in the take; ``warning`` (str or None);
+    ``fps``, ``n_frames``; ``active`` ``(start, stop)`` frames of the part
+    that was analysed (calibration frame and stillness excluded);
+    ``user_given`` when ``bpm`` came from the caller.
+    """
+
+    bpm: float
+    confidence: float
+    uncertain: bool
+    beat_frames: np.ndarray
+    warning: Optional[str]
+    fps: float
+    n_frames: int
+    active: tuple[int, int]
+    user_given: bool = False
+    candidates: dict = field(default_factory=dict)
+
+
+def _calibration_frames(pos: np.ndarray) -> int:
+    """Number of leading frames that are a calibration pose (e.g. a T-pose frame 0).
+
+    Such a frame jumps to the dance pose in one frame: its per-frame
+    displacement is many times the take's typical one and large in absolute
+    terms (> 0.05 body heights). At most 5 frames are dropped.
+    """
+    if pos.shape[0] < 10:
+        return 0
+    disp = np.linalg.norm(np.diff(pos, axis=0), axis=-1).max(axis=1) / CANONICAL_HEIGHT  # (F-1,)
+    typical = np.median(disp) + 1e-9
+    skip = 0
+    for i in range(min(5, len(disp) - 1)):
+        if disp[i] > 0.05 and disp[i] > 8.0 * typical:
+            skip = i + 1
+    return skip
+
+
+def _active_range(speed: np.ndarray, first: int) -> tuple[int, int]:
+    """Frames ``[start, stop)`` between leading and trailing stillness (speed < 20% of median)."""
+    s = speed[first:]
+    if len(s) == 0:
+        return first, first
+    thr = 0.2 * np.median(s)
+    moving = np.nonzero(s > thr)[0]
+    if len(moving) == 0:
+        return first, len(speed)
+    return first + int(moving[0]), first + int(moving[-1]) + 1
+
+
+def _envelope(speed: np.ndarray, fps: float) -> np.ndarray:
+    """Minima-impulse envelope on the ``ENV_RATE`` clock, starting at the speed curve's frame 0."""
+    n = len(speed)
+    t_src = np.arange(n) / fps
+    n_env = max(int(np.floor(t_src[-1] * ENV_RATE)) + 1, 1)
+    t_env = np.arange(n_env) / ENV_RATE
+    s = np.interp(t_env, t_src, speed)
+    s = gaussian_filter1d(s, SPEED_SMOOTH_S * ENV_RATE, mode="nearest")
+    # Minima at least 0.1 s apart: faster than 600 "beats" per minute is jitter.
+    idx, props = find_peaks(-s, prominence=0.02 * (np.median(s) + 1e-9), distance=max(1, int(0.1 * ENV_RATE)))
+    env = np.zeros(n_env)
+    env[idx] = props["prominences"]
+    return gaussian_filter1d(env, IMPULSE_SIGMA_S * ENV_RATE, mode="constant")
+
+
+def _autocorrelation(env: np.ndarray) -> np.ndarray:
+    """Unbiased, mean-removed autocorrelation normalised to ``r(0) = 1``."""
+    x = env - env.mean()
+    n = len(x)
+    size = 1 << int(np.ceil(np.log2(2 * n)))
+    spec = np.fft.rfft(x, size)
+    ac = np.fft.irfft(spec * np.conj(spec), size)[:n]
+    ac /= np.arange(n, 0, -1)  # unbiased: each lag by its overlap
+    if ac[0] <= 0:
+        return np.zeros(n)
+    return ac / ac[0]
+
+
+def _prior(bpm):
+    return np.exp(-0.5 * (np.log2(np.asarray(bpm) / PRIOR_CENTER_BPM) / PRIOR_OCTAVES) ** 2)
+
+
+def _score_grid(r: np.ndarray, duration: float):
+    """BPM grid, harmonic periodicity per BPM, and prior-weighted score."""
+    bpms = np.exp(np.linspace(np.log(MIN_BPM), np.log(MAX_BPM), 3000))  # 0.07% steps
+    lags = 60.0 / bpms * ENV_RATE  # envelope samples
+    max_lag = min(len(r) - 1, 0.6 * len(r))  # long lags have too little overlap to trust
+    per = np.zeros(len(bpms))
+    count = np.zeros(len(bpms))
+    for m in range(1, N_HARMONICS + 1):
+        ml = m * lags
+        ok = ml <= max_lag
+        per[ok] += np.interp(ml[ok], np.arange(len(r)), r)
+        count[ok] += 1
+    valid = count > 0
+    per = np.where(valid, per / np.maximum(count, 1), 0.0)
+    score = np.clip(per, 0.0, None) * _prior(bpms)
+    return bpms, per, score
+
+
+def _local_best(bpms, score, target, rel=0.04):
+    sel = (bpms > target * (1 - rel)) & (bpms < target * (1 + rel))
+    return float(score[sel].max()) if np.any(sel) else 0.0
+
+
+def _warning(source, bpm, reason):
+    name = source if source else "this take"
+    return (
+        f"{name}: motion tempo uncertain ({reason}); using {bpm:.1f} BPM. "
+        f"If that is wrong, give it with --bpm N --first-beat SECONDS."
+    )
+
+
+def estimate_tempo(
+    motion: Motion,
+    *,
+    bpm: Optional[float] = None,
+    first_beat: Optional[float] = None,
+    source: Optional[str] = None,
+) -> MotionTempo:
+    """Tempo and beats of a canonical take from its kinematics.
+
+    ``bpm`` (beats per minute) and ``first_beat`` (seconds from the take's
+    first frame) override the estimate; with both given the beats are a
+    regular grid. ``source`` names the file in the warning.
+    """
+    fps = float(motion.fps)
+    F = motion.n_frames
+    pos = motion.world_positions()
+    first = _calibration_frames(pos)
+    speed = intensity_curve(motion, pos)
+    if first:
+        # Speeds next to a calibration frame are meaningless.
+        speed[: first + 1] = speed[first + 1] if F > first + 1 else 0.0
+    start, stop = _active_range(speed, first)
+    duration = (stop - start) / fps
+
+    if bpm is not None and bpm <= 0:
+        raise ValueError("bpm must be positive")
+
+    est_bpm, periodicity, octave_ratio, candidates = None, 1.0, 0.0, {}
+    env = None
+    if stop - start >= max(4, int(0.5 * fps)):
+        env = _envelope(speed[start:stop], fps)
+    if bpm is None:
+        if env is None or len(env) < 2 * ENV_RATE or not np.any(env > 0):
+            est_bpm, periodicity, octave_ratio = PRIOR_CENTER_BPM, 0.0, 1.0
+        else:
+            r = _autocorrelation(env)
+            bpms, per, score = _score_grid(r, duration)
+            i = int(np.argmax(score))
+            est_bpm = float(bpms[i])
+            periodicity = float(max(per[i], 0.0))
+            best = float(score[i])
+            others = {"half": _local_best(bpms, score, est_bpm / 2), "double": _local_best(bpms, score, est_bpm * 2)}
+            octave_ratio = max(others.values()) / best if best > 0 else 1.0
+            candidates = {"bpm": est_bpm, "periodicity": periodicity, **{k: v / best if best > 0 else 0.0 for k, v in others.items()}}
+        tempo_bpm = est_bpm
+    else:
+        tempo_bpm = float(bpm)
+
+    period_frames = 60.0 / tempo_bpm * fps
+    if first_beat is not None:
+        f0 = float(first_beat) * fps
+        k0 = int(np.ceil((start - f0) / period_frames - 1e-9)) if f0 < start else 0
+        beat_frames = f0 + period_frames * np.arange(k0, int((F - 1 - f0) / period_frames) + 1)
+        beat_frames = beat_frames[(beat_frames >= 0) & (beat_frames <= F - 1)]
+    elif env is not None and np.any(env > 0):
+        import librosa
+
+        _, beats = librosa.beat.beat_track(
+            onset_envelope=env, sr=ENV_RATE, hop_length=1, bpm=tempo_bpm, tightness=100, trim=False, units="time"
+        )
+        beat_frames = start + np.asarray(beats, dtype=np.float64) * fps
+        beat_frames = beat_frames[(beat_frames >= start) & (beat_frames <= stop - 1)]
+    else:
+        beat_frames = start + period_frames * np.arange(int((stop - 1 - start) / period_frames) + 1)
+
+    if bpm is not None:
+        return MotionTempo(
+            bpm=tempo_bpm, confidence=1.0, uncertain=False, beat_frames=beat_frames, warning=None,
+            fps=fps, n_frames=F, active=(start, stop), user_given=True,
+        )
+
+    margin = float(np.clip((1.0 - octave_ratio) / (1.0 - OCTAVE_TIE) * 0.5, 0.0, 1.0)) if octave_ratio < 1 else 0.0
+    confidence = float(np.clip(periodicity, 0.0, 1.0) * (0.5 + 0.5 * margin))
+    reasons = []
+    if periodicity < MIN_PERIODICITY:
+        reasons.append("no clear periodicity in the movement")
+    if octave_ratio > OCTAVE_TIE:
+        reasons.append(f"half and double tempo ({est_bpm / 2:.0f} / {est_bpm * 2:.0f} BPM) fit almost as well")
+    uncertain = bool(reasons)
+    return MotionTempo(
+        bpm=tempo_bpm,
+        confidence=confidence,
+        uncertain=uncertain,
+        beat_frames=beat_frames,
+        warning=_warning(source, tempo_bpm, "; ".join(reasons)) if uncertain else None,
+        fps=fps,
+        n_frames=F,
+        active=(start, stop),
+        candidates=candidates,
+    )
+
+
+def cut_segments(tempo: MotionTempo) -> list[tuple[int, int, np.ndarray]]:
+    """4-beat segments ``(start_frame, end_frame, beat_frames (5,))``.
+
+    ``end_frame`` is exclusive and equals the next segment's ``start_frame``
+    (segments of a take tile it). ``beat_frames`` are take frame positions;
+    the first and last (the segment's downbeat and the next one's) are the
+    integer frames ``start_frame`` and ``end_frame``, the three inner beats
+    stay fractional. Beats left over at the end of a take (fewer than 4) are
+    not a segment.
+    """
+    b = np.asarray(tempo.beat_frames, dtype=np.float64)
+    out = []
+    for k in range((len(b) - 1) // BEATS_PER_SEGMENT):
+        beats = b[k * BEATS_PER_SEGMENT : (k + 1) * BEATS_PER_SEGMENT + 1].copy()
+        a, e = int(round(beats[0])), int(round(beats[-1]))
+        e = min(e, tempo.n_frames)
+        if e - a < 2:
+            continue
+        beats[0], beats[-1] = a, e
+        out.append((a, e, beats))
+    return out
