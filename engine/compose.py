@@ -1,0 +1,455 @@
+"""Generating the dance (SPEC §5, paper §3.2): time fitting, the path, joins → :class:`Dance`.
+
+Two steps, so the editor can re-render cheaply:
+
+- :func:`plan` picks one segment per bar: locked bars are fixed, every other
+  bar is filled by the cheapest path through the layered graph (one layer per
+  bar), cost = Σ C over joins + λ·(1 − rel(bar, m)) per bar, no segment in two
+  adjacent bars. ``rel = 1 − |I_music − I_motion|`` on normalised intensities;
+  ``λ = music_weight``, 0 is the paper exactly. Exact dynamic programme
+  (Viterbi over layers) on small libraries; on large ones the same programme
+  over the stored best-K successors of each segment (``engine.connect``), with
+  the joins into and out of locked bars always exact.
+- :func:`render` time-fits each bar's segment onto its 4 song beats, aligns
+  the root (horizontal position and heading continue), brings a drifting
+  dancer back toward the centre gently, and rewrites the 5 + 5 frames around
+  each join by cubic Hermite interpolation, so the length never changes.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import connect, quat
+from .errors import InputError
+from .skeleton import CANONICAL, Motion
+
+DEFAULT_MUSIC_WEIGHT = 1.0
+# Libraries up to this many segments get the exact dense programme.
+EXACT_LIMIT = 1500
+JOIN_FRAMES = 5  # frames rewritten on each side of a join (paper §3.2.2)
+# Stage-centre correction: beyond this radius (m) the dancer is drawn back,
+# at most this fast (m/s), spread over the bar, so it is never a jump.
+DRIFT_RADIUS = 1.5
+DRIFT_SPEED = 0.25
+
+
+# ---------------------------------------------------------------------------
+# Time fitting (SPEC §5.1)
+# ---------------------------------------------------------------------------
+def frame_ceil(t, fps) -> np.ndarray:
+    """First output frame at or after time ``t`` on the grid ``f / fps``.
+
+    A small tolerance keeps a beat that falls on a frame (up to float error) on it.
+    """
+    return np.ceil(np.asarray(t, dtype=np.float64) * fps - 1e-6).astype(np.int64)
+
+
+def fit_segment(motion: Motion, beat_times, bar_beats, fps: float) -> Motion:
+    """Warp a segment so its 4 beats and end land on a bar's 4 beats and end.
+
+    ``beat_times (5,)`` seconds from the segment's first frame (its 4 beats
+    and its end), ``bar_beats (5,)`` song seconds (the bar's 4 beats and the
+    next downbeat). The time warp is piecewise linear through the 5 knots; the
+    output holds the frames ``f`` with ``f / fps`` in ``[bar_beats[0],
+    bar_beats[4])``, rotations by slerp, positions linear. Any bar length works.
+    """
+    beat_times = np.asarray(beat_times, dtype=np.float64)
+    bar_beats = np.asarray(bar_beats, dtype=np.float64)
+    if beat_times.shape != (5,) or bar_beats.shape != (5,):
+        raise ValueError("beat_times and bar_beats must both be (5,)")
+    if np.any(np.diff(bar_beats) <= 0) or np.any(np.diff(beat_times) <= 0):
+        raise ValueError("beat times must increase")
+    start, stop = frame_ceil(bar_beats[[0, 4]], fps)
+    t = np.arange(start, stop) / fps
+    src = np.interp(t, bar_beats, beat_times) * motion.fps  # fractional source frame
+    F = motion.n_frames
+    src = np.clip(src, 0.0, F - 1)
+    i0 = np.minimum(np.floor(src).astype(np.int64), F - 1)
+    i1 = np.minimum(i0 + 1, F - 1)
+    w = src - i0
+    root = motion.root_pos[i0] * (1.0 - w[:, None]) + motion.root_pos[i1] * w[:, None]
+    rot = quat.slerp(motion.local_rot[i0], motion.local_rot[i1], w[:, None])
+    return Motion(skeleton=motion.skeleton, root_pos=root, local_rot=rot, fps=fps)
+
+
+# ---------------------------------------------------------------------------
+# The path (SPEC §5.3)
+# ---------------------------------------------------------------------------
+@dataclass
+class Plan:
+    """One segment per bar. ``rows``/``assignments`` (N,), ``locked`` (N,) bool."""
+
+    rows: np.ndarray
+    assignments: np.ndarray
+    locked: np.ndarray
+    total_cost: float
+    join_costs: np.ndarray  # (N-1,) C of each join
+    music_weight: float
+    exact: bool  # True when the dense programme was used (no successor limit)
+
+
+def music_cost(music_norm, motion_norm, music_weight) -> np.ndarray:
+    """λ·(1 − rel) = λ·|I_music − I_motion| for bars × segments: (T, N)."""
+    return music_weight * np.abs(np.asarray(music_norm)[:, None] - np.asarray(motion_norm)[None, :])
+
+
+def _check_locked(locked, n_bars, n_rows):
+    for t, r in locked.items():
+        if not (0 <= t < n_bars):
+            raise ValueError(f"bar {t} is outside the song (bars 0..{n_bars - 1})")
+        if not (0 <= r < n_rows):
+            raise ValueError(f"row {r} is outside the library")
+
+
+def _transition(feats, t, locked, weights):
+    """Exact costs of the joins from bar t-1 to bar t when either bar is locked."""
+    prev = [locked[t - 1]] if (t - 1) in locked else None
+    cur = [locked[t]] if t in locked else None
+    both = prev is not None and cur is not None
+    return connect.join_cost(feats, prev, cur, weights=weights, allow_self=both)
+
+
+def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=DEFAULT_MUSIC_WEIGHT,
+               successors=None, dense_cost=None, weights=None, seed=0, progress=None):
+    """Cheapest rows for every bar: ``(rows (T,), total_cost)``.
+
+    ``feats`` as in :mod:`engine.connect` plus ``intensity_norm (N,)``;
+    ``music_norm (T,)`` the bars' normalised music intensity; ``locked_rows``
+    bar → row. Without ``successors`` the programme is exact over all N×N
+    joins (``dense_cost`` may pass that matrix in); with ``successors =
+    (rows (N, K), costs (N, K))`` unlocked-to-unlocked joins are limited to the
+    table. ``seed`` breaks exact ties only (a perturbation below 1e-9).
+    """
+    music_norm = np.asarray(music_norm, dtype=np.float64)
+    T = len(music_norm)
+    N = np.shape(feats.last_dir)[0]
+    _check_locked(locked_rows, T, N)
+    if T == 0:
+        return np.zeros(0, dtype=np.int64), 0.0
+    motion_norm = np.asarray(feats.intensity_norm, dtype=np.float64)
+    free_needed = any(t not in locked_rows for t in range(T))
+    if free_needed and N < 2 and T > 1:
+        raise ValueError("the library needs at least 2 segments to fill bars without repeating one")
+    jitter = np.random.default_rng(seed).random(N) * 1e-10
+
+    def unary(t):
+        u = music_weight * np.abs(music_norm[t] - motion_norm) + jitter
+        if t in locked_rows:
+            v = np.full(N, np.inf)
+            v[locked_rows[t]] = u[locked_rows[t]]
+            return v
+        return u
+
+    dense = successors is None
+    if dense and dense_cost is None:
+        dense_cost = connect.join_cost(feats, weights=weights)
+    if not dense:
+        succ_rows, succ_cost = successors
+        src = np.repeat(np.arange(N), succ_rows.shape[1])
+        dst = succ_rows.reshape(-1).astype(np.int64)
+        w = succ_cost.reshape(-1).astype(np.float64)
+        ok = dst >= 0
+        src, dst, w = src[ok], dst[ok], w[ok]
+        order = np.argsort(dst, kind="stable")
+        src, dst, w = src[order], dst[order], w[order]
+        targets, starts = np.unique(dst, return_index=True)
+        ends = np.append(starts[1:], len(dst))
+
+    cost = unary(0)
+    history = []  # dense: argmin per layer; sparse: the previous layer's costs
+    for t in range(1, T):
+        if (t in locked_rows) or ((t - 1) in locked_rows):
+            c = _transition(feats, t, locked_rows, weights)
+            prev_set = [locked_rows[t - 1]] if (t - 1) in locked_rows else np.arange(N)
+            cur_set = [locked_rows[t]] if t in locked_rows else np.arange(N)
+            tot = cost[prev_set][:, None] + c
+            arg = np.argmin(tot, axis=0)
+            new = np.full(N, np.inf)
+            new[cur_set] = tot[arg, np.arange(len(cur_set))]
+            back = np.zeros(N, dtype=np.int64)
+            back[cur_set] = np.asarray(prev_set)[arg]
+            history.append(("exact", back))
+        elif dense:
+            tot = cost[:, None] + dense_cost
+            back = np.argmin(tot, axis=0)
+            new = tot[back, np.arange(N)]
+            history.append(("exact", back))
+        else:
+            vals = cost[src] + w
+            new = np.full(N, np.inf)
+            new[targets] = np.minimum.reduceat(vals, starts)
+            history.append(("sparse", cost))
+        cost = new + unary(t)
+        if progress is not None and t % 8 == 0:
+            progress.update(t / T, "choosing moves")
+    if not np.isfinite(cost.min()):
+        raise ValueError("no path satisfies the locked bars")
+    rows = np.empty(T, dtype=np.int64)
+    rows[-1] = int(np.argmin(cost))
+    for t in range(T - 1, 0, -1):
+        kind, data = history[t - 1]
+        b = rows[t]
+        if kind == "exact":
+            rows[t - 1] = data[b]
+        else:
+            i = np.searchsorted(targets, b)
+            s, e = starts[i], ends[i]
+            rows[t - 1] = src[s + int(np.argmin(data[src[s:e]] + w[s:e]))]
+    return rows, path_cost(feats, music_norm, rows, locked_rows, music_weight=music_weight, weights=weights)
+
+
+def path_cost(feats, music_norm, rows, locked_rows=(), *, music_weight=DEFAULT_MUSIC_WEIGHT, weights=None) -> float:
+    """Σ C over joins + λ·Σ |I_music − I_motion| of a given row sequence (exact costs)."""
+    return float(np.sum(_join_costs(feats, rows, locked_rows, weights)) + np.sum(
+        music_weight * np.abs(np.asarray(music_norm) - np.asarray(feats.intensity_norm)[rows])))
+
+
+def _join_costs(feats, rows, locked_rows=(), weights=None) -> np.ndarray:
+    rows = np.asarray(rows)
+    out = np.empty(max(len(rows) - 1, 0))
+    for t in range(1, len(rows)):
+        both = (t - 1) in locked_rows and t in locked_rows
+        out[t - 1] = connect.join_cost(feats, [rows[t - 1]], [rows[t]], weights=weights, allow_self=both)[0, 0]
+    return out
+
+
+def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, seed=0,
+         k=connect.DEFAULT_K, exact_limit=EXACT_LIMIT, progress=None) -> Plan:
+    """Choose a segment for every bar of ``song``; ``locked`` maps bar → segment id."""
+    locked = dict(locked or {})
+    n_bars = len(song.bar_beats)
+    locked_rows = {}
+    for bar, seg_id in locked.items():
+        if not (0 <= int(bar) < n_bars):
+            raise InputError(getattr(song, "path", None), f"bar {bar} is outside the song (bars 0..{n_bars - 1})")
+        try:
+            locked_rows[int(bar)] = int(library.row(int(seg_id)))
+        except (KeyError, ValueError, IndexError):
+            raise InputError(getattr(library, "path", None), f"unknown segment id {seg_id}") from None
+    feats = library.features
+    n = len(library)
+    successors = None
+    if n > exact_limit:
+        successors = connect.successor_table(library, k, progress=progress.sub(0.0, 0.8) if progress else None)
+    try:
+        rows, total = solve_path(feats, song.bar_intensity_norm, locked_rows, music_weight=music_weight,
+                                 successors=successors, seed=seed,
+                                 progress=progress.sub(0.8, 1.0) if progress else None)
+    except ValueError as err:
+        raise InputError(getattr(library, "path", None), str(err)) from None
+    ids = np.asarray(library.ids)[rows]
+    mask = np.zeros(n_bars, dtype=bool)
+    mask[list(locked_rows)] = True
+    return Plan(rows=rows, assignments=ids, locked=mask, total_cost=total,
+                join_costs=_join_costs(feats, rows, locked_rows), music_weight=float(music_weight),
+                exact=successors is None)
+
+
+# ---------------------------------------------------------------------------
+# Joins (SPEC §5.4)
+# ---------------------------------------------------------------------------
+def _yaw_rotate(root_pos, root_rot, angle, pivot_xz, target_xz):
+    """Turn a root trajectory by ``angle`` about Y around ``pivot_xz`` and move the pivot to ``target_xz``."""
+    q = quat.from_yaw(angle)
+    rel = root_pos.copy()
+    rel[:, 0] -= pivot_xz[0]
+    rel[:, 2] -= pivot_xz[1]
+    rel = quat.apply(q, rel)
+    rel[:, 0] += target_xz[0]
+    rel[:, 2] += target_xz[1]
+    rel[:, 1] = root_pos[:, 1]
+    return rel, quat.mul(q, root_rot)
+
+
+def align_roots(pieces: list[Motion], *, drift_radius=DRIFT_RADIUS, drift_speed=DRIFT_SPEED) -> list[Motion]:
+    """Chain segments so each one's horizontal root position and heading continue the previous one.
+
+    The first piece starts at the stage centre facing +Z. When a piece would
+    start farther than ``drift_radius`` metres from the centre it is drawn back
+    by at most ``drift_speed`` m/s, ramped over its frames (never a jump).
+    """
+    out = []
+    prev = None
+    for m in pieces:
+        if m.n_frames == 0:
+            out.append(m)
+            continue
+        h0 = float(quat.yaw_about_y(m.local_rot[0, 0]))
+        p0 = m.root_pos[0, [0, 2]]
+        if prev is None:
+            target_h, target_xz = 0.0, np.zeros(2)
+        else:
+            target_h = float(quat.yaw_about_y(prev.local_rot[-1, 0]))
+            last = prev.root_pos[-1, [0, 2]]
+            step = last - prev.root_pos[-2, [0, 2]] if prev.n_frames > 1 else np.zeros(2)
+            target_xz = last + step
+        root, rot0 = _yaw_rotate(m.root_pos, m.local_rot[:, 0], target_h - h0, p0, target_xz)
+        dist = float(np.hypot(*target_xz))
+        if dist > drift_radius:
+            pull = min(dist - drift_radius, drift_speed * m.n_frames / m.fps)
+            ramp = np.arange(1, m.n_frames + 1) / m.n_frames
+            root[:, 0] -= target_xz[0] / dist * pull * ramp
+            root[:, 2] -= target_xz[1] / dist * pull * ramp
+        rot = m.local_rot.copy()
+        rot[:, 0] = rot0
+        aligned = Motion(skeleton=m.skeleton, root_pos=root, local_rot=rot, fps=m.fps)
+        out.append(aligned)
+        prev = aligned
+    return out
+
+
+def _hermite(x_a, v_a, x_b, v_b, s, T):
+    s = s.reshape((-1,) + (1,) * (x_a.ndim))
+    s2, s3 = s * s, s * s * s
+    h00 = 2 * s3 - 3 * s2 + 1
+    h10 = s3 - 2 * s2 + s
+    h01 = -2 * s3 + 3 * s2
+    h11 = s3 - s2
+    return h00 * x_a + h10 * T * v_a + h01 * x_b + h11 * T * v_b
+
+
+def smooth_join(root_pos, local_rot, j, lo, hi, n=JOIN_FRAMES) -> None:
+    """Rewrite frames ``[j-n, j+n)`` in place by cubic Hermite between the frames just outside.
+
+    ``j`` is the first frame after the join; ``[lo, hi)`` the frames that may
+    be read (the dance's bar range). Positions: cubic Hermite with end
+    velocities from one-sided differences. Rotations: quaternion components
+    made continuous over the window, Hermite, renormalised. A join inside a
+    motion that is already cubic (e.g. two identical held poses) is unchanged.
+    """
+    a = max(j - n - 1, lo)
+    b = min(j + n, hi - 1)
+    if b - a < 2:
+        return
+    va_idx = a - 1 if a - 1 >= lo else a
+    vb_idx = b + 1 if b + 1 < hi else b
+    T = float(b - a)
+    s = (np.arange(a + 1, b) - a) / T
+    v_a = (root_pos[a] - root_pos[va_idx]) / max(a - va_idx, 1)
+    v_b = (root_pos[vb_idx] - root_pos[b]) / max(vb_idx - b, 1)
+    root_pos[a + 1:b] = _hermite(root_pos[a], v_a, root_pos[b], v_b, s, T)
+    q = quat.make_continuous(local_rot[va_idx:vb_idx + 1], axis=0)
+    qa, qb = q[a - va_idx], q[b - va_idx]
+    dqa = (qa - q[0]) / max(a - va_idx, 1)
+    dqb = (q[-1] - qb) / max(vb_idx - b, 1)
+    local_rot[a + 1:b] = quat.normalize(_hermite(qa, dqa, qb, dqb, s, T))
+
+
+# ---------------------------------------------------------------------------
+# The dance
+# ---------------------------------------------------------------------------
+@dataclass
+class Dance:
+    """A generated dance: canonical ``motion`` of exactly ``round(song.duration * fps)`` frames."""
+
+    motion: Motion
+    fps: float
+    assignments: np.ndarray  # (N bars,) segment ids
+    locked: np.ndarray  # (N,) bool
+    bar_start_frames: np.ndarray  # (N,) int
+    total_cost: float
+    join_costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    music_weight: float = DEFAULT_MUSIC_WEIGHT
+
+    def write_bvh(self, path, units: str = "m") -> None:
+        """BVH of the canonical skeleton at the dance's frame rate; ``units`` "m" or "cm"."""
+        from .bvh import write_bvh
+
+        if units not in ("m", "cm"):
+            raise ValueError(f"units must be 'm' or 'cm', got {units!r}")
+        write_bvh(path, self.motion, scale=100.0 if units == "cm" else 1.0)
+
+    def to_json(self) -> dict:
+        return {
+            "bars": int(len(self.assignments)),
+            "fps": float(self.fps),
+            "frames": int(self.motion.n_frames),
+            "total_cost": float(self.total_cost),
+            "music_weight": float(self.music_weight),
+            "assignments": [
+                {"bar": i, "segment": int(s), "locked": bool(l)}
+                for i, (s, l) in enumerate(zip(self.assignments, self.locked))
+            ],
+            "bar_start_frames": [int(f) for f in self.bar_start_frames],
+        }
+
+    def to_json_str(self) -> str:
+        return json.dumps(self.to_json())
+
+
+def render(library, song, the_plan: Plan, *, fps=30, smooth=True, progress=None) -> Dance:
+    """Turn a plan into motion: fit, align, join; exactly ``round(song.duration * fps)`` frames."""
+    bar_beats = np.asarray(song.bar_beats, dtype=np.float64)
+    pieces = []
+    ids = [int(i) for i in the_plan.assignments]
+    for b, seg_id in enumerate(ids):
+        motion, beats = library.segment_motion(seg_id)
+        pieces.append(fit_segment(motion, beats, bar_beats[b], fps))
+        if progress is not None and b % 8 == 0:
+            progress.update(b / max(len(ids), 1), "rendering")
+    feats = library.features
+    nxt = np.asarray(getattr(feats, "next_row", np.full(len(library), -1)))
+    natural = [bool(nxt[the_plan.rows[b - 1]] == the_plan.rows[b]) for b in range(1, len(ids))]
+    motion, starts = assemble(pieces, bar_beats, song.duration, fps, natural=natural, smooth=smooth)
+    return Dance(motion=motion, fps=float(fps), assignments=np.asarray(the_plan.assignments),
+                 locked=np.asarray(the_plan.locked), bar_start_frames=starts, total_cost=the_plan.total_cost,
+                 join_costs=the_plan.join_costs, music_weight=the_plan.music_weight)
+
+
+def assemble(pieces: list[Motion], bar_beats, duration: float, fps: float, *, natural=None, smooth=True,
+             align=True):
+    """Lay fitted pieces on the song's frame grid: ``(Motion, bar_start_frames (N,))``.
+
+    ``pieces[b]`` must be ``fit_segment(...)`` onto ``bar_beats[b]``. Roots are
+    aligned, joins smoothed (except natural-successor joins, listed in
+    ``natural``, which were danced that way), the first pose held before the
+    first bar and the last after the last.
+    """
+    bar_beats = np.asarray(bar_beats, dtype=np.float64)
+    total = int(round(duration * fps))
+    starts = frame_ceil(bar_beats[:, 0], fps)
+    stops = frame_ceil(bar_beats[:, 4], fps)
+    if len(pieces) == 0:
+        from .skeleton import rest_motion
+
+        return rest_motion(total, fps), starts
+    if align:
+        pieces = align_roots(pieces)
+    skel = pieces[0].skeleton
+    J = skel.n_joints
+    root = np.zeros((total, 3))
+    rot = np.tile(quat.IDENTITY, (total, J, 1))
+    lo = max(int(starts[0]), 0)
+    hi = min(int(stops[-1]), total)
+    for b, m in enumerate(pieces):
+        s, e = int(starts[b]), int(stops[b])
+        if m.n_frames != e - s:
+            raise ValueError(f"piece {b} has {m.n_frames} frames, its bar has {e - s}")
+        cs, ce = max(s, 0), min(e, total)
+        if ce > cs:
+            root[cs:ce] = m.root_pos[cs - s:ce - s]
+            rot[cs:ce] = m.local_rot[cs - s:ce - s]
+    if smooth:
+        natural = natural or [False] * (len(pieces) - 1)
+        for b in range(1, len(pieces)):
+            j = int(starts[b])
+            if not natural[b - 1] and lo < j < hi:
+                smooth_join(root, rot, j, lo, hi)
+    if hi > lo:
+        root[:lo] = root[lo]
+        rot[:lo] = rot[lo]
+        root[hi:] = root[hi - 1]
+        rot[hi:] = rot[hi - 1]
+    return Motion(skeleton=skel, root_pos=root, local_rot=rot, fps=fps), starts
+
+
+def generate(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, fps=30,
+             seed=0, progress=None, k=connect.DEFAULT_K, exact_limit=EXACT_LIMIT) -> Dance:
+    """Fill every bar not in ``locked`` (bar → segment id) and render the dance at ``fps`` (30 or 60)."""
+    p = plan(library, song, locked, music_weight=music_weight, seed=seed, k=k, exact_limit=exact_limit,
+             progress=progress.sub(0.0, 0.6) if progress else None)
+    return render(library, song, p, fps=fps, progress=progress.sub(0.6, 1.0) if progress else None)

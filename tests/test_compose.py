@@ -1,0 +1,213 @@
+"""Time fitting, the constrained path and joins (SPEC §5), on generated inputs."""
+import itertools
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from engine import compose, connect, quat
+from engine.skeleton import CANONICAL, Motion, rest_motion
+
+from test_connect import random_feats, weights
+
+
+def brute_force(feats, music, locked, lam, beta):
+    T, N = len(music), len(feats.intensity_norm)
+    best = (np.inf, None)
+    for seq in itertools.product(range(N), repeat=T):
+        if any(seq[t] != r for t, r in locked.items()):
+            continue
+        if any(seq[t] == seq[t - 1] and not (t in locked and t - 1 in locked) for t in range(1, T)):
+            continue
+        c = compose.path_cost(feats, music, np.array(seq), locked, music_weight=lam, weights=beta)
+        if c < best[0]:
+            best = (c, seq)
+    return best
+
+
+@pytest.mark.parametrize("locked", [{}, {1: 3}, {0: 2, 3: 2}, {2: 0, 3: 0}])
+@pytest.mark.parametrize("lam", [0.0, 1.0])
+def test_path_equals_brute_force(locked, lam):
+    feats = random_feats(5, seed=11)
+    feats.next_row[:] = [1, 2, -1, 4, -1]
+    music = np.array([0.1, 0.9, 0.4, 0.7])
+    beta = weights()
+    rows, cost = compose.solve_path(feats, music, locked, music_weight=lam, weights=beta)
+    ref_cost, ref_seq = brute_force(feats, music, locked, lam, beta)
+    assert cost == pytest.approx(ref_cost, abs=1e-8)
+    for t, r in locked.items():
+        assert rows[t] == r
+    for t in range(1, 4):
+        assert rows[t] != rows[t - 1] or (t in locked and t - 1 in locked)
+
+
+def test_sparse_path_with_full_table_equals_exact():
+    feats = random_feats(30, seed=12)
+    feats.next_row[:] = np.r_[np.arange(1, 30), -1]
+    feats.next_row[9::10] = -1
+    beta = weights()
+    music = np.random.default_rng(1).random(12)
+    table = connect.build_successor_table(feats, k=29, weights=beta, candidates=29)
+    for locked in ({}, {4: 7, 5: 20}):
+        r_exact, c_exact = compose.solve_path(feats, music, locked, music_weight=0.5, weights=beta)
+        r_sp, c_sp = compose.solve_path(feats, music, locked, music_weight=0.5, weights=beta, successors=table)
+        assert c_sp == pytest.approx(c_exact, abs=1e-5)
+
+
+def test_sparse_table_locked_bar_not_limited_by_k():
+    feats = random_feats(30, seed=13)
+    beta = weights()
+    succ_rows, succ_cost = connect.build_successor_table(feats, k=2, weights=beta, candidates=29)
+    c = connect.join_cost(feats, weights=beta)
+    # A locked segment whose best predecessor does not list it among its 2 best successors.
+    target = next(t for t in range(30) if t not in succ_rows[np.argmin(c[:, t])])
+    rows, cost = compose.solve_path(feats, np.full(3, 0.5), {1: target}, music_weight=0.0,
+                                    weights=beta, successors=(succ_rows, succ_cost))
+    assert rows[1] == target
+    assert cost == pytest.approx(c[:, target].min() + c[target].min())
+
+
+def test_natural_successor_wins_when_nothing_else_is_close():
+    feats = random_feats(6, seed=14)
+    feats.next_row[:] = -1
+    feats.next_row[0] = 3
+    # Make every join from 0 poor except the natural one: reversed directions everywhere.
+    for b in range(6):
+        feats.first_dir[b] = -feats.last_dir[0]
+    rows, _ = compose.solve_path(feats, np.full(2, 0.5), {0: 0}, music_weight=0.0, weights=weights())
+    assert list(rows) == [0, 3]
+
+
+def test_music_weight_prefers_matching_intensity():
+    feats = random_feats(8, seed=15)
+    feats.first_dir[:] = feats.first_dir[0]  # all joins alike, so music decides
+    feats.last_dir[:] = feats.last_dir[0]
+    feats.first_vel[:] = feats.first_vel[0]
+    feats.last_vel[:] = feats.last_vel[0]
+    feats.intensity_norm = np.linspace(0, 1, 8)
+    music = np.array([0.0, 1.0, 0.0, 1.0])
+    rows, _ = compose.solve_path(feats, music, {}, music_weight=5.0, weights=weights())
+    assert list(rows) == [0, 7, 0, 7]
+
+
+# ---------------------------------------------------------------------------
+def turning_motion(n_frames=40, fps=30.0, speed=1.0):
+    """Canonical motion whose left elbow angle grows linearly with time (rad/s = speed)."""
+    m = rest_motion(n_frames, fps)
+    ang = np.arange(n_frames) / fps * speed
+    axis = np.zeros((n_frames, 3))
+    axis[:, 2] = 1.0
+    m.local_rot[:, CANONICAL.index("LeftForeArm")] = quat.normalize(
+        np.concatenate([np.sin(ang / 2)[:, None] * axis, np.cos(ang / 2)[:, None]], axis=1))
+    m.root_pos[:, 0] = np.arange(n_frames) / fps * 0.3
+    return m
+
+
+def elbow_angle(m):
+    q = m.local_rot[:, CANONICAL.index("LeftForeArm")]
+    return 2 * np.arctan2(q[:, 2], q[:, 3])
+
+
+def test_fit_segment_lands_beats_on_song_beats():
+    fps_src = 60.0
+    m = turning_motion(120, fps_src)  # 2 s, angle = t
+    beat_times = np.array([0.0, 0.4, 1.0, 1.5, 2.0])  # uneven source beats
+    bar = np.array([10.0, 10.5, 11.1, 11.6, 12.3])  # uneven song beats
+    out = compose.fit_segment(m, beat_times, bar, 30)
+    f0 = int(np.ceil(10.0 * 30))
+    assert out.n_frames == int(np.ceil(12.3 * 30 - 1e-6)) - f0
+    ang = elbow_angle(out)
+    for k in range(4):
+        f = bar[k] * 30 - f0
+        if abs(f - round(f)) < 1e-6:  # beat on a frame: the source beat's pose exactly
+            assert ang[int(round(f))] == pytest.approx(beat_times[k], abs=1e-6)
+    # In between, time maps linearly: the midpoint of beats 1-2 shows source time 0.7.
+    t_mid = (bar[1] + bar[2]) / 2
+    f = t_mid * 30 - f0
+    i = int(np.floor(f))
+    a = ang[i] + (ang[i + 1] - ang[i]) * (f - i)
+    assert a == pytest.approx(0.7, abs=2e-3)
+    assert out.fps == 30
+
+
+def test_fit_segment_any_bar_length_and_60fps():
+    m = turning_motion(60, 30.0)
+    beats = np.linspace(0, 2.0, 5)
+    for length in (0.9, 2.0, 3.7):
+        bar = 5.0 + np.linspace(0, length, 5)
+        out = compose.fit_segment(m, beats, bar, 60)
+        assert out.n_frames == int(np.ceil(bar[4] * 60 - 1e-6)) - int(np.ceil(bar[0] * 60 - 1e-6))
+        assert elbow_angle(out)[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_join_between_identical_held_poses_changes_nothing():
+    m = rest_motion(30)
+    m.local_rot[:, 3] = quat.normalize(np.array([0.2, 0.1, 0.0, 1.0]))
+    m.root_pos[:, 1] = 0.9
+    root, rot = m.root_pos.copy(), m.local_rot.copy()
+    compose.smooth_join(root, rot, 15, 0, 30)
+    np.testing.assert_allclose(root, m.root_pos, atol=1e-12)
+    np.testing.assert_allclose(rot, m.local_rot, atol=1e-12)
+
+
+def test_join_inside_uniform_motion_barely_changes_it_and_smooths_a_jump():
+    m = turning_motion(40)
+    root, rot = m.root_pos.copy(), m.local_rot.copy()
+    compose.smooth_join(root, rot, 20, 0, 40)
+    np.testing.assert_allclose(root, m.root_pos, atol=1e-12)  # linear root: Hermite is exact
+    assert np.max(np.abs(elbow_angle(Motion(CANONICAL, root, rot, 30)) - elbow_angle(m))) < 1e-3
+    # A pose jump at frame 20 becomes a smooth ramp inside [15, 25).
+    jumped = m.local_rot.copy()
+    jumped[20:, 7] = quat.normalize(np.array([0.0, 0.0, 0.6, 0.8]))
+    r2 = jumped.copy()
+    compose.smooth_join(root.copy(), r2, 20, 0, 40)
+    a = elbow_angle(Motion(CANONICAL, root, r2, 30))
+    assert np.max(np.abs(np.diff(a[14:26]))) < np.max(np.abs(np.diff(elbow_angle(Motion(CANONICAL, root, jumped, 30)))))
+    np.testing.assert_allclose(r2[:15], jumped[:15])
+    np.testing.assert_allclose(r2[25:], jumped[25:])
+
+
+def _bar_grid(n_bars, bpm=120.0, offset=0.37):
+    beat = 60.0 / bpm
+    beats = offset + beat * np.arange(4 * n_bars + 1)
+    return np.stack([beats[4 * i:4 * i + 5] for i in range(n_bars)])
+
+
+def test_assemble_length_downbeats_holds_and_root_continuity():
+    fps = 30
+    bar_beats = _bar_grid(5)
+    duration = bar_beats[-1, 4] + 1.3
+    src = turning_motion(60, 30.0)
+    pieces = [compose.fit_segment(src, np.linspace(0, 2.0, 5), bb, fps) for bb in bar_beats]
+    motion, starts = compose.assemble(pieces, bar_beats, duration, fps)
+    assert motion.n_frames == round(duration * fps)
+    np.testing.assert_array_equal(starts, np.ceil(bar_beats[:, 0] * fps - 1e-6).astype(int))
+    # The first pose held before bar 0, the last after the last bar.
+    lo, hi = starts[0], int(np.ceil(bar_beats[-1, 4] * fps - 1e-6))
+    assert np.all(motion.root_pos[:lo] == motion.root_pos[lo])
+    assert np.all(motion.local_rot[hi:] == motion.local_rot[hi - 1])
+    # Root keeps moving forward continuously: no horizontal step bigger than a few frames' travel.
+    step = np.linalg.norm(np.diff(motion.root_pos[lo:hi, [0, 2]], axis=0), axis=1)
+    assert step.max() < 4 * 0.3 / fps + 0.05
+
+
+def test_root_alignment_continues_heading_and_position():
+    a = turning_motion(30)
+    b = turning_motion(30)
+    b.local_rot[:, 0] = quat.from_yaw(1.2)  # b faces elsewhere, starts elsewhere
+    b.root_pos[:, 0] += 3.0
+    out = compose.align_roots([a, b])
+    assert quat.yaw_about_y(out[1].local_rot[0, 0]) == pytest.approx(quat.yaw_about_y(out[0].local_rot[-1, 0]))
+    gap = out[1].root_pos[0, [0, 2]] - out[0].root_pos[-1, [0, 2]]
+    assert np.linalg.norm(gap) < 0.02
+
+
+def test_drift_is_pulled_back_gradually():
+    walk = rest_motion(60)
+    walk.root_pos[:, 2] = np.arange(60) / 30 * 1.0  # walks 1 m/s forward
+    out = compose.align_roots([walk] * 8)
+    ends = [np.hypot(*m.root_pos[-1, [0, 2]]) for m in out]
+    free = 8 * 2.0  # where it would be without the correction
+    assert ends[-1] < free - 1.0
+    steps = np.concatenate([np.diff(m.root_pos[:, 2]) for m in out])
+    assert steps.min() > 1.0 / 30 - compose.DRIFT_SPEED / 30 - 1e-9  # never pulled faster than the cap
