@@ -29,7 +29,7 @@ def feats_of(signatures):
     return SimpleNamespace(eig_vecs=np.stack(vecs), eig_vals=np.stack(vals))
 
 
-def dance(kind, n_frames=240, fps=60.0, shift=0):
+def dance(kind, n_frames=200, fps=60.0, shift=0):
     """A generated canonical move: ``arms`` (arm waves) or ``legs`` (knee bends and kicks),
     starting ``shift`` frames later in the same periodic pattern."""
     t = (np.arange(n_frames) + shift) / fps
