@@ -1,0 +1,603 @@
+"""OpenGL helpers for the skeleton views: camera maths, shaders, figure geometry.
+
+Everything here except :class:`GLRenderer` is plain numpy, so the camera and
+the figure mesh can be tested and reused without a GL context.
+
+Conventions: world space is the canonical skeleton's (Y-up, metres, the
+figure faces +Z). Matrices are row-major numpy ``(4, 4)`` float arrays acting
+on column vectors (``clip = proj @ view @ p``); they are uploaded with
+``transpose=GL_TRUE``.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine import quat
+from engine.skeleton import Skeleton
+
+# ---------------------------------------------------------------------------
+# Surface format
+# ---------------------------------------------------------------------------
+
+
+def surface_format():
+    """The one ``QSurfaceFormat`` every skeleton view uses (3.3 core, depth 24, no MSAA).
+
+    Call ``QSurfaceFormat.setDefaultFormat(surface_format())`` before the
+    ``QApplication`` is created so every GL widget in the window agrees; each
+    ``SkeletonView`` also sets it on itself.
+    """
+    from PySide6.QtGui import QSurfaceFormat
+
+    fmt = QSurfaceFormat()
+    fmt.setRenderableType(QSurfaceFormat.OpenGL)
+    fmt.setVersion(3, 3)
+    fmt.setProfile(QSurfaceFormat.CoreProfile)
+    fmt.setDepthBufferSize(24)
+    fmt.setStencilBufferSize(8)  # QPainter overlays on the GL widget clip with stencil
+    # Multisampling costs about 4x fragment work on llvmpipe; the grid is
+    # anti-aliased in its shader instead.
+    fmt.setSamples(0)
+    fmt.setSwapInterval(0)
+    return fmt
+
+
+# ---------------------------------------------------------------------------
+# Camera maths
+# ---------------------------------------------------------------------------
+
+
+def perspective(fovy_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
+    f = 1.0 / math.tan(math.radians(fovy_deg) / 2.0)
+    m = np.zeros((4, 4))
+    m[0, 0] = f / max(aspect, 1e-6)
+    m[1, 1] = f
+    m[2, 2] = (far + near) / (near - far)
+    m[2, 3] = 2.0 * far * near / (near - far)
+    m[3, 2] = -1.0
+    return m
+
+
+def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
+    eye = np.asarray(eye, dtype=np.float64)
+    target = np.asarray(target, dtype=np.float64)
+    f = target - eye
+    f /= max(np.linalg.norm(f), 1e-12)
+    s = np.cross(f, up)
+    if np.linalg.norm(s) < 1e-9:  # looking straight up or down
+        s = np.cross(f, (0.0, 0.0, 1.0))
+    s /= np.linalg.norm(s)
+    u = np.cross(s, f)
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3] = s, u, -f
+    m[:3, 3] = -m[:3, :3] @ eye
+    return m
+
+
+@dataclass
+class OrbitCamera:
+    """A camera orbiting ``target``: yaw about +Y from +Z, pitch up from the floor, degrees."""
+
+    target: np.ndarray
+    yaw: float = 25.0
+    pitch: float = 10.0
+    distance: float = 4.0
+    fovy: float = 35.0
+
+    MIN_PITCH = -20.0
+    MAX_PITCH = 89.0
+    MIN_DISTANCE = 0.4
+    MAX_DISTANCE = 60.0
+
+    def eye(self, target=None) -> np.ndarray:
+        t = self.target if target is None else target
+        yaw, pitch = math.radians(self.yaw), math.radians(self.pitch)
+        d = np.array([math.cos(pitch) * math.sin(yaw), math.sin(pitch), math.cos(pitch) * math.cos(yaw)])
+        return np.asarray(t, dtype=np.float64) + self.distance * d
+
+    def view(self, target=None) -> np.ndarray:
+        t = self.target if target is None else target
+        return look_at(self.eye(t), t)
+
+    def projection(self, aspect: float) -> np.ndarray:
+        near = max(0.02, self.distance * 0.01)
+        far = self.distance + 80.0
+        return perspective(self.fovy, aspect, near, far)
+
+    def orbit(self, dyaw: float, dpitch: float) -> None:
+        self.yaw = (self.yaw + dyaw) % 360.0
+        self.pitch = float(np.clip(self.pitch + dpitch, self.MIN_PITCH, self.MAX_PITCH))
+
+    def zoom(self, factor: float) -> None:
+        self.distance = float(np.clip(self.distance * factor, self.MIN_DISTANCE, self.MAX_DISTANCE))
+
+    def pan_vectors(self) -> tuple[np.ndarray, np.ndarray]:
+        """Camera right and up directions in world space."""
+        v = self.view(np.zeros(3))
+        return v[0, :3].copy(), v[1, :3].copy()
+
+    def fit_distance(self, radius: float, aspect: float, margin: float = 1.08) -> float:
+        """Distance at which a sphere of ``radius`` fills the view (both axes)."""
+        half_v = math.radians(self.fovy) / 2.0
+        half_h = math.atan(math.tan(half_v) * max(aspect, 1e-6))
+        half = min(half_v, half_h)
+        return radius * margin / math.sin(half)
+
+
+def project(points, view: np.ndarray, proj: np.ndarray, width: int, height: int) -> np.ndarray:
+    """World points ``(N, 3)`` to pixel coordinates ``(N, 2)`` (x right, y down, image space)."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    h = np.concatenate([p, np.ones((len(p), 1))], axis=1)
+    clip = h @ (proj @ view).T
+    ndc = clip[:, :3] / clip[:, 3:4]
+    x = (ndc[:, 0] * 0.5 + 0.5) * width
+    y = (1.0 - (ndc[:, 1] * 0.5 + 0.5)) * height
+    return np.stack([x, y], axis=1)
+
+
+# ---------------------------------------------------------------------------
+# Figure geometry: capsule bones and joint spheres built on the CPU with numpy
+# ---------------------------------------------------------------------------
+
+CENTER_COLOUR = (0.86, 0.87, 0.91)
+LEFT_COLOUR = (0.96, 0.56, 0.34)  # character's left: warm coral
+RIGHT_COLOUR = (0.30, 0.70, 0.88)  # character's right: teal
+FACE_COLOUR = (0.20, 0.22, 0.28)
+
+# Bone radii (metres) at the parent and child end, by the parent joint's name
+# with its Left/Right prefix removed; the child name disambiguates Hips/Chest.
+_BONE_RADII = {
+    ("Hips", "Spine"): (0.085, 0.080),
+    ("Spine", "Chest"): (0.080, 0.095),
+    ("Chest", "Neck"): (0.095, 0.060),
+    ("Neck", "Head"): (0.040, 0.040),
+    ("Chest", "Shoulder"): (0.045, 0.045),
+    ("Shoulder", "Arm"): (0.045, 0.048),
+    ("Arm", "ForeArm"): (0.048, 0.038),
+    ("ForeArm", "Hand"): (0.036, 0.028),
+    ("Hand", None): (0.030, 0.020),
+    ("Hips", "UpLeg"): (0.065, 0.068),
+    ("UpLeg", "Leg"): (0.070, 0.050),
+    ("Leg", "Foot"): (0.050, 0.038),
+    ("Foot", "ToeBase"): (0.038, 0.030),
+    ("ToeBase", None): (0.030, 0.022),
+}
+_DEFAULT_RADII = (0.04, 0.035)
+HEAD_RADIUS = 0.105
+
+
+def _side(name: str) -> str:
+    return "L" if name.startswith("Left") else "R" if name.startswith("Right") else "C"
+
+
+def _base(name: str) -> str:
+    for prefix in ("Left", "Right"):
+        if name.startswith(prefix):
+            return name[len(prefix):]
+    return name
+
+
+def _colour(name: str):
+    return {"L": LEFT_COLOUR, "R": RIGHT_COLOUR, "C": CENTER_COLOUR}[_side(name)]
+
+
+def _unit_sphere(stacks: int = 10, slices: int = 16):
+    """Vertices ``(V, 3)`` on the unit sphere and triangle indices ``(T*3,)``."""
+    phi = np.linspace(0.0, math.pi, stacks + 1)
+    theta = np.linspace(0.0, 2.0 * math.pi, slices + 1)
+    st, ct = np.sin(theta), np.cos(theta)
+    verts = np.stack(
+        [np.outer(np.sin(phi), ct), np.repeat(np.cos(phi)[:, None], slices + 1, axis=1), np.outer(np.sin(phi), st)],
+        axis=-1,
+    ).reshape(-1, 3)
+    idx = []
+    w = slices + 1
+    for i in range(stacks):
+        for k in range(slices):
+            a, b, c, d = i * w + k, i * w + k + 1, (i + 1) * w + k, (i + 1) * w + k + 1
+            idx += [a, c, b, b, c, d]
+    return verts, np.array(idx, dtype=np.uint32)
+
+
+class FigureGeometry:
+    """Turns joint positions into one lit triangle mesh (bones as tapered capsules).
+
+    ``points(pos, rot)`` maps FK output ``(F, J, 3)``/``(F, J, 4)`` to the
+    figure's key points ``(F, P, 3)`` (joints, end sites, head centre and a
+    face marker); ``build(points (P, 3))`` returns the vertex array ``(V, 9)``
+    float32 (position, normal, colour) for ``indices`` (static per skeleton).
+    """
+
+    RING = 16  # vertices around each bone
+
+    def __init__(self, skeleton: Skeleton):
+        self.skeleton = skeleton
+        names = skeleton.names
+        J = skeleton.n_joints
+        # Extra points, each (joint, local offset): end sites, head centre, face marker.
+        extras: list[tuple[int, np.ndarray]] = []
+        end_point = {}
+        for j, off in sorted(skeleton.end_sites.items()):
+            end_point[j] = J + len(extras)
+            extras.append((j, np.asarray(off, dtype=np.float64)))
+        head = names.index("Head") if "Head" in names else None
+        self.head_centre = None
+        self.face_points = []
+        if head is not None:
+            top = np.asarray(skeleton.end_sites.get(head, (0.0, 0.18, 0.0)), dtype=np.float64)
+            self.head_centre = J + len(extras)
+            extras.append((head, top * 0.5))
+            # Two eyes on the face side (+Z) show which way the dancer looks.
+            self.face_points = []
+            for x in (-0.036, 0.036):
+                self.face_points.append(J + len(extras))
+                extras.append((head, top * 0.55 + np.array([x, 0.0, HEAD_RADIUS * 0.88])))
+        self.extra_joint = np.array([e[0] for e in extras], dtype=np.int64)
+        self.extra_offset = np.array([e[1] for e in extras], dtype=np.float64).reshape(-1, 3)
+        self.n_points = J + len(extras)
+
+        bones = []  # (a, b, r0, r1, colour)
+        for j in range(1, J):
+            p = int(skeleton.parents[j])
+            if head is not None and p == head:
+                continue
+            pb, cb = _base(names[p]), _base(names[j])
+            key = (pb, cb) if (pb, cb) in _BONE_RADII else (pb, "Shoulder" if "Shoulder" in cb else "UpLeg" if "UpLeg" in cb else cb)
+            r = _BONE_RADII.get(key, _DEFAULT_RADII)
+            colour = _colour(names[j]) if _side(names[p]) == "C" else _colour(names[p])
+            bones.append((p, j, r[0], r[1], colour))
+        for j, pt in end_point.items():
+            if j == head:
+                continue
+            r = _BONE_RADII.get((_base(names[j]), None), _DEFAULT_RADII)
+            bones.append((j, pt, r[0], r[1], _colour(names[j])))
+        # A pelvis bar between the hip joints gives the figure a readable waist.
+        if "LeftUpLeg" in names and "RightUpLeg" in names:
+            bones.append((names.index("LeftUpLeg"), names.index("RightUpLeg"), 0.068, 0.068, CENTER_COLOUR))
+        self.bone_a = np.array([b[0] for b in bones], dtype=np.int64)
+        self.bone_b = np.array([b[1] for b in bones], dtype=np.int64)
+        self.bone_r0 = np.array([b[2] for b in bones])
+        self.bone_r1 = np.array([b[3] for b in bones])
+        self.bone_colour = np.array([b[4] for b in bones], dtype=np.float64)
+
+        # Joint spheres, as wide as the widest bone end meeting there, so chains read as capsules.
+        radius = np.zeros(self.n_points)
+        for a, b, r0, r1 in zip(self.bone_a, self.bone_b, self.bone_r0, self.bone_r1):
+            radius[a] = max(radius[a], r0)
+            radius[b] = max(radius[b], r1)
+        spheres = [(i, radius[i], _colour(names[i]) if i < J else _colour(names[self.extra_joint[i - J]]))
+                   for i in range(self.n_points) if radius[i] > 0]
+        if self.head_centre is not None:
+            spheres.append((self.head_centre, HEAD_RADIUS, CENTER_COLOUR))
+            spheres += [(i, 0.02, FACE_COLOUR) for i in self.face_points]
+        self.sphere_point = np.array([s[0] for s in spheres], dtype=np.int64)
+        self.sphere_r = np.array([s[1] for s in spheres])
+        self.sphere_colour = np.array([s[2] for s in spheres], dtype=np.float64)
+
+        self._unit_sphere, sphere_idx = _unit_sphere()
+        theta = np.linspace(0.0, 2.0 * math.pi, self.RING, endpoint=False)
+        self._cos, self._sin = np.cos(theta), np.sin(theta)
+        self.indices = self._build_indices(sphere_idx)
+        self.n_vertices = len(bones) * 2 * self.RING + len(spheres) * len(self._unit_sphere)
+
+    def _build_indices(self, sphere_idx: np.ndarray) -> np.ndarray:
+        K = self.RING
+        k = np.arange(K)
+        k1 = (k + 1) % K
+        quad = np.stack([k, K + k, k1, k1, K + k, K + k1], axis=1).reshape(-1)
+        B = len(self.bone_a)
+        bone_idx = (quad[None, :] + (np.arange(B) * 2 * K)[:, None]).reshape(-1)
+        base = B * 2 * K
+        Vs = len(self._unit_sphere)
+        S = len(self.sphere_point)
+        sph = (sphere_idx[None, :] + (base + np.arange(S) * Vs)[:, None]).reshape(-1)
+        return np.concatenate([bone_idx, sph]).astype(np.uint32)
+
+    def points(self, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
+        """Key points ``(F, P, 3)`` float32 from FK world positions and rotations."""
+        if len(self.extra_joint):
+            ex = pos[:, self.extra_joint] + quat.apply(rot[:, self.extra_joint], self.extra_offset[None])
+            pts = np.concatenate([pos, ex], axis=1)
+        else:
+            pts = pos
+        return np.ascontiguousarray(pts, dtype=np.float32)
+
+    def build(self, pts: np.ndarray) -> np.ndarray:
+        """Vertex array ``(V, 9)`` float32 (xyz, normal, rgb) for one pose ``(P, 3)``."""
+        pts = np.asarray(pts, dtype=np.float64)
+        pa, pb = pts[self.bone_a], pts[self.bone_b]
+        d = pb - pa
+        length = np.linalg.norm(d, axis=1, keepdims=True)
+        axis = np.where(length > 1e-9, d / np.maximum(length, 1e-9), np.array([0.0, 1.0, 0.0]))
+        ref = np.where(np.abs(axis[:, :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+        u = np.cross(axis, ref)
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        v = np.cross(axis, u)
+        radial = self._cos[None, :, None] * u[:, None, :] + self._sin[None, :, None] * v[:, None, :]  # (B, K, 3)
+        r0, r1 = self.bone_r0[:, None, None], self.bone_r1[:, None, None]
+        normal = radial * length[:, None, :] + axis[:, None, :] * (r0 - r1)
+        normal /= np.maximum(np.linalg.norm(normal, axis=2, keepdims=True), 1e-12)
+        ring0 = pa[:, None, :] + r0 * radial
+        ring1 = pb[:, None, :] + r1 * radial
+        B, K = len(pa), self.RING
+        bone = np.empty((B, 2, K, 9))
+        bone[:, 0, :, 0:3], bone[:, 1, :, 0:3] = ring0, ring1
+        bone[:, :, :, 3:6] = normal[:, None]
+        bone[:, :, :, 6:9] = self.bone_colour[:, None, None, :]
+
+        S, Vs = len(self.sphere_point), len(self._unit_sphere)
+        sph = np.empty((S, Vs, 9))
+        sph[:, :, 0:3] = pts[self.sphere_point][:, None, :] + self.sphere_r[:, None, None] * self._unit_sphere[None]
+        sph[:, :, 3:6] = self._unit_sphere[None]
+        sph[:, :, 6:9] = self.sphere_colour[:, None, :]
+        return np.concatenate([bone.reshape(-1, 9), sph.reshape(-1, 9)]).astype(np.float32)
+
+
+# ---------------------------------------------------------------------------
+# Shaders (one source, compiled as GLSL 3.30 core or 1.20)
+# ---------------------------------------------------------------------------
+
+_HEADERS = {
+    330: ("#version 330 core\n#define ATTR in\n#define VARYING out\n",
+          "#version 330 core\n#define VARYING in\nout vec4 frag_colour;\n#define FRAG_COLOUR frag_colour\n"),
+    120: ("#version 120\n#define ATTR attribute\n#define VARYING varying\n",
+          "#version 120\n#define VARYING varying\n#define FRAG_COLOUR gl_FragColor\n"),
+}
+
+FIGURE_VS = """
+ATTR vec3 a_pos;
+ATTR vec3 a_normal;
+ATTR vec3 a_colour;
+uniform mat4 u_mvp;
+uniform mat4 u_view;
+VARYING vec3 v_normal;
+VARYING vec3 v_colour;
+VARYING vec3 v_view_pos;
+void main() {
+    gl_Position = u_mvp * vec4(a_pos, 1.0);
+    v_normal = mat3(u_view) * a_normal;
+    v_view_pos = (u_view * vec4(a_pos, 1.0)).xyz;
+    v_colour = a_colour;
+}
+"""
+
+# Lights are fixed to the camera (key from upper left, fill from the right),
+# so the figure reads well from any orbit; the ambient term is a sky/ground
+# hemisphere around world up.
+FIGURE_FS = """
+VARYING vec3 v_normal;
+VARYING vec3 v_colour;
+VARYING vec3 v_view_pos;
+uniform vec3 u_up_view;
+uniform vec3 u_tint;
+void main() {
+    vec3 n = normalize(v_normal);
+    vec3 e = normalize(-v_view_pos);
+    if (dot(n, e) < 0.0) n = -n;
+    vec3 key = normalize(vec3(-0.45, 0.75, 0.55));
+    vec3 fill = normalize(vec3(0.7, 0.15, 0.45));
+    float diffuse = 0.72 * max(dot(n, key), 0.0) + 0.22 * max(dot(n, fill), 0.0);
+    float hemi = mix(0.20, 0.42, 0.5 + 0.5 * dot(n, u_up_view));
+    float spec = 0.28 * pow(max(dot(n, normalize(key + e)), 0.0), 28.0);
+    float rim = 0.18 * pow(1.0 - max(dot(n, e), 0.0), 3.0);
+    vec3 c = v_colour * (hemi + diffuse) + vec3(spec + rim);
+    FRAG_COLOUR = vec4(c * u_tint, 1.0);
+}
+"""
+
+FLOOR_VS = """
+ATTR vec3 a_pos;
+uniform mat4 u_mvp;
+VARYING vec3 v_world;
+void main() {
+    gl_Position = u_mvp * vec4(a_pos, 1.0);
+    v_world = a_pos;
+}
+"""
+
+# Procedural grid (0.5 m lines, 2 m major lines, coloured axes), anti-aliased
+# with fwidth, a soft blob shadow under the dancer, fading into the background.
+FLOOR_FS = """
+VARYING vec3 v_world;
+uniform vec3 u_background;
+uniform vec3 u_floor;
+uniform vec2 u_centre;
+uniform float u_fade;
+uniform vec3 u_shadow;   // x, z, radius
+float grid_line(vec2 p, float spacing) {
+    vec2 q = p / spacing;
+    vec2 w = fwidth(q);
+    vec2 g = abs(fract(q - 0.5) - 0.5) / max(w, vec2(1e-4));
+    float line = 1.0 - min(min(g.x, g.y), 1.0);
+    // Thin out lines where they get denser than a pixel (grazing angles).
+    return line * (1.0 - smoothstep(0.25, 0.6, max(w.x, w.y)));
+}
+void main() {
+    vec2 p = v_world.xz;
+    vec3 c = u_floor;
+    c = mix(c, vec3(0.40, 0.42, 0.49), 0.75 * grid_line(p, 0.5));
+    c = mix(c, vec3(0.52, 0.54, 0.62), 0.85 * grid_line(p, 2.0));
+    vec2 wa = fwidth(p);
+    float ax = 1.0 - min(abs(p.y) / max(wa.y, 1e-4) / 1.5, 1.0);  // the X axis (z = 0)
+    float az = 1.0 - min(abs(p.x) / max(wa.x, 1e-4) / 1.5, 1.0);  // the Z axis (x = 0)
+    c = mix(c, vec3(0.70, 0.36, 0.36), 0.8 * ax);
+    c = mix(c, vec3(0.36, 0.46, 0.74), 0.8 * az);
+    float s = 1.0 - smoothstep(0.0, u_shadow.z, length(p - u_shadow.xy));
+    c *= 1.0 - 0.45 * s;
+    float fade = 1.0 - smoothstep(u_fade * 0.35, u_fade, length(p - u_centre));
+    FRAG_COLOUR = vec4(mix(u_background, c, fade), 1.0);
+}
+"""
+
+ATTRIBUTES = {"a_pos": 0, "a_normal": 1, "a_colour": 2}
+
+
+class GLRenderer:
+    """GL resources for one context: the figure and floor programs and buffers.
+
+    Create it inside ``initializeGL`` (the context must be current); it raises
+    ``RuntimeError`` with a readable reason if the context cannot run it.
+    """
+
+    def __init__(self):
+        from OpenGL import GL
+
+        self.GL = GL
+        version = GL.glGetString(GL.GL_VERSION)
+        if not version:
+            raise RuntimeError("no current OpenGL context")
+        self.version_string = version.decode(errors="replace")
+        self.renderer_string = (GL.glGetString(GL.GL_RENDERER) or b"?").decode(errors="replace")
+        major, minor = _parse_version(self.version_string)
+        if (major, minor) < (2, 1):
+            raise RuntimeError(f"OpenGL 2.1 or newer is needed, this context is {self.version_string}")
+        self.glsl = 330 if (major, minor) >= (3, 3) else 120
+        self.vao = None
+        if major >= 3:
+            self.vao = GL.glGenVertexArrays(1)
+            GL.glBindVertexArray(self.vao)
+        self.figure_prog = self._program(FIGURE_VS, FIGURE_FS)
+        self.floor_prog = self._program(FLOOR_VS, FLOOR_FS)
+        self.loc = {}
+        for prog, names in ((self.figure_prog, ("u_mvp", "u_view", "u_up_view", "u_tint")),
+                            (self.floor_prog, ("u_mvp", "u_background", "u_floor", "u_centre", "u_fade", "u_shadow"))):
+            for n in names:
+                self.loc[(prog, n)] = GL.glGetUniformLocation(prog, n)
+        self.figure_vbo, self.figure_ibo, self.floor_vbo = GL.glGenBuffers(3)
+        self.n_indices = 0
+        self._index_key = None
+        self._vbo_bytes = 0
+        if self.vao is not None:
+            GL.glBindVertexArray(0)
+
+    # -- setup -------------------------------------------------------------
+    def _program(self, vs_src: str, fs_src: str) -> int:
+        GL = self.GL
+        vs_head, fs_head = _HEADERS[self.glsl]
+        prog = GL.glCreateProgram()
+        shaders = []
+        for kind, head, src in ((GL.GL_VERTEX_SHADER, vs_head, vs_src), (GL.GL_FRAGMENT_SHADER, fs_head, fs_src)):
+            sh = GL.glCreateShader(kind)
+            GL.glShaderSource(sh, head + src)
+            GL.glCompileShader(sh)
+            if not GL.glGetShaderiv(sh, GL.GL_COMPILE_STATUS):
+                log = GL.glGetShaderInfoLog(sh)
+                raise RuntimeError(f"shader compile failed (GLSL {self.glsl}): {_text(log)}")
+            GL.glAttachShader(prog, sh)
+            shaders.append(sh)
+        for name, loc in ATTRIBUTES.items():
+            GL.glBindAttribLocation(prog, loc, name)
+        GL.glLinkProgram(prog)
+        if not GL.glGetProgramiv(prog, GL.GL_LINK_STATUS):
+            raise RuntimeError(f"shader link failed: {_text(GL.glGetProgramInfoLog(prog))}")
+        for sh in shaders:
+            GL.glDetachShader(prog, sh)
+            GL.glDeleteShader(sh)
+        return prog
+
+    def delete(self) -> None:
+        """Free the GL objects (context must be current)."""
+        GL = self.GL
+        GL.glDeleteBuffers(3, [self.figure_vbo, self.figure_ibo, self.floor_vbo])
+        GL.glDeleteProgram(self.figure_prog)
+        GL.glDeleteProgram(self.floor_prog)
+        if self.vao is not None:
+            GL.glDeleteVertexArrays(1, [self.vao])
+
+    # -- drawing -------------------------------------------------------------
+    def begin(self, background) -> None:
+        GL = self.GL
+        if self.vao is not None:
+            GL.glBindVertexArray(self.vao)
+        GL.glClearColor(*background, 1.0)
+        GL.glClearDepth(1.0)
+        GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        GL.glDepthFunc(GL.GL_LESS)
+        GL.glDepthMask(GL.GL_TRUE)
+        GL.glDisable(GL.GL_BLEND)
+        GL.glDisable(GL.GL_CULL_FACE)
+        GL.glDisable(GL.GL_SCISSOR_TEST)
+        GL.glDisable(GL.GL_STENCIL_TEST)
+
+    def end(self) -> None:
+        """Leave the state clean for QPainter overlays."""
+        GL = self.GL
+        GL.glUseProgram(0)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+        for loc in ATTRIBUTES.values():
+            GL.glDisableVertexAttribArray(loc)
+        if self.vao is not None:
+            GL.glBindVertexArray(0)
+        GL.glDisable(GL.GL_DEPTH_TEST)
+
+    def draw_floor(self, mvp, centre_xz, extent, background, floor_colour, shadow) -> None:
+        GL = self.GL
+        cx, cz = centre_xz
+        quad = np.array([[cx - extent, 0.0, cz - extent], [cx + extent, 0.0, cz - extent],
+                         [cx - extent, 0.0, cz + extent], [cx + extent, 0.0, cz + extent]], dtype=np.float32)
+        GL.glUseProgram(self.floor_prog)
+        L = self.loc
+        p = self.floor_prog
+        GL.glUniformMatrix4fv(L[(p, "u_mvp")], 1, GL.GL_TRUE, mvp.astype(np.float32))
+        GL.glUniform3f(L[(p, "u_background")], *background)
+        GL.glUniform3f(L[(p, "u_floor")], *floor_colour)
+        GL.glUniform2f(L[(p, "u_centre")], cx, cz)
+        GL.glUniform1f(L[(p, "u_fade")], extent)
+        GL.glUniform3f(L[(p, "u_shadow")], *shadow)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.floor_vbo)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, quad.nbytes, quad, GL.GL_DYNAMIC_DRAW)
+        GL.glEnableVertexAttribArray(0)
+        GL.glVertexAttribPointer(0, 3, GL.GL_FLOAT, GL.GL_FALSE, 12, ctypes.c_void_p(0))
+        GL.glDisableVertexAttribArray(1)
+        GL.glDisableVertexAttribArray(2)
+        # The floor sits just behind the figure in depth so feet touching y=0 win.
+        GL.glEnable(GL.GL_POLYGON_OFFSET_FILL)
+        GL.glPolygonOffset(1.0, 1.0)
+        GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
+        GL.glDisable(GL.GL_POLYGON_OFFSET_FILL)
+
+    def draw_figure(self, mvp, view, vertices: np.ndarray, indices: np.ndarray, tint=(1.0, 1.0, 1.0)) -> None:
+        """One draw call for the whole figure: ``vertices (V, 9)`` float32, ``indices`` uint32."""
+        GL = self.GL
+        GL.glUseProgram(self.figure_prog)
+        L = self.loc
+        p = self.figure_prog
+        GL.glUniformMatrix4fv(L[(p, "u_mvp")], 1, GL.GL_TRUE, mvp.astype(np.float32))
+        GL.glUniformMatrix4fv(L[(p, "u_view")], 1, GL.GL_TRUE, view.astype(np.float32))
+        up = view[:3, :3] @ np.array([0.0, 1.0, 0.0])
+        GL.glUniform3f(L[(p, "u_up_view")], *up)
+        GL.glUniform3f(L[(p, "u_tint")], *tint)
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self.figure_ibo)
+        if self._index_key is not indices:
+            GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, indices.nbytes, indices, GL.GL_STATIC_DRAW)
+            self._index_key = indices
+            self.n_indices = len(indices)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.figure_vbo)
+        if vertices.nbytes != self._vbo_bytes:
+            GL.glBufferData(GL.GL_ARRAY_BUFFER, vertices.nbytes, vertices, GL.GL_STREAM_DRAW)
+            self._vbo_bytes = vertices.nbytes
+        else:
+            GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, vertices.nbytes, vertices)
+        for i in range(3):
+            GL.glEnableVertexAttribArray(i)
+            GL.glVertexAttribPointer(i, 3, GL.GL_FLOAT, GL.GL_FALSE, 36, ctypes.c_void_p(12 * i))
+        GL.glDrawElements(GL.GL_TRIANGLES, self.n_indices, GL.GL_UNSIGNED_INT, ctypes.c_void_p(0))
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, 0)
+
+
+def _parse_version(text: str) -> tuple[int, int]:
+    import re
+
+    m = re.search(r"(\d+)\.(\d+)", text)
+    return (int(m.group(1)), int(m.group(2))) if m else (0, 0)
+
+
+def _text(log) -> str:
+    if isinstance(log, bytes):
+        log = log.decode(errors="replace")
+    return " ".join(str(log).split())[:400]

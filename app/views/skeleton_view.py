@@ -1,0 +1,448 @@
+"""The OpenGL skeleton view: the main viewport and the candidate previews.
+
+One widget, two modes:
+
+- ``"viewport"``: the whole dance, a floor grid, an orbit camera (left-drag
+  orbits, middle-drag or shift+left-drag pans, the wheel zooms, double-click
+  or F frames the figure) that follows the dancer's hips horizontally.
+- ``"preview"``: the same renderer, small, framed once on the motion's (or the
+  loop's) bounding box, looping; a click emits ``clicked()``.
+
+World positions of every frame are computed once per ``set_motion`` (FK is the
+engine's); a frame is drawn by building the figure's mesh for that pose with
+numpy and drawing it in one call. If OpenGL cannot start, the widget paints
+"OpenGL unavailable: <reason>" with QPainter instead.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
+from PySide6.QtGui import QColor, QFont, QPainter, QPen
+from PySide6.QtOpenGLWidgets import QOpenGLWidget
+
+from engine.skeleton import Motion, forward_kinematics
+
+from .gl_utils import FigureGeometry, GLRenderer, OrbitCamera, project, surface_format
+
+BACKGROUND = (0.145, 0.155, 0.185)
+BACKGROUND_HIGHLIGHT = (0.17, 0.205, 0.27)
+FLOOR = (0.215, 0.225, 0.26)
+HIGHLIGHT_BORDER = QColor(90, 165, 255)
+FLOOR_EXTENT = 14.0  # metres from the camera target to where the floor has faded out
+VIEWPORT_RADIUS = 1.05  # the viewport frames at least a standing figure (metres)
+
+
+class SkeletonView(QOpenGLWidget):
+    """Draws a canonical ``Motion`` at a time; see the module docstring for the two modes."""
+
+    clicked = Signal()
+
+    def __init__(self, parent=None, mode: str = "viewport"):
+        if mode not in ("viewport", "preview"):
+            raise ValueError(f"mode must be 'viewport' or 'preview', not {mode!r}")
+        super().__init__(parent)
+        self.setFormat(surface_format())
+        self.mode = mode
+        self._motion: Motion | None = None
+        self._geometry: FigureGeometry | None = None
+        self._points: np.ndarray | None = None  # (F, P, 3) float32
+        self._time = 0.0
+        self._loop: tuple[float, float] | None = None
+        self._frame = 0
+        self._pose: np.ndarray | None = None  # (P, 3) drawn pose (interpolated)
+        self._highlight = False
+        self._label = ""
+        self._follow = mode == "viewport"
+        self._pan = np.zeros(3)  # offset added to the followed target (viewport)
+        self.camera = OrbitCamera(target=np.array([0.0, 0.9, 0.0]))
+        self._framed = False  # viewport: framed once on the first motion, then the user owns the camera
+        self._renderer: GLRenderer | None = None
+        self._gl_error: str | None = None
+        self._press = None  # (pos, button, modifiers) of the current mouse press
+        self._last = QPointF()
+        self._dragged = False
+        self.frames_drawn = 0  # paintGL count; the benchmark reads it
+        if mode == "viewport":
+            self.setFocusPolicy(Qt.ClickFocus)
+            self.setMinimumSize(160, 120)
+        else:
+            self.setMinimumSize(80, 70)
+            self.setCursor(Qt.PointingHandCursor)
+        self._reset_camera_angles()
+
+    # ------------------------------------------------------------------ API
+    def sizeHint(self) -> QSize:
+        return QSize(800, 600) if self.mode == "viewport" else QSize(220, 200)
+
+    def motion(self) -> Motion | None:
+        return self._motion
+
+    def set_motion(self, motion: Motion | None) -> None:
+        """Show ``motion`` (canonical skeleton), or an empty floor for ``None``."""
+        self._motion = motion
+        if motion is None or motion.n_frames == 0:
+            self._motion = None
+            self._points = None
+            self._pose = None
+        else:
+            if self._geometry is None or self._geometry.skeleton is not motion.skeleton:
+                self._geometry = FigureGeometry(motion.skeleton)
+            pos, rot = forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
+            self._points = self._geometry.points(pos, rot)
+        if self.mode == "preview":
+            self.frame_figure()
+        self._apply_time()
+        if self.mode == "viewport" and not self._framed and self._pose is not None:
+            self.frame_figure()
+            self._framed = True
+        self.update()
+
+    def set_time(self, seconds: float) -> None:
+        """Show the frame at ``seconds`` of the motion (clamped; previews and loops wrap)."""
+        self._time = float(seconds)
+        if self._apply_time():
+            self.update()
+
+    def time(self) -> float:
+        return self._time
+
+    def set_loop(self, start_s: float | None, end_s: float | None = None) -> None:
+        """Loop the motion between ``start_s`` and ``end_s`` (seconds of the motion's own time).
+
+        ``set_time(t)`` then shows motion time ``start + (t - start) mod (end - start)``.
+        ``set_loop(None)`` removes the loop. Previews reframe on the loop's range.
+        """
+        if start_s is None or end_s is None or end_s - start_s <= 1e-6:
+            self._loop = None
+        else:
+            self._loop = (float(start_s), float(end_s))
+        if self.mode == "preview":
+            self.frame_figure()
+        self._apply_time()
+        self.update()
+
+    def loop(self) -> tuple[float, float] | None:
+        return self._loop
+
+    def current_frame(self) -> int:
+        """Index of the motion frame shown (0 with no motion)."""
+        return self._frame
+
+    def set_highlight(self, on: bool) -> None:
+        """Mark the selected preview: tinted background and an accent border."""
+        on = bool(on)
+        if on != self._highlight:
+            self._highlight = on
+            self.update()
+
+    def highlighted(self) -> bool:
+        return self._highlight
+
+    def set_label(self, text: str) -> None:
+        text = text or ""
+        if text != self._label:
+            self._label = text
+            self.update()
+
+    def set_follow(self, on: bool) -> None:
+        """Viewport: keep the camera target above the dancer's hips (horizontally)."""
+        self._follow = bool(on)
+        self.update()
+
+    def follow(self) -> bool:
+        return self._follow
+
+    def gl_error(self) -> str | None:
+        """Why OpenGL could not start, or None when it runs."""
+        return self._gl_error
+
+    def renderer_string(self) -> str:
+        r = self._renderer
+        return f"{r.renderer_string} ({r.version_string}, GLSL {r.glsl})" if r else (self._gl_error or "not initialised")
+
+    # ------------------------------------------------------------------ camera
+    def _reset_camera_angles(self) -> None:
+        # Three-quarter front view: the figure faces +Z, the camera sits on +Z.
+        if self.mode == "viewport":
+            self.camera.yaw, self.camera.pitch = 22.0, 12.0
+        else:
+            self.camera.yaw, self.camera.pitch = 28.0, 14.0
+
+    def frame_figure(self) -> None:
+        """Frame the figure: the current pose (viewport) or the whole motion/loop (preview)."""
+        self._reset_camera_angles()
+        self._pan = np.zeros(3)
+        aspect = self._aspect()
+        if self.mode == "preview":
+            pts = self._range_points()
+            if pts is None:
+                centre, radius = np.array([0.0, 0.9, 0.0]), 1.0
+            else:
+                lo, hi = pts.min(axis=(0, 1)), pts.max(axis=(0, 1))
+                lo[1] = min(lo[1], 0.0)  # keep the floor contact in view
+                centre = (lo + hi) / 2.0
+                radius = float(np.max(np.linalg.norm(pts - centre, axis=-1)))
+                radius = max(radius, 0.3)
+            self.camera.target = centre
+            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.02)
+        else:
+            pose = self._pose
+            if pose is None:
+                centre, radius = np.array([0.0, 0.9, 0.0]), VIEWPORT_RADIUS
+            else:
+                lo, hi = pose.min(axis=0).astype(np.float64), pose.max(axis=0).astype(np.float64)
+                lo[1] = min(lo[1], 0.0)
+                centre = (lo + hi) / 2.0
+                radius = max(float(np.max(np.linalg.norm(pose - centre, axis=-1))), VIEWPORT_RADIUS)
+            self.camera.target = centre
+            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.15)
+        self.update()
+
+    def reset_camera(self) -> None:
+        self.frame_figure()
+
+    def orbit(self, dyaw_deg: float, dpitch_deg: float) -> None:
+        self.camera.orbit(dyaw_deg, dpitch_deg)
+        self.update()
+
+    def zoom(self, factor: float) -> None:
+        """Multiply the camera distance by ``factor`` (< 1 moves closer)."""
+        self.camera.zoom(factor)
+        self.update()
+
+    def pan(self, dx_px: float, dy_px: float) -> None:
+        """Move the camera target by a drag of (dx, dy) pixels in the view plane."""
+        right, up = self.camera.pan_vectors()
+        h = max(self.height(), 1)
+        scale = 2.0 * self.camera.distance * math.tan(math.radians(self.camera.fovy) / 2.0) / h
+        self._pan = self._pan + (-dx_px * right + dy_px * up) * scale
+        self.update()
+
+    def camera_target(self) -> np.ndarray:
+        t = np.asarray(self.camera.target, dtype=np.float64) + self._pan
+        if self.mode == "viewport" and self._follow and self._pose is not None:
+            t = t.copy()
+            t[0] = float(self._pose[0, 0]) + self._pan[0]
+            t[2] = float(self._pose[0, 2]) + self._pan[2]
+        return t
+
+    def view_matrix(self) -> np.ndarray:
+        return self.camera.view(self.camera_target())
+
+    def projection_matrix(self) -> np.ndarray:
+        return self.camera.projection(self._aspect())
+
+    def project(self, points) -> np.ndarray:
+        """World points ``(N, 3)`` metres to framebuffer pixels ``(N, 2)`` as ``grabFramebuffer()`` returns them."""
+        dpr = self.devicePixelRatioF()
+        return project(points, self.view_matrix(), self.projection_matrix(),
+                       int(round(self.width() * dpr)), int(round(self.height() * dpr)))
+
+    def pose_points(self) -> np.ndarray | None:
+        """The drawn pose: joint positions ``(J, 3)`` metres (world), or None."""
+        if self._pose is None:
+            return None
+        return self._pose[: self._motion.skeleton.n_joints].astype(np.float64)
+
+    def _aspect(self) -> float:
+        return max(self.width(), 1) / max(self.height(), 1)
+
+    # ------------------------------------------------------------------ time
+    def _motion_time(self, t: float) -> float:
+        m = self._motion
+        if self._loop is not None:
+            a, b = self._loop
+            t = a + math.fmod(t - a, b - a)
+            if t < a:
+                t += b - a
+        elif self.mode == "preview" and m is not None and m.n_frames > 1:
+            t = math.fmod(t, m.duration)
+            if t < 0:
+                t += m.duration
+        return t
+
+    def _apply_time(self) -> bool:
+        """Update the shown frame/pose from the time; True if the picture changed."""
+        if self._points is None:
+            changed = self._frame != 0
+            self._frame = 0
+            return changed
+        m = self._motion
+        last = m.n_frames - 1
+        x = min(max(self._motion_time(self._time) * m.fps, 0.0), float(last))
+        i0 = int(math.floor(x + 1e-6))
+        i0 = min(i0, last)
+        frac = x - i0
+        if frac < 1e-4 or i0 >= last:
+            pose = self._points[i0]
+        else:
+            pose = self._points[i0] * (1.0 - frac) + self._points[i0 + 1] * frac
+        changed = self._pose is None or self._frame != i0 or frac > 1e-4 or not np.array_equal(pose, self._pose)
+        self._frame = i0
+        self._pose = pose
+        return changed
+
+    def _range_points(self) -> np.ndarray | None:
+        """Points of the frames a preview can show (the loop's, or all)."""
+        if self._points is None:
+            return None
+        if self._loop is None:
+            return self._points
+        fps = self._motion.fps
+        last = self._motion.n_frames - 1
+        a = min(max(int(math.floor(self._loop[0] * fps)), 0), last)
+        b = min(max(int(math.ceil(self._loop[1] * fps)), a), last)
+        return self._points[a: b + 1]
+
+    # ------------------------------------------------------------------ GL
+    def initializeGL(self) -> None:
+        # A new context (first show, or after reparenting into a dock) needs new resources.
+        self._renderer = None
+        try:
+            ctx = self.context()
+            if ctx is None or not ctx.isValid():
+                raise RuntimeError("no valid OpenGL context could be created")
+            self._renderer = GLRenderer()
+            self._gl_error = None
+            ctx.aboutToBeDestroyed.connect(self._release_gl)
+        except Exception as exc:  # any driver failure: show it, do not crash the editor
+            self._renderer = None
+            self._gl_error = _one_line(exc)
+
+    def _release_gl(self) -> None:
+        if self._renderer is not None:
+            self.makeCurrent()
+            try:
+                self._renderer.delete()
+            except Exception:
+                pass
+            self._renderer = None
+            self.doneCurrent()
+
+    def resizeGL(self, w: int, h: int) -> None:
+        if self.mode == "preview" and self._points is not None:
+            self.frame_figure()
+
+    def paintGL(self) -> None:
+        self.frames_drawn += 1
+        r = self._renderer
+        if r is None:
+            self._paint_message(f"OpenGL unavailable: {self._gl_error or 'not initialised'}")
+            return
+        try:
+            self._draw_scene(r)
+        except Exception as exc:
+            self._renderer = None
+            self._gl_error = _one_line(exc)
+            self._paint_message(f"OpenGL unavailable: {self._gl_error}")
+            return
+        if self._label or self._highlight:
+            self._paint_overlay()
+
+    def _draw_scene(self, r: GLRenderer) -> None:
+        background = BACKGROUND_HIGHLIGHT if self._highlight else BACKGROUND
+        r.begin(background)
+        view = self.view_matrix()
+        mvp = self.projection_matrix() @ view
+        target = self.camera_target()
+        if self._pose is not None:
+            hips = self._pose[0]
+            shadow = (float(hips[0]), float(hips[2]), 0.55)
+        else:
+            shadow = (0.0, 0.0, 0.0)
+        extent = max(FLOOR_EXTENT, self.camera.distance * 3.0)
+        r.draw_floor(mvp, (float(target[0]), float(target[2])), extent, background, FLOOR, shadow)
+        if self._pose is not None:
+            vertices = self._geometry.build(self._pose)
+            r.draw_figure(mvp, view, vertices, self._geometry.indices)
+        r.end()
+
+    def _paint_overlay(self) -> None:
+        p = QPainter(self)
+        p.setRenderHint(QPainter.Antialiasing)
+        if self._highlight:
+            pen = QPen(HIGHLIGHT_BORDER)
+            pen.setWidth(3)
+            p.setPen(pen)
+            p.setBrush(Qt.NoBrush)
+            p.drawRect(QRectF(1.5, 1.5, self.width() - 3.0, self.height() - 3.0))
+        if self._label:
+            font = QFont(self.font())
+            font.setPointSizeF(max(7.5, font.pointSizeF() * 0.9))
+            p.setFont(font)
+            fm = p.fontMetrics()
+            w = fm.horizontalAdvance(self._label) + 10
+            h = fm.height() + 4
+            p.setPen(Qt.NoPen)
+            p.setBrush(QColor(0, 0, 0, 110))
+            p.drawRoundedRect(QRectF(5, 5, w, h), 3, 3)
+            p.setPen(QColor(235, 238, 245))
+            p.drawText(QPointF(10, 5 + 2 + fm.ascent()), self._label)
+        p.end()
+
+    def _paint_message(self, text: str) -> None:
+        p = QPainter(self)
+        p.fillRect(self.rect(), QColor(40, 40, 46))
+        p.setPen(QColor(230, 200, 120))
+        p.drawText(self.rect().adjusted(8, 8, -8, -8), Qt.AlignCenter | Qt.TextWordWrap, text)
+        p.end()
+
+    # ------------------------------------------------------------------ input
+    def mousePressEvent(self, event) -> None:
+        self._press = (event.position(), event.button(), event.modifiers())
+        self._last = event.position()
+        self._dragged = False
+        event.accept()
+
+    def mouseMoveEvent(self, event) -> None:
+        if self._press is None:
+            return
+        pos = event.position()
+        if not self._dragged and (pos - self._press[0]).manhattanLength() < 4:
+            return
+        self._dragged = True
+        if self.mode != "viewport":
+            return
+        d = pos - self._last
+        self._last = pos
+        buttons = event.buttons()
+        shift = bool(event.modifiers() & Qt.ShiftModifier)
+        if buttons & Qt.MiddleButton or (buttons & Qt.LeftButton and shift):
+            self.pan(d.x(), d.y())
+        elif buttons & Qt.LeftButton:
+            self.orbit(-d.x() * 0.4, d.y() * 0.3)
+        event.accept()
+
+    def mouseReleaseEvent(self, event) -> None:
+        press, self._press = self._press, None
+        if press is not None and not self._dragged and event.button() == Qt.LeftButton:
+            self.clicked.emit()
+        event.accept()
+
+    def mouseDoubleClickEvent(self, event) -> None:
+        if self.mode == "viewport" and event.button() == Qt.LeftButton:
+            self.frame_figure()
+        event.accept()
+
+    def wheelEvent(self, event) -> None:
+        if self.mode != "viewport":
+            event.ignore()
+            return
+        steps = event.angleDelta().y() / 120.0
+        if steps:
+            self.zoom(0.88 ** steps)
+        event.accept()
+
+    def keyPressEvent(self, event) -> None:
+        if self.mode == "viewport" and event.key() == Qt.Key_F and not event.modifiers():
+            self.frame_figure()
+            event.accept()
+            return
+        super().keyPressEvent(event)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text[:300]
