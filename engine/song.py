@@ -1,0 +1,587 @@
+"""Song: decode, beats, bars of 4 beats, per-bar intensity, waveform pyramid, cache.
+
+Analysis runs at 22050 Hz mono on a streamed decode (``engine.audio``); the
+original file is decoded again only for playback (``Song.audio``).
+
+Beat tracking (``track_beats``)
+    librosa's dynamic-programming tracker driven by a *time-varying* tempo curve,
+    so that tempo drift is followed, not averaged away:
+    1. global tempo from the onset autocorrelation (librosa.feature.tempo, its
+       log-normal prior around 120 BPM), then an octave check: when the points
+       half-way between the beats carry nearly as much onset as the beats
+       (backbeat patterns at fast tempi), the tempo is doubled;
+    2. a per-frame tempo (librosa.feature.tempo(aggregate=None)) with a prior
+       held within about ±25 % of the global tempo, median-smoothed over ~6 s;
+    3. librosa.beat.beat_track(bpm=curve); beats the DP leaves out at the ends
+       are recovered by stepping one beat period outwards while an onset peak is
+       found there; each beat is refined to the onset peak within ±2 frames and
+       moved earlier by ONSET_LAG (the onset detector's measured latency).
+Confidence (0–1)
+    ``sqrt(periodicity * agreement)``: periodicity is the normalised onset
+    autocorrelation at the median beat period; agreement is the fraction of
+    beats with an onset peak above the envelope's mean within ±70 ms.
+Bars
+    4 beats a bar. The downbeat phase is the one (of 4) whose beats carry the
+    most onset plus low-frequency (< 200 Hz) onset, each normalised by its mean.
+    Beats in leading/trailing silence are dropped first, so a song that starts
+    with silence or a pickup never starts its first bar in the silence.
+Overrides (``with_grid``)
+    ``bpm``: beats are re-tracked with the tempo curve held within ±10 % of that
+    tempo (the grid still follows the music's drift; a constant grid would drift
+    off any live recording); ``tempo`` reports the given bpm.
+    ``first_downbeat`` (seconds): the tracked beats are kept, the beat nearest to
+    it is moved onto it (or it is inserted when no beat is within half a beat)
+    and bars are counted from it; earlier beats are a pickup that belongs to no bar.
+Intensity (SPEC §3)
+    ``bar_intensity`` is the RMS of the mono 22050 Hz signal over each bar;
+    ``bar_intensity_norm`` is its **rank** normalisation to [0, 1] over the bars
+    of the song (ties share their mean rank; one bar gives 0.5) — the same kind
+    of normalisation the motion side uses, so ``rel = 1 - |a - b|`` compares ranks.
+Cache
+    The analysis (onset envelopes, hop energies, waveform pyramid, tracked beats)
+    is stored as one ``.npz`` (no pickle) keyed by the file's SHA-256, the analysis
+    settings and ``CODE_VERSION``; the grid is rebuilt from it on every load
+    (milliseconds). Directory: ``cache_dir`` argument, else ``$FURITSUKE_CACHE``,
+    else ``$XDG_CACHE_HOME/furitsuke`` (``~/.cache/furitsuke``), subfolder ``songs``.
+    ``cache_dir=False`` disables it. Writes are atomic; an unreadable entry is
+    ignored and recomputed.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import zipfile
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from . import audio as _audio
+from .audio import HOP, SR
+from .errors import InputError
+from .progress import NULL, Progress
+
+CODE_VERSION = 1
+BEATS_PER_BAR = 4
+ONSET_LAG = 0.023  # s the onset-envelope peak lags the true onset (median over generated click/drum tracks, 70-180 BPM)
+FRAME = HOP / SR  # seconds per analysis frame
+
+ANALYSIS_SETTINGS = {
+    "sr": SR,
+    "hop": HOP,
+    "n_fft": _audio.N_FFT,
+    "n_mels": _audio.N_MELS,
+    "low_hz": _audio.LOW_HZ,
+    "env_levels": list(_audio.ENV_LEVELS),
+    "code_version": CODE_VERSION,
+}
+
+
+# ----------------------------------------------------------------------------- data types
+
+
+class EnvelopeLevel(tuple):
+    """One zoom level of the waveform: unpacks as ``(mins, maxs)`` float32 arrays;
+    ``samples_per_bin`` (at ``Envelope.sample_rate``) and ``seconds_per_bin``."""
+
+    samples_per_bin: int
+    seconds_per_bin: float
+
+    def __new__(cls, mins, maxs, samples_per_bin: int, sample_rate: int):
+        obj = super().__new__(cls, (mins, maxs))
+        obj.samples_per_bin = int(samples_per_bin)
+        obj.seconds_per_bin = samples_per_bin / sample_rate
+        return obj
+
+    @property
+    def mins(self) -> np.ndarray:
+        return self[0]
+
+    @property
+    def maxs(self) -> np.ndarray:
+        return self[1]
+
+
+@dataclass
+class Envelope:
+    """Min/max waveform pyramid of the mono mix, finest level first."""
+
+    levels: list
+    sample_rate: int
+    duration: float
+
+    @property
+    def samples_per_bin(self) -> list[int]:
+        return [lv.samples_per_bin for lv in self.levels]
+
+    def level_for(self, seconds_per_pixel: float) -> EnvelopeLevel:
+        """The coarsest level still at least as fine as one bin per pixel."""
+        best = self.levels[0]
+        for lv in self.levels:
+            if lv.seconds_per_bin <= seconds_per_pixel:
+                best = lv
+        return best
+
+    def span(self, t0: float, t1: float, pixels: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What a view ``pixels`` wide over [t0, t1] s draws: ``(times, mins, maxs)`` of
+        the bins of the suitable level inside the span (at most a few per pixel)."""
+        lv = self.level_for((t1 - t0) / max(1, pixels))
+        a = max(0, int(np.floor(t0 / lv.seconds_per_bin)))
+        b = min(len(lv.mins), int(np.ceil(t1 / lv.seconds_per_bin)) + 1)
+        times = (np.arange(a, b) + 0.5) * lv.seconds_per_bin
+        return times, lv.mins[a:b], lv.maxs[a:b]
+
+
+@dataclass(frozen=True)
+class Bar:
+    index: int
+    start: float  # seconds (its downbeat)
+    end: float  # seconds (the next bar's downbeat)
+    beats: np.ndarray  # (4,) seconds
+    intensity: float  # RMS of the bar
+    intensity_norm: float  # rank-normalised over the song's bars, [0, 1]
+
+
+@dataclass
+class _Analysis:
+    """What is cached: everything the grid is rebuilt from, without the audio."""
+
+    duration: float
+    sample_rate: int  # original file rate
+    channels: int
+    decoder: str
+    onset: np.ndarray  # (T,) float32
+    onset_low: np.ndarray  # (T,) float32
+    low_energy: np.ndarray  # (T,) float32
+    hop_sumsq: np.ndarray  # (H,) float64
+    env: list  # [(spb, mins, maxs)]
+    beats: np.ndarray  # (B,) auto-tracked beat times, seconds
+    tempo: float  # auto global tempo (BPM)
+
+
+# ----------------------------------------------------------------------------- beat tracking
+
+
+def _peak_near(env: np.ndarray, frames: np.ndarray, radius: int) -> np.ndarray:
+    """max of env within ±radius frames of each frame."""
+    idx = np.clip(frames[:, None] + np.arange(-radius, radius + 1)[None, :], 0, len(env) - 1)
+    return env[idx].max(axis=1)
+
+
+def _global_tempo(onset: np.ndarray) -> float:
+    import librosa
+
+    tempo = float(librosa.feature.tempo(onset_envelope=onset, sr=SR, hop_length=HOP)[0])
+    # octave check: are the half-beat points nearly as strong as the beats?
+    if tempo * 2 <= 200:
+        _, bf = librosa.beat.beat_track(onset_envelope=onset, sr=SR, hop_length=HOP, bpm=tempo, units="frames")
+        if len(bf) >= 8:
+            mids = ((bf[:-1] + bf[1:]) // 2).astype(int)
+            on = _peak_near(onset, bf, 2).mean()
+            mid = _peak_near(onset, mids, 2).mean()
+            if mid >= 0.7 * on:
+                tempo *= 2
+    return tempo
+
+
+def _tempo_curve(onset: np.ndarray, center_bpm: float, spread: float) -> np.ndarray:
+    """Per-frame tempo (BPM) held near ``center_bpm`` (log-normal prior, sigma ``spread``)."""
+    import librosa
+    import scipy.ndimage
+    import scipy.stats
+
+    prior = scipy.stats.lognorm(s=spread, scale=center_bpm)
+    curve = librosa.feature.tempo(onset_envelope=onset, sr=SR, hop_length=HOP, aggregate=None,
+                                  ac_size=4.0, prior=prior, max_tempo=320.0)
+    win = max(1, int(round(6.0 / FRAME)) | 1)
+    curve = scipy.ndimage.median_filter(curve, size=win, mode="nearest")
+    lo, hi = center_bpm * np.exp(-2 * spread), center_bpm * np.exp(2 * spread)
+    return np.clip(curve, lo, hi)
+
+
+def _extend_edges(frames: np.ndarray, onset: np.ndarray) -> np.ndarray:
+    """Add beats the DP missed at either end: step one period outwards while an onset
+    peak at least 30 % of the median beat strength is found within ±15 % of a period."""
+    if len(frames) < 4:
+        return frames
+    strength = np.median(_peak_near(onset, frames, 2))
+    out = list(frames)
+    for direction in (-1, 1):
+        for _ in range(64):
+            ref = out[0] if direction < 0 else out[-1]
+            nbr = out[1] if direction < 0 else out[-2]
+            period = abs(ref - nbr)
+            guess = ref + direction * period
+            r = max(2, int(round(0.15 * period)))
+            a, b = int(guess - r), int(guess + r + 1)
+            if a < 0 or b > len(onset):
+                break
+            k = a + int(np.argmax(onset[a:b]))
+            if onset[k] < 0.3 * strength:
+                break
+            if direction < 0:
+                out.insert(0, k)
+            else:
+                out.append(k)
+    return np.asarray(out, dtype=int)
+
+
+def _refine(frames: np.ndarray, onset: np.ndarray) -> np.ndarray:
+    """Beat frames -> seconds at the onset peak within ±2 frames (parabolic sub-frame)."""
+    idx = np.clip(frames[:, None] + np.arange(-2, 3)[None, :], 1, len(onset) - 2)
+    k = idx[np.arange(len(frames)), np.argmax(onset[idx], axis=1)]
+    y0, y1, y2 = onset[k - 1], onset[k], onset[k + 1]
+    den = y0 - 2 * y1 + y2
+    off = np.where(np.abs(den) > 1e-9, 0.5 * (y0 - y2) / np.where(den == 0, 1, den), 0.0)
+    t = (k + np.clip(off, -0.5, 0.5)) * FRAME - ONSET_LAG
+    t = np.maximum(t, 0.0)
+    return np.unique(np.round(t, 6))
+
+
+def track_beats(onset: np.ndarray, *, bpm: float | None = None) -> tuple[np.ndarray, float]:
+    """Beat times (B,) seconds and the global tempo (BPM) from an onset envelope at SR/HOP.
+
+    With ``bpm`` the tempo curve is held within about ±10 % of it instead of being estimated.
+    """
+    import librosa
+
+    if len(onset) < 8 or not np.any(onset > 0):
+        return np.zeros(0), 0.0
+    center = float(bpm) if bpm else _global_tempo(onset)
+    spread = 0.05 if bpm else 0.12
+    curve = _tempo_curve(onset, center, spread)
+    _, frames = librosa.beat.beat_track(onset_envelope=onset, sr=SR, hop_length=HOP, bpm=curve,
+                                        units="frames", trim=True)
+    frames = _extend_edges(np.asarray(frames, dtype=int), onset)
+    if len(frames) == 0:
+        return np.zeros(0), center
+    return _refine(frames, onset), center
+
+
+def beat_confidence(onset: np.ndarray, beats: np.ndarray) -> float:
+    """0–1: sqrt(periodicity * agreement).
+
+    periodicity: the onset envelope's normalised autocorrelation at the local beat
+    period, in 8 s windows (so a tempo ramp that is followed is not penalised),
+    averaged; agreement: fraction of beats with an onset peak above the envelope's
+    mean within ±70 ms.
+    """
+    if len(beats) < 3 or len(onset) < 8:
+        return 0.0
+    x = onset.astype(np.float64)
+    win, step = int(round(8.0 / FRAME)), int(round(4.0 / FRAME))
+    bframes = (beats + ONSET_LAG) / FRAME
+    acs = []
+    for a in range(0, max(1, len(x) - win // 2), step):
+        seg = x[a:a + win]
+        inside = bframes[(bframes >= a) & (bframes < a + len(seg))]
+        if len(inside) < 3:
+            continue
+        seg = seg - seg.mean()
+        denom = float(np.dot(seg, seg))
+        lag = int(round(float(np.median(np.diff(inside)))))
+        if denom <= 0 or not 0 < lag < len(seg) - 1:
+            continue
+        acs.append(max(float(np.dot(seg[:-L], seg[L:])) / denom for L in (lag - 1, lag, lag + 1) if L > 0))
+    periodicity = float(np.clip(np.mean(acs), 0.0, 1.0)) if acs else 0.0
+    frames = np.round(bframes).astype(int)
+    r = int(round(0.07 / FRAME))
+    idx = np.clip(frames[:, None] + np.arange(-r, r + 1)[None, :], 1, len(onset) - 2)
+    vals = onset[idx]
+    is_peak = (vals >= onset[idx - 1]) & (vals >= onset[idx + 1]) & (vals > onset.mean())
+    agreement = float(np.mean(is_peak.any(axis=1)))
+    return float(np.sqrt(periodicity * agreement))
+
+
+# ----------------------------------------------------------------------------- bars
+
+
+def _hop_rms(hop_sumsq: np.ndarray) -> np.ndarray:
+    return np.sqrt(hop_sumsq / HOP)
+
+
+def _drop_silent_beats(beats: np.ndarray, hop_sumsq: np.ndarray) -> np.ndarray:
+    """Remove leading/trailing beats that sit in silence (the beat's first 150 ms is
+    more than 45 dB below the song's loud level)."""
+    if len(beats) == 0 or len(hop_sumsq) == 0:
+        return beats
+    rms = _hop_rms(hop_sumsq)
+    loud = np.percentile(rms, 95)
+    thresh = loud * 10 ** (-45 / 20)
+    w = max(1, int(round(0.15 / FRAME)))
+    starts = np.clip((beats / FRAME).astype(int), 0, len(rms) - 1)
+    level = np.array([rms[s:s + w].max() for s in starts])
+    audible = level > thresh
+    if not audible.any():
+        return beats[:0]
+    first, last = int(np.argmax(audible)), len(audible) - 1 - int(np.argmax(audible[::-1]))
+    return beats[first:last + 1]
+
+
+def _window_sum(x: np.ndarray, starts: np.ndarray, width: int) -> np.ndarray:
+    """sum of x[s:s+width] for each start (clipped to the array)."""
+    c = np.concatenate([[0.0], np.cumsum(x, dtype=np.float64)])
+    a = np.clip(starts, 0, len(x))
+    return c[np.clip(a + width, 0, len(x))] - c[a]
+
+
+def downbeat_phase(beats: np.ndarray, low_energy: np.ndarray, hop_sumsq: np.ndarray) -> int:
+    """Index (0..3) of the first downbeat among ``beats``: the phase whose beats carry the
+    most energy in the 100 ms after the beat, low-frequency (< 200 Hz) energy plus
+    broadband energy, each divided by its mean over all beats."""
+    if len(beats) < BEATS_PER_BAR:
+        return 0
+    starts = np.round(beats / FRAME).astype(int)
+    width = max(1, int(round(0.1 / FRAME)))
+    score = np.zeros(len(beats))
+    for x in (low_energy, hop_sumsq):
+        v = _window_sum(x, starts, width)
+        m = v.mean()
+        if m > 0:
+            score += v / m
+    n_bars = len(beats) // BEATS_PER_BAR
+    # compare the phases over the same number of whole bars
+    usable = (len(beats) - (BEATS_PER_BAR - 1)) // BEATS_PER_BAR
+    per_phase = [score[p::BEATS_PER_BAR][:max(1, min(n_bars, usable))].mean() for p in range(BEATS_PER_BAR)]
+    return int(np.argmax(per_phase))
+
+
+def _bar_beats(beats: np.ndarray, first: int, duration: float) -> np.ndarray:
+    """(N, 5) beats of each whole bar from beat index ``first`` plus the bar's end."""
+    n = (len(beats) - first) // BEATS_PER_BAR
+    if n <= 0:
+        return np.zeros((0, BEATS_PER_BAR + 1))
+    ext = list(beats[first:first + n * BEATS_PER_BAR + 1])
+    if len(ext) == n * BEATS_PER_BAR:  # the last bar's end: one more beat interval, within the song
+        ext.append(min(ext[-1] + (ext[-1] - ext[-2]), duration))
+    ext = np.asarray(ext)
+    idx = np.arange(n)[:, None] * BEATS_PER_BAR + np.arange(BEATS_PER_BAR + 1)[None, :]
+    bb = ext[idx]
+    if bb[-1, -1] <= bb[-1, -2]:  # a last bar with no room left is no bar
+        bb = bb[:-1]
+    return bb
+
+
+def _rank_norm(x: np.ndarray) -> np.ndarray:
+    from scipy.stats import rankdata
+
+    if len(x) == 0:
+        return np.zeros(0)
+    if len(x) == 1:
+        return np.array([0.5])
+    return (rankdata(x) - 1) / (len(x) - 1)
+
+
+def _bar_rms(bar_beats: np.ndarray, hop_sumsq: np.ndarray) -> np.ndarray:
+    csum = np.concatenate([[0.0], np.cumsum(hop_sumsq)])
+    a = np.clip(np.round(bar_beats[:, 0] / FRAME).astype(int), 0, len(hop_sumsq))
+    b = np.clip(np.round(bar_beats[:, -1] / FRAME).astype(int), 0, len(hop_sumsq))
+    b = np.maximum(b, a + 1)
+    b = np.minimum(b, len(hop_sumsq))
+    n = np.maximum(b - a, 1) * HOP
+    return np.sqrt(np.maximum(csum[b] - csum[a], 0.0) / n)
+
+
+# ----------------------------------------------------------------------------- cache
+
+
+def default_cache_dir() -> Path:
+    env = os.environ.get("FURITSUKE_CACHE")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg) if xdg else Path.home() / ".cache"
+    return base / "furitsuke"
+
+
+def _cache_key(sha256: str) -> str:
+    blob = json.dumps({"sha256": sha256, **ANALYSIS_SETTINGS}, sort_keys=True).encode()
+    return hashlib.sha256(blob).hexdigest()[:40]
+
+
+def _cache_path(cache_dir, sha256: str) -> Path | None:
+    if cache_dir is False:
+        return None
+    root = Path(cache_dir) if cache_dir else default_cache_dir()
+    return root / "songs" / f"{_cache_key(sha256)}.npz"
+
+
+def _save_cache(path: Path, a: _Analysis, sha256: str) -> None:
+    meta = {"sha256": sha256, "settings": ANALYSIS_SETTINGS, "duration": a.duration,
+            "sample_rate": a.sample_rate, "channels": a.channels, "decoder": a.decoder,
+            "tempo": a.tempo, "env_spb": [int(s) for s, _, _ in a.env]}
+    arrays = {"meta": np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8),
+              "onset": a.onset, "onset_low": a.onset_low, "low_energy": a.low_energy, "hop_sumsq": a.hop_sumsq, "beats": a.beats}
+    for i, (_, lo, hi) in enumerate(a.env):
+        arrays[f"env_min_{i}"], arrays[f"env_max_{i}"] = lo, hi
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, **arrays)
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+    except OSError:
+        pass  # a read-only or full cache must not stop the song from opening
+
+
+def _load_cache(path: Path, sha256: str) -> _Analysis | None:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(z["meta"].tobytes().decode())
+            if meta.get("sha256") != sha256 or meta.get("settings") != ANALYSIS_SETTINGS:
+                return None
+            env = [(int(s), z[f"env_min_{i}"], z[f"env_max_{i}"]) for i, s in enumerate(meta["env_spb"])]
+            return _Analysis(float(meta["duration"]), int(meta["sample_rate"]), int(meta["channels"]),
+                             str(meta["decoder"]), z["onset"], z["onset_low"], z["low_energy"], z["hop_sumsq"], env,
+                             z["beats"], float(meta["tempo"]))
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, json.JSONDecodeError, UnicodeDecodeError):
+        return None  # corrupt or foreign entry: recompute (and overwrite)
+
+
+# ----------------------------------------------------------------------------- analysis
+
+
+def _analyse(path: Path, progress: Progress) -> _Analysis:
+    """Decode and analyse ``path`` (the slow part; cached)."""
+    feats = _audio.stream_features(path, progress.sub(0.0, 0.85))
+    progress.update(0.9, "tracking beats")
+    beats, tempo = track_beats(feats.onset)
+    env = _audio.envelope_pyramid(feats.env_min, feats.env_max)
+    return _Analysis(feats.duration, feats.info.sample_rate, feats.info.channels, feats.info.decoder,
+                     feats.onset, feats.onset_low, feats.low_energy, feats.hop_sumsq, env, beats, tempo)
+
+
+@dataclass
+class Song:
+    """An analysed song (see the module doc for the method). Times in seconds."""
+
+    path: Path
+    sha256: str
+    duration: float
+    tempo: float
+    confidence: float
+    beats: np.ndarray
+    bar_beats: np.ndarray
+    bar_intensity: np.ndarray
+    bar_intensity_norm: np.ndarray
+    envelope: Envelope
+    settings: dict
+    sample_rate: int  # the file's own rate (playback)
+    channels: int
+    bars: list = field(default_factory=list)
+    _analysis: _Analysis | None = field(default=None, repr=False)
+
+    # -- construction
+
+    @classmethod
+    def load(cls, path, *, bpm: float | None = None, first_downbeat: float | None = None,
+             cache_dir=None, progress: Progress | None = None) -> "Song":
+        """Analyse ``path`` (wav/flac/ogg/mp3, anything libsndfile or ffmpeg decodes).
+
+        ``bpm`` / ``first_downbeat`` (seconds) override the tracked grid (module doc).
+        ``cache_dir``: folder for the analysis cache (None: default, False: no cache).
+        Raises InputError naming the file when it cannot be decoded, is empty, or is
+        shorter than two bars.
+        """
+        progress = progress or NULL
+        path = Path(path)
+        _audio.file_is_readable(path)
+        sha = _audio.file_sha256(path)
+        cpath = _cache_path(cache_dir, sha)
+        analysis = _load_cache(cpath, sha) if cpath else None
+        if analysis is None:
+            analysis = _analyse(path, progress)
+            if cpath:
+                _save_cache(cpath, analysis, sha)
+        song = cls._from_analysis(path, sha, analysis, bpm, first_downbeat)
+        progress.update(1.0, "done")
+        return song
+
+    @classmethod
+    def _from_analysis(cls, path: Path, sha: str, a: _Analysis, bpm, first_downbeat) -> "Song":
+        if bpm is not None and not (20.0 <= float(bpm) <= 400.0):
+            raise InputError(path, f"tempo override {bpm} BPM is outside 20-400")
+        if first_downbeat is not None and not (0.0 <= float(first_downbeat) < a.duration):
+            raise InputError(path, f"first downbeat {first_downbeat} s is outside the song (0-{a.duration:.2f} s)")
+        if a.duration <= 0 or len(a.hop_sumsq) == 0:
+            raise InputError(path, "contains no audio")
+        if float(np.max(a.hop_sumsq)) <= 1e-12:
+            raise InputError(path, "is silent (no beats to find)")
+        if bpm is not None:
+            beats, tempo = track_beats(a.onset, bpm=float(bpm))
+            tempo = float(bpm)
+        else:
+            beats, tempo = a.beats, a.tempo
+        beats = _drop_silent_beats(np.asarray(beats, dtype=np.float64), a.hop_sumsq)
+        beats = beats[beats < a.duration]
+        if first_downbeat is not None:
+            fd = float(first_downbeat)
+            ibi = float(np.median(np.diff(beats))) if len(beats) > 1 else 60.0 / (tempo or 120.0)
+            keep = np.abs(beats - fd) >= 0.5 * ibi
+            beats = np.sort(np.concatenate([beats[keep], [fd]]))
+            first = int(np.searchsorted(beats, fd))
+        else:
+            first = downbeat_phase(beats, a.low_energy, a.hop_sumsq)
+        bar_beats = _bar_beats(beats, first, a.duration)
+        if len(bar_beats) < 2:
+            raise InputError(path, f"is shorter than two bars ({a.duration:.2f} s, {len(beats)} beats found)")
+        if bpm is None and len(bar_beats):
+            tempo = float(60.0 / np.median(np.diff(bar_beats[:, :BEATS_PER_BAR + 1], axis=1)))
+        intensity = _bar_rms(bar_beats, a.hop_sumsq)
+        norm = _rank_norm(intensity)
+        env = Envelope([EnvelopeLevel(lo, hi, spb, SR) for spb, lo, hi in a.env], SR, a.duration)
+        song = cls(path=path, sha256=sha, duration=a.duration, tempo=tempo,
+                   confidence=beat_confidence(a.onset, beats), beats=beats, bar_beats=bar_beats,
+                   bar_intensity=intensity, bar_intensity_norm=norm, envelope=env,
+                   settings={"bpm": None if bpm is None else float(bpm),
+                             "first_downbeat": None if first_downbeat is None else float(first_downbeat)},
+                   sample_rate=a.sample_rate, channels=a.channels, _analysis=a)
+        song.bars = [Bar(i, float(bb[0]), float(bb[-1]), bb[:BEATS_PER_BAR].copy(), float(intensity[i]), float(norm[i]))
+                     for i, bb in enumerate(bar_beats)]
+        return song
+
+    def with_grid(self, bpm: float | None = None, first_downbeat: float | None = None) -> "Song":
+        """The same song with its grid rebuilt from these overrides (None = tracked); no decoding."""
+        return Song._from_analysis(self.path, self.sha256, self._analysis, bpm, first_downbeat)
+
+    # -- use
+
+    @property
+    def n_bars(self) -> int:
+        return len(self.bars)
+
+    def bar_at(self, t: float) -> int | None:
+        """Index of the bar containing time ``t`` (s), or None before the first / after the last."""
+        if not len(self.bar_beats) or t < self.bar_beats[0, 0] or t >= self.bar_beats[-1, -1]:
+            return None
+        return int(np.searchsorted(self.bar_beats[:, 0], t, side="right") - 1)
+
+    def audio(self) -> tuple[np.ndarray, int]:
+        """The original file decoded for playback: ``(samples (n, channels) float32, sample_rate)``."""
+        decoder = self._analysis.decoder if self._analysis else None
+        info = _audio.AudioInfo(self.sample_rate, self.channels, decoder) if decoder else None
+        return _audio.decode_full(self.path, info)
+
+    def to_json(self) -> dict:
+        return {
+            "path": str(self.path),
+            "sha256": self.sha256,
+            "duration": round(self.duration, 6),
+            "tempo": round(self.tempo, 3),
+            "confidence": round(self.confidence, 4),
+            "settings": dict(self.settings),
+            "beats": [round(float(t), 4) for t in self.beats],
+            "bars": [{"index": b.index, "start": round(b.start, 4), "end": round(b.end, 4),
+                      "beats": [round(float(t), 4) for t in b.beats],
+                      "intensity": round(b.intensity, 6), "intensity_norm": round(b.intensity_norm, 6)}
+                     for b in self.bars],
+        }
