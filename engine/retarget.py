@@ -1,0 +1,504 @@
+"""Any source humanoid -> Furitsuke's canonical humanoid (SPEC §2).
+
+How (all vectorised over frames):
+
+1. Key joints by name through :mod:`engine.joint_names`, checked against the
+   hierarchy (elbow below shoulder, wrist below elbow, ...).
+2. Source world positions and rotations by forward kinematics (honouring
+   per-joint position channels, :class:`engine.bvh.BvhData`).
+3. Up axis: the axis along which the head sits above the ankles in the median
+   frame (so a T-pose calibration frame or a bow does not decide it). Units:
+   the source is scaled so that its *leg length* (hip-knee-ankle, measured on
+   world positions, so pose independent) matches the canonical 0.83 m. Leg
+   length rather than standing height because the root travel is copied from
+   the source: with matching legs the canonical feet land where the source
+   feet did, so the canonical character does not skate or float, whatever the
+   source's torso/head proportions.
+4. Every canonical joint gets a world rotation from a *primary* direction (its
+   bone: where the corresponding source bone points, from world positions of
+   key joints) and a *secondary* direction that fixes the twist. Secondary
+   directions that cannot be read off positions reliably (a straight elbow or
+   knee has no bend plane; a head has no second key joint) are taken from the
+   source joint's world rotation applied to a local axis *calibrated on the
+   take itself* (:func:`_calibrated`), e.g. the elbow's bend direction
+   averaged over the frames where the elbow is bent. Nothing is read from the
+   source rest pose, so T-pose, A-pose or Bandai Namco's bones-along-X rest
+   all give the same result.
+5. Local rotations from world ones; the root follows the source's hip joints;
+   a constant vertical offset puts the lowest foot point of the take at the
+   canonical rest height of that point (feet on the floor, y = 0).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import quat
+from .bvh import BvhData, forward_kinematics, read_bvh
+from .errors import InputError
+from .joint_names import aliases, normalize
+from .skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, KEY_JOINTS, J, Motion, Skeleton
+
+# Roles every file must have; spine/chest are found along the hips->neck chain
+# when not named, toes are optional.
+REQUIRED = [
+    "hips", "neck", "head",
+    "left_shoulder", "left_elbow", "left_wrist", "right_shoulder", "right_elbow", "right_wrist",
+    "left_hip", "left_knee", "left_ankle", "right_hip", "right_knee", "right_ankle",
+]
+_ROLE_ORDER = list(KEY_JOINTS) + ["left_toe", "right_toe"]
+
+_REST = CANONICAL.rest_positions()
+CANONICAL_LEG = float(
+    np.linalg.norm(CANONICAL.offsets[J["LeftLeg"]]) + np.linalg.norm(CANONICAL.offsets[J["LeftFoot"]])
+)
+# Fractions of the hips->neck arc at which the canonical Spine and Chest joints sit.
+_TORSO_LEN = _REST[J["Neck"]][1] - _REST[J["Hips"]][1]
+_T_SPINE = (_REST[J["Spine"]][1] - _REST[J["Hips"]][1]) / _TORSO_LEN
+_T_CHEST = (_REST[J["Chest"]][1] - _REST[J["Hips"]][1]) / _TORSO_LEN
+
+
+def _descendants(skeleton: Skeleton, j: int) -> set[int]:
+    out = set()
+    for k in range(j + 1, skeleton.n_joints):
+        if skeleton.parents[k] in out or skeleton.parents[k] == j:
+            out.add(k)
+    return out
+
+
+def _ancestors(skeleton: Skeleton, j: int) -> list[int]:
+    """``j``'s ancestors, nearest first."""
+    out = []
+    p = int(skeleton.parents[j])
+    while p >= 0:
+        out.append(p)
+        p = int(skeleton.parents[p])
+    return out
+
+
+def find_key_joints(skeleton: Skeleton, path=None) -> dict[str, int]:
+    """Source joint index for each role of ``KEY_JOINTS`` (plus ``left_toe``/``right_toe`` if present).
+
+    Raises :class:`InputError` naming ``path`` and every missing joint.
+    """
+    norm = [normalize(n) for n in skeleton.names]
+    by_name: dict[str, list[int]] = {}
+    for i, n in enumerate(norm):
+        by_name.setdefault(n, []).append(i)
+
+    def candidates(role):
+        out = []
+        for a in aliases(role):
+            for i in by_name.get(normalize(a), []):
+                if i not in out:
+                    out.append(i)
+        return out
+
+    found: dict[str, int] = {}
+    missing: list[str] = []
+    for side in ("left", "right"):
+        # Limbs outward from the middle joint, so the hierarchy can settle name clashes.
+        for upper, mid, lower, end in (("shoulder", "elbow", "wrist", None), ("hip", "knee", "ankle", "toe")):
+            mids = candidates(f"{side}_{mid}")
+            chosen = None
+            for m in mids:
+                anc = set(_ancestors(skeleton, m))
+                ups = [u for u in candidates(f"{side}_{upper}") if u in anc]
+                if ups:
+                    chosen = (ups[0], m)
+                    break
+            if chosen is None:
+                if not mids:
+                    missing.append(f"{side} {mid}")
+                if not candidates(f"{side}_{upper}") or mids:
+                    missing.append(f"{side} {'upper arm' if upper == 'shoulder' else 'thigh'}")
+                continue
+            found[f"{side}_{upper}"], found[f"{side}_{mid}"] = chosen
+            desc = _descendants(skeleton, chosen[1])
+            lows = [c for c in candidates(f"{side}_{lower}") if c in desc]
+            if not lows:
+                missing.append(f"{side} {lower}")
+                continue
+            found[f"{side}_{lower}"] = lows[0]
+            if end:
+                toes = [c for c in candidates(f"{side}_{end}") if c in _descendants(skeleton, lows[0])]
+                if toes:
+                    found[f"{side}_{end}"] = toes[0]
+
+    head = candidates("head")
+    if not head:
+        missing.append("head")
+    else:
+        found["head"] = head[0]
+        anc = _ancestors(skeleton, head[0])
+        necks = [n for n in candidates("neck") if n in anc]
+        if necks:
+            found["neck"] = necks[0]
+        elif anc:
+            found["neck"] = anc[0]  # the head's parent is the best stand-in for the neck base
+        else:
+            missing.append("neck")
+
+    hips = [h for h in candidates("hips")
+            if all(h in _ancestors(skeleton, found[r]) for r in ("left_hip", "right_hip", "neck") if r in found)]
+    if hips:
+        found["hips"] = hips[0]
+    elif "left_hip" in found and "right_hip" in found:
+        a = set(_ancestors(skeleton, found["left_hip"]))
+        common = [p for p in _ancestors(skeleton, found["right_hip"]) if p in a]
+        if common:
+            found["hips"] = common[0]  # nearest common ancestor of the thighs
+        else:
+            missing.append("hips")
+    else:
+        missing.append("hips")
+
+    if missing:
+        raise InputError(path, "key joints not found: " + ", ".join(missing)
+                         + " (joint names in the file: " + ", ".join(skeleton.names[:40])
+                         + (", ..." if skeleton.n_joints > 40 else "") + ")")
+
+    chain = _torso_chain(skeleton, found)
+    for role in ("spine", "chest"):
+        named = [c for c in candidates(role) if c in chain[1:-1]]
+        if named:
+            found[role] = named[0]
+    if "spine" not in found or "chest" not in found:
+        inner = chain[1:-1] or [chain[0]]
+        found.setdefault("spine", inner[0])
+        found.setdefault("chest", inner[-1] if len(inner) > 1 or chain[1:-1] else chain[-1])
+    return {r: found[r] for r in _ROLE_ORDER if r in found}
+
+
+def _torso_chain(skeleton: Skeleton, keys) -> list[int]:
+    """Joints from hips up to the neck base, hips first."""
+    chain = [keys["neck"]]
+    for a in _ancestors(skeleton, keys["neck"]):
+        chain.append(a)
+        if a == keys["hips"]:
+            break
+    return chain[::-1]
+
+
+# ---------------------------------------------------------------------------
+# Geometry helpers, all (F, 3)
+# ---------------------------------------------------------------------------
+def _unit(v, eps=1e-12):
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > eps, n, 1.0), n[..., 0]
+
+
+def _perp(v, axis):
+    """Component of ``v`` perpendicular to unit ``axis``."""
+    return v - np.sum(v * axis, axis=-1, keepdims=True) * axis
+
+
+def _frame(primary, secondary, fallback):
+    """Orthonormal bases ``(F, 3, 3)`` (columns: primary, secondary⊥, cross)."""
+    e1, n1 = _unit(primary)
+    s = _perp(secondary, e1)
+    e2, n2 = _unit(s)
+    bad = n2 < 1e-6
+    if np.any(bad):
+        alt, _ = _unit(_perp(np.broadcast_to(fallback, e1.shape), e1))
+        e2 = np.where(bad[..., None], alt, e2)
+        still = np.linalg.norm(e2, axis=-1) < 0.5
+        if np.any(still):
+            ref = np.where(np.abs(e1[..., :1]) < 0.9, np.array([1.0, 0, 0]), np.array([0, 0, 1.0]))
+            e2 = np.where(still[..., None], _unit(_perp(ref, e1))[0], e2)
+    e3 = np.cross(e1, e2)
+    return np.stack([e1, e2, e3], axis=-1)
+
+
+def _rest_frame(primary, secondary):
+    return _frame(np.asarray(primary, float)[None], np.asarray(secondary, float)[None], np.array([0, 0, 1.0]))[0]
+
+
+def _calibrated(src_rot, target, weight, fallback_target=None):
+    """World vectors ``(F, 3)``: ``src_rot`` applied to one local axis fitted on the take.
+
+    The local axis is the weighted mean of ``target`` expressed in the source
+    joint's frame; so the result follows the source joint's own twist, frame
+    by frame, but agrees with ``target`` where ``target`` is well defined.
+    """
+    inv = quat.conj(src_rot)
+    t, _ = _unit(target)
+    w = np.asarray(weight, float)
+    local = np.sum(quat.apply(inv, t) * w[:, None], axis=0)
+    if np.linalg.norm(local) < 1e-3 * max(w.sum(), 1e-12) or w.sum() < 1e-6:
+        if fallback_target is None:
+            return target
+        local = np.sum(quat.apply(inv, _unit(fallback_target)[0]), axis=0)
+    local /= max(np.linalg.norm(local), 1e-12)
+    return quat.apply(src_rot, local)
+
+
+# Z-up and other conventions to Y-up: proper rotations, so handedness is kept.
+_UP_TO_Y = {
+    "+Y": np.eye(3),
+    "-Y": np.diag([1.0, -1.0, -1.0]),
+    "+Z": np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),
+    "-Z": np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),
+    "+X": np.array([[0, -1.0, 0], [1, 0, 0], [0, 0, 1]]),
+    "-X": np.array([[0, 1.0, 0], [-1, 0, 0], [0, 0, 1]]),
+}
+
+
+@dataclass
+class RetargetInfo:
+    """What retargeting found out about a source file."""
+
+    up_axis: str  # "+Y", "+Z", ...
+    scale: float  # metres per source unit
+    source_leg: float  # hip-knee-ankle length, source units
+    source_height: float  # head joint above the lower ankle in the upright frames, source units
+    canonical_height: float  # top of the canonical head above the floor, upright frames, metres
+    key_joints: dict[str, str] = field(default_factory=dict)
+
+
+def _upright_height(y_head, y_floor):
+    """Head height above the take's floor in its upright frames (95th percentile)."""
+    return float(np.percentile(y_head - y_floor, 95))
+
+
+def retarget(motion, path=None) -> Motion:
+    """Canonical motion (``CANONICAL``, Y-up, metres) of a source ``Motion`` or ``BvhData``."""
+    return retarget_with_info(motion, path)[0]
+
+
+def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
+    local_pos = None
+    if isinstance(motion, BvhData):
+        path = motion.path if path is None else path
+        local_pos = motion.local_pos
+        motion = motion.motion
+    sk = motion.skeleton
+    F = motion.n_frames
+    keys = find_key_joints(sk, path)
+    chain = _torso_chain(sk, keys)
+
+    def first_nonthumb_tip(j):
+        """A point past the wrist along the hand: first non-thumb descendant off the wrist, or the End Site."""
+        rest = sk.rest_positions()
+        for k in sorted(_descendants(sk, j)):
+            if "thumb" in sk.names[k].lower() or "eye" in sk.names[k].lower():
+                continue
+            if np.linalg.norm(rest[k] - rest[j]) > 1e-6 * max(np.ptp(rest, axis=0).max(), 1e-9):
+                return ("joint", k)
+        if j in sk.end_sites and np.linalg.norm(sk.end_sites[j]) > 1e-9:
+            return ("end", j)
+        return None
+
+    def clavicle(upper):
+        p = int(sk.parents[upper])
+        return None if p in chain else p
+
+    extra = {}
+    for side in ("left", "right"):
+        extra[f"{side}_hand_end"] = first_nonthumb_tip(keys[f"{side}_wrist"])
+        extra[f"{side}_clav"] = clavicle(keys[f"{side}_shoulder"])
+        ank = keys[f"{side}_ankle"]
+        toe = keys.get(f"{side}_toe")
+        if toe is None and ank in sk.end_sites and np.linalg.norm(sk.end_sites[ank]) > 1e-9:
+            extra[f"{side}_toe_pt"] = ("end", ank)
+        elif toe is not None:
+            extra[f"{side}_toe_pt"] = ("joint", toe)
+        else:
+            extra[f"{side}_toe_pt"] = None
+        extra[f"{side}_toe_end"] = (("end", toe) if toe is not None and toe in sk.end_sites
+                                    and np.linalg.norm(sk.end_sites[toe]) > 1e-9 else None)
+
+    need = set(keys.values()) | set(chain)
+    for v in extra.values():
+        if isinstance(v, tuple):
+            need.add(v[1])
+        elif isinstance(v, (int, np.integer)):
+            need.add(int(v))
+    pos, rot = forward_kinematics(sk, motion.root_pos, motion.local_rot, local_pos, joints=need)
+
+    def point(ref):
+        kind, j = ref
+        if kind == "joint":
+            return pos[:, j]
+        return pos[:, j] + quat.apply(rot[:, j], sk.end_sites[j])
+
+    # --- up axis and units -------------------------------------------------
+    ank_mid = 0.5 * (pos[:, keys["left_ankle"]] + pos[:, keys["right_ankle"]])
+    up_vec = np.median(pos[:, keys["head"]] - ank_mid, axis=0)
+    ax = int(np.argmax(np.abs(up_vec)))
+    up_axis = ("+" if up_vec[ax] > 0 else "-") + "XYZ"[ax]
+    A = _UP_TO_Y[up_axis]
+    qA = quat.from_matrix(A)
+    legs = []
+    for side in ("left", "right"):
+        h, k, a = (pos[:, keys[f"{side}_{r}"]] for r in ("hip", "knee", "ankle"))
+        legs.append(np.median(np.linalg.norm(k - h, axis=-1) + np.linalg.norm(a - k, axis=-1)))
+    source_leg = float(np.mean(legs))
+    if not source_leg > 0:
+        raise InputError(path, "the legs have zero length (hip, knee and ankle coincide)")
+    scale = CANONICAL_LEG / source_leg
+
+    def P(j):  # canonical-frame world position of a source joint, metres
+        return (pos[:, j] @ A.T) * scale
+
+    def Pt(ref):
+        return (point(ref) @ A.T) * scale
+
+    def R(j):  # canonical-frame world rotation of a source joint
+        return quat.mul(qA, rot[:, j])
+
+    # --- torso ------------------------------------------------------------
+    pts = np.stack([P(j) for j in chain], axis=1)  # (F, n, 3)
+    seg = np.linalg.norm(np.diff(pts, axis=1), axis=-1)  # (F, n-1)
+    cum = np.concatenate([np.zeros((F, 1)), np.cumsum(seg, axis=1)], axis=1)
+
+    def along(t):
+        if pts.shape[1] == 1:
+            return pts[:, 0]
+        target = t * cum[:, -1]
+        k = np.clip(np.sum(cum[:, 1:-1] <= target[:, None], axis=1), 0, pts.shape[1] - 2)
+        fi = np.arange(F)
+        a, b = pts[fi, k], pts[fi, k + 1]
+        L = seg[fi, k]
+        u = np.where(L > 1e-12, (target - cum[fi, k]) / np.where(L > 1e-12, L, 1.0), 0.0)
+        return a + (b - a) * u[:, None]
+
+    hips_p = P(keys["hips"])
+    q_spine, q_chest, neck_p = along(_T_SPINE), along(_T_CHEST), P(keys["neck"])
+    head_p = P(keys["head"])
+    thigh_l, thigh_r = P(keys["left_hip"]), P(keys["right_hip"])
+    arm_l, arm_r = P(keys["left_shoulder"]), P(keys["right_shoulder"])
+    hip_lat = _unit(thigh_l - thigh_r)[0]
+    sh_lat = _unit(arm_l - arm_r)[0]
+    up = np.array([0.0, 1.0, 0.0])
+
+    world: dict[str, np.ndarray] = {}  # canonical joint -> (F, 3, 3)
+    rest = {}
+
+    def setj(name, primary, secondary, rest_primary, rest_secondary, fallback):
+        world[name] = _frame(primary, secondary, fallback)
+        rest[name] = _rest_frame(rest_primary, rest_secondary)
+
+    X, Y, Z = np.eye(3)
+    setj("Hips", thigh_l - thigh_r, q_spine - hips_p, X, Y, up)
+    setj("Spine", q_chest - q_spine, _unit(hip_lat + sh_lat)[0], Y, X, hip_lat)
+    setj("Chest", neck_p - q_chest, sh_lat, Y, X, hip_lat)
+    chest_up = world["Chest"][..., 0]
+    chest_fwd = world["Chest"][..., 2] * -1.0  # Y x X = -Z: forward is minus the third column
+    setj("Neck", head_p - neck_p, sh_lat, Y, X, hip_lat)
+    neck_dir = world["Neck"][..., 0]
+    hR = R(keys["head"])
+    head_fwd = _calibrated(hR, _unit(neck_dir)[0], np.ones(F))
+    head_lat = _calibrated(hR, sh_lat, np.ones(F))
+    setj("Head", head_fwd, head_lat, Y, X, sh_lat)
+
+    # --- arms and legs ----------------------------------------------------
+    for side, cs, sgn in (("left", "Left", 1.0), ("right", "Right", -1.0)):
+        S, E, W = (P(keys[f"{side}_{r}"]) for r in ("shoulder", "elbow", "wrist"))
+        clav = extra[f"{side}_clav"]
+        if clav is not None:
+            setj(f"{cs}Shoulder", S - P(clav), chest_up, sgn * X, Y, chest_fwd)
+        else:
+            world[f"{cs}Shoulder"] = world["Chest"]
+            rest[f"{cs}Shoulder"] = rest["Chest"]
+        upper, _ = _unit(E - S)
+        fore, _ = _unit(W - E)
+        bend = _perp(fore, upper)  # where the forearm folds to: forward (+Z) in the canonical T-pose
+        w = np.sum(bend * bend, axis=-1)
+        sec_u = _calibrated(R(keys[f"{side}_shoulder"]), bend, w, chest_fwd)
+        setj(f"{cs}Arm", upper, sec_u, sgn * X, Z, chest_fwd)
+        sec_f = _calibrated(R(keys[f"{side}_elbow"]), _perp(-upper, fore), w, sec_u)
+        setj(f"{cs}ForeArm", fore, sec_f, sgn * X, Z, sec_u)
+        wR = R(keys[f"{side}_wrist"])
+        tip = extra[f"{side}_hand_end"]
+        hand_dir = Pt(tip) - W if tip is not None else _calibrated(wR, fore, np.ones(F))
+        sec_h = _calibrated(wR, sec_f, np.ones(F))
+        setj(f"{cs}Hand", hand_dir, sec_h, sgn * X, Z, sec_f)
+
+        Hp, K, A_ = (P(keys[f"{side}_{r}"]) for r in ("hip", "knee", "ankle"))
+        thigh, _ = _unit(K - Hp)
+        shin, _ = _unit(A_ - K)
+        fold = _perp(shin, thigh)  # the shin folds backwards; the knee points the other way
+        wk = np.sum(fold * fold, axis=-1)
+        pelvis_fwd = world["Hips"][..., 2]  # X x Y = +Z: the pelvis faces along its third column
+        sec_t = _calibrated(R(keys[f"{side}_hip"]), -fold, wk, pelvis_fwd)
+        setj(f"{cs}UpLeg", thigh, sec_t, -Y, Z, pelvis_fwd)
+        sec_s = _calibrated(R(keys[f"{side}_knee"]), _perp(thigh, shin), wk, sec_t)
+        setj(f"{cs}Leg", shin, sec_s, -Y, Z, sec_t)
+        toe_pt = extra[f"{side}_toe_pt"]
+        foot_rest = CANONICAL.offsets[J[f"{cs}ToeBase"]]
+        aR = R(keys[f"{side}_ankle"])
+        if toe_pt is not None:
+            foot_dir = Pt(toe_pt) - A_
+        else:
+            foot_dir = _calibrated(aR, sec_s, np.ones(F))
+        sec_ft = _calibrated(aR, -shin, np.ones(F))
+        setj(f"{cs}Foot", foot_dir, sec_ft, foot_rest, Y, -shin)
+        toe_end = extra[f"{side}_toe_end"]
+        if toe_end is not None and keys.get(f"{side}_toe") is not None:
+            T = P(keys[f"{side}_toe"])
+            setj(f"{cs}ToeBase", Pt(toe_end) - T, world[f"{cs}Foot"][..., 1], Z, Y, Y)
+        else:
+            # No toe bone in the source: the toe keeps its rest pose relative to the foot.
+            world[f"{cs}ToeBase"] = world[f"{cs}Foot"]
+            rest[f"{cs}ToeBase"] = rest[f"{cs}Foot"]
+
+    # --- world -> local rotations -------------------------------------------
+    names = CANONICAL.names
+    Rw = np.stack([world[n] @ rest[n].T for n in names], axis=1)  # (F, 21, 3, 3)
+    qw = Rotation.from_matrix(Rw.reshape(-1, 3, 3)).as_quat().reshape(F, len(names), 4)
+    par = CANONICAL.parents
+    ql = qw.copy()
+    ql[:, 1:] = quat.mul(quat.conj(qw[:, par[1:]]), qw[:, 1:])
+    ql = quat.make_continuous(ql, axis=0) if F > 1 else ql
+
+    # --- root: between the source thighs, then feet on the floor ------------
+    mid_thigh_rest = 0.5 * (CANONICAL.offsets[J["LeftUpLeg"]] + CANONICAL.offsets[J["RightUpLeg"]])
+    root = 0.5 * (thigh_l + thigh_r) - quat.apply(qw[:, 0], mid_thigh_rest)
+    out = Motion(skeleton=CANONICAL, root_pos=root, local_rot=ql, fps=motion.fps)
+    cpos, crot = forward_kinematics(CANONICAL, root, ql)
+    lift = _foot_lift(cpos, crot)
+    # The lowest foot point of the take rests at its canonical rest height; a low
+    # percentile rather than the minimum so that one glitched frame does not decide it.
+    shift = float(np.percentile(lift, 0.5) if F > 200 else lift.min())
+    root[:, 1] -= shift
+    out.root_pos = root
+
+    head_top = cpos[:, J["Head"]] + quat.apply(crot[:, J["Head"]], CANONICAL.end_sites[J["Head"]])
+    floor_src = np.minimum.reduce([P(keys[f"{s}_ankle"])[:, 1] for s in ("left", "right")]) / scale
+    info = RetargetInfo(
+        up_axis=up_axis,
+        scale=float(scale),
+        source_leg=source_leg,
+        source_height=_upright_height(P(keys["head"])[:, 1] / scale, floor_src),
+        canonical_height=float(np.percentile(head_top[:, 1] - shift, 95)),
+        key_joints={r: sk.names[j] for r, j in keys.items()},
+    )
+    return out, info
+
+
+def _foot_lift(cpos, crot):
+    """Per frame, how far the lowest foot point is above its own rest height (F,) metres."""
+    heights = []
+    for side in ("Left", "Right"):
+        for name in (f"{side}Foot", f"{side}ToeBase"):
+            heights.append(cpos[:, J[name], 1] - _REST_Y[name])
+        tj = J[f"{side}ToeBase"]
+        tip = cpos[:, tj] + quat.apply(crot[:, tj], CANONICAL.end_sites[tj])
+        heights.append(tip[:, 1] - _REST_Y[f"{side}ToeBase"])
+    return np.min(np.stack(heights, axis=1), axis=1)
+
+
+# Rest heights above the floor of the foot points (hips at CANONICAL_HIP_HEIGHT).
+_REST_Y = {n: float(_REST[J[n], 1] + CANONICAL_HIP_HEIGHT) for n in CANONICAL.names}
+
+
+def load_canonical(path) -> Motion:
+    """Read a BVH file and retarget it onto the canonical humanoid (metres, Y-up)."""
+    return retarget(read_bvh(path), path)
+
+
+def load_canonical_with_info(path) -> tuple[Motion, RetargetInfo]:
+    return retarget_with_info(read_bvh(path), path)
