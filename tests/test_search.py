@@ -1,0 +1,311 @@
+"""Relevance-feedback search (SPEC §4): eq. 1 greedy pages, session state, figure 4."""
+from __future__ import annotations
+
+import json
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from engine.errors import InputError
+from engine.search import TAU_DECAY, SearchSession, simulate_figure4
+from engine.similarity import similarity_matrix
+
+
+def synthetic_library(n, *, seed=0, clusters=0, spread=0.35, twins=False, k=6, d=42):
+    """A duck-typed library: ``ids`` (shuffled, not equal to rows) and ``features``.
+
+    ``clusters``: eigenvectors scattered around that many centre signatures, so
+    some segments are much more alike than others (as moves of one style are).
+    ``twins``: rows (2i, 2i+1) are mirror twins with the same intensity.
+    """
+    rng = np.random.default_rng(seed)
+    if clusters:
+        centres = rng.normal(size=(clusters, k, d))
+        raw = centres[rng.integers(clusters, size=n)] + spread * rng.normal(size=(n, k, d))
+    else:
+        raw = rng.normal(size=(n, k, d))
+    q, _ = np.linalg.qr(raw.transpose(0, 2, 1))  # orthonormal columns (n, d, k)
+    vecs = np.ascontiguousarray(q.transpose(0, 2, 1), dtype=np.float32)
+    vals = np.sort(rng.dirichlet(np.ones(k) * 2, size=n), axis=1)[:, ::-1].astype(np.float32)
+    intensity = rng.random(n).astype(np.float32)
+    mirror = np.full(n, -1, dtype=np.int64)
+    if twins:
+        h = n // 2 * 2
+        mirror[0:h:2], mirror[1:h:2] = np.arange(1, h, 2), np.arange(0, h, 2)
+        intensity[1:h:2] = intensity[0:h:2]
+    feats = SimpleNamespace(eig_vecs=vecs, eig_vals=np.ascontiguousarray(vals), intensity_norm=intensity,
+                            mirror_row=mirror)
+    ids = (rng.permutation(n) * 7 + 1000).astype(np.int64)
+    return SimpleNamespace(ids=ids, features=feats)
+
+
+def naive_page(lib, bar, rho, tau, shown, good, exclude=(), page_size=6):
+    """Eq. 1 straight from SPEC §4, Python loops and float64, every candidate scored."""
+    f = lib.features
+    row = {int(i): r for r, i in enumerate(lib.ids)}
+    n = len(lib.ids)
+
+    def sim(a, b):
+        if a == b:
+            return 1.0
+        va, vb = f.eig_vecs[a].astype(float), f.eig_vecs[b].astype(float)
+        wa, wb = f.eig_vals[a].astype(float), f.eig_vals[b].astype(float)
+        return sum(0.5 * (wa[k] + wb[k]) * abs(float(va[k] @ vb[k])) for k in range(len(wa)))
+
+    S = [row[i] for i in shown]
+    L = [row[i] for i in good]
+    X = {row[i] for i in exclude}
+    page = []
+    for _ in range(page_size):
+        barred = {int(f.mirror_row[p]) for p in page}
+        best, best_score = None, -math.inf
+        for m in range(n):
+            if m in S or m in X or m in barred:
+                continue
+            min_term = min((1.0 - sim(m, s) for s in S), default=1.0)
+            max_term = max((sim(m, l) for l in L), default=0.0)
+            score = rho * (1.0 - abs(bar - float(f.intensity_norm[m]))) + (1 - rho) * (
+                tau * min_term + (1 - tau) * max_term)
+            if score > best_score:
+                best, best_score = m, score
+        if best is None:
+            break
+        page.append(best)
+        S.append(best)
+    return [int(lib.ids[r]) for r in page]
+
+
+@pytest.mark.parametrize("seed,rho", [(0, 0.5), (1, 0.3), (2, 0.8)])
+def test_pages_equal_brute_force_eq1(seed, rho):
+    lib = synthetic_library(36, seed=seed, twins=True, clusters=4)
+    exclude = [int(lib.ids[5])]
+    s = SearchSession(lib, 0.37, rho=rho, exclude=exclude)
+    page = s.first_page()
+    assert page == naive_page(lib, 0.37, rho, 1.0, [], [], exclude)
+    rng = np.random.default_rng(seed)
+    for press in range(4):
+        # Mark one or two of this page, sometimes also one from an earlier page.
+        marks = list(rng.choice(page, size=min(len(page), 1 + press % 2), replace=False))
+        if press >= 2:
+            marks.append(s.shown[0])
+        good_after = list(dict.fromkeys(s.good + [int(m) for m in marks]))
+        expected = naive_page(lib, 0.37, rho, s.tau * TAU_DECAY, s.shown, good_after, exclude)
+        page = s.search(good=marks)
+        assert page == expected, f"press {press + 1}"
+        assert s.good == good_after
+
+
+def test_lazy_greedy_equals_eager_on_a_larger_clustered_library():
+    lib = synthetic_library(3000, seed=7, clusters=20, twins=True)
+    f = lib.features
+    s = SearchSession(lib, 0.6, rho=0.5)
+    row = {int(i): r for r, i in enumerate(lib.ids)}
+    s.first_page()
+    for press in range(5):
+        marks = [s.page[press % len(s.page)]]
+        good_rows = [row[i] for i in dict.fromkeys(s.good + marks)]
+        shown_rows = [row[i] for i in s.shown]
+        tau = s.tau * TAU_DECAY
+        rel = 1.0 - np.abs(0.6 - f.intensity_norm.astype(float))
+        max_l = similarity_matrix(f, np.arange(3000), good_rows).max(axis=1)
+        expected = []
+        for _ in range(6):
+            min_d = (1.0 - similarity_matrix(f, np.arange(3000), shown_rows + expected)).min(axis=1)
+            score = 0.5 * rel + 0.5 * (tau * min_d + (1 - tau) * max_l)
+            score[shown_rows + expected] = -np.inf
+            score[[f.mirror_row[r] for r in expected]] = -np.inf
+            expected.append(int(np.argmax(score)))
+        assert s.search(good=marks) == [int(lib.ids[r]) for r in expected]
+
+
+def test_first_page_uses_tau0_then_tau_decays_by_19_20():
+    lib = synthetic_library(80, seed=3)
+    s = SearchSession(lib, 0.5)
+    assert (s.k, s.tau) == (0, 1.0)
+    s.first_page()
+    assert (s.k, s.tau) == (0, 1.0)
+    assert s.first_page() == s.pages[0]  # computed once
+    for k in range(1, 8):
+        s.search(good=[s.page[0]])
+        assert s.k == k
+        assert s.tau == pytest.approx((19 / 20) ** k, rel=1e-12)
+
+
+def test_no_segment_shown_twice_until_exhaustion():
+    lib = synthetic_library(50, seed=4, twins=True)
+    s = SearchSession(lib, 0.2)
+    pages = [s.first_page()]
+    for i in range(10):
+        pages.append(s.search(good=[pages[-1][0]] if pages[-1] else []))
+    flat = [i for p in pages for i in p]
+    assert len(flat) == len(set(flat)) == 50
+    # A page is full unless what is left cannot fill it: every unshown segment
+    # not on it is the mirror twin of one on it (twins never share a page).
+    row = {int(i): r for r, i in enumerate(lib.ids)}
+    left = set(row)
+    for page in pages:
+        left -= set(page)
+        if len(page) < 6:
+            twins = {int(lib.ids[lib.features.mirror_row[row[i]]]) for i in page}
+            assert left <= twins
+    assert len(pages[0]) == 6 and pages[-1] == [] and pages[-2] == []
+    assert set(flat) == {int(i) for i in lib.ids}
+    assert s.remaining == 0
+
+
+def test_mirrored_twin_never_on_the_same_page():
+    # rho = 1 ranks by intensity alone and twins share it: without the rule
+    # every page would hold both halves of pairs.
+    lib = synthetic_library(40, seed=5, twins=True)
+    s = SearchSession(lib, 0.9, rho=1.0)
+    row = {int(i): r for r, i in enumerate(lib.ids)}
+    pages = [s.first_page()] + [s.search() for _ in range(6)]
+    seen_twin_later = False
+    for n, page in enumerate(pages):
+        rows = {row[i] for i in page}
+        assert all(int(lib.features.mirror_row[r]) not in rows for r in rows)
+        if n and any(int(lib.features.mirror_row[row[i]]) in {row[j] for j in pages[n - 1]} for i in page):
+            seen_twin_later = True
+    assert seen_twin_later  # twins remain candidates, only not side by side
+
+
+def test_rho_one_ranks_purely_by_intensity_match():
+    lib = synthetic_library(60, seed=6)
+    bar = 0.42
+    s = SearchSession(lib, bar, rho=1.0)
+    rel = 1.0 - np.abs(bar - lib.features.intensity_norm)
+    order = [int(lib.ids[r]) for r in np.argsort(-rel, kind="stable")]
+    got = s.first_page() + s.search(good=[s.page[0]]) + s.search(good=[s.page[-1]])
+    assert got == order[:18]
+
+
+def test_restored_session_continues_identically():
+    lib = synthetic_library(400, seed=8, clusters=6, twins=True)
+    a = SearchSession(lib, 0.7, rho=0.4, exclude=[int(lib.ids[3])])
+    a.first_page()
+    a.search(good=[a.page[1]])
+    a.search(good=[a.page[0], a.pages[0][2]])
+    a.search(good=[a.page[2]], unmark=[a.pages[0][2]])
+    saved = json.loads(json.dumps(a.to_json()))  # plain JSON
+    b = SearchSession.from_json(saved, lib)
+    assert (b.k, b.tau, b.shown, b.good, b.page, b.pages) == (a.k, a.tau, a.shown, a.good, a.page, a.pages)
+    assert b.to_json() == a.to_json()
+    for press in range(4):
+        mark = [a.page[press % len(a.page)]]
+        assert a.search(good=mark) == b.search(good=mark)
+        np.testing.assert_array_equal(a._min_d, b._min_d)
+        np.testing.assert_array_equal(a._max_sim_l, b._max_sim_l)
+
+
+def test_unmark_removes_from_good_set():
+    lib = synthetic_library(100, seed=9, clusters=5)
+    s = SearchSession(lib, 0.5)
+    p = s.first_page()
+    s.search(good=[p[0], p[1]])
+    s.search(unmark=[p[0]])
+    assert s.good == [p[1]]
+    # The restored session recomputes max Sim(L) from what is left of L.
+    fresh = SearchSession.from_json(s.to_json(), lib)
+    assert fresh.search(good=[]) == s.search(good=[])
+
+
+def test_bad_ids_and_bad_state_are_refused():
+    lib = synthetic_library(20, seed=10)
+    s = SearchSession(lib, 0.5)
+    with pytest.raises(RuntimeError):
+        s.search()
+    s.first_page()
+    with pytest.raises(KeyError, match="segment 5 is not in the library"):
+        s.search(good=[5])
+    assert s.k == 1 or s.k == 0  # refused before anything changed
+    assert s.k == 0
+    d = s.to_json()
+    with pytest.raises(InputError, match="not a furitsuke search session"):
+        SearchSession.from_json({"format": "other"}, lib)
+    with pytest.raises(InputError, match="newer"):
+        SearchSession.from_json(dict(d, schema_version=99), lib)
+    bad = json.loads(json.dumps(d))
+    bad["history"][0]["page"][0] = 5
+    with pytest.raises(InputError, match="segment 5"):
+        SearchSession.from_json(bad, lib)
+    with pytest.raises(ValueError):
+        SearchSession(lib, float("nan"))
+    with pytest.raises(ValueError):
+        SearchSession(lib, 0.5, rho=1.5)
+
+
+def test_figure4_mean_dissimilarity_falls_over_the_first_searches():
+    lib = synthetic_library(600, seed=11, clusters=12, spread=0.3, twins=True)
+    song_bars = np.random.default_rng(0).random(24)
+    out = simulate_figure4(lib, song_bars, sessions=24, searches=6, seed=1)
+    json.dumps(out)
+    curve = [e["mean_dissimilarity"] for e in out["searches"]]
+    near = [e["mean_target_similarity"] for e in out["searches"]]
+    assert [e["k"] for e in out["searches"]] == list(range(7))
+    assert all(e["sessions"] == 24 for e in out["searches"])
+    assert all(0.0 <= v <= 1.0 for v in curve)
+    assert curve[3] < curve[0] - 0.02
+    assert near[3] > near[0]  # the pages close in on the hidden target
+    again = simulate_figure4(lib, song_bars, sessions=24, searches=6, seed=1)
+    assert again == out  # seeded: reproducible
+
+
+# ---------------------------------------------------------------- real Library
+def _canonical_move(kind, seconds=8.0, fps=30.0, bpm=120.0, phase=0.0):
+    from engine.skeleton import CANONICAL, J, Motion
+
+    n = int(seconds * fps)
+    t = np.arange(n) / fps
+    w = 2 * np.pi * bpm / 60.0 / 2  # one cycle every two beats
+    rot = np.zeros((n, CANONICAL.n_joints, 4))
+    rot[..., 3] = 1.0
+
+    def put(joint, axis, angle):
+        rot[:, J[joint]] = Rotation.from_rotvec(np.outer(angle, axis)).as_quat()
+
+    if kind == 0:
+        put("LeftArm", [0, 0, 1], -1.0 + 0.7 * np.sin(w * t + phase))
+        put("RightArm", [0, 0, 1], 1.0 - 0.7 * np.sin(w * t + phase))
+    elif kind == 1:
+        put("LeftUpLeg", [1, 0, 0], -0.7 * np.clip(np.sin(w * t + phase), 0, None))
+        put("RightUpLeg", [1, 0, 0], -0.7 * np.clip(-np.sin(w * t + phase), 0, None))
+        put("LeftLeg", [1, 0, 0], 0.9 * np.clip(np.sin(w * t + phase), 0, None))
+    else:
+        put("Spine", [0, 1, 0], 0.5 * np.sin(w * t + phase))
+        put("LeftForeArm", [0, 1, 0], 0.8 * (1 + np.sin(2 * w * t)))
+        put("RightArm", [1, 0, 0], -0.6 * np.sin(w * t))
+    root = np.zeros((n, 3))
+    root[:, 1] = 0.95 + 0.03 * np.sin(2 * w * t)
+    return Motion(CANONICAL, root, rot, fps)
+
+
+@pytest.fixture(scope="module")
+def small_real_library(tmp_path_factory):
+    from engine.library import Library
+
+    lib = Library.open(tmp_path_factory.mktemp("lib") / "lib.sqlite")
+    for i, (kind, phase) in enumerate([(0, 0.0), (1, 0.0), (2, 0.0), (0, 1.3), (1, 2.0), (2, 0.7)]):
+        lib.add_take(_canonical_move(kind, phase=phase), f"/generated/move{i}.bvh", bpm=120.0, first_beat=0.0)
+    yield lib
+    lib.close()
+
+
+def test_session_on_a_real_library(small_real_library):
+    lib = small_real_library
+    assert len(lib) >= 24
+    s = SearchSession(lib, 0.5)
+    pages = [s.first_page()]
+    for _ in range(3):
+        pages.append(s.search(good=[pages[-1][0]]))
+    flat = [i for p in pages for i in p]
+    assert len(flat) == len(set(flat)) == 24
+    assert set(flat) <= {int(i) for i in lib.ids}
+    for page in pages:
+        segs = [lib.segment(i) for i in page]
+        for a in segs:
+            assert not any(a.mirror_of == b.id or b.mirror_of == a.id for b in segs)
+    restored = SearchSession.from_json(json.loads(json.dumps(s.to_json())), lib)
+    assert restored.search(good=[pages[-1][1]]) == s.search(good=[pages[-1][1]])
