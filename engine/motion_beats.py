@@ -3,9 +3,9 @@
 Kinematic beats are the local minima of the key joints' speed (the moments a
 dancer "hits" a pose). The method, per take:
 
-1. Weighted key-joint speed ``W(f)`` (paper eq. 2 weights, body heights/s),
-   resampled onto a fixed envelope clock (``ENV_RATE`` Hz) so the result does
-   not depend on the file's frame rate, and lightly smoothed.
+1. Weighted key-joint speed ``W(f)`` (paper eq. 2 weights, body heights/s) of
+   lightly smoothed positions, resampled onto a fixed envelope clock
+   (``ENV_RATE`` Hz) so the result does not depend on the file's frame rate.
 2. The *active* part: a leading T-pose calibration frame (a pose jump no body
    can make in one frame) and leading/trailing stillness are left out.
 3. An onset-like envelope: an impulse at every speed minimum, as tall as the
@@ -14,8 +14,8 @@ dancer "hits" a pose). The method, per take:
    ``T`` scores the mean of ``r`` at ``T, 2T, 3T, 4T`` (a true beat repeats at
    all its multiples; a half-period candidate scores only half of them), times
    an octave prior (below). The best BPM on a fine log grid wins.
-5. Beat phase: librosa's dynamic-programming beat tracker on the same
-   envelope, at that tempo.
+5. Beats: the grid phase that collects most envelope, then beat by beat
+   one period on, snapped to the nearest strong minimum (``_track_beats``).
 
 **Octave choice.** Kinematic minima may come on every beat, on every other
 beat, or on half-beats. The prior is a log-normal bump centred on
@@ -36,7 +36,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.signal import find_peaks
 
-from .features import intensity_curve
+from .features import JOINT_WEIGHTS
 from .skeleton import CANONICAL_HEIGHT, Motion
 
 ENV_RATE = 200.0  # Hz: the envelope clock, independent of the file's fps
@@ -92,11 +92,31 @@ def _calibration_frames(pos: np.ndarray) -> int:
     return skip
 
 
-def _active_range(speed: np.ndarray, first: int) -> tuple[int, int]:
-    """Frames ``[start, stop)`` between leading and trailing stillness (speed < 20% of median)."""
+def _smoothed_speed(pos: np.ndarray, first: int, fps: float) -> np.ndarray:
+    """Eq. 2-weighted key-joint speed ``(F,)``, body heights/s, of positions smoothed over
+    ``SPEED_SMOOTH_S`` (so capture jitter does not make false minima). Frames before
+    ``first`` (calibration) copy the first real frame's speed."""
+    speed = np.zeros(pos.shape[0])
+    p = pos[first:]
+    if len(p) < 3:
+        return speed
+    p = gaussian_filter1d(p, SPEED_SMOOTH_S * fps, axis=0, mode="nearest")
+    v = np.linalg.norm(np.gradient(p, axis=0), axis=-1) * fps / CANONICAL_HEIGHT
+    speed[first:] = v @ JOINT_WEIGHTS
+    speed[:first] = speed[first]
+    return speed
+
+
+def _active_range(speed: np.ndarray, first: int, fps: float) -> tuple[int, int]:
+    """Frames ``[start, stop)`` between leading and trailing stillness.
+
+    Still means the speed, smoothed over 0.1 s (capture jitter averages out),
+    stays below 20% of the take's median.
+    """
     s = speed[first:]
     if len(s) == 0:
         return first, first
+    s = gaussian_filter1d(s, 0.1 * fps, mode="nearest")
     thr = 0.2 * np.median(s)
     moving = np.nonzero(s > thr)[0]
     if len(moving) == 0:
@@ -111,7 +131,6 @@ def _envelope(speed: np.ndarray, fps: float) -> np.ndarray:
     n_env = max(int(np.floor(t_src[-1] * ENV_RATE)) + 1, 1)
     t_env = np.arange(n_env) / ENV_RATE
     s = np.interp(t_env, t_src, speed)
-    s = gaussian_filter1d(s, SPEED_SMOOTH_S * ENV_RATE, mode="nearest")
     # Minima at least 0.1 s apart: faster than 600 "beats" per minute is jitter.
     idx, props = find_peaks(-s, prominence=0.02 * (np.median(s) + 1e-9), distance=max(1, int(0.1 * ENV_RATE)))
     env = np.zeros(n_env)
@@ -159,6 +178,40 @@ def _local_best(bpms, score, target, rel=0.04):
     return float(score[sel].max()) if np.any(sel) else 0.0
 
 
+def _track_beats(env: np.ndarray, period: float) -> np.ndarray:
+    """Beat positions (envelope samples) at a known period, following the minima.
+
+    The phase is the one whose regular grid collects most envelope; from the
+    first grid beat on, each next beat is predicted one period after the last
+    and snapped to the strongest envelope within ±15% of a period (weighted
+    towards the prediction), so slow drift in the dancer's tempo is followed
+    while a missing minimum keeps the predicted beat.
+    """
+    n = len(env)
+    if n == 0 or period <= 0:
+        return np.zeros(0)
+    k = np.arange(int(n / period) + 1)
+    phases = np.arange(int(np.ceil(period)))
+    grid = phases[:, None] + k[None, :] * period
+    idx = np.clip(np.round(grid).astype(int), 0, n - 1)
+    valid = grid <= n - 1
+    score = np.where(valid, env[idx], 0.0).sum(axis=1)
+    b = float(phases[int(np.argmax(score))])
+    half = 0.15 * period
+    floor = 0.05 * float(env.max())
+    beats = []
+    while b <= n - 1:
+        lo, hi = int(max(0, np.floor(b - half))), int(min(n - 1, np.ceil(b + half)))
+        if hi > lo:
+            w = env[lo : hi + 1] * np.exp(-0.5 * ((np.arange(lo, hi + 1) - b) / (0.1 * period)) ** 2)
+            j = int(np.argmax(w))
+            if w[j] > floor:
+                b = float(lo + j)
+        beats.append(b)
+        b += period
+    return np.asarray(beats)
+
+
 def _warning(source, bpm, reason):
     name = source if source else "this take"
     return (
@@ -184,11 +237,8 @@ def estimate_tempo(
     F = motion.n_frames
     pos = motion.world_positions()
     first = _calibration_frames(pos)
-    speed = intensity_curve(motion, pos)
-    if first:
-        # Speeds next to a calibration frame are meaningless.
-        speed[: first + 1] = speed[first + 1] if F > first + 1 else 0.0
-    start, stop = _active_range(speed, first)
+    speed = _smoothed_speed(pos, first, fps)
+    start, stop = _active_range(speed, first, fps)
     duration = (stop - start) / fps
 
     if bpm is not None and bpm <= 0:
@@ -222,12 +272,8 @@ def estimate_tempo(
         beat_frames = f0 + period_frames * np.arange(k0, int((F - 1 - f0) / period_frames) + 1)
         beat_frames = beat_frames[(beat_frames >= 0) & (beat_frames <= F - 1)]
     elif env is not None and np.any(env > 0):
-        import librosa
-
-        _, beats = librosa.beat.beat_track(
-            onset_envelope=env, sr=ENV_RATE, hop_length=1, bpm=tempo_bpm, tightness=100, trim=False, units="time"
-        )
-        beat_frames = start + np.asarray(beats, dtype=np.float64) * fps
+        beats = _track_beats(env, 60.0 / tempo_bpm * ENV_RATE) / ENV_RATE
+        beat_frames = start + beats * fps
         beat_frames = beat_frames[(beat_frames >= start) & (beat_frames <= stop - 1)]
     else:
         beat_frames = start + period_frames * np.arange(int((stop - 1 - start) / period_frames) + 1)

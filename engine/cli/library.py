@@ -1,0 +1,135 @@
+"""``furitsuke library …``: import BVH takes into a library and inspect it.
+
+- ``library import PATH... --db LIB.sqlite [--bpm N] [--first-beat SECONDS] [--no-mirror]``
+  exit 0 when every file given was imported or already present, 1 when any was refused.
+- ``library info --db LIB.sqlite [--json]``
+- ``library segments --db LIB.sqlite [--json]``
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+
+def register(subparsers) -> None:
+    lib = subparsers.add_parser("library", help="import motion capture into a library and inspect it")
+    sub = lib.add_subparsers(dest="library_command", parser_class=type(lib))
+
+    imp = sub.add_parser("import", help="import BVH files or folders (recursive)")
+    imp.add_argument("paths", nargs="+", metavar="PATH", help="BVH files or folders")
+    imp.add_argument("--db", required=True, metavar="LIB.sqlite", help="library file (created if absent)")
+    imp.add_argument("--bpm", type=float, default=None, help="tempo of the given files, overriding the estimate")
+    imp.add_argument("--first-beat", type=float, default=None, metavar="SECONDS",
+                     help="time of the first downbeat in the given files, seconds")
+    imp.add_argument("--no-mirror", action="store_true", help="do not add left-right mirrored segments")
+    imp.set_defaults(func=_import)
+
+    info = sub.add_parser("info", help="summary of a library")
+    info.add_argument("--db", required=True, metavar="LIB.sqlite")
+    info.add_argument("--json", action="store_true", help="print one JSON object")
+    info.set_defaults(func=_info)
+
+    segs = sub.add_parser("segments", help="list the segments of a library")
+    segs.add_argument("--db", required=True, metavar="LIB.sqlite")
+    segs.add_argument("--json", action="store_true", help="print a JSON list")
+    segs.set_defaults(func=_segments)
+
+    lib.set_defaults(func=lambda args: (lib.print_help(sys.stderr), 2)[1])
+
+
+def _open_existing(db):
+    from ..errors import InputError
+    from ..library import Library
+
+    if not Path(db).is_file():
+        raise InputError(db, "no such library file")
+    return Library.open(db)
+
+
+class _Bar:
+    """A one-line progress bar on stderr, only when stderr is a terminal."""
+
+    def __init__(self, stream=sys.stderr):
+        self.stream = stream
+        self.active = hasattr(stream, "isatty") and stream.isatty()
+
+    def __call__(self, frac: float, msg: str) -> None:
+        if not self.active:
+            return
+        width = 30
+        done = int(round(frac * width))
+        self.stream.write(f"\r[{'#' * done}{'.' * (width - done)}] {frac * 100:5.1f}% {msg[:40]:<40}")
+        self.stream.flush()
+
+    def finish(self) -> None:
+        if self.active:
+            self.stream.write("\r" + " " * 80 + "\r")
+            self.stream.flush()
+
+
+def _import(args) -> int:
+    from ..library import Library
+    from ..progress import Progress
+
+    if args.bpm is not None and args.bpm <= 0:
+        print("furitsuke: --bpm must be positive", file=sys.stderr)
+        return 2
+    bar = _Bar()
+    with Library.open(args.db) as lib:
+        try:
+            report = lib.import_paths(
+                args.paths, bpm=args.bpm, first_beat=args.first_beat, mirror=not args.no_mirror,
+                progress=Progress(bar),
+            )
+        finally:
+            bar.finish()
+        for w in report.warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        for path, reason in report.refused:
+            print(f"refused: {path}: {reason}", file=sys.stderr)
+        print(
+            f"{len(report.imported)} imported, {len(report.unchanged)} already present, "
+            f"{len(report.refused)} refused; library has {len(lib)} segments",
+            file=sys.stderr,
+        )
+    return 1 if report.refused else 0
+
+
+def _info(args) -> int:
+    with _open_existing(args.db) as lib:
+        info = lib.info()
+    if args.json:
+        print(json.dumps(info))
+    else:
+        print(f"{info['path']}: {info['takes']} takes, {info['segments']} segments, {info['seconds']:.1f} s of motion")
+        for f in info["files"]:
+            flag = " (uncertain)" if f["tempo_uncertain"] else ""
+            print(f"  {f['path']}: {f['bpm']:.1f} BPM{flag}, confidence {f['tempo_confidence']:.2f}, {f['segments']} segments")
+    return 0
+
+
+def _segments(args) -> int:
+    with _open_existing(args.db) as lib:
+        rows = [
+            {
+                "id": s.id,
+                "take": s.take_id,
+                "path": s.source_path,
+                "index": s.index,
+                "start_frame": s.start_frame,
+                "end_frame": s.end_frame,
+                "mirrored": s.mirrored,
+                "intensity": round(s.intensity, 6),
+                "intensity_norm": round(s.intensity_norm, 6),
+            }
+            for s in lib.segments
+        ]
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        for r in rows:
+            m = " mirrored" if r["mirrored"] else ""
+            print(f"{r['id']:6d} take {r['take']} #{r['index']} frames {r['start_frame']}-{r['end_frame']}{m} "
+                  f"intensity {r['intensity']:.3f}  {r['path']}")
+    return 0

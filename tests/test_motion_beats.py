@@ -1,0 +1,172 @@
+"""Motion tempo from kinematics and 4-count cutting (engine.motion_beats)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine import quat
+from engine.motion_beats import cut_segments, estimate_tempo
+from engine.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
+
+
+def _rot(axis, angles):
+    """Quaternions (F, 4) for rotations by ``angles`` (F,) about a unit ``axis``."""
+    half = np.asarray(angles) * 0.5
+    axis = np.asarray(axis, dtype=np.float64)
+    return np.concatenate([np.sin(half)[:, None] * axis, np.cos(half)[:, None]], axis=1)
+
+
+def periodic_motion(bpm, *, seconds=20.0, fps=120.0, seed=0, minima_per_beat=1.0, still_lead=0.0,
+                    tpose_frame=False, turn_rate=0.3):
+    """A canonical dance whose speed minima fall ``minima_per_beat`` times per beat.
+
+    Arms swing about the forward axis and the knees bend, both reaching their
+    extremes (zero speed) at the same instants; amplitudes drift slowly and a
+    little noise is added, so the answer is known but not trivial. The dancer
+    turns slowly (``turn_rate`` rad/s). ``still_lead`` seconds of standing come
+    first; ``tpose_frame`` replaces frame 0 by the T-pose (a calibration frame).
+    """
+    rng = np.random.default_rng(seed)
+    n_lead = int(round(still_lead * fps))
+    F = int(round(seconds * fps)) + n_lead
+    t = np.maximum(np.arange(F) / fps - n_lead / fps, 0.0)
+    f = bpm / 60.0 * minima_per_beat  # speed minima per second
+    amp = 1.0 + 0.2 * np.sin(0.37 * t + seed)
+    swing = 0.6 * amp * np.cos(np.pi * f * t)
+    swing[:n_lead] = 0.6 * amp[:n_lead]
+    knee = 0.2 * amp * (1.0 - np.cos(np.pi * f * t))
+    knee[:n_lead] = 0.0
+    rot = np.tile(quat.IDENTITY, (F, CANONICAL.n_joints, 1))
+    fwd = (0.0, 0.0, 1.0)
+    rot[:, J["LeftArm"]] = _rot(fwd, swing - 1.0)
+    rot[:, J["RightArm"]] = _rot(fwd, 1.0 - swing)
+    rot[:, J["LeftForeArm"]] = _rot((0.0, 1.0, 0.0), 0.5 * swing)
+    for name in ("LeftLeg", "RightLeg"):
+        rot[:, J[name]] = _rot((1.0, 0.0, 0.0), knee)
+    for name in ("LeftUpLeg", "RightUpLeg"):
+        rot[:, J[name]] = _rot((1.0, 0.0, 0.0), -0.5 * knee)
+    rot[:, 0] = quat.from_yaw(turn_rate * t)
+    rot += rng.normal(0.0, 0.0005, rot.shape)
+    rot = quat.normalize(rot)
+    root = np.zeros((F, 3))
+    root[:, 1] = CANONICAL_HIP_HEIGHT - 0.05 * knee
+    root[:, 0] = 0.2 * np.sin(0.2 * t)
+    if tpose_frame:
+        rot[0] = quat.IDENTITY
+        root[0] = (0.0, CANONICAL_HIP_HEIGHT, 0.0)
+    return Motion(skeleton=CANONICAL, root_pos=root, local_rot=rot, fps=fps)
+
+
+def decimate(motion, step):
+    """The same take at ``fps / step`` (every ``step``-th frame)."""
+    return Motion(motion.skeleton, motion.root_pos[::step], motion.local_rot[::step], motion.fps / step)
+
+
+@pytest.mark.parametrize("bpm", [84.0, 100.0, 120.0, 137.0, 165.0])
+def test_tempo_of_periodic_motion_within_two_percent(bpm):
+    tempo = estimate_tempo(periodic_motion(bpm, seed=int(bpm)))
+    assert abs(tempo.bpm - bpm) / bpm < 0.02, tempo.bpm
+    assert not tempo.uncertain
+    assert tempo.confidence > 0.5
+    # Beats a beat apart, landing on the speed minima (integer beat times).
+    ibi = np.diff(tempo.beat_frames) / tempo.fps
+    assert np.median(ibi) == pytest.approx(60.0 / bpm, rel=0.02)
+    phase = (tempo.beat_frames / tempo.fps) * bpm / 60.0
+    dev = np.abs(phase - np.round(phase))
+    assert np.median(dev) < 0.08
+
+
+@pytest.mark.parametrize("minima_per_beat", [0.5, 2.0])
+def test_octave_prior_picks_the_dance_tempo(minima_per_beat):
+    # Minima every other beat (60/min) or on half-beats (240/min) of a 120 BPM dance.
+    tempo = estimate_tempo(periodic_motion(120.0, minima_per_beat=minima_per_beat, seconds=24.0))
+    assert tempo.bpm == pytest.approx(120.0, rel=0.02)
+
+
+def test_tempo_does_not_depend_on_frame_rate():
+    m = periodic_motion(112.0, fps=120.0, seed=3)
+    bpms = [estimate_tempo(decimate(m, s)).bpm for s in (1, 2, 4)]  # 120, 60, 30 fps
+    assert max(bpms) / min(bpms) < 1.01, bpms
+    # And the beats fall at the same times.
+    b120 = estimate_tempo(m).beat_frames / 120.0
+    b30 = estimate_tempo(decimate(m, 4)).beat_frames / 30.0
+    n = min(len(b120), len(b30))
+    assert np.median(np.abs(b120[:n] - b30[:n])) < 0.03
+
+
+def test_calibration_frame_and_still_start_are_skipped():
+    m = periodic_motion(120.0, tpose_frame=True, still_lead=2.0)
+    tempo = estimate_tempo(m)
+    assert tempo.active[0] >= 1
+    assert tempo.bpm == pytest.approx(120.0, rel=0.02)
+    assert tempo.beat_frames[0] >= 2.0 * 120 - 0.25 * 60  # no beat inside the still lead-in
+    segs = cut_segments(tempo)
+    assert segs[0][0] >= tempo.active[0]
+
+
+def test_calibration_frame_detected_in_otherwise_moving_take():
+    m = periodic_motion(120.0, tpose_frame=True)
+    tempo = estimate_tempo(m)
+    assert tempo.active[0] == 1
+    assert all(start >= 1 for start, _, _ in cut_segments(tempo))
+
+
+def test_user_bpm_and_first_beat_override():
+    m = periodic_motion(120.0)
+    tempo = estimate_tempo(m, bpm=90.0, first_beat=0.25)
+    assert tempo.bpm == 90.0 and tempo.user_given and not tempo.uncertain and tempo.confidence == 1.0
+    expected = (0.25 + np.arange(len(tempo.beat_frames)) * 60.0 / 90.0) * m.fps
+    np.testing.assert_allclose(tempo.beat_frames, expected)
+    # With only the BPM given, beats follow the motion at that tempo.
+    only_bpm = estimate_tempo(m, bpm=120.0)
+    assert np.median(np.diff(only_bpm.beat_frames)) == pytest.approx(60.0, abs=1.0)
+
+
+def test_motion_without_periodicity_is_uncertain_with_a_warning():
+    rng = np.random.default_rng(7)
+    F, fps = 2400, 120.0
+    from scipy.ndimage import gaussian_filter1d
+
+    angles = gaussian_filter1d(rng.normal(0, 1, (F, 4)), sigma=fps * 0.25, axis=0) * 8
+    angles += np.cumsum(rng.normal(0, 0.02, (F, 4)), axis=0)
+    rot = np.tile(quat.IDENTITY, (F, CANONICAL.n_joints, 1))
+    for k, name in enumerate(("LeftArm", "RightArm", "LeftLeg", "RightForeArm")):
+        rot[:, J[name]] = _rot((0.0, 0.0, 1.0), angles[:, k])
+    root = np.tile([0.0, CANONICAL_HIP_HEIGHT, 0.0], (F, 1))
+    m = Motion(CANONICAL, root, rot, fps)
+    tempo = estimate_tempo(m, source="wander.bvh")
+    assert tempo.uncertain
+    assert "wander.bvh" in tempo.warning and "--bpm" in tempo.warning and "--first-beat" in tempo.warning
+    assert tempo.confidence < 0.5
+    assert len(tempo.beat_frames) > 4  # still imported with its best estimate
+
+
+def test_cut_segments_tile_the_take_in_four_beats():
+    m = periodic_motion(128.0, seconds=15.0)
+    tempo = estimate_tempo(m)
+    segs = cut_segments(tempo)
+    assert len(segs) == (len(tempo.beat_frames) - 1) // 4
+    for (a, b, beats), nxt in zip(segs, segs[1:] + [None]):
+        assert beats.shape == (5,)
+        assert beats[0] == a and beats[-1] == b
+        assert np.all(np.diff(beats) > 0)
+        assert 0 <= a < b <= m.n_frames
+        if nxt is not None:
+            assert nxt[0] == b
+        # four beats of 128 BPM
+        assert (b - a) / m.fps == pytest.approx(4 * 60.0 / 128.0, rel=0.05)
+
+
+# --------------------------------------------------------------- real data
+def _canonical(path):
+    from engine.retarget import load_canonical
+
+    return load_canonical(path)
+
+
+@pytest.mark.realdata
+def test_real_takes_frame_rate_invariance(motions_dir):
+    m = _canonical(motions_dir / "cmu_cgspeed" / "05_20-mb.bvh")
+    bpms = [estimate_tempo(decimate(m, s)).bpm for s in (1, 2, 4)]
+    print("05_20-mb at 120/60/30 fps:", [round(b, 1) for b in bpms])
+    assert max(bpms) / min(bpms) < 1.03, bpms
