@@ -40,7 +40,11 @@ FPS = 30.0
 BPM = 120.0
 FRAMES_PER_BEAT = int(round(FPS * 60.0 / BPM))  # 15
 BARS_PER_TAKE = 4
-N_FRAMES = BARS_PER_TAKE * 4 * FRAMES_PER_BEAT + 1  # the last frame is the next downbeat
+# A take starts one beat before its first downbeat, already moving: a take
+# that starts on a still pose would have that pose read as "not dancing yet".
+LEAD_FRAMES = FRAMES_PER_BEAT
+FIRST_BEAT = LEAD_FRAMES / FPS  # seconds from the take's first frame to its first downbeat
+N_FRAMES = LEAD_FRAMES + BARS_PER_TAKE * 4 * FRAMES_PER_BEAT + 1  # the last frame is the next downbeat
 
 STANCE_X = 0.11  # ankle's sideways distance from the midline, metres
 ANKLE_HEIGHT = 0.07  # ankle above the floor with the foot flat (canonical rest)
@@ -179,7 +183,10 @@ MOVES: list[MoveDef] = [
 
 # ---------------------------------------------------------------------------
 def _ease(values: np.ndarray, key_frames: np.ndarray, n_frames: int) -> np.ndarray:
-    """Cosine easing through ``values`` at ``key_frames``: zero velocity at every key."""
+    """Cosine easing through ``values`` at ``key_frames``: zero velocity at every key.
+
+    Keys before frame 0 are allowed (the take then starts between two keys).
+    """
     f = np.arange(n_frames, dtype=np.float64)
     k = np.clip(np.searchsorted(key_frames, f, side="right") - 1, 0, len(key_frames) - 2)
     u = (f - key_frames[k]) / (key_frames[k + 1] - key_frames[k])
@@ -196,13 +203,14 @@ def _key_tracks(move: MoveDef, rng: np.random.Generator) -> tuple[dict, np.ndarr
         if len(v) != pattern_len:
             raise ValueError(f"move {move.name}: parameter {p!r} has {len(v)} keys, expected {pattern_len}")
     keys_per_bar = 4 * move.per_beat
-    n_keys = BARS_PER_TAKE * keys_per_bar + 1
-    key_frames = np.arange(n_keys) * (FRAMES_PER_BEAT / move.per_beat)
-    scales = 1.0 + move.vary * rng.uniform(-1.0, 1.0, size=BARS_PER_TAKE + 1)
+    # Keys of one lead-in bar (bar -1, of which only the last beat is kept) and the take's bars.
+    n_keys = (BARS_PER_TAKE + 1) * keys_per_bar + 1
+    key_frames = np.arange(n_keys) * (FRAMES_PER_BEAT / move.per_beat) - (4 * FRAMES_PER_BEAT - LEAD_FRAMES)
+    scales = 1.0 + move.vary * rng.uniform(-1.0, 1.0, size=BARS_PER_TAKE + 2)
     tracks = {p: np.full(n_keys, DEFAULTS.get(p, 0.0)) for p in PARAMS}
     for i in range(n_keys):
-        bar = i // keys_per_bar
-        mirrored = move.alternate and bar % 2 == 1
+        bar = i // keys_per_bar  # 0 is the lead-in bar
+        mirrored = move.alternate and bar % 2 == 0
         rep = i // pattern_len
         for p, v in move.keys.items():
             base = DEFAULTS.get(p, 0.0)

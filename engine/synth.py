@@ -205,6 +205,7 @@ def write_wav(path, samples: np.ndarray, sample_rate: int = SAMPLE_RATE) -> Path
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a song is not secret
         with wave.open(tmp, "wb") as w:
             w.setnchannels(data.shape[1])
             w.setsampwidth(2)

@@ -1,0 +1,166 @@
+"""The built-in demo: a synthesised song and a library of procedural moves.
+
+``ensure_demo()`` makes them once in the user's data folder (see
+:mod:`engine.paths`) and is instant afterwards:
+
+- ``demo/demo_song.wav``: the song of :mod:`engine.synth` (44.1 kHz, 16-bit);
+- ``demo/moves/*.bvh``: the takes of :mod:`engine.demo_moves`, written as
+  ordinary BVH files;
+- ``demo/demo.sqlite``: those files imported through ``Library.import_paths``
+  exactly as a user's own BVH folder would be (mirrored copies included).
+
+A stamp file (``demo/demo.json``) written last records the demo version; a
+missing file or another version means the demo is rebuilt from scratch.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+from . import demo_moves, synth
+from .paths import user_data_dir
+from .progress import NULL, Progress
+
+# Bump whenever the song, the moves or the way they are imported change.
+DEMO_VERSION = "1"
+
+SONG_NAME = "demo_song.wav"
+LIBRARY_NAME = "demo.sqlite"
+MOVES_DIR = "moves"
+STAMP_NAME = "demo.json"
+
+# The demo song's true grid, for callers that want to skip beat tracking.
+SONG_BPM = synth.BPM
+SONG_FIRST_DOWNBEAT = synth.FIRST_DOWNBEAT
+MOVES_BPM = demo_moves.BPM
+
+_LOCK_STALE_SECONDS = 120.0
+
+
+@dataclass(frozen=True)
+class DemoPaths:
+    song_path: Path
+    library_path: Path
+    moves_dir: Path
+
+
+def demo_folder(data_dir=None) -> Path:
+    base = Path(data_dir) if data_dir is not None else user_data_dir()
+    return base / "demo"
+
+
+def _paths(folder: Path) -> DemoPaths:
+    return DemoPaths(folder / SONG_NAME, folder / LIBRARY_NAME, folder / MOVES_DIR)
+
+
+def _expected_moves() -> list[str]:
+    return [f"{m.name}.bvh" for m in demo_moves.MOVES]
+
+
+def is_current(folder: Path) -> bool:
+    """True when ``folder`` holds a complete demo of this version."""
+    paths = _paths(folder)
+    try:
+        stamp = json.loads((folder / STAMP_NAME).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    if stamp.get("format") != "furitsuke-demo" or stamp.get("version") != DEMO_VERSION:
+        return False
+    if not (paths.song_path.is_file() and paths.library_path.is_file()):
+        return False
+    return all((paths.moves_dir / name).is_file() for name in _expected_moves())
+
+
+def ensure_demo(data_dir=None, progress: Optional[Progress] = None) -> DemoPaths:
+    """The demo song and library, built on first use (a few seconds), then instant.
+
+    ``data_dir`` defaults to the user's data folder. Two processes starting at
+    once do not both build: the second waits for the first.
+    """
+    progress = progress or NULL
+    folder = demo_folder(data_dir)
+    if is_current(folder):
+        return _paths(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    lock = folder / ".building"
+    while True:
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                age = time.time() - lock.stat().st_mtime
+            except FileNotFoundError:
+                continue
+            if age > _LOCK_STALE_SECONDS:  # a build that died; take over
+                lock.unlink(missing_ok=True)
+                continue
+            time.sleep(0.2)
+            progress.check()
+            if is_current(folder):
+                return _paths(folder)
+            continue
+        os.write(fd, str(os.getpid()).encode())
+        os.close(fd)
+        break
+    try:
+        if not is_current(folder):
+            _build(folder, progress)
+    finally:
+        lock.unlink(missing_ok=True)
+    return _paths(folder)
+
+
+def _clear(folder: Path) -> None:
+    paths = _paths(folder)
+    (folder / STAMP_NAME).unlink(missing_ok=True)
+    for suffix in ("", "-wal", "-shm", "-journal"):
+        Path(str(paths.library_path) + suffix).unlink(missing_ok=True)
+    paths.song_path.unlink(missing_ok=True)
+    if paths.moves_dir.exists():
+        shutil.rmtree(paths.moves_dir)
+
+
+def _build(folder: Path, progress: Progress) -> None:
+    from .bvh import write_bvh
+    from .library import Library
+
+    paths = _paths(folder)
+    _clear(folder)
+    progress.update(0.0, "making the demo song")
+    synth.write_demo_song(paths.song_path)
+
+    progress.update(0.15, "making the demo moves")
+    paths.moves_dir.mkdir(parents=True, exist_ok=True)
+    n = len(demo_moves.MOVES)
+    for i, move in enumerate(demo_moves.MOVES):
+        motion = demo_moves.build_motion(move)
+        # Centimetres, like most BVH files in the wild.
+        write_bvh(paths.moves_dir / f"{move.name}.bvh", motion, scale=100.0)
+        progress.update(0.15 + 0.25 * (i + 1) / n, f"made move {move.name}")
+
+    with Library.open(paths.library_path) as lib:
+        report = lib.import_paths(
+            [paths.moves_dir], bpm=MOVES_BPM, first_beat=demo_moves.FIRST_BEAT, mirror=True, progress=progress.sub(0.4, 0.98)
+        )
+    if report.refused:
+        path, reason = report.refused[0]
+        raise RuntimeError(f"demo move {path} was refused by the library: {reason}")
+
+    stamp = {
+        "format": "furitsuke-demo",
+        "version": DEMO_VERSION,
+        "song": {"bpm": SONG_BPM, "first_downbeat": SONG_FIRST_DOWNBEAT, "bars": synth.N_BARS},
+        "moves": [m.name for m in demo_moves.MOVES],
+    }
+    fd, tmp = tempfile.mkstemp(prefix=STAMP_NAME + ".", suffix=".tmp", dir=folder)
+    os.chmod(tmp, 0o644)
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        json.dump(stamp, fh, indent=2)
+    os.replace(tmp, folder / STAMP_NAME)
+    progress.update(1.0, "demo ready")
