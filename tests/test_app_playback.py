@@ -1,0 +1,235 @@
+"""Playback: the silent clock (no audio device) and the audio-device clock (faked PortAudio stream).
+
+Behaviour tests: timing bounds are deliberately generous; speed is measured in bench/.
+"""
+from __future__ import annotations
+
+import types
+
+import numpy as np
+import pytest
+
+pytest.importorskip("PySide6")
+
+from app import playback as playback_mod  # noqa: E402
+from app.playback import Playback  # noqa: E402
+
+
+class ToneSong:
+    """The part of ``engine.song.Song`` that Playback uses: duration, path, audio()."""
+
+    def __init__(self, duration=10.0, sr=8000):
+        self.duration = float(duration)
+        self.path = "tone.wav"
+        self.sr = sr
+        self.audio_calls = 0
+
+    def audio(self):
+        self.audio_calls += 1
+        t = np.arange(int(self.duration * self.sr)) / self.sr
+        mono = (0.2 * np.sin(2 * np.pi * 440 * t)).astype(np.float32)
+        return np.stack([mono, -mono], axis=1), self.sr
+
+
+@pytest.fixture
+def silent(monkeypatch):
+    monkeypatch.setenv("FURITSUKE_NO_AUDIO", "1")
+
+
+@pytest.fixture
+def pb(qtbot, silent):
+    p = Playback()
+    yield p
+    p.close()
+
+
+def test_audio_unavailable_is_announced_once_and_the_silent_clock_runs(qtbot, silent):
+    p = Playback()
+    reasons = []
+    p.audioUnavailable.connect(reasons.append)
+    song = ToneSong()
+    p.load(song)
+    p.load(ToneSong())
+    p.play()
+    qtbot.wait(150)
+    p.pause()
+    assert len(reasons) == 1
+    assert "FURITSUKE_NO_AUDIO" in reasons[0]
+    assert p.audio_unavailable_reason() == reasons[0]
+    assert not p.audio_active()
+    assert song.audio_calls == 0  # no audio decoded when it cannot be played
+    assert p.position() > 0.0
+    p.close()
+
+
+def test_play_advances_by_about_the_elapsed_time(qtbot, pb):
+    pb.load(ToneSong(10.0))
+    positions, states = [], []
+    pb.positionChanged.connect(positions.append)
+    pb.stateChanged.connect(states.append)
+    assert pb.duration() == pytest.approx(10.0)
+    assert pb.position() == 0.0 and not pb.is_playing()
+    pb.play()
+    assert pb.is_playing() and states == [True]
+    qtbot.wait(400)
+    pos = pb.position()
+    assert 0.2 < pos < 1.5, pos
+    # ~60 Hz updates while playing, never going backwards
+    assert len(positions) >= 6
+    assert all(b >= a for a, b in zip(positions, positions[1:]))
+    assert positions[-1] <= pos
+
+
+def test_pause_holds_the_position(qtbot, pb):
+    pb.load(ToneSong(10.0))
+    states = []
+    pb.stateChanged.connect(states.append)
+    pb.play()
+    qtbot.wait(200)
+    pb.pause()
+    held = pb.position()
+    assert not pb.is_playing() and states == [True, False]
+    qtbot.wait(250)
+    assert pb.position() == held
+    pb.toggle()
+    assert pb.is_playing()
+    qtbot.wait(200)
+    assert pb.position() > held
+    pb.toggle()
+    assert not pb.is_playing()
+
+
+def test_seek_jumps_and_clamps(qtbot, pb):
+    pb.load(ToneSong(10.0))
+    seen = []
+    pb.positionChanged.connect(seen.append)
+    pb.seek(5.0)
+    assert pb.position() == 5.0 and seen[-1] == 5.0
+    pb.seek(-3.0)
+    assert pb.position() == 0.0
+    pb.seek(99.0)
+    assert pb.position() == 10.0
+    pb.seek(2.0)
+    pb.play()
+    qtbot.wait(150)
+    pb.seek(7.0)
+    assert 7.0 <= pb.position() < 7.5
+    qtbot.wait(150)
+    assert 7.05 < pb.position() < 8.5
+
+
+def test_stops_at_the_end_and_play_again_restarts(qtbot, pb):
+    pb.load(ToneSong(0.3))
+    states, positions = [], []
+    pb.stateChanged.connect(states.append)
+    pb.positionChanged.connect(positions.append)
+    pb.play()
+    qtbot.waitUntil(lambda: not pb.is_playing(), timeout=5000)
+    assert states == [True, False]
+    assert pb.position() == pytest.approx(0.3)
+    assert positions[-1] == pytest.approx(0.3)
+    qtbot.wait(100)
+    assert pb.position() == pytest.approx(0.3)  # stays stopped at the end
+    pb.play()
+    assert pb.is_playing()
+    assert pb.position() < 0.2  # from the top again
+
+
+def test_without_a_song_nothing_plays(qtbot, pb):
+    states = []
+    pb.stateChanged.connect(states.append)
+    pb.play()
+    assert not pb.is_playing() and states == [] and pb.duration() == 0.0
+    pb.load(ToneSong(4.0))
+    pb.play()
+    pb.load(None)  # unloading stops
+    assert not pb.is_playing() and states == [True, False] and pb.position() == 0.0
+
+
+# ---------------------------------------------------------------------------
+# The audio-device path, with PortAudio's stream replaced by a fake that the
+# test drives: it checks what the callback writes and the DAC-clock position.
+# ---------------------------------------------------------------------------
+
+
+class FakeStream:
+    instances: list["FakeStream"] = []
+
+    def __init__(self, samplerate, channels, dtype, callback):
+        self.samplerate, self.channels, self.callback = samplerate, channels, callback
+        self.latency = 0.05
+        self.active = False
+        self.closed = False
+        FakeStream.instances.append(self)
+
+    def start(self):
+        self.active = True
+
+    def abort(self):
+        self.active = False
+
+    def close(self):
+        self.closed = True
+
+    def pull(self, frames, dac_delay=0.04):
+        """What PortAudio does each buffer: ask the callback for ``frames`` frames."""
+        out = np.full((frames, self.channels), np.nan, dtype=np.float32)
+        info = types.SimpleNamespace(currentTime=100.0, outputBufferDacTime=100.0 + dac_delay)
+        self.callback(out, frames, info, None)
+        return out
+
+
+@pytest.fixture
+def fake_device(monkeypatch):
+    sd = pytest.importorskip("sounddevice")
+    monkeypatch.delenv("FURITSUKE_NO_AUDIO", raising=False)
+    FakeStream.instances = []
+    monkeypatch.setattr(sd, "OutputStream", FakeStream)
+    monkeypatch.setattr(playback_mod, "_no_audio_reason", lambda: None)
+    return FakeStream
+
+
+def test_audio_callback_plays_from_the_cursor_and_pads_the_end(fake_device):
+    song = ToneSong(1.0, sr=8000)
+    samples, sr = song.audio()
+    out = playback_mod._AudioOutput(samples, sr)
+    stream = fake_device.instances[-1]
+    assert (stream.samplerate, stream.channels) == (8000, 2)
+    out.start(0.5)
+    block = stream.pull(256)
+    np.testing.assert_array_equal(block, samples[4000:4256])
+    out.seek(0.99)  # 80 frames before the end
+    block = stream.pull(256)
+    np.testing.assert_array_equal(block[:80], samples[7920:8000])
+    assert np.all(block[80:] == 0.0)
+    out.close()
+    assert stream.closed
+
+
+def test_position_follows_the_device_clock(qtbot, fake_device):
+    p = Playback()
+    unavailable = []
+    p.audioUnavailable.connect(unavailable.append)
+    p.load(ToneSong(4.0, sr=8000))
+    qtbot.waitUntil(lambda: p._pending is not None, timeout=5000)
+    p.seek(1.0)
+    p.play()
+    assert p.audio_active() and unavailable == []
+    stream = fake_device.instances[-1]
+    assert stream.active
+    assert p.position() == pytest.approx(1.0)  # before the first buffer: the seek target
+    # A buffer starting at 1.0 s that reaches the DAC 0.04 s after the callback:
+    # right after the callback the listener still hears ~0.96 s, held at the anchor 1.0.
+    stream.pull(400, dac_delay=0.04)
+    assert p.position() == pytest.approx(1.0, abs=0.02)
+    stream.pull(400, dac_delay=0.04)  # next buffer starts at 1.05 s
+    qtbot.wait(100)
+    # 1.05 - 0.04 + ~0.1 s elapsed since the callback (generous: a loaded machine)
+    assert 1.05 < p.position() < 1.6
+    p.pause()
+    assert not stream.active and not p.is_playing()
+    held = p.position()
+    qtbot.wait(100)
+    assert p.position() == held
+    p.close()
+    assert stream.closed
