@@ -211,3 +211,129 @@ def test_drift_is_pulled_back_gradually():
     assert ends[-1] < free - 1.0
     steps = np.concatenate([np.diff(m.root_pos[:, 2]) for m in out])
     assert steps.min() > 1.0 / 30 - compose.DRIFT_SPEED / 30 - 1e-9  # never pulled faster than the cap
+
+
+# ---------------------------------------------------------------------------
+# Whole pipeline on a real Library built from generated canonical takes
+# ---------------------------------------------------------------------------
+def dance_take(seed, seconds=12.0, fps=30.0, bpm=120.0):
+    """A procedural canonical take: arms and knees swinging once per beat, each take its own style."""
+    rng = np.random.default_rng(seed)
+    n = int(seconds * fps)
+    t = np.arange(n) / fps
+    m = rest_motion(n, fps)
+    w = 2 * np.pi * bpm / 60.0
+    for name, amp in (("LeftArm", 0.9), ("RightArm", 0.9), ("LeftForeArm", 0.6), ("RightForeArm", 0.6),
+                      ("LeftUpLeg", 0.3), ("RightUpLeg", 0.3), ("Spine", 0.2)):
+        axis = quat.normalize(rng.normal(size=3)[None, :].repeat(n, 0))[:, :3]
+        axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+        ang = amp * rng.uniform(0.5, 1.0) * np.sin(w * t / rng.choice([1, 2]) + rng.uniform(0, 2 * np.pi))
+        m.local_rot[:, CANONICAL.index(name)] = np.concatenate(
+            [np.sin(ang / 2)[:, None] * axis, np.cos(ang / 2)[:, None]], axis=1)
+    m.local_rot[:, 0] = quat.from_yaw(rng.uniform(-0.5, 0.5) + 0.2 * np.sin(w * t / 4))
+    m.root_pos[:, 1] += 0.03 * np.sin(w * t)
+    m.root_pos[:, 0] += rng.uniform(-0.3, 0.3) * t / seconds
+    return m
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory):
+    from engine.library import Library
+
+    lib = Library.open(tmp_path_factory.mktemp("lib") / "lib.sqlite")
+    for seed in range(3):
+        lib.add_take(dance_take(seed), f"take{seed}.bvh", bpm=120.0, first_beat=0.0)
+    yield lib
+    lib.close()
+
+
+def fake_song(n_bars=7, bpm=118.0, offset=0.61, tail=1.1, drift=0.0):
+    beat = 60.0 / bpm
+    gaps = beat * (1 + drift * np.sin(np.arange(4 * n_bars) / 5.0))
+    beats = offset + np.concatenate([[0], np.cumsum(gaps)])
+    bar_beats = np.stack([beats[4 * i:4 * i + 5] for i in range(n_bars)])
+    rng = np.random.default_rng(n_bars)
+    inten = rng.random(n_bars)
+    from scipy.stats import rankdata
+
+    return SimpleNamespace(path="fake.wav", beats=beats, bar_beats=bar_beats, duration=float(beats[-1] + tail),
+                           bar_intensity=inten, bar_intensity_norm=(rankdata(inten) - 1) / (n_bars - 1))
+
+
+@pytest.mark.parametrize("fps", [30, 60])
+def test_generate_length_downbeats_locks_and_no_repeats(library, fps):
+    song = fake_song(drift=0.08)
+    ids = [int(i) for i in library.ids]
+    locked = {0: ids[3], 4: ids[-1]}
+    dance = compose.generate(library, song, locked, fps=fps)
+    assert dance.motion.n_frames == round(song.duration * fps)
+    np.testing.assert_array_equal(dance.bar_start_frames, np.ceil(song.bar_beats[:, 0] * fps - 1e-6).astype(int))
+    assert dance.assignments[0] == ids[3] and dance.assignments[4] == ids[-1]
+    assert list(np.nonzero(dance.locked)[0]) == [0, 4]
+    assert all(a != b for a, b in zip(dance.assignments[:-1], dance.assignments[1:]))
+    assert np.all(np.isfinite(dance.motion.root_pos)) and np.all(np.isfinite(dance.motion.local_rot))
+    np.testing.assert_allclose(np.linalg.norm(dance.motion.local_rot, axis=-1), 1.0, atol=1e-9)
+    d = dance.to_json()
+    assert d["frames"] == dance.motion.n_frames and d["bars"] == 7
+    assert d["assignments"][4] == {"bar": 4, "segment": ids[-1], "locked": True}
+
+
+def test_generate_matches_brute_force_plan_on_small_library(library):
+    song = fake_song(n_bars=3)
+    ids = np.asarray(library.ids)
+    p = compose.plan(library, song, {1: int(ids[2])}, music_weight=0.7)
+    feats = library.features
+    # 3 bars, the middle one locked: brute force over every (first, last) pair.
+    c = connect.join_cost(feats)
+    u = 0.7 * np.abs(song.bar_intensity_norm[:, None] - feats.intensity_norm[None, :])
+    ref = min(u[0][a] + c[a, 2] + u[1][2] + c[2, b] + u[2][b]
+              for a in range(len(ids)) for b in range(len(ids)) if a != 2 and b != 2)
+    assert p.total_cost == pytest.approx(ref, abs=1e-9)
+    assert p.assignments[1] == ids[2]
+
+
+def test_locked_segment_plays_its_own_motion_in_its_bar(library):
+    song = fake_song()
+    seg = int(library.ids[5])
+    dance = compose.generate(library, song, {2: seg}, music_weight=0.0)
+    m, beats = library.segment_motion(seg)
+    fitted = compose.fit_segment(m, beats, song.bar_beats[2], 30)
+    s = dance.bar_start_frames[2]
+    mid = slice(s + 6, s + fitted.n_frames - 6)  # away from the rewritten join frames
+    a = dance.motion.local_rot[mid, 1:]
+    b = fitted.local_rot[6:fitted.n_frames - 6, 1:]
+    assert np.max(np.abs(np.abs(np.sum(a * b, axis=-1)) - 1)) < 1e-6  # same joint rotations (root aside)
+
+
+def test_write_bvh_in_metres_and_centimetres(library, tmp_path):
+    from engine.bvh import read_bvh
+
+    dance = compose.generate(library, fake_song(n_bars=3), {}, fps=30)
+    dance.write_bvh(tmp_path / "m.bvh")
+    dance.write_bvh(tmp_path / "cm.bvh", units="cm")
+    a, b = read_bvh(tmp_path / "m.bvh").motion, read_bvh(tmp_path / "cm.bvh").motion
+    assert a.n_frames == b.n_frames == dance.motion.n_frames
+    assert a.fps == pytest.approx(30.0)
+    np.testing.assert_allclose(b.root_pos, 100 * a.root_pos, atol=1e-3)
+    np.testing.assert_allclose(a.world_positions(), dance.motion.world_positions(), atol=1e-4)
+    with pytest.raises(ValueError):
+        dance.write_bvh(tmp_path / "x.bvh", units="inch")
+
+
+def test_plan_rejects_unknown_segment_and_bar_outside_song(library):
+    from engine.errors import InputError
+
+    song = fake_song(n_bars=3)
+    with pytest.raises(InputError, match="unknown segment"):
+        compose.plan(library, song, {0: 10 ** 9})
+    with pytest.raises(InputError, match="outside the song"):
+        compose.plan(library, song, {3: int(library.ids[0])})
+
+
+def test_sparse_plan_on_library_close_to_exact(library):
+    song = fake_song(n_bars=8)
+    exact = compose.plan(library, song, {}, music_weight=1.0)
+    sparse = compose.plan(library, song, {}, music_weight=1.0, k=8, exact_limit=0)
+    assert not sparse.exact and exact.exact
+    assert sparse.total_cost >= exact.total_cost - 1e-9
+    assert sparse.total_cost <= exact.total_cost * 1.05

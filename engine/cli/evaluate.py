@@ -1,0 +1,56 @@
+"""``furitsuke evaluate DANCE.bvh --song SONG [--json]``: the SPEC §7 measures of a dance.
+
+The BVH may be Furitsuke's own export (canonical skeleton, metres or
+centimetres, detected from the bone lengths) or any humanoid take, which is
+retargeted first.
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("evaluate", help="measure a dance against its song (beat alignment, joins, feet)")
+    p.add_argument("dance", metavar="DANCE.bvh")
+    p.add_argument("--song", required=True, metavar="SONG", help="audio file the dance was made for")
+    p.add_argument("--bpm", type=float, default=None, help="override the song's tempo")
+    p.add_argument("--first-downbeat", type=float, default=None, metavar="SECONDS")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_evaluate)
+
+
+def load_dance_motion(path):
+    """A canonical ``Motion`` in metres from a BVH file."""
+    import numpy as np
+
+    from ..bvh import read_bvh
+    from ..skeleton import CANONICAL, Motion, Skeleton
+
+    data = read_bvh(path)
+    m = data.motion
+    if tuple(m.skeleton.names) == tuple(CANONICAL.names) and data.local_pos is None:
+        ratio = np.linalg.norm(m.skeleton.offsets, axis=1).sum() / np.linalg.norm(CANONICAL.offsets, axis=1).sum()
+        scale = 0.01 if ratio > 10 else 1.0
+        return Motion(skeleton=CANONICAL, root_pos=m.root_pos * scale, local_rot=m.local_rot, fps=m.fps)
+    from ..retarget import load_canonical
+
+    return load_canonical(path)
+
+
+def _evaluate(args) -> int:
+    from ..evaluate import evaluate
+    from ..song import Song
+
+    motion = load_dance_motion(args.dance)
+    song = Song.load(args.song, bpm=args.bpm, first_downbeat=args.first_downbeat)
+    out = evaluate(motion, song)
+    if args.json:
+        json.dump(out, sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    for k, v in out.items():
+        if k != "settings":
+            print(f"{k:24s} {v if v is None else round(v, 4)}")
+    print("settings", json.dumps(out["settings"]))
+    return 0

@@ -1,0 +1,96 @@
+"""``furitsuke generate``: fill a song's bars from a library and write the dance as BVH.
+
+``furitsuke generate --db LIB --song SONG [--set BAR=SEGMENT_ID ...] [--music-weight λ]
+[--fps N] [--seed S] [--units m|cm] --out DANCE.bvh [--json]``
+
+Bars count from 0. Bad arguments (malformed ``--set``, an unknown segment id, a
+bar outside the song, a bad frame rate) print one line on stderr and exit 2.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("generate", help="generate a dance for a song from a library")
+    p.add_argument("--db", required=True, metavar="LIB.sqlite", help="library file")
+    p.add_argument("--song", required=True, metavar="SONG", help="audio file")
+    p.add_argument("--set", action="append", default=[], metavar="BAR=SEGMENT_ID",
+                   help="lock bar BAR (from 0) to segment SEGMENT_ID; repeatable")
+    p.add_argument("--music-weight", type=float, default=None, metavar="λ",
+                   help="weight of the music-intensity match per bar (0 = the paper's method)")
+    p.add_argument("--fps", type=float, default=30.0, help="output frame rate (default 30; 60 offered)")
+    p.add_argument("--seed", type=int, default=0, help="breaks ties between equal-cost paths")
+    p.add_argument("--units", choices=("m", "cm"), default="m", help="BVH length unit (default m)")
+    p.add_argument("--bpm", type=float, default=None, help="override the song's tempo")
+    p.add_argument("--first-downbeat", type=float, default=None, metavar="SECONDS",
+                   help="override the song's first downbeat")
+    p.add_argument("--out", required=True, metavar="DANCE.bvh", help="where to write the dance")
+    p.add_argument("--json", action="store_true",
+                   help="print {bars, fps, frames, total_cost, assignments: [{bar, segment, locked}]}")
+    p.set_defaults(func=_generate)
+
+
+def _usage_error(message: str) -> int:
+    print(f"furitsuke generate: error: {message}", file=sys.stderr)
+    return 2
+
+
+def parse_sets(items) -> dict[int, int]:
+    """``["3=17", ...]`` → ``{3: 17}``; ValueError with the offending item otherwise."""
+    out = {}
+    for item in items:
+        bar, sep, seg = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            b, s = int(bar.strip()), int(seg.strip())
+        except ValueError:
+            raise ValueError(f"--set {item!r} is not BAR=SEGMENT_ID (two integers)") from None
+        if b in out and out[b] != s:
+            raise ValueError(f"bar {b} is set twice (--set {b}={out[b]} and --set {item})")
+        out[b] = s
+    return out
+
+
+def _generate(args) -> int:
+    from ..compose import DEFAULT_MUSIC_WEIGHT, generate
+    from ..errors import InputError
+    from ..library import Library
+    from ..song import Song
+
+    try:
+        locked = parse_sets(args.set)
+    except ValueError as err:
+        return _usage_error(str(err))
+    if not (1.0 <= args.fps <= 240.0):
+        return _usage_error(f"--fps {args.fps:g} is outside 1-240")
+    if args.music_weight is not None and not (args.music_weight >= 0.0):
+        return _usage_error(f"--music-weight {args.music_weight:g} must be >= 0")
+    if not Path(args.db).is_file():
+        raise InputError(args.db, "no such library file")
+    song = Song.load(args.song, bpm=args.bpm, first_downbeat=args.first_downbeat)
+    n_bars = len(song.bar_beats)
+    with Library.open(args.db) as lib:
+        known = set(int(i) for i in lib.ids)
+        for bar, seg in sorted(locked.items()):
+            if not (0 <= bar < n_bars):
+                return _usage_error(f"--set {bar}={seg}: bar {bar} is outside the song (bars 0-{n_bars - 1})")
+            if seg not in known:
+                return _usage_error(f"--set {bar}={seg}: no segment {seg} in {args.db}")
+        if len(lib) == 0:
+            raise InputError(args.db, "the library has no segments")
+        weight = DEFAULT_MUSIC_WEIGHT if args.music_weight is None else args.music_weight
+        dance = generate(lib, song, locked, music_weight=weight, fps=args.fps, seed=args.seed)
+    dance.write_bvh(args.out, units=args.units)
+    if args.json:
+        d = dance.to_json()
+        json.dump({k: d[k] for k in ("bars", "fps", "frames", "total_cost", "assignments")}, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(f"{args.out}: {dance.motion.n_frames} frames at {dance.fps:g} fps, {len(dance.assignments)} bars, "
+              f"cost {dance.total_cost:.3f}")
+    return 0
+
