@@ -1,7 +1,7 @@
 """Where the editor keeps its files, and its QSettings.
 
 The user data folder is ``$FURITSUKE_HOME`` when set (tests, portable
-installs), else Qt's per-user application-data location. It holds the
+installs), else the platform's per-user data folder (``engine.paths``). It holds the
 recovery file, the crash log, the song-analysis cache and the default library.
 """
 from __future__ import annotations
@@ -9,22 +9,18 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, QStandardPaths
+from PySide6.QtCore import QSettings
 
 ORGANIZATION = "Furitsuke"
 APPLICATION = "Furitsuke"
 
 
 def data_dir() -> Path:
-    """The user's data folder, created on first use."""
-    home = os.environ.get("FURITSUKE_HOME")
-    if home:
-        path = Path(home)
-    else:
-        loc = QStandardPaths.writableLocation(QStandardPaths.AppDataLocation)
-        path = Path(loc) if loc else Path.home() / ".furitsuke"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    """The user's data folder, created on first use (the engine's, so the demo,
+    the caches and the editor's files live together)."""
+    from engine.paths import user_data_dir
+
+    return user_data_dir()
 
 
 def recovery_path() -> Path:

@@ -201,3 +201,17 @@ def generate_command(model: ProjectModel, dance) -> GenerateCommand:
 
 def beat_grid_command(model: ProjectModel, bpm, first_downbeat) -> BeatGridCommand:
     return BeatGridCommand(model, bpm, first_downbeat)
+
+
+class SettingsCommand(QUndoCommand):
+    """Change the project's search/generation settings."""
+
+    def __init__(self, model: ProjectModel, settings: dict):
+        super().__init__(tr("Change settings"))
+        self.model, self.old, self.new = model, dict(model.settings), dict(settings)
+
+    def redo(self):
+        self.model.set_settings(self.new)
+
+    def undo(self):
+        self.model.set_settings(self.old)

@@ -1,0 +1,220 @@
+"""Start the editor: ``run(argv) -> exit status``.
+
+``furitsuke [PATH]`` opens PATH (a project, a song, a BVH file or folder);
+with no argument the last project, else the built-in demo. After a crash
+(a recovery file newer than the last save) it offers to restore the unsaved
+changes. ``--smoke-test`` is the packaged build's self-check: demo, Search,
+Generate, export a BVH, exit 0; any traceback or Qt plugin warning exits 1.
+
+Test hooks (environment): ``FURITSUKE_RESTORE=yes|no`` answers the restore
+offer; ``FURITSUKE_TEST_SCRIPT=file.py`` runs that file (with ``window`` and
+``app`` in its globals) once start-up has finished loading.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+import tempfile
+import traceback
+from pathlib import Path
+
+from . import settings as app_settings
+
+log = logging.getLogger("furitsuke.app")
+
+
+def _parse(argv):
+    p = argparse.ArgumentParser(prog="furitsuke", description="Furitsuke: choreograph a 3D dance to any song.")
+    p.add_argument("path", nargs="?", help="a project (.furitsuke), a song, or a BVH file/folder to open")
+    p.add_argument("--smoke-test", action="store_true", help="open the demo, Search, Generate, export, exit 0 if all worked")
+    p.add_argument("--demo", action="store_true", help="open the built-in demo even if there is a last project")
+    args, _qt = p.parse_known_args(argv)
+    return args
+
+
+def _setup_logging():
+    path = app_settings.data_dir() / "furitsuke.log"
+    handler = logging.FileHandler(path, encoding="utf-8")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    root = logging.getLogger("furitsuke")
+    if not any(isinstance(h, logging.FileHandler) for h in root.handlers):
+        root.addHandler(handler)
+    root.setLevel(logging.INFO)
+
+
+class _Failures:
+    """What the smoke test counts as failure: tracebacks and Qt plugin warnings."""
+
+    def __init__(self):
+        self.items: list[str] = []
+
+
+def _install_hooks(window_ref, failures: _Failures, smoke: bool):
+    from PySide6.QtCore import QtMsgType, qInstallMessageHandler
+
+    def excepthook(etype, value, tb):
+        text = "".join(traceback.format_exception(etype, value, tb))
+        try:
+            with open(app_settings.crash_log_path(), "a", encoding="utf-8") as f:
+                f.write(text + "\n")
+        except OSError:
+            pass
+        log.error("uncaught exception\n%s", text)
+        failures.items.append(text)
+        if smoke:
+            sys.stderr.write(text)
+            return
+        win = window_ref()
+        if win is not None:
+            line = f"{etype.__name__}: {value}".splitlines()[0]
+            win.show_error(
+                win.tr("Something went wrong: %1 (details in %2)").replace("%1", line).replace("%2", str(app_settings.crash_log_path()))
+            )
+        else:
+            sys.stderr.write(text)
+
+    sys.excepthook = excepthook
+
+    def qt_messages(mode, context, message):
+        if mode in (QtMsgType.QtWarningMsg, QtMsgType.QtCriticalMsg, QtMsgType.QtFatalMsg):
+            log.warning("Qt: %s", message)
+            if "plugin" in message.lower():
+                failures.items.append(f"Qt warning: {message}")
+        if smoke or mode != QtMsgType.QtDebugMsg:
+            sys.stderr.write(f"Qt: {message}\n")
+
+    qInstallMessageHandler(qt_messages)
+
+
+def _ask_restore(win) -> bool:
+    answer = os.environ.get("FURITSUKE_RESTORE", "").lower()
+    if answer in ("yes", "no", "1", "0", "true", "false"):
+        return answer in ("yes", "1", "true")
+    from PySide6.QtWidgets import QMessageBox
+
+    r = QMessageBox.question(
+        win,
+        win.tr("Restore unsaved changes?"),
+        win.tr("Furitsuke did not close properly last time. Restore the unsaved changes?"),
+        QMessageBox.Yes | QMessageBox.No,
+        QMessageBox.Yes,
+    )
+    return r == QMessageBox.Yes
+
+
+def startup(win, path=None, demo=False):
+    """What opens first: a recovery offer, the given path, the last project, or the demo."""
+    doc = win.pending_recovery()
+    if doc is not None:
+        if _ask_restore(win):
+            win.restore_recovery(doc)
+            return
+        win._clear_recovery()
+    if path:
+        win.open_path(path)
+        return
+    last = app_settings.last_project()
+    if last and not demo and os.path.exists(last):
+        win.open_project(last)
+    else:
+        win.load_demo()
+
+
+def _run_test_script(win, app):
+    script = os.environ.get("FURITSUKE_TEST_SCRIPT")
+    if not script:
+        return
+    done = {"ran": False}
+
+    def go():
+        if done["ran"]:
+            return
+        done["ran"] = True
+        code = Path(script).read_text(encoding="utf-8")
+        exec(compile(code, script, "exec"), {"window": win, "app": app, "__name__": "__furitsuke_test__"})
+
+    win.projectLoaded.connect(go)
+
+
+def smoke_test(app, win, failures: _Failures) -> int:
+    """Demo → Search → Generate → export a BVH; 0 when everything worked."""
+    try:
+        win.load_demo()
+        if not win.wait_idle(600):
+            raise RuntimeError("the demo did not load in time")
+        m = win.model
+        if not m.ready:
+            raise RuntimeError(f"demo not ready: {win.errors or 'no song or library'}")
+        m.set_selection(0)
+        app.processEvents()
+        first = m.page(0)
+        win.do_search()
+        if m.page(0) == first or not m.page(0):
+            raise RuntimeError("Search did not show a new page")
+        m.set_selected_candidate(m.page(0)[0])
+        win.do_set()
+        win.do_generate()
+        if not win.wait_idle(600):
+            raise RuntimeError("Generate did not finish in time")
+        if m.dance is None:
+            raise RuntimeError(f"Generate made no dance: {win.errors}")
+        out = Path(tempfile.mkdtemp(prefix="furitsuke-smoke-")) / "dance.bvh"
+        if not win.export_bvh(out) or out.stat().st_size == 0:
+            raise RuntimeError("export failed")
+        for _ in range(20):
+            app.processEvents()
+        print(f"smoke test: {m.n_bars} bars, {len(m.library)} moves, exported {out} ({out.stat().st_size} bytes)")
+    except Exception:
+        traceback.print_exc()
+        return 1
+    finally:
+        win.undo_stack.setClean()
+        win.close()
+    if win.errors:
+        print("smoke test: errors shown: " + "; ".join(win.errors), file=sys.stderr)
+        return 1
+    if failures.items:
+        print("smoke test: failures:\n" + "\n".join(failures.items), file=sys.stderr)
+        return 1
+    print("smoke test: OK")
+    return 0
+
+
+def run(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = _parse(argv)
+    from PySide6.QtCore import QCoreApplication, Qt, QTimer
+    from PySide6.QtGui import QSurfaceFormat
+    from PySide6.QtWidgets import QApplication
+
+    from .views.gl_utils import surface_format
+
+    _setup_logging()
+    failures = _Failures()
+    app = QApplication.instance()
+    if app is None:
+        QSurfaceFormat.setDefaultFormat(surface_format())
+        QCoreApplication.setAttribute(Qt.AA_ShareOpenGLContexts)
+        app = QApplication([sys.argv[0]] + [a for a in argv if a.startswith("-platform")])
+    app.setOrganizationName(app_settings.ORGANIZATION)
+    app.setApplicationName(app_settings.APPLICATION)
+    app.setApplicationDisplayName("Furitsuke")
+
+    from .views.main_window import MainWindow
+
+    holder = {}
+    _install_hooks(lambda: holder.get("win"), failures, args.smoke_test)
+    win = MainWindow(interactive=not args.smoke_test)
+    holder["win"] = win
+    win.show()
+    if args.smoke_test:
+        return smoke_test(app, win, failures)
+    _run_test_script(win, app)
+    QTimer.singleShot(0, lambda: startup(win, args.path, args.demo))
+    return app.exec()
+
+
+if __name__ == "__main__":
+    sys.exit(run())

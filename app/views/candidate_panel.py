@@ -1,0 +1,227 @@
+"""The candidate panel: six looping previews of the selected bar's candidates.
+
+Each preview shows its candidate fitted onto the selected bar's beats, all six
+on one clock so they move in time with each other (and with the bar's music:
+one loop is exactly the bar). A "Good" toggle per candidate, a click selects
+one, Search asks for the next page from the feedback, Set assigns the selected
+candidate. The panel only emits requests; the window turns them into commands.
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+from PySide6.QtCore import QElapsedTimer, Qt, QTimer, Signal
+from PySide6.QtWidgets import (
+    QFrame,
+    QGridLayout,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSizePolicy,
+    QVBoxLayout,
+    QWidget,
+)
+
+from ..models.project import ProjectModel
+
+ROWS, COLS = 2, 3
+PREVIEW_FPS = 30
+
+
+class _Cell(QFrame):
+    clicked = Signal(int)  # cell index
+
+    def __init__(self, index: int, view_factory, parent=None):
+        super().__init__(parent)
+        self.index = index
+        self.seg_id: Optional[int] = None
+        self.key = None  # (segment, bar, grid) the view's motion was fitted for
+        self.setObjectName(f"candidateCell{index}")
+        self.setFrameShape(QFrame.StyledPanel)
+        self.setLineWidth(2)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(3, 3, 3, 3)
+        lay.setSpacing(2)
+        self.view = view_factory(self)
+        self.view.setMinimumSize(120, 120)
+        self.view.setSizePolicy(QSizePolicy.Expanding, QSizePolicy.Expanding)
+        if hasattr(self.view, "clicked"):
+            self.view.clicked.connect(lambda: self.clicked.emit(self.index))
+        lay.addWidget(self.view, 1)
+        row = QHBoxLayout()
+        self.label = QLabel("", self)
+        self.label.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)
+        self.good = QPushButton(self.tr("Good"), self)
+        self.good.setCheckable(True)
+        self.good.setObjectName(f"goodButton{index}")
+        self.good.setToolTip(self.tr("Mark this move as one you like; Search then finds more like it"))
+        row.addWidget(self.label, 1)
+        row.addWidget(self.good)
+        lay.addLayout(row)
+        self.set_selected(False)
+
+    def mousePressEvent(self, ev):
+        if ev.button() == Qt.LeftButton:
+            self.clicked.emit(self.index)
+        super().mousePressEvent(ev)
+
+    def set_selected(self, on: bool):
+        if hasattr(self.view, "set_highlight"):
+            self.view.set_highlight(on)
+        self.setStyleSheet(
+            f"#candidateCell{self.index} {{ border: 2px solid {'#ffd24a' if on else '#444'}; border-radius: 3px; }}"
+        )
+
+
+class CandidatePanel(QWidget):
+    markRequested = Signal(int, bool)  # segment id, good
+    searchRequested = Signal()
+    setRequested = Signal()
+    errorOccurred = Signal(str)
+
+    def __init__(self, model: ProjectModel, parent=None, view_factory=None):
+        super().__init__(parent)
+        self.model = model
+        self.setObjectName("CandidatePanel")
+        if view_factory is None:
+            from .skeleton_view import SkeletonView
+
+            def view_factory(parent):
+                return SkeletonView(mode="preview", parent=parent)
+
+        outer = QVBoxLayout(self)
+        outer.setContentsMargins(4, 4, 4, 4)
+        self.title = QLabel(self)
+        self.title.setWordWrap(True)
+        outer.addWidget(self.title)
+        grid = QGridLayout()
+        grid.setSpacing(4)
+        self.cells: list[_Cell] = []
+        for i in range(ROWS * COLS):
+            cell = _Cell(i, view_factory, self)
+            cell.clicked.connect(self._cell_clicked)
+            cell.good.toggled.connect(lambda on, i=i: self._good_toggled(i, on))
+            grid.addWidget(cell, i // COLS, i % COLS)
+            self.cells.append(cell)
+        outer.addLayout(grid, 1)
+        buttons = QHBoxLayout()
+        self.search_button = QPushButton(self.tr("Search"), self)
+        self.search_button.setObjectName("searchButton")
+        self.search_button.setToolTip(self.tr("Show six new candidates, chosen from the ones you marked good"))
+        self.set_button = QPushButton(self.tr("Set"), self)
+        self.set_button.setObjectName("setButton")
+        self.set_button.setToolTip(self.tr("Assign the selected candidate to the selected bar and lock it"))
+        self.search_button.clicked.connect(self.searchRequested)
+        self.set_button.clicked.connect(self.setRequested)
+        buttons.addWidget(self.search_button)
+        buttons.addWidget(self.set_button)
+        outer.addLayout(buttons)
+
+        self._updating = False
+        self._bar: Optional[int] = None
+        self._loop = 1.0
+        self.clock = QElapsedTimer()
+        self.clock.start()
+        self.timer = QTimer(self)
+        self.timer.setInterval(int(1000 / PREVIEW_FPS))
+        self.timer.timeout.connect(self._tick)
+
+        model.selectionChanged.connect(self.refresh)
+        model.sessionChanged.connect(lambda bar: self.refresh() if bar == self.model.selected_bar else None)
+        model.libraryChanged.connect(self.refresh)
+        model.songChanged.connect(self.refresh)
+        model.settingsChanged.connect(self.refresh)
+        self.refresh()
+
+    # ------------------------------------------------------------------ model -> view
+    def refresh(self):
+        model = self.model
+        bar = model.selected_bar
+        ready = model.ready and bar is not None
+        page: list[int] = []
+        marks: list[int] = []
+        if ready:
+            try:
+                page = model.page(bar)
+                marks = model.marks(bar)
+            except Exception as err:  # a broken session or library: say so, show nothing
+                self.errorOccurred.emit(str(err))
+                page, marks = [], []
+        self._updating = True
+        try:
+            new_bar = bar if ready else None
+            if new_bar != self._bar:
+                self.clock.restart()
+            self._bar = new_bar
+            if ready:
+                start, end = model.bar_time(bar)
+                self._loop = max(end - start, 1e-3)
+                entry = model.session_entry(bar)
+                k = int(entry["session"].get("k", 0)) if entry else 0
+                sel = model.selection()
+                where = self.tr("Bar %1").replace("%1", str(bar + 1))
+                if sel is not None and sel[0] != sel[1]:
+                    where = self.tr("Bars %1–%2").replace("%1", str(min(sel) + 1)).replace("%2", str(max(sel) + 1))
+                self.title.setText(
+                    where + "  ·  " + (self.tr("first page") if k == 0 else self.tr("search %1").replace("%1", str(k)))
+                    + "  ·  " + self.tr("%1 marked good").replace("%1", str(len(marks)))
+                )
+            elif model.song is None:
+                self.title.setText(self.tr("Open a song to start."))
+            elif model.library is None or len(model.library) == 0:
+                self.title.setText(self.tr("Import a BVH folder to get candidate moves."))
+            else:
+                self.title.setText(self.tr("Click a bar on the timeline to see candidates."))
+            for i, cell in enumerate(self.cells):
+                seg = page[i] if i < len(page) else None
+                cell.seg_id = seg
+                key = (seg, bar, tuple(sorted(model.grid.items())), id(model.library), id(model.song))
+                if key != cell.key:
+                    cell.key = key
+                    motion = None
+                    if seg is not None:
+                        try:
+                            motion = model.fitted_candidate(seg, bar)
+                        except Exception as err:
+                            self.errorOccurred.emit(str(err))
+                    cell.view.set_motion(motion)
+                    if motion is not None:
+                        cell.view.set_loop(0.0, self._loop)
+                cell.label.setText(model.describe_segment(seg) if seg is not None else "")
+                cell.label.setToolTip(cell.label.text())
+                cell.good.setEnabled(seg is not None)
+                cell.good.setChecked(seg is not None and seg in marks)
+                cell.set_selected(seg is not None and seg == model.selected_candidate)
+            self.search_button.setEnabled(ready and bool(page))
+            self.set_button.setEnabled(ready and model.selected_candidate in page)
+        finally:
+            self._updating = False
+        if ready and page:
+            self._tick()
+            if not self.timer.isActive():
+                self.timer.start()
+        else:
+            self.timer.stop()
+
+    def _tick(self):
+        t = (self.clock.elapsed() / 1000.0) % self._loop
+        for cell in self.cells:
+            if cell.seg_id is not None:
+                cell.view.set_time(t)
+
+    # ------------------------------------------------------------------ gestures
+    def _cell_clicked(self, i: int):
+        seg = self.cells[i].seg_id
+        if seg is not None:
+            self.model.set_selected_candidate(seg)
+
+    def _good_toggled(self, i: int, on: bool):
+        if self._updating:
+            return
+        seg = self.cells[i].seg_id
+        if seg is not None:
+            self.markRequested.emit(seg, on)
+
+    def page_ids(self) -> list[Optional[int]]:
+        return [c.seg_id for c in self.cells]
+

@@ -1,0 +1,91 @@
+"""Small dialogs: beat-grid correction, settings."""
+from __future__ import annotations
+
+from typing import Optional
+
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDialog,
+    QDialogButtonBox,
+    QDoubleSpinBox,
+    QFormLayout,
+    QLabel,
+    QVBoxLayout,
+)
+
+
+class BeatGridDialog(QDialog):
+    """Tempo and first downbeat, each either detected or set by hand."""
+
+    def __init__(self, detected_bpm: float, current_bpm: Optional[float], first_downbeat: float,
+                 override_downbeat: Optional[float], duration: float, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle(self.tr("Beat Grid"))
+        lay = QVBoxLayout(self)
+        lay.addWidget(QLabel(self.tr("Correct the bar grid when the detected beats are off. "
+                                     "Bars then follow the new grid (undoable)."), self))
+        form = QFormLayout()
+        self.bpm_override = QCheckBox(self.tr("Set tempo by hand"), self)
+        self.bpm = QDoubleSpinBox(self)
+        self.bpm.setRange(20.0, 400.0)
+        self.bpm.setDecimals(2)
+        self.bpm.setSuffix(" BPM")
+        self.bpm.setValue(current_bpm if current_bpm is not None else detected_bpm)
+        self.bpm_override.setChecked(current_bpm is not None)
+        self.down_override = QCheckBox(self.tr("Set first downbeat by hand"), self)
+        self.downbeat = QDoubleSpinBox(self)
+        self.downbeat.setRange(0.0, max(0.0, duration - 0.01))
+        self.downbeat.setDecimals(3)
+        self.downbeat.setSingleStep(0.01)
+        self.downbeat.setSuffix(" s")
+        self.downbeat.setValue(override_downbeat if override_downbeat is not None else first_downbeat)
+        self.down_override.setChecked(override_downbeat is not None)
+        form.addRow(self.bpm_override, self.bpm)
+        form.addRow(self.down_override, self.downbeat)
+        lay.addLayout(form)
+        self.bpm.setEnabled(self.bpm_override.isChecked())
+        self.downbeat.setEnabled(self.down_override.isChecked())
+        self.bpm_override.toggled.connect(self.bpm.setEnabled)
+        self.down_override.toggled.connect(self.downbeat.setEnabled)
+        box = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel, self)
+        box.accepted.connect(self.accept)
+        box.rejected.connect(self.reject)
+        lay.addWidget(box)
+
+    def values(self) -> tuple[Optional[float], Optional[float]]:
+        bpm = float(self.bpm.value()) if self.bpm_override.isChecked() else None
+        down = float(self.downbeat.value()) if self.down_override.isChecked() else None
+        return bpm, down
+
+
+class SettingsDialog(QDialog):
+    """Search and generation settings of the project."""
+
+    def __init__(self, settings: dict, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle(self.tr("Project Settings"))
+        form = QFormLayout(self)
+        self.rho = QDoubleSpinBox(self)
+        self.rho.setRange(0.0, 1.0)
+        self.rho.setSingleStep(0.05)
+        self.rho.setValue(float(settings.get("rho", 0.5)))
+        self.rho.setToolTip(self.tr("Search: weight of music match (1) against diversity and your marks (0)"))
+        self.music = QDoubleSpinBox(self)
+        self.music.setRange(0.0, 100.0)
+        self.music.setSingleStep(0.1)
+        self.music.setValue(float(settings.get("music_weight", 1.0)))
+        self.music.setToolTip(self.tr("Generate: how strongly the moves follow the music's intensity (0 = the paper's method)"))
+        self.fps = QComboBox(self)
+        self.fps.addItems(["30", "60"])
+        self.fps.setCurrentText(str(int(settings.get("fps", 30))))
+        form.addRow(self.tr("Search ρ"), self.rho)
+        form.addRow(self.tr("Music weight"), self.music)
+        form.addRow(self.tr("Frame rate"), self.fps)
+        box = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel, self)
+        box.accepted.connect(self.accept)
+        box.rejected.connect(self.reject)
+        form.addRow(box)
+
+    def values(self) -> dict:
+        return {"rho": float(self.rho.value()), "music_weight": float(self.music.value()), "fps": int(self.fps.currentText())}

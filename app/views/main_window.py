@@ -1,0 +1,814 @@
+"""The main window: menus, toolbar, docks, status bar; the editor's actions.
+
+Layout as in the paper's figure 3: the candidate panel top-left, the dance
+(main viewport) on the right, the bar timeline along the bottom. Every edit
+goes through ``self.undo_stack``; long work goes through ``self.jobs`` and its
+result is pushed as a command on the GUI thread.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+from pathlib import Path
+from typing import Optional
+
+from PySide6.QtCore import QByteArray, Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QIcon, QKeySequence, QUndoStack
+from PySide6.QtWidgets import (
+    QApplication,
+    QDockWidget,
+    QFileDialog,
+    QLabel,
+    QMainWindow,
+    QMessageBox,
+    QProgressBar,
+    QPushButton,
+    QToolBar,
+    QVBoxLayout,
+    QWidget,
+)
+
+from engine.errors import FuritsukeError, InputError
+
+from .. import project_io, settings as app_settings
+from ..commands import (
+    BeatGridCommand,
+    ClearBarCommand,
+    GenerateCommand,
+    LockCommand,
+    SettingsCommand,
+    SetSegmentCommand,
+    mark_good_command,
+    search_command,
+)
+from ..models.project import ProjectModel
+from ..workers import JobManager
+from .candidate_panel import CandidatePanel
+from .dialogs import BeatGridDialog, SettingsDialog
+from .timeline_view import TimelineView
+
+log = logging.getLogger("furitsuke.app")
+
+AUDIO_SUFFIXES = {".wav", ".flac", ".ogg", ".mp3", ".oga", ".aiff", ".aif", ".m4a"}
+PROJECT_SUFFIXES = {project_io.SUFFIX, ".json"}
+RECOVERY_FORMAT = "furitsuke-recovery"
+HINT = "Click a bar, press Search. Drop your own BVH folder and song onto the window to use your own."
+
+
+def _icon(name: str) -> QIcon:
+    path = Path(__file__).resolve().parents[1] / "resources" / f"{name}.svg"
+    return QIcon(str(path)) if path.exists() else QIcon()
+
+
+class MainWindow(QMainWindow):
+    projectLoaded = Signal()  # a project, song or demo finished opening
+
+    def __init__(self, parent=None, *, interactive: bool = True):
+        super().__init__(parent)
+        # interactive=False: no modal dialogs (tests, smoke test); errors are recorded.
+        self.interactive = interactive
+        self.errors: list[str] = []
+        self._restored_dirty = False
+        self.setObjectName("MainWindow")
+        self.setAcceptDrops(True)
+        self.setWindowIcon(_icon("furitsuke"))
+        self.model = ProjectModel(self)
+        self.undo_stack = QUndoStack(self)
+        self.jobs = JobManager(self)
+
+        from ..playback import Playback
+        from .skeleton_view import SkeletonView
+
+        self.playback = Playback(self)
+        self.viewport = SkeletonView(mode="viewport")
+        self.viewport.setObjectName("viewport")
+        central = QWidget(self)
+        lay = QVBoxLayout(central)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.setSpacing(0)
+        self.hint = QLabel(self.tr(HINT), central)
+        self.hint.setObjectName("hint")
+        self.hint.setWordWrap(True)
+        self.hint.setStyleSheet("#hint { background: #2d4b6e; color: white; padding: 8px; font-size: 13px; }")
+        self.hint.setToolTip(self.tr("Click to hide"))
+        self.hint.mousePressEvent = lambda ev: self.hint.hide()
+        self.hint.hide()
+        lay.addWidget(self.hint)
+        lay.addWidget(self.viewport, 1)
+        self.setCentralWidget(central)
+
+        self.panel = CandidatePanel(self.model, self)
+        self.panel_dock = QDockWidget(self.tr("Candidates"), self)
+        self.panel_dock.setObjectName("candidatesDock")
+        self.panel_dock.setWidget(self.panel)
+        self.addDockWidget(Qt.LeftDockWidgetArea, self.panel_dock)
+        self.timeline = TimelineView(self.model, self)
+        self.timeline_dock = QDockWidget(self.tr("Timeline"), self)
+        self.timeline_dock.setObjectName("timelineDock")
+        self.timeline_dock.setWidget(self.timeline)
+        self.addDockWidget(Qt.BottomDockWidgetArea, self.timeline_dock)
+        self.setCorner(Qt.BottomLeftCorner, Qt.BottomDockWidgetArea)
+        self.setCorner(Qt.BottomRightCorner, Qt.BottomDockWidgetArea)
+
+        self._build_actions()
+        self._build_menus()
+        self._build_toolbar()
+        self._build_status_bar()
+        self._connect()
+        self._update_title()
+        self._update_actions()
+        self.resize(1400, 900)
+        self._restore_window_state()
+
+    # ================================================================== construction
+    def _build_actions(self):
+        A = self._action
+        self.act_new = A(self.tr("&New Project"), self.new_project, QKeySequence.New, "new")
+        self.act_open = A(self.tr("&Open Project…"), self._open_project_dialog, QKeySequence.Open, "open")
+        self.act_save = A(self.tr("&Save"), self.save, QKeySequence.Save, "save")
+        self.act_save_as = A(self.tr("Save &As…"), self.save_as, QKeySequence.SaveAs)
+        self.act_open_song = A(self.tr("Open &Song…"), self._open_song_dialog, QKeySequence("Ctrl+Shift+O"), "song")
+        self.act_import = A(self.tr("&Import BVH Folder…"), self._import_dialog, QKeySequence("Ctrl+I"), "import")
+        self.act_export = A(self.tr("&Export BVH…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
+        self.act_quit = A(self.tr("&Quit"), self.close, QKeySequence.Quit)
+        self.act_undo = self.undo_stack.createUndoAction(self, self.tr("&Undo"))
+        self.act_undo.setShortcuts(QKeySequence.Undo)
+        self.act_undo.setIcon(_icon("undo"))
+        self.act_redo = self.undo_stack.createRedoAction(self, self.tr("&Redo"))
+        self.act_redo.setShortcuts(QKeySequence.Redo)
+        self.act_redo.setIcon(_icon("redo"))
+        self.act_clear = A(self.tr("&Clear Bar"), self.do_clear, QKeySequence.Delete)
+        self.act_lock = A(self.tr("&Lock Bar"), lambda: self.do_lock(True), QKeySequence("Ctrl+L"), "lock")
+        self.act_unlock = A(self.tr("U&nlock Bar"), lambda: self.do_lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
+        self.act_grid = A(self.tr("&Beat Grid…"), self._beat_grid_dialog, QKeySequence("Ctrl+B"))
+        self.act_settings = A(self.tr("Project &Settings…"), self._settings_dialog)
+        self.act_play = A(self.tr("&Play / Pause"), self.toggle_play, QKeySequence(Qt.Key_Space), "play")
+        self.act_play.setShortcutContext(Qt.WindowShortcut)
+        self.act_search = A(self.tr("&Search"), self.do_search, QKeySequence("Ctrl+F"), "search")
+        self.act_set = A(self.tr("S&et"), self.do_set, QKeySequence("Ctrl+Return"), "set")
+        self.act_generate = A(self.tr("&Generate"), self.do_generate, QKeySequence("Ctrl+G"), "generate")
+        self.act_cancel = A(self.tr("Cancel Job"), self.jobs.cancel_all, QKeySequence(Qt.Key_Escape))
+
+    def _action(self, text, slot, shortcut=None, icon=None) -> QAction:
+        a = QAction(text, self)
+        if shortcut is not None:
+            a.setShortcut(shortcut)
+        if icon:
+            a.setIcon(_icon(icon))
+        a.triggered.connect(lambda checked=False: slot())
+        self.addAction(a)
+        return a
+
+    def _build_menus(self):
+        mb = self.menuBar()
+        m = mb.addMenu(self.tr("&File"))
+        for a in (self.act_new, self.act_open, self.act_save, self.act_save_as):
+            m.addAction(a)
+        self.recent_menu = m.addMenu(self.tr("Recent &Projects"))
+        self.recent_menu.aboutToShow.connect(self._fill_recent)
+        m.addSeparator()
+        for a in (self.act_open_song, self.act_import, self.act_export):
+            m.addAction(a)
+        m.addSeparator()
+        m.addAction(self.act_quit)
+        m = mb.addMenu(self.tr("&Edit"))
+        for a in (self.act_undo, self.act_redo):
+            m.addAction(a)
+        m.addSeparator()
+        for a in (self.act_clear, self.act_lock, self.act_unlock):
+            m.addAction(a)
+        m.addSeparator()
+        m.addAction(self.act_grid)
+        m.addAction(self.act_settings)
+        m = mb.addMenu(self.tr("&Play"))
+        for a in (self.act_play, self.act_search, self.act_set, self.act_generate):
+            m.addAction(a)
+        m = mb.addMenu(self.tr("&View"))
+        m.addAction(self.panel_dock.toggleViewAction())
+        m.addAction(self.timeline_dock.toggleViewAction())
+        self.view_menu = m
+
+    def _build_toolbar(self):
+        tb = QToolBar(self.tr("Main"), self)
+        tb.setObjectName("mainToolBar")
+        tb.setToolButtonStyle(Qt.ToolButtonTextBesideIcon)
+        for a in (self.act_open_song, self.act_import, None, self.act_undo, self.act_redo, None,
+                  self.act_play, self.act_search, self.act_set, self.act_lock, self.act_generate, None, self.act_export):
+            if a is None:
+                tb.addSeparator()
+            else:
+                tb.addAction(a)
+        self.addToolBar(tb)
+        self.view_menu.addAction(tb.toggleViewAction())
+
+    def _build_status_bar(self):
+        sb = self.statusBar()
+        self.job_label = QLabel(self)
+        self.job_progress = QProgressBar(self)
+        self.job_progress.setRange(0, 1000)
+        self.job_progress.setMaximumWidth(220)
+        self.job_cancel = QPushButton(self.tr("Cancel"), self)
+        self.job_cancel.setObjectName("cancelJobButton")
+        self.job_cancel.clicked.connect(self.jobs.cancel_all)
+        self.audio_label = QLabel(self)
+        self.time_label = QLabel(self)
+        for w in (self.job_label, self.job_progress, self.job_cancel):
+            sb.addPermanentWidget(w)
+            w.hide()
+        sb.addPermanentWidget(self.audio_label)
+        sb.addPermanentWidget(self.time_label)
+
+    def _connect(self):
+        m = self.model
+        self.undo_stack.cleanChanged.connect(lambda clean: self._update_title())
+        self.undo_stack.indexChanged.connect(lambda i: self._autosave())
+        self.undo_stack.indexChanged.connect(lambda i: self._update_actions())
+        m.songChanged.connect(self._song_changed)
+        m.danceChanged.connect(self._dance_changed)
+        m.selectionChanged.connect(self._update_actions)
+        m.barsChanged.connect(self._update_actions)
+        m.libraryChanged.connect(self._update_actions)
+        m.projectPathChanged.connect(self._update_title)
+        self.panel.markRequested.connect(self.do_mark)
+        self.panel.searchRequested.connect(self.do_search)
+        self.panel.setRequested.connect(self.do_set)
+        self.panel.errorOccurred.connect(lambda msg: self.statusBar().showMessage(msg, 8000))
+        self.timeline.seekRequested.connect(self.seek)
+        self.timeline.gridRequested.connect(self.do_beat_grid)
+        self.playback.positionChanged.connect(self._position_changed)
+        self.playback.stateChanged.connect(self._play_state_changed)
+        self.playback.audioUnavailable.connect(self._audio_unavailable)
+        self.jobs.jobStarted.connect(self._job_started)
+        self.jobs.jobProgress.connect(self._job_progress)
+        self.jobs.jobEnded.connect(self._job_ended)
+        self.jobs.jobFailed.connect(lambda title, msg, tb: self.show_error(msg, tb))
+
+    # ================================================================== state display
+    def _update_title(self):
+        name = Path(self.model.project_path).name if self.model.project_path else (
+            self.tr("Demo") if self.model.is_demo else self.tr("Untitled"))
+        self.setWindowTitle(f"{name}[*] — Furitsuke")
+        self.setWindowModified(self.is_modified())
+
+    def is_modified(self) -> bool:
+        return (not self.undo_stack.isClean()) or self._restored_dirty
+
+    def _update_actions(self):
+        m = self.model
+        has_sel = m.selection() is not None
+        bars = m.selected_bars()
+        self.act_search.setEnabled(m.ready and has_sel)
+        self.act_set.setEnabled(m.ready and has_sel and m.selected_candidate is not None)
+        self.act_generate.setEnabled(m.ready)
+        self.act_export.setEnabled(m.dance is not None)
+        self.act_play.setEnabled(m.song is not None)
+        self.act_clear.setEnabled(any(m.bar(b).segment is not None for b in bars))
+        self.act_lock.setEnabled(any(m.bar(b).segment is not None and not m.bar(b).locked for b in bars))
+        self.act_unlock.setEnabled(any(m.bar(b).locked for b in bars))
+        self.act_grid.setEnabled(m.song is not None)
+
+    def _song_changed(self):
+        song = self.model.song
+        if song is not None and getattr(self, "_playback_song", None) is not self.model._base_song:
+            self._playback_song = self.model._base_song
+            self.playback.load(song)
+        self._update_actions()
+
+    def _dance_changed(self):
+        d = self.model.dance
+        self.viewport.set_motion(None if d is None else d.motion)
+        self.viewport.set_time(self.playback.position())
+        self._update_actions()
+
+    def _position_changed(self, t: float):
+        self.timeline.set_play_position(t)
+        self.viewport.set_time(t)
+        bar = self.model.bar_at_time(t)
+        self.time_label.setText(f"{int(t // 60)}:{t % 60:05.2f}" + (self.tr("  bar %1").replace("%1", str(bar + 1)) if bar is not None else ""))
+
+    def _play_state_changed(self, playing: bool):
+        self.act_play.setText(self.tr("&Pause") if playing else self.tr("&Play"))
+        self.act_play.setIcon(_icon("pause" if playing else "play"))
+
+    def _audio_unavailable(self, reason: str):
+        self.audio_label.setText(self.tr("No audio output: playing on a silent clock"))
+        self.audio_label.setToolTip(reason)
+        self.statusBar().showMessage(self.tr("No audio output (%1): playing on a silent clock").replace("%1", reason), 10000)
+
+    def _job_started(self, title):
+        self.job_label.setText(title)
+        self.job_progress.setValue(0)
+        for w in (self.job_label, self.job_progress, self.job_cancel):
+            w.show()
+
+    def _job_progress(self, frac, msg):
+        self.job_progress.setValue(int(frac * 1000))
+        if msg:
+            self.job_progress.setFormat(f"{msg} %p%")
+
+    def _job_ended(self, title):
+        if not self.jobs.busy:
+            for w in (self.job_label, self.job_progress, self.job_cancel):
+                w.hide()
+
+    def show_error(self, message: str, details: str = ""):
+        """One line to the user (never a traceback); the details go to the log."""
+        message = str(message).strip().splitlines()[0] if str(message).strip() else self.tr("Unknown error")
+        self.errors.append(message)
+        if details:
+            log.error("%s\n%s", message, details)
+        self.statusBar().showMessage(message, 10000)
+        if self.interactive:
+            QMessageBox.warning(self, self.tr("Furitsuke"), message)
+
+    def info(self, message: str):
+        self.statusBar().showMessage(message, 8000)
+
+    # ================================================================== edits
+    def _push(self, cmd):
+        self.undo_stack.push(cmd)
+
+    def do_search(self):
+        bar = self.model.selected_bar
+        if bar is None or not self.model.ready:
+            return
+        try:
+            cmd = search_command(self.model, bar)
+        except (FuritsukeError, KeyError, ValueError) as err:
+            self.show_error(str(err))
+            return
+        if not cmd.after["page"]:
+            self.info(self.tr("Every candidate of this bar has been shown."))
+        self._push(cmd)
+        self.hint.hide()
+
+    def do_mark(self, seg_id: int, good: bool):
+        bar = self.model.selected_bar
+        if bar is None or not self.model.ready:
+            return
+        try:
+            cmd = mark_good_command(self.model, bar, int(seg_id), bool(good))
+        except (FuritsukeError, KeyError, ValueError) as err:
+            self.show_error(str(err))
+            return
+        self._push(cmd)
+
+    def do_set(self):
+        m = self.model
+        seg = m.selected_candidate
+        bars = m.selected_bars()
+        if seg is None or not bars:
+            return
+        label = m.describe_segment(seg)
+        if len(bars) == 1:
+            self._push(SetSegmentCommand(m, bars[0], seg, label))
+            return
+        self.undo_stack.beginMacro(self.tr("Set bars %1–%2 to %3").replace("%1", str(bars[0] + 1))
+                                   .replace("%2", str(bars[-1] + 1)).replace("%3", label))
+        for b in bars:
+            self._push(SetSegmentCommand(m, b, seg, label))
+        self.undo_stack.endMacro()
+
+    def do_lock(self, locked: bool):
+        cmd = LockCommand(self.model, self.model.selected_bars(), locked)
+        if cmd.changes_anything:
+            self._push(cmd)
+
+    def do_clear(self):
+        cmd = ClearBarCommand(self.model, self.model.selected_bars())
+        if cmd.changes_anything:
+            self._push(cmd)
+
+    def do_beat_grid(self, bpm, first_downbeat):
+        if self.model.song is None:
+            return
+        try:
+            cmd = BeatGridCommand(self.model, bpm, first_downbeat)
+        except FuritsukeError as err:
+            self.show_error(str(err))
+            self.timeline._song_changed()
+            return
+        self._push(cmd)
+
+    def do_generate(self):
+        m = self.model
+        if not m.ready:
+            self.show_error(self.tr("Open a song and a library with moves before generating."))
+            return
+        from engine import compose
+
+        library, song = m.library, m.song
+        locked = m.locked_assignments()
+        s = dict(m.settings)
+
+        def job(progress):
+            return compose.generate(library, song, locked, music_weight=float(s["music_weight"]),
+                                    fps=int(s["fps"]), progress=progress)
+
+        def done(dance):
+            if m.song is not song or m.library is not library or m.locked_assignments() != locked:
+                self.info(self.tr("The bars changed while generating; press Generate again."))
+                return
+            self._push(GenerateCommand(m, dance))
+            self.info(self.tr("Dance generated: %1 bars, cost %2").replace("%1", str(len(dance.assignments)))
+                      .replace("%2", f"{dance.total_cost:.2f}"))
+
+        self.jobs.start(self.tr("Generating"), job, done, on_cancel=lambda: self.info(self.tr("Generate cancelled")))
+
+    def toggle_play(self):
+        if self.model.song is not None:
+            self.playback.toggle()
+
+    def seek(self, t: float):
+        self.playback.seek(float(t))
+        self.viewport.set_time(float(t))
+
+    # ================================================================== dialogs
+    def _beat_grid_dialog(self):
+        m = self.model
+        if m.song is None:
+            return
+        base = m._base_song
+        dlg = BeatGridDialog(float(base.tempo), m.grid.get("bpm"), float(m.song.bar_beats[0, 0]),
+                             m.grid.get("first_downbeat"), float(m.song.duration), self)
+        if dlg.exec():
+            bpm, down = dlg.values()
+            if (bpm, down) != (m.grid.get("bpm"), m.grid.get("first_downbeat")):
+                self.do_beat_grid(bpm, down)
+
+    def _settings_dialog(self):
+        dlg = SettingsDialog(self.model.settings, self)
+        if dlg.exec():
+            new = dlg.values()
+            if new != self.model.settings:
+                self._push(SettingsCommand(self.model, new))
+
+    def _open_project_dialog(self):
+        if not self._confirm_discard():
+            return
+        path, _ = QFileDialog.getOpenFileName(self, self.tr("Open Project"), "", self.tr("Furitsuke projects (*.furitsuke *.json)"))
+        if path:
+            self.open_project(path)
+
+    def _open_song_dialog(self):
+        path, _ = QFileDialog.getOpenFileName(self, self.tr("Open Song"), "", self.tr("Audio (*.wav *.flac *.ogg *.mp3)"))
+        if path:
+            self.open_song(path)
+
+    def _import_dialog(self):
+        path = QFileDialog.getExistingDirectory(self, self.tr("Import BVH Folder"))
+        if path:
+            self.import_bvh([path])
+
+    def _export_dialog(self):
+        if self.model.dance is None:
+            self.show_error(self.tr("Nothing to export yet: press Generate first."))
+            return
+        path, _ = QFileDialog.getSaveFileName(self, self.tr("Export BVH"), "dance.bvh", self.tr("BVH motion (*.bvh)"))
+        if path:
+            self.export_bvh(path)
+
+    def _fill_recent(self):
+        self.recent_menu.clear()
+        items = app_settings.recent_projects()
+        if not items:
+            a = self.recent_menu.addAction(self.tr("(none)"))
+            a.setEnabled(False)
+        for p in items:
+            a = self.recent_menu.addAction(p)
+            a.triggered.connect(lambda checked=False, p=p: self._confirm_discard() and self.open_project(p))
+
+    def _confirm_discard(self) -> bool:
+        if not self.is_modified() or not self.interactive:
+            return True
+        r = QMessageBox.question(self, self.tr("Furitsuke"), self.tr("Save changes to this project first?"),
+                                 QMessageBox.Save | QMessageBox.Discard | QMessageBox.Cancel, QMessageBox.Save)
+        if r == QMessageBox.Save:
+            return self.save()
+        return r == QMessageBox.Discard
+
+    # ================================================================== files
+    def new_project(self):
+        if not self._confirm_discard():
+            return
+        self.playback.pause()
+        self.model.reset()
+        self._playback_song = None
+        self.undo_stack.clear()
+        self._restored_dirty = False
+        self.viewport.set_motion(None)
+        self._update_title()
+        self._clear_recovery()
+
+    def open_path(self, path):
+        """Open whatever ``path`` is: a project, a song, a BVH file or folder."""
+        p = Path(path)
+        if p.is_dir() or p.suffix.lower() == ".bvh":
+            self.import_bvh([str(p)])
+        elif p.suffix.lower() in AUDIO_SUFFIXES:
+            self.open_song(str(p))
+        elif p.suffix.lower() in PROJECT_SUFFIXES:
+            self.open_project(str(p))
+        else:
+            self.show_error(str(InputError(p, "not a project, song (wav/flac/ogg/mp3) or BVH file/folder")))
+
+    def _analyse(self, path, grid=None):
+        from engine.song import Song
+
+        cache = app_settings.cache_dir() / "songs"
+
+        def job(progress):
+            return Song.load(path, cache_dir=cache, progress=progress)
+
+        return job
+
+    def open_song(self, path):
+        """Analyse a song in the background; then the timeline starts over on it."""
+        if self.model.library is None:
+            self._open_default_library()
+
+        def done(song):
+            self.playback.pause()
+            self.model.set_song(song)
+            self.model.is_demo = False
+            self.undo_stack.clear()
+            self._restored_dirty = bool(self.model.project_path)
+            self._update_title()
+            self.info(self.tr("%1: %2 bars at %3 BPM").replace("%1", Path(path).name)
+                      .replace("%2", str(self.model.n_bars)).replace("%3", f"{song.tempo:.1f}"))
+            self.projectLoaded.emit()
+
+        self.jobs.start(self.tr("Analysing %1").replace("%1", Path(path).name), self._analyse(path), done)
+
+    def _open_default_library(self):
+        from engine.library import Library
+
+        path = app_settings.default_library_path()
+        try:
+            self.model.set_library(Library.open(path), path)
+        except FuritsukeError as err:
+            self.show_error(str(err))
+
+    def import_bvh(self, paths):
+        """Import BVH files/folders into the project's library in the background."""
+        if self.model.library is None:
+            self._open_default_library()
+        lib = self.model.library
+        if lib is None:
+            return
+
+        def job(progress):
+            return lib.import_paths([str(p) for p in paths], progress=progress)
+
+        def done(report):
+            self.model.set_library(lib, lib.path)
+            msg = self.tr("Imported %1 files (%2 unchanged, %3 refused); library has %4 moves").replace(
+                "%1", str(len(report.imported))).replace("%2", str(len(report.unchanged))).replace(
+                "%3", str(len(report.refused))).replace("%4", str(len(lib)))
+            self.info(msg)
+            if report.refused:
+                first = report.refused[0]
+                self.show_error(self.tr("Some files were refused, e.g. %1").replace("%1", f"{first[0]}: {first[1]}"))
+
+        self.jobs.start(self.tr("Importing motions"), job, done)
+
+    def export_bvh(self, path, units: str = "cm"):
+        if self.model.dance is None:
+            self.show_error(self.tr("Nothing to export yet: press Generate first."))
+            return False
+        try:
+            self.model.dance.write_bvh(str(path), units=units)
+        except (FuritsukeError, OSError, ValueError) as err:
+            self.show_error(str(err))
+            return False
+        self.info(self.tr("Exported %1").replace("%1", str(path)))
+        return True
+
+    def save(self) -> bool:
+        if not self.model.project_path or self.model.is_demo and not self.model.project_path:
+            return self.save_as()
+        return self.save_project(self.model.project_path)
+
+    def save_as(self) -> bool:
+        path, _ = QFileDialog.getSaveFileName(self, self.tr("Save Project"), "dance" + project_io.SUFFIX,
+                                              self.tr("Furitsuke projects (*.furitsuke)"))
+        if not path:
+            return False
+        if not Path(path).suffix:
+            path += project_io.SUFFIX
+        return self.save_project(path)
+
+    def save_project(self, path) -> bool:
+        path = str(Path(path).resolve())
+        try:
+            doc = self.model.to_json(path)
+            doc["dance"] = self._dance_doc()
+            project_io.write_json_atomic(path, doc)
+        except (FuritsukeError, OSError) as err:
+            self.show_error(str(err))
+            return False
+        self.model.set_project_path(path)
+        self.model.is_demo = False
+        self.undo_stack.setClean()
+        self._restored_dirty = False
+        self._update_title()
+        app_settings.add_recent_project(path)
+        self._clear_recovery()
+        self.info(self.tr("Saved %1").replace("%1", path))
+        return True
+
+    def _dance_doc(self) -> dict:
+        d = self.model.dance
+        if d is None:
+            return {"generated": False}
+        return {"generated": True, "fps": float(d.fps), "assignments": [int(s) for s in d.assignments],
+                "total_cost": float(d.total_cost)}
+
+    def open_project(self, path, *, document: Optional[dict] = None, restored: bool = False):
+        """Open a project file (or a recovered document for it). The song is
+        analysed and the dance rebuilt in the background."""
+        from engine.library import Library
+
+        try:
+            d = project_io.migrate(document, path) if document is not None else project_io.read_project(path)
+        except FuritsukeError as err:
+            self.show_error(str(err))
+            return
+        project_path = None if path is None else str(Path(path).resolve())
+        song_d, lib_d = d.get("song") or {}, d.get("library") or {}
+        song_path = project_io.resolve_from_project(song_d.get("path"), project_path, song_d.get("abs_path"))
+        lib_path = project_io.resolve_from_project(lib_d.get("path"), project_path, lib_d.get("abs_path"))
+        library = None
+        if lib_path:
+            try:
+                library = Library.open(lib_path)
+            except FuritsukeError as err:
+                self.show_error(str(err))
+                return
+        if song_path and not os.path.exists(song_path):
+            self.show_error(str(InputError(song_path, "the project's song was not found")))
+            return
+
+        def done(song):
+            self.playback.pause()
+            self.model.apply_loaded(d, project_path, song, library, lib_path)
+            self.model.is_demo = bool(d.get("demo", False))
+            if song is not None and song_d.get("sha256") and song.sha256 != song_d.get("sha256"):
+                self.show_error(self.tr("The song file %1 has changed since the project was saved; "
+                                        "bars may not match the music any more.").replace("%1", song_path))
+            self.undo_stack.clear()
+            self._restored_dirty = restored
+            self._update_title()
+            self._autosave()
+            if project_path and not restored:
+                app_settings.add_recent_project(project_path)
+            self._rebuild_dance(d.get("dance") or {})
+            self.projectLoaded.emit()
+
+        if song_path:
+            self.jobs.start(self.tr("Opening %1").replace("%1", Path(project_path or song_path).name),
+                            self._analyse(song_path), done)
+        else:
+            done(None)
+
+    def _rebuild_dance(self, dance_doc: dict):
+        """The dance is derived data: rebuild it from the assignments it was made of."""
+        m = self.model
+        assignments = dance_doc.get("assignments") if dance_doc.get("generated") else None
+        if not assignments or not m.ready or len(assignments) != m.n_bars:
+            return
+        from engine import compose
+
+        library, song = m.library, m.song
+        fixed = {i: int(s) for i, s in enumerate(assignments)}
+        fps = int(dance_doc.get("fps", m.settings["fps"]))
+        mw = float(m.settings["music_weight"])
+
+        def job(progress):
+            return compose.generate(library, song, fixed, music_weight=mw, fps=fps, progress=progress)
+
+        def done(dance):
+            if m.song is song and m.library is library:
+                m.set_dance(dance)
+
+        self.jobs.start(self.tr("Rebuilding the dance"), job, done)
+
+    def load_demo(self):
+        """The built-in demo song and moves (made on first use), ready to search."""
+        from engine import demo
+        from engine.library import Library
+        from engine.song import Song
+
+        cache = app_settings.cache_dir() / "songs"
+        data = app_settings.data_dir()
+
+        def job(progress):
+            paths = demo.ensure_demo(data_dir=data, progress=progress.sub(0.0, 0.8))
+            lib = Library.open(paths.library_path)
+            song = Song.load(paths.song_path, cache_dir=cache, progress=progress.sub(0.8, 1.0))
+            return paths, lib, song
+
+        def done(result):
+            paths, lib, song = result
+            self.playback.pause()
+            self.model.reset()
+            self.model.set_library(lib, paths.library_path)
+            self.model.set_song(song)
+            self.model.is_demo = True
+            self.undo_stack.clear()
+            self._restored_dirty = False
+            self._update_title()
+            self.hint.show()
+            self.projectLoaded.emit()
+
+        self.jobs.start(self.tr("Preparing the demo"), job, done)
+
+    # ================================================================== recovery
+    def _autosave(self):
+        """Write the recovery file after every change (atomic)."""
+        if getattr(self, "_closing", False):
+            return  # the stack is being torn down with the window
+        if self.undo_stack.isClean() and not self._restored_dirty:
+            self._clear_recovery()
+            return
+        doc = {
+            "format": RECOVERY_FORMAT,
+            "project_path": self.model.project_path,
+            "time": time.time(),
+            "project": {**self.model.to_json(), "dance": self._dance_doc(), "demo": self.model.is_demo},
+        }
+        try:
+            project_io.write_json_atomic(app_settings.recovery_path(), doc)
+        except (FuritsukeError, OSError) as err:
+            log.warning("autosave failed: %s", err)
+
+    def _clear_recovery(self):
+        try:
+            app_settings.recovery_path().unlink()
+        except FileNotFoundError:
+            pass
+
+    @staticmethod
+    def pending_recovery() -> Optional[dict]:
+        """The recovery document left by a session that did not end cleanly, if it
+        is newer than the project's last save."""
+        path = app_settings.recovery_path()
+        if not path.exists():
+            return None
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+        if doc.get("format") != RECOVERY_FORMAT or not isinstance(doc.get("project"), dict):
+            return None
+        proj = doc.get("project_path")
+        if proj and os.path.exists(proj) and os.path.getmtime(proj) > os.path.getmtime(path):
+            return None
+        return doc
+
+    def restore_recovery(self, doc: dict):
+        self.open_project(doc.get("project_path"), document=doc["project"], restored=True)
+
+    # ================================================================== window events
+    def dragEnterEvent(self, ev):
+        if ev.mimeData().hasUrls() and any(u.isLocalFile() for u in ev.mimeData().urls()):
+            ev.acceptProposedAction()
+
+    def dropEvent(self, ev):
+        paths = [u.toLocalFile() for u in ev.mimeData().urls() if u.isLocalFile()]
+        motions = [p for p in paths if os.path.isdir(p) or p.lower().endswith(".bvh")]
+        others = [p for p in paths if p not in motions]
+        if motions:
+            self.import_bvh(motions)
+        for p in others:
+            self.open_path(p)
+        ev.acceptProposedAction()
+
+    def _restore_window_state(self):
+        s = app_settings.settings()
+        geo = s.value("window/geometry")
+        state = s.value("window/state")
+        if isinstance(geo, QByteArray):
+            self.restoreGeometry(geo)
+        if isinstance(state, QByteArray):
+            self.restoreState(state)
+
+    def closeEvent(self, ev):
+        if not self._confirm_discard():
+            ev.ignore()
+            return
+        s = app_settings.settings()
+        s.setValue("window/geometry", self.saveGeometry())
+        s.setValue("window/state", self.saveState())
+        s.sync()
+        self.jobs.cancel_all()
+        self.jobs.wait_idle(10.0)
+        self.playback.pause()
+        self._closing = True
+        self._clear_recovery()
+        ev.accept()
+
+    def wait_idle(self, timeout_s: float = 300.0) -> bool:
+        return self.jobs.wait_idle(timeout_s)

@@ -1,0 +1,295 @@
+"""The bar timeline: waveform, bars coloured by state, play head, selection.
+
+Reads the ProjectModel; selection goes to the model (it is not an edit), a
+dragged play head asks for a seek, a dragged first downbeat asks for a beat
+grid change (the window turns that into a BeatGridCommand).
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import QPointF, QRectF, Qt, Signal
+from PySide6.QtGui import QBrush, QColor, QPainter, QPen, QPicture
+from PySide6.QtWidgets import QVBoxLayout, QWidget
+
+from ..models.project import ProjectModel
+
+# Bar strip colours by state.
+COLOR_EMPTY = QColor(70, 70, 78)
+COLOR_LOCKED = QColor(232, 150, 50)
+COLOR_GENERATED = QColor(70, 140, 220)
+COLOR_USER_UNLOCKED = QColor(150, 120, 210)
+COLOR_SELECTION = QColor(255, 255, 255, 50)
+WAVE_COLOR = QColor(150, 200, 160)
+
+STRIP_TOP, STRIP_BOTTOM = -1.15, -1.75  # bar strip, in the plot's y units (waveform is -1..1)
+
+
+def bar_color(st) -> QColor:
+    if st.segment is None:
+        return COLOR_EMPTY
+    if st.locked:
+        return COLOR_LOCKED
+    if st.origin == "generated":
+        return COLOR_GENERATED
+    return COLOR_USER_UNLOCKED
+
+
+class _BarsItem(pg.GraphicsObject):
+    """All bar rectangles, boundaries and the selection, painted from one QPicture."""
+
+    def __init__(self):
+        super().__init__()
+        self._picture = QPicture()
+        self._rect = QRectF()
+
+    def set_bars(self, bar_beats: Optional[np.ndarray], states, selection):
+        self.prepareGeometryChange()
+        pic = QPicture()
+        p = QPainter(pic)
+        if bar_beats is not None and len(bar_beats):
+            h = STRIP_BOTTOM - STRIP_TOP
+            for i, st in enumerate(states):
+                x0, x1 = float(bar_beats[i, 0]), float(bar_beats[i, 4])
+                p.setPen(Qt.NoPen)
+                p.setBrush(QBrush(bar_color(st)))
+                p.drawRect(QRectF(x0, STRIP_TOP, x1 - x0, h))
+            pen = QPen(QColor(20, 20, 24))
+            pen.setCosmetic(True)
+            pen.setWidth(1)
+            p.setPen(pen)
+            for i in range(len(states)):
+                x = float(bar_beats[i, 0])
+                p.drawLine(QPointF(x, STRIP_TOP), QPointF(x, STRIP_BOTTOM))
+            grid = QPen(QColor(255, 255, 255, 40))
+            grid.setCosmetic(True)
+            p.setPen(grid)
+            for x in np.append(bar_beats[:, 0], bar_beats[-1, 4]):
+                p.drawLine(QPointF(float(x), -1.0), QPointF(float(x), 1.0))
+            if selection is not None:
+                a, b = sorted(selection)
+                x0, x1 = float(bar_beats[a, 0]), float(bar_beats[b, 4])
+                p.setPen(Qt.NoPen)
+                p.setBrush(QBrush(COLOR_SELECTION))
+                p.drawRect(QRectF(x0, STRIP_BOTTOM, x1 - x0, 1.0 - STRIP_BOTTOM))
+                sel = QPen(QColor(255, 255, 255))
+                sel.setCosmetic(True)
+                sel.setWidth(2)
+                p.setPen(sel)
+                p.setBrush(Qt.NoBrush)
+                p.drawRect(QRectF(x0, STRIP_BOTTOM, x1 - x0, STRIP_TOP - STRIP_BOTTOM))
+            self._rect = QRectF(float(bar_beats[0, 0]), STRIP_BOTTOM, float(bar_beats[-1, 4] - bar_beats[0, 0]), 1.0 - STRIP_BOTTOM)
+        else:
+            self._rect = QRectF()
+        p.end()
+        self._picture = pic
+        self.update()
+
+    def paint(self, painter, *args):
+        painter.drawPicture(0, 0, self._picture)
+
+    def boundingRect(self):
+        return self._rect
+
+
+class TimelineView(QWidget):
+    seekRequested = Signal(float)
+    gridRequested = Signal(object, object)  # bpm (or None), first downbeat seconds
+
+    def __init__(self, model: ProjectModel, parent=None):
+        super().__init__(parent)
+        self.model = model
+        self.setObjectName("TimelineView")
+        self.plot = pg.PlotWidget(background=QColor(30, 30, 34))
+        self.plot.setFocusPolicy(Qt.StrongFocus)
+        self.plot.hideAxis("left")
+        self.plot.setMenuEnabled(False)
+        self.plot.setLabel("bottom", self.tr("time (s)"))
+        self.plot.setMinimumHeight(120)
+        vb = self.plot.getViewBox()
+        vb.setMouseEnabled(x=True, y=False)
+        vb.setYRange(STRIP_BOTTOM - 0.05, 1.05, padding=0)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.plot)
+
+        self.wave_hi = pg.PlotDataItem(pen=pg.mkPen(WAVE_COLOR))
+        self.wave_lo = pg.PlotDataItem(pen=pg.mkPen(WAVE_COLOR))
+        self.wave_fill = pg.FillBetweenItem(self.wave_hi, self.wave_lo, brush=pg.mkBrush(WAVE_COLOR.red(), WAVE_COLOR.green(), WAVE_COLOR.blue(), 140))
+        for it in (self.wave_fill, self.wave_hi, self.wave_lo):
+            self.plot.addItem(it)
+        self.bars_item = _BarsItem()
+        self.plot.addItem(self.bars_item)
+        self.labels: list[pg.TextItem] = []
+
+        self.downbeat = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(QColor(255, 220, 80), width=2, style=Qt.DashLine),
+                                        hoverPen=pg.mkPen(QColor(255, 240, 150), width=3))
+        self.downbeat.setToolTip(self.tr("First downbeat: drag to move the bar grid"))
+        self.downbeat.sigPositionChangeFinished.connect(self._downbeat_moved)
+        self.plot.addItem(self.downbeat)
+        self.playhead = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(QColor(255, 80, 80), width=2),
+                                        hoverPen=pg.mkPen(QColor(255, 150, 150), width=3))
+        self.playhead.sigDragged.connect(lambda line: self.seekRequested.emit(max(0.0, float(line.value()))))
+        self.plot.addItem(self.playhead)
+        self.playhead.setZValue(20)
+        self.downbeat.setZValue(19)
+
+        self.plot.scene().sigMouseClicked.connect(self._clicked)
+        vb.sigXRangeChanged.connect(lambda *_: self._update_view_dependent())
+        self.plot.keyPressEvent = self._key  # keys go to the plot, which has focus after a click
+
+        model.songChanged.connect(self._song_changed)
+        model.barsChanged.connect(self._bars_changed)
+        model.selectionChanged.connect(self._bars_changed)
+        self._song_changed()
+
+    # ------------------------------------------------------------------ model -> view
+    def _song_changed(self):
+        song = self.model.song
+        for t in self.labels:
+            self.plot.removeItem(t)
+        self.labels = []
+        has = song is not None
+        self.downbeat.setVisible(has and self.model.n_bars > 0)
+        self.playhead.setVisible(has)
+        if not has:
+            self.wave_hi.setData([], [])
+            self.wave_lo.setData([], [])
+            self.bars_item.set_bars(None, [], None)
+            return
+        dur = float(song.duration)
+        vb = self.plot.getViewBox()
+        vb.setLimits(xMin=-1.0, xMax=dur + 1.0, minXRange=0.5)
+        bb = song.bar_beats
+        for i in range(len(bb)):
+            t = pg.TextItem(str(i + 1), color=(230, 230, 230), anchor=(0, 0.5))
+            t.setPos(float(bb[i, 0]), (STRIP_TOP + STRIP_BOTTOM) / 2)
+            t.setZValue(5)
+            self.plot.addItem(t)
+            self.labels.append(t)
+        if len(bb):
+            self.downbeat.setValue(float(bb[0, 0]))
+        vb.setXRange(0.0, min(dur, 40.0), padding=0.01)
+        self._bars_changed()
+        self._update_view_dependent()
+
+    def _bars_changed(self):
+        song = self.model.song
+        if song is None:
+            return
+        self.bars_item.set_bars(song.bar_beats, self.model.bars(), self.model.selection())
+
+    def _update_view_dependent(self):
+        """Waveform at the pyramid level that fits the visible range; bar numbers
+        thinned so they do not overlap."""
+        song = self.model.song
+        if song is None:
+            return
+        (x0, x1), _ = self.plot.getViewBox().viewRange()
+        width_px = max(100, self.plot.width())
+        self._draw_wave(song, max(0.0, x0), min(float(song.duration), x1), width_px)
+        if self.labels:
+            bar_px = width_px * (float(song.duration) / max(1, len(self.labels))) / max(1e-6, x1 - x0)
+            step = max(1, int(np.ceil(28.0 / max(bar_px, 1e-3))))
+            for i, t in enumerate(self.labels):
+                t.setVisible(i % step == 0)
+
+    def _draw_wave(self, song, t0: float, t1: float, width_px: int):
+        env = song.envelope
+        if not env.levels or t1 <= t0:
+            return
+        # the pyramid level with about one bin per pixel; never the raw samples
+        times, mins, maxs = env.span(t0, t1, width_px)
+        top = env.levels[-1]
+        peak = float(max(np.max(np.abs(top.mins)), np.max(np.abs(top.maxs)), 1e-6))
+        self.wave_hi.setData(times, np.asarray(maxs, dtype=np.float64) / peak)
+        self.wave_lo.setData(times, np.asarray(mins, dtype=np.float64) / peak)
+
+    # ------------------------------------------------------------------ playback
+    def set_play_position(self, t: float):
+        if self.playhead.moving:
+            return
+        self.playhead.setValue(t)
+        vb = self.plot.getViewBox()
+        (x0, x1), _ = vb.viewRange()
+        if t > x1 or t < x0:
+            w = x1 - x0
+            vb.setXRange(t - 0.1 * w, t + 0.9 * w, padding=0)
+
+    # ------------------------------------------------------------------ gestures
+    def _clicked(self, ev):
+        if ev.button() != Qt.LeftButton or self.model.song is None:
+            return
+        vb = self.plot.getViewBox()
+        if not vb.sceneBoundingRect().contains(ev.scenePos()):
+            return
+        pos = vb.mapSceneToView(ev.scenePos())
+        bar = self.model.bar_at_time(float(pos.x()))
+        if bar is None:
+            return
+        sel = self.model.selection()
+        if ev.modifiers() & Qt.ShiftModifier and sel is not None:
+            self.model.set_selection(sel[0], bar)
+        else:
+            self.model.set_selection(bar)
+        if ev.double():
+            self.seekRequested.emit(self.model.bar_time(bar)[0])
+        self.plot.setFocus()
+
+    def select_bar(self, bar: int, extend: bool = False):
+        sel = self.model.selection()
+        if extend and sel is not None:
+            self.model.set_selection(sel[0], bar)
+        else:
+            self.model.set_selection(bar)
+        self.ensure_visible(bar)
+
+    def ensure_visible(self, bar: int):
+        if self.model.song is None:
+            return
+        s, e = self.model.bar_time(bar)
+        vb = self.plot.getViewBox()
+        (x0, x1), _ = vb.viewRange()
+        if s < x0 or e > x1:
+            w = x1 - x0
+            vb.setXRange(s - 0.3 * w, s + 0.7 * w, padding=0)
+
+    def zoom(self, factor: float):
+        vb = self.plot.getViewBox()
+        (x0, x1), _ = vb.viewRange()
+        c = 0.5 * (x0 + x1)
+        half = 0.5 * (x1 - x0) * factor
+        vb.setXRange(c - half, c + half, padding=0)
+
+    def _key(self, ev):
+        key = ev.key()
+        n = self.model.n_bars
+        sel = self.model.selection()
+        shift = bool(ev.modifiers() & Qt.ShiftModifier)
+        if key in (Qt.Key_Left, Qt.Key_Right) and n:
+            cur = 0 if sel is None else sel[1]
+            cur = max(0, min(n - 1, cur + (1 if key == Qt.Key_Right else -1)))
+            self.select_bar(cur, extend=shift)
+        elif key in (Qt.Key_Plus, Qt.Key_Equal):
+            self.zoom(0.7)
+        elif key == Qt.Key_Minus:
+            self.zoom(1 / 0.7)
+        elif key == Qt.Key_Home and n:
+            self.select_bar(0)
+        elif key == Qt.Key_End and n:
+            self.select_bar(n - 1)
+        else:
+            pg.PlotWidget.keyPressEvent(self.plot, ev)
+
+    def _downbeat_moved(self, line):
+        song = self.model.song
+        if song is None:
+            return
+        t = float(line.value())
+        t = min(max(0.0, t), float(song.duration) - 1.0)
+        cur = float(song.bar_beats[0, 0]) if self.model.n_bars else 0.0
+        if abs(t - cur) < 1e-3:
+            return
+        self.gridRequested.emit(self.model.grid.get("bpm"), t)

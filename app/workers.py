@@ -1,0 +1,153 @@
+"""Engine jobs off the GUI thread.
+
+``JobManager.start(title, fn, on_done)`` runs ``fn(progress)`` on a worker
+thread. ``progress`` is an ``engine.progress.Progress`` whose updates arrive on
+the GUI thread as the manager's ``jobProgress`` signal; ``cancel()`` makes the
+engine raise ``Cancelled`` at its next check. The result (or the error's
+one-line message) is delivered on the GUI thread, where the caller applies it
+as an undo command. The worker never touches a widget or a model.
+"""
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+from typing import Callable, Optional
+
+from PySide6.QtCore import QEventLoop, QObject, QRunnable, QThreadPool, QTimer, Signal
+
+from engine.errors import Cancelled, FuritsukeError
+from engine.progress import Progress
+
+
+class _Signals(QObject):
+    progress = Signal(float, str)
+    done = Signal(object)
+    failed = Signal(str, str)  # one-line message, traceback (for the log)
+    cancelled = Signal()
+
+
+class _SignalProgress(Progress):
+    """A Progress that forwards updates as a Qt signal, at most ~20 per second."""
+
+    def __init__(self, signals: _Signals):
+        super().__init__()
+        self._signals = signals
+        self._last = 0.0
+
+    def update(self, fraction: float, message: str = "") -> None:
+        super().update(fraction, message)
+        now = time.monotonic()
+        if now - self._last > 0.05 or self.fraction >= 1.0:
+            self._last = now
+            self._signals.progress.emit(self.fraction, self.message)
+
+
+class Job(QRunnable):
+    def __init__(self, title: str, fn: Callable[[Progress], object]):
+        super().__init__()
+        self.setAutoDelete(False)
+        self.title = title
+        self.fn = fn
+        self.signals = _Signals()
+        self.progress = _SignalProgress(self.signals)
+        self.finished = threading.Event()
+        self.result = None
+        self.error: Optional[str] = None
+
+    def run(self):  # worker thread: no widgets, no models
+        try:
+            result = self.fn(self.progress)
+            self.progress.check()
+        except Cancelled:
+            self.finished.set()
+            self.signals.cancelled.emit()
+            return
+        except FuritsukeError as err:
+            self.error = str(err)
+            self.finished.set()
+            self.signals.failed.emit(str(err), "")
+            return
+        except Exception as err:  # a bug: short message for the user, traceback for the log
+            self.error = f"{type(err).__name__}: {err}"
+            self.finished.set()
+            self.signals.failed.emit(self.error, traceback.format_exc())
+            return
+        self.result = result
+        self.finished.set()
+        self.signals.done.emit(result)
+
+    def cancel(self):
+        self.progress.cancel()
+
+
+class JobManager(QObject):
+    """Runs jobs and reports the newest one's progress to the status bar."""
+
+    jobStarted = Signal(str)
+    jobProgress = Signal(float, str)
+    jobEnded = Signal(str)  # title; emitted after the job's callback ran
+    jobFailed = Signal(str, str, str)  # title, message, traceback
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.pool = QThreadPool(self)
+        self.pool.setMaxThreadCount(2)
+        self.jobs: list[Job] = []
+
+    @property
+    def busy(self) -> bool:
+        return bool(self.jobs)
+
+    def start(self, title: str, fn, on_done=None, on_error=None, on_cancel=None) -> Job:
+        job = Job(title, fn)
+
+        def finish():
+            if job in self.jobs:
+                self.jobs.remove(job)
+            self.jobEnded.emit(title)
+
+        def done(result):
+            try:
+                if on_done is not None:
+                    on_done(result)
+            finally:
+                finish()
+
+        def failed(message, tb):
+            try:
+                if on_error is not None:
+                    on_error(message)
+                else:
+                    self.jobFailed.emit(title, message, tb)
+            finally:
+                finish()
+
+        def cancelled():
+            try:
+                if on_cancel is not None:
+                    on_cancel()
+            finally:
+                finish()
+
+        job.signals.done.connect(done)
+        job.signals.failed.connect(failed)
+        job.signals.cancelled.connect(cancelled)
+        job.signals.progress.connect(lambda f, m: self.jobProgress.emit(f, m))
+        self.jobs.append(job)
+        self.jobStarted.emit(title)
+        self.pool.start(job)
+        return job
+
+    def cancel_all(self):
+        for job in list(self.jobs):
+            job.cancel()
+
+    def wait_idle(self, timeout_s: float = 120.0) -> bool:
+        """Spin the event loop until every job's callback ran (tests, smoke test, quit)."""
+        deadline = time.monotonic() + timeout_s
+        loop = QEventLoop()
+        while self.jobs and time.monotonic() < deadline:
+            QTimer.singleShot(10, loop.quit)
+            loop.exec()
+        return not self.jobs
