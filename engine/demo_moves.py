@@ -268,6 +268,11 @@ def build_motion(move: MoveDef, seed: int | None = None) -> Motion:
     tracks, key_frames = _key_tracks(move, rng)
     F = N_FRAMES
     p = {k: _ease(v, key_frames, F) for k, v in tracks.items()}
+    peak = float(np.max(tracks["up"]))
+    if peak > 0:
+        # Feet stay down through the first third of the rise (the push-off), so
+        # a jump is partly on the floor, and lands on the beat.
+        p["up"] = np.clip((p["up"] - 0.35 * peak) / 0.65, 0.0, None)
 
     # Foot targets (ankle positions), with a lift whenever a foot travels.
     feet = {}
@@ -285,7 +290,7 @@ def build_motion(move: MoveDef, seed: int | None = None) -> Motion:
         f = np.arange(F, dtype=np.float64)
         k = np.clip(np.searchsorted(key_frames, f, side="right") - 1, 0, len(key_frames) - 2)
         u = (f - key_frames[k]) / (key_frames[k + 1] - key_frames[k])
-        lift = lift_keys[k] * np.sin(np.pi * u)
+        lift = lift_keys[k] * np.sin(np.pi * u) ** 2  # zero velocity at the keys too
         feet[s] = np.stack([ox, ANKLE_HEIGHT + p[f"{s}_y"] + lift + p["up"], oz], axis=-1)
 
     root = np.zeros((F, 3))
