@@ -309,3 +309,70 @@ def test_session_on_a_real_library(small_real_library):
             assert not any(a.mirror_of == b.id or b.mirror_of == a.id for b in segs)
     restored = SearchSession.from_json(json.loads(json.dumps(s.to_json())), lib)
     assert restored.search(good=[pages[-1][1]]) == s.search(good=[pages[-1][1]])
+
+
+# ------------------------------------------------------------- the CLI command
+@pytest.fixture(scope="module")
+def click_song(tmp_path_factory):
+    """12 s of clicks at 120 BPM, louder every other two bars."""
+    import soundfile as sf
+
+    sr = 22050
+    x = np.zeros(12 * sr)
+    n = int(0.05 * sr)
+    click = np.sin(2 * np.pi * 1000 * np.arange(n) / sr) * np.exp(-np.arange(n) / (0.01 * sr))
+    for i, t in enumerate(np.arange(0.5, 12.0, 0.5)):
+        s = int(t * sr)
+        x[s:s + n] += (0.3 + 0.7 * (i // 8 % 2)) * click
+    path = tmp_path_factory.mktemp("song") / "clicks.wav"
+    sf.write(path, x.astype(np.float32), sr)
+    return path
+
+
+def _figure4_cli(argv):
+    import argparse
+
+    from engine.cli import figure4
+
+    parser = argparse.ArgumentParser()
+    figure4.register(parser.add_subparsers())
+    args = parser.parse_args(["figure4"] + [str(a) for a in argv])
+    return args.func(args)
+
+
+def test_figure4_command_prints_one_json_object(small_real_library, click_song, capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("FURITSUKE_CACHE", str(tmp_path / "cache"))
+    db = small_real_library.path
+    rc = _figure4_cli(["--db", db, "--song", click_song, "--sessions", 5, "--searches", 3, "--seed", 2, "--json"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [e["k"] for e in out["searches"]] == [0, 1, 2, 3]
+    assert all(0.0 <= e["mean_dissimilarity"] <= 1.0 for e in out["searches"])
+    assert out["settings"]["sessions"] == 5 and out["settings"]["song"] == str(click_song)
+    assert out["settings"]["library_segments"] == len(small_real_library)
+
+
+def test_figure4_command_plot(small_real_library, click_song, capsys, tmp_path, monkeypatch):
+    pytest.importorskip("matplotlib")
+    monkeypatch.setenv("FURITSUKE_CACHE", str(tmp_path / "cache"))
+    fig = tmp_path / "fig4.png"
+    rc = _figure4_cli(["--db", small_real_library.path, "--song", click_song, "--sessions", 2, "--searches", 2,
+                       "--plot", fig])
+    assert rc == 0
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "mean D" in capsys.readouterr().out
+
+
+def test_figure4_command_without_matplotlib(small_real_library, click_song, capsys, tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import fails as if not installed
+    rc = _figure4_cli(["--db", small_real_library.path, "--song", click_song, "--plot", tmp_path / "no.png"])
+    assert rc == 1
+    assert "needs matplotlib" in capsys.readouterr().err
+    assert not (tmp_path / "no.png").exists()
+
+
+def test_figure4_command_missing_library(click_song, tmp_path):
+    with pytest.raises(InputError, match="no such library file"):
+        _figure4_cli(["--db", tmp_path / "absent.sqlite", "--song", click_song])
