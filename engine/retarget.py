@@ -235,6 +235,28 @@ def _calibrated(src_rot, target, weight, fallback_target=None):
     return quat.apply(src_rot, local)
 
 
+def _flat_like(direction, rest_dir):
+    """``direction`` turned about the vertical so its heading is kept, with the pitch of ``rest_dir``."""
+    rest_dir = np.asarray(rest_dir, float) / np.linalg.norm(rest_dir)
+    h = direction * np.array([1.0, 0.0, 1.0])
+    hu, n = _unit(h)
+    hu = np.where((n > 1e-9)[:, None], hu, np.array([0.0, 0.0, 1.0]))
+    horiz = np.hypot(rest_dir[0], rest_dir[2])
+    return hu * horiz + np.array([0.0, 1.0, 0.0]) * rest_dir[1]
+
+
+def _planted_weight(lowest_y, point, fps):
+    """(F,) in [0, 1]: how surely a foot is planted (near its floor and still)."""
+    floor = np.percentile(lowest_y, 2)
+    scale = max(float(np.percentile(lowest_y, 50) - floor), 0.01)
+    near = np.exp(-(((lowest_y - floor) / (0.5 * scale)) ** 2))
+    if len(point) > 1:
+        speed = np.linalg.norm(np.gradient(point, axis=0), axis=-1) * fps
+    else:
+        speed = np.zeros(len(point))
+    return near * np.exp(-((speed / 0.5) ** 2))
+
+
 # Z-up and other conventions to Y-up: proper rotations, so handedness is kept.
 _UP_TO_Y = {
     "+Y": np.eye(3),
@@ -431,15 +453,30 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
         foot_rest = CANONICAL.offsets[J[f"{cs}ToeBase"]]
         aR = R(keys[f"{side}_ankle"])
         if toe_pt is not None:
-            foot_dir = Pt(toe_pt) - A_
+            toe_p = Pt(toe_pt)
+            raw = toe_p - A_
         else:
-            foot_dir = _calibrated(aR, sec_s, np.ones(F))
+            toe_p = A_
+            raw = _calibrated(aR, sec_s, np.ones(F))
+        # Skeletons place the ankle joint at different heights above the sole (Bandai
+        # Namco's foot bone dips 40°, the canonical one 21°): turn the foot, in the
+        # source ankle's own frame, so that it rests flat where the source foot is planted.
+        planted = _planted_weight(np.minimum(A_[:, 1], toe_p[:, 1]), toe_p, motion.fps)
+        foot_dir = _calibrated(aR, _flat_like(raw, foot_rest), planted, raw)
         sec_ft = _calibrated(aR, -shin, np.ones(F))
         setj(f"{cs}Foot", foot_dir, sec_ft, foot_rest, Y, -shin)
         toe_end = extra[f"{side}_toe_end"]
         if toe_end is not None and keys.get(f"{side}_toe") is not None:
-            T = P(keys[f"{side}_toe"])
-            setj(f"{cs}ToeBase", Pt(toe_end) - T, world[f"{cs}Foot"][..., 1], Z, Y, Y)
+            raw_t = Pt(toe_end) - P(keys[f"{side}_toe"])
+            toe_rest = CANONICAL.end_sites[J[f"{cs}ToeBase"]]
+            toe_dir = _calibrated(R(keys[f"{side}_toe"]), _flat_like(raw_t, toe_rest), planted, raw_t)
+            setj(f"{cs}ToeBase", toe_dir, world[f"{cs}Foot"][..., 1], toe_rest, Y, Y)
+        elif keys.get(f"{side}_toe") is not None:
+            # A toe joint without length (Bandai Namco): its rotation still says how the toes bend.
+            toe_rest = CANONICAL.end_sites[J[f"{cs}ToeBase"]]
+            tR = R(keys[f"{side}_toe"])
+            toe_dir = _calibrated(tR, _flat_like(foot_dir, toe_rest), planted, foot_dir)
+            setj(f"{cs}ToeBase", toe_dir, world[f"{cs}Foot"][..., 1], toe_rest, Y, Y)
         else:
             # No toe bone in the source: the toe keeps its rest pose relative to the foot.
             world[f"{cs}ToeBase"] = world[f"{cs}Foot"]
@@ -460,9 +497,14 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
     out = Motion(skeleton=CANONICAL, root_pos=root, local_rot=ql, fps=motion.fps)
     cpos, crot = forward_kinematics(CANONICAL, root, ql)
     lift = _foot_lift(cpos, crot)
-    # The lowest foot point of the take rests at its canonical rest height; a low
-    # percentile rather than the minimum so that one glitched frame does not decide it.
-    shift = float(np.percentile(lift, 0.5) if F > 200 else lift.min())
+    # The lowest foot point of the take rests at its canonical rest height. Judged on
+    # the upright frames only (floor work, kneeling on tucked toes or a split would
+    # otherwise lift the whole take), and on a low percentile rather than the
+    # minimum (5th: CMU 94_01 dips a few centimetres below its usual floor in 4% of
+    # its frames; the lower percentile left it floating 6 cm in all the others).
+    upright = (cpos[:, J["Head"], 1] - cpos[:, J["Hips"], 1]) > 0.45
+    sel = lift[upright] if upright.sum() >= max(10, F // 20) else lift
+    shift = float(np.percentile(sel, 5.0) if len(sel) > 100 else sel.min())
     root[:, 1] -= shift
     out.root_pos = root
 
