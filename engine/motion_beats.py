@@ -3,29 +3,33 @@
 Kinematic beats are the local minima of the key joints' speed (the moments a
 dancer "hits" a pose). The method, per take:
 
-1. Weighted key-joint speed ``W(f)`` (paper eq. 2 weights, body heights/s) of
-   lightly smoothed positions, resampled onto a fixed envelope clock
-   (``ENV_RATE`` Hz) so the result does not depend on the file's frame rate.
+1. Every key joint's speed (body heights/s) from lightly smoothed positions,
+   resampled onto a fixed envelope clock (``ENV_RATE`` Hz) so the result does
+   not depend on the file's frame rate.
 2. The *active* part: a leading T-pose calibration frame (a pose jump no body
    can make in one frame) and leading/trailing stillness are left out.
-3. An onset-like envelope: an impulse at every speed minimum, as tall as the
-   minimum is deep (its prominence), blurred by a short Gaussian.
-4. Tempo: the envelope's normalised autocorrelation ``r(τ)``. A beat period
-   ``T`` scores the mean of ``r`` at ``T, 2T, 3T, 4T`` (a true beat repeats at
-   all its multiples; a half-period candidate scores only half of them), times
-   an octave prior (below). The best BPM on a fine log grid wins.
-5. Beats: the grid phase that collects most envelope, then beat by beat
-   one period on, snapped to the nearest strong minimum (``_track_beats``).
+3. Periodicity ``r(τ)``: per key joint, the normalised autocorrelation of its
+   speed and of its deceleration (an onset-like curve), pooled with the eq. 2
+   weights α (``_joint_periodicity``).
+4. Tempo: a beat period ``T`` scores the mean of ``r`` at the metrical lags
+   ``T, 2T, 4T, 8T`` (beat, half bar, bar, two bars), times an octave prior
+   (below). The best BPM on a fine log grid (0.07% steps) wins.
+5. Beats: on an envelope with an impulse at every minimum of the α-weighted
+   speed (as tall as the minimum is deep), the grid phase that collects most
+   envelope, then beat by beat one period on, snapped to the nearest strong
+   minimum (``_track_beats``).
 
 **Octave choice.** Kinematic minima may come on every beat, on every other
-beat, or on half-beats. The prior is a log-normal bump centred on
-``PRIOR_CENTER_BPM`` = 127 BPM (the geometric centre of the 90–180 BPM range
-most dance music sits in) with a width of ``PRIOR_OCTAVES`` = 0.5 octave. With
-minima every 0.5 s this picks 120, not 60 or 240; minima every 1 s pick 120
-too (its half-period score is half, but the prior favours it more than
-twofold). Fundamentals near 180 BPM and their halves near 90 score alike:
-that is "octave candidates too close to call" and the take is marked
-uncertain. A user who knows better gives ``bpm`` and ``first_beat``.
+beat, or on half-beats, and the metrical score alone cannot tell a beat from
+its double (both see the bar). The prior decides: a log-normal bump centred
+on ``PRIOR_CENTER_BPM`` = 127 BPM (the geometric centre of the 90–180 BPM
+range most dance music sits in) with a width of ``PRIOR_OCTAVES`` = 0.75
+octave. Minima every 0.5 s give 120, not 60 or 240; minima every 1 s give
+120 too (60 would need the prior's support far out). When the best score at
+half or double the winner comes within ``OCTAVE_TIE`` of it the octave is
+"too close to call" and the take is marked uncertain; so is a take whose
+periodicity is below ``MIN_PERIODICITY``. A user who knows better gives
+``bpm`` and ``first_beat``.
 """
 from __future__ import annotations
 
@@ -44,10 +48,14 @@ SPEED_SMOOTH_S = 0.04  # Gaussian sigma applied to the speed curve, seconds
 IMPULSE_SIGMA_S = 0.03  # Gaussian sigma of each minimum's impulse, seconds
 MIN_BPM, MAX_BPM = 40.0, 320.0  # candidate grid (kinematic periods)
 PRIOR_CENTER_BPM = 127.0
-PRIOR_OCTAVES = 0.5
-N_HARMONICS = 4
+PRIOR_OCTAVES = 0.75
+METRICAL_MULTIPLES = (1, 2, 4, 8)  # beat, half bar, bar, two bars
 OCTAVE_TIE = 0.85  # second octave scoring above this fraction of the best: uncertain
-MIN_PERIODICITY = 0.15  # below this the take shows no clear periodicity: uncertain
+# Pooled periodicity below this is what aperiodic (smoothed random) motion of
+# 20 s reaches (0.01–0.04); real dance takes measure 0.05–0.2, clean generated
+# rhythms 0.4–0.9. FULL_PERIODICITY maps to confidence 1.
+MIN_PERIODICITY = 0.06
+FULL_PERIODICITY = 0.3
 BEATS_PER_SEGMENT = 4
 
 
@@ -92,19 +100,39 @@ def _calibration_frames(pos: np.ndarray) -> int:
     return skip
 
 
-def _smoothed_speed(pos: np.ndarray, first: int, fps: float) -> np.ndarray:
-    """Eq. 2-weighted key-joint speed ``(F,)``, body heights/s, of positions smoothed over
+def _smoothed_joint_speeds(pos: np.ndarray, first: int, fps: float) -> np.ndarray:
+    """Speed ``(F, J)`` in body heights/s of every joint, from positions smoothed over
     ``SPEED_SMOOTH_S`` (so capture jitter does not make false minima). Frames before
-    ``first`` (calibration) copy the first real frame's speed."""
-    speed = np.zeros(pos.shape[0])
+    ``first`` (calibration) copy the first real frame's speeds."""
+    speed = np.zeros(pos.shape[:2])
     p = pos[first:]
     if len(p) < 3:
         return speed
     p = gaussian_filter1d(p, SPEED_SMOOTH_S * fps, axis=0, mode="nearest")
-    v = np.linalg.norm(np.gradient(p, axis=0), axis=-1) * fps / CANONICAL_HEIGHT
-    speed[first:] = v @ JOINT_WEIGHTS
+    speed[first:] = np.linalg.norm(np.gradient(p, axis=0), axis=-1) * fps / CANONICAL_HEIGHT
     speed[:first] = speed[first]
     return speed
+
+
+def _joint_periodicity(speeds: np.ndarray, fps: float) -> np.ndarray:
+    """Autocorrelation ``r(τ)`` (envelope samples) pooled over the key joints.
+
+    Each key joint contributes, weighted by its eq. 2 weight α, the mean of
+    the normalised autocorrelations of its speed curve and of its
+    deceleration (rectified negative derivative, the onset-like curve that
+    peaks as the joint brakes into a minimum). Pooling per joint keeps a
+    hand's rhythm from being masked by the feet moving out of phase with it.
+    """
+    n = speeds.shape[0]
+    t_src = np.arange(n) / fps
+    t_env = np.arange(int(np.floor(t_src[-1] * ENV_RATE)) + 1) / ENV_RATE
+    joints = np.nonzero(JOINT_WEIGHTS)[0]
+    r = np.zeros(len(t_env))
+    for j in joints:
+        s = np.interp(t_env, t_src, speeds[:, j])
+        decel = gaussian_filter1d(np.maximum(0.0, -np.gradient(s)), IMPULSE_SIGMA_S * ENV_RATE)
+        r += JOINT_WEIGHTS[j] * 0.5 * (_autocorrelation(s) + _autocorrelation(decel))
+    return r / JOINT_WEIGHTS[joints].sum()
 
 
 def _active_range(speed: np.ndarray, first: int, fps: float) -> tuple[int, int]:
@@ -155,20 +183,25 @@ def _prior(bpm):
     return np.exp(-0.5 * (np.log2(np.asarray(bpm) / PRIOR_CENTER_BPM) / PRIOR_OCTAVES) ** 2)
 
 
-def _score_grid(r: np.ndarray, duration: float):
-    """BPM grid, harmonic periodicity per BPM, and prior-weighted score."""
+def _score_grid(r: np.ndarray):
+    """BPM grid, metrical periodicity per BPM, and prior-weighted score.
+
+    A beat period ``T`` scores the mean of ``r`` at ``T, 2T, 4T, 8T``: dance
+    repeats at the beat, the half bar, the bar and the two bars, so the true
+    beat collects all four, a half-beat candidate loses the first and a
+    double-beat candidate is no better than the beat (the prior then decides).
+    """
     bpms = np.exp(np.linspace(np.log(MIN_BPM), np.log(MAX_BPM), 3000))  # 0.07% steps
     lags = 60.0 / bpms * ENV_RATE  # envelope samples
-    max_lag = min(len(r) - 1, 0.6 * len(r))  # long lags have too little overlap to trust
+    max_lag = 0.6 * (len(r) - 1)  # longer lags have too little overlap to trust
     per = np.zeros(len(bpms))
     count = np.zeros(len(bpms))
-    for m in range(1, N_HARMONICS + 1):
+    for m in METRICAL_MULTIPLES:
         ml = m * lags
         ok = ml <= max_lag
         per[ok] += np.interp(ml[ok], np.arange(len(r)), r)
         count[ok] += 1
-    valid = count > 0
-    per = np.where(valid, per / np.maximum(count, 1), 0.0)
+    per = np.where(count > 0, per / np.maximum(count, 1), 0.0)
     score = np.clip(per, 0.0, None) * _prior(bpms)
     return bpms, per, score
 
@@ -237,7 +270,8 @@ def estimate_tempo(
     F = motion.n_frames
     pos = motion.world_positions()
     first = _calibration_frames(pos)
-    speed = _smoothed_speed(pos, first, fps)
+    joint_speeds = _smoothed_joint_speeds(pos, first, fps)
+    speed = joint_speeds @ JOINT_WEIGHTS
     start, stop = _active_range(speed, first, fps)
     duration = (stop - start) / fps
 
@@ -252,8 +286,8 @@ def estimate_tempo(
         if env is None or len(env) < 2 * ENV_RATE or not np.any(env > 0):
             est_bpm, periodicity, octave_ratio = PRIOR_CENTER_BPM, 0.0, 1.0
         else:
-            r = _autocorrelation(env)
-            bpms, per, score = _score_grid(r, duration)
+            r = _joint_periodicity(joint_speeds[start:stop], fps)
+            bpms, per, score = _score_grid(r)
             i = int(np.argmax(score))
             est_bpm = float(bpms[i])
             periodicity = float(max(per[i], 0.0))
@@ -284,8 +318,10 @@ def estimate_tempo(
             fps=fps, n_frames=F, active=(start, stop), user_given=True,
         )
 
-    margin = float(np.clip((1.0 - octave_ratio) / (1.0 - OCTAVE_TIE) * 0.5, 0.0, 1.0)) if octave_ratio < 1 else 0.0
-    confidence = float(np.clip(periodicity, 0.0, 1.0) * (0.5 + 0.5 * margin))
+    # Confidence: how periodic the take is, halved when the other octave ties
+    # (margin 0 at OCTAVE_TIE, 1 when the other octave scores 15 points less).
+    margin = float(np.clip((OCTAVE_TIE - octave_ratio) / (1.0 - OCTAVE_TIE), 0.0, 1.0))
+    confidence = float(np.clip(periodicity / FULL_PERIODICITY, 0.0, 1.0) * (0.5 + 0.5 * margin))
     reasons = []
     if periodicity < MIN_PERIODICITY:
         reasons.append("no clear periodicity in the movement")

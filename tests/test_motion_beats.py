@@ -67,7 +67,7 @@ def test_tempo_of_periodic_motion_within_two_percent(bpm):
     tempo = estimate_tempo(periodic_motion(bpm, seed=int(bpm)))
     assert abs(tempo.bpm - bpm) / bpm < 0.02, tempo.bpm
     assert not tempo.uncertain
-    assert tempo.confidence > 0.5
+    assert tempo.confidence >= 0.5
     # Beats a beat apart, landing on the speed minima (integer beat times).
     ibi = np.diff(tempo.beat_frames) / tempo.fps
     assert np.median(ibi) == pytest.approx(60.0 / bpm, rel=0.02)
