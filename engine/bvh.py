@@ -269,7 +269,7 @@ def read_bvh(path) -> BvhData:
     rest = text[m.end():]
     values = {}
     pos = 0
-    lineno = motion_lineno
+    lineno = motion_lineno - 1  # the first piece read is the rest of the MOTION line itself
     while len(values) < 2:
         nl = rest.find("\n", pos)
         line = rest[pos:] if nl < 0 else rest[pos:nl]
