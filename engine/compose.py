@@ -67,9 +67,16 @@ def fit_segment(motion: Motion, beat_times, bar_beats, fps: float) -> Motion:
     t = np.arange(start, stop) / fps
     src = np.interp(t, bar_beats, beat_times) * motion.fps  # fractional source frame
     F = motion.n_frames
-    src = np.clip(src, 0.0, F - 1)
-    i0 = np.minimum(np.floor(src).astype(np.int64), F - 1)
-    i1 = np.minimum(i0 + 1, F - 1)
+    if F == 1:
+        return Motion(skeleton=motion.skeleton, root_pos=np.repeat(motion.root_pos, len(t), 0),
+                      local_rot=np.repeat(motion.local_rot, len(t), 0), fps=fps)
+    # The last source interval [F-1, F) ends on the next segment's first frame,
+    # which this segment does not hold: extrapolate through it from the last two
+    # frames (w up to 2) rather than hold frame F-1, which would stall the
+    # motion for a frame before every join.
+    src = np.clip(src, 0.0, float(F))
+    i0 = np.clip(np.floor(src).astype(np.int64), 0, F - 2)
+    i1 = i0 + 1
     w = src - i0
     root = motion.root_pos[i0] * (1.0 - w[:, None]) + motion.root_pos[i1] * w[:, None]
     rot = quat.slerp(motion.local_rot[i0], motion.local_rot[i1], w[:, None])
@@ -265,6 +272,16 @@ def _yaw_rotate(root_pos, root_rot, angle, pivot_xz, target_xz):
     return rel, quat.mul(q, root_rot)
 
 
+def _wrap(a):
+    return float((a + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _rot2(xz, angle):
+    """Turn a horizontal (x, z) vector about +Y by ``angle`` (same sense as quat.from_yaw)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([c * xz[0] + s * xz[1], -s * xz[0] + c * xz[1]])
+
+
 def align_roots(pieces: list[Motion], *, drift_radius=DRIFT_RADIUS, drift_speed=DRIFT_SPEED) -> list[Motion]:
     """Chain segments so each one's horizontal root position and heading continue the previous one.
 
@@ -278,15 +295,26 @@ def align_roots(pieces: list[Motion], *, drift_radius=DRIFT_RADIUS, drift_speed=
         if m.n_frames == 0:
             out.append(m)
             continue
-        h0 = float(quat.yaw_about_y(m.local_rot[0, 0]))
+        yaw = quat.yaw_about_y(m.local_rot[:2, 0])
+        h0 = float(yaw[0])
         p0 = m.root_pos[0, [0, 2]]
         if prev is None:
             target_h, target_xz = 0.0, np.zeros(2)
         else:
-            target_h = float(quat.yaw_about_y(prev.local_rot[-1, 0]))
-            last = prev.root_pos[-1, [0, 2]]
-            step = last - prev.root_pos[-2, [0, 2]] if prev.n_frames > 1 else np.zeros(2)
-            target_xz = last + step
+            # One frame on from the previous end, moving and turning at the mean of
+            # the two pieces' speeds there (in each piece's own heading frame), so
+            # neither the path nor the heading kinks at the join.
+            last_h = float(quat.yaw_about_y(prev.local_rot[-1, 0]))
+            turn = 0.0
+            step = np.zeros(2)
+            if prev.n_frames > 1 and m.n_frames > 1:
+                prev_yaw = quat.yaw_about_y(prev.local_rot[-2:, 0])
+                turn = 0.5 * (_wrap(prev_yaw[1] - prev_yaw[0]) + _wrap(yaw[1] - yaw[0]))
+                step_prev = prev.root_pos[-1, [0, 2]] - prev.root_pos[-2, [0, 2]]
+                step_next = _rot2(m.root_pos[1, [0, 2]] - p0, last_h - h0)
+                step = 0.5 * (step_prev + step_next)
+            target_h = last_h + turn
+            target_xz = prev.root_pos[-1, [0, 2]] + step
         root, rot0 = _yaw_rotate(m.root_pos, m.local_rot[:, 0], target_h - h0, p0, target_xz)
         dist = float(np.hypot(*target_xz))
         if dist > drift_radius:
