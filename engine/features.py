@@ -169,21 +169,21 @@ def segment_features(motion: Motion, start: int, stop: int) -> dict[str, np.ndar
 
 
 def rank_normalise(values: np.ndarray) -> np.ndarray:
-    """Rank normalisation to [0, 1] (ties share their mean rank).
+    """Rank normalisation to [0, 1] over the distinct values (dense ranks).
 
     This is how motion intensity is normalised over the library (SPEC §3
     allows rank or robust min–max): it is insensitive to a few very fast
-    takes. One value maps to 0.5.
+    takes. Equal values share a rank (a segment and its mirrored twin have
+    the same intensity), so the lowest maps to 0 and the highest to 1 even
+    with ties. When all values are equal they map to 0.5.
     """
     values = np.asarray(values, dtype=np.float64)
-    n = len(values)
-    if n == 0:
+    if len(values) == 0:
         return np.zeros(0)
-    if n == 1:
-        return np.array([0.5])
-    from scipy.stats import rankdata
-
-    return (rankdata(values, method="average") - 1.0) / (n - 1.0)
+    uniq, inverse = np.unique(values, return_inverse=True)
+    if len(uniq) == 1:
+        return np.full(len(values), 0.5)
+    return inverse.reshape(-1) / (len(uniq) - 1.0)
 
 
 @dataclass
