@@ -235,7 +235,8 @@ def _onset_from_mel(mel: np.ndarray, n_low: int) -> tuple[np.ndarray, np.ndarray
 
     dB with ref = the global max and top_db 80 (librosa.power_to_db defaults), first
     difference, half-wave rectified, mean over bands, shifted by lag + n_fft/(2 hop) = 3
-    frames and trimmed to T (librosa's centre compensation).
+    frames and trimmed to T (librosa's centre compensation). Identical to librosa from
+    frame 3 on; frame 2 holds the first frame's rise from silence.
     """
     T = mel.shape[0]
     if T < 2:
@@ -248,6 +249,10 @@ def _onset_from_mel(mel: np.ndarray, n_low: int) -> tuple[np.ndarray, np.ndarray
     onset = np.zeros(T, np.float32)
     low = np.zeros(T, np.float32)
     shift = 1 + N_FFT // (2 * HOP)
+    # one addition to librosa: the first frame is compared with silence (the dB floor),
+    # so a song that starts on a hit at t = 0 has an onset there
+    d0 = mel[0] - (top - 80.0)
+    onset[shift - 1], low[shift - 1] = d0.mean(), d0[:n_low].mean()
     step = 4096
     for a in range(1, T, step):
         b = min(T, a + step)

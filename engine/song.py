@@ -170,18 +170,49 @@ def _peak_near(env: np.ndarray, frames: np.ndarray, radius: int) -> np.ndarray:
     return env[idx].max(axis=1)
 
 
-def _global_tempo(onset: np.ndarray) -> float:
+def _metrical_salience(onset: np.ndarray, cands: np.ndarray) -> np.ndarray:
+    """For each candidate tempo (BPM): G(T) + (G(2T) + G(T/2)) / 2, G the time-averaged
+    onset tempogram (local autocorrelation, 8.9 s windows). A tempo whose half and
+    double are also periodic (a binary metre) beats a dotted (3:2) pulse of equal strength."""
     import librosa
 
-    tempo = float(librosa.feature.tempo(onset_envelope=onset, sr=SR, hop_length=HOP)[0])
-    # octave check: are the half-beat points nearly as strong as the beats?
+    g = librosa.feature.tempogram(onset_envelope=onset, sr=SR, hop_length=HOP, win_length=384).mean(axis=1)
+
+    def G(bpm):
+        lag = 60.0 / FRAME / bpm
+        return np.interp(lag, np.arange(len(g)), g, right=0.0)
+
+    return G(cands) + 0.5 * (G(2 * cands) + G(cands / 2))
+
+
+def _global_tempo(onset: np.ndarray, onset_low: np.ndarray | None = None) -> float:
+    """The song's main tempo (BPM), 60-200.
+
+    Candidates every 0.5 BPM are scored by metrical salience of the full-band plus the
+    low-band (kick/bass) onset envelope, times librosa's log-normal prior (120 BPM, one
+    octave); then an octave check doubles the tempo when the points half-way between
+    the beats carry nearly as much onset as the beats (backbeat patterns at fast tempi).
+    """
+    import librosa
+
+    cands = np.arange(60.0, 200.01, 0.5)
+    score = _metrical_salience(onset, cands)
+    if onset_low is not None and np.any(onset_low > 0):
+        score = score + _metrical_salience(onset_low, cands)
+    score *= np.exp(-0.5 * np.log2(cands / 120.0) ** 2)
+    tempo = float(cands[int(np.argmax(score))])
     if tempo * 2 <= 200:
         _, bf = librosa.beat.beat_track(onset_envelope=onset, sr=SR, hop_length=HOP, bpm=tempo, units="frames")
         if len(bf) >= 8:
             mids = ((bf[:-1] + bf[1:]) // 2).astype(int)
-            on = _peak_near(onset, bf, 2).mean()
-            mid = _peak_near(onset, mids, 2).mean()
-            if mid >= 0.7 * on:
+
+            def half_beat_ratio(env):
+                on = _peak_near(env, bf, 2).mean()
+                return _peak_near(env, mids, 2).mean() / on if on > 0 else 0.0
+
+            # nearly as much onset half-way, or more kick/bass there than on the beats
+            low_ratio = half_beat_ratio(onset_low) if onset_low is not None else 0.0
+            if half_beat_ratio(onset) >= 0.75 or low_ratio >= 1.0:
                 tempo *= 2
     return tempo
 
@@ -215,8 +246,8 @@ def _extend_edges(frames: np.ndarray, onset: np.ndarray) -> np.ndarray:
             period = abs(ref - nbr)
             guess = ref + direction * period
             r = max(2, int(round(0.15 * period)))
-            a, b = int(guess - r), int(guess + r + 1)
-            if a < 0 or b > len(onset):
+            a, b = max(0, int(guess - r)), min(len(onset), int(guess + r + 1))
+            if b - a <= r:
                 break
             k = a + int(np.argmax(onset[a:b]))
             if onset[k] < 0.3 * strength:
@@ -240,7 +271,8 @@ def _refine(frames: np.ndarray, onset: np.ndarray) -> np.ndarray:
     return np.unique(np.round(t, 6))
 
 
-def track_beats(onset: np.ndarray, *, bpm: float | None = None) -> tuple[np.ndarray, float]:
+def track_beats(onset: np.ndarray, onset_low: np.ndarray | None = None, *,
+                bpm: float | None = None) -> tuple[np.ndarray, float]:
     """Beat times (B,) seconds and the global tempo (BPM) from an onset envelope at SR/HOP.
 
     With ``bpm`` the tempo curve is held within about ±10 % of it instead of being estimated.
@@ -249,7 +281,7 @@ def track_beats(onset: np.ndarray, *, bpm: float | None = None) -> tuple[np.ndar
 
     if len(onset) < 8 or not np.any(onset > 0):
         return np.zeros(0), 0.0
-    center = float(bpm) if bpm else _global_tempo(onset)
+    center = float(bpm) if bpm else _global_tempo(onset, onset_low)
     spread = 0.05 if bpm else 0.12
     curve = _tempo_curve(onset, center, spread)
     _, frames = librosa.beat.beat_track(onset_envelope=onset, sr=SR, hop_length=HOP, bpm=curve,
@@ -454,7 +486,7 @@ def _analyse(path: Path, progress: Progress) -> _Analysis:
     """Decode and analyse ``path`` (the slow part; cached)."""
     feats = _audio.stream_features(path, progress.sub(0.0, 0.85))
     progress.update(0.9, "tracking beats")
-    beats, tempo = track_beats(feats.onset)
+    beats, tempo = track_beats(feats.onset, feats.onset_low)
     env = _audio.envelope_pyramid(feats.env_min, feats.env_max)
     return _Analysis(feats.duration, feats.info.sample_rate, feats.info.channels, feats.info.decoder,
                      feats.onset, feats.onset_low, feats.low_energy, feats.hop_sumsq, env, beats, tempo)
