@@ -207,18 +207,22 @@ class FigureGeometry:
     """Turns joint positions into one lit triangle mesh (bones as tapered capsules).
 
     ``points(pos, rot)`` maps FK output ``(F, J, 3)``/``(F, J, 4)`` to the
-    figure's key points ``(F, P, 3)`` (joints, end sites, head centre and a
-    face marker); ``build(points (P, 3))`` returns the vertex array ``(V, 9)``
-    float32 (position, normal, colour) for ``indices`` (static per skeleton).
+    figure's key points ``(F, P, 3)`` (joints, end sites, head centre, eyes);
+    ``build(points (P, 3))`` returns the vertex array ``(V, 9)`` float32
+    (position, normal, colour) for ``indices`` (static per skeleton). The
+    returned array is reused between calls (only positions and bone normals
+    change per frame). ``detail="low"`` tessellates less, for small previews.
     """
 
-    RING = 16  # vertices around each bone
+    DETAIL = {"high": (16, 10, 16), "low": (10, 6, 10)}  # bone ring, sphere stacks, sphere slices
 
-    def __init__(self, skeleton: Skeleton):
+    def __init__(self, skeleton: Skeleton, detail: str = "high"):
         self.skeleton = skeleton
+        self.detail = detail
+        self.RING, stacks, slices = self.DETAIL[detail]
         names = skeleton.names
         J = skeleton.n_joints
-        # Extra points, each (joint, local offset): end sites, head centre, face marker.
+        # Extra points, each (joint, local offset): end sites, head centre, eyes.
         extras: list[tuple[int, np.ndarray]] = []
         end_point = {}
         for j, off in sorted(skeleton.end_sites.items()):
@@ -232,7 +236,6 @@ class FigureGeometry:
             self.head_centre = J + len(extras)
             extras.append((head, top * 0.5))
             # Two eyes on the face side (+Z) show which way the dancer looks.
-            self.face_points = []
             for x in (-0.036, 0.036):
                 self.face_points.append(J + len(extras))
                 extras.append((head, top * 0.55 + np.array([x, 0.0, HEAD_RADIUS * 0.88])))
@@ -278,11 +281,24 @@ class FigureGeometry:
         self.sphere_r = np.array([s[1] for s in spheres])
         self.sphere_colour = np.array([s[2] for s in spheres], dtype=np.float64)
 
-        self._unit_sphere, sphere_idx = _unit_sphere()
+        self._unit_sphere, sphere_idx = _unit_sphere(stacks, slices)
         theta = np.linspace(0.0, 2.0 * math.pi, self.RING, endpoint=False)
         self._cos, self._sin = np.cos(theta), np.sin(theta)
         self.indices = self._build_indices(sphere_idx)
-        self.n_vertices = len(bones) * 2 * self.RING + len(spheres) * len(self._unit_sphere)
+        B, S, Vs = len(bones), len(spheres), len(self._unit_sphere)
+        self.n_bone_vertices = B * 2 * self.RING
+        self.n_vertices = self.n_bone_vertices + S * Vs
+        # The vertex buffer, with everything that never changes filled in once.
+        self._buf = np.zeros((self.n_vertices, 9), dtype=np.float32)
+        bone_view = self._buf[: self.n_bone_vertices].reshape(B, 2, self.RING, 9)
+        bone_view[..., 6:9] = self.bone_colour[:, None, None, :]
+        sph_view = self._buf[self.n_bone_vertices:].reshape(S, Vs, 9)
+        sph_view[..., 3:6] = self._unit_sphere[None]
+        sph_view[..., 6:9] = self.sphere_colour[:, None, :]
+        self._sphere_offsets = (self.sphere_r[:, None, None] * self._unit_sphere[None]).astype(np.float32)  # (S, Vs, 3)
+        self._dr = (self.bone_r0 - self.bone_r1)[:, None, None]
+        self._r0 = self.bone_r0[:, None, None]
+        self._r1 = self.bone_r1[:, None, None]
 
     def _build_indices(self, sphere_idx: np.ndarray) -> np.ndarray:
         K = self.RING
@@ -307,34 +323,74 @@ class FigureGeometry:
         return np.ascontiguousarray(pts, dtype=np.float32)
 
     def build(self, pts: np.ndarray) -> np.ndarray:
-        """Vertex array ``(V, 9)`` float32 (xyz, normal, rgb) for one pose ``(P, 3)``."""
+        """Vertex array ``(V, 9)`` float32 (xyz, normal, rgb) for one pose ``(P, 3)`` metres."""
         pts = np.asarray(pts, dtype=np.float64)
         pa, pb = pts[self.bone_a], pts[self.bone_b]
         d = pb - pa
-        length = np.linalg.norm(d, axis=1, keepdims=True)
+        length = np.sqrt(np.einsum("ij,ij->i", d, d))[:, None]
         axis = np.where(length > 1e-9, d / np.maximum(length, 1e-9), np.array([0.0, 1.0, 0.0]))
         ref = np.where(np.abs(axis[:, :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
         u = np.cross(axis, ref)
-        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        u /= np.sqrt(np.einsum("ij,ij->i", u, u))[:, None]
         v = np.cross(axis, u)
         radial = self._cos[None, :, None] * u[:, None, :] + self._sin[None, :, None] * v[:, None, :]  # (B, K, 3)
-        r0, r1 = self.bone_r0[:, None, None], self.bone_r1[:, None, None]
-        normal = radial * length[:, None, :] + axis[:, None, :] * (r0 - r1)
-        normal /= np.maximum(np.linalg.norm(normal, axis=2, keepdims=True), 1e-12)
-        ring0 = pa[:, None, :] + r0 * radial
-        ring1 = pb[:, None, :] + r1 * radial
+        normal = radial * length[:, None, :] + axis[:, None, :] * self._dr
+        normal /= np.sqrt(np.einsum("ijk,ijk->ij", normal, normal))[:, :, None]
         B, K = len(pa), self.RING
-        bone = np.empty((B, 2, K, 9))
-        bone[:, 0, :, 0:3], bone[:, 1, :, 0:3] = ring0, ring1
-        bone[:, :, :, 3:6] = normal[:, None]
-        bone[:, :, :, 6:9] = self.bone_colour[:, None, None, :]
+        bone = self._buf[: self.n_bone_vertices].reshape(B, 2, K, 9)
+        bone[:, 0, :, 0:3] = pa[:, None, :] + self._r0 * radial
+        bone[:, 1, :, 0:3] = pb[:, None, :] + self._r1 * radial
+        bone[:, 0, :, 3:6] = normal
+        bone[:, 1, :, 3:6] = normal
+        S = len(self.sphere_point)
+        sph = self._buf[self.n_bone_vertices:].reshape(S, -1, 9)
+        sph[:, :, 0:3] = pts[self.sphere_point].astype(np.float32)[:, None, :] + self._sphere_offsets
+        return self._buf
 
-        S, Vs = len(self.sphere_point), len(self._unit_sphere)
-        sph = np.empty((S, Vs, 9))
-        sph[:, :, 0:3] = pts[self.sphere_point][:, None, :] + self.sphere_r[:, None, None] * self._unit_sphere[None]
-        sph[:, :, 3:6] = self._unit_sphere[None]
-        sph[:, :, 6:9] = self.sphere_colour[:, None, :]
-        return np.concatenate([bone.reshape(-1, 9), sph.reshape(-1, 9)]).astype(np.float32)
+
+def floor_lines(extent: float, spacing: float = 0.5, major_every: int = 4) -> np.ndarray:
+    """Grid line segments on y = 0 around the origin: ``(V, 4)`` float32 (x, y, z, kind), GL_LINES.
+
+    kind: 0 minor / 1 major for lines of constant z (running along x), 10 / 11
+    for lines of constant x (running along z); the vertex shader shifts the
+    grid by a multiple of the major spacing and colours the world axes. Lines
+    are cut into ``spacing``-long pieces so the per-vertex distance fade is smooth.
+    """
+    n = int(math.ceil(extent / spacing))
+    n += (-n) % major_every
+    idx = np.arange(-n, n + 1)
+    coord = idx * spacing
+    kind = np.where(idx % major_every == 0, 1.0, 0.0)
+    start = np.arange(-n, n) * spacing
+    L, S = len(coord), len(start)
+    c = np.broadcast_to(coord[:, None, None], (L, S, 2))
+    run = np.stack([start, start + spacing], axis=-1)[None].repeat(L, axis=0)  # (L, S, 2)
+    k = np.broadcast_to(kind[:, None, None], (L, S, 2))
+    zero = np.zeros((L, S, 2))
+    along_x = np.stack([run, zero, c, k], axis=-1).reshape(-1, 4)
+    along_z = np.stack([c, zero, run, k + 10.0], axis=-1).reshape(-1, 4)
+    return np.concatenate([along_x, along_z]).astype(np.float32)
+
+
+def floor_fill(rings=(0.0, 0.25, 0.5, 0.75, 1.0), segments: int = 48) -> np.ndarray:
+    """A unit polar floor on y = 0: triangles ``(V, 4)`` float32 (x, y, z, radius fraction)."""
+    a = np.linspace(0.0, 2.0 * math.pi, segments + 1)
+    r = np.asarray(rings)
+    pts = np.stack([np.cos(a)[None, :] * r[:, None], np.zeros((len(r), len(a))),
+                    np.sin(a)[None, :] * r[:, None], np.broadcast_to(r[:, None], (len(r), len(a)))], axis=-1)
+    tris = []
+    for i in range(len(r) - 1):
+        for k in range(segments):
+            p00, p01, p10, p11 = pts[i, k], pts[i, k + 1], pts[i + 1, k], pts[i + 1, k + 1]
+            tris += [p00, p10, p01, p01, p10, p11]
+    return np.array(tris, dtype=np.float32)
+
+
+def disc(segments: int = 32):
+    """A unit disc on y = 0 as a triangle fan: ``(V, 4)`` float32 (x, y, z, centre weight)."""
+    a = np.linspace(0.0, 2.0 * math.pi, segments + 1)
+    ring = np.stack([np.cos(a), np.zeros_like(a), np.sin(a), np.zeros_like(a)], 1)
+    return np.concatenate([[[0.0, 0.0, 0.0, 1.0]], ring]).astype(np.float32)
 
 
 # ---------------------------------------------------------------------------
@@ -343,9 +399,10 @@ class FigureGeometry:
 
 _HEADERS = {
     330: ("#version 330 core\n#define ATTR in\n#define VARYING out\n",
-          "#version 330 core\n#define VARYING in\nout vec4 frag_colour;\n#define FRAG_COLOUR frag_colour\n"),
+          "#version 330 core\n#define VARYING in\nout vec4 frag_colour;\n#define FRAG_COLOUR frag_colour\n"
+          "#define TEXTURE texture\n"),
     120: ("#version 120\n#define ATTR attribute\n#define VARYING varying\n",
-          "#version 120\n#define VARYING varying\n#define FRAG_COLOUR gl_FragColor\n"),
+          "#version 120\n#define VARYING varying\n#define FRAG_COLOUR gl_FragColor\n#define TEXTURE texture2D\n"),
 }
 
 FIGURE_VS = """
@@ -389,55 +446,98 @@ void main() {
 }
 """
 
+# The floor: a polar fill fading from the floor colour into the background,
+# world-fixed grid lines (0.5 m, major every 2 m, coloured axes) fading with
+# distance, and a soft blob shadow under the dancer. All colour work is per
+# vertex: per-pixel maths over the floor's large area is what llvmpipe pays for.
 FLOOR_VS = """
-ATTR vec3 a_pos;
+ATTR vec4 a_pos;          // unit polar floor: xyz, radius fraction in w
 uniform mat4 u_mvp;
-VARYING vec3 v_world;
+uniform vec2 u_centre;
+uniform float u_extent;
+uniform vec3 u_background;
+uniform vec3 u_floor;
+VARYING vec3 v_colour;
 void main() {
-    gl_Position = u_mvp * vec4(a_pos, 1.0);
-    v_world = a_pos;
+    vec3 p = vec3(a_pos.x * u_extent + u_centre.x, 0.0, a_pos.z * u_extent + u_centre.y);
+    gl_Position = u_mvp * vec4(p, 1.0);
+    v_colour = mix(u_floor, u_background, smoothstep(0.3, 1.0, a_pos.w));
 }
 """
 
-# Procedural grid (0.5 m lines, 2 m major lines, coloured axes), anti-aliased
-# with fwidth, a soft blob shadow under the dancer, fading into the background.
-FLOOR_FS = """
-VARYING vec3 v_world;
-uniform vec3 u_background;
-uniform vec3 u_floor;
+LINES_VS = """
+ATTR vec4 a_pos;          // xyz around the origin, kind in w (see floor_lines)
+uniform mat4 u_mvp;
+uniform vec2 u_offset;    // grid shift, a multiple of the major spacing
 uniform vec2 u_centre;
-uniform float u_fade;
-uniform vec3 u_shadow;   // x, z, radius
-float grid_line(vec2 p, float spacing) {
-    vec2 q = p / spacing;
-    vec2 w = fwidth(q);
-    vec2 g = abs(fract(q - 0.5) - 0.5) / max(w, vec2(1e-4));
-    float line = 1.0 - min(min(g.x, g.y), 1.0);
-    // Thin out lines where they get denser than a pixel (grazing angles).
-    return line * (1.0 - smoothstep(0.25, 0.6, max(w.x, w.y)));
-}
+uniform float u_extent;
+uniform vec3 u_background;
+VARYING vec3 v_colour;
 void main() {
-    vec2 p = v_world.xz;
-    vec3 c = u_floor;
-    c = mix(c, vec3(0.40, 0.42, 0.49), 0.75 * grid_line(p, 0.5));
-    c = mix(c, vec3(0.52, 0.54, 0.62), 0.85 * grid_line(p, 2.0));
-    vec2 wa = fwidth(p);
-    float ax = 1.0 - min(abs(p.y) / max(wa.y, 1e-4) / 1.5, 1.0);  // the X axis (z = 0)
-    float az = 1.0 - min(abs(p.x) / max(wa.x, 1e-4) / 1.5, 1.0);  // the Z axis (x = 0)
-    c = mix(c, vec3(0.70, 0.36, 0.36), 0.8 * ax);
-    c = mix(c, vec3(0.36, 0.46, 0.74), 0.8 * az);
-    float s = 1.0 - smoothstep(0.0, u_shadow.z, length(p - u_shadow.xy));
-    c *= 1.0 - 0.45 * s;
-    float fade = 1.0 - smoothstep(u_fade * 0.35, u_fade, length(p - u_centre));
-    FRAG_COLOUR = vec4(mix(u_background, c, fade), 1.0);
+    vec3 p = vec3(a_pos.x + u_offset.x, 0.0, a_pos.z + u_offset.y);
+    gl_Position = u_mvp * vec4(p, 1.0);
+    bool along_z = a_pos.w > 9.5;
+    float kind = along_z ? a_pos.w - 10.0 : a_pos.w;
+    vec3 c = kind > 0.5 ? vec3(0.44, 0.46, 0.54) : vec3(0.31, 0.33, 0.39);
+    if (abs(along_z ? p.x : p.z) < 1e-3)
+        c = along_z ? vec3(0.36, 0.47, 0.78) : vec3(0.74, 0.37, 0.37);
+    float fade = 1.0 - smoothstep(0.3 * u_extent, 0.95 * u_extent, length(p.xz - u_centre));
+    v_colour = mix(u_background, c, fade);
+}
+"""
+
+COLOUR_FS = """
+VARYING vec3 v_colour;
+void main() {
+    FRAG_COLOUR = vec4(v_colour, 1.0);
+}
+"""
+
+SHADOW_VS = """
+ATTR vec4 a_pos;          // unit disc: xyz, centre weight in w
+uniform mat4 u_mvp;
+uniform vec3 u_shadow;    // x, z, radius
+VARYING float v_alpha;
+void main() {
+    vec3 p = vec3(a_pos.x * u_shadow.z + u_shadow.x, 0.0, a_pos.z * u_shadow.z + u_shadow.y);
+    gl_Position = u_mvp * vec4(p, 1.0);
+    v_alpha = 0.42 * a_pos.w;
+}
+"""
+
+SHADOW_FS = """
+VARYING float v_alpha;
+void main() {
+    FRAG_COLOUR = vec4(0.0, 0.0, 0.0, v_alpha * v_alpha / 0.42);
+}
+"""
+
+# Overlays (the label): a textured quad in normalised device coordinates,
+# premultiplied alpha.
+OVERLAY_VS = """
+ATTR vec4 a_pos;          // x, y in NDC, u, v
+VARYING vec2 v_uv;
+void main() {
+    gl_Position = vec4(a_pos.xy, 0.0, 1.0);
+    v_uv = a_pos.zw;
+}
+"""
+
+OVERLAY_FS = """
+VARYING vec2 v_uv;
+uniform sampler2D u_texture;
+void main() {
+    FRAG_COLOUR = TEXTURE(u_texture, v_uv);
 }
 """
 
 ATTRIBUTES = {"a_pos": 0, "a_normal": 1, "a_colour": 2}
+GRID_EXTENT = 16.0  # metres of grid drawn around the camera target
+GRID_MAJOR = 2.0  # metres between major lines (the grid shifts by multiples of this)
 
 
 class GLRenderer:
-    """GL resources for one context: the figure and floor programs and buffers.
+    """GL resources for one context: programs and buffers for the floor, figure and overlays.
 
     Create it inside ``initializeGL`` (the context must be current); it raises
     ``RuntimeError`` with a readable reason if the context cannot run it.
@@ -460,14 +560,26 @@ class GLRenderer:
         if major >= 3:
             self.vao = GL.glGenVertexArrays(1)
             GL.glBindVertexArray(self.vao)
-        self.figure_prog = self._program(FIGURE_VS, FIGURE_FS)
-        self.floor_prog = self._program(FLOOR_VS, FLOOR_FS)
-        self.loc = {}
-        for prog, names in ((self.figure_prog, ("u_mvp", "u_view", "u_up_view", "u_tint")),
-                            (self.floor_prog, ("u_mvp", "u_background", "u_floor", "u_centre", "u_fade", "u_shadow"))):
-            for n in names:
-                self.loc[(prog, n)] = GL.glGetUniformLocation(prog, n)
-        self.figure_vbo, self.figure_ibo, self.floor_vbo = GL.glGenBuffers(3)
+        self.progs = {
+            "figure": self._program(FIGURE_VS, FIGURE_FS),
+            "floor": self._program(FLOOR_VS, COLOUR_FS),
+            "lines": self._program(LINES_VS, COLOUR_FS),
+            "shadow": self._program(SHADOW_VS, SHADOW_FS),
+            "overlay": self._program(OVERLAY_VS, OVERLAY_FS),
+        }
+        self._uniforms = {}
+        (self.figure_vbo, self.figure_ibo, self.floor_vbo, self.lines_vbo,
+         self.shadow_vbo, self.overlay_vbo) = GL.glGenBuffers(6)
+        self._static = {}
+        for name, vbo, data in (("floor", self.floor_vbo, floor_fill()),
+                                ("lines", self.lines_vbo, floor_lines(GRID_EXTENT, 0.5, int(GRID_MAJOR / 0.5))),
+                                ("shadow", self.shadow_vbo, disc())):
+            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vbo)
+            GL.glBufferData(GL.GL_ARRAY_BUFFER, data.nbytes, data, GL.GL_STATIC_DRAW)
+            self._static[name] = len(data)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+        self.label_texture = GL.glGenTextures(1)
+        self.label_size = None  # (w, h) device pixels of the uploaded label, None when no label
         self.n_indices = 0
         self._index_key = None
         self._vbo_bytes = 0
@@ -499,12 +611,26 @@ class GLRenderer:
             GL.glDeleteShader(sh)
         return prog
 
+    def _use(self, name: str) -> int:
+        prog = self.progs[name]
+        self.GL.glUseProgram(prog)
+        return prog
+
+    def _u(self, prog: int, name: str) -> int:
+        key = (prog, name)
+        loc = self._uniforms.get(key)
+        if loc is None:
+            loc = self._uniforms[key] = self.GL.glGetUniformLocation(prog, name)
+        return loc
+
     def delete(self) -> None:
         """Free the GL objects (context must be current)."""
         GL = self.GL
-        GL.glDeleteBuffers(3, [self.figure_vbo, self.figure_ibo, self.floor_vbo])
-        GL.glDeleteProgram(self.figure_prog)
-        GL.glDeleteProgram(self.floor_prog)
+        GL.glDeleteBuffers(6, [self.figure_vbo, self.figure_ibo, self.floor_vbo, self.lines_vbo,
+                               self.shadow_vbo, self.overlay_vbo])
+        GL.glDeleteTextures([self.label_texture])
+        for prog in self.progs.values():
+            GL.glDeleteProgram(prog)
         if self.vao is not None:
             GL.glDeleteVertexArrays(1, [self.vao])
 
@@ -513,65 +639,86 @@ class GLRenderer:
         GL = self.GL
         if self.vao is not None:
             GL.glBindVertexArray(self.vao)
+        GL.glDisable(GL.GL_SCISSOR_TEST)
+        GL.glDisable(GL.GL_STENCIL_TEST)
+        GL.glColorMask(GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
+        GL.glDepthMask(GL.GL_TRUE)
         GL.glClearColor(*background, 1.0)
         GL.glClearDepth(1.0)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
-        GL.glEnable(GL.GL_DEPTH_TEST)
-        GL.glDepthFunc(GL.GL_LESS)
-        GL.glDepthMask(GL.GL_TRUE)
         GL.glDisable(GL.GL_BLEND)
         GL.glDisable(GL.GL_CULL_FACE)
-        GL.glDisable(GL.GL_SCISSOR_TEST)
-        GL.glDisable(GL.GL_STENCIL_TEST)
+        GL.glDepthFunc(GL.GL_LESS)
 
     def end(self) -> None:
-        """Leave the state clean for QPainter overlays."""
+        """Leave the state clean for Qt (and QPainter) after our drawing."""
         GL = self.GL
         GL.glUseProgram(0)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
         for loc in ATTRIBUTES.values():
             GL.glDisableVertexAttribArray(loc)
         if self.vao is not None:
             GL.glBindVertexArray(0)
         GL.glDisable(GL.GL_DEPTH_TEST)
+        GL.glDisable(GL.GL_BLEND)
+        GL.glDisable(GL.GL_SCISSOR_TEST)
 
-    def draw_floor(self, mvp, centre_xz, extent, background, floor_colour, shadow) -> None:
+    def _attrib4(self, vbo: int) -> None:
         GL = self.GL
-        cx, cz = centre_xz
-        quad = np.array([[cx - extent, 0.0, cz - extent], [cx + extent, 0.0, cz - extent],
-                         [cx - extent, 0.0, cz + extent], [cx + extent, 0.0, cz + extent]], dtype=np.float32)
-        GL.glUseProgram(self.floor_prog)
-        L = self.loc
-        p = self.floor_prog
-        GL.glUniformMatrix4fv(L[(p, "u_mvp")], 1, GL.GL_TRUE, mvp.astype(np.float32))
-        GL.glUniform3f(L[(p, "u_background")], *background)
-        GL.glUniform3f(L[(p, "u_floor")], *floor_colour)
-        GL.glUniform2f(L[(p, "u_centre")], cx, cz)
-        GL.glUniform1f(L[(p, "u_fade")], extent)
-        GL.glUniform3f(L[(p, "u_shadow")], *shadow)
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.floor_vbo)
-        GL.glBufferData(GL.GL_ARRAY_BUFFER, quad.nbytes, quad, GL.GL_DYNAMIC_DRAW)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vbo)
         GL.glEnableVertexAttribArray(0)
-        GL.glVertexAttribPointer(0, 3, GL.GL_FLOAT, GL.GL_FALSE, 12, ctypes.c_void_p(0))
+        GL.glVertexAttribPointer(0, 4, GL.GL_FLOAT, GL.GL_FALSE, 16, ctypes.c_void_p(0))
         GL.glDisableVertexAttribArray(1)
         GL.glDisableVertexAttribArray(2)
-        # The floor sits just behind the figure in depth so feet touching y=0 win.
-        GL.glEnable(GL.GL_POLYGON_OFFSET_FILL)
-        GL.glPolygonOffset(1.0, 1.0)
-        GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
-        GL.glDisable(GL.GL_POLYGON_OFFSET_FILL)
+
+    def draw_floor(self, mvp, centre_xz, extent, background, floor_colour, shadow) -> None:
+        """Floor fill, grid and the blob shadow ``(x, z, radius)`` (radius 0: none)."""
+        GL = self.GL
+        m = mvp.astype(np.float32)
+        cx, cz = float(centre_xz[0]), float(centre_xz[1])
+        # The fill is drawn without depth: it is the back of the scene.
+        GL.glDisable(GL.GL_DEPTH_TEST)
+        prog = self._use("floor")
+        GL.glUniformMatrix4fv(self._u(prog, "u_mvp"), 1, GL.GL_TRUE, m)
+        GL.glUniform2f(self._u(prog, "u_centre"), cx, cz)
+        GL.glUniform1f(self._u(prog, "u_extent"), extent)
+        GL.glUniform3f(self._u(prog, "u_background"), *background)
+        GL.glUniform3f(self._u(prog, "u_floor"), *floor_colour)
+        self._attrib4(self.floor_vbo)
+        GL.glDrawArrays(GL.GL_TRIANGLES, 0, self._static["floor"])
+
+        prog = self._use("lines")
+        GL.glUniformMatrix4fv(self._u(prog, "u_mvp"), 1, GL.GL_TRUE, m)
+        GL.glUniform2f(self._u(prog, "u_offset"), round(cx / GRID_MAJOR) * GRID_MAJOR, round(cz / GRID_MAJOR) * GRID_MAJOR)
+        GL.glUniform2f(self._u(prog, "u_centre"), cx, cz)
+        GL.glUniform1f(self._u(prog, "u_extent"), min(extent, GRID_EXTENT))
+        GL.glUniform3f(self._u(prog, "u_background"), *background)
+        self._attrib4(self.lines_vbo)
+        GL.glDrawArrays(GL.GL_LINES, 0, self._static["lines"])
+
+        if shadow[2] > 0:
+            prog = self._use("shadow")
+            GL.glUniformMatrix4fv(self._u(prog, "u_mvp"), 1, GL.GL_TRUE, m)
+            GL.glUniform3f(self._u(prog, "u_shadow"), *shadow)
+            self._attrib4(self.shadow_vbo)
+            GL.glEnable(GL.GL_BLEND)
+            # Keep the framebuffer opaque: Qt composes the widget with its alpha.
+            GL.glBlendFuncSeparate(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA, GL.GL_ZERO, GL.GL_ONE)
+            GL.glDrawArrays(GL.GL_TRIANGLE_FAN, 0, self._static["shadow"])
+            GL.glDisable(GL.GL_BLEND)
+        GL.glEnable(GL.GL_DEPTH_TEST)
 
     def draw_figure(self, mvp, view, vertices: np.ndarray, indices: np.ndarray, tint=(1.0, 1.0, 1.0)) -> None:
         """One draw call for the whole figure: ``vertices (V, 9)`` float32, ``indices`` uint32."""
         GL = self.GL
-        GL.glUseProgram(self.figure_prog)
-        L = self.loc
-        p = self.figure_prog
-        GL.glUniformMatrix4fv(L[(p, "u_mvp")], 1, GL.GL_TRUE, mvp.astype(np.float32))
-        GL.glUniformMatrix4fv(L[(p, "u_view")], 1, GL.GL_TRUE, view.astype(np.float32))
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        prog = self._use("figure")
+        GL.glUniformMatrix4fv(self._u(prog, "u_mvp"), 1, GL.GL_TRUE, mvp.astype(np.float32))
+        GL.glUniformMatrix4fv(self._u(prog, "u_view"), 1, GL.GL_TRUE, view.astype(np.float32))
         up = view[:3, :3] @ np.array([0.0, 1.0, 0.0])
-        GL.glUniform3f(L[(p, "u_up_view")], *up)
-        GL.glUniform3f(L[(p, "u_tint")], *tint)
+        GL.glUniform3f(self._u(prog, "u_up_view"), *up)
+        GL.glUniform3f(self._u(prog, "u_tint"), *tint)
         GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self.figure_ibo)
         if self._index_key is not indices:
             GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, indices.nbytes, indices, GL.GL_STATIC_DRAW)
@@ -588,6 +735,58 @@ class GLRenderer:
             GL.glVertexAttribPointer(i, 3, GL.GL_FLOAT, GL.GL_FALSE, 36, ctypes.c_void_p(12 * i))
         GL.glDrawElements(GL.GL_TRIANGLES, self.n_indices, GL.GL_UNSIGNED_INT, ctypes.c_void_p(0))
         GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, 0)
+
+    def draw_border(self, fb_width: int, fb_height: int, width: int, colour) -> None:
+        """A ``width``-pixel frame around the framebuffer (scissored clears: no shading cost)."""
+        GL = self.GL
+        GL.glEnable(GL.GL_SCISSOR_TEST)
+        GL.glClearColor(*colour, 1.0)
+        for x, y, w, h in ((0, 0, fb_width, width), (0, fb_height - width, fb_width, width),
+                           (0, 0, width, fb_height), (fb_width - width, 0, width, fb_height)):
+            GL.glScissor(x, y, w, h)
+            GL.glClear(GL.GL_COLOR_BUFFER_BIT)
+        GL.glDisable(GL.GL_SCISSOR_TEST)
+
+    def set_label_image(self, rgba: np.ndarray | None) -> None:
+        """Upload the label picture ``(h, w, 4)`` uint8 premultiplied RGBA, top row first (None: no label)."""
+        GL = self.GL
+        if rgba is None:
+            self.label_size = None
+            return
+        h, w = rgba.shape[:2]
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self.label_texture)
+        GL.glPixelStorei(GL.GL_UNPACK_ALIGNMENT, 1)
+        GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER, GL.GL_NEAREST)
+        GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAG_FILTER, GL.GL_NEAREST)
+        GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_WRAP_S, GL.GL_CLAMP_TO_EDGE)
+        GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_WRAP_T, GL.GL_CLAMP_TO_EDGE)
+        GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA, w, h, 0, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE,
+                        np.ascontiguousarray(rgba[::-1]))
+        GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
+        self.label_size = (w, h)
+
+    def draw_label(self, fb_width: int, fb_height: int, x: int, y: int) -> None:
+        """Draw the uploaded label with its top-left corner at framebuffer pixel (x, y) from the top."""
+        if self.label_size is None:
+            return
+        GL = self.GL
+        w, h = self.label_size
+        x0, x1 = 2.0 * x / fb_width - 1.0, 2.0 * (x + w) / fb_width - 1.0
+        y0, y1 = 1.0 - 2.0 * (y + h) / fb_height, 1.0 - 2.0 * y / fb_height
+        quad = np.array([[x0, y0, 0, 0], [x1, y0, 1, 0], [x0, y1, 0, 1], [x1, y1, 1, 1]], dtype=np.float32)
+        GL.glDisable(GL.GL_DEPTH_TEST)
+        prog = self._use("overlay")
+        GL.glActiveTexture(GL.GL_TEXTURE0)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, self.label_texture)
+        GL.glUniform1i(self._u(prog, "u_texture"), 0)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.overlay_vbo)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, quad.nbytes, quad, GL.GL_STREAM_DRAW)
+        self._attrib4(self.overlay_vbo)
+        GL.glEnable(GL.GL_BLEND)
+        GL.glBlendFuncSeparate(GL.GL_ONE, GL.GL_ONE_MINUS_SRC_ALPHA, GL.GL_ZERO, GL.GL_ONE)
+        GL.glDrawArrays(GL.GL_TRIANGLE_STRIP, 0, 4)
+        GL.glDisable(GL.GL_BLEND)
+        GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
 
 
 def _parse_version(text: str) -> tuple[int, int]:

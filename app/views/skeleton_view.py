@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
-from PySide6.QtGui import QColor, QFont, QPainter, QPen
+from PySide6.QtGui import QColor, QFont, QFontMetrics, QImage, QPainter
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
 
 from engine.skeleton import Motion, forward_kinematics
@@ -29,7 +29,7 @@ from .gl_utils import FigureGeometry, GLRenderer, OrbitCamera, project, surface_
 BACKGROUND = (0.145, 0.155, 0.185)
 BACKGROUND_HIGHLIGHT = (0.17, 0.205, 0.27)
 FLOOR = (0.215, 0.225, 0.26)
-HIGHLIGHT_BORDER = QColor(90, 165, 255)
+HIGHLIGHT_BORDER = (0.35, 0.65, 1.0)
 FLOOR_EXTENT = 14.0  # metres from the camera target to where the floor has faded out
 VIEWPORT_RADIUS = 1.05  # the viewport frames at least a standing figure (metres)
 
@@ -54,8 +54,10 @@ class SkeletonView(QOpenGLWidget):
         self._pose: np.ndarray | None = None  # (P, 3) drawn pose (interpolated)
         self._highlight = False
         self._label = ""
+        self._label_dirty = False  # the label picture must be (re)uploaded to the context
         self._follow = mode == "viewport"
         self._pan = np.zeros(3)  # offset added to the followed target (viewport)
+        self._follow_xz = np.zeros(2)  # the hips' last floor position, kept while no motion is shown
         self.camera = OrbitCamera(target=np.array([0.0, 0.9, 0.0]))
         self._framed = False  # viewport: framed once on the first motion, then the user owns the camera
         self._renderer: GLRenderer | None = None
@@ -88,7 +90,7 @@ class SkeletonView(QOpenGLWidget):
             self._pose = None
         else:
             if self._geometry is None or self._geometry.skeleton is not motion.skeleton:
-                self._geometry = FigureGeometry(motion.skeleton)
+                self._geometry = FigureGeometry(motion.skeleton, "high" if self.mode == "viewport" else "low")
             pos, rot = forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
             self._points = self._geometry.points(pos, rot)
         if self.mode == "preview":
@@ -144,7 +146,11 @@ class SkeletonView(QOpenGLWidget):
         text = text or ""
         if text != self._label:
             self._label = text
+            self._label_dirty = True
             self.update()
+
+    def label(self) -> str:
+        return self._label
 
     def set_follow(self, on: bool) -> None:
         """Viewport: keep the camera target above the dancer's hips (horizontally)."""
@@ -222,10 +228,9 @@ class SkeletonView(QOpenGLWidget):
 
     def camera_target(self) -> np.ndarray:
         t = np.asarray(self.camera.target, dtype=np.float64) + self._pan
-        if self.mode == "viewport" and self._follow and self._pose is not None:
-            t = t.copy()
-            t[0] = float(self._pose[0, 0]) + self._pan[0]
-            t[2] = float(self._pose[0, 2]) + self._pan[2]
+        if self.mode == "viewport" and self._follow:
+            t[0] = self._follow_xz[0] + self._pan[0]
+            t[2] = self._follow_xz[1] + self._pan[2]
         return t
 
     def view_matrix(self) -> np.ndarray:
@@ -282,6 +287,7 @@ class SkeletonView(QOpenGLWidget):
         changed = self._pose is None or self._frame != i0 or frac > 1e-4 or not np.array_equal(pose, self._pose)
         self._frame = i0
         self._pose = pose
+        self._follow_xz = np.array([pose[0, 0], pose[0, 2]], dtype=np.float64)
         return changed
 
     def _range_points(self) -> np.ndarray | None:
@@ -306,6 +312,7 @@ class SkeletonView(QOpenGLWidget):
                 raise RuntimeError("no valid OpenGL context could be created")
             self._renderer = GLRenderer()
             self._gl_error = None
+            self._label_dirty = bool(self._label)
             ctx.aboutToBeDestroyed.connect(self._release_gl)
         except Exception as exc:  # any driver failure: show it, do not crash the editor
             self._renderer = None
@@ -337,9 +344,6 @@ class SkeletonView(QOpenGLWidget):
             self._renderer = None
             self._gl_error = _one_line(exc)
             self._paint_message(f"OpenGL unavailable: {self._gl_error}")
-            return
-        if self._label or self._highlight:
-            self._paint_overlay()
 
     def _draw_scene(self, r: GLRenderer) -> None:
         background = BACKGROUND_HIGHLIGHT if self._highlight else BACKGROUND
@@ -352,35 +356,45 @@ class SkeletonView(QOpenGLWidget):
             shadow = (float(hips[0]), float(hips[2]), 0.55)
         else:
             shadow = (0.0, 0.0, 0.0)
-        extent = max(FLOOR_EXTENT, self.camera.distance * 3.0)
+        extent = max(FLOOR_EXTENT, self.camera.distance * 2.5)
         r.draw_floor(mvp, (float(target[0]), float(target[2])), extent, background, FLOOR, shadow)
         if self._pose is not None:
             vertices = self._geometry.build(self._pose)
             r.draw_figure(mvp, view, vertices, self._geometry.indices)
+        # Overlays in GL too: a QPainter pass per preview per frame costs more than the 3D scene.
+        dpr = self.devicePixelRatioF()
+        fb_w, fb_h = int(round(self.width() * dpr)), int(round(self.height() * dpr))
+        if self._highlight:
+            r.draw_border(fb_w, fb_h, max(2, int(round(3 * dpr))), HIGHLIGHT_BORDER)
+        if self._label_dirty or (self._label and r.label_size is None):
+            r.set_label_image(self._label_image(dpr) if self._label else None)
+            self._label_dirty = False
+        if self._label:
+            r.draw_label(fb_w, fb_h, int(round(5 * dpr)), int(round(5 * dpr)))
         r.end()
 
-    def _paint_overlay(self) -> None:
-        p = QPainter(self)
+    def _label_image(self, dpr: float) -> np.ndarray:
+        """The label as premultiplied RGBA ``(h, w, 4)`` uint8 in device pixels: text on a dark rounded box."""
+        font = QFont(self.font())
+        font.setPointSizeF(max(7.5, font.pointSizeF() * 0.9))
+        fm = QFontMetrics(font)
+        w, h = fm.horizontalAdvance(self._label) + 10, fm.height() + 4
+        img = QImage(int(math.ceil(w * dpr)), int(math.ceil(h * dpr)), QImage.Format_RGBA8888_Premultiplied)
+        img.setDevicePixelRatio(dpr)
+        img.fill(Qt.transparent)
+        p = QPainter(img)
         p.setRenderHint(QPainter.Antialiasing)
-        if self._highlight:
-            pen = QPen(HIGHLIGHT_BORDER)
-            pen.setWidth(3)
-            p.setPen(pen)
-            p.setBrush(Qt.NoBrush)
-            p.drawRect(QRectF(1.5, 1.5, self.width() - 3.0, self.height() - 3.0))
-        if self._label:
-            font = QFont(self.font())
-            font.setPointSizeF(max(7.5, font.pointSizeF() * 0.9))
-            p.setFont(font)
-            fm = p.fontMetrics()
-            w = fm.horizontalAdvance(self._label) + 10
-            h = fm.height() + 4
-            p.setPen(Qt.NoPen)
-            p.setBrush(QColor(0, 0, 0, 110))
-            p.drawRoundedRect(QRectF(5, 5, w, h), 3, 3)
-            p.setPen(QColor(235, 238, 245))
-            p.drawText(QPointF(10, 5 + 2 + fm.ascent()), self._label)
+        p.setRenderHint(QPainter.TextAntialiasing)
+        p.setFont(font)
+        p.setPen(Qt.NoPen)
+        p.setBrush(QColor(0, 0, 0, 120))
+        p.drawRoundedRect(QRectF(0, 0, w, h), 3, 3)
+        p.setPen(QColor(235, 238, 245))
+        p.drawText(QPointF(5, 2 + fm.ascent()), self._label)
         p.end()
+        ptr = img.constBits()
+        arr = np.frombuffer(ptr, dtype=np.uint8, count=img.sizeInBytes()).reshape(img.height(), img.bytesPerLine())
+        return arr[:, : img.width() * 4].reshape(img.height(), img.width(), 4).copy()
 
     def _paint_message(self, text: str) -> None:
         p = QPainter(self)

@@ -1,0 +1,160 @@
+"""Frame rate of the main viewport alone and with the six candidate previews drawing at once.
+
+Run under Xvfb (Mesa llvmpipe) at the editor's default window size:
+
+    xvfb-run -a -s "-screen 0 1600x1000x24" python bench/bench_viewport.py [--seconds 4] [--bvh FILE]
+
+A 1400x900 window holds the viewport and a 2x3 grid of 220x200 previews (the
+main window's default layout); a timer sets every visible view to the playing
+time as fast as the event loop allows and counts the frames each view draws.
+Prints the GL renderer, frames per second per phase, and the CPU cost of
+building one figure's mesh. Target: >= 30 fps with all seven views.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from PySide6.QtCore import QTimer  # noqa: E402
+from PySide6.QtGui import QSurfaceFormat  # noqa: E402
+from PySide6.QtWidgets import QApplication, QGridLayout, QHBoxLayout, QWidget  # noqa: E402
+
+
+def procedural_dance(seconds=16.0, fps=30.0):
+    """A canonical motion that moves every limb and travels (mesh cost does not depend on the moves)."""
+    from engine import quat
+    from engine.skeleton import J, rest_motion
+
+    n = int(seconds * fps)
+    m = rest_motion(n, fps)
+    t = np.arange(n) / fps
+    beat = 2 * np.pi * t * 2.0  # 120 BPM
+
+    def about(axis, angle):
+        axis = np.asarray(axis, dtype=float)
+        half = np.asarray(angle) / 2
+        return np.concatenate([np.sin(half)[:, None] * axis, np.cos(half)[:, None]], axis=1)
+
+    m.local_rot[:, J["LeftArm"]] = about((0, 0, 1), -0.6 + 0.9 * np.sin(beat / 2))
+    m.local_rot[:, J["RightArm"]] = about((0, 0, 1), 0.6 + 0.9 * np.sin(beat / 2 + 1))
+    m.local_rot[:, J["LeftForeArm"]] = about((0, 1, 0), 0.8 + 0.6 * np.sin(beat))
+    m.local_rot[:, J["RightForeArm"]] = about((0, 1, 0), -0.8 - 0.6 * np.sin(beat))
+    m.local_rot[:, J["LeftUpLeg"]] = about((1, 0, 0), -0.4 * np.maximum(np.sin(beat / 2), 0))
+    m.local_rot[:, J["LeftLeg"]] = about((1, 0, 0), 0.8 * np.maximum(np.sin(beat / 2), 0))
+    m.local_rot[:, J["RightUpLeg"]] = about((1, 0, 0), -0.4 * np.maximum(-np.sin(beat / 2), 0))
+    m.local_rot[:, J["RightLeg"]] = about((1, 0, 0), 0.8 * np.maximum(-np.sin(beat / 2), 0))
+    m.local_rot[:, J["Hips"]] = quat.from_yaw(0.5 * np.sin(beat / 8))
+    m.root_pos[:, 0] = 0.8 * np.sin(beat / 16)
+    m.root_pos[:, 1] -= 0.03 * (1 + np.cos(beat))
+    return m
+
+
+def load_motion(bvh: str | None):
+    if bvh:
+        from engine.retarget import load_canonical
+
+        return load_canonical(bvh), Path(bvh).name
+    return procedural_dance(), "procedural dance"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=4.0, help="measuring time per phase")
+    ap.add_argument("--bvh", help="a BVH file to play instead of the procedural dance")
+    args = ap.parse_args(argv)
+
+    from app.views.gl_utils import surface_format
+
+    QSurfaceFormat.setDefaultFormat(surface_format())
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    from app.views.skeleton_view import SkeletonView
+
+    motion, name = load_motion(args.bvh)
+
+    window = QWidget()
+    window.setWindowTitle("bench_viewport")
+    window.resize(1400, 900)
+    row = QHBoxLayout(window)
+    panel = QWidget()
+    grid = QGridLayout(panel)
+    grid.setContentsMargins(4, 4, 4, 4)
+    previews = []
+    for i in range(6):
+        p = SkeletonView(mode="preview")
+        p.setFixedSize(220, 200)
+        p.set_motion(motion)
+        seg = 2.0 * (i % 4)
+        p.set_loop(seg, seg + 2.0)
+        p.set_label(f"candidate {i + 1}")
+        grid.addWidget(p, i // 2, i % 2)
+        previews.append(p)
+    viewport = SkeletonView(mode="viewport")
+    viewport.set_motion(motion)
+    row.addWidget(panel)
+    row.addWidget(viewport, 1)
+    window.show()
+    for _ in range(20):
+        app.processEvents()
+    time.sleep(0.2)
+    app.processEvents()
+    print(f"GL renderer: {viewport.renderer_string()}")
+    if viewport.gl_error():
+        print(f"OpenGL unavailable: {viewport.gl_error()}")
+        return 1
+    print(f"motion: {name}, {motion.n_frames} frames at {motion.fps:g} fps")
+    print(f"window {window.width()}x{window.height()}, viewport {viewport.width()}x{viewport.height()}, "
+          f"previews {previews[0].width()}x{previews[0].height()}")
+
+    # CPU cost of one figure's mesh (the per-frame numpy work of each view).
+    g = viewport._geometry
+    pts = viewport._points
+    t0 = time.perf_counter()
+    reps = 300
+    for k in range(reps):
+        g.build(pts[k % len(pts)])
+    build_ms = (time.perf_counter() - t0) / reps * 1e3
+    print(f"figure mesh: {g.n_vertices} vertices, {len(g.indices) // 3} triangles, built in {build_ms:.2f} ms")
+
+    def run_phase(views, seconds):
+        start = time.monotonic()
+        counts0 = [v.frames_drawn for v in views]
+
+        def tick():
+            now = time.monotonic() - start
+            for v in views:
+                v.set_time(now)
+
+        timer = QTimer()
+        timer.setInterval(0)
+        timer.timeout.connect(tick)
+        timer.start()
+        while time.monotonic() - start < seconds:
+            app.processEvents()
+        timer.stop()
+        elapsed = time.monotonic() - start
+        return [(v.frames_drawn - c) / elapsed for v, c in zip(views, counts0)]
+
+    panel.hide()
+    for _ in range(5):
+        app.processEvents()
+    alone = run_phase([viewport], args.seconds)[0]
+    print(f"viewport alone:          {alone:6.1f} fps")
+    panel.show()
+    for _ in range(5):
+        app.processEvents()
+    rates = run_phase([viewport] + previews, args.seconds)
+    print(f"viewport + 6 previews:   {rates[0]:6.1f} fps (viewport), previews {min(rates[1:]):.1f}-{max(rates[1:]):.1f} fps")
+    worst = min(rates)
+    print(f"target >= 30 fps with all seven views: {'met' if worst >= 30 else 'NOT met'} (slowest view {worst:.1f} fps)")
+    window.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
