@@ -20,6 +20,7 @@ compose: one row per segment, aligned with ``Library.ids``.
 """
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,6 +127,21 @@ def intensity_curve(motion: Motion, positions: np.ndarray | None = None) -> np.n
     return joint_speeds(motion, positions) @ JOINT_WEIGHTS
 
 
+def _small_matrix_blas():
+    """Run many tiny (48×48) decompositions on one BLAS thread.
+
+    Multi-threaded OpenBLAS spends far longer waking its threads than working
+    on such matrices (measured 8.7 ms vs 0.65 ms per ``eigh`` on a busy
+    2-core machine), so import would be an order of magnitude slower.
+    ``threadpoolctl`` is used when installed; without it nothing changes.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - optional speed-up
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def take_features(motion: Motion, spans) -> dict[str, np.ndarray]:
     """Features of several segments of one take.
 
@@ -147,13 +163,14 @@ def take_features(motion: Motion, spans) -> dict[str, np.ndarray]:
     dirs = body_frame_link_dirs(motion, pos)
     w = intensity_curve(motion, pos)
     fps = motion.fps
-    for i, (a, b) in enumerate(spans):
+    for a, b in spans:
         if not (0 <= a < b <= motion.n_frames) or b - a < 2:
             raise ValueError(f"segment span {a}:{b} does not fit a take of {motion.n_frames} frames")
+    with _small_matrix_blas():
+        for i, (a, b) in enumerate(spans):
+            out["eig_vecs"][i], out["eig_vals"][i] = eigen_signature(dirs[a:b].reshape(b - a, POSE_DIM), k=DEFAULT_K)
+    for i, (a, b) in enumerate(spans):
         seg = dirs[a:b]
-        vecs, vals = eigen_signature(seg.reshape(b - a, POSE_DIM), k=DEFAULT_K)
-        out["eig_vecs"][i] = vecs
-        out["eig_vals"][i] = vals
         out["first_dir"][i] = seg[0]
         out["last_dir"][i] = seg[-1]
         out["first_vel"][i] = (seg[1] - seg[0]) * fps
