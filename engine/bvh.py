@@ -314,6 +314,23 @@ def read_bvh(path) -> BvhData:
     return BvhData(motion=motion, channels=channels, path=path, local_pos=local_pos)
 
 
+def euler_to_quat(order: str, degrees: np.ndarray) -> np.ndarray:
+    """Intrinsic Euler angles ``(..., n)`` in degrees, axes ``order`` (e.g. "ZXY") -> xyzw ``(..., 4)``.
+
+    Same result as ``Rotation.from_euler(order, ..., degrees=True)`` (tested),
+    written out because it is the parser's hot loop and scipy's general
+    routine is several times slower on a hundred thousand rotations.
+    """
+    half = np.radians(np.asarray(degrees, dtype=np.float64)) * 0.5
+    out = None
+    for k, axis in enumerate(order):
+        e = np.zeros(half.shape[:-1] + (4,))
+        e[..., "XYZ".index(axis)] = np.sin(half[..., k])
+        e[..., 3] = np.cos(half[..., k])
+        out = e if out is None else quat.mul(out, e)  # intrinsic: later axes apply in the rotated frame
+    return out
+
+
 def _channels_to_motion(skeleton: Skeleton, channels, data: np.ndarray, fps: float):
     F = data.shape[0]
     J = skeleton.n_joints
@@ -344,9 +361,7 @@ def _channels_to_motion(skeleton: Skeleton, channels, data: np.ndarray, fps: flo
     for order, items in by_order.items():
         idx = [j for j, _ in items]
         cols = np.array([c for _, c in items])  # (k, n)
-        angles = data[:, cols]  # (F, k, n)
-        q = Rotation.from_euler(order, angles.reshape(-1, len(order)), degrees=True).as_quat()
-        local_rot[:, idx] = q.reshape(F, len(idx), 4)
+        local_rot[:, idx] = euler_to_quat(order, data[:, cols])
     if local_pos is not None:
         local_pos[:, 0] = root_pos
     return Motion(skeleton=skeleton, root_pos=root_pos, local_rot=local_rot, fps=fps), local_pos

@@ -235,6 +235,18 @@ def _calibrated(src_rot, target, weight, fallback_target=None):
     return quat.apply(src_rot, local)
 
 
+def _continuous(q):
+    """Sign-flip quaternions ``(F, J, 4)`` so consecutive frames lie in one hemisphere.
+
+    Same as :func:`engine.quat.make_continuous` but without its per-frame Python loop.
+    """
+    if len(q) < 2:
+        return q
+    d = np.sum(q[1:] * q[:-1], axis=-1)
+    flips = np.concatenate([np.ones((1,) + d.shape[1:]), np.where(d < 0, -1.0, 1.0)], axis=0)
+    return q * np.cumprod(flips, axis=0)[..., None]
+
+
 def _flat_like(direction, rest_dir):
     """``direction`` turned about the vertical so its heading is kept, with the pitch of ``rest_dir``."""
     rest_dir = np.asarray(rest_dir, float) / np.linalg.norm(rest_dir)
@@ -489,7 +501,7 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
     par = CANONICAL.parents
     ql = qw.copy()
     ql[:, 1:] = quat.mul(quat.conj(qw[:, par[1:]]), qw[:, 1:])
-    ql = quat.make_continuous(ql, axis=0) if F > 1 else ql
+    ql = _continuous(ql)
 
     # --- root: between the source thighs, then feet on the floor ------------
     mid_thigh_rest = 0.5 * (CANONICAL.offsets[J["LeftUpLeg"]] + CANONICAL.offsets[J["RightUpLeg"]])

@@ -246,3 +246,13 @@ def test_real_mixed_orders_in_one_file(motions_dir):
     orders = {c[-3:] for c in data.channels}
     assert ("Zrotation", "Yrotation", "Xrotation") in orders and ("Zrotation", "Xrotation", "Yrotation") in orders
     assert data.motion.n_frames == 3602 and data.motion.fps == 120.0
+
+
+@pytest.mark.parametrize("order", ["ZXY", "XYZ", "ZYX", "YZX", "XZY", "YXZ", "ZX", "Y"])
+def test_euler_to_quat_matches_scipy_intrinsic(order):
+    from engine.bvh import euler_to_quat
+
+    a = np.random.default_rng(5).uniform(-180, 180, size=(200, 3, len(order)))
+    q = euler_to_quat(order, a)
+    r = Rotation.from_euler(order, a.reshape(-1, len(order)), degrees=True).as_quat().reshape(200, 3, 4)
+    np.testing.assert_allclose(np.abs(np.sum(q * r, axis=-1)), 1.0, atol=1e-12)

@@ -294,3 +294,11 @@ def test_salsa_pair_scale_is_metres(canonical_takes):
     assert 1.0 < info.scale < 1.6  # already roughly metres (a small figure)
     _, info = canonical_takes["bandai_namco/dataset-1_dance-short_normal_001.bvh"]
     assert 0.008 < info.scale < 0.013  # centimetres
+
+
+def test_continuous_matches_quat_make_continuous():
+    from engine.retarget import _continuous
+
+    q = Rotation.random(50 * 4, random_state=3).as_quat().reshape(50, 4, 4)
+    q *= np.where(np.random.default_rng(1).random((50, 4, 1)) < 0.5, -1.0, 1.0)
+    np.testing.assert_allclose(_continuous(q), quat.make_continuous(q, axis=0), atol=0)
