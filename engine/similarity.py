@@ -79,19 +79,30 @@ def similarity(feats, row: int) -> np.ndarray:
     return sim
 
 
+# Rows of the library processed together by ``_eros``: small enough that a
+# block and its partial products stay in cache (and that BLAS does not spread
+# a tiny product over threads), large enough that Python overhead is noise.
+_BLOCK = 1024
+
+
 def _eros(V, W, P, Wp) -> np.ndarray:
     """``Sim`` of every row of ``V (n, K, D)`` (weights ``W (n, K)``) against every
     row of ``P (R, K, D)`` (``Wp (R, K)``): ``(n, R) float32``, not yet clipped.
 
-    One BLAS product per eigen-index ``k``, so all ``R`` rows go through the
-    memory of ``V`` in a single sweep (each ``V[:, k, :]`` is a strided view).
+    Block by block over ``V``: one batched BLAS product over the ``K`` eigen
+    indices per block, so ``V``'s memory is read once for all ``R`` rows.
     """
     n, K, _ = V.shape
-    out = np.zeros((n, len(P)), dtype=np.float32)
-    for k in range(K):
-        dots = np.abs(V[:, k, :] @ P[:, k, :].T)  # (n, R)
-        dots *= W[:, k, None] + Wp[None, :, k]
-        out += dots
+    R = len(P)
+    out = np.empty((n, R), dtype=np.float32)
+    PT = np.ascontiguousarray(P.transpose(1, 2, 0))  # (K, D, R)
+    WpT = np.ascontiguousarray(Wp.T)[:, None, :]  # (K, 1, R)
+    for a in range(0, n, _BLOCK):
+        b = min(n, a + _BLOCK)
+        dots = np.matmul(V[a:b].transpose(1, 0, 2), PT)  # (K, b-a, R)
+        np.abs(dots, out=dots)
+        dots *= W[a:b].T[:, :, None] + WpT
+        dots.sum(axis=0, out=out[a:b])
     out *= 0.5
     return out
 
@@ -100,7 +111,8 @@ def similarity_rows(feats, rows) -> np.ndarray:
     """``Sim`` of every library segment against each of ``rows``: ``(N, R) float32``.
 
     A single pass over the feature memory for all ``R`` rows together; this is
-    what the search uses to fold a page of picks into its running minimum.
+    what the search uses to fold a page of picks and new good marks into its
+    running minimum and maximum.
     """
     V, W = feats.eig_vecs, feats.eig_vals
     rows = np.asarray(rows, dtype=np.int64).reshape(-1)

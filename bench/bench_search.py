@@ -1,0 +1,112 @@
+"""Time one page of relevance-feedback search (SPEC §4) on large synthetic libraries.
+
+    python bench/bench_search.py [--sizes 1000 10000 100000] [--repeats 5]
+
+Features have the real shapes: ``eig_vecs (N, K, D) float32`` with K = 6 and
+D = 3 × the number of feature links, orthonormal eigenvectors scattered around
+a few hundred "move" signatures, eigenvalues summing to 1, rank-normalised
+intensities, mirror twins in pairs. Prints, per library size, the median time
+of: building a session, its first page, a Search with 1 good mark and one with
+2 good marks; and the memory of the feature arrays and of a session's
+per-segment state (both linear in N). Target: < 50 ms per page at 100,000.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from engine.features import POSE_DIM  # noqa: E402
+from engine.search import SearchSession  # noqa: E402
+from engine.similarity import DEFAULT_K  # noqa: E402
+
+
+def synthetic_library(n: int, seed: int = 0, k: int = DEFAULT_K, d: int = POSE_DIM, moves: int = 300):
+    rng = np.random.default_rng(seed)
+    centres = rng.normal(size=(moves, k, d)).astype(np.float32)
+    vecs = np.empty((n, k, d), dtype=np.float32)
+    step = 20000
+    for a in range(0, n, step):  # chunked so that generation itself stays small
+        b = min(n, a + step)
+        raw = centres[rng.integers(moves, size=b - a)] + 0.4 * rng.normal(size=(b - a, k, d)).astype(np.float32)
+        q, _ = np.linalg.qr(raw.transpose(0, 2, 1))
+        vecs[a:b] = q.transpose(0, 2, 1)
+    vals = np.sort(rng.dirichlet(np.full(k, 1.5), size=n), axis=1)[:, ::-1].astype(np.float32)
+    intensity = ((np.argsort(np.argsort(rng.random(n))) / max(n - 1, 1))).astype(np.float64)
+    mirror = np.full(n, -1, dtype=np.int64)
+    h = n // 2 * 2
+    mirror[0:h:2], mirror[1:h:2] = np.arange(1, h, 2), np.arange(0, h, 2)
+    feats = SimpleNamespace(eig_vecs=vecs, eig_vals=np.ascontiguousarray(vals), intensity_norm=intensity,
+                            mirror_row=mirror)
+    return SimpleNamespace(ids=np.arange(1, n + 1, dtype=np.int64), features=feats)
+
+
+_CPU = []  # CPU ms of the last timed call (all threads of this process)
+
+
+def _ms(fn):
+    c = time.process_time()
+    t = time.perf_counter()
+    out = fn()
+    wall = (time.perf_counter() - t) * 1e3
+    _CPU.append((time.process_time() - c) * 1e3)
+    return wall, out
+
+
+def bench(n: int, repeats: int) -> dict:
+    lib = synthetic_library(n)
+    f = lib.features
+    feat_bytes = f.eig_vecs.nbytes + f.eig_vals.nbytes + f.intensity_norm.nbytes + f.mirror_row.nbytes
+    rng = np.random.default_rng(1)
+    build, first, one, two = [], [], [], []
+    cpu_first, cpu_one, cpu_two = [], [], []
+    session_bytes = 0
+    for r in range(repeats):
+        t, s = _ms(lambda: SearchSession(lib, float(rng.random())))
+        build.append(t)
+        t, page = _ms(s.first_page)
+        first.append(t)
+        cpu_first.append(_CPU[-1])
+        t, page = _ms(lambda: s.search(good=[page[0]]))
+        one.append(t)
+        cpu_one.append(_CPU[-1])
+        t, page = _ms(lambda: s.search(good=[page[1], page[3]]))
+        two.append(t)
+        cpu_two.append(_CPU[-1])
+        session_bytes = sum(a.nbytes for a in (s._rel, s._min_d, s._max_sim_l, s._available, s._ids,
+                                                s._sorter, s._sorted_ids, s._mirror_row))
+    med = lambda xs: float(np.median(xs))  # noqa: E731
+    return dict(n=n, build=med(build), first=med(first), one=med(one), two=med(two),
+                cpu_first=med(cpu_first), cpu_one=med(cpu_one), cpu_two=med(cpu_two),
+                feat_mb=feat_bytes / 1e6, feat_per_seg=feat_bytes / n,
+                session_mb=session_bytes / 1e6, session_per_seg=session_bytes / n)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
+    p.add_argument("--repeats", type=int, default=5)
+    args = p.parse_args(argv)
+    threads = os.environ.get("OPENBLAS_NUM_THREADS") or os.environ.get("OMP_NUM_THREADS") or "default"
+    print(f"search bench: K={DEFAULT_K}, D={POSE_DIM}, page of 6, median of {args.repeats}, "
+          f"{os.cpu_count()} CPUs, BLAS threads {threads}")
+    print(f"load average {os.getloadavg()[0]:.1f}; times are wall ms, CPU ms of this process in brackets")
+    print(f"{'segments':>9} {'session ms':>10} {'first page ms':>15} {'search+1 ms':>15} {'search+2 ms':>15}"
+          f" {'features MB':>11} {'B/segment':>9} {'session MB':>10} {'B/segment':>9}")
+    for n in args.sizes:
+        r = bench(n, args.repeats)
+        cols = [f"{r[w]:.1f} ({r['cpu_' + w]:.1f})" for w in ("first", "one", "two")]
+        print(f"{r['n']:>9} {r['build']:>10.1f} {cols[0]:>15} {cols[1]:>15} {cols[2]:>15}"
+              f" {r['feat_mb']:>11.1f} {r['feat_per_seg']:>9.0f} {r['session_mb']:>10.2f} {r['session_per_seg']:>9.0f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
