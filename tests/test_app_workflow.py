@@ -1,0 +1,307 @@
+"""The whole editor workflow through the main window (pytest-qt).
+
+On real data (../shared/data via the conftest fixtures): import two BVH takes
+into a fresh library, open a song, click a bar, mark good, Search twice, Set,
+Generate, play for a second, undo everything back to the first state and redo
+to the last (exact state at each step), save, reopen, same state. Under a
+display with OpenGL (xvfb-run) it also checks the viewport's and a preview's
+framebuffers. Also: the timeline's gestures and the window's smaller duties
+on the built-in demo.
+
+Run the GL part as:  xvfb-run -a -s "-screen 0 1600x1000x24" python -m pytest tests/test_app_workflow.py
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from test_app_support import HAS_DISPLAY, demo_paths, make_home  # noqa: F401  (sets QT_QPA_PLATFORM)
+
+from PySide6.QtCore import QMimeData, QPoint, QPointF, Qt, QUrl  # noqa: E402
+from PySide6.QtGui import QDropEvent, QImage  # noqa: E402
+
+from app.views.main_window import MainWindow  # noqa: E402
+from app.views.timeline_view import STRIP_BOTTOM, STRIP_TOP  # noqa: E402
+
+SONG = "Kevin_MacLeod_-_Vibe_Ace.hq.ogg"
+TAKES = ["bandai_namco/dataset-1_dance-short_normal_001.bvh", "cmu_cgspeed/94_01.bvh"]
+
+
+@pytest.fixture
+def home(tmp_path, monkeypatch):
+    h = make_home(tmp_path)
+    monkeypatch.setenv("FURITSUKE_HOME", str(h))
+    return h
+
+
+@pytest.fixture
+def window(qtbot, home):
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    win.resize(1400, 900)
+    win.show()
+    qtbot.waitExposed(win)
+    yield win
+    win.undo_stack.setClean()
+    win.close()
+
+
+def pixels(img: QImage) -> np.ndarray:
+    img = img.convertToFormat(QImage.Format_RGBA8888)
+    h, w = img.height(), img.width()
+    buf = np.frombuffer(img.constBits(), dtype=np.uint8, count=img.sizeInBytes())
+    return buf.reshape(h, img.bytesPerLine())[:, : w * 4].reshape(h, w, 4)[:, :, :3].astype(int).copy()
+
+
+def click_bar(qtbot, win, bar, modifier=Qt.NoModifier):
+    tl = win.timeline
+    s, e = win.model.bar_time(bar)
+    tl.ensure_visible(bar)
+    vb = tl.plot.getViewBox()
+    scene = vb.mapViewToScene(QPointF((s + e) / 2, (STRIP_TOP + STRIP_BOTTOM) / 2))
+    pos = tl.plot.mapFromScene(scene)
+    qtbot.mouseClick(tl.plot.viewport(), Qt.LeftButton, modifier, QPoint(int(pos.x()), int(pos.y())))
+
+
+def open_demo(win):
+    win.load_demo()
+    assert win.wait_idle(300)
+    assert win.model.ready, win.errors
+
+
+def figure_drawn(view, grab_a, grab_b=None):
+    """Pixels at the drawn joints differ from the same view with no figure."""
+    pts = view.pose_points()
+    xy = view.project(pts)
+    motion, t = view.motion(), view.time()
+    view.set_motion(None)
+    empty = pixels(view.grabFramebuffer())
+    view.set_motion(motion)
+    view.set_time(t)
+    h, w = empty.shape[:2]
+    inside = [(int(x), int(y)) for x, y in xy if 2 <= x < w - 2 and 2 <= y < h - 2]
+    assert len(inside) >= len(xy) // 2, "most joints should project inside the view"
+    hits = sum(bool(np.any(np.abs(grab_a[y - 2:y + 3, x - 2:x + 3] - empty[y - 2:y + 3, x - 2:x + 3]).sum(-1) > 40))
+               for x, y in inside)
+    assert hits >= 0.7 * len(inside), f"figure pixels at only {hits} of {len(inside)} joints"
+    if grab_b is not None:
+        assert np.abs(grab_a - grab_b).sum(-1).max() > 40, "the picture did not change between two frames"
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+def test_whole_workflow_on_real_data(qtbot, window, music_dir, motions_dir, tmp_path):
+    win, m = window, window.model
+    win.import_bvh([str(motions_dir / t) for t in TAKES])
+    assert win.wait_idle(300)
+    assert m.library is not None and len(m.library) > 12, win.errors
+    assert Path(m.library_path).parent == Path(os.environ["FURITSUKE_HOME"]).resolve()
+    win.open_song(str(music_dir / SONG))
+    assert win.wait_idle(300)
+    assert m.song is not None and m.n_bars > 8, win.errors
+    assert win.undo_stack.count() == 0 and not win.isWindowModified()
+    snaps = [m.snapshot()]
+
+    def step(action):
+        n = win.undo_stack.count()
+        action()
+        assert win.undo_stack.count() == n + 1, "each edit is one undo step"
+        snaps.append(m.snapshot())
+
+    # select a bar on the timeline: six candidates appear, nothing is an edit yet
+    click_bar(qtbot, win, 4)
+    assert m.selection() == (4, 4)
+    page0 = m.page(4)
+    assert win.panel.page_ids() == page0 and m.snapshot() == snaps[0]
+    # mark good, Search twice
+    step(lambda: qtbot.mouseClick(win.panel.cells[2].good, Qt.LeftButton))
+    assert m.marks(4) == [page0[2]]
+    assert win.isWindowModified()
+    step(lambda: qtbot.mouseClick(win.panel.search_button, Qt.LeftButton))
+    page1 = m.page(4)
+    assert win.panel.page_ids() == page1 and not set(page0) & set(page1)
+    step(lambda: qtbot.mouseClick(win.panel.search_button, Qt.LeftButton))
+    page2 = m.page(4)
+    assert not set(page2) & (set(page0) | set(page1))
+    # select a candidate by clicking its preview, Set it
+    qtbot.mouseClick(win.panel.cells[1].view, Qt.LeftButton)
+    assert m.selected_candidate == page2[1]
+    step(lambda: qtbot.mouseClick(win.panel.set_button, Qt.LeftButton))
+    assert m.bar(4).segment == page2[1] and m.bar(4).locked and m.bar(4).origin == "user"
+    # Generate in the background
+    step(lambda: (win.act_generate.trigger(), win.wait_idle(300)))
+    assert m.dance is not None and m.dance.assignments[4] == page2[1]
+    assert all(m.bar(b).segment is not None for b in range(m.n_bars))
+    # play for a second
+    win.act_play.trigger()
+    grab1 = pixels(win.viewport.grabFramebuffer()) if HAS_DISPLAY else None
+    qtbot.wait(1000)
+    win.act_play.trigger()
+    assert win.playback.position() > 0.5
+    assert win.viewport.current_frame() > 0
+    if HAS_DISPLAY:
+        grab2 = pixels(win.viewport.grabFramebuffer())
+        figure_drawn(win.viewport, grab2, grab1)
+        prev = win.panel.cells[0].view
+        prev.set_time(0.0)
+        p1 = pixels(prev.grabFramebuffer())
+        prev.set_time(0.5 * win.panel._loop)
+        p2 = pixels(prev.grabFramebuffer())
+        figure_drawn(prev, p2, p1)
+    # undo everything back to the first state, redo to the last, exactly
+    assert win.undo_stack.count() == len(snaps) - 1
+    for i in range(len(snaps) - 1, 0, -1):
+        assert m.snapshot() == snaps[i]
+        win.act_undo.trigger()
+        assert m.snapshot() == snaps[i - 1], f"undo of step {i}"
+    assert win.undo_stack.isClean() and not win.isWindowModified()
+    assert m.dance is None and win.panel.page_ids() == page0
+    for i in range(1, len(snaps)):
+        win.act_redo.trigger()
+        assert m.snapshot() == snaps[i], f"redo of step {i}"
+    # save, reopen in a new window, same state
+    path = tmp_path / "work" / "real.furitsuke"
+    assert win.save_project(path)
+    assert not win.isWindowModified()
+    final = m.snapshot()
+    win2 = MainWindow(interactive=False)
+    qtbot.addWidget(win2)
+    win2.open_project(str(path))
+    assert win2.wait_idle(300)
+    assert win2.model.snapshot() == final, win2.errors
+    assert win2.model.page(4) == page2
+    win2.close()
+
+
+def test_timeline_click_shift_click_keys_and_downbeat_drag(qtbot, window):
+    win, m = window, window.model
+    open_demo(win)
+    click_bar(qtbot, win, 2)
+    assert m.selection() == (2, 2)
+    click_bar(qtbot, win, 5, Qt.ShiftModifier)
+    assert m.selected_bars() == [2, 3, 4, 5]
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Right)
+    assert m.selection() == (6, 6)
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
+    assert m.selection() == (4, 4)
+    (x0, x1), _ = win.timeline.plot.getViewBox().viewRange()
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Plus)
+    (y0, y1), _ = win.timeline.plot.getViewBox().viewRange()
+    assert (y1 - y0) < 0.9 * (x1 - x0)
+    # dragging the first downbeat is one undoable beat-grid change
+    first = float(m.song.bar_beats[0, 0])
+    before = m.snapshot()
+    win.timeline.downbeat.setValue(first + 0.3)
+    win.timeline.downbeat.sigPositionChangeFinished.emit(win.timeline.downbeat)
+    assert win.undo_stack.count() == 1 and "beat grid" in win.undo_stack.undoText()
+    assert float(m.song.bar_beats[0, 0]) == pytest.approx(first + 0.3, abs=0.02)
+    win.act_undo.trigger()
+    assert m.snapshot() == before
+    assert win.timeline.downbeat.value() == pytest.approx(first)
+
+
+def test_waveform_uses_the_envelope_level_for_the_view(qtbot, window):
+    win, m = window, window.model
+    open_demo(win)
+    vb = win.timeline.plot.getViewBox()
+    vb.setXRange(0, float(m.song.duration), padding=0)
+    n_wide = len(win.timeline.wave_hi.xData)
+    vb.setXRange(10, 12, padding=0)
+    n_narrow = len(win.timeline.wave_hi.xData)
+    width = win.timeline.plot.width()
+    assert n_wide <= 4 * width and n_narrow <= 4 * width  # never the raw samples
+    xs = win.timeline.wave_hi.xData
+    assert xs[0] <= 10.05 and xs[-1] >= 11.95 and np.all(np.diff(xs) > 0)
+    assert n_narrow > 0.25 * width  # zoomed in, a finer level is drawn, not a stretched coarse one
+
+
+def test_candidate_marks_and_page_come_back_and_status_follows_undo(qtbot, window):
+    win, m = window, window.model
+    open_demo(win)
+    click_bar(qtbot, win, 3)
+    qtbot.mouseClick(win.panel.cells[0].good, Qt.LeftButton)
+    qtbot.mouseClick(win.panel.search_button, Qt.LeftButton)
+    page = m.page(3)
+    qtbot.mouseClick(win.panel.cells[4].good, Qt.LeftButton)
+    click_bar(qtbot, win, 8)
+    assert win.panel.page_ids() == m.page(8) != page
+    assert not any(c.good.isChecked() for c in win.panel.cells)
+    click_bar(qtbot, win, 3)
+    assert win.panel.page_ids() == page
+    assert [c.good.isChecked() for c in win.panel.cells] == [i == 4 for i in range(6)]
+    assert win.undo_stack.undoText().startswith("Mark segment")
+    assert win.isWindowModified() and "[*]" in win.windowTitle()
+    win.act_undo.trigger()
+    assert not win.panel.cells[4].good.isChecked()
+    win.act_undo.trigger()
+    win.act_undo.trigger()
+    assert win.undo_stack.isClean() and not win.isWindowModified()
+
+
+def test_drop_a_bvh_folder_imports_it_and_a_project_file_opens(qtbot, window, tmp_path):
+    from engine.library import Library
+
+    win, m = window, window.model
+    open_demo(win)
+    lib_path = tmp_path / "mine.sqlite"
+    m.set_library(Library.open(lib_path), lib_path)
+    assert len(m.library) == 0
+    moves = demo_paths().moves_dir
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(moves))])
+    ev = QDropEvent(QPointF(200, 200), Qt.CopyAction, mime, Qt.LeftButton, Qt.NoModifier)
+    win.dropEvent(ev)
+    assert win.wait_idle(300)
+    assert len(m.library) > 20, win.errors
+    # a saved project dropped on the window opens
+    path = tmp_path / "p.furitsuke"
+    m.set_selection(1)
+    win.do_mark(m.page(1)[0], True)
+    assert win.save_project(path)
+    snap = m.snapshot()
+    win.new_project()
+    assert m.song is None
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(path))])
+    win.dropEvent(QDropEvent(QPointF(200, 200), Qt.CopyAction, mime, Qt.LeftButton, Qt.NoModifier))
+    assert win.wait_idle(300)
+    assert m.snapshot() == snap
+
+
+def test_errors_are_one_line_messages(qtbot, window, tmp_path):
+    win = window
+    bad = tmp_path / "noise.ogg"
+    bad.write_bytes(b"not audio at all")
+    win.open_song(str(bad))
+    assert win.wait_idle(60)
+    assert len(win.errors) == 1 and "noise.ogg" in win.errors[0] and "\n" not in win.errors[0]
+    future = tmp_path / "future.furitsuke"
+    future.write_text('{"format": "furitsuke-project", "schema_version": 999}')
+    win.open_project(str(future))
+    assert "newer Furitsuke" in win.errors[-1]
+
+
+def test_song_hash_change_is_reported_on_open(qtbot, window, tmp_path):
+    import shutil
+
+    win, m = window, window.model
+    song = tmp_path / "song.wav"
+    shutil.copy(demo_paths().song_path, song)
+    from engine.library import Library
+
+    m.set_library(Library.open(demo_paths().library_path), demo_paths().library_path)
+    win.open_song(str(song))
+    assert win.wait_idle(120)
+    path = tmp_path / "p.furitsuke"
+    assert win.save_project(path)
+    data = bytearray(song.read_bytes())
+    data[-2000:] = bytes(2000)  # silence the last samples: same length, other content
+    song.write_bytes(bytes(data))
+    win.open_project(str(path))
+    assert win.wait_idle(120)
+    assert any("has changed since the project was saved" in e for e in win.errors)
+    assert m.n_bars > 0
