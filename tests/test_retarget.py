@@ -267,6 +267,17 @@ def test_real_files_retarget_plausibly(canonical_takes, motions_dir, name):
     assert -0.03 < np.percentile(feet, 5) < 0.05  # the lower foot is on the floor
     assert np.median(feet) < 0.12
     assert 1.55 < info.canonical_height < 1.95
+    # Every key bone points exactly where the source bone points.
+    spos = src.world_positions()
+    sk = src.motion.skeleton
+    for a, b, ca, cb in (("left_hip", "left_knee", "LeftUpLeg", "LeftLeg"), ("right_knee", "right_ankle", "RightLeg", "RightFoot"),
+                         ("left_shoulder", "left_elbow", "LeftArm", "LeftForeArm"),
+                         ("right_elbow", "right_wrist", "RightForeArm", "RightHand"), ("neck", "head", "Neck", "Head")):
+        s = spos[:, sk.index(info.key_joints[b])] - spos[:, sk.index(info.key_joints[a])]
+        c = pos[:, J[cb]] - pos[:, J[ca]]
+        s /= np.linalg.norm(s, axis=-1, keepdims=True)
+        c /= np.linalg.norm(c, axis=-1, keepdims=True)
+        assert _angle_deg(s, c).max() < 0.01, (a, b)
 
 
 def test_two_skeletons_one_take_give_the_same_canonical_motion(canonical_takes):
