@@ -135,7 +135,10 @@ def _run_test_script(win, app):
         code = Path(script).read_text(encoding="utf-8")
         exec(compile(code, script, "exec"), {"window": win, "app": app, "__name__": "__furitsuke_test__"})
 
-    win.projectLoaded.connect(go)
+    from PySide6.QtCore import QTimer
+
+    # after the loading job's own bookkeeping has finished
+    win.projectLoaded.connect(lambda: QTimer.singleShot(0, go))
 
 
 def smoke_test(app, win, failures: _Failures) -> int:
