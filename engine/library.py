@@ -435,10 +435,12 @@ class Library:
 
     # ------------------------------------------------------------------- reads
     def _refresh(self) -> None:
-        """Reload segments and features if the revision changed."""
-        rev = self.revision
-        if rev == self._cache_rev:
-            return
+        """Reload segments and features if the revision changed (thread-safe)."""
+        with self._lock:
+            if self.revision != self._cache_rev:
+                self._reload()
+
+    def _reload(self) -> None:
         with self._lock:
             db = self._db()
             db.execute("BEGIN")  # one consistent snapshot for all reads below

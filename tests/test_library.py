@@ -241,33 +241,40 @@ def test_file_without_key_joints_is_refused_by_name(tmp_path):
 
 
 _KILLED_IMPORT = """
-import sys
+import sys, time
 sys.path.insert(0, {tests!r})
 from engine.library import Library
+
+# Hold each file's transaction open for a moment after its rows are written,
+# and say so, so the parent can kill the process inside a transaction.
+_bump = Library._bump_revision
+def slow_bump(self):
+    print("in-transaction", flush=True)
+    time.sleep(0.5)
+    _bump(self)
+Library._bump_revision = slow_bump
+
 lib = Library.open({db!r})
-paths = {paths!r}
-for i, p in enumerate(paths):
-    lib.import_paths([p])
-    print(i, flush=True)
+lib.import_paths({paths!r})
 """
 
 
 def test_import_killed_midway_leaves_whole_files(tmp_path):
-    paths = [str(_write_take(tmp_path / f"t{i}.bvh", 100.0 + 7 * i, seconds=6.0, seed=i)) for i in range(12)]
+    paths = [str(_write_take(tmp_path / f"t{i}.bvh", 100.0 + 7 * i, seconds=6.0, seed=i)) for i in range(6)]
     db = str(tmp_path / "lib.sqlite")
     script = _KILLED_IMPORT.format(tests=str(TESTS), db=db, paths=paths)
     proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, cwd=str(REPO), text=True)
     try:
-        assert proc.stdout.readline().strip() == "0"
-        assert proc.stdout.readline().strip() == "1"
-        time.sleep(0.15)  # somewhere inside a later file's import
+        for _ in range(3):  # two files committed, the third one's rows written but not committed
+            assert proc.stdout.readline().strip() == "in-transaction"
+        time.sleep(0.1)
         os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait(timeout=60)
     assert proc.returncode == -signal.SIGKILL
     with Library.open(db) as lib:
         takes = lib.takes
-        assert 2 <= len(takes) < len(paths)
+        assert [t.path for t in takes] == paths[:2]  # the killed file is wholly absent
         f = lib.features
         assert len(f) == len(lib) == sum(t.n_segments for t in takes)
         for t in takes:
@@ -277,8 +284,8 @@ def test_import_killed_midway_leaves_whole_files(tmp_path):
             assert lib.take_motion(t.id).n_frames == t.n_frames
         # Importing everything now completes the library.
         rep = lib.import_paths(paths)
-        assert len(rep.unchanged) == len(takes) and len(rep.imported) == len(paths) - len(takes)
-        assert len(lib.takes) == len(paths)
+        assert len(rep.unchanged) == 2 and len(rep.imported) == len(paths) - 2
+        assert [t.path for t in lib.takes] == paths
 
 
 # --------------------------------------------------------------- command line
