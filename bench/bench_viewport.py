@@ -13,6 +13,7 @@ building one figure's mesh. Target: >= 30 fps with all seven views.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -104,6 +105,9 @@ def main(argv=None) -> int:
     time.sleep(0.2)
     app.processEvents()
     print(f"GL renderer: {viewport.renderer_string()}")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"machine: {os.cpu_count()} CPUs, load average {load:.1f} (other processes share llvmpipe's cores), "
+          f"LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'default')}")
     if viewport.gl_error():
         print(f"OpenGL unavailable: {viewport.gl_error()}")
         return 1
@@ -121,8 +125,9 @@ def main(argv=None) -> int:
     build_ms = (time.perf_counter() - t0) / reps * 1e3
     print(f"figure mesh: {g.n_vertices} vertices, {len(g.indices) // 3} triangles, built in {build_ms:.2f} ms")
 
-    def run_phase(views, seconds):
+    def run_phase(views, seconds, interval_ms=0):
         start = time.monotonic()
+        cpu0 = time.process_time()
         counts0 = [v.frames_drawn for v in views]
 
         def tick():
@@ -131,26 +136,33 @@ def main(argv=None) -> int:
                 v.set_time(now)
 
         timer = QTimer()
-        timer.setInterval(0)
+        timer.setInterval(interval_ms)
         timer.timeout.connect(tick)
         timer.start()
         while time.monotonic() - start < seconds:
             app.processEvents()
         timer.stop()
         elapsed = time.monotonic() - start
-        return [(v.frames_drawn - c) / elapsed for v, c in zip(views, counts0)]
+        frames = max(views[0].frames_drawn - counts0[0], 1)
+        cpu_ms = (time.process_time() - cpu0) / frames * 1e3
+        return [(v.frames_drawn - c) / elapsed for v, c in zip(views, counts0)], cpu_ms
 
     panel.hide()
     for _ in range(5):
         app.processEvents()
-    alone = run_phase([viewport], args.seconds)[0]
-    print(f"viewport alone:          {alone:6.1f} fps")
+    rates, cpu_ms = run_phase([viewport], args.seconds)
+    print(f"viewport alone:          {rates[0]:6.1f} fps   ({cpu_ms:.1f} ms CPU per frame, all threads)")
     panel.show()
     for _ in range(5):
         app.processEvents()
-    rates = run_phase([viewport] + previews, args.seconds)
-    print(f"viewport + 6 previews:   {rates[0]:6.1f} fps (viewport), previews {min(rates[1:]):.1f}-{max(rates[1:]):.1f} fps")
-    worst = min(rates)
+    rates, cpu_ms = run_phase([viewport] + previews, args.seconds)
+    print(f"viewport + 6 previews:   {rates[0]:6.1f} fps (viewport), previews {min(rates[1:]):.1f}-{max(rates[1:]):.1f} fps"
+          f"   ({cpu_ms:.1f} ms CPU per frame)")
+    paced, cpu_ms = run_phase([viewport] + previews, args.seconds, interval_ms=16)
+    print(f"same, paced at 60 Hz like Playback: {paced[0]:5.1f} fps (viewport), previews "
+          f"{min(paced[1:]):.1f}-{max(paced[1:]):.1f} fps   ({cpu_ms:.1f} ms CPU per viewport frame)")
+    print(f"(previews redraw only when their frame changes: at most the motion's {motion.fps:g} fps)")
+    worst = min(min(rates), min(paced[1:]))
     print(f"target >= 30 fps with all seven views: {'met' if worst >= 30 else 'NOT met'} (slowest view {worst:.1f} fps)")
     window.close()
     return 0

@@ -214,12 +214,13 @@ class FigureGeometry:
     change per frame). ``detail="low"`` tessellates less, for small previews.
     """
 
-    DETAIL = {"high": (16, 10, 16), "low": (10, 6, 10)}  # bone ring, sphere stacks, sphere slices
+    # bone ring vertices, joint sphere (stacks, slices), head sphere (stacks, slices)
+    DETAIL = {"high": (16, (6, 12), (12, 20)), "low": (10, (4, 8), (8, 12))}
 
     def __init__(self, skeleton: Skeleton, detail: str = "high"):
         self.skeleton = skeleton
         self.detail = detail
-        self.RING, stacks, slices = self.DETAIL[detail]
+        self.RING, joint_res, head_res = self.DETAIL[detail]
         names = skeleton.names
         J = skeleton.n_joints
         # Extra points, each (joint, local offset): end sites, head centre, eyes.
@@ -272,46 +273,59 @@ class FigureGeometry:
         for a, b, r0, r1 in zip(self.bone_a, self.bone_b, self.bone_r0, self.bone_r1):
             radius[a] = max(radius[a], r0)
             radius[b] = max(radius[b], r1)
-        spheres = [(i, radius[i], _colour(names[i]) if i < J else _colour(names[self.extra_joint[i - J]]))
-                   for i in range(self.n_points) if radius[i] > 0]
-        if self.head_centre is not None:
-            spheres.append((self.head_centre, HEAD_RADIUS, CENTER_COLOUR))
-            spheres += [(i, 0.02, FACE_COLOUR) for i in self.face_points]
-        self.sphere_point = np.array([s[0] for s in spheres], dtype=np.int64)
-        self.sphere_r = np.array([s[1] for s in spheres])
-        self.sphere_colour = np.array([s[2] for s in spheres], dtype=np.float64)
-
-        self._unit_sphere, sphere_idx = _unit_sphere(stacks, slices)
+        joints = [(i, radius[i], _colour(names[i]) if i < J else _colour(names[self.extra_joint[i - J]]))
+                  for i in range(self.n_points) if radius[i] > 0]
+        joints += [(i, 0.02, FACE_COLOUR) for i in self.face_points]
+        head_sphere = [(self.head_centre, HEAD_RADIUS, CENTER_COLOUR)] if self.head_centre is not None else []
         theta = np.linspace(0.0, 2.0 * math.pi, self.RING, endpoint=False)
         self._cos, self._sin = np.cos(theta), np.sin(theta)
-        self.indices = self._build_indices(sphere_idx)
-        B, S, Vs = len(bones), len(spheres), len(self._unit_sphere)
+        B = len(bones)
         self.n_bone_vertices = B * 2 * self.RING
-        self.n_vertices = self.n_bone_vertices + S * Vs
+        # Sphere groups share a tessellation: the joints (mostly hidden in the
+        # capsules, so coarse) and the head (large on screen, so finer).
+        self._groups = []
+        start = self.n_bone_vertices
+        for spheres, (stacks, slices) in ((joints, joint_res), (head_sphere, head_res)):
+            if not spheres:
+                continue
+            unit, unit_idx = _unit_sphere(stacks, slices)
+            point = np.array([q[0] for q in spheres], dtype=np.int64)
+            r = np.array([q[1] for q in spheres])
+            colour = np.array([q[2] for q in spheres], dtype=np.float64)
+            self._groups.append(dict(point=point, radius=r, colour=colour, unit=unit, unit_idx=unit_idx, start=start,
+                                     offsets=(r[:, None, None] * unit[None]).astype(np.float32)))
+            start += len(point) * len(unit)
+        self.n_vertices = start
+        self.sphere_point = np.concatenate([g["point"] for g in self._groups]) if self._groups else np.zeros(0, int)
+        self.sphere_r = np.concatenate([g["radius"] for g in self._groups]) if self._groups else np.zeros(0)
+        self.indices = self._build_indices()
         # The vertex buffer, with everything that never changes filled in once.
         self._buf = np.zeros((self.n_vertices, 9), dtype=np.float32)
         bone_view = self._buf[: self.n_bone_vertices].reshape(B, 2, self.RING, 9)
         bone_view[..., 6:9] = self.bone_colour[:, None, None, :]
-        sph_view = self._buf[self.n_bone_vertices:].reshape(S, Vs, 9)
-        sph_view[..., 3:6] = self._unit_sphere[None]
-        sph_view[..., 6:9] = self.sphere_colour[:, None, :]
-        self._sphere_offsets = (self.sphere_r[:, None, None] * self._unit_sphere[None]).astype(np.float32)  # (S, Vs, 3)
+        for g in self._groups:
+            view = self._group_view(g)
+            view[..., 3:6] = g["unit"][None]
+            view[..., 6:9] = g["colour"][:, None, :]
         self._dr = (self.bone_r0 - self.bone_r1)[:, None, None]
         self._r0 = self.bone_r0[:, None, None]
         self._r1 = self.bone_r1[:, None, None]
 
-    def _build_indices(self, sphere_idx: np.ndarray) -> np.ndarray:
+    def _group_view(self, g) -> np.ndarray:
+        n, vs = len(g["point"]), len(g["unit"])
+        return self._buf[g["start"]: g["start"] + n * vs].reshape(n, vs, 9)
+
+    def _build_indices(self) -> np.ndarray:
         K = self.RING
         k = np.arange(K)
         k1 = (k + 1) % K
         quad = np.stack([k, K + k, k1, k1, K + k, K + k1], axis=1).reshape(-1)
         B = len(self.bone_a)
-        bone_idx = (quad[None, :] + (np.arange(B) * 2 * K)[:, None]).reshape(-1)
-        base = B * 2 * K
-        Vs = len(self._unit_sphere)
-        S = len(self.sphere_point)
-        sph = (sphere_idx[None, :] + (base + np.arange(S) * Vs)[:, None]).reshape(-1)
-        return np.concatenate([bone_idx, sph]).astype(np.uint32)
+        parts = [(quad[None, :] + (np.arange(B) * 2 * K)[:, None]).reshape(-1)]
+        for g in self._groups:
+            vs = len(g["unit"])
+            parts.append((g["unit_idx"][None, :] + (g["start"] + np.arange(len(g["point"])) * vs)[:, None]).reshape(-1))
+        return np.concatenate(parts).astype(np.uint32)
 
     def points(self, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
         """Key points ``(F, P, 3)`` float32 from FK world positions and rotations."""
@@ -342,31 +356,32 @@ class FigureGeometry:
         bone[:, 1, :, 0:3] = pb[:, None, :] + self._r1 * radial
         bone[:, 0, :, 3:6] = normal
         bone[:, 1, :, 3:6] = normal
-        S = len(self.sphere_point)
-        sph = self._buf[self.n_bone_vertices:].reshape(S, -1, 9)
-        sph[:, :, 0:3] = pts[self.sphere_point].astype(np.float32)[:, None, :] + self._sphere_offsets
+        for g in self._groups:
+            self._group_view(g)[:, :, 0:3] = pts[g["point"]].astype(np.float32)[:, None, :] + g["offsets"]
         return self._buf
 
 
-def floor_lines(extent: float, spacing: float = 0.5, major_every: int = 4) -> np.ndarray:
+def floor_lines(extent: float, spacing: float = 0.5, major_every: int = 4, piece: float = 2.0) -> np.ndarray:
     """Grid line segments on y = 0 around the origin: ``(V, 4)`` float32 (x, y, z, kind), GL_LINES.
 
     kind: 0 minor / 1 major for lines of constant z (running along x), 10 / 11
     for lines of constant x (running along z); the vertex shader shifts the
     grid by a multiple of the major spacing and colours the world axes. Lines
-    are cut into ``spacing``-long pieces so the per-vertex distance fade is smooth.
+    are cut into ``piece``-long segments so the per-vertex distance fade is
+    smooth enough; every segment costs llvmpipe a setup, so they stay long.
     """
     n = int(math.ceil(extent / spacing))
     n += (-n) % major_every
     idx = np.arange(-n, n + 1)
     coord = idx * spacing
     kind = np.where(idx % major_every == 0, 1.0, 0.0)
-    start = np.arange(-n, n) * spacing
-    L, S = len(coord), len(start)
-    c = np.broadcast_to(coord[:, None, None], (L, S, 2))
-    run = np.stack([start, start + spacing], axis=-1)[None].repeat(L, axis=0)  # (L, S, 2)
-    k = np.broadcast_to(kind[:, None, None], (L, S, 2))
-    zero = np.zeros((L, S, 2))
+    half = n * spacing
+    start = np.arange(-half, half - 1e-9, piece)
+    L = len(coord)
+    c = np.broadcast_to(coord[:, None, None], (L, len(start), 2))
+    run = np.stack([start, np.minimum(start + piece, half)], axis=-1)[None].repeat(L, axis=0)  # (L, S, 2)
+    k = np.broadcast_to(kind[:, None, None], c.shape)
+    zero = np.zeros(c.shape)
     along_x = np.stack([run, zero, c, k], axis=-1).reshape(-1, 4)
     along_z = np.stack([c, zero, run, k + 10.0], axis=-1).reshape(-1, 4)
     return np.concatenate([along_x, along_z]).astype(np.float32)
@@ -532,7 +547,7 @@ void main() {
 """
 
 ATTRIBUTES = {"a_pos": 0, "a_normal": 1, "a_colour": 2}
-GRID_EXTENT = 16.0  # metres of grid drawn around the camera target
+GRID_EXTENT = 12.0  # metres of grid drawn around the camera target
 GRID_MAJOR = 2.0  # metres between major lines (the grid shifts by multiples of this)
 
 

@@ -277,9 +277,12 @@ class SkeletonView(QOpenGLWidget):
         m = self._motion
         last = m.n_frames - 1
         x = min(max(self._motion_time(self._time) * m.fps, 0.0), float(last))
-        i0 = int(math.floor(x + 1e-6))
-        i0 = min(i0, last)
+        i0 = min(int(math.floor(x + 1e-6)), last)
         frac = x - i0
+        if self.mode == "preview":
+            # Previews show whole frames: they then redraw only when the frame
+            # changes (at most the motion's fps), which keeps six of them cheap.
+            frac = 0.0
         if frac < 1e-4 or i0 >= last:
             pose = self._points[i0]
         else:
