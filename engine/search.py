@@ -35,7 +35,8 @@ press's new good marks into ``max_sim_L``, together, in one pass over the
 feature arrays (``similarity_rows``). Within
 a page the greedy step is a *lazy* greedy: the score with last page's
 ``min_D`` is an upper bound (adding picks can only lower a minimum), so only
-the best few hundred bounds are re-scored exactly against this page's picks.
+the rows whose bound reaches the best exact score found are re-scored against
+this page's picks.
 The result is exactly the argmax of eq. 1 over all candidates; a page costs a
 few passes over O(N·K·D) memory and no N×N matrix ever exists.
 
@@ -56,7 +57,7 @@ TAU_DECAY = 19.0 / 20.0
 FORMAT = "furitsuke-search-session"
 SCHEMA_VERSION = 1
 
-# Candidates re-scored exactly in the first round of the lazy greedy step.
+# Rows re-scored exactly in the first round of each lazy greedy step.
 _LAZY_START = 64
 
 
@@ -214,15 +215,16 @@ class SearchSession:
         bound = base + coef * page_min  # an upper bound of each row's score from here on
         avail = self._available.copy()
         bound[~avail] = -np.inf
+        # fresh[r] == len(picks): bound[r] is row r's exact score given this page's picks so far.
+        fresh = np.zeros(len(bound), dtype=np.int32)
         picks: list[int] = []
         for _ in range(self.page_size):
-            n_avail = int(avail.sum())
-            if n_avail == 0:
+            if not avail.any():
                 break
             if not picks:
                 best = int(np.argmax(bound))  # no pick yet on this page: bounds are exact
             else:
-                best = self._lazy_argmax(bound, base, coef, page_min, avail, n_avail, picks)
+                best = self._lazy_argmax(bound, base, coef, page_min, avail, fresh, picks)
             picks.append(best)
             avail[best] = False
             bound[best] = -np.inf
@@ -232,28 +234,37 @@ class SearchSession:
                 bound[twin] = -np.inf
         return np.asarray(picks, dtype=np.int64)
 
-    def _lazy_argmax(self, bound, base, coef, page_min, avail, n_avail, picks) -> int:
-        """Exact argmax of eq. 1 given this page's ``picks`` so far, re-scoring
-        only the rows whose upper ``bound`` could still win. Updates ``bound``
-        and ``page_min`` for the rows it re-scores (still valid upper bounds)."""
-        B = _LAZY_START
-        while True:
-            if B >= n_avail:
-                cand = np.flatnonzero(avail)
-                next_bound = -np.inf
-            else:
-                part = np.argpartition(-bound, B)
-                cand = np.sort(part[:B])
-                next_bound = bound[part[B]]
-            d = 1.0 - similarity_matrix(self._feats, cand, picks).max(axis=1)
-            exact_min = np.minimum(page_min[cand], d)
-            score = base[cand] + coef * exact_min
-            page_min[cand] = exact_min
-            bound[cand] = score
-            i = int(np.argmax(score))  # cand is sorted: ties go to the lower row
-            if score[i] > next_bound or B >= n_avail:
-                return int(cand[i])
-            B *= 8
+    def _lazy_argmax(self, bound, base, coef, page_min, avail, fresh, picks) -> int:
+        """Exact argmax of eq. 1 given this page's ``picks`` so far.
+
+        Re-scores the rows with the best upper bounds; their best exact score
+        ``s*`` then rules out every row whose bound is below it, and the rest
+        (bound ≥ ``s*``) are re-scored too, so the winner is exact (ties to the
+        lower row). Re-scored rows keep their exact score as their bound."""
+        n = len(picks)
+        N = len(bound)
+        if N > _LAZY_START:
+            top = np.argpartition(-bound, _LAZY_START - 1)[:_LAZY_START]
+            top = top[avail[top]]
+        else:
+            top = np.flatnonzero(avail)
+        self._rescore(top, bound, base, coef, page_min, fresh, picks)
+        s_star = bound[top].max()
+        rest = np.flatnonzero(avail & (fresh != n) & (bound >= s_star))
+        if len(rest):
+            self._rescore(rest, bound, base, coef, page_min, fresh, picks)
+        exact = np.where(avail & (fresh == n), bound, -np.inf)
+        return int(np.argmax(exact))
+
+    def _rescore(self, rows, bound, base, coef, page_min, fresh, picks) -> None:
+        if len(rows) > len(bound) // 4:  # many rows: one pass beats gathering them
+            sims = similarity_rows(self._feats, picks)[rows]
+        else:
+            sims = similarity_matrix(self._feats, rows, picks)
+        exact_min = np.minimum(page_min[rows], 1.0 - sims.max(axis=1))
+        page_min[rows] = exact_min
+        bound[rows] = base[rows] + coef * exact_min
+        fresh[rows] = len(picks)
 
     # -------------------------------------------------------------- JSON state
     def to_json(self) -> dict:

@@ -98,13 +98,14 @@ def test_pages_equal_brute_force_eq1(seed, rho):
         assert s.good == good_after
 
 
-def test_lazy_greedy_equals_eager_on_a_larger_clustered_library():
-    lib = synthetic_library(3000, seed=7, clusters=20, twins=True)
+@pytest.mark.parametrize("seed,rho,spread", [(7, 0.5, 0.35), (8, 0.2, 0.15), (9, 0.7, 0.6)])
+def test_lazy_greedy_equals_eager_on_a_larger_clustered_library(seed, rho, spread):
+    lib = synthetic_library(3000, seed=seed, clusters=20, spread=spread, twins=True)
     f = lib.features
-    s = SearchSession(lib, 0.6, rho=0.5)
+    s = SearchSession(lib, 0.6, rho=rho)
     row = {int(i): r for r, i in enumerate(lib.ids)}
     s.first_page()
-    for press in range(5):
+    for press in range(6):
         marks = [s.page[press % len(s.page)]]
         good_rows = [row[i] for i in dict.fromkeys(s.good + marks)]
         shown_rows = [row[i] for i in s.shown]
@@ -114,7 +115,7 @@ def test_lazy_greedy_equals_eager_on_a_larger_clustered_library():
         expected = []
         for _ in range(6):
             min_d = (1.0 - similarity_matrix(f, np.arange(3000), shown_rows + expected)).min(axis=1)
-            score = 0.5 * rel + 0.5 * (tau * min_d + (1 - tau) * max_l)
+            score = rho * rel + (1 - rho) * (tau * min_d + (1 - tau) * max_l)
             score[shown_rows + expected] = -np.inf
             score[[f.mirror_row[r] for r in expected]] = -np.inf
             expected.append(int(np.argmax(score)))
