@@ -315,8 +315,10 @@ class Library:
             except InputError as err:
                 report.refused.append((spath, err.problem))
                 continue
-            except (ValueError, OSError, UnicodeDecodeError, IndexError) as err:
-                report.refused.append((spath, f"cannot import: {err}"))
+            except sqlite3.Error:
+                raise  # the library itself failed: not this file's fault
+            except Exception as err:  # a file the reader did not foresee must not stop the others
+                report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
                 continue
             report.imported.append(spath)
             if info.warning:
