@@ -300,3 +300,53 @@ def test_same_skeleton_geometry_is_reused_and_sizes_are_stable(make_view):
     np.testing.assert_array_equal(g.build(v._pose), verts)
     # Normals are unit length.
     np.testing.assert_allclose(np.linalg.norm(verts[:, 3:6], axis=1), 1.0, atol=1e-4)
+
+
+def test_view_survives_reparenting_into_another_window(make_view, qtbot):
+    """Docking/undocking a panel gives the widget a new GL context; it must rebuild and keep drawing."""
+    from PySide6.QtWidgets import QVBoxLayout, QWidget
+
+    v = make_view("preview", (220, 200))
+    v.set_motion(rest_motion(1))
+    v.set_label("moved")
+    v.set_highlight(True)
+    before = grab(v)
+    inits = v.gl_initialisations
+    host = QWidget()
+    qtbot.addWidget(host)
+    QVBoxLayout(host).addWidget(v)
+    host.resize(240, 220)
+    host.show()
+    qtbot.waitExposed(host)
+    v.resize(220, 200)
+    after = grab(v)
+    assert v.gl_error() is None
+    assert v.gl_initialisations == inits + 1  # a new context, rebuilt
+    assert np.array_equal(after, before)  # label, border and figure all back
+    hips = v.project(v.pose_points()[[J["Hips"]]])[0]
+    v.set_motion(None)
+    empty = grab(v)
+    assert differs_near(after, empty, hips)
+
+
+@pytest.mark.realdata
+def test_real_take_is_framed_and_drawn(make_view, motions_dir):
+    from engine.retarget import load_canonical
+
+    path = sorted(motions_dir.rglob("*.bvh"))[0]
+    take = load_canonical(path)
+    clip = take.slice(0, min(take.n_frames, int(4 * take.fps)))
+    p = make_view("preview", (220, 200))
+    p.set_motion(clip)
+    pos = clip.world_positions()
+    for f in range(0, clip.n_frames, max(1, clip.n_frames // 6)):
+        p.set_time(f / clip.fps)
+        xy = p.project(pos[p.current_frame()])
+        assert np.all((xy >= -1) & (xy <= [221, 201])), f"{path.name} frame {f}: figure leaves the preview"
+    v = make_view()
+    v.set_motion(take)
+    v.set_time(take.duration / 2)
+    drawn = grab(v)
+    hips = v.project(v.pose_points()[[J["Hips"]]])[0]
+    v.set_motion(None)
+    assert differs_near(drawn, grab(v), hips), f"{path.name}: no figure at the hips"

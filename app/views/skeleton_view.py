@@ -66,6 +66,7 @@ class SkeletonView(QOpenGLWidget):
         self._last = QPointF()
         self._dragged = False
         self.frames_drawn = 0  # paintGL count; the benchmark reads it
+        self.gl_initialisations = 0  # contexts this widget has set up (a new one after reparenting)
         if mode == "viewport":
             self.setFocusPolicy(Qt.ClickFocus)
             self.setMinimumSize(160, 120)
@@ -309,6 +310,7 @@ class SkeletonView(QOpenGLWidget):
     def initializeGL(self) -> None:
         # A new context (first show, or after reparenting into a dock) needs new resources.
         self._renderer = None
+        self.gl_initialisations += 1
         try:
             ctx = self.context()
             if ctx is None or not ctx.isValid():
