@@ -235,6 +235,34 @@ def _calibrated(src_rot, target, weight, fallback_target=None):
     return quat.apply(src_rot, local)
 
 
+def _as_canonical(motion: Motion, local_pos):
+    """A take already on the canonical skeleton (any units; Furitsuke's own exports): taken as is.
+
+    Returns ``(Motion, RetargetInfo)`` or None. Re-importing an exported dance
+    then gives back exactly what was exported instead of a second retarget.
+    """
+    sk = motion.skeleton
+    if tuple(sk.names) != CANONICAL.names or not np.array_equal(sk.parents, CANONICAL.parents):
+        return None
+    if local_pos is not None and np.ptp(local_pos[:, 1:], axis=0).max() > 1e-9 * np.abs(sk.offsets).max():
+        return None
+    ref = np.linalg.norm(CANONICAL.offsets, axis=1)
+    ratio = float(np.linalg.norm(sk.offsets, axis=1) @ ref / (ref @ ref))
+    if not ratio > 0 or np.abs(sk.offsets - ratio * CANONICAL.offsets).max() > 1e-4 * ratio:
+        return None
+    out = Motion(skeleton=CANONICAL, root_pos=motion.root_pos / ratio, local_rot=motion.local_rot.copy(), fps=motion.fps)
+    pos, rot = forward_kinematics(CANONICAL, out.root_pos, out.local_rot)
+    head_top = pos[:, J["Head"]] + quat.apply(rot[:, J["Head"]], CANONICAL.end_sites[J["Head"]])
+    if np.median(head_top[:, 1] - pos[:, J["LeftFoot"], 1]) < 0.5:
+        return None  # not Y-up after all: let the general path detect the axis
+    info = RetargetInfo(up_axis="+Y", scale=1.0 / ratio, source_leg=CANONICAL_LEG * ratio,
+                        source_height=float(np.percentile(pos[:, J["Head"], 1] - np.minimum(
+                            pos[:, J["LeftFoot"], 1], pos[:, J["RightFoot"], 1]), 95)) * ratio,
+                        canonical_height=float(np.percentile(head_top[:, 1], 95)),
+                        key_joints={r: n for r, n in KEY_JOINTS.items()})
+    return out, info
+
+
 def _continuous(q):
     """Sign-flip quaternions ``(F, J, 4)`` so consecutive frames lie in one hemisphere.
 
@@ -245,6 +273,35 @@ def _continuous(q):
     d = np.sum(q[1:] * q[:-1], axis=-1)
     flips = np.concatenate([np.ones((1,) + d.shape[1:]), np.where(d < 0, -1.0, 1.0)], axis=0)
     return q * np.cumprod(flips, axis=0)[..., None]
+
+
+def _pitch_of(v):
+    """Elevation angle (radians) of vectors ``(..., 3)`` above the horizontal."""
+    return np.arctan2(v[..., 1], np.hypot(v[..., 0], v[..., 2]))
+
+
+def _pitch_fix(raw, weight, rest_dir, percentile, limit=np.radians(30.0)):
+    """Constant pitch change (radians) taking the weighted ``percentile`` of ``raw``'s pitch to ``rest_dir``'s."""
+    w = np.asarray(weight, float)
+    if w.sum() < 1.0:
+        return 0.0
+    p = _pitch_of(raw)
+    order = np.argsort(p)
+    cw = np.cumsum(w[order])
+    ref = p[order][min(np.searchsorted(cw, cw[-1] * percentile / 100.0), len(p) - 1)]
+    return float(np.clip(_pitch_of(np.asarray(rest_dir, float)) - ref, -limit, limit))
+
+
+def _repitch(v, delta):
+    """Vectors ``(F, 3)`` turned by ``delta`` radians in their own vertical plane (heading kept)."""
+    if delta == 0.0:
+        return v
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    h = v * np.array([1.0, 0.0, 1.0])
+    hu, hn = _unit(h)
+    p = _pitch_of(v)[:, None] + delta
+    out = n * (hu * np.cos(p) + np.array([0.0, 1.0, 0.0]) * np.sin(p))
+    return np.where((hn > 1e-9 * n[:, 0])[:, None], out, v)
 
 
 def _flat_like(direction, rest_dir):
@@ -311,6 +368,9 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
     sk = motion.skeleton
     F = motion.n_frames
     keys = find_key_joints(sk, path)
+    same = _as_canonical(motion, local_pos)
+    if same is not None:
+        return same
     chain = _torso_chain(sk, keys)
 
     def first_nonthumb_tip(j):
@@ -471,17 +531,20 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
             toe_p = A_
             raw = _calibrated(aR, sec_s, np.ones(F))
         # Skeletons place the ankle joint at different heights above the sole (Bandai
-        # Namco's foot bone dips 40°, the canonical one 21°): turn the foot, in the
-        # source ankle's own frame, so that it rests flat where the source foot is planted.
+        # Namco's foot bone dips 40° when flat, CMU's 9-13°, the canonical one 21°):
+        # pitch the foot by one constant angle so that it is flat where the source
+        # foot is flat. "Flat" is the least steep pitch among planted frames (85th
+        # percentile), since a planted foot is either flat or on its toes.
         planted = _planted_weight(np.minimum(A_[:, 1], toe_p[:, 1]), toe_p, motion.fps)
-        foot_dir = _calibrated(aR, _flat_like(raw, foot_rest), planted, raw)
+        foot_dir = _repitch(raw, _pitch_fix(raw, planted, foot_rest, 85.0))
         sec_ft = _calibrated(aR, -shin, np.ones(F))
         setj(f"{cs}Foot", foot_dir, sec_ft, foot_rest, Y, -shin)
         toe_end = extra[f"{side}_toe_end"]
         if toe_end is not None and keys.get(f"{side}_toe") is not None:
             raw_t = Pt(toe_end) - P(keys[f"{side}_toe"])
             toe_rest = CANONICAL.end_sites[J[f"{cs}ToeBase"]]
-            toe_dir = _calibrated(R(keys[f"{side}_toe"]), _flat_like(raw_t, toe_rest), planted, raw_t)
+            # Planted toes lie flat whether the heel is down or up: the median.
+            toe_dir = _repitch(raw_t, _pitch_fix(raw_t, planted, toe_rest, 50.0))
             setj(f"{cs}ToeBase", toe_dir, world[f"{cs}Foot"][..., 1], toe_rest, Y, Y)
         elif keys.get(f"{side}_toe") is not None:
             # A toe joint without length (Bandai Namco): its rotation still says how the toes bend.

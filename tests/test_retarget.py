@@ -156,7 +156,7 @@ def test_file_without_key_joints_is_refused_by_load_canonical(tmp_path):
     assert "stick.bvh" in str(e.value) and "head" in str(e.value) and "left elbow" in str(e.value)
 
 
-@pytest.mark.parametrize("style,up,units", [("mb", "Y", 1.0), ("daz", "Z", 100.0), ("bandai", "Y", 1 / 0.0254),
+@pytest.mark.parametrize("style,up,units", [("biped", "Y", 1.0), ("mb", "Z", 2.0), ("daz", "Z", 100.0), ("bandai", "Y", 1 / 0.0254),
                                             ("mixamo", "Z", 1.0), ("max", "Y", 17.7)])
 def test_canonical_bones_point_where_source_bones_point(style, up, units):
     src = _source(style, up=up, units=units)
@@ -183,7 +183,7 @@ def test_rest_pose_does_not_leak():
     corr = {"LeftArm": down, "LeftForeArm": down, "LeftHand": down,
             "RightArm": up, "RightForeArm": up, "RightHand": up,
             "LeftUpLeg": twist, "RightLeg": twist, "Head": twist}
-    t_pose = _source("mb")
+    t_pose = _source("mixamo")
     a_pose = _source("daz", corrections=corr)
     # The construction keeps world positions (a check on the test itself).
     np.testing.assert_allclose(a_pose.world_positions(), t_pose.world_positions(), atol=1e-9)
@@ -196,8 +196,8 @@ def test_rest_pose_does_not_leak():
 
 
 def test_up_axis_and_units_do_not_change_the_result():
-    a = retarget(_source("mb", up="Y", units=1.0))
-    b = retarget(_source("mb", up="Z", units=100.0))
+    a = retarget(_source("mixamo", up="Y", units=1.0))
+    b = retarget(_source("mixamo", up="Z", units=100.0))
     np.testing.assert_allclose(a.world_positions(), b.world_positions(), atol=1e-6)
 
 
@@ -228,6 +228,20 @@ def test_rotating_one_joint_at_a_known_rate():
     pos = out.world_positions()
     assert pos[:, J["LeftToeBase"], 1] == pytest.approx(0.02, abs=1e-6)
     assert pos[:, 0, 1] == pytest.approx(0.95, abs=1e-6)
+
+
+def test_canonical_take_comes_back_unchanged(tmp_path):
+    """A BVH on the canonical skeleton (Furitsuke's own export, here in centimetres) is not retargeted again."""
+    root, rot, fps = _dance(F=50)
+    m = Motion(skeleton=CANONICAL, root_pos=root, local_rot=rot, fps=fps)
+    write_bvh(tmp_path / "dance.bvh", m, scale=100.0)
+    back, info = retarget_with_info(read_bvh(tmp_path / "dance.bvh"))
+    assert info.scale == pytest.approx(0.01) and back.skeleton is CANONICAL
+    np.testing.assert_allclose(back.world_positions(), m.world_positions(), atol=1e-5)
+    # The same skeleton under other names goes through the general path and still
+    # puts every bone where it was.
+    other = retarget(_source("bandai", F=50))
+    assert _angle_deg(_dirs(other.world_positions(), _BONES), _dirs(m.world_positions(), _BONES)).max() < 0.05
 
 
 def test_canonical_leg_length():
@@ -263,9 +277,14 @@ def test_real_files_retarget_plausibly(canonical_takes, motions_dir, name):
     head_over_hips = pos[:, J["Head"], 1] - pos[:, J["Hips"], 1]
     assert np.median(head_over_hips) > 0.45
     assert 0.80 < np.median(pos[:, J["Hips"], 1]) < 1.10
-    feet = np.minimum(pos[:, J["LeftToeBase"], 1], pos[:, J["RightToeBase"], 1])
-    assert -0.03 < np.percentile(feet, 5) < 0.05  # the lower foot is on the floor
-    assert np.median(feet) < 0.12
+    _, rot = forward_kinematics(CANONICAL, out.root_pos, out.local_rot)
+    points = [pos[:, J[n], 1] for n in ("LeftToeBase", "RightToeBase")]
+    for n in ("LeftToeBase", "RightToeBase"):
+        tip = pos[:, J[n]] + quat.apply(rot[:, J[n]], CANONICAL.end_sites[J[n]])
+        points.append(tip[:, 1])
+    feet = np.min(points, axis=0)  # lowest of toes and toe tips, per frame
+    assert -0.01 < np.percentile(feet, 5) < 0.04  # the lower foot is on the floor (rest: 0.02)
+    assert np.median(feet) < 0.10
     assert 1.55 < info.canonical_height < 1.95
     # Every key bone points exactly where the source bone points.
     spos = src.world_positions()
