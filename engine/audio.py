@@ -164,7 +164,10 @@ class _Accumulator:
     def __init__(self):
         import librosa
 
-        self.mel_basis = librosa.filters.mel(sr=SR, n_fft=N_FFT, n_mels=N_MELS).astype(np.float32)
+        import scipy.sparse
+
+        # the mel filters are sparse; a sparse product avoids BLAS threads on a busy machine
+        self.mel_basis = scipy.sparse.csr_matrix(librosa.filters.mel(sr=SR, n_fft=N_FFT, n_mels=N_MELS).astype(np.float32))
         freqs = librosa.mel_frequencies(n_mels=N_MELS + 2, fmax=SR / 2)[1:-1]
         self.n_low = max(2, int(np.sum(freqs < LOW_HZ)))
         self.window = np.hanning(N_FFT + 1)[:-1].astype(np.float32)  # periodic Hann, as librosa
@@ -180,10 +183,12 @@ class _Accumulator:
     def _frames(self, buf: np.ndarray) -> int:
         n = 1 + (len(buf) - N_FFT) // HOP if len(buf) >= N_FFT else 0
         if n:
-            idx = np.arange(N_FFT)[None, :] + HOP * np.arange(n)[:, None]
-            spec = np.fft.rfft(buf[idx] * self.window, axis=1)
-            power = (spec.real**2 + spec.imag**2).astype(np.float32)
-            self.mels.append(power @ self.mel_basis.T)
+            import scipy.fft
+
+            frames = np.lib.stride_tricks.sliding_window_view(buf, N_FFT)[::HOP][:n] * self.window
+            spec = scipy.fft.rfft(frames, axis=1, workers=1)
+            power = spec.real**2 + spec.imag**2
+            self.mels.append(np.asarray((self.mel_basis @ power.T).T, dtype=np.float32))
         return n
 
     def feed(self, x: np.ndarray) -> None:

@@ -170,17 +170,30 @@ def _peak_near(env: np.ndarray, frames: np.ndarray, radius: int) -> np.ndarray:
     return env[idx].max(axis=1)
 
 
+def _local_autocorr(onset: np.ndarray, win: int, step: int) -> tuple[np.ndarray, np.ndarray]:
+    """Autocorrelation of Hann-windowed stretches of the onset envelope, normalised to 1
+    at lag 0: ``(ac (W, win), centres (W,) frames)`` — librosa's tempogram, but only
+    every ``step`` frames, so a 30-minute song needs a few MB, not hundreds."""
+    import scipy.fft
+
+    x = np.pad(onset.astype(np.float64), win // 2)
+    centres = np.arange(0, len(onset), step)
+    frames = np.lib.stride_tricks.sliding_window_view(x, win)[centres] * np.hanning(win)
+    spec = scipy.fft.rfft(frames, n=2 * win, axis=1)
+    ac = scipy.fft.irfft(spec.real ** 2 + spec.imag ** 2, n=2 * win, axis=1)[:, :win]
+    ac /= np.maximum(ac[:, :1], 1e-12)
+    return ac, centres
+
+
 def _metrical_salience(onset: np.ndarray, cands: np.ndarray) -> np.ndarray:
     """For each candidate tempo (BPM): G(T) + (G(2T) + G(T/2)) / 2, G the time-averaged
-    onset tempogram (local autocorrelation, 8.9 s windows). A tempo whose half and
-    double are also periodic (a binary metre) beats a dotted (3:2) pulse of equal strength."""
-    import librosa
-
-    g = librosa.feature.tempogram(onset_envelope=onset, sr=SR, hop_length=HOP, win_length=384).mean(axis=1)
+    local autocorrelation (8.9 s windows). A tempo whose half and double are also
+    periodic (a binary metre) beats a dotted (3:2) pulse of equal strength."""
+    ac, _ = _local_autocorr(onset, 384, 43)
+    g = ac.mean(axis=0)
 
     def G(bpm):
-        lag = 60.0 / FRAME / bpm
-        return np.interp(lag, np.arange(len(g)), g, right=0.0)
+        return np.interp(60.0 / FRAME / bpm, np.arange(len(g)), g, right=0.0)
 
     return G(cands) + 0.5 * (G(2 * cands) + G(cands / 2))
 
@@ -218,18 +231,20 @@ def _global_tempo(onset: np.ndarray, onset_low: np.ndarray | None = None) -> flo
 
 
 def _tempo_curve(onset: np.ndarray, center_bpm: float, spread: float) -> np.ndarray:
-    """Per-frame tempo (BPM) held near ``center_bpm`` (log-normal prior, sigma ``spread``)."""
-    import librosa
+    """Per-frame tempo (BPM) held near ``center_bpm``: the best lag of the local
+    autocorrelation (4 s windows every 0.5 s) times a log-normal prior (sigma ``spread``),
+    median-smoothed over ~6 s, clipped to ±2 sigma and interpolated to every frame."""
     import scipy.ndimage
-    import scipy.stats
 
-    prior = scipy.stats.lognorm(s=spread, scale=center_bpm)
-    curve = librosa.feature.tempo(onset_envelope=onset, sr=SR, hop_length=HOP, aggregate=None,
-                                  ac_size=4.0, prior=prior, max_tempo=320.0)
-    win = max(1, int(round(6.0 / FRAME)) | 1)
-    curve = scipy.ndimage.median_filter(curve, size=win, mode="nearest")
-    lo, hi = center_bpm * np.exp(-2 * spread), center_bpm * np.exp(2 * spread)
-    return np.clip(curve, lo, hi)
+    win = int(round(4.0 / FRAME))
+    ac, centres = _local_autocorr(onset, win, int(round(0.5 / FRAME)))
+    lags = np.arange(1, win)
+    bpms = 60.0 / (FRAME * lags)
+    prior = np.exp(-0.5 * (np.log(bpms / center_bpm) / spread) ** 2)
+    local = bpms[np.argmax(ac[:, 1:] * prior[None, :], axis=1)]
+    local = scipy.ndimage.median_filter(local, size=13, mode="nearest")
+    local = np.clip(local, center_bpm * np.exp(-2 * spread), center_bpm * np.exp(2 * spread))
+    return np.interp(np.arange(len(onset)), centres, local)
 
 
 def _extend_edges(frames: np.ndarray, onset: np.ndarray) -> np.ndarray:
