@@ -298,7 +298,7 @@ class Library:
         n = len(files)
         for i, path in enumerate(files):
             progress.update(i / max(n, 1), f"importing {path.name}")
-            spath = str(path)
+            spath = os.path.abspath(path)  # takes are known by absolute path
             try:
                 sha = file_sha256(path)
             except OSError as err:
