@@ -203,6 +203,15 @@ def test_import_idempotent_changed_and_refused(tmp_path):
         other = next(t for t in takes if t.path == str(b)).id
         kept = [s.id for s in lib.segments if s.take_id == other]
         assert set(kept) <= set(ids.tolist())
+        # The same bytes under another name are already present.
+        copy = src / "copy_of_b.bvh"
+        copy.write_bytes(b.read_bytes())
+        rep_copy = lib.import_paths([copy])
+        assert rep_copy.unchanged == [str(copy)] and rep_copy.imported == []
+        # A take too short for one 4-beat segment is refused by name.
+        short = _write_take(src / "short.bvh", 120.0, seconds=1.0)
+        rep_short = lib.import_paths([short])
+        assert rep_short.refused[0][0] == str(short) and "too short" in rep_short.refused[0][1]
         # A missing path is refused, not fatal.
         rep4 = lib.import_paths([tmp_path / "nope.bvh", a])
         assert rep4.refused[0][0].endswith("nope.bvh") and rep4.unchanged == [str(a)]
