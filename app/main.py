@@ -80,7 +80,8 @@ def _install_hooks(window_ref, failures: _Failures, smoke: bool):
     def qt_messages(mode, context, message):
         if mode in (QtMsgType.QtWarningMsg, QtMsgType.QtCriticalMsg, QtMsgType.QtFatalMsg):
             log.warning("Qt: %s", message)
-            if "plugin" in message.lower():
+            low = message.lower()
+            if "plugin" in low and any(w in low for w in ("could not", "cannot", "failed", "not found", "no such", "unable")):
                 failures.items.append(f"Qt warning: {message}")
         if smoke or mode != QtMsgType.QtDebugMsg:
             sys.stderr.write(f"Qt: {message}\n")

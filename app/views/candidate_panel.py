@@ -65,6 +65,20 @@ class _Cell(QFrame):
             self.clicked.emit(self.index)
         super().mousePressEvent(ev)
 
+    def set_name(self, name: str):
+        self._name = name
+        self.label.setToolTip(name)
+        self._elide()
+
+    def _elide(self):
+        name = getattr(self, "_name", "")
+        width = max(20, self.label.width())
+        self.label.setText(self.label.fontMetrics().elidedText(name, Qt.ElideMiddle, width))
+
+    def resizeEvent(self, ev):
+        super().resizeEvent(ev)
+        self._elide()
+
     def set_selected(self, on: bool):
         if hasattr(self.view, "set_highlight"):
             self.view.set_highlight(on)
@@ -187,8 +201,7 @@ class CandidatePanel(QWidget):
                     cell.view.set_motion(motion)
                     if motion is not None:
                         cell.view.set_loop(0.0, self._loop)
-                cell.label.setText(model.describe_segment(seg) if seg is not None else "")
-                cell.label.setToolTip(cell.label.text())
+                cell.set_name(model.describe_segment(seg) if seg is not None else "")
                 cell.good.setEnabled(seg is not None)
                 cell.good.setChecked(seg is not None and seg in marks)
                 cell.set_selected(seg is not None and seg == model.selected_candidate)

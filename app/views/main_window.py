@@ -120,6 +120,9 @@ class MainWindow(QMainWindow):
         self._update_title()
         self._update_actions()
         self.resize(1400, 900)
+        # figure 3's proportions: candidates wide enough for six previews, a low timeline
+        self.resizeDocks([self.panel_dock], [640], Qt.Horizontal)
+        self.resizeDocks([self.timeline_dock], [230], Qt.Vertical)
         self._restore_window_state()
 
     # ================================================================== construction
@@ -230,6 +233,7 @@ class MainWindow(QMainWindow):
         m.selectionChanged.connect(self._update_actions)
         m.barsChanged.connect(self._update_actions)
         m.libraryChanged.connect(self._update_actions)
+        m.libraryChanged.connect(self._dance_changed)
         m.projectPathChanged.connect(self._update_title)
         self.panel.markRequested.connect(self.do_mark)
         self.panel.searchRequested.connect(self.do_search)
@@ -279,6 +283,9 @@ class MainWindow(QMainWindow):
     def _dance_changed(self):
         d = self.model.dance
         self.viewport.set_motion(None if d is None else d.motion)
+        if hasattr(self.viewport, "set_label"):
+            self.viewport.set_label("" if d is not None or not self.model.ready
+                                    else self.tr("Press Generate to see the whole dance"))
         self.viewport.set_time(self.playback.position())
         self._update_actions()
 
@@ -293,9 +300,9 @@ class MainWindow(QMainWindow):
         self.act_play.setIcon(_icon("pause" if playing else "play"))
 
     def _audio_unavailable(self, reason: str):
+        # said once, and kept visible at the right of the status bar
         self.audio_label.setText(self.tr("No audio output: playing on a silent clock"))
         self.audio_label.setToolTip(reason)
-        self.statusBar().showMessage(self.tr("No audio output (%1): playing on a silent clock").replace("%1", reason), 10000)
 
     def _job_started(self, title):
         self.job_label.setText(title)

@@ -1,0 +1,179 @@
+"""The editor's responsiveness: event-loop stalls during Generate on a large library,
+the GUI-thread cost of selecting a bar and of Search, and time to the window.
+
+    python bench/bench_editor.py [--segments 10000] [--library PATH] [--runs 2]
+
+Under ``xvfb-run -a -s "-screen 0 1600x1000x24"`` the GL views draw for real;
+without a display it runs offscreen (the GL views then paint nothing).
+
+- A 10 ms QTimer runs on the GUI thread while the main window's Generate runs
+  on its worker; the printed "worst stall" is the longest gap between two
+  ticks beyond the 10 ms period (target: under 100 ms).
+- The library is the built-in demo's takes added again and again through
+  ``Library.add_take`` until it holds ``--segments`` segments (kept at
+  ``--library`` to reuse between runs).
+- "window shown" is the time from creating the QApplication to the main
+  window's first paint with the demo song and library open (in-process; the
+  whole-program start-up is bench/bench_startup.py).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+if not os.environ.get("DISPLAY"):
+    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+# The bench's own user folder (demo, settings), never the user's.
+os.environ.setdefault("FURITSUKE_HOME", str(Path(tempfile.gettempdir()) / "furitsuke_bench_home"))
+
+
+def build_library(path: Path, target: int):
+    from engine.demo import ensure_demo
+    from engine.library import Library
+
+    demo = ensure_demo()
+    with Library.open(demo.library_path) as src:
+        takes = src.takes
+        motions = [src.take_motion(t.id) for t in takes]
+        bpms = [t.bpm for t in takes]
+    big = Library.open(path)
+    t0 = time.perf_counter()
+    k = 0
+    while len(big) < target:
+        i = k % len(motions)
+        big.add_take(motions[i], f"copy{k:05d}/{Path(takes[i].path).name}", bpm=bpms[i])
+        k += 1
+    print(f"library: {len(big)} segments from {k} takes, built in {time.perf_counter() - t0:.1f} s")
+    big.close()
+
+
+class StallMeter:
+    """Gaps between ticks of a 10 ms GUI-thread timer."""
+
+    def __init__(self):
+        from PySide6.QtCore import QElapsedTimer, QTimer
+
+        self.clock = QElapsedTimer()
+        self.timer = QTimer()
+        self.timer.setInterval(10)
+        self.timer.timeout.connect(self._tick)
+        self.gaps: list[float] = []
+        self._last = None
+
+    def _tick(self):
+        now = self.clock.nsecsElapsed() / 1e6
+        if self._last is not None:
+            self.gaps.append(now - self._last)
+        self._last = now
+
+    def start(self):
+        self.gaps, self._last = [], None
+        self.clock.start()
+        self.timer.start()
+
+    def stop(self):
+        self.timer.stop()
+        return self.gaps
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--segments", type=int, default=10000)
+    ap.add_argument("--library", type=Path, default=Path(tempfile.gettempdir()) / "furitsuke_bench_editor.sqlite")
+    ap.add_argument("--runs", type=int, default=2)
+    args = ap.parse_args(argv)
+
+    t_start = time.perf_counter()
+    from PySide6.QtCore import QCoreApplication, QEventLoop, Qt, QTimer
+    from PySide6.QtGui import QSurfaceFormat
+    from PySide6.QtWidgets import QApplication
+
+    from app.views.gl_utils import surface_format
+
+    QSurfaceFormat.setDefaultFormat(surface_format())
+    QCoreApplication.setAttribute(Qt.AA_ShareOpenGLContexts)
+    app = QApplication([sys.argv[0]])
+    from app.views.main_window import MainWindow
+
+    win = MainWindow(interactive=False)
+    win.show()
+    win.load_demo()
+    win.wait_idle(600)
+    painted = {}
+    win.repaint()
+    app.processEvents()
+    painted["t"] = time.perf_counter()
+    print(f"window shown with the demo: {painted['t'] - t_start:.2f} s after start (in-process, {QApplication.platformName()})")
+
+    from engine.library import Library
+
+    lib_path = args.library
+    if lib_path.exists():
+        with Library.open(lib_path) as probe:
+            have = len(probe)
+        if have < args.segments:
+            build_library(lib_path, args.segments)
+    else:
+        build_library(lib_path, args.segments)
+    t0 = time.perf_counter()
+    lib = Library.open(lib_path)
+    _ = lib.features
+    print(f"library opened: {len(lib)} segments in {(time.perf_counter() - t0) * 1000:.0f} ms")
+    win.model.set_library(lib, lib_path)
+    m = win.model
+
+    def spin(ms):
+        loop = QEventLoop()
+        QTimer.singleShot(ms, loop.quit)
+        loop.exec()
+
+    # Selecting a bar: first page (search on 10k) + six fitted candidates, on the GUI thread.
+    sel = []
+    for bar in (3, 7, 11):
+        t0 = time.perf_counter()
+        m.set_selection(bar)
+        app.processEvents()
+        sel.append((time.perf_counter() - t0) * 1000)
+    print(f"select a bar (first page + 6 previews), GUI thread: median {statistics.median(sel):.0f} ms, max {max(sel):.0f} ms")
+    srch = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        win.do_search()
+        app.processEvents()
+        srch.append((time.perf_counter() - t0) * 1000)
+    print(f"Search on {len(lib)} segments, GUI thread: median {statistics.median(srch):.0f} ms, max {max(srch):.0f} ms")
+
+    meter = StallMeter()
+    for run in range(args.runs):
+        spin(200)
+        meter.start()
+        t0 = time.perf_counter()
+        win.do_generate()
+        win.wait_idle(1200)
+        dt = time.perf_counter() - t0
+        spin(50)
+        gaps = meter.stop()
+        if m.dance is None:
+            print("Generate failed:", win.errors)
+            return 1
+        worst = max(gaps) - 10.0 if gaps else float("nan")
+        p99 = sorted(gaps)[int(0.99 * (len(gaps) - 1))] - 10.0 if gaps else float("nan")
+        label = "first (builds the successor table)" if run == 0 else "again"
+        print(f"Generate {label}: {dt:.2f} s for {m.n_bars} bars on {len(lib)} segments; event loop "
+              f"worst stall {worst:.0f} ms, p99 {p99:.0f} ms over {len(gaps)} ticks (target < 100 ms)")
+        win.undo_stack.undo()
+    win.undo_stack.setClean()
+    win.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
