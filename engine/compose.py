@@ -28,8 +28,9 @@ from .errors import InputError
 from .skeleton import CANONICAL, Motion
 
 DEFAULT_MUSIC_WEIGHT = 1.0
-# Libraries up to this many segments get the exact dense programme.
-EXACT_LIMIT = 1500
+# Libraries up to this many segments get the exact dense programme (N×N joins);
+# above it the successor table, whose measured loss is ~0 (bench_generate.py).
+EXACT_LIMIT = 400
 JOIN_FRAMES = 5  # frames rewritten on each side of a join (paper §3.2.2)
 # Stage-centre correction: beyond this radius (m) the dancer is drawn back,
 # at most this fast (m/s), spread over the bar, so it is never a jump.
@@ -142,6 +143,7 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
     if free_needed and N < 2 and T > 1:
         raise ValueError("the library needs at least 2 segments to fill bars without repeating one")
     jitter = np.random.default_rng(seed).random(N) * 1e-10
+    motion_norm = motion_norm + 0.0  # float64 copy
 
     def unary(t):
         u = music_weight * np.abs(music_norm[t] - motion_norm) + jitter
@@ -154,20 +156,12 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
     dense = successors is None
     if dense and dense_cost is None:
         dense_cost = connect.join_cost(feats, weights=weights)
+    graph = None
     if not dense:
-        succ_rows, succ_cost = successors
-        src = np.repeat(np.arange(N), succ_rows.shape[1])
-        dst = succ_rows.reshape(-1).astype(np.int64)
-        w = succ_cost.reshape(-1).astype(np.float64)
-        ok = dst >= 0
-        src, dst, w = src[ok], dst[ok], w[ok]
-        order = np.argsort(dst, kind="stable")
-        src, dst, w = src[order], dst[order], w[order]
-        targets, starts = np.unique(dst, return_index=True)
-        ends = np.append(starts[1:], len(dst))
+        graph = successors if isinstance(successors, connect.SuccessorGraph) else connect.SuccessorGraph(*successors)
 
     cost = unary(0)
-    history = []  # dense: argmin per layer; sparse: the previous layer's costs
+    history = []  # per layer: ("exact", argmin per state) or ("sparse", previous layer's costs)
     for t in range(1, T):
         if (t in locked_rows) or ((t - 1) in locked_rows):
             c = _transition(feats, t, locked_rows, weights)
@@ -186,9 +180,7 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
             new = tot[back, np.arange(N)]
             history.append(("exact", back))
         else:
-            vals = cost[src] + w
-            new = np.full(N, np.inf)
-            new[targets] = np.minimum.reduceat(vals, starts)
+            new = graph.relax(cost)
             history.append(("sparse", cost))
         cost = new + unary(t)
         if progress is not None and t % 8 == 0:
@@ -199,13 +191,7 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
     rows[-1] = int(np.argmin(cost))
     for t in range(T - 1, 0, -1):
         kind, data = history[t - 1]
-        b = rows[t]
-        if kind == "exact":
-            rows[t - 1] = data[b]
-        else:
-            i = np.searchsorted(targets, b)
-            s, e = starts[i], ends[i]
-            rows[t - 1] = src[s + int(np.argmin(data[src[s:e]] + w[s:e]))]
+        rows[t - 1] = data[rows[t]] if kind == "exact" else graph.best_source(data, rows[t])
     return rows, path_cost(feats, music_norm, rows, locked_rows, music_weight=music_weight, weights=weights)
 
 
@@ -241,7 +227,7 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
     n = len(library)
     successors = None
     if n > exact_limit:
-        successors = connect.successor_table(library, k, progress=progress.sub(0.0, 0.8) if progress else None)
+        successors = connect.successor_graph(library, k, progress=progress.sub(0.0, 0.8) if progress else None)
     try:
         rows, total = solve_path(feats, song.bar_intensity_norm, locked_rows, music_weight=music_weight,
                                  successors=successors, seed=seed,

@@ -89,10 +89,11 @@ def _s_move(a, ua, b, ub, beta) -> np.ndarray:
 
 
 def _ends(feats, rows_a, rows_b, dtype=np.float64):
-    a = _unit(np.asarray(feats.last_dir, dtype=dtype)[rows_a])
-    ua = _unit(np.asarray(feats.last_vel, dtype=dtype)[rows_a])
-    b = _unit(np.asarray(feats.first_dir, dtype=dtype)[rows_b])
-    ub = _unit(np.asarray(feats.first_vel, dtype=dtype)[rows_b])
+    # Index first, then convert: the feature arrays may hold 100,000 rows.
+    a = _unit(np.asarray(np.asarray(feats.last_dir)[rows_a], dtype=dtype))
+    ua = _unit(np.asarray(np.asarray(feats.last_vel)[rows_a], dtype=dtype))
+    b = _unit(np.asarray(np.asarray(feats.first_dir)[rows_b], dtype=dtype))
+    ub = _unit(np.asarray(np.asarray(feats.first_vel)[rows_b], dtype=dtype))
     return a, ua, b, ub
 
 
@@ -143,16 +144,19 @@ def join_cost(feats, rows_a=None, rows_b=None, *, weights=None, natural=True, al
 # Successor table: the best K successors of every segment, for large libraries
 # ---------------------------------------------------------------------------
 def build_successor_table(feats, k: int = DEFAULT_K, *, weights=None, candidates: int | None = None,
-                          chunk: int = 256, seed: int = 0, progress=None):
+                          chunk: int = 256, block: int = 32, progress=None):
     """The ``k`` cheapest successors of every segment: ``(rows (N, k) int32, costs (N, k) float32)``.
 
-    Sorted by cost along each row; rows pad with -1 / inf when N - 1 < k. Exact C
-    is computed on a candidate set per segment: the ``candidates`` (default 4k)
-    successors with the highest S_pose (one float32 matrix product per chunk,
-    cut at a threshold estimated from a column sample), plus the natural
-    successor. Since S_move ∈ [0, 1], a pair is missed only when its S_move
-    outweighs a lower S_pose; ``bench/bench_generate.py`` measures what that
-    costs against the exact path.
+    Sorted by cost along each row; rows pad with -1 / inf when N - 1 < k.
+    Exact C is computed on a candidate set per segment: the ``candidates``
+    (default 4k) successors with the highest S_pose, plus the natural
+    successor. S_pose for a chunk of segments against all is one float32
+    matrix product; the top candidates are found exactly without sorting whole
+    rows: the row is cut into blocks of ``block`` columns, and the top
+    ``candidates`` entries all lie in the ``candidates`` blocks with the largest
+    maxima. Since S_move ∈ [0, 1], a pair is missed only when its S_move
+    outweighs a lower S_pose; ``bench/bench_generate.py`` measures the recall
+    and what it costs against the exact path.
     """
     n = np.shape(feats.last_dir)[0]
     k_eff = min(k, max(n - 1, 0))
@@ -165,63 +169,147 @@ def build_successor_table(feats, k: int = DEFAULT_K, *, weights=None, candidates
     a_all, ua_all, b_all, ub_all = _ends(feats, all_rows, all_rows, dtype=np.float32)
     L = a_all.shape[1]
     beta = _weights(weights, L).astype(np.float32)
+    n_pad = -(-n // block) * block
     a_flat = (a_all * beta[None, :, None]).reshape(n, L * 3)
-    b_flat_t = np.ascontiguousarray(b_all.reshape(n, L * 3).T)
+    b_flat_t = np.zeros((L * 3, n_pad), dtype=np.float32)
+    b_flat_t[:, :n] = b_all.reshape(n, L * 3).T
+    # Per-link scalars of each side, so a pair needs only three per-link dot products.
+    a_ua = np.einsum("nli,nli->nl", a_all, ua_all)
+    b_ub = np.einsum("nli,nli->nl", b_all, ub_all)
+    a_sq = np.einsum("nli,nli->nl", a_all, a_all)
+    b_sq = np.einsum("nli,nli->nl", b_all, b_all)
+    # Components-first copies (N, 3, L): a per-link dot product is then three
+    # multiply-adds of contiguous (…, L) arrays.
+    b3 = np.ascontiguousarray(b_all.transpose(0, 2, 1))
+    ub3 = np.ascontiguousarray(ub_all.transpose(0, 2, 1))
+    a3 = np.ascontiguousarray(a_all.transpose(0, 2, 1))
+    ua3 = np.ascontiguousarray(ua_all.transpose(0, 2, 1))
     nxt = np.asarray(getattr(feats, "next_row", np.full(n, -1)), dtype=np.int64)
-    rng = np.random.default_rng(seed)
-    sample = None
-    if n > 20 * m:
-        sample = np.sort(rng.choice(n, size=max(20 * m, n // 10), replace=False))
+    n_blocks = n_pad // block
+    use_blocks = n_blocks >= 8 * m
+    pose = np.empty((chunk, n_pad), dtype=np.float32)
     for s in range(0, n, chunk):
         rows = all_rows[s:s + chunk]
-        pose = a_flat[rows] @ b_flat_t  # (c, N) S_pose
-        pose[np.arange(len(rows)), rows] = -np.inf
-        if m >= n - 1:
-            r_idx, c_idx = np.nonzero(np.isfinite(pose))
+        c = len(rows)
+        pz = pose[:c]
+        np.matmul(a_flat[rows], b_flat_t, out=pz)  # (c, N) S_pose
+        pz[:, n:] = -np.inf
+        pz[np.arange(c), rows] = -np.inf
+        if use_blocks:
+            top_b = _top_columns(pz.reshape(c, n_blocks, block).max(axis=2), m)  # (c, m) blocks
+            cols = (top_b[:, :, None] * block + np.arange(block)[None, None, :]).reshape(c, -1)
+            keep = _top_columns(np.take_along_axis(pz, cols, axis=1), m)
+            cand = np.take_along_axis(cols, keep, axis=1)  # (c, m)
         else:
-            if sample is not None:
-                # Threshold giving about m candidates, from a sample of columns.
-                sub = pose[:, sample]
-                kth = max(1, int(round(m * len(sample) / n)))
-                thr = np.partition(sub, sub.shape[1] - kth, axis=1)[:, sub.shape[1] - kth]
-            else:
-                thr = np.partition(pose, n - m, axis=1)[:, n - m]
-            mask = pose >= thr[:, None]
-            short = np.nonzero(mask.sum(axis=1) < k_eff)[0]
-            for i in short:  # rare: the sample threshold was too high for this row
-                t = np.partition(pose[i], n - m)[n - m]
-                mask[i] = pose[i] >= t
-            r_idx, c_idx = np.nonzero(mask)
-        # The natural successor is always a candidate.
+            cand = _top_columns(pz[:, :n], m)
         nat = nxt[rows]
-        has = nat >= 0
-        r_idx = np.concatenate([r_idx, np.nonzero(has)[0]])
-        c_idx = np.concatenate([c_idx, nat[has]])
-        pair_pose = pose[r_idx, c_idx]
-        ga, gua = a_all[rows[r_idx]], ua_all[rows[r_idx]]
-        gb, gub = b_all[c_idx], ub_all[c_idx]
-        d = gb - ga
-        nrm = np.linalg.norm(d, axis=-1)
-        inv = np.where(nrm > 1e-6, 1.0 / np.where(nrm > 1e-6, nrm, 1.0), 0.0)
-        x1 = np.einsum("pli,pli->pl", d, gua) * inv
-        x2 = np.einsum("pli,pli->pl", d, gub) * inv
-        s_move = (np.maximum(x1, 0) * np.maximum(x2, 0)) @ beta
+        # The natural successor joins as one more column (a dummy where there is
+        # none, or where it is a candidate already).
+        extra = (nat < 0) | (cand == nat[:, None]).any(axis=1)
+        cand = np.concatenate([cand, np.where(nat >= 0, nat, cand[:, 0])[:, None]], axis=1)  # (c, m+1)
+        pair_pose = np.take_along_axis(pz, cand, axis=1)
+        gb, gub = b3[cand], ub3[cand]  # (c, m+1, 3, L)
+        ga, gua = a3[rows][:, None], ua3[rows][:, None]  # (c, 1, 3, L)
+        ab = _dot3(gb, ga)  # per-link dot products, (c, m+1, L)
+        b_ua = _dot3(gb, gua)
+        a_ub = _dot3(gub, ga)
+        del gb, gub
+        nrm2 = a_sq[rows][:, None] + b_sq[cand] - 2 * ab
+        inv = 1.0 / np.sqrt(np.maximum(nrm2, 1e-12))
+        inv[nrm2 < 1e-12] = 0.0
+        x1 = b_ua
+        x1 -= a_ua[rows][:, None]
+        x1 *= inv
+        x2 = b_ub[cand]
+        x2 -= a_ub
+        x2 *= inv
+        np.maximum(x1, 0, out=x1)
+        np.maximum(x2, 0, out=x2)
+        x1 *= x2
+        s_move = x1 @ beta
         cost = 1.0 / np.maximum(pair_pose + s_move, EPS)
-        cost[c_idx == nat[r_idx]] = NATURAL_COST
-        # Per row: the k cheapest (duplicates of the natural successor sort together).
-        order = np.lexsort((c_idx, cost, r_idx))
-        r_o, c_o, cost_o = r_idx[order], c_idx[order], cost[order]
-        keep = np.ones(len(order), dtype=bool)
-        keep[1:] = (r_o[1:] != r_o[:-1]) | (c_o[1:] != c_o[:-1])
-        r_o, c_o, cost_o = r_o[keep], c_o[keep], cost_o[keep]
-        first = np.searchsorted(r_o, np.arange(len(rows)))
-        rank = np.arange(len(r_o)) - first[r_o]
-        sel = rank < k
-        out_rows[rows[r_o[sel]], rank[sel]] = c_o[sel]
-        out_cost[rows[r_o[sel]], rank[sel]] = cost_o[sel]
+        cost[cand == nat[:, None]] = NATURAL_COST
+        cost[~np.isfinite(pair_pose)] = np.inf  # padding / self
+        cost[extra, -1] = np.inf
+        best = np.argsort(cost, axis=1, kind="stable")[:, :k]
+        out_rows[rows, :best.shape[1]] = np.take_along_axis(cand, best, axis=1)
+        out_cost[rows, :best.shape[1]] = np.take_along_axis(cost, best, axis=1)
         if progress is not None:
-            progress.update(min(1.0, (s + len(rows)) / n), "successor table")
+            progress.update(min(1.0, (s + c) / n), "successor table")
+    out_rows[~np.isfinite(out_cost)] = -1
     return out_rows, out_cost
+
+
+def _dot3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Per-link dot products of components-first arrays ``(…, 3, L)`` → ``(…, L)``."""
+    out = u[..., 0, :] * v[..., 0, :]
+    out += u[..., 1, :] * v[..., 1, :]
+    out += u[..., 2, :] * v[..., 2, :]
+    return out
+
+
+def _top_columns(x: np.ndarray, m: int) -> np.ndarray:
+    """Column indices ``(R, m)`` of the ``m`` largest entries of each row of ``x`` (any order).
+
+    A partition for the threshold and one comparison; ``argpartition`` (much
+    slower) only when ties at the threshold make a row's count differ from m.
+    """
+    R, W = x.shape
+    if m >= W:
+        return np.tile(np.arange(W), (R, 1))
+    thr = np.partition(x, W - m, axis=1)[:, W - m]
+    mask = x >= thr[:, None]
+    if np.all(mask.sum(axis=1) == m):
+        return np.nonzero(mask)[1].reshape(R, m)
+    return np.argpartition(x, W - m, axis=1)[:, W - m:]
+
+
+class SuccessorGraph:
+    """The successor table as edges sorted by target, for the path's min-plus steps.
+
+    ``src (E,)``, ``w (E,)`` float32 edge costs, ``targets (T,)`` the rows that
+    have incoming edges, ``starts (T,)`` where each target's edges begin.
+    ``k`` keeps only each segment's ``k`` best successors (the table's columns
+    are sorted by cost).
+    """
+
+    def __init__(self, rows: np.ndarray, costs: np.ndarray, k: int | None = None):
+        if k is not None:
+            rows, costs = rows[:, :k], costs[:, :k]
+        n, k = rows.shape
+        src = np.repeat(np.arange(n, dtype=np.int32), k)
+        dst = rows.reshape(-1)
+        w = costs.reshape(-1)
+        ok = (dst >= 0) & np.isfinite(w)
+        src, dst, w = src[ok], dst[ok], w[ok]
+        order = np.argsort(dst, kind="stable")
+        self.src = src[order]
+        self.w = w[order].astype(np.float32)
+        dst = dst[order]
+        self.targets, self.starts = np.unique(dst, return_index=True)
+        self.ends = np.append(self.starts[1:], len(dst))
+        self.n = n
+        self.k = k
+        self._buf = np.empty(len(self.src), dtype=np.float32)
+
+    def relax(self, cost: np.ndarray) -> np.ndarray:
+        """``new[b] = min_a cost[a] + C[a, b]`` over the table's edges (float32); inf where b has none."""
+        buf = self._buf
+        np.take(cost.astype(np.float32, copy=False), self.src, out=buf)
+        buf += self.w
+        new = np.full(self.n, np.inf, dtype=np.float32)
+        new[self.targets] = np.minimum.reduceat(buf, self.starts)
+        return new
+
+    def best_source(self, cost: np.ndarray, b: int) -> int:
+        """The predecessor of ``b`` that :meth:`relax` chose (ties: the first)."""
+        i = int(np.searchsorted(self.targets, b))
+        s, e = self.starts[i], self.ends[i]
+        vals = cost[self.src[s:e]].astype(np.float32) + self.w[s:e]
+        return int(self.src[s + int(np.argmin(vals))])
+
+
+_GRAPHS: dict = {}
 
 
 def successor_table(library, k: int = DEFAULT_K, *, progress=None):
@@ -229,7 +317,7 @@ def successor_table(library, k: int = DEFAULT_K, *, progress=None):
 
     Built once per ``library.revision`` and stored with ``library.store_array``.
     """
-    key = f"{library.revision}:k{k}:v1"
+    key = f"{library.revision}:k{k}:v2"
     rows = library.load_array("successor_rows", key)
     costs = library.load_array("successor_costs", key)
     if rows is not None and costs is not None and rows.shape == (len(library), k):
@@ -238,3 +326,15 @@ def successor_table(library, k: int = DEFAULT_K, *, progress=None):
     library.store_array("successor_rows", key, rows)
     library.store_array("successor_costs", key, costs)
     return rows, costs
+
+
+def successor_graph(library, k: int = DEFAULT_K, *, dp_k: int | None = None, progress=None) -> SuccessorGraph:
+    """:class:`SuccessorGraph` of the library's table (its ``dp_k`` best columns, default
+    all ``k``), kept in memory per (file, revision, k, dp_k)."""
+    key = (str(getattr(library, "path", id(library))), library.revision, k, dp_k)
+    g = _GRAPHS.get(key)
+    if g is None:
+        g = SuccessorGraph(*successor_table(library, k, progress=progress), k=dp_k)
+        _GRAPHS.clear()  # one library at a time is plenty
+        _GRAPHS[key] = g
+    return g
