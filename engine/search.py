@@ -128,9 +128,10 @@ class SearchSession:
     def rows_of(self, ids) -> np.ndarray:
         """Library rows of segment ``ids``; ``KeyError`` naming an unknown id."""
         ids = np.asarray(list(ids) if not isinstance(ids, np.ndarray) else ids, dtype=np.int64).reshape(-1)
-        pos = np.searchsorted(self._sorted_ids, ids)
-        pos = np.clip(pos, 0, max(len(self._sorted_ids) - 1, 0))
-        bad = (len(self._sorted_ids) == 0) | (self._sorted_ids[pos] != ids) if len(ids) else np.zeros(0, bool)
+        if len(ids) and len(self._sorted_ids) == 0:
+            raise KeyError(f"segment {int(ids[0])} is not in the library")
+        pos = np.clip(np.searchsorted(self._sorted_ids, ids), 0, max(len(self._sorted_ids) - 1, 0))
+        bad = self._sorted_ids[pos] != ids if len(ids) else np.zeros(0, bool)
         if np.any(bad):
             raise KeyError(f"segment {int(ids[np.argmax(bad)])} is not in the library")
         return self._sorter[pos]
@@ -280,6 +281,7 @@ class SearchSession:
             "shown": list(self.shown),
             "good": list(self.good),
             "page": list(self.page),
+            "pages": [list(p) for p in self.pages],
             "exclude": list(self.exclude),
             "history": [{"good": list(h["good"]), "unmark": list(h["unmark"]), "page": list(h["page"])}
                         for h in self._history],
@@ -311,8 +313,14 @@ class SearchSession:
             raise InputError(None, f"search session: missing or unknown entry {err}") from None
         except (TypeError, ValueError) as err:
             raise InputError(None, f"search session: {err}") from None
-        if s.shown != [int(i) for i in d.get("shown", s.shown)] or s.good != [int(i) for i in d.get("good", s.good)]:
-            raise InputError(None, "search session: shown/good lists disagree with its history")
+        try:
+            consistent = (s.shown == [int(i) for i in d.get("shown", s.shown)]
+                          and s.good == [int(i) for i in d.get("good", s.good)]
+                          and s.pages == [[int(i) for i in p] for p in d.get("pages", s.pages)])
+        except (TypeError, ValueError):
+            consistent = False
+        if not consistent:
+            raise InputError(None, "search session: shown/good/pages disagree with its history")
         return s
 
 
@@ -343,6 +351,7 @@ def simulate_figure4(library, bar_intensities, *, sessions: int = 50, searches: 
     div = np.zeros(searches + 1)
     near = np.zeros(searches + 1)
     count = np.zeros(searches + 1, dtype=np.int64)
+    count_near = np.zeros(searches + 1, dtype=np.int64)
     for n in range(sessions):
         bar = int(rng.integers(len(bar_intensities)))
         target_row = int(rng.integers(len(ids)))
@@ -357,6 +366,7 @@ def simulate_figure4(library, bar_intensities, *, sessions: int = 50, searches: 
                 sim_t = similarity_matrix(feats, rows, [target_row])[:, 0]
                 best = page[int(np.argmax(sim_t))]
                 near[k] += float(sim_t.mean())
+                count_near[k] += 1
             if len(rows) >= 2:
                 div[k] += mean_pairwise_dissimilarity(feats, rows)
                 count[k] += 1
@@ -364,7 +374,7 @@ def simulate_figure4(library, bar_intensities, *, sessions: int = 50, searches: 
             progress.update((n + 1) / sessions, f"session {n + 1}/{sessions}")
     with np.errstate(invalid="ignore"):
         mean_div = div / count
-        mean_near = near / np.maximum(count, 1)
+        mean_near = near / count_near
     return {
         "experiment": "figure4",
         "searches": [

@@ -221,8 +221,7 @@ def test_bad_ids_and_bad_state_are_refused():
     s.first_page()
     with pytest.raises(KeyError, match="segment 5 is not in the library"):
         s.search(good=[5])
-    assert s.k == 1 or s.k == 0  # refused before anything changed
-    assert s.k == 0
+    assert s.k == 0 and s.good == []  # refused before anything changed
     d = s.to_json()
     with pytest.raises(InputError, match="not a furitsuke search session"):
         SearchSession.from_json({"format": "other"}, lib)
@@ -230,8 +229,13 @@ def test_bad_ids_and_bad_state_are_refused():
         SearchSession.from_json(dict(d, schema_version=99), lib)
     bad = json.loads(json.dumps(d))
     bad["history"][0]["page"][0] = 5
+    bad["pages"][0][0] = 5
     with pytest.raises(InputError, match="segment 5"):
         SearchSession.from_json(bad, lib)
+    tampered = json.loads(json.dumps(d))
+    tampered["pages"][0] = tampered["pages"][0][::-1]
+    with pytest.raises(InputError, match="disagree"):
+        SearchSession.from_json(tampered, lib)
     with pytest.raises(ValueError):
         SearchSession(lib, float("nan"))
     with pytest.raises(ValueError):
@@ -377,3 +381,11 @@ def test_figure4_command_without_matplotlib(small_real_library, click_song, caps
 def test_figure4_command_missing_library(click_song, tmp_path):
     with pytest.raises(InputError, match="no such library file"):
         _figure4_cli(["--db", tmp_path / "absent.sqlite", "--song", click_song])
+
+
+def test_empty_library_gives_empty_pages():
+    lib = synthetic_library(0, seed=12)
+    s = SearchSession(lib, 0.5)
+    assert s.first_page() == [] and s.search() == []
+    with pytest.raises(KeyError):
+        s.search(good=[1])
