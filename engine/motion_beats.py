@@ -326,7 +326,9 @@ def estimate_tempo(
     if periodicity < MIN_PERIODICITY:
         reasons.append("no clear periodicity in the movement")
     if octave_ratio > OCTAVE_TIE:
-        reasons.append(f"half and double tempo ({est_bpm / 2:.0f} / {est_bpm * 2:.0f} BPM) fit almost as well")
+        rival = max(("half", "double"), key=lambda k: candidates.get(k, 0.0))
+        rival_bpm = est_bpm / 2 if rival == "half" else est_bpm * 2
+        reasons.append(f"{rival_bpm:.0f} BPM fits almost as well as {est_bpm:.0f} BPM")
     uncertain = bool(reasons)
     return MotionTempo(
         bpm=tempo_bpm,

@@ -83,6 +83,16 @@ def test_octave_prior_picks_the_dance_tempo(minima_per_beat):
     assert tempo.bpm == pytest.approx(120.0, rel=0.02)
 
 
+def test_octave_tie_is_uncertain():
+    # Minima at 180/min: a 180 BPM dance or a 90 BPM one with half-beat
+    # accents fit alike; the take keeps a best estimate and says so.
+    tempo = estimate_tempo(periodic_motion(180.0, seed=3), source="fast.bvh")
+    assert tempo.uncertain
+    assert min(abs(tempo.bpm - 180.0) / 180.0, abs(tempo.bpm - 90.0) / 90.0) < 0.02
+    assert "fast.bvh" in tempo.warning and "fits almost as well" in tempo.warning
+    assert tempo.confidence <= 0.5
+
+
 def test_tempo_does_not_depend_on_frame_rate():
     m = periodic_motion(112.0, fps=120.0, seed=3)
     bpms = [estimate_tempo(decimate(m, s)).bpm for s in (1, 2, 4)]  # 120, 60, 30 fps
