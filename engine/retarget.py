@@ -33,7 +33,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import quat
 from .bvh import BvhData, forward_kinematics, read_bvh
@@ -261,6 +260,43 @@ def _as_canonical(motion: Motion, local_pos):
                         canonical_height=float(np.percentile(head_top[:, 1], 95)),
                         key_joints={r: n for r, n in KEY_JOINTS.items()})
     return out, info
+
+
+def _matrix_to_quat(m):
+    """Proper rotation matrices ``(..., 3, 3)`` -> unit xyzw quaternions (Shepperd's method).
+
+    Our frames are orthonormal by construction, so scipy's general (and, on
+    millions of matrices, slower) ``from_matrix`` is not needed.
+    """
+    shape = m.shape[:-2]
+    m = m.reshape(-1, 3, 3)
+    m00, m11, m22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
+    k = np.argmax(np.stack([m00, m11, m22, m00 + m11 + m22], axis=-1), axis=-1)
+    q = np.empty((len(m), 4))
+    for i in range(4):
+        sel = np.nonzero(k == i)[0]
+        if not len(sel):
+            continue
+        a = m[sel]
+        d0, d1, d2 = a[:, 0, 0], a[:, 1, 1], a[:, 2, 2]
+        xy, yx = a[:, 0, 1], a[:, 1, 0]
+        xz, zx = a[:, 0, 2], a[:, 2, 0]
+        yz, zy = a[:, 1, 2], a[:, 2, 1]
+        if i == 0:
+            r = 2.0 * np.sqrt(np.maximum(1.0 + d0 - d1 - d2, 1e-12))
+            c = (0.25 * r, (xy + yx) / r, (xz + zx) / r, (zy - yz) / r)
+        elif i == 1:
+            r = 2.0 * np.sqrt(np.maximum(1.0 - d0 + d1 - d2, 1e-12))
+            c = ((xy + yx) / r, 0.25 * r, (yz + zy) / r, (xz - zx) / r)
+        elif i == 2:
+            r = 2.0 * np.sqrt(np.maximum(1.0 - d0 - d1 + d2, 1e-12))
+            c = ((xz + zx) / r, (yz + zy) / r, 0.25 * r, (yx - xy) / r)
+        else:
+            r = 2.0 * np.sqrt(np.maximum(1.0 + d0 + d1 + d2, 1e-12))
+            c = ((zy - yz) / r, (xz - zx) / r, (yx - xy) / r, 0.25 * r)
+        q[sel] = np.stack(c, axis=-1)
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    return q.reshape(shape + (4,))
 
 
 def _continuous(q):
@@ -559,8 +595,9 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
 
     # --- world -> local rotations -------------------------------------------
     names = CANONICAL.names
-    Rw = np.stack([world[n] @ rest[n].T for n in names], axis=1)  # (F, 21, 3, 3)
-    qw = Rotation.from_matrix(Rw.reshape(-1, 3, 3)).as_quat().reshape(F, len(names), 4)
+    Rw = np.einsum("fjab,jcb->fjac", np.stack([world[n] for n in names], axis=1),
+                   np.stack([rest[n] for n in names]))  # world @ rest.T, (F, 21, 3, 3)
+    qw = _matrix_to_quat(Rw)
     par = CANONICAL.parents
     ql = qw.copy()
     ql[:, 1:] = quat.mul(quat.conj(qw[:, par[1:]]), qw[:, 1:])

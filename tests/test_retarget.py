@@ -332,3 +332,13 @@ def test_continuous_matches_quat_make_continuous():
     q = Rotation.random(50 * 4, random_state=3).as_quat().reshape(50, 4, 4)
     q *= np.where(np.random.default_rng(1).random((50, 4, 1)) < 0.5, -1.0, 1.0)
     np.testing.assert_allclose(_continuous(q), quat.make_continuous(q, axis=0), atol=0)
+
+
+def test_matrix_to_quat_matches_scipy():
+    from engine.retarget import _matrix_to_quat
+
+    r = Rotation.random(3000, random_state=4)
+    mats = np.concatenate([r.as_matrix(), np.stack([np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]),
+                                                    np.diag([-1.0, -1, 1])])])
+    q = _matrix_to_quat(mats.reshape(-1, 1, 3, 3))[:, 0]
+    np.testing.assert_allclose(np.abs(np.sum(q * Rotation.from_matrix(mats).as_quat(), axis=-1)), 1.0, atol=1e-12)
