@@ -222,9 +222,15 @@ def test_viewport_camera_follows_the_hips(make_view):
     v.set_time(59 / FPS)
     end = v.project(v.pose_points()[[J["Hips"]]])[0]
     assert np.allclose(start, end, atol=1.0)  # the dancer stays centred
-    v.set_follow(False)
+    v.set_follow(False)  # the picture does not jump when following stops
+    assert np.allclose(v.project(v.pose_points()[[J["Hips"]]])[0], end, atol=1.0)
+    v.set_time(0.0)  # the camera stays; the dancer goes back 3 m to the left
     moved = v.project(v.pose_points()[[J["Hips"]]])[0]
-    assert moved[0] > end[0] + 60
+    assert moved[0] < end[0] - 60
+    v.set_follow(True)
+    assert np.allclose(v.project(v.pose_points()[[J["Hips"]]])[0], moved, atol=1.0)
+    v.set_time(59 / FPS)  # following again: the hips keep their place in the picture
+    assert np.allclose(v.project(v.pose_points()[[J["Hips"]]])[0], moved, atol=1.0)
 
 
 def test_empty_floor_when_there_is_no_motion(make_view):
@@ -350,3 +356,35 @@ def test_real_take_is_framed_and_drawn(make_view, motions_dir):
     hips = v.project(v.pose_points()[[J["Hips"]]])[0]
     v.set_motion(None)
     assert differs_near(drawn, grab(v), hips), f"{path.name}: no figure at the hips"
+
+
+def test_viewport_frames_the_whole_dance_until_the_user_moves_the_camera(make_view, qtbot):
+    v = make_view(size=(480, 360))
+    m = arm_raise_motion(3.0)
+    m.root_pos[:, 0] = np.linspace(-2.0, 2.0, m.n_frames)
+    m.root_pos[:, 2] = np.linspace(0.0, -1.5, m.n_frames)
+    v.set_motion(m)
+    pos = m.world_positions()
+
+    def all_inside(w, h):
+        for f in range(0, m.n_frames, 9):
+            v.set_time(f / FPS)
+            xy = v.project(pos[f])
+            if not np.all((xy >= 0) & (xy <= [w, h])):
+                return False
+        return True
+
+    assert all_inside(480, 360)
+    v.resize(300, 420)  # a tall narrow dock: reframed for the new shape
+    qtbot.waitUntil(lambda: v.height() == 420)
+    grab(v)
+    assert all_inside(300, 420)
+    v.zoom(0.5)  # the user takes the camera: no more reframing
+    distance = v.camera.distance
+    v.resize(480, 360)
+    qtbot.waitUntil(lambda: v.height() == 360)
+    grab(v)
+    v.set_motion(arm_raise_motion(1.0))
+    assert v.camera.distance == distance
+    v.frame_figure()
+    assert v.camera.distance != distance

@@ -59,7 +59,8 @@ class SkeletonView(QOpenGLWidget):
         self._pan = np.zeros(3)  # offset added to the followed target (viewport)
         self._follow_xz = np.zeros(2)  # the hips' last floor position, kept while no motion is shown
         self.camera = OrbitCamera(target=np.array([0.0, 0.9, 0.0]))
-        self._framed = False  # viewport: framed once on the first motion, then the user owns the camera
+        self._user_camera = False  # the user moved the camera: stop reframing on new motions and resizes
+        self._follow_offset = np.zeros(2)  # framed target relative to the followed hips (x, z)
         self._renderer: GLRenderer | None = None
         self._gl_error: str | None = None
         self._press = None  # (pos, button, modifiers) of the current mouse press
@@ -94,12 +95,11 @@ class SkeletonView(QOpenGLWidget):
                 self._geometry = FigureGeometry(motion.skeleton, "high" if self.mode == "viewport" else "low")
             pos, rot = forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
             self._points = self._geometry.points(pos, rot)
-        if self.mode == "preview":
-            self.frame_figure()
         self._apply_time()
-        if self.mode == "viewport" and not self._framed and self._pose is not None:
+        # Previews always frame their motion; the viewport reframes on a new
+        # dance until the user moves the camera (an empty floor keeps the view).
+        if self.mode == "preview" or (not self._user_camera and self._pose is not None):
             self.frame_figure()
-            self._framed = True
         self.update()
 
     def set_time(self, seconds: float) -> None:
@@ -155,7 +155,13 @@ class SkeletonView(QOpenGLWidget):
 
     def set_follow(self, on: bool) -> None:
         """Viewport: keep the camera target above the dancer's hips (horizontally)."""
-        self._follow = bool(on)
+        on = bool(on)
+        if on == self._follow:
+            return
+        target = self.camera_target() - self._pan  # keep the picture still across the switch
+        self._follow = on
+        self.camera.target = target
+        self._follow_offset = target[[0, 2]] - self._follow_xz
         self.update()
 
     def follow(self) -> bool:
@@ -178,7 +184,8 @@ class SkeletonView(QOpenGLWidget):
             self.camera.yaw, self.camera.pitch = 28.0, 14.0
 
     def frame_figure(self) -> None:
-        """Frame the figure: the current pose (viewport) or the whole motion/loop (preview)."""
+        """Frame the figure: the whole motion/loop (preview), the whole dance seen by the
+        following camera (viewport, follow on) or the current pose (follow off)."""
         self._reset_camera_angles()
         self._pan = np.zeros(3)
         aspect = self._aspect()
@@ -195,28 +202,48 @@ class SkeletonView(QOpenGLWidget):
             self.camera.target = centre
             self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.02)
         else:
-            pose = self._pose
-            if pose is None:
-                centre, radius = np.array([0.0, 0.9, 0.0]), VIEWPORT_RADIUS
-            else:
-                lo, hi = pose.min(axis=0).astype(np.float64), pose.max(axis=0).astype(np.float64)
-                lo[1] = min(lo[1], 0.0)
-                centre = (lo + hi) / 2.0
-                radius = max(float(np.max(np.linalg.norm(pose - centre, axis=-1))), VIEWPORT_RADIUS)
+            centre, radius = self._viewport_frame()
             self.camera.target = centre
-            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.15)
+            self._follow_offset = centre[[0, 2]] - self._follow_xz
+            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.12)
+        self._user_camera = False
         self.update()
+
+    def _viewport_frame(self) -> tuple[np.ndarray, float]:
+        """Target and radius framing the figure: over the whole dance relative to the hips when following."""
+        if self._pose is None:
+            return np.array([self._follow_xz[0], 0.9, self._follow_xz[1]]), VIEWPORT_RADIUS
+        if self._follow:
+            # The figure as the following camera sees it: hips fixed horizontally.
+            # Percentiles over frames keep one wild frame from shrinking the dancer.
+            rel = self._points.astype(np.float64).copy()
+            rel[:, :, [0, 2]] -= rel[:, :1, [0, 2]]
+            lo = np.percentile(rel.min(axis=1), 2, axis=0)
+            hi = np.percentile(rel.max(axis=1), 98, axis=0)
+            lo[1] = min(lo[1], 0.0)
+            centre = (lo + hi) / 2.0
+            radius = float(np.percentile(np.linalg.norm(rel - centre, axis=-1).max(axis=1), 98))
+            centre[[0, 2]] += self._follow_xz
+        else:
+            pose = self._pose.astype(np.float64)
+            lo, hi = pose.min(axis=0), pose.max(axis=0)
+            lo[1] = min(lo[1], 0.0)
+            centre = (lo + hi) / 2.0
+            radius = float(np.max(np.linalg.norm(pose - centre, axis=-1)))
+        return centre, max(radius, VIEWPORT_RADIUS)
 
     def reset_camera(self) -> None:
         self.frame_figure()
 
     def orbit(self, dyaw_deg: float, dpitch_deg: float) -> None:
         self.camera.orbit(dyaw_deg, dpitch_deg)
+        self._user_camera = True
         self.update()
 
     def zoom(self, factor: float) -> None:
         """Multiply the camera distance by ``factor`` (< 1 moves closer)."""
         self.camera.zoom(factor)
+        self._user_camera = True
         self.update()
 
     def pan(self, dx_px: float, dy_px: float) -> None:
@@ -225,13 +252,14 @@ class SkeletonView(QOpenGLWidget):
         h = max(self.height(), 1)
         scale = 2.0 * self.camera.distance * math.tan(math.radians(self.camera.fovy) / 2.0) / h
         self._pan = self._pan + (-dx_px * right + dy_px * up) * scale
+        self._user_camera = True
         self.update()
 
     def camera_target(self) -> np.ndarray:
         t = np.asarray(self.camera.target, dtype=np.float64) + self._pan
         if self.mode == "viewport" and self._follow:
-            t[0] = self._follow_xz[0] + self._pan[0]
-            t[2] = self._follow_xz[1] + self._pan[2]
+            t[0] = self._follow_xz[0] + self._follow_offset[0] + self._pan[0]
+            t[2] = self._follow_xz[1] + self._follow_offset[1] + self._pan[2]
         return t
 
     def view_matrix(self) -> np.ndarray:
@@ -334,7 +362,8 @@ class SkeletonView(QOpenGLWidget):
             self.doneCurrent()
 
     def resizeGL(self, w: int, h: int) -> None:
-        if self.mode == "preview" and self._points is not None:
+        # Keep the figure framed for the new shape until the user takes the camera.
+        if self.mode == "preview" or not self._user_camera:
             self.frame_figure()
 
     def paintGL(self) -> None:
