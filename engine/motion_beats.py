@@ -273,7 +273,6 @@ def estimate_tempo(
     joint_speeds = _smoothed_joint_speeds(pos, first, fps)
     speed = joint_speeds @ JOINT_WEIGHTS
     start, stop = _active_range(speed, first, fps)
-    duration = (stop - start) / fps
 
     if bpm is not None and bpm <= 0:
         raise ValueError("bpm must be positive")
@@ -284,7 +283,8 @@ def estimate_tempo(
         env = _envelope(speed[start:stop], fps)
     if bpm is None:
         if env is None or len(env) < 2 * ENV_RATE or not np.any(env > 0):
-            est_bpm, periodicity, octave_ratio = PRIOR_CENTER_BPM, 0.0, 1.0
+            # Too short or too still to measure: the prior's centre, marked uncertain.
+            est_bpm, periodicity, octave_ratio = PRIOR_CENTER_BPM, 0.0, 0.0
         else:
             r = _joint_periodicity(joint_speeds[start:stop], fps)
             bpms, per, score = _score_grid(r)
@@ -302,7 +302,8 @@ def estimate_tempo(
     period_frames = 60.0 / tempo_bpm * fps
     if first_beat is not None:
         f0 = float(first_beat) * fps
-        k0 = int(np.ceil((start - f0) / period_frames - 1e-9)) if f0 < start else 0
+        # The user's grid is kept as given; only a calibration frame is skipped.
+        k0 = int(np.ceil((first - f0) / period_frames - 1e-9)) if f0 < first else 0
         beat_frames = f0 + period_frames * np.arange(k0, int((F - 1 - f0) / period_frames) + 1)
         beat_frames = beat_frames[(beat_frames >= 0) & (beat_frames <= F - 1)]
     elif env is not None and np.any(env > 0):
