@@ -388,3 +388,32 @@ def test_viewport_frames_the_whole_dance_until_the_user_moves_the_camera(make_vi
     assert v.camera.distance == distance
     v.frame_figure()
     assert v.camera.distance != distance
+
+
+def test_gl21_path_draws_the_same_scene(make_view, monkeypatch, qtbot):
+    """Old drivers: a 2.1 compatibility context gets the GLSL 1.20 shaders and no VAO."""
+    from PySide6.QtGui import QSurfaceFormat
+
+    from app.views import gl_utils
+
+    modern = make_view("preview", (220, 200))
+    modern.set_motion(arm_raise_motion(1.0))
+    modern.set_time(0.5)
+    expected = grab(modern)
+
+    monkeypatch.setattr(gl_utils, "_parse_version", lambda text: (2, 1))
+    old = SkeletonView(mode="preview")
+    fmt = gl_utils.surface_format()
+    fmt.setVersion(2, 1)
+    fmt.setProfile(QSurfaceFormat.CompatibilityProfile)
+    old.setFormat(fmt)
+    old.resize(220, 200)
+    qtbot.addWidget(old)
+    old.show()
+    qtbot.waitExposed(old)
+    old.set_motion(arm_raise_motion(1.0))
+    old.set_time(0.5)
+    img = grab(old)
+    assert old._renderer.glsl == 120 and old._renderer.vao is None
+    # Same maths, another shader dialect: the pictures agree up to rounding.
+    assert np.abs(img - expected).max() <= 3
