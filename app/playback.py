@@ -59,8 +59,11 @@ class _AudioOutput:
         self._cursor = 0
         self._stamp = None  # (buffer start frame, dac time, monotonic at callback)
         self._anchor = 0.0  # position reported until the first callback after a start/seek
+        # A generous device buffer: the callback needs the GIL, which the GUI
+        # thread may hold for a while; the DAC-time position hides the latency.
         self.stream = sd.OutputStream(
-            samplerate=self.sr, channels=samples.shape[1], dtype="float32", callback=self._callback
+            samplerate=self.sr, channels=samples.shape[1], dtype="float32", callback=self._callback,
+            latency="high",
         )
 
     def _callback(self, outdata, frames, time_info, status) -> None:

@@ -155,7 +155,7 @@ def test_without_a_song_nothing_plays(qtbot, pb):
 class FakeStream:
     instances: list["FakeStream"] = []
 
-    def __init__(self, samplerate, channels, dtype, callback):
+    def __init__(self, samplerate, channels, dtype, callback, latency=None):
         self.samplerate, self.channels, self.callback = samplerate, channels, callback
         self.latency = 0.05
         self.active = False
