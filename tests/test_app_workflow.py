@@ -188,6 +188,11 @@ def test_timeline_click_shift_click_keys_and_downbeat_drag(qtbot, window):
     qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
     qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
     assert m.selection() == (4, 4)
+    # Space plays and pauses from the timeline too
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Space)
+    assert win.playback.is_playing()
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Space)
+    assert not win.playback.is_playing()
     (x0, x1), _ = win.timeline.plot.getViewBox().viewRange()
     qtbot.keyClick(win.timeline.plot, Qt.Key_Plus)
     (y0, y1), _ = win.timeline.plot.getViewBox().viewRange()

@@ -54,6 +54,7 @@ class _Cell(QFrame):
         self.good = QPushButton(self.tr("Good"), self)
         self.good.setCheckable(True)
         self.good.setObjectName(f"goodButton{index}")
+        self.good.setFocusPolicy(Qt.TabFocus)  # a click must not steal Space (play/pause)
         self.good.setToolTip(self.tr("Mark this move as one you like; Search then finds more like it"))
         row.addWidget(self.label, 1)
         row.addWidget(self.good)
@@ -125,6 +126,8 @@ class CandidatePanel(QWidget):
         self.set_button = QPushButton(self.tr("Set"), self)
         self.set_button.setObjectName("setButton")
         self.set_button.setToolTip(self.tr("Assign the selected candidate to the selected bar and lock it"))
+        for b in (self.search_button, self.set_button):
+            b.setFocusPolicy(Qt.TabFocus)
         self.search_button.clicked.connect(self.searchRequested)
         self.set_button.clicked.connect(self.setRequested)
         buttons.addWidget(self.search_button)
@@ -132,6 +135,9 @@ class CandidatePanel(QWidget):
         outer.addLayout(buttons)
 
         self._updating = False
+        # While the song plays, the previews follow its clock, so a bar's
+        # candidates move in time with that bar's music when it is heard.
+        self.music_clock = None  # callable -> seconds, or None when not playing
         self._bar: Optional[int] = None
         self._loop = 1.0
         self.clock = QElapsedTimer()
@@ -217,7 +223,11 @@ class CandidatePanel(QWidget):
             self.timer.stop()
 
     def _tick(self):
-        t = (self.clock.elapsed() / 1000.0) % self._loop
+        pos = self.music_clock() if self.music_clock is not None else None
+        if pos is not None and self._bar is not None:
+            t = (float(pos) - self.model.bar_time(self._bar)[0]) % self._loop
+        else:
+            t = (self.clock.elapsed() / 1000.0) % self._loop
         for cell in self.cells:
             if cell.seg_id is not None:
                 cell.view.set_time(t)

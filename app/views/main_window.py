@@ -100,6 +100,7 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(central)
 
         self.panel = CandidatePanel(self.model, self)
+        self.panel.music_clock = lambda: self.playback.position() if self.playback.is_playing() else None
         self.panel_dock = QDockWidget(self.tr("Candidates"), self)
         self.panel_dock.setObjectName("candidatesDock")
         self.panel_dock.setWidget(self.panel)
@@ -460,6 +461,8 @@ class MainWindow(QMainWindow):
             self.open_project(path)
 
     def _open_song_dialog(self):
+        if not self._confirm_discard():
+            return
         path, _ = QFileDialog.getOpenFileName(self, self.tr("Open Song"), "", self.tr("Audio (*.wav *.flac *.ogg *.mp3)"))
         if path:
             self.open_song(path)
