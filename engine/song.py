@@ -6,16 +6,19 @@ original file is decoded again only for playback (``Song.audio``).
 Beat tracking (``track_beats``)
     librosa's dynamic-programming tracker driven by a *time-varying* tempo curve,
     so that tempo drift is followed, not averaged away:
-    1. global tempo from the onset autocorrelation (librosa.feature.tempo, its
-       log-normal prior around 120 BPM), then an octave check: when the points
-       half-way between the beats carry nearly as much onset as the beats
-       (backbeat patterns at fast tempi), the tempo is doubled;
-    2. a per-frame tempo (librosa.feature.tempo(aggregate=None)) with a prior
-       held within about ±25 % of the global tempo, median-smoothed over ~6 s;
+    1. global tempo: candidates 60-200 BPM scored by metrical salience (local
+       onset autocorrelation at T plus half of it at 2T and T/2, full band plus
+       low band) times librosa's log-normal prior (120 BPM, one octave); then an
+       octave check doubles it when the half-beat points carry nearly as much
+       onset as the beats, or more kick/bass (backbeat / four-on-the-floor at
+       fast tempi);
+    2. a local tempo every 0.5 s (best autocorrelation lag in 4 s windows under a
+       prior held within about ±25 % of the global tempo), median-smoothed over 6 s;
     3. librosa.beat.beat_track(bpm=curve); beats the DP leaves out at the ends
        are recovered by stepping one beat period outwards while an onset peak is
-       found there; each beat is refined to the onset peak within ±2 frames and
-       moved earlier by ONSET_LAG (the onset detector's measured latency).
+       found there; each beat is refined to the onset peak within ±2 frames
+       (parabolic, sub-frame) and moved earlier by ONSET_LAG, the onset
+       detector's latency measured on generated click and drum tracks.
 Confidence (0–1)
     ``sqrt(periodicity * agreement)``: periodicity is the normalised onset
     autocorrelation at the median beat period; agreement is the fraction of
@@ -53,7 +56,7 @@ import json
 import os
 import tempfile
 import zipfile
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np

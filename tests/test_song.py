@@ -2,7 +2,6 @@
 and every real song in the data folder."""
 from __future__ import annotations
 
-import argparse
 import json
 
 import mir_eval
@@ -455,3 +454,39 @@ def test_every_real_song_analyses(music_dir, tmp_path):
         assert np.all(np.isfinite(s.bar_intensity)) and np.all(s.bar_intensity > 0)
         if "Vibe_Ace" in p.name:  # the file's own tag says 130 BPM
             assert s.tempo == pytest.approx(130, rel=0.03)
+
+
+# ----------------------------------------------------------------------------- decoders, progress
+
+
+def test_ffmpeg_fallback_for_what_libsndfile_cannot_read(tmp_path):
+    import shutil
+    import subprocess
+
+    if not (shutil.which("ffmpeg") and shutil.which("ffprobe")):
+        pytest.skip("ffmpeg not installed")
+    truth = beat_times(118, 118, 14.0, 0.5)
+    wav = write(tmp_path / "src.wav", np.stack([render(truth, 14.0, "drums", sr=44100)] * 2, axis=1), sr=44100)
+    m4a = tmp_path / "song.m4a"
+    subprocess.run(["ffmpeg", "-v", "error", "-y", "-i", str(wav), "-c:a", "aac", "-b:a", "128k", str(m4a)], check=True)
+    with pytest.raises(Exception):
+        sf.info(str(m4a))  # libsndfile cannot: this really goes through ffmpeg
+    song = Song.load(m4a, cache_dir=False)
+    assert mir_eval.beat.f_measure(truth, song.beats, 0.07) >= 0.95
+    samples, sr = song.audio()
+    assert sr == 44100 and samples.shape[1] == 2
+    assert samples.shape[0] == pytest.approx(14.0 * 44100, rel=0.01)
+
+
+def test_progress_reaches_one_and_cancel_stops(tmp_path):
+    from engine.errors import Cancelled
+    from engine.progress import Progress
+
+    path = write(tmp_path / "p.wav", render(beat_times(120, 120, 60.0, 0.0), 60.0, "clicks"))
+    seen = []
+    Song.load(path, cache_dir=False, progress=Progress(lambda f, m: seen.append(f)))
+    assert seen[-1] == 1.0 and seen == sorted(seen)
+
+    cancel_me = Progress(lambda f, m: cancel_me.cancel() if f > 0.1 else None)
+    with pytest.raises(Cancelled):
+        Song.load(path, cache_dir=False, progress=cancel_me)
