@@ -71,6 +71,7 @@ def main(argv=None):
     print(f"{len(files)} files under {data}; best of {args.repeat}")
     print(f"{'file':42s} {'MB':>6s} {'mocap s':>8s} {'ours s':>8s} {'theirs s':>9s} {'canon s':>8s}")
     tot = {"mb": 0.0, "sec": 0.0, "ours": 0.0, "theirs": 0.0, "canon": 0.0}
+    hi_frames, hi_canon = 0, 0.0  # the 120 fps files, for the one-hour extrapolation
     for f in files:
         mb = f.stat().st_size / 1e6
         m = read_bvh(f).motion
@@ -81,6 +82,9 @@ def main(argv=None):
         print(f"{str(f.relative_to(data)):42s} {mb:6.2f} {sec:8.1f} {t_ours:8.3f} {t_theirs:9.3f} {t_canon:8.3f}")
         for k, v in (("mb", mb), ("sec", sec), ("ours", t_ours), ("theirs", t_theirs), ("canon", t_canon)):
             tot[k] += v
+        if round(m.fps) == 120:
+            hi_frames += m.n_frames
+            hi_canon += t_canon
     print()
     print(f"total: {tot['mb']:.2f} MB, {tot['sec']:.1f} s of mocap")
     print(f"ours   read_bvh       : {tot['mb'] / tot['ours']:7.1f} MB/s  {tot['sec'] / tot['ours']:8.0f} s-mocap/s")
@@ -91,7 +95,13 @@ def main(argv=None):
         print("theirs: no published BVH library installed (pip install bvhio)")
     rate = tot["sec"] / tot["canon"]
     print(f"ours   load_canonical : {tot['mb'] / tot['canon']:7.1f} MB/s  {rate:8.0f} s-mocap/s  "
-          f"(parse + FK + retarget; one hour of mocap at these files' mix of 30/120 fps: {3600 / rate:.1f} s)")
+          f"(parse + FK + retarget)")
+    if hi_frames:
+        fps_rate = hi_frames / hi_canon
+        print(f"one hour of 120 fps mocap (432,000 frames), extrapolated from the 120 fps files "
+              f"({fps_rate:,.0f} frames/s): {432000 / fps_rate:.1f} s for parse + FK + retarget")
+    if hasattr(os, "getloadavg"):
+        print(f"load average during the run: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     return 0
 
 

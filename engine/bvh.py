@@ -247,6 +247,16 @@ def _locate_bad_data(path, body_lines: list[str], first_lineno: int, n_ch: int, 
     return f"header says {n_frames} frames but the data has {frame}"
 
 
+def _decode(raw: bytes) -> str:
+    """The motion block is ASCII; joint names may be UTF-8 or, from MMD tools, Shift-JIS."""
+    for enc in ("utf-8-sig", "cp932"):
+        try:
+            return raw.decode(enc)
+        except UnicodeDecodeError:
+            pass
+    return raw.decode("latin-1")
+
+
 def read_bvh(path) -> BvhData:
     """Read a BVH file into a :class:`BvhData` (source units and axes)."""
     path = str(path)
@@ -254,7 +264,7 @@ def read_bvh(path) -> BvhData:
         raw = Path(path).read_bytes()
     except OSError as e:
         raise InputError(path, f"cannot read: {e.strerror or e}") from None
-    text = raw.decode("utf-8", errors="replace")
+    text = _decode(raw)
     m = re.search(r"^[ \t]*MOTION\b", text, re.MULTILINE)
     if m is None:
         if "HIERARCHY" not in text[:4096].upper():
@@ -296,6 +306,9 @@ def read_bvh(path) -> BvhData:
     try:
         data = np.fromstring(body, dtype=np.float64, sep=" ")  # one C call for the whole block
         ok = data.size == n_frames * n_ch
+        if not ok and n_ch and data.size > n_frames * n_ch and data.size % n_ch == 0:
+            # More whole frames than "Frames:" says: keep them all, as Blender does.
+            n_frames, ok = data.size // n_ch, True
     except ValueError:
         ok = False
     if not ok:

@@ -46,7 +46,7 @@ SIDED = {
     "wrist": ["hand", "wrist"],
     "hip": ["upleg", "upperleg", "thigh", "hip", "leg"],
     "knee": ["lowerleg", "knee", "shin", "calf", "leg"],
-    "ankle": ["foot", "ankle"],
+    "ankle": ["ankle", "foot"],  # SMPL has both: left_ankle, and left_foot below it (the toes)
     "toe": ["toebase", "toe", "toes", "ball", "toe0"],
 }
 

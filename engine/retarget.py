@@ -122,7 +122,8 @@ def find_key_joints(skeleton: Skeleton, path=None) -> dict[str, int]:
                 continue
             found[f"{side}_{lower}"] = lows[0]
             if end:
-                toes = [c for c in candidates(f"{side}_{end}") if c in _descendants(skeleton, lows[0])]
+                below = _descendants(skeleton, lows[0])
+                toes = [c for c in candidates(f"{side}_{end}") + candidates(f"{side}_{lower}") if c in below]
                 if toes:
                     found[f"{side}_{end}"] = toes[0]
 

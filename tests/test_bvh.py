@@ -256,3 +256,11 @@ def test_euler_to_quat_matches_scipy_intrinsic(order):
     q = euler_to_quat(order, a)
     r = Rotation.from_euler(order, a.reshape(-1, len(order)), degrees=True).as_quat().reshape(200, 3, 4)
     np.testing.assert_allclose(np.abs(np.sum(q * r, axis=-1)), 1.0, atol=1e-12)
+
+
+def test_more_frames_than_declared_are_kept(tmp_path):
+    src = tmp_path / "gen.bvh"
+    _write_generated(src, F=10)
+    text = src.read_text().replace("Frames: 10", "Frames: 8")
+    (tmp_path / "more.bvh").write_text(text)
+    assert read_bvh(tmp_path / "more.bvh").motion.n_frames == 10

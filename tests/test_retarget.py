@@ -27,6 +27,14 @@ _STYLES = {
     "mmd": ["lower body", "upper body", "upper body2", "neck", "head", "shoulder_L", "arm_L", "elbow_L",
             "wrist_L", "shoulder_R", "arm_R", "elbow_R", "wrist_R", "leg_L", "knee_L", "ankle_L", "toe_L",
             "leg_R", "knee_R", "ankle_R", "toe_R"],
+    "smpl": ["pelvis", "spine1", "spine2", "neck", "head", "left_collar", "left_shoulder", "left_elbow",
+             "left_wrist", "right_collar", "right_shoulder", "right_elbow", "right_wrist", "left_hip", "left_knee",
+             "left_ankle", "left_foot", "right_hip", "right_knee", "right_ankle", "right_foot"],
+    "unity": ["Hips", "Spine", "UpperChest", "Neck", "Head", "LeftShoulder", "LeftUpperArm", "LeftLowerArm",
+              "LeftHand", "RightShoulder", "RightUpperArm", "RightLowerArm", "RightHand", "LeftUpperLeg",
+              "LeftLowerLeg", "LeftFoot", "LeftToes", "RightUpperLeg", "RightLowerLeg", "RightFoot", "RightToes"],
+    "mmd_ja": ["下半身", "上半身", "上半身2", "首", "頭", "左肩", "左腕", "左ひじ", "左手首", "右肩", "右腕", "右ひじ",
+               "右手首", "左足", "左ひざ", "左足首", "左つま先", "右足", "右ひざ", "右足首", "右つま先"],
     "biped": ["Bip01 Pelvis", "Bip01 Spine", "Bip01 Spine1", "Bip01 Neck", "Bip01 Head", "Bip01 L Clavicle",
               "Bip01 L UpperArm", "Bip01 L Forearm", "Bip01 L Hand", "Bip01 R Clavicle", "Bip01 R UpperArm",
               "Bip01 R Forearm", "Bip01 R Hand", "Bip01 L Thigh", "Bip01 L Calf", "Bip01 L Foot", "Bip01 L Toe0",
@@ -126,6 +134,20 @@ def test_key_joints_by_alias(style):
     names = _STYLES[style]
     for role, at in _ROLE_AT.items():
         assert names[keys[role]] == names[J[at]], role
+
+
+def test_shift_jis_names_from_mmd_tools(tmp_path):
+    """MMD converters write Japanese joint names in Shift-JIS."""
+    src = _source("mmd_ja", F=20)
+    write_bvh(tmp_path / "utf8.bvh", src)
+    text = (tmp_path / "utf8.bvh").read_text(encoding="utf-8")
+    (tmp_path / "sjis.bvh").write_bytes(text.encode("cp932"))
+    data = read_bvh(tmp_path / "sjis.bvh")
+    assert data.motion.skeleton.names == tuple(_STYLES["mmd_ja"])
+    keys = find_key_joints(data.motion.skeleton, "sjis.bvh")
+    assert data.motion.skeleton.names[keys["left_elbow"]] == "左ひじ"
+    out = retarget(data)
+    assert _angle_deg(_dirs(out.world_positions(), _BONES), _dirs(src.world_positions(), _BONES)).max() < 0.05
 
 
 def test_max_shoulder_is_the_upper_arm_but_mb_shoulder_is_the_clavicle():
