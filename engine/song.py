@@ -66,10 +66,24 @@ from .audio import HOP, SR
 from .errors import InputError
 from .progress import NULL, Progress
 
-CODE_VERSION = 1
+CODE_VERSION = 2  # bump when the analysis changes (the source digest below also keys the cache)
 BEATS_PER_BAR = 4
 ONSET_LAG = 0.023  # s the onset-envelope peak lags the true onset (median over generated click/drum tracks, 70-180 BPM)
 FRAME = HOP / SR  # seconds per analysis frame
+
+def _source_digest() -> str:
+    """Hash of the analysis code (this module and engine/audio.py), so that a cache
+    written by another version of the tracker is never reused; "" when frozen
+    without sources (then CODE_VERSION alone keys it)."""
+    h = hashlib.sha256()
+    try:
+        for mod in (__file__, _audio.__file__):
+            with open(mod, "rb") as f:
+                h.update(f.read())
+    except (OSError, TypeError):
+        return ""
+    return h.hexdigest()[:16]
+
 
 ANALYSIS_SETTINGS = {
     "sr": SR,
@@ -79,6 +93,7 @@ ANALYSIS_SETTINGS = {
     "low_hz": _audio.LOW_HZ,
     "env_levels": list(_audio.ENV_LEVELS),
     "code_version": CODE_VERSION,
+    "source": _source_digest(),
 }
 
 
