@@ -277,7 +277,7 @@ def test_preview_click_emits_clicked(make_view, qtbot):
 
 
 def test_gl_failure_paints_a_message_instead_of_crashing(make_view, monkeypatch):
-    def broken():
+    def broken(**kwargs):
         raise RuntimeError("test driver has no OpenGL 2.1")
 
     monkeypatch.setattr(sv, "GLRenderer", broken)

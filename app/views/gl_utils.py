@@ -558,7 +558,7 @@ class GLRenderer:
     ``RuntimeError`` with a readable reason if the context cannot run it.
     """
 
-    def __init__(self):
+    def __init__(self, grid_extent: float = GRID_EXTENT):
         from OpenGL import GL
 
         self.GL = GL
@@ -587,12 +587,13 @@ class GLRenderer:
          self.shadow_vbo, self.overlay_vbo) = GL.glGenBuffers(6)
         self._static = {}
         for name, vbo, data in (("floor", self.floor_vbo, floor_fill()),
-                                ("lines", self.lines_vbo, floor_lines(GRID_EXTENT, 0.5, int(GRID_MAJOR / 0.5))),
+                                ("lines", self.lines_vbo, floor_lines(grid_extent, 0.5, int(GRID_MAJOR / 0.5))),
                                 ("shadow", self.shadow_vbo, disc())):
             GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vbo)
             GL.glBufferData(GL.GL_ARRAY_BUFFER, data.nbytes, data, GL.GL_STATIC_DRAW)
             self._static[name] = len(data)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+        self.grid_extent = grid_extent
         self.label_texture = GL.glGenTextures(1)
         self.label_size = None  # (w, h) device pixels of the uploaded label, None when no label
         self.n_indices = 0
@@ -707,7 +708,7 @@ class GLRenderer:
         GL.glUniformMatrix4fv(self._u(prog, "u_mvp"), 1, GL.GL_TRUE, m)
         GL.glUniform2f(self._u(prog, "u_offset"), round(cx / GRID_MAJOR) * GRID_MAJOR, round(cz / GRID_MAJOR) * GRID_MAJOR)
         GL.glUniform2f(self._u(prog, "u_centre"), cx, cz)
-        GL.glUniform1f(self._u(prog, "u_extent"), min(extent, GRID_EXTENT))
+        GL.glUniform1f(self._u(prog, "u_extent"), min(extent, self.grid_extent))
         GL.glUniform3f(self._u(prog, "u_background"), *background)
         self._attrib4(self.lines_vbo)
         GL.glDrawArrays(GL.GL_LINES, 0, self._static["lines"])

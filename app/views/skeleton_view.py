@@ -31,6 +31,7 @@ BACKGROUND_HIGHLIGHT = (0.17, 0.205, 0.27)
 FLOOR = (0.215, 0.225, 0.26)
 HIGHLIGHT_BORDER = (0.35, 0.65, 1.0)
 FLOOR_EXTENT = 14.0  # metres from the camera target to where the floor has faded out
+PREVIEW_FLOOR_EXTENT = 7.0
 VIEWPORT_RADIUS = 1.05  # the viewport frames at least a standing figure (metres)
 
 
@@ -200,7 +201,7 @@ class SkeletonView(QOpenGLWidget):
                 radius = float(np.max(np.linalg.norm(pts - centre, axis=-1)))
                 radius = max(radius, 0.3)
             self.camera.target = centre
-            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.02)
+            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.06)
         else:
             centre, radius = self._viewport_frame()
             self.camera.target = centre
@@ -343,7 +344,8 @@ class SkeletonView(QOpenGLWidget):
             ctx = self.context()
             if ctx is None or not ctx.isValid():
                 raise RuntimeError("no valid OpenGL context could be created")
-            self._renderer = GLRenderer()
+            # Previews see a few metres of floor: a smaller grid costs llvmpipe fewer line setups.
+            self._renderer = GLRenderer(grid_extent=12.0 if self.mode == "viewport" else 6.0)
             self._gl_error = None
             self._label_dirty = bool(self._label)
             ctx.aboutToBeDestroyed.connect(self._release_gl)
@@ -390,7 +392,7 @@ class SkeletonView(QOpenGLWidget):
             shadow = (float(hips[0]), float(hips[2]), 0.55)
         else:
             shadow = (0.0, 0.0, 0.0)
-        extent = max(FLOOR_EXTENT, self.camera.distance * 2.5)
+        extent = max(FLOOR_EXTENT if self.mode == "viewport" else PREVIEW_FLOOR_EXTENT, self.camera.distance * 2.0)
         r.draw_floor(mvp, (float(target[0]), float(target[2])), extent, background, FLOOR, shadow)
         if self._pose is not None:
             vertices = self._geometry.build(self._pose)
