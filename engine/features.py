@@ -142,7 +142,42 @@ def _small_matrix_blas():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-def take_features(motion: Motion, spans) -> dict[str, np.ndarray]:
+# The left-right mirror as an operation on link arrays: mirrored link l is
+# original link MIRROR_LINK[l] with x negated (see engine.skeleton.mirror).
+def _swap_side(name: str) -> str:
+    return name.replace("Left", "\0").replace("Right", "Left").replace("\0", "Right")
+
+
+MIRROR_LINK = np.array([LINKS.index((_swap_side(a), _swap_side(b))) for a, b in LINKS])
+_FLIP_X = np.array([-1.0, 1.0, 1.0])
+
+
+def mirror_features(f: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Features of the mirrored segments, from the originals' (``take_features`` output).
+
+    Mirroring maps each frame's pose vector by one fixed orthogonal matrix
+    ``P`` (swap left/right links, negate x), so the covariance becomes
+    ``Pᵀ C P``: same eigenvalues, eigenvectors mapped by ``P``. Intensity is
+    unchanged (speeds are, and α is symmetric). Equal to computing
+    ``take_features(mirror(motion), spans)`` (tests check it) without a
+    second forward kinematics and eigen decomposition.
+    """
+    out = {}
+    for name in ("first_dir", "last_dir", "first_vel", "last_vel"):
+        out[name] = (f[name][:, MIRROR_LINK] * _FLIP_X).astype(np.float32)
+    n, K, _ = f["eig_vecs"].shape
+    vecs = f["eig_vecs"].reshape(n, K, N_LINKS, 3)[:, :, MIRROR_LINK] * _FLIP_X
+    vecs = vecs.reshape(n, K, POSE_DIM)
+    # Same sign rule as similarity.eigen_signature: largest-magnitude component positive.
+    pivot = np.argmax(np.abs(vecs), axis=2)
+    sign = np.sign(np.take_along_axis(vecs, pivot[..., None], axis=2))
+    out["eig_vecs"] = (vecs * np.where(sign == 0, 1.0, sign)).astype(np.float32)
+    out["eig_vals"] = f["eig_vals"].copy()
+    out["intensity"] = f["intensity"].copy()
+    return out
+
+
+def take_features(motion: Motion, spans, positions: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Features of several segments of one take.
 
     ``spans``: sequence of ``(start_frame, end_frame)`` with ``end`` exclusive.
@@ -150,7 +185,8 @@ def take_features(motion: Motion, spans) -> dict[str, np.ndarray]:
     ``(n,)`` axis; float32 except ``intensity`` (float64, body heights/s).
     Speeds use the whole take (central differences across segment borders);
     link-direction velocities use the segment's own frames (one-sided at its
-    first and last frame), since a join sees only the segment.
+    first and last frame), since a join sees only the segment. ``positions``
+    (F, J, 3) may be passed when already computed.
     """
     _check_canonical(motion)
     spans = [(int(a), int(b)) for a, b in spans]
@@ -159,7 +195,7 @@ def take_features(motion: Motion, spans) -> dict[str, np.ndarray]:
     out["intensity"] = np.zeros(n, dtype=np.float64)
     if n == 0:
         return out
-    pos = motion.world_positions()
+    pos = motion.world_positions() if positions is None else positions
     dirs = body_frame_link_dirs(motion, pos)
     w = intensity_curve(motion, pos)
     fps = motion.fps

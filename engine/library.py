@@ -360,7 +360,8 @@ class Library:
             sha256 = h.hexdigest()
 
         t0 = time.perf_counter()
-        tempo = estimate_tempo(motion, bpm=bpm, first_beat=first_beat, source=source_path)
+        pos = motion.world_positions()
+        tempo = estimate_tempo(motion, bpm=bpm, first_beat=first_beat, source=source_path, positions=pos)
         cuts = cut_segments(tempo)
         t1 = time.perf_counter()
         if not cuts:
@@ -370,9 +371,9 @@ class Library:
                 f"({motion.n_frames} frames at {motion.fps:g} fps)",
             )
         spans = [(a, b) for a, b, _ in cuts]
-        parts = [feat.take_features(motion, spans)]
+        parts = [feat.take_features(motion, spans, positions=pos)]
         if mirror:
-            parts.append(feat.take_features(mirror_motion(motion), spans))
+            parts.append(feat.mirror_features(parts[0]))
         t2 = time.perf_counter()
         matrix = np.concatenate([_pack(p) for p in parts], axis=0)
         intensities = np.concatenate([p["intensity"] for p in parts])

@@ -43,7 +43,7 @@ from scipy.signal import find_peaks
 from .features import JOINT_WEIGHTS
 from .skeleton import CANONICAL_HEIGHT, Motion
 
-ENV_RATE = 200.0  # Hz: the envelope clock, independent of the file's fps
+ENV_RATE = 100.0  # Hz: the envelope clock, independent of the file's fps
 SPEED_SMOOTH_S = 0.04  # Gaussian sigma applied to the speed curve, seconds
 IMPULSE_SIGMA_S = 0.03  # Gaussian sigma of each minimum's impulse, seconds
 MIN_BPM, MAX_BPM = 40.0, 320.0  # candidate grid (kinematic periods)
@@ -127,11 +127,11 @@ def _joint_periodicity(speeds: np.ndarray, fps: float) -> np.ndarray:
     t_src = np.arange(n) / fps
     t_env = np.arange(int(np.floor(t_src[-1] * ENV_RATE)) + 1) / ENV_RATE
     joints = np.nonzero(JOINT_WEIGHTS)[0]
-    r = np.zeros(len(t_env))
-    for j in joints:
-        s = np.interp(t_env, t_src, speeds[:, j])
-        decel = gaussian_filter1d(np.maximum(0.0, -np.gradient(s)), IMPULSE_SIGMA_S * ENV_RATE)
-        r += JOINT_WEIGHTS[j] * 0.5 * (_autocorrelation(s) + _autocorrelation(decel))
+    s = np.stack([np.interp(t_env, t_src, speeds[:, j]) for j in joints])  # (Jk, n)
+    decel = gaussian_filter1d(np.maximum(0.0, -np.gradient(s, axis=1)), IMPULSE_SIGMA_S * ENV_RATE, axis=1)
+    ac = _autocorrelation(np.concatenate([s, decel]))  # one batched FFT
+    k = len(joints)
+    r = JOINT_WEIGHTS[joints] @ (0.5 * (ac[:k] + ac[k:]))
     return r / JOINT_WEIGHTS[joints].sum()
 
 
@@ -166,17 +166,19 @@ def _envelope(speed: np.ndarray, fps: float) -> np.ndarray:
     return gaussian_filter1d(env, IMPULSE_SIGMA_S * ENV_RATE, mode="constant")
 
 
-def _autocorrelation(env: np.ndarray) -> np.ndarray:
-    """Unbiased, mean-removed autocorrelation normalised to ``r(0) = 1``."""
-    x = env - env.mean()
-    n = len(x)
+def _autocorrelation(x: np.ndarray) -> np.ndarray:
+    """Unbiased, mean-removed autocorrelation normalised to ``r(0) = 1``, along the last axis.
+
+    ``x (..., n)``; a flat signal gives zeros.
+    """
+    x = x - x.mean(axis=-1, keepdims=True)
+    n = x.shape[-1]
     size = 1 << int(np.ceil(np.log2(2 * n)))
-    spec = np.fft.rfft(x, size)
-    ac = np.fft.irfft(spec * np.conj(spec), size)[:n]
+    spec = np.fft.rfft(x, size, axis=-1)
+    ac = np.fft.irfft(spec.real ** 2 + spec.imag ** 2, size, axis=-1)[..., :n]
     ac /= np.arange(n, 0, -1)  # unbiased: each lag by its overlap
-    if ac[0] <= 0:
-        return np.zeros(n)
-    return ac / ac[0]
+    zero = ac[..., :1]
+    return np.where(zero > 0, ac / np.where(zero > 0, zero, 1.0), 0.0)
 
 
 def _prior(bpm):
@@ -240,6 +242,10 @@ def _track_beats(env: np.ndarray, period: float) -> np.ndarray:
             j = int(np.argmax(w))
             if w[j] > floor:
                 b = float(lo + j)
+                if 0 < j < len(w) - 1:  # parabolic peak: beats finer than the envelope clock
+                    den = w[j - 1] - 2.0 * w[j] + w[j + 1]
+                    if den < 0:
+                        b += float(np.clip(0.5 * (w[j - 1] - w[j + 1]) / den, -0.5, 0.5))
         beats.append(b)
         b += period
     return np.asarray(beats)
@@ -259,16 +265,18 @@ def estimate_tempo(
     bpm: Optional[float] = None,
     first_beat: Optional[float] = None,
     source: Optional[str] = None,
+    positions: Optional[np.ndarray] = None,
 ) -> MotionTempo:
     """Tempo and beats of a canonical take from its kinematics.
 
     ``bpm`` (beats per minute) and ``first_beat`` (seconds from the take's
     first frame) override the estimate; with both given the beats are a
-    regular grid. ``source`` names the file in the warning.
+    regular grid. ``source`` names the file in the warning. ``positions``
+    (F, J, 3) may be passed when the caller already ran forward kinematics.
     """
     fps = float(motion.fps)
     F = motion.n_frames
-    pos = motion.world_positions()
+    pos = motion.world_positions() if positions is None else positions
     first = _calibration_frames(pos)
     joint_speeds = _smoothed_joint_speeds(pos, first, fps)
     speed = joint_speeds @ JOINT_WEIGHTS

@@ -164,3 +164,19 @@ def test_rank_normalise():
 def test_segment_features_empty_container():
     e = feat.SegmentFeatures.empty()
     assert len(e) == 0 and e.eig_vecs.shape == (0, 6, 3 * len(feat.LINKS))
+
+
+def test_mirror_features_equal_features_of_the_mirrored_motion():
+    m = periodic_motion(105.0, seconds=6.0, seed=9)
+    spans = [(0, 200), (200, 420), (420, 700)]
+    f = feat.take_features(m, spans)
+    direct = feat.take_features(mirror(m), spans)
+    fast = feat.mirror_features(f)
+    for name in ("first_dir", "last_dir", "first_vel", "last_vel"):
+        np.testing.assert_allclose(fast[name], direct[name], atol=1e-4, err_msg=name)
+    np.testing.assert_allclose(fast["intensity"], direct["intensity"], rtol=1e-12)
+    np.testing.assert_allclose(fast["eig_vals"], direct["eig_vals"], atol=1e-5)
+    # Eigenvectors agree up to sign for the well-separated leading ones.
+    dots = np.abs(np.einsum("nkd,nkd->nk", fast["eig_vecs"], direct["eig_vecs"]))
+    assert np.all(dots[:, :3] > 0.999)
+    assert feat.MIRROR_LINK[feat.MIRROR_LINK].tolist() == list(range(len(feat.LINKS)))

@@ -71,9 +71,9 @@ def test_tempo_of_periodic_motion_within_two_percent(bpm):
     # Beats a beat apart, landing on the speed minima (integer beat times).
     ibi = np.diff(tempo.beat_frames) / tempo.fps
     assert np.median(ibi) == pytest.approx(60.0 / bpm, rel=0.02)
-    phase = (tempo.beat_frames / tempo.fps) * bpm / 60.0
-    dev = np.abs(phase - np.round(phase))
-    assert np.median(dev) < 0.08
+    beat_times = tempo.beat_frames / tempo.fps
+    err = np.abs(beat_times - np.round(beat_times * bpm / 60.0) * 60.0 / bpm)
+    assert np.median(err) < 0.015  # seconds
 
 
 @pytest.mark.parametrize("minima_per_beat", [0.5, 2.0])
