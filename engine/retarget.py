@@ -351,16 +351,31 @@ def _flat_like(direction, rest_dir):
     return hu * horiz + np.array([0.0, 1.0, 0.0]) * rest_dir[1]
 
 
+def _near_floor(y):
+    """(F,) in [0, 1]: how close ``y`` is to its own lowest level over the take."""
+    floor = np.percentile(y, 2)
+    scale = max(float(np.percentile(y, 50) - floor), 0.01)
+    return np.exp(-(((y - floor) / (0.5 * scale)) ** 2))
+
+
+def _still(point, fps):
+    if len(point) < 2:
+        return np.ones(len(point))
+    speed = np.linalg.norm(np.gradient(point, axis=0), axis=-1) * fps
+    return np.exp(-((speed / 0.5) ** 2))
+
+
 def _planted_weight(lowest_y, point, fps):
-    """(F,) in [0, 1]: how surely a foot is planted (near its floor and still)."""
-    floor = np.percentile(lowest_y, 2)
-    scale = max(float(np.percentile(lowest_y, 50) - floor), 0.01)
-    near = np.exp(-(((lowest_y - floor) / (0.5 * scale)) ** 2))
-    if len(point) > 1:
-        speed = np.linalg.norm(np.gradient(point, axis=0), axis=-1) * fps
-    else:
-        speed = np.zeros(len(point))
-    return near * np.exp(-((speed / 0.5) ** 2))
+    """(F,) in [0, 1]: how surely a foot is planted (its lowest point near its floor, and still)."""
+    return _near_floor(lowest_y) * _still(point, fps)
+
+
+def _flat_weight(ankle, toe, fps):
+    """(F,) in [0, 1]: how surely a foot is flat on the floor: heel *and* toes down, still.
+
+    A foot on its toes (relevé) has its toes down but its ankle up, so it does not count.
+    """
+    return _near_floor(ankle[:, 1]) * _near_floor(toe[:, 1]) * _still(toe, fps)
 
 
 # Z-up and other conventions to Y-up: proper rotations, so handedness is kept.
@@ -410,14 +425,28 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
         return same
     chain = _torso_chain(sk, keys)
 
-    def first_nonthumb_tip(j):
-        """A point past the wrist along the hand: first non-thumb descendant off the wrist, or the End Site."""
-        rest = sk.rest_positions()
-        for k in sorted(_descendants(sk, j)):
-            if "thumb" in sk.names[k].lower() or "eye" in sk.names[k].lower():
-                continue
-            if np.linalg.norm(rest[k] - rest[j]) > 1e-6 * max(np.ptp(rest, axis=0).max(), 1e-9):
-                return ("joint", k)
+    rest_pos = sk.rest_positions()
+    tol = 1e-6 * max(float(np.ptp(rest_pos, axis=0).max()), 1e-9)
+
+    def knuckles(j):
+        """Points past the wrist along the hand: the first joints with length off the
+        wrist, thumb excluded (the knuckles: one for CMU, four for Daz/Mixamo), averaged;
+        else the wrist's End Site."""
+        found = []
+
+        def walk(k):
+            for c in sk.children(k):
+                low = sk.names[c].lower()
+                if "thumb" in low or "eye" in low:
+                    continue
+                if np.linalg.norm(rest_pos[c] - rest_pos[j]) > tol:
+                    found.append(c)
+                else:
+                    walk(c)
+
+        walk(j)
+        if found:
+            return ("joints", tuple(found))
         if j in sk.end_sites and np.linalg.norm(sk.end_sites[j]) > 1e-9:
             return ("end", j)
         return None
@@ -428,7 +457,7 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
 
     extra = {}
     for side in ("left", "right"):
-        extra[f"{side}_hand_end"] = first_nonthumb_tip(keys[f"{side}_wrist"])
+        extra[f"{side}_hand_end"] = knuckles(keys[f"{side}_wrist"])
         extra[f"{side}_clav"] = clavicle(keys[f"{side}_shoulder"])
         ank = keys[f"{side}_ankle"]
         toe = keys.get(f"{side}_toe")
@@ -444,7 +473,7 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
     need = set(keys.values()) | set(chain)
     for v in extra.values():
         if isinstance(v, tuple):
-            need.add(v[1])
+            need.update(v[1] if v[0] == "joints" else [v[1]])
         elif isinstance(v, (int, np.integer)):
             need.add(int(v))
     pos, rot = forward_kinematics(sk, motion.root_pos, motion.local_rot, local_pos, joints=need)
@@ -453,6 +482,8 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
         kind, j = ref
         if kind == "joint":
             return pos[:, j]
+        if kind == "joints":
+            return pos[:, list(j)].mean(axis=1)
         return pos[:, j] + quat.apply(rot[:, j], sk.end_sites[j])
 
     # --- up axis and units -------------------------------------------------
@@ -570,10 +601,11 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
         # Skeletons place the ankle joint at different heights above the sole (Bandai
         # Namco's foot bone dips 40° when flat, CMU's 9-13°, the canonical one 21°):
         # pitch the foot by one constant angle so that it is flat where the source
-        # foot is flat. "Flat" is the least steep pitch among planted frames (85th
-        # percentile), since a planted foot is either flat or on its toes.
+        # foot is flat: the weighted median pitch over frames where heel and toes are
+        # both down and still (a foot on its toes does not count).
         planted = _planted_weight(np.minimum(A_[:, 1], toe_p[:, 1]), toe_p, motion.fps)
-        foot_dir = _repitch(raw, _pitch_fix(raw, planted, foot_rest, 85.0))
+        flat = _flat_weight(A_, toe_p, motion.fps)
+        foot_dir = _repitch(raw, _pitch_fix(raw, flat, foot_rest, 50.0))
         sec_ft = _calibrated(aR, -shin, np.ones(F))
         setj(f"{cs}Foot", foot_dir, sec_ft, foot_rest, Y, -shin)
         toe_end = extra[f"{side}_toe_end"]
@@ -581,7 +613,7 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
             raw_t = Pt(toe_end) - P(keys[f"{side}_toe"])
             toe_rest = CANONICAL.end_sites[J[f"{cs}ToeBase"]]
             # Planted toes lie flat whether the heel is down or up: the median.
-            toe_dir = _repitch(raw_t, _pitch_fix(raw_t, planted, toe_rest, 50.0))
+            toe_dir = _repitch(raw_t, _pitch_fix(raw_t, flat, toe_rest, 50.0))
             setj(f"{cs}ToeBase", toe_dir, world[f"{cs}Foot"][..., 1], toe_rest, Y, Y)
         elif keys.get(f"{side}_toe") is not None:
             # A toe joint without length (Bandai Namco): its rotation still says how the toes bend.
