@@ -35,6 +35,8 @@ Overrides (``with_grid``)
     ``first_downbeat`` (seconds): the tracked beats are kept, the beat nearest to
     it is moved onto it (or it is inserted when no beat is within half a beat)
     and bars are counted from it; earlier beats are a pickup that belongs to no bar.
+    A downbeat placed before the first tracked beat (a quiet intro the tracker
+    skipped) gets the gap filled with evenly spaced beats.
 Intensity (SPEC §3)
     ``bar_intensity`` is the RMS of the mono 22050 Hz signal over each bar;
     ``bar_intensity_norm`` is its **rank** normalisation to [0, 1] over the bars
@@ -593,6 +595,13 @@ class Song:
             ibi = float(np.median(np.diff(beats))) if len(beats) > 1 else 60.0 / (tempo or 120.0)
             keep = np.abs(beats - fd) >= 0.5 * ibi
             beats = np.sort(np.concatenate([beats[keep], [fd]]))
+            i = int(np.searchsorted(beats, fd))
+            if i + 1 < len(beats) and beats[i + 1] - fd > 1.5 * ibi:
+                # the user's downbeat is before the music the tracker found (a quiet
+                # intro): fill the gap with evenly spaced beats
+                n = max(1, int(round((beats[i + 1] - fd) / ibi)))
+                fill = fd + (beats[i + 1] - fd) * np.arange(1, n) / n
+                beats = np.sort(np.concatenate([beats, fill]))
             first = int(np.searchsorted(beats, fd))
         else:
             first = downbeat_phase(beats, a.low_energy, a.hop_sumsq)

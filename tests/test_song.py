@@ -315,6 +315,32 @@ def test_first_downbeat_override_rephases_the_tracked_beats(click_song):
     np.testing.assert_array_equal(back.bar_beats, song.bar_beats)
 
 
+def test_first_downbeat_in_a_quiet_intro_fills_the_beats(tmp_path):
+    # 4 s of a soft pad (no onsets to track), then 120 BPM drums from 4.0 s
+    truth = beat_times(120, 120, 20.0, 4.0)
+    y = render(truth, 20.0, "drums").astype(np.float64)
+    t = np.arange(len(y)) / SR
+    y += np.where(t < 4.0, 0.02 * np.sin(2 * np.pi * 330 * t), 0.0)
+    song = Song.load(write(tmp_path / "intro.wav", y.astype(np.float32)), cache_dir=False)
+    assert song.bar_beats[0, 0] >= 4.0 - 0.07
+    early = song.with_grid(first_downbeat=2.0)
+    assert early.bar_beats[0, 0] == 2.0
+    np.testing.assert_allclose(early.bar_beats[0], [2.0, 2.5, 3.0, 3.5, 4.0], atol=0.05)
+    assert len(early.bars) == len(song.bars) + 1
+
+
+def test_with_grid_does_not_decode(click_song, monkeypatch):
+    song, _, _ = click_song
+
+    def no_decoding(*a, **k):
+        raise AssertionError("with_grid decoded the file")
+
+    monkeypatch.setattr(song_mod._audio, "stream_features", no_decoding)
+    monkeypatch.setattr(song_mod._audio, "decode_full", no_decoding)
+    regrid = song.with_grid(bpm=60, first_downbeat=float(song.beats[3]))
+    assert regrid.tempo == 60 and regrid.bar_beats[0, 0] == song.beats[3]
+
+
 def test_bpm_override_retracks_at_that_tempo(tmp_path):
     truth = beat_times(120, 120, 24.0, 0.0)
     path = write(tmp_path / "d120.wav", render(truth, 24.0, "drums"))
