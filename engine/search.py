@@ -42,11 +42,16 @@ few passes over O(N·K·D) memory and no N×N matrix ever exists.
 
 State is plain JSON (``to_json``/``from_json``); the history of pages and
 marks is kept so a restored session rebuilds bit-identical running vectors
-and therefore gives the same next page.
+(by replaying the same folds) and therefore gives the same next page. States
+recently produced by ``to_json`` are restored from an in-memory cache of their
+vectors instead of a replay (same result, no pass over the library).
 """
 from __future__ import annotations
 
+import json
 import math
+import weakref
+from collections import OrderedDict
 
 import numpy as np
 
@@ -172,20 +177,22 @@ class SearchSession:
         self._record(rows, added, removed)
         return list(self.page)
 
-    def _fold(self, added: list[int], removed: list[int]) -> None:
-        """Bring ``min_D`` and ``max_sim_L`` up to date: the previous page's picks
-        and the new good marks go through the library in one pass."""
+    def _update_good(self, added: list[int], removed: list[int]) -> None:
         if removed:
             gone = set(removed)
             self.good = [i for i in self.good if i not in gone]
-            self.good.extend(added)
+        self.good.extend(added)
+
+    def _fold(self, added: list[int], removed: list[int]) -> None:
+        """Bring ``min_D`` and ``max_sim_L`` up to date: the previous page's picks
+        and the new good marks go through the library in one pass."""
+        self._update_good(added, removed)
+        if removed:
             # A maximum cannot be un-folded: recompute it over what is left of L.
             self._max_sim_l = np.zeros(len(self._ids), dtype=np.float32)
             if self.good:
                 self._max_sim_l = similarity_rows(self._feats, self.rows_of(self.good)).max(axis=1)
             added = []
-        else:
-            self.good.extend(added)
         pending = self._pending
         batch = np.concatenate([pending, self.rows_of(added)])
         if len(batch) == 0:
@@ -269,8 +276,12 @@ class SearchSession:
 
     # -------------------------------------------------------------- JSON state
     def to_json(self) -> dict:
-        """The whole state as plain JSON (ints, floats, lists)."""
-        return {
+        """The whole state as plain JSON (ints, floats, lists).
+
+        The running vectors are also remembered in a small in-memory cache, so
+        that ``from_json`` of this very state (the editor does that on every
+        Search and undo) need not replay the history through the library."""
+        d = {
             "format": FORMAT,
             "schema_version": SCHEMA_VERSION,
             "bar_intensity_norm": self.bar_intensity_norm,
@@ -286,6 +297,8 @@ class SearchSession:
             "history": [{"good": list(h["good"]), "unmark": list(h["unmark"]), "page": list(h["page"])}
                         for h in self._history],
         }
+        _STATE_CACHE.put(self._feats, d, (self._min_d, self._max_sim_l, self._pending))
+        return d
 
     @classmethod
     def from_json(cls, d: dict, library) -> "SearchSession":
@@ -302,11 +315,17 @@ class SearchSession:
         try:
             s = cls(library, d["bar_intensity_norm"], rho=d["rho"], page_size=d["page_size"],
                     exclude=d.get("exclude", []))
+            cached = _STATE_CACHE.get(s._feats, d)
             for h in d["history"]:
                 added, removed, page = [int(i) for i in h["good"]], [int(i) for i in h["unmark"]], [
                     int(i) for i in h["page"]]
-                s._fold(added, removed)
+                if cached is None:
+                    s._fold(added, removed)
+                else:
+                    s._update_good(added, removed)
                 s._record(s.rows_of(page), added, removed)
+            if cached is not None:
+                s._min_d, s._max_sim_l, s._pending = cached
             s.k = int(d["k"])
             s.tau = float(d["tau"])
         except KeyError as err:
@@ -322,6 +341,48 @@ class SearchSession:
         if not consistent:
             raise InputError(None, "search session: shown/good/pages disagree with its history")
         return s
+
+
+class _StateCache:
+    """The last few sessions' running vectors, keyed by the library's feature
+    arrays and the session's JSON state. Values are private copies, handed out
+    as copies, so a hit restores exactly the vectors a replay would rebuild."""
+
+    def __init__(self, size: int = 16):
+        self.size = size
+        self._entries: OrderedDict = OrderedDict()
+
+    @staticmethod
+    def _key(feats, d: dict):
+        try:
+            state = json.dumps({k: d.get(k) for k in ("bar_intensity_norm", "rho", "page_size", "exclude", "history")},
+                               sort_keys=True)
+        except (TypeError, ValueError):
+            return None
+        return id(feats.eig_vecs), len(feats.eig_vecs), state
+
+    def put(self, feats, d: dict, arrays) -> None:
+        key = self._key(feats, d)
+        if key is None:
+            return
+        self._entries[key] = (weakref.ref(feats.eig_vecs), tuple(a.copy() for a in arrays))
+        self._entries.move_to_end(key)
+        while len(self._entries) > self.size:
+            self._entries.popitem(last=False)
+
+    def get(self, feats, d: dict):
+        key = self._key(feats, d)
+        entry = self._entries.get(key) if key is not None else None
+        if entry is None or entry[0]() is not feats.eig_vecs:
+            return None
+        self._entries.move_to_end(key)
+        return tuple(a.copy() for a in entry[1])
+
+    def clear(self) -> None:
+        self._entries.clear()
+
+
+_STATE_CACHE = _StateCache()
 
 
 # ------------------------------------------------------------------ figure 4

@@ -183,7 +183,10 @@ def test_rho_one_ranks_purely_by_intensity_match():
     assert got == order[:18]
 
 
-def test_restored_session_continues_identically():
+@pytest.mark.parametrize("replay", [True, False])
+def test_restored_session_continues_identically(replay):
+    from engine import search
+
     lib = synthetic_library(400, seed=8, clusters=6, twins=True)
     a = SearchSession(lib, 0.7, rho=0.4, exclude=[int(lib.ids[3])])
     a.first_page()
@@ -191,6 +194,8 @@ def test_restored_session_continues_identically():
     a.search(good=[a.page[0], a.pages[0][2]])
     a.search(good=[a.page[2]], unmark=[a.pages[0][2]])
     saved = json.loads(json.dumps(a.to_json()))  # plain JSON
+    if replay:  # no remembered vectors: rebuilt by replaying the history
+        search._STATE_CACHE.clear()
     b = SearchSession.from_json(saved, lib)
     assert (b.k, b.tau, b.shown, b.good, b.page, b.pages) == (a.k, a.tau, a.shown, a.good, a.page, a.pages)
     assert b.to_json() == a.to_json()
@@ -199,6 +204,33 @@ def test_restored_session_continues_identically():
         assert a.search(good=mark) == b.search(good=mark)
         np.testing.assert_array_equal(a._min_d, b._min_d)
         np.testing.assert_array_equal(a._max_sim_l, b._max_sim_l)
+
+
+def test_remembered_state_is_not_shared_and_not_used_for_another_library():
+    from engine import search
+
+    lib = synthetic_library(200, seed=13, clusters=4)
+    a = SearchSession(lib, 0.3)
+    a.first_page()
+    a.search(good=[a.page[0]])
+    saved = a.to_json()
+    b = SearchSession.from_json(saved, lib)
+    c = SearchSession.from_json(saved, lib)
+    b.search(good=[b.page[1], b.page[2], b.page[3]])  # must not disturb c's vectors
+    c.search(good=[c.page[4]])
+    search._STATE_CACHE.clear()
+    fresh = SearchSession.from_json(saved, lib)
+    fresh.search(good=[fresh.page[4]])
+    np.testing.assert_array_equal(c._max_sim_l, fresh._max_sim_l)
+    assert c.page == fresh.page
+    # Same ids, different features: the cache must miss and replay on the new arrays.
+    other = synthetic_library(200, seed=14, clusters=4)
+    other.ids = lib.ids
+    d = SearchSession.from_json(saved, other)
+    search._STATE_CACHE.clear()
+    e = SearchSession.from_json(saved, other)
+    np.testing.assert_array_equal(d._min_d, e._min_d)
+    np.testing.assert_array_equal(d._max_sim_l, e._max_sim_l)
 
 
 def test_unmark_removes_from_good_set():
