@@ -127,7 +127,13 @@ def test_time_between_frames_interpolates_and_clamps(make_view):
     v = make_view()
     m = arm_raise_motion()
     v.set_motion(m)
+    grab(v)
+    software = "llvmpipe" in v.renderer_string().lower()
+    assert v.interpolating() is not software  # automatic: whole frames on software GL
+    v.set_interpolate(False)
     v.set_time(10.5 / FPS)
+    np.testing.assert_array_equal(v.pose_points(), m.world_positions()[10].astype(np.float32))
+    v.set_interpolate(True)
     assert v.current_frame() == 10
     mid = v.pose_points()
     v.set_time(10 / FPS)

@@ -56,6 +56,8 @@ class SkeletonView(QOpenGLWidget):
         self._highlight = False
         self._label = ""
         self._label_dirty = False  # the label picture must be (re)uploaded to the context
+        self._interpolate: bool | None = None  # None: automatic, see set_interpolate
+        self._software_gl = False
         self._follow = mode == "viewport"
         self._pan = np.zeros(3)  # offset added to the followed target (viewport)
         self._follow_xz = np.zeros(2)  # the hips' last floor position, kept while no motion is shown
@@ -167,6 +169,22 @@ class SkeletonView(QOpenGLWidget):
 
     def follow(self) -> bool:
         return self._follow
+
+    def set_interpolate(self, on: bool | None) -> None:
+        """Blend poses between frames (smoother than the motion's fps, a redraw per time change).
+
+        None (the default) decides: on for the viewport on a hardware GPU, off
+        for previews and for software renderers (llvmpipe), where every extra
+        redraw costs CPU the audio and the interface need.
+        """
+        self._interpolate = on
+        self._apply_time()
+        self.update()
+
+    def interpolating(self) -> bool:
+        if self._interpolate is not None:
+            return self._interpolate
+        return self.mode == "viewport" and not self._software_gl
 
     def gl_error(self) -> str | None:
         """Why OpenGL could not start, or None when it runs."""
@@ -309,9 +327,9 @@ class SkeletonView(QOpenGLWidget):
         x = min(max(self._motion_time(self._time) * m.fps, 0.0), float(last))
         i0 = min(int(math.floor(x + 1e-6)), last)
         frac = x - i0
-        if self.mode == "preview":
-            # Previews show whole frames: they then redraw only when the frame
-            # changes (at most the motion's fps), which keeps six of them cheap.
+        if not self.interpolating():
+            # Whole frames only: the view then redraws only when the frame
+            # changes (at most the motion's fps), which keeps software GL cheap.
             frac = 0.0
         if frac < 1e-4 or i0 >= last:
             pose = self._points[i0]
@@ -348,6 +366,8 @@ class SkeletonView(QOpenGLWidget):
             self._renderer = GLRenderer(grid_extent=12.0 if self.mode == "viewport" else 6.0)
             self._gl_error = None
             self._label_dirty = bool(self._label)
+            name = self._renderer.renderer_string.lower()
+            self._software_gl = any(k in name for k in ("llvmpipe", "softpipe", "swrast", "swiftshader", "software"))
             ctx.aboutToBeDestroyed.connect(self._release_gl)
         except Exception as exc:  # any driver failure: show it, do not crash the editor
             self._renderer = None
