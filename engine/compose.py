@@ -27,7 +27,7 @@ from . import connect, quat
 from .errors import InputError
 from .skeleton import CANONICAL, Motion
 
-DEFAULT_MUSIC_WEIGHT = 1.0
+DEFAULT_MUSIC_WEIGHT = 2.0  # measured on 4 real songs: see docs in plan() and the issue-5 report
 # Libraries up to this many segments get the exact dense programme (N×N joins);
 # above it the successor table, whose measured loss is ~0 (bench_generate.py).
 EXACT_LIMIT = 400
@@ -202,11 +202,14 @@ def path_cost(feats, music_norm, rows, locked_rows=(), *, music_weight=DEFAULT_M
 
 
 def _join_costs(feats, rows, locked_rows=(), weights=None) -> np.ndarray:
-    rows = np.asarray(rows)
-    out = np.empty(max(len(rows) - 1, 0))
-    for t in range(1, len(rows)):
-        both = (t - 1) in locked_rows and t in locked_rows
-        out[t - 1] = connect.join_cost(feats, [rows[t - 1]], [rows[t]], weights=weights, allow_self=both)[0, 0]
+    """C of each join of a row sequence; a repeat is only allowed between two locked bars."""
+    rows = np.asarray(rows, dtype=np.int64)
+    if len(rows) < 2:
+        return np.zeros(0)
+    out = connect.pair_cost(feats, rows[:-1], rows[1:], weights=weights)
+    for t in np.nonzero(rows[:-1] == rows[1:])[0]:
+        if not (t in locked_rows and t + 1 in locked_rows):
+            out[t] = np.inf
     return out
 
 

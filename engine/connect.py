@@ -114,6 +114,33 @@ def join_similarity(feats, rows_a=None, rows_b=None, *, weights=None) -> np.ndar
     return s_pose + _s_move(a, ua, b, ub, beta)
 
 
+def pair_similarity(feats, rows_a, rows_b, *, weights=None) -> np.ndarray:
+    """S of the joins ``rows_a[p] → rows_b[p]`` only: ``(P,)`` (not all A × B pairs)."""
+    rows_a = np.atleast_1d(np.asarray(rows_a, dtype=np.int64))
+    rows_b = np.atleast_1d(np.asarray(rows_b, dtype=np.int64))
+    a, ua, b, ub = _ends(feats, rows_a, rows_b)
+    beta = _weights(weights, a.shape[1])
+    s_pose = np.einsum("pli,pli->pl", a, b) @ beta
+    d = _unit(b - a)
+    g1 = np.maximum(np.einsum("pli,pli->pl", d, ua), 0.0)
+    g2 = np.maximum(np.einsum("pli,pli->pl", d, ub), 0.0)
+    return s_pose + (g1 * g2) @ beta
+
+
+def pair_cost(feats, rows_a, rows_b, *, weights=None, natural=True) -> np.ndarray:
+    """C of the joins ``rows_a[p] → rows_b[p]``: ``(P,)``, natural successors at ``NATURAL_COST``.
+
+    No self-join ban here: this prices a given sequence (e.g. two locked bars).
+    """
+    rows_a = np.atleast_1d(np.asarray(rows_a, dtype=np.int64))
+    rows_b = np.atleast_1d(np.asarray(rows_b, dtype=np.int64))
+    c = cost_from_similarity(pair_similarity(feats, rows_a, rows_b, weights=weights))
+    nxt = getattr(feats, "next_row", None)
+    if natural and nxt is not None:
+        c[(np.asarray(nxt)[rows_a] == rows_b) & (rows_b >= 0)] = NATURAL_COST
+    return c
+
+
 def cost_from_similarity(s: np.ndarray) -> np.ndarray:
     """C = 1 / max(S, ε)."""
     return 1.0 / np.maximum(s, EPS)

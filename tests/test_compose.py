@@ -337,3 +337,89 @@ def test_sparse_plan_on_library_close_to_exact(library):
     assert not sparse.exact and exact.exact
     assert sparse.total_cost >= exact.total_cost - 1e-9
     assert sparse.total_cost <= exact.total_cost * 1.05
+
+
+# ---------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def click_song(tmp_path_factory):
+    """A 120 BPM click track, accented downbeats, 0.5 s lead-in, 14 s."""
+    import soundfile as sf
+
+    sr = 22050
+    y = np.zeros(int(14 * sr), dtype=np.float32)
+    click = np.sin(2 * np.pi * 1000 * np.arange(int(0.03 * sr)) / sr) * np.exp(-np.arange(int(0.03 * sr)) / (0.005 * sr))
+    for i, t in enumerate(np.arange(0.5, 13.5, 0.5)):
+        a = int(t * sr)
+        y[a:a + len(click)] += (1.0 if i % 4 == 0 else 0.5) * click
+    path = tmp_path_factory.mktemp("song") / "click.wav"
+    sf.write(path, y, sr)
+    return path
+
+
+@pytest.fixture(scope="module")
+def cli_env(tmp_path_factory):
+    """One analysis cache for the module's command-line runs (the song is analysed once)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("FURITSUKE_HOME", str(tmp_path_factory.mktemp("home")))
+        yield
+
+
+def _run(argv, capsys):
+    from engine.cli import main
+
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_cli_generate_json_and_evaluate(library, click_song, cli_env, tmp_path, capsys):
+    import json
+
+    seg = int(library.ids[4])
+    out = tmp_path / "dance.bvh"
+    code, stdout, err = _run(["generate", "--db", str(library.path), "--song", str(click_song), "--set",
+                              f"1={seg}", "--out", str(out), "--json"], capsys)
+    assert code == 0, err
+    d = json.loads(stdout)
+    assert set(d) == {"bars", "fps", "frames", "total_cost", "assignments"}
+    assert d["assignments"][1] == {"bar": 1, "segment": seg, "locked": True}
+    assert sum(a["locked"] for a in d["assignments"]) == 1
+    assert out.is_file()
+    code, stdout, err = _run(["evaluate", str(out), "--song", str(click_song), "--json"], capsys)
+    assert code == 0, err
+    e = json.loads(stdout)
+    for key in ("beat_align_aist", "beat_align_bailando", "beat_align_control", "join_accel_ratio",
+                "join_jerk_ratio", "foot_skating_ratio", "pfc", "intensity_correlation"):
+        assert key in e
+    assert e["settings"]["fps"] == 60.0 and e["settings"]["sigma_frames"] == 3.0
+    assert e["settings"]["frames"] == d["frames"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--set", "1=999999"], "no segment 999999"),
+    (["--set", "500=SEG"], "outside the song"),
+    (["--set", "1:3"], "not BAR=SEGMENT_ID"),
+    (["--set", "x=3"], "not BAR=SEGMENT_ID"),
+    (["--fps", "0"], "--fps"),
+])
+def test_cli_generate_bad_arguments_exit_2(library, click_song, cli_env, tmp_path, capsys, args, message):
+    args = [a.replace("SEG", str(int(library.ids[0]))) for a in args]
+    code, stdout, err = _run(["generate", "--db", str(library.path), "--song", str(click_song),
+                              "--out", str(tmp_path / "d.bvh")] + args, capsys)
+    assert code == 2
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "d.bvh").exists()
+
+
+def test_cli_connectivity_experiment(library, click_song, cli_env, capsys):
+    import json
+
+    code, stdout, err = _run(["experiment", "connectivity", "--db", str(library.path), "--song", str(click_song),
+                              "--json"], capsys)
+    assert code == 0, err
+    d = json.loads(stdout)
+    assert len(d["high"]["segments"]) == 4 and len(d["low"]["segments"]) == 4
+    assert np.mean(d["high"]["join_cost"]) < np.mean(d["low"]["join_cost"])
+    assert d["high"]["unsmoothed"]["join_accel_ratio"] < d["low"]["unsmoothed"]["join_accel_ratio"]

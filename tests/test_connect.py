@@ -102,3 +102,13 @@ def test_successor_table_chunked_candidates_keep_natural_successor():
     assert np.all(rows[:-1, 0] == np.arange(1, 300))
     assert np.all(np.diff(costs, axis=1) >= 0)
     assert np.all(rows != np.arange(300)[:, None])
+
+
+def test_pair_cost_matches_the_matrix():
+    feats = random_feats(9, seed=8)
+    feats.next_row[:] = [1, 2, -1, 4, -1, 6, 7, 8, -1]
+    beta = weights()
+    a = np.array([0, 1, 3, 5, 8, 2])
+    b = np.array([1, 5, 4, 0, 8, 2])
+    full = connect.join_cost(feats, weights=beta, allow_self=True)
+    np.testing.assert_allclose(connect.pair_cost(feats, a, b, weights=beta), full[a, b], atol=1e-12)
