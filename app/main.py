@@ -51,8 +51,8 @@ class _Failures:
         self.items: list[str] = []
 
 
-def _install_hooks(window_ref, failures: _Failures, smoke: bool):
-    from PySide6.QtCore import QtMsgType, qInstallMessageHandler
+def make_excepthook(window_ref, failures: _Failures, smoke: bool):
+    """Uncaught exceptions: the traceback to the crash log, one line to the user."""
 
     def excepthook(etype, value, tb):
         text = "".join(traceback.format_exception(etype, value, tb))
@@ -75,6 +75,13 @@ def _install_hooks(window_ref, failures: _Failures, smoke: bool):
         else:
             sys.stderr.write(text)
 
+    return excepthook
+
+
+def _install_hooks(window_ref, failures: _Failures, smoke: bool):
+    from PySide6.QtCore import QtMsgType, qInstallMessageHandler
+
+    excepthook = make_excepthook(window_ref, failures, smoke)
     sys.excepthook = excepthook
 
     def qt_messages(mode, context, message):
