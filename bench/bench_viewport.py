@@ -147,6 +147,9 @@ def main(argv=None) -> int:
         cpu_ms = (time.process_time() - cpu0) / frames * 1e3
         return [(v.frames_drawn - c) / elapsed for v, c in zip(views, counts0)], cpu_ms
 
+    # Capacity: every view blends between frames, so every tick is a redraw of all of them.
+    for v in [viewport] + previews:
+        v.set_interpolate(True)
     panel.hide()
     for _ in range(5):
         app.processEvents()
@@ -158,12 +161,17 @@ def main(argv=None) -> int:
     rates, cpu_ms = run_phase([viewport] + previews, args.seconds)
     print(f"viewport + 6 previews:   {rates[0]:6.1f} fps (viewport), previews {min(rates[1:]):.1f}-{max(rates[1:]):.1f} fps"
           f"   ({cpu_ms:.1f} ms CPU per frame)")
+    worst = min(rates)
+    print(f"target >= 30 fps with all seven views drawing at once: {'met' if worst >= 30 else 'NOT met'} "
+          f"(slowest view {worst:.1f} fps)")
+    # What the editor does: Playback ticks at 60 Hz, views on their automatic
+    # setting (whole frames on software GL: a redraw only when the frame changes).
+    for v in [viewport] + previews:
+        v.set_interpolate(None)
     paced, cpu_ms = run_phase([viewport] + previews, args.seconds, interval_ms=16)
-    print(f"same, paced at 60 Hz like Playback: {paced[0]:5.1f} fps (viewport), previews "
-          f"{min(paced[1:]):.1f}-{max(paced[1:]):.1f} fps   ({cpu_ms:.1f} ms CPU per viewport frame)")
-    print(f"(previews redraw only when their frame changes: at most the motion's {motion.fps:g} fps)")
-    worst = min(min(rates), min(paced[1:]))
-    print(f"target >= 30 fps with all seven views: {'met' if worst >= 30 else 'NOT met'} (slowest view {worst:.1f} fps)")
+    print(f"editor setting, 60 Hz clock: {paced[0]:5.1f} fps (viewport), previews "
+          f"{min(paced[1:]):.1f}-{max(paced[1:]):.1f} fps (at most the motion's {motion.fps:g} fps"
+          f"{' on software GL' if not viewport.interpolating() else ''})")
     window.close()
     return 0
 
