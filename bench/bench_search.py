@@ -7,7 +7,8 @@ D = 3 × the number of feature links, orthonormal eigenvectors scattered around
 a few hundred "move" signatures, eigenvalues summing to 1, rank-normalised
 intensities, mirror twins in pairs. Prints, per library size, the median time
 of: building a session, its first page, a Search with 1 good mark and one with
-2 good marks; and the memory of the feature arrays and of a session's
+2 good marks; restoring that session (2 Searches in) from its JSON by replaying
+its history, and from the in-memory cache; and the memory of the feature arrays and of a session's
 per-segment state (both linear in N). Target: < 50 ms per page at 100,000.
 """
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from engine.features import POSE_DIM  # noqa: E402
-from engine.search import SearchSession  # noqa: E402
+from engine.search import _STATE_CACHE, SearchSession  # noqa: E402
 from engine.similarity import DEFAULT_K  # noqa: E402
 
 
@@ -67,6 +68,7 @@ def bench(n: int, repeats: int) -> dict:
     rng = np.random.default_rng(1)
     build, first, one, two = [], [], [], []
     cpu_first, cpu_one, cpu_two = [], [], []
+    replay, cached = [], []
     session_bytes = 0
     for r in range(repeats):
         t, s = _ms(lambda: SearchSession(lib, float(rng.random())))
@@ -80,11 +82,19 @@ def bench(n: int, repeats: int) -> dict:
         t, page = _ms(lambda: s.search(good=[page[1], page[3]]))
         two.append(t)
         cpu_two.append(_CPU[-1])
+        # The editor's pattern: restore the bar's saved state, then Search.
+        saved = s.to_json()
+        _STATE_CACHE.clear()
+        t, restored = _ms(lambda: SearchSession.from_json(saved, lib))
+        replay.append(t)
+        saved = s.to_json()
+        t, restored = _ms(lambda: SearchSession.from_json(saved, lib))
+        cached.append(t)
         session_bytes = sum(a.nbytes for a in (s._rel, s._min_d, s._max_sim_l, s._available, s._ids,
                                                 s._sorter, s._sorted_ids, s._mirror_row))
     med = lambda xs: float(np.median(xs))  # noqa: E731
     return dict(n=n, build=med(build), first=med(first), one=med(one), two=med(two),
-                cpu_first=med(cpu_first), cpu_one=med(cpu_one), cpu_two=med(cpu_two),
+                replay=med(replay), cached=med(cached), cpu_first=med(cpu_first), cpu_one=med(cpu_one), cpu_two=med(cpu_two),
                 feat_mb=feat_bytes / 1e6, feat_per_seg=feat_bytes / n,
                 session_mb=session_bytes / 1e6, session_per_seg=session_bytes / n)
 
@@ -99,11 +109,12 @@ def main(argv=None) -> int:
           f"{os.cpu_count()} CPUs, BLAS threads {threads}")
     print(f"load average {os.getloadavg()[0]:.1f}; times are wall ms, CPU ms of this process in brackets")
     print(f"{'segments':>9} {'session ms':>10} {'first page ms':>15} {'search+1 ms':>15} {'search+2 ms':>15}"
-          f" {'features MB':>11} {'B/segment':>9} {'session MB':>10} {'B/segment':>9}")
+          f" {'restore ms':>10} {'(cached)':>8} {'features MB':>11} {'B/segment':>9} {'session MB':>10} {'B/segment':>9}")
     for n in args.sizes:
         r = bench(n, args.repeats)
         cols = [f"{r[w]:.1f} ({r['cpu_' + w]:.1f})" for w in ("first", "one", "two")]
         print(f"{r['n']:>9} {r['build']:>10.1f} {cols[0]:>15} {cols[1]:>15} {cols[2]:>15}"
+              f" {r['replay']:>10.1f} {r['cached']:>8.1f}"
               f" {r['feat_mb']:>11.1f} {r['feat_per_seg']:>9.0f} {r['session_mb']:>10.2f} {r['session_per_seg']:>9.0f}")
     return 0
 
