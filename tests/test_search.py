@@ -421,3 +421,18 @@ def test_empty_library_gives_empty_pages():
     assert s.first_page() == [] and s.search() == []
     with pytest.raises(KeyError):
         s.search(good=[1])
+
+
+@pytest.mark.realdata
+def test_figure4_on_the_real_motions(motions_dir, tmp_path):
+    """On the real mocap the page diversity falls over the first searches."""
+    from engine.library import Library
+
+    with Library.open(tmp_path / "real.sqlite") as lib:
+        lib.import_paths([motions_dir])
+        if len(lib) < 60:
+            pytest.skip(f"only {len(lib)} segments imported from {motions_dir}")
+        bars = np.linspace(0.0, 1.0, 32)
+        out = simulate_figure4(lib, bars, sessions=60, searches=4, seed=3)
+    curve = [e["mean_dissimilarity"] for e in out["searches"]]
+    assert curve[3] < curve[0]
