@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from engine.bvh import read_bvh  # noqa: E402
-from engine.retarget import load_canonical  # noqa: E402
+from engine.retarget import load_canonical, load_canonical_with_info  # noqa: E402
 
 
 def _best(fn, path, repeat):
@@ -100,6 +100,13 @@ def main(argv=None):
         fps_rate = hi_frames / hi_canon
         print(f"one hour of 120 fps mocap (432,000 frames), extrapolated from the 120 fps files "
               f"({fps_rate:,.0f} frames/s): {432000 / fps_rate:.1f} s for parse + FK + retarget")
+    print()
+    print("what retargeting detected (scale = metres per source unit, from leg length):")
+    print(f"{'file':50s} {'up':>3s} {'scale':>9s} {'leg (src)':>10s} {'head (src)':>10s} {'canon. height m':>15s}")
+    for f in files:
+        _, info = load_canonical_with_info(f)
+        print(f"{str(f.relative_to(data)):50s} {info.up_axis:>3s} {info.scale:9.5f} {info.source_leg:10.3f} "
+              f"{info.source_height:10.3f} {info.canonical_height:15.3f}")
     if hasattr(os, "getloadavg"):
         print(f"load average during the run: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     return 0

@@ -264,3 +264,16 @@ def test_more_frames_than_declared_are_kept(tmp_path):
     text = src.read_text().replace("Frames: 10", "Frames: 8")
     (tmp_path / "more.bvh").write_text(text)
     assert read_bvh(tmp_path / "more.bvh").motion.n_frames == 10
+
+
+def test_fast_quaternion_helpers_match_engine_quat():
+    from engine import quat
+    from engine.bvh import qmul, qrot
+
+    rng = np.random.default_rng(7)
+    a = quat.normalize(rng.normal(size=(50, 3, 4)))
+    b = quat.normalize(rng.normal(size=(3, 4)))
+    v = rng.normal(size=(50, 3, 3))
+    np.testing.assert_allclose(qmul(a, b), quat.mul(a, b), atol=1e-15)
+    np.testing.assert_allclose(qrot(a, v), quat.apply(a, v), atol=1e-14)
+    np.testing.assert_allclose(qrot(a, v[0, 0]), quat.apply(a, v[0, 0]), atol=1e-14)
