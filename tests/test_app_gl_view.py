@@ -423,3 +423,16 @@ def test_gl21_path_draws_the_same_scene(make_view, monkeypatch, qtbot):
     assert old._renderer.glsl == 120 and old._renderer.vao is None
     # Same maths, another shader dialect: the pictures agree up to rounding.
     assert np.abs(img - expected).max() <= 3
+
+
+def test_empty_preview_keeps_the_camera_of_its_last_motion(make_view):
+    p = make_view("preview", (220, 200))
+    m = rest_motion(1)
+    m.root_pos[:, 0] += 2.0  # framed away from the origin
+    p.set_motion(m)
+    hips = p.project(p.pose_points()[[J["Hips"]]])[0]
+    drawn = grab(p)
+    view = p.view_matrix()
+    p.set_motion(None)
+    np.testing.assert_array_equal(p.view_matrix(), view)
+    assert differs_near(drawn, grab(p), hips)

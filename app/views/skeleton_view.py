@@ -100,8 +100,9 @@ class SkeletonView(QOpenGLWidget):
             self._points = self._geometry.points(pos, rot)
         self._apply_time()
         # Previews always frame their motion; the viewport reframes on a new
-        # dance until the user moves the camera (an empty floor keeps the view).
-        if self.mode == "preview" or (not self._user_camera and self._pose is not None):
+        # dance until the user moves the camera. No motion keeps the camera, so
+        # an empty view compares pixel for pixel with the figure's.
+        if self._pose is not None and (self.mode == "preview" or not self._user_camera):
             self.frame_figure()
         self.update()
 
@@ -124,9 +125,9 @@ class SkeletonView(QOpenGLWidget):
             self._loop = None
         else:
             self._loop = (float(start_s), float(end_s))
-        if self.mode == "preview":
-            self.frame_figure()
         self._apply_time()
+        if self.mode == "preview" and self._pose is not None:
+            self.frame_figure()
         self.update()
 
     def loop(self) -> tuple[float, float] | None:
