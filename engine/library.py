@@ -237,7 +237,7 @@ class Library:
             # DDL is transactional in SQLite: the whole layout appears at once or not at all.
             conn.executescript(
                 "BEGIN IMMEDIATE;\n" + _SCHEMA
-                + f"INSERT OR REPLACE INTO meta (key, value) VALUES ('format', '{FORMAT}'),"
+                + f"INSERT OR IGNORE INTO meta (key, value) VALUES ('format', '{FORMAT}'),"
                 f" ('schema_version', '{SCHEMA_VERSION}'), ('library_uuid', '{uuid.uuid4().hex}'), ('revision', '0');\n"
                 "COMMIT;"
             )
@@ -304,7 +304,7 @@ class Library:
             except OSError as err:
                 report.refused.append((spath, f"cannot read: {err.strerror or err}"))
                 continue
-            if self._has_content(spath, sha):
+            if self._has_content(sha):
                 report.unchanged.append(spath)
                 continue
             try:
@@ -326,7 +326,8 @@ class Library:
         progress.update(1.0, "done")
         return report
 
-    def _has_content(self, path: str, sha: str) -> bool:
+    def _has_content(self, sha: str) -> bool:
+        """Whether a take with these file bytes is stored (under any path)."""
         with self._lock:
             row = self._db().execute(
                 "SELECT 1 FROM takes WHERE sha256 = ? LIMIT 1", (sha,)
