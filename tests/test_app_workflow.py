@@ -277,6 +277,21 @@ def test_drop_a_bvh_folder_imports_it_and_a_project_file_opens(qtbot, window, tm
     assert m.snapshot() == snap
 
 
+def test_importing_onto_the_demo_goes_into_the_users_own_library(qtbot, window, home):
+    win, m = window, window.model
+    open_demo(win)
+    demo_lib = m.library_path
+    n_demo = len(m.library)
+    m.set_selection(0)
+    win.do_mark(m.page(0)[0], True)
+    moves = sorted(demo_paths().moves_dir.glob("*.bvh"))[:2]
+    win.import_bvh([str(p) for p in moves])
+    assert win.wait_idle(300)
+    assert m.library_path == str((home / "library.sqlite").resolve()) != demo_lib
+    assert 0 < len(m.library) < n_demo
+    assert not m.is_demo and m.n_bars > 0 and m.sessions() == {} and win.undo_stack.count() == 0
+
+
 def test_errors_are_one_line_messages(qtbot, window, tmp_path):
     win = window
     bad = tmp_path / "noise.ogg"

@@ -565,6 +565,17 @@ class MainWindow(QMainWindow):
         """Import BVH files/folders into the project's library in the background."""
         if self.model.library is None:
             self._open_default_library()
+        elif self._on_demo_library():
+            # The demo's library is rebuilt whenever the demo changes: a user's
+            # moves go into their own library, and the timeline starts over.
+            self._open_default_library()
+            if self.model.song is not None:
+                self.model.set_song(self.model._base_song, self.model.grid)
+            self.model.is_demo = False
+            self.undo_stack.clear()
+            self.hint.hide()
+            self._update_title()
+            self.info(self.tr("Your moves go into your own library: %1").replace("%1", str(app_settings.default_library_path())))
         lib = self.model.library
         if lib is None:
             return
@@ -583,6 +594,13 @@ class MainWindow(QMainWindow):
                 self.show_error(self.tr("Some files were refused, e.g. %1").replace("%1", f"{first[0]}: {first[1]}"))
 
         self.jobs.start(self.tr("Importing motions"), job, done)
+
+    def _on_demo_library(self) -> bool:
+        lp = self.model.library_path
+        if not lp:
+            return False
+        demo_dir = (app_settings.data_dir() / "demo").resolve()
+        return Path(lp).resolve().parent == demo_dir
 
     def export_bvh(self, path, units: str = "cm"):
         if self.model.dance is None:
