@@ -290,7 +290,10 @@ class FigureGeometry:
                 continue
             unit, unit_idx = _unit_sphere(stacks, slices)
             point = np.array([q[0] for q in spheres], dtype=np.int64)
-            r = np.array([q[1] for q in spheres])
+            # Keep the sphere's corners just inside the bone's flat faces: a sphere
+            # as wide as the bone pokes its vertices through them as bright specks.
+            shrink = math.cos(math.pi / self.RING) * 0.995
+            r = np.array([q[1] for q in spheres]) * (shrink if spheres is joints else 1.0)
             colour = np.array([q[2] for q in spheres], dtype=np.float64)
             self._groups.append(dict(point=point, radius=r, colour=colour, unit=unit, unit_idx=unit_idx, start=start,
                                      offsets=(r[:, None, None] * unit[None]).astype(np.float32)))
