@@ -338,6 +338,8 @@ def test_cli_import_info_segments(tmp_path, capsys):
         s0 = min((s for s in lib.segments if s.take_id == tc.id), key=lambda s: s.index)
         assert s0.start_frame == 30  # 0.5 s at 60 fps
     assert main(["library", "info", "--db", str(tmp_path / "missing.sqlite")]) == 1
+    assert main(["library"]) == 2
+    assert main(["library", "import", str(a), "--db", db, "--bpm", "-3"]) == 2
 
 
 def test_cli_subprocess(tmp_path):

@@ -132,6 +132,14 @@ def test_user_bpm_and_first_beat_override():
     assert np.median(np.diff(only_bpm.beat_frames)) == pytest.approx(60.0, abs=1.0)
 
 
+def test_user_first_beat_alone_keeps_the_estimated_tempo():
+    m = periodic_motion(126.0, seconds=12.0)
+    tempo = estimate_tempo(m, first_beat=1.0)
+    assert tempo.bpm == pytest.approx(126.0, rel=0.02) and not tempo.user_given
+    assert tempo.beat_frames[0] == pytest.approx(1.0 * m.fps)
+    np.testing.assert_allclose(np.diff(tempo.beat_frames), 60.0 / tempo.bpm * m.fps)
+
+
 def test_motion_without_periodicity_is_uncertain_with_a_warning():
     rng = np.random.default_rng(7)
     F, fps = 2400, 120.0
