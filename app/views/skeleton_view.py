@@ -225,7 +225,7 @@ class SkeletonView(QOpenGLWidget):
             centre, radius = self._viewport_frame()
             self.camera.target = centre
             self._follow_offset = centre[[0, 2]] - self._follow_xz
-            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.12)
+            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.0)
         self._user_camera = False
         self.update()
 
