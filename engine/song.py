@@ -10,8 +10,8 @@ Beat tracking (``track_beats``)
        onset autocorrelation at T plus half of it at 2T and T/2, full band plus
        low band) times librosa's log-normal prior (120 BPM, one octave); then an
        octave check doubles it when the half-beat points carry nearly as much
-       onset as the beats, or more kick/bass (backbeat / four-on-the-floor at
-       fast tempi);
+       onset as the beats, or 1.5 times their low-frequency energy (backbeat
+       patterns at fast tempi, where the slow reading puts beats on the snare);
     2. a local tempo every 0.5 s (best autocorrelation lag in 4 s windows under a
        prior held within about ±25 % of the global tempo), median-smoothed over 6 s;
     3. librosa.beat.beat_track(bpm=curve); beats the DP leaves out at the ends
@@ -218,13 +218,17 @@ def _metrical_salience(onset: np.ndarray, cands: np.ndarray) -> np.ndarray:
     return G(cands) + 0.5 * (G(2 * cands) + G(cands / 2))
 
 
-def _global_tempo(onset: np.ndarray, onset_low: np.ndarray | None = None) -> float:
+def _global_tempo(onset: np.ndarray, onset_low: np.ndarray | None = None,
+                  low_energy: np.ndarray | None = None) -> float:
     """The song's main tempo (BPM), 60-200.
 
     Candidates every 0.5 BPM are scored by metrical salience of the full-band plus the
     low-band (kick/bass) onset envelope, times librosa's log-normal prior (120 BPM, one
-    octave); then an octave check doubles the tempo when the points half-way between
-    the beats carry nearly as much onset as the beats (backbeat patterns at fast tempi).
+    octave). Then an octave check doubles the tempo (if it stays <= 200) when the
+    points half-way between the beats carry nearly as much onset as the beats (>= 75 %:
+    backbeat patterns at fast tempi), or 1.5 times the low-frequency energy (the kick
+    falls between the tracked beats, so they sit on the snare of a fast tempo; an
+    off-beat bass line under a kick on the beat stays below that).
     """
     import librosa
 
@@ -238,14 +242,15 @@ def _global_tempo(onset: np.ndarray, onset_low: np.ndarray | None = None) -> flo
         _, bf = librosa.beat.beat_track(onset_envelope=onset, sr=SR, hop_length=HOP, bpm=tempo, units="frames")
         if len(bf) >= 8:
             mids = ((bf[:-1] + bf[1:]) // 2).astype(int)
-
-            def half_beat_ratio(env):
-                on = _peak_near(env, bf, 2).mean()
-                return _peak_near(env, mids, 2).mean() / on if on > 0 else 0.0
-
-            # nearly as much onset half-way, or more kick/bass there than on the beats
-            low_ratio = half_beat_ratio(onset_low) if onset_low is not None else 0.0
-            if half_beat_ratio(onset) >= 0.75 or low_ratio >= 1.0:
+            bf = bf[:-1]
+            on = _peak_near(onset, bf, 2).mean()
+            onset_ratio = _peak_near(onset, mids, 2).mean() / on if on > 0 else 0.0
+            energy_ratio = 0.0
+            if low_energy is not None:
+                width = max(1, int(round(0.1 / FRAME)))
+                at_beats = _window_sum(low_energy, bf - 1, width).mean()
+                energy_ratio = _window_sum(low_energy, mids - 1, width).mean() / at_beats if at_beats > 0 else 0.0
+            if onset_ratio >= 0.75 or energy_ratio >= 1.5:
                 tempo *= 2
     return tempo
 
@@ -306,8 +311,8 @@ def _refine(frames: np.ndarray, onset: np.ndarray) -> np.ndarray:
     return np.unique(np.round(t, 6))
 
 
-def track_beats(onset: np.ndarray, onset_low: np.ndarray | None = None, *,
-                bpm: float | None = None) -> tuple[np.ndarray, float]:
+def track_beats(onset: np.ndarray, onset_low: np.ndarray | None = None,
+                low_energy: np.ndarray | None = None, *, bpm: float | None = None) -> tuple[np.ndarray, float]:
     """Beat times (B,) seconds and the global tempo (BPM) from an onset envelope at SR/HOP.
 
     With ``bpm`` the tempo curve is held within about ±10 % of it instead of being estimated.
@@ -316,7 +321,7 @@ def track_beats(onset: np.ndarray, onset_low: np.ndarray | None = None, *,
 
     if len(onset) < 8 or not np.any(onset > 0):
         return np.zeros(0), 0.0
-    center = float(bpm) if bpm else _global_tempo(onset, onset_low)
+    center = float(bpm) if bpm else _global_tempo(onset, onset_low, low_energy)
     spread = 0.05 if bpm else 0.12
     curve = _tempo_curve(onset, center, spread)
     _, frames = librosa.beat.beat_track(onset_envelope=onset, sr=SR, hop_length=HOP, bpm=curve,
@@ -521,7 +526,7 @@ def _analyse(path: Path, progress: Progress) -> _Analysis:
     """Decode and analyse ``path`` (the slow part; cached)."""
     feats = _audio.stream_features(path, progress.sub(0.0, 0.85))
     progress.update(0.9, "tracking beats")
-    beats, tempo = track_beats(feats.onset, feats.onset_low)
+    beats, tempo = track_beats(feats.onset, feats.onset_low, feats.low_energy)
     env = _audio.envelope_pyramid(feats.env_min, feats.env_max)
     return _Analysis(feats.duration, feats.info.sample_rate, feats.info.channels, feats.info.decoder,
                      feats.onset, feats.onset_low, feats.low_energy, feats.hop_sumsq, env, beats, tempo)

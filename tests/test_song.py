@@ -48,7 +48,8 @@ def _click(amp, freq, sr):
 
 def render(beats, duration, kind="drums", swing=0.0, pickup=0, sr=SR, seed=0) -> np.ndarray:
     """A drum pattern (kick on 1 loud and 3 soft, snare on 2 and 4, hi-hat on (swung)
-    eighths) or a click track (high loud click on 1). Beat ``pickup`` is the first downbeat."""
+    eighths; "drums+bass" adds a bass note on every off-beat) or a click track (high
+    loud click on 1). Beat ``pickup`` is the first downbeat."""
     rng = np.random.default_rng(seed)
     y = np.zeros(int(duration * sr) + sr)
 
@@ -69,7 +70,11 @@ def render(beats, duration, kind="drums", swing=0.0, pickup=0, sr=SR, seed=0) ->
             add(t, _noise(0.3, 0.12, 30, sr, rng))
         add(t, _noise(0.12, 0.04, 120, sr, rng, highpass=True))
         if k + 1 < len(beats):
-            add(t + (beats[k + 1] - t) * (0.5 + swing), _noise(0.075, 0.04, 120, sr, rng, highpass=True))
+            off = t + (beats[k + 1] - t) * (0.5 + swing)
+            add(off, _noise(0.075, 0.04, 120, sr, rng, highpass=True))
+            if kind == "drums+bass":  # a bass note on every off-beat, walking up and down
+                tt = np.arange(int(0.2 * sr)) / sr
+                add(off, 0.25 * np.sin(2 * np.pi * 55 * 2 ** ((k % 5) / 12) * tt) * np.exp(-tt * 8))
     return (0.5 * y[:int(duration * sr)]).astype(np.float32)
 
 
@@ -96,6 +101,8 @@ CASES = [
     ("pickup1-110", "drums", 110, 110, 0.0, 1, 2.0),
     ("pickup3-88", "drums", 88, 88, 0.0, 3, 1.5),
     ("pickup2-swing120", "drums", 120, 120, 0.2, 2, 3.0),
+    ("offbass86", "drums+bass", 86, 86, 0.0, 0, 0.0),
+    ("offbass134", "drums+bass", 134, 134, 0.0, 1, 0.5),
 ]
 
 
