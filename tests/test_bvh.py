@@ -1,6 +1,7 @@
 """BVH reading and writing: generated files whose answer is known, and the real files."""
 from __future__ import annotations
 
+import dataclasses
 import os
 
 import numpy as np
@@ -277,3 +278,40 @@ def test_fast_quaternion_helpers_match_engine_quat():
     np.testing.assert_allclose(qmul(a, b), quat.mul(a, b), atol=1e-15)
     np.testing.assert_allclose(qrot(a, v), quat.apply(a, v), atol=1e-14)
     np.testing.assert_allclose(qrot(a, v[0, 0]), quat.apply(a, v[0, 0]), atol=1e-14)
+
+
+def _bvhio_world(path, frames):
+    bvhio = pytest.importorskip("bvhio")  # a published BVH library, when installed (bench extra)
+    root = bvhio.readAsHierarchy(str(path))
+    joints = {j.Name: j for j, _, _ in root.layout()}
+    out = {}
+    for f in frames:
+        root.loadPose(f)
+        out[f] = {n: np.array([j.PositionWorld.x, j.PositionWorld.y, j.PositionWorld.z]) for n, j in joints.items()}
+    return out
+
+
+def test_an_independent_reader_sees_what_we_write(tmp_path):
+    """bvhio reads our output (6-channel joints, mixed orders) to the same world positions."""
+    src = tmp_path / "gen.bvh"
+    world = _write_generated(src, seed=11)
+    data = read_bvh(src)
+    # bvhio cuts joint names at the first space (Blender and we do not): rename for it.
+    names = tuple(n.replace(" ", "_") for n in data.motion.skeleton.names)
+    data.motion.skeleton = dataclasses.replace(data.motion.skeleton, names=names)
+    out = tmp_path / "ours.bvh"
+    write_bvh(out, data, rotation_order="YXZ")
+    theirs = _bvhio_world(out, [0, 17, 39])
+    for f, by_name in theirs.items():
+        for j, name in enumerate(names):
+            np.testing.assert_allclose(by_name[name], world[f, j], atol=1e-4 * _extent(world))
+
+
+def test_an_independent_reader_agrees_on_bandai_position_channels(motions_dir):
+    path = motions_dir / REAL[0]
+    data = read_bvh(path)
+    ours = data.world_positions()
+    theirs = _bvhio_world(path, [0, 900])
+    for f, by_name in theirs.items():
+        for j, name in enumerate(data.motion.skeleton.names):
+            np.testing.assert_allclose(by_name[name], ours[f, j], atol=1e-3)  # centimetres
