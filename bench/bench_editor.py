@@ -72,10 +72,14 @@ class StallMeter:
         now = self.clock.nsecsElapsed() / 1e6
         if self._last is not None:
             self.gaps.append(now - self._last)
+            self.ends.append(now)
         self._last = now
 
+    def now(self) -> float:
+        return self.clock.nsecsElapsed() / 1e6
+
     def start(self):
-        self.gaps, self._last = [], None
+        self.gaps, self.ends, self._last = [], [], None
         self.clock.start()
         self.timer.start()
 
@@ -115,6 +119,8 @@ def main(argv=None) -> int:
 
     from engine.library import Library
 
+    print(f"(Generate below runs with no bar selected, so the previews are idle; "
+          f"the GL views' own frame cost is bench/bench_viewport.py's)")
     lib_path = args.library
     if lib_path.exists():
         with Library.open(lib_path) as probe:
@@ -152,23 +158,44 @@ def main(argv=None) -> int:
     print(f"Search on {len(lib)} segments, GUI thread: median {statistics.median(srch):.0f} ms, max {max(srch):.0f} ms")
 
     meter = StallMeter()
+
+    def idle_stall(label):
+        spin(100)
+        meter.start()
+        spin(1500)
+        gaps = meter.stop()
+        print(f"idle, {label}: worst event-loop stall {max(gaps) - 10:.0f} ms, median gap "
+              f"{statistics.median(gaps):.0f} ms over {len(gaps)} ticks")
+
+    idle_stall("six previews animating")
+    m.set_selection(None)
+    idle_stall("no previews")
+    applied = {}
+    m.barsChanged.connect(lambda: applied.setdefault("t", meter.now()))
     for run in range(args.runs):
         spin(200)
+        applied.clear()
         meter.start()
         t0 = time.perf_counter()
         win.do_generate()
         win.wait_idle(1200)
         dt = time.perf_counter() - t0
-        spin(50)
+        spin(100)
         gaps = meter.stop()
         if m.dance is None:
             print("Generate failed:", win.errors)
             return 1
-        worst = max(gaps) - 10.0 if gaps else float("nan")
-        p99 = sorted(gaps)[int(0.99 * (len(gaps) - 1))] - 10.0 if gaps else float("nan")
-        label = "first (builds the successor table)" if run == 0 else "again"
-        print(f"Generate {label}: {dt:.2f} s for {m.n_bars} bars on {len(lib)} segments; event loop "
-              f"worst stall {worst:.0f} ms, p99 {p99:.0f} ms over {len(gaps)} ticks (target < 100 ms)")
+        t_apply = applied.get("t", float("inf"))
+        # gaps that ended before the result was applied: the job alone
+        during = [g for g, e in zip(gaps, meter.ends) if e < t_apply]
+        apply_gap = max([g for g, e in zip(gaps, meter.ends) if e >= t_apply] or [float("nan")])
+        worst = max(during) - 10.0 if during else float("nan")
+        p99 = sorted(during)[int(0.99 * (len(during) - 1))] - 10.0 if during else float("nan")
+        label = "first" if run == 0 else "again"
+        print(f"Generate {label}: {dt:.2f} s for {m.n_bars} bars on {len(lib)} segments")
+        print(f"  while the worker ran: worst event-loop stall {worst:.0f} ms, p99 {p99:.0f} ms over "
+              f"{len(during)} ticks (target < 100 ms)")
+        print(f"  applying the result on the GUI thread (command, timeline, viewport FK): {apply_gap - 10.0:.0f} ms")
         win.undo_stack.undo()
     win.undo_stack.setClean()
     win.close()
