@@ -233,3 +233,48 @@ def test_position_follows_the_device_clock(qtbot, fake_device):
     assert p.position() == held
     p.close()
     assert stream.closed
+
+
+def test_undecodable_audio_falls_back_to_the_silent_clock(qtbot, fake_device):
+    class BrokenSong(ToneSong):
+        def audio(self):
+            raise OSError("song.ogg: not an audio file")
+
+    p = Playback()
+    reasons = []
+    p.audioUnavailable.connect(reasons.append)
+    p.load(BrokenSong(3.0))
+    qtbot.waitUntil(lambda: p._pending is not None, timeout=5000)
+    p.play()
+    assert p.is_playing() and not p.audio_active()
+    assert len(reasons) == 1 and "not an audio file" in reasons[0]
+    qtbot.wait(150)
+    assert p.position() > 0.05  # the silent clock runs
+    p.close()
+
+
+def test_audio_that_arrives_after_play_takes_over_at_the_current_position(qtbot, fake_device):
+    import threading
+
+    release = threading.Event()
+
+    class SlowSong(ToneSong):
+        def audio(self):
+            release.wait(5)
+            return super().audio()
+
+    p = Playback()
+    p.load(SlowSong(4.0, sr=8000))
+    p.play()
+    assert not p.audio_active()  # still decoding: silent clock
+    qtbot.wait(200)
+    release.set()
+    qtbot.waitUntil(p.audio_active, timeout=5000)
+    stream = fake_device.instances[-1]
+    assert stream.active
+    # The stream starts where the silent clock had got to, not at 0.
+    samples = ToneSong(4.0, sr=8000).audio()[0]
+    start = p._audio._cursor
+    assert 0.15 < start / 8000 < 1.5
+    np.testing.assert_array_equal(stream.pull(100), samples[start:start + 100])
+    p.close()
