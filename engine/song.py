@@ -532,9 +532,10 @@ def _analyse(path: Path, progress: Progress) -> _Analysis:
                      feats.onset, feats.onset_low, feats.low_energy, feats.hop_sumsq, env, beats, tempo)
 
 
-@dataclass
+@dataclass(eq=False, repr=False)
 class Song:
-    """An analysed song (see the module doc for the method). Times in seconds."""
+    """An analysed song (see the module doc for the method). Times in seconds.
+    Compared by identity (it holds arrays)."""
 
     path: Path
     sha256: str
@@ -631,6 +632,10 @@ class Song:
     def with_grid(self, bpm: float | None = None, first_downbeat: float | None = None) -> "Song":
         """The same song with its grid rebuilt from these overrides (None = tracked); no decoding."""
         return Song._from_analysis(self.path, self.sha256, self._analysis, bpm, first_downbeat)
+
+    def __repr__(self) -> str:
+        return (f"Song({str(self.path)!r}, {self.duration:.1f} s, {self.tempo:.1f} BPM, "
+                f"confidence {self.confidence:.2f}, {len(self.bars)} bars)")
 
     # -- use
 

@@ -166,6 +166,14 @@ def test_bar_grid_shapes_and_continuity(click_song):
     assert song.sample_rate == 44100 and song.channels == 2
 
 
+def test_bar_at(click_song):
+    song, _, _ = click_song
+    bb = song.bar_beats
+    assert song.bar_at(bb[0, 0] - 0.01) is None and song.bar_at(bb[-1, 4] + 0.01) is None
+    assert song.bar_at(bb[0, 0]) == 0 and song.bar_at(bb[3, 0] - 1e-6) == 2 and song.bar_at(bb[3, 0]) == 3
+    assert song.bar_at(bb[-1, 4] - 1e-6) == len(song.bars) - 1 == song.n_bars - 1
+
+
 def test_last_bar_end_extrapolated_and_capped(tmp_path):
     # exactly 3 bars + 1 beat of 120 BPM clicks, then 0.2 s: the 4th bar has no 5th beat
     truth = np.arange(0.0, 6.0, 0.5)  # 12 beats: 3 bars; a 13th beat would be at 6.0
