@@ -50,7 +50,7 @@ _QT_UNUSED = [
 excludes = ["PySide6." + m for m in _QT_UNUSED] + [
     "tkinter", "matplotlib", "IPython", "jupyter", "notebook", "pytest", "pytestqt", "xdist",
     "PyQt5", "PyQt6", "pyqtgraph.examples", "pyqtgraph.opengl", "pyqtgraph.jupyter", "cupy", "torch",
-    "tensorflow", "numba.cuda", "sklearn", "pandas", "mir_eval", "bvhio",
+    "tensorflow", "sklearn", "pandas", "mir_eval", "bvhio", "PIL", "cryptography",
 ]
 
 icon = None
@@ -74,15 +74,25 @@ a = Analysis(  # noqa: F821 - the spec namespace provides Analysis, PYZ, EXE, CO
 )
 
 
-def _unwanted(dest):
-    # Drop Qt translations and WebEngine resources some hooks still pull in.
-    d = dest.replace("\\", "/")
-    return ("/translations/" in d and "qtbase" not in d) or "QtWebEngine" in d or "qtwebengine" in d
+# Qt libraries and plugins the editor never loads, which hooks still pull in
+# through plugin dependencies (virtual keyboard -> Qt Quick, PDF image format,
+# the GTK theme -> the build machine's GTK stack, embedded-Linux platforms).
+_DROP = (
+    "Qt6Quick", "Qt6Qml", "Qt6Pdf", "Qt6VirtualKeyboard", "QtWebEngine", "qtwebengine",
+    "libqtvirtualkeyboardplugin", "libqpdf", "libqgtk3", "egldeviceintegrations", "libqeglfs",
+    "Qt6EglFS", "libqlinuxfb", "libqvnc", "libqvkkhrdisplay",
+)
 
 
-a.datas = [entry for entry in a.datas if not _unwanted(entry[0])]
-a.binaries = [entry for entry in a.binaries if "QtWebEngine" not in entry[0] and "Qt6Quick" not in entry[0]
-              and "Qt6Qml" not in entry[0] and "Qt6Pdf" not in entry[0]]
+def _wanted(entry):
+    dest = entry[0].replace("\\", "/")
+    if any(key in dest for key in _DROP):
+        return False
+    return not ("/translations/" in dest and "qtbase" not in dest)
+
+
+a.binaries = [entry for entry in a.binaries if _wanted(entry)]
+a.datas = [entry for entry in a.datas if _wanted(entry)]
 
 pyz = PYZ(a.pure)  # noqa: F821
 
