@@ -93,6 +93,7 @@ def main(argv=None) -> int:
     ap.add_argument("--segments", type=int, default=10000)
     ap.add_argument("--library", type=Path, default=Path(tempfile.gettempdir()) / "furitsuke_bench_editor.sqlite")
     ap.add_argument("--runs", type=int, default=2)
+    ap.add_argument("--previews", action="store_true", help="keep a bar selected (six previews animating) during Generate")
     args = ap.parse_args(argv)
 
     t_start = time.perf_counter()
@@ -119,8 +120,8 @@ def main(argv=None) -> int:
 
     from engine.library import Library
 
-    print(f"(Generate below runs with no bar selected, so the previews are idle; "
-          f"the GL views' own frame cost is bench/bench_viewport.py's)")
+    print("(Generate runs with " + ("six previews animating" if args.previews else
+          "no bar selected, so the previews are idle") + "; the GL views' own frame cost is bench/bench_viewport.py's)")
     lib_path = args.library
     if lib_path.exists():
         with Library.open(lib_path) as probe:
@@ -168,8 +169,9 @@ def main(argv=None) -> int:
               f"{statistics.median(gaps):.0f} ms over {len(gaps)} ticks")
 
     idle_stall("six previews animating")
-    m.set_selection(None)
-    idle_stall("no previews")
+    if not args.previews:
+        m.set_selection(None)
+        idle_stall("no previews")
     applied = {}
     m.barsChanged.connect(lambda: applied.setdefault("t", meter.now()))
     for run in range(args.runs):

@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import threading
 
-import numpy as np
 import pytest
 
 from test_app_support import demo_paths, demo_song, make_home  # noqa: F401  (sets QT_QPA_PLATFORM)

@@ -14,10 +14,9 @@ import time
 from pathlib import Path
 from typing import Optional
 
-from PySide6.QtCore import QByteArray, Qt, QTimer, Signal
+from PySide6.QtCore import QByteArray, Qt, Signal
 from PySide6.QtGui import QAction, QIcon, QKeySequence, QUndoStack
 from PySide6.QtWidgets import (
-    QApplication,
     QDockWidget,
     QFileDialog,
     QLabel,
@@ -524,7 +523,8 @@ class MainWindow(QMainWindow):
         else:
             self.show_error(str(InputError(p, "not a project, song (wav/flac/ogg/mp3) or BVH file/folder")))
 
-    def _analyse(self, path, grid=None):
+    def _analyse(self, path):
+        """A job analysing the song at ``path`` (cached by content in the user's data folder)."""
         from engine.song import Song
 
         cache = app_settings.cache_dir() / "songs"
@@ -544,8 +544,10 @@ class MainWindow(QMainWindow):
             self.model.set_song(song)
             self.model.is_demo = False
             self.undo_stack.clear()
+            # A saved project now has a new timeline that is not on disk yet.
             self._restored_dirty = bool(self.model.project_path)
             self._update_title()
+            self._autosave()
             self.info(self.tr("%1: %2 bars at %3 BPM").replace("%1", Path(path).name)
                       .replace("%2", str(self.model.n_bars)).replace("%3", f"{song.tempo:.1f}"))
             self.projectLoaded.emit()
@@ -615,7 +617,7 @@ class MainWindow(QMainWindow):
         return True
 
     def save(self) -> bool:
-        if not self.model.project_path or self.model.is_demo and not self.model.project_path:
+        if not self.model.project_path:
             return self.save_as()
         return self.save_project(self.model.project_path)
 
