@@ -399,7 +399,8 @@ def simulate_figure4(library, bar_intensities, *, sessions: int = 50, searches: 
     Search. Returns, per search count ``k = 0..searches``, eq. 9 (the mean
     pairwise ``D`` of the page's candidates) averaged over the sessions whose
     page had at least two candidates, and the mean ``Sim`` of the page to the
-    target (how close the search came).
+    target (how close the search came); ``random_page_dissimilarity`` is eq. 9
+    of random pages from the whole library, for scale.
     """
     bar_intensities = np.asarray(bar_intensities, dtype=np.float64).reshape(-1)
     if len(bar_intensities) == 0:
@@ -433,6 +434,10 @@ def simulate_figure4(library, bar_intensities, *, sessions: int = 50, searches: 
                 count[k] += 1
         if progress is not None:
             progress.update((n + 1) / sessions, f"session {n + 1}/{sessions}")
+    # For scale: eq. 9 of pages drawn at random from the whole library.
+    n_page = min(page_size, len(ids))
+    random_div = float(np.mean([mean_pairwise_dissimilarity(feats, rng.choice(len(ids), n_page, replace=False))
+                                for _ in range(200)])) if n_page >= 2 else float("nan")
     with np.errstate(invalid="ignore"):
         mean_div = div / count
         mean_near = near / count_near
@@ -443,6 +448,7 @@ def simulate_figure4(library, bar_intensities, *, sessions: int = 50, searches: 
              "sessions": int(count[k])}
             for k in range(searches + 1)
         ],
+        "random_page_dissimilarity": _num(random_div),
         "settings": {"sessions": sessions, "searches": searches, "seed": seed, "rho": rho,
                      "page_size": page_size, "library_segments": int(len(ids)), "bars": int(len(bar_intensities)),
                      "tau_decay": TAU_DECAY, "target": "random segment, excluded from candidates",

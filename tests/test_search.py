@@ -286,6 +286,8 @@ def test_figure4_mean_dissimilarity_falls_over_the_first_searches():
     assert all(0.0 <= v <= 1.0 for v in curve)
     assert curve[3] < curve[0] - 0.02
     assert near[3] > near[0]  # the pages close in on the hidden target
+    # The first page (tau = 1: pure max-min diversity) is more varied than chance.
+    assert curve[0] > out["random_page_dissimilarity"]
     again = simulate_figure4(lib, song_bars, sessions=24, searches=6, seed=1)
     assert again == out  # seeded: reproducible
 

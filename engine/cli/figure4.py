@@ -78,6 +78,7 @@ def run(args) -> int:
         for e in result["searches"]:
             d, t = e["mean_dissimilarity"], e["mean_target_similarity"]
             print(f"{e['k']:2d}  {_fmt(d):>14}  {_fmt(t):>18}")
+        print(f"random pages: mean D {_fmt(result['random_page_dissimilarity'])}")
     return 0
 
 
@@ -101,7 +102,11 @@ def _draw(plt, result, path) -> None:
     ds = [e["mean_dissimilarity"] for e in result["searches"] if e["mean_dissimilarity"] is not None]
     s = result["settings"]
     fig, ax = plt.subplots(figsize=(5, 3.6), dpi=120)
-    ax.plot(ks, ds, marker="o", color="black")
+    ax.plot(ks, ds, marker="o", color="black", label="relevance-feedback pages")
+    if result.get("random_page_dissimilarity") is not None:
+        ax.axhline(result["random_page_dissimilarity"], color="gray", linestyle="--", linewidth=1,
+                   label="random pages")
+    ax.legend(fontsize=8)
     ax.set_xlabel("number of searches k")
     ax.set_ylabel("mean dissimilarity of a page (eq. 9)")
     ax.set_xticks(ks)
