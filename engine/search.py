@@ -167,6 +167,7 @@ class SearchSession:
                 added.append(int(i))
                 in_l.add(int(i))
         removed = sorted({int(i) for i in self._ids[unmark_rows]} & in_l)
+        added = [i for i in added if i not in removed]  # marked and unmarked at once: unmarked
         self.k += 1
         self.tau *= TAU_DECAY
         return self._advance(added, removed)
