@@ -100,7 +100,7 @@ class ProjectModel(QObject):
         self.dance = None
         self._selection: Optional[tuple[int, int]] = None
         self.selected_candidate: Optional[int] = None
-        self._first_pages: dict[int, list[int]] = {}
+        self._first_entries: dict[int, dict] = {}  # derived first pages (not state)
         self._fitted: dict = {}
         self.is_demo = False
 
@@ -196,7 +196,7 @@ class ProjectModel(QObject):
         self._bars = list(state["bars"])
         self._sessions = copy.deepcopy(state["sessions"])
         self.dance = state["dance"]
-        self._first_pages.clear()
+        self._first_entries.clear()
         self._fitted.clear()
         if self._selection is not None and self._selection[1] >= len(self._bars):
             self._selection = None
@@ -207,7 +207,7 @@ class ProjectModel(QObject):
 
     def set_settings(self, settings: dict) -> None:
         self.settings = dict(settings)
-        self._first_pages.clear()
+        self._first_entries.clear()
         self._fitted.clear()
         self.settingsChanged.emit()
 
@@ -260,7 +260,7 @@ class ProjectModel(QObject):
             self._sessions = {}
         self.dance = None
         self._selection = None
-        self._first_pages.clear()
+        self._first_entries.clear()
         self._fitted.clear()
         self.songChanged.emit()
         self.barsChanged.emit()
@@ -275,7 +275,7 @@ class ProjectModel(QObject):
                 pass
         self.library = library
         self.library_path = None if path is None else str(Path(path).resolve())
-        self._first_pages.clear()
+        self._first_entries.clear()
         self._fitted.clear()
         self.libraryChanged.emit()
 
@@ -293,7 +293,7 @@ class ProjectModel(QObject):
         self.dance = None
         self._selection = None
         self.is_demo = False
-        self._first_pages.clear()
+        self._first_entries.clear()
         self._fitted.clear()
         for sig in (self.songChanged, self.barsChanged, self.danceChanged, self.selectionChanged, self.settingsChanged, self.projectPathChanged):
             sig.emit()
@@ -315,19 +315,21 @@ class ProjectModel(QObject):
         e = self._sessions.get(bar)
         if e is not None:
             return list(e["page"])
-        if bar not in self._first_pages:
-            self._first_pages[bar] = [int(s) for s in self._new_session(bar).first_page()]
-        return list(self._first_pages[bar])
+        return list(self.first_entry(bar)["page"])
 
     def marks(self, bar: int) -> list[int]:
         e = self._sessions.get(bar)
         return list(e["marks"]) if e is not None else []
 
     def first_entry(self, bar: int) -> dict:
-        """The session entry of a bar showing its first page, unmarked."""
-        s = self._new_session(bar)
-        page = [int(x) for x in s.first_page()]
-        return {"session": s.to_json(), "page": page, "marks": []}
+        """The session entry of a bar showing its first page, unmarked (computed
+        once per bar, library, grid and settings)."""
+        e = self._first_entries.get(bar)
+        if e is None:
+            s = self._new_session(bar)
+            page = [int(x) for x in s.first_page()]
+            e = self._first_entries[bar] = {"session": s.to_json(), "page": page, "marks": []}
+        return copy.deepcopy(e)
 
     def entry_with_mark(self, bar: int, seg_id: int, good: bool) -> tuple[Optional[dict], dict]:
         """(before, after) session entries for marking ``seg_id`` good or not."""
