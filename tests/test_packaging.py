@@ -1,0 +1,115 @@
+"""Light checks of the installer recipe, CI script and README (no build here;
+.ci/run builds and smoke-tests the real package)."""
+from __future__ import annotations
+
+import argparse
+import ast
+import configparser
+import os
+import re
+import struct
+import subprocess
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = ROOT / "packaging" / "furitsuke.spec"
+SCRIPTS = [ROOT / "packaging" / "build.sh", ROOT / "packaging" / "build_deb.sh", ROOT / ".ci" / "run"]
+
+
+def test_spec_parses_and_uses_only_portable_paths():
+    tree = ast.parse(SPEC.read_text(encoding="utf-8"), filename=str(SPEC))
+    strings = [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)]
+    absolute = [s for s in strings if re.match(r"^(/usr|/opt|/lib|/home|/root|/etc|[A-Za-z]:\\)", s)]
+    assert not absolute, f"platform-specific absolute paths in the spec: {absolute}"
+    assert "furitsuke_main.py" in strings
+    # The entry script and the folders the spec collects exist.
+    assert (ROOT / "packaging" / "furitsuke_main.py").is_file()
+    assert (ROOT / "resources").is_dir()
+    called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
+    assert {"Analysis", "PYZ", "EXE", "COLLECT"} <= called  # a one-folder build
+    # Qt modules we never use are excluded, and WebEngine in particular.
+    assert "QtWebEngineCore" in strings and "Qt3DCore" in strings
+
+
+def test_entry_script_runs_the_console_entry_point():
+    src = (ROOT / "packaging" / "furitsuke_main.py").read_text(encoding="utf-8")
+    assert "from app.launcher import entry" in src
+    import app.launcher
+
+    assert callable(app.launcher.entry)
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
+def test_shell_scripts_are_executable_and_parse(script):
+    assert os.access(script, os.X_OK), f"{script} is not executable"
+    text = script.read_text(encoding="utf-8")
+    assert "set -euo pipefail" in text
+    subprocess.run(["bash", "-n", str(script)], check=True)
+
+
+def _png_size(path: Path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    return struct.unpack(">II", data[16:24])
+
+
+def test_desktop_entry_and_icons():
+    cfg = configparser.ConfigParser(interpolation=None)
+    cfg.optionxform = str
+    cfg.read(ROOT / "packaging" / "furitsuke.desktop", encoding="utf-8")
+    entry = cfg["Desktop Entry"]
+    assert entry["Type"] == "Application"
+    assert entry["Exec"].split()[0] == "furitsuke"
+    assert entry["Icon"] == "furitsuke"
+    ET.parse(ROOT / "resources" / "furitsuke.svg")  # well-formed
+    for size in (16, 32, 48, 64, 128, 256):
+        assert _png_size(ROOT / "resources" / "icons" / f"{size}x{size}" / "furitsuke.png") == (size, size)
+    assert _png_size(ROOT / "resources" / "furitsuke.png") == (256, 256)
+
+
+def _readme_test_command() -> str:
+    # Exactly the extraction .ci/run performs.
+    out = subprocess.run(
+        ["bash", "-c", "sed -n '/<!-- ci:test-command -->/,/<!-- \\/ci:test-command -->/p' README.md"
+                       " | grep -v -e '^<!--' -e '^```'"],
+        cwd=ROOT, check=True, capture_output=True, text=True,
+    )
+    return out.stdout.strip()
+
+
+def test_ci_runs_the_readme_test_command():
+    cmd = _readme_test_command()
+    assert cmd.count("\n") == 0, "the README's test command must be one line"
+    assert "pip install -e '.[test]'" in cmd and "python -m pytest" in cmd and "xvfb-run" in cmd
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    assert "ci:test-command" in ci and '"$TEST_CMD"' in ci
+    assert '-eq 5' in ci  # "no tests ran" is a failure
+
+
+def test_readme_documents_every_sub_command():
+    from engine.cli import build_parser
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    parser = build_parser()
+
+    def subparsers(p):
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                return action.choices
+        return {}
+
+    missing = []
+    for name, sub in subparsers(parser).items():
+        children = subparsers(sub)
+        for full, p in ([(f"{name} {c}", cp) for c, cp in children.items()] if children else [(name, sub)]):
+            if f"furitsuke {full}" not in readme:
+                missing.append(full)
+                continue
+            for action in p._actions:
+                for flag in action.option_strings:
+                    if flag.startswith("--") and flag != "--help" and flag not in readme:
+                        missing.append(f"{full} {flag}")
+    assert not missing, f"README's command-line reference lacks: {missing}"
