@@ -104,9 +104,10 @@ def bench_long(minutes: float) -> None:
         tpeak = child(True)[2]
         print(f"LONG: {float(dur) / 60:.1f} min stereo 44.1 kHz FLAC ({size:.0f} MB): cold {float(el):.1f} s "
               f"({float(el) / (float(dur) / 60):.2f} s per minute), {bars} bars at {tempo} BPM")
-        print(f"LONG: peak RSS {float(rss):.0f} MB (after imports {float(base):.0f} MB, so analysis added "
-              f"{float(rss) - float(base):.0f} MB); tracemalloc peak {float(tpeak):.0f} MB "
-              f"(raw 44.1 kHz stereo float32 would be {float(dur) * sr * 2 * 4 / 2**20:.0f} MB)")
+        print(f"LONG: peak RSS of the whole process {float(rss):.0f} MB (numpy/scipy/librosa/numba imports "
+              f"alone peak at {float(base):.0f} MB); peak Python/numpy allocations during the analysis "
+              f"(tracemalloc) {float(tpeak):.0f} MB; the raw 44.1 kHz stereo float32 samples would be "
+              f"{float(dur) * sr * 2 * 4 / 2**20:.0f} MB")
 
 
 def main() -> None:
