@@ -24,6 +24,13 @@ How (all vectorised over frames):
    averaged over the frames where the elbow is bent. Nothing is read from the
    source rest pose, so T-pose, A-pose or Bandai Namco's bones-along-X rest
    all give the same result.
+   Two repairs on top: a twist faster than 1500°/s about a bone is a glitch of
+   the export and is held (:func:`_hold_twist_jumps`); and each foot is pitched
+   by one constant angle so it is flat where the source foot is flat (ankle
+   joints sit at different heights above the sole in different skeletons).
+   Glitches in the source *positions* (CMU 05_20's left foot at frames
+   676-679, 94_01's left hand folding back at 2581-3035) are kept: the
+   canonical bones point where the source bones point.
 5. Local rotations from world ones; the root follows the source's hip joints;
    a constant vertical offset puts the lowest foot point of the take at the
    canonical rest height of that point (feet on the floor, y = 0).
@@ -329,16 +336,44 @@ def _pitch_fix(raw, weight, rest_dir, percentile, limit=np.radians(30.0)):
     return float(np.clip(_pitch_of(np.asarray(rest_dir, float)) - ref, -limit, limit))
 
 
-def _repitch(v, delta):
-    """Vectors ``(F, 3)`` turned by ``delta`` radians in their own vertical plane (heading kept)."""
+def _repitch(v, delta, src_rot, weight):
+    """Vectors ``v (F, 3)`` raised by ``delta`` radians about their own lateral axis.
+
+    The axis is the one that is horizontal and square to ``v`` on the weighted
+    (flat-foot) frames, carried by the source joint's rotation ``src_rot``, so
+    the turn stays rigid with the foot even when ``v`` points straight down
+    (a pointed foot), where a turn "in the vertical plane" would be undefined.
+    """
     if delta == 0.0:
         return v
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    h = v * np.array([1.0, 0.0, 1.0])
-    hu, hn = _unit(h)
-    p = _pitch_of(v)[:, None] + delta
-    out = n * (hu * np.cos(p) + np.array([0.0, 1.0, 0.0]) * np.sin(p))
-    return np.where((hn > 1e-9 * n[:, 0])[:, None], out, v)
+    lateral = np.cross(v, np.array([0.0, 1.0, 0.0]))
+    axis = _calibrated(src_rot, lateral, weight, lateral)
+    u, n = _unit(v)
+    k, _ = _unit(_perp(axis, u))
+    return v * np.cos(delta) + np.cross(k, v) * np.sin(delta)
+
+
+def _hold_twist_jumps(primary, secondary, fps, max_deg_per_s=1500.0):
+    """Unit secondaries ``(F, 3)`` square to ``primary``, with impossible twists removed.
+
+    Real exports contain frames where a limb turns 120-180° about its own axis
+    between two frames and back (CMU 05_20's left thigh at frame 676-679) or
+    stays turned (94_01's left wrist at frame 2581). A twist faster than
+    ``max_deg_per_s`` about the bone is taken as such a glitch: it is undone
+    from that frame on, the twist before and after it kept as it was.
+    """
+    e1, _ = _unit(primary)
+    s, _ = _unit(_perp(secondary, e1))
+    if len(s) < 2:
+        return s
+    a, _ = _unit(_perp(s[:-1], e1[1:]))
+    b = s[1:]
+    delta = np.arctan2(np.sum(e1[1:] * np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
+    jump = np.where(np.abs(delta) > np.radians(max_deg_per_s) / fps, delta, 0.0)
+    if not np.any(jump):
+        return s
+    corr = -np.concatenate([[0.0], np.cumsum(jump)])[:, None]
+    return s * np.cos(corr) + np.cross(e1, s) * np.sin(corr)
 
 
 def _flat_like(direction, rest_dir):
@@ -551,9 +586,10 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
     chest_fwd = world["Chest"][..., 2] * -1.0  # Y x X = -Z: forward is minus the third column
     setj("Neck", head_p - neck_p, sh_lat, Y, X, hip_lat)
     neck_dir = world["Neck"][..., 0]
+    fps = motion.fps
     hR = R(keys["head"])
     head_fwd = _calibrated(hR, _unit(neck_dir)[0], np.ones(F))
-    head_lat = _calibrated(hR, sh_lat, np.ones(F))
+    head_lat = _hold_twist_jumps(head_fwd, _calibrated(hR, sh_lat, np.ones(F)), fps)
     setj("Head", head_fwd, head_lat, Y, X, sh_lat)
 
     # --- arms and legs ----------------------------------------------------
@@ -569,14 +605,14 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
         fore, _ = _unit(W - E)
         bend = _perp(fore, upper)  # where the forearm folds to: forward (+Z) in the canonical T-pose
         w = np.sum(bend * bend, axis=-1)
-        sec_u = _calibrated(R(keys[f"{side}_shoulder"]), bend, w, chest_fwd)
+        sec_u = _hold_twist_jumps(upper, _calibrated(R(keys[f"{side}_shoulder"]), bend, w, chest_fwd), fps)
         setj(f"{cs}Arm", upper, sec_u, sgn * X, Z, chest_fwd)
-        sec_f = _calibrated(R(keys[f"{side}_elbow"]), _perp(-upper, fore), w, sec_u)
+        sec_f = _hold_twist_jumps(fore, _calibrated(R(keys[f"{side}_elbow"]), _perp(-upper, fore), w, sec_u), fps)
         setj(f"{cs}ForeArm", fore, sec_f, sgn * X, Z, sec_u)
         wR = R(keys[f"{side}_wrist"])
         tip = extra[f"{side}_hand_end"]
         hand_dir = Pt(tip) - W if tip is not None else _calibrated(wR, fore, np.ones(F))
-        sec_h = _calibrated(wR, sec_f, np.ones(F))
+        sec_h = _hold_twist_jumps(hand_dir, _calibrated(wR, sec_f, np.ones(F)), fps)
         setj(f"{cs}Hand", hand_dir, sec_h, sgn * X, Z, sec_f)
 
         Hp, K, A_ = (P(keys[f"{side}_{r}"]) for r in ("hip", "knee", "ankle"))
@@ -585,9 +621,9 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
         fold = _perp(shin, thigh)  # the shin folds backwards; the knee points the other way
         wk = np.sum(fold * fold, axis=-1)
         pelvis_fwd = world["Hips"][..., 2]  # X x Y = +Z: the pelvis faces along its third column
-        sec_t = _calibrated(R(keys[f"{side}_hip"]), -fold, wk, pelvis_fwd)
+        sec_t = _hold_twist_jumps(thigh, _calibrated(R(keys[f"{side}_hip"]), -fold, wk, pelvis_fwd), fps)
         setj(f"{cs}UpLeg", thigh, sec_t, -Y, Z, pelvis_fwd)
-        sec_s = _calibrated(R(keys[f"{side}_knee"]), _perp(thigh, shin), wk, sec_t)
+        sec_s = _hold_twist_jumps(shin, _calibrated(R(keys[f"{side}_knee"]), _perp(thigh, shin), wk, sec_t), fps)
         setj(f"{cs}Leg", shin, sec_s, -Y, Z, sec_t)
         toe_pt = extra[f"{side}_toe_pt"]
         foot_rest = CANONICAL.offsets[J[f"{cs}ToeBase"]]
@@ -605,15 +641,15 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
         # both down and still (a foot on its toes does not count).
         planted = _planted_weight(np.minimum(A_[:, 1], toe_p[:, 1]), toe_p, motion.fps)
         flat = _flat_weight(A_, toe_p, motion.fps)
-        foot_dir = _repitch(raw, _pitch_fix(raw, flat, foot_rest, 50.0))
-        sec_ft = _calibrated(aR, -shin, np.ones(F))
+        foot_dir = _repitch(raw, _pitch_fix(raw, flat, foot_rest, 50.0), aR, flat)
+        sec_ft = _hold_twist_jumps(foot_dir, _calibrated(aR, -shin, np.ones(F)), fps)
         setj(f"{cs}Foot", foot_dir, sec_ft, foot_rest, Y, -shin)
         toe_end = extra[f"{side}_toe_end"]
         if toe_end is not None and keys.get(f"{side}_toe") is not None:
             raw_t = Pt(toe_end) - P(keys[f"{side}_toe"])
             toe_rest = CANONICAL.end_sites[J[f"{cs}ToeBase"]]
             # Planted toes lie flat whether the heel is down or up: the median.
-            toe_dir = _repitch(raw_t, _pitch_fix(raw_t, flat, toe_rest, 50.0))
+            toe_dir = _repitch(raw_t, _pitch_fix(raw_t, flat, toe_rest, 50.0), R(keys[f"{side}_toe"]), flat)
             setj(f"{cs}ToeBase", toe_dir, world[f"{cs}Foot"][..., 1], toe_rest, Y, Y)
         elif keys.get(f"{side}_toe") is not None:
             # A toe joint without length (Bandai Namco): its rotation still says how the toes bend.

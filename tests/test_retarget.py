@@ -364,3 +364,22 @@ def test_matrix_to_quat_matches_scipy():
                                                     np.diag([-1.0, -1, 1])])])
     q = _matrix_to_quat(mats.reshape(-1, 1, 3, 3))[:, 0]
     np.testing.assert_allclose(np.abs(np.sum(q * Rotation.from_matrix(mats).as_quat(), axis=-1)), 1.0, atol=1e-12)
+
+
+def test_a_twist_glitch_in_the_source_is_held():
+    """A thigh that turns 150° about its own axis for three frames (as in CMU 05_20) does not flip the canonical one."""
+    src = _source("mixamo", F=120)
+    clean = retarget(src)
+    spin = Rotation.from_euler("y", 150, degrees=True).as_quat()  # about the thigh's own axis (rest -Y)
+    rot = src.local_rot.copy()
+    j = J["LeftUpLeg"]
+    rot[50:53, j] = quat.mul(rot[50:53, j], spin)
+    # undo it below the thigh so that every position stays the same
+    rot[50:53, J["LeftLeg"]] = quat.mul(quat.conj(spin), rot[50:53, J["LeftLeg"]])
+    glitched = Motion(skeleton=src.skeleton, root_pos=src.root_pos, local_rot=rot, fps=src.fps)
+    np.testing.assert_allclose(glitched.world_positions(), src.world_positions(), atol=1e-9)
+    out = retarget(glitched)
+    _, wa = forward_kinematics(CANONICAL, clean.root_pos, clean.local_rot)
+    _, wb = forward_kinematics(CANONICAL, out.root_pos, out.local_rot)
+    diff = np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(wa[:, j] * wb[:, j], axis=-1)), 0, 1)))
+    assert diff.max() < 2.0  # against 150° without the repair; the jump frames carry a little real twist
