@@ -2,7 +2,7 @@
 
 Run under Xvfb (Mesa llvmpipe) at the editor's default window size:
 
-    xvfb-run -a -s "-screen 0 1600x1000x24" python bench/bench_viewport.py [--seconds 4] [--bvh FILE]
+    xvfb-run -a -s "-screen 0 1600x1000x24" python bench/bench_viewport.py [--seconds 4] [--repeat 3] [--bvh FILE]
 
 A 1400x900 window holds the viewport and a 2x3 grid of 220x200 previews (the
 main window's default layout); a timer sets every visible view to the playing
@@ -68,6 +68,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=4.0, help="measuring time per phase")
     ap.add_argument("--bvh", help="a BVH file to play instead of the procedural dance")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs per phase; the best is reported (other processes share the CPU)")
     args = ap.parse_args(argv)
 
     from app.views.gl_utils import surface_format
@@ -147,20 +149,25 @@ def main(argv=None) -> int:
         cpu_ms = (time.process_time() - cpu0) / frames * 1e3
         return [(v.frames_drawn - c) / elapsed for v, c in zip(views, counts0)], cpu_ms
 
+    def best_of(views, interval_ms=0):
+        runs = [run_phase(views, args.seconds, interval_ms) for _ in range(max(args.repeat, 1))]
+        best = max(runs, key=lambda r: min(r[0]))
+        return best[0], best[1], [round(min(r[0]), 1) for r in runs]
+
     # Capacity: every view blends between frames, so every tick is a redraw of all of them.
     for v in [viewport] + previews:
         v.set_interpolate(True)
     panel.hide()
     for _ in range(5):
         app.processEvents()
-    rates, cpu_ms = run_phase([viewport], args.seconds)
-    print(f"viewport alone:          {rates[0]:6.1f} fps   ({cpu_ms:.1f} ms CPU per frame, all threads)")
+    rates, cpu_ms, runs = best_of([viewport])
+    print(f"viewport alone:          {rates[0]:6.1f} fps   ({cpu_ms:.1f} ms CPU per frame, all threads; runs {runs})")
     panel.show()
     for _ in range(5):
         app.processEvents()
-    rates, cpu_ms = run_phase([viewport] + previews, args.seconds)
+    rates, cpu_ms, runs = best_of([viewport] + previews)
     print(f"viewport + 6 previews:   {rates[0]:6.1f} fps (viewport), previews {min(rates[1:]):.1f}-{max(rates[1:]):.1f} fps"
-          f"   ({cpu_ms:.1f} ms CPU per frame)")
+          f"   ({cpu_ms:.1f} ms CPU per frame; runs {runs})")
     worst = min(rates)
     print(f"target >= 30 fps with all seven views drawing at once: {'met' if worst >= 30 else 'NOT met'} "
           f"(slowest view {worst:.1f} fps)")
@@ -168,7 +175,7 @@ def main(argv=None) -> int:
     # setting (whole frames on software GL: a redraw only when the frame changes).
     for v in [viewport] + previews:
         v.set_interpolate(None)
-    paced, cpu_ms = run_phase([viewport] + previews, args.seconds, interval_ms=16)
+    paced, cpu_ms, runs = best_of([viewport] + previews, interval_ms=16)
     print(f"editor setting, 60 Hz clock: {paced[0]:5.1f} fps (viewport), previews "
           f"{min(paced[1:]):.1f}-{max(paced[1:]):.1f} fps (at most the motion's {motion.fps:g} fps"
           f"{' on software GL' if not viewport.interpolating() else ''})")

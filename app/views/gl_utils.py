@@ -25,7 +25,7 @@ from engine.skeleton import Skeleton
 
 
 def surface_format():
-    """The one ``QSurfaceFormat`` every skeleton view uses (3.3 core, depth 24, no MSAA).
+    """The one ``QSurfaceFormat`` every skeleton view uses (3.3 core, depth 24, no stencil, no MSAA).
 
     Call ``QSurfaceFormat.setDefaultFormat(surface_format())`` before the
     ``QApplication`` is created so every GL widget in the window agrees; each
@@ -38,7 +38,7 @@ def surface_format():
     fmt.setVersion(3, 3)
     fmt.setProfile(QSurfaceFormat.CoreProfile)
     fmt.setDepthBufferSize(24)
-    fmt.setStencilBufferSize(8)  # QPainter overlays on the GL widget clip with stencil
+    fmt.setStencilBufferSize(0)  # overlays are drawn with GL, not QPainter: no stencil needed
     # Multisampling costs about 4x fragment work on llvmpipe; the grid is
     # anti-aliased in its shader instead.
     fmt.setSamples(0)
