@@ -114,11 +114,15 @@ def _check_locked(locked, n_bars, n_rows):
 
 
 def _transition(feats, t, locked, weights):
-    """Exact costs of the joins from bar t-1 to bar t when either bar is locked."""
-    prev = [locked[t - 1]] if (t - 1) in locked else None
-    cur = [locked[t]] if t in locked else None
-    both = prev is not None and cur is not None
-    return connect.join_cost(feats, prev, cur, weights=weights, allow_self=both)
+    """Exact costs of the joins from bar t-1 to bar t when either bar is locked.
+
+    Computed from the full row or column (never limited by the successor table).
+    """
+    if (t - 1) in locked and t in locked:
+        return connect.pair_cost(feats, [locked[t - 1]], [locked[t]], weights=weights)[:, None]
+    if (t - 1) in locked:
+        return connect.costs_from(feats, locked[t - 1], weights=weights)[None, :]
+    return connect.costs_into(feats, locked[t], weights=weights)[:, None]
 
 
 def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=DEFAULT_MUSIC_WEIGHT,

@@ -112,3 +112,13 @@ def test_pair_cost_matches_the_matrix():
     b = np.array([1, 5, 4, 0, 8, 2])
     full = connect.join_cost(feats, weights=beta, allow_self=True)
     np.testing.assert_allclose(connect.pair_cost(feats, a, b, weights=beta), full[a, b], atol=1e-12)
+
+
+def test_costs_into_and_from_one_segment_match_the_matrix():
+    feats = random_feats(12, seed=9)
+    feats.next_row[:] = np.r_[np.arange(1, 12), -1]
+    beta = weights()
+    full = connect.join_cost(feats, weights=beta)
+    for r in (0, 5, 11):
+        np.testing.assert_allclose(connect.costs_into(feats, r, weights=beta), full[:, r], rtol=1e-5)
+        np.testing.assert_allclose(connect.costs_from(feats, r, weights=beta), full[r], rtol=1e-5)
