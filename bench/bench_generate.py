@@ -52,25 +52,26 @@ def music(n_bars=90, seed=1):
 
 def bench_size(n, k, dp_ks, repeats=3):
     feats = synthetic_features(n)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     table = connect.build_successor_table(feats, k, weights=LINK_WEIGHTS)
-    t_table = time.perf_counter() - t0
-    print(f"N={n:>7,d}  successor table (k={k}) built in {t_table:7.2f} s", flush=True)
+    t_table, c_table = time.perf_counter() - t0, time.process_time() - c0
+    print(f"N={n:>7,d}  successor table (k={k}) built in {t_table:7.2f} s wall, {c_table:7.2f} s CPU", flush=True)
     m = music()
     locked = {10: 5, 60: n // 2}
     for dk in dp_ks:
         t0 = time.perf_counter()
         graph = connect.SuccessorGraph(*table, k=dk)
         t_graph = time.perf_counter() - t0
-        times = []
+        times, cpus = [], []
         for _ in range(repeats):
-            t0 = time.perf_counter()
-            rows, cost = compose.solve_path(feats, m, locked, music_weight=1.0, successors=graph,
-                                            weights=LINK_WEIGHTS)
+            t0, c0 = time.perf_counter(), time.process_time()
+            rows, cost = compose.solve_path(feats, m, locked, music_weight=compose.DEFAULT_MUSIC_WEIGHT,
+                                            successors=graph, weights=LINK_WEIGHTS)
             times.append(time.perf_counter() - t0)
-        print(f"N={n:>7,d}  plan 90 bars, 2 locked, {dk} successors each: best {min(times):.3f} s, "
-              f"median {np.median(times):.3f} s (edge index {t_graph:.2f} s, once per library)  cost {cost:.4f}",
-              flush=True)
+            cpus.append(time.process_time() - c0)
+        print(f"N={n:>7,d}  plan 90 bars, 2 locked, {dk} successors each: wall best {min(times):.3f} s "
+              f"(median {np.median(times):.3f}), CPU best {min(cpus):.3f} s; edge index {t_graph:.2f} s "
+              f"once per library; cost {cost:.4f}", flush=True)
 
 
 def bench_loss(n, ks, n_bars=90, k_table=64):
@@ -80,7 +81,7 @@ def bench_loss(n, ks, n_bars=90, k_table=64):
     dense = connect.join_cost(feats, weights=LINK_WEIGHTS)
     t_dense = time.perf_counter() - t0
     table = connect.build_successor_table(feats, k_table, weights=LINK_WEIGHTS)
-    for lam in (0.0, 1.0):
+    for lam in (0.0, compose.DEFAULT_MUSIC_WEIGHT):
         for locked in ({}, {20: 3, 21: n - 5, 70: 11}):
             t0 = time.perf_counter()
             _, exact = compose.solve_path(feats, m, locked, music_weight=lam, dense_cost=dense, weights=LINK_WEIGHTS)
@@ -113,7 +114,7 @@ def bench_render(n_bars=90, fps=30):
             lib.add_take(dance_take(seed, seconds=30.0), f"take{seed}.bvh", bpm=120.0, first_beat=0.0)
         song = fake_song(n_bars=n_bars, bpm=120.0)
         t0 = time.perf_counter()
-        p = compose.plan(lib, song, {}, music_weight=1.0)
+        p = compose.plan(lib, song, {})
         t1 = time.perf_counter()
         dance = compose.render(lib, song, p, fps=fps)
         t2 = time.perf_counter()
