@@ -162,6 +162,7 @@ def smoke_test(app, win, failures: _Failures) -> int:
         app.processEvents()
         first = m.page(0)
         win.do_search()
+        win.wait_idle(120)
         if m.page(0) == first or not m.page(0):
             raise RuntimeError("Search did not show a new page")
         m.set_selected_candidate(m.page(0)[0])

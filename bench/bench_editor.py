@@ -154,9 +154,10 @@ def main(argv=None) -> int:
     for _ in range(3):
         t0 = time.perf_counter()
         win.do_search()
-        app.processEvents()
+        win.wait_idle(60)
         srch.append((time.perf_counter() - t0) * 1000)
-    print(f"Search on {len(lib)} segments, GUI thread: median {statistics.median(srch):.0f} ms, max {max(srch):.0f} ms")
+    print(f"Search on {len(lib)} segments (worker), press to new page: median {statistics.median(srch):.0f} ms, "
+          f"max {max(srch):.0f} ms")
 
     meter = StallMeter()
 

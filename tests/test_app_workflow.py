@@ -120,10 +120,10 @@ def test_whole_workflow_on_real_data(qtbot, window, music_dir, motions_dir, tmp_
     step(lambda: qtbot.mouseClick(win.panel.cells[2].good, Qt.LeftButton))
     assert m.marks(4) == [page0[2]]
     assert win.isWindowModified()
-    step(lambda: qtbot.mouseClick(win.panel.search_button, Qt.LeftButton))
+    step(lambda: (qtbot.mouseClick(win.panel.search_button, Qt.LeftButton), win.wait_idle(60)))
     page1 = m.page(4)
     assert win.panel.page_ids() == page1 and not set(page0) & set(page1)
-    step(lambda: qtbot.mouseClick(win.panel.search_button, Qt.LeftButton))
+    step(lambda: (qtbot.mouseClick(win.panel.search_button, Qt.LeftButton), win.wait_idle(60)))
     page2 = m.page(4)
     assert not set(page2) & (set(page0) | set(page1))
     # select a candidate by clicking its preview, Set it
@@ -230,6 +230,7 @@ def test_candidate_marks_and_page_come_back_and_status_follows_undo(qtbot, windo
     click_bar(qtbot, win, 3)
     qtbot.mouseClick(win.panel.cells[0].good, Qt.LeftButton)
     qtbot.mouseClick(win.panel.search_button, Qt.LeftButton)
+    assert win.wait_idle(60)
     page = m.page(3)
     qtbot.mouseClick(win.panel.cells[4].good, Qt.LeftButton)
     click_bar(qtbot, win, 8)
@@ -290,6 +291,16 @@ def test_importing_onto_the_demo_goes_into_the_users_own_library(qtbot, window, 
     assert m.library_path == str((home / "library.sqlite").resolve()) != demo_lib
     assert 0 < len(m.library) < n_demo
     assert not m.is_demo and m.n_bars > 0 and m.sessions() == {} and win.undo_stack.count() == 0
+
+
+def test_search_result_is_dropped_if_the_bar_changed_meanwhile(qtbot, window):
+    win, m = window, window.model
+    open_demo(win)
+    m.set_selection(2)
+    win.do_search()
+    win.do_search()  # a double press: both computed from the same state
+    assert win.wait_idle(60)
+    assert win.undo_stack.count() == 1 and m.session_entry(2)["session"]["k"] == 1
 
 
 def test_errors_are_one_line_messages(qtbot, window, tmp_path):

@@ -344,14 +344,25 @@ class ProjectModel(QObject):
     def compute_search(self, bar: int) -> tuple[Optional[dict], dict]:
         """(before, after) session entries for one Search press on ``bar``: the
         current page's marks are given as feedback and the next page is drawn."""
+        before, job = self.search_job(bar)
+        return before, job()
+
+    def search_job(self, bar: int):
+        """``(before, job)`` for one Search press: ``before`` is the bar's entry
+        now; ``job()`` computes the entry after the press from copies only, so it
+        can run on a worker thread (the library is thread-safe)."""
         from engine.search import SearchSession
 
         before = self.session_entry(bar)
         start = before if before is not None else self.first_entry(bar)
-        session = SearchSession.from_json(copy.deepcopy(start["session"]), self.library)
-        page = [int(s) for s in session.search(good=list(start["marks"]))]
-        after = {"session": session.to_json(), "page": page, "marks": []}
-        return before, after
+        library = self.library
+
+        def job(progress=None):
+            session = SearchSession.from_json(start["session"], library)
+            page = [int(s) for s in session.search(good=list(start["marks"]))]
+            return {"session": session.to_json(), "page": page, "marks": []}
+
+        return before, job
 
     # ------------------------------------------------------------------ candidates (engine)
     def fitted_candidate(self, seg_id: int, bar: int):

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Optional
 
-from PySide6.QtCore import QByteArray, Qt, Signal
+from PySide6.QtCore import QByteArray, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QIcon, QKeySequence, QUndoStack
 from PySide6.QtWidgets import (
     QDockWidget,
@@ -37,10 +37,10 @@ from ..commands import (
     ClearBarCommand,
     GenerateCommand,
     LockCommand,
+    SearchCommand,
     SettingsCommand,
     SetSegmentCommand,
     mark_good_command,
-    search_command,
 )
 from ..models.project import ProjectModel
 from ..workers import JobManager
@@ -307,8 +307,13 @@ class MainWindow(QMainWindow):
     def _job_started(self, title):
         self.job_label.setText(title)
         self.job_progress.setValue(0)
-        for w in (self.job_label, self.job_progress, self.job_cancel):
-            w.show()
+        # short jobs (a Search) finish before the progress bar would flash
+        QTimer.singleShot(250, self._show_job_widgets)
+
+    def _show_job_widgets(self):
+        if self.jobs.busy:
+            for w in (self.job_label, self.job_progress, self.job_cancel):
+                w.show()
 
     def _job_progress(self, frac, msg):
         self.job_progress.setValue(int(frac * 1000))
@@ -338,18 +343,28 @@ class MainWindow(QMainWindow):
         self.undo_stack.push(cmd)
 
     def do_search(self):
-        bar = self.model.selected_bar
-        if bar is None or not self.model.ready:
+        """Search on a worker (a large library takes a while); the new page is
+        pushed as a SearchCommand if the bar's search did not change meanwhile."""
+        m = self.model
+        bar = m.selected_bar
+        if bar is None or not m.ready:
             return
         try:
-            cmd = search_command(self.model, bar)
+            before, job = m.search_job(bar)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.show_error(str(err))
             return
-        if not cmd.after["page"]:
-            self.info(self.tr("Every candidate of this bar has been shown."))
-        self._push(cmd)
-        self.hint.hide()
+        library, song = m.library, m.song
+
+        def done(after):
+            if m.library is not library or m.song is not song or m.session_entry(bar) != before:
+                return  # another edit of this bar came first; this press is void
+            if not after["page"]:
+                self.info(self.tr("Every candidate of this bar has been shown."))
+            self._push(SearchCommand(m, bar, before, after))
+            self.hint.hide()
+
+        self.jobs.start(self.tr("Searching"), job, done)
 
     def do_mark(self, seg_id: int, good: bool):
         bar = self.model.selected_bar
