@@ -288,6 +288,11 @@ def test_figure4_mean_dissimilarity_falls_over_the_first_searches():
     assert near[3] > near[0]  # the pages close in on the hidden target
     # The first page (tau = 1: pure max-min diversity) is more varied than chance.
     assert curve[0] > out["random_page_dissimilarity"]
+    # On clustered moves it is the feedback, not the exclusion of shown
+    # segments alone, that narrows the pages: the unmarked control stays varied.
+    control = [e["mean_dissimilarity_no_feedback"] for e in out["searches"]]
+    assert control[0] == curve[0]
+    assert curve[3] < control[3] - 0.1
     again = simulate_figure4(lib, song_bars, sessions=24, searches=6, seed=1)
     assert again == out  # seeded: reproducible
 

@@ -1,12 +1,13 @@
 """``furitsuke experiment figure4``: the paper's §4.1 experiment (SPEC §4, figure 4).
 
     furitsuke experiment figure4 --db LIB.sqlite --song SONG [--sessions N]
-        [--searches K] [--seed S] [--rho R] [--json] [--plot FIG.png]
+        [--searches K] [--seed S] [--rho R] [--no-control] [--json] [--plot FIG.png]
 
 Simulated creators search a random bar of the song for a hidden random target
 segment, marking good on every page the candidate nearest the target
 (``engine.search.simulate_figure4``). Prints, per number of searches ``k``, the
-mean pairwise dissimilarity of the page (eq. 9) averaged over the sessions;
+mean pairwise dissimilarity of the page (eq. 9) averaged over the sessions,
+beside the same for a control creator who marks nothing;
 ``--json`` prints one JSON object instead of a table. ``--plot`` draws the
 curve like the paper's figure 4 (needs the optional ``matplotlib``).
 """
@@ -28,6 +29,8 @@ def register(subparsers) -> None:
     p.add_argument("--searches", type=int, default=10, metavar="K", help="Search presses per session (default 10)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     p.add_argument("--rho", type=float, default=0.5, metavar="R", help="weight of the music match, eq. 1 (default 0.5)")
+    p.add_argument("--no-control", action="store_true",
+                   help="skip the control run in which the simulated creator marks nothing")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FIG.png", default=None, help="also draw the curve to an image (matplotlib)")
     p.set_defaults(func=run)
@@ -63,7 +66,7 @@ def run(args) -> int:
         if len(song.bar_intensity_norm) == 0:
             raise InputError(args.song, "no bars were found in the song")
         result = simulate_figure4(lib, song.bar_intensity_norm, sessions=args.sessions, searches=args.searches,
-                                  seed=args.seed, rho=args.rho)
+                                  seed=args.seed, rho=args.rho, control=not args.no_control)
     result["settings"].update(db=str(args.db), song=str(args.song))
     if plt is not None:
         _draw(plt, result, args.plot)
@@ -74,10 +77,10 @@ def run(args) -> int:
         s = result["settings"]
         print(f"figure 4: {s['sessions']} sessions, {s['library_segments']} segments, {s['bars']} bars, "
               f"rho {s['rho']}, seed {s['seed']}")
-        print(" k  mean D (eq. 9)  mean Sim to target")
+        print(" k  mean D (eq. 9)  mean Sim to target  mean D, nothing marked")
         for e in result["searches"]:
-            d, t = e["mean_dissimilarity"], e["mean_target_similarity"]
-            print(f"{e['k']:2d}  {_fmt(d):>14}  {_fmt(t):>18}")
+            d, t, c = e["mean_dissimilarity"], e["mean_target_similarity"], e.get("mean_dissimilarity_no_feedback")
+            print(f"{e['k']:2d}  {_fmt(d):>14}  {_fmt(t):>18}  {_fmt(c):>22}")
         print(f"random pages: mean D {_fmt(result['random_page_dissimilarity'])}")
     return 0
 
@@ -103,6 +106,11 @@ def _draw(plt, result, path) -> None:
     s = result["settings"]
     fig, ax = plt.subplots(figsize=(5, 3.6), dpi=120)
     ax.plot(ks, ds, marker="o", color="black", label="relevance-feedback pages")
+    control = [(e["k"], e.get("mean_dissimilarity_no_feedback")) for e in result["searches"]]
+    control = [(k, v) for k, v in control if v is not None]
+    if control:
+        ax.plot(*zip(*control), marker="s", markersize=4, color="gray", linewidth=1,
+                label="control: nothing marked")
     if result.get("random_page_dissimilarity") is not None:
         ax.axhline(result["random_page_dissimilarity"], color="gray", linestyle="--", linewidth=1,
                    label="random pages")
