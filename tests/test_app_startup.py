@@ -45,8 +45,10 @@ def test_smoke_test_fails_on_an_exception(home, tmp_path):
     hook.mkdir()
     (hook / "sitecustomize.py").write_text(
         "import app.models.project as p\n"
-        "def broken(self, bar):\n    raise RuntimeError('search exploded')\n"
-        "p.ProjectModel.compute_search = broken\n")
+        "def broken(self, bar):\n"
+        "    def job(progress=None):\n        raise RuntimeError('search exploded')\n"
+        "    return None, job\n"
+        "p.ProjectModel.search_job = broken\n")
     env = _env(home, PYTHONPATH=f"{hook}{os.pathsep}{REPO}")
     r = subprocess.run([sys.executable, "-m", "app.main", "--smoke-test"], cwd=str(REPO), env=env,
                        capture_output=True, text=True, timeout=600)
