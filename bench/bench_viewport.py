@@ -157,14 +157,9 @@ def main(argv=None) -> int:
     # Capacity: every view blends between frames, so every tick is a redraw of all of them.
     for v in [viewport] + previews:
         v.set_interpolate(True)
-    panel.hide()
-    for _ in range(5):
-        app.processEvents()
+    # Viewport alone: the same layout, the previews standing still (not redrawn).
     rates, cpu_ms, runs = best_of([viewport])
     print(f"viewport alone:          {rates[0]:6.1f} fps   ({cpu_ms:.1f} ms CPU per frame, all threads; runs {runs})")
-    panel.show()
-    for _ in range(5):
-        app.processEvents()
     rates, cpu_ms, runs = best_of([viewport] + previews)
     print(f"viewport + 6 previews:   {rates[0]:6.1f} fps (viewport), previews {min(rates[1:]):.1f}-{max(rates[1:]):.1f} fps"
           f"   ({cpu_ms:.1f} ms CPU per frame; runs {runs})")
