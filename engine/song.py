@@ -27,7 +27,10 @@ Bars
     4 beats a bar. The downbeat phase is the one (of 4) whose beats carry the
     most onset plus low-frequency (< 200 Hz) onset, each normalised by its mean.
     Beats in leading/trailing silence are dropped first, so a song that starts
-    with silence or a pickup never starts its first bar in the silence.
+    with silence or a pickup never starts its first bar in the silence. An
+    audible intro the tracker found no beats in (a pad before the drums) gets
+    whole bars at the opening beat period, back to where the sound starts, so the
+    dancer is not left standing; the first-downbeat override takes them away.
 Overrides (``with_grid``)
     ``bpm``: beats are re-tracked with the tempo curve held within ±10 % of that
     tempo (the grid still follows the music's drift; a constant grid would drift
@@ -374,22 +377,57 @@ def _hop_rms(hop_sumsq: np.ndarray) -> np.ndarray:
     return np.sqrt(hop_sumsq / HOP)
 
 
+def _audible(times: np.ndarray, hop_sumsq: np.ndarray) -> np.ndarray:
+    """(len(times),) bool: is there sound in the 150 ms from each time (no more than
+    45 dB below the song's loud level, its 95th-percentile hop RMS)?"""
+    rms = _hop_rms(hop_sumsq)
+    thresh = np.percentile(rms, 95) * 10 ** (-45 / 20)
+    w = max(1, int(round(0.15 / FRAME)))
+    starts = np.clip((np.asarray(times) / FRAME).astype(int), 0, len(rms) - 1)
+    return np.array([rms[s:s + w].max() > thresh for s in starts], dtype=bool)
+
+
 def _drop_silent_beats(beats: np.ndarray, hop_sumsq: np.ndarray) -> np.ndarray:
-    """Remove leading/trailing beats that sit in silence (the beat's first 150 ms is
-    more than 45 dB below the song's loud level)."""
+    """Remove leading/trailing beats that sit in silence (see ``_audible``)."""
     if len(beats) == 0 or len(hop_sumsq) == 0:
         return beats
-    rms = _hop_rms(hop_sumsq)
-    loud = np.percentile(rms, 95)
-    thresh = loud * 10 ** (-45 / 20)
-    w = max(1, int(round(0.15 / FRAME)))
-    starts = np.clip((beats / FRAME).astype(int), 0, len(rms) - 1)
-    level = np.array([rms[s:s + w].max() for s in starts])
-    audible = level > thresh
+    audible = _audible(beats, hop_sumsq)
     if not audible.any():
         return beats[:0]
     first, last = int(np.argmax(audible)), len(audible) - 1 - int(np.argmax(audible[::-1]))
     return beats[first:last + 1]
+
+
+def _extend_into_intro(beats: np.ndarray, first: int, hop_sumsq: np.ndarray) -> tuple[np.ndarray, int]:
+    """Whole bars before the first tracked downbeat, at the opening beat period, while
+    their downbeat is at or after 0 s and has sound (an intro without percussion gets
+    bars; silence and a lone pickup do not). Tracked beats within a quarter period of
+    the grid are kept as they are. Returns the new beats and first-downbeat index."""
+    if len(beats) < first + 5:
+        return beats, first
+    period = float(np.median(np.diff(beats[first:first + 5])))
+    grid = []  # beats before beats[first], latest first
+    t = float(beats[first])
+    while True:
+        bar = []
+        for _ in range(BEATS_PER_BAR):
+            t -= period
+            near = beats[:first][np.abs(beats[:first] - t) < 0.25 * period]
+            if len(near):
+                t = float(near[-1])
+            bar.append(t)
+        if bar[-1] < -0.1 * period or not _audible(np.array([max(0.0, bar[-1])]), hop_sumsq)[0]:
+            break
+        bar[-1] = max(0.0, bar[-1])  # a downbeat a hair before 0 s (rounding) is at 0
+        grid.extend(bar)
+        if bar[-1] == 0.0:
+            break
+    if not grid:
+        return beats, first
+    earliest = grid[-1]
+    added = np.array(grid[::-1])
+    pickup = beats[:first][beats[:first] < earliest - 0.25 * period]
+    return np.concatenate([pickup, added, beats[first:]]), len(pickup)
 
 
 def _window_sum(x: np.ndarray, starts: np.ndarray, width: int) -> np.ndarray:
@@ -611,6 +649,7 @@ class Song:
             first = int(np.searchsorted(beats, fd))
         else:
             first = downbeat_phase(beats, a.low_energy, a.hop_sumsq)
+            beats, first = _extend_into_intro(beats, first, a.hop_sumsq)
         bar_beats = _bar_beats(beats, first, a.duration)
         if len(bar_beats) < 2:
             raise InputError(path, f"is shorter than two bars ({a.duration:.2f} s, {len(beats)} beats found)")
