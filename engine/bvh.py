@@ -98,11 +98,34 @@ def qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out
 
 
+def _cmul(a, b):
+    """Hamilton product on component tuples ``(x, y, z, w)``; a component may be None (zero)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+
+    def lin(*terms):
+        out = None
+        for sign, u, v in terms:
+            if u is None or v is None:
+                continue
+            t = u * v
+            out = (t if sign > 0 else -t) if out is None else (out + t if sign > 0 else out - t)
+        return out
+
+    return (
+        lin((1, aw, bx), (1, ax, bw), (1, ay, bz), (-1, az, by)),
+        lin((1, aw, by), (-1, ax, bz), (1, ay, bw), (1, az, bx)),
+        lin((1, aw, bz), (1, ax, by), (-1, ay, bx), (1, az, bw)),
+        lin((1, aw, bw), (-1, ax, bx), (-1, ay, by), (-1, az, bz)),
+    )
+
+
 def forward_kinematics(skeleton: Skeleton, root_pos, local_rot, local_pos=None, joints=None):
     """Like :func:`engine.skeleton.forward_kinematics`, plus per-joint translations.
 
     ``local_pos (F, J, 3)`` or None (then the skeleton offsets are used).
     Returns ``(pos (F, J, 3), rot (F, J, 4))``; vectorised over frames.
+    ``joints``: only these and their ancestors are computed, the rest is NaN.
     """
     F, J = local_rot.shape[:2]
     parents = skeleton.parents
@@ -115,18 +138,28 @@ def forward_kinematics(skeleton: Skeleton, root_pos, local_rot, local_pos=None, 
                 need.add(j)
                 j = int(parents[j])
         todo = sorted(need)
-    pos = np.full((F, J, 3), np.nan)
-    rot = np.full((F, J, 4), np.nan)
+    # Joint- and component-major inside (J, 4, F): every product runs over contiguous rows.
+    lr = np.ascontiguousarray(np.asarray(local_rot, dtype=np.float64).transpose(1, 2, 0))
+    lp = None if local_pos is None else np.ascontiguousarray(np.asarray(local_pos, dtype=np.float64).transpose(1, 2, 0))
+    rot = np.full((J, 4, F), np.nan)
+    pos = np.full((J, 3, F), np.nan)
     for j in todo:
         p = parents[j]
         if p < 0:
-            pos[:, j] = root_pos
-            rot[:, j] = local_rot[:, j]
+            pos[j] = np.asarray(root_pos, dtype=np.float64).T
+            rot[j] = lr[j]
             continue
-        rot[:, j] = qmul(rot[:, p], local_rot[:, j])
-        t = skeleton.offsets[j] if local_pos is None else local_pos[:, j]
-        pos[:, j] = pos[:, p] + qrot(rot[:, p], t)
-    return pos, rot
+        qp = rot[p]
+        rot[j] = np.stack(_cmul(tuple(qp), tuple(lr[j])))
+        t = lp[j] if lp is not None else skeleton.offsets[j][:, None]
+        x, y, z, w = qp
+        tx = 2.0 * (y * t[2] - z * t[1])
+        ty = 2.0 * (z * t[0] - x * t[2])
+        tz = 2.0 * (x * t[1] - y * t[0])
+        pos[j, 0] = pos[p, 0] + t[0] + w * tx + (y * tz - z * ty)
+        pos[j, 1] = pos[p, 1] + t[1] + w * ty + (z * tx - x * tz)
+        pos[j, 2] = pos[p, 2] + t[2] + w * tz + (x * ty - y * tx)
+    return pos.transpose(2, 0, 1), rot.transpose(2, 0, 1)
 
 
 # ---------------------------------------------------------------------------
@@ -365,20 +398,28 @@ def euler_to_quat(order: str, degrees: np.ndarray) -> np.ndarray:
     routine is several times slower on a hundred thousand rotations.
     """
     half = np.radians(np.asarray(degrees, dtype=np.float64)) * 0.5
+    out = _euler_components(order, [half[..., k] for k in range(len(order))])
+    zero = np.zeros(half.shape[:-1])
+    return np.stack([zero if c is None else c for c in out], axis=-1)
+
+
+def _euler_components(order, halves):
+    """Quaternion components (x, y, z, w) (None = 0) from half-angles in radians, one array per axis."""
     out = None
-    for k, axis in enumerate(order):
-        e = np.zeros(half.shape[:-1] + (4,))
-        e[..., "XYZ".index(axis)] = np.sin(half[..., k])
-        e[..., 3] = np.cos(half[..., k])
-        out = e if out is None else qmul(out, e)  # intrinsic: later axes apply in the rotated frame
+    for axis, h in zip(order, halves):
+        e = [None, None, None, np.cos(h)]
+        e["XYZ".index(axis)] = np.sin(h)
+        out = tuple(e) if out is None else _cmul(out, tuple(e))  # intrinsic: later axes apply in the rotated frame
     return out
 
 
 def _channels_to_motion(skeleton: Skeleton, channels, data: np.ndarray, fps: float):
     F = data.shape[0]
     J = skeleton.n_joints
-    local_rot = np.empty((F, J, 4))
-    local_rot[:] = quat.IDENTITY
+    # Built joint- and component-major (J, 4, F) so the trigonometry and products run
+    # over contiguous rows; handed out as the usual (F, J, 4).
+    rot_t = np.zeros((J, 4, F))
+    rot_t[:, 3] = 1.0
     root_pos = np.tile(skeleton.offsets[0], (F, 1))
     local_pos = None
     # Group joints by rotation order so each order is one vectorised scipy call.
@@ -401,10 +442,16 @@ def _channels_to_motion(skeleton: Skeleton, channels, data: np.ndarray, fps: flo
         if order:
             by_order.setdefault(order, []).append((j, rot_cols))
         col += len(chans)
+    data_t = None
     for order, items in by_order.items():
+        if data_t is None:
+            data_t = np.radians(data.T) * 0.5  # (C, F) half-angles, contiguous per channel
         idx = [j for j, _ in items]
         cols = np.array([c for _, c in items])  # (k, n)
-        local_rot[:, idx] = euler_to_quat(order, data[:, cols])
+        comps = _euler_components(order, [data_t[cols[:, a]] for a in range(len(order))])
+        for c, comp in enumerate(comps):
+            rot_t[idx, c] = 0.0 if comp is None else comp
+    local_rot = np.ascontiguousarray(rot_t.transpose(2, 0, 1))
     if local_pos is not None:
         local_pos[:, 0] = root_pos
     return Motion(skeleton=skeleton, root_pos=root_pos, local_rot=local_rot, fps=fps), local_pos
