@@ -215,7 +215,7 @@ class FigureGeometry:
     """
 
     # bone ring vertices, joint sphere (stacks, slices), head sphere (stacks, slices)
-    DETAIL = {"high": (16, (6, 12), (12, 20)), "low": (10, (4, 8), (8, 12))}
+    DETAIL = {"high": (16, (6, 12), (12, 20)), "low": (8, (3, 6), (8, 12))}
 
     def __init__(self, skeleton: Skeleton, detail: str = "high"):
         self.skeleton = skeleton
@@ -601,7 +601,6 @@ class GLRenderer:
         self.label_size = None  # (w, h) device pixels of the uploaded label, None when no label
         self.n_indices = 0
         self._index_key = None
-        self._vbo_bytes = 0
         if self.vao is not None:
             GL.glBindVertexArray(0)
 
@@ -744,11 +743,9 @@ class GLRenderer:
             self._index_key = indices
             self.n_indices = len(indices)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.figure_vbo)
-        if vertices.nbytes != self._vbo_bytes:
-            GL.glBufferData(GL.GL_ARRAY_BUFFER, vertices.nbytes, vertices, GL.GL_STREAM_DRAW)
-            self._vbo_bytes = vertices.nbytes
-        else:
-            GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, vertices.nbytes, vertices)
+        # Fresh storage every frame ("orphaning"): updating the storage the last
+        # frame still reads would make the driver finish that frame first.
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, vertices.nbytes, vertices, GL.GL_STREAM_DRAW)
         for i in range(3):
             GL.glEnableVertexAttribArray(i)
             GL.glVertexAttribPointer(i, 3, GL.GL_FLOAT, GL.GL_FALSE, 36, ctypes.c_void_p(12 * i))
