@@ -31,6 +31,11 @@ DEFAULT_MUSIC_WEIGHT = 2.0  # measured on 4 real songs: see docs in plan() and t
 # Libraries up to this many segments get the exact dense programme (N×N joins);
 # above it the successor table, whose measured loss is ~0 (bench_generate.py).
 EXACT_LIMIT = 400
+# Successors per segment the path may use on large libraries (the table keeps
+# connect.DEFAULT_K = 64, sorted). 16 meets the speed targets at 100,000
+# segments; its measured cost over the exact path is 0 at λ = 0 and < 1 % at
+# λ = 2 (bench/bench_generate.py).
+DP_K = 16
 JOIN_FRAMES = 5  # frames rewritten on each side of a join (paper §3.2.2)
 # Stage-centre correction: beyond this radius (m) the dancer is drawn back,
 # at most this fast (m/s), spread over the bar, so it is never a jump.
@@ -218,7 +223,7 @@ def _join_costs(feats, rows, locked_rows=(), weights=None) -> np.ndarray:
 
 
 def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, seed=0,
-         k=connect.DEFAULT_K, exact_limit=EXACT_LIMIT, progress=None) -> Plan:
+         k=connect.DEFAULT_K, dp_k=DP_K, exact_limit=EXACT_LIMIT, progress=None) -> Plan:
     """Choose a segment for every bar of ``song``; ``locked`` maps bar → segment id."""
     locked = dict(locked or {})
     n_bars = len(song.bar_beats)
@@ -234,7 +239,8 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
     n = len(library)
     successors = None
     if n > exact_limit:
-        successors = connect.successor_graph(library, k, progress=progress.sub(0.0, 0.8) if progress else None)
+        successors = connect.successor_graph(library, k, dp_k=min(dp_k, k),
+                                             progress=progress.sub(0.0, 0.8) if progress else None)
     try:
         rows, total = solve_path(feats, song.bar_intensity_norm, locked_rows, music_weight=music_weight,
                                  successors=successors, seed=seed,
@@ -469,8 +475,8 @@ def assemble(pieces: list[Motion], bar_beats, duration: float, fps: float, *, na
 
 
 def generate(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, fps=30,
-             seed=0, progress=None, k=connect.DEFAULT_K, exact_limit=EXACT_LIMIT) -> Dance:
+             seed=0, progress=None, k=connect.DEFAULT_K, dp_k=DP_K, exact_limit=EXACT_LIMIT) -> Dance:
     """Fill every bar not in ``locked`` (bar → segment id) and render the dance at ``fps`` (30 or 60)."""
-    p = plan(library, song, locked, music_weight=music_weight, seed=seed, k=k, exact_limit=exact_limit,
+    p = plan(library, song, locked, music_weight=music_weight, seed=seed, k=k, dp_k=dp_k, exact_limit=exact_limit,
              progress=progress.sub(0.0, 0.6) if progress else None)
     return render(library, song, p, fps=fps, progress=progress.sub(0.6, 1.0) if progress else None)

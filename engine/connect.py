@@ -145,30 +145,35 @@ _END_CACHE: dict = {}
 
 
 def unit_ends(feats):
-    """float32 unit ``(last_dir, last_vel, first_dir, first_vel)`` of every row, cached per features object."""
+    """float32 unit ``(last_dir, last_vel, first_dir, first_vel)`` of every row, components first
+    ``(N, 3, L)`` (so per-link dot products are contiguous multiply-adds); cached per features object."""
     hit = _END_CACHE.get(id(feats))
     if hit is not None and hit[0] is feats:
         return hit[1]
     n = np.shape(feats.last_dir)[0]
-    ends = _ends(feats, np.arange(n), np.arange(n), dtype=np.float32)
+    ends = tuple(np.ascontiguousarray(x.transpose(0, 2, 1))
+                 for x in _ends(feats, np.arange(n), np.arange(n), dtype=np.float32))
     _END_CACHE.clear()
     _END_CACHE[id(feats)] = (feats, ends)
     return ends
 
 
 def _s_broadcast(a, ua, b, ub, beta):
-    """S for ends that broadcast against each other, e.g. all rows' ``(N, L, 3)`` vs one row's ``(L, 3)``."""
-    s_pose = (a * b).sum(axis=-1) @ beta
-    d = _unit(b - a)
-    g1 = np.maximum((d * ua).sum(axis=-1), 0.0)
-    g2 = np.maximum((d * ub).sum(axis=-1), 0.0)
+    """S for components-first ends ``(…, 3, L)`` that broadcast, e.g. all rows vs one row."""
+    s_pose = _dot3(a, b) @ beta
+    d = b - a
+    n2 = _dot3(d, d)
+    inv = 1.0 / np.sqrt(np.maximum(n2, 1e-12))
+    inv[n2 < 1e-12] = 0.0
+    g1 = np.maximum(_dot3(d, ua) * inv, 0.0)
+    g2 = np.maximum(_dot3(d, ub) * inv, 0.0)
     return s_pose + (g1 * g2) @ beta
 
 
 def costs_into(feats, row: int, *, weights=None) -> np.ndarray:
     """Exact ``C[a, row]`` for every segment ``a`` (N,), from float32 ends; self ``inf``, natural rule."""
     a, ua, b, ub = unit_ends(feats)
-    beta = _weights(weights, a.shape[1]).astype(np.float32)
+    beta = _weights(weights, a.shape[2]).astype(np.float32)
     c = cost_from_similarity(_s_broadcast(a, ua, b[row], ub[row], beta)).astype(np.float64)
     nxt = getattr(feats, "next_row", None)
     if nxt is not None:
@@ -180,7 +185,7 @@ def costs_into(feats, row: int, *, weights=None) -> np.ndarray:
 def costs_from(feats, row: int, *, weights=None) -> np.ndarray:
     """Exact ``C[row, b]`` for every segment ``b`` (N,), from float32 ends; self ``inf``, natural rule."""
     a, ua, b, ub = unit_ends(feats)
-    beta = _weights(weights, a.shape[1]).astype(np.float32)
+    beta = _weights(weights, a.shape[2]).astype(np.float32)
     c = cost_from_similarity(_s_broadcast(a[row], ua[row], b, ub, beta)).astype(np.float64)
     nxt = getattr(feats, "next_row", None)
     if nxt is not None and int(np.asarray(nxt)[row]) >= 0:

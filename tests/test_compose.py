@@ -333,10 +333,13 @@ def test_plan_rejects_unknown_segment_and_bar_outside_song(library):
 def test_sparse_plan_on_library_close_to_exact(library):
     song = fake_song(n_bars=8)
     exact = compose.plan(library, song, {}, music_weight=1.0)
-    sparse = compose.plan(library, song, {}, music_weight=1.0, k=8, exact_limit=0)
+    sparse = compose.plan(library, song, {}, music_weight=1.0, k=8, dp_k=8, exact_limit=0)
     assert not sparse.exact and exact.exact
     assert sparse.total_cost >= exact.total_cost - 1e-9
     assert sparse.total_cost <= exact.total_cost * 1.05
+    # The table is stored with the library and reused for its revision.
+    key = f"{library.revision}:k8:v2"
+    assert library.load_array("successor_rows", key) is not None
 
 
 # ---------------------------------------------------------------------------
