@@ -28,9 +28,9 @@ Bars
     most onset plus low-frequency (< 200 Hz) onset, each normalised by its mean.
     Beats in leading/trailing silence are dropped first, so a song that starts
     with silence or a pickup never starts its first bar in the silence. An
-    audible intro the tracker found no beats in (a pad before the drums) gets
-    whole bars at the opening beat period, back to where the sound starts, so the
-    dancer is not left standing; the first-downbeat override takes them away.
+    intro with no onsets to track (a pad before the drums) gets no bars either;
+    the first-downbeat override can start the grid there (the gap is filled
+    with evenly spaced beats).
 Overrides (``with_grid``)
     ``bpm``: beats are re-tracked with the tempo curve held within ±10 % of that
     tempo (the grid still follows the music's drift; a constant grid would drift
@@ -398,38 +398,6 @@ def _drop_silent_beats(beats: np.ndarray, hop_sumsq: np.ndarray) -> np.ndarray:
     return beats[first:last + 1]
 
 
-def _extend_into_intro(beats: np.ndarray, first: int, hop_sumsq: np.ndarray) -> tuple[np.ndarray, int]:
-    """Whole bars before the first tracked downbeat, at the opening beat period, while
-    their downbeat is at or after 0 s and has sound (an intro without percussion gets
-    bars; silence and a lone pickup do not). Tracked beats within a quarter period of
-    the grid are kept as they are. Returns the new beats and first-downbeat index."""
-    if len(beats) < first + 5:
-        return beats, first
-    period = float(np.median(np.diff(beats[first:first + 5])))
-    grid = []  # beats before beats[first], latest first
-    t = float(beats[first])
-    while True:
-        bar = []
-        for _ in range(BEATS_PER_BAR):
-            t -= period
-            near = beats[:first][np.abs(beats[:first] - t) < 0.25 * period]
-            if len(near):
-                t = float(near[-1])
-            bar.append(t)
-        if bar[-1] < -0.1 * period or not _audible(np.array([max(0.0, bar[-1])]), hop_sumsq)[0]:
-            break
-        bar[-1] = max(0.0, bar[-1])  # a downbeat a hair before 0 s (rounding) is at 0
-        grid.extend(bar)
-        if bar[-1] == 0.0:
-            break
-    if not grid:
-        return beats, first
-    earliest = grid[-1]
-    added = np.array(grid[::-1])
-    pickup = beats[:first][beats[:first] < earliest - 0.25 * period]
-    return np.concatenate([pickup, added, beats[first:]]), len(pickup)
-
-
 def _window_sum(x: np.ndarray, starts: np.ndarray, width: int) -> np.ndarray:
     """sum of x[s:s+width] for each start (clipped to the array)."""
     c = np.concatenate([[0.0], np.cumsum(x, dtype=np.float64)])
@@ -649,7 +617,6 @@ class Song:
             first = int(np.searchsorted(beats, fd))
         else:
             first = downbeat_phase(beats, a.low_energy, a.hop_sumsq)
-            beats, first = _extend_into_intro(beats, first, a.hop_sumsq)
         bar_beats = _bar_beats(beats, first, a.duration)
         if len(bar_beats) < 2:
             raise InputError(path, f"is shorter than two bars ({a.duration:.2f} s, {len(beats)} beats found)")

@@ -330,22 +330,17 @@ def test_first_downbeat_override_rephases_the_tracked_beats(click_song):
     np.testing.assert_array_equal(back.bar_beats, song.bar_beats)
 
 
-def test_audible_intro_gets_bars_and_override_can_start_later(tmp_path):
+def test_intro_without_beats_gets_no_bars_unless_the_user_says(tmp_path):
     # 4 s of a soft pad (no onsets to track), then 120 BPM drums from 4.0 s
     truth = beat_times(120, 120, 20.0, 4.0)
     y = render(truth, 20.0, "drums").astype(np.float64)
     t = np.arange(len(y)) / SR
     y += np.where(t < 4.0, 0.02 * np.sin(2 * np.pi * 330 * t), 0.0)
     song = Song.load(write(tmp_path / "intro.wav", y.astype(np.float32)), cache_dir=False)
-    # whole bars at the opening tempo back into the intro: downbeats at 0 and 2 s
-    np.testing.assert_allclose(song.bar_beats[:3, 0], [0.0, 2.0, 4.0], atol=0.05)
-    np.testing.assert_allclose(np.diff(song.bar_beats[:2], axis=1), 0.5, atol=0.03)
-    # the user says the song starts at the drums
-    later = song.with_grid(first_downbeat=float(song.bar_beats[2, 0]))
-    assert later.bar_beats[0, 0] == song.bar_beats[2, 0] and len(later.bars) == len(song.bars) - 2
-    # ... and the same song with a silent intro starts at the drums by itself
-    silent = Song.load(write(tmp_path / "silent_intro.wav", render(truth, 20.0, "drums")), cache_dir=False)
-    assert silent.bar_beats[0, 0] == pytest.approx(4.0, abs=0.07)
+    assert song.bar_beats[0, 0] == pytest.approx(4.0, abs=0.07)
+    early = song.with_grid(first_downbeat=0.0)
+    np.testing.assert_allclose(early.bar_beats[:3, 0], [0.0, 2.0, 4.0], atol=0.05)
+    np.testing.assert_allclose(np.diff(early.bar_beats[:2], axis=1), 0.5, atol=0.03)
 
 
 def test_first_downbeat_before_the_tracked_music_fills_the_beats(tmp_path):
