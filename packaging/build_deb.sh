@@ -55,5 +55,6 @@ cp "$STAGE/DEBIAN/postinst" "$STAGE/DEBIAN/postrm"
 chmod 0755 "$STAGE/DEBIAN/postinst" "$STAGE/DEBIAN/postrm"
 
 OUT="$DIST/furitsuke_${VERSION}_${ARCH}.deb"
-dpkg-deb --root-owner-group --build "$STAGE" "$OUT" >/dev/null
+# gzip: several times faster to build than xz, and every dpkg can read it.
+dpkg-deb --root-owner-group -Zgzip -z6 --build "$STAGE" "$OUT" >/dev/null
 echo "built $OUT ($(du -h "$OUT" | cut -f1))"
