@@ -180,6 +180,8 @@ def smoke_test(app, win, failures: _Failures) -> int:
         print(f"smoke test: {m.n_bars} bars, {len(m.library)} moves, exported {out} ({out.stat().st_size} bytes)")
     except Exception:
         traceback.print_exc()
+        if win.errors:
+            print("smoke test: errors shown: " + "; ".join(win.errors), file=sys.stderr)
         return 1
     finally:
         win.undo_stack.setClean()
