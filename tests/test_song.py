@@ -255,6 +255,17 @@ def test_compressed_formats(tmp_path, fmt, ext):
     assert song.duration == pytest.approx(16.0, abs=0.1)  # mp3 adds encoder padding
 
 
+@pytest.mark.parametrize("sr,channels", [(8000, 1), (48000, 2), (96000, 6)])
+def test_any_rate_and_channel_count(tmp_path, sr, channels):
+    truth = beat_times(126, 126, 12.0, 0.25)
+    y = render(truth, 12.0, "clicks" if sr == 8000 else "drums", sr=sr)
+    path = write(tmp_path / f"r{sr}.wav", np.stack([y] * channels, axis=1) if channels > 1 else y, sr=sr)
+    song = Song.load(path, cache_dir=False)
+    assert mir_eval.beat.f_measure(truth, song.beats, 0.07) >= 0.95
+    assert (song.sample_rate, song.channels) == (sr, channels)
+    assert song.duration == pytest.approx(12.0, abs=1e-3)
+
+
 def test_streamed_onset_matches_librosa(tmp_path):
     import librosa
 
