@@ -21,11 +21,15 @@ Beat tracking (``track_beats``)
        detector's latency measured on generated click and drum tracks.
 Confidence (0–1)
     ``sqrt(periodicity * agreement)``: periodicity is the normalised onset
-    autocorrelation at the median beat period; agreement is the fraction of
-    beats with an onset peak above the envelope's mean within ±70 ms.
+    autocorrelation at the local beat period in 8 s windows, averaged (a
+    followed tempo ramp is not penalised); agreement is the fraction of beats
+    with an onset peak above the envelope's mean within ±70 ms. Generated click
+    and drum tracks score about 0.7-0.95, the real test songs 0.37 (the Brahms,
+    rubato) to 0.71; it ranks songs, it is not a probability.
 Bars
     4 beats a bar. The downbeat phase is the one (of 4) whose beats carry the
-    most onset plus low-frequency (< 200 Hz) onset, each normalised by its mean.
+    most energy in the 100 ms after the beat: low-frequency (< 200 Hz, kick and
+    bass) energy plus broadband energy, each divided by its mean over the beats.
     Beats in leading/trailing silence are dropped first, so a song that starts
     with silence or a pickup never starts its first bar in the silence. An
     intro with no onsets to track (a pad before the drums) gets no bars either;
@@ -48,7 +52,7 @@ Intensity (SPEC §3)
 Cache
     The analysis (onset envelopes, hop energies, waveform pyramid, tracked beats)
     is stored as one ``.npz`` (no pickle) keyed by the file's SHA-256, the analysis
-    settings and ``CODE_VERSION``; the grid is rebuilt from it on every load
+    settings, ``CODE_VERSION`` and a digest of the analysis source; the grid is rebuilt from it on every load
     (milliseconds). Directory: ``cache_dir`` argument, else ``$FURITSUKE_CACHE``,
     else ``$XDG_CACHE_HOME/furitsuke`` (``~/.cache/furitsuke``), subfolder ``songs``.
     ``cache_dir=False`` disables it. Writes are atomic; an unreadable entry is
@@ -75,6 +79,7 @@ CODE_VERSION = 2  # bump when the analysis changes (the source digest below also
 BEATS_PER_BAR = 4
 ONSET_LAG = 0.023  # s the onset-envelope peak lags the true onset (median over generated click/drum tracks, 70-180 BPM)
 FRAME = HOP / SR  # seconds per analysis frame
+
 
 def _source_digest() -> str:
     """Hash of the analysis code (this module and engine/audio.py), so that a cache
