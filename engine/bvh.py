@@ -68,34 +68,9 @@ class BvhData:
         return {j: pos[:, j] + quat.apply(rot[:, j], off) for j, off in self.motion.skeleton.end_sites.items()}
 
 
-def qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """:func:`engine.quat.mul` (xyzw Hamilton product), written for speed on large arrays."""
-    a = np.asarray(a, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
-    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = aw * bx + ax * bw + ay * bz - az * by
-    out[..., 1] = aw * by - ax * bz + ay * bw + az * bx
-    out[..., 2] = aw * bz + ax * by - ay * bx + az * bw
-    out[..., 3] = aw * bw - ax * bx - ay * by - az * bz
-    return out
-
-
-def qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """:func:`engine.quat.apply` (rotate ``v (..., 3)`` by ``q (..., 4)``), written for speed."""
-    q = np.asarray(q, dtype=np.float64)
-    v = np.asarray(v, dtype=np.float64)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    vx, vy, vz = v[..., 0], v[..., 1], v[..., 2]
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    out = np.empty(np.broadcast_shapes(q.shape[:-1], v.shape[:-1]) + (3,))
-    out[..., 0] = vx + w * tx + (y * tz - z * ty)
-    out[..., 1] = vy + w * ty + (z * tx - x * tz)
-    out[..., 2] = vz + w * tz + (x * ty - y * tx)
-    return out
+# The fast component-wise products live in engine.quat; these names stay for callers.
+qmul = quat.mul
+qrot = quat.apply
 
 
 def _cmul(a, b):
