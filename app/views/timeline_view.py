@@ -12,7 +12,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, QRectF, Qt, Signal
 from PySide6.QtGui import QBrush, QColor, QPainter, QPen, QPicture
-from PySide6.QtWidgets import QVBoxLayout, QWidget
+from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from ..models.project import ProjectModel
 
@@ -113,6 +113,12 @@ class TimelineView(QWidget):
         vb.setYRange(STRIP_BOTTOM - 0.05, 1.05, padding=0)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
+        layout.setSpacing(0)
+        self.legend = QLabel(self._legend_html(), self)
+        self.legend.setObjectName("timelineLegend")
+        self.legend.setToolTip(self.tr("Click a bar to select it, shift-click for a range; wheel or +/- to zoom, "
+                                       "drag to scroll; drag the red line to scrub, the yellow dashed line to move the bar grid"))
+        layout.addWidget(self.legend)
         layout.addWidget(self.plot)
 
         self.wave_hi = pg.PlotDataItem(pen=pg.mkPen(WAVE_COLOR))
@@ -144,6 +150,12 @@ class TimelineView(QWidget):
         model.barsChanged.connect(self._bars_changed)
         model.selectionChanged.connect(self._bars_changed)
         self._song_changed()
+
+    def _legend_html(self) -> str:
+        items = [(COLOR_EMPTY, self.tr("empty")), (COLOR_LOCKED, self.tr("set and locked")),
+                 (COLOR_GENERATED, self.tr("generated")), (COLOR_USER_UNLOCKED, self.tr("set, unlocked"))]
+        swatch = '<span style="color:{};">&#9632;</span>&nbsp;{}'
+        return "&nbsp;&nbsp;&nbsp;".join(swatch.format(c.name(), t) for c, t in items)
 
     # ------------------------------------------------------------------ model -> view
     def _song_changed(self):
