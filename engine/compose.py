@@ -27,7 +27,11 @@ from . import connect, quat
 from .errors import InputError
 from .skeleton import CANONICAL, Motion
 
-DEFAULT_MUSIC_WEIGHT = 2.0  # measured on 4 real songs: see docs in plan() and the issue-5 report
+# λ. Measured on four real songs with the test-data library (issue 5): against
+# λ = 1, λ = 2 raised the mean beat-align margin over its control from 0.16 to
+# 0.20 and the intensity correlation from 0.72 to 0.81, with join ratios no
+# worse (0.89 → 0.80); λ = 3 gained little more. λ = 0 is the paper exactly.
+DEFAULT_MUSIC_WEIGHT = 2.0
 # Libraries up to this many segments get the exact dense programme (N×N joins);
 # above it the successor table, whose measured loss is ~0 (bench_generate.py).
 EXACT_LIMIT = 400
@@ -105,11 +109,6 @@ class Plan:
     exact: bool  # True when the dense programme was used (no successor limit)
 
 
-def music_cost(music_norm, motion_norm, music_weight) -> np.ndarray:
-    """λ·(1 − rel) = λ·|I_music − I_motion| for bars × segments: (T, N)."""
-    return music_weight * np.abs(np.asarray(music_norm)[:, None] - np.asarray(motion_norm)[None, :])
-
-
 def _check_locked(locked, n_bars, n_rows):
     for t, r in locked.items():
         if not (0 <= t < n_bars):
@@ -137,9 +136,11 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
     ``feats`` as in :mod:`engine.connect` plus ``intensity_norm (N,)``;
     ``music_norm (T,)`` the bars' normalised music intensity; ``locked_rows``
     bar → row. Without ``successors`` the programme is exact over all N×N
-    joins (``dense_cost`` may pass that matrix in); with ``successors =
-    (rows (N, K), costs (N, K))`` unlocked-to-unlocked joins are limited to the
-    table. ``seed`` breaks exact ties only (a perturbation below 1e-9).
+    joins (``dense_cost`` may pass that matrix in); with ``successors`` (a
+    :class:`engine.connect.SuccessorGraph` or a ``(rows (N, K), costs (N, K))``
+    table) unlocked-to-unlocked joins are limited to the table, while joins
+    into and out of locked bars stay exact. ``seed`` breaks exact ties only (a
+    perturbation below 1e-9). The returned cost is recomputed exactly.
     """
     music_norm = np.asarray(music_norm, dtype=np.float64)
     T = len(music_norm)
@@ -152,7 +153,6 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
     if free_needed and N < 2 and T > 1:
         raise ValueError("the library needs at least 2 segments to fill bars without repeating one")
     jitter = np.random.default_rng(seed).random(N) * 1e-10
-    motion_norm = motion_norm + 0.0  # float64 copy
 
     def unary(t):
         u = music_weight * np.abs(music_norm[t] - motion_norm) + jitter
