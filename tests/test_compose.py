@@ -426,3 +426,17 @@ def test_cli_connectivity_experiment(library, click_song, cli_env, capsys):
     assert len(d["high"]["segments"]) == 4 and len(d["low"]["segments"]) == 4
     assert np.mean(d["high"]["join_cost"]) < np.mean(d["low"]["join_cost"])
     assert d["high"]["unsmoothed"]["join_accel_ratio"] < d["low"]["unsmoothed"]["join_accel_ratio"]
+
+
+def test_generate_reports_progress_and_can_be_cancelled(library):
+    from engine.errors import Cancelled
+    from engine.progress import Progress
+
+    seen = []
+    compose.generate(library, fake_song(n_bars=20), {}, progress=Progress(lambda f, m: seen.append(f)))
+    assert seen and seen == sorted(seen) and seen[-1] > 0.5
+
+    p = Progress()
+    p.cancel()
+    with pytest.raises(Cancelled):
+        compose.generate(library, fake_song(n_bars=20), {}, progress=p)
