@@ -1,7 +1,8 @@
 """OpenGL helpers for the skeleton views: camera maths, shaders, figure geometry.
 
-Everything here except :class:`GLRenderer` is plain numpy, so the camera and
-the figure mesh can be tested and reused without a GL context.
+The camera maths and :class:`FigureGeometry` are plain numpy (testable without
+a GL context); :class:`GLRenderer` holds one context's programs and buffers;
+``surface_format()`` is the Qt format every view shares.
 
 Conventions: world space is the canonical skeleton's (Y-up, metres, the
 figure faces +Z). Matrices are row-major numpy ``(4, 4)`` float arrays acting
