@@ -42,6 +42,11 @@ Overrides (``with_grid``)
     ``first_downbeat`` (seconds): the tracked beats are kept, the beat nearest to
     it is moved onto it (or it is inserted when no beat is within half a beat)
     and bars are counted from it; earlier beats are a pickup that belongs to no bar.
+    When it falls between the beats (over a quarter beat from any) they are
+    off-phase: all beats are shifted by that offset, keeping their spacing (and
+    the drift they follow). With both overrides this applies to the beats
+    re-tracked at ``bpm`` (e.g. bpm 60 on a 120 BPM song picks every other beat;
+    the downbeat chooses which).
     A downbeat placed before the first tracked beat (a quiet intro the tracker
     skipped) gets the gap filled with evenly spaced beats.
 Intensity (SPEC §3)
@@ -600,15 +605,24 @@ class Song:
             raise InputError(path, "contains no audio")
         if float(np.max(a.hop_sumsq)) <= 1e-12:
             raise InputError(path, "is silent (no beats to find)")
+        fd = None if first_downbeat is None else float(first_downbeat)
         if bpm is not None:
             beats, tempo = track_beats(a.onset, bpm=float(bpm))
             tempo = float(bpm)
         else:
-            beats, tempo = a.beats, a.tempo
-        beats = _drop_silent_beats(np.asarray(beats, dtype=np.float64), a.hop_sumsq)
+            beats, tempo = np.asarray(a.beats, dtype=np.float64), a.tempo
+        beats = np.asarray(beats, dtype=np.float64)
+        if fd is not None and len(beats) > 1:
+            ibi = float(np.median(np.diff(beats)))
+            k = int(np.argmin(np.abs(beats - fd)))
+            if beats[0] - 0.5 * ibi <= fd <= beats[-1] and abs(fd - beats[k]) > 0.25 * ibi:
+                # the downbeat falls between the beats: they are off-phase; shift them all
+                # by that offset (their spacing, and so the drift they follow, is kept)
+                beats = beats + (fd - beats[k])
+                beats = beats[(beats >= 0) & (beats < a.duration)]
+        beats = _drop_silent_beats(beats, a.hop_sumsq)
         beats = beats[beats < a.duration]
-        if first_downbeat is not None:
-            fd = float(first_downbeat)
+        if fd is not None:
             ibi = float(np.median(np.diff(beats))) if len(beats) > 1 else 60.0 / (tempo or 120.0)
             keep = np.abs(beats - fd) >= 0.5 * ibi
             beats = np.sort(np.concatenate([beats[keep], [fd]]))

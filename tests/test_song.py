@@ -375,6 +375,21 @@ def test_with_grid_does_not_decode(click_song, monkeypatch):
     assert regrid.tempo == 60 and regrid.bar_beats[0, 0] == song.beats[3]
 
 
+def test_first_downbeat_between_beats_shifts_the_grid(tmp_path):
+    truth = beat_times(120, 120, 24.0, 0.0)
+    song = Song.load(write(tmp_path / "d120.wav", render(truth, 24.0, "drums")), cache_dir=False)
+    # on the off-beat hi-hat: the user hears the beat there
+    off = song.with_grid(first_downbeat=float(truth[2] + 0.25))
+    assert off.bar_beats[0, 0] == truth[2] + 0.25
+    np.testing.assert_allclose(np.diff(off.bar_beats[:4], axis=1), 0.5, atol=0.03)
+    np.testing.assert_allclose(off.bar_beats[:, :4].ravel() % 0.5, 0.25, atol=0.03)
+    # half tempo: the downbeat picks which of every other beat the grid uses
+    for k in (1, 2):
+        half = song.with_grid(bpm=60, first_downbeat=float(truth[k]))
+        np.testing.assert_allclose(half.bar_beats[:3, 0], truth[k] + np.array([0.0, 4.0, 8.0]), atol=0.03)
+        np.testing.assert_allclose(np.diff(half.bar_beats[:-1], axis=1), 1.0, atol=0.04)
+
+
 def test_bpm_override_retracks_at_that_tempo(tmp_path):
     truth = beat_times(120, 120, 24.0, 0.0)
     path = write(tmp_path / "d120.wav", render(truth, 24.0, "drums"))
