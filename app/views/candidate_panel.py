@@ -149,6 +149,7 @@ class CandidatePanel(QWidget):
         model.selectionChanged.connect(self.refresh)
         model.sessionChanged.connect(lambda bar: self.refresh() if bar == self.model.selected_bar else None)
         model.libraryChanged.connect(self.refresh)
+        model.barsChanged.connect(self.refresh)
         model.songChanged.connect(self.refresh)
         model.settingsChanged.connect(self.refresh)
         self.refresh()
@@ -182,10 +183,13 @@ class CandidatePanel(QWidget):
                 where = self.tr("Bar %1").replace("%1", str(bar + 1))
                 if sel is not None and sel[0] != sel[1]:
                     where = self.tr("Bars %1–%2").replace("%1", str(min(sel) + 1)).replace("%2", str(max(sel) + 1))
-                self.title.setText(
-                    where + "  ·  " + (self.tr("first page") if k == 0 else self.tr("search %1").replace("%1", str(k)))
-                    + "  ·  " + self.tr("%1 marked good").replace("%1", str(len(marks)))
-                )
+                text = (where + "  ·  " + (self.tr("first page") if k == 0 else self.tr("search %1").replace("%1", str(k)))
+                        + "  ·  " + self.tr("%1 marked good").replace("%1", str(len(marks))))
+                st = model.bar(bar)
+                if st.segment is not None:
+                    how = self.tr("locked") if st.locked else (self.tr("generated") if st.origin == "generated" else self.tr("set"))
+                    text += "  ·  " + self.tr("now: %1 (%2)").replace("%1", model.describe_segment(st.segment)).replace("%2", how)
+                self.title.setText(text)
             elif model.song is None:
                 self.title.setText(self.tr("Open a song to start."))
             elif model.library is None or len(model.library) == 0:

@@ -183,7 +183,11 @@ class TimelineView(QWidget):
             self.labels.append(t)
         if len(bb):
             self.downbeat.setValue(float(bb[0, 0]))
-        vb.setXRange(0.0, min(dur, 40.0), padding=0.01)
+        base = getattr(self.model, "_base_song", None)
+        if base is not getattr(self, "_shown_song", None):
+            # a new song starts at its beginning; a grid change keeps the view
+            self._shown_song = base
+            vb.setXRange(0.0, min(dur, 40.0), padding=0.01)
         self._bars_changed()
         self._update_view_dependent()
 
