@@ -436,3 +436,17 @@ def test_empty_preview_keeps_the_camera_of_its_last_motion(make_view):
     p.set_motion(None)
     np.testing.assert_array_equal(p.view_matrix(), view)
     assert differs_near(drawn, grab(p), hips)
+
+
+def test_a_motion_with_broken_frames_does_not_break_the_camera(make_view):
+    v = make_view()
+    m = arm_raise_motion(1.0)
+    m.local_rot[5, J["LeftArm"]] = np.nan
+    m.root_pos[6] = np.inf
+    v.set_motion(m)
+    assert np.all(np.isfinite(v.view_matrix()))
+    v.set_time(20 / FPS)
+    drawn = grab(v)
+    hips = v.project(v.pose_points()[[J["Hips"]]])[0]
+    v.set_motion(None)
+    assert differs_near(drawn, grab(v), hips)

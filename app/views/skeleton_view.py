@@ -97,7 +97,8 @@ class SkeletonView(QOpenGLWidget):
             if self._geometry is None or self._geometry.skeleton is not motion.skeleton:
                 self._geometry = FigureGeometry(motion.skeleton, "high" if self.mode == "viewport" else "low")
             pos, rot = forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
-            self._points = self._geometry.points(pos, rot)
+            # A broken frame (NaN from a bad file) must not poison the camera framing.
+            self._points = np.nan_to_num(self._geometry.points(pos, rot), nan=0.0, posinf=0.0, neginf=0.0)
         self._apply_time()
         # Previews always frame their motion; the viewport reframes on a new
         # dance until the user moves the camera. No motion keeps the camera, so
