@@ -153,6 +153,15 @@ def render() -> np.ndarray:
     pad = np.zeros(n)
     hat_l = np.zeros(n)  # hats panned a little left
 
+    # Each chord and bass note sounds the same every time: render it once.
+    pads = [_pad_chord(c, BAR + 0.3) for c in _CHORDS]
+    notes = {}
+
+    def bass_note(freq):
+        if freq not in notes:
+            notes[freq] = _bass_note(freq, BEAT * 0.5)
+        return notes[freq]
+
     flags = {}
     for name, nb, _, _, sn, six, bs in SECTIONS:
         flags.setdefault(name, (sn, six, bs))
@@ -177,11 +186,11 @@ def render() -> np.ndarray:
                 _add(hat_l, tb + s * BEAT / steps, hats[(beat * steps + s) % 4], accent * (0.25 + 0.5 * lv))
             if bass_on:
                 root = _BASS_ROOTS[chord]
-                _add(bass, tb, _bass_note(root, BEAT * 0.5), 0.55 * lv)
-                _add(bass, tb + BEAT / 2, _bass_note(root * 2, BEAT * 0.5), 0.35 * lv)
+                _add(bass, tb, bass_note(root), 0.55 * lv)
+                _add(bass, tb + BEAT / 2, bass_note(root * 2), 0.35 * lv)
         if bar.level >= 0.99 and (bar.index % 4 == 0):
             _add(drums, t0, crash, 1.0)
-        _add(pad, t0, _pad_chord(_CHORDS[chord], BAR + 0.3), 0.12 + 0.25 * lv)
+        _add(pad, t0, pads[chord], 0.12 + 0.25 * lv)
     # Final chord rings into the tail.
     _add(pad, FIRST_DOWNBEAT + N_BARS * BAR, _pad_chord(_CHORDS[0], TAIL), 0.2)
 
