@@ -303,6 +303,21 @@ def test_search_result_is_dropped_if_the_bar_changed_meanwhile(qtbot, window):
     assert win.undo_stack.count() == 1 and m.session_entry(2)["session"]["k"] == 1
 
 
+def test_cancel_a_generate_leaves_the_project_as_it_was(qtbot, window):
+    win, m = window, window.model
+    open_demo(win)
+    before = m.snapshot()
+    win.do_generate()
+    assert win.jobs.busy
+    win.job_cancel.click()
+    assert win.wait_idle(120)
+    assert m.snapshot() == before and win.undo_stack.count() == 0 and m.dance is None
+    assert not win.job_progress.isVisible()
+    win.do_generate()
+    assert win.wait_idle(120)
+    assert m.dance is not None and win.undo_stack.count() == 1
+
+
 def test_errors_are_one_line_messages(qtbot, window, tmp_path):
     win = window
     bad = tmp_path / "noise.ogg"
