@@ -25,12 +25,26 @@ from . import settings as app_settings
 log = logging.getLogger("furitsuke.app")
 
 
+# Qt's own command-line options that take a value (kept away from argparse).
+_QT_VALUE_OPTIONS = {"-platform", "-platformpluginpath", "-platformtheme", "-plugin", "-style", "-stylesheet",
+                     "-display", "-geometry", "-qwindowgeometry", "-qwindowicon", "-qwindowtitle", "-session"}
+
+
 def _parse(argv):
+    argv, qt_args = list(argv), []
+    i = 0
+    while i < len(argv):
+        if argv[i] in _QT_VALUE_OPTIONS and i + 1 < len(argv):
+            qt_args += argv[i:i + 2]
+            del argv[i:i + 2]
+        else:
+            i += 1
     p = argparse.ArgumentParser(prog="furitsuke", description="Furitsuke: choreograph a 3D dance to any song.")
     p.add_argument("path", nargs="?", help="a project (.furitsuke), a song, or a BVH file/folder to open")
     p.add_argument("--smoke-test", action="store_true", help="open the demo, Search, Generate, export, exit 0 if all worked")
     p.add_argument("--demo", action="store_true", help="open the built-in demo even if there is a last project")
-    args, _qt = p.parse_known_args(argv)
+    args, unknown = p.parse_known_args(argv)
+    args.qt_args = qt_args + unknown  # e.g. -platform offscreen, -reverse: for Qt
     return args
 
 
@@ -211,7 +225,7 @@ def run(argv=None) -> int:
     if app is None:
         QSurfaceFormat.setDefaultFormat(surface_format())
         QCoreApplication.setAttribute(Qt.AA_ShareOpenGLContexts)
-        app = QApplication([sys.argv[0]] + [a for a in argv if a.startswith("-platform")])
+        app = QApplication([sys.argv[0]] + list(args.qt_args))
     app.setOrganizationName(app_settings.ORGANIZATION)
     app.setApplicationName(app_settings.APPLICATION)
     app.setApplicationDisplayName("Furitsuke")

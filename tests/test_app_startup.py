@@ -101,6 +101,12 @@ def test_first_start_opens_the_demo_with_the_hint_then_the_last_project(home, tm
     assert third["song"] == str(demo_paths().song_path) and third["project"] is None
 
 
+def test_qt_options_go_to_qt_and_the_path_to_the_editor():
+    args = app_main._parse(["-platform", "offscreen", "song.ogg", "-style", "fusion", "--demo"])
+    assert args.path == "song.ogg" and args.demo and not args.smoke_test
+    assert args.qt_args == ["-platform", "offscreen", "-style", "fusion"]
+
+
 def test_excepthook_logs_the_traceback_and_shows_one_line(home, qtbot):
     from app.views.main_window import MainWindow
 
