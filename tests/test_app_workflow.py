@@ -318,6 +318,26 @@ def test_cancel_a_generate_leaves_the_project_as_it_was(qtbot, window):
     assert m.dance is not None and win.undo_stack.count() == 1
 
 
+def test_recent_projects_and_window_state_are_remembered(qtbot, window, tmp_path):
+    from app import settings
+
+    win, m = window, window.model
+    open_demo(win)
+    a, b = tmp_path / "a.furitsuke", tmp_path / "b.furitsuke"
+    assert win.save_project(a) and win.save_project(b)
+    assert settings.recent_projects()[:2] == [str(b.resolve()), str(a.resolve())]
+    assert settings.last_project() == str(b.resolve())
+    win._fill_recent()
+    assert [act.text() for act in win.recent_menu.actions()][:2] == [str(b.resolve()), str(a.resolve())]
+    win.timeline_dock.hide()
+    win.close()
+    again = MainWindow(interactive=False)
+    qtbot.addWidget(again)
+    again.show()
+    assert not again.timeline_dock.isVisible() and again.panel_dock.isVisible()
+    again.close()
+
+
 def test_errors_are_one_line_messages(qtbot, window, tmp_path):
     win = window
     bad = tmp_path / "noise.ogg"
