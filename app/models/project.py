@@ -439,3 +439,66 @@ class ProjectModel(QObject):
 
 def with_segment(st: BarState, seg, *, locked=None, origin=None) -> BarState:
     return replace(st, segment=seg, locked=st.locked if locked is None else locked, origin=origin)
+
+
+# ---------------------------------------------------------------------- engine jobs
+# Long engine work, packaged as ``job(progress) -> result`` callables for
+# app.workers (they read only what they were given, never the model, so they
+# can run on a worker thread). Views start them; the model applies results.
+def song_job(path, cache_dir):
+    """Analyse the song at ``path`` (cached by content in ``cache_dir``) -> Song."""
+    from engine.song import Song
+
+    def job(progress):
+        return Song.load(path, cache_dir=cache_dir, progress=progress)
+
+    return job
+
+
+def open_library(path):
+    """Open (or create) the library at ``path`` (fast: features are cached in it)."""
+    from engine.library import Library
+
+    return Library.open(path)
+
+
+def import_job(library, paths):
+    """Import BVH files/folders into ``library`` -> ImportReport."""
+
+    def job(progress):
+        return library.import_paths([str(p) for p in paths], progress=progress)
+
+    return job
+
+
+def demo_job(data_dir, cache_dir):
+    """The built-in demo, made on first use -> (DemoPaths, Library, Song)."""
+
+    def job(progress):
+        from engine import demo
+        from engine.library import Library
+        from engine.song import Song
+
+        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.8))
+        lib = Library.open(paths.library_path)
+        song = Song.load(paths.song_path, cache_dir=cache_dir, progress=progress.sub(0.8, 1.0))
+        return paths, lib, song
+
+    return job
+
+
+def generate_job(model: ProjectModel, fixed: Optional[dict] = None, fps: Optional[int] = None):
+    """``(inputs, job)`` for Generate: ``inputs`` (library, song, locked bars) say
+    what the dance was made from, so the caller can check they still hold;
+    ``fixed`` (bar -> segment) replaces the locked bars (rebuilding a saved dance)."""
+    from engine import compose
+
+    library, song = model.library, model.song
+    locked = dict(model.locked_assignments() if fixed is None else fixed)
+    mw = float(model.settings["music_weight"])
+    fps = int(model.settings["fps"] if fps is None else fps)
+
+    def job(progress):
+        return compose.generate(library, song, locked, music_weight=mw, fps=fps, progress=progress)
+
+    return (library, song, locked), job

@@ -42,6 +42,7 @@ from ..commands import (
     SetSegmentCommand,
     mark_good_command,
 )
+from ..models import project as project_model
 from ..models.project import ProjectModel
 from ..workers import JobManager
 from .candidate_panel import CandidatePanel
@@ -419,15 +420,7 @@ class MainWindow(QMainWindow):
         if not m.ready:
             self.show_error(self.tr("Open a song and a library with moves before generating."))
             return
-        from engine import compose
-
-        library, song = m.library, m.song
-        locked = m.locked_assignments()
-        s = dict(m.settings)
-
-        def job(progress):
-            return compose.generate(library, song, locked, music_weight=float(s["music_weight"]),
-                                    fps=int(s["fps"]), progress=progress)
+        (library, song, locked), job = project_model.generate_job(m)
 
         def done(dance):
             if m.song is not song or m.library is not library or m.locked_assignments() != locked:
@@ -540,14 +533,7 @@ class MainWindow(QMainWindow):
 
     def _analyse(self, path):
         """A job analysing the song at ``path`` (cached by content in the user's data folder)."""
-        from engine.song import Song
-
-        cache = app_settings.cache_dir() / "songs"
-
-        def job(progress):
-            return Song.load(path, cache_dir=cache, progress=progress)
-
-        return job
+        return project_model.song_job(path, app_settings.cache_dir() / "songs")
 
     def open_song(self, path):
         """Analyse a song in the background; then the timeline starts over on it."""
@@ -570,11 +556,9 @@ class MainWindow(QMainWindow):
         self.jobs.start(self.tr("Analysing %1").replace("%1", Path(path).name), self._analyse(path), done)
 
     def _open_default_library(self):
-        from engine.library import Library
-
         path = app_settings.default_library_path()
         try:
-            self.model.set_library(Library.open(path), path)
+            self.model.set_library(project_model.open_library(path), path)
         except FuritsukeError as err:
             self.show_error(str(err))
 
@@ -597,8 +581,7 @@ class MainWindow(QMainWindow):
         if lib is None:
             return
 
-        def job(progress):
-            return lib.import_paths([str(p) for p in paths], progress=progress)
+        job = project_model.import_job(lib, paths)
 
         def done(report):
             self.model.set_library(lib, lib.path)
@@ -674,8 +657,6 @@ class MainWindow(QMainWindow):
     def open_project(self, path, *, document: Optional[dict] = None, restored: bool = False):
         """Open a project file (or a recovered document for it). The song is
         analysed and the dance rebuilt in the background."""
-        from engine.library import Library
-
         try:
             d = project_io.migrate(document, path) if document is not None else project_io.read_project(path)
         except FuritsukeError as err:
@@ -688,7 +669,7 @@ class MainWindow(QMainWindow):
         library = None
         if lib_path:
             try:
-                library = Library.open(lib_path)
+                library = project_model.open_library(lib_path)
             except FuritsukeError as err:
                 self.show_error(str(err))
                 return
@@ -724,15 +705,8 @@ class MainWindow(QMainWindow):
         assignments = dance_doc.get("assignments") if dance_doc.get("generated") else None
         if not assignments or not m.ready or len(assignments) != m.n_bars:
             return
-        from engine import compose
-
-        library, song = m.library, m.song
         fixed = {i: int(s) for i, s in enumerate(assignments)}
-        fps = int(dance_doc.get("fps", m.settings["fps"]))
-        mw = float(m.settings["music_weight"])
-
-        def job(progress):
-            return compose.generate(library, song, fixed, music_weight=mw, fps=fps, progress=progress)
+        (library, song, _), job = project_model.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
 
         def done(dance):
             if m.song is song and m.library is library:
@@ -742,18 +716,7 @@ class MainWindow(QMainWindow):
 
     def load_demo(self):
         """The built-in demo song and moves (made on first use), ready to search."""
-        from engine import demo
-        from engine.library import Library
-        from engine.song import Song
-
-        cache = app_settings.cache_dir() / "songs"
-        data = app_settings.data_dir()
-
-        def job(progress):
-            paths = demo.ensure_demo(data_dir=data, progress=progress.sub(0.0, 0.8))
-            lib = Library.open(paths.library_path)
-            song = Song.load(paths.song_path, cache_dir=cache, progress=progress.sub(0.8, 1.0))
-            return paths, lib, song
+        job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir() / "songs")
 
         def done(result):
             paths, lib, song = result
