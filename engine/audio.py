@@ -50,7 +50,9 @@ class Features:
     """Per-frame arrays of one song at SR/HOP (frame t is centred on sample t*HOP).
 
     ``onset (T,)`` and ``onset_low (T,)`` float32 onset strength (all bands /
-    bands under LOW_HZ), ``hop_sumsq (H,)`` float64 sum of squared mono samples
+    bands under LOW_HZ), ``low_energy (T,)`` float32 mel power under LOW_HZ (linear),
+    ``chroma (T, 12)`` float32 power per pitch class (librosa's STFT chroma filters),
+    ``hop_sumsq (H,)`` float64 sum of squared mono samples
     of each 512-sample hop, ``env_min/env_max (E,)`` float32 over 64-sample bins,
     ``n_samples`` mono samples at SR, ``duration`` seconds.
     """
@@ -58,6 +60,7 @@ class Features:
     onset: np.ndarray
     onset_low: np.ndarray
     low_energy: np.ndarray
+    chroma: np.ndarray
     hop_sumsq: np.ndarray
     env_min: np.ndarray
     env_max: np.ndarray
@@ -168,6 +171,8 @@ class _Accumulator:
 
         # the mel filters are sparse; a sparse product avoids BLAS threads on a busy machine
         self.mel_basis = scipy.sparse.csr_matrix(librosa.filters.mel(sr=SR, n_fft=N_FFT, n_mels=N_MELS).astype(np.float32))
+        self.chroma_basis = librosa.filters.chroma(sr=SR, n_fft=N_FFT).astype(np.float32).T  # (bins, 12)
+        self.chromas: list[np.ndarray] = []
         freqs = librosa.mel_frequencies(n_mels=N_MELS + 2, fmax=SR / 2)[1:-1]
         self.n_low = max(2, int(np.sum(freqs < LOW_HZ)))
         self.window = np.hanning(N_FFT + 1)[:-1].astype(np.float32)  # periodic Hann, as librosa
@@ -189,6 +194,7 @@ class _Accumulator:
             spec = scipy.fft.rfft(frames, axis=1, workers=1)
             power = spec.real**2 + spec.imag**2
             self.mels.append(np.asarray((self.mel_basis @ power.T).T, dtype=np.float32))
+            self.chromas.append(power.astype(np.float32) @ self.chroma_basis)
         return n
 
     def feed(self, x: np.ndarray) -> None:
@@ -231,8 +237,10 @@ class _Accumulator:
             maxs.append(np.array([part.max()], np.float32))
         cat = lambda xs, dt: np.concatenate(xs).astype(dt) if xs else np.zeros(0, dt)  # noqa: E731
         low_energy = mel[:, :self.n_low].sum(axis=1).astype(np.float32)
+        chroma = np.concatenate(self.chromas)[:n_total] if self.chromas else np.zeros((0, 12), np.float32)
+        self.chromas = []
         onset, onset_low = _onset_from_mel(mel, self.n_low)
-        return onset, onset_low, low_energy, cat(sumsq, np.float64), cat(mins, np.float32), cat(maxs, np.float32)
+        return onset, onset_low, low_energy, chroma, cat(sumsq, np.float64), cat(mins, np.float32), cat(maxs, np.float32)
 
 
 def _onset_from_mel(mel: np.ndarray, n_low: int) -> tuple[np.ndarray, np.ndarray]:
@@ -300,8 +308,8 @@ def stream_features(path: Path, progress: Progress = NULL) -> Features:
         acc.feed(rs.resample_chunk(np.zeros(0, np.float32), last=True))
     if read == 0 or acc.n_samples == 0:
         raise InputError(path, "contains no audio (0 samples)")
-    onset, onset_low, low_energy, sumsq, mins, maxs = acc.finish()
-    return Features(onset, onset_low, low_energy, sumsq, mins, maxs, acc.n_samples, read / info.sample_rate, info)
+    onset, onset_low, low_energy, chroma, sumsq, mins, maxs = acc.finish()
+    return Features(onset, onset_low, low_energy, chroma, sumsq, mins, maxs, acc.n_samples, read / info.sample_rate, info)
 
 
 def envelope_pyramid(mins: np.ndarray, maxs: np.ndarray, levels=ENV_LEVELS) -> list[tuple[int, np.ndarray, np.ndarray]]:

@@ -28,8 +28,10 @@ Confidence (0–1)
     rubato) to 0.71; it ranks songs, it is not a probability.
 Bars
     4 beats a bar. The downbeat phase is the one (of 4) whose beats carry the
-    most energy in the 100 ms after the beat: low-frequency (< 200 Hz, kick and
-    bass) energy plus broadband energy, each divided by its mean over the beats.
+    most low-frequency (< 200 Hz, kick and bass) energy plus broadband energy
+    (both in the 100 ms after the beat) plus harmonic change (chroma of the beat
+    against the beat before: chords change on downbeats, which decides
+    four-on-the-floor music), each divided by its mean over the beats.
     Beats in leading/trailing silence are dropped first, so a song that starts
     with silence or a pickup never starts its first bar in the silence. An
     intro with no onsets to track (a pad before the drums) gets no bars either;
@@ -188,6 +190,7 @@ class _Analysis:
     onset: np.ndarray  # (T,) float32
     onset_low: np.ndarray  # (T,) float32
     low_energy: np.ndarray  # (T,) float32
+    chroma: np.ndarray  # (T, 12) float32
     hop_sumsq: np.ndarray  # (H,) float64
     env: list  # [(spb, mins, maxs)]
     beats: np.ndarray  # (B,) auto-tracked beat times, seconds
@@ -415,17 +418,39 @@ def _window_sum(x: np.ndarray, starts: np.ndarray, width: int) -> np.ndarray:
     return c[np.clip(a + width, 0, len(x))] - c[a]
 
 
-def downbeat_phase(beats: np.ndarray, low_energy: np.ndarray, hop_sumsq: np.ndarray) -> int:
+def _harmonic_change(beats: np.ndarray, chroma: np.ndarray) -> np.ndarray:
+    """(B,) 1 - cosine between the mean chroma of the beat starting at each beat and
+    of the beat before it (chords tend to change on downbeats); the first beat gets
+    the mean of the others."""
+    n = len(beats)
+    if n < 3 or len(chroma) == 0:
+        return np.ones(n)
+    f = np.clip(np.round(beats / FRAME).astype(int), 0, len(chroma) - 1)
+    ends = np.r_[f[1:], min(len(chroma), f[-1] + max(1, int(np.median(np.diff(f)))))]
+    ends = np.minimum(np.maximum(ends, f + 1), len(chroma))
+    c = np.concatenate([np.zeros((1, chroma.shape[1])), np.cumsum(chroma, axis=0, dtype=np.float64)])
+    seg = (c[ends] - c[f]) / np.maximum(ends - f, 1)[:, None]
+    seg /= np.linalg.norm(seg, axis=1, keepdims=True) + 1e-12
+    change = np.empty(n)
+    change[1:] = 1.0 - np.sum(seg[1:] * seg[:-1], axis=1)
+    change[0] = change[1:].mean()
+    return change
+
+
+def downbeat_phase(beats: np.ndarray, low_energy: np.ndarray, hop_sumsq: np.ndarray,
+                   chroma: np.ndarray | None = None) -> int:
     """Index (0..3) of the first downbeat among ``beats``: the phase whose beats carry the
-    most energy in the 100 ms after the beat, low-frequency (< 200 Hz) energy plus
-    broadband energy, each divided by its mean over all beats."""
+    most low-frequency (< 200 Hz) energy, broadband energy (both over the 100 ms after
+    the beat) and harmonic change (chroma), each divided by its mean over all beats."""
     if len(beats) < BEATS_PER_BAR:
         return 0
     starts = np.round(beats / FRAME).astype(int)
     width = max(1, int(round(0.1 / FRAME)))
+    cues = [_window_sum(low_energy, starts, width), _window_sum(hop_sumsq, starts, width)]
+    if chroma is not None:
+        cues.append(_harmonic_change(beats, chroma))
     score = np.zeros(len(beats))
-    for x in (low_energy, hop_sumsq):
-        v = _window_sum(x, starts, width)
+    for v in cues:
         m = v.mean()
         if m > 0:
             score += v / m
@@ -501,7 +526,7 @@ def _save_cache(path: Path, a: _Analysis, sha256: str) -> None:
             "sample_rate": a.sample_rate, "channels": a.channels, "decoder": a.decoder,
             "tempo": a.tempo, "env_spb": [int(s) for s, _, _ in a.env]}
     arrays = {"meta": np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8),
-              "onset": a.onset, "onset_low": a.onset_low, "low_energy": a.low_energy, "hop_sumsq": a.hop_sumsq, "beats": a.beats}
+              "onset": a.onset, "onset_low": a.onset_low, "low_energy": a.low_energy, "chroma": a.chroma, "hop_sumsq": a.hop_sumsq, "beats": a.beats}
     for i, (_, lo, hi) in enumerate(a.env):
         arrays[f"env_min_{i}"], arrays[f"env_max_{i}"] = lo, hi
     try:
@@ -527,7 +552,7 @@ def _load_cache(path: Path, sha256: str) -> _Analysis | None:
                 return None
             env = [(int(s), z[f"env_min_{i}"], z[f"env_max_{i}"]) for i, s in enumerate(meta["env_spb"])]
             return _Analysis(float(meta["duration"]), int(meta["sample_rate"]), int(meta["channels"]),
-                             str(meta["decoder"]), z["onset"], z["onset_low"], z["low_energy"], z["hop_sumsq"], env,
+                             str(meta["decoder"]), z["onset"], z["onset_low"], z["low_energy"], z["chroma"], z["hop_sumsq"], env,
                              z["beats"], float(meta["tempo"]))
     except FileNotFoundError:
         return None
@@ -545,7 +570,7 @@ def _analyse(path: Path, progress: Progress) -> _Analysis:
     beats, tempo = track_beats(feats.onset, feats.onset_low, feats.low_energy)
     env = _audio.envelope_pyramid(feats.env_min, feats.env_max)
     return _Analysis(feats.duration, feats.info.sample_rate, feats.info.channels, feats.info.decoder,
-                     feats.onset, feats.onset_low, feats.low_energy, feats.hop_sumsq, env, beats, tempo)
+                     feats.onset, feats.onset_low, feats.low_energy, feats.chroma, feats.hop_sumsq, env, beats, tempo)
 
 
 @dataclass(eq=False, repr=False)
@@ -635,7 +660,7 @@ class Song:
                 beats = np.sort(np.concatenate([beats, fill]))
             first = int(np.searchsorted(beats, fd))
         else:
-            first = downbeat_phase(beats, a.low_energy, a.hop_sumsq)
+            first = downbeat_phase(beats, a.low_energy, a.hop_sumsq, a.chroma)
         bar_beats = _bar_beats(beats, first, a.duration)
         if len(bar_beats) < 2:
             raise InputError(path, f"is shorter than two bars ({a.duration:.2f} s, {len(beats)} beats found)")

@@ -126,6 +126,26 @@ def test_known_beats_and_first_downbeat(tmp_path, name, kind, b0, b1, swing, pic
     assert 0.0 <= song.confidence <= 1.0
 
 
+@pytest.mark.parametrize("pickup", [0, 1, 3])
+def test_downbeat_from_chord_changes_over_four_on_the_floor(tmp_path, pickup):
+    # a kick of equal strength on every beat: only the chords (one a bar) show the downbeat
+    bpm, duration = 124, 24.0
+    truth = beat_times(bpm, bpm, duration, 0.0)
+    y = np.zeros(int(duration * SR))
+    for t in truth:
+        k = _kick(0.8, SR)
+        i = int(round(t * SR))
+        y[i:i + len(k)] += k[:len(y) - i]
+    chords = [[220.0, 261.6, 329.6], [174.6, 220.0, 261.6], [261.6, 329.6, 392.0], [196.0, 246.9, 293.7]]
+    t = np.arange(len(y)) / SR
+    bar_index = np.clip(np.searchsorted(truth, t, side="right") - 1 - pickup, -1, None) // 4
+    for c in range(4):
+        on = (bar_index % 4 == c) & (bar_index >= 0) | ((bar_index < 0) & (c == 3))
+        y += on * sum(0.08 * np.sin(2 * np.pi * f * t) for f in chords[c])
+    song = Song.load(write(tmp_path / f"chords{pickup}.wav", (0.5 * y).astype(np.float32)), cache_dir=False)
+    assert abs(song.bar_beats[0, 0] - truth[pickup]) <= 0.07
+
+
 def test_confidence_separates_clear_pulse_from_noise(tmp_path):
     clear = Song.load(write(tmp_path / "clear.wav", render(beat_times(120, 120, 20, 0), 20, "clicks")), cache_dir=False)
     rng = np.random.default_rng(3)
