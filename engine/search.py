@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import json
 import math
+import threading
 import weakref
 from collections import OrderedDict
 
@@ -352,6 +353,7 @@ class _StateCache:
     def __init__(self, size: int = 16):
         self.size = size
         self._entries: OrderedDict = OrderedDict()
+        self._lock = threading.Lock()  # the editor searches on a worker thread
 
     @staticmethod
     def _key(feats, d: dict):
@@ -366,21 +368,27 @@ class _StateCache:
         key = self._key(feats, d)
         if key is None:
             return
-        self._entries[key] = (weakref.ref(feats.eig_vecs), tuple(a.copy() for a in arrays))
-        self._entries.move_to_end(key)
-        while len(self._entries) > self.size:
-            self._entries.popitem(last=False)
+        value = (weakref.ref(feats.eig_vecs), tuple(a.copy() for a in arrays))
+        with self._lock:
+            self._entries[key] = value
+            self._entries.move_to_end(key)
+            while len(self._entries) > self.size:
+                self._entries.popitem(last=False)
 
     def get(self, feats, d: dict):
         key = self._key(feats, d)
-        entry = self._entries.get(key) if key is not None else None
-        if entry is None or entry[0]() is not feats.eig_vecs:
+        if key is None:
             return None
-        self._entries.move_to_end(key)
+        with self._lock:
+            entry = self._entries.get(key)
+            if entry is None or entry[0]() is not feats.eig_vecs:
+                return None
+            self._entries.move_to_end(key)
         return tuple(a.copy() for a in entry[1])
 
     def clear(self) -> None:
-        self._entries.clear()
+        with self._lock:
+            self._entries.clear()
 
 
 _STATE_CACHE = _StateCache()
