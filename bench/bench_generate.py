@@ -55,7 +55,8 @@ def bench_size(n, k, dp_ks, repeats=3):
     t0, c0 = time.perf_counter(), time.process_time()
     table = connect.build_successor_table(feats, k, weights=LINK_WEIGHTS)
     t_table, c_table = time.perf_counter() - t0, time.process_time() - c0
-    print(f"N={n:>7,d}  successor table (k={k}) built in {t_table:7.2f} s wall, {c_table:7.2f} s CPU", flush=True)
+    print(f"N={n:>7,d}  successor table (k={k}) built in {t_table:7.2f} s wall, {c_table:7.2f} s CPU; "
+          f"generate() uses {compose.dp_successors(n, k)} successors per segment at this size", flush=True)
     m = music()
     locked = {10: 5, 60: n // 2}
     for dk in dp_ks:

@@ -36,10 +36,18 @@ DEFAULT_MUSIC_WEIGHT = 2.0
 # above it the successor table, whose measured loss is ~0 (bench_generate.py).
 EXACT_LIMIT = 400
 # Successors per segment the path may use on large libraries (the table keeps
-# connect.DEFAULT_K = 64, sorted). 16 meets the speed targets at 100,000
-# segments; its measured cost over the exact path is 0 at λ = 0 and < 1 % at
-# λ = 2 (bench/bench_generate.py).
-DP_K = 16
+# connect.DEFAULT_K = 64, sorted by cost): as many as an edge budget allows,
+# at least 16 — 64 up to 5,000 segments, 32 at 10,000, 16 at 100,000, which
+# meets the speed targets there (bench/bench_generate.py). Measured cost: vs
+# the exact path at 2,000 segments ≤ 0.001 % for 16 or more; at 100,000, 16
+# successors cost ~3 % more than 64 on the synthetic benchmark library.
+DP_EDGE_BUDGET = 320_000
+DP_K_MIN = 16
+
+
+def dp_successors(n_segments: int, k: int = connect.DEFAULT_K) -> int:
+    """How many of each segment's best successors the path uses for a library of this size."""
+    return int(min(k, max(DP_K_MIN, DP_EDGE_BUDGET // max(n_segments, 1))))
 JOIN_FRAMES = 5  # frames rewritten on each side of a join (paper §3.2.2)
 # Stage-centre correction: beyond this radius (m) the dancer is drawn back,
 # at most this fast (m/s), spread over the bar, so it is never a jump.
@@ -223,7 +231,7 @@ def _join_costs(feats, rows, locked_rows=(), weights=None) -> np.ndarray:
 
 
 def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, seed=0,
-         k=connect.DEFAULT_K, dp_k=DP_K, exact_limit=EXACT_LIMIT, progress=None) -> Plan:
+         k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT, progress=None) -> Plan:
     """Choose a segment for every bar of ``song``; ``locked`` maps bar → segment id."""
     locked = dict(locked or {})
     n_bars = len(song.bar_beats)
@@ -239,7 +247,8 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
     n = len(library)
     successors = None
     if n > exact_limit:
-        successors = connect.successor_graph(library, k, dp_k=min(dp_k, k),
+        dp_k = dp_successors(n, k) if dp_k is None else min(int(dp_k), k)
+        successors = connect.successor_graph(library, k, dp_k=dp_k,
                                              progress=progress.sub(0.0, 0.8) if progress else None)
     try:
         rows, total = solve_path(feats, song.bar_intensity_norm, locked_rows, music_weight=music_weight,
@@ -475,7 +484,7 @@ def assemble(pieces: list[Motion], bar_beats, duration: float, fps: float, *, na
 
 
 def generate(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, fps=30,
-             seed=0, progress=None, k=connect.DEFAULT_K, dp_k=DP_K, exact_limit=EXACT_LIMIT) -> Dance:
+             seed=0, progress=None, k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT) -> Dance:
     """Fill every bar not in ``locked`` (bar → segment id) and render the dance at ``fps`` (30 or 60)."""
     p = plan(library, song, locked, music_weight=music_weight, seed=seed, k=k, dp_k=dp_k, exact_limit=exact_limit,
              progress=progress.sub(0.0, 0.6) if progress else None)
