@@ -18,14 +18,13 @@ Two steps, so the editor can re-render cheaply:
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import connect, quat
 from .errors import InputError
-from .skeleton import CANONICAL, Motion
+from .skeleton import Motion
 
 # λ. Measured on four real songs with the test-data library (issue 5): against
 # λ = 1, λ = 2 raised the mean beat-align margin over its control from 0.16 to

@@ -25,7 +25,7 @@ def load_dance_motion(path):
     import numpy as np
 
     from ..bvh import read_bvh
-    from ..skeleton import CANONICAL, Motion, Skeleton
+    from ..skeleton import CANONICAL, Motion
 
     data = read_bvh(path)
     m = data.motion
