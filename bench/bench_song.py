@@ -5,7 +5,7 @@
 
 Cold: analysis with the cache disabled (decode, features, beat tracking, grid).
 Warm: ``Song.load`` from the cache (hash the file, read the .npz, rebuild the grid).
-Memory: peak resident set of a child process analysing a generated 30-minute
+Memory: peak resident set (VmHWM) of a child process analysing a generated 30-minute
 stereo 44.1 kHz song (written as FLAC, so the input itself is compressed), and
 the peak of Python allocations (tracemalloc) during its analysis.
 """
@@ -27,16 +27,31 @@ DATA = Path(os.environ.get("FURITSUKE_DATA", REPO.parent / "shared" / "data"))
 _CHILD = r"""
 import resource, sys, time, tracemalloc
 sys.path.insert(0, {repo!r})
+import librosa, numba, scipy.signal, soxr  # imports done before measuring
 from engine.song import Song
-import engine.song  # imports done before measuring
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
+def peak_rss_kb():
+    # VmHWM belongs to this process image (ru_maxrss survives exec on Linux, so it
+    # would report the parent's peak)
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
+base = peak_rss_kb()
 if {trace!r}:
     tracemalloc.start()
 t = time.perf_counter()
 s = Song.load({path!r}, cache_dir=False)
 el = time.perf_counter() - t
 cur, peak = tracemalloc.get_traced_memory() if {trace!r} else (0, 0)
-rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+rss = peak_rss_kb()
 print(f"{{s.duration:.1f}} {{el:.2f}} {{peak / 2**20:.1f}} {{rss / 1024:.1f}} {{base / 1024:.1f}} {{len(s.bars)}} {{s.tempo:.1f}}")
 """
 
