@@ -188,7 +188,9 @@ def test_timeline_click_shift_click_keys_and_downbeat_drag(qtbot, window):
     qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
     qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
     assert m.selection() == (4, 4)
-    # Space plays and pauses from the timeline too
+    # Space plays and pauses from the timeline too (shortcuts need the active window)
+    win.activateWindow()
+    qtbot.waitUntil(win.isActiveWindow, timeout=5000)
     qtbot.keyClick(win.timeline.plot, Qt.Key_Space)
     assert win.playback.is_playing()
     qtbot.keyClick(win.timeline.plot, Qt.Key_Space)
