@@ -39,8 +39,9 @@ Bars
     with evenly spaced beats).
 Overrides (``with_grid``)
     ``bpm``: beats are re-tracked with the tempo curve held within ±10 % of that
-    tempo (the grid still follows the music's drift; a constant grid would drift
-    off any live recording); ``tempo`` reports the given bpm.
+    tempo (the beats still follow the music's drift, and single beats may stray
+    further where the onsets insist; a constant grid would drift off any live
+    recording); ``tempo`` reports the given bpm.
     ``first_downbeat`` (seconds): the tracked beats are kept, the beat nearest to
     it is moved onto it (or it is inserted when no beat is within half a beat)
     and bars are counted from it; earlier beats are a pickup that belongs to no bar.
