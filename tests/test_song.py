@@ -479,6 +479,14 @@ def test_corrupt_cache_entry_is_recomputed(tmp_path, monkeypatch):
     assert len(calls) == 2
 
 
+def test_unwritable_cache_does_not_stop_loading(tmp_path):
+    path = write(tmp_path / "s.wav", render(beat_times(100, 100, 12.0, 0.0), 12.0, "clicks"))
+    blocker = tmp_path / "not_a_dir"
+    blocker.write_text("a file where the cache folder would go")
+    song = Song.load(path, cache_dir=blocker)
+    assert len(song.bars) >= 4 and blocker.read_text().startswith("a file")
+
+
 def test_changed_content_misses_the_cache(tmp_path):
     path = tmp_path / "s.wav"
     cache = tmp_path / "cache"
