@@ -340,6 +340,28 @@ def test_recent_projects_and_window_state_are_remembered(qtbot, window, tmp_path
     again.close()
 
 
+def test_play_selected_bar_loops_it_and_the_previews_follow_the_song(qtbot, window):
+    win, m = window, window.model
+    open_demo(win)
+    m.set_selection(5)
+    start, end = m.bar_time(5)
+    win.act_play_bar.trigger()
+    assert win.playback.is_playing()
+    seen = []
+    win.playback.positionChanged.connect(seen.append)
+    qtbot.waitUntil(lambda: any(t < start + 0.2 for t in seen[3:]) and max(seen, default=0) > end - 0.3,
+                    timeout=int((end - start) * 1000) + 8000)
+    # it came back to the bar's start after reaching its end, and never went far past it
+    assert max(seen) < end + 0.3 and min(seen) >= start - 0.05
+    # the previews show the song's time within the bar
+    pos = win.playback.position()
+    win.panel._tick()
+    t = win.panel.cells[0].view.time()
+    assert abs(((pos - start) % (end - start)) - t) < 0.1
+    win.act_play_bar.trigger()
+    assert not win.playback.is_playing()
+
+
 def test_errors_are_one_line_messages(qtbot, window, tmp_path):
     win = window
     bad = tmp_path / "noise.ogg"

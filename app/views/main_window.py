@@ -70,6 +70,7 @@ class MainWindow(QMainWindow):
         # interactive=False: no modal dialogs (tests, smoke test); errors are recorded.
         self.interactive = interactive
         self.errors: list[str] = []
+        self._loop_bars: Optional[tuple[float, float]] = None  # (start, end) s while looping bars
         self._restored_dirty = False
         self.setObjectName("MainWindow")
         self.setAcceptDrops(True)
@@ -150,6 +151,7 @@ class MainWindow(QMainWindow):
         self.act_settings = A(self.tr("Project &Settings…"), self._settings_dialog)
         self.act_play = A(self.tr("&Play / Pause"), self.toggle_play, QKeySequence(Qt.Key_Space), "play")
         self.act_play.setShortcutContext(Qt.WindowShortcut)
+        self.act_play_bar = A(self.tr("Play Selected &Bars in a Loop"), self.toggle_play_bars, QKeySequence("Shift+Space"))
         self.act_search = A(self.tr("&Search"), self.do_search, QKeySequence("Ctrl+F"), "search")
         self.act_set = A(self.tr("S&et"), self.do_set, QKeySequence("Ctrl+Return"), "set")
         self.act_generate = A(self.tr("&Generate"), self.do_generate, QKeySequence("Ctrl+G"), "generate")
@@ -187,7 +189,7 @@ class MainWindow(QMainWindow):
         m.addAction(self.act_grid)
         m.addAction(self.act_settings)
         m = mb.addMenu(self.tr("&Play"))
-        for a in (self.act_play, self.act_search, self.act_set, self.act_generate):
+        for a in (self.act_play, self.act_play_bar, self.act_search, self.act_set, self.act_generate):
             m.addAction(a)
         m = mb.addMenu(self.tr("&View"))
         m.addAction(self.panel_dock.toggleViewAction())
@@ -232,6 +234,7 @@ class MainWindow(QMainWindow):
         m.songChanged.connect(self._song_changed)
         m.danceChanged.connect(self._dance_changed)
         m.selectionChanged.connect(self._update_actions)
+        m.selectionChanged.connect(self._selection_changed)
         m.barsChanged.connect(self._update_actions)
         m.libraryChanged.connect(self._update_actions)
         m.libraryChanged.connect(self._dance_changed)
@@ -269,10 +272,21 @@ class MainWindow(QMainWindow):
         self.act_generate.setEnabled(m.ready)
         self.act_export.setEnabled(m.dance is not None)
         self.act_play.setEnabled(m.song is not None)
+        self.act_play_bar.setEnabled(m.song is not None and has_sel)
         self.act_clear.setEnabled(any(m.bar(b).segment is not None for b in bars))
         self.act_lock.setEnabled(any(m.bar(b).segment is not None and not m.bar(b).locked for b in bars))
         self.act_unlock.setEnabled(any(m.bar(b).locked for b in bars))
         self.act_grid.setEnabled(m.song is not None)
+
+    def _selection_changed(self):
+        # looping follows the selection: a newly selected bar loops instead
+        if self._loop_bars is not None and self.playback.is_playing():
+            bars = self.model.selected_bars()
+            if bars:
+                self._loop_bars = (self.model.bar_time(bars[0])[0], self.model.bar_time(bars[-1])[1])
+                self.seek(self._loop_bars[0])
+            else:
+                self._loop_bars = None
 
     def _song_changed(self):
         song = self.model.song
@@ -291,6 +305,10 @@ class MainWindow(QMainWindow):
         self._update_actions()
 
     def _position_changed(self, t: float):
+        loop = self._loop_bars
+        if loop is not None and self.playback.is_playing() and not (loop[0] - 0.05 <= t < loop[1]):
+            self.seek(loop[0])
+            return
         self.timeline.set_play_position(t)
         self.viewport.set_time(t)
         bar = self.model.bar_at_time(t)
@@ -434,7 +452,22 @@ class MainWindow(QMainWindow):
 
     def toggle_play(self):
         if self.model.song is not None:
+            self._loop_bars = None
             self.playback.toggle()
+
+    def toggle_play_bars(self):
+        """Hear the selected bars over and over (the previews move in time with them)."""
+        m = self.model
+        bars = m.selected_bars()
+        if m.song is None or not bars:
+            return
+        if self.playback.is_playing() and self._loop_bars is not None:
+            self._loop_bars = None
+            self.playback.pause()
+            return
+        self._loop_bars = (m.bar_time(bars[0])[0], m.bar_time(bars[-1])[1])
+        self.seek(self._loop_bars[0])
+        self.playback.play()
 
     def seek(self, t: float):
         self.playback.seek(float(t))
