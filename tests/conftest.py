@@ -34,3 +34,18 @@ def motions_dir(data_dir) -> Path:
 @pytest.fixture(scope="session")
 def music_dir(data_dir) -> Path:
     return data_dir / "music"
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _isolated_user_folders(tmp_path_factory):
+    """Keep the suite out of the user's real cache and data folders (song cache, demo, settings)."""
+    saved = {k: os.environ.get(k) for k in ("FURITSUKE_CACHE", "FURITSUKE_HOME")}
+    base = tmp_path_factory.mktemp("user")
+    os.environ.setdefault("FURITSUKE_CACHE", str(base / "cache"))
+    os.environ.setdefault("FURITSUKE_HOME", str(base / "home"))
+    yield
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
