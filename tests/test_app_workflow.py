@@ -243,6 +243,15 @@ def test_candidate_marks_and_page_come_back_and_status_follows_undo(qtbot, windo
     assert [c.good.isChecked() for c in win.panel.cells] == [i == 4 for i in range(6)]
     assert win.undo_stack.undoText().startswith("Mark segment")
     assert win.isWindowModified() and "[*]" in win.windowTitle()
+    # the keyboard does the same: 2 marks candidate 2, again unmarks it; Alt+3 selects candidate 3
+    win.act_marks[1].trigger()
+    assert win.panel.cells[1].good.isChecked()
+    win.act_marks[1].trigger()
+    assert not win.panel.cells[1].good.isChecked()
+    win.act_undo.trigger()
+    win.act_undo.trigger()
+    win.act_picks[2].trigger()
+    assert m.selected_candidate == page[2]
     win.act_undo.trigger()
     assert not win.panel.cells[4].good.isChecked()
     win.act_undo.trigger()

@@ -151,7 +151,15 @@ class MainWindow(QMainWindow):
         self.act_settings = A(self.tr("Project &Settings…"), self._settings_dialog)
         self.act_play = A(self.tr("&Play / Pause"), self.toggle_play, QKeySequence(Qt.Key_Space), "play")
         self.act_play.setShortcutContext(Qt.WindowShortcut)
-        self.act_play_bar = A(self.tr("Play Selected &Bars in a Loop"), self.toggle_play_bars, QKeySequence("Shift+Space"))
+        self.act_play_bar = A(self.tr("Play Selected &Bars in a Loop"), self.toggle_play_bars, QKeySequence("Shift+Space"), "play")
+        self.act_play_bar.setIconText(self.tr("Loop Bar"))
+        # keys 1-6 mark candidate 1-6 good (or not); Alt+1-6 select it
+        self.act_marks, self.act_picks = [], []
+        for i in range(6):
+            self.act_marks.append(A(self.tr("Mark Candidate %1 Good").replace("%1", str(i + 1)),
+                                    lambda i=i: self._toggle_mark(i), QKeySequence(str(i + 1))))
+            self.act_picks.append(A(self.tr("Select Candidate %1").replace("%1", str(i + 1)),
+                                    lambda i=i: self._pick(i), QKeySequence(f"Alt+{i + 1}")))
         self.act_search = A(self.tr("&Search"), self.do_search, QKeySequence("Ctrl+F"), "search")
         self.act_set = A(self.tr("S&et"), self.do_set, QKeySequence("Ctrl+Return"), "set")
         self.act_generate = A(self.tr("&Generate"), self.do_generate, QKeySequence("Ctrl+G"), "generate")
@@ -191,6 +199,9 @@ class MainWindow(QMainWindow):
         m = mb.addMenu(self.tr("&Play"))
         for a in (self.act_play, self.act_play_bar, self.act_search, self.act_set, self.act_generate):
             m.addAction(a)
+        cands = m.addMenu(self.tr("&Candidates"))
+        for a in self.act_marks + self.act_picks:
+            cands.addAction(a)
         m = mb.addMenu(self.tr("&View"))
         m.addAction(self.panel_dock.toggleViewAction())
         m.addAction(self.timeline_dock.toggleViewAction())
@@ -201,7 +212,7 @@ class MainWindow(QMainWindow):
         tb.setObjectName("mainToolBar")
         tb.setToolButtonStyle(Qt.ToolButtonTextBesideIcon)
         for a in (self.act_open_song, self.act_import, None, self.act_undo, self.act_redo, None,
-                  self.act_play, self.act_search, self.act_set, self.act_lock, self.act_generate, None, self.act_export):
+                  self.act_play, self.act_play_bar, self.act_search, self.act_set, self.act_lock, self.act_generate, None, self.act_export):
             if a is None:
                 tb.addSeparator()
             else:
@@ -384,6 +395,16 @@ class MainWindow(QMainWindow):
             self.hint.hide()
 
         self.jobs.start(self.tr("Searching"), job, done)
+
+    def _toggle_mark(self, i: int):
+        seg = self.panel.page_ids()[i] if i < len(self.panel.page_ids()) else None
+        if seg is not None and self.model.selected_bar is not None:
+            self.do_mark(seg, seg not in self.model.marks(self.model.selected_bar))
+
+    def _pick(self, i: int):
+        seg = self.panel.page_ids()[i] if i < len(self.panel.page_ids()) else None
+        if seg is not None:
+            self.model.set_selected_candidate(seg)
 
     def do_mark(self, seg_id: int, good: bool):
         bar = self.model.selected_bar
