@@ -144,6 +144,11 @@ class MainWindow(QMainWindow):
         self.act_redo = self.undo_stack.createRedoAction(self, self.tr("&Redo"))
         self.act_redo.setShortcuts(QKeySequence.Redo)
         self.act_redo.setIcon(_icon("redo"))
+        # the toolbar says just Undo/Redo; the menu and the tooltip name the edit
+        self.act_undo.setIconText(self.tr("Undo"))
+        self.act_redo.setIconText(self.tr("Redo"))
+        self.undo_stack.undoTextChanged.connect(lambda t: self.act_undo.setToolTip(self.tr("Undo %1").replace("%1", t)))
+        self.undo_stack.redoTextChanged.connect(lambda t: self.act_redo.setToolTip(self.tr("Redo %1").replace("%1", t)))
         self.act_clear = A(self.tr("&Clear Bar"), self.do_clear, QKeySequence.Delete)
         self.act_lock = A(self.tr("&Lock Bar"), lambda: self.do_lock(True), QKeySequence("Ctrl+L"), "lock")
         self.act_unlock = A(self.tr("U&nlock Bar"), lambda: self.do_lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
