@@ -26,11 +26,13 @@ from . import connect, quat
 from .errors import InputError
 from .skeleton import Motion
 
-# λ. Measured on four real songs with the test-data library (issue 5): against
-# λ = 1, λ = 2 raised the mean beat-align margin over its control from 0.16 to
-# 0.20 and the intensity correlation from 0.72 to 0.81, with join ratios no
-# worse (0.89 → 0.80); λ = 3 gained little more. λ = 0 is the paper exactly.
-DEFAULT_MUSIC_WEIGHT = 2.0
+# λ. Measured on four real songs with the test-data library (issue 5, second
+# round, after the motion-tempo estimates changed): λ = 1 kept every song's
+# beat-align margin over its control ≥ 0.15 (mean 0.20) and every join ratio
+# ≤ 1.23, while raising the intensity correlation from −0.10 (λ = 0) to 0.63;
+# λ = 2 correlates better (0.88) but lost the beat margin on two songs. λ = 0
+# is the paper exactly.
+DEFAULT_MUSIC_WEIGHT = 1.0
 # Libraries up to this many segments get the exact dense programme (N×N joins);
 # above it the successor table, whose measured loss is ~0 (bench_generate.py).
 EXACT_LIMIT = 400

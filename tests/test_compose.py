@@ -440,3 +440,27 @@ def test_generate_reports_progress_and_can_be_cancelled(library):
     p.cancel()
     with pytest.raises(Cancelled):
         compose.generate(library, fake_song(n_bars=20), {}, progress=p)
+
+
+# ---------------------------------------------------------------------------
+# Real data (SPEC §7 figures on ../shared/data)
+# ---------------------------------------------------------------------------
+@pytest.mark.realdata
+@pytest.mark.slow
+def test_real_dance_beats_its_control_and_joins_smoothly(motions_dir, music_dir, tmp_path_factory):
+    from engine import evaluate as ev
+    from engine.library import Library
+    from engine.song import Song
+
+    home = tmp_path_factory.mktemp("real")
+    with Library.open(home / "lib.sqlite") as lib:
+        report = lib.import_paths([motions_dir])
+        assert len(report.imported) >= 4
+        song = Song.load(music_dir / "Kevin_MacLeod_-_Vibe_Ace.hq.ogg", cache_dir=home)
+        paper = ev.evaluate(compose.generate(lib, song, {}, music_weight=0.0).motion, song)
+        ours = compose.generate(lib, song, {})
+        assert ours.motion.n_frames == round(song.duration * 30)
+        r = ev.evaluate(ours.motion, song)
+    assert r["beat_align_aist"] - r["beat_align_control"] >= 0.1
+    assert r["join_accel_ratio"] < 1.5
+    assert r["intensity_correlation"] > paper["intensity_correlation"]
