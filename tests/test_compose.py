@@ -464,3 +464,17 @@ def test_real_dance_beats_its_control_and_joins_smoothly(motions_dir, music_dir,
     assert r["beat_align_aist"] - r["beat_align_control"] >= 0.1
     assert r["join_accel_ratio"] < 1.5
     assert r["intensity_correlation"] > paper["intensity_correlation"]
+
+
+def test_extreme_paths_are_cheapest_and_dearest_distinct_chains():
+    from engine.cli.connectivity import extreme_paths
+
+    rng = np.random.default_rng(4)
+    cost = rng.random((7, 7)) + 0.5
+    np.fill_diagonal(cost, np.inf)
+    best, worst = extreme_paths(cost, 4)
+    chains = [p for p in itertools.permutations(range(7), 4)]
+    total = lambda p: sum(cost[p[i], p[i + 1]] for i in range(3))
+    assert total(best) == pytest.approx(min(map(total, chains)))
+    assert total(worst) == pytest.approx(max(map(total, chains)))
+    assert len(set(best)) == 4 and len(set(worst)) == 4

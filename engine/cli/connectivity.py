@@ -1,8 +1,8 @@
 """``furitsuke experiment connectivity --db LIB --song SONG [--json]`` (paper §4.2).
 
-Builds two 4-bar dances on the song's first bars: one of 4 segments chained
-for the highest connectivity S (the cheapest Σ C) and one for the lowest (the
-largest Σ C), and prints the join figures of both, ``{"high": {...}, "low":
+Builds two 4-bar dances on the song's first bars: one of 4 different segments
+chained for the highest connectivity S (the cheapest Σ C) and one for the
+lowest (the largest Σ C), and prints the join figures of both, ``{"high": {...}, "low":
 {...}}``. Natural successors are excluded from both (they would make the
 "high" dance plain unbroken mocap), so the comparison is about joins between
 different moves. Both are rendered by the product's own pipeline (time
@@ -32,25 +32,34 @@ def register(subparsers) -> None:
     p.set_defaults(func=_run)
 
 
-def extreme_paths(cost: np.ndarray, n: int):
-    """The cheapest and the dearest chains of ``n`` distinct-neighbour rows under ``cost (N, N)``.
+def extreme_paths(cost: np.ndarray, n: int, beam: int = 4096):
+    """The cheapest and the dearest chains of ``n`` distinct rows under ``cost (N, N)``.
 
-    ``inf`` entries are forbidden joins. Returns ``(best_rows, worst_rows)``.
+    ``inf`` entries are forbidden joins. Beam search (the ``beam`` best partial
+    chains per step), so each dance shows ``n`` different moves. Returns
+    ``(best_rows, worst_rows)``.
     """
+    N = len(cost)
     out = []
     for sign in (1.0, -1.0):
         c = np.where(np.isfinite(cost), sign * cost, np.inf)
-        acc = np.zeros(len(cost))
-        back = []
+        paths = np.arange(N)[:, None]
+        acc = np.zeros(N)
         for _ in range(n - 1):
-            tot = acc[:, None] + c
-            arg = np.argmin(tot, axis=0)
-            back.append(arg)
-            acc = tot[arg, np.arange(len(cost))]
-        rows = [int(np.argmin(acc))]
-        for arg in reversed(back):
-            rows.append(int(arg[rows[-1]]))
-        out.append(rows[::-1])
+            tot = acc[:, None] + c[paths[:, -1]]  # (P, N)
+            used = np.zeros_like(tot, dtype=bool)
+            for j in range(paths.shape[1]):
+                used[np.arange(len(paths)), paths[:, j]] = True
+            tot[used] = np.inf
+            flat = tot.ravel()
+            keep = min(beam, int(np.isfinite(flat).sum()))
+            if keep == 0:
+                raise ValueError("the library is too small for a chain of distinct segments")
+            idx = np.argpartition(flat, keep - 1)[:keep]
+            p_idx, nxt = np.unravel_index(idx, tot.shape)
+            paths = np.concatenate([paths[p_idx], nxt[:, None]], axis=1)
+            acc = flat[idx]
+        out.append([int(r) for r in paths[int(np.argmin(acc))]])
     return out[0], out[1]
 
 
