@@ -147,8 +147,8 @@ class MainWindow(QMainWindow):
         # the toolbar says just Undo/Redo; the menu and the tooltip name the edit
         self.act_undo.setIconText(self.tr("Undo"))
         self.act_redo.setIconText(self.tr("Redo"))
-        self.undo_stack.undoTextChanged.connect(lambda t: self.act_undo.setToolTip(self.tr("Undo %1").replace("%1", t)))
-        self.undo_stack.redoTextChanged.connect(lambda t: self.act_redo.setToolTip(self.tr("Redo %1").replace("%1", t)))
+        self.undo_stack.undoTextChanged.connect(self._undo_text_changed)
+        self.undo_stack.redoTextChanged.connect(self._redo_text_changed)
         self.act_clear = A(self.tr("&Clear Bar"), self.do_clear, QKeySequence.Delete)
         self.act_lock = A(self.tr("&Lock Bar"), lambda: self.do_lock(True), QKeySequence("Ctrl+L"), "lock")
         self.act_unlock = A(self.tr("U&nlock Bar"), lambda: self.do_lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
@@ -169,6 +169,18 @@ class MainWindow(QMainWindow):
         self.act_set = A(self.tr("S&et"), self.do_set, QKeySequence("Ctrl+Return"), "set")
         self.act_generate = A(self.tr("&Generate"), self.do_generate, QKeySequence("Ctrl+G"), "generate")
         self.act_cancel = A(self.tr("Cancel Job"), self.jobs.cancel_all, QKeySequence(Qt.Key_Escape))
+
+    def _undo_text_changed(self, text):
+        try:
+            self.act_undo.setToolTip(self.tr("Undo %1").replace("%1", text) if text else self.tr("Undo"))
+        except RuntimeError:  # the stack outlives its actions while the window is destroyed
+            pass
+
+    def _redo_text_changed(self, text):
+        try:
+            self.act_redo.setToolTip(self.tr("Redo %1").replace("%1", text) if text else self.tr("Redo"))
+        except RuntimeError:
+            pass
 
     def _action(self, text, slot, shortcut=None, icon=None) -> QAction:
         a = QAction(text, self)
