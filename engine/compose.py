@@ -34,26 +34,27 @@ from .skeleton import Motion
 # is the paper exactly.
 DEFAULT_MUSIC_WEIGHT = 1.0
 # Libraries up to this many segments get the exact dense programme (N×N joins);
-# above it the successor table, whose measured loss is ~0 (bench_generate.py).
+# above it the successor table (measured loss below).
 EXACT_LIMIT = 400
 # Successors per segment the path may use on large libraries (the table keeps
 # connect.DEFAULT_K = 64, sorted by cost): as many as an edge budget allows,
 # at least 16 — 64 up to 5,000 segments, 32 at 10,000, 16 at 100,000, which
 # meets the speed targets there (bench/bench_generate.py). Measured cost: vs
-# the exact path at 2,000 segments ≤ 0.001 % for 16 or more; at 100,000, 16
-# successors cost ~3 % more than 64 on the synthetic benchmark library.
+# the exact path at 2,000 segments ≤ 0.05 % even for 8; on the synthetic
+# benchmark library 32 cost 0.6 % more than 64 at 10,000, and 16 cost 1.6 %
+# more than 64 at 100,000.
 DP_EDGE_BUDGET = 320_000
 DP_K_MIN = 16
-
-
-def dp_successors(n_segments: int, k: int = connect.DEFAULT_K) -> int:
-    """How many of each segment's best successors the path uses for a library of this size."""
-    return int(min(k, max(DP_K_MIN, DP_EDGE_BUDGET // max(n_segments, 1))))
 JOIN_FRAMES = 5  # frames rewritten on each side of a join (paper §3.2.2)
 # Stage-centre correction: beyond this radius (m) the dancer is drawn back,
 # at most this fast (m/s), spread over the bar, so it is never a jump.
 DRIFT_RADIUS = 1.5
 DRIFT_SPEED = 0.25
+
+
+def dp_successors(n_segments: int, k: int = connect.DEFAULT_K) -> int:
+    """How many of each segment's best successors the path uses for a library of this size."""
+    return int(min(k, max(DP_K_MIN, DP_EDGE_BUDGET // max(n_segments, 1))))
 
 
 # ---------------------------------------------------------------------------
