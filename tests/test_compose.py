@@ -318,6 +318,12 @@ def test_write_bvh_in_metres_and_centimetres(library, tmp_path):
     np.testing.assert_allclose(a.world_positions(), dance.motion.world_positions(), atol=1e-4)
     with pytest.raises(ValueError):
         dance.write_bvh(tmp_path / "x.bvh", units="inch")
+    # The evaluate command reads either unit back as metres.
+    from engine.cli.evaluate import load_dance_motion
+
+    for name in ("m.bvh", "cm.bvh"):
+        back = load_dance_motion(tmp_path / name)
+        np.testing.assert_allclose(back.world_positions(), dance.motion.world_positions(), atol=1e-4)
 
 
 def test_plan_rejects_unknown_segment_and_bar_outside_song(library):
