@@ -268,11 +268,8 @@ class ProjectModel(QObject):
         self.selectionChanged.emit()
 
     def set_library(self, library, path=None) -> None:
-        if self.library is not None and self.library is not library:
-            try:
-                self.library.close()
-            except Exception:
-                pass
+        # The old library is not closed here: a job may still be reading it; its
+        # connection closes when the last reference goes.
         self.library = library
         self.library_path = None if path is None else str(Path(path).resolve())
         self._first_entries.clear()
