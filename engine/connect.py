@@ -224,7 +224,7 @@ def join_cost(feats, rows_a=None, rows_b=None, *, weights=None, natural=True, al
 # Successor table: the best K successors of every segment, for large libraries
 # ---------------------------------------------------------------------------
 def build_successor_table(feats, k: int = DEFAULT_K, *, weights=None, candidates: int | None = None,
-                          chunk: int = 256, block: int = 32, progress=None):
+                          chunk: int = 256, block: int = 16, progress=None):
     """The ``k`` cheapest successors of every segment: ``(rows (N, k) int32, costs (N, k) float32)``.
 
     Sorted by cost along each row; rows pad with -1 / inf when N - 1 < k.
@@ -232,7 +232,7 @@ def build_successor_table(feats, k: int = DEFAULT_K, *, weights=None, candidates
     (default 4k) successors with the highest S_pose, plus the natural
     successor. S_pose for a chunk of segments against all is one float32
     matrix product; the top candidates are found exactly without sorting whole
-    rows: the row is cut into blocks of ``block`` columns, and the top
+    rows: the columns are dealt into blocks of ``block``, and the top
     ``candidates`` entries all lie in the ``candidates`` blocks with the largest
     maxima. Since S_move ∈ [0, 1], a pair is missed only when its S_move
     outweighs a lower S_pose; ``bench/bench_generate.py`` measures the recall
@@ -276,8 +276,10 @@ def build_successor_table(feats, k: int = DEFAULT_K, *, weights=None, candidates
         pz[:, n:] = -np.inf
         pz[np.arange(c), rows] = -np.inf
         if use_blocks:
-            top_b = _top_columns(pz.reshape(c, n_blocks, block).max(axis=2), m)  # (c, m) blocks
-            cols = (top_b[:, :, None] * block + np.arange(block)[None, None, :]).reshape(c, -1)
+            # Block j holds columns j, j + n_blocks, j + 2·n_blocks, …: its maximum is then
+            # an elementwise maximum of contiguous rows (fast), and any partition will do.
+            top_b = _top_columns(pz.reshape(c, block, n_blocks).max(axis=1), m)  # (c, m) blocks
+            cols = (top_b[:, :, None] + n_blocks * np.arange(block)[None, None, :]).reshape(c, -1)
             keep = _top_columns(np.take_along_axis(pz, cols, axis=1), m)
             cand = np.take_along_axis(cols, keep, axis=1)  # (c, m)
         else:

@@ -122,3 +122,13 @@ def test_costs_into_and_from_one_segment_match_the_matrix():
     for r in (0, 5, 11):
         np.testing.assert_allclose(connect.costs_into(feats, r, weights=beta), full[:, r], rtol=1e-5)
         np.testing.assert_allclose(connect.costs_from(feats, r, weights=beta), full[r], rtol=1e-5)
+
+
+def test_block_candidate_search_is_exact():
+    # Blocks are used when there are many more blocks than candidates; they must
+    # find exactly the candidates a plain top-m per row finds (block=1).
+    feats = random_feats(1500, seed=10)
+    a = connect.build_successor_table(feats, k=4, weights=weights(), candidates=8, block=16)
+    b = connect.build_successor_table(feats, k=4, weights=weights(), candidates=8, block=1)
+    np.testing.assert_array_equal(np.sort(a[0], axis=1), np.sort(b[0], axis=1))
+    np.testing.assert_allclose(a[1], b[1])
