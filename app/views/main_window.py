@@ -54,7 +54,6 @@ log = logging.getLogger("furitsuke.app")
 AUDIO_SUFFIXES = {".wav", ".flac", ".ogg", ".mp3", ".oga", ".aiff", ".aif", ".m4a"}
 PROJECT_SUFFIXES = {project_io.SUFFIX, ".json"}
 RECOVERY_FORMAT = "furitsuke-recovery"
-HINT = "Click a bar, press Search. Drop your own BVH folder and song onto the window to use your own."
 
 
 def _icon(name: str) -> QIcon:
@@ -89,7 +88,8 @@ class MainWindow(QMainWindow):
         lay = QVBoxLayout(central)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.setSpacing(0)
-        self.hint = QLabel(self.tr(HINT), central)
+        self.hint = QLabel(self.tr("Click a bar, press Search. Drop your own BVH folder and song onto the window "
+                                   "to use your own."), central)
         self.hint.setObjectName("hint")
         self.hint.setWordWrap(True)
         self.hint.setStyleSheet("#hint { background: #2d4b6e; color: white; padding: 8px; font-size: 13px; }")
