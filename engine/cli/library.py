@@ -50,8 +50,8 @@ def _open_existing(db):
 class _Bar:
     """A one-line progress bar on stderr, only when stderr is a terminal."""
 
-    def __init__(self, stream=sys.stderr):
-        self.stream = stream
+    def __init__(self, stream=None):
+        self.stream = stream if stream is not None else sys.stderr  # now, not at import: pytest swaps it
         self.active = hasattr(stream, "isatty") and stream.isatty()
 
     def __call__(self, frac: float, msg: str) -> None:
