@@ -64,6 +64,7 @@ def click_bar(qtbot, win, bar, modifier=Qt.NoModifier):
     scene = vb.mapViewToScene(QPointF((s + e) / 2, (STRIP_TOP + STRIP_BOTTOM) / 2))
     pos = tl.plot.mapFromScene(scene)
     qtbot.mouseClick(tl.plot.viewport(), Qt.LeftButton, modifier, QPoint(int(pos.x()), int(pos.y())))
+    assert win.wait_idle(60)  # the bar's candidates are found in the background
 
 
 def open_demo(win):
@@ -111,7 +112,7 @@ def test_whole_workflow_on_real_data(qtbot, window, music_dir, motions_dir, tmp_
         assert win.undo_stack.count() == n + 1, "each edit is one undo step"
         snaps.append(m.snapshot())
 
-    # select a bar on the timeline: six candidates appear, nothing is an edit yet
+    # select a bar on the timeline: six candidates appear (found on a worker), nothing is an edit yet
     click_bar(qtbot, win, 4)
     assert m.selection() == (4, 4)
     page0 = m.page(4)
@@ -304,6 +305,24 @@ def test_importing_onto_the_demo_goes_into_the_users_own_library(qtbot, window, 
     assert not m.is_demo and m.n_bars > 0 and m.sessions() == {} and win.undo_stack.count() == 0
 
 
+def test_a_bars_first_page_is_found_off_the_gui_thread(qtbot, window):
+    win, m = window, window.model
+    open_demo(win)
+    m.set_selection(9)
+    assert m.cached_page(9) is None and win.panel.page_ids() == [None] * 6
+    assert "finding candidates" in win.panel.title.text()
+    assert win.wait_idle(60)
+    assert win.panel.page_ids() == m.cached_page(9) == m.page(9)
+    # a page found for an older library is not kept
+    key, job = m.first_entry_job(11)
+    entry = job()
+    m.set_library(m.library, m.library_path)  # same file, caches dropped: still the same object
+    m.put_first_entry(11, ("stale", None, 0.5), entry)
+    assert m.cached_page(11) is None
+    m.put_first_entry(11, key, entry)
+    assert m.cached_page(11) == entry["page"]
+
+
 def test_search_result_is_dropped_if_the_bar_changed_meanwhile(qtbot, window):
     win, m = window, window.model
     open_demo(win)
@@ -353,6 +372,8 @@ def test_play_selected_bar_loops_it_and_the_previews_follow_the_song(qtbot, wind
     win, m = window, window.model
     open_demo(win)
     m.set_selection(5)
+    assert win.wait_idle(60)
+    assert win.panel.page_ids() == m.page(5)
     start, end = m.bar_time(5)
     win.act_play_bar.trigger()
     assert win.playback.is_playing()

@@ -80,6 +80,7 @@ class ProjectModel(QObject):
     libraryChanged = Signal()
     danceChanged = Signal()
     sessionChanged = Signal(int)
+    pageReady = Signal(int)  # a bar's derived first page was computed in the background
     settingsChanged = Signal()
     projectPathChanged = Signal()
 
@@ -327,6 +328,37 @@ class ProjectModel(QObject):
             page = [int(x) for x in s.first_page()]
             e = self._first_entries[bar] = {"session": s.to_json(), "page": page, "marks": []}
         return copy.deepcopy(e)
+
+    def cached_page(self, bar: int) -> Optional[list[int]]:
+        """The bar's page if it is known without searching (stored or already derived), else None."""
+        e = self._sessions.get(bar)
+        if e is not None:
+            return list(e["page"])
+        e = self._first_entries.get(bar)
+        return None if e is None else list(e["page"])
+
+    def first_entry_job(self, bar: int):
+        """``(key, job)``: ``job()`` derives the bar's first page from copies only
+        (worker thread); hand its result to ``put_first_entry(bar, key, entry)``."""
+        from engine.search import SearchSession
+
+        library, intensity, rho = self.library, float(self.song.bar_intensity_norm[bar]), float(self.settings["rho"])
+        key = (id(library), id(self.song), rho)
+
+        def job(progress=None):
+            s = SearchSession(library, intensity, rho=rho, page_size=PAGE_SIZE)
+            page = [int(x) for x in s.first_page()]
+            return {"session": s.to_json(), "page": page, "marks": []}
+
+        return key, job
+
+    def put_first_entry(self, bar: int, key, entry: dict) -> None:
+        """Keep a first page computed by ``first_entry_job`` unless the library,
+        grid or settings changed since."""
+        if key != (id(self.library), id(self.song), float(self.settings["rho"])) or bar >= self.n_bars:
+            return
+        self._first_entries.setdefault(bar, entry)
+        self.pageReady.emit(bar)
 
     def entry_with_mark(self, bar: int, seg_id: int, good: bool) -> tuple[Optional[dict], dict]:
         """(before, after) session entries for marking ``seg_id`` good or not."""

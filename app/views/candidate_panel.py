@@ -93,6 +93,7 @@ class CandidatePanel(QWidget):
     searchRequested = Signal()
     setRequested = Signal()
     errorOccurred = Signal(str)
+    pageNeeded = Signal(int)  # a bar's first page must be derived (in the background)
 
     def __init__(self, model: ProjectModel, parent=None, view_factory=None):
         super().__init__(parent)
@@ -148,6 +149,7 @@ class CandidatePanel(QWidget):
 
         model.selectionChanged.connect(self.refresh)
         model.sessionChanged.connect(lambda bar: self.refresh() if bar == self.model.selected_bar else None)
+        model.pageReady.connect(lambda bar: self.refresh() if bar == self.model.selected_bar else None)
         model.libraryChanged.connect(self.refresh)
         model.barsChanged.connect(self.refresh)
         model.songChanged.connect(self.refresh)
@@ -161,13 +163,14 @@ class CandidatePanel(QWidget):
         ready = model.ready and bar is not None
         page: list[int] = []
         marks: list[int] = []
+        pending = False
         if ready:
-            try:
-                page = model.page(bar)
-                marks = model.marks(bar)
-            except Exception as err:  # a broken session or library: say so, show nothing
-                self.errorOccurred.emit(str(err))
-                page, marks = [], []
+            cached = model.cached_page(bar)
+            if cached is None:
+                pending = True  # a large library takes a moment: ask for it, show it when it comes
+                self.pageNeeded.emit(bar)
+            else:
+                page, marks = cached, model.marks(bar)
         self._updating = True
         try:
             new_bar = bar if ready else None
@@ -189,6 +192,8 @@ class CandidatePanel(QWidget):
                 if st.segment is not None:
                     how = self.tr("locked") if st.locked else (self.tr("generated") if st.origin == "generated" else self.tr("set"))
                     text += "  ·  " + self.tr("now: %1 (%2)").replace("%1", model.describe_segment(st.segment)).replace("%2", how)
+                if pending:
+                    text = where + "  ·  " + self.tr("finding candidates…")
                 self.title.setText(text)
             elif model.song is None:
                 self.title.setText(self.tr("Open a song to start."))

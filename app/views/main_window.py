@@ -70,6 +70,7 @@ class MainWindow(QMainWindow):
         self.interactive = interactive
         self.errors: list[str] = []
         self._loop_bars: Optional[tuple[float, float]] = None  # (start, end) s while looping bars
+        self._pages_pending: set[int] = set()
         self._restored_dirty = False
         self.setObjectName("MainWindow")
         self.setAcceptDrops(True)
@@ -268,6 +269,7 @@ class MainWindow(QMainWindow):
         m.libraryChanged.connect(self._dance_changed)
         m.projectPathChanged.connect(self._update_title)
         self.panel.markRequested.connect(self.do_mark)
+        self.panel.pageNeeded.connect(self._derive_page)
         self.panel.searchRequested.connect(self.do_search)
         self.panel.setRequested.connect(self.do_set)
         self.panel.errorOccurred.connect(lambda msg: self.statusBar().showMessage(msg, 8000))
@@ -422,6 +424,25 @@ class MainWindow(QMainWindow):
         seg = self.panel.page_ids()[i] if i < len(self.panel.page_ids()) else None
         if seg is not None:
             self.model.set_selected_candidate(seg)
+
+    def _derive_page(self, bar: int):
+        """A bar's first page, computed on a worker (once per bar)."""
+        m = self.model
+        if not m.ready or bar in self._pages_pending:
+            return
+        key, job = m.first_entry_job(bar)
+        self._pages_pending.add(bar)
+
+        def done(entry):
+            self._pages_pending.discard(bar)
+            m.put_first_entry(bar, key, entry)
+
+        def failed(message):
+            self._pages_pending.discard(bar)
+            self.show_error(message)
+
+        self.jobs.start(self.tr("Finding candidates"), job, done, on_error=failed,
+                        on_cancel=lambda: self._pages_pending.discard(bar))
 
     def do_mark(self, seg_id: int, good: bool):
         bar = self.model.selected_bar
