@@ -142,14 +142,19 @@ def main(argv=None) -> int:
         QTimer.singleShot(ms, loop.quit)
         loop.exec()
 
-    # Selecting a bar: first page (search on 10k) + six fitted candidates, on the GUI thread.
-    sel = []
+    # Selecting a bar: the first page is found on a worker, then six previews are fitted.
+    meter = StallMeter()
+    sel, stalls = [], []
     for bar in (3, 7, 11):
+        meter.start()
         t0 = time.perf_counter()
         m.set_selection(bar)
-        app.processEvents()
+        win.wait_idle(60)
         sel.append((time.perf_counter() - t0) * 1000)
-    print(f"select a bar (first page + 6 previews), GUI thread: median {statistics.median(sel):.0f} ms, max {max(sel):.0f} ms")
+        spin(30)
+        stalls.append(max(meter.stop()) - 10.0)
+    print(f"select a bar -> six candidates shown: median {statistics.median(sel):.0f} ms, max {max(sel):.0f} ms; "
+          f"worst event-loop stall meanwhile {max(stalls):.0f} ms")
     srch = []
     for _ in range(3):
         t0 = time.perf_counter()
@@ -158,8 +163,6 @@ def main(argv=None) -> int:
         srch.append((time.perf_counter() - t0) * 1000)
     print(f"Search on {len(lib)} segments (worker), press to new page: median {statistics.median(srch):.0f} ms, "
           f"max {max(srch):.0f} ms")
-
-    meter = StallMeter()
 
     def idle_stall(label):
         spin(100)
