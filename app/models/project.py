@@ -416,7 +416,7 @@ class ProjectModel(QObject):
         except Exception:
             return str(seg_id)
         name = Path(str(s.source_path)).stem
-        return f"{name} #{s.index}{' (mirrored)' if s.mirrored else ''}"
+        return f"{name} #{s.index}{' mirrored' if s.mirrored else ''}"
 
     # ------------------------------------------------------------------ project file
     def to_json(self, project_path=None) -> dict:
