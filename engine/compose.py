@@ -45,7 +45,15 @@ EXACT_LIMIT = 400
 # more than 64 at 100,000.
 DP_EDGE_BUDGET = 320_000
 DP_K_MIN = 16
-JOIN_FRAMES = 5  # frames rewritten on each side of a join (paper §3.2.2)
+# Frames rewritten on each side of a join (paper §3.2.2), at the paper's
+# 30 fps; other rates rewrite the same time (1/6 s), e.g. 10 frames at 60 fps.
+JOIN_FRAMES = 5
+JOIN_FPS = 30.0
+
+
+def join_frames(fps: float) -> int:
+    """Frames rewritten on each side of a join at output rate ``fps``."""
+    return max(1, int(round(JOIN_FRAMES * fps / JOIN_FPS)))
 # Stage-centre correction: beyond this radius (m) the dancer is drawn back,
 # at most this fast (m/s), spread over the bar, so it is never a jump.
 DRIFT_RADIUS = 1.5
@@ -476,7 +484,7 @@ def assemble(pieces: list[Motion], bar_beats, duration: float, fps: float, *, na
         for b in range(1, len(pieces)):
             j = int(starts[b])
             if not natural[b - 1] and lo < j < hi:
-                smooth_join(root, rot, j, lo, hi)
+                smooth_join(root, rot, j, lo, hi, n=join_frames(fps))
     if hi > lo:
         root[:lo] = root[lo]
         rot[:lo] = rot[lo]

@@ -150,6 +150,10 @@ def test_join_between_identical_held_poses_changes_nothing():
     np.testing.assert_allclose(rot, m.local_rot, atol=1e-12)
 
 
+def test_join_rewrite_spans_the_same_time_at_any_rate():
+    assert compose.join_frames(30) == 5 and compose.join_frames(60) == 10 and compose.join_frames(24) == 4
+
+
 def test_join_inside_uniform_motion_barely_changes_it_and_smooths_a_jump():
     m = turning_motion(40)
     root, rot = m.root_pos.copy(), m.local_rot.copy()
