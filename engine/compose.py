@@ -24,7 +24,7 @@ import numpy as np
 
 from . import connect, quat
 from .errors import InputError
-from .skeleton import Motion
+from .skeleton import Motion, mirror
 
 # λ. Measured on four real songs with the test-data library (issue 5, second
 # round, after the motion-tempo estimates changed): λ = 1 kept every song's
@@ -428,18 +428,47 @@ class Dance:
 
 
 def render(library, song, the_plan: Plan, *, fps=30, smooth=True, progress=None) -> Dance:
-    """Turn a plan into motion: fit, align, join; exactly ``round(song.duration * fps)`` frames."""
+    """Turn a plan into motion: fit, align, join; exactly ``round(song.duration * fps)`` frames.
+
+    A run of natural successors (consecutive segments of one take) is played
+    from the take itself, so the source runs on seamlessly across the join.
+    The segments' boundary beats sit on whole cut frames, so there the beat
+    used is the midpoint of the two neighbouring inner beats (constant local
+    tempo), not the cut frame: otherwise the warp's rate jumps at every such
+    join (measured ~2× the jump at inner beats).
+    """
     bar_beats = np.asarray(song.bar_beats, dtype=np.float64)
-    pieces = []
     ids = [int(i) for i in the_plan.assignments]
-    for b, seg_id in enumerate(ids):
-        motion, beats = library.segment_motion(seg_id)
-        pieces.append(fit_segment(motion, beats, bar_beats[b], fps))
-        if progress is not None and b % 8 == 0:
-            progress.update(b / max(len(ids), 1), "rendering")
     feats = library.features
     nxt = np.asarray(getattr(feats, "next_row", np.full(len(library), -1)))
-    natural = [bool(nxt[the_plan.rows[b - 1]] == the_plan.rows[b]) for b in range(1, len(ids))]
+    rows = the_plan.rows
+    natural = [bool(nxt[rows[b - 1]] == rows[b]) for b in range(1, len(ids))]
+    segs = [library.segment(i) for i in ids]
+    takes: dict = {}
+
+    def take_motion(seg):
+        key = (seg.take_id, bool(seg.mirrored))
+        if key not in takes:
+            m = library.take_motion(seg.take_id)
+            takes[key] = mirror(m) if seg.mirrored else m
+        return takes[key]
+
+    pieces = []
+    for b, seg in enumerate(segs):
+        nat_in = b > 0 and natural[b - 1]
+        nat_out = b < len(segs) - 1 and natural[b]
+        if nat_in or nat_out:
+            f = np.asarray(seg.beat_frames, dtype=np.float64).copy()
+            if nat_in:
+                f[0] = 0.5 * (float(segs[b - 1].beat_frames[3]) + f[1])
+            if nat_out:
+                f[4] = 0.5 * (f[3] + float(segs[b + 1].beat_frames[1]))
+            pieces.append(fit_segment(take_motion(seg), f / seg.fps, bar_beats[b], fps))
+        else:
+            motion, beats = library.segment_motion(seg.id)
+            pieces.append(fit_segment(motion, beats, bar_beats[b], fps))
+        if progress is not None and b % 8 == 0:
+            progress.update(b / max(len(ids), 1), "rendering")
     motion, starts = assemble(pieces, bar_beats, song.duration, fps, natural=natural, smooth=smooth)
     return Dance(motion=motion, fps=float(fps), assignments=np.asarray(the_plan.assignments),
                  locked=np.asarray(the_plan.locked), bar_start_frames=starts, total_cost=the_plan.total_cost,
