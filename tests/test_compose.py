@@ -488,3 +488,23 @@ def test_extreme_paths_are_cheapest_and_dearest_distinct_chains():
     assert total(best) == pytest.approx(min(map(total, chains)))
     assert total(worst) == pytest.approx(max(map(total, chains)))
     assert len(set(best)) == 4 and len(set(worst)) == 4
+
+
+def test_natural_run_plays_on_seamlessly(tmp_path):
+    """Consecutive segments of a take whose beats fall between frames: across
+    their joins the dance moves like inside a bar (no tempo kink at the cut)."""
+    from engine import evaluate as ev
+    from engine.library import Library
+
+    with Library.open(tmp_path / "l.sqlite") as lib:
+        lib.add_take(dance_take(5, seconds=20.0), "t.bvh", bpm=113.0, first_beat=0.0, mirror=False)
+        segs = [s for s in lib.segments if s.next_id is not None][:5]
+        assert all(a.next_id == b.id for a, b in zip(segs, segs[1:]))
+        song = fake_song(n_bars=5, bpm=121.0, drift=0.05)
+        rows = np.array([lib.row(s.id) for s in segs])
+        p = compose.Plan(rows=rows, assignments=lib.ids[rows], locked=np.zeros(5, bool), total_cost=0.0,
+                         join_costs=np.zeros(4), music_weight=0.0, exact=True)
+        d = compose.render(lib, song, p)
+        joins, refs = ev.dance_joins(song.bar_beats, 30)
+        f = ev.join_figures(d.motion.world_positions(), 30, joins, refs)
+    assert f["join_accel_ratio"] < 1.3
