@@ -56,14 +56,14 @@ def pixels(img: QImage) -> np.ndarray:
     return buf.reshape(h, img.bytesPerLine())[:, : w * 4].reshape(h, w, 4)[:, :, :3].astype(int).copy()
 
 
-def click_bar(qtbot, win, bar, modifier=Qt.NoModifier):
+def click_bar(qtbot, win, bar, modifier=Qt.NoModifier, button=Qt.LeftButton):
     tl = win.timeline
     s, e = win.model.bar_time(bar)
     tl.ensure_visible(bar)
     vb = tl.plot.getViewBox()
     scene = vb.mapViewToScene(QPointF((s + e) / 2, (STRIP_TOP + STRIP_BOTTOM) / 2))
     pos = tl.plot.mapFromScene(scene)
-    qtbot.mouseClick(tl.plot.viewport(), Qt.LeftButton, modifier, QPoint(int(pos.x()), int(pos.y())))
+    qtbot.mouseClick(tl.plot.viewport(), button, modifier, QPoint(int(pos.x()), int(pos.y())))
     assert win.wait_idle(60)  # the bar's candidates are found in the background
 
 
@@ -186,6 +186,20 @@ def test_timeline_click_shift_click_keys_and_downbeat_drag(qtbot, window):
     assert m.selected_bars() == [2, 3, 4, 5]
     qtbot.keyClick(win.timeline.plot, Qt.Key_Right)
     assert m.selection() == (6, 6)
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
+    assert m.selection() == (4, 4)
+    # a right-click on a bar outside the selection selects it and asks for the bar menu
+    asked = []
+    win.timeline.menuRequested.disconnect()
+    win.timeline.menuRequested.connect(asked.append)
+    click_bar(qtbot, win, 9, button=Qt.RightButton)
+    assert m.selection() == (9, 9) and len(asked) == 1
+    texts = [a.text() for a in win.bar_menu().actions()]
+    assert win.act_lock.text() in texts and win.act_clear.text() in texts
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
+    qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
     qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
     qtbot.keyClick(win.timeline.plot, Qt.Key_Left)
     assert m.selection() == (4, 4)

@@ -21,6 +21,7 @@ from PySide6.QtWidgets import (
     QFileDialog,
     QLabel,
     QMainWindow,
+    QMenu,
     QMessageBox,
     QProgressBar,
     QPushButton,
@@ -275,6 +276,7 @@ class MainWindow(QMainWindow):
         self.panel.errorOccurred.connect(lambda msg: self.statusBar().showMessage(msg, 8000))
         self.timeline.seekRequested.connect(self.seek)
         self.timeline.gridRequested.connect(self.do_beat_grid)
+        self.timeline.menuRequested.connect(self._timeline_menu)
         self.playback.positionChanged.connect(self._position_changed)
         self.playback.stateChanged.connect(self._play_state_changed)
         self.playback.audioUnavailable.connect(self._audio_unavailable)
@@ -533,6 +535,19 @@ class MainWindow(QMainWindow):
         self.viewport.set_time(float(t))
 
     # ================================================================== dialogs
+    def bar_menu(self) -> QMenu:
+        """What a right-click on the timeline offers for the selected bars."""
+        menu = QMenu(self)
+        for a in (self.act_play_bar, None, self.act_lock, self.act_unlock, self.act_clear, None, self.act_grid):
+            if a is None:
+                menu.addSeparator()
+            else:
+                menu.addAction(a)
+        return menu
+
+    def _timeline_menu(self, global_pos):
+        self.bar_menu().exec(global_pos)
+
     def _beat_grid_dialog(self):
         m = self.model
         if m.song is None:

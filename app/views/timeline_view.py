@@ -10,7 +10,7 @@ from typing import Optional
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, QRectF, Qt, Signal
+from PySide6.QtCore import QPoint, QPointF, QRectF, Qt, Signal
 from PySide6.QtGui import QBrush, QColor, QPainter, QPen, QPicture
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
@@ -96,6 +96,7 @@ class _BarsItem(pg.GraphicsObject):
 
 class TimelineView(QWidget):
     seekRequested = Signal(float)
+    menuRequested = Signal(object)  # QPoint (global): right-click on a bar
     gridRequested = Signal(object, object)  # bpm (or None), first downbeat seconds
 
     def __init__(self, model: ProjectModel, parent=None):
@@ -236,7 +237,7 @@ class TimelineView(QWidget):
 
     # ------------------------------------------------------------------ gestures
     def _clicked(self, ev):
-        if ev.button() != Qt.LeftButton or self.model.song is None:
+        if ev.button() not in (Qt.LeftButton, Qt.RightButton) or self.model.song is None:
             return
         vb = self.plot.getViewBox()
         if not vb.sceneBoundingRect().contains(ev.scenePos()):
@@ -246,6 +247,12 @@ class TimelineView(QWidget):
         if bar is None:
             return
         sel = self.model.selection()
+        if ev.button() == Qt.RightButton:
+            if bar not in self.model.selected_bars():
+                self.model.set_selection(bar)
+            sp = ev.screenPos()
+            self.menuRequested.emit(QPoint(int(sp.x()), int(sp.y())))
+            return
         if ev.modifiers() & Qt.ShiftModifier and sel is not None:
             self.model.set_selection(sel[0], bar)
         else:
