@@ -413,6 +413,11 @@ def test_errors_are_one_line_messages(qtbot, window, tmp_path):
     win.open_song(str(bad))
     assert win.wait_idle(60)
     assert len(win.errors) == 1 and "noise.ogg" in win.errors[0] and "\n" not in win.errors[0]
+    lost = tmp_path / "lost.furitsuke"
+    lost.write_text('{"format": "furitsuke-project", "schema_version": 2, "library": {"path": "gone.sqlite"}}')
+    win.open_project(str(lost))
+    assert win.errors[-1].endswith("gone.sqlite: the project's motion library was not found")
+    assert not (tmp_path / "gone.sqlite").exists()
     future = tmp_path / "future.furitsuke"
     future.write_text('{"format": "furitsuke-project", "schema_version": 999}')
     win.open_project(str(future))

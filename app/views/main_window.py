@@ -774,6 +774,10 @@ class MainWindow(QMainWindow):
         song_path = project_io.resolve_from_project(song_d.get("path"), project_path, song_d.get("abs_path"))
         lib_path = project_io.resolve_from_project(lib_d.get("path"), project_path, lib_d.get("abs_path"))
         library = None
+        if lib_path and not os.path.exists(lib_path):
+            # opening would create an empty library and orphan every assignment
+            self.show_error(str(InputError(lib_path, "the project's motion library was not found")))
+            return
         if lib_path:
             try:
                 library = project_model.open_library(lib_path)
