@@ -12,6 +12,15 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
+# Every real BVH take in the data folder, relative to its motions/ folder.
+REAL_BVH = [
+    "bandai_namco/dataset-1_dance-short_normal_001.bvh",
+    "cmu_cgspeed/05_20-mb.bvh",
+    "cmu_cgspeed/05_20-daz.bvh",
+    "cmu_cgspeed/94_01.bvh",
+    "cmu_salsa_daz_scaled/60_01_scaled.bvh",
+    "cmu_salsa_daz_scaled/61_01_scaled.bvh",
+]
 DATA_DIR = Path(os.environ.get("FURITSUKE_DATA", REPO.parent / "shared" / "data")).resolve()
 
 

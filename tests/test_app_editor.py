@@ -11,7 +11,7 @@ import threading
 
 import pytest
 
-from test_app_support import demo_paths, demo_song, make_home  # noqa: F401  (sets QT_QPA_PLATFORM)
+from test_app_support import demo_paths, demo_song, make_home, home  # noqa: F401  (sets QT_QPA_PLATFORM)
 
 from PySide6.QtGui import QUndoStack  # noqa: E402
 
@@ -29,13 +29,6 @@ from app.commands import (  # noqa: E402
 from app.models.project import EMPTY, BarState, ProjectModel, dance_digest  # noqa: E402
 from app.workers import JobManager  # noqa: E402
 from engine.errors import InputError  # noqa: E402
-
-
-@pytest.fixture
-def home(tmp_path, monkeypatch):
-    h = make_home(tmp_path)
-    monkeypatch.setenv("FURITSUKE_HOME", str(h))
-    return h
 
 
 @pytest.fixture

@@ -13,6 +13,8 @@ import os
 import tempfile
 from pathlib import Path
 
+import pytest
+
 if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
     # Widget tests run without a display; GL pixel checks need xvfb-run (they skip otherwise).
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
@@ -57,6 +59,14 @@ def make_home(tmp_path: Path) -> Path:
     (home / "demo").symlink_to(shared / "demo", target_is_directory=True)
     (home / "cache").symlink_to(shared / "cache", target_is_directory=True)
     return home
+
+
+@pytest.fixture
+def home(tmp_path, monkeypatch):
+    """This test's ``$FURITSUKE_HOME`` (see :func:`make_home`)."""
+    h = make_home(tmp_path)
+    monkeypatch.setenv("FURITSUKE_HOME", str(h))
+    return h
 
 
 def test_support_demo_home_has_song_and_library():

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from test_app_support import HAS_DISPLAY, demo_paths, make_home  # noqa: F401  (sets QT_QPA_PLATFORM)
+from test_app_support import HAS_DISPLAY, demo_paths, make_home, home  # noqa: F401  (sets QT_QPA_PLATFORM)
 
 from PySide6.QtCore import QMimeData, QPoint, QPointF, Qt, QUrl  # noqa: E402
 from PySide6.QtGui import QDropEvent, QImage  # noqa: E402
@@ -28,13 +28,6 @@ from app.views.timeline_view import STRIP_BOTTOM, STRIP_TOP  # noqa: E402
 
 SONG = "Kevin_MacLeod_-_Vibe_Ace.hq.ogg"
 TAKES = ["bandai_namco/dataset-1_dance-short_normal_001.bvh", "cmu_cgspeed/94_01.bvh"]
-
-
-@pytest.fixture
-def home(tmp_path, monkeypatch):
-    h = make_home(tmp_path)
-    monkeypatch.setenv("FURITSUKE_HOME", str(h))
-    return h
 
 
 @pytest.fixture

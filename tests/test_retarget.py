@@ -272,14 +272,7 @@ def test_canonical_leg_length():
 
 # ---------------------------------------------------------------------------
 # Real files
-REAL = [
-    "bandai_namco/dataset-1_dance-short_normal_001.bvh",
-    "cmu_cgspeed/05_20-mb.bvh",
-    "cmu_cgspeed/05_20-daz.bvh",
-    "cmu_cgspeed/94_01.bvh",
-    "cmu_salsa_daz_scaled/60_01_scaled.bvh",
-    "cmu_salsa_daz_scaled/61_01_scaled.bvh",
-]
+from conftest import REAL_BVH as REAL  # noqa: E402
 
 
 @pytest.fixture(scope="module")
