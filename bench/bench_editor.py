@@ -28,6 +28,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+from _grow import grow_library  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
@@ -41,18 +42,8 @@ def build_library(path: Path, target: int):
 
     demo = ensure_demo()
     with Library.open(demo.library_path) as src:
-        takes = src.takes
-        motions = [src.take_motion(t.id) for t in takes]
-        bpms = [t.bpm for t in takes]
-    big = Library.open(path)
-    t0 = time.perf_counter()
-    k = 0
-    while len(big) < target:
-        i = k % len(motions)
-        big.add_take(motions[i], f"copy{k:05d}/{Path(takes[i].path).name}", bpm=bpms[i])
-        k += 1
-    print(f"library: {len(big)} segments from {k} takes, built in {time.perf_counter() - t0:.1f} s")
-    big.close()
+        n, k, seconds = grow_library(src, path, target)
+    print(f"library: {n} segments from {k} takes, built in {seconds:.1f} s")
 
 
 class StallMeter:

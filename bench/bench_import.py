@@ -25,6 +25,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+from _grow import grow_library  # noqa: E402
 
 from engine.bvh import read_bvh  # noqa: E402
 from engine.library import Library, find_bvh_files  # noqa: E402
@@ -92,20 +93,8 @@ def bench_import(folder: Path, tmp: Path):
 
 
 def bench_open(lib: Library, tmp: Path, target: int):
-    takes = lib.takes
-    motions = [lib.take_motion(t.id) for t in takes]
-    bpms = [t.bpm for t in takes]
     path = tmp / "big.sqlite"
-    big = Library.open(path)
-    t0 = time.perf_counter()
-    k = 0
-    while len(big) < target:
-        i = k % len(motions)
-        big.add_take(motions[i], f"copy{k:05d}/{Path(takes[i].path).name}", bpm=bpms[i])
-        k += 1
-    build = time.perf_counter() - t0
-    n = len(big)
-    big.close()
+    n, k, build = grow_library(lib, path, target)
     size = path.stat().st_size
     print(f"synthetic library: {n} segments from {k} takes, {size / 1e6:.1f} MB, built in {build:.1f} s")
     times = []
