@@ -13,9 +13,7 @@ which is scipy's intrinsic ``from_euler("ZXY", [z, x, y])``.
 """
 from __future__ import annotations
 
-import os
 import re
-import tempfile
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +24,7 @@ from scipy.spatial.transform import Rotation
 from . import quat
 from .errors import InputError
 from .skeleton import Motion, Skeleton
+from .atomic import replacing
 
 _ROT = {"Xrotation": "X", "Yrotation": "Y", "Zrotation": "Z"}
 _POS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
@@ -531,16 +530,6 @@ def write_bvh(path, motion, *, scale: float = 1.0, rotation_order: str = "ZXY", 
 
 
 def _atomic_write_text(path, header: str, table: np.ndarray) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=str(path.parent) or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(header)
-            np.savetxt(fh, table, fmt="%.6f", delimiter=" ")
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    with replacing(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(header)
+        np.savetxt(fh, table, fmt="%.6f", delimiter=" ")

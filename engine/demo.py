@@ -17,7 +17,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import Optional
 from . import demo_moves, synth
 from .paths import user_data_dir
 from .progress import NULL, Progress
+from .atomic import replacing
 
 # Bump whenever the song, the moves or the way they are imported change.
 DEMO_VERSION = "1"
@@ -158,9 +158,6 @@ def _build(folder: Path, progress: Progress) -> None:
         "song": {"bpm": SONG_BPM, "first_downbeat": SONG_FIRST_DOWNBEAT, "bars": synth.N_BARS},
         "moves": [m.name for m in demo_moves.MOVES],
     }
-    fd, tmp = tempfile.mkstemp(prefix=STAMP_NAME + ".", suffix=".tmp", dir=folder)
-    os.chmod(tmp, 0o644)
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        json.dump(stamp, fh, indent=2)
-    os.replace(tmp, folder / STAMP_NAME)
+    with replacing(folder / STAMP_NAME) as tmp:
+        tmp.write_text(json.dumps(stamp, indent=2), encoding="utf-8")
     progress.update(1.0, "demo ready")

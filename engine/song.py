@@ -71,7 +71,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -82,6 +81,7 @@ from . import audio as _audio
 from .audio import HOP, SR
 from .errors import InputError
 from .progress import NULL, Progress
+from .atomic import replacing
 
 CODE_VERSION = 2  # bump when the analysis changes (the source digest below also keys the cache)
 BEATS_PER_BAR = 4
@@ -532,15 +532,8 @@ def _save_cache(path: Path, a: _Analysis, sha256: str) -> None:
         arrays[f"env_min_{i}"], arrays[f"env_max_{i}"] = lo, hi
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, **arrays)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        with replacing(path, suffix=".npz") as tmp:
+            np.savez(tmp, **arrays)
     except OSError:
         pass  # a read-only or full cache must not stop the song from opening
 

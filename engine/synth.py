@@ -12,13 +12,12 @@ builds give the same samples bit for bit.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 import wave
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from .atomic import replacing
 
 SAMPLE_RATE = 44100
 BPM = 120.0
@@ -211,20 +210,11 @@ def write_wav(path, samples: np.ndarray, sample_rate: int = SAMPLE_RATE) -> Path
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     data = to_int16(samples)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a song is not secret
-        with wave.open(tmp, "wb") as w:
-            w.setnchannels(data.shape[1])
-            w.setsampwidth(2)
-            w.setframerate(sample_rate)
-            w.writeframes(data.tobytes())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    with replacing(path) as tmp, wave.open(str(tmp), "wb") as w:
+        w.setnchannels(data.shape[1])
+        w.setsampwidth(2)
+        w.setframerate(sample_rate)
+        w.writeframes(data.tobytes())
     return path
 
 

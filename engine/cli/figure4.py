@@ -15,10 +15,9 @@ from __future__ import annotations
 
 import importlib
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
+from ..atomic import replacing
 
 
 def register(subparsers) -> None:
@@ -122,14 +121,8 @@ def _draw(plt, result, path) -> None:
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=".figure4-", suffix=path.suffix or ".png", dir=path.parent or ".")
-    os.close(fd)
     try:
-        fig.savefig(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        with replacing(path, suffix=path.suffix or ".png") as tmp:
+            fig.savefig(tmp)
     finally:
         plt.close(fig)
