@@ -44,11 +44,13 @@ class _BarsItem(pg.GraphicsObject):
         super().__init__()
         self._picture = QPicture()
         self._rect = QRectF()
+        self._locked: list[QRectF] = []  # strip rectangles of locked bars, in data units
 
     def set_bars(self, bar_beats: Optional[np.ndarray], states, selection):
         self.prepareGeometryChange()
         pic = QPicture()
         p = QPainter(pic)
+        self._locked = []
         if bar_beats is not None and len(bar_beats):
             h = STRIP_BOTTOM - STRIP_TOP
             for i, st in enumerate(states):
@@ -56,6 +58,8 @@ class _BarsItem(pg.GraphicsObject):
                 p.setPen(Qt.NoPen)
                 p.setBrush(QBrush(bar_color(st)))
                 p.drawRect(QRectF(x0, STRIP_TOP, x1 - x0, h))
+                if st.locked and st.segment is not None:
+                    self._locked.append(QRectF(x0, STRIP_TOP, x1 - x0, h))
             pen = QPen(QColor(20, 20, 24))
             pen.setCosmetic(True)
             pen.setWidth(1)
@@ -89,6 +93,34 @@ class _BarsItem(pg.GraphicsObject):
 
     def paint(self, painter, *args):
         painter.drawPicture(0, 0, self._picture)
+        if self._locked:
+            self._paint_padlocks(painter)
+
+    def _paint_padlocks(self, painter):
+        """A small padlock in the corner of each locked bar, so the state does not rest on colour alone.
+
+        Drawn in device pixels (the view stretches data units very differently in x and y).
+        """
+        to_device = painter.transform()
+        painter.save()
+        painter.resetTransform()
+        painter.setRenderHint(QPainter.Antialiasing, True)
+        ink = QColor(40, 28, 10)
+        for r in self._locked:
+            dev = to_device.mapRect(r).normalized()
+            if dev.width() < 18 or dev.height() < 12:
+                continue  # too narrow at this zoom: the colour has to do
+            x = dev.right() - 12.0
+            y = dev.center().y() - 1.0
+            pen = QPen(ink)
+            pen.setWidthF(1.6)
+            painter.setPen(pen)
+            painter.setBrush(Qt.NoBrush)
+            painter.drawArc(QRectF(x + 1.5, y - 6.0, 5.0, 7.0), 0, 180 * 16)  # shackle
+            painter.setPen(Qt.NoPen)
+            painter.setBrush(QBrush(ink))
+            painter.drawRoundedRect(QRectF(x, y - 1.5, 8.0, 6.5), 1.2, 1.2)  # body
+        painter.restore()
 
     def boundingRect(self):
         return self._rect
