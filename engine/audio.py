@@ -85,6 +85,9 @@ def probe(path: Path) -> AudioInfo:
         return AudioInfo(int(i.samplerate), int(i.channels), "soundfile")
     except Exception as err:  # libsndfile's errors are not one class across versions
         sf_problem = str(err).splitlines()[0] if str(err) else type(err).__name__
+        if "does not exist or is not a regular file" in sf_problem and Path(path).is_file():
+            # libsndfile says this of any file it cannot parse; the file is there
+            sf_problem = "not a wav, flac, ogg or mp3 file that libsndfile can read"
     ff = _ffmpeg()
     probe_bin = shutil.which("ffprobe")
     if ff is None or probe_bin is None:

@@ -308,6 +308,7 @@ def _expect_refusal(path, words):
     msg = str(err.value)
     assert str(path) in msg and "\n" not in msg
     assert any(w in msg for w in words), msg
+    return msg
 
 
 def test_refuses_missing_file(tmp_path):
@@ -317,7 +318,8 @@ def test_refuses_missing_file(tmp_path):
 def test_refuses_non_audio(tmp_path):
     p = tmp_path / "notes.mp3"
     p.write_text("these are not the droids you are looking for\n" * 50)
-    _expect_refusal(p, ["cannot decode", "decod"])
+    msg = _expect_refusal(p, ["cannot decode", "decod"])
+    assert "does not exist" not in msg  # libsndfile's wording for any unreadable file; this one exists
 
 
 def test_refuses_empty_files(tmp_path):
