@@ -23,7 +23,7 @@ from scipy.spatial.transform import Rotation
 
 from . import quat
 from .errors import InputError
-from .skeleton import Motion, Skeleton
+from .skeleton import Motion, Skeleton, forward_kinematics
 from .atomic import replacing
 
 _ROT = {"Xrotation": "X", "Yrotation": "Y", "Zrotation": "Z"}
@@ -67,11 +67,6 @@ class BvhData:
         return {j: pos[:, j] + quat.apply(rot[:, j], off) for j, off in self.motion.skeleton.end_sites.items()}
 
 
-# The fast component-wise products live in engine.quat; these names stay for callers.
-qmul = quat.mul
-qrot = quat.apply
-
-
 def _cmul(a, b):
     """Hamilton product on component tuples ``(x, y, z, w)``; a component may be None (zero)."""
     ax, ay, az, aw = a
@@ -92,48 +87,6 @@ def _cmul(a, b):
         lin((1, aw, bz), (1, ax, by), (-1, ay, bx), (1, az, bw)),
         lin((1, aw, bw), (-1, ax, bx), (-1, ay, by), (-1, az, bz)),
     )
-
-
-def forward_kinematics(skeleton: Skeleton, root_pos, local_rot, local_pos=None, joints=None):
-    """Like :func:`engine.skeleton.forward_kinematics`, plus per-joint translations.
-
-    ``local_pos (F, J, 3)`` or None (then the skeleton offsets are used).
-    Returns ``(pos (F, J, 3), rot (F, J, 4))``; vectorised over frames.
-    ``joints``: only these and their ancestors are computed, the rest is NaN.
-    """
-    F, J = local_rot.shape[:2]
-    parents = skeleton.parents
-    if joints is None:
-        todo = range(J)
-    else:
-        need = set()
-        for j in joints:
-            while j >= 0 and j not in need:
-                need.add(j)
-                j = int(parents[j])
-        todo = sorted(need)
-    # Joint- and component-major inside (J, 4, F): every product runs over contiguous rows.
-    lr = np.ascontiguousarray(np.asarray(local_rot, dtype=np.float64).transpose(1, 2, 0))
-    lp = None if local_pos is None else np.ascontiguousarray(np.asarray(local_pos, dtype=np.float64).transpose(1, 2, 0))
-    rot = np.full((J, 4, F), np.nan)
-    pos = np.full((J, 3, F), np.nan)
-    for j in todo:
-        p = parents[j]
-        if p < 0:
-            pos[j] = np.asarray(root_pos, dtype=np.float64).T
-            rot[j] = lr[j]
-            continue
-        qp = rot[p]
-        rot[j] = np.stack(_cmul(tuple(qp), tuple(lr[j])))
-        t = lp[j] if lp is not None else skeleton.offsets[j][:, None]
-        x, y, z, w = qp
-        tx = 2.0 * (y * t[2] - z * t[1])
-        ty = 2.0 * (z * t[0] - x * t[2])
-        tz = 2.0 * (x * t[1] - y * t[0])
-        pos[j, 0] = pos[p, 0] + t[0] + w * tx + (y * tz - z * ty)
-        pos[j, 1] = pos[p, 1] + t[1] + w * ty + (z * tx - x * tz)
-        pos[j, 2] = pos[p, 2] + t[2] + w * tz + (x * ty - y * tx)
-    return pos.transpose(2, 0, 1), rot.transpose(2, 0, 1)
 
 
 # ---------------------------------------------------------------------------

@@ -42,10 +42,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import quat
-from .bvh import BvhData, forward_kinematics, qmul, qrot, read_bvh
+from .bvh import BvhData, read_bvh
 from .errors import InputError
 from .joint_names import aliases, normalize
-from .skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, KEY_JOINTS, J, Motion, Skeleton
+from .skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, KEY_JOINTS, J, Motion, Skeleton, forward_kinematics
 
 # Roles every file must have; spine/chest are found along the hips->neck chain
 # when not named, toes are optional.
@@ -233,13 +233,13 @@ def _calibrated(src_rot, target, weight, fallback_target=None):
     inv = quat.conj(src_rot)
     t, _ = _unit(target)
     w = np.asarray(weight, float)
-    local = np.sum(qrot(inv, t) * w[:, None], axis=0)
+    local = np.sum(quat.apply(inv, t) * w[:, None], axis=0)
     if np.linalg.norm(local) < 1e-3 * max(w.sum(), 1e-12) or w.sum() < 1e-6:
         if fallback_target is None:
             return target
-        local = np.sum(qrot(inv, _unit(fallback_target)[0]), axis=0)
+        local = np.sum(quat.apply(inv, _unit(fallback_target)[0]), axis=0)
     local /= max(np.linalg.norm(local), 1e-12)
-    return qrot(src_rot, local)
+    return quat.apply(src_rot, local)
 
 
 def _as_canonical(motion: Motion, local_pos):
@@ -259,7 +259,7 @@ def _as_canonical(motion: Motion, local_pos):
         return None
     out = Motion(skeleton=CANONICAL, root_pos=motion.root_pos / ratio, local_rot=motion.local_rot.copy(), fps=motion.fps)
     pos, rot = forward_kinematics(CANONICAL, out.root_pos, out.local_rot)
-    head_top = pos[:, J["Head"]] + qrot(rot[:, J["Head"]], CANONICAL.end_sites[J["Head"]])
+    head_top = pos[:, J["Head"]] + quat.apply(rot[:, J["Head"]], CANONICAL.end_sites[J["Head"]])
     if np.median(head_top[:, 1] - pos[:, J["LeftFoot"], 1]) < 0.5:
         return None  # not Y-up after all: let the general path detect the axis
     info = RetargetInfo(up_axis="+Y", scale=1.0 / ratio, source_leg=CANONICAL_LEG * ratio,
@@ -519,7 +519,7 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
             return pos[:, j]
         if kind == "joints":
             return pos[:, list(j)].mean(axis=1)
-        return pos[:, j] + qrot(rot[:, j], sk.end_sites[j])
+        return pos[:, j] + quat.apply(rot[:, j], sk.end_sites[j])
 
     # --- up axis and units -------------------------------------------------
     ank_mid = 0.5 * (pos[:, keys["left_ankle"]] + pos[:, keys["right_ankle"]])
@@ -544,7 +544,7 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
         return (point(ref) @ A.T) * scale
 
     def R(j):  # canonical-frame world rotation of a source joint
-        return qmul(qA, rot[:, j])
+        return quat.mul(qA, rot[:, j])
 
     # --- torso ------------------------------------------------------------
     pts = np.stack([P(j) for j in chain], axis=1)  # (F, n, 3)
@@ -668,12 +668,12 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
     qw = _matrix_to_quat(Rw)
     par = CANONICAL.parents
     ql = qw.copy()
-    ql[:, 1:] = qmul(quat.conj(qw[:, par[1:]]), qw[:, 1:])
+    ql[:, 1:] = quat.mul(quat.conj(qw[:, par[1:]]), qw[:, 1:])
     ql = _continuous(ql)
 
     # --- root: between the source thighs, then feet on the floor ------------
     mid_thigh_rest = 0.5 * (CANONICAL.offsets[J["LeftUpLeg"]] + CANONICAL.offsets[J["RightUpLeg"]])
-    root = 0.5 * (thigh_l + thigh_r) - qrot(qw[:, 0], mid_thigh_rest)
+    root = 0.5 * (thigh_l + thigh_r) - quat.apply(qw[:, 0], mid_thigh_rest)
     out = Motion(skeleton=CANONICAL, root_pos=root, local_rot=ql, fps=motion.fps)
     cpos, crot = forward_kinematics(CANONICAL, root, ql)
     lift = _foot_lift(cpos, crot)
@@ -688,7 +688,7 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
     root[:, 1] -= shift
     out.root_pos = root
 
-    head_top = cpos[:, J["Head"]] + qrot(crot[:, J["Head"]], CANONICAL.end_sites[J["Head"]])
+    head_top = cpos[:, J["Head"]] + quat.apply(crot[:, J["Head"]], CANONICAL.end_sites[J["Head"]])
     floor_src = np.minimum.reduce([P(keys[f"{s}_ankle"])[:, 1] for s in ("left", "right")]) / scale
     info = RetargetInfo(
         up_axis=up_axis,
@@ -708,7 +708,7 @@ def _foot_lift(cpos, crot):
         for name in (f"{side}Foot", f"{side}ToeBase"):
             heights.append(cpos[:, J[name], 1] - _REST_Y[name])
         tj = J[f"{side}ToeBase"]
-        tip = cpos[:, tj] + qrot(crot[:, tj], CANONICAL.end_sites[tj])
+        tip = cpos[:, tj] + quat.apply(crot[:, tj], CANONICAL.end_sites[tj])
         heights.append(tip[:, 1] - _REST_Y[f"{side}ToeBase"])
     return np.min(np.stack(heights, axis=1), axis=1)
 

@@ -99,23 +99,49 @@ class Motion:
         return forward_kinematics(self.skeleton, self.root_pos, self.local_rot)[0]
 
 
-def forward_kinematics(skeleton: Skeleton, root_pos: np.ndarray, local_rot: np.ndarray):
-    """World positions ``(F, J, 3)`` and world rotations ``(F, J, 4)``.
+def forward_kinematics(skeleton: Skeleton, root_pos, local_rot, local_pos=None, joints=None):
+    """World positions ``(F, J, 3)`` and world rotations ``(F, J, 4)``, vectorised over frames.
 
-    Vectorised over frames; one numpy step per joint.
+    ``local_pos (F, J, 3)``: per-joint translations replacing the rest offsets
+    (BVH joints with position channels), or None to use ``skeleton.offsets``.
+    ``joints``: only these and their ancestors are computed; the rest is NaN.
     """
     F, J = local_rot.shape[:2]
-    pos = np.empty((F, J, 3))
-    rot = np.empty((F, J, 4))
-    pos[:, 0] = root_pos
-    rot[:, 0] = local_rot[:, 0]
     parents = skeleton.parents
-    offsets = skeleton.offsets
-    for j in range(1, J):
+    if joints is None:
+        todo = range(J)
+    else:
+        need = set()
+        for j in joints:
+            while j >= 0 and j not in need:
+                need.add(j)
+                j = int(parents[j])
+        todo = sorted(need)
+    # Joint- and component-major inside (J, 4, F): every product runs over contiguous rows.
+    lr = np.ascontiguousarray(np.asarray(local_rot, dtype=np.float64).transpose(1, 2, 0))
+    lp = None if local_pos is None else np.ascontiguousarray(np.asarray(local_pos, dtype=np.float64).transpose(1, 2, 0))
+    rot = np.full((J, 4, F), np.nan)
+    pos = np.full((J, 3, F), np.nan)
+    for j in todo:
         p = parents[j]
-        rot[:, j] = quat.mul(rot[:, p], local_rot[:, j])
-        pos[:, j] = pos[:, p] + quat.apply(rot[:, p], offsets[j])
-    return pos, rot
+        if p < 0:
+            pos[j] = np.asarray(root_pos, dtype=np.float64).T
+            rot[j] = lr[j]
+            continue
+        x, y, z, w = rot[p]
+        bx, by, bz, bw = lr[j]
+        rot[j, 0] = w * bx + x * bw + y * bz - z * by
+        rot[j, 1] = w * by - x * bz + y * bw + z * bx
+        rot[j, 2] = w * bz + x * by - y * bx + z * bw
+        rot[j, 3] = w * bw - x * bx - y * by - z * bz
+        t = lp[j] if lp is not None else skeleton.offsets[j][:, None]
+        tx = 2.0 * (y * t[2] - z * t[1])
+        ty = 2.0 * (z * t[0] - x * t[2])
+        tz = 2.0 * (x * t[1] - y * t[0])
+        pos[j, 0] = pos[p, 0] + t[0] + w * tx + (y * tz - z * ty)
+        pos[j, 1] = pos[p, 1] + t[1] + w * ty + (z * tx - x * tz)
+        pos[j, 2] = pos[p, 2] + t[2] + w * tz + (x * ty - y * tx)
+    return pos.transpose(2, 0, 1), rot.transpose(2, 0, 1)
 
 
 # ---------------------------------------------------------------------------

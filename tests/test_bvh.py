@@ -260,17 +260,22 @@ def test_more_frames_than_declared_are_kept(tmp_path):
     assert read_bvh(tmp_path / "more.bvh").motion.n_frames == 10
 
 
-def test_fast_quaternion_helpers_match_engine_quat():
+def test_quaternion_kernels_match_scipy_with_broadcasting():
+    from scipy.spatial.transform import Rotation
+
     from engine import quat
-    from engine.bvh import qmul, qrot
 
     rng = np.random.default_rng(7)
     a = quat.normalize(rng.normal(size=(50, 3, 4)))
     b = quat.normalize(rng.normal(size=(3, 4)))
     v = rng.normal(size=(50, 3, 3))
-    np.testing.assert_allclose(qmul(a, b), quat.mul(a, b), atol=1e-15)
-    np.testing.assert_allclose(qrot(a, v), quat.apply(a, v), atol=1e-14)
-    np.testing.assert_allclose(qrot(a, v[0, 0]), quat.apply(a, v[0, 0]), atol=1e-14)
+    ra = Rotation.from_quat(a.reshape(-1, 4))
+    rb = Rotation.from_quat(np.broadcast_to(b, a.shape).reshape(-1, 4))
+    prod = quat.mul(a, b).reshape(-1, 4)
+    want = (ra * rb).as_quat()
+    np.testing.assert_allclose(np.abs(np.sum(prod * want, axis=-1)), 1.0, atol=1e-12)  # same rotation, q ~ -q
+    np.testing.assert_allclose(quat.apply(a, v).reshape(-1, 3), ra.apply(v.reshape(-1, 3)), atol=1e-12)
+    np.testing.assert_allclose(quat.apply(a, v[0, 0]).reshape(-1, 3), ra.apply(v[0, 0]), atol=1e-12)
 
 
 def _bvhio_world(path, frames):
