@@ -32,7 +32,10 @@ def crash_log_path() -> Path:
 
 
 def cache_dir() -> Path:
-    path = data_dir() / "cache"
+    """The engine's cache folder (song analyses go in its ``songs/``), created."""
+    from engine.paths import cache_dir as engine_cache_dir
+
+    path = engine_cache_dir()
     path.mkdir(parents=True, exist_ok=True)
     return path
 

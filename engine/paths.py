@@ -30,3 +30,10 @@ def user_data_dir(create: bool = True) -> Path:
     if create:
         path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+def cache_dir() -> Path:
+    """Where derived data is cached (song analyses under ``songs/``): ``$FURITSUKE_CACHE``,
+    else ``cache/`` in the user's data folder, so the editor and the command line share it."""
+    env = os.environ.get("FURITSUKE_CACHE")
+    return Path(env).expanduser() if env else user_data_dir(create=False) / "cache"

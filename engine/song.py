@@ -61,8 +61,8 @@ Cache
     The analysis (onset envelopes, hop energies, waveform pyramid, tracked beats)
     is stored as one ``.npz`` (no pickle) keyed by the file's SHA-256, the analysis
     settings, ``CODE_VERSION`` and a digest of the analysis source; the grid is rebuilt from it on every load
-    (milliseconds). Directory: ``cache_dir`` argument, else ``$FURITSUKE_CACHE``,
-    else ``$XDG_CACHE_HOME/furitsuke`` (``~/.cache/furitsuke``), subfolder ``songs``.
+    (milliseconds). Directory: ``cache_dir`` argument, else :func:`engine.paths.cache_dir`
+    (``$FURITSUKE_CACHE``, else ``cache/`` in the user's data folder), subfolder ``songs``.
     ``cache_dir=False`` disables it. Writes are atomic; an unreadable entry is
     ignored and recomputed.
 """
@@ -70,7 +70,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -78,6 +77,7 @@ from pathlib import Path
 import numpy as np
 
 from . import audio as _audio
+from . import paths
 from .audio import HOP, SR
 from .errors import InputError
 from .progress import NULL, Progress
@@ -501,15 +501,6 @@ def _bar_rms(bar_beats: np.ndarray, hop_sumsq: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------- cache
 
 
-def default_cache_dir() -> Path:
-    env = os.environ.get("FURITSUKE_CACHE")
-    if env:
-        return Path(env)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    base = Path(xdg) if xdg else Path.home() / ".cache"
-    return base / "furitsuke"
-
-
 def _cache_key(sha256: str) -> str:
     blob = json.dumps({"sha256": sha256, **ANALYSIS_SETTINGS}, sort_keys=True).encode()
     return hashlib.sha256(blob).hexdigest()[:40]
@@ -518,7 +509,7 @@ def _cache_key(sha256: str) -> str:
 def _cache_path(cache_dir, sha256: str) -> Path | None:
     if cache_dir is False:
         return None
-    root = Path(cache_dir) if cache_dir else default_cache_dir()
+    root = Path(cache_dir) if cache_dir else paths.cache_dir()
     return root / "songs" / f"{_cache_key(sha256)}.npz"
 
 

@@ -50,7 +50,7 @@ def _isolated_user_folders(tmp_path_factory):
     """Keep the suite out of the user's real cache and data folders (song cache, demo, settings)."""
     saved = {k: os.environ.get(k) for k in ("FURITSUKE_CACHE", "FURITSUKE_HOME")}
     base = tmp_path_factory.mktemp("user")
-    os.environ.setdefault("FURITSUKE_CACHE", str(base / "cache"))
+    os.environ.pop("FURITSUKE_CACHE", None)  # the cache then follows FURITSUKE_HOME, as tests that set it expect
     os.environ.setdefault("FURITSUKE_HOME", str(base / "home"))
     yield
     for k, v in saved.items():

@@ -33,7 +33,7 @@ def shared_demo_home() -> Path:
     home = Path(tempfile.mkdtemp(prefix="furitsuke-test-demo-"))
     paths = ensure_demo(data_dir=home)
     (home / "cache" / "songs").mkdir(parents=True, exist_ok=True)
-    Song.load(paths.song_path, cache_dir=home / "cache" / "songs")
+    Song.load(paths.song_path, cache_dir=home / "cache")
     return home
 
 
@@ -48,7 +48,7 @@ def demo_song():
     from engine.song import Song
 
     home = shared_demo_home()
-    return Song.load(demo_paths().song_path, cache_dir=home / "cache" / "songs")
+    return Song.load(demo_paths().song_path, cache_dir=home / "cache")
 
 
 def make_home(tmp_path: Path) -> Path:

@@ -446,7 +446,7 @@ def test_cache_hit_is_identical_and_skips_analysis(tmp_path, monkeypatch):
         np.testing.assert_array_equal(a.mins, b.mins)
         np.testing.assert_array_equal(a.maxs, b.maxs)
     entries = list((cache / "songs").glob("*.npz"))
-    assert len(entries) == 1 and not list((cache / "songs").glob(".tmp-*"))
+    assert len(entries) == 1 and not list((cache / "songs").glob(".*"))
     with np.load(entries[0], allow_pickle=False) as z:  # loads without pickle
         assert "onset" in z.files
     # overrides come from the cached analysis too

@@ -640,7 +640,7 @@ class MainWindow(QMainWindow):
 
     def _analyse(self, path):
         """A job analysing the song at ``path`` (cached by content in the user's data folder)."""
-        return project_model.song_job(path, app_settings.cache_dir() / "songs")
+        return project_model.song_job(path, app_settings.cache_dir())
 
     def open_song(self, path):
         """Analyse a song in the background; then the timeline starts over on it."""
@@ -827,7 +827,7 @@ class MainWindow(QMainWindow):
 
     def load_demo(self):
         """The built-in demo song and moves (made on first use), ready to search."""
-        job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir() / "songs")
+        job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir())
 
         def done(result):
             paths, lib, song = result
