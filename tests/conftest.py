@@ -10,6 +10,16 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+# Property and fuzz tests: no per-example deadline (CI machines vary), a fixed
+# example budget so the suite's time is predictable; FURITSUKE_FUZZ=long for
+# a deeper local run.
+settings.register_profile("ci", deadline=None, max_examples=60, derandomize=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("long", deadline=None, max_examples=2000,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("long" if os.environ.get("FURITSUKE_FUZZ") == "long" else "ci")
 
 REPO = Path(__file__).resolve().parents[1]
 # Every real BVH take in the data folder, relative to its motions/ folder.
