@@ -17,3 +17,24 @@ class InputError(FuritsukeError):
 
 class Cancelled(FuritsukeError):
     """A long job was cancelled by the user through its Progress object."""
+
+
+class LibraryUnusable(InputError):
+    """A motion library file that cannot be opened as it is.
+
+    ``reason`` says why, so a caller can choose what to offer:
+    ``"corrupt"`` (damaged or not a library), ``"locked"`` (another process
+    holds it; retrying later may work), or ``"newer"`` (written by a newer
+    Furitsuke). ``sources`` lists the BVH files the library was built from, as
+    far as they are known, so the caller can offer to rebuild it from them
+    (``engine.library.rebuild``).
+    """
+
+    REASONS = ("corrupt", "locked", "newer")
+
+    def __init__(self, path, problem: str, reason: str, sources=()):
+        if reason not in self.REASONS:
+            raise ValueError(f"unknown reason {reason!r}")
+        super().__init__(path, problem)
+        self.reason = reason
+        self.sources = [str(s) for s in sources]
