@@ -6,6 +6,18 @@ import os
 import tempfile
 from pathlib import Path
 
+from .errors import CannotWrite, InputError
+
+
+def _why(err: OSError) -> str:
+    if isinstance(err, FileNotFoundError):
+        return "cannot write: the folder does not exist"
+    if isinstance(err, PermissionError):
+        return "cannot write: permission denied"
+    if isinstance(err, IsADirectoryError):
+        return "cannot write: it is a folder"
+    return f"cannot write: {err.strerror or err}"
+
 
 @contextlib.contextmanager
 def replacing(path, *, suffix: str = ".tmp", mode: int = 0o644):
@@ -13,15 +25,27 @@ def replacing(path, *, suffix: str = ".tmp", mode: int = 0o644):
 
     If the block raises, the temporary file is removed and ``path`` is untouched,
     so a reader never sees a half-written file. ``suffix`` matters to writers that
-    pick a format from the name (matplotlib, ``np.savez``).
+    pick a format from the name (matplotlib, ``np.savez``). A failed write (no
+    such folder, no permission, disk full, a folder in the way) raises
+    ``CannotWrite`` naming ``path``.
     """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    if path.is_dir():
+        raise CannotWrite(path, "cannot write: it is a folder")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    except OSError as err:
+        raise CannotWrite(path, _why(err)) from None
     os.close(fd)
     try:
-        os.chmod(tmp, mode)  # mkstemp makes it private; these are the user's ordinary files
-        yield Path(tmp)
-        os.replace(tmp, path)
+        try:
+            os.chmod(tmp, mode)  # mkstemp makes it private; these are the user's ordinary files
+            yield Path(tmp)
+            os.replace(tmp, path)
+        except InputError:
+            raise
+        except OSError as err:
+            raise CannotWrite(path, _why(err)) from None
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)

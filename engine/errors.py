@@ -38,3 +38,9 @@ class LibraryUnusable(InputError):
         super().__init__(path, problem)
         self.reason = reason
         self.sources = [str(s) for s in sources]
+
+
+class CannotWrite(InputError, OSError):
+    """A file could not be written where the user asked (missing folder, no
+    permission, disk full, a folder in the way). It is also an ``OSError``, so
+    code that already tolerates failed writes (caches) keeps doing so."""

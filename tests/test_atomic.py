@@ -25,3 +25,40 @@ def test_failure_keeps_the_old_file_and_removes_the_temporary(tmp_path):
             raise RuntimeError("disk full")
     assert target.read_text() == "saved before"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["song.npz"]
+
+
+def test_missing_folder_is_a_clear_refusal_naming_the_file(tmp_path):
+    from engine.errors import CannotWrite, InputError
+
+    target = tmp_path / "no" / "such" / "dance.bvh"
+    with pytest.raises(CannotWrite) as err:
+        with replacing(target) as tmp:
+            tmp.write_text("never")
+    assert isinstance(err.value, InputError) and isinstance(err.value, OSError)
+    assert str(target) in str(err.value) and "folder does not exist" in str(err.value)
+
+
+def test_a_folder_in_the_way_is_refused_and_left_alone(tmp_path):
+    from engine.errors import CannotWrite
+
+    (tmp_path / "dance.bvh").mkdir()
+    with pytest.raises(CannotWrite, match="it is a folder"):
+        with replacing(tmp_path / "dance.bvh") as tmp:
+            tmp.write_text("never")
+    assert (tmp_path / "dance.bvh").is_dir()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dance.bvh"]
+
+
+def test_disk_full_keeps_the_old_file_and_names_it(tmp_path):
+    import errno
+
+    from engine.errors import CannotWrite
+
+    target = tmp_path / "dance.bvh"
+    target.write_text("saved before")
+    with pytest.raises(CannotWrite, match="No space left"):
+        with replacing(target) as tmp:
+            tmp.write_text("half")
+            raise OSError(errno.ENOSPC, "No space left on device")
+    assert target.read_text() == "saved before"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dance.bvh"]

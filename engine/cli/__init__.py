@@ -2,7 +2,9 @@
 
 Each area of the engine owns one module here exposing ``register(subparsers)``,
 which adds its sub-command(s) and sets ``func(args) -> int`` (the exit status).
-Exit statuses: 0 success, 1 some input refused, 2 bad arguments.
+Exit statuses: 0 success, 1 some input refused, 2 bad arguments, 3 an
+internal error (a bug: one line on stderr, the traceback appended to
+``crash.log`` in the user's data folder), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -51,6 +53,32 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("furitsuke: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        print("furitsuke: out of memory (the input is too large for this machine)", file=sys.stderr)
+        return 1
+    except Exception as err:  # a bug: one line for the user, the traceback for us
+        where = _log_traceback()
+        line = (f"{type(err).__name__}: {err}".splitlines() or [type(err).__name__])[0][:300]
+        detail = f" (details in {where})" if where else ""
+        print(f"furitsuke: internal error: {line}{detail}", file=sys.stderr)
+        return 3
+
+
+def _log_traceback():
+    """Append the current exception's traceback to the crash log; its path, or None."""
+    import datetime
+    import traceback
+
+    from ..paths import user_data_dir
+
+    try:
+        path = user_data_dir() / "crash.log"
+        with open(path, "a", encoding="utf-8") as f:
+            f.write(f"--- {datetime.datetime.now().isoformat(timespec='seconds')} furitsuke {' '.join(sys.argv[1:])}\n")
+            f.write(traceback.format_exc() + "\n")
+        return path
+    except OSError:
+        return None
 
 
 if __name__ == "__main__":
