@@ -14,6 +14,7 @@ missing file or another version means the demo is rebuilt from scratch.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -74,7 +75,30 @@ def is_current(folder: Path) -> bool:
         return False
     if not (paths.song_path.is_file() and paths.library_path.is_file()):
         return False
-    return all((paths.moves_dir / name).is_file() for name in _expected_moves())
+    if not all((paths.moves_dir / name).is_file() for name in _expected_moves()):
+        return False
+    # A damaged demo (a disk error, a user's experiment) is rebuilt, not reported forever.
+    if stamp.get("song_sha256") != _sha256(paths.song_path):
+        return False
+    return _library_holds(paths.library_path, stamp.get("segments"))
+
+
+def _sha256(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def _library_holds(path: Path, n_segments) -> bool:
+    from .errors import FuritsukeError
+    from .library import Library
+
+    try:
+        with Library.open(path) as lib:
+            return len(lib) == n_segments
+    except (FuritsukeError, OSError):
+        return False
 
 
 def ensure_demo(data_dir=None, progress: Optional[Progress] = None) -> DemoPaths:
@@ -148,6 +172,7 @@ def _build(folder: Path, progress: Progress) -> None:
         report = lib.import_paths(
             [paths.moves_dir], bpm=MOVES_BPM, first_beat=demo_moves.FIRST_BEAT, mirror=True, progress=progress.sub(0.4, 0.98)
         )
+        n_segments = len(lib)
     if report.refused:
         path, reason = report.refused[0]
         raise RuntimeError(f"demo move {path} was refused by the library: {reason}")
@@ -157,6 +182,8 @@ def _build(folder: Path, progress: Progress) -> None:
         "version": DEMO_VERSION,
         "song": {"bpm": SONG_BPM, "first_downbeat": SONG_FIRST_DOWNBEAT, "bars": synth.N_BARS},
         "moves": [m.name for m in demo_moves.MOVES],
+        "song_sha256": _sha256(paths.song_path),
+        "segments": n_segments,
     }
     with replacing(folder / STAMP_NAME) as tmp:
         tmp.write_text(json.dumps(stamp, indent=2), encoding="utf-8")

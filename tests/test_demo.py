@@ -5,6 +5,7 @@ from __future__ import annotations
 import threading
 import wave
 from itertools import combinations
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -182,3 +183,28 @@ def test_rebuild_on_new_version_and_concurrent_callers_build_once(tmp_path, monk
     with Library.open(results[0].library_path) as lib:
         assert len(lib.takes) == len(demo_moves.MOVES)
     assert not (folder / ".building").exists()
+
+
+@pytest.mark.parametrize("damage", ["library-garbage", "library-truncated", "song-changed"])
+def test_a_damaged_demo_is_rebuilt_not_reported(tmp_path, damage):
+    home = tmp_path / "home"
+    paths = demo.ensure_demo(home)
+    folder = paths.song_path.parent
+    if damage == "library-garbage":
+        for suffix in ("-wal", "-shm"):
+            Path(str(paths.library_path) + suffix).unlink(missing_ok=True)
+        paths.library_path.write_bytes(b"\x00garbage" * 512)
+    elif damage == "library-truncated":
+        for suffix in ("-wal", "-shm"):
+            Path(str(paths.library_path) + suffix).unlink(missing_ok=True)
+        data = paths.library_path.read_bytes()
+        paths.library_path.write_bytes(data[: len(data) // 3])
+    else:
+        data = bytearray(paths.song_path.read_bytes())
+        data[-1000:] = b"\x00" * 1000
+        paths.song_path.write_bytes(bytes(data))
+    assert not demo.is_current(folder)
+    again = demo.ensure_demo(home)
+    assert demo.is_current(folder)
+    with Library.open(again.library_path) as lib:
+        assert len(lib.takes) == len(demo_moves.MOVES)
