@@ -15,10 +15,20 @@ Layout (``SCHEMA_VERSION`` in the ``meta`` table; a newer file is refused):
 Each file's import is one transaction (``BEGIN IMMEDIATE … COMMIT``), so a
 crash mid-import leaves every file fully in or fully out. Segment ids are
 SQLite ``AUTOINCREMENT`` keys: stable across reopen, never reused.
+
+Beside the database, ``<library>.sources.json`` (the *manifest*, written
+atomically after each committed import or removal) lists the BVH files the
+library was built from, with their options and ids, so a damaged library can
+still say what it was made of and ``rebuild`` can make it again, keeping the
+segment ids a project refers to. ``Library.open`` refuses a file it cannot use
+with ``LibraryUnusable`` (reason ``corrupt``, ``locked`` or ``newer``), never
+with a raw SQLite error and never later from some random query.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import json
 import os
 import sqlite3
 import threading
@@ -31,13 +41,24 @@ from typing import Iterable, Optional
 import numpy as np
 
 from . import features as feat
-from .errors import Cancelled, InputError
+from .atomic import replacing
+from .errors import Cancelled, InputError, LibraryUnusable
 from .motion_beats import cut_segments, estimate_tempo
 from .progress import NULL, Progress
 from .skeleton import CANONICAL, Motion, mirror as mirror_motion
 
 SCHEMA_VERSION = 1
 FORMAT = "furitsuke-library"
+MANIFEST_FORMAT = "furitsuke-library-sources"
+MANIFEST_SUFFIX = ".sources.json"
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+# How long SQLite waits for another connection's lock. At open it is short: a
+# library held by another program must give a clear message, not a frozen
+# editor. A write waits longer, for another Furitsuke's import transaction (a
+# file's transaction lasts milliseconds, so this only matters for a stuck one).
+OPEN_TIMEOUT = 2.0
+WRITE_TIMEOUT = 30.0
 
 # Column layout of a take's feature matrix (float32), derived from features.FEATURE_SHAPES.
 _COLUMNS: dict[str, tuple[int, int, tuple[int, ...]]] = {}
@@ -147,6 +168,7 @@ class ImportReport:
     unchanged: list[str] = field(default_factory=list)
     refused: list[tuple[str, str]] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    moved_aside: Optional[str] = None  # rebuild: where the old library file was moved
 
     @property
     def ok(self) -> bool:
@@ -200,48 +222,58 @@ class Library:
         self._motion_cache: dict[int, Motion] = {}
         # Seconds spent per import stage (tempo, features, db), for bench/bench_import.py.
         self.timings: dict[str, float] = {"tempo": 0.0, "features": 0.0, "db": 0.0}
+        # Options given for takes imported through this object, by (path, sha256), for the manifest.
+        self._options: dict[tuple[str, str], dict] = {}
+        self.manifest_problem: Optional[str] = None  # why the manifest could not be written, if it could not
+        self._identity = _file_identity(self.path)  # to notice the file being deleted or replaced while open
 
     # ----------------------------------------------------------------- opening
     @classmethod
     def open(cls, path) -> "Library":
-        """Open (or create) the library at ``path``. Raises ``InputError`` if the file
-        is not a Furitsuke library or was written by a newer Furitsuke."""
+        """Open (or create) the library at ``path`` and load it.
+
+        Raises ``LibraryUnusable`` (an ``InputError``) when the file is not a
+        Furitsuke library or is damaged (``reason == "corrupt"``), is held by
+        another program (``"locked"``, after ``OPEN_TIMEOUT`` seconds), or was
+        written by a newer Furitsuke (``"newer"``); its ``sources`` lists the
+        BVH files it was built from, as far as they are known. Raises
+        ``InputError`` when the file cannot be opened at all (its folder is
+        missing or read-only, it is a folder).
+        """
         path = Path(path)
-        if path.parent and not path.parent.exists():
-            raise InputError(path, "the folder for the library does not exist")
+        _check_file(path)
+        conn = None
         try:
-            conn = sqlite3.connect(str(path), isolation_level=None, check_same_thread=False, timeout=30.0)
+            conn = sqlite3.connect(str(path), isolation_level=None, check_same_thread=False, timeout=OPEN_TIMEOUT)
             conn.execute("PRAGMA foreign_keys = ON")
+            tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+            if tables:
+                _check_meta(path, conn, tables)
+            # Only now, so that another program's database is never switched to WAL.
             conn.execute("PRAGMA journal_mode = WAL")
             conn.execute("PRAGMA synchronous = NORMAL")
-            tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
-        except sqlite3.DatabaseError as err:
-            raise InputError(path, f"not a Furitsuke library (SQLite: {err})") from None
-        if tables and "meta" not in tables:
-            conn.close()
-            raise InputError(path, "is an SQLite file but not a Furitsuke library")
-        if "meta" in tables:
-            meta = dict(conn.execute("SELECT key, value FROM meta"))
-            if meta.get("format") != FORMAT:
-                conn.close()
-                raise InputError(path, "is an SQLite file but not a Furitsuke library")
-            version = int(meta.get("schema_version", "0"))
-            if version > SCHEMA_VERSION:
-                conn.close()
-                raise InputError(
-                    path,
-                    f"library schema version {version} is newer than this Furitsuke reads "
-                    f"(up to {SCHEMA_VERSION}); update Furitsuke to open it",
+            if not tables:
+                # DDL is transactional in SQLite: the whole layout appears at once or not at all.
+                conn.executescript(
+                    "BEGIN IMMEDIATE;\n" + _SCHEMA
+                    + f"INSERT OR IGNORE INTO meta (key, value) VALUES ('format', '{FORMAT}'),"
+                    f" ('schema_version', '{SCHEMA_VERSION}'), ('library_uuid', '{uuid.uuid4().hex}'), ('revision', '0');\n"
+                    "COMMIT;"
                 )
-        else:
-            # DDL is transactional in SQLite: the whole layout appears at once or not at all.
-            conn.executescript(
-                "BEGIN IMMEDIATE;\n" + _SCHEMA
-                + f"INSERT OR IGNORE INTO meta (key, value) VALUES ('format', '{FORMAT}'),"
-                f" ('schema_version', '{SCHEMA_VERSION}'), ('library_uuid', '{uuid.uuid4().hex}'), ('revision', '0');\n"
-                "COMMIT;"
-            )
-        return cls(path, conn)
+                _retire_old_manifest(path, conn)
+            else:
+                _quick_check(path, conn)
+            lib = cls(path, conn)
+            lib._reload()
+        except BaseException as err:
+            if conn is not None:
+                with contextlib.suppress(Exception):
+                    conn.close()
+            if isinstance(err, sqlite3.Error):
+                raise _library_error(path, err, opening=True) from None
+            raise
+        lib._refresh_manifest()
+        return lib
 
     def close(self) -> None:
         with self._lock:
@@ -260,16 +292,114 @@ class Library:
             raise ValueError("library is closed")
         return self._conn
 
+    def _error(self, err: sqlite3.Error) -> InputError:
+        return _library_error(self.path, err)
+
+    @contextlib.contextmanager
+    def _reading(self):
+        """Hold the lock; an SQLite error while reading becomes the library's InputError."""
+        with self._lock:
+            try:
+                yield self._db()
+            except sqlite3.Error as err:
+                raise self._error(err) from None
+
+    @contextlib.contextmanager
+    def _transaction(self, timeout: float = WRITE_TIMEOUT):
+        """``BEGIN IMMEDIATE … COMMIT`` (rolled back if the block raises); SQLite
+        errors become the library's ``InputError`` naming the library file."""
+        with self._lock:
+            db = self._db()
+            try:
+                db.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
+                try:
+                    db.execute("BEGIN IMMEDIATE")
+                finally:
+                    db.execute(f"PRAGMA busy_timeout = {int(OPEN_TIMEOUT * 1000)}")
+            except sqlite3.Error as err:
+                raise self._error(err) from None
+            try:
+                if _file_identity(self.path) != self._identity:
+                    # SQLite would go on writing into the -wal of a file that is gone.
+                    raise InputError(self.path, "the library file was moved, replaced or deleted while it was open, "
+                                     "so nothing more can be saved in it; open the library again")
+                yield db
+                db.execute("COMMIT")
+            except BaseException as err:
+                if db.in_transaction:  # SQLite may already have rolled back (disk full)
+                    with contextlib.suppress(sqlite3.Error):
+                        db.execute("ROLLBACK")
+                if isinstance(err, sqlite3.Error):
+                    raise self._error(err) from None
+                raise
+
     # ---------------------------------------------------------------- revision
     @property
     def revision(self) -> str:
         """Changes whenever the segment set changes (also across processes)."""
-        with self._lock:
-            meta = dict(self._db().execute("SELECT key, value FROM meta WHERE key IN ('library_uuid', 'revision')"))
+        with self._reading() as db:
+            meta = dict(db.execute("SELECT key, value FROM meta WHERE key IN ('library_uuid', 'revision')"))
         return f"{meta['library_uuid']}:{meta['revision']}"
 
     def _bump_revision(self) -> None:
         self._db().execute("UPDATE meta SET value = CAST(CAST(value AS INTEGER) + 1 AS TEXT) WHERE key = 'revision'")
+
+    # ---------------------------------------------------------------- manifest
+    @property
+    def manifest_path(self) -> Path:
+        """``<library>.sources.json``: the source files, kept beside the database."""
+        return manifest_path(self.path)
+
+    def _write_manifest(self, *, timeout: float = WRITE_TIMEOUT) -> None:
+        """Rewrite the manifest from the takes table (best effort: the commit it
+        follows already happened, so a failure here only leaves it behind)."""
+        try:
+            # The write lock orders manifest writers across processes, so an
+            # older view never overwrites a newer one. Nothing is changed.
+            with self._transaction(timeout) as db:
+                rows = db.execute(
+                    "SELECT t.id, t.path, t.sha256, t.bpm, t.tempo_user_given, t.mirrored,"
+                    " MIN(s.id), COUNT(s.id) FROM takes t LEFT JOIN segments s ON s.take_id = t.id"
+                    " GROUP BY t.id ORDER BY t.id"
+                ).fetchall()
+                meta = dict(db.execute("SELECT key, value FROM meta WHERE key IN ('library_uuid', 'revision')"))
+                old = {e["path"]: e for e in (_read_manifest(self.manifest_path) or [])}
+                sources = []
+                for take_id, spath, sha, bpm, user_given, mirrored, first_id, n_seg in rows:
+                    entry = {"path": spath, "sha256": sha, "bpm": float(bpm) if user_given else None,
+                             "first_beat": None, "mirror": bool(mirrored)}
+                    given = self._options.get((spath, sha)) or (
+                        {k: old[spath].get(k) for k in ("bpm", "first_beat")}
+                        if spath in old and old[spath].get("sha256") == sha else None)
+                    if given:
+                        entry.update({k: given.get(k) for k in ("bpm", "first_beat")})
+                    entry.update(take_id=int(take_id), first_segment_id=None if first_id is None else int(first_id),
+                                 n_segments=int(n_seg))
+                    sources.append(entry)
+                doc = {"format": MANIFEST_FORMAT, "version": 1, "library_uuid": meta.get("library_uuid"),
+                       "revision": meta.get("revision"), "sources": sources}
+                _remove_stale_temporaries(self.manifest_path)
+                with replacing(self.manifest_path, suffix=".tmp") as tmp:
+                    tmp.write_text(json.dumps(doc, indent=1), encoding="utf-8")
+            self.manifest_problem = None
+        except (OSError, InputError) as err:
+            self.manifest_problem = str(err)
+
+    def _refresh_manifest(self) -> None:
+        """Bring a manifest left behind (a crash between a commit and its
+        manifest, or a library older than manifests) up to date, if that can
+        be done without waiting."""
+        try:
+            with self._reading() as db:
+                meta = dict(db.execute("SELECT key, value FROM meta WHERE key IN ('library_uuid', 'revision')"))
+                has_takes = db.execute("SELECT 1 FROM takes LIMIT 1").fetchone() is not None
+        except InputError:
+            return
+        doc = _read_manifest_doc(self.manifest_path)
+        current = doc is not None and (doc.get("library_uuid"), doc.get("revision")) == (
+            meta.get("library_uuid"), meta.get("revision"))
+        if not current and (has_takes or doc is not None):
+            self._write_manifest(timeout=0.0)
 
     # ------------------------------------------------------------------ import
     def import_paths(
@@ -287,10 +417,10 @@ class Library:
         the library is ``unchanged``; a known path with new content replaces
         its old take. A file that cannot be read or retargeted is ``refused``
         with the reason and never stops the others. ``bpm``/``first_beat``
-        (seconds) override the motion tempo of every file given.
+        (seconds) override the motion tempo of every file given. A problem of
+        the library itself (disk full, locked, damaged) raises ``InputError``
+        naming the library; the files committed before it stay in.
         """
-        from .retarget import load_canonical
-
         progress = progress or NULL
         report = ImportReport()
         files, missing = find_bvh_files(paths if isinstance(paths, (list, tuple)) else [paths])
@@ -298,40 +428,50 @@ class Library:
         n = len(files)
         for i, path in enumerate(files):
             progress.update(i / max(n, 1), f"importing {path.name}")
-            spath = os.path.abspath(path)  # takes are known by absolute path
-            try:
-                sha = file_sha256(path)
-            except OSError as err:
-                report.refused.append((spath, f"cannot read: {err.strerror or err}"))
-                continue
-            if self._has_content(sha):
-                report.unchanged.append(spath)
-                continue
-            try:
-                motion = load_canonical(path)
-                info = self.add_take(motion, spath, sha256=sha, bpm=bpm, first_beat=first_beat, mirror=mirror)
-            except (Cancelled, KeyboardInterrupt):
-                raise
-            except InputError as err:
-                report.refused.append((spath, err.problem))
-                continue
-            except sqlite3.Error:
-                raise  # the library itself failed: not this file's fault
-            except Exception as err:  # a file the reader did not foresee must not stop the others
-                report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
-                continue
-            report.imported.append(spath)
-            if info.warning:
-                report.warnings.append(info.warning)
+            self._import_file(path, report, bpm=bpm, first_beat=first_beat, mirror=mirror)
+        self._refresh_manifest()
         progress.update(1.0, "done")
         return report
 
+    def _import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
+                     ids: Optional[dict] = None) -> Optional[str]:
+        """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
+        from .retarget import load_canonical
+
+        spath = os.path.abspath(path)  # takes are known by absolute path
+        try:
+            sha = file_sha256(path)
+        except OSError as err:
+            report.refused.append((spath, f"cannot read: {err.strerror or err}"))
+            return None
+        if self._has_content(sha):
+            report.unchanged.append(spath)
+            return sha
+        try:
+            motion = load_canonical(path)
+            info = self.add_take(motion, spath, sha256=sha, bpm=bpm, first_beat=first_beat, mirror=mirror,
+                                 _ids=ids)
+        except (Cancelled, KeyboardInterrupt):
+            raise
+        except InputError as err:
+            if err.path == self.path:
+                raise  # the library itself failed (disk full, locked): not this file's fault
+            report.refused.append((spath, err.problem))
+            return sha
+        except sqlite3.Error as err:
+            raise self._error(err) from None
+        except Exception as err:  # a file the reader did not foresee must not stop the others
+            report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
+            return sha
+        report.imported.append(spath)
+        if info.warning:
+            report.warnings.append(info.warning)
+        return sha
+
     def _has_content(self, sha: str) -> bool:
         """Whether a take with these file bytes is stored (under any path)."""
-        with self._lock:
-            row = self._db().execute(
-                "SELECT 1 FROM takes WHERE sha256 = ? LIMIT 1", (sha,)
-            ).fetchone()
+        with self._reading() as db:
+            row = db.execute("SELECT 1 FROM takes WHERE sha256 = ? LIMIT 1", (sha,)).fetchone()
         return row is not None
 
     def add_take(
@@ -343,12 +483,16 @@ class Library:
         bpm: Optional[float] = None,
         first_beat: Optional[float] = None,
         mirror: bool = True,
+        _ids: Optional[dict] = None,
     ) -> TakeInfo:
         """Analyse and store one canonical take in one transaction.
 
         A take already stored under ``source_path`` is replaced (its segments
         get new ids). ``sha256`` defaults to a hash of the motion's data.
         Raises ``InputError`` when the take is too short for one 4-beat segment.
+        ``_ids`` (``rebuild``): ``{"take_id", "first_segment_id", "n_segments"}``
+        the take had before; they are reused when the analysis gives the same
+        number of segments and the ids are free.
         """
         if motion.skeleton is not CANONICAL and motion.skeleton.names != CANONICAL.names:
             raise ValueError("add_take needs a canonical motion (engine.retarget.load_canonical)")
@@ -382,41 +526,37 @@ class Library:
 
         root32 = np.ascontiguousarray(motion.root_pos, dtype=np.float32)
         rot32 = np.ascontiguousarray(motion.local_rot, dtype=np.float32)
-        with self._lock:
-            db = self._db()
-            db.execute("BEGIN IMMEDIATE")
-            try:
-                db.execute("DELETE FROM takes WHERE path = ?", (source_path,))
-                cur = db.execute(
-                    "INSERT INTO takes (path, sha256, fps, n_frames, bpm, tempo_confidence, tempo_uncertain,"
-                    " tempo_user_given, mirrored, warning, root_pos, local_rot, imported_at)"
-                    " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    (source_path, sha256, float(motion.fps), int(motion.n_frames), float(tempo.bpm),
-                     float(tempo.confidence), int(tempo.uncertain), int(tempo.user_given), int(bool(mirror)),
-                     tempo.warning, root32.tobytes(), rot32.tobytes(), time.time()),
-                )
-                take_id = int(cur.lastrowid)
-                rows = []
-                for m, mirrored in enumerate([False, True][: len(parts)]):
-                    for i, (a, b, beats) in enumerate(cuts):
-                        rows.append((take_id, i, int(mirrored), a, b,
-                                     np.asarray(beats, dtype=np.float64).tobytes(),
-                                     float(intensities[m * len(cuts) + i])))
-                db.executemany(
-                    "INSERT INTO segments (take_id, idx, mirrored, start_frame, end_frame, beat_frames, intensity)"
-                    " VALUES (?, ?, ?, ?, ?, ?, ?)",
-                    rows,
-                )
-                db.execute(
-                    "INSERT INTO take_features (take_id, n_segments, width, data) VALUES (?, ?, ?, ?)",
-                    (take_id, n_seg, FEATURE_WIDTH, matrix.astype(np.float32).tobytes()),
-                )
-                self._bump_revision()
-                db.execute("COMMIT")
-            except BaseException:
-                db.execute("ROLLBACK")
-                raise
-            self._motion_cache.clear()
+        with self._transaction() as db:
+            db.execute("DELETE FROM takes WHERE path = ?", (source_path,))
+            take_key, seg_key = _reusable_ids(db, _ids, n_seg)
+            cur = db.execute(
+                "INSERT INTO takes (id, path, sha256, fps, n_frames, bpm, tempo_confidence, tempo_uncertain,"
+                " tempo_user_given, mirrored, warning, root_pos, local_rot, imported_at)"
+                " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (take_key, source_path, sha256, float(motion.fps), int(motion.n_frames), float(tempo.bpm),
+                 float(tempo.confidence), int(tempo.uncertain), int(tempo.user_given), int(bool(mirror)),
+                 tempo.warning, root32.tobytes(), rot32.tobytes(), time.time()),
+            )
+            take_id = int(cur.lastrowid)
+            rows = []
+            for m, mirrored in enumerate([False, True][: len(parts)]):
+                for i, (a, b, beats) in enumerate(cuts):
+                    rows.append((None if seg_key is None else seg_key + len(rows), take_id, i, int(mirrored), a, b,
+                                 np.asarray(beats, dtype=np.float64).tobytes(),
+                                 float(intensities[m * len(cuts) + i])))
+            db.executemany(
+                "INSERT INTO segments (id, take_id, idx, mirrored, start_frame, end_frame, beat_frames, intensity)"
+                " VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                rows,
+            )
+            db.execute(
+                "INSERT INTO take_features (take_id, n_segments, width, data) VALUES (?, ?, ?, ?)",
+                (take_id, n_seg, FEATURE_WIDTH, matrix.astype(np.float32).tobytes()),
+            )
+            self._bump_revision()
+        self._motion_cache.clear()
+        self._options[(source_path, sha256)] = {"bpm": bpm, "first_beat": first_beat}
+        self._write_manifest()
         t3 = time.perf_counter()
         self.timings["tempo"] += t1 - t0
         self.timings["features"] += t2 - t1
@@ -425,17 +565,11 @@ class Library:
                         float(tempo.confidence), bool(tempo.uncertain), n_seg, tempo.warning)
 
     def remove_take(self, take_id: int) -> None:
-        with self._lock:
-            db = self._db()
-            db.execute("BEGIN IMMEDIATE")
-            try:
-                db.execute("DELETE FROM takes WHERE id = ?", (int(take_id),))
-                self._bump_revision()
-                db.execute("COMMIT")
-            except BaseException:
-                db.execute("ROLLBACK")
-                raise
-            self._motion_cache.pop(int(take_id), None)
+        with self._transaction() as db:
+            db.execute("DELETE FROM takes WHERE id = ?", (int(take_id),))
+            self._bump_revision()
+        self._motion_cache.pop(int(take_id), None)
+        self._write_manifest()
 
     # ------------------------------------------------------------------- reads
     def _refresh(self) -> None:
@@ -445,8 +579,18 @@ class Library:
                 self._reload()
 
     def _reload(self) -> None:
-        with self._lock:
-            db = self._db()
+        """Load every segment and feature. A damaged file raises ``LibraryUnusable``
+        (``corrupt``) here, at open or at the first read after another
+        process changed it, never later from some other query."""
+        try:
+            self._load()
+        except (ValueError, KeyError, IndexError) as err:  # blobs of the wrong size, rows without their take
+            raise LibraryUnusable(
+                self.path, f"the library is damaged (its segments and features disagree: {err}); "
+                "rebuild it from its source BVH files", "corrupt", known_sources(self.path)) from None
+
+    def _load(self) -> None:
+        with self._reading() as db:
             db.execute("BEGIN")  # one consistent snapshot for all reads below
             try:
                 takes = db.execute(
@@ -460,7 +604,8 @@ class Library:
                 blobs = db.execute("SELECT take_id, n_segments, width, data FROM take_features").fetchall()
                 rev = dict(db.execute("SELECT key, value FROM meta WHERE key IN ('library_uuid', 'revision')"))
             finally:
-                db.execute("COMMIT")
+                if db.in_transaction:
+                    db.execute("COMMIT")
             rev = f"{rev['library_uuid']}:{rev['revision']}"
         self._takes = [
             TakeInfo(int(r[0]), r[1], r[2], float(r[3]), int(r[4]), float(r[5]), float(r[6]), bool(r[7]), int(r[9]), r[8])
@@ -485,7 +630,7 @@ class Library:
             order = sorted(mats, key=lambda t: first_row.get(t, 1 << 62))
             M = np.concatenate([mats[t] for t in order if t in first_row], axis=0)
             if len(M) != N:
-                raise InputError(self.path, "library is damaged: features do not match segments")
+                raise ValueError(f"{len(M)} feature rows for {N} segments")
         else:
             M = np.zeros((0, FEATURE_WIDTH), dtype=np.float32)
 
@@ -576,20 +721,25 @@ class Library:
         m = self._motion_cache.get(take_id)
         if m is not None:
             return m
-        with self._lock:
-            row = self._db().execute(
+        with self._reading() as db:
+            row = db.execute(
                 "SELECT fps, n_frames, root_pos, local_rot FROM takes WHERE id = ?", (take_id,)
             ).fetchone()
         if row is None:
             raise KeyError(f"no take with id {take_id} in {self.path}")
         fps, F, root, rot = row
         J = CANONICAL.n_joints
-        m = Motion(
-            skeleton=CANONICAL,
-            root_pos=np.frombuffer(root, dtype=np.float32).reshape(F, 3).astype(np.float64),
-            local_rot=np.frombuffer(rot, dtype=np.float32).reshape(F, J, 4).astype(np.float64),
-            fps=float(fps),
-        )
+        try:
+            m = Motion(
+                skeleton=CANONICAL,
+                root_pos=np.frombuffer(root, dtype=np.float32).reshape(F, 3).astype(np.float64),
+                local_rot=np.frombuffer(rot, dtype=np.float32).reshape(F, J, 4).astype(np.float64),
+                fps=float(fps),
+            )
+        except (TypeError, ValueError) as err:
+            raise LibraryUnusable(self.path, f"the library is damaged (the motion of take {take_id} is unreadable: "
+                                  f"{err}); rebuild it from its source BVH files", "corrupt",
+                                  known_sources(self.path)) from None
         if len(self._motion_cache) > 16:
             self._motion_cache.pop(next(iter(self._motion_cache)))
         self._motion_cache[take_id] = m
@@ -612,22 +762,15 @@ class Library:
         a = np.ascontiguousarray(array)
         if a.dtype == object:
             raise ValueError("store_array takes numeric arrays only")
-        with self._lock:
-            db = self._db()
-            db.execute("BEGIN IMMEDIATE")
-            try:
-                db.execute(
-                    "INSERT OR REPLACE INTO arrays (name, key, dtype, shape, data) VALUES (?, ?, ?, ?, ?)",
-                    (str(name), str(key), a.dtype.str, ",".join(map(str, a.shape)), a.tobytes()),
-                )
-                db.execute("COMMIT")
-            except BaseException:
-                db.execute("ROLLBACK")
-                raise
+        with self._transaction() as db:
+            db.execute(
+                "INSERT OR REPLACE INTO arrays (name, key, dtype, shape, data) VALUES (?, ?, ?, ?, ?)",
+                (str(name), str(key), a.dtype.str, ",".join(map(str, a.shape)), a.tobytes()),
+            )
 
     def load_array(self, name: str, key: str) -> Optional[np.ndarray]:
-        with self._lock:
-            row = self._db().execute(
+        with self._reading() as db:
+            row = db.execute(
                 "SELECT dtype, shape, data FROM arrays WHERE name = ? AND key = ?", (str(name), str(key))
             ).fetchone()
         if row is None:
@@ -658,6 +801,381 @@ class Library:
                 for t in takes
             ],
         }
+
+
+# ------------------------------------------------------------- file checks
+def _check_place(path: Path) -> None:
+    """Refusals that no rebuild can fix: a folder in the way, a missing folder."""
+    if path.is_dir():
+        raise InputError(path, "is a folder, not a library file; choose a file name such as motions.sqlite")
+    if not path.parent.is_dir():
+        raise InputError(path, "the folder for the library does not exist")
+
+
+def _check_file(path: Path) -> None:
+    """Before SQLite sees it: refuse what is plainly not a library (SQLite would
+    call a text file "not a database" at best, and an empty one a new library)."""
+    _check_place(path)
+    try:
+        with open(path, "rb") as f:
+            head = f.read(100)
+    except FileNotFoundError:
+        return  # a new library
+    except OSError as err:
+        raise InputError(path, f"cannot read the library file ({err.strerror or err})") from None
+    if not head:
+        sources = known_sources(path)
+        if sources:  # it was a library once: say so rather than quietly starting an empty one
+            raise LibraryUnusable(
+                path, f"the library file is empty (0 bytes), although it was built from {len(sources)} "
+                "BVH files; rebuild it from them", "corrupt", sources)
+        return  # an empty file becomes a new library, as SQLite would make it
+    if not head.startswith(_SQLITE_MAGIC) or len(head) < 100:
+        raise LibraryUnusable(
+            path, "is not a Furitsuke library (not an SQLite database); choose the library file, "
+            "or rebuild the library from its BVH files", "corrupt", known_sources(path))
+
+
+def _check_meta(path: Path, conn: sqlite3.Connection, tables: set) -> None:
+    """Refuse another program's database and a library from a newer Furitsuke."""
+    meta = None
+    if "meta" in tables:
+        try:
+            meta = dict(conn.execute("SELECT key, value FROM meta"))
+        except sqlite3.Error as err:
+            if _kind(err) in ("locked", "corrupt", "io"):
+                raise
+            meta = None  # a table named meta with other columns: not ours
+    if meta is None or meta.get("format") != FORMAT:
+        err = LibraryUnusable(
+            path, "is an SQLite database but not a Furitsuke library; choose the library file "
+            "(or a new file name to make one)", "corrupt", known_sources(path))
+        err.foreign = True  # rebuild leaves another program's file alone
+        raise err
+    try:
+        version = int(meta.get("schema_version", "0"))
+    except (TypeError, ValueError):
+        raise LibraryUnusable(path, f"the library is damaged (schema version {meta.get('schema_version')!r}); "
+                              "rebuild it from its source BVH files", "corrupt", known_sources(path)) from None
+    if version > SCHEMA_VERSION:
+        raise LibraryUnusable(
+            path,
+            f"was written by a newer Furitsuke (library schema version {version}; this one reads up to "
+            f"{SCHEMA_VERSION}); update Furitsuke to open it, or rebuild it from its BVH files with this version",
+            "newer", known_sources(path))
+
+
+def _quick_check(path: Path, conn: sqlite3.Connection) -> None:
+    """``PRAGMA quick_check``: every page's structure, so a damaged file is found
+    at open and not by some later query. Reading through a memory map for the
+    check makes it ~5x cheaper (about 40 ms warm, 250 ms cold for 10,000
+    segments, 276 MB); the map is dropped again right after."""
+    try:
+        size = os.path.getsize(path)
+    except OSError:
+        size = 0
+    conn.execute(f"PRAGMA mmap_size = {min(size + (1 << 20), 1 << 31)}")
+    try:
+        rows = conn.execute("PRAGMA quick_check(5)").fetchall()
+    finally:
+        conn.execute("PRAGMA mmap_size = 0")
+    if [tuple(r) for r in rows] != [("ok",)]:
+        lines = [x.strip() for r in rows for x in str(r[0]).splitlines()]
+        lines = [x for x in lines if x and not x.startswith("***")] or ["no answer"]
+        detail = lines[0] + (f", and {len(lines) - 1} more problems" if len(lines) > 1 else "")
+        raise LibraryUnusable(path, f"the library file is damaged ({detail[:120]}); rebuild it from its "
+                              "source BVH files", "corrupt", known_sources(path))
+
+
+def _kind(err: sqlite3.Error) -> str:
+    """What an SQLite error means for the user: locked, corrupt, full, readonly, moved, cantopen, io, other."""
+    name = getattr(err, "sqlite_errorname", "") or ""  # Python 3.11+
+    low = str(err).lower()
+    if name.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")) or "locked" in low or "busy" in low:
+        return "locked"
+    if name.startswith(("SQLITE_CORRUPT", "SQLITE_NOTADB")) or "malformed" in low or "not a database" in low:
+        return "corrupt"
+    if name == "SQLITE_READONLY_DBMOVED":
+        return "moved"
+    if name.startswith("SQLITE_FULL") or "is full" in low:
+        return "full"
+    if name.startswith("SQLITE_READONLY") or "readonly" in low or "read-only" in low:
+        return "readonly"
+    if name.startswith(("SQLITE_CANTOPEN", "SQLITE_PERM")) or "unable to open" in low:
+        return "cantopen"
+    if name.startswith("SQLITE_IOERR") or "i/o error" in low:
+        return "io"
+    return "other"
+
+
+def _library_error(path, err: sqlite3.Error, *, opening: bool = False) -> InputError:
+    """The user's message for an SQLite error on the library at ``path``."""
+    path = Path(path)
+    kind = _kind(err)
+    if kind == "locked":
+        return LibraryUnusable(path, "is in use by another program (another Furitsuke?); close the library "
+                               "there, or wait for it to finish, and try again", "locked", known_sources(path))
+    if kind == "corrupt":
+        return LibraryUnusable(path, f"the library file is damaged ({err}); rebuild it from its source BVH files",
+                               "corrupt", known_sources(path))
+    if kind == "moved" or (not opening and not path.exists()):
+        return InputError(path, "the library file was moved or deleted while it was open, so nothing more can be "
+                          "saved in it; open the library again")
+    if kind == "full":
+        return InputError(path, "cannot write to the library: the disk is full; free some space and try again "
+                          "(what was imported before is kept)")
+    if kind == "readonly":
+        return InputError(path, "cannot write to the library: the file or its folder is read-only; make it "
+                          "writable or use a library in another folder")
+    if kind == "cantopen":
+        what = "create" if not path.exists() else "open"
+        return InputError(path, f"cannot {what} the library file (is its folder read-only or out of reach?); "
+                          "choose a library in a folder you can write to")
+    if kind == "io":
+        return InputError(path, f"cannot read or write the library file ({err}); check the disk and try again")
+    return InputError(path, f"the library cannot be used ({err})")
+
+
+def _file_identity(path) -> Optional[tuple[int, int]]:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_dev, st.st_ino
+
+
+# ---------------------------------------------------------------- manifest
+def _retire_old_manifest(path: Path, conn: sqlite3.Connection) -> None:
+    """A new library where another one was (deleted, or lost): keep that one's
+    manifest under another name rather than overwrite its list of sources."""
+    mpath = manifest_path(path)
+    doc = _read_manifest_doc(mpath)
+    if doc is None or not doc["sources"]:
+        return
+    ours = conn.execute("SELECT value FROM meta WHERE key = 'library_uuid'").fetchone()
+    if ours and doc.get("library_uuid") == ours[0]:
+        return
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    with contextlib.suppress(OSError):
+        os.replace(mpath, path.with_name(f"{path.name}.previous-{stamp}{MANIFEST_SUFFIX}"))
+
+
+def manifest_path(path) -> Path:
+    """The manifest beside the library at ``path``: ``<library>.sources.json``."""
+    path = Path(path)
+    return path.with_name(path.name + MANIFEST_SUFFIX)
+
+
+def _read_manifest_doc(mpath) -> Optional[dict]:
+    try:
+        doc = json.loads(Path(mpath).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(doc, dict) or doc.get("format") != MANIFEST_FORMAT or not isinstance(doc.get("sources"), list):
+        return None
+    return doc
+
+
+def _read_manifest(mpath) -> Optional[list[dict]]:
+    """The manifest's source entries (each with at least a ``path``), or None when it is missing or unreadable."""
+    doc = _read_manifest_doc(mpath)
+    if doc is None:
+        return None
+    out = []
+    for e in doc["sources"]:
+        if isinstance(e, dict) and isinstance(e.get("path"), str):
+            out.append(e)
+    return out
+
+
+def _remove_stale_temporaries(mpath: Path) -> None:
+    """Temporaries of a manifest writer killed mid-write (only called with the write lock held,
+    so no live writer owns one)."""
+    for tmp in mpath.parent.glob(f".{mpath.name}.*.tmp"):
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+
+
+def _table_entries(path: Path) -> list[dict]:
+    """Source entries read from the takes table of a library that cannot be opened, as far as it reads."""
+    out = []
+    try:
+        with open(path, "rb") as f:
+            if not f.read(100).startswith(_SQLITE_MAGIC):
+                return out
+        # immutable: no locks, no -wal/-shm made beside a file we are only asked about
+        conn = sqlite3.connect(f"{Path(path).resolve().as_uri()}?mode=ro&immutable=1", uri=True, timeout=0.2)
+    except (sqlite3.Error, OSError, ValueError):
+        return out
+    try:
+        cur = conn.execute("SELECT path, sha256, bpm, tempo_user_given, mirrored FROM takes ORDER BY id")
+        while True:
+            try:
+                row = cur.fetchone()
+            except sqlite3.Error:
+                break
+            if row is None:
+                break
+            if isinstance(row[0], str):
+                out.append({"path": row[0], "sha256": row[1], "bpm": row[2] if row[3] else None,
+                            "first_beat": None, "mirror": bool(row[4])})
+    except sqlite3.Error:
+        pass
+    finally:
+        conn.close()
+    return out
+
+
+def _known_entries(path) -> list[dict]:
+    entries = _read_manifest(manifest_path(path))
+    if entries:
+        return entries
+    if not Path(path).is_file():
+        return []
+    return _table_entries(Path(path))
+
+
+def known_sources(path) -> list[str]:
+    """The BVH files the library at ``path`` was built from, as far as they are known
+    (from its manifest, else from whatever of its takes table can be read)."""
+    return [e["path"] for e in _known_entries(path)]
+
+
+def _reusable_ids(db: sqlite3.Connection, ids: Optional[dict], n_seg: int) -> tuple[Optional[int], Optional[int]]:
+    """(take id, first segment id) to insert with, when a rebuild can give a take back its old ids."""
+    if not ids:
+        return None, None
+    try:
+        take_id, first, n = int(ids["take_id"]), int(ids["first_segment_id"]), int(ids["n_segments"])
+    except (KeyError, TypeError, ValueError):
+        return None, None
+    if n != n_seg or take_id <= 0 or first <= 0:
+        return None, None
+    if db.execute("SELECT 1 FROM takes WHERE id = ?", (take_id,)).fetchone():
+        return None, None
+    if db.execute("SELECT 1 FROM segments WHERE id BETWEEN ? AND ?", (first, first + n - 1)).fetchone():
+        return None, None
+    return take_id, first
+
+
+# ----------------------------------------------------------------- rebuild
+def _aside_name(path: Path, label: str) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    base = path.with_name(f"{path.name}.{label}-{stamp}")
+    cand, k = base, 2
+    while any(Path(str(cand) + s).exists() for s in ("", "-wal", "-shm", MANIFEST_SUFFIX)):
+        cand, k = base.with_name(f"{base.name}-{k}"), k + 1
+    return cand
+
+
+def _remove_library_files(path: Path) -> None:
+    for s in ("", "-wal", "-shm", "-journal", MANIFEST_SUFFIX):
+        with contextlib.suppress(OSError):
+            os.unlink(str(path) + s)
+
+
+def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple["Library", ImportReport]:
+    """Make the library at ``path`` again from its BVH files.
+
+    ``sources``: files or folders to import (default: the files the library
+    was built from, from its manifest or what its takes table still gives).
+    Each known file is imported with the options it was imported with, and
+    keeps its take and segment ids when its analysis gives the same segments
+    (so a project's segment ids still point at the same moves). The new
+    library is built beside it under a temporary name; only when that is done
+    is the old file (and its ``-wal``/``-shm``) moved aside to
+    ``<name>.broken-YYYYMMDD-HHMMSS`` (``.newer-…`` for a newer version,
+    ``.old-…`` for a healthy one) — never deleted — and the new one put in its
+    place. Files that are missing or refused are in the report's ``refused``.
+    A locked library raises ``LibraryUnusable`` again; another program's
+    SQLite database raises ``InputError`` and is left alone.
+    Returns ``(library, report)``; the library is open.
+    """
+    progress = progress or NULL
+    path = Path(path)
+    _check_place(path)
+    label = None
+    if path.exists():
+        try:
+            Library.open(path).close()
+            label = "old"
+        except LibraryUnusable as err:
+            if err.reason == "locked":
+                raise
+            if getattr(err, "foreign", False):
+                raise InputError(path, "is another program's SQLite database, not a damaged library; Furitsuke "
+                                 "will not move it. Choose another file for the library") from None
+            label = "broken" if err.reason == "corrupt" else "newer"
+    known = _known_entries(path)
+    by_path = {os.path.abspath(e["path"]): e for e in known}
+    report = ImportReport()
+    if sources is None:
+        entries = [dict(e, path=os.path.abspath(e["path"])) for e in known]
+    else:
+        files, missing = find_bvh_files(sources if isinstance(sources, (list, tuple)) else [sources])
+        report.refused.extend(missing)
+        entries = []
+        for f in files:
+            a = os.path.abspath(f)
+            entries.append(dict(by_path.get(a, {}), path=a))
+    # Ids not given back (a changed file) must not take ids another file will get back.
+    top_take = max((int(e["take_id"]) for e in entries if isinstance(e.get("take_id"), int)), default=0)
+    top_seg = max((int(e["first_segment_id"]) + int(e.get("n_segments") or 0)
+                   for e in entries if isinstance(e.get("first_segment_id"), int)), default=0)
+
+    tmp = path.with_name(f".{path.name}.rebuild-{os.getpid()}")
+    for stale in path.parent.glob(f".{path.name}.rebuild-*"):
+        with contextlib.suppress(OSError):
+            stale.unlink()
+    new = Library.open(tmp)
+    try:
+        if top_take or top_seg:
+            with new._transaction() as db:
+                db.execute("INSERT INTO sqlite_sequence (name, seq) VALUES ('takes', ?), ('segments', ?)",
+                           (top_take, top_seg))
+        n = len(entries)
+        for i, e in enumerate(entries):
+            p = Path(e["path"])
+            progress.update(0.98 * i / max(n, 1), f"importing {p.name}")
+            if not p.is_file():
+                report.refused.append((str(p), "no such file (moved or deleted?); give its folder to rebuild with "
+                                               "--from FOLDER, or import it again later"))
+                continue
+            sha = new._import_file(p, report, bpm=e.get("bpm"), first_beat=e.get("first_beat"),
+                                   mirror=bool(e.get("mirror", True)),
+                                   ids={k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")})
+            if sha and e.get("sha256") and sha != e["sha256"]:
+                report.warnings.append(f"{p}: changed since it was imported into the library (its new content is used)")
+        new._refresh_manifest()
+        new.close()
+        progress.update(0.99, "replacing the library")
+        aside = None
+        if label is not None or any(Path(str(path) + s).exists() for s in ("-wal", "-shm")):
+            aside = _aside_name(path, label or "broken")
+            mp = manifest_path(path)
+            if mp.exists():
+                import shutil
+
+                shutil.copy2(mp, manifest_path(aside))
+            for s in ("", "-wal", "-shm"):
+                if Path(str(path) + s).exists():
+                    os.replace(str(path) + s, str(aside) + s)
+        for s in ("-wal", "-shm"):
+            if Path(str(tmp) + s).exists():
+                os.replace(str(tmp) + s, str(path) + s)
+        os.replace(tmp, path)
+        if manifest_path(tmp).exists():
+            os.replace(manifest_path(tmp), manifest_path(path))
+    except BaseException as err:
+        new.close()
+        _remove_library_files(tmp)
+        if isinstance(err, OSError):
+            raise InputError(path, f"cannot rebuild the library here ({err.strerror or err})") from None
+        raise
+    report.moved_aside = str(aside) if aside is not None else None
+    lib = Library.open(path)
+    progress.update(1.0, "done")
+    return lib, report
 
 
 def _pack(parts: dict[str, np.ndarray]) -> np.ndarray:
