@@ -280,6 +280,11 @@ class Library:
             if self._conn is not None:
                 self._conn.close()
                 self._conn = None
+                if self._identity is not None and not os.path.exists(self.path):
+                    # Deleted while open: SQLite leaves its -wal/-shm behind, of no use without the file.
+                    for s in ("-wal", "-shm"):
+                        with contextlib.suppress(OSError):
+                            os.unlink(self.path + s)
 
     def __enter__(self) -> "Library":
         return self
@@ -292,8 +297,8 @@ class Library:
             raise ValueError("library is closed")
         return self._conn
 
-    def _error(self, err: sqlite3.Error) -> InputError:
-        return _library_error(self.path, err)
+    def _error(self, err: sqlite3.Error, *, writing: bool = False) -> InputError:
+        return _library_error(self.path, err, writing=writing)
 
     @contextlib.contextmanager
     def _reading(self):
@@ -317,7 +322,7 @@ class Library:
                 finally:
                     db.execute(f"PRAGMA busy_timeout = {int(OPEN_TIMEOUT * 1000)}")
             except sqlite3.Error as err:
-                raise self._error(err) from None
+                raise self._error(err, writing=True) from None
             try:
                 if _file_identity(self.path) != self._identity:
                     # SQLite would go on writing into the -wal of a file that is gone.
@@ -330,7 +335,7 @@ class Library:
                     with contextlib.suppress(sqlite3.Error):
                         db.execute("ROLLBACK")
                 if isinstance(err, sqlite3.Error):
-                    raise self._error(err) from None
+                    raise self._error(err, writing=True) from None
                 raise
 
     # ---------------------------------------------------------------- revision
@@ -908,7 +913,7 @@ def _kind(err: sqlite3.Error) -> str:
     return "other"
 
 
-def _library_error(path, err: sqlite3.Error, *, opening: bool = False) -> InputError:
+def _library_error(path, err: sqlite3.Error, *, opening: bool = False, writing: bool = False) -> InputError:
     """The user's message for an SQLite error on the library at ``path``."""
     path = Path(path)
     kind = _kind(err)
@@ -924,6 +929,9 @@ def _library_error(path, err: sqlite3.Error, *, opening: bool = False) -> InputE
     if kind == "full":
         return InputError(path, "cannot write to the library: the disk is full; free some space and try again "
                           "(what was imported before is kept)")
+    if kind == "readonly" and opening:
+        return InputError(path, "cannot open the library: the file or its folder is read-only (Furitsuke writes "
+                          "its working files beside it); make them writable or copy the library to another folder")
     if kind == "readonly":
         return InputError(path, "cannot write to the library: the file or its folder is read-only; make it "
                           "writable or use a library in another folder")
@@ -931,8 +939,11 @@ def _library_error(path, err: sqlite3.Error, *, opening: bool = False) -> InputE
         what = "create" if not path.exists() else "open"
         return InputError(path, f"cannot {what} the library file (is its folder read-only or out of reach?); "
                           "choose a library in a folder you can write to")
+    if kind == "io" and writing:  # SQLite says "disk I/O error" for a file-size limit or a failing disk too
+        return InputError(path, f"cannot write to the library ({err}): the disk may be full or failing; free some "
+                          "space and try again (what was imported before is kept)")
     if kind == "io":
-        return InputError(path, f"cannot read or write the library file ({err}); check the disk and try again")
+        return InputError(path, f"cannot read the library file ({err}); check the disk and try again")
     return InputError(path, f"the library cannot be used ({err})")
 
 

@@ -4,10 +4,18 @@
   exit 0 when every file given was imported or already present, 1 when any was refused.
 - ``library info --db LIB.sqlite [--json]``
 - ``library segments --db LIB.sqlite [--json]``
+- ``library rebuild LIB.sqlite [--from PATH ...]``: make a damaged library again
+  from its source BVH files (or the files and folders given); the old file is
+  moved aside, never deleted. Exit 0 when every source was imported, 1 otherwise.
+
+A library that cannot be used (damaged, held by another program, newer) gets
+one line naming the file and the problem, and a hint to rebuild it; exit 1.
 """
 from __future__ import annotations
 
+import functools
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -23,19 +31,80 @@ def register(subparsers) -> None:
     imp.add_argument("--first-beat", type=float, default=None, metavar="SECONDS",
                      help="time of the first downbeat in the given files, seconds")
     imp.add_argument("--no-mirror", action="store_true", help="do not add left-right mirrored segments")
-    imp.set_defaults(func=_import)
+    imp.set_defaults(func=_guarded(_import, "db"))
 
     info = sub.add_parser("info", help="summary of a library")
     info.add_argument("--db", required=True, metavar="LIB.sqlite")
     info.add_argument("--json", action="store_true", help="print one JSON object")
-    info.set_defaults(func=_info)
+    info.set_defaults(func=_guarded(_info, "db"))
 
     segs = sub.add_parser("segments", help="list the segments of a library")
     segs.add_argument("--db", required=True, metavar="LIB.sqlite")
     segs.add_argument("--json", action="store_true", help="print a JSON list")
-    segs.set_defaults(func=_segments)
+    segs.set_defaults(func=_guarded(_segments, "db"))
+
+    reb = sub.add_parser("rebuild", help="make a damaged library again from its source BVH files")
+    reb.add_argument("lib", metavar="LIB.sqlite", help="the library file (moved aside, never deleted)")
+    reb.add_argument("--from", dest="sources", nargs="+", action="extend", default=None, metavar="PATH",
+                     help="BVH files or folders to rebuild from (default: the files it was built from)")
+    reb.set_defaults(func=_guarded(_rebuild, "lib"))
 
     lib.set_defaults(func=lambda args: (lib.print_help(sys.stderr), 2)[1])
+
+
+def _guarded(func, lib_arg):
+    """Run a library command; an unusable library gives one line, a rebuild hint, exit 1."""
+
+    @functools.wraps(func)
+    def run(args) -> int:
+        from ..errors import LibraryUnusable
+
+        try:
+            return func(args)
+        except LibraryUnusable as err:
+            print(f"furitsuke: {err}", file=sys.stderr)
+            hint = _rebuild_hint(err, getattr(args, lib_arg))
+            if hint:
+                print(hint, file=sys.stderr)
+            return 1
+
+    return run
+
+
+def _rebuild_hint(err, lib) -> str:
+    if err.reason == "locked" or getattr(err, "foreign", False):
+        return ""
+    cmd = f"furitsuke library rebuild {shlex.quote(str(lib))}"
+    n = len(err.sources)
+    if n:
+        return f"run `{cmd}` to rebuild it from its {n} source file{'s' if n != 1 else ''}"
+    return f"run `{cmd} --from FOLDER` to rebuild it from the folder of its BVH files"
+
+
+def _rebuild(args) -> int:
+    from ..errors import InputError
+    from ..library import known_sources, rebuild
+    from ..progress import Progress
+
+    if args.sources is None and not known_sources(args.lib):
+        raise InputError(args.lib, "no source files are known for this library; give them with --from FOLDER")
+    bar = _Bar()
+    try:
+        lib, report = rebuild(args.lib, args.sources, progress=Progress(bar))
+    finally:
+        bar.finish()
+    with lib:
+        for w in report.warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        for path, reason in report.refused:
+            print(f"refused: {path}: {reason}", file=sys.stderr)
+        kept = f"; the old file was kept as {report.moved_aside}" if report.moved_aside else ""
+        print(
+            f"rebuilt {args.lib}: {len(report.imported)} imported, {len(report.unchanged)} already present, "
+            f"{len(report.refused)} refused; library has {len(lib)} segments{kept}",
+            file=sys.stderr,
+        )
+    return 1 if report.refused else 0
 
 
 def _open_existing(db):
