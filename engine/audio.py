@@ -17,7 +17,9 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import stat
 import subprocess
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -71,94 +73,292 @@ class Features:
 
 # ----------------------------------------------------------------------------- decoding
 
+MIN_RATE, MAX_RATE = 4000, 768000  # Hz; outside this a header is damaged (1 Hz would mean hours to resample)
+MAX_SECONDS = 2 * 3600  # longest song analysed: the per-frame arrays grow ~150 MB an hour
+SAMPLE_LIMIT = 1e6  # float files: |samples| beyond this (120 dB over full scale) are clipped (float32 power overflows near 1e15)
+_BLOCK_BYTES = 4 << 20  # decoded bytes per block at most, whatever the channel count
+_TRUSTED_LENGTH = {"WAV", "WAVEX", "RF64", "W64", "AIFF"}  # libsndfile formats whose frame count comes from the data size
+
+
+class _DecodeStopped(Exception):
+    """libsndfile failed part-way through a file it had opened (damaged data, or a header it cannot follow)."""
+
+    def __init__(self, seconds: float, total: float | None, empty: bool = False):
+        super().__init__(seconds)
+        self.seconds, self.total = seconds, total
+        self.empty = empty  # no error, just no samples (a cut-off Ogg, a WAV with no frames)
+
 
 def _ffmpeg() -> str | None:
     return shutil.which("ffmpeg")
 
 
+def _ffprobe_bin() -> str | None:
+    return shutil.which("ffprobe") if _ffmpeg() else None
+
+
+def _ff_input(path: Path) -> str:
+    # "file:" keeps ffmpeg from reading a name such as "pipe:1" or "-x.mp3" as a protocol or option
+    return "file:" + os.fspath(Path(path).absolute())
+
+
 def probe(path: Path) -> AudioInfo:
-    """Original sample rate and channels; raises InputError when nothing can decode it."""
+    """Original sample rate and channels. Raises InputError (plain words: what the file
+    looks like and what is wrong) when nothing can decode it or its header gives an
+    impossible sample rate or channel count."""
     import soundfile as sf
 
+    path = Path(path)
     try:
         i = sf.info(str(path))
-        return AudioInfo(int(i.samplerate), int(i.channels), "soundfile")
+        info = AudioInfo(int(i.samplerate), int(i.channels), "soundfile")
     except Exception as err:  # libsndfile's errors are not one class across versions
-        sf_problem = str(err).splitlines()[0] if str(err) else type(err).__name__
-        if "does not exist or is not a regular file" in sf_problem and Path(path).is_file():
-            # libsndfile says this of any file it cannot parse; the file is there
-            sf_problem = "not a wav, flac, ogg or mp3 file that libsndfile can read"
-    ff = _ffmpeg()
-    probe_bin = shutil.which("ffprobe")
-    if ff is None or probe_bin is None:
-        raise InputError(path, f"cannot decode as audio ({sf_problem}; ffmpeg not available)")
+        info = _ffprobe(path)
+        if info is None:
+            raise InputError(path, undecodable_problem(path)) from err
+    _check_format(path, info)
+    return info
+
+
+def _ffprobe(path: Path) -> AudioInfo | None:
+    """What ffprobe says of the first audio stream, or None (no ffmpeg, or no audio stream)."""
+    probe_bin = _ffprobe_bin()
+    if probe_bin is None:
+        return None
     try:
         out = subprocess.run(
             [probe_bin, "-v", "error", "-select_streams", "a:0", "-show_entries",
-             "stream=sample_rate,channels", "-of", "json", str(path)],
-            capture_output=True, timeout=60, check=False,
+             "stream=sample_rate,channels", "-of", "json", _ff_input(path)],
+            capture_output=True, timeout=60, check=False, stdin=subprocess.DEVNULL,
         )
         streams = json.loads(out.stdout or b"{}").get("streams") or []
         if out.returncode != 0 or not streams:
-            raise ValueError("no audio stream")
+            return None
         return AudioInfo(int(streams[0]["sample_rate"]), int(streams[0]["channels"]), "ffmpeg")
-    except (ValueError, KeyError, subprocess.SubprocessError, OSError):
-        raise InputError(path, f"cannot decode as audio ({sf_problem}; ffmpeg found no audio stream)") from None
+    except (ValueError, KeyError, TypeError, AttributeError, IndexError, subprocess.SubprocessError, OSError):
+        return None
 
 
-def _mono_blocks(path: Path, info: AudioInfo):
-    """Yield float32 mono blocks at the file's own rate."""
-    if info.decoder == "soundfile":
-        import soundfile as sf
+def _check_format(path: Path, info: AudioInfo) -> None:
+    if not 1 <= info.channels <= 1024:
+        raise InputError(path, f"cannot be decoded: its header says it has {info.channels} channels (is it damaged?)")
+    if not MIN_RATE <= info.sample_rate <= MAX_RATE:
+        raise InputError(path, f"cannot be used: its header gives a sample rate of {info.sample_rate} Hz "
+                               f"(audio files use {MIN_RATE}-{MAX_RATE} Hz; is the header damaged?)")
 
-        try:
-            with sf.SoundFile(str(path)) as f:
-                for block in f.blocks(blocksize=BLOCK, dtype="float32", always_2d=True):
-                    yield block.mean(axis=1, dtype=np.float32) if block.shape[1] > 1 else block[:, 0]
-        except (RuntimeError, sf.LibsndfileError) as err:
-            raise InputError(path, f"decoding failed ({err})") from None
-        return
-    proc = subprocess.Popen(
-        [_ffmpeg(), "-v", "error", "-nostdin", "-i", str(path), "-f", "f32le", "-ac", "1",
-         "-ar", str(info.sample_rate), "-"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-    )
+
+def _sniff(head: bytes) -> str | None:
+    """The container a file's first bytes announce ("a WAV", "a FLAC", ...), or None."""
+    if head[:4] in (b"RIFF", b"RIFX", b"RF64") and head[8:12] == b"WAVE":
+        return "a WAV"
+    if head[:4] == b"fLaC":
+        return "a FLAC"
+    if head[:4] == b"OggS":
+        return "an Ogg"
+    if head[:4] == b"FORM" and head[8:12] in (b"AIFF", b"AIFC"):
+        return "an AIFF"
+    if head[:3] == b"ID3" or (len(head) > 1 and head[0] == 0xFF and head[1] & 0xE0 == 0xE0):
+        return "an MP3"
+    return None
+
+
+def _wav_problem(head: bytes) -> str:
+    """What is wrong with a WAV header that libsndfile and ffmpeg both refused."""
+    import struct
+
+    end = ">" if head[:4] == b"RIFX" else "<"
+    pos = 12
+    while pos + 8 <= len(head):
+        cid, size = head[pos:pos + 4], struct.unpack(end + "I", head[pos + 4:pos + 8])[0]
+        if cid == b"fmt ":
+            if size < 16 or pos + 24 > len(head):
+                return "its format header is cut short"
+            tag, ch, rate, _, _, bits = struct.unpack(end + "HHIIHH", head[pos + 8:pos + 24])
+            if ch == 0 or ch > 1024:
+                return f"its header says it has {ch} channels"
+            if rate == 0:
+                return "its header gives a sample rate of 0 Hz"
+            if bits == 0 or bits > 64:
+                return f"its header says {bits} bits per sample"
+            if tag not in (0x0001, 0x0002, 0x0003, 0x0006, 0x0007, 0x0011, 0x0031, 0x0055, 0xFFFE):
+                return f"it uses an encoding Furitsuke cannot decode (WAV format code 0x{tag:04X})"
+            return "its header or its audio data is damaged"
+        pos += 8 + size + (size & 1)
+    return "its header is damaged (no format chunk where one should be)"
+
+
+def _looks_like_text(head: bytes) -> bool:
+    if not head or b"\x00" in head:
+        return False
     try:
-        while True:
-            raw = proc.stdout.read(BLOCK * 4)
-            if not raw:
-                break
-            raw = raw[: len(raw) // 4 * 4]
-            yield np.frombuffer(raw, dtype="<f4").astype(np.float32)
-    finally:
-        proc.stdout.close()
-        err = proc.stderr.read().decode(errors="replace").strip()
-        proc.stderr.close()
-        if proc.wait() != 0:
-            raise InputError(path, f"ffmpeg could not decode it ({err.splitlines()[-1] if err else 'error'})")
+        head[:-4].decode("utf-8") if len(head) > 8 else head.decode("utf-8")
+        return True
+    except UnicodeDecodeError:
+        printable = sum(32 <= b < 127 or b in b"\t\r\n" for b in head)
+        return printable >= 0.95 * len(head)
+
+
+def undecodable_problem(path: Path) -> str:
+    """Plain words for a file no decoder can read, from what its first bytes look like."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096)
+    except OSError:
+        head = b""
+    kind = _sniff(head)
+    if kind == "a WAV":
+        return f"cannot be decoded: it looks like a WAV file, but {_wav_problem(head)}"
+    if kind:
+        return f"cannot be decoded: it looks like {kind} file, but it is damaged or cut short"
+    if _looks_like_text(head):
+        return "cannot be decoded: it contains text, not audio"
+    if _ffprobe_bin():
+        return "cannot be decoded: it is not in an audio format Furitsuke or ffmpeg can read"
+    return ("cannot be decoded: it is not in an audio format Furitsuke reads (WAV, FLAC, Ogg, MP3); "
+            "installing ffmpeg adds more formats")
+
+
+def _stopped_problem(path: Path, stop: _DecodeStopped) -> str:
+    if stop.empty:
+        return "contains no audio (0 samples): is it cut short?"
+    if stop.seconds <= 0:
+        return undecodable_problem(path)
+    of = f" of {stop.total:.1f} s" if stop.total and stop.total > stop.seconds else ""
+    return f"is damaged: decoding stopped at {stop.seconds:.1f} s{of}; re-export or re-download it"
+
+
+def _block_frames(channels: int) -> int:
+    return max(1024, min(BLOCK, _BLOCK_BYTES // (4 * max(1, channels))))
+
+
+def _sf_blocks(path: Path, info: AudioInfo):
+    """Yield float32 mono blocks at the file's own rate, read by libsndfile until it
+    returns no more (``SoundFile.blocks`` trusts the header's length and repeats its
+    last block when a file holds less, e.g. a cut-off MP3); ``_DecodeStopped`` when
+    libsndfile fails part-way."""
+    import soundfile as sf
+
+    read, total = 0, None
+    try:
+        with sf.SoundFile(str(path)) as f:
+            total = f.frames / info.sample_rate if 0 < f.frames < 2**62 else None
+            size, ch = _block_frames(f.channels), f.channels
+            while True:
+                # into a buffer of our own: read() alone stops where the header says the file ends
+                block = f.read(size, dtype="float32", always_2d=True, out=np.empty((size, ch), np.float32))
+                if not len(block):
+                    return
+                read += len(block)
+                yield block.mean(axis=1, dtype=np.float32) if block.shape[1] > 1 else block[:, 0]
+    except (RuntimeError, sf.LibsndfileError, ValueError, OverflowError, OSError):
+        raise _DecodeStopped(read / info.sample_rate, total) from None
+
+
+def _ff_blocks(path: Path, info: AudioInfo):
+    """Yield float32 mono blocks at the file's own rate decoded by ffmpeg."""
+    with tempfile.TemporaryFile() as errors:  # a file, not a pipe: a chatty ffmpeg must not fill it and stall
+        proc = subprocess.Popen(
+            [_ffmpeg(), "-v", "error", "-nostdin", "-i", _ff_input(path), "-f", "f32le", "-ac", "1",
+             "-ar", str(info.sample_rate), "-"],
+            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=errors,
+        )
+        finished = False
+        try:
+            while True:
+                raw = proc.stdout.read(BLOCK * 4)
+                if len(raw) < 4:
+                    break
+                yield np.frombuffer(raw[: len(raw) // 4 * 4], dtype="<f4").astype(np.float32)
+            finished = True
+        finally:
+            proc.stdout.close()
+            if not finished:  # the caller stopped early (cancelled, too long): do not wait for the rest
+                proc.kill()
+            rc = proc.wait()
+    if rc != 0:
+        raise InputError(path, undecodable_problem(path))
+
+
+def _sanitised(block: np.ndarray) -> np.ndarray:
+    """NaN and infinite samples (float files) read as 0; samples beyond ±SAMPLE_LIMIT clipped."""
+    if not len(block):
+        return block
+    peak = float(np.max(np.abs(block)))
+    if not np.isfinite(peak):
+        block = np.nan_to_num(block, nan=0.0, posinf=0.0, neginf=0.0)
+        peak = float(np.max(np.abs(block)))
+    if peak > SAMPLE_LIMIT:
+        block = np.clip(block, -SAMPLE_LIMIT, SAMPLE_LIMIT)
+    return block
 
 
 def decode_full(path: Path, info: AudioInfo | None = None) -> tuple[np.ndarray, int]:
-    """The whole file at its own rate: ``(samples (n, channels) float32, sample_rate)``."""
+    """The whole file at its own rate for playback: ``(samples (n, channels) float32, sample_rate)``.
+    NaN/infinite samples are 0. Raises InputError as ``probe`` does, or when the data is damaged."""
     path = Path(path)
     info = info or probe(path)
     if info.decoder == "soundfile":
-        import soundfile as sf
-
         try:
-            data, sr = sf.read(str(path), dtype="float32", always_2d=True)
-        except (RuntimeError, sf.LibsndfileError) as err:
-            raise InputError(path, f"decoding failed ({err})") from None
-        return data, int(sr)
-    out = subprocess.run(
-        [_ffmpeg(), "-v", "error", "-nostdin", "-i", str(path), "-f", "f32le", "-ac",
-         str(info.channels), "-ar", str(info.sample_rate), "-"],
-        capture_output=True, check=False,
-    )
-    if out.returncode != 0:
-        raise InputError(path, "ffmpeg could not decode it")
-    data = np.frombuffer(out.stdout[: len(out.stdout) // (4 * info.channels) * 4 * info.channels], dtype="<f4")
-    return data.reshape(-1, info.channels).astype(np.float32), info.sample_rate
+            return _sf_full(path, info), info.sample_rate
+        except _DecodeStopped as stop:
+            ff = _ffprobe(path)  # ffmpeg decodes past damage that stops libsndfile
+            if ff is None:
+                raise InputError(path, _stopped_problem(path, stop)) from None
+            _check_format(path, ff)
+            info = ff
+    return _ff_full(path, info), info.sample_rate
+
+
+def _sf_full(path: Path, info: AudioInfo) -> np.ndarray:
+    import soundfile as sf
+
+    read, total = 0, None
+    try:
+        with sf.SoundFile(str(path)) as f:
+            ch = f.channels
+            total = f.frames / info.sample_rate if 0 < f.frames < 2**62 else None
+            # the header's length sizes the buffer, but a header can lie: never more than
+            # 32 decoded bytes per byte of file up front (more is appended as it comes)
+            limit = max(BLOCK, os.path.getsize(path) * 32 // (4 * ch))
+            buf = np.empty((min(f.frames, limit) if f.frames > 0 else BLOCK, ch), np.float32)
+            done, pos, size = [], 0, _block_frames(ch)
+            while True:
+                if pos == len(buf):
+                    done.append(buf)
+                    buf, pos = np.empty((max(BLOCK, len(buf)), ch), np.float32), 0
+                got = f.read(min(size, len(buf) - pos), dtype="float32", always_2d=True, out=buf[pos:])
+                if not len(got):
+                    break
+                if not np.all(np.isfinite(got)):
+                    np.nan_to_num(got, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+                pos += len(got)
+                read += len(got)
+    except (RuntimeError, sf.LibsndfileError, ValueError, OverflowError, OSError):
+        raise _DecodeStopped(read / info.sample_rate, total) from None
+    # the unused tail of an over-sized buffer was never touched, so it costs no memory
+    return np.concatenate(done + [buf[:pos]]) if done else buf[:pos]
+
+
+def _ff_full(path: Path, info: AudioInfo) -> np.ndarray:
+    with tempfile.TemporaryFile() as errors:
+        proc = subprocess.Popen(
+            [_ffmpeg(), "-v", "error", "-nostdin", "-i", _ff_input(path), "-f", "f32le", "-ac",
+             str(info.channels), "-ar", str(info.sample_rate), "-"],
+            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=errors,
+        )
+        raw = bytearray()
+        with proc.stdout:
+            while chunk := proc.stdout.read(1 << 22):
+                raw += chunk
+        rc = proc.wait()
+    if rc != 0:
+        raise InputError(path, undecodable_problem(path))
+    frame = 4 * info.channels
+    del raw[len(raw) // frame * frame:]
+    data = np.frombuffer(raw, dtype="<f4").reshape(-1, info.channels)  # a writable view of raw (no copy)
+    if not np.all(np.isfinite(data)):
+        np.nan_to_num(data, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+    return data
 
 
 # ----------------------------------------------------------------------------- streaming features
@@ -284,33 +484,73 @@ def _onset_from_mel(mel: np.ndarray, n_low: int) -> tuple[np.ndarray, np.ndarray
 
 
 def stream_features(path: Path, progress: Progress = NULL) -> Features:
-    """Decode ``path`` block by block and reduce it to ``Features`` (see module doc)."""
-    import soxr
+    """Decode ``path`` block by block and reduce it to ``Features`` (see module doc).
 
+    What libsndfile cannot decode goes to ffmpeg, also when libsndfile stops part-way
+    (damaged data, a cut-off FLAC): ffmpeg decodes what is there. Raises InputError
+    (plain words) for anything that cannot be analysed, including more than
+    ``MAX_SECONDS`` of audio.
+    """
     path = Path(path)
     info = probe(path)
+    try:
+        return _stream_features(path, info, progress)
+    except _DecodeStopped as stop:
+        ff = _ffprobe(path)
+        if ff is None:
+            raise InputError(path, _stopped_problem(path, stop)) from None
+        _check_format(path, ff)
+        return _stream_features(path, ff, progress)
+
+
+def _too_long(path: Path, seconds: float | None = None) -> InputError:
+    size = f"{seconds / 3600:.1f} hours" if seconds else f"more than {MAX_SECONDS / 3600:g} hours"
+    return InputError(path, f"is too long ({size}): Furitsuke analyses songs up to {MAX_SECONDS / 3600:g} hours; "
+                            "cut out the part to dance to")
+
+
+def _stream_features(path: Path, info: AudioInfo, progress: Progress) -> Features:
+    import soxr
+
     total = None
     if info.decoder == "soundfile":
         import soundfile as sf
 
         try:
-            total = sf.info(str(path)).frames
+            i = sf.info(str(path))
+            total = i.frames if 0 < i.frames < 2**62 else None
+            if total and i.format in _TRUSTED_LENGTH and total > MAX_SECONDS * info.sample_rate:
+                raise _too_long(path, total / info.sample_rate)
+        except InputError:
+            raise
         except Exception:
             total = None
     acc = _Accumulator()
     rs = None if info.sample_rate == SR else soxr.ResampleStream(info.sample_rate, SR, 1, dtype="float32")
-    read = 0
-    for i, block in enumerate(_mono_blocks(path, info)):
-        read += len(block)
-        if not np.all(np.isfinite(block)):
-            block = np.nan_to_num(block, nan=0.0, posinf=0.0, neginf=0.0)
-        acc.feed(block if rs is None else rs.resample_chunk(block))
-        if i % 8 == 0:
-            progress.update(0.9 * min(1.0, read / total) if total else 0.5, "decoding")
+    blocks = _sf_blocks(path, info) if info.decoder == "soundfile" else _ff_blocks(path, info)
+    read = bad = 0
+    try:
+        for i, block in enumerate(blocks):
+            read += len(block)
+            if read > MAX_SECONDS * info.sample_rate:
+                raise _too_long(path)
+            clean = _sanitised(block)
+            if clean is not block:
+                bad += int(np.count_nonzero(~np.isfinite(block)))
+            block = clean
+            acc.feed(block if rs is None else rs.resample_chunk(block))
+            if i % 8 == 0:
+                progress.update(0.9 * min(1.0, read / total) if total else 0.5, "decoding")
+    finally:
+        blocks.close()  # stops ffmpeg at once when we stop early
+    if read == 0 and info.decoder == "soundfile":
+        raise _DecodeStopped(0.0, None, empty=True)  # ffmpeg may find what libsndfile did not
     if rs is not None:
         acc.feed(rs.resample_chunk(np.zeros(0, np.float32), last=True))
     if read == 0 or acc.n_samples == 0:
-        raise InputError(path, "contains no audio (0 samples)")
+        raise InputError(path, "contains no audio (0 samples): is it cut short?")
+    if bad == read:
+        raise InputError(path, "contains no usable audio: every sample is NaN or infinite (a damaged float file?)")
     onset, onset_low, low_energy, chroma, sumsq, mins, maxs = acc.finish()
     return Features(onset, onset_low, low_energy, chroma, sumsq, mins, maxs, acc.n_samples, read / info.sample_rate, info)
 
@@ -331,24 +571,48 @@ def envelope_pyramid(mins: np.ndarray, maxs: np.ndarray, levels=ENV_LEVELS) -> l
     return out
 
 
+def _os_problem(err: OSError) -> str:
+    if isinstance(err, PermissionError):
+        return "cannot be read: permission denied (check the file's permissions)"
+    words = (err.strerror or type(err).__name__).rstrip(".")
+    return f"cannot be read ({words[0].lower() + words[1:]})"
+
+
 def file_sha256(path: Path) -> str:
     import hashlib
 
     h = hashlib.sha256()
-    with open(path, "rb") as f:
-        while True:
-            chunk = f.read(1 << 20)
-            if not chunk:
-                break
-            h.update(chunk)
+    try:
+        with open(path, "rb") as f:
+            while True:
+                chunk = f.read(1 << 20)
+                if not chunk:
+                    break
+                h.update(chunk)
+    except OSError as err:
+        raise InputError(path, _os_problem(err)) from err
     return h.hexdigest()
 
 
 def file_is_readable(path: Path) -> None:
+    """InputError unless ``path`` is a non-empty regular file this process may read."""
     path = Path(path)
-    if not path.exists():
-        raise InputError(path, "file not found")
-    if path.is_dir():
+    try:
+        st = path.stat()
+    except (FileNotFoundError, NotADirectoryError):
+        raise InputError(path, "file not found") from None
+    except ValueError:  # a NUL in the name
+        raise InputError(path, "is not a valid file name") from None
+    except OSError as err:
+        raise InputError(path, _os_problem(err)) from err
+    if stat.S_ISDIR(st.st_mode):
         raise InputError(path, "is a folder, not an audio file")
-    if os.path.getsize(path) == 0:
+    if not stat.S_ISREG(st.st_mode):  # a pipe or device: opening it could block for ever
+        raise InputError(path, "is not a regular file (a device, pipe or socket), not an audio file")
+    if st.st_size == 0:
         raise InputError(path, "is empty (0 bytes)")
+    try:
+        with open(path, "rb") as f:
+            f.read(1)
+    except OSError as err:
+        raise InputError(path, _os_problem(err)) from err

@@ -71,6 +71,7 @@ from __future__ import annotations
 import hashlib
 import json
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -498,6 +499,33 @@ def _bar_rms(bar_beats: np.ndarray, hop_sumsq: np.ndarray) -> np.ndarray:
     return np.sqrt(np.maximum(csum[b] - csum[a], 0.0) / n)
 
 
+def _peak(a: _Analysis) -> float:
+    """Largest |sample| of the 22050 Hz mono mix (from the finest waveform level)."""
+    if not a.env or not len(a.env[0][1]):
+        return 0.0
+    return float(max(np.max(np.abs(a.env[0][1])), np.max(np.abs(a.env[0][2]))))
+
+
+NEAR_SILENT = 10 ** (-60 / 20)  # peak below -60 dBFS: nothing a listener would call music
+
+
+def _too_few_beats(a: _Analysis, beats: np.ndarray) -> str:
+    """Why there are not two bars, in plain words: nearly silent, no steady beat, or too short."""
+    n, dur = len(beats), a.duration
+    peak = _peak(a)
+    if peak < NEAR_SILENT:
+        return (f"is almost silent (its loudest sample is {-20 * np.log10(max(peak, 1e-12)):.0f} dB below full scale): "
+                "there is no beat to find; is it the right file?")
+    period = float(np.median(np.diff(beats))) if n >= 2 else 0.5
+    need = f"a dance needs at least two bars (8 beats); {n} {'beat was' if n == 1 else 'beats were'} found in {dur:.1f} s"
+    if dur < (2 * BEATS_PER_BAR + 0.5) * period:
+        return f"is too short: {need}"
+    if n < BEATS_PER_BAR:
+        return (f"has no beat Furitsuke can follow (no steady rhythm in {dur:.1f} s): "
+                "is it silent, a steady tone, or noise?")
+    return f"has too few steady beats: {need}"
+
+
 # ----------------------------------------------------------------------------- cache
 
 
@@ -529,20 +557,76 @@ def _save_cache(path: Path, a: _Analysis, sha256: str) -> None:
         pass  # a read-only or full cache must not stop the song from opening
 
 
+class _BadEntry(Exception):
+    """A cache entry that is not one this code wrote for this file."""
+
+
+_ENTRY_BYTES_PER_FRAME = 256  # what an honest entry holds per analysis frame (about 160 B), with room
+
+
 def _load_cache(path: Path, sha256: str) -> _Analysis | None:
+    """The cached analysis, or None when there is none or it is unusable: corrupt,
+    truncated, written by other code, or holding arrays of the wrong shape, type or
+    size (it is then recomputed and overwritten). Never unpickles (``allow_pickle=False``:
+    an object array inside makes the entry unusable)."""
     try:
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(z["meta"].tobytes().decode())
-            if meta.get("sha256") != sha256 or meta.get("settings") != ANALYSIS_SETTINGS:
-                return None
-            env = [(int(s), z[f"env_min_{i}"], z[f"env_max_{i}"]) for i, s in enumerate(meta["env_spb"])]
-            return _Analysis(float(meta["duration"]), int(meta["sample_rate"]), int(meta["channels"]),
-                             str(meta["decoder"]), z["onset"], z["onset_low"], z["low_energy"], z["chroma"], z["hop_sumsq"], env,
-                             z["beats"], float(meta["tempo"]))
+        z = np.load(path, allow_pickle=False)
     except FileNotFoundError:
         return None
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, json.JSONDecodeError, UnicodeDecodeError):
-        return None  # corrupt or foreign entry: recompute (and overwrite)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+        return None
+    if not isinstance(z, np.lib.npyio.NpzFile):  # a bare .npy array
+        return None
+    try:
+        with z:
+            return _analysis_from_entry(z, sha256)
+    except (_BadEntry, OSError, ValueError, KeyError, TypeError, IndexError, EOFError, zipfile.BadZipFile,
+            json.JSONDecodeError, UnicodeDecodeError, zlib.error):
+        return None  # recompute (and overwrite)
+
+
+def _analysis_from_entry(z, sha256: str) -> _Analysis:
+    def check(ok: bool) -> None:
+        if not ok:
+            raise _BadEntry
+
+    meta = json.loads(z["meta"].tobytes().decode())
+    check(isinstance(meta, dict) and meta.get("sha256") == sha256 and meta.get("settings") == ANALYSIS_SETTINGS)
+    duration, sr, channels, tempo = meta["duration"], meta["sample_rate"], meta["channels"], meta["tempo"]
+    check(all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (duration, sr, channels, tempo)))
+    check(0 < duration <= _audio.MAX_SECONDS + 1 and np.isfinite(tempo) and tempo >= 0)
+    check(isinstance(sr, int) and _audio.MIN_RATE <= sr <= _audio.MAX_RATE and isinstance(channels, int) and channels >= 1)
+    check(meta.get("decoder") in ("soundfile", "ffmpeg") and meta.get("env_spb") == list(_audio.ENV_LEVELS))
+    # sizes before reading: a foreign entry must not make us allocate gigabytes
+    frames = 1 + int(duration * SR) // HOP
+    stored = sum(info.file_size for info in z.zip.infolist())
+    check(stored <= _ENTRY_BYTES_PER_FRAME * frames + (1 << 20))
+
+    def array(name, dtype, shape):
+        a = z[name]
+        check(a.dtype == dtype and a.ndim == len(shape))
+        check(all(want is None or got == want for got, want in zip(a.shape, shape)))
+        check(bool(np.all(np.isfinite(a))))
+        return a
+
+    onset = array("onset", np.float32, (None,))
+    T = len(onset)
+    check(abs(T - frames) <= 4)
+    onset_low = array("onset_low", np.float32, (T,))
+    low_energy = array("low_energy", np.float32, (T,))
+    chroma = array("chroma", np.float32, (T, 12))
+    hop_sumsq = array("hop_sumsq", np.float64, (None,))
+    check(abs(len(hop_sumsq) - T) <= 4 and bool(np.all(hop_sumsq >= 0)))
+    beats = array("beats", np.float64, (None,))
+    check(bool(np.all(np.diff(beats) > 0)) and bool(np.all((beats >= 0) & (beats <= duration))))
+    env = []
+    for i, spb in enumerate(meta["env_spb"]):
+        lo = array(f"env_min_{i}", np.float32, (None,))
+        hi = array(f"env_max_{i}", np.float32, (len(lo),))
+        check(abs(len(lo) - duration * SR / spb) <= 4 and bool(np.all(lo <= hi)))
+        env.append((int(spb), lo, hi))
+    return _Analysis(float(duration), sr, channels, str(meta["decoder"]), onset, onset_low, low_energy, chroma,
+                     hop_sumsq, env, beats, float(tempo))
 
 
 # ----------------------------------------------------------------------------- analysis
@@ -613,8 +697,8 @@ class Song:
             raise InputError(path, f"first downbeat {first_downbeat} s is outside the song (0-{a.duration:.2f} s)")
         if a.duration <= 0 or len(a.hop_sumsq) == 0:
             raise InputError(path, "contains no audio")
-        if float(np.max(a.hop_sumsq)) <= 1e-12:
-            raise InputError(path, "is silent (no beats to find)")
+        if _peak(a) == 0.0:
+            raise InputError(path, "is silent (every sample is zero): there is no beat to find")
         fd = None if first_downbeat is None else float(first_downbeat)
         if bpm is not None:
             beats, tempo = track_beats(a.onset, bpm=float(bpm))
@@ -648,7 +732,7 @@ class Song:
             first = downbeat_phase(beats, a.low_energy, a.hop_sumsq, a.chroma)
         bar_beats = _bar_beats(beats, first, a.duration)
         if len(bar_beats) < 2:
-            raise InputError(path, f"is shorter than two bars ({a.duration:.2f} s, {len(beats)} beats found)")
+            raise InputError(path, _too_few_beats(a, beats))
         if bpm is None and len(bar_beats):
             tempo = float(60.0 / np.median(np.diff(bar_beats[:, :BEATS_PER_BAR + 1], axis=1)))
         intensity = _bar_rms(bar_beats, a.hop_sumsq)
