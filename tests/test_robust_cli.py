@@ -41,6 +41,9 @@ def _run(capsys, argv):
 
 def _one_line_naming(err: str, name: str):
     lines = [ln for ln in err.splitlines() if ln.strip()]
+    # a library command may add one hint line saying how to rebuild the library
+    if len(lines) == 2 and lines[1].startswith("run `furitsuke library rebuild"):
+        lines = lines[:1]
     assert len(lines) == 1, err
     assert "Traceback" not in err
     assert name in lines[0], lines[0]
@@ -65,11 +68,7 @@ CASES = [
 ]
 
 
-# Known bug being fixed in the audio reader (issue 8): garbage named .flac reaches soxr with rate 0.
-_KNOWN = {"generate-garbage-song": pytest.mark.xfail(strict=True, reason="garbage .flac: sample rate 0 reaches the resampler")}
-
-
-@pytest.mark.parametrize("argv,name", [pytest.param(*c[1:], id=c[0], marks=_KNOWN.get(c[0], ())) for c in CASES])
+@pytest.mark.parametrize("argv,name", [pytest.param(*c[1:], id=c[0]) for c in CASES])
 def test_bad_input_is_one_line_and_exit_1(capsys, bad, demo, argv, name):
     subst = {"{bad}": str(bad), "{demo_song}": str(demo.song_path), "{demo_lib}": str(demo.library_path)}
 
