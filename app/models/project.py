@@ -199,8 +199,12 @@ class ProjectModel(QObject):
         self.dance = state["dance"]
         self._first_entries.clear()
         self._fitted.clear()
-        if self._selection is not None and self._selection[1] >= len(self._bars):
+        # A selection made backwards (shift-click on an earlier bar) has its
+        # larger end first: check both ends, or bar 30 of (30, 5) outlives a grid
+        # with 16 bars and the candidate panel reads past the song's bars.
+        if self._selection is not None and max(self._selection) >= len(self._bars):
             self._selection = None
+            self.selected_candidate = None
         self.songChanged.emit()
         self.barsChanged.emit()
         self.danceChanged.emit()

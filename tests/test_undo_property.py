@@ -1,0 +1,403 @@
+"""Undo as a property (issue 8, item 6): random sequences of edits through the
+real undoable commands, with partial undo/redo steps in between.
+
+Each example builds a project on the built-in demo (song + procedural moves),
+sets the undo stack clean (S0), applies a random list of operations the way
+the main window does (``do_set``/``do_lock``/``do_clear``/``do_mark``/
+``do_search``/``do_generate``/``do_beat_grid``/settings: the same commands and
+the same model functions; the engine's Search and Generate run synchronously
+here instead of on a worker), and checks after every step:
+
+- the undo stack's count/index/clean flag agree with a reference history of
+  states (a push discards the redo branch; a discarded clean state is never
+  clean again);
+- an undo step gives exactly the state before that edit, a redo step exactly
+  the state after it; selecting bars changes no state;
+- the state is consistent (one bar per bar of the song, sessions only for
+  existing bars, a locked bar has a segment, the selection lies on the bars).
+
+At the end: undo everything gives S0 exactly, redo everything the final state
+exactly (every intermediate state on the way), and replaying the same list
+from S0 on a fresh stack gives the same states again (undo left no hidden
+state that changes later results). "Exactly" is deep equality of
+``ProjectModel.snapshot()`` (plus the song's grid) with every float compared
+by its bits.
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+
+import pytest
+from hypothesis import event, given, note, settings
+from hypothesis import strategies as st
+
+from test_app_support import demo_paths, demo_song  # noqa: F401  (sets QT_QPA_PLATFORM)
+
+from PySide6.QtGui import QUndoStack  # noqa: E402
+
+from app.commands import (  # noqa: E402
+    BeatGridCommand,
+    ClearBarCommand,
+    GenerateCommand,
+    LockCommand,
+    SearchCommand,
+    SetSegmentCommand,
+    SettingsCommand,
+    mark_good_command,
+    search_command,
+)
+from app.models.project import ProjectModel, generate_job  # noqa: E402
+from engine.errors import FuritsukeError  # noqa: E402
+from engine.progress import Progress  # noqa: E402
+
+
+# --------------------------------------------------------------------------- exact state
+def exact(x):
+    """Plain data with each float replaced by its bits (``float.hex``), so that
+    ``==`` tells 0.0 from -0.0 and a NaN equals itself only bit for bit."""
+    if isinstance(x, float):
+        return ("float", x.hex())
+    if isinstance(x, dict):
+        return {k: exact(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [exact(v) for v in x]
+    return x
+
+
+def state(m: ProjectModel) -> dict:
+    """Everything an undo must restore: the snapshot (bars, locks, origins,
+    sessions with page, marks, τ, k, history; grid; settings; dance digest)
+    and the song object in use (its grid must follow the grid overrides)."""
+    s = m.snapshot()
+    song = m.song
+    s["song_grid"] = {"settings": dict(song.settings), "n_bars": len(song.bars),
+                      "bar_beats": hashlib.sha256(song.bar_beats.tobytes()).hexdigest()}
+    return exact(s)
+
+
+# --------------------------------------------------------------------------- the project
+class Demo:
+    """The demo library and song (a short repr: hypothesis prints its arguments)."""
+
+    def __init__(self):
+        from engine.library import Library
+
+        paths = demo_paths()
+        self.library_path, self.song = paths.library_path, demo_song()
+        self.library = Library.open(self.library_path)
+
+    def __repr__(self):
+        return "Demo()"
+
+
+@pytest.fixture(scope="module")
+def demo(qapp):
+    """The demo library and song, opened once for the module."""
+    d = Demo()
+    yield d
+    d.library.close()
+
+
+def fresh_model(demo: Demo) -> ProjectModel:
+    m = ProjectModel()
+    m.set_library(demo.library, demo.library_path)
+    m.set_song(demo.song)
+    return m
+
+
+def edited_start(demo, dance_cache: dict) -> ProjectModel:
+    """A project with work in it (a moved downbeat, set and locked bars, a
+    searched bar with marks, a generated dance), opened with an empty stack."""
+    m = fresh_model(demo)
+    stack = QUndoStack()
+    first = float(m.song.bar_beats[0, 0])
+    stack.push(BeatGridCommand(m, None, first + 0.125))
+    ids = [int(i) for i in m.library.ids]
+    for b, seg in ((0, ids[3]), (1, ids[40]), (2, ids[41])):
+        stack.push(SetSegmentCommand(m, b, seg))
+    stack.push(LockCommand(m, [1], False))
+    page = m.page(4)
+    stack.push(mark_good_command(m, 4, page[2], True))
+    stack.push(search_command(m, 4))
+    stack.push(mark_good_command(m, 4, m.page(4)[0], True))
+    if "start" not in dance_cache:
+        dance_cache["start"] = generate_job(m)[1](Progress())
+    stack.push(GenerateCommand(m, dance_cache["start"]))
+    stack.push(LockCommand(m, [6, 7], True))
+    stack.clear()  # as if the project had just been opened
+    return m
+
+
+# --------------------------------------------------------------------------- operations
+# Bars and picks are drawn large and taken modulo what exists when the step runs
+# (the bar count changes with the beat grid), so every step is valid and shrinks to 0.
+BAR = st.one_of(st.integers(0, 120), st.integers(-3, -1))  # -1: the last bar
+# The far end of the selection: none (a click), a few bars either way, or any bar
+# (a shift-click, forwards or backwards).
+TO = st.one_of(st.none(), st.integers(-4, 4), st.tuples(st.just("bar"), BAR))
+PICK = st.integers(0, 500)
+SOURCE = st.sampled_from(["page", "library"])  # a candidate on screen, or any library segment
+# Beat-grid overrides: factors of the tracked tempo, or out of range (the view
+# shows the error and pushes nothing).
+BPM = st.sampled_from([None, 0.5, 0.75, 0.95, 1.0, 2.0, "too slow", "too fast"])
+# The first downbeat: moved by part of a beat or a beat, at 0 s, outside the
+# song, or at a fraction of its duration (late ones leave only a few bars).
+DOWNBEAT = st.one_of(
+    st.sampled_from([None, "+eighth", "+beat", "zero", "outside", "negative", 0.2, 0.45, 0.7, 0.85]),
+    st.floats(0.0, 0.9, allow_nan=False),
+)
+
+OP = st.one_of(
+    st.tuples(st.just("set"), BAR, TO, SOURCE, PICK),
+    st.tuples(st.just("lock"), BAR, TO, st.booleans()),
+    st.tuples(st.just("clear"), BAR, TO),
+    st.tuples(st.just("mark"), BAR, SOURCE, PICK, st.booleans()),
+    st.tuples(st.just("search"), BAR),
+    st.tuples(st.just("generate")),
+    st.tuples(st.just("grid"), BPM, DOWNBEAT),
+    st.tuples(st.just("settings"), st.sampled_from([0.5, 0.2, 1.0]), st.sampled_from([1.0, 0.0, 0.5]),
+              st.sampled_from([30, 60])),
+    st.tuples(st.just("select"), BAR, TO),
+    st.tuples(st.just("undo"), st.integers(1, 4)),
+    st.tuples(st.just("redo"), st.integers(1, 4)),
+)
+
+
+@dataclass
+class Harness:
+    """One model and its undo stack, with the reference history of states:
+    ``hist[i]`` is the state with ``i`` commands done; ``clean`` the index the
+    stack was last clean at (None once that state was discarded)."""
+
+    m: ProjectModel
+    stack: QUndoStack = field(default_factory=QUndoStack)
+    hist: list = field(default_factory=list)
+    idx: int = 0
+    clean: int | None = 0
+    trace: list = field(default_factory=list)  # the state after each operation
+    pushes: int = 0
+
+    def __post_init__(self):
+        self.stack.setClean()
+        self.hist = [state(self.m)]
+
+    # ---- the main window's edit paths, synchronously
+    def _select(self, bar, to=None) -> list[int]:
+        """Click ``bar`` (modulo the bar count), shift-click ``to``: the selected bars."""
+        n = self.m.n_bars
+        first = bar % n
+        last = first if to is None else (to[1] % n if isinstance(to, tuple) else first + to)
+        self.m.set_selection(first, last)
+        return self.m.selected_bars()
+
+    def _candidate(self, bar, source, pick):
+        ids = self.m.page(bar) if source == "page" else [int(i) for i in self.m.library.ids]
+        return ids[pick % len(ids)] if ids else None
+
+    def _pushed(self):
+        self.pushes += 1
+        if self.clean is not None and self.clean > self.idx:
+            self.clean = None  # the clean state was in the discarded redo branch
+        self.hist = self.hist[: self.idx + 1] + [state(self.m)]
+        self.idx += 1
+
+    def push(self, cmd):
+        self.stack.push(cmd)
+        self._pushed()
+
+    def apply(self, op):
+        kind, *a = op
+        m, stack = self.m, self.stack
+        before = state(m)
+        if kind == "set":  # MainWindow.do_set: one bar, or a macro over a range
+            bars = self._select(a[0], a[1])
+            seg = self._candidate(m.selected_bar, a[2], a[3])  # picked from the clicked bar's page
+            m.set_selected_candidate(seg)
+            if len(bars) == 1:
+                self.push(SetSegmentCommand(m, bars[0], seg))
+            else:
+                stack.beginMacro(f"Set bars {bars[0] + 1}–{bars[-1] + 1}")
+                for b in bars:
+                    stack.push(SetSegmentCommand(m, b, seg))
+                stack.endMacro()
+                self._pushed()
+        elif kind in ("lock", "clear"):  # do_lock / do_clear push only a change
+            bars = self._select(a[0], a[1])
+            cmd = LockCommand(m, bars, a[2]) if kind == "lock" else ClearBarCommand(m, bars)
+            if cmd.changes_anything:
+                self.push(cmd)
+            else:
+                assert state(m) == before
+        elif kind == "mark":  # do_mark, on the clicked bar
+            self._select(a[0])
+            bar = m.selected_bar
+            self.push(mark_good_command(m, bar, self._candidate(bar, a[1], a[2]), a[3]))
+        elif kind == "search":  # do_search on the clicked bar: the worker's job, run here
+            self._select(a[0])
+            bar = m.selected_bar
+            before_entry, job = m.search_job(bar)
+            after = job(Progress())
+            assert m.session_entry(bar) == before_entry
+            self.push(SearchCommand(m, bar, before_entry, after))
+        elif kind == "generate":  # do_generate
+            (_lib, _song, locked), job = generate_job(m)
+            dance = job(Progress())
+            assert m.locked_assignments() == locked
+            self.push(GenerateCommand(m, dance))
+        elif kind == "grid":  # do_beat_grid; an out-of-range value is refused, nothing pushed
+            bpm, down = self._grid_values(*a)
+            try:
+                cmd = BeatGridCommand(m, bpm, down)
+            except FuritsukeError:
+                assert state(m) == before, "a refused beat grid changed the project"
+            else:
+                self.push(cmd)
+        elif kind == "settings":  # the settings dialog pushes only a change
+            new = {"rho": a[0], "music_weight": a[1], "fps": a[2]}
+            if new != m.settings:
+                self.push(SettingsCommand(m, new))
+        elif kind == "select":  # not an edit: no state, no history
+            self._select(a[0], a[1])
+            assert state(m) == before, "selecting bars changed the project"
+        elif kind == "undo":
+            for _ in range(a[0]):
+                if not self.undo():
+                    break
+        elif kind == "redo":
+            for _ in range(a[0]):
+                if not self.redo():
+                    break
+        self.check()
+        self.trace.append(state(m))
+
+    def undo(self) -> bool:
+        """One undo step, checked against the history; False when there is none."""
+        if not self.stack.canUndo():
+            return False
+        self.stack.undo()
+        self.idx -= 1
+        assert state(self.m) == self.hist[self.idx], f"undo to step {self.idx} did not restore it"
+        self.check()
+        return True
+
+    def redo(self) -> bool:
+        if not self.stack.canRedo():
+            return False
+        self.stack.redo()
+        self.idx += 1
+        assert state(self.m) == self.hist[self.idx], f"redo to step {self.idx} did not restore it"
+        self.check()
+        return True
+
+    def _grid_values(self, bpm, down):
+        base = self.m._base_song
+        if bpm in ("too slow", "too fast"):
+            bpm = 10.0 if bpm == "too slow" else 1000.0
+        elif bpm is not None:
+            bpm = float(base.tempo) * bpm
+        if isinstance(down, float):
+            down *= float(base.duration)
+        elif down is not None:
+            first, beat = float(self.m.song.bar_beats[0, 0]), 60.0 / float(base.tempo)
+            down = {"+eighth": first + beat / 2, "+beat": first + beat, "zero": 0.0,
+                    "outside": float(base.duration) + 1.0, "negative": -1.0}[down]
+        return bpm, down
+
+    def check(self):
+        m, s = self.m, self.stack
+        assert s.count() == len(self.hist) - 1 and s.index() == self.idx
+        assert s.isClean() == (self.idx == self.clean), "the stack's clean flag disagrees with the history"
+        assert m.n_bars == len(m.song.bars)
+        assert all(0 <= b < m.n_bars for b in m.sessions()), "a session outlived its bar"
+        for b in m.bars():
+            assert (b.segment is None) == (b.origin is None), b
+            assert b.segment is not None or not b.locked, b
+        sel = m.selection()
+        assert sel is None or (0 <= min(sel) and max(sel) < m.n_bars), f"selection {sel} outside {m.n_bars} bars"
+        if m.selected_bar is not None:
+            m.page(m.selected_bar)  # what the candidate panel reads
+
+
+def run(m: ProjectModel, ops) -> Harness:
+    h = Harness(m)
+    for op in ops:
+        h.apply(op)
+    return h
+
+
+STARTS = st.sampled_from(["empty", "edited"])
+OPS = st.lists(OP, min_size=3, max_size=12)
+_dances: dict = {}
+
+
+# 25 sequences in CI (the ci profile's 60 scaled down: each takes about half a
+# second); FURITSUKE_FUZZ=long runs 833.
+@settings(max_examples=max(1, settings.default.max_examples * 5 // 12))
+@given(start=STARTS, ops=OPS)
+def test_undo_all_restores_the_start_and_redo_all_the_end(demo, start, ops):
+    m = fresh_model(demo) if start == "empty" else edited_start(demo, _dances)
+    h = run(m, ops)
+    note(f"{h.pushes} commands pushed, stack index {h.idx} of {h.stack.count()}")
+    for op in ops:
+        event(f"op {op[0]}")
+    event(f"pushes {h.pushes}")
+    s0, s1 = h.hist[0], h.hist[-1]
+    for _round in range(2):  # from wherever the sequence left the stack, and again from the end
+        while h.undo():
+            pass
+        assert state(m) == s0, "undoing everything did not give the initial state"
+        assert h.stack.isClean() == (h.clean == 0)
+        while h.redo():
+            pass
+        assert state(m) == s1, "redoing everything did not give the final state"
+    # undo all, drop the stack, replay the same operations: the same states again
+    while h.undo():
+        pass
+    h.stack.clear()
+    m.set_selection(None)  # as the first run began
+    again = run(m, ops)
+    assert again.trace == h.trace, "replaying the edits after undoing them gave other results"
+
+
+SELECTION_OPS = st.lists(st.one_of(
+    st.tuples(st.just("select"), BAR, st.tuples(st.just("bar"), BAR)),  # a range, either way
+    st.tuples(st.just("grid"), BPM, DOWNBEAT),
+    st.tuples(st.just("undo"), st.integers(1, 2)),
+    st.tuples(st.just("redo"), st.integers(1, 2)),
+), min_size=2, max_size=10)
+
+
+@given(ops=SELECTION_OPS)
+def test_the_selection_stays_on_the_bars_through_grid_changes_and_their_undo(demo, ops):
+    """The selection is not undo state, but a grid change (done, undone or
+    redone) that leaves fewer bars must not leave it past the last bar."""
+    h = run(fresh_model(demo), ops)
+    while h.undo():
+        pass
+    while h.redo():
+        pass
+
+
+# --------------------------------------------------------------------------- regressions
+def test_a_backward_selection_past_the_new_last_bar_is_dropped_by_a_grid_change(demo):
+    """Found by the property above: a selection made backwards, (30, 5), kept
+    bar 30 selected when half the tempo left 16 bars (only its second end was
+    checked), and the candidate panel then read bar 30 of the song."""
+    m = fresh_model(demo)
+    n0 = m.n_bars
+    m.set_selection(n0 - 2, 3)
+    m.set_selected_candidate(m.page(n0 - 2)[0])
+    stack = QUndoStack()
+    stack.push(BeatGridCommand(m, float(m.song.tempo) / 2.0, None))
+    assert m.n_bars < n0 - 2
+    assert m.selection() is None and m.selected_bar is None and m.selected_candidate is None
+    stack.undo()
+    m.set_selection(n0 - 2, 3)
+    stack.redo()
+    assert m.selection() is None
+    # a selection that still fits is kept, whichever way it was made
+    stack.undo()
+    m.set_selection(5, 2)
+    stack.redo()
+    assert m.selection() == (5, 2)
