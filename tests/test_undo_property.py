@@ -401,3 +401,25 @@ def test_a_backward_selection_past_the_new_last_bar_is_dropped_by_a_grid_change(
     m.set_selection(5, 2)
     stack.redo()
     assert m.selection() == (5, 2)
+
+
+def test_a_first_page_found_for_a_replaced_song_is_dropped_even_at_the_same_address(demo, monkeypatch):
+    """The derived first page of a bar comes back from a worker with a key saying
+    what it was computed from. The key held id()s of the song and library; a
+    song freed while the job ran can leave its address to the next one, and the
+    old song's page was then taken for the new song's bar. Every object
+    reusing one address is simulated by making id() constant."""
+    import app.models.project as project_module
+
+    monkeypatch.setattr(project_module, "id", lambda obj: 0, raising=False)
+    m = fresh_model(demo)
+    key, job = m.first_entry_job(3)
+    entry = job()
+    other = demo.song.with_grid(first_downbeat=float(demo.song.bar_beats[2, 0]))  # another song: other bars
+    m.set_song(other)
+    m.put_first_entry(3, key, entry)
+    assert m.cached_page(3) is None, "a page computed for the old song was kept"
+    # a result for the song and library in use is kept
+    key, job = m.first_entry_job(3)
+    m.put_first_entry(3, key, job())
+    assert m.cached_page(3) == m.first_entry(3)["page"]

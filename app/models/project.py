@@ -347,7 +347,9 @@ class ProjectModel(QObject):
         from engine.search import SearchSession
 
         library, intensity, rho = self.library, float(self.song.bar_intensity_norm[bar]), float(self.settings["rho"])
-        key = (id(library), id(self.song), rho)
+        # The key holds the library and song themselves, not their id()s: a
+        # song freed while the job runs can leave its address to the next one.
+        key = (library, self.song, rho)
 
         def job(progress=None):
             s = SearchSession(library, intensity, rho=rho, page_size=PAGE_SIZE)
@@ -359,7 +361,8 @@ class ProjectModel(QObject):
     def put_first_entry(self, bar: int, key, entry: dict) -> None:
         """Keep a first page computed by ``first_entry_job`` unless the library,
         grid or settings changed since."""
-        if key != (id(self.library), id(self.song), float(self.settings["rho"])) or bar >= self.n_bars:
+        library, song, rho = key
+        if library is not self.library or song is not self.song or rho != float(self.settings["rho"]) or bar >= self.n_bars:
             return
         self._first_entries.setdefault(bar, entry)
         self.pageReady.emit(bar)
