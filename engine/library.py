@@ -310,9 +310,11 @@ class Library:
                 raise self._error(err) from None
 
     @contextlib.contextmanager
-    def _transaction(self, timeout: float = WRITE_TIMEOUT):
-        """``BEGIN IMMEDIATE … COMMIT`` (rolled back if the block raises); SQLite
+    def _transaction(self, timeout: Optional[float] = None):
+        """``BEGIN IMMEDIATE … COMMIT`` (rolled back if the block raises), waiting up
+        to ``timeout`` s (default ``WRITE_TIMEOUT``) for another writer; SQLite
         errors become the library's ``InputError`` naming the library file."""
+        timeout = WRITE_TIMEOUT if timeout is None else timeout
         with self._lock:
             db = self._db()
             try:
@@ -355,7 +357,7 @@ class Library:
         """``<library>.sources.json``: the source files, kept beside the database."""
         return manifest_path(self.path)
 
-    def _write_manifest(self, *, timeout: float = WRITE_TIMEOUT) -> None:
+    def _write_manifest(self, *, timeout: Optional[float] = None) -> None:
         """Rewrite the manifest from the takes table (best effort: the commit it
         follows already happened, so a failure here only leaves it behind)."""
         try:
