@@ -11,6 +11,14 @@ streaming resampler (soxr) and reduced on the fly to small per-frame arrays:
 - the min/max waveform envelope in bins of 64 samples (the base of the pyramid).
 
 Raw samples are never kept: a 30-minute song needs tens of MB, not gigabytes.
+
+Bad files (docs/robustness/audio.md): the file's content decides how it is read,
+not its extension. Blocks are read until the decoder has no more (a header that
+claims more or less than the data is not believed). When libsndfile stops part-way
+(a cut-off or damaged FLAC) ffmpeg decodes what is there. Refused with plain words:
+what no decoder opens (named by what its first bytes look like), sample rates outside
+4-768 kHz and more than ``MAX_SECONDS`` of audio (absurd headers must not allocate or
+resample for hours). NaN/Inf samples read as 0; float samples beyond ±1e6 are clipped.
 """
 from __future__ import annotations
 
@@ -115,7 +123,7 @@ def probe(path: Path) -> AudioInfo:
     except Exception as err:  # libsndfile's errors are not one class across versions
         info = _ffprobe(path)
         if info is None:
-            raise InputError(path, undecodable_problem(path)) from err
+            raise InputError(path, _undecodable(path)) from err
     _check_format(path, info)
     return info
 
@@ -134,7 +142,9 @@ def _ffprobe(path: Path) -> AudioInfo | None:
         streams = json.loads(out.stdout or b"{}").get("streams") or []
         if out.returncode != 0 or not streams:
             return None
-        return AudioInfo(int(streams[0]["sample_rate"]), int(streams[0]["channels"]), "ffmpeg")
+        info = AudioInfo(int(streams[0]["sample_rate"]), int(streams[0]["channels"]), "ffmpeg")
+        # ffprobe guesses a stream in some garbage (0 Hz, 0 channels): that is no audio
+        return info if info.sample_rate > 0 and info.channels > 0 else None
     except (ValueError, KeyError, TypeError, AttributeError, IndexError, subprocess.SubprocessError, OSError):
         return None
 
@@ -198,7 +208,7 @@ def _looks_like_text(head: bytes) -> bool:
         return printable >= 0.95 * len(head)
 
 
-def undecodable_problem(path: Path) -> str:
+def _undecodable(path: Path) -> str:
     """Plain words for a file no decoder can read, from what its first bytes look like."""
     try:
         with open(path, "rb") as f:
@@ -222,13 +232,26 @@ def _stopped_problem(path: Path, stop: _DecodeStopped) -> str:
     if stop.empty:
         return "contains no audio (0 samples): is it cut short?"
     if stop.seconds <= 0:
-        return undecodable_problem(path)
+        return _undecodable(path)
     of = f" of {stop.total:.1f} s" if stop.total and stop.total > stop.seconds else ""
     return f"is damaged: decoding stopped at {stop.seconds:.1f} s{of}; re-export or re-download it"
 
 
 def _block_frames(channels: int) -> int:
     return max(1024, min(BLOCK, _BLOCK_BYTES // (4 * max(1, channels))))
+
+
+# what libsndfile raises on damaged data (LibsndfileError is a RuntimeError)
+_SF_ERRORS = (RuntimeError, ValueError, OverflowError, OSError)
+
+
+def _reached(f, read: int) -> int:
+    """Frames decoded before a failed read (libsndfile's position counts the part of the
+    failed block it got through)."""
+    try:
+        return max(read, int(f.tell()))
+    except Exception:
+        return read
 
 
 def _sf_blocks(path: Path, info: AudioInfo):
@@ -244,13 +267,17 @@ def _sf_blocks(path: Path, info: AudioInfo):
             total = f.frames / info.sample_rate if 0 < f.frames < 2**62 else None
             size, ch = _block_frames(f.channels), f.channels
             while True:
-                # into a buffer of our own: read() alone stops where the header says the file ends
-                block = f.read(size, dtype="float32", always_2d=True, out=np.empty((size, ch), np.float32))
+                try:
+                    # into a buffer of our own: read() alone stops where the header says the file ends
+                    block = f.read(size, dtype="float32", always_2d=True, out=np.empty((size, ch), np.float32))
+                except _SF_ERRORS:
+                    read = _reached(f, read)
+                    raise
                 if not len(block):
                     return
                 read += len(block)
                 yield block.mean(axis=1, dtype=np.float32) if block.shape[1] > 1 else block[:, 0]
-    except (RuntimeError, sf.LibsndfileError, ValueError, OverflowError, OSError):
+    except _SF_ERRORS:
         raise _DecodeStopped(read / info.sample_rate, total) from None
 
 
@@ -276,7 +303,7 @@ def _ff_blocks(path: Path, info: AudioInfo):
                 proc.kill()
             rc = proc.wait()
     if rc != 0:
-        raise InputError(path, undecodable_problem(path))
+        raise InputError(path, _undecodable(path))
 
 
 def _sanitised(block: np.ndarray) -> np.ndarray:
@@ -326,14 +353,18 @@ def _sf_full(path: Path, info: AudioInfo) -> np.ndarray:
                 if pos == len(buf):
                     done.append(buf)
                     buf, pos = np.empty((max(BLOCK, len(buf)), ch), np.float32), 0
-                got = f.read(min(size, len(buf) - pos), dtype="float32", always_2d=True, out=buf[pos:])
+                try:
+                    got = f.read(min(size, len(buf) - pos), dtype="float32", always_2d=True, out=buf[pos:])
+                except _SF_ERRORS:
+                    read = _reached(f, read)
+                    raise
                 if not len(got):
                     break
                 if not np.all(np.isfinite(got)):
                     np.nan_to_num(got, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
                 pos += len(got)
                 read += len(got)
-    except (RuntimeError, sf.LibsndfileError, ValueError, OverflowError, OSError):
+    except _SF_ERRORS:
         raise _DecodeStopped(read / info.sample_rate, total) from None
     # the unused tail of an over-sized buffer was never touched, so it costs no memory
     return np.concatenate(done + [buf[:pos]]) if done else buf[:pos]
@@ -352,7 +383,7 @@ def _ff_full(path: Path, info: AudioInfo) -> np.ndarray:
                 raw += chunk
         rc = proc.wait()
     if rc != 0:
-        raise InputError(path, undecodable_problem(path))
+        raise InputError(path, _undecodable(path))
     frame = 4 * info.channels
     del raw[len(raw) // frame * frame:]
     data = np.frombuffer(raw, dtype="<f4").reshape(-1, info.channels)  # a writable view of raw (no copy)

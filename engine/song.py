@@ -64,7 +64,8 @@ Cache
     (milliseconds). Directory: ``cache_dir`` argument, else :func:`engine.paths.cache_dir`
     (``$FURITSUKE_CACHE``, else ``cache/`` in the user's data folder), subfolder ``songs``.
     ``cache_dir=False`` disables it. Writes are atomic; an unreadable entry is
-    ignored and recomputed.
+    ignored and recomputed, and so is a foreign one (arrays of the wrong shape, type
+    or size, non-finite values, unsorted beats); it is never unpickled.
 """
 from __future__ import annotations
 
@@ -672,8 +673,10 @@ class Song:
 
         ``bpm`` / ``first_downbeat`` (seconds) override the tracked grid (module doc).
         ``cache_dir``: folder for the analysis cache (None: default, False: no cache).
-        Raises InputError naming the file when it cannot be decoded, is empty, or is
-        shorter than two bars.
+        Raises InputError naming the file, in plain words, when it is missing, not a
+        readable regular file, empty, undecodable or damaged (``engine.audio``), silent,
+        almost silent, without a steady beat, or shorter than two bars; a file cut short
+        is analysed up to where its data ends (docs/robustness/audio.md lists every case).
         """
         progress = progress or NULL
         path = Path(path)
