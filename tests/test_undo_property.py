@@ -423,3 +423,64 @@ def test_a_first_page_found_for_a_replaced_song_is_dropped_even_at_the_same_addr
     key, job = m.first_entry_job(3)
     m.put_first_entry(3, key, job())
     assert m.cached_page(3) == m.first_entry(3)["page"]
+
+
+# --------------------------------------------------------------------------- the window's modified flag
+@pytest.fixture(scope="module")
+def window(qapp, demo, tmp_path_factory):
+    """One main window on the demo for the module (its own user data folder:
+    the recovery file is checked)."""
+    from app.views.main_window import MainWindow
+    from test_app_support import make_home
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("FURITSUKE_HOME", str(make_home(tmp_path_factory.mktemp("undo-window"))))
+        win = MainWindow(interactive=False)
+        win.model.set_library(demo.library, demo.library_path)
+        win.model.set_song(demo.song)
+        yield win
+        win.wait_idle(60)
+        win.undo_stack.setClean()
+        win.model.set_library(None)  # the demo fixture closes the library after this
+        win.close()
+
+
+WINDOW_OPS = st.lists(st.one_of(
+    st.tuples(st.just("set"), BAR, TO, SOURCE, PICK),
+    st.tuples(st.just("lock"), BAR, TO, st.booleans()),
+    st.tuples(st.just("clear"), BAR, TO),
+    st.tuples(st.just("mark"), BAR, SOURCE, PICK, st.booleans()),
+    st.tuples(st.just("grid"), BPM, DOWNBEAT),
+    st.tuples(st.just("undo"), st.integers(1, 3)),
+    st.tuples(st.just("redo"), st.integers(1, 3)),
+    st.tuples(st.just("save")),
+), min_size=2, max_size=12)
+
+
+@settings(max_examples=max(1, settings.default.max_examples // 4))
+@given(ops=WINDOW_OPS)
+def test_the_window_is_modified_exactly_when_the_stack_is_off_its_clean_state(window, tmp_path_factory, ops):
+    """The title's [*] and the recovery file follow the undo stack: saved (or
+    opened) = clean = not modified and no recovery file; an edit = modified,
+    recovery file written; undoing back to the saved state = not modified again
+    and the recovery file gone; a save in the redo branch that a new edit
+    discards can never be reached again."""
+    from app import settings as app_settings
+
+    win = window
+    win.undo_stack.clear()  # this example starts as if the project had just been opened
+    win._restored_dirty = False
+    win.model.project_path = None
+    h = Harness(win.model, win.undo_stack)
+    save_to = tmp_path_factory.mktemp("saved") / "p.furitsuke"
+    for op in ops:
+        if op[0] == "save":
+            assert win.save_project(save_to), win.errors
+            h.clean = h.idx
+        else:
+            h.apply(op)
+        win.wait_idle(60)  # the candidate panel's first pages, found on workers
+        modified = h.idx != h.clean
+        h.check()
+        assert win.isWindowModified() == modified == win.is_modified(), f"after {op[0]}"
+        assert app_settings.recovery_path().exists() == modified, f"recovery file after {op[0]}"
