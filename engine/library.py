@@ -386,8 +386,11 @@ class Library:
                 doc = {"format": MANIFEST_FORMAT, "version": 1, "library_uuid": meta.get("library_uuid"),
                        "revision": meta.get("revision"), "sources": sources}
                 _remove_stale_temporaries(self.manifest_path)
+                # One source per line, readable; json's C encoder (indent= would use the slow one).
+                head = json.dumps({k: v for k, v in doc.items() if k != "sources"})[:-1]
+                text = head + ', "sources": [\n' + ",\n".join(json.dumps(e) for e in sources) + "\n]}\n"
                 with replacing(self.manifest_path, suffix=".tmp") as tmp:
-                    tmp.write_text(json.dumps(doc, indent=1), encoding="utf-8")
+                    tmp.write_text(text, encoding="utf-8")
             self.manifest_problem = None
         except (OSError, InputError) as err:
             self.manifest_problem = str(err)
@@ -823,6 +826,8 @@ def _check_file(path: Path) -> None:
     """Before SQLite sees it: refuse what is plainly not a library (SQLite would
     call a text file "not a database" at best, and an empty one a new library)."""
     _check_place(path)
+    if path.exists() and not path.is_file():
+        raise InputError(path, "is not a regular file (a device or a pipe?); choose a library file")
     try:
         with open(path, "rb") as f:
             head = f.read(100)
@@ -994,10 +999,25 @@ def _read_manifest(mpath) -> Optional[list[dict]]:
     doc = _read_manifest_doc(mpath)
     if doc is None:
         return None
+    def number(v, kind=float):
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and v > 0
+        return kind(v) if ok and (kind is float or float(v).is_integer()) else None
+
     out = []
     for e in doc["sources"]:
-        if isinstance(e, dict) and isinstance(e.get("path"), str):
-            out.append(e)
+        if isinstance(e, dict) and isinstance(e.get("path"), str) and e["path"]:
+            # Hand-edited or damaged entries: a value of the wrong type counts as not given.
+            out.append({
+                "path": e["path"],
+                "sha256": e.get("sha256") if isinstance(e.get("sha256"), str) else None,
+                "bpm": number(e.get("bpm")),
+                "first_beat": e["first_beat"] if isinstance(e.get("first_beat"), (int, float))
+                and not isinstance(e.get("first_beat"), bool) and np.isfinite(e["first_beat"]) else None,
+                "mirror": e.get("mirror") if isinstance(e.get("mirror"), bool) else True,
+                "take_id": number(e.get("take_id"), int),
+                "first_segment_id": number(e.get("first_segment_id"), int),
+                "n_segments": number(e.get("n_segments"), int),
+            })
     return out
 
 
@@ -1072,6 +1092,16 @@ def _reusable_ids(db: sqlite3.Connection, ids: Optional[dict], n_seg: int) -> tu
 
 
 # ----------------------------------------------------------------- rebuild
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True  # exists, not ours
+    return True
+
+
 def _aside_name(path: Path, label: str) -> Path:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     base = path.with_name(f"{path.name}.{label}-{stamp}")
@@ -1137,7 +1167,10 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
                    for e in entries if isinstance(e.get("first_segment_id"), int)), default=0)
 
     tmp = path.with_name(f".{path.name}.rebuild-{os.getpid()}")
-    for stale in path.parent.glob(f".{path.name}.rebuild-*"):
+    for stale in path.parent.glob(f".{path.name}.rebuild-*"):  # left by a rebuild that was killed
+        pid = stale.name[len(f".{path.name}.rebuild-"):].split("-")[0].split(".")[0]
+        if pid.isdigit() and int(pid) != os.getpid() and _alive(int(pid)):
+            continue  # another rebuild is running now
         with contextlib.suppress(OSError):
             stale.unlink()
     new = Library.open(tmp)

@@ -380,6 +380,72 @@ def test_rebuild_of_a_healthy_library_keeps_the_old_one(healthy, tmp_path):
     assert Path(report.moved_aside).read_bytes() == original
 
 
+def test_rebuild_with_a_damaged_manifest(healthy, sources, tmp_path):
+    path = tmp_path / "motions.sqlite"
+    path.write_bytes(_bad_files(healthy[0])["zeros"])
+    doc = json.loads(manifest_path(healthy[0]).read_text())
+    doc["sources"][0].update(bpm="fast", first_beat=[1], mirror="yes", take_id=-3, n_segments="many")
+    doc["sources"][1] = {"path": 42}
+    doc["sources"].append("not an entry")
+    manifest_path(path).write_text(json.dumps(doc))
+    assert known_sources(path) == [sources[0], sources[2]]  # what can be read of it
+    lib, report = rebuild(path)
+    with lib:
+        assert report.imported == [sources[0], sources[2]] and report.ok
+        by_path = {t.path: t for t in lib.takes}
+        assert by_path[sources[2]].bpm == 120.0  # the intact entry kept its options and its ids
+        assert by_path[sources[2]].id == healthy[1]["takes"][2][0]
+        assert by_path[sources[0]].id > by_path[sources[2]].id  # a new id, not one another take had
+
+
+def test_unreadable_manifest_falls_back_to_the_takes_table(healthy, sources, tmp_path):
+    path = _copy_library(healthy[0], tmp_path)
+    manifest_path(path).write_text('{"format": "furitsuke-library-sources", "sources": [')  # cut short
+    db = sqlite3.connect(path)
+    db.execute("UPDATE meta SET value = '2' WHERE key = 'schema_version'")
+    db.commit()
+    db.close()
+    with pytest.raises(LibraryUnusable) as info:
+        Library.open(path)
+    assert info.value.reason == "newer" and info.value.sources == sources
+
+
+_REBUILD_THEN_DIE = """
+import os, signal, sys
+sys.path.insert(0, {repo!r})
+from engine.library import rebuild
+from engine.progress import Progress
+
+def update(fraction, message):
+    if fraction > 0.4:  # half-way through the imports
+        os.kill(os.getpid(), signal.SIGKILL)
+
+rebuild({db!r}, progress=Progress(update))
+"""
+
+
+def test_rebuild_killed_midway_leaves_the_damaged_library_in_place(healthy, sources, tmp_path):
+    path = tmp_path / "motions.sqlite"
+    damaged = _bad_files(healthy[0])["damaged-pages-middle"]
+    path.write_bytes(damaged)
+    shutil.copy2(manifest_path(healthy[0]), manifest_path(path))
+    r = subprocess.run([sys.executable, "-c", _REBUILD_THEN_DIE.format(repo=str(REPO), db=str(path))])
+    assert r.returncode == -signal.SIGKILL
+    assert path.read_bytes() == damaged and len(known_sources(path)) == 3  # as it was: rebuild can run again
+    assert list(tmp_path.glob(".motions.sqlite.rebuild-*"))  # the killed one's temporary library
+    lib, report = rebuild(path)
+    with lib:
+        assert _snapshot(lib) == healthy[1]
+    assert not list(tmp_path.glob(".motions.sqlite*"))  # its temporaries cleared
+
+
+def test_library_that_is_a_pipe(tmp_path):
+    path = tmp_path / "motions.sqlite"
+    os.mkfifo(path)
+    with pytest.raises(InputError, match="not a regular file"):
+        Library.open(path)  # and does not hang reading it
+
+
 # ----------------------------------------------------- crashes and the file system
 _IMPORT_THEN_DIE = """
 import os, signal, sys
