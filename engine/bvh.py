@@ -1,21 +1,53 @@
 """BVH read and write. Euler angles exist only here, each joint in its own order.
 
 Reading accepts what real exporters write: any channel count and order per
-joint (3 or 6, mixed orders in one file), End Sites, CRLF/tabs/blank lines,
-joint names with spaces and zero-length bones. A joint's position channels
-*replace* its OFFSET (the convention of Blender's importer and of the Bandai
-Namco files, whose position channels repeat the offsets of every joint but the
-travelling one).
+joint (0 to 6, mixed orders in one file; channel names in any letter case),
+End Sites, CRLF, CR-only or LF line ends, tabs, blank lines, joint names with
+spaces and zero-length bones. A joint's position channels *replace* its OFFSET
+(the convention of Blender's importer and of the Bandai Namco files, whose
+position channels repeat the offsets of every joint but the travelling one).
 
 Rotations are returned as xyzw quaternions (:mod:`engine.quat`). A channel
 order such as ``Zrotation Xrotation Yrotation`` means ``R = Rz @ Rx @ Ry``,
 which is scipy's intrinsic ``from_euler("ZXY", [z, x, y])``.
+
+What a bad file gets (the table with one test per row is
+``docs/robustness/bvh.md``). :func:`read_bvh` raises only
+:class:`~engine.errors.InputError` (file named, line number where there is
+one); nothing else escapes, whatever the bytes.
+
+- **Refused**: an empty or blank file, a folder, a device or pipe, a file
+  over 1 GiB, binary garbage (no ``HIERARCHY``); a hierarchy cut short (no
+  ``MOTION``), unbalanced braces, a joint without its ``{`` block, an unknown
+  channel name, a channel listed twice, a ``CHANNELS`` count outside 0-6 or
+  not matching the names listed, no channels at all; ``Frames:`` missing, not
+  a whole number, or 0; ``Frame Time`` outside 0.0001-10 s (0, negative,
+  NaN included); a value that is not a number, NaN or infinite, or beyond
+  ±1e9 (an OFFSET or a motion value); a line with the wrong number of values;
+  **fewer frames than** ``Frames:`` **says, or a last frame cut mid-line**
+  (a truncated file: what is missing is unknown, so nothing is guessed);
+  anything after the data that is not a frame; more than 50 million
+  joint-frames (frames × joints; the arrays would not fit in memory).
+  A header's frame count is never used to size anything: a file claiming
+  10^9 frames costs what its bytes cost.
+- **Repaired, with a warning** (``BvhData.warnings``, one line each naming the
+  file; :func:`engine.retarget.load_canonical_with_info` passes them on in
+  ``RetargetInfo.warnings``): more whole frames than ``Frames:`` says (all are
+  kept, as Blender does); joint names that are neither UTF-8 nor Shift-JIS
+  (read as Windows-1252, else Latin-1, so nothing is lost but the spelling
+  may be wrong).
+- **Read as is**: Shift-JIS names (MMD), UTF-16 files with a byte-order mark,
+  duplicate joint names (joints are told apart by their place in the
+  hierarchy; retargeting picks key joints by hierarchy too), hierarchies of
+  any depth (nothing here recurses), a ``CHANNELS 0`` joint (it keeps its
+  rest pose).
 """
 from __future__ import annotations
 
 import re
+import stat
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -41,12 +73,15 @@ class BvhData:
       (the offset, replaced by the position channels where a joint has them),
       or None when no joint but the root has position channels. Forward
       kinematics must use it when present (:meth:`fk`).
+    - ``warnings``: what was repaired while reading, one line each naming the
+      file (e.g. more frames than the header says); empty for a clean file.
     """
 
     motion: Motion
     channels: list[tuple[str, ...]]
     path: str | None
     local_pos: np.ndarray | None = None
+    warnings: list[str] = field(default_factory=list)
 
     def fk(self, joints=None):
         """World positions ``(F, J, 3)`` and rotations ``(F, J, 4)``, honouring ``local_pos``.
@@ -92,15 +127,31 @@ def _cmul(a, b):
 # ---------------------------------------------------------------------------
 # Reading
 # ---------------------------------------------------------------------------
+_MAX_FILE_BYTES = 1 << 30  # the text, its decoded copy and the numbers must fit in memory together
+_MAX_JOINT_FRAMES = 50_000_000  # frames x joints; ~1.6 GB per (F, J, 4) float64 array
+_MAX_ABS = 1e9  # no length or angle in a real take comes near this; 1e308 would overflow FK
+_FRAME_TIME = (1e-4, 10.0)  # seconds: 10000 fps down to one frame per 10 s
+_CHANNEL_NAMES = {c.lower(): c for c in (*_ROT, *_POS)}
+_WS = re.compile(r"[ \t\r\v\f]+")  # the whitespace numpy's parser skips
+
+
+def _clip(text: str, n: int = 40) -> str:
+    """``text`` shortened for a message (a 'name' may be a megabyte of garbage)."""
+    return text if len(text) <= n else text[: n - 1] + "…"
+
+
 def _float(tok: str, path, lineno: int, what: str) -> float:
     try:
-        return float(tok)
+        v = float(tok)
     except ValueError:
-        raise InputError(path, f"line {lineno}: {what}: {tok!r} is not a number") from None
+        raise InputError(path, f"line {lineno}: {what}: {_clip(tok)!r} is not a number") from None
+    if not np.isfinite(v):
+        raise InputError(path, f"line {lineno}: {what}: {_clip(tok)!r} is not a finite number")
+    return v
 
 
 def _parse_header(lines: list[str], path):
-    """Returns (names, parents, offsets, channels, end_sites, motion_line_index)."""
+    """Returns (names, parents, offsets, channels, end_sites)."""
     names: list[str] = []
     parents: list[int] = []
     offsets: list[tuple[float, float, float]] = []
@@ -108,35 +159,48 @@ def _parse_header(lines: list[str], path):
     end_sites: dict[int, np.ndarray] = {}
     stack: list[int] = []  # open joint blocks; -2 marks an End Site block
     pending: int | None = None  # joint (or -2) declared, waiting for its "{"
+    pending_line = 0
     seen_root = False
-    i = 0
-    n = len(lines)
-    while i < n:
+    end_owner = -1
+
+    def no_block(lineno):
+        what = "End Site" if pending == -2 else f"joint {_clip(names[pending])!r}"
+        return InputError(path, f"line {pending_line}: {what} has no '{{' block (found something else on line {lineno})")
+
+    for i, raw in enumerate(lines):
         lineno = i + 1
-        line = lines[i].strip()
-        i += 1
+        line = raw.strip()
         if not line:
             continue
-        # Braces may share a line with other words; peel them off.
-        while line.startswith("{") or line.startswith("}"):
-            if line[0] == "{":
+        # Braces may share a line with other words (or be 100,000 on one line); peel them off.
+        k = 0
+        while k < len(line) and line[k] in "{}":
+            if line[k] == "{":
                 if pending is None:
                     raise InputError(path, f"line {lineno}: '{{' without a joint before it")
                 stack.append(pending)
                 pending = None
             else:
+                if pending is not None:
+                    raise no_block(lineno)
                 if not stack:
                     raise InputError(path, f"line {lineno}: '}}' closes nothing")
                 stack.pop()
-            line = line[1:].strip()
-        if not line:
-            continue
+            k += 1
+            while k < len(line) and line[k].isspace():
+                k += 1
+        if k:
+            line = line[k:]
+            if not line:
+                continue
         opens = line.endswith("{")
         if opens:
             line = line[:-1].strip()
         parts = line.split(None, 1)
         word, rest = parts[0], (parts[1].strip() if len(parts) > 1 else "")
         up = word.upper()
+        if up in ("ROOT", "JOINT", "END", "MOTION") and pending is not None:
+            raise no_block(lineno)
         if up == "HIERARCHY":
             pass
         elif up in ("ROOT", "JOINT"):
@@ -157,17 +221,20 @@ def _parse_header(lines: list[str], path):
             parents.append(parent)
             offsets.append((0.0, 0.0, 0.0))
             channels.append(())
-            pending = len(names) - 1
+            pending, pending_line = len(names) - 1, lineno
         elif up == "END":
             if not stack or stack[-1] == -2:
                 raise InputError(path, f"line {lineno}: End Site outside a joint")
-            pending = -2
+            pending, pending_line = -2, lineno
             end_owner = stack[-1]
         elif up == "OFFSET":
             vals = rest.split()
             if len(vals) != 3:
                 raise InputError(path, f"line {lineno}: OFFSET needs 3 numbers, got {len(vals)}")
             off = tuple(_float(v, path, lineno, "OFFSET") for v in vals)
+            if max(abs(v) for v in off) > _MAX_ABS:
+                raise InputError(path, f"line {lineno}: OFFSET {max(off, key=abs):g} is out of range "
+                                       f"(beyond ±{_MAX_ABS:g}; is this a BVH file?)")
             owner = pending if pending is not None else (stack[-1] if stack else None)
             if owner is None:
                 raise InputError(path, f"line {lineno}: OFFSET outside a joint")
@@ -185,24 +252,29 @@ def _parse_header(lines: list[str], path):
             try:
                 count = int(vals[0])
             except ValueError:
-                raise InputError(path, f"line {lineno}: CHANNELS count {vals[0]!r} is not a whole number") from None
-            chans = tuple(vals[1:])
-            if len(chans) != count:
-                raise InputError(path, f"line {lineno}: CHANNELS says {count} but lists {len(chans)}")
-            for c in chans:
-                if c not in _ROT and c not in _POS:
-                    raise InputError(path, f"line {lineno}: unknown channel {c!r}")
+                raise InputError(path, f"line {lineno}: CHANNELS count {_clip(vals[0])!r} is not a whole number") from None
+            if not 0 <= count <= 6:
+                raise InputError(path, f"line {lineno}: CHANNELS count must be 0 to 6, got {count}")
+            if len(vals) - 1 != count:
+                raise InputError(path, f"line {lineno}: CHANNELS says {count} but lists {len(vals) - 1}")
+            chans = []
+            for c in vals[1:]:
+                name = _CHANNEL_NAMES.get(c.lower())
+                if name is None:
+                    raise InputError(path, f"line {lineno}: unknown channel {_clip(c)!r} (known: "
+                                           "Xposition Yposition Zposition Xrotation Yrotation Zrotation)")
+                chans.append(name)
             if len(set(chans)) != len(chans):
                 raise InputError(path, f"line {lineno}: a channel is listed twice")
-            channels[owner] = chans
+            channels[owner] = tuple(chans)
         elif up == "MOTION":
-            if stack or pending is not None:
+            if stack:
                 raise InputError(path, f"line {lineno}: MOTION before the hierarchy is closed (unbalanced braces)")
             if not names:
                 raise InputError(path, f"line {lineno}: no ROOT joint before MOTION")
-            return names, parents, offsets, channels, end_sites, i
+            return names, parents, offsets, channels, end_sites
         else:
-            raise InputError(path, f"line {lineno}: unexpected {word!r} in the hierarchy")
+            raise InputError(path, f"line {lineno}: unexpected {_clip(word)!r} in the hierarchy")
         if opens:
             if pending is None:
                 raise InputError(path, f"line {lineno}: '{{' without a joint before it")
@@ -213,100 +285,221 @@ def _parse_header(lines: list[str], path):
     raise InputError(path, "no MOTION section (file truncated?)")
 
 
+_STARTS_BVH = re.compile(r"\s*HIERARCHY\b", re.IGNORECASE)
 _NUM_LINE = re.compile(r"\s*(frames|frame\s*time)\s*:\s*(\S+)", re.IGNORECASE)
 
 
-def _locate_bad_data(path, body_lines: list[str], first_lineno: int, n_ch: int, n_frames: int) -> str:
-    """Slow path for an error message: find the first data line that is wrong."""
+def _parse_table(body: str, n_ch: int):
+    """The frames of the motion block as ``(F, n_ch)`` float64, or None if any line is off.
+
+    One C call parses the whole block. A ``nan`` appended to every line marks
+    where lines end, so the same call also proves that each non-blank line
+    holds exactly ``n_ch`` values and that no value is NaN or infinite (a real
+    NaN would break the pattern): no Python loop over lines or values.
+    """
+    if not body.endswith("\n"):
+        body += "\n"
+    marked = body.replace("\n", " nan\n")
+    n_lines = (len(marked) - len(body)) // 4
+    try:
+        data = np.fromstring(marked, dtype=np.float64, sep=" ")
+    except ValueError:
+        return None
+    del marked
+    ends = np.flatnonzero(~np.isfinite(data))
+    if ends.size != n_lines:
+        return None  # a value is NaN or infinite
+    per_line = np.diff(ends, prepend=-1) - 1
+    full = per_line == n_ch
+    if not np.all(full | (per_line == 0)):
+        return None
+    F = int(np.count_nonzero(full))
+    if full[:F].all():  # no blank line between frames: a view, no copy
+        table = data[: F * (n_ch + 1)].reshape(F, n_ch + 1)[:, :n_ch]
+    else:
+        table = np.delete(data, ends).reshape(F, n_ch)
+    if F and max(-table.min(), table.max()) > _MAX_ABS:
+        return None
+    return table
+
+
+def _number(tok: str):
+    """``tok`` as numpy's parser reads it, or None if it is not a number."""
+    try:
+        v = np.fromstring(tok, dtype=np.float64, sep=" ")
+    except ValueError:
+        return None
+    return float(v[0]) if v.size == 1 else None
+
+
+def _locate_bad_data(body: str, first_lineno: int, n_ch: int, n_frames: int) -> str:
+    """Slow path, for the message only: what is wrong with the motion block, and on which line."""
+    lines = body.split("\n")
+    toks_of = (lambda s: [t for t in _WS.split(s) if t])
+    last = max((k for k, s in enumerate(lines) if s.strip(" \t\r\v\f")), default=-1)
     frame = 0
-    for k, line in enumerate(body_lines):
-        toks = line.split()
-        if not toks:
+    for k, line in enumerate(lines):
+        if not line.strip(" \t\r\v\f"):
             continue
         lineno = first_lineno + k
-        for t in toks:
-            try:
-                float(t)
-            except ValueError:
-                return f"line {lineno}: {t!r} is not a number"
+        try:
+            vals = np.fromstring(line, dtype=np.float64, sep=" ")
+        except ValueError:
+            vals = None
+        toks = toks_of(line)
+        if vals is None or vals.size != len(toks):
+            i = next((i for i, t in enumerate(toks) if _number(t) is None), 0)
+            msg = f"line {lineno}: {_clip(toks[i])!r} is not a number"
+            if k == last and i == len(toks) - 1:
+                msg += " (the file ends in the middle of it: truncated?)"
+            return msg
+        if not np.all(np.isfinite(vals)):
+            bad = toks[int(np.argmax(~np.isfinite(vals)))]
+            return f"line {lineno}: {_clip(bad)!r} is not a finite number"
         if len(toks) != n_ch:
-            return f"line {lineno}: frame {frame} has {len(toks)} values, the hierarchy declares {n_ch} channels"
+            msg = f"line {lineno}: frame {frame} has {len(toks)} values, the hierarchy declares {n_ch} channels"
+            if k == last and len(toks) < n_ch:
+                msg += " (the last frame is cut short: file truncated?)"
+            return msg
+        big = np.abs(vals) > _MAX_ABS
+        if np.any(big):
+            return (f"line {lineno}: {_clip(toks[int(np.argmax(big))])!r} is out of range "
+                    f"(beyond ±{_MAX_ABS:g}; is this a BVH file?)")
         frame += 1
     if frame < n_frames:
-        return f"header says {n_frames} frames but the data has only {frame} (file truncated?)"
-    return f"header says {n_frames} frames but the data has {frame}"
+        return _truncated(n_frames, frame)
+    return "the motion data cannot be read as numbers"
 
 
-def _decode(raw: bytes) -> str:
-    """The motion block is ASCII; joint names may be UTF-8 or, from MMD tools, Shift-JIS."""
-    for enc in ("utf-8-sig", "cp932"):
+def _truncated(n_frames: int, found: int) -> str:
+    if found == 0:
+        return f"header says {n_frames} frames but the file has no motion data after it (file truncated?)"
+    return f"header says {n_frames} frames but the data has only {found} (file truncated?)"
+
+
+def _decode(raw: bytes) -> tuple[str, str | None]:
+    """Text and a warning (or None). The motion block is ASCII; joint names may be
+    UTF-8, Shift-JIS (MMD tools) or, from old Windows exporters, Windows-1252."""
+    if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
         try:
-            return raw.decode(enc)
+            return raw.decode("utf-16"), None
         except UnicodeDecodeError:
             pass
-    return raw.decode("latin-1")
+    try:
+        return raw.decode("utf-8-sig"), None
+    except UnicodeDecodeError:
+        pass
+    try:
+        text = raw.decode("cp932")
+        # Bytes Shift-JIS does not define come out as private-use or C1 characters.
+        if not re.search("[\x80-\x9f\ue000-\uf8ff]", text):
+            return text, None
+    except UnicodeDecodeError:
+        pass
+    note = "joint names are neither UTF-8 nor Shift-JIS text; read as {}, so they may be misspelt"
+    try:
+        return raw.decode("cp1252"), note.format("Windows-1252")
+    except UnicodeDecodeError:
+        return raw.decode("latin-1"), note.format("Latin-1")
 
 
 def read_bvh(path) -> BvhData:
-    """Read a BVH file into a :class:`BvhData` (source units and axes)."""
+    """Read a BVH file into a :class:`BvhData` (source units and axes).
+
+    Raises :class:`InputError` (and nothing else) for a file that cannot be
+    used; see the module docstring for what is refused and what is repaired.
+    """
     path = str(path)
     try:
-        raw = Path(path).read_bytes()
+        return _read_bvh(path)
+    except MemoryError:
+        raise InputError(path, "too large to read into memory") from None
+
+
+def _read_bvh(path: str) -> BvhData:
+    p = Path(path)
+    try:
+        st = p.stat()
+        if stat.S_ISDIR(st.st_mode):
+            raise InputError(path, "is a folder, not a BVH file")
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(path, "is not a regular file (a device or a pipe?)")
+        if st.st_size > _MAX_FILE_BYTES:
+            raise InputError(path, f"too large ({st.st_size / 2**20:,.0f} MB; BVH files up to "
+                                   f"{_MAX_FILE_BYTES // 2**20} MB are read)")
+        raw = p.read_bytes()
     except OSError as e:
         raise InputError(path, f"cannot read: {e.strerror or e}") from None
-    text = _decode(raw)
+    if not raw:
+        raise InputError(path, "the file is empty")
+    if raw.isspace():
+        raise InputError(path, "the file holds only blank space, no BVH data")
+    text, note = _decode(raw)
+    del raw
+    warnings_: list[str] = [f"{path}: {note}"] if note else []
+    if "\n" not in text and "\r" in text:
+        text = text.replace("\r", "\n")  # old Mac line ends
+    if not _STARTS_BVH.match(text):
+        raise InputError(path, "not a BVH file (it does not start with HIERARCHY)")
     m = re.search(r"^[ \t]*MOTION\b", text, re.MULTILINE)
     if m is None:
-        if "HIERARCHY" not in text[:4096].upper():
-            raise InputError(path, "not a BVH file (no HIERARCHY section)")
         raise InputError(path, "no MOTION section (file truncated?)")
-    head_text = text[: m.end()]
-    head_lines = head_text.splitlines()
-    names, parents, offsets, channels, end_sites, _ = _parse_header(head_lines, path)
+    head_lines = text[: m.end()].split("\n")
+    names, parents, offsets, channels, end_sites = _parse_header(head_lines, path)
     motion_lineno = len(head_lines)
 
     # "Frames:" and "Frame Time:" follow MOTION, then one line per frame.
-    rest = text[m.end():]
     values = {}
-    pos = 0
+    pos = m.end()
     lineno = motion_lineno - 1  # the first piece read is the rest of the MOTION line itself
     while len(values) < 2:
-        nl = rest.find("\n", pos)
-        line = rest[pos:] if nl < 0 else rest[pos:nl]
+        nl = text.find("\n", pos)
+        line = text[pos:] if nl < 0 else text[pos:nl]
         lineno += 1
         if nl < 0 and not line.strip():
-            raise InputError(path, f"line {lineno}: missing 'Frames:' / 'Frame Time:' after MOTION")
-        pos = len(rest) if nl < 0 else nl + 1
+            raise InputError(path, f"line {lineno}: missing 'Frames:' / 'Frame Time:' after MOTION (file truncated?)")
+        pos = len(text) if nl < 0 else nl + 1
         if not line.strip():
             continue
         mm = _NUM_LINE.match(line)
         if mm is None:
-            raise InputError(path, f"line {lineno}: expected 'Frames:' or 'Frame Time:', got {line.strip()[:40]!r}")
+            raise InputError(path, f"line {lineno}: expected 'Frames:' or 'Frame Time:', got {_clip(line.strip())!r}")
         key = "frames" if mm.group(1).lower() == "frames" else "time"
-        values[key] = (_float(mm.group(2), path, lineno, mm.group(1)), lineno)
+        try:
+            values[key] = (float(mm.group(2)), lineno)
+        except ValueError:
+            raise InputError(path, f"line {lineno}: {mm.group(1)}: {_clip(mm.group(2))!r} is not a number") from None
     n_frames_f, fl = values["frames"]
     frame_time, tl = values["time"]
-    if n_frames_f != int(n_frames_f) or n_frames_f < 1:
-        raise InputError(path, f"line {fl}: Frames must be a whole number ≥ 1, got {n_frames_f:g}")
-    if not (frame_time > 0 and np.isfinite(frame_time)):
-        raise InputError(path, f"line {tl}: Frame Time must be positive, got {frame_time:g}")
+    if not (np.isfinite(n_frames_f) and n_frames_f == int(n_frames_f) and n_frames_f >= 0):
+        raise InputError(path, f"line {fl}: Frames must be a whole number, got {n_frames_f:g}")
+    lo, hi = _FRAME_TIME
+    if not lo <= frame_time <= hi:  # False for NaN too
+        raise InputError(path, f"line {tl}: Frame Time must be between {lo:g} and {hi:g} seconds "
+                               f"({1 / hi:g} to {1 / lo:g} frames per second), got {frame_time:g}")
     n_frames = int(n_frames_f)
     n_ch = sum(len(c) for c in channels)
-    body = rest[pos:]
-    try:
-        data = np.fromstring(body, dtype=np.float64, sep=" ")  # one C call for the whole block
-        ok = data.size == n_frames * n_ch
-        if not ok and n_ch and data.size > n_frames * n_ch and data.size % n_ch == 0:
-            # More whole frames than "Frames:" says: keep them all, as Blender does.
-            n_frames, ok = data.size // n_ch, True
-    except ValueError:
-        ok = False
-    if not ok:
-        raise InputError(path, _locate_bad_data(path, body.splitlines(), lineno + 1, n_ch, n_frames))
-    if not np.all(np.isfinite(data)):
-        bad = int(np.argmax(~np.isfinite(data)))
-        raise InputError(path, f"line {lineno + 1 + bad // max(n_ch, 1)}: a value is not finite")
-    data = data.reshape(n_frames, n_ch)
+    if n_ch == 0:
+        raise InputError(path, "no joint has CHANNELS, so the file holds no motion")
+    body = text[pos:]
+    del text
+    if n_frames == 0 and (not body or body.isspace()):
+        raise InputError(path, f"line {fl}: Frames: 0 and no data, the file holds no motion")
+    data = None if not body or body.isspace() else _parse_table(body, n_ch)
+    if data is None:
+        raise InputError(path, _locate_bad_data(body, lineno + 1, n_ch, n_frames))
+    F = len(data)
+    if F == 0:
+        raise InputError(path, _locate_bad_data(body, lineno + 1, n_ch, max(n_frames, 1)))
+    if F < n_frames:
+        raise InputError(path, _truncated(n_frames, F))
+    if F > n_frames:
+        warnings_.append(f"{path}: header says {n_frames} frames but the file has {F}; all {F} were read")
+    J = len(names)
+    del body
+    if F * J > _MAX_JOINT_FRAMES:
+        raise InputError(path, f"too large: {F:,} frames × {J:,} joints (up to {_MAX_JOINT_FRAMES:,} "
+                               "joint-frames are read; split the take)")
 
     skeleton = Skeleton(names=tuple(names), parents=np.array(parents), offsets=np.array(offsets), end_sites=end_sites)
     fps = 1.0 / frame_time
@@ -314,7 +507,7 @@ def read_bvh(path) -> BvhData:
     if abs(fps - round(fps)) < 1e-4 * fps:
         fps = float(round(fps))
     motion, local_pos = _channels_to_motion(skeleton, channels, data, fps)
-    return BvhData(motion=motion, channels=channels, path=path, local_pos=local_pos)
+    return BvhData(motion=motion, channels=channels, path=path, local_pos=local_pos, warnings=warnings_)
 
 
 def euler_to_quat(order: str, degrees: np.ndarray) -> np.ndarray:
@@ -428,8 +621,20 @@ def write_bvh(path, motion, *, scale: float = 1.0, rotation_order: str = "ZXY", 
     def fmt3(v):
         return " ".join(f"{x:.6f}" for x in v)
 
-    def emit(j, depth):
-        ind = "\t" * depth
+    # Depth first without recursion: a hierarchy may be 100,000 joints deep.
+    stack: list[tuple[int, int, bool]] = [(0, 0, False)]  # (joint, depth, closing)
+    while stack:
+        j, depth, closing = stack.pop()
+        ind = "\t" * min(depth, 32)  # indentation is cosmetic; unbounded, it is quadratic in depth
+        if closing:
+            if not children[j] and end_sites:
+                end = sk.end_sites.get(j, np.zeros(3)) * scale
+                out.append(f"{ind}\tEnd Site")
+                out.append(f"{ind}\t{{")
+                out.append(f"{ind}\t\tOFFSET {fmt3(end)}")
+                out.append(f"{ind}\t}}")
+            out.append(f"{ind}}}")
+            continue
         out.append(f"{ind}{'ROOT' if j == 0 else 'JOINT'} {sk.names[j]}")
         out.append(f"{ind}{{")
         out.append(f"{ind}\tOFFSET {fmt3(offsets[j])}")
@@ -437,23 +642,8 @@ def write_bvh(path, motion, *, scale: float = 1.0, rotation_order: str = "ZXY", 
             out.append(f"{ind}\tCHANNELS 6 Xposition Yposition Zposition {rot_ch}")
         else:
             out.append(f"{ind}\tCHANNELS 3 {rot_ch}")
-        for c in children[j]:
-            emit(c, depth + 1)
-        if not children[j] and end_sites:
-            end = sk.end_sites.get(j, np.zeros(3)) * scale
-            out.append(f"{ind}\tEnd Site")
-            out.append(f"{ind}\t{{")
-            out.append(f"{ind}\t\tOFFSET {fmt3(end)}")
-            out.append(f"{ind}\t}}")
-        out.append(f"{ind}}}")
-
-    import sys
-    old = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(old, 4 * J + 100))
-    try:
-        emit(0, 0)
-    finally:
-        sys.setrecursionlimit(old)
+        stack.append((j, depth, True))
+        stack.extend((c, depth + 1, False) for c in reversed(children[j]))
     out.append("MOTION")
     out.append(f"Frames: {F}")
     out.append(f"Frame Time: {1.0 / motion.fps:.8f}")
@@ -471,14 +661,16 @@ def write_bvh(path, motion, *, scale: float = 1.0, rotation_order: str = "ZXY", 
         eul = Rotation.from_quat(q).as_euler(order, degrees=True).reshape(F, len(dfs), 3)
     # Each angle alone is 360°-periodic: unwrap so importers that interpolate see no jumps.
     eul = np.unwrap(eul, axis=0, period=360.0)
-    cols = []
-    for k, j in enumerate(dfs):
-        if j == 0:
-            cols.append(motion.root_pos * scale)
-        elif moving[j]:
-            cols.append(local_pos[:, j] * scale)
-        cols.append(eul[:, k])
-    table = np.concatenate(cols, axis=1)
+    # Columns in file order: each joint's positions (root and moving joints) then its 3 angles.
+    has_pos = moving[dfs]
+    has_pos[0] = True  # dfs[0] is the root
+    width = 3 + 3 * has_pos
+    start = np.cumsum(width) - width
+    table = np.empty((F, int(width.sum())))
+    table[:, ((start + 3 * has_pos)[:, None] + np.arange(3)).ravel()] = eul.reshape(F, -1)
+    for k in np.flatnonzero(has_pos):
+        j = dfs[k]
+        table[:, start[k]:start[k] + 3] = (motion.root_pos if j == 0 else local_pos[:, j]) * scale
     _atomic_write_text(path, "\n".join(out) + "\n", table)
 
 
