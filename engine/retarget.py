@@ -84,6 +84,12 @@ def _ancestors(skeleton: Skeleton, j: int) -> list[int]:
     return out
 
 
+def _clip(name: str, n: int = 40) -> str:
+    """``name`` fit for a one-line message: control characters escaped, at most ``n`` characters."""
+    name = name if len(name) <= n else name[: n - 1] + "…"
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in name)
+
+
 def find_key_joints(skeleton: Skeleton, path=None) -> dict[str, int]:
     """Source joint index for each role of ``KEY_JOINTS`` (plus ``left_toe``/``right_toe`` if present).
 
@@ -164,7 +170,7 @@ def find_key_joints(skeleton: Skeleton, path=None) -> dict[str, int]:
 
     if missing:
         raise InputError(path, "key joints not found: " + ", ".join(missing)
-                         + " (joint names in the file: " + ", ".join(skeleton.names[:40])
+                         + " (joint names in the file: " + ", ".join(_clip(n) for n in skeleton.names[:40])
                          + (", ..." if skeleton.n_joints > 40 else "") + ")")
 
     chain = _torso_chain(skeleton, found)
@@ -434,6 +440,8 @@ class RetargetInfo:
     source_height: float  # head joint above the lower ankle in the upright frames, source units
     canonical_height: float  # top of the canonical head above the floor, upright frames, metres
     key_joints: dict[str, str] = field(default_factory=dict)
+    # What reading the file repaired (``BvhData.warnings``), one line each naming the file.
+    warnings: list[str] = field(default_factory=list)
 
 
 def _upright_height(y_head, y_floor):
@@ -447,11 +455,29 @@ def retarget(motion, path=None) -> Motion:
 
 
 def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
-    local_pos = None
+    """:func:`retarget` plus what it found out (:class:`RetargetInfo`).
+
+    Raises :class:`InputError` when key joints are missing or the result is
+    not finite (a degenerate skeleton or motion: bones of zero length, legs
+    folded onto a point); never returns NaN or infinite values.
+    """
+    local_pos, notes = None, []
     if isinstance(motion, BvhData):
         path = motion.path if path is None else path
         local_pos = motion.local_pos
+        notes = list(motion.warnings)
         motion = motion.motion
+    with np.errstate(all="ignore"):  # degenerate input is judged on the result, below
+        out, info = _retarget(motion, local_pos, path)
+    arrays = (out.root_pos, out.local_rot, [info.scale, info.source_leg, info.source_height, info.canonical_height])
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        raise InputError(path, "cannot be retargeted: the skeleton or its motion is degenerate "
+                               "(bones of zero length, or joints that coincide), so its pose is undefined")
+    info.warnings = notes
+    return out, info
+
+
+def _retarget(motion: Motion, local_pos, path) -> tuple[Motion, RetargetInfo]:
     sk = motion.skeleton
     F = motion.n_frames
     keys = find_key_joints(sk, path)
@@ -462,24 +488,25 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
 
     rest_pos = sk.rest_positions()
     tol = 1e-6 * max(float(np.ptp(rest_pos, axis=0).max()), 1e-9)
+    kids: list[list[int]] = [[] for _ in range(sk.n_joints)]
+    for c in range(1, sk.n_joints):
+        kids[sk.parents[c]].append(c)
 
     def knuckles(j):
         """Points past the wrist along the hand: the first joints with length off the
         wrist, thumb excluded (the knuckles: one for CMU, four for Daz/Mixamo), averaged;
         else the wrist's End Site."""
         found = []
-
-        def walk(k):
-            for c in sk.children(k):
-                low = sk.names[c].lower()
-                if "thumb" in low or "eye" in low:
-                    continue
-                if np.linalg.norm(rest_pos[c] - rest_pos[j]) > tol:
-                    found.append(c)
-                else:
-                    walk(c)
-
-        walk(j)
+        todo = list(reversed(kids[j]))
+        while todo:  # depth first, file order, without recursion (chains may be 100,000 deep)
+            c = todo.pop()
+            low = sk.names[c].lower()
+            if "thumb" in low or "eye" in low:
+                continue
+            if np.linalg.norm(rest_pos[c] - rest_pos[j]) > tol:
+                found.append(c)
+            else:
+                todo.extend(reversed(kids[c]))
         if found:
             return ("joints", tuple(found))
         if j in sk.end_sites and np.linalg.norm(sk.end_sites[j]) > 1e-9:
@@ -718,9 +745,24 @@ _REST_Y = {n: float(_REST[J[n], 1] + CANONICAL_HIP_HEIGHT) for n in CANONICAL.na
 
 
 def load_canonical(path) -> Motion:
-    """Read a BVH file and retarget it onto the canonical humanoid (metres, Y-up)."""
-    return retarget(read_bvh(path), path)
+    """Read a BVH file and retarget it onto the canonical humanoid (metres, Y-up).
+
+    Raises only :class:`InputError`. What reading repaired is lost here: callers
+    that report to a user take :func:`load_canonical_with_info` and show
+    ``info.warnings``.
+    """
+    return load_canonical_with_info(path)[0]
 
 
 def load_canonical_with_info(path) -> tuple[Motion, RetargetInfo]:
-    return retarget_with_info(read_bvh(path), path)
+    """:func:`load_canonical` with its :class:`RetargetInfo` (``warnings``: what reading repaired)."""
+    data = read_bvh(path)
+    try:
+        return retarget_with_info(data, path)
+    except InputError:
+        raise
+    except MemoryError:
+        raise InputError(path, "too large to retarget in the memory available") from None
+    except Exception as err:  # a skeleton nobody foresaw: still one line for the user, the cause kept for logs
+        raise InputError(path, f"cannot be retargeted ({type(err).__name__}: {_clip(str(err), 120)}); "
+                               "please report this file") from err
