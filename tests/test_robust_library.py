@@ -671,6 +671,23 @@ def test_cli_locked_library_no_rebuild_hint(healthy, tmp_path, monkeypatch, caps
                      "there, or wait for it to finish, and try again"] * 2
 
 
+def test_cli_library_gone_but_its_manifest_is_there(healthy, tmp_path, capsys):
+    from engine.cli import main
+
+    path = tmp_path / "motions.sqlite"
+    shutil.copy2(manifest_path(healthy[0]), manifest_path(path))
+    assert main(["library", "info", "--db", str(path)]) == 1
+    assert capsys.readouterr().err.strip() == (
+        f"furitsuke: {path}: no such library file; run `furitsuke library rebuild {path}` to make it again "
+        "from its 3 source files")
+    assert not path.exists()
+    assert main(["library", "rebuild", str(path)]) == 0
+    assert "3 imported" in capsys.readouterr().err
+    (tmp_path / "folder.sqlite").mkdir()
+    assert main(["library", "segments", "--db", str(tmp_path / "folder.sqlite")]) == 1
+    assert "is a folder, not a library file" in capsys.readouterr().err
+
+
 def test_cli_subprocess_garbage_library_no_traceback(tmp_path):
     path = tmp_path / "motions.sqlite"
     path.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 20)

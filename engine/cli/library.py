@@ -109,11 +109,14 @@ def _rebuild(args) -> int:
 
 def _open_existing(db):
     from ..errors import InputError
-    from ..library import Library
+    from ..library import Library, known_sources
 
-    if not Path(db).is_file():
-        raise InputError(db, "no such library file")
-    return Library.open(db)
+    if not Path(db).exists():
+        n = len(known_sources(db))  # its manifest may have outlived it
+        again = (f"; run `furitsuke library rebuild {shlex.quote(str(db))}` to make it again from its {n} source "
+                 f"file{'s' if n != 1 else ''}") if n else ""
+        raise InputError(db, "no such library file" + again)
+    return Library.open(db)  # a folder, a damaged file…: its own message
 
 
 class _Bar:
