@@ -143,7 +143,7 @@ def ensure_demo(data_dir=None, progress: Optional[Progress] = None) -> DemoPaths
 def _clear(folder: Path) -> None:
     paths = _paths(folder)
     (folder / STAMP_NAME).unlink(missing_ok=True)
-    for suffix in ("", "-wal", "-shm", "-journal"):
+    for suffix in ("", "-wal", "-shm", "-journal", ".sources.json"):  # .sources.json: the library's manifest
         Path(str(paths.library_path) + suffix).unlink(missing_ok=True)
     paths.song_path.unlink(missing_ok=True)
     if paths.moves_dir.exists():
