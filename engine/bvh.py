@@ -27,7 +27,8 @@ one); nothing else escapes, whatever the bytes.
   **fewer frames than** ``Frames:`` **says, or a last frame cut mid-line**
   (a truncated file: what is missing is unknown, so nothing is guessed);
   anything after the data that is not a frame; more than 50 million
-  joint-frames (frames × joints; the arrays would not fit in memory).
+  joint-frames (frames × joints) or 200,000 joints (the arrays and the
+  hierarchy would not fit in memory).
   A header's frame count is never used to size anything: a file claiming
   10^9 frames costs what its bytes cost.
 - **Repaired, with a warning** (``BvhData.warnings``, one line each naming the
@@ -129,6 +130,7 @@ def _cmul(a, b):
 # ---------------------------------------------------------------------------
 _MAX_FILE_BYTES = 1 << 30  # the text, its decoded copy and the numbers must fit in memory together
 _MAX_JOINT_FRAMES = 50_000_000  # frames x joints; ~1.6 GB per (F, J, 4) float64 array
+_MAX_JOINTS = 200_000  # real skeletons have a few hundred; each joint costs ~300 bytes of Python objects
 _MAX_ABS = 1e9  # no length or angle in a real take comes near this; 1e308 would overflow FK
 _FRAME_TIME = (1e-4, 10.0)  # seconds: 10000 fps down to one frame per 10 s
 _CHANNEL_NAMES = {c.lower(): c for c in (*_ROT, *_POS)}
@@ -212,6 +214,9 @@ def _parse_header(lines: list[str], path):
                 raise InputError(path, f"line {lineno}: JOINT outside the ROOT block")
             if not rest:
                 raise InputError(path, f"line {lineno}: {word} without a name")
+            if len(names) >= _MAX_JOINTS:
+                raise InputError(path, f"line {lineno}: more than {_MAX_JOINTS:,} joints (a real skeleton has "
+                                       "a few hundred); is this a BVH file?")
             parent = -1
             if stack:
                 if stack[-1] == -2:

@@ -436,6 +436,7 @@ def _big(big_dir, name) -> Path:
 
 @pytest.mark.parametrize("name,kind,words,max_mb", [
     pytest.param("amplification.bvh", REFUSED, "too large: 10,000 frames × 10,000 joints", 30, id="amplification"),
+    pytest.param("too_many_joints.bvh", REFUSED, "line 400002: more than 200,000 joints", 80, id="too_many_joints"),
     pytest.param("long_motion_line.bvh", REFUSED, "line 133: frame 3 has 300000 values", 60, id="long_motion_line"),
     pytest.param("long_garbage_line.bvh", REFUSED, "line 133: 'xxxxxxxx", 60, id="long_garbage_line"),
     pytest.param("long_joint_name.bvh", READ, "", 60, id="long_joint_name"),

@@ -295,6 +295,13 @@ def amplification(n_joints: int = 10_000, n_frames: int = 10_000) -> bytes:
     return (head + f"\nMOTION\nFrames: {n_frames}\nFrame Time: 0.0333333\n" + "0\n" * n_frames).encode()
 
 
+def too_many_joints(n_joints: int = 200_001) -> bytes:
+    """2.2 MB of joints side by side: a hierarchy no skeleton has, whose Python objects would take
+    ~300 bytes per joint (a 1 GiB file of them, tens of gigabytes)."""
+    head = "HIERARCHY\nROOT r{\nCHANNELS 1 Zrotation\n" + "JOINT j{\n}\n" * (n_joints - 1) + "}"
+    return (head + "\nMOTION\nFrames: 1\nFrame Time: 0.0333333\n0\n").encode()
+
+
 def long_name(n_bytes: int = 5_000_000) -> bytes:
     return _bytes(base(header=hierarchy(extra_children={
         "Head": ["JOINT " + "x" * n_bytes, "{", "  OFFSET 0 5 -5", "  CHANNELS 0", "}"]})))
@@ -315,6 +322,7 @@ BIG = {
     "deep_wrist_chain_100000.bvh": lambda: deep_wrist_chain(100_000),
     "deep_spine_5000.bvh": lambda: deep_spine(5_000),
     "amplification.bvh": amplification,
+    "too_many_joints.bvh": too_many_joints,
     "long_joint_name.bvh": long_name,
     "long_motion_line.bvh": long_motion_line,
     "long_garbage_line.bvh": long_garbage_line,
