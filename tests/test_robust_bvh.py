@@ -546,6 +546,8 @@ def _check_everything(folder: Path, blob: bytes) -> None:
     path.write_bytes(blob)
     with no_hang(30):
         got, value = answer(path)
+        if got == "refused":  # the slow path always finds what the fast one refused
+            assert "cannot be read as numbers" not in value.problem
         if got == "ok":
             assert_valid_read(value)
             out = folder / "rewritten.bvh"
