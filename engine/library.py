@@ -30,6 +30,7 @@ import contextlib
 import hashlib
 import json
 import os
+import shutil
 import sqlite3
 import threading
 import time
@@ -1111,6 +1112,45 @@ def _aside_name(path: Path, label: str) -> Path:
     return cand
 
 
+def _swap_in(path: Path, tmp: Path, label: Optional[str]) -> Optional[Path]:
+    """Put the closed library ``tmp`` at ``path``, keeping what was there under a
+    name that says what it is; returns that name (None when nothing was there)."""
+    aside = None
+    if label is not None or any(Path(str(path) + s).exists() for s in ("-wal", "-shm")):
+        aside = _aside_name(path, label or "broken")
+        mp = manifest_path(path)
+        if mp.exists():
+            shutil.copy2(mp, manifest_path(aside))
+        if path.exists():
+            try:
+                os.link(path, aside)  # the old file keeps a name, and ``path`` is never missing
+            except OSError:
+                os.replace(path, aside)  # no hard links here (FAT, some network shares)
+        for s in ("-wal", "-shm"):  # an old -wal must not meet the new file
+            if Path(str(path) + s).exists():
+                os.replace(str(path) + s, str(aside) + s)
+    try:
+        for s in ("-wal", "-shm"):
+            if Path(str(tmp) + s).exists():
+                os.replace(str(tmp) + s, str(path) + s)
+        os.replace(tmp, path)
+    except OSError:
+        if aside is not None:  # put the old one back as it was, rather than leave nothing or a stray copy
+            with contextlib.suppress(OSError):
+                if not path.exists():
+                    os.replace(aside, path)
+                elif os.path.samefile(path, aside):
+                    os.unlink(aside)
+                for s in ("-wal", "-shm"):
+                    if Path(str(aside) + s).exists() and not Path(str(path) + s).exists():
+                        os.replace(str(aside) + s, str(path) + s)
+                manifest_path(aside).unlink(missing_ok=True)
+        raise
+    if manifest_path(tmp).exists():
+        os.replace(manifest_path(tmp), manifest_path(path))
+    return aside
+
+
 def _remove_library_files(path: Path) -> None:
     for s in ("", "-wal", "-shm", "-journal", MANIFEST_SUFFIX):
         with contextlib.suppress(OSError):
@@ -1195,23 +1235,7 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
         new._refresh_manifest()
         new.close()
         progress.update(0.99, "replacing the library")
-        aside = None
-        if label is not None or any(Path(str(path) + s).exists() for s in ("-wal", "-shm")):
-            aside = _aside_name(path, label or "broken")
-            mp = manifest_path(path)
-            if mp.exists():
-                import shutil
-
-                shutil.copy2(mp, manifest_path(aside))
-            for s in ("", "-wal", "-shm"):
-                if Path(str(path) + s).exists():
-                    os.replace(str(path) + s, str(aside) + s)
-        for s in ("-wal", "-shm"):
-            if Path(str(tmp) + s).exists():
-                os.replace(str(tmp) + s, str(path) + s)
-        os.replace(tmp, path)
-        if manifest_path(tmp).exists():
-            os.replace(manifest_path(tmp), manifest_path(path))
+        aside = _swap_in(path, tmp, label)
     except BaseException as err:
         new.close()
         _remove_library_files(tmp)

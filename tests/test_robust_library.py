@@ -439,6 +439,27 @@ def test_rebuild_killed_midway_leaves_the_damaged_library_in_place(healthy, sour
     assert not list(tmp_path.glob(".motions.sqlite*"))  # its temporaries cleared
 
 
+def test_rebuild_that_cannot_put_the_new_library_in_place_keeps_the_old_one(healthy, tmp_path, monkeypatch):
+    path = tmp_path / "motions.sqlite"
+    damaged = _bad_files(healthy[0])["garbage"]
+    path.write_bytes(damaged)
+    shutil.copy2(manifest_path(healthy[0]), manifest_path(path))
+    before = _listing(tmp_path)
+    real_replace = os.replace
+
+    def failing_replace(src, dst, *a, **k):
+        if Path(src).name.startswith(".motions.sqlite.rebuild-") and Path(dst) == path:
+            raise PermissionError(13, "Permission denied")
+        return real_replace(src, dst, *a, **k)
+
+    monkeypatch.setattr(os, "replace", failing_replace)
+    with pytest.raises(InputError, match="cannot rebuild the library here") as info:
+        rebuild(path)
+    monkeypatch.undo()
+    assert _one_line(info.value).startswith(str(path))
+    assert _listing(tmp_path) == before  # the old one still there as it was; no temporaries, no stray copy
+
+
 def test_library_that_is_a_pipe(tmp_path):
     path = tmp_path / "motions.sqlite"
     os.mkfifo(path)
