@@ -808,6 +808,8 @@ def _run_child(db: Path, paths, kill_at=None, kill_on_commit=None, rng=None):
 def _table(db: Path) -> list[tuple]:
     conn = sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro&immutable=1", uri=True)
     try:
+        if not conn.execute("SELECT 1 FROM sqlite_master WHERE name = 'takes'").fetchone():
+            return []  # killed between making the file and committing its layout
         return conn.execute("SELECT path, sha256 FROM takes ORDER BY id").fetchall()
     finally:
         conn.close()
