@@ -324,16 +324,19 @@ def decode_full(path: Path, info: AudioInfo | None = None) -> tuple[np.ndarray, 
     NaN/infinite samples are 0. Raises InputError as ``probe`` does, or when the data is damaged."""
     path = Path(path)
     info = info or probe(path)
-    if info.decoder == "soundfile":
-        try:
-            return _sf_full(path, info), info.sample_rate
-        except _DecodeStopped as stop:
-            ff = _ffprobe(path)  # ffmpeg decodes past damage that stops libsndfile
-            if ff is None:
-                raise InputError(path, _stopped_problem(path, stop)) from None
-            _check_format(path, ff)
-            info = ff
-    return _ff_full(path, info), info.sample_rate
+    try:
+        if info.decoder == "soundfile":
+            try:
+                return _sf_full(path, info), info.sample_rate
+            except _DecodeStopped as stop:
+                ff = _ffprobe(path)  # ffmpeg decodes past damage that stops libsndfile
+                if ff is None:
+                    raise InputError(path, _stopped_problem(path, stop)) from None
+                _check_format(path, ff)
+                info = ff
+        return _ff_full(path, info), info.sample_rate
+    except MemoryError:
+        raise InputError(path, "is too large to hold in this computer's memory for playback") from None
 
 
 def _sf_full(path: Path, info: AudioInfo) -> np.ndarray:
@@ -486,7 +489,8 @@ def _onset_from_mel(mel: np.ndarray, n_low: int) -> tuple[np.ndarray, np.ndarray
     frame 3 on; frame 2 holds the first frame's rise from silence.
     """
     T = mel.shape[0]
-    if T < 2:
+    shift = 1 + N_FFT // (2 * HOP)
+    if T < shift:  # under ~70 ms: no onset lands inside the envelope
         return np.zeros(T, np.float32), np.zeros(T, np.float32)
     np.maximum(mel, 1e-10, out=mel)
     np.log10(mel, out=mel)
@@ -495,7 +499,6 @@ def _onset_from_mel(mel: np.ndarray, n_low: int) -> tuple[np.ndarray, np.ndarray
     np.maximum(mel, top - 80.0, out=mel)
     onset = np.zeros(T, np.float32)
     low = np.zeros(T, np.float32)
-    shift = 1 + N_FFT // (2 * HOP)
     # one addition to librosa: the first frame is compared with silence (the dB floor),
     # so a song that starts on a hit at t = 0 has an onset there
     d0 = mel[0] - (top - 80.0)
@@ -535,8 +538,8 @@ def stream_features(path: Path, progress: Progress = NULL) -> Features:
 
 
 def _too_long(path: Path, seconds: float | None = None) -> InputError:
-    size = f"{seconds / 3600:.1f} hours" if seconds else f"more than {MAX_SECONDS / 3600:g} hours"
-    return InputError(path, f"is too long ({size}): Furitsuke analyses songs up to {MAX_SECONDS / 3600:g} hours; "
+    size = f"{seconds / 60:.0f} minutes" if seconds else f"more than {MAX_SECONDS // 60} minutes"
+    return InputError(path, f"is too long ({size}): Furitsuke analyses songs up to {MAX_SECONDS // 60} minutes; "
                             "cut out the part to dance to")
 
 

@@ -685,7 +685,10 @@ class Song:
         cpath = _cache_path(cache_dir, sha)
         analysis = _load_cache(cpath, sha) if cpath else None
         if analysis is None:
-            analysis = _analyse(path, progress)
+            try:
+                analysis = _analyse(path, progress)
+            except MemoryError:  # the per-frame arrays are ~150 MB an hour; a small machine may not have it
+                raise InputError(path, "is too large to analyse in this computer's memory") from None
             if cpath:
                 _save_cache(cpath, analysis, sha)
         song = cls._from_analysis(path, sha, analysis, bpm, first_downbeat)

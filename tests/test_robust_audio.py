@@ -50,6 +50,12 @@ _spec.loader.exec_module(make_corpus)
 # ----------------------------------------------------------------------------- helpers
 
 
+def _examples(n: int) -> int:
+    """``n`` examples in CI; the loaded profile's own budget when that is bigger (FURITSUKE_FUZZ=long)."""
+    default = settings().max_examples
+    return default if default > 60 else min(n, default)
+
+
 def assert_valid(song: Song) -> None:
     """What every Song handed to the editor must satisfy."""
     assert np.isfinite(song.duration) and song.duration > 0
@@ -135,6 +141,9 @@ def _make(case: str, tmp: Path) -> Path:
         return write_wav(tmp / "noise.wav", 0.3 * rng.standard_normal(10 * sr), sr)
     if case == "steady-tone":
         return write_wav(tmp / "tone.wav", 0.3 * np.sin(2 * np.pi * 440 * np.arange(10 * sr) / sr), sr)
+    if case == "45-ms-clip":  # 2 analysis frames: the onset envelope's first value fell outside it
+        t = np.arange(1000) / sr
+        return write_wav(tmp / "blip.wav", 0.5 * np.sin(2 * np.pi * 1000 * t) * np.exp(-t * 50), sr)
     if case == "3-second-clip":
         return write_wav(tmp / "jingle.wav", drums(3.0)[0], sr)
     if case == "all-nan-float":
@@ -168,8 +177,9 @@ REFUSED = [
     ("white-noise", ["no beat", "noise"]),
     ("steady-tone", ["no beat", "steady tone"]),
     ("3-second-clip", ["is too short", "two bars", "3.0 s"]),
+    ("45-ms-clip", ["is too short", "two bars", "0.0 s"]),
     ("all-nan-float", ["NaN or infinite"]),
-    ("over-2-hours", ["is too long", "2.0 hours", "up to 2 hours"]),
+    ("over-2-hours", ["is too long (121 minutes)", "up to 120 minutes"]),
 ]
 
 
@@ -187,6 +197,35 @@ def test_damaged_flac_without_ffmpeg_names_where_decoding_stopped(capsys, monkey
     monkeypatch.setenv("PATH", "")
     msg = assert_refused(CORPUS / "flac_truncated.flac", ["is damaged", "re-download"], capsys)
     assert "decoding stopped at " in msg and " s of 12.0 s" in msg
+
+
+def test_too_long_compressed_song_stops_while_decoding(tmp_path, capsys, monkeypatch):
+    # a FLAC's header length can lie, so the limit is enforced on the samples decoded
+    # (here with the limit lowered to 2 minutes, on a 125-second song)
+    from engine import audio
+
+    monkeypatch.setattr(audio, "MAX_SECONDS", 120)
+    path = write_wav(tmp_path / "long.flac", make_corpus.clicks(125.0), 8000, fmt="FLAC")
+    assert_refused(path, ["is too long (more than 2 minutes)", "up to 2 minutes"], capsys)
+
+
+def test_out_of_memory_is_a_refusal(tmp_path, capsys, monkeypatch):
+    # simulated (a real one needs a song longer than this machine's memory): the
+    # analysis and the playback decode each turn MemoryError into one line
+    from engine import audio
+
+    path = write_wav(tmp_path / "big.wav", drums(10.0)[0], 22050)
+
+    def no_memory(*a, **k):
+        raise MemoryError
+
+    monkeypatch.setattr(audio._Accumulator, "finish", no_memory)
+    assert_refused(path, ["too large to analyse in this computer's memory"], capsys)
+    monkeypatch.undo()
+    song = Song.load(path, cache_dir=False)
+    monkeypatch.setattr(audio, "_sf_full", no_memory)
+    with pytest.raises(InputError, match="too large to hold in this computer's memory for playback"):
+        song.audio()
 
 
 def _drop_file_read_override() -> None:
@@ -278,12 +317,16 @@ def _odd(case: str, y: np.ndarray, path: Path) -> Path:
         return write_wav(path, y, sr, "FLOAT")
     if case == "float-1e30":  # float32 power of these overflowed to inf (no beat found)
         return write_wav(path, 1e30 * y, sr, "FLOAT")
+    if case in ("96khz-6ch-pcm24", "8khz-mono-float"):
+        sr, channels, subtype = (96000, 6, "PCM_24") if case.startswith("96") else (8000, 1, "FLOAT")
+        y = render(beat_times(120, 120, 12.0, 0.25), 12.0, "drums", sr=sr)
+        return write_wav(path, np.stack([y * (1 - 0.1 * c) for c in range(channels)], axis=1), sr, subtype)
     subtype = {"pcm-24bit": "PCM_24", "float32": "FLOAT", "float64": "DOUBLE", "pcm-8bit": "PCM_U8"}[case]
     return write_wav(path, y, sr, subtype)
 
 
 @pytest.mark.parametrize("case", ["dc-offset-under-drums", "extreme-clipping", "nan-inf-samples", "float-1e30",
-                                  "pcm-24bit", "float32", "float64", "pcm-8bit"])
+                                  "pcm-24bit", "float32", "float64", "pcm-8bit", "96khz-6ch-pcm24", "8khz-mono-float"])
 def test_odd_signal_analyses(tmp_path, case):
     y, truth = drums(12.0)
     song = Song.load(_odd(case, y, tmp_path / f"{case}.wav"), cache_dir=False)
@@ -469,7 +512,7 @@ def test_cache_entry_that_is_a_folder(cached, tmp_path):
     assert Song.load(path, cache_dir=cache).to_json() == good
 
 
-@settings(max_examples=30)
+@settings(max_examples=_examples(30))
 @given(data=st.data())
 def test_fuzz_cache_entry_bytes(cached, data):
     """Byte flips and truncation anywhere in a cache entry: the song loads exactly as
@@ -521,7 +564,7 @@ def _field_value(fmt):
     return st.one_of(st.sampled_from([v for v in INTERESTING if v < 2**bits]), st.integers(0, 2**bits - 1))
 
 
-@settings(max_examples=40)
+@settings(max_examples=_examples(40))
 @given(data=st.data())
 def test_fuzz_wav_header_fields(fuzz_dir, data):
     b = bytearray(SEED_WAV)
@@ -544,7 +587,7 @@ def _flips_and_cut(data, seed: bytes, head: int) -> bytes:
     return bytes(b[:cut] if cut is not None else b)
 
 
-@settings(max_examples=30)
+@settings(max_examples=_examples(30))
 @given(data=st.data())
 def test_fuzz_wav_bytes(fuzz_dir, data):
     path = fuzz_dir / "bytes.wav"
@@ -565,7 +608,7 @@ def _streaminfo(seed: bytes, **fields) -> bytes:
     return bytes(b)
 
 
-@settings(max_examples=25)  # damaged FLAC goes through ffprobe and ffmpeg: ~0.2-0.5 s an example
+@settings(max_examples=_examples(25))  # damaged FLAC goes through ffprobe and ffmpeg: ~0.2-0.5 s an example
 @given(fields=st.fixed_dictionaries({}, optional={
     "sample_rate": st.one_of(st.sampled_from([0, 1, 100, 3999, 4000, 8000, 96000, 655350, 2**20 - 1]), st.integers(0, 2**20 - 1)),
     "channels": st.integers(1, 8),
@@ -579,7 +622,7 @@ def test_fuzz_flac_header_fields(fuzz_dir, fields):
     _load_or_refuse(path)
 
 
-@settings(max_examples=25)
+@settings(max_examples=_examples(25))
 @given(data=st.data())
 def test_fuzz_flac_bytes(fuzz_dir, data):
     path = fuzz_dir / "bytes.flac"
