@@ -447,7 +447,7 @@ class Library:
     def _import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
                      ids: Optional[dict] = None) -> Optional[str]:
         """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
-        from .retarget import load_canonical
+        from .retarget import load_canonical_with_info
 
         spath = os.path.abspath(path)  # takes are known by absolute path
         try:
@@ -459,7 +459,7 @@ class Library:
             report.unchanged.append(spath)
             return sha
         try:
-            motion = load_canonical(path)
+            motion, rinfo = load_canonical_with_info(path)
             info = self.add_take(motion, spath, sha256=sha, bpm=bpm, first_beat=first_beat, mirror=mirror,
                                  _ids=ids)
         except (Cancelled, KeyboardInterrupt):
@@ -475,6 +475,7 @@ class Library:
             report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
             return sha
         report.imported.append(spath)
+        report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
         if info.warning:
             report.warnings.append(info.warning)
         return sha

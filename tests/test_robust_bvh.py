@@ -344,8 +344,6 @@ def test_import_paths_refuses_each_bad_file_with_the_same_message_and_imports_th
     assert {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()} == before  # nothing touched
 
 
-@pytest.mark.xfail(strict=True, reason="Library.import_paths drops the reader's warnings: it calls "
-                   "load_canonical, not load_canonical_with_info (engine/library.py, see the bvh report)")
 def test_import_report_carries_the_readers_repairs(tmp_path):
     take = _long_take(tmp_path / "more_frames.bvh", frames_line="Frames: 200")
     with Library.open(tmp_path / "lib.sqlite") as lib:
