@@ -196,6 +196,9 @@ def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
             found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() == ".bvh")
         elif p.is_file():
             found = [p]
+        elif p.exists():  # a pipe, a device, a socket: nothing to import, and reading may never end
+            missing.append((str(p), "not a regular file (a pipe or a device?)"))
+            continue
         else:
             missing.append((str(p), "no such file or folder"))
             continue

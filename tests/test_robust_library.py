@@ -467,6 +467,15 @@ def test_library_that_is_a_pipe(tmp_path):
         Library.open(path)  # and does not hang reading it
 
 
+def test_importing_a_pipe_or_device_is_refused_without_reading_it(tmp_path):
+    pipe = tmp_path / "pipe.bvh"
+    os.mkfifo(pipe)
+    with Library.open(tmp_path / "lib.sqlite") as lib:
+        report = lib.import_paths([pipe, "/dev/zero"])  # reading either would never end
+    assert [p for p, _ in report.refused] == [str(pipe), "/dev/zero"]
+    assert all(reason == "not a regular file (a pipe or a device?)" for _, reason in report.refused)
+
+
 # ----------------------------------------------------- crashes and the file system
 _IMPORT_THEN_DIE = """
 import os, signal, sys
