@@ -22,6 +22,11 @@ from S0 on a fresh stack gives the same states again (undo left no hidden
 state that changes later results). "Exactly" is deep equality of
 ``ProjectModel.snapshot()`` (plus the song's grid) with every float compared
 by its bits.
+
+Also here: the selection through grid changes and their undo (a smaller
+property that reaches the bar-count edge quickly), the main window's modified
+mark and recovery file against the stack's clean state, and plain regression
+tests for what these properties found. The table is docs/robustness/undo.md.
 """
 from __future__ import annotations
 
@@ -327,7 +332,7 @@ def run(m: ProjectModel, ops) -> Harness:
 
 
 STARTS = st.sampled_from(["empty", "edited"])
-OPS = st.lists(OP, min_size=3, max_size=12)
+OPS = st.lists(OP, min_size=6, max_size=12)
 _dances: dict = {}
 
 
