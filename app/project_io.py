@@ -4,12 +4,16 @@ A project file is a JSON object with ``format: "furitsuke-project"`` and an
 integer ``schema_version``. Older versions are brought up to date by the
 ordered chain in ``_MIGRATIONS`` (one function per step, ``n -> n + 1``); a
 newer version than this program knows is refused with a message saying so.
+``validate`` then checks the shape of every field the editor reads (types,
+ranges, sizes) in this one place, so the model never sees a wrong type; a
+damaged file is refused with an ``InputError`` and never written to.
 Nothing here is pickled: a user's file is only ever parsed as JSON.
 """
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 from pathlib import Path
 
@@ -28,6 +32,9 @@ def _v1_to_v2(d: dict) -> dict:
     assignments = d.pop("assignments", []) or []
     locked = d.pop("locked", []) or []
     origins = d.pop("origins", []) or []
+    for name, value in (("assignments", assignments), ("locked", locked), ("origins", origins)):
+        if not isinstance(value, list):
+            raise ValueError(f"'{name}' must be a list, not {_kind(value)}")
     bars = []
     for i, seg in enumerate(assignments):
         bars.append(
@@ -50,38 +57,301 @@ def migrate(d: dict, path=None) -> dict:
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         raise InputError(path, "not a Furitsuke project (missing format \"furitsuke-project\")")
     version = d.get("schema_version")
-    if not isinstance(version, int) or version < 1:
-        raise InputError(path, f"project has an invalid schema_version {version!r}")
+    if not _is_int(version) or version < 1:
+        raise InputError(path, f"project has an invalid schema_version {_short(version)}")
     if version > SCHEMA_VERSION:
         raise InputError(
             path,
-            f"project was written by a newer Furitsuke (schema version {version}; "
+            f"project was written by a newer Furitsuke (schema version {_short(version)}; "
             f"this version reads up to {SCHEMA_VERSION}). Please update Furitsuke.",
         )
     d = dict(d)
     while version < SCHEMA_VERSION:
-        d = _MIGRATIONS[version](d)
+        try:
+            d = _MIGRATIONS[version](d)
+        except (TypeError, ValueError, AttributeError) as err:
+            raise InputError(path, f"the project is damaged (version {version} data: {err})") from None
         version += 1
         d["schema_version"] = version
     return d
 
 
+# ---------------------------------------------------------------------- shape
+# Everything the editor reads from a project document is checked here, once,
+# so the model never sees a wrong type, a NaN or an absurd number.
+MAX_PROJECT_BYTES = 256 * 1024 * 1024
+MAX_BARS = 100_000  # a 30-minute song at 60 BPM has 450
+MAX_ID = 2 ** 53  # the largest integer JSON readers agree on
+MAX_PATH = 4096
+SESSION_FORMAT = "furitsuke-search-session"
+
+
+class _Bad(Exception):
+    """A shape problem, turned into one InputError by ``validate``."""
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v) -> bool:
+    """A finite JSON number (true/false are not numbers here)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    return abs(v) < 10 ** 300 if isinstance(v, int) else math.isfinite(v)
+
+
+def _kind(v) -> str:
+    if v is None:
+        return "null"
+    return {bool: "true/false", int: "a number", float: "a number", str: "text", list: "a list",
+            dict: "an object"}.get(type(v), type(v).__name__)
+
+
+def _short(v) -> str:
+    text = json.dumps(v) if isinstance(v, (str, int, float, bool, type(None))) else _kind(v)
+    if isinstance(v, int) and not isinstance(v, bool) and abs(v) > 10 ** 15:
+        text = f"a {len(str(abs(v)))}-digit number"
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _id(v, where: str) -> int:
+    if not _is_int(v) or not 0 <= v <= MAX_ID:
+        raise _Bad(f"{where} must be a move id (a whole number from 0), not {_short(v)}")
+    return int(v)
+
+
+def _ids(v, where: str, limit: int = MAX_BARS) -> list[int]:
+    if not isinstance(v, list):
+        raise _Bad(f"{where} must be a list of move ids, not {_kind(v)}")
+    if len(v) > limit:
+        raise _Bad(f"{where} has {len(v)} entries (at most {limit})")
+    return [_id(x, f"{where} entry {i + 1}") for i, x in enumerate(v)]
+
+
+def _number(v, where: str, lo: float, hi: float) -> float:
+    if not _is_number(v) or not lo <= float(v) <= hi:
+        raise _Bad(f"{where} must be a number from {lo:g} to {hi:g}, not {_short(v)}")
+    return float(v)
+
+
+def _obj(v, where: str) -> dict:
+    if not isinstance(v, dict):
+        raise _Bad(f"{where} must be an object, not {_kind(v)}")
+    return v
+
+
+def _text(v, where: str, optional: bool = False):
+    if v is None and optional:
+        return None
+    if not isinstance(v, str) or (not v and not optional):
+        raise _Bad(f"{where} must be a file path (text), not {_short(v)}")
+    if "\x00" in v or len(v) > MAX_PATH:
+        raise _Bad(f"{where} is not a usable file path")
+    return v or None
+
+
+def _file_ref(v, what: str):
+    if v is None:
+        return None
+    v = _obj(v, f"the {what} entry")
+    out = {"path": _text(v.get("path"), f"the {what} path"),
+           "abs_path": _text(v.get("abs_path"), f"the {what} abs_path", optional=True)}
+    if what == "song":
+        sha = v.get("sha256")
+        if sha is not None and not (isinstance(sha, str) and len(sha) <= 128):
+            raise _Bad(f"the song's sha256 must be text, not {_short(sha)}")
+        out["sha256"] = sha
+    return out
+
+
+def _grid(v) -> dict:
+    v = {} if v is None else _obj(v, "the beat grid")
+    bpm, fd = v.get("bpm"), v.get("first_downbeat")
+    return {"bpm": None if bpm is None else _number(bpm, "the grid's bpm", 20.0, 400.0),
+            "first_downbeat": None if fd is None else _number(fd, "the grid's first_downbeat", 0.0, 86400.0)}
+
+
+def _settings(v) -> dict:
+    v = {} if v is None else _obj(v, "the settings")
+    out = {}
+    if v.get("rho") is not None:
+        out["rho"] = _number(v["rho"], "the setting rho", 0.0, 1.0)
+    if v.get("music_weight") is not None:
+        out["music_weight"] = _number(v["music_weight"], "the setting music_weight", 0.0, 1000.0)
+    if v.get("fps") is not None:
+        fps = _number(v["fps"], "the setting fps", 1, 240)
+        if fps != int(fps):
+            raise _Bad(f"the setting fps must be a whole number, not {_short(v['fps'])}")
+        out["fps"] = int(fps)
+    return out
+
+
+def _bars(v) -> list[dict]:
+    if v is None:
+        return []
+    if not isinstance(v, list):
+        raise _Bad(f"'bars' must be a list, not {_kind(v)}")
+    if len(v) > MAX_BARS:
+        raise _Bad(f"it has {len(v)} bars (at most {MAX_BARS})")
+    out = []
+    for i, b in enumerate(v):
+        where = f"bar {i + 1}"
+        b = _obj(b, where)
+        seg = b.get("segment")
+        seg = None if seg is None else _id(seg, f"{where}'s segment")
+        locked = b.get("locked", False)
+        if not isinstance(locked, bool):
+            raise _Bad(f"{where}'s 'locked' must be true or false, not {_short(locked)}")
+        origin = b.get("origin", "user" if seg is not None else None)
+        if origin not in (None, "user", "generated"):
+            raise _Bad(f"{where}'s origin must be \"user\", \"generated\" or null, not {_short(origin)}")
+        if seg is None:  # repair: an empty bar has no lock and no origin
+            locked, origin = False, None
+        out.append({"segment": seg, "locked": locked, "origin": origin})
+    return out
+
+
+def _session(v, where: str) -> dict:
+    v = _obj(v, where)
+    if v.get("format") != SESSION_FORMAT:
+        raise _Bad(f"{where} is not a search session")
+    for key in ("shown", "good", "page", "exclude"):
+        if key in v:
+            _ids(v[key], f"{where}'s {key}")
+    for key in ("pages", "history"):
+        if key in v and (not isinstance(v[key], list) or len(v[key]) > MAX_BARS):
+            raise _Bad(f"{where}'s {key} must be a list")
+    for j, p in enumerate(v.get("pages", [])):
+        _ids(p, f"{where}'s page {j + 1}")
+    for j, h in enumerate(v.get("history", [])):
+        h = _obj(h, f"{where}'s history entry {j + 1}")
+        for key in ("good", "unmark", "page"):
+            _ids(h.get(key, []), f"{where}'s history entry {j + 1}")
+    return v
+
+
+def _sessions(v) -> dict:
+    v = {} if v is None else _obj(v, "'sessions'")
+    out = {}
+    for key, entry in v.items():
+        if not (isinstance(key, str) and key.isascii() and key.isdigit() and len(key) <= 6 and int(key) < MAX_BARS):
+            raise _Bad(f"the search of {_short(key)} is not for a bar number")
+        where = f"the search of bar {int(key) + 1}"
+        entry = _obj(entry, where)
+        out[str(int(key))] = {"session": _session(entry.get("session"), where),
+                              "page": _ids(entry.get("page"), f"{where}'s page", 1000),
+                              "marks": _ids(entry.get("marks", []), f"{where}'s marks", 1000)}
+    return out
+
+
+def _dance(v) -> dict:
+    v = {} if v is None else _obj(v, "'dance'")
+    generated = v.get("generated", False)
+    if not isinstance(generated, bool):
+        raise _Bad(f"the dance's 'generated' must be true or false, not {_short(generated)}")
+    out = {"generated": generated}
+    if generated and "assignments" in v:
+        out["assignments"] = _ids(v["assignments"], "the dance's assignments")
+        out["fps"] = _number(v.get("fps", 30), "the dance's fps", 1, 240)
+        tc = v.get("total_cost")
+        if _is_number(tc):
+            out["total_cost"] = float(tc)
+    return out
+
+
+def validate(d: dict, path=None) -> dict:
+    """The migrated document ``d`` checked and normalised: every field the
+    editor reads, with the right type and a sane value (unknown keys dropped).
+    Raises InputError naming the file and the first problem."""
+    try:
+        demo = d.get("demo", False)
+        if not isinstance(demo, bool):
+            raise _Bad(f"'demo' must be true or false, not {_short(demo)}")
+        return {
+            "format": FORMAT,
+            "schema_version": SCHEMA_VERSION,
+            "song": _file_ref(d.get("song"), "song"),
+            "library": _file_ref(d.get("library"), "library"),
+            "grid": _grid(d.get("grid")),
+            "settings": _settings(d.get("settings")),
+            "bars": _bars(d.get("bars")),
+            "sessions": _sessions(d.get("sessions")),
+            "dance": _dance(d.get("dance")),
+            "demo": demo,
+        }
+    except _Bad as err:
+        raise InputError(path, f"the project is damaged: {err}") from None
+
+
+def parse_document(d, path=None) -> dict:
+    """A parsed JSON document -> a migrated, validated project (raises InputError)."""
+    return validate(migrate(d, path), path)
+
+
+def segment_ids(d: dict) -> list[tuple[str, int]]:
+    """Every move id a validated document refers to, with where it is used."""
+    out = [(f"bar {i + 1}", b["segment"]) for i, b in enumerate(d["bars"]) if b["segment"] is not None]
+    for key, e in sorted(d["sessions"].items(), key=lambda kv: int(kv[0])):
+        where = f"the search of bar {int(key) + 1}"
+        s = e["session"]
+        lists = [e["page"], e["marks"]] + [s.get(k, []) for k in ("shown", "good", "page", "exclude")]
+        lists += list(s.get("pages", []))
+        lists += [h.get(k, []) for h in s.get("history", []) for k in ("good", "unmark", "page")]
+        out += [(where, i) for lst in lists for i in lst]
+    out += [("the dance", i) for i in d["dance"].get("assignments", [])]
+    return out
+
+
+def check_segment_ids(d: dict, library_ids, path=None, library_path=None) -> None:
+    """InputError when the document uses a move the library does not have (a
+    library rebuilt or replaced since the project was saved)."""
+    known = {int(i) for i in library_ids}
+    missing = [(where, i) for where, i in segment_ids(d) if i not in known]
+    if missing:
+        where, i = missing[0]
+        n = len({i for _, i in missing})
+        lib = f" {library_path}" if library_path else ""
+        raise InputError(path, f"{where} uses move {i}, which the library{lib} does not have "
+                               f"({n} unknown move{'s' if n > 1 else ''}; was the library rebuilt or replaced?)")
+
+
 def read_project(path) -> dict:
-    """Parse and migrate a project file. Raises InputError naming the file."""
+    """Parse, migrate and validate a project file. Raises InputError naming the
+    file; never writes to it."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        size = path.stat().st_size
+        if path.is_dir():
+            raise InputError(path, "is a folder, not a project file")
+        if size > MAX_PROJECT_BYTES:
+            raise InputError(path, f"is {size / 1e6:.0f} MB, too large to be a Furitsuke project")
+        data = path.read_bytes()
     except FileNotFoundError:
         raise InputError(path, "file not found") from None
     except OSError as err:
-        raise InputError(path, f"cannot read ({err.strerror})") from None
+        raise InputError(path, f"cannot read ({err.strerror or err})") from None
+    if not data.strip():
+        raise InputError(path, "the file is empty (no project data in it); it may have been cut short")
+    if b"\x00" in data:
+        raise InputError(path, "not a text file (it contains binary data)")
+    try:
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
-        raise InputError(path, "not a text file") from None
+        raise InputError(path, "not a text file (not UTF-8)") from None
     try:
         d = json.loads(text)
     except json.JSONDecodeError as err:
-        raise InputError(path, f"not valid JSON (line {err.lineno}: {err.msg})") from None
-    return migrate(d, path)
+        # the parser ran out of text (also inside a string): a file cut short
+        ended = err.pos >= len(text.rstrip()) or err.msg.startswith("Unterminated string")
+        cut = " (the file may have been cut short)" if ended else ""
+        raise InputError(path, f"not valid JSON (line {err.lineno}: {err.msg}){cut}") from None
+    except RecursionError:
+        raise InputError(path, "not a Furitsuke project (nested too deeply)") from None
+    except (ValueError, MemoryError) as err:  # e.g. an integer with thousands of digits
+        why = "a number in it is thousands of digits long" if "digits" in str(err) else type(err).__name__
+        raise InputError(path, f"not a usable JSON file ({why})") from None
+    return parse_document(d, path)
 
 
 def write_json_atomic(path, d: dict) -> None:

@@ -73,12 +73,19 @@ class MainWindow(QMainWindow):
         self._loop_bars: Optional[tuple[float, float]] = None  # (start, end) s while looping bars
         self._pages_pending: set[int] = set()
         self._restored_dirty = False
+        self._edit_failed = False  # an edit raised half-way (see save_after_crash)
+        # Test hooks, like FURITSUKE_RESTORE for the start-up question (see ask(),
+        # locate_file()): answer_hook(key, text, answers) -> answer,
+        # locate_hook(kind, missing_path) -> new path or None (Cancel).
+        self.answer_hook = None
+        self.locate_hook = None
         self.setObjectName("MainWindow")
         self.setAcceptDrops(True)
         self.setWindowIcon(_icon("furitsuke"))
         self.model = ProjectModel(self)
         self.undo_stack = QUndoStack(self)
         self.jobs = JobManager(self)
+        self.jobs.crash_handler = self._job_crashed
 
         from ..playback import Playback
         from .skeleton_view import SkeletonView
@@ -376,22 +383,81 @@ class MainWindow(QMainWindow):
             for w in (self.job_label, self.job_progress, self.job_cancel):
                 w.hide()
 
-    def show_error(self, message: str, details: str = ""):
-        """One line to the user (never a traceback); the details go to the log."""
+    def show_error(self, message: str, details: str = "", *, dialog: bool = True):
+        """One line to the user (never a traceback); the details go to the log.
+        ``dialog=False``: the status bar only (a crash that repeats)."""
         message = str(message).strip().splitlines()[0] if str(message).strip() else self.tr("Unknown error")
         self.errors.append(message)
         if details:
             log.error("%s\n%s", message, details)
         self.statusBar().showMessage(message, 10000)
-        if self.interactive:
+        if self.interactive and dialog:
             QMessageBox.warning(self, self.tr("Furitsuke"), message)
 
     def info(self, message: str):
         self.statusBar().showMessage(message, 8000)
 
+    def ask(self, key: str, title: str, text: str, choices: list[tuple[str, str]], default: str) -> str:
+        """A question with a few answers; returns the chosen answer's id.
+
+        ``choices`` are ``(answer, button label)`` pairs. Tests answer without a
+        dialog through ``self.answer_hook(key, text, answers)`` or the
+        environment variable ``FURITSUKE_ANSWER_<KEY>``; a non-interactive
+        window otherwise takes ``default`` (always the answer that changes nothing)."""
+        answers = [a for a, _ in choices]
+        if self.answer_hook is not None:
+            a = self.answer_hook(key, text, answers)
+            return a if a in answers else default
+        a = os.environ.get(f"FURITSUKE_ANSWER_{key.upper()}", "").lower()
+        if a in answers:
+            return a
+        if not self.interactive:
+            return default
+        box = QMessageBox(QMessageBox.Question, title, text, QMessageBox.NoButton, self)
+        buttons = {}
+        for a, label in choices:
+            role = QMessageBox.RejectRole if a == default else QMessageBox.AcceptRole
+            buttons[box.addButton(label, role)] = a
+        box.exec()
+        return buttons.get(box.clickedButton(), default)
+
+    def locate_file(self, kind: str, missing: str) -> Optional[str]:
+        """Ask where a project's song or library (``kind``) that is not at
+        ``missing`` is now. Returns the new path, or None (Cancel).
+
+        Test hooks: ``self.locate_hook(kind, missing)``, or the environment
+        variable ``FURITSUKE_LOCATE_SONG`` / ``FURITSUKE_LOCATE_LIBRARY`` (a path,
+        or empty for Cancel)."""
+        env = f"FURITSUKE_LOCATE_{kind.upper()}"
+        if self.locate_hook is not None:
+            answer = self.locate_hook(kind, missing)
+        elif env in os.environ:
+            answer = os.environ[env]
+        elif not self.interactive:
+            answer = None
+        else:
+            name = Path(missing).name
+            start = str(Path(self.model.project_path).parent) if self.model.project_path else ""
+            filt = (self.tr("Audio (*.wav *.flac *.ogg *.mp3 *.oga *.aiff *.aif *.m4a);;All files (*)") if kind == "song"
+                    else self.tr("Motion libraries (*.sqlite *.db);;All files (*)"))
+            answer, _ = QFileDialog.getOpenFileName(self, self.tr("Locate %1…").replace("%1", name), start, filt)
+        if not answer:
+            return None
+        answer = str(answer)
+        if not os.path.isfile(answer):
+            self.show_error(str(InputError(answer, "not found (or not a file)")))
+            return None
+        return os.path.abspath(answer)
+
     # ================================================================== edits
     def _push(self, cmd):
-        self.undo_stack.push(cmd)
+        try:
+            self.undo_stack.push(cmd)
+        except BaseException:
+            # the edit failed half-way (a bug): the crash hook must still write
+            # the recovery file, whatever the undo stack's clean state says
+            self._edit_failed = True
+            raise
 
     def do_search(self):
         """Search on a worker (a large library takes a while); the new page is
@@ -469,9 +535,13 @@ class MainWindow(QMainWindow):
             return
         self.undo_stack.beginMacro(self.tr("Set bars %1–%2 to %3").replace("%1", str(bars[0] + 1))
                                    .replace("%2", str(bars[-1] + 1)).replace("%3", label))
-        for b in bars:
-            self._push(SetSegmentCommand(m, b, seg, label))
-        self.undo_stack.endMacro()
+        try:
+            for b in bars:
+                self._push(SetSegmentCommand(m, b, seg, label))
+        finally:
+            # never leave the stack inside an open macro: later edits would vanish
+            # into it and the autosave (on indexChanged) would stop
+            self.undo_stack.endMacro()
 
     def do_lock(self, locked: bool):
         cmd = LockCommand(self.model, self.model.selected_bars(), locked)
@@ -763,30 +833,56 @@ class MainWindow(QMainWindow):
 
     def open_project(self, path, *, document: Optional[dict] = None, restored: bool = False):
         """Open a project file (or a recovered document for it). The song is
-        analysed and the dance rebuilt in the background."""
+        analysed and the dance rebuilt in the background.
+
+        A damaged file is refused without being touched, and its last autosave,
+        if there is one, is offered instead. A song or library that moved is asked
+        for (``locate_file``); the new place makes the project modified, so that
+        saving records it. Until everything is found and checked the window keeps
+        what it had."""
         try:
-            d = project_io.migrate(document, path) if document is not None else project_io.read_project(path)
+            d = project_io.parse_document(document, path) if document is not None else project_io.read_project(path)
         except FuritsukeError as err:
-            self.show_error(str(err))
+            self._refuse_project(err, path, offer_autosave=document is None)
             return
         project_path = None if path is None else str(Path(path).resolve())
-        song_d, lib_d = d.get("song") or {}, d.get("library") or {}
+        song_d, lib_d = d["song"] or {}, d["library"] or {}
         song_path = project_io.resolve_from_project(song_d.get("path"), project_path, song_d.get("abs_path"))
         lib_path = project_io.resolve_from_project(lib_d.get("path"), project_path, lib_d.get("abs_path"))
-        library = None
-        if lib_path and not os.path.exists(lib_path):
+        relocated = False
+        if lib_path and not os.path.isfile(lib_path):
             # opening would create an empty library and orphan every assignment
-            self.show_error(str(InputError(lib_path, "the project's motion library was not found")))
-            return
-        if lib_path:
-            try:
-                library = project_model.open_library(lib_path)
-            except FuritsukeError as err:
-                self.show_error(str(err))
+            found = self.locate_file("library", lib_path)
+            if found is None:
+                self.show_error(str(InputError(lib_path, "the project's motion library was not found")))
                 return
-        if song_path and not os.path.exists(song_path):
-            self.show_error(str(InputError(song_path, "the project's song was not found")))
-            return
+            lib_path, relocated = found, True
+        if song_path and not os.path.isfile(song_path):
+            found = self.locate_file("song", song_path)
+            if found is None:
+                self.show_error(str(InputError(song_path, "the project's song was not found")))
+                return
+            song_path, relocated = found, True
+
+        def with_library(library):
+            self._open_project_with(d, path, project_path, song_path, song_d, library, lib_path,
+                                    restored=restored, relocated=relocated, from_file=document is None)
+
+        if lib_path:
+            self._open_library(lib_path, with_library)
+        else:
+            with_library(None)
+
+    def _open_project_with(self, d, path, project_path, song_path, song_d, library, lib_path, *,
+                           restored, relocated, from_file):
+        """The rest of open_project, once the library is open."""
+        if library is not None:
+            try:
+                project_io.check_segment_ids(d, library.ids, project_path or path, lib_path)
+            except FuritsukeError as err:
+                self._close_unused(library)
+                self._refuse_project(err, path, offer_autosave=from_file)
+                return
 
         def done(song):
             self.playback.pause()
@@ -796,19 +892,69 @@ class MainWindow(QMainWindow):
                 self.show_error(self.tr("The song file %1 has changed since the project was saved; "
                                         "bars may not match the music any more.").replace("%1", song_path))
             self.undo_stack.clear()
-            self._restored_dirty = restored
+            # a song or library found in a new place is a change the file does not have yet
+            self._restored_dirty = restored or relocated
             self._update_title()
             self._autosave()
             if project_path and not restored:
                 app_settings.add_recent_project(project_path)
+            if relocated:
+                self.info(self.tr("Found the moved files; save the project to remember where they are."))
             self._rebuild_dance(d.get("dance") or {})
             self.projectLoaded.emit()
 
+        def failed(message):
+            self._close_unused(library)
+            self.show_error(message)
+
         if song_path:
-            self.jobs.start(self.tr("Opening %1").replace("%1", Path(project_path or song_path).name),
-                            self._analyse(song_path), done)
+            base = self._analyse(song_path)
+            grid = d["grid"]
+
+            def job(progress):
+                song = base(progress)
+                if grid["bpm"] is not None or grid["first_downbeat"] is not None:
+                    song.with_grid(bpm=grid["bpm"], first_downbeat=grid["first_downbeat"])  # InputError if it does not fit
+                return song
+
+            self.jobs.start(self.tr("Opening %1").replace("%1", Path(project_path or song_path).name), job, done,
+                            on_error=failed, on_cancel=lambda: self._close_unused(library))
         else:
             done(None)
+
+    def _close_unused(self, library):
+        if library is not None and library is not self.model.library:
+            try:
+                library.close()
+            except Exception:
+                pass
+
+    def _refuse_project(self, err, path, *, offer_autosave: bool):
+        """Say why a project cannot be opened; offer its last autosave if there is one."""
+        self.show_error(str(err))
+        if not offer_autosave or path is None:
+            return
+        doc = self.autosave_for(path)
+        if doc is None:
+            return
+        when = doc.get("time")
+        when = time.strftime("%Y-%m-%d %H:%M", time.localtime(when)) if isinstance(when, (int, float)) else "?"
+        answer = self.ask("autosave", self.tr("Open the last autosave?"),
+                          self.tr("%1 cannot be opened. Open its last autosave (%2) instead? "
+                                  "The damaged file is left as it is.").replace("%1", Path(path).name).replace("%2", when),
+                          [("yes", self.tr("Open the Autosave")), ("no", self.tr("Cancel"))], "no")
+        if answer == "yes":
+            self.restore_recovery(doc)
+
+    def _open_library(self, path, then):
+        """Open the library at ``path`` and call ``then(library)``; on failure say
+        why and do not call it."""
+        try:
+            library = project_model.open_library(path)
+        except FuritsukeError as err:
+            self.show_error(str(err))
+            return
+        then(library)
 
     def _rebuild_dance(self, dance_doc: dict):
         """The dance is derived data: rebuild it from the assignments it was made of."""
@@ -849,43 +995,103 @@ class MainWindow(QMainWindow):
         """Write the recovery file after every change (atomic)."""
         if getattr(self, "_closing", False):
             return  # the stack is being torn down with the window
-        if self.undo_stack.isClean() and not self._restored_dirty:
+        if not self.is_modified():
             self._clear_recovery()
             return
-        doc = {
+        self.write_recovery()
+
+    def _recovery_doc(self) -> dict:
+        return {
             "format": RECOVERY_FORMAT,
             "project_path": self.model.project_path,
             "time": time.time(),
             "project": {**self.model.to_json(), "dance": self._dance_doc(), "demo": self.model.is_demo},
         }
+
+    def write_recovery(self) -> bool:
+        """Write the autosave document now, through QSaveFile (the previous one stays
+        whole until the new one is complete). Never raises: when the model cannot be
+        written (a bug left it half-changed), the previous recovery file is kept."""
         try:
+            doc = self._recovery_doc()
             project_io.write_json_atomic(app_settings.recovery_path(), doc)
-        except (FuritsukeError, OSError) as err:
-            log.warning("autosave failed: %s", err)
+        except Exception as err:
+            log.warning("autosave failed: %s: %s", type(err).__name__, err)
+            return False
+        return True
+
+    def save_after_crash(self) -> Optional[bool]:
+        """The crash hook's first step: keep the user's work. Writes the recovery
+        file when there are unsaved changes or an edit failed half-way; None when
+        there was nothing to keep, else whether it was written."""
+        force, self._edit_failed = self._edit_failed, False
+        if getattr(self, "_closing", False) or not (force or self.is_modified()):
+            return None
+        return self.write_recovery()
+
+    def _job_crashed(self, title: str, message: str, tb: str) -> str:
+        """A background job failed with a bug: as for any uncaught exception, the
+        recovery file first, then the traceback to the crash log; returns the line
+        for the user."""
+        from ..main import crash_message, log_crash
+
+        saved = self.save_after_crash()
+        log_crash(f"in the background job {title!r}:\n{tb}"
+                  + ("\n(the recovery file could not be updated)" if saved is False else ""))
+        return crash_message(self, message.splitlines()[0] if message else title)
 
     def _clear_recovery(self):
         try:
             app_settings.recovery_path().unlink()
         except FileNotFoundError:
             pass
+        except OSError as err:
+            log.warning("cannot remove the recovery file: %s", err)
+
+    @staticmethod
+    def _read_recovery() -> Optional[dict]:
+        """The recovery document if there is a usable one (anything else is ignored)."""
+        path = app_settings.recovery_path()
+        try:
+            if not path.is_file() or path.stat().st_size > project_io.MAX_PROJECT_BYTES:
+                return None
+            doc = json.loads(path.read_bytes().decode("utf-8"))
+        except (OSError, ValueError, RecursionError, MemoryError):
+            return None
+        if not isinstance(doc, dict) or doc.get("format") != RECOVERY_FORMAT or not isinstance(doc.get("project"), dict):
+            return None
+        proj = doc.get("project_path")
+        if proj is not None and not (isinstance(proj, str) and proj and "\x00" not in proj):
+            return None
+        return doc
 
     @staticmethod
     def pending_recovery() -> Optional[dict]:
         """The recovery document left by a session that did not end cleanly, if it
         is newer than the project's last save."""
-        path = app_settings.recovery_path()
-        if not path.exists():
-            return None
-        try:
-            doc = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return None
-        if doc.get("format") != RECOVERY_FORMAT or not isinstance(doc.get("project"), dict):
+        doc = MainWindow._read_recovery()
+        if doc is None:
             return None
         proj = doc.get("project_path")
-        if proj and os.path.exists(proj) and os.path.getmtime(proj) > os.path.getmtime(path):
+        try:
+            if proj and os.path.exists(proj) and os.path.getmtime(proj) > os.path.getmtime(app_settings.recovery_path()):
+                return None
+        except OSError:
             return None
         return doc
+
+    @staticmethod
+    def autosave_for(path) -> Optional[dict]:
+        """The last autosave of the project at ``path``, whatever its age (offered
+        when the file itself cannot be read)."""
+        doc = MainWindow._read_recovery()
+        if doc is None or not doc.get("project_path"):
+            return None
+        try:
+            same = os.path.realpath(doc["project_path"]) == os.path.realpath(str(path))
+        except (OSError, ValueError):
+            return None
+        return doc if same else None
 
     def restore_recovery(self, doc: dict):
         self.open_project(doc.get("project_path"), document=doc["project"], restored=True)

@@ -1,0 +1,688 @@
+"""Projects that are damaged, old, new, moved or hostile (issue 8, items 4 and 7).
+
+- a saved version-1 file (tests/data/projects/) is migrated and shows its bars;
+- every file of the bad-project corpus (tests/data/bad/project/, made by its
+  make_corpus.py) is refused with a message naming the file and the problem,
+  through ``project_io.read_project`` and through the window, and the file is
+  never touched (bytes and mtime); the window keeps what it had;
+- a damaged project whose autosave exists offers it (answered yes and no);
+- a moved song or library is asked for; the answer is used and saved, Cancel
+  changes nothing;
+- projects are written through QSaveFile; nothing in engine/ or app/ unpickles,
+  evals or yaml-loads;
+- hypothesis fuzzes the loader: only InputError escapes read_project, and the
+  window's open path never raises.
+"""
+from __future__ import annotations
+
+import ast
+import copy
+import json
+import os
+import shutil
+import sqlite3
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from test_app_support import demo_paths, home, make_home  # noqa: F401  (sets QT_QPA_PLATFORM)
+
+from app import project_io, settings as app_settings  # noqa: E402
+from app.views.main_window import MainWindow  # noqa: E402
+from engine.errors import InputError  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+PROJECTS = REPO / "tests" / "data" / "projects"
+CORPUS = REPO / "tests" / "data" / "bad" / "project"
+sys.path.insert(0, str(CORPUS))
+import make_corpus  # noqa: E402
+
+ALL_BAD = {**make_corpus.CASES, **make_corpus.BIG}
+
+
+# --------------------------------------------------------------------------- helpers
+@pytest.fixture
+def window(qtbot, home):
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    yield win
+    win.jobs.cancel_all()
+    win.wait_idle(60)
+    win.undo_stack.setClean()
+    win._restored_dirty = False
+    win.close()
+
+
+@pytest.fixture
+def demo_window(window):
+    window.load_demo()
+    assert window.wait_idle(300) and window.model.ready, window.errors
+    return window
+
+
+def state(win) -> dict:
+    """What the window shows: the model's state, its file, and whether it is modified."""
+    return {"snapshot": win.model.snapshot(), "project": win.model.project_path, "modified": win.is_modified(),
+            "demo": win.model.is_demo}
+
+
+def file_state(path: Path):
+    st_ = path.stat()
+    return path.read_bytes(), st_.st_mtime_ns, st_.st_size
+
+
+def copy_library(src: Path, dst: Path) -> Path:
+    """A consistent copy of an SQLite library (the WAL included)."""
+    a, b = sqlite3.connect(str(src)), sqlite3.connect(str(dst))
+    try:
+        a.backup(b)
+    finally:
+        a.close()
+        b.close()
+    return dst
+
+
+def demo_copies(folder: Path, song_name="demo_song.wav", lib_name="demo.sqlite"):
+    """The built-in demo's song and library (made by engine.demo), copied into ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    song = folder / song_name
+    shutil.copy(demo_paths().song_path, song)
+    lib = copy_library(demo_paths().library_path, folder / lib_name)
+    return song, lib
+
+
+def demo_project(**fields) -> dict:
+    """A valid version-2 project on the shared demo song and library (absolute paths)."""
+    d = {"format": "furitsuke-project", "schema_version": 2,
+         "song": {"path": str(demo_paths().song_path)}, "library": {"path": str(demo_paths().library_path)},
+         "bars": [{"segment": 3, "locked": True, "origin": "user"}, {"segment": None},
+                  {"segment": 20, "locked": False, "origin": "generated"}]}
+    d.update(fields)
+    return d
+
+
+def edit_some_bars(win, bars=(1, 4, 6), seg=7):
+    m = win.model
+    for b in bars:
+        m.set_selection(b)
+        m.set_selected_candidate(seg + b)
+        win.do_set()
+    m.set_selection(bars[-1])
+    win.do_lock(False)
+
+
+# --------------------------------------------------------------------------- version 1
+V1_BARS = [  # what tests/data/projects/v1_demo.furitsuke holds, as version 2 bars
+    {"segment": 3, "locked": True, "origin": "user"},
+    {"segment": 3, "locked": False, "origin": "generated"},
+    {"segment": None, "locked": False, "origin": None},
+    {"segment": 17, "locked": True, "origin": "user"},
+    {"segment": 42, "locked": True, "origin": "generated"},
+    {"segment": None, "locked": False, "origin": None},
+    {"segment": 90, "locked": False, "origin": "user"},
+    {"segment": 91, "locked": False, "origin": "user"},
+]
+
+
+def test_version_1_file_is_migrated_by_the_chain():
+    raw = json.loads((PROJECTS / "v1_demo.furitsuke").read_text())
+    assert raw["schema_version"] == 1 and "bars" not in raw  # really the old layout
+    d = project_io.read_project(PROJECTS / "v1_demo.furitsuke")
+    assert d["schema_version"] == project_io.SCHEMA_VERSION
+    assert d["bars"] == V1_BARS
+    assert d["settings"] == {"rho": 0.4, "music_weight": 1.5, "fps": 30}
+    assert sorted(project_io._MIGRATIONS) == list(range(1, project_io.SCHEMA_VERSION))  # no gap in the chain
+
+
+def test_version_1_project_opens_and_shows_the_right_bars(window, tmp_path):
+    win = window
+    folder = tmp_path / "dances"
+    demo_copies(folder)
+    proj = folder / "v1_demo.furitsuke"
+    shutil.copy(PROJECTS / "v1_demo.furitsuke", proj)
+    before = file_state(proj)
+    win.open_project(str(proj))
+    assert win.wait_idle(180)
+    m = win.model
+    assert win.errors == []
+    assert m.ready and m.n_bars == 34
+    bars = [b.to_json() for b in m.bars()]
+    assert bars[: len(V1_BARS)] == V1_BARS
+    assert all(b == {"segment": None, "locked": False, "origin": None} for b in bars[len(V1_BARS):])
+    assert m.settings == {"rho": 0.4, "music_weight": 1.5, "fps": 30}
+    assert Path(m.song_path) == folder / "demo_song.wav" and Path(m.library_path) == (folder / "demo.sqlite").resolve()
+    # the timeline draws the locked bars (padlocks) of exactly those bars
+    assert len(win.timeline.bars_item._locked) == sum(b["locked"] for b in V1_BARS)
+    assert file_state(proj) == before  # opening an old file does not rewrite it
+    # saving writes the current version, which reopens to the same bars
+    out = folder / "v2.furitsuke"
+    assert win.save_project(out)
+    assert json.loads(out.read_text())["schema_version"] == project_io.SCHEMA_VERSION
+    snap = m.snapshot()
+    win.open_project(str(out))
+    assert win.wait_idle(180)
+    assert m.snapshot()["bars"] == snap["bars"]
+
+
+# --------------------------------------------------------------------------- the corpus
+def test_corpus_files_are_what_make_corpus_makes():
+    on_disk = {p.name for p in CORPUS.iterdir() if p.suffix == ".furitsuke"}
+    assert on_disk == set(make_corpus.CASES)
+    for name, (data, _) in make_corpus.CASES.items():
+        assert (CORPUS / name).read_bytes() == data, f"{name}: run tests/data/bad/project/make_corpus.py"
+
+
+def _bad_file(tmp_path, name) -> Path:
+    p = tmp_path / name
+    p.write_bytes(ALL_BAD[name][0])
+    os.utime(p, ns=(1_500_000_000_000_000_000, 1_500_000_000_000_000_000))  # an mtime a rewrite would change
+    return p
+
+
+@pytest.mark.parametrize("name", sorted(ALL_BAD))
+def test_bad_project_is_refused_with_a_clear_message(tmp_path, name):
+    p = _bad_file(tmp_path, name)
+    before = file_state(p)
+    with pytest.raises(InputError) as err:
+        project_io.read_project(p)
+    msg = str(err.value)
+    assert msg.startswith(f"{p}: ") and ALL_BAD[name][1] in msg, msg
+    assert "\n" not in msg and len(msg) < len(str(p)) + 200 and "Traceback" not in msg
+    assert file_state(p) == before
+    assert sorted(x.name for x in tmp_path.iterdir()) == [name]  # nothing written beside it
+
+
+def test_every_bad_project_through_the_window_changes_nothing(demo_window, tmp_path):
+    """Each corpus file, opened in a window showing edited work: one line naming the
+    file and the problem; the work, its autosave and the file stay as they were."""
+    win = demo_window
+    edit_some_bars(win)
+    shown = state(win)
+    recovery = app_settings.recovery_path().read_bytes()
+    for name, (_, fragment) in sorted(make_corpus.CASES.items()):
+        p = _bad_file(tmp_path, name)
+        before = file_state(p)
+        win.errors.clear()
+        win.open_project(str(p))
+        assert win.wait_idle(60)
+        assert len(win.errors) == 1 and win.errors[0].startswith(str(p)) and fragment in win.errors[0], (name, win.errors)
+        assert state(win) == shown, name
+        assert file_state(p) == before, name
+        assert app_settings.recovery_path().read_bytes() == recovery, name  # the open work's autosave is kept
+        assert str(p.resolve()) not in app_settings.recent_projects()
+
+
+def test_a_folder_named_like_a_project_is_refused(demo_window, tmp_path):
+    win = demo_window
+    shown = state(win)
+    folder = tmp_path / "looks_like.furitsuke"
+    folder.mkdir()
+    win.open_project(str(folder))
+    assert win.errors[-1] == f"{folder}: is a folder, not a project file" and state(win) == shown
+
+
+def test_newer_project_is_refused_through_the_window(demo_window, tmp_path):
+    win = demo_window
+    shown = state(win)
+    p = tmp_path / "future.furitsuke"
+    p.write_text(json.dumps(demo_project(schema_version=project_io.SCHEMA_VERSION + 1)))
+    before = file_state(p)
+    win.open_project(str(p))
+    assert win.wait_idle(60)
+    assert win.errors[-1].startswith(str(p)) and "newer Furitsuke" in win.errors[-1] and "update" in win.errors[-1]
+    assert state(win) == shown and file_state(p) == before
+
+
+def test_moves_the_library_does_not_have_are_refused(demo_window, tmp_path):
+    win = demo_window
+    shown, library = state(win), win.model.library
+    p = tmp_path / "other_library.furitsuke"
+    p.write_text(json.dumps(demo_project(bars=[{"segment": 3}, {"segment": 99999, "locked": True}])))
+    before = file_state(p)
+    win.open_project(str(p))
+    assert win.wait_idle(60)
+    msg = win.errors[-1]
+    assert msg.startswith(str(p)) and "bar 2 uses move 99999" in msg and str(demo_paths().library_path) in msg
+    assert state(win) == shown and win.model.library is library and file_state(p) == before
+    # the same for an id only a bar's search or the dance refers to
+    p.write_text(json.dumps(demo_project(dance={"generated": True, "assignments": [5] * 33 + [77777]})))
+    win.open_project(str(p))
+    assert win.wait_idle(60)
+    assert "the dance uses move 77777" in win.errors[-1] and state(win) == shown
+
+
+def test_a_grid_the_song_cannot_take_is_refused(demo_window, tmp_path):
+    win = demo_window
+    shown = state(win)
+    p = tmp_path / "late_downbeat.furitsuke"
+    p.write_text(json.dumps(demo_project(grid={"bpm": None, "first_downbeat": 5000.0})))
+    win.open_project(str(p))
+    assert win.wait_idle(120)
+    assert "first downbeat 5000.0 s is outside the song" in win.errors[-1]
+    assert state(win) == shown
+
+
+def test_repairs_are_documented_not_refused():
+    """An empty bar marked locked is unlocked (nothing to lock); a byte-order mark is accepted."""
+    d = project_io.parse_document(demo_project(bars=[{"segment": None, "locked": True, "origin": "user"}]))
+    assert d["bars"] == [{"segment": None, "locked": False, "origin": None}]
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "bom.furitsuke"
+        p.write_bytes(b"\xef\xbb\xbf" + json.dumps(demo_project()).encode())
+        assert project_io.read_project(p)["bars"][0]["segment"] == 3
+
+
+# --------------------------------------------------------------------------- the autosave offer
+@pytest.fixture
+def damaged_with_autosave(demo_window, tmp_path):
+    """A saved project, edited after the save (so an autosave exists), whose file
+    then got cut short; the window meanwhile shows the plain demo."""
+    win = demo_window
+    proj = tmp_path / "work.furitsuke"
+    assert win.save_project(proj)
+    edit_some_bars(win)
+    edited = win.model.snapshot()
+    autosave = app_settings.recovery_path().read_bytes()
+    assert json.loads(autosave)["project_path"] == str(proj.resolve())
+    win.load_demo()  # the window moves on (this clears the recovery file; put it back)
+    assert win.wait_idle(120)
+    app_settings.recovery_path().write_bytes(autosave)
+    data = proj.read_bytes()
+    proj.write_bytes(data[: len(data) // 3])
+    return win, proj, edited, autosave
+
+
+@pytest.mark.parametrize("answer", ["yes", "no"])
+def test_damaged_project_offers_the_last_autosave(damaged_with_autosave, answer):
+    win, proj, edited, autosave = damaged_with_autosave
+    shown = state(win)
+    before = file_state(proj)
+    asked = []
+    win.answer_hook = lambda key, text, answers: asked.append((key, text, answers)) or answer
+    win.open_project(str(proj))
+    assert win.wait_idle(180)
+    assert win.errors[0].startswith(str(proj)) and "cut short" in win.errors[0]
+    assert [(k, a) for k, _, a in asked] == [("autosave", ["yes", "no"])]
+    assert proj.name in asked[0][1] and "\n" not in asked[0][1]
+    assert file_state(proj) == before  # refused without touching the file, either way
+    if answer == "yes":
+        assert win.model.snapshot()["bars"] == edited["bars"]
+        assert win.model.project_path == str(proj.resolve()) and win.is_modified()
+        assert len(win.errors) == 1
+    else:
+        assert state(win) == shown
+        assert app_settings.recovery_path().read_bytes() == autosave  # still there for later
+
+
+def test_no_autosave_offer_for_another_projects_autosave(damaged_with_autosave, tmp_path):
+    win, proj, edited, autosave = damaged_with_autosave
+    other = tmp_path / "other.furitsuke"
+    other.write_bytes(b"")
+    asked = []
+    win.answer_hook = lambda key, text, answers: asked.append(key) or "yes"
+    win.open_project(str(other))
+    assert asked == [] and "empty" in win.errors[-1]
+
+
+def test_a_damaged_recovery_file_is_ignored(home):
+    for data in (b"", b"[1, 2]", b"{\"format\": \"furitsuke-recovery\", \"project\": {}, \"project_path\": 5}",
+                 b"[" * 5000, bytes(range(256))):
+        app_settings.recovery_path().write_bytes(data)
+        assert MainWindow.pending_recovery() is None
+        assert MainWindow.autosave_for("/x/y.furitsuke") is None
+
+
+# --------------------------------------------------------------------------- moved song / library
+@pytest.fixture
+def moved_project(demo_window, tmp_path):
+    """A project saved beside its song and library, then the three moved apart."""
+    win = demo_window
+    a = tmp_path / "a"
+    song, lib = demo_copies(a, "my_song.wav", "my_moves.sqlite")
+    from engine.library import Library
+
+    library = Library.open(lib)
+    win.model.set_library(library, lib)
+    win.open_song(str(song))
+    assert win.wait_idle(120)
+    edit_some_bars(win)
+    proj = a / "dance.furitsuke"
+    assert win.save_project(proj)
+    saved_bars = win.model.snapshot()["bars"]
+    win.load_demo()
+    assert win.wait_idle(120)
+    library.close()
+    b = tmp_path / "b"
+    b.mkdir()
+    new_song, new_lib = b / "my_song.wav", b / "my_moves.sqlite"
+    shutil.move(song, new_song)
+    shutil.move(lib, new_lib)
+    for extra in a.glob("my_moves.sqlite-*"):
+        extra.unlink()
+    return win, proj, saved_bars, new_song, new_lib
+
+
+def test_a_moved_song_and_library_are_asked_for_and_saved(moved_project, tmp_path):
+    win, proj, saved_bars, new_song, new_lib = moved_project
+    before = file_state(proj)
+    asked = []
+
+    def locate(kind, missing):
+        asked.append((kind, Path(missing).name))
+        return str(new_song if kind == "song" else new_lib)
+
+    win.locate_hook = locate
+    win.open_project(str(proj))
+    assert win.wait_idle(180)
+    assert asked == [("library", "my_moves.sqlite"), ("song", "my_song.wav")]
+    m = win.model
+    assert win.errors == [] and m.snapshot()["bars"] == saved_bars
+    assert Path(m.song_path) == new_song and Path(m.library_path) == new_lib.resolve()
+    assert win.is_modified() and win.isWindowModified()  # the new places are not saved yet
+    assert file_state(proj) == before
+    assert win.save()
+    d = json.loads(proj.read_text())
+    assert (proj.parent / d["song"]["path"]).resolve() == new_song.resolve()
+    assert (proj.parent / d["library"]["path"]).resolve() == new_lib.resolve()
+    win.locate_hook = lambda kind, missing: pytest.fail("asked again after saving the new places")
+    win.open_project(str(proj))
+    assert win.wait_idle(180) and m.snapshot()["bars"] == saved_bars and not win.is_modified()
+
+
+@pytest.mark.parametrize("cancel_at", ["library", "song"])
+def test_cancel_when_asked_for_a_moved_file_changes_nothing(moved_project, cancel_at):
+    win, proj, saved_bars, new_song, new_lib = moved_project
+    shown, before = state(win), file_state(proj)
+    win.locate_hook = lambda kind, missing: None if kind == cancel_at else str(new_lib)
+    win.open_project(str(proj))
+    assert win.wait_idle(60)
+    assert win.errors[-1].endswith("was not found") and f"my_{'moves' if cancel_at == 'library' else 'song'}" in win.errors[-1]
+    assert state(win) == shown and file_state(proj) == before
+
+
+def test_the_locate_dialog_names_the_file(moved_project, monkeypatch):
+    """Interactively it is a file dialog titled "Locate <name>…"."""
+    win, proj, saved_bars, new_song, new_lib = moved_project
+    from app.views import main_window as mw
+
+    titles = []
+
+    def fake_dialog(parent, title, folder, filt):
+        titles.append(title)
+        return (str(new_lib), "") if "sqlite" in title else ("", "")
+
+    monkeypatch.setattr(mw.QFileDialog, "getOpenFileName", staticmethod(fake_dialog))
+    monkeypatch.setattr(mw.QMessageBox, "warning", staticmethod(lambda *a, **k: None))
+    win.interactive = True
+    try:
+        win.open_project(str(proj))
+    finally:
+        win.interactive = False
+    assert titles == ["Locate my_moves.sqlite…", "Locate my_song.wav…"]
+    assert "my_song.wav: the project's song was not found" in win.errors[-1]
+
+
+def test_locate_env_hook(moved_project, monkeypatch):
+    win, proj, saved_bars, new_song, new_lib = moved_project
+    monkeypatch.setenv("FURITSUKE_LOCATE_LIBRARY", str(new_lib))
+    monkeypatch.setenv("FURITSUKE_LOCATE_SONG", str(new_song))
+    win.open_project(str(proj))
+    assert win.wait_idle(180) and win.errors == [] and win.model.snapshot()["bars"] == saved_bars
+
+
+# --------------------------------------------------------------------------- writing
+def test_projects_are_written_through_qsavefile(demo_window, tmp_path, monkeypatch):
+    from PySide6.QtCore import QSaveFile
+
+    win = demo_window
+    made = []
+
+    class Recording(QSaveFile):
+        def __init__(self, name):
+            super().__init__(name)
+            made.append(name)
+
+    monkeypatch.setattr(project_io, "QSaveFile", Recording)
+    p = tmp_path / "p.furitsuke"
+    assert win.save_project(p)
+    assert made == [str(p.resolve())]
+
+
+def test_a_write_that_fails_half_way_keeps_the_old_file(demo_window, tmp_path, monkeypatch):
+    from PySide6.QtCore import QSaveFile
+
+    win = demo_window
+    folder = tmp_path / "projects"
+    folder.mkdir()
+    p = folder / "p.furitsuke"
+    assert win.save_project(p)
+    before = file_state(p)
+    edit_some_bars(win)
+
+    class HalfWrite(QSaveFile):
+        def write(self, data):
+            return super().write(bytes(data)[: len(data) // 2])  # the disk filled up
+
+    monkeypatch.setattr(project_io, "QSaveFile", HalfWrite)
+    assert not win.save_project(p)
+    assert win.errors[-1].startswith(str(p.resolve())) and "cannot write" in win.errors[-1]
+    assert file_state(p) == before and win.is_modified()
+    assert sorted(x.name for x in folder.iterdir()) == ["p.furitsuke"]  # no temporary left
+
+
+# --------------------------------------------------------------------------- no pickle, eval, yaml.load
+ALLOWED_EXEC = {("app/main.py", "_run_test_script.go")}  # the FURITSUKE_TEST_SCRIPT hook, for tests only
+
+
+def _unsafe_calls(path: Path, rel: str) -> list[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    found = []
+
+    def visit(node, func):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            func = node.name if func is None else f"{func}.{node.name}"
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            names = [a.name for a in node.names] + ([node.module] if isinstance(node, ast.ImportFrom) and node.module else [])
+            for n in names:
+                if n.split(".")[0] in ("pickle", "cPickle", "_pickle", "dill", "shelve", "marshal", "joblib", "cloudpickle"):
+                    found.append(f"{rel}:{node.lineno} imports {n}")
+        if isinstance(node, ast.Call):
+            f = node.func
+            name = f.id if isinstance(f, ast.Name) else None
+            if name in ("eval", "exec", "compile", "__import__") and (rel, func) not in ALLOWED_EXEC:
+                found.append(f"{rel}:{node.lineno} calls {name}()")
+            if isinstance(f, ast.Attribute):
+                owner = f.value.id if isinstance(f.value, ast.Name) else ""
+                if owner == "yaml" and f.attr in ("load", "load_all", "unsafe_load", "full_load"):
+                    found.append(f"{rel}:{node.lineno} calls yaml.{f.attr}()")
+                if owner in ("np", "numpy") and f.attr == "load":
+                    safe = any(k.arg == "allow_pickle" and isinstance(k.value, ast.Constant) and k.value.value is False
+                               for k in node.keywords)
+                    if not safe:
+                        found.append(f"{rel}:{node.lineno} calls np.load() without allow_pickle=False")
+                if f.attr in ("read_pickle", "loads") and owner in ("pd", "pandas", "pickle", "marshal"):
+                    found.append(f"{rel}:{node.lineno} calls {owner}.{f.attr}()")
+        for child in ast.iter_child_nodes(node):
+            visit(child, func)
+
+    visit(tree, None)
+    return found
+
+
+def test_no_pickle_eval_or_yaml_load_in_engine_or_app():
+    files = sorted(p for d in ("engine", "app") for p in (REPO / d).rglob("*.py"))
+    assert len(files) > 20
+    found = [f for p in files for f in _unsafe_calls(p, p.relative_to(REPO).as_posix())]
+    assert found == []
+    # the one exec is where it should be, and only runs when the test variable is set
+    main = (REPO / "app" / "main.py").read_text()
+    assert main.count("exec(compile(") == 1 and 'os.environ.get("FURITSUKE_TEST_SCRIPT")' in main
+
+
+def test_the_scan_finds_what_it_looks_for(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("import pickle\nimport numpy as np\nimport yaml\n"
+                   "def f(p):\n    eval(p)\n    exec(p)\n    np.load(p)\n    np.load(p, allow_pickle=True)\n"
+                   "    yaml.load(p)\n    np.load(p, allow_pickle=False)\n")
+    found = _unsafe_calls(bad, "bad.py")
+    assert [f.split(" ", 1)[1] for f in found] == [
+        "imports pickle", "calls eval()", "calls exec()", "calls np.load() without allow_pickle=False",
+        "calls np.load() without allow_pickle=False", "calls yaml.load()"]
+
+
+# --------------------------------------------------------------------------- fuzzing
+JSON = st.recursive(
+    st.none() | st.booleans() | st.integers(min_value=-(2 ** 70), max_value=2 ** 70)
+    | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=12),
+    lambda children: st.lists(children, max_size=4) | st.dictionaries(st.text(max_size=8), children, max_size=4),
+    max_leaves=30,
+)
+KEYS = ["format", "schema_version", "song", "library", "grid", "settings", "bars", "sessions", "dance", "demo",
+        "assignments", "locked", "origins", "path", "abs_path", "sha256", "segment", "origin", "bpm",
+        "first_downbeat", "rho", "music_weight", "fps", "generated", "session", "page", "marks", "history"]
+# documents that look like projects, so the fuzzer gets past the first checks
+PROJECTISH = st.fixed_dictionaries(
+    {"format": st.just("furitsuke-project"), "schema_version": st.sampled_from([1, 2]) | JSON},
+    optional={k: JSON for k in KEYS if k not in ("format", "schema_version")},
+)
+
+
+def _saved_project() -> dict:
+    """A project the editor saved (bars, a search session, a dance), as a document."""
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "saved.furitsuke"
+        p.write_text(json.dumps(json.loads((PROJECTS / "v1_demo.furitsuke").read_text())))
+        d = project_io.read_project(p)
+    d["sessions"] = {"1": {"session": {"format": "furitsuke-search-session", "schema_version": 1,
+                                       "bar_intensity_norm": 0.5, "rho": 0.5, "page_size": 6, "k": 1, "tau": 0.95,
+                                       "shown": [1, 2, 3, 4, 5, 6, 7], "good": [2], "page": [7], "pages": [[1], [7]],
+                                       "exclude": [], "history": [{"good": [2], "unmark": [], "page": [7]}]},
+                           "page": [7], "marks": []}}
+    d["dance"] = {"generated": True, "fps": 30.0, "assignments": list(range(1, 35)), "total_cost": 12.5}
+    d["song"] = {"path": str(demo_paths().song_path), "abs_path": None, "sha256": None}
+    d["library"] = {"path": str(demo_paths().library_path), "abs_path": None}
+    return d
+
+
+def _paths(d, prefix=()):
+    yield prefix
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield from _paths(v, prefix + (k,))
+    elif isinstance(d, list):
+        for i, v in enumerate(d):
+            yield from _paths(v, prefix + (i,))
+
+
+def _similar(value):
+    """Values of the same kind as ``value`` (the mutations that get furthest)."""
+    if isinstance(value, bool):
+        return st.booleans() | st.none() | st.integers(0, 1)
+    if isinstance(value, int):
+        return (st.integers(-3, 400) | st.integers(min_value=-(2 ** 64), max_value=2 ** 64)
+                | st.floats(allow_nan=True, allow_infinity=True))
+    if isinstance(value, float):
+        return st.floats(allow_nan=True, allow_infinity=True) | st.integers(-10, 1000)
+    if isinstance(value, str):
+        return (st.text(max_size=12) | st.sampled_from(["", "user", "generated", "furitsuke-search-session", "/",
+                                                         "../x.wav", "nul\x00l"]) | st.just(value + "x"))
+    return JSON
+
+
+@st.composite
+def mutated_project(draw):
+    """A saved project with a few parts changed to values of the same kind or to
+    random JSON, deleted, wrapped in a list, or the text cut short."""
+    d = copy.deepcopy(_SAVED)
+    for _ in range(draw(st.integers(1, 3))):
+        # deepest first: hypothesis favours the first choices, and the top-level
+        # format and version are the corpus's job
+        paths = [p for p in _paths(d) if p and p not in (("format",), ("schema_version",))][::-1]
+        if not paths:
+            break
+        path = draw(st.sampled_from(paths))
+        parent = d
+        for k in path[:-1]:
+            parent = parent[k]
+        old = parent[path[-1]]
+        action = draw(st.sampled_from(["similar"] * 5 + ["json", "delete", "wrap"]))
+        if action == "delete":
+            del parent[path[-1]]
+        elif action == "wrap":
+            parent[path[-1]] = [old]
+        else:
+            parent[path[-1]] = draw(_similar(old) if action == "similar" else JSON)
+    text = json.dumps(d)
+    if draw(st.integers(0, 9)) == 0:
+        text = text[: draw(st.integers(0, len(text)))]
+    return text
+
+
+_SAVED = None
+
+
+def _write(folder: Path, text_or_bytes) -> Path:
+    p = folder / "fuzz.furitsuke"
+    p.write_bytes(text_or_bytes if isinstance(text_or_bytes, bytes) else text_or_bytes.encode("utf-8", "surrogatepass"))
+    return p
+
+
+def _read_only_input_error(p: Path):
+    before = file_state(p)
+    try:
+        d = project_io.read_project(p)
+    except InputError as err:
+        assert str(err).startswith(f"{p}: ") and "\n" not in str(err)
+        d = None
+    assert file_state(p) == before
+    if d is not None:  # what passed is exactly the shape the model reads
+        assert project_io.validate(d) == d
+        json.dumps(d, allow_nan=False)
+
+
+@given(st.one_of(JSON, PROJECTISH))
+def test_fuzz_read_project_random_json(doc):
+    with tempfile.TemporaryDirectory() as tmp:
+        _read_only_input_error(_write(Path(tmp), json.dumps(doc)))
+
+
+@given(st.binary(max_size=200) | st.text(max_size=100))
+def test_fuzz_read_project_random_bytes(data):
+    with tempfile.TemporaryDirectory() as tmp:
+        _read_only_input_error(_write(Path(tmp), data))
+
+
+@pytest.fixture(scope="module")
+def saved_project_doc():
+    global _SAVED
+    _SAVED = _saved_project()
+    return _SAVED
+
+
+@given(text=mutated_project())
+def test_fuzz_read_project_mutated_saved_project(saved_project_doc, text):
+    with tempfile.TemporaryDirectory() as tmp:
+        _read_only_input_error(_write(Path(tmp), text))
+
+
+@settings(max_examples=30, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(text=st.integers(0, 9).flatmap(lambda i: mutated_project() if i < 8 else
+                                       (JSON.map(json.dumps) if i == 8 else PROJECTISH.map(json.dumps))))
+def test_fuzz_the_windows_open_path_never_raises(saved_project_doc, demo_window, text):
+    """Whatever the file holds, opening it either works or says why in one line;
+    nothing escapes (pytest-qt fails the test on an exception in a Qt callback)."""
+    win = demo_window
+    with tempfile.TemporaryDirectory() as tmp:
+        p = _write(Path(tmp), text)
+        before = file_state(p)
+        n = len(win.errors)
+        win.open_project(str(p))
+        assert win.wait_idle(120)
+        assert all("\n" not in e and "Traceback" not in e for e in win.errors[n:])
+        assert file_state(p) == before
+        if win.model.song is not None:
+            assert win.model.n_bars == len(win.model.bars())
+    win.errors.clear()
