@@ -17,6 +17,8 @@ import logging
 import os
 import sys
 import tempfile
+import threading
+import time
 import traceback
 from pathlib import Path
 
@@ -65,38 +67,114 @@ class _Failures:
         self.items: list[str] = []
 
 
+def log_crash(text: str) -> bool:
+    """Append a traceback to ``crash.log`` in the user's data folder (never raises)."""
+    try:
+        with open(app_settings.crash_log_path(), "a", encoding="utf-8") as f:
+            f.write(f"--- {time.strftime('%Y-%m-%d %H:%M:%S')}\n{text.rstrip()}\n\n")
+        return True
+    except Exception:  # a full disk must not turn one crash into two
+        return False
+
+
+def one_line(value: BaseException) -> str:
+    """An exception as one short line for a dialog: its type and the first line of
+    its message, never a traceback."""
+    lines = [ln.strip() for ln in str(value).splitlines() if ln.strip() and "Traceback" not in ln]
+    line = f"{type(value).__name__}: {lines[0]}" if lines else type(value).__name__
+    return line if len(line) <= 200 else line[:197] + "..."
+
+
+def crash_message(win, line: str) -> str:
+    return (win.tr("Something went wrong: %1 (details in %2)")
+            .replace("%1", line.replace("Traceback", "traceback")).replace("%2", str(app_settings.crash_log_path())))
+
+
 def make_excepthook(window_ref, failures: _Failures, smoke: bool):
-    """Uncaught exceptions: the traceback to the crash log, one line to the user."""
+    """Uncaught exceptions (in Python code, Qt slots, timers and virtual methods):
+    first the window's autosave document is written (the user's work is safe even
+    if what failed was an edit), then the traceback goes to the crash log, then
+    one line to the user. Each step is guarded so that a failing step cannot stop
+    the next, and an exception inside the hook does not recurse. A dialog is
+    shown once per distinct message and never on top of another crash dialog
+    (a timer failing 60 times a second would otherwise stack dialogs); repeats
+    go to the status bar and the log."""
+    state = {"busy": False, "dialog": False, "shown": set()}
 
     def excepthook(etype, value, tb):
-        text = "".join(traceback.format_exception(etype, value, tb))
-        try:
-            with open(app_settings.crash_log_path(), "a", encoding="utf-8") as f:
-                f.write(text + "\n")
-        except OSError:
-            pass
-        log.error("uncaught exception\n%s", text)
-        failures.items.append(text)
-        if smoke:
-            sys.stderr.write(text)
+        if state["busy"]:  # the hook itself failed: say so plainly and stop
+            sys.stderr.write("".join(traceback.format_exception(etype, value, tb)))
             return
-        win = window_ref()
-        if win is not None:
-            line = f"{etype.__name__}: {value}".splitlines()[0]
-            win.show_error(
-                win.tr("Something went wrong: %1 (details in %2)").replace("%1", line).replace("%2", str(app_settings.crash_log_path()))
-            )
-        else:
+        state["busy"] = True
+        try:
+            win = window_ref()
+            saved = None
+            if win is not None:
+                try:
+                    saved = win.save_after_crash()
+                except Exception:
+                    saved = False
+                    sys.stderr.write("could not write the recovery file:\n" + traceback.format_exc())
+            try:
+                text = "".join(traceback.format_exception(etype, value, tb))
+            except Exception:
+                text = f"{etype!r}: {value!r} (the traceback could not be formatted)"
+            if saved is False:
+                text += "\n(the recovery file could not be updated; the previous one was kept)"
+            log_crash(text)
+            try:
+                log.error("uncaught exception\n%s", text)
+            except Exception:
+                pass
+            failures.items.append(text)
+            if smoke or win is None:
+                sys.stderr.write(text)
+                return
+            try:
+                line = one_line(value)
+                message = crash_message(win, line)
+            except Exception:
+                line = message = "Something went wrong (details in the crash log)"
+        finally:
+            state["busy"] = False
+        dialog = not state["dialog"] and line not in state["shown"]
+        state["shown"].add(line)
+        state["dialog"] = state["dialog"] or dialog
+        try:
+            win.show_error(message, dialog=dialog)
+        except Exception:
             sys.stderr.write(text)
+        finally:
+            if dialog:
+                state["dialog"] = False
 
     return excepthook
 
 
 def _install_hooks(window_ref, failures: _Failures, smoke: bool):
-    from PySide6.QtCore import QtMsgType, qInstallMessageHandler
+    from PySide6.QtCore import QObject, Qt, QtMsgType, Signal, qInstallMessageHandler
 
     excepthook = make_excepthook(window_ref, failures, smoke)
     sys.excepthook = excepthook
+
+    class _ToGuiThread(QObject):
+        raised = Signal(object)
+
+    # Exceptions in Python threads (e.g. audio decoding) are reported on the GUI
+    # thread, where the window may be touched.
+    bridge = _ToGuiThread()
+    bridge.raised.connect(lambda info: excepthook(*info), Qt.QueuedConnection)
+
+    def thread_hook(args):
+        if args.exc_type is SystemExit:
+            return
+        info = (args.exc_type, args.exc_value, args.exc_traceback)
+        if threading.current_thread() is threading.main_thread():
+            excepthook(*info)
+        else:
+            bridge.raised.emit(info)
+
+    threading.excepthook = thread_hook
 
     def qt_messages(mode, context, message):
         if mode in (QtMsgType.QtWarningMsg, QtMsgType.QtCriticalMsg, QtMsgType.QtFatalMsg):
@@ -108,6 +186,7 @@ def _install_hooks(window_ref, failures: _Failures, smoke: bool):
             sys.stderr.write(f"Qt: {message}\n")
 
     qInstallMessageHandler(qt_messages)
+    return bridge
 
 
 def _ask_restore(win) -> bool:
@@ -233,7 +312,7 @@ def run(argv=None) -> int:
     from .views.main_window import MainWindow
 
     holder = {}
-    _install_hooks(lambda: holder.get("win"), failures, args.smoke_test)
+    holder["bridge"] = _install_hooks(lambda: holder.get("win"), failures, args.smoke_test)
     win = MainWindow(interactive=not args.smoke_test)
     holder["win"] = win
     win.show()

@@ -5,7 +5,9 @@ thread. ``progress`` is an ``engine.progress.Progress`` whose updates arrive on
 the GUI thread as the manager's ``jobProgress`` signal; ``cancel()`` makes the
 engine raise ``Cancelled`` at its next check. The result (or the error's
 one-line message) is delivered on the GUI thread, where the caller applies it
-as an undo command. The worker never touches a widget or a model.
+as an undo command. The worker never touches a widget or a model. A job that
+fails with a bug (any exception but ``FuritsukeError``) also goes through
+``JobManager.crash_handler`` (the editor's: recovery file, crash log).
 """
 from __future__ import annotations
 
@@ -94,6 +96,9 @@ class JobManager(QObject):
         self.pool = QThreadPool(self)
         self.pool.setMaxThreadCount(2)
         self.jobs: list[Job] = []
+        # crash_handler(title, message, traceback) -> the message to show, called
+        # on the GUI thread when a job fails with a bug (not a FuritsukeError)
+        self.crash_handler: Optional[Callable[[str, str, str], Optional[str]]] = None
 
     @property
     def busy(self) -> bool:
@@ -116,6 +121,13 @@ class JobManager(QObject):
 
         def failed(message, tb):
             try:
+                if tb and self.crash_handler is not None:
+                    # a bug, not bad input: the crash handler keeps the user's work,
+                    # logs the traceback and gives the line to show
+                    try:
+                        message = self.crash_handler(title, message, tb) or message
+                    except Exception:
+                        pass
                 if on_error is not None:
                     on_error(message)
                 else:

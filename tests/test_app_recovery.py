@@ -1,5 +1,15 @@
-"""Crash recovery: kill -9 the running editor after edits; the next start offers
-to restore them, and accepting brings every edit back exactly."""
+"""Crash recovery.
+
+- kill -9 the running editor after edits; the next start offers to restore
+  them, and accepting brings every edit back exactly;
+- kill -9 at a random moment during a stream of edits (seeded, the seed is
+  printed; ``FURITSUKE_KILL_RUNS`` runs, default 3): the recovery file is always
+  whole JSON and the restore brings back exactly some prefix of the edits;
+- an uncaught exception (a Qt slot, a timer, the middle of an edit, a
+  background job, a Python thread) first writes the recovery file with the
+  latest edits, then logs the traceback to crash.log in the user's data folder,
+  then shows one line saying where the log is (never a traceback).
+"""
 from __future__ import annotations
 
 import json
@@ -119,3 +129,263 @@ def test_declining_the_restore_starts_clean(crashed, tmp_path):
     assert after["demo"] and not after["modified"]
     assert all(b["segment"] is None for b in after["snapshot"]["bars"])
     assert not (home / "recovery.furitsuke.json").exists()
+
+
+# --------------------------------------------------------------------------- the crash hook, in process
+from app import main as app_main  # noqa: E402
+from app import settings as app_settings  # noqa: E402
+
+
+@pytest.fixture
+def demo_window(qtbot, tmp_path, monkeypatch):
+    from app.views.main_window import MainWindow
+
+    home = make_home(tmp_path)
+    monkeypatch.setenv("FURITSUKE_HOME", str(home))
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    win.load_demo()
+    assert win.wait_idle(300) and win.model.ready, win.errors
+    yield win
+    win.interactive = False  # a failed test must not leave a modal question at close
+    win.jobs.cancel_all()
+    win.wait_idle(60)
+    win.undo_stack.setClean()
+    win._restored_dirty = False
+    win.close()
+
+
+@pytest.fixture
+def hooked(demo_window, monkeypatch):
+    """The editor's excepthook installed, as app.main.run installs it."""
+    failures = app_main._Failures()
+    hook = app_main.make_excepthook(lambda: demo_window, failures, smoke=False)
+    monkeypatch.setattr(sys, "excepthook", hook)
+    return demo_window, failures
+
+
+def _set(win, bar, seg):
+    win.model.set_selection(bar)
+    win.model.set_selected_candidate(seg)
+    win.do_set()
+
+
+def _recovered_bars(home: Path):
+    doc = json.loads((home / "recovery.furitsuke.json").read_text())
+    assert doc["format"] == "furitsuke-recovery"
+    return doc["project"]["bars"]
+
+
+def _check_report(win, home, what):
+    """The traceback is in crash.log; the user saw one line naming the log."""
+    log = (home / "crash.log").read_text()
+    assert "Traceback" in log and what in log
+    assert len(win.errors) == 1
+    msg = win.errors[0]
+    assert msg.startswith("Something went wrong: ") and what in msg and str(home / "crash.log") in msg
+    assert "Traceback" not in msg and "\n" not in msg and "File \"" not in msg
+
+
+def _run_in_timer(qtbot, fn):
+    from PySide6.QtCore import QTimer
+
+    done = []
+    QTimer.singleShot(0, fn)
+    QTimer.singleShot(20, lambda: done.append(True))
+    qtbot.waitUntil(lambda: bool(done), timeout=10000)
+
+
+@pytest.mark.qt_no_exception_capture
+def test_exception_in_a_timer_saves_then_logs_then_says_one_line(hooked, qtbot):
+    win, failures = hooked
+    home = app_settings.data_dir()
+    _set(win, 3, 11)
+    _set(win, 8, 12)
+    expected = [b.to_json() for b in win.model.bars()]
+    (home / "recovery.furitsuke.json").unlink()  # so only the hook can have written it
+
+    def explode():
+        raise ZeroDivisionError("the timer exploded\nwith a second line")
+
+    _run_in_timer(qtbot, explode)
+    assert _recovered_bars(home) == expected
+    _check_report(win, home, "the timer exploded")
+    assert "second line" not in win.errors[0]
+    assert len(failures.items) == 1
+
+
+@pytest.mark.qt_no_exception_capture
+def test_a_repeating_failure_shows_one_dialog_and_logs_each(hooked, qtbot, monkeypatch):
+    """A slot failing on every emission (as a 60 Hz timer would) must not stack dialogs."""
+    from app.views import main_window as mw
+
+    win, failures = hooked
+    dialogs = []
+    monkeypatch.setattr(mw.QMessageBox, "warning", staticmethod(lambda parent, title, text: dialogs.append(text)))
+
+    def broken_view():
+        raise RuntimeError("a view failed on barsChanged")
+
+    win.model.barsChanged.connect(broken_view)
+    win.interactive = True
+    try:
+        for bar in (1, 2, 3):
+            _run_in_timer(qtbot, lambda bar=bar: _set(win, bar, 5))
+    finally:
+        win.interactive = False
+        win.model.barsChanged.disconnect(broken_view)
+    assert (app_settings.data_dir() / "crash.log").read_text().count("RuntimeError: a view failed on barsChanged") == 3
+    assert len(win.errors) == 3 and len(dialogs) == 1 and "a view failed" in dialogs[0]
+    assert [b["segment"] for b in _recovered_bars(app_settings.data_dir())[1:4]] == [5, 5, 5]
+
+
+@pytest.mark.qt_no_exception_capture
+def test_exception_in_the_middle_of_an_edit_keeps_the_edit(hooked, qtbot, monkeypatch):
+    """The model fails half-way through a range Set (a macro of three commands):
+    the recovery file has what the model holds, and the undo stack is not left
+    inside the half-done macro (later edits are still recorded and autosaved)."""
+    win, failures = hooked
+    home = app_settings.data_dir()
+    m = win.model
+    _set(win, 1, 5)
+    real = m.set_bar_states
+    calls = []
+
+    def fails_on_the_second(changes):
+        calls.append(changes)
+        real(changes)
+        if len(calls) == 2:
+            raise RuntimeError("the model failed half-way")
+
+    monkeypatch.setattr(m, "set_bar_states", fails_on_the_second)
+    m.set_selection(4, 6)
+    m.set_selected_candidate(9)
+    _run_in_timer(qtbot, win.do_set)
+    monkeypatch.setattr(m, "set_bar_states", real)
+    bars = _recovered_bars(home)
+    assert bars == [b.to_json() for b in m.bars()]
+    assert [bars[b]["segment"] for b in (1, 4, 5, 6)] == [5, 9, 9, None]  # up to the failure
+    _check_report(win, home, "the model failed half-way")
+    n = win.undo_stack.count()
+    _set(win, 10, 13)
+    assert win.undo_stack.count() == n + 1  # a new entry, not swallowed by an open macro
+    assert _recovered_bars(home)[10]["segment"] == 13
+
+
+@pytest.mark.qt_no_exception_capture
+def test_a_failing_recovery_save_does_not_stop_the_report(hooked, qtbot, monkeypatch):
+    win, failures = hooked
+    home = app_settings.data_dir()
+    _set(win, 2, 7)
+    good = (home / "recovery.furitsuke.json").read_bytes()
+
+    def broken_to_json(*a, **k):
+        raise ValueError("the model is half-changed")
+
+    monkeypatch.setattr(win.model, "to_json", broken_to_json)
+    _run_in_timer(qtbot, lambda: 1 / 0)
+    assert (home / "recovery.furitsuke.json").read_bytes() == good  # the last good autosave is kept whole
+    _check_report(win, home, "ZeroDivisionError")
+    assert "recovery file could not be updated" in (home / "crash.log").read_text()
+
+
+@pytest.mark.qt_no_exception_capture
+def test_a_hook_that_fails_itself_does_not_recurse(hooked, qtbot, monkeypatch, capsys):
+    win, failures = hooked
+    monkeypatch.setattr(win, "show_error", lambda *a, **k: 1 / 0)
+    _run_in_timer(qtbot, lambda: [][1])
+    assert "IndexError" in capsys.readouterr().err  # said on stderr instead
+    assert "IndexError" in (app_settings.data_dir() / "crash.log").read_text()
+
+
+def test_a_bug_in_a_background_job_is_reported_like_a_crash(demo_window, qtbot):
+    win = demo_window
+    home = app_settings.data_dir()
+    _set(win, 5, 21)
+    expected = [b.to_json() for b in win.model.bars()]
+    (home / "recovery.furitsuke.json").unlink()
+
+    def job(progress):
+        raise KeyError("a worker bug")
+
+    win.jobs.start("Testing", job, lambda r: None)
+    assert win.wait_idle(30)
+    assert _recovered_bars(home) == expected
+    log = (home / "crash.log").read_text()
+    assert "Traceback" in log and "a worker bug" in log and "'Testing'" in log
+    assert len(win.errors) == 1 and "a worker bug" in win.errors[0] and str(home / "crash.log") in win.errors[0]
+    assert "Traceback" not in win.errors[0]
+    # bad input is not a crash: no log entry, the message as it is
+    win.errors.clear()
+    from engine.errors import InputError
+
+    def bad(progress):
+        raise InputError("/x/song.ogg", "cannot be decoded")
+
+    errors = []
+    win.jobs.start("Bad", bad, on_error=errors.append)
+    assert win.wait_idle(30)
+    assert errors == ["/x/song.ogg: cannot be decoded"] and "song.ogg" not in (home / "crash.log").read_text()
+
+
+# --------------------------------------------------------------------------- the crash hook, end to end
+CRASH = r'''
+import json, os, threading
+from pathlib import Path
+from PySide6.QtCore import QTimer
+out = Path(os.environ["FURITSUKE_TEST_OUT"])
+shown = []
+window.show_error = lambda message, *a, **k: shown.append(str(message))
+m = window.model
+window.wait_idle()
+for bar, seg in ((2, 9), (6, 14), (11, 30)):
+    m.set_selection(bar)
+    m.set_selected_candidate(seg)
+    window.do_set()
+
+def explode():
+    raise RuntimeError("a slot exploded")
+
+def in_thread():
+    raise OSError("a thread exploded")
+
+def report():
+    out.write_text(json.dumps({"snapshot": m.snapshot(), "shown": shown}))
+    out.with_suffix(".ready").write_text("ok")
+
+def thread_then_report():
+    threading.Thread(target=in_thread).start()
+    QTimer.singleShot(500, report)
+
+QTimer.singleShot(0, explode)
+QTimer.singleShot(100, thread_then_report)
+'''
+
+
+@pytest.mark.slow
+def test_uncaught_exceptions_in_the_running_editor_then_sigkill_restore(tmp_path):
+    """The real start-up installs the hooks: a slot's and a thread's exceptions are
+    logged and shown as one line each; after a kill the edits come back."""
+    home = make_home(tmp_path)
+    crash, dump = tmp_path / "crash.py", tmp_path / "dump.py"
+    crash.write_text(CRASH)
+    dump.write_text(DUMP)
+    before = tmp_path / "before.json"
+    proc = _start(home, crash, before, None, "--demo")
+    _wait_for(before.with_suffix(".ready"), proc)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(30)
+    seen = json.loads(before.read_text())
+    assert len(seen["shown"]) == 2, seen["shown"]
+    assert "a slot exploded" in seen["shown"][0] and "a thread exploded" in seen["shown"][1]
+    for msg in seen["shown"]:
+        assert str(home / "crash.log") in msg and "Traceback" not in msg and "\n" not in msg
+    log = (home / "crash.log").read_text()
+    assert log.count("Traceback") == 2 and "a slot exploded" in log and "a thread exploded" in log
+    after_path = tmp_path / "after.json"
+    proc = _start(home, dump, after_path, "yes")
+    proc.wait(240)
+    assert proc.returncode == 0, proc.stdout.read().decode(errors="replace")[-3000:]
+    after = json.loads(after_path.read_text())
+    assert after["snapshot"]["bars"] == seen["snapshot"]["bars"]
+    assert [after["snapshot"]["bars"][b]["segment"] for b in (2, 6, 11)] == [9, 14, 30]
