@@ -389,3 +389,151 @@ def test_uncaught_exceptions_in_the_running_editor_then_sigkill_restore(tmp_path
     after = json.loads(after_path.read_text())
     assert after["snapshot"]["bars"] == seen["snapshot"]["bars"]
     assert [after["snapshot"]["bars"][b]["segment"] for b in (2, 6, 11)] == [9, 14, 30]
+
+
+# --------------------------------------------------------------------------- SIGKILL at a random moment
+def drive_edits(window, seed, limit, report):
+    """A seeded stream of edits (Set on a bar or a range, Lock, Unlock, Clear) made
+    through the window's own actions; ``report(k)`` after the k-th has returned
+    (its autosave is written by then). Also run inside the editor (the source is
+    copied into its test script)."""
+    import random
+
+    from PySide6.QtWidgets import QApplication
+
+    m = window.model
+    ids = [int(i) for i in m.library.ids]
+    rng = random.Random(seed)
+    for k in range(1, limit + 1):
+        op = rng.choice(("set", "set", "set", "lock", "unlock", "clear"))
+        a = rng.randrange(m.n_bars)
+        b = min(m.n_bars - 1, a + rng.choice((0, 0, 0, 1, 3)))
+        seg = ids[rng.randrange(len(ids))]
+        m.set_selection(a, b)
+        if op == "set":
+            m.set_selected_candidate(seg)
+            window.do_set()
+        elif op == "lock":
+            window.do_lock(True)
+        elif op == "unlock":
+            window.do_lock(False)
+        else:
+            window.do_clear()
+        report(k)
+        if k % 10 == 0:
+            QApplication.processEvents()  # the window goes on drawing, as it would
+
+
+STREAM = r'''
+import os, sys
+from pathlib import Path
+out = Path(os.environ["FURITSUKE_TEST_OUT"])
+window.wait_idle()
+
+def report(k):
+    print(k, flush=True)
+    if k == 5:
+        out.with_suffix(".ready").write_text("ok")
+
+drive_edits(window, int(os.environ["FURITSUKE_TEST_SEED"]), 100000, report)
+out.with_suffix(".finished").write_text("ok")
+'''
+
+
+def _kill_runs() -> int:
+    return max(1, int(os.environ.get("FURITSUKE_KILL_RUNS", "3")))
+
+
+@pytest.mark.slow
+def test_sigkill_at_a_random_moment_restores_a_prefix_of_the_edits(tmp_path, qtbot, monkeypatch):
+    """Edits stream in; SIGKILL at a random moment; the recovery file read at any
+    time is whole JSON; the restore brings back exactly the state after the last
+    edit the editor reported (or the one after it, if its autosave had landed)."""
+    import inspect
+    import random
+
+    from app.views.main_window import MainWindow
+
+    runs = _kill_runs()
+    base = int(os.environ.get("FURITSUKE_KILL_SEED", random.SystemRandom().randrange(1 << 30)))
+    print(f"\nSIGKILL runs: {runs}, seed {base} (FURITSUKE_KILL_SEED={base} repeats them)")
+    script = tmp_path / "stream.py"
+    script.write_text(inspect.getsource(drive_edits) + STREAM)
+    dump = tmp_path / "dump.py"
+    dump.write_text(DUMP)
+
+    # the reference: the same stream in this process, state after each edit
+    for sub in ["reference"] + [f"run{i}" for i in range(runs)]:
+        (tmp_path / sub).mkdir()
+    monkeypatch.setenv("FURITSUKE_HOME", str(make_home(tmp_path / "reference")))
+    ref = MainWindow(interactive=False)
+    qtbot.addWidget(ref)
+    ref.load_demo()
+    assert ref.wait_idle(300) and ref.model.ready
+    initial = ref.model.snapshot()
+
+    def states(seed, upto):
+        ref.model.set_song(ref.model._base_song)
+        ref.undo_stack.clear()
+        seen = [ref.model.snapshot()["bars"]]
+        drive_edits(ref, seed, upto, lambda k: seen.append(ref.model.snapshot()["bars"]))
+        return seen
+
+    results = []
+    try:
+        for run in range(runs):
+            seed = base + run
+            rng = random.Random(seed)
+            home = make_home(tmp_path / f"run{run}")
+            out = tmp_path / f"run{run}.json"
+            log = tmp_path / f"run{run}.log"
+            env = dict(os.environ, FURITSUKE_HOME=str(home), FURITSUKE_TEST_SCRIPT=str(script),
+                       FURITSUKE_TEST_OUT=str(out), FURITSUKE_TEST_SEED=str(seed), QT_QPA_PLATFORM="offscreen",
+                       PYTHONPATH=str(REPO))
+            env.pop("FURITSUKE_RESTORE", None)
+            with open(log, "wb") as f:  # a file, not a pipe: the stream must never block on its output
+                proc = subprocess.Popen([sys.executable, "-m", "app.main", "--demo"], cwd=str(REPO), env=env,
+                                        stdout=f, stderr=subprocess.STDOUT)
+            try:
+                _wait_for(out.with_suffix(".ready"), proc)
+                recovery = home / "recovery.furitsuke.json"
+                deadline = time.monotonic() + rng.uniform(0.05, 2.5)
+                reads = 0
+                while time.monotonic() < deadline:  # whenever it is read, the file is whole
+                    doc = json.loads(recovery.read_text())
+                    assert doc["format"] == "furitsuke-recovery"
+                    reads += 1
+                    time.sleep(0.005)
+                os.kill(proc.pid, signal.SIGKILL)
+                proc.wait(30)
+            finally:
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.wait(30)
+            lines = [ln for ln in log.read_text(errors="replace").split() if ln.isdigit()]
+            last = int(lines[-1])
+            saved = json.loads((home / "recovery.furitsuke.json").read_text())["project"]["bars"]
+            after_path = tmp_path / f"run{run}.after.json"
+            proc = _start(home, dump, after_path, "yes")
+            try:
+                proc.wait(240)
+            finally:
+                if proc.poll() is None:
+                    proc.kill()
+            assert proc.returncode == 0, proc.stdout.read().decode(errors="replace")[-3000:]
+            after = json.loads(after_path.read_text())
+            assert after["errors"] == [] and after["modified"]
+            restored = after["snapshot"]
+            assert restored["bars"] == saved
+            unchanged = lambda snap: {k: v for k, v in snap.items() if k not in ("bars", "song_path", "library_path")}  # noqa: E731
+            assert unchanged(restored) == unchanged(initial)  # only bars were edited
+            expected = states(seed, last + 1)
+            matches = [k for k in (last, last + 1) if expected[k] == restored["bars"]]
+            assert matches, f"seed {seed}: the restored bars are not the state after edit {last} or {last + 1}"
+            results.append((seed, last, matches[0], reads))
+    finally:
+        ref.undo_stack.setClean()
+        ref.close()
+    print("SIGKILL runs (seed, last edit reported, edit restored, whole reads of the recovery file): "
+          + ", ".join(map(str, results)))
+    assert len(results) == runs
