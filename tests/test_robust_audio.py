@@ -642,7 +642,7 @@ def test_fuzz_seeds_analyse(fuzz_dir):
 
 def test_corpus_is_what_make_corpus_writes(tmp_path):
     written = {p.name: p for p in make_corpus.write(tmp_path)}
-    committed = {p.name for p in CORPUS.iterdir() if p.name != "make_corpus.py" and not p.name.startswith(".")}
+    committed = {p.name for p in CORPUS.iterdir() if p.is_file() and p.suffix != ".py" and not p.name.startswith(".")}
     assert set(written) == committed
     for name, p in written.items():
         data = p.read_bytes()
