@@ -6,9 +6,18 @@ with no argument the last project, else the built-in demo. After a crash
 changes. ``--smoke-test`` is the packaged build's self-check: demo, Search,
 Generate, export a BVH, exit 0; any traceback or Qt plugin warning exits 1.
 
+An uncaught exception anywhere in the editor (a Qt slot, a timer, a virtual
+method, a Python thread; a bug in a background job goes the same way through
+``JobManager.crash_handler``) first writes the recovery file, then appends the
+traceback to ``crash.log`` in the user's data folder, then shows one line
+saying where that log is.
+
 Test hooks (environment): ``FURITSUKE_RESTORE=yes|no`` answers the restore
 offer; ``FURITSUKE_TEST_SCRIPT=file.py`` runs that file (with ``window`` and
-``app`` in its globals) once start-up has finished loading.
+``app`` in its globals) once start-up has finished loading (the one ``exec``
+in the program, for tests only); the window's own questions are answered by
+``FURITSUKE_ANSWER_<KEY>`` and ``FURITSUKE_LOCATE_SONG|LIBRARY`` (see
+``MainWindow.ask`` and ``MainWindow.locate_file``).
 """
 from __future__ import annotations
 

@@ -686,3 +686,176 @@ def test_fuzz_the_windows_open_path_never_raises(saved_project_doc, demo_window,
         if win.model.song is not None:
             assert win.model.n_bars == len(win.model.bars())
     win.errors.clear()
+
+
+# --------------------------------------------------------------------------- unusable libraries
+@pytest.fixture
+def small_library(tmp_path):
+    """A library of three demo moves (with its manifest), and the BVH files it was made from."""
+    from engine.library import Library
+
+    moves = [str(p) for p in sorted(demo_paths().moves_dir.glob("*.bvh"))[:3]]
+    folder = tmp_path / "lib"
+    folder.mkdir()
+    path = folder / "moves.sqlite"
+    with Library.open(path) as lib:
+        lib.import_paths(moves)
+        ids = [int(i) for i in lib.ids]
+    return path, moves, ids
+
+
+def _break_library(path: Path, reason: str):
+    if reason == "corrupt":
+        data = bytearray(path.read_bytes())
+        data[:4096] = bytes(4096)  # the header page gone
+        path.write_bytes(bytes(data))
+    elif reason == "newer":
+        db = sqlite3.connect(str(path))
+        db.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
+        db.commit()
+        db.close()
+
+
+def _project_on(tmp_path, library: Path, ids) -> Path:
+    p = tmp_path / "on_library.furitsuke"
+    p.write_text(json.dumps(demo_project(library={"path": str(library)},
+                                         bars=[{"segment": ids[0], "locked": True}, {"segment": None},
+                                               {"segment": ids[-1], "locked": False, "origin": "generated"}])))
+    return p
+
+
+def _answer(win, *answers):
+    """Answer the library question with ``answers`` in turn; returns what was asked."""
+    asked = []
+    queue = list(answers)
+
+    def hook(key, text, choices):
+        asked.append((key, text, choices))
+        return queue.pop(0)
+
+    win.answer_hook = hook
+    return asked
+
+
+@pytest.mark.parametrize("reason", ["corrupt", "newer"])
+def test_an_unusable_library_is_rebuilt_from_its_sources_then_the_project_opens(demo_window, small_library,
+                                                                                 tmp_path, reason):
+    win = demo_window
+    lib_path, moves, ids = small_library
+    _break_library(lib_path, reason)
+    proj = _project_on(tmp_path, lib_path, ids)
+    asked = _answer(win, "rebuild")
+    win.open_project(str(proj))
+    assert win.wait_idle(300)
+    assert [(k, c) for k, _, c in asked] == [("library", ["rebuild", "cancel"])]
+    key, title, text, choices = win.last_question
+    assert text.startswith(str(lib_path)) and ("damaged" in text or "not a Furitsuke library" in text
+                                               if reason == "corrupt" else "newer Furitsuke" in text)
+    assert dict(choices)["rebuild"] == "Rebuild from 3 source files"
+    assert win.errors == [], win.errors
+    m = win.model
+    assert m.project_path == str(proj.resolve()) and Path(m.library_path) == lib_path.resolve()
+    assert [b.segment for b in m.bars()[:3]] == [ids[0], None, ids[-1]]  # the ids survive the rebuild
+    assert len(m.library) == len(ids)
+    aside = [p.name for p in lib_path.parent.iterdir() if ".broken-" in p.name or ".newer-" in p.name]
+    assert aside and aside[0].startswith(f"moves.sqlite.{'broken' if reason == 'corrupt' else 'newer'}-")
+
+
+@pytest.mark.parametrize("reason", ["corrupt", "newer"])
+def test_cancel_on_an_unusable_library_changes_nothing(demo_window, small_library, tmp_path, reason):
+    win = demo_window
+    lib_path, moves, ids = small_library
+    _break_library(lib_path, reason)
+    proj = _project_on(tmp_path, lib_path, ids)
+    shown, lib_before, proj_before = state(win), lib_path.read_bytes(), file_state(proj)
+    listing = sorted(p.name for p in lib_path.parent.iterdir())
+    asked = _answer(win, "cancel")
+    win.open_project(str(proj))
+    assert win.wait_idle(60)
+    assert len(asked) == 1 and win.errors[-1].startswith(str(lib_path))
+    assert state(win) == shown and file_state(proj) == proj_before
+    assert lib_path.read_bytes() == lib_before and sorted(p.name for p in lib_path.parent.iterdir()) == listing
+
+
+_HOLD = """
+import sqlite3, sys
+db = sqlite3.connect(sys.argv[1], isolation_level=None)
+db.execute("PRAGMA locking_mode = EXCLUSIVE")
+db.execute("BEGIN EXCLUSIVE")
+print("locked", flush=True)
+sys.stdin.read()
+"""
+
+
+@pytest.mark.parametrize("answer", ["retry", "cancel"])
+def test_a_library_locked_by_another_program_offers_retry(demo_window, small_library, tmp_path, monkeypatch, answer):
+    import subprocess
+
+    from engine import library as L
+
+    monkeypatch.setattr(L, "OPEN_TIMEOUT", 0.2)
+    win = demo_window
+    lib_path, moves, ids = small_library
+    proj = _project_on(tmp_path, lib_path, ids)
+    shown = state(win)
+    holder = subprocess.Popen([sys.executable, "-c", _HOLD, str(lib_path)], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        asked = []
+
+        def hook(key, text, choices):
+            asked.append((key, choices))
+            if answer == "retry" and len(asked) == 2:  # the first Retry found it still locked
+                holder.stdin.close()  # the other program lets go
+                holder.wait(30)
+            return answer
+
+        win.answer_hook = hook
+        win.open_project(str(proj))
+        assert win.wait_idle(120)
+    finally:
+        if holder.poll() is None:
+            holder.stdin.close()
+            holder.wait(30)
+    assert asked[0] == ("library", ["retry", "cancel"])  # no rebuild of a library that is only busy
+    assert "in use by another program" in win.last_question[2]
+    if answer == "retry":
+        assert asked == [("library", ["retry", "cancel"])] * 2 and win.errors == []
+        assert win.model.project_path == str(proj.resolve()) and len(win.model.library) == len(ids)
+    else:
+        assert len(asked) == 1 and state(win) == shown and "in use by another program" in win.errors[-1]
+
+
+def test_importing_into_an_unusable_own_library_rebuilds_it_first(demo_window, small_library, monkeypatch):
+    """The user's own library (where BVH imports go) is damaged: rebuild, then the import goes on."""
+    win = demo_window
+    lib_path, moves, ids = small_library
+    own = app_settings.default_library_path()
+    copy_library(lib_path, own)
+    shutil.copy(str(lib_path) + ".sources.json", str(own) + ".sources.json")
+    _break_library(own, "corrupt")
+    monkeypatch.setenv("FURITSUKE_ANSWER_LIBRARY", "rebuild")  # the environment hook
+    extra = sorted(demo_paths().moves_dir.glob("*.bvh"))[5]
+    win.import_bvh([str(extra)])
+    assert win.wait_idle(300)
+    assert win.errors == [], win.errors
+    m = win.model
+    assert Path(m.library_path) == own.resolve() and not m.is_demo
+    assert sorted(Path(t.path).name for t in m.library.takes) == sorted([Path(p).name for p in moves] + [extra.name])
+    assert set(ids) <= {int(i) for i in m.library.ids}
+
+
+def test_cancelling_the_own_library_rebuild_imports_nothing_into_the_demo(demo_window, small_library, monkeypatch):
+    win = demo_window
+    lib_path, moves, ids = small_library
+    own = app_settings.default_library_path()
+    own.write_bytes(b"not a library at all" * 100)
+    shutil.copy(str(lib_path) + ".sources.json", str(own) + ".sources.json")
+    demo_lib, shown = win.model.library, state(win)
+    n = len(demo_lib)
+    monkeypatch.setenv("FURITSUKE_ANSWER_LIBRARY", "cancel")
+    win.import_bvh([str(sorted(demo_paths().moves_dir.glob("*.bvh"))[5])])
+    assert win.wait_idle(60)
+    assert win.model.library is demo_lib and len(demo_lib) == n and state(win) == shown
+    assert win.errors[-1].startswith(str(own))

@@ -498,6 +498,17 @@ def open_library(path):
     return Library.open(path)
 
 
+def rebuild_library_job(path, sources=None):
+    """Make the library at ``path`` again from its BVH files (``engine.library.rebuild``;
+    the old file is moved aside, never deleted) -> (Library, ImportReport)."""
+    from engine.library import rebuild
+
+    def job(progress):
+        return rebuild(path, sources, progress=progress)
+
+    return job
+
+
 def import_job(library, paths):
     """Import BVH files/folders into ``library`` -> ImportReport."""
 

@@ -30,7 +30,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from engine.errors import FuritsukeError, InputError
+from engine.errors import FuritsukeError, InputError, LibraryUnusable
 
 from .. import project_io, settings as app_settings
 from ..commands import (
@@ -79,6 +79,7 @@ class MainWindow(QMainWindow):
         # locate_hook(kind, missing_path) -> new path or None (Cancel).
         self.answer_hook = None
         self.locate_hook = None
+        self.last_question = None  # (key, title, text, choices) of the last ask()
         self.setObjectName("MainWindow")
         self.setAcceptDrops(True)
         self.setWindowIcon(_icon("furitsuke"))
@@ -405,6 +406,7 @@ class MainWindow(QMainWindow):
         environment variable ``FURITSUKE_ANSWER_<KEY>``; a non-interactive
         window otherwise takes ``default`` (always the answer that changes nothing)."""
         answers = [a for a, _ in choices]
+        self.last_question = (key, title, text, list(choices))
         if self.answer_hook is not None:
             a = self.answer_hook(key, text, answers)
             return a if a in answers else default
@@ -732,28 +734,40 @@ class MainWindow(QMainWindow):
 
         self.jobs.start(self.tr("Analysing %1").replace("%1", Path(path).name), self._analyse(path), done)
 
-    def _open_default_library(self):
+    def _open_default_library(self, then=None):
+        """Open the user's own library (where BVH imports go) and install it; then
+        ``then()`` (not called when it could not be opened)."""
         path = app_settings.default_library_path()
-        try:
-            self.model.set_library(project_model.open_library(path), path)
-        except FuritsukeError as err:
-            self.show_error(str(err))
+
+        def opened(library):
+            self.model.set_library(library, path)
+            if then is not None:
+                then()
+
+        self._open_library(path, opened)
 
     def import_bvh(self, paths):
         """Import BVH files/folders into the project's library in the background."""
         if self.model.library is None:
-            self._open_default_library()
+            self._open_default_library(lambda: self._import_into(paths))
         elif self._on_demo_library():
             # The demo's library is rebuilt whenever the demo changes: a user's
             # moves go into their own library, and the timeline starts over.
-            self._open_default_library()
-            if self.model.song is not None:
-                self.model.set_song(self.model._base_song, self.model.grid)
-            self.model.is_demo = False
-            self.undo_stack.clear()
-            self.hint.hide()
-            self._update_title()
-            self.info(self.tr("Your moves go into your own library: %1").replace("%1", str(app_settings.default_library_path())))
+            def switched():
+                if self.model.song is not None:
+                    self.model.set_song(self.model._base_song, self.model.grid)
+                self.model.is_demo = False
+                self.undo_stack.clear()
+                self.hint.hide()
+                self._update_title()
+                self.info(self.tr("Your moves go into your own library: %1").replace("%1", str(app_settings.default_library_path())))
+                self._import_into(paths)
+
+            self._open_default_library(switched)
+        else:
+            self._import_into(paths)
+
+    def _import_into(self, paths):
         lib = self.model.library
         if lib is None:
             return
@@ -947,14 +961,60 @@ class MainWindow(QMainWindow):
             self.restore_recovery(doc)
 
     def _open_library(self, path, then):
-        """Open the library at ``path`` and call ``then(library)``; on failure say
-        why and do not call it."""
+        """Open the library at ``path`` and call ``then(library)``. A library that
+        cannot be used as it is (damaged, held by another program, from a newer
+        Furitsuke) is explained with an offer: rebuild it from its source files
+        (a background job; opening goes on when it is done), retry (when another
+        program holds it) or cancel. Cancel, or any other failure, leaves
+        everything as it was and does not call ``then``."""
         try:
             library = project_model.open_library(path)
+        except LibraryUnusable as err:
+            self._library_unusable(err, path, then)
+            return
         except FuritsukeError as err:
             self.show_error(str(err))
             return
         then(library)
+
+    def _library_unusable(self, err: LibraryUnusable, path, then):
+        n = len(err.sources)
+        choices = []
+        if err.reason != "locked" and n and not getattr(err, "foreign", False):
+            choices.append(("rebuild", (self.tr("Rebuild from %1 source file") if n == 1 else
+                                        self.tr("Rebuild from %1 source files")).replace("%1", str(n))))
+        if err.reason == "locked":
+            choices.append(("retry", self.tr("Retry")))
+        choices.append(("cancel", self.tr("Cancel")))
+        text = str(err)
+        if choices[0][0] == "rebuild":
+            text += " " + self.tr("Rebuilding imports its %1 BVH files again into a new library; "
+                                  "the old file is kept beside it.").replace("%1", str(n))
+        answer = self.ask("library", self.tr("Motion library cannot be opened"), text, choices, "cancel")
+        if answer == "retry":
+            self._open_library(path, then)
+        elif answer == "rebuild":
+            self._rebuild_library(path, then)
+        else:
+            self.show_error(str(err), dialog=False)  # already read in the question; kept for the record
+
+    def _rebuild_library(self, path, then):
+        def done(result):
+            library, report = result
+            msg = self.tr("Rebuilt the library %1 from %2 files").replace("%1", Path(path).name).replace(
+                "%2", str(len(report.imported) + len(report.unchanged)))
+            if report.moved_aside:
+                msg += self.tr("; the old file is kept as %1").replace("%1", Path(report.moved_aside).name)
+            self.info(msg)
+            if report.refused:
+                first = report.refused[0]
+                self.show_error(self.tr("The rebuilt library lacks %1 files, e.g. %2").replace(
+                    "%1", str(len(report.refused))).replace("%2", f"{first[0]}: {first[1]}"))
+            then(library)
+
+        self.jobs.start(self.tr("Rebuilding %1").replace("%1", Path(path).name),
+                        project_model.rebuild_library_job(path), done,
+                        on_cancel=lambda: self.info(self.tr("Rebuild cancelled; the library was left as it was")))
 
     def _rebuild_dance(self, dance_doc: dict):
         """The dance is derived data: rebuild it from the assignments it was made of."""
