@@ -317,6 +317,19 @@ def test_damaged_project_offers_the_last_autosave(damaged_with_autosave, answer)
         assert app_settings.recovery_path().read_bytes() == autosave  # still there for later
 
 
+def test_autosave_offer_with_a_nonsense_time(damaged_with_autosave):
+    win, proj, edited, autosave = damaged_with_autosave
+    doc = json.loads(autosave)
+    doc["time"] = 1e300  # localtime() overflows
+    app_settings.recovery_path().write_text(json.dumps(doc))
+    asked = []
+    win.answer_hook = lambda key, text, answers: asked.append(text) or "yes"
+    win.open_project(str(proj))
+    assert win.wait_idle(180)
+    assert len(asked) == 1 and "last autosave (?)" in asked[0]
+    assert win.model.snapshot()["bars"] == edited["bars"]
+
+
 def test_no_autosave_offer_for_another_projects_autosave(damaged_with_autosave, tmp_path):
     win, proj, edited, autosave = damaged_with_autosave
     other = tmp_path / "other.furitsuke"

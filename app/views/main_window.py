@@ -944,18 +944,22 @@ class MainWindow(QMainWindow):
                 pass
 
     def _refuse_project(self, err, path, *, offer_autosave: bool):
-        """Say why a project cannot be opened; offer its last autosave if there is one."""
-        self.show_error(str(err))
-        if not offer_autosave or path is None:
-            return
-        doc = self.autosave_for(path)
+        """Say why a project cannot be opened; offer its last autosave if there is
+        one (in the same question, so the user reads one dialog, not two)."""
+        doc = self.autosave_for(path) if offer_autosave and path is not None else None
+        self.show_error(str(err), dialog=doc is None)
         if doc is None:
             return
-        when = doc.get("time")
-        when = time.strftime("%Y-%m-%d %H:%M", time.localtime(when)) if isinstance(when, (int, float)) else "?"
+        try:
+            t = doc.get("time")
+            if isinstance(t, bool) or not isinstance(t, (int, float)):
+                raise TypeError(t)
+            when = time.strftime("%Y-%m-%d %H:%M", time.localtime(t))
+        except (TypeError, ValueError, OverflowError, OSError):  # the file's own word; only shown
+            when = "?"
         answer = self.ask("autosave", self.tr("Open the last autosave?"),
-                          self.tr("%1 cannot be opened. Open its last autosave (%2) instead? "
-                                  "The damaged file is left as it is.").replace("%1", Path(path).name).replace("%2", when),
+                          self.tr("%1. Open the project's last autosave (%2) instead? "
+                                  "The damaged file is left as it is.").replace("%1", str(err)).replace("%2", when),
                           [("yes", self.tr("Open the Autosave")), ("no", self.tr("Cancel"))], "no")
         if answer == "yes":
             self.restore_recovery(doc)
