@@ -340,11 +340,20 @@ def test_no_autosave_offer_for_another_projects_autosave(damaged_with_autosave, 
     assert asked == [] and "empty" in win.errors[-1]
 
 
-def test_a_damaged_recovery_file_is_ignored(home):
+def test_a_damaged_recovery_file_is_set_aside_not_offered_again(home):
+    bad_project = {"format": "furitsuke-recovery", "project_path": None,
+                   "project": {"format": "furitsuke-project", "schema_version": 2, "bars": "abc"}}
     for data in (b"", b"[1, 2]", b"{\"format\": \"furitsuke-recovery\", \"project\": {}, \"project_path\": 5}",
-                 b"[" * 5000, bytes(range(256))):
-        app_settings.recovery_path().write_bytes(data)
+                 b"[" * 5000, bytes(range(256)), json.dumps(bad_project).encode()):
+        rec = app_settings.recovery_path()
+        for old in rec.parent.glob(rec.name + ".unusable-*"):
+            old.unlink()
+        rec.write_bytes(data)
         assert MainWindow.pending_recovery() is None
+        assert not rec.exists()  # so the next start does not offer it again
+        kept = list(rec.parent.glob(rec.name + ".unusable-*"))
+        assert len(kept) == 1 and kept[0].read_bytes() == data  # kept whole, for a bug report
+        rec.write_bytes(data)
         assert MainWindow.autosave_for("/x/y.furitsuke") is None
 
 

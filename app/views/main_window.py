@@ -1114,20 +1114,39 @@ class MainWindow(QMainWindow):
 
     @staticmethod
     def _read_recovery() -> Optional[dict]:
-        """The recovery document if there is a usable one (anything else is ignored)."""
+        """The recovery document if there is a usable one. An unusable one is moved
+        aside (kept for a bug report, never offered again at every start)."""
         path = app_settings.recovery_path()
         try:
-            if not path.is_file() or path.stat().st_size > project_io.MAX_PROJECT_BYTES:
+            if not path.is_file():
                 return None
+            if path.stat().st_size > project_io.MAX_PROJECT_BYTES:
+                return MainWindow._set_aside_recovery(path, "too large")
             doc = json.loads(path.read_bytes().decode("utf-8"))
-        except (OSError, ValueError, RecursionError, MemoryError):
+        except OSError:
             return None
+        except (ValueError, RecursionError, MemoryError):
+            return MainWindow._set_aside_recovery(path, "not valid JSON")
         if not isinstance(doc, dict) or doc.get("format") != RECOVERY_FORMAT or not isinstance(doc.get("project"), dict):
-            return None
+            return MainWindow._set_aside_recovery(path, "not a recovery document")
         proj = doc.get("project_path")
         if proj is not None and not (isinstance(proj, str) and proj and "\x00" not in proj):
-            return None
+            return MainWindow._set_aside_recovery(path, "its project path is not a path")
+        try:
+            project_io.parse_document(doc["project"], proj)
+        except FuritsukeError as err:
+            return MainWindow._set_aside_recovery(path, str(err))
         return doc
+
+    @staticmethod
+    def _set_aside_recovery(path: Path, why: str) -> None:
+        aside = path.with_name(path.name + time.strftime(".unusable-%Y%m%d-%H%M%S"))
+        try:
+            os.replace(path, aside)
+            log.warning("recovery file %s could not be used (%s); kept as %s", path, why, aside)
+        except OSError as err:
+            log.warning("recovery file %s could not be used (%s) nor moved aside: %s", path, why, err)
+        return None
 
     @staticmethod
     def pending_recovery() -> Optional[dict]:
