@@ -355,6 +355,22 @@ def test_cancel_a_generate_leaves_the_project_as_it_was(qtbot, window):
     assert m.dance is not None and win.undo_stack.count() == 1
 
 
+def test_a_dance_made_with_old_settings_is_not_pushed(qtbot, window):
+    from app.commands import SettingsCommand
+
+    win, m = window, window.model
+    open_demo(win)
+    win.do_generate()
+    assert win.jobs.busy
+    win._push(SettingsCommand(m, {**m.settings, "music_weight": float(m.settings["music_weight"]) + 0.5}))
+    assert win.wait_idle(120)
+    assert m.dance is None and win.undo_stack.count() == 1  # only the settings change
+    assert "settings changed while generating" in win.statusBar().currentMessage()
+    win.do_generate()
+    assert win.wait_idle(120)
+    assert m.dance is not None and win.undo_stack.count() == 2
+
+
 def test_recent_projects_and_window_state_are_remembered(qtbot, window, tmp_path):
     from app import settings
 

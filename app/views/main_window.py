@@ -572,10 +572,12 @@ class MainWindow(QMainWindow):
             self.show_error(self.tr("Open a song and a library with moves before generating."))
             return
         (library, song, locked), job = project_model.generate_job(m)
+        made_with = {k: m.settings[k] for k in ("music_weight", "fps")}
 
         def done(dance):
-            if m.song is not song or m.library is not library or m.locked_assignments() != locked:
-                self.info(self.tr("The bars changed while generating; press Generate again."))
+            changed = {k: m.settings[k] for k in made_with} != made_with  # the dance would not be what Settings say
+            if m.song is not song or m.library is not library or m.locked_assignments() != locked or changed:
+                self.info(self.tr("The bars or settings changed while generating; press Generate again."))
                 return
             self._push(GenerateCommand(m, dance))
             self.info(self.tr("Dance generated: %1 bars, cost %2").replace("%1", str(len(dance.assignments)))
