@@ -29,6 +29,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import logging
 import os
 import shutil
 import sqlite3
@@ -49,6 +50,8 @@ from .progress import NULL, Progress
 from .skeleton import CANONICAL, Motion, mirror as mirror_motion
 
 SCHEMA_VERSION = 1
+_log = logging.getLogger("furitsuke.engine.library")
+
 FORMAT = "furitsuke-library"
 MANIFEST_FORMAT = "furitsuke-library-sources"
 MANIFEST_SUFFIX = ".sources.json"
@@ -899,9 +902,11 @@ def _quick_check(path: Path, conn: sqlite3.Connection) -> None:
     if [tuple(r) for r in rows] != [("ok",)]:
         lines = [x.strip() for r in rows for x in str(r[0]).splitlines()]
         lines = [x for x in lines if x and not x.startswith("***")] or ["no answer"]
-        detail = lines[0] + (f", and {len(lines) - 1} more problems" if len(lines) > 1 else "")
-        raise LibraryUnusable(path, f"the library file is damaged ({detail[:120]}); rebuild it from its "
-                              "source BVH files", "corrupt", known_sources(path))
+        # SQLite's own words (page numbers, b-trees) go to the log, not to the user
+        _log.warning("%s: quick_check found: %s", path, "; ".join(lines)[:2000])
+        found = "one problem" if len(lines) == 1 else f"{len(lines)}{'+' if len(lines) >= 5 else ''} problems"
+        raise LibraryUnusable(path, f"the library file is damaged (its consistency check found {found}); "
+                              "rebuild it from its source BVH files", "corrupt", known_sources(path))
 
 
 def _kind(err: sqlite3.Error) -> str:
@@ -933,8 +938,9 @@ def _library_error(path, err: sqlite3.Error, *, opening: bool = False, writing: 
         return LibraryUnusable(path, "is in use by another program (another Furitsuke?); close the library "
                                "there, or wait for it to finish, and try again", "locked", known_sources(path))
     if kind == "corrupt":
-        return LibraryUnusable(path, f"the library file is damaged ({err}); rebuild it from its source BVH files",
-                               "corrupt", known_sources(path))
+        _log.warning("%s: SQLite: %s", path, err)
+        return LibraryUnusable(path, "the library file is damaged (it cannot be read as a database); rebuild it "
+                               "from its source BVH files", "corrupt", known_sources(path))
     if kind == "moved" or (not opening and not path.exists()):
         return InputError(path, "the library file was moved or deleted while it was open, so nothing more can be "
                           "saved in it; open the library again")

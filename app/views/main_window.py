@@ -992,7 +992,9 @@ class MainWindow(QMainWindow):
         if err.reason == "locked":
             choices.append(("retry", self.tr("Retry")))
         choices.append(("cancel", self.tr("Cancel")))
-        text = str(err)
+        text = str(err).rstrip()
+        if text and text[-1] not in ".!?":
+            text += "."
         if choices[0][0] == "rebuild":
             text += " " + self.tr("Rebuilding imports its %1 BVH files again into a new library; "
                                   "the old file is kept beside it.").replace("%1", str(n))
