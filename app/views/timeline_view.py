@@ -203,6 +203,11 @@ class TimelineView(QWidget):
             self.wave_hi.setData([], [])
             self.wave_lo.setData([], [])
             self.bars_item.set_bars(None, [], None)
+            # an empty timeline still reads as seconds from 0, not an autoscaled range around nothing
+            vb = self.plot.getViewBox()
+            vb.setLimits(xMin=-1.0, xMax=601.0, minXRange=0.5)
+            vb.setXRange(0.0, 40.0, padding=0.01)
+            self._shown_song = None
             return
         dur = float(song.duration)
         vb = self.plot.getViewBox()
