@@ -27,6 +27,16 @@ def recovery_path() -> Path:
     return data_dir() / "recovery.furitsuke.json"
 
 
+def saved_copy_path(project_path) -> Path:
+    """Where the editor keeps a copy of what it last saved to ``project_path``
+    (offered if that file is later found damaged)."""
+    import hashlib
+    import os
+
+    key = hashlib.sha256(os.path.realpath(str(project_path)).encode("utf-8", "surrogatepass")).hexdigest()[:20]
+    return data_dir() / "autosave" / f"{key}.json"
+
+
 def crash_log_path() -> Path:
     return data_dir() / "crash.log"
 

@@ -317,6 +317,42 @@ def test_damaged_project_offers_the_last_autosave(damaged_with_autosave, answer)
         assert app_settings.recovery_path().read_bytes() == autosave  # still there for later
 
 
+def test_a_project_damaged_after_a_clean_save_offers_its_last_save(demo_window, tmp_path):
+    """No unsaved edits, so no recovery file: the copy kept at save time is offered."""
+    win = demo_window
+    proj = tmp_path / "saved.furitsuke"
+    edit_some_bars(win)
+    assert win.save_project(proj)
+    saved = win.model.snapshot()
+    assert not app_settings.recovery_path().exists()
+    assert app_settings.saved_copy_path(proj).is_file()
+    win.load_demo()
+    assert win.wait_idle(120)
+    data = proj.read_bytes()
+    proj.write_bytes(data[: len(data) // 2])  # a sync tool or a bad disk cut it short
+    before = file_state(proj)
+    asked = []
+    win.answer_hook = lambda key, text, answers: asked.append(key) or "yes"
+    win.open_project(str(proj))
+    assert win.wait_idle(180)
+    assert asked == ["autosave"]
+    assert file_state(proj) == before  # still untouched until the user saves
+    assert win.model.snapshot()["bars"] == saved["bars"] and win.is_modified()
+    assert win.save_project(proj)  # saving puts the good project back in its place
+    assert json.loads(proj.read_text(encoding="utf-8"))["bars"] == json.loads(data)["bars"]
+
+
+def test_only_the_newest_saved_copies_are_kept(demo_window, tmp_path, monkeypatch):
+    win = demo_window
+    monkeypatch.setattr(type(win), "SAVED_COPIES", 3)
+    paths = [tmp_path / f"p{i}.furitsuke" for i in range(5)]
+    for i, p in enumerate(paths):
+        assert win.save_project(p)
+        os.utime(app_settings.saved_copy_path(p), (1000 + i, 1000 + i))
+    kept = [p for p in paths if app_settings.saved_copy_path(p).exists()]
+    assert kept == paths[-3:]
+
+
 def test_autosave_offer_with_a_nonsense_time(damaged_with_autosave):
     win, proj, edited, autosave = damaged_with_autosave
     doc = json.loads(autosave)
@@ -470,7 +506,7 @@ def test_projects_are_written_through_qsavefile(demo_window, tmp_path, monkeypat
     monkeypatch.setattr(project_io, "QSaveFile", Recording)
     p = tmp_path / "p.furitsuke"
     assert win.save_project(p)
-    assert made == [str(p.resolve())]
+    assert made == [str(p.resolve()), str(app_settings.saved_copy_path(p))]  # the project, then its spare copy
 
 
 def test_a_write_that_fails_half_way_keeps_the_old_file(demo_window, tmp_path, monkeypatch):

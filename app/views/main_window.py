@@ -837,8 +837,25 @@ class MainWindow(QMainWindow):
         self._update_title()
         app_settings.add_recent_project(path)
         self._clear_recovery()
+        self._keep_saved_copy(path, doc)
         self.info(self.tr("Saved %1").replace("%1", path))
         return True
+
+    SAVED_COPIES = 50  # projects whose last save is kept in the data folder
+
+    def _keep_saved_copy(self, path: str, doc: dict) -> None:
+        """A copy of what was just saved, in the data folder: if the project file is
+        later damaged (a bad disk, a sync tool, a crash of another program writing
+        it), its last save can still be opened. Never raises."""
+        try:
+            copy = app_settings.saved_copy_path(path)
+            project_io.write_json_atomic(copy, {"format": RECOVERY_FORMAT, "project_path": path,
+                                                "time": time.time(), "saved": True, "project": doc})
+            copies = sorted(copy.parent.glob("*.json"), key=lambda p: p.stat().st_mtime, reverse=True)
+            for old in copies[self.SAVED_COPIES:]:
+                old.unlink(missing_ok=True)
+        except Exception as err:  # the save itself succeeded; this is only a spare
+            log.warning("could not keep a copy of the saved project: %s: %s", type(err).__name__, err)
 
     def _dance_doc(self) -> dict:
         d = self.model.dance
@@ -1117,10 +1134,11 @@ class MainWindow(QMainWindow):
             log.warning("cannot remove the recovery file: %s", err)
 
     @staticmethod
-    def _read_recovery() -> Optional[dict]:
-        """The recovery document if there is a usable one. An unusable one is moved
-        aside (kept for a bug report, never offered again at every start)."""
-        path = app_settings.recovery_path()
+    def _read_recovery(path: Optional[Path] = None) -> Optional[dict]:
+        """The recovery document (or a saved copy, ``path``) if there is a usable
+        one. An unusable one is moved aside (kept for a bug report, never offered
+        again at every start)."""
+        path = app_settings.recovery_path() if path is None else path
         try:
             if not path.is_file():
                 return None
@@ -1170,15 +1188,24 @@ class MainWindow(QMainWindow):
     @staticmethod
     def autosave_for(path) -> Optional[dict]:
         """The last autosave of the project at ``path``, whatever its age (offered
-        when the file itself cannot be read)."""
+        when the file itself cannot be read): the recovery file's unsaved changes
+        when they belong to it, else the copy kept of its last save."""
+        def same(doc):
+            try:
+                return bool(doc and doc.get("project_path")) and \
+                    os.path.realpath(doc["project_path"]) == os.path.realpath(str(path))
+            except (OSError, ValueError, TypeError):
+                return False
+
         doc = MainWindow._read_recovery()
-        if doc is None or not doc.get("project_path"):
-            return None
+        if same(doc):
+            return doc
         try:
-            same = os.path.realpath(doc["project_path"]) == os.path.realpath(str(path))
+            copy = app_settings.saved_copy_path(path)
         except (OSError, ValueError):
             return None
-        return doc if same else None
+        doc = MainWindow._read_recovery(copy)
+        return doc if same(doc) else None
 
     def restore_recovery(self, doc: dict):
         self.open_project(doc.get("project_path"), document=doc["project"], restored=True)
