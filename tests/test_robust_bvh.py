@@ -290,23 +290,35 @@ def test_load_canonical_gives_the_same_answer(name):
     path = CORPUS / name
     with no_hang():
         got, value = answer(path)
-        try:
-            motion, info = load_canonical_with_info(path)
-        except InputError as err:
-            assert_clear(err, path)
-            assert err.__cause__ is None, f"the last-resort net caught {err.__cause__!r}"
-            if got == "refused":
-                assert str(err) == str(value)
-            else:
+        motion, err = canonical_agrees(path, got, value)
+        if err is not None:
+            if got != "refused":
                 assert name in CANON_REFUSED and CANON_REFUSED[name] in err.problem
             with pytest.raises(InputError) as again:
                 load_canonical(path)
             assert str(again.value) == str(err)
             return
-    assert got == "ok" and name not in CANON_REFUSED, f"{name} was retargeted"
+    assert name not in CANON_REFUSED, f"{name} was retargeted"
+    assert np.array_equal(load_canonical(path).local_rot, motion.local_rot)
+
+
+def canonical_agrees(path: Path, got: str, value):
+    """``(motion, None)`` or ``(None, err)`` from load_canonical_with_info, checked against
+    read_bvh's answer ``(got, value)``: a refusal is clear and in the reader's words when the
+    reader refused too (never the last-resort net); a motion only when the reader read the
+    file, finite and canonical, with the reader's warnings passed on."""
+    try:
+        motion, info = load_canonical_with_info(path)
+    except InputError as err:
+        assert_clear(err, path)
+        assert err.__cause__ is None, f"the last-resort net caught {err.__cause__!r}"
+        if got == "refused":
+            assert str(err) == str(value)
+        return None, err
+    assert got == "ok"
     assert_valid_canonical(motion)
     assert info.warnings == value.warnings
-    assert np.array_equal(load_canonical(path).local_rot, motion.local_rot)
+    return motion, None
 
 
 def _long_take(path, frames_line=None) -> Path:
@@ -553,17 +565,7 @@ def _check_everything(folder: Path, blob: bytes) -> None:
             back = read_bvh(out)
             assert back.motion.skeleton.n_joints == value.motion.skeleton.n_joints
             assert back.motion.n_frames == value.motion.n_frames
-        try:
-            motion, info = load_canonical_with_info(path)
-        except InputError as err:
-            assert_clear(err, path)
-            assert err.__cause__ is None, f"the last-resort net caught {err.__cause__!r}"
-            if got == "refused":
-                assert str(err) == str(value)
-        else:
-            assert got == "ok"
-            assert_valid_canonical(motion)
-            assert info.warnings == value.warnings
+        canonical_agrees(path, got, value)
 
 
 def test_fuzz_base_take_is_valid(fuzz_dir):
