@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-from test_app_support import make_home
+from test_app_support import close_window, make_home
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -147,12 +147,7 @@ def demo_window(qtbot, tmp_path, monkeypatch):
     win.load_demo()
     assert win.wait_idle(300) and win.model.ready, win.errors
     yield win
-    win.interactive = False  # a failed test must not leave a modal question at close
-    win.jobs.cancel_all()
-    win.wait_idle(60)
-    win.undo_stack.setClean()
-    win._restored_dirty = False
-    win.close()
+    close_window(win)
 
 
 @pytest.fixture

@@ -69,6 +69,17 @@ def home(tmp_path, monkeypatch):
     return h
 
 
+def close_window(win) -> None:
+    """End a test's main window without a question: no modal dialog left open,
+    jobs stopped, nothing counted as unsaved."""
+    win.interactive = False  # a failed test must not leave a modal question at close
+    win.jobs.cancel_all()
+    win.wait_idle(60)
+    win.undo_stack.setClean()
+    win._restored_dirty = False
+    win.close()
+
+
 def test_support_demo_home_has_song_and_library():
     p = demo_paths()
     assert p.song_path.exists() and p.library_path.exists()

@@ -28,7 +28,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from test_app_support import demo_paths, home, make_home  # noqa: F401  (sets QT_QPA_PLATFORM)
+from test_app_support import close_window, demo_paths, home, make_home  # noqa: F401  (sets QT_QPA_PLATFORM)
 
 from app import project_io, settings as app_settings  # noqa: E402
 from app.views.main_window import MainWindow  # noqa: E402
@@ -49,11 +49,7 @@ def window(qtbot, home):
     win = MainWindow(interactive=False)
     qtbot.addWidget(win)
     yield win
-    win.jobs.cancel_all()
-    win.wait_idle(60)
-    win.undo_stack.setClean()
-    win._restored_dirty = False
-    win.close()
+    close_window(win)
 
 
 @pytest.fixture
