@@ -87,19 +87,26 @@ def _wait_for(path: Path, proc, timeout=240.0):
     pytest.fail(f"timed out waiting for {path.name}")
 
 
-@pytest.fixture
-def crashed(tmp_path):
-    """An editor session on the demo, with edits, killed with SIGKILL."""
+def _run_then_kill(tmp_path: Path, script: str):
+    """Start the editor on the demo running ``script``, wait until it writes its
+    ``.ready`` mark, then SIGKILL it. ``(home, dump script, before.json path)``."""
     home = make_home(tmp_path)
-    edits, dump = tmp_path / "edits.py", tmp_path / "dump.py"
-    edits.write_text(EDITS)
+    run, dump = tmp_path / "script.py", tmp_path / "dump.py"
+    run.write_text(script)
     dump.write_text(DUMP)
     before = tmp_path / "before.json"
-    proc = _start(home, edits, before, None, "--demo")
+    proc = _start(home, run, before, None, "--demo")
     _wait_for(before.with_suffix(".ready"), proc)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(30)
     assert proc.returncode == -signal.SIGKILL
+    return home, dump, before
+
+
+@pytest.fixture
+def crashed(tmp_path):
+    """An editor session on the demo, with edits, killed with SIGKILL."""
+    home, dump, before = _run_then_kill(tmp_path, EDITS)
     assert (home / "recovery.furitsuke.json").exists()
     return home, dump, json.loads(before.read_text())
 
@@ -361,15 +368,7 @@ QTimer.singleShot(100, thread_then_report)
 def test_uncaught_exceptions_in_the_running_editor_then_sigkill_restore(tmp_path):
     """The real start-up installs the hooks: a slot's and a thread's exceptions are
     logged and shown as one line each; after a kill the edits come back."""
-    home = make_home(tmp_path)
-    crash, dump = tmp_path / "crash.py", tmp_path / "dump.py"
-    crash.write_text(CRASH)
-    dump.write_text(DUMP)
-    before = tmp_path / "before.json"
-    proc = _start(home, crash, before, None, "--demo")
-    _wait_for(before.with_suffix(".ready"), proc)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait(30)
+    home, dump, before = _run_then_kill(tmp_path, CRASH)
     seen = json.loads(before.read_text())
     assert len(seen["shown"]) == 2, seen["shown"]
     assert "a slot exploded" in seen["shown"][0] and "a thread exploded" in seen["shown"][1]

@@ -87,6 +87,14 @@ def _copy_library(src: Path, dst_dir: Path, name="motions.sqlite") -> Path:
     return dst
 
 
+def _set_schema_version(path: Path, version: int) -> None:
+    """Make a library claim another schema version, as another Furitsuke would write it."""
+    db = sqlite3.connect(path)
+    db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(version),))
+    db.commit()
+    db.close()
+
+
 def _snapshot(lib: Library) -> dict:
     """What a clean import gives: takes, segments (ids included) and the feature matrix of each take."""
     takes = [(t.id, t.path, t.sha256, t.n_frames, round(t.bpm, 6), t.n_segments) for t in lib.takes]
@@ -170,10 +178,7 @@ def test_another_programs_database_is_refused_and_never_moved(tmp_path):
 
 def test_newer_schema_is_refused_with_its_sources(healthy, tmp_path):
     path = _copy_library(healthy[0], tmp_path)
-    db = sqlite3.connect(path)
-    db.execute("UPDATE meta SET value = '7' WHERE key = 'schema_version'")
-    db.commit()
-    db.close()
+    _set_schema_version(path, 7)
     before = _listing(tmp_path)
     with pytest.raises(LibraryUnusable) as info:
         Library.open(path)
@@ -322,10 +327,7 @@ def test_rebuild_reports_missing_sources_as_refused(healthy, sources, tmp_path):
 def test_rebuild_from_the_takes_table_when_the_manifest_is_lost(healthy, sources, tmp_path):
     path = _copy_library(healthy[0], tmp_path)
     os.unlink(manifest_path(path))
-    db = sqlite3.connect(path)
-    db.execute("UPDATE meta SET value = '9' WHERE key = 'schema_version'")
-    db.commit()
-    db.close()
+    _set_schema_version(path, 9)
     with pytest.raises(LibraryUnusable) as info:
         Library.open(path)
     assert info.value.reason == "newer" and info.value.sources == sources
@@ -401,10 +403,7 @@ def test_rebuild_with_a_damaged_manifest(healthy, sources, tmp_path):
 def test_unreadable_manifest_falls_back_to_the_takes_table(healthy, sources, tmp_path):
     path = _copy_library(healthy[0], tmp_path)
     manifest_path(path).write_text('{"format": "furitsuke-library-sources", "sources": [')  # cut short
-    db = sqlite3.connect(path)
-    db.execute("UPDATE meta SET value = '2' WHERE key = 'schema_version'")
-    db.commit()
-    db.close()
+    _set_schema_version(path, 2)
     with pytest.raises(LibraryUnusable) as info:
         Library.open(path)
     assert info.value.reason == "newer" and info.value.sources == sources
