@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import importlib
 
+# The one place the version is written (pyproject.toml reads it from here).
+__version__ = "0.1.0"
+
 _EXPORTS = {
     "Skeleton": "engine.skeleton",
     "Motion": "engine.skeleton",

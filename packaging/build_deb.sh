@@ -11,7 +11,7 @@ APP="$DIST/furitsuke"
 [ -x "$APP/furitsuke" ] || { echo "build_deb.sh: $APP/furitsuke missing; run packaging/build.sh first" >&2; exit 1; }
 command -v dpkg-deb >/dev/null || { echo "build_deb.sh: dpkg-deb not found" >&2; exit 1; }
 
-VERSION="$(sed -n 's/^version *= *"\(.*\)"/\1/p' "$ROOT/pyproject.toml" | head -1)"
+VERSION="$(sed -n 's/^__version__ *= *"\(.*\)"/\1/p' "$ROOT/engine/__init__.py" | head -1)"
 ARCH="$(dpkg --print-architecture)"
 STAGE="$(mktemp -d)"
 trap 'rm -rf "$STAGE"' EXIT

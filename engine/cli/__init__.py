@@ -53,6 +53,8 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("furitsuke: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        raise  # the reader went away (``| head``): the caller ends quietly, see app.launcher
     except MemoryError:
         print("furitsuke: out of memory (the input is too large for this machine)", file=sys.stderr)
         return 1
