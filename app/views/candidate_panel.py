@@ -8,6 +8,7 @@ candidate. The panel only emits requests; the window turns them into commands.
 """
 from __future__ import annotations
 
+from pathlib import PurePath
 from typing import Optional
 
 from PySide6.QtCore import QElapsedTimer, Qt, QTimer, Signal
@@ -26,6 +27,40 @@ from ..models.project import ProjectModel
 
 ROWS, COLS = 2, 3
 PREVIEW_FPS = 30
+PREVIEW_MIN_W, PREVIEW_MIN_H = 72, 60  # small windows: the previews shrink, Search and Set stay in view
+MIRRORED = "⇋"  # the mark of a mirrored copy in a candidate's label
+GOOD_COLOR = "#ffc83d"
+GOOD_STYLE = (f"#good:checked {{ background: {GOOD_COLOR}; color: #1d1d1d; font-weight: bold; "
+              f"border: 1px solid #b58900; border-radius: 3px; padding: 2px 6px; }}")
+
+
+def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
+    """``(name, tag, tooltip)`` per segment: the take's short name (its file name
+    without extension; with its folder when two takes on the page share a name),
+    the tag `` #index`` plus `` ⇋`` for a mirrored copy (never elided), and a
+    tooltip with the full name, the source file and the frames."""
+    segs = []
+    for sid in seg_ids:
+        try:
+            segs.append(library.segment(int(sid)))
+        except Exception:
+            segs.append(None)
+    stems = [PurePath(str(s.source_path)).stem if s is not None else "" for s in segs]
+    out = []
+    for s, sid, stem in zip(segs, seg_ids, stems):
+        if s is None:
+            out.append((str(sid), "", str(sid)))
+            continue
+        path = PurePath(str(s.source_path))
+        name = stem
+        if stems.count(stem) > 1 and any(o is not None and PurePath(str(o.source_path)) != path
+                                         for o, st in zip(segs, stems) if st == stem):
+            name = f"{path.parent.name}/{stem}"
+        tag = f" #{s.index}" + (f" {MIRRORED}" if s.mirrored else "")
+        full = f"{stem}, move {s.index}" + (" (mirrored)" if s.mirrored else "")
+        tooltip = f"{full}\n{s.source_path}\nframes {s.start_frame}–{s.end_frame}"
+        out.append((name, tag, tooltip))
+    return out
 
 
 class _Cell(QFrame):
@@ -43,7 +78,7 @@ class _Cell(QFrame):
         lay.setContentsMargins(3, 3, 3, 3)
         lay.setSpacing(2)
         self.view = view_factory(self)
-        self.view.setMinimumSize(120, 120)
+        self.view.setMinimumSize(PREVIEW_MIN_W, PREVIEW_MIN_H)
         self.view.setSizePolicy(QSizePolicy.Expanding, QSizePolicy.Expanding)
         if hasattr(self.view, "clicked"):
             self.view.clicked.connect(lambda: self.clicked.emit(self.index))
@@ -51,9 +86,13 @@ class _Cell(QFrame):
         row = QHBoxLayout()
         self.label = QLabel("", self)
         self.label.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)
-        self.good = QPushButton(self.tr("Good"), self)
+        self.good = QPushButton(self.tr("☆ Good"), self)
         self.good.setCheckable(True)
         self.good.setObjectName(f"goodButton{index}")
+        self.good.setStyleSheet(GOOD_STYLE.replace("#good", f"#goodButton{index}"))
+        # the text and style change with the state; the width must not
+        self.good.setFixedWidth(self.good.fontMetrics().horizontalAdvance(self.tr("★ Good")) + 28)
+        self.good.toggled.connect(lambda on: self.good.setText(self.tr("★ Good") if on else self.tr("☆ Good")))
         self.good.setFocusPolicy(Qt.TabFocus)  # a click must not steal Space (play/pause)
         self.good.setToolTip(self.tr("Mark this move as one you like; Search then finds more like it"))
         row.addWidget(self.label, 1)
@@ -66,19 +105,30 @@ class _Cell(QFrame):
             self.clicked.emit(self.index)
         super().mousePressEvent(ev)
 
-    def set_name(self, name: str):
-        self._name = name
-        self.label.setToolTip(name)
+    def set_name(self, name: str, tag: str = "", tooltip: str = ""):
+        """``name`` (the take) is elided from its start; ``tag`` (move number, ⇋) never."""
+        self._name, self._tag = name, tag
+        self.label.setToolTip(tooltip or (name + tag))
+        self.view.setToolTip(tooltip or (name + tag))
         self._elide()
 
+    def full_label(self) -> str:
+        return getattr(self, "_name", "") + getattr(self, "_tag", "")
+
     def _elide(self):
-        name = getattr(self, "_name", "")
-        width = max(20, self.label.width())
-        self.label.setText(self.label.fontMetrics().elidedText(name, Qt.ElideMiddle, width))
+        name, tag = getattr(self, "_name", ""), getattr(self, "_tag", "")
+        fm = self.label.fontMetrics()
+        room = max(12, self.label.width() - fm.horizontalAdvance(tag) - 2)
+        self.label.setText(fm.elidedText(name, Qt.ElideLeft, room) + tag)
 
     def resizeEvent(self, ev):
         super().resizeEvent(ev)
         self._elide()
+
+    def set_good(self, on: bool):
+        """The marked state, unmistakable: a filled star, the accent colour and the word."""
+        self.good.setChecked(on)
+        self.good.setText(self.tr("★ Good") if on else self.tr("☆ Good"))
 
     def set_selected(self, on: bool):
         if hasattr(self.view, "set_highlight"):
@@ -86,6 +136,34 @@ class _Cell(QFrame):
         self.setStyleSheet(
             f"#candidateCell{self.index} {{ border: 2px solid {'#ffd24a' if on else '#444'}; border-radius: 3px; }}"
         )
+
+
+class _ElidedLabel(QLabel):
+    """One line that never wraps or widens its parent: the end is elided, the whole text is the tooltip."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self._full = ""
+        self.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Fixed)
+        self.setMinimumWidth(40)
+
+    def setText(self, text: str):
+        self._full = text or ""
+        self.setToolTip(self._full)
+        self._elide()
+
+    def text(self) -> str:
+        return self._full
+
+    def shown_text(self) -> str:
+        return super().text()
+
+    def _elide(self):
+        super().setText(self.fontMetrics().elidedText(self._full, Qt.ElideRight, max(20, self.width())))
+
+    def resizeEvent(self, ev):
+        super().resizeEvent(ev)
+        self._elide()
 
 
 class CandidatePanel(QWidget):
@@ -107,8 +185,8 @@ class CandidatePanel(QWidget):
 
         outer = QVBoxLayout(self)
         outer.setContentsMargins(4, 4, 4, 4)
-        self.title = QLabel(self)
-        self.title.setWordWrap(True)
+        self.title = _ElidedLabel(self)
+        self.title.setObjectName("candidateTitle")
         outer.addWidget(self.title)
         grid = QGridLayout()
         grid.setSpacing(4)
@@ -136,6 +214,7 @@ class CandidatePanel(QWidget):
         outer.addLayout(buttons)
 
         self._updating = False
+        self._waiting = ""  # what the window is preparing ("Preparing the demo…"), shown instead of the advice
         # While the song plays, the previews follow its clock, so a bar's
         # candidates move in time with that bar's music when it is heard.
         self.music_clock = None  # callable -> seconds, or None when not playing
@@ -157,6 +236,12 @@ class CandidatePanel(QWidget):
         self.refresh()
 
     # ------------------------------------------------------------------ model -> view
+    def set_waiting(self, text: str = ""):
+        """Say what is being prepared (until ``set_waiting("")``), instead of advice
+        that would contradict it ("Open a song to start." while the demo loads)."""
+        self._waiting = text or ""
+        self.refresh()
+
     def refresh(self):
         model = self.model
         bar = model.selected_bar
@@ -195,12 +280,15 @@ class CandidatePanel(QWidget):
                 if pending:
                     text = where + "  ·  " + self.tr("finding candidates…")
                 self.title.setText(text)
+            elif self._waiting:
+                self.title.setText(self._waiting)
             elif model.song is None:
                 self.title.setText(self.tr("Open a song to start."))
             elif model.library is None or len(model.library) == 0:
                 self.title.setText(self.tr("Import a BVH folder to get candidate moves."))
             else:
                 self.title.setText(self.tr("Click a bar on the timeline to see candidates."))
+            labels = candidate_labels(model.library, page) if page else []
             for i, cell in enumerate(self.cells):
                 seg = page[i] if i < len(page) else None
                 cell.seg_id = seg
@@ -216,12 +304,12 @@ class CandidatePanel(QWidget):
                     cell.view.set_motion(motion)
                     if motion is not None:
                         cell.view.set_loop(0.0, self._loop)
-                cell.set_name(model.describe_segment(seg) if seg is not None else "")
+                cell.set_name(*(labels[i] if seg is not None else ("", "", "")))
                 cell.good.setEnabled(seg is not None)
-                cell.good.setChecked(seg is not None and seg in marks)
+                cell.set_good(seg is not None and seg in marks)
                 cell.set_selected(seg is not None and seg == model.selected_candidate)
             self.search_button.setEnabled(ready and bool(page))
-            self.set_button.setEnabled(ready and model.selected_candidate in page)
+            self.set_button.setEnabled(self.can_set())
         finally:
             self._updating = False
         if ready and page:
@@ -230,6 +318,16 @@ class CandidatePanel(QWidget):
                 self.timer.start()
         else:
             self.timer.stop()
+
+    def can_set(self) -> bool:
+        """Set applies the selected candidate to the selected bar: only when that
+        candidate is one of the six shown (the toolbar's Set asks the same)."""
+        m = self.model
+        bar = m.selected_bar
+        if not m.ready or bar is None or m.selected_candidate is None:
+            return False
+        page = m.cached_page(bar)
+        return page is not None and m.selected_candidate in page
 
     def _tick(self):
         pos = self.music_clock() if self.music_clock is not None else None

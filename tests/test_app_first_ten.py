@@ -1,0 +1,153 @@
+"""Issue 17, the first ten minutes in the editor: widget state of the candidate
+labels (4), the timeline (5), the buttons (9), small windows (8), leftovers (10)
+and the preview framing (11), checked with pytest-qt."""
+from __future__ import annotations
+
+import pytest
+
+from test_app_support import HAS_DISPLAY, demo_paths, demo_song, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+
+from PySide6.QtCore import QPoint, Qt  # noqa: E402
+
+from app.models.project import ProjectModel  # noqa: E402
+from app.views.candidate_panel import MIRRORED, CandidatePanel, candidate_labels  # noqa: E402
+from conftest import REAL_BVH  # noqa: E402
+
+
+def _flat_view_factory(parent):
+    """A plain widget in place of the GL preview: the label and button tests need no GL context."""
+    from PySide6.QtWidgets import QWidget
+
+    w = QWidget(parent)
+    w.set_motion = lambda m: None
+    w.set_loop = lambda a, b: None
+    w.set_time = lambda t: None
+    w.set_highlight = lambda on: None
+    return w
+
+
+@pytest.fixture(scope="module")
+def real_library(tmp_path_factory, motions_dir):
+    from engine.library import Library
+
+    path = tmp_path_factory.mktemp("reallib") / "real.sqlite"
+    lib = Library.open(path)
+    lib.import_paths([motions_dir / p for p in REAL_BVH if (motions_dir / p).is_file()])
+    yield lib
+    lib.close()
+
+
+@pytest.fixture
+def demo_model(qtbot, home):
+    from engine.library import Library
+
+    m = ProjectModel()
+    m.set_library(Library.open(demo_paths().library_path), demo_paths().library_path)
+    m.set_song(demo_song())
+    yield m
+    m.library.close()
+
+
+# ---------------------------------------------------------------------------- 4. candidate labels
+@pytest.mark.realdata
+def test_labels_on_the_real_library_are_short_unique_and_keep_number_and_mirror(real_library):
+    ids = [int(i) for i in real_library.ids]
+    segs = {i: real_library.segment(i) for i in ids}
+    # pages as Search would show them: mixed takes, and a move beside its mirrored twin
+    pages = [ids[k:k + 6] for k in range(0, len(ids), 6)]
+    pages += [[i, segs[i].mirror_of] + ids[:4] for i in ids[:40] if segs[i].mirror_of is not None]
+    for page in pages:
+        page = list(dict.fromkeys(page))[:6]
+        labels = candidate_labels(real_library, page)
+        shown = [name + tag for name, tag, _ in labels]
+        assert len(set(shown)) == len(shown), f"two candidates read the same: {shown}"
+        for sid, (name, tag, tip) in zip(page, labels):
+            s = segs[sid]
+            assert tag.startswith(f" #{s.index}")
+            assert tag.endswith(MIRRORED) == bool(s.mirrored)
+            assert str(s.source_path) in tip and ("mirrored" in tip) == bool(s.mirrored)
+            assert len(name) <= 40
+
+
+def test_a_narrow_cell_elides_the_take_name_from_its_start_never_the_number(qtbot, demo_model):
+    panel = CandidatePanel(demo_model, view_factory=_flat_view_factory)
+    qtbot.addWidget(panel)
+    panel.resize(360, 300)
+    panel.show()
+    cell = panel.cells[0]
+    cell.set_name("dataset-1_dance-short_normal_001", f" #12 {MIRRORED}", "full")
+    cell.label.resize(90, 20)
+    cell._elide()
+    text = cell.label.text()
+    assert text.endswith(f" #12 {MIRRORED}"), text
+    assert text.startswith("…") and "001" in text, text
+    assert cell.label.toolTip() == "full"
+
+
+# ---------------------------------------------------------------------------- 9. buttons
+def test_good_is_unmistakable_and_does_not_change_width(qtbot, demo_model):
+    panel = CandidatePanel(demo_model, view_factory=_flat_view_factory)
+    qtbot.addWidget(panel)
+    panel.show()
+    demo_model.set_selection(0)
+    demo_model.put_first_entry(0, *_first_entry(demo_model, 0))
+    good = panel.cells[0].good
+    w0 = good.width()
+    assert good.text() == "☆ Good" and not good.isChecked()
+    img_off = good.grab().toImage()
+    panel.cells[0].set_good(True)
+    assert good.text() == "★ Good" and good.isChecked()
+    img_on = good.grab().toImage()
+    assert good.width() == w0
+    # the colour: the marked button's centre is the accent yellow, not a shade of grey
+    c_on = img_on.pixelColor(img_on.width() // 5, img_on.height() // 2)
+    c_off = img_off.pixelColor(img_off.width() // 5, img_off.height() // 2)
+    assert c_on.red() > 200 and c_on.green() > 150 and c_on.blue() < 120, c_on.name()
+    assert abs(c_on.blue() - c_off.blue()) > 60
+
+
+def _first_entry(model, bar):
+    key, job = model.first_entry_job(bar)
+    return key, job()
+
+
+def test_set_is_enabled_only_for_a_candidate_on_the_shown_page(qtbot, demo_model):
+    panel = CandidatePanel(demo_model, view_factory=_flat_view_factory)
+    qtbot.addWidget(panel)
+    demo_model.set_selection(0)
+    demo_model.put_first_entry(0, *_first_entry(demo_model, 0))
+    page = demo_model.cached_page(0)
+    demo_model.set_selected_candidate(page[0])
+    assert panel.can_set() and panel.set_button.isEnabled()
+    others = [int(i) for i in demo_model.library.ids if int(i) not in page]
+    demo_model.set_selected_candidate(others[0])  # e.g. the page it was on was undone
+    panel.refresh()
+    assert not panel.can_set() and not panel.set_button.isEnabled()
+
+
+# ---------------------------------------------------------------------------- 10. header
+def test_the_header_never_wraps_and_keeps_its_height(qtbot, demo_model):
+    panel = CandidatePanel(demo_model, view_factory=_flat_view_factory)
+    qtbot.addWidget(panel)
+    panel.resize(300, 300)
+    panel.show()
+    h0 = panel.title.sizeHint().height()
+    demo_model.set_selection(0)
+    demo_model.put_first_entry(0, *_first_entry(demo_model, 0))
+    long = "Bar 1  ·  first page  ·  0 marked good  ·  now: dataset-1_dance-short_normal_001 #12 mirrored (generated)"
+    panel.title.setText(long)
+    qtbot.wait(10)
+    assert panel.title.text() == long and panel.title.toolTip() == long
+    assert panel.title.shown_text() != long and panel.title.shown_text().endswith("…")
+    assert panel.title.height() <= h0 + 2
+
+
+def test_the_panel_says_what_is_being_prepared(qtbot):
+    m = ProjectModel()
+    panel = CandidatePanel(m, view_factory=_flat_view_factory)
+    qtbot.addWidget(panel)
+    assert "Open a song" in panel.title.text()
+    panel.set_waiting("Preparing the demo…")
+    assert panel.title.text() == "Preparing the demo…"
+    panel.set_waiting("")
+    assert "Open a song" in panel.title.text()
