@@ -151,3 +151,65 @@ def test_the_panel_says_what_is_being_prepared(qtbot):
     assert panel.title.text() == "Preparing the demo…"
     panel.set_waiting("")
     assert "Open a song" in panel.title.text()
+
+
+# ---------------------------------------------------------------------------- 5. timeline
+@pytest.fixture
+def timeline(qtbot, demo_model):
+    from app.views.timeline_view import TimelineView
+
+    tl = TimelineView(demo_model)
+    qtbot.addWidget(tl)
+    tl.resize(900, 220)
+    tl.show()
+    qtbot.waitExposed(tl)
+    qtbot.wait(50)
+    return tl
+
+
+def _click(qtbot, tl, point, modifier=Qt.NoModifier):
+    target = tl.plot.viewport()
+    qtbot.mouseClick(target, Qt.LeftButton, modifier, target.mapFrom(tl, point))
+    qtbot.wait(10)
+
+
+def test_a_new_song_is_shown_whole_with_no_autorange_button(timeline, demo_model):
+    x0, x1 = timeline.visible_range()
+    assert x0 <= 0.5 and x1 >= float(demo_model.song.duration) - 0.5
+    assert not timeline.plot.getPlotItem().autoBtn.isVisible()
+    assert timeline.fit_button.isVisible()
+    assert not timeline.scrollbar.isEnabled()  # nothing to scroll when it is all in view
+
+
+def test_the_scrollbar_moves_a_zoomed_view_and_fit_song_shows_it_all(timeline, demo_model):
+    dur = float(demo_model.song.duration)
+    timeline.plot.getViewBox().setXRange(0.0, 10.0, padding=0)
+    sb = timeline.scrollbar
+    assert sb.isEnabled() and sb.value() == 0 and sb.maximum() > 0
+    sb.setValue(sb.maximum())
+    x0, x1 = timeline.visible_range()
+    assert x1 == pytest.approx(dur, abs=0.2) and x1 - x0 == pytest.approx(10.0, abs=0.2)
+    timeline.fit_button.click()
+    x0, x1 = timeline.visible_range()
+    assert x0 <= 0.5 and x1 >= dur - 0.5
+
+
+def test_clicking_the_waveform_or_the_ruler_scrubs_and_the_strip_selects(qtbot, timeline, demo_model):
+    seeks = []
+    timeline.seekRequested.connect(seeks.append)
+    t_bar3 = sum(demo_model.bar_time(2)) / 2
+    _click(qtbot, timeline, timeline.wave_point(t_bar3))
+    assert len(seeks) == 1 and seeks[0] == pytest.approx(t_bar3, abs=0.3)
+    assert demo_model.selection() is None  # scrubbing does not select
+    _click(qtbot, timeline, timeline.ruler_point(20.0))
+    assert len(seeks) == 2 and seeks[1] == pytest.approx(20.0, abs=0.3)
+    _click(qtbot, timeline, timeline.strip_point(t_bar3))
+    assert demo_model.selection() == (2, 2) and len(seeks) == 2  # selecting does not scrub
+
+
+def test_the_view_follows_the_play_head(timeline, demo_model):
+    timeline.plot.getViewBox().setXRange(0.0, 10.0, padding=0)
+    timeline.set_play_position(25.0)
+    x0, x1 = timeline.visible_range()
+    assert x0 < 25.0 < x1
+    assert timeline.scrollbar.value() == int(round(x0 * timeline.SCROLL_UNITS))

@@ -1,8 +1,11 @@
 """The bar timeline: waveform, bars coloured by state, play head, selection.
 
-Reads the ProjectModel; selection goes to the model (it is not an edit), a
-dragged play head asks for a seek, a dragged first downbeat asks for a beat
-grid change (the window turns that into a BeatGridCommand).
+Reads the ProjectModel; selection goes to the model (it is not an edit). A
+click on the bar strip selects bars; a click on the waveform or the time ruler
+(or a dragged play head) asks for a seek; a dragged first downbeat asks for a
+beat grid change (the window turns that into a BeatGridCommand). A new song is
+shown whole; the scrollbar under the plot, the wheel and +/- move and zoom,
+"Fit song" shows it whole again, and the view follows the play head.
 """
 from __future__ import annotations
 
@@ -12,7 +15,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPoint, QPointF, QRectF, Qt, Signal
 from PySide6.QtGui import QBrush, QColor, QPainter, QPen, QPicture
-from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QScrollBar, QSizePolicy, QToolButton, QVBoxLayout, QWidget
 
 from ..models.project import ProjectModel
 
@@ -144,15 +147,33 @@ class TimelineView(QWidget):
         vb = self.plot.getViewBox()
         vb.setMouseEnabled(x=True, y=False)
         vb.setYRange(STRIP_BOTTOM - 0.05, 1.05, padding=0)
+        self.plot.hideButtons()  # pyqtgraph's auto-range "A": "Fit song" does that, in words
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.setSpacing(0)
+        top = QHBoxLayout()
+        top.setContentsMargins(4, 0, 4, 0)
         self.legend = QLabel(self._legend_html(), self)
         self.legend.setObjectName("timelineLegend")
-        self.legend.setToolTip(self.tr("Click a bar to select it, shift-click for a range; wheel or +/- to zoom, "
-                                       "drag to scroll; drag the red line to scrub, the yellow dashed line to move the bar grid"))
-        layout.addWidget(self.legend)
-        layout.addWidget(self.plot)
+        self.legend.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)  # small windows: cut, never overlap
+        self.legend.setToolTip(self.tr("Click a bar to select it, shift-click for a range; click the waveform or the "
+                                       "time ruler to move the play head; wheel or +/- to zoom, the scrollbar or a "
+                                       "drag to scroll; drag the yellow dashed line to move the bar grid"))
+        self.fit_button = QToolButton(self)
+        self.fit_button.setObjectName("fitSongButton")
+        self.fit_button.setText(self.tr("Fit song"))
+        self.fit_button.setToolTip(self.tr("Show the whole song"))
+        self.fit_button.setFocusPolicy(Qt.NoFocus)
+        self.fit_button.clicked.connect(self.fit_song)
+        top.addWidget(self.legend, 1)
+        top.addWidget(self.fit_button)
+        layout.addLayout(top)
+        layout.addWidget(self.plot, 1)
+        self.scrollbar = QScrollBar(Qt.Horizontal, self)
+        self.scrollbar.setObjectName("timelineScrollBar")
+        self.scrollbar.valueChanged.connect(self._scrolled)
+        layout.addWidget(self.scrollbar)
+        self._syncing = False
 
         self.wave_hi = pg.PlotDataItem(pen=pg.mkPen(WAVE_COLOR))
         self.wave_lo = pg.PlotDataItem(pen=pg.mkPen(WAVE_COLOR))
@@ -177,6 +198,7 @@ class TimelineView(QWidget):
 
         self.plot.scene().sigMouseClicked.connect(self._clicked)
         vb.sigXRangeChanged.connect(lambda *_: self._update_view_dependent())
+        vb.sigXRangeChanged.connect(lambda *_: self._sync_scrollbar())
         self.plot.keyPressEvent = self._key  # keys go to the plot, which has focus after a click
 
         model.songChanged.connect(self._song_changed)
@@ -208,6 +230,7 @@ class TimelineView(QWidget):
             vb.setLimits(xMin=-1.0, xMax=601.0, minXRange=0.5)
             vb.setXRange(0.0, 40.0, padding=0.01)
             self._shown_song = None
+            self._sync_scrollbar()
             return
         dur = float(song.duration)
         vb = self.plot.getViewBox()
@@ -223,9 +246,9 @@ class TimelineView(QWidget):
             self.downbeat.setValue(float(bb[0, 0]))
         base = getattr(self.model, "_base_song", None)
         if base is not getattr(self, "_shown_song", None):
-            # a new song starts at its beginning; a grid change keeps the view
+            # a new song is shown whole; a grid change keeps the view
             self._shown_song = base
-            vb.setXRange(0.0, min(dur, 40.0), padding=0.01)
+            self.fit_song()
         self._bars_changed()
         self._update_view_dependent()
 
@@ -261,6 +284,42 @@ class TimelineView(QWidget):
         self.wave_hi.setData(times, np.asarray(maxs, dtype=np.float64) / peak)
         self.wave_lo.setData(times, np.asarray(mins, dtype=np.float64) / peak)
 
+    # ------------------------------------------------------------------ view range
+    SCROLL_UNITS = 1000  # scrollbar steps per second of song
+
+    def fit_song(self):
+        """Show the whole song (an empty timeline: its first 40 seconds)."""
+        song = self.model.song
+        end = float(song.duration) if song is not None else 40.0
+        self.plot.getViewBox().setXRange(0.0, end, padding=0.01)
+
+    def visible_range(self) -> tuple[float, float]:
+        (x0, x1), _ = self.plot.getViewBox().viewRange()
+        return float(x0), float(x1)
+
+    def _sync_scrollbar(self):
+        song = self.model.song
+        x0, x1 = self.visible_range()
+        dur = float(song.duration) if song is not None else 0.0
+        width = max(x1 - x0, 1e-3)
+        self._syncing = True
+        try:
+            u = self.SCROLL_UNITS
+            self.scrollbar.setRange(0, max(0, int(round((dur - width) * u))))
+            self.scrollbar.setPageStep(max(1, int(round(width * u))))
+            self.scrollbar.setSingleStep(max(1, int(round(width * u / 10))))
+            self.scrollbar.setValue(int(round(max(0.0, x0) * u)))
+            self.scrollbar.setEnabled(song is not None and dur > width)
+        finally:
+            self._syncing = False
+
+    def _scrolled(self, value: int):
+        if self._syncing:
+            return
+        x0, x1 = self.visible_range()
+        start = value / self.SCROLL_UNITS
+        self.plot.getViewBox().setXRange(start, start + (x1 - x0), padding=0)
+
     # ------------------------------------------------------------------ playback
     def set_play_position(self, t: float):
         if self.playhead.moving:
@@ -274,13 +333,22 @@ class TimelineView(QWidget):
 
     # ------------------------------------------------------------------ gestures
     def _clicked(self, ev):
+        """Bar strip: select (shift: a range; right button: the bar menu). Waveform or
+        time ruler: move the play head there."""
         if ev.button() not in (Qt.LeftButton, Qt.RightButton) or self.model.song is None:
             return
         vb = self.plot.getViewBox()
-        if not vb.sceneBoundingRect().contains(ev.scenePos()):
-            return
         pos = vb.mapSceneToView(ev.scenePos())
-        bar = self.model.bar_at_time(float(pos.x()))
+        t = float(pos.x())
+        axis = self.plot.getPlotItem().getAxis("bottom")
+        on_ruler = axis.isVisible() and axis.sceneBoundingRect().contains(ev.scenePos())
+        if not (on_ruler or vb.sceneBoundingRect().contains(ev.scenePos())):
+            return
+        if on_ruler or float(pos.y()) > STRIP_TOP:
+            if ev.button() == Qt.LeftButton:
+                self.seekRequested.emit(min(max(0.0, t), float(self.model.song.duration)))
+            return
+        bar = self.model.bar_at_time(t)
         if bar is None:
             return
         sel = self.model.selection()
@@ -297,6 +365,26 @@ class TimelineView(QWidget):
         if ev.double():
             self.seekRequested.emit(self.model.bar_time(bar)[0])
         self.plot.setFocus()
+
+    def strip_point(self, t: float):
+        """Widget coordinates of time ``t`` on the bar strip (tests, the monkey test)."""
+        return self._to_widget(t, (STRIP_TOP + STRIP_BOTTOM) / 2)
+
+    def wave_point(self, t: float):
+        """Widget coordinates of time ``t`` on the waveform."""
+        return self._to_widget(t, 0.5)
+
+    def ruler_point(self, t: float):
+        """Widget coordinates of time ``t`` on the time ruler under the plot."""
+        axis = self.plot.getPlotItem().getAxis("bottom")
+        x = self._to_widget(t, 0.0).x()
+        y_scene = axis.sceneBoundingRect().center().y()
+        y = self.plot.mapTo(self, self.plot.mapFromScene(QPointF(0.0, y_scene))).y()
+        return QPoint(x, y)
+
+    def _to_widget(self, t: float, y: float) -> QPoint:
+        scene = self.plot.getViewBox().mapViewToScene(QPointF(float(t), float(y)))
+        return self.plot.mapTo(self, self.plot.mapFromScene(scene))
 
     def select_bar(self, bar: int, extend: bool = False):
         sel = self.model.selection()
