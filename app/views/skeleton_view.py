@@ -22,7 +22,7 @@ from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
 from PySide6.QtGui import QColor, QFont, QFontMetrics, QImage, QPainter
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
 
-from engine.skeleton import Motion, forward_kinematics
+from engine.skeleton import CANONICAL, Motion, forward_kinematics, rest_motion
 
 from .gl_utils import FigureGeometry, GLRenderer, OrbitCamera, project, surface_format
 
@@ -32,7 +32,8 @@ FLOOR = (0.215, 0.225, 0.26)
 HIGHLIGHT_BORDER = (0.35, 0.65, 1.0)
 FLOOR_EXTENT = 14.0  # metres from the camera target to where the floor has faded out
 PREVIEW_FLOOR_EXTENT = 7.0
-VIEWPORT_RADIUS = 1.05  # the viewport frames at least a standing figure (metres)
+VIEWPORT_RADIUS = 1.05
+PREVIEW_HEIGHT_RADIUS = 0.62  # preview framing radius, in standing heights  # the viewport frames at least a standing figure (metres)
 
 
 class SkeletonView(QOpenGLWidget):
@@ -211,17 +212,10 @@ class SkeletonView(QOpenGLWidget):
         self._pan = np.zeros(3)
         aspect = self._aspect()
         if self.mode == "preview":
-            pts = self._range_points()
-            if pts is None:
-                centre, radius = np.array([0.0, 0.9, 0.0]), 1.0
-            else:
-                lo, hi = pts.min(axis=(0, 1)), pts.max(axis=(0, 1))
-                lo[1] = min(lo[1], 0.0)  # keep the floor contact in view
-                centre = (lo + hi) / 2.0
-                radius = float(np.max(np.linalg.norm(pts - centre, axis=-1)))
-                radius = max(radius, 0.3)
+            centre, radius = self._preview_frame()
             self.camera.target = centre
-            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.06)
+            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.0)
+            self._back_off_until_in_view()
         else:
             centre, radius = self._viewport_frame()
             self.camera.target = centre
@@ -229,6 +223,56 @@ class SkeletonView(QOpenGLWidget):
             self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.0)
         self._user_camera = False
         self.update()
+
+    def _preview_frame(self) -> tuple[np.ndarray, float]:
+        """Target and radius of a preview: centred on the loop's own bounding box, at
+        a scale set by the skeleton's standing height (so every preview shows its
+        figure the same size); only a move that travels further than a figure is
+        tall is shown smaller, to stay in view."""
+        pts = self._range_points()
+        if pts is None:
+            return np.array([0.0, 0.9, 0.0]), 1.0
+        lo, hi = pts.min(axis=(0, 1)).astype(np.float64), pts.max(axis=(0, 1)).astype(np.float64)
+        floor = min(float(lo[1]), 0.0)  # keep the floor contact in view
+        height = self._standing_height()
+        top = max(float(hi[1]), floor + height)
+        centre = np.array([(lo[0] + hi[0]) / 2.0, (floor + top) / 2.0, (lo[2] + hi[2]) / 2.0])
+        # the standing figure fills about four fifths of the height: room for a raised arm or a jump
+        return centre, max(PREVIEW_HEIGHT_RADIUS * height, 0.3)
+
+    def _back_off_until_in_view(self, margin_px: float = 3.0) -> None:
+        """Preview: move the camera back only as far as the loop needs to stay in
+        view (a move that travels, or reaches wide); otherwise every figure keeps
+        the scale of its standing height."""
+        pts = self._range_points()
+        if pts is None or self.width() < 8 or self.height() < 8:
+            return
+        sample = pts[:: max(1, len(pts) // 24)].reshape(-1, 3)
+        w, h = self.width(), self.height()
+        for _ in range(40):
+            xy = project(sample, self.view_matrix(), self.projection_matrix(), w, h)
+            if (xy[:, 0].min() >= margin_px and xy[:, 0].max() <= w - margin_px
+                    and xy[:, 1].min() >= margin_px and xy[:, 1].max() <= h - margin_px):
+                return
+            self.camera.distance *= 1.05
+
+    def _standing_height(self) -> float:
+        """Height of the figure standing in its rest pose (metres), cached per skeleton."""
+        sk = self._motion.skeleton
+        cached = getattr(self, "_height_for", None)
+        if cached is not None and cached[0] is sk:
+            return cached[1]
+        if sk is CANONICAL:
+            rest = rest_motion(1)
+            pos, rot = forward_kinematics(sk, rest.root_pos, rest.local_rot)
+            p = self._geometry.points(pos, rot)[0]
+            h = float(p[:, 1].max() - p[:, 1].min())
+        else:  # another skeleton: the motion's own typical height
+            pts = self._points
+            h = float(np.percentile(pts[..., 1].max(axis=1) - pts[..., 1].min(axis=1), 90))
+        h = max(h, 0.3)
+        self._height_for = (sk, h)
+        return h
 
     def _viewport_frame(self) -> tuple[np.ndarray, float]:
         """Target and radius framing the figure: over the whole dance relative to the hips when following."""

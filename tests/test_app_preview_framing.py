@@ -1,0 +1,132 @@
+"""Issue 17 item 11: every candidate preview shows its figure at the same height,
+centred on its own segment's bounding box over the loop (GL pixels, Xvfb + Mesa)."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.gl
+
+if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+    pytest.skip('needs a display with OpenGL: run under xvfb-run -a -s "-screen 0 1600x1000x24" python -m pytest',
+                allow_module_level=True)
+
+from app.views.skeleton_view import SkeletonView  # noqa: E402
+from engine.skeleton import J, rest_motion  # noqa: E402
+from test_app_gl_view import grab  # noqa: E402
+
+SIZE = (220, 200)
+
+
+@pytest.fixture
+def preview(qtbot):
+    v = SkeletonView(mode="preview")
+    v.resize(*SIZE)
+    qtbot.addWidget(v)
+    v.show()
+    qtbot.waitExposed(v)
+    return v
+
+
+def _figure_box(view, motion, t=0.0):
+    """Rows and columns where the figure is drawn: the frame at ``t`` against the
+    same camera with no figure (the floor alone)."""
+    view.set_motion(motion)
+    view.set_loop(0.0, motion.duration)
+    view.set_time(t)
+    with_fig = grab(view)
+    view.set_motion(None)  # keeps the camera
+    empty = grab(view)
+    diff = np.abs(with_fig - empty).sum(axis=-1) > 90
+    ys, xs = np.nonzero(diff)
+    assert len(ys) > 50, "no figure drawn"
+    return ys.min(), ys.max(), xs.min(), xs.max()
+
+
+def _arm(m, joint, degrees, frames=slice(None)):
+    a = np.radians(degrees) / 2
+    m.local_rot[frames, J[joint]] = [0.0, 0.0, np.sin(a), np.cos(a)]
+
+
+def _still(n=60, offset=(0.0, 0.0, 0.0)):
+    """Standing, arms down (as a dancer stands; the T-pose is wider than tall)."""
+    m = rest_motion(n, 30.0)
+    m.root_pos = m.root_pos + np.asarray(offset)
+    _arm(m, "LeftArm", -75.0)
+    _arm(m, "RightArm", 75.0)
+    return m
+
+
+def _reaching(n=60, degrees=50.0):
+    """Stands still, but half-way through raises an arm above the head (a taller box over the loop)."""
+    m = _still(n)
+    _arm(m, "LeftArm", degrees, slice(n // 2, None))
+    return m
+
+
+def _stepping(n=60, step=0.6):
+    """Walks ``step`` metres sideways over the loop."""
+    m = _still(n)
+    m.root_pos[:, 0] += np.linspace(0.0, step, n)
+    return m
+
+
+def test_previews_show_their_figures_the_same_height_and_centred(preview):
+    boxes = {
+        "still": _figure_box(preview, _still()),
+        "far away": _figure_box(preview, _still(offset=(4.0, 0.0, -3.0))),
+        "reaching up later": _figure_box(preview, _reaching()),
+        "stepping aside": _figure_box(preview, _stepping(), t=0.99),  # the middle of its loop
+    }
+    heights = {k: b[1] - b[0] for k, b in boxes.items()}
+    ref = heights["still"]
+    assert ref > 0.45 * SIZE[1], f"the figure fills too little of the preview: {heights}"
+    for k, h in heights.items():
+        assert abs(h - ref) <= 0.06 * ref, f"{k}: figure {h} px tall, the still one {ref} px ({heights})"
+    for k, (y0, y1, x0, x1) in boxes.items():
+        if k == "stepping aside":
+            continue  # its box over the loop is centred, not each frame
+        cx = (x0 + x1) / 2
+        assert abs(cx - SIZE[0] / 2) <= 0.08 * SIZE[0], f"{k}: figure centred at x={cx}, not {SIZE[0] / 2}"
+        assert y0 > 2 and y1 < SIZE[1] - 2, f"{k}: figure cut at the edge ({y0}..{y1})"
+
+
+def test_a_reaching_move_stays_in_view(preview):
+    m = _reaching(degrees=88.0)
+    y0, y1, x0, x1 = _figure_box(preview, m, t=m.duration * 0.9)
+    assert y0 > 1 and x0 > 1 and x1 < SIZE[0] - 1 and y1 < SIZE[1] - 1
+
+
+@pytest.mark.realdata
+def test_real_segments_are_framed_at_one_scale(preview, motions_dir, tmp_path):
+    """The issue's two: 05_20-mb #2 was small and to the left, 61_01 #0 large. Now
+    both are at one scale (pixels per metre at the target) and centred on their loop."""
+    from engine.library import Library
+
+    with Library.open(tmp_path / "lib.sqlite") as lib:
+        lib.import_paths([motions_dir / "cmu_cgspeed" / "05_20-mb.bvh",
+                          motions_dir / "cmu_salsa_daz_scaled" / "61_01_scaled.bvh"], mirror=False)
+        chosen = {}
+        for i in lib.ids:
+            s = lib.segment(int(i))
+            name = os.path.basename(s.source_path)
+            if (name, s.index) in (("05_20-mb.bvh", 2), ("61_01_scaled.bvh", 0)):
+                chosen[name] = lib.segment_motion(int(i))[0]
+    assert len(chosen) == 2
+    scales, centres = {}, {}
+    for name, m in chosen.items():
+        preview.set_motion(m)
+        preview.set_loop(0.0, m.duration)
+        target = preview.camera_target()
+        a, b = preview.project(np.array([target, target + [0.0, 1.0, 0.0]]))
+        scales[name] = abs(a[1] - b[1])
+        pos = m.world_positions()
+        xy = np.concatenate([preview.project(pos[f]) for f in range(0, m.n_frames, 3)])
+        centres[name] = (xy[:, 0].min() + xy[:, 0].max()) / 2
+        assert xy[:, 0].min() > -2 and xy[:, 0].max() < SIZE[0] + 2, f"{name} leaves the preview"
+    s1, s2 = scales.values()
+    assert abs(s1 - s2) <= 0.1 * max(s1, s2), scales
+    for name, cx in centres.items():
+        assert abs(cx - SIZE[0] / 2) <= 0.1 * SIZE[0], (name, cx)
