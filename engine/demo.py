@@ -11,6 +11,11 @@
 
 A stamp file (``demo/demo.json``) written last records the demo version; a
 missing file or another version means the demo is rebuilt from scratch.
+
+``load_song()`` opens the demo song with its true beats (the synthesiser's
+grid) instead of tracking them, so a first start does not wait for the beat
+tracker (and its compilation); ``first_dance()`` is the dance the demo opens
+with, generated from the demo's own library.
 """
 from __future__ import annotations
 
@@ -22,6 +27,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
+
+import numpy as np
 
 from . import demo_moves, synth
 from .paths import user_data_dir
@@ -138,6 +145,26 @@ def ensure_demo(data_dir=None, progress: Optional[Progress] = None) -> DemoPaths
     finally:
         lock.unlink(missing_ok=True)
     return _paths(folder)
+
+
+def song_beats() -> tuple[np.ndarray, float]:
+    """The demo song's beat times (seconds) and tempo, as synthesised."""
+    beats = SONG_FIRST_DOWNBEAT + np.arange(synth.N_BARS * 4 + 1) * (60.0 / SONG_BPM)
+    return beats, float(SONG_BPM)
+
+
+def load_song(paths: DemoPaths, cache_dir=None, progress: Optional[Progress] = None):
+    """The demo's ``Song``, analysed on its known beats (cached like any song)."""
+    from .song import Song
+
+    return Song.load(paths.song_path, cache_dir=cache_dir, progress=progress, known_beats=song_beats())
+
+
+def first_dance(library, song, *, music_weight: float, fps: float, progress: Optional[Progress] = None):
+    """The dance the demo opens with: every bar generated (nothing locked)."""
+    from .compose import generate
+
+    return generate(library, song, {}, music_weight=music_weight, fps=fps, progress=progress)
 
 
 def _clear(folder: Path) -> None:

@@ -38,7 +38,6 @@ from typing import Optional
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
-from scipy.signal import find_peaks
 
 from .features import JOINT_WEIGHTS
 from .skeleton import CANONICAL_HEIGHT, Motion
@@ -160,6 +159,8 @@ def _envelope(speed: np.ndarray, fps: float) -> np.ndarray:
     t_env = np.arange(n_env) / ENV_RATE
     s = np.interp(t_env, t_src, speed)
     # Minima at least 0.1 s apart: faster than 600 "beats" per minute is jitter.
+    from scipy.signal import find_peaks  # here: scipy.signal takes a second to import, and a start needs none
+
     idx, props = find_peaks(-s, prominence=0.02 * (np.median(s) + 1e-9), distance=max(1, int(0.1 * ENV_RATE)))
     env = np.zeros(n_env)
     env[idx] = props["prominences"]

@@ -480,14 +480,24 @@ def _bar_beats(beats: np.ndarray, first: int, duration: float) -> np.ndarray:
     return bb
 
 
-def _rank_norm(x: np.ndarray) -> np.ndarray:
-    from scipy.stats import rankdata
+def _rankdata(x: np.ndarray) -> np.ndarray:
+    """Ranks from 1, ties sharing their mean rank (scipy.stats.rankdata's "average",
+    without importing scipy.stats, which costs a start-up more than a second)."""
+    x = np.asarray(x)
+    order = np.argsort(x, kind="mergesort")
+    ranks = np.empty(len(x), dtype=np.float64)
+    ranks[order] = np.arange(1, len(x) + 1)
+    _, inverse, counts = np.unique(x, return_inverse=True, return_counts=True)
+    sums = np.bincount(inverse.ravel(), weights=ranks)
+    return sums[inverse.ravel()] / counts[inverse.ravel()]
 
+
+def _rank_norm(x: np.ndarray) -> np.ndarray:
     if len(x) == 0:
         return np.zeros(0)
     if len(x) == 1:
         return np.array([0.5])
-    return (rankdata(x) - 1) / (len(x) - 1)
+    return (_rankdata(x) - 1) / (len(x) - 1)
 
 
 def _bar_rms(bar_beats: np.ndarray, hop_sumsq: np.ndarray) -> np.ndarray:
@@ -633,11 +643,17 @@ def _analysis_from_entry(z, sha256: str) -> _Analysis:
 # ----------------------------------------------------------------------------- analysis
 
 
-def _analyse(path: Path, progress: Progress) -> _Analysis:
-    """Decode and analyse ``path`` (the slow part; cached)."""
+def _analyse(path: Path, progress: Progress, known_beats=None) -> _Analysis:
+    """Decode and analyse ``path`` (the slow part; cached). ``known_beats``:
+    ``(beat times, tempo)`` of a song whose beats are known, instead of tracking them."""
     feats = _audio.stream_features(path, progress.sub(0.0, 0.85))
-    progress.update(0.9, "tracking beats")
-    beats, tempo = track_beats(feats.onset, feats.onset_low, feats.low_energy)
+    if known_beats is None:
+        progress.update(0.9, "tracking beats")
+        beats, tempo = track_beats(feats.onset, feats.onset_low, feats.low_energy)
+    else:
+        beats = np.asarray(known_beats[0], dtype=np.float64)
+        beats = beats[(beats >= 0) & (beats <= feats.duration)]
+        tempo = float(known_beats[1])
     env = _audio.envelope_pyramid(feats.env_min, feats.env_max)
     return _Analysis(feats.duration, feats.info.sample_rate, feats.info.channels, feats.info.decoder,
                      feats.onset, feats.onset_low, feats.low_energy, feats.chroma, feats.hop_sumsq, env, beats, tempo)
@@ -668,7 +684,7 @@ class Song:
 
     @classmethod
     def load(cls, path, *, bpm: float | None = None, first_downbeat: float | None = None,
-             cache_dir=None, progress: Progress | None = None) -> "Song":
+             cache_dir=None, progress: Progress | None = None, known_beats=None) -> "Song":
         """Analyse ``path`` (wav/flac/ogg/mp3, anything libsndfile or ffmpeg decodes).
 
         ``bpm`` / ``first_downbeat`` (seconds) override the tracked grid (module doc).
@@ -677,6 +693,9 @@ class Song:
         readable regular file, empty, undecodable or damaged (``engine.audio``), silent,
         almost silent, without a steady beat, or shorter than two bars; a file cut short
         is analysed up to where its data ends (docs/robustness/audio.md lists every case).
+        ``known_beats``: ``(beat times, tempo)`` when the beats are known (the
+        built-in demo's synthesised song): beat tracking is skipped when the
+        analysis is not cached yet (it is the slow part on a first start).
         """
         progress = progress or NULL
         path = Path(path)
@@ -686,7 +705,7 @@ class Song:
         analysis = _load_cache(cpath, sha) if cpath else None
         if analysis is None:
             try:
-                analysis = _analyse(path, progress)
+                analysis = _analyse(path, progress, known_beats)
             except MemoryError:  # the per-frame arrays are ~150 MB an hour; a small machine may not have it
                 raise InputError(path, "is too large to analyse in this computer's memory") from None
             if cpath:

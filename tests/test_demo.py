@@ -125,7 +125,7 @@ def test_library_holds_every_bar_mirrored(built):
 def test_song_analyses_on_the_synthesised_grid(built):
     from engine.song import Song
 
-    song = Song.load(built.song_path)
+    song = Song.load(built.song_path, cache_dir=False)  # the tracker, not the demo's known beats
     assert abs(song.tempo - synth.BPM) <= 1.0
     plan = synth.bar_plan()
     starts = np.array([b.start for b in song.bars])
@@ -208,3 +208,21 @@ def test_a_damaged_demo_is_rebuilt_not_reported(tmp_path, damage):
     assert demo.is_current(folder)
     with Library.open(again.library_path) as lib:
         assert len(lib.takes) == len(demo_moves.MOVES)
+
+
+def test_the_demo_opens_on_its_true_beats_which_the_tracker_agrees_with(built, tmp_path):
+    """A first start skips beat tracking (and its compilation) for the demo song:
+    its beats are the synthesiser's grid, which the tracker finds within 60 ms."""
+    from engine.song import Song
+
+    known = demo.load_song(built, cache_dir=tmp_path / "cache")
+    beats, tempo = demo.song_beats()
+    assert np.allclose(known.beats, beats) and known.tempo == tempo
+    assert known.n_bars == synth.N_BARS
+    tracked = Song.load(built.song_path, cache_dir=False)
+    err = np.abs(tracked.beats[:, None] - known.beats[None, :]).min(axis=1)
+    assert err.max() < 0.06, err.max()
+    assert tracked.n_bars == known.n_bars
+    # the analysis is cached like any song's: a second open reads it
+    again = Song.load(built.song_path, cache_dir=tmp_path / "cache")
+    assert np.array_equal(again.beats, known.beats)

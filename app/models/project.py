@@ -524,11 +524,10 @@ def demo_job(data_dir, cache_dir):
     def job(progress):
         from engine import demo
         from engine.library import Library
-        from engine.song import Song
 
         paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.8))
         lib = Library.open(paths.library_path)
-        song = Song.load(paths.song_path, cache_dir=cache_dir, progress=progress.sub(0.8, 1.0))
+        song = demo.load_song(paths, cache_dir=cache_dir, progress=progress.sub(0.8, 1.0))  # its known beats
         return paths, lib, song
 
     return job
