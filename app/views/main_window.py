@@ -109,6 +109,10 @@ class MainWindow(QMainWindow):
         lay.addWidget(self.hint)
         lay.addWidget(self.viewport, 1)
         self.setCentralWidget(central)
+        from .play_overlay import PlayOverlay
+
+        self.play_overlay = PlayOverlay(self.viewport, self.tr("▶  Play the demo"))
+        self.play_overlay.clicked.connect(self.toggle_play)
 
         self.panel = CandidatePanel(self.model, self)
         self.panel.music_clock = lambda: self.playback.position() if self.playback.is_playing() else None
@@ -246,6 +250,15 @@ class MainWindow(QMainWindow):
                 tb.addAction(a)
         self.addToolBar(tb)
         self.view_menu.addAction(tb.toggleViewAction())
+        # Play's label changes with the state; its button keeps the width of the longest, so nothing shifts
+        button = tb.widgetForAction(self.act_play)
+        if button is not None:
+            widths = []
+            for text in (self.tr("&Play / Pause"), self.tr("&Pause"), self.tr("&Play")):
+                self.act_play.setText(text)
+                widths.append(button.sizeHint().width())
+            self.act_play.setText(self.tr("&Play"))
+            button.setFixedWidth(max(widths))
 
     def _build_status_bar(self):
         sb = self.statusBar()
@@ -357,6 +370,8 @@ class MainWindow(QMainWindow):
     def _play_state_changed(self, playing: bool):
         self.act_play.setText(self.tr("&Pause") if playing else self.tr("&Play"))
         self.act_play.setIcon(_icon("pause" if playing else "play"))
+        if playing:
+            self.play_overlay.hide()
 
     def _audio_unavailable(self, reason: str):
         # said once, and kept visible at the right of the status bar
@@ -1057,23 +1072,51 @@ class MainWindow(QMainWindow):
         self.jobs.start(self.tr("Rebuilding the dance"), job, done)
 
     def load_demo(self):
-        """The built-in demo song and moves (made on first use), ready to search."""
-        job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir())
+        """The built-in demo song and moves (made on first use), opened with its
+        dance already generated, bar 1 selected (its six previews move) and a big
+        Play button over the dance."""
+        base_job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir())
+        settings = dict(project_model.DEFAULT_SETTINGS)
+
+        def job(progress):
+            from engine import demo
+
+            paths, lib, song = base_job(progress.sub(0.0, 0.9))
+            dance = demo.first_dance(lib, song, music_weight=float(settings["music_weight"]),
+                                     fps=float(settings["fps"]), progress=progress.sub(0.9, 1.0))
+            return paths, lib, song, dance
+
+        preparing = self.tr("Preparing the demo…")
+        self.panel.set_waiting(preparing)
+        self.viewport.set_label(preparing)
 
         def done(result):
-            paths, lib, song = result
+            paths, lib, song, dance = result
+            self.panel.set_waiting("")
             self.playback.pause()
             self.model.reset()
             self.model.set_library(lib, paths.library_path)
             self.model.set_song(song)
             self.model.is_demo = True
+            GenerateCommand(self.model, dance).redo()  # the demo's starting state, not an edit to undo
             self.undo_stack.clear()
             self._restored_dirty = False
             self._update_title()
             self.hint.show()
+            self.model.set_selection(0)
+            self.play_overlay.show_over()
             self.projectLoaded.emit()
 
-        self.jobs.start(self.tr("Preparing the demo"), job, done)
+        def ended():
+            self.panel.set_waiting("")
+            if self.model.song is None:
+                self.viewport.set_label("")
+
+        def failed(message):
+            ended()
+            self.show_error(message)
+
+        self.jobs.start(preparing.rstrip("…"), job, done, on_error=failed, on_cancel=ended)
 
     # ================================================================== recovery
     def _autosave(self):

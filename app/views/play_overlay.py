@@ -1,0 +1,42 @@
+"""A big Play button over the main view, for the demo's first minute.
+
+It sits at the bottom centre of the widget it covers, follows that widget's
+resizes, and hides itself once pressed (or when the window says so). The
+window connects ``clicked`` to its play action.
+"""
+from __future__ import annotations
+
+from PySide6.QtCore import QEvent, QObject, Qt
+from PySide6.QtWidgets import QPushButton, QWidget
+
+STYLE = ("#playOverlay { background: rgba(255, 200, 61, 235); color: #1d1d1d; font-size: 20px; font-weight: bold;"
+         " border: 2px solid #b58900; border-radius: 10px; padding: 10px 26px; }"
+         " #playOverlay:hover { background: rgb(255, 214, 100); }")
+
+
+class PlayOverlay(QPushButton):
+    def __init__(self, covered: QWidget, text: str):
+        super().__init__(text, covered.parentWidget())
+        self.setObjectName("playOverlay")
+        self.setStyleSheet(STYLE)
+        self.setCursor(Qt.PointingHandCursor)
+        self.setFocusPolicy(Qt.NoFocus)  # Space stays play/pause for the window
+        self._covered = covered
+        covered.installEventFilter(self)
+        self.clicked.connect(self.hide)
+        self.hide()
+
+    def show_over(self):
+        self._place()
+        self.show()
+        self.raise_()
+
+    def _place(self):
+        g = self._covered.geometry()
+        self.adjustSize()
+        self.move(g.x() + (g.width() - self.width()) // 2, g.y() + g.height() - self.height() - 24)
+
+    def eventFilter(self, obj: QObject, ev: QEvent) -> bool:
+        if obj is self._covered and ev.type() in (QEvent.Resize, QEvent.Move) and self.isVisible():
+            self._place()
+        return False
