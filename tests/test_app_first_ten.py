@@ -213,3 +213,91 @@ def test_the_view_follows_the_play_head(timeline, demo_model):
     x0, x1 = timeline.visible_range()
     assert x0 < 25.0 < x1
     assert timeline.scrollbar.value() == int(round(x0 * timeline.SCROLL_UNITS))
+
+
+# ---------------------------------------------------------------------------- 6. import feedback
+def test_an_import_that_refuses_files_lists_each_with_its_reason(qtbot, tmp_path):
+    from engine.library import Library
+
+    from app.views.import_result import ImportResultDialog, import_summary, needs_attention
+
+    folder = tmp_path / "mocap"
+    folder.mkdir()
+    (folder / "broken.bvh").write_text("HIERARCHY\nROOT Hips\n{\n")  # cut short
+    (folder / "empty.bvh").write_bytes(b"")
+    with Library.open(tmp_path / "lib.sqlite") as lib:
+        report = lib.import_paths([folder])
+        n = len(lib)
+    assert needs_attention(report)
+    dlg = ImportResultDialog(report, [folder], n)
+    qtbot.addWidget(dlg)
+    dlg.show()
+    rows = dict(dlg.refused_rows())
+    assert set(rows) == {"broken.bvh", "empty.bvh"}
+    assert all(reason.strip() for reason in rows.values())
+    assert dlg.table.isVisible() and not dlg.isModal()
+    assert "refused" in dlg.summary.text() and "2" in dlg.summary.text()
+    assert "refused" in import_summary(lambda s: s, report, [folder], n)
+
+
+def test_a_folder_without_bvh_says_nothing_was_found_and_what_is_looked_for(qtbot, tmp_path):
+    from engine.library import Library
+
+    from app.views.import_result import ImportResultDialog, needs_attention
+
+    folder = tmp_path / "photos"
+    folder.mkdir()
+    (folder / "cat.jpg").write_bytes(b"\xff\xd8")
+    with Library.open(tmp_path / "lib.sqlite") as lib:
+        report = lib.import_paths([folder])
+    assert needs_attention(report)
+    dlg = ImportResultDialog(report, [folder], 0)
+    qtbot.addWidget(dlg)
+    dlg.show()
+    assert dlg.summary.text().startswith("No BVH files found in") and str(folder) in dlg.summary.text()
+    assert ".bvh" in dlg.advice.text() and not dlg.table.isVisible()
+
+
+# ---------------------------------------------------------------------------- 7. words, Help
+def test_settings_speak_of_music_and_variety_and_keep_rho(qtbot):
+    from app.views.dialogs import SettingsDialog
+
+    dlg = SettingsDialog({"rho": 0.8, "music_weight": 1.0, "fps": 30})
+    qtbot.addWidget(dlg)
+    from PySide6.QtWidgets import QLabel
+
+    labels = [lab.text() for lab in dlg.findChildren(QLabel)]
+    assert "Search: music ↔ variety" in labels and not any("ρ" in t for t in labels)
+    assert dlg.values()["rho"] == pytest.approx(0.8)
+    dlg.search_balance.setValue(dlg.search_balance.maximum())  # all the way to variety
+    assert dlg.values()["rho"] == 0.0
+
+
+def test_generate_is_reported_in_words(demo_model):
+    from engine import demo
+
+    from app.wording import generated_message, joins_word
+
+    dance = demo.first_dance(demo_model.library, demo_model.song, music_weight=1.0, fps=30)
+    msg = generated_message(lambda s: s, dance)
+    assert msg.startswith(f"Generated {demo_model.n_bars} bars (joins: ") and "cost" not in msg
+    assert joins_word([0.5] * 30) == "smooth"
+    assert joins_word([0.5] * 5 + [1.5] * 5) == "mostly smooth"
+    assert joins_word([0.5, 3.0, 4.0]) == "2 abrupt"
+
+
+def test_help_has_the_workflow_the_shortcuts_and_the_data_folder(qtbot, home):
+    from PySide6.QtGui import QAction, QKeySequence
+
+    from app.views.help_dialog import HelpDialog
+
+    search = QAction("&Search")
+    search.setShortcut(QKeySequence("Ctrl+F"))
+    dlg = HelpDialog([search], tab="shortcuts")
+    qtbot.addWidget(dlg)
+    assert dlg.tabs.currentWidget() is dlg.pages["shortcuts"]
+    assert "Search" in dlg.pages["shortcuts"].toPlainText() and "Ctrl+F" in dlg.pages["shortcuts"].toPlainText()
+    steps = dlg.pages["workflow"].toPlainText()
+    for word in ("Open a song", "Click a bar", "Search", "Generate", "Export"):
+        assert word in steps
+    assert str(home) in dlg.pages["data"].toPlainText()

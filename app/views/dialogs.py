@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from typing import Optional
 
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -10,7 +11,9 @@ from PySide6.QtWidgets import (
     QDialogButtonBox,
     QDoubleSpinBox,
     QFormLayout,
+    QHBoxLayout,
     QLabel,
+    QSlider,
     QVBoxLayout,
 )
 
@@ -59,6 +62,9 @@ class BeatGridDialog(QDialog):
         return bpm, down
 
 
+RHO_STEPS = 20  # the Search balance slider moves in steps of 0.05
+
+
 class SettingsDialog(QDialog):
     """Search and generation settings of the project."""
 
@@ -66,21 +72,28 @@ class SettingsDialog(QDialog):
         super().__init__(parent)
         self.setWindowTitle(self.tr("Project Settings"))
         form = QFormLayout(self)
-        self.rho = QDoubleSpinBox(self)
-        self.rho.setRange(0.0, 1.0)
-        self.rho.setSingleStep(0.05)
-        self.rho.setValue(float(settings.get("rho", 0.5)))
-        self.rho.setToolTip(self.tr("Search: weight of music match (1) against diversity and your marks (0)"))
+        # ρ, in words: how much Search follows the bar's music, against variety and the marks
+        self.search_balance = QSlider(Qt.Horizontal, self)
+        self.search_balance.setObjectName("searchBalance")
+        self.search_balance.setRange(0, RHO_STEPS)
+        self.search_balance.setValue(round((1.0 - float(settings.get("rho", 0.5))) * RHO_STEPS))
+        self.search_balance.setToolTip(self.tr("Left: Search picks moves whose energy matches the bar's music. "
+                                               "Right: Search picks varied moves, like the ones you marked Good."))
+        balance = QHBoxLayout()
+        balance.addWidget(QLabel(self.tr("music"), self))
+        balance.addWidget(self.search_balance, 1)
+        balance.addWidget(QLabel(self.tr("variety"), self))
         self.music = QDoubleSpinBox(self)
         self.music.setRange(0.0, 100.0)
         self.music.setSingleStep(0.1)
         self.music.setValue(float(settings.get("music_weight", 1.0)))
-        self.music.setToolTip(self.tr("Generate: how strongly the moves follow the music's intensity (0 = the paper's method)"))
+        self.music.setToolTip(self.tr("How strongly Generate picks calm moves for quiet bars and lively ones for loud "
+                                      "bars (0: only how well the moves join, the paper's method)"))
         self.fps = QComboBox(self)
         self.fps.addItems(["30", "60"])
         self.fps.setCurrentText(str(int(settings.get("fps", 30))))
-        form.addRow(self.tr("Search ρ"), self.rho)
-        form.addRow(self.tr("Music weight"), self.music)
+        form.addRow(self.tr("Search: music ↔ variety"), balance)
+        form.addRow(self.tr("Generate: follow the music's loudness"), self.music)
         form.addRow(self.tr("Frame rate"), self.fps)
         box = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel, self)
         box.accepted.connect(self.accept)
@@ -88,4 +101,5 @@ class SettingsDialog(QDialog):
         form.addRow(box)
 
     def values(self) -> dict:
-        return {"rho": float(self.rho.value()), "music_weight": float(self.music.value()), "fps": int(self.fps.currentText())}
+        rho = round(1.0 - self.search_balance.value() / RHO_STEPS, 4)
+        return {"rho": rho, "music_weight": float(self.music.value()), "fps": int(self.fps.currentText())}

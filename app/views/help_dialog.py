@@ -1,0 +1,93 @@
+"""The Help menu's one dialog: the five-step workflow, the keyboard shortcuts
+(read from the window's own actions, so they cannot drift), and where
+Furitsuke keeps the user's data (from :mod:`app.settings`)."""
+from __future__ import annotations
+
+import html
+
+from PySide6.QtGui import QKeySequence
+from PySide6.QtWidgets import QDialog, QDialogButtonBox, QTabWidget, QTextBrowser, QVBoxLayout
+
+from .. import settings as app_settings
+
+TABS = ("workflow", "shortcuts", "data")
+
+
+def workflow_html(tr) -> str:
+    steps = [
+        tr("<b>Open a song</b> (File ▸ Open Song…, or drop it on the window). Its beats and 4-beat bars "
+           "appear on the timeline; Edit ▸ Beat Grid… corrects the tempo or the first downbeat. Drop a "
+           "folder of BVH files on the window to add your own moves."),
+        tr("<b>Click a bar</b> on the timeline's bar strip. Six candidate moves loop in the previews, in "
+           "time with that bar's music."),
+        tr("<b>Mark the ones you like ☆ Good and press Search</b>: six new candidates follow your taste. "
+           "Repeat until one is right, click it and press <b>Set</b>: the bar gets that move and is locked."),
+        tr("<b>Press Generate</b>: every bar you did not lock is filled with moves that join smoothly and "
+           "match the music's loudness."),
+        tr("<b>Watch it</b> (Space plays and pauses; click the waveform or the time ruler to jump there), "
+           "lock the bars you like, search the others again, Generate again. Everything can be undone. "
+           "<b>Save</b> the project and <b>Export BVH</b> for your 3D program."),
+    ]
+    items = "".join(f"<li style='margin-bottom:6px'>{s}</li>" for s in steps)
+    return f"<h3>{tr('Making a dance in five steps')}</h3><ol>{items}</ol>"
+
+
+def shortcuts_html(tr, actions) -> str:
+    rows = []
+    for a in actions:
+        keys = [k.toString(QKeySequence.NativeText) for k in a.shortcuts() if not k.isEmpty()]
+        if not keys:
+            continue
+        name = a.text().replace("&&", "\x00").replace("&", "").replace("\x00", "&").rstrip("…").strip()
+        rows.append(f"<tr><td style='padding-right:18px'>{html.escape(name)}</td>"
+                    f"<td><b>{html.escape(', '.join(keys))}</b></td></tr>")
+    extra = [(tr("Select the previous / next bar"), tr("← / → on the timeline")),
+             (tr("Extend the selection"), tr("Shift+click or Shift+← / →")),
+             (tr("Zoom the timeline"), tr("+ / − or the mouse wheel")),
+             (tr("Frame the dancer"), tr("F or double-click in the view"))]
+    rows += [f"<tr><td style='padding-right:18px'>{html.escape(a)}</td><td><b>{html.escape(b)}</b></td></tr>"
+             for a, b in extra]
+    return f"<h3>{tr('Keyboard shortcuts')}</h3><table>{''.join(rows)}</table>"
+
+
+def data_html(tr) -> str:
+    home = app_settings.data_dir()
+    items = [
+        (home, tr("your data folder (set FURITSUKE_HOME to move it)")),
+        (app_settings.default_library_path(), tr("your motion library: the moves you imported")),
+        (home / "demo", tr("the built-in demo, made on first start")),
+        (app_settings.cache_dir() / "songs", tr("song analyses, so a song opens at once the second time")),
+        (app_settings.recovery_path(), tr("unsaved changes, offered back after a crash")),
+        (home / "autosave", tr("a copy of each project as last saved")),
+        (app_settings.crash_log_path(), tr("what went wrong, for bug reports")),
+    ]
+    rows = "".join(f"<tr><td style='padding-right:14px'><code>{html.escape(str(p))}</code></td>"
+                   f"<td>{html.escape(t)}</td></tr>" for p, t in items)
+    note = tr("Projects (.furitsuke) and exported dances go wherever you save them. Deleting the data folder "
+              "resets Furitsuke; the demo comes back on the next start.")
+    return f"<h3>{tr('Where your data lives')}</h3><table>{rows}</table><p>{html.escape(note)}</p>"
+
+
+class HelpDialog(QDialog):
+    def __init__(self, actions, parent=None, tab: str = "workflow"):
+        super().__init__(parent)
+        self.setObjectName("helpDialog")
+        self.setWindowTitle(self.tr("Furitsuke Help"))
+        self.resize(640, 480)
+        lay = QVBoxLayout(self)
+        self.tabs = QTabWidget(self)
+        self.pages = {}
+        for key, title, text in (("workflow", self.tr("Workflow"), workflow_html(self.tr)),
+                                 ("shortcuts", self.tr("Shortcuts"), shortcuts_html(self.tr, actions)),
+                                 ("data", self.tr("Your data"), data_html(self.tr))):
+            page = QTextBrowser(self)
+            page.setOpenExternalLinks(False)
+            page.setHtml(text)
+            self.pages[key] = page
+            self.tabs.addTab(page, title)
+        self.tabs.setCurrentIndex(TABS.index(tab) if tab in TABS else 0)
+        lay.addWidget(self.tabs)
+        box = QDialogButtonBox(QDialogButtonBox.Close, self)
+        box.rejected.connect(self.reject)
+        box.accepted.connect(self.accept)
+        lay.addWidget(box)

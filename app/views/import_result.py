@@ -1,0 +1,93 @@
+"""What an import did, in a panel that stays until it is closed: how many files
+came in, which were refused and why, or that nothing was found.
+
+``import_summary(report, paths, n_moves)`` is the one line for the status bar;
+``needs_attention(report)`` says when the dialog is shown as well (something
+refused, or nothing found at all).
+"""
+from __future__ import annotations
+
+import os
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import (
+    QDialog,
+    QDialogButtonBox,
+    QHeaderView,
+    QLabel,
+    QTreeWidget,
+    QTreeWidgetItem,
+    QVBoxLayout,
+)
+
+
+def nothing_found(report) -> bool:
+    return not (report.imported or report.unchanged or report.refused)
+
+
+def needs_attention(report) -> bool:
+    return bool(report.refused) or nothing_found(report)
+
+
+def _where(paths) -> str:
+    paths = [str(p) for p in paths]
+    return paths[0] if len(paths) == 1 else f"{len(paths)} places"
+
+
+def import_summary(tr, report, paths, n_moves: int) -> str:
+    if nothing_found(report):
+        return tr("No BVH files found in %1").replace("%1", _where(paths))
+    text = tr("Imported %1 of %2 files; the library has %3 moves").replace(
+        "%1", str(len(report.imported) + len(report.unchanged))).replace(
+        "%2", str(len(report.imported) + len(report.unchanged) + len(report.refused))).replace("%3", str(n_moves))
+    if report.unchanged:
+        text += tr(" (%1 already there)").replace("%1", str(len(report.unchanged)))
+    if report.refused:
+        text += tr("; %1 refused").replace("%1", str(len(report.refused)))
+    return text
+
+
+class ImportResultDialog(QDialog):
+    """Non-modal: the editor stays usable while the list is read."""
+
+    def __init__(self, report, paths, n_moves: int, parent=None):
+        super().__init__(parent)
+        self.setObjectName("importResult")
+        self.setWindowTitle(self.tr("Import"))
+        self.setModal(False)
+        self.resize(620, 320)
+        lay = QVBoxLayout(self)
+        self.summary = QLabel(import_summary(self.tr, report, paths, n_moves), self)
+        self.summary.setObjectName("importSummary")
+        self.summary.setWordWrap(True)
+        lay.addWidget(self.summary)
+        self.advice = QLabel(self)
+        self.advice.setWordWrap(True)
+        if nothing_found(report):
+            self.advice.setText(self.tr("Furitsuke imports motion-capture files ending in .bvh, in the folder and "
+                                        "every folder inside it. Pick the folder that holds them."))
+        elif report.refused:
+            self.advice.setText(self.tr("The refused files were not changed. Each line says why:"))
+        lay.addWidget(self.advice)
+        self.table = QTreeWidget(self)
+        self.table.setObjectName("importRefused")
+        self.table.setColumnCount(2)
+        self.table.setHeaderLabels([self.tr("File"), self.tr("Why it was refused")])
+        self.table.setRootIsDecorated(False)
+        self.table.header().setSectionResizeMode(0, QHeaderView.ResizeToContents)
+        self.table.header().setStretchLastSection(True)
+        for path, reason in report.refused:
+            item = QTreeWidgetItem([os.path.basename(str(path)) or str(path), str(reason)])
+            item.setToolTip(0, str(path))
+            item.setToolTip(1, str(reason))
+            self.table.addTopLevelItem(item)
+        self.table.setVisible(bool(report.refused))
+        lay.addWidget(self.table, 1)
+        box = QDialogButtonBox(QDialogButtonBox.Close, self)
+        box.rejected.connect(self.close)
+        lay.addWidget(box)
+        self.setAttribute(Qt.WA_DeleteOnClose, False)
+
+    def refused_rows(self) -> list[tuple[str, str]]:
+        return [(self.table.topLevelItem(i).text(0), self.table.topLevelItem(i).text(1))
+                for i in range(self.table.topLevelItemCount())]

@@ -1,0 +1,27 @@
+"""What the editor says about its results, in a creator's words instead of the engine's numbers."""
+from __future__ import annotations
+
+import numpy as np
+
+# Join cost C = 1 / S with S = S_pose + S_move in [0, 2] (engine/connect.py):
+# S >= 1 (C <= 1) the two poses and movements agree well; S < 0.5 (C > 2) they clearly do not.
+SMOOTH_COST = 1.0
+ABRUPT_COST = 2.0
+
+
+def joins_word(join_costs) -> str:
+    """"smooth", "mostly smooth", or "N abrupt" for a dance's joins."""
+    c = np.asarray(join_costs, dtype=np.float64)
+    c = c[np.isfinite(c)]
+    if len(c) == 0:
+        return "smooth"
+    abrupt = int(np.sum(c > ABRUPT_COST))
+    if abrupt:
+        return f"{abrupt} abrupt"
+    return "smooth" if np.mean(c <= SMOOTH_COST) >= 0.9 else "mostly smooth"
+
+
+def generated_message(tr, dance) -> str:
+    """"Generated 34 bars (joins: smooth)"."""
+    return (tr("Generated %1 bars (joins: %2)").replace("%1", str(len(dance.assignments)))
+            .replace("%2", joins_word(getattr(dance, "join_costs", ()))))
