@@ -518,17 +518,21 @@ def import_job(library, paths):
     return job
 
 
-def demo_job(data_dir, cache_dir):
-    """The built-in demo, made on first use -> (DemoPaths, Library, Song)."""
+def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
+    """The built-in demo, made on first use -> (DemoPaths, Library, Song, Dance):
+    the dance it opens with is generated too (with ``settings``, default the defaults)."""
+    settings = dict(DEFAULT_SETTINGS, **(settings or {}))
 
     def job(progress):
         from engine import demo
         from engine.library import Library
 
-        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.8))
+        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.75))
         lib = Library.open(paths.library_path)
-        song = demo.load_song(paths, cache_dir=cache_dir, progress=progress.sub(0.8, 1.0))  # its known beats
-        return paths, lib, song
+        song = demo.load_song(paths, cache_dir=cache_dir, progress=progress.sub(0.75, 0.9))  # its known beats
+        dance = demo.first_dance(lib, song, music_weight=float(settings["music_weight"]), fps=float(settings["fps"]),
+                                 progress=progress.sub(0.9, 1.0))
+        return paths, lib, song, dance
 
     return job
 

@@ -1075,16 +1075,7 @@ class MainWindow(QMainWindow):
         """The built-in demo song and moves (made on first use), opened with its
         dance already generated, bar 1 selected (its six previews move) and a big
         Play button over the dance."""
-        base_job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir())
-        settings = dict(project_model.DEFAULT_SETTINGS)
-
-        def job(progress):
-            from engine import demo
-
-            paths, lib, song = base_job(progress.sub(0.0, 0.9))
-            dance = demo.first_dance(lib, song, music_weight=float(settings["music_weight"]),
-                                     fps=float(settings["fps"]), progress=progress.sub(0.9, 1.0))
-            return paths, lib, song, dance
+        job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir())
 
         preparing = self.tr("Preparing the demo…")
         self.panel.set_waiting(preparing)
