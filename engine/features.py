@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import quat
-from .similarity import DEFAULT_K, eigen_signature
+from .similarity import DEFAULT_K, TRAJ_DIM, eigen_signature, mirror_trajectory, trajectory_signature
 from .skeleton import CANONICAL, CANONICAL_HEIGHT, J, Motion
 
 # Links between key joints (from, to), canonical names. The shoulder girdle and
@@ -76,6 +76,7 @@ POSE_DIM = 3 * N_LINKS
 FEATURE_SHAPES: dict[str, tuple[int, ...]] = {
     "eig_vecs": (DEFAULT_K, POSE_DIM),
     "eig_vals": (DEFAULT_K,),
+    "traj": (TRAJ_DIM,),
     "first_dir": (N_LINKS, 3),
     "last_dir": (N_LINKS, 3),
     "first_vel": (N_LINKS, 3),
@@ -173,14 +174,18 @@ def mirror_features(f: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     sign = np.sign(np.take_along_axis(vecs, pivot[..., None], axis=2))
     out["eig_vecs"] = (vecs * np.where(sign == 0, 1.0, sign)).astype(np.float32)
     out["eig_vals"] = f["eig_vals"].copy()
+    out["traj"] = mirror_trajectory(f["traj"], MIRROR_LINK)
     out["intensity"] = f["intensity"].copy()
     return out
 
 
-def take_features(motion: Motion, spans, positions: np.ndarray | None = None) -> dict[str, np.ndarray]:
+def take_features(motion: Motion, spans, positions: np.ndarray | None = None, beats=None) -> dict[str, np.ndarray]:
     """Features of several segments of one take.
 
     ``spans``: sequence of ``(start_frame, end_frame)`` with ``end`` exclusive.
+    ``beats``: per span its 5 beat positions in take frames (``[0] == start``,
+    ``[4] == end``; ``engine.motion_beats.cut_segments`` gives them), which the
+    "moves" signature samples through; None = beats evenly spaced.
     Returns a dict with the arrays of ``FEATURE_SHAPES``, each with a leading
     ``(n,)`` axis; float32 except ``intensity`` (float64, body heights/s).
     Speeds use the whole take (central differences across segment borders);
@@ -206,6 +211,9 @@ def take_features(motion: Motion, spans, positions: np.ndarray | None = None) ->
         for i, (a, b) in enumerate(spans):
             out["eig_vecs"][i], out["eig_vals"][i] = eigen_signature(dirs[a:b].reshape(b - a, POSE_DIM), k=DEFAULT_K)
     for i, (a, b) in enumerate(spans):
+        bf = np.linspace(a, b, 5) if beats is None else np.asarray(beats[i], dtype=np.float64)
+        out["traj"][i] = trajectory_signature(dirs[a:b], bf - a, LINK_WEIGHTS)
+    for i, (a, b) in enumerate(spans):
         seg = dirs[a:b]
         out["first_dir"][i] = seg[0]
         out["last_dir"][i] = seg[-1]
@@ -215,9 +223,9 @@ def take_features(motion: Motion, spans, positions: np.ndarray | None = None) ->
     return out
 
 
-def segment_features(motion: Motion, start: int, stop: int) -> dict[str, np.ndarray]:
+def segment_features(motion: Motion, start: int, stop: int, beats=None) -> dict[str, np.ndarray]:
     """Features of one segment ``[start, stop)`` of a canonical motion (no leading axis)."""
-    batch = take_features(motion, [(start, stop)])
+    batch = take_features(motion, [(start, stop)], beats=None if beats is None else [beats])
     return {name: arr[0] for name, arr in batch.items()}
 
 
@@ -245,7 +253,8 @@ class SegmentFeatures:
 
     ``intensity (N,)`` body heights/s; ``intensity_norm (N,)`` rank-normalised
     over the library; ``eig_vecs (N, K, D) float32``; ``eig_vals (N, K)
-    float32`` (sum 1); ``first_dir, last_dir, first_vel, last_vel (N, L, 3)
+    float32`` (sum 1); ``traj (N, TRAJ_DIM) float32`` (the "moves" signature,
+    ``engine.similarity``); ``first_dir, last_dir, first_vel, last_vel (N, L, 3)
     float32`` (body frame, velocities per second); ``take (N,)`` take id,
     ``index (N,)`` position in its take, ``mirrored (N,) bool``, ``mirror_row
     (N,)`` row of the mirrored twin or -1, ``next_row (N,)`` row of the
@@ -256,6 +265,7 @@ class SegmentFeatures:
     intensity_norm: np.ndarray
     eig_vecs: np.ndarray
     eig_vals: np.ndarray
+    traj: np.ndarray
     first_dir: np.ndarray
     last_dir: np.ndarray
     first_vel: np.ndarray

@@ -49,7 +49,9 @@ from .motion_beats import cut_segments, estimate_tempo
 from .progress import NULL, Progress
 from .skeleton import CANONICAL, Motion, mirror as mirror_motion
 
-SCHEMA_VERSION = 1
+# 2: the "moves" signature (features.FEATURE_SHAPES["traj"]) joined the feature
+# columns; a version-1 library is migrated at open (``_migrate_features``).
+SCHEMA_VERSION = 2
 _log = logging.getLogger("furitsuke.engine.library")
 
 FORMAT = "furitsuke-library"
@@ -271,6 +273,8 @@ class Library:
             else:
                 _quick_check(path, conn)
             lib = cls(path, conn)
+            if tables:
+                lib._migrate_features()
             lib._reload()
         except BaseException as err:
             if conn is not None:
@@ -346,6 +350,39 @@ class Library:
                 if isinstance(err, sqlite3.Error):
                     raise self._error(err, writing=True) from None
                 raise
+
+    def _migrate_features(self) -> None:
+        """Bring an older library's feature columns up to ``SCHEMA_VERSION``: every
+        take's features are computed again from its stored canonical motion and
+        segment cuts, in one transaction (segment ids do not change, so projects
+        still point at the same moves). Nothing happens for a current library."""
+        with self._reading() as db:
+            version = int(dict(db.execute("SELECT key, value FROM meta"))["schema_version"])
+        if version >= SCHEMA_VERSION:
+            return
+        _log.info("migrating %s from library schema %d to %d", self.path, version, SCHEMA_VERSION)
+        with self._transaction() as db:
+            takes = [int(r[0]) for r in db.execute("SELECT id FROM takes ORDER BY id")]
+            for take_id in takes:
+                segs = db.execute("SELECT idx, mirrored, start_frame, end_frame, beat_frames FROM segments"
+                                  " WHERE take_id = ? ORDER BY id", (take_id,)).fetchall()
+                if not segs:
+                    continue
+                self._motion_cache.pop(take_id, None)
+                motion = self.take_motion(take_id)
+                originals = sorted({(int(i), int(a), int(b), bytes(bf)) for i, m, a, b, bf in segs if not m})
+                spans = [(a, b) for _, a, b, _ in originals]
+                beats = [np.frombuffer(bf, dtype=np.float64) for *_, bf in originals]
+                f = feat.take_features(motion, spans, beats=beats)
+                fm = feat.mirror_features(f) if any(m for _, m, *_ in segs) else None
+                where = {(i, False): n for n, (i, *_) in enumerate(originals)}
+                where.update({(i, True): n for n, (i, *_) in enumerate(originals)})
+                packed = {False: _pack(f), True: None if fm is None else _pack(fm)}
+                matrix = np.stack([packed[bool(m)][where[(int(i), bool(m))]] for i, m, *_ in segs])
+                db.execute("UPDATE take_features SET n_segments = ?, width = ?, data = ? WHERE take_id = ?",
+                           (len(matrix), FEATURE_WIDTH, matrix.astype(np.float32).tobytes(), take_id))
+            db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
+            self._bump_revision()
 
     # ---------------------------------------------------------------- revision
     @property
@@ -534,7 +571,7 @@ class Library:
                 f"({motion.n_frames} frames at {motion.fps:g} fps)",
             )
         spans = [(a, b) for a, b, _ in cuts]
-        parts = [feat.take_features(motion, spans, positions=pos)]
+        parts = [feat.take_features(motion, spans, positions=pos, beats=[b for _, _, b in cuts])]
         if mirror:
             parts.append(feat.mirror_features(parts[0]))
         t2 = time.perf_counter()
@@ -669,6 +706,7 @@ class Library:
             intensity_norm=intensity_norm,
             eig_vecs=np.ascontiguousarray(col("eig_vecs")),
             eig_vals=np.ascontiguousarray(col("eig_vals")),
+            traj=np.ascontiguousarray(col("traj")),
             first_dir=np.ascontiguousarray(col("first_dir")),
             last_dir=np.ascontiguousarray(col("last_dir")),
             first_vel=np.ascontiguousarray(col("first_vel")),

@@ -25,6 +25,13 @@ Choices this module makes where SPEC leaves room (all deliberate):
   page holds what is left; once none remain, pages are empty (``k`` and ``τ``
   still advance with every press).
 - **Ties** go to the lower library row (what ``np.argmax`` does).
+- **Beyond the paper** (schema 2): ``measure`` chooses ``Sim``
+  (``engine.similarity.MEASURES``; the paper's is ``"eros"``); ``focus``
+  (``FOCUSES``) the τ schedule and how much the music weighs once something is
+  marked; ``bad`` marks ("Not like this", ``N``) enter Φ as
+  ``(1 − τ)·(max_{l∈L} Sim(m, l) − max_{b∈N} Sim(m, b))``, so they push pages
+  away from those moves. With ``measure="eros"``, ``focus="paper"`` and no bad
+  marks every page is the paper's eq. 1 exactly.
 - ``exclude`` ids are never offered (the figure-4 simulation hides its target
   this way); they are not part of ``S_n``.
 
@@ -56,12 +63,52 @@ from collections import OrderedDict
 
 import numpy as np
 
+from dataclasses import dataclass
+
 from .errors import InputError
-from .similarity import mean_pairwise_dissimilarity, similarity_matrix, similarity_rows
+from .similarity import DEFAULT_MEASURE, MEASURES, similarity_matrix, similarity_rows
 
 TAU_DECAY = 19.0 / 20.0
 FORMAT = "furitsuke-search-session"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: measure, focus, "Not like this" marks; 1 = Eros, paper focus, no bad marks
+
+
+@dataclass(frozen=True)
+class Focus:
+    """How fast pages narrow from variety to the creator's taste (Settings ▸ Focus).
+
+    ``tau_decay``: τ after ``k`` presses is ``tau_decay ** k`` (τ₀ = 1: the
+    first page is all variety). ``music_with_marks``: while anything is marked
+    Good the music weight is ``ρ × music_with_marks`` (1 = the paper's
+    constant ρ), so that the marks, not the bar's loudness, decide the page.
+    """
+
+    name: str
+    tau_decay: float
+    music_with_marks: float
+    # Whether Good marks count among the shown segments that new candidates must
+    # differ from (the paper: yes). No: only shown segments left unmarked push
+    # candidates away, so the marked move's neighbours are not held back for
+    # being near it, and the moves passed over act as quiet "not like this".
+    variety_from_marks: bool = True
+    tau_floor: float = 0.0  # τ never falls below this once something is marked
+
+
+# "paper" is exactly the paper's schedule (τ₀ = 1, ×19/20 per press, ρ as set).
+# The default was chosen by ``experiment taste`` (docs/search.md has the table).
+FOCUSES = {
+    "paper": Focus("paper", TAU_DECAY, 1.0),
+    "gentle": Focus("gentle", 0.6, 0.5, False, 0.5),
+    "quick": Focus("quick", 0.3, 0.0, False, 0.4),
+    "instant": Focus("instant", 0.0, 0.0, False, 0.0),
+}
+DEFAULT_FOCUS = "quick"
+
+
+def focus_named(name) -> Focus:
+    if name not in FOCUSES:
+        raise ValueError(f"unknown focus {name!r} (one of {', '.join(FOCUSES)})")
+    return FOCUSES[name]
 
 # Rows re-scored exactly in the first round of each lazy greedy step.
 _LAZY_START = 64
@@ -71,20 +118,23 @@ class SearchSession:
     """One bar's relevance-feedback search over a library.
 
     ``library``: anything with ``ids (N,) int64`` (row → segment id) and
-    ``features`` having ``intensity_norm (N,)``, ``eig_vecs (N, K, D)``,
-    ``eig_vals (N, K)`` and ``mirror_row (N,)`` (-1 for none) — e.g.
-    :class:`engine.library.Library`. The session reads the feature arrays once,
-    at construction; after the library changes, rebuild it with ``from_json``.
+    ``features`` having ``intensity_norm (N,)``, ``mirror_row (N,)`` (-1 for
+    none) and what ``measure`` reads (``traj`` for "moves", ``eig_vecs`` and
+    ``eig_vals`` for "eros") — e.g. :class:`engine.library.Library`. The session
+    reads the feature arrays once, at construction; after the library changes,
+    rebuild it with ``from_json``.
 
     ``bar_intensity_norm``: the bar's music intensity normalised to [0, 1].
 
     Attributes (read-only outside this class): ``k`` Search presses so far,
-    ``tau``, ``rho``, ``page_size``, ``shown`` (ids in the order shown),
-    ``good`` (ids, in the order marked), ``page`` (ids on screen), ``pages``
-    (every page so far, first page first).
+    ``tau``, ``rho``, ``measure``, ``focus`` (a :class:`Focus`), ``page_size``,
+    ``shown`` (ids in the order shown), ``good`` and ``bad`` (ids, in the order
+    marked), ``page`` (ids on screen), ``pages`` (every page so far, first page
+    first), ``reasons`` (why each id of ``page`` is there, see :meth:`reason`).
     """
 
-    def __init__(self, library, bar_intensity_norm: float, *, rho: float = 0.5, page_size: int = 6, exclude=()):
+    def __init__(self, library, bar_intensity_norm: float, *, rho: float = 0.5, page_size: int = 6, exclude=(),
+                 measure: str = DEFAULT_MEASURE, focus: str = DEFAULT_FOCUS):
         bar = float(bar_intensity_norm)
         if not math.isfinite(bar):
             raise ValueError(f"bar intensity must be a finite number, got {bar_intensity_norm!r}")
@@ -92,17 +142,23 @@ class SearchSession:
             raise ValueError(f"rho must be in [0, 1], got {rho!r}")
         if int(page_size) < 1:
             raise ValueError(f"page_size must be at least 1, got {page_size!r}")
+        if measure not in MEASURES:
+            raise ValueError(f"unknown similarity measure {measure!r} (one of {', '.join(MEASURES)})")
         self.library = library
         self.bar_intensity_norm = bar
         self.rho = float(rho)
+        self.measure = measure
+        self.focus = focus_named(focus)
         self.page_size = int(page_size)
         self.k = 0
         self.tau = 1.0
         self.shown: list[int] = []
         self.good: list[int] = []
+        self.bad: list[int] = []
         self.page: list[int] = []
         self.pages: list[list[int]] = []
         self.exclude: list[int] = []
+        self.reasons: dict[int, tuple[str, int | None]] = {}
         # One entry per page: the marks given with the press that made it, and the page.
         self._history: list[dict] = []
 
@@ -110,7 +166,8 @@ class SearchSession:
         self._feats = feats
         self._ids = np.asarray(library.ids, dtype=np.int64).reshape(-1)
         N = len(self._ids)
-        if feats.eig_vecs.shape[0] != N or len(feats.intensity_norm) != N:
+        sig = feats.traj if measure == "moves" else feats.eig_vecs
+        if sig.shape[0] != N or len(feats.intensity_norm) != N:
             raise ValueError("library features are not aligned with library.ids")
         self._sorter = np.argsort(self._ids, kind="stable")
         self._sorted_ids = self._ids[self._sorter]
@@ -120,6 +177,8 @@ class SearchSession:
         self._rel = (1.0 - np.abs(np.float32(bar) - intensity)).astype(np.float32)
         self._min_d = np.ones(N, dtype=np.float32)
         self._max_sim_l = np.zeros(N, dtype=np.float32)
+        self._max_sim_n = np.zeros(N, dtype=np.float32)
+        self._best_l = np.full(N, -1, dtype=np.int64)  # which good id gave max_sim_l
         self._available = np.ones(N, dtype=bool)
         self._pending = np.zeros(0, dtype=np.int64)  # rows of S_n not yet folded into _min_d
         if len(exclude):
@@ -147,66 +206,114 @@ class SearchSession:
         """How many segments have not been shown (nor excluded) yet."""
         return int(self._available.sum())
 
+    def weights(self) -> tuple[float, float]:
+        """``(ρ, τ)`` the next page is scored with: the music weight as the focus
+        sets it for the current marks, and τ."""
+        rho = self.rho * (self.focus.music_with_marks if self.good else 1.0)
+        return rho, self.tau
+
+    def reason(self, seg_id: int) -> tuple[str, int | None]:
+        """Why ``seg_id`` (on the current page) is there: ``("like", good_id)`` when
+        its likeness to a Good mark weighed most in its score, ``("music", None)``
+        when the match to the bar's loudness did, ``("new", None)`` when its
+        difference from everything shown did."""
+        return self.reasons.get(int(seg_id), ("new", None))
+
     # ------------------------------------------------------------------ search
     def first_page(self) -> list[int]:
         """The first page (``k = 0``, ``τ = 1``). Computed once; later calls return it."""
         if self.pages:
             return list(self.pages[0])
-        return self._advance([], [])
+        return self._advance({})
 
-    def search(self, good=(), unmark=()) -> list[int]:
-        """One Search press: add ``good`` to ``L`` (remove ``unmark``), ``k += 1``,
-        ``τ ← 19/20 τ``, and return the next page of up to ``page_size`` ids."""
+    def search(self, good=(), unmark=(), bad=(), unbad=()) -> list[int]:
+        """One Search press: add ``good`` to ``L`` (remove ``unmark``), add ``bad``
+        to ``N`` (remove ``unbad``), ``k += 1``, ``τ ← τ_k``, and return the next
+        page of up to ``page_size`` ids. An id marked and unmarked at once ends
+        unmarked; marking an id Good takes it out of ``N`` and vice versa."""
         if not self.pages:
             raise RuntimeError("search() before first_page()")
-        good_rows = self.rows_of(good)
-        unmark_rows = self.rows_of(unmark)
-        in_l = set(self.good)
-        added = []
-        for i in self._ids[good_rows]:
-            if int(i) not in in_l:
-                added.append(int(i))
-                in_l.add(int(i))
-        removed = sorted({int(i) for i in self._ids[unmark_rows]} & in_l)
-        added = [i for i in added if i not in removed]  # marked and unmarked at once: unmarked
+        marks = self._changes(good, unmark, bad, unbad)
         self.k += 1
-        self.tau *= TAU_DECAY
-        return self._advance(added, removed)
+        self.tau = self.focus.tau_decay ** self.k
+        if self.good or marks.get("good"):
+            self.tau = max(self.tau, self.focus.tau_floor)
+        return self._advance(marks)
 
-    def _advance(self, added: list[int], removed: list[int]) -> list[int]:
-        self._fold(added, removed)
+    def more_like(self, seg_id: int) -> list[int]:
+        """"More like this": a Search press with ``seg_id`` as the only Good mark."""
+        seg_id = int(seg_id)
+        self.rows_of([seg_id])
+        return self.search(good=[seg_id], unmark=[i for i in self.good if i != seg_id])
+
+    def _changes(self, good, unmark, bad, unbad) -> dict:
+        ids = {name: [int(i) for i in self._ids[self.rows_of(v)]]
+               for name, v in (("good", good), ("unmark", unmark), ("bad", bad), ("unbad", unbad))}
+        unmark_set = set(ids["unmark"]) | set(ids["bad"])  # Not like this takes a Good mark away
+        unbad_set = set(ids["unbad"]) | set(ids["good"])
+        in_l, in_n = set(self.good), set(self.bad)
+        added = [i for i in dict.fromkeys(ids["good"]) if i not in in_l and i not in set(ids["unmark"])]
+        added_n = [i for i in dict.fromkeys(ids["bad"]) if i not in in_n and i not in set(ids["unbad"])]
+        removed = sorted(unmark_set & in_l)
+        removed_n = sorted((unbad_set & in_n) - set(added_n))
+        return {k: v for k, v in (("good", added), ("unmark", removed), ("bad", added_n), ("unbad", removed_n)) if v}
+
+    def _advance(self, marks: dict) -> list[int]:
+        self._fold(marks)
         rows = self._pick_page()
-        self._record(rows, added, removed)
+        self._record(rows, marks)
         return list(self.page)
 
-    def _update_good(self, added: list[int], removed: list[int]) -> None:
-        if removed:
-            gone = set(removed)
-            self.good = [i for i in self.good if i not in gone]
-        self.good.extend(added)
+    def _update_marks(self, marks: dict) -> None:
+        gone = set(marks.get("unmark", ()))
+        self.good = [i for i in self.good if i not in gone] + list(marks.get("good", ()))
+        gone = set(marks.get("unbad", ()))
+        self.bad = [i for i in self.bad if i not in gone] + list(marks.get("bad", ()))
 
-    def _fold(self, added: list[int], removed: list[int]) -> None:
-        """Bring ``min_D`` and ``max_sim_L`` up to date: the previous page's picks
-        and the new good marks go through the library in one pass."""
-        self._update_good(added, removed)
-        if removed:
-            # A maximum cannot be un-folded: recompute it over what is left of L.
-            self._max_sim_l = np.zeros(len(self._ids), dtype=np.float32)
-            if self.good:
-                self._max_sim_l = similarity_rows(self._feats, self.rows_of(self.good)).max(axis=1)
-            added = []
+    def _fold(self, marks: dict) -> None:
+        """Bring ``min_D``, ``max_sim_L`` and ``max_sim_N`` up to date: the previous
+        page's picks and the new marks go through the library in one pass."""
+        self._update_marks(marks)
+        added, added_n = list(marks.get("good", ())), list(marks.get("bad", ()))
+        N = len(self._ids)
+        # A maximum cannot be un-folded: after an unmark it is recomputed over
+        # what is left of the set, in the same pass as everything else.
+        redo_l, redo_n = bool(marks.get("unmark")), bool(marks.get("unbad"))
+        if redo_l:
+            self._max_sim_l = np.zeros(N, dtype=np.float32)
+            self._best_l = np.full(N, -1, dtype=np.int64)
+            added = list(self.good)
+        if redo_n:
+            self._max_sim_n = np.zeros(N, dtype=np.float32)
+            added_n = list(self.bad)
         pending = self._pending
-        batch = np.concatenate([pending, self.rows_of(added)])
+        if not self.focus.variety_from_marks and (marks.get("good") or marks.get("unmark")):
+            # The minimum over S_n \ L cannot be updated when L changes: recompute it.
+            good = set(self.good)
+            self._min_d = np.ones(N, dtype=np.float32)
+            pending = self.rows_of([i for i in self.shown if i not in good])
+        elif not self.focus.variety_from_marks:
+            good = set(self.good)
+            pending = pending[[int(self._ids[r]) not in good for r in pending]] if len(pending) else pending
+        batch = np.concatenate([pending, self.rows_of(added), self.rows_of(added_n)])
+        self._pending = np.zeros(0, dtype=np.int64)
         if len(batch) == 0:
             return
-        sims = similarity_rows(self._feats, batch)
-        if len(pending):
-            np.minimum(self._min_d, 1.0 - sims[:, :len(pending)].max(axis=1), out=self._min_d)
-        if len(added):
-            np.maximum(self._max_sim_l, sims[:, len(pending):].max(axis=1), out=self._max_sim_l)
-        self._pending = np.zeros(0, dtype=np.int64)
+        sims = similarity_rows(self._feats, batch, self.measure)
+        p, g = len(pending), len(added)
+        if p:
+            np.minimum(self._min_d, 1.0 - sims[:, :p].max(axis=1), out=self._min_d)
+        if g:
+            block = sims[:, p:p + g]
+            arg = np.argmax(block, axis=1)
+            best = block[np.arange(N), arg]
+            better = best > self._max_sim_l
+            self._max_sim_l[better] = best[better]
+            self._best_l[better] = np.asarray(added, dtype=np.int64)[arg[better]]
+        if len(added_n):
+            np.maximum(self._max_sim_n, sims[:, p + g:].max(axis=1), out=self._max_sim_n)
 
-    def _record(self, rows: np.ndarray, added: list[int], removed: list[int]) -> None:
+    def _record(self, rows: np.ndarray, marks: dict) -> None:
         # The picks join S_n now; their rows are folded into min_D at the next
         # press, together with that press's marks (one pass instead of two).
         self._available[rows] = False
@@ -215,12 +322,18 @@ class SearchSession:
         self.page = page
         self.pages.append(page)
         self.shown.extend(page)
-        self._history.append({"good": list(added), "unmark": list(removed), "page": page})
+        entry = {"good": [], "unmark": [], "bad": [], "unbad": []}
+        entry.update({k: list(v) for k, v in marks.items()})
+        entry["page"] = page
+        self._history.append(entry)
 
     def _pick_page(self) -> np.ndarray:
-        rho, tau = np.float32(self.rho), np.float32(self.tau)
-        coef = (np.float32(1.0) - rho) * tau
-        base = rho * self._rel + (np.float32(1.0) - rho) * (np.float32(1.0) - tau) * self._max_sim_l
+        rho_w, tau_w = self.weights()
+        rho, tau = np.float32(rho_w), np.float32(tau_w)
+        one = np.float32(1.0)
+        coef = (one - rho) * tau
+        taste = (one - rho) * (one - tau) * (self._max_sim_l - self._max_sim_n)
+        base = rho * self._rel + taste
         page_min = self._min_d.copy()
         bound = base + coef * page_min  # an upper bound of each row's score from here on
         avail = self._available.copy()
@@ -242,7 +355,17 @@ class SearchSession:
             if twin >= 0:
                 avail[twin] = False
                 bound[twin] = -np.inf
+        self.reasons = {int(self._ids[r]): self._reason_for(r, float(page_min[r])) for r in picks}
         return np.asarray(picks, dtype=np.int64)
+
+    def _reason_for(self, r: int, page_min: float) -> tuple[str, int | None]:
+        """Which of eq. 1's three terms weighed most in row ``r``'s score."""
+        rho, tau = self.weights()
+        parts = {"music": rho * float(self._rel[r]), "new": (1.0 - rho) * tau * page_min,
+                 "like": (1.0 - rho) * (1.0 - tau) * float(self._max_sim_l[r] - self._max_sim_n[r])
+                 if self.good else -np.inf}
+        kind = max(parts, key=parts.get)
+        return kind, (int(self._best_l[r]) if kind == "like" else None)
 
     def _lazy_argmax(self, bound, base, coef, page_min, avail, fresh, picks) -> int:
         """Exact argmax of eq. 1 given this page's ``picks`` so far.
@@ -268,9 +391,9 @@ class SearchSession:
 
     def _rescore(self, rows, bound, base, coef, page_min, fresh, picks) -> None:
         if len(rows) > len(bound) // 4:  # many rows: one pass beats gathering them
-            sims = similarity_rows(self._feats, picks)[rows]
+            sims = similarity_rows(self._feats, picks, self.measure)[rows]
         else:
-            sims = similarity_matrix(self._feats, rows, picks)
+            sims = similarity_matrix(self._feats, rows, picks, self.measure)
         exact_min = np.minimum(page_min[rows], 1.0 - sims.max(axis=1))
         page_min[rows] = exact_min
         bound[rows] = base[rows] + coef * exact_min
@@ -288,48 +411,59 @@ class SearchSession:
             "schema_version": SCHEMA_VERSION,
             "bar_intensity_norm": self.bar_intensity_norm,
             "rho": self.rho,
+            "measure": self.measure,
+            "focus": self.focus.name,
             "page_size": self.page_size,
             "k": self.k,
             "tau": self.tau,
             "shown": list(self.shown),
             "good": list(self.good),
+            "bad": list(self.bad),
             "page": list(self.page),
             "pages": [list(p) for p in self.pages],
             "exclude": list(self.exclude),
-            "history": [{"good": list(h["good"]), "unmark": list(h["unmark"]), "page": list(h["page"])}
-                        for h in self._history],
+            "history": [{k: list(h[k]) for k in ("good", "unmark", "bad", "unbad", "page")} for h in self._history],
         }
-        _STATE_CACHE.put(self._feats, d, (self._min_d, self._max_sim_l, self._pending))
+        _STATE_CACHE.put(self._feats, d, self._vectors())
         return d
 
+    def _vectors(self):
+        return (self._min_d, self._max_sim_l, self._max_sim_n, self._best_l, self._pending)
+
     @classmethod
-    def from_json(cls, d: dict, library) -> "SearchSession":
+    def from_json(cls, d: dict, library, *, use_cache: bool = True) -> "SearchSession":
         """Rebuild a session saved by :meth:`to_json` on ``library``. The running
         vectors are replayed from the history, so the next page is the same as
-        the saved session's. ``InputError`` if the data is not a session or
-        names segments the library does not have."""
+        the saved session's (``use_cache=False`` always replays). A schema-1
+        state (before measures, focus and bad marks) is read as the paper's
+        Eros and focus, which is what made it. ``InputError`` if the data is
+        not a session or names segments the library does not have."""
         if not isinstance(d, dict) or d.get("format") != FORMAT:
             raise InputError(None, "search session: not a furitsuke search session")
         version = d.get("schema_version")
-        if not isinstance(version, int) or version > SCHEMA_VERSION:
+        if not isinstance(version, int) or isinstance(version, bool) or version > SCHEMA_VERSION:
             raise InputError(None, f"search session: schema version {version!r} is newer than this program "
                                    f"understands ({SCHEMA_VERSION})")
+        if version < 2:
+            d = dict(d, measure="eros", focus="paper", bad=[])
         try:
             s = cls(library, d["bar_intensity_norm"], rho=d["rho"], page_size=d["page_size"],
-                    exclude=d.get("exclude", []))
-            cached = _STATE_CACHE.get(s._feats, d)
+                    exclude=d.get("exclude", []), measure=d["measure"], focus=d["focus"])
+            cached = _STATE_CACHE.get(s._feats, d) if use_cache else None
             for h in d["history"]:
-                added, removed, page = [int(i) for i in h["good"]], [int(i) for i in h["unmark"]], [
-                    int(i) for i in h["page"]]
+                marks = {k: [int(i) for i in h.get(k, [])] for k in ("good", "unmark", "bad", "unbad")}
+                marks = {k: v for k, v in marks.items() if v}
+                page = [int(i) for i in h["page"]]
                 if cached is None:
-                    s._fold(added, removed)
+                    s._fold(marks)
                 else:
-                    s._update_good(added, removed)
-                s._record(s.rows_of(page), added, removed)
+                    s._update_marks(marks)
+                s._record(s.rows_of(page), marks)
             if cached is not None:
-                s._min_d, s._max_sim_l, s._pending = cached
+                s._min_d, s._max_sim_l, s._max_sim_n, s._best_l, s._pending = cached
             s.k = int(d["k"])
             s.tau = float(d["tau"])
+            s._recompute_reasons()
         except KeyError as err:
             raise InputError(None, f"search session: missing or unknown entry {err}") from None
         except (TypeError, ValueError) as err:
@@ -337,12 +471,28 @@ class SearchSession:
         try:
             consistent = (s.shown == [int(i) for i in d.get("shown", s.shown)]
                           and s.good == [int(i) for i in d.get("good", s.good)]
+                          and s.bad == [int(i) for i in d.get("bad", s.bad)]
                           and s.pages == [[int(i) for i in p] for p in d.get("pages", s.pages)])
         except (TypeError, ValueError):
             consistent = False
         if not consistent:
             raise InputError(None, "search session: shown/good/pages disagree with its history")
         return s
+
+    def _recompute_reasons(self) -> None:
+        """The current page's reasons after a restore: the last page's picks are
+        still pending, so ``min_D`` is what the page was chosen against, short
+        of the page's own earlier picks, which are added here."""
+        self.reasons = {}
+        if not self.page:
+            return
+        rows = self.rows_of(self.page)
+        sims = similarity_matrix(self._feats, rows, rows, self.measure)
+        for n, r in enumerate(rows):
+            page_min = float(self._min_d[r])
+            if n:
+                page_min = min(page_min, float(1.0 - sims[n, :n].max()))
+            self.reasons[int(self._ids[r])] = self._reason_for(r, page_min)
 
 
 class _StateCache:
@@ -358,7 +508,8 @@ class _StateCache:
     @staticmethod
     def _key(feats, d: dict):
         try:
-            state = json.dumps({k: d.get(k) for k in ("bar_intensity_norm", "rho", "page_size", "exclude", "history")},
+            state = json.dumps({k: d.get(k) for k in ("bar_intensity_norm", "rho", "measure", "focus", "page_size",
+                                                      "exclude", "history")},
                                sort_keys=True)
         except (TypeError, ValueError):
             return None
@@ -394,94 +545,3 @@ class _StateCache:
 _STATE_CACHE = _StateCache()
 
 
-# ------------------------------------------------------------------ figure 4
-def simulate_figure4(library, bar_intensities, *, sessions: int = 50, searches: int = 10, seed: int = 0,
-                     rho: float = 0.5, page_size: int = 6, control: bool = True, progress=None) -> dict:
-    """The paper's §4.1 experiment with simulated creators (SPEC §4, figure 4).
-
-    Each session picks a random bar (its normalised intensity from
-    ``bar_intensities``) and a hidden random target segment. The target is
-    excluded from the candidates (a creator has a move *in mind*, not
-    necessarily one the library holds exactly; otherwise the target itself
-    would soon be shown and marked). On every page the simulated creator marks
-    good the candidate with the highest ``Sim`` to the target, then presses
-    Search. Returns, per search count ``k = 0..searches``, eq. 9 (the mean
-    pairwise ``D`` of the page's candidates) averaged over the sessions whose
-    page had at least two candidates, and the mean ``Sim`` of the page to the
-    target (how close the search came).
-
-    For scale, ``random_page_dissimilarity`` is eq. 9 of random pages from the
-    whole library; with ``control`` every session is also run for the same bar
-    and target with a creator who marks nothing
-    (``mean_dissimilarity_no_feedback``): what the exclusion of shown segments
-    and the τ decay do on their own, without relevance feedback.
-    """
-    bar_intensities = np.asarray(bar_intensities, dtype=np.float64).reshape(-1)
-    if len(bar_intensities) == 0:
-        raise ValueError("the song has no bars")
-    ids = np.asarray(library.ids, dtype=np.int64)
-    if len(ids) < 2:
-        raise ValueError("the library needs at least 2 segments")
-    feats = library.features
-    rng = np.random.default_rng(seed)
-    K = searches + 1
-    div, near = np.zeros(K), np.zeros(K)
-    count, count_near = np.zeros(K, dtype=np.int64), np.zeros(K, dtype=np.int64)
-    div_control, count_control = np.zeros(K), np.zeros(K, dtype=np.int64)
-
-    def run(bar, target_row, feedback):
-        s = SearchSession(library, bar_intensities[bar], rho=rho, page_size=page_size, exclude=[int(ids[target_row])])
-        page, best = s.first_page(), None
-        for k in range(K):
-            if k > 0:
-                page = s.search(good=[best] if feedback and best is not None else [])
-            rows = s.rows_of(page)
-            sim_t = similarity_matrix(feats, rows, [target_row])[:, 0] if len(rows) else None
-            best = page[int(np.argmax(sim_t))] if len(rows) else None
-            yield k, rows, sim_t
-
-    for n in range(sessions):
-        bar = int(rng.integers(len(bar_intensities)))
-        target_row = int(rng.integers(len(ids)))
-        for k, rows, sim_t in run(bar, target_row, feedback=True):
-            if sim_t is not None:
-                near[k] += float(sim_t.mean())
-                count_near[k] += 1
-            if len(rows) >= 2:
-                div[k] += mean_pairwise_dissimilarity(feats, rows)
-                count[k] += 1
-        if control:
-            for k, rows, _ in run(bar, target_row, feedback=False):
-                if len(rows) >= 2:
-                    div_control[k] += mean_pairwise_dissimilarity(feats, rows)
-                    count_control[k] += 1
-        if progress is not None:
-            progress.update((n + 1) / sessions, f"session {n + 1}/{sessions}")
-    n_page = min(page_size, len(ids))
-    random_div = float(np.mean([mean_pairwise_dissimilarity(feats, rng.choice(len(ids), n_page, replace=False))
-                                for _ in range(200)])) if n_page >= 2 else float("nan")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean_div = div / count
-        mean_near = near / count_near
-        mean_control = div_control / count_control
-    entries = []
-    for k in range(K):
-        e = {"k": k, "mean_dissimilarity": _num(mean_div[k]), "mean_target_similarity": _num(mean_near[k]),
-             "sessions": int(count[k])}
-        if control:
-            e["mean_dissimilarity_no_feedback"] = _num(mean_control[k])
-        entries.append(e)
-    return {
-        "experiment": "figure4",
-        "searches": entries,
-        "random_page_dissimilarity": _num(random_div),
-        "settings": {"sessions": sessions, "searches": searches, "seed": seed, "rho": rho,
-                     "page_size": page_size, "library_segments": int(len(ids)), "bars": int(len(bar_intensities)),
-                     "tau_decay": TAU_DECAY, "target": "random segment, excluded from candidates",
-                     "user": "marks good the candidate with the highest Sim to the target",
-                     "control": "same bars and targets, nothing marked" if control else None},
-    }
-
-
-def _num(x: float):
-    return None if not np.isfinite(x) else round(float(x), 6)

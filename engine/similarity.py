@@ -1,5 +1,44 @@
-"""Motion similarity ``Sim`` and dissimilarity ``D = 1 - Sim`` between segments (SPEC §3).
+"""Motion similarity ``Sim`` and dissimilarity ``D = 1 - Sim`` between segments (SPEC §3, §4).
 
+Two measures, chosen per search (Settings ▸ Similarity; ``MEASURES``):
+
+**"moves" — the product's default: the shape of the move over its bar.**
+Each segment's body-frame link directions (the pose of SPEC §3, ``L = 16``
+links, each weighted by ``sqrt(β_l)``) are sampled at ``TRAJ_SAMPLES = 16``
+points *through its own four beats* (so tempo and small timing drift inside
+the bar do not matter), then low-passed to the first ``TRAJ_HARMONICS = 4``
+harmonics of the bar (one per beat: the move's shape, not capture jitter).
+The mean pose (harmonic 0) is kept at weight ``TRAJ_DC_WEIGHT`` so that two
+segments holding the same posture but moving differently are told apart. The
+vector is scaled to unit length: ``traj (TRAJ_DIM = 432,)`` per segment, 1.7 kB
+in float32. Two moves compare by the best cosine over circular time shifts of
+up to ±½ beat in steps of ⅛ beat (a phase rotation of each harmonic, so the
+shifts cost one matrix product with 9 columns per query, one pass over the
+library's ``traj`` array),
+
+    c(a, b) = max_{|s| ≤ ½ beat} ⟨traj_a, shift_s traj_b⟩,   Sim = exp(−(1 − c) / MOVES_SIGMA),
+
+symmetric (the shift set is), 1 for a move against itself, in (0, 1]. Because
+link directions are unit vectors on the canonical skeleton, it does not
+depend on the source skeleton or body size.
+
+*Why this and not the paper's Eros* (measured on all 18 takes of
+``../shared/data/motions``, 360 segments, by ``experiment taste`` and the
+prototype behind it): Eros compares the k-th eigenvector of one segment with
+the k-th of the other, so two performances of one move whose variance is split
+differently over the eigenvectors score like strangers. The same take on two
+skeletons scored 0.92–0.97 under both, but Eros put the library's mean pair at
+0.216 with a 90th percentile of 0.36, leaving "more like this" nothing to
+hold on to, and simulated creators found their move no more often with marks
+than with random pages (34% vs 33% after five searches). Under "moves" the
+same-take twins score ≥ 0.9 and a page after one mark is measurably nearer the
+wanted move (the figures are in ``docs/search.md``). A figure danced again
+eight counts later in a salsa take scores about the same as the library's
+median pair under *both* measures and under a plain pose-trajectory distance:
+the CMU salsa figures are not repeated closely enough, at the segment phase
+the tempo estimate gives, for any pose measure to single them out.
+
+**"eros" — the paper's measure** (Settings ▸ Similarity ▸ Paper), kept exactly:
 The paper uses the eigen-based measure of Wang et al. 2014 (its reference [8]),
 whose full text we do not have. **Our reading of it** is the Eros measure of
 Yang and Shahabi: for each segment, the covariance matrix of its per-frame pose
@@ -15,7 +54,8 @@ symmetric; ``|·|`` makes it independent of the eigenvectors' signs. We clip to
 [0, 1] and set ``Sim(a, a) = 1`` exactly, so float rounding never shows.
 
 Every function here takes ``feats``: anything with ``eig_vecs (N, K, D)`` and
-``eig_vals (N, K)`` (``engine.features.SegmentFeatures`` is one). Rows against
+``eig_vals (N, K)`` (Eros) and ``traj (N, TRAJ_DIM)`` ("moves");
+``engine.features.SegmentFeatures`` is one. ``measure`` names which. Rows against
 the library are computed with BLAS over the whole library at once, never a
 Python loop per segment; memory is O(N·K·D), never an N×N matrix.
 """
@@ -67,8 +107,100 @@ def eigen_signature(X, k: int = DEFAULT_K) -> tuple[np.ndarray, np.ndarray]:
     return vecs, vals
 
 
-def similarity(feats, row: int) -> np.ndarray:
+# ---------------------------------------------------------------- "moves"
+TRAJ_SAMPLES = 16  # per bar: 4 per beat
+TRAJ_HARMONICS = 4  # of the bar: up to one cycle per beat
+TRAJ_DC_WEIGHT = 1.0  # the mean pose, against the movement
+TRAJ_POSE_DIM = 48  # 16 links × 3
+TRAJ_DIM = TRAJ_POSE_DIM * (1 + 2 * TRAJ_HARMONICS)  # 432: mean pose, then (re, im) per harmonic
+MOVES_SIGMA = 0.3  # c = 1 - 0.03 (same take, another skeleton) gives Sim 0.9
+# Circular shifts tried, in samples (⅛ beat steps up to ±½ beat).
+_SHIFTS = np.arange(-2.0, 2.0001, 0.5)
+_HARM = np.arange(1, TRAJ_HARMONICS + 1)
+_SHIFT_COS = np.cos(2 * np.pi * np.outer(_SHIFTS, _HARM) / TRAJ_SAMPLES).astype(np.float32)  # (S, H)
+_SHIFT_SIN = np.sin(2 * np.pi * np.outer(_SHIFTS, _HARM) / TRAJ_SAMPLES).astype(np.float32)
+
+
+def trajectory_signature(poses, beat_frames, link_weights) -> np.ndarray:
+    """The "moves" descriptor of one segment: ``(TRAJ_DIM,) float32``, unit length.
+
+    ``poses (F, L, 3)``: the segment's body-frame unit link directions (L = 16);
+    ``beat_frames (5,)``: its four beats and its end, in frames from its first
+    frame (``[0] == 0``, ``[4] == F``); ``link_weights (L,)`` β. The poses are
+    sampled at ``TRAJ_SAMPLES`` points spaced evenly *in beats* (linear
+    interpolation between frames), each link scaled by ``sqrt(β_l)``, and
+    reduced to the mean pose and the first ``TRAJ_HARMONICS`` harmonics of the
+    bar (real and imaginary parts, ×√2 so the vector's length is the
+    low-passed trajectory's RMS by Parseval).
+    """
+    poses = np.asarray(poses, dtype=np.float64)
+    F = poses.shape[0]
+    beats = np.asarray(beat_frames, dtype=np.float64).reshape(-1)
+    if poses.ndim != 3 or poses.shape[1] * poses.shape[2] != TRAJ_POSE_DIM or len(beats) != 5 or F < 1:
+        raise ValueError(f"trajectory_signature needs (F, 16, 3) poses and 5 beat frames, got {poses.shape}, "
+                         f"{beats.shape}")
+    u = np.arange(TRAJ_SAMPLES) * (4.0 / TRAJ_SAMPLES)
+    f = np.clip(np.interp(u, np.arange(5.0), beats), 0.0, F - 1.0)
+    i0 = np.floor(f).astype(np.int64)
+    i1 = np.minimum(i0 + 1, F - 1)
+    w = (f - i0)[:, None, None]
+    x = poses[i0] * (1.0 - w) + poses[i1] * w  # (T, L, 3)
+    x = (x * np.sqrt(np.asarray(link_weights, dtype=np.float64))[None, :, None]).reshape(TRAJ_SAMPLES, -1)
+    spec = np.fft.rfft(x, axis=0)[: TRAJ_HARMONICS + 1] / TRAJ_SAMPLES  # (H+1, 48)
+    out = np.concatenate([spec[0].real * TRAJ_DC_WEIGHT,
+                          (np.sqrt(2.0) * np.stack([spec[1:].real, spec[1:].imag], axis=1)).reshape(-1)])
+    n = np.linalg.norm(out)
+    return (out / n if n > 0 else out).astype(np.float32)
+
+
+def mirror_trajectory(traj, mirror_link) -> np.ndarray:
+    """``traj (n, TRAJ_DIM)`` of the mirrored segments: every pose block has its
+    links swapped by ``mirror_link`` and x negated (the mirror is one fixed
+    orthogonal map of the pose, the same for every harmonic)."""
+    t = np.asarray(traj, dtype=np.float32)
+    n = t.shape[0]
+    blocks = t.reshape(n, -1, len(mirror_link), 3)[:, :, mirror_link] * np.array([-1.0, 1.0, 1.0], np.float32)
+    return np.ascontiguousarray(blocks.reshape(n, TRAJ_DIM), dtype=np.float32)
+
+
+def _shifted(Q) -> np.ndarray:
+    """Every allowed time shift of each query: ``Q (R, TRAJ_DIM)`` -> ``(TRAJ_DIM, R·S)``."""
+    R = len(Q)
+    S = len(_SHIFTS)
+    dc = Q[:, :TRAJ_POSE_DIM]
+    ri = Q[:, TRAJ_POSE_DIM:].reshape(R, TRAJ_HARMONICS, 2, TRAJ_POSE_DIM)
+    re, im = ri[:, :, 0], ri[:, :, 1]  # (R, H, 48)
+    c, s = _SHIFT_COS[None, :, :, None], _SHIFT_SIN[None, :, :, None]  # (1, S, H, 1)
+    re_s = re[:, None] * c - im[:, None] * s
+    im_s = re[:, None] * s + im[:, None] * c
+    out = np.empty((R, S, TRAJ_DIM), dtype=np.float32)
+    out[:, :, :TRAJ_POSE_DIM] = dc[:, None]
+    out[:, :, TRAJ_POSE_DIM:] = np.stack([re_s, im_s], axis=3).reshape(R, S, -1)
+    return np.ascontiguousarray(out.reshape(R * S, TRAJ_DIM).T)
+
+
+def _moves(T, Q) -> np.ndarray:
+    """"moves" Sim of every row of ``T (n, TRAJ_DIM)`` against every row of ``Q (R, TRAJ_DIM)``:
+    ``(n, R) float32`` in (0, 1]. One product with all shifts of all queries."""
+    R = len(Q)
+    S = len(_SHIFTS)
+    out = np.empty((len(T), R), dtype=np.float32)
+    QS = _shifted(Q)
+    for a in range(0, len(T), _BLOCK * 8):
+        b = min(len(T), a + _BLOCK * 8)
+        c = (T[a:b] @ QS).reshape(b - a, R, S).max(axis=2)
+        np.minimum(c, 1.0, out=c)
+        c -= 1.0
+        c *= 1.0 / MOVES_SIGMA
+        np.exp(c, out=out[a:b])
+    return out
+
+
+# ---------------------------------------------------------------- "eros"
+def similarity(feats, row: int, measure: str = "eros") -> np.ndarray:
     """``Sim`` of segment ``row`` against every segment: ``(N,) float32`` in [0, 1]."""
+    if _check(measure) == "moves":
+        return similarity_rows(feats, [row], measure)[:, 0]
     V = feats.eig_vecs
     W = feats.eig_vals
     row = int(row)
@@ -107,40 +239,47 @@ def _eros(V, W, P, Wp) -> np.ndarray:
     return out
 
 
-def similarity_rows(feats, rows) -> np.ndarray:
+def similarity_rows(feats, rows, measure: str = "eros") -> np.ndarray:
     """``Sim`` of every library segment against each of ``rows``: ``(N, R) float32``.
 
     A single pass over the feature memory for all ``R`` rows together; this is
     what the search uses to fold a page of picks and new good marks into its
     running minimum and maximum.
     """
-    V, W = feats.eig_vecs, feats.eig_vals
     rows = np.asarray(rows, dtype=np.int64).reshape(-1)
+    n = len(feats.traj) if _check(measure) == "moves" else len(feats.eig_vecs)
     if len(rows) == 0:
-        return np.zeros((V.shape[0], 0), dtype=np.float32)
-    out = _eros(V, W, V[rows], W[rows])
+        return np.zeros((n, 0), dtype=np.float32)
+    if measure == "moves":
+        out = _moves(feats.traj, feats.traj[rows])
+    else:
+        V, W = feats.eig_vecs, feats.eig_vals
+        out = _eros(V, W, V[rows], W[rows])
     np.clip(out, 0.0, 1.0, out=out)
     out[rows, np.arange(len(rows))] = 1.0
     return out
 
 
-def similarity_matrix(feats, rows_a, rows_b) -> np.ndarray:
+def similarity_matrix(feats, rows_a, rows_b, measure: str = "eros") -> np.ndarray:
     """``Sim`` between two sets of segments: ``(A, B) float32`` in [0, 1]."""
     rows_a = np.asarray(rows_a, dtype=np.int64).reshape(-1)
     rows_b = np.asarray(rows_b, dtype=np.int64).reshape(-1)
-    V, W = feats.eig_vecs, feats.eig_vals
-    sim = _eros(V[rows_a], W[rows_a], V[rows_b], W[rows_b])
+    if _check(measure) == "moves":
+        sim = _moves(feats.traj[rows_a], feats.traj[rows_b])
+    else:
+        V, W = feats.eig_vecs, feats.eig_vals
+        sim = _eros(V[rows_a], W[rows_a], V[rows_b], W[rows_b])
     np.clip(sim, 0.0, 1.0, out=sim)
     sim[rows_a[:, None] == rows_b[None, :]] = 1.0
     return sim
 
 
-def dissimilarity_matrix(feats, rows_a, rows_b) -> np.ndarray:
+def dissimilarity_matrix(feats, rows_a, rows_b, measure: str = "eros") -> np.ndarray:
     """``D = 1 - Sim`` between two sets of segments, ``(A, B)``."""
-    return 1.0 - similarity_matrix(feats, rows_a, rows_b)
+    return 1.0 - similarity_matrix(feats, rows_a, rows_b, measure)
 
 
-def mean_pairwise_dissimilarity(feats, rows) -> float:
+def mean_pairwise_dissimilarity(feats, rows, measure: str = "eros") -> float:
     """The paper's eq. 9: mean of ``D`` over the pairs of a page, ``(2/(n(n-1))) Σ_{i<j} D``.
 
     For a page of 6 this is ``(1/15) Σ_{i<j} D(m_i, m_j)``. NaN for fewer than 2 rows.
@@ -149,6 +288,17 @@ def mean_pairwise_dissimilarity(feats, rows) -> float:
     n = len(rows)
     if n < 2:
         return float("nan")
-    Dm = dissimilarity_matrix(feats, rows, rows)
+    Dm = dissimilarity_matrix(feats, rows, rows, measure)
     iu = np.triu_indices(n, 1)
     return float(Dm[iu].mean())
+
+
+# ---------------------------------------------------------------- choosing one
+MEASURES = ("moves", "eros")
+DEFAULT_MEASURE = "moves"
+
+
+def _check(measure: str) -> str:
+    if measure not in MEASURES:
+        raise ValueError(f"unknown similarity measure {measure!r} (one of {', '.join(MEASURES)})")
+    return measure

@@ -1,0 +1,6 @@
+"""Experiments that measure the method, run by ``furitsuke experiment …``.
+
+- ``figure4``: the paper's §4.1 experiment (diversity of pages against searches).
+- ``taste``: simulated creators looking for one move, judged by an eye that is
+  not the search's own ``Sim`` (SPEC §4, beyond the paper).
+"""
