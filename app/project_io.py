@@ -11,7 +11,6 @@ Nothing here is pickled: a user's file is only ever parsed as JSON.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -368,17 +367,6 @@ def write_json_atomic(path, d: dict) -> None:
         raise InputError(path, f"cannot write ({f.errorString()})")
     if not f.commit():
         raise InputError(path, f"cannot write ({f.errorString()})")
-
-
-def file_sha256(path) -> str | None:
-    try:
-        h = hashlib.sha256()
-        with open(path, "rb") as f:
-            for chunk in iter(lambda: f.read(1 << 20), b""):
-                h.update(chunk)
-        return h.hexdigest()
-    except OSError:
-        return None
 
 
 def relative_to_project(target, project_path) -> str:

@@ -613,19 +613,13 @@ def _os_problem(err: OSError) -> str:
 
 
 def file_sha256(path: Path) -> str:
-    import hashlib
+    """The file's SHA-256; a read error is the user's ``InputError``."""
+    from .hashing import file_sha256 as digest
 
-    h = hashlib.sha256()
     try:
-        with open(path, "rb") as f:
-            while True:
-                chunk = f.read(1 << 20)
-                if not chunk:
-                    break
-                h.update(chunk)
+        return digest(path)
     except OSError as err:
         raise InputError(path, _os_problem(err)) from err
-    return h.hexdigest()
 
 
 def file_is_readable(path: Path) -> None:

@@ -14,7 +14,6 @@ missing file or another version means the demo is rebuilt from scratch.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -27,6 +26,7 @@ from . import demo_moves, synth
 from .paths import user_data_dir
 from .progress import NULL, Progress
 from .atomic import replacing
+from .hashing import file_sha256
 
 # Bump whenever the song, the moves or the way they are imported change.
 DEMO_VERSION = "1"
@@ -85,7 +85,7 @@ def is_current(folder: Path) -> bool:
 
 def _sha256(path: Path) -> str | None:
     try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
+        return file_sha256(path)
     except OSError:
         return None
 

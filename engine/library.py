@@ -16,22 +16,24 @@ Each file's import is one transaction (``BEGIN IMMEDIATE … COMMIT``), so a
 crash mid-import leaves every file fully in or fully out. Segment ids are
 SQLite ``AUTOINCREMENT`` keys: stable across reopen, never reused.
 
+The analysis of a take (tempo, 4-count cuts, features, mirrored twins) is
+the pure ``analyse_take``; ``add_take`` stores what it returns.
+
 Beside the database, ``<library>.sources.json`` (the *manifest*, written
 atomically after each committed import or removal) lists the BVH files the
 library was built from, with their options and ids, so a damaged library can
 still say what it was made of and ``rebuild`` can make it again, keeping the
 segment ids a project refers to. ``Library.open`` refuses a file it cannot use
 with ``LibraryUnusable`` (reason ``corrupt``, ``locked`` or ``newer``), never
-with a raw SQLite error and never later from some random query.
+with a raw SQLite error and never later from some random query. Those checks,
+the manifest's reading and ``rebuild`` live in ``engine.library_repair``; their
+public names are importable from here.
 """
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
-import logging
 import os
-import shutil
 import sqlite3
 import threading
 import time
@@ -45,17 +47,17 @@ import numpy as np
 from . import features as feat
 from .atomic import replacing
 from .errors import Cancelled, InputError, LibraryUnusable
-from .motion_beats import cut_segments, estimate_tempo
+from .hashing import array_digest, file_sha256
+from .library_repair import (  # noqa: F401  (the public ones are engine.library's API too)
+    FORMAT, MANIFEST_FORMAT, MANIFEST_SUFFIX, check_file, check_meta, file_identity, known_sources,
+    library_error, manifest_path, quick_check, read_manifest, read_manifest_doc, rebuild,
+    remove_stale_temporaries, retire_old_manifest,
+)
+from .motion_beats import MotionTempo, cut_segments, estimate_tempo
 from .progress import NULL, Progress
 from .skeleton import CANONICAL, Motion, mirror as mirror_motion
 
 SCHEMA_VERSION = 1
-_log = logging.getLogger("furitsuke.engine.library")
-
-FORMAT = "furitsuke-library"
-MANIFEST_FORMAT = "furitsuke-library-sources"
-MANIFEST_SUFFIX = ".sources.json"
-_SQLITE_MAGIC = b"SQLite format 3\x00"
 
 # How long SQLite waits for another connection's lock. At open it is short: a
 # library held by another program must give a clear message, not a frozen
@@ -179,14 +181,6 @@ class ImportReport:
         return not self.refused
 
 
-def file_sha256(path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
     """Expand files and folders (recursive, ``*.bvh`` in any case) into a sorted file list.
 
@@ -232,7 +226,7 @@ class Library:
         # Options given for takes imported through this object, by (path, sha256), for the manifest.
         self._options: dict[tuple[str, str], dict] = {}
         self.manifest_problem: Optional[str] = None  # why the manifest could not be written, if it could not
-        self._identity = _file_identity(self.path)  # to notice the file being deleted or replaced while open
+        self._identity = file_identity(self.path)  # to notice the file being deleted or replaced while open
 
     # ----------------------------------------------------------------- opening
     @classmethod
@@ -248,14 +242,14 @@ class Library:
         missing or read-only, it is a folder).
         """
         path = Path(path)
-        _check_file(path)
+        check_file(path)
         conn = None
         try:
             conn = sqlite3.connect(str(path), isolation_level=None, check_same_thread=False, timeout=OPEN_TIMEOUT)
             conn.execute("PRAGMA foreign_keys = ON")
             tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
             if tables:
-                _check_meta(path, conn, tables)
+                check_meta(path, conn, tables, SCHEMA_VERSION)
             # Only now, so that another program's database is never switched to WAL.
             conn.execute("PRAGMA journal_mode = WAL")
             conn.execute("PRAGMA synchronous = NORMAL")
@@ -267,9 +261,9 @@ class Library:
                     f" ('schema_version', '{SCHEMA_VERSION}'), ('library_uuid', '{uuid.uuid4().hex}'), ('revision', '0');\n"
                     "COMMIT;"
                 )
-                _retire_old_manifest(path, conn)
+                retire_old_manifest(path, conn)
             else:
-                _quick_check(path, conn)
+                quick_check(path, conn)
             lib = cls(path, conn)
             lib._reload()
         except BaseException as err:
@@ -277,9 +271,9 @@ class Library:
                 with contextlib.suppress(Exception):
                     conn.close()
             if isinstance(err, sqlite3.Error):
-                raise _library_error(path, err, opening=True) from None
+                raise library_error(path, err, opening=True) from None
             raise
-        lib._refresh_manifest()
+        lib.refresh_manifest()
         return lib
 
     def close(self) -> None:
@@ -305,7 +299,7 @@ class Library:
         return self._conn
 
     def _error(self, err: sqlite3.Error, *, writing: bool = False) -> InputError:
-        return _library_error(self.path, err, writing=writing)
+        return library_error(self.path, err, writing=writing)
 
     @contextlib.contextmanager
     def _reading(self):
@@ -333,7 +327,7 @@ class Library:
             except sqlite3.Error as err:
                 raise self._error(err, writing=True) from None
             try:
-                if _file_identity(self.path) != self._identity:
+                if file_identity(self.path) != self._identity:
                     # SQLite would go on writing into the -wal of a file that is gone.
                     raise InputError(self.path, "the library file was moved, replaced or deleted while it was open, "
                                      "so nothing more can be saved in it; open the library again")
@@ -377,7 +371,7 @@ class Library:
                     " GROUP BY t.id ORDER BY t.id"
                 ).fetchall()
                 meta = dict(db.execute("SELECT key, value FROM meta WHERE key IN ('library_uuid', 'revision')"))
-                old = {e["path"]: e for e in (_read_manifest(self.manifest_path) or [])}
+                old = {e["path"]: e for e in (read_manifest(self.manifest_path) or [])}
                 sources = []
                 for take_id, spath, sha, bpm, user_given, mirrored, first_id, n_seg in rows:
                     entry = {"path": spath, "sha256": sha, "bpm": float(bpm) if user_given else None,
@@ -392,7 +386,7 @@ class Library:
                     sources.append(entry)
                 doc = {"format": MANIFEST_FORMAT, "version": 1, "library_uuid": meta.get("library_uuid"),
                        "revision": meta.get("revision"), "sources": sources}
-                _remove_stale_temporaries(self.manifest_path)
+                remove_stale_temporaries(self.manifest_path)
                 # One source per line, readable; json's C encoder (indent= would use the slow one).
                 head = json.dumps({k: v for k, v in doc.items() if k != "sources"})[:-1]
                 text = head + ', "sources": [\n' + ",\n".join(json.dumps(e) for e in sources) + "\n]}\n"
@@ -402,7 +396,7 @@ class Library:
         except (OSError, InputError) as err:
             self.manifest_problem = str(err)
 
-    def _refresh_manifest(self) -> None:
+    def refresh_manifest(self) -> None:
         """Bring a manifest left behind (a crash between a commit and its
         manifest, or a library older than manifests) up to date, if that can
         be done without waiting."""
@@ -412,7 +406,7 @@ class Library:
                 has_takes = db.execute("SELECT 1 FROM takes LIMIT 1").fetchone() is not None
         except InputError:
             return
-        doc = _read_manifest_doc(self.manifest_path)
+        doc = read_manifest_doc(self.manifest_path)
         current = doc is not None and (doc.get("library_uuid"), doc.get("revision")) == (
             meta.get("library_uuid"), meta.get("revision"))
         if not current and (has_takes or doc is not None):
@@ -445,12 +439,12 @@ class Library:
         n = len(files)
         for i, path in enumerate(files):
             progress.update(i / max(n, 1), f"importing {path.name}")
-            self._import_file(path, report, bpm=bpm, first_beat=first_beat, mirror=mirror)
-        self._refresh_manifest()
+            self.import_file(path, report, bpm=bpm, first_beat=first_beat, mirror=mirror)
+        self.refresh_manifest()
         progress.update(1.0, "done")
         return report
 
-    def _import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
+    def import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
                      ids: Optional[dict] = None) -> Optional[str]:
         """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
         from .retarget import load_canonical_with_info
@@ -516,31 +510,13 @@ class Library:
             raise ValueError("add_take needs a canonical motion (engine.retarget.load_canonical)")
         source_path = str(source_path)
         if sha256 is None:
-            h = hashlib.sha256()
-            h.update(np.ascontiguousarray(motion.root_pos).tobytes())
-            h.update(np.ascontiguousarray(motion.local_rot).tobytes())
-            h.update(repr(float(motion.fps)).encode())
-            sha256 = h.hexdigest()
+            sha256 = array_digest(motion.root_pos, motion.local_rot, motion.fps)
 
         t0 = time.perf_counter()
-        pos = motion.world_positions()
-        tempo = estimate_tempo(motion, bpm=bpm, first_beat=first_beat, source=source_path, positions=pos)
-        cuts = cut_segments(tempo)
-        t1 = time.perf_counter()
-        if not cuts:
-            raise InputError(
-                source_path,
-                f"too short for one 4-beat segment at {tempo.bpm:.0f} BPM "
-                f"({motion.n_frames} frames at {motion.fps:g} fps)",
-            )
-        spans = [(a, b) for a, b, _ in cuts]
-        parts = [feat.take_features(motion, spans, positions=pos)]
-        if mirror:
-            parts.append(feat.mirror_features(parts[0]))
-        t2 = time.perf_counter()
-        matrix = np.concatenate([_pack(p) for p in parts], axis=0)
-        intensities = np.concatenate([p["intensity"] for p in parts])
+        analysis = analyse_take(motion, bpm=bpm, first_beat=first_beat, mirror=mirror, source=source_path)
+        tempo, cuts, matrix, intensities = analysis.tempo, analysis.cuts, analysis.features, analysis.intensity
         n_seg = len(matrix)
+        t2 = time.perf_counter()
 
         root32 = np.ascontiguousarray(motion.root_pos, dtype=np.float32)
         rot32 = np.ascontiguousarray(motion.local_rot, dtype=np.float32)
@@ -557,7 +533,7 @@ class Library:
             )
             take_id = int(cur.lastrowid)
             rows = []
-            for m, mirrored in enumerate([False, True][: len(parts)]):
+            for m, mirrored in enumerate([False, True][: n_seg // len(cuts)]):
                 for i, (a, b, beats) in enumerate(cuts):
                     rows.append((None if seg_key is None else seg_key + len(rows), take_id, i, int(mirrored), a, b,
                                  np.asarray(beats, dtype=np.float64).tobytes(),
@@ -576,11 +552,18 @@ class Library:
         self._options[(source_path, sha256)] = {"bpm": bpm, "first_beat": first_beat}
         self._write_manifest()
         t3 = time.perf_counter()
-        self.timings["tempo"] += t1 - t0
-        self.timings["features"] += t2 - t1
+        self.timings["tempo"] += analysis.tempo_seconds
+        self.timings["features"] += t2 - t0 - analysis.tempo_seconds
         self.timings["db"] += t3 - t2
         return TakeInfo(take_id, source_path, sha256, float(motion.fps), int(motion.n_frames), float(tempo.bpm),
                         float(tempo.confidence), bool(tempo.uncertain), n_seg, tempo.warning)
+
+    def continue_ids_after(self, take_id: int, segment_id: int) -> None:
+        """New takes and segments get ids above these (``rebuild``: an id not given
+        back must not take one another file is about to get back)."""
+        with self._transaction() as db:
+            db.execute("INSERT INTO sqlite_sequence (name, seq) VALUES ('takes', ?), ('segments', ?)",
+                       (int(take_id), int(segment_id)))
 
     def remove_take(self, take_id: int) -> None:
         with self._transaction() as db:
@@ -821,270 +804,6 @@ class Library:
         }
 
 
-# ------------------------------------------------------------- file checks
-def _check_place(path: Path) -> None:
-    """Refusals that no rebuild can fix: a folder in the way, a missing folder."""
-    if path.is_dir():
-        raise InputError(path, "is a folder, not a library file; choose a file name such as motions.sqlite")
-    if not path.parent.is_dir():
-        raise InputError(path, "the folder for the library does not exist")
-
-
-def _check_file(path: Path) -> None:
-    """Before SQLite sees it: refuse what is plainly not a library (SQLite would
-    call a text file "not a database" at best, and an empty one a new library)."""
-    _check_place(path)
-    if path.exists() and not path.is_file():
-        raise InputError(path, "is not a regular file (a device or a pipe?); choose a library file")
-    try:
-        with open(path, "rb") as f:
-            head = f.read(100)
-    except FileNotFoundError:
-        return  # a new library
-    except OSError as err:
-        raise InputError(path, f"cannot read the library file ({err.strerror or err})") from None
-    if not head:
-        sources = known_sources(path)
-        if sources:  # it was a library once: say so rather than quietly starting an empty one
-            raise LibraryUnusable(
-                path, f"the library file is empty (0 bytes), although it was built from {len(sources)} "
-                "BVH files; rebuild it from them", "corrupt", sources)
-        return  # an empty file becomes a new library, as SQLite would make it
-    if not head.startswith(_SQLITE_MAGIC) or len(head) < 100:
-        raise LibraryUnusable(
-            path, "is not a Furitsuke library (not an SQLite database); choose the library file, "
-            "or rebuild the library from its BVH files", "corrupt", known_sources(path))
-
-
-def _check_meta(path: Path, conn: sqlite3.Connection, tables: set) -> None:
-    """Refuse another program's database and a library from a newer Furitsuke."""
-    meta = None
-    if "meta" in tables:
-        try:
-            meta = dict(conn.execute("SELECT key, value FROM meta"))
-        except sqlite3.Error as err:
-            if _kind(err) in ("locked", "corrupt", "io"):
-                raise
-            meta = None  # a table named meta with other columns: not ours
-    if meta is None or meta.get("format") != FORMAT:
-        err = LibraryUnusable(
-            path, "is an SQLite database but not a Furitsuke library; choose the library file "
-            "(or a new file name to make one)", "corrupt", known_sources(path))
-        err.foreign = True  # rebuild leaves another program's file alone
-        raise err
-    try:
-        version = int(meta.get("schema_version", "0"))
-    except (TypeError, ValueError):
-        raise LibraryUnusable(path, f"the library is damaged (schema version {meta.get('schema_version')!r}); "
-                              "rebuild it from its source BVH files", "corrupt", known_sources(path)) from None
-    if version > SCHEMA_VERSION:
-        raise LibraryUnusable(
-            path,
-            f"was written by a newer Furitsuke (library schema version {version}; this one reads up to "
-            f"{SCHEMA_VERSION}); update Furitsuke to open it, or rebuild it from its BVH files with this version",
-            "newer", known_sources(path))
-
-
-def _quick_check(path: Path, conn: sqlite3.Connection) -> None:
-    """``PRAGMA quick_check``: every page's structure, so a damaged file is found
-    at open and not by some later query. Reading through a memory map for the
-    check makes it ~5x cheaper (about 40 ms warm, 250 ms cold for 10,000
-    segments, 276 MB); the map is dropped again right after."""
-    try:
-        size = os.path.getsize(path)
-    except OSError:
-        size = 0
-    conn.execute(f"PRAGMA mmap_size = {min(size + (1 << 20), 1 << 31)}")
-    try:
-        rows = conn.execute("PRAGMA quick_check(5)").fetchall()
-    finally:
-        conn.execute("PRAGMA mmap_size = 0")
-    if [tuple(r) for r in rows] != [("ok",)]:
-        lines = [x.strip() for r in rows for x in str(r[0]).splitlines()]
-        lines = [x for x in lines if x and not x.startswith("***")] or ["no answer"]
-        # SQLite's own words (page numbers, b-trees) go to the log, not to the user
-        _log.warning("%s: quick_check found: %s", path, "; ".join(lines)[:2000])
-        found = "one problem" if len(lines) == 1 else f"{len(lines)}{'+' if len(lines) >= 5 else ''} problems"
-        raise LibraryUnusable(path, f"the library file is damaged (its consistency check found {found}); "
-                              "rebuild it from its source BVH files", "corrupt", known_sources(path))
-
-
-def _kind(err: sqlite3.Error) -> str:
-    """What an SQLite error means for the user: locked, corrupt, full, readonly, moved, cantopen, io, other."""
-    name = getattr(err, "sqlite_errorname", "") or ""  # Python 3.11+
-    low = str(err).lower()
-    if name.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")) or "locked" in low or "busy" in low:
-        return "locked"
-    if name.startswith(("SQLITE_CORRUPT", "SQLITE_NOTADB")) or "malformed" in low or "not a database" in low:
-        return "corrupt"
-    if name == "SQLITE_READONLY_DBMOVED":
-        return "moved"
-    if name.startswith("SQLITE_FULL") or "is full" in low:
-        return "full"
-    if name.startswith("SQLITE_READONLY") or "readonly" in low or "read-only" in low:
-        return "readonly"
-    if name.startswith(("SQLITE_CANTOPEN", "SQLITE_PERM")) or "unable to open" in low:
-        return "cantopen"
-    if name.startswith("SQLITE_IOERR") or "i/o error" in low:
-        return "io"
-    return "other"
-
-
-def _library_error(path, err: sqlite3.Error, *, opening: bool = False, writing: bool = False) -> InputError:
-    """The user's message for an SQLite error on the library at ``path``."""
-    path = Path(path)
-    kind = _kind(err)
-    if kind == "locked":
-        return LibraryUnusable(path, "is in use by another program (another Furitsuke?); close the library "
-                               "there, or wait for it to finish, and try again", "locked", known_sources(path))
-    if kind == "corrupt":
-        _log.warning("%s: SQLite: %s", path, err)
-        return LibraryUnusable(path, "the library file is damaged (it cannot be read as a database); rebuild it "
-                               "from its source BVH files", "corrupt", known_sources(path))
-    if kind == "moved" or (not opening and not path.exists()):
-        return InputError(path, "the library file was moved or deleted while it was open, so nothing more can be "
-                          "saved in it; open the library again")
-    if kind == "full":
-        return InputError(path, "cannot write to the library: the disk is full; free some space and try again "
-                          "(what was imported before is kept)")
-    if kind == "readonly" and opening:
-        return InputError(path, "cannot open the library: the file or its folder is read-only (Furitsuke writes "
-                          "its working files beside it); make them writable or copy the library to another folder")
-    if kind == "readonly":
-        return InputError(path, "cannot write to the library: the file or its folder is read-only; make it "
-                          "writable or use a library in another folder")
-    if kind == "cantopen":
-        what = "create" if not path.exists() else "open"
-        return InputError(path, f"cannot {what} the library file (is its folder read-only or out of reach?); "
-                          "choose a library in a folder you can write to")
-    if kind == "io" and writing:  # SQLite says "disk I/O error" for a file-size limit or a failing disk too
-        return InputError(path, f"cannot write to the library ({err}): the disk may be full or failing; free some "
-                          "space and try again (what was imported before is kept)")
-    if kind == "io":
-        return InputError(path, f"cannot read the library file ({err}); check the disk and try again")
-    return InputError(path, f"the library cannot be used ({err})")
-
-
-def _file_identity(path) -> Optional[tuple[int, int]]:
-    try:
-        st = os.stat(path)
-    except OSError:
-        return None
-    return st.st_dev, st.st_ino
-
-
-# ---------------------------------------------------------------- manifest
-def _retire_old_manifest(path: Path, conn: sqlite3.Connection) -> None:
-    """A new library where another one was (deleted, or lost): keep that one's
-    manifest under another name rather than overwrite its list of sources."""
-    mpath = manifest_path(path)
-    doc = _read_manifest_doc(mpath)
-    if doc is None or not doc["sources"]:
-        return
-    ours = conn.execute("SELECT value FROM meta WHERE key = 'library_uuid'").fetchone()
-    if ours and doc.get("library_uuid") == ours[0]:
-        return
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    with contextlib.suppress(OSError):
-        os.replace(mpath, path.with_name(f"{path.name}.previous-{stamp}{MANIFEST_SUFFIX}"))
-
-
-def manifest_path(path) -> Path:
-    """The manifest beside the library at ``path``: ``<library>.sources.json``."""
-    path = Path(path)
-    return path.with_name(path.name + MANIFEST_SUFFIX)
-
-
-def _read_manifest_doc(mpath) -> Optional[dict]:
-    try:
-        doc = json.loads(Path(mpath).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(doc, dict) or doc.get("format") != MANIFEST_FORMAT or not isinstance(doc.get("sources"), list):
-        return None
-    return doc
-
-
-def _read_manifest(mpath) -> Optional[list[dict]]:
-    """The manifest's source entries (each with at least a ``path``), or None when it is missing or unreadable."""
-    doc = _read_manifest_doc(mpath)
-    if doc is None:
-        return None
-    def number(v, kind=float):
-        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and v > 0
-        return kind(v) if ok and (kind is float or float(v).is_integer()) else None
-
-    out = []
-    for e in doc["sources"]:
-        if isinstance(e, dict) and isinstance(e.get("path"), str) and e["path"]:
-            # Hand-edited or damaged entries: a value of the wrong type counts as not given.
-            out.append({
-                "path": e["path"],
-                "sha256": e.get("sha256") if isinstance(e.get("sha256"), str) else None,
-                "bpm": number(e.get("bpm")),
-                "first_beat": e["first_beat"] if isinstance(e.get("first_beat"), (int, float))
-                and not isinstance(e.get("first_beat"), bool) and np.isfinite(e["first_beat"]) else None,
-                "mirror": e.get("mirror") if isinstance(e.get("mirror"), bool) else True,
-                "take_id": number(e.get("take_id"), int),
-                "first_segment_id": number(e.get("first_segment_id"), int),
-                "n_segments": number(e.get("n_segments"), int),
-            })
-    return out
-
-
-def _remove_stale_temporaries(mpath: Path) -> None:
-    """Temporaries of a manifest writer killed mid-write (only called with the write lock held,
-    so no live writer owns one)."""
-    for tmp in mpath.parent.glob(f".{mpath.name}.*.tmp"):
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-
-
-def _table_entries(path: Path) -> list[dict]:
-    """Source entries read from the takes table of a library that cannot be opened, as far as it reads."""
-    out = []
-    try:
-        with open(path, "rb") as f:
-            if not f.read(100).startswith(_SQLITE_MAGIC):
-                return out
-        # immutable: no locks, no -wal/-shm made beside a file we are only asked about
-        conn = sqlite3.connect(f"{Path(path).resolve().as_uri()}?mode=ro&immutable=1", uri=True, timeout=0.2)
-    except (sqlite3.Error, OSError, ValueError):
-        return out
-    try:
-        cur = conn.execute("SELECT path, sha256, bpm, tempo_user_given, mirrored FROM takes ORDER BY id")
-        while True:
-            try:
-                row = cur.fetchone()
-            except sqlite3.Error:
-                break
-            if row is None:
-                break
-            if isinstance(row[0], str):
-                out.append({"path": row[0], "sha256": row[1], "bpm": row[2] if row[3] else None,
-                            "first_beat": None, "mirror": bool(row[4])})
-    except sqlite3.Error:
-        pass
-    finally:
-        conn.close()
-    return out
-
-
-def _known_entries(path) -> list[dict]:
-    entries = _read_manifest(manifest_path(path))
-    if entries:
-        return entries
-    if not Path(path).is_file():
-        return []
-    return _table_entries(Path(path))
-
-
-def known_sources(path) -> list[str]:
-    """The BVH files the library at ``path`` was built from, as far as they are known
-    (from its manifest, else from whatever of its takes table can be read)."""
-    return [e["path"] for e in _known_entries(path)]
-
-
 def _reusable_ids(db: sqlite3.Connection, ids: Optional[dict], n_seg: int) -> tuple[Optional[int], Optional[int]]:
     """(take id, first segment id) to insert with, when a rebuild can give a take back its old ids."""
     if not ids:
@@ -1102,160 +821,50 @@ def _reusable_ids(db: sqlite3.Connection, ids: Optional[dict], n_seg: int) -> tu
     return take_id, first
 
 
-# ----------------------------------------------------------------- rebuild
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except OSError:
-        return True  # exists, not ours
-    return True
+@dataclass(frozen=True)
+class TakeAnalysis:
+    """What ``add_take`` stores for one take, before any SQL.
 
-
-def _aside_name(path: Path, label: str) -> Path:
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    base = path.with_name(f"{path.name}.{label}-{stamp}")
-    cand, k = base, 2
-    while any(Path(str(cand) + s).exists() for s in ("", "-wal", "-shm", MANIFEST_SUFFIX)):
-        cand, k = base.with_name(f"{base.name}-{k}"), k + 1
-    return cand
-
-
-def _swap_in(path: Path, tmp: Path, label: Optional[str]) -> Optional[Path]:
-    """Put the closed library ``tmp`` at ``path``, keeping what was there under a
-    name that says what it is; returns that name (None when nothing was there)."""
-    aside = None
-    if label is not None or any(Path(str(path) + s).exists() for s in ("-wal", "-shm")):
-        aside = _aside_name(path, label or "broken")
-        mp = manifest_path(path)
-        if mp.exists():
-            shutil.copy2(mp, manifest_path(aside))
-        if path.exists():
-            try:
-                os.link(path, aside)  # the old file keeps a name, and ``path`` is never missing
-            except OSError:
-                os.replace(path, aside)  # no hard links here (FAT, some network shares)
-        for s in ("-wal", "-shm"):  # an old -wal must not meet the new file
-            if Path(str(path) + s).exists():
-                os.replace(str(path) + s, str(aside) + s)
-    try:
-        for s in ("-wal", "-shm"):
-            if Path(str(tmp) + s).exists():
-                os.replace(str(tmp) + s, str(path) + s)
-        os.replace(tmp, path)
-    except OSError:
-        if aside is not None:  # put the old one back as it was, rather than leave nothing or a stray copy
-            with contextlib.suppress(OSError):
-                if not path.exists():
-                    os.replace(aside, path)
-                elif os.path.samefile(path, aside):
-                    os.unlink(aside)
-                for s in ("-wal", "-shm"):
-                    if Path(str(aside) + s).exists() and not Path(str(path) + s).exists():
-                        os.replace(str(aside) + s, str(path) + s)
-                manifest_path(aside).unlink(missing_ok=True)
-        raise
-    if manifest_path(tmp).exists():
-        os.replace(manifest_path(tmp), manifest_path(path))
-    return aside
-
-
-def _remove_library_files(path: Path) -> None:
-    for s in ("", "-wal", "-shm", "-journal", MANIFEST_SUFFIX):
-        with contextlib.suppress(OSError):
-            os.unlink(str(path) + s)
-
-
-def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple["Library", ImportReport]:
-    """Make the library at ``path`` again from its BVH files.
-
-    ``sources``: files or folders to import (default: the files the library
-    was built from, from its manifest or what its takes table still gives).
-    Each known file is imported with the options it was imported with, and
-    keeps its take and segment ids when its analysis gives the same segments
-    (so a project's segment ids still point at the same moves). The new
-    library is built beside it under a temporary name; only when that is done
-    is the old file (and its ``-wal``/``-shm``) moved aside to
-    ``<name>.broken-YYYYMMDD-HHMMSS`` (``.newer-…`` for a newer version,
-    ``.old-…`` for a healthy one) — never deleted — and the new one put in its
-    place. Files that are missing or refused are in the report's ``refused``.
-    A locked library raises ``LibraryUnusable`` again; another program's
-    SQLite database raises ``InputError`` and is left alone.
-    Returns ``(library, report)``; the library is open.
+    ``cuts``: ``(start_frame, end_frame, beat_frames (5,))`` per segment;
+    ``features (n, FEATURE_WIDTH) float32`` and ``intensity (n,)``: one row
+    per segment, the originals in ``cuts`` order, then (``mirrored``) their
+    mirrored twins in the same order, so ``n`` is ``len(cuts)`` or twice it.
     """
-    progress = progress or NULL
-    path = Path(path)
-    _check_place(path)
-    label = None
-    if path.exists():
-        try:
-            Library.open(path).close()
-            label = "old"
-        except LibraryUnusable as err:
-            if err.reason == "locked":
-                raise
-            if getattr(err, "foreign", False):
-                raise InputError(path, "is another program's SQLite database, not a damaged library; Furitsuke "
-                                 "will not move it. Choose another file for the library") from None
-            label = "broken" if err.reason == "corrupt" else "newer"
-    known = _known_entries(path)
-    by_path = {os.path.abspath(e["path"]): e for e in known}
-    report = ImportReport()
-    if sources is None:
-        entries = [dict(e, path=os.path.abspath(e["path"])) for e in known]
-    else:
-        files, missing = find_bvh_files(sources if isinstance(sources, (list, tuple)) else [sources])
-        report.refused.extend(missing)
-        entries = []
-        for f in files:
-            a = os.path.abspath(f)
-            entries.append(dict(by_path.get(a, {}), path=a))
-    # Ids not given back (a changed file) must not take ids another file will get back.
-    top_take = max((int(e["take_id"]) for e in entries if isinstance(e.get("take_id"), int)), default=0)
-    top_seg = max((int(e["first_segment_id"]) + int(e.get("n_segments") or 0)
-                   for e in entries if isinstance(e.get("first_segment_id"), int)), default=0)
 
-    tmp = path.with_name(f".{path.name}.rebuild-{os.getpid()}")
-    for stale in path.parent.glob(f".{path.name}.rebuild-*"):  # left by a rebuild that was killed
-        pid = stale.name[len(f".{path.name}.rebuild-"):].split("-")[0].split(".")[0]
-        if pid.isdigit() and int(pid) != os.getpid() and _alive(int(pid)):
-            continue  # another rebuild is running now
-        with contextlib.suppress(OSError):
-            stale.unlink()
-    new = Library.open(tmp)
-    try:
-        if top_take or top_seg:
-            with new._transaction() as db:
-                db.execute("INSERT INTO sqlite_sequence (name, seq) VALUES ('takes', ?), ('segments', ?)",
-                           (top_take, top_seg))
-        n = len(entries)
-        for i, e in enumerate(entries):
-            p = Path(e["path"])
-            progress.update(0.98 * i / max(n, 1), f"importing {p.name}")
-            if not p.is_file():
-                report.refused.append((str(p), "no such file (moved or deleted?); give its folder to rebuild with "
-                                               "--from FOLDER, or import it again later"))
-                continue
-            sha = new._import_file(p, report, bpm=e.get("bpm"), first_beat=e.get("first_beat"),
-                                   mirror=bool(e.get("mirror", True)),
-                                   ids={k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")})
-            if sha and e.get("sha256") and sha != e["sha256"]:
-                report.warnings.append(f"{p}: changed since it was imported into the library (its new content is used)")
-        new._refresh_manifest()
-        new.close()
-        progress.update(0.99, "replacing the library")
-        aside = _swap_in(path, tmp, label)
-    except BaseException as err:
-        new.close()
-        _remove_library_files(tmp)
-        if isinstance(err, OSError):
-            raise InputError(path, f"cannot rebuild the library here ({err.strerror or err})") from None
-        raise
-    report.moved_aside = str(aside) if aside is not None else None
-    lib = Library.open(path)
-    progress.update(1.0, "done")
-    return lib, report
+    tempo: MotionTempo
+    cuts: list
+    features: np.ndarray
+    intensity: np.ndarray
+    mirrored: bool
+    tempo_seconds: float = 0.0  # time spent on the tempo, for bench/bench_import.py
+
+
+def analyse_take(motion: Motion, *, bpm: Optional[float] = None, first_beat: Optional[float] = None,
+                 mirror: bool = True, source: Optional[str] = None) -> TakeAnalysis:
+    """The tempo, 4-count cuts and features of one canonical take (no database).
+
+    ``bpm``/``first_beat`` (seconds) override the motion tempo; ``mirror`` adds
+    each segment's mirrored twin; ``source`` names the file in messages.
+    Raises ``InputError`` when the take is too short for one 4-beat segment.
+    """
+    t0 = time.perf_counter()
+    pos = motion.world_positions()
+    tempo = estimate_tempo(motion, bpm=bpm, first_beat=first_beat, source=source, positions=pos)
+    cuts = cut_segments(tempo)
+    t1 = time.perf_counter()
+    if not cuts:
+        raise InputError(
+            source,
+            f"too short for one 4-beat segment at {tempo.bpm:.0f} BPM "
+            f"({motion.n_frames} frames at {motion.fps:g} fps)",
+        )
+    spans = [(a, b) for a, b, _ in cuts]
+    parts = [feat.take_features(motion, spans, positions=pos)]
+    if mirror:
+        parts.append(feat.mirror_features(parts[0]))
+    matrix = np.concatenate([_pack(p) for p in parts], axis=0)
+    intensities = np.concatenate([p["intensity"] for p in parts])
+    return TakeAnalysis(tempo, cuts, matrix, intensities, bool(mirror), t1 - t0)
 
 
 def _pack(parts: dict[str, np.ndarray]) -> np.ndarray:

@@ -18,7 +18,6 @@ setters below. Engine calls happen here, never in views.
 from __future__ import annotations
 
 import copy
-import hashlib
 import json
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -26,6 +25,8 @@ from typing import Optional
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
+
+from engine.hashing import array_digest
 
 from .. import project_io
 
@@ -64,13 +65,9 @@ def dance_digest(dance) -> Optional[str]:
     """A hash of a dance's motion and assignments (exact state comparison in tests)."""
     if dance is None:
         return None
-    h = hashlib.sha256()
     m = dance.motion
-    h.update(np.ascontiguousarray(m.root_pos, dtype=np.float64).tobytes())
-    h.update(np.ascontiguousarray(m.local_rot, dtype=np.float64).tobytes())
-    h.update(np.asarray(dance.assignments, dtype=np.int64).tobytes())
-    h.update(repr(float(dance.fps)).encode())
-    return h.hexdigest()
+    return array_digest(np.asarray(m.root_pos, dtype=np.float64), np.asarray(m.local_rot, dtype=np.float64),
+                        np.asarray(dance.assignments, dtype=np.int64), dance.fps)
 
 
 class ProjectModel(QObject):
