@@ -19,7 +19,6 @@ with, generated from the demo's own library.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -34,6 +33,7 @@ from . import demo_moves, synth
 from .paths import user_data_dir
 from .progress import NULL, Progress
 from .atomic import replacing
+from .hashing import file_sha256
 
 # Bump whenever the song, the moves or the way they are imported change.
 DEMO_VERSION = "1"
@@ -92,7 +92,7 @@ def is_current(folder: Path) -> bool:
 
 def _sha256(path: Path) -> str | None:
     try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
+        return file_sha256(path)
     except OSError:
         return None
 
