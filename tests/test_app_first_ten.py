@@ -77,7 +77,6 @@ def test_a_narrow_cell_elides_the_take_name_from_its_start_never_the_number(qtbo
     cell = panel.cells[0]
     cell.set_name("dataset-1_dance-short_normal_001", f" #12 {MIRRORED}", "full")
     cell.label.resize(90, 20)
-    cell._elide()
     text = cell.label.text()
     assert text.endswith(f" #12 {MIRRORED}"), text
     assert text.startswith("…") and "001" in text, text

@@ -28,6 +28,7 @@ from ..models.project import ProjectModel
 ROWS, COLS = 2, 3
 PREVIEW_FPS = 30
 PREVIEW_MIN_W, PREVIEW_MIN_H = 72, 60  # small windows: the previews shrink, Search and Set stay in view
+COMPACT_CELL_WIDTH = 170  # narrower cells show the Good star without its word
 MIRRORED = "⇋"  # the mark of a mirrored copy in a candidate's label
 GOOD_COLOR = "#ffc83d"
 GOOD_STYLE = (f"#good:checked {{ background: {GOOD_COLOR}; color: #1d1d1d; font-weight: bold; "
@@ -63,6 +64,31 @@ def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
     return out
 
 
+class _NameLabel(QLabel):
+    """A candidate's name: the take elided from its start, the tag (`` #3 ⇋``) always whole."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self._name, self._tag = "", ""
+        self.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)
+
+    def set_parts(self, name: str, tag: str):
+        self._name, self._tag = name, tag
+        self._elide()
+
+    def full_text(self) -> str:
+        return self._name + self._tag
+
+    def _elide(self):
+        fm = self.fontMetrics()
+        room = max(12, self.width() - fm.horizontalAdvance(self._tag) - 2)
+        self.setText(fm.elidedText(self._name, Qt.ElideLeft, room) + self._tag)
+
+    def resizeEvent(self, ev):
+        super().resizeEvent(ev)
+        self._elide()
+
+
 class _Cell(QFrame):
     clicked = Signal(int)  # cell index
 
@@ -84,15 +110,15 @@ class _Cell(QFrame):
             self.view.clicked.connect(lambda: self.clicked.emit(self.index))
         lay.addWidget(self.view, 1)
         row = QHBoxLayout()
-        self.label = QLabel("", self)
-        self.label.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)
+        self.label = _NameLabel(self)
         self.good = QPushButton(self.tr("☆ Good"), self)
         self.good.setCheckable(True)
         self.good.setObjectName(f"goodButton{index}")
         self.good.setStyleSheet(GOOD_STYLE.replace("#good", f"#goodButton{index}"))
-        # the text and style change with the state; the width must not
-        self.good.setFixedWidth(self.good.fontMetrics().horizontalAdvance(self.tr("★ Good")) + 28)
-        self.good.toggled.connect(lambda on: self.good.setText(self.tr("★ Good") if on else self.tr("☆ Good")))
+        # the text and style change with the state; the width must not (a narrow cell shows the star alone)
+        self._compact = False
+        self._fit_good()
+        self.good.toggled.connect(lambda on: self.good.setText(self._good_text(on)))
         self.good.setFocusPolicy(Qt.TabFocus)  # a click must not steal Space (play/pause)
         self.good.setToolTip(self.tr("Mark this move as one you like; Search then finds more like it"))
         row.addWidget(self.label, 1)
@@ -107,28 +133,34 @@ class _Cell(QFrame):
 
     def set_name(self, name: str, tag: str = "", tooltip: str = ""):
         """``name`` (the take) is elided from its start; ``tag`` (move number, ⇋) never."""
-        self._name, self._tag = name, tag
+        self.label.set_parts(name, tag)
         self.label.setToolTip(tooltip or (name + tag))
         self.view.setToolTip(tooltip or (name + tag))
-        self._elide()
 
     def full_label(self) -> str:
-        return getattr(self, "_name", "") + getattr(self, "_tag", "")
-
-    def _elide(self):
-        name, tag = getattr(self, "_name", ""), getattr(self, "_tag", "")
-        fm = self.label.fontMetrics()
-        room = max(12, self.label.width() - fm.horizontalAdvance(tag) - 2)
-        self.label.setText(fm.elidedText(name, Qt.ElideLeft, room) + tag)
+        return self.label.full_text()
 
     def resizeEvent(self, ev):
         super().resizeEvent(ev)
-        self._elide()
+        compact = self.width() < COMPACT_CELL_WIDTH
+        if compact != self._compact:
+            self._compact = compact
+            self._fit_good()
+
+    def _good_text(self, on: bool) -> str:
+        if self._compact:
+            return "★" if on else "☆"
+        return self.tr("★ Good") if on else self.tr("☆ Good")
+
+    def _fit_good(self):
+        widest = self._good_text(True)
+        self.good.setFixedWidth(self.good.fontMetrics().horizontalAdvance(widest) + (28 if not self._compact else 22))
+        self.good.setText(self._good_text(self.good.isChecked()))
 
     def set_good(self, on: bool):
         """The marked state, unmistakable: a filled star, the accent colour and the word."""
         self.good.setChecked(on)
-        self.good.setText(self.tr("★ Good") if on else self.tr("☆ Good"))
+        self.good.setText(self._good_text(on))
 
     def set_selected(self, on: bool):
         if hasattr(self.view, "set_highlight"):

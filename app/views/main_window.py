@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Optional
 
-from PySide6.QtCore import QByteArray, Qt, QTimer, Signal
+from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QIcon, QKeySequence, QUndoStack
 from PySide6.QtWidgets import (
     QDockWidget,
@@ -48,6 +48,8 @@ from ..models.project import ProjectModel
 from ..workers import JobManager
 from .candidate_panel import CandidatePanel
 from .dialogs import BeatGridDialog, SettingsDialog
+from ..wording import generated_message
+from . import window_layout
 from .timeline_view import TimelineView
 
 log = logging.getLogger("furitsuke.app")
@@ -135,10 +137,9 @@ class MainWindow(QMainWindow):
         self._connect()
         self._update_title()
         self._update_actions()
+        window_layout.apply_minimums(self)
         self.resize(1400, 900)
-        # figure 3's proportions: candidates wide enough for six previews, a low timeline
-        self.resizeDocks([self.panel_dock], [640], Qt.Horizontal)
-        self.resizeDocks([self.timeline_dock], [230], Qt.Vertical)
+        window_layout.default_docks(self)
         self._restore_window_state()
 
     # ================================================================== construction
@@ -164,7 +165,9 @@ class MainWindow(QMainWindow):
         self.undo_stack.undoTextChanged.connect(self._undo_text_changed)
         self.undo_stack.redoTextChanged.connect(self._redo_text_changed)
         self.act_clear = A(self.tr("&Clear Bar"), self.do_clear, QKeySequence.Delete)
-        self.act_lock = A(self.tr("&Lock Bar"), lambda: self.do_lock(True), QKeySequence("Ctrl+L"), "lock")
+        # one toggle: checked while the selected bars are locked; Ctrl+L locks, Ctrl+Shift+L unlocks
+        self.act_lock = A(self.tr("&Lock Bar"), self._lock_toggled, QKeySequence("Ctrl+L"), "lock")
+        self.act_lock.setCheckable(True)
         self.act_unlock = A(self.tr("U&nlock Bar"), lambda: self.do_lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
         self.act_grid = A(self.tr("&Beat Grid…"), self._beat_grid_dialog, QKeySequence("Ctrl+B"))
         self.act_settings = A(self.tr("Project &Settings…"), self._settings_dialog)
@@ -237,6 +240,14 @@ class MainWindow(QMainWindow):
         m.addAction(self.panel_dock.toggleViewAction())
         m.addAction(self.timeline_dock.toggleViewAction())
         self.view_menu = m
+        m = mb.addMenu(self.tr("&Help"))
+        A = self._action
+        self.act_help = A(self.tr("&Getting Started"), lambda: self.show_help("workflow"), QKeySequence.HelpContents)
+        self.act_help_keys = A(self.tr("&Keyboard Shortcuts"), lambda: self.show_help("shortcuts"))
+        self.act_help_data = A(self.tr("&Where Your Data Lives"), lambda: self.show_help("data"))
+        for a in (self.act_help, self.act_help_keys, self.act_help_data):
+            m.addAction(a)
+        self.help_menu = m
 
     def _build_toolbar(self):
         tb = QToolBar(self.tr("Main"), self)
@@ -251,14 +262,10 @@ class MainWindow(QMainWindow):
         self.addToolBar(tb)
         self.view_menu.addAction(tb.toggleViewAction())
         # Play's label changes with the state; its button keeps the width of the longest, so nothing shifts
-        button = tb.widgetForAction(self.act_play)
-        if button is not None:
-            widths = []
-            for text in (self.tr("&Play / Pause"), self.tr("&Pause"), self.tr("&Play")):
-                self.act_play.setText(text)
-                widths.append(button.sizeHint().width())
-            self.act_play.setText(self.tr("&Play"))
-            button.setFixedWidth(max(widths))
+        self.play_texts = (self.tr("&Play"), self.tr("&Pause"))
+        self.act_play.setText(self.play_texts[0])
+        window_layout.steady_width(tb, self.act_play, self.play_texts)
+        self.main_toolbar = tb
 
     def _build_status_bar(self):
         sb = self.statusBar()
@@ -321,13 +328,18 @@ class MainWindow(QMainWindow):
         has_sel = m.selection() is not None
         bars = m.selected_bars()
         self.act_search.setEnabled(m.ready and has_sel)
-        self.act_set.setEnabled(m.ready and has_sel and m.selected_candidate is not None)
+        self.act_set.setEnabled(self.panel.can_set())  # the panel's Set says the same
         self.act_generate.setEnabled(m.ready)
         self.act_export.setEnabled(m.dance is not None)
         self.act_play.setEnabled(m.song is not None)
         self.act_play_bar.setEnabled(m.song is not None and has_sel)
         self.act_clear.setEnabled(any(m.bar(b).segment is not None for b in bars))
-        self.act_lock.setEnabled(any(m.bar(b).segment is not None and not m.bar(b).locked for b in bars))
+        with_move = [b for b in bars if m.bar(b).segment is not None]
+        locked = bool(with_move) and all(m.bar(b).locked for b in with_move)
+        self.act_lock.setEnabled(bool(with_move))
+        self.act_lock.setChecked(locked)
+        self.act_lock.setText(self.tr("Un&lock Bar") if locked else self.tr("&Lock Bar"))
+        self.act_lock.setIcon(_icon("unlock" if locked else "lock"))
         self.act_unlock.setEnabled(any(m.bar(b).locked for b in bars))
         self.act_grid.setEnabled(m.song is not None)
 
@@ -565,6 +577,11 @@ class MainWindow(QMainWindow):
         if cmd.changes_anything:
             self._push(cmd)
 
+    def _lock_toggled(self):
+        # the action has already flipped its check mark: it says what the bars are to become
+        self.do_lock(self.act_lock.isChecked())
+        self._update_actions()
+
     def do_clear(self):
         cmd = ClearBarCommand(self.model, self.model.selected_bars())
         if cmd.changes_anything:
@@ -595,8 +612,7 @@ class MainWindow(QMainWindow):
                 self.info(self.tr("The bars or settings changed while generating; press Generate again."))
                 return
             self._push(GenerateCommand(m, dance))
-            self.info(self.tr("Dance generated: %1 bars, cost %2").replace("%1", str(len(dance.assignments)))
-                      .replace("%2", f"{dance.total_cost:.2f}"))
+            self.info(generated_message(self.tr, dance))
 
         self.jobs.start(self.tr("Generating"), job, done, on_cancel=lambda: self.info(self.tr("Generate cancelled")))
 
@@ -633,6 +649,14 @@ class MainWindow(QMainWindow):
             else:
                 menu.addAction(a)
         return menu
+
+    def show_help(self, tab: str = "workflow"):
+        from .help_dialog import HelpDialog
+
+        self.help_dialog = HelpDialog([self.act_undo, self.act_redo] + self.actions(), self, tab=tab)
+        if self.interactive:
+            self.help_dialog.show()
+        return self.help_dialog
 
     def _timeline_menu(self, global_pos):
         self.bar_menu().exec(global_pos)
@@ -679,9 +703,22 @@ class MainWindow(QMainWindow):
         if self.model.dance is None:
             self.show_error(self.tr("Nothing to export yet: press Generate first."))
             return
-        path, _ = QFileDialog.getSaveFileName(self, self.tr("Export BVH"), "dance.bvh", self.tr("BVH motion (*.bvh)"))
+        path, _ = QFileDialog.getSaveFileName(self, self.tr("Export BVH"), self.export_suggestion(),
+                                              self.tr("BVH motion (*.bvh)"))
         if path:
             self.export_bvh(path)
+
+    def export_suggestion(self) -> str:
+        """Where Export first proposes to write: beside the project, named after it
+        (else after the song; the demo's dance is demo_dance.bvh)."""
+        m = self.model
+        if m.project_path:
+            return str(Path(m.project_path).with_suffix(".bvh"))
+        if m.is_demo:
+            return "demo_dance.bvh"
+        if m.song_path:
+            return Path(m.song_path).stem + "_dance.bvh"
+        return "dance.bvh"
 
     def _fill_recent(self):
         self.recent_menu.clear()
@@ -793,15 +830,28 @@ class MainWindow(QMainWindow):
 
         def done(report):
             self.model.set_library(lib, lib.path)
-            msg = self.tr("Imported %1 files (%2 unchanged, %3 refused); library has %4 moves").replace(
-                "%1", str(len(report.imported))).replace("%2", str(len(report.unchanged))).replace(
-                "%3", str(len(report.refused))).replace("%4", str(len(lib)))
-            self.info(msg)
-            if report.refused:
-                first = report.refused[0]
-                self.show_error(self.tr("Some files were refused, e.g. %1").replace("%1", f"{first[0]}: {first[1]}"))
+            self.show_import_result(report, paths)
 
         self.jobs.start(self.tr("Importing motions"), job, done)
+
+    def show_import_result(self, report, paths):
+        """The status bar says what came in; when something was refused or nothing
+        was found, a panel that stays lists the files and why."""
+        from .import_result import ImportResultDialog, import_summary, needs_attention
+
+        n = len(self.model.library) if self.model.library is not None else 0
+        self.info(import_summary(self.tr, report, paths, n))
+        self.last_import = (report, [str(p) for p in paths])
+        if not needs_attention(report):
+            return
+        if report.refused:
+            self.errors.append(import_summary(self.tr, report, paths, n))
+        old = getattr(self, "import_result", None)
+        if old is not None:
+            old.close()
+        self.import_result = ImportResultDialog(report, paths, n, self)
+        if self.interactive:
+            self.import_result.show()
 
     def _on_demo_library(self) -> bool:
         lp = self.model.library_path
@@ -1261,20 +1311,18 @@ class MainWindow(QMainWindow):
 
     def _restore_window_state(self):
         s = app_settings.settings()
-        geo = s.value("window/geometry")
-        state = s.value("window/state")
-        if isinstance(geo, QByteArray):
-            self.restoreGeometry(geo)
-        if isinstance(state, QByteArray):
-            self.restoreState(state)
+        window_layout.restore_layout(self, s.value("window/geometry"), s.value("window/state"))
+
+    def resizeEvent(self, ev):
+        super().resizeEvent(ev)
+        window_layout.relayout(self)
 
     def closeEvent(self, ev):
         if not self._confirm_discard():
             ev.ignore()
             return
         s = app_settings.settings()
-        s.setValue("window/geometry", self.saveGeometry())
-        s.setValue("window/state", self.saveState())
+        window_layout.save_layout(self, s)
         s.sync()
         self.jobs.cancel_all()
         self.jobs.wait_idle(10.0)

@@ -15,8 +15,9 @@ STYLE = ("#playOverlay { background: rgba(255, 200, 61, 235); color: #1d1d1d; fo
 
 
 class PlayOverlay(QPushButton):
-    def __init__(self, covered: QWidget, text: str):
+    def __init__(self, covered: QWidget, text: str, short_text: str = "▶"):
         super().__init__(text, covered.parentWidget())
+        self._texts = (text, short_text)
         self.setObjectName("playOverlay")
         self.setStyleSheet(STYLE)
         self.setCursor(Qt.PointingHandCursor)
@@ -33,7 +34,11 @@ class PlayOverlay(QPushButton):
 
     def _place(self):
         g = self._covered.geometry()
+        self.setText(self._texts[0])
         self.adjustSize()
+        if self.width() > g.width() - 24:  # a small view: the arrow alone
+            self.setText(self._texts[1])
+            self.adjustSize()
         self.move(g.x() + (g.width() - self.width()) // 2, g.y() + g.height() - self.height() - 24)
 
     def eventFilter(self, obj: QObject, ev: QEvent) -> bool:

@@ -142,7 +142,7 @@ class TimelineView(QWidget):
         self.plot.setFocusPolicy(Qt.StrongFocus)
         self.plot.hideAxis("left")
         self.plot.setMenuEnabled(False)
-        self.plot.setLabel("bottom", self.tr("time (s)"))
+        self.plot.getPlotItem().getAxis("bottom").setToolTip(self.tr("time (s): click to move the play head"))
         self.plot.setMinimumHeight(120)
         vb = self.plot.getViewBox()
         vb.setMouseEnabled(x=True, y=False)

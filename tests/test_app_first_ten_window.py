@@ -1,0 +1,156 @@
+"""Issue 17 in the whole window (pytest-qt): the demo opens dancing (3), buttons
+that agree (9), small windows (8), Export's name (10), Help and words (7), and
+the import panel (6)."""
+from __future__ import annotations
+
+import pytest
+
+from test_app_support import close_window, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+
+from app import settings as app_settings  # noqa: E402
+from app.views.main_window import MainWindow  # noqa: E402
+from app.views.window_layout import MIN_HEIGHT, MIN_WIDTH  # noqa: E402
+
+
+def _window(qtbot, size=(1400, 900)):
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    win.resize(*size)
+    win.show()
+    qtbot.waitExposed(win)
+    return win
+
+
+@pytest.fixture
+def demo(qtbot, home):
+    win = _window(qtbot)
+    win.load_demo()
+    assert win.panel.title.text() == "Preparing the demo…"  # not "Open a song to start."
+    assert win.viewport.label() == "Preparing the demo…"
+    assert win.wait_idle(300)
+    qtbot.waitUntil(lambda: any(c.seg_id is not None for c in win.panel.cells), timeout=60000)
+    yield win
+    close_window(win)
+
+
+def test_the_demo_opens_dancing_with_bar_1_selected_and_a_big_play(qtbot, demo):
+    m = demo.model
+    assert m.dance is not None and m.dance.motion.n_frames > 0
+    assert demo.viewport.motion() is m.dance.motion
+    assert m.selection() == (0, 0)
+    assert all(c.seg_id is not None for c in demo.panel.cells) and demo.panel.timer.isActive()
+    assert all(m.bar(b).origin == "generated" for b in range(m.n_bars))
+    # the starting state is not an edit: nothing to undo, nothing unsaved
+    assert demo.undo_stack.count() == 0 and not demo.isWindowModified()
+    assert demo.play_overlay.isVisible() and "Play" in demo.play_overlay.text()
+    assert "Preparing" not in demo.panel.title.text()
+    demo.play_overlay.click()
+    assert demo.playback.is_playing() and not demo.play_overlay.isVisible()
+    demo.playback.pause()
+
+
+def test_lock_is_one_toggle(qtbot, demo):
+    m = demo.model
+    m.set_selection(3)
+    a = demo.act_lock
+    assert a.isCheckable() and a.isEnabled() and not a.isChecked() and "Lock" in a.text().replace("&", "")
+    a.trigger()
+    assert m.bar(3).locked and a.isChecked() and a.isEnabled() and a.text().replace("&", "") == "Unlock Bar"
+    a.trigger()
+    assert not m.bar(3).locked and not a.isChecked() and a.text().replace("&", "") == "Lock Bar"
+    demo.undo_stack.undo()
+    assert m.bar(3).locked and a.isChecked()
+
+
+def test_set_agrees_between_toolbar_and_panel_after_undoing_a_search(qtbot, demo):
+    m = demo.model
+    demo.do_search()
+    assert demo.wait_idle(120)
+    m.set_selected_candidate(m.page(0)[0])
+    assert demo.act_set.isEnabled() and demo.panel.set_button.isEnabled()
+    demo.undo_stack.undo()  # back to the first page: the selected candidate is not on it
+    qtbot.wait(20)
+    assert demo.act_set.isEnabled() == demo.panel.set_button.isEnabled()
+    assert demo.act_set.isEnabled() == (m.selected_candidate in m.page(0))
+
+
+def test_the_play_button_keeps_its_width(qtbot, demo):
+    button = demo.main_toolbar.widgetForAction(demo.act_play)
+    w = button.width()
+    demo.toggle_play()
+    qtbot.wait(30)
+    assert button.width() == w and "Pause" in demo.act_play.text()
+    demo.toggle_play()
+    qtbot.wait(30)
+    assert button.width() == w
+
+
+def test_generate_speaks_of_joins_not_cost(qtbot, demo):
+    demo.do_generate()
+    assert demo.wait_idle(300)
+    msg = demo.statusBar().currentMessage()
+    assert msg.startswith("Generated ") and "joins:" in msg and "cost" not in msg
+
+
+def test_export_suggests_the_projects_name(qtbot, demo, tmp_path):
+    assert demo.export_suggestion() == "demo_dance.bvh"
+    assert demo.save_project(tmp_path / "Salsa night.furitsuke")
+    assert demo.export_suggestion() == str((tmp_path / "Salsa night.bvh").resolve())
+
+
+def test_help_menu_opens_on_each_part(qtbot, demo):
+    titles = [a.text().replace("&", "") for a in demo.menuBar().actions()]
+    assert "Help" in titles
+    demo.act_help_keys.trigger()
+    dlg = demo.help_dialog
+    assert dlg.tabs.currentWidget() is dlg.pages["shortcuts"]
+    text = dlg.pages["shortcuts"].toPlainText()
+    for word in ("Generate", "Ctrl+G", "Undo", "Ctrl+Z", "Play", "Space"):
+        assert word in text, (word, text)
+
+
+def test_small_windows_keep_everything_reachable_and_recover(qtbot, demo):
+    assert demo.minimumSize().width() >= MIN_WIDTH and demo.minimumSize().height() >= MIN_HEIGHT
+    for size in ((1000, 700), (MIN_WIDTH, MIN_HEIGHT)):
+        demo.resize(*size)
+        qtbot.wait(80)
+        tb = demo.main_toolbar
+        for action in (demo.act_search, demo.act_set, demo.act_generate, demo.act_export, demo.act_play):
+            button = tb.widgetForAction(action)
+            assert button is not None and button.isVisible(), f"{action.text()} in the toolbar's overflow at {size}"
+            assert button.geometry().right() <= tb.width()
+        for b in (demo.panel.search_button, demo.panel.set_button):
+            assert b.isVisible() and not b.visibleRegion().isEmpty(), f"{b.text()} hidden at {size}"
+        assert demo.viewport.width() >= 300 and demo.viewport.height() >= 200, (size, demo.viewport.size())
+        legend = demo.timeline.legend
+        assert legend.mapTo(demo, legend.rect().topLeft()).y() >= demo.panel_dock.geometry().bottom()
+    demo.resize(1400, 900)
+    qtbot.wait(80)
+    assert demo.panel_dock.width() >= 600 and demo.timeline_dock.height() >= 200  # not left squashed
+
+
+def test_a_squashed_layout_is_never_saved_or_restored(qtbot, home):
+    win = _window(qtbot)
+    close_window(win)  # a good layout saved
+    s = app_settings.settings()
+    good = s.value("window/state")
+    win = _window(qtbot, (MIN_WIDTH, MIN_HEIGHT))
+    win.resizeDocks([win.panel_dock], [10], __import__("PySide6.QtCore", fromlist=["Qt"]).Qt.Horizontal)
+    qtbot.wait(50)
+    close_window(win)
+    again = _window(qtbot)
+    qtbot.wait(80)
+    assert again.panel_dock.width() >= 600, again.panel_dock.width()
+    assert app_settings.settings().value("window/state") is not None and good is not None
+    close_window(again)
+
+
+def test_an_import_of_nothing_says_so_and_stays(qtbot, demo, tmp_path):
+    folder = tmp_path / "photos"
+    folder.mkdir()
+    (folder / "cat.jpg").write_bytes(b"\xff\xd8")
+    demo.import_bvh([str(folder)])
+    assert demo.wait_idle(120)
+    qtbot.wait(50)
+    assert demo.import_result is not None
+    assert demo.import_result.summary.text().startswith("No BVH files found")
