@@ -134,7 +134,8 @@ def test_declining_the_restore_starts_clean(crashed, tmp_path):
     assert proc.returncode == 0, proc.stdout.read().decode(errors="replace")[-3000:]
     after = json.loads(after_path.read_text())
     assert after["demo"] and not after["modified"]
-    assert all(b["segment"] is None for b in after["snapshot"]["bars"])
+    # the demo as it opens: every bar generated, nothing set or locked by hand
+    assert all(b["origin"] == "generated" and not b["locked"] for b in after["snapshot"]["bars"])
     assert not (home / "recovery.furitsuke.json").exists()
 
 
@@ -260,13 +261,14 @@ def test_exception_in_the_middle_of_an_edit_keeps_the_edit(hooked, qtbot, monkey
             raise RuntimeError("the model failed half-way")
 
     monkeypatch.setattr(m, "set_bar_states", fails_on_the_second)
+    six = m.bar(6).segment  # as the demo opened
     m.set_selection(4, 6)
     m.set_selected_candidate(9)
     _run_in_timer(qtbot, win.do_set)
     monkeypatch.setattr(m, "set_bar_states", real)
     bars = _recovered_bars(home)
     assert bars == [b.to_json() for b in m.bars()]
-    assert [bars[b]["segment"] for b in (1, 4, 5, 6)] == [5, 9, 9, None]  # up to the failure
+    assert [bars[b]["segment"] for b in (1, 4, 5, 6)] == [5, 9, 9, six]  # up to the failure
     _check_report(win, home, "the model failed half-way")
     n = win.undo_stack.count()
     _set(win, 10, 13)

@@ -274,6 +274,7 @@ def test_drop_a_bvh_folder_imports_it_and_a_project_file_opens(qtbot, window, tm
     open_demo(win)
     lib_path = tmp_path / "mine.sqlite"
     m.set_library(Library.open(lib_path), lib_path)
+    m.set_song(m._base_song, m.grid)  # the timeline starts over, as an import onto the demo does
     assert len(m.library) == 0
     moves = demo_paths().moves_dir
     mime = QMimeData()
@@ -343,12 +344,12 @@ def test_search_result_is_dropped_if_the_bar_changed_meanwhile(qtbot, window):
 def test_cancel_a_generate_leaves_the_project_as_it_was(qtbot, window):
     win, m = window, window.model
     open_demo(win)
-    before = m.snapshot()
+    before, opening_dance = m.snapshot(), m.dance  # the demo opens with its dance
     win.do_generate()
     assert win.jobs.busy
     win.job_cancel.click()
     assert win.wait_idle(120)
-    assert m.snapshot() == before and win.undo_stack.count() == 0 and m.dance is None
+    assert m.snapshot() == before and win.undo_stack.count() == 0 and m.dance is opening_dance
     assert not win.job_progress.isVisible()
     win.do_generate()
     assert win.wait_idle(120)
@@ -360,11 +361,12 @@ def test_a_dance_made_with_old_settings_is_not_pushed(qtbot, window):
 
     win, m = window, window.model
     open_demo(win)
+    opening_dance = m.dance
     win.do_generate()
     assert win.jobs.busy
     win._push(SettingsCommand(m, {**m.settings, "music_weight": float(m.settings["music_weight"]) + 0.5}))
     assert win.wait_idle(120)
-    assert m.dance is None and win.undo_stack.count() == 1  # only the settings change
+    assert m.dance is opening_dance and win.undo_stack.count() == 1  # only the settings change
     assert "settings changed while generating" in win.statusBar().currentMessage()
     win.do_generate()
     assert win.wait_idle(120)

@@ -83,10 +83,42 @@ def _readme_test_command() -> str:
 def test_ci_runs_the_readme_test_command():
     cmd = _readme_test_command()
     assert cmd.count("\n") == 0, "the README's test command must be one line"
-    assert "pip install -e '.[test]'" in cmd and "python -m pytest" in cmd and "xvfb-run" in cmd
+    assert cmd == "./setup.sh test"
+    # what that command does: the apt packages the tests need, the venv and package, the whole suite
+    setup = (ROOT / "setup.sh").read_text(encoding="utf-8")
+    assert "pip install -q -e '.[test]'" in setup and "python -m pytest" in setup and "xvfb-run" in setup
+    for pkg in ("xvfb", "libxcb-cursor0", "libportaudio2", "pulseaudio"):
+        assert pkg in setup
+    assert "sudo" in setup and "apt-get install" in setup
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert "ci:test-command" in ci and '"$TEST_CMD"' in ci
     assert '-eq 5' in ci  # "no tests ran" is a failure
+
+
+def test_the_setup_script_installs_only_what_is_missing():
+    """./setup.sh asks dpkg for each package and installs only the missing ones
+    (run here with a dpkg that says "installed" to everything, and no pip or venv
+    work: a stub python3 answers the venv probe and stops the script there)."""
+    import os
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        bin_dir = Path(d)
+        (bin_dir / "dpkg").write_text("#!/bin/sh\necho \"$@\" >> %s/asked\nexit 0\n" % d)
+        (bin_dir / "apt-get").write_text("#!/bin/sh\necho apt-get \"$@\" >> %s/apt\nexit 0\n" % d)
+        (bin_dir / "python3").write_text("#!/bin/sh\nexit 0\n")
+        for f in ("dpkg", "apt-get", "python3"):
+            os.chmod(bin_dir / f, 0o755)
+        clone = bin_dir / "clone"
+        clone.mkdir()
+        (clone / "setup.sh").write_text((ROOT / "setup.sh").read_text(encoding="utf-8"))
+        env = dict(os.environ, PATH=f"{bin_dir}:/usr/bin:/bin")
+        r = subprocess.run(["bash", str(clone / "setup.sh"), "test"], cwd=clone, env=env,
+                           capture_output=True, text=True, timeout=60)
+        asked = (bin_dir / "asked").read_text()
+        assert "-s pulseaudio" in asked and "-s libxcb-cursor0" in asked
+        assert not (bin_dir / "apt").exists(), "installed packages that were there"
+        assert r.returncode != 0  # no real venv here: it stops at the venv step, after the system check
 
 
 def test_readme_documents_every_sub_command():

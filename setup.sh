@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# Furitsuke on a fresh Debian/Ubuntu machine (Python 3.10+), in one command:
+#
+#   ./setup.sh start [ARGS...]   install what is missing, then start the editor on the demo
+#   ./setup.sh test  [ARGS...]   install what is missing, then run the whole test suite (what .ci/run runs)
+#
+# "What is missing": the system packages Qt, OpenGL and audio need (apt; sudo is
+# asked for when not root), then a virtual environment in .venv with Furitsuke
+# installed into it (editable). Run again at any time: what is there is kept.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")"
+what="${1:-start}"
+shift || true
+case "$what" in start|test) ;; *) echo "usage: ./setup.sh start|test [ARGS...]" >&2; exit 2 ;; esac
+
+# Qt's xcb platform plugin, Mesa's OpenGL, PortAudio and libsndfile; Xvfb/xauth to run the tests without a screen;
+# PulseAudio for the test that records what the editor plays.
+APT_PACKAGES=(
+    libgl1 libgl1-mesa-dri libegl1 libopengl0 libglx-mesa0
+    libxkbcommon-x11-0 libxcb-icccm4 libxcb-image0 libxcb-keysyms1 libxcb-randr0
+    libxcb-render-util0 libxcb-shape0 libxcb-xinerama0 libxcb-xkb1 libxcb-cursor0
+    libfontconfig1 libdbus-1-3
+    libportaudio2 libsndfile1
+)
+if [ "$what" = test ]; then
+    APT_PACKAGES+=(xvfb xauth pulseaudio pulseaudio-utils)
+fi
+
+missing=()
+if command -v dpkg >/dev/null 2>&1; then
+    for pkg in "${APT_PACKAGES[@]}"; do
+        dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+    done
+fi
+# Debian's system Python needs python3-venv for "python3 -m venv" (a pyenv or python.org build has it).
+python3 -c "import ensurepip, venv" >/dev/null 2>&1 || missing+=("python3-venv")
+if [ "${#missing[@]}" -gt 0 ]; then
+    SUDO=""
+    if [ "$(id -u)" -ne 0 ]; then
+        if ! command -v sudo >/dev/null 2>&1; then
+            echo "setup: these system packages are missing; install them as root, then run this again:" >&2
+            echo "  apt-get install -y ${missing[*]}" >&2
+            exit 1
+        fi
+        SUDO="sudo"
+        echo "setup: installing system packages (sudo will ask for your password): ${missing[*]}"
+    else
+        echo "setup: installing system packages: ${missing[*]}"
+    fi
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+if [ ! -x .venv/bin/python ]; then
+    python3 -m venv .venv
+fi
+. .venv/bin/activate
+export PIP_DISABLE_PIP_VERSION_CHECK=1
+if [ "$what" = test ]; then
+    pip install -q -e '.[test]'
+    exec xvfb-run -a -s "-screen 0 1600x1000x24" python -m pytest -n 2 "$@"
+fi
+pip install -q -e .
+exec furitsuke --demo "$@"
