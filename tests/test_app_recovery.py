@@ -431,6 +431,8 @@ def report(k):
     if k == 5:
         out.with_suffix(".ready").write_text("ok")
 
+window.model.set_song(window.model._base_song)  # from empty bars, as the reference (the demo opens danced)
+window.undo_stack.clear()
 drive_edits(window, int(os.environ["FURITSUKE_TEST_SEED"]), 100000, report)
 out.with_suffix(".finished").write_text("ok")
 '''

@@ -1,0 +1,171 @@
+"""The monkey: random gestures on the running editor (run by tests/test_monkey.py
+through ``FURITSUKE_TEST_SCRIPT``; ``window`` and ``app`` are given).
+
+Settings (environment): ``FURITSUKE_MONKEY_SEED``, ``FURITSUKE_MONKEY_SECONDS``,
+``FURITSUKE_MONKEY_LOG`` (each gesture is appended, so a failure can be read
+and replayed with the same seed), ``FURITSUKE_MONKEY_FILES`` (JSON: songs,
+BVH files and folders, junk files to drop).
+"""
+import json
+import os
+import random
+import time
+from pathlib import Path
+
+from PySide6.QtCore import QMimeData, QPoint, QPointF, Qt, QTimer, QUrl
+from PySide6.QtGui import QDropEvent, QKeySequence
+from PySide6.QtTest import QTest
+from PySide6.QtWidgets import QAbstractButton, QApplication, QFileDialog, QWidget
+
+seed = int(os.environ["FURITSUKE_MONKEY_SEED"])
+seconds = float(os.environ.get("FURITSUKE_MONKEY_SECONDS", "20"))
+log_path = Path(os.environ["FURITSUKE_MONKEY_LOG"])
+files = json.loads(os.environ.get("FURITSUKE_MONKEY_FILES", "{}"))
+rng = random.Random(seed)
+window.interactive = False  # no modal questions: the monkey answers nothing
+# A file dialog is a user pressing Cancel (the monkey drops files instead).
+QFileDialog.getOpenFileName = staticmethod(lambda *a, **k: ("", ""))
+QFileDialog.getSaveFileName = staticmethod(lambda *a, **k: ("", ""))
+QFileDialog.getExistingDirectory = staticmethod(lambda *a, **k: "")
+end = time.monotonic() + seconds
+project = str(log_path.with_name("monkey.furitsuke"))
+
+# keys a user presses; not the ones that open a file dialog or quit
+KEYS = ["Space", "Shift+Space", "Ctrl+Z", "Ctrl+Shift+Z", "Ctrl+F", "Ctrl+Return", "Ctrl+G", "Delete",
+        "Ctrl+L", "Ctrl+Shift+L", "Escape", "1", "2", "3", "4", "5", "6", "Alt+1", "Alt+3", "Left", "Right",
+        "Shift+Left", "Shift+Right", "Home", "End", "+", "-", "F"]
+SIZES = [(800, 550), (1000, 700), (1400, 900), (900, 620), (1200, 800)]
+
+
+def note(text):
+    with open(log_path, "a", encoding="utf-8") as f:
+        f.write(f"{time.monotonic():.3f} {text}\n")
+
+
+def visible_widgets():
+    return [w for w in window.findChildren(QWidget) if w.isVisible() and w.width() > 4 and w.height() > 4
+            and w.window() is window]
+
+
+def random_point(w):
+    return QPoint(rng.randrange(1, max(2, w.width() - 1)), rng.randrange(1, max(2, w.height() - 1)))
+
+
+def click():
+    ws = visible_widgets()
+    w = rng.choice(ws)
+    if isinstance(w, QAbstractButton) and "quit" in w.text().lower():
+        return
+    p = random_point(w)
+    button = rng.choice([Qt.LeftButton, Qt.LeftButton, Qt.LeftButton, Qt.RightButton])
+    note(f"click {type(w).__name__} {w.objectName()} {p.x()},{p.y()} {button}")
+    if button == Qt.RightButton:
+        return  # a context menu would block in its own loop; the bar menu's actions are keys here
+    QTest.mouseClick(w, button, Qt.NoModifier, p)
+
+
+def click_timeline():
+    tl = window.timeline
+    m = window.model
+    if m.song is None:
+        return
+    t = rng.uniform(0.0, float(m.song.duration))
+    where = rng.choice(["strip", "wave", "ruler"])
+    p = {"strip": tl.strip_point, "wave": tl.wave_point, "ruler": tl.ruler_point}[where](t)
+    target = tl.plot.viewport()
+    mods = Qt.ShiftModifier if rng.random() < 0.2 else Qt.NoModifier
+    note(f"timeline {where} {t:.2f}")
+    QTest.mouseClick(target, Qt.LeftButton, mods, target.mapFrom(tl, p))
+
+
+def drag():
+    w = rng.choice([window.viewport, window.timeline.plot.viewport()] + [c.view for c in window.panel.cells])
+    a, b = random_point(w), random_point(w)
+    note(f"drag {type(w).__name__} {a.x()},{a.y()} -> {b.x()},{b.y()}")
+    QTest.mousePress(w, Qt.LeftButton, Qt.NoModifier, a)
+    for i in range(1, 6):
+        QTest.mouseMove(w, a + (b - a) * i / 5)
+    QTest.mouseRelease(w, Qt.LeftButton, Qt.NoModifier, b)
+
+
+def key():
+    k = rng.choice(KEYS)
+    seq = QKeySequence(k)
+    combo = seq[0]
+    target = QApplication.focusWidget() or window
+    note(f"key {k} -> {type(target).__name__}")
+    QTest.keyClick(target, combo.key(), combo.keyboardModifiers())
+
+
+def undo_redo():
+    n = rng.randint(1, 4)
+    undo = rng.random() < 0.6
+    note(f"{'undo' if undo else 'redo'} x{n}")
+    for _ in range(n):
+        (window.undo_stack.undo if undo else window.undo_stack.redo)()
+
+
+def drop():
+    kinds = [k for k in ("songs", "bvh", "junk") if files.get(k)]
+    if os.path.exists(project):
+        kinds.append("project")
+    if not kinds:
+        return
+    kind = rng.choice(kinds)
+    path = project if kind == "project" else rng.choice(files[kind])
+    note(f"drop {kind} {path}")
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(path)])
+    window.dropEvent(QDropEvent(QPointF(300, 300), Qt.CopyAction, mime, Qt.LeftButton, Qt.NoModifier))
+
+
+def resize():
+    size = rng.choice(SIZES)
+    note(f"resize {size}")
+    window.resize(*size)
+
+
+def save():
+    if window.model.song is None:
+        return
+    note(f"save {project}")
+    window.save_project(project)
+
+
+def search_set_generate():
+    m = window.model
+    what = rng.choice(["search", "set", "generate", "mark"])
+    note(f"do {what}")
+    if what == "search":
+        window.do_search()
+    elif what == "set":
+        page = m.page(m.selected_bar) if m.selected_bar is not None and m.ready else []
+        if page:
+            m.set_selected_candidate(rng.choice(page))
+        window.do_set()
+    elif what == "generate":
+        window.do_generate()
+    elif m.selected_bar is not None and m.ready and m.page(m.selected_bar):
+        window.do_mark(rng.choice(m.page(m.selected_bar)), rng.random() < 0.7)
+
+
+GESTURES = [(click, 30), (click_timeline, 12), (drag, 8), (key, 25), (undo_redo, 8), (drop, 3),
+            (resize, 3), (save, 2), (search_set_generate, 9)]
+choices = [g for g, w in GESTURES for _ in range(w)]
+
+
+def step():
+    if time.monotonic() > end:
+        note("done")
+        window.jobs.cancel_all()
+        window.wait_idle(60)
+        window.undo_stack.setClean()
+        window._restored_dirty = False
+        QTimer.singleShot(0, app.quit)
+        return
+    rng.choice(choices)()
+    QTimer.singleShot(rng.choice([5, 20, 60, 150]), step)
+
+
+note(f"seed {seed}, {seconds:.0f} s")
+QTimer.singleShot(100, step)
