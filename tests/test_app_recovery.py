@@ -468,6 +468,7 @@ def test_sigkill_at_a_random_moment_restores_a_prefix_of_the_edits(tmp_path, qtb
     qtbot.addWidget(ref)
     ref.load_demo()
     assert ref.wait_idle(300) and ref.model.ready
+    ref.model.set_song(ref.model._base_song)  # empty bars, as the stream starts (the demo opens danced)
     initial = ref.model.snapshot()
 
     def states(seed, upto):
