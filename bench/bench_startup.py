@@ -142,6 +142,8 @@ def main() -> int:
     finally:
         shutil.rmtree(work, ignore_errors=True)
     print(f"command: {' '.join(cmd)}")
+    print(f"load average (1, 5, 15 min) at the end: {', '.join(f'{x:.2f}' for x in os.getloadavg())} "
+          f"on {os.cpu_count()} cores")
     print(f"first start (empty FURITSUKE_HOME, demo made) to the first moving figure: {first['moving']:.2f} s"
           "   (target < 10 s)")
     print(f"warm start to the first moving figure, median of {len(warm)}: {statistics.median(warm):.2f} s   "

@@ -108,11 +108,14 @@ def _library_holds(path: Path, n_segments) -> bool:
         return False
 
 
-def ensure_demo(data_dir=None, progress: Optional[Progress] = None) -> DemoPaths:
+def ensure_demo(data_dir=None, progress: Optional[Progress] = None, song_cache_dir=None) -> DemoPaths:
     """The demo song and library, built on first use (a few seconds), then instant.
 
     ``data_dir`` defaults to the user's data folder. Two processes starting at
-    once do not both build: the second waits for the first.
+    once do not both build: the second waits for the first. ``song_cache_dir``:
+    while the moves are built and imported, the song is analysed into that
+    song cache by a second process (the other core), so ``load_song`` then
+    finds it there.
     """
     progress = progress or NULL
     folder = demo_folder(data_dir)
@@ -141,7 +144,7 @@ def ensure_demo(data_dir=None, progress: Optional[Progress] = None) -> DemoPaths
         break
     try:
         if not is_current(folder):
-            _build(folder, progress)
+            _build(folder, progress, song_cache_dir)
     finally:
         lock.unlink(missing_ok=True)
     return _paths(folder)
@@ -177,14 +180,50 @@ def _clear(folder: Path) -> None:
         shutil.rmtree(paths.moves_dir)
 
 
-def _build(folder: Path, progress: Progress) -> None:
-    from .bvh import write_bvh
-    from .library import Library
-
+def _build(folder: Path, progress: Progress, song_cache_dir=None) -> None:
     paths = _paths(folder)
     _clear(folder)
     progress.update(0.0, "making the demo song")
     synth.write_demo_song(paths.song_path)
+    analysis = _analyse_song_aside(paths.song_path, song_cache_dir) if song_cache_dir is not None else None
+    try:
+        _build_moves(folder, paths, progress)
+        if analysis is not None:
+            while analysis.poll() is None:  # its result is only a cache entry: a failure costs time, not the demo
+                progress.check()
+                time.sleep(0.05)
+    finally:
+        if analysis is not None and analysis.poll() is None:
+            analysis.kill()
+            analysis.wait()
+    progress.update(1.0, "demo ready")
+
+
+def _analyse_song_aside(song_path: Path, cache_dir):
+    """Start analysing the demo song into ``cache_dir`` in another process, or None
+    where there is no Python to start (a frozen build)."""
+    import subprocess
+    import sys
+
+    if getattr(sys, "frozen", False):
+        return None
+    code = "import sys; from engine import demo; demo._analyse_main(sys.argv[1], sys.argv[2])"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(Path(__file__).resolve().parents[1])] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
+    try:
+        return subprocess.Popen([sys.executable, "-c", code, str(song_path), str(cache_dir)], env=env,
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError:
+        return None
+
+
+def _analyse_main(song_path: str, cache_dir: str) -> None:
+    load_song(_paths(Path(song_path).parent), cache_dir=cache_dir)
+
+
+def _build_moves(folder: Path, paths: DemoPaths, progress: Progress) -> None:
+    from .bvh import write_bvh
+    from .library import Library
 
     progress.update(0.15, "making the demo moves")
     paths.moves_dir.mkdir(parents=True, exist_ok=True)
@@ -214,4 +253,3 @@ def _build(folder: Path, progress: Progress) -> None:
     }
     with replacing(folder / STAMP_NAME) as tmp:
         tmp.write_text(json.dumps(stamp, indent=2), encoding="utf-8")
-    progress.update(1.0, "demo ready")

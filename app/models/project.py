@@ -524,7 +524,7 @@ def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
         from engine import demo
         from engine.library import Library
 
-        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.75))
+        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.75), song_cache_dir=cache_dir)
         lib = Library.open(paths.library_path)
         song = demo.load_song(paths, cache_dir=cache_dir, progress=progress.sub(0.75, 0.9))  # its known beats
         dance = demo.first_dance(lib, song, music_weight=float(settings["music_weight"]), fps=float(settings["fps"]),
