@@ -300,3 +300,13 @@ def test_help_has_the_workflow_the_shortcuts_and_the_data_folder(qtbot, home):
     for word in ("Open a song", "Click a bar", "Search", "Generate", "Export"):
         assert word in steps
     assert str(home) in dlg.pages["data"].toPlainText()
+
+
+def test_take_short_names_drop_what_a_folder_shares_but_never_a_number():
+    from app.views.candidate_panel import take_short_names
+
+    names = take_short_names(["/m/salsa/60_01_scaled.bvh", "/m/salsa/61_01_scaled.bvh", "/m/cmu/05_20-mb.bvh",
+                              "/m/cmu/05_20-daz.bvh", "/m/cmu/94_01.bvh", "/m/one/take_7.bvh"])
+    assert names["/m/salsa/60_01_scaled.bvh"] == "60_01" and names["/m/salsa/61_01_scaled.bvh"] == "61_01"
+    assert names["/m/cmu/05_20-mb.bvh"] == "05_20-mb" and names["/m/cmu/94_01.bvh"] == "94_01"
+    assert names["/m/one/take_7.bvh"] == "take_7"  # alone in its folder: nothing is shared

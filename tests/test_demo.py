@@ -231,8 +231,6 @@ def test_the_demo_opens_on_its_true_beats_which_the_tracker_agrees_with(built, t
 def test_the_song_is_analysed_aside_while_the_moves_are_built(tmp_path):
     """ensure_demo(song_cache_dir=...) leaves the song's analysis in that cache
     (made by a second process), the same analysis load_song makes in-process."""
-    from engine.song import _cache_key, _source_digest  # noqa: F401  (the cache is keyed by the code)
-
     cache = tmp_path / "cache"
     paths = demo.ensure_demo(tmp_path / "home", song_cache_dir=cache)
     entries = list((cache / "songs").glob("*.npz"))

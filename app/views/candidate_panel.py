@@ -8,6 +8,7 @@ candidate. The panel only emits requests; the window turns them into commands.
 """
 from __future__ import annotations
 
+import re
 from pathlib import PurePath
 from typing import Optional
 
@@ -35,6 +36,33 @@ GOOD_STYLE = (f"#good:checked {{ background: {GOOD_COLOR}; color: #1d1d1d; font-
               f"border: 1px solid #b58900; border-radius: 3px; padding: 2px 6px; }}")
 
 
+def take_short_names(paths) -> dict[str, str]:
+    """Each take's short name: its file name without extension, less the words
+    every take of its folder shares at the start or the end, numbers excepted
+    (``60_01_scaled`` and ``61_01_scaled`` are ``60_01`` and ``61_01``), so what
+    tells takes apart is what stays in view."""
+    by_folder: dict[str, list[str]] = {}
+    for p in paths:
+        by_folder.setdefault(str(PurePath(str(p)).parent), []).append(str(p))
+    out = {}
+    for folder, members in by_folder.items():
+        words = [re.split(r"([_\- ])", PurePath(m).stem) for m in members]
+        lead = trail = 0
+        if len(members) > 1:
+            shortest = min(len(w) for w in words)
+            # shared words, and never a number (a take's number is what names it: 60_01, 61_01)
+            while lead < shortest - 1 and len({tuple(w[:lead + 2]) for w in words}) == 1 \
+                    and not any(ch.isdigit() for ch in words[0][lead]):
+                lead += 2  # a word and its separator
+            while trail < shortest - lead - 1 and len({tuple(w[len(w) - trail - 2:]) for w in words}) == 1 \
+                    and not any(ch.isdigit() for ch in words[0][len(words[0]) - trail - 1]):
+                trail += 2
+        for m, w in zip(members, words):
+            core = "".join(w[lead: len(w) - trail if trail else None]).strip("_- ")
+            out[m] = core or PurePath(m).stem
+    return out
+
+
 def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
     """``(name, tag, tooltip)`` per segment: the take's short name (its file name
     without extension; with its folder when two takes on the page share a name),
@@ -46,7 +74,8 @@ def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
             segs.append(library.segment(int(sid)))
         except Exception:
             segs.append(None)
-    stems = [PurePath(str(s.source_path)).stem if s is not None else "" for s in segs]
+    short = take_short_names([t.path for t in getattr(library, "takes", [])])
+    stems = [short.get(str(s.source_path), PurePath(str(s.source_path)).stem) if s is not None else "" for s in segs]
     out = []
     for s, sid, stem in zip(segs, seg_ids, stems):
         if s is None:
@@ -58,7 +87,7 @@ def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
                                          for o, st in zip(segs, stems) if st == stem):
             name = f"{path.parent.name}/{stem}"
         tag = f" #{s.index}" + (f" {MIRRORED}" if s.mirrored else "")
-        full = f"{stem}, move {s.index}" + (" (mirrored)" if s.mirrored else "")
+        full = f"{path.stem}, move {s.index}" + (" (mirrored)" if s.mirrored else "")
         tooltip = f"{full}\n{s.source_path}\nframes {s.start_frame}–{s.end_frame}"
         out.append((name, tag, tooltip))
     return out
