@@ -87,7 +87,9 @@ def test_a_narrow_cell_elides_the_take_name_from_its_start_never_the_number(qtbo
 def test_good_is_unmistakable_and_does_not_change_width(qtbot, demo_model):
     panel = CandidatePanel(demo_model, view_factory=_flat_view_factory)
     qtbot.addWidget(panel)
+    panel.resize(700, 500)  # cells wide enough for the word (a narrow one shows the star alone)
     panel.show()
+    qtbot.waitExposed(panel)
     demo_model.set_selection(0)
     demo_model.put_first_entry(0, *_first_entry(demo_model, 0))
     good = panel.cells[0].good
