@@ -235,9 +235,6 @@ class SearchSession:
             raise RuntimeError("search() before first_page()")
         marks = self._changes(good, unmark, bad, unbad)
         self.k += 1
-        self.tau = self.focus.tau_decay ** self.k
-        if self.good or marks.get("good"):
-            self.tau = max(self.tau, self.focus.tau_floor)
         return self._advance(marks)
 
     def more_like(self, seg_id: int) -> list[int]:
@@ -260,6 +257,10 @@ class SearchSession:
 
     def _advance(self, marks: dict) -> list[int]:
         self._fold(marks)
+        if self.k:
+            self.tau = self.focus.tau_decay ** self.k
+            if self.good:
+                self.tau = max(self.tau, self.focus.tau_floor)
         rows = self._pick_page()
         self._record(rows, marks)
         return list(self.page)

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from engine import similarity as simmod
 from engine.errors import InputError
-from engine.search import TAU_DECAY, SearchSession, simulate_figure4
+from engine.experiments.figure4 import simulate_figure4
+from engine.search import FOCUSES, TAU_DECAY, SearchSession
 from engine.similarity import similarity_matrix
 
 
@@ -36,45 +38,90 @@ def synthetic_library(n, *, seed=0, clusters=0, spread=0.35, twins=False, k=6, d
         h = n // 2 * 2
         mirror[0:h:2], mirror[1:h:2] = np.arange(1, h, 2), np.arange(0, h, 2)
         intensity[1:h:2] = intensity[0:h:2]
+    # "moves" signatures: unit vectors scattered around the same clusters' centres.
+    D = simmod.TRAJ_DIM
+    if clusters:
+        tc = rng.normal(size=(clusters, D))
+        traj = tc[rng.integers(clusters, size=n)] + 3 * spread * rng.normal(size=(n, D))
+    else:
+        traj = rng.normal(size=(n, D))
+    traj = (traj / np.linalg.norm(traj, axis=1, keepdims=True)).astype(np.float32)
     feats = SimpleNamespace(eig_vecs=vecs, eig_vals=np.ascontiguousarray(vals), intensity_norm=intensity,
-                            mirror_row=mirror)
+                            mirror_row=mirror, traj=traj)
     ids = (rng.permutation(n) * 7 + 1000).astype(np.int64)
     return SimpleNamespace(ids=ids, features=feats)
 
 
-def naive_page(lib, bar, rho, tau, shown, good, exclude=(), page_size=6):
-    """Eq. 1 straight from SPEC §4, Python loops and float64, every candidate scored."""
-    f = lib.features
-    row = {int(i): r for r, i in enumerate(lib.ids)}
-    n = len(lib.ids)
+_SIGNALS: dict = {}
 
-    def sim(a, b):
-        if a == b:
-            return 1.0
+
+def naive_sim(f, a, b, measure):
+    """Sim straight from its definition, float64 and loops: Eros as SPEC §3 writes it;
+    "moves" by rebuilding each low-passed trajectory in time at 32 samples per bar
+    and trying every circular shift of up to 4 of them (±½ beat) in the time domain."""
+    if a == b:
+        return 1.0
+    if measure == "eros":
         va, vb = f.eig_vecs[a].astype(float), f.eig_vecs[b].astype(float)
         wa, wb = f.eig_vals[a].astype(float), f.eig_vals[b].astype(float)
         return sum(0.5 * (wa[k] + wb[k]) * abs(float(va[k] @ vb[k])) for k in range(len(wa)))
+    M, P, H = 32, simmod.TRAJ_POSE_DIM, simmod.TRAJ_HARMONICS
 
-    S = [row[i] for i in shown]
+    def signal(t):
+        t = t.astype(float)
+        x = np.tile(t[:P], (M, 1))
+        for h in range(1, H + 1):
+            re, im = t[P + (h - 1) * 2 * P:P + (h - 1) * 2 * P + P], t[P + (h - 1) * 2 * P + P:P + h * 2 * P]
+            ang = 2 * np.pi * h * np.arange(M) / M
+            x += np.sqrt(2) * (np.outer(np.cos(ang), re) - np.outer(np.sin(ang), im))
+        return x
+
+    sig = _SIGNALS.setdefault(id(f.traj), {})
+    xa = sig[a] if a in sig else sig.setdefault(a, signal(f.traj[a]))
+    xb = sig[b] if b in sig else sig.setdefault(b, signal(f.traj[b]))
+    c = max(float((xa * np.roll(xb, s, axis=0)).sum()) / M for s in range(-4, 5))
+    return math.exp(-(1.0 - min(c, 1.0)) / simmod.MOVES_SIGMA)
+
+
+def naive_page(lib, bar, rho, tau, shown, good, exclude=(), page_size=6, measure="eros", bad=(),
+               variety_from_marks=True):
+    """Eq. 1 straight from SPEC §4, Python loops and float64, every candidate scored;
+    with ``bad`` marks Φ's taste term is ``max Sim(L) − max Sim(N)``, and without
+    ``variety_from_marks`` the min term runs over the shown segments not marked Good."""
+    f = lib.features
+    row = {int(i): r for r, i in enumerate(lib.ids)}
+    n = len(lib.ids)
+    cache = {}
+
+    def sim(a, b):
+        key = (min(a, b), max(a, b))
+        if key not in cache:
+            cache[key] = naive_sim(f, a, b, measure)
+        return cache[key]
+
     L = [row[i] for i in good]
+    Nb = [row[i] for i in bad]
+    S = [row[i] for i in shown if variety_from_marks or i not in set(good)]
+    seen = {row[i] for i in shown}
     X = {row[i] for i in exclude}
     page = []
     for _ in range(page_size):
         barred = {int(f.mirror_row[p]) for p in page}
         best, best_score = None, -math.inf
         for m in range(n):
-            if m in S or m in X or m in barred:
+            if m in seen or m in X or m in barred:
                 continue
             min_term = min((1.0 - sim(m, s) for s in S), default=1.0)
-            max_term = max((sim(m, l) for l in L), default=0.0)
+            max_term = max((sim(m, l) for l in L), default=0.0) - max((sim(m, l) for l in Nb), default=0.0)
             score = rho * (1.0 - abs(bar - float(f.intensity_norm[m]))) + (1 - rho) * (
                 tau * min_term + (1 - tau) * max_term)
-            if score > best_score:
+            if score > best_score + 1e-9:
                 best, best_score = m, score
         if best is None:
             break
         page.append(best)
         S.append(best)
+        seen.add(best)
     return [int(lib.ids[r]) for r in page]
 
 
@@ -82,7 +129,7 @@ def naive_page(lib, bar, rho, tau, shown, good, exclude=(), page_size=6):
 def test_pages_equal_brute_force_eq1(seed, rho):
     lib = synthetic_library(36, seed=seed, twins=True, clusters=4)
     exclude = [int(lib.ids[5])]
-    s = SearchSession(lib, 0.37, rho=rho, exclude=exclude)
+    s = SearchSession(lib, 0.37, rho=rho, exclude=exclude, measure="eros", focus="paper")
     page = s.first_page()
     assert page == naive_page(lib, 0.37, rho, 1.0, [], [], exclude)
     rng = np.random.default_rng(seed)
@@ -102,7 +149,7 @@ def test_pages_equal_brute_force_eq1(seed, rho):
 def test_lazy_greedy_equals_eager_on_a_larger_clustered_library(seed, rho, spread):
     lib = synthetic_library(3000, seed=seed, clusters=20, spread=spread, twins=True)
     f = lib.features
-    s = SearchSession(lib, 0.6, rho=rho)
+    s = SearchSession(lib, 0.6, rho=rho, measure="eros", focus="paper")
     row = {int(i): r for r, i in enumerate(lib.ids)}
     s.first_page()
     for press in range(6):
@@ -124,7 +171,7 @@ def test_lazy_greedy_equals_eager_on_a_larger_clustered_library(seed, rho, sprea
 
 def test_first_page_uses_tau0_then_tau_decays_by_19_20():
     lib = synthetic_library(80, seed=3)
-    s = SearchSession(lib, 0.5)
+    s = SearchSession(lib, 0.5, focus="paper")
     assert (s.k, s.tau) == (0, 1.0)
     s.first_page()
     assert (s.k, s.tau) == (0, 1.0)
@@ -176,7 +223,7 @@ def test_mirrored_twin_never_on_the_same_page():
 def test_rho_one_ranks_purely_by_intensity_match():
     lib = synthetic_library(60, seed=6)
     bar = 0.42
-    s = SearchSession(lib, bar, rho=1.0)
+    s = SearchSession(lib, bar, rho=1.0, focus="paper")
     rel = 1.0 - np.abs(bar - lib.features.intensity_norm)
     order = [int(lib.ids[r]) for r in np.argsort(-rel, kind="stable")]
     got = s.first_page() + s.search(good=[s.page[0]]) + s.search(good=[s.page[-1]])
@@ -233,16 +280,129 @@ def test_remembered_state_is_not_shared_and_not_used_for_another_library():
     np.testing.assert_array_equal(d._max_sim_l, e._max_sim_l)
 
 
+def expected_weights(focus, rho, k, good_after):
+    """(ρ, τ) of the page after press ``k``, from the Focus definition in SPEC terms."""
+    tau = focus.tau_decay ** k
+    if good_after:
+        return rho * focus.music_with_marks, max(tau, focus.tau_floor)
+    return rho, tau
+
+
 def test_unmark_removes_from_good_set():
     lib = synthetic_library(100, seed=9, clusters=5)
     s = SearchSession(lib, 0.5)
     p = s.first_page()
     s.search(good=[p[0], p[1]])
+    shown_before = list(s.shown)
     s.search(unmark=[p[0]])
     assert s.good == [p[1]]
-    # The restored session recomputes max Sim(L) from what is left of L.
-    fresh = SearchSession.from_json(s.to_json(), lib)
+    # Against eq. 1 by brute force (not against the session itself): the page
+    # after the unmark is scored with max Sim over what is left of L.
+    rho, tau = expected_weights(s.focus, s.rho, 2, [p[1]])
+    assert s.page == naive_page(lib, 0.5, rho, tau, shown_before, [p[1]], measure=s.measure,
+                                variety_from_marks=s.focus.variety_from_marks)
+    # Replayed without the remembered vectors, the restored session continues the same way.
+    fresh = SearchSession.from_json(s.to_json(), lib, use_cache=False)
     assert fresh.search(good=[]) == s.search(good=[])
+
+
+@pytest.mark.parametrize("n", [40, 200])
+@pytest.mark.parametrize("measure,focus", [("eros", "paper"), ("moves", "paper"), ("moves", "quick"),
+                                           ("eros", "gentle")])
+def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, focus):
+    """Good, unmark, Not like this and its removal, over several presses, on a
+    small library and one large enough (> 64 rows) for the lazy greedy path;
+    each page equal to eq. 1 scored by brute force, and a replay without
+    remembered vectors continuing identically."""
+    lib = synthetic_library(n, seed=n + len(focus), clusters=5, twins=True)
+    s = SearchSession(lib, 0.44, rho=0.5, measure=measure, focus=focus)
+    f = FOCUSES[focus]
+    s.first_page()
+    assert s.page == naive_page(lib, 0.44, 0.5, 1.0, [], [], measure=measure)
+    rng = np.random.default_rng(n)
+    for press in range(1, 6):
+        page = s.page
+        good, unmark, bad, unbad = [page[0]], [], [], []
+        if press == 2:
+            bad = [page[1]]
+        if press == 3:
+            unmark = [s.good[0]]
+        if press == 4:
+            unbad = list(s.bad)
+            bad = [int(rng.choice(page[1:]))]
+        if press == 5:
+            unmark = list(s.good)
+            good = []
+        good_after = [i for i in s.good if i not in set(unmark) | set(bad)] + [i for i in good if i not in s.good]
+        bad_after = [i for i in s.bad if i not in set(unbad) | set(good)] + [i for i in bad if i not in s.bad]
+        shown = list(s.shown)
+        rho, tau = expected_weights(f, 0.5, press, good_after)
+        expected = naive_page(lib, 0.44, rho, tau, shown, good_after, measure=measure, bad=bad_after,
+                              variety_from_marks=f.variety_from_marks)
+        got = s.search(good=good, unmark=unmark, bad=bad, unbad=unbad)
+        assert (s.good, s.bad) == (good_after, bad_after), f"press {press}"
+        assert got == expected, f"press {press}"
+    replayed = SearchSession.from_json(json.loads(json.dumps(s.to_json())), lib, use_cache=False)
+    assert replayed.search(good=[s.page[-1]]) == s.search(good=[s.page[-1]])
+
+
+def test_not_like_this_pushes_the_marked_moves_neighbours_down():
+    lib = synthetic_library(300, seed=21, clusters=6, spread=0.2)
+    f = lib.features
+    a = SearchSession(lib, 0.5)
+    b = SearchSession(lib, 0.5)
+    a.first_page(), b.first_page()
+    target = a.page[0]
+    r = {int(i): k for k, i in enumerate(lib.ids)}[target]
+    sims = similarity_matrix(f, np.arange(300), [r], a.measure)[:, 0]
+    near = {int(lib.ids[k]) for k in np.argsort(-sims)[1:31]}  # its 30 nearest
+    a.search()
+    b.search(bad=[target])
+    pa = [a.page] + [a.search() for _ in range(3)]
+    pb = [b.page] + [b.search() for _ in range(3)]
+    count = lambda pages: sum(len(near & set(p)) for p in pages)
+    assert count(pb) < count(pa)
+    assert b.bad == [target]
+
+
+def test_more_like_this_is_a_search_with_that_move_as_the_only_good_mark():
+    lib = synthetic_library(200, seed=22, clusters=5)
+    a = SearchSession(lib, 0.3)
+    b = SearchSession(lib, 0.3)
+    a.first_page(), b.first_page()
+    a.search(good=[a.page[0], a.page[1]])
+    b.search(good=[b.page[0], b.page[1]])
+    move = int(lib.ids[7])
+    got = a.more_like(move)
+    assert a.good == [move]
+    assert got == b.search(good=[move], unmark=[i for i in b.good if i != move])
+
+
+def test_reasons_name_the_mark_a_candidate_is_like():
+    lib = synthetic_library(200, seed=23, clusters=5, spread=0.15)
+    s = SearchSession(lib, 0.5)
+    s.first_page()
+    assert {k for k, _ in (s.reason(i) for i in s.page)} <= {"music", "new"}
+    mark = s.page[0]
+    s.search(good=[mark])
+    kinds = [s.reason(i) for i in s.page]
+    assert ("like", mark) in kinds
+    restored = SearchSession.from_json(s.to_json(), lib, use_cache=False)
+    assert [restored.reason(i) for i in restored.page] == kinds
+
+
+def test_schema_1_state_migrates_as_the_paper_setting():
+    lib = synthetic_library(60, seed=24, clusters=3)
+    s = SearchSession(lib, 0.5, measure="eros", focus="paper")
+    s.first_page()
+    s.search(good=[s.page[0]])
+    d = s.to_json()
+    v1 = {k: v for k, v in d.items() if k not in ("measure", "focus", "bad")}
+    v1["schema_version"] = 1
+    v1["history"] = [{"good": h["good"], "unmark": h["unmark"], "page": h["page"]} for h in d["history"]]
+    old = SearchSession.from_json(v1, lib, use_cache=False)
+    assert (old.measure, old.focus.name, old.bad) == ("eros", "paper", [])
+    assert old.search(good=[old.page[1]]) == s.search(good=[s.page[1]])
 
 
 def test_bad_ids_and_bad_state_are_refused():

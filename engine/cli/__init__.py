@@ -15,7 +15,7 @@ import sys
 # (top-level command, module under engine.cli). Modules for "experiment"
 # add sub-commands to the shared "experiment" parser.
 _COMMANDS = ["library", "song", "generate", "evaluate"]
-_EXPERIMENTS = ["figure4", "connectivity"]
+_EXPERIMENTS = ["figure4", "taste", "connectivity"]
 COMMAND_NAMES = tuple(_COMMANDS) + ("experiment",)
 
 

@@ -18,6 +18,16 @@ import json
 import sys
 from pathlib import Path
 from ..atomic import replacing
+from ..search import FOCUSES
+from ..similarity import MEASURES
+
+
+def add_search_options(p, *, default_measure: str, default_focus: str) -> None:
+    """``--similarity`` and ``--focus``, shared by the search experiments."""
+    p.add_argument("--similarity", choices=MEASURES, default=default_measure,
+                   help=f"Sim used by the search (default {default_measure})")
+    p.add_argument("--focus", choices=tuple(FOCUSES), default=default_focus,
+                   help=f"how fast pages narrow to the marks (default {default_focus})")
 
 
 def register(subparsers) -> None:
@@ -28,6 +38,7 @@ def register(subparsers) -> None:
     p.add_argument("--searches", type=int, default=10, metavar="K", help="Search presses per session (default 10)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     p.add_argument("--rho", type=float, default=0.5, metavar="R", help="weight of the music match, eq. 1 (default 0.5)")
+    add_search_options(p, default_measure="eros", default_focus="paper")
     p.add_argument("--no-control", action="store_true",
                    help="skip the control run in which the simulated creator marks nothing")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -38,7 +49,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from ..errors import InputError
     from ..library import Library
-    from ..search import simulate_figure4
+    from ..experiments.figure4 import simulate_figure4
     from ..song import Song
 
     if args.sessions < 1 or args.searches < 0:
@@ -65,7 +76,8 @@ def run(args) -> int:
         if len(song.bar_intensity_norm) == 0:
             raise InputError(args.song, "no bars were found in the song")
         result = simulate_figure4(lib, song.bar_intensity_norm, sessions=args.sessions, searches=args.searches,
-                                  seed=args.seed, rho=args.rho, control=not args.no_control)
+                                  seed=args.seed, rho=args.rho, control=not args.no_control,
+                                  measure=args.similarity, focus=args.focus)
     result["settings"].update(db=str(args.db), song=str(args.song))
     if plt is not None:
         _draw(plt, result, args.plot)
@@ -75,7 +87,7 @@ def run(args) -> int:
     else:
         s = result["settings"]
         print(f"figure 4: {s['sessions']} sessions, {s['library_segments']} segments, {s['bars']} bars, "
-              f"rho {s['rho']}, seed {s['seed']}")
+              f"rho {s['rho']}, similarity {s['measure']}, focus {s['focus']}, seed {s['seed']}")
         print(" k  mean D (eq. 9)  mean Sim to target  mean D, nothing marked")
         for e in result["searches"]:
             d, t, c = e["mean_dissimilarity"], e["mean_target_similarity"], e.get("mean_dissimilarity_no_feedback")

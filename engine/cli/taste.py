@@ -1,0 +1,98 @@
+"""``furitsuke experiment taste``: do the marks find the move a creator has in mind? (SPEC §4)
+
+    furitsuke experiment taste --db LIB.sqlite [--sessions N] [--searches K] [--seed S]
+        [--rho R] [--similarity moves|eros] [--focus NAME] [--json] [--plot FIG.png]
+
+Simulated creators, each with a hidden target move, mark Good on every page
+the candidate nearest it *by their own eye* (a pose-trajectory distance, not
+the search's ``Sim``; ``engine.experiments.taste``). Prints ``success@k`` (the
+target or one of its nearest few has been on a page by search k) and the
+median number of searches to success, for three arms on the same targets
+and bars: marks, Search with no marks, and random unseen pages.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ..atomic import replacing
+from ..search import DEFAULT_FOCUS
+from ..similarity import DEFAULT_MEASURE
+from .figure4 import _pyplot, add_search_options
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("taste", help="do the marks find the wanted move? (simulated creators)")
+    p.add_argument("--db", required=True, metavar="LIB.sqlite", help="library file")
+    p.add_argument("--sessions", type=int, default=200, metavar="N", help="simulated creators (default 200)")
+    p.add_argument("--searches", type=int, default=5, metavar="K", help="Search presses per creator (default 5)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--rho", type=float, default=0.5, metavar="R", help="music weight, eq. 1 (default 0.5)")
+    add_search_options(p, default_measure=DEFAULT_MEASURE, default_focus=DEFAULT_FOCUS)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="FIG.png", default=None, help="also draw success@k per arm (matplotlib)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..errors import InputError
+    from ..experiments.taste import run_taste
+    from ..library import Library
+
+    if args.sessions < 1 or args.searches < 0:
+        print("furitsuke: --sessions must be at least 1 and --searches at least 0", file=sys.stderr)
+        return 2
+    if not 0.0 <= args.rho <= 1.0:
+        print("furitsuke: --rho must be in [0, 1]", file=sys.stderr)
+        return 2
+    plt = _pyplot() if args.plot else None
+    if args.plot and plt is None:
+        print("furitsuke: --plot needs matplotlib, which is not installed", file=sys.stderr)
+        return 1
+    if args.plot and not Path(args.plot).resolve().parent.is_dir():
+        raise InputError(args.plot, "the folder for the plot does not exist")
+    if not Path(args.db).is_file():
+        raise InputError(args.db, "no such library file")
+    with Library.open(args.db) as lib:
+        if len(lib) < 7:
+            raise InputError(args.db, f"the library has {len(lib)} segment(s); the experiment needs at least 7")
+        result = run_taste(lib, sessions=args.sessions, searches=args.searches, seed=args.seed, rho=args.rho,
+                           measure=args.similarity, focus=args.focus)
+    result["settings"]["db"] = str(args.db)
+    if plt is not None:
+        _draw(plt, result, args.plot)
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    s = result["settings"]
+    print(f"taste: {s['sessions']} creators, {s['library_segments']} segments, similarity {s['measure']}, "
+          f"focus {s['focus']}, rho {s['rho']}, seed {s['seed']}")
+    print(f"success: {s['success']}; loudness {s['loudness']}")
+    K = s["searches"]
+    print("arm        " + " ".join(f"  @{k}" for k in range(K + 1)) + "  median searches")
+    for arm, a in result["arms"].items():
+        med = "-" if a["median_searches"] is None else f"{a['median_searches']:g}"
+        print(f"{arm:10s} " + " ".join(f"{v:4.2f}" for v in a["success_at"]) + f"  {med}")
+    return 0
+
+
+def _draw(plt, result, path) -> None:
+    fig, ax = plt.subplots(figsize=(5, 3.6), dpi=120)
+    for arm, a in result["arms"].items():
+        ax.plot(range(len(a["success_at"])), a["success_at"], marker="o", label=arm.replace("_", " "))
+    s = result["settings"]
+    ax.set_xlabel("number of searches k")
+    ax.set_ylabel("success@k")
+    ax.set_ylim(0, 1)
+    ax.set_title(f"taste: {s['sessions']} creators, {s['library_segments']} segments, {s['measure']}/{s['focus']}",
+                 fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    try:
+        with replacing(path, suffix=path.suffix or ".png") as tmp:
+            fig.savefig(tmp)
+    finally:
+        plt.close(fig)
