@@ -39,6 +39,9 @@ JOIN_WINDOW = 5  # ± frames around a join
 CONTACT_HEIGHT = 0.05  # m
 SKATE_SPEED = 0.5  # m/s
 PFC_FPS = 30.0
+# Floor penetration: a foot point (ankle, toe joint) more than this far below its
+# rest height above the floor plane y = 0 (where retargeting puts the take's feet).
+PENETRATION_TOL = 0.01  # m
 
 SETTINGS = {
     "fps": ANALYSIS_FPS,
@@ -49,6 +52,7 @@ SETTINGS = {
     "contact_height_m": CONTACT_HEIGHT,
     "skate_speed_mps": SKATE_SPEED,
     "pfc_fps": PFC_FPS,
+    "penetration_tol_m": PENETRATION_TOL,
 }
 
 
@@ -199,6 +203,10 @@ def _frame_slice(n, fps, span):
     return slice(a, b)
 
 
+# The canonical toe joint stands 2 cm above the floor (the lowest joint at rest).
+_TOE_REST_Y = 0.02
+
+
 def _joint(names, *candidates):
     for c in candidates:
         if c in names:
@@ -224,6 +232,22 @@ def foot_skating_ratio(pos, fps, names=CANONICAL.names, *, span=None) -> float:
     speed = np.linalg.norm(np.gradient(p[..., [0, 2]], axis=0), axis=-1) * fps
     n = contact.sum()
     return float((contact & (speed > SKATE_SPEED)).sum() / n) if n else 0.0
+
+
+def floor_penetration_frames(pos, fps, names=CANONICAL.names, *, span=None, tol=PENETRATION_TOL) -> int:
+    """Frames in which a foot goes through the floor plane y = 0.
+
+    A foot point is the ankle (``LeftFoot``/``RightFoot``) or the toe joint,
+    each judged against its own canonical rest height (the height it has
+    standing flat on the floor); a frame counts when any of the four is more
+    than ``tol`` metres below it.
+    """
+    rest = CANONICAL.rest_positions()
+    rest_y = rest[:, 1] - rest[:, 1].min() + _TOE_REST_Y
+    idx = [_joint(names, n) for n in ("LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase")]
+    ref = np.array([rest_y[CANONICAL.index(names[i])] for i in idx])
+    p = np.asarray(pos)[_frame_slice(len(pos), fps, span)][:, idx, 1]
+    return int(np.any(p < ref - tol, axis=1).sum())
 
 
 def pfc(pos, fps, names=CANONICAL.names, *, span=None) -> float:
@@ -309,6 +333,7 @@ def evaluate_motion(motion: Motion, beats, bar_beats, bar_intensity, *, join_fra
     jf = join_figures(pos, fps, joins, refs)
     out.update({k: jf[k] for k in ("join_accel_ratio", "join_jerk_ratio", "join_velocity_jump")})
     out["foot_skating_ratio"] = foot_skating_ratio(pos, fps, motion.skeleton.names, span=span)
+    out["floor_penetration_frames"] = floor_penetration_frames(pos, fps, motion.skeleton.names, span=span)
     out["pfc"] = pfc(pos, fps, motion.skeleton.names, span=span)
     out["intensity_correlation"] = intensity_correlation(motion, bar_beats, bar_intensity, pos)
     out["settings"] = dict(SETTINGS, motion_fps=float(fps), frames=int(motion.n_frames), bars=int(len(bar_beats)))
