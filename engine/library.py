@@ -45,7 +45,7 @@ import numpy as np
 from . import features as feat
 from .atomic import replacing
 from .errors import Cancelled, InputError, LibraryUnusable
-from .motion_beats import cut_segments, estimate_tempo
+from .motion_beats import MotionTempo, cut_segments, estimate_tempi, estimate_tempo
 from .progress import NULL, Progress
 from .skeleton import CANONICAL, Motion, mirror as mirror_motion
 
@@ -426,6 +426,7 @@ class Library:
         bpm: Optional[float] = None,
         first_beat: Optional[float] = None,
         mirror: bool = True,
+        routine: Optional[bool] = None,
         progress: Optional[Progress] = None,
     ) -> ImportReport:
         """Import BVH files and folders (recursive ``*.bvh``, any case).
@@ -437,54 +438,100 @@ class Library:
         (seconds) override the motion tempo of every file given. A problem of
         the library itself (disk full, locked, damaged) raises ``InputError``
         naming the library; the files committed before it stay in.
+        The files' tempi are decided together (see ``_import_files``); ``routine``
+        True imports them as the dancers of one routine (one shared tempo),
+        False never shares, None (default) shares when the takes are equally
+        long and their tempi close.
         """
         progress = progress or NULL
         report = ImportReport()
         files, missing = find_bvh_files(paths if isinstance(paths, (list, tuple)) else [paths])
         report.refused.extend(missing)
-        n = len(files)
-        for i, path in enumerate(files):
-            progress.update(i / max(n, 1), f"importing {path.name}")
-            self._import_file(path, report, bpm=bpm, first_beat=first_beat, mirror=mirror)
+        opts = {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}
+        self._import_files([(p, opts, None) for p in files], report, routine=routine, progress=progress)
         self._refresh_manifest()
         progress.update(1.0, "done")
         return report
 
-    def _import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
-                     ids: Optional[dict] = None) -> Optional[str]:
-        """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
+    def _import_files(self, items, report: ImportReport, *, routine=None, progress=NULL) -> dict:
+        """Import ``items`` = ``[(path, {"bpm", "first_beat", "mirror"}, ids | None)]`` into ``report``.
+
+        Two passes: every file is read first, then the tempi of the files without a
+        given tempo are decided together (``motion_beats.estimate_tempi``: one metrical
+        level per style, the style being the file's folder, with the library's takes
+        from that folder as anchors; takes of one routine share a tempo, ``routine``
+        as there), then each file is stored in its own transaction. Returns
+        ``{absolute path: sha256}`` of the files that could be read.
+        """
         from .retarget import load_canonical_with_info
 
-        spath = os.path.abspath(path)  # takes are known by absolute path
-        try:
-            sha = file_sha256(path)
-        except OSError as err:
-            report.refused.append((spath, f"cannot read: {err.strerror or err}"))
-            return None
-        if self._has_content(sha):
-            report.unchanged.append(spath)
-            return sha
-        try:
-            motion, rinfo = load_canonical_with_info(path)
-            info = self.add_take(motion, spath, sha256=sha, bpm=bpm, first_beat=first_beat, mirror=mirror,
-                                 _ids=ids)
-        except (Cancelled, KeyboardInterrupt):
-            raise
-        except InputError as err:
-            if err.path == self.path:
-                raise  # the library itself failed (disk full, locked): not this file's fault
-            report.refused.append((spath, err.problem))
-            return sha
-        except sqlite3.Error as err:
-            raise self._error(err) from None
-        except Exception as err:  # a file the reader did not foresee must not stop the others
-            report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
-            return sha
-        report.imported.append(spath)
-        report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
-        if info.warning:
-            report.warnings.append(info.warning)
-        return sha
+        loaded, shas = [], {}
+        n = len(items)
+        for i, (path, opts, ids) in enumerate(items):
+            progress.update(0.6 * i / max(n, 1), f"reading {Path(path).name}")
+            spath = os.path.abspath(path)  # takes are known by absolute path
+            try:
+                sha = file_sha256(path)
+            except OSError as err:
+                report.refused.append((spath, f"cannot read: {err.strerror or err}"))
+                continue
+            shas[spath] = sha
+            if self._has_content(sha):
+                report.unchanged.append(spath)
+                continue
+            try:
+                motion, rinfo = load_canonical_with_info(path)
+            except (Cancelled, KeyboardInterrupt):
+                raise
+            except InputError as err:
+                report.refused.append((spath, err.problem))
+                continue
+            except Exception as err:  # a file the reader did not foresee must not stop the others
+                report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
+                continue
+            loaded.append((spath, sha, motion, rinfo, opts, ids))
+
+        tempi = self._batch_tempi(loaded, routine)
+        for i, (spath, sha, motion, rinfo, opts, ids) in enumerate(loaded):
+            progress.update(0.6 + 0.4 * i / max(len(loaded), 1), f"importing {Path(spath).name}")
+            try:
+                info = self.add_take(motion, spath, sha256=sha, bpm=opts.get("bpm"), first_beat=opts.get("first_beat"),
+                                     mirror=bool(opts.get("mirror", True)), _ids=ids, _tempo=tempi.get(i))
+            except (Cancelled, KeyboardInterrupt):
+                raise
+            except InputError as err:
+                if err.path == self.path:
+                    raise  # the library itself failed (disk full, locked): not this file's fault
+                report.refused.append((spath, err.problem))
+                continue
+            except sqlite3.Error as err:
+                raise self._error(err) from None
+            except Exception as err:
+                report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
+                continue
+            report.imported.append(spath)
+            report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
+            if info.warning:
+                report.warnings.append(info.warning)
+        return shas
+
+    def _batch_tempi(self, loaded, routine) -> dict:
+        """Index in ``loaded`` -> ``MotionTempo`` decided together, for the takes without a given tempo."""
+        idx = [i for i, l in enumerate(loaded) if l[4].get("bpm") is None and l[4].get("first_beat") is None]
+        if not idx:
+            return {}
+        styles = [str(Path(loaded[i][0]).parent) for i in idx]
+        batch = {loaded[i][0] for i in idx}
+        anchors: dict = {}
+        for t in self.takes:
+            style = str(Path(t.path).parent)
+            if style in styles and t.path not in batch:
+                anchors.setdefault(style, []).append(t.bpm)
+        if len(idx) == 1 and not anchors:
+            return {}  # one take alone: estimate_tempo as ever
+        tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx], styles=styles,
+                               routine=routine, anchors=anchors)
+        return dict(zip(idx, tempi))
 
     def _has_content(self, sha: str) -> bool:
         """Whether a take with these file bytes is stored (under any path)."""
@@ -502,6 +549,7 @@ class Library:
         first_beat: Optional[float] = None,
         mirror: bool = True,
         _ids: Optional[dict] = None,
+        _tempo: Optional[MotionTempo] = None,
     ) -> TakeInfo:
         """Analyse and store one canonical take in one transaction.
 
@@ -524,7 +572,8 @@ class Library:
 
         t0 = time.perf_counter()
         pos = motion.world_positions()
-        tempo = estimate_tempo(motion, bpm=bpm, first_beat=first_beat, source=source_path, positions=pos)
+        tempo = _tempo if _tempo is not None else estimate_tempo(
+            motion, bpm=bpm, first_beat=first_beat, source=source_path, positions=pos)
         cuts = cut_segments(tempo)
         t1 = time.perf_counter()
         if not cuts:
@@ -1229,19 +1278,21 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
             with new._transaction() as db:
                 db.execute("INSERT INTO sqlite_sequence (name, seq) VALUES ('takes', ?), ('segments', ?)",
                            (top_take, top_seg))
-        n = len(entries)
-        for i, e in enumerate(entries):
+        items = []
+        for e in entries:
             p = Path(e["path"])
-            progress.update(0.98 * i / max(n, 1), f"importing {p.name}")
             if not p.is_file():
                 report.refused.append((str(p), "no such file (moved or deleted?); give its folder to rebuild with "
                                                "--from FOLDER, or import it again later"))
                 continue
-            sha = new._import_file(p, report, bpm=e.get("bpm"), first_beat=e.get("first_beat"),
-                                   mirror=bool(e.get("mirror", True)),
-                                   ids={k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")})
+            items.append((p, {"bpm": e.get("bpm"), "first_beat": e.get("first_beat"),
+                              "mirror": bool(e.get("mirror", True))},
+                          {k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")}))
+        shas = new._import_files(items, report, progress=progress.sub(0.0, 0.98))
+        for e in entries:
+            sha = shas.get(os.path.abspath(e["path"]))
             if sha and e.get("sha256") and sha != e["sha256"]:
-                report.warnings.append(f"{p}: changed since it was imported into the library (its new content is used)")
+                report.warnings.append(f"{e['path']}: changed since it was imported into the library (its new content is used)")
         new._refresh_manifest()
         new.close()
         progress.update(0.99, "replacing the library")

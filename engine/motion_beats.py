@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 from scipy.signal import find_peaks
 
@@ -44,6 +45,11 @@ from .features import JOINT_WEIGHTS
 from .skeleton import CANONICAL_HEIGHT, Motion
 
 ENV_RATE = 100.0  # Hz: the envelope clock, independent of the file's fps
+# Positions are resampled (cubic) onto this clock before anything is measured, so
+# the same take at 24, 30, 60, 120 or 240 fps gives the same curves, beats and
+# segment count (94_01 gave 42 segments at 30 fps against 44 at 120 fps when the
+# speeds were taken at the file's own rate).
+ANALYSIS_RATE = 120.0
 SPEED_SMOOTH_S = 0.04  # Gaussian sigma applied to the speed curve, seconds
 IMPULSE_SIGMA_S = 0.03  # Gaussian sigma of each minimum's impulse, seconds
 MIN_BPM, MAX_BPM = 40.0, 320.0  # candidate grid (kinematic periods)
@@ -57,6 +63,24 @@ OCTAVE_TIE = 0.85  # second octave scoring above this fraction of the best: unce
 MIN_PERIODICITY = 0.06
 FULL_PERIODICITY = 0.3
 BEATS_PER_SEGMENT = 4
+# Group estimates (:func:`estimate_tempi`). Takes of one style may dance faster or
+# slower than each other, but not at another metrical level: within one style
+# group, every take's tempo is its own best within ±LEVEL_WINDOW of the level that
+# the group's takes together support best. A take whose own evidence there is below
+# LEVEL_MIN_SUPPORT of its best keeps its own estimate.
+LEVEL_WINDOW = 0.12
+LEVEL_MIN_SUPPORT = 0.5
+# Metrical relations between a take's level and its style's (salsa's 3 steps in 4
+# beats make 3:4 errors, 125 BPM for 165): a take at one of these ratios, within
+# LEVEL_RATIO_TOL, of the style's level is moved to it.
+LEVEL_RATIOS = (0.5, 2.0 / 3.0, 0.75, 1.0, 4.0 / 3.0, 1.5, 2.0)
+LEVEL_RATIO_TOL = LEVEL_WINDOW
+# Takes of one routine (danced together: same length, tempi close) share one tempo
+# from their pooled periodicity when their own estimates lie within ROUTINE_CLOSE
+# of each other and their durations within ROUTINE_LENGTH.
+ROUTINE_CLOSE = 0.08
+ROUTINE_LENGTH = 0.005
+_BPM_GRID = np.exp(np.linspace(np.log(MIN_BPM), np.log(MAX_BPM), 3000))  # 0.07% steps
 
 
 @dataclass
@@ -80,6 +104,11 @@ class MotionTempo:
     active: tuple[int, int]
     user_given: bool = False
     candidates: dict = field(default_factory=dict)
+    # Evidence for group decisions (None when the tempo was given or not measurable):
+    # ``periodicity_curve`` r(τ) on the ENV_RATE clock and ``score`` on ``_BPM_GRID``.
+    periodicity_curve: Optional[np.ndarray] = field(default=None, repr=False)
+    score: Optional[np.ndarray] = field(default=None, repr=False)
+    shared_with: int = 1  # takes whose pooled periodicity gave this tempo (1 = this take alone)
 
 
 def _calibration_frames(pos: np.ndarray) -> int:
@@ -193,7 +222,7 @@ def _score_grid(r: np.ndarray):
     beat collects all four, a half-beat candidate loses the first and a
     double-beat candidate is no better than the beat (the prior then decides).
     """
-    bpms = np.exp(np.linspace(np.log(MIN_BPM), np.log(MAX_BPM), 3000))  # 0.07% steps
+    bpms = _BPM_GRID
     lags = 60.0 / bpms * ENV_RATE  # envelope samples
     max_lag = 0.6 * (len(r) - 1)  # longer lags have too little overlap to trust
     per = np.zeros(len(bpms))
@@ -234,21 +263,34 @@ def _track_beats(env: np.ndarray, period: float) -> np.ndarray:
     b = float(phases[int(np.argmax(score))])
     half = 0.15 * period
     floor = 0.05 * float(env.max())
-    beats = []
+    beats, held = [], []
     while b <= n - 1:
         lo, hi = int(max(0, np.floor(b - half))), int(min(n - 1, np.ceil(b + half)))
+        found = False
         if hi > lo:
             w = env[lo : hi + 1] * np.exp(-0.5 * ((np.arange(lo, hi + 1) - b) / (0.1 * period)) ** 2)
             j = int(np.argmax(w))
             if w[j] > floor:
+                found = True
                 b = float(lo + j)
                 if 0 < j < len(w) - 1:  # parabolic peak: beats finer than the envelope clock
                     den = w[j - 1] - 2.0 * w[j] + w[j + 1]
                     if den < 0:
                         b += float(np.clip(0.5 * (w[j - 1] - w[j + 1]) / den, -0.5, 0.5))
         beats.append(b)
+        held.append(found)
         b += period
-    return np.asarray(beats)
+    # A beat within half a period of either end of the envelope that no minimum
+    # holds is only the grid run on to the edge: whether it exists depends on the
+    # frame the take happens to end on (a resampled copy ends a frame earlier or
+    # later), so it is dropped and the same take at any frame rate gives the same
+    # beats and segments.
+    a, e = 0, len(beats)
+    while e > a and not held[e - 1] and beats[e - 1] > n - 1 - 0.5 * period:
+        e -= 1
+    while a < e and not held[a] and beats[a] < 0.5 * period:
+        a += 1
+    return np.asarray(beats[a:e])
 
 
 def _warning(source, bpm, reason):
@@ -257,6 +299,75 @@ def _warning(source, bpm, reason):
         f"{name}: motion tempo uncertain ({reason}); using {bpm:.1f} BPM. "
         f"If that is wrong, give it with --bpm N --first-beat SECONDS."
     )
+
+
+@dataclass
+class _Analysis:
+    """A take's kinematic curves on the ANALYSIS_RATE clock (see :func:`_analyse`)."""
+
+    fps: float
+    n_frames: int
+    t0: float  # seconds of analysis frame 0 (the first frame after a calibration pose)
+    joint_speeds: np.ndarray  # (A, J) body heights/s
+    speed: np.ndarray  # (A,) α-weighted
+    start: int  # active part, analysis frames [start, stop)
+    stop: int
+
+    def to_source(self, a):
+        """Analysis frame(s) -> fractional source frame(s)."""
+        return (self.t0 + np.asarray(a, dtype=np.float64) / ANALYSIS_RATE) * self.fps
+
+    @property
+    def active_source(self) -> tuple[int, int]:
+        if self.stop <= self.start:
+            s = int(np.clip(round(float(self.to_source(self.start))), 0, self.n_frames))
+            return s, s
+        a = int(np.clip(np.ceil(float(self.to_source(self.start)) - 1e-6), 0, self.n_frames))
+        b = int(np.clip(np.floor(float(self.to_source(self.stop - 1)) + 1e-6) + 1, a, self.n_frames))
+        return a, b
+
+
+def _resample(pos: np.ndarray, fps: float, t_out: np.ndarray) -> np.ndarray:
+    """Positions ``(F, J, 3)`` at ``fps`` (frame 0 at time 0) at times ``t_out``: cubic, joint by joint
+    (so an hour of mocap never needs one spline of all joints at once)."""
+    t_src = np.arange(pos.shape[0]) / fps
+    if pos.shape[0] < 4:
+        return np.stack([np.stack([np.interp(t_out, t_src, pos[:, j, k]) for k in range(3)], -1)
+                         for j in range(pos.shape[1])], axis=1)
+    out = np.empty((len(t_out),) + pos.shape[1:])
+    for j in range(pos.shape[1]):
+        out[:, j] = CubicSpline(t_src, pos[:, j], axis=0)(t_out)
+    return out
+
+
+def _analyse(pos: np.ndarray, fps: float) -> _Analysis:
+    """Calibration frame, speeds and active part of a take, on the ANALYSIS_RATE clock.
+
+    Only the key joints (α > 0) are resampled; the others stay zero (their
+    weight is 0 everywhere below).
+    """
+    F = pos.shape[0]
+    first = _calibration_frames(pos)
+    t0 = first / fps
+    t_end = (F - 1) / fps
+    n = int(np.floor((t_end - t0) * ANALYSIS_RATE + 1e-9)) + 1 if F > first else 0
+    keys = np.nonzero(JOINT_WEIGHTS)[0]
+    pa = np.zeros((n, pos.shape[1], 3))
+    if n > 0:
+        pa[:, keys] = _resample(pos[first:, keys], fps, np.arange(n) / ANALYSIS_RATE)
+    joint_speeds = _smoothed_joint_speeds(pa, 0, ANALYSIS_RATE) if n else np.zeros((0, pos.shape[1]))
+    speed = joint_speeds @ JOINT_WEIGHTS
+    start, stop = _active_range(speed, 0, ANALYSIS_RATE) if n else (0, 0)
+    return _Analysis(fps=float(fps), n_frames=F, t0=t0, joint_speeds=joint_speeds, speed=speed,
+                     start=int(start), stop=int(stop))
+
+
+def _best_near(score: np.ndarray, target: float, rel: float) -> int:
+    """Index of the best score on ``_BPM_GRID`` within ``target·(1 ± rel)``."""
+    sel = np.nonzero((_BPM_GRID >= target / (1 + rel)) & (_BPM_GRID <= target * (1 + rel)))[0]
+    if len(sel) == 0:
+        return int(np.argmin(np.abs(np.log(_BPM_GRID / target))))
+    return int(sel[np.argmax(score[sel])])
 
 
 def estimate_tempo(
@@ -273,41 +384,50 @@ def estimate_tempo(
     first frame) override the estimate; with both given the beats are a
     regular grid. ``source`` names the file in the warning. ``positions``
     (F, J, 3) may be passed when the caller already ran forward kinematics.
+    Everything is measured on the ``ANALYSIS_RATE`` clock, so the result does
+    not depend on the file's frame rate (24–240 fps).
     """
-    fps = float(motion.fps)
-    F = motion.n_frames
-    pos = motion.world_positions() if positions is None else positions
-    first = _calibration_frames(pos)
-    joint_speeds = _smoothed_joint_speeds(pos, first, fps)
-    speed = joint_speeds @ JOINT_WEIGHTS
-    start, stop = _active_range(speed, first, fps)
-
     if bpm is not None and bpm <= 0:
         raise ValueError("bpm must be positive")
+    pos = motion.world_positions() if positions is None else positions
+    return _estimate(_analyse(pos, float(motion.fps)), bpm=bpm, first_beat=first_beat, source=source)
 
+
+def _estimate(an: _Analysis, *, bpm=None, first_beat=None, source=None, near=None, curve=None,
+              shared_with=1) -> MotionTempo:
+    """:func:`estimate_tempo` on an analysed take. ``near`` = (bpm, rel): the estimate is the best
+    tempo in that window (a group's decision); ``curve``: a pooled periodicity used instead of the
+    take's own (a routine's)."""
+    fps, F = an.fps, an.n_frames
+    start, stop = an.start, an.stop
     est_bpm, periodicity, octave_ratio, candidates = None, 1.0, 0.0, {}
+    r = score = None
     env = None
-    if stop - start >= max(4, int(0.5 * fps)):
-        env = _envelope(speed[start:stop], fps)
+    if stop - start >= max(4, int(0.5 * ANALYSIS_RATE)):
+        env = _envelope(an.speed[start:stop], ANALYSIS_RATE)
     if bpm is None:
         if env is None or len(env) < 2 * ENV_RATE or not np.any(env > 0):
             # Too short or too still to measure: the prior's centre, marked uncertain.
             est_bpm, periodicity, octave_ratio = PRIOR_CENTER_BPM, 0.0, 0.0
         else:
-            r = _joint_periodicity(joint_speeds[start:stop], fps)
+            r = _joint_periodicity(an.joint_speeds[start:stop], ANALYSIS_RATE) if curve is None else curve
             bpms, per, score = _score_grid(r)
-            i = int(np.argmax(score))
+            i = int(np.argmax(score)) if near is None else _best_near(score, *near)
             est_bpm = float(bpms[i])
             periodicity = float(max(per[i], 0.0))
             best = float(score[i])
             others = {"half": _local_best(bpms, score, est_bpm / 2), "double": _local_best(bpms, score, est_bpm * 2)}
             octave_ratio = max(others.values()) / best if best > 0 else 1.0
+            if near is not None:  # the group chose the level: the other octave is not this take's call
+                octave_ratio = min(octave_ratio, OCTAVE_TIE)
             candidates = {"bpm": est_bpm, "periodicity": periodicity, **{k: v / best if best > 0 else 0.0 for k, v in others.items()}}
         tempo_bpm = est_bpm
     else:
         tempo_bpm = float(bpm)
 
     period_frames = 60.0 / tempo_bpm * fps
+    a_src, b_src = an.active_source
+    first = int(np.ceil(an.t0 * fps - 1e-6))
     if first_beat is not None:
         f0 = float(first_beat) * fps
         # The user's grid is kept as given; only a calibration frame is skipped.
@@ -315,16 +435,18 @@ def estimate_tempo(
         beat_frames = f0 + period_frames * np.arange(k0, int((F - 1 - f0) / period_frames) + 1)
         beat_frames = beat_frames[(beat_frames >= 0) & (beat_frames <= F - 1)]
     elif env is not None and np.any(env > 0):
-        beats = _track_beats(env, 60.0 / tempo_bpm * ENV_RATE) / ENV_RATE
-        beat_frames = start + beats * fps
-        beat_frames = beat_frames[(beat_frames >= start) & (beat_frames <= stop - 1)]
+        beats = _track_beats(env, 60.0 / tempo_bpm * ENV_RATE) / ENV_RATE  # s from the active start
+        beat_frames = an.to_source(start + beats * ANALYSIS_RATE)
+        last = float(an.to_source(stop - 1))
+        beat_frames = beat_frames[(beat_frames >= float(an.to_source(start)) - 1e-6) & (beat_frames <= last + 1e-6)]
+        beat_frames = np.clip(beat_frames, 0.0, F - 1)
     else:
-        beat_frames = start + period_frames * np.arange(int((stop - 1 - start) / period_frames) + 1)
+        beat_frames = a_src + period_frames * np.arange(int(max(b_src - 1 - a_src, 0) / period_frames) + 1)
 
     if bpm is not None:
         return MotionTempo(
             bpm=tempo_bpm, confidence=1.0, uncertain=False, beat_frames=beat_frames, warning=None,
-            fps=fps, n_frames=F, active=(start, stop), user_given=True,
+            fps=fps, n_frames=F, active=(a_src, b_src), user_given=True,
         )
 
     # Confidence: how periodic the take is, halved when the other octave ties
@@ -347,9 +469,136 @@ def estimate_tempo(
         warning=_warning(source, tempo_bpm, "; ".join(reasons)) if uncertain else None,
         fps=fps,
         n_frames=F,
-        active=(start, stop),
+        active=(a_src, b_src),
         candidates=candidates,
+        periodicity_curve=r,
+        score=score,
+        shared_with=shared_with,
     )
+
+
+def _normalised(score):
+    m = float(np.max(score)) if score is not None and len(score) else 0.0
+    return score / m if m > 0 else None
+
+
+def choose_level(scores: list, anchors=()) -> Optional[float]:
+    """The tempo level a group of takes of one style supports best, or None.
+
+    Each take's normalised score (best = 1) supports a level ``H`` by its best
+    value within ±``LEVEL_WINDOW`` of ``H``; candidate levels are every take's own
+    best times the simple metrical ratios (½, ⅔, 1, 3⁄2, 2). The level with the
+    largest total support wins; ties go to the one nearest the prior's centre.
+    ``anchors``: tempi (BPM) of takes of the style already decided (e.g. in the
+    library); each supports the levels within the window around it fully.
+    """
+    norm = [n for n in (_normalised(s) for s in scores) if n is not None]
+    anchors = [float(a) for a in anchors]
+    if len(norm) + len(anchors) < 2 or not norm:
+        return None
+    cands = sorted({float(_BPM_GRID[int(np.argmax(n))]) * k for n in norm for k in LEVEL_RATIOS} | set(anchors))
+    cands = [c for c in cands if MIN_BPM <= c <= MAX_BPM]
+
+    def support(h):
+        near = sum(1.0 for a in anchors if abs(np.log(a / h)) <= np.log(1 + LEVEL_WINDOW))
+        return near + sum(float(n[_best_near(n, h, LEVEL_WINDOW)]) for n in norm)
+
+    return max(cands, key=lambda h: (round(support(h), 6), -abs(np.log(h / PRIOR_CENTER_BPM))))
+
+
+def estimate_tempi(
+    motions: list,
+    *,
+    sources: Optional[list] = None,
+    styles: Optional[list] = None,
+    routine: Optional[bool] = None,
+    positions: Optional[list] = None,
+    anchors: Optional[dict] = None,
+) -> list[MotionTempo]:
+    """Tempi of several takes decided together (one import).
+
+    - **One level per style.** Takes with the same ``styles`` key (default: all
+      one style) get their tempo at one metrical level (:func:`choose_level`):
+      each take's own best within ±``LEVEL_WINDOW`` of it, unless its evidence
+      there is below ``LEVEL_MIN_SUPPORT`` of its best (then it keeps its own,
+      and its warning says so).
+    - **One tempo per routine.** ``routine=True``: all the takes are dancers of
+      one routine and share one tempo from their pooled periodicity (each
+      take's beats still follow its own minima). ``None`` (default): takes of
+      one style whose durations agree within ``ROUTINE_LENGTH`` and whose
+      tempi (after the level choice) agree within ``ROUTINE_CLOSE`` are treated
+      so automatically. ``False``: never.
+
+    ``anchors``: style key -> tempi of takes of that style decided before (see
+    :func:`choose_level`); they are not changed.
+    """
+    n = len(motions)
+    sources = list(sources) if sources is not None else [None] * n
+    styles = list(styles) if styles is not None else [0] * n
+    analyses = [_analyse(motions[i].world_positions() if positions is None or positions[i] is None
+                         else positions[i], float(motions[i].fps)) for i in range(n)]
+    out = [_estimate(a, source=s) for a, s in zip(analyses, sources)]
+    for style in dict.fromkeys(styles):
+        idx = [i for i in range(n) if styles[i] == style and out[i].score is not None]
+        # Only takes with a clear periodicity of their own vote for the level.
+        voters = [i for i in idx if out[i].candidates.get("periodicity", 0.0) >= MIN_PERIODICITY]
+        level = choose_level([out[i].score for i in voters], (anchors or {}).get(style, ()))
+        if level is None:
+            continue
+        for i in idx:
+            if _metrical_ratio(out[i].bpm / level) in (None, 1.0):
+                continue  # at the level already, or a tempo of its own (not a level error)
+            norm = _normalised(out[i].score)
+            j = _best_near(norm, level, LEVEL_WINDOW)
+            inner = abs(np.log(_BPM_GRID[j] / level)) < 0.9 * np.log(1 + LEVEL_WINDOW)
+            if norm[j] >= LEVEL_MIN_SUPPORT and inner:  # a peak of its own near the level, not the window's edge
+                out[i] = _estimate(analyses[i], source=sources[i], near=(level, LEVEL_WINDOW))
+            else:
+                t = out[i]
+                t.uncertain = True
+                t.warning = _warning(sources[i], t.bpm, f"the other takes of its style dance at about {level:.0f} BPM")
+    if routine is False:
+        return out
+    for group in _routines(out, analyses, styles, forced=bool(routine)):
+        curves = [out[i].periodicity_curve for i in group]
+        m = min(len(c) for c in curves)
+        pooled = np.mean([c[:m] for c in curves], axis=0)
+        _, _, score = _score_grid(pooled)
+        shared = float(_BPM_GRID[int(np.argmax(score))])
+        if routine is None:  # keep the group's level: pooled evidence near the takes' own tempi
+            shared = float(_BPM_GRID[_best_near(score, float(np.median([out[i].bpm for i in group])), ROUTINE_CLOSE)])
+        for i in group:
+            out[i] = _estimate(analyses[i], source=sources[i], near=(shared, 0.001), curve=pooled,
+                               shared_with=len(group))
+    return out
+
+
+def _metrical_ratio(q: float) -> Optional[float]:
+    """The simple metrical ratio (``LEVEL_RATIOS``) nearest ``q`` if within ``LEVEL_RATIO_TOL``
+    (1.0 within ``LEVEL_WINDOW``: tempo variation inside one level), else None."""
+    if abs(np.log(q)) <= np.log(1 + LEVEL_WINDOW):
+        return 1.0
+    k = min(LEVEL_RATIOS, key=lambda k: abs(np.log(q / k)))
+    return k if abs(np.log(q / k)) <= np.log(1 + LEVEL_RATIO_TOL) else None
+
+
+def _routines(tempi, analyses, styles, forced) -> list[list[int]]:
+    """Groups of takes (indices) that share one tempo; see :func:`estimate_tempi`."""
+    ok = [i for i, t in enumerate(tempi) if t.periodicity_curve is not None]
+    if forced:
+        return [ok] if len(ok) > 1 else []
+    groups, used = [], set()
+    for i in ok:
+        if i in used:
+            continue
+        di = analyses[i].n_frames / analyses[i].fps
+        g = [i] + [j for j in ok if j > i and j not in used and styles[j] == styles[i]
+                   and abs(analyses[j].n_frames / analyses[j].fps - di) <= ROUTINE_LENGTH * di
+                   and abs(np.log(tempi[j].bpm / tempi[i].bpm)) <= np.log(1 + ROUTINE_CLOSE)]
+        if len(g) > 1:
+            groups.append(g)
+            used.update(g)
+    return groups
 
 
 def cut_segments(tempo: MotionTempo) -> list[tuple[int, int, np.ndarray]]:

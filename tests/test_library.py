@@ -386,3 +386,22 @@ def test_same_dance_same_tempo(real_library):
     bpm = {Path(t.path).name: t.bpm for t in lib.takes}
     assert bpm["05_20-mb.bvh"] == pytest.approx(bpm["05_20-daz.bvh"], rel=0.03)
     assert bpm["60_01_scaled.bvh"] == pytest.approx(bpm["61_01_scaled.bvh"], rel=0.03)
+
+
+def test_import_as_one_routine_shares_one_tempo(tmp_path):
+    from engine.bvh import write_bvh
+    from engine.motion_beats import estimate_tempo
+    from test_motion_beats import TRIO, routine_dancer
+
+    folder = tmp_path / "trio"
+    folder.mkdir()
+    dancers = [routine_dancer(165.0, **d) for d in TRIO]
+    for i, m in enumerate(dancers):
+        write_bvh(folder / f"dancer{i}.bvh", m, scale=100.0)
+    alone = [estimate_tempo(m).bpm for m in dancers]
+    assert max(alone) / min(alone) > 1.5  # each dancer alone: 165 or 82.5
+    for routine in (True, None, False):  # one routine; automatic; one style (one level) anyway
+        with Library.open(tmp_path / f"lib-{routine}.sqlite") as lib:
+            lib.import_paths([folder], routine=routine)
+            shared = [t.bpm for t in lib.takes]
+        assert max(shared) / min(shared) < 1.03, (routine, shared)

@@ -188,3 +188,104 @@ def test_real_takes_frame_rate_invariance(motions_dir):
     bpms = [estimate_tempo(decimate(m, s)).bpm for s in (1, 2, 4)]
     print("05_20-mb at 120/60/30 fps:", [round(b, 1) for b in bpms])
     assert max(bpms) / min(bpms) < 1.03, bpms
+
+
+# --------------------------------------------------- dancers of one routine
+def routine_dancer(bpm=120.0, *, arms=1.0, knees=1.0, offset=0.0, noise=0.0005, seconds=24.0, fps=120.0, seed=0):
+    """One dancer of a generated routine: arms swing on every beat, knees bend every
+    other beat; ``arms``/``knees`` scale the two (dancers differ in style), ``offset``
+    seconds shifts this dancer's timing, ``noise`` is capture jitter (rad)."""
+    rng = np.random.default_rng(seed)
+    F = int(round(seconds * fps))
+    t = np.arange(F) / fps - offset
+    f = bpm / 60.0
+    swing = 0.6 * arms * np.cos(np.pi * f * t)
+    knee = 0.35 * knees * (1.0 - np.cos(np.pi * f * t / 2.0))
+    rot = np.tile(quat.IDENTITY, (F, CANONICAL.n_joints, 1))
+    fwd = (0.0, 0.0, 1.0)
+    rot[:, J["LeftArm"]] = _rot(fwd, swing - 1.0)
+    rot[:, J["RightArm"]] = _rot(fwd, 1.0 - swing)
+    rot[:, J["LeftForeArm"]] = _rot((0.0, 1.0, 0.0), 0.5 * swing)
+    for name in ("LeftLeg", "RightLeg"):
+        rot[:, J[name]] = _rot((1.0, 0.0, 0.0), knee)
+    for name in ("LeftUpLeg", "RightUpLeg"):
+        rot[:, J[name]] = _rot((1.0, 0.0, 0.0), -0.5 * knee)
+    rot[:, 0] = quat.from_yaw(0.2 * t)
+    rot = quat.normalize(rot + rng.normal(0.0, noise, rot.shape))
+    root = np.zeros((F, 3))
+    root[:, 1] = CANONICAL_HIP_HEIGHT - 0.05 * knee
+    return Motion(skeleton=CANONICAL, root_pos=root, local_rot=rot, fps=fps)
+
+
+# A routine at 165 BPM: alone, the arms-only dancer is found at 165 and the
+# knees-only one at 82.5 (minima every other beat); danced together they must agree.
+TRIO = [dict(arms=1.0, knees=0.0, offset=0.0, seed=1),
+        dict(arms=0.0, knees=1.5, offset=0.04, noise=0.004, seed=2),
+        dict(arms=0.4, knees=1.0, offset=-0.03, noise=0.002, seed=3)]
+
+
+@pytest.mark.parametrize("routine", [None, True])
+def test_trio_of_one_routine_agrees(routine):
+    from engine.motion_beats import estimate_tempi
+
+    dancers = [routine_dancer(165.0, **d) for d in TRIO]
+    alone = [estimate_tempo(m).bpm for m in dancers]
+    together = estimate_tempi(dancers, routine=routine)
+    bpms = [t.bpm for t in together]
+    print("alone", [round(b, 1) for b in alone], "together", [round(b, 1) for b in bpms])
+    assert max(alone) / min(alone) > 1.5  # the case is a real one: alone they disagree
+    assert max(bpms) / min(bpms) < 1.03
+    assert bpms[0] == pytest.approx(165.0, rel=0.03) or bpms[0] == pytest.approx(82.5, rel=0.03)
+    # Each dancer's beats follow its own timing (the offsets), one beat grid per dancer.
+    assert all(len(cut_segments(t)) >= 5 for t in together)
+
+
+def test_group_keeps_unrelated_tempi_of_one_style():
+    """Takes of one folder at 96–132 BPM are different tempi, not level errors: none moves."""
+    from engine.motion_beats import estimate_tempi
+
+    bpms = [96.0 + 9 * i for i in range(5)]
+    takes = [periodic_motion(b, seconds=10.0 + 4 * (i % 3), seed=10 + i) for i, b in enumerate(bpms)]
+    got = [t.bpm for t in estimate_tempi(takes)]
+    for b, g in zip(bpms, got):
+        assert g == pytest.approx(b, rel=0.02)
+
+
+def test_same_take_at_any_frame_rate_gives_the_same_segments():
+    for bpm, seed in ((112.0, 3), (137.0, 5), (165.0, 8)):
+        m = periodic_motion(bpm, fps=240.0, seed=seed, seconds=21.3)
+        counts = [len(cut_segments(estimate_tempo(decimate(m, s)))) for s in (1, 2, 4, 8, 10)]  # 240..24 fps
+        assert len(set(counts)) == 1, (bpm, counts)
+
+
+def test_capture_jitter_is_harmless():
+    m = periodic_motion(128.0, seed=4)
+    rng = np.random.default_rng(0)
+    noisy = Motion(m.skeleton, m.root_pos + rng.normal(0, 0.003, m.root_pos.shape),
+                   quat.normalize(m.local_rot + rng.normal(0, 0.01, m.local_rot.shape)), m.fps)
+    assert estimate_tempo(noisy).bpm == pytest.approx(estimate_tempo(m).bpm, rel=0.01)
+
+
+@pytest.mark.realdata
+def test_real_routines_agree_and_one_level_per_style(motions_dir):
+    from engine.motion_beats import estimate_tempi
+
+    salsa = sorted((motions_dir / "cmu_salsa_daz_scaled").glob("*.bvh"))
+    tempi = dict(zip([p.stem[:5] for p in salsa], estimate_tempi([_canonical(p) for p in salsa])))
+    print({k: round(t.bpm, 1) for k, t in tempi.items()})
+    for k in range(1, 8):
+        a, b = tempi[f"60_0{k}"].bpm, tempi[f"61_0{k}"].bpm
+        assert max(a, b) / min(a, b) < 1.03, (k, a, b)
+    bpms = [t.bpm for t in tempi.values()]
+    assert max(bpms) / min(bpms) < 1.3  # one metrical level (84 vs 165 before)
+    cg = [_canonical(motions_dir / "cmu_cgspeed" / f) for f in ("05_20-mb.bvh", "05_20-daz.bvh")]
+    a, b = (t.bpm for t in estimate_tempi(cg))
+    assert max(a, b) / min(a, b) < 1.03
+
+
+@pytest.mark.realdata
+def test_real_take_segment_count_does_not_depend_on_frame_rate(motions_dir):
+    for name in ("94_01.bvh", "05_20-mb.bvh"):
+        m = _canonical(motions_dir / "cmu_cgspeed" / name)
+        counts = [len(cut_segments(estimate_tempo(decimate(m, s)))) for s in (1, 2, 4)]
+        assert len(set(counts)) == 1, (name, counts)

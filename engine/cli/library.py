@@ -1,6 +1,6 @@
 """``furitsuke library …``: import BVH takes into a library and inspect it.
 
-- ``library import PATH... --db LIB.sqlite [--bpm N] [--first-beat SECONDS] [--no-mirror]``
+- ``library import PATH... --db LIB.sqlite [--bpm N] [--first-beat SECONDS] [--no-mirror] [--routine|--separate]``
   exit 0 when every file given was imported or already present, 1 when any was refused.
 - ``library info --db LIB.sqlite [--json]``
 - ``library segments --db LIB.sqlite [--json]``
@@ -31,6 +31,12 @@ def register(subparsers) -> None:
     imp.add_argument("--first-beat", type=float, default=None, metavar="SECONDS",
                      help="time of the first downbeat in the given files, seconds")
     imp.add_argument("--no-mirror", action="store_true", help="do not add left-right mirrored segments")
+    routine = imp.add_mutually_exclusive_group()
+    routine.add_argument("--routine", dest="routine", action="store_const", const=True, default=None,
+                         help="the files are dancers of one routine: give them one shared tempo")
+    routine.add_argument("--separate", dest="routine", action="store_const", const=False,
+                         help="never share a tempo between the files (default: shared when the takes are "
+                              "equally long and their tempi close)")
     imp.set_defaults(func=_guarded(_import, "db"))
 
     info = sub.add_parser("info", help="summary of a library")
@@ -152,7 +158,7 @@ def _import(args) -> int:
         try:
             report = lib.import_paths(
                 args.paths, bpm=args.bpm, first_beat=args.first_beat, mirror=not args.no_mirror,
-                progress=Progress(bar),
+                routine=args.routine, progress=Progress(bar),
             )
         finally:
             bar.finish()
