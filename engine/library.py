@@ -54,7 +54,7 @@ from .library_repair import (  # noqa: F401  (the public ones are engine.library
     library_error, manifest_path, quick_check, read_manifest, read_manifest_doc, rebuild,
     remove_stale_temporaries, retire_old_manifest,
 )
-from .motion_beats import MotionTempo, cut_segments, estimate_tempo
+from .motion_beats import MotionTempo, cut_segments, estimate_tempi, estimate_tempo
 from .progress import NULL, Progress
 from .skeleton import CANONICAL, Motion, mirror as mirror_motion
 
@@ -459,6 +459,7 @@ class Library:
         bpm: Optional[float] = None,
         first_beat: Optional[float] = None,
         mirror: bool = True,
+        routine: Optional[bool] = None,
         progress: Optional[Progress] = None,
     ) -> ImportReport:
         """Import BVH files and folders (recursive ``*.bvh``, any case).
@@ -470,54 +471,106 @@ class Library:
         (seconds) override the motion tempo of every file given. A problem of
         the library itself (disk full, locked, damaged) raises ``InputError``
         naming the library; the files committed before it stay in.
+        The files' tempi are decided together (see ``import_files``); ``routine``
+        True imports them as the dancers of one routine (one shared tempo),
+        False never shares, None (default) shares when the takes are equally
+        long and their tempi close.
         """
         progress = progress or NULL
         report = ImportReport()
         files, missing = find_bvh_files(paths if isinstance(paths, (list, tuple)) else [paths])
         report.refused.extend(missing)
-        n = len(files)
-        for i, path in enumerate(files):
-            progress.update(i / max(n, 1), f"importing {path.name}")
-            self.import_file(path, report, bpm=bpm, first_beat=first_beat, mirror=mirror)
+        opts = {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}
+        self.import_files([(p, opts, None) for p in files], report, routine=routine, progress=progress)
         self.refresh_manifest()
         progress.update(1.0, "done")
         return report
 
-    def import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
-                     ids: Optional[dict] = None) -> Optional[str]:
-        """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
+    def import_files(self, items, report: ImportReport, *, routine=None, progress=NULL) -> dict:
+        """Import ``items`` = ``[(path, {"bpm", "first_beat", "mirror"}, ids | None)]`` into ``report``.
+
+        Two passes: every file is read first, then the tempi of the files without a
+        given tempo are decided together (``motion_beats.estimate_tempi``: one metrical
+        level per style, the style being the file's folder, with the library's takes
+        from that folder as anchors; takes of one routine share a tempo, ``routine``
+        as there), then each file is stored in its own transaction. Returns
+        ``{absolute path: sha256}`` of the files that could be read.
+        """
         from .retarget import load_canonical_with_info
 
-        spath = os.path.abspath(path)  # takes are known by absolute path
-        try:
-            sha = file_sha256(path)
-        except OSError as err:
-            report.refused.append((spath, f"cannot read: {err.strerror or err}"))
-            return None
-        if self._has_content(sha):
-            report.unchanged.append(spath)
-            return sha
-        try:
-            motion, rinfo = load_canonical_with_info(path)
-            info = self.add_take(motion, spath, sha256=sha, bpm=bpm, first_beat=first_beat, mirror=mirror,
-                                 _ids=ids)
-        except (Cancelled, KeyboardInterrupt):
-            raise
-        except InputError as err:
-            if err.path == self.path:
-                raise  # the library itself failed (disk full, locked): not this file's fault
-            report.refused.append((spath, err.problem))
-            return sha
-        except sqlite3.Error as err:
-            raise self._error(err) from None
-        except Exception as err:  # a file the reader did not foresee must not stop the others
-            report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
-            return sha
-        report.imported.append(spath)
-        report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
-        if info.warning:
-            report.warnings.append(info.warning)
-        return sha
+        loaded, shas = [], {}
+        n = len(items)
+        for i, (path, opts, ids) in enumerate(items):
+            progress.update(0.6 * i / max(n, 1), f"reading {Path(path).name}")
+            spath = os.path.abspath(path)  # takes are known by absolute path
+            try:
+                sha = file_sha256(path)
+            except OSError as err:
+                report.refused.append((spath, f"cannot read: {err.strerror or err}"))
+                continue
+            shas[spath] = sha
+            if self._has_content(sha):
+                report.unchanged.append(spath)
+                continue
+            try:
+                motion, rinfo = load_canonical_with_info(path)
+            except (Cancelled, KeyboardInterrupt):
+                raise
+            except InputError as err:
+                report.refused.append((spath, err.problem))
+                continue
+            except Exception as err:  # a file the reader did not foresee must not stop the others
+                report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
+                continue
+            loaded.append((spath, sha, motion, rinfo, opts, ids))
+
+        tempi = self._batch_tempi(loaded, routine)
+        for i, (spath, sha, motion, rinfo, opts, ids) in enumerate(loaded):
+            progress.update(0.6 + 0.4 * i / max(len(loaded), 1), f"importing {Path(spath).name}")
+            try:
+                info = self.add_take(motion, spath, sha256=sha, bpm=opts.get("bpm"), first_beat=opts.get("first_beat"),
+                                     mirror=bool(opts.get("mirror", True)), _ids=ids, _tempo=tempi.get(i))
+            except (Cancelled, KeyboardInterrupt):
+                raise
+            except InputError as err:
+                if err.path == self.path:
+                    raise  # the library itself failed (disk full, locked): not this file's fault
+                report.refused.append((spath, err.problem))
+                continue
+            except sqlite3.Error as err:
+                raise self._error(err) from None
+            except Exception as err:
+                report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
+                continue
+            report.imported.append(spath)
+            report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
+            if info.warning:
+                report.warnings.append(info.warning)
+        return shas
+
+    def import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
+                    ids: Optional[dict] = None) -> Optional[str]:
+        """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
+        shas = self.import_files([(path, {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}, ids)], report)
+        return shas.get(os.path.abspath(path))
+
+    def _batch_tempi(self, loaded, routine) -> dict:
+        """Index in ``loaded`` -> ``MotionTempo`` decided together, for the takes without a given tempo."""
+        idx = [i for i, l in enumerate(loaded) if l[4].get("bpm") is None and l[4].get("first_beat") is None]
+        if not idx:
+            return {}
+        styles = [str(Path(loaded[i][0]).parent) for i in idx]
+        batch = {loaded[i][0] for i in idx}
+        anchors: dict = {}
+        for t in self.takes:
+            style = str(Path(t.path).parent)
+            if style in styles and t.path not in batch:
+                anchors.setdefault(style, []).append(t.bpm)
+        if len(idx) == 1 and not anchors:
+            return {}  # one take alone: estimate_tempo as ever
+        tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx], styles=styles,
+                               routine=routine, anchors=anchors)
+        return dict(zip(idx, tempi))
 
     def _has_content(self, sha: str) -> bool:
         """Whether a take with these file bytes is stored (under any path)."""
@@ -535,6 +588,7 @@ class Library:
         first_beat: Optional[float] = None,
         mirror: bool = True,
         _ids: Optional[dict] = None,
+        _tempo: Optional[MotionTempo] = None,
     ) -> TakeInfo:
         """Analyse and store one canonical take in one transaction.
 
@@ -552,7 +606,8 @@ class Library:
             sha256 = array_digest(motion.root_pos, motion.local_rot, motion.fps)
 
         t0 = time.perf_counter()
-        analysis = analyse_take(motion, bpm=bpm, first_beat=first_beat, mirror=mirror, source=source_path)
+        analysis = analyse_take(motion, bpm=bpm, first_beat=first_beat, mirror=mirror, source=source_path,
+                                tempo=_tempo)
         tempo, cuts, matrix, intensities = analysis.tempo, analysis.cuts, analysis.features, analysis.intensity
         n_seg = len(matrix)
         t2 = time.perf_counter()
@@ -880,16 +935,18 @@ class TakeAnalysis:
 
 
 def analyse_take(motion: Motion, *, bpm: Optional[float] = None, first_beat: Optional[float] = None,
-                 mirror: bool = True, source: Optional[str] = None) -> TakeAnalysis:
+                 mirror: bool = True, source: Optional[str] = None, tempo: Optional[MotionTempo] = None) -> TakeAnalysis:
     """The tempo, 4-count cuts and features of one canonical take (no database).
 
     ``bpm``/``first_beat`` (seconds) override the motion tempo; ``mirror`` adds
-    each segment's mirrored twin; ``source`` names the file in messages.
+    each segment's mirrored twin; ``source`` names the file in messages;
+    ``tempo``: one already decided for this take (an import's shared tempi).
     Raises ``InputError`` when the take is too short for one 4-beat segment.
     """
     t0 = time.perf_counter()
     pos = motion.world_positions()
-    tempo = estimate_tempo(motion, bpm=bpm, first_beat=first_beat, source=source, positions=pos)
+    if tempo is None:
+        tempo = estimate_tempo(motion, bpm=bpm, first_beat=first_beat, source=source, positions=pos)
     cuts = cut_segments(tempo)
     t1 = time.perf_counter()
     if not cuts:
