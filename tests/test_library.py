@@ -405,3 +405,38 @@ def test_import_as_one_routine_shares_one_tempo(tmp_path):
             lib.import_paths([folder], routine=routine)
             shared = [t.bpm for t in lib.takes]
         assert max(shared) / min(shared) < 1.03, (routine, shared)
+
+
+def test_a_version_1_library_is_migrated_to_the_moves_signature(tmp_path):
+    """A library written before the "moves" signature (schema 1: no traj columns)
+    opens: its features are computed again from the stored motions, the segment
+    ids stay, and every feature equals a fresh import's (to the float32 the
+    motion is stored in)."""
+    import sqlite3
+
+    from engine import features as feat
+    from engine import library as libmod
+    motion = periodic_motion(110.0, seconds=12.0, seed=3)
+    fresh_path, old_path = tmp_path / "fresh.sqlite", tmp_path / "old.sqlite"
+    with libmod.Library.open(fresh_path) as lib:
+        lib.add_take(motion, "take.bvh")
+        ids, fresh = lib.ids.copy(), lib.features
+    # Make the same file as version 1 wrote it: the traj columns cut out.
+    import shutil
+    shutil.copy(fresh_path, old_path)
+    a, b, _ = libmod._COLUMNS["traj"]
+    con = sqlite3.connect(old_path)
+    for take_id, n, w, data in con.execute("SELECT take_id, n_segments, width, data FROM take_features").fetchall():
+        m = np.frombuffer(data, np.float32).reshape(n, w)
+        old = np.concatenate([m[:, :a], m[:, b:]], axis=1)
+        con.execute("UPDATE take_features SET width = ?, data = ? WHERE take_id = ?", (old.shape[1], old.tobytes(), take_id))
+    con.execute("UPDATE meta SET value = '1' WHERE key = 'schema_version'")
+    con.commit()
+    con.close()
+    with libmod.Library.open(old_path) as lib:
+        np.testing.assert_array_equal(lib.ids, ids)
+        for name in feat.FEATURE_SHAPES:
+            np.testing.assert_allclose(getattr(lib.features, name), getattr(fresh, name), atol=2e-4, err_msg=name)
+    con = sqlite3.connect(old_path)
+    assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == str(libmod.SCHEMA_VERSION)
+    con.close()

@@ -27,7 +27,7 @@ import pytest
 import engine.library as L
 from engine.bvh import write_bvh
 from engine.errors import Cancelled, InputError, LibraryUnusable
-from engine.library import Library, known_sources, manifest_path, rebuild
+from engine.library import SCHEMA_VERSION, Library, known_sources, manifest_path, rebuild
 from engine.progress import Progress
 
 from conftest import DATA_DIR
@@ -403,7 +403,7 @@ def test_rebuild_with_a_damaged_manifest(healthy, sources, tmp_path):
 def test_unreadable_manifest_falls_back_to_the_takes_table(healthy, sources, tmp_path):
     path = _copy_library(healthy[0], tmp_path)
     manifest_path(path).write_text('{"format": "furitsuke-library-sources", "sources": [')  # cut short
-    _set_schema_version(path, 2)
+    _set_schema_version(path, SCHEMA_VERSION + 1)
     with pytest.raises(LibraryUnusable) as info:
         Library.open(path)
     assert info.value.reason == "newer" and info.value.sources == sources
