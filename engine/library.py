@@ -48,6 +48,7 @@ from .errors import Cancelled, InputError, LibraryUnusable
 from .motion_beats import cut_segments, estimate_tempo
 from .progress import NULL, Progress
 from .skeleton import CANONICAL, Motion, mirror as mirror_motion
+from .vmd import MOTION_SUFFIXES, load_take_with_info
 
 SCHEMA_VERSION = 1
 _log = logging.getLogger("furitsuke.engine.library")
@@ -188,7 +189,7 @@ def file_sha256(path) -> str:
 
 
 def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
-    """Expand files and folders (recursive, ``*.bvh`` in any case) into a sorted file list.
+    """Expand files and folders (recursive, ``*.bvh`` and ``*.vmd`` in any case) into a sorted file list.
 
     Returns ``(files, missing)``; ``missing`` holds ``(path, reason)`` for paths that do not exist.
     """
@@ -196,7 +197,7 @@ def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
     for p in paths:
         p = Path(p)
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() == ".bvh")
+            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() in MOTION_SUFFIXES)
         elif p.is_file():
             found = [p]
         elif p.exists():  # a pipe, a device, a socket: nothing to import, and reading may never end
@@ -452,8 +453,7 @@ class Library:
 
     def _import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
                      ids: Optional[dict] = None) -> Optional[str]:
-        """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
-        from .retarget import load_canonical_with_info
+        """Import one BVH or VMD file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
 
         spath = os.path.abspath(path)  # takes are known by absolute path
         try:
@@ -465,7 +465,7 @@ class Library:
             report.unchanged.append(spath)
             return sha
         try:
-            motion, rinfo = load_canonical_with_info(path)
+            motion, rinfo = load_take_with_info(path)
             info = self.add_take(motion, spath, sha256=sha, bpm=bpm, first_beat=first_beat, mirror=mirror,
                                  _ids=ids)
         except (Cancelled, KeyboardInterrupt):

@@ -14,7 +14,7 @@ import sys
 
 # (top-level command, module under engine.cli). Modules for "experiment"
 # add sub-commands to the shared "experiment" parser.
-_COMMANDS = ["library", "song", "generate", "evaluate"]
+_COMMANDS = ["library", "song", "generate", "export", "evaluate"]
 _EXPERIMENTS = ["figure4", "connectivity"]
 COMMAND_NAMES = tuple(_COMMANDS) + ("experiment",)
 

@@ -1,7 +1,10 @@
-"""``furitsuke generate``: fill a song's bars from a library and write the dance as BVH.
+"""``furitsuke generate``: fill a song's bars from a library and write the dance.
 
 ``furitsuke generate --db LIB --song SONG [--set BAR=SEGMENT_ID ...] [--music-weight λ]
-[--fps N] [--seed S] [--units m|cm] --out DANCE.bvh [--json]``
+[--fps N] [--seed S] [--units m|cm] --out DANCE.bvh|.vmd|.vrma|.glb [--json]
+[--model MODEL.pmx] [--arm-angle DEG] [--leg-ik off|baked] [--no-mesh]``
+
+The format is chosen by ``--out``'s extension (``furitsuke export`` for the options).
 
 Bars count from 0. Bad arguments (malformed ``--set``, an unknown segment id, a
 bar outside the song, a bad frame rate) print one line on stderr and exit 2.
@@ -11,6 +14,8 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+
+from .export import add_export_options, check_options, export_options
 
 
 def register(subparsers) -> None:
@@ -27,7 +32,9 @@ def register(subparsers) -> None:
     p.add_argument("--bpm", type=float, default=None, help="override the song's tempo")
     p.add_argument("--first-downbeat", type=float, default=None, metavar="SECONDS",
                    help="override the song's first downbeat")
-    p.add_argument("--out", required=True, metavar="DANCE.bvh", help="where to write the dance")
+    p.add_argument("--out", required=True, metavar="DANCE.bvh",
+                   help="where to write the dance: .bvh, .vmd (MMD), .vrma (VRM) or .glb (Blender, Unity)")
+    add_export_options(p)
     p.add_argument("--json", action="store_true",
                    help="print {bars, fps, frames, total_cost, assignments: [{bar, segment, locked}]}")
     p.set_defaults(func=_generate)
@@ -58,6 +65,7 @@ def parse_sets(items) -> dict[int, int]:
 def _generate(args) -> int:
     from ..compose import DEFAULT_MUSIC_WEIGHT, generate
     from ..errors import InputError
+    from ..export import FORMATS, export_motion, format_for
     from ..library import Library
     from ..song import Song
 
@@ -65,6 +73,12 @@ def _generate(args) -> int:
         locked = parse_sets(args.set)
     except ValueError as err:
         return _usage_error(str(err))
+    fmt = format_for(args.out)
+    if fmt is None:
+        return _usage_error(f"--out {args.out!r}: the extension must be one of {', '.join(FORMATS.values())}")
+    problem = check_options(args, fmt)
+    if problem:
+        return _usage_error(problem)
     if not (1.0 <= args.fps <= 240.0):
         return _usage_error(f"--fps {args.fps:g} is outside 1-240")
     if args.music_weight is not None and not (args.music_weight >= 0.0):
@@ -84,7 +98,10 @@ def _generate(args) -> int:
             raise InputError(args.db, "the library has no segments")
         weight = DEFAULT_MUSIC_WEIGHT if args.music_weight is None else args.music_weight
         dance = generate(lib, song, locked, music_weight=weight, fps=args.fps, seed=args.seed)
-    dance.write_bvh(args.out, units=args.units)
+    if fmt == "bvh":
+        dance.write_bvh(args.out, units=args.units)
+    else:
+        export_motion(args.out, dance.motion, fmt, **export_options(args))
     if args.json:
         d = dance.to_json()
         json.dump({k: d[k] for k in ("bars", "fps", "frames", "total_cost", "assignments")}, sys.stdout)

@@ -24,8 +24,8 @@ def register(subparsers) -> None:
     lib = subparsers.add_parser("library", help="import motion capture into a library and inspect it")
     sub = lib.add_subparsers(dest="library_command", parser_class=type(lib))
 
-    imp = sub.add_parser("import", help="import BVH files or folders (recursive)")
-    imp.add_argument("paths", nargs="+", metavar="PATH", help="BVH files or folders")
+    imp = sub.add_parser("import", help="import BVH or VMD files, or folders of them (recursive)")
+    imp.add_argument("paths", nargs="+", metavar="PATH", help="BVH or VMD files, or folders")
     imp.add_argument("--db", required=True, metavar="LIB.sqlite", help="library file (created if absent)")
     imp.add_argument("--bpm", type=float, default=None, help="tempo of the given files, overriding the estimate")
     imp.add_argument("--first-beat", type=float, default=None, metavar="SECONDS",
