@@ -430,12 +430,16 @@ def solve_leg_ik(pose: RigPose, leg_on: dict, toe_on: dict) -> RigPose:
         d = np.clip(d, abs(a - b) + 1e-6, a + b - 1e-6)
         # The knee bends in the plane of the keyed (FK) knee, so a file whose FK legs already
         # reach their IK targets comes back exactly; a straight FK leg bends about its thigh's X axis.
-        pole = pos[:, knee] - H
+        fk_line = pos[:, ankle] - H
+        fk_line /= np.maximum(np.linalg.norm(fk_line, axis=-1, keepdims=True), 1e-12)
+        pole = pos[:, knee] - H  # where the FK knee bends, off its own hip-ankle line
+        pole -= np.sum(pole * fk_line, axis=-1, keepdims=True) * fk_line
+        straight = np.linalg.norm(pole, axis=-1) < 1e-3 * a
         pole -= np.sum(pole * u, axis=-1, keepdims=True) * u
+        straight |= np.linalg.norm(pole, axis=-1) < 1e-3 * a
         hinge = quat.apply(wrot[:, hip], X)
         f_hinge = np.cross(u, hinge)
         f_hinge -= np.sum(f_hinge * u, axis=-1, keepdims=True) * u
-        straight = np.linalg.norm(pole, axis=-1) < 1e-3 * a
         f = np.where(straight[:, None], f_hinge, pole)
         f /= np.maximum(np.linalg.norm(f, axis=-1, keepdims=True), 1e-12)
         cos_h = (a * a + d * d - b * b) / (2 * a * d)

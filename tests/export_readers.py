@@ -1,0 +1,49 @@
+"""Readers we did not write, for the export tests: three.js's MMD parser and Khronos's glTF
+validator (npm, pinned in tests/package.json, installed by ``.ci/run`` with ``npm ci``), and Blender.
+
+Each helper skips the test, saying why, when its reader is not installed here.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+TESTS = Path(__file__).resolve().parent
+READERS = TESTS / "readers"
+
+
+def _node_package(name: str) -> None:
+    if shutil.which("node") is None:
+        pytest.skip("node is not installed (apt-get install nodejs npm; then npm ci in tests/)")
+    if not (TESTS / "node_modules" / name).is_dir():
+        pytest.skip(f"npm package {name} is not installed (run `npm ci` in tests/, as .ci/run does)")
+
+
+def mmd_parser(path) -> dict:
+    """three.js's MMD parser on a VMD: ``{"metadata", "motions": [[name, frame, pos, rot, interp], ...]}``,
+    values converted by the parser to right-handed axes."""
+    _node_package("mmd-parser")
+    out = subprocess.run(["node", str(READERS / "vmd_parse.js"), str(path)], cwd=TESTS, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def gltf_validator(*paths) -> dict:
+    """Khronos glTF-Validator reports, by path: ``{"errors", "warnings", "infos", "messages"}``."""
+    _node_package("gltf-validator")
+    out = subprocess.run(["node", str(READERS / "gltf_validate.js"), *map(str, paths)], cwd=TESTS,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def blender() -> str:
+    exe = shutil.which("blender")
+    if exe is None:
+        pytest.skip("Blender is not installed (apt-get install blender python3-numpy; .ci/run does)")
+    return exe
