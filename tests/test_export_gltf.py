@@ -1,0 +1,167 @@
+"""GLB and VRMA export, checked by Khronos's glTF validator, Blender's own glTF importer and the
+VRMA JSON schema from the VRM specification (tests/data/vrma_schema, with its provenance)."""
+from __future__ import annotations
+
+import json
+import struct
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from engine.demo_moves import MOVES, build_motion
+from engine.export.gltf import write_glb
+from engine.export.resample import resample
+from engine.export.vrma import EXTENSION, VRM_BONE, write_vrma
+from engine.skeleton import CANONICAL
+
+from export_readers import READERS, blender, gltf_validator
+from test_export_vmd import wild_motion
+
+SCHEMAS = Path(__file__).resolve().parent / "data" / "vrma_schema"
+
+
+def read_glb(path) -> tuple[dict, bytes]:
+    data = Path(path).read_bytes()
+    magic, version, total = struct.unpack_from("<4sII", data, 0)
+    assert magic == b"glTF" and version == 2 and total == len(data)
+    jlen, jtype = struct.unpack_from("<I4s", data, 12)
+    assert jtype == b"JSON"
+    doc = json.loads(data[20:20 + jlen])
+    blen, btype = struct.unpack_from("<I4s", data, 20 + jlen)
+    assert btype == b"BIN\0"
+    return doc, data[28 + jlen:28 + jlen + blen]
+
+
+def accessor(doc, binary, i) -> np.ndarray:
+    a = doc["accessors"][i]
+    v = doc["bufferViews"][a["bufferView"]]
+    width = {"SCALAR": 1, "VEC3": 3, "VEC4": 4, "MAT4": 16}[a["type"]]
+    dtype = {5126: "<f4", 5123: "<u2", 5121: "u1", 5125: "<u4"}[a["componentType"]]
+    raw = np.frombuffer(binary, dtype=dtype, count=a["count"] * width, offset=v["byteOffset"] + a.get("byteOffset", 0))
+    return raw.reshape(a["count"], width)
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    d = tmp_path_factory.mktemp("gltf")
+    files = {}
+    for name, motion in (("wild", wild_motion()), ("move", build_motion(MOVES[7])),
+                         ("fast", wild_motion(n=240, fps=120.0))):
+        files[f"{name}.glb"] = d / f"{name}.glb"
+        write_glb(files[f"{name}.glb"], motion)
+        files[f"{name}-nomesh.glb"] = d / f"{name}-nomesh.glb"
+        write_glb(files[f"{name}-nomesh.glb"], motion, mesh=False)
+        files[f"{name}.vrma"] = d / f"{name}.vrma"
+        write_vrma(files[f"{name}.vrma"], motion)
+    return files
+
+
+def test_gltf_validator_reports_no_errors_and_no_warnings(exported):
+    reports = gltf_validator(*exported.values())
+    for path, r in reports.items():
+        assert r["errors"] == 0 and r["warnings"] == 0, (path, r["messages"])
+
+
+def test_animation_is_30fps_linear_with_min_max_and_increasing_times(exported):
+    for name, path in exported.items():
+        doc, binary = read_glb(path)
+        (anim,) = doc["animations"]
+        for s in anim["samplers"]:
+            assert s["interpolation"] == "LINEAR"
+            t = accessor(doc, binary, s["input"])[:, 0]
+            assert np.all(np.diff(t) > 0)
+            assert np.allclose(np.diff(t), 1 / 30, atol=1e-6)
+            for i in (s["input"], s["output"]):
+                assert "min" in doc["accessors"][i] and "max" in doc["accessors"][i]
+        paths = [(c["target"]["node"], c["target"]["path"]) for c in anim["channels"]]
+        assert sorted(n for n, p in paths if p == "rotation") == list(range(CANONICAL.n_joints))
+        assert [n for n, p in paths if p == "translation"] == [0]  # only the hips travel
+        if name.startswith("fast"):
+            assert doc["accessors"][anim["samplers"][0]["input"]]["count"] == 60  # 2 s at 30 fps
+
+
+def test_glb_has_a_skin_over_all_joints_and_optionally_a_mesh(exported):
+    doc, _ = read_glb(exported["wild.glb"])
+    assert doc["skins"][0]["joints"] == list(range(CANONICAL.n_joints))
+    assert [n["name"] for n in doc["nodes"][:CANONICAL.n_joints]] == list(CANONICAL.names)
+    assert any("mesh" in n and n.get("skin") == 0 for n in doc["nodes"])
+    doc, _ = read_glb(exported["wild-nomesh.glb"])
+    assert "meshes" not in doc and doc["skins"][0]["joints"] == list(range(CANONICAL.n_joints))
+
+
+def _vrma_validator():
+    jsonschema = pytest.importorskip("jsonschema", reason="pip install jsonschema (in the test extras)")
+    from referencing import Registry, Resource
+    from referencing.jsonschema import DRAFT4, DRAFT202012
+
+    resources = []
+    for f in SCHEMAS.glob("*.schema.json"):
+        s = json.loads(f.read_text(encoding="utf-8"))
+        spec = DRAFT4 if "draft-04" in s.get("$schema", "") else DRAFT202012
+        resources.append((f.name, Resource.from_contents(s, default_specification=spec)))
+    root = json.loads((SCHEMAS / "VRMC_vrm_animation.schema.json").read_text(encoding="utf-8"))
+    return jsonschema.Draft4Validator(root, registry=Registry().with_resources(resources)), jsonschema
+
+
+def test_vrma_passes_the_vrm_specification_schema_and_covers_every_required_bone(exported):
+    validator, jsonschema = _vrma_validator()
+    required = json.loads((SCHEMAS / "VRMC_vrm_animation.humanoid.humanBones.schema.json")
+                          .read_text(encoding="utf-8"))["required"]
+    for name, path in exported.items():
+        if not name.endswith(".vrma"):
+            continue
+        doc, _ = read_glb(path)
+        assert EXTENSION in doc["extensionsUsed"]
+        ext = doc["extensions"][EXTENSION]
+        validator.validate(ext)
+        assert ext["specVersion"] == "1.0"
+        bones = ext["humanoid"]["humanBones"]
+        assert set(required) <= set(bones), set(required) - set(bones)
+        assert set(bones) == set(VRM_BONE.values())
+        nodes = doc["nodes"]
+        for bone, ref in bones.items():
+            assert nodes[ref["node"]]["name"] == bone
+        assert "skins" not in doc and "meshes" not in doc
+        for c in doc["animations"][0]["channels"]:  # translation on hips only (the spec forbids others)
+            if c["target"]["path"] == "translation":
+                assert c["target"]["node"] == bones["hips"]["node"]
+    # The schema can fail: a humanoid without humanBones, or a node that is not an index.
+    with pytest.raises(jsonschema.ValidationError):
+        validator.validate({"specVersion": "1.0", "humanoid": {}})
+    with pytest.raises(jsonschema.ValidationError):
+        validator.validate({"specVersion": "1.0", "humanoid": {"humanBones": {"hips": {"node": -1}}}})
+
+
+def test_vrma_rest_is_the_vrm_t_pose(exported):
+    """No rest rotations, and the T-pose offsets: arms along ±X, legs straight down, facing +Z."""
+    doc, _ = read_glb(exported["wild.vrma"])
+    by_name = {n["name"]: n for n in doc["nodes"]}
+    assert all("rotation" not in n and "scale" not in n for n in doc["nodes"])
+    assert by_name["leftLowerArm"]["translation"][0] > 0.2 and by_name["rightLowerArm"]["translation"][0] < -0.2
+    assert by_name["leftLowerLeg"]["translation"][1] < -0.3
+    assert by_name["leftToes"]["translation"][2] > 0  # toes forward: the figure faces +Z
+
+
+def test_blender_imports_the_glb_as_an_armature_with_our_joint_positions(exported, tmp_path):
+    """Blender's bundled glTF importer makes an armature (not empties); its world bone heads
+    match our world joint positions within 1 mm at frames 0, 17 and 60."""
+    exe = blender()
+    motion = resample(wild_motion(), 30)
+    out = tmp_path / "heads.json"
+    frames = [0, 17, 60]
+    r = subprocess.run([exe, "-b", "--factory-startup", "--python", str(READERS / "blender_heads.py"), "--",
+                        str(exported["wild.glb"]), str(out), *map(str, frames)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0 and out.exists(), r.stdout[-2000:] + r.stderr[-2000:]
+    result = json.loads(out.read_text())
+    assert result["armatures"] and result["empties"] == 0, result
+    ours = motion.world_positions()
+    for f in frames:
+        heads = result["frames"][str(f)]
+        assert set(heads) == set(CANONICAL.names)
+        for j, name in enumerate(CANONICAL.names):
+            bx, by, bz = heads[name]
+            gl = np.array([bx, bz, -by])  # Blender's Z-up back to glTF's Y-up
+            assert np.linalg.norm(gl - ours[f, j]) < 1e-3, (f, name, gl, ours[f, j])
