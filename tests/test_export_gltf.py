@@ -3,8 +3,10 @@ VRMA JSON schema from the VRM specification (tests/data/vrma_schema, with its pr
 from __future__ import annotations
 
 import json
+import os
 import struct
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -151,9 +153,12 @@ def test_blender_imports_the_glb_as_an_armature_with_our_joint_positions(exporte
     motion = resample(wild_motion(), 30)
     out = tmp_path / "heads.json"
     frames = [0, 17, 60]
+    # Debian's Blender runs the python3.11 first on PATH. Its glTF importer (3.4) uses np.bool,
+    # which Debian's numpy 1.24 removed and numpy 2 has again: so run it with this venv's Python.
+    env = {**os.environ, "PATH": os.pathsep.join([os.path.dirname(sys.executable), os.environ.get("PATH", "")])}
     r = subprocess.run([exe, "-b", "--factory-startup", "--python", str(READERS / "blender_heads.py"), "--",
                         str(exported["wild.glb"]), str(out), *map(str, frames)],
-                       capture_output=True, text=True, timeout=600)
+                       capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0 and out.exists(), r.stdout[-2000:] + r.stderr[-2000:]
     result = json.loads(out.read_text())
     assert result["armatures"] and result["empties"] == 0, result
