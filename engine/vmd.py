@@ -314,7 +314,10 @@ def sample_track(track: BoneTrack, n_frames: int):
     t = np.where(before, 0.0, np.clip(t, 0.0, 1.0))
     curves = track.curves[k1]  # the curve into the later key
     linear = np.all(curves == np.array(LINEAR_CURVE, float), axis=-1)
-    w = np.where(linear, t[:, None], bezier_factor(curves, t[:, None]))
+    w = np.repeat(t[:, None], 4, axis=1)
+    curved = ~linear & (t[:, None] > 0) & (t[:, None] < 1)
+    if curved.any():  # the Bézier solve only where a curve is not the straight line
+        w[curved] = bezier_factor(curves[curved], np.broadcast_to(t[:, None], w.shape)[curved])
     p = track.pos[k] + (track.pos[k1] - track.pos[k]) * w[:, :3]
     r = quat.slerp(track.rot[k], track.rot[k1], w[:, 3])
     return p, r
