@@ -299,3 +299,25 @@ def _bones_only_pmx(path, *, arm_angle: float, leg_scale: float):
         out += text(n) + text(n) + struct.pack("<3fiiH3f", *p, int(rig.parents[i]), 0, flags, 0, 0, 0)
     path.write_bytes(out)
     return path
+
+
+def _bones_only_pmd(path, *, arm_angle: float):
+    """A PMD 1.0 with no vertices, faces or materials and the standard bones (20-byte Shift-JIS
+    names, u16 parents with 0xFFFF for none), laid out by the PMD format."""
+    rig = mmd.standard_rig(arm_angle)
+    out = b"Pmd" + struct.pack("<f", 1.0) + b"model".ljust(20, b"\0") + bytes(256)
+    out += struct.pack("<III", 0, 0, 0)  # vertices, face indices, materials
+    out += struct.pack("<H", rig.n_bones)
+    for i, n in enumerate(rig.names):
+        parent = 0xFFFF if rig.parents[i] < 0 else int(rig.parents[i])
+        out += n.encode("cp932").ljust(20, b"\0") + struct.pack("<HHBH3f", parent, 0, 0, 0,
+                                                                 *mmd.to_mmd_position(rig.rest[i]))
+    path.write_bytes(out)
+    return path
+
+
+def test_a_pmd_model_reads_like_the_rig_it_was_made_from(tmp_path):
+    path = _bones_only_pmd(tmp_path / "model.pmd", arm_angle=25.0)
+    rig, want = mmd.rig_from_model(path), mmd.standard_rig(25.0)
+    assert rig.names == want.names and np.array_equal(rig.parents, want.parents)
+    assert np.abs(rig.rest - want.rest).max() < 1e-6
