@@ -57,6 +57,7 @@ from .library_repair import (  # noqa: F401  (the public ones are engine.library
 from .motion_beats import MotionTempo, cut_segments, estimate_tempi, estimate_tempo
 from .progress import NULL, Progress
 from .skeleton import CANONICAL, Motion, mirror as mirror_motion
+from .vmd import MOTION_SUFFIXES, load_take_with_info
 
 # 2: the "moves" signature (features.FEATURE_SHAPES["traj"]) joined the feature
 # columns; a version-1 library is migrated at open (``_migrate_features``).
@@ -186,7 +187,7 @@ class ImportReport:
 
 
 def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
-    """Expand files and folders (recursive, ``*.bvh`` in any case) into a sorted file list.
+    """Expand files and folders (recursive, ``*.bvh`` and ``*.vmd`` in any case) into a sorted file list.
 
     Returns ``(files, missing)``; ``missing`` holds ``(path, reason)`` for paths that do not exist.
     """
@@ -194,7 +195,7 @@ def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
     for p in paths:
         p = Path(p)
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() == ".bvh")
+            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() in MOTION_SUFFIXES)
         elif p.is_file():
             found = [p]
         elif p.exists():  # a pipe, a device, a socket: nothing to import, and reading may never end
@@ -496,7 +497,6 @@ class Library:
         as there), then each file is stored in its own transaction. Returns
         ``{absolute path: sha256}`` of the files that could be read.
         """
-        from .retarget import load_canonical_with_info
 
         loaded, shas = [], {}
         n = len(items)
@@ -513,7 +513,7 @@ class Library:
                 report.unchanged.append(spath)
                 continue
             try:
-                motion, rinfo = load_canonical_with_info(path)
+                motion, rinfo = load_take_with_info(path)
             except (Cancelled, KeyboardInterrupt):
                 raise
             except InputError as err:
