@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from engine.features import POSE_DIM  # noqa: E402
 from engine.search import _STATE_CACHE, SearchSession  # noqa: E402
-from engine.similarity import DEFAULT_K  # noqa: E402
+from engine.similarity import DEFAULT_K, TRAJ_DIM  # noqa: E402
 
 
 def synthetic_library(n: int, seed: int = 0, k: int = DEFAULT_K, d: int = POSE_DIM, moves: int = 300):
@@ -44,8 +44,15 @@ def synthetic_library(n: int, seed: int = 0, k: int = DEFAULT_K, d: int = POSE_D
     mirror = np.full(n, -1, dtype=np.int64)
     h = n // 2 * 2
     mirror[0:h:2], mirror[1:h:2] = np.arange(1, h, 2), np.arange(0, h, 2)
+    # "moves" signatures, clustered like the eigenvectors (unit rows of TRAJ_DIM).
+    tc = rng.normal(size=(moves, TRAJ_DIM)).astype(np.float32)
+    traj = np.empty((n, TRAJ_DIM), dtype=np.float32)
+    for a in range(0, n, step):
+        b = min(n, a + step)
+        t = tc[rng.integers(moves, size=b - a)] + 0.6 * rng.normal(size=(b - a, TRAJ_DIM)).astype(np.float32)
+        traj[a:b] = t / np.linalg.norm(t, axis=1, keepdims=True)
     feats = SimpleNamespace(eig_vecs=vecs, eig_vals=np.ascontiguousarray(vals), intensity_norm=intensity,
-                            mirror_row=mirror)
+                            mirror_row=mirror, traj=traj)
     return SimpleNamespace(ids=np.arange(1, n + 1, dtype=np.int64), features=feats)
 
 
@@ -61,17 +68,22 @@ def _ms(fn):
     return wall, out
 
 
-def bench(n: int, repeats: int) -> dict:
+def bench(n: int, repeats: int, measure: str = "eros") -> dict:
     lib = synthetic_library(n)
     f = lib.features
-    feat_bytes = f.eig_vecs.nbytes + f.eig_vals.nbytes + f.intensity_norm.nbytes + f.mirror_row.nbytes
+    sig = f.traj.nbytes if measure == "moves" else f.eig_vecs.nbytes + f.eig_vals.nbytes
+    feat_bytes = sig + f.intensity_norm.nbytes + f.mirror_row.nbytes
+    # One plain pass over the measure's feature array: the memory-bandwidth floor.
+    arr = f.traj if measure == "moves" else f.eig_vecs.reshape(n, -1)
+    ones = np.ones(arr.shape[1], dtype=np.float32)
+    plain = float(np.median([_ms(lambda: arr @ ones)[0] for _ in range(5)]))
     rng = np.random.default_rng(1)
     build, first, one, two = [], [], [], []
     cpu_first, cpu_one, cpu_two = [], [], []
     replay, cached = [], []
     session_bytes = 0
     for r in range(repeats):
-        t, s = _ms(lambda: SearchSession(lib, float(rng.random())))
+        t, s = _ms(lambda: SearchSession(lib, float(rng.random()), measure=measure, focus="quick"))
         build.append(t)
         t, page = _ms(s.first_page)
         first.append(t)
@@ -93,7 +105,7 @@ def bench(n: int, repeats: int) -> dict:
         session_bytes = sum(a.nbytes for a in (s._rel, s._min_d, s._max_sim_l, s._available, s._ids,
                                                 s._sorter, s._sorted_ids, s._mirror_row))
     med = lambda xs: float(np.median(xs))  # noqa: E731
-    return dict(n=n, build=med(build), first=med(first), one=med(one), two=med(two),
+    return dict(n=n, measure=measure, plain=plain, build=med(build), first=med(first), one=med(one), two=med(two),
                 replay=med(replay), cached=med(cached), cpu_first=med(cpu_first), cpu_one=med(cpu_one), cpu_two=med(cpu_two),
                 feat_mb=feat_bytes / 1e6, feat_per_seg=feat_bytes / n,
                 session_mb=session_bytes / 1e6, session_per_seg=session_bytes / n)
@@ -108,12 +120,13 @@ def main(argv=None) -> int:
     print(f"search bench: K={DEFAULT_K}, D={POSE_DIM}, page of 6, median of {args.repeats}, "
           f"{os.cpu_count()} CPUs, BLAS threads {threads}")
     print(f"load average {os.getloadavg()[0]:.1f}; times are wall ms, CPU ms of this process in brackets")
-    print(f"{'segments':>9} {'session ms':>10} {'first page ms':>15} {'search+1 ms':>15} {'search+2 ms':>15}"
+    print(f"{'Sim':>5} {'segments':>9} {'pass ms':>7} {'session ms':>10} {'first page ms':>15} {'search+1 ms':>15} {'search+2 ms':>15}"
           f" {'restore ms':>10} {'(cached)':>8} {'features MB':>11} {'B/segment':>9} {'session MB':>10} {'B/segment':>9}")
-    for n in args.sizes:
-        r = bench(n, args.repeats)
+    for measure in ("eros", "moves"):
+      for n in args.sizes:
+        r = bench(n, args.repeats, measure)
         cols = [f"{r[w]:.1f} ({r['cpu_' + w]:.1f})" for w in ("first", "one", "two")]
-        print(f"{r['n']:>9} {r['build']:>10.1f} {cols[0]:>15} {cols[1]:>15} {cols[2]:>15}"
+        print(f"{measure:>5} {r['n']:>9} {r['plain']:>7.1f} {r['build']:>10.1f} {cols[0]:>15} {cols[1]:>15} {cols[2]:>15}"
               f" {r['replay']:>10.1f} {r['cached']:>8.1f}"
               f" {r['feat_mb']:>11.1f} {r['feat_per_seg']:>9.0f} {r['session_mb']:>10.2f} {r['session_per_seg']:>9.0f}")
     return 0
