@@ -12,8 +12,9 @@ Two steps, so the editor can re-render cheaply:
   the joins into and out of locked bars always exact.
 - :func:`render` time-fits each bar's segment onto its 4 song beats, aligns
   the root (horizontal position and heading continue), brings a drifting
-  dancer back toward the centre gently, and rewrites the 5 + 5 frames around
-  each join by cubic Hermite interpolation, so the length never changes.
+  dancer back toward the centre gently, and blends away the step at each join
+  over 1/6 s either side (the paper's 5 + 5 frames at 30 fps) with a C2 offset,
+  so the length never changes; then planted feet are locked (:mod:`engine.contacts`).
 """
 from __future__ import annotations
 
@@ -21,8 +22,9 @@ import json
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.interpolate import PchipInterpolator
 
-from . import connect, quat
+from . import connect, contacts, quat
 from .errors import InputError
 from .skeleton import Motion, mirror
 
@@ -45,8 +47,8 @@ EXACT_LIMIT = 400
 # more than 64 at 100,000.
 DP_EDGE_BUDGET = 320_000
 DP_K_MIN = 16
-# Frames rewritten on each side of a join (paper §3.2.2), at the paper's
-# 30 fps; other rates rewrite the same time (1/6 s), e.g. 10 frames at 60 fps.
+# Frames blended on each side of a join (paper §3.2.2: 5 + 5 at 30 fps); the
+# window is defined in time (1/6 s), e.g. 10 frames at 60 fps, 20 at 120.
 JOIN_FRAMES = 5
 JOIN_FPS = 30.0
 
@@ -76,13 +78,38 @@ def frame_ceil(t, fps) -> np.ndarray:
     return np.ceil(np.asarray(t, dtype=np.float64) * fps - 1e-6).astype(np.int64)
 
 
-def fit_segment(motion: Motion, beat_times, bar_beats, fps: float) -> Motion:
+def warp_source_frames(beat_times, bar_beats, fps: float, src_fps: float, *, before=None, after=None) -> np.ndarray:
+    """Fractional source frame of every output frame of a bar (the time warp of :func:`fit_segment`).
+
+    Output frames ``f`` with ``f / fps`` in ``[bar_beats[0], bar_beats[4])``.
+    The warp is monotone cubic (PCHIP) through the 5 beat knots, so the
+    playback rate changes smoothly from beat to beat instead of stepping at
+    each knot (a step is an acceleration spike, and jerk that grows with the
+    frame rate). ``before``/``after``: ``(source_s, song_s)`` of the beat just
+    before/after the bar when the neighbouring bar plays on from the same take,
+    so the rate is continuous across that join too.
+    """
+    beat_times = np.asarray(beat_times, dtype=np.float64)
+    bar_beats = np.asarray(bar_beats, dtype=np.float64)
+    start, stop = frame_ceil(bar_beats[[0, 4]], fps)
+    t = np.arange(start, stop) / fps
+    xs, ys = list(bar_beats), list(beat_times)
+    if before is not None and before[1] < xs[0] and before[0] < ys[0]:
+        xs.insert(0, float(before[1]))
+        ys.insert(0, float(before[0]))
+    if after is not None and after[1] > xs[-1] and after[0] > ys[-1]:
+        xs.append(float(after[1]))
+        ys.append(float(after[0]))
+    return PchipInterpolator(xs, ys, extrapolate=True)(t) * src_fps
+
+
+def fit_segment(motion: Motion, beat_times, bar_beats, fps: float, *, before=None, after=None) -> Motion:
     """Warp a segment so its 4 beats and end land on a bar's 4 beats and end.
 
     ``beat_times (5,)`` seconds from the segment's first frame (its 4 beats
     and its end), ``bar_beats (5,)`` song seconds (the bar's 4 beats and the
-    next downbeat). The time warp is piecewise linear through the 5 knots; the
-    output holds the frames ``f`` with ``f / fps`` in ``[bar_beats[0],
+    next downbeat). The time warp is :func:`warp_source_frames` (``before``,
+    ``after`` as there); the output holds the frames ``f`` with ``f / fps`` in ``[bar_beats[0],
     bar_beats[4])``, rotations by slerp, positions linear. Any bar length works.
     """
     beat_times = np.asarray(beat_times, dtype=np.float64)
@@ -91,9 +118,8 @@ def fit_segment(motion: Motion, beat_times, bar_beats, fps: float) -> Motion:
         raise ValueError("beat_times and bar_beats must both be (5,)")
     if np.any(np.diff(bar_beats) <= 0) or np.any(np.diff(beat_times) <= 0):
         raise ValueError("beat times must increase")
-    start, stop = frame_ceil(bar_beats[[0, 4]], fps)
-    t = np.arange(start, stop) / fps
-    src = np.interp(t, bar_beats, beat_times) * motion.fps  # fractional source frame
+    src = warp_source_frames(beat_times, bar_beats, fps, motion.fps, before=before, after=after)
+    t = src  # one output frame per entry
     F = motion.n_frames
     if F == 1:
         return Motion(skeleton=motion.skeleton, root_pos=np.repeat(motion.root_pos, len(t), 0),
@@ -348,41 +374,73 @@ def align_roots(pieces: list[Motion], *, drift_radius=DRIFT_RADIUS, drift_speed=
     return out
 
 
-def _hermite(x_a, v_a, x_b, v_b, s, T):
-    s = s.reshape((-1,) + (1,) * (x_a.ndim))
-    s2, s3 = s * s, s * s * s
-    h00 = 2 * s3 - 3 * s2 + 1
-    h10 = s3 - 2 * s2 + s
-    h01 = -2 * s3 + 3 * s2
-    h11 = s3 - s2
-    return h00 * x_a + h10 * T * v_a + h01 * x_b + h11 * T * v_b
+def _quintic_decay(a0, a1, a2, tau):
+    """q(τ) with q(0)=a0, q'(0)=a1, q''(0)=a2 and q, q', q'' zero at τ = 1 (zero beyond)."""
+    tau = np.clip(tau, 0.0, 1.0).reshape((-1,) + (1,) * np.ndim(a0))
+    c3 = -10 * a0 - 6 * a1 - 1.5 * a2
+    c4 = 15 * a0 + 8 * a1 + 1.5 * a2
+    c5 = -6 * a0 - 3 * a1 - 0.5 * a2
+    return a0 + tau * (a1 + tau * (0.5 * a2 + tau * (c3 + tau * (c4 + tau * c5))))
+
+
+def _side_fit(x, at):
+    """Value, velocity and acceleration (per frame) at frame time ``at`` of a quadratic
+    least-squares fit through the frames ``x (m, ...)`` at times 0..m-1."""
+    m = x.shape[0]
+    t = np.arange(m, dtype=np.float64) - at
+    deg = min(2, m - 1)
+    V = np.stack([t ** k for k in range(deg + 1)], axis=1)  # (m, deg+1)
+    coef = np.linalg.lstsq(V, x.reshape(m, -1), rcond=None)[0]
+    out = [coef[k].reshape(x.shape[1:]) * (1.0 if k < 2 else 2.0) for k in range(deg + 1)]
+    while len(out) < 3:
+        out.append(np.zeros(x.shape[1:]))
+    return out
 
 
 def smooth_join(root_pos, local_rot, j, lo, hi, n=JOIN_FRAMES) -> None:
-    """Rewrite frames ``[j-n, j+n)`` in place by cubic Hermite between the frames just outside.
+    """Blend away the step at a join, in place: frames ``[j-n, j+n)`` get a smooth offset.
 
     ``j`` is the first frame after the join; ``[lo, hi)`` the frames that may
-    be read (the dance's bar range). Positions: cubic Hermite with end
-    velocities from one-sided differences. Rotations: quaternion components
-    made continuous over the window, Hermite, renormalised. A join inside a
-    motion that is already cubic (e.g. two identical held poses) is unchanged.
+    be read (the dance's bar range). At the seam (half a frame before ``j``)
+    each side's value, velocity and acceleration are read off a quadratic fit
+    of its own frames nearest the join; each side is then moved by half the
+    difference, decaying to nothing over ``n`` frames by a quintic that is flat
+    to the second derivative at its far end. The joined curve is continuous in
+    position, velocity and acceleration (C2), and the mocap's own detail is
+    kept under the offset (the paper's 5 + 5 frame cubic rewrite was C1: its
+    acceleration steps made jerk spikes that grew with the frame rate).
+    Rotations: quaternion components made continuous over the window, offset,
+    renormalised. A join inside motion that is already smooth is unchanged to
+    the fit's accuracy (exactly for held poses and constant velocity).
     """
-    a = max(j - n - 1, lo)
-    b = min(j + n, hi - 1)
-    if b - a < 2:
+    a = max(j - n, lo)
+    b = min(j + n, hi)
+    if j - a < 2 or b - j < 2:
         return
-    va_idx = a - 1 if a - 1 >= lo else a
-    vb_idx = b + 1 if b + 1 < hi else b
-    T = float(b - a)
-    s = (np.arange(a + 1, b) - a) / T
-    v_a = (root_pos[a] - root_pos[va_idx]) / max(a - va_idx, 1)
-    v_b = (root_pos[vb_idx] - root_pos[b]) / max(vb_idx - b, 1)
-    root_pos[a + 1:b] = _hermite(root_pos[a], v_a, root_pos[b], v_b, s, T)
-    q = quat.make_continuous(local_rot[va_idx:vb_idx + 1], axis=0)
-    qa, qb = q[a - va_idx], q[b - va_idx]
-    dqa = (qa - q[0]) / max(a - va_idx, 1)
-    dqb = (q[-1] - qb) / max(vb_idx - b, 1)
-    local_rot[a + 1:b] = quat.normalize(_hermite(qa, dqa, qb, dqb, s, T))
+    m = max(3, min(n, 6))  # frames each side for the fit
+    fa = max(a, j - m)
+    fb = min(b, j + m)
+    seam_a = (j - 0.5) - fa  # seam in the fit's frame time, A side
+    seam_b = -0.5  # B side: frame j is time 0
+    ka = np.arange(j - 1, a - 1, -1)  # A frames, nearest the seam first
+    kb = np.arange(j, b)
+    tau_a = (j - 0.5 - ka) / n
+    tau_b = (kb - (j - 0.5)) / n
+
+    def blend(x):  # x (frames, ...) over [a, b), modified in place
+        A = _side_fit(x[fa - a:j - a], seam_a)
+        B = _side_fit(x[j - a:fb - a], seam_b)
+        d0, d1, d2 = (A[k] - B[k] for k in range(3))
+        T = float(n)
+        x[kb - a] += _quintic_decay(0.5 * d0, 0.5 * d1 * T, 0.5 * d2 * T * T, tau_b)
+        x[ka - a] += _quintic_decay(-0.5 * d0, 0.5 * d1 * T, -0.5 * d2 * T * T, tau_a)
+
+    seg = root_pos[a:b].copy()
+    blend(seg)
+    root_pos[a:b] = seg
+    q = quat.make_continuous(local_rot[a:b], axis=0)
+    blend(q)
+    local_rot[a:b] = quat.normalize(q)
 
 
 # ---------------------------------------------------------------------------
@@ -427,7 +485,31 @@ class Dance:
         return json.dumps(self.to_json())
 
 
-def render(library, song, the_plan: Plan, *, fps=30, smooth=True, progress=None) -> Dance:
+def _plant_feet(motion: Motion, piece_contacts, bar_beats, fps) -> Motion:
+    """Lock the pieces' foot contacts on the assembled dance (after warps and joins).
+
+    Each bar's frames carry its source's contacts through the time warp; a
+    contact running on from one bar into the next is one contact, so it stays
+    where it was planted before the join.
+    """
+    starts = frame_ceil(bar_beats[:, 0], fps)
+    stops = frame_ceil(bar_beats[:, 4], fps)
+    total = motion.n_frames
+    flags = np.zeros((total, 2), dtype=bool)
+    for b, c in enumerate(piece_contacts):
+        s, e = int(starts[b]), int(stops[b])
+        cs, ce = max(s, 0), min(e, total)
+        if ce > cs:
+            flags[cs:ce] = c[cs - s:ce - s]
+    lo, hi = max(int(starts[0]), 0), min(int(stops[-1]), total)
+    out = contacts.lock_feet(motion, flags, lo, hi)
+    if hi > lo:  # the held first and last poses stay the bar span's own
+        out.root_pos[:lo], out.local_rot[:lo] = out.root_pos[lo], out.local_rot[lo]
+        out.root_pos[hi:], out.local_rot[hi:] = out.root_pos[hi - 1], out.local_rot[hi - 1]
+    return out
+
+
+def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, progress=None) -> Dance:
     """Turn a plan into motion: fit, align, join; exactly ``round(song.duration * fps)`` frames.
 
     A run of natural successors (consecutive segments of one take) is played
@@ -453,7 +535,7 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, progress=None)
             takes[key] = mirror(m) if seg.mirrored else m
         return takes[key]
 
-    pieces = []
+    pieces, piece_contacts = [], []
     for b, seg in enumerate(segs):
         nat_in = b > 0 and natural[b - 1]
         nat_out = b < len(segs) - 1 and natural[b]
@@ -463,13 +545,23 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, progress=None)
                 f[0] = 0.5 * (float(segs[b - 1].beat_frames[3]) + f[1])
             if nat_out:
                 f[4] = 0.5 * (f[3] + float(segs[b + 1].beat_frames[1]))
-            pieces.append(fit_segment(take_motion(seg), f / seg.fps, bar_beats[b], fps))
+            source, beats, first = take_motion(seg), f / seg.fps, 0
+            # The neighbours' beats as extra warp knots: the rate runs on smoothly across the join.
+            before = (float(segs[b - 1].beat_frames[3]) / seg.fps, bar_beats[b - 1][3]) if nat_in else None
+            after = (float(segs[b + 1].beat_frames[1]) / seg.fps, bar_beats[b + 1][1]) if nat_out else None
         else:
-            motion, beats = library.segment_motion(seg.id)
-            pieces.append(fit_segment(motion, beats, bar_beats[b], fps))
+            (source, beats), first = library.segment_motion(seg.id), int(seg.start_frame)
+            before = after = None
+        pieces.append(fit_segment(source, beats, bar_beats[b], fps, before=before, after=after))
+        if feet:
+            c = contacts.take_contacts(library, seg.take_id, bool(seg.mirrored))
+            src = warp_source_frames(beats, bar_beats[b], fps, source.fps, before=before, after=after)
+            piece_contacts.append(c[np.clip(np.round(src).astype(np.int64) + first, 0, len(c) - 1)])
         if progress is not None and b % 8 == 0:
             progress.update(b / max(len(ids), 1), "rendering")
     motion, starts = assemble(pieces, bar_beats, song.duration, fps, natural=natural, smooth=smooth)
+    if feet and pieces:
+        motion = _plant_feet(motion, piece_contacts, bar_beats, fps)
     return Dance(motion=motion, fps=float(fps), assignments=np.asarray(the_plan.assignments),
                  locked=np.asarray(the_plan.locked), bar_start_frames=starts, total_cost=the_plan.total_cost,
                  join_costs=the_plan.join_costs, music_weight=the_plan.music_weight)

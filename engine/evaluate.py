@@ -35,7 +35,8 @@ ANALYSIS_FPS = 60.0
 SIGMA_FRAMES = 3.0  # at 60 fps = 50 ms
 AIST_ORDER = 10
 BAILANDO_SMOOTH = 5.0
-JOIN_WINDOW = 5  # ± frames around a join
+JOIN_WINDOW_S = 1.0 / 6.0  # ± seconds around a join (5 frames at 30 fps, 10 at 60, 20 at 120)
+JOIN_WINDOW = 5  # ± frames at 30 fps (kept for callers that pass frames)
 CONTACT_HEIGHT = 0.05  # m
 SKATE_SPEED = 0.5  # m/s
 PFC_FPS = 30.0
@@ -48,7 +49,7 @@ SETTINGS = {
     "sigma_frames": SIGMA_FRAMES,
     "aist_order": AIST_ORDER,
     "bailando_smooth_sigma": BAILANDO_SMOOTH,
-    "join_window_frames": JOIN_WINDOW,
+    "join_window_s": JOIN_WINDOW_S,
     "contact_height_m": CONTACT_HEIGHT,
     "skate_speed_mps": SKATE_SPEED,
     "pfc_fps": PFC_FPS,
@@ -156,7 +157,12 @@ def _windowed_peak(mag: np.ndarray, centres, offset: int, window: int) -> np.nda
     return np.asarray(out)
 
 
-def join_figures(pos, fps, join_frames, reference_frames, *, window=JOIN_WINDOW) -> dict:
+def join_window_frames(fps: float) -> int:
+    """The ±window of :func:`join_figures` in frames at ``fps``: the same time at any rate."""
+    return max(1, int(round(JOIN_WINDOW_S * fps)))
+
+
+def join_figures(pos, fps, join_frames, reference_frames, *, window=None) -> dict:
     """Join smoothness against unbroken mocap, from joint positions ``(F, J, 3)`` (m) at ``fps``.
 
     Per frame, acceleration ``|x[f+1] − 2x[f] + x[f−1]|·fps²`` (m/s²) and jerk
@@ -165,11 +171,14 @@ def join_figures(pos, fps, join_frames, reference_frames, *, window=JOIN_WINDOW)
     (the first frame after the join). The reference is the same windowed peak
     centred on ``reference_frames`` — for a dance, the middle frame of every
     bar, which lies inside one time-fitted source segment (unbroken mocap at
-    the same warp). ``join_accel_ratio`` = mean join peak / mean reference
+    the same warp). ``window`` defaults to ``JOIN_WINDOW_S`` in frames at
+    ``fps`` (a window of fixed frames would shrink in time at higher rates and
+    compare a join with less of the mocap around it). ``join_accel_ratio`` = mean join peak / mean reference
     peak; ``join_jerk_ratio`` likewise; ``join_velocity_jump`` is the mean over
     joins of the largest joint speed change across the join, m/s.
     """
     pos = np.asarray(pos, dtype=np.float64)
+    window = join_window_frames(fps) if window is None else int(window)
     join_frames = [int(f) for f in join_frames]
     reference_frames = [int(f) for f in reference_frames]
     out = {"joins": len(join_frames)}

@@ -121,12 +121,17 @@ def test_fit_segment_lands_beats_on_song_beats():
         f = bar[k] * 30 - f0
         if abs(f - round(f)) < 1e-6:  # beat on a frame: the source beat's pose exactly
             assert ang[int(round(f))] == pytest.approx(beat_times[k], abs=1e-6)
-    # In between, time maps linearly: the midpoint of beats 1-2 shows source time 0.7.
+    # In between, time runs on monotonically and smoothly (no rate step at a beat): the
+    # midpoint of beats 1-2 shows a source time near the linear 0.7, and the playback
+    # rate changes by little from frame to frame.
     t_mid = (bar[1] + bar[2]) / 2
     f = t_mid * 30 - f0
     i = int(np.floor(f))
     a = ang[i] + (ang[i + 1] - ang[i]) * (f - i)
-    assert a == pytest.approx(0.7, abs=2e-3)
+    assert a == pytest.approx(0.7, abs=0.02)
+    rate = np.diff(ang)
+    assert np.all(rate > 0)
+    assert np.max(np.abs(np.diff(rate))) < 0.25 * np.mean(rate)
     assert out.fps == 30
 
 
@@ -304,9 +309,15 @@ def test_locked_segment_plays_its_own_motion_in_its_bar(library):
     fitted = compose.fit_segment(m, beats, song.bar_beats[2], 30)
     s = dance.bar_start_frames[2]
     mid = slice(s + 6, s + fitted.n_frames - 6)  # away from the rewritten join frames
-    a = dance.motion.local_rot[mid, 1:]
+    # Same joint rotations (root aside; the legs may be turned by foot locking, engine.contacts).
+    body = [j for j, n in enumerate(CANONICAL.names) if j > 0 and not any(k in n for k in ("UpLeg", "Leg", "Foot", "Toe"))]
+    a = dance.motion.local_rot[mid][:, body]
+    b = fitted.local_rot[6:fitted.n_frames - 6][:, body]
+    assert np.max(np.abs(np.abs(np.sum(a * b, axis=-1)) - 1)) < 1e-6
+    plain = compose.render(library, song, compose.plan(library, song, {2: seg}, music_weight=0.0), feet=False)
+    a = plain.motion.local_rot[mid, 1:]
     b = fitted.local_rot[6:fitted.n_frames - 6, 1:]
-    assert np.max(np.abs(np.abs(np.sum(a * b, axis=-1)) - 1)) < 1e-6  # same joint rotations (root aside)
+    assert np.max(np.abs(np.abs(np.sum(a * b, axis=-1)) - 1)) < 1e-6  # without locking: all of it
 
 
 def test_write_bvh_in_metres_and_centimetres(library, tmp_path):
@@ -508,3 +519,27 @@ def test_natural_run_plays_on_seamlessly(tmp_path):
         joins, refs = ev.dance_joins(song.bar_beats, 30)
         f = ev.join_figures(d.motion.world_positions(), 30, joins, refs)
     assert f["join_accel_ratio"] < 1.3
+
+
+@pytest.mark.parametrize("fps", [30, 60, 120])
+def test_join_jerk_at_any_frame_rate(library, fps):
+    """Joins of a dance are no jerkier than the unbroken mocap between them, at any rate:
+    every join a jump between takes, and a drifting tempo so every bar is warped differently."""
+    from engine.evaluate import dance_joins, join_figures
+
+    song = fake_song(n_bars=12, bpm=112.0, drift=0.08)
+    feats = library.features
+    # Every bar from another take than the bar before: every join is a jump.
+    by_take = [np.nonzero((feats.take == t) & ~feats.mirrored)[0] for t in np.unique(feats.take)]
+    rows = np.array([by_take[b % len(by_take)][(b // len(by_take)) % len(by_take[0])] for b in range(12)])
+    p = compose.Plan(rows=rows, assignments=np.asarray(library.ids)[rows], locked=np.zeros(12, bool),
+                     total_cost=0.0, join_costs=np.zeros(11), music_weight=0.0, exact=True)
+    assert all(feats.next_row[rows[i - 1]] != rows[i] for i in range(1, 12))
+    dance = compose.render(library, song, p, fps=fps)
+    joins, refs = dance_joins(song.bar_beats, fps)
+    jf = join_figures(dance.motion.world_positions(), fps, joins, refs)
+    raw = compose.render(library, song, p, fps=fps, smooth=False, feet=False)
+    jr = join_figures(raw.motion.world_positions(), fps, joins, refs)
+    print(fps, "jerk ratio", round(jf["join_jerk_ratio"], 3), "unsmoothed", round(jr["join_jerk_ratio"], 3))
+    assert jr["join_jerk_ratio"] > 1.5  # the joins are real steps
+    assert jf["join_jerk_ratio"] <= 1.2

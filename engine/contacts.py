@@ -1,0 +1,279 @@
+"""Feet on the floor: foot contacts, two-bone leg IK, foot locking and the floor plane.
+
+- :func:`foot_contacts` finds, per frame and foot, whether the foot is planted:
+  its heel (the ankle joint) or its toe is *low* (within ``CONTACT_ON_HEIGHT`` of
+  its own rest height above the floor y = 0) and *slow* (horizontal speed below
+  ``CONTACT_ON_SPEED``); once planted it stays so until both heel and toe are
+  high or fast (``CONTACT_OFF_*``, hysteresis), and contacts shorter than
+  ``MIN_CONTACT_S`` are dropped. :func:`take_contacts` caches them per take in
+  the library (``store_array``), keyed by the take's content.
+- :func:`lock_feet` runs after time warping and joins: each contact interval of
+  a foot holds the foot where it was at the interval's first frame (horizontal
+  position and heading; the heel may still rise and the foot pitch), blended in
+  and out over ``BLEND_S``; then no foot point (ankle, toe) goes below its rest
+  height. The legs reach by analytic two-bone IK (:func:`two_bone_ik`): hip and
+  knee turn, the foot keeps the world orientation asked for.
+
+Canonical motion in, metres, Y up. The engine's one FK
+(``skeleton.forward_kinematics``) is used throughout.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from . import quat
+from .skeleton import CANONICAL, J, Motion, forward_kinematics
+
+CONTACT_ON_HEIGHT = 0.06  # m above the point's rest height
+CONTACT_OFF_HEIGHT = 0.09
+CONTACT_ON_SPEED = 0.6  # m/s, horizontal
+CONTACT_OFF_SPEED = 1.0
+MIN_CONTACT_S = 0.06
+SPEED_SMOOTH_S = 0.02  # Gaussian sigma on positions before the speed is taken
+BLEND_S = 0.1  # ramp into and out of a lock, seconds
+MERGE_GAP = 2  # frames: contacts this close are one
+HEEL_UP_FROM, HEEL_UP_SPAN = 0.01, 0.03  # heel this far up (m): the toe is the planted point
+CONTACTS_VERSION = 2  # part of the cache key: bump when the detector changes
+
+SIDES = ("Left", "Right")
+_REST = CANONICAL.rest_positions()
+_FLOOR_Y = _REST[:, 1].min() - 0.02  # canonical toe joint stands 2 cm above the floor
+ANKLE_REST_Y = float(_REST[J["LeftFoot"], 1] - _FLOOR_Y)  # 0.07
+TOE_REST_Y = float(_REST[J["LeftToeBase"], 1] - _FLOOR_Y)  # 0.02
+TOE_OFFSET = CANONICAL.offsets[J["LeftToeBase"]]  # toe joint in the foot's frame (same both sides)
+
+
+def _leg(side):
+    return J[f"{side}UpLeg"], J[f"{side}Leg"], J[f"{side}Foot"], J[f"{side}ToeBase"]
+
+
+def _hysteresis(on: np.ndarray, off: np.ndarray) -> np.ndarray:
+    """State per frame: enters where ``on``, leaves where ``off`` (on wins when both)."""
+    out = np.zeros(len(on), dtype=bool)
+    state = False
+    for f in range(len(on)):
+        if on[f]:
+            state = True
+        elif off[f]:
+            state = False
+        out[f] = state
+    return out
+
+
+def intervals(flags: np.ndarray) -> list[tuple[int, int]]:
+    """``[(start, stop_exclusive), ...]`` of the runs of True in a bool array."""
+    f = np.concatenate([[False], np.asarray(flags, dtype=bool), [False]])
+    d = np.diff(f.astype(np.int8))
+    return list(zip(np.nonzero(d == 1)[0].tolist(), np.nonzero(d == -1)[0].tolist()))
+
+
+def foot_contacts(motion: Motion, positions=None) -> np.ndarray:
+    """``(F, 2)`` bool: left and right foot planted, per frame (see the module doc)."""
+    pos = motion.world_positions() if positions is None else positions
+    F, fps = pos.shape[0], float(motion.fps)
+    out = np.zeros((F, 2), dtype=bool)
+    if F < 2:
+        return out
+    sm = gaussian_filter1d(pos, SPEED_SMOOTH_S * fps, axis=0, mode="nearest") if SPEED_SMOOTH_S * fps > 0.3 else pos
+    min_len = max(1, int(round(MIN_CONTACT_S * fps)))
+    for k, side in enumerate(SIDES):
+        _, _, ankle, toe = _leg(side)
+        h_heel = pos[:, ankle, 1] - ANKLE_REST_Y
+        h_toe = pos[:, toe, 1] - TOE_REST_Y
+        v_heel = np.linalg.norm(np.gradient(sm[:, ankle][:, [0, 2]], axis=0), axis=-1) * fps
+        v_toe = np.linalg.norm(np.gradient(sm[:, toe][:, [0, 2]], axis=0), axis=-1) * fps
+        on = ((h_heel < CONTACT_ON_HEIGHT) & (v_heel < CONTACT_ON_SPEED)) | (
+            (h_toe < CONTACT_ON_HEIGHT) & (v_toe < CONTACT_ON_SPEED))
+        off = ((h_heel > CONTACT_OFF_HEIGHT) | (v_heel > CONTACT_OFF_SPEED)) & (
+            (h_toe > CONTACT_OFF_HEIGHT) | (v_toe > CONTACT_OFF_SPEED))
+        c = _hysteresis(on, off)
+        for a, b in intervals(c):
+            if b - a < min_len:
+                c[a:b] = False
+        out[:, k] = c
+    return out
+
+
+def _settings_key() -> str:
+    """The detector's version and thresholds, so a cached result never outlives them."""
+    vals = (CONTACTS_VERSION, CONTACT_ON_HEIGHT, CONTACT_OFF_HEIGHT, CONTACT_ON_SPEED, CONTACT_OFF_SPEED,
+            MIN_CONTACT_S, SPEED_SMOOTH_S)
+    return "v" + "-".join(f"{v:g}" for v in vals)
+
+
+def take_contacts(library, take_id: int, mirrored: bool = False) -> np.ndarray:
+    """Contacts ``(F, 2)`` of a library take (left/right swapped for its mirror), computed
+    once from the stored take motion and kept in the library's array table."""
+    info = library.take(take_id) if hasattr(library, "take") else None
+    key = f"{getattr(info, 'sha256', take_id)}-{getattr(info, 'n_frames', '')}-{_settings_key()}"
+    c = None
+    if hasattr(library, "load_array"):
+        try:
+            c = library.load_array("foot_contacts", key)
+        except Exception:  # a cache, never a reason to fail
+            c = None
+    if c is None:
+        c = foot_contacts(library.take_motion(take_id)).astype(np.uint8)
+        if hasattr(library, "store_array"):
+            try:
+                library.store_array("foot_contacts", key, c)
+            except Exception:
+                pass
+    c = np.asarray(c, dtype=bool)
+    return c[:, ::-1].copy() if mirrored else c
+
+
+def _norm(v):
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 1e-12, n, 1.0), n[..., 0]
+
+
+def _axis_angle(axis, angle):
+    h = 0.5 * np.asarray(angle)[..., None]
+    return np.concatenate([axis * np.sin(h), np.cos(h)], axis=-1)
+
+
+def two_bone_ik(local_rot: np.ndarray, world_rot: np.ndarray, pos: np.ndarray, side: str, target: np.ndarray,
+                foot_world: np.ndarray | None = None) -> None:
+    """Turn hip and knee of one leg so its ankle reaches ``target (N, 3)``; in place on ``local_rot (N, J, 4)``.
+
+    ``world_rot``/``pos`` ``(N, J, ...)``: the frames' FK before the change. The
+    knee stays in its bend plane (the leg's own, or the knee's forward axis when
+    the leg is straight); a target out of reach is approached along the line
+    from the hip. ``foot_world (N, 4)``: the foot's world rotation to keep
+    (default: the one it had).
+    """
+    hip, knee, ankle, _ = _leg(side)
+    parent = CANONICAL.parents[hip]
+    a, b, c = pos[:, hip], pos[:, knee], pos[:, ankle]
+    a_gr, b_gr = world_rot[:, hip], world_rot[:, knee]
+    if foot_world is None:
+        foot_world = world_rot[:, ankle]
+    lab = np.linalg.norm(b - a, axis=-1)
+    lcb = np.linalg.norm(c - b, axis=-1)
+    _, lat = _norm(target - a)
+    lat = np.clip(lat, np.abs(lab - lcb) + 1e-4, (lab + lcb) * 0.9995)
+    ca, _ = _norm(c - a)
+    ba, _ = _norm(b - a)
+    ta, _ = _norm(target - a)
+    ac_ab_0 = np.arccos(np.clip(np.sum(ca * ba, -1), -1, 1))
+    ab_n, _ = _norm(a - b)
+    cb_n, _ = _norm(c - b)
+    ba_bc_0 = np.arccos(np.clip(np.sum(ab_n * cb_n, -1), -1, 1))
+    ac_ab_1 = np.arccos(np.clip((lcb ** 2 - lab ** 2 - lat ** 2) / (-2 * lab * lat), -1, 1))
+    ba_bc_1 = np.arccos(np.clip((lat ** 2 - lab ** 2 - lcb ** 2) / (-2 * lab * lcb), -1, 1))
+    bend, bn = _norm(np.cross(c - a, b - a))
+    fwd = quat.apply(b_gr, np.array([0.0, 0.0, 1.0]))
+    alt, _ = _norm(np.cross(c - a, fwd))
+    axis0 = np.where((bn > 1e-4)[:, None], bend, alt)
+    r0 = _axis_angle(quat.apply(quat.conj(a_gr), axis0), ac_ab_1 - ac_ab_0)
+    r1 = _axis_angle(quat.apply(quat.conj(b_gr), axis0), ba_bc_1 - ba_bc_0)
+    hip_local = quat.mul(local_rot[:, hip], r0)
+    knee_local = quat.normalize(quat.mul(local_rot[:, knee], r1))
+    # Bent to the right length; now turn the whole leg about the hip onto the target.
+    hip_world = quat.mul(world_rot[:, parent], hip_local)
+    knee_world = quat.mul(hip_world, knee_local)
+    c1 = a + quat.apply(hip_world, CANONICAL.offsets[knee]) + quat.apply(knee_world, CANONICAL.offsets[ankle])
+    hip_world = quat.mul(quat.between(c1 - a, target - a), hip_world)
+    local_rot[:, hip] = quat.normalize(quat.mul(quat.conj(world_rot[:, parent]), hip_world))
+    local_rot[:, knee] = knee_local
+    knee_world = quat.mul(hip_world, knee_local)
+    local_rot[:, ankle] = quat.normalize(quat.mul(quat.conj(knee_world), foot_world))
+
+
+def _smoothstep(x):
+    """Quintic smootherstep: flat to the second derivative at 0 and 1 (no jerk spike at a ramp's ends)."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * x * (x * (6 * x - 15) + 10)
+
+
+def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = None):
+    """Per frame lock weight (F,), the interval each frame belongs to (-1 none), and the
+    intervals ``[(start, stop)]`` of one foot's contacts inside ``[lo, hi)``.
+
+    Inside a contact interval the weight is 1; it ramps to 0 over ``BLEND_S``
+    before and after (smootherstep). Between two contacts the ramps are
+    shortened so that at least one frame between them is free (weight 0): the
+    foot never jumps from one planted place to the next. Contacts with at most
+    ``MERGE_GAP`` free frames between them are one contact.
+    """
+    F = len(flags)
+    hi = F if hi is None else hi
+    n = max(1, int(round(BLEND_S * fps)))
+    w = np.zeros(F)
+    owner = np.full(F, -1)
+    raw = [(max(a, lo), min(b, hi)) for a, b in intervals(flags) if min(b, hi) > max(a, lo)]
+    ivs = []
+    for a, b in raw:
+        if ivs and a - ivs[-1][1] <= MERGE_GAP:
+            ivs[-1] = (ivs[-1][0], b)
+        else:
+            ivs.append((a, b))
+    for k, (a, b) in enumerate(ivs):
+        gap_before = a - ivs[k - 1][1] if k > 0 else a - lo
+        gap_after = ivs[k + 1][0] - b if k + 1 < len(ivs) else hi - b
+        n_in = min(n, (gap_before - 1) // 2 if k > 0 else gap_before)
+        n_out = min(n, (gap_after - 1) // 2 if k + 1 < len(ivs) else gap_after)
+        w[a:b] = 1.0
+        owner[a:b] = k
+        for i in range(1, n_in + 1):
+            w[a - i] = _smoothstep((n_in + 1 - i) / (n_in + 1))
+            owner[a - i] = k
+        for i in range(n_out):
+            w[b + i] = _smoothstep((n_out - i) / (n_out + 1))
+            owner[b + i] = k
+    return w, owner, ivs
+
+
+def _yaw_only(q):
+    """The heading part (rotation about +Y) of world rotations ``q (..., 4)``."""
+    return quat.from_yaw(quat.yaw_about_y(q))
+
+
+def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None = None) -> Motion:
+    """Hold planted feet still and keep every foot above the floor (see the module doc).
+
+    ``contacts (F, 2)`` bool per frame and foot (left, right) for ``motion``;
+    only frames ``[lo, hi)`` change. Returns a new Motion (same length).
+    """
+    F = motion.n_frames
+    hi = F if hi is None else hi
+    root = motion.root_pos.copy()
+    rot = motion.local_rot.copy()
+    pos, wrot = forward_kinematics(CANONICAL, root, rot)
+    for k, side in enumerate(SIDES):
+        _, _, ankle, toe = _leg(side)
+        w, owner, ivs = lock_weights(np.asarray(contacts[:, k], dtype=bool), motion.fps, lo, hi)
+        target = pos[:, ankle].copy()
+        foot_world = wrot[:, ankle].copy()
+        for i, (a, b) in enumerate(ivs):
+            sel = np.nonzero(owner == i)[0]
+            if len(sel) == 0:
+                continue
+            ww = w[sel]
+            # Heading held at the first planted frame's; pitch and roll stay the take's.
+            src = wrot[sel, ankle]
+            held = quat.mul(quat.mul(_yaw_only(wrot[a, ankle]), quat.conj(_yaw_only(src))), src)
+            foot_world[sel] = quat.slerp(src, held, ww)
+            # The planted point stays put: the heel while it is down, the toe (the foot
+            # pivoting on it) as the heel rises.
+            foot_vec = quat.apply(foot_world[sel], TOE_OFFSET)[:, [0, 2]]
+            heel_up = _smoothstep((pos[sel, ankle, 1] - ANKLE_REST_Y - HEEL_UP_FROM) / HEEL_UP_SPAN)[:, None]
+            on_heel = pos[a, ankle, [0, 2]]
+            on_toe = pos[a, toe, [0, 2]] - foot_vec
+            planted = (1 - heel_up) * on_heel + heel_up * on_toe
+            target[sel, 0] = (1 - ww) * pos[sel, ankle, 0] + ww * planted[:, 0]
+            target[sel, 2] = (1 - ww) * pos[sel, ankle, 2] + ww * planted[:, 1]
+        # The floor: neither the ankle nor the toe below its rest height.
+        toe_y = target[:, 1] + quat.apply(foot_world, TOE_OFFSET)[:, 1]
+        lift = np.maximum(0.0, np.maximum(ANKLE_REST_Y - target[:, 1], TOE_REST_Y - toe_y))
+        target[:, 1] += lift
+        moved = np.zeros(F, dtype=bool)
+        moved[lo:hi] = (np.linalg.norm(target[lo:hi] - pos[lo:hi, ankle], axis=-1) > 1e-7) | (w[lo:hi] > 0)
+        idx = np.nonzero(moved)[0]
+        if len(idx):
+            sub = rot[idx]
+            two_bone_ik(sub, wrot[idx], pos[idx], side, target[idx], foot_world[idx])
+            rot[idx] = sub
+    return Motion(skeleton=motion.skeleton, root_pos=root, local_rot=rot, fps=motion.fps)

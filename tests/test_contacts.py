@@ -1,0 +1,171 @@
+"""Feet on the floor (engine.contacts): contact detection, two-bone IK, locking, the floor."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine import compose, contacts, evaluate, quat
+from engine.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion, forward_kinematics, rest_motion
+
+STEP_S = 0.5  # one step per foot every 2 * STEP_S
+
+
+def _pose_feet(root_pos, root_rot, ankle_targets, fps):
+    """A canonical motion whose ankles reach ``ankle_targets {"Left"/"Right": (F, 3)}`` (feet flat)."""
+    F = len(root_pos)
+    m = rest_motion(F, fps)
+    m.root_pos[:] = root_pos
+    m.local_rot[:, 0] = root_rot
+    for name in ("LeftLeg", "RightLeg"):  # a little knee bend, so the IK has a bend plane
+        m.local_rot[:, J[name]] = quat.normalize(np.array([0.15, 0.0, 0.0, 1.0]))
+    pos, wrot = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    for side, target in ankle_targets.items():
+        flat = quat.from_yaw(quat.yaw_about_y(root_rot))  # foot flat, facing where the body faces
+        contacts.two_bone_ik(m.local_rot, wrot, pos, side, target, flat)
+        pos, wrot = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    return m
+
+
+def walk(seconds=6.0, fps=60.0, speed=0.6):
+    """A straight walk along +Z: each foot planted for 0.6 of its cycle, swinging (lifted
+    up to 8 cm, moving at twice the body speed) for the rest. Returns (motion, planted (F, 2))."""
+    F = int(round(seconds * fps))
+    t = np.arange(F) / fps
+    cycle = 2 * STEP_S
+    root = np.stack([np.zeros(F), np.full(F, CANONICAL_HIP_HEIGHT - 0.03), speed * t], axis=1)
+    targets, planted = {}, np.zeros((F, 2), dtype=bool)
+    for k, (side, x, phase) in enumerate((("Left", 0.09, 0.0), ("Right", -0.09, 0.5))):
+        u = ((t / cycle) + phase) % 1.0  # 0..0.6 planted, 0.6..1 swing
+        k_cycle = np.floor((t / cycle) + phase)
+        stance = u < 0.6
+        # Planted at the place the body passes at mid-stance; swing moves to the next one.
+        z_plant = speed * cycle * (k_cycle + 0.3 - phase)
+        swing = np.clip((u - 0.6) / 0.4, 0, 1)
+        z = np.where(stance, z_plant, z_plant + speed * cycle * (0.5 - 0.5 * np.cos(np.pi * swing)))
+        y = contacts.ANKLE_REST_Y + np.where(stance, 0.0, 0.08 * np.sin(np.pi * swing))
+        targets[side] = np.stack([np.full(F, x), y, z], axis=1)
+        planted[:, k] = stance
+    m = _pose_feet(root, quat.identity(F), targets, fps)
+    return m, planted
+
+
+def test_two_bone_ik_reaches_reachable_targets():
+    m, _ = walk(2.0)
+    pos, wrot = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    rng = np.random.default_rng(0)
+    target = pos[:, J["LeftFoot"]] + rng.normal(0, 0.05, (m.n_frames, 3))
+    target[:, 1] = np.maximum(target[:, 1], 0.1)
+    rot = m.local_rot.copy()
+    keep = wrot[:, J["LeftFoot"]]
+    contacts.two_bone_ik(rot, wrot, pos, "Left", target, keep)
+    p2, w2 = forward_kinematics(CANONICAL, m.root_pos, rot)
+    assert np.max(np.linalg.norm(p2[:, J["LeftFoot"]] - target, axis=-1)) < 1e-6
+    assert np.min(np.abs(np.sum(w2[:, J["LeftFoot"]] * keep, axis=-1))) > 1 - 1e-9  # foot keeps its rotation
+    np.testing.assert_allclose(p2[:, J["RightFoot"]], pos[:, J["RightFoot"]], atol=1e-12)  # other leg untouched
+
+
+@pytest.mark.parametrize("fps", [30.0, 60.0, 120.0])
+def test_contacts_of_a_generated_walk_match_its_steps(fps):
+    m, planted = walk(fps=fps)
+    found = contacts.foot_contacts(m)
+    for k in range(2):
+        inter = np.sum(found[:, k] & planted[:, k])
+        union = np.sum(found[:, k] | planted[:, k])
+        assert inter / union > 0.8, (k, inter / union)
+        # Every planted step is found, once.
+        assert len(contacts.intervals(found[:, k])) == len(contacts.intervals(planted[:, k]))
+
+
+def _sliding(m, planted, amount=0.04, fps=60.0):
+    """The same walk with planted feet sliding back and forth (``amount`` m, 4 Hz): capture skating."""
+    pos, _ = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    t = np.arange(m.n_frames) / fps
+    targets = {}
+    for k, side in enumerate(contacts.SIDES):
+        tg = pos[:, J[f"{side}Foot"]].copy()
+        tg[:, 0] += np.where(planted[:, k], amount * np.sin(2 * np.pi * 4.0 * t + k), 0.0)
+        targets[side] = tg
+    return _pose_feet(m.root_pos, m.local_rot[:, 0], targets, fps)
+
+
+def test_locking_holds_planted_feet_after_a_warp_and_a_join():
+    fps = 60.0
+    m, planted = walk(seconds=8.0, fps=fps)
+    src = _sliding(m, planted)
+    src_contacts = contacts.foot_contacts(src)
+    # Two bars: the first half of the take slowed down, then a join into a later part, sped up.
+    bar_beats = np.array([[0.5, 1.2, 1.9, 2.6, 3.3], [3.3, 3.8, 4.3, 4.8, 5.3]])
+    parts = [(np.array([0.0, 0.5, 1.0, 1.5, 2.0]), 0), (np.array([0.0, 0.6, 1.2, 1.8, 2.4]), int(3.0 * fps))]
+    pieces, flags = [], []
+    for (beats, first), bb in zip(parts, bar_beats):
+        piece_src = src.slice(first, first + int(2.6 * fps))
+        pieces.append(compose.fit_segment(piece_src, beats, bb, fps))
+        idx = np.round(compose.warp_source_frames(beats, bb, fps, fps)).astype(int) + first
+        flags.append(src_contacts[np.clip(idx, 0, src.n_frames - 1)])
+    motion, starts = compose.assemble(pieces, bar_beats, 6.0, fps)
+    locked = compose._plant_feet(motion, flags, bar_beats, fps)
+    lo, hi = int(starts[0]), int(np.ceil(bar_beats[-1, -1] * fps - 1e-6))
+    span = (bar_beats[0, 0], bar_beats[-1, -1])
+    before = evaluate.foot_skating_ratio(motion.world_positions(), fps, span=span)
+    after = evaluate.foot_skating_ratio(locked.world_positions(), fps, span=span)
+    source = evaluate.foot_skating_ratio(src.world_positions(), fps)
+    print(f"skating: source {source:.3f}, warped+joined {before:.3f}, locked {after:.3f}")
+    assert source > 0.1 and before > 0.1  # the case is a real one
+    assert after <= 0.5 * source
+    # Inside each contact (ramps aside) the planted foot does not move at all.
+    pos = locked.world_positions()
+    all_flags = np.zeros((motion.n_frames, 2), dtype=bool)
+    for b, c in enumerate(flags):
+        all_flags[starts[b]:starts[b] + len(c)] = c
+    for k, side in enumerate(contacts.SIDES):
+        _, _, ivs = contacts.lock_weights(all_flags[:, k], fps, lo, hi)
+        for a, b in ivs:
+            heel_down = pos[a:b, J[f"{side}Foot"], 1] < contacts.ANKLE_REST_Y + contacts.HEEL_UP_FROM
+            xz = pos[a:b, J[f"{side}Foot"]][:, [0, 2]][heel_down]
+            if len(xz) > 1:
+                assert np.max(np.linalg.norm(xz - xz[0], axis=-1)) < 1e-3
+    assert evaluate.floor_penetration_frames(pos, fps, span=span) == 0
+
+
+def test_a_contact_spanning_a_join_stays_where_it_was():
+    fps = 30.0
+    m = rest_motion(120, fps)  # standing, both feet planted
+    m.root_pos[:, 1] = CANONICAL_HIP_HEIGHT - 0.03
+    pos, _ = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    feet = {s: pos[:, J[f"{s}Foot"]] * [1, 0, 1] + [0, contacts.ANKLE_REST_Y, 0] for s in contacts.SIDES}
+    a = _pose_feet(m.root_pos, m.local_rot[:, 0], feet, fps)
+    b_feet = {s: f + [0.06, 0, 0.05] for s, f in feet.items()}  # the next piece stands 8 cm away
+    b = _pose_feet(m.root_pos, m.local_rot[:, 0], b_feet, fps)
+    bar_beats = np.array([[0.0, 0.5, 1.0, 1.5, 2.0], [2.0, 2.5, 3.0, 3.5, 4.0]])
+    pieces = [compose.fit_segment(x, np.linspace(0, 2.0, 5), bb, fps) for x, bb in zip((a, b), bar_beats)]
+    motion, starts = compose.assemble(pieces, bar_beats, 4.0, fps, align=False)
+    flags = [np.ones((p.n_frames, 2), dtype=bool) for p in pieces]
+    locked = compose._plant_feet(motion, flags, bar_beats, fps)
+    p = locked.world_positions()[:, J["LeftFoot"]]
+    j = int(starts[1])
+    assert np.max(np.linalg.norm(p[:, [0, 2]] - p[0, [0, 2]], axis=-1)) < 1e-3  # never moved across the join
+    unlocked = motion.world_positions()[:, J["LeftFoot"]]
+    assert np.linalg.norm(unlocked[j + 5, [0, 2]] - unlocked[0, [0, 2]]) > 0.05  # without locking it would
+
+
+def test_no_foot_below_the_floor():
+    fps = 30.0
+    m, _ = walk(seconds=3.0, fps=fps)
+    sunk = Motion(m.skeleton, m.root_pos - [0.0, 0.05, 0.0], m.local_rot, fps)  # 5 cm through the floor
+    assert evaluate.floor_penetration_frames(sunk.world_positions(), fps) > 0.5 * sunk.n_frames
+    fixed = contacts.lock_feet(sunk, contacts.foot_contacts(sunk))
+    pos = fixed.world_positions()
+    assert evaluate.floor_penetration_frames(pos, fps) == 0
+    np.testing.assert_allclose(fixed.root_pos, sunk.root_pos)  # the body is where it was: the legs bent
+
+
+def test_take_contacts_are_cached_in_the_library(tmp_path):
+    from engine.library import Library
+
+    m, planted = walk(seconds=6.0, fps=60.0)
+    with Library.open(tmp_path / "lib.sqlite") as lib:
+        info = lib.add_take(m, "walk.bvh", bpm=120.0, first_beat=0.0)
+        c = contacts.take_contacts(lib, info.id)
+        assert lib.load_array("foot_contacts", f"{info.sha256}-{info.n_frames}-{contacts._settings_key()}") is not None
+        np.testing.assert_array_equal(contacts.take_contacts(lib, info.id, mirrored=True), c[:, ::-1])
+    assert np.mean(c == planted) > 0.85
