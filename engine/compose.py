@@ -485,12 +485,13 @@ class Dance:
         return json.dumps(self.to_json())
 
 
-def _plant_feet(motion: Motion, piece_contacts, bar_beats, fps) -> Motion:
+def _plant_feet(motion: Motion, piece_contacts, bar_beats, fps, natural=None) -> Motion:
     """Lock the pieces' foot contacts on the assembled dance (after warps and joins).
 
     Each bar's frames carry its source's contacts through the time warp; a
     contact running on from one bar into the next is one contact, so it stays
-    where it was planted before the join.
+    where it was planted before the join (unless, at a jump between takes, the
+    next piece's foot stands more than ``contacts.SPAN_MAX`` away).
     """
     starts = frame_ceil(bar_beats[:, 0], fps)
     stops = frame_ceil(bar_beats[:, 4], fps)
@@ -502,7 +503,9 @@ def _plant_feet(motion: Motion, piece_contacts, bar_beats, fps) -> Motion:
         if ce > cs:
             flags[cs:ce] = c[cs - s:ce - s]
     lo, hi = max(int(starts[0]), 0), min(int(stops[-1]), total)
-    out = contacts.lock_feet(motion, flags, lo, hi)
+    natural = natural or [False] * (len(piece_contacts) - 1)
+    joins = [int(starts[b]) for b in range(1, len(piece_contacts)) if not natural[b - 1]]
+    out = contacts.lock_feet(motion, flags, lo, hi, joins=joins)
     if hi > lo:  # the held first and last poses stay the bar span's own
         out.root_pos[:lo], out.local_rot[:lo] = out.root_pos[lo], out.local_rot[lo]
         out.root_pos[hi:], out.local_rot[hi:] = out.root_pos[hi - 1], out.local_rot[hi - 1]
@@ -561,7 +564,7 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, pro
             progress.update(b / max(len(ids), 1), "rendering")
     motion, starts = assemble(pieces, bar_beats, song.duration, fps, natural=natural, smooth=smooth)
     if feet and pieces:
-        motion = _plant_feet(motion, piece_contacts, bar_beats, fps)
+        motion = _plant_feet(motion, piece_contacts, bar_beats, fps, natural)
     return Dance(motion=motion, fps=float(fps), assignments=np.asarray(the_plan.assignments),
                  locked=np.asarray(the_plan.locked), bar_start_frames=starts, total_cost=the_plan.total_cost,
                  join_costs=the_plan.join_costs, music_weight=the_plan.music_weight)

@@ -33,6 +33,8 @@ MIN_CONTACT_S = 0.06
 SPEED_SMOOTH_S = 0.02  # Gaussian sigma on positions before the speed is taken
 BLEND_S = 0.1  # ramp into and out of a lock, seconds
 MERGE_GAP = 2  # frames: contacts this close are one
+SOFT_REACH = 0.97  # share of the leg's length beyond which IK eases toward full extension
+SPAN_MAX = 0.12  # m: a contact across a join whose two sides stand farther apart is two contacts
 HEEL_UP_FROM, HEEL_UP_SPAN = 0.01, 0.03  # heel this far up (m): the toe is the planted point
 CONTACTS_VERSION = 2  # part of the cache key: bump when the detector changes
 
@@ -153,7 +155,13 @@ def two_bone_ik(local_rot: np.ndarray, world_rot: np.ndarray, pos: np.ndarray, s
     lab = np.linalg.norm(b - a, axis=-1)
     lcb = np.linalg.norm(c - b, axis=-1)
     _, lat = _norm(target - a)
-    lat = np.clip(lat, np.abs(lab - lcb) + 1e-4, (lab + lcb) * 0.9995)
+    # Soft reach: beyond SOFT_REACH of the leg's length the distance is eased toward
+    # full extension instead of clipped, so a target just out of reach does not snap the knee.
+    full = (lab + lcb) * 0.9995
+    soft = (lab + lcb) * SOFT_REACH
+    over = np.maximum(lat - soft, 0.0)
+    lat = np.where(lat > soft, soft + (full - soft) * (1.0 - np.exp(-over / np.maximum(full - soft, 1e-9))), lat)
+    lat = np.maximum(lat, np.abs(lab - lcb) + 1e-4)
     ca, _ = _norm(c - a)
     ba, _ = _norm(b - a)
     ta, _ = _norm(target - a)
@@ -193,10 +201,10 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
     intervals ``[(start, stop)]`` of one foot's contacts inside ``[lo, hi)``.
 
     Inside a contact interval the weight is 1; it ramps to 0 over ``BLEND_S``
-    before and after (smootherstep). Between two contacts the ramps are
-    shortened so that at least one frame between them is free (weight 0): the
-    foot never jumps from one planted place to the next. Contacts with at most
-    ``MERGE_GAP`` free frames between them are one contact.
+    before and after (smootherstep). Between two contacts closer than two ramps
+    the ramps meet at weight 0 in the middle of the gap: the foot never jumps
+    from one planted place to the next. Contacts with at most ``MERGE_GAP``
+    free frames between them are one contact.
     """
     F = len(flags)
     hi = F if hi is None else hi
@@ -211,18 +219,23 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
         else:
             ivs.append((a, b))
     for k, (a, b) in enumerate(ivs):
-        gap_before = a - ivs[k - 1][1] if k > 0 else a - lo
-        gap_after = ivs[k + 1][0] - b if k + 1 < len(ivs) else hi - b
-        n_in = min(n, (gap_before - 1) // 2 if k > 0 else gap_before)
-        n_out = min(n, (gap_after - 1) // 2 if k + 1 < len(ivs) else gap_after)
-        w[a:b] = 1.0
-        owner[a:b] = k
-        for i in range(1, n_in + 1):
-            w[a - i] = _smoothstep((n_in + 1 - i) / (n_in + 1))
-            owner[a - i] = k
-        for i in range(n_out):
-            w[b + i] = _smoothstep((n_out - i) / (n_out + 1))
-            owner[b + i] = k
+        # Ramps of n frames just outside the contact; where two contacts are closer than
+        # two ramps, both ramps meet at zero in the middle of the gap (reaching into the
+        # contacts if need be), so the foot passes from one planted place to the next
+        # over 2n frames instead of jumping.
+        if k > 0 and a - ivs[k - 1][1] < 2 * n + 1:
+            start = (ivs[k - 1][1] + a) // 2
+        else:
+            start = max(lo, a - n)
+        if k + 1 < len(ivs) and ivs[k + 1][0] - b < 2 * n + 1:
+            end = (b + ivs[k + 1][0]) // 2
+        else:
+            end = min(hi - 1, b + n - 1)
+        idx = np.arange(start, end + 1)
+        up = _smoothstep((idx - start) / n) if start < a else np.ones(len(idx))
+        down = _smoothstep((end - idx) / n) if end >= b else np.ones(len(idx))
+        w[idx] = np.minimum(up, down)
+        owner[idx] = k
     return w, owner, ivs
 
 
@@ -231,11 +244,28 @@ def _yaw_only(q):
     return quat.from_yaw(quat.yaw_about_y(q))
 
 
-def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None = None) -> Motion:
+def _split_far_joins(flags, ankle_pos, joins, fps):
+    """Clear a short gap at each join inside a contact whose foot stands more than
+    ``SPAN_MAX`` from where it was planted once the join has settled (the next
+    piece stands elsewhere): the foot then steps there over the two ramps
+    instead of dragging the leg for the rest of the contact."""
+    g = max(1, int(round(BLEND_S * fps)))
+    for a, b in intervals(flags):
+        for j in joins:
+            if a < j < b:
+                after = ankle_pos[min(j + g, b - 1), [0, 2]]
+                if np.linalg.norm(after - ankle_pos[a, [0, 2]]) > SPAN_MAX:
+                    flags[max(a, j - g):min(b, j + g)] = False
+    return flags
+
+
+def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None = None, joins=()) -> Motion:
     """Hold planted feet still and keep every foot above the floor (see the module doc).
 
     ``contacts (F, 2)`` bool per frame and foot (left, right) for ``motion``;
-    only frames ``[lo, hi)`` change. Returns a new Motion (same length).
+    only frames ``[lo, hi)`` change. ``joins``: frames where two different
+    pieces meet; a contact across one stays where it was planted unless the
+    next piece's foot stands more than ``SPAN_MAX`` away. Returns a new Motion.
     """
     F = motion.n_frames
     hi = F if hi is None else hi
@@ -244,7 +274,8 @@ def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None 
     pos, wrot = forward_kinematics(CANONICAL, root, rot)
     for k, side in enumerate(SIDES):
         _, _, ankle, toe = _leg(side)
-        w, owner, ivs = lock_weights(np.asarray(contacts[:, k], dtype=bool), motion.fps, lo, hi)
+        flags = _split_far_joins(np.asarray(contacts[:, k], dtype=bool).copy(), pos[:, ankle], joins, motion.fps)
+        w, owner, ivs = lock_weights(flags, motion.fps, lo, hi)
         target = pos[:, ankle].copy()
         foot_world = wrot[:, ankle].copy()
         for i, (a, b) in enumerate(ivs):

@@ -59,7 +59,13 @@ def test_two_bone_ik_reaches_reachable_targets():
     keep = wrot[:, J["LeftFoot"]]
     contacts.two_bone_ik(rot, wrot, pos, "Left", target, keep)
     p2, w2 = forward_kinematics(CANONICAL, m.root_pos, rot)
-    assert np.max(np.linalg.norm(p2[:, J["LeftFoot"]] - target, axis=-1)) < 1e-6
+    err = np.linalg.norm(p2[:, J["LeftFoot"]] - target, axis=-1)
+    leg = 0.42 + 0.41
+    reach = np.linalg.norm(target - pos[:, J["LeftUpLeg"]], axis=-1)
+    inside = reach < contacts.SOFT_REACH * leg
+    assert inside.sum() > 0.5 * len(reach)
+    assert np.max(err[inside]) < 1e-6  # exact within reach
+    assert np.max(err[~inside] - np.maximum(reach[~inside] - leg, 0)) < 0.03  # eased near full extension
     assert np.min(np.abs(np.sum(w2[:, J["LeftFoot"]] * keep, axis=-1))) > 1 - 1e-9  # foot keeps its rotation
     np.testing.assert_allclose(p2[:, J["RightFoot"]], pos[:, J["RightFoot"]], atol=1e-12)  # other leg untouched
 
@@ -118,10 +124,10 @@ def test_locking_holds_planted_feet_after_a_warp_and_a_join():
     for b, c in enumerate(flags):
         all_flags[starts[b]:starts[b] + len(c)] = c
     for k, side in enumerate(contacts.SIDES):
-        _, _, ivs = contacts.lock_weights(all_flags[:, k], fps, lo, hi)
+        w, _, ivs = contacts.lock_weights(all_flags[:, k], fps, lo, hi)
         for a, b in ivs:
-            heel_down = pos[a:b, J[f"{side}Foot"], 1] < contacts.ANKLE_REST_Y + contacts.HEEL_UP_FROM
-            xz = pos[a:b, J[f"{side}Foot"]][:, [0, 2]][heel_down]
+            held = (w[a:b] == 1.0) & (pos[a:b, J[f"{side}Foot"], 1] < contacts.ANKLE_REST_Y + contacts.HEEL_UP_FROM)
+            xz = pos[a:b, J[f"{side}Foot"]][:, [0, 2]][held]
             if len(xz) > 1:
                 assert np.max(np.linalg.norm(xz - xz[0], axis=-1)) < 1e-3
     assert evaluate.floor_penetration_frames(pos, fps, span=span) == 0
