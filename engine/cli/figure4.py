@@ -46,29 +46,40 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def check_experiment_args(args):
+    """``(exit status or 0, pyplot or None)`` for the options the search experiments share;
+    a missing library or plot folder raises ``InputError`` naming it."""
     from ..errors import InputError
-    from ..library import Library
-    from ..experiments.figure4 import simulate_figure4
-    from ..song import Song
 
     if args.sessions < 1 or args.searches < 0:
         print("furitsuke: --sessions must be at least 1 and --searches at least 0", file=sys.stderr)
-        return 2
+        return 2, None
     if not 0.0 <= args.rho <= 1.0:
         print("furitsuke: --rho must be in [0, 1]", file=sys.stderr)
-        return 2
+        return 2, None
     plt = None
     if args.plot:
         plt = _pyplot()
         if plt is None:
             print("furitsuke: --plot needs matplotlib, which is not installed "
                   "(pip install matplotlib, or the furitsuke[plot] extra)", file=sys.stderr)
-            return 1
+            return 1, None
     if args.plot and not Path(args.plot).resolve().parent.is_dir():
         raise InputError(args.plot, "the folder for the plot does not exist")
     if not Path(args.db).is_file():
         raise InputError(args.db, "no such library file")
+    return 0, plt
+
+
+def run(args) -> int:
+    from ..errors import InputError
+    from ..library import Library
+    from ..experiments.figure4 import simulate_figure4
+    from ..song import Song
+
+    status, plt = check_experiment_args(args)
+    if status:
+        return status
     song = Song.load(args.song)
     with Library.open(args.db) as lib:
         if len(lib) < 2:

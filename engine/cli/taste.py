@@ -13,13 +13,12 @@ and bars: marks, Search with no marks, and random unseen pages.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 from ..atomic import replacing
 from ..search import DEFAULT_FOCUS
 from ..similarity import DEFAULT_MEASURE
-from .figure4 import _pyplot, add_search_options
+from .figure4 import add_search_options, check_experiment_args
 
 
 def register(subparsers) -> None:
@@ -40,20 +39,9 @@ def run(args) -> int:
     from ..experiments.taste import run_taste
     from ..library import Library
 
-    if args.sessions < 1 or args.searches < 0:
-        print("furitsuke: --sessions must be at least 1 and --searches at least 0", file=sys.stderr)
-        return 2
-    if not 0.0 <= args.rho <= 1.0:
-        print("furitsuke: --rho must be in [0, 1]", file=sys.stderr)
-        return 2
-    plt = _pyplot() if args.plot else None
-    if args.plot and plt is None:
-        print("furitsuke: --plot needs matplotlib, which is not installed", file=sys.stderr)
-        return 1
-    if args.plot and not Path(args.plot).resolve().parent.is_dir():
-        raise InputError(args.plot, "the folder for the plot does not exist")
-    if not Path(args.db).is_file():
-        raise InputError(args.db, "no such library file")
+    status, plt = check_experiment_args(args)
+    if status:
+        return status
     with Library.open(args.db) as lib:
         if len(lib) < 7:
             raise InputError(args.db, f"the library has {len(lib)} segment(s); the experiment needs at least 7")

@@ -1,0 +1,53 @@
+"""``experiment taste`` (engine.experiments.taste): the simulated creator's eye and the three arms."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from engine.experiments.taste import ARMS, Eye, eye_distance, run_taste
+from engine.library import Library
+from test_motion_beats import periodic_motion
+
+
+@pytest.fixture(scope="module")
+def small_lib(tmp_path_factory):
+    path = tmp_path_factory.mktemp("taste") / "lib.sqlite"
+    with Library.open(path) as lib:
+        for i, bpm in enumerate((100.0, 120.0, 90.0)):
+            lib.add_take(periodic_motion(bpm, seconds=14.0, seed=i), f"take{i}-mb.bvh")
+        lib.add_take(periodic_motion(100.0, seconds=14.0, seed=0), "take0-daz.bvh")  # a twin export
+    return path
+
+
+def test_eye_distance_is_a_symmetric_shift_tolerant_distance():
+    rng = np.random.default_rng(0)
+    traj = rng.normal(size=(5, 32, 9, 3))
+    traj[1] = np.roll(traj[0], 2, axis=0)  # the same move two samples later
+    d = eye_distance(traj)
+    np.testing.assert_allclose(d, d.T)
+    assert np.all(np.diag(d) == 0)
+    assert d[0, 1] < 0.5 * np.median(d[0, 2:])
+
+
+def test_arms_report_monotone_success_and_twins_count(small_lib):
+    with Library.open(small_lib) as lib:
+        eye = Eye(lib)
+        twins = sum(1 for t in eye.twins if t)
+        assert twins >= 2  # take0-mb and take0-daz segments are each other's known twins
+        out = run_taste(lib, sessions=12, searches=3, seed=2, eye=eye)
+    json.dumps(out)
+    assert set(out["arms"]) == set(ARMS)
+    for a in out["arms"].values():
+        s = a["success_at"]
+        assert len(s) == 4 and all(0.0 <= v <= 1.0 for v in s)
+        assert all(x <= y for x, y in zip(s, s[1:]))  # success by search k can only grow
+
+
+def test_taste_command_prints_one_json_object(small_lib, capsys):
+    from engine.cli import main
+
+    assert main(["experiment", "taste", "--db", str(small_lib), "--sessions", "4", "--searches", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["settings"]["measure"] == "moves" and out["settings"]["focus"] == "quick"
