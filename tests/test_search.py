@@ -76,7 +76,12 @@ def naive_sim(f, a, b, measure):
             x += np.sqrt(2) * (np.outer(np.cos(ang), re) - np.outer(np.sin(ang), im))
         return x
 
-    sig = _SIGNALS.setdefault(id(f.traj), {})
+    # Keyed by the array itself (held here), not only its id(): a freed array's
+    # id can come back for another library in the same process.
+    held, sig = _SIGNALS.get(id(f.traj), (None, None))
+    if held is not f.traj:
+        sig = {}
+        _SIGNALS[id(f.traj)] = (f.traj, sig)
     xa = sig[a] if a in sig else sig.setdefault(a, signal(f.traj[a]))
     xb = sig[b] if b in sig else sig.setdefault(b, signal(f.traj[b]))
     c = max(float((xa * np.roll(xb, s, axis=0)).sum()) / M for s in range(-4, 5))

@@ -73,6 +73,8 @@ def _generate(args) -> int:
         locked = parse_sets(args.set)
     except ValueError as err:
         return _usage_error(str(err))
+    if Path(args.out).is_dir():
+        raise InputError(args.out, "is a folder; give a file name for the dance (.bvh, .vmd, .vrma or .glb)")
     fmt = format_for(args.out)
     if fmt is None:
         return _usage_error(f"--out {args.out!r}: the extension must be one of {', '.join(FORMATS.values())}")
