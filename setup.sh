@@ -24,6 +24,10 @@ APT_PACKAGES=(
 )
 if [ "$what" = test ]; then
     APT_PACKAGES+=(xvfb xauth pulseaudio pulseaudio-utils)
+    # Readers we did not write, for the export tests: Blender's glTF importer (about 35 s to
+    # install, the test about 5 s). The test runs Blender with the venv's Python first on PATH:
+    # Blender 3.4's importer uses np.bool, gone from Debian's numpy 1.24.
+    APT_PACKAGES+=(blender python3-numpy)
 fi
 
 missing=()
@@ -32,6 +36,8 @@ if command -v dpkg >/dev/null 2>&1; then
         dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
     done
 fi
+# node + npm run three.js's MMD parser and Khronos's glTF validator (tests/package.json).
+if [ "$what" = test ] && ! command -v npm >/dev/null 2>&1; then missing+=("nodejs" "npm"); fi
 # Debian's system Python needs python3-venv for "python3 -m venv" (a pyenv or python.org build has it).
 python3 -c "import ensurepip, venv" >/dev/null 2>&1 || missing+=("python3-venv")
 if [ "${#missing[@]}" -gt 0 ]; then
@@ -58,6 +64,8 @@ fi
 export PIP_DISABLE_PIP_VERSION_CHECK=1
 if [ "$what" = test ]; then
     pip install -q -e '.[test]'
+    # The npm readers, pinned by tests/package-lock.json.
+    (cd tests && npm ci --no-audit --no-fund --loglevel=error)
     exec xvfb-run -a -s "-screen 0 1600x1000x24" python -m pytest -n 2 "$@"
 fi
 pip install -q -e .

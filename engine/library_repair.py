@@ -434,19 +434,22 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
     try:
         if top_take or top_seg:
             new.continue_ids_after(top_take, top_seg)
-        n = len(entries)
-        for i, e in enumerate(entries):
+        items = []
+        for e in entries:
             p = Path(e["path"])
-            progress.update(0.98 * i / max(n, 1), f"importing {p.name}")
             if not p.is_file():
                 report.refused.append((str(p), "no such file (moved or deleted?); give its folder to rebuild with "
                                                "--from FOLDER, or import it again later"))
                 continue
-            sha = new.import_file(p, report, bpm=e.get("bpm"), first_beat=e.get("first_beat"),
-                                   mirror=bool(e.get("mirror", True)),
-                                   ids={k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")})
+            items.append((p, {"bpm": e.get("bpm"), "first_beat": e.get("first_beat"),
+                              "mirror": bool(e.get("mirror", True))},
+                          {k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")}))
+        # All at once, so the tempi are decided together as at the first import.
+        shas = new.import_files(items, report, progress=progress.sub(0.0, 0.98))
+        for e in entries:
+            sha = shas.get(os.path.abspath(e["path"]))
             if sha and e.get("sha256") and sha != e["sha256"]:
-                report.warnings.append(f"{p}: changed since it was imported into the library (its new content is used)")
+                report.warnings.append(f"{e['path']}: changed since it was imported into the library (its new content is used)")
         new.refresh_manifest()
         new.close()
         progress.update(0.99, "replacing the library")
