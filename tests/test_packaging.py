@@ -107,7 +107,8 @@ def test_the_setup_script_installs_only_what_is_missing():
         (bin_dir / "dpkg").write_text("#!/bin/sh\necho \"$@\" >> %s/asked\nexit 0\n" % d)
         (bin_dir / "apt-get").write_text("#!/bin/sh\necho apt-get \"$@\" >> %s/apt\nexit 0\n" % d)
         (bin_dir / "python3").write_text("#!/bin/sh\nexit 0\n")
-        for f in ("dpkg", "apt-get", "python3"):
+        (bin_dir / "npm").write_text("#!/bin/sh\nexit 0\n")
+        for f in ("dpkg", "apt-get", "python3", "npm"):
             os.chmod(bin_dir / f, 0o755)
         clone = bin_dir / "clone"
         clone.mkdir()
