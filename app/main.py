@@ -305,7 +305,7 @@ def run(argv=None) -> int:
     from PySide6.QtGui import QSurfaceFormat
     from PySide6.QtWidgets import QApplication
 
-    from .views.gl_utils import surface_format
+    from .views.gl_format import surface_format
 
     _setup_logging()
     failures = _Failures()
@@ -318,6 +318,11 @@ def run(argv=None) -> int:
     app.setApplicationName(app_settings.APPLICATION)
     app.setApplicationDisplayName("Furitsuke")
 
+    splash = None
+    if not args.smoke_test and not os.environ.get("FURITSUKE_NO_SPLASH"):
+        from .views.splash import show_splash
+
+        splash = show_splash(app, app.translate("furitsuke", "Starting…"))  # before the slow imports
     from .views.main_window import MainWindow
 
     holder = {}
@@ -325,6 +330,8 @@ def run(argv=None) -> int:
     win = MainWindow(interactive=not args.smoke_test)
     holder["win"] = win
     win.show()
+    if splash is not None:
+        splash.close()
     if args.smoke_test:
         return smoke_test(app, win, failures)
     _run_test_script(win, app)
