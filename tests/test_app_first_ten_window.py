@@ -7,6 +7,8 @@ import pytest
 
 from test_app_support import close_window, home  # noqa: F401  (sets QT_QPA_PLATFORM)
 
+from PySide6.QtCore import Qt  # noqa: E402
+
 from app import settings as app_settings  # noqa: E402
 from app.views.main_window import MainWindow  # noqa: E402
 from app.views.window_layout import MIN_HEIGHT, MIN_WIDTH  # noqa: E402
@@ -135,7 +137,7 @@ def test_a_squashed_layout_is_never_saved_or_restored(qtbot, home):
     s = app_settings.settings()
     good = s.value("window/state")
     win = _window(qtbot, (MIN_WIDTH, MIN_HEIGHT))
-    win.resizeDocks([win.panel_dock], [10], __import__("PySide6.QtCore", fromlist=["Qt"]).Qt.Horizontal)
+    win.resizeDocks([win.panel_dock], [10], Qt.Horizontal)
     qtbot.wait(50)
     close_window(win)
     again = _window(qtbot)
@@ -154,3 +156,22 @@ def test_an_import_of_nothing_says_so_and_stays(qtbot, demo, tmp_path):
     qtbot.wait(50)
     assert demo.import_result is not None
     assert demo.import_result.summary.text().startswith("No BVH files found")
+
+
+@pytest.mark.realdata
+def test_an_import_longer_than_a_second_shows_its_progress(qtbot, demo, motions_dir):
+    import time
+
+    from conftest import REAL_BVH
+
+    seen = []
+    demo.jobs.jobProgress.connect(lambda frac, msg: seen.append((demo.job_progress.isVisible(), frac, msg)))
+    t0 = time.monotonic()
+    demo.import_bvh([str(motions_dir / p) for p in REAL_BVH])
+    qtbot.waitUntil(lambda: not demo.jobs.busy, timeout=600000)
+    took = time.monotonic() - t0
+    if took < 1.0:
+        pytest.skip(f"the import took {took:.2f} s here, too short to need progress")
+    late = [s for s in seen if s[0]]
+    assert late, "the progress bar never showed during a long import"
+    assert any(msg for _, _, msg in late) and not demo.job_progress.isVisible()
