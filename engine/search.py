@@ -179,6 +179,7 @@ class SearchSession:
         self._max_sim_l = np.zeros(N, dtype=np.float32)
         self._max_sim_n = np.zeros(N, dtype=np.float32)
         self._best_l = np.full(N, -1, dtype=np.int64)  # which good id gave max_sim_l
+        self._argmin_d = np.full(N, -1, dtype=np.int64)  # which shown row gave min_d
         self._available = np.ones(N, dtype=bool)
         self._pending = np.zeros(0, dtype=np.int64)  # rows of S_n not yet folded into _min_d
         if len(exclude):
@@ -288,14 +289,19 @@ class SearchSession:
             self._max_sim_n = np.zeros(N, dtype=np.float32)
             added_n = list(self.bad)
         pending = self._pending
-        if not self.focus.variety_from_marks and (marks.get("good") or marks.get("unmark")):
-            # The minimum over S_n \ L cannot be updated when L changes: recompute it.
-            good = set(self.good)
-            self._min_d = np.ones(N, dtype=np.float32)
-            pending = self.rows_of([i for i in self.shown if i not in good])
-        elif not self.focus.variety_from_marks:
-            good = set(self.good)
-            pending = pending[[int(self._ids[r]) not in good for r in pending]] if len(pending) else pending
+        if not self.focus.variety_from_marks:
+            # min_D runs over S_n \ L. An unmarked shown move rejoins it (a
+            # minimum only falls: fold it in); a newly marked one leaves it, and
+            # only the rows whose nearest shown move it was need their minimum
+            # again, over what is left.
+            good_rows = set(self.rows_of(self.good).tolist())
+            shown_rows = set(self.rows_of(self.shown).tolist())
+            back = [r for r in self.rows_of(marks.get("unmark", ())).tolist()
+                    if r in shown_rows and r not in set(pending.tolist())]
+            pending = np.asarray([r for r in pending.tolist() if r not in good_rows] + back, dtype=np.int64)
+            left = self.rows_of(marks.get("good", ()))
+            if len(left):
+                self._refresh_min_without(left, good_rows)
         batch = np.concatenate([pending, self.rows_of(added), self.rows_of(added_n)])
         self._pending = np.zeros(0, dtype=np.int64)
         if len(batch) == 0:
@@ -303,7 +309,11 @@ class SearchSession:
         sims = similarity_rows(self._feats, batch, self.measure)
         p, g = len(pending), len(added)
         if p:
-            np.minimum(self._min_d, 1.0 - sims[:, :p].max(axis=1), out=self._min_d)
+            arg = np.argmax(sims[:, :p], axis=1)
+            d = 1.0 - sims[np.arange(N), arg]
+            closer = d < self._min_d
+            self._min_d[closer] = d[closer]
+            self._argmin_d[closer] = pending[arg[closer]]
         if g:
             block = sims[:, p:p + g]
             arg = np.argmax(block, axis=1)
@@ -313,6 +323,24 @@ class SearchSession:
             self._best_l[better] = np.asarray(added, dtype=np.int64)[arg[better]]
         if len(added_n):
             np.maximum(self._max_sim_n, sims[:, p + g:].max(axis=1), out=self._max_sim_n)
+
+    def _refresh_min_without(self, left: np.ndarray, good_rows: set) -> None:
+        """``min_D`` again for the rows whose nearest folded shown move is among
+        ``left`` (moves just marked Good), over the folded shown moves not in L."""
+        rows = np.flatnonzero(np.isin(self._argmin_d, left))
+        if not len(rows):
+            return
+        pending = set(self._pending.tolist())
+        keep = np.asarray([r for r in self.rows_of(self.shown).tolist() if r not in good_rows and r not in pending],
+                          dtype=np.int64)
+        self._min_d[rows] = 1.0
+        self._argmin_d[rows] = -1
+        if not len(keep):
+            return
+        sims = similarity_matrix(self._feats, rows, keep, self.measure)
+        arg = np.argmax(sims, axis=1)
+        self._min_d[rows] = 1.0 - sims[np.arange(len(rows)), arg]
+        self._argmin_d[rows] = keep[arg]
 
     def _record(self, rows: np.ndarray, marks: dict) -> None:
         # The picks join S_n now; their rows are folded into min_D at the next
@@ -429,7 +457,7 @@ class SearchSession:
         return d
 
     def _vectors(self):
-        return (self._min_d, self._max_sim_l, self._max_sim_n, self._best_l, self._pending)
+        return (self._min_d, self._max_sim_l, self._max_sim_n, self._best_l, self._argmin_d, self._pending)
 
     @classmethod
     def from_json(cls, d: dict, library, *, use_cache: bool = True) -> "SearchSession":
@@ -461,7 +489,7 @@ class SearchSession:
                     s._update_marks(marks)
                 s._record(s.rows_of(page), marks)
             if cached is not None:
-                s._min_d, s._max_sim_l, s._max_sim_n, s._best_l, s._pending = cached
+                s._min_d, s._max_sim_l, s._max_sim_n, s._best_l, s._argmin_d, s._pending = cached
             s.k = int(d["k"])
             s.tau = float(d["tau"])
             s._recompute_reasons()

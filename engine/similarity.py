@@ -119,6 +119,7 @@ _SHIFTS = np.arange(-2.0, 2.0001, 0.5)
 _HARM = np.arange(1, TRAJ_HARMONICS + 1)
 _SHIFT_COS = np.cos(2 * np.pi * np.outer(_SHIFTS, _HARM) / TRAJ_SAMPLES).astype(np.float32)  # (S, H)
 _SHIFT_SIN = np.sin(2 * np.pi * np.outer(_SHIFTS, _HARM) / TRAJ_SAMPLES).astype(np.float32)
+_SHIFT_TRIG = np.ascontiguousarray(np.concatenate([_SHIFT_COS.T, _SHIFT_SIN.T]))  # (2H, S)
 
 
 def trajectory_signature(poses, beat_frames, link_weights) -> np.ndarray:
@@ -163,32 +164,42 @@ def mirror_trajectory(traj, mirror_link) -> np.ndarray:
     return np.ascontiguousarray(blocks.reshape(n, TRAJ_DIM), dtype=np.float32)
 
 
-def _shifted(Q) -> np.ndarray:
-    """Every allowed time shift of each query: ``Q (R, TRAJ_DIM)`` -> ``(TRAJ_DIM, R·S)``."""
-    R = len(Q)
-    S = len(_SHIFTS)
-    dc = Q[:, :TRAJ_POSE_DIM]
-    ri = Q[:, TRAJ_POSE_DIM:].reshape(R, TRAJ_HARMONICS, 2, TRAJ_POSE_DIM)
-    re, im = ri[:, :, 0], ri[:, :, 1]  # (R, H, 48)
-    c, s = _SHIFT_COS[None, :, :, None], _SHIFT_SIN[None, :, :, None]  # (1, S, H, 1)
-    re_s = re[:, None] * c - im[:, None] * s
-    im_s = re[:, None] * s + im[:, None] * c
-    out = np.empty((R, S, TRAJ_DIM), dtype=np.float32)
-    out[:, :, :TRAJ_POSE_DIM] = dc[:, None]
-    out[:, :, TRAJ_POSE_DIM:] = np.stack([re_s, im_s], axis=3).reshape(R, S, -1)
-    return np.ascontiguousarray(out.reshape(R * S, TRAJ_DIM).T)
-
-
 def _moves(T, Q) -> np.ndarray:
     """"moves" Sim of every row of ``T (n, TRAJ_DIM)`` against every row of ``Q (R, TRAJ_DIM)``:
-    ``(n, R) float32`` in (0, 1]. One product with all shifts of all queries."""
-    R = len(Q)
-    S = len(_SHIFTS)
-    out = np.empty((len(T), R), dtype=np.float32)
-    QS = _shifted(Q)
-    for a in range(0, len(T), _BLOCK * 8):
-        b = min(len(T), a + _BLOCK * 8)
-        c = (T[a:b] @ QS).reshape(b - a, R, S).max(axis=2)
+    ``(n, R) float32`` in (0, 1].
+
+    A shift by ``s`` turns harmonic ``h`` of the query by the angle
+    ``θ = 2π h s / T``, so ``⟨t, shift_s q⟩ = dc + Σ_h (A_h cos θ + B_h sin θ)``
+    with ``A_h = ⟨t_h, q_h⟩`` and ``B_h`` the cross term of the real and
+    imaginary parts: ``1 + 2H`` block products per pair, whatever the number
+    of shifts (816 multiplications instead of 9 × 432), then the shifts are
+    a small product over ``H``.
+    """
+    T = np.asarray(T, dtype=np.float32)
+    Q = np.asarray(Q, dtype=np.float32)
+    n, R, P, H = len(T), len(Q), TRAJ_POSE_DIM, TRAJ_HARMONICS
+    out = np.empty((n, R), dtype=np.float32)
+    # Per harmonic, the query block and its quarter turn (re, im) -> (-im, re), side by side.
+    W = []
+    for h in range(H):
+        q = Q[:, P + 2 * P * h:P + 2 * P * (h + 1)]
+        quarter = np.concatenate([-q[:, P:], q[:, :P]], axis=1)
+        W.append(np.ascontiguousarray(np.concatenate([q, quarter], axis=0).T))  # (2P, 2R)
+    QdcT = np.ascontiguousarray(Q[:, :P].T)
+    # Few, large blocks: each block costs five skinny BLAS calls, whose overhead,
+    # not their arithmetic, dominates at small R.
+    step = max(1, min(n, (1 << 22) // max(R, 1) // (2 * H + TRAJ_SAMPLES)))
+    for a in range(0, n, step):
+        b = min(n, a + step)
+        t = T[a:b]
+        m = b - a
+        AB = np.empty((2 * H, m, R), dtype=np.float32)  # A_1..A_H, then B_1..B_H
+        for h in range(H):
+            ab = t[:, P + 2 * P * h:P + 2 * P * (h + 1)] @ W[h]  # (m, 2R)
+            AB[h], AB[H + h] = ab[:, :R], ab[:, R:]
+        # One 2-D product for every (row, query) pair and shift: (2H, m·R)ᵀ @ (2H, S).
+        c = AB.reshape(2 * H, m * R).T @ _SHIFT_TRIG  # (m·R, S)
+        c = c.max(axis=1).reshape(m, R) + t[:, :P] @ QdcT
         np.minimum(c, 1.0, out=c)
         c -= 1.0
         c *= 1.0 / MOVES_SIGMA

@@ -325,6 +325,7 @@ def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, f
     s.first_page()
     assert s.page == naive_page(lib, 0.44, 0.5, 1.0, [], [], measure=measure)
     rng = np.random.default_rng(n)
+    never_shown = int(lib.ids[-1]) if int(lib.ids[-1]) not in s.shown else int(lib.ids[-2])
     for press in range(1, 6):
         page = s.page
         good, unmark, bad, unbad = [page[0]], [], [], []
@@ -335,6 +336,8 @@ def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, f
         if press == 4:
             unbad = list(s.bad)
             bad = [int(rng.choice(page[1:]))]
+        if press == 4:
+            good = [page[0], never_shown]  # a move from elsewhere (More like this from the timeline)
         if press == 5:
             unmark = list(s.good)
             good = []
