@@ -6,18 +6,17 @@ with no argument the last project, else the built-in demo. After a crash
 changes. ``--smoke-test`` is the packaged build's self-check: demo, Search,
 Generate, export a BVH, exit 0; any traceback or Qt plugin warning exits 1.
 
-An uncaught exception anywhere in the editor (a Qt slot, a timer, a virtual
-method, a Python thread; a bug in a background job goes the same way through
-``JobManager.crash_handler``) first writes the recovery file, then appends the
-traceback to ``crash.log`` in the user's data folder, then shows one line
-saying where that log is.
+The crash hooks (``app.crash``) are installed before the window exists: an
+uncaught exception first writes the recovery file, then appends the traceback
+to ``crash.log`` in the user's data folder, then shows one line saying where
+that log is; a native crash leaves its trace in the same log.
 
 Test hooks (environment): ``FURITSUKE_RESTORE=yes|no`` answers the restore
 offer; ``FURITSUKE_TEST_SCRIPT=file.py`` runs that file (with ``window`` and
 ``app`` in its globals) once start-up has finished loading (the one ``exec``
 in the program, for tests only); the window's own questions are answered by
 ``FURITSUKE_ANSWER_<KEY>`` and ``FURITSUKE_LOCATE_SONG|LIBRARY`` (see
-``MainWindow.ask`` and ``MainWindow.locate_file``).
+``app.document.Prompter``).
 """
 from __future__ import annotations
 
@@ -26,12 +25,10 @@ import logging
 import os
 import sys
 import tempfile
-import threading
-import time
 import traceback
 from pathlib import Path
 
-from . import settings as app_settings
+from . import crash, settings as app_settings
 
 log = logging.getLogger("furitsuke.app")
 
@@ -69,135 +66,6 @@ def _setup_logging():
     root.setLevel(logging.INFO)
 
 
-class _Failures:
-    """What the smoke test counts as failure: tracebacks and Qt plugin warnings."""
-
-    def __init__(self):
-        self.items: list[str] = []
-
-
-def log_crash(text: str) -> bool:
-    """Append a traceback to ``crash.log`` in the user's data folder (never raises)."""
-    try:
-        with open(app_settings.crash_log_path(), "a", encoding="utf-8") as f:
-            f.write(f"--- {time.strftime('%Y-%m-%d %H:%M:%S')}\n{text.rstrip()}\n\n")
-        return True
-    except Exception:  # a full disk must not turn one crash into two
-        return False
-
-
-def one_line(value: BaseException) -> str:
-    """An exception as one short line for a dialog: its type and the first line of
-    its message, never a traceback."""
-    lines = [ln.strip() for ln in str(value).splitlines() if ln.strip() and "Traceback" not in ln]
-    line = f"{type(value).__name__}: {lines[0]}" if lines else type(value).__name__
-    return line if len(line) <= 200 else line[:197] + "..."
-
-
-def crash_message(win, line: str) -> str:
-    return (win.tr("Something went wrong: %1 (details in %2)")
-            .replace("%1", line.replace("Traceback", "traceback")).replace("%2", str(app_settings.crash_log_path())))
-
-
-def make_excepthook(window_ref, failures: _Failures, smoke: bool):
-    """Uncaught exceptions (in Python code, Qt slots, timers and virtual methods):
-    first the window's autosave document is written (the user's work is safe even
-    if what failed was an edit), then the traceback goes to the crash log, then
-    one line to the user. Each step is guarded so that a failing step cannot stop
-    the next, and an exception inside the hook does not recurse. A dialog is
-    shown once per distinct message and never on top of another crash dialog
-    (a timer failing 60 times a second would otherwise stack dialogs); repeats
-    go to the status bar and the log."""
-    state = {"busy": False, "dialog": False, "shown": set()}
-
-    def excepthook(etype, value, tb):
-        if state["busy"]:  # the hook itself failed: say so plainly and stop
-            sys.stderr.write("".join(traceback.format_exception(etype, value, tb)))
-            return
-        state["busy"] = True
-        try:
-            win = window_ref()
-            saved = None
-            if win is not None:
-                try:
-                    saved = win.save_after_crash()
-                except Exception:
-                    saved = False
-                    sys.stderr.write("could not write the recovery file:\n" + traceback.format_exc())
-            try:
-                text = "".join(traceback.format_exception(etype, value, tb))
-            except Exception:
-                text = f"{etype!r}: {value!r} (the traceback could not be formatted)"
-            if saved is False:
-                text += "\n(the recovery file could not be updated; the previous one was kept)"
-            log_crash(text)
-            try:
-                log.error("uncaught exception\n%s", text)
-            except Exception:
-                pass
-            failures.items.append(text)
-            if smoke or win is None:
-                sys.stderr.write(text)
-                return
-            try:
-                line = one_line(value)
-                message = crash_message(win, line)
-            except Exception:
-                line = message = "Something went wrong (details in the crash log)"
-        finally:
-            state["busy"] = False
-        dialog = not state["dialog"] and line not in state["shown"]
-        state["shown"].add(line)
-        state["dialog"] = state["dialog"] or dialog
-        try:
-            win.show_error(message, dialog=dialog)
-        except Exception:
-            sys.stderr.write(text)
-        finally:
-            if dialog:
-                state["dialog"] = False
-
-    return excepthook
-
-
-def _install_hooks(window_ref, failures: _Failures, smoke: bool):
-    from PySide6.QtCore import QObject, Qt, QtMsgType, Signal, qInstallMessageHandler
-
-    excepthook = make_excepthook(window_ref, failures, smoke)
-    sys.excepthook = excepthook
-
-    class _ToGuiThread(QObject):
-        raised = Signal(object)
-
-    # Exceptions in Python threads (e.g. audio decoding) are reported on the GUI
-    # thread, where the window may be touched.
-    bridge = _ToGuiThread()
-    bridge.raised.connect(lambda info: excepthook(*info), Qt.QueuedConnection)
-
-    def thread_hook(args):
-        if args.exc_type is SystemExit:
-            return
-        info = (args.exc_type, args.exc_value, args.exc_traceback)
-        if threading.current_thread() is threading.main_thread():
-            excepthook(*info)
-        else:
-            bridge.raised.emit(info)
-
-    threading.excepthook = thread_hook
-
-    def qt_messages(mode, context, message):
-        if mode in (QtMsgType.QtWarningMsg, QtMsgType.QtCriticalMsg, QtMsgType.QtFatalMsg):
-            log.warning("Qt: %s", message)
-            low = message.lower()
-            if "plugin" in low and any(w in low for w in ("could not", "cannot", "failed", "not found", "no such", "unable")):
-                failures.items.append(f"Qt warning: {message}")
-        if smoke or mode != QtMsgType.QtDebugMsg:
-            sys.stderr.write(f"Qt: {message}\n")
-
-    qInstallMessageHandler(qt_messages)
-    return bridge
-
-
 def _ask_restore(win) -> bool:
     answer = os.environ.get("FURITSUKE_RESTORE", "").lower()
     if answer in ("yes", "no", "1", "0", "true", "false"):
@@ -216,20 +84,21 @@ def _ask_restore(win) -> bool:
 
 def startup(win, path=None, demo=False):
     """What opens first: a recovery offer, the given path, the last project, or the demo."""
-    doc = win.pending_recovery()
+    document = win.document
+    doc = document.pending_recovery()
     if doc is not None:
         if _ask_restore(win):
-            win.restore_recovery(doc)
+            document.restore_recovery(doc)
             return
-        win._clear_recovery()
+        document.discard_recovery()
     if path:
-        win.open_path(path)
+        document.open_path(path)
         return
     last = app_settings.last_project()
     if last and not demo and os.path.exists(last):
-        win.open_project(last)
+        document.open_project(last)
     else:
-        win.load_demo()
+        document.load_demo()
 
 
 def _run_test_script(win, app):
@@ -248,13 +117,14 @@ def _run_test_script(win, app):
     from PySide6.QtCore import QTimer
 
     # after the loading job's own bookkeeping has finished
-    win.projectLoaded.connect(lambda: QTimer.singleShot(0, go))
+    win.document.projectLoaded.connect(lambda: QTimer.singleShot(0, go))
 
 
-def smoke_test(app, win, failures: _Failures) -> int:
+def smoke_test(app, win, failures: crash.Failures) -> int:
     """Demo → Search → Generate → export a BVH; 0 when everything worked."""
+    document = win.document
     try:
-        win.load_demo()
+        document.load_demo()
         if not win.wait_idle(600):
             raise RuntimeError("the demo did not load in time")
         m = win.model
@@ -263,19 +133,19 @@ def smoke_test(app, win, failures: _Failures) -> int:
         m.set_selection(0)
         app.processEvents()
         first = m.page(0)
-        win.do_search()
+        win.search()
         win.wait_idle(120)
         if m.page(0) == first or not m.page(0):
             raise RuntimeError("Search did not show a new page")
         m.set_selected_candidate(m.page(0)[0])
-        win.do_set()
-        win.do_generate()
+        document.set_candidate()
+        document.generate()
         if not win.wait_idle(600):
             raise RuntimeError("Generate did not finish in time")
         if m.dance is None:
             raise RuntimeError(f"Generate made no dance: {win.errors}")
         out = Path(tempfile.mkdtemp(prefix="furitsuke-smoke-")) / "dance.bvh"
-        if not win.export_bvh(out) or out.stat().st_size == 0:
+        if not document.export_bvh(out) or out.stat().st_size == 0:
             raise RuntimeError("export failed")
         for _ in range(20):
             app.processEvents()
@@ -286,7 +156,7 @@ def smoke_test(app, win, failures: _Failures) -> int:
             print("smoke test: errors shown: " + "; ".join(win.errors), file=sys.stderr)
         return 1
     finally:
-        win.undo_stack.setClean()
+        document.set_clean()
         win.close()
     if win.errors:
         print("smoke test: errors shown: " + "; ".join(win.errors), file=sys.stderr)
@@ -308,7 +178,8 @@ def run(argv=None) -> int:
     from .views.gl_utils import surface_format
 
     _setup_logging()
-    failures = _Failures()
+    crash.enable_native_crash_log()
+    failures = crash.Failures()
     app = QApplication.instance()
     if app is None:
         QSurfaceFormat.setDefaultFormat(surface_format())
@@ -321,7 +192,7 @@ def run(argv=None) -> int:
     from .views.main_window import MainWindow
 
     holder = {}
-    holder["bridge"] = _install_hooks(lambda: holder.get("win"), failures, args.smoke_test)
+    holder["bridge"] = crash.install_hooks(lambda: holder.get("win"), failures, args.smoke_test)
     win = MainWindow(interactive=not args.smoke_test)
     holder["win"] = win
     win.show()
@@ -329,7 +200,11 @@ def run(argv=None) -> int:
         return smoke_test(app, win, failures)
     _run_test_script(win, app)
     QTimer.singleShot(0, lambda: startup(win, args.path, args.demo))
-    return app.exec()
+    status = app.exec()
+    # app.quit() may end the loop with the window still open: close the document
+    # now, while everything is alive, not while the window is being destroyed
+    win.document.close(discard_changes=False)
+    return status
 
 
 if __name__ == "__main__":

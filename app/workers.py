@@ -120,20 +120,20 @@ class JobManager(QObject):
                 finish()
 
         def failed(message, tb):
-            try:
-                if tb and self.crash_handler is not None:
-                    # a bug, not bad input: the crash handler keeps the user's work,
-                    # logs the traceback and gives the line to show
-                    try:
-                        message = self.crash_handler(title, message, tb) or message
-                    except Exception:
-                        pass
-                if on_error is not None:
-                    on_error(message)
-                else:
-                    self.jobFailed.emit(title, message, tb)
-            finally:
-                finish()
+            # The job is over before the error is told: a modal error dialog must
+            # not sit in front of the job's progress and Cancel button.
+            finish()
+            if tb and self.crash_handler is not None:
+                # a bug, not bad input: the crash handler keeps the user's work,
+                # logs the traceback and gives the line to show
+                try:
+                    message = self.crash_handler(title, message, tb) or message
+                except Exception:
+                    pass
+            if on_error is not None:
+                on_error(message)
+            else:
+                self.jobFailed.emit(title, message, tb)
 
         def cancelled():
             try:

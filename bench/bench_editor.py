@@ -101,7 +101,7 @@ def main(argv=None) -> int:
 
     win = MainWindow(interactive=False)
     win.show()
-    win.load_demo()
+    win.document.load_demo()
     win.wait_idle(600)
     painted = {}
     win.repaint()
@@ -149,7 +149,7 @@ def main(argv=None) -> int:
     srch = []
     for _ in range(3):
         t0 = time.perf_counter()
-        win.do_search()
+        win.search()
         win.wait_idle(60)
         srch.append((time.perf_counter() - t0) * 1000)
     print(f"Search on {len(lib)} segments (worker), press to new page: median {statistics.median(srch):.0f} ms, "
@@ -174,7 +174,7 @@ def main(argv=None) -> int:
         applied.clear()
         meter.start()
         t0 = time.perf_counter()
-        win.do_generate()
+        win.document.generate()
         win.wait_idle(1200)
         dt = time.perf_counter() - t0
         spin(100)

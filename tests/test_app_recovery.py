@@ -33,16 +33,16 @@ m = window.model
 window.wait_idle()
 m.set_selection(2)
 page = m.page(2)
-window.do_mark(page[1], True)
-window.do_search()
+window.document.mark(page[1], True)
+window.search()
 window.wait_idle()
 m.set_selected_candidate(m.page(2)[3])
-window.do_set()
+window.document.set_candidate()
 m.set_selection(5, 7)
 m.set_selected_candidate(m.page(5)[0])
-window.do_set()
-window.do_lock(False)
-window.do_generate()
+window.document.set_candidate()
+window.document.lock(False)
+window.document.generate()
 window.wait_idle()
 assert m.dance is not None, window.errors
 out = Path(os.environ["FURITSUKE_TEST_OUT"])
@@ -58,7 +58,7 @@ out = Path(os.environ["FURITSUKE_TEST_OUT"])
 out.write_text(json.dumps({"snapshot": window.model.snapshot(), "modified": window.isWindowModified(),
                            "demo": window.model.is_demo, "errors": window.errors}))
 window.undo_stack.setClean()
-window._restored_dirty = False
+window.document.set_clean()
 app.quit()
 '''
 
@@ -139,7 +139,7 @@ def test_declining_the_restore_starts_clean(crashed, tmp_path):
 
 
 # --------------------------------------------------------------------------- the crash hook, in process
-from app import main as app_main  # noqa: E402
+from app import crash  # noqa: E402
 from app import settings as app_settings  # noqa: E402
 
 
@@ -151,7 +151,7 @@ def demo_window(qtbot, tmp_path, monkeypatch):
     monkeypatch.setenv("FURITSUKE_HOME", str(home))
     win = MainWindow(interactive=False)
     qtbot.addWidget(win)
-    win.load_demo()
+    win.document.load_demo()
     assert win.wait_idle(300) and win.model.ready, win.errors
     yield win
     close_window(win)
@@ -160,8 +160,8 @@ def demo_window(qtbot, tmp_path, monkeypatch):
 @pytest.fixture
 def hooked(demo_window, monkeypatch):
     """The editor's excepthook installed, as app.main.run installs it."""
-    failures = app_main._Failures()
-    hook = app_main.make_excepthook(lambda: demo_window, failures, smoke=False)
+    failures = crash.Failures()
+    hook = crash.make_excepthook(lambda: demo_window, failures, smoke=False)
     monkeypatch.setattr(sys, "excepthook", hook)
     return demo_window, failures
 
@@ -169,7 +169,7 @@ def hooked(demo_window, monkeypatch):
 def _set(win, bar, seg):
     win.model.set_selection(bar)
     win.model.set_selected_candidate(seg)
-    win.do_set()
+    win.document.set_candidate()
 
 
 def _recovered_bars(home: Path):
@@ -219,7 +219,7 @@ def test_exception_in_a_timer_saves_then_logs_then_says_one_line(hooked, qtbot):
 @pytest.mark.qt_no_exception_capture
 def test_a_repeating_failure_shows_one_dialog_and_logs_each(hooked, qtbot, monkeypatch):
     """A slot failing on every emission (as a 60 Hz timer would) must not stack dialogs."""
-    from app.views import main_window as mw
+    from app.views import prompter as mw
 
     win, failures = hooked
     dialogs = []
@@ -229,12 +229,12 @@ def test_a_repeating_failure_shows_one_dialog_and_logs_each(hooked, qtbot, monke
         raise RuntimeError("a view failed on barsChanged")
 
     win.model.barsChanged.connect(broken_view)
-    win.interactive = True
+    win.prompter.interactive = True
     try:
         for bar in (1, 2, 3):
             _run_in_timer(qtbot, lambda bar=bar: _set(win, bar, 5))
     finally:
-        win.interactive = False
+        win.prompter.interactive = False
         win.model.barsChanged.disconnect(broken_view)
     assert (app_settings.data_dir() / "crash.log").read_text().count("RuntimeError: a view failed on barsChanged") == 3
     assert len(win.errors) == 3 and len(dialogs) == 1 and "a view failed" in dialogs[0]
@@ -262,7 +262,7 @@ def test_exception_in_the_middle_of_an_edit_keeps_the_edit(hooked, qtbot, monkey
     monkeypatch.setattr(m, "set_bar_states", fails_on_the_second)
     m.set_selection(4, 6)
     m.set_selected_candidate(9)
-    _run_in_timer(qtbot, win.do_set)
+    _run_in_timer(qtbot, win.document.set_candidate)
     monkeypatch.setattr(m, "set_bar_states", real)
     bars = _recovered_bars(home)
     assert bars == [b.to_json() for b in m.bars()]
@@ -343,7 +343,7 @@ window.wait_idle()
 for bar, seg in ((2, 9), (6, 14), (11, 30)):
     m.set_selection(bar)
     m.set_selected_candidate(seg)
-    window.do_set()
+    window.document.set_candidate()
 
 def explode():
     raise RuntimeError("a slot exploded")
@@ -406,13 +406,13 @@ def drive_edits(window, seed, limit, report):
         m.set_selection(a, b)
         if op == "set":
             m.set_selected_candidate(seg)
-            window.do_set()
+            window.document.set_candidate()
         elif op == "lock":
-            window.do_lock(True)
+            window.document.lock(True)
         elif op == "unlock":
-            window.do_lock(False)
+            window.document.lock(False)
         else:
-            window.do_clear()
+            window.document.clear()
         report(k)
         if k % 10 == 0:
             QApplication.processEvents()  # the window goes on drawing, as it would
@@ -462,12 +462,12 @@ def test_sigkill_at_a_random_moment_restores_a_prefix_of_the_edits(tmp_path, qtb
     monkeypatch.setenv("FURITSUKE_HOME", str(make_home(tmp_path / "reference")))
     ref = MainWindow(interactive=False)
     qtbot.addWidget(ref)
-    ref.load_demo()
+    ref.document.load_demo()
     assert ref.wait_idle(300) and ref.model.ready
     initial = ref.model.snapshot()
 
     def states(seed, upto):
-        ref.model.set_song(ref.model._base_song)
+        ref.model.set_song(ref.model.analysed_song)
         ref.undo_stack.clear()
         seen = [ref.model.snapshot()["bars"]]
         drive_edits(ref, seed, upto, lambda k: seen.append(ref.model.snapshot()["bars"]))

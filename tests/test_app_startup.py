@@ -11,6 +11,7 @@ import pytest
 
 from test_app_support import demo_paths, make_home
 
+from app import crash  # noqa: E402
 from app import main as app_main  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
@@ -112,8 +113,8 @@ def test_excepthook_logs_the_traceback_and_shows_one_line(home, qtbot):
 
     win = MainWindow(interactive=False)
     qtbot.addWidget(win)
-    failures = app_main._Failures()
-    hook = app_main.make_excepthook(lambda: win, failures, smoke=False)
+    failures = crash.Failures()
+    hook = crash.make_excepthook(lambda: win, failures, smoke=False)
     try:
         raise ValueError("boom\nsecond line")
     except ValueError as err:

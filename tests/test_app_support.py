@@ -72,11 +72,11 @@ def home(tmp_path, monkeypatch):
 def close_window(win) -> None:
     """End a test's main window without a question: no modal dialog left open,
     jobs stopped, nothing counted as unsaved."""
-    win.interactive = False  # a failed test must not leave a modal question at close
+    win.prompter.interactive = False  # a failed test must not leave a modal question at close
     win.jobs.cancel_all()
     win.wait_idle(60)
     win.undo_stack.setClean()
-    win._restored_dirty = False
+    win.document.set_clean()
     win.close()
 
 

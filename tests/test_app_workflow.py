@@ -61,7 +61,7 @@ def click_bar(qtbot, win, bar, modifier=Qt.NoModifier, button=Qt.LeftButton):
 
 
 def open_demo(win):
-    win.load_demo()
+    win.document.load_demo()
     assert win.wait_idle(300)
     assert win.model.ready, win.errors
 
@@ -89,11 +89,11 @@ def figure_drawn(view, grab_a, grab_b=None):
 @pytest.mark.slow
 def test_whole_workflow_on_real_data(qtbot, window, music_dir, motions_dir, tmp_path):
     win, m = window, window.model
-    win.import_bvh([str(motions_dir / t) for t in TAKES])
+    win.document.import_bvh([str(motions_dir / t) for t in TAKES])
     assert win.wait_idle(300)
     assert m.library is not None and len(m.library) > 12, win.errors
     assert Path(m.library_path).parent == Path(os.environ["FURITSUKE_HOME"]).resolve()
-    win.open_song(str(music_dir / SONG))
+    win.document.open_song(str(music_dir / SONG))
     assert win.wait_idle(300)
     assert m.song is not None and m.n_bars > 8, win.errors
     assert win.undo_stack.count() == 0 and not win.isWindowModified()
@@ -163,7 +163,7 @@ def test_whole_workflow_on_real_data(qtbot, window, music_dir, motions_dir, tmp_
     final = m.snapshot()
     win2 = MainWindow(interactive=False)
     qtbot.addWidget(win2)
-    win2.open_project(str(path))
+    win2.document.open_project(str(path))
     assert win2.wait_idle(300)
     assert win2.model.snapshot() == final, win2.errors
     assert win2.model.page(4) == page2
@@ -285,10 +285,10 @@ def test_drop_a_bvh_folder_imports_it_and_a_project_file_opens(qtbot, window, tm
     # a saved project dropped on the window opens
     path = tmp_path / "p.furitsuke"
     m.set_selection(1)
-    win.do_mark(m.page(1)[0], True)
+    win.document.mark(m.page(1)[0], True)
     assert win.save_project(path)
     snap = m.snapshot()
-    win.new_project()
+    win.document.new_project()
     assert m.song is None
     mime = QMimeData()
     mime.setUrls([QUrl.fromLocalFile(str(path))])
@@ -303,9 +303,9 @@ def test_importing_onto_the_demo_goes_into_the_users_own_library(qtbot, window, 
     demo_lib = m.library_path
     n_demo = len(m.library)
     m.set_selection(0)
-    win.do_mark(m.page(0)[0], True)
+    win.document.mark(m.page(0)[0], True)
     moves = sorted(demo_paths().moves_dir.glob("*.bvh"))[:2]
-    win.import_bvh([str(p) for p in moves])
+    win.document.import_bvh([str(p) for p in moves])
     assert win.wait_idle(300)
     assert m.library_path == str((home / "library.sqlite").resolve()) != demo_lib
     assert 0 < len(m.library) < n_demo
@@ -334,8 +334,8 @@ def test_search_result_is_dropped_if_the_bar_changed_meanwhile(qtbot, window):
     win, m = window, window.model
     open_demo(win)
     m.set_selection(2)
-    win.do_search()
-    win.do_search()  # a double press: both computed from the same state
+    win.search()
+    win.search()  # a double press: both computed from the same state
     assert win.wait_idle(60)
     assert win.undo_stack.count() == 1 and m.session_entry(2)["session"]["k"] == 1
 
@@ -344,13 +344,13 @@ def test_cancel_a_generate_leaves_the_project_as_it_was(qtbot, window):
     win, m = window, window.model
     open_demo(win)
     before = m.snapshot()
-    win.do_generate()
+    win.document.generate()
     assert win.jobs.busy
     win.job_cancel.click()
     assert win.wait_idle(120)
     assert m.snapshot() == before and win.undo_stack.count() == 0 and m.dance is None
     assert not win.job_progress.isVisible()
-    win.do_generate()
+    win.document.generate()
     assert win.wait_idle(120)
     assert m.dance is not None and win.undo_stack.count() == 1
 
@@ -360,13 +360,13 @@ def test_a_dance_made_with_old_settings_is_not_pushed(qtbot, window):
 
     win, m = window, window.model
     open_demo(win)
-    win.do_generate()
+    win.document.generate()
     assert win.jobs.busy
-    win._push(SettingsCommand(m, {**m.settings, "music_weight": float(m.settings["music_weight"]) + 0.5}))
+    win.document.push(SettingsCommand(m, {**m.settings, "music_weight": float(m.settings["music_weight"]) + 0.5}))
     assert win.wait_idle(120)
     assert m.dance is None and win.undo_stack.count() == 1  # only the settings change
     assert "settings changed while generating" in win.statusBar().currentMessage()
-    win.do_generate()
+    win.document.generate()
     assert win.wait_idle(120)
     assert m.dance is not None and win.undo_stack.count() == 2
 
@@ -419,17 +419,17 @@ def test_errors_are_one_line_messages(qtbot, window, tmp_path):
     win = window
     bad = tmp_path / "noise.ogg"
     bad.write_bytes(b"not audio at all")
-    win.open_song(str(bad))
+    win.document.open_song(str(bad))
     assert win.wait_idle(60)
     assert len(win.errors) == 1 and "noise.ogg" in win.errors[0] and "\n" not in win.errors[0]
     lost = tmp_path / "lost.furitsuke"
     lost.write_text('{"format": "furitsuke-project", "schema_version": 2, "library": {"path": "gone.sqlite"}}')
-    win.open_project(str(lost))
+    win.document.open_project(str(lost))
     assert win.errors[-1].endswith("gone.sqlite: the project's motion library was not found")
     assert not (tmp_path / "gone.sqlite").exists()
     future = tmp_path / "future.furitsuke"
     future.write_text('{"format": "furitsuke-project", "schema_version": 999}')
-    win.open_project(str(future))
+    win.document.open_project(str(future))
     assert "newer Furitsuke" in win.errors[-1]
 
 
@@ -442,14 +442,14 @@ def test_song_hash_change_is_reported_on_open(qtbot, window, tmp_path):
     from engine.library import Library
 
     m.set_library(Library.open(demo_paths().library_path), demo_paths().library_path)
-    win.open_song(str(song))
+    win.document.open_song(str(song))
     assert win.wait_idle(120)
     path = tmp_path / "p.furitsuke"
     assert win.save_project(path)
     data = bytearray(song.read_bytes())
     data[-2000:] = bytes(2000)  # silence the last samples: same length, other content
     song.write_bytes(bytes(data))
-    win.open_project(str(path))
+    win.document.open_project(str(path))
     assert win.wait_idle(120)
     assert any("has changed since the project was saved" in e for e in win.errors)
     assert m.n_bars > 0

@@ -30,7 +30,8 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from test_app_support import close_window, demo_paths, home, make_home  # noqa: F401  (sets QT_QPA_PLATFORM)
 
-from app import project_io, settings as app_settings  # noqa: E402
+from app import project_io, recovery, settings as app_settings  # noqa: E402
+from app.recovery import RecoveryStore  # noqa: E402
 from app.views.main_window import MainWindow  # noqa: E402
 from engine.errors import InputError  # noqa: E402
 
@@ -54,7 +55,7 @@ def window(qtbot, home):
 
 @pytest.fixture
 def demo_window(window):
-    window.load_demo()
+    window.document.load_demo()
     assert window.wait_idle(300) and window.model.ready, window.errors
     return window
 
@@ -105,9 +106,9 @@ def edit_some_bars(win, bars=(1, 4, 6), seg=7):
     for b in bars:
         m.set_selection(b)
         m.set_selected_candidate(seg + b)
-        win.do_set()
+        win.document.set_candidate()
     m.set_selection(bars[-1])
-    win.do_lock(False)
+    win.document.lock(False)
 
 
 # --------------------------------------------------------------------------- version 1
@@ -140,7 +141,7 @@ def test_version_1_project_opens_and_shows_the_right_bars(window, tmp_path):
     proj = folder / "v1_demo.furitsuke"
     shutil.copy(PROJECTS / "v1_demo.furitsuke", proj)
     before = file_state(proj)
-    win.open_project(str(proj))
+    win.document.open_project(str(proj))
     assert win.wait_idle(180)
     m = win.model
     assert win.errors == []
@@ -158,7 +159,7 @@ def test_version_1_project_opens_and_shows_the_right_bars(window, tmp_path):
     assert win.save_project(out)
     assert json.loads(out.read_text())["schema_version"] == project_io.SCHEMA_VERSION
     snap = m.snapshot()
-    win.open_project(str(out))
+    win.document.open_project(str(out))
     assert win.wait_idle(180)
     assert m.snapshot()["bars"] == snap["bars"]
 
@@ -202,7 +203,7 @@ def test_every_bad_project_through_the_window_changes_nothing(demo_window, tmp_p
         p = _bad_file(tmp_path, name)
         before = file_state(p)
         win.errors.clear()
-        win.open_project(str(p))
+        win.document.open_project(str(p))
         assert win.wait_idle(60)
         assert len(win.errors) == 1 and win.errors[0].startswith(str(p)) and fragment in win.errors[0], (name, win.errors)
         assert state(win) == shown, name
@@ -216,7 +217,7 @@ def test_a_folder_named_like_a_project_is_refused(demo_window, tmp_path):
     shown = state(win)
     folder = tmp_path / "looks_like.furitsuke"
     folder.mkdir()
-    win.open_project(str(folder))
+    win.document.open_project(str(folder))
     assert win.errors[-1] == f"{folder}: is a folder, not a project file" and state(win) == shown
 
 
@@ -226,7 +227,7 @@ def test_newer_project_is_refused_through_the_window(demo_window, tmp_path):
     p = tmp_path / "future.furitsuke"
     p.write_text(json.dumps(demo_project(schema_version=project_io.SCHEMA_VERSION + 1)))
     before = file_state(p)
-    win.open_project(str(p))
+    win.document.open_project(str(p))
     assert win.wait_idle(60)
     assert win.errors[-1].startswith(str(p)) and "newer Furitsuke" in win.errors[-1] and "update" in win.errors[-1]
     assert state(win) == shown and file_state(p) == before
@@ -238,14 +239,14 @@ def test_moves_the_library_does_not_have_are_refused(demo_window, tmp_path):
     p = tmp_path / "other_library.furitsuke"
     p.write_text(json.dumps(demo_project(bars=[{"segment": 3}, {"segment": 99999, "locked": True}])))
     before = file_state(p)
-    win.open_project(str(p))
+    win.document.open_project(str(p))
     assert win.wait_idle(60)
     msg = win.errors[-1]
     assert msg.startswith(str(p)) and "bar 2 uses move 99999" in msg and str(demo_paths().library_path) in msg
     assert state(win) == shown and win.model.library is library and file_state(p) == before
     # the same for an id only a bar's search or the dance refers to
     p.write_text(json.dumps(demo_project(dance={"generated": True, "assignments": [5] * 33 + [77777]})))
-    win.open_project(str(p))
+    win.document.open_project(str(p))
     assert win.wait_idle(60)
     assert "the dance uses move 77777" in win.errors[-1] and state(win) == shown
 
@@ -255,7 +256,7 @@ def test_a_grid_the_song_cannot_take_is_refused(demo_window, tmp_path):
     shown = state(win)
     p = tmp_path / "late_downbeat.furitsuke"
     p.write_text(json.dumps(demo_project(grid={"bpm": None, "first_downbeat": 5000.0})))
-    win.open_project(str(p))
+    win.document.open_project(str(p))
     assert win.wait_idle(120)
     assert "first downbeat 5000.0 s is outside the song" in win.errors[-1]
     assert state(win) == shown
@@ -283,7 +284,7 @@ def damaged_with_autosave(demo_window, tmp_path):
     edited = win.model.snapshot()
     autosave = app_settings.recovery_path().read_bytes()
     assert json.loads(autosave)["project_path"] == str(proj.resolve())
-    win.load_demo()  # the window moves on (this clears the recovery file; put it back)
+    win.document.load_demo()  # the window moves on (this clears the recovery file; put it back)
     assert win.wait_idle(120)
     app_settings.recovery_path().write_bytes(autosave)
     data = proj.read_bytes()
@@ -297,8 +298,8 @@ def test_damaged_project_offers_the_last_autosave(damaged_with_autosave, answer)
     shown = state(win)
     before = file_state(proj)
     asked = []
-    win.answer_hook = lambda key, text, answers: asked.append((key, text, answers)) or answer
-    win.open_project(str(proj))
+    win.prompter.answer_hook = lambda key, text, answers: asked.append((key, text, answers)) or answer
+    win.document.open_project(str(proj))
     assert win.wait_idle(180)
     assert win.errors[0].startswith(str(proj)) and "cut short" in win.errors[0]
     assert [(k, a) for k, _, a in asked] == [("autosave", ["yes", "no"])]
@@ -322,14 +323,14 @@ def test_a_project_damaged_after_a_clean_save_offers_its_last_save(demo_window, 
     saved = win.model.snapshot()
     assert not app_settings.recovery_path().exists()
     assert app_settings.saved_copy_path(proj).is_file()
-    win.load_demo()
+    win.document.load_demo()
     assert win.wait_idle(120)
     data = proj.read_bytes()
     proj.write_bytes(data[: len(data) // 2])  # a sync tool or a bad disk cut it short
     before = file_state(proj)
     asked = []
-    win.answer_hook = lambda key, text, answers: asked.append(key) or "yes"
-    win.open_project(str(proj))
+    win.prompter.answer_hook = lambda key, text, answers: asked.append(key) or "yes"
+    win.document.open_project(str(proj))
     assert win.wait_idle(180)
     assert asked == ["autosave"]
     assert file_state(proj) == before  # still untouched until the user saves
@@ -340,7 +341,7 @@ def test_a_project_damaged_after_a_clean_save_offers_its_last_save(demo_window, 
 
 def test_only_the_newest_saved_copies_are_kept(demo_window, tmp_path, monkeypatch):
     win = demo_window
-    monkeypatch.setattr(type(win), "SAVED_COPIES", 3)
+    monkeypatch.setattr(recovery, "SAVED_COPIES", 3)
     paths = [tmp_path / f"p{i}.furitsuke" for i in range(5)]
     for i, p in enumerate(paths):
         assert win.save_project(p)
@@ -355,8 +356,8 @@ def test_autosave_offer_with_a_nonsense_time(damaged_with_autosave):
     doc["time"] = 1e300  # localtime() overflows
     app_settings.recovery_path().write_text(json.dumps(doc))
     asked = []
-    win.answer_hook = lambda key, text, answers: asked.append(text) or "yes"
-    win.open_project(str(proj))
+    win.prompter.answer_hook = lambda key, text, answers: asked.append(text) or "yes"
+    win.document.open_project(str(proj))
     assert win.wait_idle(180)
     assert len(asked) == 1 and "last autosave (?)" in asked[0]
     assert win.model.snapshot()["bars"] == edited["bars"]
@@ -367,8 +368,8 @@ def test_no_autosave_offer_for_another_projects_autosave(damaged_with_autosave, 
     other = tmp_path / "other.furitsuke"
     other.write_bytes(b"")
     asked = []
-    win.answer_hook = lambda key, text, answers: asked.append(key) or "yes"
-    win.open_project(str(other))
+    win.prompter.answer_hook = lambda key, text, answers: asked.append(key) or "yes"
+    win.document.open_project(str(other))
     assert asked == [] and "empty" in win.errors[-1]
 
 
@@ -381,12 +382,12 @@ def test_a_damaged_recovery_file_is_set_aside_not_offered_again(home):
         for old in rec.parent.glob(rec.name + ".unusable-*"):
             old.unlink()
         rec.write_bytes(data)
-        assert MainWindow.pending_recovery() is None
+        assert RecoveryStore().pending() is None
         assert not rec.exists()  # so the next start does not offer it again
         kept = list(rec.parent.glob(rec.name + ".unusable-*"))
         assert len(kept) == 1 and kept[0].read_bytes() == data  # kept whole, for a bug report
         rec.write_bytes(data)
-        assert MainWindow.autosave_for("/x/y.furitsuke") is None
+        assert RecoveryStore().autosave_for("/x/y.furitsuke") is None
 
 
 # --------------------------------------------------------------------------- moved song / library
@@ -400,13 +401,13 @@ def moved_project(demo_window, tmp_path):
 
     library = Library.open(lib)
     win.model.set_library(library, lib)
-    win.open_song(str(song))
+    win.document.open_song(str(song))
     assert win.wait_idle(120)
     edit_some_bars(win)
     proj = a / "dance.furitsuke"
     assert win.save_project(proj)
     saved_bars = win.model.snapshot()["bars"]
-    win.load_demo()
+    win.document.load_demo()
     assert win.wait_idle(120)
     library.close()
     b = tmp_path / "b"
@@ -428,8 +429,8 @@ def test_a_moved_song_and_library_are_asked_for_and_saved(moved_project, tmp_pat
         asked.append((kind, Path(missing).name))
         return str(new_song if kind == "song" else new_lib)
 
-    win.locate_hook = locate
-    win.open_project(str(proj))
+    win.prompter.locate_hook = locate
+    win.document.open_project(str(proj))
     assert win.wait_idle(180)
     assert asked == [("library", "my_moves.sqlite"), ("song", "my_song.wav")]
     m = win.model
@@ -437,12 +438,12 @@ def test_a_moved_song_and_library_are_asked_for_and_saved(moved_project, tmp_pat
     assert Path(m.song_path) == new_song and Path(m.library_path) == new_lib.resolve()
     assert win.is_modified() and win.isWindowModified()  # the new places are not saved yet
     assert file_state(proj) == before
-    assert win.save()
+    assert win.document.save()
     d = json.loads(proj.read_text())
     assert (proj.parent / d["song"]["path"]).resolve() == new_song.resolve()
     assert (proj.parent / d["library"]["path"]).resolve() == new_lib.resolve()
-    win.locate_hook = lambda kind, missing: pytest.fail("asked again after saving the new places")
-    win.open_project(str(proj))
+    win.prompter.locate_hook = lambda kind, missing: pytest.fail("asked again after saving the new places")
+    win.document.open_project(str(proj))
     assert win.wait_idle(180) and m.snapshot()["bars"] == saved_bars and not win.is_modified()
 
 
@@ -450,8 +451,8 @@ def test_a_moved_song_and_library_are_asked_for_and_saved(moved_project, tmp_pat
 def test_cancel_when_asked_for_a_moved_file_changes_nothing(moved_project, cancel_at):
     win, proj, saved_bars, new_song, new_lib = moved_project
     shown, before = state(win), file_state(proj)
-    win.locate_hook = lambda kind, missing: None if kind == cancel_at else str(new_lib)
-    win.open_project(str(proj))
+    win.prompter.locate_hook = lambda kind, missing: None if kind == cancel_at else str(new_lib)
+    win.document.open_project(str(proj))
     assert win.wait_idle(60)
     assert win.errors[-1].endswith("was not found") and f"my_{'moves' if cancel_at == 'library' else 'song'}" in win.errors[-1]
     assert state(win) == shown and file_state(proj) == before
@@ -460,7 +461,7 @@ def test_cancel_when_asked_for_a_moved_file_changes_nothing(moved_project, cance
 def test_the_locate_dialog_names_the_file(moved_project, monkeypatch):
     """Interactively it is a file dialog titled "Locate <name>…"."""
     win, proj, saved_bars, new_song, new_lib = moved_project
-    from app.views import main_window as mw
+    from app.views import prompter as mw
 
     titles = []
 
@@ -470,11 +471,11 @@ def test_the_locate_dialog_names_the_file(moved_project, monkeypatch):
 
     monkeypatch.setattr(mw.QFileDialog, "getOpenFileName", staticmethod(fake_dialog))
     monkeypatch.setattr(mw.QMessageBox, "warning", staticmethod(lambda *a, **k: None))
-    win.interactive = True
+    win.prompter.interactive = True
     try:
-        win.open_project(str(proj))
+        win.document.open_project(str(proj))
     finally:
-        win.interactive = False
+        win.prompter.interactive = False
     assert titles == ["Locate my_moves.sqlite…", "Locate my_song.wav…"]
     assert "my_song.wav: the project's song was not found" in win.errors[-1]
 
@@ -483,7 +484,7 @@ def test_locate_env_hook(moved_project, monkeypatch):
     win, proj, saved_bars, new_song, new_lib = moved_project
     monkeypatch.setenv("FURITSUKE_LOCATE_LIBRARY", str(new_lib))
     monkeypatch.setenv("FURITSUKE_LOCATE_SONG", str(new_song))
-    win.open_project(str(proj))
+    win.document.open_project(str(proj))
     assert win.wait_idle(180) and win.errors == [] and win.model.snapshot()["bars"] == saved_bars
 
 
@@ -733,7 +734,7 @@ def test_fuzz_the_windows_open_path_never_raises(saved_project_doc, demo_window,
         p = _write(Path(tmp), text)
         before = file_state(p)
         n = len(win.errors)
-        win.open_project(str(p))
+        win.document.open_project(str(p))
         assert win.wait_idle(120)
         assert all("\n" not in e and "Traceback" not in e for e in win.errors[n:])
         assert file_state(p) == before
@@ -787,7 +788,7 @@ def _answer(win, *answers):
         asked.append((key, text, choices))
         return queue.pop(0)
 
-    win.answer_hook = hook
+    win.prompter.answer_hook = hook
     return asked
 
 
@@ -799,10 +800,10 @@ def test_an_unusable_library_is_rebuilt_from_its_sources_then_the_project_opens(
     _break_library(lib_path, reason)
     proj = _project_on(tmp_path, lib_path, ids)
     asked = _answer(win, "rebuild")
-    win.open_project(str(proj))
+    win.document.open_project(str(proj))
     assert win.wait_idle(300)
     assert [(k, c) for k, _, c in asked] == [("library", ["rebuild", "cancel"])]
-    key, title, text, choices = win.last_question
+    key, title, text, choices = win.prompter.last_question
     assert text.startswith(str(lib_path)) and ("damaged" in text or "not a Furitsuke library" in text
                                                if reason == "corrupt" else "newer Furitsuke" in text)
     assert dict(choices)["rebuild"] == "Rebuild from 3 source files"
@@ -824,7 +825,7 @@ def test_cancel_on_an_unusable_library_changes_nothing(demo_window, small_librar
     shown, lib_before, proj_before = state(win), lib_path.read_bytes(), file_state(proj)
     listing = sorted(p.name for p in lib_path.parent.iterdir())
     asked = _answer(win, "cancel")
-    win.open_project(str(proj))
+    win.document.open_project(str(proj))
     assert win.wait_idle(60)
     assert len(asked) == 1 and win.errors[-1].startswith(str(lib_path))
     assert state(win) == shown and file_state(proj) == proj_before
@@ -865,15 +866,15 @@ def test_a_library_locked_by_another_program_offers_retry(demo_window, small_lib
                 holder.wait(30)
             return answer
 
-        win.answer_hook = hook
-        win.open_project(str(proj))
+        win.prompter.answer_hook = hook
+        win.document.open_project(str(proj))
         assert win.wait_idle(120)
     finally:
         if holder.poll() is None:
             holder.stdin.close()
             holder.wait(30)
     assert asked[0] == ("library", ["retry", "cancel"])  # no rebuild of a library that is only busy
-    assert "in use by another program" in win.last_question[2]
+    assert "in use by another program" in win.prompter.last_question[2]
     if answer == "retry":
         assert asked == [("library", ["retry", "cancel"])] * 2 and win.errors == []
         assert win.model.project_path == str(proj.resolve()) and len(win.model.library) == len(ids)
@@ -891,7 +892,7 @@ def test_importing_into_an_unusable_own_library_rebuilds_it_first(demo_window, s
     _break_library(own, "corrupt")
     monkeypatch.setenv("FURITSUKE_ANSWER_LIBRARY", "rebuild")  # the environment hook
     extra = sorted(demo_paths().moves_dir.glob("*.bvh"))[5]
-    win.import_bvh([str(extra)])
+    win.document.import_bvh([str(extra)])
     assert win.wait_idle(300)
     assert win.errors == [], win.errors
     m = win.model
@@ -909,7 +910,7 @@ def test_cancelling_the_own_library_rebuild_imports_nothing_into_the_demo(demo_w
     demo_lib, shown = win.model.library, state(win)
     n = len(demo_lib)
     monkeypatch.setenv("FURITSUKE_ANSWER_LIBRARY", "cancel")
-    win.import_bvh([str(sorted(demo_paths().moves_dir.glob("*.bvh"))[5])])
+    win.document.import_bvh([str(sorted(demo_paths().moves_dir.glob("*.bvh"))[5])])
     assert win.wait_idle(60)
     assert win.model.library is demo_lib and len(demo_lib) == n and state(win) == shown
     assert win.errors[-1].startswith(str(own))

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import copy
 import json
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
@@ -80,6 +80,8 @@ class ProjectModel(QObject):
     pageReady = Signal(int)  # a bar's derived first page was computed in the background
     settingsChanged = Signal()
     projectPathChanged = Signal()
+    demoChanged = Signal(bool)
+    gridRejected = Signal(str)  # a beat grid the song cannot take; views show the grid in force again
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -100,9 +102,25 @@ class ProjectModel(QObject):
         self.selected_candidate: Optional[int] = None
         self._first_entries: dict[int, dict] = {}  # derived first pages (not state)
         self._fitted: dict = {}
-        self.is_demo = False
+        self._is_demo = False
 
     # ------------------------------------------------------------------ reading
+    @property
+    def is_demo(self) -> bool:
+        """Whether this is the built-in demo (not a project of the user's yet)."""
+        return self._is_demo
+
+    def set_demo(self, demo: bool) -> None:
+        demo = bool(demo)
+        if demo != self._is_demo:
+            self._is_demo = demo
+            self.demoChanged.emit(demo)
+
+    @property
+    def analysed_song(self):
+        """The song as analysed, before the beat-grid overrides (``song`` has them applied)."""
+        return self._base_song
+
     @property
     def n_bars(self) -> int:
         return len(self._bars)
@@ -194,8 +212,7 @@ class ProjectModel(QObject):
         self._bars = list(state["bars"])
         self._sessions = copy.deepcopy(state["sessions"])
         self.dance = state["dance"]
-        self._first_entries.clear()
-        self._fitted.clear()
+        self._invalidate_derived()
         # A selection made backwards (shift-click on an earlier bar) has its
         # larger end first: check both ends, or bar 30 of (30, 5) outlives a grid
         # with 16 bars and the candidate panel reads past the song's bars.
@@ -209,8 +226,7 @@ class ProjectModel(QObject):
 
     def set_settings(self, settings: dict) -> None:
         self.settings = dict(settings)
-        self._first_entries.clear()
-        self._fitted.clear()
+        self._invalidate_derived()
         self.settingsChanged.emit()
 
     def set_selection(self, first: Optional[int], last: Optional[int] = None) -> None:
@@ -229,6 +245,17 @@ class ProjectModel(QObject):
     def set_selected_candidate(self, seg_id: Optional[int]) -> None:
         self.selected_candidate = seg_id
         self.selectionChanged.emit()
+
+    def _invalidate_derived(self) -> None:
+        """Forget what is derived from the library, song, grid and settings (the
+        bars' first pages, the fitted candidate motions): one place, so a new
+        kind of cache cannot be forgotten by one of the setters."""
+        self._first_entries.clear()
+        self._fitted.clear()
+
+    def reject_grid(self, message: str) -> None:
+        """A beat grid the song cannot take was asked for (nothing changed)."""
+        self.gridRejected.emit(str(message))
 
     # ------------------------------------------------------------------ song and library
     def song_for_grid(self, grid: dict):
@@ -262,8 +289,7 @@ class ProjectModel(QObject):
             self._sessions = {}
         self.dance = None
         self._selection = None
-        self._first_entries.clear()
-        self._fitted.clear()
+        self._invalidate_derived()
         self.songChanged.emit()
         self.barsChanged.emit()
         self.danceChanged.emit()
@@ -274,8 +300,7 @@ class ProjectModel(QObject):
         # connection closes when the last reference goes.
         self.library = library
         self.library_path = None if path is None else str(Path(path).resolve())
-        self._first_entries.clear()
-        self._fitted.clear()
+        self._invalidate_derived()
         self.libraryChanged.emit()
 
     def reset(self) -> None:
@@ -291,9 +316,8 @@ class ProjectModel(QObject):
         self._sessions = {}
         self.dance = None
         self._selection = None
-        self.is_demo = False
-        self._first_entries.clear()
-        self._fitted.clear()
+        self.set_demo(False)
+        self._invalidate_derived()
         for sig in (self.songChanged, self.barsChanged, self.danceChanged, self.selectionChanged, self.settingsChanged, self.projectPathChanged):
             sig.emit()
 
@@ -424,6 +448,8 @@ class ProjectModel(QObject):
 
     # ------------------------------------------------------------------ project file
     def to_json(self, project_path=None) -> dict:
+        """The whole project document (what the file and the recovery file hold),
+        with paths relative to ``project_path`` (default: where the project is)."""
         project_path = project_path or self.project_path
         song = None
         if self.song_path:
@@ -447,8 +473,26 @@ class ProjectModel(QObject):
             "settings": dict(self.settings),
             "bars": [b.to_json() for b in self._bars],
             "sessions": {str(k): v for k, v in sorted(self._sessions.items())},
-            "dance": {"generated": self.dance is not None},
+            "dance": self.dance_document(),
+            "demo": self.is_demo,
         }
+
+    def dance_document(self) -> dict:
+        """The dance as the file keeps it: the assignments it was made of (it is
+        rebuilt from them on open), not its motion."""
+        d = self.dance
+        if d is None:
+            return {"generated": False}
+        return {"generated": True, "fps": float(d.fps), "assignments": [int(s) for s in d.assignments],
+                "total_cost": float(d.total_cost)}
+
+    def export_bvh(self, path, units: str = "cm") -> None:
+        """Write the generated dance as a BVH file (atomically). Raises
+        ``FuritsukeError``/``OSError``/``ValueError``; ``ValueError`` too when
+        there is no dance yet."""
+        if self.dance is None:
+            raise ValueError("there is no dance to export yet")
+        self.dance.write_bvh(str(path), units=units)
 
     def apply_loaded(self, d: dict, project_path, song, library, library_path) -> None:
         """Install a parsed (migrated) project document with its song and library
@@ -470,10 +514,6 @@ class ProjectModel(QObject):
         self.projectPathChanged.emit()
 
 
-def with_segment(st: BarState, seg, *, locked=None, origin=None) -> BarState:
-    return replace(st, segment=seg, locked=st.locked if locked is None else locked, origin=origin)
-
-
 # ---------------------------------------------------------------------- engine jobs
 # Long engine work, packaged as ``job(progress) -> result`` callables for
 # app.workers (they read only what they were given, never the model, so they
@@ -484,6 +524,21 @@ def song_job(path, cache_dir):
 
     def job(progress):
         return Song.load(path, cache_dir=cache_dir, progress=progress)
+
+    return job
+
+
+def project_song_job(path, cache_dir, grid: dict):
+    """Analyse a project's song and check that its saved beat grid fits it
+    (``InputError`` if it does not) -> the analysed Song (the grid is applied
+    when the project is installed)."""
+    base = song_job(path, cache_dir)
+
+    def job(progress):
+        song = base(progress)
+        if grid.get("bpm") is not None or grid.get("first_downbeat") is not None:
+            song.with_grid(bpm=grid.get("bpm"), first_downbeat=grid.get("first_downbeat"))
+        return song
 
     return job
 

@@ -134,6 +134,7 @@ class TimelineView(QWidget):
     def __init__(self, model: ProjectModel, parent=None):
         super().__init__(parent)
         self.model = model
+        self._shown_song = None  # the analysed song the view was last fitted to
         self.setObjectName("TimelineView")
         self.plot = pg.PlotWidget(background=QColor(30, 30, 34))
         self.plot.setFocusPolicy(Qt.StrongFocus)
@@ -180,6 +181,7 @@ class TimelineView(QWidget):
         self.plot.keyPressEvent = self._key  # keys go to the plot, which has focus after a click
 
         model.songChanged.connect(self._song_changed)
+        model.gridRejected.connect(self._song_changed)  # show the grid in force again
         model.barsChanged.connect(self._bars_changed)
         model.selectionChanged.connect(self._bars_changed)
         self._song_changed()
@@ -199,6 +201,8 @@ class TimelineView(QWidget):
         has = song is not None
         self.downbeat.setVisible(has and self.model.n_bars > 0)
         self.playhead.setVisible(has)
+        # emptied curves do not empty the fill between them (pyqtgraph keeps its last path)
+        self.wave_fill.setVisible(has)
         if not has:
             self.wave_hi.setData([], [])
             self.wave_lo.setData([], [])
@@ -221,8 +225,8 @@ class TimelineView(QWidget):
             self.labels.append(t)
         if len(bb):
             self.downbeat.setValue(float(bb[0, 0]))
-        base = getattr(self.model, "_base_song", None)
-        if base is not getattr(self, "_shown_song", None):
+        base = self.model.analysed_song
+        if base is not self._shown_song:
             # a new song starts at its beginning; a grid change keeps the view
             self._shown_song = base
             vb.setXRange(0.0, min(dur, 40.0), padding=0.01)

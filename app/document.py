@@ -1,0 +1,733 @@
+"""The document: one owner for the project being edited, and one way for it to arrive.
+
+``DocumentController`` owns the ``ProjectModel``, the ``QUndoStack``, the
+background jobs and the recovery store. Views turn gestures into calls on it
+(``search()``, ``set_candidate()``, ``open_song(path)``, ``save()``…) and read
+the model; they never replace the document themselves.
+
+**Every way a document arrives** (new, open project, open song, import BVH
+away from the demo, the demo, restore after a crash) goes through
+``_arrive``, which in one order: tells the views (``arriving``: stop playback),
+installs the new state in the model, sets the demo flag, empties the undo
+stack, sets the modified mark (``dirty``: changes the file does not have, as
+a restored document or a song found in a new place), writes or removes the
+recovery file to match, and emits ``projectLoaded`` once.
+
+**Questions to the user** go through the injected ``Prompter``: the window
+gives one that shows dialogs, tests answer through ``answer_hook`` and
+``locate_hook``, or the ``FURITSUKE_ANSWER_<KEY>`` / ``FURITSUKE_LOCATE_<KIND>``
+environment variables (subprocess tests), in one place.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import time
+from pathlib import Path
+from typing import Callable, Optional
+
+from PySide6.QtCore import QObject, Signal
+from PySide6.QtGui import QUndoStack
+
+from engine.errors import FuritsukeError, InputError, LibraryUnusable
+
+from . import crash, project_io, settings as app_settings
+from .commands import (
+    BeatGridCommand,
+    ClearBarCommand,
+    GenerateCommand,
+    LockCommand,
+    SearchCommand,
+    SetSegmentCommand,
+    SettingsCommand,
+    mark_good_command,
+)
+from .models import project as project_model
+from .models.project import ProjectModel
+from .recovery import RecoveryStore
+from .workers import JobManager
+
+log = logging.getLogger("furitsuke.app")
+
+AUDIO_SUFFIXES = {".wav", ".flac", ".ogg", ".mp3", ".oga", ".aiff", ".aif", ".m4a"}
+PROJECT_SUFFIXES = {project_io.SUFFIX, ".json"}
+
+
+class Prompter:
+    """Questions to the user, and what the user is told, in one place.
+
+    This base class never shows a dialog: a question is answered by
+    ``answer_hook(key, text, answers)`` or ``FURITSUKE_ANSWER_<KEY>``, else by
+    its default (always the answer that changes nothing); every error is kept
+    in ``errors``. The window's prompter (``app.views.prompter``) shows the
+    dialogs when ``interactive``.
+    """
+
+    def __init__(self, interactive: bool = False):
+        self.interactive = interactive
+        self.errors: list[str] = []
+        self.answer_hook: Optional[Callable[[str, str, list], str]] = None
+        self.locate_hook: Optional[Callable[[str, str], Optional[str]]] = None
+        self.last_question = None  # (key, title, text, choices) of the last ask()
+
+    def _answer(self, key: str, text: str, answers: list[str]) -> Optional[str]:
+        """The test hooks' answer, if they give one of ``answers``."""
+        if self.answer_hook is not None:
+            a = self.answer_hook(key, text, answers)
+            return a if a in answers else None
+        a = os.environ.get(f"FURITSUKE_ANSWER_{key.upper()}", "").lower()
+        return a if a in answers else None
+
+    def ask(self, key: str, title: str, text: str, choices: list[tuple[str, str]], default: str) -> str:
+        """A question with a few answers; returns the chosen answer's id.
+        ``choices`` are ``(answer, button label)`` pairs."""
+        answers = [a for a, _ in choices]
+        self.last_question = (key, title, text, list(choices))
+        a = self._answer(key, text, answers)
+        if a is None and self.answer_hook is not None:
+            return default
+        if a is not None:
+            return a
+        if not self.interactive:
+            return default
+        return self.dialog_ask(title, text, choices, default)
+
+    def unsaved_changes(self) -> str:
+        """Save, discard or cancel (``"save"|"discard"|"cancel"``) the unsaved
+        changes before they would be lost. Without a dialog: discard."""
+        a = self._answer("unsaved", "", ["save", "discard", "cancel"])
+        if a is not None:
+            return a
+        return self.dialog_unsaved() if self.interactive else "discard"
+
+    def locate_file(self, kind: str, missing: str, start_dir: str = "") -> Optional[str]:
+        """Where a project's song or library (``kind``) that is not at ``missing``
+        is now: an existing file's absolute path, or None (Cancel).
+        Hooks: ``locate_hook(kind, missing)``, ``FURITSUKE_LOCATE_SONG|LIBRARY``."""
+        env = f"FURITSUKE_LOCATE_{kind.upper()}"
+        if self.locate_hook is not None:
+            answer = self.locate_hook(kind, missing)
+        elif env in os.environ:
+            answer = os.environ[env]
+        elif not self.interactive:
+            answer = None
+        else:
+            answer = self.dialog_locate(kind, missing, start_dir)
+        if not answer:
+            return None
+        answer = str(answer)
+        if not os.path.isfile(answer):
+            self.show_error(str(InputError(answer, "not found (or not a file)")))
+            return None
+        return os.path.abspath(answer)
+
+    def save_path(self, suggested: str) -> Optional[str]:
+        """Where to save the project (Save As); None: cancelled."""
+        return self.dialog_save_path(suggested) if self.interactive else None
+
+    def show_error(self, message: str, details: str = "", *, dialog: bool = True) -> None:
+        """One line to the user (never a traceback); the details go to the log.
+        ``dialog=False``: the status bar only (a crash that repeats)."""
+        message = str(message).strip().splitlines()[0] if str(message).strip() else "Unknown error"
+        self.errors.append(message)
+        if details:
+            log.error("%s\n%s", message, details)
+        self.status(message, 10000)
+        if self.interactive and dialog:
+            self.dialog_error(message)
+
+    def info(self, message: str) -> None:
+        self.status(message, 8000)
+
+    # What the window's prompter shows; here, nothing.
+    def status(self, message: str, ms: int) -> None:
+        log.info("%s", message)
+
+    def dialog_ask(self, title, text, choices, default) -> str:
+        return default
+
+    def dialog_unsaved(self) -> str:
+        return "discard"
+
+    def dialog_locate(self, kind, missing, start_dir) -> Optional[str]:
+        return None
+
+    def dialog_save_path(self, suggested) -> Optional[str]:
+        return None
+
+    def dialog_error(self, message) -> None:
+        pass
+
+
+class DocumentController(QObject):
+    projectLoaded = Signal()  # a document finished arriving (once per arrival)
+    arriving = Signal()  # a new document is about to replace this one
+    modifiedChanged = Signal(bool)  # is_modified() may have changed
+
+    def __init__(self, prompter: Optional[Prompter] = None, parent=None, *, recovery: Optional[RecoveryStore] = None):
+        super().__init__(parent)
+        self.prompter = prompter or Prompter()
+        self.model = ProjectModel(self)
+        self.undo_stack = QUndoStack(self)
+        self.jobs = JobManager(self)
+        self.jobs.crash_handler = lambda title, message, tb: crash.report_job_crash(self, title, message, tb)
+        self.recovery = recovery or RecoveryStore()
+        self._dirty = False  # changes the file lacks that the undo stack does not know of (restored, relocated)
+        self._edit_failed = False  # an edit raised half-way (see save_after_crash)
+        self._closed = False
+        self._pages_pending: set[int] = set()
+        self.undo_stack.cleanChanged.connect(self._emit_modified)
+        self.undo_stack.indexChanged.connect(self._autosave)
+
+    # ================================================================== state
+    def is_modified(self) -> bool:
+        return (not self.undo_stack.isClean()) or self._dirty
+
+    def set_clean(self) -> None:
+        """Count the document as saved (tests, and after a save)."""
+        self.undo_stack.setClean()
+        self._dirty = False
+        self._emit_modified()
+
+    def _emit_modified(self, *_):
+        if not self._closed:
+            self.modifiedChanged.emit(self.is_modified())
+
+    def _arrive(self, install: Callable[[], None], *, demo: bool, dirty: bool) -> None:
+        """The one transition every arriving document goes through (see the module doc)."""
+        self.arriving.emit()
+        install()
+        self.model.set_demo(demo)
+        self.undo_stack.clear()
+        self._dirty = dirty
+        self._autosave()
+        self._emit_modified()
+        self.projectLoaded.emit()
+
+    def wait_idle(self, timeout_s: float = 300.0) -> bool:
+        return self.jobs.wait_idle(timeout_s)
+
+    def close(self, *, discard_changes: bool = True) -> None:
+        """The editor is quitting: stop the jobs, remove the recovery file (unless
+        ``discard_changes`` is False and there are unsaved changes: an event loop
+        ended by something else than the user keeps them for the next start), and
+        let nothing the undo stack emits while it is destroyed reach a window that
+        is going away (Qt's QUndoStack clears itself, with signals, in its
+        destructor). Idempotent."""
+        if self._closed:
+            return
+        self.jobs.cancel_all()
+        self.jobs.wait_idle(10.0)
+        keep = not discard_changes and self.is_modified()
+        self._closed = True
+        self.undo_stack.blockSignals(True)
+        if not keep:
+            self.recovery.clear()
+
+    # ================================================================== edits
+    def push(self, cmd) -> None:
+        try:
+            self.undo_stack.push(cmd)
+        except BaseException:
+            # the edit failed half-way (a bug): the crash hook must still write
+            # the recovery file, whatever the undo stack's clean state says
+            self._edit_failed = True
+            raise
+
+    def search(self) -> None:
+        """Search on a worker (a large library takes a while); the new page is
+        pushed as a SearchCommand if the bar's search did not change meanwhile."""
+        m = self.model
+        bar = m.selected_bar
+        if bar is None or not m.ready:
+            return
+        try:
+            before, job = m.search_job(bar)
+        except (FuritsukeError, KeyError, ValueError) as err:
+            self.prompter.show_error(str(err))
+            return
+        library, song = m.library, m.song
+
+        def done(after):
+            if m.library is not library or m.song is not song or m.session_entry(bar) != before:
+                return  # another edit of this bar came first; this press is void
+            if not after["page"]:
+                self.prompter.info(self.tr("Every candidate of this bar has been shown."))
+            self.push(SearchCommand(m, bar, before, after))
+
+        self.jobs.start(self.tr("Searching"), job, done)
+
+    def derive_page(self, bar: int) -> None:
+        """A bar's first page, computed on a worker (once per bar)."""
+        m = self.model
+        if not m.ready or bar in self._pages_pending:
+            return
+        key, job = m.first_entry_job(bar)
+        self._pages_pending.add(bar)
+
+        def done(entry):
+            self._pages_pending.discard(bar)
+            m.put_first_entry(bar, key, entry)
+
+        def failed(message):
+            self._pages_pending.discard(bar)
+            self.prompter.show_error(message)
+
+        self.jobs.start(self.tr("Finding candidates"), job, done, on_error=failed,
+                        on_cancel=lambda: self._pages_pending.discard(bar))
+
+    def mark(self, seg_id: int, good: bool) -> None:
+        bar = self.model.selected_bar
+        if bar is None or not self.model.ready:
+            return
+        try:
+            cmd = mark_good_command(self.model, bar, int(seg_id), bool(good))
+        except (FuritsukeError, KeyError, ValueError) as err:
+            self.prompter.show_error(str(err))
+            return
+        self.push(cmd)
+
+    def set_candidate(self) -> None:
+        """Set the selected candidate on the selected bars (one undo step)."""
+        m = self.model
+        seg = m.selected_candidate
+        bars = m.selected_bars()
+        if seg is None or not bars:
+            return
+        label = m.describe_segment(seg)
+        if len(bars) == 1:
+            self.push(SetSegmentCommand(m, bars[0], seg, label))
+            return
+        self.undo_stack.beginMacro(self.tr("Set bars %1–%2 to %3").replace("%1", str(bars[0] + 1))
+                                   .replace("%2", str(bars[-1] + 1)).replace("%3", label))
+        try:
+            for b in bars:
+                self.push(SetSegmentCommand(m, b, seg, label))
+        finally:
+            # never leave the stack inside an open macro: later edits would vanish
+            # into it and the autosave (on indexChanged) would stop
+            self.undo_stack.endMacro()
+
+    def lock(self, locked: bool) -> None:
+        cmd = LockCommand(self.model, self.model.selected_bars(), locked)
+        if cmd.changes_anything:
+            self.push(cmd)
+
+    def clear(self) -> None:
+        cmd = ClearBarCommand(self.model, self.model.selected_bars())
+        if cmd.changes_anything:
+            self.push(cmd)
+
+    def set_beat_grid(self, bpm, first_downbeat) -> None:
+        if self.model.song is None:
+            return
+        try:
+            cmd = BeatGridCommand(self.model, bpm, first_downbeat)
+        except FuritsukeError as err:
+            self.prompter.show_error(str(err))
+            self.model.reject_grid(str(err))
+            return
+        self.push(cmd)
+
+    def set_settings(self, settings: dict) -> None:
+        if settings != self.model.settings:
+            self.push(SettingsCommand(self.model, settings))
+
+    def generate(self) -> None:
+        m = self.model
+        if not m.ready:
+            self.prompter.show_error(self.tr("Open a song and a library with moves before generating."))
+            return
+        (library, song, locked), job = project_model.generate_job(m)
+        made_with = {k: m.settings[k] for k in ("music_weight", "fps")}
+
+        def done(dance):
+            changed = {k: m.settings[k] for k in made_with} != made_with  # the dance would not be what Settings say
+            if m.song is not song or m.library is not library or m.locked_assignments() != locked or changed:
+                self.prompter.info(self.tr("The bars or settings changed while generating; press Generate again."))
+                return
+            self.push(GenerateCommand(m, dance))
+            self.prompter.info(self.tr("Dance generated: %1 bars, cost %2").replace("%1", str(len(dance.assignments)))
+                               .replace("%2", f"{dance.total_cost:.2f}"))
+
+        self.jobs.start(self.tr("Generating"), job, done,
+                        on_cancel=lambda: self.prompter.info(self.tr("Generate cancelled")))
+
+    # ================================================================== arrivals
+    def confirm_discard(self) -> bool:
+        """Whether the unsaved changes may go (saved first if the user says so)."""
+        if not self.is_modified():
+            return True
+        answer = self.prompter.unsaved_changes()
+        if answer == "save":
+            return self.save()
+        return answer == "discard"
+
+    def new_project(self) -> None:
+        if self.confirm_discard():
+            self._arrive(self.model.reset, demo=False, dirty=False)
+
+    def open_path(self, path) -> None:
+        """Open whatever ``path`` is: a project, a song, a BVH file or folder."""
+        p = Path(path)
+        if p.is_dir() or p.suffix.lower() == ".bvh":
+            self.import_bvh([str(p)])
+        elif p.suffix.lower() in AUDIO_SUFFIXES:
+            self.open_song(str(p))
+        elif p.suffix.lower() in PROJECT_SUFFIXES:
+            self.open_project(str(p))
+        else:
+            self.prompter.show_error(str(InputError(p, "not a project, song (wav/flac/ogg/mp3) or BVH file/folder")))
+
+    def open_song(self, path) -> None:
+        """Analyse a song in the background; then the timeline starts over on it."""
+        if self.model.library is None:
+            self._open_default_library()
+
+        def done(song):
+            # a saved project now has a new timeline that is not on disk yet
+            self._arrive(lambda: self.model.set_song(song), demo=False, dirty=bool(self.model.project_path))
+            self.prompter.info(self.tr("%1: %2 bars at %3 BPM").replace("%1", Path(path).name)
+                               .replace("%2", str(self.model.n_bars)).replace("%3", f"{song.tempo:.1f}"))
+
+        self.jobs.start(self.tr("Analysing %1").replace("%1", Path(path).name),
+                        project_model.song_job(path, app_settings.cache_dir()), done)
+
+    def _open_default_library(self, then=None) -> None:
+        """Open the user's own library (where BVH imports go) and install it; then
+        ``then()`` (not called when it could not be opened)."""
+        path = app_settings.default_library_path()
+
+        def opened(library):
+            self.model.set_library(library, path)
+            if then is not None:
+                then()
+
+        self._open_library(path, opened)
+
+    def import_bvh(self, paths) -> None:
+        """Import BVH files/folders into the project's library in the background."""
+        if self.model.library is None:
+            self._open_default_library(lambda: self._import_into(paths))
+        elif self.on_demo_library():
+            # The demo's library is rebuilt whenever the demo changes: a user's
+            # moves go into their own library, and the timeline starts over.
+            def switched():
+                m = self.model
+                if m.song is not None:
+                    self._arrive(lambda: m.set_song(m.analysed_song, m.grid), demo=False, dirty=bool(m.project_path))
+                else:
+                    m.set_demo(False)
+                self.prompter.info(self.tr("Your moves go into your own library: %1").replace(
+                    "%1", str(app_settings.default_library_path())))
+                self._import_into(paths)
+
+            self._open_default_library(switched)
+        else:
+            self._import_into(paths)
+
+    def _import_into(self, paths) -> None:
+        lib = self.model.library
+        if lib is None:
+            return
+
+        def done(report):
+            self.model.set_library(lib, lib.path)
+            msg = self.tr("Imported %1 files (%2 unchanged, %3 refused); library has %4 moves").replace(
+                "%1", str(len(report.imported))).replace("%2", str(len(report.unchanged))).replace(
+                "%3", str(len(report.refused))).replace("%4", str(len(lib)))
+            self.prompter.info(msg)
+            if report.refused:
+                first = report.refused[0]
+                self.prompter.show_error(self.tr("Some files were refused, e.g. %1").replace(
+                    "%1", f"{first[0]}: {first[1]}"))
+
+        self.jobs.start(self.tr("Importing motions"), project_model.import_job(lib, paths), done)
+
+    def on_demo_library(self) -> bool:
+        lp = self.model.library_path
+        if not lp:
+            return False
+        demo_dir = (app_settings.data_dir() / "demo").resolve()
+        return Path(lp).resolve().parent == demo_dir
+
+    def load_demo(self) -> None:
+        """The built-in demo song and moves (made on first use), ready to search."""
+        job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir())
+
+        def done(result):
+            paths, lib, song = result
+
+            def install():
+                self.model.reset()
+                self.model.set_library(lib, paths.library_path)
+                self.model.set_song(song)
+
+            self._arrive(install, demo=True, dirty=False)
+
+        self.jobs.start(self.tr("Preparing the demo"), job, done)
+
+    def restore_recovery(self, doc: dict) -> None:
+        self.open_project(doc.get("project_path"), document=doc["project"], restored=True)
+
+    def open_project(self, path, *, document: Optional[dict] = None, restored: bool = False) -> None:
+        """Open a project file (or a recovered document for it). The song is
+        analysed and the dance rebuilt in the background.
+
+        A damaged file is refused without being touched, and its last autosave,
+        if there is one, is offered instead. A song or library that moved is asked
+        for (``Prompter.locate_file``); the new place makes the project modified,
+        so that saving records it. Until everything is found and checked the
+        document stays as it was."""
+        try:
+            d = project_io.parse_document(document, path) if document is not None else project_io.read_project(path)
+        except FuritsukeError as err:
+            self._refuse_project(err, path, offer_autosave=document is None)
+            return
+        project_path = None if path is None else str(Path(path).resolve())
+        song_d, lib_d = d["song"] or {}, d["library"] or {}
+        song_path = project_io.resolve_from_project(song_d.get("path"), project_path, song_d.get("abs_path"))
+        lib_path = project_io.resolve_from_project(lib_d.get("path"), project_path, lib_d.get("abs_path"))
+        start_dir = str(Path(self.model.project_path).parent) if self.model.project_path else ""
+        relocated = False
+        if lib_path and not os.path.isfile(lib_path):
+            # opening would create an empty library and orphan every assignment
+            found = self.prompter.locate_file("library", lib_path, start_dir)
+            if found is None:
+                self.prompter.show_error(str(InputError(lib_path, "the project's motion library was not found")))
+                return
+            lib_path, relocated = found, True
+        if song_path and not os.path.isfile(song_path):
+            found = self.prompter.locate_file("song", song_path, start_dir)
+            if found is None:
+                self.prompter.show_error(str(InputError(song_path, "the project's song was not found")))
+                return
+            song_path, relocated = found, True
+
+        def with_library(library):
+            self._open_project_with(d, path, project_path, song_path, song_d, library, lib_path,
+                                    restored=restored, relocated=relocated, from_file=document is None)
+
+        if lib_path:
+            self._open_library(lib_path, with_library)
+        else:
+            with_library(None)
+
+    def _open_project_with(self, d, path, project_path, song_path, song_d, library, lib_path, *,
+                           restored, relocated, from_file) -> None:
+        """The rest of open_project, once the library is open."""
+        if library is not None:
+            try:
+                project_io.check_segment_ids(d, library.ids, project_path or path, lib_path)
+            except FuritsukeError as err:
+                self._close_unused(library)
+                self._refuse_project(err, path, offer_autosave=from_file)
+                return
+
+        def done(song):
+            # a song or library found in a new place is a change the file does not have yet
+            self._arrive(lambda: self.model.apply_loaded(d, project_path, song, library, lib_path),
+                         demo=bool(d.get("demo", False)), dirty=restored or relocated)
+            if song is not None and song_d.get("sha256") and song.sha256 != song_d.get("sha256"):
+                self.prompter.show_error(self.tr("The song file %1 has changed since the project was saved; "
+                                                 "bars may not match the music any more.").replace("%1", song_path))
+            if project_path and not restored:
+                app_settings.add_recent_project(project_path)
+            if relocated:
+                self.prompter.info(self.tr("Found the moved files; save the project to remember where they are."))
+            self._rebuild_dance(d.get("dance") or {})
+
+        def failed(message):
+            self._close_unused(library)
+            self.prompter.show_error(message)
+
+        if song_path:
+            job = project_model.project_song_job(song_path, app_settings.cache_dir(), d["grid"])
+            self.jobs.start(self.tr("Opening %1").replace("%1", Path(project_path or song_path).name), job, done,
+                            on_error=failed, on_cancel=lambda: self._close_unused(library))
+        else:
+            done(None)
+
+    def _close_unused(self, library) -> None:
+        if library is not None and library is not self.model.library:
+            try:
+                library.close()
+            except Exception:
+                pass
+
+    def _refuse_project(self, err, path, *, offer_autosave: bool) -> None:
+        """Say why a project cannot be opened; offer its last autosave if there is
+        one (in the same question, so the user reads one dialog, not two)."""
+        doc = self.recovery.autosave_for(path) if offer_autosave and path is not None else None
+        self.prompter.show_error(str(err), dialog=doc is None)
+        if doc is None:
+            return
+        try:
+            t = doc.get("time")
+            if isinstance(t, bool) or not isinstance(t, (int, float)):
+                raise TypeError(t)
+            when = time.strftime("%Y-%m-%d %H:%M", time.localtime(t))
+        except (TypeError, ValueError, OverflowError, OSError):  # the file's own word; only shown
+            when = "?"
+        answer = self.prompter.ask("autosave", self.tr("Open the last autosave?"),
+                                   self.tr("%1. Open the project's last autosave (%2) instead? "
+                                           "The damaged file is left as it is.").replace("%1", str(err)).replace("%2", when),
+                                   [("yes", self.tr("Open the Autosave")), ("no", self.tr("Cancel"))], "no")
+        if answer == "yes":
+            self.restore_recovery(doc)
+
+    def _open_library(self, path, then) -> None:
+        """Open the library at ``path`` and call ``then(library)``. A library that
+        cannot be used as it is (damaged, held by another program, from a newer
+        Furitsuke) is explained with an offer: rebuild it from its source files
+        (a background job; opening goes on when it is done), retry (when another
+        program holds it) or cancel. Cancel, or any other failure, leaves
+        everything as it was and does not call ``then``."""
+        try:
+            library = project_model.open_library(path)
+        except LibraryUnusable as err:
+            self._library_unusable(err, path, then)
+            return
+        except FuritsukeError as err:
+            self.prompter.show_error(str(err))
+            return
+        then(library)
+
+    def _library_unusable(self, err: LibraryUnusable, path, then) -> None:
+        n = len(err.sources)
+        choices = []
+        if err.reason != "locked" and n and not getattr(err, "foreign", False):
+            choices.append(("rebuild", (self.tr("Rebuild from %1 source file") if n == 1 else
+                                        self.tr("Rebuild from %1 source files")).replace("%1", str(n))))
+        if err.reason == "locked":
+            choices.append(("retry", self.tr("Retry")))
+        choices.append(("cancel", self.tr("Cancel")))
+        text = str(err).rstrip()
+        if text and text[-1] not in ".!?":
+            text += "."
+        if choices[0][0] == "rebuild":
+            text += " " + self.tr("Rebuilding imports its %1 BVH files again into a new library; "
+                                  "the old file is kept beside it.").replace("%1", str(n))
+        answer = self.prompter.ask("library", self.tr("Motion library cannot be opened"), text, choices, "cancel")
+        if answer == "retry":
+            self._open_library(path, then)
+        elif answer == "rebuild":
+            self._rebuild_library(path, then)
+        else:
+            self.prompter.show_error(str(err), dialog=False)  # already read in the question; kept for the record
+
+    def _rebuild_library(self, path, then) -> None:
+        def done(result):
+            library, report = result
+            msg = self.tr("Rebuilt the library %1 from %2 files").replace("%1", Path(path).name).replace(
+                "%2", str(len(report.imported) + len(report.unchanged)))
+            if report.moved_aside:
+                msg += self.tr("; the old file is kept as %1").replace("%1", Path(report.moved_aside).name)
+            self.prompter.info(msg)
+            if report.refused:
+                first = report.refused[0]
+                self.prompter.show_error(self.tr("The rebuilt library lacks %1 files, e.g. %2").replace(
+                    "%1", str(len(report.refused))).replace("%2", f"{first[0]}: {first[1]}"))
+            then(library)
+
+        self.jobs.start(self.tr("Rebuilding %1").replace("%1", Path(path).name),
+                        project_model.rebuild_library_job(path), done,
+                        on_cancel=lambda: self.prompter.info(self.tr("Rebuild cancelled; the library was left as it was")))
+
+    def _rebuild_dance(self, dance_doc: dict) -> None:
+        """The dance is derived data: rebuild it from the assignments it was made of."""
+        m = self.model
+        assignments = dance_doc.get("assignments") if dance_doc.get("generated") else None
+        if not assignments or not m.ready or len(assignments) != m.n_bars:
+            return
+        fixed = {i: int(s) for i, s in enumerate(assignments)}
+        (library, song, _), job = project_model.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
+
+        def done(dance):
+            if m.song is song and m.library is library:
+                m.set_dance(dance)
+
+        self.jobs.start(self.tr("Rebuilding the dance"), job, done)
+
+    # ================================================================== saving
+    def save(self) -> bool:
+        if not self.model.project_path:
+            return self.save_as()
+        return self.save_project(self.model.project_path)
+
+    def save_as(self) -> bool:
+        path = self.prompter.save_path("dance" + project_io.SUFFIX)
+        if not path:
+            return False
+        if not Path(path).suffix:
+            path += project_io.SUFFIX
+        return self.save_project(path)
+
+    def save_project(self, path) -> bool:
+        path = str(Path(path).resolve())
+        m = self.model
+        was_demo = m.is_demo
+        m.set_demo(False)  # saved, it is the user's project
+        try:
+            doc = m.to_json(path)
+            project_io.write_json_atomic(path, doc)
+        except (FuritsukeError, OSError) as err:
+            m.set_demo(was_demo)
+            self.prompter.show_error(str(err))
+            return False
+        m.set_project_path(path)
+        self.set_clean()
+        app_settings.add_recent_project(path)
+        self.recovery.clear()
+        self.recovery.keep_saved_copy(path, doc)
+        self.prompter.info(self.tr("Saved %1").replace("%1", path))
+        return True
+
+    def export_bvh(self, path, units: str = "cm") -> bool:
+        if self.model.dance is None:
+            self.prompter.show_error(self.tr("Nothing to export yet: press Generate first."))
+            return False
+        try:
+            self.model.export_bvh(path, units=units)
+        except (FuritsukeError, OSError, ValueError) as err:
+            self.prompter.show_error(str(err))
+            return False
+        self.prompter.info(self.tr("Exported %1").replace("%1", str(path)))
+        return True
+
+    # ================================================================== recovery
+    def _autosave(self, *_) -> None:
+        """Write the recovery file after every change (atomic); remove it when
+        nothing is unsaved."""
+        if self._closed:
+            return  # the stack is being torn down with the window
+        if not self.is_modified():
+            self.recovery.clear()
+            return
+        self.write_recovery()
+
+    def write_recovery(self) -> bool:
+        """Write the recovery file now. Never raises: when the model cannot be
+        written (a bug left it half-changed), the previous recovery file is kept."""
+        try:
+            project = self.model.to_json()
+        except Exception as err:
+            log.warning("autosave failed: %s: %s", type(err).__name__, err)
+            return False
+        return self.recovery.write(project, self.model.project_path)
+
+    def save_after_crash(self) -> Optional[bool]:
+        """The crash hook's first step: keep the user's work. Writes the recovery
+        file when there are unsaved changes or an edit failed half-way; None when
+        there was nothing to keep, else whether it was written."""
+        force, self._edit_failed = self._edit_failed, False
+        if self._closed or not (force or self.is_modified()):
+            return None
+        return self.write_recovery()
+
+    def pending_recovery(self) -> Optional[dict]:
+        return self.recovery.pending()
+
+    def discard_recovery(self) -> None:
+        """The user declined to restore the unsaved changes of the last session."""
+        self.recovery.clear()

@@ -1,0 +1,52 @@
+"""The window's prompter: the document's questions as dialogs, its messages in the status bar."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+from PySide6.QtWidgets import QFileDialog, QMessageBox
+
+from ..document import Prompter
+
+
+class WindowPrompter(Prompter):
+    """``Prompter`` with dialogs parented to ``window`` (when ``interactive``)."""
+
+    def __init__(self, window, interactive: bool = True):
+        super().__init__(interactive)
+        self.window = window
+
+    def status(self, message: str, ms: int) -> None:
+        self.window.statusBar().showMessage(message, ms)
+
+    def dialog_ask(self, title, text, choices, default) -> str:
+        box = QMessageBox(QMessageBox.Question, title, text, QMessageBox.NoButton, self.window)
+        buttons = {}
+        for a, label in choices:
+            role = QMessageBox.RejectRole if a == default else QMessageBox.AcceptRole
+            buttons[box.addButton(label, role)] = a
+        box.exec()
+        return buttons.get(box.clickedButton(), default)
+
+    def dialog_unsaved(self) -> str:
+        w = self.window
+        r = QMessageBox.question(w, w.tr("Furitsuke"), w.tr("Save changes to this project first?"),
+                                 QMessageBox.Save | QMessageBox.Discard | QMessageBox.Cancel, QMessageBox.Save)
+        return {QMessageBox.Save: "save", QMessageBox.Discard: "discard"}.get(r, "cancel")
+
+    def dialog_locate(self, kind, missing, start_dir) -> Optional[str]:
+        w = self.window
+        name = Path(missing).name
+        filt = (w.tr("Audio (*.wav *.flac *.ogg *.mp3 *.oga *.aiff *.aif *.m4a);;All files (*)") if kind == "song"
+                else w.tr("Motion libraries (*.sqlite *.db);;All files (*)"))
+        answer, _ = QFileDialog.getOpenFileName(w, w.tr("Locate %1…").replace("%1", name), start_dir, filt)
+        return answer or None
+
+    def dialog_save_path(self, suggested) -> Optional[str]:
+        w = self.window
+        path, _ = QFileDialog.getSaveFileName(w, w.tr("Save Project"), suggested,
+                                              w.tr("Furitsuke projects (*.furitsuke)"))
+        return path or None
+
+    def dialog_error(self, message) -> None:
+        QMessageBox.warning(self.window, self.window.tr("Furitsuke"), message)
