@@ -45,6 +45,7 @@ from .commands import (
 from .models import project as project_model
 from .models.project import ProjectModel
 from .recovery import RecoveryStore
+from .wording import generated_message
 from .workers import JobManager
 
 log = logging.getLogger("furitsuke.app")
@@ -163,6 +164,8 @@ class DocumentController(QObject):
     projectLoaded = Signal()  # a document finished arriving (once per arrival)
     arriving = Signal()  # a new document is about to replace this one
     modifiedChanged = Signal(bool)  # is_modified() may have changed
+    preparing = Signal(str)  # the demo is being made ("Preparing the demo…"), or no longer ("")
+    imported = Signal(object, object)  # ImportReport, the paths given: an import finished
 
     def __init__(self, prompter: Optional[Prompter] = None, parent=None, *, recovery: Optional[RecoveryStore] = None):
         super().__init__(parent)
@@ -347,8 +350,7 @@ class DocumentController(QObject):
                 self.prompter.info(self.tr("The bars or settings changed while generating; press Generate again."))
                 return
             self.push(GenerateCommand(m, dance))
-            self.prompter.info(self.tr("Dance generated: %1 bars, cost %2").replace("%1", str(len(dance.assignments)))
-                               .replace("%2", f"{dance.total_cost:.2f}"))
+            self.prompter.info(generated_message(self.tr, dance))
 
         self.jobs.start(self.tr("Generating"), job, done,
                         on_cancel=lambda: self.prompter.info(self.tr("Generate cancelled")))
@@ -433,14 +435,7 @@ class DocumentController(QObject):
 
         def done(report):
             self.model.set_library(lib, lib.path)
-            msg = self.tr("Imported %1 files (%2 unchanged, %3 refused); library has %4 moves").replace(
-                "%1", str(len(report.imported))).replace("%2", str(len(report.unchanged))).replace(
-                "%3", str(len(report.refused))).replace("%4", str(len(lib)))
-            self.prompter.info(msg)
-            if report.refused:
-                first = report.refused[0]
-                self.prompter.show_error(self.tr("Some files were refused, e.g. %1").replace(
-                    "%1", f"{first[0]}: {first[1]}"))
+            self.imported.emit(report, paths)
 
         self.jobs.start(self.tr("Importing motions"), project_model.import_job(lib, paths), done)
 
@@ -452,20 +447,30 @@ class DocumentController(QObject):
         return Path(lp).resolve().parent == demo_dir
 
     def load_demo(self) -> None:
-        """The built-in demo song and moves (made on first use), ready to search."""
+        """The built-in demo song and moves (made on first use), opened with its
+        dance already generated and bar 1 selected (its six previews move)."""
         job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir())
+        preparing = self.tr("Preparing the demo…")
+        self.preparing.emit(preparing)
 
         def done(result):
-            paths, lib, song = result
+            paths, lib, song, dance = result
+            self.preparing.emit("")
 
             def install():
                 self.model.reset()
                 self.model.set_library(lib, paths.library_path)
                 self.model.set_song(song)
+                GenerateCommand(self.model, dance).redo()  # the demo's starting state, not an edit to undo
+                self.model.set_selection(0)
 
             self._arrive(install, demo=True, dirty=False)
 
-        self.jobs.start(self.tr("Preparing the demo"), job, done)
+        def failed(message):
+            self.preparing.emit("")
+            self.prompter.show_error(message)
+
+        self.jobs.start(preparing.rstrip("…"), job, done, on_error=failed, on_cancel=lambda: self.preparing.emit(""))
 
     def restore_recovery(self, doc: dict) -> None:
         self.open_project(doc.get("project_path"), document=doc["project"], restored=True)

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import os
 import sqlite3
 import threading
@@ -53,11 +54,15 @@ from .library_repair import (  # noqa: F401  (the public ones are engine.library
     library_error, manifest_path, quick_check, read_manifest, read_manifest_doc, rebuild,
     remove_stale_temporaries, retire_old_manifest,
 )
-from .motion_beats import MotionTempo, cut_segments, estimate_tempo
+from .motion_beats import MotionTempo, cut_segments, estimate_tempi, estimate_tempo
 from .progress import NULL, Progress
 from .skeleton import CANONICAL, Motion, mirror as mirror_motion
+from .vmd import MOTION_SUFFIXES, load_take_with_info
 
-SCHEMA_VERSION = 1
+# 2: the "moves" signature (features.FEATURE_SHAPES["traj"]) joined the feature
+# columns; a version-1 library is migrated at open (``_migrate_features``).
+SCHEMA_VERSION = 2
+_log = logging.getLogger("furitsuke.engine.library")
 
 # How long SQLite waits for another connection's lock. At open it is short: a
 # library held by another program must give a clear message, not a frozen
@@ -182,7 +187,7 @@ class ImportReport:
 
 
 def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
-    """Expand files and folders (recursive, ``*.bvh`` in any case) into a sorted file list.
+    """Expand files and folders (recursive, ``*.bvh`` and ``*.vmd`` in any case) into a sorted file list.
 
     Returns ``(files, missing)``; ``missing`` holds ``(path, reason)`` for paths that do not exist.
     """
@@ -190,7 +195,7 @@ def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
     for p in paths:
         p = Path(p)
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() == ".bvh")
+            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() in MOTION_SUFFIXES)
         elif p.is_file():
             found = [p]
         elif p.exists():  # a pipe, a device, a socket: nothing to import, and reading may never end
@@ -265,6 +270,8 @@ class Library:
             else:
                 quick_check(path, conn)
             lib = cls(path, conn)
+            if tables:
+                lib._migrate_features()
             lib._reload()
         except BaseException as err:
             if conn is not None:
@@ -340,6 +347,39 @@ class Library:
                 if isinstance(err, sqlite3.Error):
                     raise self._error(err, writing=True) from None
                 raise
+
+    def _migrate_features(self) -> None:
+        """Bring an older library's feature columns up to ``SCHEMA_VERSION``: every
+        take's features are computed again from its stored canonical motion and
+        segment cuts, in one transaction (segment ids do not change, so projects
+        still point at the same moves). Nothing happens for a current library."""
+        with self._reading() as db:
+            version = int(dict(db.execute("SELECT key, value FROM meta"))["schema_version"])
+        if version >= SCHEMA_VERSION:
+            return
+        _log.info("migrating %s from library schema %d to %d", self.path, version, SCHEMA_VERSION)
+        with self._transaction() as db:
+            takes = [int(r[0]) for r in db.execute("SELECT id FROM takes ORDER BY id")]
+            for take_id in takes:
+                segs = db.execute("SELECT idx, mirrored, start_frame, end_frame, beat_frames FROM segments"
+                                  " WHERE take_id = ? ORDER BY id", (take_id,)).fetchall()
+                if not segs:
+                    continue
+                self._motion_cache.pop(take_id, None)
+                motion = self.take_motion(take_id)
+                originals = sorted({(int(i), int(a), int(b), bytes(bf)) for i, m, a, b, bf in segs if not m})
+                spans = [(a, b) for _, a, b, _ in originals]
+                beats = [np.frombuffer(bf, dtype=np.float64) for *_, bf in originals]
+                f = feat.take_features(motion, spans, beats=beats)
+                fm = feat.mirror_features(f) if any(m for _, m, *_ in segs) else None
+                where = {(i, False): n for n, (i, *_) in enumerate(originals)}
+                where.update({(i, True): n for n, (i, *_) in enumerate(originals)})
+                packed = {False: _pack(f), True: None if fm is None else _pack(fm)}
+                matrix = np.stack([packed[bool(m)][where[(int(i), bool(m))]] for i, m, *_ in segs])
+                db.execute("UPDATE take_features SET n_segments = ?, width = ?, data = ? WHERE take_id = ?",
+                           (len(matrix), FEATURE_WIDTH, matrix.astype(np.float32).tobytes(), take_id))
+            db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
+            self._bump_revision()
 
     # ---------------------------------------------------------------- revision
     @property
@@ -420,6 +460,7 @@ class Library:
         bpm: Optional[float] = None,
         first_beat: Optional[float] = None,
         mirror: bool = True,
+        routine: Optional[bool] = None,
         progress: Optional[Progress] = None,
     ) -> ImportReport:
         """Import BVH files and folders (recursive ``*.bvh``, any case).
@@ -431,54 +472,105 @@ class Library:
         (seconds) override the motion tempo of every file given. A problem of
         the library itself (disk full, locked, damaged) raises ``InputError``
         naming the library; the files committed before it stay in.
+        The files' tempi are decided together (see ``import_files``); ``routine``
+        True imports them as the dancers of one routine (one shared tempo),
+        False never shares, None (default) shares when the takes are equally
+        long and their tempi close.
         """
         progress = progress or NULL
         report = ImportReport()
         files, missing = find_bvh_files(paths if isinstance(paths, (list, tuple)) else [paths])
         report.refused.extend(missing)
-        n = len(files)
-        for i, path in enumerate(files):
-            progress.update(i / max(n, 1), f"importing {path.name}")
-            self.import_file(path, report, bpm=bpm, first_beat=first_beat, mirror=mirror)
+        opts = {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}
+        self.import_files([(p, opts, None) for p in files], report, routine=routine, progress=progress)
         self.refresh_manifest()
         progress.update(1.0, "done")
         return report
 
-    def import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
-                     ids: Optional[dict] = None) -> Optional[str]:
-        """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
-        from .retarget import load_canonical_with_info
+    def import_files(self, items, report: ImportReport, *, routine=None, progress=NULL) -> dict:
+        """Import ``items`` = ``[(path, {"bpm", "first_beat", "mirror"}, ids | None)]`` into ``report``.
 
-        spath = os.path.abspath(path)  # takes are known by absolute path
-        try:
-            sha = file_sha256(path)
-        except OSError as err:
-            report.refused.append((spath, f"cannot read: {err.strerror or err}"))
-            return None
-        if self._has_content(sha):
-            report.unchanged.append(spath)
-            return sha
-        try:
-            motion, rinfo = load_canonical_with_info(path)
-            info = self.add_take(motion, spath, sha256=sha, bpm=bpm, first_beat=first_beat, mirror=mirror,
-                                 _ids=ids)
-        except (Cancelled, KeyboardInterrupt):
-            raise
-        except InputError as err:
-            if err.path == self.path:
-                raise  # the library itself failed (disk full, locked): not this file's fault
-            report.refused.append((spath, err.problem))
-            return sha
-        except sqlite3.Error as err:
-            raise self._error(err) from None
-        except Exception as err:  # a file the reader did not foresee must not stop the others
-            report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
-            return sha
-        report.imported.append(spath)
-        report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
-        if info.warning:
-            report.warnings.append(info.warning)
-        return sha
+        Two passes: every file is read first, then the tempi of the files without a
+        given tempo are decided together (``motion_beats.estimate_tempi``: one metrical
+        level per style, the style being the file's folder, with the library's takes
+        from that folder as anchors; takes of one routine share a tempo, ``routine``
+        as there), then each file is stored in its own transaction. Returns
+        ``{absolute path: sha256}`` of the files that could be read.
+        """
+
+        loaded, shas = [], {}
+        n = len(items)
+        for i, (path, opts, ids) in enumerate(items):
+            progress.update(0.6 * i / max(n, 1), f"reading {Path(path).name}")
+            spath = os.path.abspath(path)  # takes are known by absolute path
+            try:
+                sha = file_sha256(path)
+            except OSError as err:
+                report.refused.append((spath, f"cannot read: {err.strerror or err}"))
+                continue
+            shas[spath] = sha
+            if self._has_content(sha):
+                report.unchanged.append(spath)
+                continue
+            try:
+                motion, rinfo = load_take_with_info(path)
+            except (Cancelled, KeyboardInterrupt):
+                raise
+            except InputError as err:
+                report.refused.append((spath, err.problem))
+                continue
+            except Exception as err:  # a file the reader did not foresee must not stop the others
+                report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
+                continue
+            loaded.append((spath, sha, motion, rinfo, opts, ids))
+
+        tempi = self._batch_tempi(loaded, routine)
+        for i, (spath, sha, motion, rinfo, opts, ids) in enumerate(loaded):
+            progress.update(0.6 + 0.4 * i / max(len(loaded), 1), f"importing {Path(spath).name}")
+            try:
+                info = self.add_take(motion, spath, sha256=sha, bpm=opts.get("bpm"), first_beat=opts.get("first_beat"),
+                                     mirror=bool(opts.get("mirror", True)), _ids=ids, _tempo=tempi.get(i))
+            except (Cancelled, KeyboardInterrupt):
+                raise
+            except InputError as err:
+                if err.path == self.path:
+                    raise  # the library itself failed (disk full, locked): not this file's fault
+                report.refused.append((spath, err.problem))
+                continue
+            except sqlite3.Error as err:
+                raise self._error(err) from None
+            except Exception as err:
+                report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
+                continue
+            report.imported.append(spath)
+            report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
+            if info.warning:
+                report.warnings.append(info.warning)
+        return shas
+
+    def import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
+                    ids: Optional[dict] = None) -> Optional[str]:
+        """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
+        shas = self.import_files([(path, {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}, ids)], report)
+        return shas.get(os.path.abspath(path))
+
+    def _batch_tempi(self, loaded, routine) -> dict:
+        """Index in ``loaded`` -> ``MotionTempo`` decided together, for the takes without a given tempo."""
+        idx = [i for i, l in enumerate(loaded) if l[4].get("bpm") is None and l[4].get("first_beat") is None]
+        if not idx:
+            return {}
+        styles = [str(Path(loaded[i][0]).parent) for i in idx]
+        batch = {loaded[i][0] for i in idx}
+        anchors: dict = {}
+        for t in self.takes:
+            style = str(Path(t.path).parent)
+            if style in styles and t.path not in batch:
+                anchors.setdefault(style, []).append(t.bpm)
+        if len(idx) == 1 and not anchors:
+            return {}  # one take alone: estimate_tempo as ever
+        tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx], styles=styles,
+                               routine=routine, anchors=anchors)
+        return dict(zip(idx, tempi))
 
     def _has_content(self, sha: str) -> bool:
         """Whether a take with these file bytes is stored (under any path)."""
@@ -496,6 +588,7 @@ class Library:
         first_beat: Optional[float] = None,
         mirror: bool = True,
         _ids: Optional[dict] = None,
+        _tempo: Optional[MotionTempo] = None,
     ) -> TakeInfo:
         """Analyse and store one canonical take in one transaction.
 
@@ -513,7 +606,8 @@ class Library:
             sha256 = array_digest(motion.root_pos, motion.local_rot, motion.fps)
 
         t0 = time.perf_counter()
-        analysis = analyse_take(motion, bpm=bpm, first_beat=first_beat, mirror=mirror, source=source_path)
+        analysis = analyse_take(motion, bpm=bpm, first_beat=first_beat, mirror=mirror, source=source_path,
+                                tempo=_tempo)
         tempo, cuts, matrix, intensities = analysis.tempo, analysis.cuts, analysis.features, analysis.intensity
         n_seg = len(matrix)
         t2 = time.perf_counter()
@@ -652,6 +746,7 @@ class Library:
             intensity_norm=intensity_norm,
             eig_vecs=np.ascontiguousarray(col("eig_vecs")),
             eig_vals=np.ascontiguousarray(col("eig_vals")),
+            traj=np.ascontiguousarray(col("traj")),
             first_dir=np.ascontiguousarray(col("first_dir")),
             last_dir=np.ascontiguousarray(col("last_dir")),
             first_vel=np.ascontiguousarray(col("first_vel")),
@@ -840,16 +935,18 @@ class TakeAnalysis:
 
 
 def analyse_take(motion: Motion, *, bpm: Optional[float] = None, first_beat: Optional[float] = None,
-                 mirror: bool = True, source: Optional[str] = None) -> TakeAnalysis:
+                 mirror: bool = True, source: Optional[str] = None, tempo: Optional[MotionTempo] = None) -> TakeAnalysis:
     """The tempo, 4-count cuts and features of one canonical take (no database).
 
     ``bpm``/``first_beat`` (seconds) override the motion tempo; ``mirror`` adds
-    each segment's mirrored twin; ``source`` names the file in messages.
+    each segment's mirrored twin; ``source`` names the file in messages;
+    ``tempo``: one already decided for this take (an import's shared tempi).
     Raises ``InputError`` when the take is too short for one 4-beat segment.
     """
     t0 = time.perf_counter()
     pos = motion.world_positions()
-    tempo = estimate_tempo(motion, bpm=bpm, first_beat=first_beat, source=source, positions=pos)
+    if tempo is None:
+        tempo = estimate_tempo(motion, bpm=bpm, first_beat=first_beat, source=source, positions=pos)
     cuts = cut_segments(tempo)
     t1 = time.perf_counter()
     if not cuts:
@@ -859,7 +956,7 @@ def analyse_take(motion: Motion, *, bpm: Optional[float] = None, first_beat: Opt
             f"({motion.n_frames} frames at {motion.fps:g} fps)",
         )
     spans = [(a, b) for a, b, _ in cuts]
-    parts = [feat.take_features(motion, spans, positions=pos)]
+    parts = [feat.take_features(motion, spans, positions=pos, beats=[b for _, _, b in cuts])]
     if mirror:
         parts.append(feat.mirror_features(parts[0]))
     matrix = np.concatenate([_pack(p) for p in parts], axis=0)

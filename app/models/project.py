@@ -326,13 +326,6 @@ class ProjectModel(QObject):
         return self.song is not None and self.library is not None and len(self.library) > 0
 
     # ------------------------------------------------------------------ search (engine)
-    def _new_session(self, bar: int):
-        from engine.search import SearchSession
-
-        return SearchSession(
-            self.library, float(self.song.bar_intensity_norm[bar]), rho=float(self.settings["rho"]), page_size=PAGE_SIZE
-        )
-
     def page(self, bar: int) -> list[int]:
         """The candidates shown for a bar: its stored page, or the derived first page."""
         e = self._sessions.get(bar)
@@ -349,9 +342,8 @@ class ProjectModel(QObject):
         once per bar, library, grid and settings)."""
         e = self._first_entries.get(bar)
         if e is None:
-            s = self._new_session(bar)
-            page = [int(x) for x in s.first_page()]
-            e = self._first_entries[bar] = {"session": s.to_json(), "page": page, "marks": []}
+            key, job = self.first_entry_job(bar)
+            e = self._first_entries[bar] = job()
         return copy.deepcopy(e)
 
     def cached_page(self, bar: int) -> Optional[list[int]]:
@@ -364,7 +356,8 @@ class ProjectModel(QObject):
 
     def first_entry_job(self, bar: int):
         """``(key, job)``: ``job()`` derives the bar's first page from copies only
-        (worker thread); hand its result to ``put_first_entry(bar, key, entry)``."""
+        (worker thread); hand its result to ``put_first_entry(bar, key, entry)``.
+        The one place a bar's first page is derived."""
         from engine.search import SearchSession
 
         library, intensity, rho = self.library, float(self.song.bar_intensity_norm[bar]), float(self.settings["rho"])
@@ -570,18 +563,21 @@ def import_job(library, paths):
     return job
 
 
-def demo_job(data_dir, cache_dir):
-    """The built-in demo, made on first use -> (DemoPaths, Library, Song)."""
+def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
+    """The built-in demo, made on first use -> (DemoPaths, Library, Song, Dance):
+    the dance it opens with is generated too (with ``settings``, default the defaults)."""
+    settings = dict(DEFAULT_SETTINGS, **(settings or {}))
 
     def job(progress):
         from engine import demo
         from engine.library import Library
-        from engine.song import Song
 
-        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.8))
+        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.75))
         lib = Library.open(paths.library_path)
-        song = Song.load(paths.song_path, cache_dir=cache_dir, progress=progress.sub(0.8, 1.0))
-        return paths, lib, song
+        song = demo.load_song(paths, cache_dir=cache_dir, progress=progress.sub(0.75, 0.9))  # its known beats
+        dance = demo.first_dance(lib, song, music_weight=float(settings["music_weight"]), fps=float(settings["fps"]),
+                                 progress=progress.sub(0.9, 1.0))
+        return paths, lib, song, dance
 
     return job
 

@@ -13,7 +13,7 @@ import os
 from pathlib import Path
 from typing import Optional
 
-from PySide6.QtCore import QByteArray, Qt, QTimer
+from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QAction, QIcon, QKeySequence
 from PySide6.QtWidgets import (
     QDockWidget,
@@ -31,6 +31,7 @@ from PySide6.QtWidgets import (
 from .. import settings as app_settings
 from ..document import DocumentController
 from .candidate_panel import CandidatePanel
+from . import window_layout
 from .dialogs import BeatGridDialog, SettingsDialog
 from .prompter import WindowPrompter
 from .timeline_view import TimelineView
@@ -54,6 +55,9 @@ class MainWindow(QMainWindow):
         self.jobs = self.document.jobs
         self._loop_bars: Optional[tuple[float, float]] = None  # (start, end) s while looping bars
         self._playback_song = None  # the analysed song the player has loaded
+        self.import_result = None  # the panel of the last import that needed attention
+        self.last_import = None  # (report, paths) of the last import
+        self.help_dialog = None
         self.setObjectName("MainWindow")
         self.setAcceptDrops(True)
         self.setWindowIcon(_icon("furitsuke"))
@@ -79,6 +83,10 @@ class MainWindow(QMainWindow):
         lay.addWidget(self.hint)
         lay.addWidget(self.viewport, 1)
         self.setCentralWidget(central)
+        from .play_overlay import PlayOverlay
+
+        self.play_overlay = PlayOverlay(self.viewport, self.tr("▶  Play the demo"))
+        self.play_overlay.clicked.connect(self.toggle_play)
 
         self.panel = CandidatePanel(self.model, self)
         self.panel.music_clock = lambda: self.playback.position() if self.playback.is_playing() else None
@@ -101,10 +109,9 @@ class MainWindow(QMainWindow):
         self._connect()
         self._update_title()
         self._update_actions()
+        window_layout.apply_minimums(self)
         self.resize(1400, 900)
-        # figure 3's proportions: candidates wide enough for six previews, a low timeline
-        self.resizeDocks([self.panel_dock], [640], Qt.Horizontal)
-        self.resizeDocks([self.timeline_dock], [230], Qt.Vertical)
+        window_layout.default_docks(self)
         self._restore_window_state()
 
     # What tests, the smoke test and the crash hooks read of the window.
@@ -150,7 +157,9 @@ class MainWindow(QMainWindow):
         self.undo_stack.undoTextChanged.connect(self._undo_text_changed)
         self.undo_stack.redoTextChanged.connect(self._redo_text_changed)
         self.act_clear = A(self.tr("&Clear Bar"), self.document.clear, QKeySequence.Delete)
-        self.act_lock = A(self.tr("&Lock Bar"), lambda: self.document.lock(True), QKeySequence("Ctrl+L"), "lock")
+        # one toggle: checked while the selected bars are locked; Ctrl+L locks, Ctrl+Shift+L unlocks
+        self.act_lock = A(self.tr("&Lock Bar"), self._lock_toggled, QKeySequence("Ctrl+L"), "lock")
+        self.act_lock.setCheckable(True)
         self.act_unlock = A(self.tr("U&nlock Bar"), lambda: self.document.lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
         self.act_grid = A(self.tr("&Beat Grid…"), self._beat_grid_dialog, QKeySequence("Ctrl+B"))
         self.act_settings = A(self.tr("Project &Settings…"), self._settings_dialog)
@@ -223,6 +232,14 @@ class MainWindow(QMainWindow):
         m.addAction(self.panel_dock.toggleViewAction())
         m.addAction(self.timeline_dock.toggleViewAction())
         self.view_menu = m
+        m = mb.addMenu(self.tr("&Help"))
+        A = self._action
+        self.act_help = A(self.tr("&Getting Started"), lambda: self.show_help("workflow"), QKeySequence.HelpContents)
+        self.act_help_keys = A(self.tr("&Keyboard Shortcuts"), lambda: self.show_help("shortcuts"))
+        self.act_help_data = A(self.tr("&Where Your Data Lives"), lambda: self.show_help("data"))
+        for a in (self.act_help, self.act_help_keys, self.act_help_data):
+            m.addAction(a)
+        self.help_menu = m
 
     def _build_toolbar(self):
         tb = QToolBar(self.tr("Main"), self)
@@ -236,6 +253,11 @@ class MainWindow(QMainWindow):
                 tb.addAction(a)
         self.addToolBar(tb)
         self.view_menu.addAction(tb.toggleViewAction())
+        # Play's label changes with the state; its button keeps the width of the longest, so nothing shifts
+        self.play_texts = (self.tr("&Play"), self.tr("&Pause"))
+        self.act_play.setText(self.play_texts[0])
+        window_layout.steady_width(tb, self.act_play, self.play_texts)
+        self.main_toolbar = tb
 
     def _build_status_bar(self):
         sb = self.statusBar()
@@ -258,7 +280,9 @@ class MainWindow(QMainWindow):
         m, d = self.model, self.document
         d.modifiedChanged.connect(self._update_title)
         d.arriving.connect(self.playback.pause)
-        d.projectLoaded.connect(lambda: self.hint.setVisible(self.model.is_demo))
+        d.projectLoaded.connect(self._project_loaded)
+        d.preparing.connect(self._preparing)
+        d.imported.connect(self.show_import_result)
         self.undo_stack.indexChanged.connect(self._update_actions)
         m.songChanged.connect(self._song_changed)
         m.danceChanged.connect(self._dance_changed)
@@ -297,13 +321,18 @@ class MainWindow(QMainWindow):
         has_sel = m.selection() is not None
         bars = m.selected_bars()
         self.act_search.setEnabled(m.ready and has_sel)
-        self.act_set.setEnabled(m.ready and has_sel and m.selected_candidate is not None)
+        self.act_set.setEnabled(self.panel.can_set())  # the panel's Set says the same
         self.act_generate.setEnabled(m.ready)
         self.act_export.setEnabled(m.dance is not None)
         self.act_play.setEnabled(m.song is not None)
         self.act_play_bar.setEnabled(m.song is not None and has_sel)
         self.act_clear.setEnabled(any(m.bar(b).segment is not None for b in bars))
-        self.act_lock.setEnabled(any(m.bar(b).segment is not None and not m.bar(b).locked for b in bars))
+        with_move = [b for b in bars if m.bar(b).segment is not None]
+        locked = bool(with_move) and all(m.bar(b).locked for b in with_move)
+        self.act_lock.setEnabled(bool(with_move))
+        self.act_lock.setChecked(locked)
+        self.act_lock.setText(self.tr("Un&lock Bar") if locked else self.tr("&Lock Bar"))
+        self.act_lock.setIcon(_icon("unlock" if locked else "lock"))
         self.act_unlock.setEnabled(any(m.bar(b).locked for b in bars))
         self.act_grid.setEnabled(m.song is not None)
 
@@ -316,6 +345,20 @@ class MainWindow(QMainWindow):
                 self.seek(self._loop_bars[0])
             else:
                 self._loop_bars = None
+
+    def _project_loaded(self):
+        demo = self.model.is_demo
+        self.hint.setVisible(demo)
+        if demo:  # the demo opens with its dance made: one click on the big Play
+            self.play_overlay.show_over()
+        else:
+            self.play_overlay.hide()
+
+    def _preparing(self, text: str):
+        """The demo is being made (``text``), or no longer ("")."""
+        self.panel.set_waiting(text)
+        if text or self.model.song is None:
+            self.viewport.set_label(text)
 
     def _song_changed(self):
         base = self.model.analysed_song
@@ -345,6 +388,8 @@ class MainWindow(QMainWindow):
     def _play_state_changed(self, playing: bool):
         self.act_play.setText(self.tr("&Pause") if playing else self.tr("&Play"))
         self.act_play.setIcon(_icon("pause" if playing else "play"))
+        if playing:
+            self.play_overlay.hide()
 
     def _audio_unavailable(self, reason: str):
         # said once, and kept visible at the right of the status bar
@@ -376,6 +421,11 @@ class MainWindow(QMainWindow):
     def search(self):
         self.hint.hide()
         self.document.search()
+
+    def _lock_toggled(self):
+        # the action has already flipped its check mark: it says what the bars are to become
+        self.document.lock(self.act_lock.isChecked())
+        self._update_actions()
 
     def _toggle_mark(self, i: int):
         seg = self.panel.page_ids()[i] if i < len(self.panel.page_ids()) else None
@@ -421,6 +471,14 @@ class MainWindow(QMainWindow):
                 menu.addAction(a)
         return menu
 
+    def show_help(self, tab: str = "workflow"):
+        from .help_dialog import HelpDialog
+
+        self.help_dialog = HelpDialog([self.act_undo, self.act_redo] + self.actions(), self, tab=tab)
+        if self.prompter.interactive:
+            self.help_dialog.show()
+        return self.help_dialog
+
     def _timeline_menu(self, global_pos):
         self.bar_menu().exec(global_pos)
 
@@ -464,9 +522,40 @@ class MainWindow(QMainWindow):
         if self.model.dance is None:
             self.show_error(self.tr("Nothing to export yet: press Generate first."))
             return
-        path, _ = QFileDialog.getSaveFileName(self, self.tr("Export BVH"), "dance.bvh", self.tr("BVH motion (*.bvh)"))
+        path, _ = QFileDialog.getSaveFileName(self, self.tr("Export BVH"), self.export_suggestion(),
+                                              self.tr("BVH motion (*.bvh)"))
         if path:
             self.document.export_bvh(path)
+
+    def export_suggestion(self) -> str:
+        """Where Export first proposes to write: beside the project, named after it
+        (else after the song; the demo's dance is demo_dance.bvh)."""
+        m = self.model
+        if m.project_path:
+            return str(Path(m.project_path).with_suffix(".bvh"))
+        if m.is_demo:
+            return "demo_dance.bvh"
+        if m.song_path:
+            return Path(m.song_path).stem + "_dance.bvh"
+        return "dance.bvh"
+
+    def show_import_result(self, report, paths):
+        """The status bar says what came in; when something was refused or nothing
+        was found, a panel that stays lists the files and why."""
+        from .import_result import ImportResultDialog, import_summary, needs_attention
+
+        n = len(self.model.library) if self.model.library is not None else 0
+        self.prompter.info(import_summary(self.tr, report, paths, n))
+        self.last_import = (report, [str(p) for p in paths])
+        if not needs_attention(report):
+            return
+        if report.refused:
+            self.errors.append(import_summary(self.tr, report, paths, n))
+        if self.import_result is not None:
+            self.import_result.close()
+        self.import_result = ImportResultDialog(report, paths, n, self)
+        if self.prompter.interactive:
+            self.import_result.show()
 
     def _fill_recent(self):
         self.recent_menu.clear()
@@ -495,20 +584,18 @@ class MainWindow(QMainWindow):
 
     def _restore_window_state(self):
         s = app_settings.settings()
-        geo = s.value("window/geometry")
-        state = s.value("window/state")
-        if isinstance(geo, QByteArray):
-            self.restoreGeometry(geo)
-        if isinstance(state, QByteArray):
-            self.restoreState(state)
+        window_layout.restore_layout(self, s.value("window/geometry"), s.value("window/state"))
+
+    def resizeEvent(self, ev):
+        super().resizeEvent(ev)
+        window_layout.relayout(self)
 
     def closeEvent(self, ev):
         if not self.document.confirm_discard():
             ev.ignore()
             return
         s = app_settings.settings()
-        s.setValue("window/geometry", self.saveGeometry())
-        s.setValue("window/state", self.saveState())
+        window_layout.save_layout(self, s)
         s.sync()
         self.playback.close()
         self.document.close()
