@@ -477,41 +477,103 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
     return out, info
 
 
-def _retarget(motion: Motion, local_pos, path) -> tuple[Motion, RetargetInfo]:
-    sk = motion.skeleton
-    F = motion.n_frames
-    keys = find_key_joints(sk, path)
-    same = _as_canonical(motion, local_pos)
-    if same is not None:
-        return same
-    chain = _torso_chain(sk, keys)
+@dataclass
+class _SourceRig:
+    """A source take as the steps below read it: its key joints (``keys``,
+    role -> joint), hips->neck ``chain``, what else its rig has (``extra``:
+    knuckles, clavicles, toe points), and the world positions ``pos`` /
+    rotations ``rot`` of the joints they need, with the change to the
+    canonical frame (``A`` rotation to Y-up, ``scale`` metres per source unit)."""
 
+    skeleton: Skeleton
+    keys: dict
+    chain: list
+    extra: dict
+    pos: np.ndarray  # (F, J, 3) source units, source axes
+    rot: np.ndarray  # (F, J, 4)
+    up_axis: str
+    A: np.ndarray  # (3, 3)
+    qA: np.ndarray  # (4,)
+    source_leg: float
+    scale: float
+    fps: float
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.pos)
+
+    def P(self, j):
+        """Canonical-frame world position of a source joint, metres (F, 3)."""
+        return (self.pos[:, j] @ self.A.T) * self.scale
+
+    def Pt(self, ref):
+        """Canonical-frame world position of a rig point (see ``_rig_extras``), metres (F, 3)."""
+        kind, j = ref
+        if kind == "joint":
+            p = self.pos[:, j]
+        elif kind == "joints":
+            p = self.pos[:, list(j)].mean(axis=1)
+        else:
+            p = self.pos[:, j] + quat.apply(self.rot[:, j], self.skeleton.end_sites[j])
+        return (p @ self.A.T) * self.scale
+
+    def R(self, j):
+        """Canonical-frame world rotation of a source joint (F, 4)."""
+        return quat.mul(self.qA, self.rot[:, j])
+
+    def key(self, role):
+        return self.P(self.keys[role])
+
+
+class _Frames:
+    """The world frame each canonical joint gets (``world[name]`` (F, 3, 3)) and
+    its rest frame (``rest[name]`` (3, 3))."""
+
+    def __init__(self):
+        self.world: dict[str, np.ndarray] = {}
+        self.rest: dict[str, np.ndarray] = {}
+
+    def set(self, name, primary, secondary, rest_primary, rest_secondary, fallback):
+        self.world[name] = _frame(primary, secondary, fallback)
+        self.rest[name] = _rest_frame(rest_primary, rest_secondary)
+
+    def same_as(self, name, other):
+        """``name`` keeps its rest pose relative to ``other``."""
+        self.world[name] = self.world[other]
+        self.rest[name] = self.rest[other]
+
+
+def _knuckles(sk: Skeleton, kids, rest_pos, tol, j):
+    """Points past the wrist along the hand: the first joints with length off the
+    wrist, thumb excluded (the knuckles: one for CMU, four for Daz/Mixamo), averaged;
+    else the wrist's End Site."""
+    found = []
+    todo = list(reversed(kids[j]))
+    while todo:  # depth first, file order, without recursion (chains may be 100,000 deep)
+        c = todo.pop()
+        low = sk.names[c].lower()
+        if "thumb" in low or "eye" in low:
+            continue
+        if np.linalg.norm(rest_pos[c] - rest_pos[j]) > tol:
+            found.append(c)
+        else:
+            todo.extend(reversed(kids[c]))
+    if found:
+        return ("joints", tuple(found))
+    if j in sk.end_sites and np.linalg.norm(sk.end_sites[j]) > 1e-9:
+        return ("end", j)
+    return None
+
+
+def _rig_extras(sk: Skeleton, keys, chain) -> dict:
+    """Per side: the hand's end (``_knuckles``), the clavicle (the shoulder's parent
+    when it is not on the torso chain), the toe point (a toe joint, else the
+    ankle's End Site) and the toe's End Site, each None when the rig lacks it."""
     rest_pos = sk.rest_positions()
     tol = 1e-6 * max(float(np.ptp(rest_pos, axis=0).max()), 1e-9)
     kids: list[list[int]] = [[] for _ in range(sk.n_joints)]
     for c in range(1, sk.n_joints):
         kids[sk.parents[c]].append(c)
-
-    def knuckles(j):
-        """Points past the wrist along the hand: the first joints with length off the
-        wrist, thumb excluded (the knuckles: one for CMU, four for Daz/Mixamo), averaged;
-        else the wrist's End Site."""
-        found = []
-        todo = list(reversed(kids[j]))
-        while todo:  # depth first, file order, without recursion (chains may be 100,000 deep)
-            c = todo.pop()
-            low = sk.names[c].lower()
-            if "thumb" in low or "eye" in low:
-                continue
-            if np.linalg.norm(rest_pos[c] - rest_pos[j]) > tol:
-                found.append(c)
-            else:
-                todo.extend(reversed(kids[c]))
-        if found:
-            return ("joints", tuple(found))
-        if j in sk.end_sites and np.linalg.norm(sk.end_sites[j]) > 1e-9:
-            return ("end", j)
-        return None
 
     def clavicle(upper):
         p = int(sk.parents[upper])
@@ -519,7 +581,7 @@ def _retarget(motion: Motion, local_pos, path) -> tuple[Motion, RetargetInfo]:
 
     extra = {}
     for side in ("left", "right"):
-        extra[f"{side}_hand_end"] = knuckles(keys[f"{side}_wrist"])
+        extra[f"{side}_hand_end"] = _knuckles(sk, kids, rest_pos, tol, keys[f"{side}_wrist"])
         extra[f"{side}_clav"] = clavicle(keys[f"{side}_shoulder"])
         ank = keys[f"{side}_ankle"]
         toe = keys.get(f"{side}_toe")
@@ -531,7 +593,13 @@ def _retarget(motion: Motion, local_pos, path) -> tuple[Motion, RetargetInfo]:
             extra[f"{side}_toe_pt"] = None
         extra[f"{side}_toe_end"] = (("end", toe) if toe is not None and toe in sk.end_sites
                                     and np.linalg.norm(sk.end_sites[toe]) > 1e-9 else None)
+    return extra
 
+
+def _source_rig(motion: Motion, local_pos, path, keys, chain) -> _SourceRig:
+    """Forward kinematics of the joints the steps need, the up axis and the units."""
+    sk = motion.skeleton
+    extra = _rig_extras(sk, keys, chain)
     need = set(keys.values()) | set(chain)
     for v in extra.values():
         if isinstance(v, tuple):
@@ -540,21 +608,11 @@ def _retarget(motion: Motion, local_pos, path) -> tuple[Motion, RetargetInfo]:
             need.add(int(v))
     pos, rot = forward_kinematics(sk, motion.root_pos, motion.local_rot, local_pos, joints=need)
 
-    def point(ref):
-        kind, j = ref
-        if kind == "joint":
-            return pos[:, j]
-        if kind == "joints":
-            return pos[:, list(j)].mean(axis=1)
-        return pos[:, j] + quat.apply(rot[:, j], sk.end_sites[j])
-
-    # --- up axis and units -------------------------------------------------
     ank_mid = 0.5 * (pos[:, keys["left_ankle"]] + pos[:, keys["right_ankle"]])
     up_vec = np.median(pos[:, keys["head"]] - ank_mid, axis=0)
     ax = int(np.argmax(np.abs(up_vec)))
     up_axis = ("+" if up_vec[ax] > 0 else "-") + "XYZ"[ax]
     A = _UP_TO_Y[up_axis]
-    qA = quat.from_matrix(A)
     legs = []
     for side in ("left", "right"):
         h, k, a = (pos[:, keys[f"{side}_{r}"]] for r in ("hip", "knee", "ankle"))
@@ -562,146 +620,161 @@ def _retarget(motion: Motion, local_pos, path) -> tuple[Motion, RetargetInfo]:
     source_leg = float(np.mean(legs))
     if not source_leg > 0:
         raise InputError(path, "the legs have zero length (hip, knee and ankle coincide)")
-    scale = CANONICAL_LEG / source_leg
+    return _SourceRig(sk, keys, chain, extra, pos, rot, up_axis, A, quat.from_matrix(A), source_leg,
+                      CANONICAL_LEG / source_leg, motion.fps)
 
-    def P(j):  # canonical-frame world position of a source joint, metres
-        return (pos[:, j] @ A.T) * scale
 
-    def Pt(ref):
-        return (point(ref) @ A.T) * scale
-
-    def R(j):  # canonical-frame world rotation of a source joint
-        return quat.mul(qA, rot[:, j])
-
-    # --- torso ------------------------------------------------------------
-    pts = np.stack([P(j) for j in chain], axis=1)  # (F, n, 3)
+def _along_chain(pts, t):
+    """The point at fraction ``t`` of the arc length along the polyline ``pts (F, n, 3)`` (F, 3)."""
+    F = len(pts)
+    if pts.shape[1] == 1:
+        return pts[:, 0]
     seg = np.linalg.norm(np.diff(pts, axis=1), axis=-1)  # (F, n-1)
     cum = np.concatenate([np.zeros((F, 1)), np.cumsum(seg, axis=1)], axis=1)
+    target = t * cum[:, -1]
+    k = np.clip(np.sum(cum[:, 1:-1] <= target[:, None], axis=1), 0, pts.shape[1] - 2)
+    fi = np.arange(F)
+    a, b = pts[fi, k], pts[fi, k + 1]
+    L = seg[fi, k]
+    u = np.where(L > 1e-12, (target - cum[fi, k]) / np.where(L > 1e-12, L, 1.0), 0.0)
+    return a + (b - a) * u[:, None]
 
-    def along(t):
-        if pts.shape[1] == 1:
-            return pts[:, 0]
-        target = t * cum[:, -1]
-        k = np.clip(np.sum(cum[:, 1:-1] <= target[:, None], axis=1), 0, pts.shape[1] - 2)
-        fi = np.arange(F)
-        a, b = pts[fi, k], pts[fi, k + 1]
-        L = seg[fi, k]
-        u = np.where(L > 1e-12, (target - cum[fi, k]) / np.where(L > 1e-12, L, 1.0), 0.0)
-        return a + (b - a) * u[:, None]
 
-    hips_p = P(keys["hips"])
-    q_spine, q_chest, neck_p = along(_T_SPINE), along(_T_CHEST), P(keys["neck"])
-    head_p = P(keys["head"])
-    thigh_l, thigh_r = P(keys["left_hip"]), P(keys["right_hip"])
-    arm_l, arm_r = P(keys["left_shoulder"]), P(keys["right_shoulder"])
+def _torso_frames(rig: _SourceRig, frames: _Frames) -> dict:
+    """Hips, Spine, Chest, Neck and Head; returns the directions the limbs lean on
+    (``chest_up``, ``chest_fwd``)."""
+    keys, F = rig.keys, rig.n_frames
+    pts = np.stack([rig.P(j) for j in rig.chain], axis=1)  # (F, n, 3)
+    hips_p = rig.key("hips")
+    q_spine, q_chest, neck_p = _along_chain(pts, _T_SPINE), _along_chain(pts, _T_CHEST), rig.key("neck")
+    head_p = rig.key("head")
+    thigh_l, thigh_r = rig.key("left_hip"), rig.key("right_hip")
+    arm_l, arm_r = rig.key("left_shoulder"), rig.key("right_shoulder")
     hip_lat = _unit(thigh_l - thigh_r)[0]
     sh_lat = _unit(arm_l - arm_r)[0]
     up = np.array([0.0, 1.0, 0.0])
-
-    world: dict[str, np.ndarray] = {}  # canonical joint -> (F, 3, 3)
-    rest = {}
-
-    def setj(name, primary, secondary, rest_primary, rest_secondary, fallback):
-        world[name] = _frame(primary, secondary, fallback)
-        rest[name] = _rest_frame(rest_primary, rest_secondary)
-
     X, Y, Z = np.eye(3)
-    setj("Hips", thigh_l - thigh_r, q_spine - hips_p, X, Y, up)
-    setj("Spine", q_chest - q_spine, _unit(hip_lat + sh_lat)[0], Y, X, hip_lat)
-    setj("Chest", neck_p - q_chest, sh_lat, Y, X, hip_lat)
-    chest_up = world["Chest"][..., 0]
-    chest_fwd = world["Chest"][..., 2] * -1.0  # Y x X = -Z: forward is minus the third column
-    setj("Neck", head_p - neck_p, sh_lat, Y, X, hip_lat)
-    neck_dir = world["Neck"][..., 0]
-    fps = motion.fps
-    hR = R(keys["head"])
+    frames.set("Hips", thigh_l - thigh_r, q_spine - hips_p, X, Y, up)
+    frames.set("Spine", q_chest - q_spine, _unit(hip_lat + sh_lat)[0], Y, X, hip_lat)
+    frames.set("Chest", neck_p - q_chest, sh_lat, Y, X, hip_lat)
+    chest_up = frames.world["Chest"][..., 0]
+    chest_fwd = frames.world["Chest"][..., 2] * -1.0  # Y x X = -Z: forward is minus the third column
+    frames.set("Neck", head_p - neck_p, sh_lat, Y, X, hip_lat)
+    neck_dir = frames.world["Neck"][..., 0]
+    hR = rig.R(keys["head"])
     head_fwd = _calibrated(hR, _unit(neck_dir)[0], np.ones(F))
-    head_lat = _hold_twist_jumps(head_fwd, _calibrated(hR, sh_lat, np.ones(F)), fps)
-    setj("Head", head_fwd, head_lat, Y, X, sh_lat)
+    head_lat = _hold_twist_jumps(head_fwd, _calibrated(hR, sh_lat, np.ones(F)), rig.fps)
+    frames.set("Head", head_fwd, head_lat, Y, X, sh_lat)
+    return {"chest_up": chest_up, "chest_fwd": chest_fwd}
 
-    # --- arms and legs ----------------------------------------------------
-    for side, cs, sgn in (("left", "Left", 1.0), ("right", "Right", -1.0)):
-        S, E, W = (P(keys[f"{side}_{r}"]) for r in ("shoulder", "elbow", "wrist"))
-        clav = extra[f"{side}_clav"]
-        if clav is not None:
-            setj(f"{cs}Shoulder", S - P(clav), chest_up, sgn * X, Y, chest_fwd)
-        else:
-            world[f"{cs}Shoulder"] = world["Chest"]
-            rest[f"{cs}Shoulder"] = rest["Chest"]
-        upper, _ = _unit(E - S)
-        fore, _ = _unit(W - E)
-        bend = _perp(fore, upper)  # where the forearm folds to: forward (+Z) in the canonical T-pose
-        w = np.sum(bend * bend, axis=-1)
-        sec_u = _hold_twist_jumps(upper, _calibrated(R(keys[f"{side}_shoulder"]), bend, w, chest_fwd), fps)
-        setj(f"{cs}Arm", upper, sec_u, sgn * X, Z, chest_fwd)
-        sec_f = _hold_twist_jumps(fore, _calibrated(R(keys[f"{side}_elbow"]), _perp(-upper, fore), w, sec_u), fps)
-        setj(f"{cs}ForeArm", fore, sec_f, sgn * X, Z, sec_u)
-        wR = R(keys[f"{side}_wrist"])
-        tip = extra[f"{side}_hand_end"]
-        hand_dir = Pt(tip) - W if tip is not None else _calibrated(wR, fore, np.ones(F))
-        sec_h = _hold_twist_jumps(hand_dir, _calibrated(wR, sec_f, np.ones(F)), fps)
-        setj(f"{cs}Hand", hand_dir, sec_h, sgn * X, Z, sec_f)
 
-        Hp, K, A_ = (P(keys[f"{side}_{r}"]) for r in ("hip", "knee", "ankle"))
-        thigh, _ = _unit(K - Hp)
-        shin, _ = _unit(A_ - K)
-        fold = _perp(shin, thigh)  # the shin folds backwards; the knee points the other way
-        wk = np.sum(fold * fold, axis=-1)
-        pelvis_fwd = world["Hips"][..., 2]  # X x Y = +Z: the pelvis faces along its third column
-        sec_t = _hold_twist_jumps(thigh, _calibrated(R(keys[f"{side}_hip"]), -fold, wk, pelvis_fwd), fps)
-        setj(f"{cs}UpLeg", thigh, sec_t, -Y, Z, pelvis_fwd)
-        sec_s = _hold_twist_jumps(shin, _calibrated(R(keys[f"{side}_knee"]), _perp(thigh, shin), wk, sec_t), fps)
-        setj(f"{cs}Leg", shin, sec_s, -Y, Z, sec_t)
-        toe_pt = extra[f"{side}_toe_pt"]
-        foot_rest = CANONICAL.offsets[J[f"{cs}ToeBase"]]
-        aR = R(keys[f"{side}_ankle"])
-        if toe_pt is not None:
-            toe_p = Pt(toe_pt)
-            raw = toe_p - A_
-        else:
-            toe_p = A_
-            raw = _calibrated(aR, sec_s, np.ones(F))
-        # Skeletons place the ankle joint at different heights above the sole (Bandai
-        # Namco's foot bone dips 40° when flat, CMU's 9-13°, the canonical one 21°):
-        # pitch the foot by one constant angle so that it is flat where the source
-        # foot is flat: the weighted median pitch over frames where heel and toes are
-        # both down and still (a foot on its toes does not count).
-        planted = _planted_weight(np.minimum(A_[:, 1], toe_p[:, 1]), toe_p, motion.fps)
-        flat = _flat_weight(A_, toe_p, motion.fps)
-        foot_dir = _repitch(raw, _pitch_fix(raw, flat, foot_rest, 50.0), aR, flat)
-        sec_ft = _hold_twist_jumps(foot_dir, _calibrated(aR, -shin, np.ones(F)), fps)
-        setj(f"{cs}Foot", foot_dir, sec_ft, foot_rest, Y, -shin)
-        toe_end = extra[f"{side}_toe_end"]
-        if toe_end is not None and keys.get(f"{side}_toe") is not None:
-            raw_t = Pt(toe_end) - P(keys[f"{side}_toe"])
-            toe_rest = CANONICAL.end_sites[J[f"{cs}ToeBase"]]
-            # Planted toes lie flat whether the heel is down or up: the median.
-            toe_dir = _repitch(raw_t, _pitch_fix(raw_t, flat, toe_rest, 50.0), R(keys[f"{side}_toe"]), flat)
-            setj(f"{cs}ToeBase", toe_dir, world[f"{cs}Foot"][..., 1], toe_rest, Y, Y)
-        elif keys.get(f"{side}_toe") is not None:
-            # A toe joint without length (Bandai Namco): its rotation still says how the toes bend.
-            toe_rest = CANONICAL.end_sites[J[f"{cs}ToeBase"]]
-            tR = R(keys[f"{side}_toe"])
-            toe_dir = _calibrated(tR, _flat_like(foot_dir, toe_rest), planted, foot_dir)
-            setj(f"{cs}ToeBase", toe_dir, world[f"{cs}Foot"][..., 1], toe_rest, Y, Y)
-        else:
-            # No toe bone in the source: the toe keeps its rest pose relative to the foot.
-            world[f"{cs}ToeBase"] = world[f"{cs}Foot"]
-            rest[f"{cs}ToeBase"] = rest[f"{cs}Foot"]
+def _arm_frames(rig: _SourceRig, frames: _Frames, side: str, torso: dict) -> None:
+    """Shoulder (clavicle), Arm, ForeArm and Hand of one side."""
+    cs, sgn = ("Left", 1.0) if side == "left" else ("Right", -1.0)
+    keys, F, fps = rig.keys, rig.n_frames, rig.fps
+    X, Y, Z = np.eye(3)
+    chest_up, chest_fwd = torso["chest_up"], torso["chest_fwd"]
+    S, E, W = (rig.key(f"{side}_{r}") for r in ("shoulder", "elbow", "wrist"))
+    clav = rig.extra[f"{side}_clav"]
+    if clav is not None:
+        frames.set(f"{cs}Shoulder", S - rig.P(clav), chest_up, sgn * X, Y, chest_fwd)
+    else:
+        frames.same_as(f"{cs}Shoulder", "Chest")
+    upper, _ = _unit(E - S)
+    fore, _ = _unit(W - E)
+    bend = _perp(fore, upper)  # where the forearm folds to: forward (+Z) in the canonical T-pose
+    w = np.sum(bend * bend, axis=-1)
+    sec_u = _hold_twist_jumps(upper, _calibrated(rig.R(keys[f"{side}_shoulder"]), bend, w, chest_fwd), fps)
+    frames.set(f"{cs}Arm", upper, sec_u, sgn * X, Z, chest_fwd)
+    sec_f = _hold_twist_jumps(fore, _calibrated(rig.R(keys[f"{side}_elbow"]), _perp(-upper, fore), w, sec_u), fps)
+    frames.set(f"{cs}ForeArm", fore, sec_f, sgn * X, Z, sec_u)
+    wR = rig.R(keys[f"{side}_wrist"])
+    tip = rig.extra[f"{side}_hand_end"]
+    hand_dir = rig.Pt(tip) - W if tip is not None else _calibrated(wR, fore, np.ones(F))
+    sec_h = _hold_twist_jumps(hand_dir, _calibrated(wR, sec_f, np.ones(F)), fps)
+    frames.set(f"{cs}Hand", hand_dir, sec_h, sgn * X, Z, sec_f)
 
-    # --- world -> local rotations -------------------------------------------
+
+def _leg_frames(rig: _SourceRig, frames: _Frames, side: str) -> None:
+    """UpLeg and Leg of one side, then its foot (``_foot_frames``)."""
+    cs = "Left" if side == "left" else "Right"
+    keys, fps = rig.keys, rig.fps
+    Y, Z = np.eye(3)[1:]
+    Hp, K, A_ = (rig.key(f"{side}_{r}") for r in ("hip", "knee", "ankle"))
+    thigh, _ = _unit(K - Hp)
+    shin, _ = _unit(A_ - K)
+    fold = _perp(shin, thigh)  # the shin folds backwards; the knee points the other way
+    wk = np.sum(fold * fold, axis=-1)
+    pelvis_fwd = frames.world["Hips"][..., 2]  # X x Y = +Z: the pelvis faces along its third column
+    sec_t = _hold_twist_jumps(thigh, _calibrated(rig.R(keys[f"{side}_hip"]), -fold, wk, pelvis_fwd), fps)
+    frames.set(f"{cs}UpLeg", thigh, sec_t, -Y, Z, pelvis_fwd)
+    sec_s = _hold_twist_jumps(shin, _calibrated(rig.R(keys[f"{side}_knee"]), _perp(thigh, shin), wk, sec_t), fps)
+    frames.set(f"{cs}Leg", shin, sec_s, -Y, Z, sec_t)
+    _foot_frames(rig, frames, side, A_, shin, sec_s)
+
+
+def _foot_frames(rig: _SourceRig, frames: _Frames, side: str, ankle, shin, sec_s) -> None:
+    """Foot and ToeBase of one side, each pitched to lie flat where the source foot is flat."""
+    cs = "Left" if side == "left" else "Right"
+    keys, F, fps = rig.keys, rig.n_frames, rig.fps
+    Y = np.eye(3)[1]
+    A_ = ankle
+    toe_pt = rig.extra[f"{side}_toe_pt"]
+    foot_rest = CANONICAL.offsets[J[f"{cs}ToeBase"]]
+    aR = rig.R(keys[f"{side}_ankle"])
+    if toe_pt is not None:
+        toe_p = rig.Pt(toe_pt)
+        raw = toe_p - A_
+    else:
+        toe_p = A_
+        raw = _calibrated(aR, sec_s, np.ones(F))
+    # Skeletons place the ankle joint at different heights above the sole (Bandai
+    # Namco's foot bone dips 40° when flat, CMU's 9-13°, the canonical one 21°):
+    # pitch the foot by one constant angle so that it is flat where the source
+    # foot is flat: the weighted median pitch over frames where heel and toes are
+    # both down and still (a foot on its toes does not count).
+    planted = _planted_weight(np.minimum(A_[:, 1], toe_p[:, 1]), toe_p, fps)
+    flat = _flat_weight(A_, toe_p, fps)
+    foot_dir = _repitch(raw, _pitch_fix(raw, flat, foot_rest, 50.0), aR, flat)
+    sec_ft = _hold_twist_jumps(foot_dir, _calibrated(aR, -shin, np.ones(F)), fps)
+    frames.set(f"{cs}Foot", foot_dir, sec_ft, foot_rest, Y, -shin)
+    toe_end = rig.extra[f"{side}_toe_end"]
+    if toe_end is not None and keys.get(f"{side}_toe") is not None:
+        raw_t = rig.Pt(toe_end) - rig.P(keys[f"{side}_toe"])
+        toe_rest = CANONICAL.end_sites[J[f"{cs}ToeBase"]]
+        # Planted toes lie flat whether the heel is down or up: the median.
+        toe_dir = _repitch(raw_t, _pitch_fix(raw_t, flat, toe_rest, 50.0), rig.R(keys[f"{side}_toe"]), flat)
+        frames.set(f"{cs}ToeBase", toe_dir, frames.world[f"{cs}Foot"][..., 1], toe_rest, Y, Y)
+    elif keys.get(f"{side}_toe") is not None:
+        # A toe joint without length (Bandai Namco): its rotation still says how the toes bend.
+        toe_rest = CANONICAL.end_sites[J[f"{cs}ToeBase"]]
+        tR = rig.R(keys[f"{side}_toe"])
+        toe_dir = _calibrated(tR, _flat_like(foot_dir, toe_rest), planted, foot_dir)
+        frames.set(f"{cs}ToeBase", toe_dir, frames.world[f"{cs}Foot"][..., 1], toe_rest, Y, Y)
+    else:
+        # No toe bone in the source: the toe keeps its rest pose relative to the foot.
+        frames.same_as(f"{cs}ToeBase", f"{cs}Foot")
+
+
+def _to_local(frames: _Frames) -> tuple[np.ndarray, np.ndarray]:
+    """World and local quaternions of every canonical joint, ``(qw, ql)`` (F, 21, 4),
+    the local ones made continuous over frames."""
     names = CANONICAL.names
-    Rw = np.stack([world[n] for n in names], axis=1) @ np.stack([rest[n].T for n in names])  # (F, 21, 3, 3)
+    Rw = np.stack([frames.world[n] for n in names], axis=1) @ np.stack([frames.rest[n].T for n in names])  # (F, 21, 3, 3)
     qw = _matrix_to_quat(Rw)
     par = CANONICAL.parents
     ql = qw.copy()
     ql[:, 1:] = quat.mul(quat.conj(qw[:, par[1:]]), qw[:, 1:])
-    ql = _continuous(ql)
+    return qw, _continuous(ql)
 
-    # --- root: between the source thighs, then feet on the floor ------------
+
+def _grounded_root(rig: _SourceRig, qw, ql):
+    """The root between the source thighs, lowered so the feet rest on the floor:
+    ``(root (F, 3), shift metres, canonical positions, rotations)``."""
+    F = rig.n_frames
+    thigh_l, thigh_r = rig.key("left_hip"), rig.key("right_hip")
     mid_thigh_rest = 0.5 * (CANONICAL.offsets[J["LeftUpLeg"]] + CANONICAL.offsets[J["RightUpLeg"]])
     root = 0.5 * (thigh_l + thigh_r) - quat.apply(qw[:, 0], mid_thigh_rest)
-    out = Motion(skeleton=CANONICAL, root_pos=root, local_rot=ql, fps=motion.fps)
     cpos, crot = forward_kinematics(CANONICAL, root, ql)
     lift = _foot_lift(cpos, crot)
     # The lowest foot point of the take rests at its canonical rest height. Judged on
@@ -713,15 +786,34 @@ def _retarget(motion: Motion, local_pos, path) -> tuple[Motion, RetargetInfo]:
     sel = lift[upright] if upright.sum() >= max(10, F // 20) else lift
     shift = float(np.percentile(sel, 5.0) if len(sel) > 100 else sel.min())
     root[:, 1] -= shift
-    out.root_pos = root
+    return root, shift, cpos, crot
+
+
+def _retarget(motion: Motion, local_pos, path) -> tuple[Motion, RetargetInfo]:
+    """The steps: key joints, the source rig in the canonical frame, the torso,
+    the limbs per side, world -> local rotations, the root on the floor."""
+    sk = motion.skeleton
+    keys = find_key_joints(sk, path)
+    same = _as_canonical(motion, local_pos)
+    if same is not None:
+        return same
+    rig = _source_rig(motion, local_pos, path, keys, _torso_chain(sk, keys))
+    frames = _Frames()
+    torso = _torso_frames(rig, frames)
+    for side in ("left", "right"):
+        _arm_frames(rig, frames, side, torso)
+        _leg_frames(rig, frames, side)
+    qw, ql = _to_local(frames)
+    root, shift, cpos, crot = _grounded_root(rig, qw, ql)
+    out = Motion(skeleton=CANONICAL, root_pos=root, local_rot=ql, fps=motion.fps)
 
     head_top = cpos[:, J["Head"]] + quat.apply(crot[:, J["Head"]], CANONICAL.end_sites[J["Head"]])
-    floor_src = np.minimum.reduce([P(keys[f"{s}_ankle"])[:, 1] for s in ("left", "right")]) / scale
+    floor_src = np.minimum.reduce([rig.key(f"{s}_ankle")[:, 1] for s in ("left", "right")]) / rig.scale
     info = RetargetInfo(
-        up_axis=up_axis,
-        scale=float(scale),
-        source_leg=source_leg,
-        source_height=_upright_height(P(keys["head"])[:, 1] / scale, floor_src),
+        up_axis=rig.up_axis,
+        scale=float(rig.scale),
+        source_leg=rig.source_leg,
+        source_height=_upright_height(rig.key("head")[:, 1] / rig.scale, floor_src),
         canonical_height=float(np.percentile(head_top[:, 1] - shift, 95)),
         key_joints={r: sk.names[j] for r, j in keys.items()},
     )
