@@ -175,7 +175,7 @@ def run(argv=None) -> int:
     from PySide6.QtGui import QSurfaceFormat
     from PySide6.QtWidgets import QApplication
 
-    from .views.gl_utils import surface_format
+    from .views.gl_renderer import surface_format
 
     _setup_logging()
     crash.enable_native_crash_log()

@@ -92,7 +92,7 @@ def main(argv=None) -> int:
     from PySide6.QtGui import QSurfaceFormat
     from PySide6.QtWidgets import QApplication
 
-    from app.views.gl_utils import surface_format
+    from app.views.gl_renderer import surface_format
 
     QSurfaceFormat.setDefaultFormat(surface_format())
     QCoreApplication.setAttribute(Qt.AA_ShareOpenGLContexts)

@@ -72,7 +72,7 @@ def main(argv=None) -> int:
                     help="runs per phase; the best is reported (other processes share the CPU)")
     args = ap.parse_args(argv)
 
-    from app.views.gl_utils import surface_format
+    from app.views.gl_renderer import surface_format
 
     QSurfaceFormat.setDefaultFormat(surface_format())
     app = QApplication.instance() or QApplication(sys.argv[:1])

@@ -20,11 +20,11 @@ mkdir -p "$STAGE/opt" "$STAGE/usr/bin" "$STAGE/usr/share/applications" "$STAGE/D
 cp -a "$APP" "$STAGE/opt/furitsuke"
 ln -s /opt/furitsuke/furitsuke "$STAGE/usr/bin/furitsuke"
 install -m 0644 "$ROOT/packaging/furitsuke.desktop" "$STAGE/usr/share/applications/furitsuke.desktop"
-for dir in "$ROOT"/resources/icons/*x*; do
+for dir in "$ROOT"/app/resources/icons/*x*; do
     size="$(basename "$dir")"
     install -D -m 0644 "$dir/furitsuke.png" "$STAGE/usr/share/icons/hicolor/$size/apps/furitsuke.png"
 done
-install -D -m 0644 "$ROOT/resources/furitsuke.svg" "$STAGE/usr/share/icons/hicolor/scalable/apps/furitsuke.svg"
+install -D -m 0644 "$ROOT/app/resources/icons/furitsuke.svg" "$STAGE/usr/share/icons/hicolor/scalable/apps/furitsuke.svg"
 find "$STAGE/opt" -type d -exec chmod 0755 {} +
 
 SIZE_KB="$(du -sk "$STAGE" | cut -f1)"

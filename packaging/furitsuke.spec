@@ -27,10 +27,7 @@ datas += collect_data_files("pyqtgraph", excludes=["**/examples/*"])
 datas += collect_data_files("soundfile")  # _soundfile_data: libsndfile on Windows/macOS wheels
 datas += collect_data_files("sounddevice")
 datas += collect_data_files("_soundfile_data") + collect_data_files("_sounddevice_data")
-for folder, target in ((os.path.join(ROOT, "resources"), "resources"),
-                       (os.path.join(ROOT, "app", "resources"), os.path.join("app", "resources"))):
-    if os.path.isdir(folder):
-        datas.append((folder, target))
+datas.append((os.path.join(ROOT, "app", "resources"), os.path.join("app", "resources")))  # icons, shaders
 
 binaries = collect_dynamic_libs("_soundfile_data") + collect_dynamic_libs("_sounddevice_data")
 binaries += collect_dynamic_libs("llvmlite")
@@ -55,9 +52,9 @@ excludes = ["PySide6." + m for m in _QT_UNUSED] + [
 
 icon = None
 if sys.platform.startswith("win"):
-    icon = os.path.join(ROOT, "resources", "furitsuke.ico")
+    icon = os.path.join(ROOT, "app", "resources", "icons", "furitsuke.ico")
 elif sys.platform == "darwin":
-    icon = os.path.join(ROOT, "resources", "furitsuke.icns")
+    icon = os.path.join(ROOT, "app", "resources", "icons", "furitsuke.icns")
 if icon and not os.path.isfile(icon):
     icon = None
 

@@ -1,9 +1,9 @@
-"""Render resources/furitsuke.svg to the PNG (and .ico) icons the installers use.
+"""Render app/resources/icons/furitsuke.svg to the PNG (and .ico) icons the installers use.
 
     QT_QPA_PLATFORM=offscreen python packaging/make_icon.py
 
-Writes resources/furitsuke.png (256 px), resources/icons/<n>x<n>/furitsuke.png
-for the freedesktop hicolor theme, and resources/furitsuke.ico (Windows).
+Writes app/resources/icons/furitsuke.png (256 px), app/resources/icons/<n>x<n>/furitsuke.png
+for the freedesktop hicolor theme, and app/resources/icons/furitsuke.ico (Windows).
 """
 from __future__ import annotations
 
@@ -33,13 +33,13 @@ def render(svg: Path, size: int) -> QImage:
 
 def main() -> int:
     app = QGuiApplication.instance() or QGuiApplication(sys.argv[:1])  # noqa: F841 - needed for painting
-    svg = ROOT / "resources" / "furitsuke.svg"
+    svg = ROOT / "app" / "resources" / "icons" / "furitsuke.svg"
     for size in SIZES:
-        out = ROOT / "resources" / "icons" / f"{size}x{size}" / "furitsuke.png"
+        out = ROOT / "app" / "resources" / "icons" / f"{size}x{size}" / "furitsuke.png"
         out.parent.mkdir(parents=True, exist_ok=True)
         render(svg, size).save(str(out))
-    render(svg, 256).save(str(ROOT / "resources" / "furitsuke.png"))
-    if not render(svg, 256).save(str(ROOT / "resources" / "furitsuke.ico")):
+    render(svg, 256).save(str(ROOT / "app" / "resources" / "icons" / "furitsuke.png"))
+    if not render(svg, 256).save(str(ROOT / "app" / "resources" / "icons" / "furitsuke.ico")):
         print("no ICO writer in this Qt; skipped furitsuke.ico", file=sys.stderr)
     return 0
 

@@ -400,7 +400,7 @@ def test_gl21_path_draws_the_same_scene(make_view, monkeypatch, qtbot):
     """Old drivers: a 2.1 compatibility context gets the GLSL 1.20 shaders and no VAO."""
     from PySide6.QtGui import QSurfaceFormat
 
-    from app.views import gl_utils
+    from app.views import gl_renderer as gl_utils
 
     modern = make_view("preview", (220, 200))
     modern.set_motion(arm_raise_motion(1.0))

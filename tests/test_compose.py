@@ -8,7 +8,21 @@ import pytest
 from engine import compose, connect, quat
 from engine.skeleton import CANONICAL, Motion, rest_motion
 
-from test_connect import random_feats, weights
+from test_connect import random_feats, reference_s, weights
+
+
+def reference_path_cost(feats, music, seq, lam, beta):
+    """SPEC §5's path cost written out join by join, independent of engine.compose
+    and engine.connect: C = 1 / max(S, ε) per join (S from test_connect's
+    link-by-link formula), 1 / S_max = 0.5 for a natural successor, plus
+    λ·|I_music − I_motion| per bar."""
+    eps = 1e-3  # SPEC §5.2: C = 1 / max(S, ε), ε = 1e-3
+    total = 0.0
+    for t in range(1, len(seq)):
+        a, b = seq[t - 1], seq[t]
+        natural = feats.next_row[a] == b and b >= 0
+        total += 0.5 if natural else 1.0 / max(reference_s(feats, a, b, beta), eps)
+    return total + sum(lam * abs(float(music[t]) - float(feats.intensity_norm[r])) for t, r in enumerate(seq))
 
 
 def brute_force(feats, music, locked, lam, beta):
@@ -19,7 +33,7 @@ def brute_force(feats, music, locked, lam, beta):
             continue
         if any(seq[t] == seq[t - 1] and not (t in locked and t - 1 in locked) for t in range(1, T)):
             continue
-        c = compose.path_cost(feats, music, np.array(seq), locked, music_weight=lam, weights=beta)
+        c = reference_path_cost(feats, music, seq, lam, beta)
         if c < best[0]:
             best = (c, seq)
     return best
@@ -35,6 +49,9 @@ def test_path_equals_brute_force(locked, lam):
     rows, cost = compose.solve_path(feats, music, locked, music_weight=lam, weights=beta)
     ref_cost, ref_seq = brute_force(feats, music, locked, lam, beta)
     assert cost == pytest.approx(ref_cost, abs=1e-8)
+    # the optimiser's own pricing of the path it chose agrees with the reference too
+    assert compose.path_cost(feats, music, rows, locked, music_weight=lam, weights=beta) == pytest.approx(
+        reference_path_cost(feats, music, [int(r) for r in rows], lam, beta), abs=1e-8)
     for t, r in locked.items():
         assert rows[t] == r
     for t in range(1, 4):

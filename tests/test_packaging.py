@@ -27,7 +27,7 @@ def test_spec_parses_and_uses_only_portable_paths():
     assert "furitsuke_main.py" in strings
     # The entry script and the folders the spec collects exist.
     assert (ROOT / "packaging" / "furitsuke_main.py").is_file()
-    assert (ROOT / "resources").is_dir()
+    assert (ROOT / "app" / "resources" / "shaders").is_dir()  # the one resources folder, in the package
     called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
     assert {"Analysis", "PYZ", "EXE", "COLLECT"} <= called  # a one-folder build
     # Qt modules we never use are excluded, and WebEngine in particular.
@@ -64,10 +64,10 @@ def test_desktop_entry_and_icons():
     assert entry["Type"] == "Application"
     assert entry["Exec"].split()[0] == "furitsuke"
     assert entry["Icon"] == "furitsuke"
-    ET.parse(ROOT / "resources" / "furitsuke.svg")  # well-formed
+    ET.parse(ROOT / "app" / "resources" / "icons" / "furitsuke.svg")  # well-formed
     for size in (16, 32, 48, 64, 128, 256):
-        assert _png_size(ROOT / "resources" / "icons" / f"{size}x{size}" / "furitsuke.png") == (size, size)
-    assert _png_size(ROOT / "resources" / "furitsuke.png") == (256, 256)
+        assert _png_size(ROOT / "app" / "resources" / "icons" / f"{size}x{size}" / "furitsuke.png") == (size, size)
+    assert _png_size(ROOT / "app" / "resources" / "icons" / "furitsuke.png") == (256, 256)
 
 
 def _readme_test_command() -> str:

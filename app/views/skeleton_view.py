@@ -24,7 +24,9 @@ from PySide6.QtOpenGLWidgets import QOpenGLWidget
 
 from engine.skeleton import CANONICAL, Motion, forward_kinematics, rest_motion
 
-from .gl_utils import FigureGeometry, GLRenderer, OrbitCamera, project, surface_format
+from .figure_mesh import FigureGeometry
+from .gl_camera import OrbitCamera, project
+from .gl_renderer import GLRenderer, surface_format
 
 BACKGROUND = (0.145, 0.155, 0.185)
 BACKGROUND_HIGHLIGHT = (0.17, 0.205, 0.27)
