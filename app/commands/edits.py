@@ -173,18 +173,6 @@ class BeatGridCommand(QUndoCommand):
 
 
 # ---------------------------------------------------------------- builders
-def set_segment_command(model: ProjectModel, bar: int, seg_id: int) -> SetSegmentCommand:
-    return SetSegmentCommand(model, bar, seg_id)
-
-
-def lock_command(model: ProjectModel, bars, locked: bool) -> LockCommand:
-    return LockCommand(model, bars, locked)
-
-
-def clear_command(model: ProjectModel, bars) -> ClearBarCommand:
-    return ClearBarCommand(model, bars)
-
-
 def mark_good_command(model: ProjectModel, bar: int, seg_id: int, good: bool) -> MarkGoodCommand:
     before, after = model.entry_with_mark(bar, seg_id, good)
     return MarkGoodCommand(model, bar, seg_id, good, before, after)
@@ -193,14 +181,6 @@ def mark_good_command(model: ProjectModel, bar: int, seg_id: int, good: bool) ->
 def search_command(model: ProjectModel, bar: int) -> SearchCommand:
     before, after = model.compute_search(bar)
     return SearchCommand(model, bar, before, after)
-
-
-def generate_command(model: ProjectModel, dance) -> GenerateCommand:
-    return GenerateCommand(model, dance)
-
-
-def beat_grid_command(model: ProjectModel, bpm, first_downbeat) -> BeatGridCommand:
-    return BeatGridCommand(model, bpm, first_downbeat)
 
 
 class SettingsCommand(QUndoCommand):
