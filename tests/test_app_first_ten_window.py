@@ -167,7 +167,7 @@ def test_an_import_longer_than_a_second_shows_its_progress(qtbot, demo, motions_
     seen = []
     demo.jobs.jobProgress.connect(lambda frac, msg: seen.append((demo.job_progress.isVisible(), frac, msg)))
     t0 = time.monotonic()
-    demo.import_bvh([str(motions_dir / p) for p in REAL_BVH])
+    demo.document.import_bvh([str(motions_dir / p) for p in REAL_BVH])
     qtbot.waitUntil(lambda: not demo.jobs.busy, timeout=600000)
     took = time.monotonic() - t0
     if took < 1.0:
