@@ -4,7 +4,8 @@
 [--fps N] [--seed S] [--units m|cm] --out DANCE.bvh|.vmd|.vrma|.glb [--json]
 [--model MODEL.pmx] [--arm-angle DEG] [--leg-ik off|baked] [--no-mesh]``
 
-The format is chosen by ``--out``'s extension (``furitsuke export`` for the options).
+The format is chosen by ``--out``'s extension: .vmd, .vrma and .glb write those
+(``furitsuke export`` for the options), any other name BVH as before.
 
 Bars count from 0. Bad arguments (malformed ``--set``, an unknown segment id, a
 bar outside the song, a bad frame rate) print one line on stderr and exit 2.
@@ -65,7 +66,7 @@ def parse_sets(items) -> dict[int, int]:
 def _generate(args) -> int:
     from ..compose import DEFAULT_MUSIC_WEIGHT, generate
     from ..errors import InputError
-    from ..export import FORMATS, export_motion, format_for
+    from ..export import export_motion, format_for
     from ..library import Library
     from ..song import Song
 
@@ -73,9 +74,7 @@ def _generate(args) -> int:
         locked = parse_sets(args.set)
     except ValueError as err:
         return _usage_error(str(err))
-    fmt = format_for(args.out)
-    if fmt is None:
-        return _usage_error(f"--out {args.out!r}: the extension must be one of {', '.join(FORMATS.values())}")
+    fmt = format_for(args.out) or "bvh"  # .vmd, .vrma, .glb choose those; any other name stays BVH
     problem = check_options(args, fmt)
     if problem:
         return _usage_error(problem)
