@@ -35,20 +35,25 @@ ANALYSIS_FPS = 60.0
 SIGMA_FRAMES = 3.0  # at 60 fps = 50 ms
 AIST_ORDER = 10
 BAILANDO_SMOOTH = 5.0
-JOIN_WINDOW = 5  # ± frames around a join
+JOIN_WINDOW_S = 1.0 / 6.0  # ± seconds around a join (5 frames at 30 fps, 10 at 60, 20 at 120)
+JOIN_WINDOW = 5  # ± frames at 30 fps (kept for callers that pass frames)
 CONTACT_HEIGHT = 0.05  # m
 SKATE_SPEED = 0.5  # m/s
 PFC_FPS = 30.0
+# Floor penetration: a foot point (ankle, toe joint) more than this far below its
+# rest height above the floor plane y = 0 (where retargeting puts the take's feet).
+PENETRATION_TOL = 0.01  # m
 
 SETTINGS = {
     "fps": ANALYSIS_FPS,
     "sigma_frames": SIGMA_FRAMES,
     "aist_order": AIST_ORDER,
     "bailando_smooth_sigma": BAILANDO_SMOOTH,
-    "join_window_frames": JOIN_WINDOW,
+    "join_window_s": JOIN_WINDOW_S,
     "contact_height_m": CONTACT_HEIGHT,
     "skate_speed_mps": SKATE_SPEED,
     "pfc_fps": PFC_FPS,
+    "penetration_tol_m": PENETRATION_TOL,
 }
 
 
@@ -152,7 +157,12 @@ def _windowed_peak(mag: np.ndarray, centres, offset: int, window: int) -> np.nda
     return np.asarray(out)
 
 
-def join_figures(pos, fps, join_frames, reference_frames, *, window=JOIN_WINDOW) -> dict:
+def join_window_frames(fps: float) -> int:
+    """The ±window of :func:`join_figures` in frames at ``fps``: the same time at any rate."""
+    return max(1, int(round(JOIN_WINDOW_S * fps)))
+
+
+def join_figures(pos, fps, join_frames, reference_frames, *, window=None) -> dict:
     """Join smoothness against unbroken mocap, from joint positions ``(F, J, 3)`` (m) at ``fps``.
 
     Per frame, acceleration ``|x[f+1] − 2x[f] + x[f−1]|·fps²`` (m/s²) and jerk
@@ -161,11 +171,14 @@ def join_figures(pos, fps, join_frames, reference_frames, *, window=JOIN_WINDOW)
     (the first frame after the join). The reference is the same windowed peak
     centred on ``reference_frames`` — for a dance, the middle frame of every
     bar, which lies inside one time-fitted source segment (unbroken mocap at
-    the same warp). ``join_accel_ratio`` = mean join peak / mean reference
+    the same warp). ``window`` defaults to ``JOIN_WINDOW_S`` in frames at
+    ``fps`` (a window of fixed frames would shrink in time at higher rates and
+    compare a join with less of the mocap around it). ``join_accel_ratio`` = mean join peak / mean reference
     peak; ``join_jerk_ratio`` likewise; ``join_velocity_jump`` is the mean over
     joins of the largest joint speed change across the join, m/s.
     """
     pos = np.asarray(pos, dtype=np.float64)
+    window = join_window_frames(fps) if window is None else int(window)
     join_frames = [int(f) for f in join_frames]
     reference_frames = [int(f) for f in reference_frames]
     out = {"joins": len(join_frames)}
@@ -199,6 +212,10 @@ def _frame_slice(n, fps, span):
     return slice(a, b)
 
 
+# The canonical toe joint stands 2 cm above the floor (the lowest joint at rest).
+_TOE_REST_Y = 0.02
+
+
 def _joint(names, *candidates):
     for c in candidates:
         if c in names:
@@ -224,6 +241,22 @@ def foot_skating_ratio(pos, fps, names=CANONICAL.names, *, span=None) -> float:
     speed = np.linalg.norm(np.gradient(p[..., [0, 2]], axis=0), axis=-1) * fps
     n = contact.sum()
     return float((contact & (speed > SKATE_SPEED)).sum() / n) if n else 0.0
+
+
+def floor_penetration_frames(pos, fps, names=CANONICAL.names, *, span=None, tol=PENETRATION_TOL) -> int:
+    """Frames in which a foot goes through the floor plane y = 0.
+
+    A foot point is the ankle (``LeftFoot``/``RightFoot``) or the toe joint,
+    each judged against its own canonical rest height (the height it has
+    standing flat on the floor); a frame counts when any of the four is more
+    than ``tol`` metres below it.
+    """
+    rest = CANONICAL.rest_positions()
+    rest_y = rest[:, 1] - rest[:, 1].min() + _TOE_REST_Y
+    idx = [_joint(names, n) for n in ("LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase")]
+    ref = np.array([rest_y[CANONICAL.index(names[i])] for i in idx])
+    p = np.asarray(pos)[_frame_slice(len(pos), fps, span)][:, idx, 1]
+    return int(np.any(p < ref - tol, axis=1).sum())
 
 
 def pfc(pos, fps, names=CANONICAL.names, *, span=None) -> float:
@@ -309,6 +342,7 @@ def evaluate_motion(motion: Motion, beats, bar_beats, bar_intensity, *, join_fra
     jf = join_figures(pos, fps, joins, refs)
     out.update({k: jf[k] for k in ("join_accel_ratio", "join_jerk_ratio", "join_velocity_jump")})
     out["foot_skating_ratio"] = foot_skating_ratio(pos, fps, motion.skeleton.names, span=span)
+    out["floor_penetration_frames"] = floor_penetration_frames(pos, fps, motion.skeleton.names, span=span)
     out["pfc"] = pfc(pos, fps, motion.skeleton.names, span=span)
     out["intensity_correlation"] = intensity_correlation(motion, bar_beats, bar_intensity, pos)
     out["settings"] = dict(SETTINGS, motion_fps=float(fps), frames=int(motion.n_frames), bars=int(len(bar_beats)))

@@ -18,7 +18,6 @@ setters below. Engine calls happen here, never in views.
 from __future__ import annotations
 
 import copy
-import hashlib
 import json
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -26,6 +25,8 @@ from typing import Optional
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
+
+from engine.hashing import array_digest
 
 from .. import project_io
 
@@ -64,13 +65,9 @@ def dance_digest(dance) -> Optional[str]:
     """A hash of a dance's motion and assignments (exact state comparison in tests)."""
     if dance is None:
         return None
-    h = hashlib.sha256()
     m = dance.motion
-    h.update(np.ascontiguousarray(m.root_pos, dtype=np.float64).tobytes())
-    h.update(np.ascontiguousarray(m.local_rot, dtype=np.float64).tobytes())
-    h.update(np.asarray(dance.assignments, dtype=np.int64).tobytes())
-    h.update(repr(float(dance.fps)).encode())
-    return h.hexdigest()
+    return array_digest(np.asarray(m.root_pos, dtype=np.float64), np.asarray(m.local_rot, dtype=np.float64),
+                        np.asarray(dance.assignments, dtype=np.int64), dance.fps)
 
 
 class ProjectModel(QObject):
@@ -518,18 +515,21 @@ def import_job(library, paths):
     return job
 
 
-def demo_job(data_dir, cache_dir):
-    """The built-in demo, made on first use -> (DemoPaths, Library, Song)."""
+def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
+    """The built-in demo, made on first use -> (DemoPaths, Library, Song, Dance):
+    the dance it opens with is generated too (with ``settings``, default the defaults)."""
+    settings = dict(DEFAULT_SETTINGS, **(settings or {}))
 
     def job(progress):
         from engine import demo
         from engine.library import Library
-        from engine.song import Song
 
-        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.8))
+        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.75))
         lib = Library.open(paths.library_path)
-        song = Song.load(paths.song_path, cache_dir=cache_dir, progress=progress.sub(0.8, 1.0))
-        return paths, lib, song
+        song = demo.load_song(paths, cache_dir=cache_dir, progress=progress.sub(0.75, 0.9))  # its known beats
+        dance = demo.first_dance(lib, song, music_weight=float(settings["music_weight"]), fps=float(settings["fps"]),
+                                 progress=progress.sub(0.9, 1.0))
+        return paths, lib, song, dance
 
     return job
 

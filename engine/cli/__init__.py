@@ -15,7 +15,7 @@ import sys
 # (top-level command, module under engine.cli). Modules for "experiment"
 # add sub-commands to the shared "experiment" parser.
 _COMMANDS = ["library", "song", "generate", "export", "evaluate"]
-_EXPERIMENTS = ["figure4", "connectivity"]
+_EXPERIMENTS = ["figure4", "taste", "connectivity"]
 COMMAND_NAMES = tuple(_COMMANDS) + ("experiment",)
 
 
@@ -53,6 +53,8 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("furitsuke: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        raise  # the reader went away (``| head``): the caller ends quietly, see app.launcher
     except MemoryError:
         print("furitsuke: out of memory (the input is too large for this machine)", file=sys.stderr)
         return 1
