@@ -21,8 +21,12 @@ Import (:func:`load_vmd_canonical_with_info`): the keys are sampled onto a
 :class:`engine.mmd.Rig` (the standard MMD skeleton, or a PMX/PMD model's),
 leg IK is solved where the file drives the legs by 足ＩＫ (keys on 足ＩＫ and
 IK not switched off; a file with no 足ＩＫ key is FK, as such files are
-meant), and the humanoid bones' world poses are retargeted onto the
-canonical humanoid like any BVH (:mod:`engine.retarget`).
+meant), and each canonical joint takes the world rotation of its MMD bone
+(:func:`engine.mmd.rig_to_canonical`, the exact inverse of the export), root
+travel scaled by the leg lengths. This is the retarget for MMD's skeleton:
+the general BVH retargeter (:mod:`engine.retarget`), which rebuilds the torso
+from joint positions, was measured 9 cm off on the chest of a round trip,
+where this mapping is exact.
 
 Bad files raise ``InputError`` naming the file (the table is
 ``docs/robustness/vmd.md``); a repair (a name not in Shift-JIS, a zero

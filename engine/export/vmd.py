@@ -31,7 +31,6 @@ import numpy as np
 
 from .. import mmd, quat
 from ..atomic import replacing
-from ..errors import InputError
 from ..progress import Progress
 from ..vmd import BONE_RECORD, FPS, LINEAR_CURVE, SIGNATURE
 from .resample import resample
@@ -52,9 +51,9 @@ def linear_interpolation() -> np.ndarray:
     return np.array(out, dtype=np.uint8)
 
 
-def _name(text: str, size: int, path) -> bytes:
-    raw = text.encode("cp932", errors="replace")
-    return raw[:size]
+def _name(text: str, size: int) -> bytes:
+    """Shift-JIS (cp932) bytes of a bone or model name, cut to the field's size."""
+    return text.encode("cp932", errors="replace")[:size]
 
 
 def rig_for(model=None, arm_angle: float = mmd.DEFAULT_ARM_ANGLE) -> mmd.Rig:
@@ -117,17 +116,17 @@ def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_AN
     names, frames, pos, rot = vmd_keys(m30, rig, leg_ik=leg_ik)
     F = m30.n_frames
     rec = np.zeros(len(frames), dtype=BONE_RECORD)
-    rec["name"] = np.repeat([_name(n, 15, path) for n in names], F)
+    rec["name"] = np.repeat([_name(n, 15) for n in names], F)
     rec["frame"] = frames
     rec["pos"] = pos
     rec["rot"] = rot
     rec["interp"] = linear_interpolation()
     ik_state = 1 if leg_ik == "baked" else 0
     ik = struct.pack("<IIBI", 1, 0, 1, len(IK_BONES)) + b"".join(
-        _name(n, 20, path).ljust(20, b"\0") + bytes([ik_state]) for n in IK_BONES)
+        _name(n, 20).ljust(20, b"\0") + bytes([ik_state]) for n in IK_BONES)
     if progress:
         progress.update(0.8, "VMD: writing")
-    header = SIGNATURE.ljust(30, b"\0") + _name(model_name, 20, path).ljust(20, b"\0")
+    header = SIGNATURE.ljust(30, b"\0") + _name(model_name, 20).ljust(20, b"\0")
     with replacing(path, suffix=".vmd") as tmp:
         with open(tmp, "wb") as f:
             f.write(header)
@@ -138,5 +137,3 @@ def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_AN
     if progress:
         progress.update(1.0, "VMD written")
 
-
-__all__ = ["write_vmd", "vmd_keys", "linear_interpolation", "KEYED", "IK_BONES", "LEG_IK_MODES", "InputError"]
