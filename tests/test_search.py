@@ -76,7 +76,12 @@ def naive_sim(f, a, b, measure):
             x += np.sqrt(2) * (np.outer(np.cos(ang), re) - np.outer(np.sin(ang), im))
         return x
 
-    sig = _SIGNALS.setdefault(id(f.traj), {})
+    # Keyed by the array itself (held here), not only its id(): a freed array's
+    # id can come back for another library in the same process.
+    held, sig = _SIGNALS.get(id(f.traj), (None, None))
+    if held is not f.traj:
+        sig = {}
+        _SIGNALS[id(f.traj)] = (f.traj, sig)
     xa = sig[a] if a in sig else sig.setdefault(a, signal(f.traj[a]))
     xb = sig[b] if b in sig else sig.setdefault(b, signal(f.traj[b]))
     c = max(float((xa * np.roll(xb, s, axis=0)).sum()) / M for s in range(-4, 5))
@@ -320,6 +325,7 @@ def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, f
     s.first_page()
     assert s.page == naive_page(lib, 0.44, 0.5, 1.0, [], [], measure=measure)
     rng = np.random.default_rng(n)
+    never_shown = int(lib.ids[-1]) if int(lib.ids[-1]) not in s.shown else int(lib.ids[-2])
     for press in range(1, 6):
         page = s.page
         good, unmark, bad, unbad = [page[0]], [], [], []
@@ -330,6 +336,8 @@ def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, f
         if press == 4:
             unbad = list(s.bad)
             bad = [int(rng.choice(page[1:]))]
+        if press == 4:
+            good = [page[0], never_shown]  # a move from elsewhere (More like this from the timeline)
         if press == 5:
             unmark = list(s.good)
             good = []

@@ -4,8 +4,8 @@
 [--fps N] [--seed S] [--units m|cm] --out DANCE.bvh|.vmd|.vrma|.glb [--json]
 [--model MODEL.pmx] [--arm-angle DEG] [--leg-ik off|baked] [--no-mesh]``
 
-The format is chosen by ``--out``'s extension: .vmd, .vrma and .glb write those
-(``furitsuke export`` for the options), any other name BVH as before.
+The format is chosen by ``--out``'s extension (.bvh, .vmd, .vrma, .glb; ``furitsuke export``
+for the options); a folder is refused as a folder, another extension as a bad argument.
 
 Bars count from 0. Bad arguments (malformed ``--set``, an unknown segment id, a
 bar outside the song, a bad frame rate) print one line on stderr and exit 2.
@@ -66,7 +66,7 @@ def parse_sets(items) -> dict[int, int]:
 def _generate(args) -> int:
     from ..compose import DEFAULT_MUSIC_WEIGHT, generate
     from ..errors import InputError
-    from ..export import export_motion, format_for
+    from ..export import FORMATS, export_motion, format_for
     from ..library import Library
     from ..song import Song
 
@@ -74,7 +74,11 @@ def _generate(args) -> int:
         locked = parse_sets(args.set)
     except ValueError as err:
         return _usage_error(str(err))
-    fmt = format_for(args.out) or "bvh"  # .vmd, .vrma, .glb choose those; any other name stays BVH
+    if Path(args.out).is_dir():
+        raise InputError(args.out, "is a folder; give a file name for the dance (.bvh, .vmd, .vrma or .glb)")
+    fmt = format_for(args.out)
+    if fmt is None:
+        return _usage_error(f"--out {args.out!r}: the extension must be one of {', '.join(FORMATS.values())}")
     problem = check_options(args, fmt)
     if problem:
         return _usage_error(problem)
