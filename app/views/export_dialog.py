@@ -41,7 +41,9 @@ class ExportChoice:
 class ExportDialog(QDialog):
     """Format, file and the format's options. ``choice()`` after ``exec()`` (or ``accept()`` in tests)."""
 
-    def __init__(self, settings, name: str = "dance", parent=None):
+    def __init__(self, settings, suggestion: str = "dance.bvh", parent=None):
+        """``suggestion``: the window's proposed file (its name is kept; its folder is used
+        until the user has exported somewhere, then the last folder is)."""
         super().__init__(parent)
         self.settings = settings
         self.setWindowTitle(self.tr("Export Dance"))
@@ -56,8 +58,11 @@ class ExportDialog(QDialog):
         form.addRow(self.tr("Format"), self.format)
         row = QHBoxLayout()
         self.path = QLineEdit(self)
-        folder = str(settings.value(KEY + "folder", str(Path.home())))
-        self.path.setText(str(Path(folder) / (name + self.extension())))
+        self.path.setMinimumWidth(380)
+        suggested = Path(suggestion)
+        default = suggested.parent if suggested.is_absolute() else Path.home()
+        folder = str(settings.value(KEY + "folder", str(default)))
+        self.path.setText(str(Path(folder) / (suggested.stem + self.extension())))
         browse = QPushButton(self.tr("Browse…"), self)
         browse.clicked.connect(self._browse)
         row.addWidget(self.path, 1)

@@ -17,6 +17,7 @@ from typing import Optional
 from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QIcon, QKeySequence, QUndoStack
 from PySide6.QtWidgets import (
+    QDialog,
     QDockWidget,
     QFileDialog,
     QLabel,
@@ -43,11 +44,12 @@ from ..commands import (
     SetSegmentCommand,
     mark_good_command,
 )
-from ..models import project as project_model
+from ..models import export as export_model, project as project_model
 from ..models.project import ProjectModel
 from ..workers import JobManager
 from .candidate_panel import CandidatePanel
 from .dialogs import BeatGridDialog, SettingsDialog
+from .export_dialog import ExportDialog
 from ..wording import generated_message
 from . import window_layout
 from .timeline_view import TimelineView
@@ -151,7 +153,7 @@ class MainWindow(QMainWindow):
         self.act_save_as = A(self.tr("Save &As…"), self.save_as, QKeySequence.SaveAs)
         self.act_open_song = A(self.tr("Open &Song…"), self._open_song_dialog, QKeySequence("Ctrl+Shift+O"), "song")
         self.act_import = A(self.tr("&Import BVH Folder…"), self._import_dialog, QKeySequence("Ctrl+I"), "import")
-        self.act_export = A(self.tr("&Export BVH…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
+        self.act_export = A(self.tr("&Export…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
         self.act_quit = A(self.tr("&Quit"), self.close, QKeySequence.Quit)
         self.act_undo = self.undo_stack.createUndoAction(self, self.tr("&Undo"))
         self.act_undo.setShortcuts(QKeySequence.Undo)
@@ -703,10 +705,20 @@ class MainWindow(QMainWindow):
         if self.model.dance is None:
             self.show_error(self.tr("Nothing to export yet: press Generate first."))
             return
-        path, _ = QFileDialog.getSaveFileName(self, self.tr("Export BVH"), self.export_suggestion(),
-                                              self.tr("BVH motion (*.bvh)"))
-        if path:
-            self.export_bvh(path)
+        dialog = ExportDialog(app_settings.settings(), self.export_suggestion(), self)
+        if self.interactive and dialog.exec() == QDialog.Accepted:
+            c = dialog.choice()
+            self.export_dance(c.path, c.fmt, c.options)
+
+    def export_dance(self, path: str, fmt: str, options: dict):
+        """Write the dance as ``fmt`` (vmd, vrma, glb, bvh) in the background; progress in the
+        status bar, a target that cannot be written as one line."""
+        if self.model.dance is None:
+            self.show_error(self.tr("Nothing to export yet: press Generate first."))
+            return
+        job = export_model.export_job(self.model.dance.motion, path, fmt, options)
+        self.jobs.start(self.tr("Exporting %1").replace("%1", Path(path).name), job,
+                        lambda p: self.info(self.tr("Exported %1").replace("%1", str(p))), self.show_error)
 
     def export_suggestion(self) -> str:
         """Where Export first proposes to write: beside the project, named after it

@@ -1,0 +1,109 @@
+"""File ▸ Export in the editor: one dialog for every format, a background job with the status
+bar's progress, a one-line error for a target that cannot be written, the last format and
+folder remembered (pytest-qt, on the built-in demo)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from test_app_support import close_window, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+
+from PySide6.QtWidgets import QDialog  # noqa: E402
+
+from app import settings as app_settings  # noqa: E402
+from app.views.export_dialog import ExportDialog  # noqa: E402
+from app.views.main_window import MainWindow  # noqa: E402
+from engine.vmd import read_vmd  # noqa: E402
+
+
+@pytest.fixture
+def window(qtbot, home):  # noqa: F811
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    win.show()
+    qtbot.waitExposed(win)
+    win.load_demo()
+    assert win.wait_idle(300)
+    win.do_generate()
+    assert win.wait_idle(300)
+    assert win.model.dance is not None
+    yield win
+    close_window(win)
+
+
+def _accepting(monkeypatch, fmt, path, **fields):
+    """Make ExportDialog.exec pick ``fmt``, ``path`` (and option widgets' values) and press Export."""
+    def exec_(dialog):
+        dialog.format.setCurrentIndex(dialog.format.findData(fmt))
+        dialog.path.setText(str(path))
+        for name, value in fields.items():
+            getattr(dialog, name).setCurrentIndex(getattr(dialog, name).findData(value))
+        return QDialog.Accepted
+
+    monkeypatch.setattr(ExportDialog, "exec", exec_)
+
+
+@pytest.mark.parametrize("fmt", ["vmd", "vrma", "glb", "bvh"])
+def test_file_export_writes_each_format_in_the_background(window, monkeypatch, tmp_path, fmt):
+    out = tmp_path / f"dance.{fmt}"
+    _accepting(monkeypatch, fmt, out)
+    window.interactive = True  # the dialog is the point here; its exec is answered above
+    seen = []
+    window.jobs.jobProgress.connect(lambda frac, msg: seen.append(msg))
+    window.act_export.trigger()
+    window.interactive = False
+    assert window.wait_idle(120)
+    assert out.is_file() and out.stat().st_size > 1000, window.errors
+    assert seen  # the status bar's progress bar was fed
+    if fmt == "vmd":
+        assert read_vmd(out).n_frames == window.model.dance.motion.n_frames
+
+
+def test_export_remembers_the_last_format_and_folder(window, monkeypatch, tmp_path):
+    folder = tmp_path / "exports"
+    folder.mkdir()
+    _accepting(monkeypatch, "glb", folder / "mine.glb")
+    window.interactive = True
+    window.act_export.trigger()
+    window.interactive = False
+    assert window.wait_idle(120)
+    again = ExportDialog(app_settings.settings())
+    assert again.fmt() == "glb"
+    assert Path(again.path.text()).parent == folder.resolve()
+    assert again.path.text().endswith(".glb")
+    again.format.setCurrentIndex(again.format.findData("vmd"))
+    assert again.path.text().endswith(".vmd")  # the extension follows the format
+
+
+def test_a_target_that_cannot_be_written_is_one_clear_error(window, tmp_path):
+    window.export_dance(str(tmp_path / "no" / "such" / "dance.vmd"), "vmd", {})
+    assert window.wait_idle(120)
+    assert window.errors and "cannot write: the folder does not exist" in window.errors[-1]
+    assert "\n" not in window.errors[-1]
+
+
+def test_export_before_generate_says_what_to_do(qtbot, home, tmp_path):  # noqa: F811
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    try:
+        win.export_dance(str(tmp_path / "x.vmd"), "vmd", {})
+        assert win.errors and "Generate" in win.errors[-1]
+        assert not (tmp_path / "x.vmd").exists()
+    finally:
+        close_window(win)
+
+
+def test_vmd_options_show_only_for_vmd(qtbot, home):  # noqa: F811
+    d = ExportDialog(app_settings.settings())
+    qtbot.addWidget(d)
+    d.show()
+    d.format.setCurrentIndex(d.format.findData("vmd"))
+    assert d.arm_angle.isVisible() and d.leg_ik.isVisible() and not d.mesh.isVisible()
+    d.leg_ik.setCurrentIndex(d.leg_ik.findData("baked"))
+    d.arm_angle.setValue(30.0)
+    c = d.choice()
+    assert c.fmt == "vmd" and c.options == {"arm_angle": 30.0, "leg_ik": "baked", "model": None}
+    d.format.setCurrentIndex(d.format.findData("glb"))
+    assert not d.arm_angle.isVisible() and d.mesh.isVisible()
+    assert d.choice().options == {"mesh": True}
