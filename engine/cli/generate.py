@@ -4,7 +4,8 @@
 [--fps N] [--seed S] [--units m|cm] --out DANCE.bvh|.vmd|.vrma|.glb [--json]
 [--model MODEL.pmx] [--arm-angle DEG] [--leg-ik off|baked] [--no-mesh]``
 
-The format is chosen by ``--out``'s extension (``furitsuke export`` for the options).
+The format is chosen by ``--out``'s extension (.bvh, .vmd, .vrma, .glb; ``furitsuke export``
+for the options); a folder is refused as a folder, another extension as a bad argument.
 
 Bars count from 0. Bad arguments (malformed ``--set``, an unknown segment id, a
 bar outside the song, a bad frame rate) print one line on stderr and exit 2.
