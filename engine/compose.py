@@ -26,6 +26,7 @@ from scipy.interpolate import PchipInterpolator
 
 from . import connect, contacts, quat
 from .errors import InputError
+from .motion_beats import kinematic_minima
 from .skeleton import Motion, mirror
 
 # λ. Measured on four real songs with the test-data library (issue 5, second
@@ -76,6 +77,32 @@ def frame_ceil(t, fps) -> np.ndarray:
     A small tolerance keeps a beat that falls on a frame (up to float error) on it.
     """
     return np.ceil(np.asarray(t, dtype=np.float64) * fps - 1e-6).astype(np.int64)
+
+
+# Landing on the beat: each inner beat of a segment may move to the motion's own
+# nearest kinematic beat (speed minimum) when one lies within LAND_MAX_S of it and
+# within LAND_MAX_SHARE of the beat's interval, so the warp puts that minimum on the
+# music's beat. The warp stays monotone and the segment's character (its timing
+# between beats) is kept: shifts are a fraction of a beat.
+LAND_MAX_S = 0.1
+LAND_MAX_SHARE = 0.3
+
+
+def land_on_beats(beat_times, minima) -> np.ndarray:
+    """``beat_times (5,)`` (source s) with beats 1-3 moved onto nearby kinematic ``minima`` (s)."""
+    out = np.asarray(beat_times, dtype=np.float64).copy()
+    minima = np.asarray(minima, dtype=np.float64)
+    if len(minima) == 0:
+        return out
+    for k in (1, 2, 3):
+        gap = min(out[k] - out[k - 1], beat_times[k + 1] - beat_times[k])
+        reach = min(LAND_MAX_S, LAND_MAX_SHARE * gap)
+        i = int(np.argmin(np.abs(minima - beat_times[k])))
+        if abs(minima[i] - beat_times[k]) <= reach:
+            lo_t = out[k - 1] + 0.25 * (beat_times[k] - beat_times[k - 1])
+            hi_t = beat_times[k + 1] - 0.25 * (beat_times[k + 1] - beat_times[k])
+            out[k] = float(np.clip(minima[i], lo_t, hi_t))
+    return out
 
 
 def warp_source_frames(beat_times, bar_beats, fps: float, src_fps: float, *, before=None, after=None) -> np.ndarray:
@@ -512,7 +539,7 @@ def _plant_feet(motion: Motion, piece_contacts, bar_beats, fps, natural=None) ->
     return out
 
 
-def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, progress=None) -> Dance:
+def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, land=True, progress=None) -> Dance:
     """Turn a plan into motion: fit, align, join; exactly ``round(song.duration * fps)`` frames.
 
     A run of natural successors (consecutive segments of one take) is played
@@ -538,6 +565,13 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, pro
             takes[key] = mirror(m) if seg.mirrored else m
         return takes[key]
 
+    minima: dict = {}
+
+    def take_minima(seg):  # kinematic beats of a take, in take seconds
+        if seg.take_id not in minima:
+            minima[seg.take_id] = kinematic_minima(library.take_motion(seg.take_id))
+        return minima[seg.take_id]
+
     pieces, piece_contacts = [], []
     for b, seg in enumerate(segs):
         nat_in = b > 0 and natural[b - 1]
@@ -555,6 +589,9 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, pro
         else:
             (source, beats), first = library.segment_motion(seg.id), int(seg.start_frame)
             before = after = None
+        if land:
+            offset = first / seg.fps  # piece source time 0 in take seconds
+            beats = land_on_beats(beats, take_minima(seg) - offset)
         pieces.append(fit_segment(source, beats, bar_beats[b], fps, before=before, after=after))
         if feet:
             c = contacts.take_contacts(library, seg.take_id, bool(seg.mirrored))

@@ -28,7 +28,7 @@ from .skeleton import CANONICAL, J, Motion, forward_kinematics
 CONTACT_ON_HEIGHT = 0.06  # m above the point's rest height
 CONTACT_OFF_HEIGHT = 0.09
 CONTACT_ON_SPEED = 0.6  # m/s, horizontal
-CONTACT_OFF_SPEED = 1.0
+CONTACT_OFF_SPEED = 1.5
 MIN_CONTACT_S = 0.06
 SPEED_SMOOTH_S = 0.02  # Gaussian sigma on positions before the speed is taken
 BLEND_S = 0.1  # ramp into and out of a lock, seconds

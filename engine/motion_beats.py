@@ -622,3 +622,25 @@ def cut_segments(tempo: MotionTempo) -> list[tuple[int, int, np.ndarray]]:
         beats[0], beats[-1] = a, e
         out.append((a, e, beats))
     return out
+
+
+# Landing on the beat (``compose.render``): the motion's own kinematic beats, the
+# local minima of the summed joint speed (the measure ``evaluate.beat_align_aist``
+# reads), at least KINEMATIC_ORDER_S apart, after smoothing over KINEMATIC_SMOOTH_S.
+KINEMATIC_ORDER_S = 0.15
+KINEMATIC_SMOOTH_S = 0.02
+
+
+def kinematic_minima(motion: Motion, positions: Optional[np.ndarray] = None) -> np.ndarray:
+    """Times (s, from frame 0) of the local minima of the summed joint speed of ``motion``."""
+    from scipy.signal import argrelextrema
+
+    pos = motion.world_positions() if positions is None else positions
+    fps = float(motion.fps)
+    if pos.shape[0] < 5:
+        return np.zeros(0)
+    speed = np.linalg.norm(np.gradient(pos, axis=0), axis=-1).sum(axis=1) * fps
+    if KINEMATIC_SMOOTH_S * fps > 0.3:
+        speed = gaussian_filter1d(speed, KINEMATIC_SMOOTH_S * fps, mode="nearest")
+    order = max(1, int(round(KINEMATIC_ORDER_S * fps)))
+    return argrelextrema(speed, np.less, order=order)[0] / fps

@@ -543,3 +543,34 @@ def test_join_jerk_at_any_frame_rate(library, fps):
     print(fps, "jerk ratio", round(jf["join_jerk_ratio"], 3), "unsmoothed", round(jr["join_jerk_ratio"], 3))
     assert jr["join_jerk_ratio"] > 1.5  # the joins are real steps
     assert jf["join_jerk_ratio"] <= 1.2
+
+
+def test_land_on_beats_moves_inner_beats_onto_near_minima_only():
+    beats = np.array([0.0, 0.5, 1.0, 1.5, 2.0])
+    minima = np.array([0.05, 0.56, 1.3, 1.47])  # beat 1: 60 ms late; beat 2: none near; beat 3: 30 ms early
+    out = compose.land_on_beats(beats, minima)
+    np.testing.assert_allclose(out, [0.0, 0.56, 1.0, 1.47, 2.0])
+    np.testing.assert_allclose(compose.land_on_beats(beats, beats[1:4] + 0.25), beats)  # far minima: unchanged
+
+
+def test_landing_puts_the_motions_own_beats_on_the_music(tmp_path):
+    """Takes cut 70 ms off their movement's beat: landing brings the speed minima back onto the music."""
+    from engine.evaluate import beat_align_aist, beat_align_control
+    from engine.library import Library
+    from test_motion_beats import periodic_motion  # speed minima exactly on its beats
+
+    lib = Library.open(tmp_path / "late.sqlite")
+    for seed in range(3):
+        lib.add_take(periodic_motion(120.0, seconds=16.0, fps=60.0, seed=seed), f"take{seed}.bvh", bpm=120.0,
+                     first_beat=0.07)
+    song = fake_song(n_bars=10, bpm=120.0, drift=0.0)
+    p = compose.plan(lib, song, {})
+    span = (song.bar_beats[0, 0], song.bar_beats[-1, -1])
+    margins = []
+    for land in (False, True):
+        m = compose.render(lib, song, p, fps=60, land=land).motion
+        pos = m.world_positions()
+        margins.append(beat_align_aist(pos, 60, song.beats, span=span) - beat_align_control(pos, 60, song.beats, span=span))
+    lib.close()
+    print("margin without / with landing", margins)
+    assert margins[1] > margins[0] + 0.1
