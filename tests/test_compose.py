@@ -304,7 +304,8 @@ def test_generate_matches_brute_force_plan_on_small_library(library):
 def test_locked_segment_plays_its_own_motion_in_its_bar(library):
     song = fake_song()
     seg = int(library.ids[5])
-    dance = compose.generate(library, song, {2: seg}, music_weight=0.0)
+    the_plan = compose.plan(library, song, {2: seg}, music_weight=0.0)
+    dance = compose.render(library, song, the_plan, land=False)  # landing retimes inside the bar (tested below)
     m, beats = library.segment_motion(seg)
     fitted = compose.fit_segment(m, beats, song.bar_beats[2], 30)
     s = dance.bar_start_frames[2]
@@ -314,7 +315,7 @@ def test_locked_segment_plays_its_own_motion_in_its_bar(library):
     a = dance.motion.local_rot[mid][:, body]
     b = fitted.local_rot[6:fitted.n_frames - 6][:, body]
     assert np.max(np.abs(np.abs(np.sum(a * b, axis=-1)) - 1)) < 1e-6
-    plain = compose.render(library, song, compose.plan(library, song, {2: seg}, music_weight=0.0), feet=False)
+    plain = compose.render(library, song, the_plan, feet=False, land=False)
     a = plain.motion.local_rot[mid, 1:]
     b = fitted.local_rot[6:fitted.n_frames - 6, 1:]
     assert np.max(np.abs(np.abs(np.sum(a * b, axis=-1)) - 1)) < 1e-6  # without locking: all of it
