@@ -736,19 +736,25 @@ class Song:
             first = int(np.searchsorted(beats, fd))
         else:
             first = downbeat_phase(beats, a.low_energy, a.hop_sumsq, a.chroma)
+        return cls._with_bars(path, sha, a, beats, first, tempo if bpm is not None else None,
+                              {"bpm": None if bpm is None else float(bpm),
+                               "first_downbeat": None if first_downbeat is None else float(first_downbeat)})
+
+    @classmethod
+    def _with_bars(cls, path, sha, a: _Analysis, beats, first: int, tempo, settings) -> "Song":
+        """The song on these beats, bars counted from beat index ``first``; ``tempo`` None = from the bars."""
+        beats = np.asarray(beats, dtype=np.float64)
         bar_beats = _bar_beats(beats, first, a.duration)
         if len(bar_beats) < 2:
             raise InputError(path, _too_few_beats(a, beats))
-        if bpm is None and len(bar_beats):
+        if tempo is None and len(bar_beats):
             tempo = float(60.0 / np.median(np.diff(bar_beats[:, :BEATS_PER_BAR + 1], axis=1)))
         intensity = _bar_rms(bar_beats, a.hop_sumsq)
         norm = _rank_norm(intensity)
         env = Envelope([EnvelopeLevel(lo, hi, spb, SR) for spb, lo, hi in a.env], SR, a.duration)
         song = cls(path=path, sha256=sha, duration=a.duration, tempo=tempo,
                    confidence=beat_confidence(a.onset, beats), beats=beats, bar_beats=bar_beats,
-                   bar_intensity=intensity, bar_intensity_norm=norm, envelope=env,
-                   settings={"bpm": None if bpm is None else float(bpm),
-                             "first_downbeat": None if first_downbeat is None else float(first_downbeat)},
+                   bar_intensity=intensity, bar_intensity_norm=norm, envelope=env, settings=dict(settings),
                    sample_rate=a.sample_rate, channels=a.channels, _analysis=a)
         song.bars = [Bar(i, float(bb[0]), float(bb[-1]), bb[:BEATS_PER_BAR].copy(), float(intensity[i]), float(norm[i]))
                      for i, bb in enumerate(bar_beats)]
@@ -757,6 +763,14 @@ class Song:
     def with_grid(self, bpm: float | None = None, first_downbeat: float | None = None) -> "Song":
         """The same song with its grid rebuilt from these overrides (None = tracked); no decoding."""
         return Song._from_analysis(self.path, self.sha256, self._analysis, bpm, first_downbeat)
+
+    def with_beats(self, beats, first: int = 0, settings: dict | None = None) -> "Song":
+        """The same song on the given beat times (s, sorted), bars counted from beat index
+        ``first`` (the beat-by-beat grid of ``engine.beat_grid``); no decoding."""
+        beats = np.asarray(beats, dtype=np.float64)
+        beats = np.sort(beats[(beats >= 0) & (beats < self.duration)])
+        return Song._with_bars(self.path, self.sha256, self._analysis, beats, int(first), None,
+                               dict(self.settings) if settings is None else settings)
 
     def __repr__(self) -> str:
         return (f"Song({str(self.path)!r}, {self.duration:.1f} s, {self.tempo:.1f} BPM, "

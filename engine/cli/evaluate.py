@@ -1,4 +1,8 @@
-"""``furitsuke evaluate DANCE.bvh --song SONG [--json]``: the SPEC §7 measures of a dance.
+"""``furitsuke evaluate DANCE.bvh --song SONG [--grid GRID.json] [--json]``: the SPEC §7 measures of a dance.
+
+Among them, under the names the closing notes use: ``beat_align_aist`` and its
+half-beat ``beat_align_control``, ``foot_skating_ratio``,
+``floor_penetration_frames``, ``join_jerk_ratio`` and ``intensity_correlation``.
 
 The BVH may be Furitsuke's own export (canonical skeleton, metres or
 centimetres, detected from the bone lengths) or any humanoid take, which is
@@ -16,6 +20,7 @@ def register(subparsers) -> None:
     p.add_argument("--song", required=True, metavar="SONG", help="audio file the dance was made for")
     p.add_argument("--bpm", type=float, default=None, help="override the song's tempo")
     p.add_argument("--first-downbeat", type=float, default=None, metavar="SECONDS")
+    p.add_argument("--grid", default=None, metavar="GRID.json", help="the beat-grid corrections the dance was made with")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_evaluate)
 
@@ -43,7 +48,9 @@ def _evaluate(args) -> int:
     from ..song import Song
 
     motion = load_dance_motion(args.dance)
-    song = Song.load(args.song, bpm=args.bpm, first_downbeat=args.first_downbeat)
+    from .song import with_grid_file
+
+    song = with_grid_file(Song.load(args.song, bpm=args.bpm, first_downbeat=args.first_downbeat), args.grid)
     out = evaluate(motion, song)
     if args.json:
         json.dump(out, sys.stdout)
@@ -51,6 +58,6 @@ def _evaluate(args) -> int:
         return 0
     for k, v in out.items():
         if k != "settings":
-            print(f"{k:24s} {v if v is None else round(v, 4)}")
+            print(f"{k:26s} {v if v is None else round(v, 4)}")
     print("settings", json.dumps(out["settings"]))
     return 0

@@ -1,7 +1,7 @@
 """``furitsuke generate``: fill a song's bars from a library and write the dance as BVH.
 
 ``furitsuke generate --db LIB --song SONG [--set BAR=SEGMENT_ID ...] [--music-weight λ]
-[--fps N] [--seed S] [--units m|cm] --out DANCE.bvh [--json]``
+[--fps N] [--seed S] [--units m|cm] [--grid GRID.json] --out DANCE.bvh [--json]``
 
 Bars count from 0. Bad arguments (malformed ``--set``, an unknown segment id, a
 bar outside the song, a bad frame rate) print one line on stderr and exit 2.
@@ -27,6 +27,8 @@ def register(subparsers) -> None:
     p.add_argument("--bpm", type=float, default=None, help="override the song's tempo")
     p.add_argument("--first-downbeat", type=float, default=None, metavar="SECONDS",
                    help="override the song's first downbeat")
+    p.add_argument("--grid", default=None, metavar="GRID.json",
+                   help="beat-by-beat corrections of the song's grid (as in song analyze --grid)")
     p.add_argument("--out", required=True, metavar="DANCE.bvh", help="where to write the dance")
     p.add_argument("--json", action="store_true",
                    help="print {bars, fps, frames, total_cost, assignments: [{bar, segment, locked}]}")
@@ -60,6 +62,7 @@ def _generate(args) -> int:
     from ..errors import InputError
     from ..library import Library
     from ..song import Song
+    from .song import with_grid_file
 
     try:
         locked = parse_sets(args.set)
@@ -71,7 +74,7 @@ def _generate(args) -> int:
         return _usage_error(f"--music-weight {args.music_weight:g} must be >= 0")
     if not Path(args.db).is_file():
         raise InputError(args.db, "no such library file")
-    song = Song.load(args.song, bpm=args.bpm, first_downbeat=args.first_downbeat)
+    song = with_grid_file(Song.load(args.song, bpm=args.bpm, first_downbeat=args.first_downbeat), args.grid)
     n_bars = len(song.bar_beats)
     with Library.open(args.db) as lib:
         known = set(int(i) for i in lib.ids)
