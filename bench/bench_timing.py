@@ -2,9 +2,10 @@
 
     python bench/bench_timing.py [--tempo] [--dance] [--fps 30 60] [--songs NAME ...] [--json OUT.json]
 
-``--tempo``: every take's motion tempo (BPM, confidence), the lead/follow salsa
-pairs (60_k vs 61_k) and the two exports of 05_20 (disagreement in %), and the
-segment count of 94_01 and 05_20-mb decimated to 60 and 30 fps.
+``--tempo``: every take's motion tempo (BPM, confidence) alone, then as an import
+decides it (``estimate_tempi``, the takes of a folder together), the lead/follow salsa
+pairs (60_k vs 61_k) and the two exports of 05_20 (disagreement in %, as imported),
+and the segment count of 94_01 and 05_20-mb decimated to 60 and 30 fps.
 
 ``--dance``: a library of every take under ``$FURITSUKE_DATA/motions`` (built once
 per engine revision into ``$TMPDIR/furitsuke-bench-timing/``), a generated dance for
@@ -58,11 +59,22 @@ def bench_tempo(files):
     takes = {}
     for p in files:
         m = load_canonical(p)
-        takes[p.stem] = m
         t = estimate_tempo(m)
         print(f"tempo {p.stem:36s} {t.bpm:7.1f} BPM  confidence {t.confidence:.2f}"
               f"{'  uncertain' if t.uncertain else ''}  segments {len(cut_segments(t))}", flush=True)
         takes[p.stem] = (m, t)
+    try:  # the import's decision: all takes of a folder together (one style; routines share a tempo)
+        from engine.motion_beats import estimate_tempi
+    except ImportError:  # an engine from before issue 15
+        estimate_tempi = None
+    if estimate_tempi is not None:
+        names = list(takes)
+        styles = [str(p.parent) for p in files]
+        group = estimate_tempi([takes[n][0] for n in names], sources=names, styles=styles)
+        for n, t in zip(names, group):
+            print(f"import {n:36s} {t.bpm:7.1f} BPM  confidence {t.confidence:.2f}"
+                  f"{'  uncertain' if t.uncertain else ''}  shared by {t.shared_with}  segments {len(cut_segments(t))}")
+            takes[n] = (takes[n][0], t)
     pairs = [(f"60_0{k}_scaled", f"61_0{k}_scaled") for k in range(1, 8)] + [("05_20-mb", "05_20-daz")]
     worst = 0.0
     for a, b in pairs:
