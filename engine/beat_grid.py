@@ -175,19 +175,40 @@ def check_grid(d, path=None) -> dict:
         v = d.get(k)
         if v is not None and (not isinstance(v, (int, float)) or not np.isfinite(v)):
             bad(f"{k} must be a number or null")
-    edits = d.get("edits", [])
-    if not isinstance(edits, list):
-        bad("edits must be a list")
+    try:
+        edits = check_edits(d.get("edits", []))
+    except ValueError as err:
+        bad(str(err))
+    return {"format": FORMAT, "version": VERSION, "bpm": d.get("bpm"), "first_downbeat": d.get("first_downbeat"),
+            "edits": edits}
+
+
+MAX_EDITS = 100_000
+MAX_TAPS = 10_000
+
+
+def check_edits(edits) -> list[dict]:
+    """A list of grid edits after a shape check (ops known, values finite numbers); ValueError otherwise.
+
+    The one check of edits, for grid files and project files alike."""
+    if not isinstance(edits, list) or len(edits) > MAX_EDITS:
+        raise ValueError("edits must be a list")
+    keys = {"move": {"beat", "time"}, "insert": {"time"}, "delete": {"beat"}, "tempo": {"bar", "bpm"},
+            "scale": {"factor", "bar"}, "taps": {"times"}, "downbeat": {"beat"}}
+    out = []
     for n, e in enumerate(edits):
         if not isinstance(e, dict) or e.get("op") not in OPS:
-            bad(f"edit {n} has no known op ({', '.join(OPS)})")
+            raise ValueError(f"edit {n} has no known op ({', '.join(OPS)})")
+        extra = set(e) - keys[e["op"]] - {"op"}
+        if extra:
+            raise ValueError(f"edit {n} ({e['op']}) has unknown fields {sorted(extra)}")
         for k, v in e.items():
             vals = v if k == "times" else [v]
-            if k != "op" and (not isinstance(vals, list) or not all(
+            if k != "op" and (not isinstance(vals, list) or len(vals) > MAX_TAPS or not all(
                     isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x) for x in vals)):
-                bad(f"edit {n}: {k} must be {'a list of numbers' if k == 'times' else 'a number'}")
-    return {"format": FORMAT, "version": VERSION, "bpm": d.get("bpm"), "first_downbeat": d.get("first_downbeat"),
-            "edits": [dict(e) for e in edits]}
+                raise ValueError(f"edit {n}: {k} must be {'a list of numbers' if k == 'times' else 'a number'}")
+        out.append({k: (list(v) if k == "times" else v) for k, v in e.items()})
+    return out
 
 
 def load_grid(path) -> dict:
