@@ -353,51 +353,68 @@ def _rot2(xz, angle):
     return np.array([c * xz[0] + s * xz[1], -s * xz[0] + c * xz[1]])
 
 
-def align_roots(pieces: list[Motion], *, drift_radius=DRIFT_RADIUS, drift_speed=DRIFT_SPEED) -> list[Motion]:
+def align_roots(pieces: list[Motion], *, natural=None, drift_radius=DRIFT_RADIUS,
+                drift_speed=DRIFT_SPEED) -> list[Motion]:
     """Chain segments so each one's horizontal root position and heading continue the previous one.
 
-    The first piece starts at the stage centre facing +Z. When a piece would
-    start farther than ``drift_radius`` metres from the centre it is drawn back
-    by at most ``drift_speed`` m/s, ramped over its frames (never a jump).
+    The first piece starts at the stage centre facing +Z. A natural successor
+    (``natural[b-1]``: the next segment of the same take) gets exactly the
+    previous piece's placement, so the take runs on as it was danced. When a
+    piece would start farther than ``drift_radius`` metres from the centre it
+    is drawn back by at most ``drift_speed`` m/s, along a smootherstep over its
+    frames (no speed step at its ends, so no acceleration spike at a join).
     """
     out = []
     prev = None
-    for m in pieces:
+    placed = None  # (angle, pivot, target, carried pull (2,)) of the previous piece
+    for b, m in enumerate(pieces):
         if m.n_frames == 0:
             out.append(m)
             continue
         yaw = quat.yaw_about_y(m.local_rot[:2, 0])
         h0 = float(yaw[0])
         p0 = m.root_pos[0, [0, 2]]
-        if prev is None:
-            target_h, target_xz = 0.0, np.zeros(2)
+        carried = np.zeros(2)
+        if prev is not None and natural is not None and natural[b - 1] and placed is not None:
+            angle, pivot, target, carried = placed
         else:
-            # One frame on from the previous end, moving and turning at the mean of
-            # the two pieces' speeds there (in each piece's own heading frame), so
-            # neither the path nor the heading kinks at the join.
-            last_h = float(quat.yaw_about_y(prev.local_rot[-1, 0]))
-            turn = 0.0
-            step = np.zeros(2)
-            if prev.n_frames > 1 and m.n_frames > 1:
-                prev_yaw = quat.yaw_about_y(prev.local_rot[-2:, 0])
-                turn = 0.5 * (_wrap(prev_yaw[1] - prev_yaw[0]) + _wrap(yaw[1] - yaw[0]))
-                step_prev = prev.root_pos[-1, [0, 2]] - prev.root_pos[-2, [0, 2]]
-                step_next = _rot2(m.root_pos[1, [0, 2]] - p0, last_h - h0)
-                step = 0.5 * (step_prev + step_next)
-            target_h = last_h + turn
-            target_xz = prev.root_pos[-1, [0, 2]] + step
-        root, rot0 = _yaw_rotate(m.root_pos, m.local_rot[:, 0], target_h - h0, p0, target_xz)
-        dist = float(np.hypot(*target_xz))
+            if prev is None:
+                target_h, target_xz = 0.0, np.zeros(2)
+            else:
+                # One frame on from the previous end, moving and turning at the mean of
+                # the two pieces' speeds there (in each piece's own heading frame), so
+                # neither the path nor the heading kinks at the join.
+                last_h = float(quat.yaw_about_y(prev.local_rot[-1, 0]))
+                turn = 0.0
+                step = np.zeros(2)
+                if prev.n_frames > 1 and m.n_frames > 1:
+                    prev_yaw = quat.yaw_about_y(prev.local_rot[-2:, 0])
+                    turn = 0.5 * (_wrap(prev_yaw[1] - prev_yaw[0]) + _wrap(yaw[1] - yaw[0]))
+                    step_prev = prev.root_pos[-1, [0, 2]] - prev.root_pos[-2, [0, 2]]
+                    step_next = _rot2(m.root_pos[1, [0, 2]] - p0, last_h - h0)
+                    step = 0.5 * (step_prev + step_next)
+                target_h = last_h + turn
+                target_xz = prev.root_pos[-1, [0, 2]] + step
+            angle, pivot, target = target_h - h0, p0, target_xz
+        root, rot0 = _yaw_rotate(m.root_pos, m.local_rot[:, 0], angle, pivot, target)
+        root[:, 0] -= carried[0]
+        root[:, 2] -= carried[1]
+        start_xz = root[0, [0, 2]]
+        dist = float(np.hypot(*start_xz))
+        pull_vec = np.zeros(2)
         if dist > drift_radius:
             pull = min(dist - drift_radius, drift_speed * m.n_frames / m.fps)
-            ramp = np.arange(1, m.n_frames + 1) / m.n_frames
-            root[:, 0] -= target_xz[0] / dist * pull * ramp
-            root[:, 2] -= target_xz[1] / dist * pull * ramp
+            u = np.arange(1, m.n_frames + 1) / m.n_frames
+            ramp = u * u * u * (u * (6 * u - 15) + 10)
+            pull_vec = start_xz / dist * pull
+            root[:, 0] -= pull_vec[0] * ramp
+            root[:, 2] -= pull_vec[1] * ramp
         rot = m.local_rot.copy()
         rot[:, 0] = rot0
         aligned = Motion(skeleton=m.skeleton, root_pos=root, local_rot=rot, fps=m.fps)
         out.append(aligned)
         prev = aligned
+        placed = (angle, pivot, target, carried + pull_vec)
     return out
 
 
@@ -572,26 +589,33 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, lan
             minima[seg.take_id] = kinematic_minima(library.take_motion(seg.take_id))
         return minima[seg.take_id]
 
+    # Each segment's beats in take frames, landed on the motion's own minima first, so
+    # that neighbours in a natural run agree on the beats they share as warp knots.
+    take_beats = []
+    for seg in segs:
+        f = np.asarray(seg.beat_frames, dtype=np.float64).copy()
+        if land:
+            f = land_on_beats(f / seg.fps, take_minima(seg)) * seg.fps
+        take_beats.append(f)
+
     pieces, piece_contacts = [], []
     for b, seg in enumerate(segs):
         nat_in = b > 0 and natural[b - 1]
         nat_out = b < len(segs) - 1 and natural[b]
+        f = take_beats[b].copy()
         if nat_in or nat_out:
-            f = np.asarray(seg.beat_frames, dtype=np.float64).copy()
             if nat_in:
-                f[0] = 0.5 * (float(segs[b - 1].beat_frames[3]) + f[1])
+                f[0] = 0.5 * (take_beats[b - 1][3] + f[1])
             if nat_out:
-                f[4] = 0.5 * (f[3] + float(segs[b + 1].beat_frames[1]))
+                f[4] = 0.5 * (f[3] + take_beats[b + 1][1])
             source, beats, first = take_motion(seg), f / seg.fps, 0
             # The neighbours' beats as extra warp knots: the rate runs on smoothly across the join.
-            before = (float(segs[b - 1].beat_frames[3]) / seg.fps, bar_beats[b - 1][3]) if nat_in else None
-            after = (float(segs[b + 1].beat_frames[1]) / seg.fps, bar_beats[b + 1][1]) if nat_out else None
+            before = (take_beats[b - 1][3] / seg.fps, bar_beats[b - 1][3]) if nat_in else None
+            after = (take_beats[b + 1][1] / seg.fps, bar_beats[b + 1][1]) if nat_out else None
         else:
-            (source, beats), first = library.segment_motion(seg.id), int(seg.start_frame)
+            (source, _), first = library.segment_motion(seg.id), int(seg.start_frame)
+            beats = (f - first) / seg.fps  # seconds from the segment's first frame
             before = after = None
-        if land:
-            offset = first / seg.fps  # piece source time 0 in take seconds
-            beats = land_on_beats(beats, take_minima(seg) - offset)
         pieces.append(fit_segment(source, beats, bar_beats[b], fps, before=before, after=after))
         if feet:
             c = contacts.take_contacts(library, seg.take_id, bool(seg.mirrored))
@@ -625,7 +649,7 @@ def assemble(pieces: list[Motion], bar_beats, duration: float, fps: float, *, na
 
         return rest_motion(total, fps), starts
     if align:
-        pieces = align_roots(pieces)
+        pieces = align_roots(pieces, natural=natural)
     skel = pieces[0].skeleton
     J = skel.n_joints
     root = np.zeros((total, 3))
