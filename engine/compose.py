@@ -361,7 +361,7 @@ def align_roots(pieces: list[Motion], *, natural=None, drift_radius=DRIFT_RADIUS
     (``natural[b-1]``: the next segment of the same take) gets exactly the
     previous piece's placement, so the take runs on as it was danced. When a
     piece would start farther than ``drift_radius`` metres from the centre it
-    is drawn back by at most ``drift_speed`` m/s, along a smootherstep over its
+    is drawn back at most ``drift_speed`` m/s at its fastest, along a smootherstep over its
     frames (no speed step at its ends, so no acceleration spike at a join).
     """
     out = []
@@ -403,7 +403,8 @@ def align_roots(pieces: list[Motion], *, natural=None, drift_radius=DRIFT_RADIUS
         dist = float(np.hypot(*start_xz))
         pull_vec = np.zeros(2)
         if dist > drift_radius:
-            pull = min(dist - drift_radius, drift_speed * m.n_frames / m.fps)
+            # smootherstep's peak speed is 15/8 of its mean: the cap holds for the peak
+            pull = min(dist - drift_radius, drift_speed * m.n_frames / m.fps / 1.875)
             u = np.arange(1, m.n_frames + 1) / m.n_frames
             ramp = u * u * u * (u * (6 * u - 15) + 10)
             pull_vec = start_xz / dist * pull
