@@ -137,6 +137,7 @@ class TimelineView(QWidget):
     def __init__(self, model: ProjectModel, parent=None):
         super().__init__(parent)
         self.model = model
+        self._shown_song = None  # the analysed song the view was last fitted to
         self.setObjectName("TimelineView")
         self.plot = pg.PlotWidget(background=QColor(30, 30, 34))
         self.plot.setFocusPolicy(Qt.StrongFocus)
@@ -202,6 +203,7 @@ class TimelineView(QWidget):
         self.plot.keyPressEvent = self._key  # keys go to the plot, which has focus after a click
 
         model.songChanged.connect(self._song_changed)
+        model.gridRejected.connect(self._song_changed)  # show the grid in force again
         model.barsChanged.connect(self._bars_changed)
         model.selectionChanged.connect(self._bars_changed)
         self._song_changed()
@@ -221,6 +223,8 @@ class TimelineView(QWidget):
         has = song is not None
         self.downbeat.setVisible(has and self.model.n_bars > 0)
         self.playhead.setVisible(has)
+        # emptied curves do not empty the fill between them (pyqtgraph keeps its last path)
+        self.wave_fill.setVisible(has)
         if not has:
             self.wave_hi.setData([], [])
             self.wave_lo.setData([], [])
@@ -244,8 +248,8 @@ class TimelineView(QWidget):
             self.labels.append(t)
         if len(bb):
             self.downbeat.setValue(float(bb[0, 0]))
-        base = getattr(self.model, "_base_song", None)
-        if base is not getattr(self, "_shown_song", None):
+        base = self.model.analysed_song
+        if base is not self._shown_song:
             # a new song is shown whole; a grid change keeps the view
             self._shown_song = base
             self.fit_song()
