@@ -23,9 +23,9 @@ def window(qtbot, home):  # noqa: F811
     qtbot.addWidget(win)
     win.show()
     qtbot.waitExposed(win)
-    win.load_demo()
+    win.document.load_demo()
     assert win.wait_idle(300)
-    win.do_generate()
+    win.document.generate()
     assert win.wait_idle(300)
     assert win.model.dance is not None
     yield win
