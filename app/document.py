@@ -20,6 +20,8 @@ environment variables (subprocess tests), in one place.
 """
 from __future__ import annotations
 
+from typing import Optional
+
 import logging
 import os
 import time
@@ -240,12 +242,29 @@ class DocumentController(QObject):
     def search(self) -> None:
         """Search on a worker (a large library takes a while); the new page is
         pushed as a SearchCommand if the bar's search did not change meanwhile."""
+        bar = self.model.selected_bar
+        if bar is not None:
+            self._search(bar)
+
+    def more_like(self, seg_id: int, bar: Optional[int] = None) -> None:
+        """"More like this": a Search of ``bar`` (default the selected one) with
+        ``seg_id`` as the only Good mark. The candidate panel, the timeline's bar
+        menu and the viewport all come here, so they give the same page."""
         m = self.model
-        bar = m.selected_bar
+        if bar is None:
+            bar = m.selected_bar
         if bar is None or not m.ready:
             return
+        if m.selected_bar != bar:
+            m.set_selection(bar)
+        self._search(int(bar), more_like=int(seg_id))
+
+    def _search(self, bar: int, more_like: Optional[int] = None) -> None:
+        m = self.model
+        if not m.ready:
+            return
         try:
-            before, job = m.search_job(bar)
+            before, job = m.search_job(bar, more_like=more_like)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(str(err))
             return
@@ -256,7 +275,7 @@ class DocumentController(QObject):
                 return  # another edit of this bar came first; this press is void
             if not after["page"]:
                 self.prompter.info(self.tr("Every candidate of this bar has been shown."))
-            self.push(SearchCommand(m, bar, before, after))
+            self.push(SearchCommand(m, bar, before, after, more_like=more_like))
 
         self.jobs.start(self.tr("Searching"), job, done)
 
@@ -279,12 +298,14 @@ class DocumentController(QObject):
         self.jobs.start(self.tr("Finding candidates"), job, done, on_error=failed,
                         on_cancel=lambda: self._pages_pending.discard(bar))
 
-    def mark(self, seg_id: int, good: bool) -> None:
+    def mark(self, seg_id: int, good: bool, kind: str = "good") -> None:
+        """Mark a candidate of the selected bar Good (``kind`` "good") or Not like
+        this ("bad"), or take the mark away: one undoable command."""
         bar = self.model.selected_bar
         if bar is None or not self.model.ready:
             return
         try:
-            cmd = mark_good_command(self.model, bar, int(seg_id), bool(good))
+            cmd = mark_good_command(self.model, bar, int(seg_id), bool(good), kind)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(str(err))
             return
@@ -333,8 +354,13 @@ class DocumentController(QObject):
         self.push(cmd)
 
     def set_settings(self, settings: dict) -> None:
+        settings = {**self.model.settings, **settings}
         if settings != self.model.settings:
             self.push(SettingsCommand(self.model, settings))
+
+    def set_focus(self, name: str) -> None:
+        """The candidate panel's Focus: the same setting as Settings ▸ Search: focus."""
+        self.set_settings({"focus": str(name)})
 
     def generate(self) -> None:
         m = self.model

@@ -21,7 +21,7 @@ from PySide6.QtCore import QSaveFile, QIODevice
 from engine.errors import InputError
 
 FORMAT = "furitsuke-project"
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 SUFFIX = ".furitsuke"
 
 
@@ -47,8 +47,20 @@ def _v1_to_v2(d: dict) -> dict:
     return d
 
 
+def _v2_to_v3(d: dict) -> dict:
+    """Version 3 adds "Not like this" marks (``bad`` in each bar's search entry)
+    and the search settings ``similarity`` and ``focus``. A version-2 search
+    session (search-state schema 1) goes on as the paper's Eros and focus,
+    which made it (``SearchSession.from_json``); new searches use the settings,
+    whose defaults are the product's."""
+    sessions = d.get("sessions")
+    if isinstance(sessions, dict):
+        d["sessions"] = {k: (dict(v, bad=[]) if isinstance(v, dict) else v) for k, v in sessions.items()}
+    return d
+
+
 # schema_version n -> the function that turns an n document into an n + 1 one.
-_MIGRATIONS = {1: _v1_to_v2}
+_MIGRATIONS = {1: _v1_to_v2, 2: _v2_to_v3}
 
 
 def migrate(d: dict, path=None) -> dict:
@@ -183,6 +195,14 @@ def _settings(v) -> dict:
         if fps != int(fps):
             raise _Bad(f"the setting fps must be a whole number, not {_short(v['fps'])}")
         out["fps"] = int(fps)
+    from engine.search import FOCUSES
+    from engine.similarity import MEASURES
+
+    for key, allowed in (("similarity", MEASURES), ("focus", tuple(FOCUSES))):
+        if v.get(key) is not None:
+            if v[key] not in allowed:
+                raise _Bad(f"the setting {key} must be one of {', '.join(allowed)}, not {_short(v[key])}")
+            out[key] = v[key]
     return out
 
 
@@ -215,7 +235,7 @@ def _session(v, where: str) -> dict:
     v = _obj(v, where)
     if v.get("format") != SESSION_FORMAT:
         raise _Bad(f"{where} is not a search session")
-    for key in ("shown", "good", "page", "exclude"):
+    for key in ("shown", "good", "bad", "page", "exclude"):
         if key in v:
             _ids(v[key], f"{where}'s {key}")
     for key in ("pages", "history"):
@@ -225,7 +245,7 @@ def _session(v, where: str) -> dict:
         _ids(p, f"{where}'s page {j + 1}")
     for j, h in enumerate(v.get("history", [])):
         h = _obj(h, f"{where}'s history entry {j + 1}")
-        for key in ("good", "unmark", "page"):
+        for key in ("good", "unmark", "bad", "unbad", "page"):
             _ids(h.get(key, []), f"{where}'s history entry {j + 1}")
     return v
 
@@ -240,7 +260,8 @@ def _sessions(v) -> dict:
         entry = _obj(entry, where)
         out[str(int(key))] = {"session": _session(entry.get("session"), where),
                               "page": _ids(entry.get("page"), f"{where}'s page", 1000),
-                              "marks": _ids(entry.get("marks", []), f"{where}'s marks", 1000)}
+                              "marks": _ids(entry.get("marks", []), f"{where}'s marks", 1000),
+                              "bad": _ids(entry.get("bad", []), f"{where}'s Not like this marks", 1000)}
     return out
 
 
@@ -294,9 +315,9 @@ def segment_ids(d: dict) -> list[tuple[str, int]]:
     for key, e in sorted(d["sessions"].items(), key=lambda kv: int(kv[0])):
         where = f"the search of bar {int(key) + 1}"
         s = e["session"]
-        lists = [e["page"], e["marks"]] + [s.get(k, []) for k in ("shown", "good", "page", "exclude")]
+        lists = [e["page"], e["marks"], e["bad"]] + [s.get(k, []) for k in ("shown", "good", "bad", "page", "exclude")]
         lists += list(s.get("pages", []))
-        lists += [h.get(k, []) for h in s.get("history", []) for k in ("good", "unmark", "page")]
+        lists += [h.get(k, []) for h in s.get("history", []) for k in ("good", "unmark", "bad", "unbad", "page")]
         out += [(where, i) for lst in lists for i in lst]
     out += [("the dance", i) for i in d["dance"].get("assignments", [])]
     return out

@@ -149,7 +149,7 @@ def test_version_1_project_opens_and_shows_the_right_bars(window, tmp_path):
     bars = [b.to_json() for b in m.bars()]
     assert bars[: len(V1_BARS)] == V1_BARS
     assert all(b == {"segment": None, "locked": False, "origin": None} for b in bars[len(V1_BARS):])
-    assert m.settings == {"rho": 0.4, "music_weight": 1.5, "fps": 30}
+    assert m.settings == {"rho": 0.4, "music_weight": 1.5, "fps": 30, "similarity": "moves", "focus": "quick"}
     assert Path(m.song_path) == folder / "demo_song.wav" and Path(m.library_path) == (folder / "demo.sqlite").resolve()
     # the timeline draws the locked bars (padlocks) of exactly those bars
     assert len(win.timeline.bars_item._locked) == sum(b["locked"] for b in V1_BARS)

@@ -100,17 +100,27 @@ class SearchCommand(_SessionCommand):
     """A Search press: the bar's session and page before and after. Redo re-applies
     the stored page; it never searches again."""
 
-    def __init__(self, model: ProjectModel, bar: int, before: Optional[dict], after: dict):
+    def __init__(self, model: ProjectModel, bar: int, before: Optional[dict], after: dict,
+                 more_like: Optional[int] = None):
         n = int(after.get("session", {}).get("k", 0) or 0) if isinstance(after.get("session"), dict) else 0
-        text = tr("Search bar %1").replace("%1", str(bar + 1))
-        if n:
-            text += " " + tr("(search %1)").replace("%1", str(n))
+        if more_like is not None:
+            text = tr("More like segment %1 in bar %2").replace("%1", str(more_like)).replace("%2", str(bar + 1))
+        else:
+            text = tr("Search bar %1").replace("%1", str(bar + 1))
+            if n:
+                text += " " + tr("(search %1)").replace("%1", str(n))
         super().__init__(model, bar, before, after, text)
 
 
 class MarkGoodCommand(_SessionCommand):
-    def __init__(self, model: ProjectModel, bar: int, seg_id: int, good: bool, before: Optional[dict], after: dict):
-        text = (tr("Mark segment %1 good in bar %2") if good else tr("Unmark segment %1 in bar %2"))
+    """A Good or a Not like this mark given or taken away (``kind`` "good" or "bad")."""
+
+    def __init__(self, model: ProjectModel, bar: int, seg_id: int, good: bool, before: Optional[dict], after: dict,
+                 kind: str = "good"):
+        if kind == "bad":
+            text = tr("Mark segment %1 not like this in bar %2") if good else tr("Take back not like this on segment %1 in bar %2")
+        else:
+            text = (tr("Mark segment %1 good in bar %2") if good else tr("Unmark segment %1 in bar %2"))
         super().__init__(model, bar, before, after, text.replace("%1", str(seg_id)).replace("%2", str(bar + 1)))
         self.seg_id, self.good = seg_id, good
 
@@ -173,14 +183,14 @@ class BeatGridCommand(QUndoCommand):
 
 
 # ---------------------------------------------------------------- builders
-def mark_good_command(model: ProjectModel, bar: int, seg_id: int, good: bool) -> MarkGoodCommand:
-    before, after = model.entry_with_mark(bar, seg_id, good)
-    return MarkGoodCommand(model, bar, seg_id, good, before, after)
+def mark_good_command(model: ProjectModel, bar: int, seg_id: int, good: bool, kind: str = "good") -> MarkGoodCommand:
+    before, after = model.entry_with_mark(bar, seg_id, good, kind)
+    return MarkGoodCommand(model, bar, seg_id, good, before, after, kind)
 
 
-def search_command(model: ProjectModel, bar: int) -> SearchCommand:
-    before, after = model.compute_search(bar)
-    return SearchCommand(model, bar, before, after)
+def search_command(model: ProjectModel, bar: int, more_like: Optional[int] = None) -> SearchCommand:
+    before, after = model.compute_search(bar, more_like=more_like)
+    return SearchCommand(model, bar, before, after, more_like=more_like)
 
 
 class SettingsCommand(QUndoCommand):

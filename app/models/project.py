@@ -30,7 +30,9 @@ from engine.hashing import array_digest
 
 from .. import project_io
 
-DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30}
+# "similarity" and "focus": what new searches use (engine.similarity.MEASURES,
+# engine.search.FOCUSES); a bar's session keeps those it was started with.
+DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30, "similarity": "moves", "focus": "quick"}
 PAGE_SIZE = 6
 
 
@@ -101,6 +103,7 @@ class ProjectModel(QObject):
         self._selection: Optional[tuple[int, int]] = None
         self.selected_candidate: Optional[int] = None
         self._first_entries: dict[int, dict] = {}  # derived first pages (not state)
+        self._reason_cache: dict = {}  # derived: the reasons of the last page asked for
         self._fitted: dict = {}
         self._is_demo = False
 
@@ -337,6 +340,29 @@ class ProjectModel(QObject):
         e = self._sessions.get(bar)
         return list(e["marks"]) if e is not None else []
 
+    def bad_marks(self, bar: int) -> list[int]:
+        """The current page's "Not like this" marks, given at the next Search."""
+        e = self._sessions.get(bar)
+        return list(e.get("bad", [])) if e is not None else []
+
+    def reasons(self, bar: int) -> dict[int, tuple[str, Optional[int]]]:
+        """Why each candidate of the bar's page is there: ``{id: ("like", good_id) |
+        ("music", None) | ("new", None)}`` (``SearchSession.reason``)."""
+        e = self._sessions.get(bar) or self._first_entries.get(bar)
+        if e is None or self.library is None:
+            return {}
+        key = (id(e), bar)
+        if self._reason_cache.get("key") != key or self._reason_cache.get("entry") is not e:
+            from engine.search import SearchSession
+
+            try:
+                s = SearchSession.from_json(e["session"], self.library)
+                got = {int(i): s.reason(int(i)) for i in e["page"]}
+            except Exception:  # a session the library no longer fits: no reasons, the page still shows
+                got = {}
+            self._reason_cache = {"key": key, "entry": e, "reasons": got}
+        return dict(self._reason_cache["reasons"])
+
     def first_entry(self, bar: int) -> dict:
         """The session entry of a bar showing its first page, unmarked (computed
         once per bar, library, grid and settings)."""
@@ -361,46 +387,59 @@ class ProjectModel(QObject):
         from engine.search import SearchSession
 
         library, intensity, rho = self.library, float(self.song.bar_intensity_norm[bar]), float(self.settings["rho"])
+        measure, focus = self.search_settings()
         # The key holds the library and song themselves, not their id()s: a
         # song freed while the job runs can leave its address to the next one.
-        key = (library, self.song, rho)
+        key = (library, self.song, rho, measure, focus)
 
         def job(progress=None):
-            s = SearchSession(library, intensity, rho=rho, page_size=PAGE_SIZE)
+            s = SearchSession(library, intensity, rho=rho, page_size=PAGE_SIZE, measure=measure, focus=focus)
             page = [int(x) for x in s.first_page()]
-            return {"session": s.to_json(), "page": page, "marks": []}
+            return {"session": s.to_json(), "page": page, "marks": [], "bad": []}
 
         return key, job
 
     def put_first_entry(self, bar: int, key, entry: dict) -> None:
         """Keep a first page computed by ``first_entry_job`` unless the library,
         grid or settings changed since."""
-        library, song, rho = key
-        if library is not self.library or song is not self.song or rho != float(self.settings["rho"]) or bar >= self.n_bars:
+        library, song, rho, measure, focus = key
+        if (library is not self.library or song is not self.song or rho != float(self.settings["rho"])
+                or (measure, focus) != self.search_settings() or bar >= self.n_bars):
             return
         self._first_entries.setdefault(bar, entry)
         self.pageReady.emit(bar)
 
-    def entry_with_mark(self, bar: int, seg_id: int, good: bool) -> tuple[Optional[dict], dict]:
-        """(before, after) session entries for marking ``seg_id`` good or not."""
+    def search_settings(self) -> tuple[str, str]:
+        """``(similarity, focus)`` new searches use."""
+        return (str(self.settings.get("similarity", DEFAULT_SETTINGS["similarity"])),
+                str(self.settings.get("focus", DEFAULT_SETTINGS["focus"])))
+
+    def entry_with_mark(self, bar: int, seg_id: int, good: bool, kind: str = "good") -> tuple[Optional[dict], dict]:
+        """(before, after) session entries for marking ``seg_id`` (``kind`` "good", or
+        "bad" for Not like this) or taking the mark away. A move is never both:
+        marking it one way takes the other mark away."""
         before = self.session_entry(bar)
         after = copy.deepcopy(before) if before is not None else self.first_entry(bar)
-        marks = [m for m in after["marks"] if m != seg_id]
+        seg_id = int(seg_id)
+        after.setdefault("bad", [])
+        mine, other = ("marks", "bad") if kind == "good" else ("bad", "marks")
+        after[mine] = [m for m in after[mine] if m != seg_id] + ([seg_id] if good else [])
         if good:
-            marks.append(int(seg_id))
-        after["marks"] = marks
+            after[other] = [m for m in after[other] if m != seg_id]
         return before, after
 
-    def compute_search(self, bar: int) -> tuple[Optional[dict], dict]:
+    def compute_search(self, bar: int, more_like: Optional[int] = None) -> tuple[Optional[dict], dict]:
         """(before, after) session entries for one Search press on ``bar``: the
         current page's marks are given as feedback and the next page is drawn."""
-        before, job = self.search_job(bar)
+        before, job = self.search_job(bar, more_like=more_like)
         return before, job()
 
-    def search_job(self, bar: int):
+    def search_job(self, bar: int, more_like: Optional[int] = None):
         """``(before, job)`` for one Search press: ``before`` is the bar's entry
         now; ``job()`` computes the entry after the press from copies only, so it
-        can run on a worker thread (the library is thread-safe)."""
+        can run on a worker thread (the library is thread-safe). The page's Good
+        and Not like this marks are given as feedback; with ``more_like`` the
+        press is "More like this": that move becomes the only Good mark."""
         from engine.search import SearchSession
 
         before = self.session_entry(bar)
@@ -409,8 +448,11 @@ class ProjectModel(QObject):
 
         def job(progress=None):
             session = SearchSession.from_json(start["session"], library)
-            page = [int(s) for s in session.search(good=list(start["marks"]))]
-            return {"session": session.to_json(), "page": page, "marks": []}
+            if more_like is not None:
+                page = session.more_like(int(more_like))
+            else:
+                page = session.search(good=list(start["marks"]), bad=list(start.get("bad", [])))
+            return {"session": session.to_json(), "page": [int(s) for s in page], "marks": [], "bad": []}
 
         return before, job
 

@@ -32,6 +32,8 @@ PREVIEW_MIN_W, PREVIEW_MIN_H = 72, 60  # small windows: the previews shrink, Sea
 COMPACT_CELL_WIDTH = 170  # narrower cells show the Good star without its word
 MIRRORED = "⇋"  # the mark of a mirrored copy in a candidate's label
 GOOD_COLOR = "#ffc83d"
+BAD_STYLE = ("#bad:checked { background: #c0392b; color: white; font-weight: bold; "
+             "border: 1px solid #7b241c; border-radius: 3px; }")
 GOOD_STYLE = (f"#good:checked {{ background: {GOOD_COLOR}; color: #1d1d1d; font-weight: bold; "
               f"border: 1px solid #b58900; border-radius: 3px; padding: 2px 6px; }}")
 
@@ -150,9 +152,30 @@ class _Cell(QFrame):
         self.good.toggled.connect(lambda on: self.good.setText(self._good_text(on)))
         self.good.setFocusPolicy(Qt.TabFocus)  # a click must not steal Space (play/pause)
         self.good.setToolTip(self.tr("Mark this move as one you like; Search then finds more like it"))
+        # "Not like this" (pushes the next pages away from this move) and
+        # "More like this" (a Search with this move as the only Good mark).
+        self.bad = QPushButton("✕", self)
+        self.bad.setCheckable(True)
+        self.bad.setObjectName(f"notLikeButton{index}")
+        self.bad.setStyleSheet(BAD_STYLE.replace("#bad", f"#notLikeButton{index}"))
+        self.bad.setFixedWidth(self.bad.fontMetrics().horizontalAdvance("✕") + 18)
+        self.bad.setToolTip(self.tr("Not like this: Search then shows fewer moves like this one"))
+        self.more = QPushButton("≈", self)
+        self.more.setObjectName(f"moreLikeButton{index}")
+        self.more.setFixedWidth(self.more.fontMetrics().horizontalAdvance("≈") + 18)
+        self.more.setToolTip(self.tr("More like this: six moves like this one, now"))
+        for b in (self.bad, self.more):
+            b.setFocusPolicy(Qt.TabFocus)
         row.addWidget(self.label, 1)
+        row.addWidget(self.more)
+        row.addWidget(self.bad)
         row.addWidget(self.good)
         lay.addLayout(row)
+        self.reason = QLabel(self)
+        self.reason.setObjectName(f"reasonLabel{index}")
+        self.reason.setStyleSheet("color: #9a9a9a; font-size: 10px;")
+        self.reason.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Fixed)
+        lay.addWidget(self.reason)
         self.set_selected(False)
 
     def mousePressEvent(self, ev):
@@ -227,8 +250,22 @@ class _ElidedLabel(QLabel):
         self._elide()
 
 
+def reason_text(widget, reason, labels_of) -> str:
+    """The short line under a preview saying why it is on the page."""
+    kind, ref = reason
+    if kind == "like" and ref is not None:
+        name, tag = labels_of(ref)
+        return widget.tr("like your ★ %1").replace("%1", (name + tag).strip())
+    if kind == "music":
+        return widget.tr("fits this bar's loudness")
+    return widget.tr("something new")
+
+
 class CandidatePanel(QWidget):
     markRequested = Signal(int, bool)  # segment id, good
+    badRequested = Signal(int, bool)  # segment id, "Not like this" on/off
+    moreLikeRequested = Signal(int)  # segment id
+    focusRequested = Signal(str)  # a Focus name (engine.search.FOCUSES)
     searchRequested = Signal()
     setRequested = Signal()
     errorOccurred = Signal(str)
@@ -256,6 +293,8 @@ class CandidatePanel(QWidget):
             cell = _Cell(i, view_factory, self)
             cell.clicked.connect(self._cell_clicked)
             cell.good.toggled.connect(lambda on, i=i: self._good_toggled(i, on))
+            cell.bad.toggled.connect(lambda on, i=i: self._bad_toggled(i, on))
+            cell.more.clicked.connect(lambda _=False, i=i: self._more_clicked(i))
             grid.addWidget(cell, i // COLS, i % COLS)
             self.cells.append(cell)
         outer.addLayout(grid, 1)
@@ -270,8 +309,15 @@ class CandidatePanel(QWidget):
             b.setFocusPolicy(Qt.TabFocus)
         self.search_button.clicked.connect(self.searchRequested)
         self.set_button.clicked.connect(self.setRequested)
+        from .dialogs import focus_combo
+
+        self.focus_label = QLabel(self.tr("Focus"), self)
+        self.focus = focus_combo(self, model.settings.get("focus", "quick"))
+        self.focus.currentIndexChanged.connect(self._focus_changed)
         buttons.addWidget(self.search_button)
         buttons.addWidget(self.set_button)
+        buttons.addWidget(self.focus_label)
+        buttons.addWidget(self.focus)
         outer.addLayout(buttons)
 
         self._updating = False
@@ -350,6 +396,11 @@ class CandidatePanel(QWidget):
             else:
                 self.title.setText(self.tr("Click a bar on the timeline to see candidates."))
             labels = candidate_labels(model.library, page) if page else []
+            bad = model.bad_marks(bar) if ready else []
+            reasons = model.reasons(bar) if ready and page else {}
+
+            def label_of(seg_id):
+                return candidate_labels(model.library, [seg_id])[0][:2]
             for i, cell in enumerate(self.cells):
                 seg = page[i] if i < len(page) else None
                 cell.seg_id = seg
@@ -368,8 +419,15 @@ class CandidatePanel(QWidget):
                 cell.set_name(*(labels[i] if seg is not None else ("", "", "")))
                 cell.good.setEnabled(seg is not None)
                 cell.set_good(seg is not None and seg in marks)
+                for b in (cell.bad, cell.more):
+                    b.setEnabled(seg is not None)
+                cell.bad.setChecked(seg is not None and seg in bad)
+                cell.reason.setText(reason_text(self, reasons[seg], label_of) if seg in reasons else "")
                 cell.set_selected(seg is not None and seg == model.selected_candidate)
             self.search_button.setEnabled(ready and bool(page))
+            i = self.focus.findData(model.settings.get("focus", "quick"))
+            if i >= 0 and i != self.focus.currentIndex():
+                self.focus.setCurrentIndex(i)
             self.set_button.setEnabled(self.can_set())
         finally:
             self._updating = False
@@ -412,6 +470,25 @@ class CandidatePanel(QWidget):
         seg = self.cells[i].seg_id
         if seg is not None:
             self.markRequested.emit(seg, on)
+
+    def _bad_toggled(self, i: int, on: bool):
+        if self._updating:
+            return
+        seg = self.cells[i].seg_id
+        if seg is not None:
+            self.badRequested.emit(seg, on)
+
+    def _more_clicked(self, i: int):
+        seg = self.cells[i].seg_id
+        if seg is not None:
+            self.moreLikeRequested.emit(seg)
+
+    def _focus_changed(self, _index: int):
+        if self._updating:
+            return
+        name = self.focus.currentData()
+        if name and name != self.model.settings.get("focus"):
+            self.focusRequested.emit(name)
 
     def page_ids(self) -> list[Optional[int]]:
         return [c.seg_id for c in self.cells]

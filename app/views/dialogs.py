@@ -92,7 +92,18 @@ class SettingsDialog(QDialog):
         self.fps = QComboBox(self)
         self.fps.addItems(["30", "60"])
         self.fps.setCurrentText(str(int(settings.get("fps", 30))))
+        self.similarity = QComboBox(self)
+        self.similarity.setObjectName("similarityChoice")
+        for key, text in similarity_choices(self):
+            self.similarity.addItem(text, key)
+        self.similarity.setCurrentIndex(max(0, self.similarity.findData(settings.get("similarity", "moves"))))
+        self.similarity.setToolTip(self.tr("How Search tells moves alike. The shape of the move over its bar "
+                                           "finds a move again when it is danced again; the paper's measure "
+                                           "(eigenvectors of the poses) is kept for comparison."))
+        self.focus = focus_combo(self, settings.get("focus", "quick"))
         form.addRow(self.tr("Search: music ↔ variety"), balance)
+        form.addRow(self.tr("Search: moves alike by"), self.similarity)
+        form.addRow(self.tr("Search: focus"), self.focus)
         form.addRow(self.tr("Generate: follow the music's loudness"), self.music)
         form.addRow(self.tr("Frame rate"), self.fps)
         box = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel, self)
@@ -102,4 +113,27 @@ class SettingsDialog(QDialog):
 
     def values(self) -> dict:
         rho = round(1.0 - self.search_balance.value() / RHO_STEPS, 4)
-        return {"rho": rho, "music_weight": float(self.music.value()), "fps": int(self.fps.currentText())}
+        return {"rho": rho, "music_weight": float(self.music.value()), "fps": int(self.fps.currentText()),
+                "similarity": self.similarity.currentData(), "focus": self.focus.currentData()}
+
+
+def similarity_choices(widget) -> list[tuple[str, str]]:
+    return [("moves", widget.tr("the move's shape (recommended)")), ("eros", widget.tr("the paper's (Eros)"))]
+
+
+def focus_choices(widget) -> list[tuple[str, str]]:
+    """Settings ▸ Focus, in words: how fast pages narrow from variety to what you marked."""
+    return [("paper", widget.tr("slow (the paper's)")), ("gentle", widget.tr("gentle")),
+            ("quick", widget.tr("quick (recommended)")), ("instant", widget.tr("at once"))]
+
+
+def focus_combo(parent, current: str) -> QComboBox:
+    """The Focus choice (Settings and the candidate panel show the same one)."""
+    box = QComboBox(parent)
+    box.setObjectName("focusChoice")
+    for key, text in focus_choices(parent):
+        box.addItem(text, key)
+    box.setCurrentIndex(max(0, box.findData(current)))
+    box.setToolTip(parent.tr("How fast pages narrow from variety to the moves you marked Good. "
+                             "Slow is the paper's schedule; quick found the wanted move most often in our tests."))
+    return box

@@ -70,6 +70,7 @@ class MainWindow(QMainWindow):
         self.playback = Playback(self)
         self.viewport = SkeletonView(mode="viewport")
         self.viewport.setObjectName("viewport")
+        self.viewport.setContextMenuPolicy(Qt.ActionsContextMenu)
         central = QWidget(self)
         lay = QVBoxLayout(central)
         lay.setContentsMargins(0, 0, 0, 0)
@@ -105,6 +106,7 @@ class MainWindow(QMainWindow):
         self.setCorner(Qt.BottomRightCorner, Qt.BottomDockWidgetArea)
 
         self._build_actions()
+        self.viewport.addAction(self.act_more_like_here)
         self._build_menus()
         self._build_toolbar()
         self._build_status_bar()
@@ -178,6 +180,10 @@ class MainWindow(QMainWindow):
                                     lambda i=i: self._pick(i), QKeySequence(f"Alt+{i + 1}")))
         self.act_search = A(self.tr("&Search"), self.search, QKeySequence("Ctrl+F"), "search")
         self.act_set = A(self.tr("S&et"), self.document.set_candidate, QKeySequence("Ctrl+Return"), "set")
+        # More like this from the timeline (the selected bar's move) and the viewport
+        # (the move at the play head); the candidate panel has its own ≈ buttons.
+        self.act_more_like = A(self.tr("&More Like This Bar's Move"), self.more_like_bar, QKeySequence("Ctrl+M"))
+        self.act_more_like_here = A(self.tr("More Like the Move &Playing Now"), self.more_like_playing)
         self.act_generate = A(self.tr("&Generate"), self.document.generate, QKeySequence("Ctrl+G"), "generate")
         self.act_cancel = A(self.tr("Cancel Job"), self.jobs.cancel_all, QKeySequence(Qt.Key_Escape))
 
@@ -225,7 +231,8 @@ class MainWindow(QMainWindow):
         m.addAction(self.act_grid)
         m.addAction(self.act_settings)
         m = mb.addMenu(self.tr("&Play"))
-        for a in (self.act_play, self.act_play_bar, self.act_search, self.act_set, self.act_generate):
+        for a in (self.act_play, self.act_play_bar, self.act_search, self.act_more_like, self.act_set,
+                  self.act_generate):
             m.addAction(a)
         cands = m.addMenu(self.tr("&Candidates"))
         for a in self.act_marks + self.act_picks:
@@ -296,6 +303,9 @@ class MainWindow(QMainWindow):
         m.projectPathChanged.connect(self._update_title)
         m.demoChanged.connect(self._update_title)
         self.panel.markRequested.connect(d.mark)
+        self.panel.badRequested.connect(lambda seg, on: d.mark(seg, on, "bad"))
+        self.panel.moreLikeRequested.connect(self.more_like)
+        self.panel.focusRequested.connect(d.set_focus)
         self.panel.pageNeeded.connect(d.derive_page)
         self.panel.searchRequested.connect(self.search)
         self.panel.setRequested.connect(d.set_candidate)
@@ -323,6 +333,9 @@ class MainWindow(QMainWindow):
         has_sel = m.selection() is not None
         bars = m.selected_bars()
         self.act_search.setEnabled(m.ready and has_sel)
+        self.act_more_like.setEnabled(m.ready and m.selected_bar is not None
+                                      and m.bar(m.selected_bar).segment is not None)
+        self.act_more_like_here.setEnabled(m.ready and m.dance is not None)
         self.act_set.setEnabled(self.panel.can_set())  # the panel's Set says the same
         self.act_generate.setEnabled(m.ready)
         self.act_export.setEnabled(m.dance is not None)
@@ -424,6 +437,26 @@ class MainWindow(QMainWindow):
         self.hint.hide()
         self.document.search()
 
+    def more_like(self, seg_id: int, bar=None):
+        self.hint.hide()
+        self.document.more_like(seg_id, bar)
+
+    def more_like_bar(self):
+        """Timeline: more like the move the selected bar has."""
+        m = self.model
+        bar = m.selected_bar
+        if bar is not None and m.bar(bar).segment is not None:
+            self.more_like(m.bar(bar).segment, bar)
+
+    def more_like_playing(self):
+        """Viewport: more like the move at the play head, for its bar."""
+        m = self.model
+        if m.song is None:
+            return
+        bar = m.song.bar_at(self.playback.position())
+        if bar is not None and m.bar(bar).segment is not None:
+            self.more_like(m.bar(bar).segment, bar)
+
     def _lock_toggled(self):
         # the action has already flipped its check mark: it says what the bars are to become
         self.document.lock(self.act_lock.isChecked())
@@ -466,7 +499,8 @@ class MainWindow(QMainWindow):
     def bar_menu(self) -> QMenu:
         """What a right-click on the timeline offers for the selected bars."""
         menu = QMenu(self)
-        for a in (self.act_play_bar, None, self.act_lock, self.act_unlock, self.act_clear, None, self.act_grid):
+        for a in (self.act_play_bar, self.act_more_like, None, self.act_lock, self.act_unlock, self.act_clear, None,
+                  self.act_grid):
             if a is None:
                 menu.addSeparator()
             else:

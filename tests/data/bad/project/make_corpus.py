@@ -47,7 +47,7 @@ CASES: dict[str, tuple[bytes, str]] = {
     "schema_text.furitsuke": (js(project(schema_version="2")), "invalid schema_version"),
     "schema_bool.furitsuke": (js(project(schema_version=True)), "invalid schema_version"),
     "schema_zero.furitsuke": (js(project(schema_version=0)), "invalid schema_version"),
-    "schema_newer.furitsuke": (js(project(schema_version=3)), "written by a newer Furitsuke"),
+    "schema_newer.furitsuke": (js(project(schema_version=99)), "written by a newer Furitsuke"),
     "schema_huge.furitsuke": (js(project(schema_version=10 ** 30)), "written by a newer Furitsuke"),
     "v1_assignments_number.furitsuke": (js({"format": "furitsuke-project", "schema_version": 1, "assignments": 5}),
                                         "'assignments' must be a list"),

@@ -1,0 +1,172 @@
+"""Issue 12 in the editor: Not like this, More like this (candidate, timeline,
+viewport), the reason line, Focus, undo/redo of each, and older projects."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from test_app_support import close_window, demo_paths, demo_song, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+
+from PySide6.QtCore import Qt  # noqa: E402
+from PySide6.QtGui import QUndoStack  # noqa: E402
+
+from app import project_io  # noqa: E402
+from app.commands import mark_good_command, search_command  # noqa: E402
+from app.models.project import ProjectModel  # noqa: E402
+from engine.search import SearchSession  # noqa: E402
+
+
+@pytest.fixture
+def model(qtbot, home):
+    from engine.library import Library
+
+    m = ProjectModel()
+    lib_path = demo_paths().library_path
+    m.set_library(Library.open(lib_path), lib_path)
+    m.set_song(demo_song())
+    yield m
+    m.library.close()
+
+
+def test_not_like_this_is_undoable_given_at_search_and_excludes_good(model):
+    stack = QUndoStack()
+    bar = 4
+    page = model.page(bar)
+    snaps = [model.snapshot()]
+    stack.push(mark_good_command(model, bar, page[0], True))
+    stack.push(mark_good_command(model, bar, page[1], True, "bad"))
+    assert model.marks(bar) == [page[0]] and model.bad_marks(bar) == [page[1]]
+    stack.push(mark_good_command(model, bar, page[0], True, "bad"))  # Not like this takes the Good mark away
+    assert model.marks(bar) == [] and model.bad_marks(bar) == [page[1], page[0]]
+    snaps.append(model.snapshot())
+    stack.push(search_command(model, bar))
+    session = model.session_entry(bar)["session"]
+    assert session["bad"] == [page[1], page[0]] and model.bad_marks(bar) == []
+    assert "Not like this" not in stack.command(1).text() and "not like this" in stack.command(1).text()
+    # the same press, made by the engine directly on the same state, gives the same page
+    s = SearchSession.from_json(snaps[0]["sessions"].get(str(bar)) or model.first_entry(bar)["session"],
+                                model.library, use_cache=False)
+    assert s.search(bad=[page[1], page[0]]) == model.page(bar)
+    for _ in range(4):
+        stack.undo()
+    assert model.snapshot() == snaps[0]
+    for _ in range(4):
+        stack.redo()
+    assert model.session_entry(bar)["session"]["bad"] == [page[1], page[0]]
+
+
+def test_reasons_say_why_each_candidate_is_there(model):
+    bar = 2
+    page = model.page(bar)
+    assert set(model.reasons(bar)) == set(page)
+    assert {k for k, _ in model.reasons(bar).values()} <= {"music", "new"}
+    stack = QUndoStack()
+    stack.push(mark_good_command(model, bar, page[0], True))
+    stack.push(search_command(model, bar))
+    kinds = model.reasons(bar)
+    assert ("like", page[0]) in kinds.values()
+
+
+def test_an_old_project_s_search_goes_on_as_the_paper_s(model, tmp_path):
+    """A version-2 project (search state schema 1, no Not like this) opens, and its
+    bar's next page is what the paper's Eros and focus give; new bars use the settings."""
+    bar = 5
+    s = SearchSession(model.library, float(model.song.bar_intensity_norm[bar]), measure="eros", focus="paper",
+                      page_size=6)
+    s.first_page()
+    s.search(good=[s.page[0]])
+    d = s.to_json()
+    v1 = {k: v for k, v in d.items() if k not in ("measure", "focus", "bad")}
+    v1["schema_version"] = 1
+    v1["history"] = [{"good": h["good"], "unmark": h["unmark"], "page": h["page"]} for h in d["history"]]
+    doc = model.to_json()
+    doc["schema_version"] = 2
+    doc["sessions"] = {str(bar): {"session": v1, "page": list(s.page), "marks": [s.page[1]]}}
+    path = tmp_path / "old.furitsuke"
+    path.write_text(json.dumps(doc))
+    parsed = project_io.parse_document(json.loads(path.read_text()), path)
+    assert parsed["schema_version"] == project_io.SCHEMA_VERSION and parsed["sessions"][str(bar)]["bad"] == []
+    m2 = ProjectModel()
+    m2.apply_loaded(parsed, path, model.song, model.library, demo_paths().library_path)
+    stack = QUndoStack()
+    stack.push(search_command(m2, bar))
+    assert m2.page(bar) == s.search(good=[s.page[1]])
+    assert m2.session_entry(bar)["session"]["measure"] == "eros"
+    assert m2.first_entry(bar + 1)["session"]["measure"] == "moves"
+
+
+@pytest.fixture
+def window(qtbot, home):
+    from app.views.main_window import MainWindow
+
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    win.resize(1400, 900)
+    win.show()
+    qtbot.waitExposed(win)
+    win.document.load_demo()
+    assert win.wait_idle(300) and win.model.ready, win.errors
+    yield win
+    close_window(win)
+
+
+def test_more_like_this_from_candidate_timeline_and_viewport_gives_one_page(qtbot, window):
+    win, m = window, window.model
+    bar = 3
+    m.set_selection(bar)
+    assert win.wait_idle(60)
+    cell = win.panel.cells[0]
+    move = cell.seg_id
+    m.set_selected_candidate(move)
+    win.document.set_candidate()  # bar 3 now has the candidate's move
+    assert m.bar(bar).segment == move
+    start = m.snapshot()
+    pages = []
+    for way in ("candidate", "timeline", "viewport"):
+        m.set_selection(bar)
+        if way == "candidate":
+            qtbot.mouseClick(win.panel.cells[0].more, Qt.LeftButton)
+        elif way == "timeline":
+            win.act_more_like.trigger()
+        else:
+            m.set_selection(0)  # the viewport goes by the play head, not the selection
+            s, e = m.bar_time(bar)
+            win.seek((s + e) / 2)
+            win.act_more_like_here.trigger()
+        assert win.wait_idle(60)
+        assert m.selected_bar == bar
+        entry = m.session_entry(bar)
+        assert entry["session"]["good"][-1:] == [move] and entry["session"]["good"].count(move) == 1
+        pages.append(m.page(bar))
+        assert "More like" in win.undo_stack.command(win.undo_stack.index() - 1).text()
+        win.undo_stack.undo()
+        assert m.snapshot() == start
+    assert pages[0] == pages[1] == pages[2]
+    assert move not in pages[0]  # shown already, so never again; its neighbours instead
+
+
+def test_panel_not_like_this_reason_line_and_focus(qtbot, window):
+    win, m = window, window.model
+    m.set_selection(2)
+    assert win.wait_idle(60)
+    cells = win.panel.cells
+    assert all(c.reason.text() for c in cells if c.seg_id is not None)  # "fits this bar's loudness" / "something new"
+    seg = cells[1].seg_id
+    qtbot.mouseClick(cells[1].bad, Qt.LeftButton)
+    assert m.bad_marks(2) == [seg] and cells[1].bad.isChecked()
+    qtbot.mouseClick(cells[0].good, Qt.LeftButton)
+    win.search()
+    assert win.wait_idle(60)
+    assert any(c.reason.text().startswith("like your ★") for c in cells if c.seg_id is not None)
+    win.undo_stack.undo()  # the search
+    win.undo_stack.undo()  # the Good mark
+    win.undo_stack.undo()  # Not like this
+    assert m.bad_marks(2) == [] and not cells[1].bad.isChecked()
+    # Focus on the panel is the project's setting, undoable
+    box = win.panel.focus
+    box.setCurrentIndex(box.findData("paper"))
+    assert m.settings["focus"] == "paper"
+    assert m.first_entry(7)["session"]["focus"] == "paper"
+    win.undo_stack.undo()
+    assert m.settings["focus"] == "quick" and box.currentData() == "quick"
