@@ -431,6 +431,8 @@ def report(k):
     if k == 5:
         out.with_suffix(".ready").write_text("ok")
 
+window.model.set_song(window.model._base_song)  # from empty bars, as the reference (the demo opens danced)
+window.undo_stack.clear()
 drive_edits(window, int(os.environ["FURITSUKE_TEST_SEED"]), 100000, report)
 out.with_suffix(".finished").write_text("ok")
 '''
@@ -466,6 +468,7 @@ def test_sigkill_at_a_random_moment_restores_a_prefix_of_the_edits(tmp_path, qtb
     qtbot.addWidget(ref)
     ref.document.load_demo()
     assert ref.wait_idle(300) and ref.model.ready
+    ref.model.set_song(ref.model._base_song)  # empty bars, as the stream starts (the demo opens danced)
     initial = ref.model.snapshot()
     opening_bars, opening_dance = ref.model.bars(), ref.model.dance  # the demo opens with its dance
 

@@ -8,6 +8,7 @@ candidate. The panel only emits requests; the window turns them into commands.
 """
 from __future__ import annotations
 
+import re
 from pathlib import PurePath
 from typing import Optional
 
@@ -31,8 +32,37 @@ PREVIEW_MIN_W, PREVIEW_MIN_H = 72, 60  # small windows: the previews shrink, Sea
 COMPACT_CELL_WIDTH = 170  # narrower cells show the Good star without its word
 MIRRORED = "⇋"  # the mark of a mirrored copy in a candidate's label
 GOOD_COLOR = "#ffc83d"
+BAD_STYLE = ("#bad:checked { background: #c0392b; color: white; font-weight: bold; "
+             "border: 1px solid #7b241c; border-radius: 3px; }")
 GOOD_STYLE = (f"#good:checked {{ background: {GOOD_COLOR}; color: #1d1d1d; font-weight: bold; "
               f"border: 1px solid #b58900; border-radius: 3px; padding: 2px 6px; }}")
+
+
+def take_short_names(paths) -> dict[str, str]:
+    """Each take's short name: its file name without extension, less the words
+    every take of its folder shares at the start or the end, numbers excepted
+    (``60_01_scaled`` and ``61_01_scaled`` are ``60_01`` and ``61_01``), so what
+    tells takes apart is what stays in view."""
+    by_folder: dict[str, list[str]] = {}
+    for p in paths:
+        by_folder.setdefault(str(PurePath(str(p)).parent), []).append(str(p))
+    out = {}
+    for folder, members in by_folder.items():
+        words = [re.split(r"([_\- ])", PurePath(m).stem) for m in members]
+        lead = trail = 0
+        if len(members) > 1:
+            shortest = min(len(w) for w in words)
+            # shared words, and never a number (a take's number is what names it: 60_01, 61_01)
+            while lead < shortest - 1 and len({tuple(w[:lead + 2]) for w in words}) == 1 \
+                    and not any(ch.isdigit() for ch in words[0][lead]):
+                lead += 2  # a word and its separator
+            while trail < shortest - lead - 1 and len({tuple(w[len(w) - trail - 2:]) for w in words}) == 1 \
+                    and not any(ch.isdigit() for ch in words[0][len(words[0]) - trail - 1]):
+                trail += 2
+        for m, w in zip(members, words):
+            core = "".join(w[lead: len(w) - trail if trail else None]).strip("_- ")
+            out[m] = core or PurePath(m).stem
+    return out
 
 
 def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
@@ -46,7 +76,8 @@ def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
             segs.append(library.segment(int(sid)))
         except Exception:
             segs.append(None)
-    stems = [PurePath(str(s.source_path)).stem if s is not None else "" for s in segs]
+    short = take_short_names([t.path for t in getattr(library, "takes", [])])
+    stems = [short.get(str(s.source_path), PurePath(str(s.source_path)).stem) if s is not None else "" for s in segs]
     out = []
     for s, sid, stem in zip(segs, seg_ids, stems):
         if s is None:
@@ -58,7 +89,7 @@ def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
                                          for o, st in zip(segs, stems) if st == stem):
             name = f"{path.parent.name}/{stem}"
         tag = f" #{s.index}" + (f" {MIRRORED}" if s.mirrored else "")
-        full = f"{stem}, move {s.index}" + (" (mirrored)" if s.mirrored else "")
+        full = f"{path.stem}, move {s.index}" + (" (mirrored)" if s.mirrored else "")
         tooltip = f"{full}\n{s.source_path}\nframes {s.start_frame}–{s.end_frame}"
         out.append((name, tag, tooltip))
     return out
@@ -121,9 +152,30 @@ class _Cell(QFrame):
         self.good.toggled.connect(lambda on: self.good.setText(self._good_text(on)))
         self.good.setFocusPolicy(Qt.TabFocus)  # a click must not steal Space (play/pause)
         self.good.setToolTip(self.tr("Mark this move as one you like; Search then finds more like it"))
+        # "Not like this" (pushes the next pages away from this move) and
+        # "More like this" (a Search with this move as the only Good mark).
+        self.bad = QPushButton("✕", self)
+        self.bad.setCheckable(True)
+        self.bad.setObjectName(f"notLikeButton{index}")
+        self.bad.setStyleSheet(BAD_STYLE.replace("#bad", f"#notLikeButton{index}"))
+        self.bad.setFixedWidth(self.bad.fontMetrics().horizontalAdvance("✕") + 18)
+        self.bad.setToolTip(self.tr("Not like this: Search then shows fewer moves like this one"))
+        self.more = QPushButton("≈", self)
+        self.more.setObjectName(f"moreLikeButton{index}")
+        self.more.setFixedWidth(self.more.fontMetrics().horizontalAdvance("≈") + 18)
+        self.more.setToolTip(self.tr("More like this: six moves like this one, now"))
+        for b in (self.bad, self.more):
+            b.setFocusPolicy(Qt.TabFocus)
         row.addWidget(self.label, 1)
+        row.addWidget(self.more)
+        row.addWidget(self.bad)
         row.addWidget(self.good)
         lay.addLayout(row)
+        self.reason = QLabel(self)
+        self.reason.setObjectName(f"reasonLabel{index}")
+        self.reason.setStyleSheet("color: #9a9a9a; font-size: 10px;")
+        self.reason.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Fixed)
+        lay.addWidget(self.reason)
         self.set_selected(False)
 
     def mousePressEvent(self, ev):
@@ -198,8 +250,22 @@ class _ElidedLabel(QLabel):
         self._elide()
 
 
+def reason_text(widget, reason, labels_of) -> str:
+    """The short line under a preview saying why it is on the page."""
+    kind, ref = reason
+    if kind == "like" and ref is not None:
+        name, tag = labels_of(ref)
+        return widget.tr("like your ★ %1").replace("%1", (name + tag).strip())
+    if kind == "music":
+        return widget.tr("fits this bar's loudness")
+    return widget.tr("something new")
+
+
 class CandidatePanel(QWidget):
     markRequested = Signal(int, bool)  # segment id, good
+    badRequested = Signal(int, bool)  # segment id, "Not like this" on/off
+    moreLikeRequested = Signal(int)  # segment id
+    focusRequested = Signal(str)  # a Focus name (engine.search.FOCUSES)
     searchRequested = Signal()
     setRequested = Signal()
     errorOccurred = Signal(str)
@@ -227,6 +293,8 @@ class CandidatePanel(QWidget):
             cell = _Cell(i, view_factory, self)
             cell.clicked.connect(self._cell_clicked)
             cell.good.toggled.connect(lambda on, i=i: self._good_toggled(i, on))
+            cell.bad.toggled.connect(lambda on, i=i: self._bad_toggled(i, on))
+            cell.more.clicked.connect(lambda _=False, i=i: self._more_clicked(i))
             grid.addWidget(cell, i // COLS, i % COLS)
             self.cells.append(cell)
         outer.addLayout(grid, 1)
@@ -241,8 +309,15 @@ class CandidatePanel(QWidget):
             b.setFocusPolicy(Qt.TabFocus)
         self.search_button.clicked.connect(self.searchRequested)
         self.set_button.clicked.connect(self.setRequested)
+        from .dialogs import focus_combo
+
+        self.focus_label = QLabel(self.tr("Focus"), self)
+        self.focus = focus_combo(self, model.settings.get("focus", "quick"))
+        self.focus.currentIndexChanged.connect(self._focus_changed)
         buttons.addWidget(self.search_button)
         buttons.addWidget(self.set_button)
+        buttons.addWidget(self.focus_label)
+        buttons.addWidget(self.focus)
         outer.addLayout(buttons)
 
         self._updating = False
@@ -321,6 +396,11 @@ class CandidatePanel(QWidget):
             else:
                 self.title.setText(self.tr("Click a bar on the timeline to see candidates."))
             labels = candidate_labels(model.library, page) if page else []
+            bad = model.bad_marks(bar) if ready else []
+            reasons = model.reasons(bar) if ready and page else {}
+
+            def label_of(seg_id):
+                return candidate_labels(model.library, [seg_id])[0][:2]
             for i, cell in enumerate(self.cells):
                 seg = page[i] if i < len(page) else None
                 cell.seg_id = seg
@@ -339,8 +419,15 @@ class CandidatePanel(QWidget):
                 cell.set_name(*(labels[i] if seg is not None else ("", "", "")))
                 cell.good.setEnabled(seg is not None)
                 cell.set_good(seg is not None and seg in marks)
+                for b in (cell.bad, cell.more):
+                    b.setEnabled(seg is not None)
+                cell.bad.setChecked(seg is not None and seg in bad)
+                cell.reason.setText(reason_text(self, reasons[seg], label_of) if seg in reasons else "")
                 cell.set_selected(seg is not None and seg == model.selected_candidate)
             self.search_button.setEnabled(ready and bool(page))
+            i = self.focus.findData(model.settings.get("focus", "quick"))
+            if i >= 0 and i != self.focus.currentIndex():
+                self.focus.setCurrentIndex(i)
             self.set_button.setEnabled(self.can_set())
         finally:
             self._updating = False
@@ -383,6 +470,25 @@ class CandidatePanel(QWidget):
         seg = self.cells[i].seg_id
         if seg is not None:
             self.markRequested.emit(seg, on)
+
+    def _bad_toggled(self, i: int, on: bool):
+        if self._updating:
+            return
+        seg = self.cells[i].seg_id
+        if seg is not None:
+            self.badRequested.emit(seg, on)
+
+    def _more_clicked(self, i: int):
+        seg = self.cells[i].seg_id
+        if seg is not None:
+            self.moreLikeRequested.emit(seg)
+
+    def _focus_changed(self, _index: int):
+        if self._updating:
+            return
+        name = self.focus.currentData()
+        if name and name != self.model.settings.get("focus"):
+            self.focusRequested.emit(name)
 
     def page_ids(self) -> list[Optional[int]]:
         return [c.seg_id for c in self.cells]
