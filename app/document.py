@@ -249,16 +249,14 @@ class DocumentController(QObject):
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(str(err))
             return
-        library, song = m.library, m.song
-
         def done(after):
-            if m.library is not library or m.song is not song or m.session_entry(bar) != before:
-                return  # another edit of this bar came first; this press is void
             if not after["page"]:
                 self.prompter.info(self.tr("Every candidate of this bar has been shown."))
             self.push(SearchCommand(m, bar, before, after))
 
-        self.jobs.start(self.tr("Searching"), job, done)
+        # another edit of this bar (or a new song, grid or library) first: this press is void
+        self.jobs.start(self.tr("Searching"), job, done,
+                        valid_while=lambda: m.revision("song", "library", f"session:{bar}"))
 
     def derive_page(self, bar: int) -> None:
         """A bar's first page, computed on a worker (once per bar)."""
@@ -277,7 +275,9 @@ class DocumentController(QObject):
             self.prompter.show_error(message)
 
         self.jobs.start(self.tr("Finding candidates"), job, done, on_error=failed,
-                        on_cancel=lambda: self._pages_pending.discard(bar))
+                        on_cancel=lambda: self._pages_pending.discard(bar),
+                        valid_while=lambda: m.revision("song", "library", "settings:rho"),
+                        on_stale=lambda: self._pages_pending.discard(bar))
 
     def mark(self, seg_id: int, good: bool) -> None:
         bar = self.model.selected_bar
@@ -341,19 +341,19 @@ class DocumentController(QObject):
         if not m.ready:
             self.prompter.show_error(self.tr("Open a song and a library with moves before generating."))
             return
-        (library, song, locked), job = project_model.generate_job(m)
-        made_with = {k: m.settings[k] for k in ("music_weight", "fps")}
+        _, job = project_model.generate_job(m)
 
         def done(dance):
-            changed = {k: m.settings[k] for k in made_with} != made_with  # the dance would not be what Settings say
-            if m.song is not song or m.library is not library or m.locked_assignments() != locked or changed:
-                self.prompter.info(self.tr("The bars or settings changed while generating; press Generate again."))
-                return
             self.push(GenerateCommand(m, dance))
             self.prompter.info(generated_message(self.tr, dance))
 
+        # the dance would not be what the bars and Settings say if these changed meanwhile
         self.jobs.start(self.tr("Generating"), job, done,
-                        on_cancel=lambda: self.prompter.info(self.tr("Generate cancelled")))
+                        on_cancel=lambda: self.prompter.info(self.tr("Generate cancelled")),
+                        valid_while=lambda: m.revision("song", "library", "locks", "settings:music_weight",
+                                                       "settings:fps"),
+                        on_stale=lambda: self.prompter.info(
+                            self.tr("The bars or settings changed while generating; press Generate again.")))
 
     # ================================================================== arrivals
     def confirm_discard(self) -> bool:
@@ -646,13 +646,9 @@ class DocumentController(QObject):
         if not assignments or not m.ready or len(assignments) != m.n_bars:
             return
         fixed = {i: int(s) for i, s in enumerate(assignments)}
-        (library, song, _), job = project_model.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
-
-        def done(dance):
-            if m.song is song and m.library is library:
-                m.set_dance(dance)
-
-        self.jobs.start(self.tr("Rebuilding the dance"), job, done)
+        _, job = project_model.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
+        self.jobs.start(self.tr("Rebuilding the dance"), job, m.set_dance,
+                        valid_while=lambda: m.revision("song", "library"))
 
     # ================================================================== saving
     def save(self) -> bool:

@@ -104,8 +104,17 @@ class JobManager(QObject):
     def busy(self) -> bool:
         return bool(self.jobs)
 
-    def start(self, title: str, fn, on_done=None, on_error=None, on_cancel=None) -> Job:
+    def start(self, title: str, fn, on_done=None, on_error=None, on_cancel=None, *,
+              valid_while: Optional[Callable[[], object]] = None, on_stale=None) -> Job:
+        """Run ``fn(progress)`` on a worker; ``on_done(result)`` on the GUI thread.
+
+        ``valid_while()`` (e.g. ``lambda: model.revision("song", "library")``) is
+        read when the job starts and again when it is done: if it changed, the
+        result no longer fits what it was computed from and ``on_stale()`` is
+        called instead of ``on_done`` (the one place stale results are dropped).
+        """
         job = Job(title, fn)
+        started_at = valid_while() if valid_while is not None else None
 
         def finish():
             if job in self.jobs:
@@ -114,7 +123,10 @@ class JobManager(QObject):
 
         def done(result):
             try:
-                if on_done is not None:
+                if valid_while is not None and valid_while() != started_at:
+                    if on_stale is not None:
+                        on_stale()
+                elif on_done is not None:
                     on_done(result)
             finally:
                 finish()

@@ -17,9 +17,24 @@ from hypothesis import HealthCheck, settings
 # a deeper local run.
 settings.register_profile("ci", deadline=None, max_examples=60, derandomize=True,
                           suppress_health_check=[HealthCheck.too_slow])
-settings.register_profile("long", deadline=None, max_examples=2000,
+# long: random examples every run (hypothesis prints how to replay a failure);
+# the seeded fuzzers below draw a new seed too (see fuzz_seed).
+FUZZ_LONG = os.environ.get("FURITSUKE_FUZZ") == "long"
+settings.register_profile("long", deadline=None, max_examples=2000, derandomize=False, print_blob=True,
                           suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile("long" if os.environ.get("FURITSUKE_FUZZ") == "long" else "ci")
+settings.load_profile("long" if FUZZ_LONG else "ci")
+
+
+def fuzz_seed(env: str, default: int) -> int:
+    """The seed of a seeded fuzz test: ``$<env>`` when set (to replay a run),
+    else a fresh random one under ``FURITSUKE_FUZZ=long``, else ``default``
+    (the same every CI run). Printed, so a failure can be replayed."""
+    import random
+
+    value = os.environ.get(env)
+    seed = int(value) if value else (random.SystemRandom().randrange(1 << 30) if FUZZ_LONG else default)
+    print(f"\n{env}={seed} replays this run")
+    return seed
 
 REPO = Path(__file__).resolve().parents[1]
 # Every real BVH take in the data folder, relative to its motions/ folder.

@@ -207,3 +207,45 @@ def test_saved_copies_are_offered_for_their_own_project_only(store, tmp_path, mo
     store.write(_project_doc(7), str(tmp_path / "p2.furitsuke"))
     assert len(store.autosave_for(tmp_path / "p2.furitsuke")["project"]["bars"]) == 7
     assert len(store.autosave_for(tmp_path / "p3.furitsuke")["project"]["bars"]) == 4
+
+
+# --------------------------------------------------------------------------- stale results, in one place
+def test_a_result_that_no_longer_fits_is_dropped_by_the_job_manager(qtbot):
+    import threading
+
+    from app.workers import JobManager
+
+    jobs = JobManager()
+    rev = [0]
+    release = threading.Event()
+    done, stale = [], []
+
+    def job(progress):
+        release.wait(60)
+        return "result"
+
+    for change in (False, True):
+        jobs.start("t", job, done.append, valid_while=lambda: rev[0], on_stale=lambda: stale.append(True))
+        if change:
+            rev[0] += 1  # what the job was computed from changed while it ran
+        release.set()
+        assert jobs.wait_idle(60)
+        release.clear()
+    assert done == ["result"] and stale == [True]
+
+
+def test_the_model_revisions_change_with_what_they_name(win):
+    m = win.model
+    before = m.revision("song", "library", "locks", "settings:rho", "settings:music_weight", "session:2", "dance")
+    m.set_settings({**m.settings, "rho": float(m.settings["rho"]) + 0.1})
+    after = m.revision("song", "library", "locks", "settings:rho", "settings:music_weight", "session:2", "dance")
+    assert [a != b for a, b in zip(before, after)] == [False, False, False, True, False, False, False]
+    locks = m.revision("locks")
+    _edit(win)  # a Set locks the bar
+    assert m.revision("locks") != locks
+    s2 = m.revision("session:2")
+    m.set_session(3, m.first_entry(3))
+    assert m.revision("session:2") == s2 != m.revision("session:3")
+    song = m.revision("song", "session:2")
+    m.set_song(m.analysed_song)  # a new timeline: every bar's search goes
+    assert all(a != b for a, b in zip(song, m.revision("song", "session:2")))

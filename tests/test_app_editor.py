@@ -319,16 +319,25 @@ def test_event_loop_answers_while_generate_runs(qtbot, model):
 
     jobs = JobManager()
     ticks = []
-    from PySide6.QtCore import QElapsedTimer, QTimer
+    from PySide6.QtCore import QTimer
 
-    clock = QElapsedTimer()
-    clock.start()
     timer = QTimer()
     timer.setInterval(10)
-    timer.timeout.connect(lambda: ticks.append(clock.elapsed()))
+    timer.timeout.connect(lambda: ticks.append(1))
     timer.start()
     lib, song = model.library, model.song
-    with qtbot.waitSignal(jobs.jobEnded, timeout=120000):
-        jobs.start("gen", lambda p: compose.generate(lib, song, {}, fps=30, progress=p))
+    seen = []
+
+    def job(p):
+        # Generate again and again until three ticks came in meanwhile: however fast
+        # the machine, the ticks are counted while a Generate is running on the worker.
+        for _ in range(500):
+            compose.generate(lib, song, {}, fps=30, progress=p)
+            if len(ticks) >= 3:
+                break
+        seen.append(len(ticks))
+
+    with qtbot.waitSignal(jobs.jobEnded, timeout=600000):
+        jobs.start("gen", job)
     timer.stop()
-    assert len(ticks) >= 3  # the loop kept running during the job
+    assert seen and seen[0] >= 3  # the loop kept running during the job

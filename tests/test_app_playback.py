@@ -1,6 +1,8 @@
 """Playback: the silent clock (no audio device) and the audio-device clock (faked PortAudio stream).
 
-Behaviour tests: timing bounds are deliberately generous; speed is measured in bench/.
+Behaviour tests on a fake clock (``clock``: the playback module's ``time.monotonic``
+moves only when the test says), so no assertion depends on how busy the
+machine is; waits for timer ticks are hang guards only. Speed is measured in bench/.
 """
 from __future__ import annotations
 
@@ -31,19 +33,47 @@ class ToneSong:
         return np.stack([mono, -mono], axis=1), self.sr
 
 
+class FakeClock:
+    """``time`` for app.playback: ``monotonic()`` moves by ``advance(seconds)`` only."""
+
+    def __init__(self):
+        self.now = 1000.0
+
+    def monotonic(self):
+        return self.now
+
+    def advance(self, seconds):
+        self.now += seconds
+
+    def __getattr__(self, name):  # anything else is the real time module's
+        import time
+
+        return getattr(time, name)
+
+
+@pytest.fixture
+def clock(monkeypatch):
+    c = FakeClock()
+    monkeypatch.setattr(playback_mod, "time", c)
+    return c
+
+
 @pytest.fixture
 def silent(monkeypatch):
     monkeypatch.setenv("FURITSUKE_NO_AUDIO", "1")
 
 
 @pytest.fixture
-def pb(qtbot, silent):
+def pb(qtbot, silent, clock):
     p = Playback()
     yield p
     p.close()
 
 
-def test_audio_unavailable_is_announced_once_and_the_silent_clock_runs(qtbot, silent):
+HANG = 30000  # ms: a wait for timer ticks fails only if they stop coming (a hang), never for being slow
+
+
+def test_audio_unavailable_is_announced_once_and_the_silent_clock_runs(qtbot, silent, clock):
     p = Playback()
     reasons = []
     p.audioUnavailable.connect(reasons.append)
@@ -51,18 +81,18 @@ def test_audio_unavailable_is_announced_once_and_the_silent_clock_runs(qtbot, si
     p.load(song)
     p.load(ToneSong())
     p.play()
-    qtbot.wait(150)
+    clock.advance(0.15)
     p.pause()
     assert len(reasons) == 1
     assert "FURITSUKE_NO_AUDIO" in reasons[0]
     assert p.audio_unavailable_reason() == reasons[0]
     assert not p.audio_active()
     assert song.audio_calls == 0  # no audio decoded when it cannot be played
-    assert p.position() > 0.0
+    assert p.position() == pytest.approx(0.15)
     p.close()
 
 
-def test_play_advances_by_about_the_elapsed_time(qtbot, pb):
+def test_play_advances_by_the_elapsed_time(qtbot, pb, clock):
     pb.load(ToneSong(10.0))
     positions, states = [], []
     pb.positionChanged.connect(positions.append)
@@ -71,35 +101,39 @@ def test_play_advances_by_about_the_elapsed_time(qtbot, pb):
     assert pb.position() == 0.0 and not pb.is_playing()
     pb.play()
     assert pb.is_playing() and states == [True]
-    qtbot.wait(400)
+    clock.advance(0.4)
     pos = pb.position()
-    assert 0.2 < pos < 1.5, pos
-    # ~60 Hz updates while playing, never going backwards
-    assert len(positions) >= 6
+    assert pos == pytest.approx(0.4)
+    # the position is sent on every timer tick while playing, never going backwards
+    for _ in range(6):
+        n = len(positions)
+        clock.advance(0.01)
+        qtbot.waitUntil(lambda: len(positions) > n, timeout=HANG)
     assert all(b >= a for a, b in zip(positions, positions[1:]))
-    assert positions[-1] <= pos
+    assert positions[-1] == pytest.approx(0.46)
 
 
-def test_pause_holds_the_position(qtbot, pb):
+def test_pause_holds_the_position(qtbot, pb, clock):
     pb.load(ToneSong(10.0))
     states = []
     pb.stateChanged.connect(states.append)
     pb.play()
-    qtbot.wait(200)
+    clock.advance(0.2)
     pb.pause()
     held = pb.position()
+    assert held == pytest.approx(0.2)
     assert not pb.is_playing() and states == [True, False]
-    qtbot.wait(250)
+    clock.advance(0.25)
     assert pb.position() == held
     pb.toggle()
     assert pb.is_playing()
-    qtbot.wait(200)
-    assert pb.position() > held
+    clock.advance(0.2)
+    assert pb.position() == pytest.approx(held + 0.2)
     pb.toggle()
     assert not pb.is_playing()
 
 
-def test_seek_jumps_and_clamps(qtbot, pb):
+def test_seek_jumps_and_clamps(qtbot, pb, clock):
     pb.load(ToneSong(10.0))
     seen = []
     pb.positionChanged.connect(seen.append)
@@ -111,24 +145,25 @@ def test_seek_jumps_and_clamps(qtbot, pb):
     assert pb.position() == 10.0
     pb.seek(2.0)
     pb.play()
-    qtbot.wait(150)
+    clock.advance(0.15)
     pb.seek(7.0)
-    assert 7.0 <= pb.position() < 7.5
-    qtbot.wait(150)
-    assert 7.05 < pb.position() < 8.5
+    assert pb.position() == 7.0
+    clock.advance(0.15)
+    assert pb.position() == pytest.approx(7.15)
 
 
-def test_stops_at_the_end_and_play_again_restarts(qtbot, pb):
+def test_stops_at_the_end_and_play_again_restarts(qtbot, pb, clock):
     pb.load(ToneSong(0.3))
     states, positions = [], []
     pb.stateChanged.connect(states.append)
     pb.positionChanged.connect(positions.append)
     pb.play()
-    qtbot.waitUntil(lambda: not pb.is_playing(), timeout=5000)
+    clock.advance(0.5)
+    qtbot.waitUntil(lambda: not pb.is_playing(), timeout=HANG)
     assert states == [True, False]
     assert pb.position() == pytest.approx(0.3)
     assert positions[-1] == pytest.approx(0.3)
-    qtbot.wait(100)
+    clock.advance(0.1)
     assert pb.position() == pytest.approx(0.3)  # stays stopped at the end
     pb.play()
     assert pb.is_playing()
@@ -206,12 +241,12 @@ def test_audio_callback_plays_from_the_cursor_and_pads_the_end(fake_device):
     assert stream.closed
 
 
-def test_position_follows_the_device_clock(qtbot, fake_device):
+def test_position_follows_the_device_clock(qtbot, fake_device, clock):
     p = Playback()
     unavailable = []
     p.audioUnavailable.connect(unavailable.append)
     p.load(ToneSong(4.0, sr=8000))
-    qtbot.waitUntil(lambda: p._pending is not None, timeout=5000)
+    qtbot.waitUntil(lambda: p._pending is not None, timeout=HANG)
     p.seek(1.0)
     p.play()
     assert p.audio_active() and unavailable == []
@@ -223,19 +258,19 @@ def test_position_follows_the_device_clock(qtbot, fake_device):
     stream.pull(400, dac_delay=0.04)
     assert p.position() == pytest.approx(1.0, abs=0.02)
     stream.pull(400, dac_delay=0.04)  # next buffer starts at 1.05 s
-    qtbot.wait(100)
-    # 1.05 - 0.04 + ~0.1 s elapsed since the callback (generous: a loaded machine)
-    assert 1.05 < p.position() < 1.6
+    clock.advance(0.1)
+    # 1.05 - 0.04 + 0.1 s since the callback
+    assert p.position() == pytest.approx(1.11)
     p.pause()
     assert not stream.active and not p.is_playing()
     held = p.position()
-    qtbot.wait(100)
+    clock.advance(0.1)
     assert p.position() == held
     p.close()
     assert stream.closed
 
 
-def test_undecodable_audio_falls_back_to_the_silent_clock(qtbot, fake_device):
+def test_undecodable_audio_falls_back_to_the_silent_clock(qtbot, fake_device, clock):
     class BrokenSong(ToneSong):
         def audio(self):
             raise OSError("song.ogg: not an audio file")
@@ -244,16 +279,16 @@ def test_undecodable_audio_falls_back_to_the_silent_clock(qtbot, fake_device):
     reasons = []
     p.audioUnavailable.connect(reasons.append)
     p.load(BrokenSong(3.0))
-    qtbot.waitUntil(lambda: p._pending is not None, timeout=5000)
+    qtbot.waitUntil(lambda: p._pending is not None, timeout=HANG)
     p.play()
     assert p.is_playing() and not p.audio_active()
     assert len(reasons) == 1 and "not an audio file" in reasons[0]
-    qtbot.wait(150)
-    assert p.position() > 0.05  # the silent clock runs
+    clock.advance(0.15)
+    assert p.position() == pytest.approx(0.15)  # the silent clock runs
     p.close()
 
 
-def test_audio_that_arrives_after_play_takes_over_at_the_current_position(qtbot, fake_device):
+def test_audio_that_arrives_after_play_takes_over_at_the_current_position(qtbot, fake_device, clock):
     import threading
 
     release = threading.Event()
@@ -267,14 +302,14 @@ def test_audio_that_arrives_after_play_takes_over_at_the_current_position(qtbot,
     p.load(SlowSong(4.0, sr=8000))
     p.play()
     assert not p.audio_active()  # still decoding: silent clock
-    qtbot.wait(200)
+    clock.advance(0.2)
     release.set()
-    qtbot.waitUntil(p.audio_active, timeout=5000)
+    qtbot.waitUntil(p.audio_active, timeout=HANG)
     stream = fake_device.instances[-1]
     assert stream.active
     # The stream starts where the silent clock had got to, not at 0.
     samples = ToneSong(4.0, sr=8000).audio()[0]
     start = p._audio._cursor
-    assert 0.15 < start / 8000 < 1.5
+    assert start == round(0.2 * 8000)
     np.testing.assert_array_equal(stream.pull(100), samples[start:start + 100])
     p.close()

@@ -175,20 +175,30 @@ def _extra_checks(name: str, data: BvhData) -> None:
 # ---------------------------------------------------------------------------
 @contextmanager
 def no_hang(seconds: float = 60.0):
-    """Fail (instead of hanging the suite) if the block has not answered after ``seconds``.
+    """Fail (instead of hanging the suite) if the block has used ``seconds`` of this
+    process's CPU time without answering, or ten times that (at least ten minutes)
+    of wall-clock time (a hang that sleeps).
 
     A guard against hangs, far above any expected time; not a timing assertion.
+    CPU time, because a busy machine (a suite taking 14 minutes instead of 8)
+    slows the wall clock of a block that is not hanging at all.
     """
-    def boom(*_):
-        raise TimeoutError(f"no answer after {seconds:g} s: a hang")
+    wall = max(600.0, 10.0 * seconds)
 
-    old = signal.signal(signal.SIGALRM, boom)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    def boom(signum, _frame):
+        what = f"{seconds:g} s of CPU time" if signum == signal.SIGPROF else f"{wall:g} s"
+        raise TimeoutError(f"no answer after {what}: a hang")
+
+    old = {sig: signal.signal(sig, boom) for sig in (signal.SIGPROF, signal.SIGALRM)}
+    signal.setitimer(signal.ITIMER_PROF, seconds)
+    signal.setitimer(signal.ITIMER_REAL, wall)
     try:
         yield
     finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
         signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
 
 
 def assert_clear(err: InputError, path) -> None:

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import fuzz_seed
 
 import engine.library as L
 from engine.bvh import write_bvh
@@ -813,6 +814,11 @@ def _run_child(db: Path, paths, kill_at=None, kill_on_commit=None, rng=None):
     return marks, t_ready, kill.get("t"), proc.returncode
 
 
+def _finished(marks) -> bool:
+    """Whether the import child said it had imported everything."""
+    return any(w == "done" for _, w in marks)
+
+
 def _table(db: Path) -> list[tuple]:
     conn = sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro&immutable=1", uri=True)
     try:
@@ -826,7 +832,7 @@ def _table(db: Path) -> list[tuple]:
 def test_import_killed_at_random_moments(tmp_path):
     """Kill an import with SIGKILL at random moments; the library is always usable and whole."""
     runs = int(os.environ.get("FURITSUKE_KILL_RUNS", "6"))
-    seed = int(os.environ.get("FURITSUKE_KILL_SEED", "20261213"))
+    seed = fuzz_seed("FURITSUKE_KILL_SEED", 20261213)
     rng = random.Random(seed)
     paths = _kill_sources(tmp_path)
 
@@ -855,7 +861,17 @@ def test_import_killed_at_random_moments(tmp_path):
         else:  # uniformly between the start and the expected end
             at = rng.uniform(0.0, duration)
             marks, t_ready, t_kill, rc = _run_child(db, paths, kill_at=at)
+            for _ in range(3):  # this child was quicker than the first: kill the next one earlier
+                if not _finished(marks):
+                    break
+                shutil.rmtree(db.parent)
+                db.parent.mkdir()
+                at = rng.uniform(0.0, 0.8 * (marks[-1][0] - t_ready))
+                marks, t_ready, t_kill, rc = _run_child(db, paths, kill_at=at)
             how = f"at {at:.3f} s of {duration:.3f} s"
+        # the kill must land mid-import: a child that finished first would test nothing
+        assert rc == -signal.SIGKILL and not _finished(marks), \
+            f"run {run}: the import child was not killed mid-import (exit {rc}, last said {marks[-1][1] if marks else '-'})"
         before = [w for t, w in marks if t_kill is None or t <= t_kill]
         file = ([w for w in before if w.startswith("importing")] or ["before the first file"])[-1]
         log.append(f"run {run}: killed {how} ({file}, after '{before[-1] if before else '-'}'), exit {rc}")

@@ -322,6 +322,30 @@ class Harness:
         assert sel is None or (0 <= min(sel) and max(sel) < m.n_bars), f"selection {sel} outside {m.n_bars} bars"
         if m.selected_bar is not None:
             m.page(m.selected_bar)  # what the candidate panel reads
+        check_derived(m)
+
+
+_FRESH_PAGES: dict = {}  # (song, library, grid, rho, bar) -> the first page a fresh model derives
+
+
+def check_derived(m: ProjectModel) -> None:
+    """What the snapshot leaves out, the derived state (the cached first pages the
+    candidate panel shows), equals that of a fresh model rebuilt from the
+    document: a cache kept across a grid or settings change shows up here.
+    (A fresh model's first page depends only on the song, library, grid, ρ and
+    bar, so each is derived once per test session.)"""
+    bars = {0, m.n_bars // 2, m.n_bars - 1} | ({m.selected_bar} if m.selected_bar is not None else set())
+    stored = m.sessions()
+    fresh = None
+    for b in sorted(bars - set(stored)):
+        key = (id(m.analysed_song), id(m.library), tuple(sorted(m.grid.items())), float(m.settings["rho"]), b)
+        if key not in _FRESH_PAGES:
+            if fresh is None:
+                fresh = ProjectModel()
+                fresh.apply_loaded(m.to_json(), None, m.analysed_song, m.library, m.library_path)
+                assert fresh.grid == m.grid and fresh.n_bars == m.n_bars
+            _FRESH_PAGES[key] = fresh.page(b)
+        assert m.page(b) == _FRESH_PAGES[key], f"bar {b + 1} shows other candidates than a fresh model of the project"
 
 
 def run(m: ProjectModel, ops) -> Harness:

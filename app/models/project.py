@@ -103,8 +103,25 @@ class ProjectModel(QObject):
         self._first_entries: dict[int, dict] = {}  # derived first pages (not state)
         self._fitted: dict = {}
         self._is_demo = False
+        self._revisions: dict[str, int] = {}  # see revision()
 
     # ------------------------------------------------------------------ reading
+    def revision(self, *aspects: str) -> tuple:
+        """Counters that change whenever what they name changes, for a background
+        job to tell whether its result still fits (``JobManager.start(...,
+        valid_while=...)``): ``"song"`` (the song or its grid), ``"library"``,
+        ``"bars"``, ``"locks"`` (the locked assignments), ``"dance"``,
+        ``"settings:<key>"``, ``"session:<bar>"`` (that bar's search; also
+        changed when every bar's is replaced)."""
+        r = self._revisions
+        return tuple((r.get("sessions", 0), r.get(a, 0)) if a.startswith("session:") else r.get(a, 0) for a in aspects)
+
+    def _bump(self, *aspects: str) -> None:
+        for a in aspects:
+            self._revisions[a] = self._revisions.get(a, 0) + 1
+
+    _NEW_TIMELINE = ("song", "bars", "locks", "sessions", "dance")
+
     @property
     def is_demo(self) -> bool:
         """Whether this is the built-in demo (not a project of the user's yet)."""
@@ -185,11 +202,14 @@ class ProjectModel(QObject):
     def set_bar_states(self, changes: dict[int, BarState]) -> None:
         if not changes:
             return
+        locks = self.locked_assignments()
         for i, st in changes.items():
             self._bars[i] = st
+        self._bump("bars", *(["locks"] if self.locked_assignments() != locks else []))
         self.barsChanged.emit()
 
     def set_session(self, bar: int, entry: Optional[dict]) -> None:
+        self._bump(f"session:{bar}")
         if entry is None:
             self._sessions.pop(bar, None)
         else:
@@ -200,6 +220,7 @@ class ProjectModel(QObject):
         if dance is self.dance:
             return
         self.dance = dance
+        self._bump("dance")
         self.danceChanged.emit()
 
     def grid_state(self) -> dict:
@@ -207,6 +228,7 @@ class ProjectModel(QObject):
         return {"grid": dict(self.grid), "bars": list(self._bars), "sessions": copy.deepcopy(self._sessions), "dance": self.dance}
 
     def set_grid_state(self, state: dict) -> None:
+        self._bump(*self._NEW_TIMELINE)
         self.grid = dict(state["grid"])
         self.song = self.song_for_grid(self.grid)
         self._bars = list(state["bars"])
@@ -225,6 +247,8 @@ class ProjectModel(QObject):
         self.selectionChanged.emit()
 
     def set_settings(self, settings: dict) -> None:
+        self._bump(*(f"settings:{k}" for k in set(settings) | set(self.settings)
+                     if settings.get(k) != self.settings.get(k)))
         self.settings = dict(settings)
         self._invalidate_derived()
         self.settingsChanged.emit()
@@ -273,6 +297,7 @@ class ProjectModel(QObject):
     def set_song(self, song, grid: Optional[dict] = None, *, keep_bars: Optional[list[BarState]] = None) -> None:
         """Install an analysed song. Resets the bars unless ``keep_bars`` (from a
         project file) is given. Not undoable: it starts a new timeline."""
+        self._bump(*self._NEW_TIMELINE)
         self._base_song = song
         self._songs_by_grid = {}
         self.grid = dict(grid or {"bpm": None, "first_downbeat": None})
@@ -298,6 +323,7 @@ class ProjectModel(QObject):
     def set_library(self, library, path=None) -> None:
         # The old library is not closed here: a job may still be reading it; its
         # connection closes when the last reference goes.
+        self._bump("library")
         self.library = library
         self.library_path = None if path is None else str(Path(path).resolve())
         self._invalidate_derived()
@@ -305,6 +331,7 @@ class ProjectModel(QObject):
 
     def reset(self) -> None:
         """An empty project (File → New keeps the library)."""
+        self._bump(*self._NEW_TIMELINE, *(f"settings:{k}" for k in set(self.settings) | set(DEFAULT_SETTINGS)))
         self.project_path = None
         self._base_song = None
         self._songs_by_grid = {}
@@ -491,6 +518,7 @@ class ProjectModel(QObject):
         """Install a parsed (migrated) project document with its song and library
         already opened. The dance is rebuilt afterwards by the caller."""
         self.set_library(library, library_path)
+        self._bump("sessions", *(f"settings:{k}" for k in set(self.settings) | set(DEFAULT_SETTINGS)))
         bars = [BarState.from_json(b) for b in d.get("bars", [])]
         self._sessions = {int(k): v for k, v in (d.get("sessions") or {}).items()}
         self.settings = {**DEFAULT_SETTINGS, **(d.get("settings") or {})}
