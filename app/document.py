@@ -696,6 +696,19 @@ class DocumentController(QObject):
         self.prompter.info(self.tr("Exported %1").replace("%1", str(path)))
         return True
 
+    def export_dance(self, path: str, fmt: str, options: dict) -> None:
+        """Write the dance as ``fmt`` (vmd, vrma, glb, bvh) in the background; progress in the
+        status bar, a target that cannot be written as one line."""
+        from .models import export as export_model
+
+        if self.model.dance is None:
+            self.prompter.show_error(self.tr("Nothing to export yet: press Generate first."))
+            return
+        job = export_model.export_job(self.model.dance.motion, path, fmt, options)
+        self.jobs.start(self.tr("Exporting %1").replace("%1", Path(path).name), job,
+                        lambda p: self.prompter.info(self.tr("Exported %1").replace("%1", str(p))),
+                        lambda msg, *rest: self.prompter.show_error(msg))
+
     # ================================================================== recovery
     def _autosave(self, *_) -> None:
         """Write the recovery file after every change (atomic); remove it when

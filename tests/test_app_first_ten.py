@@ -87,7 +87,9 @@ def test_a_narrow_cell_elides_the_take_name_from_its_start_never_the_number(qtbo
 def test_good_is_unmistakable_and_does_not_change_width(qtbot, demo_model):
     panel = CandidatePanel(demo_model, view_factory=_flat_view_factory)
     qtbot.addWidget(panel)
+    panel.resize(700, 500)  # cells wide enough for the word (a narrow one shows the star alone)
     panel.show()
+    qtbot.waitExposed(panel)
     demo_model.set_selection(0)
     demo_model.put_first_entry(0, *_first_entry(demo_model, 0))
     good = panel.cells[0].good
@@ -300,3 +302,13 @@ def test_help_has_the_workflow_the_shortcuts_and_the_data_folder(qtbot, home):
     for word in ("Open a song", "Click a bar", "Search", "Generate", "Export"):
         assert word in steps
     assert str(home) in dlg.pages["data"].toPlainText()
+
+
+def test_take_short_names_drop_what_a_folder_shares_but_never_a_number():
+    from app.views.candidate_panel import take_short_names
+
+    names = take_short_names(["/m/salsa/60_01_scaled.bvh", "/m/salsa/61_01_scaled.bvh", "/m/cmu/05_20-mb.bvh",
+                              "/m/cmu/05_20-daz.bvh", "/m/cmu/94_01.bvh", "/m/one/take_7.bvh"])
+    assert names["/m/salsa/60_01_scaled.bvh"] == "60_01" and names["/m/salsa/61_01_scaled.bvh"] == "61_01"
+    assert names["/m/cmu/05_20-mb.bvh"] == "05_20-mb" and names["/m/cmu/94_01.bvh"] == "94_01"
+    assert names["/m/one/take_7.bvh"] == "take_7"  # alone in its folder: nothing is shared

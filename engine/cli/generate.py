@@ -1,10 +1,11 @@
 """``furitsuke generate``: fill a song's bars from a library and write the dance.
 
 ``furitsuke generate --db LIB --song SONG [--set BAR=SEGMENT_ID ...] [--music-weight λ]
-[--fps N] [--seed S] [--units m|cm] --out DANCE.bvh|.vmd|.vrma|.glb [--json]
+[--fps N] [--seed S] [--units m|cm] [--grid GRID.json] --out DANCE.bvh|.vmd|.vrma|.glb [--json]
 [--model MODEL.pmx] [--arm-angle DEG] [--leg-ik off|baked] [--no-mesh]``
 
-The format is chosen by ``--out``'s extension (``furitsuke export`` for the options).
+The format is chosen by ``--out``'s extension (.bvh, .vmd, .vrma, .glb; ``furitsuke export``
+for the options); a folder is refused as a folder, another extension as a bad argument.
 
 Bars count from 0. Bad arguments (malformed ``--set``, an unknown segment id, a
 bar outside the song, a bad frame rate) print one line on stderr and exit 2.
@@ -32,6 +33,8 @@ def register(subparsers) -> None:
     p.add_argument("--bpm", type=float, default=None, help="override the song's tempo")
     p.add_argument("--first-downbeat", type=float, default=None, metavar="SECONDS",
                    help="override the song's first downbeat")
+    p.add_argument("--grid", default=None, metavar="GRID.json",
+                   help="beat-by-beat corrections of the song's grid (as in song analyze --grid)")
     p.add_argument("--out", required=True, metavar="DANCE.bvh",
                    help="where to write the dance: .bvh, .vmd (MMD), .vrma (VRM) or .glb (Blender, Unity)")
     add_export_options(p)
@@ -68,11 +71,14 @@ def _generate(args) -> int:
     from ..export import FORMATS, export_motion, format_for
     from ..library import Library
     from ..song import Song
+    from .song import with_grid_file
 
     try:
         locked = parse_sets(args.set)
     except ValueError as err:
         return _usage_error(str(err))
+    if Path(args.out).is_dir():
+        raise InputError(args.out, "is a folder; give a file name for the dance (.bvh, .vmd, .vrma or .glb)")
     fmt = format_for(args.out)
     if fmt is None:
         return _usage_error(f"--out {args.out!r}: the extension must be one of {', '.join(FORMATS.values())}")
@@ -85,7 +91,7 @@ def _generate(args) -> int:
         return _usage_error(f"--music-weight {args.music_weight:g} must be >= 0")
     if not Path(args.db).is_file():
         raise InputError(args.db, "no such library file")
-    song = Song.load(args.song, bpm=args.bpm, first_downbeat=args.first_downbeat)
+    song = with_grid_file(Song.load(args.song, bpm=args.bpm, first_downbeat=args.first_downbeat), args.grid)
     n_bars = len(song.bar_beats)
     with Library.open(args.db) as lib:
         known = set(int(i) for i in lib.ids)
