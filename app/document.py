@@ -493,21 +493,13 @@ class DocumentController(QObject):
         song_d, lib_d = d["song"] or {}, d["library"] or {}
         song_path = project_io.resolve_from_project(song_d.get("path"), project_path, song_d.get("abs_path"))
         lib_path = project_io.resolve_from_project(lib_d.get("path"), project_path, lib_d.get("abs_path"))
-        start_dir = str(Path(self.model.project_path).parent) if self.model.project_path else ""
-        relocated = False
-        if lib_path and not os.path.isfile(lib_path):
-            # opening would create an empty library and orphan every assignment
-            found = self.prompter.locate_file("library", lib_path, start_dir)
-            if found is None:
-                self.prompter.show_error(str(InputError(lib_path, "the project's motion library was not found")))
-                return
-            lib_path, relocated = found, True
-        if song_path and not os.path.isfile(song_path):
-            found = self.prompter.locate_file("song", song_path, start_dir)
-            if found is None:
-                self.prompter.show_error(str(InputError(song_path, "the project's song was not found")))
-                return
-            song_path, relocated = found, True
+        try:
+            # a missing library: opening would create an empty one and orphan every assignment
+            lib_path, lib_moved = self._locate("library", lib_path, "the project's motion library was not found")
+            song_path, song_moved = self._locate("song", song_path, "the project's song was not found")
+        except LookupError:
+            return
+        relocated = lib_moved or song_moved
 
         def with_library(library):
             self._open_project_with(d, path, project_path, song_path, song_d, library, lib_path,
@@ -517,6 +509,19 @@ class DocumentController(QObject):
             self._open_library(lib_path, with_library)
         else:
             with_library(None)
+
+    def _locate(self, kind: str, path: Optional[str], missing: str) -> tuple[Optional[str], bool]:
+        """``(path, relocated)``: the project's song or library (``kind``) where it
+        is, else where the user finds it now; ``LookupError`` when they do not
+        (told ``missing``)."""
+        if not path or os.path.isfile(path):
+            return path, False
+        start_dir = str(Path(self.model.project_path).parent) if self.model.project_path else ""
+        found = self.prompter.locate_file(kind, path, start_dir)
+        if found is None:
+            self.prompter.show_error(str(InputError(path, missing)))
+            raise LookupError(path)
+        return found, True
 
     def _open_project_with(self, d, path, project_path, song_path, song_d, library, lib_path, *,
                            restored, relocated, from_file) -> None:

@@ -274,6 +274,7 @@ class Harness:
                 if not self.redo():
                     break
         self.check()
+        check_derived(m)  # once per operation (an undo of 3 steps included)
         self.trace.append(state(m))
 
     def undo(self) -> bool:
@@ -322,7 +323,6 @@ class Harness:
         assert sel is None or (0 <= min(sel) and max(sel) < m.n_bars), f"selection {sel} outside {m.n_bars} bars"
         if m.selected_bar is not None:
             m.page(m.selected_bar)  # what the candidate panel reads
-        check_derived(m)
 
 
 _FRESH_PAGES: dict = {}  # (song, library, grid, rho, bar) -> the first page a fresh model derives
