@@ -22,7 +22,7 @@ seconds = float(os.environ.get("FURITSUKE_MONKEY_SECONDS", "20"))
 log_path = Path(os.environ["FURITSUKE_MONKEY_LOG"])
 files = json.loads(os.environ.get("FURITSUKE_MONKEY_FILES", "{}"))
 rng = random.Random(seed)
-window.interactive = False  # no modal questions: the monkey answers nothing
+window.prompter.interactive = False  # no modal questions: the monkey answers nothing
 # A file dialog is a user pressing Cancel (the monkey drops files instead).
 QFileDialog.getOpenFileName = staticmethod(lambda *a, **k: ("", ""))
 QFileDialog.getSaveFileName = staticmethod(lambda *a, **k: ("", ""))
@@ -137,16 +137,16 @@ def search_set_generate():
     what = rng.choice(["search", "set", "generate", "mark"])
     note(f"do {what}")
     if what == "search":
-        window.do_search()
+        window.search()
     elif what == "set":
         page = m.page(m.selected_bar) if m.selected_bar is not None and m.ready else []
         if page:
             m.set_selected_candidate(rng.choice(page))
-        window.do_set()
+        window.document.set_candidate()
     elif what == "generate":
-        window.do_generate()
+        window.document.generate()
     elif m.selected_bar is not None and m.ready and m.page(m.selected_bar):
-        window.do_mark(rng.choice(m.page(m.selected_bar)), rng.random() < 0.7)
+        window.document.mark(rng.choice(m.page(m.selected_bar)), rng.random() < 0.7)
 
 
 GESTURES = [(click, 30), (click_timeline, 12), (drag, 8), (key, 25), (undo_redo, 8), (drop, 3),
@@ -160,7 +160,7 @@ def step():
         window.jobs.cancel_all()
         window.wait_idle(60)
         window.undo_stack.setClean()
-        window._restored_dirty = False
+        window.document.set_clean()
         QTimer.singleShot(0, app.quit)
         return
     rng.choice(choices)()

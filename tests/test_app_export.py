@@ -23,9 +23,9 @@ def window(qtbot, home):  # noqa: F811
     qtbot.addWidget(win)
     win.show()
     qtbot.waitExposed(win)
-    win.load_demo()
+    win.document.load_demo()
     assert win.wait_idle(300)
-    win.do_generate()
+    win.document.generate()
     assert win.wait_idle(300)
     assert win.model.dance is not None
     yield win
@@ -48,11 +48,11 @@ def _accepting(monkeypatch, fmt, path, **fields):
 def test_file_export_writes_each_format_in_the_background(window, monkeypatch, tmp_path, fmt):
     out = tmp_path / f"dance.{fmt}"
     _accepting(monkeypatch, fmt, out)
-    window.interactive = True  # the dialog is the point here; its exec is answered above
+    window.prompter.interactive = True  # the dialog is the point here; its exec is answered above
     seen = []
     window.jobs.jobProgress.connect(lambda frac, msg: seen.append(msg))
     window.act_export.trigger()
-    window.interactive = False
+    window.prompter.interactive = False
     assert window.wait_idle(120)
     assert out.is_file() and out.stat().st_size > 1000, window.errors
     assert seen  # the status bar's progress bar was fed
@@ -64,9 +64,9 @@ def test_export_remembers_the_last_format_and_folder(window, monkeypatch, tmp_pa
     folder = tmp_path / "exports"
     folder.mkdir()
     _accepting(monkeypatch, "glb", folder / "mine.glb")
-    window.interactive = True
+    window.prompter.interactive = True
     window.act_export.trigger()
-    window.interactive = False
+    window.prompter.interactive = False
     assert window.wait_idle(120)
     again = ExportDialog(app_settings.settings())
     assert again.fmt() == "glb"

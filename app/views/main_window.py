@@ -525,7 +525,7 @@ class MainWindow(QMainWindow):
             self.show_error(self.tr("Nothing to export yet: press Generate first."))
             return
         dialog = ExportDialog(app_settings.settings(), self.export_suggestion(), self)
-        if self.interactive and dialog.exec() == QDialog.Accepted:
+        if self.prompter.interactive and dialog.exec() == QDialog.Accepted:
             c = dialog.choice()
             self.export_dance(c.path, c.fmt, c.options)
 
