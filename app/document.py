@@ -268,16 +268,14 @@ class DocumentController(QObject):
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(str(err))
             return
-        library, song = m.library, m.song
-
         def done(after):
-            if m.library is not library or m.song is not song or m.session_entry(bar) != before:
-                return  # another edit of this bar came first; this press is void
             if not after["page"]:
                 self.prompter.info(self.tr("Every candidate of this bar has been shown."))
             self.push(SearchCommand(m, bar, before, after, more_like=more_like))
 
-        self.jobs.start(self.tr("Searching"), job, done)
+        # another edit of this bar (or a new song, grid or library) first: this press is void
+        self.jobs.start(self.tr("Searching"), job, done,
+                        valid_while=lambda: m.revision("song", "library", f"session:{bar}"))
 
     def derive_page(self, bar: int) -> None:
         """A bar's first page, computed on a worker (once per bar)."""
@@ -296,7 +294,9 @@ class DocumentController(QObject):
             self.prompter.show_error(message)
 
         self.jobs.start(self.tr("Finding candidates"), job, done, on_error=failed,
-                        on_cancel=lambda: self._pages_pending.discard(bar))
+                        on_cancel=lambda: self._pages_pending.discard(bar),
+                        valid_while=lambda: m.revision("song", "library", "settings:rho"),
+                        on_stale=lambda: self._pages_pending.discard(bar))
 
     def mark(self, seg_id: int, good: bool, kind: str = "good") -> None:
         """Mark a candidate of the selected bar Good (``kind`` "good") or Not like
@@ -367,19 +367,19 @@ class DocumentController(QObject):
         if not m.ready:
             self.prompter.show_error(self.tr("Open a song and a library with moves before generating."))
             return
-        (library, song, locked), job = project_model.generate_job(m)
-        made_with = {k: m.settings[k] for k in ("music_weight", "fps")}
+        _, job = project_model.generate_job(m)
 
         def done(dance):
-            changed = {k: m.settings[k] for k in made_with} != made_with  # the dance would not be what Settings say
-            if m.song is not song or m.library is not library or m.locked_assignments() != locked or changed:
-                self.prompter.info(self.tr("The bars or settings changed while generating; press Generate again."))
-                return
             self.push(GenerateCommand(m, dance))
             self.prompter.info(generated_message(self.tr, dance))
 
+        # the dance would not be what the bars and Settings say if these changed meanwhile
         self.jobs.start(self.tr("Generating"), job, done,
-                        on_cancel=lambda: self.prompter.info(self.tr("Generate cancelled")))
+                        on_cancel=lambda: self.prompter.info(self.tr("Generate cancelled")),
+                        valid_while=lambda: m.revision("song", "library", "locks", "settings:music_weight",
+                                                       "settings:fps"),
+                        on_stale=lambda: self.prompter.info(
+                            self.tr("The bars or settings changed while generating; press Generate again.")))
 
     # ================================================================== arrivals
     def confirm_discard(self) -> bool:
@@ -519,21 +519,13 @@ class DocumentController(QObject):
         song_d, lib_d = d["song"] or {}, d["library"] or {}
         song_path = project_io.resolve_from_project(song_d.get("path"), project_path, song_d.get("abs_path"))
         lib_path = project_io.resolve_from_project(lib_d.get("path"), project_path, lib_d.get("abs_path"))
-        start_dir = str(Path(self.model.project_path).parent) if self.model.project_path else ""
-        relocated = False
-        if lib_path and not os.path.isfile(lib_path):
-            # opening would create an empty library and orphan every assignment
-            found = self.prompter.locate_file("library", lib_path, start_dir)
-            if found is None:
-                self.prompter.show_error(str(InputError(lib_path, "the project's motion library was not found")))
-                return
-            lib_path, relocated = found, True
-        if song_path and not os.path.isfile(song_path):
-            found = self.prompter.locate_file("song", song_path, start_dir)
-            if found is None:
-                self.prompter.show_error(str(InputError(song_path, "the project's song was not found")))
-                return
-            song_path, relocated = found, True
+        try:
+            # a missing library: opening would create an empty one and orphan every assignment
+            lib_path, lib_moved = self._locate("library", lib_path, "the project's motion library was not found")
+            song_path, song_moved = self._locate("song", song_path, "the project's song was not found")
+        except LookupError:
+            return
+        relocated = lib_moved or song_moved
 
         def with_library(library):
             self._open_project_with(d, path, project_path, song_path, song_d, library, lib_path,
@@ -543,6 +535,19 @@ class DocumentController(QObject):
             self._open_library(lib_path, with_library)
         else:
             with_library(None)
+
+    def _locate(self, kind: str, path: Optional[str], missing: str) -> tuple[Optional[str], bool]:
+        """``(path, relocated)``: the project's song or library (``kind``) where it
+        is, else where the user finds it now; ``LookupError`` when they do not
+        (told ``missing``)."""
+        if not path or os.path.isfile(path):
+            return path, False
+        start_dir = str(Path(self.model.project_path).parent) if self.model.project_path else ""
+        found = self.prompter.locate_file(kind, path, start_dir)
+        if found is None:
+            self.prompter.show_error(str(InputError(path, missing)))
+            raise LookupError(path)
+        return found, True
 
     def _open_project_with(self, d, path, project_path, song_path, song_d, library, lib_path, *,
                            restored, relocated, from_file) -> None:
@@ -672,13 +677,9 @@ class DocumentController(QObject):
         if not assignments or not m.ready or len(assignments) != m.n_bars:
             return
         fixed = {i: int(s) for i, s in enumerate(assignments)}
-        (library, song, _), job = project_model.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
-
-        def done(dance):
-            if m.song is song and m.library is library:
-                m.set_dance(dance)
-
-        self.jobs.start(self.tr("Rebuilding the dance"), job, done)
+        _, job = project_model.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
+        self.jobs.start(self.tr("Rebuilding the dance"), job, m.set_dance,
+                        valid_while=lambda: m.revision("song", "library"))
 
     # ================================================================== saving
     def save(self) -> bool:
