@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .messages import msg
 from .errors import InputError
 from .progress import NULL, Progress
 
@@ -151,24 +152,26 @@ def _ffprobe(path: Path) -> AudioInfo | None:
 
 def _check_format(path: Path, info: AudioInfo) -> None:
     if not 1 <= info.channels <= 1024:
-        raise InputError(path, f"cannot be decoded: its header says it has {info.channels} channels (is it damaged?)")
+        raise InputError(path, msg("audio.bad_channels", "cannot be decoded: its header says it has {channels} "
+                                   "channels (is it damaged?)", channels=info.channels))
     if not MIN_RATE <= info.sample_rate <= MAX_RATE:
-        raise InputError(path, f"cannot be used: its header gives a sample rate of {info.sample_rate} Hz "
-                               f"(audio files use {MIN_RATE}-{MAX_RATE} Hz; is the header damaged?)")
+        raise InputError(path, msg("audio.bad_rate", "cannot be used: its header gives a sample rate of {rate} Hz "
+                                   "(audio files use {low}-{high} Hz; is the header damaged?)",
+                                   rate=info.sample_rate, low=MIN_RATE, high=MAX_RATE))
 
 
 def _sniff(head: bytes) -> str | None:
-    """The container a file's first bytes announce ("a WAV", "a FLAC", ...), or None."""
+    """The container a file's first bytes announce ("WAV", "FLAC", ...), or None."""
     if head[:4] in (b"RIFF", b"RIFX", b"RF64") and head[8:12] == b"WAVE":
-        return "a WAV"
+        return "WAV"
     if head[:4] == b"fLaC":
-        return "a FLAC"
+        return "FLAC"
     if head[:4] == b"OggS":
-        return "an Ogg"
+        return "Ogg"
     if head[:4] == b"FORM" and head[8:12] in (b"AIFF", b"AIFC"):
-        return "an AIFF"
+        return "AIFF"
     if head[:3] == b"ID3" or (len(head) > 1 and head[0] == 0xFF and head[1] & 0xE0 == 0xE0):
-        return "an MP3"
+        return "MP3"
     return None
 
 
@@ -182,19 +185,20 @@ def _wav_problem(head: bytes) -> str:
         cid, size = head[pos:pos + 4], struct.unpack(end + "I", head[pos + 4:pos + 8])[0]
         if cid == b"fmt ":
             if size < 16 or pos + 24 > len(head):
-                return "its format header is cut short"
+                return msg("audio.wav_fmt_short", "its format header is cut short")
             tag, ch, rate, _, _, bits = struct.unpack(end + "HHIIHH", head[pos + 8:pos + 24])
             if ch == 0 or ch > 1024:
-                return f"its header says it has {ch} channels"
+                return msg("audio.wav_channels", "its header says it has {channels} channels", channels=ch)
             if rate == 0:
-                return "its header gives a sample rate of 0 Hz"
+                return msg("audio.wav_rate_zero", "its header gives a sample rate of 0 Hz")
             if bits == 0 or bits > 64:
-                return f"its header says {bits} bits per sample"
+                return msg("audio.wav_bits", "its header says {bits} bits per sample", bits=bits)
             if tag not in (0x0001, 0x0002, 0x0003, 0x0006, 0x0007, 0x0011, 0x0031, 0x0055, 0xFFFE):
-                return f"it uses an encoding Furitsuke cannot decode (WAV format code 0x{tag:04X})"
-            return "its header or its audio data is damaged"
+                return msg("audio.wav_encoding", "it uses an encoding Furitsuke cannot decode "
+                           "(WAV format code 0x{tag:04X})", tag=tag)
+            return msg("audio.wav_damaged", "its header or its audio data is damaged")
         pos += 8 + size + (size & 1)
-    return "its header is damaged (no format chunk where one should be)"
+    return msg("audio.wav_no_fmt", "its header is damaged (no format chunk where one should be)")
 
 
 def _looks_like_text(head: bytes) -> bool:
@@ -216,25 +220,30 @@ def _undecodable(path: Path) -> str:
     except OSError:
         head = b""
     kind = _sniff(head)
-    if kind == "a WAV":
-        return f"cannot be decoded: it looks like a WAV file, but {_wav_problem(head)}"
+    if kind == "WAV":
+        return msg("audio.bad_wav", "cannot be decoded: it looks like a WAV file, but {why}", why=_wav_problem(head))
     if kind:
-        return f"cannot be decoded: it looks like {kind} file, but it is damaged or cut short"
+        return msg("audio.damaged_kind", "cannot be decoded: it looks like {a} {kind} file, but it is damaged "
+                   "or cut short", a="an" if kind[0] in "AEIOUM" else "a", kind=kind)
     if _looks_like_text(head):
-        return "cannot be decoded: it contains text, not audio"
+        return msg("audio.text", "cannot be decoded: it contains text, not audio")
     if _ffprobe_bin():
-        return "cannot be decoded: it is not in an audio format Furitsuke or ffmpeg can read"
-    return ("cannot be decoded: it is not in an audio format Furitsuke reads (WAV, FLAC, Ogg, MP3); "
-            "installing ffmpeg adds more formats")
+        return msg("audio.unknown_format_ffmpeg", "cannot be decoded: it is not in an audio format Furitsuke "
+                   "or ffmpeg can read")
+    return msg("audio.unknown_format", "cannot be decoded: it is not in an audio format Furitsuke reads "
+               "(WAV, FLAC, Ogg, MP3); installing ffmpeg adds more formats")
 
 
 def _stopped_problem(path: Path, stop: _DecodeStopped) -> str:
     if stop.empty:
-        return "contains no audio (0 samples): is it cut short?"
+        return msg("audio.no_samples", "contains no audio (0 samples): is it cut short?")
     if stop.seconds <= 0:
         return _undecodable(path)
-    of = f" of {stop.total:.1f} s" if stop.total and stop.total > stop.seconds else ""
-    return f"is damaged: decoding stopped at {stop.seconds:.1f} s{of}; re-export or re-download it"
+    if stop.total and stop.total > stop.seconds:
+        return msg("audio.stopped_of", "is damaged: decoding stopped at {seconds:.1f} s of {total:.1f} s; "
+                   "re-export or re-download it", seconds=stop.seconds, total=stop.total)
+    return msg("audio.stopped", "is damaged: decoding stopped at {seconds:.1f} s; re-export or re-download it",
+               seconds=stop.seconds)
 
 
 def _block_frames(channels: int) -> int:
@@ -336,7 +345,8 @@ def decode_full(path: Path, info: AudioInfo | None = None) -> tuple[np.ndarray, 
                 info = ff
         return _ff_full(path, info), info.sample_rate
     except MemoryError:
-        raise InputError(path, "is too large to hold in this computer's memory for playback") from None
+        raise InputError(path, msg("audio.too_large_playback", "is too large to hold in this computer's memory "
+                                   "for playback")) from None
 
 
 def _sf_full(path: Path, info: AudioInfo) -> np.ndarray:
@@ -538,9 +548,13 @@ def stream_features(path: Path, progress: Progress = NULL) -> Features:
 
 
 def _too_long(path: Path, seconds: float | None = None) -> InputError:
-    size = f"{seconds / 60:.0f} minutes" if seconds else f"more than {MAX_SECONDS // 60} minutes"
-    return InputError(path, f"is too long ({size}): Furitsuke analyses songs up to {MAX_SECONDS // 60} minutes; "
-                            "cut out the part to dance to")
+    if seconds:
+        return InputError(path, msg("audio.too_long", "is too long ({minutes:.0f} minutes): Furitsuke analyses "
+                                    "songs up to {limit} minutes; cut out the part to dance to",
+                                    minutes=seconds / 60, limit=MAX_SECONDS // 60))
+    return InputError(path, msg("audio.too_long_unknown", "is too long (more than {limit} minutes): Furitsuke "
+                                "analyses songs up to {limit} minutes; cut out the part to dance to",
+                                limit=MAX_SECONDS // 60))
 
 
 def _stream_features(path: Path, info: AudioInfo, progress: Progress) -> Features:
@@ -582,9 +596,10 @@ def _stream_features(path: Path, info: AudioInfo, progress: Progress) -> Feature
     if rs is not None:
         acc.feed(rs.resample_chunk(np.zeros(0, np.float32), last=True))
     if read == 0 or acc.n_samples == 0:
-        raise InputError(path, "contains no audio (0 samples): is it cut short?")
+        raise InputError(path, msg("audio.no_samples", "contains no audio (0 samples): is it cut short?"))
     if bad == read:
-        raise InputError(path, "contains no usable audio: every sample is NaN or infinite (a damaged float file?)")
+        raise InputError(path, msg("audio.all_nan", "contains no usable audio: every sample is NaN or infinite "
+                                   "(a damaged float file?)"))
     onset, onset_low, low_energy, chroma, sumsq, mins, maxs = acc.finish()
     return Features(onset, onset_low, low_energy, chroma, sumsq, mins, maxs, acc.n_samples, read / info.sample_rate, info)
 
@@ -607,9 +622,9 @@ def envelope_pyramid(mins: np.ndarray, maxs: np.ndarray, levels=ENV_LEVELS) -> l
 
 def _os_problem(err: OSError) -> str:
     if isinstance(err, PermissionError):
-        return "cannot be read: permission denied (check the file's permissions)"
+        return msg("file.permission", "cannot be read: permission denied (check the file's permissions)")
     words = (err.strerror or type(err).__name__).rstrip(".")
-    return f"cannot be read ({words[0].lower() + words[1:]})"
+    return msg("file.unreadable", "cannot be read ({reason})", reason=words[0].lower() + words[1:])
 
 
 def file_sha256(path: Path) -> str:
@@ -634,17 +649,18 @@ def file_is_readable(path: Path) -> None:
     try:
         st = path.stat()
     except (FileNotFoundError, NotADirectoryError):
-        raise InputError(path, "file not found") from None
+        raise InputError(path, msg("file.not_found", "file not found")) from None
     except ValueError:  # a NUL in the name
-        raise InputError(path, "is not a valid file name") from None
+        raise InputError(path, msg("file.bad_name", "is not a valid file name")) from None
     except OSError as err:
         raise InputError(path, _os_problem(err)) from err
     if stat.S_ISDIR(st.st_mode):
-        raise InputError(path, "is a folder, not an audio file")
+        raise InputError(path, msg("audio.folder", "is a folder, not an audio file"))
     if not stat.S_ISREG(st.st_mode):  # a pipe or device: opening it could block for ever
-        raise InputError(path, "is not a regular file (a device, pipe or socket), not an audio file")
+        raise InputError(path, msg("audio.not_regular", "is not a regular file (a device, pipe or socket), "
+                                   "not an audio file"))
     if st.st_size == 0:
-        raise InputError(path, "is empty (0 bytes)")
+        raise InputError(path, msg("file.empty", "is empty (0 bytes)"))
     try:
         with open(path, "rb") as f:
             f.read(1)

@@ -55,6 +55,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import quat
+from .messages import msg
 from .errors import InputError
 from .skeleton import Motion, Skeleton, forward_kinematics
 from .atomic import replacing
@@ -146,9 +147,11 @@ def _float(tok: str, path, lineno: int, what: str) -> float:
     try:
         v = float(tok)
     except ValueError:
-        raise InputError(path, f"line {lineno}: {what}: {_clip(tok)!r} is not a number") from None
+        raise InputError(path, msg("bvh.field_not_number", "line {line}: {what}: {token} is not a number",
+                                   line=lineno, what=what, token=repr(_clip(tok)))) from None
     if not np.isfinite(v):
-        raise InputError(path, f"line {lineno}: {what}: {_clip(tok)!r} is not a finite number")
+        raise InputError(path, msg("bvh.field_not_finite", "line {line}: {what}: {token} is not a finite number",
+                                   line=lineno, what=what, token=repr(_clip(tok))))
     return v
 
 
@@ -166,8 +169,12 @@ def _parse_header(lines: list[str], path):
     end_owner = -1
 
     def no_block(lineno):
-        what = "End Site" if pending == -2 else f"joint {_clip(names[pending])!r}"
-        return InputError(path, f"line {pending_line}: {what} has no '{{' block (found something else on line {lineno})")
+        if pending == -2:
+            return InputError(path, msg("bvh.end_site_no_block", "line {line}: End Site has no '{{' block (found "
+                                        "something else on line {other})", line=pending_line, other=lineno))
+        return InputError(path, msg("bvh.joint_no_block", "line {line}: joint {name} has no '{{' block (found "
+                                    "something else on line {other})", line=pending_line,
+                                    name=repr(_clip(names[pending])), other=lineno))
 
     for i, raw in enumerate(lines):
         lineno = i + 1
@@ -179,14 +186,16 @@ def _parse_header(lines: list[str], path):
         while k < len(line) and line[k] in "{}":
             if line[k] == "{":
                 if pending is None:
-                    raise InputError(path, f"line {lineno}: '{{' without a joint before it")
+                    raise InputError(path, msg("bvh.brace_without_joint", "line {line}: '{{' without a joint before it",
+                                           line=lineno))
                 stack.append(pending)
                 pending = None
             else:
                 if pending is not None:
                     raise no_block(lineno)
                 if not stack:
-                    raise InputError(path, f"line {lineno}: '}}' closes nothing")
+                    raise InputError(path, msg("bvh.brace_closes_nothing", "line {line}: '}}' closes nothing",
+                                           line=lineno))
                 stack.pop()
             k += 1
             while k < len(line) and line[k].isspace():
@@ -208,19 +217,22 @@ def _parse_header(lines: list[str], path):
         elif up in ("ROOT", "JOINT"):
             if up == "ROOT":
                 if seen_root:
-                    raise InputError(path, f"line {lineno}: a second ROOT (only one skeleton per file is supported)")
+                    raise InputError(path, msg("bvh.second_root", "line {line}: a second ROOT (only one skeleton per file "
+                                               "is supported)", line=lineno))
                 seen_root = True
             elif not stack:
-                raise InputError(path, f"line {lineno}: JOINT outside the ROOT block")
+                raise InputError(path, msg("bvh.joint_outside", "line {line}: JOINT outside the ROOT block", line=lineno))
             if not rest:
-                raise InputError(path, f"line {lineno}: {word} without a name")
+                raise InputError(path, msg("bvh.no_name", "line {line}: {word} without a name", line=lineno, word=word))
             if len(names) >= _MAX_JOINTS:
-                raise InputError(path, f"line {lineno}: more than {_MAX_JOINTS:,} joints (a real skeleton has "
-                                       "a few hundred); is this a BVH file?")
+                raise InputError(path, msg("bvh.too_many_joints", "line {line}: more than {limit:,} joints (a real "
+                                           "skeleton has a few hundred); is this a BVH file?",
+                                           line=lineno, limit=_MAX_JOINTS))
             parent = -1
             if stack:
                 if stack[-1] == -2:
-                    raise InputError(path, f"line {lineno}: JOINT inside an End Site")
+                    raise InputError(path, msg("bvh.joint_in_end_site", "line {line}: JOINT inside an End Site",
+                                               line=lineno))
                 parent = stack[-1]
             names.append(rest)
             parents.append(parent)
@@ -229,20 +241,23 @@ def _parse_header(lines: list[str], path):
             pending, pending_line = len(names) - 1, lineno
         elif up == "END":
             if not stack or stack[-1] == -2:
-                raise InputError(path, f"line {lineno}: End Site outside a joint")
+                raise InputError(path, msg("bvh.end_site_outside", "line {line}: End Site outside a joint",
+                                           line=lineno))
             pending, pending_line = -2, lineno
             end_owner = stack[-1]
         elif up == "OFFSET":
             vals = rest.split()
             if len(vals) != 3:
-                raise InputError(path, f"line {lineno}: OFFSET needs 3 numbers, got {len(vals)}")
+                raise InputError(path, msg("bvh.offset_count", "line {line}: OFFSET needs 3 numbers, got {count}",
+                                           line=lineno, count=len(vals)))
             off = tuple(_float(v, path, lineno, "OFFSET") for v in vals)
             if max(abs(v) for v in off) > _MAX_ABS:
-                raise InputError(path, f"line {lineno}: OFFSET {max(off, key=abs):g} is out of range "
-                                       f"(beyond ±{_MAX_ABS:g}; is this a BVH file?)")
+                raise InputError(path, msg("bvh.offset_range", "line {line}: OFFSET {value:g} is out of range (beyond "
+                                           "±{limit:g}; is this a BVH file?)", line=lineno,
+                                           value=max(off, key=abs), limit=_MAX_ABS))
             owner = pending if pending is not None else (stack[-1] if stack else None)
             if owner is None:
-                raise InputError(path, f"line {lineno}: OFFSET outside a joint")
+                raise InputError(path, msg("bvh.offset_outside", "line {line}: OFFSET outside a joint", line=lineno))
             if owner == -2:
                 end_sites.setdefault(end_owner, np.array(off))
             else:
@@ -251,43 +266,53 @@ def _parse_header(lines: list[str], path):
             vals = rest.split()
             owner = pending if pending is not None else (stack[-1] if stack else None)
             if owner is None or owner == -2:
-                raise InputError(path, f"line {lineno}: CHANNELS outside a joint")
+                raise InputError(path, msg("bvh.channels_outside", "line {line}: CHANNELS outside a joint",
+                                           line=lineno))
             if not vals:
-                raise InputError(path, f"line {lineno}: CHANNELS without a count")
+                raise InputError(path, msg("bvh.channels_no_count", "line {line}: CHANNELS without a count",
+                                           line=lineno))
             try:
                 count = int(vals[0])
             except ValueError:
-                raise InputError(path, f"line {lineno}: CHANNELS count {_clip(vals[0])!r} is not a whole number") from None
+                raise InputError(path, msg("bvh.channels_count_not_int", "line {line}: CHANNELS count {token} is not a "
+                                           "whole number", line=lineno, token=repr(_clip(vals[0])))) from None
             if not 0 <= count <= 6:
-                raise InputError(path, f"line {lineno}: CHANNELS count must be 0 to 6, got {count}")
+                raise InputError(path, msg("bvh.channels_count_range", "line {line}: CHANNELS count must be 0 to 6, got "
+                                           "{count}", line=lineno, count=count))
             if len(vals) - 1 != count:
-                raise InputError(path, f"line {lineno}: CHANNELS says {count} but lists {len(vals) - 1}")
+                raise InputError(path, msg("bvh.channels_mismatch", "line {line}: CHANNELS says {count} but lists {listed}",
+                                           line=lineno, count=count, listed=len(vals) - 1))
             chans = []
             for c in vals[1:]:
                 name = _CHANNEL_NAMES.get(c.lower())
                 if name is None:
-                    raise InputError(path, f"line {lineno}: unknown channel {_clip(c)!r} (known: "
-                                           "Xposition Yposition Zposition Xrotation Yrotation Zrotation)")
+                    raise InputError(path, msg("bvh.unknown_channel", "line {line}: unknown channel {token} (known: "
+                                               "Xposition Yposition Zposition Xrotation Yrotation Zrotation)",
+                                               line=lineno, token=repr(_clip(c))))
                 chans.append(name)
             if len(set(chans)) != len(chans):
-                raise InputError(path, f"line {lineno}: a channel is listed twice")
+                raise InputError(path, msg("bvh.channel_twice", "line {line}: a channel is listed twice", line=lineno))
             channels[owner] = tuple(chans)
         elif up == "MOTION":
             if stack:
-                raise InputError(path, f"line {lineno}: MOTION before the hierarchy is closed (unbalanced braces)")
+                raise InputError(path, msg("bvh.motion_unbalanced", "line {line}: MOTION before the hierarchy is closed "
+                                           "(unbalanced braces)", line=lineno))
             if not names:
-                raise InputError(path, f"line {lineno}: no ROOT joint before MOTION")
+                raise InputError(path, msg("bvh.no_root_before_motion", "line {line}: no ROOT joint before MOTION",
+                                           line=lineno))
             return names, parents, offsets, channels, end_sites
         else:
-            raise InputError(path, f"line {lineno}: unexpected {_clip(word)!r} in the hierarchy")
+            raise InputError(path, msg("bvh.unexpected", "line {line}: unexpected {token} in the hierarchy",
+                                       line=lineno, token=repr(_clip(word))))
         if opens:
             if pending is None:
-                raise InputError(path, f"line {lineno}: '{{' without a joint before it")
+                raise InputError(path, msg("bvh.brace_without_joint", "line {line}: '{{' without a joint before it",
+                                           line=lineno))
             stack.append(pending)
             pending = None
     if not names:
-        raise InputError(path, "not a BVH file (no HIERARCHY/ROOT found)")
-    raise InputError(path, "no MOTION section (file truncated?)")
+        raise InputError(path, msg("bvh.no_root", "not a BVH file (no HIERARCHY/ROOT found)"))
+    raise InputError(path, msg("bvh.no_motion", "no MOTION section (file truncated?)"))
 
 
 _STARTS_BVH = re.compile(r"\s*HIERARCHY\b", re.IGNORECASE)
@@ -354,36 +379,42 @@ def _locate_bad_data(body: str, first_lineno: int, n_ch: int, n_frames: int) -> 
         toks = toks_of(line)
         if vals is None or vals.size != len(toks):
             i = next((i for i, t in enumerate(toks) if _number(t) is None), 0)
-            msg = f"line {lineno}: {_clip(toks[i])!r} is not a number"
             if k == last and i == len(toks) - 1:
-                msg += " (the file ends in the middle of it: truncated?)"
-            return msg
+                return msg("bvh.data_not_number_end", "line {line}: {token} is not a number (the file ends in "
+                           "the middle of it: truncated?)", line=lineno, token=repr(_clip(toks[i])))
+            return msg("bvh.data_not_number", "line {line}: {token} is not a number", line=lineno,
+                       token=repr(_clip(toks[i])))
         if not np.all(np.isfinite(vals)):
             bad = toks[int(np.argmax(~np.isfinite(vals)))]
-            return f"line {lineno}: {_clip(bad)!r} is not a finite number"
+            return msg("bvh.data_not_finite", "line {line}: {token} is not a finite number", line=lineno,
+                       token=repr(_clip(bad)))
         if len(toks) != n_ch:
-            msg = f"line {lineno}: frame {frame} has {len(toks)} values, the hierarchy declares {n_ch} channels"
             if k == last and len(toks) < n_ch:
-                msg += " (the last frame is cut short: file truncated?)"
-            return msg
+                return msg("bvh.frame_values_end", "line {line}: frame {frame} has {values} values, the hierarchy "
+                           "declares {channels} channels (the last frame is cut short: file truncated?)",
+                           line=lineno, frame=frame, values=len(toks), channels=n_ch)
+            return msg("bvh.frame_values", "line {line}: frame {frame} has {values} values, the hierarchy "
+                       "declares {channels} channels", line=lineno, frame=frame, values=len(toks), channels=n_ch)
         big = np.abs(vals) > _MAX_ABS
         if np.any(big):
-            return (f"line {lineno}: {_clip(toks[int(np.argmax(big))])!r} is out of range "
-                    f"(beyond ±{_MAX_ABS:g}; is this a BVH file?)")
+            return msg("bvh.data_range", "line {line}: {token} is out of range (beyond ±{limit:g}; is this a "
+                       "BVH file?)", line=lineno, token=repr(_clip(toks[int(np.argmax(big))])), limit=_MAX_ABS)
         frame += 1
     if frame < n_frames:
         return _truncated(n_frames, frame)
-    return "the motion data cannot be read as numbers"
+    return msg("bvh.data_unreadable", "the motion data cannot be read as numbers")
 
 
 def _truncated(n_frames: int, found: int) -> str:
     if found == 0:
-        return f"header says {n_frames} frames but the file has no motion data after it (file truncated?)"
-    return f"header says {n_frames} frames but the data has only {found} (file truncated?)"
+        return msg("bvh.no_data", "header says {frames} frames but the file has no motion data after it "
+                   "(file truncated?)", frames=n_frames)
+    return msg("bvh.truncated", "header says {frames} frames but the data has only {found} (file truncated?)",
+               frames=n_frames, found=found)
 
 
 def _decode(raw: bytes) -> tuple[str, str | None]:
-    """Text and a warning (or None). The motion block is ASCII; joint names may be
+    """Text and the encoding it was guessed to be when it is not a text encoding (or None). The motion block is ASCII; joint names may be
     UTF-8, Shift-JIS (MMD tools) or, from old Windows exporters, Windows-1252."""
     if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
         try:
@@ -401,11 +432,10 @@ def _decode(raw: bytes) -> tuple[str, str | None]:
             return text, None
     except UnicodeDecodeError:
         pass
-    note = "joint names are neither UTF-8 nor Shift-JIS text; read as {}, so they may be misspelt"
     try:
-        return raw.decode("cp1252"), note.format("Windows-1252")
+        return raw.decode("cp1252"), "Windows-1252"
     except UnicodeDecodeError:
-        return raw.decode("latin-1"), note.format("Latin-1")
+        return raw.decode("latin-1"), "Latin-1"
 
 
 def read_bvh(path) -> BvhData:
@@ -418,7 +448,7 @@ def read_bvh(path) -> BvhData:
     try:
         return _read_bvh(path)
     except MemoryError:
-        raise InputError(path, "too large to read into memory") from None
+        raise InputError(path, msg("bvh.too_large_memory", "too large to read into memory")) from None
 
 
 def _read_bvh(path: str) -> BvhData:
@@ -426,29 +456,32 @@ def _read_bvh(path: str) -> BvhData:
     try:
         st = p.stat()
         if stat.S_ISDIR(st.st_mode):
-            raise InputError(path, "is a folder, not a BVH file")
+            raise InputError(path, msg("bvh.folder", "is a folder, not a BVH file"))
         if not stat.S_ISREG(st.st_mode):
-            raise InputError(path, "is not a regular file (a device or a pipe?)")
+            raise InputError(path, msg("file.not_regular", "is not a regular file (a device or a pipe?)"))
         if st.st_size > _MAX_FILE_BYTES:
-            raise InputError(path, f"too large ({st.st_size / 2**20:,.0f} MB; BVH files up to "
-                                   f"{_MAX_FILE_BYTES // 2**20} MB are read)")
+            raise InputError(path, msg("bvh.too_large_file", "too large ({size:,.0f} MB; BVH files up to {limit} "
+                                       "MB are read)", size=st.st_size / 2**20, limit=_MAX_FILE_BYTES // 2**20))
         raw = p.read_bytes()
     except OSError as e:
-        raise InputError(path, f"cannot read: {e.strerror or e}") from None
+        raise InputError(path, msg("file.cannot_read", "cannot read: {reason}", reason=e.strerror or e)) from None
     if not raw:
-        raise InputError(path, "the file is empty")
+        raise InputError(path, msg("bvh.empty", "the file is empty"))
     if raw.isspace():
-        raise InputError(path, "the file holds only blank space, no BVH data")
-    text, note = _decode(raw)
+        raise InputError(path, msg("bvh.blank", "the file holds only blank space, no BVH data"))
+    text, guessed = _decode(raw)
     del raw
-    warnings_: list[str] = [f"{path}: {note}"] if note else []
+    warnings_: list[str] = []
+    if guessed:
+        warnings_.append(msg("bvh.names_encoding", "{path}: joint names are neither UTF-8 nor Shift-JIS text; read "
+                             "as {encoding}, so they may be misspelt", path=path, encoding=guessed))
     if "\n" not in text and "\r" in text:
         text = text.replace("\r", "\n")  # old Mac line ends
     if not _STARTS_BVH.match(text):
-        raise InputError(path, "not a BVH file (it does not start with HIERARCHY)")
+        raise InputError(path, msg("bvh.no_hierarchy", "not a BVH file (it does not start with HIERARCHY)"))
     m = re.search(r"^[ \t]*MOTION\b", text, re.MULTILINE)
     if m is None:
-        raise InputError(path, "no MOTION section (file truncated?)")
+        raise InputError(path, msg("bvh.no_motion", "no MOTION section (file truncated?)"))
     head_lines = text[: m.end()].split("\n")
     names, parents, offsets, channels, end_sites = _parse_header(head_lines, path)
     motion_lineno = len(head_lines)
@@ -462,34 +495,40 @@ def _read_bvh(path: str) -> BvhData:
         line = text[pos:] if nl < 0 else text[pos:nl]
         lineno += 1
         if nl < 0 and not line.strip():
-            raise InputError(path, f"line {lineno}: missing 'Frames:' / 'Frame Time:' after MOTION (file truncated?)")
+            raise InputError(path, msg("bvh.no_frames_line", "line {line}: missing 'Frames:' / 'Frame Time:' after "
+                                       "MOTION (file truncated?)", line=lineno))
         pos = len(text) if nl < 0 else nl + 1
         if not line.strip():
             continue
         mm = _NUM_LINE.match(line)
         if mm is None:
-            raise InputError(path, f"line {lineno}: expected 'Frames:' or 'Frame Time:', got {_clip(line.strip())!r}")
+            raise InputError(path, msg("bvh.expected_frames", "line {line}: expected 'Frames:' or 'Frame Time:', got "
+                                       "{token}", line=lineno, token=repr(_clip(line.strip()))))
         key = "frames" if mm.group(1).lower() == "frames" else "time"
         try:
             values[key] = (float(mm.group(2)), lineno)
         except ValueError:
-            raise InputError(path, f"line {lineno}: {mm.group(1)}: {_clip(mm.group(2))!r} is not a number") from None
+            raise InputError(path, msg("bvh.field_not_number", "line {line}: {what}: {token} is not a number",
+                                       line=lineno, what=mm.group(1), token=repr(_clip(mm.group(2))))) from None
     n_frames_f, fl = values["frames"]
     frame_time, tl = values["time"]
     if not (np.isfinite(n_frames_f) and n_frames_f == int(n_frames_f) and n_frames_f >= 0):
-        raise InputError(path, f"line {fl}: Frames must be a whole number, got {n_frames_f:g}")
+        raise InputError(path, msg("bvh.frames_not_int", "line {line}: Frames must be a whole number, got {value:g}",
+                                   line=fl, value=n_frames_f))
     lo, hi = _FRAME_TIME
     if not lo <= frame_time <= hi:  # False for NaN too
-        raise InputError(path, f"line {tl}: Frame Time must be between {lo:g} and {hi:g} seconds "
-                               f"({1 / hi:g} to {1 / lo:g} frames per second), got {frame_time:g}")
+        raise InputError(path, msg("bvh.frame_time_range", "line {line}: Frame Time must be between {low:g} and "
+                                   "{high:g} seconds ({fps_low:g} to {fps_high:g} frames per second), got {value:g}",
+                                   line=tl, low=lo, high=hi, fps_low=1 / hi, fps_high=1 / lo, value=frame_time))
     n_frames = int(n_frames_f)
     n_ch = sum(len(c) for c in channels)
     if n_ch == 0:
-        raise InputError(path, "no joint has CHANNELS, so the file holds no motion")
+        raise InputError(path, msg("bvh.no_channels", "no joint has CHANNELS, so the file holds no motion"))
     body = text[pos:]
     del text
     if n_frames == 0 and (not body or body.isspace()):
-        raise InputError(path, f"line {fl}: Frames: 0 and no data, the file holds no motion")
+        raise InputError(path, msg("bvh.zero_frames", "line {line}: Frames: 0 and no data, the file holds no motion",
+                                   line=fl))
     data = None if not body or body.isspace() else _parse_table(body, n_ch)
     if data is None:
         raise InputError(path, _locate_bad_data(body, lineno + 1, n_ch, n_frames))
@@ -499,12 +538,14 @@ def _read_bvh(path: str) -> BvhData:
     if F < n_frames:
         raise InputError(path, _truncated(n_frames, F))
     if F > n_frames:
-        warnings_.append(f"{path}: header says {n_frames} frames but the file has {F}; all {F} were read")
+        warnings_.append(msg("bvh.more_frames", "{path}: header says {frames} frames but the file has {found}; "
+                             "all {found} were read", path=path, frames=n_frames, found=F))
     J = len(names)
     del body
     if F * J > _MAX_JOINT_FRAMES:
-        raise InputError(path, f"too large: {F:,} frames × {J:,} joints (up to {_MAX_JOINT_FRAMES:,} "
-                               "joint-frames are read; split the take)")
+        raise InputError(path, msg("bvh.too_large_frames", "too large: {frames:,} frames × {joints:,} joints (up "
+                                   "to {limit:,} joint-frames are read; split the take)", frames=F, joints=J,
+                                   limit=_MAX_JOINT_FRAMES))
 
     skeleton = Skeleton(names=tuple(names), parents=np.array(parents), offsets=np.array(offsets), end_sites=end_sites)
     fps = 1.0 / frame_time

@@ -1,4 +1,9 @@
-"""Errors the engine raises for bad input. Each names the file and the problem."""
+"""Errors the engine raises for bad input. Each names the file and the problem.
+
+The problem is an English sentence; when it is an ``engine.messages.Message``
+(as every problem the engine itself states is) it also has a stable ``code`` and
+``params`` a front end can translate (``InputError.code`` / ``.params``).
+"""
 from __future__ import annotations
 
 
@@ -13,6 +18,15 @@ class InputError(FuritsukeError):
         self.path = str(path) if path is not None else None
         self.problem = problem
         super().__init__(f"{self.path}: {problem}" if self.path else problem)
+
+    @property
+    def code(self) -> str:
+        """The problem's stable code (``"other"`` for a problem given as plain text)."""
+        return getattr(self.problem, "code", "other")
+
+    @property
+    def params(self) -> dict:
+        return dict(getattr(self.problem, "params", {}))
 
 
 class Cancelled(FuritsukeError):
