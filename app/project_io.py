@@ -20,6 +20,7 @@ from pathlib import Path
 from PySide6.QtCore import QSaveFile, QIODevice
 
 from engine.errors import InputError
+from engine.messages import msg
 
 FORMAT = "furitsuke-project"
 SCHEMA_VERSION = 2
@@ -55,22 +56,25 @@ _MIGRATIONS = {1: _v1_to_v2}
 def migrate(d: dict, path=None) -> dict:
     """Bring a parsed project document up to ``SCHEMA_VERSION`` (raises InputError)."""
     if not isinstance(d, dict) or d.get("format") != FORMAT:
-        raise InputError(path, "not a Furitsuke project (missing format \"furitsuke-project\")")
+        raise InputError(path, msg("project.not_project", "not a Furitsuke project (missing format "
+                                   "\"furitsuke-project\")"))
     version = d.get("schema_version")
     if not _is_int(version) or version < 1:
-        raise InputError(path, f"project has an invalid schema_version {_short(version)}")
+        raise InputError(path, msg("project.bad_version", "project has an invalid schema_version {version}",
+                                   version=_short(version)))
     if version > SCHEMA_VERSION:
         raise InputError(
             path,
-            f"project was written by a newer Furitsuke (schema version {_short(version)}; "
-            f"this version reads up to {SCHEMA_VERSION}). Please update Furitsuke.",
+            msg("project.newer", "project was written by a newer Furitsuke (schema version {version}; this "
+                "version reads up to {ours}). Please update Furitsuke.", version=_short(version), ours=SCHEMA_VERSION),
         )
     d = dict(d)
     while version < SCHEMA_VERSION:
         try:
             d = _MIGRATIONS[version](d)
         except (TypeError, ValueError, AttributeError) as err:
-            raise InputError(path, f"the project is damaged (version {version} data: {err})") from None
+            raise InputError(path, msg("project.migration", "the project is damaged (version {version} data: "
+                                       "{error})", version=version, error=err)) from None
         version += 1
         d["schema_version"] = version
     return d
@@ -281,7 +285,7 @@ def validate(d: dict, path=None) -> dict:
             "demo": demo,
         }
     except _Bad as err:
-        raise InputError(path, f"the project is damaged: {err}") from None
+        raise InputError(path, msg("project.damaged", "the project is damaged: {error}", error=err)) from None
 
 
 def parse_document(d, path=None) -> dict:
@@ -291,15 +295,16 @@ def parse_document(d, path=None) -> dict:
 
 def segment_ids(d: dict) -> list[tuple[str, int]]:
     """Every move id a validated document refers to, with where it is used."""
-    out = [(f"bar {i + 1}", b["segment"]) for i, b in enumerate(d["bars"]) if b["segment"] is not None]
+    out = [(msg("project.where_bar", "bar {bar}", bar=i + 1), b["segment"])
+           for i, b in enumerate(d["bars"]) if b["segment"] is not None]
     for key, e in sorted(d["sessions"].items(), key=lambda kv: int(kv[0])):
-        where = f"the search of bar {int(key) + 1}"
+        where = msg("project.where_search", "the search of bar {bar}", bar=int(key) + 1)
         s = e["session"]
         lists = [e["page"], e["marks"]] + [s.get(k, []) for k in ("shown", "good", "page", "exclude")]
         lists += list(s.get("pages", []))
         lists += [h.get(k, []) for h in s.get("history", []) for k in ("good", "unmark", "page")]
         out += [(where, i) for lst in lists for i in lst]
-    out += [("the dance", i) for i in d["dance"].get("assignments", [])]
+    out += [(msg("project.where_dance", "the dance"), i) for i in d["dance"].get("assignments", [])]
     return out
 
 
@@ -311,9 +316,10 @@ def check_segment_ids(d: dict, library_ids, path=None, library_path=None) -> Non
     if missing:
         where, i = missing[0]
         n = len({i for _, i in missing})
-        lib = f" {library_path}" if library_path else ""
-        raise InputError(path, f"{where} uses move {i}, which the library{lib} does not have "
-                               f"({n} unknown move{'s' if n > 1 else ''}; was the library rebuilt or replaced?)")
+        raise InputError(path, msg("project.unknown_moves", "{where} uses move {move}, which the library{library} "
+                                   "does not have ({count} unknown move{s}; was the library rebuilt or replaced?)",
+                                   where=where, move=i, library=f" {library_path}" if library_path else "",
+                                   count=n, s="s" if n > 1 else ""))
 
 
 def read_project(path) -> dict:
@@ -323,34 +329,43 @@ def read_project(path) -> dict:
     try:
         size = path.stat().st_size
         if path.is_dir():
-            raise InputError(path, "is a folder, not a project file")
+            raise InputError(path, msg("project.folder", "is a folder, not a project file"))
         if size > MAX_PROJECT_BYTES:
-            raise InputError(path, f"is {size / 1e6:.0f} MB, too large to be a Furitsuke project")
+            raise InputError(path, msg("project.too_large", "is {size:.0f} MB, too large to be a Furitsuke project",
+                                       size=size / 1e6))
         data = path.read_bytes()
     except FileNotFoundError:
-        raise InputError(path, "file not found") from None
+        raise InputError(path, msg("file.not_found", "file not found")) from None
     except OSError as err:
-        raise InputError(path, f"cannot read ({err.strerror or err})") from None
+        raise InputError(path, msg("project.cannot_read", "cannot read ({reason})",
+                                   reason=err.strerror or err)) from None
     if not data.strip():
-        raise InputError(path, "the file is empty (no project data in it); it may have been cut short")
+        raise InputError(path, msg("project.empty", "the file is empty (no project data in it); it may have been "
+                                   "cut short"))
     if b"\x00" in data:
-        raise InputError(path, "not a text file (it contains binary data)")
+        raise InputError(path, msg("project.binary", "not a text file (it contains binary data)"))
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
-        raise InputError(path, "not a text file (not UTF-8)") from None
+        raise InputError(path, msg("project.not_utf8", "not a text file (not UTF-8)")) from None
     try:
         d = json.loads(text)
     except json.JSONDecodeError as err:
         # the parser ran out of text (also inside a string): a file cut short
         ended = err.pos >= len(text.rstrip()) or err.msg.startswith("Unterminated string")
-        cut = " (the file may have been cut short)" if ended else ""
-        raise InputError(path, f"not valid JSON (line {err.lineno}: {err.msg}){cut}") from None
+        if ended:
+            raise InputError(path, msg("project.json_cut", "not valid JSON (line {line}: {error}) (the file may "
+                                       "have been cut short)", line=err.lineno, error=err.msg)) from None
+        raise InputError(path, msg("project.json", "not valid JSON (line {line}: {error})", line=err.lineno,
+                                   error=err.msg)) from None
     except RecursionError:
-        raise InputError(path, "not a Furitsuke project (nested too deeply)") from None
+        raise InputError(path, msg("project.too_deep", "not a Furitsuke project (nested too deeply)")) from None
     except (ValueError, MemoryError) as err:  # e.g. an integer with thousands of digits
-        why = "a number in it is thousands of digits long" if "digits" in str(err) else type(err).__name__
-        raise InputError(path, f"not a usable JSON file ({why})") from None
+        if "digits" in str(err):
+            raise InputError(path, msg("project.huge_number", "not a usable JSON file (a number in it is thousands "
+                                       "of digits long)")) from None
+        raise InputError(path, msg("project.bad_json", "not a usable JSON file ({error})",
+                                   error=type(err).__name__)) from None
     return parse_document(d, path)
 
 
@@ -362,12 +377,12 @@ def write_json_atomic(path, d: dict) -> None:
     data = (json.dumps(d, indent=1, sort_keys=False) + "\n").encode("utf-8")
     f = QSaveFile(str(path))
     if not f.open(QIODevice.WriteOnly):
-        raise InputError(path, f"cannot write ({f.errorString()})")
+        raise InputError(path, msg("project.cannot_write", "cannot write ({reason})", reason=f.errorString()))
     if f.write(data) != len(data):
         f.cancelWriting()
-        raise InputError(path, f"cannot write ({f.errorString()})")
+        raise InputError(path, msg("project.cannot_write", "cannot write ({reason})", reason=f.errorString()))
     if not f.commit():
-        raise InputError(path, f"cannot write ({f.errorString()})")
+        raise InputError(path, msg("project.cannot_write", "cannot write ({reason})", reason=f.errorString()))
 
 
 def file_sha256(path) -> str | None:

@@ -6,17 +6,18 @@ import os
 import tempfile
 from pathlib import Path
 
+from .messages import msg
 from .errors import CannotWrite, InputError
 
 
 def _why(err: OSError) -> str:
     if isinstance(err, FileNotFoundError):
-        return "cannot write: the folder does not exist"
+        return msg("write.no_folder", "cannot write: the folder does not exist")
     if isinstance(err, PermissionError):
-        return "cannot write: permission denied"
+        return msg("write.permission", "cannot write: permission denied")
     if isinstance(err, IsADirectoryError):
-        return "cannot write: it is a folder"
-    return f"cannot write: {err.strerror or err}"
+        return msg("write.folder", "cannot write: it is a folder")
+    return msg("write.other", "cannot write: {reason}", reason=err.strerror or err)
 
 
 @contextlib.contextmanager
@@ -31,7 +32,7 @@ def replacing(path, *, suffix: str = ".tmp", mode: int = 0o644):
     """
     path = Path(path)
     if path.is_dir():
-        raise CannotWrite(path, "cannot write: it is a folder")
+        raise CannotWrite(path, msg("write.folder", "cannot write: it is a folder"))
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
     except OSError as err:

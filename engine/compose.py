@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import connect, quat
+from .messages import msg
 from .errors import InputError
 from .skeleton import Motion, mirror
 
@@ -248,11 +249,13 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
     locked_rows = {}
     for bar, seg_id in locked.items():
         if not (0 <= int(bar) < n_bars):
-            raise InputError(getattr(song, "path", None), f"bar {bar} is outside the song (bars 0..{n_bars - 1})")
+            raise InputError(getattr(song, "path", None), msg("compose.bar_outside", "bar {bar} is outside the song "
+                                                                   "(bars 0..{last})", bar=bar, last=n_bars - 1))
         try:
             locked_rows[int(bar)] = int(library.row(int(seg_id)))
         except (KeyError, ValueError, IndexError):
-            raise InputError(getattr(library, "path", None), f"unknown segment id {seg_id}") from None
+            raise InputError(getattr(library, "path", None), msg("compose.unknown_segment", "unknown segment id {id}",
+                                                                         id=seg_id)) from None
     feats = library.features
     n = len(library)
     successors = None
@@ -265,7 +268,8 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
                                  successors=successors, seed=seed,
                                  progress=progress.sub(0.8, 1.0) if progress else None)
     except ValueError as err:
-        raise InputError(getattr(library, "path", None), str(err)) from None
+        raise InputError(getattr(library, "path", None), msg("compose.no_path", "{reason}",
+                                                             reason=str(err))) from None
     ids = np.asarray(library.ids)[rows]
     mask = np.zeros(n_bars, dtype=bool)
     mask[list(locked_rows)] = True

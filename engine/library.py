@@ -44,6 +44,7 @@ import numpy as np
 
 from . import features as feat
 from .atomic import replacing
+from .messages import msg
 from .errors import Cancelled, InputError, LibraryUnusable
 from .motion_beats import cut_segments, estimate_tempo
 from .progress import NULL, Progress
@@ -200,10 +201,10 @@ def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
         elif p.is_file():
             found = [p]
         elif p.exists():  # a pipe, a device, a socket: nothing to import, and reading may never end
-            missing.append((str(p), "not a regular file (a pipe or a device?)"))
+            missing.append((str(p), msg("import.not_regular", "not a regular file (a pipe or a device?)")))
             continue
         else:
-            missing.append((str(p), "no such file or folder"))
+            missing.append((str(p), msg("import.not_found", "no such file or folder")))
             continue
         for q in found:
             key = str(q.resolve())
@@ -335,8 +336,9 @@ class Library:
             try:
                 if _file_identity(self.path) != self._identity:
                     # SQLite would go on writing into the -wal of a file that is gone.
-                    raise InputError(self.path, "the library file was moved, replaced or deleted while it was open, "
-                                     "so nothing more can be saved in it; open the library again")
+                    raise InputError(self.path, msg("library.replaced", "the library file was moved, replaced or "
+                                                    "deleted while it was open, so nothing more can be saved in it; "
+                                                    "open the library again"))
                 yield db
                 db.execute("COMMIT")
             except BaseException as err:
@@ -459,7 +461,8 @@ class Library:
         try:
             sha = file_sha256(path)
         except OSError as err:
-            report.refused.append((spath, f"cannot read: {err.strerror or err}"))
+            report.refused.append((spath, msg("file.cannot_read", "cannot read: {reason}",
+                                              reason=err.strerror or err)))
             return None
         if self._has_content(sha):
             report.unchanged.append(spath)
@@ -478,7 +481,8 @@ class Library:
         except sqlite3.Error as err:
             raise self._error(err) from None
         except Exception as err:  # a file the reader did not foresee must not stop the others
-            report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
+            report.refused.append((spath, msg("import.failed", "cannot import ({error})",
+                                              error=f"{type(err).__name__}: {err}")))
             return sha
         report.imported.append(spath)
         report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
@@ -530,8 +534,8 @@ class Library:
         if not cuts:
             raise InputError(
                 source_path,
-                f"too short for one 4-beat segment at {tempo.bpm:.0f} BPM "
-                f"({motion.n_frames} frames at {motion.fps:g} fps)",
+                msg("library.take_too_short", "too short for one 4-beat segment at {bpm:.0f} BPM "
+                    "({frames} frames at {fps:g} fps)", bpm=tempo.bpm, frames=motion.n_frames, fps=motion.fps),
             )
         spans = [(a, b) for a, b, _ in cuts]
         parts = [feat.take_features(motion, spans, positions=pos)]
@@ -604,8 +608,9 @@ class Library:
             self._load()
         except (ValueError, KeyError, IndexError) as err:  # blobs of the wrong size, rows without their take
             raise LibraryUnusable(
-                self.path, f"the library is damaged (its segments and features disagree: {err}); "
-                "rebuild it from its source BVH files", "corrupt", known_sources(self.path)) from None
+                self.path, msg("library.disagree", "the library is damaged (its segments and features disagree: "
+                               "{error}); rebuild it from its source BVH files", error=err),
+                "corrupt", known_sources(self.path)) from None
 
     def _load(self) -> None:
         with self._reading() as db:
@@ -755,8 +760,9 @@ class Library:
                 fps=float(fps),
             )
         except (TypeError, ValueError) as err:
-            raise LibraryUnusable(self.path, f"the library is damaged (the motion of take {take_id} is unreadable: "
-                                  f"{err}); rebuild it from its source BVH files", "corrupt",
+            raise LibraryUnusable(self.path, msg("library.take_unreadable", "the library is damaged (the motion of "
+                                                 "take {take} is unreadable: {error}); rebuild it from its source "
+                                                 "BVH files", take=take_id, error=err), "corrupt",
                                   known_sources(self.path)) from None
         if len(self._motion_cache) > 16:
             self._motion_cache.pop(next(iter(self._motion_cache)))
@@ -825,9 +831,10 @@ class Library:
 def _check_place(path: Path) -> None:
     """Refusals that no rebuild can fix: a folder in the way, a missing folder."""
     if path.is_dir():
-        raise InputError(path, "is a folder, not a library file; choose a file name such as motions.sqlite")
+        raise InputError(path, msg("library.folder", "is a folder, not a library file; choose a file name such "
+                                   "as motions.sqlite"))
     if not path.parent.is_dir():
-        raise InputError(path, "the folder for the library does not exist")
+        raise InputError(path, msg("library.no_folder", "the folder for the library does not exist"))
 
 
 def _check_file(path: Path) -> None:
@@ -835,25 +842,27 @@ def _check_file(path: Path) -> None:
     call a text file "not a database" at best, and an empty one a new library)."""
     _check_place(path)
     if path.exists() and not path.is_file():
-        raise InputError(path, "is not a regular file (a device or a pipe?); choose a library file")
+        raise InputError(path, msg("library.not_regular", "is not a regular file (a device or a pipe?); choose a "
+                                   "library file"))
     try:
         with open(path, "rb") as f:
             head = f.read(100)
     except FileNotFoundError:
         return  # a new library
     except OSError as err:
-        raise InputError(path, f"cannot read the library file ({err.strerror or err})") from None
+        raise InputError(path, msg("library.cannot_read", "cannot read the library file ({reason})",
+                                   reason=err.strerror or err)) from None
     if not head:
         sources = known_sources(path)
         if sources:  # it was a library once: say so rather than quietly starting an empty one
             raise LibraryUnusable(
-                path, f"the library file is empty (0 bytes), although it was built from {len(sources)} "
-                "BVH files; rebuild it from them", "corrupt", sources)
+                path, msg("library.empty", "the library file is empty (0 bytes), although it was built from "
+                          "{count} BVH files; rebuild it from them", count=len(sources)), "corrupt", sources)
         return  # an empty file becomes a new library, as SQLite would make it
     if not head.startswith(_SQLITE_MAGIC) or len(head) < 100:
         raise LibraryUnusable(
-            path, "is not a Furitsuke library (not an SQLite database); choose the library file, "
-            "or rebuild the library from its BVH files", "corrupt", known_sources(path))
+            path, msg("library.not_sqlite", "is not a Furitsuke library (not an SQLite database); choose the "
+                      "library file, or rebuild the library from its BVH files"), "corrupt", known_sources(path))
 
 
 def _check_meta(path: Path, conn: sqlite3.Connection, tables: set) -> None:
@@ -868,20 +877,23 @@ def _check_meta(path: Path, conn: sqlite3.Connection, tables: set) -> None:
             meta = None  # a table named meta with other columns: not ours
     if meta is None or meta.get("format") != FORMAT:
         err = LibraryUnusable(
-            path, "is an SQLite database but not a Furitsuke library; choose the library file "
-            "(or a new file name to make one)", "corrupt", known_sources(path))
+            path, msg("library.foreign", "is an SQLite database but not a Furitsuke library; choose the library "
+                      "file (or a new file name to make one)"), "corrupt", known_sources(path))
         err.foreign = True  # rebuild leaves another program's file alone
         raise err
     try:
         version = int(meta.get("schema_version", "0"))
     except (TypeError, ValueError):
-        raise LibraryUnusable(path, f"the library is damaged (schema version {meta.get('schema_version')!r}); "
-                              "rebuild it from its source BVH files", "corrupt", known_sources(path)) from None
+        raise LibraryUnusable(path, msg("library.bad_version", "the library is damaged (schema version {version}); "
+                                        "rebuild it from its source BVH files",
+                                        version=repr(meta.get("schema_version"))),
+                              "corrupt", known_sources(path)) from None
     if version > SCHEMA_VERSION:
         raise LibraryUnusable(
             path,
-            f"was written by a newer Furitsuke (library schema version {version}; this one reads up to "
-            f"{SCHEMA_VERSION}); update Furitsuke to open it, or rebuild it from its BVH files with this version",
+            msg("library.newer", "was written by a newer Furitsuke (library schema version {version}; this one "
+                "reads up to {ours}); update Furitsuke to open it, or rebuild it from its BVH files with this version",
+                version=version, ours=SCHEMA_VERSION),
             "newer", known_sources(path))
 
 
@@ -904,9 +916,14 @@ def _quick_check(path: Path, conn: sqlite3.Connection) -> None:
         lines = [x for x in lines if x and not x.startswith("***")] or ["no answer"]
         # SQLite's own words (page numbers, b-trees) go to the log, not to the user
         _log.warning("%s: quick_check found: %s", path, "; ".join(lines)[:2000])
-        found = "one problem" if len(lines) == 1 else f"{len(lines)}{'+' if len(lines) >= 5 else ''} problems"
-        raise LibraryUnusable(path, f"the library file is damaged (its consistency check found {found}); "
-                              "rebuild it from its source BVH files", "corrupt", known_sources(path))
+        if len(lines) == 1:
+            problem = msg("library.check_one", "the library file is damaged (its consistency check found one "
+                          "problem); rebuild it from its source BVH files")
+        else:
+            problem = msg("library.check_many", "the library file is damaged (its consistency check found {count} "
+                          "problems); rebuild it from its source BVH files",
+                          count=f"{len(lines)}{'+' if len(lines) >= 5 else ''}")
+        raise LibraryUnusable(path, problem, "corrupt", known_sources(path))
 
 
 def _kind(err: sqlite3.Error) -> str:
@@ -935,34 +952,41 @@ def _library_error(path, err: sqlite3.Error, *, opening: bool = False, writing: 
     path = Path(path)
     kind = _kind(err)
     if kind == "locked":
-        return LibraryUnusable(path, "is in use by another program (another Furitsuke?); close the library "
-                               "there, or wait for it to finish, and try again", "locked", known_sources(path))
+        return LibraryUnusable(path, msg("library.locked", "is in use by another program (another Furitsuke?); "
+                                         "close the library there, or wait for it to finish, and try again"),
+                               "locked", known_sources(path))
     if kind == "corrupt":
         _log.warning("%s: SQLite: %s", path, err)
-        return LibraryUnusable(path, "the library file is damaged (it cannot be read as a database); rebuild it "
-                               "from its source BVH files", "corrupt", known_sources(path))
+        return LibraryUnusable(path, msg("library.corrupt", "the library file is damaged (it cannot be read as a "
+                                         "database); rebuild it from its source BVH files"),
+                               "corrupt", known_sources(path))
     if kind == "moved" or (not opening and not path.exists()):
-        return InputError(path, "the library file was moved or deleted while it was open, so nothing more can be "
-                          "saved in it; open the library again")
+        return InputError(path, msg("library.moved", "the library file was moved or deleted while it was open, "
+                                    "so nothing more can be saved in it; open the library again"))
     if kind == "full":
-        return InputError(path, "cannot write to the library: the disk is full; free some space and try again "
-                          "(what was imported before is kept)")
+        return InputError(path, msg("library.disk_full", "cannot write to the library: the disk is full; free some "
+                                    "space and try again (what was imported before is kept)"))
     if kind == "readonly" and opening:
-        return InputError(path, "cannot open the library: the file or its folder is read-only (Furitsuke writes "
-                          "its working files beside it); make them writable or copy the library to another folder")
+        return InputError(path, msg("library.readonly_open", "cannot open the library: the file or its folder is "
+                                    "read-only (Furitsuke writes its working files beside it); make them writable "
+                                    "or copy the library to another folder"))
     if kind == "readonly":
-        return InputError(path, "cannot write to the library: the file or its folder is read-only; make it "
-                          "writable or use a library in another folder")
+        return InputError(path, msg("library.readonly", "cannot write to the library: the file or its folder is "
+                                    "read-only; make it writable or use a library in another folder"))
+    if kind == "cantopen" and not path.exists():
+        return InputError(path, msg("library.cannot_create", "cannot create the library file (is its folder "
+                                    "read-only or out of reach?); choose a library in a folder you can write to"))
     if kind == "cantopen":
-        what = "create" if not path.exists() else "open"
-        return InputError(path, f"cannot {what} the library file (is its folder read-only or out of reach?); "
-                          "choose a library in a folder you can write to")
+        return InputError(path, msg("library.cannot_open", "cannot open the library file (is its folder read-only "
+                                    "or out of reach?); choose a library in a folder you can write to"))
     if kind == "io" and writing:  # SQLite says "disk I/O error" for a file-size limit or a failing disk too
-        return InputError(path, f"cannot write to the library ({err}): the disk may be full or failing; free some "
-                          "space and try again (what was imported before is kept)")
+        return InputError(path, msg("library.write_io", "cannot write to the library ({error}): the disk may be "
+                                    "full or failing; free some space and try again (what was imported before is "
+                                    "kept)", error=err))
     if kind == "io":
-        return InputError(path, f"cannot read the library file ({err}); check the disk and try again")
-    return InputError(path, f"the library cannot be used ({err})")
+        return InputError(path, msg("library.read_io", "cannot read the library file ({error}); check the disk and "
+                                    "try again", error=err))
+    return InputError(path, msg("library.other", "the library cannot be used ({error})", error=err))
 
 
 def _file_identity(path) -> Optional[tuple[int, int]]:
@@ -1196,8 +1220,9 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
             if err.reason == "locked":
                 raise
             if getattr(err, "foreign", False):
-                raise InputError(path, "is another program's SQLite database, not a damaged library; Furitsuke "
-                                 "will not move it. Choose another file for the library") from None
+                raise InputError(path, msg("library.foreign_rebuild", "is another program's SQLite database, not "
+                                           "a damaged library; Furitsuke will not move it. Choose another file for "
+                                           "the library")) from None
             label = "broken" if err.reason == "corrupt" else "newer"
     known = _known_entries(path)
     by_path = {os.path.abspath(e["path"]): e for e in known}
@@ -1234,14 +1259,16 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
             p = Path(e["path"])
             progress.update(0.98 * i / max(n, 1), f"importing {p.name}")
             if not p.is_file():
-                report.refused.append((str(p), "no such file (moved or deleted?); give its folder to rebuild with "
-                                               "--from FOLDER, or import it again later"))
+                report.refused.append((str(p), msg("rebuild.missing_source", "no such file (moved or deleted?); "
+                                                   "give its folder to rebuild with --from FOLDER, or import it "
+                                                   "again later")))
                 continue
             sha = new._import_file(p, report, bpm=e.get("bpm"), first_beat=e.get("first_beat"),
                                    mirror=bool(e.get("mirror", True)),
                                    ids={k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")})
             if sha and e.get("sha256") and sha != e["sha256"]:
-                report.warnings.append(f"{p}: changed since it was imported into the library (its new content is used)")
+                report.warnings.append(msg("rebuild.source_changed", "{path}: changed since it was imported into "
+                                           "the library (its new content is used)", path=p))
         new._refresh_manifest()
         new.close()
         progress.update(0.99, "replacing the library")
@@ -1250,7 +1277,8 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
         new.close()
         _remove_library_files(tmp)
         if isinstance(err, OSError):
-            raise InputError(path, f"cannot rebuild the library here ({err.strerror or err})") from None
+            raise InputError(path, msg("library.cannot_rebuild", "cannot rebuild the library here ({reason})",
+                                       reason=err.strerror or err)) from None
         raise
     report.moved_aside = str(aside) if aside is not None else None
     lib = Library.open(path)

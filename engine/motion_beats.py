@@ -41,6 +41,7 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.signal import find_peaks
 
 from .features import JOINT_WEIGHTS
+from .messages import msg
 from .skeleton import CANONICAL_HEIGHT, Motion
 
 ENV_RATE = 100.0  # Hz: the envelope clock, independent of the file's fps
@@ -252,11 +253,11 @@ def _track_beats(env: np.ndarray, period: float) -> np.ndarray:
 
 
 def _warning(source, bpm, reason):
-    name = source if source else "this take"
-    return (
-        f"{name}: motion tempo uncertain ({reason}); using {bpm:.1f} BPM. "
-        f"If that is wrong, give it with --bpm N --first-beat SECONDS."
-    )
+    if source:
+        return msg("tempo.uncertain", "{path}: motion tempo uncertain ({reason}); using {bpm:.1f} BPM. If that is "
+                   "wrong, give it with --bpm N --first-beat SECONDS.", path=source, reason=reason, bpm=bpm)
+    return msg("tempo.uncertain_take", "this take: motion tempo uncertain ({reason}); using {bpm:.1f} BPM. If that "
+               "is wrong, give it with --bpm N --first-beat SECONDS.", reason=reason, bpm=bpm)
 
 
 def estimate_tempo(
@@ -333,18 +334,20 @@ def estimate_tempo(
     confidence = float(np.clip(periodicity / FULL_PERIODICITY, 0.0, 1.0) * (0.5 + 0.5 * margin))
     reasons = []
     if periodicity < MIN_PERIODICITY:
-        reasons.append("no clear periodicity in the movement")
+        reasons.append(msg("tempo.no_periodicity", "no clear periodicity in the movement"))
     if octave_ratio > OCTAVE_TIE:
         rival = max(("half", "double"), key=lambda k: candidates.get(k, 0.0))
         rival_bpm = est_bpm / 2 if rival == "half" else est_bpm * 2
-        reasons.append(f"{rival_bpm:.0f} BPM fits almost as well as {est_bpm:.0f} BPM")
+        reasons.append(msg("tempo.octave", "{rival:.0f} BPM fits almost as well as {bpm:.0f} BPM",
+                           rival=rival_bpm, bpm=est_bpm))
     uncertain = bool(reasons)
     return MotionTempo(
         bpm=tempo_bpm,
         confidence=confidence,
         uncertain=uncertain,
         beat_frames=beat_frames,
-        warning=_warning(source, tempo_bpm, "; ".join(reasons)) if uncertain else None,
+        warning=_warning(source, tempo_bpm, msg("list", "{a}; {b}", a=reasons[0], b=reasons[1]) if len(reasons) > 1
+                         else reasons[0]) if uncertain else None,
         fps=fps,
         n_frames=F,
         active=(start, stop),

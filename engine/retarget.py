@@ -43,6 +43,7 @@ import numpy as np
 
 from . import quat
 from .bvh import BvhData, read_bvh
+from .messages import msg
 from .errors import InputError
 from .joint_names import aliases, normalize
 from .skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, KEY_JOINTS, J, Motion, Skeleton, forward_kinematics
@@ -169,9 +170,10 @@ def find_key_joints(skeleton: Skeleton, path=None) -> dict[str, int]:
         missing.append("hips")
 
     if missing:
-        raise InputError(path, "key joints not found: " + ", ".join(missing)
-                         + " (joint names in the file: " + ", ".join(_clip(n) for n in skeleton.names[:40])
-                         + (", ..." if skeleton.n_joints > 40 else "") + ")")
+        raise InputError(path, msg("retarget.key_joints", "key joints not found: {missing} (joint names in the "
+                                   "file: {names})", missing=", ".join(missing),
+                                   names=", ".join(_clip(n) for n in skeleton.names[:40])
+                                   + (", ..." if skeleton.n_joints > 40 else "")))
 
     chain = _torso_chain(skeleton, found)
     for role in ("spine", "chest"):
@@ -471,8 +473,9 @@ def retarget_with_info(motion, path=None) -> tuple[Motion, RetargetInfo]:
         out, info = _retarget(motion, local_pos, path)
     arrays = (out.root_pos, out.local_rot, [info.scale, info.source_leg, info.source_height, info.canonical_height])
     if not all(np.all(np.isfinite(a)) for a in arrays):
-        raise InputError(path, "cannot be retargeted: the skeleton or its motion is degenerate "
-                               "(bones of zero length, or joints that coincide), so its pose is undefined")
+        raise InputError(path, msg("retarget.degenerate", "cannot be retargeted: the skeleton or its motion is "
+                                   "degenerate (bones of zero length, or joints that coincide), so its pose is "
+                                   "undefined"))
     info.warnings = notes
     return out, info
 
@@ -561,7 +564,8 @@ def _retarget(motion: Motion, local_pos, path) -> tuple[Motion, RetargetInfo]:
         legs.append(np.median(np.linalg.norm(k - h, axis=-1) + np.linalg.norm(a - k, axis=-1)))
     source_leg = float(np.mean(legs))
     if not source_leg > 0:
-        raise InputError(path, "the legs have zero length (hip, knee and ankle coincide)")
+        raise InputError(path, msg("retarget.zero_legs", "the legs have zero length (hip, knee and ankle "
+                                   "coincide)"))
     scale = CANONICAL_LEG / source_leg
 
     def P(j):  # canonical-frame world position of a source joint, metres
@@ -762,7 +766,7 @@ def load_canonical_with_info(path) -> tuple[Motion, RetargetInfo]:
     except InputError:
         raise
     except MemoryError:
-        raise InputError(path, "too large to retarget in the memory available") from None
+        raise InputError(path, msg("retarget.too_large", "too large to retarget in the memory available")) from None
     except Exception as err:  # a skeleton nobody foresaw: still one line for the user, the cause kept for logs
-        raise InputError(path, f"cannot be retargeted ({type(err).__name__}: {_clip(str(err), 120)}); "
-                               "please report this file") from err
+        raise InputError(path, msg("retarget.failed", "cannot be retargeted ({error}); please report this file",
+                                   error=f"{type(err).__name__}: {_clip(str(err), 120)}")) from err

@@ -56,6 +56,7 @@ from collections import OrderedDict
 
 import numpy as np
 
+from .messages import msg
 from .errors import InputError
 from .similarity import mean_pairwise_dissimilarity, similarity_matrix, similarity_rows
 
@@ -309,11 +310,12 @@ class SearchSession:
         the saved session's. ``InputError`` if the data is not a session or
         names segments the library does not have."""
         if not isinstance(d, dict) or d.get("format") != FORMAT:
-            raise InputError(None, "search session: not a furitsuke search session")
+            raise InputError(None, msg("session.not_session", "search session: not a furitsuke search session"))
         version = d.get("schema_version")
         if not isinstance(version, int) or version > SCHEMA_VERSION:
-            raise InputError(None, f"search session: schema version {version!r} is newer than this program "
-                                   f"understands ({SCHEMA_VERSION})")
+            raise InputError(None, msg("session.newer", "search session: schema version {version} is newer than "
+                                       "this program understands ({ours})", version=repr(version),
+                                       ours=SCHEMA_VERSION))
         try:
             s = cls(library, d["bar_intensity_norm"], rho=d["rho"], page_size=d["page_size"],
                     exclude=d.get("exclude", []))
@@ -331,9 +333,10 @@ class SearchSession:
             s.k = int(d["k"])
             s.tau = float(d["tau"])
         except KeyError as err:
-            raise InputError(None, f"search session: missing or unknown entry {err}") from None
+            raise InputError(None, msg("session.missing", "search session: missing or unknown entry {entry}",
+                                       entry=err)) from None
         except (TypeError, ValueError) as err:
-            raise InputError(None, f"search session: {err}") from None
+            raise InputError(None, msg("session.bad", "search session: {reason}", reason=err)) from None
         try:
             consistent = (s.shown == [int(i) for i in d.get("shown", s.shown)]
                           and s.good == [int(i) for i in d.get("good", s.good)]
@@ -341,7 +344,8 @@ class SearchSession:
         except (TypeError, ValueError):
             consistent = False
         if not consistent:
-            raise InputError(None, "search session: shown/good/pages disagree with its history")
+            raise InputError(None, msg("session.inconsistent", "search session: shown/good/pages disagree with "
+                                   "its history"))
         return s
 
 

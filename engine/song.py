@@ -81,6 +81,7 @@ import numpy as np
 from . import audio as _audio
 from . import paths
 from .audio import HOP, SR
+from .messages import msg
 from .errors import InputError
 from .progress import NULL, Progress
 from .atomic import replacing
@@ -515,16 +516,21 @@ def _too_few_beats(a: _Analysis, beats: np.ndarray) -> str:
     n, dur = len(beats), a.duration
     peak = _peak(a)
     if peak < NEAR_SILENT:
-        return (f"is almost silent (its loudest sample is {-20 * np.log10(max(peak, 1e-12)):.0f} dB below full scale): "
-                "there is no beat to find; is it the right file?")
+        return msg("song.almost_silent", "is almost silent (its loudest sample is {db:.0f} dB below full scale): "
+                   "there is no beat to find; is it the right file?", db=-20 * np.log10(max(peak, 1e-12)))
     period = float(np.median(np.diff(beats))) if n >= 2 else 0.5
-    need = f"a dance needs at least two bars (8 beats); {n} {'beat was' if n == 1 else 'beats were'} found in {dur:.1f} s"
+    if n == 1:
+        need = msg("song.need_bars_one", "a dance needs at least two bars (8 beats); 1 beat was found in "
+                   "{seconds:.1f} s", seconds=dur)
+    else:
+        need = msg("song.need_bars", "a dance needs at least two bars (8 beats); {beats} beats were found in "
+                   "{seconds:.1f} s", beats=n, seconds=dur)
     if dur < (2 * BEATS_PER_BAR + 0.5) * period:
-        return f"is too short: {need}"
+        return msg("song.too_short", "is too short: {need}", need=need)
     if n < BEATS_PER_BAR:
-        return (f"has no beat Furitsuke can follow (no steady rhythm in {dur:.1f} s): "
-                "is it silent, a steady tone, or noise?")
-    return f"has too few steady beats: {need}"
+        return msg("song.no_beat", "has no beat Furitsuke can follow (no steady rhythm in {seconds:.1f} s): "
+                   "is it silent, a steady tone, or noise?", seconds=dur)
+    return msg("song.few_beats", "has too few steady beats: {need}", need=need)
 
 
 # ----------------------------------------------------------------------------- cache
@@ -688,7 +694,8 @@ class Song:
             try:
                 analysis = _analyse(path, progress)
             except MemoryError:  # the per-frame arrays are ~150 MB an hour; a small machine may not have it
-                raise InputError(path, "is too large to analyse in this computer's memory") from None
+                raise InputError(path, msg("song.too_large_memory", "is too large to analyse in this "
+                                           "computer's memory")) from None
             if cpath:
                 _save_cache(cpath, analysis, sha)
         song = cls._from_analysis(path, sha, analysis, bpm, first_downbeat)
@@ -698,13 +705,14 @@ class Song:
     @classmethod
     def _from_analysis(cls, path: Path, sha: str, a: _Analysis, bpm, first_downbeat) -> "Song":
         if bpm is not None and not (20.0 <= float(bpm) <= 400.0):
-            raise InputError(path, f"tempo override {bpm} BPM is outside 20-400")
+            raise InputError(path, msg("song.bpm_range", "tempo override {bpm} BPM is outside 20-400", bpm=bpm))
         if first_downbeat is not None and not (0.0 <= float(first_downbeat) < a.duration):
-            raise InputError(path, f"first downbeat {first_downbeat} s is outside the song (0-{a.duration:.2f} s)")
+            raise InputError(path, msg("song.downbeat_range", "first downbeat {first} s is outside the song "
+                                       "(0-{duration:.2f} s)", first=first_downbeat, duration=a.duration))
         if a.duration <= 0 or len(a.hop_sumsq) == 0:
-            raise InputError(path, "contains no audio")
+            raise InputError(path, msg("song.no_audio", "contains no audio"))
         if _peak(a) == 0.0:
-            raise InputError(path, "is silent (every sample is zero): there is no beat to find")
+            raise InputError(path, msg("song.silent", "is silent (every sample is zero): there is no beat to find"))
         fd = None if first_downbeat is None else float(first_downbeat)
         if bpm is not None:
             beats, tempo = track_beats(a.onset, bpm=float(bpm))
