@@ -35,7 +35,7 @@ Section: graphics
 Priority: optional
 Architecture: $ARCH
 Installed-Size: $SIZE_KB
-Depends: libc6, libgl1, libegl1, libfontconfig1, libxkbcommon-x11-0, libxcb-cursor0, libxcb-icccm4, libxcb-keysyms1, libxcb-shape0, libxcb-xinerama0, libdbus-1-3
+Depends: libc6, libgl1, libegl1, libfontconfig1, fonts-noto-cjk, libxkbcommon-x11-0, libxcb-cursor0, libxcb-icccm4, libxcb-keysyms1, libxcb-shape0, libxcb-xinerama0, libdbus-1-3
 Recommends: libportaudio2
 Maintainer: Furitsuke developers <furitsuke@example.org>
 Homepage: https://example.org/furitsuke

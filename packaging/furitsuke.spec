@@ -32,6 +32,22 @@ for folder, target in ((os.path.join(ROOT, "resources"), "resources"),
     if os.path.isdir(folder):
         datas.append((folder, target))
 
+# Translations: the package ships each resources/i18n/*.ts compiled to .qm
+# (with PySide6's lrelease, here at build time) and not the .ts itself, so the
+# program never needs lrelease (app/i18n.py).
+import glob
+import subprocess
+
+import PySide6
+
+_LRELEASE = os.path.join(os.path.dirname(PySide6.__file__), "lrelease.exe" if sys.platform.startswith("win") else "lrelease")
+_QM_DIR = os.path.join(ROOT, "build", "i18n")
+os.makedirs(_QM_DIR, exist_ok=True)
+for _ts in sorted(glob.glob(os.path.join(ROOT, "resources", "i18n", "*.ts"))):
+    _qm = os.path.join(_QM_DIR, os.path.splitext(os.path.basename(_ts))[0] + ".qm")
+    subprocess.run([_LRELEASE, "-silent", _ts, "-qm", _qm], check=True)
+    datas.append((_qm, os.path.join("resources", "i18n")))
+
 binaries = collect_dynamic_libs("_soundfile_data") + collect_dynamic_libs("_sounddevice_data")
 binaries += collect_dynamic_libs("llvmlite")
 
@@ -88,6 +104,8 @@ def _wanted(entry):
     dest = entry[0].replace("\\", "/")
     if any(key in dest for key in _DROP):
         return False
+    if dest.startswith("resources/i18n/") and dest.endswith(".ts"):
+        return False  # shipped compiled (.qm), see above
     return not ("/translations/" in dest and "qtbase" not in dest)
 
 
