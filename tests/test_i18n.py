@@ -124,3 +124,13 @@ def test_the_repository_translations_compile(app):
         ts = i18n.ts_path(language)
         assert ts.is_file(), f"{ts} is missing: python -m app.i18n update"
         assert i18n.qm_path(language) is not None
+
+
+def test_the_cjk_font_package_is_named_by_the_deb_ci_and_readmes():
+    """One package name in four places (the .deb, CI's apt list, both READMEs)."""
+    for path in ("packaging/build_deb.sh", ".ci/run", "README.md", "README.ja.md"):
+        assert "fonts-noto-cjk" in (REPO / path).read_text(encoding="utf-8"), path
+    deb = (REPO / "packaging" / "build_deb.sh").read_text(encoding="utf-8")
+    depends = next(line for line in deb.splitlines() if line.startswith("Depends:"))
+    assert "fonts-noto-cjk" in depends
+    assert "README.ja.md" in (REPO / "README.md").read_text(encoding="utf-8")
