@@ -231,6 +231,19 @@ JA: dict[str, str] = {
     "project.huge_number": "使える JSON ファイルではありません（何千桁もある数値が入っています）",
     "project.bad_json": "使える JSON ファイルではありません（{error}）",
     "project.cannot_write": "書き込めません（{reason}）",
+    # progress of long jobs
+    "progress.decoding": "デコード中",
+    "progress.beats": "拍を検出中",
+    "progress.importing": "{name} を取り込み中",
+    "progress.replacing": "ライブラリを置き換えています",
+    "progress.successors": "つながりの表を作成中",
+    "progress.choosing": "モーションを選んでいます",
+    "progress.rendering": "ダンスを組み立てています",
+    "progress.demo_song": "デモの曲を作成中",
+    "progress.demo_moves": "デモのモーションを作成中",
+    "progress.demo_move": "モーション {name} を作成しました",
+    "progress.demo_ready": "デモの準備ができました",
+    "progress.done": "完了",
 }
 
 TABLES = {"ja": JA}

@@ -32,6 +32,7 @@ import traceback
 from pathlib import Path
 
 from . import settings as app_settings
+from . import i18n
 
 log = logging.getLogger("furitsuke.app")
 
@@ -95,8 +96,7 @@ def one_line(value: BaseException) -> str:
 
 
 def crash_message(win, line: str) -> str:
-    return (win.tr("Something went wrong: %1 (details in %2)")
-            .replace("%1", line.replace("Traceback", "traceback")).replace("%2", str(app_settings.crash_log_path())))
+    return (i18n.tr("Something went wrong: {problem} (details in {log})", problem=line.replace("Traceback", "traceback"), log=app_settings.crash_log_path()))
 
 
 def make_excepthook(window_ref, failures: _Failures, smoke: bool):
@@ -206,8 +206,8 @@ def _ask_restore(win) -> bool:
 
     r = QMessageBox.question(
         win,
-        win.tr("Restore unsaved changes?"),
-        win.tr("Furitsuke did not close properly last time. Restore the unsaved changes?"),
+        i18n.tr("Restore unsaved changes?"),
+        i18n.tr("Furitsuke did not close properly last time. Restore the unsaved changes?"),
         QMessageBox.Yes | QMessageBox.No,
         QMessageBox.Yes,
     )

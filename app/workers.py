@@ -20,6 +20,7 @@ from PySide6.QtCore import QEventLoop, QObject, QRunnable, QThreadPool, QTimer, 
 
 from engine.errors import Cancelled, FuritsukeError
 from engine.progress import Progress
+from . import engine_text
 
 
 class _Signals(QObject):
@@ -42,7 +43,8 @@ class _SignalProgress(Progress):
         now = time.monotonic()
         if now - self._last > 0.05 or self.fraction >= 1.0:
             self._last = now
-            self._signals.progress.emit(self.fraction, self.message)
+            # said here, in the editor's language: a signal carries plain text
+            self._signals.progress.emit(self.fraction, engine_text.text(self.message))
 
 
 class Job(QRunnable):
@@ -66,9 +68,9 @@ class Job(QRunnable):
             self.signals.cancelled.emit()
             return
         except FuritsukeError as err:
-            self.error = str(err)
+            self.error = engine_text.error_text(err)
             self.finished.set()
-            self.signals.failed.emit(str(err), "")
+            self.signals.failed.emit(self.error, "")
             return
         except Exception as err:  # a bug: short message for the user, traceback for the log
             self.error = f"{type(err).__name__}: {err}"

@@ -588,7 +588,7 @@ def _stream_features(path: Path, info: AudioInfo, progress: Progress) -> Feature
             block = clean
             acc.feed(block if rs is None else rs.resample_chunk(block))
             if i % 8 == 0:
-                progress.update(0.9 * min(1.0, read / total) if total else 0.5, "decoding")
+                progress.update(0.9 * min(1.0, read / total) if total else 0.5, msg("progress.decoding", "decoding"))
     finally:
         blocks.close()  # stops ffmpeg at once when we stop early
     if read == 0 and info.decoder == "soundfile":

@@ -212,7 +212,7 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
             history.append(("sparse", cost))
         cost = new + unary(t)
         if progress is not None and t % 8 == 0:
-            progress.update(t / T, "choosing moves")
+            progress.update(t / T, msg("progress.choosing", "choosing moves"))
     if not np.isfinite(cost.min()):
         raise ValueError("no path satisfies the locked bars")
     rows = np.empty(T, dtype=np.int64)
@@ -472,7 +472,7 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, progress=None)
             motion, beats = library.segment_motion(seg.id)
             pieces.append(fit_segment(motion, beats, bar_beats[b], fps))
         if progress is not None and b % 8 == 0:
-            progress.update(b / max(len(ids), 1), "rendering")
+            progress.update(b / max(len(ids), 1), msg("progress.rendering", "rendering"))
     motion, starts = assemble(pieces, bar_beats, song.duration, fps, natural=natural, smooth=smooth)
     return Dance(motion=motion, fps=float(fps), assignments=np.asarray(the_plan.assignments),
                  locked=np.asarray(the_plan.locked), bar_start_frames=starts, total_cost=the_plan.total_cost,

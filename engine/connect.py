@@ -26,6 +26,7 @@ A segment is never its own successor: ``join_cost`` gives ``inf`` on A == B
 from __future__ import annotations
 
 import numpy as np
+from .messages import msg
 
 EPS = 1e-3
 S_MAX = 2.0
@@ -317,7 +318,7 @@ def build_successor_table(feats, k: int = DEFAULT_K, *, weights=None, candidates
         out_rows[rows, :best.shape[1]] = np.take_along_axis(cand, best, axis=1)
         out_cost[rows, :best.shape[1]] = np.take_along_axis(cost, best, axis=1)
         if progress is not None:
-            progress.update(min(1.0, (s + c) / n), "successor table")
+            progress.update(min(1.0, (s + c) / n), msg("progress.successors", "successor table"))
     out_rows[~np.isfinite(out_cost)] = -1
     return out_rows, out_cost
 

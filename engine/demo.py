@@ -27,6 +27,7 @@ from .paths import user_data_dir
 from .progress import NULL, Progress
 from .atomic import replacing
 from .hashing import file_sha256
+from .messages import msg
 
 # Bump whenever the song, the moves or the way they are imported change.
 DEMO_VERSION = "1"
@@ -156,17 +157,17 @@ def _build(folder: Path, progress: Progress) -> None:
 
     paths = _paths(folder)
     _clear(folder)
-    progress.update(0.0, "making the demo song")
+    progress.update(0.0, msg("progress.demo_song", "making the demo song"))
     synth.write_demo_song(paths.song_path)
 
-    progress.update(0.15, "making the demo moves")
+    progress.update(0.15, msg("progress.demo_moves", "making the demo moves"))
     paths.moves_dir.mkdir(parents=True, exist_ok=True)
     n = len(demo_moves.MOVES)
     for i, move in enumerate(demo_moves.MOVES):
         motion = demo_moves.build_motion(move)
         # Centimetres, like most BVH files in the wild.
         write_bvh(paths.moves_dir / f"{move.name}.bvh", motion, scale=100.0)
-        progress.update(0.15 + 0.25 * (i + 1) / n, f"made move {move.name}")
+        progress.update(0.15 + 0.25 * (i + 1) / n, msg("progress.demo_move", "made move {name}", name=move.name))
 
     with Library.open(paths.library_path) as lib:
         report = lib.import_paths(
@@ -187,4 +188,4 @@ def _build(folder: Path, progress: Progress) -> None:
     }
     with replacing(folder / STAMP_NAME) as tmp:
         tmp.write_text(json.dumps(stamp, indent=2), encoding="utf-8")
-    progress.update(1.0, "demo ready")
+    progress.update(1.0, msg("progress.demo_ready", "demo ready"))

@@ -479,10 +479,10 @@ class Library:
         report.refused.extend(missing)
         n = len(files)
         for i, path in enumerate(files):
-            progress.update(i / max(n, 1), f"importing {path.name}")
+            progress.update(i / max(n, 1), msg("progress.importing", "importing {name}", name=path.name))
             self.import_file(path, report, bpm=bpm, first_beat=first_beat, mirror=mirror)
         self.refresh_manifest()
-        progress.update(1.0, "done")
+        progress.update(1.0, msg("progress.done", "done"))
         return report
 
     def import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,

@@ -457,7 +457,7 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
         n = len(entries)
         for i, e in enumerate(entries):
             p = Path(e["path"])
-            progress.update(0.98 * i / max(n, 1), f"importing {p.name}")
+            progress.update(0.98 * i / max(n, 1), msg("progress.importing", "importing {name}", name=p.name))
             if not p.is_file():
                 report.refused.append((str(p), msg("rebuild.missing_source", "no such file (moved or deleted?); "
                                                    "give its folder to rebuild with --from FOLDER, or import it "
@@ -471,7 +471,7 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
                                            "the library (its new content is used)", path=p))
         new.refresh_manifest()
         new.close()
-        progress.update(0.99, "replacing the library")
+        progress.update(0.99, msg("progress.replacing", "replacing the library"))
         aside = _swap_in(path, tmp, label)
     except BaseException as err:
         new.close()
@@ -482,5 +482,5 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
         raise
     report.moved_aside = str(aside) if aside is not None else None
     lib = Library.open(path)
-    progress.update(1.0, "done")
+    progress.update(1.0, msg("progress.done", "done"))
     return lib, report

@@ -642,7 +642,7 @@ def _analysis_from_entry(z, sha256: str) -> _Analysis:
 def _analyse(path: Path, progress: Progress) -> _Analysis:
     """Decode and analyse ``path`` (the slow part; cached)."""
     feats = _audio.stream_features(path, progress.sub(0.0, 0.85))
-    progress.update(0.9, "tracking beats")
+    progress.update(0.9, msg("progress.beats", "tracking beats"))
     beats, tempo = track_beats(feats.onset, feats.onset_low, feats.low_energy)
     env = _audio.envelope_pyramid(feats.env_min, feats.env_max)
     return _Analysis(feats.duration, feats.info.sample_rate, feats.info.channels, feats.info.decoder,
@@ -699,7 +699,7 @@ class Song:
             if cpath:
                 _save_cache(cpath, analysis, sha)
         song = cls._from_analysis(path, sha, analysis, bpm, first_downbeat)
-        progress.update(1.0, "done")
+        progress.update(1.0, msg("progress.done", "done"))
         return song
 
     @classmethod

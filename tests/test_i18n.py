@@ -134,3 +134,68 @@ def test_the_cjk_font_package_is_named_by_the_deb_ci_and_readmes():
     depends = next(line for line in deb.splitlines() if line.startswith("Depends:"))
     assert "fonts-noto-cjk" in depends
     assert "README.ja.md" in (REPO / "README.md").read_text(encoding="utf-8")
+
+
+def _messages(ts: Path):
+    import xml.etree.ElementTree as ET
+
+    for m in ET.parse(ts).iter("message"):
+        t = m.find("translation")
+        forms = [f.text or "" for f in t.findall("numerusform")] if m.get("numerus") == "yes" else [t.text or ""]
+        yield m.find("source").text, t.get("type"), forms
+
+
+@pytest.mark.parametrize("language", sorted(i18n.LANGUAGES))
+def test_every_string_in_the_code_is_translated(language, tmp_path):
+    """lupdate over app/ on a copy of the .ts: a string new in the code comes
+    in "unfinished", one the code no longer has is marked "vanished"; either
+    fails until `python -m app.i18n update` and a translation put it right."""
+    copy = tmp_path / i18n.ts_path(language).name
+    copy.write_bytes(i18n.ts_path(language).read_bytes())
+    subprocess.run(i18n.lupdate_command(copy, language), check=True, capture_output=True, timeout=300)
+    found = list(_messages(copy))
+    assert found, "lupdate found no strings"
+    unfinished = [src for src, kind, _ in found if kind == "unfinished"]
+    vanished = [src for src, kind, _ in found if kind in ("vanished", "obsolete")]
+    assert unfinished == [], f"no {language} translation yet (python -m app.i18n update, then translate)"
+    assert vanished == [], "strings no longer in the code (python -m app.i18n update drops them)"
+
+
+@pytest.mark.parametrize("language", sorted(i18n.LANGUAGES))
+def test_translations_keep_their_placeholders(language):
+    for src, _, forms in _messages(i18n.ts_path(language)):
+        for text in forms:
+            assert i18n.placeholders(text) == i18n.placeholders(src), (src, text)
+            assert ("%n" in text) == ("%n" in src), (src, text)
+            assert text.count("&") - text.count("&&") * 2 == src.count("&") - src.count("&&") * 2, (src, text)
+
+
+def test_japanese_uses_the_words_mmd_users_use():
+    ja = {src: forms[0] for src, _, forms in _messages(i18n.ts_path("ja"))}
+    assert ja["&Undo"].startswith("元に戻す") and "小節" in ja["Bar {bar}"]
+    assert "書き出" in ja["&Export BVH…"] and "モーション" in ja["Importing motions"]
+    assert "拍" in ja["&Beat Grid…"] and "テンポ" in ja["Set tempo by hand"]
+
+
+def test_every_string_goes_through_the_one_helper():
+    """No Qt tr() with its class's context, no QCoreApplication.translate, and no
+    .replace("%1", ...) chains outside app/i18n.py."""
+    import ast
+
+    bad = []
+    for path in sorted((REPO / "app").rglob("*.py")):
+        if path.name == "i18n.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not isinstance(node, ast.Call):
+                continue
+            f = node.func
+            where = f"{path.relative_to(REPO)}:{node.lineno}"
+            if isinstance(f, ast.Attribute) and f.attr == "tr" and getattr(f.value, "id", None) != "i18n":
+                bad.append(where + " .tr()")
+            if isinstance(f, ast.Attribute) and f.attr == "translate":
+                bad.append(where + " translate()")
+            if (isinstance(f, ast.Attribute) and f.attr == "replace" and node.args
+                    and isinstance(node.args[0], ast.Constant) and str(node.args[0].value).startswith("%")):
+                bad.append(where + " .replace('%…')")
+    assert bad == []

@@ -8,21 +8,17 @@ from __future__ import annotations
 
 from typing import Optional
 
-from PySide6.QtCore import QCoreApplication
 from PySide6.QtGui import QUndoCommand
 
 from ..models.project import EMPTY, BarState, ProjectModel
-
-
-def tr(text: str) -> str:
-    return QCoreApplication.translate("commands", text)
+from .. import i18n
 
 
 def _bars_label(bars) -> str:
     bars = sorted(bars)
     if len(bars) == 1:
-        return tr("bar %1").replace("%1", str(bars[0] + 1))
-    return tr("bars %1–%2").replace("%1", str(bars[0] + 1)).replace("%2", str(bars[-1] + 1))
+        return i18n.tr("bar {bar}", bar=bars[0] + 1)
+    return i18n.tr("bars {first}–{last}", first=bars[0] + 1, last=bars[-1] + 1)
 
 
 class _BarStatesCommand(QUndoCommand):
@@ -45,7 +41,7 @@ class SetSegmentCommand(_BarStatesCommand):
     def __init__(self, model: ProjectModel, bar: int, seg_id: int, label: Optional[str] = None):
         old = {bar: model.bar(bar)}
         new = {bar: BarState(segment=int(seg_id), locked=True, origin="user")}
-        text = tr("Set bar %1 to segment %2").replace("%1", str(bar + 1)).replace("%2", label or str(seg_id))
+        text = i18n.tr("Set bar {bar} to {move}", bar=bar + 1, move=label or str(seg_id))
         super().__init__(model, old, new, text)
 
 
@@ -62,7 +58,8 @@ class LockCommand(_BarStatesCommand):
             if st.locked != locked:
                 old[b] = st
                 new[b] = BarState(segment=st.segment, locked=locked, origin=st.origin)
-        text = (tr("Lock %1") if locked else tr("Unlock %1")).replace("%1", _bars_label(bars) if bars else "")
+        label = _bars_label(bars) if bars else ""
+        text = i18n.tr("Lock {bars}", bars=label) if locked else i18n.tr("Unlock {bars}", bars=label)
         super().__init__(model, old, new, text)
 
     @property
@@ -77,7 +74,7 @@ class ClearBarCommand(_BarStatesCommand):
         bars = sorted(bars)
         old = {b: model.bar(b) for b in bars if model.bar(b) != EMPTY}
         new = {b: EMPTY for b in old}
-        super().__init__(model, old, new, tr("Clear %1").replace("%1", _bars_label(bars) if bars else ""))
+        super().__init__(model, old, new, i18n.tr("Clear {bars}", bars=_bars_label(bars) if bars else ""))
 
     @property
     def changes_anything(self) -> bool:
@@ -102,16 +99,19 @@ class SearchCommand(_SessionCommand):
 
     def __init__(self, model: ProjectModel, bar: int, before: Optional[dict], after: dict):
         n = int(after.get("session", {}).get("k", 0) or 0) if isinstance(after.get("session"), dict) else 0
-        text = tr("Search bar %1").replace("%1", str(bar + 1))
+        text = i18n.tr("Search bar {bar}", bar=bar + 1)
         if n:
-            text += " " + tr("(search %1)").replace("%1", str(n))
+            text += " " + i18n.tr("(search {number})", number=n)
         super().__init__(model, bar, before, after, text)
 
 
 class MarkGoodCommand(_SessionCommand):
     def __init__(self, model: ProjectModel, bar: int, seg_id: int, good: bool, before: Optional[dict], after: dict):
-        text = (tr("Mark segment %1 good in bar %2") if good else tr("Unmark segment %1 in bar %2"))
-        super().__init__(model, bar, before, after, text.replace("%1", str(seg_id)).replace("%2", str(bar + 1)))
+        if good:
+            text = i18n.tr("Mark move {move} good in bar {bar}", move=seg_id, bar=bar + 1)
+        else:
+            text = i18n.tr("Unmark move {move} in bar {bar}", move=seg_id, bar=bar + 1)
+        super().__init__(model, bar, before, after, text)
         self.seg_id, self.good = seg_id, good
 
 
@@ -119,7 +119,7 @@ class GenerateCommand(QUndoCommand):
     """Generate: the unlocked bars' old and new assignments and the old and new dance."""
 
     def __init__(self, model: ProjectModel, dance):
-        super().__init__(tr("Generate dance"))
+        super().__init__(i18n.tr("Generate dance"))
         self.model = model
         self.old_dance, self.new_dance = model.dance, dance
         self.old, self.new = {}, {}
@@ -145,7 +145,7 @@ class BeatGridCommand(QUndoCommand):
     grid state (grid, bars, sessions, dance) is kept before and after."""
 
     def __init__(self, model: ProjectModel, bpm: Optional[float], first_downbeat: Optional[float]):
-        super().__init__(tr("Change beat grid"))
+        super().__init__(i18n.tr("Change beat grid"))
         self.model = model
         self.before = model.grid_state()
         grid = {"bpm": bpm, "first_downbeat": first_downbeat}
@@ -159,11 +159,11 @@ class BeatGridCommand(QUndoCommand):
         self.after = {"grid": grid, "bars": bars, "sessions": sessions, "dance": None}
         parts = []
         if bpm is not None:
-            parts.append(tr("%1 BPM").replace("%1", f"{bpm:g}"))
+            parts.append(i18n.tr("{bpm} BPM", bpm=f"{bpm:g}"))
         if first_downbeat is not None:
-            parts.append(tr("first downbeat %1 s").replace("%1", f"{first_downbeat:.3f}"))
+            parts.append(i18n.tr("first downbeat {seconds} s", seconds=f"{first_downbeat:.3f}"))
         if parts:
-            self.setText(tr("Change beat grid (%1)").replace("%1", ", ".join(parts)))
+            self.setText(i18n.tr("Change beat grid ({change})", change=", ".join(parts)))
 
     def redo(self):
         self.model.set_grid_state(self.after)
@@ -207,7 +207,7 @@ class SettingsCommand(QUndoCommand):
     """Change the project's search/generation settings."""
 
     def __init__(self, model: ProjectModel, settings: dict):
-        super().__init__(tr("Change settings"))
+        super().__init__(i18n.tr("Change settings"))
         self.model, self.old, self.new = model, dict(model.settings), dict(settings)
 
     def redo(self):

@@ -29,6 +29,7 @@ from PySide6.QtCore import QObject, Signal
 from engine.hashing import array_digest
 
 from .. import project_io
+from .. import i18n
 
 DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30}
 PAGE_SIZE = 6
@@ -420,7 +421,8 @@ class ProjectModel(QObject):
         except Exception:
             return str(seg_id)
         name = Path(str(s.source_path)).stem
-        return f"{name} #{s.index}{' mirrored' if s.mirrored else ''}"
+        label = f"{name} #{s.index}"
+        return i18n.tr("{move} mirrored", move=label) if s.mirrored else label
 
     # ------------------------------------------------------------------ project file
     def to_json(self, project_path=None) -> dict:

@@ -23,6 +23,8 @@ from PySide6.QtWidgets import (
 )
 
 from ..models.project import ProjectModel
+from .. import i18n
+from .. import engine_text
 
 ROWS, COLS = 2, 3
 PREVIEW_FPS = 30
@@ -51,11 +53,11 @@ class _Cell(QFrame):
         row = QHBoxLayout()
         self.label = QLabel("", self)
         self.label.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)
-        self.good = QPushButton(self.tr("Good"), self)
+        self.good = QPushButton(i18n.tr("Good"), self)
         self.good.setCheckable(True)
         self.good.setObjectName(f"goodButton{index}")
         self.good.setFocusPolicy(Qt.TabFocus)  # a click must not steal Space (play/pause)
-        self.good.setToolTip(self.tr("Mark this move as one you like; Search then finds more like it"))
+        self.good.setToolTip(i18n.tr("Mark this move as one you like; Search then finds more like it"))
         row.addWidget(self.label, 1)
         row.addWidget(self.good)
         lay.addLayout(row)
@@ -121,12 +123,12 @@ class CandidatePanel(QWidget):
             self.cells.append(cell)
         outer.addLayout(grid, 1)
         buttons = QHBoxLayout()
-        self.search_button = QPushButton(self.tr("Search"), self)
+        self.search_button = QPushButton(i18n.tr("Search"), self)
         self.search_button.setObjectName("searchButton")
-        self.search_button.setToolTip(self.tr("Show six new candidates, chosen from the ones you marked good"))
-        self.set_button = QPushButton(self.tr("Set"), self)
+        self.search_button.setToolTip(i18n.tr("Show six new candidates, chosen from the ones you marked good"))
+        self.set_button = QPushButton(i18n.tr("Set"), self)
         self.set_button.setObjectName("setButton")
-        self.set_button.setToolTip(self.tr("Assign the selected candidate to the selected bar and lock it"))
+        self.set_button.setToolTip(i18n.tr("Assign the selected candidate to the selected bar and lock it"))
         for b in (self.search_button, self.set_button):
             b.setFocusPolicy(Qt.TabFocus)
         self.search_button.clicked.connect(self.searchRequested)
@@ -183,24 +185,24 @@ class CandidatePanel(QWidget):
                 entry = model.session_entry(bar)
                 k = int(entry["session"].get("k", 0)) if entry else 0
                 sel = model.selection()
-                where = self.tr("Bar %1").replace("%1", str(bar + 1))
+                where = i18n.tr("Bar {bar}", bar=bar + 1)
                 if sel is not None and sel[0] != sel[1]:
-                    where = self.tr("Bars %1–%2").replace("%1", str(min(sel) + 1)).replace("%2", str(max(sel) + 1))
-                text = (where + "  ·  " + (self.tr("first page") if k == 0 else self.tr("search %1").replace("%1", str(k)))
-                        + "  ·  " + self.tr("%1 marked good").replace("%1", str(len(marks))))
+                    where = i18n.tr("Bars {first}–{last}", first=min(sel) + 1, last=max(sel) + 1)
+                text = (where + "  ·  " + (i18n.tr("first page") if k == 0 else i18n.tr("search {number}", number=k))
+                        + "  ·  " + i18n.tr("{count} marked good", count=len(marks)))
                 st = model.bar(bar)
                 if st.segment is not None:
-                    how = self.tr("locked") if st.locked else (self.tr("generated") if st.origin == "generated" else self.tr("set"))
-                    text += "  ·  " + self.tr("now: %1 (%2)").replace("%1", model.describe_segment(st.segment)).replace("%2", how)
+                    how = i18n.tr("locked") if st.locked else (i18n.tr("generated") if st.origin == "generated" else i18n.tr("set"))
+                    text += "  ·  " + i18n.tr("now: {move} ({how})", move=model.describe_segment(st.segment), how=how)
                 if pending:
-                    text = where + "  ·  " + self.tr("finding candidates…")
+                    text = where + "  ·  " + i18n.tr("finding candidates…")
                 self.title.setText(text)
             elif model.song is None:
-                self.title.setText(self.tr("Open a song to start."))
+                self.title.setText(i18n.tr("Open a song to start."))
             elif model.library is None or len(model.library) == 0:
-                self.title.setText(self.tr("Import a BVH folder to get candidate moves."))
+                self.title.setText(i18n.tr("Import a BVH folder to get candidate moves."))
             else:
-                self.title.setText(self.tr("Click a bar on the timeline to see candidates."))
+                self.title.setText(i18n.tr("Click a bar on the timeline to see candidates."))
             for i, cell in enumerate(self.cells):
                 seg = page[i] if i < len(page) else None
                 cell.seg_id = seg
@@ -212,7 +214,7 @@ class CandidatePanel(QWidget):
                         try:
                             motion = model.fitted_candidate(seg, bar)
                         except Exception as err:
-                            self.errorOccurred.emit(str(err))
+                            self.errorOccurred.emit(engine_text.error_text(err))
                     cell.view.set_motion(motion)
                     if motion is not None:
                         cell.view.set_loop(0.0, self._loop)

@@ -13,6 +13,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QVBoxLayout,
 )
+from .. import i18n
 
 
 class BeatGridDialog(QDialog):
@@ -21,19 +22,19 @@ class BeatGridDialog(QDialog):
     def __init__(self, detected_bpm: float, current_bpm: Optional[float], first_downbeat: float,
                  override_downbeat: Optional[float], duration: float, parent=None):
         super().__init__(parent)
-        self.setWindowTitle(self.tr("Beat Grid"))
+        self.setWindowTitle(i18n.tr("Beat Grid"))
         lay = QVBoxLayout(self)
-        lay.addWidget(QLabel(self.tr("Correct the bar grid when the detected beats are off. "
+        lay.addWidget(QLabel(i18n.tr("Correct the bar grid when the detected beats are off. "
                                      "Bars then follow the new grid (undoable)."), self))
         form = QFormLayout()
-        self.bpm_override = QCheckBox(self.tr("Set tempo by hand"), self)
+        self.bpm_override = QCheckBox(i18n.tr("Set tempo by hand"), self)
         self.bpm = QDoubleSpinBox(self)
         self.bpm.setRange(20.0, 400.0)
         self.bpm.setDecimals(2)
         self.bpm.setSuffix(" BPM")
         self.bpm.setValue(current_bpm if current_bpm is not None else detected_bpm)
         self.bpm_override.setChecked(current_bpm is not None)
-        self.down_override = QCheckBox(self.tr("Set first downbeat by hand"), self)
+        self.down_override = QCheckBox(i18n.tr("Set first downbeat by hand"), self)
         self.downbeat = QDoubleSpinBox(self)
         self.downbeat.setRange(0.0, max(0.0, duration - 0.01))
         self.downbeat.setDecimals(3)
@@ -64,24 +65,24 @@ class SettingsDialog(QDialog):
 
     def __init__(self, settings: dict, parent=None):
         super().__init__(parent)
-        self.setWindowTitle(self.tr("Project Settings"))
+        self.setWindowTitle(i18n.tr("Project Settings"))
         form = QFormLayout(self)
         self.rho = QDoubleSpinBox(self)
         self.rho.setRange(0.0, 1.0)
         self.rho.setSingleStep(0.05)
         self.rho.setValue(float(settings.get("rho", 0.5)))
-        self.rho.setToolTip(self.tr("Search: weight of music match (1) against diversity and your marks (0)"))
+        self.rho.setToolTip(i18n.tr("Search: weight of music match (1) against diversity and your marks (0)"))
         self.music = QDoubleSpinBox(self)
         self.music.setRange(0.0, 100.0)
         self.music.setSingleStep(0.1)
         self.music.setValue(float(settings.get("music_weight", 1.0)))
-        self.music.setToolTip(self.tr("Generate: how strongly the moves follow the music's intensity (0 = the paper's method)"))
+        self.music.setToolTip(i18n.tr("Generate: how strongly the moves follow the music's intensity (0 = the paper's method)"))
         self.fps = QComboBox(self)
         self.fps.addItems(["30", "60"])
         self.fps.setCurrentText(str(int(settings.get("fps", 30))))
-        form.addRow(self.tr("Search ρ"), self.rho)
-        form.addRow(self.tr("Music weight"), self.music)
-        form.addRow(self.tr("Frame rate"), self.fps)
+        form.addRow(i18n.tr("Search ρ"), self.rho)
+        form.addRow(i18n.tr("Music weight"), self.music)
+        form.addRow(i18n.tr("Frame rate"), self.fps)
         box = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel, self)
         box.accepted.connect(self.accept)
         box.rejected.connect(self.reject)

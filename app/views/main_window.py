@@ -30,7 +30,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from engine.errors import FuritsukeError, InputError, LibraryUnusable
+from engine.errors import FuritsukeError, LibraryUnusable
 
 from .. import project_io, settings as app_settings
 from ..commands import (
@@ -49,6 +49,8 @@ from ..workers import JobManager
 from .candidate_panel import CandidatePanel
 from .dialogs import BeatGridDialog, SettingsDialog
 from .timeline_view import TimelineView
+from .. import i18n
+from .. import engine_text
 
 log = logging.getLogger("furitsuke.app")
 
@@ -98,12 +100,12 @@ class MainWindow(QMainWindow):
         lay = QVBoxLayout(central)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.setSpacing(0)
-        self.hint = QLabel(self.tr("Click a bar, press Search. Drop your own BVH folder and song onto the window "
+        self.hint = QLabel(i18n.tr("Click a bar, press Search. Drop your own BVH folder and song onto the window "
                                    "to use your own."), central)
         self.hint.setObjectName("hint")
         self.hint.setWordWrap(True)
         self.hint.setStyleSheet("#hint { background: #2d4b6e; color: white; padding: 8px; font-size: 13px; }")
-        self.hint.setToolTip(self.tr("Click to hide"))
+        self.hint.setToolTip(i18n.tr("Click to hide"))
         self.hint.mousePressEvent = lambda ev: self.hint.hide()
         self.hint.hide()
         lay.addWidget(self.hint)
@@ -112,12 +114,12 @@ class MainWindow(QMainWindow):
 
         self.panel = CandidatePanel(self.model, self)
         self.panel.music_clock = lambda: self.playback.position() if self.playback.is_playing() else None
-        self.panel_dock = QDockWidget(self.tr("Candidates"), self)
+        self.panel_dock = QDockWidget(i18n.tr("Candidates"), self)
         self.panel_dock.setObjectName("candidatesDock")
         self.panel_dock.setWidget(self.panel)
         self.addDockWidget(Qt.LeftDockWidgetArea, self.panel_dock)
         self.timeline = TimelineView(self.model, self)
-        self.timeline_dock = QDockWidget(self.tr("Timeline"), self)
+        self.timeline_dock = QDockWidget(i18n.tr("Timeline"), self)
         self.timeline_dock.setObjectName("timelineDock")
         self.timeline_dock.setWidget(self.timeline)
         self.addDockWidget(Qt.BottomDockWidgetArea, self.timeline_dock)
@@ -140,55 +142,55 @@ class MainWindow(QMainWindow):
     # ================================================================== construction
     def _build_actions(self):
         A = self._action
-        self.act_new = A(self.tr("&New Project"), self.new_project, QKeySequence.New, "new")
-        self.act_open = A(self.tr("&Open Project…"), self._open_project_dialog, QKeySequence.Open, "open")
-        self.act_save = A(self.tr("&Save"), self.save, QKeySequence.Save, "save")
-        self.act_save_as = A(self.tr("Save &As…"), self.save_as, QKeySequence.SaveAs)
-        self.act_open_song = A(self.tr("Open &Song…"), self._open_song_dialog, QKeySequence("Ctrl+Shift+O"), "song")
-        self.act_import = A(self.tr("&Import BVH Folder…"), self._import_dialog, QKeySequence("Ctrl+I"), "import")
-        self.act_export = A(self.tr("&Export BVH…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
-        self.act_quit = A(self.tr("&Quit"), self.close, QKeySequence.Quit)
-        self.act_undo = self.undo_stack.createUndoAction(self, self.tr("&Undo"))
+        self.act_new = A(i18n.tr("&New Project"), self.new_project, QKeySequence.New, "new")
+        self.act_open = A(i18n.tr("&Open Project…"), self._open_project_dialog, QKeySequence.Open, "open")
+        self.act_save = A(i18n.tr("&Save"), self.save, QKeySequence.Save, "save")
+        self.act_save_as = A(i18n.tr("Save &As…"), self.save_as, QKeySequence.SaveAs)
+        self.act_open_song = A(i18n.tr("Open &Song…"), self._open_song_dialog, QKeySequence("Ctrl+Shift+O"), "song")
+        self.act_import = A(i18n.tr("&Import BVH Folder…"), self._import_dialog, QKeySequence("Ctrl+I"), "import")
+        self.act_export = A(i18n.tr("&Export BVH…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
+        self.act_quit = A(i18n.tr("&Quit"), self.close, QKeySequence.Quit)
+        self.act_undo = self.undo_stack.createUndoAction(self, i18n.tr("&Undo"))
         self.act_undo.setShortcuts(QKeySequence.Undo)
         self.act_undo.setIcon(_icon("undo"))
-        self.act_redo = self.undo_stack.createRedoAction(self, self.tr("&Redo"))
+        self.act_redo = self.undo_stack.createRedoAction(self, i18n.tr("&Redo"))
         self.act_redo.setShortcuts(QKeySequence.Redo)
         self.act_redo.setIcon(_icon("redo"))
         # the toolbar says just Undo/Redo; the menu and the tooltip name the edit
-        self.act_undo.setIconText(self.tr("Undo"))
-        self.act_redo.setIconText(self.tr("Redo"))
+        self.act_undo.setIconText(i18n.tr("Undo"))
+        self.act_redo.setIconText(i18n.tr("Redo"))
         self.undo_stack.undoTextChanged.connect(self._undo_text_changed)
         self.undo_stack.redoTextChanged.connect(self._redo_text_changed)
-        self.act_clear = A(self.tr("&Clear Bar"), self.do_clear, QKeySequence.Delete)
-        self.act_lock = A(self.tr("&Lock Bar"), lambda: self.do_lock(True), QKeySequence("Ctrl+L"), "lock")
-        self.act_unlock = A(self.tr("U&nlock Bar"), lambda: self.do_lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
-        self.act_grid = A(self.tr("&Beat Grid…"), self._beat_grid_dialog, QKeySequence("Ctrl+B"))
-        self.act_settings = A(self.tr("Project &Settings…"), self._settings_dialog)
-        self.act_play = A(self.tr("&Play / Pause"), self.toggle_play, QKeySequence(Qt.Key_Space), "play")
+        self.act_clear = A(i18n.tr("&Clear Bar"), self.do_clear, QKeySequence.Delete)
+        self.act_lock = A(i18n.tr("&Lock Bar"), lambda: self.do_lock(True), QKeySequence("Ctrl+L"), "lock")
+        self.act_unlock = A(i18n.tr("U&nlock Bar"), lambda: self.do_lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
+        self.act_grid = A(i18n.tr("&Beat Grid…"), self._beat_grid_dialog, QKeySequence("Ctrl+B"))
+        self.act_settings = A(i18n.tr("Project &Settings…"), self._settings_dialog)
+        self.act_play = A(i18n.tr("&Play / Pause"), self.toggle_play, QKeySequence(Qt.Key_Space), "play")
         self.act_play.setShortcutContext(Qt.WindowShortcut)
-        self.act_play_bar = A(self.tr("Play Selected &Bars in a Loop"), self.toggle_play_bars, QKeySequence("Shift+Space"), "play")
-        self.act_play_bar.setIconText(self.tr("Loop Bar"))
+        self.act_play_bar = A(i18n.tr("Play Selected &Bars in a Loop"), self.toggle_play_bars, QKeySequence("Shift+Space"), "play")
+        self.act_play_bar.setIconText(i18n.tr("Loop Bar"))
         # keys 1-6 mark candidate 1-6 good (or not); Alt+1-6 select it
         self.act_marks, self.act_picks = [], []
         for i in range(6):
-            self.act_marks.append(A(self.tr("Mark Candidate %1 Good").replace("%1", str(i + 1)),
+            self.act_marks.append(A(i18n.tr("Mark Candidate {number} Good", number=i + 1),
                                     lambda i=i: self._toggle_mark(i), QKeySequence(str(i + 1))))
-            self.act_picks.append(A(self.tr("Select Candidate %1").replace("%1", str(i + 1)),
+            self.act_picks.append(A(i18n.tr("Select Candidate {number}", number=i + 1),
                                     lambda i=i: self._pick(i), QKeySequence(f"Alt+{i + 1}")))
-        self.act_search = A(self.tr("&Search"), self.do_search, QKeySequence("Ctrl+F"), "search")
-        self.act_set = A(self.tr("S&et"), self.do_set, QKeySequence("Ctrl+Return"), "set")
-        self.act_generate = A(self.tr("&Generate"), self.do_generate, QKeySequence("Ctrl+G"), "generate")
-        self.act_cancel = A(self.tr("Cancel Job"), self.jobs.cancel_all, QKeySequence(Qt.Key_Escape))
+        self.act_search = A(i18n.tr("&Search"), self.do_search, QKeySequence("Ctrl+F"), "search")
+        self.act_set = A(i18n.tr("S&et"), self.do_set, QKeySequence("Ctrl+Return"), "set")
+        self.act_generate = A(i18n.tr("&Generate"), self.do_generate, QKeySequence("Ctrl+G"), "generate")
+        self.act_cancel = A(i18n.tr("Cancel Job"), self.jobs.cancel_all, QKeySequence(Qt.Key_Escape))
 
     def _undo_text_changed(self, text):
         try:
-            self.act_undo.setToolTip(self.tr("Undo %1").replace("%1", text) if text else self.tr("Undo"))
+            self.act_undo.setToolTip(i18n.tr("Undo {action}", action=text) if text else i18n.tr("Undo"))
         except RuntimeError:  # the stack outlives its actions while the window is destroyed
             pass
 
     def _redo_text_changed(self, text):
         try:
-            self.act_redo.setToolTip(self.tr("Redo %1").replace("%1", text) if text else self.tr("Redo"))
+            self.act_redo.setToolTip(i18n.tr("Redo {action}", action=text) if text else i18n.tr("Redo"))
         except RuntimeError:
             pass
 
@@ -204,17 +206,17 @@ class MainWindow(QMainWindow):
 
     def _build_menus(self):
         mb = self.menuBar()
-        m = mb.addMenu(self.tr("&File"))
+        m = mb.addMenu(i18n.tr("&File"))
         for a in (self.act_new, self.act_open, self.act_save, self.act_save_as):
             m.addAction(a)
-        self.recent_menu = m.addMenu(self.tr("Recent &Projects"))
+        self.recent_menu = m.addMenu(i18n.tr("Recent &Projects"))
         self.recent_menu.aboutToShow.connect(self._fill_recent)
         m.addSeparator()
         for a in (self.act_open_song, self.act_import, self.act_export):
             m.addAction(a)
         m.addSeparator()
         m.addAction(self.act_quit)
-        m = mb.addMenu(self.tr("&Edit"))
+        m = mb.addMenu(i18n.tr("&Edit"))
         for a in (self.act_undo, self.act_redo):
             m.addAction(a)
         m.addSeparator()
@@ -223,19 +225,19 @@ class MainWindow(QMainWindow):
         m.addSeparator()
         m.addAction(self.act_grid)
         m.addAction(self.act_settings)
-        m = mb.addMenu(self.tr("&Play"))
+        m = mb.addMenu(i18n.tr("&Play"))
         for a in (self.act_play, self.act_play_bar, self.act_search, self.act_set, self.act_generate):
             m.addAction(a)
-        cands = m.addMenu(self.tr("&Candidates"))
+        cands = m.addMenu(i18n.tr("&Candidates"))
         for a in self.act_marks + self.act_picks:
             cands.addAction(a)
-        m = mb.addMenu(self.tr("&View"))
+        m = mb.addMenu(i18n.tr("&View"))
         m.addAction(self.panel_dock.toggleViewAction())
         m.addAction(self.timeline_dock.toggleViewAction())
         self.view_menu = m
 
     def _build_toolbar(self):
-        tb = QToolBar(self.tr("Main"), self)
+        tb = QToolBar(i18n.tr("Main"), self)
         tb.setObjectName("mainToolBar")
         tb.setToolButtonStyle(Qt.ToolButtonTextBesideIcon)
         for a in (self.act_open_song, self.act_import, None, self.act_undo, self.act_redo, None,
@@ -253,7 +255,7 @@ class MainWindow(QMainWindow):
         self.job_progress = QProgressBar(self)
         self.job_progress.setRange(0, 1000)
         self.job_progress.setMaximumWidth(220)
-        self.job_cancel = QPushButton(self.tr("Cancel"), self)
+        self.job_cancel = QPushButton(i18n.tr("Cancel"), self)
         self.job_cancel.setObjectName("cancelJobButton")
         self.job_cancel.clicked.connect(self.jobs.cancel_all)
         self.audio_label = QLabel(self)
@@ -296,7 +298,7 @@ class MainWindow(QMainWindow):
     # ================================================================== state display
     def _update_title(self):
         name = Path(self.model.project_path).name if self.model.project_path else (
-            self.tr("Demo") if self.model.is_demo else self.tr("Untitled"))
+            i18n.tr("Demo") if self.model.is_demo else i18n.tr("Untitled"))
         self.setWindowTitle(f"{name}[*] — Furitsuke")
         self.setWindowModified(self.is_modified())
 
@@ -340,7 +342,7 @@ class MainWindow(QMainWindow):
         self.viewport.set_motion(None if d is None else d.motion)
         if hasattr(self.viewport, "set_label"):
             self.viewport.set_label("" if d is not None or not self.model.ready
-                                    else self.tr("Press Generate to see the whole dance"))
+                                    else i18n.tr("Press Generate to see the whole dance"))
         self.viewport.set_time(self.playback.position())
         self._update_actions()
 
@@ -352,15 +354,15 @@ class MainWindow(QMainWindow):
         self.timeline.set_play_position(t)
         self.viewport.set_time(t)
         bar = self.model.bar_at_time(t)
-        self.time_label.setText(f"{int(t // 60)}:{t % 60:05.2f}" + (self.tr("  bar %1").replace("%1", str(bar + 1)) if bar is not None else ""))
+        self.time_label.setText(f"{int(t // 60)}:{t % 60:05.2f}" + (i18n.tr("  bar {bar}", bar=bar + 1) if bar is not None else ""))
 
     def _play_state_changed(self, playing: bool):
-        self.act_play.setText(self.tr("&Pause") if playing else self.tr("&Play"))
+        self.act_play.setText(i18n.tr("&Pause") if playing else i18n.tr("&Play"))
         self.act_play.setIcon(_icon("pause" if playing else "play"))
 
     def _audio_unavailable(self, reason: str):
         # said once, and kept visible at the right of the status bar
-        self.audio_label.setText(self.tr("No audio output: playing on a silent clock"))
+        self.audio_label.setText(i18n.tr("No audio output: playing on a silent clock"))
         self.audio_label.setToolTip(reason)
 
     def _job_started(self, title):
@@ -384,16 +386,19 @@ class MainWindow(QMainWindow):
             for w in (self.job_label, self.job_progress, self.job_cancel):
                 w.hide()
 
-    def show_error(self, message: str, details: str = "", *, dialog: bool = True):
+    def show_error(self, message, details: str = "", *, dialog: bool = True):
         """One line to the user (never a traceback); the details go to the log.
+        ``message`` may be an engine error: it is said in the editor's language.
         ``dialog=False``: the status bar only (a crash that repeats)."""
-        message = str(message).strip().splitlines()[0] if str(message).strip() else self.tr("Unknown error")
+        if isinstance(message, BaseException):
+            message = engine_text.error_text(message)
+        message = str(message).strip().splitlines()[0] if str(message).strip() else i18n.tr("Unknown error")
         self.errors.append(message)
         if details:
             log.error("%s\n%s", message, details)
         self.statusBar().showMessage(message, 10000)
         if self.interactive and dialog:
-            QMessageBox.warning(self, self.tr("Furitsuke"), message)
+            QMessageBox.warning(self, i18n.tr("Furitsuke"), message)
 
     def info(self, message: str):
         self.statusBar().showMessage(message, 8000)
@@ -440,14 +445,14 @@ class MainWindow(QMainWindow):
         else:
             name = Path(missing).name
             start = str(Path(self.model.project_path).parent) if self.model.project_path else ""
-            filt = (self.tr("Audio (*.wav *.flac *.ogg *.mp3 *.oga *.aiff *.aif *.m4a);;All files (*)") if kind == "song"
-                    else self.tr("Motion libraries (*.sqlite *.db);;All files (*)"))
-            answer, _ = QFileDialog.getOpenFileName(self, self.tr("Locate %1…").replace("%1", name), start, filt)
+            filt = (i18n.tr("Audio (*.wav *.flac *.ogg *.mp3 *.oga *.aiff *.aif *.m4a);;All files (*)") if kind == "song"
+                    else i18n.tr("Motion libraries (*.sqlite *.db);;All files (*)"))
+            answer, _ = QFileDialog.getOpenFileName(self, i18n.tr("Locate {name}…", name=name), start, filt)
         if not answer:
             return None
         answer = str(answer)
         if not os.path.isfile(answer):
-            self.show_error(str(InputError(answer, "not found (or not a file)")))
+            self.show_error(i18n.tr("{path}: not found (or not a file)", path=answer))
             return None
         return os.path.abspath(answer)
 
@@ -471,7 +476,7 @@ class MainWindow(QMainWindow):
         try:
             before, job = m.search_job(bar)
         except (FuritsukeError, KeyError, ValueError) as err:
-            self.show_error(str(err))
+            self.show_error(err)
             return
         library, song = m.library, m.song
 
@@ -479,11 +484,11 @@ class MainWindow(QMainWindow):
             if m.library is not library or m.song is not song or m.session_entry(bar) != before:
                 return  # another edit of this bar came first; this press is void
             if not after["page"]:
-                self.info(self.tr("Every candidate of this bar has been shown."))
+                self.info(i18n.tr("Every candidate of this bar has been shown."))
             self._push(SearchCommand(m, bar, before, after))
             self.hint.hide()
 
-        self.jobs.start(self.tr("Searching"), job, done)
+        self.jobs.start(i18n.tr("Searching"), job, done)
 
     def _toggle_mark(self, i: int):
         seg = self.panel.page_ids()[i] if i < len(self.panel.page_ids()) else None
@@ -511,7 +516,7 @@ class MainWindow(QMainWindow):
             self._pages_pending.discard(bar)
             self.show_error(message)
 
-        self.jobs.start(self.tr("Finding candidates"), job, done, on_error=failed,
+        self.jobs.start(i18n.tr("Finding candidates"), job, done, on_error=failed,
                         on_cancel=lambda: self._pages_pending.discard(bar))
 
     def do_mark(self, seg_id: int, good: bool):
@@ -521,7 +526,7 @@ class MainWindow(QMainWindow):
         try:
             cmd = mark_good_command(self.model, bar, int(seg_id), bool(good))
         except (FuritsukeError, KeyError, ValueError) as err:
-            self.show_error(str(err))
+            self.show_error(err)
             return
         self._push(cmd)
 
@@ -535,8 +540,7 @@ class MainWindow(QMainWindow):
         if len(bars) == 1:
             self._push(SetSegmentCommand(m, bars[0], seg, label))
             return
-        self.undo_stack.beginMacro(self.tr("Set bars %1–%2 to %3").replace("%1", str(bars[0] + 1))
-                                   .replace("%2", str(bars[-1] + 1)).replace("%3", label))
+        self.undo_stack.beginMacro(i18n.tr("Set bars {first}–{last} to {move}", first=bars[0] + 1, last=bars[-1] + 1, move=label))
         try:
             for b in bars:
                 self._push(SetSegmentCommand(m, b, seg, label))
@@ -561,7 +565,7 @@ class MainWindow(QMainWindow):
         try:
             cmd = BeatGridCommand(self.model, bpm, first_downbeat)
         except FuritsukeError as err:
-            self.show_error(str(err))
+            self.show_error(err)
             self.timeline._song_changed()
             return
         self._push(cmd)
@@ -569,7 +573,7 @@ class MainWindow(QMainWindow):
     def do_generate(self):
         m = self.model
         if not m.ready:
-            self.show_error(self.tr("Open a song and a library with moves before generating."))
+            self.show_error(i18n.tr("Open a song and a library with moves before generating."))
             return
         (library, song, locked), job = project_model.generate_job(m)
         made_with = {k: m.settings[k] for k in ("music_weight", "fps")}
@@ -577,13 +581,12 @@ class MainWindow(QMainWindow):
         def done(dance):
             changed = {k: m.settings[k] for k in made_with} != made_with  # the dance would not be what Settings say
             if m.song is not song or m.library is not library or m.locked_assignments() != locked or changed:
-                self.info(self.tr("The bars or settings changed while generating; press Generate again."))
+                self.info(i18n.tr("The bars or settings changed while generating; press Generate again."))
                 return
             self._push(GenerateCommand(m, dance))
-            self.info(self.tr("Dance generated: %1 bars, cost %2").replace("%1", str(len(dance.assignments)))
-                      .replace("%2", f"{dance.total_cost:.2f}"))
+            self.info(i18n.tr("Dance generated: %n bars, cost {cost}", None, len(dance.assignments), cost=f"{dance.total_cost:.2f}"))
 
-        self.jobs.start(self.tr("Generating"), job, done, on_cancel=lambda: self.info(self.tr("Generate cancelled")))
+        self.jobs.start(i18n.tr("Generating"), job, done, on_cancel=lambda: self.info(i18n.tr("Generate cancelled")))
 
     def toggle_play(self):
         if self.model.song is not None:
@@ -644,27 +647,27 @@ class MainWindow(QMainWindow):
     def _open_project_dialog(self):
         if not self._confirm_discard():
             return
-        path, _ = QFileDialog.getOpenFileName(self, self.tr("Open Project"), "", self.tr("Furitsuke projects (*.furitsuke *.json)"))
+        path, _ = QFileDialog.getOpenFileName(self, i18n.tr("Open Project"), "", i18n.tr("Furitsuke projects (*.furitsuke *.json)"))
         if path:
             self.open_project(path)
 
     def _open_song_dialog(self):
         if not self._confirm_discard():
             return
-        path, _ = QFileDialog.getOpenFileName(self, self.tr("Open Song"), "", self.tr("Audio (*.wav *.flac *.ogg *.mp3)"))
+        path, _ = QFileDialog.getOpenFileName(self, i18n.tr("Open Song"), "", i18n.tr("Audio (*.wav *.flac *.ogg *.mp3)"))
         if path:
             self.open_song(path)
 
     def _import_dialog(self):
-        path = QFileDialog.getExistingDirectory(self, self.tr("Import BVH Folder"))
+        path = QFileDialog.getExistingDirectory(self, i18n.tr("Import BVH Folder"))
         if path:
             self.import_bvh([path])
 
     def _export_dialog(self):
         if self.model.dance is None:
-            self.show_error(self.tr("Nothing to export yet: press Generate first."))
+            self.show_error(i18n.tr("Nothing to export yet: press Generate first."))
             return
-        path, _ = QFileDialog.getSaveFileName(self, self.tr("Export BVH"), "dance.bvh", self.tr("BVH motion (*.bvh)"))
+        path, _ = QFileDialog.getSaveFileName(self, i18n.tr("Export BVH"), "dance.bvh", i18n.tr("BVH motion (*.bvh)"))
         if path:
             self.export_bvh(path)
 
@@ -672,7 +675,7 @@ class MainWindow(QMainWindow):
         self.recent_menu.clear()
         items = app_settings.recent_projects()
         if not items:
-            a = self.recent_menu.addAction(self.tr("(none)"))
+            a = self.recent_menu.addAction(i18n.tr("(none)"))
             a.setEnabled(False)
         for p in items:
             a = self.recent_menu.addAction(p)
@@ -681,7 +684,7 @@ class MainWindow(QMainWindow):
     def _confirm_discard(self) -> bool:
         if not self.is_modified() or not self.interactive:
             return True
-        r = QMessageBox.question(self, self.tr("Furitsuke"), self.tr("Save changes to this project first?"),
+        r = QMessageBox.question(self, i18n.tr("Furitsuke"), i18n.tr("Save changes to this project first?"),
                                  QMessageBox.Save | QMessageBox.Discard | QMessageBox.Cancel, QMessageBox.Save)
         if r == QMessageBox.Save:
             return self.save()
@@ -710,7 +713,7 @@ class MainWindow(QMainWindow):
         elif p.suffix.lower() in PROJECT_SUFFIXES:
             self.open_project(str(p))
         else:
-            self.show_error(str(InputError(p, "not a project, song (wav/flac/ogg/mp3) or BVH file/folder")))
+            self.show_error(i18n.tr("{path}: not a project, song (wav/flac/ogg/mp3) or BVH file/folder", path=p))
 
     def _analyse(self, path):
         """A job analysing the song at ``path`` (cached by content in the user's data folder)."""
@@ -730,11 +733,10 @@ class MainWindow(QMainWindow):
             self._restored_dirty = bool(self.model.project_path)
             self._update_title()
             self._autosave()
-            self.info(self.tr("%1: %2 bars at %3 BPM").replace("%1", Path(path).name)
-                      .replace("%2", str(self.model.n_bars)).replace("%3", f"{song.tempo:.1f}"))
+            self.info(i18n.tr("{song}: %n bars at {bpm} BPM", None, self.model.n_bars, song=Path(path).name, bpm=f"{song.tempo:.1f}"))
             self.projectLoaded.emit()
 
-        self.jobs.start(self.tr("Analysing %1").replace("%1", Path(path).name), self._analyse(path), done)
+        self.jobs.start(i18n.tr("Analysing {name}", name=Path(path).name), self._analyse(path), done)
 
     def _open_default_library(self, then=None):
         """Open the user's own library (where BVH imports go) and install it; then
@@ -762,7 +764,7 @@ class MainWindow(QMainWindow):
                 self.undo_stack.clear()
                 self.hint.hide()
                 self._update_title()
-                self.info(self.tr("Your moves go into your own library: %1").replace("%1", str(app_settings.default_library_path())))
+                self.info(i18n.tr("Your moves go into your own library: {path}", path=app_settings.default_library_path()))
                 self._import_into(paths)
 
             self._open_default_library(switched)
@@ -778,15 +780,13 @@ class MainWindow(QMainWindow):
 
         def done(report):
             self.model.set_library(lib, lib.path)
-            msg = self.tr("Imported %1 files (%2 unchanged, %3 refused); library has %4 moves").replace(
-                "%1", str(len(report.imported))).replace("%2", str(len(report.unchanged))).replace(
-                "%3", str(len(report.refused))).replace("%4", str(len(lib)))
+            msg = i18n.tr("Imported %n files ({unchanged} unchanged, {refused} refused); the library has {moves} moves", None, len(report.imported), unchanged=len(report.unchanged), refused=len(report.refused), moves=len(lib))
             self.info(msg)
             if report.refused:
                 first = report.refused[0]
-                self.show_error(self.tr("Some files were refused, e.g. %1").replace("%1", f"{first[0]}: {first[1]}"))
+                self.show_error(i18n.tr("Some files were refused, e.g. {example}", example=f"{first[0]}: {engine_text.text(first[1])}"))
 
-        self.jobs.start(self.tr("Importing motions"), job, done)
+        self.jobs.start(i18n.tr("Importing motions"), job, done)
 
     def _on_demo_library(self) -> bool:
         lp = self.model.library_path
@@ -797,14 +797,14 @@ class MainWindow(QMainWindow):
 
     def export_bvh(self, path, units: str = "cm"):
         if self.model.dance is None:
-            self.show_error(self.tr("Nothing to export yet: press Generate first."))
+            self.show_error(i18n.tr("Nothing to export yet: press Generate first."))
             return False
         try:
             self.model.dance.write_bvh(str(path), units=units)
         except (FuritsukeError, OSError, ValueError) as err:
-            self.show_error(str(err))
+            self.show_error(err)
             return False
-        self.info(self.tr("Exported %1").replace("%1", str(path)))
+        self.info(i18n.tr("Exported {path}", path=path))
         return True
 
     def save(self) -> bool:
@@ -813,8 +813,8 @@ class MainWindow(QMainWindow):
         return self.save_project(self.model.project_path)
 
     def save_as(self) -> bool:
-        path, _ = QFileDialog.getSaveFileName(self, self.tr("Save Project"), "dance" + project_io.SUFFIX,
-                                              self.tr("Furitsuke projects (*.furitsuke)"))
+        path, _ = QFileDialog.getSaveFileName(self, i18n.tr("Save Project"), "dance" + project_io.SUFFIX,
+                                              i18n.tr("Furitsuke projects (*.furitsuke)"))
         if not path:
             return False
         if not Path(path).suffix:
@@ -828,7 +828,7 @@ class MainWindow(QMainWindow):
             doc["dance"] = self._dance_doc()
             project_io.write_json_atomic(path, doc)
         except (FuritsukeError, OSError) as err:
-            self.show_error(str(err))
+            self.show_error(err)
             return False
         self.model.set_project_path(path)
         self.model.is_demo = False
@@ -838,7 +838,7 @@ class MainWindow(QMainWindow):
         app_settings.add_recent_project(path)
         self._clear_recovery()
         self._keep_saved_copy(path, doc)
-        self.info(self.tr("Saved %1").replace("%1", path))
+        self.info(i18n.tr("Saved {path}", path=path))
         return True
 
     SAVED_COPIES = 50  # projects whose last save is kept in the data folder
@@ -887,13 +887,13 @@ class MainWindow(QMainWindow):
             # opening would create an empty library and orphan every assignment
             found = self.locate_file("library", lib_path)
             if found is None:
-                self.show_error(str(InputError(lib_path, "the project's motion library was not found")))
+                self.show_error(i18n.tr("{path}: the project's motion library was not found", path=lib_path))
                 return
             lib_path, relocated = found, True
         if song_path and not os.path.isfile(song_path):
             found = self.locate_file("song", song_path)
             if found is None:
-                self.show_error(str(InputError(song_path, "the project's song was not found")))
+                self.show_error(i18n.tr("{path}: the project's song was not found", path=song_path))
                 return
             song_path, relocated = found, True
 
@@ -922,8 +922,7 @@ class MainWindow(QMainWindow):
             self.model.apply_loaded(d, project_path, song, library, lib_path)
             self.model.is_demo = bool(d.get("demo", False))
             if song is not None and song_d.get("sha256") and song.sha256 != song_d.get("sha256"):
-                self.show_error(self.tr("The song file %1 has changed since the project was saved; "
-                                        "bars may not match the music any more.").replace("%1", song_path))
+                self.show_error(i18n.tr("The song file {name} has changed since the project was saved; bars may not match the music any more.", name=song_path))
             self.undo_stack.clear()
             # a song or library found in a new place is a change the file does not have yet
             self._restored_dirty = restored or relocated
@@ -932,7 +931,7 @@ class MainWindow(QMainWindow):
             if project_path and not restored:
                 app_settings.add_recent_project(project_path)
             if relocated:
-                self.info(self.tr("Found the moved files; save the project to remember where they are."))
+                self.info(i18n.tr("Found the moved files; save the project to remember where they are."))
             self._rebuild_dance(d.get("dance") or {})
             self.projectLoaded.emit()
 
@@ -950,7 +949,7 @@ class MainWindow(QMainWindow):
                     song.with_grid(bpm=grid["bpm"], first_downbeat=grid["first_downbeat"])  # InputError if it does not fit
                 return song
 
-            self.jobs.start(self.tr("Opening %1").replace("%1", Path(project_path or song_path).name), job, done,
+            self.jobs.start(i18n.tr("Opening {name}", name=Path(project_path or song_path).name), job, done,
                             on_error=failed, on_cancel=lambda: self._close_unused(library))
         else:
             done(None)
@@ -966,7 +965,7 @@ class MainWindow(QMainWindow):
         """Say why a project cannot be opened; offer its last autosave if there is
         one (in the same question, so the user reads one dialog, not two)."""
         doc = self.autosave_for(path) if offer_autosave and path is not None else None
-        self.show_error(str(err), dialog=doc is None)
+        self.show_error(err, dialog=doc is None)
         if doc is None:
             return
         try:
@@ -976,10 +975,9 @@ class MainWindow(QMainWindow):
             when = time.strftime("%Y-%m-%d %H:%M", time.localtime(t))
         except (TypeError, ValueError, OverflowError, OSError):  # the file's own word; only shown
             when = "?"
-        answer = self.ask("autosave", self.tr("Open the last autosave?"),
-                          self.tr("%1. Open the project's last autosave (%2) instead? "
-                                  "The damaged file is left as it is.").replace("%1", str(err)).replace("%2", when),
-                          [("yes", self.tr("Open the Autosave")), ("no", self.tr("Cancel"))], "no")
+        answer = self.ask("autosave", i18n.tr("Open the last autosave?"),
+                          i18n.tr("{problem}. Open the project's last autosave ({when}) instead? The damaged file is left as it is.", problem=err, when=when),
+                          [("yes", i18n.tr("Open the Autosave")), ("no", i18n.tr("Cancel"))], "no")
         if answer == "yes":
             self.restore_recovery(doc)
 
@@ -996,7 +994,7 @@ class MainWindow(QMainWindow):
             self._library_unusable(err, path, then)
             return
         except FuritsukeError as err:
-            self.show_error(str(err))
+            self.show_error(err)
             return
         then(library)
 
@@ -1004,42 +1002,38 @@ class MainWindow(QMainWindow):
         n = len(err.sources)
         choices = []
         if err.reason != "locked" and n and not getattr(err, "foreign", False):
-            choices.append(("rebuild", (self.tr("Rebuild from %1 source file") if n == 1 else
-                                        self.tr("Rebuild from %1 source files")).replace("%1", str(n))))
+            choices.append(("rebuild", i18n.tr("Rebuild from %n source files", None, n)))
         if err.reason == "locked":
-            choices.append(("retry", self.tr("Retry")))
-        choices.append(("cancel", self.tr("Cancel")))
-        text = str(err).rstrip()
+            choices.append(("retry", i18n.tr("Retry")))
+        choices.append(("cancel", i18n.tr("Cancel")))
+        text = engine_text.error_text(err).rstrip()
         if text and text[-1] not in ".!?":
             text += "."
         if choices[0][0] == "rebuild":
-            text += " " + self.tr("Rebuilding imports its %1 BVH files again into a new library; "
-                                  "the old file is kept beside it.").replace("%1", str(n))
-        answer = self.ask("library", self.tr("Motion library cannot be opened"), text, choices, "cancel")
+            text += " " + i18n.tr("Rebuilding imports its %n BVH files again into a new library; the old file is kept beside it.", None, n)
+        answer = self.ask("library", i18n.tr("Motion library cannot be opened"), text, choices, "cancel")
         if answer == "retry":
             self._open_library(path, then)
         elif answer == "rebuild":
             self._rebuild_library(path, then)
         else:
-            self.show_error(str(err), dialog=False)  # already read in the question; kept for the record
+            self.show_error(err, dialog=False)  # already read in the question; kept for the record
 
     def _rebuild_library(self, path, then):
         def done(result):
             library, report = result
-            msg = self.tr("Rebuilt the library %1 from %2 files").replace("%1", Path(path).name).replace(
-                "%2", str(len(report.imported) + len(report.unchanged)))
+            msg = i18n.tr("Rebuilt the library {name} from %n files", None, len(report.imported) + len(report.unchanged), name=Path(path).name)
             if report.moved_aside:
-                msg += self.tr("; the old file is kept as %1").replace("%1", Path(report.moved_aside).name)
+                msg += i18n.tr("; the old file is kept as {name}", name=Path(report.moved_aside).name)
             self.info(msg)
             if report.refused:
                 first = report.refused[0]
-                self.show_error(self.tr("The rebuilt library lacks %1 files, e.g. %2").replace(
-                    "%1", str(len(report.refused))).replace("%2", f"{first[0]}: {first[1]}"))
+                self.show_error(i18n.tr("The rebuilt library lacks %n files, e.g. {example}", None, len(report.refused), example=f"{first[0]}: {engine_text.text(first[1])}"))
             then(library)
 
-        self.jobs.start(self.tr("Rebuilding %1").replace("%1", Path(path).name),
+        self.jobs.start(i18n.tr("Rebuilding {name}", name=Path(path).name),
                         project_model.rebuild_library_job(path), done,
-                        on_cancel=lambda: self.info(self.tr("Rebuild cancelled; the library was left as it was")))
+                        on_cancel=lambda: self.info(i18n.tr("Rebuild cancelled; the library was left as it was")))
 
     def _rebuild_dance(self, dance_doc: dict):
         """The dance is derived data: rebuild it from the assignments it was made of."""
@@ -1054,7 +1048,7 @@ class MainWindow(QMainWindow):
             if m.song is song and m.library is library:
                 m.set_dance(dance)
 
-        self.jobs.start(self.tr("Rebuilding the dance"), job, done)
+        self.jobs.start(i18n.tr("Rebuilding the dance"), job, done)
 
     def load_demo(self):
         """The built-in demo song and moves (made on first use), ready to search."""
@@ -1073,7 +1067,7 @@ class MainWindow(QMainWindow):
             self.hint.show()
             self.projectLoaded.emit()
 
-        self.jobs.start(self.tr("Preparing the demo"), job, done)
+        self.jobs.start(i18n.tr("Preparing the demo"), job, done)
 
     # ================================================================== recovery
     def _autosave(self):

@@ -15,6 +15,7 @@ from PySide6.QtGui import QBrush, QColor, QPainter, QPen, QPicture
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from ..models.project import ProjectModel
+from .. import i18n
 
 # Bar strip colours by state.
 COLOR_EMPTY = QColor(70, 70, 78)
@@ -139,7 +140,7 @@ class TimelineView(QWidget):
         self.plot.setFocusPolicy(Qt.StrongFocus)
         self.plot.hideAxis("left")
         self.plot.setMenuEnabled(False)
-        self.plot.setLabel("bottom", self.tr("time (s)"))
+        self.plot.setLabel("bottom", i18n.tr("time (s)"))
         self.plot.setMinimumHeight(120)
         vb = self.plot.getViewBox()
         vb.setMouseEnabled(x=True, y=False)
@@ -149,7 +150,7 @@ class TimelineView(QWidget):
         layout.setSpacing(0)
         self.legend = QLabel(self._legend_html(), self)
         self.legend.setObjectName("timelineLegend")
-        self.legend.setToolTip(self.tr("Click a bar to select it, shift-click for a range; wheel or +/- to zoom, "
+        self.legend.setToolTip(i18n.tr("Click a bar to select it, shift-click for a range; wheel or +/- to zoom, "
                                        "drag to scroll; drag the red line to scrub, the yellow dashed line to move the bar grid"))
         layout.addWidget(self.legend)
         layout.addWidget(self.plot)
@@ -165,7 +166,7 @@ class TimelineView(QWidget):
 
         self.downbeat = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(QColor(255, 220, 80), width=2, style=Qt.DashLine),
                                         hoverPen=pg.mkPen(QColor(255, 240, 150), width=3))
-        self.downbeat.setToolTip(self.tr("First downbeat: drag to move the bar grid"))
+        self.downbeat.setToolTip(i18n.tr("First downbeat: drag to move the bar grid"))
         self.downbeat.sigPositionChangeFinished.connect(self._downbeat_moved)
         self.plot.addItem(self.downbeat)
         self.playhead = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(QColor(255, 80, 80), width=2),
@@ -185,8 +186,8 @@ class TimelineView(QWidget):
         self._song_changed()
 
     def _legend_html(self) -> str:
-        items = [(COLOR_EMPTY, self.tr("empty")), (COLOR_LOCKED, self.tr("set and locked")),
-                 (COLOR_GENERATED, self.tr("generated")), (COLOR_USER_UNLOCKED, self.tr("set, unlocked"))]
+        items = [(COLOR_EMPTY, i18n.tr("empty")), (COLOR_LOCKED, i18n.tr("set and locked")),
+                 (COLOR_GENERATED, i18n.tr("generated")), (COLOR_USER_UNLOCKED, i18n.tr("set, unlocked"))]
         swatch = '<span style="color:{};">&#9632;</span>&nbsp;{}'
         return "&nbsp;&nbsp;&nbsp;".join(swatch.format(c.name(), t) for c, t in items)
 

@@ -1,4 +1,56 @@
 <?xml version="1.0" encoding="utf-8"?>
 <!DOCTYPE TS>
 <TS version="2.1" language="en" sourcelanguage="en">
+<context>
+    <name>i18n</name>
+    <message numerus="yes">
+        <source>Dance generated: %n bars, cost {cost}</source>
+        <translation>
+            <numerusform>Dance generated: %n bar, cost {cost}</numerusform>
+            <numerusform>Dance generated: %n bars, cost {cost}</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>{song}: %n bars at {bpm} BPM</source>
+        <translation>
+            <numerusform>{song}: %n bar at {bpm} BPM</numerusform>
+            <numerusform>{song}: %n bars at {bpm} BPM</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>Imported %n files ({unchanged} unchanged, {refused} refused); the library has {moves} moves</source>
+        <translation>
+            <numerusform>Imported %n file ({unchanged} unchanged, {refused} refused); the library has {moves} moves</numerusform>
+            <numerusform>Imported %n files ({unchanged} unchanged, {refused} refused); the library has {moves} moves</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>Rebuild from %n source files</source>
+        <translation>
+            <numerusform>Rebuild from %n source file</numerusform>
+            <numerusform>Rebuild from %n source files</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>Rebuilding imports its %n BVH files again into a new library; the old file is kept beside it.</source>
+        <translation>
+            <numerusform>Rebuilding imports its %n BVH file again into a new library; the old file is kept beside it.</numerusform>
+            <numerusform>Rebuilding imports its %n BVH files again into a new library; the old file is kept beside it.</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>Rebuilt the library {name} from %n files</source>
+        <translation>
+            <numerusform>Rebuilt the library {name} from %n file</numerusform>
+            <numerusform>Rebuilt the library {name} from %n files</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>The rebuilt library lacks %n files, e.g. {example}</source>
+        <translation>
+            <numerusform>The rebuilt library lacks %n file, e.g. {example}</numerusform>
+            <numerusform>The rebuilt library lacks %n files, e.g. {example}</numerusform>
+        </translation>
+    </message>
+</context>
 </TS>
