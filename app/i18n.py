@@ -30,11 +30,12 @@ PySide6's ``lrelease`` on first use into the cache folder, under a name holding
 the ``.ts``'s digest, so an edited ``.ts`` is compiled again and a stale ``.qm``
 is never loaded.
 
-Live retranslation: ``live(setter, text, ...)`` calls ``setter(tr(text, ...))``
-now and again after every language switch (``switch``), for texts set once at
-construction (menus, actions, dock titles, tooltips). Texts made on the fly
-(status messages, painted legends) simply come out in the new language the next
-time they are made; ``languageChanged`` tells views to repaint.
+Switching at once: ``switch(language)`` installs the new translators and emits
+``notifier().languageChanged``. A view keeps the texts it sets once (menus,
+actions, dock titles, tooltips) in ``Texts(self)``, as functions, and those are
+set again; texts made on the fly (status messages, the candidate panel's
+header, painted legends) come out in the new language the next time they are
+made, and a view re-runs its refresh through the same holder.
 """
 from __future__ import annotations
 
@@ -43,9 +44,10 @@ import logging
 import os
 import subprocess
 import sys
-import weakref
 from pathlib import Path
 from typing import Callable, Optional
+
+from PySide6.QtCore import QObject, Signal
 
 from engine.messages import format_text, placeholders  # noqa: F401 - one formatter for both
 
@@ -161,7 +163,6 @@ def qt_translations_dir() -> str:
 class _State:
     language: str = SOURCE_LANGUAGE
     translators: list = []
-    live: list = []  # (weak reference to the setter's owner or None, setter, text, disambiguation, n, args)
     notifier = None
 
 
@@ -195,51 +196,59 @@ def install(app=None, language: Optional[str] = None) -> str:
         if qt.load(f"qtbase_{language}", qt_translations_dir()):
             app.installTranslator(qt)
             _State.translators.append(qt)
+        else:
+            log.warning("Qt's own %s translation (qtbase_%s.qm) was not found", language, language)
     _State.language = language
     return language
 
 
 def switch(language: str) -> str:
-    """Save ``language`` as the choice and apply it at once: translators, every
-    ``live`` text, and ``languageChanged``."""
+    """Save ``language`` as the choice and apply it at once: the translators,
+    then ``languageChanged``, on which every view's ``Texts`` sets its texts again."""
     save_language(language)
     language = install(None, language)
-    _State.live = [entry for entry in _State.live if _apply(entry)]
     notifier().languageChanged.emit(language)
     return language
 
 
-def notifier():
-    """A QObject whose ``languageChanged(str)`` follows ``switch``."""
+class _Notifier(QObject):
+    languageChanged = Signal(str)
+
+
+def notifier() -> _Notifier:
+    """The QObject whose ``languageChanged(str)`` follows ``switch``."""
     if _State.notifier is None:
-        from PySide6.QtCore import QObject, Signal
-
-        class _Notifier(QObject):
-            languageChanged = Signal(str)
-
         _State.notifier = _Notifier()
     return _State.notifier
 
 
-def live(setter: Callable[[str], object], text: str, disambiguation: Optional[str] = None, n: int = -1,
-         **args) -> None:
-    """``setter(tr(text, ...))`` now and after each language switch (while the
-    setter's object lives)."""
-    owner = getattr(setter, "__self__", None)
-    entry = (weakref.ref(owner) if owner is not None else None, setter, text, disambiguation, n, args)
-    if _apply(entry):
-        _State.live.append(entry)
+class Texts(QObject):
+    """The texts a view sets once (menus, actions, titles, tooltips), kept as
+    functions so that a language switch sets them again. A child of its view,
+    it lives and dies with it. ``add(setter, lambda: i18n.tr("&Save"))`` calls
+    ``setter`` now and after each switch; ``add(refresh)`` re-runs a view's own
+    refresh instead."""
 
+    def __init__(self, parent: QObject):
+        super().__init__(parent)
+        self._items: list = []
+        notifier().languageChanged.connect(self.apply)
 
-def _apply(entry) -> bool:
-    ref, setter, text, disambiguation, n, args = entry
-    if ref is not None and ref() is None:
-        return False
-    try:
-        setter(tr(text, disambiguation, n, **args))
-    except RuntimeError:  # the Qt object behind the setter was deleted
-        return False
-    return True
+    def add(self, setter, text=None):
+        self._items.append((setter, text))
+        self._run(setter, text)
+        return setter
+
+    def apply(self, *_):
+        for setter, text in self._items:
+            self._run(setter, text)
+
+    @staticmethod
+    def _run(setter, text):
+        try:
+            setter() if text is None else setter(text())
+        except RuntimeError:  # the Qt object behind the setter is already deleted
+            pass
 
 
 # ---------------------------------------------------------------- keeping the .ts in step

@@ -317,6 +317,7 @@ def run(argv=None) -> int:
     app.setOrganizationName(app_settings.ORGANIZATION)
     app.setApplicationName(app_settings.APPLICATION)
     app.setApplicationDisplayName("Furitsuke")
+    i18n.install(app)  # the saved choice (View ▸ Language), else the system locale's language
 
     from .views.main_window import MainWindow
 

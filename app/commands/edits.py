@@ -41,7 +41,7 @@ class SetSegmentCommand(_BarStatesCommand):
     def __init__(self, model: ProjectModel, bar: int, seg_id: int, label: Optional[str] = None):
         old = {bar: model.bar(bar)}
         new = {bar: BarState(segment=int(seg_id), locked=True, origin="user")}
-        text = i18n.tr("Set bar {bar} to {move}", bar=bar + 1, move=label or str(seg_id))
+        text = i18n.tr("Set bar {bar} to segment {segment}", bar=bar + 1, segment=label or str(seg_id))
         super().__init__(model, old, new, text)
 
 
@@ -108,9 +108,9 @@ class SearchCommand(_SessionCommand):
 class MarkGoodCommand(_SessionCommand):
     def __init__(self, model: ProjectModel, bar: int, seg_id: int, good: bool, before: Optional[dict], after: dict):
         if good:
-            text = i18n.tr("Mark move {move} good in bar {bar}", move=seg_id, bar=bar + 1)
+            text = i18n.tr("Mark segment {segment} good in bar {bar}", segment=seg_id, bar=bar + 1)
         else:
-            text = i18n.tr("Unmark move {move} in bar {bar}", move=seg_id, bar=bar + 1)
+            text = i18n.tr("Unmark segment {segment} in bar {bar}", segment=seg_id, bar=bar + 1)
         super().__init__(model, bar, before, after, text)
         self.seg_id, self.good = seg_id, good
 

@@ -780,7 +780,7 @@ class MainWindow(QMainWindow):
 
         def done(report):
             self.model.set_library(lib, lib.path)
-            msg = i18n.tr("Imported %n files ({unchanged} unchanged, {refused} refused); the library has {moves} moves", None, len(report.imported), unchanged=len(report.unchanged), refused=len(report.refused), moves=len(lib))
+            msg = i18n.tr("Imported %n files ({unchanged} unchanged, {refused} refused); library has {moves} moves", None, len(report.imported), unchanged=len(report.unchanged), refused=len(report.refused), moves=len(lib))
             self.info(msg)
             if report.refused:
                 first = report.refused[0]

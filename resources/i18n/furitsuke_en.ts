@@ -18,10 +18,10 @@
         </translation>
     </message>
     <message numerus="yes">
-        <source>Imported %n files ({unchanged} unchanged, {refused} refused); the library has {moves} moves</source>
+        <source>Imported %n files ({unchanged} unchanged, {refused} refused); library has {moves} moves</source>
         <translation>
-            <numerusform>Imported %n file ({unchanged} unchanged, {refused} refused); the library has {moves} moves</numerusform>
-            <numerusform>Imported %n files ({unchanged} unchanged, {refused} refused); the library has {moves} moves</numerusform>
+            <numerusform>Imported %n file ({unchanged} unchanged, {refused} refused); library has {moves} moves</numerusform>
+            <numerusform>Imported %n files ({unchanged} unchanged, {refused} refused); library has {moves} moves</numerusform>
         </translation>
     </message>
     <message numerus="yes">

@@ -12,10 +12,6 @@
         <translation>{first}〜{last} 小節目</translation>
     </message>
     <message>
-        <source>Set bar {bar} to {move}</source>
-        <translation>{bar} 小節目を {move} に設定</translation>
-    </message>
-    <message>
         <source>Lock {bars}</source>
         <translation>{bars}をロック</translation>
     </message>
@@ -36,12 +32,16 @@
         <translation>（{number} 回目の検索）</translation>
     </message>
     <message>
-        <source>Mark move {move} good in bar {bar}</source>
-        <translation>{bar} 小節目のモーション {move} に「良い」を付ける</translation>
+        <source>Set bar {bar} to segment {segment}</source>
+        <translation>{bar} 小節目を {segment} に設定</translation>
     </message>
     <message>
-        <source>Unmark move {move} in bar {bar}</source>
-        <translation>{bar} 小節目のモーション {move} の「良い」を外す</translation>
+        <source>Mark segment {segment} good in bar {bar}</source>
+        <translation>{bar} 小節目のモーション {segment} に「良い」を付ける</translation>
+    </message>
+    <message>
+        <source>Unmark segment {segment} in bar {bar}</source>
+        <translation>{bar} 小節目のモーション {segment} の「良い」を外す</translation>
     </message>
     <message>
         <source>Generate dance</source>
@@ -500,7 +500,7 @@
         <translation>取り込んだモーションは自分のライブラリに入ります: {path}</translation>
     </message>
     <message numerus="yes">
-        <source>Imported %n files ({unchanged} unchanged, {refused} refused); the library has {moves} moves</source>
+        <source>Imported %n files ({unchanged} unchanged, {refused} refused); library has {moves} moves</source>
         <translation>
             <numerusform>%n 個のファイルを取り込みました（変更なし {unchanged}、取り込めず {refused}）。ライブラリのモーションは {moves} 個です</numerusform>
         </translation>
