@@ -30,9 +30,9 @@ from typing import Optional
 
 import numpy as np
 
-from .messages import msg
 from .errors import InputError, LibraryUnusable
 from .progress import NULL, Progress
+from .messages import msg
 
 _log = logging.getLogger("furitsuke.engine.library")
 
@@ -454,21 +454,24 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
     try:
         if top_take or top_seg:
             new.continue_ids_after(top_take, top_seg)
-        n = len(entries)
-        for i, e in enumerate(entries):
+        items = []
+        for e in entries:
             p = Path(e["path"])
-            progress.update(0.98 * i / max(n, 1), msg("progress.importing", "importing {name}", name=p.name))
             if not p.is_file():
                 report.refused.append((str(p), msg("rebuild.missing_source", "no such file (moved or deleted?); "
                                                    "give its folder to rebuild with --from FOLDER, or import it "
                                                    "again later")))
                 continue
-            sha = new.import_file(p, report, bpm=e.get("bpm"), first_beat=e.get("first_beat"),
-                                   mirror=bool(e.get("mirror", True)),
-                                   ids={k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")})
+            items.append((p, {"bpm": e.get("bpm"), "first_beat": e.get("first_beat"),
+                              "mirror": bool(e.get("mirror", True))},
+                          {k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")}))
+        # All at once, so the tempi are decided together as at the first import.
+        shas = new.import_files(items, report, progress=progress.sub(0.0, 0.98))
+        for e in entries:
+            sha = shas.get(os.path.abspath(e["path"]))
             if sha and e.get("sha256") and sha != e["sha256"]:
                 report.warnings.append(msg("rebuild.source_changed", "{path}: changed since it was imported into "
-                                           "the library (its new content is used)", path=p))
+                                           "the library (its new content is used)", path=e["path"]))
         new.refresh_manifest()
         new.close()
         progress.update(0.99, msg("progress.replacing", "replacing the library"))

@@ -386,3 +386,57 @@ def test_same_dance_same_tempo(real_library):
     bpm = {Path(t.path).name: t.bpm for t in lib.takes}
     assert bpm["05_20-mb.bvh"] == pytest.approx(bpm["05_20-daz.bvh"], rel=0.03)
     assert bpm["60_01_scaled.bvh"] == pytest.approx(bpm["61_01_scaled.bvh"], rel=0.03)
+
+
+def test_import_as_one_routine_shares_one_tempo(tmp_path):
+    from engine.bvh import write_bvh
+    from engine.motion_beats import estimate_tempo
+    from test_motion_beats import TRIO, routine_dancer
+
+    folder = tmp_path / "trio"
+    folder.mkdir()
+    dancers = [routine_dancer(165.0, **d) for d in TRIO]
+    for i, m in enumerate(dancers):
+        write_bvh(folder / f"dancer{i}.bvh", m, scale=100.0)
+    alone = [estimate_tempo(m).bpm for m in dancers]
+    assert max(alone) / min(alone) > 1.5  # each dancer alone: 165 or 82.5
+    for routine in (True, None, False):  # one routine; automatic; one style (one level) anyway
+        with Library.open(tmp_path / f"lib-{routine}.sqlite") as lib:
+            lib.import_paths([folder], routine=routine)
+            shared = [t.bpm for t in lib.takes]
+        assert max(shared) / min(shared) < 1.03, (routine, shared)
+
+
+def test_a_version_1_library_is_migrated_to_the_moves_signature(tmp_path):
+    """A library written before the "moves" signature (schema 1: no traj columns)
+    opens: its features are computed again from the stored motions, the segment
+    ids stay, and every feature equals a fresh import's (to the float32 the
+    motion is stored in)."""
+    import sqlite3
+
+    from engine import features as feat
+    from engine import library as libmod
+    motion = periodic_motion(110.0, seconds=12.0, seed=3)
+    fresh_path, old_path = tmp_path / "fresh.sqlite", tmp_path / "old.sqlite"
+    with libmod.Library.open(fresh_path) as lib:
+        lib.add_take(motion, "take.bvh")
+        ids, fresh = lib.ids.copy(), lib.features
+    # Make the same file as version 1 wrote it: the traj columns cut out.
+    import shutil
+    shutil.copy(fresh_path, old_path)
+    a, b, _ = libmod._COLUMNS["traj"]
+    con = sqlite3.connect(old_path)
+    for take_id, n, w, data in con.execute("SELECT take_id, n_segments, width, data FROM take_features").fetchall():
+        m = np.frombuffer(data, np.float32).reshape(n, w)
+        old = np.concatenate([m[:, :a], m[:, b:]], axis=1)
+        con.execute("UPDATE take_features SET width = ?, data = ? WHERE take_id = ?", (old.shape[1], old.tobytes(), take_id))
+    con.execute("UPDATE meta SET value = '1' WHERE key = 'schema_version'")
+    con.commit()
+    con.close()
+    with libmod.Library.open(old_path) as lib:
+        np.testing.assert_array_equal(lib.ids, ids)
+        for name in feat.FEATURE_SHAPES:
+            np.testing.assert_allclose(getattr(lib.features, name), getattr(fresh, name), atol=2e-4, err_msg=name)
+    con = sqlite3.connect(old_path)
+    assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == str(libmod.SCHEMA_VERSION)
+    con.close()

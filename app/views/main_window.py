@@ -111,6 +111,10 @@ class MainWindow(QMainWindow):
         lay.addWidget(self.hint)
         lay.addWidget(self.viewport, 1)
         self.setCentralWidget(central)
+        from .play_overlay import PlayOverlay
+
+        self.play_overlay = PlayOverlay(self.viewport, i18n.tr("▶  Play the demo"))
+        self.play_overlay.clicked.connect(self.toggle_play)
 
         self.panel = CandidatePanel(self.model, self)
         self.panel.music_clock = lambda: self.playback.position() if self.playback.is_playing() else None
@@ -248,6 +252,15 @@ class MainWindow(QMainWindow):
                 tb.addAction(a)
         self.addToolBar(tb)
         self.view_menu.addAction(tb.toggleViewAction())
+        # Play's label changes with the state; its button keeps the width of the longest, so nothing shifts
+        button = tb.widgetForAction(self.act_play)
+        if button is not None:
+            widths = []
+            for text in (i18n.tr("&Play / Pause"), i18n.tr("&Pause"), i18n.tr("&Play")):
+                self.act_play.setText(text)
+                widths.append(button.sizeHint().width())
+            self.act_play.setText(i18n.tr("&Play"))
+            button.setFixedWidth(max(widths))
 
     def _build_status_bar(self):
         sb = self.statusBar()
@@ -359,6 +372,8 @@ class MainWindow(QMainWindow):
     def _play_state_changed(self, playing: bool):
         self.act_play.setText(i18n.tr("&Pause") if playing else i18n.tr("&Play"))
         self.act_play.setIcon(_icon("pause" if playing else "play"))
+        if playing:
+            self.play_overlay.hide()
 
     def _audio_unavailable(self, reason: str):
         # said once, and kept visible at the right of the status bar
@@ -1051,23 +1066,42 @@ class MainWindow(QMainWindow):
         self.jobs.start(i18n.tr("Rebuilding the dance"), job, done)
 
     def load_demo(self):
-        """The built-in demo song and moves (made on first use), ready to search."""
+        """The built-in demo song and moves (made on first use), opened with its
+        dance already generated, bar 1 selected (its six previews move) and a big
+        Play button over the dance."""
         job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir())
 
+        preparing = i18n.tr("Preparing the demo…")
+        self.panel.set_waiting(preparing)
+        self.viewport.set_label(preparing)
+
         def done(result):
-            paths, lib, song = result
+            paths, lib, song, dance = result
+            self.panel.set_waiting("")
             self.playback.pause()
             self.model.reset()
             self.model.set_library(lib, paths.library_path)
             self.model.set_song(song)
             self.model.is_demo = True
+            GenerateCommand(self.model, dance).redo()  # the demo's starting state, not an edit to undo
             self.undo_stack.clear()
             self._restored_dirty = False
             self._update_title()
             self.hint.show()
+            self.model.set_selection(0)
+            self.play_overlay.show_over()
             self.projectLoaded.emit()
 
-        self.jobs.start(i18n.tr("Preparing the demo"), job, done)
+        def ended():
+            self.panel.set_waiting("")
+            if self.model.song is None:
+                self.viewport.set_label("")
+
+        def failed(message):
+            ended()
+            self.show_error(message)
+
+        self.jobs.start(preparing.rstrip("…"), job, done, on_error=failed, on_cancel=ended)
 
     # ================================================================== recovery
     def _autosave(self):

@@ -52,5 +52,26 @@
             <numerusform>The rebuilt library lacks %n files, e.g. {example}</numerusform>
         </translation>
     </message>
+    <message numerus="yes">
+        <source>%n places</source>
+        <translation>
+            <numerusform>%n place</numerusform>
+            <numerusform>%n places</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>Imported {done} of %n files; the library has {moves} moves</source>
+        <translation>
+            <numerusform>Imported {done} of %n file; the library has {moves} moves</numerusform>
+            <numerusform>Imported {done} of %n files; the library has {moves} moves</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>Generated %n bars (joins: {joins})</source>
+        <translation>
+            <numerusform>Generated %n bar (joins: {joins})</numerusform>
+            <numerusform>Generated %n bars (joins: {joins})</numerusform>
+        </translation>
+    </message>
 </context>
 </TS>

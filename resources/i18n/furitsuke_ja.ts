@@ -80,8 +80,24 @@
         <translation>前回 Furitsuke は正しく終了しませんでした。保存していない変更を復元しますか？</translation>
     </message>
     <message>
-        <source>Good</source>
-        <translation>良い</translation>
+        <source>{take}, move {index} (mirrored)</source>
+        <translation>{take}、モーション {index}（左右反転）</translation>
+    </message>
+    <message>
+        <source>{take}, move {index}</source>
+        <translation>{take}、モーション {index}</translation>
+    </message>
+    <message>
+        <source>frames {first}–{last}</source>
+        <translation>フレーム {first}〜{last}</translation>
+    </message>
+    <message>
+        <source>☆ Good</source>
+        <translation>☆ 良い</translation>
+    </message>
+    <message>
+        <source>★ Good</source>
+        <translation>★ 良い</translation>
     </message>
     <message>
         <source>Mark this move as one you like; Search then finds more like it</source>
@@ -176,20 +192,28 @@
         <translation>プロジェクト設定</translation>
     </message>
     <message>
-        <source>Search: weight of music match (1) against diversity and your marks (0)</source>
-        <translation>検索: 曲との一致（1）と、候補の多様さ・付けた印（0）の重み</translation>
+        <source>Left: Search picks moves whose energy matches the bar&apos;s music. Right: Search picks varied moves, like the ones you marked Good.</source>
+        <translation>左: 小節の曲の勢いに合うモーションを検索します。右: 「良い」を付けたものに似た、さまざまなモーションを検索します。</translation>
     </message>
     <message>
-        <source>Generate: how strongly the moves follow the music&apos;s intensity (0 = the paper&apos;s method)</source>
-        <translation>生成: モーションを曲の強弱にどれだけ合わせるか（0 = 論文の方法）</translation>
+        <source>music</source>
+        <translation>曲</translation>
     </message>
     <message>
-        <source>Search ρ</source>
-        <translation>検索の ρ</translation>
+        <source>variety</source>
+        <translation>多様さ</translation>
     </message>
     <message>
-        <source>Music weight</source>
-        <translation>曲の強弱の重み</translation>
+        <source>How strongly Generate picks calm moves for quiet bars and lively ones for loud bars (0: only how well the moves join, the paper&apos;s method)</source>
+        <translation>生成のとき、静かな小節に落ち着いたモーション、大きな音の小節に激しいモーションをどれだけ選ぶか（0: つながりの良さだけ。論文の方法）</translation>
+    </message>
+    <message>
+        <source>Search: music ↔ variety</source>
+        <translation>検索: 曲 ↔ 多様さ</translation>
+    </message>
+    <message>
+        <source>Generate: follow the music&apos;s loudness</source>
+        <translation>生成: 曲の強弱に合わせる</translation>
     </message>
     <message>
         <source>Frame rate</source>
@@ -374,6 +398,10 @@
     <message>
         <source>&amp;Pause</source>
         <translation>一時停止(&amp;P)</translation>
+    </message>
+    <message>
+        <source>▶  Play the demo</source>
+        <translation>▶  デモを再生</translation>
     </message>
     <message>
         <source>No audio output: playing on a silent clock</source>
@@ -610,16 +638,24 @@
         <translation>ダンスを作り直しています</translation>
     </message>
     <message>
-        <source>Preparing the demo</source>
-        <translation>デモを準備中</translation>
+        <source>Preparing the demo…</source>
+        <translation>デモを準備しています…</translation>
     </message>
     <message>
         <source>time (s)</source>
         <translation>時間（秒）</translation>
     </message>
     <message>
-        <source>Click a bar to select it, shift-click for a range; wheel or +/- to zoom, drag to scroll; drag the red line to scrub, the yellow dashed line to move the bar grid</source>
-        <translation>小節をクリックで選択、Shift+クリックで範囲選択。ホイールか +/- でズーム、ドラッグでスクロール。赤い線をドラッグで再生位置を移動、黄色の破線をドラッグで小節グリッドを移動</translation>
+        <source>Click a bar to select it, shift-click for a range; click the waveform or the time ruler to move the play head; wheel or +/- to zoom, the scrollbar or a drag to scroll; drag the yellow dashed line to move the bar grid</source>
+        <translation>小節をクリックで選択、Shift+クリックで範囲選択。波形か時間の目盛りをクリックで再生位置を移動。ホイールか +/- でズーム、スクロールバーかドラッグでスクロール。黄色の破線をドラッグで小節グリッドを移動</translation>
+    </message>
+    <message>
+        <source>Fit song</source>
+        <translation>曲全体</translation>
+    </message>
+    <message>
+        <source>Show the whole song</source>
+        <translation>曲全体を表示</translation>
     </message>
     <message>
         <source>First downbeat: drag to move the bar grid</source>
@@ -640,6 +676,239 @@
     <message>
         <source>{move} mirrored</source>
         <translation>{move}（左右反転）</translation>
+    </message>
+    <message>
+        <source>Export Dance</source>
+        <translation>ダンスを書き出す</translation>
+    </message>
+    <message>
+        <source>Format</source>
+        <translation>形式</translation>
+    </message>
+    <message>
+        <source>Browse…</source>
+        <translation>参照…</translation>
+    </message>
+    <message>
+        <source>File</source>
+        <translation>ファイル</translation>
+    </message>
+    <message>
+        <source>FK legs, IK off (default)</source>
+        <translation>脚は FK、IK オフ（既定）</translation>
+    </message>
+    <message>
+        <source>Bake IK targets (feet planted in MMD)</source>
+        <translation>IK ターゲットを焼き込む（MMD で足が接地）</translation>
+    </message>
+    <message>
+        <source>optional: your model&apos;s .pmx for its rest pose and leg length</source>
+        <translation>任意: 基本姿勢と脚の長さを読むモデルの .pmx</translation>
+    </message>
+    <message>
+        <source>Include a simple figure mesh</source>
+        <translation>簡単な人形のメッシュを入れる</translation>
+    </message>
+    <message>
+        <source>Arm angle (A-stance)</source>
+        <translation>腕の角度（A スタンス）</translation>
+    </message>
+    <message>
+        <source>Legs</source>
+        <translation>脚</translation>
+    </message>
+    <message>
+        <source>MMD model</source>
+        <translation>MMD モデル</translation>
+    </message>
+    <message>
+        <source>Export</source>
+        <translation>書き出し</translation>
+    </message>
+    <message>
+        <source>In MMD: select your model, File ▸ Load motion data. Frame 0 is the song&apos;s start.</source>
+        <translation>MMD では、モデルを選んで ファイル ▸ モーションデータ読込 で開きます。フレーム 0 が曲の先頭です。</translation>
+    </message>
+    <message>
+        <source>For VRM avatars: load it as a VRM Animation (three-vrm, VRoid apps).</source>
+        <translation>VRM アバター向け: VRM アニメーションとして読み込みます（three-vrm、VRoid のアプリ）。</translation>
+    </message>
+    <message>
+        <source>In Blender: File ▸ Import ▸ glTF 2.0 (scene at 30 fps): an armature with the dance.</source>
+        <translation>Blender では ファイル ▸ インポート ▸ glTF 2.0（シーンは 30 fps）: ダンス付きのアーマチュアになります。</translation>
+    </message>
+    <message>
+        <source>BVH in centimetres, for motion-capture tools.</source>
+        <translation>センチメートル単位の BVH。モーションキャプチャーのツール向けです。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Open a song&lt;/b&gt; (File ▸ Open Song…, or drop it on the window). Its beats and 4-beat bars appear on the timeline; Edit ▸ Beat Grid… corrects the tempo or the first downbeat. Drop a folder of BVH files on the window to add your own moves.</source>
+        <translation>&lt;b&gt;曲を開く&lt;/b&gt;（ファイル ▸ 曲を開く…、またはウィンドウにドロップ）。タイムラインに拍と 4 拍ごとの小節が並びます。編集 ▸ 拍グリッド… でテンポや最初の強拍を直せます。BVH ファイルの入ったフォルダーをウィンドウにドロップすると、自分のモーションを追加できます。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Click a bar&lt;/b&gt; on the timeline&apos;s bar strip. Six candidate moves loop in the previews, in time with that bar&apos;s music.</source>
+        <translation>タイムラインの小節の帯で&lt;b&gt;小節をクリック&lt;/b&gt;します。6 つの候補モーションが、その小節の曲に合わせてプレビューでループします。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Mark the ones you like ☆ Good and press Search&lt;/b&gt;: six new candidates follow your taste. Repeat until one is right, click it and press &lt;b&gt;Set&lt;/b&gt;: the bar gets that move and is locked.</source>
+        <translation>&lt;b&gt;気に入ったものに ☆ 良い を付けて「検索」&lt;/b&gt;: 好みに合わせた新しい 6 つの候補が出ます。気に入るものが出るまで繰り返し、それをクリックして&lt;b&gt;「決定」&lt;/b&gt;を押すと、その小節にモーションが入ってロックされます。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Press Generate&lt;/b&gt;: every bar you did not lock is filled with moves that join smoothly and match the music&apos;s loudness.</source>
+        <translation>&lt;b&gt;「生成」を押す&lt;/b&gt;: ロックしていない小節が、なめらかにつながり曲の強弱に合うモーションで埋まります。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Watch it&lt;/b&gt; (Space plays and pauses; click the waveform or the time ruler to jump there), lock the bars you like, search the others again, Generate again. Everything can be undone. &lt;b&gt;Save&lt;/b&gt; the project and &lt;b&gt;Export BVH&lt;/b&gt; for your 3D program.</source>
+        <translation>&lt;b&gt;見る&lt;/b&gt;（Space で再生 / 一時停止、波形か時間の目盛りをクリックでその位置へ）。気に入った小節をロックし、ほかを検索し直して、もう一度生成します。どの操作も元に戻せます。プロジェクトを&lt;b&gt;保存&lt;/b&gt;し、3D ソフト用に&lt;b&gt;書き出し&lt;/b&gt;ます。</translation>
+    </message>
+    <message>
+        <source>Select the previous / next bar</source>
+        <translation>前 / 次の小節を選ぶ</translation>
+    </message>
+    <message>
+        <source>← / → on the timeline</source>
+        <translation>タイムラインで ← / →</translation>
+    </message>
+    <message>
+        <source>Extend the selection</source>
+        <translation>選択を広げる</translation>
+    </message>
+    <message>
+        <source>Shift+click or Shift+← / →</source>
+        <translation>Shift+クリック または Shift+← / →</translation>
+    </message>
+    <message>
+        <source>Zoom the timeline</source>
+        <translation>タイムラインをズーム</translation>
+    </message>
+    <message>
+        <source>+ / − or the mouse wheel</source>
+        <translation>+ / − またはマウスホイール</translation>
+    </message>
+    <message>
+        <source>Frame the dancer</source>
+        <translation>ダンサーを画面に収める</translation>
+    </message>
+    <message>
+        <source>F or double-click in the view</source>
+        <translation>F、またはビューをダブルクリック</translation>
+    </message>
+    <message>
+        <source>your data folder (set FURITSUKE_HOME to move it)</source>
+        <translation>データフォルダー（FURITSUKE_HOME で場所を変えられます）</translation>
+    </message>
+    <message>
+        <source>your motion library: the moves you imported</source>
+        <translation>モーションライブラリ: 取り込んだモーション</translation>
+    </message>
+    <message>
+        <source>the built-in demo, made on first start</source>
+        <translation>内蔵デモ（初回起動時に作られます）</translation>
+    </message>
+    <message>
+        <source>song analyses, so a song opens at once the second time</source>
+        <translation>曲の解析結果（2 回目からはすぐ開きます）</translation>
+    </message>
+    <message>
+        <source>unsaved changes, offered back after a crash</source>
+        <translation>保存していない変更（異常終了の後に復元を提案します）</translation>
+    </message>
+    <message>
+        <source>a copy of each project as last saved</source>
+        <translation>各プロジェクトの最後に保存した時点のコピー</translation>
+    </message>
+    <message>
+        <source>what went wrong, for bug reports</source>
+        <translation>問題の記録（不具合の報告用）</translation>
+    </message>
+    <message>
+        <source>Projects (.furitsuke) and exported dances go wherever you save them. Deleting the data folder resets Furitsuke; the demo comes back on the next start.</source>
+        <translation>プロジェクト（.furitsuke）と書き出したダンスは、保存した場所に置かれます。データフォルダーを消すと Furitsuke は初期状態に戻り、デモは次の起動で作り直されます。</translation>
+    </message>
+    <message>
+        <source>Furitsuke Help</source>
+        <translation>Furitsuke ヘルプ</translation>
+    </message>
+    <message>
+        <source>Workflow</source>
+        <translation>作業の流れ</translation>
+    </message>
+    <message>
+        <source>Your data</source>
+        <translation>データの置き場所</translation>
+    </message>
+    <message numerus="yes">
+        <source>%n places</source>
+        <translation>
+            <numerusform>%n か所</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source>No BVH files found in {where}</source>
+        <translation>{where} に BVH ファイルが見つかりません</translation>
+    </message>
+    <message numerus="yes">
+        <source>Imported {done} of %n files; the library has {moves} moves</source>
+        <translation>
+            <numerusform>%n 個のうち {done} 個のファイルを取り込みました。ライブラリのモーションは {moves} 個です</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source> ({count} already there)</source>
+        <translation>（{count} 個は取り込み済み）</translation>
+    </message>
+    <message>
+        <source>; {count} refused</source>
+        <translation>。{count} 個は取り込めませんでした</translation>
+    </message>
+    <message>
+        <source>Import</source>
+        <translation>取り込み</translation>
+    </message>
+    <message>
+        <source>Furitsuke imports motion-capture files ending in .bvh, in the folder and every folder inside it. Pick the folder that holds them.</source>
+        <translation>Furitsuke が取り込むのは、フォルダーとその中のすべてのフォルダーにある .bvh のモーションキャプチャーファイルです。それらが入ったフォルダーを選んでください。</translation>
+    </message>
+    <message>
+        <source>The refused files were not changed. Each line says why:</source>
+        <translation>取り込めなかったファイルは変更していません。理由は各行のとおりです:</translation>
+    </message>
+    <message>
+        <source>Why it was refused</source>
+        <translation>取り込めなかった理由</translation>
+    </message>
+    <message>
+        <source>OpenGL unavailable: {reason}</source>
+        <translation>OpenGL を使えません: {reason}</translation>
+    </message>
+    <message>
+        <source>not initialised</source>
+        <translation>初期化されていません</translation>
+    </message>
+    <message>
+        <source>smooth</source>
+        <translation>なめらか</translation>
+    </message>
+    <message>
+        <source>{count} abrupt</source>
+        <translation>急なつなぎ {count} か所</translation>
+    </message>
+    <message>
+        <source>mostly smooth</source>
+        <translation>ほぼなめらか</translation>
+    </message>
+    <message numerus="yes">
+        <source>Generated %n bars (joins: {joins})</source>
+        <translation>
+            <numerusform>%n 小節を生成しました（つなぎ: {joins}）</numerusform>
+        </translation>
+    </message>
+</context>
+<context>
+    <name>self.i18n</name>
+    <message>
+        <source>Shortcuts</source>
+        <translation>ショートカット</translation>
     </message>
 </context>
 </TS>
