@@ -237,7 +237,7 @@ def test_an_import_that_refuses_files_lists_each_with_its_reason(qtbot, tmp_path
     assert all(reason.strip() for reason in rows.values())
     assert dlg.table.isVisible() and not dlg.isModal()
     assert "refused" in dlg.summary.text() and "2" in dlg.summary.text()
-    assert "refused" in import_summary(lambda s: s, report, [folder], n)
+    assert "refused" in import_summary(report, [folder], n)
 
 
 def test_a_folder_without_bvh_says_nothing_was_found_and_what_is_looked_for(qtbot, tmp_path):
@@ -279,7 +279,7 @@ def test_generate_is_reported_in_words(demo_model):
     from app.wording import generated_message, joins_word
 
     dance = demo.first_dance(demo_model.library, demo_model.song, music_weight=1.0, fps=30)
-    msg = generated_message(lambda s: s, dance)
+    msg = generated_message(dance)
     assert msg.startswith(f"Generated {demo_model.n_bars} bars (joins: ") and "cost" not in msg
     assert joins_word([0.5] * 30) == "smooth"
     assert joins_word([0.5] * 5 + [1.5] * 5) == "mostly smooth"
