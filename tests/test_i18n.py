@@ -127,8 +127,8 @@ def test_the_repository_translations_compile(app):
 
 
 def test_the_cjk_font_package_is_named_by_the_deb_ci_and_readmes():
-    """One package name in four places (the .deb, CI's apt list, both READMEs)."""
-    for path in ("packaging/build_deb.sh", ".ci/run", "README.md", "README.ja.md"):
+    """One package name in four places (the .deb, setup.sh's apt list that CI runs, both READMEs)."""
+    for path in ("packaging/build_deb.sh", "setup.sh", "README.md", "README.ja.md"):
         assert "fonts-noto-cjk" in (REPO / path).read_text(encoding="utf-8"), path
     deb = (REPO / "packaging" / "build_deb.sh").read_text(encoding="utf-8")
     depends = next(line for line in deb.splitlines() if line.startswith("Depends:"))

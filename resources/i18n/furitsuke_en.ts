@@ -4,24 +4,10 @@
 <context>
     <name>i18n</name>
     <message numerus="yes">
-        <source>Dance generated: %n bars, cost {cost}</source>
-        <translation>
-            <numerusform>Dance generated: %n bar, cost {cost}</numerusform>
-            <numerusform>Dance generated: %n bars, cost {cost}</numerusform>
-        </translation>
-    </message>
-    <message numerus="yes">
         <source>{song}: %n bars at {bpm} BPM</source>
         <translation>
             <numerusform>{song}: %n bar at {bpm} BPM</numerusform>
             <numerusform>{song}: %n bars at {bpm} BPM</numerusform>
-        </translation>
-    </message>
-    <message numerus="yes">
-        <source>Imported %n files ({unchanged} unchanged, {refused} refused); library has {moves} moves</source>
-        <translation>
-            <numerusform>Imported %n file ({unchanged} unchanged, {refused} refused); library has {moves} moves</numerusform>
-            <numerusform>Imported %n files ({unchanged} unchanged, {refused} refused); library has {moves} moves</numerusform>
         </translation>
     </message>
     <message numerus="yes">

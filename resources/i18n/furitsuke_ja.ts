@@ -372,6 +372,22 @@
         <translation>表示(&amp;V)</translation>
     </message>
     <message>
+        <source>&amp;Help</source>
+        <translation>ヘルプ(&amp;H)</translation>
+    </message>
+    <message>
+        <source>&amp;Getting Started</source>
+        <translation>はじめに(&amp;G)</translation>
+    </message>
+    <message>
+        <source>&amp;Keyboard Shortcuts</source>
+        <translation>キーボードショートカット(&amp;K)</translation>
+    </message>
+    <message>
+        <source>&amp;Where Your Data Lives</source>
+        <translation>データの置き場所(&amp;W)</translation>
+    </message>
+    <message>
         <source>Main</source>
         <translation>メイン</translation>
     </message>
@@ -386,6 +402,10 @@
     <message>
         <source>Untitled</source>
         <translation>無題</translation>
+    </message>
+    <message>
+        <source>Un&amp;lock Bar</source>
+        <translation>小節のロックを解除(&amp;L)</translation>
     </message>
     <message>
         <source>Press Generate to see the whole dance</source>
@@ -455,12 +475,6 @@
         <source>The bars or settings changed while generating; press Generate again.</source>
         <translation>生成中に小節か設定が変わりました。もう一度「生成」を押してください。</translation>
     </message>
-    <message numerus="yes">
-        <source>Dance generated: %n bars, cost {cost}</source>
-        <translation>
-            <numerusform>ダンスを生成しました: %n 小節、コスト {cost}</numerusform>
-        </translation>
-    </message>
     <message>
         <source>Generating</source>
         <translation>生成中</translation>
@@ -526,16 +540,6 @@
     <message>
         <source>Your moves go into your own library: {path}</source>
         <translation>取り込んだモーションは自分のライブラリに入ります: {path}</translation>
-    </message>
-    <message numerus="yes">
-        <source>Imported %n files ({unchanged} unchanged, {refused} refused); library has {moves} moves</source>
-        <translation>
-            <numerusform>%n 個のファイルを取り込みました（変更なし {unchanged}、取り込めず {refused}）。ライブラリのモーションは {moves} 個です</numerusform>
-        </translation>
-    </message>
-    <message>
-        <source>Some files were refused, e.g. {example}</source>
-        <translation>取り込めなかったファイルがあります。例: {example}</translation>
     </message>
     <message>
         <source>Importing motions</source>
@@ -642,8 +646,8 @@
         <translation>デモを準備しています…</translation>
     </message>
     <message>
-        <source>time (s)</source>
-        <translation>時間（秒）</translation>
+        <source>time (s): click to move the play head</source>
+        <translation>時間（秒）: クリックで再生位置を移動</translation>
     </message>
     <message>
         <source>Click a bar to select it, shift-click for a range; click the waveform or the time ruler to move the play head; wheel or +/- to zoom, the scrollbar or a drag to scroll; drag the yellow dashed line to move the bar grid</source>
