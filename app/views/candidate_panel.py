@@ -117,7 +117,7 @@ class _Cell(QFrame):
         lay.addWidget(self.view, 1)
         row = QHBoxLayout()
         self.label = _NameLabel(self)
-        self.good = QPushButton(i18n.tr("☆ Good"), self)
+        self.good = QPushButton(self)
         self.good.setCheckable(True)
         self.good.setObjectName(f"goodButton{index}")
         self.good.setStyleSheet(GOOD_STYLE.replace("#good", f"#goodButton{index}"))
@@ -126,7 +126,9 @@ class _Cell(QFrame):
         self._fit_good()
         self.good.toggled.connect(lambda on: self.good.setText(self._good_text(on)))
         self.good.setFocusPolicy(Qt.TabFocus)  # a click must not steal Space (play/pause)
-        self.good.setToolTip(i18n.tr("Mark this move as one you like; Search then finds more like it"))
+        self.texts = i18n.Texts(self)
+        self.texts.add(self.good.setToolTip, lambda: i18n.tr("Mark this move as one you like; Search then finds more like it"))
+        self.texts.add(self._fit_good)  # the word's width differs from one language to another
         row.addWidget(self.label, 1)
         row.addWidget(self.good)
         lay.addLayout(row)
@@ -237,12 +239,17 @@ class CandidatePanel(QWidget):
             self.cells.append(cell)
         outer.addLayout(grid, 1)
         buttons = QHBoxLayout()
-        self.search_button = QPushButton(i18n.tr("Search"), self)
+        self.texts = i18n.Texts(self)
+        self.search_button = QPushButton(self)
         self.search_button.setObjectName("searchButton")
-        self.search_button.setToolTip(i18n.tr("Show six new candidates, chosen from the ones you marked good"))
-        self.set_button = QPushButton(i18n.tr("Set"), self)
+        self.texts.add(self.search_button.setText, lambda: i18n.tr("Search"))
+        self.texts.add(self.search_button.setToolTip,
+                       lambda: i18n.tr("Show six new candidates, chosen from the ones you marked good"))
+        self.set_button = QPushButton(self)
         self.set_button.setObjectName("setButton")
-        self.set_button.setToolTip(i18n.tr("Assign the selected candidate to the selected bar and lock it"))
+        self.texts.add(self.set_button.setText, lambda: i18n.tr("Set"))
+        self.texts.add(self.set_button.setToolTip,
+                       lambda: i18n.tr("Assign the selected candidate to the selected bar and lock it"))
         for b in (self.search_button, self.set_button):
             b.setFocusPolicy(Qt.TabFocus)
         self.search_button.clicked.connect(self.searchRequested)
@@ -271,7 +278,7 @@ class CandidatePanel(QWidget):
         model.barsChanged.connect(self.refresh)
         model.songChanged.connect(self.refresh)
         model.settingsChanged.connect(self.refresh)
-        self.refresh()
+        self.texts.add(self.refresh)  # the header and the names again after a language switch
 
     # ------------------------------------------------------------------ model -> view
     def set_waiting(self, text: str = ""):

@@ -143,7 +143,9 @@ class TimelineView(QWidget):
         self.plot.setFocusPolicy(Qt.StrongFocus)
         self.plot.hideAxis("left")
         self.plot.setMenuEnabled(False)
-        self.plot.getPlotItem().getAxis("bottom").setToolTip(i18n.tr("time (s): click to move the play head"))
+        self.texts = i18n.Texts(self)
+        self.texts.add(self.plot.getPlotItem().getAxis("bottom").setToolTip,
+                       lambda: i18n.tr("time (s): click to move the play head"))
         self.plot.setMinimumHeight(120)
         vb = self.plot.getViewBox()
         vb.setMouseEnabled(x=True, y=False)
@@ -154,16 +156,18 @@ class TimelineView(QWidget):
         layout.setSpacing(0)
         top = QHBoxLayout()
         top.setContentsMargins(4, 0, 4, 0)
-        self.legend = QLabel(self._legend_html(), self)
+        self.legend = QLabel(self)
         self.legend.setObjectName("timelineLegend")
         self.legend.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)  # small windows: cut, never overlap
-        self.legend.setToolTip(i18n.tr("Click a bar to select it, shift-click for a range; click the waveform or the "
-                                       "time ruler to move the play head; wheel or +/- to zoom, the scrollbar or a "
-                                       "drag to scroll; drag the yellow dashed line to move the bar grid"))
+        self.texts.add(self.legend.setText, self._legend_html)
+        self.texts.add(self.legend.setToolTip, lambda: i18n.tr(
+            "Click a bar to select it, shift-click for a range; click the waveform or the time ruler to move the "
+            "play head; wheel or +/- to zoom, the scrollbar or a drag to scroll; drag the yellow dashed line to "
+            "move the bar grid"))
         self.fit_button = QToolButton(self)
         self.fit_button.setObjectName("fitSongButton")
-        self.fit_button.setText(i18n.tr("Fit song"))
-        self.fit_button.setToolTip(i18n.tr("Show the whole song"))
+        self.texts.add(self.fit_button.setText, lambda: i18n.tr("Fit song"))
+        self.texts.add(self.fit_button.setToolTip, lambda: i18n.tr("Show the whole song"))
         self.fit_button.setFocusPolicy(Qt.NoFocus)
         self.fit_button.clicked.connect(self.fit_song)
         top.addWidget(self.legend, 1)
@@ -187,7 +191,7 @@ class TimelineView(QWidget):
 
         self.downbeat = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(QColor(255, 220, 80), width=2, style=Qt.DashLine),
                                         hoverPen=pg.mkPen(QColor(255, 240, 150), width=3))
-        self.downbeat.setToolTip(i18n.tr("First downbeat: drag to move the bar grid"))
+        self.texts.add(self.downbeat.setToolTip, lambda: i18n.tr("First downbeat: drag to move the bar grid"))
         self.downbeat.sigPositionChangeFinished.connect(self._downbeat_moved)
         self.plot.addItem(self.downbeat)
         self.playhead = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(QColor(255, 80, 80), width=2),
