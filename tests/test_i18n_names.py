@@ -83,7 +83,8 @@ def test_japanese_song_bvh_folder_library_project_and_export(qtbot, japanese_hom
         names = [m.describe_segment(i) for i in m.page(0)]
         assert names and all(n.startswith("踊り") for n in names), names
         label = win.panel.cells[0].label
-        assert label.toolTip() == names[0]
+        tip = label.toolTip()
+        assert tip.startswith(names[0].split(" #")[0]) and str(moves) in tip, tip
         win.do_generate()
         assert win.wait_idle(300) and m.dance is not None, win.errors
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Optional
 
 from PySide6.QtCore import Qt, QTimer, Signal
-from PySide6.QtGui import QAction, QIcon, QKeySequence, QUndoStack
+from PySide6.QtGui import QAction, QActionGroup, QIcon, QKeySequence, QUndoStack
 from PySide6.QtWidgets import (
     QDockWidget,
     QFileDialog,
@@ -102,12 +102,14 @@ class MainWindow(QMainWindow):
         lay = QVBoxLayout(central)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.setSpacing(0)
-        self.hint = QLabel(i18n.tr("Click a bar, press Search. Drop your own BVH folder and song onto the window "
-                                   "to use your own."), central)
+        self.texts = i18n.Texts(self)  # what is set again when the language is switched (View ▸ Language)
+        self.hint = QLabel(central)
+        self.texts.add(self.hint.setText, lambda: i18n.tr(
+            "Click a bar, press Search. Drop your own BVH folder and song onto the window to use your own."))
         self.hint.setObjectName("hint")
         self.hint.setWordWrap(True)
         self.hint.setStyleSheet("#hint { background: #2d4b6e; color: white; padding: 8px; font-size: 13px; }")
-        self.hint.setToolTip(i18n.tr("Click to hide"))
+        self.texts.add(self.hint.setToolTip, lambda: i18n.tr("Click to hide"))
         self.hint.mousePressEvent = lambda ev: self.hint.hide()
         self.hint.hide()
         lay.addWidget(self.hint)
@@ -115,17 +117,20 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(central)
         from .play_overlay import PlayOverlay
 
-        self.play_overlay = PlayOverlay(self.viewport, i18n.tr("▶  Play the demo"))
+        self.play_overlay = PlayOverlay(self.viewport, "")
+        self.texts.add(self.play_overlay.set_texts, lambda: i18n.tr("▶  Play the demo"))
         self.play_overlay.clicked.connect(self.toggle_play)
 
         self.panel = CandidatePanel(self.model, self)
         self.panel.music_clock = lambda: self.playback.position() if self.playback.is_playing() else None
-        self.panel_dock = QDockWidget(i18n.tr("Candidates"), self)
+        self.panel_dock = QDockWidget(self)
+        self.texts.add(self.panel_dock.setWindowTitle, lambda: i18n.tr("Candidates"))
         self.panel_dock.setObjectName("candidatesDock")
         self.panel_dock.setWidget(self.panel)
         self.addDockWidget(Qt.LeftDockWidgetArea, self.panel_dock)
         self.timeline = TimelineView(self.model, self)
-        self.timeline_dock = QDockWidget(i18n.tr("Timeline"), self)
+        self.timeline_dock = QDockWidget(self)
+        self.texts.add(self.timeline_dock.setWindowTitle, lambda: i18n.tr("Timeline"))
         self.timeline_dock.setObjectName("timelineDock")
         self.timeline_dock.setWidget(self.timeline)
         self.addDockWidget(Qt.BottomDockWidgetArea, self.timeline_dock)
@@ -137,8 +142,8 @@ class MainWindow(QMainWindow):
         self._build_toolbar()
         self._build_status_bar()
         self._connect()
-        self._update_title()
-        self._update_actions()
+        self.texts.add(self._update_title)
+        self.texts.add(self._update_actions)
         window_layout.apply_minimums(self)
         self.resize(1400, 900)
         window_layout.default_docks(self)
@@ -147,62 +152,69 @@ class MainWindow(QMainWindow):
     # ================================================================== construction
     def _build_actions(self):
         A = self._action
-        self.act_new = A(i18n.tr("&New Project"), self.new_project, QKeySequence.New, "new")
-        self.act_open = A(i18n.tr("&Open Project…"), self._open_project_dialog, QKeySequence.Open, "open")
-        self.act_save = A(i18n.tr("&Save"), self.save, QKeySequence.Save, "save")
-        self.act_save_as = A(i18n.tr("Save &As…"), self.save_as, QKeySequence.SaveAs)
-        self.act_open_song = A(i18n.tr("Open &Song…"), self._open_song_dialog, QKeySequence("Ctrl+Shift+O"), "song")
-        self.act_import = A(i18n.tr("&Import BVH Folder…"), self._import_dialog, QKeySequence("Ctrl+I"), "import")
-        self.act_export = A(i18n.tr("&Export BVH…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
-        self.act_quit = A(i18n.tr("&Quit"), self.close, QKeySequence.Quit)
-        self.act_undo = self.undo_stack.createUndoAction(self, i18n.tr("&Undo"))
+        self.act_new = A(lambda: i18n.tr("&New Project"), self.new_project, QKeySequence.New, "new")
+        self.act_open = A(lambda: i18n.tr("&Open Project…"), self._open_project_dialog, QKeySequence.Open, "open")
+        self.act_save = A(lambda: i18n.tr("&Save"), self.save, QKeySequence.Save, "save")
+        self.act_save_as = A(lambda: i18n.tr("Save &As…"), self.save_as, QKeySequence.SaveAs)
+        self.act_open_song = A(lambda: i18n.tr("Open &Song…"), self._open_song_dialog, QKeySequence("Ctrl+Shift+O"), "song")
+        self.act_import = A(lambda: i18n.tr("&Import BVH Folder…"), self._import_dialog, QKeySequence("Ctrl+I"), "import")
+        self.act_export = A(lambda: i18n.tr("&Export BVH…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
+        self.act_quit = A(lambda: i18n.tr("&Quit"), self.close, QKeySequence.Quit)
+        self.act_undo = self.undo_stack.createUndoAction(self)
         self.act_undo.setShortcuts(QKeySequence.Undo)
         self.act_undo.setIcon(_icon("undo"))
-        self.act_redo = self.undo_stack.createRedoAction(self, i18n.tr("&Redo"))
+        self.act_redo = self.undo_stack.createRedoAction(self)
         self.act_redo.setShortcuts(QKeySequence.Redo)
         self.act_redo.setIcon(_icon("redo"))
         # the toolbar says just Undo/Redo; the menu and the tooltip name the edit
-        self.act_undo.setIconText(i18n.tr("Undo"))
-        self.act_redo.setIconText(i18n.tr("Redo"))
+        self.texts.add(self.act_undo.setIconText, lambda: i18n.tr("Undo"))
+        self.texts.add(self.act_redo.setIconText, lambda: i18n.tr("Redo"))
         self.undo_stack.undoTextChanged.connect(self._undo_text_changed)
         self.undo_stack.redoTextChanged.connect(self._redo_text_changed)
-        self.act_clear = A(i18n.tr("&Clear Bar"), self.do_clear, QKeySequence.Delete)
+        self.texts.add(lambda: self._undo_text_changed(self.undo_stack.undoText()))
+        self.texts.add(lambda: self._redo_text_changed(self.undo_stack.redoText()))
+        self.act_clear = A(lambda: i18n.tr("&Clear Bar"), self.do_clear, QKeySequence.Delete)
         # one toggle: checked while the selected bars are locked; Ctrl+L locks, Ctrl+Shift+L unlocks
-        self.act_lock = A(i18n.tr("&Lock Bar"), self._lock_toggled, QKeySequence("Ctrl+L"), "lock")
+        self.act_lock = A(lambda: i18n.tr("&Lock Bar"), self._lock_toggled, QKeySequence("Ctrl+L"), "lock")
         self.act_lock.setCheckable(True)
-        self.act_unlock = A(i18n.tr("U&nlock Bar"), lambda: self.do_lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
-        self.act_grid = A(i18n.tr("&Beat Grid…"), self._beat_grid_dialog, QKeySequence("Ctrl+B"))
-        self.act_settings = A(i18n.tr("Project &Settings…"), self._settings_dialog)
-        self.act_play = A(i18n.tr("&Play / Pause"), self.toggle_play, QKeySequence(Qt.Key_Space), "play")
+        self.act_unlock = A(lambda: i18n.tr("U&nlock Bar"), lambda: self.do_lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
+        self.act_grid = A(lambda: i18n.tr("&Beat Grid…"), self._beat_grid_dialog, QKeySequence("Ctrl+B"))
+        self.act_settings = A(lambda: i18n.tr("Project &Settings…"), self._settings_dialog)
+        self.act_play = A(lambda: i18n.tr("&Play / Pause"), self.toggle_play, QKeySequence(Qt.Key_Space), "play")
         self.act_play.setShortcutContext(Qt.WindowShortcut)
-        self.act_play_bar = A(i18n.tr("Play Selected &Bars in a Loop"), self.toggle_play_bars, QKeySequence("Shift+Space"), "play")
-        self.act_play_bar.setIconText(i18n.tr("Loop Bar"))
+        self.act_play_bar = A(lambda: i18n.tr("Play Selected &Bars in a Loop"), self.toggle_play_bars, QKeySequence("Shift+Space"), "play")
+        self.texts.add(self.act_play_bar.setIconText, lambda: i18n.tr("Loop Bar"))
         # keys 1-6 mark candidate 1-6 good (or not); Alt+1-6 select it
         self.act_marks, self.act_picks = [], []
         for i in range(6):
-            self.act_marks.append(A(i18n.tr("Mark Candidate {number} Good", number=i + 1),
+            self.act_marks.append(A(lambda i=i: i18n.tr("Mark Candidate {number} Good", number=i + 1),
                                     lambda i=i: self._toggle_mark(i), QKeySequence(str(i + 1))))
-            self.act_picks.append(A(i18n.tr("Select Candidate {number}", number=i + 1),
+            self.act_picks.append(A(lambda i=i: i18n.tr("Select Candidate {number}", number=i + 1),
                                     lambda i=i: self._pick(i), QKeySequence(f"Alt+{i + 1}")))
-        self.act_search = A(i18n.tr("&Search"), self.do_search, QKeySequence("Ctrl+F"), "search")
-        self.act_set = A(i18n.tr("S&et"), self.do_set, QKeySequence("Ctrl+Return"), "set")
-        self.act_generate = A(i18n.tr("&Generate"), self.do_generate, QKeySequence("Ctrl+G"), "generate")
-        self.act_cancel = A(i18n.tr("Cancel Job"), self.jobs.cancel_all, QKeySequence(Qt.Key_Escape))
+        self.act_search = A(lambda: i18n.tr("&Search"), self.do_search, QKeySequence("Ctrl+F"), "search")
+        self.act_set = A(lambda: i18n.tr("S&et"), self.do_set, QKeySequence("Ctrl+Return"), "set")
+        self.act_generate = A(lambda: i18n.tr("&Generate"), self.do_generate, QKeySequence("Ctrl+G"), "generate")
+        self.act_cancel = A(lambda: i18n.tr("Cancel Job"), self.jobs.cancel_all, QKeySequence(Qt.Key_Escape))
 
     def _undo_text_changed(self, text):
         try:
+            # the stack's own action says "prefix text"; ours is translated, and set after it
+            self.act_undo.setText(i18n.tr("&Undo {action}", action=text) if text else i18n.tr("&Undo"))
             self.act_undo.setToolTip(i18n.tr("Undo {action}", action=text) if text else i18n.tr("Undo"))
         except RuntimeError:  # the stack outlives its actions while the window is destroyed
             pass
 
     def _redo_text_changed(self, text):
         try:
+            self.act_redo.setText(i18n.tr("&Redo {action}", action=text) if text else i18n.tr("&Redo"))
             self.act_redo.setToolTip(i18n.tr("Redo {action}", action=text) if text else i18n.tr("Redo"))
         except RuntimeError:
             pass
 
     def _action(self, text, slot, shortcut=None, icon=None) -> QAction:
-        a = QAction(text, self)
+        """A window action; ``text`` is a function giving its (translated) text."""
+        a = QAction(self)
+        self.texts.add(a.setText, text)
         if shortcut is not None:
             a.setShortcut(shortcut)
         if icon:
@@ -211,19 +223,25 @@ class MainWindow(QMainWindow):
         self.addAction(a)
         return a
 
+    def _menu(self, parent, title) -> QMenu:
+        """A menu in ``parent`` titled ``title()`` (again after a language switch)."""
+        m = parent.addMenu("")
+        self.texts.add(m.setTitle, title)
+        return m
+
     def _build_menus(self):
         mb = self.menuBar()
-        m = mb.addMenu(i18n.tr("&File"))
+        m = self._menu(mb, lambda: i18n.tr("&File"))
         for a in (self.act_new, self.act_open, self.act_save, self.act_save_as):
             m.addAction(a)
-        self.recent_menu = m.addMenu(i18n.tr("Recent &Projects"))
+        self.recent_menu = self._menu(m, lambda: i18n.tr("Recent &Projects"))
         self.recent_menu.aboutToShow.connect(self._fill_recent)
         m.addSeparator()
         for a in (self.act_open_song, self.act_import, self.act_export):
             m.addAction(a)
         m.addSeparator()
         m.addAction(self.act_quit)
-        m = mb.addMenu(i18n.tr("&Edit"))
+        m = self._menu(mb, lambda: i18n.tr("&Edit"))
         for a in (self.act_undo, self.act_redo):
             m.addAction(a)
         m.addSeparator()
@@ -232,27 +250,49 @@ class MainWindow(QMainWindow):
         m.addSeparator()
         m.addAction(self.act_grid)
         m.addAction(self.act_settings)
-        m = mb.addMenu(i18n.tr("&Play"))
+        m = self._menu(mb, lambda: i18n.tr("&Play"))
         for a in (self.act_play, self.act_play_bar, self.act_search, self.act_set, self.act_generate):
             m.addAction(a)
-        cands = m.addMenu(i18n.tr("&Candidates"))
+        cands = self._menu(m, lambda: i18n.tr("&Candidates"))
         for a in self.act_marks + self.act_picks:
             cands.addAction(a)
-        m = mb.addMenu(i18n.tr("&View"))
+        m = self._menu(mb, lambda: i18n.tr("&View"))
         m.addAction(self.panel_dock.toggleViewAction())
         m.addAction(self.timeline_dock.toggleViewAction())
         self.view_menu = m
-        m = mb.addMenu(i18n.tr("&Help"))
+        self._build_language_menu(m)
+        m = self._menu(mb, lambda: i18n.tr("&Help"))
         A = self._action
-        self.act_help = A(i18n.tr("&Getting Started"), lambda: self.show_help("workflow"), QKeySequence.HelpContents)
-        self.act_help_keys = A(i18n.tr("&Keyboard Shortcuts"), lambda: self.show_help("shortcuts"))
-        self.act_help_data = A(i18n.tr("&Where Your Data Lives"), lambda: self.show_help("data"))
+        self.act_help = A(lambda: i18n.tr("&Getting Started"), lambda: self.show_help("workflow"), QKeySequence.HelpContents)
+        self.act_help_keys = A(lambda: i18n.tr("&Keyboard Shortcuts"), lambda: self.show_help("shortcuts"))
+        self.act_help_data = A(lambda: i18n.tr("&Where Your Data Lives"), lambda: self.show_help("data"))
         for a in (self.act_help, self.act_help_keys, self.act_help_data):
             m.addAction(a)
         self.help_menu = m
 
+    def _build_language_menu(self, view_menu):
+        """View ▸ Language: English / 日本語, each named in its own language; applied at once and saved."""
+        menu = self._menu(view_menu, lambda: i18n.tr("&Language"))
+        group = QActionGroup(self)
+        self.language_actions = {}
+        for code, name in i18n.LANGUAGES.items():
+            a = menu.addAction(name)
+            a.setCheckable(True)
+            a.setChecked(code == i18n.current_language())
+            a.setObjectName(f"language_{code}")
+            group.addAction(a)
+            a.triggered.connect(lambda checked=False, code=code: self.set_language(code))
+            self.language_actions[code] = a
+
+    def set_language(self, language: str):
+        """Switch the editor's language now (every open window follows) and keep it for the next start."""
+        i18n.switch(language)
+        for code, a in self.language_actions.items():
+            a.setChecked(code == i18n.current_language())
+
     def _build_toolbar(self):
-        tb = QToolBar(i18n.tr("Main"), self)
+        tb = QToolBar(self)
+        self.texts.add(tb.setWindowTitle, lambda: i18n.tr("Main"))
         tb.setObjectName("mainToolBar")
         tb.setToolButtonStyle(Qt.ToolButtonTextBesideIcon)
         for a in (self.act_open_song, self.act_import, None, self.act_undo, self.act_redo, None,
@@ -264,10 +304,14 @@ class MainWindow(QMainWindow):
         self.addToolBar(tb)
         self.view_menu.addAction(tb.toggleViewAction())
         # Play's label changes with the state; its button keeps the width of the longest, so nothing shifts
-        self.play_texts = (i18n.tr("&Play"), i18n.tr("&Pause"))
-        self.act_play.setText(self.play_texts[0])
-        window_layout.steady_width(tb, self.act_play, self.play_texts)
         self.main_toolbar = tb
+        self.texts.add(self._steady_play_width)
+
+    def _steady_play_width(self):
+        """Play's words in the current language, the button as wide as the longest."""
+        self.play_texts = (i18n.tr("&Play"), i18n.tr("&Pause"))
+        window_layout.steady_width(self.main_toolbar, self.act_play, self.play_texts)
+        self._play_state_changed(self.playback.is_playing())
 
     def _build_status_bar(self):
         sb = self.statusBar()
@@ -275,7 +319,8 @@ class MainWindow(QMainWindow):
         self.job_progress = QProgressBar(self)
         self.job_progress.setRange(0, 1000)
         self.job_progress.setMaximumWidth(220)
-        self.job_cancel = QPushButton(i18n.tr("Cancel"), self)
+        self.job_cancel = QPushButton(self)
+        self.texts.add(self.job_cancel.setText, lambda: i18n.tr("Cancel"))
         self.job_cancel.setObjectName("cancelJobButton")
         self.job_cancel.clicked.connect(self.jobs.cancel_all)
         self.audio_label = QLabel(self)

@@ -27,6 +27,11 @@ class PlayOverlay(QPushButton):
         self.clicked.connect(self.hide)
         self.hide()
 
+    def set_texts(self, text: str, short_text: str = "▶"):
+        self._texts = (text, short_text)
+        if self.isVisible():
+            self._place()
+
     def show_over(self):
         self._place()
         self.show()

@@ -5,35 +5,59 @@
     <name>i18n</name>
     <message numerus="yes">
         <source>{song}: %n bars at {bpm} BPM</source>
-        <translation><numerusform>{song}: %n bar at {bpm} BPM</numerusform><numerusform>{song}: %n bars at {bpm} BPM</numerusform></translation>
+        <translation>
+            <numerusform>{song}: %n bar at {bpm} BPM</numerusform>
+            <numerusform>{song}: %n bars at {bpm} BPM</numerusform>
+        </translation>
     </message>
     <message numerus="yes">
         <source>Rebuild from %n source files</source>
-        <translation><numerusform>Rebuild from %n source file</numerusform><numerusform>Rebuild from %n source files</numerusform></translation>
+        <translation>
+            <numerusform>Rebuild from %n source file</numerusform>
+            <numerusform>Rebuild from %n source files</numerusform>
+        </translation>
     </message>
     <message numerus="yes">
         <source>Rebuilding imports its %n BVH files again into a new library; the old file is kept beside it.</source>
-        <translation><numerusform>Rebuilding imports its %n BVH file again into a new library; the old file is kept beside it.</numerusform><numerusform>Rebuilding imports its %n BVH files again into a new library; the old file is kept beside it.</numerusform></translation>
+        <translation>
+            <numerusform>Rebuilding imports its %n BVH file again into a new library; the old file is kept beside it.</numerusform>
+            <numerusform>Rebuilding imports its %n BVH files again into a new library; the old file is kept beside it.</numerusform>
+        </translation>
     </message>
     <message numerus="yes">
         <source>Rebuilt the library {name} from %n files</source>
-        <translation><numerusform>Rebuilt the library {name} from %n file</numerusform><numerusform>Rebuilt the library {name} from %n files</numerusform></translation>
+        <translation>
+            <numerusform>Rebuilt the library {name} from %n file</numerusform>
+            <numerusform>Rebuilt the library {name} from %n files</numerusform>
+        </translation>
     </message>
     <message numerus="yes">
         <source>The rebuilt library lacks %n files, e.g. {example}</source>
-        <translation><numerusform>The rebuilt library lacks %n file, e.g. {example}</numerusform><numerusform>The rebuilt library lacks %n files, e.g. {example}</numerusform></translation>
+        <translation>
+            <numerusform>The rebuilt library lacks %n file, e.g. {example}</numerusform>
+            <numerusform>The rebuilt library lacks %n files, e.g. {example}</numerusform>
+        </translation>
     </message>
     <message numerus="yes">
         <source>%n places</source>
-        <translation><numerusform>%n place</numerusform><numerusform>%n places</numerusform></translation>
+        <translation>
+            <numerusform>%n place</numerusform>
+            <numerusform>%n places</numerusform>
+        </translation>
     </message>
     <message numerus="yes">
         <source>Imported {done} of %n files; the library has {moves} moves</source>
-        <translation><numerusform>Imported {done} of %n file; the library has {moves} moves</numerusform><numerusform>Imported {done} of %n files; the library has {moves} moves</numerusform></translation>
+        <translation>
+            <numerusform>Imported {done} of %n file; the library has {moves} moves</numerusform>
+            <numerusform>Imported {done} of %n files; the library has {moves} moves</numerusform>
+        </translation>
     </message>
     <message numerus="yes">
         <source>Generated %n bars (joins: {joins})</source>
-        <translation><numerusform>Generated %n bar (joins: {joins})</numerusform><numerusform>Generated %n bars (joins: {joins})</numerusform></translation>
+        <translation>
+            <numerusform>Generated %n bar (joins: {joins})</numerusform>
+            <numerusform>Generated %n bars (joins: {joins})</numerusform>
+        </translation>
     </message>
 </context>
 </TS>

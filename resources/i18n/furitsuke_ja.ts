@@ -192,7 +192,7 @@
         <translation>プロジェクト設定</translation>
     </message>
     <message>
-        <source>Left: Search picks moves whose energy matches the bar's music. Right: Search picks varied moves, like the ones you marked Good.</source>
+        <source>Left: Search picks moves whose energy matches the bar&apos;s music. Right: Search picks varied moves, like the ones you marked Good.</source>
         <translation>左: 小節の曲の勢いに合うモーションを検索します。右: 「良い」を付けたものに似た、さまざまなモーションを検索します。</translation>
     </message>
     <message>
@@ -204,7 +204,7 @@
         <translation>多様さ</translation>
     </message>
     <message>
-        <source>How strongly Generate picks calm moves for quiet bars and lively ones for loud bars (0: only how well the moves join, the paper's method)</source>
+        <source>How strongly Generate picks calm moves for quiet bars and lively ones for loud bars (0: only how well the moves join, the paper&apos;s method)</source>
         <translation>生成のとき、静かな小節に落ち着いたモーション、大きな音の小節に激しいモーションをどれだけ選ぶか（0: つながりの良さだけ。論文の方法）</translation>
     </message>
     <message>
@@ -212,7 +212,7 @@
         <translation>検索: 曲 ↔ 多様さ</translation>
     </message>
     <message>
-        <source>Generate: follow the music's loudness</source>
+        <source>Generate: follow the music&apos;s loudness</source>
         <translation>生成: 曲の強弱に合わせる</translation>
     </message>
     <message>
@@ -424,6 +424,18 @@
         <translation>▶  デモを再生</translation>
     </message>
     <message>
+        <source>&amp;Undo {action}</source>
+        <translation>元に戻す(&amp;U): {action}</translation>
+    </message>
+    <message>
+        <source>&amp;Redo {action}</source>
+        <translation>やり直し(&amp;R): {action}</translation>
+    </message>
+    <message>
+        <source>&amp;Language</source>
+        <translation>言語(&amp;L)</translation>
+    </message>
+    <message>
         <source>No audio output: playing on a silent clock</source>
         <translation>音声を出力できません: 音なしで再生しています</translation>
     </message>
@@ -529,7 +541,9 @@
     </message>
     <message numerus="yes">
         <source>{song}: %n bars at {bpm} BPM</source>
-        <translation><numerusform>{song}: %n 小節、テンポ {bpm} BPM</numerusform></translation>
+        <translation>
+            <numerusform>{song}: %n 小節、テンポ {bpm} BPM</numerusform>
+        </translation>
     </message>
     <message>
         <source>Analysing {name}</source>
@@ -560,11 +574,11 @@
         <translation>{path} に保存しました</translation>
     </message>
     <message>
-        <source>{path}: the project's motion library was not found</source>
+        <source>{path}: the project&apos;s motion library was not found</source>
         <translation>{path}: プロジェクトのモーションライブラリが見つかりません</translation>
     </message>
     <message>
-        <source>{path}: the project's song was not found</source>
+        <source>{path}: the project&apos;s song was not found</source>
         <translation>{path}: プロジェクトの曲が見つかりません</translation>
     </message>
     <message>
@@ -584,7 +598,7 @@
         <translation>最後の自動保存を開きますか？</translation>
     </message>
     <message>
-        <source>{problem}. Open the project's last autosave ({when}) instead? The damaged file is left as it is.</source>
+        <source>{problem}. Open the project&apos;s last autosave ({when}) instead? The damaged file is left as it is.</source>
         <translation>{problem}。代わりにこのプロジェクトの最後の自動保存（{when}）を開きますか？ 壊れたファイルはそのまま残します。</translation>
     </message>
     <message>
@@ -593,7 +607,9 @@
     </message>
     <message numerus="yes">
         <source>Rebuild from %n source files</source>
-        <translation><numerusform>元の %n 個のファイルから再構築</numerusform></translation>
+        <translation>
+            <numerusform>元の %n 個のファイルから再構築</numerusform>
+        </translation>
     </message>
     <message>
         <source>Retry</source>
@@ -601,7 +617,9 @@
     </message>
     <message numerus="yes">
         <source>Rebuilding imports its %n BVH files again into a new library; the old file is kept beside it.</source>
-        <translation><numerusform>再構築では、%n 個の BVH ファイルを新しいライブラリにもう一度取り込みます。古いファイルは隣に残します。</numerusform></translation>
+        <translation>
+            <numerusform>再構築では、%n 個の BVH ファイルを新しいライブラリにもう一度取り込みます。古いファイルは隣に残します。</numerusform>
+        </translation>
     </message>
     <message>
         <source>Motion library cannot be opened</source>
@@ -609,7 +627,9 @@
     </message>
     <message numerus="yes">
         <source>Rebuilt the library {name} from %n files</source>
-        <translation><numerusform>ライブラリ {name} を %n 個のファイルから再構築しました</numerusform></translation>
+        <translation>
+            <numerusform>ライブラリ {name} を %n 個のファイルから再構築しました</numerusform>
+        </translation>
     </message>
     <message>
         <source>; the old file is kept as {name}</source>
@@ -617,7 +637,9 @@
     </message>
     <message numerus="yes">
         <source>The rebuilt library lacks %n files, e.g. {example}</source>
-        <translation><numerusform>再構築したライブラリには %n 個のファイルが入っていません。例: {example}</numerusform></translation>
+        <translation>
+            <numerusform>再構築したライブラリには %n 個のファイルが入っていません。例: {example}</numerusform>
+        </translation>
     </message>
     <message>
         <source>Rebuilding {name}</source>
@@ -696,7 +718,7 @@
         <translation>IK ターゲットを焼き込む（MMD で足が接地）</translation>
     </message>
     <message>
-        <source>optional: your model's .pmx for its rest pose and leg length</source>
+        <source>optional: your model&apos;s .pmx for its rest pose and leg length</source>
         <translation>任意: 基本姿勢と脚の長さを読むモデルの .pmx</translation>
     </message>
     <message>
@@ -720,7 +742,7 @@
         <translation>書き出し</translation>
     </message>
     <message>
-        <source>In MMD: select your model, File ▸ Load motion data. Frame 0 is the song's start.</source>
+        <source>In MMD: select your model, File ▸ Load motion data. Frame 0 is the song&apos;s start.</source>
         <translation>MMD では、モデルを選んで ファイル ▸ モーションデータ読込 で開きます。フレーム 0 が曲の先頭です。</translation>
     </message>
     <message>
@@ -740,7 +762,7 @@
         <translation>&lt;b&gt;曲を開く&lt;/b&gt;（ファイル ▸ 曲を開く…、またはウィンドウにドロップ）。タイムラインに拍と 4 拍ごとの小節が並びます。編集 ▸ 拍グリッド… でテンポや最初の強拍を直せます。BVH ファイルの入ったフォルダーをウィンドウにドロップすると、自分のモーションを追加できます。</translation>
     </message>
     <message>
-        <source>&lt;b&gt;Click a bar&lt;/b&gt; on the timeline's bar strip. Six candidate moves loop in the previews, in time with that bar's music.</source>
+        <source>&lt;b&gt;Click a bar&lt;/b&gt; on the timeline&apos;s bar strip. Six candidate moves loop in the previews, in time with that bar&apos;s music.</source>
         <translation>タイムラインの小節の帯で&lt;b&gt;小節をクリック&lt;/b&gt;します。6 つの候補モーションが、その小節の曲に合わせてプレビューでループします。</translation>
     </message>
     <message>
@@ -748,7 +770,7 @@
         <translation>&lt;b&gt;気に入ったものに ☆ 良い を付けて「検索」&lt;/b&gt;: 好みに合わせた新しい 6 つの候補が出ます。気に入るものが出るまで繰り返し、それをクリックして&lt;b&gt;「決定」&lt;/b&gt;を押すと、その小節にモーションが入ってロックされます。</translation>
     </message>
     <message>
-        <source>&lt;b&gt;Press Generate&lt;/b&gt;: every bar you did not lock is filled with moves that join smoothly and match the music's loudness.</source>
+        <source>&lt;b&gt;Press Generate&lt;/b&gt;: every bar you did not lock is filled with moves that join smoothly and match the music&apos;s loudness.</source>
         <translation>&lt;b&gt;「生成」を押す&lt;/b&gt;: ロックしていない小節が、なめらかにつながり曲の強弱に合うモーションで埋まります。</translation>
     </message>
     <message>
@@ -833,7 +855,9 @@
     </message>
     <message numerus="yes">
         <source>%n places</source>
-        <translation><numerusform>%n か所</numerusform></translation>
+        <translation>
+            <numerusform>%n か所</numerusform>
+        </translation>
     </message>
     <message>
         <source>No BVH files found in {where}</source>
@@ -841,7 +865,9 @@
     </message>
     <message numerus="yes">
         <source>Imported {done} of %n files; the library has {moves} moves</source>
-        <translation><numerusform>%n 個のうち {done} 個のファイルを取り込みました。ライブラリのモーションは {moves} 個です</numerusform></translation>
+        <translation>
+            <numerusform>%n 個のうち {done} 個のファイルを取り込みました。ライブラリのモーションは {moves} 個です</numerusform>
+        </translation>
     </message>
     <message>
         <source> ({count} already there)</source>
@@ -889,7 +915,9 @@
     </message>
     <message numerus="yes">
         <source>Generated %n bars (joins: {joins})</source>
-        <translation><numerusform>%n 小節を生成しました（つなぎ: {joins}）</numerusform></translation>
+        <translation>
+            <numerusform>%n 小節を生成しました（つなぎ: {joins}）</numerusform>
+        </translation>
     </message>
 </context>
 <context>
