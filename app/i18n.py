@@ -42,6 +42,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -64,6 +65,12 @@ def tr(text: str, disambiguation: Optional[str] = None, n: int = -1, **args) -> 
     from PySide6.QtCore import QCoreApplication
 
     return format_text(QCoreApplication.translate(CONTEXT, text, disambiguation, n), **args)
+
+
+def without_mnemonic(text: str) -> str:
+    """A menu text as a button says it: no "(&S)" (Japanese style), no "&", no "…"."""
+    text = re.sub(r"\s*\(&\w\)", "", text)
+    return text.replace("&&", "\0").replace("&", "").replace("\0", "&").replace("…", "").strip()
 
 
 # ---------------------------------------------------------------- which language

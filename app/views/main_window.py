@@ -215,6 +215,8 @@ class MainWindow(QMainWindow):
         """A window action; ``text`` is a function giving its (translated) text."""
         a = QAction(self)
         self.texts.add(a.setText, text)
+        # a toolbar button shows the words alone: Qt drops "&", not a Japanese-style "(&S)"
+        self.texts.add(a.setIconText, lambda: i18n.without_mnemonic(text()))
         if shortcut is not None:
             a.setShortcut(shortcut)
         if icon:
@@ -310,7 +312,9 @@ class MainWindow(QMainWindow):
     def _steady_play_width(self):
         """Play's words in the current language, the button as wide as the longest."""
         self.play_texts = (i18n.tr("&Play"), i18n.tr("&Pause"))
-        window_layout.steady_width(self.main_toolbar, self.act_play, self.play_texts)
+        self.act_play.setIconText("")  # measured from the words the button will show
+        window_layout.steady_width(self.main_toolbar, self.act_play,
+                                   tuple(i18n.without_mnemonic(t) for t in self.play_texts))
         self._play_state_changed(self.playback.is_playing())
 
     def _build_status_bar(self):
@@ -385,7 +389,9 @@ class MainWindow(QMainWindow):
         locked = bool(with_move) and all(m.bar(b).locked for b in with_move)
         self.act_lock.setEnabled(bool(with_move))
         self.act_lock.setChecked(locked)
-        self.act_lock.setText(i18n.tr("Un&lock Bar") if locked else i18n.tr("&Lock Bar"))
+        lock_text = i18n.tr("Un&lock Bar") if locked else i18n.tr("&Lock Bar")
+        self.act_lock.setText(lock_text)
+        self.act_lock.setIconText(i18n.without_mnemonic(lock_text))
         self.act_lock.setIcon(_icon("unlock" if locked else "lock"))
         self.act_unlock.setEnabled(any(m.bar(b).locked for b in bars))
         self.act_grid.setEnabled(m.song is not None)
@@ -427,7 +433,9 @@ class MainWindow(QMainWindow):
         self.time_label.setText(f"{int(t // 60)}:{t % 60:05.2f}" + (i18n.tr("  bar {bar}", bar=bar + 1) if bar is not None else ""))
 
     def _play_state_changed(self, playing: bool):
-        self.act_play.setText(i18n.tr("&Pause") if playing else i18n.tr("&Play"))
+        text = i18n.tr("&Pause") if playing else i18n.tr("&Play")
+        self.act_play.setText(text)
+        self.act_play.setIconText(i18n.without_mnemonic(text))
         self.act_play.setIcon(_icon("pause" if playing else "play"))
         if playing:
             self.play_overlay.hide()

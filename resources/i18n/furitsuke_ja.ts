@@ -137,7 +137,7 @@
     </message>
     <message>
         <source>{count} marked good</source>
-        <translation>「良い」{count} 個</translation>
+        <translation>「良い」: {count} 個</translation>
     </message>
     <message>
         <source>locked</source>
@@ -691,7 +691,7 @@
     </message>
     <message>
         <source>{move} mirrored</source>
-        <translation>{move}（左右反転）</translation>
+        <translation>{move} 左右反転</translation>
     </message>
     <message>
         <source>Export Dance</source>
