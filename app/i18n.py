@@ -22,7 +22,7 @@ locale's. ``install`` loads Furitsuke's ``.qm`` and Qt's own ``qtbase_<lang>.qm`
 (standard buttons and dialogs); English loads ``furitsuke_en.qm``, which holds
 only the English plural forms.
 
-Where the ``.qm`` comes from: the sources are ``resources/i18n/furitsuke_<lang>.ts``
+Where the ``.qm`` comes from: the sources are ``app/resources/i18n/furitsuke_<lang>.ts``
 (``python -m app.i18n update`` refreshes them from ``app/`` with lupdate). A
 packaged build ships compiled ``.qm`` files and no ``.ts`` (``packaging/build.sh``);
 a source checkout (``pip install -e .``, the tests) compiles each ``.ts`` with
@@ -58,7 +58,7 @@ CONTEXT = "i18n"
 LANGUAGES = {"en": "English", "ja": "日本語"}  # each named in its own language
 SOURCE_LANGUAGE = "en"
 SETTINGS_KEY = "language"
-I18N_DIR = Path(__file__).resolve().parents[1] / "resources" / "i18n"
+I18N_DIR = Path(__file__).resolve().parent / "resources" / "i18n"
 
 def tr(text: str, disambiguation: Optional[str] = None, n: int = -1, **args) -> str:
     """``text`` in the current language, with ``%n`` set from ``n`` and ``{name}`` from ``args``."""
@@ -280,7 +280,7 @@ def lupdate_command(ts_file, language: str, *, drop_vanished: bool = False) -> l
 
 
 def update_sources() -> None:
-    """Refresh ``resources/i18n/*.ts`` from ``app/``: new strings come in
+    """Refresh ``app/resources/i18n/*.ts`` from ``app/``: new strings come in
     unfinished (to translate), strings no longer in the code are dropped."""
     I18N_DIR.mkdir(parents=True, exist_ok=True)
     for language in LANGUAGES:

@@ -24,7 +24,7 @@ def _window(qtbot, size=(1400, 900)):
 @pytest.fixture
 def demo(qtbot, home):
     win = _window(qtbot)
-    win.load_demo()
+    win.document.load_demo()
     assert win.panel.title.text() == "Preparing the demo…"  # not "Open a song to start."
     assert win.viewport.label() == "Preparing the demo…"
     assert win.wait_idle(300)
@@ -64,7 +64,7 @@ def test_lock_is_one_toggle(qtbot, demo):
 
 def test_set_agrees_between_toolbar_and_panel_after_undoing_a_search(qtbot, demo):
     m = demo.model
-    demo.do_search()
+    demo.search()
     assert demo.wait_idle(120)
     m.set_selected_candidate(m.page(0)[0])
     assert demo.act_set.isEnabled() and demo.panel.set_button.isEnabled()
@@ -86,7 +86,7 @@ def test_the_play_button_keeps_its_width(qtbot, demo):
 
 
 def test_generate_speaks_of_joins_not_cost(qtbot, demo):
-    demo.do_generate()
+    demo.document.generate()
     assert demo.wait_idle(300)
     msg = demo.statusBar().currentMessage()
     assert msg.startswith("Generated ") and "joins:" in msg and "cost" not in msg
@@ -149,7 +149,7 @@ def test_an_import_of_nothing_says_so_and_stays(qtbot, demo, tmp_path):
     folder = tmp_path / "photos"
     folder.mkdir()
     (folder / "cat.jpg").write_bytes(b"\xff\xd8")
-    demo.import_bvh([str(folder)])
+    demo.document.import_bvh([str(folder)])
     assert demo.wait_idle(120)
     qtbot.wait(50)
     assert demo.import_result is not None

@@ -105,11 +105,11 @@ def test_an_engine_error_reads_in_the_editors_language(qtbot, window, tmp_path):
     bad.write_bytes(b"this is text, not audio\n" * 20)
     win = window
     i18n.switch("ja")
-    win.open_song(str(bad))
+    win.document.open_song(str(bad))
     assert win.wait_idle(120)
     assert win.errors[-1] == f"{bad}: デコードできません: 音声ではなくテキストが入っています"
     i18n.switch("en")
-    win.open_song(str(bad))
+    win.document.open_song(str(bad))
     assert win.wait_idle(120)
     assert win.errors[-1] == f"{bad}: cannot be decoded: it contains text, not audio"
 

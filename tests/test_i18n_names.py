@@ -68,10 +68,10 @@ def test_japanese_song_bvh_folder_library_project_and_export(qtbot, japanese_hom
     win.show()
     try:
         m = win.model
-        win.open_song(str(song))
+        win.document.open_song(str(song))
         assert win.wait_idle(300)
         assert m.song is not None and Path(m.song_path) == song.resolve(), win.errors
-        win.import_bvh([str(moves)])
+        win.document.import_bvh([str(moves)])
         assert win.wait_idle(300)
         assert m.library is not None and len(m.library) >= 10, win.errors
         assert Path(m.library_path).parent == japanese_home.resolve()
@@ -85,20 +85,20 @@ def test_japanese_song_bvh_folder_library_project_and_export(qtbot, japanese_hom
         label = win.panel.cells[0].label
         tip = label.toolTip()
         assert tip.startswith(names[0].split(" #")[0]) and str(moves) in tip, tip
-        win.do_generate()
+        win.document.generate()
         assert win.wait_idle(300) and m.dance is not None, win.errors
 
         out = root / "書き出し" / "完成したダンス.bvh"
         out.parent.mkdir()
-        assert win.export_bvh(out) and out.stat().st_size > 0
+        assert win.document.export_bvh(out) and out.stat().st_size > 0
 
         project = root / "プロジェクト" / PROJECT_NAME
         assert win.save_project(project), win.errors
         assert "私のダンス" in win.windowTitle()
         final = m.snapshot()
-        win.new_project()
+        win.document.new_project()
         assert m.song is None
-        win.open_project(str(project))
+        win.document.open_project(str(project))
         assert win.wait_idle(300)
         assert m.snapshot() == final, win.errors
         assert Path(m.song_path) == song.resolve() and "私のダンス" in win.windowTitle()

@@ -12,13 +12,8 @@ from .edits import (
     SearchCommand,
     SetSegmentCommand,
     SettingsCommand,
-    beat_grid_command,
-    clear_command,
-    generate_command,
-    lock_command,
     mark_good_command,
     search_command,
-    set_segment_command,
 )
 
 __all__ = [
@@ -30,11 +25,6 @@ __all__ = [
     "SearchCommand",
     "SetSegmentCommand",
     "SettingsCommand",
-    "beat_grid_command",
-    "clear_command",
-    "generate_command",
-    "lock_command",
     "mark_good_command",
     "search_command",
-    "set_segment_command",
 ]

@@ -60,10 +60,11 @@ def relayout(win) -> None:
 def fit_toolbar(win) -> None:
     """Words beside the icons when they fit, icons alone when not: no action in the overflow."""
     for tb in win.findChildren(QToolBar):
-        wide = getattr(tb, "_furitsuke_text_width", None)
+        wide = tb.property("textWidth")  # its width with words, measured once (a Qt property, not our attribute)
         if wide is None:
             tb.setToolButtonStyle(Qt.ToolButtonTextBesideIcon)
-            wide = tb._furitsuke_text_width = tb.sizeHint().width()
+            wide = tb.sizeHint().width()
+            tb.setProperty("textWidth", wide)
         style = Qt.ToolButtonTextBesideIcon if win.width() >= wide + 8 else Qt.ToolButtonIconOnly
         if tb.toolButtonStyle() != style:
             tb.setToolButtonStyle(style)
