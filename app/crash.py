@@ -22,6 +22,7 @@ import time
 import traceback
 
 from . import settings as app_settings
+from . import i18n
 
 log = logging.getLogger("furitsuke.app")
 

@@ -47,6 +47,7 @@ from .models.project import ProjectModel
 from .recovery import RecoveryStore
 from .wording import generated_message
 from .workers import JobManager
+from . import i18n
 
 log = logging.getLogger("furitsuke.app")
 
@@ -693,6 +694,19 @@ class DocumentController(QObject):
             return False
         self.prompter.info(i18n.tr("Exported {path}", path=path))
         return True
+
+    def export_dance(self, path: str, fmt: str, options: dict) -> None:
+        """Write the dance as ``fmt`` (vmd, vrma, glb, bvh) in the background; progress in the
+        status bar, a target that cannot be written as one line."""
+        from .models import export as export_model
+
+        if self.model.dance is None:
+            self.prompter.show_error(i18n.tr("Nothing to export yet: press Generate first."))
+            return
+        job = export_model.export_job(self.model.dance.motion, path, fmt, options)
+        self.jobs.start(i18n.tr("Exporting {name}", name=Path(path).name), job,
+                        lambda p: self.prompter.info(i18n.tr("Exported {path}", path=p)),
+                        lambda msg, *rest: self.prompter.show_error(msg))
 
     # ================================================================== recovery
     def _autosave(self, *_) -> None:

@@ -269,6 +269,10 @@ JA: dict[str, str] = {
     "model.no_bones": "モデルにボーンがありません",
     "model.not_humanoid": "人型の MMD モデルではありません: 標準ボーン {bones} がありません",
     "model.zero_legs": "モデルの脚の長さが 0 です（足、ひざ、足首が重なっています）",
+    # beat grid files
+    "grid.edit": "拍グリッドの修正を適用できません: {error}",
+    "grid.bad": "拍グリッドのファイルではありません: {why}",
+    "grid.not_json": "拍グリッドのファイルではありません（JSON ではありません: {error}）",
     # progress of long jobs
     "progress.decoding": "デコード中",
     "progress.beats": "拍を検出中",

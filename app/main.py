@@ -29,6 +29,7 @@ import traceback
 from pathlib import Path
 
 from . import crash, i18n, settings as app_settings
+from . import i18n
 
 log = logging.getLogger("furitsuke.app")
 
@@ -175,7 +176,7 @@ def run(argv=None) -> int:
     from PySide6.QtGui import QSurfaceFormat
     from PySide6.QtWidgets import QApplication
 
-    from .views.gl_renderer import surface_format
+    from .views.gl_format import surface_format
 
     _setup_logging()
     crash.enable_native_crash_log()
@@ -190,6 +191,11 @@ def run(argv=None) -> int:
     app.setApplicationDisplayName("Furitsuke")
     i18n.install(app)  # the saved choice (View ▸ Language), else the system locale's language
 
+    splash = None
+    if not args.smoke_test and not os.environ.get("FURITSUKE_NO_SPLASH"):
+        from .views.splash import show_splash
+
+        splash = show_splash(app, i18n.tr("Starting…"))  # before the slow imports
     from .views.main_window import MainWindow
 
     holder = {}
@@ -197,6 +203,8 @@ def run(argv=None) -> int:
     win = MainWindow(interactive=not args.smoke_test)
     holder["win"] = win
     win.show()
+    if splash is not None:
+        splash.close()
     if args.smoke_test:
         return smoke_test(app, win, failures)
     _run_test_script(win, app)

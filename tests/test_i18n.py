@@ -173,7 +173,7 @@ def test_translations_keep_their_placeholders(language):
 def test_japanese_uses_the_words_mmd_users_use():
     ja = {src: forms[0] for src, _, forms in _messages(i18n.ts_path("ja"))}
     assert ja["&Undo"].startswith("元に戻す") and "小節" in ja["Bar {bar}"]
-    assert "書き出" in ja["&Export BVH…"] and "モーション" in ja["Importing motions"]
+    assert "書き出" in ja["&Export…"] and "モーション" in ja["Importing motions"]
     assert "拍" in ja["&Beat Grid…"] and "テンポ" in ja["Set tempo by hand"]
 
 

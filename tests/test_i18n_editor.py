@@ -74,7 +74,7 @@ def _start_editor(tmp_path, lang: str) -> dict:
 def test_started_under_a_japanese_locale_the_menus_are_japanese(tmp_path):
     ja = _start_editor(tmp_path, "ja_JP.UTF-8")
     assert ja["menus"][:4] == JA_MENUS
-    assert "新規プロジェクト(&N)" in ja["file"] and "BVH を書き出す(&E)…" in ja["file"]
+    assert "新規プロジェクト(&N)" in ja["file"] and "書き出し(&E)…" in ja["file"]
     assert ja["docks"] == ["候補", "タイムライン"]
     assert ja["title"].startswith("デモ")
     en = _start_editor(tmp_path, "C.UTF-8")

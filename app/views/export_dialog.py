@@ -42,7 +42,9 @@ class ExportChoice:
 class ExportDialog(QDialog):
     """Format, file and the format's options. ``choice()`` after ``exec()`` (or ``accept()`` in tests)."""
 
-    def __init__(self, settings, name: str = "dance", parent=None):
+    def __init__(self, settings, suggestion: str = "dance.bvh", parent=None):
+        """``suggestion``: the window's proposed file (its name is kept; its folder is used
+        until the user has exported somewhere, then the last folder is)."""
         super().__init__(parent)
         self.settings = settings
         self.setWindowTitle(i18n.tr("Export Dance"))
@@ -57,8 +59,11 @@ class ExportDialog(QDialog):
         form.addRow(i18n.tr("Format"), self.format)
         row = QHBoxLayout()
         self.path = QLineEdit(self)
-        folder = str(settings.value(KEY + "folder", str(Path.home())))
-        self.path.setText(str(Path(folder) / (name + self.extension())))
+        self.path.setMinimumWidth(380)
+        suggested = Path(suggestion)
+        default = suggested.parent if suggested.is_absolute() else Path.home()
+        folder = str(settings.value(KEY + "folder", str(default)))
+        self.path.setText(str(Path(folder) / (suggested.stem + self.extension())))
         browse = QPushButton(i18n.tr("Browse…"), self)
         browse.clicked.connect(self._browse)
         row.addWidget(self.path, 1)

@@ -14,7 +14,7 @@ from .. import i18n
 TABS = ("workflow", "shortcuts", "data")
 
 
-def workflow_html(tr) -> str:
+def workflow_html() -> str:
     steps = [
         i18n.tr("<b>Open a song</b> (File ▸ Open Song…, or drop it on the window). Its beats and 4-beat bars "
            "appear on the timeline; Edit ▸ Beat Grid… corrects the tempo or the first downbeat. Drop a "
@@ -33,7 +33,7 @@ def workflow_html(tr) -> str:
     return f"<h3>{i18n.tr('Making a dance in five steps')}</h3><ol>{items}</ol>"
 
 
-def shortcuts_html(tr, actions) -> str:
+def shortcuts_html(actions) -> str:
     rows = []
     for a in actions:
         keys = [k.toString(QKeySequence.NativeText) for k in a.shortcuts() if not k.isEmpty()]
@@ -51,7 +51,7 @@ def shortcuts_html(tr, actions) -> str:
     return f"<h3>{i18n.tr('Keyboard shortcuts')}</h3><table>{''.join(rows)}</table>"
 
 
-def data_html(tr) -> str:
+def data_html() -> str:
     home = app_settings.data_dir()
     items = [
         (home, i18n.tr("your data folder (set FURITSUKE_HOME to move it)")),
@@ -78,9 +78,9 @@ class HelpDialog(QDialog):
         lay = QVBoxLayout(self)
         self.tabs = QTabWidget(self)
         self.pages = {}
-        for key, title, text in (("workflow", i18n.tr("Workflow"), workflow_html(self.tr)),
-                                 ("shortcuts", i18n.tr("Shortcuts"), shortcuts_html(self.tr, actions)),
-                                 ("data", i18n.tr("Your data"), data_html(self.tr))):
+        for key, title, text in (("workflow", i18n.tr("Workflow"), workflow_html()),
+                                 ("shortcuts", i18n.tr("Shortcuts"), shortcuts_html(actions)),
+                                 ("data", i18n.tr("Your data"), data_html())):
             page = QTextBrowser(self)
             page.setOpenExternalLinks(False)
             page.setHtml(text)

@@ -80,6 +80,10 @@
         <translation>前回 Furitsuke は正しく終了しませんでした。保存していない変更を復元しますか？</translation>
     </message>
     <message>
+        <source>Starting…</source>
+        <translation>起動しています…</translation>
+    </message>
+    <message>
         <source>{take}, move {index} (mirrored)</source>
         <translation>{take}、モーション {index}（左右反転）</translation>
     </message>
@@ -260,10 +264,6 @@
         <translation>BVH フォルダーを取り込む(&amp;I)…</translation>
     </message>
     <message>
-        <source>&amp;Export BVH…</source>
-        <translation>BVH を書き出す(&amp;E)…</translation>
-    </message>
-    <message>
         <source>&amp;Quit</source>
         <translation>終了(&amp;Q)</translation>
     </message>
@@ -278,6 +278,10 @@
     <message>
         <source>Undo</source>
         <translation>元に戻す</translation>
+    </message>
+    <message>
+        <source>&amp;Export…</source>
+        <translation>書き出し(&amp;E)…</translation>
     </message>
     <message>
         <source>Redo</source>
@@ -520,14 +524,6 @@
         <translation>まだ書き出すものがありません。先に「生成」を押してください。</translation>
     </message>
     <message>
-        <source>Export BVH</source>
-        <translation>BVH を書き出す</translation>
-    </message>
-    <message>
-        <source>BVH motion (*.bvh)</source>
-        <translation>BVH モーション (*.bvh)</translation>
-    </message>
-    <message>
         <source>(none)</source>
         <translation>（なし）</translation>
     </message>
@@ -652,6 +648,10 @@
     <message>
         <source>Rebuilding the dance</source>
         <translation>ダンスを作り直しています</translation>
+    </message>
+    <message>
+        <source>Exporting {name}</source>
+        <translation>{name} を書き出し中</translation>
     </message>
     <message>
         <source>Preparing the demo…</source>
@@ -850,6 +850,10 @@
         <translation>作業の流れ</translation>
     </message>
     <message>
+        <source>Shortcuts</source>
+        <translation>ショートカット</translation>
+    </message>
+    <message>
         <source>Your data</source>
         <translation>データの置き場所</translation>
     </message>
@@ -918,13 +922,6 @@
         <translation>
             <numerusform>%n 小節を生成しました（つなぎ: {joins}）</numerusform>
         </translation>
-    </message>
-</context>
-<context>
-    <name>self.i18n</name>
-    <message>
-        <source>Shortcuts</source>
-        <translation>ショートカット</translation>
     </message>
 </context>
 </TS>
