@@ -22,6 +22,7 @@ import time
 import traceback
 
 from . import settings as app_settings
+from . import i18n
 
 log = logging.getLogger("furitsuke.app")
 
@@ -73,10 +74,10 @@ def one_line(value: BaseException) -> str:
 
 def crash_message(line: str) -> str:
     """The one line the user reads after a crash, naming the log."""
-    from PySide6.QtCore import QCoreApplication
+    from . import i18n
 
-    text = QCoreApplication.translate("crash", "Something went wrong: %1 (details in %2)")
-    return text.replace("%1", line.replace("Traceback", "traceback")).replace("%2", str(app_settings.crash_log_path()))
+    return i18n.tr("Something went wrong: {problem} (details in {log})", problem=line.replace("Traceback", "traceback"),
+                   log=app_settings.crash_log_path())
 
 
 def report_job_crash(document, title: str, message: str, tb: str) -> str:

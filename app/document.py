@@ -20,8 +20,6 @@ environment variables (subprocess tests), in one place.
 """
 from __future__ import annotations
 
-from typing import Optional
-
 import logging
 import os
 import time
@@ -31,9 +29,9 @@ from typing import Callable, Optional
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoStack
 
-from engine.errors import FuritsukeError, InputError, LibraryUnusable
+from engine.errors import FuritsukeError, LibraryUnusable
 
-from . import crash, project_io, settings as app_settings
+from . import crash, engine_text, i18n, project_io, settings as app_settings
 from .commands import (
     BeatGridCommand,
     ClearBarCommand,
@@ -49,6 +47,7 @@ from .models.project import ProjectModel
 from .recovery import RecoveryStore
 from .wording import generated_message
 from .workers import JobManager
+from . import i18n
 
 log = logging.getLogger("furitsuke.app")
 
@@ -120,7 +119,7 @@ class Prompter:
             return None
         answer = str(answer)
         if not os.path.isfile(answer):
-            self.show_error(str(InputError(answer, "not found (or not a file)")))
+            self.show_error(i18n.tr("{path}: not found (or not a file)", path=answer))
             return None
         return os.path.abspath(answer)
 
@@ -128,10 +127,13 @@ class Prompter:
         """Where to save the project (Save As); None: cancelled."""
         return self.dialog_save_path(suggested) if self.interactive else None
 
-    def show_error(self, message: str, details: str = "", *, dialog: bool = True) -> None:
+    def show_error(self, message, details: str = "", *, dialog: bool = True) -> None:
         """One line to the user (never a traceback); the details go to the log.
+        ``message`` may be an engine error: it is said in the editor's language.
         ``dialog=False``: the status bar only (a crash that repeats)."""
-        message = str(message).strip().splitlines()[0] if str(message).strip() else "Unknown error"
+        if isinstance(message, BaseException):
+            message = engine_text.error_text(message)
+        message = str(message).strip().splitlines()[0] if str(message).strip() else i18n.tr("Unknown error")
         self.errors.append(message)
         if details:
             log.error("%s\n%s", message, details)
@@ -266,15 +268,16 @@ class DocumentController(QObject):
         try:
             before, job = m.search_job(bar, more_like=more_like)
         except (FuritsukeError, KeyError, ValueError) as err:
-            self.prompter.show_error(str(err))
+            self.prompter.show_error(err)
             return
+
         def done(after):
             if not after["page"]:
-                self.prompter.info(self.tr("Every candidate of this bar has been shown."))
+                self.prompter.info(i18n.tr("Every candidate of this bar has been shown."))
             self.push(SearchCommand(m, bar, before, after, more_like=more_like))
 
         # another edit of this bar (or a new song, grid or library) first: this press is void
-        self.jobs.start(self.tr("Searching"), job, done,
+        self.jobs.start(i18n.tr("Searching"), job, done,
                         valid_while=lambda: m.revision("song", "library", f"session:{bar}"))
 
     def derive_page(self, bar: int) -> None:
@@ -293,7 +296,7 @@ class DocumentController(QObject):
             self._pages_pending.discard(bar)
             self.prompter.show_error(message)
 
-        self.jobs.start(self.tr("Finding candidates"), job, done, on_error=failed,
+        self.jobs.start(i18n.tr("Finding candidates"), job, done, on_error=failed,
                         on_cancel=lambda: self._pages_pending.discard(bar),
                         valid_while=lambda: m.revision("song", "library", "settings:rho"),
                         on_stale=lambda: self._pages_pending.discard(bar))
@@ -307,7 +310,7 @@ class DocumentController(QObject):
         try:
             cmd = mark_good_command(self.model, bar, int(seg_id), bool(good), kind)
         except (FuritsukeError, KeyError, ValueError) as err:
-            self.prompter.show_error(str(err))
+            self.prompter.show_error(err)
             return
         self.push(cmd)
 
@@ -322,8 +325,7 @@ class DocumentController(QObject):
         if len(bars) == 1:
             self.push(SetSegmentCommand(m, bars[0], seg, label))
             return
-        self.undo_stack.beginMacro(self.tr("Set bars %1–%2 to %3").replace("%1", str(bars[0] + 1))
-                                   .replace("%2", str(bars[-1] + 1)).replace("%3", label))
+        self.undo_stack.beginMacro(i18n.tr("Set bars {first}–{last} to {move}", first=bars[0] + 1, last=bars[-1] + 1, move=label))
         try:
             for b in bars:
                 self.push(SetSegmentCommand(m, b, seg, label))
@@ -348,8 +350,8 @@ class DocumentController(QObject):
         try:
             cmd = BeatGridCommand(self.model, bpm, first_downbeat)
         except FuritsukeError as err:
-            self.prompter.show_error(str(err))
-            self.model.reject_grid(str(err))
+            self.prompter.show_error(err)
+            self.model.reject_grid(engine_text.error_text(err))
             return
         self.push(cmd)
 
@@ -365,21 +367,21 @@ class DocumentController(QObject):
     def generate(self) -> None:
         m = self.model
         if not m.ready:
-            self.prompter.show_error(self.tr("Open a song and a library with moves before generating."))
+            self.prompter.show_error(i18n.tr("Open a song and a library with moves before generating."))
             return
         _, job = project_model.generate_job(m)
 
         def done(dance):
             self.push(GenerateCommand(m, dance))
-            self.prompter.info(generated_message(self.tr, dance))
+            self.prompter.info(generated_message(dance))
 
         # the dance would not be what the bars and Settings say if these changed meanwhile
-        self.jobs.start(self.tr("Generating"), job, done,
-                        on_cancel=lambda: self.prompter.info(self.tr("Generate cancelled")),
+        self.jobs.start(i18n.tr("Generating"), job, done,
+                        on_cancel=lambda: self.prompter.info(i18n.tr("Generate cancelled")),
                         valid_while=lambda: m.revision("song", "library", "locks", "settings:music_weight",
                                                        "settings:fps"),
                         on_stale=lambda: self.prompter.info(
-                            self.tr("The bars or settings changed while generating; press Generate again.")))
+                            i18n.tr("The bars or settings changed while generating; press Generate again.")))
 
     # ================================================================== arrivals
     def confirm_discard(self) -> bool:
@@ -405,7 +407,7 @@ class DocumentController(QObject):
         elif p.suffix.lower() in PROJECT_SUFFIXES:
             self.open_project(str(p))
         else:
-            self.prompter.show_error(str(InputError(p, "not a project, song (wav/flac/ogg/mp3) or BVH file/folder")))
+            self.prompter.show_error(i18n.tr("{path}: not a project, song (wav/flac/ogg/mp3) or BVH file/folder", path=p))
 
     def open_song(self, path) -> None:
         """Analyse a song in the background; then the timeline starts over on it."""
@@ -415,10 +417,9 @@ class DocumentController(QObject):
         def done(song):
             # a saved project now has a new timeline that is not on disk yet
             self._arrive(lambda: self.model.set_song(song), demo=False, dirty=bool(self.model.project_path))
-            self.prompter.info(self.tr("%1: %2 bars at %3 BPM").replace("%1", Path(path).name)
-                               .replace("%2", str(self.model.n_bars)).replace("%3", f"{song.tempo:.1f}"))
+            self.prompter.info(i18n.tr("{song}: %n bars at {bpm} BPM", None, self.model.n_bars, song=Path(path).name, bpm=f"{song.tempo:.1f}"))
 
-        self.jobs.start(self.tr("Analysing %1").replace("%1", Path(path).name),
+        self.jobs.start(i18n.tr("Analysing {name}", name=Path(path).name),
                         project_model.song_job(path, app_settings.cache_dir()), done)
 
     def _open_default_library(self, then=None) -> None:
@@ -446,8 +447,7 @@ class DocumentController(QObject):
                     self._arrive(lambda: m.set_song(m.analysed_song, m.grid), demo=False, dirty=bool(m.project_path))
                 else:
                     m.set_demo(False)
-                self.prompter.info(self.tr("Your moves go into your own library: %1").replace(
-                    "%1", str(app_settings.default_library_path())))
+                self.prompter.info(i18n.tr("Your moves go into your own library: {path}", path=app_settings.default_library_path()))
                 self._import_into(paths)
 
             self._open_default_library(switched)
@@ -463,7 +463,7 @@ class DocumentController(QObject):
             self.model.set_library(lib, lib.path)
             self.imported.emit(report, paths)
 
-        self.jobs.start(self.tr("Importing motions"), project_model.import_job(lib, paths), done)
+        self.jobs.start(i18n.tr("Importing motions"), project_model.import_job(lib, paths), done)
 
     def on_demo_library(self) -> bool:
         lp = self.model.library_path
@@ -476,7 +476,7 @@ class DocumentController(QObject):
         """The built-in demo song and moves (made on first use), opened with its
         dance already generated and bar 1 selected (its six previews move)."""
         job = project_model.demo_job(app_settings.data_dir(), app_settings.cache_dir())
-        preparing = self.tr("Preparing the demo…")
+        preparing = i18n.tr("Preparing the demo…")
         self.preparing.emit(preparing)
 
         def done(result):
@@ -521,8 +521,10 @@ class DocumentController(QObject):
         lib_path = project_io.resolve_from_project(lib_d.get("path"), project_path, lib_d.get("abs_path"))
         try:
             # a missing library: opening would create an empty one and orphan every assignment
-            lib_path, lib_moved = self._locate("library", lib_path, "the project's motion library was not found")
-            song_path, song_moved = self._locate("song", song_path, "the project's song was not found")
+            lib_path, lib_moved = self._locate("library", lib_path, lambda p: i18n.tr(
+                "{path}: the project's motion library was not found", path=p))
+            song_path, song_moved = self._locate("song", song_path, lambda p: i18n.tr(
+                "{path}: the project's song was not found", path=p))
         except LookupError:
             return
         relocated = lib_moved or song_moved
@@ -536,16 +538,16 @@ class DocumentController(QObject):
         else:
             with_library(None)
 
-    def _locate(self, kind: str, path: Optional[str], missing: str) -> tuple[Optional[str], bool]:
+    def _locate(self, kind: str, path: Optional[str], missing) -> tuple[Optional[str], bool]:
         """``(path, relocated)``: the project's song or library (``kind``) where it
         is, else where the user finds it now; ``LookupError`` when they do not
-        (told ``missing``)."""
+        (told ``missing(path)``)."""
         if not path or os.path.isfile(path):
             return path, False
         start_dir = str(Path(self.model.project_path).parent) if self.model.project_path else ""
         found = self.prompter.locate_file(kind, path, start_dir)
         if found is None:
-            self.prompter.show_error(str(InputError(path, missing)))
+            self.prompter.show_error(missing(path))
             raise LookupError(path)
         return found, True
 
@@ -565,12 +567,11 @@ class DocumentController(QObject):
             self._arrive(lambda: self.model.apply_loaded(d, project_path, song, library, lib_path),
                          demo=bool(d.get("demo", False)), dirty=restored or relocated)
             if song is not None and song_d.get("sha256") and song.sha256 != song_d.get("sha256"):
-                self.prompter.show_error(self.tr("The song file %1 has changed since the project was saved; "
-                                                 "bars may not match the music any more.").replace("%1", song_path))
+                self.prompter.show_error(i18n.tr("The song file {name} has changed since the project was saved; bars may not match the music any more.", name=song_path))
             if project_path and not restored:
                 app_settings.add_recent_project(project_path)
             if relocated:
-                self.prompter.info(self.tr("Found the moved files; save the project to remember where they are."))
+                self.prompter.info(i18n.tr("Found the moved files; save the project to remember where they are."))
             self._rebuild_dance(d.get("dance") or {})
 
         def failed(message):
@@ -579,7 +580,7 @@ class DocumentController(QObject):
 
         if song_path:
             job = project_model.project_song_job(song_path, app_settings.cache_dir(), d["grid"])
-            self.jobs.start(self.tr("Opening %1").replace("%1", Path(project_path or song_path).name), job, done,
+            self.jobs.start(i18n.tr("Opening {name}", name=Path(project_path or song_path).name), job, done,
                             on_error=failed, on_cancel=lambda: self._close_unused(library))
         else:
             done(None)
@@ -595,7 +596,7 @@ class DocumentController(QObject):
         """Say why a project cannot be opened; offer its last autosave if there is
         one (in the same question, so the user reads one dialog, not two)."""
         doc = self.recovery.autosave_for(path) if offer_autosave and path is not None else None
-        self.prompter.show_error(str(err), dialog=doc is None)
+        self.prompter.show_error(err, dialog=doc is None)
         if doc is None:
             return
         try:
@@ -605,10 +606,9 @@ class DocumentController(QObject):
             when = time.strftime("%Y-%m-%d %H:%M", time.localtime(t))
         except (TypeError, ValueError, OverflowError, OSError):  # the file's own word; only shown
             when = "?"
-        answer = self.prompter.ask("autosave", self.tr("Open the last autosave?"),
-                                   self.tr("%1. Open the project's last autosave (%2) instead? "
-                                           "The damaged file is left as it is.").replace("%1", str(err)).replace("%2", when),
-                                   [("yes", self.tr("Open the Autosave")), ("no", self.tr("Cancel"))], "no")
+        answer = self.prompter.ask("autosave", i18n.tr("Open the last autosave?"),
+                                   i18n.tr("{problem}. Open the project's last autosave ({when}) instead? The damaged file is left as it is.", problem=err, when=when),
+                                   [("yes", i18n.tr("Open the Autosave")), ("no", i18n.tr("Cancel"))], "no")
         if answer == "yes":
             self.restore_recovery(doc)
 
@@ -625,7 +625,7 @@ class DocumentController(QObject):
             self._library_unusable(err, path, then)
             return
         except FuritsukeError as err:
-            self.prompter.show_error(str(err))
+            self.prompter.show_error(err)
             return
         then(library)
 
@@ -633,42 +633,38 @@ class DocumentController(QObject):
         n = len(err.sources)
         choices = []
         if err.reason != "locked" and n and not getattr(err, "foreign", False):
-            choices.append(("rebuild", (self.tr("Rebuild from %1 source file") if n == 1 else
-                                        self.tr("Rebuild from %1 source files")).replace("%1", str(n))))
+            choices.append(("rebuild", i18n.tr("Rebuild from %n source files", None, n)))
         if err.reason == "locked":
-            choices.append(("retry", self.tr("Retry")))
-        choices.append(("cancel", self.tr("Cancel")))
-        text = str(err).rstrip()
+            choices.append(("retry", i18n.tr("Retry")))
+        choices.append(("cancel", i18n.tr("Cancel")))
+        text = engine_text.error_text(err).rstrip()
         if text and text[-1] not in ".!?":
             text += "."
         if choices[0][0] == "rebuild":
-            text += " " + self.tr("Rebuilding imports its %1 BVH files again into a new library; "
-                                  "the old file is kept beside it.").replace("%1", str(n))
-        answer = self.prompter.ask("library", self.tr("Motion library cannot be opened"), text, choices, "cancel")
+            text += " " + i18n.tr("Rebuilding imports its %n BVH files again into a new library; the old file is kept beside it.", None, n)
+        answer = self.prompter.ask("library", i18n.tr("Motion library cannot be opened"), text, choices, "cancel")
         if answer == "retry":
             self._open_library(path, then)
         elif answer == "rebuild":
             self._rebuild_library(path, then)
         else:
-            self.prompter.show_error(str(err), dialog=False)  # already read in the question; kept for the record
+            self.prompter.show_error(err, dialog=False)  # already read in the question; kept for the record
 
     def _rebuild_library(self, path, then) -> None:
         def done(result):
             library, report = result
-            msg = self.tr("Rebuilt the library %1 from %2 files").replace("%1", Path(path).name).replace(
-                "%2", str(len(report.imported) + len(report.unchanged)))
+            msg = i18n.tr("Rebuilt the library {name} from %n files", None, len(report.imported) + len(report.unchanged), name=Path(path).name)
             if report.moved_aside:
-                msg += self.tr("; the old file is kept as %1").replace("%1", Path(report.moved_aside).name)
+                msg += i18n.tr("; the old file is kept as {name}", name=Path(report.moved_aside).name)
             self.prompter.info(msg)
             if report.refused:
                 first = report.refused[0]
-                self.prompter.show_error(self.tr("The rebuilt library lacks %1 files, e.g. %2").replace(
-                    "%1", str(len(report.refused))).replace("%2", f"{first[0]}: {first[1]}"))
+                self.prompter.show_error(i18n.tr("The rebuilt library lacks %n files, e.g. {example}", None, len(report.refused), example=f"{first[0]}: {engine_text.text(first[1])}"))
             then(library)
 
-        self.jobs.start(self.tr("Rebuilding %1").replace("%1", Path(path).name),
+        self.jobs.start(i18n.tr("Rebuilding {name}", name=Path(path).name),
                         project_model.rebuild_library_job(path), done,
-                        on_cancel=lambda: self.prompter.info(self.tr("Rebuild cancelled; the library was left as it was")))
+                        on_cancel=lambda: self.prompter.info(i18n.tr("Rebuild cancelled; the library was left as it was")))
 
     def _rebuild_dance(self, dance_doc: dict) -> None:
         """The dance is derived data: rebuild it from the assignments it was made of."""
@@ -678,7 +674,7 @@ class DocumentController(QObject):
             return
         fixed = {i: int(s) for i, s in enumerate(assignments)}
         _, job = project_model.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
-        self.jobs.start(self.tr("Rebuilding the dance"), job, m.set_dance,
+        self.jobs.start(i18n.tr("Rebuilding the dance"), job, m.set_dance,
                         valid_while=lambda: m.revision("song", "library"))
 
     # ================================================================== saving
@@ -705,26 +701,26 @@ class DocumentController(QObject):
             project_io.write_json_atomic(path, doc)
         except (FuritsukeError, OSError) as err:
             m.set_demo(was_demo)
-            self.prompter.show_error(str(err))
+            self.prompter.show_error(err)
             return False
         m.set_project_path(path)
         self.set_clean()
         app_settings.add_recent_project(path)
         self.recovery.clear()
         self.recovery.keep_saved_copy(path, doc)
-        self.prompter.info(self.tr("Saved %1").replace("%1", path))
+        self.prompter.info(i18n.tr("Saved {path}", path=path))
         return True
 
     def export_bvh(self, path, units: str = "cm") -> bool:
         if self.model.dance is None:
-            self.prompter.show_error(self.tr("Nothing to export yet: press Generate first."))
+            self.prompter.show_error(i18n.tr("Nothing to export yet: press Generate first."))
             return False
         try:
             self.model.export_bvh(path, units=units)
         except (FuritsukeError, OSError, ValueError) as err:
-            self.prompter.show_error(str(err))
+            self.prompter.show_error(err)
             return False
-        self.prompter.info(self.tr("Exported %1").replace("%1", str(path)))
+        self.prompter.info(i18n.tr("Exported {path}", path=path))
         return True
 
     def export_dance(self, path: str, fmt: str, options: dict) -> None:
@@ -733,11 +729,11 @@ class DocumentController(QObject):
         from .models import export as export_model
 
         if self.model.dance is None:
-            self.prompter.show_error(self.tr("Nothing to export yet: press Generate first."))
+            self.prompter.show_error(i18n.tr("Nothing to export yet: press Generate first."))
             return
         job = export_model.export_job(self.model.dance.motion, path, fmt, options)
-        self.jobs.start(self.tr("Exporting %1").replace("%1", Path(path).name), job,
-                        lambda p: self.prompter.info(self.tr("Exported %1").replace("%1", str(p))),
+        self.jobs.start(i18n.tr("Exporting {name}", name=Path(path).name), job,
+                        lambda p: self.prompter.info(i18n.tr("Exported {path}", path=p)),
                         lambda msg, *rest: self.prompter.show_error(msg))
 
     # ================================================================== recovery

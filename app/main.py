@@ -28,7 +28,8 @@ import tempfile
 import traceback
 from pathlib import Path
 
-from . import crash, settings as app_settings
+from . import crash, i18n, settings as app_settings
+from . import i18n
 
 log = logging.getLogger("furitsuke.app")
 
@@ -74,8 +75,8 @@ def _ask_restore(win) -> bool:
 
     r = QMessageBox.question(
         win,
-        win.tr("Restore unsaved changes?"),
-        win.tr("Furitsuke did not close properly last time. Restore the unsaved changes?"),
+        i18n.tr("Restore unsaved changes?"),
+        i18n.tr("Furitsuke did not close properly last time. Restore the unsaved changes?"),
         QMessageBox.Yes | QMessageBox.No,
         QMessageBox.Yes,
     )
@@ -188,12 +189,13 @@ def run(argv=None) -> int:
     app.setOrganizationName(app_settings.ORGANIZATION)
     app.setApplicationName(app_settings.APPLICATION)
     app.setApplicationDisplayName("Furitsuke")
+    i18n.install(app)  # the saved choice (View ▸ Language), else the system locale's language
 
     splash = None
     if not args.smoke_test and not os.environ.get("FURITSUKE_NO_SPLASH"):
         from .views.splash import show_splash
 
-        splash = show_splash(app, app.translate("furitsuke", "Starting…"))  # before the slow imports
+        splash = show_splash(app, i18n.tr("Starting…"))  # before the slow imports
     from .views.main_window import MainWindow
 
     holder = {}

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import i18n
+
 # Join cost C = 1 / S with S = S_pose + S_move in [0, 2] (engine/connect.py):
 # S >= 1 (C <= 1) the two poses and movements agree well; S < 0.5 (C > 2) they clearly do not.
 SMOOTH_COST = 1.0
@@ -14,14 +16,14 @@ def joins_word(join_costs) -> str:
     c = np.asarray(join_costs, dtype=np.float64)
     c = c[np.isfinite(c)]
     if len(c) == 0:
-        return "smooth"
+        return i18n.tr("smooth")
     abrupt = int(np.sum(c > ABRUPT_COST))
     if abrupt:
-        return f"{abrupt} abrupt"
-    return "smooth" if np.mean(c <= SMOOTH_COST) >= 0.9 else "mostly smooth"
+        return i18n.tr("{count} abrupt", count=abrupt)
+    return i18n.tr("smooth") if np.mean(c <= SMOOTH_COST) >= 0.9 else i18n.tr("mostly smooth")
 
 
-def generated_message(tr, dance) -> str:
+def generated_message(dance) -> str:
     """"Generated 34 bars (joins: smooth)"."""
-    return (tr("Generated %1 bars (joins: %2)").replace("%1", str(len(dance.assignments)))
-            .replace("%2", joins_word(getattr(dance, "join_costs", ()))))
+    return i18n.tr("Generated %n bars (joins: {joins})", None, len(dance.assignments),
+                   joins=joins_word(getattr(dance, "join_costs", ())))

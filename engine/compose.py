@@ -25,6 +25,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from . import connect, contacts, quat
+from .messages import msg
 from .errors import InputError
 from .motion_beats import kinematic_minima
 from .skeleton import Motion, mirror
@@ -264,7 +265,7 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
             history.append(("sparse", cost))
         cost = new + unary(t)
         if progress is not None and t % 8 == 0:
-            progress.update(t / T, "choosing moves")
+            progress.update(t / T, msg("progress.choosing", "choosing moves"))
     if not np.isfinite(cost.min()):
         raise ValueError("no path satisfies the locked bars")
     rows = np.empty(T, dtype=np.int64)
@@ -301,11 +302,13 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
     locked_rows = {}
     for bar, seg_id in locked.items():
         if not (0 <= int(bar) < n_bars):
-            raise InputError(getattr(song, "path", None), f"bar {bar} is outside the song (bars 0..{n_bars - 1})")
+            raise InputError(getattr(song, "path", None), msg("compose.bar_outside", "bar {bar} is outside the song "
+                                                                   "(bars 0..{last})", bar=bar, last=n_bars - 1))
         try:
             locked_rows[int(bar)] = int(library.row(int(seg_id)))
         except (KeyError, ValueError, IndexError):
-            raise InputError(getattr(library, "path", None), f"unknown segment id {seg_id}") from None
+            raise InputError(getattr(library, "path", None), msg("compose.unknown_segment", "unknown segment id {id}",
+                                                                         id=seg_id)) from None
     feats = library.features
     n = len(library)
     successors = None
@@ -318,7 +321,8 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
                                  successors=successors, seed=seed,
                                  progress=progress.sub(0.8, 1.0) if progress else None)
     except ValueError as err:
-        raise InputError(getattr(library, "path", None), str(err)) from None
+        raise InputError(getattr(library, "path", None), msg("compose.no_path", "{reason}",
+                                                             reason=str(err))) from None
     ids = np.asarray(library.ids)[rows]
     mask = np.zeros(n_bars, dtype=bool)
     mask[list(locked_rows)] = True
@@ -623,7 +627,7 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, lan
             src = warp_source_frames(beats, bar_beats[b], fps, source.fps, before=before, after=after)
             piece_contacts.append(c[np.clip(np.round(src).astype(np.int64) + first, 0, len(c) - 1)])
         if progress is not None and b % 8 == 0:
-            progress.update(b / max(len(ids), 1), "rendering")
+            progress.update(b / max(len(ids), 1), msg("progress.rendering", "rendering"))
     motion, starts = assemble(pieces, bar_beats, song.duration, fps, natural=natural, smooth=smooth)
     if feet and pieces:
         motion = _plant_feet(motion, piece_contacts, bar_beats, fps, natural)

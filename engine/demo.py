@@ -34,6 +34,7 @@ from .paths import user_data_dir
 from .progress import NULL, Progress
 from .atomic import replacing
 from .hashing import file_sha256
+from .messages import msg
 
 # Bump whenever the song, the moves or the way they are imported change.
 DEMO_VERSION = "1"
@@ -183,7 +184,7 @@ def _clear(folder: Path) -> None:
 def _build(folder: Path, progress: Progress, song_cache_dir=None) -> None:
     paths = _paths(folder)
     _clear(folder)
-    progress.update(0.0, "making the demo song")
+    progress.update(0.0, msg("progress.demo_song", "making the demo song"))
     synth.write_demo_song(paths.song_path)
     analysis = _analyse_song_aside(paths.song_path, song_cache_dir) if song_cache_dir is not None else None
     try:
@@ -196,7 +197,7 @@ def _build(folder: Path, progress: Progress, song_cache_dir=None) -> None:
         if analysis is not None and analysis.poll() is None:
             analysis.kill()
             analysis.wait()
-    progress.update(1.0, "demo ready")
+    progress.update(1.0, msg("progress.demo_ready", "demo ready"))
 
 
 def _analyse_song_aside(song_path: Path, cache_dir):
@@ -225,14 +226,14 @@ def _build_moves(folder: Path, paths: DemoPaths, progress: Progress) -> None:
     from .bvh import write_bvh
     from .library import Library
 
-    progress.update(0.15, "making the demo moves")
+    progress.update(0.15, msg("progress.demo_moves", "making the demo moves"))
     paths.moves_dir.mkdir(parents=True, exist_ok=True)
     n = len(demo_moves.MOVES)
     for i, move in enumerate(demo_moves.MOVES):
         motion = demo_moves.build_motion(move)
         # Centimetres, like most BVH files in the wild.
         write_bvh(paths.moves_dir / f"{move.name}.bvh", motion, scale=100.0)
-        progress.update(0.15 + 0.25 * (i + 1) / n, f"made move {move.name}")
+        progress.update(0.15 + 0.25 * (i + 1) / n, msg("progress.demo_move", "made move {name}", name=move.name))
 
     with Library.open(paths.library_path) as lib:
         report = lib.import_paths(

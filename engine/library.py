@@ -58,6 +58,7 @@ from .motion_beats import MotionTempo, cut_segments, estimate_tempi, estimate_te
 from .progress import NULL, Progress
 from .skeleton import CANONICAL, Motion, mirror as mirror_motion
 from .vmd import MOTION_SUFFIXES, load_take_with_info
+from .messages import msg
 
 # 2: the "moves" signature (features.FEATURE_SHAPES["traj"]) joined the feature
 # columns; a version-1 library is migrated at open (``_migrate_features``).
@@ -199,10 +200,10 @@ def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
         elif p.is_file():
             found = [p]
         elif p.exists():  # a pipe, a device, a socket: nothing to import, and reading may never end
-            missing.append((str(p), "not a regular file (a pipe or a device?)"))
+            missing.append((str(p), msg("import.not_regular", "not a regular file (a pipe or a device?)")))
             continue
         else:
-            missing.append((str(p), "no such file or folder"))
+            missing.append((str(p), msg("import.not_found", "no such file or folder")))
             continue
         for q in found:
             key = str(q.resolve())
@@ -336,8 +337,9 @@ class Library:
             try:
                 if file_identity(self.path) != self._identity:
                     # SQLite would go on writing into the -wal of a file that is gone.
-                    raise InputError(self.path, "the library file was moved, replaced or deleted while it was open, "
-                                     "so nothing more can be saved in it; open the library again")
+                    raise InputError(self.path, msg("library.replaced", "the library file was moved, replaced or "
+                                                    "deleted while it was open, so nothing more can be saved in it; "
+                                                    "open the library again"))
                 yield db
                 db.execute("COMMIT")
             except BaseException as err:
@@ -484,7 +486,7 @@ class Library:
         opts = {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}
         self.import_files([(p, opts, None) for p in files], report, routine=routine, progress=progress)
         self.refresh_manifest()
-        progress.update(1.0, "done")
+        progress.update(1.0, msg("progress.done", "done"))
         return report
 
     def import_files(self, items, report: ImportReport, *, routine=None, progress=NULL) -> dict:
@@ -501,12 +503,13 @@ class Library:
         loaded, shas = [], {}
         n = len(items)
         for i, (path, opts, ids) in enumerate(items):
-            progress.update(0.6 * i / max(n, 1), f"reading {Path(path).name}")
+            progress.update(0.6 * i / max(n, 1), msg("progress.reading", "reading {name}", name=Path(path).name))
             spath = os.path.abspath(path)  # takes are known by absolute path
             try:
                 sha = file_sha256(path)
             except OSError as err:
-                report.refused.append((spath, f"cannot read: {err.strerror or err}"))
+                report.refused.append((spath, msg("file.cannot_read", "cannot read: {reason}",
+                                              reason=err.strerror or err)))
                 continue
             shas[spath] = sha
             if self._has_content(sha):
@@ -520,13 +523,15 @@ class Library:
                 report.refused.append((spath, err.problem))
                 continue
             except Exception as err:  # a file the reader did not foresee must not stop the others
-                report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
+                report.refused.append((spath, msg("import.failed", "cannot import ({error})",
+                                                  error=f"{type(err).__name__}: {err}")))
                 continue
             loaded.append((spath, sha, motion, rinfo, opts, ids))
 
         tempi = self._batch_tempi(loaded, routine)
         for i, (spath, sha, motion, rinfo, opts, ids) in enumerate(loaded):
-            progress.update(0.6 + 0.4 * i / max(len(loaded), 1), f"importing {Path(spath).name}")
+            progress.update(0.6 + 0.4 * i / max(len(loaded), 1),
+                            msg("progress.importing", "importing {name}", name=Path(spath).name))
             try:
                 info = self.add_take(motion, spath, sha256=sha, bpm=opts.get("bpm"), first_beat=opts.get("first_beat"),
                                      mirror=bool(opts.get("mirror", True)), _ids=ids, _tempo=tempi.get(i))
@@ -540,7 +545,8 @@ class Library:
             except sqlite3.Error as err:
                 raise self._error(err) from None
             except Exception as err:
-                report.refused.append((spath, f"cannot import ({type(err).__name__}: {err})"))
+                report.refused.append((spath, msg("import.failed", "cannot import ({error})",
+                                                  error=f"{type(err).__name__}: {err}")))
                 continue
             report.imported.append(spath)
             report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
@@ -681,8 +687,9 @@ class Library:
             self._load()
         except (ValueError, KeyError, IndexError) as err:  # blobs of the wrong size, rows without their take
             raise LibraryUnusable(
-                self.path, f"the library is damaged (its segments and features disagree: {err}); "
-                "rebuild it from its source BVH files", "corrupt", known_sources(self.path)) from None
+                self.path, msg("library.disagree", "the library is damaged (its segments and features disagree: "
+                               "{error}); rebuild it from its source BVH files", error=err),
+                "corrupt", known_sources(self.path)) from None
 
     def _load(self) -> None:
         with self._reading() as db:
@@ -833,8 +840,9 @@ class Library:
                 fps=float(fps),
             )
         except (TypeError, ValueError) as err:
-            raise LibraryUnusable(self.path, f"the library is damaged (the motion of take {take_id} is unreadable: "
-                                  f"{err}); rebuild it from its source BVH files", "corrupt",
+            raise LibraryUnusable(self.path, msg("library.take_unreadable", "the library is damaged (the motion of "
+                                                 "take {take} is unreadable: {error}); rebuild it from its source "
+                                                 "BVH files", take=take_id, error=err), "corrupt",
                                   known_sources(self.path)) from None
         if len(self._motion_cache) > 16:
             self._motion_cache.pop(next(iter(self._motion_cache)))
@@ -952,8 +960,8 @@ def analyse_take(motion: Motion, *, bpm: Optional[float] = None, first_beat: Opt
     if not cuts:
         raise InputError(
             source,
-            f"too short for one 4-beat segment at {tempo.bpm:.0f} BPM "
-            f"({motion.n_frames} frames at {motion.fps:g} fps)",
+            msg("library.take_too_short", "too short for one 4-beat segment at {bpm:.0f} BPM "
+                "({frames} frames at {fps:g} fps)", bpm=tempo.bpm, frames=motion.n_frames, fps=motion.fps),
         )
     spans = [(a, b) for a, b, _ in cuts]
     parts = [feat.take_features(motion, spans, positions=pos, beats=[b for _, _, b in cuts])]

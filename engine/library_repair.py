@@ -32,6 +32,7 @@ import numpy as np
 
 from .errors import InputError, LibraryUnusable
 from .progress import NULL, Progress
+from .messages import msg
 
 _log = logging.getLogger("furitsuke.engine.library")
 
@@ -45,9 +46,10 @@ _SQLITE_MAGIC = b"SQLite format 3\x00"
 def check_place(path: Path) -> None:
     """Refusals that no rebuild can fix: a folder in the way, a missing folder."""
     if path.is_dir():
-        raise InputError(path, "is a folder, not a library file; choose a file name such as motions.sqlite")
+        raise InputError(path, msg("library.folder", "is a folder, not a library file; choose a file name such "
+                                   "as motions.sqlite"))
     if not path.parent.is_dir():
-        raise InputError(path, "the folder for the library does not exist")
+        raise InputError(path, msg("library.no_folder", "the folder for the library does not exist"))
 
 
 def check_file(path: Path) -> None:
@@ -55,25 +57,27 @@ def check_file(path: Path) -> None:
     call a text file "not a database" at best, and an empty one a new library)."""
     check_place(path)
     if path.exists() and not path.is_file():
-        raise InputError(path, "is not a regular file (a device or a pipe?); choose a library file")
+        raise InputError(path, msg("library.not_regular", "is not a regular file (a device or a pipe?); choose a "
+                                   "library file"))
     try:
         with open(path, "rb") as f:
             head = f.read(100)
     except FileNotFoundError:
         return  # a new library
     except OSError as err:
-        raise InputError(path, f"cannot read the library file ({err.strerror or err})") from None
+        raise InputError(path, msg("library.cannot_read", "cannot read the library file ({reason})",
+                                   reason=err.strerror or err)) from None
     if not head:
         sources = known_sources(path)
         if sources:  # it was a library once: say so rather than quietly starting an empty one
             raise LibraryUnusable(
-                path, f"the library file is empty (0 bytes), although it was built from {len(sources)} "
-                "BVH files; rebuild it from them", "corrupt", sources)
+                path, msg("library.empty", "the library file is empty (0 bytes), although it was built from "
+                          "{count} BVH files; rebuild it from them", count=len(sources)), "corrupt", sources)
         return  # an empty file becomes a new library, as SQLite would make it
     if not head.startswith(_SQLITE_MAGIC) or len(head) < 100:
         raise LibraryUnusable(
-            path, "is not a Furitsuke library (not an SQLite database); choose the library file, "
-            "or rebuild the library from its BVH files", "corrupt", known_sources(path))
+            path, msg("library.not_sqlite", "is not a Furitsuke library (not an SQLite database); choose the "
+                      "library file, or rebuild the library from its BVH files"), "corrupt", known_sources(path))
 
 
 def check_meta(path: Path, conn: sqlite3.Connection, tables: set, reads_up_to: int) -> None:
@@ -89,20 +93,23 @@ def check_meta(path: Path, conn: sqlite3.Connection, tables: set, reads_up_to: i
             meta = None  # a table named meta with other columns: not ours
     if meta is None or meta.get("format") != FORMAT:
         err = LibraryUnusable(
-            path, "is an SQLite database but not a Furitsuke library; choose the library file "
-            "(or a new file name to make one)", "corrupt", known_sources(path))
+            path, msg("library.foreign", "is an SQLite database but not a Furitsuke library; choose the library "
+                      "file (or a new file name to make one)"), "corrupt", known_sources(path))
         err.foreign = True  # rebuild leaves another program's file alone
         raise err
     try:
         version = int(meta.get("schema_version", "0"))
     except (TypeError, ValueError):
-        raise LibraryUnusable(path, f"the library is damaged (schema version {meta.get('schema_version')!r}); "
-                              "rebuild it from its source BVH files", "corrupt", known_sources(path)) from None
+        raise LibraryUnusable(path, msg("library.bad_version", "the library is damaged (schema version {version}); "
+                                        "rebuild it from its source BVH files",
+                                        version=repr(meta.get("schema_version"))),
+                              "corrupt", known_sources(path)) from None
     if version > reads_up_to:
         raise LibraryUnusable(
             path,
-            f"was written by a newer Furitsuke (library schema version {version}; this one reads up to "
-            f"{reads_up_to}); update Furitsuke to open it, or rebuild it from its BVH files with this version",
+            msg("library.newer", "was written by a newer Furitsuke (library schema version {version}; this one "
+                "reads up to {ours}); update Furitsuke to open it, or rebuild it from its BVH files with this version",
+                version=version, ours=reads_up_to),
             "newer", known_sources(path))
 
 
@@ -125,9 +132,14 @@ def quick_check(path: Path, conn: sqlite3.Connection) -> None:
         lines = [x for x in lines if x and not x.startswith("***")] or ["no answer"]
         # SQLite's own words (page numbers, b-trees) go to the log, not to the user
         _log.warning("%s: quick_check found: %s", path, "; ".join(lines)[:2000])
-        found = "one problem" if len(lines) == 1 else f"{len(lines)}{'+' if len(lines) >= 5 else ''} problems"
-        raise LibraryUnusable(path, f"the library file is damaged (its consistency check found {found}); "
-                              "rebuild it from its source BVH files", "corrupt", known_sources(path))
+        if len(lines) == 1:
+            problem = msg("library.check_one", "the library file is damaged (its consistency check found one "
+                          "problem); rebuild it from its source BVH files")
+        else:
+            problem = msg("library.check_many", "the library file is damaged (its consistency check found {count} "
+                          "problems); rebuild it from its source BVH files",
+                          count=f"{len(lines)}{'+' if len(lines) >= 5 else ''}")
+        raise LibraryUnusable(path, problem, "corrupt", known_sources(path))
 
 
 def _kind(err: sqlite3.Error) -> str:
@@ -156,34 +168,41 @@ def library_error(path, err: sqlite3.Error, *, opening: bool = False, writing: b
     path = Path(path)
     kind = _kind(err)
     if kind == "locked":
-        return LibraryUnusable(path, "is in use by another program (another Furitsuke?); close the library "
-                               "there, or wait for it to finish, and try again", "locked", known_sources(path))
+        return LibraryUnusable(path, msg("library.locked", "is in use by another program (another Furitsuke?); "
+                                         "close the library there, or wait for it to finish, and try again"),
+                               "locked", known_sources(path))
     if kind == "corrupt":
         _log.warning("%s: SQLite: %s", path, err)
-        return LibraryUnusable(path, "the library file is damaged (it cannot be read as a database); rebuild it "
-                               "from its source BVH files", "corrupt", known_sources(path))
+        return LibraryUnusable(path, msg("library.corrupt", "the library file is damaged (it cannot be read as a "
+                                         "database); rebuild it from its source BVH files"),
+                               "corrupt", known_sources(path))
     if kind == "moved" or (not opening and not path.exists()):
-        return InputError(path, "the library file was moved or deleted while it was open, so nothing more can be "
-                          "saved in it; open the library again")
+        return InputError(path, msg("library.moved", "the library file was moved or deleted while it was open, "
+                                    "so nothing more can be saved in it; open the library again"))
     if kind == "full":
-        return InputError(path, "cannot write to the library: the disk is full; free some space and try again "
-                          "(what was imported before is kept)")
+        return InputError(path, msg("library.disk_full", "cannot write to the library: the disk is full; free some "
+                                    "space and try again (what was imported before is kept)"))
     if kind == "readonly" and opening:
-        return InputError(path, "cannot open the library: the file or its folder is read-only (Furitsuke writes "
-                          "its working files beside it); make them writable or copy the library to another folder")
+        return InputError(path, msg("library.readonly_open", "cannot open the library: the file or its folder is "
+                                    "read-only (Furitsuke writes its working files beside it); make them writable "
+                                    "or copy the library to another folder"))
     if kind == "readonly":
-        return InputError(path, "cannot write to the library: the file or its folder is read-only; make it "
-                          "writable or use a library in another folder")
+        return InputError(path, msg("library.readonly", "cannot write to the library: the file or its folder is "
+                                    "read-only; make it writable or use a library in another folder"))
+    if kind == "cantopen" and not path.exists():
+        return InputError(path, msg("library.cannot_create", "cannot create the library file (is its folder "
+                                    "read-only or out of reach?); choose a library in a folder you can write to"))
     if kind == "cantopen":
-        what = "create" if not path.exists() else "open"
-        return InputError(path, f"cannot {what} the library file (is its folder read-only or out of reach?); "
-                          "choose a library in a folder you can write to")
+        return InputError(path, msg("library.cannot_open", "cannot open the library file (is its folder read-only "
+                                    "or out of reach?); choose a library in a folder you can write to"))
     if kind == "io" and writing:  # SQLite says "disk I/O error" for a file-size limit or a failing disk too
-        return InputError(path, f"cannot write to the library ({err}): the disk may be full or failing; free some "
-                          "space and try again (what was imported before is kept)")
+        return InputError(path, msg("library.write_io", "cannot write to the library ({error}): the disk may be "
+                                    "full or failing; free some space and try again (what was imported before is "
+                                    "kept)", error=err))
     if kind == "io":
-        return InputError(path, f"cannot read the library file ({err}); check the disk and try again")
-    return InputError(path, f"the library cannot be used ({err})")
+        return InputError(path, msg("library.read_io", "cannot read the library file ({error}); check the disk and "
+                                    "try again", error=err))
+    return InputError(path, msg("library.other", "the library cannot be used ({error})", error=err))
 
 
 def file_identity(path) -> Optional[tuple[int, int]]:
@@ -403,8 +422,9 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
             if err.reason == "locked":
                 raise
             if getattr(err, "foreign", False):
-                raise InputError(path, "is another program's SQLite database, not a damaged library; Furitsuke "
-                                 "will not move it. Choose another file for the library") from None
+                raise InputError(path, msg("library.foreign_rebuild", "is another program's SQLite database, not "
+                                           "a damaged library; Furitsuke will not move it. Choose another file for "
+                                           "the library")) from None
             label = "broken" if err.reason == "corrupt" else "newer"
     known = known_entries(path)
     by_path = {os.path.abspath(e["path"]): e for e in known}
@@ -438,8 +458,9 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
         for e in entries:
             p = Path(e["path"])
             if not p.is_file():
-                report.refused.append((str(p), "no such file (moved or deleted?); give its folder to rebuild with "
-                                               "--from FOLDER, or import it again later"))
+                report.refused.append((str(p), msg("rebuild.missing_source", "no such file (moved or deleted?); "
+                                                   "give its folder to rebuild with --from FOLDER, or import it "
+                                                   "again later")))
                 continue
             items.append((p, {"bpm": e.get("bpm"), "first_beat": e.get("first_beat"),
                               "mirror": bool(e.get("mirror", True))},
@@ -449,18 +470,20 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
         for e in entries:
             sha = shas.get(os.path.abspath(e["path"]))
             if sha and e.get("sha256") and sha != e["sha256"]:
-                report.warnings.append(f"{e['path']}: changed since it was imported into the library (its new content is used)")
+                report.warnings.append(msg("rebuild.source_changed", "{path}: changed since it was imported into "
+                                           "the library (its new content is used)", path=e["path"]))
         new.refresh_manifest()
         new.close()
-        progress.update(0.99, "replacing the library")
+        progress.update(0.99, msg("progress.replacing", "replacing the library"))
         aside = _swap_in(path, tmp, label)
     except BaseException as err:
         new.close()
         _remove_library_files(tmp)
         if isinstance(err, OSError):
-            raise InputError(path, f"cannot rebuild the library here ({err.strerror or err})") from None
+            raise InputError(path, msg("library.cannot_rebuild", "cannot rebuild the library here ({reason})",
+                                       reason=err.strerror or err)) from None
         raise
     report.moved_aside = str(aside) if aside is not None else None
     lib = Library.open(path)
-    progress.update(1.0, "done")
+    progress.update(1.0, msg("progress.done", "done"))
     return lib, report

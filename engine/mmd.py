@@ -269,6 +269,7 @@ def build_rig(pos: dict, parent: dict, *, grants=None, source=None, arm_angle=No
 def rig_from_model(path) -> Rig:
     """The rig of a PMX or PMD model (its bones' rest positions); raises ``InputError`` naming ``path``."""
     from .errors import InputError
+    from .messages import msg
     from .pmx import read_model_bones
 
     bones = read_model_bones(path)
@@ -278,10 +279,11 @@ def rig_from_model(path) -> Rig:
               if b.grant is not None and 0 <= b.grant[0] < len(bones)}
     missing = [n for n in REQUIRED_BONES if n not in pos]
     if missing:
-        raise InputError(path, "not a humanoid MMD model: it lacks the standard bones " + ", ".join(missing))
+        raise InputError(path, msg("model.not_humanoid", "not a humanoid MMD model: it lacks the standard bones "
+                                   "{bones}", bones=", ".join(missing)))
     rig = build_rig(pos, parent, grants=grants, source=str(path))
     if not rig.leg_length() > 1e-6:
-        raise InputError(path, "the model's legs have zero length (足, ひざ and 足首 coincide)")
+        raise InputError(path, msg("model.zero_legs", "the model's legs have zero length (足, ひざ and 足首 coincide)"))
     return rig
 
 

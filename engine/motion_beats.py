@@ -41,6 +41,7 @@ from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 
 from .features import JOINT_WEIGHTS
+from .messages import msg
 from .skeleton import CANONICAL_HEIGHT, Motion
 
 ENV_RATE = 100.0  # Hz: the envelope clock, independent of the file's fps
@@ -295,11 +296,11 @@ def _track_beats(env: np.ndarray, period: float) -> np.ndarray:
 
 
 def _warning(source, bpm, reason):
-    name = source if source else "this take"
-    return (
-        f"{name}: motion tempo uncertain ({reason}); using {bpm:.1f} BPM. "
-        f"If that is wrong, give it with --bpm N --first-beat SECONDS."
-    )
+    if source:
+        return msg("tempo.uncertain", "{path}: motion tempo uncertain ({reason}); using {bpm:.1f} BPM. If that is "
+                   "wrong, give it with --bpm N --first-beat SECONDS.", path=source, reason=reason, bpm=bpm)
+    return msg("tempo.uncertain_take", "this take: motion tempo uncertain ({reason}); using {bpm:.1f} BPM. If that "
+               "is wrong, give it with --bpm N --first-beat SECONDS.", reason=reason, bpm=bpm)
 
 
 @dataclass
@@ -456,18 +457,20 @@ def _estimate(an: _Analysis, *, bpm=None, first_beat=None, source=None, near=Non
     confidence = float(np.clip(periodicity / FULL_PERIODICITY, 0.0, 1.0) * (0.5 + 0.5 * margin))
     reasons = []
     if periodicity < MIN_PERIODICITY:
-        reasons.append("no clear periodicity in the movement")
+        reasons.append(msg("tempo.no_periodicity", "no clear periodicity in the movement"))
     if octave_ratio > OCTAVE_TIE:
         rival = max(("half", "double"), key=lambda k: candidates.get(k, 0.0))
         rival_bpm = est_bpm / 2 if rival == "half" else est_bpm * 2
-        reasons.append(f"{rival_bpm:.0f} BPM fits almost as well as {est_bpm:.0f} BPM")
+        reasons.append(msg("tempo.octave", "{rival:.0f} BPM fits almost as well as {bpm:.0f} BPM",
+                           rival=rival_bpm, bpm=est_bpm))
     uncertain = bool(reasons)
     return MotionTempo(
         bpm=tempo_bpm,
         confidence=confidence,
         uncertain=uncertain,
         beat_frames=beat_frames,
-        warning=_warning(source, tempo_bpm, "; ".join(reasons)) if uncertain else None,
+        warning=_warning(source, tempo_bpm, msg("list", "{a}; {b}", a=reasons[0], b=reasons[1]) if len(reasons) > 1
+                         else reasons[0]) if uncertain else None,
         fps=fps,
         n_frames=F,
         active=(a_src, b_src),
@@ -557,7 +560,8 @@ def estimate_tempi(
             else:
                 t = out[i]
                 t.uncertain = True
-                t.warning = _warning(sources[i], t.bpm, f"the other takes of its style dance at about {level:.0f} BPM")
+                t.warning = _warning(sources[i], t.bpm, msg("tempo.style_level", "the other takes of its style "
+                                                             "dance at about {bpm:.0f} BPM", bpm=level))
     if routine is False:
         return out
     for group in _routines(out, analyses, styles, forced=bool(routine)):

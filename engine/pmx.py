@@ -12,6 +12,7 @@ import struct
 from dataclasses import dataclass
 from pathlib import Path
 
+from .messages import msg
 from .errors import InputError
 
 MAX_MODEL_BYTES = 1 << 30
@@ -31,7 +32,8 @@ class _Reader:
 
     def take(self, n: int) -> bytes:
         if n < 0 or self.pos + n > len(self.data):
-            raise InputError(self.path, f"truncated model: it ends at byte {len(self.data)} inside the data")
+            raise InputError(self.path, msg("model.cut", "truncated model: it ends at byte {byte} inside the data",
+                                             byte=len(self.data)))
         b = self.data[self.pos:self.pos + n]
         self.pos += n
         return b
@@ -45,7 +47,8 @@ class _Reader:
     def count(self, what: str, item_size: int = 1) -> int:
         (n,) = self.unpack("i")
         if n < 0 or n * max(item_size, 1) > len(self.data) - self.pos:
-            raise InputError(self.path, f"damaged model: it claims {n} {what}, more than the file can hold")
+            raise InputError(self.path, msg("model.count", "damaged model: it claims {count} {what}, more than the file "
+                                             "can hold", count=n, what=what))
         return n
 
 
@@ -55,36 +58,36 @@ def read_model_bones(path) -> list[ModelBone]:
     try:
         size = p.stat().st_size
         if size > MAX_MODEL_BYTES:
-            raise InputError(path, "too large for a model (over 1 GiB)")
+            raise InputError(path, msg("model.too_large", "too large for a model (over 1 GiB)"))
         data = p.read_bytes()
     except FileNotFoundError:
-        raise InputError(path, "no such file") from None
+        raise InputError(path, msg("model.not_found", "no such file")) from None
     except IsADirectoryError:
-        raise InputError(path, "is a folder, not a model file") from None
+        raise InputError(path, msg("model.folder", "is a folder, not a model file")) from None
     except OSError as err:
-        raise InputError(path, f"cannot be read: {err.strerror or err}") from None
+        raise InputError(path, msg("model.cannot_read", "cannot be read: {reason}", reason=err.strerror or err)) from None
     if not data:
-        raise InputError(path, "the file is empty")
+        raise InputError(path, msg("model.empty", "the file is empty"))
     if data[:4] == b"PMX ":
         return _read_pmx(_Reader(data, path))
     if data[:3] == b"Pmd":
         return _read_pmd(_Reader(data, path))
-    raise InputError(path, "not a PMX or PMD model (it starts with neither 'PMX ' nor 'Pmd')")
+    raise InputError(path, msg("model.signature", "not a PMX or PMD model (it starts with neither 'PMX ' nor 'Pmd')"))
 
 
 def _read_pmx(r: _Reader) -> list[ModelBone]:
     r.skip(4)
     (version,) = r.unpack("f")
     if version not in (2.0, 2.1):
-        raise InputError(r.path, f"PMX version {version:g} is not 2.0 or 2.1")
+        raise InputError(r.path, msg("model.version", "PMX version {version:g} is not 2.0 or 2.1", version=version))
     (n_globals,) = r.unpack("B")
     g = r.unpack(f"{n_globals}B")
     if n_globals < 8:
-        raise InputError(r.path, "damaged PMX header (fewer than 8 globals)")
+        raise InputError(r.path, msg("model.globals", "damaged PMX header (fewer than 8 globals)"))
     encoding = "utf-16-le" if g[0] == 0 else "utf-8"
     extra_uv, vsize, tsize, msize, bsize = g[1], g[2], g[3], g[4], g[5]
     if any(s not in (1, 2, 4) for s in (vsize, tsize, msize, bsize)) or extra_uv > 4:
-        raise InputError(r.path, "damaged PMX header (index sizes must be 1, 2 or 4)")
+        raise InputError(r.path, msg("model.index_sizes", "damaged PMX header (index sizes must be 1, 2 or 4)"))
     signed = {1: "b", 2: "h", 4: "i"}
 
     def text() -> str:
@@ -108,7 +111,7 @@ def _read_pmx(r: _Reader) -> list[ModelBone]:
         elif kind == 3:
             r.skip(2 * bsize + 4 + 36)
         else:
-            raise InputError(r.path, f"damaged PMX: unknown vertex weight type {kind}")
+            raise InputError(r.path, msg("model.weight_type", "damaged PMX: unknown vertex weight type {kind}", kind=kind))
         r.skip(4)
     r.skip(r.count("face indices", vsize) * vsize)
     for _ in range(r.count("textures", 4)):
@@ -150,7 +153,7 @@ def _read_pmx(r: _Reader) -> list[ModelBone]:
                     r.skip(24)
         bones.append(ModelBone(name=_ik_width(name), position=(x, y, z), parent=parent, grant=grant))
     if not bones:
-        raise InputError(r.path, "the model has no bones")
+        raise InputError(r.path, msg("model.no_bones", "the model has no bones"))
     return bones
 
 
@@ -172,7 +175,7 @@ def _read_pmd(r: _Reader) -> list[ModelBone]:
         x, y, z = r.unpack("3f")
         bones.append(ModelBone(name=_ik_width(name), position=(x, y, z), parent=-1 if parent == 0xFFFF else parent))
     if not bones:
-        raise InputError(r.path, "the model has no bones")
+        raise InputError(r.path, msg("model.no_bones", "the model has no bones"))
     return bones
 
 

@@ -29,6 +29,7 @@ from PySide6.QtCore import QObject, Signal
 from engine.hashing import array_digest
 
 from .. import project_io
+from .. import i18n
 
 # "similarity" and "focus": what new searches use (engine.similarity.MEASURES,
 # engine.search.FOCUSES); a bar's session keeps those it was started with.
@@ -506,7 +507,8 @@ class ProjectModel(QObject):
         except Exception:
             return str(seg_id)
         name = Path(str(s.source_path)).stem
-        return f"{name} #{s.index}{' mirrored' if s.mirrored else ''}"
+        label = f"{name} #{s.index}"
+        return i18n.tr("{move} mirrored", move=label) if s.mirrored else label
 
     # ------------------------------------------------------------------ project file
     def to_json(self, project_path=None) -> dict:

@@ -25,6 +25,8 @@ from PySide6.QtWidgets import (
 )
 
 from ..models.project import ProjectModel
+from .. import i18n
+from .. import engine_text
 
 ROWS, COLS = 2, 3
 PREVIEW_FPS = 30
@@ -89,8 +91,12 @@ def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
                                          for o, st in zip(segs, stems) if st == stem):
             name = f"{path.parent.name}/{stem}"
         tag = f" #{s.index}" + (f" {MIRRORED}" if s.mirrored else "")
-        full = f"{path.stem}, move {s.index}" + (" (mirrored)" if s.mirrored else "")
-        tooltip = f"{full}\n{s.source_path}\nframes {s.start_frame}–{s.end_frame}"
+        if s.mirrored:
+            full = i18n.tr("{take}, move {index} (mirrored)", take=path.stem, index=s.index)
+        else:
+            full = i18n.tr("{take}, move {index}", take=path.stem, index=s.index)
+        frames = i18n.tr("frames {first}–{last}", first=s.start_frame, last=s.end_frame)
+        tooltip = f"{full}\n{s.source_path}\n{frames}"
         out.append((name, tag, tooltip))
     return out
 
@@ -142,7 +148,7 @@ class _Cell(QFrame):
         lay.addWidget(self.view, 1)
         row = QHBoxLayout()
         self.label = _NameLabel(self)
-        self.good = QPushButton(self.tr("☆ Good"), self)
+        self.good = QPushButton(self)
         self.good.setCheckable(True)
         self.good.setObjectName(f"goodButton{index}")
         self.good.setStyleSheet(GOOD_STYLE.replace("#good", f"#goodButton{index}"))
@@ -151,7 +157,9 @@ class _Cell(QFrame):
         self._fit_good()
         self.good.toggled.connect(lambda on: self.good.setText(self._good_text(on)))
         self.good.setFocusPolicy(Qt.TabFocus)  # a click must not steal Space (play/pause)
-        self.good.setToolTip(self.tr("Mark this move as one you like; Search then finds more like it"))
+        self.texts = i18n.Texts(self)
+        self.texts.add(self.good.setToolTip, lambda: i18n.tr("Mark this move as one you like; Search then finds more like it"))
+        self.texts.add(self._fit_good)  # the word's width differs from one language to another
         # "Not like this" (pushes the next pages away from this move) and
         # "More like this" (a Search with this move as the only Good mark).
         self.bad = QPushButton("✕", self)
@@ -159,11 +167,11 @@ class _Cell(QFrame):
         self.bad.setObjectName(f"notLikeButton{index}")
         self.bad.setStyleSheet(BAD_STYLE.replace("#bad", f"#notLikeButton{index}"))
         self.bad.setFixedWidth(self.bad.fontMetrics().horizontalAdvance("✕") + 18)
-        self.bad.setToolTip(self.tr("Not like this: Search then shows fewer moves like this one"))
+        self.texts.add(self.bad.setToolTip, lambda: i18n.tr("Not like this: Search then shows fewer moves like this one"))
         self.more = QPushButton("≈", self)
         self.more.setObjectName(f"moreLikeButton{index}")
         self.more.setFixedWidth(self.more.fontMetrics().horizontalAdvance("≈") + 18)
-        self.more.setToolTip(self.tr("More like this: six moves like this one, now"))
+        self.texts.add(self.more.setToolTip, lambda: i18n.tr("More like this: six moves like this one, now"))
         for b in (self.bad, self.more):
             b.setFocusPolicy(Qt.TabFocus)
         row.addWidget(self.label, 1)
@@ -202,7 +210,7 @@ class _Cell(QFrame):
     def _good_text(self, on: bool) -> str:
         if self._compact:
             return "★" if on else "☆"
-        return self.tr("★ Good") if on else self.tr("☆ Good")
+        return i18n.tr("★ Good") if on else i18n.tr("☆ Good")
 
     def _fit_good(self):
         widest = self._good_text(True)
@@ -250,15 +258,15 @@ class _ElidedLabel(QLabel):
         self._elide()
 
 
-def reason_text(widget, reason, labels_of) -> str:
+def reason_text(reason, labels_of) -> str:
     """The short line under a preview saying why it is on the page."""
     kind, ref = reason
     if kind == "like" and ref is not None:
         name, tag = labels_of(ref)
-        return widget.tr("like your ★ %1").replace("%1", (name + tag).strip())
+        return i18n.tr("like your ★ {move}", move=(name + tag).strip())
     if kind == "music":
-        return widget.tr("fits this bar's loudness")
-    return widget.tr("something new")
+        return i18n.tr("fits this bar's loudness")
+    return i18n.tr("something new")
 
 
 class CandidatePanel(QWidget):
@@ -299,21 +307,28 @@ class CandidatePanel(QWidget):
             self.cells.append(cell)
         outer.addLayout(grid, 1)
         buttons = QHBoxLayout()
-        self.search_button = QPushButton(self.tr("Search"), self)
+        self.texts = i18n.Texts(self)
+        self.search_button = QPushButton(self)
         self.search_button.setObjectName("searchButton")
-        self.search_button.setToolTip(self.tr("Show six new candidates, chosen from the ones you marked good"))
-        self.set_button = QPushButton(self.tr("Set"), self)
+        self.texts.add(self.search_button.setText, lambda: i18n.tr("Search"))
+        self.texts.add(self.search_button.setToolTip,
+                       lambda: i18n.tr("Show six new candidates, chosen from the ones you marked good"))
+        self.set_button = QPushButton(self)
         self.set_button.setObjectName("setButton")
-        self.set_button.setToolTip(self.tr("Assign the selected candidate to the selected bar and lock it"))
+        self.texts.add(self.set_button.setText, lambda: i18n.tr("Set"))
+        self.texts.add(self.set_button.setToolTip,
+                       lambda: i18n.tr("Assign the selected candidate to the selected bar and lock it"))
         for b in (self.search_button, self.set_button):
             b.setFocusPolicy(Qt.TabFocus)
         self.search_button.clicked.connect(self.searchRequested)
         self.set_button.clicked.connect(self.setRequested)
-        from .dialogs import focus_combo
+        from .dialogs import focus_combo, retitle_focus
 
-        self.focus_label = QLabel(self.tr("Focus"), self)
+        self.focus_label = QLabel(self)
+        self.texts.add(self.focus_label.setText, lambda: i18n.tr("Focus"))
         self.focus = focus_combo(self, model.settings.get("focus", "quick"))
         self.focus.currentIndexChanged.connect(self._focus_changed)
+        self.texts.add(lambda: retitle_focus(self.focus))
         buttons.addWidget(self.search_button)
         buttons.addWidget(self.set_button)
         buttons.addWidget(self.focus_label)
@@ -340,7 +355,7 @@ class CandidatePanel(QWidget):
         model.barsChanged.connect(self.refresh)
         model.songChanged.connect(self.refresh)
         model.settingsChanged.connect(self.refresh)
-        self.refresh()
+        self.texts.add(self.refresh)  # the header and the names again after a language switch
 
     # ------------------------------------------------------------------ model -> view
     def set_waiting(self, text: str = ""):
@@ -375,26 +390,26 @@ class CandidatePanel(QWidget):
                 entry = model.session_entry(bar)
                 k = int(entry["session"].get("k", 0)) if entry else 0
                 sel = model.selection()
-                where = self.tr("Bar %1").replace("%1", str(bar + 1))
+                where = i18n.tr("Bar {bar}", bar=bar + 1)
                 if sel is not None and sel[0] != sel[1]:
-                    where = self.tr("Bars %1–%2").replace("%1", str(min(sel) + 1)).replace("%2", str(max(sel) + 1))
-                text = (where + "  ·  " + (self.tr("first page") if k == 0 else self.tr("search %1").replace("%1", str(k)))
-                        + "  ·  " + self.tr("%1 marked good").replace("%1", str(len(marks))))
+                    where = i18n.tr("Bars {first}–{last}", first=min(sel) + 1, last=max(sel) + 1)
+                text = (where + "  ·  " + (i18n.tr("first page") if k == 0 else i18n.tr("search {number}", number=k))
+                        + "  ·  " + i18n.tr("{count} marked good", count=len(marks)))
                 st = model.bar(bar)
                 if st.segment is not None:
-                    how = self.tr("locked") if st.locked else (self.tr("generated") if st.origin == "generated" else self.tr("set"))
-                    text += "  ·  " + self.tr("now: %1 (%2)").replace("%1", model.describe_segment(st.segment)).replace("%2", how)
+                    how = i18n.tr("locked") if st.locked else (i18n.tr("generated") if st.origin == "generated" else i18n.tr("set"))
+                    text += "  ·  " + i18n.tr("now: {move} ({how})", move=model.describe_segment(st.segment), how=how)
                 if pending:
-                    text = where + "  ·  " + self.tr("finding candidates…")
+                    text = where + "  ·  " + i18n.tr("finding candidates…")
                 self.title.setText(text)
             elif self._waiting:
                 self.title.setText(self._waiting)
             elif model.song is None:
-                self.title.setText(self.tr("Open a song to start."))
+                self.title.setText(i18n.tr("Open a song to start."))
             elif model.library is None or len(model.library) == 0:
-                self.title.setText(self.tr("Import a BVH folder to get candidate moves."))
+                self.title.setText(i18n.tr("Import a BVH folder to get candidate moves."))
             else:
-                self.title.setText(self.tr("Click a bar on the timeline to see candidates."))
+                self.title.setText(i18n.tr("Click a bar on the timeline to see candidates."))
             labels = candidate_labels(model.library, page) if page else []
             bad = model.bad_marks(bar) if ready else []
             reasons = model.reasons(bar) if ready and page else {}
@@ -412,7 +427,7 @@ class CandidatePanel(QWidget):
                         try:
                             motion = model.fitted_candidate(seg, bar)
                         except Exception as err:
-                            self.errorOccurred.emit(str(err))
+                            self.errorOccurred.emit(engine_text.error_text(err))
                     cell.view.set_motion(motion)
                     if motion is not None:
                         cell.view.set_loop(0.0, self._loop)
@@ -422,7 +437,7 @@ class CandidatePanel(QWidget):
                 for b in (cell.bad, cell.more):
                     b.setEnabled(seg is not None)
                 cell.bad.setChecked(seg is not None and seg in bad)
-                cell.reason.setText(reason_text(self, reasons[seg], label_of) if seg in reasons else "")
+                cell.reason.setText(reason_text(reasons[seg], label_of) if seg in reasons else "")
                 cell.set_selected(seg is not None and seg == model.selected_candidate)
             self.search_button.setEnabled(ready and bool(page))
             i = self.focus.findData(model.settings.get("focus", "quick"))

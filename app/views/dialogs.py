@@ -16,6 +16,7 @@ from PySide6.QtWidgets import (
     QSlider,
     QVBoxLayout,
 )
+from .. import i18n
 
 
 class BeatGridDialog(QDialog):
@@ -24,19 +25,19 @@ class BeatGridDialog(QDialog):
     def __init__(self, detected_bpm: float, current_bpm: Optional[float], first_downbeat: float,
                  override_downbeat: Optional[float], duration: float, parent=None):
         super().__init__(parent)
-        self.setWindowTitle(self.tr("Beat Grid"))
+        self.setWindowTitle(i18n.tr("Beat Grid"))
         lay = QVBoxLayout(self)
-        lay.addWidget(QLabel(self.tr("Correct the bar grid when the detected beats are off. "
+        lay.addWidget(QLabel(i18n.tr("Correct the bar grid when the detected beats are off. "
                                      "Bars then follow the new grid (undoable)."), self))
         form = QFormLayout()
-        self.bpm_override = QCheckBox(self.tr("Set tempo by hand"), self)
+        self.bpm_override = QCheckBox(i18n.tr("Set tempo by hand"), self)
         self.bpm = QDoubleSpinBox(self)
         self.bpm.setRange(20.0, 400.0)
         self.bpm.setDecimals(2)
         self.bpm.setSuffix(" BPM")
         self.bpm.setValue(current_bpm if current_bpm is not None else detected_bpm)
         self.bpm_override.setChecked(current_bpm is not None)
-        self.down_override = QCheckBox(self.tr("Set first downbeat by hand"), self)
+        self.down_override = QCheckBox(i18n.tr("Set first downbeat by hand"), self)
         self.downbeat = QDoubleSpinBox(self)
         self.downbeat.setRange(0.0, max(0.0, duration - 0.01))
         self.downbeat.setDecimals(3)
@@ -70,42 +71,42 @@ class SettingsDialog(QDialog):
 
     def __init__(self, settings: dict, parent=None):
         super().__init__(parent)
-        self.setWindowTitle(self.tr("Project Settings"))
+        self.setWindowTitle(i18n.tr("Project Settings"))
         form = QFormLayout(self)
         # ρ, in words: how much Search follows the bar's music, against variety and the marks
         self.search_balance = QSlider(Qt.Horizontal, self)
         self.search_balance.setObjectName("searchBalance")
         self.search_balance.setRange(0, RHO_STEPS)
         self.search_balance.setValue(round((1.0 - float(settings.get("rho", 0.5))) * RHO_STEPS))
-        self.search_balance.setToolTip(self.tr("Left: Search picks moves whose energy matches the bar's music. "
+        self.search_balance.setToolTip(i18n.tr("Left: Search picks moves whose energy matches the bar's music. "
                                                "Right: Search picks varied moves, like the ones you marked Good."))
         balance = QHBoxLayout()
-        balance.addWidget(QLabel(self.tr("music"), self))
+        balance.addWidget(QLabel(i18n.tr("music"), self))
         balance.addWidget(self.search_balance, 1)
-        balance.addWidget(QLabel(self.tr("variety"), self))
+        balance.addWidget(QLabel(i18n.tr("variety"), self))
         self.music = QDoubleSpinBox(self)
         self.music.setRange(0.0, 100.0)
         self.music.setSingleStep(0.1)
         self.music.setValue(float(settings.get("music_weight", 1.0)))
-        self.music.setToolTip(self.tr("How strongly Generate picks calm moves for quiet bars and lively ones for loud "
+        self.music.setToolTip(i18n.tr("How strongly Generate picks calm moves for quiet bars and lively ones for loud "
                                       "bars (0: only how well the moves join, the paper's method)"))
         self.fps = QComboBox(self)
         self.fps.addItems(["30", "60"])
         self.fps.setCurrentText(str(int(settings.get("fps", 30))))
         self.similarity = QComboBox(self)
         self.similarity.setObjectName("similarityChoice")
-        for key, text in similarity_choices(self):
+        for key, text in similarity_choices():
             self.similarity.addItem(text, key)
         self.similarity.setCurrentIndex(max(0, self.similarity.findData(settings.get("similarity", "moves"))))
-        self.similarity.setToolTip(self.tr("How Search tells moves alike. The shape of the move over its bar "
+        self.similarity.setToolTip(i18n.tr("How Search tells moves alike. The shape of the move over its bar "
                                            "finds a move again when it is danced again; the paper's measure "
                                            "(eigenvectors of the poses) is kept for comparison."))
         self.focus = focus_combo(self, settings.get("focus", "quick"))
-        form.addRow(self.tr("Search: music ↔ variety"), balance)
-        form.addRow(self.tr("Search: moves alike by"), self.similarity)
-        form.addRow(self.tr("Search: focus"), self.focus)
-        form.addRow(self.tr("Generate: follow the music's loudness"), self.music)
-        form.addRow(self.tr("Frame rate"), self.fps)
+        form.addRow(i18n.tr("Search: music ↔ variety"), balance)
+        form.addRow(i18n.tr("Search: moves alike by"), self.similarity)
+        form.addRow(i18n.tr("Search: focus"), self.focus)
+        form.addRow(i18n.tr("Generate: follow the music's loudness"), self.music)
+        form.addRow(i18n.tr("Frame rate"), self.fps)
         box = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel, self)
         box.accepted.connect(self.accept)
         box.rejected.connect(self.reject)
@@ -117,23 +118,30 @@ class SettingsDialog(QDialog):
                 "similarity": self.similarity.currentData(), "focus": self.focus.currentData()}
 
 
-def similarity_choices(widget) -> list[tuple[str, str]]:
-    return [("moves", widget.tr("the move's shape (recommended)")), ("eros", widget.tr("the paper's (Eros)"))]
+def similarity_choices() -> list[tuple[str, str]]:
+    return [("moves", i18n.tr("the move's shape (recommended)")), ("eros", i18n.tr("the paper's (Eros)"))]
 
 
-def focus_choices(widget) -> list[tuple[str, str]]:
+def focus_choices() -> list[tuple[str, str]]:
     """Settings ▸ Focus, in words: how fast pages narrow from variety to what you marked."""
-    return [("paper", widget.tr("slow (the paper's)")), ("gentle", widget.tr("gentle")),
-            ("quick", widget.tr("quick (recommended)")), ("instant", widget.tr("at once"))]
+    return [("paper", i18n.tr("slow (the paper's)")), ("gentle", i18n.tr("gentle")),
+            ("quick", i18n.tr("quick (recommended)")), ("instant", i18n.tr("at once"))]
+
+
+def retitle_focus(box: QComboBox) -> None:
+    """The Focus box's words again (after a language switch)."""
+    words = dict(focus_choices())
+    for i in range(box.count()):
+        box.setItemText(i, words.get(box.itemData(i), box.itemText(i)))
 
 
 def focus_combo(parent, current: str) -> QComboBox:
     """The Focus choice (Settings and the candidate panel show the same one)."""
     box = QComboBox(parent)
     box.setObjectName("focusChoice")
-    for key, text in focus_choices(parent):
+    for key, text in focus_choices():
         box.addItem(text, key)
     box.setCurrentIndex(max(0, box.findData(current)))
-    box.setToolTip(parent.tr("How fast pages narrow from variety to the moves you marked Good. "
-                             "Slow is the paper's schedule; quick found the wanted move most often in our tests."))
+    box.setToolTip(i18n.tr("How fast pages narrow from variety to the moves you marked Good. "
+                           "Slow is the paper's schedule; quick found the wanted move most often in our tests."))
     return box

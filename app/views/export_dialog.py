@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
     QWidget,
 )
+from .. import i18n
 
 # (format, extension, what the user reads in the list)
 FORMATS = [
@@ -46,16 +47,16 @@ class ExportDialog(QDialog):
         until the user has exported somewhere, then the last folder is)."""
         super().__init__(parent)
         self.settings = settings
-        self.setWindowTitle(self.tr("Export Dance"))
+        self.setWindowTitle(i18n.tr("Export Dance"))
         lay = QVBoxLayout(self)
         form = QFormLayout()
         self.format = QComboBox(self)
         for fmt, ext, label in FORMATS:
-            self.format.addItem(self.tr(label), fmt)
+            self.format.addItem(i18n.tr(label), fmt)
         names = [f for f, _, _ in FORMATS]
         last = str(settings.value(KEY + "format", "vmd"))
         self.format.setCurrentIndex(names.index(last) if last in names else 0)
-        form.addRow(self.tr("Format"), self.format)
+        form.addRow(i18n.tr("Format"), self.format)
         row = QHBoxLayout()
         self.path = QLineEdit(self)
         self.path.setMinimumWidth(380)
@@ -63,29 +64,29 @@ class ExportDialog(QDialog):
         default = suggested.parent if suggested.is_absolute() else Path.home()
         folder = str(settings.value(KEY + "folder", str(default)))
         self.path.setText(str(Path(folder) / (suggested.stem + self.extension())))
-        browse = QPushButton(self.tr("Browse…"), self)
+        browse = QPushButton(i18n.tr("Browse…"), self)
         browse.clicked.connect(self._browse)
         row.addWidget(self.path, 1)
         row.addWidget(browse)
         holder = QWidget(self)
         holder.setLayout(row)
-        form.addRow(self.tr("File"), holder)
+        form.addRow(i18n.tr("File"), holder)
         # VMD options
         self.arm_angle = QDoubleSpinBox(self)
         self.arm_angle.setRange(-10.0, 80.0)
         self.arm_angle.setSuffix("°")
         self.arm_angle.setValue(float(settings.value(KEY + "arm_angle", 37.0)))
         self.leg_ik = QComboBox(self)
-        self.leg_ik.addItem(self.tr("FK legs, IK off (default)"), "off")
-        self.leg_ik.addItem(self.tr("Bake IK targets (feet planted in MMD)"), "baked")
+        self.leg_ik.addItem(i18n.tr("FK legs, IK off (default)"), "off")
+        self.leg_ik.addItem(i18n.tr("Bake IK targets (feet planted in MMD)"), "baked")
         self.leg_ik.setCurrentIndex(1 if settings.value(KEY + "leg_ik", "off") == "baked" else 0)
         self.model = QLineEdit(self)
-        self.model.setPlaceholderText(self.tr("optional: your model's .pmx for its rest pose and leg length"))
+        self.model.setPlaceholderText(i18n.tr("optional: your model's .pmx for its rest pose and leg length"))
         self.model.setText(str(settings.value(KEY + "model", "") or ""))
-        self.mesh = QCheckBox(self.tr("Include a simple figure mesh"), self)
+        self.mesh = QCheckBox(i18n.tr("Include a simple figure mesh"), self)
         self.mesh.setChecked(str(settings.value(KEY + "mesh", "true")).lower() != "false")
-        self.vmd_rows = [(self.tr("Arm angle (A-stance)"), self.arm_angle), (self.tr("Legs"), self.leg_ik),
-                         (self.tr("MMD model"), self.model)]
+        self.vmd_rows = [(i18n.tr("Arm angle (A-stance)"), self.arm_angle), (i18n.tr("Legs"), self.leg_ik),
+                         (i18n.tr("MMD model"), self.model)]
         for label, w in self.vmd_rows:
             form.addRow(label, w)
         form.addRow("", self.mesh)
@@ -95,7 +96,7 @@ class ExportDialog(QDialog):
         self.hint.setWordWrap(True)
         lay.addWidget(self.hint)
         box = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel, self)
-        box.button(QDialogButtonBox.Ok).setText(self.tr("Export"))
+        box.button(QDialogButtonBox.Ok).setText(i18n.tr("Export"))
         box.accepted.connect(self.accept)
         box.rejected.connect(self.reject)
         lay.addWidget(box)
@@ -117,15 +118,15 @@ class ExportDialog(QDialog):
         if p.suffix.lower() != self.extension():
             self.path.setText(str(p.with_suffix(self.extension())))
         self.hint.setText({
-            "vmd": self.tr("In MMD: select your model, File ▸ Load motion data. Frame 0 is the song's start."),
-            "vrma": self.tr("For VRM avatars: load it as a VRM Animation (three-vrm, VRoid apps)."),
-            "glb": self.tr("In Blender: File ▸ Import ▸ glTF 2.0 (scene at 30 fps): an armature with the dance."),
-            "bvh": self.tr("BVH in centimetres, for motion-capture tools."),
+            "vmd": i18n.tr("In MMD: select your model, File ▸ Load motion data. Frame 0 is the song's start."),
+            "vrma": i18n.tr("For VRM avatars: load it as a VRM Animation (three-vrm, VRoid apps)."),
+            "glb": i18n.tr("In Blender: File ▸ Import ▸ glTF 2.0 (scene at 30 fps): an armature with the dance."),
+            "bvh": i18n.tr("BVH in centimetres, for motion-capture tools."),
         }[fmt])
 
     def _browse(self):
         ext = self.extension()
-        path, _ = QFileDialog.getSaveFileName(self, self.tr("Export Dance"), self.path.text(),
+        path, _ = QFileDialog.getSaveFileName(self, i18n.tr("Export Dance"), self.path.text(),
                                               f"{self.format.currentText()} (*{ext})")
         if path:
             if not Path(path).suffix:

@@ -7,6 +7,7 @@ CLI's ``furitsuke export`` and the editor's File ▸ Export call it);
 from __future__ import annotations
 
 from pathlib import Path
+from ..messages import msg
 
 FORMATS = {"bvh": ".bvh", "vmd": ".vmd", "vrma": ".vrma", "glb": ".glb"}
 """Format name -> file extension."""
@@ -35,7 +36,7 @@ def export_motion(path, motion, fmt: str, *, model=None, arm_angle=None, leg_ik:
         from ..bvh import write_bvh
 
         if progress:
-            progress.update(0.0, "BVH: writing")
+            progress.update(0.0, msg("progress.writing", "{format}: writing", format="BVH"))
         write_bvh(path, motion)
     elif fmt == "vmd":
         from .vmd import write_vmd
@@ -53,4 +54,4 @@ def export_motion(path, motion, fmt: str, *, model=None, arm_angle=None, leg_ik:
     else:
         raise ValueError(f"unknown export format {fmt!r} (one of {', '.join(FORMATS)})")
     if progress:
-        progress.update(1.0, f"{fmt.upper()} written")
+        progress.update(1.0, msg("progress.written", "{format} written", format=fmt.upper()))

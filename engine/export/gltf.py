@@ -25,6 +25,7 @@ from .. import quat
 from ..atomic import replacing
 from ..skeleton import CANONICAL, CANONICAL_HIP_HEIGHT
 from .resample import resample
+from ..messages import msg
 
 FPS = 30.0
 FLOAT, USHORT, UBYTE, UINT = 5126, 5123, 5121, 5125
@@ -201,8 +202,8 @@ def build_glb(motion, *, mesh: bool = True) -> GltfBuilder:
 def write_glb(path, motion, *, mesh: bool = True, progress=None) -> None:
     """Write canonical ``motion`` (any fps; resampled to 30) as a GLB at ``path``."""
     if progress:
-        progress.update(0.1, "GLB: building")
+        progress.update(0.1, msg("progress.building", "{format}: building", format="GLB"))
     g = build_glb(motion, mesh=mesh)
     if progress:
-        progress.update(0.8, "GLB: writing")
+        progress.update(0.8, msg("progress.writing", "{format}: writing", format="GLB"))
     g.write(path, ".glb")

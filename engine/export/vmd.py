@@ -34,6 +34,7 @@ from ..atomic import replacing
 from ..progress import Progress
 from ..vmd import BONE_RECORD, FPS, LINEAR_CURVE, SIGNATURE
 from .resample import resample
+from ..messages import msg
 
 KEYED = [mmd.CENTER, mmd.UPPER, mmd.UPPER2, mmd.LOWER, mmd.NECK, mmd.HEAD] + [
     f"{s}{b}" for s, _ in mmd.SIDES for b in ("肩", "腕", "ひじ", "手首", "足", "ひざ", "足首", "つま先")]
@@ -108,11 +109,11 @@ def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_AN
     if leg_ik not in LEG_IK_MODES:
         raise ValueError(f"leg_ik must be one of {LEG_IK_MODES}, got {leg_ik!r}")
     if progress:
-        progress.update(0.0, "VMD: retiming to 30 fps")
+        progress.update(0.0, msg("progress.vmd_retime", "VMD: retiming to 30 fps"))
     m30 = resample(motion, FPS)
     rig = rig_for(model, arm_angle)
     if progress:
-        progress.update(0.3, "VMD: mapping onto the MMD skeleton")
+        progress.update(0.3, msg("progress.vmd_mapping", "VMD: mapping onto the MMD skeleton"))
     names, frames, pos, rot = vmd_keys(m30, rig, leg_ik=leg_ik)
     F = m30.n_frames
     rec = np.zeros(len(frames), dtype=BONE_RECORD)
@@ -125,7 +126,7 @@ def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_AN
     ik = struct.pack("<IIBI", 1, 0, 1, len(IK_BONES)) + b"".join(
         _name(n, 20).ljust(20, b"\0") + bytes([ik_state]) for n in IK_BONES)
     if progress:
-        progress.update(0.8, "VMD: writing")
+        progress.update(0.8, msg("progress.writing", "{format}: writing", format="VMD"))
     header = SIGNATURE.ljust(30, b"\0") + _name(model_name, 20).ljust(20, b"\0")
     with replacing(path, suffix=".vmd") as tmp:
         with open(tmp, "wb") as f:
@@ -135,5 +136,5 @@ def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_AN
             f.write(struct.pack("<IIII", 0, 0, 0, 0))  # morph, camera, light, self-shadow
             f.write(ik)
     if progress:
-        progress.update(1.0, "VMD written")
+        progress.update(1.0, msg("progress.written", "{format} written", format="VMD"))
 

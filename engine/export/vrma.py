@@ -14,6 +14,7 @@ from __future__ import annotations
 from ..skeleton import CANONICAL
 from .gltf import FPS, GltfBuilder
 from .resample import resample
+from ..messages import msg
 
 EXTENSION = "VRMC_vrm_animation"
 SPEC_VERSION = "1.0"
@@ -46,8 +47,8 @@ def build_vrma(motion) -> GltfBuilder:
 def write_vrma(path, motion, *, progress=None) -> None:
     """Write canonical ``motion`` (any fps; resampled to 30) as a VRMA at ``path``."""
     if progress:
-        progress.update(0.1, "VRMA: building")
+        progress.update(0.1, msg("progress.building", "{format}: building", format="VRMA"))
     g = build_vrma(motion)
     if progress:
-        progress.update(0.8, "VRMA: writing")
+        progress.update(0.8, msg("progress.writing", "{format}: writing", format="VRMA"))
     g.write(path, ".vrma")

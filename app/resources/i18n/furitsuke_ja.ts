@@ -1,0 +1,1011 @@
+<?xml version="1.0" encoding="utf-8"?>
+<!DOCTYPE TS>
+<TS version="2.1" language="ja" sourcelanguage="en">
+<context>
+    <name>i18n</name>
+    <message>
+        <source>bar {bar}</source>
+        <translation>{bar} 小節目</translation>
+    </message>
+    <message>
+        <source>bars {first}–{last}</source>
+        <translation>{first}〜{last} 小節目</translation>
+    </message>
+    <message>
+        <source>Lock {bars}</source>
+        <translation>{bars}をロック</translation>
+    </message>
+    <message>
+        <source>Unlock {bars}</source>
+        <translation>{bars}のロックを解除</translation>
+    </message>
+    <message>
+        <source>Clear {bars}</source>
+        <translation>{bars}をクリア</translation>
+    </message>
+    <message>
+        <source>Search bar {bar}</source>
+        <translation>{bar} 小節目を検索</translation>
+    </message>
+    <message>
+        <source>(search {number})</source>
+        <translation>（{number} 回目の検索）</translation>
+    </message>
+    <message>
+        <source>Set bar {bar} to segment {segment}</source>
+        <translation>{bar} 小節目を {segment} に設定</translation>
+    </message>
+    <message>
+        <source>More like segment {segment} in bar {bar}</source>
+        <translation>{bar} 小節目でセグメント {segment} に似たモーションを検索</translation>
+    </message>
+    <message>
+        <source>Mark segment {segment} not like this in bar {bar}</source>
+        <translation>{bar} 小節目のセグメント {segment} に「似ていない」を付ける</translation>
+    </message>
+    <message>
+        <source>Take back not like this on segment {segment} in bar {bar}</source>
+        <translation>{bar} 小節目のセグメント {segment} の「似ていない」を外す</translation>
+    </message>
+    <message>
+        <source>Mark segment {segment} good in bar {bar}</source>
+        <translation>{bar} 小節目のモーション {segment} に「良い」を付ける</translation>
+    </message>
+    <message>
+        <source>Unmark segment {segment} in bar {bar}</source>
+        <translation>{bar} 小節目のモーション {segment} の「良い」を外す</translation>
+    </message>
+    <message>
+        <source>Generate dance</source>
+        <translation>ダンスを生成</translation>
+    </message>
+    <message>
+        <source>Change beat grid</source>
+        <translation>拍グリッドを変更</translation>
+    </message>
+    <message>
+        <source>{bpm} BPM</source>
+        <translation>{bpm} BPM</translation>
+    </message>
+    <message>
+        <source>first downbeat {seconds} s</source>
+        <translation>最初の強拍 {seconds} 秒</translation>
+    </message>
+    <message>
+        <source>Change beat grid ({change})</source>
+        <translation>拍グリッドを変更（{change}）</translation>
+    </message>
+    <message>
+        <source>Change settings</source>
+        <translation>設定を変更</translation>
+    </message>
+    <message>
+        <source>Something went wrong: {problem} (details in {log})</source>
+        <translation>問題が発生しました: {problem}（詳細は {log}）</translation>
+    </message>
+    <message>
+        <source>Restore unsaved changes?</source>
+        <translation>保存していない変更を復元しますか？</translation>
+    </message>
+    <message>
+        <source>Furitsuke did not close properly last time. Restore the unsaved changes?</source>
+        <translation>前回 Furitsuke は正しく終了しませんでした。保存していない変更を復元しますか？</translation>
+    </message>
+    <message>
+        <source>Starting…</source>
+        <translation>起動しています…</translation>
+    </message>
+    <message>
+        <source>{take}, move {index} (mirrored)</source>
+        <translation>{take}、モーション {index}（左右反転）</translation>
+    </message>
+    <message>
+        <source>{take}, move {index}</source>
+        <translation>{take}、モーション {index}</translation>
+    </message>
+    <message>
+        <source>frames {first}–{last}</source>
+        <translation>フレーム {first}〜{last}</translation>
+    </message>
+    <message>
+        <source>☆ Good</source>
+        <translation>☆ 良い</translation>
+    </message>
+    <message>
+        <source>★ Good</source>
+        <translation>★ 良い</translation>
+    </message>
+    <message>
+        <source>Mark this move as one you like; Search then finds more like it</source>
+        <translation>このモーションに「良い」の印を付けます。検索すると、これに似たモーションが見つかります</translation>
+    </message>
+    <message>
+        <source>Not like this: Search then shows fewer moves like this one</source>
+        <translation>似ていない：次の検索では、これに似たモーションを減らします</translation>
+    </message>
+    <message>
+        <source>More like this: six moves like this one, now</source>
+        <translation>これに似たもの：これに似たモーションを今すぐ 6 個表示します</translation>
+    </message>
+    <message>
+        <source>like your ★ {move}</source>
+        <translation>★ {move} に似ている</translation>
+    </message>
+    <message>
+        <source>fits this bar&apos;s loudness</source>
+        <translation>この小節の音量に合う</translation>
+    </message>
+    <message>
+        <source>something new</source>
+        <translation>新しいもの</translation>
+    </message>
+    <message>
+        <source>Search</source>
+        <translation>検索</translation>
+    </message>
+    <message>
+        <source>Show six new candidates, chosen from the ones you marked good</source>
+        <translation>「良い」を付けたモーションをもとに、新しい候補を 6 つ表示します</translation>
+    </message>
+    <message>
+        <source>Set</source>
+        <translation>決定</translation>
+    </message>
+    <message>
+        <source>Assign the selected candidate to the selected bar and lock it</source>
+        <translation>選んだ候補を選んだ小節に入れて、ロックします</translation>
+    </message>
+    <message>
+        <source>Focus</source>
+        <translation>絞り込み</translation>
+    </message>
+    <message>
+        <source>Bar {bar}</source>
+        <translation>{bar} 小節目</translation>
+    </message>
+    <message>
+        <source>Bars {first}–{last}</source>
+        <translation>{first}〜{last} 小節目</translation>
+    </message>
+    <message>
+        <source>first page</source>
+        <translation>最初の候補</translation>
+    </message>
+    <message>
+        <source>search {number}</source>
+        <translation>{number} 回目の検索</translation>
+    </message>
+    <message>
+        <source>{count} marked good</source>
+        <translation>「良い」: {count} 個</translation>
+    </message>
+    <message>
+        <source>locked</source>
+        <translation>ロック</translation>
+    </message>
+    <message>
+        <source>generated</source>
+        <translation>自動生成</translation>
+    </message>
+    <message>
+        <source>set</source>
+        <translation>決定済み</translation>
+    </message>
+    <message>
+        <source>now: {move} ({how})</source>
+        <translation>現在: {move}（{how}）</translation>
+    </message>
+    <message>
+        <source>finding candidates…</source>
+        <translation>候補を探しています…</translation>
+    </message>
+    <message>
+        <source>Open a song to start.</source>
+        <translation>まず曲を開いてください。</translation>
+    </message>
+    <message>
+        <source>Import a BVH folder to get candidate moves.</source>
+        <translation>BVH フォルダーを取り込むと、候補のモーションが出ます。</translation>
+    </message>
+    <message>
+        <source>Click a bar on the timeline to see candidates.</source>
+        <translation>タイムラインの小節をクリックすると、候補が出ます。</translation>
+    </message>
+    <message>
+        <source>Beat Grid</source>
+        <translation>拍グリッド</translation>
+    </message>
+    <message>
+        <source>Correct the bar grid when the detected beats are off. Bars then follow the new grid (undoable).</source>
+        <translation>検出した拍がずれているときに、小節の区切りを直します。小節は新しいグリッドに合わせて並び直します（元に戻せます）。</translation>
+    </message>
+    <message>
+        <source>Set tempo by hand</source>
+        <translation>テンポを手で指定</translation>
+    </message>
+    <message>
+        <source>Set first downbeat by hand</source>
+        <translation>最初の強拍を手で指定</translation>
+    </message>
+    <message>
+        <source>Project Settings</source>
+        <translation>プロジェクト設定</translation>
+    </message>
+    <message>
+        <source>Left: Search picks moves whose energy matches the bar&apos;s music. Right: Search picks varied moves, like the ones you marked Good.</source>
+        <translation>左: 小節の曲の勢いに合うモーションを検索します。右: 「良い」を付けたものに似た、さまざまなモーションを検索します。</translation>
+    </message>
+    <message>
+        <source>music</source>
+        <translation>曲</translation>
+    </message>
+    <message>
+        <source>variety</source>
+        <translation>多様さ</translation>
+    </message>
+    <message>
+        <source>How strongly Generate picks calm moves for quiet bars and lively ones for loud bars (0: only how well the moves join, the paper&apos;s method)</source>
+        <translation>生成のとき、静かな小節に落ち着いたモーション、大きな音の小節に激しいモーションをどれだけ選ぶか（0: つながりの良さだけ。論文の方法）</translation>
+    </message>
+    <message>
+        <source>How Search tells moves alike. The shape of the move over its bar finds a move again when it is danced again; the paper&apos;s measure (eigenvectors of the poses) is kept for comparison.</source>
+        <translation>検索がモーションの似かたを判断する方法です。小節を通した動きの形は、同じモーションが踊られたときにそれを見つけます。論文の尺度（ポーズの固有ベクトル）は比較のために残しています。</translation>
+    </message>
+    <message>
+        <source>Search: music ↔ variety</source>
+        <translation>検索: 曲 ↔ 多様さ</translation>
+    </message>
+    <message>
+        <source>Search: moves alike by</source>
+        <translation>検索：似かたの基準</translation>
+    </message>
+    <message>
+        <source>Search: focus</source>
+        <translation>検索：絞り込み</translation>
+    </message>
+    <message>
+        <source>Generate: follow the music&apos;s loudness</source>
+        <translation>生成: 曲の強弱に合わせる</translation>
+    </message>
+    <message>
+        <source>Frame rate</source>
+        <translation>フレームレート</translation>
+    </message>
+    <message>
+        <source>the move&apos;s shape (recommended)</source>
+        <translation>動きの形（推奨）</translation>
+    </message>
+    <message>
+        <source>the paper&apos;s (Eros)</source>
+        <translation>論文の尺度（Eros）</translation>
+    </message>
+    <message>
+        <source>slow (the paper&apos;s)</source>
+        <translation>ゆっくり（論文の方式）</translation>
+    </message>
+    <message>
+        <source>gentle</source>
+        <translation>おだやか</translation>
+    </message>
+    <message>
+        <source>quick (recommended)</source>
+        <translation>すばやく（推奨）</translation>
+    </message>
+    <message>
+        <source>at once</source>
+        <translation>すぐに</translation>
+    </message>
+    <message>
+        <source>How fast pages narrow from variety to the moves you marked Good. Slow is the paper&apos;s schedule; quick found the wanted move most often in our tests.</source>
+        <translation>候補が多様なものから「良い」を付けたモーションへどれだけ早く絞り込まれるか。ゆっくりは論文の方式、すばやくは私たちのテストで目的のモーションを最もよく見つけました。</translation>
+    </message>
+    <message>
+        <source>Click a bar, press Search. Drop your own BVH folder and song onto the window to use your own.</source>
+        <translation>小節をクリックして「検索」を押してください。自分の BVH フォルダーや曲をウィンドウにドロップすると、それを使えます。</translation>
+    </message>
+    <message>
+        <source>Click to hide</source>
+        <translation>クリックで閉じる</translation>
+    </message>
+    <message>
+        <source>Candidates</source>
+        <translation>候補</translation>
+    </message>
+    <message>
+        <source>Timeline</source>
+        <translation>タイムライン</translation>
+    </message>
+    <message>
+        <source>&amp;New Project</source>
+        <translation>新規プロジェクト(&amp;N)</translation>
+    </message>
+    <message>
+        <source>&amp;Open Project…</source>
+        <translation>プロジェクトを開く(&amp;O)…</translation>
+    </message>
+    <message>
+        <source>&amp;Save</source>
+        <translation>保存(&amp;S)</translation>
+    </message>
+    <message>
+        <source>Save &amp;As…</source>
+        <translation>名前を付けて保存(&amp;A)…</translation>
+    </message>
+    <message>
+        <source>Open &amp;Song…</source>
+        <translation>曲を開く(&amp;S)…</translation>
+    </message>
+    <message>
+        <source>&amp;Import BVH Folder…</source>
+        <translation>BVH フォルダーを取り込む(&amp;I)…</translation>
+    </message>
+    <message>
+        <source>&amp;Quit</source>
+        <translation>終了(&amp;Q)</translation>
+    </message>
+    <message>
+        <source>&amp;Undo</source>
+        <translation>元に戻す(&amp;U)</translation>
+    </message>
+    <message>
+        <source>&amp;Redo</source>
+        <translation>やり直し(&amp;R)</translation>
+    </message>
+    <message>
+        <source>Undo</source>
+        <translation>元に戻す</translation>
+    </message>
+    <message>
+        <source>&amp;Export…</source>
+        <translation>書き出し(&amp;E)…</translation>
+    </message>
+    <message>
+        <source>Redo</source>
+        <translation>やり直し</translation>
+    </message>
+    <message>
+        <source>&amp;Clear Bar</source>
+        <translation>小節をクリア(&amp;C)</translation>
+    </message>
+    <message>
+        <source>&amp;Lock Bar</source>
+        <translation>小節をロック(&amp;L)</translation>
+    </message>
+    <message>
+        <source>U&amp;nlock Bar</source>
+        <translation>小節のロックを解除(&amp;N)</translation>
+    </message>
+    <message>
+        <source>&amp;Beat Grid…</source>
+        <translation>拍グリッド(&amp;B)…</translation>
+    </message>
+    <message>
+        <source>Project &amp;Settings…</source>
+        <translation>プロジェクト設定(&amp;S)…</translation>
+    </message>
+    <message>
+        <source>&amp;Play / Pause</source>
+        <translation>再生 / 一時停止(&amp;P)</translation>
+    </message>
+    <message>
+        <source>Play Selected &amp;Bars in a Loop</source>
+        <translation>選んだ小節をループ再生(&amp;B)</translation>
+    </message>
+    <message>
+        <source>Loop Bar</source>
+        <translation>小節ループ</translation>
+    </message>
+    <message>
+        <source>Mark Candidate {number} Good</source>
+        <translation>候補 {number} に「良い」を付ける</translation>
+    </message>
+    <message>
+        <source>Select Candidate {number}</source>
+        <translation>候補 {number} を選ぶ</translation>
+    </message>
+    <message>
+        <source>&amp;More Like This Bar&apos;s Move</source>
+        <translation>この小節のモーションに似たものを検索(&amp;M)</translation>
+    </message>
+    <message>
+        <source>More Like the Move &amp;Playing Now</source>
+        <translation>再生中のモーションに似たものを検索(&amp;P)</translation>
+    </message>
+    <message>
+        <source>&amp;Search</source>
+        <translation>検索(&amp;S)</translation>
+    </message>
+    <message>
+        <source>S&amp;et</source>
+        <translation>決定(&amp;E)</translation>
+    </message>
+    <message>
+        <source>&amp;Generate</source>
+        <translation>生成(&amp;G)</translation>
+    </message>
+    <message>
+        <source>Cancel Job</source>
+        <translation>処理を中止</translation>
+    </message>
+    <message>
+        <source>Undo {action}</source>
+        <translation>元に戻す: {action}</translation>
+    </message>
+    <message>
+        <source>Redo {action}</source>
+        <translation>やり直し: {action}</translation>
+    </message>
+    <message>
+        <source>&amp;File</source>
+        <translation>ファイル(&amp;F)</translation>
+    </message>
+    <message>
+        <source>Recent &amp;Projects</source>
+        <translation>最近使ったプロジェクト(&amp;P)</translation>
+    </message>
+    <message>
+        <source>&amp;Edit</source>
+        <translation>編集(&amp;E)</translation>
+    </message>
+    <message>
+        <source>&amp;Play</source>
+        <translation>再生(&amp;P)</translation>
+    </message>
+    <message>
+        <source>&amp;Candidates</source>
+        <translation>候補(&amp;C)</translation>
+    </message>
+    <message>
+        <source>&amp;View</source>
+        <translation>表示(&amp;V)</translation>
+    </message>
+    <message>
+        <source>&amp;Help</source>
+        <translation>ヘルプ(&amp;H)</translation>
+    </message>
+    <message>
+        <source>&amp;Getting Started</source>
+        <translation>はじめに(&amp;G)</translation>
+    </message>
+    <message>
+        <source>&amp;Keyboard Shortcuts</source>
+        <translation>キーボードショートカット(&amp;K)</translation>
+    </message>
+    <message>
+        <source>&amp;Where Your Data Lives</source>
+        <translation>データの置き場所(&amp;W)</translation>
+    </message>
+    <message>
+        <source>Main</source>
+        <translation>メイン</translation>
+    </message>
+    <message>
+        <source>Cancel</source>
+        <translation>キャンセル</translation>
+    </message>
+    <message>
+        <source>Demo</source>
+        <translation>デモ</translation>
+    </message>
+    <message>
+        <source>Untitled</source>
+        <translation>無題</translation>
+    </message>
+    <message>
+        <source>Un&amp;lock Bar</source>
+        <translation>小節のロックを解除(&amp;L)</translation>
+    </message>
+    <message>
+        <source>Press Generate to see the whole dance</source>
+        <translation>「生成」を押すと、ダンス全体を見られます</translation>
+    </message>
+    <message>
+        <source>  bar {bar}</source>
+        <translation>  {bar} 小節目</translation>
+    </message>
+    <message>
+        <source>&amp;Pause</source>
+        <translation>一時停止(&amp;P)</translation>
+    </message>
+    <message>
+        <source>▶  Play the demo</source>
+        <translation>▶  デモを再生</translation>
+    </message>
+    <message>
+        <source>&amp;Undo {action}</source>
+        <translation>元に戻す(&amp;U): {action}</translation>
+    </message>
+    <message>
+        <source>&amp;Redo {action}</source>
+        <translation>やり直し(&amp;R): {action}</translation>
+    </message>
+    <message>
+        <source>&amp;Language</source>
+        <translation>言語(&amp;L)</translation>
+    </message>
+    <message>
+        <source>No audio output: playing on a silent clock</source>
+        <translation>音声を出力できません: 音なしで再生しています</translation>
+    </message>
+    <message>
+        <source>Unknown error</source>
+        <translation>不明なエラー</translation>
+    </message>
+    <message>
+        <source>Furitsuke</source>
+        <translation>Furitsuke</translation>
+    </message>
+    <message>
+        <source>Audio (*.wav *.flac *.ogg *.mp3 *.oga *.aiff *.aif *.m4a);;All files (*)</source>
+        <translation>音声 (*.wav *.flac *.ogg *.mp3 *.oga *.aiff *.aif *.m4a);;すべてのファイル (*)</translation>
+    </message>
+    <message>
+        <source>Motion libraries (*.sqlite *.db);;All files (*)</source>
+        <translation>モーションライブラリ (*.sqlite *.db);;すべてのファイル (*)</translation>
+    </message>
+    <message>
+        <source>Locate {name}…</source>
+        <translation>{name} の場所を指定…</translation>
+    </message>
+    <message>
+        <source>{path}: not found (or not a file)</source>
+        <translation>{path}: 見つかりません（またはファイルではありません）</translation>
+    </message>
+    <message>
+        <source>Every candidate of this bar has been shown.</source>
+        <translation>この小節の候補はすべて表示しました。</translation>
+    </message>
+    <message>
+        <source>Searching</source>
+        <translation>検索中</translation>
+    </message>
+    <message>
+        <source>Finding candidates</source>
+        <translation>候補を探しています</translation>
+    </message>
+    <message>
+        <source>Set bars {first}–{last} to {move}</source>
+        <translation>{first}〜{last} 小節目を {move} に設定</translation>
+    </message>
+    <message>
+        <source>Open a song and a library with moves before generating.</source>
+        <translation>生成する前に、曲とモーションの入ったライブラリを開いてください。</translation>
+    </message>
+    <message>
+        <source>The bars or settings changed while generating; press Generate again.</source>
+        <translation>生成中に小節か設定が変わりました。もう一度「生成」を押してください。</translation>
+    </message>
+    <message>
+        <source>Generating</source>
+        <translation>生成中</translation>
+    </message>
+    <message>
+        <source>Generate cancelled</source>
+        <translation>生成を中止しました</translation>
+    </message>
+    <message>
+        <source>Open Project</source>
+        <translation>プロジェクトを開く</translation>
+    </message>
+    <message>
+        <source>Furitsuke projects (*.furitsuke *.json)</source>
+        <translation>Furitsuke プロジェクト (*.furitsuke *.json)</translation>
+    </message>
+    <message>
+        <source>Open Song</source>
+        <translation>曲を開く</translation>
+    </message>
+    <message>
+        <source>Audio (*.wav *.flac *.ogg *.mp3)</source>
+        <translation>音声 (*.wav *.flac *.ogg *.mp3)</translation>
+    </message>
+    <message>
+        <source>Import BVH Folder</source>
+        <translation>BVH フォルダーを取り込む</translation>
+    </message>
+    <message>
+        <source>Nothing to export yet: press Generate first.</source>
+        <translation>まだ書き出すものがありません。先に「生成」を押してください。</translation>
+    </message>
+    <message>
+        <source>(none)</source>
+        <translation>（なし）</translation>
+    </message>
+    <message>
+        <source>Save changes to this project first?</source>
+        <translation>先にこのプロジェクトの変更を保存しますか？</translation>
+    </message>
+    <message>
+        <source>{path}: not a project, song (wav/flac/ogg/mp3) or BVH file/folder</source>
+        <translation>{path}: プロジェクト、曲（wav/flac/ogg/mp3）、BVH ファイル・フォルダーのどれでもありません</translation>
+    </message>
+    <message numerus="yes">
+        <source>{song}: %n bars at {bpm} BPM</source>
+        <translation>
+            <numerusform>{song}: %n 小節、テンポ {bpm} BPM</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source>Analysing {name}</source>
+        <translation>{name} を解析中</translation>
+    </message>
+    <message>
+        <source>Your moves go into your own library: {path}</source>
+        <translation>取り込んだモーションは自分のライブラリに入ります: {path}</translation>
+    </message>
+    <message>
+        <source>Importing motions</source>
+        <translation>モーションを取り込み中</translation>
+    </message>
+    <message>
+        <source>Exported {path}</source>
+        <translation>{path} に書き出しました</translation>
+    </message>
+    <message>
+        <source>Save Project</source>
+        <translation>プロジェクトを保存</translation>
+    </message>
+    <message>
+        <source>Furitsuke projects (*.furitsuke)</source>
+        <translation>Furitsuke プロジェクト (*.furitsuke)</translation>
+    </message>
+    <message>
+        <source>Saved {path}</source>
+        <translation>{path} に保存しました</translation>
+    </message>
+    <message>
+        <source>{path}: the project&apos;s motion library was not found</source>
+        <translation>{path}: プロジェクトのモーションライブラリが見つかりません</translation>
+    </message>
+    <message>
+        <source>{path}: the project&apos;s song was not found</source>
+        <translation>{path}: プロジェクトの曲が見つかりません</translation>
+    </message>
+    <message>
+        <source>The song file {name} has changed since the project was saved; bars may not match the music any more.</source>
+        <translation>曲のファイル {name} は、プロジェクトを保存した後に変更されています。小節が曲と合わなくなっているかもしれません。</translation>
+    </message>
+    <message>
+        <source>Found the moved files; save the project to remember where they are.</source>
+        <translation>移動したファイルが見つかりました。新しい場所を覚えさせるには、プロジェクトを保存してください。</translation>
+    </message>
+    <message>
+        <source>Opening {name}</source>
+        <translation>{name} を開いています</translation>
+    </message>
+    <message>
+        <source>Open the last autosave?</source>
+        <translation>最後の自動保存を開きますか？</translation>
+    </message>
+    <message>
+        <source>{problem}. Open the project&apos;s last autosave ({when}) instead? The damaged file is left as it is.</source>
+        <translation>{problem}。代わりにこのプロジェクトの最後の自動保存（{when}）を開きますか？ 壊れたファイルはそのまま残します。</translation>
+    </message>
+    <message>
+        <source>Open the Autosave</source>
+        <translation>自動保存を開く</translation>
+    </message>
+    <message numerus="yes">
+        <source>Rebuild from %n source files</source>
+        <translation>
+            <numerusform>元の %n 個のファイルから再構築</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source>Retry</source>
+        <translation>再試行</translation>
+    </message>
+    <message numerus="yes">
+        <source>Rebuilding imports its %n BVH files again into a new library; the old file is kept beside it.</source>
+        <translation>
+            <numerusform>再構築では、%n 個の BVH ファイルを新しいライブラリにもう一度取り込みます。古いファイルは隣に残します。</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source>Motion library cannot be opened</source>
+        <translation>モーションライブラリを開けません</translation>
+    </message>
+    <message numerus="yes">
+        <source>Rebuilt the library {name} from %n files</source>
+        <translation>
+            <numerusform>ライブラリ {name} を %n 個のファイルから再構築しました</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source>; the old file is kept as {name}</source>
+        <translation>。古いファイルは {name} として残してあります</translation>
+    </message>
+    <message numerus="yes">
+        <source>The rebuilt library lacks %n files, e.g. {example}</source>
+        <translation>
+            <numerusform>再構築したライブラリには %n 個のファイルが入っていません。例: {example}</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source>Rebuilding {name}</source>
+        <translation>{name} を再構築中</translation>
+    </message>
+    <message>
+        <source>Rebuild cancelled; the library was left as it was</source>
+        <translation>再構築を中止しました。ライブラリは元のままです</translation>
+    </message>
+    <message>
+        <source>Rebuilding the dance</source>
+        <translation>ダンスを作り直しています</translation>
+    </message>
+    <message>
+        <source>Exporting {name}</source>
+        <translation>{name} を書き出し中</translation>
+    </message>
+    <message>
+        <source>Preparing the demo…</source>
+        <translation>デモを準備しています…</translation>
+    </message>
+    <message>
+        <source>time (s): click to move the play head</source>
+        <translation>時間（秒）: クリックで再生位置を移動</translation>
+    </message>
+    <message>
+        <source>Click a bar to select it, shift-click for a range; click the waveform or the time ruler to move the play head; wheel or +/- to zoom, the scrollbar or a drag to scroll; drag the yellow dashed line to move the bar grid</source>
+        <translation>小節をクリックで選択、Shift+クリックで範囲選択。波形か時間の目盛りをクリックで再生位置を移動。ホイールか +/- でズーム、スクロールバーかドラッグでスクロール。黄色の破線をドラッグで小節グリッドを移動</translation>
+    </message>
+    <message>
+        <source>Fit song</source>
+        <translation>曲全体</translation>
+    </message>
+    <message>
+        <source>Show the whole song</source>
+        <translation>曲全体を表示</translation>
+    </message>
+    <message>
+        <source>First downbeat: drag to move the bar grid</source>
+        <translation>最初の強拍: ドラッグで小節グリッドを移動</translation>
+    </message>
+    <message>
+        <source>empty</source>
+        <translation>空き</translation>
+    </message>
+    <message>
+        <source>set and locked</source>
+        <translation>決定・ロック</translation>
+    </message>
+    <message>
+        <source>set, unlocked</source>
+        <translation>決定・ロックなし</translation>
+    </message>
+    <message>
+        <source>{move} mirrored</source>
+        <translation>{move} 左右反転</translation>
+    </message>
+    <message>
+        <source>Export Dance</source>
+        <translation>ダンスを書き出す</translation>
+    </message>
+    <message>
+        <source>Format</source>
+        <translation>形式</translation>
+    </message>
+    <message>
+        <source>Browse…</source>
+        <translation>参照…</translation>
+    </message>
+    <message>
+        <source>File</source>
+        <translation>ファイル</translation>
+    </message>
+    <message>
+        <source>FK legs, IK off (default)</source>
+        <translation>脚は FK、IK オフ（既定）</translation>
+    </message>
+    <message>
+        <source>Bake IK targets (feet planted in MMD)</source>
+        <translation>IK ターゲットを焼き込む（MMD で足が接地）</translation>
+    </message>
+    <message>
+        <source>optional: your model&apos;s .pmx for its rest pose and leg length</source>
+        <translation>任意: 基本姿勢と脚の長さを読むモデルの .pmx</translation>
+    </message>
+    <message>
+        <source>Include a simple figure mesh</source>
+        <translation>簡単な人形のメッシュを入れる</translation>
+    </message>
+    <message>
+        <source>Arm angle (A-stance)</source>
+        <translation>腕の角度（A スタンス）</translation>
+    </message>
+    <message>
+        <source>Legs</source>
+        <translation>脚</translation>
+    </message>
+    <message>
+        <source>MMD model</source>
+        <translation>MMD モデル</translation>
+    </message>
+    <message>
+        <source>Export</source>
+        <translation>書き出し</translation>
+    </message>
+    <message>
+        <source>In MMD: select your model, File ▸ Load motion data. Frame 0 is the song&apos;s start.</source>
+        <translation>MMD では、モデルを選んで ファイル ▸ モーションデータ読込 で開きます。フレーム 0 が曲の先頭です。</translation>
+    </message>
+    <message>
+        <source>For VRM avatars: load it as a VRM Animation (three-vrm, VRoid apps).</source>
+        <translation>VRM アバター向け: VRM アニメーションとして読み込みます（three-vrm、VRoid のアプリ）。</translation>
+    </message>
+    <message>
+        <source>In Blender: File ▸ Import ▸ glTF 2.0 (scene at 30 fps): an armature with the dance.</source>
+        <translation>Blender では ファイル ▸ インポート ▸ glTF 2.0（シーンは 30 fps）: ダンス付きのアーマチュアになります。</translation>
+    </message>
+    <message>
+        <source>BVH in centimetres, for motion-capture tools.</source>
+        <translation>センチメートル単位の BVH。モーションキャプチャーのツール向けです。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Open a song&lt;/b&gt; (File ▸ Open Song…, or drop it on the window). Its beats and 4-beat bars appear on the timeline; Edit ▸ Beat Grid… corrects the tempo or the first downbeat. Drop a folder of BVH files on the window to add your own moves.</source>
+        <translation>&lt;b&gt;曲を開く&lt;/b&gt;（ファイル ▸ 曲を開く…、またはウィンドウにドロップ）。タイムラインに拍と 4 拍ごとの小節が並びます。編集 ▸ 拍グリッド… でテンポや最初の強拍を直せます。BVH ファイルの入ったフォルダーをウィンドウにドロップすると、自分のモーションを追加できます。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Click a bar&lt;/b&gt; on the timeline&apos;s bar strip. Six candidate moves loop in the previews, in time with that bar&apos;s music.</source>
+        <translation>タイムラインの小節の帯で&lt;b&gt;小節をクリック&lt;/b&gt;します。6 つの候補モーションが、その小節の曲に合わせてプレビューでループします。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Mark the ones you like ☆ Good and press Search&lt;/b&gt;: six new candidates follow your taste. Repeat until one is right, click it and press &lt;b&gt;Set&lt;/b&gt;: the bar gets that move and is locked.</source>
+        <translation>&lt;b&gt;気に入ったものに ☆ 良い を付けて「検索」&lt;/b&gt;: 好みに合わせた新しい 6 つの候補が出ます。気に入るものが出るまで繰り返し、それをクリックして&lt;b&gt;「決定」&lt;/b&gt;を押すと、その小節にモーションが入ってロックされます。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Press Generate&lt;/b&gt;: every bar you did not lock is filled with moves that join smoothly and match the music&apos;s loudness.</source>
+        <translation>&lt;b&gt;「生成」を押す&lt;/b&gt;: ロックしていない小節が、なめらかにつながり曲の強弱に合うモーションで埋まります。</translation>
+    </message>
+    <message>
+        <source>&lt;b&gt;Watch it&lt;/b&gt; (Space plays and pauses; click the waveform or the time ruler to jump there), lock the bars you like, search the others again, Generate again. Everything can be undone. &lt;b&gt;Save&lt;/b&gt; the project and &lt;b&gt;Export BVH&lt;/b&gt; for your 3D program.</source>
+        <translation>&lt;b&gt;見る&lt;/b&gt;（Space で再生 / 一時停止、波形か時間の目盛りをクリックでその位置へ）。気に入った小節をロックし、ほかを検索し直して、もう一度生成します。どの操作も元に戻せます。プロジェクトを&lt;b&gt;保存&lt;/b&gt;し、3D ソフト用に&lt;b&gt;書き出し&lt;/b&gt;ます。</translation>
+    </message>
+    <message>
+        <source>Select the previous / next bar</source>
+        <translation>前 / 次の小節を選ぶ</translation>
+    </message>
+    <message>
+        <source>← / → on the timeline</source>
+        <translation>タイムラインで ← / →</translation>
+    </message>
+    <message>
+        <source>Extend the selection</source>
+        <translation>選択を広げる</translation>
+    </message>
+    <message>
+        <source>Shift+click or Shift+← / →</source>
+        <translation>Shift+クリック または Shift+← / →</translation>
+    </message>
+    <message>
+        <source>Zoom the timeline</source>
+        <translation>タイムラインをズーム</translation>
+    </message>
+    <message>
+        <source>+ / − or the mouse wheel</source>
+        <translation>+ / − またはマウスホイール</translation>
+    </message>
+    <message>
+        <source>Frame the dancer</source>
+        <translation>ダンサーを画面に収める</translation>
+    </message>
+    <message>
+        <source>F or double-click in the view</source>
+        <translation>F、またはビューをダブルクリック</translation>
+    </message>
+    <message>
+        <source>your data folder (set FURITSUKE_HOME to move it)</source>
+        <translation>データフォルダー（FURITSUKE_HOME で場所を変えられます）</translation>
+    </message>
+    <message>
+        <source>your motion library: the moves you imported</source>
+        <translation>モーションライブラリ: 取り込んだモーション</translation>
+    </message>
+    <message>
+        <source>the built-in demo, made on first start</source>
+        <translation>内蔵デモ（初回起動時に作られます）</translation>
+    </message>
+    <message>
+        <source>song analyses, so a song opens at once the second time</source>
+        <translation>曲の解析結果（2 回目からはすぐ開きます）</translation>
+    </message>
+    <message>
+        <source>unsaved changes, offered back after a crash</source>
+        <translation>保存していない変更（異常終了の後に復元を提案します）</translation>
+    </message>
+    <message>
+        <source>a copy of each project as last saved</source>
+        <translation>各プロジェクトの最後に保存した時点のコピー</translation>
+    </message>
+    <message>
+        <source>what went wrong, for bug reports</source>
+        <translation>問題の記録（不具合の報告用）</translation>
+    </message>
+    <message>
+        <source>Projects (.furitsuke) and exported dances go wherever you save them. Deleting the data folder resets Furitsuke; the demo comes back on the next start.</source>
+        <translation>プロジェクト（.furitsuke）と書き出したダンスは、保存した場所に置かれます。データフォルダーを消すと Furitsuke は初期状態に戻り、デモは次の起動で作り直されます。</translation>
+    </message>
+    <message>
+        <source>Furitsuke Help</source>
+        <translation>Furitsuke ヘルプ</translation>
+    </message>
+    <message>
+        <source>Workflow</source>
+        <translation>作業の流れ</translation>
+    </message>
+    <message>
+        <source>Shortcuts</source>
+        <translation>ショートカット</translation>
+    </message>
+    <message>
+        <source>Your data</source>
+        <translation>データの置き場所</translation>
+    </message>
+    <message numerus="yes">
+        <source>%n places</source>
+        <translation>
+            <numerusform>%n か所</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source>No BVH files found in {where}</source>
+        <translation>{where} に BVH ファイルが見つかりません</translation>
+    </message>
+    <message numerus="yes">
+        <source>Imported {done} of %n files; the library has {moves} moves</source>
+        <translation>
+            <numerusform>%n 個のうち {done} 個のファイルを取り込みました。ライブラリのモーションは {moves} 個です</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source> ({count} already there)</source>
+        <translation>（{count} 個は取り込み済み）</translation>
+    </message>
+    <message>
+        <source>; {count} refused</source>
+        <translation>。{count} 個は取り込めませんでした</translation>
+    </message>
+    <message>
+        <source>Import</source>
+        <translation>取り込み</translation>
+    </message>
+    <message>
+        <source>Furitsuke imports motion-capture files ending in .bvh, in the folder and every folder inside it. Pick the folder that holds them.</source>
+        <translation>Furitsuke が取り込むのは、フォルダーとその中のすべてのフォルダーにある .bvh のモーションキャプチャーファイルです。それらが入ったフォルダーを選んでください。</translation>
+    </message>
+    <message>
+        <source>The refused files were not changed. Each line says why:</source>
+        <translation>取り込めなかったファイルは変更していません。理由は各行のとおりです:</translation>
+    </message>
+    <message>
+        <source>Why it was refused</source>
+        <translation>取り込めなかった理由</translation>
+    </message>
+    <message>
+        <source>OpenGL unavailable: {reason}</source>
+        <translation>OpenGL を使えません: {reason}</translation>
+    </message>
+    <message>
+        <source>not initialised</source>
+        <translation>初期化されていません</translation>
+    </message>
+    <message>
+        <source>smooth</source>
+        <translation>なめらか</translation>
+    </message>
+    <message>
+        <source>{count} abrupt</source>
+        <translation>急なつなぎ {count} か所</translation>
+    </message>
+    <message>
+        <source>mostly smooth</source>
+        <translation>ほぼなめらか</translation>
+    </message>
+    <message numerus="yes">
+        <source>Generated %n bars (joins: {joins})</source>
+        <translation>
+            <numerusform>%n 小節を生成しました（つなぎ: {joins}）</numerusform>
+        </translation>
+    </message>
+</context>
+</TS>
