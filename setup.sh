@@ -19,7 +19,7 @@ APT_PACKAGES=(
     libgl1 libgl1-mesa-dri libegl1 libopengl0 libglx-mesa0
     libxkbcommon-x11-0 libxcb-icccm4 libxcb-image0 libxcb-keysyms1 libxcb-randr0
     libxcb-render-util0 libxcb-shape0 libxcb-xinerama0 libxcb-xkb1 libxcb-cursor0
-    libfontconfig1 libdbus-1-3
+    libfontconfig1 libdbus-1-3 fonts-noto-cjk
     libportaudio2 libsndfile1
 )
 if [ "$what" = test ]; then

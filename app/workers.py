@@ -20,6 +20,7 @@ from PySide6.QtCore import QEventLoop, QObject, QRunnable, QThreadPool, QTimer, 
 
 from engine.errors import Cancelled, FuritsukeError
 from engine.progress import Progress
+from . import engine_text
 
 
 class _Signals(QObject):
@@ -42,7 +43,8 @@ class _SignalProgress(Progress):
         now = time.monotonic()
         if now - self._last > 0.05 or self.fraction >= 1.0:
             self._last = now
-            self._signals.progress.emit(self.fraction, self.message)
+            # said here, in the editor's language: a signal carries plain text
+            self._signals.progress.emit(self.fraction, engine_text.text(self.message))
 
 
 class Job(QRunnable):
@@ -66,9 +68,9 @@ class Job(QRunnable):
             self.signals.cancelled.emit()
             return
         except FuritsukeError as err:
-            self.error = str(err)
+            self.error = engine_text.error_text(err)
             self.finished.set()
-            self.signals.failed.emit(str(err), "")
+            self.signals.failed.emit(self.error, "")
             return
         except Exception as err:  # a bug: short message for the user, traceback for the log
             self.error = f"{type(err).__name__}: {err}"
@@ -104,8 +106,17 @@ class JobManager(QObject):
     def busy(self) -> bool:
         return bool(self.jobs)
 
-    def start(self, title: str, fn, on_done=None, on_error=None, on_cancel=None) -> Job:
+    def start(self, title: str, fn, on_done=None, on_error=None, on_cancel=None, *,
+              valid_while: Optional[Callable[[], object]] = None, on_stale=None) -> Job:
+        """Run ``fn(progress)`` on a worker; ``on_done(result)`` on the GUI thread.
+
+        ``valid_while()`` (e.g. ``lambda: model.revision("song", "library")``) is
+        read when the job starts and again when it is done: if it changed, the
+        result no longer fits what it was computed from and ``on_stale()`` is
+        called instead of ``on_done`` (the one place stale results are dropped).
+        """
         job = Job(title, fn)
+        started_at = valid_while() if valid_while is not None else None
 
         def finish():
             if job in self.jobs:
@@ -114,7 +125,10 @@ class JobManager(QObject):
 
         def done(result):
             try:
-                if on_done is not None:
+                if valid_while is not None and valid_while() != started_at:
+                    if on_stale is not None:
+                        on_stale()
+                elif on_done is not None:
                     on_done(result)
             finally:
                 finish()

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .messages import msg
 
 FORMAT = "furitsuke-beat-grid"
 VERSION = 1
@@ -157,15 +158,16 @@ def apply_grid(song, grid: dict | None):
     try:
         beats, first = apply_edits(base.beats, first, edits, base.duration)
     except (ValueError, KeyError, TypeError) as err:
-        raise InputError(getattr(song, "path", None), f"beat grid edit does not apply: {err}") from None
+        raise InputError(getattr(song, "path", None), msg("grid.edit", "beat grid edit does not apply: {error}",
+                                                         error=err)) from None
     settings = dict(base.settings, edits=len(edits))
     return base.with_beats(beats, first, settings)
 
 
 def check_grid(d, path=None) -> dict:
     """A grid dict after a shape check; ``InputError`` naming ``path`` otherwise."""
-    def bad(msg):
-        raise InputError(path, f"not a beat grid file: {msg}")
+    def bad(why):
+        raise InputError(path, msg("grid.bad", "not a beat grid file: {why}", why=why))
 
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         bad(f"it needs \"format\": \"{FORMAT}\"")
@@ -216,7 +218,7 @@ def load_grid(path) -> dict:
     try:
         d = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as err:
-        raise InputError(path, f"cannot read: {err.strerror or err}") from None
+        raise InputError(path, msg("file.cannot_read", "cannot read: {reason}", reason=err.strerror or err)) from None
     except (ValueError, UnicodeDecodeError) as err:
-        raise InputError(path, f"not a beat grid file (not JSON: {err})") from None
+        raise InputError(path, msg("grid.not_json", "not a beat grid file (not JSON: {error})", error=err)) from None
     return check_grid(d, path)

@@ -65,6 +65,7 @@ import numpy as np
 
 from dataclasses import dataclass
 
+from .messages import msg
 from .errors import InputError
 from .similarity import DEFAULT_MEASURE, MEASURES, similarity_matrix, similarity_rows
 
@@ -468,11 +469,12 @@ class SearchSession:
         Eros and focus, which is what made it. ``InputError`` if the data is
         not a session or names segments the library does not have."""
         if not isinstance(d, dict) or d.get("format") != FORMAT:
-            raise InputError(None, "search session: not a furitsuke search session")
+            raise InputError(None, msg("session.not_session", "search session: not a furitsuke search session"))
         version = d.get("schema_version")
         if not isinstance(version, int) or isinstance(version, bool) or version > SCHEMA_VERSION:
-            raise InputError(None, f"search session: schema version {version!r} is newer than this program "
-                                   f"understands ({SCHEMA_VERSION})")
+            raise InputError(None, msg("session.newer", "search session: schema version {version} is newer than "
+                                       "this program understands ({ours})", version=repr(version),
+                                       ours=SCHEMA_VERSION))
         if version < 2:
             d = dict(d, measure="eros", focus="paper", bad=[])
         try:
@@ -494,9 +496,10 @@ class SearchSession:
             s.tau = float(d["tau"])
             s._recompute_reasons()
         except KeyError as err:
-            raise InputError(None, f"search session: missing or unknown entry {err}") from None
+            raise InputError(None, msg("session.missing", "search session: missing or unknown entry {entry}",
+                                       entry=err)) from None
         except (TypeError, ValueError) as err:
-            raise InputError(None, f"search session: {err}") from None
+            raise InputError(None, msg("session.bad", "search session: {reason}", reason=err)) from None
         try:
             consistent = (s.shown == [int(i) for i in d.get("shown", s.shown)]
                           and s.good == [int(i) for i in d.get("good", s.good)]
@@ -505,7 +508,8 @@ class SearchSession:
         except (TypeError, ValueError):
             consistent = False
         if not consistent:
-            raise InputError(None, "search session: shown/good/pages disagree with its history")
+            raise InputError(None, msg("session.inconsistent", "search session: shown/good/pages disagree with "
+                                   "its history"))
         return s
 
     def _recompute_reasons(self) -> None:

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from . import mmd, quat
+from .messages import msg
 from .errors import InputError
 from .skeleton import J
 
@@ -134,41 +135,43 @@ def read_vmd(path) -> VmdData:
     p = Path(path)
     try:
         if p.is_dir():
-            raise InputError(path, "is a folder, not a VMD file")
+            raise InputError(path, msg("vmd.folder", "is a folder, not a VMD file"))
         if p.stat().st_size > MAX_FILE_BYTES:
-            raise InputError(path, "too large for a VMD motion (over 1 GiB)")
+            raise InputError(path, msg("vmd.too_large", "too large for a VMD motion (over 1 GiB)"))
         data = p.read_bytes()
     except FileNotFoundError:
-        raise InputError(path, "no such file") from None
+        raise InputError(path, msg("vmd.not_found", "no such file")) from None
     except InputError:
         raise
     except OSError as err:
-        raise InputError(path, f"cannot be read: {err.strerror or err}") from None
+        raise InputError(path, msg("vmd.cannot_read", "cannot be read: {reason}",
+                                   reason=err.strerror or err)) from None
     return parse_vmd(data, path)
 
 
 def parse_vmd(data: bytes, path=None) -> VmdData:
     """:func:`read_vmd` on bytes already read."""
     if not data:
-        raise InputError(path, "the file is empty")
+        raise InputError(path, msg("vmd.empty", "the file is empty"))
     if data[:len(SIGNATURE)] == SIGNATURE:
         name_len = 20
     elif data[:len(SIGNATURE_OLD)] == SIGNATURE_OLD:
         name_len = 10
     else:
-        raise InputError(path, "not a VMD file (it does not start with 'Vocaloid Motion Data')")
+        raise InputError(path, msg("vmd.signature", "not a VMD file (it does not start with 'Vocaloid Motion Data')"))
     pos = 30 + name_len
     if len(data) < pos + 4:
-        raise InputError(path, "truncated VMD: it ends inside the header, before any bone keys")
+        raise InputError(path, msg("vmd.header_cut", "truncated VMD: it ends inside the header, before any bone keys"))
     warnings: list[str] = []
     model, ok = _decode(data[30:pos])
     n = int.from_bytes(data[pos:pos + 4], "little")
     pos += 4
     room = (len(data) - pos) // BONE_RECORD.itemsize
     if n > room:
-        raise InputError(path, f"truncated VMD: the header counts {n} bone keys but the file holds only {room}")
+        raise InputError(path, msg("vmd.bones_cut", "truncated VMD: the header counts {count} bone keys but the file "
+                                   "holds only {room}", count=n, room=room))
     if n == 0:
-        raise InputError(path, "has no bone keys (a facial, camera or light motion, not a dance)")
+        raise InputError(path, msg("vmd.no_bones", "has no bone keys (a facial, camera or light motion, not a dance)"))
     rec = np.frombuffer(data, dtype=BONE_RECORD, count=n, offset=pos)
     pos += n * BONE_RECORD.itemsize
     counts = {"bone": n}
@@ -177,23 +180,27 @@ def parse_vmd(data: bytes, path=None) -> VmdData:
         if pos == len(data):
             break
         if len(data) - pos < 4:
-            raise InputError(path, f"truncated VMD: it ends inside the {section} count")
+            raise InputError(path, msg("vmd.count_cut", "truncated VMD: it ends inside the {section} count",
+                                       section=section))
         c = int.from_bytes(data[pos:pos + 4], "little")
         pos += 4
         size = c * _FIXED[section]
         if size > len(data) - pos:
-            raise InputError(path, f"truncated VMD: the {section} section counts {c} records but the file ends first")
+            raise InputError(path, msg("vmd.section_cut", "truncated VMD: the {section} section counts {count} records "
+                                       "but the file ends first", section=section, count=c))
         counts[section] = c
         pos += size
     if pos < len(data):
         ik_records, pos = _ik_section(data, pos, path)
     tracks = _tracks(rec, path, warnings)
     if not ok:
-        warnings.append(f"{path}: the model name is not Shift-JIS; unreadable characters were replaced")
+        warnings.append(msg("vmd.model_name", "{path}: the model name is not Shift-JIS; unreadable characters were "
+                            "replaced", path=path))
     known = [n for n in tracks if n in mmd.KNOWN_BONES]
     if not known:
         sample = ", ".join(list(tracks)[:8])
-        raise InputError(path, f"none of its bone keys are on the standard MMD bones (its bones: {sample})")
+        raise InputError(path, msg("vmd.no_standard_bones", "none of its bone keys are on the standard MMD bones "
+                                   "(its bones: {bones})", bones=sample))
     return VmdData(path=None if path is None else str(path), model_name=model, tracks=tracks,
                    ik_records=ik_records, counts=counts, warnings=warnings)
 
@@ -207,12 +214,12 @@ def _ik_section(data: bytes, pos: int, path):
     out = []
     for _ in range(c):
         if end - pos < 9:
-            raise InputError(path, "truncated VMD: it ends inside the IK records")
+            raise InputError(path, msg("vmd.ik_cut", "truncated VMD: it ends inside the IK records"))
         frame = int.from_bytes(data[pos:pos + 4], "little")
         k = int.from_bytes(data[pos + 5:pos + 9], "little")
         pos += 9
         if k * 21 > end - pos:
-            raise InputError(path, "truncated VMD: it ends inside the IK records")
+            raise InputError(path, msg("vmd.ik_cut", "truncated VMD: it ends inside the IK records"))
         states = {}
         for i in range(k):
             name, _ = _decode(data[pos:pos + 20])
@@ -234,20 +241,23 @@ def _tracks(rec: np.ndarray, path, warnings) -> dict[str, BoneTrack]:
     names_raw = rec["name"]
     if bad.any():
         i = int(np.argmax(bad))
-        raise InputError(path, f"bone key {i} ({_decode(names_raw[i])[0]}, frame {frames[i]}) "
-                               "has a value that is not a finite number")
+        raise InputError(path, msg("vmd.key_not_finite", "bone key {key} ({bone}, frame {frame}) has a value that "
+                                   "is not a finite number", key=i, bone=_decode(names_raw[i])[0], frame=frames[i]))
     if np.abs(pos).max(initial=0) > 1e6:
         i = int(np.argmax(np.abs(pos).max(axis=1)))
-        raise InputError(path, f"bone key {i} ({_decode(names_raw[i])[0]}, frame {frames[i]}) "
-                               f"moves {np.abs(pos[i]).max():.3g} units, beyond any stage (limit 1e6)")
+        raise InputError(path, msg("vmd.key_far", "bone key {key} ({bone}, frame {frame}) moves {units:.3g} units, "
+                                   "beyond any stage (limit 1e6)", key=i, bone=_decode(names_raw[i])[0],
+                                   frame=frames[i], units=np.abs(pos[i]).max()))
     if frames.max() > MAX_FRAME:
         i = int(np.argmax(frames))
-        raise InputError(path, f"bone key {i} ({_decode(names_raw[i])[0]}) is at frame {frames[i]}, "
-                               f"beyond two hours at 30 fps (frame {MAX_FRAME})")
+        raise InputError(path, msg("vmd.key_late", "bone key {key} ({bone}) is at frame {frame}, beyond two hours "
+                                   "at 30 fps (frame {limit})", key=i, bone=_decode(names_raw[i])[0],
+                                   frame=frames[i], limit=MAX_FRAME))
     norm = np.linalg.norm(rot, axis=1)
     zero = norm < 1e-8
     if zero.any():
-        warnings.append(f"{path}: {int(zero.sum())} bone key(s) have a zero rotation; read as no rotation")
+        warnings.append(msg("vmd.zero_rotation", "{path}: {count} bone key(s) have a zero rotation; read as no "
+                            "rotation", path=path, count=int(zero.sum())))
         rot[zero] = quat.IDENTITY
         norm[zero] = 1.0
     rot /= norm[:, None]
@@ -275,7 +285,8 @@ def _tracks(rec: np.ndarray, path, warnings) -> dict[str, BoneTrack]:
             continue
         out[name] = BoneTrack(frames=frames[keep], pos=pos[keep], rot=rot[keep], curves=curves[keep])
     if undecodable:
-        warnings.append(f"{path}: {undecodable} bone name(s) are not Shift-JIS; unreadable characters were replaced")
+        warnings.append(msg("vmd.bone_names", "{path}: {count} bone name(s) are not Shift-JIS; unreadable "
+                            "characters were replaced", path=path, count=undecodable))
     return out
 
 
@@ -353,9 +364,10 @@ def load_vmd_canonical_with_info(path, model=None, *, arm_angle: float = mmd.DEF
     except InputError:
         raise
     except MemoryError:
-        raise InputError(path, "too large to import in the memory available") from None
+        raise InputError(path, msg("vmd.too_large_memory", "too large to import in the memory available")) from None
     if not (np.isfinite(motion.root_pos).all() and np.isfinite(motion.local_rot).all()):
-        raise InputError(path, "cannot be imported: its motion is degenerate (a value that is not a finite number)")
+        raise InputError(path, msg("vmd.degenerate", "cannot be imported: its motion is degenerate (a value that is "
+                                   "not a finite number)"))
     scale = mmd.CANONICAL_LEG / pose.rig.leg_length() * mmd.MMD_UNIT
     head = motion.world_positions()[:, J_HEAD, 1]
     info = RetargetInfo(up_axis="+Y", scale=scale, source_leg=pose.rig.leg_length() / mmd.MMD_UNIT,

@@ -136,18 +136,17 @@ def search_set_generate():
     m = window.model
     what = rng.choice(["search", "set", "generate", "mark"])
     note(f"do {what}")
-    doc = window.document
     if what == "search":
-        doc.search()
+        window.search()
     elif what == "set":
         page = m.page(m.selected_bar) if m.selected_bar is not None and m.ready else []
         if page:
             m.set_selected_candidate(rng.choice(page))
-        doc.set_candidate()
+        window.document.set_candidate()
     elif what == "generate":
-        doc.generate()
+        window.document.generate()
     elif m.selected_bar is not None and m.ready and m.page(m.selected_bar):
-        doc.mark(rng.choice(m.page(m.selected_bar)), rng.random() < 0.7)
+        window.document.mark(rng.choice(m.page(m.selected_bar)), rng.random() < 0.7)
 
 
 GESTURES = [(click, 30), (click_timeline, 12), (drag, 8), (key, 25), (undo_redo, 8), (drop, 3),
@@ -160,6 +159,7 @@ def step():
         note("done")
         window.jobs.cancel_all()
         window.wait_idle(60)
+        window.undo_stack.setClean()
         window.document.set_clean()
         QTimer.singleShot(0, app.quit)
         return

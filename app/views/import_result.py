@@ -19,6 +19,8 @@ from PySide6.QtWidgets import (
     QTreeWidgetItem,
     QVBoxLayout,
 )
+from .. import i18n
+from .. import engine_text
 
 
 def nothing_found(report) -> bool:
@@ -31,19 +33,17 @@ def needs_attention(report) -> bool:
 
 def _where(paths) -> str:
     paths = [str(p) for p in paths]
-    return paths[0] if len(paths) == 1 else f"{len(paths)} places"
+    return paths[0] if len(paths) == 1 else i18n.tr("%n places", None, len(paths))
 
 
-def import_summary(tr, report, paths, n_moves: int) -> str:
+def import_summary(report, paths, n_moves: int) -> str:
     if nothing_found(report):
-        return tr("No BVH files found in %1").replace("%1", _where(paths))
-    text = tr("Imported %1 of %2 files; the library has %3 moves").replace(
-        "%1", str(len(report.imported) + len(report.unchanged))).replace(
-        "%2", str(len(report.imported) + len(report.unchanged) + len(report.refused))).replace("%3", str(n_moves))
+        return i18n.tr("No BVH files found in {where}", where=_where(paths))
+    text = i18n.tr("Imported {done} of %n files; the library has {moves} moves", None, len(report.imported) + len(report.unchanged) + len(report.refused), done=len(report.imported) + len(report.unchanged), moves=n_moves)
     if report.unchanged:
-        text += tr(" (%1 already there)").replace("%1", str(len(report.unchanged)))
+        text += i18n.tr(" ({count} already there)", count=len(report.unchanged))
     if report.refused:
-        text += tr("; %1 refused").replace("%1", str(len(report.refused)))
+        text += i18n.tr("; {count} refused", count=len(report.refused))
     return text
 
 
@@ -53,33 +53,34 @@ class ImportResultDialog(QDialog):
     def __init__(self, report, paths, n_moves: int, parent=None):
         super().__init__(parent)
         self.setObjectName("importResult")
-        self.setWindowTitle(self.tr("Import"))
+        self.setWindowTitle(i18n.tr("Import"))
         self.setModal(False)
         self.resize(620, 320)
         lay = QVBoxLayout(self)
-        self.summary = QLabel(import_summary(self.tr, report, paths, n_moves), self)
+        self.summary = QLabel(import_summary(report, paths, n_moves), self)
         self.summary.setObjectName("importSummary")
         self.summary.setWordWrap(True)
         lay.addWidget(self.summary)
         self.advice = QLabel(self)
         self.advice.setWordWrap(True)
         if nothing_found(report):
-            self.advice.setText(self.tr("Furitsuke imports motion-capture files ending in .bvh, in the folder and "
+            self.advice.setText(i18n.tr("Furitsuke imports motion-capture files ending in .bvh, in the folder and "
                                         "every folder inside it. Pick the folder that holds them."))
         elif report.refused:
-            self.advice.setText(self.tr("The refused files were not changed. Each line says why:"))
+            self.advice.setText(i18n.tr("The refused files were not changed. Each line says why:"))
         lay.addWidget(self.advice)
         self.table = QTreeWidget(self)
         self.table.setObjectName("importRefused")
         self.table.setColumnCount(2)
-        self.table.setHeaderLabels([self.tr("File"), self.tr("Why it was refused")])
+        self.table.setHeaderLabels([i18n.tr("File"), i18n.tr("Why it was refused")])
         self.table.setRootIsDecorated(False)
         self.table.header().setSectionResizeMode(0, QHeaderView.ResizeToContents)
         self.table.header().setStretchLastSection(True)
         for path, reason in report.refused:
-            item = QTreeWidgetItem([os.path.basename(str(path)) or str(path), str(reason)])
+            why = engine_text.text(reason)
+            item = QTreeWidgetItem([os.path.basename(str(path)) or str(path), why])
             item.setToolTip(0, str(path))
-            item.setToolTip(1, str(reason))
+            item.setToolTip(1, why)
             self.table.addTopLevelItem(item)
         self.table.setVisible(bool(report.refused))
         lay.addWidget(self.table, 1)

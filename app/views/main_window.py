@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Optional
 
 from PySide6.QtCore import Qt, QTimer
-from PySide6.QtGui import QAction, QIcon, QKeySequence
+from PySide6.QtGui import QAction, QActionGroup, QIcon, QKeySequence
 from PySide6.QtWidgets import (
     QDialog,
     QDockWidget,
@@ -37,6 +37,7 @@ from . import window_layout
 from .dialogs import BeatGridDialog, SettingsDialog
 from .prompter import WindowPrompter
 from .timeline_view import TimelineView
+from .. import i18n
 
 log = logging.getLogger("furitsuke.app")
 
@@ -70,16 +71,19 @@ class MainWindow(QMainWindow):
         self.playback = Playback(self)
         self.viewport = SkeletonView(mode="viewport")
         self.viewport.setObjectName("viewport")
+        self.viewport.setContextMenuPolicy(Qt.ActionsContextMenu)
         central = QWidget(self)
         lay = QVBoxLayout(central)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.setSpacing(0)
-        self.hint = QLabel(self.tr("Click a bar, press Search. Drop your own BVH folder and song onto the window "
-                                   "to use your own."), central)
+        self.texts = i18n.Texts(self)  # what is set again when the language is switched (View ▸ Language)
+        self.hint = QLabel(central)
+        self.texts.add(self.hint.setText, lambda: i18n.tr(
+            "Click a bar, press Search. Drop your own BVH folder and song onto the window to use your own."))
         self.hint.setObjectName("hint")
         self.hint.setWordWrap(True)
         self.hint.setStyleSheet("#hint { background: #2d4b6e; color: white; padding: 8px; font-size: 13px; }")
-        self.hint.setToolTip(self.tr("Click to hide"))
+        self.texts.add(self.hint.setToolTip, lambda: i18n.tr("Click to hide"))
         self.hint.mousePressEvent = lambda ev: self.hint.hide()
         self.hint.hide()
         lay.addWidget(self.hint)
@@ -87,17 +91,20 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(central)
         from .play_overlay import PlayOverlay
 
-        self.play_overlay = PlayOverlay(self.viewport, self.tr("▶  Play the demo"))
+        self.play_overlay = PlayOverlay(self.viewport, "")
+        self.texts.add(self.play_overlay.set_texts, lambda: i18n.tr("▶  Play the demo"))
         self.play_overlay.clicked.connect(self.toggle_play)
 
         self.panel = CandidatePanel(self.model, self)
         self.panel.music_clock = lambda: self.playback.position() if self.playback.is_playing() else None
-        self.panel_dock = QDockWidget(self.tr("Candidates"), self)
+        self.panel_dock = QDockWidget(self)
+        self.texts.add(self.panel_dock.setWindowTitle, lambda: i18n.tr("Candidates"))
         self.panel_dock.setObjectName("candidatesDock")
         self.panel_dock.setWidget(self.panel)
         self.addDockWidget(Qt.LeftDockWidgetArea, self.panel_dock)
         self.timeline = TimelineView(self.model, self)
-        self.timeline_dock = QDockWidget(self.tr("Timeline"), self)
+        self.timeline_dock = QDockWidget(self)
+        self.texts.add(self.timeline_dock.setWindowTitle, lambda: i18n.tr("Timeline"))
         self.timeline_dock.setObjectName("timelineDock")
         self.timeline_dock.setWidget(self.timeline)
         self.addDockWidget(Qt.BottomDockWidgetArea, self.timeline_dock)
@@ -105,12 +112,13 @@ class MainWindow(QMainWindow):
         self.setCorner(Qt.BottomRightCorner, Qt.BottomDockWidgetArea)
 
         self._build_actions()
+        self.viewport.addAction(self.act_more_like_here)
         self._build_menus()
         self._build_toolbar()
         self._build_status_bar()
         self._connect()
-        self._update_title()
-        self._update_actions()
+        self.texts.add(self._update_title)
+        self.texts.add(self._update_actions)
         window_layout.apply_minimums(self)
         self.resize(1400, 900)
         window_layout.default_docks(self)
@@ -139,62 +147,75 @@ class MainWindow(QMainWindow):
     # ================================================================== construction
     def _build_actions(self):
         A = self._action
-        self.act_new = A(self.tr("&New Project"), self.document.new_project, QKeySequence.New, "new")
-        self.act_open = A(self.tr("&Open Project…"), self._open_project_dialog, QKeySequence.Open, "open")
-        self.act_save = A(self.tr("&Save"), self.document.save, QKeySequence.Save, "save")
-        self.act_save_as = A(self.tr("Save &As…"), self.document.save_as, QKeySequence.SaveAs)
-        self.act_open_song = A(self.tr("Open &Song…"), self._open_song_dialog, QKeySequence("Ctrl+Shift+O"), "song")
-        self.act_import = A(self.tr("&Import BVH Folder…"), self._import_dialog, QKeySequence("Ctrl+I"), "import")
-        self.act_export = A(self.tr("&Export…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
-        self.act_quit = A(self.tr("&Quit"), self.close, QKeySequence.Quit)
-        self.act_undo = self.undo_stack.createUndoAction(self, self.tr("&Undo"))
+        self.act_new = A(lambda: i18n.tr("&New Project"), self.document.new_project, QKeySequence.New, "new")
+        self.act_open = A(lambda: i18n.tr("&Open Project…"), self._open_project_dialog, QKeySequence.Open, "open")
+        self.act_save = A(lambda: i18n.tr("&Save"), self.document.save, QKeySequence.Save, "save")
+        self.act_save_as = A(lambda: i18n.tr("Save &As…"), self.document.save_as, QKeySequence.SaveAs)
+        self.act_open_song = A(lambda: i18n.tr("Open &Song…"), self._open_song_dialog, QKeySequence("Ctrl+Shift+O"), "song")
+        self.act_import = A(lambda: i18n.tr("&Import BVH Folder…"), self._import_dialog, QKeySequence("Ctrl+I"), "import")
+        self.act_export = A(lambda: i18n.tr("&Export…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
+        self.act_quit = A(lambda: i18n.tr("&Quit"), self.close, QKeySequence.Quit)
+        self.act_undo = self.undo_stack.createUndoAction(self)
         self.act_undo.setShortcuts(QKeySequence.Undo)
         self.act_undo.setIcon(_icon("undo"))
-        self.act_redo = self.undo_stack.createRedoAction(self, self.tr("&Redo"))
+        self.act_redo = self.undo_stack.createRedoAction(self)
         self.act_redo.setShortcuts(QKeySequence.Redo)
         self.act_redo.setIcon(_icon("redo"))
         # the toolbar says just Undo/Redo; the menu and the tooltip name the edit
-        self.act_undo.setIconText(self.tr("Undo"))
-        self.act_redo.setIconText(self.tr("Redo"))
+        self.texts.add(self.act_undo.setIconText, lambda: i18n.tr("Undo"))
+        self.texts.add(self.act_redo.setIconText, lambda: i18n.tr("Redo"))
         self.undo_stack.undoTextChanged.connect(self._undo_text_changed)
         self.undo_stack.redoTextChanged.connect(self._redo_text_changed)
-        self.act_clear = A(self.tr("&Clear Bar"), self.document.clear, QKeySequence.Delete)
+        self.texts.add(lambda: self._undo_text_changed(self.undo_stack.undoText()))
+        self.texts.add(lambda: self._redo_text_changed(self.undo_stack.redoText()))
+        self.act_clear = A(lambda: i18n.tr("&Clear Bar"), self.document.clear, QKeySequence.Delete)
         # one toggle: checked while the selected bars are locked; Ctrl+L locks, Ctrl+Shift+L unlocks
-        self.act_lock = A(self.tr("&Lock Bar"), self._lock_toggled, QKeySequence("Ctrl+L"), "lock")
+        self.act_lock = A(lambda: i18n.tr("&Lock Bar"), self._lock_toggled, QKeySequence("Ctrl+L"), "lock")
         self.act_lock.setCheckable(True)
-        self.act_unlock = A(self.tr("U&nlock Bar"), lambda: self.document.lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
-        self.act_grid = A(self.tr("&Beat Grid…"), self._beat_grid_dialog, QKeySequence("Ctrl+B"))
-        self.act_settings = A(self.tr("Project &Settings…"), self._settings_dialog)
-        self.act_play = A(self.tr("&Play / Pause"), self.toggle_play, QKeySequence(Qt.Key_Space), "play")
+        self.act_unlock = A(lambda: i18n.tr("U&nlock Bar"), lambda: self.document.lock(False), QKeySequence("Ctrl+Shift+L"), "unlock")
+        self.act_grid = A(lambda: i18n.tr("&Beat Grid…"), self._beat_grid_dialog, QKeySequence("Ctrl+B"))
+        self.act_settings = A(lambda: i18n.tr("Project &Settings…"), self._settings_dialog)
+        self.act_play = A(lambda: i18n.tr("&Play / Pause"), self.toggle_play, QKeySequence(Qt.Key_Space), "play")
         self.act_play.setShortcutContext(Qt.WindowShortcut)
-        self.act_play_bar = A(self.tr("Play Selected &Bars in a Loop"), self.toggle_play_bars, QKeySequence("Shift+Space"), "play")
-        self.act_play_bar.setIconText(self.tr("Loop Bar"))
+        self.act_play_bar = A(lambda: i18n.tr("Play Selected &Bars in a Loop"), self.toggle_play_bars, QKeySequence("Shift+Space"), "play")
+        self.texts.add(self.act_play_bar.setIconText, lambda: i18n.tr("Loop Bar"))
         # keys 1-6 mark candidate 1-6 good (or not); Alt+1-6 select it
         self.act_marks, self.act_picks = [], []
         for i in range(6):
-            self.act_marks.append(A(self.tr("Mark Candidate %1 Good").replace("%1", str(i + 1)),
+            self.act_marks.append(A(lambda i=i: i18n.tr("Mark Candidate {number} Good", number=i + 1),
                                     lambda i=i: self._toggle_mark(i), QKeySequence(str(i + 1))))
-            self.act_picks.append(A(self.tr("Select Candidate %1").replace("%1", str(i + 1)),
+            self.act_picks.append(A(lambda i=i: i18n.tr("Select Candidate {number}", number=i + 1),
                                     lambda i=i: self._pick(i), QKeySequence(f"Alt+{i + 1}")))
-        self.act_search = A(self.tr("&Search"), self.search, QKeySequence("Ctrl+F"), "search")
-        self.act_set = A(self.tr("S&et"), self.document.set_candidate, QKeySequence("Ctrl+Return"), "set")
-        self.act_generate = A(self.tr("&Generate"), self.document.generate, QKeySequence("Ctrl+G"), "generate")
-        self.act_cancel = A(self.tr("Cancel Job"), self.jobs.cancel_all, QKeySequence(Qt.Key_Escape))
+        # More like this from the timeline (the selected bar's move) and the viewport
+        # (the move at the play head); the candidate panel has its own ≈ buttons.
+        self.act_more_like = A(lambda: i18n.tr("&More Like This Bar's Move"), self.more_like_bar, QKeySequence("Ctrl+M"))
+        self.act_more_like_here = A(lambda: i18n.tr("More Like the Move &Playing Now"), self.more_like_playing)
+        self.act_search = A(lambda: i18n.tr("&Search"), self.search, QKeySequence("Ctrl+F"), "search")
+        self.act_set = A(lambda: i18n.tr("S&et"), self.document.set_candidate, QKeySequence("Ctrl+Return"), "set")
+        self.act_generate = A(lambda: i18n.tr("&Generate"), self.document.generate, QKeySequence("Ctrl+G"), "generate")
+        self.act_cancel = A(lambda: i18n.tr("Cancel Job"), self.jobs.cancel_all, QKeySequence(Qt.Key_Escape))
 
     def _undo_text_changed(self, text):
         try:
-            self.act_undo.setToolTip(self.tr("Undo %1").replace("%1", text) if text else self.tr("Undo"))
+            # the stack's own action says "prefix text"; ours is translated, and set after it
+            self.act_undo.setText(i18n.tr("&Undo {action}", action=text) if text else i18n.tr("&Undo"))
+            self.act_undo.setToolTip(i18n.tr("Undo {action}", action=text) if text else i18n.tr("Undo"))
         except RuntimeError:  # the stack outlives its actions while the window is destroyed
             pass
 
     def _redo_text_changed(self, text):
         try:
-            self.act_redo.setToolTip(self.tr("Redo %1").replace("%1", text) if text else self.tr("Redo"))
+            self.act_redo.setText(i18n.tr("&Redo {action}", action=text) if text else i18n.tr("&Redo"))
+            self.act_redo.setToolTip(i18n.tr("Redo {action}", action=text) if text else i18n.tr("Redo"))
         except RuntimeError:
             pass
 
     def _action(self, text, slot, shortcut=None, icon=None) -> QAction:
-        a = QAction(text, self)
+        """A window action; ``text`` is a function giving its (translated) text."""
+        a = QAction(self)
+        self.texts.add(a.setText, text)
+        # a toolbar button shows the words alone: Qt drops "&", not a Japanese-style "(&S)"
+        self.texts.add(a.setIconText, lambda: i18n.without_mnemonic(text()))
         if shortcut is not None:
             a.setShortcut(shortcut)
         if icon:
@@ -203,19 +224,25 @@ class MainWindow(QMainWindow):
         self.addAction(a)
         return a
 
+    def _menu(self, parent, title) -> QMenu:
+        """A menu in ``parent`` titled ``title()`` (again after a language switch)."""
+        m = parent.addMenu("")
+        self.texts.add(m.setTitle, title)
+        return m
+
     def _build_menus(self):
         mb = self.menuBar()
-        m = mb.addMenu(self.tr("&File"))
+        m = self._menu(mb, lambda: i18n.tr("&File"))
         for a in (self.act_new, self.act_open, self.act_save, self.act_save_as):
             m.addAction(a)
-        self.recent_menu = m.addMenu(self.tr("Recent &Projects"))
+        self.recent_menu = self._menu(m, lambda: i18n.tr("Recent &Projects"))
         self.recent_menu.aboutToShow.connect(self._fill_recent)
         m.addSeparator()
         for a in (self.act_open_song, self.act_import, self.act_export):
             m.addAction(a)
         m.addSeparator()
         m.addAction(self.act_quit)
-        m = mb.addMenu(self.tr("&Edit"))
+        m = self._menu(mb, lambda: i18n.tr("&Edit"))
         for a in (self.act_undo, self.act_redo):
             m.addAction(a)
         m.addSeparator()
@@ -224,27 +251,50 @@ class MainWindow(QMainWindow):
         m.addSeparator()
         m.addAction(self.act_grid)
         m.addAction(self.act_settings)
-        m = mb.addMenu(self.tr("&Play"))
-        for a in (self.act_play, self.act_play_bar, self.act_search, self.act_set, self.act_generate):
+        m = self._menu(mb, lambda: i18n.tr("&Play"))
+        for a in (self.act_play, self.act_play_bar, self.act_search, self.act_more_like, self.act_set,
+                  self.act_generate):
             m.addAction(a)
-        cands = m.addMenu(self.tr("&Candidates"))
+        cands = self._menu(m, lambda: i18n.tr("&Candidates"))
         for a in self.act_marks + self.act_picks:
             cands.addAction(a)
-        m = mb.addMenu(self.tr("&View"))
+        m = self._menu(mb, lambda: i18n.tr("&View"))
         m.addAction(self.panel_dock.toggleViewAction())
         m.addAction(self.timeline_dock.toggleViewAction())
         self.view_menu = m
-        m = mb.addMenu(self.tr("&Help"))
+        self._build_language_menu(m)
+        m = self._menu(mb, lambda: i18n.tr("&Help"))
         A = self._action
-        self.act_help = A(self.tr("&Getting Started"), lambda: self.show_help("workflow"), QKeySequence.HelpContents)
-        self.act_help_keys = A(self.tr("&Keyboard Shortcuts"), lambda: self.show_help("shortcuts"))
-        self.act_help_data = A(self.tr("&Where Your Data Lives"), lambda: self.show_help("data"))
+        self.act_help = A(lambda: i18n.tr("&Getting Started"), lambda: self.show_help("workflow"), QKeySequence.HelpContents)
+        self.act_help_keys = A(lambda: i18n.tr("&Keyboard Shortcuts"), lambda: self.show_help("shortcuts"))
+        self.act_help_data = A(lambda: i18n.tr("&Where Your Data Lives"), lambda: self.show_help("data"))
         for a in (self.act_help, self.act_help_keys, self.act_help_data):
             m.addAction(a)
         self.help_menu = m
 
+    def _build_language_menu(self, view_menu):
+        """View ▸ Language: English / 日本語, each named in its own language; applied at once and saved."""
+        menu = self._menu(view_menu, lambda: i18n.tr("&Language"))
+        group = QActionGroup(self)
+        self.language_actions = {}
+        for code, name in i18n.LANGUAGES.items():
+            a = menu.addAction(name)
+            a.setCheckable(True)
+            a.setChecked(code == i18n.current_language())
+            a.setObjectName(f"language_{code}")
+            group.addAction(a)
+            a.triggered.connect(lambda checked=False, code=code: self.set_language(code))
+            self.language_actions[code] = a
+
+    def set_language(self, language: str):
+        """Switch the editor's language now (every open window follows) and keep it for the next start."""
+        i18n.switch(language)
+        for code, a in self.language_actions.items():
+            a.setChecked(code == i18n.current_language())
+
     def _build_toolbar(self):
-        tb = QToolBar(self.tr("Main"), self)
+        tb = QToolBar(self)
+        self.texts.add(tb.setWindowTitle, lambda: i18n.tr("Main"))
         tb.setObjectName("mainToolBar")
         tb.setToolButtonStyle(Qt.ToolButtonTextBesideIcon)
         for a in (self.act_open_song, self.act_import, None, self.act_undo, self.act_redo, None,
@@ -256,10 +306,16 @@ class MainWindow(QMainWindow):
         self.addToolBar(tb)
         self.view_menu.addAction(tb.toggleViewAction())
         # Play's label changes with the state; its button keeps the width of the longest, so nothing shifts
-        self.play_texts = (self.tr("&Play"), self.tr("&Pause"))
-        self.act_play.setText(self.play_texts[0])
-        window_layout.steady_width(tb, self.act_play, self.play_texts)
         self.main_toolbar = tb
+        self.texts.add(self._steady_play_width)
+
+    def _steady_play_width(self):
+        """Play's words in the current language, the button as wide as the longest."""
+        self.play_texts = (i18n.tr("&Play"), i18n.tr("&Pause"))
+        self.act_play.setIconText("")  # measured from the words the button will show
+        window_layout.steady_width(self.main_toolbar, self.act_play,
+                                   tuple(i18n.without_mnemonic(t) for t in self.play_texts))
+        self._play_state_changed(self.playback.is_playing())
 
     def _build_status_bar(self):
         sb = self.statusBar()
@@ -267,7 +323,8 @@ class MainWindow(QMainWindow):
         self.job_progress = QProgressBar(self)
         self.job_progress.setRange(0, 1000)
         self.job_progress.setMaximumWidth(220)
-        self.job_cancel = QPushButton(self.tr("Cancel"), self)
+        self.job_cancel = QPushButton(self)
+        self.texts.add(self.job_cancel.setText, lambda: i18n.tr("Cancel"))
         self.job_cancel.setObjectName("cancelJobButton")
         self.job_cancel.clicked.connect(self.jobs.cancel_all)
         self.audio_label = QLabel(self)
@@ -296,6 +353,9 @@ class MainWindow(QMainWindow):
         m.projectPathChanged.connect(self._update_title)
         m.demoChanged.connect(self._update_title)
         self.panel.markRequested.connect(d.mark)
+        self.panel.badRequested.connect(lambda seg, on: d.mark(seg, on, "bad"))
+        self.panel.moreLikeRequested.connect(self.more_like)
+        self.panel.focusRequested.connect(d.set_focus)
         self.panel.pageNeeded.connect(d.derive_page)
         self.panel.searchRequested.connect(self.search)
         self.panel.setRequested.connect(d.set_candidate)
@@ -314,7 +374,7 @@ class MainWindow(QMainWindow):
     # ================================================================== state display
     def _update_title(self, *_):
         name = Path(self.model.project_path).name if self.model.project_path else (
-            self.tr("Demo") if self.model.is_demo else self.tr("Untitled"))
+            i18n.tr("Demo") if self.model.is_demo else i18n.tr("Untitled"))
         self.setWindowTitle(f"{name}[*] — Furitsuke")
         self.setWindowModified(self.document.is_modified())
 
@@ -323,6 +383,9 @@ class MainWindow(QMainWindow):
         has_sel = m.selection() is not None
         bars = m.selected_bars()
         self.act_search.setEnabled(m.ready and has_sel)
+        self.act_more_like.setEnabled(m.ready and m.selected_bar is not None
+                                      and m.bar(m.selected_bar).segment is not None)
+        self.act_more_like_here.setEnabled(m.ready and m.dance is not None)
         self.act_set.setEnabled(self.panel.can_set())  # the panel's Set says the same
         self.act_generate.setEnabled(m.ready)
         self.act_export.setEnabled(m.dance is not None)
@@ -333,7 +396,9 @@ class MainWindow(QMainWindow):
         locked = bool(with_move) and all(m.bar(b).locked for b in with_move)
         self.act_lock.setEnabled(bool(with_move))
         self.act_lock.setChecked(locked)
-        self.act_lock.setText(self.tr("Un&lock Bar") if locked else self.tr("&Lock Bar"))
+        lock_text = i18n.tr("Un&lock Bar") if locked else i18n.tr("&Lock Bar")
+        self.act_lock.setText(lock_text)
+        self.act_lock.setIconText(i18n.without_mnemonic(lock_text))
         self.act_lock.setIcon(_icon("unlock" if locked else "lock"))
         self.act_unlock.setEnabled(any(m.bar(b).locked for b in bars))
         self.act_grid.setEnabled(m.song is not None)
@@ -373,7 +438,7 @@ class MainWindow(QMainWindow):
         d = self.model.dance
         self.viewport.set_motion(None if d is None else d.motion)
         self.viewport.set_label("" if d is not None or not self.model.ready
-                                else self.tr("Press Generate to see the whole dance"))
+                                else i18n.tr("Press Generate to see the whole dance"))
         self.viewport.set_time(self.playback.position())
         self._update_actions()
 
@@ -385,17 +450,19 @@ class MainWindow(QMainWindow):
         self.timeline.set_play_position(t)
         self.viewport.set_time(t)
         bar = self.model.bar_at_time(t)
-        self.time_label.setText(f"{int(t // 60)}:{t % 60:05.2f}" + (self.tr("  bar %1").replace("%1", str(bar + 1)) if bar is not None else ""))
+        self.time_label.setText(f"{int(t // 60)}:{t % 60:05.2f}" + (i18n.tr("  bar {bar}", bar=bar + 1) if bar is not None else ""))
 
     def _play_state_changed(self, playing: bool):
-        self.act_play.setText(self.tr("&Pause") if playing else self.tr("&Play"))
+        text = i18n.tr("&Pause") if playing else i18n.tr("&Play")
+        self.act_play.setText(text)
+        self.act_play.setIconText(i18n.without_mnemonic(text))
         self.act_play.setIcon(_icon("pause" if playing else "play"))
         if playing:
             self.play_overlay.hide()
 
     def _audio_unavailable(self, reason: str):
         # said once, and kept visible at the right of the status bar
-        self.audio_label.setText(self.tr("No audio output: playing on a silent clock"))
+        self.audio_label.setText(i18n.tr("No audio output: playing on a silent clock"))
         self.audio_label.setToolTip(reason)
 
     def _job_started(self, title):
@@ -423,6 +490,26 @@ class MainWindow(QMainWindow):
     def search(self):
         self.hint.hide()
         self.document.search()
+
+    def more_like(self, seg_id: int, bar=None):
+        self.hint.hide()
+        self.document.more_like(seg_id, bar)
+
+    def more_like_bar(self):
+        """Timeline: more like the move the selected bar has."""
+        m = self.model
+        bar = m.selected_bar
+        if bar is not None and m.bar(bar).segment is not None:
+            self.more_like(m.bar(bar).segment, bar)
+
+    def more_like_playing(self):
+        """Viewport: more like the move at the play head, for its bar."""
+        m = self.model
+        if m.song is None:
+            return
+        bar = m.song.bar_at(self.playback.position())
+        if bar is not None and m.bar(bar).segment is not None:
+            self.more_like(m.bar(bar).segment, bar)
 
     def _lock_toggled(self):
         # the action has already flipped its check mark: it says what the bars are to become
@@ -466,7 +553,8 @@ class MainWindow(QMainWindow):
     def bar_menu(self) -> QMenu:
         """What a right-click on the timeline offers for the selected bars."""
         menu = QMenu(self)
-        for a in (self.act_play_bar, None, self.act_lock, self.act_unlock, self.act_clear, None, self.act_grid):
+        for a in (self.act_play_bar, self.act_more_like, None, self.act_lock, self.act_unlock, self.act_clear, None,
+                  self.act_grid):
             if a is None:
                 menu.addSeparator()
             else:
@@ -504,28 +592,28 @@ class MainWindow(QMainWindow):
     def _open_project_dialog(self):
         if not self.document.confirm_discard():
             return
-        path, _ = QFileDialog.getOpenFileName(self, self.tr("Open Project"), "", self.tr("Furitsuke projects (*.furitsuke *.json)"))
+        path, _ = QFileDialog.getOpenFileName(self, i18n.tr("Open Project"), "", i18n.tr("Furitsuke projects (*.furitsuke *.json)"))
         if path:
             self.document.open_project(path)
 
     def _open_song_dialog(self):
         if not self.document.confirm_discard():
             return
-        path, _ = QFileDialog.getOpenFileName(self, self.tr("Open Song"), "", self.tr("Audio (*.wav *.flac *.ogg *.mp3)"))
+        path, _ = QFileDialog.getOpenFileName(self, i18n.tr("Open Song"), "", i18n.tr("Audio (*.wav *.flac *.ogg *.mp3)"))
         if path:
             self.document.open_song(path)
 
     def _import_dialog(self):
-        path = QFileDialog.getExistingDirectory(self, self.tr("Import BVH Folder"))
+        path = QFileDialog.getExistingDirectory(self, i18n.tr("Import BVH Folder"))
         if path:
             self.document.import_bvh([path])
 
     def _export_dialog(self):
         if self.model.dance is None:
-            self.show_error(self.tr("Nothing to export yet: press Generate first."))
+            self.show_error(i18n.tr("Nothing to export yet: press Generate first."))
             return
         dialog = ExportDialog(app_settings.settings(), self.export_suggestion(), self)
-        if self.interactive and dialog.exec() == QDialog.Accepted:
+        if self.prompter.interactive and dialog.exec() == QDialog.Accepted:
             c = dialog.choice()
             self.export_dance(c.path, c.fmt, c.options)
 
@@ -551,12 +639,12 @@ class MainWindow(QMainWindow):
         from .import_result import ImportResultDialog, import_summary, needs_attention
 
         n = len(self.model.library) if self.model.library is not None else 0
-        self.prompter.info(import_summary(self.tr, report, paths, n))
+        self.prompter.info(import_summary(report, paths, n))
         self.last_import = (report, [str(p) for p in paths])
         if not needs_attention(report):
             return
         if report.refused:
-            self.errors.append(import_summary(self.tr, report, paths, n))
+            self.errors.append(import_summary(report, paths, n))
         if self.import_result is not None:
             self.import_result.close()
         self.import_result = ImportResultDialog(report, paths, n, self)
@@ -567,7 +655,7 @@ class MainWindow(QMainWindow):
         self.recent_menu.clear()
         items = app_settings.recent_projects()
         if not items:
-            a = self.recent_menu.addAction(self.tr("(none)"))
+            a = self.recent_menu.addAction(i18n.tr("(none)"))
             a.setEnabled(False)
         for p in items:
             a = self.recent_menu.addAction(p)

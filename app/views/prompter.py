@@ -7,6 +7,7 @@ from typing import Optional
 from PySide6.QtWidgets import QFileDialog, QMessageBox
 
 from ..document import Prompter
+from .. import i18n
 
 
 class WindowPrompter(Prompter):
@@ -30,23 +31,23 @@ class WindowPrompter(Prompter):
 
     def dialog_unsaved(self) -> str:
         w = self.window
-        r = QMessageBox.question(w, w.tr("Furitsuke"), w.tr("Save changes to this project first?"),
+        r = QMessageBox.question(w, i18n.tr("Furitsuke"), i18n.tr("Save changes to this project first?"),
                                  QMessageBox.Save | QMessageBox.Discard | QMessageBox.Cancel, QMessageBox.Save)
         return {QMessageBox.Save: "save", QMessageBox.Discard: "discard"}.get(r, "cancel")
 
     def dialog_locate(self, kind, missing, start_dir) -> Optional[str]:
         w = self.window
         name = Path(missing).name
-        filt = (w.tr("Audio (*.wav *.flac *.ogg *.mp3 *.oga *.aiff *.aif *.m4a);;All files (*)") if kind == "song"
-                else w.tr("Motion libraries (*.sqlite *.db);;All files (*)"))
-        answer, _ = QFileDialog.getOpenFileName(w, w.tr("Locate %1…").replace("%1", name), start_dir, filt)
+        filt = (i18n.tr("Audio (*.wav *.flac *.ogg *.mp3 *.oga *.aiff *.aif *.m4a);;All files (*)") if kind == "song"
+                else i18n.tr("Motion libraries (*.sqlite *.db);;All files (*)"))
+        answer, _ = QFileDialog.getOpenFileName(w, i18n.tr("Locate {name}…", name=name), start_dir, filt)
         return answer or None
 
     def dialog_save_path(self, suggested) -> Optional[str]:
         w = self.window
-        path, _ = QFileDialog.getSaveFileName(w, w.tr("Save Project"), suggested,
-                                              w.tr("Furitsuke projects (*.furitsuke)"))
+        path, _ = QFileDialog.getSaveFileName(w, i18n.tr("Save Project"), suggested,
+                                              i18n.tr("Furitsuke projects (*.furitsuke)"))
         return path or None
 
     def dialog_error(self, message) -> None:
-        QMessageBox.warning(self.window, self.window.tr("Furitsuke"), message)
+        QMessageBox.warning(self.window, i18n.tr("Furitsuke"), message)

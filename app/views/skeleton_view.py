@@ -27,6 +27,7 @@ from engine.skeleton import CANONICAL, Motion, forward_kinematics, rest_motion
 from .figure_mesh import FigureGeometry
 from .gl_camera import OrbitCamera, project
 from .gl_renderer import GLRenderer, surface_format
+from .. import i18n
 
 BACKGROUND = (0.145, 0.155, 0.185)
 BACKGROUND_HIGHLIGHT = (0.17, 0.205, 0.27)
@@ -440,14 +441,14 @@ class SkeletonView(QOpenGLWidget):
         self.frames_drawn += 1
         r = self._renderer
         if r is None:
-            self._paint_message(f"OpenGL unavailable: {self._gl_error or 'not initialised'}")
+            self._paint_message(i18n.tr("OpenGL unavailable: {reason}", reason=self._gl_error or i18n.tr("not initialised")))
             return
         try:
             self._draw_scene(r)
         except Exception as exc:
             self._renderer = None
             self._gl_error = _one_line(exc)
-            self._paint_message(f"OpenGL unavailable: {self._gl_error}")
+            self._paint_message(i18n.tr("OpenGL unavailable: {reason}", reason=self._gl_error))
 
     def _draw_scene(self, r: GLRenderer) -> None:
         background = BACKGROUND_HIGHLIGHT if self._highlight else BACKGROUND
