@@ -18,6 +18,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QSaveFile, QIODevice
 
+from engine.beat_grid import check_edits
 from engine.errors import InputError
 
 FORMAT = "furitsuke-project"
@@ -167,8 +168,14 @@ def _file_ref(v, what: str):
 def _grid(v) -> dict:
     v = {} if v is None else _obj(v, "the beat grid")
     bpm, fd = v.get("bpm"), v.get("first_downbeat")
-    return {"bpm": None if bpm is None else _number(bpm, "the grid's bpm", 20.0, 400.0),
-            "first_downbeat": None if fd is None else _number(fd, "the grid's first_downbeat", 0.0, 86400.0)}
+    out = {"bpm": None if bpm is None else _number(bpm, "the grid's bpm", 20.0, 400.0),
+           "first_downbeat": None if fd is None else _number(fd, "the grid's first_downbeat", 0.0, 86400.0)}
+    if v.get("edits"):  # beat-by-beat edits (engine.beat_grid); absent in older projects
+        try:
+            out["edits"] = check_edits(v["edits"])
+        except ValueError as err:
+            raise _Bad(f"the beat grid's edits: {err}") from None
+    return out
 
 
 def _settings(v) -> dict:

@@ -26,6 +26,7 @@ from typing import Optional
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
+from engine.beat_grid import apply_grid
 from engine.hashing import array_digest
 
 from .. import project_io
@@ -58,7 +59,8 @@ EMPTY = BarState()
 
 
 def _grid_key(grid: dict) -> tuple:
-    return (grid.get("bpm"), grid.get("first_downbeat"))
+    edits = grid.get("edits") or []
+    return (grid.get("bpm"), grid.get("first_downbeat"), json.dumps(edits, sort_keys=True) if edits else None)
 
 
 def dance_digest(dance) -> Optional[str]:
@@ -264,10 +266,10 @@ class ProjectModel(QObject):
             return None
         key = _grid_key(grid)
         if key not in self._songs_by_grid:
-            if key == (None, None):
+            if key == (None, None, None):
                 self._songs_by_grid[key] = self._base_song
-            else:
-                self._songs_by_grid[key] = self._base_song.with_grid(bpm=grid.get("bpm"), first_downbeat=grid.get("first_downbeat"))
+            else:  # overrides, then the beat-by-beat edits (engine.beat_grid; the same as --grid)
+                self._songs_by_grid[key] = apply_grid(self._base_song, grid)
         return self._songs_by_grid[key]
 
     def set_song(self, song, grid: Optional[dict] = None, *, keep_bars: Optional[list[BarState]] = None) -> None:
@@ -495,7 +497,7 @@ class ProjectModel(QObject):
         self._sessions = {int(k): v for k, v in (d.get("sessions") or {}).items()}
         self.settings = {**DEFAULT_SETTINGS, **(d.get("settings") or {})}
         grid = d.get("grid") or {}
-        grid = {"bpm": grid.get("bpm"), "first_downbeat": grid.get("first_downbeat")}
+        grid = {"bpm": grid.get("bpm"), "first_downbeat": grid.get("first_downbeat"), "edits": list(grid.get("edits") or [])}
         if song is not None:
             self.set_song(song, grid, keep_bars=bars)
         self.project_path = None if project_path is None else str(project_path)

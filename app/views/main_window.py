@@ -32,6 +32,7 @@ from .. import settings as app_settings
 from ..document import DocumentController
 from .candidate_panel import CandidatePanel
 from . import window_layout
+from .beat_grid_editor import BeatGridEditor
 from .dialogs import BeatGridDialog, SettingsDialog
 from .prompter import WindowPrompter
 from .timeline_view import TimelineView
@@ -101,6 +102,13 @@ class MainWindow(QMainWindow):
         self.addDockWidget(Qt.BottomDockWidgetArea, self.timeline_dock)
         self.setCorner(Qt.BottomLeftCorner, Qt.BottomDockWidgetArea)
         self.setCorner(Qt.BottomRightCorner, Qt.BottomDockWidgetArea)
+        # Beat-by-beat grid edits on the timeline (drag, insert/delete, tempo from a bar,
+        # halve/double, tap tempo): their own module, one command per edit.
+        self.beat_grid_editor = BeatGridEditor(self.model, self.document.push, self.timeline,
+                                               self.playback.position, self)
+        self.beat_grid_editor.editFailed.connect(lambda msg: self.statusBar().showMessage(msg, 8000))
+        for a in self.beat_grid_editor.actions:
+            self.addAction(a)  # shortcuts work wherever the focus is
 
         self._build_actions()
         self._build_menus()
@@ -221,6 +229,9 @@ class MainWindow(QMainWindow):
             m.addAction(a)
         m.addSeparator()
         m.addAction(self.act_grid)
+        grid_menu = m.addMenu(self.tr("Beat Grid &Edits"))
+        for a in self.beat_grid_editor.actions:
+            grid_menu.addAction(a)
         m.addAction(self.act_settings)
         m = mb.addMenu(self.tr("&Play"))
         for a in (self.act_play, self.act_play_bar, self.act_search, self.act_set, self.act_generate):

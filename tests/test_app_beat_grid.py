@@ -1,0 +1,164 @@
+"""The beat grid beat by beat in the editor: each edit an undoable command, saved in the project,
+bars and dance following (app.models.beat_grid, app.views.beat_grid_editor), on the built-in demo."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from test_app_support import demo_paths, demo_song, make_home, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+
+from PySide6.QtGui import QUndoStack  # noqa: E402
+
+from app import project_io  # noqa: E402
+from app.commands import GenerateCommand, LockCommand, SetSegmentCommand  # noqa: E402
+from app.models.project import BarState, ProjectModel  # noqa: E402
+from app.views.beat_grid_editor import BeatGridEditor  # noqa: E402
+
+
+@pytest.fixture
+def model(qtbot, home):
+    from engine.library import Library
+
+    m = ProjectModel()
+    lib_path = demo_paths().library_path
+    m.set_library(Library.open(lib_path), lib_path)
+    m.set_song(demo_song())
+    yield m
+    m.library.close()
+
+
+def _editor(model, stack, position=0.0):
+    return BeatGridEditor(model, stack.push, None, lambda: position)
+
+
+def _round_trip(stack, model, snaps):
+    for i in range(len(snaps) - 1, 0, -1):
+        assert model.snapshot() == snaps[i]
+        stack.undo()
+        assert model.snapshot() == snaps[i - 1]
+    for i in range(1, len(snaps)):
+        stack.redo()
+        assert model.snapshot() == snaps[i]
+
+
+def test_every_grid_edit_is_one_undoable_command(model):
+    stack = QUndoStack()
+    ed = _editor(model, stack)
+    b0 = np.asarray(model.song.beats).copy()
+    snaps = [model.snapshot()]
+
+    def step(ok):
+        assert ok
+        snaps.append(model.snapshot())
+
+    step(ed.move_beat(9, float(b0[9] + 0.08)))
+    assert model.song.beats[9] == pytest.approx(b0[9] + 0.08)
+    step(ed.insert_beat(float(0.5 * (b0[20] + b0[21]))))
+    assert len(model.song.beats) == len(b0) + 1
+    step(ed.delete_beat(21))  # the inserted one again
+    np.testing.assert_allclose(np.delete(model.song.beats, 9), np.delete(b0, 9))
+    step(ed.tempo_from_bar(8, 100.0))
+    np.testing.assert_allclose(np.diff(model.song.bar_beats[9]), 0.6, atol=1e-6)
+    step(ed.scale(2.0))
+    step(ed.scale(0.5))
+    assert stack.count() == 6
+    assert [stack.command(i).text() for i in range(2)] == ["Move beat 10", f"Insert beat at {0.5 * (b0[20] + b0[21]):.2f} s"]
+    assert len(model.grid["edits"]) == 6
+    _round_trip(stack, model, snaps)
+
+
+def test_an_edit_that_does_not_fit_changes_nothing(model):
+    stack = QUndoStack()
+    ed = _editor(model, stack)
+    before = model.snapshot()
+    b = model.song.beats
+    errors = []
+    ed.editFailed.connect(errors.append)
+    assert not ed.move_beat(5, float(b[7]))  # past its neighbour
+    assert stack.count() == 0 and model.snapshot() == before and errors
+
+
+def test_tap_tempo_in_the_editor(model):
+    stack = QUndoStack()
+    ed = _editor(model, stack)
+    true_bpm = 131.0
+    taps = 5.0 + 60.0 / true_bpm * np.arange(9) + np.random.default_rng(1).uniform(-0.012, 0.012, 9)
+    for i, t in enumerate(taps[:7]):
+        assert ed.tap(float(t)) == i + 1
+    assert not ed.finish_taps()  # 7 taps are not enough
+    for t in taps:
+        ed.tap(float(t))
+    assert ed.finish_taps()
+    assert model.song.tempo == pytest.approx(true_bpm, rel=0.01)
+    after = model.song.beats[model.song.beats >= taps[0] - 0.01]
+    expect = taps[0] + 60.0 / true_bpm * np.arange(len(after))
+    assert np.max(np.abs(after[:20] - expect[:20])) < 0.02
+    stack.undo()
+    assert model.grid.get("edits") in (None, [])
+
+
+def test_locked_bars_keep_their_moves_and_the_dance_follows(model):
+    from engine import compose
+
+    stack = QUndoStack()
+    seg = int(model.library.ids[5])
+    stack.push(SetSegmentCommand(model, 3, seg))
+    stack.push(LockCommand(model, [3], True))
+    dance = compose.generate(model.library, model.song, model.locked_assignments(), fps=30)
+    stack.push(GenerateCommand(model, dance))
+    ed = _editor(model, stack)
+    b = model.song.beats
+    i = int(np.argmin(np.abs(b - model.song.bar_beats[3][2])))  # bar 3's third beat
+    assert ed.move_beat(i, float(b[i] + 0.07))
+    assert model.bar(3) == BarState(seg, True, "user")
+    assert model.dance is not None and model.dance is not dance  # re-rendered at once on the new beats
+    assert list(model.dance.assignments) == list(dance.assignments)
+    frames = np.ceil(model.song.bar_beats[:, 0] * 30 - 1e-6).astype(int)
+    np.testing.assert_array_equal(model.dance.bar_start_frames, frames)
+    stack.undo()
+    assert model.dance is dance
+
+
+def test_grid_edits_are_saved_in_the_project(model, tmp_path):
+    stack = QUndoStack()
+    ed = _editor(model, stack)
+    assert ed.move_beat(6, float(model.song.beats[6] - 0.05))
+    assert ed.tempo_from_bar(4, 95.0)
+    path = tmp_path / "p.furitsuke"
+    project_io.write_json_atomic(path, model.to_json(path))
+    d = project_io.read_project(path)
+    assert [e["op"] for e in d["grid"]["edits"]] == ["move", "tempo"]
+    other = ProjectModel()
+    other.apply_loaded(d, path, demo_song(), model.library, model.library_path)
+    assert other.snapshot() == model.snapshot()
+    np.testing.assert_allclose(other.song.beats, model.song.beats)
+    # A damaged edit list is refused with the file named.
+    import json
+
+    raw = json.loads(path.read_text())
+    raw["grid"]["edits"] = [{"op": "warp"}]
+    path.write_text(json.dumps(raw))
+    with pytest.raises(Exception) as err:
+        project_io.read_project(path)
+    assert "p.furitsuke" in str(err.value)
+
+
+def test_beat_lines_on_the_timeline_drag_a_beat(qtbot, model):
+    from app.views.timeline_view import TimelineView
+
+    stack = QUndoStack()
+    tl = TimelineView(model)
+    qtbot.addWidget(tl)
+    tl.resize(1200, 300)
+    tl.plot.getViewBox().setXRange(2.0, 10.0, padding=0)
+    ed = BeatGridEditor(model, stack.push, tl, lambda: 0.0)
+    lines = ed._lines
+    b = model.song.beats
+    visible = np.nonzero((b >= 2.0) & (b <= 10.0))[0]
+    assert len(lines) == len(visible)
+    line = lines[2]
+    i = int(visible[2])
+    line.setValue(float(b[i] + 0.06))
+    line.sigPositionChangeFinished.emit(line)
+    assert stack.count() == 1 and model.song.beats[i] == pytest.approx(b[i] + 0.06)
+    assert len(ed._lines) == len(visible)  # redrawn on the new grid
