@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from test_app_support import demo_paths, demo_song, make_home, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+from test_app_support import demo_song, make_home, home  # noqa: F401  (sets QT_QPA_PLATFORM)
 
 from PySide6.QtGui import QUndoStack  # noqa: E402
 
@@ -13,18 +13,7 @@ from app import project_io  # noqa: E402
 from app.commands import GenerateCommand, LockCommand, SetSegmentCommand  # noqa: E402
 from app.models.project import BarState, ProjectModel  # noqa: E402
 from app.views.beat_grid_editor import BeatGridEditor  # noqa: E402
-
-
-@pytest.fixture
-def model(qtbot, home):
-    from engine.library import Library
-
-    m = ProjectModel()
-    lib_path = demo_paths().library_path
-    m.set_library(Library.open(lib_path), lib_path)
-    m.set_song(demo_song())
-    yield m
-    m.library.close()
+from test_app_editor import model  # noqa: E402,F401  (the demo project fixture)
 
 
 def _editor(model, stack, position=0.0):
