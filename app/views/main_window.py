@@ -16,6 +16,7 @@ from typing import Optional
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QAction, QIcon, QKeySequence
 from PySide6.QtWidgets import (
+    QDialog,
     QDockWidget,
     QFileDialog,
     QLabel,
@@ -31,6 +32,7 @@ from PySide6.QtWidgets import (
 from .. import settings as app_settings
 from ..document import DocumentController
 from .candidate_panel import CandidatePanel
+from .export_dialog import ExportDialog
 from . import window_layout
 from .beat_grid_editor import BeatGridEditor
 from .dialogs import BeatGridDialog, SettingsDialog
@@ -151,7 +153,7 @@ class MainWindow(QMainWindow):
         self.act_save_as = A(self.tr("Save &As…"), self.document.save_as, QKeySequence.SaveAs)
         self.act_open_song = A(self.tr("Open &Song…"), self._open_song_dialog, QKeySequence("Ctrl+Shift+O"), "song")
         self.act_import = A(self.tr("&Import BVH Folder…"), self._import_dialog, QKeySequence("Ctrl+I"), "import")
-        self.act_export = A(self.tr("&Export BVH…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
+        self.act_export = A(self.tr("&Export…"), self._export_dialog, QKeySequence("Ctrl+E"), "export")
         self.act_quit = A(self.tr("&Quit"), self.close, QKeySequence.Quit)
         self.act_undo = self.undo_stack.createUndoAction(self, self.tr("&Undo"))
         self.act_undo.setShortcuts(QKeySequence.Undo)
@@ -533,10 +535,14 @@ class MainWindow(QMainWindow):
         if self.model.dance is None:
             self.show_error(self.tr("Nothing to export yet: press Generate first."))
             return
-        path, _ = QFileDialog.getSaveFileName(self, self.tr("Export BVH"), self.export_suggestion(),
-                                              self.tr("BVH motion (*.bvh)"))
-        if path:
-            self.document.export_bvh(path)
+        dialog = ExportDialog(app_settings.settings(), self.export_suggestion(), self)
+        if self.interactive and dialog.exec() == QDialog.Accepted:
+            c = dialog.choice()
+            self.export_dance(c.path, c.fmt, c.options)
+
+    def export_dance(self, path: str, fmt: str, options: dict):
+        """File ▸ Export's work, done by the document (also what tests call)."""
+        self.document.export_dance(path, fmt, options)
 
     def export_suggestion(self) -> str:
         """Where Export first proposes to write: beside the project, named after it
