@@ -1,5 +1,5 @@
 """The beat grid beat by beat in the editor: each edit an undoable command, saved in the project,
-bars and dance following (app.models.beat_grid, app.views.beat_grid_editor), on the built-in demo."""
+bars and dance following (app.commands.beat_grid, app.views.beat_grid_editor), on the built-in demo."""
 from __future__ import annotations
 
 import numpy as np

@@ -497,7 +497,8 @@ class ProjectModel(QObject):
         self._sessions = {int(k): v for k, v in (d.get("sessions") or {}).items()}
         self.settings = {**DEFAULT_SETTINGS, **(d.get("settings") or {})}
         grid = d.get("grid") or {}
-        grid = {"bpm": grid.get("bpm"), "first_downbeat": grid.get("first_downbeat"), "edits": list(grid.get("edits") or [])}
+        edits = list(grid.get("edits") or [])
+        grid = {"bpm": grid.get("bpm"), "first_downbeat": grid.get("first_downbeat"), **({"edits": edits} if edits else {})}
         if song is not None:
             self.set_song(song, grid, keep_bars=bars)
         self.project_path = None if project_path is None else str(project_path)

@@ -3,7 +3,7 @@ halve/double, tap tempo.
 
 ``BeatGridEditor(model, push, timeline, position)`` puts a thin draggable line on
 every beat of the timeline (``timeline.plot``) and offers ``actions`` for a menu;
-every edit becomes one undoable command (``app.models.beat_grid``) saved in the
+every edit becomes one undoable command (``app.commands.beat_grid``) saved in the
 project. ``position()`` gives the play head's time (s): Insert, Delete and Tap
 act there. Tap: press T in time with the music; after ``MIN_TAPS`` taps and a
 pause of ``TAP_PAUSE_S`` (or Enter) the grid follows the taps' tempo and phase.
@@ -22,7 +22,7 @@ from PySide6.QtWidgets import QInputDialog
 
 from engine.beat_grid import MIN_TAPS
 
-from ..models.beat_grid import try_grid_edit
+from ..commands.beat_grid import try_grid_edit
 
 TAP_PAUSE_S = 2.0  # a pause this long ends a run of taps
 MAX_LINES = 400  # beat lines drawn at most (zoom in to drag beats of a long song)

@@ -1,4 +1,4 @@
-"""Beat-by-beat grid edits as undoable commands (the model side of app.views.beat_grid_editor).
+"""Beat-by-beat grid edits as undoable commands (what app.views.beat_grid_editor pushes).
 
 Each edit (an ``engine.beat_grid`` edit dict) becomes one ``BeatGridCommand``
 whose grid is the current one with the edit appended, so it is saved in the
@@ -14,8 +14,7 @@ import numpy as np
 
 from engine.errors import FuritsukeError, InputError
 
-from ..commands import BeatGridCommand
-from ..commands.edits import tr
+from .edits import BeatGridCommand, tr
 
 
 def _describe(edit: dict) -> str:
