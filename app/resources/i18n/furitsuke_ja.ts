@@ -60,6 +60,34 @@
         <translation>ダンスを生成</translation>
     </message>
     <message>
+        <source>Move beat {beat}</source>
+        <translation>{beat} 拍目を移動</translation>
+    </message>
+    <message>
+        <source>Insert beat at {seconds} s</source>
+        <translation>{seconds} 秒に拍を挿入</translation>
+    </message>
+    <message>
+        <source>Delete beat {beat}</source>
+        <translation>{beat} 拍目を削除</translation>
+    </message>
+    <message>
+        <source>Tempo {bpm} BPM from bar {bar}</source>
+        <translation>{bar} 小節目からテンポ {bpm} BPM</translation>
+    </message>
+    <message>
+        <source>Double tempo</source>
+        <translation>テンポを倍に</translation>
+    </message>
+    <message>
+        <source>Halve tempo</source>
+        <translation>テンポを半分に</translation>
+    </message>
+    <message>
+        <source>Tap tempo ({number} taps)</source>
+        <translation>タップテンポ（{number} 回）</translation>
+    </message>
+    <message>
         <source>Change beat grid</source>
         <translation>拍グリッドを変更</translation>
     </message>
@@ -446,6 +474,10 @@
     <message>
         <source>&amp;Edit</source>
         <translation>編集(&amp;E)</translation>
+    </message>
+    <message>
+        <source>Beat Grid &amp;Edits</source>
+        <translation type="unfinished">拍グリッドの編集(&amp;E)</translation>
     </message>
     <message>
         <source>&amp;Play</source>
@@ -1006,6 +1038,50 @@
         <translation>
             <numerusform>%n 小節を生成しました（つなぎ: {joins}）</numerusform>
         </translation>
+    </message>
+    <message>
+        <source>Tap at least {needed} beats in time with the music (you tapped {count}).</source>
+        <translation>曲に合わせて {needed} 拍以上タップしてください（タップは {count} 回でした）。</translation>
+    </message>
+    <message>
+        <source>Beat {beat}: drag to move it</source>
+        <translation>{beat} 拍目：ドラッグで移動</translation>
+    </message>
+    <message>
+        <source>Tempo from bar</source>
+        <translation>小節からのテンポ</translation>
+    </message>
+    <message>
+        <source>Tempo from bar {bar} on (BPM):</source>
+        <translation>{bar} 小節目以降のテンポ（BPM）：</translation>
+    </message>
+    <message>
+        <source>&amp;Tap Tempo</source>
+        <translation>タップテンポ(&amp;T)</translation>
+    </message>
+    <message>
+        <source>Finish Ta&amp;pping</source>
+        <translation>タップを終える(&amp;P)</translation>
+    </message>
+    <message>
+        <source>&amp;Insert Beat at Play Head</source>
+        <translation>再生位置に拍を挿入(&amp;I)</translation>
+    </message>
+    <message>
+        <source>&amp;Delete Beat at Play Head</source>
+        <translation>再生位置の拍を削除(&amp;D)</translation>
+    </message>
+    <message>
+        <source>Tempo from Selected &amp;Bar…</source>
+        <translation>選択した小節からのテンポ(&amp;B)…</translation>
+    </message>
+    <message>
+        <source>&amp;Halve Tempo</source>
+        <translation>テンポを半分に(&amp;H)</translation>
+    </message>
+    <message>
+        <source>D&amp;ouble Tempo</source>
+        <translation>テンポを倍に(&amp;O)</translation>
     </message>
 </context>
 </TS>
