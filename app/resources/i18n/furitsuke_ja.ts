@@ -477,7 +477,7 @@
     </message>
     <message>
         <source>Beat Grid &amp;Edits</source>
-        <translation type="unfinished">拍グリッドの編集(&amp;E)</translation>
+        <translation>拍グリッドの編集(&amp;E)</translation>
     </message>
     <message>
         <source>&amp;Play</source>
