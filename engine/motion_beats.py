@@ -575,7 +575,36 @@ def estimate_tempi(
         for i in group:
             out[i] = _estimate(analyses[i], source=sources[i], near=(shared, 0.001), curve=pooled,
                                shared_with=len(group))
+        _align_downbeats([out[i] for i in group])
     return out
+
+
+def _align_downbeats(tempi: list) -> None:
+    """The dancers of one routine count "1" on the same beat: each take's beats
+    are shifted by whole beats (extrapolated one period back where the take has
+    room, else the leading beats dropped) so that its downbeats fall on the bar
+    grid of the take whose beats start first. Without this two exports of one take were cut a beat
+    apart, so segment i of one was not segment i of the other."""
+    counted = [t for t in tempi if len(t.beat_frames) >= 2]
+    if len(counted) < 2:
+        return
+    ref = min(counted, key=lambda t: float(t.beat_frames[0]) / t.fps)  # the take whose beats start first
+    rb = np.asarray(ref.beat_frames, dtype=np.float64)
+    for t in counted:
+        if t is ref:
+            continue
+        b = np.asarray(t.beat_frames, dtype=np.float64)
+        period = float(np.median(np.diff(b)))
+        # seconds -> the reference's beat index of this take's first beat, mod 4
+        t0 = b[0] / t.fps * ref.fps
+        m = int(round((t0 - rb[0]) / (np.median(np.diff(rb))))) % BEATS_PER_SEGMENT
+        if m == 0:
+            continue
+        back = b[0] - m * period
+        if back >= (t.active[0] if t.active else 0):
+            t.beat_frames = np.concatenate([b[0] - period * np.arange(m, 0, -1), b])
+        else:
+            t.beat_frames = b[BEATS_PER_SEGMENT - m:]
 
 
 def _metrical_ratio(q: float) -> Optional[float]:

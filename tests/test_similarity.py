@@ -1,6 +1,7 @@
 """Sim and D (SPEC §3): eigen signatures and the Eros measure."""
 from __future__ import annotations
 
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -145,3 +146,25 @@ def test_mean_pairwise_dissimilarity_is_eq9():
     naive = sum(1.0 - S[i, j] for i in range(6) for j in range(i + 1, 6)) / 15.0
     assert mean_pairwise_dissimilarity(feats, rows) == pytest.approx(naive, abs=1e-6)
     assert np.isnan(mean_pairwise_dissimilarity(feats, [1]))
+
+
+@pytest.mark.realdata
+def test_one_take_on_two_skeletons_is_cut_alike_and_scores_high(motions_dir, tmp_path):
+    """05_20 exported on the MotionBuilder and the Daz skeleton, imported together:
+    one routine, so one tempo and the same downbeats (segment i is segment i),
+    and the "moves" Sim of each segment with its twin is at least 0.9 (issue 12)."""
+    from engine.library import Library
+    from engine.similarity import similarity_matrix
+
+    with Library.open(tmp_path / "lib.sqlite") as lib:
+        lib.import_paths([motions_dir / "cmu_cgspeed" / "05_20-mb.bvh", motions_dir / "cmu_cgspeed" / "05_20-daz.bvh"])
+        starts = {}
+        for t in lib.takes:
+            starts[Path(t.path).name] = [s.start_frame for s in lib.segments if s.take_id == t.id and not s.mirrored]
+        mb, daz = starts["05_20-mb.bvh"], starts["05_20-daz.bvh"]
+        assert len(mb) == len(daz) >= 4
+        assert max(abs(a - b) for a, b in zip(mb, daz)) <= 3  # frames (120 fps)
+        row = {(Path(s.source_path).name, s.index, s.mirrored): r for r, s in enumerate(lib.segments)}
+        pairs = [(r, row[("05_20-daz.bvh", i, m)]) for (f, i, m), r in row.items() if f == "05_20-mb.bvh"]
+        sim = similarity_matrix(lib.features, [a for a, _ in pairs], [b for _, b in pairs], "moves")
+        assert np.diag(sim).min() >= 0.9
