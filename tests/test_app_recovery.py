@@ -501,7 +501,12 @@ def test_sigkill_at_a_random_moment_restores_a_prefix_of_the_edits(tmp_path, qtb
                 deadline = time.monotonic() + rng.uniform(0.05, 2.5)
                 reads = 0
                 while time.monotonic() < deadline:  # whenever it is read, the file is whole
-                    doc = json.loads(recovery.read_text())
+                    try:
+                        text = recovery.read_text()
+                    except FileNotFoundError:  # an undo back to the saved state removes it (nothing unsaved)
+                        time.sleep(0.005)
+                        continue
+                    doc = json.loads(text)
                     assert doc["format"] == "furitsuke-recovery"
                     reads += 1
                     time.sleep(0.005)

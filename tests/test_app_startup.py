@@ -46,7 +46,7 @@ def test_smoke_test_fails_on_an_exception(home, tmp_path):
     hook.mkdir()
     (hook / "sitecustomize.py").write_text(
         "import app.models.project as p\n"
-        "def broken(self, bar):\n"
+        "def broken(self, bar, more_like=None):\n"
         "    def job(progress=None):\n        raise RuntimeError('search exploded')\n"
         "    return None, job\n"
         "p.ProjectModel.search_job = broken\n")

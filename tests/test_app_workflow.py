@@ -325,7 +325,7 @@ def test_a_bars_first_page_is_found_off_the_gui_thread(qtbot, window):
     key, job = m.first_entry_job(11)
     entry = job()
     m.set_library(m.library, m.library_path)  # same file, caches dropped: still the same object
-    m.put_first_entry(11, ("stale", None, 0.5), entry)
+    m.put_first_entry(11, ("stale", None, 0.5, "moves", "quick"), entry)
     assert m.cached_page(11) is None
     m.put_first_entry(11, key, entry)
     assert m.cached_page(11) == entry["page"]

@@ -288,6 +288,39 @@ class ProjectModel(QObject):
         self.gridRejected.emit(str(message))
 
     # ------------------------------------------------------------------ song and library
+    def plan_grid_edit(self, edit: dict) -> tuple[Optional[dict], Optional[str]]:
+        """``({"edit", "edits", "dance"}, None)`` for one beat-grid edit appended to the
+        grid (checked by ``engine.beat_grid.check_edits``, the song re-gridded, the
+        dance re-rendered on it), or ``(None, problem)`` when it does not fit."""
+        from engine.beat_grid import check_edits
+        from engine.errors import FuritsukeError
+
+        try:
+            edit = check_edits([edit])[0]
+            edits = list(self.grid.get("edits") or []) + [edit]
+            new_song = self.song_for_grid({"bpm": self.grid.get("bpm"),
+                                           "first_downbeat": self.grid.get("first_downbeat"), "edits": edits})
+        except (ValueError, FuritsukeError) as err:
+            return None, str(err)
+        return {"edit": edit, "edits": edits, "dance": self.dance_on(new_song)}, None
+
+    def dance_on(self, song):
+        """The dance re-rendered on ``song``'s beats, or None (no dance, or the bar count changed)."""
+        dance = self.dance
+        if dance is None or song is None or self.library is None or len(dance.assignments) != len(song.bar_beats):
+            return None
+        from engine import compose
+
+        lib = self.library
+        try:
+            rows = np.array([lib.row(int(s)) for s in dance.assignments], dtype=np.int64)
+        except (KeyError, ValueError, IndexError):
+            return None
+        plan = compose.Plan(rows=rows, assignments=np.asarray(dance.assignments), locked=np.asarray(dance.locked),
+                            total_cost=dance.total_cost, join_costs=np.asarray(dance.join_costs),
+                            music_weight=dance.music_weight, exact=True)
+        return compose.render(lib, song, plan, fps=dance.fps)
+
     def song_for_grid(self, grid: dict):
         """The analysed song with the grid overrides applied (cached per grid)."""
         if self._base_song is None:
