@@ -6,7 +6,10 @@ import json
 
 import pytest
 
-from test_app_support import close_window, demo_paths, demo_song, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+from test_app_support import demo_paths, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+from test_app_editor import model  # noqa: F401  (the fixture: the demo's library and song)
+from test_app_workflow import open_demo, window  # noqa: F401
+from test_search import schema_1_state
 
 from PySide6.QtCore import Qt  # noqa: E402
 from PySide6.QtGui import QUndoStack  # noqa: E402
@@ -15,18 +18,6 @@ from app import project_io  # noqa: E402
 from app.commands import mark_good_command, search_command  # noqa: E402
 from app.models.project import ProjectModel  # noqa: E402
 from engine.search import SearchSession  # noqa: E402
-
-
-@pytest.fixture
-def model(qtbot, home):
-    from engine.library import Library
-
-    m = ProjectModel()
-    lib_path = demo_paths().library_path
-    m.set_library(Library.open(lib_path), lib_path)
-    m.set_song(demo_song())
-    yield m
-    m.library.close()
 
 
 def test_not_like_this_is_undoable_given_at_search_and_excludes_good(model):
@@ -76,10 +67,7 @@ def test_an_old_project_s_search_goes_on_as_the_paper_s(model, tmp_path):
                       page_size=6)
     s.first_page()
     s.search(good=[s.page[0]])
-    d = s.to_json()
-    v1 = {k: v for k, v in d.items() if k not in ("measure", "focus", "bad")}
-    v1["schema_version"] = 1
-    v1["history"] = [{"good": h["good"], "unmark": h["unmark"], "page": h["page"]} for h in d["history"]]
+    v1 = schema_1_state(s)
     doc = model.to_json()
     doc["schema_version"] = 2
     doc["sessions"] = {str(bar): {"session": v1, "page": list(s.page), "marks": [s.page[1]]}}
@@ -97,22 +85,13 @@ def test_an_old_project_s_search_goes_on_as_the_paper_s(model, tmp_path):
 
 
 @pytest.fixture
-def window(qtbot, home):
-    from app.views.main_window import MainWindow
-
-    win = MainWindow(interactive=False)
-    qtbot.addWidget(win)
-    win.resize(1400, 900)
-    win.show()
-    qtbot.waitExposed(win)
-    win.document.load_demo()
-    assert win.wait_idle(300) and win.model.ready, win.errors
-    yield win
-    close_window(win)
+def demo_window(window):  # the workflow tests' window, on the demo
+    open_demo(window)
+    return window
 
 
-def test_more_like_this_from_candidate_timeline_and_viewport_gives_one_page(qtbot, window):
-    win, m = window, window.model
+def test_more_like_this_from_candidate_timeline_and_viewport_gives_one_page(qtbot, demo_window):
+    win, m = demo_window, demo_window.model
     bar = 3
     m.set_selection(bar)
     assert win.wait_idle(60)
@@ -146,8 +125,8 @@ def test_more_like_this_from_candidate_timeline_and_viewport_gives_one_page(qtbo
     assert move not in pages[0]  # shown already, so never again; its neighbours instead
 
 
-def test_panel_not_like_this_reason_line_and_focus(qtbot, window):
-    win, m = window, window.model
+def test_panel_not_like_this_reason_line_and_focus(qtbot, demo_window):
+    win, m = demo_window, demo_window.model
     m.set_selection(2)
     assert win.wait_idle(60)
     cells = win.panel.cells

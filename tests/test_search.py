@@ -399,15 +399,21 @@ def test_reasons_name_the_mark_a_candidate_is_like():
     assert [restored.reason(i) for i in restored.page] == kinds
 
 
+def schema_1_state(session: SearchSession) -> dict:
+    """``session``'s state as search-state schema 1 wrote it (no measure, focus or bad marks)."""
+    d = session.to_json()
+    v1 = {k: v for k, v in d.items() if k not in ("measure", "focus", "bad")}
+    v1["schema_version"] = 1
+    v1["history"] = [{"good": h["good"], "unmark": h["unmark"], "page": h["page"]} for h in d["history"]]
+    return v1
+
+
 def test_schema_1_state_migrates_as_the_paper_setting():
     lib = synthetic_library(60, seed=24, clusters=3)
     s = SearchSession(lib, 0.5, measure="eros", focus="paper")
     s.first_page()
     s.search(good=[s.page[0]])
-    d = s.to_json()
-    v1 = {k: v for k, v in d.items() if k not in ("measure", "focus", "bad")}
-    v1["schema_version"] = 1
-    v1["history"] = [{"good": h["good"], "unmark": h["unmark"], "page": h["page"]} for h in d["history"]]
+    v1 = schema_1_state(s)
     old = SearchSession.from_json(v1, lib, use_cache=False)
     assert (old.measure, old.focus.name, old.bad) == ("eros", "paper", [])
     assert old.search(good=[old.page[1]]) == s.search(good=[s.page[1]])

@@ -142,6 +142,11 @@ def _draw(plt, result, path) -> None:
     ax.set_xticks(ks)
     ax.set_title(f"Figure 4: {s['sessions']} simulated sessions, {s['library_segments']} segments", fontsize=9)
     ax.grid(True, alpha=0.3)
+    save_figure(plt, fig, path)
+
+
+def save_figure(plt, fig, path) -> None:
+    """Write ``fig`` to ``path`` whole or not at all, and free it."""
     fig.tight_layout()
     path = Path(path)
     try:

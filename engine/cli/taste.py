@@ -13,12 +13,10 @@ and bars: marks, Search with no marks, and random unseen pages.
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from ..atomic import replacing
 from ..search import DEFAULT_FOCUS
 from ..similarity import DEFAULT_MEASURE
-from .figure4 import add_search_options, check_experiment_args
+from .figure4 import add_search_options, check_experiment_args, save_figure
 
 
 def register(subparsers) -> None:
@@ -77,10 +75,4 @@ def _draw(plt, result, path) -> None:
                  fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    try:
-        with replacing(path, suffix=path.suffix or ".png") as tmp:
-            fig.savefig(tmp)
-    finally:
-        plt.close(fig)
+    save_figure(plt, fig, path)
