@@ -300,8 +300,8 @@ class CandidatePanel(QWidget):
         for i in range(ROWS * COLS):
             cell = _Cell(i, view_factory, self)
             cell.clicked.connect(self._cell_clicked)
-            cell.good.toggled.connect(lambda on, i=i: self._good_toggled(i, on))
-            cell.bad.toggled.connect(lambda on, i=i: self._bad_toggled(i, on))
+            cell.good.toggled.connect(lambda on, i=i: self._toggled(self.markRequested, i, on))
+            cell.bad.toggled.connect(lambda on, i=i: self._toggled(self.badRequested, i, on))
             cell.more.clicked.connect(lambda _=False, i=i: self._more_clicked(i))
             grid.addWidget(cell, i // COLS, i % COLS)
             self.cells.append(cell)
@@ -479,19 +479,13 @@ class CandidatePanel(QWidget):
         if seg is not None:
             self.model.set_selected_candidate(seg)
 
-    def _good_toggled(self, i: int, on: bool):
+    def _toggled(self, signal, i: int, on: bool):
+        """A Good or Not like this toggle flipped by the user (not by ``refresh``)."""
         if self._updating:
             return
         seg = self.cells[i].seg_id
         if seg is not None:
-            self.markRequested.emit(seg, on)
-
-    def _bad_toggled(self, i: int, on: bool):
-        if self._updating:
-            return
-        seg = self.cells[i].seg_id
-        if seg is not None:
-            self.badRequested.emit(seg, on)
+            signal.emit(seg, on)
 
     def _more_clicked(self, i: int):
         seg = self.cells[i].seg_id
