@@ -16,6 +16,21 @@ def _rot(axis, angles):
     return np.concatenate([np.sin(half)[:, None] * axis, np.cos(half)[:, None]], axis=1)
 
 
+def _swing_and_bend(F, swing, knee) -> np.ndarray:
+    """Local rotations ``(F, J, 4)``: the arms swing about the forward axis by
+    ``swing`` and the knees bend by ``knee`` (rad, per frame), hips half back."""
+    rot = np.tile(quat.IDENTITY, (F, CANONICAL.n_joints, 1))
+    fwd = (0.0, 0.0, 1.0)
+    rot[:, J["LeftArm"]] = _rot(fwd, swing - 1.0)
+    rot[:, J["RightArm"]] = _rot(fwd, 1.0 - swing)
+    rot[:, J["LeftForeArm"]] = _rot((0.0, 1.0, 0.0), 0.5 * swing)
+    for name in ("LeftLeg", "RightLeg"):
+        rot[:, J[name]] = _rot((1.0, 0.0, 0.0), knee)
+    for name in ("LeftUpLeg", "RightUpLeg"):
+        rot[:, J[name]] = _rot((1.0, 0.0, 0.0), -0.5 * knee)
+    return rot
+
+
 def periodic_motion(bpm, *, seconds=20.0, fps=120.0, seed=0, minima_per_beat=1.0, still_lead=0.0,
                     tpose_frame=False, turn_rate=0.3):
     """A canonical dance whose speed minima fall ``minima_per_beat`` times per beat.
@@ -36,15 +51,7 @@ def periodic_motion(bpm, *, seconds=20.0, fps=120.0, seed=0, minima_per_beat=1.0
     swing[:n_lead] = 0.6 * amp[:n_lead]
     knee = 0.2 * amp * (1.0 - np.cos(np.pi * f * t))
     knee[:n_lead] = 0.0
-    rot = np.tile(quat.IDENTITY, (F, CANONICAL.n_joints, 1))
-    fwd = (0.0, 0.0, 1.0)
-    rot[:, J["LeftArm"]] = _rot(fwd, swing - 1.0)
-    rot[:, J["RightArm"]] = _rot(fwd, 1.0 - swing)
-    rot[:, J["LeftForeArm"]] = _rot((0.0, 1.0, 0.0), 0.5 * swing)
-    for name in ("LeftLeg", "RightLeg"):
-        rot[:, J[name]] = _rot((1.0, 0.0, 0.0), knee)
-    for name in ("LeftUpLeg", "RightUpLeg"):
-        rot[:, J[name]] = _rot((1.0, 0.0, 0.0), -0.5 * knee)
+    rot = _swing_and_bend(F, swing, knee)
     rot[:, 0] = quat.from_yaw(turn_rate * t)
     rot += rng.normal(0.0, 0.0005, rot.shape)
     rot = quat.normalize(rot)
@@ -201,15 +208,7 @@ def routine_dancer(bpm=120.0, *, arms=1.0, knees=1.0, offset=0.0, noise=0.0005, 
     f = bpm / 60.0
     swing = 0.6 * arms * np.cos(np.pi * f * t)
     knee = 0.35 * knees * (1.0 - np.cos(np.pi * f * t / 2.0))
-    rot = np.tile(quat.IDENTITY, (F, CANONICAL.n_joints, 1))
-    fwd = (0.0, 0.0, 1.0)
-    rot[:, J["LeftArm"]] = _rot(fwd, swing - 1.0)
-    rot[:, J["RightArm"]] = _rot(fwd, 1.0 - swing)
-    rot[:, J["LeftForeArm"]] = _rot((0.0, 1.0, 0.0), 0.5 * swing)
-    for name in ("LeftLeg", "RightLeg"):
-        rot[:, J[name]] = _rot((1.0, 0.0, 0.0), knee)
-    for name in ("LeftUpLeg", "RightUpLeg"):
-        rot[:, J[name]] = _rot((1.0, 0.0, 0.0), -0.5 * knee)
+    rot = _swing_and_bend(F, swing, knee)
     rot[:, 0] = quat.from_yaw(0.2 * t)
     rot = quat.normalize(rot + rng.normal(0.0, noise, rot.shape))
     root = np.zeros((F, 3))
