@@ -83,6 +83,15 @@ def _ask_restore(win) -> bool:
     return r == QMessageBox.Yes
 
 
+def _opens_demo(args) -> bool:
+    """Whether :func:`startup` will open the demo (a start with a recovery file
+    may not: it asks first)."""
+    if args.path or app_settings.recovery_path().exists():
+        return False
+    last = app_settings.last_project()
+    return args.smoke_test or args.demo or not (last and os.path.exists(last))
+
+
 def startup(win, path=None, demo=False):
     """What opens first: a recovery offer, the given path, the last project, or the demo."""
     document = win.document
@@ -170,6 +179,9 @@ def smoke_test(app, win, failures: crash.Failures) -> int:
 
 
 def run(argv=None) -> int:
+    from .startup_marks import mark
+
+    mark("run")
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _parse(argv)
     from PySide6.QtCore import QCoreApplication, Qt, QTimer
@@ -189,6 +201,11 @@ def run(argv=None) -> int:
     app.setOrganizationName(app_settings.ORGANIZATION)
     app.setApplicationName(app_settings.APPLICATION)
     app.setApplicationDisplayName("Furitsuke")
+    mark("QApplication")
+    if os.environ.get("FURITSUKE_TEST_SCRIPT"):
+        from .startup_marks import mark_first_paint
+
+        mark_first_paint(app)
     i18n.install(app)  # the saved choice (View ▸ Language), else the system locale's language
 
     splash = None
@@ -196,13 +213,22 @@ def run(argv=None) -> int:
         from .views.splash import show_splash
 
         splash = show_splash(app, i18n.tr("Starting…"))  # before the slow imports
+        mark("splash")
+    if _opens_demo(args):
+        from . import demo_early
+
+        demo_early.start(app_settings.data_dir(), app_settings.cache_dir())  # while the window is built
     from .views.main_window import MainWindow
+
+    mark("imports")
 
     holder = {}
     holder["bridge"] = crash.install_hooks(lambda: holder.get("win"), failures, args.smoke_test)
     win = MainWindow(interactive=not args.smoke_test)
     holder["win"] = win
+    mark("window built")
     win.show()
+    mark("window shown")
     if splash is not None:
         splash.close()
     if args.smoke_test:
@@ -210,6 +236,9 @@ def run(argv=None) -> int:
     _run_test_script(win, app)
     QTimer.singleShot(0, lambda: startup(win, args.path, args.demo))
     status = app.exec()
+    from . import demo_early
+
+    demo_early.cancel()  # a run nobody took
     # app.quit() may end the loop with the window still open: close the document
     # now, while everything is alive, not while the window is being destroyed
     win.document.close(discard_changes=False)

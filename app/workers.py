@@ -31,7 +31,9 @@ class _Signals(QObject):
 
 
 class _SignalProgress(Progress):
-    """A Progress that forwards updates as a Qt signal, at most ~20 per second."""
+    """A Progress that forwards updates as a Qt signal, at most ~4 per second: each
+    value shown repaints the window at once (QProgressBar.setValue), tens of ms
+    with the GL views on a software renderer, time a first start needs."""
 
     def __init__(self, signals: _Signals):
         super().__init__()
@@ -41,7 +43,7 @@ class _SignalProgress(Progress):
     def update(self, fraction: float, message: str = "") -> None:
         super().update(fraction, message)
         now = time.monotonic()
-        if now - self._last > 0.05 or self.fraction >= 1.0:
+        if now - self._last > 0.25 or self.fraction >= 1.0:
             self._last = now
             # said here, in the editor's language: a signal carries plain text
             self._signals.progress.emit(self.fraction, engine_text.text(self.message))

@@ -7,10 +7,11 @@ with no ``$DISPLAY`` the script runs itself again under ``xvfb-run``): first
 with an empty ``$FURITSUKE_HOME`` ("first start": the demo song and library
 are made), then again with the same folder ("warm"). Inside the program a
 tiny script (``FURITSUKE_TEST_SCRIPT``, see app/main.py), run once the demo has
-loaded, watches the candidate previews and the main view, prints
-``window <s>`` for when the window was first painted and ``moving`` when a
-figure has drawn two different frames, then quits. Times are seconds since
-launch, as seen by this script. ``--shots DIR`` saves the screen 2 s after the
+loaded, watches the candidate previews and the main view, prints ``moving``
+when a figure has drawn two different frames, with the program's own marks of
+its steps (``app/startup_marks.py``: window shown, first paint, demo made,
+library opened, song loaded, dance generated, ...), then quits. Times are
+seconds since launch, as seen by this script. ``--shots DIR`` saves the screen 2 s after the
 first start's launch and at its first moving figure.
 
 Targets (issue 17): first start < 10 s, warm < 3 s to the first moving figure.
@@ -32,6 +33,8 @@ REPO = Path(__file__).resolve().parents[1]
 
 WATCH_SCRIPT = """
 from PySide6.QtCore import QTimer
+from app.startup_marks import MARKS, mark
+mark("demo installed")
 seen = {}
 def views():
     out = [c.view for c in window.panel.cells if c.seg_id is not None]
@@ -43,6 +46,9 @@ def check():
         f = v.current_frame()
         before = seen.setdefault(id(v), (f, v.frames_drawn))
         if f != before[0] and v.frames_drawn > before[1]:
+            mark("moving")
+            for name, t in MARKS:
+                print(f"mark {t!r} {name}", flush=True)
             print("moving", flush=True)
             timer.stop()
             window.undo_stack.setClean()
@@ -75,8 +81,9 @@ def launch(cmd: list[str], home: Path, script: Path, timeout: float, shots: Path
     env = dict(os.environ, FURITSUKE_HOME=str(home), FURITSUKE_TEST_SCRIPT=str(script), FURITSUKE_RESTORE="no",
                PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     t0 = time.perf_counter()
+    epoch0 = time.time()
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(REPO))
-    times: dict = {}
+    times: dict = {"marks": []}
     if shots is not None:
         def at_two():
             time.sleep(max(0.0, 2.0 - (time.perf_counter() - t0)))
@@ -88,6 +95,9 @@ def launch(cmd: list[str], home: Path, script: Path, timeout: float, shots: Path
 
     def read():
         for line in proc.stdout:
+            if line.startswith("mark "):
+                _, t, name = line.rstrip("\n").split(" ", 2)
+                times["marks"].append((name, float(t) - epoch0))
             if line.startswith("moving"):
                 times["moving"] = time.perf_counter() - t0
         reader_done.set()
@@ -111,6 +121,11 @@ def launch(cmd: list[str], home: Path, script: Path, timeout: float, shots: Path
     if "moving" not in times:
         raise SystemExit(f"no moving figure within {timeout:.0f} s (exit {proc.returncode}):\n{err[-2000:]}")
     return times
+
+
+def _steps(times: dict) -> str:
+    """The program's own marks (app/startup_marks.py), in order: 'run 0.31, QApplication 0.52, ...'."""
+    return ", ".join(f"{name} {t:.2f}" for name, t in sorted(times["marks"], key=lambda m: m[1]))
 
 
 def main() -> int:
@@ -138,7 +153,8 @@ def main() -> int:
         home = work / "home"
         home.mkdir()
         first = launch(cmd, home, script, args.timeout, args.shots)
-        warm = [launch(cmd, home, script, args.timeout)["moving"] for _ in range(args.runs)]
+        warm_runs = [launch(cmd, home, script, args.timeout) for _ in range(args.runs)]
+        warm = [w["moving"] for w in warm_runs]
     finally:
         shutil.rmtree(work, ignore_errors=True)
     print(f"command: {' '.join(cmd)}")
@@ -148,6 +164,9 @@ def main() -> int:
           "   (target < 10 s)")
     print(f"warm start to the first moving figure, median of {len(warm)}: {statistics.median(warm):.2f} s   "
           f"(all: {', '.join(f'{w:.2f}' for w in warm)}; target < 3 s)")
+    print("steps (s since launch): " + _steps(first))
+    for w in warm_runs:
+        print("  warm:                 " + _steps(w))
     if args.shots:
         print(f"screenshots in {args.shots}")
     return 0

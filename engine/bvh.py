@@ -52,7 +52,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import quat
 from .messages import msg
@@ -704,6 +703,8 @@ def write_bvh(path, motion, *, scale: float = 1.0, rotation_order: str = "ZXY", 
     q = quat.normalize(motion.local_rot[:, dfs].reshape(-1, 4))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # gimbal lock: the angles are still a valid decomposition
+        from scipy.spatial.transform import Rotation  # here: a start-up reads BVH, never writes one
+
         eul = Rotation.from_quat(q).as_euler(order, degrees=True).reshape(F, len(dfs), 3)
     # Each angle alone is 360°-periodic: unwrap so importers that interpolate see no jumps.
     eul = np.unwrap(eul, axis=0, period=360.0)

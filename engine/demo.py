@@ -19,8 +19,10 @@ with, generated from the demo's own library.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import pickle
 import shutil
 import time
 from dataclasses import dataclass
@@ -164,11 +166,54 @@ def load_song(paths: DemoPaths, cache_dir=None, progress: Optional[Progress] = N
     return Song.load(paths.song_path, cache_dir=cache_dir, progress=progress, known_beats=song_beats())
 
 
-def first_dance(library, song, *, music_weight: float, fps: float, progress: Optional[Progress] = None):
-    """The dance the demo opens with: every bar generated (nothing locked)."""
+def first_dance(library, song, *, music_weight: float, fps: float, progress: Optional[Progress] = None,
+                cache_dir=None):
+    """The dance the demo opens with: every bar generated (nothing locked).
+
+    With ``cache_dir`` it is kept there and reused while the library (its
+    revision), the song and its beats, the settings and the engine's source
+    are the same: a start after the first does not generate it again."""
     from .compose import generate
 
-    return generate(library, song, {}, music_weight=music_weight, fps=fps, progress=progress)
+    path = None if cache_dir is None else _first_dance_path(cache_dir, library, song, music_weight, fps)
+    if path is not None:
+        try:
+            with open(path, "rb") as f:
+                return pickle.load(f)  # our own file in the user's cache, keyed by everything it was made from
+        except Exception:  # missing, cut short, from another numpy: generate it again
+            pass
+    dance = generate(library, song, {}, music_weight=music_weight, fps=fps, progress=progress)
+    if path is not None:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with replacing(path) as tmp:
+                with open(tmp, "wb") as f:
+                    pickle.dump(dance, f, protocol=pickle.HIGHEST_PROTOCOL)
+        except OSError:  # a cache that cannot be written costs the next start a few seconds, nothing else
+            pass
+    return dance
+
+
+def _engine_source_digest() -> str:
+    """Hash of the engine's Python sources ("" when frozen without them)."""
+    h = hashlib.sha256()
+    try:
+        for f in sorted(Path(__file__).resolve().parent.rglob("*.py")):
+            h.update(f.read_bytes())
+    except OSError:
+        return ""
+    return h.hexdigest()
+
+
+def _first_dance_path(cache_dir, library, song, music_weight, fps) -> Path:
+    key = {
+        "library": library.revision, "library_path": str(library.path), "song": song.sha256,
+        "beats": hashlib.sha256(np.asarray(song.beats, dtype=np.float64).tobytes()
+                                + np.asarray(song.bar_beats, dtype=np.int64).tobytes()).hexdigest(),
+        "music_weight": float(music_weight), "fps": float(fps), "engine": _engine_source_digest(),
+    }
+    name = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:40]
+    return Path(cache_dir) / "demo_dance" / f"{name}.pickle"
 
 
 def _clear(folder: Path) -> None:

@@ -8,7 +8,6 @@ rotation ``q`` maps a vector ``v`` to ``q * v * q⁻¹`` (active rotation).
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
@@ -123,15 +122,22 @@ def between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def from_matrix(m: np.ndarray) -> np.ndarray:
     """Rotation matrices ``(..., 3, 3)`` to quaternions ``(..., 4)``."""
+    from scipy.spatial.transform import Rotation  # here: scipy.spatial costs a start-up about a second
+
     m = np.asarray(m, dtype=np.float64)
     shape = m.shape[:-2]
     return Rotation.from_matrix(m.reshape(-1, 3, 3)).as_quat().reshape(shape + (4,))
 
 
 def to_matrix(q: np.ndarray) -> np.ndarray:
-    q = np.asarray(q, dtype=np.float64)
-    shape = q.shape[:-1]
-    return Rotation.from_quat(q.reshape(-1, 4)).as_matrix().reshape(shape + (3, 3))
+    """Quaternions ``(..., 4)`` (normalised here) to rotation matrices ``(..., 3, 3)``."""
+    q = normalize(np.asarray(q, dtype=np.float64))
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
+    ], axis=-2)
 
 
 def yaw_about_y(q: np.ndarray, forward=(0.0, 0.0, 1.0)) -> np.ndarray:

@@ -51,6 +51,47 @@ def test_the_demo_opens_dancing_with_bar_1_selected_and_a_big_play(qtbot, demo):
     demo.playback.pause()
 
 
+def _figure_pixels(view):
+    """The viewport's figure in its own GL pixels: the frame against the same camera with no figure."""
+    import numpy as np
+
+    from test_app_gl_view import grab
+
+    with_fig = grab(view)
+    motion, t = view.motion(), view.time()
+    view.set_motion(None)  # keeps the camera
+    empty = grab(view)
+    view.set_motion(motion)
+    view.set_time(t)
+    return np.abs(with_fig - empty).sum(axis=-1) > 60
+
+
+@pytest.mark.gl
+def test_the_big_play_leaves_the_whole_figure_in_view(qtbot, demo):
+    """Issue 17 (3): at every window size the Play button sits where no pixel of the figure is."""
+    import numpy as np
+
+    view, button = demo.viewport, demo.play_overlay
+    for size in ((1400, 900), (1000, 700), (MIN_WIDTH, MIN_HEIGHT), (1600, 1000)):
+        demo.resize(*size)
+        qtbot.wait(150)
+        assert button.isVisible()
+        fig = _figure_pixels(view)
+        dpr = view.devicePixelRatioF()
+        assert fig.sum() > 500, f"no figure drawn at {size}"
+        top_left = view.mapFrom(button.parentWidget(), button.geometry().topLeft())
+        x0, y0 = int(top_left.x() * dpr), int(top_left.y() * dpr)
+        x1, y1 = int(x0 + button.width() * dpr), int(y0 + button.height() * dpr)
+        covered = fig[max(y0, 0):max(y1, 0), max(x0, 0):max(x1, 0)]
+        assert covered.sum() == 0, f"the Play button hides {covered.sum()} figure pixels at {size}"
+        assert 0 <= x0 and x1 <= fig.shape[1] and 0 <= y0 and y1 <= fig.shape[0], "the button leaves the view"
+        ys, xs = np.nonzero(fig)
+        assert ys.max() < fig.shape[0] - 2, f"the feet are cut by the view's edge at {size}"
+    demo.resize(1400, 900)
+    qtbot.wait(150)
+    assert "Play" in button.text(), "a large view has room for the words beside the figure"
+
+
 def test_lock_is_one_toggle(qtbot, demo):
     m = demo.model
     m.set_selection(3)

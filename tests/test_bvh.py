@@ -276,6 +276,10 @@ def test_quaternion_kernels_match_scipy_with_broadcasting():
     np.testing.assert_allclose(np.abs(np.sum(prod * want, axis=-1)), 1.0, atol=1e-12)  # same rotation, q ~ -q
     np.testing.assert_allclose(quat.apply(a, v).reshape(-1, 3), ra.apply(v.reshape(-1, 3)), atol=1e-12)
     np.testing.assert_allclose(quat.apply(a, v[0, 0]).reshape(-1, 3), ra.apply(v[0, 0]), atol=1e-12)
+    # to_matrix is numpy's own (no scipy import at start-up); unnormalised input is normalised, as scipy does
+    np.testing.assert_allclose(quat.to_matrix(3.0 * a).reshape(-1, 3, 3), ra.as_matrix(), atol=1e-12)
+    back = quat.from_matrix(quat.to_matrix(a))
+    np.testing.assert_allclose(np.abs(np.sum(back * a, axis=-1)), 1.0, atol=1e-12)  # q ~ -q
 
 
 def _bvhio_world(path, frames):

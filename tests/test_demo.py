@@ -239,3 +239,31 @@ def test_the_song_is_analysed_aside_while_the_moves_are_built(tmp_path):
     here = demo.load_song(paths, cache_dir=False)
     assert np.array_equal(aside.beats, here.beats)
     assert np.allclose(aside.bar_intensity, here.bar_intensity)
+
+
+def test_the_first_dance_is_kept_and_reused_only_for_what_it_was_made_from(built, tmp_path, monkeypatch):
+    """A start after the first reads the demo's dance instead of generating it:
+    the same dance as generating it, and made again for other settings or a
+    changed library."""
+    from engine import compose
+
+    cache = tmp_path / "cache"
+    song = demo.load_song(built, cache_dir=cache)
+    with Library.open(built.library_path) as lib:
+        fresh = demo.first_dance(lib, song, music_weight=1.0, fps=30)
+        made = demo.first_dance(lib, song, music_weight=1.0, fps=30, cache_dir=cache)
+        calls = []
+        real = compose.generate
+        monkeypatch.setattr(compose, "generate", lambda *a, **k: calls.append(k) or real(*a, **k))
+        kept = demo.first_dance(lib, song, music_weight=1.0, fps=30, cache_dir=cache)
+        assert calls == [], "the kept dance was generated again"
+        for d in (made, kept):
+            assert np.array_equal(d.assignments, fresh.assignments)
+            assert np.allclose(d.motion.local_rot, fresh.motion.local_rot)
+            assert np.allclose(d.motion.root_pos, fresh.motion.root_pos)
+        other = demo.first_dance(lib, song, music_weight=0.3, fps=30, cache_dir=cache)
+        assert len(calls) == 1 and other.music_weight == 0.3
+        monkeypatch.setattr(Library, "revision", property(lambda self: "changed:1"))
+        demo.first_dance(lib, song, music_weight=1.0, fps=30, cache_dir=cache)
+        assert len(calls) == 2, "a changed library reused the old dance"
+    assert len(list((cache / "demo_dance").glob("*.pickle"))) == 3

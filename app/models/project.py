@@ -680,11 +680,18 @@ def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
         from engine import demo
         from engine.library import Library
 
+        from ..startup_marks import mark
+
+        mark("demo job")
         paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.75), song_cache_dir=cache_dir)
+        mark("demo made")
         lib = Library.open(paths.library_path)
+        mark("library opened")
         song = demo.load_song(paths, cache_dir=cache_dir, progress=progress.sub(0.75, 0.9))  # its known beats
+        mark("song loaded")
         dance = demo.first_dance(lib, song, music_weight=float(settings["music_weight"]), fps=float(settings["fps"]),
-                                 progress=progress.sub(0.9, 1.0))
+                                 progress=progress.sub(0.9, 1.0), cache_dir=cache_dir)
+        mark("dance generated")
         return paths, lib, song, dance
 
     return job

@@ -45,12 +45,19 @@ class BeatGridEditor(QObject):
         self._tap_timer = QTimer(self)
         self._tap_timer.setSingleShot(True)
         self._tap_timer.timeout.connect(self.finish_taps)
-        self._lines: list = []
+        self._lines: list = []  # one per beat in view
+        self._spare: list = []  # hidden, for when more beats come into view
+        self._pens = None  # (pen, hover pen), made with the first line
         self.actions = self._make_actions()
         if timeline is not None:
-            model.songChanged.connect(self.refresh_lines)
-            model.gridRejected.connect(lambda *_: self.refresh_lines())
-            timeline.plot.getViewBox().sigXRangeChanged.connect(lambda *_: self.refresh_lines())
+            # a new song, a rejected edit, a scroll or zoom (every frame while the play head is
+            # followed): the lines are moved once the event loop is free, once for them all
+            self._refresh_timer = QTimer(self)
+            self._refresh_timer.setSingleShot(True)
+            self._refresh_timer.timeout.connect(self.refresh_lines)
+            model.songChanged.connect(self._refresh_timer.start)
+            model.gridRejected.connect(lambda *_: self._refresh_timer.start())
+            timeline.plot.getViewBox().sigXRangeChanged.connect(lambda *_: self._refresh_timer.start())
             self.refresh_lines()
 
     # ------------------------------------------------------------------ edits
@@ -108,29 +115,44 @@ class BeatGridEditor(QObject):
 
     # ------------------------------------------------------------------ the view
     def refresh_lines(self) -> None:
-        """One draggable line per visible beat (dragging one moves that beat)."""
+        """One draggable line per visible beat (dragging one moves that beat).
+
+        Called on every change of the view (a scroll, the play head followed):
+        the lines are kept and moved, and new ones made only when more beats are
+        in view than ever before (making 150 pyqtgraph lines takes a start 0.2 s)."""
         tl = self.timeline
         if tl is None:
             return
-        for ln in self._lines:
-            tl.plot.removeItem(ln)
-        self._lines = []
         b = self.beats()
-        if not len(b):
-            return
-        (x0, x1), _ = tl.plot.getViewBox().viewRange()
-        idx = np.nonzero((b >= x0) & (b <= x1))[0]
-        if len(idx) > MAX_LINES:
-            return
-        pen = pg.mkPen(BEAT_PEN, width=1)
-        for i in idx:
-            ln = pg.InfiniteLine(pos=float(b[i]), angle=90, movable=True, pen=pen,
-                                 hoverPen=pg.mkPen(QColor(255, 255, 255, 220), width=2))
-            ln.setToolTip(i18n.tr("Beat {beat}: drag to move it", beat=int(i) + 1))
-            ln.setZValue(5)
-            ln.sigPositionChangeFinished.connect(lambda line, i=int(i): self._line_moved(i, line))
-            tl.plot.addItem(ln)
-            self._lines.append(ln)
+        idx = np.zeros(0, dtype=int)
+        if len(b):
+            (x0, x1), _ = tl.plot.getViewBox().viewRange()
+            idx = np.nonzero((b >= x0) & (b <= x1))[0]
+            if len(idx) > MAX_LINES:
+                idx = idx[:0]
+        pool = self._lines + self._spare
+        while len(pool) < len(idx):
+            pool.append(self._new_line())
+        for ln, i in zip(pool, idx):
+            if ln.beat != int(i):
+                ln.beat = int(i)
+                ln.setToolTip(i18n.tr("Beat {beat}: drag to move it", beat=int(i) + 1))
+            if ln.value() != float(b[i]):
+                ln.setValue(float(b[i]))
+            ln.show()
+        for ln in pool[len(idx):]:
+            ln.hide()
+        self._lines, self._spare = pool[:len(idx)], pool[len(idx):]
+
+    def _new_line(self):
+        if self._pens is None:
+            self._pens = pg.mkPen(BEAT_PEN, width=1), pg.mkPen(QColor(255, 255, 255, 220), width=2)
+        ln = pg.InfiniteLine(pos=0.0, angle=90, movable=True, pen=self._pens[0], hoverPen=self._pens[1])
+        ln.beat = -1
+        ln.setZValue(5)
+        ln.sigPositionChangeFinished.connect(lambda line: self._line_moved(line.beat, line))
+        self.timeline.plot.addItem(ln)
+        return ln
 
     def _line_moved(self, beat: int, line) -> None:
         t = float(line.value())

@@ -32,6 +32,7 @@ ROWS, COLS = 2, 3
 PREVIEW_FPS = 30
 PREVIEW_MIN_W, PREVIEW_MIN_H = 72, 60  # small windows: the previews shrink, Search and Set stay in view
 COMPACT_CELL_WIDTH = 170  # narrower cells show the Good star without its word
+SMALL_BUTTON_PAD = 12  # ≈, ✕ and a lone ☆: the glyph and this much room
 MIRRORED = "⇋"  # the mark of a mirrored copy in a candidate's label
 GOOD_COLOR = "#ffc83d"
 BAD_STYLE = ("#bad:checked { background: #c0392b; color: white; font-weight: bold; "
@@ -118,8 +119,13 @@ class _NameLabel(QLabel):
 
     def _elide(self):
         fm = self.fontMetrics()
-        room = max(12, self.width() - fm.horizontalAdvance(self._tag) - 2)
-        self.setText(fm.elidedText(self._name, Qt.ElideLeft, room) + self._tag)
+        # the tag never yields: it is what tells a move and its mirrored twin apart
+        self.setMinimumWidth(fm.horizontalAdvance(self._tag.strip()) + 4)
+        room = self.width() - fm.horizontalAdvance(self._tag) - 2
+        name = fm.elidedText(self._name, Qt.ElideLeft, room) if room >= fm.horizontalAdvance("…") else ""
+        if name == "…":  # an ellipsis alone says nothing
+            name = ""
+        self.setText(name + self._tag if name else self._tag.strip())
 
     def resizeEvent(self, ev):
         super().resizeEvent(ev)
@@ -166,24 +172,27 @@ class _Cell(QFrame):
         self.bad.setCheckable(True)
         self.bad.setObjectName(f"notLikeButton{index}")
         self.bad.setStyleSheet(BAD_STYLE.replace("#bad", f"#notLikeButton{index}"))
-        self.bad.setFixedWidth(self.bad.fontMetrics().horizontalAdvance("✕") + 18)
+        self.bad.setFixedWidth(self.bad.fontMetrics().horizontalAdvance("✕") + SMALL_BUTTON_PAD)
         self.texts.add(self.bad.setToolTip, lambda: i18n.tr("Not like this: Search then shows fewer moves like this one"))
         self.more = QPushButton("≈", self)
         self.more.setObjectName(f"moreLikeButton{index}")
-        self.more.setFixedWidth(self.more.fontMetrics().horizontalAdvance("≈") + 18)
+        self.more.setFixedWidth(self.more.fontMetrics().horizontalAdvance("≈") + SMALL_BUTTON_PAD)
         self.texts.add(self.more.setToolTip, lambda: i18n.tr("More like this: six moves like this one, now"))
         for b in (self.bad, self.more):
             b.setFocusPolicy(Qt.TabFocus)
-        row.addWidget(self.label, 1)
+        # The name on a row of its own (never crowded by the buttons), then the
+        # reason, elided, with the three buttons small at its right.
+        lay.addWidget(self.label)
+        self.reason = _ElidedLabel(self)
+        self.reason.setObjectName(f"reasonLabel{index}")
+        self.reason.setStyleSheet("color: #9a9a9a; font-size: 10px;")
+        self.reason.setMinimumWidth(0)
+        row.setSpacing(2)
+        row.addWidget(self.reason, 1)
         row.addWidget(self.more)
         row.addWidget(self.bad)
         row.addWidget(self.good)
         lay.addLayout(row)
-        self.reason = QLabel(self)
-        self.reason.setObjectName(f"reasonLabel{index}")
-        self.reason.setStyleSheet("color: #9a9a9a; font-size: 10px;")
-        self.reason.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Fixed)
-        lay.addWidget(self.reason)
         self.set_selected(False)
 
     def mousePressEvent(self, ev):
@@ -214,7 +223,7 @@ class _Cell(QFrame):
 
     def _fit_good(self):
         widest = self._good_text(True)
-        self.good.setFixedWidth(self.good.fontMetrics().horizontalAdvance(widest) + (28 if not self._compact else 22))
+        self.good.setFixedWidth(self.good.fontMetrics().horizontalAdvance(widest) + (28 if not self._compact else SMALL_BUTTON_PAD))
         self.good.setText(self._good_text(self.good.isChecked()))
 
     def set_good(self, on: bool):

@@ -92,7 +92,7 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(central)
         from .play_overlay import PlayOverlay
 
-        self.play_overlay = PlayOverlay(self.viewport, "")
+        self.play_overlay = PlayOverlay(self.viewport, "", keep_clear=self.viewport.figure_region)
         self.texts.add(self.play_overlay.set_texts, lambda: i18n.tr("▶  Play the demo"))
         self.play_overlay.clicked.connect(self.toggle_play)
 

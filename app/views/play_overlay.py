@@ -1,12 +1,16 @@
 """A big Play button over the main view, for the demo's first minute.
 
-It sits at the bottom centre of the widget it covers, follows that widget's
-resizes, and hides itself once pressed (or when the window says so). The
-window connects ``clicked`` to its play action.
+It sits at the bottom centre of the widget it covers, unless that would hide
+part of the figure (``keep_clear()``: a QRegion in the covered widget's
+pixels, e.g. ``SkeletonView.figure_region``): then at the first of the other
+edges and corners that leaves the figure whole, with the arrow alone when the
+words do not fit anywhere. It follows that widget's resizes, and hides itself
+once pressed (or when the window says so). The window connects ``clicked`` to
+its play action.
 """
 from __future__ import annotations
 
-from PySide6.QtCore import QEvent, QObject, Qt
+from PySide6.QtCore import QEvent, QObject, QPoint, QRect, Qt, QTimer
 from PySide6.QtWidgets import QPushButton, QWidget
 
 STYLE = ("#playOverlay { background: rgba(255, 200, 61, 235); color: #1d1d1d; font-size: 20px; font-weight: bold;"
@@ -14,10 +18,18 @@ STYLE = ("#playOverlay { background: rgba(255, 200, 61, 235); color: #1d1d1d; fo
          " #playOverlay:hover { background: rgb(255, 214, 100); }")
 
 
+MARGIN = 24  # px from the covered widget's edges
+
+
+def _area(r: QRect) -> int:
+    return max(r.width(), 0) * max(r.height(), 0) if r.isValid() else 0
+
+
 class PlayOverlay(QPushButton):
-    def __init__(self, covered: QWidget, text: str, short_text: str = "▶"):
+    def __init__(self, covered: QWidget, text: str, short_text: str = "▶", keep_clear=None):
         super().__init__(text, covered.parentWidget())
         self._texts = (text, short_text)
+        self._keep_clear = keep_clear  # () -> QRegion | None, in the covered widget's pixels
         self.setObjectName("playOverlay")
         self.setStyleSheet(STYLE)
         self.setCursor(Qt.PointingHandCursor)
@@ -39,14 +51,38 @@ class PlayOverlay(QPushButton):
 
     def _place(self):
         g = self._covered.geometry()
-        self.setText(self._texts[0])
-        self.adjustSize()
-        if self.width() > g.width() - 24:  # a small view: the arrow alone
-            self.setText(self._texts[1])
+        clear = self._keep_clear() if self._keep_clear is not None else None
+        best = None  # (overlap, text, position in the covered widget)
+        for text in self._texts:
+            self.setText(text)
             self.adjustSize()
-        self.move(g.x() + (g.width() - self.width()) // 2, g.y() + g.height() - self.height() - 24)
+            if self.width() > g.width() - 2 * MARGIN:
+                continue  # a small view: the arrow alone
+            for pos in self._spots(g.width(), g.height()):
+                box = QRect(pos, self.size())
+                overlap = 0 if clear is None else _area(clear.intersected(box).boundingRect())
+                if best is None or overlap < best[0]:
+                    best = (overlap, text, pos)
+                if overlap == 0:
+                    break
+            if best is not None and best[0] == 0:
+                break
+        if best is None:
+            best = (0, self._texts[-1], QPoint(MARGIN, MARGIN))
+        self.setText(best[1])
+        self.adjustSize()
+        self.move(g.topLeft() + best[2])
+
+    def _spots(self, w: int, h: int):
+        """Where the button may sit, best first: bottom centre, then the corners and the top."""
+        bw, bh = self.width(), self.height()
+        left, centre, right = MARGIN, (w - bw) // 2, w - bw - MARGIN
+        top, bottom = MARGIN, h - bh - MARGIN
+        return [QPoint(centre, bottom), QPoint(left, bottom), QPoint(right, bottom),
+                QPoint(left, top), QPoint(right, top), QPoint(centre, top)]
 
     def eventFilter(self, obj: QObject, ev: QEvent) -> bool:
         if obj is self._covered and ev.type() in (QEvent.Resize, QEvent.Move) and self.isVisible():
-            self._place()
+            # once the view has handled its resize (its camera reframes the figure)
+            QTimer.singleShot(0, self, self._place)
         return False

@@ -18,8 +18,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
-from PySide6.QtGui import QColor, QFont, QFontMetrics, QImage, QPainter
+from PySide6.QtCore import QPointF, QRect, QRectF, QSize, Qt, Signal
+from PySide6.QtGui import QColor, QFont, QFontMetrics, QImage, QPainter, QRegion
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
 
 from engine.skeleton import CANONICAL, Motion, forward_kinematics, rest_motion
@@ -347,6 +347,26 @@ class SkeletonView(QOpenGLWidget):
         if self._pose is None:
             return None
         return self._pose[: self._motion.skeleton.n_joints].astype(np.float64)
+
+    def figure_region(self, margin: float = 0.05) -> QRegion | None:
+        """Where the figure is drawn now, in widget pixels: a square around points
+        along every bone, padded by ``margin`` of the figure's height for the limbs'
+        thickness (None with no figure). What an overlay must leave clear."""
+        if self._pose is None or self.width() < 2 or self.height() < 2:
+            return None
+        sk = self._motion.skeleton
+        joints = self._pose[: sk.n_joints].astype(np.float64)
+        parents = np.asarray(sk.parents)
+        child = np.nonzero(parents >= 0)[0]
+        t = np.linspace(0.0, 1.0, 6)[:, None, None]
+        along = joints[parents[child]][None] * (1.0 - t) + joints[child][None] * t
+        pts = np.concatenate([self._pose.astype(np.float64), along.reshape(-1, 3)])
+        xy = project(pts, self.view_matrix(), self.projection_matrix(), self.width(), self.height())
+        pad = int(margin * (xy[:, 1].max() - xy[:, 1].min()) + 4)
+        region = QRegion()
+        for x, y in np.round(xy).astype(int):
+            region = region.united(QRect(int(x) - pad, int(y) - pad, 2 * pad, 2 * pad))
+        return region
 
     def _aspect(self) -> float:
         return max(self.width(), 1) / max(self.height(), 1)
