@@ -92,6 +92,73 @@ def test_the_big_play_leaves_the_whole_figure_in_view(qtbot, demo):
     assert "Play" in button.text(), "a large view has room for the words beside the figure"
 
 
+@pytest.fixture(scope="module")
+def real_library_path(tmp_path_factory, motions_dir):
+    """The real takes of the label tests (the long Bandai name, the 05_20 pair, mirrored copies)."""
+    from conftest import REAL_BVH
+    from engine.library import Library
+
+    path = tmp_path_factory.mktemp("reallib") / "real.sqlite"
+    with Library.open(path) as lib:
+        lib.import_paths([motions_dir / p for p in REAL_BVH if (motions_dir / p).is_file()])
+    return path
+
+
+def _check_cell_labels(win, where):
+    """Every candidate's label shows its whole tag (move number, ⇋) and fits its row; no button covers it."""
+    from app.views.candidate_panel import MIRRORED
+
+    for cell in win.panel.cells:
+        if cell.seg_id is None:
+            continue
+        seg = win.model.library.segment(cell.seg_id)
+        label, shown = cell.label, cell.label.text()
+        tag = f"#{seg.index}" + (f" {MIRRORED}" if seg.mirrored else "")
+        assert shown.endswith(tag), f"{where}: {shown!r} lost its tag {tag!r}"
+        assert seg.mirrored or MIRRORED not in shown
+        assert label.isVisible() and label.fontMetrics().horizontalAdvance(shown) <= label.width(), \
+            f"{where}: {shown!r} is cut ({label.width()} px)"
+        box = label.geometry()
+        assert cell.rect().contains(box), f"{where}: the label leaves its cell"
+        for b in (cell.more, cell.bad, cell.good):
+            assert b.isVisible() and cell.rect().contains(b.geometry()), f"{where}: {b.objectName()} out of its cell"
+            assert not b.geometry().intersects(box), f"{where}: {b.objectName()} covers the label"
+
+
+@pytest.mark.realdata
+def test_candidate_labels_keep_number_and_mirror_in_small_windows(qtbot, demo, real_library_path):
+    """Issue 17 (4): with the real library, at 800×550, at the default size and with the
+    panel at its narrowest, each label keeps its move number and ⇋, beside the ≈ ✕ ☆ buttons."""
+    from engine.library import Library
+
+    from app.views.candidate_panel import candidate_labels
+
+    lib = Library.open(real_library_path)
+    demo.model.set_library(lib, str(real_library_path))
+    demo.model.set_selection(0)
+    qtbot.waitUntil(lambda: all(c.seg_id is not None for c in demo.panel.cells), timeout=60000)
+    ids = [int(i) for i in lib.ids]
+    segs = {i: lib.segment(i) for i in ids}
+    pages = [ids[k:k + 6] for k in range(0, len(ids), 6)]
+    pages += [[i, segs[i].mirror_of] + ids[:4] for i in ids[:40] if segs[i].mirror_of is not None]
+    assert any(segs[i].mirrored for i in ids) and any(len(str(segs[i].source_path)) > 40 for i in ids)
+    for size, narrowest in (((1400, 900), False), ((MIN_WIDTH, MIN_HEIGHT), False), ((MIN_WIDTH, MIN_HEIGHT), True)):
+        demo.resize(*size)
+        if narrowest:
+            demo.resizeDocks([demo.panel_dock], [1], Qt.Horizontal)
+        qtbot.wait(120)
+        where = f"{size}{' narrowest panel' if narrowest else ''}"
+        _check_cell_labels(demo, where + ", the page shown")
+        cells = demo.panel.cells
+        for page in pages:
+            page = list(dict.fromkeys(page))[:6]
+            for cell, sid, parts in zip(cells, page, candidate_labels(lib, page)):
+                cell.seg_id = sid
+                cell.set_name(*parts)
+            _check_cell_labels(demo, f"{where}, page {page}")
+    lib.close()
+
+
 def test_lock_is_one_toggle(qtbot, demo):
     m = demo.model
     m.set_selection(3)
