@@ -216,6 +216,82 @@ def test_the_view_follows_the_play_head(timeline, demo_model):
     assert timeline.scrollbar.value() == int(round(x0 * timeline.SCROLL_UNITS))
 
 
+@pytest.fixture(scope="module")
+def three_minute_song(tmp_path_factory):
+    """A 3-minute song of 72 bars (96 BPM): the demo song's sound, repeated, on a known grid."""
+    import numpy as np
+    import soundfile as sf
+
+    from engine.song import Song
+
+    samples, rate = sf.read(str(demo_paths().song_path), dtype="float32")
+    n = int(182.0 * rate)
+    reps = int(np.ceil(n / len(samples)))
+    path = tmp_path_factory.mktemp("song3min") / "three_minutes.wav"
+    sf.write(str(path), np.concatenate([samples] * reps)[:n], rate)
+    beats = 0.5 + np.arange(72 * 4 + 1) * (60.0 / 96.0)
+    return Song.load(path, cache_dir=False, known_beats=(beats, 96.0))
+
+
+def _shown_bar_numbers(tl):
+    """The bar numbers drawn: bar index -> (left, right) of the number's glyphs, in the plot's pixels."""
+    from PySide6.QtGui import QFontMetricsF
+
+    out = {}
+    for i, t in enumerate(tl.labels):
+        if t.isVisible():
+            text = t.textItem.toPlainText()
+            assert text == str(i + 1)
+            left = tl.plot.mapFromScene(t.textItem.mapToScene(0.0, 0.0)).x() + t.textItem.document().documentMargin()
+            out[i] = (left, left + QFontMetricsF(t.textItem.font()).horizontalAdvance(text))
+    return out
+
+
+def test_a_three_minute_song_says_which_bar_is_which(qtbot, three_minute_song):
+    """Issue 17 (4): 72 bars at 1000 px: no two numbers overlap, the starts of four-bar
+    phrases (1, 5, 9, ...) are numbered, the selected bars always are, in the
+    selection's colour; zoomed in, every bar is numbered."""
+    from app.views.timeline_view import LABEL_SELECTED, TimelineView
+
+    m = ProjectModel()
+    m.set_song(three_minute_song)
+    assert m.n_bars == 72
+    tl = TimelineView(m)
+    qtbot.addWidget(tl)
+    tl.resize(1000, 220)
+    tl.show()
+    qtbot.waitExposed(tl)
+    qtbot.wait(50)
+    tl.fit_song()
+
+    def check(selected):
+        shown = _shown_bar_numbers(tl)
+        boxes = sorted(shown.items(), key=lambda kv: kv[1][0])
+        for (a, ra), (b, rb) in zip(boxes, boxes[1:]):
+            assert ra[1] + 2 <= rb[0], f"bar numbers {a + 1} and {b + 1} overlap: {ra}, {rb}"
+        for s in selected[:1] if len(selected) == 2 and selected[1] == selected[0] + 1 else selected:
+            assert s in shown, f"the selected bar {s + 1} has no number"
+            assert tl.labels[s].textItem.defaultTextColor() == LABEL_SELECTED
+        near = {i for s in selected for i in (s - 1, s + 1)}
+        missing = [i + 1 for i in range(0, 72, 4) if i not in shown and i not in near]
+        assert not missing, f"phrase starts without a number: {missing}"
+        return shown
+
+    shown = check([])
+    assert len(shown) >= 18
+    for sel in ((0, 0), (37, 37), (41, 41), (70, 71), (12, 20)):
+        m.set_selection(*sel)
+        qtbot.wait(10)
+        check(sorted(set(sel)))
+    m.set_selection(5, 5)
+    tl.plot.getViewBox().setXRange(30.0, 60.0, padding=0)
+    qtbot.wait(10)
+    shown = _shown_bar_numbers(tl)
+    inside = [i for i in range(72) if 30.0 <= m.bar_time(i)[0] and m.bar_time(i)[1] <= 60.0]
+    assert inside and all(i in shown for i in inside), "zoomed in, a bar has no number"
+    assert tl.labels[3].textItem.defaultTextColor() != LABEL_SELECTED  # the colour goes with the selection
+
+
 # ---------------------------------------------------------------------------- 6. import feedback
 def test_an_import_that_refuses_files_lists_each_with_its_reason(qtbot, tmp_path):
     from engine.library import Library

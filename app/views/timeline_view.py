@@ -14,7 +14,7 @@ from typing import Optional
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPoint, QPointF, QRectF, Qt, Signal
-from PySide6.QtGui import QBrush, QColor, QPainter, QPen, QPicture
+from PySide6.QtGui import QBrush, QColor, QFontMetrics, QPainter, QPen, QPicture
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QScrollBar, QSizePolicy, QToolButton, QVBoxLayout, QWidget
 
 from ..models.project import ProjectModel
@@ -29,6 +29,8 @@ COLOR_SELECTION = QColor(255, 255, 255, 50)
 WAVE_COLOR = QColor(150, 200, 160)
 
 STRIP_TOP, STRIP_BOTTOM = -1.15, -1.75  # bar strip, in the plot's y units (waveform is -1..1)
+LABEL_COLOR, LABEL_SELECTED = QColor(230, 230, 230), QColor(255, 210, 74)  # bar numbers; the selected bars'
+LABEL_GAP_PX = 6  # room between two bar numbers
 
 
 def bar_color(st) -> QColor:
@@ -189,6 +191,7 @@ class TimelineView(QWidget):
         self.bars_item = _BarsItem()
         self.plot.addItem(self.bars_item)
         self.labels: list[pg.TextItem] = []
+        self._picked_labels: set[int] = set()
 
         self.downbeat = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(QColor(255, 220, 80), width=2, style=Qt.DashLine),
                                         hoverPen=pg.mkPen(QColor(255, 240, 150), width=3))
@@ -225,6 +228,7 @@ class TimelineView(QWidget):
         for t in self.labels:
             self.plot.removeItem(t)
         self.labels = []
+        self._picked_labels = set()  # bars whose number is in the selection's colour
         has = song is not None
         self.downbeat.setVisible(has and self.model.n_bars > 0)
         self.playhead.setVisible(has)
@@ -246,7 +250,7 @@ class TimelineView(QWidget):
         vb.setLimits(xMin=-1.0, xMax=dur + 1.0, minXRange=0.5)
         bb = song.bar_beats
         for i in range(len(bb)):
-            t = pg.TextItem(str(i + 1), color=(230, 230, 230), anchor=(0, 0.5))
+            t = pg.TextItem(str(i + 1), color=LABEL_COLOR, anchor=(0, 0.5))
             t.setPos(float(bb[i, 0]), (STRIP_TOP + STRIP_BOTTOM) / 2)
             t.setZValue(5)
             self.plot.addItem(t)
@@ -266,21 +270,50 @@ class TimelineView(QWidget):
         if song is None:
             return
         self.bars_item.set_bars(song.bar_beats, self.model.bars(), self.model.selection())
+        self._label_bars()
 
     def _update_view_dependent(self):
         """Waveform at the pyramid level that fits the visible range; bar numbers
-        thinned so they do not overlap."""
+        thinned so they do not overlap (see ``_label_bars``)."""
         song = self.model.song
         if song is None:
             return
         (x0, x1), _ = self.plot.getViewBox().viewRange()
         width_px = max(100, self.plot.width())
         self._draw_wave(song, max(0.0, x0), min(float(song.duration), x1), width_px)
-        if self.labels:
-            bar_px = width_px * (float(song.duration) / max(1, len(self.labels))) / max(1e-6, x1 - x0)
-            step = max(1, int(np.ceil(28.0 / max(bar_px, 1e-3))))
-            for i, t in enumerate(self.labels):
-                t.setVisible(i % step == 0)
+        self._label_bars()
+
+    def _label_bars(self):
+        """Which bar numbers are shown: every bar where each number fits in its bar,
+        else every 2nd, 4th, 8th... (so bars 1, 5, 9, the starts of four-bar phrases,
+        are kept the longest), and the selected bars always, in the selection's
+        colour, with the numbers they would overlap hidden."""
+        song = self.model.song
+        if song is None or not self.labels:
+            return
+        (x0, x1), _ = self.plot.getViewBox().viewRange()
+        px_per_s = max(100, self.plot.width()) / max(1e-6, x1 - x0)
+        starts = np.asarray(song.bar_beats[: len(self.labels), 0], dtype=np.float64) * px_per_s
+        fm = QFontMetrics(self.labels[0].textItem.font())
+        need = fm.horizontalAdvance(str(len(self.labels))) + LABEL_GAP_PX  # the widest number, and a gap
+        bar_px = float(np.median(np.diff(starts))) if len(starts) > 1 else float(need)
+        step = 1
+        while step * bar_px < need and step < len(self.labels):
+            step *= 2
+        shown = np.arange(len(self.labels)) % step == 0
+        sel = self.model.selection()
+        picked = [] if sel is None else [b for b in sorted(set(sel)) if 0 <= b < len(shown)]
+        if len(picked) == 2 and abs(starts[picked[1]] - starts[picked[0]]) < need:
+            picked = picked[:1]  # a range: its first and last bar, or the first where both do not fit
+        for b in picked:
+            shown[np.abs(starts - starts[b]) < need] = False  # no number overlaps a selected one
+        shown[picked] = True
+        for i, t in enumerate(self.labels):
+            if t.isVisible() != bool(shown[i]):  # called on every scroll: change only what changes
+                t.setVisible(bool(shown[i]))
+        for i in set(picked) ^ self._picked_labels:
+            self.labels[i].setColor(LABEL_SELECTED if i in picked else LABEL_COLOR)
+        self._picked_labels = set(picked)
 
     def _draw_wave(self, song, t0: float, t1: float, width_px: int):
         env = song.envelope
