@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -33,7 +34,10 @@ REPO = Path(__file__).resolve().parents[1]
 
 WATCH_SCRIPT = """
 from PySide6.QtCore import QTimer
-from app.startup_marks import MARKS, mark
+try:
+    from app.startup_marks import MARKS, mark
+except ImportError:  # an older build (--repo): no marks
+    MARKS, mark = [], lambda name: None
 mark("demo installed")
 seen = {}
 def views():
@@ -77,12 +81,21 @@ def _grab(path: Path) -> None:
     pix.scaledToWidth(min(pix.width(), 1000)).save(str(path))
 
 
-def launch(cmd: list[str], home: Path, script: Path, timeout: float, shots: Path | None = None) -> dict:
+def _children_cpu() -> float:
+    """User + system CPU seconds of the finished child processes (theirs included): less
+    sensitive than wall time to the other engineers' load on this shared machine."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def launch(cmd: list[str], home: Path, script: Path, timeout: float, shots: Path | None = None,
+           repo: Path = REPO) -> dict:
     env = dict(os.environ, FURITSUKE_HOME=str(home), FURITSUKE_TEST_SCRIPT=str(script), FURITSUKE_RESTORE="no",
-               PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+               PYTHONPATH=str(repo) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    cpu0 = _children_cpu()
     t0 = time.perf_counter()
     epoch0 = time.time()
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(REPO))
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(repo))
     times: dict = {"marks": []}
     if shots is not None:
         def at_two():
@@ -120,6 +133,7 @@ def launch(cmd: list[str], home: Path, script: Path, timeout: float, shots: Path
         _, err = proc.communicate()
     if "moving" not in times:
         raise SystemExit(f"no moving figure within {timeout:.0f} s (exit {proc.returncode}):\n{err[-2000:]}")
+    times["cpu"] = _children_cpu() - cpu0  # the whole run, to its exit (about 0.3 s after the moving figure)
     return times
 
 
@@ -134,6 +148,8 @@ def main() -> int:
     ap.add_argument("--exe", default=None, help="program to launch (default: this Python running app.launcher)")
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--shots", type=Path, default=None, help="folder for screenshots of the first start")
+    ap.add_argument("--repo", type=Path, default=REPO,
+                    help="the source tree to start (default this one; e.g. an export of an older commit, to compare)")
     args = ap.parse_args()
 
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
@@ -152,18 +168,20 @@ def main() -> int:
         script.write_text(WATCH_SCRIPT, encoding="utf-8")
         home = work / "home"
         home.mkdir()
-        first = launch(cmd, home, script, args.timeout, args.shots)
-        warm_runs = [launch(cmd, home, script, args.timeout) for _ in range(args.runs)]
+        first = launch(cmd, home, script, args.timeout, args.shots, repo=args.repo)
+        warm_runs = [launch(cmd, home, script, args.timeout, repo=args.repo) for _ in range(args.runs)]
         warm = [w["moving"] for w in warm_runs]
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    print(f"command: {' '.join(cmd)}")
+    print(f"command: {' '.join(cmd)}   (source: {args.repo})")
     print(f"load average (1, 5, 15 min) at the end: {', '.join(f'{x:.2f}' for x in os.getloadavg())} "
           f"on {os.cpu_count()} cores")
     print(f"first start (empty FURITSUKE_HOME, demo made) to the first moving figure: {first['moving']:.2f} s"
           "   (target < 10 s)")
     print(f"warm start to the first moving figure, median of {len(warm)}: {statistics.median(warm):.2f} s   "
           f"(all: {', '.join(f'{w:.2f}' for w in warm)}; target < 3 s)")
+    warm_cpu = ", ".join(f"{w['cpu']:.2f}" for w in warm_runs)
+    print(f"CPU seconds (user + system, all processes): first {first['cpu']:.2f}, warm {warm_cpu}")
     print("steps (s since launch): " + _steps(first))
     for w in warm_runs:
         print("  warm:                 " + _steps(w))

@@ -408,19 +408,73 @@ def _ff_full(path: Path, info: AudioInfo) -> np.ndarray:
 # ----------------------------------------------------------------------------- streaming features
 
 
+# The filter banks, written out in numpy: librosa.filters (its defaults: Slaney mel
+# scale and area normalisation; STFT chroma with tuning 0, centre octave 5, width 2,
+# L2-normalised columns, C first), equal to librosa's to float32 rounding (tested).
+# Importing librosa.filters compiles numba code and imports scipy.signal: a first
+# start spends several seconds there for what is two small matrices.
+
+def _hz_to_mel(hz):
+    hz = np.asarray(hz, dtype=np.float64)
+    f_sp, min_log_hz = 200.0 / 3, 1000.0
+    min_log_mel, logstep = min_log_hz / f_sp, np.log(6.4) / 27.0
+    mel = hz / f_sp
+    return np.where(hz >= min_log_hz, min_log_mel + np.log(np.maximum(hz, 1e-12) / min_log_hz) / logstep, mel)
+
+
+def _mel_to_hz(mel):
+    mel = np.asarray(mel, dtype=np.float64)
+    f_sp, min_log_hz = 200.0 / 3, 1000.0
+    min_log_mel, logstep = min_log_hz / f_sp, np.log(6.4) / 27.0
+    return np.where(mel >= min_log_mel, min_log_hz * np.exp(logstep * (mel - min_log_mel)), f_sp * mel)
+
+
+def mel_frequencies(n_mels: int, fmin: float = 0.0, fmax: float = SR / 2) -> np.ndarray:
+    """``librosa.mel_frequencies(n_mels, fmin=fmin, fmax=fmax)`` (Slaney scale), Hz."""
+    return _mel_to_hz(np.linspace(_hz_to_mel(fmin), _hz_to_mel(fmax), n_mels))
+
+
+def mel_filters(sr: int = SR, n_fft: int = N_FFT, n_mels: int = N_MELS) -> np.ndarray:
+    """``librosa.filters.mel(sr=sr, n_fft=n_fft, n_mels=n_mels)``: (n_mels, 1 + n_fft // 2) float32."""
+    fftfreqs = np.fft.rfftfreq(n=n_fft, d=1.0 / sr)
+    mel_f = mel_frequencies(n_mels + 2, 0.0, sr / 2.0)
+    fdiff = np.diff(mel_f)
+    ramps = np.subtract.outer(mel_f, fftfreqs)
+    lower = -ramps[:-2] / fdiff[:-1, None]
+    upper = ramps[2:] / fdiff[1:, None]
+    weights = np.maximum(0.0, np.minimum(lower, upper)).astype(np.float32)
+    weights *= (2.0 / (mel_f[2:n_mels + 2] - mel_f[:n_mels]))[:, None].astype(np.float32)
+    return weights
+
+
+def chroma_filters(sr: int = SR, n_fft: int = N_FFT, n_chroma: int = 12) -> np.ndarray:
+    """``librosa.filters.chroma(sr=sr, n_fft=n_fft)``: (12, 1 + n_fft // 2) float32."""
+    frequencies = np.linspace(0, sr, n_fft, endpoint=False)[1:]
+    frqbins = n_chroma * np.log2(frequencies / (440.0 / 16))
+    frqbins = np.concatenate(([frqbins[0] - 1.5 * n_chroma], frqbins))  # the 0 Hz bin: 1.5 octaves below bin 1
+    binwidthbins = np.concatenate((np.maximum(frqbins[1:] - frqbins[:-1], 1.0), [1]))
+    d = np.subtract.outer(frqbins, np.arange(0, n_chroma, dtype="d")).T
+    half = np.round(float(n_chroma) / 2)
+    d = np.remainder(d + half + 10 * n_chroma, n_chroma) - half
+    wts = np.exp(-0.5 * (2 * d / np.tile(binwidthbins, (n_chroma, 1))) ** 2)
+    length = np.sqrt(np.sum(wts ** 2, axis=0))
+    wts = wts / np.where(length < np.finfo(wts.dtype).tiny, 1.0, length)
+    wts *= np.tile(np.exp(-0.5 * (((frqbins / n_chroma - 5.0) / 2.0) ** 2)), (n_chroma, 1))
+    wts = np.roll(wts, -3 * (n_chroma // 12), axis=0)
+    return np.ascontiguousarray(wts[:, : int(1 + n_fft / 2)], dtype=np.float32)
+
+
 class _Accumulator:
     """Turns a stream of mono SR samples into the per-frame arrays of ``Features``."""
 
     def __init__(self):
-        import librosa
-
         import scipy.sparse
 
         # the mel filters are sparse; a sparse product avoids BLAS threads on a busy machine
-        self.mel_basis = scipy.sparse.csr_matrix(librosa.filters.mel(sr=SR, n_fft=N_FFT, n_mels=N_MELS).astype(np.float32))
-        self.chroma_basis = librosa.filters.chroma(sr=SR, n_fft=N_FFT).astype(np.float32).T  # (bins, 12)
+        self.mel_basis = scipy.sparse.csr_matrix(mel_filters())
+        self.chroma_basis = chroma_filters().T  # (bins, 12)
         self.chromas: list[np.ndarray] = []
-        freqs = librosa.mel_frequencies(n_mels=N_MELS + 2, fmax=SR / 2)[1:-1]
+        freqs = mel_frequencies(N_MELS + 2, fmax=SR / 2)[1:-1]
         self.n_low = max(2, int(np.sum(freqs < LOW_HZ)))
         self.window = np.hanning(N_FFT + 1)[:-1].astype(np.float32)  # periodic Hann, as librosa
         self.frame_buf = np.zeros(N_FFT // 2, np.float32)  # centre padding, as librosa (constant)

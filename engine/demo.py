@@ -111,20 +111,26 @@ def _library_holds(path: Path, n_segments) -> bool:
         return False
 
 
-def ensure_demo(data_dir=None, progress: Optional[Progress] = None, song_cache_dir=None) -> DemoPaths:
+def ensure_demo(data_dir=None, progress: Optional[Progress] = None, song_cache_dir=None,
+                aside: bool = False) -> DemoPaths:
     """The demo song and library, built on first use (a few seconds), then instant.
 
     ``data_dir`` defaults to the user's data folder. Two processes starting at
     once do not both build: the second waits for the first. ``song_cache_dir``:
     while the moves are built and imported, the song is analysed into that
     song cache by a second process (the other core), so ``load_song`` then
-    finds it there.
+    finds it there. ``aside``: the build itself runs in another process (its
+    progress reported here): the editor's own process, building its window
+    meanwhile, does not share its interpreter with the build; where no Python
+    can be started, or that build fails, it is built here.
     """
     progress = progress or NULL
     folder = demo_folder(data_dir)
     if is_current(folder):
         return _paths(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    if aside and _build_aside(folder, progress, song_cache_dir) and is_current(folder):
+        return _paths(folder)
     lock = folder / ".building"
     while True:
         try:
@@ -245,22 +251,73 @@ def _build(folder: Path, progress: Progress, song_cache_dir=None) -> None:
     progress.update(1.0, msg("progress.demo_ready", "demo ready"))
 
 
-def _analyse_song_aside(song_path: Path, cache_dir):
-    """Start analysing the demo song into ``cache_dir`` in another process, or None
-    where there is no Python to start (a frozen build)."""
+def _python_child(code: str, *args, stdout=None):
+    """``python -c code args`` with this engine importable, or None where there is no
+    Python to start (a frozen build)."""
     import subprocess
     import sys
 
     if getattr(sys, "frozen", False):
         return None
-    code = "import sys; from engine import demo; demo._analyse_main(sys.argv[1], sys.argv[2])"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(Path(__file__).resolve().parents[1])] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
     try:
-        return subprocess.Popen([sys.executable, "-c", code, str(song_path), str(cache_dir)], env=env,
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        return subprocess.Popen([sys.executable, "-c", code, *map(str, args)], env=env, stdin=subprocess.DEVNULL,
+                                stdout=stdout if stdout is not None else subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
     except OSError:
         return None
+
+
+def _build_aside(folder: Path, progress: Progress, song_cache_dir) -> bool:
+    """Build the demo in ``folder`` in a child process, its progress reported on
+    ``progress`` (a cancel stops it); True when it finished without error."""
+    import base64
+    import subprocess
+
+    code = "import sys; from engine import demo; demo._build_main(sys.argv[1], sys.argv[2])"
+    child = _python_child(code, folder.parent, "" if song_cache_dir is None else song_cache_dir,
+                          stdout=subprocess.PIPE)
+    if child is None:
+        return False
+    try:
+        for line in child.stdout:  # "<base64 pickle of (fraction, message)>" per update
+            try:
+                fraction, message = pickle.loads(base64.b64decode(line.strip()))
+            except Exception:
+                continue
+            progress.update(fraction, message)
+        return child.wait() == 0
+    finally:
+        if child.poll() is None:  # cancelled: stop it, and free the demo it was building
+            child.kill()
+            child.wait()
+            lock = folder / ".building"
+            try:
+                if lock.read_text().strip() == str(child.pid):
+                    lock.unlink()
+            except OSError:
+                pass
+        child.stdout.close()
+
+
+def _build_main(data_dir: str, song_cache_dir: str) -> None:
+    """The child of :func:`_build_aside`: builds, writing each progress update as a line."""
+    import base64
+    import sys
+
+    def report(fraction, message):
+        sys.stdout.write(base64.b64encode(pickle.dumps((fraction, message))).decode() + "\n")
+        sys.stdout.flush()
+
+    ensure_demo(data_dir, progress=Progress(report), song_cache_dir=song_cache_dir or None)
+
+
+def _analyse_song_aside(song_path: Path, cache_dir):
+    """Start analysing the demo song into ``cache_dir`` in another process, or None
+    where there is no Python to start (a frozen build)."""
+    code = "import sys; from engine import demo; demo._analyse_main(sys.argv[1], sys.argv[2])"
+    return _python_child(code, song_path, cache_dir)
 
 
 def _analyse_main(song_path: str, cache_dir: str) -> None:

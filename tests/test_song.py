@@ -595,3 +595,21 @@ def test_progress_reaches_one_and_cancel_stops(tmp_path):
     cancel_me = Progress(lambda f, m: cancel_me.cancel() if f > 0.1 else None)
     with pytest.raises(Cancelled):
         Song.load(path, cache_dir=False, progress=cancel_me)
+
+
+@pytest.mark.parametrize("sr, n_fft, n_mels", [(22050, 2048, 128), (44100, 1024, 40), (16000, 512, 64)])
+def test_the_filter_banks_are_librosas(sr, n_fft, n_mels):
+    """The mel and chroma filters are written out in numpy (a start does not import
+    librosa.filters, which compiles numba code): the same matrices as librosa's."""
+    import librosa
+
+    from engine import audio
+
+    mel, want = audio.mel_filters(sr, n_fft, n_mels), librosa.filters.mel(sr=sr, n_fft=n_fft, n_mels=n_mels)
+    assert mel.dtype == want.dtype and mel.shape == want.shape
+    np.testing.assert_allclose(mel, want, rtol=1e-5, atol=1e-8)
+    chroma, want = audio.chroma_filters(sr, n_fft), librosa.filters.chroma(sr=sr, n_fft=n_fft)
+    assert chroma.dtype == want.dtype and chroma.shape == want.shape
+    np.testing.assert_allclose(chroma, want, rtol=1e-5, atol=1e-8)
+    np.testing.assert_allclose(audio.mel_frequencies(n_mels + 2, fmax=sr / 2),
+                               librosa.mel_frequencies(n_mels=n_mels + 2, fmax=sr / 2), rtol=1e-12)

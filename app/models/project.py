@@ -683,7 +683,8 @@ def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
         from ..startup_marks import mark
 
         mark("demo job")
-        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.75), song_cache_dir=cache_dir)
+        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.75), song_cache_dir=cache_dir,
+                                 aside=True)  # built by another process: the window is built meanwhile
         mark("demo made")
         lib = Library.open(paths.library_path)
         mark("library opened")
