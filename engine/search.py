@@ -67,6 +67,7 @@ from dataclasses import dataclass
 
 from .messages import msg
 from .errors import InputError
+from . import guided
 from .similarity import DEFAULT_MEASURE, MEASURES, similarity_matrix, similarity_rows
 
 TAU_DECAY = 19.0 / 20.0
@@ -78,30 +79,36 @@ SCHEMA_VERSION = 2  # 2: measure, focus, "Not like this" marks; 1 = Eros, paper 
 class Focus:
     """How fast pages narrow from variety to the creator's taste (Settings ▸ Focus).
 
-    ``tau_decay``: τ after ``k`` presses is ``tau_decay ** k`` (τ₀ = 1: the
-    first page is all variety). ``music_with_marks``: while anything is marked
-    Good the music weight is ``ρ × music_with_marks`` (1 = the paper's
-    constant ρ), so that the marks, not the bar's loudness, decide the page.
+    ``kappa``: None for the paper's eq. 1; otherwise pages are *guided*
+    (:mod:`engine.guided`): every Search press is read as "the marked move is
+    nearer to what I want than the others on the page", and ``kappa`` is how
+    firmly each such choice narrows the next pages. ``tau_decay``: τ after
+    ``k`` presses is ``tau_decay ** k`` (τ₀ = 1: the first page is all
+    variety; eq. 1 only). ``music_with_marks``: while anything is marked Good
+    the music weight is ``ρ × music_with_marks`` (1 = the paper's constant ρ;
+    0 = the marks, not the bar's loudness, decide the page).
     """
 
     name: str
-    tau_decay: float
-    music_with_marks: float
-    # Whether Good marks count among the shown segments that new candidates must
-    # differ from (the paper: yes). No: only shown segments left unmarked push
-    # candidates away, so the marked move's neighbours are not held back for
-    # being near it, and the moves passed over act as quiet "not like this".
-    variety_from_marks: bool = True
-    tau_floor: float = 0.0  # τ never falls below this once something is marked
+    kappa: float | None = None
+    tau_decay: float = TAU_DECAY
+    music_with_marks: float = 1.0
+
+    @property
+    def guided(self) -> bool:
+        return self.kappa is not None
 
 
 # "paper" is exactly the paper's schedule (τ₀ = 1, ×19/20 per press, ρ as set).
-# The default was chosen by ``experiment taste`` (docs/search.md has the table).
+# The others are guided pages, from gentle to sharp. The default was chosen by
+# ``experiment taste`` (docs/search.md has the table): on the real library
+# κ = 10, 30 and 100 found the move within five searches in 90–94% of the
+# simulated sessions, 30 with the best median.
 FOCUSES = {
-    "paper": Focus("paper", TAU_DECAY, 1.0),
-    "gentle": Focus("gentle", 0.6, 0.5, False, 0.5),
-    "quick": Focus("quick", 0.3, 0.0, False, 0.4),
-    "instant": Focus("instant", 0.0, 0.0, False, 0.0),
+    "paper": Focus("paper"),
+    "gentle": Focus("gentle", kappa=10.0, music_with_marks=0.0),
+    "quick": Focus("quick", kappa=30.0, music_with_marks=0.0),
+    "instant": Focus("instant", kappa=100.0, music_with_marks=0.0),
 }
 DEFAULT_FOCUS = "quick"
 
@@ -180,7 +187,7 @@ class SearchSession:
         self._max_sim_l = np.zeros(N, dtype=np.float32)
         self._max_sim_n = np.zeros(N, dtype=np.float32)
         self._best_l = np.full(N, -1, dtype=np.int64)  # which good id gave max_sim_l
-        self._argmin_d = np.full(N, -1, dtype=np.int64)  # which shown row gave min_d
+        self._evidence = np.zeros(N, dtype=np.float32)  # guided pages: V, the sum of every press's comparison
         self._available = np.ones(N, dtype=bool)
         self._pending = np.zeros(0, dtype=np.int64)  # rows of S_n not yet folded into _min_d
         if len(exclude):
@@ -261,8 +268,6 @@ class SearchSession:
         self._fold(marks)
         if self.k:
             self.tau = self.focus.tau_decay ** self.k
-            if self.good:
-                self.tau = max(self.tau, self.focus.tau_floor)
         rows = self._pick_page()
         self._record(rows, marks)
         return list(self.page)
@@ -274,8 +279,9 @@ class SearchSession:
         self.bad = [i for i in self.bad if i not in gone] + list(marks.get("bad", ()))
 
     def _fold(self, marks: dict) -> None:
-        """Bring ``min_D``, ``max_sim_L`` and ``max_sim_N`` up to date: the previous
-        page's picks and the new marks go through the library in one pass."""
+        """Bring ``min_D``, ``max_sim_L``, ``max_sim_N`` and the guided evidence up
+        to date: the previous page's picks and the new marks go through the
+        library in one pass."""
         self._update_marks(marks)
         added, added_n = list(marks.get("good", ())), list(marks.get("bad", ()))
         N = len(self._ids)
@@ -290,31 +296,17 @@ class SearchSession:
             self._max_sim_n = np.zeros(N, dtype=np.float32)
             added_n = list(self.bad)
         pending = self._pending
-        if not self.focus.variety_from_marks:
-            # min_D runs over S_n \ L. An unmarked shown move rejoins it (a
-            # minimum only falls: fold it in); a newly marked one leaves it, and
-            # only the rows whose nearest shown move it was need their minimum
-            # again, over what is left.
-            good_rows = set(self.rows_of(self.good).tolist())
-            shown_rows = set(self.rows_of(self.shown).tolist())
-            back = [r for r in self.rows_of(marks.get("unmark", ())).tolist()
-                    if r in shown_rows and r not in set(pending.tolist())]
-            pending = np.asarray([r for r in pending.tolist() if r not in good_rows] + back, dtype=np.int64)
-            left = self.rows_of(marks.get("good", ()))
-            if len(left):
-                self._refresh_min_without(left, good_rows)
         batch = np.concatenate([pending, self.rows_of(added), self.rows_of(added_n)])
         self._pending = np.zeros(0, dtype=np.int64)
+        if self.focus.guided and (redo_l or redo_n):
+            self._evidence = self._past_evidence()
         if len(batch) == 0:
             return
         sims = similarity_rows(self._feats, batch, self.measure)
-        p, g = len(pending), len(added)
+        p, g, nb = len(pending), len(added), len(added_n)
         if p:
-            arg = np.argmax(sims[:, :p], axis=1)
-            d = 1.0 - sims[np.arange(N), arg]
-            closer = d < self._min_d
-            self._min_d[closer] = d[closer]
-            self._argmin_d[closer] = pending[arg[closer]]
+            d = 1.0 - sims[:, :p].max(axis=1)
+            np.minimum(self._min_d, d, out=self._min_d)
         if g:
             block = sims[:, p:p + g]
             arg = np.argmax(block, axis=1)
@@ -322,26 +314,55 @@ class SearchSession:
             better = best > self._max_sim_l
             self._max_sim_l[better] = best[better]
             self._best_l[better] = np.asarray(added, dtype=np.int64)[arg[better]]
-        if len(added_n):
-            np.maximum(self._max_sim_n, sims[:, p + g:].max(axis=1), out=self._max_sim_n)
+        if nb:
+            np.maximum(self._max_sim_n, sims[:, p + g:p + g + nb].max(axis=1), out=self._max_sim_n)
+        if self.focus.guided and p:
+            col = {}
+            for c, r in enumerate(batch.tolist()):
+                col.setdefault(int(r), c)
+            self._evidence += self._press_evidence(sims, col, pending, self.rows_of(marks.get("good", ())),
+                                                   self.rows_of(marks.get("bad", ())))
 
-    def _refresh_min_without(self, left: np.ndarray, good_rows: set) -> None:
-        """``min_D`` again for the rows whose nearest folded shown move is among
-        ``left`` (moves just marked Good), over the folded shown moves not in L."""
-        rows = np.flatnonzero(np.isin(self._argmin_d, left))
-        if not len(rows):
-            return
-        pending = set(self._pending.tolist())
-        keep = np.asarray([r for r in self.rows_of(self.shown).tolist() if r not in good_rows and r not in pending],
-                          dtype=np.int64)
-        self._min_d[rows] = 1.0
-        self._argmin_d[rows] = -1
-        if not len(keep):
-            return
-        sims = similarity_matrix(self._feats, rows, keep, self.measure)
-        arg = np.argmax(sims, axis=1)
-        self._min_d[rows] = 1.0 - sims[np.arange(len(rows)), arg]
-        self._argmin_d[rows] = keep[arg]
+    def _press_evidence(self, sims, col, page, good_rows, bad_rows) -> np.ndarray:
+        """One press's comparisons (:mod:`engine.guided`): its new Good marks against the
+        page's moves left unmarked, and the page's other moves against its new Not
+        like this marks. ``sims[:, col[row]]`` is ``Sim`` against library ``row``."""
+        good_set = set(self.rows_of(self.good).tolist())
+        bad_set = set(self.rows_of(self.bad).tolist())
+        page = [int(r) for r in page]
+        cols = lambda rows: sims[:, [col[int(r)] for r in rows]]
+        v = np.zeros(len(self._ids), dtype=np.float32)
+        if len(good_rows):
+            v += guided.comparison(cols([r for r in page if r not in good_set]), cols(good_rows))
+        if len(bad_rows):
+            v += guided.comparison(cols(bad_rows), cols([r for r in page if r not in bad_set]))
+        return v
+
+    def _past_evidence(self) -> np.ndarray:
+        """The evidence of every press so far, replayed from the history, keeping
+        only the comparisons whose marks still stand (one pass over the library)."""
+        good_now, bad_now = set(self.good), set(self.bad)
+        presses, L, Nb = [], set(), set()
+        for prev, h in zip(self._history, self._history[1:]):
+            L = (L - set(h["unmark"]) - set(h["bad"])) | set(h["good"])
+            Nb = (Nb - set(h["unbad"]) - set(h["good"])) | set(h["bad"])
+            g = [i for i in h["good"] if i in good_now]
+            b = [i for i in h["bad"] if i in bad_now]
+            if g or b:
+                presses.append((prev["page"], g, b, set(L), set(Nb)))
+        v = np.zeros(len(self._ids), dtype=np.float32)
+        if not presses:
+            return v
+        need = sorted({i for page, g, b, _, _ in presses for i in (*page, *g, *b)})
+        sims = similarity_rows(self._feats, self.rows_of(need), self.measure)
+        col = {int(r): c for c, r in enumerate(self.rows_of(need).tolist())}
+        for page, g, b, L, Nb in presses:
+            cols = lambda ids: sims[:, [col[int(r)] for r in self.rows_of(ids)]] if ids else sims[:, :0]
+            if g:
+                v += guided.comparison(cols([i for i in page if i not in L]), cols(g))
+            if b:
+                v += guided.comparison(cols(b), cols([i for i in page if i not in Nb]))
+        return v
 
     def _record(self, rows: np.ndarray, marks: dict) -> None:
         # The picks join S_n now; their rows are folded into min_D at the next
@@ -358,6 +379,8 @@ class SearchSession:
         self._history.append(entry)
 
     def _pick_page(self) -> np.ndarray:
+        if self.focus.guided:
+            return self._pick_guided_page()
         rho_w, tau_w = self.weights()
         rho, tau = np.float32(rho_w), np.float32(tau_w)
         one = np.float32(1.0)
@@ -387,6 +410,32 @@ class SearchSession:
                 bound[twin] = -np.inf
         self.reasons = {int(self._ids[r]): self._reason_for(r, float(page_min[r])) for r in picks}
         return np.asarray(picks, dtype=np.int64)
+
+    def _pick_guided_page(self) -> np.ndarray:
+        """The page that best covers the plausible moves (:mod:`engine.guided`)."""
+        rho = self.weights()[0]
+        p = guided.plausibility(self._evidence, self._available, self.focus.kappa)
+        rows, w = guided.population(p, self._available, [self.k, len(self.shown), len(self._ids)])
+        if not len(rows):
+            self.reasons = {}
+            return rows
+        sims = similarity_matrix(self._feats, rows, rows, self.measure)
+        twin_row = self._mirror_row[rows]
+        at = np.clip(np.searchsorted(rows, twin_row), 0, len(rows) - 1)
+        twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
+        rel = self._rel[rows].astype(np.float64)
+        picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
+        self.reasons = {}
+        for i, gain in zip(picks, gains):
+            r = int(rows[i])
+            if rho * rel[i] > (1.0 - rho) * gain:
+                why = ("music", None)
+            elif self.good and self._best_l[r] >= 0:
+                why = ("like", int(self._best_l[r]))
+            else:
+                why = ("new", None)
+            self.reasons[int(self._ids[r])] = why
+        return rows[np.asarray(picks, dtype=np.int64)]
 
     def _reason_for(self, r: int, page_min: float) -> tuple[str, int | None]:
         """Which of eq. 1's three terms weighed most in row ``r``'s score."""
@@ -453,12 +502,13 @@ class SearchSession:
             "pages": [list(p) for p in self.pages],
             "exclude": list(self.exclude),
             "history": [{k: list(h[k]) for k in ("good", "unmark", "bad", "unbad", "page")} for h in self._history],
+            "reasons": [[i, *self.reason(i)] for i in self.page],
         }
         _STATE_CACHE.put(self._feats, d, self._vectors())
         return d
 
     def _vectors(self):
-        return (self._min_d, self._max_sim_l, self._max_sim_n, self._best_l, self._argmin_d, self._pending)
+        return (self._min_d, self._max_sim_l, self._max_sim_n, self._best_l, self._evidence, self._pending)
 
     @classmethod
     def from_json(cls, d: dict, library, *, use_cache: bool = True) -> "SearchSession":
@@ -491,10 +541,10 @@ class SearchSession:
                     s._update_marks(marks)
                 s._record(s.rows_of(page), marks)
             if cached is not None:
-                s._min_d, s._max_sim_l, s._max_sim_n, s._best_l, s._argmin_d, s._pending = cached
+                s._min_d, s._max_sim_l, s._max_sim_n, s._best_l, s._evidence, s._pending = cached
             s.k = int(d["k"])
             s.tau = float(d["tau"])
-            s._recompute_reasons()
+            s._restore_reasons(d.get("reasons"))
         except KeyError as err:
             raise InputError(None, msg("session.missing", "search session: missing or unknown entry {entry}",
                                        entry=err)) from None
@@ -512,12 +562,24 @@ class SearchSession:
                                    "its history"))
         return s
 
-    def _recompute_reasons(self) -> None:
-        """The current page's reasons after a restore: the last page's picks are
-        still pending, so ``min_D`` is what the page was chosen against, short
-        of the page's own earlier picks, which are added here."""
+    def _restore_reasons(self, saved) -> None:
+        """The current page's reasons after a restore: as saved, when the state has
+        them for this page; else, for eq. 1, recomputed (the last page's picks are
+        still pending, so ``min_D`` is what the page was chosen against, short of
+        the page's own earlier picks, which are added here); else, for a guided
+        page, "like" the nearest Good mark or "new"."""
         self.reasons = {}
         if not self.page:
+            return
+        kinds = {"like", "music", "new"}
+        if isinstance(saved, list) and [e[0] if isinstance(e, list) and e else None for e in saved] == self.page:
+            if all(len(e) == 3 and e[1] in kinds and (e[2] is None or isinstance(e[2], int)) for e in saved):
+                self.reasons = {int(i): (kind, None if good is None else int(good)) for i, kind, good in saved}
+                return
+        if self.focus.guided:
+            for r, i in zip(self.rows_of(self.page).tolist(), self.page):
+                like = self.good and self._best_l[r] >= 0
+                self.reasons[int(i)] = ("like", int(self._best_l[r])) if like else ("new", None)
             return
         rows = self.rows_of(self.page)
         sims = similarity_matrix(self._feats, rows, rows, self.measure)

@@ -88,11 +88,9 @@ def naive_sim(f, a, b, measure):
     return math.exp(-(1.0 - min(c, 1.0)) / simmod.MOVES_SIGMA)
 
 
-def naive_page(lib, bar, rho, tau, shown, good, exclude=(), page_size=6, measure="eros", bad=(),
-               variety_from_marks=True):
+def naive_page(lib, bar, rho, tau, shown, good, exclude=(), page_size=6, measure="eros", bad=()):
     """Eq. 1 straight from SPEC §4, Python loops and float64, every candidate scored;
-    with ``bad`` marks Φ's taste term is ``max Sim(L) − max Sim(N)``, and without
-    ``variety_from_marks`` the min term runs over the shown segments not marked Good."""
+    with ``bad`` marks Φ's taste term is ``max Sim(L) − max Sim(N)``."""
     f = lib.features
     row = {int(i): r for r, i in enumerate(lib.ids)}
     n = len(lib.ids)
@@ -106,7 +104,7 @@ def naive_page(lib, bar, rho, tau, shown, good, exclude=(), page_size=6, measure
 
     L = [row[i] for i in good]
     Nb = [row[i] for i in bad]
-    S = [row[i] for i in shown if variety_from_marks or i not in set(good)]
+    S = [row[i] for i in shown]
     seen = {row[i] for i in shown}
     X = {row[i] for i in exclude}
     page = []
@@ -128,6 +126,78 @@ def naive_page(lib, bar, rho, tau, shown, good, exclude=(), page_size=6, measure
         S.append(best)
         seen.add(best)
     return [int(lib.ids[r]) for r in page]
+
+
+class NaiveGuided:
+    """Guided pages (``engine.guided``'s docstring) straight from their definition:
+    Python loops, float64, the reference ``naive_sim``, every unshown move scored.
+
+    ``press(good, unmark, bad, unbad)`` records what the creator did, with the
+    page on screen; ``page()`` is the next page."""
+
+    def __init__(self, lib, bar, rho, kappa, measure, page_size=6):
+        self.lib, self.bar, self.rho, self.kappa, self.measure, self.size = lib, bar, rho, kappa, measure, page_size
+        self.row = {int(i): r for r, i in enumerate(lib.ids)}
+        self.L, self.N, self.shown, self.on_screen, self.presses = [], [], [], [], []
+        self.S = None
+
+    def sim(self, a, b):
+        if self.S is None:  # every pair once, by the reference Sim
+            n = len(self.lib.ids)
+            self.S = np.array([[naive_sim(self.lib.features, min(x, y), max(x, y), self.measure) for y in range(n)]
+                               for x in range(n)])
+        return float(self.S[a, b])
+
+    def press(self, good=(), unmark=(), bad=(), unbad=()):
+        added_g = [i for i in dict.fromkeys(good) if i not in self.L and i not in unmark]
+        added_b = [i for i in dict.fromkeys(bad) if i not in self.N and i not in unbad]
+        self.L = [i for i in self.L if i not in set(unmark) | set(bad)] + added_g
+        self.N = [i for i in self.N if i not in set(unbad) | set(good)] + added_b
+        self.presses.append((list(self.on_screen), added_g, added_b, set(self.L), set(self.N)))
+
+    def page(self):
+        row, f = self.row, self.lib.features
+        self.sim(0, 0)
+        seen = {row[i] for i in self.shown}
+        avail = [m for m in range(len(self.lib.ids)) if m not in seen]
+        V = {}
+        for m in avail:
+            v = 0.0
+            for page, g, b, L, Nb in self.presses:
+                g = [row[i] for i in g if i in self.L]
+                b = [row[i] for i in b if i in self.N]
+                others = [row[i] for i in page if i not in L]
+                preferred = [row[i] for i in page if i not in Nb]
+                if g and others:
+                    v += max(0.0, max(self.sim(m, s) for s in others) - max(self.sim(m, x) for x in g))
+                if b:
+                    v += max(0.0, max(self.sim(m, x) for x in b) - max((self.sim(m, s) for s in preferred),
+                                                                          default=0.0))
+            V[m] = v
+        low = min(V.values(), default=0.0)
+        p = np.array([math.exp(-self.kappa * (V[m] - low)) for m in avail])
+        rho = self.rho * (0.0 if self.L else 1.0)
+        dist = 1.0 - self.S[np.ix_(avail, avail)] if avail else np.zeros((0, 0))
+        cover = np.ones(len(avail))
+        picks = []
+        for _ in range(self.size):
+            barred = {int(f.mirror_row[x]) for x in picks}
+            best, best_score = None, -math.inf
+            for j, c in enumerate(avail):
+                if c in picks or c in barred:
+                    continue
+                gain = float(np.sum(p * np.maximum(cover - dist[j], 0.0)) / p.sum())
+                score = rho * (1.0 - abs(self.bar - float(f.intensity_norm[c]))) + (1 - rho) * gain
+                if score > best_score + 1e-9:
+                    best, best_score = j, score
+            if best is None:
+                break
+            picks.append(avail[best])
+            cover = np.minimum(cover, dist[best])
+        page = [int(self.lib.ids[r]) for r in picks]
+        self.shown += page
+        self.on_screen = page
+        return page
 
 
 @pytest.mark.parametrize("seed,rho", [(0, 0.5), (1, 0.3), (2, 0.8)])
@@ -288,9 +358,7 @@ def test_remembered_state_is_not_shared_and_not_used_for_another_library():
 def expected_weights(focus, rho, k, good_after):
     """(ρ, τ) of the page after press ``k``, from the Focus definition in SPEC terms."""
     tau = focus.tau_decay ** k
-    if good_after:
-        return rho * focus.music_with_marks, max(tau, focus.tau_floor)
-    return rho, tau
+    return (rho * focus.music_with_marks if good_after else rho), tau
 
 
 def test_unmark_removes_from_good_set():
@@ -301,11 +369,16 @@ def test_unmark_removes_from_good_set():
     shown_before = list(s.shown)
     s.search(unmark=[p[0]])
     assert s.good == [p[1]]
-    # Against eq. 1 by brute force (not against the session itself): the page
-    # after the unmark is scored with max Sim over what is left of L.
-    rho, tau = expected_weights(s.focus, s.rho, 2, [p[1]])
-    assert s.page == naive_page(lib, 0.5, rho, tau, shown_before, [p[1]], measure=s.measure,
-                                variety_from_marks=s.focus.variety_from_marks)
+    # Against the definition by brute force (not against the session itself):
+    # the page after the unmark drops the comparison p[0] won.
+    ref = NaiveGuided(lib, 0.5, s.rho, s.focus.kappa, s.measure)
+    assert ref.page() == p
+    ref.press(good=[p[0], p[1]])
+    ref.page()
+    ref.press(unmark=[p[0]])
+    assert ref.L == [p[1]]
+    assert s.page == ref.page()
+    assert shown_before == s.shown[:len(shown_before)]
     # Replayed without the remembered vectors, the restored session continues the same way.
     fresh = SearchSession.from_json(s.to_json(), lib, use_cache=False)
     assert fresh.search(good=[]) == s.search(good=[])
@@ -313,7 +386,7 @@ def test_unmark_removes_from_good_set():
 
 @pytest.mark.parametrize("n", [40, 200])
 @pytest.mark.parametrize("measure,focus", [("eros", "paper"), ("moves", "paper"), ("moves", "quick"),
-                                           ("eros", "gentle")])
+                                           ("eros", "gentle"), ("moves", "instant")])
 def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, focus):
     """Good, unmark, Not like this and its removal, over several presses, on a
     small library and one large enough (> 64 rows) for the lazy greedy path;
@@ -323,7 +396,8 @@ def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, f
     s = SearchSession(lib, 0.44, rho=0.5, measure=measure, focus=focus)
     f = FOCUSES[focus]
     s.first_page()
-    assert s.page == naive_page(lib, 0.44, 0.5, 1.0, [], [], measure=measure)
+    ref = NaiveGuided(lib, 0.44, 0.5, f.kappa, measure) if f.guided else None
+    assert s.page == (ref.page() if ref else naive_page(lib, 0.44, 0.5, 1.0, [], [], measure=measure))
     rng = np.random.default_rng(n)
     never_shown = int(lib.ids[-1]) if int(lib.ids[-1]) not in s.shown else int(lib.ids[-2])
     for press in range(1, 6):
@@ -345,8 +419,12 @@ def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, f
         bad_after = [i for i in s.bad if i not in set(unbad) | set(good)] + [i for i in bad if i not in s.bad]
         shown = list(s.shown)
         rho, tau = expected_weights(f, 0.5, press, good_after)
-        expected = naive_page(lib, 0.44, rho, tau, shown, good_after, measure=measure, bad=bad_after,
-                              variety_from_marks=f.variety_from_marks)
+        if ref:
+            ref.press(good, unmark, bad, unbad)
+            assert (ref.L, ref.N) == (good_after, bad_after)
+            expected = ref.page()
+        else:
+            expected = naive_page(lib, 0.44, rho, tau, shown, good_after, measure=measure, bad=bad_after)
         got = s.search(good=good, unmark=unmark, bad=bad, unbad=unbad)
         assert (s.good, s.bad) == (good_after, bad_after), f"press {press}"
         assert got == expected, f"press {press}"
@@ -354,22 +432,27 @@ def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, f
     assert replayed.search(good=[s.page[-1]]) == s.search(good=[s.page[-1]])
 
 
-def test_not_like_this_pushes_the_marked_moves_neighbours_down():
-    lib = synthetic_library(300, seed=21, clusters=6, spread=0.2)
+@pytest.mark.parametrize("focus", ["paper", "quick"])
+def test_not_like_this_pushes_the_marked_moves_neighbours_down(focus):
+    """The pages after "Not like this" on a move are further from it, and show
+    fewer of its 30 nearest, than the pages after a press without the mark."""
+    lib = synthetic_library(300, seed=22, clusters=6, spread=0.2)
     f = lib.features
-    a = SearchSession(lib, 0.5)
-    b = SearchSession(lib, 0.5)
+    a = SearchSession(lib, 0.5, focus=focus)
+    b = SearchSession(lib, 0.5, focus=focus)
     a.first_page(), b.first_page()
     target = a.page[0]
-    r = {int(i): k for k, i in enumerate(lib.ids)}[target]
-    sims = similarity_matrix(f, np.arange(300), [r], a.measure)[:, 0]
+    row = {int(i): k for k, i in enumerate(lib.ids)}
+    sims = similarity_matrix(f, np.arange(300), [row[target]], a.measure)[:, 0]
     near = {int(lib.ids[k]) for k in np.argsort(-sims)[1:31]}  # its 30 nearest
     a.search()
     b.search(bad=[target])
     pa = [a.page] + [a.search() for _ in range(3)]
     pb = [b.page] + [b.search() for _ in range(3)]
     count = lambda pages: sum(len(near & set(p)) for p in pages)
+    likeness = lambda pages: np.mean([sims[row[i]] for p in pages for i in p])
     assert count(pb) < count(pa)
+    assert likeness(pb) < likeness(pa)
     assert b.bad == [target]
 
 
