@@ -475,7 +475,7 @@ class DocumentController(QObject):
     def load_demo(self) -> None:
         """The built-in demo song and moves (made on first use), opened with its
         dance already generated and bar 1 selected (its six previews move)."""
-        from . import demo_early
+        from .models import demo_early
 
         data_dir, cache_dir = app_settings.data_dir(), app_settings.cache_dir()
         job = demo_early.take(data_dir, cache_dir) or project_model.demo_job(data_dir, cache_dir)

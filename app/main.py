@@ -215,7 +215,7 @@ def run(argv=None) -> int:
         splash = show_splash(app, i18n.tr("Starting…"))  # before the slow imports
         mark("splash")
     if _opens_demo(args):
-        from . import demo_early
+        from .models import demo_early
 
         demo_early.start(app_settings.data_dir(), app_settings.cache_dir())  # while the window is built
     from .views.main_window import MainWindow
@@ -236,7 +236,7 @@ def run(argv=None) -> int:
     _run_test_script(win, app)
     QTimer.singleShot(0, lambda: startup(win, args.path, args.demo))
     status = app.exec()
-    from . import demo_early
+    from .models import demo_early
 
     demo_early.cancel()  # a run nobody took
     # app.quit() may end the loop with the window still open: close the document

@@ -22,7 +22,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import pickle
 import shutil
 import time
 from dataclasses import dataclass
@@ -36,7 +35,7 @@ from .paths import user_data_dir
 from .progress import NULL, Progress
 from .atomic import replacing
 from .hashing import file_sha256
-from .messages import msg
+from .messages import Message, msg
 
 # Bump whenever the song, the moves or the way they are imported change.
 DEMO_VERSION = "1"
@@ -182,22 +181,48 @@ def first_dance(library, song, *, music_weight: float, fps: float, progress: Opt
     from .compose import generate
 
     path = None if cache_dir is None else _first_dance_path(cache_dir, library, song, music_weight, fps)
-    if path is not None:
+    if path is not None and path.is_file():
         try:
-            with open(path, "rb") as f:
-                return pickle.load(f)  # our own file in the user's cache, keyed by everything it was made from
-        except Exception:  # missing, cut short, from another numpy: generate it again
+            return _read_dance(path)
+        except Exception:  # cut short, or written by another version: generate it again
             pass
     dance = generate(library, song, {}, music_weight=music_weight, fps=fps, progress=progress)
     if path is not None:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            with replacing(path) as tmp:
-                with open(tmp, "wb") as f:
-                    pickle.dump(dance, f, protocol=pickle.HIGHEST_PROTOCOL)
-        except OSError:  # a cache that cannot be written costs the next start a few seconds, nothing else
+            with replacing(path, suffix=".npz") as tmp:
+                _write_dance(tmp, dance)
+        except (OSError, ValueError):  # a cache that cannot be written costs the next start a few seconds
             pass
     return dance
+
+
+_DANCE_ARRAYS = ("assignments", "locked", "bar_start_frames", "join_costs")
+_DANCE_NUMBERS = ("fps", "total_cost", "music_weight")
+
+
+def _write_dance(path: Path, dance) -> None:
+    """A canonical dance as arrays and numbers (an .npz, no pickled objects)."""
+    import dataclasses
+
+    from .skeleton import CANONICAL
+
+    names = {f.name for f in dataclasses.fields(dance)}
+    if dance.motion.skeleton is not CANONICAL or names != {"motion", *_DANCE_ARRAYS, *_DANCE_NUMBERS}:
+        raise ValueError("not a dance this cache knows how to keep")
+    meta = {k: float(getattr(dance, k)) for k in _DANCE_NUMBERS} | {"motion_fps": float(dance.motion.fps)}
+    np.savez(path, root_pos=dance.motion.root_pos, local_rot=dance.motion.local_rot,
+             meta=np.array(json.dumps(meta)), **{k: np.asarray(getattr(dance, k)) for k in _DANCE_ARRAYS})
+
+
+def _read_dance(path: Path):
+    from .compose import Dance
+    from .skeleton import CANONICAL, Motion
+
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        motion = Motion(CANONICAL, z["root_pos"], z["local_rot"], meta["motion_fps"])
+        return Dance(motion=motion, **{k: z[k] for k in _DANCE_ARRAYS}, **{k: meta[k] for k in _DANCE_NUMBERS})
 
 
 def _engine_source_digest() -> str:
@@ -219,7 +244,7 @@ def _first_dance_path(cache_dir, library, song, music_weight, fps) -> Path:
         "music_weight": float(music_weight), "fps": float(fps), "engine": _engine_source_digest(),
     }
     name = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:40]
-    return Path(cache_dir) / "demo_dance" / f"{name}.pickle"
+    return Path(cache_dir) / "demo_dance" / f"{name}.npz"
 
 
 def _clear(folder: Path) -> None:
@@ -272,7 +297,6 @@ def _python_child(code: str, *args, stdout=None):
 def _build_aside(folder: Path, progress: Progress, song_cache_dir) -> bool:
     """Build the demo in ``folder`` in a child process, its progress reported on
     ``progress`` (a cancel stops it); True when it finished without error."""
-    import base64
     import subprocess
 
     code = "import sys; from engine import demo; demo._build_main(sys.argv[1], sys.argv[2])"
@@ -281,12 +305,12 @@ def _build_aside(folder: Path, progress: Progress, song_cache_dir) -> bool:
     if child is None:
         return False
     try:
-        for line in child.stdout:  # "<base64 pickle of (fraction, message)>" per update
+        for line in child.stdout:  # one JSON line per update: [fraction, message]
             try:
-                fraction, message = pickle.loads(base64.b64decode(line.strip()))
-            except Exception:
+                fraction, message = json.loads(line)
+            except ValueError:
                 continue
-            progress.update(fraction, message)
+            progress.update(float(fraction), _message_from_json(message))
         return child.wait() == 0
     finally:
         if child.poll() is None:  # cancelled: stop it, and free the demo it was building
@@ -303,14 +327,26 @@ def _build_aside(folder: Path, progress: Progress, song_cache_dir) -> bool:
 
 def _build_main(data_dir: str, song_cache_dir: str) -> None:
     """The child of :func:`_build_aside`: builds, writing each progress update as a line."""
-    import base64
     import sys
 
     def report(fraction, message):
-        sys.stdout.write(base64.b64encode(pickle.dumps((fraction, message))).decode() + "\n")
+        sys.stdout.write(json.dumps([fraction, _message_to_json(message)], default=str) + "\n")
         sys.stdout.flush()
 
     ensure_demo(data_dir, progress=Progress(report), song_cache_dir=song_cache_dir or None)
+
+
+def _message_to_json(m):
+    """A progress message (a ``Message``, its parameters maybe messages too) as plain JSON."""
+    if isinstance(m, Message):
+        return {"code": m.code, "template": m.template, "params": {k: _message_to_json(v) for k, v in m.params.items()}}
+    return m
+
+
+def _message_from_json(m):
+    if isinstance(m, dict) and {"code", "template", "params"} <= m.keys():
+        return Message(m["code"], m["template"], **{k: _message_from_json(v) for k, v in m["params"].items()})
+    return m
 
 
 def _analyse_song_aside(song_path: Path, cache_dir):

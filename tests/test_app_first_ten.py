@@ -155,17 +155,21 @@ def test_the_panel_says_what_is_being_prepared(qtbot):
 
 
 # ---------------------------------------------------------------------------- 5. timeline
-@pytest.fixture
-def timeline(qtbot, demo_model):
+def _shown_timeline(qtbot, model, width):
     from app.views.timeline_view import TimelineView
 
-    tl = TimelineView(demo_model)
+    tl = TimelineView(model)
     qtbot.addWidget(tl)
-    tl.resize(900, 220)
+    tl.resize(width, 220)
     tl.show()
     qtbot.waitExposed(tl)
     qtbot.wait(50)
     return tl
+
+
+@pytest.fixture
+def timeline(qtbot, demo_model):
+    return _shown_timeline(qtbot, demo_model, 900)
 
 
 def _click(qtbot, tl, point, modifier=Qt.NoModifier):
@@ -251,17 +255,12 @@ def test_a_three_minute_song_says_which_bar_is_which(qtbot, three_minute_song):
     """Issue 17 (4): 72 bars at 1000 px: no two numbers overlap, the starts of four-bar
     phrases (1, 5, 9, ...) are numbered, the selected bars always are, in the
     selection's colour; zoomed in, every bar is numbered."""
-    from app.views.timeline_view import LABEL_SELECTED, TimelineView
+    from app.views.timeline_view import LABEL_SELECTED
 
     m = ProjectModel()
     m.set_song(three_minute_song)
     assert m.n_bars == 72
-    tl = TimelineView(m)
-    qtbot.addWidget(tl)
-    tl.resize(1000, 220)
-    tl.show()
-    qtbot.waitExposed(tl)
-    qtbot.wait(50)
+    tl = _shown_timeline(qtbot, m, 1000)
     tl.fit_song()
 
     def check(selected):

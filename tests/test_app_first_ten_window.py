@@ -72,9 +72,15 @@ def test_the_big_play_leaves_the_whole_figure_in_view(qtbot, demo):
     import numpy as np
 
     view, button = demo.viewport, demo.play_overlay
-    for size in ((1400, 900), (1000, 700), (MIN_WIDTH, MIN_HEIGHT), (1600, 1000)):
+
+    def placed_in_view():
+        box = button.geometry().translated(-view.pos())  # both are children of the central widget
+        return view.rect().contains(box)
+
+    for size in ((1400, 900), (1000, 700), (MIN_WIDTH, MIN_HEIGHT), (1500, 950)):
         demo.resize(*size)
         qtbot.wait(150)
+        qtbot.waitUntil(placed_in_view, timeout=5000)  # placed once the view has taken its new size
         assert button.isVisible()
         fig = _figure_pixels(view)
         dpr = view.devicePixelRatioF()

@@ -266,7 +266,7 @@ def test_the_first_dance_is_kept_and_reused_only_for_what_it_was_made_from(built
         monkeypatch.setattr(Library, "revision", property(lambda self: "changed:1"))
         demo.first_dance(lib, song, music_weight=1.0, fps=30, cache_dir=cache)
         assert len(calls) == 2, "a changed library reused the old dance"
-    assert len(list((cache / "demo_dance").glob("*.pickle"))) == 3
+    assert len(list((cache / "demo_dance").glob("*.npz"))) == 3
 
 
 def test_the_demo_can_be_built_by_another_process_reporting_its_progress(tmp_path, monkeypatch):
@@ -277,20 +277,21 @@ def test_the_demo_can_be_built_by_another_process_reporting_its_progress(tmp_pat
         raise AssertionError("built in this process")
 
     monkeypatch.setattr(demo, "_build", not_here)
-    seen = []
-    paths = demo.ensure_demo(tmp_path / "aside", progress=demo.Progress(lambda f, m: seen.append((f, str(m)))),
-                             aside=True)
+    seen, messages = [], []
+    paths = demo.ensure_demo(tmp_path / "aside", aside=True,
+                             progress=demo.Progress(lambda f, m: (seen.append((f, str(m))), messages.append(m))))
     assert demo.is_current(paths.library_path.parent)
     assert not (paths.library_path.parent / ".building").exists()
     fractions = [f for f, _ in seen]
     assert len(seen) >= 10 and fractions == sorted(fractions) and fractions[-1] == pytest.approx(1.0)
     assert any("made move" in m for _, m in seen)
+    assert any(getattr(m, "code", "") == "progress.demo_move" for m in messages), "the messages lost their codes"
     monkeypatch.undo()
     here = demo.ensure_demo(tmp_path / "here")
     assert paths.song_path.read_bytes() == here.song_path.read_bytes()
     with Library.open(paths.library_path) as a, Library.open(here.library_path) as b:
-        assert len(a) == len(b) and [s.source_path.name for s in map(a.segment, a.ids)] == \
-            [s.source_path.name for s in map(b.segment, b.ids)]
+        assert len(a) == len(b) and [Path(s.source_path).name for s in map(a.segment, a.ids)] == \
+            [Path(s.source_path).name for s in map(b.segment, b.ids)]
 
 
 def test_a_cancelled_build_aside_stops_the_child_and_frees_the_demo(tmp_path):
