@@ -2,23 +2,31 @@
 
 The paper's eq. 1 reads a Good mark as "show me moves like this one". A
 creator who marks one move of six says more: *this one is nearer to what I
-want than the other five*. Each Search press is read as that comparison. A
-library move ``x`` that is more like one of the passed-over moves than like the
-chosen one is evidence against ``x`` being what the creator has in mind:
+want than the other five*. Each Search press is read as that choice, under
+the usual model of choosing among options (Luce's choice axiom, as in
+Bradley–Terry): if the creator had move ``x`` in mind, they would pick ``g``
+from the moves ``C`` before them with probability
+``exp(β Sim(x, g)) / Σ_{s ∈ C} exp(β Sim(x, s))``. The evidence a press
+gives against ``x`` is the negative log of that,
 
-    v_j(x) = max(0, max_{s ∈ O_j} Sim(x, s) − max_{g ∈ G_j} Sim(x, g))
+    v_j(x) = log Σ_{s ∈ C_j} exp(β Sim(x, s)) − log Σ_{g ∈ G_j} exp(β Sim(x, g))  ≥ 0
 
-for press ``j`` with the Good marks ``G_j`` it added and ``O_j``, the moves of
-the page on screen that were left unmarked. "Not like this" on ``b`` is the
-comparison the other way round: the page's other moves (those not marked Not
-like this) are preferred to ``b``,
+with ``G_j`` the Good marks press ``j`` added and ``C_j`` those together with
+the page's moves left unmarked. A move much more like a passed-over move than
+like the chosen one gets strong evidence against it; a move like none of them
+gets ``log |C_j|`` (the choice said little about it); one like the chosen
+move gets almost none. "Not like this" on ``b`` is the choice the other way
+round, the page's other moves (those not marked Not like this) kept over
+``b``, with a virtual "none of these" at ``Sim = 0`` so that a page marked
+all Not like this still counts:
 
-    w_j(x) = max(0, max_{b ∈ B_j} Sim(x, b) − max_{s ∈ P_j \\ N_j} Sim(x, s))
+    w_j(x) = log(1 + Σ_{s ∈ K_j ∪ B_j} e^{β Sim(x, s)}) − log(1 + Σ_{s ∈ K_j} e^{β Sim(x, s)})
 
-(the second maximum 0 when the whole page was marked). A move's *plausibility*
-is ``p(x) = exp(−κ (V(x) − min V))`` with ``V`` the sum of every press's
-terms and ``κ`` the Focus's sharpness (the most plausible unshown move has
-p = 1). A comparison whose mark has since been taken back is dropped.
+A move's *plausibility* is ``p(x) = exp(−(V(x) − min V))``, ``V`` the sum of
+every press's evidence (the likelihood of all the choices, relative to the
+least contradicted unshown move, which has p = 1). ``β`` is the Focus's
+sharpness: how firmly one choice narrows the pages. A comparison whose mark
+has since been taken back is dropped.
 
 The page then *covers* the plausible moves: six picks, greedily, each adding
 most to the weighted coverage
@@ -29,61 +37,81 @@ most to the weighted coverage
 in eq. 1: ``ρ'·rel(q, c) + (1 − ρ')·gain(c)``, with ``ρ' = ρ × music_with_marks``
 once something is marked Good. So the first page spreads over the library
 (where the loudness allows); after a mark the next page spreads over the
-moves nearer the chosen one than the passed-over ones, which is about a sixth
-of what was left: a creator who keeps picking the nearest move halves and
-halves again towards it. With κ → 0 the marks are ignored; large κ trusts
-every choice completely.
+moves that the choice left likely, which is about a sixth of what was left: a
+creator who keeps picking the nearest move closes in on it page by page.
 
 *Why* (``experiment taste`` on all of ``../shared/data/motions``, 406
 segments, 200 simulated creators whose eye is not ``Sim``; ``docs/search.md``):
 eq. 1 with the fastest schedule found the move within five searches in 70% of
-sessions (median 3), this rule in 93% (median 2), against 31% without marks
-and 32% for random pages.
+sessions (median 3); this rule in 93% (median 2), against 31% without marks
+and 32% for random pages. A first version scored each choice by a hinge,
+``max(0, max_{others} Sim − max_G Sim)``; it reached the same 93% by search 5
+but only 56% by search 2 (this rule 64%), because a move like *none* of the
+page's moves kept p = 1, so the pages after a mark wandered off to unrelated
+moves (their mean Sim to the mark: 0.66, against 0.72 here).
 
 **Scale.** Coverage costs O(M²) for ``M`` candidate moves. When more than
 ``POPULATION`` moves are unshown, the page is chosen among a sample of
 ``POPULATION`` of them drawn with probability ∝ ``p`` (weighted sampling
 without replacement, seeded by the session's press count and what it has
-shown, so a replay draws the same sample); the sample then stands for the
-plausible moves with equal weights. Below that, every unshown move takes
-part, with weight ``p``.
+shown, so a replay draws the same sample), still weighted by ``p``: when
+fewer moves than the sample's size are plausible, the sample must take some
+implausible ones too, and equal weights would let them decide the page
+(measured on the real library with the sample forced to 128 or 256 of 406
+moves: 0.79 with equal weights, 0.93 with ``p``, 0.94 exact). Below that,
+every unshown move takes part.
 """
 from __future__ import annotations
 
 import numpy as np
 
-POPULATION = 1024
+POPULATION = 512
 
 
-def comparison(sims_others, sims_preferred) -> np.ndarray:
-    """One press's evidence against each library move: ``max(0, max others − max preferred)``.
+def choice_evidence(sims_all, sims_kept, beta: float, none_option: bool = False) -> np.ndarray:
+    """One choice's evidence against each library move: ``(N,) float32``,
 
-    ``sims_others (N, a)`` and ``sims_preferred (N, b)`` are ``Sim`` against
-    the passed-over and the preferred moves. ``(N,) float32``; zeros when
-    there are no others; with no preferred moves, the others' maximum itself."""
-    n = sims_others.shape[0]
-    if sims_others.shape[1] == 0:
+        log Σ_{all} e^{β Sim} − log Σ_{kept} e^{β Sim}   (≥ 0),
+
+    ``sims_all (N, a)`` against every option the creator had, ``sims_kept (N, b)``
+    against those they kept (a subset). ``none_option`` adds a virtual option
+    at ``Sim = 0`` to both sums. Zeros when nothing was kept or when every
+    option was (no choice was made)."""
+    n, a = sims_all.shape
+    b = sims_kept.shape[1]
+    if (b == 0 and not none_option) or (a == b and not none_option) or a == 0:
         return np.zeros(n, dtype=np.float32)
-    worst = sims_others.max(axis=1)
-    best = sims_preferred.max(axis=1) if sims_preferred.shape[1] else np.zeros(n, dtype=np.float32)
-    return np.maximum(worst - best, 0.0).astype(np.float32)
+    beta = float(beta)
+    lse = lambda s: _logsumexp(beta * np.asarray(s, dtype=np.float64), none_option)  # noqa: E731
+    return np.maximum(lse(sims_all) - lse(sims_kept), 0.0).astype(np.float32)
 
 
-def plausibility(evidence, available, kappa: float) -> np.ndarray:
-    """``p = exp(−κ (V − min V))`` over the ``available`` rows, 0 elsewhere: ``(N,) float64``."""
+def _logsumexp(x, none_option: bool) -> np.ndarray:
+    """Row-wise ``log(Σ e^x [+ e^0])``, shifted by the row's maximum for range."""
+    top = x.max(axis=1) if x.shape[1] else np.zeros(len(x))
+    if none_option:
+        top = np.maximum(top, 0.0)
+    total = np.exp(x - top[:, None]).sum(axis=1)
+    if none_option:
+        total += np.exp(-top)
+    return top + np.log(total)
+
+
+def plausibility(evidence, available) -> np.ndarray:
+    """``p = exp(−(V − min V))`` over the ``available`` rows, 0 elsewhere: ``(N,) float64``."""
     v = np.asarray(evidence, dtype=np.float64)
     p = np.zeros(len(v))
     if not available.any():
         return p
     lowest = v[available].min()
-    p[available] = np.exp(-float(kappa) * (v[available] - lowest))
+    p[available] = np.exp(-(v[available] - lowest))
     return p
 
 
 def population(p, available, seed) -> tuple[np.ndarray, np.ndarray]:
-    """The candidate rows (ascending) and their weights: every available row with
-    weight ``p`` when there are at most ``POPULATION``, else a weighted sample
-    of ``POPULATION`` rows (keys ``log(u) / p``, the largest kept) with weight 1."""
+    """The candidate rows (ascending) and their weights ``p``: every available row
+    when there are at most ``POPULATION``, else a weighted sample of
+    ``POPULATION`` rows (keys ``log(u) / p``, the largest kept)."""
     rows = np.flatnonzero(available)
     if len(rows) <= POPULATION:
         return rows, p[rows]
@@ -91,7 +119,7 @@ def population(p, available, seed) -> tuple[np.ndarray, np.ndarray]:
     with np.errstate(divide="ignore"):
         keys = np.log(u) / p[rows]  # -inf where p underflowed to 0
     keep = np.sort(np.argpartition(-keys, POPULATION - 1)[:POPULATION])
-    return rows[keep], np.ones(POPULATION)
+    return rows[keep], p[rows[keep]]
 
 
 def pick_page(sims, weights, rel, rho: float, page_size: int, twin) -> tuple[list[int], list[float]]:

@@ -27,11 +27,16 @@ Choices this module makes where SPEC leaves room (all deliberate):
 - **Ties** go to the lower library row (what ``np.argmax`` does).
 - **Beyond the paper** (schema 2): ``measure`` chooses ``Sim``
   (``engine.similarity.MEASURES``; the paper's is ``"eros"``); ``focus``
-  (``FOCUSES``) the τ schedule and how much the music weighs once something is
-  marked; ``bad`` marks ("Not like this", ``N``) enter Φ as
+  (``FOCUSES``) how pages narrow. ``"paper"`` is eq. 1 with the paper's τ
+  schedule; there ``bad`` marks ("Not like this", ``N``) enter Φ as
   ``(1 − τ)·(max_{l∈L} Sim(m, l) − max_{b∈N} Sim(m, b))``, so they push pages
   away from those moves. With ``measure="eros"``, ``focus="paper"`` and no bad
-  marks every page is the paper's eq. 1 exactly.
+  marks every page is the paper's eq. 1 exactly. The other focuses (the
+  default among them) give *guided* pages (:mod:`engine.guided`): each press
+  is read as "the marked move is nearer to what I want than the rest of the
+  page", and the page covers the moves that stay plausible. They keep the
+  same state, marks and JSON; ``min_D`` is still kept for the reasons of
+  eq. 1, and a guided session also keeps its evidence vector ``V``.
 - ``exclude`` ids are never offered (the figure-4 simulation hides its target
   this way); they are not part of ``S_n``.
 
@@ -79,10 +84,11 @@ SCHEMA_VERSION = 2  # 2: measure, focus, "Not like this" marks; 1 = Eros, paper 
 class Focus:
     """How fast pages narrow from variety to the creator's taste (Settings ▸ Focus).
 
-    ``kappa``: None for the paper's eq. 1; otherwise pages are *guided*
+    ``beta``: None for the paper's eq. 1; otherwise pages are *guided*
     (:mod:`engine.guided`): every Search press is read as "the marked move is
-    nearer to what I want than the others on the page", and ``kappa`` is how
-    firmly each such choice narrows the next pages. ``tau_decay``: τ after
+    nearer to what I want than the others on the page", and ``beta`` is the
+    choice model's sharpness, how firmly each such choice narrows the next
+    pages. ``tau_decay``: τ after
     ``k`` presses is ``tau_decay ** k`` (τ₀ = 1: the first page is all
     variety; eq. 1 only). ``music_with_marks``: while anything is marked Good
     the music weight is ``ρ × music_with_marks`` (1 = the paper's constant ρ;
@@ -90,25 +96,26 @@ class Focus:
     """
 
     name: str
-    kappa: float | None = None
+    beta: float | None = None
     tau_decay: float = TAU_DECAY
     music_with_marks: float = 1.0
 
     @property
     def guided(self) -> bool:
-        return self.kappa is not None
+        return self.beta is not None
 
 
 # "paper" is exactly the paper's schedule (τ₀ = 1, ×19/20 per press, ρ as set).
 # The others are guided pages, from gentle to sharp. The default was chosen by
-# ``experiment taste`` (docs/search.md has the table): on the real library
-# κ = 10, 30 and 100 found the move within five searches in 90–94% of the
-# simulated sessions, 30 with the best median.
+# ``experiment taste`` on all of ../shared/data/motions (406 segments, 200
+# simulated creators; docs/search.md has the tables): success@5 was 0.90,
+# 0.94 and 0.88 for κ = 10, 30 and 100 (seeds 1 and 2 gave 0.92 and 0.95 at
+# κ = 30), against 0.70 for the best eq. 1 schedule.
 FOCUSES = {
     "paper": Focus("paper"),
-    "gentle": Focus("gentle", kappa=10.0, music_with_marks=0.0),
-    "quick": Focus("quick", kappa=30.0, music_with_marks=0.0),
-    "instant": Focus("instant", kappa=100.0, music_with_marks=0.0),
+    "gentle": Focus("gentle", beta=10.0, music_with_marks=0.0),
+    "quick": Focus("quick", beta=20.0, music_with_marks=0.0),
+    "instant": Focus("instant", beta=40.0, music_with_marks=0.0),
 }
 DEFAULT_FOCUS = "quick"
 
@@ -330,12 +337,21 @@ class SearchSession:
         good_set = set(self.rows_of(self.good).tolist())
         bad_set = set(self.rows_of(self.bad).tolist())
         page = [int(r) for r in page]
-        cols = lambda rows: sims[:, [col[int(r)] for r in rows]]
+        return self._choices(lambda rows: sims[:, [col[int(r)] for r in rows]], page,
+                             [int(r) for r in good_rows], [int(r) for r in bad_rows], good_set, bad_set)
+
+    def _choices(self, cols, page, good, bad, good_set, bad_set) -> np.ndarray:
+        """The evidence of one press (:func:`engine.guided.choice_evidence`), all in
+        library rows: the page on screen, its new Good and Not like this marks,
+        and the Good and Not like this sets right after it."""
+        beta = self.focus.beta
         v = np.zeros(len(self._ids), dtype=np.float32)
-        if len(good_rows):
-            v += guided.comparison(cols([r for r in page if r not in good_set]), cols(good_rows))
-        if len(bad_rows):
-            v += guided.comparison(cols(bad_rows), cols([r for r in page if r not in bad_set]))
+        if good:
+            options = list(dict.fromkeys([r for r in page if r not in good_set] + good))
+            v += guided.choice_evidence(cols(options), cols(good), beta)
+        if bad:
+            kept = [r for r in page if r not in bad_set]
+            v += guided.choice_evidence(cols(list(dict.fromkeys(kept + bad))), cols(kept), beta, none_option=True)
         return v
 
     def _past_evidence(self) -> np.ndarray:
@@ -353,15 +369,13 @@ class SearchSession:
         v = np.zeros(len(self._ids), dtype=np.float32)
         if not presses:
             return v
-        need = sorted({i for page, g, b, _, _ in presses for i in (*page, *g, *b)})
-        sims = similarity_rows(self._feats, self.rows_of(need), self.measure)
-        col = {int(r): c for c, r in enumerate(self.rows_of(need).tolist())}
+        need = self.rows_of(sorted({i for page, g, b, _, _ in presses for i in (*page, *g, *b)}))
+        sims = similarity_rows(self._feats, need, self.measure)
+        col = {int(r): c for c, r in enumerate(need.tolist())}
+        cols = lambda rows: sims[:, [col[int(r)] for r in rows]]  # noqa: E731
         for page, g, b, L, Nb in presses:
-            cols = lambda ids: sims[:, [col[int(r)] for r in self.rows_of(ids)]] if ids else sims[:, :0]
-            if g:
-                v += guided.comparison(cols([i for i in page if i not in L]), cols(g))
-            if b:
-                v += guided.comparison(cols(b), cols([i for i in page if i not in Nb]))
+            rows = lambda ids: [int(r) for r in self.rows_of(ids)]  # noqa: E731
+            v += self._choices(cols, rows(page), rows(g), rows(b), set(rows(L)), set(rows(Nb)))
         return v
 
     def _record(self, rows: np.ndarray, marks: dict) -> None:
@@ -414,7 +428,7 @@ class SearchSession:
     def _pick_guided_page(self) -> np.ndarray:
         """The page that best covers the plausible moves (:mod:`engine.guided`)."""
         rho = self.weights()[0]
-        p = guided.plausibility(self._evidence, self._available, self.focus.kappa)
+        p = guided.plausibility(self._evidence, self._available)
         rows, w = guided.population(p, self._available, [self.k, len(self.shown), len(self._ids)])
         if not len(rows):
             self.reasons = {}
@@ -571,11 +585,10 @@ class SearchSession:
         self.reasons = {}
         if not self.page:
             return
-        kinds = {"like", "music", "new"}
-        if isinstance(saved, list) and [e[0] if isinstance(e, list) and e else None for e in saved] == self.page:
-            if all(len(e) == 3 and e[1] in kinds and (e[2] is None or isinstance(e[2], int)) for e in saved):
-                self.reasons = {int(i): (kind, None if good is None else int(good)) for i, kind, good in saved}
-                return
+        got = _parse_reasons(saved, self.page)
+        if got is not None:
+            self.reasons = got
+            return
         if self.focus.guided:
             for r, i in zip(self.rows_of(self.page).tolist(), self.page):
                 like = self.good and self._best_l[r] >= 0
@@ -588,6 +601,26 @@ class SearchSession:
             if n:
                 page_min = min(page_min, float(1.0 - sims[n, :n].max()))
             self.reasons[int(self._ids[r])] = self._reason_for(r, page_min)
+
+
+def saved_reasons(state: dict) -> dict | None:
+    """The reasons of a saved state's page (``to_json``'s ``"reasons"``) without
+    rebuilding the session: ``{id: (kind, good_id | None)}``, or None when the
+    state does not have them (older states)."""
+    if not isinstance(state, dict):
+        return None
+    return _parse_reasons(state.get("reasons"), state.get("page"))
+
+
+def _parse_reasons(saved, page) -> dict | None:
+    kinds = {"like", "music", "new"}
+    if not isinstance(saved, list) or not isinstance(page, list):
+        return None
+    if [e[0] if isinstance(e, list) and e else None for e in saved] != page:
+        return None
+    if not all(len(e) == 3 and e[1] in kinds and (e[2] is None or isinstance(e[2], int)) for e in saved):
+        return None
+    return {int(i): (kind, None if good is None else int(good)) for i, kind, good in saved}
 
 
 class _StateCache:

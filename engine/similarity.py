@@ -120,6 +120,7 @@ _HARM = np.arange(1, TRAJ_HARMONICS + 1)
 _SHIFT_COS = np.cos(2 * np.pi * np.outer(_SHIFTS, _HARM) / TRAJ_SAMPLES).astype(np.float32)  # (S, H)
 _SHIFT_SIN = np.sin(2 * np.pi * np.outer(_SHIFTS, _HARM) / TRAJ_SAMPLES).astype(np.float32)
 _SHIFT_TRIG = np.ascontiguousarray(np.concatenate([_SHIFT_COS.T, _SHIFT_SIN.T]))  # (2H, S)
+_SHIFT_TRIG_T = np.ascontiguousarray(_SHIFT_TRIG.T)  # (S, 2H)
 
 
 def trajectory_signature(poses, beat_frames, link_weights) -> np.ndarray:
@@ -197,9 +198,11 @@ def _moves(T, Q) -> np.ndarray:
         for h in range(H):
             ab = t[:, P + 2 * P * h:P + 2 * P * (h + 1)] @ W[h]  # (m, 2R)
             AB[h], AB[H + h] = ab[:, :R], ab[:, R:]
-        # One 2-D product for every (row, query) pair and shift: (2H, m·R)ᵀ @ (2H, S).
-        c = AB.reshape(2 * H, m * R).T @ _SHIFT_TRIG  # (m·R, S)
-        c = c.max(axis=1).reshape(m, R) + t[:, :P] @ QdcT
+        # One 2-D product for every (row, query) pair and shift, shifts first so
+        # that the maximum runs over rows of a contiguous array (6× faster than
+        # over its last, short axis).
+        c = (_SHIFT_TRIG_T @ AB.reshape(2 * H, m * R)).max(axis=0).reshape(m, R)  # (S, m·R) -> (m, R)
+        c += t[:, :P] @ QdcT
         np.minimum(c, 1.0, out=c)
         c -= 1.0
         c *= 1.0 / MOVES_SIGMA

@@ -135,8 +135,8 @@ class NaiveGuided:
     ``press(good, unmark, bad, unbad)`` records what the creator did, with the
     page on screen; ``page()`` is the next page."""
 
-    def __init__(self, lib, bar, rho, kappa, measure, page_size=6):
-        self.lib, self.bar, self.rho, self.kappa, self.measure, self.size = lib, bar, rho, kappa, measure, page_size
+    def __init__(self, lib, bar, rho, beta, measure, page_size=6):
+        self.lib, self.bar, self.rho, self.beta, self.measure, self.size = lib, bar, rho, beta, measure, page_size
         self.row = {int(i): r for r, i in enumerate(lib.ids)}
         self.L, self.N, self.shown, self.on_screen, self.presses = [], [], [], [], []
         self.S = None
@@ -160,6 +160,14 @@ class NaiveGuided:
         self.sim(0, 0)
         seen = {row[i] for i in self.shown}
         avail = [m for m in range(len(self.lib.ids)) if m not in seen]
+        beta = self.beta
+
+        def surprise(m, options, kept, none_option=False):
+            # -log of choosing ``kept`` from ``options`` under Luce's choice rule
+            extra = 1.0 if none_option else 0.0
+            return math.log(extra + sum(math.exp(beta * self.sim(m, s)) for s in options)) - math.log(
+                extra + sum(math.exp(beta * self.sim(m, s)) for s in kept))
+
         V = {}
         for m in avail:
             v = 0.0
@@ -167,15 +175,14 @@ class NaiveGuided:
                 g = [row[i] for i in g if i in self.L]
                 b = [row[i] for i in b if i in self.N]
                 others = [row[i] for i in page if i not in L]
-                preferred = [row[i] for i in page if i not in Nb]
+                kept = [row[i] for i in page if i not in Nb]
                 if g and others:
-                    v += max(0.0, max(self.sim(m, s) for s in others) - max(self.sim(m, x) for x in g))
+                    v += max(0.0, surprise(m, set(others) | set(g), g))
                 if b:
-                    v += max(0.0, max(self.sim(m, x) for x in b) - max((self.sim(m, s) for s in preferred),
-                                                                          default=0.0))
+                    v += max(0.0, surprise(m, set(kept) | set(b), kept, none_option=True))
             V[m] = v
         low = min(V.values(), default=0.0)
-        p = np.array([math.exp(-self.kappa * (V[m] - low)) for m in avail])
+        p = np.array([math.exp(-(V[m] - low)) for m in avail])
         rho = self.rho * (0.0 if self.L else 1.0)
         dist = 1.0 - self.S[np.ix_(avail, avail)] if avail else np.zeros((0, 0))
         cover = np.ones(len(avail))
@@ -371,7 +378,7 @@ def test_unmark_removes_from_good_set():
     assert s.good == [p[1]]
     # Against the definition by brute force (not against the session itself):
     # the page after the unmark drops the comparison p[0] won.
-    ref = NaiveGuided(lib, 0.5, s.rho, s.focus.kappa, s.measure)
+    ref = NaiveGuided(lib, 0.5, s.rho, s.focus.beta, s.measure)
     assert ref.page() == p
     ref.press(good=[p[0], p[1]])
     ref.page()
@@ -396,7 +403,7 @@ def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, f
     s = SearchSession(lib, 0.44, rho=0.5, measure=measure, focus=focus)
     f = FOCUSES[focus]
     s.first_page()
-    ref = NaiveGuided(lib, 0.44, 0.5, f.kappa, measure) if f.guided else None
+    ref = NaiveGuided(lib, 0.44, 0.5, f.beta, measure) if f.guided else None
     assert s.page == (ref.page() if ref else naive_page(lib, 0.44, 0.5, 1.0, [], [], measure=measure))
     rng = np.random.default_rng(n)
     never_shown = int(lib.ids[-1]) if int(lib.ids[-1]) not in s.shown else int(lib.ids[-2])

@@ -416,13 +416,15 @@ class ProjectModel(QObject):
             return {}
         key = (id(e), bar)
         if self._reason_cache.get("key") != key or self._reason_cache.get("entry") is not e:
-            from engine.search import SearchSession
+            from engine.search import SearchSession, saved_reasons
 
-            try:
-                s = SearchSession.from_json(e["session"], self.library)
-                got = {int(i): s.reason(int(i)) for i in e["page"]}
-            except Exception:  # a session the library no longer fits: no reasons, the page still shows
-                got = {}
+            got = saved_reasons(e["session"])  # saved with the state since search schema 2
+            if got is None:  # an older state: rebuild the session to ask it
+                try:
+                    s = SearchSession.from_json(e["session"], self.library)
+                    got = {int(i): s.reason(int(i)) for i in e["page"]}
+                except Exception:  # a session the library no longer fits: no reasons, the page still shows
+                    got = {}
             self._reason_cache = {"key": key, "entry": e, "reasons": got}
         return dict(self._reason_cache["reasons"])
 
