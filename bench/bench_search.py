@@ -68,7 +68,7 @@ def _ms(fn):
     return wall, out
 
 
-def bench(n: int, repeats: int, measure: str = "eros") -> dict:
+def bench(n: int, repeats: int, measure: str = "eros", focus: str = "paper") -> dict:
     lib = synthetic_library(n)
     f = lib.features
     sig = f.traj.nbytes if measure == "moves" else f.eig_vecs.nbytes + f.eig_vals.nbytes
@@ -83,7 +83,7 @@ def bench(n: int, repeats: int, measure: str = "eros") -> dict:
     replay, cached = [], []
     session_bytes = 0
     for r in range(repeats):
-        t, s = _ms(lambda: SearchSession(lib, float(rng.random()), measure=measure, focus="quick"))
+        t, s = _ms(lambda: SearchSession(lib, float(rng.random()), measure=measure, focus=focus))
         build.append(t)
         t, page = _ms(s.first_page)
         first.append(t)
@@ -102,10 +102,10 @@ def bench(n: int, repeats: int, measure: str = "eros") -> dict:
         saved = s.to_json()
         t, restored = _ms(lambda: SearchSession.from_json(saved, lib))
         cached.append(t)
-        session_bytes = sum(a.nbytes for a in (s._rel, s._min_d, s._max_sim_l, s._available, s._ids,
+        session_bytes = sum(a.nbytes for a in (s._rel, s._min_d, s._max_sim_l, s._evidence, s._available, s._ids,
                                                 s._sorter, s._sorted_ids, s._mirror_row))
     med = lambda xs: float(np.median(xs))  # noqa: E731
-    return dict(n=n, measure=measure, plain=plain, build=med(build), first=med(first), one=med(one), two=med(two),
+    return dict(n=n, measure=measure, focus=focus, plain=plain, build=med(build), first=med(first), one=med(one), two=med(two),
                 replay=med(replay), cached=med(cached), cpu_first=med(cpu_first), cpu_one=med(cpu_one), cpu_two=med(cpu_two),
                 feat_mb=feat_bytes / 1e6, feat_per_seg=feat_bytes / n,
                 session_mb=session_bytes / 1e6, session_per_seg=session_bytes / n)
@@ -120,13 +120,18 @@ def main(argv=None) -> int:
     print(f"search bench: K={DEFAULT_K}, D={POSE_DIM}, page of 6, median of {args.repeats}, "
           f"{os.cpu_count()} CPUs, BLAS threads {threads}")
     print(f"load average {os.getloadavg()[0]:.1f}; times are wall ms, CPU ms of this process in brackets")
-    print(f"{'Sim':>5} {'segments':>9} {'pass ms':>7} {'session ms':>10} {'first page ms':>15} {'search+1 ms':>15} {'search+2 ms':>15}"
+    print("old = the paper's Eros and eq. 1 (focus paper); new = the product's default (moves, focus quick: guided pages);")
+    print("passes = search+1 / pass, the figure the target (<= 2.5 passes) is about")
+    print(f"{'Sim/focus':>12} {'segments':>9} {'pass ms':>7} {'session ms':>10} {'first page ms':>15} {'search+1 ms':>15}"
+          f" {'passes':>6} {'search+2 ms':>15}"
           f" {'restore ms':>10} {'(cached)':>8} {'features MB':>11} {'B/segment':>9} {'session MB':>10} {'B/segment':>9}")
-    for measure in ("eros", "moves"):
+    for measure, focus in (("eros", "paper"), ("moves", "quick")):
       for n in args.sizes:
-        r = bench(n, args.repeats, measure)
+        r = bench(n, args.repeats, measure, focus)
         cols = [f"{r[w]:.1f} ({r['cpu_' + w]:.1f})" for w in ("first", "one", "two")]
-        print(f"{measure:>5} {r['n']:>9} {r['plain']:>7.1f} {r['build']:>10.1f} {cols[0]:>15} {cols[1]:>15} {cols[2]:>15}"
+        name = f"{measure}/{focus}"
+        print(f"{name:>12} {r['n']:>9} {r['plain']:>7.1f} {r['build']:>10.1f} {cols[0]:>15} {cols[1]:>15}"
+              f" {r['one'] / r['plain']:>6.1f} {cols[2]:>15}"
               f" {r['replay']:>10.1f} {r['cached']:>8.1f}"
               f" {r['feat_mb']:>11.1f} {r['feat_per_seg']:>9.0f} {r['session_mb']:>10.2f} {r['session_per_seg']:>9.0f}")
     return 0

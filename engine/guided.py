@@ -58,14 +58,16 @@ shown, so a replay draws the same sample), still weighted by ``p``: when
 fewer moves than the sample's size are plausible, the sample must take some
 implausible ones too, and equal weights would let them decide the page
 (measured on the real library with the sample forced to 128 or 256 of 406
-moves: 0.79 with equal weights, 0.93 with ``p``, 0.94 exact). Below that,
+moves: success@5 0.79 with equal weights, 0.93 with ``p``, 0.94 exact; the
+sample's size is chosen by that: 256 costs a sixth of a pass over 100,000
+moves). Below that,
 every unshown move takes part.
 """
 from __future__ import annotations
 
 import numpy as np
 
-POPULATION = 512
+POPULATION = 256
 
 
 def choice_evidence(sims_all, sims_kept, beta: float, none_option: bool = False) -> np.ndarray:

@@ -309,7 +309,9 @@ class SearchSession:
             self._evidence = self._past_evidence()
         if len(batch) == 0:
             return
-        sims = similarity_rows(self._feats, batch, self.measure)
+        # A move marked on the page is also one of the page's picks: one column each.
+        unique, where = np.unique(batch, return_inverse=True)
+        sims = similarity_rows(self._feats, unique, self.measure)[:, where]
         p, g, nb = len(pending), len(added), len(added_n)
         if p:
             d = 1.0 - sims[:, :p].max(axis=1)
