@@ -63,6 +63,14 @@ OCTAVE_TIE = 0.85  # second octave scoring above this fraction of the best: unce
 MIN_PERIODICITY = 0.06
 FULL_PERIODICITY = 0.3
 BEATS_PER_SEGMENT = 4
+# Where a take's bars start (:func:`_calm_downbeats`): the beat phase, of the four,
+# whose beats are calmest (least peak jerk within ±ACCENT_WINDOW_S, seen at
+# ACCENT_FPS), unless the first beat is within CALM_MARGIN of it. Segments are cut
+# there, so joins fall where the mocap itself does not jerk (05_20 jerks 2.5×
+# more on its tracked "1" than mid-bar; cut there, every join looked rough).
+ACCENT_FPS = 30.0
+ACCENT_WINDOW_S = 1.0 / 6.0
+CALM_MARGIN = 0.9
 # Group estimates (:func:`estimate_tempi`). Takes of one style may dance faster or
 # slower than each other, but not at another metrical level: within one style
 # group, every take's tempo is its own best within ±LEVEL_WINDOW of the level that
@@ -314,6 +322,7 @@ class _Analysis:
     speed: np.ndarray  # (A,) α-weighted
     start: int  # active part, analysis frames [start, stop)
     stop: int
+    accent: Optional[np.ndarray] = None  # peak jerk over the joints on the ACCENT_FPS clock from source time 0
 
     def to_source(self, a):
         """Analysis frame(s) -> fractional source frame(s)."""
@@ -361,7 +370,30 @@ def _analyse(pos: np.ndarray, fps: float) -> _Analysis:
     speed = joint_speeds @ JOINT_WEIGHTS
     start, stop = _active_range(speed, 0, ANALYSIS_RATE) if n else (0, 0)
     return _Analysis(fps=float(fps), n_frames=F, t0=t0, joint_speeds=joint_speeds, speed=speed,
-                     start=int(start), stop=int(stop))
+                     start=int(start), stop=int(stop), accent=_accent(pos, fps))
+
+
+def _accent(pos: np.ndarray, fps: float) -> np.ndarray:
+    """Peak jerk over all joints (m/s³) of positions ``(F, J, 3)`` at ``fps``, seen at
+    ``ACCENT_FPS`` (linearly resampled; frame k at time k / ACCENT_FPS): the measure
+    a dance's joins are judged by (``evaluate.join_figures``)."""
+    t = np.arange(int(np.floor((pos.shape[0] - 1) / fps * ACCENT_FPS)) + 1) / ACCENT_FPS
+    if len(t) < 4:
+        return np.zeros(len(t))
+    x = t * fps
+    i = np.minimum(x.astype(int), pos.shape[0] - 2)
+    w = (x - i)[:, None, None]
+    p = pos[i] * (1 - w) + pos[i + 1] * w
+    jerk = np.linalg.norm(p[3:] - 3 * p[2:-1] + 3 * p[1:-2] - p[:-3], axis=-1).max(axis=1) * ACCENT_FPS ** 3
+    return np.concatenate([[jerk[0], jerk[0]], jerk, [jerk[-1]]])  # frame f = k + 2 (as the evaluation)
+
+
+def beat_curve(motion: Motion) -> tuple[np.ndarray, np.ndarray]:
+    """The curve a take's beats are read from, for a person to check them by eye:
+    ``(times (A,) s from the take's first frame, α-weighted key-joint speed (A,))``
+    on the ``ANALYSIS_RATE`` clock; the beats sit at its dips."""
+    an = _analyse(motion.world_positions(), float(motion.fps))
+    return an.t0 + np.arange(len(an.speed)) / ANALYSIS_RATE, an.speed
 
 
 def _best_near(score: np.ndarray, target: float, rel: float) -> int:
@@ -535,6 +567,11 @@ def estimate_tempi(
 
     ``anchors``: style key -> tempi of takes of that style decided before (see
     :func:`choose_level`); they are not changed.
+
+    **Where bars start.** Each take's bars (a routine's: all its takes together,
+    after :func:`_align_downbeats`) start on its calmest beat phase
+    (:func:`_calm_downbeats`), so segments are cut, and joined, where the motion
+    is smooth.
     """
     n = len(motions)
     sources = list(sources) if sources is not None else [None] * n
@@ -562,9 +599,8 @@ def estimate_tempi(
                 t.uncertain = True
                 t.warning = _warning(sources[i], t.bpm, msg("tempo.style_level", "the other takes of its style "
                                                              "dance at about {bpm:.0f} BPM", bpm=level))
-    if routine is False:
-        return out
-    for group in _routines(out, analyses, styles, forced=bool(routine)):
+    groups = [] if routine is False else _routines(out, analyses, styles, forced=bool(routine))
+    for group in groups:
         curves = [out[i].periodicity_curve for i in group]
         m = min(len(c) for c in curves)
         pooled = np.mean([c[:m] for c in curves], axis=0)
@@ -576,15 +612,18 @@ def estimate_tempi(
             out[i] = _estimate(analyses[i], source=sources[i], near=(shared, 0.001), curve=pooled,
                                shared_with=len(group))
         _align_downbeats([out[i] for i in group])
+    grouped = {i for g in groups for i in g}
+    for grid in groups + [[i] for i in range(n) if i not in grouped]:
+        _calm_downbeats([out[i] for i in grid], [analyses[i] for i in grid])
     return out
 
 
 def _align_downbeats(tempi: list) -> None:
     """The dancers of one routine count "1" on the same beat: each take's beats
-    are shifted by whole beats (extrapolated one period back where the take has
-    room, else the leading beats dropped) so that its downbeats fall on the bar
-    grid of the take whose beats start first. Without this two exports of one take were cut a beat
-    apart, so segment i of one was not segment i of the other."""
+    are shifted by whole beats (see :func:`_start_bars_at`) so that its downbeats
+    fall on the bar grid of the take whose beats start first. Without this two
+    exports of one take were cut a beat apart, so segment i of one was not segment
+    i of the other."""
     counted = [t for t in tempi if len(t.beat_frames) >= 2]
     if len(counted) < 2:
         return
@@ -594,17 +633,47 @@ def _align_downbeats(tempi: list) -> None:
         if t is ref:
             continue
         b = np.asarray(t.beat_frames, dtype=np.float64)
-        period = float(np.median(np.diff(b)))
         # seconds -> the reference's beat index of this take's first beat, mod 4
         t0 = b[0] / t.fps * ref.fps
         m = int(round((t0 - rb[0]) / (np.median(np.diff(rb))))) % BEATS_PER_SEGMENT
-        if m == 0:
-            continue
-        back = b[0] - m * period
-        if back >= (t.active[0] if t.active else 0):
-            t.beat_frames = np.concatenate([b[0] - period * np.arange(m, 0, -1), b])
-        else:
-            t.beat_frames = b[BEATS_PER_SEGMENT - m:]
+        _start_bars_at(t, (BEATS_PER_SEGMENT - m) % BEATS_PER_SEGMENT)
+
+
+def _start_bars_at(t: MotionTempo, k: int) -> None:
+    """Make beat ``k`` (0-3) of ``t`` a downbeat: ``4 - k`` beats extrapolated one
+    period back where the take has room, else the first ``k`` beats dropped."""
+    if k == 0:
+        return
+    b = np.asarray(t.beat_frames, dtype=np.float64)
+    period = float(np.median(np.diff(b)))
+    m = BEATS_PER_SEGMENT - k
+    if b[0] - m * period >= (t.active[0] if t.active else 0):
+        t.beat_frames = np.concatenate([b[0] - period * np.arange(m, 0, -1), b])
+    else:
+        t.beat_frames = b[k:]
+
+
+def _calm_downbeats(tempi: list, analyses: list) -> None:
+    """Start the bars of these takes (one bar grid: one take, or the dancers of one
+    routine after :func:`_align_downbeats`) on their calmest beat phase: the phase
+    whose beats have the least peak jerk (``_Analysis.accent`` within
+    ±``ACCENT_WINDOW_S``), over all the takes; kept at the first beat unless another
+    phase is below ``CALM_MARGIN`` of it (a near tie must not flip between frame rates)."""
+    cost = np.zeros(BEATS_PER_SEGMENT)
+    w = int(round(ACCENT_WINDOW_S * ACCENT_FPS))
+    for t, an in zip(tempi, analyses):
+        b = np.asarray(t.beat_frames, dtype=np.float64)
+        if len(b) < 2 * BEATS_PER_SEGMENT or an.accent is None or len(an.accent) == 0:
+            return
+        a = np.round(b / an.fps * ACCENT_FPS).astype(int)
+        peaks = np.array([an.accent[max(0, c - w):max(1, c + w + 1)].max() if c - w < len(an.accent) else 0.0
+                          for c in a])
+        for k in range(BEATS_PER_SEGMENT):
+            cost[k] += peaks[k::BEATS_PER_SEGMENT].mean() / max(peaks.mean(), 1e-12)
+    k = int(np.argmin(cost))
+    if cost[k] < CALM_MARGIN * cost[0]:
+        for t in tempi:
+            _start_bars_at(t, k)
 
 
 def _metrical_ratio(q: float) -> Optional[float]:

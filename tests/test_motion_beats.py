@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from engine import quat
-from engine.motion_beats import cut_segments, estimate_tempo
+from engine.motion_beats import cut_segments, estimate_tempi, estimate_tempo
 from engine.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
 
 
@@ -288,3 +288,37 @@ def test_real_take_segment_count_does_not_depend_on_frame_rate(motions_dir):
         m = _canonical(motions_dir / "cmu_cgspeed" / name)
         counts = [len(cut_segments(estimate_tempo(decimate(m, s)))) for s in (1, 2, 4)]
         assert len(set(counts)) == 1, (name, counts)
+
+
+def accented_motion(bpm=120.0, *, accent_phase=0, fps=120.0, seconds=16.0, seed=4):
+    """``periodic_motion`` with a sharp forearm flick (a jerk spike) on every 4th beat,
+    beats ``accent_phase``, ``accent_phase + 4``, … counted from t = 0 (the swing's extremes)."""
+    m = periodic_motion(bpm, seconds=seconds, fps=fps, seed=seed, turn_rate=0.0)
+    t = np.arange(m.n_frames) / fps
+    period = 60.0 / bpm
+    flick = sum(np.exp(-0.5 * ((t - c) / 0.025) ** 2) for c in np.arange(accent_phase, 200, 4) * period
+                if c < seconds)
+    rot = m.local_rot.copy()
+    rot[:, J["RightForeArm"]] = quat.normalize(quat.mul(rot[:, J["RightForeArm"]], _rot((0.0, 0.0, 1.0), 0.5 * flick)))
+    return Motion(m.skeleton, m.root_pos, rot, fps)
+
+
+@pytest.mark.parametrize("phase", [0, 1, 2, 3])
+def test_bars_start_on_a_calm_beat_at_every_rate(phase):
+    """A take whose every 4th beat jerks is cut between those beats, whichever of the
+    four phases it jerks on, and the same way at 120, 60 and 30 fps (issue 15: joins
+    land where the mocap itself is calm, so they are no rougher than mid-bar)."""
+    m = accented_motion(accent_phase=phase)
+    accents = np.arange(phase, 200, 4) * 0.5
+    starts = []
+    for step in (1, 2, 4):
+        d = decimate(m, step)
+        (tempo,) = estimate_tempi([d])
+        cuts = cut_segments(tempo)
+        assert len(cuts) >= 6
+        s = np.array([a for a, _, _ in cuts]) / d.fps
+        assert np.min(np.abs(s[:, None] - accents[None, :]), axis=1).min() > 0.2  # no cut on a flick
+        starts.append(s)
+        assert len(cuts) == len(starts[0])
+    np.testing.assert_allclose(starts[1], starts[0], atol=1 / 30)
+    np.testing.assert_allclose(starts[2], starts[0], atol=1 / 30)
