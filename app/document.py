@@ -40,6 +40,7 @@ from .commands import (
     SearchCommand,
     SetSegmentCommand,
     SettingsCommand,
+    fix_tempo_command,
     mark_good_command,
 )
 from .models import project as project_model
@@ -352,6 +353,17 @@ class DocumentController(QObject):
         except FuritsukeError as err:
             self.prompter.show_error(err)
             self.model.reject_grid(engine_text.error_text(err))
+            return
+        self.push(cmd)
+
+    def fix_tempo(self, take_id: int, bpm: float, first_beat: float) -> None:
+        """Fix tempo…: cut one library take on ``bpm`` from ``first_beat`` (s), undoably."""
+        if self.model.library is None:
+            return
+        try:
+            cmd = fix_tempo_command(self.model, int(take_id), float(bpm), float(first_beat))
+        except FuritsukeError as err:
+            self.prompter.show_error(err)
             return
         self.push(cmd)
 

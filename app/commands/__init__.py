@@ -15,9 +15,11 @@ from .edits import (
     mark_good_command,
     search_command,
 )
+from .library_tempo import FixTempoCommand, fix_tempo_command
 
 __all__ = [
     "BeatGridCommand",
+    "FixTempoCommand",
     "ClearBarCommand",
     "GenerateCommand",
     "LockCommand",
@@ -27,4 +29,5 @@ __all__ = [
     "SettingsCommand",
     "mark_good_command",
     "search_command",
+    "fix_tempo_command",
 ]

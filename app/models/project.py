@@ -368,6 +368,15 @@ class ProjectModel(QObject):
         self._invalidate_derived()
         self.libraryChanged.emit()
 
+    def apply_take_cut(self, cut: dict, dance) -> None:
+        """Put a take's cut into the library (Fix tempo…, and its undo: see
+        ``Library.restore_cut``) with the dance that goes with it."""
+        self.library.restore_cut(cut)
+        self._bump("library")
+        self._invalidate_derived()
+        self.set_dance(dance)
+        self.libraryChanged.emit()
+
     def reset(self) -> None:
         """An empty project (File → New keeps the library)."""
         self._bump(*self._NEW_TIMELINE, *(f"settings:{k}" for k in set(self.settings) | set(DEFAULT_SETTINGS)))

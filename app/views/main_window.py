@@ -37,6 +37,7 @@ from . import window_layout
 from .beat_grid_editor import BeatGridEditor
 from .dialogs import BeatGridDialog, SettingsDialog
 from .prompter import WindowPrompter
+from .library_panel import library_dock
 from .timeline_view import TimelineView
 from .. import i18n
 
@@ -109,6 +110,7 @@ class MainWindow(QMainWindow):
         self.timeline_dock.setObjectName("timelineDock")
         self.timeline_dock.setWidget(self.timeline)
         self.addDockWidget(Qt.BottomDockWidgetArea, self.timeline_dock)
+        self.library_dock = library_dock(self)  # the takes, their tempo, Fix tempo… (View ▸ Library)
         self.setCorner(Qt.BottomLeftCorner, Qt.BottomDockWidgetArea)
         self.setCorner(Qt.BottomRightCorner, Qt.BottomDockWidgetArea)
         # Beat-by-beat grid edits on the timeline (drag, insert/delete, tempo from a bar,
@@ -272,6 +274,7 @@ class MainWindow(QMainWindow):
         m = self._menu(mb, lambda: i18n.tr("&View"))
         m.addAction(self.panel_dock.toggleViewAction())
         m.addAction(self.timeline_dock.toggleViewAction())
+        m.addAction(self.library_dock.toggleViewAction())
         self.view_menu = m
         self._build_language_menu(m)
         m = self._menu(mb, lambda: i18n.tr("&Help"))

@@ -1083,5 +1083,57 @@
         <source>D&amp;ouble Tempo</source>
         <translation>テンポを倍に(&amp;O)</translation>
     </message>
+    <message>
+        <source>Fix tempo of {take} ({bpm} BPM)</source>
+        <translation>{take} のテンポを修正（{bpm} BPM）</translation>
+    </message>
+    <message>
+        <source>Fix tempo…</source>
+        <translation>テンポを修正…</translation>
+    </message>
+    <message>
+        <source>Show the take&apos;s own beats under a grid you can drag, and cut the take again on it</source>
+        <translation>テイク自身の拍を、ドラッグできるグリッドの下に表示し、そのグリッドでテイクを切り直します</translation>
+    </message>
+    <message>
+        <source>Take</source>
+        <translation>テイク</translation>
+    </message>
+    <message>
+        <source>BPM</source>
+        <translation>BPM</translation>
+    </message>
+    <message>
+        <source>Confidence</source>
+        <translation>信頼度</translation>
+    </message>
+    <message>
+        <source>Segments</source>
+        <translation>セグメント</translation>
+    </message>
+    <message>
+        <source>Fix tempo of {take}</source>
+        <translation>{take} のテンポを修正</translation>
+    </message>
+    <message>
+        <source>time (s)</source>
+        <translation>時間（秒）</translation>
+    </message>
+    <message>
+        <source>Tempo (BPM)</source>
+        <translation>テンポ（BPM）</translation>
+    </message>
+    <message>
+        <source>First beat</source>
+        <translation>最初の拍</translation>
+    </message>
+    <message>
+        <source>The curve is the take&apos;s own movement: its beats are the dips. Drag the first orange line to move the grid, any other to stretch it; thicker lines start a segment. Grey: the beats it is cut on now.</source>
+        <translation>曲線はテイク自身の動きの速さで、谷が拍です。最初のオレンジの線をドラッグするとグリッド全体が動き、ほかの線をドラッグするとグリッドが伸び縮みします。太い線からセグメントが始まります。灰色は現在の切り方の拍です。</translation>
+    </message>
+    <message>
+        <source>Library</source>
+        <translation>ライブラリ</translation>
+    </message>
 </context>
 </TS>

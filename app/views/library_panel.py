@@ -1,0 +1,240 @@
+"""The Library panel: the library's takes with their tempo, and Fix tempo… for one take.
+
+``LibraryPanel(model, fix)`` lists every take (name, BPM, confidence, segments;
+an uncertain estimate is marked). **Fix tempo…** (or a double click) opens
+``FixTempoDialog``: the take's own beat curve (``engine.motion_beats.beat_curve``,
+the beats sit at its dips), its current beats as thin grey ticks, and a
+draggable grid over it. Drag the first line to move the grid, any other line to
+stretch it (that line lands where it is dropped: the tempo follows), or type the
+BPM and first beat. On OK ``fix(take_id, bpm, first_beat)`` is called
+(``DocumentController.fix_tempo``: one undoable command that cuts the take again).
+"""
+from __future__ import annotations
+
+from pathlib import PurePath
+from typing import Callable, Optional
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QColor
+from PySide6.QtWidgets import (
+    QAbstractItemView,
+    QDialog,
+    QDialogButtonBox,
+    QDoubleSpinBox,
+    QFormLayout,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
+
+from engine.motion_beats import MAX_BPM, MIN_BPM, beat_curve
+
+from .. import i18n
+
+MAX_LINES = 400  # grid lines drawn at most
+GRID_PEN = QColor(255, 170, 60, 200)
+CURRENT_PEN = QColor(200, 200, 200, 90)
+
+
+def take_grid(library, take_id: int) -> tuple[float, float]:
+    """``(bpm, first_beat s)`` of a take as cut now: its BPM and its first segment's downbeat."""
+    t = library.take(take_id)
+    starts = [s.start_frame for s in library.segments if s.take_id == t.id and not s.mirrored]
+    return float(t.bpm), (min(starts) / t.fps if starts else 0.0)
+
+
+class LibraryPanel(QWidget):
+    COLUMNS = ("take", "bpm", "confidence", "segments")
+
+    def __init__(self, model, fix: Callable[[int, float, float], None], parent=None):
+        super().__init__(parent)
+        self.model = model
+        self.fix = fix
+        self.dialog: Optional[FixTempoDialog] = None
+        self.table = QTableWidget(0, len(self.COLUMNS), self)
+        self.table.setSelectionBehavior(QAbstractItemView.SelectRows)
+        self.table.setSelectionMode(QAbstractItemView.SingleSelection)
+        self.table.setEditTriggers(QAbstractItemView.NoEditTriggers)
+        self.table.verticalHeader().hide()
+        self.table.horizontalHeader().setStretchLastSection(True)
+        self.table.cellDoubleClicked.connect(lambda row, _col: self.open_fix_tempo(self._take_at(row)))
+        self.fix_button = QPushButton(self)
+        self.fix_button.clicked.connect(lambda: self.open_fix_tempo(self.selected_take()))
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(4, 4, 4, 4)
+        lay.addWidget(self.table, 1)
+        lay.addWidget(self.fix_button)
+        self.texts = i18n.Texts(self)
+        self.texts.add(self.fix_button.setText, lambda: i18n.tr("Fix tempo…"))
+        self.texts.add(self.fix_button.setToolTip, lambda: i18n.tr(
+            "Show the take's own beats under a grid you can drag, and cut the take again on it"))
+        self.texts.add(self._set_headers, lambda: None)
+        model.libraryChanged.connect(self.refresh)
+        self.refresh()
+
+    def _set_headers(self, _=None) -> None:
+        self.table.setHorizontalHeaderLabels([i18n.tr("Take"), i18n.tr("BPM"), i18n.tr("Confidence"),
+                                              i18n.tr("Segments")])
+
+    def refresh(self) -> None:
+        lib = self.model.library
+        takes = list(lib.takes) if lib is not None else []
+        keep = self.selected_take()
+        self.table.setRowCount(len(takes))
+        for r, t in enumerate(takes):
+            name = QTableWidgetItem(PurePath(t.path).stem)
+            name.setData(Qt.UserRole, int(t.id))
+            name.setToolTip(t.path + (f"\n{t.warning}" if t.warning else ""))
+            bpm = QTableWidgetItem(f"{t.bpm:.1f}" + (" ?" if t.tempo_uncertain else ""))
+            conf = QTableWidgetItem(f"{t.tempo_confidence:.2f}")
+            segs = QTableWidgetItem(str(t.n_segments))
+            for c, item in enumerate((name, bpm, conf, segs)):
+                if t.tempo_uncertain:
+                    item.setForeground(QColor(230, 160, 60))
+                self.table.setItem(r, c, item)
+            if t.id == keep:
+                self.table.selectRow(r)
+        self.table.resizeColumnsToContents()
+        self.fix_button.setEnabled(bool(takes))
+
+    def _take_at(self, row: int) -> Optional[int]:
+        item = self.table.item(row, 0)
+        return None if item is None else int(item.data(Qt.UserRole))
+
+    def selected_take(self) -> Optional[int]:
+        rows = self.table.selectionModel().selectedRows() if self.table.selectionModel() else []
+        return self._take_at(rows[0].row()) if rows else None
+
+    def open_fix_tempo(self, take_id: Optional[int]) -> Optional["FixTempoDialog"]:
+        """Open Fix tempo… for a take (window-modal; OK cuts it again)."""
+        lib = self.model.library
+        if lib is None or take_id is None:
+            return None
+        bpm, first = take_grid(lib, take_id)
+        current = np.concatenate([s.beat_frames[:-1] / s.fps for s in lib.segments
+                                  if s.take_id == take_id and not s.mirrored] or [np.zeros(0)])
+        dlg = FixTempoDialog(lib.take_motion(take_id), bpm, first, current, PurePath(lib.take(take_id).path).stem,
+                             self)
+        dlg.accepted.connect(lambda: self.fix(int(take_id), *dlg.values()))
+        self.dialog = dlg
+        dlg.open()
+        return dlg
+
+
+class FixTempoDialog(QDialog):
+    """The take's beat curve under a draggable beat grid; ``values()`` = (bpm, first beat s)."""
+
+    def __init__(self, motion, bpm: float, first_beat: float, current_beats, name: str, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle(i18n.tr("Fix tempo of {take}", take=name))
+        self.resize(900, 420)
+        self.duration = (motion.n_frames - 1) / motion.fps
+        t, speed = beat_curve(motion)
+        self.plot = pg.PlotWidget(self)
+        self.plot.setBackground("#202020")
+        self.plot.hideButtons()
+        self.plot.setMouseEnabled(x=True, y=False)
+        self.plot.plot(t, speed, pen=pg.mkPen(QColor(120, 200, 255), width=1.5))
+        self.plot.getPlotItem().setLabel("bottom", i18n.tr("time (s)"))
+        top = float(np.max(speed)) if len(speed) else 1.0
+        self.plot.setYRange(0.0, top * 1.05, padding=0)
+        self.plot.setXRange(0.0, min(self.duration, 12.0), padding=0)
+        for b in np.asarray(current_beats, dtype=np.float64)[:MAX_LINES]:
+            tick = pg.InfiniteLine(pos=float(b), angle=90, movable=False, pen=pg.mkPen(CURRENT_PEN, width=1))
+            self.plot.addItem(tick)
+        self.lines: list = []
+        self.bpm_box = QDoubleSpinBox(self)
+        self.bpm_box.setRange(MIN_BPM, MAX_BPM)
+        self.bpm_box.setDecimals(3)
+        self.bpm_box.setSingleStep(0.5)
+        self.first_box = QDoubleSpinBox(self)
+        self.first_box.setRange(0.0, max(self.duration, 0.0))
+        self.first_box.setDecimals(3)
+        self.first_box.setSingleStep(0.01)
+        self.first_box.setSuffix(" s")
+        half, double = QPushButton(i18n.tr("Halve tempo"), self), QPushButton(i18n.tr("Double tempo"), self)
+        half.clicked.connect(lambda: self.set_grid(self.bpm_box.value() / 2, self.first_box.value()))
+        double.clicked.connect(lambda: self.set_grid(self.bpm_box.value() * 2, self.first_box.value()))
+        form = QFormLayout()
+        form.addRow(i18n.tr("Tempo (BPM)"), self.bpm_box)
+        form.addRow(i18n.tr("First beat"), self.first_box)
+        buttons = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel, self)
+        buttons.accepted.connect(self.accept)
+        buttons.rejected.connect(self.reject)
+        row = QHBoxLayout()
+        row.addLayout(form)
+        row.addWidget(half)
+        row.addWidget(double)
+        row.addStretch(1)
+        row.addWidget(buttons)
+        hint = QLabel(i18n.tr("The curve is the take's own movement: its beats are the dips. Drag the first "
+                              "orange line to move the grid, any other to stretch it; thicker lines start a "
+                              "segment. Grey: the beats it is cut on now."), self)
+        hint.setWordWrap(True)
+        lay = QVBoxLayout(self)
+        lay.addWidget(hint)
+        lay.addWidget(self.plot, 1)
+        lay.addLayout(row)
+        self.set_grid(bpm, first_beat)
+        self.bpm_box.valueChanged.connect(lambda v: self.set_grid(v, self.first_box.value()))
+        self.first_box.valueChanged.connect(lambda v: self.set_grid(self.bpm_box.value(), v))
+
+    def values(self) -> tuple[float, float]:
+        return float(self.bpm_box.value()), float(self.first_box.value())
+
+    def beat_times(self) -> np.ndarray:
+        bpm, first = self.values()
+        period = 60.0 / bpm
+        return first + period * np.arange(min(MAX_LINES, int((self.duration - first) / period) + 1))
+
+    def set_grid(self, bpm: float, first_beat: float) -> None:
+        """Show (and hold) the grid ``bpm`` from ``first_beat`` s."""
+        for box, v in ((self.bpm_box, bpm), (self.first_box, first_beat)):
+            box.blockSignals(True)
+            box.setValue(float(v))
+            box.blockSignals(False)
+        times = self.beat_times()
+        while len(self.lines) > len(times):
+            self.plot.removeItem(self.lines.pop())
+        while len(self.lines) < len(times):
+            k = len(self.lines)
+            ln = pg.InfiniteLine(angle=90, movable=True, hoverPen=pg.mkPen(QColor(255, 220, 150), width=3))
+            ln.setZValue(5)
+            ln.sigPositionChangeFinished.connect(lambda line, k=k: self.line_moved(k, float(line.value())))
+            self.plot.addItem(ln)
+            self.lines.append(ln)
+        for k, (ln, x) in enumerate(zip(self.lines, times)):
+            ln.setPen(pg.mkPen(GRID_PEN, width=3 if k % 4 == 0 else 1))
+            ln.blockSignals(True)
+            ln.setValue(float(x))
+            ln.blockSignals(False)
+
+    def line_moved(self, k: int, x: float) -> None:
+        """Grid line ``k`` dropped at ``x`` s: the first moves the grid, another sets the tempo."""
+        bpm, first = self.values()
+        if k == 0:
+            self.set_grid(bpm, x)
+        elif x > first:
+            self.set_grid(float(np.clip(60.0 * k / (x - first), MIN_BPM, MAX_BPM)), first)
+        else:
+            self.set_grid(bpm, first)  # dropped before the first beat: put it back
+
+
+def library_dock(window):
+    """The panel in a dock of the main window (``window.model``, ``window.document``),
+    hidden at first: View ▸ Library shows it (its ``toggleViewAction``)."""
+    from PySide6.QtWidgets import QDockWidget
+
+    dock = QDockWidget(window)
+    window.texts.add(dock.setWindowTitle, lambda: i18n.tr("Library"))
+    dock.setObjectName("libraryDock")
+    dock.setWidget(LibraryPanel(window.model, window.document.fix_tempo, dock))
+    window.addDockWidget(Qt.RightDockWidgetArea, dock)
+    dock.hide()
+    return dock

@@ -1,0 +1,137 @@
+"""The Library panel and Fix tempo… (issue 15, item 2): the takes with BPM and
+confidence; a take cut again on a dragged grid, one undoable command through the
+document controller, ids of unchanged segments kept, the dance following."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from test_app_support import close_window, demo_song, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+
+from PySide6.QtCore import Qt  # noqa: E402
+from PySide6.QtGui import QUndoStack  # noqa: E402
+
+from app.commands import fix_tempo_command  # noqa: E402
+from app.models.project import ProjectModel  # noqa: E402
+from app.views.library_panel import LibraryPanel, take_grid  # noqa: E402
+from engine import compose  # noqa: E402
+from engine.library import Library  # noqa: E402
+from test_motion_beats import periodic_motion  # noqa: E402
+
+
+def _library(path):
+    lib = Library.open(path)
+    lib.add_take(periodic_motion(100.0, seconds=14.0, seed=1), "takes/slow.bvh")
+    lib.add_take(periodic_motion(130.0, seconds=10.0, seed=2), "takes/fast.bvh")
+    return lib
+
+
+@pytest.fixture
+def model(qtbot, home, tmp_path):  # noqa: F811
+    m = ProjectModel()
+    lib = _library(tmp_path / "lib.sqlite")
+    m.set_library(lib, lib.path)
+    m.set_song(demo_song())
+    yield m
+    lib.close()
+
+
+def _cut(lib, take_id):
+    return sorted((s.mirrored, s.start_frame, s.end_frame, s.id) for s in lib.segments if s.take_id == take_id)
+
+
+def test_the_panel_lists_the_takes_with_bpm_and_confidence(qtbot, model):
+    panel = LibraryPanel(model, lambda *a: None)
+    qtbot.addWidget(panel)
+    t = panel.table
+    assert t.rowCount() == 2
+    for r, take in enumerate(model.library.takes):
+        assert t.item(r, 0).text() == take.path.split("/")[-1][:-4]
+        assert t.item(r, 0).data(Qt.UserRole) == take.id
+        assert float(t.item(r, 1).text().rstrip(" ?")) == pytest.approx(take.bpm, abs=0.05)
+        assert float(t.item(r, 2).text()) == pytest.approx(take.tempo_confidence, abs=0.005)
+        assert int(t.item(r, 3).text()) == take.n_segments
+    assert float(t.item(0, 1).text().rstrip(" ?")) == pytest.approx(100.0, rel=0.02)
+
+
+def test_fix_tempo_cuts_the_take_again_and_undo_puts_it_back(qtbot, model):
+    stack = QUndoStack()
+    panel = LibraryPanel(model, lambda tid, bpm, first: stack.push(fix_tempo_command(model, tid, bpm, first)))
+    qtbot.addWidget(panel)
+    lib = model.library
+    slow, fast = lib.takes
+    model.set_dance(compose.generate(lib, model.song))
+    old_dance, before, others = model.dance, _cut(lib, slow.id), _cut(lib, fast.id)
+    panel.table.selectRow(0)
+    dlg = panel.open_fix_tempo(panel.selected_take())
+    bpm, first = dlg.values()
+    assert (bpm, first) == pytest.approx(take_grid(lib, slow.id), abs=1e-3)
+    # Drag the 9th grid line to where 50 BPM puts it: the tempo follows (half the estimate).
+    dlg.line_moved(8, first + 8 * 1.2)
+    assert dlg.values() == pytest.approx((50.0, first))
+    assert dlg.lines[8].value() == pytest.approx(first + 8 * 1.2)
+    dlg.accept()
+    assert stack.count() == 1 and "50.0 BPM" in stack.command(0).text()
+    after = _cut(lib, slow.id)
+    assert lib.take(slow.id).bpm == 50.0 and len(after) < len(before)
+    assert _cut(lib, fast.id) == others
+    assert float(panel.table.item(0, 1).text()) == 50.0  # the list follows
+    stack.undo()
+    assert _cut(lib, slow.id) == before and lib.take(slow.id).bpm == slow.bpm
+    assert model.dance is old_dance
+    stack.redo()
+    assert _cut(lib, slow.id) == after
+
+
+def test_unchanged_segments_keep_their_ids_and_the_dance_follows(qtbot, model):
+    stack = QUndoStack()
+    lib = model.library
+    slow = lib.takes[0]
+    stack.push(fix_tempo_command(model, slow.id, 100.0, 1.0))
+    model.set_dance(compose.generate(lib, model.song))
+    ids = {(m, a, b): i for m, a, b, i in _cut(lib, slow.id)}
+    panel = LibraryPanel(model, lambda tid, bpm, first: stack.push(fix_tempo_command(model, tid, bpm, first)))
+    qtbot.addWidget(panel)
+    dlg = panel.open_fix_tempo(slow.id)
+    dlg.line_moved(0, 1.0 + 4 * 0.6)  # the grid one bar later: the first segment goes, the rest stay
+    assert dlg.values() == pytest.approx((100.0, 3.4))
+    dance = model.dance
+    dlg.accept()
+    later = {(m, a, b): i for m, a, b, i in _cut(lib, slow.id)}
+    assert set(later) < set(ids) and len(later) == len(ids) - 2
+    assert all(later[k] == ids[k] for k in later)
+    gone = set(ids.values()) - set(later.values())
+    if not gone & {int(s) for s in dance.assignments}:  # every move still there: re-rendered on the new cut
+        assert model.dance is not dance and list(model.dance.assignments) == list(dance.assignments)
+
+
+def test_view_library_shows_the_panel_and_fix_tempo_is_undoable_in_the_window(qtbot, home, tmp_path):  # noqa: F811
+    from app.views.main_window import MainWindow
+
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    win.resize(1400, 850)
+    win.show()
+    try:
+        lib = _library(tmp_path / "own.sqlite")
+        win.model.set_library(lib, lib.path)
+        action = win.library_dock.toggleViewAction()
+        assert action in win.view_menu.actions() and not win.library_dock.isVisible()
+        action.trigger()
+        assert win.library_dock.isVisible()
+        panel = win.library_dock.widget()
+        assert panel.table.rowCount() == 2
+        before = _cut(lib, lib.takes[1].id)
+        dlg = panel.open_fix_tempo(lib.takes[1].id)
+        qtbot.waitExposed(dlg)
+        dlg.grab().save(str(tmp_path / "fix_tempo.png"))
+        win.grab().save(str(tmp_path / "window.png"))
+        dlg.set_grid(65.0, 0.4)
+        dlg.accept()
+        assert win.undo_stack.count() == 1 and lib.take(lib.takes[1].id).bpm == 65.0
+        assert _cut(lib, lib.takes[1].id) != before
+        win.undo_stack.undo()
+        assert _cut(lib, lib.takes[1].id) == before
+    finally:
+        close_window(win)
+        lib.close()
