@@ -71,6 +71,7 @@ BEATS_PER_SEGMENT = 4
 ACCENT_FPS = 30.0
 ACCENT_WINDOW_S = 1.0 / 6.0
 CALM_MARGIN = 0.9
+CALM_TIE = 0.05
 # Group estimates (:func:`estimate_tempi`). Takes of one style may dance faster or
 # slower than each other, but not at another metrical level: within one style
 # group, every take's tempo is its own best within ±LEVEL_WINDOW of the level that
@@ -657,8 +658,9 @@ def _calm_downbeats(tempi: list, analyses: list) -> None:
     """Start the bars of these takes (one bar grid: one take, or the dancers of one
     routine after :func:`_align_downbeats`) on their calmest beat phase: the phase
     whose beats have the least peak jerk (``_Analysis.accent`` within
-    ±``ACCENT_WINDOW_S``), over all the takes; kept at the first beat unless another
-    phase is below ``CALM_MARGIN`` of it (a near tie must not flip between frame rates)."""
+    ±``ACCENT_WINDOW_S``), over all the takes; of phases within ``CALM_TIE`` of the
+    calmest the first, and the first beat kept unless that phase is below ``CALM_MARGIN``
+    of it (near ties must not flip between frame rates)."""
     cost = np.zeros(BEATS_PER_SEGMENT)
     w = int(round(ACCENT_WINDOW_S * ACCENT_FPS))
     for t, an in zip(tempi, analyses):
@@ -670,8 +672,10 @@ def _calm_downbeats(tempi: list, analyses: list) -> None:
                           for c in a])
         for k in range(BEATS_PER_SEGMENT):
             cost[k] += peaks[k::BEATS_PER_SEGMENT].mean() / max(peaks.mean(), 1e-12)
-    k = int(np.argmin(cost))
-    if cost[k] < CALM_MARGIN * cost[0]:
+    # The first phase within CALM_TIE of the calmest: two phases about as calm must not
+    # flip between frame rates (the beats' few-ms differences move the peaks a little).
+    k = next(k for k in range(BEATS_PER_SEGMENT) if cost[k] <= cost.min() * (1 + CALM_TIE))
+    if k and cost[k] < CALM_MARGIN * cost[0]:
         for t in tempi:
             _start_bars_at(t, k)
 
