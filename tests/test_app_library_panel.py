@@ -12,7 +12,7 @@ from PySide6.QtCore import Qt  # noqa: E402
 from PySide6.QtGui import QUndoStack  # noqa: E402
 
 from app.commands import fix_tempo_command  # noqa: E402
-from app.models.project import ProjectModel  # noqa: E402
+from app.models.project import BarState, ProjectModel  # noqa: E402
 from app.views.library_panel import LibraryPanel, take_grid  # noqa: E402
 from engine import compose  # noqa: E402
 from engine.library import Library  # noqa: E402
@@ -83,26 +83,43 @@ def test_fix_tempo_cuts_the_take_again_and_undo_puts_it_back(qtbot, model):
     assert _cut(lib, slow.id) == after
 
 
-def test_unchanged_segments_keep_their_ids_and_the_dance_follows(qtbot, model):
+def test_unchanged_segments_keep_their_ids_and_the_bars_and_dance_follow(qtbot, model):
     stack = QUndoStack()
     lib = model.library
     slow = lib.takes[0]
     stack.push(fix_tempo_command(model, slow.id, 100.0, 1.0))
-    model.set_dance(compose.generate(lib, model.song))
     ids = {(m, a, b): i for m, a, b, i in _cut(lib, slow.id)}
     panel = LibraryPanel(model, lambda tid, bpm, first: stack.push(fix_tempo_command(model, tid, bpm, first)))
     qtbot.addWidget(panel)
+    # The grid one bar later: the first segment goes, every other keeps its frames and id.
     dlg = panel.open_fix_tempo(slow.id)
-    dlg.line_moved(0, 1.0 + 4 * 0.6)  # the grid one bar later: the first segment goes, the rest stay
+    dlg.line_moved(0, 1.0 + 4 * 0.6)
     assert dlg.values() == pytest.approx((100.0, 3.4))
-    dance = model.dance
     dlg.accept()
     later = {(m, a, b): i for m, a, b, i in _cut(lib, slow.id)}
     assert set(later) < set(ids) and len(later) == len(ids) - 2
     assert all(later[k] == ids[k] for k in later)
-    gone = set(ids.values()) - set(later.values())
-    if not gone & {int(s) for s in dance.assignments}:  # every move still there: re-rendered on the new cut
-        assert model.dance is not dance and list(model.dance.assignments) == list(dance.assignments)
+    # A bar showing a segment that the next fix removes shows the new segment that
+    # covers most of its frames; a bar on the other take is untouched; the dance follows.
+    segs = sorted((s.start_frame, s.id) for s in lib.segments if s.take_id == slow.id and not s.mirrored)
+    (s0, first_id), (_, second_id) = segs[0], segs[1]
+    other = next(s.id for s in lib.segments if s.take_id != slow.id)
+    locked = {0: first_id, 1: second_id, 2: other}
+    model.set_bar_states({b: BarState(segment=i, locked=True, origin="user") for b, i in locked.items()})
+    model.set_dance(compose.generate(lib, model.song, locked))
+    bars, dance = model.bars(), model.dance
+    dlg = panel.open_fix_tempo(slow.id)
+    dlg.line_moved(0, 3.4 + 0.6)  # one beat later: every segment of the take is new
+    dlg.accept()
+    new = {s.id: s for s in lib.segments if s.take_id == slow.id and not s.mirrored}
+    assert first_id not in new and second_id not in new
+    b0 = new[model.bar(0).segment]
+    assert b0.start_frame == s0 + round(0.6 * slow.fps) and model.bar(0).locked  # 3 of its 4 beats
+    assert model.bar(2) == bars[2]
+    assert model.dance is not dance and [int(s) for s in model.dance.assignments[:3]] == [
+        model.bar(b).segment for b in range(3)]
+    stack.undo()
+    assert model.bars() == bars and model.dance is dance
 
 
 def test_view_library_shows_the_panel_and_fix_tempo_is_undoable_in_the_window(qtbot, home, tmp_path):  # noqa: F811

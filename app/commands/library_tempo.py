@@ -2,40 +2,70 @@
 
 The library holds the cut (``Library.recut_take``, written at once, like an
 import), so the command keeps the take's cut before and after
-(``Library.take_cut``: tempo, segment rows with their ids, features) and the
-dance before and after; undo puts the old cut back, ids and all.
+(``Library.take_cut``: tempo, segment rows with their ids, features), the bars
+and the dance before and after; undo puts the old cut back, ids and all.
+
+A segment whose frames did not change keeps its id, so bars showing it are
+untouched. A bar whose segment is gone shows the new segment of that take
+(same mirroring) that overlaps its frames most; the dance is re-rendered on
+the new cut with those moves.
 """
 from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import PurePath
 
 from PySide6.QtGui import QUndoCommand
 
 from .. import i18n
 
 
+def successors(before: dict, after: dict) -> dict[int, int]:
+    """Old segment id -> the new segment of the take (same mirroring) overlapping its
+    frames most, for every segment of ``before`` that ``after`` no longer has."""
+    kept = {r[0] for r in after["segments"]}
+    out = {}
+    for sid, _, mirrored, a, b, *_ in before["segments"]:
+        if sid in kept:
+            continue
+        best = max(((min(b, e) - max(a, s), nid) for nid, _, m, s, e, *_ in after["segments"] if m == mirrored),
+                   default=(0, None))
+        if best[0] > 0:
+            out[int(sid)] = int(best[1])
+    return out
+
+
 class FixTempoCommand(QUndoCommand):
-    def __init__(self, model, before: dict, after: dict, old_dance, new_dance, name: str):
-        bpm = after["tempo"][0]
-        super().__init__(i18n.tr("Fix tempo of {take} ({bpm} BPM)", take=name, bpm=f"{bpm:.1f}"))
+    def __init__(self, model, before: dict, after: dict, bars: tuple[dict, dict], dances: tuple, name: str):
+        super().__init__(i18n.tr("Fix tempo of {take} ({bpm} BPM)", take=name, bpm=f"{after['tempo'][0]:.1f}"))
         self.model = model
         self.before, self.after = before, after
-        self.old_dance, self.new_dance = old_dance, new_dance
+        self.old_bars, self.new_bars = bars
+        self.old_dance, self.new_dance = dances
 
     def redo(self):
         self.model.apply_take_cut(self.after, self.new_dance)
+        self.model.set_bar_states(self.new_bars)
 
     def undo(self):
         self.model.apply_take_cut(self.before, self.old_dance)
+        self.model.set_bar_states(self.old_bars)
 
 
 def fix_tempo_command(model, take_id: int, bpm: float, first_beat: float) -> FixTempoCommand:
-    """The command for one take cut on ``bpm`` from ``first_beat`` (s): the cut is
-    computed here (the library then holds it; ``redo`` writes the same rows again),
-    and the dance is re-rendered on it when its moves are all still there."""
+    """The command for one take cut on ``bpm`` from ``first_beat`` (s). The cut is
+    computed here (the library then holds it; ``redo`` writes the same rows again)."""
     lib = model.library
     before = lib.take_cut(take_id)
     after = lib.recut_take(take_id, bpm, first_beat)
-    new_dance = model.dance_on(model.song) if model.dance is not None else None
-    from pathlib import PurePath
-
-    return FixTempoCommand(model, before, after, model.dance, new_dance or model.dance,
+    moved = successors(before, after)
+    old_bars, new_bars = {}, {}
+    for b, st in enumerate(model.bars()):
+        if st.segment is not None and int(st.segment) in moved:
+            old_bars[b], new_bars[b] = st, replace(st, segment=moved[int(st.segment)])
+    new_dance = model.dance
+    if model.dance is not None:
+        new_dance = model.dance_on(model.song, [moved.get(int(s), int(s)) for s in model.dance.assignments]) \
+            or model.dance
+    return FixTempoCommand(model, before, after, (old_bars, new_bars), (model.dance, new_dance),
                            PurePath(before["path"]).stem)

@@ -304,19 +304,21 @@ class ProjectModel(QObject):
             return None, str(err)
         return {"edit": edit, "edits": edits, "dance": self.dance_on(new_song)}, None
 
-    def dance_on(self, song):
-        """The dance re-rendered on ``song``'s beats, or None (no dance, or the bar count changed)."""
+    def dance_on(self, song, assignments=None):
+        """The dance re-rendered on ``song``'s beats (with these ``assignments``, segment
+        ids per bar, if given), or None (no dance, the bar count changed, a move is gone)."""
         dance = self.dance
         if dance is None or song is None or self.library is None or len(dance.assignments) != len(song.bar_beats):
             return None
         from engine import compose
 
         lib = self.library
+        assignments = np.asarray(dance.assignments if assignments is None else assignments)
         try:
-            rows = np.array([lib.row(int(s)) for s in dance.assignments], dtype=np.int64)
+            rows = np.array([lib.row(int(s)) for s in assignments], dtype=np.int64)
         except (KeyError, ValueError, IndexError):
             return None
-        plan = compose.Plan(rows=rows, assignments=np.asarray(dance.assignments), locked=np.asarray(dance.locked),
+        plan = compose.Plan(rows=rows, assignments=assignments, locked=np.asarray(dance.locked),
                             total_cost=dance.total_cost, join_costs=np.asarray(dance.join_costs),
                             music_weight=dance.music_weight, exact=True)
         return compose.render(lib, song, plan, fps=dance.fps)
