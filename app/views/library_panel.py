@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
     QDoubleSpinBox,
     QFormLayout,
     QHBoxLayout,
+    QHeaderView,
     QLabel,
     QPushButton,
     QTableWidget,
@@ -62,7 +63,12 @@ class LibraryPanel(QWidget):
         self.table.setSelectionMode(QAbstractItemView.SingleSelection)
         self.table.setEditTriggers(QAbstractItemView.NoEditTriggers)
         self.table.verticalHeader().hide()
-        self.table.horizontalHeader().setStretchLastSection(True)
+        head = self.table.horizontalHeader()
+        head.setSectionResizeMode(QHeaderView.ResizeToContents)
+        head.setSectionResizeMode(0, QHeaderView.Stretch)  # the name gives way (elided), the figures show
+        self.table.setTextElideMode(Qt.ElideMiddle)
+        self.table.verticalHeader().setDefaultSectionSize(22)
+        self.setMinimumWidth(340)
         self.table.cellDoubleClicked.connect(lambda row, _col: self.open_fix_tempo(self._take_at(row)))
         self.fix_button = QPushButton(self)
         self.fix_button.clicked.connect(lambda: self.open_fix_tempo(self.selected_take()))
@@ -100,7 +106,6 @@ class LibraryPanel(QWidget):
                 self.table.setItem(r, c, item)
             if t.id == keep:
                 self.table.selectRow(r)
-        self.table.resizeColumnsToContents()
         self.fix_button.setEnabled(bool(takes))
 
     def _take_at(self, row: int) -> Optional[int]:
