@@ -11,15 +11,8 @@ import pytest
 from engine.library import Library
 from engine.motion_beats import beat_curve
 
+from test_library import lib  # noqa: F401  (two generated takes: 100 BPM 10 s, 130 BPM 8 s)
 from test_motion_beats import periodic_motion
-
-
-@pytest.fixture
-def lib(tmp_path):
-    with Library.open(tmp_path / "lib.sqlite") as lib:
-        lib.add_take(periodic_motion(100.0, seconds=12.0, seed=1), "a.bvh")
-        lib.add_take(periodic_motion(130.0, seconds=8.0, seed=2), "b.bvh")
-        yield lib
 
 
 def _cut(lib, take_id):
