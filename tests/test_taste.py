@@ -51,3 +51,18 @@ def test_taste_command_prints_one_json_object(small_lib, capsys):
     assert main(["experiment", "taste", "--db", str(small_lib), "--sessions", "4", "--searches", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["settings"]["measure"] == "moves" and out["settings"]["focus"] == "quick"
+
+
+def test_marks_find_the_move_on_the_real_library(motions_dir, tmp_path):
+    """Issue 12's target, on every take of the shared data: with the default
+    settings the simulated creators (whose eye is not ``Sim``) find their move
+    within five searches at least 85% of the time, 0.25 above both Search
+    without marks and random pages, with a median of at most 2 searches."""
+    with Library.open(tmp_path / "real.sqlite") as lib:
+        lib.import_paths(sorted(motions_dir.rglob("*.bvh")))
+        assert len(lib.ids) > 300
+        out = run_taste(lib, sessions=100, searches=5, seed=0)
+    arms = {arm: out["arms"][arm]["success_at"][-1] for arm in ARMS}
+    assert arms["marks"] >= 0.85, arms
+    assert arms["marks"] >= max(arms["no_marks"], arms["random"]) + 0.25, arms
+    assert out["arms"]["marks"]["median_searches"] <= 2
