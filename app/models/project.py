@@ -304,19 +304,21 @@ class ProjectModel(QObject):
             return None, str(err)
         return {"edit": edit, "edits": edits, "dance": self.dance_on(new_song)}, None
 
-    def dance_on(self, song):
-        """The dance re-rendered on ``song``'s beats, or None (no dance, or the bar count changed)."""
+    def dance_on(self, song, assignments=None):
+        """The dance re-rendered on ``song``'s beats (with these ``assignments``, segment
+        ids per bar, if given), or None (no dance, the bar count changed, a move is gone)."""
         dance = self.dance
         if dance is None or song is None or self.library is None or len(dance.assignments) != len(song.bar_beats):
             return None
         from engine import compose
 
         lib = self.library
+        assignments = np.asarray(dance.assignments if assignments is None else assignments)
         try:
-            rows = np.array([lib.row(int(s)) for s in dance.assignments], dtype=np.int64)
+            rows = np.array([lib.row(int(s)) for s in assignments], dtype=np.int64)
         except (KeyError, ValueError, IndexError):
             return None
-        plan = compose.Plan(rows=rows, assignments=np.asarray(dance.assignments), locked=np.asarray(dance.locked),
+        plan = compose.Plan(rows=rows, assignments=assignments, locked=np.asarray(dance.locked),
                             total_cost=dance.total_cost, join_costs=np.asarray(dance.join_costs),
                             music_weight=dance.music_weight, exact=True)
         return compose.render(lib, song, plan, fps=dance.fps)
@@ -368,6 +370,15 @@ class ProjectModel(QObject):
         self._invalidate_derived()
         self.libraryChanged.emit()
 
+    def apply_take_cut(self, cut: dict, dance) -> None:
+        """Put a take's cut into the library (Fix tempo…, and its undo: see
+        ``Library.restore_cut``) with the dance that goes with it."""
+        self.library.restore_cut(cut)
+        self._bump("library")
+        self._invalidate_derived()
+        self.set_dance(dance)
+        self.libraryChanged.emit()
+
     def reset(self) -> None:
         """An empty project (File → New keeps the library)."""
         self._bump(*self._NEW_TIMELINE, *(f"settings:{k}" for k in set(self.settings) | set(DEFAULT_SETTINGS)))
@@ -416,13 +427,15 @@ class ProjectModel(QObject):
             return {}
         key = (id(e), bar)
         if self._reason_cache.get("key") != key or self._reason_cache.get("entry") is not e:
-            from engine.search import SearchSession
+            from engine.search import SearchSession, saved_reasons
 
-            try:
-                s = SearchSession.from_json(e["session"], self.library)
-                got = {int(i): s.reason(int(i)) for i in e["page"]}
-            except Exception:  # a session the library no longer fits: no reasons, the page still shows
-                got = {}
+            got = saved_reasons(e["session"])  # saved with the state since search schema 2
+            if got is None:  # an older state: rebuild the session to ask it
+                try:
+                    s = SearchSession.from_json(e["session"], self.library)
+                    got = {int(i): s.reason(int(i)) for i in e["page"]}
+                except Exception:  # a session the library no longer fits: no reasons, the page still shows
+                    got = {}
             self._reason_cache = {"key": key, "entry": e, "reasons": got}
         return dict(self._reason_cache["reasons"])
 
