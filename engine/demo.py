@@ -35,7 +35,7 @@ from .paths import user_data_dir
 from .progress import NULL, Progress
 from .atomic import replacing
 from .hashing import file_sha256
-from .messages import Message, msg
+from .messages import Message, message_from_parts, msg
 
 # Bump whenever the song, the moves or the way they are imported change.
 DEMO_VERSION = "1"
@@ -345,7 +345,7 @@ def _message_to_json(m):
 
 def _message_from_json(m):
     if isinstance(m, dict) and {"code", "template", "params"} <= m.keys():
-        return Message(m["code"], m["template"], **{k: _message_from_json(v) for k, v in m["params"].items()})
+        return message_from_parts(m["code"], m["template"], {k: _message_from_json(v) for k, v in m["params"].items()})
     return m
 
 

@@ -63,4 +63,9 @@ def _rebuild(code, template, params):
     return Message(code, template, **params)
 
 
+def message_from_parts(code: str, template: str, params: dict) -> Message:
+    """A message sent as its parts (a child process's progress line, say) made whole again."""
+    return _rebuild(code, template, params)
+
+
 msg = Message
