@@ -152,3 +152,26 @@ def test_view_library_shows_the_panel_and_fix_tempo_is_undoable_in_the_window(qt
     finally:
         close_window(win)
         lib.close()
+
+
+def test_a_search_naming_cut_away_moves_is_set_aside_and_an_undo_brings_it_back(qtbot, model):
+    """After Fix tempo… re-cuts a take, a bar whose search showed its removed
+    moves shows a first page of moves that exist, Search and marks work from
+    there, and undoing the re-cut brings that bar's search back."""
+    stack = QUndoStack()
+    lib = model.library
+    model.set_session(0, model.search_job(0)[1]())
+    stored = model.sessions()[0]
+    take_of = {s.id: s.take_id for s in lib.segments}
+    take = lib.take(take_of[stored["session"]["shown"][0]])
+    bpm, first = take_grid(lib, take.id)
+    stack.push(fix_tempo_command(model, take.id, bpm, first + 60.0 / bpm))  # one beat later: all new
+    present = {int(i) for i in lib.ids}
+    assert not set(stored["session"]["shown"]) <= present
+    assert model.session_entry(0) is None and set(model.page(0)) <= present
+    assert model.sessions()[0] == stored  # kept for the undo
+    assert set(model.search_job(0)[1]()["page"]) <= present
+    before, marked = model.entry_with_mark(0, model.page(0)[0], True)
+    assert before == stored and marked["marks"] == [model.page(0)[0]]
+    stack.undo()
+    assert model.session_entry(0) == stored and model.page(0) == stored["page"]

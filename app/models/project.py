@@ -102,6 +102,7 @@ class ProjectModel(QObject):
         self.settings = dict(DEFAULT_SETTINGS)
         self._bars: list[BarState] = []
         self._sessions: dict[int, dict] = {}
+        self._library_ids: tuple = (None, frozenset())  # derived: (library, revision) and its segment ids
         self.dance = None
         self._selection: Optional[tuple[int, int]] = None
         self.selected_candidate: Optional[int] = None
@@ -155,8 +156,24 @@ class ProjectModel(QObject):
         return list(self._bars)
 
     def session_entry(self, bar: int) -> Optional[dict]:
-        e = self._sessions.get(bar)
+        """The bar's search (a copy), or None when it has none, or when it names
+        moves the library no longer has (Fix tempo… re-cut their take): the bar
+        then shows a first page again, and an undo of the re-cut brings the search
+        back, because the stored entry itself is kept."""
+        e = self._live_session(bar)
         return copy.deepcopy(e) if e is not None else None
+
+    def _live_session(self, bar: int) -> Optional[dict]:
+        e = self._sessions.get(bar)
+        if e is None or self.library is None:
+            return e
+        key = (self.library, self.revision("library"))
+        if self._library_ids[0] != key:
+            self._library_ids = (key, frozenset(int(i) for i in self.library.ids))
+        state = e.get("session") or {}
+        used = {int(i) for part in (e.get("page", []), e.get("marks", []), e.get("bad", []), state.get("shown", []),
+                                    state.get("good", []), state.get("bad", [])) for i in part}
+        return e if used <= self._library_ids[1] else None
 
     def sessions(self) -> dict[int, dict]:
         return copy.deepcopy(self._sessions)
@@ -405,24 +422,24 @@ class ProjectModel(QObject):
     # ------------------------------------------------------------------ search (engine)
     def page(self, bar: int) -> list[int]:
         """The candidates shown for a bar: its stored page, or the derived first page."""
-        e = self._sessions.get(bar)
+        e = self._live_session(bar)
         if e is not None:
             return list(e["page"])
         return list(self.first_entry(bar)["page"])
 
     def marks(self, bar: int) -> list[int]:
-        e = self._sessions.get(bar)
+        e = self._live_session(bar)
         return list(e["marks"]) if e is not None else []
 
     def bad_marks(self, bar: int) -> list[int]:
         """The current page's "Not like this" marks, given at the next Search."""
-        e = self._sessions.get(bar)
+        e = self._live_session(bar)
         return list(e.get("bad", [])) if e is not None else []
 
     def reasons(self, bar: int) -> dict[int, tuple[str, Optional[int]]]:
         """Why each candidate of the bar's page is there: ``{id: ("like", good_id) |
         ("music", None) | ("new", None)}`` (``SearchSession.reason``)."""
-        e = self._sessions.get(bar) or self._first_entries.get(bar)
+        e = self._live_session(bar) or self._first_entries.get(bar)
         if e is None or self.library is None:
             return {}
         key = (id(e), bar)
@@ -450,7 +467,7 @@ class ProjectModel(QObject):
 
     def cached_page(self, bar: int) -> Optional[list[int]]:
         """The bar's page if it is known without searching (stored or already derived), else None."""
-        e = self._sessions.get(bar)
+        e = self._live_session(bar)
         if e is not None:
             return list(e["page"])
         e = self._first_entries.get(bar)
@@ -494,8 +511,9 @@ class ProjectModel(QObject):
         """(before, after) session entries for marking ``seg_id`` (``kind`` "good", or
         "bad" for Not like this) or taking the mark away. A move is never both:
         marking it one way takes the other mark away."""
-        before = self.session_entry(bar)
-        after = copy.deepcopy(before) if before is not None else self.first_entry(bar)
+        before = copy.deepcopy(self._sessions.get(bar))
+        live = self.session_entry(bar)
+        after = live if live is not None else self.first_entry(bar)
         seg_id = int(seg_id)
         after.setdefault("bad", [])
         mine, other = ("marks", "bad") if kind == "good" else ("bad", "marks")
@@ -518,8 +536,9 @@ class ProjectModel(QObject):
         press is "More like this": that move becomes the only Good mark."""
         from engine.search import SearchSession
 
-        before = self.session_entry(bar)
-        start = before if before is not None else self.first_entry(bar)
+        before = copy.deepcopy(self._sessions.get(bar))  # what an undo puts back, even a search set aside
+        live = self.session_entry(bar)
+        start = live if live is not None else self.first_entry(bar)
         library = self.library
 
         def job(progress=None):
