@@ -566,18 +566,29 @@ class DocumentController(QObject):
     def _open_project_with(self, d, path, project_path, song_path, song_d, library, lib_path, *,
                            restored, relocated, from_file) -> None:
         """The rest of open_project, once the library is open."""
+        emptied = False
         if library is not None:
             try:
                 project_io.check_segment_ids(d, library.ids, project_path or path, lib_path)
             except FuritsukeError as err:
-                self._close_unused(library)
-                self._refuse_project(err, path, offer_autosave=from_file)
-                return
+                # Moves gone from the library (a take cut again by Fix tempo…, a
+                # rebuilt library): the creator may open the project with the bars
+                # that used them emptied, rather than not at all.
+                kept, n = project_io.without_unknown_moves(d, library.ids)
+                answer = self.prompter.ask(
+                    "unknown_moves", i18n.tr("Moves missing from the library"),
+                    i18n.tr("{problem}\n\nOpen the project anyway? The bars on missing moves ({count}) are emptied and a dance using them is dropped; the file is left as it is until you save.", problem=err, count=n),
+                    [("open", i18n.tr("Open, Emptying Those Bars")), ("cancel", i18n.tr("Cancel"))], "cancel")
+                if answer != "open":
+                    self._close_unused(library)
+                    self._refuse_project(err, path, offer_autosave=from_file)
+                    return
+                d, emptied = kept, True
 
         def done(song):
             # a song or library found in a new place is a change the file does not have yet
             self._arrive(lambda: self.model.apply_loaded(d, project_path, song, library, lib_path),
-                         demo=bool(d.get("demo", False)), dirty=restored or relocated)
+                         demo=bool(d.get("demo", False)), dirty=restored or relocated or emptied)
             if song is not None and song_d.get("sha256") and song.sha256 != song_d.get("sha256"):
                 self.prompter.show_error(i18n.tr("The song file {name} has changed since the project was saved; bars may not match the music any more.", name=song_path))
             if project_path and not restored:

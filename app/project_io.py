@@ -11,6 +11,8 @@ Nothing here is pickled: a user's file is only ever parsed as JSON.
 """
 from __future__ import annotations
 
+import copy
+
 import json
 import math
 import os
@@ -333,6 +335,28 @@ def segment_ids(d: dict) -> list[tuple[str, int]]:
         out += [(where, i) for lst in lists for i in lst]
     out += [(msg("project.where_dance", "the dance"), i) for i in d["dance"].get("assignments", [])]
     return out
+
+
+def without_unknown_moves(d: dict, library_ids) -> tuple[dict, int]:
+    """A copy of the validated document ``d`` that uses only moves the library
+    has, and how many bars it changed: a bar on an unknown move is emptied
+    (unlocked), a search naming one is dropped (its bar starts from a first page
+    again), and a dance using one is dropped (Generate makes a new one)."""
+    known = {int(i) for i in library_ids}
+    out = copy.deepcopy(d)
+    changed = set()
+    for i, b in enumerate(out["bars"]):
+        if b["segment"] is not None and int(b["segment"]) not in known:
+            out["bars"][i] = dict(b, segment=None, locked=False, origin=None)
+            changed.add(i)
+    for key in list(out["sessions"]):
+        if not all(i in known for _, i in segment_ids({"bars": [], "sessions": {key: out["sessions"][key]},
+                                                        "dance": {}})):
+            del out["sessions"][key]
+            changed.add(int(key))
+    if not all(int(i) in known for i in out["dance"].get("assignments", [])):
+        out["dance"] = {}
+    return out, len(changed)
 
 
 def check_segment_ids(d: dict, library_ids, path=None, library_path=None) -> None:

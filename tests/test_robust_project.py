@@ -251,6 +251,26 @@ def test_moves_the_library_does_not_have_are_refused(demo_window, tmp_path):
     assert "the dance uses move 77777" in win.errors[-1] and state(win) == shown
 
 
+def test_moves_the_library_does_not_have_can_be_opened_with_their_bars_emptied(demo_window, tmp_path):
+    """A take cut again by Fix tempo… after the project was saved (or a rebuilt
+    library): the creator may open the project anyway; the bars on vanished
+    moves are emptied, the rest is kept, and the file is untouched until saved."""
+    win = demo_window
+    asked = []
+    win.prompter.answer_hook = lambda key, text, answers: asked.append((key, text)) or "open"
+    p = tmp_path / "recut.furitsuke"
+    p.write_text(json.dumps(demo_project(bars=[{"segment": 3, "locked": True}, {"segment": 99999, "locked": True}],
+                                         dance={"generated": True, "assignments": [5] * 33 + [77777]})))
+    before = file_state(p)
+    win.document.open_project(str(p))
+    assert win.wait_idle(60)
+    assert [k for k, _ in asked] == ["unknown_moves"] and "99999" in asked[0][1] and "(1)" in asked[0][1]
+    bars = win.model.bars()
+    assert (bars[0].segment, bars[0].locked) == (3, True)
+    assert (bars[1].segment, bars[1].locked) == (None, False)
+    assert win.model.project_path == str(p) and win.is_modified() and file_state(p) == before
+
+
 def test_a_grid_the_song_cannot_take_is_refused(demo_window, tmp_path):
     win = demo_window
     shown = state(win)

@@ -714,6 +714,22 @@
         <translation>{problem}。代わりにこのプロジェクトの最後の自動保存（{when}）を開きますか？ 壊れたファイルはそのまま残します。</translation>
     </message>
     <message>
+        <source>Moves missing from the library</source>
+        <translation>ライブラリにないモーション</translation>
+    </message>
+    <message>
+        <source>{problem}
+
+Open the project anyway? The bars on missing moves ({count}) are emptied and a dance using them is dropped; the file is left as it is until you save.</source>
+        <translation>{problem}
+
+それでもプロジェクトを開きますか？ ないモーションを使う小節（{count}）は空にし、それを使うダンスは破棄します。保存するまでファイルはそのまま残ります。</translation>
+    </message>
+    <message>
+        <source>Open, Emptying Those Bars</source>
+        <translation>その小節を空にして開く</translation>
+    </message>
+    <message>
         <source>Open the Autosave</source>
         <translation>自動保存を開く</translation>
     </message>
