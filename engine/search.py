@@ -374,9 +374,13 @@ class SearchSession:
         need = self.rows_of(sorted({i for page, g, b, _, _ in presses for i in (*page, *g, *b)}))
         sims = similarity_rows(self._feats, need, self.measure)
         col = {int(r): c for c, r in enumerate(need.tolist())}
-        cols = lambda rows: sims[:, [col[int(r)] for r in rows]]  # noqa: E731
+        def cols(rows):
+            return sims[:, [col[int(r)] for r in rows]]
+
+        def rows(ids):
+            return [int(r) for r in self.rows_of(ids)]
+
         for page, g, b, L, Nb in presses:
-            rows = lambda ids: [int(r) for r in self.rows_of(ids)]  # noqa: E731
             v += self._choices(cols, rows(page), rows(g), rows(b), set(rows(L)), set(rows(Nb)))
         return v
 
