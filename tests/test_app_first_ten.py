@@ -387,3 +387,26 @@ def test_take_short_names_drop_what_a_folder_shares_but_never_a_number():
     assert names["/m/salsa/60_01_scaled.bvh"] == "60_01" and names["/m/salsa/61_01_scaled.bvh"] == "61_01"
     assert names["/m/cmu/05_20-mb.bvh"] == "05_20-mb" and names["/m/cmu/94_01.bvh"] == "94_01"
     assert names["/m/one/take_7.bvh"] == "take_7"  # alone in its folder: nothing is shared
+
+
+def test_a_narrow_cell_gives_the_reason_in_its_short_form(qtbot, demo_model):
+    """At 800×550 a reason line has room for a few characters: it shows the short
+    form (★ and the move, ♪ loudness, ✦ new) instead of the first word of the
+    long one, and the tooltip keeps the long one."""
+    from app.views.candidate_panel import reason_text
+
+    panel = CandidatePanel(demo_model, view_factory=_flat_view_factory)
+    qtbot.addWidget(panel)
+    panel.show()
+    label = panel.cells[0].reason
+    labels_of = lambda seg: ("60_01", " #3")  # noqa: E731
+    for reason, short in ((("like", 7), "★ 60_01 #3"), (("music", None), "♪ loudness"), (("new", None), "✦ new")):
+        long, got_short = reason_text(reason, labels_of)
+        assert got_short == short and long != short
+        label.setText(long, got_short)
+        label.resize(label.fontMetrics().horizontalAdvance(long) + 8, label.height())
+        assert label.shown_text() == long
+        label.resize(label.fontMetrics().horizontalAdvance(short) + 8, label.height())
+        assert label.shown_text() == short and label.toolTip() == long
+    label.resize(40, label.height())
+    assert label.shown_text().startswith("★") or label.shown_text().startswith("✦")

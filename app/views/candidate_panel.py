@@ -245,11 +245,14 @@ class _ElidedLabel(QLabel):
     def __init__(self, parent=None):
         super().__init__(parent)
         self._full = ""
+        self._short = ""
         self.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Fixed)
         self.setMinimumWidth(40)
 
-    def setText(self, text: str):
+    def setText(self, text: str, short: str = ""):
+        """``short``: shown instead of ``text`` when that does not fit (elided in turn)."""
         self._full = text or ""
+        self._short = short or ""
         self.setToolTip(self._full)
         self._elide()
 
@@ -260,22 +263,28 @@ class _ElidedLabel(QLabel):
         return super().text()
 
     def _elide(self):
-        super().setText(self.fontMetrics().elidedText(self._full, Qt.ElideRight, max(20, self.width())))
+        fm, width = self.fontMetrics(), max(20, self.width())
+        text = self._full
+        if self._short and fm.horizontalAdvance(text) > width:
+            text = self._short
+        super().setText(fm.elidedText(text, Qt.ElideRight, width))
 
     def resizeEvent(self, ev):
         super().resizeEvent(ev)
         self._elide()
 
 
-def reason_text(reason, labels_of) -> str:
-    """The short line under a preview saying why it is on the page."""
+def reason_text(reason, labels_of) -> tuple[str, str]:
+    """The line under a preview saying why it is on the page, and its short form
+    for a narrow cell (the tooltip keeps the long one)."""
     kind, ref = reason
     if kind == "like" and ref is not None:
         name, tag = labels_of(ref)
-        return i18n.tr("like your ★ {move}", move=(name + tag).strip())
+        move = (name + tag).strip()
+        return i18n.tr("like your ★ {move}", move=move), "★ " + move
     if kind == "music":
-        return i18n.tr("fits this bar's loudness")
-    return i18n.tr("something new")
+        return i18n.tr("fits this bar's loudness"), i18n.tr("♪ loudness")
+    return i18n.tr("something new"), i18n.tr("✦ new")
 
 
 class CandidatePanel(QWidget):
@@ -446,7 +455,7 @@ class CandidatePanel(QWidget):
                 for b in (cell.bad, cell.more):
                     b.setEnabled(seg is not None)
                 cell.bad.setChecked(seg is not None and seg in bad)
-                cell.reason.setText(reason_text(reasons[seg], label_of) if seg in reasons else "")
+                cell.reason.setText(*(reason_text(reasons[seg], label_of) if seg in reasons else ("",)))
                 cell.set_selected(seg is not None and seg == model.selected_candidate)
             self.search_button.setEnabled(ready and bool(page))
             i = self.focus.findData(model.settings.get("focus", "quick"))

@@ -164,6 +164,14 @@
         <translation>この小節の音量に合う</translation>
     </message>
     <message>
+        <source>♪ loudness</source>
+        <translation>♪ 音量</translation>
+    </message>
+    <message>
+        <source>✦ new</source>
+        <translation>✦ 新しい</translation>
+    </message>
+    <message>
         <source>something new</source>
         <translation>新しいもの</translation>
     </message>
