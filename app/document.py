@@ -711,6 +711,18 @@ class DocumentController(QObject):
         self.prompter.info(i18n.tr("Saved {path}", path=path))
         return True
 
+    def export_suggestion(self) -> str:
+        """Where Export first proposes to write: beside the project, named after it
+        (else after the song; the demo's dance is demo_dance.bvh)."""
+        m = self.model
+        if m.project_path:
+            return str(Path(m.project_path).with_suffix(".bvh"))
+        if m.is_demo:
+            return "demo_dance.bvh"
+        if m.song_path:
+            return Path(m.song_path).stem + "_dance.bvh"
+        return "dance.bvh"
+
     def export_bvh(self, path, units: str = "cm") -> bool:
         if self.model.dance is None:
             self.prompter.show_error(i18n.tr("Nothing to export yet: press Generate first."))

@@ -92,3 +92,20 @@ class ImportResultDialog(QDialog):
     def refused_rows(self) -> list[tuple[str, str]]:
         return [(self.table.topLevelItem(i).text(0), self.table.topLevelItem(i).text(1))
                 for i in range(self.table.topLevelItemCount())]
+
+
+def present(report, paths, n_moves: int, prompter, shown: "ImportResultDialog | None", parent) -> "ImportResultDialog | None":
+    """After an import: the summary in the status bar and, when something needs
+    attention, a new panel in place of ``shown`` (the panel now open, if any).
+    Returns the panel that is open afterwards."""
+    prompter.info(import_summary(report, paths, n_moves))
+    if not needs_attention(report):
+        return shown
+    if report.refused:
+        prompter.errors.append(import_summary(report, paths, n_moves))
+    if shown is not None:
+        shown.close()
+    dialog = ImportResultDialog(report, paths, n_moves, parent)
+    if prompter.interactive:
+        dialog.show()
+    return dialog

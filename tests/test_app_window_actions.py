@@ -1,0 +1,66 @@
+"""The window's actions, menus and toolbar come from tables (app/views/window_actions.py):
+what the tables promise, checked on a real window."""
+from __future__ import annotations
+
+from test_app_support import close_window, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+
+from PySide6.QtCore import Qt  # noqa: E402
+from PySide6.QtGui import QKeySequence  # noqa: E402
+from PySide6.QtWidgets import QLabel  # noqa: E402
+
+from app.views import window_actions  # noqa: E402
+from app.views.main_window import MainWindow  # noqa: E402
+
+
+def _menu_actions(menu) -> list:
+    out = []
+    for a in menu.actions():
+        out.append(a)
+        if a.menu() is not None:
+            out += _menu_actions(a.menu())
+    return out
+
+
+def test_every_table_action_is_reachable_and_no_two_share_a_key(qtbot, home):
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    try:
+        in_menus = {id(a) for m in win.menuBar().actions() for a in _menu_actions(m.menu())}
+        names = {a.name for a in window_actions.ACTIONS}
+        for name in names:
+            actions = getattr(win, name)
+            for a in actions if isinstance(actions, list) else [actions]:
+                # a menu shows it, or (Cancel Job: Esc; the viewport's More Like) the window's keys do
+                assert id(a) in in_menus or a in win.actions(), name
+        keys = {}
+        for a in [win.act_undo, win.act_redo] + win.actions():
+            for k in a.shortcuts():
+                text = k.toString(QKeySequence.PortableText)
+                assert text not in keys, f"{text} is both {keys[text]!r} and {a.text()!r}"
+                keys[text] = a.text()
+        assert len(keys) > 30
+    finally:
+        close_window(win)
+
+
+class WithLibrary(MainWindow):
+    """The window as it is with one more dock added after the candidates' (issue 15's Library)."""
+
+    def add_dock(self, widget, title, name, area):
+        dock = super().add_dock(widget, title, name, area)
+        if name == "candidatesDock":
+            self.library_dock = super().add_dock(QLabel("library"), lambda: "Library", "libraryDock",
+                                                 Qt.RightDockWidgetArea)
+        return dock
+
+
+def test_a_dock_added_in_the_window_gets_its_view_menu_toggle(qtbot, home):
+    """Adding a panel is one ``add_dock`` line: its toggle comes into View by itself."""
+    win = WithLibrary(interactive=False)
+    qtbot.addWidget(win)
+    try:
+        assert [a.text() for a in win.view_menu.actions()][:3] == ["Candidates", "Library", "Timeline"]
+        assert win.library_dock.toggleViewAction() in win.view_menu.actions()
+        assert win.docks == [win.panel_dock, win.library_dock, win.timeline_dock]
+    finally:
+        close_window(win)
