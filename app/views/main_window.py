@@ -175,6 +175,7 @@ class MainWindow(QMainWindow):
         self.panel.searchRequested.connect(self.search)
         self.panel.setRequested.connect(d.set_candidate)
         self.panel.errorOccurred.connect(lambda msg: self.statusBar().showMessage(msg, 8000))
+        self.recent_menu.aboutToShow.connect(self._fill_recent)
         self.timeline.seekRequested.connect(self.seek)
         self.timeline.gridRequested.connect(d.set_beat_grid)
         self.timeline.menuRequested.connect(lambda global_pos: self.bar_menu().exec(global_pos))

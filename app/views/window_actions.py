@@ -154,25 +154,27 @@ def _undo_actions(win) -> None:
     win.texts.add(win.act_undo.setIconText, lambda: i18n.tr("Undo"))
     win.texts.add(win.act_redo.setIconText, lambda: i18n.tr("Redo"))
 
-    def undo_text(text):
+    # the stack's own actions say "prefix text"; ours are translated, and set after it
+    _name_the_edit(win, win.act_undo, stack.undoTextChanged, stack.undoText, lambda t: (
+        (i18n.tr("&Undo {action}", action=t), i18n.tr("Undo {action}", action=t)) if t
+        else (i18n.tr("&Undo"), i18n.tr("Undo"))))
+    _name_the_edit(win, win.act_redo, stack.redoTextChanged, stack.redoText, lambda t: (
+        (i18n.tr("&Redo {action}", action=t), i18n.tr("Redo {action}", action=t)) if t
+        else (i18n.tr("&Redo"), i18n.tr("Redo"))))
+
+
+def _name_the_edit(win, action: QAction, changed, current: Callable[[], str], words) -> None:
+    """``action``'s text and tooltip, ``words(edit)``, follow the stack's next edit."""
+    def show(text):
         try:
-            # the stack's own action says "prefix text"; ours is translated, and set after it
-            win.act_undo.setText(i18n.tr("&Undo {action}", action=text) if text else i18n.tr("&Undo"))
-            win.act_undo.setToolTip(i18n.tr("Undo {action}", action=text) if text else i18n.tr("Undo"))
+            menu_text, tip = words(text)
+            action.setText(menu_text)
+            action.setToolTip(tip)
         except RuntimeError:  # the stack outlives its actions while the window is destroyed
             pass
 
-    def redo_text(text):
-        try:
-            win.act_redo.setText(i18n.tr("&Redo {action}", action=text) if text else i18n.tr("&Redo"))
-            win.act_redo.setToolTip(i18n.tr("Redo {action}", action=text) if text else i18n.tr("Redo"))
-        except RuntimeError:
-            pass
-
-    stack.undoTextChanged.connect(undo_text)
-    stack.redoTextChanged.connect(redo_text)
-    win.texts.add(lambda: undo_text(stack.undoText()))
-    win.texts.add(lambda: redo_text(stack.redoText()))
+    changed.connect(show)
+    win.texts.add(lambda: show(current()))
 
 
 def _toolbar(win) -> None:
@@ -191,7 +193,6 @@ def _menus(win) -> None:
         menu = QMenu(win)
         win.texts.add(menu.setTitle, title)
         setattr(win, name, menu)
-    win.recent_menu.aboutToShow.connect(lambda: fill_recent(win.recent_menu, win.document))
     win.grid_edits_menu.addActions(win.beat_grid_editor.actions)
     win.candidates_menu.addActions(win.act_marks + win.act_picks)
     _language_menu(win)
