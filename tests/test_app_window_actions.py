@@ -43,24 +43,25 @@ def test_every_table_action_is_reachable_and_no_two_share_a_key(qtbot, home):
         close_window(win)
 
 
-class WithLibrary(MainWindow):
-    """The window as it is with one more dock added after the candidates' (issue 15's Library)."""
+class WithOneMore(MainWindow):
+    """The window with one more dock, added by one ``add_dock`` line after the candidates'."""
 
     def add_dock(self, widget, title, name, area):
         dock = super().add_dock(widget, title, name, area)
         if name == "candidatesDock":
-            self.library_dock = super().add_dock(QLabel("library"), lambda: "Library", "libraryDock",
-                                                 Qt.RightDockWidgetArea)
+            self.extra_dock = super().add_dock(QLabel("extra"), lambda: "Extra", "extraDock",
+                                               Qt.RightDockWidgetArea)
         return dock
 
 
-def test_a_dock_added_in_the_window_gets_its_view_menu_toggle(qtbot, home):
-    """Adding a panel is one ``add_dock`` line: its toggle comes into View by itself."""
-    win = WithLibrary(interactive=False)
+def test_each_dock_added_in_the_window_gets_its_view_menu_toggle(qtbot, home):
+    """Adding a panel is one ``add_dock`` line: its toggle comes into View by itself, in order."""
+    win = WithOneMore(interactive=False)
     qtbot.addWidget(win)
     try:
-        assert [a.text() for a in win.view_menu.actions()][:3] == ["Candidates", "Library", "Timeline"]
-        assert win.library_dock.toggleViewAction() in win.view_menu.actions()
-        assert win.docks == [win.panel_dock, win.library_dock, win.timeline_dock]
+        assert win.docks == [win.panel_dock, win.extra_dock, win.timeline_dock, win.library_dock]
+        view = win.view_menu.actions()
+        assert view[:4] == [d.toggleViewAction() for d in win.docks]
+        assert [a.text() for a in view[:4]] == ["Candidates", "Extra", "Timeline", "Library"]
     finally:
         close_window(win)

@@ -31,6 +31,7 @@ from .dialogs import BeatGridDialog, SettingsDialog
 from .job_status import JobStatus
 from .play_overlay import Hint, PlayOverlay
 from .prompter import WindowPrompter
+from .library_panel import library_dock
 from .timeline_view import TimelineView
 from .. import i18n
 
@@ -81,6 +82,7 @@ class MainWindow(QMainWindow):
         self.timeline = TimelineView(self.model, self)
         self.timeline_dock = self.add_dock(self.timeline, lambda: i18n.tr("Timeline"), "timelineDock",
                                            Qt.BottomDockWidgetArea)
+        self.library_dock = library_dock(self)  # the takes, their tempo, Fix tempo… (View ▸ Library)
         self.setCorner(Qt.BottomLeftCorner, Qt.BottomDockWidgetArea)
         self.setCorner(Qt.BottomRightCorner, Qt.BottomDockWidgetArea)
         # Beat-by-beat grid edits on the timeline (drag, insert/delete, tempo from a bar,
