@@ -19,6 +19,7 @@ with, generated from the demo's own library.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -34,7 +35,7 @@ from .paths import user_data_dir
 from .progress import NULL, Progress
 from .atomic import replacing
 from .hashing import file_sha256
-from .messages import msg
+from .messages import Message, message_from_parts, msg
 
 # Bump whenever the song, the moves or the way they are imported change.
 DEMO_VERSION = "1"
@@ -109,20 +110,26 @@ def _library_holds(path: Path, n_segments) -> bool:
         return False
 
 
-def ensure_demo(data_dir=None, progress: Optional[Progress] = None, song_cache_dir=None) -> DemoPaths:
+def ensure_demo(data_dir=None, progress: Optional[Progress] = None, song_cache_dir=None,
+                aside: bool = False) -> DemoPaths:
     """The demo song and library, built on first use (a few seconds), then instant.
 
     ``data_dir`` defaults to the user's data folder. Two processes starting at
     once do not both build: the second waits for the first. ``song_cache_dir``:
     while the moves are built and imported, the song is analysed into that
     song cache by a second process (the other core), so ``load_song`` then
-    finds it there.
+    finds it there. ``aside``: the build itself runs in another process (its
+    progress reported here): the editor's own process, building its window
+    meanwhile, does not share its interpreter with the build; where no Python
+    can be started, or that build fails, it is built here.
     """
     progress = progress or NULL
     folder = demo_folder(data_dir)
     if is_current(folder):
         return _paths(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    if aside and _build_aside(folder, progress, song_cache_dir) and is_current(folder):
+        return _paths(folder)
     lock = folder / ".building"
     while True:
         try:
@@ -164,11 +171,80 @@ def load_song(paths: DemoPaths, cache_dir=None, progress: Optional[Progress] = N
     return Song.load(paths.song_path, cache_dir=cache_dir, progress=progress, known_beats=song_beats())
 
 
-def first_dance(library, song, *, music_weight: float, fps: float, progress: Optional[Progress] = None):
-    """The dance the demo opens with: every bar generated (nothing locked)."""
+def first_dance(library, song, *, music_weight: float, fps: float, progress: Optional[Progress] = None,
+                cache_dir=None):
+    """The dance the demo opens with: every bar generated (nothing locked).
+
+    With ``cache_dir`` it is kept there and reused while the library (its
+    revision), the song and its beats, the settings and the engine's source
+    are the same: a start after the first does not generate it again."""
     from .compose import generate
 
-    return generate(library, song, {}, music_weight=music_weight, fps=fps, progress=progress)
+    path = None if cache_dir is None else _first_dance_path(cache_dir, library, song, music_weight, fps)
+    if path is not None and path.is_file():
+        try:
+            return _read_dance(path)
+        except Exception:  # cut short, or written by another version: generate it again
+            pass
+    dance = generate(library, song, {}, music_weight=music_weight, fps=fps, progress=progress)
+    if path is not None:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with replacing(path, suffix=".npz") as tmp:
+                _write_dance(tmp, dance)
+        except (OSError, ValueError):  # a cache that cannot be written costs the next start a few seconds
+            pass
+    return dance
+
+
+_DANCE_ARRAYS = ("assignments", "locked", "bar_start_frames", "join_costs")
+_DANCE_NUMBERS = ("fps", "total_cost", "music_weight")
+
+
+def _write_dance(path: Path, dance) -> None:
+    """A canonical dance as arrays and numbers (an .npz, no pickled objects)."""
+    import dataclasses
+
+    from .skeleton import CANONICAL
+
+    names = {f.name for f in dataclasses.fields(dance)}
+    if dance.motion.skeleton is not CANONICAL or names != {"motion", *_DANCE_ARRAYS, *_DANCE_NUMBERS}:
+        raise ValueError("not a dance this cache knows how to keep")
+    meta = {k: float(getattr(dance, k)) for k in _DANCE_NUMBERS} | {"motion_fps": float(dance.motion.fps)}
+    np.savez(path, root_pos=dance.motion.root_pos, local_rot=dance.motion.local_rot,
+             meta=np.array(json.dumps(meta)), **{k: np.asarray(getattr(dance, k)) for k in _DANCE_ARRAYS})
+
+
+def _read_dance(path: Path):
+    from .compose import Dance
+    from .skeleton import CANONICAL, Motion
+
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        motion = Motion(CANONICAL, z["root_pos"], z["local_rot"], meta["motion_fps"])
+        return Dance(motion=motion, **{k: z[k] for k in _DANCE_ARRAYS}, **{k: meta[k] for k in _DANCE_NUMBERS})
+
+
+def _engine_source_digest() -> str:
+    """Hash of the engine's Python sources ("" when frozen without them)."""
+    h = hashlib.sha256()
+    try:
+        for f in sorted(Path(__file__).resolve().parent.rglob("*.py")):
+            h.update(f.read_bytes())
+    except OSError:
+        return ""
+    return h.hexdigest()
+
+
+def _first_dance_path(cache_dir, library, song, music_weight, fps) -> Path:
+    key = {
+        "library": library.revision, "library_path": str(library.path), "song": song.sha256,
+        "beats": hashlib.sha256(np.asarray(song.beats, dtype=np.float64).tobytes()
+                                + np.asarray(song.bar_beats, dtype=np.int64).tobytes()).hexdigest(),
+        "music_weight": float(music_weight), "fps": float(fps), "engine": _engine_source_digest(),
+    }
+    name = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:40]
+    return Path(cache_dir) / "demo_dance" / f"{name}.npz"
 
 
 def _clear(folder: Path) -> None:
@@ -200,22 +276,84 @@ def _build(folder: Path, progress: Progress, song_cache_dir=None) -> None:
     progress.update(1.0, msg("progress.demo_ready", "demo ready"))
 
 
-def _analyse_song_aside(song_path: Path, cache_dir):
-    """Start analysing the demo song into ``cache_dir`` in another process, or None
-    where there is no Python to start (a frozen build)."""
+def _python_child(code: str, *args, stdout=None):
+    """``python -c code args`` with this engine importable, or None where there is no
+    Python to start (a frozen build)."""
     import subprocess
     import sys
 
     if getattr(sys, "frozen", False):
         return None
-    code = "import sys; from engine import demo; demo._analyse_main(sys.argv[1], sys.argv[2])"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(Path(__file__).resolve().parents[1])] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
     try:
-        return subprocess.Popen([sys.executable, "-c", code, str(song_path), str(cache_dir)], env=env,
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        return subprocess.Popen([sys.executable, "-c", code, *map(str, args)], env=env, stdin=subprocess.DEVNULL,
+                                stdout=stdout if stdout is not None else subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
     except OSError:
         return None
+
+
+def _build_aside(folder: Path, progress: Progress, song_cache_dir) -> bool:
+    """Build the demo in ``folder`` in a child process, its progress reported on
+    ``progress`` (a cancel stops it); True when it finished without error."""
+    import subprocess
+
+    code = "import sys; from engine import demo; demo._build_main(sys.argv[1], sys.argv[2])"
+    child = _python_child(code, folder.parent, "" if song_cache_dir is None else song_cache_dir,
+                          stdout=subprocess.PIPE)
+    if child is None:
+        return False
+    try:
+        for line in child.stdout:  # one JSON line per update: [fraction, message]
+            try:
+                fraction, message = json.loads(line)
+            except ValueError:
+                continue
+            progress.update(float(fraction), _message_from_json(message))
+        return child.wait() == 0
+    finally:
+        if child.poll() is None:  # cancelled: stop it, and free the demo it was building
+            child.kill()
+            child.wait()
+            lock = folder / ".building"
+            try:
+                if lock.read_text().strip() == str(child.pid):
+                    lock.unlink()
+            except OSError:
+                pass
+        child.stdout.close()
+
+
+def _build_main(data_dir: str, song_cache_dir: str) -> None:
+    """The child of :func:`_build_aside`: builds, writing each progress update as a line."""
+    import sys
+
+    def report(fraction, message):
+        sys.stdout.write(json.dumps([fraction, _message_to_json(message)], default=str) + "\n")
+        sys.stdout.flush()
+
+    ensure_demo(data_dir, progress=Progress(report), song_cache_dir=song_cache_dir or None)
+
+
+def _message_to_json(m):
+    """A progress message (a ``Message``, its parameters maybe messages too) as plain JSON."""
+    if isinstance(m, Message):
+        return {"code": m.code, "template": m.template, "params": {k: _message_to_json(v) for k, v in m.params.items()}}
+    return m
+
+
+def _message_from_json(m):
+    if isinstance(m, dict) and {"code", "template", "params"} <= m.keys():
+        return message_from_parts(m["code"], m["template"], {k: _message_from_json(v) for k, v in m["params"].items()})
+    return m
+
+
+def _analyse_song_aside(song_path: Path, cache_dir):
+    """Start analysing the demo song into ``cache_dir`` in another process, or None
+    where there is no Python to start (a frozen build)."""
+    code = "import sys; from engine import demo; demo._analyse_main(sys.argv[1], sys.argv[2])"
+    return _python_child(code, song_path, cache_dir)
 
 
 def _analyse_main(song_path: str, cache_dir: str) -> None:

@@ -51,6 +51,120 @@ def test_the_demo_opens_dancing_with_bar_1_selected_and_a_big_play(qtbot, demo):
     demo.playback.pause()
 
 
+def _figure_pixels(view):
+    """The viewport's figure in its own GL pixels: the frame against the same camera with no figure."""
+    import numpy as np
+
+    from test_app_gl_view import grab
+
+    with_fig = grab(view)
+    motion, t = view.motion(), view.time()
+    view.set_motion(None)  # keeps the camera
+    empty = grab(view)
+    view.set_motion(motion)
+    view.set_time(t)
+    return np.abs(with_fig - empty).sum(axis=-1) > 60
+
+
+@pytest.mark.gl
+def test_the_big_play_leaves_the_whole_figure_in_view(qtbot, demo):
+    """Issue 17 (3): at every window size the Play button sits where no pixel of the figure is."""
+    import numpy as np
+
+    view, button = demo.viewport, demo.play_overlay
+
+    def placed_in_view():
+        box = button.geometry().translated(-view.pos())  # both are children of the central widget
+        return view.rect().contains(box)
+
+    for size in ((1400, 900), (1000, 700), (MIN_WIDTH, MIN_HEIGHT), (1500, 950)):
+        demo.resize(*size)
+        qtbot.wait(150)
+        qtbot.waitUntil(placed_in_view, timeout=5000)  # placed once the view has taken its new size
+        assert button.isVisible()
+        fig = _figure_pixels(view)
+        dpr = view.devicePixelRatioF()
+        assert fig.sum() > 500, f"no figure drawn at {size}"
+        top_left = view.mapFrom(button.parentWidget(), button.geometry().topLeft())
+        x0, y0 = int(top_left.x() * dpr), int(top_left.y() * dpr)
+        x1, y1 = int(x0 + button.width() * dpr), int(y0 + button.height() * dpr)
+        covered = fig[max(y0, 0):max(y1, 0), max(x0, 0):max(x1, 0)]
+        assert covered.sum() == 0, f"the Play button hides {covered.sum()} figure pixels at {size}"
+        assert 0 <= x0 and x1 <= fig.shape[1] and 0 <= y0 and y1 <= fig.shape[0], "the button leaves the view"
+        ys, xs = np.nonzero(fig)
+        assert ys.max() < fig.shape[0] - 2, f"the feet are cut by the view's edge at {size}"
+    demo.resize(1400, 900)
+    qtbot.wait(150)
+    assert "Play" in button.text(), "a large view has room for the words beside the figure"
+
+
+@pytest.fixture(scope="module")
+def real_library_path(tmp_path_factory, motions_dir):
+    """The real takes of the label tests (the long Bandai name, the 05_20 pair, mirrored copies)."""
+    from conftest import REAL_BVH
+    from engine.library import Library
+
+    path = tmp_path_factory.mktemp("reallib") / "real.sqlite"
+    with Library.open(path) as lib:
+        lib.import_paths([motions_dir / p for p in REAL_BVH if (motions_dir / p).is_file()])
+    return path
+
+
+def _check_cell_labels(win, where):
+    """Every candidate's label shows its whole tag (move number, ⇋) and fits its row; no button covers it."""
+    from app.views.candidate_panel import MIRRORED
+
+    for cell in win.panel.cells:
+        if cell.seg_id is None:
+            continue
+        seg = win.model.library.segment(cell.seg_id)
+        label, shown = cell.label, cell.label.text()
+        tag = f"#{seg.index}" + (f" {MIRRORED}" if seg.mirrored else "")
+        assert shown.endswith(tag), f"{where}: {shown!r} lost its tag {tag!r}"
+        assert seg.mirrored or MIRRORED not in shown
+        assert label.isVisible() and label.fontMetrics().horizontalAdvance(shown) <= label.width(), \
+            f"{where}: {shown!r} is cut ({label.width()} px)"
+        box = label.geometry()
+        assert cell.rect().contains(box), f"{where}: the label leaves its cell"
+        for b in (cell.more, cell.bad, cell.good):
+            assert b.isVisible() and cell.rect().contains(b.geometry()), f"{where}: {b.objectName()} out of its cell"
+            assert not b.geometry().intersects(box), f"{where}: {b.objectName()} covers the label"
+
+
+@pytest.mark.realdata
+def test_candidate_labels_keep_number_and_mirror_in_small_windows(qtbot, demo, real_library_path):
+    """Issue 17 (4): with the real library, at 800×550, at the default size and with the
+    panel at its narrowest, each label keeps its move number and ⇋, beside the ≈ ✕ ☆ buttons."""
+    from engine.library import Library
+
+    from app.views.candidate_panel import candidate_labels
+
+    lib = Library.open(real_library_path)
+    demo.model.set_library(lib, str(real_library_path))
+    demo.model.set_selection(0)
+    qtbot.waitUntil(lambda: all(c.seg_id is not None for c in demo.panel.cells), timeout=60000)
+    ids = [int(i) for i in lib.ids]
+    segs = {i: lib.segment(i) for i in ids}
+    pages = [ids[k:k + 6] for k in range(0, len(ids), 6)]
+    pages += [[i, segs[i].mirror_of] + ids[:4] for i in ids[:40] if segs[i].mirror_of is not None]
+    assert any(segs[i].mirrored for i in ids) and any(len(str(segs[i].source_path)) > 40 for i in ids)
+    for size, narrowest in (((1400, 900), False), ((MIN_WIDTH, MIN_HEIGHT), False), ((MIN_WIDTH, MIN_HEIGHT), True)):
+        demo.resize(*size)
+        if narrowest:
+            demo.resizeDocks([demo.panel_dock], [1], Qt.Horizontal)
+        qtbot.wait(120)
+        where = f"{size}{' narrowest panel' if narrowest else ''}"
+        _check_cell_labels(demo, where + ", the page shown")
+        cells = demo.panel.cells
+        for page in pages:
+            page = list(dict.fromkeys(page))[:6]
+            for cell, sid, parts in zip(cells, page, candidate_labels(lib, page)):
+                cell.seg_id = sid
+                cell.set_name(*parts)
+            _check_cell_labels(demo, f"{where}, page {page}")
+    lib.close()
+
+
 def test_lock_is_one_toggle(qtbot, demo):
     m = demo.model
     m.set_selection(3)

@@ -239,3 +239,76 @@ def test_the_song_is_analysed_aside_while_the_moves_are_built(tmp_path):
     here = demo.load_song(paths, cache_dir=False)
     assert np.array_equal(aside.beats, here.beats)
     assert np.allclose(aside.bar_intensity, here.bar_intensity)
+
+
+def test_the_first_dance_is_kept_and_reused_only_for_what_it_was_made_from(built, tmp_path, monkeypatch):
+    """A start after the first reads the demo's dance instead of generating it:
+    the same dance as generating it, and made again for other settings or a
+    changed library."""
+    from engine import compose
+
+    cache = tmp_path / "cache"
+    song = demo.load_song(built, cache_dir=cache)
+    with Library.open(built.library_path) as lib:
+        fresh = demo.first_dance(lib, song, music_weight=1.0, fps=30)
+        made = demo.first_dance(lib, song, music_weight=1.0, fps=30, cache_dir=cache)
+        calls = []
+        real = compose.generate
+        monkeypatch.setattr(compose, "generate", lambda *a, **k: calls.append(k) or real(*a, **k))
+        kept = demo.first_dance(lib, song, music_weight=1.0, fps=30, cache_dir=cache)
+        assert calls == [], "the kept dance was generated again"
+        for d in (made, kept):
+            assert np.array_equal(d.assignments, fresh.assignments)
+            assert np.allclose(d.motion.local_rot, fresh.motion.local_rot)
+            assert np.allclose(d.motion.root_pos, fresh.motion.root_pos)
+        other = demo.first_dance(lib, song, music_weight=0.3, fps=30, cache_dir=cache)
+        assert len(calls) == 1 and other.music_weight == 0.3
+        monkeypatch.setattr(Library, "revision", property(lambda self: "changed:1"))
+        demo.first_dance(lib, song, music_weight=1.0, fps=30, cache_dir=cache)
+        assert len(calls) == 2, "a changed library reused the old dance"
+    assert len(list((cache / "demo_dance").glob("*.npz"))) == 3
+
+
+def test_the_demo_can_be_built_by_another_process_reporting_its_progress(tmp_path, monkeypatch):
+    """ensure_demo(aside=True): the build runs in a child process (the editor's
+    interpreter is left to its window), its progress arrives here, and the demo
+    it leaves is the one built here (same files)."""
+    def not_here(*args, **kwargs):
+        raise AssertionError("built in this process")
+
+    monkeypatch.setattr(demo, "_build", not_here)
+    seen, messages = [], []
+    paths = demo.ensure_demo(tmp_path / "aside", aside=True,
+                             progress=demo.Progress(lambda f, m: (seen.append((f, str(m))), messages.append(m))))
+    assert demo.is_current(paths.library_path.parent)
+    assert not (paths.library_path.parent / ".building").exists()
+    fractions = [f for f, _ in seen]
+    assert len(seen) >= 10 and fractions == sorted(fractions) and fractions[-1] == pytest.approx(1.0)
+    assert any("made move" in m for _, m in seen)
+    assert any(getattr(m, "code", "") == "progress.demo_move" for m in messages), "the messages lost their codes"
+    monkeypatch.undo()
+    here = demo.ensure_demo(tmp_path / "here")
+    assert paths.song_path.read_bytes() == here.song_path.read_bytes()
+    with Library.open(paths.library_path) as a, Library.open(here.library_path) as b:
+        assert len(a) == len(b) and [Path(s.source_path).name for s in map(a.segment, a.ids)] == \
+            [Path(s.source_path).name for s in map(b.segment, b.ids)]
+
+
+def test_a_cancelled_build_aside_stops_the_child_and_frees_the_demo(tmp_path):
+    from engine.errors import Cancelled
+
+    progress = demo.Progress()
+    calls = []
+
+    def cancel_soon(f, m):
+        calls.append(f)
+        if len(calls) == 3:
+            progress.cancel()
+
+    progress._callback = cancel_soon
+    with pytest.raises(Cancelled):
+        demo.ensure_demo(tmp_path, progress=progress, aside=True)
+    folder = demo.demo_folder(tmp_path)
+    assert not (folder / ".building").exists() and not demo.is_current(folder)
+    demo.ensure_demo(tmp_path)  # and it can be built afterwards
+    assert demo.is_current(folder)

@@ -71,7 +71,7 @@ class MainWindow(QMainWindow):
         lay.addWidget(self.hint)
         lay.addWidget(self.viewport, 1)
         self.setCentralWidget(central)
-        self.play_overlay = PlayOverlay(self.viewport, "")
+        self.play_overlay = PlayOverlay(self.viewport, "", keep_clear=self.viewport.figure_region)
         self.texts.add(self.play_overlay.set_texts, lambda: i18n.tr("▶  Play the demo"))
         self.play_overlay.clicked.connect(self.toggle_play)
 
