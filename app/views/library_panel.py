@@ -234,12 +234,7 @@ class FixTempoDialog(QDialog):
 def library_dock(window):
     """The panel in a dock of the main window (``window.model``, ``window.document``),
     hidden at first: View ▸ Library shows it (its ``toggleViewAction``)."""
-    from PySide6.QtWidgets import QDockWidget
-
-    dock = QDockWidget(window)
-    window.texts.add(dock.setWindowTitle, lambda: i18n.tr("Library"))
-    dock.setObjectName("libraryDock")
-    dock.setWidget(LibraryPanel(window.model, window.document.fix_tempo, dock))
-    window.addDockWidget(Qt.RightDockWidgetArea, dock)
+    dock = window.add_dock(LibraryPanel(window.model, window.document.fix_tempo), lambda: i18n.tr("Library"),
+                           "libraryDock", Qt.RightDockWidgetArea)
     dock.hide()
     return dock
