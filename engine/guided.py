@@ -40,11 +40,13 @@ once something is marked Good. So the first page spreads over the library
 moves that the choice left likely, which is about a sixth of what was left: a
 creator who keeps picking the nearest move closes in on it page by page.
 
-*Why* (``experiment taste`` on all of ``../shared/data/motions``, 406
+*Why* (``experiment taste`` on all of ``../shared/data/motions``, 394
 segments, 200 simulated creators whose eye is not ``Sim``; ``docs/search.md``):
-eq. 1 with the fastest schedule found the move within five searches in 70% of
-sessions (median 3); this rule in 93% (median 2), against 31% without marks
-and 32% for random pages. A first version scored each choice by a hinge,
+with this rule (Focus quick) the move was found within five searches in
+90–95% of sessions over three seeds (median 2), against 31% without marks and
+34% for random pages; eq. 1 with the paper's Eros in 30%, and the fastest eq. 1
+schedule tried in 70% (median 3, on the 406-segment cut of that time). On
+that cut a first version scored each choice by a hinge,
 ``max(0, max_{others} Sim − max_G Sim)``; it reached the same 93% by search 5
 but only 56% by search 2 (this rule 64%), because a move like *none* of the
 page's moves kept p = 1, so the pages after a mark wandered off to unrelated

@@ -107,10 +107,11 @@ class Focus:
 
 # "paper" is exactly the paper's schedule (τ₀ = 1, ×19/20 per press, ρ as set).
 # The others are guided pages, from gentle to sharp. The default was chosen by
-# ``experiment taste`` on all of ../shared/data/motions (406 segments, 200
-# simulated creators; docs/search.md has the tables): success@5 was 0.90,
-# 0.94 and 0.88 for κ = 10, 30 and 100 (seeds 1 and 2 gave 0.92 and 0.95 at
-# κ = 30), against 0.70 for the best eq. 1 schedule.
+# ``experiment taste`` on all of ../shared/data/motions (394 segments, 200
+# simulated creators; docs/search.md has the tables): success@5 over seeds
+# 0–2 was 0.92, 0.93 and 0.93 for β = 10, 20 and 40, 0.88 / 0.83 / 0.85 (β 20 /
+# 10 / 40) with the demo's moves added; β = 20 had the best success by search
+# 2. Eq. 1 ("paper", Eros) found the move in 0.30, random pages in 0.34.
 FOCUSES = {
     "paper": Focus("paper"),
     "gentle": Focus("gentle", beta=10.0, music_with_marks=0.0),
@@ -326,9 +327,7 @@ class SearchSession:
         if nb:
             np.maximum(self._max_sim_n, sims[:, p + g:p + g + nb].max(axis=1), out=self._max_sim_n)
         if self.focus.guided and p:
-            col = {}
-            for c, r in enumerate(batch.tolist()):
-                col.setdefault(int(r), c)
+            col = {int(r): c for c, r in enumerate(batch.tolist())}  # a row twice: equal columns
             self._evidence += self._press_evidence(sims, col, pending, self.rows_of(marks.get("good", ())),
                                                    self.rows_of(marks.get("bad", ())))
 
@@ -374,6 +373,7 @@ class SearchSession:
         need = self.rows_of(sorted({i for page, g, b, _, _ in presses for i in (*page, *g, *b)}))
         sims = similarity_rows(self._feats, need, self.measure)
         col = {int(r): c for c, r in enumerate(need.tolist())}
+
         def cols(rows):
             return sims[:, [col[int(r)] for r in rows]]
 
