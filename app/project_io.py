@@ -328,13 +328,20 @@ def segment_ids(d: dict) -> list[tuple[str, int]]:
            for i, b in enumerate(d["bars"]) if b["segment"] is not None]
     for key, e in sorted(d["sessions"].items(), key=lambda kv: int(kv[0])):
         where = msg("project.where_search", "the search of bar {bar}", bar=int(key) + 1)
-        s = e["session"]
-        lists = [e["page"], e["marks"], e["bad"]] + [s.get(k, []) for k in ("shown", "good", "bad", "page", "exclude")]
-        lists += list(s.get("pages", []))
-        lists += [h.get(k, []) for h in s.get("history", []) for k in ("good", "unmark", "bad", "unbad", "page")]
-        out += [(where, i) for lst in lists for i in lst]
+        out += [(where, i) for i in session_ids(e)]
     out += [(msg("project.where_dance", "the dance"), i) for i in d["dance"].get("assignments", [])]
     return out
+
+
+def session_ids(e: dict) -> list:
+    """Every move id a bar's search entry refers to: its page and marks, and its
+    session state with the whole history."""
+    s = e.get("session") or {}
+    lists = [e.get("page", []), e.get("marks", []), e.get("bad", [])]
+    lists += [s.get(k, []) for k in ("shown", "good", "bad", "page", "exclude")]
+    lists += list(s.get("pages", []))
+    lists += [h.get(k, []) for h in s.get("history", []) for k in ("good", "unmark", "bad", "unbad", "page")]
+    return [i for lst in lists for i in lst]
 
 
 def without_unknown_moves(d: dict, library_ids) -> tuple[dict, int]:
@@ -350,8 +357,7 @@ def without_unknown_moves(d: dict, library_ids) -> tuple[dict, int]:
             out["bars"][i] = dict(b, segment=None, locked=False, origin=None)
             changed.add(i)
     for key in list(out["sessions"]):
-        if not all(i in known for _, i in segment_ids({"bars": [], "sessions": {key: out["sessions"][key]},
-                                                        "dance": {}})):
+        if not all(int(i) in known for i in session_ids(out["sessions"][key])):
             del out["sessions"][key]
             changed.add(int(key))
     if not all(int(i) in known for i in out["dance"].get("assignments", [])):

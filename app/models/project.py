@@ -170,10 +170,7 @@ class ProjectModel(QObject):
         key = (self.library, self.revision("library"))
         if self._library_ids[0] != key:
             self._library_ids = (key, frozenset(int(i) for i in self.library.ids))
-        state = e.get("session") or {}
-        used = {int(i) for part in (e.get("page", []), e.get("marks", []), e.get("bad", []), state.get("shown", []),
-                                    state.get("good", []), state.get("bad", [])) for i in part}
-        return e if used <= self._library_ids[1] else None
+        return e if {int(i) for i in project_io.session_ids(e)} <= self._library_ids[1] else None
 
     def sessions(self) -> dict[int, dict]:
         return copy.deepcopy(self._sessions)
