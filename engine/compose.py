@@ -22,7 +22,6 @@ import json
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from . import connect, contacts, quat
 from .messages import msg
@@ -128,7 +127,49 @@ def warp_source_frames(beat_times, bar_beats, fps: float, src_fps: float, *, bef
     if after is not None and after[1] > xs[-1] and after[0] > ys[-1]:
         xs.append(float(after[1]))
         ys.append(float(after[0]))
-    return PchipInterpolator(xs, ys, extrapolate=True)(t) * src_fps
+    return monotone_cubic(np.array(xs), np.array(ys), t) * src_fps
+
+
+def monotone_cubic(x: np.ndarray, y: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The PCHIP interpolant through ``(x, y)`` (``x`` increasing, two points or more)
+    at ``t``, extrapolating with the end pieces: Fritsch–Carlson slopes (a weighted
+    harmonic mean of the neighbouring secants, 0 at a local extremum) and the
+    shape-preserving three-point end slopes, as scipy's ``PchipInterpolator``
+    computes them (``tests/test_compose.py`` holds the two together). Written out
+    because importing ``scipy.interpolate`` costs an editor start 0.6 s, and the
+    first candidate previews need this warp.
+    """
+    x, y, t = (np.asarray(a, dtype=np.float64) for a in (x, y, t))
+    h = np.diff(x)
+    m = np.diff(y) / h
+    if len(x) == 2:
+        d = np.array([m[0], m[0]])
+    else:
+        d = np.zeros_like(y)
+        flat = (np.sign(m[1:]) != np.sign(m[:-1])) | (m[1:] == 0) | (m[:-1] == 0)
+        w1, w2 = 2 * h[1:] + h[:-1], h[1:] + 2 * h[:-1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            harmonic = (w1 / m[:-1] + w2 / m[1:]) / (w1 + w2)
+        d[1:-1][~flat] = 1.0 / harmonic[~flat]
+        d[0] = _end_slope(h[0], h[1], m[0], m[1])
+        d[-1] = _end_slope(h[-1], h[-2], m[-1], m[-2])
+    # the cubic piece on each interval, in powers of (t - x_i)
+    bend = (d[:-1] + d[1:] - 2 * m) / h
+    c3, c2, c1, c0 = bend / h, (m - d[:-1]) / h - bend, d[:-1], y[:-1]
+    i = np.clip(np.searchsorted(x, t, side="right") - 1, 0, len(x) - 2)
+    s = t - x[i]
+    return c0[i] + c1[i] * s + c2[i] * (s * s) + c3[i] * (s * s * s)
+
+
+def _end_slope(h0: float, h1: float, m0: float, m1: float) -> float:
+    """The end point's slope: the three-point estimate, 0 if it points against the end
+    secant, at most three times that secant where the data turn."""
+    d = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    if np.sign(d) != np.sign(m0):
+        return 0.0
+    if np.sign(m0) != np.sign(m1) and abs(d) > 3 * abs(m0):
+        return 3 * m0
+    return d
 
 
 def fit_segment(motion: Motion, beat_times, bar_beats, fps: float, *, before=None, after=None) -> Motion:

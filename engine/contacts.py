@@ -20,7 +20,6 @@ Canonical motion in, metres, Y up. The engine's one FK
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from . import quat
 from .skeleton import CANONICAL, J, Motion, forward_kinematics
@@ -77,6 +76,8 @@ def foot_contacts(motion: Motion, positions=None) -> np.ndarray:
     out = np.zeros((F, 2), dtype=bool)
     if F < 2:
         return out
+    from scipy.ndimage import gaussian_filter1d  # here: scipy.ndimage costs a start-up 0.4 s
+
     sm = gaussian_filter1d(pos, SPEED_SMOOTH_S * fps, axis=0, mode="nearest") if SPEED_SMOOTH_S * fps > 0.3 else pos
     min_len = max(1, int(round(MIN_CONTACT_S * fps)))
     for k, side in enumerate(SIDES):

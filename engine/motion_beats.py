@@ -37,12 +37,17 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.ndimage import gaussian_filter1d
 
 from .features import JOINT_WEIGHTS
 from .messages import msg
 from .skeleton import CANONICAL_HEIGHT, Motion
+
+
+def gaussian_filter1d(*args, **kwargs):
+    """scipy's, imported on first use: scipy.ndimage costs a start-up (which analyses no take) 0.4 s."""
+    from scipy.ndimage import gaussian_filter1d as smooth
+
+    return smooth(*args, **kwargs)
 
 ENV_RATE = 100.0  # Hz: the envelope clock, independent of the file's fps
 # Positions are resampled (cubic) onto this clock before anything is measured, so
@@ -346,6 +351,8 @@ def _resample(pos: np.ndarray, fps: float, t_out: np.ndarray) -> np.ndarray:
     if pos.shape[0] < 4:
         return np.stack([np.stack([np.interp(t_out, t_src, pos[:, j, k]) for k in range(3)], -1)
                          for j in range(pos.shape[1])], axis=1)
+    from scipy.interpolate import CubicSpline  # here: scipy.interpolate costs a start-up 0.6 s
+
     out = np.empty((len(t_out),) + pos.shape[1:])
     for j in range(pos.shape[1]):
         out[:, j] = CubicSpline(t_src, pos[:, j], axis=0)(t_out)

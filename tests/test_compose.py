@@ -152,6 +152,27 @@ def test_fit_segment_lands_beats_on_song_beats():
     assert out.fps == 30
 
 
+def test_monotone_cubic_is_scipys_pchip():
+    """The written-out PCHIP (kept out of scipy.interpolate for the start-up) gives
+    scipy's values: rising knots like a bar's beats, plateaus, turns, two knots,
+    extrapolation past both ends and the knots themselves."""
+    from scipy.interpolate import PchipInterpolator
+
+    rng = np.random.default_rng(7)
+    cases = [([0.0, 1.0], [0.0, 2.0]), ([0, 1, 2, 3], [0, 1, 1, 2]), ([0, 1, 2, 3, 4], [0, 2, 1, 3, 0]),
+             ([0, 0.5, 2, 2.1, 4], [1, 1, 1, 1, 1]), ([0, 1, 3], [0, 5, 5.1])]
+    for _ in range(300):
+        n = int(rng.integers(2, 8))
+        x = np.cumsum(rng.uniform(0.05, 1.0, n))
+        y = np.cumsum(rng.uniform(0.01, 1.0, n)) if rng.random() < 0.5 else rng.normal(size=n)
+        cases.append((x, y))
+    for x, y in cases:
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        t = np.concatenate([np.linspace(x[0] - 0.7, x[-1] + 0.7, 97), x])
+        np.testing.assert_allclose(compose.monotone_cubic(x, y, t), PchipInterpolator(x, y, extrapolate=True)(t),
+                                   rtol=1e-12, atol=1e-12)
+
+
 def test_fit_segment_any_bar_length_and_60fps():
     m = turning_motion(60, 30.0)
     beats = np.linspace(0, 2.0, 5)
