@@ -7,6 +7,7 @@ import pytest
 
 from test_app_support import demo_song, make_home, home  # noqa: F401  (sets QT_QPA_PLATFORM)
 
+from PySide6.QtCore import QPointF, Qt  # noqa: E402
 from PySide6.QtGui import QUndoStack  # noqa: E402
 
 from app import project_io  # noqa: E402
@@ -132,6 +133,32 @@ def test_grid_edits_are_saved_in_the_project(model, tmp_path):
     assert "p.furitsuke" in str(err.value)
 
 
+def _drag(qtbot, view, x0: float, x1: float, y: float = 0.0) -> None:
+    """A left-button drag with the mouse on a pyqtgraph plot, from data x0 to x1 at height y
+    (mouse events as the window system sends them: QTest's moves carry no button; and
+    paced, as pyqtgraph drops moves closer than its ``mouseRateLimit``)."""
+    from PySide6.QtCore import QEvent
+    from PySide6.QtGui import QMouseEvent
+    from PySide6.QtWidgets import QApplication
+
+    vb = view.getViewBox()
+    a = QPointF(view.mapFromScene(vb.mapViewToScene(QPointF(x0, y))))
+    b = QPointF(view.mapFromScene(vb.mapViewToScene(QPointF(x1, y))))
+    port = view.viewport()
+
+    def send(kind, pos, button, buttons):
+        ev = QMouseEvent(kind, pos, QPointF(port.mapToGlobal(pos.toPoint())), button, buttons, Qt.NoModifier)
+        QApplication.sendEvent(port, ev)
+
+    send(QEvent.MouseMove, a, Qt.NoButton, Qt.NoButton)  # hover first, as a hand would
+    qtbot.wait(15)
+    send(QEvent.MouseButtonPress, a, Qt.LeftButton, Qt.LeftButton)
+    for k in range(1, 9):
+        qtbot.wait(15)
+        send(QEvent.MouseMove, a + (b - a) * (k / 8), Qt.NoButton, Qt.LeftButton)
+    send(QEvent.MouseButtonRelease, b, Qt.LeftButton, Qt.NoButton)
+
+
 def test_beat_lines_on_the_timeline_drag_a_beat(qtbot, model):
     from app.views.timeline_view import TimelineView
 
@@ -139,15 +166,25 @@ def test_beat_lines_on_the_timeline_drag_a_beat(qtbot, model):
     tl = TimelineView(model)
     qtbot.addWidget(tl)
     tl.resize(1200, 300)
+    tl.show()
+    qtbot.waitExposed(tl)
     tl.plot.getViewBox().setXRange(2.0, 10.0, padding=0)
     ed = BeatGridEditor(model, stack.push, tl, lambda: 0.0)
-    lines = ed._lines
-    b = model.song.beats
+    b = model.song.beats.copy()
     visible = np.nonzero((b >= 2.0) & (b <= 10.0))[0]
-    assert len(lines) == len(visible)
-    line = lines[2]
+    assert list(ed.lines.index) == list(visible)
+    np.testing.assert_array_equal(ed.lines.times, b[visible])
     i = int(visible[2])
-    line.setValue(float(b[i] + 0.06))
-    line.sigPositionChangeFinished.emit(line)
-    assert stack.count() == 1 and model.song.beats[i] == pytest.approx(b[i] + 0.06)
-    assert len(ed._lines) == len(visible)  # redrawn on the new grid
+    gap = float(b[i + 1] - b[i])
+    # a press between two beats is not a beat's: it scrolls the view, the grid stays
+    _drag(qtbot, tl.plot, float(b[i]) + 0.5 * gap, float(b[i]) + 0.5 * gap + 0.15, y=0.5)
+    assert stack.count() == 0
+    # on the line: the beat follows the mouse, as one undoable edit
+    (x0, x1), _ = tl.plot.getViewBox().viewRange()
+    assert x0 < b[i] < x1
+    _drag(qtbot, tl.plot, float(b[i]), float(b[i]) + 0.15, y=0.5)  # 22 px: more than a click
+    assert stack.count() == 1
+    assert model.song.beats[i] == pytest.approx(b[i] + 0.15, abs=0.01)  # within a pixel or two
+    qtbot.waitUntil(lambda: ed.lines.times[list(ed.lines.index).index(i)] == model.song.beats[i])  # redrawn
+    stack.undo()
+    assert model.song.beats[i] == pytest.approx(b[i])

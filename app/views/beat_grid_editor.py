@@ -2,7 +2,7 @@
 halve/double, tap tempo.
 
 ``BeatGridEditor(model, push, timeline, position)`` puts a thin draggable line on
-every beat of the timeline (``timeline.plot``) and offers ``actions`` for a menu;
+every beat of the timeline (``timeline.plot``, one :class:`BeatLines` item) and offers ``actions`` for a menu;
 every edit becomes one undoable command (``app.commands.beat_grid``) saved in the
 project. ``position()`` gives the play head's time (s): Insert, Delete and Tap
 act there. Tap: press T in time with the music; after ``MIN_TAPS`` taps and a
@@ -16,8 +16,8 @@ from typing import Callable, Optional
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QObject, Qt, QTimer, Signal
-from PySide6.QtGui import QAction, QColor, QKeySequence
+from PySide6.QtCore import QLineF, QObject, QRectF, Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QColor, QKeySequence, QPainterPath
 from PySide6.QtWidgets import QInputDialog
 
 from engine.beat_grid import MIN_TAPS
@@ -28,6 +28,124 @@ from ..commands.beat_grid import try_grid_edit
 TAP_PAUSE_S = 2.0  # a pause this long ends a run of taps
 MAX_LINES = 400  # beat lines drawn at most (zoom in to drag beats of a long song)
 BEAT_PEN = QColor(255, 255, 255, 90)
+
+
+class BeatLines(pg.GraphicsObject):
+    """The beat lines in view, painted in one call; drag one to move that beat.
+
+    ``set_beats(index, times)``: the beats to draw (their numbers in the song's
+    grid and their times). A press within ``GRAB_PX`` of a line takes it; the
+    line follows the drag and on release ``moved(beat, time)`` is called. Presses
+    and drags anywhere else go on to the timeline (scrub, pan), as they did past
+    the old per-beat lines.
+    """
+
+    GRAB_PX = 4.0
+
+    def __init__(self, moved: Callable[[int, float], None]):
+        super().__init__()
+        self.moved = moved
+        self.index = np.zeros(0, dtype=int)
+        self.times = np.zeros(0)
+        self._hover: Optional[int] = None  # position in ``times``
+        self._drag: Optional[tuple[int, float]] = None  # (position in ``times``, time it is dragged to)
+        self._pen = pg.mkPen(BEAT_PEN, width=1)
+        self._hover_pen = pg.mkPen(QColor(255, 255, 255, 220), width=2)
+        self.setZValue(5)
+        self.setAcceptHoverEvents(True)
+
+    def set_beats(self, index: np.ndarray, times: np.ndarray) -> None:
+        index, times = np.asarray(index, dtype=int), np.asarray(times, dtype=np.float64)
+        if self._drag is not None:
+            return  # the line in hand stays; the edit its release makes brings the new grid
+        if np.array_equal(index, self.index) and np.array_equal(times, self.times):
+            return
+        self.prepareGeometryChange()
+        self.index, self.times = index, times
+        self._hover = None
+        self.update()
+
+    def _span(self) -> tuple[float, float]:
+        vb = self.getViewBox()
+        if vb is None:
+            return -1.0, 1.0
+        y0, y1 = vb.viewRange()[1]
+        return float(y0), float(y1)
+
+    def boundingRect(self) -> QRectF:
+        if not len(self.times):
+            return QRectF()
+        y0, y1 = self._span()
+        x0, x1 = float(self.times[0]), float(self.times[-1])
+        if self._drag is not None:
+            x0, x1 = min(x0, self._drag[1]), max(x1, self._drag[1])
+        pad = (self.pixelWidth() or 0.0) * self.GRAB_PX
+        return QRectF(x0 - pad, y0, x1 - x0 + 2 * pad, y1 - y0)
+
+    def shape(self) -> QPainterPath:
+        """Thin strips around the lines: only there does the item take the mouse."""
+        path = QPainterPath()
+        y0, y1 = self._span()
+        pad = (self.pixelWidth() or 0.0) * self.GRAB_PX
+        for x in self.times:
+            path.addRect(QRectF(float(x) - pad, y0, 2 * pad, y1 - y0))
+        return path
+
+    def paint(self, painter, *args) -> None:
+        y0, y1 = self._span()
+        xs = self.times.copy()
+        special = None
+        if self._drag is not None:
+            special = self._drag[0]
+            xs[special] = self._drag[1]
+        elif self._hover is not None:
+            special = self._hover
+        painter.setPen(self._pen)
+        painter.drawLines([QLineF(float(x), y0, float(x), y1) for k, x in enumerate(xs) if k != special])
+        if special is not None:
+            painter.setPen(self._hover_pen)
+            painter.drawLine(QLineF(float(xs[special]), y0, float(xs[special]), y1))
+
+    def line_near(self, x: float) -> Optional[int]:
+        """Position in ``times`` of the line within ``GRAB_PX`` of ``x``, if any."""
+        if not len(self.times):
+            return None
+        k = int(np.argmin(np.abs(self.times - x)))
+        return k if abs(self.times[k] - x) <= (self.pixelWidth() or 0.0) * self.GRAB_PX else None
+
+    def hoverEvent(self, ev) -> None:
+        k = None if ev.isExit() else self.line_near(ev.pos().x())
+        if k is not None:
+            ev.acceptDrags(Qt.LeftButton)
+            if k != self._hover:
+                self.setToolTip(i18n.tr("Beat {beat}: drag to move it", beat=int(self.index[k]) + 1))
+        elif self._hover is not None:
+            self.setToolTip("")
+        if k != self._hover:
+            self._hover = k
+            self.update()
+
+    def mouseDragEvent(self, ev) -> None:
+        if ev.button() != Qt.LeftButton:
+            ev.ignore()
+            return
+        if ev.isStart():
+            k = self.line_near(ev.buttonDownPos().x())
+            if k is None:
+                ev.ignore()
+                return
+            self._drag = (k, float(self.times[k]))
+        if self._drag is None:
+            ev.ignore()
+            return
+        ev.accept()
+        self.prepareGeometryChange()
+        self._drag = (self._drag[0], float(ev.pos().x()))
+        self.update()
+        if ev.isFinish():
+            k, t = self._drag
+            self._drag = None
+            self.moved(int(self.index[k]), t)
 
 
 class BeatGridEditor(QObject):
@@ -45,11 +163,10 @@ class BeatGridEditor(QObject):
         self._tap_timer = QTimer(self)
         self._tap_timer.setSingleShot(True)
         self._tap_timer.timeout.connect(self.finish_taps)
-        self._lines: list = []  # one per beat in view
-        self._spare: list = []  # hidden, for when more beats come into view
-        self._pens = None  # (pen, hover pen), made with the first line
         self.actions = self._make_actions()
         if timeline is not None:
+            self.lines = BeatLines(self._line_moved)
+            timeline.plot.addItem(self.lines)
             # a new song, a rejected edit, a scroll or zoom (every frame while the play head is
             # followed): the lines are moved once the event loop is free, once for them all
             self._refresh_timer = QTimer(self)
@@ -115,11 +232,11 @@ class BeatGridEditor(QObject):
 
     # ------------------------------------------------------------------ the view
     def refresh_lines(self) -> None:
-        """One draggable line per visible beat (dragging one moves that beat).
+        """The visible beats' lines (``self.lines``, one item for them all).
 
-        Called on every change of the view (a scroll, the play head followed):
-        the lines are kept and moved, and new ones made only when more beats are
-        in view than ever before (making 150 pyqtgraph lines takes a start 0.2 s)."""
+        Called on every change of the view (a scroll, the play head followed), so
+        it only hands the item the beats in view: one pyqtgraph line per beat cost
+        a start 0.2 s to make and every frame of a followed play head to move."""
         tl = self.timeline
         if tl is None:
             return
@@ -130,36 +247,15 @@ class BeatGridEditor(QObject):
             idx = np.nonzero((b >= x0) & (b <= x1))[0]
             if len(idx) > MAX_LINES:
                 idx = idx[:0]
-        pool = self._lines + self._spare
-        while len(pool) < len(idx):
-            pool.append(self._new_line())
-        for ln, i in zip(pool, idx):
-            if ln.beat != int(i):
-                ln.beat = int(i)
-                ln.setToolTip(i18n.tr("Beat {beat}: drag to move it", beat=int(i) + 1))
-            if ln.value() != float(b[i]):
-                ln.setValue(float(b[i]))
-            ln.show()
-        for ln in pool[len(idx):]:
-            ln.hide()
-        self._lines, self._spare = pool[:len(idx)], pool[len(idx):]
+        self.lines.set_beats(idx, b[idx])
 
-    def _new_line(self):
-        if self._pens is None:
-            self._pens = pg.mkPen(BEAT_PEN, width=1), pg.mkPen(QColor(255, 255, 255, 220), width=2)
-        ln = pg.InfiniteLine(pos=0.0, angle=90, movable=True, pen=self._pens[0], hoverPen=self._pens[1])
-        ln.beat = -1
-        ln.setZValue(5)
-        ln.sigPositionChangeFinished.connect(lambda line: self._line_moved(line.beat, line))
-        self.timeline.plot.addItem(ln)
-        return ln
-
-    def _line_moved(self, beat: int, line) -> None:
-        t = float(line.value())
+    def _line_moved(self, beat: int, t: float) -> None:
         b = self.beats()
         if beat < len(b) and abs(t - b[beat]) > 1e-4:
             if not self.move_beat(beat, t):
                 QTimer.singleShot(0, self.refresh_lines)  # back where it is
+        else:
+            self.refresh_lines()
 
     def _ask_tempo_from_bar(self) -> None:
         sel = getattr(self.model, "selection", None)
