@@ -204,8 +204,9 @@ class DocumentController(QObject):
     def _arrive(self, install: Callable[[], None], *, demo: bool, dirty: bool) -> None:
         """The one transition every arriving document goes through (see the module doc)."""
         self.arriving.emit()
-        install()
-        self.model.set_demo(demo)
+        with self.model.batch():
+            install()
+            self.model.set_demo(demo)
         self.undo_stack.clear()
         self._dirty = dirty
         self._autosave()

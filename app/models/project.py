@@ -17,6 +17,7 @@ setters below. Engine calls happen here, never in views.
 """
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
 from dataclasses import dataclass
@@ -87,6 +88,7 @@ class ProjectModel(QObject):
     projectPathChanged = Signal()
     demoChanged = Signal(bool)
     gridRejected = Signal(str)  # a beat grid the song cannot take; views show the grid in force again
+    batchEnded = Signal()  # the end of :meth:`batch`: views that waited draw once
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -111,6 +113,24 @@ class ProjectModel(QObject):
         self._fitted: dict = {}
         self._is_demo = False
         self._revisions: dict[str, int] = {}  # see revision()
+        self._batch_depth = 0
+
+    @contextlib.contextmanager
+    def batch(self):
+        """Many changes that end in one state (a document arriving): the signals go
+        out as always, and views that are costly to redraw may wait while
+        ``in_batch`` and draw once on ``batchEnded``."""
+        self._batch_depth += 1
+        try:
+            yield
+        finally:
+            self._batch_depth -= 1
+            if not self._batch_depth:
+                self.batchEnded.emit()
+
+    @property
+    def in_batch(self) -> bool:
+        return self._batch_depth > 0
 
     # ------------------------------------------------------------------ reading
     def revision(self, *aspects: str) -> tuple:

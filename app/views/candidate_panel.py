@@ -374,6 +374,9 @@ class CandidatePanel(QWidget):
         model.songChanged.connect(self.refresh)
         model.settingsChanged.connect(self.refresh)
         self.texts.add(self.refresh)  # the header and the names again after a language switch
+        # a document arriving changes song, library, bars and selection at once: one refresh at its end
+        self._stale = False
+        model.batchEnded.connect(lambda: self.refresh() if self._stale else None)
 
     # ------------------------------------------------------------------ model -> view
     def set_waiting(self, text: str = ""):
@@ -384,6 +387,9 @@ class CandidatePanel(QWidget):
 
     def refresh(self):
         model = self.model
+        self._stale = model.in_batch
+        if self._stale:
+            return
         bar = model.selected_bar
         ready = model.ready and bar is not None
         page: list[int] = []
