@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import quat
+from .signal1d import gaussian_smooth
 from .skeleton import CANONICAL, J, Motion, forward_kinematics
 
 CONTACT_ON_HEIGHT = 0.06  # m above the point's rest height
@@ -76,9 +77,7 @@ def foot_contacts(motion: Motion, positions=None) -> np.ndarray:
     out = np.zeros((F, 2), dtype=bool)
     if F < 2:
         return out
-    from scipy.ndimage import gaussian_filter1d  # here: scipy.ndimage costs a start-up 0.4 s
-
-    sm = gaussian_filter1d(pos, SPEED_SMOOTH_S * fps, axis=0, mode="nearest") if SPEED_SMOOTH_S * fps > 0.3 else pos
+    sm = gaussian_smooth(pos, SPEED_SMOOTH_S * fps, axis=0) if SPEED_SMOOTH_S * fps > 0.3 else pos
     min_len = max(1, int(round(MIN_CONTACT_S * fps)))
     for k, side in enumerate(SIDES):
         _, _, ankle, toe = _leg(side)

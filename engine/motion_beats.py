@@ -40,6 +40,7 @@ import numpy as np
 
 from .features import JOINT_WEIGHTS
 from .messages import msg
+from .signal1d import gaussian_smooth, relative_minima
 from .skeleton import CANONICAL_HEIGHT, Motion
 
 
@@ -747,14 +748,12 @@ KINEMATIC_SMOOTH_S = 0.02
 
 def kinematic_minima(motion: Motion, positions: Optional[np.ndarray] = None) -> np.ndarray:
     """Times (s, from frame 0) of the local minima of the summed joint speed of ``motion``."""
-    from scipy.signal import argrelextrema
-
     pos = motion.world_positions() if positions is None else positions
     fps = float(motion.fps)
     if pos.shape[0] < 5:
         return np.zeros(0)
     speed = np.linalg.norm(np.gradient(pos, axis=0), axis=-1).sum(axis=1) * fps
     if KINEMATIC_SMOOTH_S * fps > 0.3:
-        speed = gaussian_filter1d(speed, KINEMATIC_SMOOTH_S * fps, mode="nearest")
+        speed = gaussian_smooth(speed, KINEMATIC_SMOOTH_S * fps)
     order = max(1, int(round(KINEMATIC_ORDER_S * fps)))
-    return argrelextrema(speed, np.less, order=order)[0] / fps
+    return relative_minima(speed, order) / fps  # numpy, not scipy.signal: Generate runs at a start
