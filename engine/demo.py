@@ -260,20 +260,31 @@ def _clear(folder: Path) -> None:
 def _build(folder: Path, progress: Progress, song_cache_dir=None) -> None:
     paths = _paths(folder)
     _clear(folder)
-    progress.update(0.0, msg("progress.demo_song", "making the demo song"))
-    synth.write_demo_song(paths.song_path)
-    analysis = _analyse_song_aside(paths.song_path, song_cache_dir) if song_cache_dir is not None else None
+    # The song is rendered (and analysed into the song cache) by another process
+    # while the moves are made here: the two take about as long. Where no process
+    # can be started (a frozen build) or it fails, the song is made here.
+    song = _make_song_aside(paths.song_path, song_cache_dir)
+    if song is None:
+        _make_song_here(paths, progress)
     try:
-        _build_moves(folder, paths, progress)
-        if analysis is not None:
-            while analysis.poll() is None:  # its result is only a cache entry: a failure costs time, not the demo
+        n_segments = _build_moves(paths, progress)
+        if song is not None:
+            while song.poll() is None:
                 progress.check()
                 time.sleep(0.05)
+            if song.returncode != 0 or not paths.song_path.is_file():
+                _make_song_here(paths, progress)  # only the analysis in the cache is lost: Load analyses it
     finally:
-        if analysis is not None and analysis.poll() is None:
-            analysis.kill()
-            analysis.wait()
+        if song is not None and song.poll() is None:
+            song.kill()
+            song.wait()
+    _write_stamp(folder, paths, n_segments)
     progress.update(1.0, msg("progress.demo_ready", "demo ready"))
+
+
+def _make_song_here(paths: DemoPaths, progress: Progress) -> None:
+    progress.update(0.0, msg("progress.demo_song", "making the demo song"))
+    synth.write_demo_song(paths.song_path)
 
 
 def _python_child(code: str, *args, stdout=None):
@@ -349,18 +360,22 @@ def _message_from_json(m):
     return m
 
 
-def _analyse_song_aside(song_path: Path, cache_dir):
-    """Start analysing the demo song into ``cache_dir`` in another process, or None
-    where there is no Python to start (a frozen build)."""
-    code = "import sys; from engine import demo; demo._analyse_main(sys.argv[1], sys.argv[2])"
-    return _python_child(code, song_path, cache_dir)
+def _make_song_aside(song_path: Path, cache_dir):
+    """Start rendering the demo song to ``song_path`` in another process, and then
+    (with a ``cache_dir``) analysing it into that song cache; None where there is
+    no Python to start (a frozen build)."""
+    code = "import sys; from engine import demo; demo._song_main(sys.argv[1], sys.argv[2])"
+    return _python_child(code, song_path, "" if cache_dir is None else cache_dir)
 
 
-def _analyse_main(song_path: str, cache_dir: str) -> None:
-    load_song(_paths(Path(song_path).parent), cache_dir=cache_dir)
+def _song_main(song_path: str, cache_dir: str) -> None:
+    synth.write_demo_song(song_path)
+    if cache_dir:
+        load_song(_paths(Path(song_path).parent), cache_dir=cache_dir)
 
 
-def _build_moves(folder: Path, paths: DemoPaths, progress: Progress) -> None:
+def _build_moves(paths: DemoPaths, progress: Progress) -> int:
+    """Make the demo's moves as BVH files and import them; the library's segment count."""
     from .bvh import write_bvh
     from .library import Library
 
@@ -381,7 +396,11 @@ def _build_moves(folder: Path, paths: DemoPaths, progress: Progress) -> None:
     if report.refused:
         path, reason = report.refused[0]
         raise RuntimeError(f"demo move {path} was refused by the library: {reason}")
+    return n_segments
 
+
+def _write_stamp(folder: Path, paths: DemoPaths, n_segments: int) -> None:
+    """The mark of a complete demo (``is_current``), written last."""
     stamp = {
         "format": "furitsuke-demo",
         "version": DEMO_VERSION,
