@@ -178,10 +178,26 @@ def smoke_test(app, win, failures: crash.Failures) -> int:
     return 0
 
 
+def _preload_gl() -> None:
+    """Import PyOpenGL (0.4 s) on a thread while Qt starts and the window is
+    built, which spend much of their time in Qt's C++ with the GIL released;
+    the first GL view then finds it imported."""
+    import threading
+
+    def go():
+        try:
+            import OpenGL.GL  # noqa: F401
+        except Exception:  # the view says what is missing when it needs it
+            pass
+
+    threading.Thread(target=go, name="preload-gl", daemon=True).start()
+
+
 def run(argv=None) -> int:
     from .startup_marks import mark
 
     mark("run")
+    _preload_gl()
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _parse(argv)
     from PySide6.QtCore import QCoreApplication, Qt, QTimer

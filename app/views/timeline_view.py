@@ -14,8 +14,9 @@ from typing import Optional
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPoint, QPointF, QRectF, Qt, Signal
-from PySide6.QtGui import QBrush, QColor, QFontMetrics, QPainter, QPen, QPicture
-from PySide6.QtWidgets import QHBoxLayout, QLabel, QScrollBar, QSizePolicy, QToolButton, QVBoxLayout, QWidget
+from PySide6.QtGui import QBrush, QColor, QFontMetrics, QPainter, QPainterPath, QPen, QPicture
+from PySide6.QtWidgets import (QGraphicsPathItem, QHBoxLayout, QLabel, QScrollBar, QSizePolicy, QToolButton,
+                               QVBoxLayout, QWidget)
 
 from ..models.project import ProjectModel
 from .. import i18n
@@ -185,7 +186,12 @@ class TimelineView(QWidget):
 
         self.wave_hi = pg.PlotDataItem(pen=pg.mkPen(WAVE_COLOR))
         self.wave_lo = pg.PlotDataItem(pen=pg.mkPen(WAVE_COLOR))
-        self.wave_fill = pg.FillBetweenItem(self.wave_hi, self.wave_lo, brush=pg.mkBrush(WAVE_COLOR.red(), WAVE_COLOR.green(), WAVE_COLOR.blue(), 140))
+        # the fill between them: one polygon made from the same arrays (pyqtgraph's
+        # FillBetweenItem rebuilds it from the curves' paths, 25-80 ms per change)
+        self.wave_fill = QGraphicsPathItem()
+        self.wave_fill.setPen(QPen(Qt.NoPen))
+        self.wave_fill.setBrush(pg.mkBrush(WAVE_COLOR.red(), WAVE_COLOR.green(), WAVE_COLOR.blue(), 140))
+        self.wave_fill.setZValue(-1)
         for it in (self.wave_fill, self.wave_hi, self.wave_lo):
             self.plot.addItem(it)
         self.bars_item = _BarsItem()
@@ -232,11 +238,11 @@ class TimelineView(QWidget):
         has = song is not None
         self.downbeat.setVisible(has and self.model.n_bars > 0)
         self.playhead.setVisible(has)
-        # emptied curves do not empty the fill between them (pyqtgraph keeps its last path)
         self.wave_fill.setVisible(has)
         if not has:
             self.wave_hi.setData([], [])
             self.wave_lo.setData([], [])
+            self.wave_fill.setPath(QPainterPath())
             self.bars_item.set_bars(None, [], None)
             # an empty timeline still reads as seconds from 0, not an autoscaled range around nothing
             vb = self.plot.getViewBox()
@@ -258,12 +264,14 @@ class TimelineView(QWidget):
         if len(bb):
             self.downbeat.setValue(float(bb[0, 0]))
         base = self.model.analysed_song
+        shown = vb.viewRange()[0]
         if base is not self._shown_song:
             # a new song is shown whole; a grid change keeps the view
             self._shown_song = base
             self.fit_song()
         self._bars_changed()
-        self._update_view_dependent()
+        if vb.viewRange()[0] == shown:  # else the range's change has drawn the wave already
+            self._update_view_dependent()
 
     def _bars_changed(self):
         song = self.model.song
@@ -323,8 +331,13 @@ class TimelineView(QWidget):
         times, mins, maxs = env.span(t0, t1, width_px)
         top = env.levels[-1]
         peak = float(max(np.max(np.abs(top.mins)), np.max(np.abs(top.maxs)), 1e-6))
-        self.wave_hi.setData(times, np.asarray(maxs, dtype=np.float64) / peak)
-        self.wave_lo.setData(times, np.asarray(mins, dtype=np.float64) / peak)
+        hi = np.asarray(maxs, dtype=np.float64) / peak
+        lo = np.asarray(mins, dtype=np.float64) / peak
+        self.wave_hi.setData(times, hi)
+        self.wave_lo.setData(times, lo)
+        outline = pg.arrayToQPath(np.concatenate([times, times[::-1]]), np.concatenate([hi, lo[::-1]]))
+        outline.closeSubpath()
+        self.wave_fill.setPath(outline)
 
     # ------------------------------------------------------------------ view range
     SCROLL_UNITS = 1000  # scrollbar steps per second of song
