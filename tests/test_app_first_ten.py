@@ -392,7 +392,8 @@ def test_take_short_names_drop_what_a_folder_shares_but_never_a_number():
 def test_a_narrow_cell_gives_the_reason_in_its_short_form(qtbot, demo_model):
     """At 800×550 a reason line has room for a few characters: it shows the short
     form (★ and the move, ♪ loudness, ✦ new) instead of the first word of the
-    long one, and the tooltip keeps the long one."""
+    long one, narrower still the symbol alone (the move's name elided), and the
+    tooltip keeps the long one."""
     from app.views.candidate_panel import reason_text
 
     panel = CandidatePanel(demo_model, view_factory=_flat_view_factory)
@@ -400,13 +401,18 @@ def test_a_narrow_cell_gives_the_reason_in_its_short_form(qtbot, demo_model):
     panel.show()
     label = panel.cells[0].reason
     labels_of = lambda seg: ("60_01", " #3")  # noqa: E731
-    for reason, short in ((("like", 7), "★ 60_01 #3"), (("music", None), "♪ loudness"), (("new", None), "✦ new")):
-        long, got_short = reason_text(reason, labels_of)
+    for reason, short, narrowest in ((("like", 7), "★ 60_01 #3", "★ 6…"), (("music", None), "♪ loudness", "♪"),
+                                     (("new", None), "✦ new", "✦")):
+        long, got_short, symbol = reason_text(reason, labels_of)
         assert got_short == short and long != short
-        label.setText(long, got_short)
+        label.setText(long, got_short, symbol)
         label.resize(label.fontMetrics().horizontalAdvance(long) + 8, label.height())
         assert label.shown_text() == long
         label.resize(label.fontMetrics().horizontalAdvance(short) + 8, label.height())
         assert label.shown_text() == short and label.toolTip() == long
+        # narrower still: the symbol alone, not "♪ lou…"; a move's name is elided, never dropped
+        label.resize(label.fontMetrics().horizontalAdvance(short) - 12, label.height())
+        shown = label.shown_text()
+        assert (shown == symbol) if symbol else (shown.startswith("★ 6") and shown.endswith("…")), shown
     label.resize(40, label.height())
-    assert label.shown_text().startswith("★") or label.shown_text().startswith("✦")
+    assert label.shown_text()[:1] in ("★", "✦", "♪")

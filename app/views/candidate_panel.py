@@ -246,13 +246,17 @@ class _ElidedLabel(QLabel):
         super().__init__(parent)
         self._full = ""
         self._short = ""
+        self._symbol = ""
         self.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Fixed)
         self.setMinimumWidth(40)
 
-    def setText(self, text: str, short: str = ""):
-        """``short``: shown instead of ``text`` when that does not fit (elided in turn)."""
+    def setText(self, text: str, short: str = "", symbol: str = ""):
+        """``short``: shown instead of ``text`` when that does not fit (elided in
+        turn); ``symbol``: shown alone when even ``short`` does not fit ("♪", not
+        "♪ lou…")."""
         self._full = text or ""
         self._short = short or ""
+        self._symbol = symbol or ""
         self.setToolTip(self._full)
         self._elide()
 
@@ -267,6 +271,8 @@ class _ElidedLabel(QLabel):
         text = self._full
         if self._short and fm.horizontalAdvance(text) > width:
             text = self._short
+            if self._symbol and fm.horizontalAdvance(text) > width:
+                text = self._symbol
         super().setText(fm.elidedText(text, Qt.ElideRight, width))
 
     def resizeEvent(self, ev):
@@ -274,17 +280,18 @@ class _ElidedLabel(QLabel):
         self._elide()
 
 
-def reason_text(reason, labels_of) -> tuple[str, str]:
-    """The line under a preview saying why it is on the page, and its short form
-    for a narrow cell (the tooltip keeps the long one)."""
+def reason_text(reason, labels_of) -> tuple[str, str, str]:
+    """The line under a preview saying why it is on the page, its short form for
+    a narrow cell, and the symbol alone for a narrower one (the tooltip keeps the
+    long one). A move's name is never cut to its symbol: the name is the point."""
     kind, ref = reason
     if kind == "like" and ref is not None:
         name, tag = labels_of(ref)
         move = (name + tag).strip()
-        return i18n.tr("like your ★ {move}", move=move), "★ " + move
+        return i18n.tr("like your ★ {move}", move=move), "★ " + move, ""
     if kind == "music":
-        return i18n.tr("fits this bar's loudness"), i18n.tr("♪ loudness")
-    return i18n.tr("something new"), i18n.tr("✦ new")
+        return i18n.tr("fits this bar's loudness"), i18n.tr("♪ loudness"), "♪"
+    return i18n.tr("something new"), i18n.tr("✦ new"), "✦"
 
 
 class CandidatePanel(QWidget):
