@@ -134,10 +134,14 @@ def test_panel_not_like_this_reason_line_and_focus(qtbot, demo_window):
     seg = cells[1].seg_id
     qtbot.mouseClick(cells[1].bad, Qt.LeftButton)
     assert m.bad_marks(2) == [seg] and cells[1].bad.isChecked()
+    assert "0 marked good" in win.panel.title.text()
     qtbot.mouseClick(cells[0].good, Qt.LeftButton)
+    assert "1 marked good" in win.panel.title.text()
     win.search()
     assert win.wait_idle(60)
     assert any(c.reason.text().startswith("like your ★") for c in cells if c.seg_id is not None)
+    # the search took the mark in: it still counts (the new page has no marks of its own yet)
+    assert "search 1  ·  1 marked good" in win.panel.title.text()
     win.undo_stack.undo()  # the search
     win.undo_stack.undo()  # the Good mark
     win.undo_stack.undo()  # Not like this

@@ -280,6 +280,14 @@ class _ElidedLabel(QLabel):
         self._elide()
 
 
+def _good_so_far(entry, page, marks) -> set[int]:
+    """The bar's Good moves: those its search has taken in (marked on earlier pages),
+    less the ones unmarked on this page, and this page's marks (a Search moves the
+    marks into the search: the count must not fall to 0 then)."""
+    taken = set(entry["session"].get("good", ())) if entry else set()
+    return (taken - (set(page) - set(marks))) | set(marks)
+
+
 def reason_text(reason, labels_of) -> tuple[str, str, str]:
     """The line under a preview saying why it is on the page, its short form for
     a narrow cell, and the symbol alone for a narrower one (the tooltip keeps the
@@ -425,7 +433,7 @@ class CandidatePanel(QWidget):
                 if sel is not None and sel[0] != sel[1]:
                     where = i18n.tr("Bars {first}–{last}", first=min(sel) + 1, last=max(sel) + 1)
                 text = (where + "  ·  " + (i18n.tr("first page") if k == 0 else i18n.tr("search {number}", number=k))
-                        + "  ·  " + i18n.tr("{count} marked good", count=len(marks)))
+                        + "  ·  " + i18n.tr("{count} marked good", count=len(_good_so_far(entry, page, marks))))
                 st = model.bar(bar)
                 if st.segment is not None:
                     how = i18n.tr("locked") if st.locked else (i18n.tr("generated") if st.origin == "generated" else i18n.tr("set"))
