@@ -40,7 +40,7 @@ import numpy as np
 
 from .features import JOINT_WEIGHTS
 from .messages import msg
-from .signal1d import gaussian_smooth, relative_minima
+from .signal1d import find_peaks, gaussian_smooth, relative_minima
 from .skeleton import CANONICAL_HEIGHT, Motion
 
 
@@ -204,11 +204,10 @@ def _envelope(speed: np.ndarray, fps: float) -> np.ndarray:
     t_env = np.arange(n_env) / ENV_RATE
     s = np.interp(t_env, t_src, speed)
     # Minima at least 0.1 s apart: faster than 600 "beats" per minute is jitter.
-    from scipy.signal import find_peaks  # here: scipy.signal takes a second to import, and a start needs none
-
-    idx, props = find_peaks(-s, prominence=0.02 * (np.median(s) + 1e-9), distance=max(1, int(0.1 * ENV_RATE)))
+    # (signal1d's find_peaks is scipy's, without importing scipy.signal: 1.5 s of a first start.)
+    idx, prominence = find_peaks(-s, min_prominence=0.02 * (np.median(s) + 1e-9), distance=max(1, int(0.1 * ENV_RATE)))
     env = np.zeros(n_env)
-    env[idx] = props["prominences"]
+    env[idx] = prominence
     return gaussian_filter1d(env, IMPULSE_SIGMA_S * ENV_RATE, mode="constant")
 
 
