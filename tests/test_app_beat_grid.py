@@ -188,3 +188,10 @@ def test_beat_lines_on_the_timeline_drag_a_beat(qtbot, model):
     qtbot.waitUntil(lambda: ed.lines.times[list(ed.lines.index).index(i)] == model.song.beats[i])  # redrawn
     stack.undo()
     assert model.song.beats[i] == pytest.approx(b[i])
+    # the whole song in 300 px: beats 2 px apart would be a grey comb, none of them graspable
+    tl.resize(300, 300)
+    tl.fit_song()
+    qtbot.waitUntil(lambda: len(ed.lines.index) == 0)
+    tl.resize(1200, 300)
+    tl.plot.getViewBox().setXRange(2.0, 10.0, padding=0)
+    qtbot.waitUntil(lambda: len(ed.lines.index) == len(visible))

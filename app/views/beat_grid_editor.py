@@ -27,6 +27,7 @@ from ..commands.beat_grid import try_grid_edit
 
 TAP_PAUSE_S = 2.0  # a pause this long ends a run of taps
 MAX_LINES = 400  # beat lines drawn at most (zoom in to drag beats of a long song)
+MIN_BEAT_PX = 6.0  # closer than this the lines are a grey comb over the waveform, and none can be grabbed
 BEAT_PEN = QColor(255, 255, 255, 90)
 
 
@@ -175,6 +176,7 @@ class BeatGridEditor(QObject):
             model.songChanged.connect(self._refresh_timer.start)
             model.gridRejected.connect(lambda *_: self._refresh_timer.start())
             timeline.plot.getViewBox().sigXRangeChanged.connect(lambda *_: self._refresh_timer.start())
+            timeline.plot.getViewBox().sigResized.connect(lambda *_: self._refresh_timer.start())  # lines per pixel
             self.refresh_lines()
 
     # ------------------------------------------------------------------ edits
@@ -245,8 +247,10 @@ class BeatGridEditor(QObject):
         if len(b):
             (x0, x1), _ = tl.plot.getViewBox().viewRange()
             idx = np.nonzero((b >= x0) & (b <= x1))[0]
-            if len(idx) > MAX_LINES:
-                idx = idx[:0]
+            px_per_s = tl.plot.getViewBox().width() / max(x1 - x0, 1e-9)
+            gap = float(np.median(np.diff(b))) if len(b) > 1 else 1.0
+            if len(idx) > MAX_LINES or gap * px_per_s < MIN_BEAT_PX:
+                idx = idx[:0]  # a comb too dense to see or to grab one line of: zoom in to drag a beat
         self.lines.set_beats(idx, b[idx])
 
     def _line_moved(self, beat: int, t: float) -> None:
