@@ -63,6 +63,17 @@ OCTAVE_TIE = 0.85  # second octave scoring above this fraction of the best: unce
 MIN_PERIODICITY = 0.06
 FULL_PERIODICITY = 0.3
 BEATS_PER_SEGMENT = 4
+# A calibration pose (:func:`_calibration_frames`): leading frames (within the first
+# 0.1 s) from which some joint moves faster than 5 body heights/s (8.5 m/s; dance
+# reaches 4-7 at its very fastest, 1-2 typically) and twice the take's median.
+CALIBRATION_SPEED = 5.0
+CALIBRATION_FACTOR = 2.0
+CALIBRATION_MAX_S = 0.1
+# The active part (:func:`_active_range`): from where the smoothed speed first rises
+# above ACTIVE_HIGH of the take's median (back to where it was still, below
+# STILL_LOW of it) to the same on the way out.
+ACTIVE_HIGH = 0.5
+STILL_LOW = 0.2
 # Where a take's bars start (:func:`_calm_downbeats`): the beat phase, of the four,
 # whose beats are calmest (least peak jerk within ±ACCENT_WINDOW_S, seen at
 # ACCENT_FPS), unless the first beat is within CALM_MARGIN of it. Segments are cut
@@ -120,21 +131,24 @@ class MotionTempo:
     shared_with: int = 1  # takes whose pooled periodicity gave this tempo (1 = this take alone)
 
 
-def _calibration_frames(pos: np.ndarray) -> int:
+def _calibration_frames(pos: np.ndarray, fps: float) -> int:
     """Number of leading frames that are a calibration pose (e.g. a T-pose frame 0).
 
-    Such a frame jumps to the dance pose in one frame: its per-frame
-    displacement is many times the take's typical one and large in absolute
-    terms (> 0.05 body heights). At most 5 frames are dropped.
+    Such frames jump to the dance pose faster than a body can move: some joint's
+    speed from one frame to the next is above ``CALIBRATION_SPEED`` body heights/s
+    and ``CALIBRATION_FACTOR`` times the take's median (the fastest joint's, frame
+    to frame). Only frames within the first ``CALIBRATION_MAX_S`` count. Both are
+    in seconds, not frames: the salsa takes blend from their T-pose over 1/30 s,
+    four frames at 120 fps but one at 30, and counting frames made the analysis of
+    one take start 17 ms later at 120 fps than at 30 (and its beats differ).
     """
     if pos.shape[0] < 10:
         return 0
-    disp = np.linalg.norm(np.diff(pos, axis=0), axis=-1).max(axis=1) / CANONICAL_HEIGHT  # (F-1,)
-    typical = np.median(disp) + 1e-9
+    speed = np.linalg.norm(np.diff(pos, axis=0), axis=-1).max(axis=1) * fps / CANONICAL_HEIGHT  # (F-1,)
+    limit = max(CALIBRATION_SPEED, CALIBRATION_FACTOR * float(np.median(speed)))
     skip = 0
-    for i in range(min(5, len(disp) - 1)):
-        if disp[i] > 0.05 and disp[i] > 8.0 * typical:
-            skip = i + 1
+    while (skip < len(speed) - 1 and skip / fps < CALIBRATION_MAX_S and speed[skip] > limit):
+        skip += 1
     return skip
 
 
@@ -176,18 +190,29 @@ def _joint_periodicity(speeds: np.ndarray, fps: float) -> np.ndarray:
 def _active_range(speed: np.ndarray, first: int, fps: float) -> tuple[int, int]:
     """Frames ``[start, stop)`` between leading and trailing stillness.
 
-    Still means the speed, smoothed over 0.1 s (capture jitter averages out),
-    stays below 20% of the take's median.
+    The speed is smoothed over 0.1 s (capture jitter averages out). The active
+    part runs from the first to the last frame at which it exceeds
+    ``ACTIVE_HIGH`` times the take's median (dancing), widened on each side to
+    where it falls to ``STILL_LOW`` of the median (still). Two thresholds, not
+    one: a take that ends (or starts) slowly hovers about a single threshold,
+    and whether a resampled copy crossed it a frame or two from the end decided
+    where the active part ended (61_04 at 30 fps lost its last half second and
+    two beats); a blip left at the start by a calibration pose was "moving".
     """
     s = speed[first:]
     if len(s) == 0:
         return first, first
     s = gaussian_filter1d(s, 0.1 * fps, mode="nearest")
-    thr = 0.2 * np.median(s)
-    moving = np.nonzero(s > thr)[0]
-    if len(moving) == 0:
+    med = np.median(s)
+    dancing = np.nonzero(s > ACTIVE_HIGH * med)[0]
+    if len(dancing) == 0:
         return first, len(speed)
-    return first + int(moving[0]), first + int(moving[-1]) + 1
+    still = np.nonzero(s <= STILL_LOW * med)[0]
+    before = still[still < dancing[0]]
+    after = still[still > dancing[-1]]
+    a = int(before[-1]) + 1 if len(before) else 0
+    b = int(after[0]) if len(after) else len(s)
+    return first + a, first + b
 
 
 def _envelope(speed: np.ndarray, fps: float) -> np.ndarray:
@@ -281,13 +306,16 @@ def _track_beats(env: np.ndarray, period: float) -> np.ndarray:
         if hi > lo:
             w = env[lo : hi + 1] * np.exp(-0.5 * ((np.arange(lo, hi + 1) - b) / (0.1 * period)) ** 2)
             j = int(np.argmax(w))
-            if w[j] > floor:
+            # Held only by a peak inside the window: a strongest value on the window's
+            # edge is the flank of a minimum outside it, and whether that flank cleared
+            # the floor turned on the resampling (60_06 snapped to one at 120 fps, not
+            # at 60, and its beats ran half a beat apart from there on).
+            if w[j] > floor and 0 < j < len(w) - 1:
                 found = True
                 b = float(lo + j)
-                if 0 < j < len(w) - 1:  # parabolic peak: beats finer than the envelope clock
-                    den = w[j - 1] - 2.0 * w[j] + w[j + 1]
-                    if den < 0:
-                        b += float(np.clip(0.5 * (w[j - 1] - w[j + 1]) / den, -0.5, 0.5))
+                den = w[j - 1] - 2.0 * w[j] + w[j + 1]  # parabolic peak: beats finer than the envelope clock
+                if den < 0:
+                    b += float(np.clip(0.5 * (w[j - 1] - w[j + 1]) / den, -0.5, 0.5))
         beats.append(b)
         held.append(found)
         b += period
@@ -359,7 +387,7 @@ def _analyse(pos: np.ndarray, fps: float) -> _Analysis:
     weight is 0 everywhere below).
     """
     F = pos.shape[0]
-    first = _calibration_frames(pos)
+    first = _calibration_frames(pos, fps)
     t0 = first / fps
     t_end = (F - 1) / fps
     n = int(np.floor((t_end - t0) * ANALYSIS_RATE + 1e-9)) + 1 if F > first else 0
@@ -376,15 +404,15 @@ def _analyse(pos: np.ndarray, fps: float) -> _Analysis:
 
 def _accent(pos: np.ndarray, fps: float) -> np.ndarray:
     """Peak jerk over all joints (m/s³) of positions ``(F, J, 3)`` at ``fps``, seen at
-    ``ACCENT_FPS`` (linearly resampled; frame k at time k / ACCENT_FPS): the measure
+    ``ACCENT_FPS`` (resampled, cubic; frame k at time k / ACCENT_FPS): the measure
     a dance's joins are judged by (``evaluate.join_figures``)."""
-    t = np.arange(int(np.floor((pos.shape[0] - 1) / fps * ACCENT_FPS)) + 1) / ACCENT_FPS
+    t = np.arange(int(np.floor((pos.shape[0] - 1) / fps * ACCENT_FPS + 1e-9)) + 1) / ACCENT_FPS
     if len(t) < 4:
         return np.zeros(len(t))
-    x = t * fps
-    i = np.minimum(x.astype(int), pos.shape[0] - 2)
-    w = (x - i)[:, None, None]
-    p = pos[i] * (1 - w) + pos[i + 1] * w
+    # Cubic, as the analysis clock: at 120, 60 or 30 fps the samples are the file's own
+    # frames, at 40 or 24 fps a linear blend of two frames had jerk of its own (the
+    # calm phase of 60_03 flipped at 40 fps).
+    p = _resample(pos, fps, t)
     jerk = np.linalg.norm(p[3:] - 3 * p[2:-1] + 3 * p[1:-2] - p[:-3], axis=-1).max(axis=1) * ACCENT_FPS ** 3
     return np.concatenate([[jerk[0], jerk[0]], jerk, [jerk[-1]]])  # frame f = k + 2 (as the evaluation)
 
@@ -526,6 +554,12 @@ def choose_level(scores: list, anchors=()) -> Optional[float]:
     value within ±``LEVEL_WINDOW`` of ``H``; candidate levels are every take's own
     best times the simple metrical ratios (½, ⅔, 1, 3⁄2, 2). The level with the
     largest total support wins; ties go to the one nearest the prior's centre.
+    **The other octave.** When the best level's double or half (the best-supported
+    candidate within ±``LEVEL_WINDOW`` of it) is supported within ``OCTAVE_TIE`` of
+    it, the group cannot tell the two apart any more than a take alone can, and
+    the prior decides as it does for a take: the one nearer its centre wins. (The
+    salsa takes support ~165 and ~84 BPM within 6-7 %: which of the two came out
+    on top turned on the first second of stillness being analysed or not.)
     ``anchors``: tempi (BPM) of takes of the style already decided (e.g. in the
     library); each supports the levels within the window around it fully.
     """
@@ -540,7 +574,16 @@ def choose_level(scores: list, anchors=()) -> Optional[float]:
         near = sum(1.0 for a in anchors if abs(np.log(a / h)) <= np.log(1 + LEVEL_WINDOW))
         return near + sum(float(n[_best_near(n, h, LEVEL_WINDOW)]) for n in norm)
 
-    return max(cands, key=lambda h: (round(support(h), 6), -abs(np.log(h / PRIOR_CENTER_BPM))))
+    sup = {h: round(support(h), 6) for h in cands}
+    centre = lambda h: -abs(np.log(h / PRIOR_CENTER_BPM))  # noqa: E731
+    best = max(cands, key=lambda h: (sup[h], centre(h)))
+    for k in (0.5, 2.0):
+        octave = [h for h in cands if abs(np.log(h / (k * best))) <= np.log(1 + LEVEL_WINDOW)]
+        if octave:
+            other = max(octave, key=lambda h: (sup[h], centre(h)))
+            if sup[other] >= OCTAVE_TIE * sup[best] and centre(other) > centre(best):
+                return other
+    return best
 
 
 def estimate_tempi(

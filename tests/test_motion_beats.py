@@ -322,3 +322,107 @@ def test_bars_start_on_a_calm_beat_at_every_rate(phase):
         assert len(cuts) == len(starts[0])
     np.testing.assert_allclose(starts[1], starts[0], atol=1 / 30)
     np.testing.assert_allclose(starts[2], starts[0], atol=1 / 30)
+
+
+# ------------------------------------------- the ends of a take at any frame rate
+def captured_take(bpm=165.0, *, seconds=16.0, fps=120.0, lead=1.0, offset=0.0, seed=0):
+    """A take as the salsa captures come: the T-pose blends into the first pose over
+    1/30 s (four frames at 120 fps, one at 30), the dancer stands for ``lead`` seconds,
+    dances (arms on every beat, knees every other), and slows to a fifth of the
+    movement over the last 1.5 s. ``offset`` shifts this dancer's timing."""
+    rng = np.random.default_rng(seed)
+    F = int(round(seconds * fps))
+    t = np.arange(F) / fps
+    amp = np.clip((t - lead) / 0.3, 0.0, 1.0)
+    amp *= np.where(t > seconds - 1.5, 0.22 + 0.78 * np.clip((seconds - t) / 0.4, 0.0, 1.0), 1.0)
+    phase = np.pi * bpm / 60.0 * (t - offset)
+    knee = 0.2 * amp * (1.0 - np.cos(phase / 2.0))
+    rot = _swing_and_bend(F, 0.6 * amp * np.cos(phase) + 0.6, knee)
+    rot[:, 0] = quat.from_yaw(0.2 * t)
+    rot = quat.normalize(rot + rng.normal(0.0, 0.0005, rot.shape))
+    root = np.zeros((F, 3))
+    root[:, 1] = CANONICAL_HIP_HEIGHT - 0.05 * knee
+    n = int(round(fps / 30.0))
+    for i in range(n):  # the calibration blend
+        w = i / n
+        rot[i] = quat.normalize((1.0 - w) * quat.IDENTITY + w * rot[n])
+        root[i] = (1.0 - w) * np.array([0.0, CANONICAL_HIP_HEIGHT + 0.1, 0.0]) + w * root[n]
+    return Motion(skeleton=CANONICAL, root_pos=root, local_rot=rot, fps=fps)
+
+
+@pytest.mark.parametrize("seed", [0, 3, 5, 6])
+def test_captured_pair_is_cut_alike_at_120_60_and_30_fps(seed):
+    """Two dancers of one routine, each a captured take with a calibration blend, a
+    still lead-in and a slow ending, imported together at 120, 60 and 30 fps: the same
+    cuts at every rate (within a 30 fps frame), none in the still lead-in. Before issue
+    15's last fix the blend was counted in frames (two skipped at 120 fps, none at 30),
+    what it left made the lead-in "moving", and beats tracked in that stillness moved
+    the cuts by up to 67 ms between rates (the salsa takes' segment counts changed)."""
+    pair = [captured_take(seed=seed), captured_take(seed=seed + 100, offset=0.02)]
+    starts = []
+    for step in (1, 2, 4):
+        tempi = estimate_tempi([decimate(m, step) for m in pair])
+        starts.append([np.array([a for a, _, _ in cut_segments(t)]) / t.fps for t in tempi])
+    for k in range(2):
+        counts = [len(s[k]) for s in starts]
+        assert len(set(counts)) == 1 and counts[0] >= 6, counts
+        assert starts[0][k][0] > 1.0  # after the lead-in
+        for s in starts[1:]:
+            np.testing.assert_allclose(s[k], starts[0][k], atol=1 / 30)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_slow_ending_ends_the_active_part_where_the_dance_stops(seed):
+    """A take that slows to about the stillness level for its last half second (61_04
+    does): the active part ends where the dance does, whatever the jitter, not at the
+    last jitter crossing of one threshold (that moved by half a second between 30 and
+    120 fps and dropped two beats)."""
+    from engine.motion_beats import STILL_LOW, _active_range
+
+    fps = 120.0
+    rng = np.random.default_rng(seed)
+    dance = 1.0 + 0.8 * np.abs(np.sin(np.pi * 2.75 * np.arange(int(12 * fps)) / fps))  # median about 1.5
+    level = STILL_LOW * np.median(dance)
+    tail = level * (1.0 + 0.08 * rng.standard_normal(int(0.5 * fps)))
+    speed = np.concatenate([dance, np.full(int(0.2 * fps), 0.5 * level), tail])
+    start, stop = _active_range(speed, 0, fps)
+    assert start == 0
+    assert abs(stop / fps - 12.0) < 0.2, stop / fps
+
+
+def test_group_level_octave_near_tie_goes_to_the_prior():
+    """Takes of one style that support a level and its double within 15 % (as the
+    salsa takes do, 84 against 165 BPM within 6 %): the prior decides, as it does for
+    one take, rather than whichever of the two came out a few percent ahead."""
+    from engine.motion_beats import _BPM_GRID, choose_level
+
+    def score(*peaks):
+        return sum(h * np.exp(-0.5 * (np.log(_BPM_GRID / b) / 0.01) ** 2) for b, h in peaks)
+
+    near_tie = [score((84.0, 1.0), (168.0, 0.9)), score((84.0, 1.0), (168.0, 0.95)), score((168.0, 1.0), (84.0, 0.92))]
+    assert choose_level(near_tie) == pytest.approx(168.0, rel=0.01)
+    clear = [score((84.0, 1.0), (168.0, 0.5)), score((84.0, 1.0), (168.0, 0.6)), score((84.0, 1.0))]
+    assert choose_level(clear) == pytest.approx(84.0, rel=0.01)  # a clear winner keeps its level
+
+
+@pytest.mark.realdata
+def test_every_shared_take_imported_together_cuts_alike_at_120_60_30_fps(motions_dir):
+    """Every shared take decimated to 60 and 30 fps and imported together, as the
+    library does (one ``estimate_tempi``, styles by folder): each take gets the same
+    segment count at every rate (issue 15: 60_01 11/11/12, 60_06 and 61_04 10/10/9)."""
+    from engine.library import find_bvh_files
+
+    files, _ = find_bvh_files([motions_dir])
+    takes = [_canonical(p) for p in files]
+    styles = [str(p.parent) for p in files]
+    counts = {}
+    for step in (1, 2, 4):
+        # the 120 fps takes at 120, 60 and 30 fps; the 30 fps one (Bandai Namco) as it is
+        tempi = estimate_tempi([decimate(m, max(1, round(m.fps / (120 / step)))) for m in takes],
+                               sources=[p.stem for p in files], styles=styles)
+        for p, t in zip(files, tempi):
+            counts.setdefault(p.stem, []).append(len(cut_segments(t)))
+    print(counts)
+    assert sum(1 for p in files if p.stem[:3] in ("60_", "61_")) == 14
+    differ = {k: v for k, v in counts.items() if len(set(v)) > 1}
+    assert not differ, differ
