@@ -5,7 +5,8 @@
 ``--tempo``: every take's motion tempo (BPM, confidence) alone, then as an import
 decides it (``estimate_tempi``, the takes of a folder together), the lead/follow salsa
 pairs (60_k vs 61_k) and the two exports of 05_20 (disagreement in %, as imported),
-and the segment count of 94_01 and 05_20-mb decimated to 60 and 30 fps.
+and every take's segment count decimated to 120, 60 and 30 fps, alone and imported
+all together (the 30 fps Bandai Namco take stays at 30).
 
 ``--dance``: a library of every take under ``$FURITSUKE_DATA/motions`` (built once
 per engine revision into ``$TMPDIR/furitsuke-bench-timing/``), a generated dance for
@@ -87,12 +88,35 @@ def bench_tempo(files):
     salsa = [takes[k][1].bpm for k in takes if k.startswith(("60_", "61_"))]
     if salsa:
         print(f"salsa BPMs: min {min(salsa):.1f} max {max(salsa):.1f} (one metrical level: max/min < 1.5)")
-    for name in ("94_01", "05_20-mb"):
-        if name in takes:
-            m = takes[name][0]
-            counts = [len(cut_segments(estimate_tempo(decimate(m, s)))) for s in (1, 2, 4)]
-            bpms = [estimate_tempo(decimate(m, s)).bpm for s in (1, 2, 4)]
-            print(f"resample {name}: segments at 120/60/30 fps {counts}, BPM {[round(b, 1) for b in bpms]}")
+    bench_rates(files, {n: takes[n][0] for n in takes}, estimate_tempi)
+
+
+def at_rate(motion: Motion, fps: float) -> Motion:
+    """``motion`` decimated to ``fps`` (every k-th frame); a take slower than that as it is."""
+    return decimate(motion, max(1, int(round(motion.fps / fps))))
+
+
+def bench_rates(files, motions, estimate_tempi, rates=(120.0, 60.0, 30.0)):
+    """Segment count of every take at each rate, alone (``estimate_tempo``) and as an
+    import of all of them together decides it (``estimate_tempi``, styles by folder)."""
+    names = [p.stem for p in files]
+    styles = [str(p.parent) for p in files]
+    alone = {n: [len(cut_segments(estimate_tempo(at_rate(motions[n], r)))) for r in rates] for n in names}
+    imported = {n: [] for n in names}
+    if estimate_tempi is not None:
+        for r in rates:
+            for n, t in zip(names, estimate_tempi([at_rate(motions[n], r) for n in names], sources=names,
+                                                  styles=styles)):
+                imported[n].append(len(cut_segments(t)))
+    label = "/".join(f"{r:g}" for r in rates)
+    differ = []
+    for n in names:
+        flag = "" if len(set(alone[n])) == 1 and len(set(imported[n])) <= 1 else "  DIFFERS"
+        if flag:
+            differ.append(n)
+        print(f"resample {n:36s} segments at {label} fps: alone {alone[n]}  imported {imported[n]}{flag}")
+    print(f"resample: {len(names) - len(differ)} of {len(names)} takes cut alike at {label} fps"
+          f"{'; differ: ' + ', '.join(differ) if differ else ''}", flush=True)
 
 
 def build_library(files, cache: Path) -> Path:
