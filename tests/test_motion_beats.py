@@ -357,7 +357,7 @@ def test_captured_pair_is_cut_alike_at_120_60_and_30_fps(seed):
     cuts at every rate (within a 30 fps frame), none in the still lead-in. Before issue
     15's last fix the blend was counted in frames (two skipped at 120 fps, none at 30),
     what it left made the lead-in "moving", and beats tracked in that stillness moved
-    the cuts by up to 67 ms between rates (the salsa takes' segment counts changed)."""
+    the cuts by up to 58 ms between rates (the salsa takes' segment counts changed)."""
     pair = [captured_take(seed=seed), captured_take(seed=seed + 100, offset=0.02)]
     starts = []
     for step in (1, 2, 4):
