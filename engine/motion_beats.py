@@ -153,7 +153,7 @@ def _calibration_frames(pos: np.ndarray, fps: float) -> int:
     speed = np.linalg.norm(np.diff(pos, axis=0), axis=-1).max(axis=1) * fps / CANONICAL_HEIGHT  # (F-1,)
     limit = max(CALIBRATION_SPEED, CALIBRATION_FACTOR * float(np.median(speed)))
     skip = 0
-    while (skip < len(speed) - 1 and skip / fps < CALIBRATION_MAX_S and speed[skip] > limit):
+    while skip < len(speed) - 1 and skip / fps < CALIBRATION_MAX_S and speed[skip] > limit:
         skip += 1
     return skip
 
@@ -583,13 +583,16 @@ def choose_level(scores: list, anchors=()) -> Optional[float]:
         return near + sum(float(n[_best_near(n, h, LEVEL_WINDOW)]) for n in norm)
 
     sup = {h: round(support(h), 6) for h in cands}
-    centre = lambda h: -abs(np.log(h / PRIOR_CENTER_BPM))  # noqa: E731
-    best = max(cands, key=lambda h: (sup[h], centre(h)))
+
+    def rank(h):  # more support first; on a tie, nearer the prior's centre
+        return sup[h], -abs(np.log(h / PRIOR_CENTER_BPM))
+
+    best = max(cands, key=rank)
     for k in (0.5, 2.0):
         octave = [h for h in cands if abs(np.log(h / (k * best))) <= np.log(1 + LEVEL_WINDOW)]
         if octave:
-            other = max(octave, key=lambda h: (sup[h], centre(h)))
-            if sup[other] >= OCTAVE_TIE * sup[best] and centre(other) > centre(best):
+            other = max(octave, key=rank)
+            if sup[other] >= OCTAVE_TIE * sup[best] and rank(other)[1] > rank(best)[1]:
                 return other
     return best
 
