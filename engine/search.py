@@ -73,7 +73,7 @@ from dataclasses import dataclass
 from .messages import msg
 from .errors import InputError
 from . import guided
-from .similarity import DEFAULT_MEASURE, MEASURES, similarity_matrix, similarity_rows
+from .similarity import DEFAULT_MEASURE, MEASURES, similarity_matrix, similarity_rows, warm
 
 TAU_DECAY = 19.0 / 20.0
 FORMAT = "furitsuke-search-session"
@@ -198,6 +198,7 @@ class SearchSession:
         self._evidence = np.zeros(N, dtype=np.float32)  # guided pages: V, the sum of every press's comparison
         self._available = np.ones(N, dtype=bool)
         self._pending = np.zeros(0, dtype=np.int64)  # rows of S_n not yet folded into _min_d
+        warm(N, measure)  # the first page does not need the compiled kernel; the first press may
         if len(exclude):
             rows = self.rows_of(exclude)
             self._available[rows] = False

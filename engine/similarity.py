@@ -63,6 +63,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import moves_kernel
+
 DEFAULT_K = 6
 
 # An eigenvalue below this fraction of the largest is numerical noise (the
@@ -165,9 +167,41 @@ def mirror_trajectory(traj, mirror_link) -> np.ndarray:
     return np.ascontiguousarray(blocks.reshape(n, TRAJ_DIM), dtype=np.float32)
 
 
+# Libraries at least this large compute "moves" with the compiled kernel
+# (engine.moves_kernel) when numba is there; smaller ones, or without numba,
+# with numpy. The numbers agree to float32 rounding; the choice depends only on
+# the library's size, so a session and its replay always take the same path.
+KERNEL_ROWS = 4096
+
+
+def warm(n_rows: int, measure: str) -> None:
+    """Get ready for searches over ``n_rows`` segments: when they will use the
+    compiled kernel, start importing and compiling it on a background thread
+    (``SearchSession`` calls this; its first page does not need the kernel)."""
+    if measure == "moves" and n_rows >= KERNEL_ROWS:
+        moves_kernel.warm()
+
+
 def _moves(T, Q) -> np.ndarray:
     """"moves" Sim of every row of ``T (n, TRAJ_DIM)`` against every row of ``Q (R, TRAJ_DIM)``:
-    ``(n, R) float32`` in (0, 1].
+    ``(n, R) float32`` in (0, 1]."""
+    if len(T) >= KERNEL_ROWS and len(Q) and moves_kernel.available():
+        c = moves_kernel.cosines(T, Q)
+        _sim_of_cosine(c, c)
+        return c
+    return _moves_numpy(T, Q)
+
+
+def _sim_of_cosine(c, out) -> None:
+    """``out = exp(−(1 − min(c, 1)) / MOVES_SIGMA)``, in place when ``out is c``."""
+    np.minimum(c, 1.0, out=c)
+    c -= 1.0
+    c *= 1.0 / MOVES_SIGMA
+    np.exp(c, out=out)
+
+
+def _moves_numpy(T, Q) -> np.ndarray:
+    """:func:`_moves` with numpy and BLAS.
 
     A shift by ``s`` turns harmonic ``h`` of the query by the angle
     ``θ = 2π h s / T``, so ``⟨t, shift_s q⟩ = dc + Σ_h (A_h cos θ + B_h sin θ)``
@@ -203,10 +237,7 @@ def _moves(T, Q) -> np.ndarray:
         # over its last, short axis).
         c = (_SHIFT_TRIG_T @ AB.reshape(2 * H, m * R)).max(axis=0).reshape(m, R)  # (S, m·R) -> (m, R)
         c += t[:, :P] @ QdcT
-        np.minimum(c, 1.0, out=c)
-        c -= 1.0
-        c *= 1.0 / MOVES_SIGMA
-        np.exp(c, out=out[a:b])
+        _sim_of_cosine(c, out[a:b])
     return out
 
 

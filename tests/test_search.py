@@ -707,3 +707,31 @@ def test_figure4_on_the_real_motions(motions_dir, tmp_path):
         out = simulate_figure4(lib, bars, sessions=60, searches=4, seed=3)
     curve = [e["mean_dissimilarity"] for e in out["searches"]]
     assert curve[3] < curve[0]
+
+
+_kernel = pytest.mark.skipif(not simmod.moves_kernel.available(), reason="numba cannot compile the moves kernel here")
+
+
+@_kernel
+@pytest.mark.parametrize("R", [1, 6, 7, 13])
+def test_compiled_moves_kernel_gives_the_numpy_numbers(R):
+    """The kernel large libraries use (engine.moves_kernel) against the numpy
+    path, on moves near each other and far apart, for fewer and more queries
+    than its group of six."""
+    lib = synthetic_library(500, seed=R, clusters=8)
+    T = lib.features.traj
+    Q = T[np.random.default_rng(R).choice(len(T), R, replace=False)]
+    got = simmod.moves_kernel.cosines(T, Q)
+    c = np.log(simmod._moves_numpy(T, Q)) * simmod.MOVES_SIGMA + 1.0  # back from Sim to the cosine
+    assert got.shape == (500, R)
+    np.testing.assert_allclose(np.minimum(got, 1.0), c, atol=2e-6)
+    assert np.all(np.minimum(got, 1.0).max(axis=0) > 0.999)  # each query against itself
+
+
+@_kernel
+@pytest.mark.parametrize("measure,focus", [("moves", "quick"), ("moves", "paper")])
+def test_every_press_equals_brute_force_through_the_compiled_kernel(measure, focus, monkeypatch):
+    """The brute-force comparison above with every "moves" Sim of the session
+    computed by the compiled kernel (as on a library of KERNEL_ROWS or more)."""
+    monkeypatch.setattr(simmod, "KERNEL_ROWS", 0)
+    test_every_press_equals_brute_force_with_unmarks_and_bad_marks(200, measure, focus)

@@ -1,0 +1,173 @@
+"""The "moves" cosine of many library rows against a few queries, compiled (numba).
+
+``engine.similarity`` defines the measure; this module only computes its
+inner part faster for large libraries: for every row ``t`` of the library and
+every query ``q`` (both ``TRAJ_DIM = 432`` float32: the mean pose, then real
+and imaginary parts of four harmonics, 48 numbers each),
+
+    c(t, q) = max_s  dc + Σ_h (A_h cos θ_hs + B_h sin θ_hs)
+
+over the nine shifts ``s`` of ``similarity._SHIFTS``, with ``dc = ⟨t_0, q_0⟩``,
+``A_h = ⟨t_h^re, q_h^re⟩ + ⟨t_h^im, q_h^im⟩``, ``B_h = ⟨t_h^im, q_h^re⟩ −
+⟨t_h^re, q_h^im⟩``: the same numbers as ``similarity._moves_numpy`` before its
+``exp`` (to float32 rounding; ``tests/test_similarity.py`` compares them).
+
+*Why a kernel:* numpy does this as skinny matrix products (six queries
+against 100,000 rows), where OpenBLAS runs at a fraction of its speed and the
+shifts need temporaries larger than the library's block. Here each library
+row is read once, for six queries at a time (their 12 running sums per
+harmonic stay in registers), and the nine shifts are folded as five: shifts
+``±s`` share their cosine part and differ in the sign of their sine part, so
+``max(c_s, c_−s) = P_s + |M_s|``.
+
+*When:* numba is a dependency of librosa, so it is always installed, but
+importing it costs about 0.4 s and a first compile about 3 s (cached after
+that, in ``__pycache__`` or numba's user cache). ``engine.similarity`` uses
+the kernel only for large libraries, and :func:`warm` lets a caller start the
+import and compile on a background thread before the first search press.
+"""
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+GROUP = 6  # queries per pass over the library: a page of six
+
+_lock = threading.Lock()
+_kernel = None
+_failed = False
+_warming: threading.Thread | None = None
+
+
+def available() -> bool:
+    """Whether the compiled kernel can be used (importing and compiling it if needed)."""
+    return _get() is not None
+
+
+def warm() -> None:
+    """Import numba and compile (or load from the cache) the kernel on a daemon
+    thread, so that the first large search press does not wait for it. Calls
+    after the first do nothing."""
+    global _warming
+    with _lock:
+        if _kernel is not None or _failed or _warming is not None:
+            return
+        _warming = threading.Thread(target=_get, name="moves-kernel-warm", daemon=True)
+        _warming.start()
+
+
+def _get():
+    global _kernel, _failed
+    with _lock:
+        if _kernel is None and not _failed:
+            try:
+                _kernel = _compile()
+            except Exception:  # noqa: BLE001 - no numba, or it cannot compile here: numpy does the work
+                _failed = True
+        return _kernel
+
+
+def _compile():
+    from numba import njit
+
+    kernel = njit(fastmath=True, nogil=True, boundscheck=False, cache=True)(_cosines_group)
+    t = np.zeros((1, 432), np.float32)
+    kernel(t, np.zeros((GROUP, 432), np.float32), _trig_folded(), np.zeros((1, GROUP), np.float32))
+    return kernel
+
+
+_TRIG = []
+
+
+def _trig_folded() -> np.ndarray:
+    """``(8, 5) float32``: cos θ_hs (rows 0–3) and sin θ_hs (rows 4–7) for the
+    non-negative shifts 0, ⅛, … ½ beat."""
+    from .similarity import _HARM, _SHIFTS, TRAJ_SAMPLES
+
+    if not _TRIG:
+        shifts = _SHIFTS[_SHIFTS >= 0]
+        ang = 2 * np.pi * np.outer(_HARM, shifts) / TRAJ_SAMPLES
+        _TRIG.append(np.ascontiguousarray(np.concatenate([np.cos(ang), np.sin(ang)]), dtype=np.float32))
+    return _TRIG[0]
+
+
+def cosines(T, Q) -> np.ndarray:
+    """``c`` of every row of ``T (n, 432)`` against every row of ``Q (R, 432)``:
+    ``(n, R) float32``, not yet clipped. The kernel must be :func:`available`."""
+    kernel = _get()
+    T = np.ascontiguousarray(T, dtype=np.float32)
+    Q = np.asarray(Q, dtype=np.float32)
+    n, R = len(T), len(Q)
+    trig = _trig_folded()
+    out = np.empty((n, R), dtype=np.float32)
+    for a in range(0, R, GROUP):
+        q = np.zeros((GROUP, Q.shape[1]), dtype=np.float32)  # a short last group is padded with zeros
+        q[:min(GROUP, R - a)] = Q[a:a + GROUP]
+        part = np.empty((n, GROUP), dtype=np.float32)
+        kernel(T, q, trig, part)
+        out[:, a:a + GROUP] = part[:, :min(GROUP, R - a)]
+    return out
+
+
+def _cosines_group(T, Q, trig, out):
+    """``out (n, 6)``: ``c`` of each row of ``T`` against the six rows of ``Q``.
+
+    Written out per query so that the twelve sums of a harmonic are plain
+    locals (registers) and the loop over the 48 components vectorises."""
+    n = T.shape[0]
+    S = trig.shape[1]
+    acc = np.zeros((9, 8), np.float32)  # dc, A_1..4, B_1..4 per query (lanes 6, 7 unused)
+    best = np.zeros(8, np.float32)
+    for i in range(n):
+        d0 = d1 = d2 = d3 = d4 = d5 = np.float32(0.0)
+        for k in range(48):
+            x = T[i, k]
+            d0 += x * Q[0, k]
+            d1 += x * Q[1, k]
+            d2 += x * Q[2, k]
+            d3 += x * Q[3, k]
+            d4 += x * Q[4, k]
+            d5 += x * Q[5, k]
+        acc[0, 0], acc[0, 1], acc[0, 2], acc[0, 3], acc[0, 4], acc[0, 5] = d0, d1, d2, d3, d4, d5
+        for h in range(4):
+            b = 48 + 96 * h
+            a0 = a1 = a2 = a3 = a4 = a5 = np.float32(0.0)
+            c0 = c1 = c2 = c3 = c4 = c5 = np.float32(0.0)
+            for k in range(48):
+                re = T[i, b + k]
+                im = T[i, b + 48 + k]
+                qr, qi = Q[0, b + k], Q[0, b + 48 + k]
+                a0 += re * qr + im * qi
+                c0 += im * qr - re * qi
+                qr, qi = Q[1, b + k], Q[1, b + 48 + k]
+                a1 += re * qr + im * qi
+                c1 += im * qr - re * qi
+                qr, qi = Q[2, b + k], Q[2, b + 48 + k]
+                a2 += re * qr + im * qi
+                c2 += im * qr - re * qi
+                qr, qi = Q[3, b + k], Q[3, b + 48 + k]
+                a3 += re * qr + im * qi
+                c3 += im * qr - re * qi
+                qr, qi = Q[4, b + k], Q[4, b + 48 + k]
+                a4 += re * qr + im * qi
+                c4 += im * qr - re * qi
+                qr, qi = Q[5, b + k], Q[5, b + 48 + k]
+                a5 += re * qr + im * qi
+                c5 += im * qr - re * qi
+            acc[1 + h, 0], acc[1 + h, 1], acc[1 + h, 2], acc[1 + h, 3], acc[1 + h, 4], acc[1 + h, 5] = (
+                a0, a1, a2, a3, a4, a5)
+            acc[5 + h, 0], acc[5 + h, 1], acc[5 + h, 2], acc[5 + h, 3], acc[5 + h, 4], acc[5 + h, 5] = (
+                c0, c1, c2, c3, c4, c5)
+        # Shift 0, then ±s together: P_s + |M_s|. Vectorised over the (padded) queries.
+        for r in range(8):
+            best[r] = acc[0, r] + acc[1, r] + acc[2, r] + acc[3, r] + acc[4, r]
+        for s in range(1, S):
+            k1, k2, k3, k4 = trig[0, s], trig[1, s], trig[2, s], trig[3, s]
+            s1, s2, s3, s4 = trig[4, s], trig[5, s], trig[6, s], trig[7, s]
+            for r in range(8):
+                p = acc[0, r] + acc[1, r] * k1 + acc[2, r] * k2 + acc[3, r] * k3 + acc[4, r] * k4
+                m = acc[5, r] * s1 + acc[6, r] * s2 + acc[7, r] * s3 + acc[8, r] * s4
+                best[r] = max(best[r], p + abs(m))
+        for r in range(6):
+            out[i, r] = best[r]
