@@ -85,17 +85,24 @@ def choice_evidence(sims_all, sims_kept, beta: float, none_option: bool = False)
     b = sims_kept.shape[1]
     if (b == 0 and not none_option) or (a == b and not none_option) or a == 0:
         return np.zeros(n, dtype=np.float32)
-    beta = float(beta)
-    lse = lambda s: _logsumexp(beta * np.asarray(s, dtype=np.float64), none_option)  # noqa: E731
+    # The exponentials in float32, like Sim itself (β·Sim lies in [0, β]: nothing
+    # over- or underflows), their sums and logs in float64: the evidence is a
+    # difference of two nearly equal logs when the choice was the expected one.
+    beta = np.float32(beta)
+    lse = lambda s: _logsumexp(beta * np.asarray(s, dtype=np.float32), none_option)  # noqa: E731
     return np.maximum(lse(sims_all) - lse(sims_kept), 0.0).astype(np.float32)
 
 
 def _logsumexp(x, none_option: bool) -> np.ndarray:
-    """Row-wise ``log(Σ e^x [+ e^0])``, shifted by the row's maximum for range."""
-    top = x.max(axis=1) if x.shape[1] else np.zeros(len(x))
+    """Row-wise ``log(Σ e^x [+ e^0])`` of ``x (N, a) float32`` as float64, shifted
+    by the row's maximum for range."""
+    if x.shape[1] == 1 and not none_option:
+        return x[:, 0].astype(np.float64)  # what the sum below gives for one term (x + log 1)
+    top = x.max(axis=1) if x.shape[1] else np.zeros(len(x), dtype=x.dtype)
     if none_option:
         top = np.maximum(top, 0.0)
-    total = np.exp(x - top[:, None]).sum(axis=1)
+    total = np.exp(x - top[:, None]).sum(axis=1, dtype=np.float64)
+    top = top.astype(np.float64)
     if none_option:
         total += np.exp(-top)
     return top + np.log(total)

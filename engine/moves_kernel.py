@@ -9,8 +9,9 @@ and imaginary parts of four harmonics, 48 numbers each),
 
 over the nine shifts ``s`` of ``similarity._SHIFTS``, with ``dc = ⟨t_0, q_0⟩``,
 ``A_h = ⟨t_h^re, q_h^re⟩ + ⟨t_h^im, q_h^im⟩``, ``B_h = ⟨t_h^im, q_h^re⟩ −
-⟨t_h^re, q_h^im⟩``: the same numbers as ``similarity._moves_numpy`` before its
-``exp`` (to float32 rounding; ``tests/test_similarity.py`` compares them).
+⟨t_h^re, q_h^im⟩``, returned as ``log Sim = (min(c, 1) − 1) / σ``: the same
+numbers as ``similarity._moves_numpy`` before its ``exp`` (to float32
+rounding; ``tests/test_search.py`` compares them).
 
 *Why a kernel:* numpy does this as skinny matrix products (six queries
 against 100,000 rows), where OpenBLAS runs at a fraction of its speed and the
@@ -71,9 +72,10 @@ def _get():
 def _compile():
     from numba import njit
 
-    kernel = njit(fastmath=True, nogil=True, boundscheck=False, cache=True)(_cosines_group)
+    kernel = njit(fastmath=True, nogil=True, boundscheck=False, cache=True)(_log_sims_group)
     t = np.zeros((1, 432), np.float32)
-    kernel(t, np.zeros((GROUP, 432), np.float32), _trig_folded(), np.zeros((1, GROUP), np.float32))
+    kernel(t, np.zeros((GROUP, 432), np.float32), _trig_folded(), np.float32(1.0), 0,
+           np.zeros((GROUP, 1), np.float32))
     return kernel
 
 
@@ -92,26 +94,39 @@ def _trig_folded() -> np.ndarray:
     return _TRIG[0]
 
 
-def cosines(T, Q) -> np.ndarray:
-    """``c`` of every row of ``T (n, 432)`` against every row of ``Q (R, 432)``:
-    ``(n, R) float32``, not yet clipped. The kernel must be :func:`available`."""
+def log_sims(T, Q, sigma: float, symmetric: bool = False) -> np.ndarray:
+    """``(min(c, 1) − 1) / sigma`` of every row of ``T (n, 432)`` against every
+    row of ``Q (R, 432)`` (the log of "moves" Sim): ``(n, R) float32``, stored
+    column by column (Fortran order, so that a column is contiguous).
+    ``symmetric``: ``Q`` is ``T`` (a sample against itself), so only half the
+    pairs are computed and the rest mirrored. The kernel must be :func:`available`."""
     kernel = _get()
     T = np.ascontiguousarray(T, dtype=np.float32)
-    Q = np.asarray(Q, dtype=np.float32)
+    Q = T if symmetric else np.asarray(Q, dtype=np.float32)
     n, R = len(T), len(Q)
     trig = _trig_folded()
-    out = np.empty((n, R), dtype=np.float32)
+    inv_sigma = np.float32(1.0 / sigma)
+    out = np.empty((R, n), dtype=np.float32)
+    part = out if R == GROUP else np.empty((GROUP, n), dtype=np.float32)
     for a in range(0, R, GROUP):
         q = np.zeros((GROUP, Q.shape[1]), dtype=np.float32)  # a short last group is padded with zeros
-        q[:min(GROUP, R - a)] = Q[a:a + GROUP]
-        part = np.empty((n, GROUP), dtype=np.float32)
-        kernel(T, q, trig, part)
-        out[:, a:a + GROUP] = part[:, :min(GROUP, R - a)]
-    return out
+        m = min(GROUP, R - a)
+        q[:m] = Q[a:a + m]
+        row0 = a if symmetric else 0  # rows before a: mirrored from earlier groups below
+        kernel(T, q, trig, inv_sigma, row0, part)
+        if part is not out:
+            out[a:a + m, row0:] = part[:m, row0:]
+    if symmetric:
+        # out[q, i] was computed for every i from q's group on; one value per pair
+        # is kept (i >= q), so that the matrix is exactly symmetric.
+        below = np.arange(n)[None, :] < np.arange(R)[:, None]
+        out[below] = out.T[below]
+    return out.T
 
 
-def _cosines_group(T, Q, trig, out):
-    """``out (n, 6)``: ``c`` of each row of ``T`` against the six rows of ``Q``.
+def _log_sims_group(T, Q, trig, inv_sigma, row0, out):
+    """``out (6, n)``: ``(min(c, 1) − 1) · inv_sigma`` of each row of ``T`` from
+    ``row0`` on against the six rows of ``Q`` (``out[:, :row0]`` is left as it is).
 
     Written out per query so that the twelve sums of a harmonic are plain
     locals (registers) and the loop over the 48 components vectorises."""
@@ -119,7 +134,7 @@ def _cosines_group(T, Q, trig, out):
     S = trig.shape[1]
     acc = np.zeros((9, 8), np.float32)  # dc, A_1..4, B_1..4 per query (lanes 6, 7 unused)
     best = np.zeros(8, np.float32)
-    for i in range(n):
+    for i in range(row0, n):
         d0 = d1 = d2 = d3 = d4 = d5 = np.float32(0.0)
         for k in range(48):
             x = T[i, k]
@@ -170,4 +185,4 @@ def _cosines_group(T, Q, trig, out):
                 m = acc[5, r] * s1 + acc[6, r] * s2 + acc[7, r] * s3 + acc[8, r] * s4
                 best[r] = max(best[r], p + abs(m))
         for r in range(6):
-            out[i, r] = best[r]
+            out[r, i] = (min(best[r], np.float32(1.0)) - np.float32(1.0)) * inv_sigma

@@ -319,9 +319,7 @@ class SearchSession:
             d = 1.0 - sims[:, :p].max(axis=1)
             np.minimum(self._min_d, d, out=self._min_d)
         if g:
-            block = sims[:, p:p + g]
-            arg = np.argmax(block, axis=1)
-            best = block[np.arange(N), arg]
+            arg, best = _first_max(sims[:, p:p + g])
             better = best > self._max_sim_l
             self._max_sim_l[better] = best[better]
             self._best_l[better] = np.asarray(added, dtype=np.int64)[arg[better]]
@@ -608,6 +606,19 @@ class SearchSession:
             if n:
                 page_min = min(page_min, float(1.0 - sims[n, :n].max()))
             self.reasons[int(self._ids[r])] = self._reason_for(r, page_min)
+
+
+def _first_max(block) -> tuple[np.ndarray, np.ndarray]:
+    """Each row's largest value of ``block (N, g)`` and its column, the first on
+    ties (as ``np.argmax``), a column at a time: for the column-major blocks the
+    compiled kernel returns this is many times faster than ``argmax(axis=1)``."""
+    best = block[:, 0].copy()
+    arg = np.zeros(len(block), dtype=np.int64)
+    for j in range(1, block.shape[1]):
+        better = block[:, j] > best
+        best[better] = block[better, j]
+        arg[better] = j
+    return arg, best
 
 
 def saved_reasons(state: dict) -> dict | None:

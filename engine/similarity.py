@@ -182,22 +182,16 @@ def warm(n_rows: int, measure: str) -> None:
         moves_kernel.warm()
 
 
-def _moves(T, Q) -> np.ndarray:
-    """"moves" Sim of every row of ``T (n, TRAJ_DIM)`` against every row of ``Q (R, TRAJ_DIM)``:
-    ``(n, R) float32`` in (0, 1]."""
-    if len(T) >= KERNEL_ROWS and len(Q) and moves_kernel.available():
-        c = moves_kernel.cosines(T, Q)
-        _sim_of_cosine(c, c)
-        return c
-    return _moves_numpy(T, Q)
-
-
-def _sim_of_cosine(c, out) -> None:
-    """``out = exp(−(1 − min(c, 1)) / MOVES_SIGMA)``, in place when ``out is c``."""
-    np.minimum(c, 1.0, out=c)
-    c -= 1.0
-    c *= 1.0 / MOVES_SIGMA
-    np.exp(c, out=out)
+def _moves(feats, rows_a, rows_b) -> np.ndarray:
+    """"moves" Sim of library rows ``rows_a`` (None: every row) against ``rows_b``:
+    ``(A, B) float32`` in (0, 1]."""
+    traj = feats.traj
+    T = traj if rows_a is None else traj[rows_a]
+    if len(traj) >= KERNEL_ROWS and len(rows_b) and moves_kernel.available():
+        symmetric = rows_a is not None and np.array_equal(rows_a, rows_b)
+        # Column by column, as the kernel wrote it.
+        return np.exp(moves_kernel.log_sims(T, None if symmetric else traj[rows_b], MOVES_SIGMA, symmetric))
+    return _moves_numpy(T, traj[rows_b])
 
 
 def _moves_numpy(T, Q) -> np.ndarray:
@@ -237,7 +231,10 @@ def _moves_numpy(T, Q) -> np.ndarray:
         # over its last, short axis).
         c = (_SHIFT_TRIG_T @ AB.reshape(2 * H, m * R)).max(axis=0).reshape(m, R)  # (S, m·R) -> (m, R)
         c += t[:, :P] @ QdcT
-        _sim_of_cosine(c, out[a:b])
+        np.minimum(c, 1.0, out=c)
+        c -= 1.0
+        c *= 1.0 / MOVES_SIGMA
+        np.exp(c, out=out[a:b])
     return out
 
 
@@ -296,11 +293,11 @@ def similarity_rows(feats, rows, measure: str = "eros") -> np.ndarray:
     if len(rows) == 0:
         return np.zeros((n, 0), dtype=np.float32)
     if measure == "moves":
-        out = _moves(feats.traj, feats.traj[rows])
+        out = _moves(feats, None, rows)  # in (0, 1] by construction
     else:
         V, W = feats.eig_vecs, feats.eig_vals
         out = _eros(V, W, V[rows], W[rows])
-    np.clip(out, 0.0, 1.0, out=out)
+        np.clip(out, 0.0, 1.0, out=out)
     out[rows, np.arange(len(rows))] = 1.0
     return out
 
@@ -310,7 +307,7 @@ def similarity_matrix(feats, rows_a, rows_b, measure: str = "eros") -> np.ndarra
     rows_a = np.asarray(rows_a, dtype=np.int64).reshape(-1)
     rows_b = np.asarray(rows_b, dtype=np.int64).reshape(-1)
     if _check(measure) == "moves":
-        sim = _moves(feats.traj[rows_a], feats.traj[rows_b])
+        sim = _moves(feats, rows_a, rows_b)
     else:
         V, W = feats.eig_vecs, feats.eig_vals
         sim = _eros(V[rows_a], W[rows_a], V[rows_b], W[rows_b])

@@ -721,11 +721,13 @@ def test_compiled_moves_kernel_gives_the_numpy_numbers(R):
     lib = synthetic_library(500, seed=R, clusters=8)
     T = lib.features.traj
     Q = T[np.random.default_rng(R).choice(len(T), R, replace=False)]
-    got = simmod.moves_kernel.cosines(T, Q)
-    c = np.log(simmod._moves_numpy(T, Q)) * simmod.MOVES_SIGMA + 1.0  # back from Sim to the cosine
+    got = simmod.moves_kernel.log_sims(T, Q, simmod.MOVES_SIGMA)
     assert got.shape == (500, R)
-    np.testing.assert_allclose(np.minimum(got, 1.0), c, atol=2e-6)
-    assert np.all(np.minimum(got, 1.0).max(axis=0) > 0.999)  # each query against itself
+    np.testing.assert_allclose(np.exp(got), simmod._moves_numpy(T, Q), atol=2e-6)
+    assert np.all(got.max(axis=0) > -1e-5)  # each query against itself: Sim 1
+    half = simmod.moves_kernel.log_sims(T[:R * 5], None, simmod.MOVES_SIGMA, symmetric=True)  # a sample against itself
+    np.testing.assert_allclose(np.exp(half), simmod._moves_numpy(T[:R * 5], T[:R * 5]), atol=2e-6)
+    np.testing.assert_array_equal(half, half.T)
 
 
 @_kernel
