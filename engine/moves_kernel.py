@@ -29,6 +29,7 @@ import and compile on a background thread before the first search press.
 """
 from __future__ import annotations
 
+import os
 import threading
 
 import numpy as np
@@ -42,8 +43,13 @@ _warming: threading.Thread | None = None
 
 
 def available() -> bool:
-    """Whether the compiled kernel can be used (importing and compiling it if needed)."""
-    return _get() is not None
+    """Whether the compiled kernel can be used (importing and compiling it if needed).
+
+    Not when numba is told to compile for a generic CPU (``NUMBA_CPU_NAME``, as
+    the packaged program does so that its shipped cache suits any x86-64):
+    without AVX2 and FMA the kernel is no faster than numpy (117 ms against a
+    100 ms numpy press on 100,000 moves, measured)."""
+    return available_cheaply() and _get() is not None
 
 
 def warm() -> None:
@@ -51,11 +57,18 @@ def warm() -> None:
     thread, so that the first large search press does not wait for it. Calls
     after the first do nothing."""
     global _warming
+    if not available_cheaply():
+        return
     with _lock:
         if _kernel is not None or _failed or _warming is not None:
             return
         _warming = threading.Thread(target=_get, name="moves-kernel-warm", daemon=True)
         _warming.start()
+
+
+def available_cheaply() -> bool:
+    """:func:`available` as far as it can be told without importing numba."""
+    return os.environ.get("NUMBA_CPU_NAME", "host") in ("", "host") and not _failed
 
 
 def _get():

@@ -207,7 +207,7 @@ def _moves_numpy(T, Q) -> np.ndarray:
     T = np.asarray(T, dtype=np.float32)
     Q = np.asarray(Q, dtype=np.float32)
     n, R, P, H = len(T), len(Q), TRAJ_POSE_DIM, TRAJ_HARMONICS
-    out = np.empty((n, R), dtype=np.float32)
+    out = np.empty((R, n), dtype=np.float32)  # returned transposed: column by column, as the kernel's
     # Per harmonic, the query block and its quarter turn (re, im) -> (-im, re), side by side.
     W = []
     for h in range(H):
@@ -234,8 +234,8 @@ def _moves_numpy(T, Q) -> np.ndarray:
         np.minimum(c, 1.0, out=c)
         c -= 1.0
         c *= 1.0 / MOVES_SIGMA
-        np.exp(c, out=out[a:b])
-    return out
+        np.exp(c, out=out[:, a:b].T)
+    return out.T
 
 
 # ---------------------------------------------------------------- "eros"
