@@ -145,8 +145,8 @@ def _log_sims_group(T, Q, trig, inv_sigma, row0, out):
     locals (registers) and the loop over the 48 components vectorises."""
     n = T.shape[0]
     S = trig.shape[1]
-    acc = np.zeros((9, 8), np.float32)  # dc, A_1..4, B_1..4 per query (lanes 6, 7 unused)
-    best = np.zeros(8, np.float32)
+    A = np.zeros((6, 4), np.float32)  # A_1..4 and B_1..4 per query
+    B = np.zeros((6, 4), np.float32)
     for i in range(row0, n):
         d0 = d1 = d2 = d3 = d4 = d5 = np.float32(0.0)
         for k in range(48):
@@ -157,7 +157,6 @@ def _log_sims_group(T, Q, trig, inv_sigma, row0, out):
             d3 += x * Q[3, k]
             d4 += x * Q[4, k]
             d5 += x * Q[5, k]
-        acc[0, 0], acc[0, 1], acc[0, 2], acc[0, 3], acc[0, 4], acc[0, 5] = d0, d1, d2, d3, d4, d5
         for h in range(4):
             b = 48 + 96 * h
             a0 = a1 = a2 = a3 = a4 = a5 = np.float32(0.0)
@@ -183,19 +182,14 @@ def _log_sims_group(T, Q, trig, inv_sigma, row0, out):
                 qr, qi = Q[5, b + k], Q[5, b + 48 + k]
                 a5 += re * qr + im * qi
                 c5 += im * qr - re * qi
-            acc[1 + h, 0], acc[1 + h, 1], acc[1 + h, 2], acc[1 + h, 3], acc[1 + h, 4], acc[1 + h, 5] = (
-                a0, a1, a2, a3, a4, a5)
-            acc[5 + h, 0], acc[5 + h, 1], acc[5 + h, 2], acc[5 + h, 3], acc[5 + h, 4], acc[5 + h, 5] = (
-                c0, c1, c2, c3, c4, c5)
-        # Shift 0, then ±s together: P_s + |M_s|. Vectorised over the (padded) queries.
-        for r in range(8):
-            best[r] = acc[0, r] + acc[1, r] + acc[2, r] + acc[3, r] + acc[4, r]
-        for s in range(1, S):
-            k1, k2, k3, k4 = trig[0, s], trig[1, s], trig[2, s], trig[3, s]
-            s1, s2, s3, s4 = trig[4, s], trig[5, s], trig[6, s], trig[7, s]
-            for r in range(8):
-                p = acc[0, r] + acc[1, r] * k1 + acc[2, r] * k2 + acc[3, r] * k3 + acc[4, r] * k4
-                m = acc[5, r] * s1 + acc[6, r] * s2 + acc[7, r] * s3 + acc[8, r] * s4
-                best[r] = max(best[r], p + abs(m))
+            A[0, h], A[1, h], A[2, h], A[3, h], A[4, h], A[5, h] = a0, a1, a2, a3, a4, a5
+            B[0, h], B[1, h], B[2, h], B[3, h], B[4, h], B[5, h] = c0, c1, c2, c3, c4, c5
+        # Shift 0, then ±s together: P_s + |M_s|.
         for r in range(6):
-            out[r, i] = (min(best[r], np.float32(1.0)) - np.float32(1.0)) * inv_sigma
+            dc = (d0, d1, d2, d3, d4, d5)[r]
+            best = dc + A[r, 0] + A[r, 1] + A[r, 2] + A[r, 3]
+            for s in range(1, S):
+                p = dc + A[r, 0] * trig[0, s] + A[r, 1] * trig[1, s] + A[r, 2] * trig[2, s] + A[r, 3] * trig[3, s]
+                m = B[r, 0] * trig[4, s] + B[r, 1] * trig[5, s] + B[r, 2] * trig[6, s] + B[r, 3] * trig[7, s]
+                best = max(best, p + abs(m))
+            out[r, i] = (min(best, np.float32(1.0)) - np.float32(1.0)) * inv_sigma

@@ -198,7 +198,7 @@ class SearchSession:
         self._evidence = np.zeros(N, dtype=np.float32)  # guided pages: V, the sum of every press's comparison
         self._available = np.ones(N, dtype=bool)
         self._pending = np.zeros(0, dtype=np.int64)  # rows of S_n not yet folded into _min_d
-        warm(N, measure)  # the first page does not need the compiled kernel; the first press may
+        warm(N, measure)  # the compiled kernel, for the presses (the first page does without)
         if len(exclude):
             rows = self.rows_of(exclude)
             self._available[rows] = False
@@ -438,7 +438,8 @@ class SearchSession:
         if not len(rows):
             self.reasons = {}
             return rows
-        sims = similarity_matrix(self._feats, rows, rows, self.measure)
+        # The first page does not wait for the compiled kernel (similarity.warm).
+        sims = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0)
         twin_row = self._mirror_row[rows]
         at = np.clip(np.searchsorted(rows, twin_row), 0, len(rows) - 1)
         twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
@@ -615,9 +616,8 @@ def _first_max(block) -> tuple[np.ndarray, np.ndarray]:
     best = block[:, 0].copy()
     arg = np.zeros(len(block), dtype=np.int64)
     for j in range(1, block.shape[1]):
-        better = block[:, j] > best
-        best[better] = block[better, j]
-        arg[better] = j
+        np.copyto(arg, j, where=block[:, j] > best)
+        np.maximum(best, block[:, j], out=best)
     return arg, best
 
 

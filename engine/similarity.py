@@ -182,12 +182,12 @@ def warm(n_rows: int, measure: str) -> None:
         moves_kernel.warm()
 
 
-def _moves(feats, rows_a, rows_b) -> np.ndarray:
+def _moves(feats, rows_a, rows_b, compiled: bool = True) -> np.ndarray:
     """"moves" Sim of library rows ``rows_a`` (None: every row) against ``rows_b``:
-    ``(A, B) float32`` in (0, 1]."""
+    ``(A, B) float32`` in (0, 1]. ``compiled=False``: numpy whatever the size."""
     traj = feats.traj
     T = traj if rows_a is None else traj[rows_a]
-    if len(traj) >= KERNEL_ROWS and len(rows_b) and moves_kernel.available():
+    if compiled and len(traj) >= KERNEL_ROWS and len(rows_b) and moves_kernel.available():
         symmetric = rows_a is not None and np.array_equal(rows_a, rows_b)
         # Column by column, as the kernel wrote it.
         return np.exp(moves_kernel.log_sims(T, None if symmetric else traj[rows_b], MOVES_SIGMA, symmetric))
@@ -302,12 +302,16 @@ def similarity_rows(feats, rows, measure: str = "eros") -> np.ndarray:
     return out
 
 
-def similarity_matrix(feats, rows_a, rows_b, measure: str = "eros") -> np.ndarray:
-    """``Sim`` between two sets of segments: ``(A, B) float32`` in [0, 1]."""
+def similarity_matrix(feats, rows_a, rows_b, measure: str = "eros", *, compiled: bool = True) -> np.ndarray:
+    """``Sim`` between two sets of segments: ``(A, B) float32`` in [0, 1].
+
+    ``compiled=False`` keeps "moves" to numpy even on a large library, for a
+    caller that must not wait for the kernel's first compile (a session's
+    first page)."""
     rows_a = np.asarray(rows_a, dtype=np.int64).reshape(-1)
     rows_b = np.asarray(rows_b, dtype=np.int64).reshape(-1)
     if _check(measure) == "moves":
-        sim = _moves(feats, rows_a, rows_b)
+        sim = _moves(feats, rows_a, rows_b, compiled)
     else:
         V, W = feats.eig_vecs, feats.eig_vals
         sim = _eros(V[rows_a], W[rows_a], V[rows_b], W[rows_b])
