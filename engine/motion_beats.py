@@ -37,12 +37,18 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.ndimage import gaussian_filter1d
 
 from .features import JOINT_WEIGHTS
 from .messages import msg
+from .signal1d import gaussian_smooth, relative_minima
 from .skeleton import CANONICAL_HEIGHT, Motion
+
+
+def gaussian_filter1d(*args, **kwargs):
+    """scipy's, imported on first use: scipy.ndimage costs a start-up (which analyses no take) 0.4 s."""
+    from scipy.ndimage import gaussian_filter1d as smooth
+
+    return smooth(*args, **kwargs)
 
 ENV_RATE = 100.0  # Hz: the envelope clock, independent of the file's fps
 # Positions are resampled (cubic) onto this clock before anything is measured, so
@@ -346,6 +352,8 @@ def _resample(pos: np.ndarray, fps: float, t_out: np.ndarray) -> np.ndarray:
     if pos.shape[0] < 4:
         return np.stack([np.stack([np.interp(t_out, t_src, pos[:, j, k]) for k in range(3)], -1)
                          for j in range(pos.shape[1])], axis=1)
+    from scipy.interpolate import CubicSpline  # here: scipy.interpolate costs a start-up 0.6 s
+
     out = np.empty((len(t_out),) + pos.shape[1:])
     for j in range(pos.shape[1]):
         out[:, j] = CubicSpline(t_src, pos[:, j], axis=0)(t_out)
@@ -740,14 +748,12 @@ KINEMATIC_SMOOTH_S = 0.02
 
 def kinematic_minima(motion: Motion, positions: Optional[np.ndarray] = None) -> np.ndarray:
     """Times (s, from frame 0) of the local minima of the summed joint speed of ``motion``."""
-    from scipy.signal import argrelextrema
-
     pos = motion.world_positions() if positions is None else positions
     fps = float(motion.fps)
     if pos.shape[0] < 5:
         return np.zeros(0)
     speed = np.linalg.norm(np.gradient(pos, axis=0), axis=-1).sum(axis=1) * fps
     if KINEMATIC_SMOOTH_S * fps > 0.3:
-        speed = gaussian_filter1d(speed, KINEMATIC_SMOOTH_S * fps, mode="nearest")
+        speed = gaussian_smooth(speed, KINEMATIC_SMOOTH_S * fps)
     order = max(1, int(round(KINEMATIC_ORDER_S * fps)))
-    return argrelextrema(speed, np.less, order=order)[0] / fps
+    return relative_minima(speed, order) / fps  # numpy, not scipy.signal: Generate runs at a start
