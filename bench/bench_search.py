@@ -26,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from engine.features import POSE_DIM  # noqa: E402
 from engine.search import _STATE_CACHE, SearchSession  # noqa: E402
+from engine import moves_kernel  # noqa: E402
 from engine.similarity import DEFAULT_K, TRAJ_DIM  # noqa: E402
 
 
@@ -76,7 +77,13 @@ def bench(n: int, repeats: int, measure: str = "eros", focus: str = "paper") -> 
     # One plain pass over the measure's feature array: the memory-bandwidth floor.
     arr = f.traj if measure == "moves" else f.eig_vecs.reshape(n, -1)
     ones = np.ones(arr.shape[1], dtype=np.float32)
-    plain = float(np.median([_ms(lambda: arr @ ones)[0] for _ in range(5)]))
+    plain, cpu_plain = [], []
+
+    def one_pass():  # timed next to each press, so that both see the same load
+        for _ in range(2):
+            plain.append(_ms(lambda: arr @ ones)[0])
+            cpu_plain.append(_CPU[-1])
+
     rng = np.random.default_rng(1)
     build, first, one, two = [], [], [], []
     cpu_first, cpu_one, cpu_two = [], [], []
@@ -88,6 +95,7 @@ def bench(n: int, repeats: int, measure: str = "eros", focus: str = "paper") -> 
         t, page = _ms(s.first_page)
         first.append(t)
         cpu_first.append(_CPU[-1])
+        one_pass()
         t, page = _ms(lambda: s.search(good=[page[0]]))
         one.append(t)
         cpu_one.append(_CPU[-1])
@@ -105,7 +113,7 @@ def bench(n: int, repeats: int, measure: str = "eros", focus: str = "paper") -> 
         session_bytes = sum(a.nbytes for a in (s._rel, s._min_d, s._max_sim_l, s._evidence, s._available, s._ids,
                                                 s._sorter, s._sorted_ids, s._mirror_row))
     med = lambda xs: float(np.median(xs))  # noqa: E731
-    return dict(n=n, measure=measure, focus=focus, plain=plain, build=med(build), first=med(first), one=med(one), two=med(two),
+    return dict(n=n, measure=measure, focus=focus, plain=med(plain), cpu_plain=med(cpu_plain), build=med(build), first=med(first), one=med(one), two=med(two),
                 replay=med(replay), cached=med(cached), cpu_first=med(cpu_first), cpu_one=med(cpu_one), cpu_two=med(cpu_two),
                 feat_mb=feat_bytes / 1e6, feat_per_seg=feat_bytes / n,
                 session_mb=session_bytes / 1e6, session_per_seg=session_bytes / n)
@@ -116,14 +124,19 @@ def main(argv=None) -> int:
     p.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
     p.add_argument("--repeats", type=int, default=5)
     args = p.parse_args(argv)
+    t = time.perf_counter()
+    ready = moves_kernel.available()  # what a session's warm-up thread does before the first press
+    print(f"moves kernel (engine/moves_kernel.py): {'ready' if ready else 'not available, numpy'} after "
+          f"{time.perf_counter() - t:.2f} s (numba import, compile or cache load); 'moves' libraries under 4,096 use numpy")
     threads = os.environ.get("OPENBLAS_NUM_THREADS") or os.environ.get("OMP_NUM_THREADS") or "default"
     print(f"search bench: K={DEFAULT_K}, D={POSE_DIM}, page of 6, median of {args.repeats}, "
           f"{os.cpu_count()} CPUs, BLAS threads {threads}")
     print(f"load average {os.getloadavg()[0]:.1f}; times are wall ms, CPU ms of this process in brackets")
     print("old = the paper's Eros and eq. 1 (focus paper); new = the product's default (moves, focus quick: guided pages);")
-    print("passes = search+1 / pass, the figure the target (<= 2.5 passes) is about")
+    print("passes = search+1 / pass, the figure the target (<= 2.5 passes) is about; the pass is timed next to")
+    print("each press (load changes by the second here); CPU passes: the same ratio in CPU time of this process")
     print(f"{'Sim/focus':>12} {'segments':>9} {'pass ms':>7} {'session ms':>10} {'first page ms':>15} {'search+1 ms':>15}"
-          f" {'passes':>6} {'search+2 ms':>15}"
+          f" {'passes':>6} {'CPU passes':>10} {'search+2 ms':>15}"
           f" {'restore ms':>10} {'(cached)':>8} {'features MB':>11} {'B/segment':>9} {'session MB':>10} {'B/segment':>9}")
     for measure, focus in (("eros", "paper"), ("moves", "quick")):
       for n in args.sizes:
@@ -131,7 +144,7 @@ def main(argv=None) -> int:
         cols = [f"{r[w]:.1f} ({r['cpu_' + w]:.1f})" for w in ("first", "one", "two")]
         name = f"{measure}/{focus}"
         print(f"{name:>12} {r['n']:>9} {r['plain']:>7.1f} {r['build']:>10.1f} {cols[0]:>15} {cols[1]:>15}"
-              f" {r['one'] / r['plain']:>6.1f} {cols[2]:>15}"
+              f" {r['one'] / r['plain']:>6.1f} {r['cpu_one'] / max(r['cpu_plain'], 1e-9):>10.1f} {cols[2]:>15}"
               f" {r['replay']:>10.1f} {r['cached']:>8.1f}"
               f" {r['feat_mb']:>11.1f} {r['feat_per_seg']:>9.0f} {r['session_mb']:>10.2f} {r['session_per_seg']:>9.0f}")
     return 0

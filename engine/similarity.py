@@ -57,7 +57,10 @@ Every function here takes ``feats``: anything with ``eig_vecs (N, K, D)`` and
 ``eig_vals (N, K)`` (Eros) and ``traj (N, TRAJ_DIM)`` ("moves");
 ``engine.features.SegmentFeatures`` is one. ``measure`` names which. Rows against
 the library are computed with BLAS over the whole library at once, never a
-Python loop per segment; memory is O(N·K·D), never an N×N matrix.
+Python loop per segment; memory is O(N·K·D), never an N×N matrix. "moves"
+against a library of ``KERNEL_ROWS`` or more goes through the compiled kernel
+of :mod:`engine.moves_kernel` (about twice numpy's speed there; ``docs/search.md``
+"Speed").
 """
 from __future__ import annotations
 
