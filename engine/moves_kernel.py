@@ -36,7 +36,8 @@ import numpy as np
 
 GROUP = 6  # queries per pass over the library: a page of six
 
-_lock = threading.Lock()
+_lock = threading.Lock()  # held while compiling: a caller that needs the kernel waits
+_start_lock = threading.Lock()
 _kernel = None
 _failed = False
 _warming: threading.Thread | None = None
@@ -59,8 +60,8 @@ def warm() -> None:
     global _warming
     if not available_cheaply():
         return
-    with _lock:
-        if _kernel is not None or _failed or _warming is not None:
+    with _start_lock:  # not _lock, which the warm-up holds while it compiles
+        if _warming is not None or _kernel is not None:
             return
         _warming = threading.Thread(target=_get, name="moves-kernel-warm", daemon=True)
         _warming.start()

@@ -489,10 +489,11 @@ class SearchSession:
         return int(np.argmax(exact))
 
     def _rescore(self, rows, bound, base, coef, page_min, fresh, picks) -> None:
+        first = self.k == 0  # the first page does not wait for the compiled kernel (similarity.warm)
         if len(rows) > len(bound) // 4:  # many rows: one pass beats gathering them
-            sims = similarity_rows(self._feats, picks, self.measure)[rows]
+            sims = similarity_rows(self._feats, picks, self.measure, compiled=not first)[rows]
         else:
-            sims = similarity_matrix(self._feats, rows, picks, self.measure)
+            sims = similarity_matrix(self._feats, rows, picks, self.measure, compiled=not first)
         exact_min = np.minimum(page_min[rows], 1.0 - sims.max(axis=1))
         page_min[rows] = exact_min
         bound[rows] = base[rows] + coef * exact_min

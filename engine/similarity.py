@@ -284,19 +284,19 @@ def _eros(V, W, P, Wp) -> np.ndarray:
     return out
 
 
-def similarity_rows(feats, rows, measure: str = "eros") -> np.ndarray:
+def similarity_rows(feats, rows, measure: str = "eros", *, compiled: bool = True) -> np.ndarray:
     """``Sim`` of every library segment against each of ``rows``: ``(N, R) float32``.
 
     A single pass over the feature memory for all ``R`` rows together; this is
     what the search uses to fold a page of picks and new good marks into its
-    running minimum and maximum.
+    running minimum and maximum. ``compiled`` as for :func:`similarity_matrix`.
     """
     rows = np.asarray(rows, dtype=np.int64).reshape(-1)
     n = len(feats.traj) if _check(measure) == "moves" else len(feats.eig_vecs)
     if len(rows) == 0:
         return np.zeros((n, 0), dtype=np.float32)
     if measure == "moves":
-        out = _moves(feats, None, rows)  # in (0, 1] by construction
+        out = _moves(feats, None, rows, compiled)  # in (0, 1] by construction
     else:
         V, W = feats.eig_vecs, feats.eig_vals
         out = _eros(V, W, V[rows], W[rows])
@@ -310,7 +310,7 @@ def similarity_matrix(feats, rows_a, rows_b, measure: str = "eros", *, compiled:
 
     ``compiled=False`` keeps "moves" to numpy even on a large library, for a
     caller that must not wait for the kernel's first compile (a session's
-    first page)."""
+    first page: ``SearchSession`` passes ``k > 0``)."""
     rows_a = np.asarray(rows_a, dtype=np.int64).reshape(-1)
     rows_b = np.asarray(rows_b, dtype=np.int64).reshape(-1)
     if _check(measure) == "moves":
