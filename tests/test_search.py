@@ -737,3 +737,39 @@ def test_every_press_equals_brute_force_through_the_compiled_kernel(measure, foc
     computed by the compiled kernel (as on a library of KERNEL_ROWS or more)."""
     monkeypatch.setattr(simmod, "KERNEL_ROWS", 0)
     test_every_press_equals_brute_force_with_unmarks_and_bad_marks(200, measure, focus)
+
+
+@pytest.mark.parametrize("focus", ["quick", "paper"])
+def test_a_first_page_never_waits_for_the_compiled_kernel(focus, monkeypatch):
+    """On a library that uses the kernel, a session's first page is made
+    without it (its first compile would hold the page up for seconds); the
+    first press does use it."""
+    monkeypatch.setattr(simmod, "KERNEL_ROWS", 0)
+    monkeypatch.setattr(simmod.moves_kernel, "warm", lambda: None)
+
+    def refuse():
+        raise AssertionError("asked for the compiled kernel")
+
+    monkeypatch.setattr(simmod.moves_kernel, "available", refuse)
+    lib = synthetic_library(300, seed=3, clusters=5, twins=True)  # more than the guided sample and the lazy start
+    s = SearchSession(lib, 0.4, measure="moves", focus=focus)
+    assert len(s.first_page()) == 6
+    with pytest.raises(AssertionError, match="compiled kernel"):
+        s.search(good=[s.page[0]])
+
+
+def test_warming_the_kernel_does_not_wait_for_a_compile_under_way(monkeypatch):
+    """A second session's warm() while the first one's compile holds the
+    kernel's lock returns at once (it used to wait for the whole compile)."""
+    import threading
+
+    mk = simmod.moves_kernel
+    monkeypatch.setattr(mk, "_warming", None)
+    monkeypatch.setattr(mk, "_kernel", None)
+    monkeypatch.setattr(mk, "_get", lambda: None)
+    with mk._lock:  # as while another thread compiles
+        caller = threading.Thread(target=lambda: (mk.warm(), mk.warm()))
+        caller.start()
+        caller.join(timeout=30)
+        assert not caller.is_alive()
+    assert mk._warming is not None
