@@ -119,6 +119,7 @@ def log_sims(T, Q, sigma: float, symmetric: bool = False) -> np.ndarray:
     Q = T if symmetric else np.asarray(Q, dtype=np.float32)
     n, R = len(T), len(Q)
     trig = _trig_folded()
+    assert trig.shape == (8, 5), "the kernel is written for four harmonics and shifts 0, ±1/8 ... ±1/2 beat"
     inv_sigma = np.float32(1.0 / sigma)
     out = np.empty((R, n), dtype=np.float32)
     part = out if R == GROUP else np.empty((GROUP, n), dtype=np.float32)
@@ -145,7 +146,6 @@ def _log_sims_group(T, Q, trig, inv_sigma, row0, out):
     Written out per query so that the twelve sums of a harmonic are plain
     locals (registers) and the loop over the 48 components vectorises."""
     n = T.shape[0]
-    S = trig.shape[1]
     A = np.zeros((6, 4), np.float32)  # A_1..4 and B_1..4 per query
     B = np.zeros((6, 4), np.float32)
     for i in range(row0, n):
@@ -189,7 +189,7 @@ def _log_sims_group(T, Q, trig, inv_sigma, row0, out):
         for r in range(6):
             dc = (d0, d1, d2, d3, d4, d5)[r]
             best = dc + A[r, 0] + A[r, 1] + A[r, 2] + A[r, 3]
-            for s in range(1, S):
+            for s in range(1, 5):  # a literal count: the loop unrolls
                 p = dc + A[r, 0] * trig[0, s] + A[r, 1] * trig[1, s] + A[r, 2] * trig[2, s] + A[r, 3] * trig[3, s]
                 m = B[r, 0] * trig[4, s] + B[r, 1] * trig[5, s] + B[r, 2] * trig[6, s] + B[r, 3] * trig[7, s]
                 best = max(best, p + abs(m))
