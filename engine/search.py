@@ -73,7 +73,7 @@ from dataclasses import dataclass
 from .messages import msg
 from .errors import InputError
 from . import guided
-from .similarity import DEFAULT_MEASURE, MEASURES, similarity_matrix, similarity_rows
+from .similarity import DEFAULT_MEASURE, MEASURES, similarity_matrix, similarity_rows, warm
 
 TAU_DECAY = 19.0 / 20.0
 FORMAT = "furitsuke-search-session"
@@ -198,6 +198,7 @@ class SearchSession:
         self._evidence = np.zeros(N, dtype=np.float32)  # guided pages: V, the sum of every press's comparison
         self._available = np.ones(N, dtype=bool)
         self._pending = np.zeros(0, dtype=np.int64)  # rows of S_n not yet folded into _min_d
+        warm(N, measure)  # the compiled kernel, for the presses (the first page does without)
         if len(exclude):
             rows = self.rows_of(exclude)
             self._available[rows] = False
@@ -318,9 +319,7 @@ class SearchSession:
             d = 1.0 - sims[:, :p].max(axis=1)
             np.minimum(self._min_d, d, out=self._min_d)
         if g:
-            block = sims[:, p:p + g]
-            arg = np.argmax(block, axis=1)
-            best = block[np.arange(N), arg]
+            arg, best = _first_max(sims[:, p:p + g])
             better = best > self._max_sim_l
             self._max_sim_l[better] = best[better]
             self._best_l[better] = np.asarray(added, dtype=np.int64)[arg[better]]
@@ -439,7 +438,8 @@ class SearchSession:
         if not len(rows):
             self.reasons = {}
             return rows
-        sims = similarity_matrix(self._feats, rows, rows, self.measure)
+        # The first page does not wait for the compiled kernel (similarity.warm).
+        sims = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0)
         twin_row = self._mirror_row[rows]
         at = np.clip(np.searchsorted(rows, twin_row), 0, len(rows) - 1)
         twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
@@ -489,10 +489,11 @@ class SearchSession:
         return int(np.argmax(exact))
 
     def _rescore(self, rows, bound, base, coef, page_min, fresh, picks) -> None:
+        first = self.k == 0  # the first page does not wait for the compiled kernel (similarity.warm)
         if len(rows) > len(bound) // 4:  # many rows: one pass beats gathering them
-            sims = similarity_rows(self._feats, picks, self.measure)[rows]
+            sims = similarity_rows(self._feats, picks, self.measure, compiled=not first)[rows]
         else:
-            sims = similarity_matrix(self._feats, rows, picks, self.measure)
+            sims = similarity_matrix(self._feats, rows, picks, self.measure, compiled=not first)
         exact_min = np.minimum(page_min[rows], 1.0 - sims.max(axis=1))
         page_min[rows] = exact_min
         bound[rows] = base[rows] + coef * exact_min
@@ -607,6 +608,18 @@ class SearchSession:
             if n:
                 page_min = min(page_min, float(1.0 - sims[n, :n].max()))
             self.reasons[int(self._ids[r])] = self._reason_for(r, page_min)
+
+
+def _first_max(block) -> tuple[np.ndarray, np.ndarray]:
+    """Each row's largest value of ``block (N, g)`` and its column, the first on
+    ties (as ``np.argmax``), a column at a time: for the column-major blocks the
+    compiled kernel returns this is many times faster than ``argmax(axis=1)``."""
+    best = block[:, 0].copy()
+    arg = np.zeros(len(block), dtype=np.int64)
+    for j in range(1, block.shape[1]):
+        np.copyto(arg, j, where=block[:, j] > best)
+        np.maximum(best, block[:, j], out=best)
+    return arg, best
 
 
 def saved_reasons(state: dict) -> dict | None:

@@ -57,11 +57,16 @@ Every function here takes ``feats``: anything with ``eig_vecs (N, K, D)`` and
 ``eig_vals (N, K)`` (Eros) and ``traj (N, TRAJ_DIM)`` ("moves");
 ``engine.features.SegmentFeatures`` is one. ``measure`` names which. Rows against
 the library are computed with BLAS over the whole library at once, never a
-Python loop per segment; memory is O(N·K·D), never an N×N matrix.
+Python loop per segment; memory is O(N·K·D), never an N×N matrix. "moves"
+against a library of ``KERNEL_ROWS`` or more goes through the compiled kernel
+of :mod:`engine.moves_kernel` (about twice numpy's speed there; ``docs/search.md``
+"Speed").
 """
 from __future__ import annotations
 
 import numpy as np
+
+from . import moves_kernel
 
 DEFAULT_K = 6
 
@@ -165,9 +170,35 @@ def mirror_trajectory(traj, mirror_link) -> np.ndarray:
     return np.ascontiguousarray(blocks.reshape(n, TRAJ_DIM), dtype=np.float32)
 
 
-def _moves(T, Q) -> np.ndarray:
-    """"moves" Sim of every row of ``T (n, TRAJ_DIM)`` against every row of ``Q (R, TRAJ_DIM)``:
-    ``(n, R) float32`` in (0, 1].
+# Libraries at least this large compute "moves" with the compiled kernel
+# (engine.moves_kernel) when numba is there; smaller ones, or without numba,
+# with numpy. The numbers agree to float32 rounding; the choice depends only on
+# the library's size, so a session and its replay always take the same path.
+KERNEL_ROWS = 4096
+
+
+def warm(n_rows: int, measure: str) -> None:
+    """Get ready for searches over ``n_rows`` segments: when they will use the
+    compiled kernel, start importing and compiling it on a background thread
+    (``SearchSession`` calls this; its first page does not need the kernel)."""
+    if measure == "moves" and n_rows >= KERNEL_ROWS:
+        moves_kernel.warm()
+
+
+def _moves(feats, rows_a, rows_b, compiled: bool = True) -> np.ndarray:
+    """"moves" Sim of library rows ``rows_a`` (None: every row) against ``rows_b``:
+    ``(A, B) float32`` in (0, 1]. ``compiled=False``: numpy whatever the size."""
+    traj = feats.traj
+    T = traj if rows_a is None else traj[rows_a]
+    if compiled and len(traj) >= KERNEL_ROWS and len(rows_b) and moves_kernel.available():
+        symmetric = rows_a is not None and np.array_equal(rows_a, rows_b)
+        # Column by column, as the kernel wrote it.
+        return np.exp(moves_kernel.log_sims(T, None if symmetric else traj[rows_b], MOVES_SIGMA, symmetric))
+    return _moves_numpy(T, traj[rows_b])
+
+
+def _moves_numpy(T, Q) -> np.ndarray:
+    """:func:`_moves` with numpy and BLAS.
 
     A shift by ``s`` turns harmonic ``h`` of the query by the angle
     ``θ = 2π h s / T``, so ``⟨t, shift_s q⟩ = dc + Σ_h (A_h cos θ + B_h sin θ)``
@@ -179,7 +210,7 @@ def _moves(T, Q) -> np.ndarray:
     T = np.asarray(T, dtype=np.float32)
     Q = np.asarray(Q, dtype=np.float32)
     n, R, P, H = len(T), len(Q), TRAJ_POSE_DIM, TRAJ_HARMONICS
-    out = np.empty((n, R), dtype=np.float32)
+    out = np.empty((R, n), dtype=np.float32)  # returned transposed: column by column, as the kernel's
     # Per harmonic, the query block and its quarter turn (re, im) -> (-im, re), side by side.
     W = []
     for h in range(H):
@@ -206,8 +237,8 @@ def _moves(T, Q) -> np.ndarray:
         np.minimum(c, 1.0, out=c)
         c -= 1.0
         c *= 1.0 / MOVES_SIGMA
-        np.exp(c, out=out[a:b])
-    return out
+        np.exp(c, out=out[:, a:b].T)
+    return out.T
 
 
 # ---------------------------------------------------------------- "eros"
@@ -253,33 +284,37 @@ def _eros(V, W, P, Wp) -> np.ndarray:
     return out
 
 
-def similarity_rows(feats, rows, measure: str = "eros") -> np.ndarray:
+def similarity_rows(feats, rows, measure: str = "eros", *, compiled: bool = True) -> np.ndarray:
     """``Sim`` of every library segment against each of ``rows``: ``(N, R) float32``.
 
     A single pass over the feature memory for all ``R`` rows together; this is
     what the search uses to fold a page of picks and new good marks into its
-    running minimum and maximum.
+    running minimum and maximum. ``compiled`` as for :func:`similarity_matrix`.
     """
     rows = np.asarray(rows, dtype=np.int64).reshape(-1)
     n = len(feats.traj) if _check(measure) == "moves" else len(feats.eig_vecs)
     if len(rows) == 0:
         return np.zeros((n, 0), dtype=np.float32)
     if measure == "moves":
-        out = _moves(feats.traj, feats.traj[rows])
+        out = _moves(feats, None, rows, compiled)  # in (0, 1] by construction
     else:
         V, W = feats.eig_vecs, feats.eig_vals
         out = _eros(V, W, V[rows], W[rows])
-    np.clip(out, 0.0, 1.0, out=out)
+        np.clip(out, 0.0, 1.0, out=out)
     out[rows, np.arange(len(rows))] = 1.0
     return out
 
 
-def similarity_matrix(feats, rows_a, rows_b, measure: str = "eros") -> np.ndarray:
-    """``Sim`` between two sets of segments: ``(A, B) float32`` in [0, 1]."""
+def similarity_matrix(feats, rows_a, rows_b, measure: str = "eros", *, compiled: bool = True) -> np.ndarray:
+    """``Sim`` between two sets of segments: ``(A, B) float32`` in [0, 1].
+
+    ``compiled=False`` keeps "moves" to numpy even on a large library, for a
+    caller that must not wait for the kernel's first compile (a session's
+    first page: ``SearchSession`` passes ``k > 0``)."""
     rows_a = np.asarray(rows_a, dtype=np.int64).reshape(-1)
     rows_b = np.asarray(rows_b, dtype=np.int64).reshape(-1)
     if _check(measure) == "moves":
-        sim = _moves(feats.traj[rows_a], feats.traj[rows_b])
+        sim = _moves(feats, rows_a, rows_b, compiled)
     else:
         V, W = feats.eig_vecs, feats.eig_vals
         sim = _eros(V[rows_a], W[rows_a], V[rows_b], W[rows_b])

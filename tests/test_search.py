@@ -707,3 +707,69 @@ def test_figure4_on_the_real_motions(motions_dir, tmp_path):
         out = simulate_figure4(lib, bars, sessions=60, searches=4, seed=3)
     curve = [e["mean_dissimilarity"] for e in out["searches"]]
     assert curve[3] < curve[0]
+
+
+_kernel = pytest.mark.skipif(not simmod.moves_kernel.available(), reason="numba cannot compile the moves kernel here")
+
+
+@_kernel
+@pytest.mark.parametrize("R", [1, 6, 7, 13])
+def test_compiled_moves_kernel_gives_the_numpy_numbers(R):
+    """The kernel large libraries use (engine.moves_kernel) against the numpy
+    path, on moves near each other and far apart, for fewer and more queries
+    than its group of six."""
+    lib = synthetic_library(500, seed=R, clusters=8)
+    T = lib.features.traj
+    Q = T[np.random.default_rng(R).choice(len(T), R, replace=False)]
+    got = simmod.moves_kernel.log_sims(T, Q, simmod.MOVES_SIGMA)
+    assert got.shape == (500, R)
+    np.testing.assert_allclose(np.exp(got), simmod._moves_numpy(T, Q), atol=2e-6)
+    assert np.all(got.max(axis=0) > -1e-5)  # each query against itself: Sim 1
+    half = simmod.moves_kernel.log_sims(T[:R * 5], None, simmod.MOVES_SIGMA, symmetric=True)  # a sample against itself
+    np.testing.assert_allclose(np.exp(half), simmod._moves_numpy(T[:R * 5], T[:R * 5]), atol=2e-6)
+    np.testing.assert_array_equal(half, half.T)
+
+
+@_kernel
+@pytest.mark.parametrize("measure,focus", [("moves", "quick"), ("moves", "paper")])
+def test_every_press_equals_brute_force_through_the_compiled_kernel(measure, focus, monkeypatch):
+    """The brute-force comparison above with every "moves" Sim of the session
+    computed by the compiled kernel (as on a library of KERNEL_ROWS or more)."""
+    monkeypatch.setattr(simmod, "KERNEL_ROWS", 0)
+    test_every_press_equals_brute_force_with_unmarks_and_bad_marks(200, measure, focus)
+
+
+@pytest.mark.parametrize("focus", ["quick", "paper"])
+def test_a_first_page_never_waits_for_the_compiled_kernel(focus, monkeypatch):
+    """On a library that uses the kernel, a session's first page is made
+    without it (its first compile would hold the page up for seconds); the
+    first press does use it."""
+    monkeypatch.setattr(simmod, "KERNEL_ROWS", 0)
+    monkeypatch.setattr(simmod.moves_kernel, "warm", lambda: None)
+
+    def refuse():
+        raise AssertionError("asked for the compiled kernel")
+
+    monkeypatch.setattr(simmod.moves_kernel, "available", refuse)
+    lib = synthetic_library(300, seed=3, clusters=5, twins=True)  # more than the guided sample and the lazy start
+    s = SearchSession(lib, 0.4, measure="moves", focus=focus)
+    assert len(s.first_page()) == 6
+    with pytest.raises(AssertionError, match="compiled kernel"):
+        s.search(good=[s.page[0]])
+
+
+def test_warming_the_kernel_does_not_wait_for_a_compile_under_way(monkeypatch):
+    """A second session's warm() while the first one's compile holds the
+    kernel's lock returns at once (it used to wait for the whole compile)."""
+    import threading
+
+    mk = simmod.moves_kernel
+    monkeypatch.setattr(mk, "_warming", None)
+    monkeypatch.setattr(mk, "_kernel", None)
+    monkeypatch.setattr(mk, "_get", lambda: None)
+    with mk._lock:  # as while another thread compiles
+        caller = threading.Thread(target=lambda: (mk.warm(), mk.warm()))
+        caller.start()
+        caller.join(timeout=30)
+        assert not caller.is_alive()
+    assert mk._warming is not None
