@@ -237,6 +237,16 @@ def three_minute_song(tmp_path_factory):
     return Song.load(path, cache_dir=False, known_beats=(beats, 96.0))
 
 
+def _number_box(tl, i):
+    """Where bar ``i``'s number is (or would be) drawn: (left, right) in the plot's pixels."""
+    from PySide6.QtGui import QFontMetricsF
+
+    t = tl.labels[i]
+    text = t.textItem.toPlainText()
+    left = tl.plot.mapFromScene(t.textItem.mapToScene(0.0, 0.0)).x() + t.textItem.document().documentMargin()
+    return left, left + QFontMetricsF(t.textItem.font()).horizontalAdvance(text)
+
+
 def _shown_bar_numbers(tl):
     """The bar numbers drawn: bar index -> (left, right) of the number's glyphs, in the plot's pixels."""
     from PySide6.QtGui import QFontMetricsF
@@ -263,7 +273,7 @@ def test_a_three_minute_song_says_which_bar_is_which(qtbot, three_minute_song):
     tl = _shown_timeline(qtbot, m, 1000)
     tl.fit_song()
 
-    def check(selected):
+    def check(selected, phrase=4):
         shown = _shown_bar_numbers(tl)
         boxes = sorted(shown.items(), key=lambda kv: kv[1][0])
         for (a, ra), (b, rb) in zip(boxes, boxes[1:]):
@@ -271,8 +281,12 @@ def test_a_three_minute_song_says_which_bar_is_which(qtbot, three_minute_song):
         for s in selected[:1] if len(selected) == 2 and selected[1] == selected[0] + 1 else selected:
             assert s in shown, f"the selected bar {s + 1} has no number"
             assert tl.labels[s].textItem.defaultTextColor() == LABEL_SELECTED
+        # a number that would run into a selected one gives way to it
         near = {i for s in selected for i in (s - 1, s + 1)}
-        missing = [i + 1 for i in range(0, 72, 4) if i not in shown and i not in near]
+        for s in (s for s in selected if s in shown):
+            lo, hi = shown[s]
+            near |= {i for i in range(72) if i != s and _number_box(tl, i)[0] < hi + 2 and _number_box(tl, i)[1] + 2 > lo}
+        missing = [i + 1 for i in range(0, 72, phrase) if i not in shown and i not in near]
         assert not missing, f"phrase starts without a number: {missing}"
         return shown
 
@@ -282,6 +296,18 @@ def test_a_three_minute_song_says_which_bar_is_which(qtbot, three_minute_song):
         m.set_selection(*sel)
         qtbot.wait(10)
         check(sorted(set(sel)))
+    # The window made narrower, the song still shown whole: the numbers thin out again
+    # (they stayed every 2nd and ran into each other until a scroll or zoom).
+    m.set_selection(37, 37)
+    tl.resize(420, 220)
+    qtbot.waitUntil(lambda: tl.plot.width() < 430, timeout=2000)
+    qtbot.wait(50)
+    narrow = check([37], phrase=8)  # every 8th bar's number: 1, 9, 17, ...
+    assert len(narrow) < len(shown)
+    tl.resize(1000, 220)
+    qtbot.waitUntil(lambda: tl.plot.width() > 900, timeout=2000)
+    qtbot.wait(50)
+    assert len(check([37])) > len(narrow)
     m.set_selection(5, 5)
     tl.plot.getViewBox().setXRange(30.0, 60.0, padding=0)
     qtbot.wait(10)

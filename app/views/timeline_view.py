@@ -214,6 +214,8 @@ class TimelineView(QWidget):
         self.plot.scene().sigMouseClicked.connect(self._clicked)
         vb.sigXRangeChanged.connect(lambda *_: self._update_view_dependent())
         vb.sigXRangeChanged.connect(lambda *_: self._sync_scrollbar())
+        # A narrower window with the same seconds in view: the numbers must thin out again.
+        vb.sigResized.connect(lambda *_: self._update_view_dependent())
         self.plot.keyPressEvent = self._key  # keys go to the plot, which has focus after a click
 
         model.songChanged.connect(self._song_changed)
