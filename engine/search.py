@@ -52,6 +52,13 @@ this page's picks.
 The result is exactly the argmax of eq. 1 over all candidates; a page costs a
 few passes over O(N·K·D) memory and no N×N matrix ever exists.
 
+Most of a press on a large library is ``Sim`` of every row against the page's
+own moves, which depends on nothing but the page. ``prepare_search()``
+computes those columns while the page is on screen (the editor does, on a
+worker), and the press then computes only the columns of marks that are not
+on the page. The page's columns are always computed by the same call, by
+itself, so a prepared press and a cold one give the same bits.
+
 State is plain JSON (``to_json``/``from_json``); the history of pages and
 marks is kept so a restored session rebuilds bit-identical running vectors
 (by replaying the same folds) and therefore gives the same next page. States
@@ -73,7 +80,7 @@ from dataclasses import dataclass
 from .messages import msg
 from .errors import InputError
 from . import guided
-from .similarity import DEFAULT_MEASURE, MEASURES, similarity_matrix, similarity_rows, warm
+from .similarity import DEFAULT_MEASURE, KERNEL_ROWS, MEASURES, similarity_matrix, similarity_rows, warm
 
 TAU_DECAY = 19.0 / 20.0
 FORMAT = "furitsuke-search-session"
@@ -128,6 +135,14 @@ def focus_named(name) -> Focus:
 
 # Rows re-scored exactly in the first round of each lazy greedy step.
 _LAZY_START = 64
+
+# Libraries at least this large are worth a ``prepare_search()`` while a page is
+# on screen (the editor's rule). Below it the page's columns take at most
+# 1.5 ms (numpy: 0.4 ms at 1,000 rows, 1.5 ms at 4,095; a whole press 5-6 ms),
+# which no creator feels, while a preparation costs the editor a worker hop and
+# a session restore and holds a worker thread. From here on the compiled
+# kernel's columns grow with the library: 2 ms at 10,000, 20 ms at 100,000.
+PREPARE_ROWS = KERNEL_ROWS
 
 
 class SearchSession:
@@ -287,6 +302,49 @@ class SearchSession:
         gone = set(marks.get("unbad", ()))
         self.bad = [i for i in self.bad if i not in gone] + list(marks.get("bad", ()))
 
+    def prepare_search(self) -> bool:
+        """Compute now what the next :meth:`search` needs that depends on the page
+        on screen alone: ``Sim`` of every library row against each of the page's
+        moves (``(N, len(page)) float32``, 24 B a segment for a page of six; the
+        bulk of a press on a large library). The creator looks at a page for
+        seconds before pressing Search; the editor calls this on a worker then,
+        and the press folds these columns instead of computing them.
+
+        The columns are a function of the feature arrays, the measure and the
+        page's rows only, and are kept under exactly that key: a mark, an unmark
+        or a session restored from JSON with the same page use them, anything
+        else (another page, another library) never does. The program keeps one
+        page's columns (preparing another page drops them); a press uses and
+        drops them. A press that arrives while they are being computed waits for
+        them (at most the rest of this computation, which it would otherwise
+        repeat from the start on a machine already busy with it). The press's
+        result is bit-identical with and without this call. Thread-safe; returns
+        whether columns were computed (False: no page, or already prepared)."""
+        rows = self._pending
+        if not len(rows):
+            return False
+        entry = _PREPARED.begin(self._signature(), self.measure, rows)
+        if entry is None:
+            return False
+        sims = None
+        try:
+            sims = similarity_rows(self._feats, rows, self.measure)
+        finally:
+            _PREPARED.finish(entry, sims)  # None (it raised): a waiting press computes them itself
+        return True
+
+    def _signature(self) -> tuple:
+        """The feature arrays ``Sim`` reads under this session's measure."""
+        f = self._feats
+        return (f.traj,) if self.measure == "moves" else (f.eig_vecs, f.eig_vals)
+
+    def _page_columns(self, rows: np.ndarray) -> np.ndarray:
+        """``Sim`` of every library row against ``rows`` (the page being folded):
+        the prepared columns when :meth:`prepare_search` made them, else computed
+        now by the same call, so both ways give the same bits."""
+        sims = _PREPARED.take(self._signature(), self.measure, rows)
+        return similarity_rows(self._feats, rows, self.measure) if sims is None else sims
+
     def _fold(self, marks: dict) -> None:
         """Bring ``min_D``, ``max_sim_L``, ``max_sim_N`` and the guided evidence up
         to date: the previous page's picks and the new marks go through the
@@ -305,28 +363,39 @@ class SearchSession:
             self._max_sim_n = np.zeros(N, dtype=np.float32)
             added_n = list(self.bad)
         pending = self._pending
-        batch = np.concatenate([pending, self.rows_of(added), self.rows_of(added_n)])
         self._pending = np.zeros(0, dtype=np.int64)
         if self.focus.guided and (redo_l or redo_n):
             self._evidence = self._past_evidence()
-        if len(batch) == 0:
+        # The page's columns (prepare_search may have made them), then one more
+        # column for each mark that is not on the page (a Good mark is usually
+        # one of the page's moves, so usually none).
+        marked = np.concatenate([self.rows_of(added), self.rows_of(added_n)])
+        extra = np.setdiff1d(marked, pending)
+        p, e = len(pending), len(extra)
+        if p + e == 0:
             return
-        # A move marked on the page is also one of the page's picks: one column each.
-        unique, where = np.unique(batch, return_inverse=True)
-        sims = similarity_rows(self._feats, unique, self.measure)[:, where]
-        p, g, nb = len(pending), len(added), len(added_n)
+        page_sims = self._page_columns(pending) if p else None
+        extra_sims = similarity_rows(self._feats, extra, self.measure) if e else None
+        if not e:
+            sims = page_sims
+        elif not p:
+            sims = extra_sims
+        else:
+            sims = np.empty((N, p + e), dtype=np.float32, order="F")
+            sims[:, :p], sims[:, p:] = page_sims, extra_sims
+        col = {int(r): c for c, r in enumerate(np.concatenate([pending, extra]).tolist())}
         if p:
-            d = 1.0 - sims[:, :p].max(axis=1)
+            d = 1.0 - _column_max(sims[:, :p])
             np.minimum(self._min_d, d, out=self._min_d)
-        if g:
-            arg, best = _first_max(sims[:, p:p + g])
+        if added:
+            arg, best = _first_max(sims[:, [col[int(r)] for r in self.rows_of(added)]])
             better = best > self._max_sim_l
             self._max_sim_l[better] = best[better]
             self._best_l[better] = np.asarray(added, dtype=np.int64)[arg[better]]
-        if nb:
-            np.maximum(self._max_sim_n, sims[:, p + g:p + g + nb].max(axis=1), out=self._max_sim_n)
+        if added_n:
+            best_n = _column_max(sims[:, [col[int(r)] for r in self.rows_of(added_n)]])
+            np.maximum(self._max_sim_n, best_n, out=self._max_sim_n)
         if self.focus.guided and p:
-            col = {int(r): c for c, r in enumerate(batch.tolist())}  # a row twice: equal columns
             self._evidence += self._press_evidence(sims, col, pending, self.rows_of(marks.get("good", ())),
                                                    self.rows_of(marks.get("bad", ())))
 
@@ -622,6 +691,15 @@ def _first_max(block) -> tuple[np.ndarray, np.ndarray]:
     return arg, best
 
 
+def _column_max(block) -> np.ndarray:
+    """Each row's largest value of ``block (N, g)``, a column at a time (see
+    :func:`_first_max`)."""
+    best = block[:, 0].copy()
+    for j in range(1, block.shape[1]):
+        np.maximum(best, block[:, j], out=best)
+    return best
+
+
 def saved_reasons(state: dict) -> dict | None:
     """The reasons of a saved state's page (``to_json``'s ``"reasons"``) without
     rebuilding the session: ``{id: (kind, good_id | None)}``, or None when the
@@ -690,5 +768,81 @@ class _StateCache:
 
 
 _STATE_CACHE = _StateCache()
+
+
+class _Prepared:
+    """One page's columns being computed or ready (:class:`_PreparedPage`)."""
+
+    def __init__(self, arrays, measure: str, rows: np.ndarray):
+        self.arrays = tuple(weakref.ref(a) for a in arrays)  # not kept alive by this
+        self.measure = measure
+        self.rows = np.array(rows, dtype=np.int64)
+        self.ready = threading.Event()
+        self.sims = None  # (N, len(rows)) once ready; None when it failed or was taken
+
+    def fits(self, arrays, measure: str, rows) -> bool:
+        return (self.measure == measure and len(self.arrays) == len(arrays)
+                and all(r() is a for r, a in zip(self.arrays, arrays)) and np.array_equal(self.rows, rows))
+
+
+class _PreparedPage:
+    """The one page whose columns ``SearchSession.prepare_search`` computed ahead.
+
+    A single slot for the whole program: only the page on screen is worth
+    preparing, so at most one page's columns (N × 6 float32) exist, whatever
+    the number of sessions. The slot holds an entry from the moment its
+    computation starts (so that a press can wait for it) to the moment a press
+    takes it; its ``sims`` array is only handed out once it is complete."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._entry: _Prepared | None = None
+
+    def begin(self, arrays, measure: str, rows) -> _Prepared | None:
+        """A new entry for these columns, replacing any other page's; None when
+        the slot already holds (or is computing) exactly these."""
+        with self._lock:
+            e = self._entry
+            if e is not None and e.fits(arrays, measure, rows) and (not e.ready.is_set() or e.sims is not None):
+                return None
+            self._entry = _Prepared(arrays, measure, rows)
+            return self._entry
+
+    def finish(self, entry: _Prepared, sims) -> None:
+        with self._lock:
+            if self._entry is entry:
+                entry.sims = sims
+                if sims is None:
+                    self._entry = None
+        entry.ready.set()  # whoever waits looks again: done, failed, or replaced meanwhile
+
+    def take(self, arrays, measure: str, rows):
+        """The prepared columns for ``rows``, dropped from the slot; None when
+        there are none (the caller computes them). Waits for a computation of
+        exactly these columns that is under way."""
+        with self._lock:
+            e = self._entry
+            if e is None or not e.fits(arrays, measure, rows):
+                return None
+        e.ready.wait()
+        with self._lock:
+            if self._entry is not e or e.sims is None:  # failed, replaced or taken by another press
+                return None
+            sims, e.sims, self._entry = e.sims, None, None
+        return sims
+
+    def clear(self) -> None:
+        with self._lock:
+            self._entry = None
+
+    @property
+    def holding(self) -> int:
+        """Bytes of prepared columns held now (tests, bench)."""
+        with self._lock:
+            e = self._entry
+            return 0 if e is None or e.sims is None else int(e.sims.nbytes)
+
+
+_PREPARED = _PreparedPage()
 
 

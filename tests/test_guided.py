@@ -74,10 +74,13 @@ def test_pick_page_covers_the_weighted_moves_and_keeps_twins_apart():
     assert picks == [4]
 
 
-def test_marks_steer_a_library_larger_than_the_sample():
+@pytest.mark.parametrize("prepared", [False, True])
+def test_marks_steer_a_library_larger_than_the_sample(prepared):
     """On 3,000 moves (six times the sample), a creator who marks the move nearest
     a target cluster sees pages nearer it than a creator who marks nothing, and
-    the session replays exactly from its JSON."""
+    the session replays exactly from its JSON. ``prepared``: every press after
+    ``prepare_search()`` (the editor's way), giving the same pages and
+    bit-identical evidence as the same presses made cold."""
     n = guided.POPULATION * 6
     lib = synthetic_library(n, seed=31, clusters=30, spread=0.12, twins=True)
     f = lib.features
@@ -90,10 +93,22 @@ def test_marks_steer_a_library_larger_than_the_sample():
     in_cluster = lambda page: sum(to_target[row[i]] > 0.5 for i in page)  # noqa: E731 (its cluster: ~0.65, others ~0.05)
     assert in_cluster(marked.page) <= 1
     found_marked, found_plain = [], []
+    twins = [SearchSession.from_json(x.to_json(), lib) for x in (marked, plain)]
     for _ in range(4):
         best = max(marked.page, key=lambda i: to_target[row[i]])
+        if prepared:
+            assert marked.prepare_search()
         marked.search(good=[best])
+        if prepared:
+            assert plain.prepare_search()
         plain.search()
+        if prepared:  # the same presses, cold
+            twins[0].search(good=[best])
+            twins[1].search()
+            for x, y in zip((marked, plain), twins):
+                assert x.page == y.page
+                np.testing.assert_array_equal(x._evidence, y._evidence)
+                np.testing.assert_array_equal(x._min_d, y._min_d)
         found_marked.append(in_cluster(marked.page))
         found_plain.append(in_cluster(plain.page))
     assert sum(found_marked) >= sum(found_plain) + 5

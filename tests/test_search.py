@@ -399,6 +399,24 @@ def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, f
     small library and one large enough (> 64 rows) for the lazy greedy path;
     each page equal to eq. 1 scored by brute force, and a replay without
     remembered vectors continuing identically."""
+    every_press_against_brute_force(n, measure, focus)
+
+
+@pytest.mark.parametrize("n", [40, 200])
+@pytest.mark.parametrize("measure,focus", [("eros", "paper"), ("moves", "paper"), ("moves", "quick"),
+                                           ("eros", "gentle"), ("moves", "instant")])
+def test_every_press_equals_brute_force_after_prepare_search(n, measure, focus, monkeypatch):
+    """The same presses, each made after ``prepare_search()`` (as the editor does
+    while the creator looks at the page), and each using the prepared columns:
+    the press computes no column of the page itself."""
+    every_press_against_brute_force(n, measure, focus, prepared=monkeypatch)
+
+
+def every_press_against_brute_force(n, measure, focus, prepared=None):
+    """The brute-force press test; ``prepared``: a pytest ``monkeypatch``, to make
+    every press after ``prepare_search()`` and check it used the columns."""
+    from engine import search
+
     lib = synthetic_library(n, seed=n + len(focus), clusters=5, twins=True)
     s = SearchSession(lib, 0.44, rho=0.5, measure=measure, focus=focus)
     f = FOCUSES[focus]
@@ -432,7 +450,19 @@ def test_every_press_equals_brute_force_with_unmarks_and_bad_marks(n, measure, f
             expected = ref.page()
         else:
             expected = naive_page(lib, 0.44, rho, tau, shown, good_after, measure=measure, bad=bad_after)
+        if prepared is not None:
+            on_screen = s.rows_of(s.page)
+            assert s.prepare_search() and search._PREPARED.holding == n * len(on_screen) * 4
+            assert not s.prepare_search()  # already there: not computed twice
+            asked = []
+            real = search.similarity_rows
+            prepared.setattr(search, "similarity_rows", lambda f, rows, *a, **k: asked.append(list(rows))
+                             or real(f, rows, *a, **k))
         got = s.search(good=good, unmark=unmark, bad=bad, unbad=unbad)
+        if prepared is not None:
+            prepared.setattr(search, "similarity_rows", real)
+            assert on_screen.tolist() not in asked, f"press {press}"  # the page's columns were not computed again
+            assert search._PREPARED.holding == 0  # used once, then dropped
         assert (s.good, s.bad) == (good_after, bad_after), f"press {press}"
         assert got == expected, f"press {press}"
     replayed = SearchSession.from_json(json.loads(json.dumps(s.to_json())), lib, use_cache=False)
@@ -736,7 +766,8 @@ def test_every_press_equals_brute_force_through_the_compiled_kernel(measure, foc
     """The brute-force comparison above with every "moves" Sim of the session
     computed by the compiled kernel (as on a library of KERNEL_ROWS or more)."""
     monkeypatch.setattr(simmod, "KERNEL_ROWS", 0)
-    test_every_press_equals_brute_force_with_unmarks_and_bad_marks(200, measure, focus)
+    every_press_against_brute_force(200, measure, focus)
+    every_press_against_brute_force(200, measure, focus, prepared=monkeypatch)
 
 
 @pytest.mark.parametrize("focus", ["quick", "paper"])
@@ -773,3 +804,183 @@ def test_warming_the_kernel_does_not_wait_for_a_compile_under_way(monkeypatch):
         caller.join(timeout=30)
         assert not caller.is_alive()
     assert mk._warming is not None
+
+
+# ------------------------------------------------------------ prepare_search
+def _vectors(s):
+    return [a.copy() for a in (s._min_d, s._max_sim_l, s._max_sim_n, s._best_l, s._evidence)]
+
+
+def _assert_same_state(a, b):
+    assert (a.page, a.good, a.bad, a.shown) == (b.page, b.good, b.bad, b.shown)
+    for x, y in zip(_vectors(a), _vectors(b)):
+        np.testing.assert_array_equal(x, y)  # bit for bit
+
+
+@pytest.mark.parametrize("kernel", [False, True])
+@pytest.mark.parametrize("measure,focus", [("moves", "quick"), ("moves", "paper"), ("eros", "paper"),
+                                           ("eros", "gentle")])
+def test_a_prepared_press_is_bit_identical_to_a_cold_one(measure, focus, kernel, monkeypatch):
+    """Two sessions pressed alike, one always after prepare_search: the same
+    pages and bit-identical running vectors after every press, marks on and off
+    the page, unmarks and Not like this included."""
+    if kernel:
+        if not simmod.moves_kernel.available():
+            pytest.skip("numba cannot compile the moves kernel here")
+        monkeypatch.setattr(simmod, "KERNEL_ROWS", 0)
+    lib = synthetic_library(300, seed=41, clusters=6, twins=True)
+    cold = SearchSession(lib, 0.6, measure=measure, focus=focus)
+    warm = SearchSession(lib, 0.6, measure=measure, focus=focus)
+    cold.first_page(), warm.first_page()
+    elsewhere = int(lib.ids[-1])
+    presses = [dict(good=[0]), dict(good=[1], bad=[2]), dict(good=[elsewhere], unmark=["first good"]),
+               dict(unbad=["all bad"], bad=[3]), dict(), dict(good=[4, 5])]
+    for press in presses:
+        args = {}
+        for k, v in press.items():
+            if v == ["first good"]:
+                args[k] = cold.good[:1]
+            elif v == ["all bad"]:
+                args[k] = list(cold.bad)
+            else:
+                args[k] = [cold.page[i] if i < 6 else i for i in v if i >= 6 or i < len(cold.page)]
+        assert warm.prepare_search()
+        cold.search(**args)
+        warm.search(**args)
+        _assert_same_state(cold, warm)
+
+
+def _slow_similarity_rows(monkeypatch, gate_thread_name, *, fail=False):
+    """``search.similarity_rows`` that, on the thread named ``gate_thread_name``,
+    says it started and then waits for ``release`` (and raises if ``fail``);
+    every call is recorded as ``(thread name, rows)``."""
+    import threading
+    from engine import search
+
+    real = search.similarity_rows
+    started, release, calls = threading.Event(), threading.Event(), []
+
+    def rows_sims(feats, rows, *a, **k):
+        name = threading.current_thread().name
+        calls.append((name, [int(r) for r in rows]))
+        if name == gate_thread_name:
+            started.set()
+            assert release.wait(30)
+            if fail:
+                raise RuntimeError("the prepare thread failed")
+        return real(feats, rows, *a, **k)
+
+    monkeypatch.setattr(search, "similarity_rows", rows_sims)
+    return started, release, calls
+
+
+@pytest.mark.parametrize("fail", [False, True])
+def test_a_press_during_prepare_waits_for_it_and_never_sees_half_a_result(fail, monkeypatch):
+    """prepare_search on a worker, held half-way; a press on another thread
+    waits for it (it does not compute the page again, nor read the unfinished
+    array), then gives exactly the cold press's page. If the preparation fails,
+    the press computes the columns itself."""
+    import threading
+    import time
+
+    lib = synthetic_library(300, seed=42, clusters=6, twins=True)
+    cold = SearchSession(lib, 0.5)
+    s = SearchSession(lib, 0.5)
+    cold.first_page(), s.first_page()
+    mark = [s.page[2]]
+    cold.search(good=mark)
+    started, release, calls = _slow_similarity_rows(monkeypatch, "prepare", fail=fail)
+    errors = []
+
+    def prepare():
+        try:
+            s.prepare_search()
+        except RuntimeError as err:
+            errors.append(err)
+
+    worker = threading.Thread(target=prepare, name="prepare")
+    worker.start()
+    assert started.wait(30)
+    presser = threading.Thread(target=lambda: s.search(good=mark), name="press")
+    presser.start()
+    try:
+        time.sleep(0.3)
+        assert presser.is_alive()  # waiting for the prepared columns
+    finally:
+        release.set()
+    worker.join(30), presser.join(30)
+    assert not worker.is_alive() and not presser.is_alive()
+    page_rows = [int(r) for r in s.rows_of(s.pages[-2])]
+    by_press = [rows for name, rows in calls if name == "press"]
+    assert (page_rows in by_press) == fail  # computed by the press only when the preparation failed
+    assert bool(errors) == fail
+    _assert_same_state(cold, s)
+
+
+def test_prepared_columns_never_serve_another_page_or_library():
+    """What could make prepared columns wrong: an undo (the state before the
+    last press restored from JSON), a redo, a session restored on another
+    library with the same ids, another page prepared meanwhile. Each press
+    equals the same press made cold, and the columns are used exactly when
+    they are the page's."""
+    from engine import search
+
+    lib = synthetic_library(300, seed=43, clusters=6, twins=True)
+    other = synthetic_library(300, seed=44, clusters=6, twins=True)
+    other.ids = lib.ids  # the same ids and states fit it; its features differ
+    s = SearchSession(lib, 0.4)
+    s.first_page()
+    s.search(good=[s.page[1]])
+    before = s.to_json()  # the page an undo goes back to
+    s.search(good=[s.page[0]])
+    after = s.to_json()
+
+    def press(state, library=lib):
+        """The press with the page's 4th move marked, on ``state`` restored."""
+        c = SearchSession.from_json(state, library)
+        c.search(good=[c.page[3]])
+        return c
+
+    search._PREPARED.clear()
+    cold = {"before": press(before), "after": press(after), "other": press(after, other)}
+    assert search._PREPARED.holding == 0
+    assert s.prepare_search()  # the page of ``after``
+    _assert_same_state(press(before), cold["before"])  # undo: another page
+    assert search._PREPARED.holding > 0  # not used, left for its page
+    _assert_same_state(press(after, other), cold["other"])  # the same rows on another library
+    assert search._PREPARED.holding > 0
+    _assert_same_state(press(after), cold["after"])  # redo: its own page's columns
+    assert search._PREPARED.holding == 0  # used, then dropped
+    # Another page prepared meanwhile takes the slot: one page's columns at most.
+    a = SearchSession.from_json(after, lib)
+    b = SearchSession.from_json(before, lib)
+    assert a.prepare_search() and b.prepare_search()
+    assert search._PREPARED.holding == 300 * 6 * 4
+    _assert_same_state(press(after), cold["after"])
+    assert search._PREPARED.holding == 300 * 6 * 4  # still b's
+    _assert_same_state(press(before), cold["before"])
+    assert search._PREPARED.holding == 0
+
+
+def test_a_prepare_overtaken_by_another_page_does_not_leave_its_columns(monkeypatch):
+    """prepare_search of page A held half-way while page B is prepared: A's
+    result, when it comes, is thrown away (B's stays), and A's press computes
+    its columns and equals the cold press."""
+    import threading
+    from engine import search
+
+    lib = synthetic_library(300, seed=45, clusters=6, twins=True)
+    a, b = SearchSession(lib, 0.3), SearchSession(lib, 0.8)
+    a.first_page(), b.first_page()
+    cold = SearchSession.from_json(a.to_json(), lib, use_cache=False)
+    started, release, _ = _slow_similarity_rows(monkeypatch, "prepare A")
+    worker = threading.Thread(target=a.prepare_search, name="prepare A")
+    worker.start()
+    assert started.wait(30)
+    assert b.prepare_search()
+    release.set()
+    worker.join(30)
+    assert search._PREPARED.take(b._signature(), b.measure, b.rows_of(b.page)) is not None
+    assert search._PREPARED.holding == 0
+    a.search(good=[a.page[0]]), cold.search(good=[cold.page[0]])
+    _assert_same_state(a, cold)
