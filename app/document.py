@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 from typing import Callable, Optional
 
-from PySide6.QtCore import QObject, Signal
+from PySide6.QtCore import QEventLoop, QObject, QTimer, Signal
 from PySide6.QtGui import QUndoStack
 
 from engine.errors import FuritsukeError, LibraryUnusable
@@ -186,6 +186,7 @@ class DocumentController(QObject):
         self._pages_pending: set[int] = set()
         self.undo_stack.cleanChanged.connect(self._emit_modified)
         self.undo_stack.indexChanged.connect(self._autosave)
+        self._connect_prepare()
 
     # ================================================================== state
     def is_modified(self) -> bool:
@@ -214,7 +215,18 @@ class DocumentController(QObject):
         self.projectLoaded.emit()
 
     def wait_idle(self, timeout_s: float = 300.0) -> bool:
-        return self.jobs.wait_idle(timeout_s)
+        """Spin the event loop until every job's callback ran, the next press's
+        preparation (scheduled or running) included (tests, smoke test, quit)."""
+        deadline = time.monotonic() + timeout_s
+        while self.jobs.wait_idle(max(0.0, deadline - time.monotonic())):
+            if not self._prepare_timer.isActive():
+                return True
+            if time.monotonic() > deadline:
+                break
+            loop = QEventLoop()
+            QTimer.singleShot(10, loop.quit)
+            loop.exec()
+        return False
 
     def close(self, *, discard_changes: bool = True) -> None:
         """The editor is quitting: stop the jobs, remove the recovery file (unless
@@ -278,9 +290,58 @@ class DocumentController(QObject):
                 self.prompter.info(i18n.tr("Every candidate of this bar has been shown."))
             self.push(SearchCommand(m, bar, before, after, more_like=more_like))
 
+        def ended():
+            # The press took the page's prepared columns: should it have come to
+            # nothing (void, failed), that page is prepared again.
+            self._prepared_key = None
+            self._page_shown()
+
         # another edit of this bar (or a new song, grid or library) first: this press is void
-        self.jobs.start(i18n.tr("Searching"), job, done,
+        self.jobs.start(i18n.tr("Searching"), job, done, on_end=ended,
                         valid_while=lambda: m.revision("song", "library", f"session:{bar}"))
+
+    # ================================================================== the next press, ahead
+    def _connect_prepare(self) -> None:
+        """Whenever the page on screen may have changed (a first page derived, a
+        Search, More like this, an undo or redo of one, another bar selected, a
+        document arriving, a press ending), the selected bar's next press is
+        prepared on a worker (``ProjectModel.prepare_search_job``): a large
+        library's press then waits for a fraction of its work. Coalesced to one
+        check per event-loop turn; one preparation at a time, so the other
+        worker stays free for the press itself."""
+        self._prepared_key = None  # prepare_search_job's key of the page last prepared
+        self._preparing = False
+        self._prepare_timer = QTimer(self)
+        self._prepare_timer.setSingleShot(True)
+        self._prepare_timer.setInterval(0)
+        self._prepare_timer.timeout.connect(self._prepare_next_press)
+        m = self.model
+        for sig in (m.selectionChanged, m.libraryChanged, m.songChanged, m.settingsChanged, m.batchEnded,
+                    m.sessionChanged, m.pageReady):
+            sig.connect(self._page_shown)
+
+    def _page_shown(self, *_) -> None:
+        if not self._closed:
+            self._prepare_timer.start()
+
+    def _prepare_next_press(self) -> None:
+        m = self.model
+        if self._closed or self._preparing or m.in_batch:
+            return
+        got = m.prepare_search_job(m.selected_bar)
+        if got is None:
+            return
+        key, job = got
+        if key == self._prepared_key:  # a mark changes no column: nothing new to prepare
+            return
+        self._prepared_key = key
+        self._preparing = True
+
+        def ended():
+            self._preparing = False
+            self._page_shown()  # the page may have changed meanwhile
+
+        self.jobs.start_quietly("Preparing the next search", job, on_end=ended)
 
     def derive_page(self, bar: int) -> None:
         """A bar's first page, computed on a worker (once per bar)."""

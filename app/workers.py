@@ -1,8 +1,9 @@
 """Engine jobs off the GUI thread.
 
 ``JobManager.start(title, fn, on_done)`` runs ``fn(progress)`` on a worker
-thread. ``progress`` is an ``engine.progress.Progress`` whose updates arrive on
-the GUI thread as the manager's ``jobProgress`` signal; ``cancel()`` makes the
+thread (``start_quietly``: work ahead that the user is not told of).
+``progress`` is an ``engine.progress.Progress`` whose updates arrive on the
+GUI thread as the manager's ``jobProgress`` signal; ``cancel()`` makes the
 engine raise ``Cancelled`` at its next check. The result (or the error's
 one-line message) is delivered on the GUI thread, where the caller applies it
 as an undo command. The worker never touches a widget or a model. A job that
@@ -11,6 +12,7 @@ fails with a bug (any exception but ``FuritsukeError``) also goes through
 """
 from __future__ import annotations
 
+import logging
 import threading
 import time
 import traceback
@@ -21,6 +23,8 @@ from PySide6.QtCore import QEventLoop, QObject, QRunnable, QThreadPool, QTimer, 
 from engine.errors import Cancelled, FuritsukeError
 from engine.progress import Progress
 from . import engine_text
+
+log = logging.getLogger("furitsuke.app")
 
 
 class _Signals(QObject):
@@ -100,6 +104,7 @@ class JobManager(QObject):
         self.pool = QThreadPool(self)
         self.pool.setMaxThreadCount(2)
         self.jobs: list[Job] = []
+        self._quiet: list[Job] = []  # start_quietly's: work ahead the user did not ask for
         # crash_handler(title, message, traceback) -> the message to show, called
         # on the GUI thread when a job fails with a bug (not a FuritsukeError)
         self.crash_handler: Optional[Callable[[str, str, str], Optional[str]]] = None
@@ -109,13 +114,14 @@ class JobManager(QObject):
         return bool(self.jobs)
 
     def start(self, title: str, fn, on_done=None, on_error=None, on_cancel=None, *,
-              valid_while: Optional[Callable[[], object]] = None, on_stale=None) -> Job:
+              valid_while: Optional[Callable[[], object]] = None, on_stale=None, on_end=None) -> Job:
         """Run ``fn(progress)`` on a worker; ``on_done(result)`` on the GUI thread.
 
         ``valid_while()`` (e.g. ``lambda: model.revision("song", "library")``) is
         read when the job starts and again when it is done: if it changed, the
         result no longer fits what it was computed from and ``on_stale()`` is
         called instead of ``on_done`` (the one place stale results are dropped).
+        ``on_end()``: after any of those, however the job ended.
         """
         job = Job(title, fn)
         started_at = valid_while() if valid_while is not None else None
@@ -123,6 +129,8 @@ class JobManager(QObject):
         def finish():
             if job in self.jobs:
                 self.jobs.remove(job)
+            if on_end is not None:
+                on_end()
             self.jobEnded.emit(title)
 
         def done(result):
@@ -167,6 +175,32 @@ class JobManager(QObject):
         self.pool.start(job)
         return job
 
+    def start_quietly(self, title: str, fn, on_end=None) -> Job:
+        """Run ``fn(progress)`` on a worker without telling the user: work the
+        editor does ahead on its own (the next Search press's columns), whose
+        result stays in the engine. Not in the status bar, not ``busy``, not
+        stopped by Cancel (it is short); ``wait_idle`` waits for it too. A failure
+        is logged, not shown: it only means the work is done later, when asked
+        for. ``on_end()`` on the GUI thread however it ended."""
+        job = Job(title, fn)
+
+        def end(*_):
+            if job in self._quiet:
+                self._quiet.remove(job)
+            if on_end is not None:
+                on_end()
+
+        def failed(message, tb):
+            log.error("%s (done in the background, not shown): %s\n%s", title, message, tb)
+            end()
+
+        job.signals.done.connect(end)
+        job.signals.failed.connect(failed)
+        job.signals.cancelled.connect(end)
+        self._quiet.append(job)
+        self.pool.start(job)
+        return job
+
     def cancel_all(self):
         for job in list(self.jobs):
             job.cancel()
@@ -175,7 +209,7 @@ class JobManager(QObject):
         """Spin the event loop until every job's callback ran (tests, smoke test, quit)."""
         deadline = time.monotonic() + timeout_s
         loop = QEventLoop()
-        while self.jobs and time.monotonic() < deadline:
+        while (self.jobs or self._quiet) and time.monotonic() < deadline:
             QTimer.singleShot(10, loop.quit)
             loop.exec()
-        return not self.jobs
+        return not (self.jobs or self._quiet)

@@ -234,6 +234,37 @@ def test_a_result_that_no_longer_fits_is_dropped_by_the_job_manager(qtbot):
     assert done == ["result"] and stale == [True]
 
 
+def test_a_quiet_job_is_not_shown_not_cancelled_and_its_failure_only_logged(qtbot, caplog):
+    """start_quietly (the next press, prepared ahead): no status-bar job, not
+    busy, Cancel leaves it alone, wait_idle waits for it, a bug is logged and
+    not shown; on_end runs however it ended."""
+    import threading
+
+    from app.workers import JobManager
+
+    jobs = JobManager()
+    started, failed, ended = [], [], []
+    jobs.jobStarted.connect(started.append)
+    jobs.jobFailed.connect(lambda *a: failed.append(a))
+    release, ran = threading.Event(), []
+
+    def job(progress):
+        release.wait(60)
+        ran.append(True)
+
+    jobs.start_quietly("ahead", job, on_end=lambda: ended.append("ok"))
+    assert not jobs.busy
+    jobs.cancel_all()
+    release.set()
+    assert jobs.wait_idle(60)
+    assert ran == [True] and ended == ["ok"]
+    with caplog.at_level("ERROR", logger="furitsuke.app"):
+        jobs.start_quietly("ahead", lambda progress: 1 / 0, on_end=lambda: ended.append("bug"))
+        assert jobs.wait_idle(60)
+    assert ended == ["ok", "bug"] and "ZeroDivisionError" in caplog.text
+    assert started == [] and failed == []
+
+
 def test_the_model_revisions_change_with_what_they_name(win):
     m = win.model
     before = m.revision("song", "library", "locks", "settings:rho", "settings:music_weight", "session:2", "dance")

@@ -153,3 +153,75 @@ def test_panel_not_like_this_reason_line_and_focus(qtbot, demo_window):
     assert m.first_entry(7)["session"]["focus"] == "paper"
     win.undo_stack.undo()
     assert m.settings["focus"] == "quick" and box.currentData() == "quick"
+
+
+def test_the_next_press_is_prepared_off_the_gui_thread_and_gives_the_same_page(qtbot, demo_window, monkeypatch):
+    """While a page is shown (first page, after a Search, after its undo and
+    redo) the editor prepares the bar's next press on a worker; the press uses
+    what was prepared and gives the page a cold press gives. A library under
+    PREPARE_ROWS (the demo's) is never prepared."""
+    import threading
+
+    from engine import search
+
+    import numpy as np
+    from types import SimpleNamespace
+
+    win, m = demo_window, demo_window.model
+    f = m.library.features
+    # The cold presses are made on copies of the arrays: prepared columns are
+    # kept for the arrays they were computed from, so these never touch them.
+    copies = SimpleNamespace(ids=np.array(m.library.ids), features=SimpleNamespace(
+        **{k: np.array(getattr(f, k)) for k in ("traj", "eig_vecs", "eig_vals", "intensity_norm", "mirror_row")}))
+    search._PREPARED.clear()
+    m.set_selection(2)
+    assert win.wait_idle(60)
+    assert len(m.library) < search.PREPARE_ROWS and m.prepare_search_job(2) is None
+    assert search._PREPARED.holding == 0
+    monkeypatch.setattr(search, "PREPARE_ROWS", 0)  # as on a large library
+    on_gui, used = [], []
+    real_prepare, real_take = search.SearchSession.prepare_search, search._PREPARED.take
+
+    def prepare(session):
+        on_gui.append(threading.current_thread() is threading.main_thread())
+        return real_prepare(session)
+
+    def take(arrays, *args):
+        got = real_take(arrays, *args)
+        if arrays[0] is f.traj or arrays[0] is f.eig_vecs:  # the editor's, not the cold copies'
+            used.append(got is not None)
+        return got
+
+    monkeypatch.setattr(search.SearchSession, "prepare_search", prepare)
+    monkeypatch.setattr(search._PREPARED, "take", take)
+    bar = 3
+    m.set_selection(bar)
+    assert win.wait_idle(60)
+    page = m.page(bar)
+    assert len(on_gui) == 1 and search._PREPARED.holding == len(m.library) * len(page) * 4
+    win.document.mark(page[1], True)
+    assert win.wait_idle(60)
+    assert len(on_gui) == 1  # a mark changes no column: nothing prepared again
+    start = m.session_entry(bar)["session"]
+    cold = SearchSession.from_json(start, copies, use_cache=False).search(good=[page[1]])
+    win.act_search.trigger()
+    assert win.wait_idle(60)
+    assert used == [True] and m.page(bar) == cold
+    after = m.session_entry(bar)
+    assert len(on_gui) == 2 and search._PREPARED.holding > 0  # the new page's next press
+    cold_next = SearchSession.from_json(after["session"], copies, use_cache=False).search(good=[cold[0]])
+    win.undo_stack.undo()  # the mark's page again, prepared again
+    assert win.wait_idle(60)
+    assert m.page(bar) == page and len(on_gui) == 3
+    win.act_search.trigger()  # its press again, through what was just prepared
+    assert win.wait_idle(60)
+    assert used == [True, True] and m.page(bar) == cold
+    win.undo_stack.undo()
+    win.undo_stack.redo()
+    assert win.wait_idle(60)
+    assert m.page(bar) == cold
+    win.document.mark(cold[0], True)
+    win.act_search.trigger()
+    assert win.wait_idle(60)
+    assert used[-1] is True and m.page(bar) == cold_next
+    assert not any(on_gui)  # never on the GUI thread

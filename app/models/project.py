@@ -568,6 +568,33 @@ class ProjectModel(QObject):
 
         return before, job
 
+    def prepare_search_job(self, bar: Optional[int]):
+        """``(key, job)`` computing ahead, on a worker, the part of ``bar``'s next
+        Search press that depends on its page alone (``SearchSession.prepare_search``,
+        kept in the engine until the press uses it); None when nothing is worth
+        it: no page known yet, an empty page, or a library of fewer than
+        ``engine.search.PREPARE_ROWS`` segments (there the columns take ~1 ms).
+        ``key`` names what is prepared: the same key, the same columns."""
+        from engine import search
+
+        if bar is None or not self.ready or not 0 <= bar < self.n_bars or len(self.library) < search.PREPARE_ROWS:
+            return None
+        e = self._live_session(bar) or self._first_entries.get(bar)
+        if e is None or not e.get("page"):
+            return None
+        state = copy.deepcopy(e["session"])  # the job reads copies only
+        library = self.library
+        key = (library, self.revision("library"), state.get("measure"), tuple(int(i) for i in e["page"]))
+
+        def job(progress=None):
+            s = search.SearchSession.from_json(state, library)
+            s.prepare_search()
+            # Remember the restored vectors: after a project was opened this was
+            # a replay of the history, which the press need not do again.
+            s.to_json()
+
+        return key, job
+
     # ------------------------------------------------------------------ candidates (engine)
     def fitted_candidate(self, seg_id: int, bar: int):
         """The candidate's canonical motion stretched onto the bar's beats; time 0
