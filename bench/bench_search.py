@@ -9,7 +9,10 @@ intensities, mirror twins in pairs. Prints, per library size, the median time
 of: building a session, its first page, a Search with 1 good mark and one with
 2 good marks; restoring that session (2 Searches in) from its JSON by replaying
 its history, and from the in-memory cache; and the memory of the feature arrays and of a session's
-per-segment state (both linear in N). Target: < 50 ms per page at 100,000.
+per-segment state (both linear in N). Then the same Search with 1 good mark
+made after ``SearchSession.prepare_search()`` (what the editor computes while
+the page is on screen), and that preparation's own time. Target: < 50 ms per
+page at 100,000; issue 12: at most 2.5 passes for "moves".
 """
 from __future__ import annotations
 
@@ -87,18 +90,31 @@ def bench(n: int, repeats: int, measure: str = "eros", focus: str = "paper") -> 
     rng = np.random.default_rng(1)
     build, first, one, two = [], [], [], []
     cpu_first, cpu_one, cpu_two = [], [], []
+    prep, prepped, cpu_prepped = [], [], []
     replay, cached = [], []
     session_bytes = 0
     for r in range(repeats):
-        t, s = _ms(lambda: SearchSession(lib, float(rng.random()), measure=measure, focus=focus))
+        bar = float(rng.random())
+        t, s = _ms(lambda: SearchSession(lib, bar, measure=measure, focus=focus))
         build.append(t)
         t, page = _ms(s.first_page)
         first.append(t)
         cpu_first.append(_CPU[-1])
+        # The same session twice: pressed cold, and pressed after prepare_search()
+        # (what the editor does while the page is on screen).
+        twin = SearchSession(lib, bar, measure=measure, focus=focus)
+        twin.first_page()
         one_pass()
-        t, page = _ms(lambda: s.search(good=[page[0]]))
+        t, page_cold = _ms(lambda: s.search(good=[page[0]]))
         one.append(t)
         cpu_one.append(_CPU[-1])
+        prep.append(_ms(twin.prepare_search)[0])
+        one_pass()
+        t, page_prepped = _ms(lambda: twin.search(good=[page[0]]))
+        prepped.append(t)
+        cpu_prepped.append(_CPU[-1])
+        assert page_prepped == page_cold, "a prepared press must give the cold press's page"
+        page = page_cold
         t, page = _ms(lambda: s.search(good=[page[1], page[3]]))
         two.append(t)
         cpu_two.append(_CPU[-1])
@@ -115,6 +131,7 @@ def bench(n: int, repeats: int, measure: str = "eros", focus: str = "paper") -> 
     med = lambda xs: float(np.median(xs))  # noqa: E731
     return dict(n=n, measure=measure, focus=focus, plain=med(plain), cpu_plain=med(cpu_plain), build=med(build), first=med(first), one=med(one), two=med(two),
                 replay=med(replay), cached=med(cached), cpu_first=med(cpu_first), cpu_one=med(cpu_one), cpu_two=med(cpu_two),
+                prep=med(prep), prepped=med(prepped), cpu_prepped=med(cpu_prepped),
                 feat_mb=feat_bytes / 1e6, feat_per_seg=feat_bytes / n,
                 session_mb=session_bytes / 1e6, session_per_seg=session_bytes / n)
 
@@ -135,9 +152,13 @@ def main(argv=None) -> int:
     print("old = the paper's Eros and eq. 1 (focus paper); new = the product's default (moves, focus quick: guided pages);")
     print("passes = search+1 / pass, the figure the target (<= 2.5 passes) is about; the pass is timed next to")
     print("each press (load changes by the second here); CPU passes: the same ratio in CPU time of this process")
+    print("search+1 is the press cold (nothing computed ahead). 'prepared': the same press on a twin session after")
+    print("prepare_search(), which the editor runs on a worker while the page is on screen; 'prepare ms' is that")
+    print("call's own time (not part of the press). The two presses give the same page (checked).")
     print(f"{'Sim/focus':>12} {'segments':>9} {'pass ms':>7} {'session ms':>10} {'first page ms':>15} {'search+1 ms':>15}"
           f" {'passes':>6} {'CPU passes':>10} {'search+2 ms':>15}"
-          f" {'restore ms':>10} {'(cached)':>8} {'features MB':>11} {'B/segment':>9} {'session MB':>10} {'B/segment':>9}")
+          f" {'restore ms':>10} {'(cached)':>8} {'features MB':>11} {'B/segment':>9} {'session MB':>10} {'B/segment':>9}"
+          f" {'prepare ms':>10} {'prepared search+1 ms':>20} {'passes':>6} {'CPU passes':>10}")
     for measure, focus in (("eros", "paper"), ("moves", "quick")):
       for n in args.sizes:
         r = bench(n, args.repeats, measure, focus)
@@ -146,7 +167,9 @@ def main(argv=None) -> int:
         print(f"{name:>12} {r['n']:>9} {r['plain']:>7.1f} {r['build']:>10.1f} {cols[0]:>15} {cols[1]:>15}"
               f" {r['one'] / r['plain']:>6.1f} {r['cpu_one'] / max(r['cpu_plain'], 1e-9):>10.1f} {cols[2]:>15}"
               f" {r['replay']:>10.1f} {r['cached']:>8.1f}"
-              f" {r['feat_mb']:>11.1f} {r['feat_per_seg']:>9.0f} {r['session_mb']:>10.2f} {r['session_per_seg']:>9.0f}")
+              f" {r['feat_mb']:>11.1f} {r['feat_per_seg']:>9.0f} {r['session_mb']:>10.2f} {r['session_per_seg']:>9.0f}"
+              f" {r['prep']:>10.1f} {r['prepped']:>10.1f} ({r['cpu_prepped']:.1f}){'':>3} {r['prepped'] / r['plain']:>6.1f}"
+              f" {r['cpu_prepped'] / max(r['cpu_plain'], 1e-9):>10.1f}")
     return 0
 
 
