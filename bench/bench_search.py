@@ -145,12 +145,6 @@ def main(argv=None) -> int:
     ready = moves_kernel.available()  # what a session's warm-up thread does before the first press
     print(f"moves kernel (engine/moves_kernel.py): {'ready' if ready else 'not available, numpy'} after "
           f"{time.perf_counter() - t:.2f} s (numba import, compile or cache load); 'moves' libraries under 4,096 use numpy")
-    if ready:
-        import numba
-
-        print(f"moves kernel threads: {numba.config.NUMBA_NUM_THREADS if moves_kernel.parallel() else 1}"
-              f" ({'parallel over library rows, ' + numba.threading_layer() if moves_kernel.parallel() else 'one thread'};"
-              f" NUMBA_NUM_THREADS=1 for one)")
     threads = os.environ.get("OPENBLAS_NUM_THREADS") or os.environ.get("OMP_NUM_THREADS") or "default"
     print(f"search bench: K={DEFAULT_K}, D={POSE_DIM}, page of 6, median of {args.repeats}, "
           f"{os.cpu_count()} CPUs, BLAS threads {threads}")

@@ -84,41 +84,13 @@ def _get():
 
 
 def _compile():
-    """The kernel this process uses: over library rows in parallel (numba's
-    ``prange``, as many threads as ``NUMBA_NUM_THREADS``, default one per CPU)
-    when numba has more than one thread and a thread-safe threading layer
-    (TBB or OpenMP: the editor computes on two workers at once, and numba's
-    fallback "workqueue" layer aborts the process when called from two threads
-    together); else one thread. Both run the same code per row and give the
-    same numbers (tested); a process uses one of them for every call."""
-    import numba
     from numba import njit
 
-    global _rows, prange
-    opts = dict(fastmath=True, nogil=True, boundscheck=False, cache=True)
-    _rows = serial = njit(**opts)(_log_sims_rows)
-    _try(serial)
-    if numba.config.NUMBA_NUM_THREADS > 1:
-        prange = numba.prange
-        try:
-            parallel = njit(parallel=True, **opts)(_log_sims_parallel)
-            _try(parallel)
-            if numba.threading_layer() in ("tbb", "omp"):
-                return parallel
-        except Exception:  # noqa: BLE001 - no threading layer it can load: one thread
-            pass
-    return serial
-
-
-def _try(kernel) -> None:
-    """Compile (or load from the cache) and run ``kernel`` once, on one row."""
-    kernel(np.zeros((1, 432), np.float32), np.zeros((GROUP, 432), np.float32), _trig_folded(), np.float32(1.0), 0,
-           1, np.zeros((GROUP, 1), np.float32))
-
-
-def parallel() -> bool:
-    """Whether the kernel runs on several threads (after :func:`available`)."""
-    return _kernel is not None and _kernel.py_func is _log_sims_parallel
+    kernel = njit(fastmath=True, nogil=True, boundscheck=False, cache=True)(_log_sims_group)
+    t = np.zeros((1, 432), np.float32)
+    kernel(t, np.zeros((GROUP, 432), np.float32), _trig_folded(), np.float32(1.0), 0,
+           np.zeros((GROUP, 1), np.float32))
+    return kernel
 
 
 _TRIG = []
@@ -156,7 +128,7 @@ def log_sims(T, Q, sigma: float, symmetric: bool = False) -> np.ndarray:
         m = min(GROUP, R - a)
         q[:m] = Q[a:a + m]
         row0 = a if symmetric else 0  # rows before a: mirrored from earlier groups below
-        kernel(T, q, trig, inv_sigma, row0, n, part)
+        kernel(T, q, trig, inv_sigma, row0, part)
         if part is not out:
             out[a:a + m, row0:] = part[:m, row0:]
     if symmetric:
@@ -167,30 +139,16 @@ def log_sims(T, Q, sigma: float, symmetric: bool = False) -> np.ndarray:
     return out.T
 
 
-# Rows per task of the parallel kernel: ~50 tasks at 100,000 rows, so that
-# threads slowed by other work on the machine share the rest (TBB steals work).
-CHUNK = 2048
-prange = range  # numba.prange once the kernel is compiled (_compile)
-_rows = None  # the compiled _log_sims_rows (_compile)
-
-
-def _log_sims_parallel(T, Q, trig, inv_sigma, start, stop, out):
-    """:func:`_log_sims_rows` with the rows shared among numba's threads."""
-    chunks = (stop - start + CHUNK - 1) // CHUNK
-    for c in prange(chunks):
-        a = start + c * CHUNK
-        _rows(T, Q, trig, inv_sigma, a, min(stop, a + CHUNK), out)
-
-
-def _log_sims_rows(T, Q, trig, inv_sigma, start, stop, out):
-    """``out (6, n)``: ``(min(c, 1) − 1) · inv_sigma`` of rows ``start..stop`` of
-    ``T`` against the six rows of ``Q`` (the rest of ``out`` is left as it is).
+def _log_sims_group(T, Q, trig, inv_sigma, row0, out):
+    """``out (6, n)``: ``(min(c, 1) − 1) · inv_sigma`` of each row of ``T`` from
+    ``row0`` on against the six rows of ``Q`` (``out[:, :row0]`` is left as it is).
 
     Written out per query so that the twelve sums of a harmonic are plain
     locals (registers) and the loop over the 48 components vectorises."""
+    n = T.shape[0]
     A = np.zeros((6, 4), np.float32)  # A_1..4 and B_1..4 per query
     B = np.zeros((6, 4), np.float32)
-    for i in range(start, stop):
+    for i in range(row0, n):
         d0 = d1 = d2 = d3 = d4 = d5 = np.float32(0.0)
         for k in range(48):
             x = T[i, k]

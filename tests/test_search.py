@@ -761,52 +761,6 @@ def test_compiled_moves_kernel_gives_the_numpy_numbers(R):
 
 
 @_kernel
-def test_the_parallel_kernel_gives_the_one_thread_kernel_s_bits_from_two_threads_at_once():
-    """The kernel over rows in parallel (numba prange; used when numba has
-    several threads and a thread-safe layer) against the one-thread kernel, bit
-    for bit, on a row count that is no multiple of its chunk, in both modes and
-    for groups short of six; and two Python threads calling it at once (the
-    editor's prepare and press workers) get the same numbers."""
-    import threading
-
-    mk = simmod.moves_kernel
-    serial, kernel = mk._rows, mk._get()
-    if not mk.parallel():
-        pytest.skip("numba has one thread or no thread-safe threading layer here: the one-thread kernel is used")
-    lib = synthetic_library(2 * mk.CHUNK + 37, seed=51, clusters=8)
-    T = lib.features.traj
-
-    def with_kernel(k, *args):
-        mk._kernel = k
-        try:
-            return mk.log_sims(*args)
-        finally:
-            mk._kernel = kernel
-
-    for R in (1, 6, 7):
-        Q = T[np.random.default_rng(R).choice(len(T), R, replace=False)]
-        np.testing.assert_array_equal(with_kernel(kernel, T, Q, simmod.MOVES_SIGMA),
-                                      with_kernel(serial, T, Q, simmod.MOVES_SIGMA))
-    sample = T[: mk.CHUNK + 300]
-    np.testing.assert_array_equal(with_kernel(kernel, sample, None, simmod.MOVES_SIGMA, True),
-                                  with_kernel(serial, sample, None, simmod.MOVES_SIGMA, True))
-    want = mk.log_sims(T, T[:6], simmod.MOVES_SIGMA)
-    got = [None, None]
-
-    def run(i):
-        for _ in range(20):
-            got[i] = mk.log_sims(T, T[:6], simmod.MOVES_SIGMA)
-
-    workers = [threading.Thread(target=run, args=(i,)) for i in range(2)]
-    for w in workers:
-        w.start()
-    for w in workers:
-        w.join(60)
-    for g in got:
-        np.testing.assert_array_equal(g, want)
-
-
-@_kernel
 @pytest.mark.parametrize("measure,focus", [("moves", "quick"), ("moves", "paper")])
 def test_every_press_equals_brute_force_through_the_compiled_kernel(measure, focus, monkeypatch):
     """The brute-force comparison above with every "moves" Sim of the session
