@@ -43,8 +43,9 @@ Choices this module makes where SPEC leaves room (all deliberate):
 Efficiency: the session keeps, per library row, the running
 ``min_D (N,)`` against ``S_n`` and ``max_sim_L (N,)`` against ``L``. At the
 next press the previous page's picks are folded into ``min_D`` and that
-press's new good marks into ``max_sim_L``, together, in one pass over the
-feature arrays (``similarity_rows``). Within
+press's new good marks into ``max_sim_L``, together: the page's columns
+(``similarity_rows``), and a column for each mark that is not on the page
+(the kernel reads the library once per six columns either way). Within
 a page the greedy step is a *lazy* greedy: the score with last page's
 ``min_D`` is an upper bound (adding picks can only lower a minimum), so only
 the rows whose bound reaches the best exact score found are re-scored against
@@ -57,7 +58,7 @@ own moves, which depends on nothing but the page. ``prepare_search()``
 computes those columns while the page is on screen (the editor does, on a
 worker), and the press then computes only the columns of marks that are not
 on the page. The page's columns are always computed by the same call, by
-itself, so a prepared press and a cold one give the same bits.
+themselves, so a prepared press and a cold one give the same bits.
 
 State is plain JSON (``to_json``/``from_json``); the history of pages and
 marks is kept so a restored session rebuilds bit-identical running vectors
