@@ -330,6 +330,7 @@ class DocumentController(QObject):
             return
         got = m.prepare_search_job(m.selected_bar)
         if got is None:
+            self._prepared_key = None  # it holds a library: let a replaced one go
             return
         key, job = got
         if key == self._prepared_key:  # a mark changes no column: nothing new to prepare
