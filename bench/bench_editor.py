@@ -146,14 +146,34 @@ def main(argv=None) -> int:
         stalls.append(max(meter.stop()) - 10.0)
     print(f"select a bar -> six candidates shown: median {statistics.median(sel):.0f} ms, max {max(sel):.0f} ms; "
           f"worst event-loop stall meanwhile {max(stalls):.0f} ms")
-    srch = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        win.search()
+    from engine import search as engine_search
+
+    def presses(n):
+        """Press Search ``n`` times, each after the creator looked at the page
+        (the editor idle, its preparation of the next press done): ms from the
+        press to the new page in the model."""
+        bar = m.selected_bar
+        out = []
+        for _ in range(n):
+            win.wait_idle(60)
+            spin(300)
+            before = m.page(bar)
+            t0 = time.perf_counter()
+            win.search()
+            while m.page(bar) == before and time.perf_counter() - t0 < 60:
+                spin(1)
+            out.append((time.perf_counter() - t0) * 1000)
         win.wait_idle(60)
-        srch.append((time.perf_counter() - t0) * 1000)
-    print(f"Search on {len(lib)} segments (worker), press to new page: median {statistics.median(srch):.0f} ms, "
-          f"max {max(srch):.0f} ms")
+        return out
+
+    prepared = presses(5)
+    rows = engine_search.PREPARE_ROWS
+    engine_search.PREPARE_ROWS = 1 << 62  # the press as before: nothing prepared
+    cold = presses(5)
+    engine_search.PREPARE_ROWS = rows
+    print(f"Search on {len(lib)} segments (worker), press to new page, after looking at the page: median "
+          f"{statistics.median(prepared):.0f} ms, max {max(prepared):.0f} ms (the next press prepared while it "
+          f"was shown); without the preparation: median {statistics.median(cold):.0f} ms, max {max(cold):.0f} ms")
 
     def idle_stall(label):
         spin(100)
