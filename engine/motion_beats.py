@@ -3,9 +3,10 @@
 Kinematic beats are the local minima of the key joints' speed (the moments a
 dancer "hits" a pose). The method, per take:
 
-1. Every key joint's speed (body heights/s) from lightly smoothed positions,
-   resampled onto a fixed envelope clock (``ENV_RATE`` Hz) so the result does
-   not depend on the file's frame rate.
+1. Every key joint's speed (body heights/s) from lightly smoothed positions of
+   the take seen at ``VIEW_RATE`` (30 Hz: a 120 or 60 fps take's frames on that
+   clock are its 30 fps export's), resampled onto fixed clocks (``ANALYSIS_RATE``,
+   ``ENV_RATE``), so the same take at 120, 60 or 30 fps gives the same numbers.
 2. The *active* part: a leading T-pose calibration frame (a pose jump no body
    can make in one frame) and leading/trailing stillness are left out.
 3. Periodicity ``r(τ)``: per key joint, the normalised autocorrelation of its
@@ -15,9 +16,9 @@ dancer "hits" a pose). The method, per take:
    ``T, 2T, 4T, 8T`` (beat, half bar, bar, two bars), times an octave prior
    (below). The best BPM on a fine log grid (0.07% steps) wins.
 5. Beats: on an envelope with an impulse at every minimum of the α-weighted
-   speed (as tall as the minimum is deep), the grid phase that collects most
-   envelope, then beat by beat one period on, snapped to the nearest strong
-   minimum (``_track_beats``).
+   speed (as tall as the minimum is deep), the beat sequence that collects most
+   envelope less a cost for every interval off the period (dynamic programming,
+   ``_track_beats``).
 
 **Octave choice.** Kinematic minima may come on every beat, on every other
 beat, or on half-beats, and the metrical score alone cannot tell a beat from
@@ -56,12 +57,28 @@ ENV_RATE = 100.0  # Hz: the envelope clock, independent of the file's fps
 # segment count (94_01 gave 42 segments at 30 fps against 44 at 120 fps when the
 # speeds were taken at the file's own rate).
 ANALYSIS_RATE = 120.0
+# ...from the take as seen at VIEW_RATE (:func:`_view`): a 120 or 60 fps take's frames on
+# that clock are exactly its 30 fps export's, so every decision (active part, tempo,
+# beats, calm phase) is made on the same numbers at 120, 60 and 30 fps (a calibration
+# pose is looked for in the file's own frames, and the analysis starts at the next
+# view sample).
+# Seen at their own rate the copies differed by what the 30 fps one cannot hold, and a
+# weak minimum then held a beat at 120 fps but not at 30 (60_07 alone: 6 segments, 5).
+# The tempo lives far below 15 Hz (speeds are smoothed over SPEED_SMOOTH_S = 40 ms).
+VIEW_RATE = 30.0
 SPEED_SMOOTH_S = 0.04  # Gaussian sigma applied to the speed curve, seconds
 IMPULSE_SIGMA_S = 0.03  # Gaussian sigma of each minimum's impulse, seconds
 MIN_BPM, MAX_BPM = 40.0, 320.0  # candidate grid (kinematic periods)
 PRIOR_CENTER_BPM = 127.0
 PRIOR_OCTAVES = 0.75
 METRICAL_MULTIPLES = (1, 2, 4, 8)  # beat, half bar, bar, two bars
+# The beat tracker (:func:`_track_beats`): an interval r periods long costs
+# BEAT_TIGHTNESS · ln(r)² against the envelope scaled to a tallest minimum of 1, so a
+# minimum half as deep as the take's deepest pulls a beat up to 17 % off the period
+# (about the ±15 % the tracker searched beat by beat before), a full one 25 %, a
+# fifth of one 10 %. BEAT_FLOOR: the least envelope (same scale) that holds a beat.
+BEAT_TIGHTNESS = 20.0
+BEAT_FLOOR = 0.05
 OCTAVE_TIE = 0.85  # second octave scoring above this fraction of the best: uncertain
 # Pooled periodicity below this is what aperiodic (smoothed random) motion of
 # 20 s reaches (0.01–0.04); real dance takes measure 0.05–0.2, clean generated
@@ -85,7 +102,7 @@ STILL_LOW = 0.2
 # ACCENT_FPS), unless the first beat is within CALM_MARGIN of it. Segments are cut
 # there, so joins fall where the mocap itself does not jerk (05_20 jerks 2.5×
 # more on its tracked "1" than mid-bar; cut there, every join looked rough).
-ACCENT_FPS = 30.0
+ACCENT_FPS = VIEW_RATE
 ACCENT_WINDOW_S = 1.0 / 6.0
 CALM_MARGIN = 0.9
 CALM_TIE = 0.05
@@ -283,58 +300,115 @@ def _local_best(bpms, score, target, rel=0.04):
     return float(score[sel].max()) if np.any(sel) else 0.0
 
 
-def _track_beats(env: np.ndarray, period: float) -> np.ndarray:
-    """Beat positions (envelope samples) at a known period, following the minima.
+def _track_beats(env: np.ndarray, period: float, path: Optional[np.ndarray] = None) -> np.ndarray:
+    """Beat positions (envelope samples) at a known period: the whole sequence that
+    collects most envelope, less ``BEAT_TIGHTNESS · ln(interval / period)²`` for every
+    interval (dynamic programming, as Ellis 2007 tracks music beats; :func:`_beat_sequence`),
+    each beat then on its own minimum (:func:`_place_beats`). ``path``: the sequence
+    decided already (a routine's, on its dancers' pooled envelope).
 
-    The phase is the one whose regular grid collects most envelope; from the
-    first grid beat on, each next beat is predicted one period after the last
-    and snapped to the strongest envelope within ±15% of a period (weighted
-    towards the prediction), so slow drift in the dancer's tempo is followed
-    while a missing minimum keeps the predicted beat.
+    The sequence is chosen as a whole, so a stretch where the minima come early or
+    late, or not at all, costs a few off-period intervals and the beats are back on
+    the minima after it. Beat by beat (each snapped to the strongest minimum within
+    ±15 % of its prediction), one weak bump taken or missed left every later beat
+    coasting a third of a beat off the minima (60_07 from 11.5 s on), and which one
+    it was turned on the frame rate the take came at.
     """
-    n = len(env)
-    if n == 0 or period <= 0:
+    if len(env) == 0 or period <= 0 or float(env.max()) <= 0:
         return np.zeros(0)
-    k = np.arange(int(n / period) + 1)
-    phases = np.arange(int(np.ceil(period)))
-    grid = phases[:, None] + k[None, :] * period
-    idx = np.clip(np.round(grid).astype(int), 0, n - 1)
-    valid = grid <= n - 1
-    score = np.where(valid, env[idx], 0.0).sum(axis=1)
-    b = float(phases[int(np.argmax(score))])
-    half = 0.15 * period
-    floor = 0.05 * float(env.max())
+    return _place_beats(env, _beat_sequence(env, period) if path is None else path, period)
+
+
+def _beat_sequence(env: np.ndarray, period: float) -> np.ndarray:
+    """The best beat sequence (envelope sample indices) of :func:`_track_beats`."""
+    n = len(env)
+    e = env / float(env.max())
+    gaps = np.arange(max(1, int(np.floor(0.5 * period))), int(np.ceil(2.0 * period)) + 1)
+    penalty = BEAT_TIGHTNESS * np.log(gaps / period) ** 2
+    score = e.copy()  # best total of a sequence whose last beat is at t
+    back = np.full(n, -1)  # the beat before it (-1: t is the first beat)
+    # A beat's predecessor lies at least gaps[0] samples before it, so each block of
+    # gaps[0] samples depends only on the scores before the block.
+    step = int(gaps[0])
+    for t0 in range(step, n, step):
+        t = np.arange(t0, min(n, t0 + step))
+        tau = t[:, None] - gaps[None, :]
+        cand = np.where(tau >= 0, score[np.maximum(tau, 0)] - penalty[None, :], -np.inf)
+        j = np.argmax(cand, axis=1)
+        score[t] = e[t] + cand[np.arange(len(t)), j]
+        back[t] = tau[np.arange(len(t)), j]
+    last = max(0, int(np.floor(n - 1 - period)))
+    t = last + int(np.argmax(score[last:]))  # the best sequence ends within the last period
+    path = []
+    while t >= 0:
+        path.append(t)
+        t = int(back[t])
+    return np.asarray(path[::-1], dtype=int)
+
+
+def _place_beats(env: np.ndarray, path: np.ndarray, period: float) -> np.ndarray:
+    """Beats (envelope samples) of a sequence ``path``: the sequence says which minimum
+    each beat is, and the beat is then that minimum's own time (the peak of its impulse
+    within an impulse's width; parabolic), not the compromise with the period. A beat
+    with no peak above ``BEAT_FLOOR`` there is not held (the grid run on through a held
+    pose) and stays where the sequence put it."""
+    n = len(env)
+    e = env / float(env.max())
+    reach = max(1, int(round(IMPULSE_SIGMA_S * ENV_RATE)))
     beats, held = [], []
-    while b <= n - 1:
-        lo, hi = int(max(0, np.floor(b - half))), int(min(n - 1, np.ceil(b + half)))
-        found = False
-        if hi > lo:
-            w = env[lo : hi + 1] * np.exp(-0.5 * ((np.arange(lo, hi + 1) - b) / (0.1 * period)) ** 2)
-            j = int(np.argmax(w))
-            # Held only by a peak inside the window: a strongest value on the window's
-            # edge is the flank of a minimum outside it, and whether that flank cleared
-            # the floor turned on the resampling (60_06 snapped to one at 120 fps, not
-            # at 60, and its beats ran half a beat apart from there on).
-            if w[j] > floor and 0 < j < len(w) - 1:
-                found = True
-                b = float(lo + j)
-                den = w[j - 1] - 2.0 * w[j] + w[j + 1]  # parabolic peak: beats finer than the envelope clock
+    for b in path:
+        b = int(b)
+        lo, hi = max(1, b - reach), min(n - 2, b + reach)
+        x, h = float(b), False
+        if hi >= lo:
+            k = np.arange(lo, hi + 1)
+            peaks = k[(e[k] > BEAT_FLOOR) & (e[k] >= e[k - 1]) & (e[k] >= e[k + 1])]
+            if len(peaks):
+                c = int(peaks[np.argmax(e[peaks])])
+                h, x = True, float(c)
+                den = e[c - 1] - 2.0 * e[c] + e[c + 1]
                 if den < 0:
-                    b += float(np.clip(0.5 * (w[j - 1] - w[j + 1]) / den, -0.5, 0.5))
-        beats.append(b)
-        held.append(found)
-        b += period
+                    x += float(np.clip(0.5 * (e[c - 1] - e[c + 1]) / den, -0.5, 0.5))
+        beats.append(x)
+        held.append(h)
     # A beat within half a period of either end of the envelope that no minimum
     # holds is only the grid run on to the edge: whether it exists depends on the
     # frame the take happens to end on (a resampled copy ends a frame earlier or
     # later), so it is dropped and the same take at any frame rate gives the same
     # beats and segments.
-    a, e = 0, len(beats)
-    while e > a and not held[e - 1] and beats[e - 1] > n - 1 - 0.5 * period:
-        e -= 1
-    while a < e and not held[a] and beats[a] < 0.5 * period:
+    a, z = 0, len(beats)
+    while z > a and not held[z - 1] and beats[z - 1] > n - 1 - 0.5 * period:
+        z -= 1
+    while a < z and not held[a] and beats[a] < 0.5 * period:
         a += 1
-    return np.asarray(beats[a:e])
+    return np.asarray(beats[a:z])
+
+
+def _active_envelope(an: "_Analysis") -> tuple[Optional[np.ndarray], float]:
+    """The minima envelope of a take's active part and the time (s from the take's first
+    frame) of its sample 0; None when the active part is too short to track."""
+    if an.stop - an.start < max(4, int(0.5 * ANALYSIS_RATE)):
+        return None, 0.0
+    return _envelope(an.speed[an.start:an.stop], ANALYSIS_RATE), an.t0 + an.start / ANALYSIS_RATE
+
+
+def _routine_sequence(analyses: list, bpm: float) -> Optional[np.ndarray]:
+    """One beat sequence (times, s from the takes' first frame) for the dancers of one
+    routine: :func:`_beat_sequence` on their envelopes pooled on one clock (each scaled
+    to its own deepest minimum), so they count the same beats; each dancer's beats are
+    then placed on its own minima. Decided take by take, two exports of one capture
+    (05_20) took different paths through a stretch of weak, irregular minima and their
+    first bars began 19 frames apart."""
+    envs = [_active_envelope(an) for an in analyses]
+    envs = [(e, o) for e, o in envs if e is not None and float(e.max()) > 0]
+    if not envs:
+        return None
+    origin = min(o for _, o in envs)
+    end = max(o + (len(e) - 1) / ENV_RATE for e, o in envs)
+    t = origin + np.arange(int(np.floor((end - origin) * ENV_RATE + 1e-9)) + 1) / ENV_RATE
+    pooled = np.mean([np.interp(t, o + np.arange(len(e)) / ENV_RATE, e / float(e.max()), left=0.0, right=0.0)
+                      for e, o in envs], axis=0)
+    return origin + _beat_sequence(pooled, 60.0 / bpm * ENV_RATE) / ENV_RATE
 
 
 def _warning(source, bpm, reason):
@@ -387,26 +461,44 @@ def _resample(pos: np.ndarray, fps: float, t_out: np.ndarray) -> np.ndarray:
     return out
 
 
+def _view(pos: np.ndarray, fps: float) -> np.ndarray:
+    """The take as ``VIEW_RATE`` samples ``(V, J, 3)``, sample k at time k / VIEW_RATE: the
+    file's own frames when its rate is a whole multiple of it (a 120 fps take's every 4th
+    frame is exactly what its 30 fps export holds), cubic between frames otherwise."""
+    step = fps / VIEW_RATE
+    if step >= 1.0 and abs(step - round(step)) < 1e-6:
+        return pos[:: int(round(step))]
+    t = np.arange(int(np.floor((pos.shape[0] - 1) / fps * VIEW_RATE + 1e-9)) + 1) / VIEW_RATE
+    return _resample(pos, fps, t)
+
+
 def _analyse(pos: np.ndarray, fps: float) -> _Analysis:
     """Calibration frame, speeds and active part of a take, on the ANALYSIS_RATE clock.
 
-    Only the key joints (α > 0) are resampled; the others stay zero (their
-    weight is 0 everywhere below).
+    Everything is measured on the take seen at ``VIEW_RATE`` (:func:`_view`), so the
+    same take at 120, 60 or 30 fps gives the very same samples, curves and decisions
+    (unless only its faster copies show a calibration pose, see below).
+    Only the key joints (α > 0) are resampled; the others stay zero (their weight is 0
+    everywhere below).
     """
     F = pos.shape[0]
-    first = _calibration_frames(pos, fps)
-    t0 = first / fps
-    t_end = (F - 1) / fps
-    n = int(np.floor((t_end - t0) * ANALYSIS_RATE + 1e-9)) + 1 if F > first else 0
+    view = _view(pos, fps)
+    # The calibration pose is found on the file's own frames (a jump that is impossible
+    # in 1/120 s may be a fast hand in 1/30 s) and the analysis starts at the first view
+    # sample after it: 3 frames at 120 fps, 2 at 60 and 1 at 30 all start at 1/30 s.
+    first = int(np.ceil(_calibration_frames(pos, fps) / fps * VIEW_RATE - 1e-6))
+    t0 = first / VIEW_RATE
+    t_end = (len(view) - 1) / VIEW_RATE
+    n = int(np.floor((t_end - t0) * ANALYSIS_RATE + 1e-9)) + 1 if len(view) > first else 0
     keys = np.nonzero(JOINT_WEIGHTS)[0]
     pa = np.zeros((n, pos.shape[1], 3))
     if n > 0:
-        pa[:, keys] = _resample(pos[first:, keys], fps, np.arange(n) / ANALYSIS_RATE)
+        pa[:, keys] = _resample(view[first:, keys], VIEW_RATE, np.arange(n) / ANALYSIS_RATE)
     joint_speeds = _smoothed_joint_speeds(pa, 0, ANALYSIS_RATE) if n else np.zeros((0, pos.shape[1]))
     speed = joint_speeds @ JOINT_WEIGHTS
     start, stop = _active_range(speed, 0, ANALYSIS_RATE) if n else (0, 0)
     return _Analysis(fps=float(fps), n_frames=F, t0=t0, joint_speeds=joint_speeds, speed=speed,
-                     start=int(start), stop=int(stop), accent=_accent(pos, fps))
+                     start=int(start), stop=int(stop), accent=_accent(view, VIEW_RATE))
 
 
 def _accent(pos: np.ndarray, fps: float) -> np.ndarray:
@@ -419,7 +511,7 @@ def _accent(pos: np.ndarray, fps: float) -> np.ndarray:
     # Cubic, as the analysis clock: at 120, 60 or 30 fps the samples are the file's own
     # frames, at 40 or 24 fps a linear blend of two frames had jerk of its own (the
     # calm phase of 60_03 flipped at 40 fps).
-    p = _resample(pos, fps, t)
+    p = pos if fps == ACCENT_FPS else _resample(pos, fps, t)
     jerk = np.linalg.norm(p[3:] - 3 * p[2:-1] + 3 * p[1:-2] - p[:-3], axis=-1).max(axis=1) * ACCENT_FPS ** 3
     return np.concatenate([[jerk[0], jerk[0]], jerk, [jerk[-1]]])  # frame f = k + 2 (as the evaluation)
 
@@ -464,17 +556,15 @@ def estimate_tempo(
 
 
 def _estimate(an: _Analysis, *, bpm=None, first_beat=None, source=None, near=None, curve=None,
-              shared_with=1) -> MotionTempo:
+              shared_with=1, sequence=None) -> MotionTempo:
     """:func:`estimate_tempo` on an analysed take. ``near`` = (bpm, rel): the estimate is the best
     tempo in that window (a group's decision); ``curve``: a pooled periodicity used instead of the
-    take's own (a routine's)."""
+    take's own (a routine's); ``sequence``: the routine's beat sequence (s, :func:`_routine_sequence`)."""
     fps, F = an.fps, an.n_frames
     start, stop = an.start, an.stop
     est_bpm, periodicity, octave_ratio, candidates = None, 1.0, 0.0, {}
     r = score = None
-    env = None
-    if stop - start >= max(4, int(0.5 * ANALYSIS_RATE)):
-        env = _envelope(an.speed[start:stop], ANALYSIS_RATE)
+    env, env_origin = _active_envelope(an)
     if bpm is None:
         if env is None or len(env) < 2 * ENV_RATE or not np.any(env > 0):
             # Too short or too still to measure: the prior's centre, marked uncertain.
@@ -505,7 +595,11 @@ def _estimate(an: _Analysis, *, bpm=None, first_beat=None, source=None, near=Non
         beat_frames = f0 + period_frames * np.arange(k0, int((F - 1 - f0) / period_frames) + 1)
         beat_frames = beat_frames[(beat_frames >= 0) & (beat_frames <= F - 1)]
     elif env is not None and np.any(env > 0):
-        beats = _track_beats(env, 60.0 / tempo_bpm * ENV_RATE) / ENV_RATE  # s from the active start
+        path = None
+        if sequence is not None:
+            path = np.round((np.asarray(sequence) - env_origin) * ENV_RATE).astype(int)
+            path = path[(path >= 0) & (path < len(env))]
+        beats = _track_beats(env, 60.0 / tempo_bpm * ENV_RATE, path) / ENV_RATE  # s from the active start
         beat_frames = an.to_source(start + beats * ANALYSIS_RATE)
         last = float(an.to_source(stop - 1))
         beat_frames = beat_frames[(beat_frames >= float(an.to_source(start)) - 1e-6) & (beat_frames <= last + 1e-6)]
@@ -617,7 +711,9 @@ def estimate_tempi(
       take's beats still follow its own minima). ``None`` (default): takes of
       one style whose durations agree within ``ROUTINE_LENGTH`` and whose
       tempi (after the level choice) agree within ``ROUTINE_CLOSE`` are treated
-      so automatically. ``False``: never.
+      so automatically. ``False``: never. The dancers of a routine also count the
+      same beats: one beat sequence from their pooled envelopes
+      (:func:`_routine_sequence`), each beat placed on the take's own minimum.
 
     ``anchors``: style key -> tempi of takes of that style decided before (see
     :func:`choose_level`); they are not changed.
@@ -665,6 +761,11 @@ def estimate_tempi(
         for i in group:
             out[i] = _estimate(analyses[i], source=sources[i], near=(shared, 0.001), curve=pooled,
                                shared_with=len(group))
+        sequence = _routine_sequence([analyses[i] for i in group], float(np.median([out[i].bpm for i in group])))
+        if sequence is not None:
+            for i in group:
+                out[i] = _estimate(analyses[i], source=sources[i], near=(shared, 0.001), curve=pooled,
+                                   shared_with=len(group), sequence=sequence)
         _align_downbeats([out[i] for i in group])
     grouped = {i for g in groups for i in g}
     for grid in groups + [[i] for i in range(n) if i not in grouped]:

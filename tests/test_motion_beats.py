@@ -124,7 +124,7 @@ def test_calibration_frame_and_still_start_are_skipped():
 def test_calibration_frame_detected_in_otherwise_moving_take():
     m = periodic_motion(120.0, tpose_frame=True)
     tempo = estimate_tempo(m)
-    assert tempo.active[0] == 1
+    assert tempo.active[0] == 4  # frame 0 skipped; the analysis starts at the next 30 Hz sample (1/30 s)
     assert all(start >= 1 for start, _, _ in cut_segments(tempo))
 
 
@@ -426,3 +426,110 @@ def test_every_shared_take_imported_together_cuts_alike_at_120_60_30_fps(motions
     assert sum(1 for p in files if p.stem[:3] in ("60_", "61_")) == 14
     differ = {k: v for k, v in counts.items() if len(set(v)) > 1}
     assert not differ, differ
+
+
+# ------------------------------------- one take alone at 120, 60 and 30 fps
+@pytest.mark.parametrize("take", ["dancer-2", "dancer-3", "captured-0", "captured-9"])
+def test_the_same_take_alone_is_cut_alike_at_120_60_and_30_fps(take):
+    """One take imported alone (``estimate_tempo``) at 120, 60 and 30 fps: the very same
+    beats (seconds) and segments. A take is analysed as its 30 fps copy holds it (every
+    4th / 2nd frame), so there is nothing left for a threshold to flip on. Seen at its own
+    rate, each copy differed by what 30 fps cannot hold (beats 7-17 ms apart here), and
+    near a decision that was enough: dancer-2 (capture jitter) gave 5, 5 and 10 segments
+    (the octave flipped at 30 fps); 60_07 gave 6, 6 and 5."""
+    kind, seed = take.split("-")
+    seed = int(seed)
+    if kind == "dancer":
+        m = routine_dancer(160.0 + 2 * seed, knees=1.0, arms=0.5, noise=0.004, seed=seed, seconds=15 + 0.3 * seed)
+    else:
+        m = captured_take(seed=seed, seconds=14.0 + 0.37 * seed)
+    tempi = [estimate_tempo(decimate(m, s)) for s in (1, 2, 4)]
+    counts = [len(cut_segments(t)) for t in tempi]
+    assert len(set(counts)) == 1 and counts[0] >= 4, counts
+    beats = [t.beat_frames / t.fps for t in tempi]
+    for b in beats[1:]:
+        assert len(b) == len(beats[0])
+        np.testing.assert_allclose(b, beats[0], atol=1e-6)
+    starts = [np.array([a for a, _, _ in cut_segments(t)]) / t.fps for t in tempi]
+    for s in starts[1:]:
+        np.testing.assert_allclose(s, starts[0], atol=0.5 / 30)  # the same beat, rounded to each rate's frames
+
+
+def test_beats_come_back_onto_the_minima_after_a_held_pose():
+    """A dancer holds a pose for two beats and comes back in a third of a beat late
+    (then dances on at the same tempo): the beats sit on the minima before and after
+    the hold. Tracked beat by beat (each within ±15 % of its prediction), the beats
+    coasted on at the old phase, a third of a beat off every minimum after it, as
+    60_07 did from 11.5 s on."""
+    from engine.motion_beats import _track_beats
+
+    period = 100.0 * 60.0 / 165.0  # envelope samples (100 Hz) at 165 BPM
+    rng = np.random.default_rng(0)
+    before = 10.0 + period * np.arange(20)
+    after = before[-1] + period * (2.3 + np.arange(30))
+    minima = np.concatenate([before, after])
+    x = np.arange(int(after[-1] + 20))
+    env = sum(h * np.exp(-0.5 * ((x - c) / 3.0) ** 2) for c, h in zip(minima, rng.uniform(0.4, 1.0, len(minima))))
+    beats = _track_beats(env, period)
+    off = np.min(np.abs(beats[:, None] - minima[None, :]), axis=1)
+    held = beats[off < 0.1 * period]
+    assert len(held) >= len(minima) - 1, (len(held), len(minima))
+    assert np.all((off < 0.1 * period) | ((beats > before[-1]) & (beats < after[0]))), np.round(off / period, 2)
+
+
+@pytest.mark.realdata
+def test_every_shared_take_alone_cuts_alike_at_120_60_30_fps(motions_dir):
+    """Every shared take decimated to 60 and 30 fps and imported alone (a one-file
+    import, ``estimate_tempo``): the same segment count at every rate (issue 15: 60_07
+    gave 6, 6 and 5; the takes imported together are tested above)."""
+    from engine.library import find_bvh_files
+
+    files, _ = find_bvh_files([motions_dir])
+    counts = {}
+    for p in files:
+        m = _canonical(p)
+        counts[p.stem] = [len(cut_segments(estimate_tempo(decimate(m, max(1, round(m.fps / (120 / step)))))))
+                          for step in (1, 2, 4)]
+    print(counts)
+    assert len(counts) == 18
+    differ = {k: v for k, v in counts.items() if len(set(v)) > 1}
+    assert not differ, differ
+
+
+def wander_then_dance(bpm=145.0, *, seconds=16.0, fps=120.0, seed=0, intro=5.0, export=0):
+    """A take that wanders (smooth aperiodic arm and knee motion, weak irregular minima)
+    for ``intro`` seconds, then dances at ``bpm``. ``export`` draws the capture jitter:
+    two exports of one capture (05_20 on two skeletons) differ by about that much."""
+    rng = np.random.default_rng(seed)
+    F = int(round(seconds * fps))
+    t = np.arange(F) / fps
+    taps = np.exp(-0.5 * (np.arange(-60, 61) / 20.0) ** 2)
+
+    def wander(scale):
+        x = np.convolve(rng.normal(0.0, 1.0, F), taps / taps.sum(), "same")
+        return scale * x / x.std()
+
+    w = np.clip((t - intro) / 0.5, 0.0, 1.0)
+    phase = np.pi * bpm / 60.0 * t
+    swing = (1 - w) * wander(0.4) + w * 0.6 * np.cos(phase)
+    knee = (1 - w) * np.abs(wander(0.15)) + w * 0.2 * (1.0 - np.cos(phase))
+    rot = _swing_and_bend(F, swing, knee)
+    rot[:, 0] = quat.from_yaw(0.2 * t)
+    rot = quat.normalize(rot + np.random.default_rng(100 + export).normal(0.0, 0.002, rot.shape))
+    root = np.zeros((F, 3))
+    root[:, 1] = CANONICAL_HIP_HEIGHT - 0.05 * knee
+    return Motion(skeleton=CANONICAL, root_pos=root, local_rot=rot, fps=fps)
+
+
+def test_two_exports_of_one_capture_count_the_same_beats():
+    """Two exports of one capture (the same dance, different capture jitter), imported
+    together, are one routine and count the same beats, also through a stretch of weak,
+    irregular minima: every segment starts within 60 ms (each beat sits on its own take's
+    minimum, at most an impulse's width, 30 ms, either side). Each tracked alone, the two
+    took different paths through that stretch and their bars began up to 0.2 s apart
+    (05_20-mb and -daz: 19 frames)."""
+    for seed in range(10):
+        pair = [wander_then_dance(seed=seed, export=0), wander_then_dance(seed=seed, export=1)]
+        a, b = ([s / t.fps for s, _, _ in cut_segments(t)] for t in estimate_tempi(pair))
+        assert len(a) == len(b) >= 8, (seed, len(a), len(b))
+        assert np.max(np.abs(np.subtract(a, b))) <= 0.06, (seed, np.round(np.subtract(a, b), 3))
