@@ -406,9 +406,24 @@ def _routine_sequence(analyses: list, bpm: float) -> Optional[np.ndarray]:
     origin = min(o for _, o in envs)
     end = max(o + (len(e) - 1) / ENV_RATE for e, o in envs)
     t = origin + np.arange(int(np.floor((end - origin) * ENV_RATE + 1e-9)) + 1) / ENV_RATE
-    pooled = np.mean([np.interp(t, o + np.arange(len(e)) / ENV_RATE, e / float(e.max()), left=0.0, right=0.0)
-                      for e, o in envs], axis=0)
-    return origin + _beat_sequence(pooled, 60.0 / bpm * ENV_RATE) / ENV_RATE
+    on_clock = [np.interp(t, o + np.arange(len(e)) / ENV_RATE, e / float(e.max()), left=0.0, right=0.0)
+                for e, o in envs]
+    period = 60.0 / bpm * ENV_RATE
+    # Only dancers captured together: a minimum of one must be a minimum of the others
+    # within two impulse widths (the salsa pairs lag 10-30 ms), else (takes of one routine
+    # captured apart, or one dancer a fraction of a beat behind) each keeps its own sequence.
+    reach = int(round(2 * IMPULSE_SIGMA_S * ENV_RATE))
+    if any(abs(_best_lag(on_clock[0], e, int(0.5 * period))) > reach for e in on_clock[1:]):
+        return None
+    return origin + _beat_sequence(np.mean(on_clock, axis=0), period) / ENV_RATE
+
+
+def _best_lag(a: np.ndarray, b: np.ndarray, max_lag: int) -> int:
+    """The shift (samples, within ±``max_lag``) of ``b`` that best matches ``a`` (cross-correlation)."""
+    n = len(a)
+    lags = np.arange(-max_lag, max_lag + 1)
+    cc = [float(np.dot(a[max(0, k):n + min(0, k)], b[max(0, -k):n - max(0, k)])) for k in lags]
+    return int(lags[int(np.argmax(cc))])
 
 
 def _warning(source, bpm, reason):

@@ -533,3 +533,20 @@ def test_two_exports_of_one_capture_count_the_same_beats():
         a, b = ([s / t.fps for s, _, _ in cut_segments(t)] for t in estimate_tempi(pair))
         assert len(a) == len(b) >= 8, (seed, len(a), len(b))
         assert np.max(np.abs(np.subtract(a, b))) <= 0.06, (seed, np.round(np.subtract(a, b), 3))
+
+
+@pytest.mark.parametrize("offset", [0.1, 0.2])
+def test_dancers_of_one_routine_captured_apart_keep_their_own_beats(offset):
+    """Two dancers of one routine whose minima are ``offset`` seconds apart (captured
+    apart, or one a quarter beat behind), imported as one routine: they share the tempo,
+    but each one's beats sit on its own minima. One sequence from their pooled envelopes
+    put the later dancer's beats on the earlier one's minima, 0.1-0.2 s off its own."""
+    pair = [routine_dancer(150.0, seed=1, seconds=20.0), routine_dancer(150.0, seed=2, offset=offset, seconds=20.0)]
+    tempi = estimate_tempi(pair, routine=True)
+    assert tempi[0].bpm == tempi[1].bpm
+    for m, t in zip(pair, tempi):
+        from engine.motion_beats import kinematic_minima
+
+        b = t.beat_frames / t.fps
+        off = np.min(np.abs(b[:, None] - kinematic_minima(m)[None, :]), axis=1)
+        assert np.median(off) < 0.02, np.round(off, 3)
