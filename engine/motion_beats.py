@@ -727,8 +727,9 @@ def estimate_tempi(
       one style whose durations agree within ``ROUTINE_LENGTH`` and whose
       tempi (after the level choice) agree within ``ROUTINE_CLOSE`` are treated
       so automatically. ``False``: never. The dancers of a routine also count the
-      same beats: one beat sequence from their pooled envelopes
-      (:func:`_routine_sequence`), each beat placed on the take's own minimum.
+      same beats when they were captured together: one beat sequence from their
+      pooled envelopes (:func:`_routine_sequence`), each beat placed on the take's
+      own minimum.
 
     ``anchors``: style key -> tempi of takes of that style decided before (see
     :func:`choose_level`); they are not changed.
