@@ -9,9 +9,9 @@
   the library (``store_array``), keyed by the take's content.
 - :func:`lock_feet` runs after time warping and joins: each contact interval of
   a foot holds the foot where it was at the interval's first frame (horizontal
-  position and heading; the heel may still rise and the foot pitch), blended in
-  and out over ``BLEND_S``; then no foot point (ankle, toe) goes below its rest
-  height. The legs reach by analytic two-bone IK (:func:`two_bone_ik`): hip and
+  position and heading, the twist about +Y; the heel may still rise and the foot
+  pitch), blended in and out over ``BLEND_S``; then no foot point (ankle, toe)
+  goes below its rest height. The legs reach by analytic two-bone IK (:func:`two_bone_ik`): hip and
   knee turn, the foot keeps the world orientation asked for.
 
 Canonical motion in, metres, Y up. The engine's one FK
@@ -240,8 +240,21 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
 
 
 def _yaw_only(q):
-    """The heading part (rotation about +Y) of world rotations ``q (..., 4)``."""
-    return quat.from_yaw(quat.yaw_about_y(q))
+    """The heading part of world rotations ``q (..., 4)``: their twist about +Y.
+
+    The swing-twist twist (the quaternion's projection on the Y axis) turns
+    smoothly with the foot through any pitch. The heading of the foot's forward
+    axis (``quat.yaw_about_y``) does not: as the toe points straight down, as in
+    a lift-off, it flips by up to 180° within a frame, and with it the held
+    foot, the toe and the planted point during the lock's ramp out (measured:
+    a single toe jerk peak 4.4× the mid-bar reference at a join). The twist is
+    undefined only for a foot turned upside down (identity then).
+    """
+    q = np.asarray(q, dtype=np.float64)
+    t = np.zeros_like(q)
+    t[..., 1], t[..., 3] = q[..., 1], q[..., 3]
+    n = np.linalg.norm(t, axis=-1, keepdims=True)
+    return np.where(n > 1e-9, t / np.where(n > 1e-9, n, 1.0), quat.IDENTITY)
 
 
 def _split_far_joins(flags, ankle_pos, joins, fps):

@@ -175,3 +175,63 @@ def test_take_contacts_are_cached_in_the_library(tmp_path):
         assert lib.load_array("foot_contacts", f"{info.sha256}-{info.n_frames}-{contacts._settings_key()}") is not None
         np.testing.assert_array_equal(contacts.take_contacts(lib, info.id, mirrored=True), c[:, ::-1])
     assert np.mean(c == planted) > 0.85
+
+
+
+def _toe_pivot(fps, heading=0.3):
+    """On the left toe, heel up: the toe stays where it stands while the foot rolls over it
+    from 35° to 110° toe-down, through pointing straight down at ~1.07 s, inside the ramp
+    out of the lock of a contact ending at 1.05 s. The heel is up throughout (the toe is
+    the planted point) and the toe does not move: the lock has nothing to hold, so the
+    locked motion should be the motion. Returns (motion, contacts (F, 2), contact end frame)."""
+    F = int(round(2.0 * fps))
+    t = np.arange(F) / fps
+    yaw = quat.from_yaw(np.full(F, heading))
+    m = rest_motion(F, fps)
+    m.root_pos[:, 1] = CANONICAL_HIP_HEIGHT - 0.03
+    m.local_rot[:, 0] = yaw
+    for name in ("LeftLeg", "RightLeg"):  # a little knee bend, so the IK has a bend plane
+        m.local_rot[:, J[name]] = quat.normalize(np.array([0.15, 0.0, 0.0, 1.0]))
+    pos, wrot = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    pitch = np.radians(35.0 + 75.0 * contacts._smoothstep((t - 0.8) / 0.4))
+    foot = quat.mul(yaw, contacts._axis_angle(np.array([1.0, 0.0, 0.0]), pitch))
+    toe = pos[0, J["LeftFoot"]] * [1, 0, 1] + [0, contacts.ANKLE_REST_Y, 0] + quat.apply(yaw[0], contacts.TOE_OFFSET)
+    contacts.two_bone_ik(m.local_rot, wrot, pos, "Left", toe - quat.apply(foot, contacts.TOE_OFFSET), foot)
+    pos, wrot = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    right = pos[:, J["RightFoot"]] * [1, 0, 1] + [0, contacts.ANKLE_REST_Y, 0]
+    contacts.two_bone_ik(m.local_rot, wrot, pos, "Right", right, yaw)
+    end = int(round(1.05 * fps))
+    flags = np.zeros((F, 2), dtype=bool)
+    flags[:end, 0] = True
+    flags[:, 1] = True
+    return m, flags, end
+
+
+@pytest.mark.parametrize("fps", [30.0, 60.0, 120.0])
+@pytest.mark.parametrize("landing", [False, True])
+def test_a_lock_ramping_through_a_toe_down_foot_adds_no_jerk(fps, landing):
+    # A contact ending (or, played backwards, starting) at a join while the foot turns
+    # through toe-straight-down: the held heading must turn smoothly with the foot. The
+    # heading of its forward axis flips by ~180° there; held that way, the lock turned
+    # the foot round within a frame, a toe jerk spike at the join.
+    m, flags, end = _toe_pivot(fps)
+    if landing:
+        m = Motion(m.skeleton, m.root_pos[::-1].copy(), m.local_rot[::-1].copy(), fps)
+        flags, end = flags[::-1].copy(), m.n_frames - end
+    src = m.world_positions()
+    assert np.ptp(src[:, J["LeftToeBase"]], axis=0).max() < 1e-3  # the toe stands (IK soft reach: 0.3 mm)
+    assert src[:, J["LeftFoot"], 1].min() > contacts.ANKLE_REST_Y + contacts.HEEL_UP_FROM + contacts.HEEL_UP_SPAN
+    locked = contacts.lock_feet(m, flags, joins=(end,))
+    pos = locked.world_positions()
+    w = evaluate.join_window_frames(fps)
+
+    def toe_peak(p):
+        p = p[:, J["LeftToeBase"]]
+        jerk = np.linalg.norm(p[3:] - 3 * p[2:-1] + 3 * p[1:-2] - p[:-3], axis=-1) * fps ** 3
+        return jerk[end - w - 2:end + w - 1].max()
+
+    free, held = toe_peak(src), toe_peak(pos)
+    print(f"{fps:.0f} fps, landing {landing}: toe peak jerk at the join unlocked {free:.1f}, locked {held:.1f} m/s³")
+    assert held <= 1.5 * free + 1.0
+    np.testing.assert_allclose(pos[:, J["LeftToeBase"]], src[:, J["LeftToeBase"]], atol=1e-3)
+    np.testing.assert_allclose(pos[:, J["LeftFoot"]], src[:, J["LeftFoot"]], atol=1e-3)
