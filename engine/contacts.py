@@ -10,8 +10,10 @@
 - :func:`lock_feet` runs after time warping and joins: each contact interval of
   a foot holds the foot where it was at the interval's first frame (horizontal
   position and heading, the twist about +Y; the heel may still rise and the foot
-  pitch), blended in and out over ``BLEND_S``; then no foot point (ankle, toe)
-  goes below its rest height. The legs reach by analytic two-bone IK (:func:`two_bone_ik`): hip and
+  pitch), blended in over ``BLEND_S`` and out over at least that (longer when the
+  held foot stands far from the motion's at the contact's end, so that letting go
+  stays within ``RELEASE_JERK``); then no foot point (ankle, toe) goes below its
+  rest height. The legs reach by analytic two-bone IK (:func:`two_bone_ik`): hip and
   knee turn, the foot keeps the world orientation asked for.
 
 Canonical motion in, metres, Y up. The engine's one FK
@@ -32,6 +34,7 @@ CONTACT_OFF_SPEED = 1.5
 MIN_CONTACT_S = 0.06
 SPEED_SMOOTH_S = 0.02  # Gaussian sigma on positions before the speed is taken
 BLEND_S = 0.1  # ramp into and out of a lock, seconds
+RELEASE_JERK = 4000.0  # m/s³: a ramp out lets go of the held offset no faster than this
 MERGE_GAP = 2  # frames: contacts this close are one
 SOFT_REACH = 0.97  # share of the leg's length beyond which IK eases toward full extension
 SPAN_MAX = 0.12  # m: a contact across a join whose two sides stand farther apart is two contacts
@@ -196,7 +199,7 @@ def _smoothstep(x):
     return x * x * x * (x * (6 * x - 15) + 10)
 
 
-def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = None):
+def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = None, release=None):
     """Per frame lock weight (F,), the interval each frame belongs to (-1 none), and the
     intervals ``[(start, stop)]`` of one foot's contacts inside ``[lo, hi)``.
 
@@ -204,7 +207,9 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
     before and after (smootherstep). Between two contacts closer than two ramps
     the ramps meet at weight 0 in the middle of the gap: the foot never jumps
     from one planted place to the next. Contacts with at most ``MERGE_GAP``
-    free frames between them are one contact.
+    free frames between them are one contact. ``release``: per contact, the
+    frames of its ramp out (at least ``BLEND_S``); two ramps that meet share
+    the gap in proportion.
     """
     F = len(flags)
     hi = F if hi is None else hi
@@ -223,17 +228,19 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
         # two ramps, both ramps meet at zero in the middle of the gap (reaching into the
         # contacts if need be), so the foot passes from one planted place to the next
         # over 2n frames instead of jumping.
-        if k > 0 and a - ivs[k - 1][1] < 2 * n + 1:
-            start = (ivs[k - 1][1] + a) // 2
+        out = n if release is None else max(n, int(release[k]))
+        prev = n if release is None or k == 0 else max(n, int(release[k - 1]))
+        if k > 0 and a - ivs[k - 1][1] < prev + n + 1:
+            start = ivs[k - 1][1] + (a - ivs[k - 1][1]) * prev // (prev + n)
         else:
             start = max(lo, a - n)
-        if k + 1 < len(ivs) and ivs[k + 1][0] - b < 2 * n + 1:
-            end = (b + ivs[k + 1][0]) // 2
+        if k + 1 < len(ivs) and ivs[k + 1][0] - b < out + n + 1:
+            end = b + (ivs[k + 1][0] - b) * out // (out + n)
         else:
-            end = min(hi - 1, b + n - 1)
+            end = min(hi - 1, b + out - 1)
         idx = np.arange(start, end + 1)
         up = _smoothstep((idx - start) / n) if start < a else np.ones(len(idx))
-        down = _smoothstep((end - idx) / n) if end >= b else np.ones(len(idx))
+        down = _smoothstep((end - idx) / out) if end >= b else np.ones(len(idx))
         w[idx] = np.minimum(up, down)
         owner[idx] = k
     return w, owner, ivs
@@ -272,6 +279,30 @@ def _split_far_joins(flags, ankle_pos, joins, fps):
     return flags
 
 
+def _held_foot(wrot, ankle, a, frames):
+    """World foot rotations at ``frames`` with the heading held at frame ``a``'s (pitch and roll the take's)."""
+    src = wrot[frames, ankle]
+    return quat.mul(quat.mul(_yaw_only(wrot[a, ankle]), quat.conj(_yaw_only(src))), src)
+
+
+def _planted(pos, foot_world, ankle, toe, a, frames):
+    """Ankle XZ ``(n, 2)`` at ``frames`` of a contact planted at frame ``a``, for the foot
+    turned ``foot_world (n, 4)``: the heel stays put while it is down, the toe (the foot
+    pivoting on it) as the heel rises."""
+    heel_up = _smoothstep((pos[frames, ankle, 1] - ANKLE_REST_Y - HEEL_UP_FROM) / HEEL_UP_SPAN)[:, None]
+    on_toe = pos[a, toe, [0, 2]] - quat.apply(foot_world, TOE_OFFSET)[:, [0, 2]]
+    return (1 - heel_up) * pos[a, ankle, [0, 2]] + heel_up * on_toe
+
+
+def _release_frames(pos, wrot, ankle, toe, a, b, fps):
+    """Frames of a contact's ramp out: long enough that letting go of ``d``, the held
+    ankle's offset from the motion's at the contact's last frame, over a smootherstep
+    (peak third derivative 60·d/T³) stays within ``RELEASE_JERK``."""
+    f = np.array([b - 1])
+    d = float(np.linalg.norm(_planted(pos, _held_foot(wrot, ankle, a, f), ankle, toe, a, f) - pos[f, ankle][:, [0, 2]]))
+    return int(np.ceil((60.0 * d / RELEASE_JERK) ** (1.0 / 3.0) * fps))
+
+
 def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None = None, joins=()) -> Motion:
     """Hold planted feet still and keep every foot above the floor (see the module doc).
 
@@ -288,7 +319,9 @@ def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None 
     for k, side in enumerate(SIDES):
         _, _, ankle, toe = _leg(side)
         flags = _split_far_joins(np.asarray(contacts[:, k], dtype=bool).copy(), pos[:, ankle], joins, motion.fps)
-        w, owner, ivs = lock_weights(flags, motion.fps, lo, hi)
+        _, _, ivs = lock_weights(flags, motion.fps, lo, hi)
+        release = [_release_frames(pos, wrot, ankle, toe, a, b, motion.fps) for a, b in ivs]
+        w, owner, ivs = lock_weights(flags, motion.fps, lo, hi, release)
         target = pos[:, ankle].copy()
         foot_world = wrot[:, ankle].copy()
         for i, (a, b) in enumerate(ivs):
@@ -296,17 +329,9 @@ def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None 
             if len(sel) == 0:
                 continue
             ww = w[sel]
-            # Heading held at the first planted frame's; pitch and roll stay the take's.
             src = wrot[sel, ankle]
-            held = quat.mul(quat.mul(_yaw_only(wrot[a, ankle]), quat.conj(_yaw_only(src))), src)
-            foot_world[sel] = quat.slerp(src, held, ww)
-            # The planted point stays put: the heel while it is down, the toe (the foot
-            # pivoting on it) as the heel rises.
-            foot_vec = quat.apply(foot_world[sel], TOE_OFFSET)[:, [0, 2]]
-            heel_up = _smoothstep((pos[sel, ankle, 1] - ANKLE_REST_Y - HEEL_UP_FROM) / HEEL_UP_SPAN)[:, None]
-            on_heel = pos[a, ankle, [0, 2]]
-            on_toe = pos[a, toe, [0, 2]] - foot_vec
-            planted = (1 - heel_up) * on_heel + heel_up * on_toe
+            foot_world[sel] = quat.slerp(src, _held_foot(wrot, ankle, a, sel), ww)
+            planted = _planted(pos, foot_world[sel], ankle, toe, a, sel)
             target[sel, 0] = (1 - ww) * pos[sel, ankle, 0] + ww * planted[:, 0]
             target[sel, 2] = (1 - ww) * pos[sel, ankle, 2] + ww * planted[:, 1]
         # The floor: neither the ankle nor the toe below its rest height.

@@ -235,3 +235,48 @@ def test_a_lock_ramping_through_a_toe_down_foot_adds_no_jerk(fps, landing):
     assert held <= 1.5 * free + 1.0
     np.testing.assert_allclose(pos[:, J["LeftToeBase"]], src[:, J["LeftToeBase"]], atol=1e-3)
     np.testing.assert_allclose(pos[:, J["LeftFoot"]], src[:, J["LeftFoot"]], atol=1e-3)
+
+
+def _slide_then_step(fps, slide=0.3):
+    """The left foot flat on the floor slides ``slide`` m forward over 0.6 s (0.5 m/s, slow
+    enough to count as planted: capture drift) and then steps on, lifting; its contact
+    ends as the slide does, at 1.2 s. Returns (motion, contacts (F, 2), contact end frame)."""
+    F = int(round(2.0 * fps))
+    t = np.arange(F) / fps
+    m = rest_motion(F, fps)
+    m.root_pos[:, 1] = CANONICAL_HIP_HEIGHT - 0.08  # knees bent: the leg stays within SOFT_REACH
+    pos, _ = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    feet = {s: pos[:, J[f"{s}Foot"]] * [1, 0, 1] + [0, contacts.ANKLE_REST_Y, 0] for s in contacts.SIDES}
+    u = np.clip((t - 0.6) / 0.6, 0, 1)
+    feet["Left"][:, 2] += slide * u + 0.5 * np.maximum(t - 1.2, 0)  # then on at the same speed
+    feet["Left"][:, 1] += 0.1 * contacts._smoothstep((t - 1.2) / 0.3)
+    m = _pose_feet(m.root_pos, m.local_rot[:, 0], feet, fps)
+    end = int(round(1.2 * fps))
+    flags = np.zeros((F, 2), dtype=bool)
+    flags[:end, 0] = True
+    flags[:, 1] = True
+    return m, flags, end
+
+
+@pytest.mark.parametrize("fps", [30.0, 60.0, 120.0])
+def test_a_lock_lets_go_of_a_large_held_offset_no_jerkier_than_release_jerk(fps):
+    # The lock held the foot 30 cm behind where the capture has slid it; letting go of that
+    # over a fixed 0.1 s made a toe jerk of ~60·0.3/0.1³ = 18,000 m/s³ at the contact's end
+    # (at a join: the tightness-25 cut's 1.24). The ramp out now lasts as long as the offset needs.
+    m, flags, end = _slide_then_step(fps)
+    locked = contacts.lock_feet(m, flags, joins=(end,))
+    pos, src = locked.world_positions(), m.world_positions()
+    held = pos[:end, J["LeftFoot"]][:, [0, 2]]
+    assert np.max(np.linalg.norm(held - held[0], axis=-1)) < 1e-3  # the contact is held where it was planted
+    assert np.linalg.norm(src[end - 1, J["LeftFoot"], [0, 2]] - held[0]) > 0.25  # and the capture slid away
+    w = evaluate.join_window_frames(fps)
+
+    def toe_peak(p):
+        p = p[:, J["LeftToeBase"]]
+        jerk = np.linalg.norm(p[3:] - 3 * p[2:-1] + 3 * p[1:-2] - p[:-3], axis=-1) * fps ** 3
+        return jerk[end - w - 2:end + w - 1 + int(0.3 * fps)].max()
+
+    free, locked_peak = toe_peak(src), toe_peak(pos)
+    print(f"{fps:.0f} fps: toe peak jerk after the contact unlocked {free:.0f}, locked {locked_peak:.0f} m/s³")
+    assert locked_peak <= free + 1.25 * contacts.RELEASE_JERK
+    np.testing.assert_allclose(pos[end + int(0.4 * fps):], src[end + int(0.4 * fps):], atol=1e-6)  # let go
