@@ -24,16 +24,25 @@ def perspective(fovy_deg: float, aspect: float, near: float, far: float) -> np.n
     return m
 
 
+def _cross(a, b) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, the same products in the same order (so the same
+    bits), without its axis handling: ~50 times faster, and a preview's framing
+    asks for up to 40 view matrices (``SkeletonView._back_off_until_in_view``)."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     eye = np.asarray(eye, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)
     f = target - eye
     f /= max(np.linalg.norm(f), 1e-12)
-    s = np.cross(f, up)
+    s = _cross(f, up)
     if np.linalg.norm(s) < 1e-9:  # looking straight up or down
-        s = np.cross(f, (0.0, 0.0, 1.0))
+        s = _cross(f, (0.0, 0.0, 1.0))
     s /= np.linalg.norm(s)
-    u = np.cross(s, f)
+    u = _cross(s, f)
     m = np.eye(4)
     m[0, :3], m[1, :3], m[2, :3] = s, u, -f
     m[:3, 3] = -m[:3, :3] @ eye
