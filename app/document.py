@@ -281,11 +281,18 @@ class DocumentController(QObject):
             return
         try:
             before, job = m.search_job(bar, more_like=more_like)
+            owner, fit = m.fit_page_job(bar)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(err)
             return
 
-        def done(after):
+        def page_and_previews(progress=None):
+            after = job(progress)
+            return after, fit(after["page"])  # the new page's previews, off the GUI thread
+
+        def done(got):
+            after, fitted = got
+            m.put_fitted(owner, fitted)
             if not after["page"]:
                 self.prompter.info(i18n.tr("Every candidate of this bar has been shown."))
             self.push(SearchCommand(m, bar, before, after, more_like=more_like))
@@ -297,7 +304,7 @@ class DocumentController(QObject):
             self._page_shown()
 
         # another edit of this bar (or a new song, grid or library) first: this press is void
-        self.jobs.start(i18n.tr("Searching"), job, done, on_end=ended,
+        self.jobs.start(i18n.tr("Searching"), page_and_previews, done, on_end=ended,
                         valid_while=lambda: m.revision("song", "library", f"session:{bar}"))
 
     # ================================================================== the next press, ahead
@@ -350,17 +357,25 @@ class DocumentController(QObject):
         if not m.ready or bar in self._pages_pending:
             return
         key, job = m.first_entry_job(bar)
+        owner, fit = m.fit_page_job(bar)
         self._pages_pending.add(bar)
 
-        def done(entry):
+        def page_and_previews(progress=None):
+            # the six previews' fitting and FK too: on the GUI thread they were most of a click
+            entry = job(progress)
+            return entry, fit(entry["page"])
+
+        def done(got):
+            entry, fitted = got
             self._pages_pending.discard(bar)
+            m.put_fitted(owner, fitted)
             m.put_first_entry(bar, key, entry)
 
         def failed(message):
             self._pages_pending.discard(bar)
             self.prompter.show_error(message)
 
-        self.jobs.start(i18n.tr("Finding candidates"), job, done, on_error=failed,
+        self.jobs.start(i18n.tr("Finding candidates"), page_and_previews, done, on_error=failed,
                         on_cancel=lambda: self._pages_pending.discard(bar),
                         valid_while=lambda: m.revision("song", "library", "settings:rho"),
                         on_stale=lambda: self._pages_pending.discard(bar))

@@ -19,7 +19,7 @@ def _flat_view_factory(parent):
     from PySide6.QtWidgets import QWidget
 
     w = QWidget(parent)
-    w.set_motion = lambda m: None
+    w.set_motion = lambda m, world=None: None
     w.set_loop = lambda a, b: None
     w.set_time = lambda t: None
     w.set_highlight = lambda on: None

@@ -225,3 +225,76 @@ def test_the_next_press_is_prepared_off_the_gui_thread_and_gives_the_same_page(q
     assert win.wait_idle(60)
     assert used[-1] is True and m.page(bar) == cold_next
     assert not any(on_gui)  # never on the GUI thread
+
+
+def test_a_bar_s_previews_are_fitted_off_the_gui_thread(qtbot, demo_window, monkeypatch):
+    """Selecting a bar and pressing Search: the six previews' fitting onto the bar
+    and their forward kinematics run on a worker with the page, never on the GUI
+    thread (on a 10,000-segment library they were most of a click), and the
+    previews show what fitting on the GUI thread showed."""
+    import threading
+
+    import numpy as np
+
+    from app.views import skeleton_view
+    from engine import compose
+
+    win, m = demo_window, demo_window.model
+    calls = []
+    real_fit, real_fk = compose.fit_segment, skeleton_view.forward_kinematics
+
+    def fit(*args, **kw):
+        calls.append(("fit", threading.current_thread() is threading.main_thread()))
+        return real_fit(*args, **kw)
+
+    def fk(*args, **kw):
+        calls.append(("fk", threading.current_thread() is threading.main_thread()))
+        return real_fk(*args, **kw)
+
+    monkeypatch.setattr(compose, "fit_segment", fit)
+    monkeypatch.setattr(skeleton_view, "forward_kinematics", fk)
+    for step in ("bar 3", "bar 6", "search"):
+        if step == "search":
+            win.document.mark(win.panel.cells[0].seg_id, True)
+            win.act_search.trigger()
+        else:
+            m.set_selection(int(step.split()[1]))
+        assert win.wait_idle(60)
+        bar = m.selected_bar
+        page = m.page(bar)
+        assert win.panel.page_ids() == page and len(page) == 6
+        bb = np.asarray(m.song.bar_beats[bar], dtype=np.float64)
+        for cell in win.panel.cells:
+            motion, beats = m.library.segment_motion(cell.seg_id)
+            want = real_fit(motion, beats, bb - bb[0], float(m.settings["fps"]))
+            shown = cell.view.motion()
+            assert np.array_equal(shown.root_pos, want.root_pos) and np.array_equal(shown.local_rot, want.local_rot)
+            pos, _ = real_fk(want.skeleton, want.root_pos, want.local_rot)
+            win.panel.timer.stop()
+            cell.view.set_time(0.0)  # the first frame: no interpolation between two
+            assert np.array_equal(cell.view.pose_points(), pos[0].astype(np.float32))
+    assert {kind for kind, _ in calls} == {"fit"}  # fitted on the worker, and FK with it
+    assert not any(gui for _, gui in calls), calls
+
+
+def test_a_refresh_that_changes_nothing_restyles_no_candidate(qtbot, demo_window, monkeypatch):
+    """The panel refreshes on every selection, mark and page: a cell whose state did
+    not change is not styled or labelled again (a style sheet set again restyles
+    the cell and its buttons, a few ms a cell on every click)."""
+    win, m = demo_window, demo_window.model
+    m.set_selection(2)
+    assert win.wait_idle(60)
+    styled, named = [], []
+    for cell in win.panel.cells:
+        real_style, real_parts = cell.setStyleSheet, cell.label.set_parts
+        monkeypatch.setattr(cell, "setStyleSheet", lambda s, c=cell, f=real_style: (styled.append(c.index), f(s)))
+        monkeypatch.setattr(cell.label, "set_parts", lambda n, t, c=cell, f=real_parts: (named.append(c.index), f(n, t)))
+    labels = [c.full_label() for c in win.panel.cells]
+    win.panel.refresh()
+    assert styled == [] and named == []
+    assert [c.full_label() for c in win.panel.cells] == labels
+    m.set_selected_candidate(win.panel.cells[1].seg_id)  # one cell's frame changes
+    assert styled == [1] and named == []
+    assert "#ffd24a" in win.panel.cells[1].styleSheet() and "#ffd24a" not in win.panel.cells[0].styleSheet()
+    m.set_selected_candidate(None)
+    assert styled == [1, 1] and "#ffd24a" not in win.panel.cells[1].styleSheet()

@@ -67,6 +67,22 @@ def _grid_key(grid: dict) -> tuple:
     return (grid.get("bpm"), grid.get("first_downbeat"), json.dumps(edits, sort_keys=True) if edits else None)
 
 
+def _fit(library, seg_id: int, bar_beats: np.ndarray, fps: float):
+    """A segment's canonical motion fitted onto a bar's beats ``(B,)`` seconds; time 0
+    is the bar's downbeat (worker or GUI thread)."""
+    from engine.compose import fit_segment
+
+    motion, beat_times = library.segment_motion(int(seg_id))
+    return fit_segment(motion, beat_times, bar_beats - bar_beats[0], fps)
+
+
+def _world(motion):
+    """Forward kinematics of a motion: ``(positions, rotations)``, as a preview needs them."""
+    from engine.skeleton import forward_kinematics
+
+    return forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
+
+
 def dance_digest(dance) -> Optional[str]:
     """A hash of a dance's motion and assignments (exact state comparison in tests)."""
     if dance is None:
@@ -599,18 +615,64 @@ class ProjectModel(QObject):
     def fitted_candidate(self, seg_id: int, bar: int):
         """The candidate's canonical motion stretched onto the bar's beats; time 0
         is the bar's downbeat."""
-        key = (int(seg_id), int(bar), _grid_key(self.grid), int(self.settings["fps"]))
-        m = self._fitted.get(key)
-        if m is None:
-            from engine.compose import fit_segment
+        return self._fitted_entry(seg_id, bar)[0]
 
-            motion, beat_times = self.library.segment_motion(int(seg_id))
+    def fitted_world(self, seg_id: int, bar: int):
+        """``(positions (F, J, 3) metres, rotations (F, J, 4) xyzw)``: the forward
+        kinematics of ``fitted_candidate(seg_id, bar)``, what a preview draws."""
+        entry = self._fitted_entry(seg_id, bar)
+        if entry[1] is None:
+            entry[1] = _world(entry[0])
+        return entry[1]
+
+    def _fit_key(self, seg_id: int, bar: int) -> tuple:
+        return (int(seg_id), int(bar), _grid_key(self.grid), int(self.settings["fps"]))
+
+    def _fitted_entry(self, seg_id: int, bar: int) -> list:
+        key = self._fit_key(seg_id, bar)
+        e = self._fitted.get(key)
+        if e is None:
             bb = np.asarray(self.song.bar_beats[bar], dtype=np.float64)
-            m = fit_segment(motion, beat_times, bb - bb[0], float(self.settings["fps"]))
-            if len(self._fitted) > 64:
-                self._fitted.clear()
-            self._fitted[key] = m
-        return m
+            e = [_fit(self.library, int(seg_id), bb, float(self.settings["fps"])), None]
+            self._keep_fitted({key: e})
+        return e
+
+    def _keep_fitted(self, entries: dict) -> None:
+        if len(self._fitted) + len(entries) > 64 + PAGE_SIZE:
+            self._fitted.clear()
+        self._fitted.update(entries)
+
+    def fit_page_job(self, bar: int):
+        """``(owner, fit)``: ``fit(seg_ids)`` fits those candidates onto ``bar`` and
+        computes their forward kinematics from copies only, on a worker (the
+        library is thread-safe), so a new page's six previews need no engine
+        work on the GUI thread; hand its result to ``put_fitted(owner, result)``.
+        The same numbers ``fitted_candidate`` and ``fitted_world`` compute."""
+        library, song = self.library, self.song
+        bb = np.asarray(song.bar_beats[bar], dtype=np.float64).copy()
+        fps = float(self.settings["fps"])
+        owner = (library, song, _grid_key(self.grid), int(self.settings["fps"]))
+
+        def fit(seg_ids) -> dict:
+            out = {}
+            for sid in dict.fromkeys(int(s) for s in seg_ids):
+                try:
+                    motion = _fit(library, sid, bb, fps)
+                except Exception:  # the page still comes; the panel fits this one and says why not
+                    continue
+                out[(sid, int(bar), owner[2], owner[3])] = [motion, _world(motion)]
+            return out
+
+        return owner, fit
+
+    def put_fitted(self, owner, fitted: dict) -> None:
+        """Keep the candidates ``fit_page_job``'s job fitted, unless the library,
+        song, grid or frame rate changed since."""
+        library, song, grid_key, fps = owner
+        if (library is not self.library or song is not self.song or grid_key != _grid_key(self.grid)
+                or fps != int(self.settings["fps"])):
+            return
+        self._keep_fitted({k: v for k, v in fitted.items() if k not in self._fitted})
 
     def describe_segment(self, seg_id: int) -> str:
         try:

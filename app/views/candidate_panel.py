@@ -148,6 +148,8 @@ class _Cell(QFrame):
         self.index = index
         self.seg_id: Optional[int] = None
         self.key = None  # (segment, bar, grid) the view's motion was fitted for
+        self._shown_name = None  # set_name's arguments last shown
+        self._selected = None  # set_selected's last state
         self.setObjectName(f"candidateCell{index}")
         self.setFrameShape(QFrame.StyledPanel)
         self.setLineWidth(2)
@@ -210,6 +212,9 @@ class _Cell(QFrame):
 
     def set_name(self, name: str, tag: str = "", tooltip: str = ""):
         """``name`` (the take) is elided from its start; ``tag`` (move number, ⇋) never."""
+        if (name, tag, tooltip) == self._shown_name:
+            return  # every refresh asks; eliding and tooltips cost a few ms a cell
+        self._shown_name = (name, tag, tooltip)
         self.label.set_parts(name, tag)
         self.label.setToolTip(tooltip or (name + tag))
         self.view.setToolTip(tooltip or (name + tag))
@@ -242,6 +247,9 @@ class _Cell(QFrame):
     def set_selected(self, on: bool):
         if hasattr(self.view, "set_highlight"):
             self.view.set_highlight(on)
+        if on == self._selected:
+            return  # a style sheet set again restyles the cell and its children (~1 ms)
+        self._selected = on
         self.setStyleSheet(
             f"#candidateCell{self.index} {{ border: 2px solid {'#ffd24a' if on else '#444'}; border-radius: 3px; }}"
         )
@@ -255,6 +263,7 @@ class _ElidedLabel(QLabel):
         self._full = ""
         self._short = ""
         self._symbol = ""
+        self._shown = False  # setText has been called (a first "" still sets the tooltip)
         self.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Fixed)
         self.setMinimumWidth(40)
 
@@ -262,6 +271,9 @@ class _ElidedLabel(QLabel):
         """``short``: shown instead of ``text`` when that does not fit (elided in
         turn); ``symbol``: shown alone when even ``short`` does not fit ("♪", not
         "♪ lou…")."""
+        if (text or "", short or "", symbol or "") == (self._full, self._short, self._symbol) and self._shown:
+            return  # the same words: eliding them again would give the same line
+        self._shown = True
         self._full = text or ""
         self._short = short or ""
         self._symbol = symbol or ""
@@ -469,15 +481,19 @@ class CandidatePanel(QWidget):
                 key = (seg, bar, tuple(sorted(model.grid.items())), id(model.library), id(model.song))
                 if key != cell.key:
                     cell.key = key
-                    motion = None
+                    motion = world = None
                     if seg is not None:
                         try:
-                            motion = model.fitted_candidate(seg, bar)
+                            # fitted on a worker with the page (Document.derive_page, search):
+                            # computed here only for a page that came otherwise (an undo)
+                            motion, world = model.fitted_candidate(seg, bar), model.fitted_world(seg, bar)
                         except Exception as err:
                             self.errorOccurred.emit(engine_text.error_text(err))
-                    cell.view.set_motion(motion)
                     if motion is not None:
-                        cell.view.set_loop(0.0, self._loop)
+                        cell.view.set_loop(0.0, self._loop)  # first: the motion is then framed once
+                        cell.view.set_motion(motion, world)
+                    else:
+                        cell.view.set_motion(None)
                 cell.set_name(*(labels[i] if seg is not None else ("", "", "")))
                 cell.good.setEnabled(seg is not None)
                 cell.set_good(seg is not None and seg in marks)

@@ -90,8 +90,11 @@ class SkeletonView(QOpenGLWidget):
     def motion(self) -> Motion | None:
         return self._motion
 
-    def set_motion(self, motion: Motion | None) -> None:
-        """Show ``motion`` (canonical skeleton), or an empty floor for ``None``."""
+    def set_motion(self, motion: Motion | None, world=None) -> None:
+        """Show ``motion`` (canonical skeleton), or an empty floor for ``None``.
+
+        ``world``: its forward kinematics ``(positions (F, J, 3), rotations (F, J, 4))``
+        when already computed (a worker's, see ``ProjectModel.fitted_world``)."""
         self._motion = motion
         if motion is None or motion.n_frames == 0:
             self._motion = None
@@ -100,7 +103,7 @@ class SkeletonView(QOpenGLWidget):
         else:
             if self._geometry is None or self._geometry.skeleton is not motion.skeleton:
                 self._geometry = FigureGeometry(motion.skeleton, "high" if self.mode == "viewport" else "low")
-            pos, rot = forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
+            pos, rot = world if world is not None else forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
             # A broken frame (NaN from a bad file) must not poison the camera framing.
             self._points = np.nan_to_num(self._geometry.points(pos, rot), nan=0.0, posinf=0.0, neginf=0.0)
         self._apply_time()
@@ -127,9 +130,12 @@ class SkeletonView(QOpenGLWidget):
         ``set_loop(None)`` removes the loop. Previews reframe on the loop's range.
         """
         if start_s is None or end_s is None or end_s - start_s <= 1e-6:
-            self._loop = None
+            loop = None
         else:
-            self._loop = (float(start_s), float(end_s))
+            loop = (float(start_s), float(end_s))
+        if loop == self._loop and self.mode == "preview":
+            return  # a preview's framing follows its motion and loop alone: nothing to redo
+        self._loop = loop
         self._apply_time()
         if self.mode == "preview" and self._pose is not None:
             self.frame_figure()
