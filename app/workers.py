@@ -103,6 +103,7 @@ class JobManager(QObject):
         super().__init__(parent)
         self.pool = QThreadPool(self)
         self.pool.setMaxThreadCount(2)
+        self.pool.setExpiryTimeout(-1)  # keep the two threads: starting one again cost ~5 ms of a click
         self.jobs: list[Job] = []
         self._quiet: list[Job] = []  # start_quietly's: work ahead the user did not ask for
         # crash_handler(title, message, traceback) -> the message to show, called

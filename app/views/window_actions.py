@@ -279,9 +279,13 @@ def update_actions(win) -> None:
 
 
 def _set_words(action: QAction, text: str, icon_name: str) -> None:
+    if (action.text() == text and action.iconText() == i18n.without_mnemonic(text)
+            and action.property("furitsukeIcon") == icon_name):
+        return  # every selection asks (Lock's words): an SVG icon read again costs ~5 ms
     action.setText(text)
     action.setIconText(i18n.without_mnemonic(text))
     action.setIcon(icon(icon_name))
+    action.setProperty("furitsukeIcon", icon_name)
 
 
 def show_play_state(win, playing: bool) -> None:
