@@ -54,6 +54,7 @@ log = logging.getLogger("furitsuke.app")
 
 AUDIO_SUFFIXES = {".wav", ".flac", ".ogg", ".mp3", ".oga", ".aiff", ".aif", ".m4a"}
 PROJECT_SUFFIXES = {project_io.SUFFIX, ".json"}
+WARM_AFTER_MS = 1000  # a large library left alone this long: its search kernel is warmed (see _connect_prepare)
 
 
 class Prompter:
@@ -326,6 +327,22 @@ class DocumentController(QObject):
         for sig in (m.selectionChanged, m.libraryChanged, m.songChanged, m.settingsChanged, m.batchEnded,
                     m.sessionChanged, m.pageReady):
             sig.connect(self._page_shown)
+        # A large library's searches use a compiled kernel whose import and load
+        # (~0.9 s on its own thread, taking the GIL in long stretches) otherwise
+        # start with the first bar's first page, stalling that click. Warmed once
+        # the editor has been left alone a moment after such a library arrives.
+        self._warm_timer = QTimer(self)
+        self._warm_timer.setSingleShot(True)
+        self._warm_timer.setInterval(WARM_AFTER_MS)
+        self._warm_timer.timeout.connect(self._warm_search)
+        m.libraryChanged.connect(self._warm_timer.start)
+
+    def _warm_search(self) -> None:
+        m = self.model
+        if not self._closed and m.library is not None:
+            from engine import similarity
+
+            similarity.warm(len(m.library), m.search_settings()[0])  # does nothing for a small one
 
     def _page_shown(self, *_) -> None:
         if not self._closed:

@@ -298,3 +298,22 @@ def test_a_refresh_that_changes_nothing_restyles_no_candidate(qtbot, demo_window
     assert "#ffd24a" in win.panel.cells[1].styleSheet() and "#ffd24a" not in win.panel.cells[0].styleSheet()
     m.set_selected_candidate(None)
     assert styled == [1, 1] and "#ffd24a" not in win.panel.cells[1].styleSheet()
+
+
+def test_a_library_s_search_kernel_is_warmed_before_the_first_click(qtbot, demo_window, monkeypatch):
+    """A library arriving (no bar selected, nothing searched yet) has its search
+    kernel warmed once the editor is left alone a moment, not at the first bar's
+    first page, where its import and load stalled the click (about 1 s at
+    10,000 segments)."""
+    from engine import similarity
+
+    win, m = demo_window, demo_window.model
+    m.set_selection(None)
+    assert win.wait_idle(60)
+    calls = []
+    monkeypatch.setattr(similarity, "warm", lambda n_rows, measure: calls.append((n_rows, measure)))
+    m.set_library(m.library, m.library_path)
+    assert calls == []  # not at once: the library's arrival has its own work to show
+    qtbot.waitUntil(lambda: bool(calls), timeout=5000)
+    assert calls == [(len(m.library), m.search_settings()[0])]
+    assert m.selected_bar is None
