@@ -135,17 +135,24 @@ def main(argv=None) -> int:
 
     # Selecting a bar: the first page is found on a worker, then six previews are fitted.
     meter = StallMeter()
-    sel, stalls = [], []
+    sel, stalls, shown = [], [], []
+    # connected after the panel: runs once the panel has shown the page
+    seen = {}
+    m.pageReady.connect(lambda bar: seen.setdefault("t", time.perf_counter()))
     for bar in (3, 7, 11):
         meter.start()
+        seen.clear()
         t0 = time.perf_counter()
         m.set_selection(bar)
         win.wait_idle(60)
         sel.append((time.perf_counter() - t0) * 1000)
+        shown.append((seen.get("t", float("nan")) - t0) * 1000)
         spin(30)
         stalls.append(max(meter.stop()) - 10.0)
     print(f"select a bar -> six candidates shown: median {statistics.median(sel):.0f} ms, max {max(sel):.0f} ms; "
-          f"worst event-loop stall meanwhile {max(stalls):.0f} ms")
+          f"worst event-loop stall meanwhile {max(stalls):.0f} ms (to the editor idle: the next press's "
+          f"preparation included; to the page in the panel: median {statistics.median(shown):.0f} ms, "
+          f"max {max(shown):.0f} ms)")
     from engine import search as engine_search
 
     def presses(n):
