@@ -335,14 +335,20 @@ class DocumentController(QObject):
         self._warm_timer.setSingleShot(True)
         self._warm_timer.setInterval(WARM_AFTER_MS)
         self._warm_timer.timeout.connect(self._warm_search)
-        m.libraryChanged.connect(self._warm_timer.start)
+        self._warm_for: Optional[tuple[int, str]] = None  # (segments, measure) of the library that arrived
+        m.libraryChanged.connect(self._library_arrived)
+
+    def _library_arrived(self) -> None:
+        m = self.model
+        # read now: by the time the timer fires the library may be closed or replaced
+        self._warm_for = (len(m.library), m.search_settings()[0]) if m.library is not None else None
+        self._warm_timer.start()
 
     def _warm_search(self) -> None:
-        m = self.model
-        if not self._closed and m.library is not None:
+        if not self._closed and self._warm_for is not None:
             from engine import similarity
 
-            similarity.warm(len(m.library), m.search_settings()[0])  # does nothing for a small one
+            similarity.warm(*self._warm_for)  # does nothing for a small library
 
     def _page_shown(self, *_) -> None:
         if not self._closed:

@@ -83,6 +83,29 @@ def _world(motion):
     return forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
 
 
+def _worlds(motions: list) -> list:
+    """``_world`` of each motion, those on one skeleton (a page's six, all canonical)
+    in one call over their frames laid end to end: FK is a loop over joints of
+    per-frame products, so one call for six motions of ~60 frames costs about
+    what one costs. Frames are independent: the numbers are the same."""
+    out: list = [None] * len(motions)
+    groups: dict = {}
+    for i, m in enumerate(motions):
+        groups.setdefault(id(m.skeleton), []).append(i)
+    for idx in groups.values():
+        if len(idx) == 1:
+            out[idx[0]] = _world(motions[idx[0]])
+            continue
+        ms = [motions[i] for i in idx]
+        joined = type(ms[0])(ms[0].skeleton, np.concatenate([m.root_pos for m in ms]),
+                             np.concatenate([m.local_rot for m in ms]), ms[0].fps)
+        pos, rot = _world(joined)
+        ends = np.cumsum([m.n_frames for m in ms])[:-1]
+        for i, p, r in zip(idx, np.split(pos, ends), np.split(rot, ends)):
+            out[i] = (p, r)
+    return out
+
+
 def dance_digest(dance) -> Optional[str]:
     """A hash of a dance's motion and assignments (exact state comparison in tests)."""
     if dance is None:
@@ -654,14 +677,15 @@ class ProjectModel(QObject):
         owner = (library, song, _grid_key(self.grid), int(self.settings["fps"]))
 
         def fit(seg_ids) -> dict:
-            out = {}
+            fitted = {}
             for sid in dict.fromkeys(int(s) for s in seg_ids):
                 try:
-                    motion = _fit(library, sid, bb, fps)
+                    fitted[sid] = _fit(library, sid, bb, fps)
                 except Exception:  # the page still comes; the panel fits this one and says why not
                     continue
-                out[(sid, int(bar), owner[2], owner[3])] = [motion, _world(motion)]
-            return out
+            worlds = _worlds(list(fitted.values()))
+            return {(sid, int(bar), owner[2], owner[3]): [motion, world]
+                    for (sid, motion), world in zip(fitted.items(), worlds)}
 
         return owner, fit
 
