@@ -54,6 +54,7 @@ log = logging.getLogger("furitsuke.app")
 
 AUDIO_SUFFIXES = {".wav", ".flac", ".ogg", ".mp3", ".oga", ".aiff", ".aif", ".m4a"}
 PROJECT_SUFFIXES = {project_io.SUFFIX, ".json"}
+WARM_AFTER_MS = 1000  # a large library left alone this long: its search kernel is warmed (see _connect_prepare)
 
 
 class Prompter:
@@ -281,11 +282,18 @@ class DocumentController(QObject):
             return
         try:
             before, job = m.search_job(bar, more_like=more_like)
+            owner, fit = m.fit_page_job(bar)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(err)
             return
 
-        def done(after):
+        def page_and_previews(progress=None):
+            after = job(progress)
+            return after, fit(after["page"])  # the new page's previews, off the GUI thread
+
+        def done(got):
+            after, fitted = got
+            m.put_fitted(owner, fitted)
             if not after["page"]:
                 self.prompter.info(i18n.tr("Every candidate of this bar has been shown."))
             self.push(SearchCommand(m, bar, before, after, more_like=more_like))
@@ -297,7 +305,7 @@ class DocumentController(QObject):
             self._page_shown()
 
         # another edit of this bar (or a new song, grid or library) first: this press is void
-        self.jobs.start(i18n.tr("Searching"), job, done, on_end=ended,
+        self.jobs.start(i18n.tr("Searching"), page_and_previews, done, on_end=ended,
                         valid_while=lambda: m.revision("song", "library", f"session:{bar}"))
 
     # ================================================================== the next press, ahead
@@ -319,6 +327,28 @@ class DocumentController(QObject):
         for sig in (m.selectionChanged, m.libraryChanged, m.songChanged, m.settingsChanged, m.batchEnded,
                     m.sessionChanged, m.pageReady):
             sig.connect(self._page_shown)
+        # A large library's searches use a compiled kernel whose import and load
+        # (~0.9 s on its own thread, taking the GIL in long stretches) otherwise
+        # start with the first bar's first page, stalling that click. Warmed once
+        # the editor has been left alone a moment after such a library arrives.
+        self._warm_timer = QTimer(self)
+        self._warm_timer.setSingleShot(True)
+        self._warm_timer.setInterval(WARM_AFTER_MS)
+        self._warm_timer.timeout.connect(self._warm_search)
+        self._warm_for: Optional[tuple[int, str]] = None  # (segments, measure) of the library that arrived
+        m.libraryChanged.connect(self._library_arrived)
+
+    def _library_arrived(self) -> None:
+        m = self.model
+        # read now: by the time the timer fires the library may be closed or replaced
+        self._warm_for = (len(m.library), m.search_settings()[0]) if m.library is not None else None
+        self._warm_timer.start()
+
+    def _warm_search(self) -> None:
+        if not self._closed and self._warm_for is not None:
+            from engine import similarity
+
+            similarity.warm(*self._warm_for)  # does nothing for a small library
 
     def _page_shown(self, *_) -> None:
         if not self._closed:
@@ -350,17 +380,25 @@ class DocumentController(QObject):
         if not m.ready or bar in self._pages_pending:
             return
         key, job = m.first_entry_job(bar)
+        owner, fit = m.fit_page_job(bar)
         self._pages_pending.add(bar)
 
-        def done(entry):
+        def page_and_previews(progress=None):
+            # the six previews' fitting and FK too: on the GUI thread they were most of a click
+            entry = job(progress)
+            return entry, fit(entry["page"])
+
+        def done(got):
+            entry, fitted = got
             self._pages_pending.discard(bar)
+            m.put_fitted(owner, fitted)
             m.put_first_entry(bar, key, entry)
 
         def failed(message):
             self._pages_pending.discard(bar)
             self.prompter.show_error(message)
 
-        self.jobs.start(i18n.tr("Finding candidates"), job, done, on_error=failed,
+        self.jobs.start(i18n.tr("Finding candidates"), page_and_previews, done, on_error=failed,
                         on_cancel=lambda: self._pages_pending.discard(bar),
                         valid_while=lambda: m.revision("song", "library", "settings:rho"),
                         on_stale=lambda: self._pages_pending.discard(bar))
