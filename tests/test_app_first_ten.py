@@ -249,15 +249,11 @@ def _number_box(tl, i):
 
 def _shown_bar_numbers(tl):
     """The bar numbers drawn: bar index -> (left, right) of the number's glyphs, in the plot's pixels."""
-    from PySide6.QtGui import QFontMetricsF
-
     out = {}
     for i, t in enumerate(tl.labels):
         if t.isVisible():
-            text = t.textItem.toPlainText()
-            assert text == str(i + 1)
-            left = tl.plot.mapFromScene(t.textItem.mapToScene(0.0, 0.0)).x() + t.textItem.document().documentMargin()
-            out[i] = (left, left + QFontMetricsF(t.textItem.font()).horizontalAdvance(text))
+            assert t.textItem.toPlainText() == str(i + 1)
+            out[i] = _number_box(tl, i)
     return out
 
 
