@@ -346,7 +346,7 @@ class DocumentController(QObject):
 
     def _warm_search(self) -> None:
         if not self._closed and self._warm_for is not None:
-            from engine import similarity
+            from engine.search import similarity
 
             similarity.warm(*self._warm_for)  # does nothing for a small library
 

@@ -1,6 +1,6 @@
 """Audio playback and the clock everything in the editor follows.
 
-``Playback`` plays a ``engine.song.Song`` through ``sounddevice`` (PortAudio)
+``Playback`` plays a ``engine.music.song.Song`` through ``sounddevice`` (PortAudio)
 and reports the position the listener hears: while audio plays, the position
 comes from the device clock (the frame being played at the DAC); without an
 audio device (tests, CI, Xvfb, a machine with no sound, or
@@ -142,7 +142,7 @@ class Playback(QObject):
 
     # ------------------------------------------------------------------ API
     def load(self, song) -> None:
-        """Load ``song`` (an ``engine.song.Song``, or None to unload); stops and seeks to 0."""
+        """Load ``song`` (an ``engine.music.song.Song``, or None to unload); stops and seeks to 0."""
         self._stop_clock(emit=self._playing)
         self._close_audio()
         self._song = song

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QSaveFile, QIODevice
 
-from engine.beat_grid import check_edits
+from engine.music.beat_grid import check_edits
 from engine.errors import InputError
 from engine.messages import msg
 
@@ -188,7 +188,7 @@ def _grid(v) -> dict:
     bpm, fd = v.get("bpm"), v.get("first_downbeat")
     out = {"bpm": None if bpm is None else _number(bpm, "the grid's bpm", 20.0, 400.0),
            "first_downbeat": None if fd is None else _number(fd, "the grid's first_downbeat", 0.0, 86400.0)}
-    if v.get("edits"):  # beat-by-beat edits (engine.beat_grid); absent in older projects
+    if v.get("edits"):  # beat-by-beat edits (engine.music.beat_grid); absent in older projects
         try:
             out["edits"] = check_edits(v["edits"])
         except ValueError as err:
@@ -208,8 +208,8 @@ def _settings(v) -> dict:
         if fps != int(fps):
             raise _Bad(f"the setting fps must be a whole number, not {_short(v['fps'])}")
         out["fps"] = int(fps)
-    from engine.search import FOCUSES
-    from engine.similarity import MEASURES
+    from engine.search.session import FOCUSES
+    from engine.search.similarity import MEASURES
 
     for key, allowed in (("similarity", MEASURES), ("focus", tuple(FOCUSES))):
         if v.get(key) is not None:

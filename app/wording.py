@@ -5,7 +5,7 @@ import numpy as np
 
 from . import i18n
 
-# Join cost C = 1 / S with S = S_pose + S_move in [0, 2] (engine/connect.py):
+# Join cost C = 1 / S with S = S_pose + S_move in [0, 2] (engine/dance/connect.py):
 # S >= 1 (C <= 1) the two poses and movements agree well; S < 0.5 (C > 2) they clearly do not.
 SMOOTH_COST = 1.0
 ABRUPT_COST = 2.0

@@ -10,7 +10,7 @@ def grow_library(src, path: Path, target: int):
 
     Returns ``(segments, takes_added, seconds)``; the new library is closed.
     """
-    from engine.library import Library
+    from engine.library.store import Library
 
     takes = src.takes
     motions = [src.take_motion(t.id) for t in takes]

@@ -37,8 +37,8 @@ os.environ.setdefault("FURITSUKE_HOME", str(Path(tempfile.gettempdir()) / "furit
 
 
 def build_library(path: Path, target: int):
-    from engine.demo import ensure_demo
-    from engine.library import Library
+    from engine.demo.bundle import ensure_demo
+    from engine.library.store import Library
 
     demo = ensure_demo()
     with Library.open(demo.library_path) as src:
@@ -109,7 +109,7 @@ def main(argv=None) -> int:
     painted["t"] = time.perf_counter()
     print(f"window shown with the demo: {painted['t'] - t_start:.2f} s after start (in-process, {QApplication.platformName()})")
 
-    from engine.library import Library
+    from engine.library.store import Library
 
     print("(Generate runs with " + ("six previews animating" if args.previews else
           "no bar selected, so the previews are idle") + "; the GL views' own frame cost is bench/bench_viewport.py's)")
@@ -153,7 +153,7 @@ def main(argv=None) -> int:
           f"worst event-loop stall meanwhile {max(stalls):.0f} ms (to the editor idle: the next press's "
           f"preparation included; to the page in the panel: median {statistics.median(shown):.0f} ms, "
           f"max {max(shown):.0f} ms)")
-    from engine import search as engine_search
+    from engine.search import session as engine_search
 
     def presses(n):
         """Press Search ``n`` times, each after the creator looked at the page

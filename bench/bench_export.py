@@ -16,16 +16,16 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from engine.export import export_motion  # noqa: E402
-from engine.skeleton import Motion  # noqa: E402
-from engine.vmd import load_vmd_canonical_with_info  # noqa: E402
+from engine.formats.export import export_motion  # noqa: E402
+from engine.motion.skeleton import Motion  # noqa: E402
+from engine.formats.vmd import load_vmd_canonical_with_info  # noqa: E402
 
 
 def long_dance(minutes: float) -> Motion:
     data = Path(os.environ.get("FURITSUKE_DATA", Path(__file__).resolve().parents[2] / "shared" / "data"))
     take = data / "motions" / "bandai_namco" / "dataset-1_dance-short_normal_001.bvh"
     if take.is_file():
-        from engine.retarget import load_canonical
+        from engine.formats.takes import load_canonical
 
         m = load_canonical(take)
     else:

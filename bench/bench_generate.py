@@ -21,8 +21,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from engine import compose, connect  # noqa: E402
-from engine.features import LINK_WEIGHTS, N_LINKS  # noqa: E402
+from engine.dance import compose  # noqa: E402
+from engine.dance import connect
+from engine.library.features import LINK_WEIGHTS, N_LINKS  # noqa: E402
 
 
 def synthetic_features(n: int, seed: int = 0, take_len: int = 24):
@@ -104,7 +105,7 @@ def bench_loss(n, ks, n_bars=90, k_table=64):
 def bench_render(n_bars=90, fps=30):
     import tempfile
 
-    from engine.library import Library
+    from engine.library.store import Library
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from test_compose import dance_take, fake_song  # generated takes and a 120 BPM grid

@@ -27,9 +27,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 from _grow import grow_library  # noqa: E402
 
-from engine.bvh import read_bvh  # noqa: E402
-from engine.library import Library, find_bvh_files  # noqa: E402
-from engine.retarget import load_canonical  # noqa: E402
+from engine.formats.bvh import read_bvh  # noqa: E402
+from engine.library.store import Library, find_bvh_files  # noqa: E402
+from engine.formats.takes import load_canonical  # noqa: E402
 
 HOUR_FRAMES_120 = 3600 * 120
 
@@ -61,7 +61,7 @@ def bench_import(folder: Path, tmp: Path):
         finally:
             load_time[0] += time.perf_counter() - t
 
-    import engine.retarget as retarget_mod
+    import engine.motion.retarget as retarget_mod
 
     original = retarget_mod.load_canonical
     retarget_mod.load_canonical = timed_load

@@ -6,11 +6,11 @@ Reads every ``*.bvh`` under ``$FURITSUKE_DATA/motions`` (default
 ``../shared/data/motions`` next to the repository) and prints, per reader,
 MB/s and seconds of mocap per second of wall time (best of ``--repeat``):
 
-- ours: ``engine.bvh.read_bvh`` (text -> Motion with quaternions);
+- ours: ``engine.formats.bvh.read_bvh`` (text -> Motion with quaternions);
 - theirs: ``bvhio.readAsBvh`` (text -> per-joint Euler keyframes), the
   library's own parse step; ``pip install bvhio`` (benchmark only; falls back
   to the ``bvh`` package if bvhio is absent);
-- ours, whole import front end: ``engine.retarget.load_canonical``
+- ours, whole import front end: ``engine.formats.takes.load_canonical``
   (parse + FK + retarget), with the extrapolated time for one hour of
   120 fps mocap.
 """
@@ -25,8 +25,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from engine.bvh import read_bvh  # noqa: E402
-from engine.retarget import load_canonical, load_canonical_with_info  # noqa: E402
+from engine.formats.bvh import read_bvh  # noqa: E402
+from engine.formats.takes import load_canonical, load_canonical_with_info  # noqa: E402
 
 
 def _best(fn, path, repeat):

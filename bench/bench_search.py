@@ -27,10 +27,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from engine.features import POSE_DIM  # noqa: E402
-from engine.search import _STATE_CACHE, SearchSession  # noqa: E402
-from engine import moves_kernel  # noqa: E402
-from engine.similarity import DEFAULT_K, TRAJ_DIM  # noqa: E402
+from engine.library.features import POSE_DIM  # noqa: E402
+from engine.search.session import _STATE_CACHE, SearchSession  # noqa: E402
+from engine.search import kernel as moves_kernel  # noqa: E402
+from engine.library.signatures import DEFAULT_K, TRAJ_DIM  # noqa: E402
 
 
 def synthetic_library(n: int, seed: int = 0, k: int = DEFAULT_K, d: int = POSE_DIM, moves: int = 300):
@@ -143,7 +143,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     t = time.perf_counter()
     ready = moves_kernel.available()  # what a session's warm-up thread does before the first press
-    print(f"moves kernel (engine/moves_kernel.py): {'ready' if ready else 'not available, numpy'} after "
+    print(f"moves kernel (engine/search/kernel.py): {'ready' if ready else 'not available, numpy'} after "
           f"{time.perf_counter() - t:.2f} s (numba import, compile or cache load); 'moves' libraries under 4,096 use numpy")
     threads = os.environ.get("OPENBLAS_NUM_THREADS") or os.environ.get("OMP_NUM_THREADS") or "default"
     print(f"search bench: K={DEFAULT_K}, D={POSE_DIM}, page of 6, median of {args.repeats}, "

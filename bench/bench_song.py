@@ -28,7 +28,7 @@ _CHILD = r"""
 import resource, sys, time, tracemalloc
 sys.path.insert(0, {repo!r})
 import librosa, numba, scipy.signal, soxr  # imports done before measuring
-from engine.song import Song
+from engine.music.song import Song
 
 
 def peak_rss_kb():
@@ -57,7 +57,7 @@ print(f"{{s.duration:.1f}} {{el:.2f}} {{peak / 2**20:.1f}} {{rss / 1024:.1f}} {{
 
 
 def bench_real(music: Path, repeats: int) -> None:
-    from engine.song import Song
+    from engine.music.song import Song
 
     songs = sorted(p for p in music.iterdir() if p.suffix.lower() in {".wav", ".flac", ".ogg", ".mp3"})
     Song.load(songs[0], cache_dir=False)  # warm up numba/librosa once

@@ -11,7 +11,7 @@ all together (the 30 fps Bandai Namco take stays at 30).
 ``--dance``: a library of every take under ``$FURITSUKE_DATA/motions`` (built once
 per engine revision into ``$TMPDIR/furitsuke-bench-timing/``), a generated dance for
 every shared song at each ``--fps`` with default settings, and per dance the
-SPEC §7 figures of ``engine.evaluate``: ``beat_align_aist`` and its half-beat
+SPEC §7 figures of ``engine.dance.evaluate``: ``beat_align_aist`` and its half-beat
 ``beat_align_control``, ``foot_skating_ratio`` against the source takes' own
 (``source_skating`` = the mean over the library's takes, same measure),
 ``floor_penetration_frames``, ``join_jerk_ratio`` and ``intensity_correlation``.
@@ -32,11 +32,11 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from engine import evaluate as ev  # noqa: E402
-from engine.library import Library, find_bvh_files  # noqa: E402
-from engine.motion_beats import cut_segments, estimate_tempo  # noqa: E402
-from engine.retarget import load_canonical  # noqa: E402
-from engine.skeleton import Motion  # noqa: E402
+from engine.dance import evaluate as ev  # noqa: E402
+from engine.library.store import Library, find_bvh_files  # noqa: E402
+from engine.library.motion_beats import cut_segments, estimate_tempo  # noqa: E402
+from engine.formats.takes import load_canonical  # noqa: E402
+from engine.motion.skeleton import Motion  # noqa: E402
 
 
 def data_dir() -> Path:
@@ -65,7 +65,7 @@ def bench_tempo(files):
               f"{'  uncertain' if t.uncertain else ''}  segments {len(cut_segments(t))}", flush=True)
         takes[p.stem] = (m, t)
     try:  # the import's decision: all takes of a folder together (one style; routines share a tempo)
-        from engine.motion_beats import estimate_tempi
+        from engine.library.motion_beats import estimate_tempi
     except ImportError:  # an engine from before issue 15
         estimate_tempi = None
     if estimate_tempi is not None:
@@ -145,8 +145,8 @@ def source_skating(lib) -> float:
 
 
 def bench_dance(lib_path, songs, fps_list, grid=None):
-    from engine import compose
-    from engine.song import Song
+    from engine.dance import compose
+    from engine.music.song import Song
 
     rows = []
     with Library.open(lib_path) as lib:

@@ -29,8 +29,8 @@ from PySide6.QtWidgets import QApplication, QGridLayout, QHBoxLayout, QWidget  #
 
 def procedural_dance(seconds=16.0, fps=30.0):
     """A canonical motion that moves every limb and travels (mesh cost does not depend on the moves)."""
-    from engine import quat
-    from engine.skeleton import J, rest_motion
+    from engine.motion import quat
+    from engine.motion.skeleton import J, rest_motion
 
     n = int(seconds * fps)
     m = rest_motion(n, fps)
@@ -58,7 +58,7 @@ def procedural_dance(seconds=16.0, fps=30.0):
 
 def load_motion(bvh: str | None):
     if bvh:
-        from engine.retarget import load_canonical
+        from engine.formats.takes import load_canonical
 
         return load_canonical(bvh), Path(bvh).name
     return procedural_dance(), "procedural dance"

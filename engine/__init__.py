@@ -12,14 +12,14 @@ import importlib
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "Skeleton": "engine.skeleton",
-    "Motion": "engine.skeleton",
-    "CANONICAL": "engine.skeleton",
-    "Song": "engine.song",
-    "Library": "engine.library",
-    "Segment": "engine.library",
-    "SearchSession": "engine.search",
-    "Dance": "engine.compose",
+    "Skeleton": "engine.motion.skeleton",
+    "Motion": "engine.motion.skeleton",
+    "CANONICAL": "engine.motion.skeleton",
+    "Song": "engine.music.song",
+    "Library": "engine.library.store",
+    "Segment": "engine.library.store",
+    "SearchSession": "engine.search.session",
+    "Dance": "engine.dance.compose",
     "Progress": "engine.progress",
     "InputError": "engine.errors",
     "Cancelled": "engine.errors",

@@ -6,8 +6,8 @@ import os
 import tempfile
 from pathlib import Path
 
-from .messages import msg
-from .errors import CannotWrite, InputError
+from engine.messages import msg
+from engine.errors import CannotWrite, InputError
 
 
 def _why(err: OSError) -> str:

@@ -41,7 +41,7 @@ class LibraryUnusable(InputError):
     holds it; retrying later may work), or ``"newer"`` (written by a newer
     Furitsuke). ``sources`` lists the BVH files the library was built from, as
     far as they are known, so the caller can offer to rebuild it from them
-    (``engine.library.rebuild``).
+    (``engine.library.rebuild.rebuild``).
     """
 
     REASONS = ("corrupt", "locked", "newer")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import threading
 from typing import Callable, Optional
 
-from .errors import Cancelled
+from engine.errors import Cancelled
 
 
 class Progress:

@@ -99,7 +99,7 @@ def pytest_configure(config):
 
     import numpy as np
 
-    from engine.song import Song
+    from engine.music.song import Song
 
     sr, bpm = 22050, 120.0
     t = np.arange(int(12 * sr)) / sr

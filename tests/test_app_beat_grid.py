@@ -88,7 +88,7 @@ def test_tap_tempo_in_the_editor(model):
 
 
 def test_locked_bars_keep_their_moves_and_the_dance_follows(model):
-    from engine import compose
+    from engine.dance import compose
 
     stack = QUndoStack()
     seg = int(model.library.ids[5])

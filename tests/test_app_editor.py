@@ -33,7 +33,7 @@ from engine.errors import InputError  # noqa: E402
 
 @pytest.fixture
 def model(qtbot, home):
-    from engine.library import Library
+    from engine.library.store import Library
 
     m = ProjectModel()
     lib_path = demo_paths().library_path
@@ -122,7 +122,7 @@ def test_mark_and_search_round_trip_without_searching_again(model, monkeypatch):
     sess = model.session_entry(bar)["session"]
     assert sess["k"] == 2 and sess["good"] == [first[3], second[0]]
     # Redo re-applies stored pages: make any new search fail, then undo/redo it all.
-    from engine import search as search_mod
+    from engine.search import session as search_mod
 
     def boom(*a, **k):
         raise AssertionError("redo searched again")
@@ -137,7 +137,7 @@ def test_mark_and_search_round_trip_without_searching_again(model, monkeypatch):
 
 
 def test_generate_round_trip_keeps_locked_bars(model):
-    from engine import compose
+    from engine.dance import compose
 
     stack = QUndoStack()
     seg = int(model.library.ids[7])
@@ -315,7 +315,7 @@ def test_job_cancel_and_failure(qtbot):
 
 def test_event_loop_answers_while_generate_runs(qtbot, model):
     """Generate on a worker: GUI-thread timer ticks keep arriving while it runs."""
-    from engine import compose
+    from engine.dance import compose
 
     jobs = JobManager()
     ticks = []

@@ -14,7 +14,7 @@ from PySide6.QtWidgets import QDialog  # noqa: E402
 from app import settings as app_settings  # noqa: E402
 from app.views.export_dialog import ExportDialog  # noqa: E402
 from app.views.main_window import MainWindow  # noqa: E402
-from engine.vmd import read_vmd  # noqa: E402
+from engine.formats.vmd import read_vmd  # noqa: E402
 
 
 @pytest.fixture

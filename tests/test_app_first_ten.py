@@ -28,7 +28,7 @@ def _flat_view_factory(parent):
 
 @pytest.fixture(scope="module")
 def real_library(tmp_path_factory, motions_dir):
-    from engine.library import Library
+    from engine.library.store import Library
 
     path = tmp_path_factory.mktemp("reallib") / "real.sqlite"
     lib = Library.open(path)
@@ -39,7 +39,7 @@ def real_library(tmp_path_factory, motions_dir):
 
 @pytest.fixture
 def demo_model(qtbot, home):
-    from engine.library import Library
+    from engine.library.store import Library
 
     m = ProjectModel()
     m.set_library(Library.open(demo_paths().library_path), demo_paths().library_path)
@@ -226,7 +226,7 @@ def three_minute_song(tmp_path_factory):
     import numpy as np
     import soundfile as sf
 
-    from engine.song import Song
+    from engine.music.song import Song
 
     samples, rate = sf.read(str(demo_paths().song_path), dtype="float32")
     n = int(182.0 * rate)
@@ -315,7 +315,7 @@ def test_a_three_minute_song_says_which_bar_is_which(qtbot, three_minute_song):
 
 # ---------------------------------------------------------------------------- 6. import feedback
 def test_an_import_that_refuses_files_lists_each_with_its_reason(qtbot, tmp_path):
-    from engine.library import Library
+    from engine.library.store import Library
 
     from app.views.import_result import ImportResultDialog, import_summary, needs_attention
 
@@ -339,7 +339,7 @@ def test_an_import_that_refuses_files_lists_each_with_its_reason(qtbot, tmp_path
 
 
 def test_a_folder_without_bvh_says_nothing_was_found_and_what_is_looked_for(qtbot, tmp_path):
-    from engine.library import Library
+    from engine.library.store import Library
 
     from app.views.import_result import ImportResultDialog, needs_attention
 
@@ -372,7 +372,7 @@ def test_settings_speak_of_music_and_variety_and_keep_rho(qtbot):
 
 
 def test_generate_is_reported_in_words(demo_model):
-    from engine import demo
+    from engine.demo import bundle as demo
 
     from app.wording import generated_message, joins_word
 

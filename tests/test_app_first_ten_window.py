@@ -102,7 +102,7 @@ def test_the_big_play_leaves_the_whole_figure_in_view(qtbot, demo):
 def real_library_path(tmp_path_factory, motions_dir):
     """The real takes of the label tests (the long Bandai name, the 05_20 pair, mirrored copies)."""
     from conftest import REAL_BVH
-    from engine.library import Library
+    from engine.library.store import Library
 
     path = tmp_path_factory.mktemp("reallib") / "real.sqlite"
     with Library.open(path) as lib:
@@ -135,7 +135,7 @@ def _check_cell_labels(win, where):
 def test_candidate_labels_keep_number_and_mirror_in_small_windows(qtbot, demo, real_library_path):
     """Issue 17 (4): with the real library, at 800×550, at the default size and with the
     panel at its narrowest, each label keeps its move number and ⇋, beside the ≈ ✕ ☆ buttons."""
-    from engine.library import Library
+    from engine.library.store import Library
 
     from app.views.candidate_panel import candidate_labels
 

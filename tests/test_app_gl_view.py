@@ -23,7 +23,7 @@ from PySide6.QtWidgets import QApplication  # noqa: E402
 
 from app.views import skeleton_view as sv  # noqa: E402
 from app.views.skeleton_view import SkeletonView  # noqa: E402
-from engine.skeleton import CANONICAL, J, rest_motion  # noqa: E402
+from engine.motion.skeleton import CANONICAL, J, rest_motion  # noqa: E402
 
 FPS = 30.0
 
@@ -343,7 +343,7 @@ def test_view_survives_reparenting_into_another_window(make_view, qtbot):
 
 @pytest.mark.realdata
 def test_real_take_is_framed_and_drawn(make_view, motions_dir):
-    from engine.retarget import load_canonical
+    from engine.formats.takes import load_canonical
 
     path = sorted(motions_dir.rglob("*.bvh"))[0]
     take = load_canonical(path)

@@ -14,8 +14,8 @@ from PySide6.QtGui import QUndoStack  # noqa: E402
 from app.commands import fix_tempo_command  # noqa: E402
 from app.models.project import BarState, ProjectModel  # noqa: E402
 from app.views.library_panel import LibraryPanel, take_grid  # noqa: E402
-from engine import compose  # noqa: E402
-from engine.library import Library  # noqa: E402
+from engine.dance import compose  # noqa: E402
+from engine.library.store import Library  # noqa: E402
 from test_motion_beats import periodic_motion  # noqa: E402
 
 

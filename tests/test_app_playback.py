@@ -18,7 +18,7 @@ from app.playback import Playback  # noqa: E402
 
 
 class ToneSong:
-    """The part of ``engine.song.Song`` that Playback uses: duration, path, audio()."""
+    """The part of ``engine.music.song.Song`` that Playback uses: duration, path, audio()."""
 
     def __init__(self, duration=10.0, sr=8000):
         self.duration = float(duration)

@@ -14,7 +14,7 @@ if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
                 allow_module_level=True)
 
 from app.views.skeleton_view import SkeletonView  # noqa: E402
-from engine.skeleton import J, rest_motion  # noqa: E402
+from engine.motion.skeleton import J, rest_motion  # noqa: E402
 from test_app_gl_view import grab  # noqa: E402
 
 SIZE = (220, 200)
@@ -103,7 +103,7 @@ def test_a_reaching_move_stays_in_view(preview):
 def test_real_segments_are_framed_at_one_scale(preview, motions_dir, tmp_path):
     """The issue's two: 05_20-mb #2 was small and to the left, 61_01 #0 large. Now
     both are at one scale (pixels per metre at the target) and centred on their loop."""
-    from engine.library import Library
+    from engine.library.store import Library
 
     with Library.open(tmp_path / "lib.sqlite") as lib:
         lib.import_paths([motions_dir / "cmu_cgspeed" / "05_20-mb.bvh",

@@ -17,7 +17,7 @@ from PySide6.QtGui import QUndoStack  # noqa: E402
 from app import project_io  # noqa: E402
 from app.commands import mark_good_command, search_command  # noqa: E402
 from app.models.project import ProjectModel  # noqa: E402
-from engine.search import SearchSession  # noqa: E402
+from engine.search.session import SearchSession  # noqa: E402
 
 
 def test_not_like_this_is_undoable_given_at_search_and_excludes_good(model):
@@ -162,7 +162,7 @@ def test_the_next_press_is_prepared_off_the_gui_thread_and_gives_the_same_page(q
     PREPARE_ROWS (the demo's) is never prepared."""
     import threading
 
-    from engine import search
+    from engine.search import session as search
 
     import numpy as np
     from types import SimpleNamespace
@@ -237,7 +237,7 @@ def test_a_bar_s_previews_are_fitted_off_the_gui_thread(qtbot, demo_window, monk
     import numpy as np
 
     from app.views import skeleton_view
-    from engine import compose
+    from engine.dance import compose
 
     win, m = demo_window, demo_window.model
     calls = []
@@ -305,7 +305,7 @@ def test_a_library_s_search_kernel_is_warmed_before_the_first_click(qtbot, demo_
     kernel warmed once the editor is left alone a moment, not at the first bar's
     first page, where its import and load stalled the click (about 1 s at
     10,000 segments)."""
-    from engine import similarity
+    from engine.search import similarity
 
     win, m = demo_window, demo_window.model
     m.set_selection(None)

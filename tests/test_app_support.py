@@ -27,8 +27,8 @@ HAS_DISPLAY = os.environ.get("QT_QPA_PLATFORM", "") != "offscreen" and bool(
 @functools.lru_cache(maxsize=1)
 def shared_demo_home() -> Path:
     """A folder holding ``demo/`` (song, moves, library) and ``cache/songs`` (its analysis)."""
-    from engine.demo import ensure_demo
-    from engine.song import Song
+    from engine.demo.bundle import ensure_demo
+    from engine.music.song import Song
 
     home = Path(tempfile.mkdtemp(prefix="furitsuke-test-demo-"))
     paths = ensure_demo(data_dir=home)
@@ -38,14 +38,14 @@ def shared_demo_home() -> Path:
 
 
 def demo_paths():
-    from engine.demo import ensure_demo
+    from engine.demo.bundle import ensure_demo
 
     return ensure_demo(data_dir=shared_demo_home())
 
 
 @functools.lru_cache(maxsize=1)
 def demo_song():
-    from engine.song import Song
+    from engine.music.song import Song
 
     home = shared_demo_home()
     return Song.load(demo_paths().song_path, cache_dir=home / "cache")

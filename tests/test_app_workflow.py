@@ -268,7 +268,7 @@ def test_candidate_marks_and_page_come_back_and_status_follows_undo(qtbot, windo
 
 
 def test_drop_a_bvh_folder_imports_it_and_a_project_file_opens(qtbot, window, tmp_path):
-    from engine.library import Library
+    from engine.library.store import Library
 
     win, m = window, window.model
     open_demo(win)
@@ -441,7 +441,7 @@ def test_song_hash_change_is_reported_on_open(qtbot, window, tmp_path):
     win, m = window, window.model
     song = tmp_path / "song.wav"
     shutil.copy(demo_paths().song_path, song)
-    from engine.library import Library
+    from engine.library.store import Library
 
     m.set_library(Library.open(demo_paths().library_path), demo_paths().library_path)
     win.document.open_song(str(song))

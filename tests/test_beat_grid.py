@@ -1,4 +1,4 @@
-"""The beat grid beat by beat (engine.beat_grid) and ``--grid GRID.json`` on the command line."""
+"""The beat grid beat by beat (engine.music.beat_grid) and ``--grid GRID.json`` on the command line."""
 from __future__ import annotations
 
 import json
@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from engine import beat_grid as bg
+from engine.music import beat_grid as bg
 from engine.errors import InputError
-from engine.song import Song
+from engine.music.song import Song
 
 from test_song import beat_times, render, write
 

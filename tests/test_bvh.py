@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from engine.bvh import BvhData, read_bvh, write_bvh
+from engine.formats.bvh import BvhData, read_bvh, write_bvh
 from engine.errors import InputError
-from engine.skeleton import Motion, Skeleton
+from engine.motion.skeleton import Motion, Skeleton
 
 from conftest import REAL_BVH as REAL  # noqa: E402
 
@@ -244,7 +244,7 @@ def test_real_mixed_orders_in_one_file(motions_dir):
 
 @pytest.mark.parametrize("order", ["ZXY", "XYZ", "ZYX", "YZX", "XZY", "YXZ", "ZX", "Y"])
 def test_euler_to_quat_matches_scipy_intrinsic(order):
-    from engine.bvh import euler_to_quat
+    from engine.formats.bvh import euler_to_quat
 
     a = np.random.default_rng(5).uniform(-180, 180, size=(200, 3, len(order)))
     q = euler_to_quat(order, a)
@@ -263,7 +263,7 @@ def test_more_frames_than_declared_are_kept(tmp_path):
 def test_quaternion_kernels_match_scipy_with_broadcasting():
     from scipy.spatial.transform import Rotation
 
-    from engine import quat
+    from engine.motion import quat
 
     rng = np.random.default_rng(7)
     a = quat.normalize(rng.normal(size=(50, 3, 4)))

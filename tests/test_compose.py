@@ -5,15 +5,17 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from engine import compose, connect, quat
-from engine.skeleton import CANONICAL, Motion, rest_motion
+from engine.dance import compose
+from engine.dance import connect
+from engine.motion import quat
+from engine.motion.skeleton import CANONICAL, Motion, rest_motion
 
 from test_connect import random_feats, reference_s, weights
 
 
 def reference_path_cost(feats, music, seq, lam, beta):
-    """SPEC §5's path cost written out join by join, independent of engine.compose
-    and engine.connect: C = 1 / max(S, ε) per join (S from test_connect's
+    """SPEC §5's path cost written out join by join, independent of engine.dance.compose
+    and engine.dance.connect: C = 1 / max(S, ε) per join (S from test_connect's
     link-by-link formula), 1 / S_max = 0.5 for a natural successor, plus
     λ·|I_music − I_motion| per bar."""
     eps = 1e-3  # SPEC §5.2: C = 1 / max(S, ε), ε = 1e-3
@@ -285,7 +287,7 @@ def dance_take(seed, seconds=12.0, fps=30.0, bpm=120.0):
 
 @pytest.fixture(scope="module")
 def library(tmp_path_factory):
-    from engine.library import Library
+    from engine.library.store import Library
 
     lib = Library.open(tmp_path_factory.mktemp("lib") / "lib.sqlite")
     for seed in range(3):
@@ -348,7 +350,7 @@ def test_locked_segment_plays_its_own_motion_in_its_bar(library):
     fitted = compose.fit_segment(m, beats, song.bar_beats[2], 30)
     s = dance.bar_start_frames[2]
     mid = slice(s + 6, s + fitted.n_frames - 6)  # away from the rewritten join frames
-    # Same joint rotations (root aside; the legs may be turned by foot locking, engine.contacts).
+    # Same joint rotations (root aside; the legs may be turned by foot locking, engine.motion.contacts).
     body = [j for j, n in enumerate(CANONICAL.names) if j > 0 and not any(k in n for k in ("UpLeg", "Leg", "Foot", "Toe"))]
     a = dance.motion.local_rot[mid][:, body]
     b = fitted.local_rot[6:fitted.n_frames - 6][:, body]
@@ -360,7 +362,7 @@ def test_locked_segment_plays_its_own_motion_in_its_bar(library):
 
 
 def test_write_bvh_in_metres_and_centimetres(library, tmp_path):
-    from engine.bvh import read_bvh
+    from engine.formats.bvh import read_bvh
 
     dance = compose.generate(library, fake_song(n_bars=3), {}, fps=30)
     dance.write_bvh(tmp_path / "m.bvh")
@@ -508,9 +510,9 @@ def test_generate_reports_progress_and_can_be_cancelled(library):
 @pytest.mark.realdata
 @pytest.mark.slow
 def test_real_dance_beats_its_control_and_joins_smoothly(motions_dir, music_dir, tmp_path_factory):
-    from engine import evaluate as ev
-    from engine.library import Library
-    from engine.song import Song
+    from engine.dance import evaluate as ev
+    from engine.library.store import Library
+    from engine.music.song import Song
 
     home = tmp_path_factory.mktemp("real")
     with Library.open(home / "lib.sqlite") as lib:
@@ -543,8 +545,8 @@ def test_extreme_paths_are_cheapest_and_dearest_distinct_chains():
 def test_natural_run_plays_on_seamlessly(tmp_path):
     """Consecutive segments of a take whose beats fall between frames: across
     their joins the dance moves like inside a bar (no tempo kink at the cut)."""
-    from engine import evaluate as ev
-    from engine.library import Library
+    from engine.dance import evaluate as ev
+    from engine.library.store import Library
 
     with Library.open(tmp_path / "l.sqlite") as lib:
         lib.add_take(dance_take(5, seconds=20.0), "t.bvh", bpm=113.0, first_beat=0.0, mirror=False)
@@ -564,7 +566,7 @@ def test_natural_run_plays_on_seamlessly(tmp_path):
 def test_join_jerk_at_any_frame_rate(library, fps):
     """Joins of a dance are no jerkier than the unbroken mocap between them, at any rate:
     every join a jump between takes, and a drifting tempo so every bar is warped differently."""
-    from engine.evaluate import dance_joins, join_figures
+    from engine.dance.evaluate import dance_joins, join_figures
 
     song = fake_song(n_bars=12, bpm=112.0, drift=0.08)
     feats = library.features
@@ -594,8 +596,8 @@ def test_land_on_beats_moves_inner_beats_onto_near_minima_only():
 
 def test_landing_puts_the_motions_own_beats_on_the_music(tmp_path):
     """Takes cut 70 ms off their movement's beat: landing brings the speed minima back onto the music."""
-    from engine.evaluate import beat_align_aist, beat_align_control
-    from engine.library import Library
+    from engine.dance.evaluate import beat_align_aist, beat_align_control
+    from engine.library.store import Library
     from test_motion_beats import periodic_motion  # speed minima exactly on its beats
 
     lib = Library.open(tmp_path / "late.sqlite")

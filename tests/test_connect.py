@@ -4,7 +4,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from engine import connect
+from engine.dance import connect
 
 
 def _unit(v):

@@ -1,11 +1,14 @@
-"""Feet on the floor (engine.contacts): contact detection, two-bone IK, locking, the floor."""
+"""Feet on the floor (engine.motion.contacts): contact detection, two-bone IK, locking, the floor."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from engine import compose, contacts, evaluate, quat
-from engine.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion, forward_kinematics, rest_motion
+from engine.dance import compose
+from engine.motion import contacts
+from engine.dance import evaluate
+from engine.motion import quat
+from engine.motion.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion, forward_kinematics, rest_motion
 
 STEP_S = 0.5  # one step per foot every 2 * STEP_S
 
@@ -166,7 +169,7 @@ def test_no_foot_below_the_floor():
 
 
 def test_take_contacts_are_cached_in_the_library(tmp_path):
-    from engine.library import Library
+    from engine.library.store import Library
 
     m, planted = walk(seconds=6.0, fps=60.0)
     with Library.open(tmp_path / "lib.sqlite") as lib:

@@ -10,10 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from engine import demo, demo_moves, synth
-from engine.bvh import write_bvh
-from engine.library import Library
-from engine.skeleton import J
+from engine.demo import bundle as demo
+from engine.demo import moves as demo_moves
+from engine.demo import synth
+from engine.formats.bvh import write_bvh
+from engine.library.store import Library
+from engine.motion.skeleton import J
 
 
 @pytest.fixture(scope="module")
@@ -123,7 +125,7 @@ def test_library_holds_every_bar_mirrored(built):
 
 
 def test_song_analyses_on_the_synthesised_grid(built):
-    from engine.song import Song
+    from engine.music.song import Song
 
     song = Song.load(built.song_path, cache_dir=False)  # the tracker, not the demo's known beats
     assert abs(song.tempo - synth.BPM) <= 1.0
@@ -213,7 +215,7 @@ def test_a_damaged_demo_is_rebuilt_not_reported(tmp_path, damage):
 def test_the_demo_opens_on_its_true_beats_which_the_tracker_agrees_with(built, tmp_path):
     """A first start skips beat tracking (and its compilation) for the demo song:
     its beats are the synthesiser's grid, which the tracker finds within 60 ms."""
-    from engine.song import Song
+    from engine.music.song import Song
 
     known = demo.load_song(built, cache_dir=tmp_path / "cache")
     beats, tempo = demo.song_beats()
@@ -245,7 +247,7 @@ def test_the_first_dance_is_kept_and_reused_only_for_what_it_was_made_from(built
     """A start after the first reads the demo's dance instead of generating it:
     the same dance as generating it, and made again for other settings or a
     changed library."""
-    from engine import compose
+    from engine.dance import compose
 
     cache = tmp_path / "cache"
     song = demo.load_song(built, cache_dir=cache)

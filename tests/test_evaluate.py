@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from engine import evaluate as ev
-from engine.skeleton import CANONICAL, rest_motion
+from engine.dance import evaluate as ev
+from engine.motion.skeleton import CANONICAL, rest_motion
 
 PERIOD = 0.5  # s, 120 BPM
 

@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from engine.export.resample import resample
-from engine.retarget import load_canonical
-from engine.vmd import load_vmd_canonical_with_info, read_vmd
+from engine.formats.resample import resample
+from engine.formats.takes import load_canonical
+from engine.formats.vmd import load_vmd_canonical_with_info, read_vmd
 
 from export_readers import gltf_validator
 from test_compose import _run, cli_env, click_song, library  # noqa: F401 (fixtures)
@@ -91,7 +91,7 @@ def test_library_import_takes_vmd_beside_bvh(generated, tmp_path, capsys):
     code, stdout, err = _run(["library", "import", "--db", str(tmp_path / "lib.sqlite"), str(tmp_path / "dance.vmd"),
                               str(bvh_path), "--bpm", "120", "--first-beat", "0.5"], capsys)
     assert code == 0, err
-    from engine.library import Library
+    from engine.library.store import Library
 
     with Library.open(tmp_path / "lib.sqlite") as lib:
         paths = sorted(t.path.rsplit(".", 1)[-1] for t in lib.takes)

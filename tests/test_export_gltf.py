@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from engine.demo_moves import MOVES, build_motion
-from engine.export.gltf import write_glb
-from engine.export.resample import resample
-from engine.export.vrma import EXTENSION, VRM_BONE, write_vrma
-from engine.skeleton import CANONICAL
+from engine.demo.moves import MOVES, build_motion
+from engine.formats.gltf import write_glb
+from engine.formats.resample import resample
+from engine.formats.vrma import EXTENSION, VRM_BONE, write_vrma
+from engine.motion.skeleton import CANONICAL
 
 from export_readers import READERS, blender, gltf_validator
 from test_export_vmd import wild_motion

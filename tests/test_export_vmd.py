@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from engine import mmd, quat
-from engine.demo_moves import MOVES, build_motion
-from engine.export.resample import resample
-from engine.export.vmd import IK_BONES, KEYED, linear_interpolation, write_vmd
-from engine.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
-from engine.vmd import load_vmd_canonical_with_info, read_vmd, sample_track
+from engine.formats import mmd
+from engine.motion import quat
+from engine.demo.moves import MOVES, build_motion
+from engine.formats.resample import resample
+from engine.formats.vmd_write import IK_BONES, KEYED, linear_interpolation, write_vmd
+from engine.motion.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
+from engine.formats.vmd import load_vmd_canonical_with_info, read_vmd, sample_track
 
 from export_readers import mmd_parser
 
@@ -110,7 +111,7 @@ def test_mmd_parser_reads_what_we_wrote_frame_for_frame(tmp_path, leg_ik):
 def test_mmd_parser_sees_the_arms_lowered_into_the_a_stance(tmp_path):
     """A canonical T-pose written for a 37° rig: the parser's 左腕 rotation lifts the
     rig's A-stance arm back to horizontal (ours: +X); 右腕 to -X."""
-    from engine.skeleton import rest_motion
+    from engine.motion.skeleton import rest_motion
 
     path = tmp_path / "tpose.vmd"
     write_vmd(path, rest_motion(3), arm_angle=37.0)
@@ -137,7 +138,7 @@ def test_round_trip_within_1cm(tmp_path, leg_ik):
 @pytest.mark.parametrize("take", ["cmu_cgspeed/05_20-daz.bvh", "bandai_namco/dataset-1_dance-short_normal_001.bvh"])
 @pytest.mark.parametrize("leg_ik", ["off", "baked"])
 def test_round_trip_within_1cm_on_real_takes(tmp_path, motions_dir, take, leg_ik):
-    from engine.retarget import load_canonical
+    from engine.formats.takes import load_canonical
 
     m = load_canonical(motions_dir / take)  # 120 fps (CMU) and 30 fps (Bandai Namco)
     path = tmp_path / "rt.vmd"
@@ -240,7 +241,7 @@ def test_leg_ik_puts_the_ankles_on_their_targets(tmp_path):
 
 
 def test_bezier_interpolation_follows_the_curve_on_the_later_key():
-    from engine.vmd import BoneTrack, bezier_factor
+    from engine.formats.vmd import BoneTrack, bezier_factor
 
     # Linear control points give t back; an ease-in curve stays below the line.
     t = np.linspace(0, 1, 11)
@@ -267,7 +268,7 @@ def test_a_model_gives_the_rest_pose_and_leg_length(tmp_path):
     write_vmd(path, m, model=pmx_path)
     back, _ = load_vmd_canonical_with_info(path, model=pmx_path)
     assert positions_error(m, back).max() < 0.01
-    from engine.skeleton import rest_motion
+    from engine.motion.skeleton import rest_motion
 
     write_vmd(path, rest_motion(2), model=pmx_path)
     keys = {(n, f): r for n, f, p, r, _ in mmd_parser(path)["motions"]}

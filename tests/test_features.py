@@ -1,12 +1,12 @@
-"""Per-segment features (engine.features, SPEC §3)."""
+"""Per-segment features (engine.library.features, SPEC §3)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from engine import features as feat
-from engine import quat
-from engine.skeleton import CANONICAL, CANONICAL_HEIGHT, CANONICAL_HIP_HEIGHT, J, Motion, mirror, rest_motion
+from engine.library import features as feat
+from engine.motion import quat
+from engine.motion.skeleton import CANONICAL, CANONICAL_HEIGHT, CANONICAL_HIP_HEIGHT, J, Motion, mirror, rest_motion
 
 from test_motion_beats import periodic_motion
 

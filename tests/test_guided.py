@@ -1,4 +1,4 @@
-"""Guided pages (engine.guided): the pieces on their own, and a session on a
+"""Guided pages (engine.search.guided): the pieces on their own, and a session on a
 library larger than the candidate sample (the brute-force equality on small
 libraries is in test_search.py)."""
 from __future__ import annotations
@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from engine import guided
-from engine.search import SearchSession
-from engine.similarity import similarity_matrix
+from engine.search import guided
+from engine.search.session import SearchSession
+from engine.search.similarity import similarity_matrix
 from test_search import synthetic_library
 
 

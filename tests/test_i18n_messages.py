@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from app import engine_text
-from engine.bvh import read_bvh
+from engine.formats.bvh import read_bvh
 from engine.errors import InputError
 from engine.messages import Message, format_text, placeholders
 
@@ -102,7 +102,7 @@ def test_a_message_without_its_params_is_refused():
 def test_nested_messages_are_translated_too(tmp_path):
     wav = tmp_path / "壊れた曲.wav"
     wav.write_bytes(b"RIFF\x24\x00\x00\x00WAVEfmt \x10\x00\x00\x00" + b"\x01\x00\x00\x00" + b"\x00" * 12)
-    from engine.audio import probe
+    from engine.music.audio import probe
 
     with pytest.raises(InputError) as info:
         probe(wav)
@@ -120,7 +120,7 @@ BAD_BVH = sorted((REPO / "tests" / "data" / "bad" / "bvh").glob("*.bvh"))
 
 @pytest.mark.parametrize("path", BAD_BVH, ids=[p.name for p in BAD_BVH])
 def test_every_refused_bad_bvh_reads_in_japanese(path):
-    from engine.retarget import load_canonical_with_info
+    from engine.formats.takes import load_canonical_with_info
 
     try:
         load_canonical_with_info(path)

@@ -1,4 +1,4 @@
-"""The SQLite motion library (engine.library) and ``furitsuke library`` (engine.cli.library)."""
+"""The SQLite motion library (engine.library.store) and ``furitsuke library`` (engine.cli.library)."""
 from __future__ import annotations
 
 import json
@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from engine.bvh import write_bvh
+from engine.formats.bvh import write_bvh
 from engine.errors import InputError
-from engine.library import Library
-from engine.skeleton import mirror
+from engine.library.store import Library
+from engine.motion.skeleton import mirror
 
 from test_motion_beats import periodic_motion
 
@@ -252,7 +252,7 @@ def test_file_without_key_joints_is_refused_by_name(tmp_path):
 _KILLED_IMPORT = """
 import sys, time
 sys.path.insert(0, {tests!r})
-from engine.library import Library
+from engine.library.store import Library
 
 # Hold each file's transaction open for a moment after its rows are written,
 # and say so, so the parent can kill the process inside a transaction.
@@ -389,8 +389,8 @@ def test_same_dance_same_tempo(real_library):
 
 
 def test_import_as_one_routine_shares_one_tempo(tmp_path):
-    from engine.bvh import write_bvh
-    from engine.motion_beats import estimate_tempo
+    from engine.formats.bvh import write_bvh
+    from engine.library.motion_beats import estimate_tempo
     from test_motion_beats import TRIO, routine_dancer
 
     folder = tmp_path / "trio"
@@ -414,8 +414,8 @@ def test_a_version_1_library_is_migrated_to_the_moves_signature(tmp_path):
     motion is stored in)."""
     import sqlite3
 
-    from engine import features as feat
-    from engine import library as libmod
+    from engine.library import features as feat
+    from engine.library import store as libmod
     motion = periodic_motion(110.0, seconds=12.0, seed=3)
     fresh_path, old_path = tmp_path / "fresh.sqlite", tmp_path / "old.sqlite"
     with libmod.Library.open(fresh_path) as lib:

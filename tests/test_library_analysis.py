@@ -1,4 +1,4 @@
-"""The take analysis ``add_take`` stores (engine.library.analyse_take), with no
+"""The take analysis ``add_take`` stores (engine.library.store.analyse_take), with no
 database, and the digests of engine.hashing."""
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import sqlite3
 import numpy as np
 import pytest
 
-from engine import features as feat
+from engine.library import features as feat
 from engine.errors import InputError
 from engine.hashing import array_digest, file_sha256
-from engine.library import FEATURE_WIDTH, Library, analyse_take
-from engine.skeleton import mirror
+from engine.library.store import FEATURE_WIDTH, Library, analyse_take
+from engine.motion.skeleton import mirror
 
 from test_motion_beats import periodic_motion
 

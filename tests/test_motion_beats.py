@@ -1,12 +1,12 @@
-"""Motion tempo from kinematics and 4-count cutting (engine.motion_beats)."""
+"""Motion tempo from kinematics and 4-count cutting (engine.library.motion_beats)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from engine import quat
-from engine.motion_beats import cut_segments, estimate_tempi, estimate_tempo
-from engine.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
+from engine.motion import quat
+from engine.library.motion_beats import cut_segments, estimate_tempi, estimate_tempo
+from engine.motion.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
 
 
 def _rot(axis, angles):
@@ -184,7 +184,7 @@ def test_cut_segments_tile_the_take_in_four_beats():
 
 # --------------------------------------------------------------- real data
 def _canonical(path):
-    from engine.retarget import load_canonical
+    from engine.formats.takes import load_canonical
 
     return load_canonical(path)
 
@@ -225,7 +225,7 @@ TRIO = [dict(arms=1.0, knees=0.0, offset=0.0, seed=1),
 
 @pytest.mark.parametrize("routine", [None, True])
 def test_trio_of_one_routine_agrees(routine):
-    from engine.motion_beats import estimate_tempi
+    from engine.library.motion_beats import estimate_tempi
 
     dancers = [routine_dancer(165.0, **d) for d in TRIO]
     alone = [estimate_tempo(m).bpm for m in dancers]
@@ -241,7 +241,7 @@ def test_trio_of_one_routine_agrees(routine):
 
 def test_group_keeps_unrelated_tempi_of_one_style():
     """Takes of one folder at 96–132 BPM are different tempi, not level errors: none moves."""
-    from engine.motion_beats import estimate_tempi
+    from engine.library.motion_beats import estimate_tempi
 
     bpms = [96.0 + 9 * i for i in range(5)]
     takes = [periodic_motion(b, seconds=10.0 + 4 * (i % 3), seed=10 + i) for i, b in enumerate(bpms)]
@@ -267,7 +267,7 @@ def test_capture_jitter_is_harmless():
 
 @pytest.mark.realdata
 def test_real_routines_agree_and_one_level_per_style(motions_dir):
-    from engine.motion_beats import estimate_tempi
+    from engine.library.motion_beats import estimate_tempi
 
     salsa = sorted((motions_dir / "cmu_salsa_daz_scaled").glob("*.bvh"))
     tempi = dict(zip([p.stem[:5] for p in salsa], estimate_tempi([_canonical(p) for p in salsa])))
@@ -377,7 +377,7 @@ def test_slow_ending_ends_the_active_part_where_the_dance_stops(seed):
     does): the active part ends where the dance does, whatever the jitter, not at the
     last jitter crossing of one threshold (that moved by half a second between 30 and
     120 fps and dropped two beats)."""
-    from engine.motion_beats import STILL_LOW, _active_range
+    from engine.library.motion_beats import STILL_LOW, _active_range
 
     fps = 120.0
     rng = np.random.default_rng(seed)
@@ -394,7 +394,7 @@ def test_group_level_octave_near_tie_goes_to_the_prior():
     """Takes of one style that support a level and its double within 15 % (as the
     salsa takes do, 84 against 165 BPM within 6 %): the prior decides, as it does for
     one take, rather than whichever of the two came out a few percent ahead."""
-    from engine.motion_beats import _BPM_GRID, choose_level
+    from engine.library.motion_beats import _BPM_GRID, choose_level
 
     def score(*peaks):
         return sum(h * np.exp(-0.5 * (np.log(_BPM_GRID / b) / 0.01) ** 2) for b, h in peaks)
@@ -410,7 +410,7 @@ def test_every_shared_take_imported_together_cuts_alike_at_120_60_30_fps(motions
     """Every shared take decimated to 60 and 30 fps and imported together, as the
     library does (one ``estimate_tempi``, styles by folder): each take gets the same
     segment count at every rate (issue 15: 60_01 11/11/12, 60_06 and 61_04 10/10/9)."""
-    from engine.library import find_bvh_files
+    from engine.library.store import find_bvh_files
 
     files, _ = find_bvh_files([motions_dir])
     takes = [_canonical(p) for p in files]
@@ -461,7 +461,7 @@ def test_beats_come_back_onto_the_minima_after_a_held_pose():
     the hold. Tracked beat by beat (each within ±15 % of its prediction), the beats
     coasted on at the old phase, a third of a beat off every minimum after it, as
     60_07 did from 11.5 s on."""
-    from engine.motion_beats import _track_beats
+    from engine.library.motion_beats import _track_beats
 
     period = 100.0 * 60.0 / 165.0  # envelope samples (100 Hz) at 165 BPM
     rng = np.random.default_rng(0)
@@ -482,7 +482,7 @@ def test_every_shared_take_alone_cuts_alike_at_120_60_30_fps(motions_dir):
     """Every shared take decimated to 60 and 30 fps and imported alone (a one-file
     import, ``estimate_tempo``): the same segment count at every rate (issue 15: 60_07
     gave 6, 6 and 5; the takes imported together are tested above)."""
-    from engine.library import find_bvh_files
+    from engine.library.store import find_bvh_files
 
     files, _ = find_bvh_files([motions_dir])
     counts = {}
@@ -545,7 +545,7 @@ def test_dancers_of_one_routine_captured_apart_keep_their_own_beats(offset):
     tempi = estimate_tempi(pair, routine=True)
     assert tempi[0].bpm == tempi[1].bpm
     for m, t in zip(pair, tempi):
-        from engine.motion_beats import kinematic_minima
+        from engine.library.motion_beats import kinematic_minima
 
         b = t.beat_frames / t.fps
         off = np.min(np.abs(b[:, None] - kinematic_minima(m)[None, :]), axis=1)

@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from engine import quat
-from engine.bvh import read_bvh, write_bvh
+from engine.motion import quat
+from engine.formats.bvh import read_bvh, write_bvh
 from engine.errors import InputError
-from engine.retarget import CANONICAL_LEG, find_key_joints, load_canonical, retarget, retarget_with_info
-from engine.skeleton import CANONICAL, J, Motion, Skeleton, forward_kinematics
+from engine.motion.retarget import CANONICAL_LEG, find_key_joints, retarget, retarget_with_info
+from engine.formats.takes import load_canonical
+from engine.motion.skeleton import CANONICAL, J, Motion, Skeleton, forward_kinematics
 
 # Source naming styles, in canonical joint order (CANONICAL.names).
 _STYLES = {
@@ -321,7 +322,7 @@ def test_two_skeletons_one_take_give_the_same_canonical_motion(canonical_takes):
     export blends out of it over the next three frames (27°, 19°, 11° apart
     there, against about 9° in the rest of the take).
     """
-    from engine.features import body_frame_link_dirs
+    from engine.library.features import body_frame_link_dirs
 
     a, _ = canonical_takes["cmu_cgspeed/05_20-mb.bvh"]
     b, _ = canonical_takes["cmu_cgspeed/05_20-daz.bvh"]
@@ -342,7 +343,7 @@ def test_salsa_pair_scale_is_metres(canonical_takes):
 
 
 def test_continuous_matches_quat_make_continuous():
-    from engine.retarget import _continuous
+    from engine.motion.retarget import _continuous
 
     q = Rotation.random(50 * 4, random_state=3).as_quat().reshape(50, 4, 4)
     q *= np.where(np.random.default_rng(1).random((50, 4, 1)) < 0.5, -1.0, 1.0)
@@ -350,7 +351,7 @@ def test_continuous_matches_quat_make_continuous():
 
 
 def test_matrix_to_quat_matches_scipy():
-    from engine.retarget import _matrix_to_quat
+    from engine.motion.retarget import _matrix_to_quat
 
     r = Rotation.random(3000, random_state=4)
     mats = np.concatenate([r.as_matrix(), np.stack([np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]),

@@ -16,9 +16,9 @@ GOLDEN = Path(__file__).resolve().parent / "data" / "retarget_golden.json"
 
 
 def digest(path) -> dict:
-    from engine.bvh import read_bvh
+    from engine.formats.bvh import read_bvh
     from engine.hashing import array_digest
-    from engine.retarget import retarget_with_info
+    from engine.motion.retarget import retarget_with_info
 
     out, info = retarget_with_info(read_bvh(path))
     return {

@@ -28,10 +28,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from engine import cli
-from engine import song as song_mod
-from engine.audio import MAX_SECONDS
+from engine.music import song as song_mod
+from engine.music.audio import MAX_SECONDS
 from engine.errors import InputError
-from engine.song import Song
+from engine.music.song import Song
 
 from test_song import beat_times, render
 
@@ -202,7 +202,7 @@ def test_damaged_flac_without_ffmpeg_names_where_decoding_stopped(capsys, monkey
 def test_too_long_compressed_song_stops_while_decoding(tmp_path, capsys, monkeypatch):
     # a FLAC's header length can lie, so the limit is enforced on the samples decoded
     # (here with the limit lowered to 2 minutes, on a 125-second song)
-    from engine import audio
+    from engine.music import audio
 
     monkeypatch.setattr(audio, "MAX_SECONDS", 120)
     path = write_wav(tmp_path / "long.flac", make_corpus.clicks(125.0), 8000, fmt="FLAC")
@@ -212,7 +212,7 @@ def test_too_long_compressed_song_stops_while_decoding(tmp_path, capsys, monkeyp
 def test_out_of_memory_is_a_refusal(tmp_path, capsys, monkeypatch):
     # simulated (a real one needs a song longer than this machine's memory): the
     # analysis and the playback decode each turn MemoryError into one line
-    from engine import audio
+    from engine.music import audio
 
     path = write_wav(tmp_path / "big.wav", drums(10.0)[0], 22050)
 
@@ -348,7 +348,7 @@ _LONG_CHILD = textwrap.dedent("""
     import json, sys, time
     sys.path.insert(0, {repo!r})
     import librosa, numba, scipy.signal, soxr  # imports first: their memory is not the analysis's
-    from engine.song import Song
+    from engine.music.song import Song
 
     def peak_kb():  # VmHWM: this process's peak resident set (ru_maxrss survives exec)
         with open("/proc/self/status") as f:

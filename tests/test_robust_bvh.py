@@ -23,11 +23,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from engine.bvh import BvhData, read_bvh, write_bvh
+from engine.formats.bvh import BvhData, read_bvh, write_bvh
 from engine.errors import InputError
-from engine.library import Library
-from engine.retarget import load_canonical, load_canonical_with_info
-from engine.skeleton import CANONICAL
+from engine.library.store import Library
+from engine.formats.takes import load_canonical, load_canonical_with_info
+from engine.motion.skeleton import CANONICAL
 
 from test_motion_beats import periodic_motion
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from engine import cli
-from engine.demo import ensure_demo
+from engine.demo.bundle import ensure_demo
 
 REPO = Path(__file__).resolve().parents[1]
 GARBAGE = b"\x00\x01garbage\xff\xfe" * 8
@@ -104,7 +104,7 @@ def test_bad_arguments_are_one_line_and_exit_2(capsys, demo, tmp_path):
 
 
 def test_an_internal_error_is_one_line_exit_3_and_logged(capsys, monkeypatch, tmp_path, demo):
-    from engine import song as song_mod
+    from engine.music import song as song_mod
 
     home = tmp_path / "home"
     monkeypatch.setenv("FURITSUKE_HOME", str(home))

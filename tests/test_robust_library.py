@@ -25,10 +25,12 @@ import numpy as np
 import pytest
 from conftest import fuzz_seed
 
-import engine.library as L
-from engine.bvh import write_bvh
+import engine.library.store as L
+from engine.formats.bvh import write_bvh
 from engine.errors import Cancelled, InputError, LibraryUnusable
-from engine.library import SCHEMA_VERSION, Library, known_sources, manifest_path, rebuild
+from engine.library.store import SCHEMA_VERSION, Library
+from engine.library.repair import known_sources, manifest_path
+from engine.library.rebuild import rebuild
 from engine.progress import Progress
 
 from conftest import DATA_DIR
@@ -413,7 +415,7 @@ def test_unreadable_manifest_falls_back_to_the_takes_table(healthy, sources, tmp
 _REBUILD_THEN_DIE = """
 import os, signal, sys
 sys.path.insert(0, {repo!r})
-from engine.library import rebuild
+from engine.library.rebuild import rebuild
 from engine.progress import Progress
 
 def update(fraction, message):
@@ -480,7 +482,7 @@ def test_importing_a_pipe_or_device_is_refused_without_reading_it(tmp_path):
 _IMPORT_THEN_DIE = """
 import os, signal, sys
 sys.path.insert(0, {repo!r})
-from engine.library import Library
+from engine.library.store import Library
 lib = Library.open({db!r})
 assert lib.import_paths({paths!r}).ok
 os.kill(os.getpid(), signal.SIGKILL)  # no close: the -wal is not checkpointed
@@ -546,7 +548,7 @@ _FSIZE_LIMITED_IMPORT = """
 import resource, sys
 sys.path.insert(0, {repo!r})
 from engine.errors import InputError
-from engine.library import Library
+from engine.library.store import Library
 lib = Library.open({db!r})
 resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit}))  # Python ignores SIGXFSZ: writes fail with EFBIG
 try:
@@ -589,7 +591,7 @@ import sys
 sys.path.insert(0, {repo!r})
 sys.path.insert(0, {tests!r})
 from engine.errors import InputError
-from engine.library import Library
+from engine.library.store import Library
 from test_motion_beats import periodic_motion
 for path in sys.argv[1:]:
     try:
@@ -732,8 +734,8 @@ def test_cli_subprocess_garbage_library_no_traceback(tmp_path):
 _KILL_CHILD = """
 import contextlib, sys, time
 sys.path.insert(0, {repo!r})
-import engine.library as L
-from engine.library import Library
+import engine.library.store as L
+from engine.library.store import Library
 from engine.progress import Progress
 
 def mark(what):

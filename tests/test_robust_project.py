@@ -83,7 +83,7 @@ def copy_library(src: Path, dst: Path) -> Path:
 
 
 def demo_copies(folder: Path, song_name="demo_song.wav", lib_name="demo.sqlite"):
-    """The built-in demo's song and library (made by engine.demo), copied into ``folder``."""
+    """The built-in demo's song and library (made by engine.demo.bundle), copied into ``folder``."""
     folder.mkdir(parents=True, exist_ok=True)
     song = folder / song_name
     shutil.copy(demo_paths().song_path, song)
@@ -417,7 +417,7 @@ def moved_project(demo_window, tmp_path):
     win = demo_window
     a = tmp_path / "a"
     song, lib = demo_copies(a, "my_song.wav", "my_moves.sqlite")
-    from engine.library import Library
+    from engine.library.store import Library
 
     library = Library.open(lib)
     win.model.set_library(library, lib)
@@ -767,7 +767,7 @@ def test_fuzz_the_windows_open_path_never_raises(saved_project_doc, demo_window,
 @pytest.fixture
 def small_library(tmp_path):
     """A library of three demo moves (with its manifest), and the BVH files it was made from."""
-    from engine.library import Library
+    from engine.library.store import Library
 
     moves = [str(p) for p in sorted(demo_paths().moves_dir.glob("*.bvh"))[:3]]
     folder = tmp_path / "lib"
@@ -866,7 +866,7 @@ sys.stdin.read()
 def test_a_library_locked_by_another_program_offers_retry(demo_window, small_library, tmp_path, monkeypatch, answer):
     import subprocess
 
-    from engine import library as L
+    from engine.library import store as L
 
     monkeypatch.setattr(L, "OPEN_TIMEOUT", 0.2)
     win = demo_window

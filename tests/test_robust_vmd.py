@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from engine.demo_moves import MOVES, build_motion
+from engine.demo.moves import MOVES, build_motion
 from engine.errors import CannotWrite, InputError
-from engine.export import export_motion
-from engine.export.vmd import write_vmd
-from engine.vmd import BONE_RECORD, load_vmd_canonical_with_info, parse_vmd, read_vmd
+from engine.formats.export import export_motion
+from engine.formats.vmd_write import write_vmd
+from engine.formats.vmd import BONE_RECORD, load_vmd_canonical_with_info, parse_vmd, read_vmd
 
 REPO = Path(__file__).resolve().parents[1]
 HEADER = 30 + 20
@@ -193,7 +193,7 @@ CLI_CASES = {
 
 @pytest.mark.parametrize("case", list(CLI_CASES))
 def test_export_cli_bad_input(tmp_path, case):
-    from engine.bvh import write_bvh
+    from engine.formats.bvh import write_bvh
 
     write_bvh(tmp_path / "d.bvh", build_motion(MOVES[0]))
     (tmp_path / "v.vmd").write_bytes(b"garbage")
@@ -207,7 +207,7 @@ def test_export_cli_bad_input(tmp_path, case):
 
 
 def test_library_import_refuses_a_bad_vmd_and_imports_the_good_ones(tmp_path, good):
-    from engine.library import Library
+    from engine.library.store import Library
 
     folder = tmp_path / "moves"
     folder.mkdir()

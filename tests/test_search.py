@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from engine import similarity as simmod
+from engine.library import signatures
+from engine.search import similarity as simmod
 from engine.errors import InputError
 from engine.experiments.figure4 import simulate_figure4
-from engine.search import FOCUSES, TAU_DECAY, SearchSession
-from engine.similarity import similarity_matrix
+from engine.search.session import FOCUSES, TAU_DECAY, SearchSession
+from engine.search.similarity import similarity_matrix
 
 
 def synthetic_library(n, *, seed=0, clusters=0, spread=0.35, twins=False, k=6, d=42):
@@ -39,7 +40,7 @@ def synthetic_library(n, *, seed=0, clusters=0, spread=0.35, twins=False, k=6, d
         mirror[0:h:2], mirror[1:h:2] = np.arange(1, h, 2), np.arange(0, h, 2)
         intensity[1:h:2] = intensity[0:h:2]
     # "moves" signatures: unit vectors scattered around the same clusters' centres.
-    D = simmod.TRAJ_DIM
+    D = signatures.TRAJ_DIM
     if clusters:
         tc = rng.normal(size=(clusters, D))
         traj = tc[rng.integers(clusters, size=n)] + 3 * spread * rng.normal(size=(n, D))
@@ -65,7 +66,7 @@ def naive_sim(f, a, b, measure):
         va, vb = f.eig_vecs[a].astype(float), f.eig_vecs[b].astype(float)
         wa, wb = f.eig_vals[a].astype(float), f.eig_vals[b].astype(float)
         return sum(0.5 * (wa[k] + wb[k]) * abs(float(va[k] @ vb[k])) for k in range(len(wa)))
-    M, P, H = 32, simmod.TRAJ_POSE_DIM, simmod.TRAJ_HARMONICS
+    M, P, H = 32, signatures.TRAJ_POSE_DIM, signatures.TRAJ_HARMONICS
 
     def signal(t):
         t = t.astype(float)
@@ -129,7 +130,7 @@ def naive_page(lib, bar, rho, tau, shown, good, exclude=(), page_size=6, measure
 
 
 class NaiveGuided:
-    """Guided pages (``engine.guided``'s docstring) straight from their definition:
+    """Guided pages (``engine.search.guided``'s docstring) straight from their definition:
     Python loops, float64, the reference ``naive_sim``, every unshown move scored.
 
     ``press(good, unmark, bad, unbad)`` records what the creator did, with the
@@ -314,7 +315,7 @@ def test_rho_one_ranks_purely_by_intensity_match():
 
 @pytest.mark.parametrize("replay", [True, False])
 def test_restored_session_continues_identically(replay):
-    from engine import search
+    from engine.search import session as search
 
     lib = synthetic_library(400, seed=8, clusters=6, twins=True)
     a = SearchSession(lib, 0.7, rho=0.4, exclude=[int(lib.ids[3])])
@@ -336,7 +337,7 @@ def test_restored_session_continues_identically(replay):
 
 
 def test_remembered_state_is_not_shared_and_not_used_for_another_library():
-    from engine import search
+    from engine.search import session as search
 
     lib = synthetic_library(200, seed=13, clusters=4)
     a = SearchSession(lib, 0.3)
@@ -415,7 +416,7 @@ def test_every_press_equals_brute_force_after_prepare_search(n, measure, focus, 
 def every_press_against_brute_force(n, measure, focus, prepared=None):
     """The brute-force press test; ``prepared``: a pytest ``monkeypatch``, to make
     every press after ``prepare_search()`` and check it used the columns."""
-    from engine import search
+    from engine.search import session as search
 
     lib = synthetic_library(n, seed=n + len(focus), clusters=5, twins=True)
     s = SearchSession(lib, 0.44, rho=0.5, measure=measure, focus=focus)
@@ -593,7 +594,7 @@ def test_figure4_mean_dissimilarity_falls_over_the_first_searches():
 
 # ---------------------------------------------------------------- real Library
 def _canonical_move(kind, seconds=8.0, fps=30.0, bpm=120.0, phase=0.0):
-    from engine.skeleton import CANONICAL, J, Motion
+    from engine.motion.skeleton import CANONICAL, J, Motion
 
     n = int(seconds * fps)
     t = np.arange(n) / fps
@@ -622,7 +623,7 @@ def _canonical_move(kind, seconds=8.0, fps=30.0, bpm=120.0, phase=0.0):
 
 @pytest.fixture(scope="module")
 def small_real_library(tmp_path_factory):
-    from engine.library import Library
+    from engine.library.store import Library
 
     lib = Library.open(tmp_path_factory.mktemp("lib") / "lib.sqlite")
     for i, (kind, phase) in enumerate([(0, 0.0), (1, 0.0), (2, 0.0), (0, 1.3), (1, 2.0), (2, 0.7)]):
@@ -727,7 +728,7 @@ def test_empty_library_gives_empty_pages():
 @pytest.mark.realdata
 def test_figure4_on_the_real_motions(motions_dir, tmp_path):
     """On the real mocap the page diversity falls over the first searches."""
-    from engine.library import Library
+    from engine.library.store import Library
 
     with Library.open(tmp_path / "real.sqlite") as lib:
         lib.import_paths([motions_dir])
@@ -745,17 +746,17 @@ _kernel = pytest.mark.skipif(not simmod.moves_kernel.available(), reason="numba 
 @_kernel
 @pytest.mark.parametrize("R", [1, 6, 7, 13])
 def test_compiled_moves_kernel_gives_the_numpy_numbers(R):
-    """The kernel large libraries use (engine.moves_kernel) against the numpy
+    """The kernel large libraries use (engine.search.kernel) against the numpy
     path, on moves near each other and far apart, for fewer and more queries
     than its group of six."""
     lib = synthetic_library(500, seed=R, clusters=8)
     T = lib.features.traj
     Q = T[np.random.default_rng(R).choice(len(T), R, replace=False)]
-    got = simmod.moves_kernel.log_sims(T, Q, simmod.MOVES_SIGMA)
+    got = simmod.moves_kernel.log_sims(T, Q, simmod.MOVES_SIGMA, simmod.KERNEL_TRIG)
     assert got.shape == (500, R)
     np.testing.assert_allclose(np.exp(got), simmod._moves_numpy(T, Q), atol=2e-6)
     assert np.all(got.max(axis=0) > -1e-5)  # each query against itself: Sim 1
-    half = simmod.moves_kernel.log_sims(T[:R * 5], None, simmod.MOVES_SIGMA, symmetric=True)  # a sample against itself
+    half = simmod.moves_kernel.log_sims(T[:R * 5], None, simmod.MOVES_SIGMA, simmod.KERNEL_TRIG, symmetric=True)  # a sample against itself
     np.testing.assert_allclose(np.exp(half), simmod._moves_numpy(T[:R * 5], T[:R * 5]), atol=2e-6)
     np.testing.assert_array_equal(half, half.T)
 
@@ -855,7 +856,7 @@ def _slow_similarity_rows(monkeypatch, gate_thread_name, *, fail=False):
     says it started and then waits for ``release`` (and raises if ``fail``);
     every call is recorded as ``(thread name, rows)``."""
     import threading
-    from engine import search
+    from engine.search import session as search
 
     real = search.similarity_rows
     started, release, calls = threading.Event(), threading.Event(), []
@@ -923,7 +924,7 @@ def test_prepared_columns_never_serve_another_page_or_library():
     library with the same ids, another page prepared meanwhile. Each press
     equals the same press made cold, and the columns are used exactly when
     they are the page's."""
-    from engine import search
+    from engine.search import session as search
 
     lib = synthetic_library(300, seed=43, clusters=6, twins=True)
     other = synthetic_library(300, seed=44, clusters=6, twins=True)
@@ -967,7 +968,7 @@ def test_a_prepare_overtaken_by_another_page_does_not_leave_its_columns(monkeypa
     result, when it comes, is thrown away (B's stays), and A's press computes
     its columns and equals the cold press."""
     import threading
-    from engine import search
+    from engine.search import session as search
 
     lib = synthetic_library(300, seed=45, clusters=6, twins=True)
     a, b = SearchSession(lib, 0.3), SearchSession(lib, 0.8)

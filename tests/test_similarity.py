@@ -8,15 +8,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from engine.features import POSE_DIM, body_frame_link_dirs
-from engine.similarity import (
-    eigen_signature,
-    mean_pairwise_dissimilarity,
-    similarity,
-    similarity_matrix,
-    similarity_rows,
-)
-from engine.skeleton import CANONICAL, J, Motion
+from engine.library.features import POSE_DIM, body_frame_link_dirs
+from engine.search.similarity import mean_pairwise_dissimilarity, similarity, similarity_matrix, similarity_rows
+from engine.library.signatures import eigen_signature
+from engine.motion.skeleton import CANONICAL, J, Motion
 
 
 def random_feats(n, seed=0, k=6, d=42):
@@ -153,8 +148,8 @@ def test_one_take_on_two_skeletons_is_cut_alike_and_scores_high(motions_dir, tmp
     """05_20 exported on the MotionBuilder and the Daz skeleton, imported together:
     one routine, so one tempo and the same downbeats (segment i is segment i),
     and the "moves" Sim of each segment with its twin is at least 0.9 (issue 12)."""
-    from engine.library import Library
-    from engine.similarity import similarity_matrix
+    from engine.library.store import Library
+    from engine.search.similarity import similarity_matrix
 
     with Library.open(tmp_path / "lib.sqlite") as lib:
         lib.import_paths([motions_dir / "cmu_cgspeed" / "05_20-mb.bvh", motions_dir / "cmu_cgspeed" / "05_20-daz.bvh"])

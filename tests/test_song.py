@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import soundfile as sf
 
-from engine import song as song_mod
-from engine.audio import ENV_BASE, SR, stream_features
+from engine.music import song as song_mod
+from engine.music.audio import ENV_BASE, SR, stream_features
 from engine.errors import InputError
-from engine.song import Song
+from engine.music.song import Song
 
 # ----------------------------------------------------------------------------- generated signals
 
@@ -603,7 +603,7 @@ def test_the_filter_banks_are_librosas(sr, n_fft, n_mels):
     librosa.filters, which compiles numba code): the same matrices as librosa's."""
     import librosa
 
-    from engine import audio
+    from engine.music import audio
 
     mel, want = audio.mel_filters(sr, n_fft, n_mels), librosa.filters.mel(sr=sr, n_fft=n_fft, n_mels=n_mels)
     assert mel.dtype == want.dtype and mel.shape == want.shape

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from engine.experiments.taste import ARMS, Eye, eye_distance, run_taste
-from engine.library import Library
+from engine.library.store import Library
 from test_motion_beats import periodic_motion
 
 

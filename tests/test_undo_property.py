@@ -86,7 +86,7 @@ class Demo:
     """The demo library and song (a short repr: hypothesis prints its arguments)."""
 
     def __init__(self):
-        from engine.library import Library
+        from engine.library.store import Library
 
         paths = demo_paths()
         self.library_path, self.song = paths.library_path, demo_song()

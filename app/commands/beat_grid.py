@@ -1,6 +1,6 @@
 """Beat-by-beat grid edits as undoable commands (what app.views.beat_grid_editor pushes).
 
-Each edit (an ``engine.beat_grid`` edit dict) becomes one ``BeatGridCommand``
+Each edit (an ``engine.music.beat_grid`` edit dict) becomes one ``BeatGridCommand``
 whose grid is the current one with the edit appended, so it is saved in the
 project (``grid.edits``) and undone like any other grid change. Bars keep
 their moves by index (a locked bar keeps its move); when the bar count is

@@ -160,7 +160,7 @@ class BeatGridCommand(QUndoCommand):
         super().__init__(i18n.tr("Change beat grid"))
         self.model = model
         self.before = model.grid_state()
-        # ``edits``: the beat-by-beat edits (engine.beat_grid); None keeps the current ones.
+        # ``edits``: the beat-by-beat edits (engine.music.beat_grid); None keeps the current ones.
         edits = list(model.grid.get("edits") or []) if edits is None else list(edits)
         grid = {"bpm": bpm, "first_downbeat": first_downbeat}
         if edits:

@@ -6,11 +6,11 @@ def export_job(motion, path: str, fmt: str, options: dict):
     """``job(progress)`` for ``app.workers``: writes ``motion`` to ``path`` as ``fmt``; returns ``path``.
 
     BVH is written in centimetres (what the editor's BVH export always wrote); the other formats
-    take ``options`` (``engine.export.export_motion``). A target that cannot be written raises
+    take ``options`` (``engine.formats.export.export_motion``). A target that cannot be written raises
     ``CannotWrite`` naming it, which the window shows as one line.
     """
-    from engine.bvh import write_bvh
-    from engine.export import export_motion
+    from engine.formats.bvh import write_bvh
+    from engine.formats.export import export_motion
 
     def job(progress):
         if fmt == "bvh":

@@ -27,14 +27,14 @@ from typing import Optional
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from engine.beat_grid import apply_grid
+from engine.music.beat_grid import apply_grid
 from engine.hashing import array_digest
 
 from .. import project_io
 from .. import i18n
 
-# "similarity" and "focus": what new searches use (engine.similarity.MEASURES,
-# engine.search.FOCUSES); a bar's session keeps those it was started with.
+# "similarity" and "focus": what new searches use (engine.search.similarity.MEASURES,
+# engine.search.session.FOCUSES); a bar's session keeps those it was started with.
 DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30, "similarity": "moves", "focus": "quick"}
 PAGE_SIZE = 6
 
@@ -70,7 +70,7 @@ def _grid_key(grid: dict) -> tuple:
 def _fit(library, seg_id: int, bar_beats: np.ndarray, fps: float):
     """A segment's canonical motion fitted onto a bar's beats ``(B,)`` seconds; time 0
     is the bar's downbeat (worker or GUI thread)."""
-    from engine.compose import fit_segment
+    from engine.dance.compose import fit_segment
 
     motion, beat_times = library.segment_motion(int(seg_id))
     return fit_segment(motion, beat_times, bar_beats - bar_beats[0], fps)
@@ -78,7 +78,7 @@ def _fit(library, seg_id: int, bar_beats: np.ndarray, fps: float):
 
 def _world(motion):
     """Forward kinematics of a motion: ``(positions, rotations)``, as a preview needs them."""
-    from engine.skeleton import forward_kinematics
+    from engine.motion.skeleton import forward_kinematics
 
     return forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
 
@@ -132,12 +132,12 @@ class ProjectModel(QObject):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.project_path: Optional[str] = None
-        self.song = None  # engine.song.Song with the current grid applied
+        self.song = None  # engine.music.song.Song with the current grid applied
         self._base_song = None  # the song as analysed, before overrides
         self._songs_by_grid: dict = {}
         self.song_path: Optional[str] = None
         self.song_sha256: Optional[str] = None
-        self.library = None  # engine.library.Library
+        self.library = None  # engine.library.store.Library
         self.library_path: Optional[str] = None
         self.grid = {"bpm": None, "first_downbeat": None}
         self.settings = dict(DEFAULT_SETTINGS)
@@ -363,9 +363,9 @@ class ProjectModel(QObject):
     # ------------------------------------------------------------------ song and library
     def plan_grid_edit(self, edit: dict) -> tuple[Optional[dict], Optional[str]]:
         """``({"edit", "edits", "dance"}, None)`` for one beat-grid edit appended to the
-        grid (checked by ``engine.beat_grid.check_edits``, the song re-gridded, the
+        grid (checked by ``engine.music.beat_grid.check_edits``, the song re-gridded, the
         dance re-rendered on it), or ``(None, problem)`` when it does not fit."""
-        from engine.beat_grid import check_edits
+        from engine.music.beat_grid import check_edits
         from engine.errors import FuritsukeError
 
         try:
@@ -383,7 +383,7 @@ class ProjectModel(QObject):
         dance = self.dance
         if dance is None or song is None or self.library is None or len(dance.assignments) != len(song.bar_beats):
             return None
-        from engine import compose
+        from engine.dance import compose
 
         lib = self.library
         assignments = np.asarray(dance.assignments if assignments is None else assignments)
@@ -404,7 +404,7 @@ class ProjectModel(QObject):
         if key not in self._songs_by_grid:
             if key == (None, None, None):
                 self._songs_by_grid[key] = self._base_song
-            else:  # overrides, then the beat-by-beat edits (engine.beat_grid; the same as --grid)
+            else:  # overrides, then the beat-by-beat edits (engine.music.beat_grid; the same as --grid)
                 self._songs_by_grid[key] = apply_grid(self._base_song, grid)
         return self._songs_by_grid[key]
 
@@ -500,7 +500,7 @@ class ProjectModel(QObject):
             return {}
         key = (id(e), bar)
         if self._reason_cache.get("key") != key or self._reason_cache.get("entry") is not e:
-            from engine.search import SearchSession, saved_reasons
+            from engine.search.session import SearchSession, saved_reasons
 
             got = saved_reasons(e["session"])  # saved with the state since search schema 2
             if got is None:  # an older state: rebuild the session to ask it
@@ -533,7 +533,7 @@ class ProjectModel(QObject):
         """``(key, job)``: ``job()`` derives the bar's first page from copies only
         (worker thread); hand its result to ``put_first_entry(bar, key, entry)``.
         The one place a bar's first page is derived."""
-        from engine.search import SearchSession
+        from engine.search.session import SearchSession
 
         library, intensity, rho = self.library, float(self.song.bar_intensity_norm[bar]), float(self.settings["rho"])
         measure, focus = self.search_settings()
@@ -590,7 +590,7 @@ class ProjectModel(QObject):
         can run on a worker thread (the library is thread-safe). The page's Good
         and Not like this marks are given as feedback; with ``more_like`` the
         press is "More like this": that move becomes the only Good mark."""
-        from engine.search import SearchSession
+        from engine.search.session import SearchSession
 
         before = copy.deepcopy(self._sessions.get(bar))  # what an undo puts back, even a search set aside
         live = self.session_entry(bar)
@@ -612,9 +612,9 @@ class ProjectModel(QObject):
         Search press that depends on its page alone (``SearchSession.prepare_search``,
         kept in the engine until the press uses it); None when nothing is worth
         it: no page known yet, an empty page, or a library of fewer than
-        ``engine.search.PREPARE_ROWS`` segments (there the columns take ~1 ms).
+        ``engine.search.session.PREPARE_ROWS`` segments (there the columns take ~1 ms).
         ``key`` names what is prepared: the same key, the same columns."""
-        from engine import search
+        from engine.search import session as search
 
         if bar is None or not self.ready or not 0 <= bar < self.n_bars or len(self.library) < search.PREPARE_ROWS:
             return None
@@ -783,7 +783,7 @@ class ProjectModel(QObject):
 # can run on a worker thread). Views start them; the model applies results.
 def song_job(path, cache_dir):
     """Analyse the song at ``path`` (cached by content in ``cache_dir``) -> Song."""
-    from engine.song import Song
+    from engine.music.song import Song
 
     def job(progress):
         return Song.load(path, cache_dir=cache_dir, progress=progress)
@@ -808,15 +808,15 @@ def project_song_job(path, cache_dir, grid: dict):
 
 def open_library(path):
     """Open (or create) the library at ``path`` (fast: features are cached in it)."""
-    from engine.library import Library
+    from engine.library.store import Library
 
     return Library.open(path)
 
 
 def rebuild_library_job(path, sources=None):
-    """Make the library at ``path`` again from its BVH files (``engine.library.rebuild``;
+    """Make the library at ``path`` again from its BVH files (``engine.library.rebuild.rebuild``;
     the old file is moved aside, never deleted) -> (Library, ImportReport)."""
-    from engine.library import rebuild
+    from engine.library.rebuild import rebuild
 
     def job(progress):
         return rebuild(path, sources, progress=progress)
@@ -839,8 +839,8 @@ def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
     settings = dict(DEFAULT_SETTINGS, **(settings or {}))
 
     def job(progress):
-        from engine import demo
-        from engine.library import Library
+        from engine.demo import bundle as demo
+        from engine.library.store import Library
 
         from ..startup_marks import mark
 
@@ -864,7 +864,7 @@ def generate_job(model: ProjectModel, fixed: Optional[dict] = None, fps: Optiona
     """``(inputs, job)`` for Generate: ``inputs`` (library, song, locked bars) say
     what the dance was made from, so the caller can check they still hold;
     ``fixed`` (bar -> segment) replaces the locked bars (rebuilding a saved dance)."""
-    from engine import compose
+    from engine.dance import compose
 
     library, song = model.library, model.song
     locked = dict(model.locked_assignments() if fixed is None else fixed)

@@ -20,7 +20,7 @@ from PySide6.QtCore import QLineF, QObject, QRectF, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QColor, QKeySequence, QPainterPath
 from PySide6.QtWidgets import QInputDialog
 
-from engine.beat_grid import MIN_TAPS
+from engine.music.beat_grid import MIN_TAPS
 
 from .. import i18n
 from ..commands.beat_grid import try_grid_edit

@@ -326,7 +326,7 @@ class CandidatePanel(QWidget):
     markRequested = Signal(int, bool)  # segment id, good
     badRequested = Signal(int, bool)  # segment id, "Not like this" on/off
     moreLikeRequested = Signal(int)  # segment id
-    focusRequested = Signal(str)  # a Focus name (engine.search.FOCUSES)
+    focusRequested = Signal(str)  # a Focus name (engine.search.session.FOCUSES)
     searchRequested = Signal()
     setRequested = Signal()
     errorOccurred = Signal(str)

@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from engine import quat
-from engine.skeleton import Skeleton
+from engine.motion import quat
+from engine.motion.skeleton import Skeleton
 
 CENTER_COLOUR = (0.86, 0.87, 0.91)
 LEFT_COLOUR = (0.96, 0.56, 0.34)  # character's left: warm coral

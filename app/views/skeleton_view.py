@@ -22,7 +22,7 @@ from PySide6.QtCore import QPointF, QRect, QRectF, QSize, Qt, Signal
 from PySide6.QtGui import QColor, QFont, QFontMetrics, QImage, QPainter, QRegion
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
 
-from engine.skeleton import CANONICAL, Motion, forward_kinematics, rest_motion
+from engine.motion.skeleton import CANONICAL, Motion, forward_kinematics, rest_motion
 
 from .figure_mesh import FigureGeometry
 from .gl_camera import OrbitCamera, project

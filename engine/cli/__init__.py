@@ -5,6 +5,8 @@ which adds its sub-command(s) and sets ``func(args) -> int`` (the exit status).
 Exit statuses: 0 success, 1 some input refused, 2 bad arguments, 3 an
 internal error (a bug: one line on stderr, the traceback appended to
 ``crash.log`` in the user's data folder), 130 interrupted.
+
+May import: any package of the engine (it is the top of the engine's layers).
 """
 from __future__ import annotations
 
@@ -43,7 +45,7 @@ def main(argv=None) -> int:
     if func is None:
         parser.print_help(sys.stderr)
         return 2
-    from ..errors import FuritsukeError
+    from engine.errors import FuritsukeError
 
     try:
         return int(func(args) or 0)
@@ -71,7 +73,7 @@ def _log_traceback():
     import datetime
     import traceback
 
-    from ..paths import user_data_dir
+    from engine.paths import user_data_dir
 
     try:
         path = user_data_dir() / "crash.log"

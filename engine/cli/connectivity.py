@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..experiments.connectivity import connectivity_experiment, extreme_paths  # noqa: F401 - tests import it here
+from engine.experiments.connectivity import connectivity_experiment, extreme_paths  # noqa: F401 - tests import it here
 
 
 def register(subparsers) -> None:
@@ -31,9 +31,9 @@ def register(subparsers) -> None:
 
 
 def _run(args) -> int:
-    from ..errors import InputError
-    from ..library import Library
-    from ..song import Song
+    from engine.errors import InputError
+    from engine.library.store import Library
+    from engine.music.song import Song
 
     if not Path(args.db).is_file():
         raise InputError(args.db, "no such library file")

@@ -29,8 +29,8 @@ def load_dance_motion(path):
     """A canonical ``Motion`` in metres from a BVH file."""
     import numpy as np
 
-    from ..bvh import read_bvh
-    from ..skeleton import CANONICAL, Motion
+    from engine.formats.bvh import read_bvh
+    from engine.motion.skeleton import CANONICAL, Motion
 
     data = read_bvh(path)
     m = data.motion
@@ -38,17 +38,17 @@ def load_dance_motion(path):
         ratio = np.linalg.norm(m.skeleton.offsets, axis=1).sum() / np.linalg.norm(CANONICAL.offsets, axis=1).sum()
         scale = 0.01 if ratio > 10 else 1.0
         return Motion(skeleton=CANONICAL, root_pos=m.root_pos * scale, local_rot=m.local_rot, fps=m.fps)
-    from ..retarget import load_canonical
+    from engine.formats.takes import load_canonical
 
     return load_canonical(path)
 
 
 def _evaluate(args) -> int:
-    from ..evaluate import evaluate
-    from ..song import Song
+    from engine.dance.evaluate import evaluate
+    from engine.music.song import Song
 
     motion = load_dance_motion(args.dance)
-    from .song import with_grid_file
+    from engine.cli.song import with_grid_file
 
     song = with_grid_file(Song.load(args.song, bpm=args.bpm, first_downbeat=args.first_downbeat), args.grid)
     out = evaluate(motion, song)

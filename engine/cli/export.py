@@ -14,7 +14,7 @@ import os
 import sys
 from pathlib import Path
 
-from ..export import FORMATS, format_for
+from engine.formats.export import FORMATS, format_for
 
 
 def add_export_options(p) -> None:
@@ -57,7 +57,7 @@ def check_options(args, fmt) -> str | None:
 
 
 def _export(args) -> int:
-    from ..export import export_motion
+    from engine.formats.export import export_motion
 
     fmt = args.format or format_for(args.out)
     if fmt is None:
@@ -74,8 +74,8 @@ def _export(args) -> int:
 
 def load_dance(path):
     """Canonical motion of a BVH dance, or of the dance saved in a ``.furitsuke`` project."""
-    from ..errors import InputError
-    from ..retarget import load_canonical
+    from engine.errors import InputError
+    from engine.formats.takes import load_canonical
 
     if Path(path).suffix.lower() == ".furitsuke":
         return _project_dance(path)
@@ -86,10 +86,10 @@ def load_dance(path):
 
 def _project_dance(path):
     """The project's saved dance, rebuilt from its assignments (song and library resolved as the editor does)."""
-    from ..compose import DEFAULT_MUSIC_WEIGHT, generate
-    from ..errors import InputError
-    from ..library import Library
-    from ..song import Song
+    from engine.dance.compose import DEFAULT_MUSIC_WEIGHT, generate
+    from engine.errors import InputError
+    from engine.library.store import Library
+    from engine.music.song import Song
 
     try:
         d = json.loads(Path(path).read_text(encoding="utf-8-sig"))

@@ -5,7 +5,7 @@
 
 Simulated creators search a random bar of the song for a hidden random target
 segment, marking good on every page the candidate nearest the target
-(``engine.search.simulate_figure4``). Prints, per number of searches ``k``, the
+(``engine.search.session.simulate_figure4``). Prints, per number of searches ``k``, the
 mean pairwise dissimilarity of the page (eq. 9) averaged over the sessions,
 beside the same for a control creator who marks nothing;
 ``--json`` prints one JSON object instead of a table. ``--plot`` draws the
@@ -17,9 +17,9 @@ import importlib
 import json
 import sys
 from pathlib import Path
-from ..atomic import replacing
-from ..search import FOCUSES
-from ..similarity import MEASURES
+from engine.atomic import replacing
+from engine.search.session import FOCUSES
+from engine.search.similarity import MEASURES
 
 
 def add_search_options(p, *, default_measure: str, default_focus: str) -> None:
@@ -49,7 +49,7 @@ def register(subparsers) -> None:
 def check_experiment_args(args):
     """``(exit status or 0, pyplot or None)`` for the options the search experiments share;
     a missing library or plot folder raises ``InputError`` naming it."""
-    from ..errors import InputError
+    from engine.errors import InputError
 
     if args.sessions < 1 or args.searches < 0:
         print("furitsuke: --sessions must be at least 1 and --searches at least 0", file=sys.stderr)
@@ -72,10 +72,10 @@ def check_experiment_args(args):
 
 
 def run(args) -> int:
-    from ..errors import InputError
-    from ..library import Library
-    from ..experiments.figure4 import simulate_figure4
-    from ..song import Song
+    from engine.errors import InputError
+    from engine.library.store import Library
+    from engine.experiments.figure4 import simulate_figure4
+    from engine.music.song import Song
 
     status, plt = check_experiment_args(args)
     if status:

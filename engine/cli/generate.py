@@ -16,7 +16,7 @@ import json
 import sys
 from pathlib import Path
 
-from .export import add_export_options, check_options, export_options
+from engine.cli.export import add_export_options, check_options, export_options
 
 
 def register(subparsers) -> None:
@@ -66,12 +66,12 @@ def parse_sets(items) -> dict[int, int]:
 
 
 def _generate(args) -> int:
-    from ..compose import DEFAULT_MUSIC_WEIGHT, generate
-    from ..errors import InputError
-    from ..export import FORMATS, export_motion, format_for
-    from ..library import Library
-    from ..song import Song
-    from .song import with_grid_file
+    from engine.dance.compose import DEFAULT_MUSIC_WEIGHT, generate
+    from engine.errors import InputError
+    from engine.formats.export import FORMATS, export_motion, format_for
+    from engine.library.store import Library
+    from engine.music.song import Song
+    from engine.cli.song import with_grid_file
 
     try:
         locked = parse_sets(args.set)

@@ -63,7 +63,7 @@ def _guarded(func, lib_arg):
 
     @functools.wraps(func)
     def run(args) -> int:
-        from ..errors import LibraryUnusable
+        from engine.errors import LibraryUnusable
 
         try:
             return func(args)
@@ -88,9 +88,10 @@ def _rebuild_hint(err, lib) -> str:
 
 
 def _rebuild(args) -> int:
-    from ..errors import InputError
-    from ..library import known_sources, rebuild
-    from ..progress import Progress
+    from engine.errors import InputError
+    from engine.library.repair import known_sources
+    from engine.library.rebuild import rebuild
+    from engine.progress import Progress
 
     if args.sources is None and not known_sources(args.lib):
         raise InputError(args.lib, "no source files are known for this library; give them with --from FOLDER")
@@ -114,8 +115,9 @@ def _rebuild(args) -> int:
 
 
 def _open_existing(db):
-    from ..errors import InputError
-    from ..library import Library, known_sources
+    from engine.errors import InputError
+    from engine.library.store import Library
+    from engine.library.repair import known_sources
 
     if not Path(db).exists():
         n = len(known_sources(db))  # its manifest may have outlived it
@@ -147,8 +149,8 @@ class _Bar:
 
 
 def _import(args) -> int:
-    from ..library import Library
-    from ..progress import Progress
+    from engine.library.store import Library
+    from engine.progress import Progress
 
     if args.bpm is not None and args.bpm <= 0:
         print("furitsuke: --bpm must be positive", file=sys.stderr)

@@ -14,7 +14,7 @@ def register(subparsers) -> None:
     p.add_argument("--first-downbeat", type=float, default=None, metavar="SECONDS",
                    help="override the time of the first downbeat (seconds)")
     p.add_argument("--grid", default=None, metavar="GRID.json",
-                   help="beat-by-beat corrections (engine.beat_grid; the editor's grid edits)")
+                   help="beat-by-beat corrections (engine.music.beat_grid; the editor's grid edits)")
     p.add_argument("--json", action="store_true", help="print one JSON object (the default prints a summary)")
     p.add_argument("--no-cache", action="store_true", help="do not read or write the analysis cache")
     p.set_defaults(func=_analyze)
@@ -28,7 +28,7 @@ def with_grid_file(song, grid_path):
     when those are given on the command line."""
     if grid_path is None:
         return song
-    from ..beat_grid import apply_grid, load_grid
+    from engine.music.beat_grid import apply_grid, load_grid
 
     grid = load_grid(grid_path)
     for k in ("bpm", "first_downbeat"):
@@ -38,7 +38,7 @@ def with_grid_file(song, grid_path):
 
 
 def _analyze(args) -> int:
-    from ..song import Song
+    from engine.music.song import Song
 
     song = Song.load(args.song, bpm=args.bpm, first_downbeat=args.first_downbeat,
                      cache_dir=False if args.no_cache else None)

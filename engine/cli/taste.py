@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import json
 
-from ..search import DEFAULT_FOCUS
-from ..similarity import DEFAULT_MEASURE
-from .figure4 import add_search_options, check_experiment_args, save_figure
+from engine.search.session import DEFAULT_FOCUS
+from engine.search.similarity import DEFAULT_MEASURE
+from engine.cli.figure4 import add_search_options, check_experiment_args, save_figure
 
 
 def register(subparsers) -> None:
@@ -33,9 +33,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..errors import InputError
-    from ..experiments.taste import run_taste
-    from ..library import Library
+    from engine.errors import InputError
+    from engine.experiments.taste import run_taste
+    from engine.library.store import Library
 
     status, plt = check_experiment_args(args)
     if status:

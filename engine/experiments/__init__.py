@@ -5,4 +5,6 @@
   dances, their join figures).
 - ``taste``: simulated creators looking for one move, judged by an eye that is
   not the search's own ``Sim`` (SPEC §4, beyond the paper).
+
+May import: any domain package of the engine (not ``engine.cli`` or ``engine.demo``).
 """

@@ -51,9 +51,9 @@ def extreme_paths(cost: np.ndarray, n: int, beam: int = 4096):
 
 
 def connectivity_experiment(library, song, *, bars=4, start_bar=0, fps=30.0, seed=0) -> dict:
-    from .. import connect
-    from ..compose import assemble, fit_segment
-    from ..evaluate import dance_joins, join_figures
+    from engine.dance import connect
+    from engine.dance.compose import assemble, fit_segment
+    from engine.dance.evaluate import dance_joins, join_figures
 
     n_bars = len(song.bar_beats)
     if bars < 2 or start_bar < 0 or start_bar + bars > n_bars:

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..search import FOCUSES, SearchSession
-from ..similarity import mean_pairwise_dissimilarity, similarity_matrix
+from engine.search.session import FOCUSES, SearchSession
+from engine.search.similarity import mean_pairwise_dissimilarity, similarity_matrix
 
 
 def simulate_figure4(library, bar_intensities, *, sessions: int = 50, searches: int = 10, seed: int = 0,

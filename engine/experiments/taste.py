@@ -40,12 +40,12 @@ import re
 
 import numpy as np
 
-from .. import features as feat
-from .. import quat
-from ..progress import NULL
-from ..search import DEFAULT_FOCUS, SearchSession
-from ..similarity import DEFAULT_MEASURE
-from ..skeleton import J
+from engine.library import features as feat
+from engine.motion import quat
+from engine.progress import NULL
+from engine.search.session import DEFAULT_FOCUS, SearchSession
+from engine.search.similarity import DEFAULT_MEASURE
+from engine.motion.skeleton import J
 
 EYE_JOINTS = ("Head", "LeftForeArm", "RightForeArm", "LeftHand", "RightHand", "LeftLeg", "RightLeg",
               "LeftFoot", "RightFoot")

@@ -1,0 +1,51 @@
+"""Any motion file the product reads, as a take on the canonical humanoid.
+
+``load_take_with_info(path)`` is what library import calls: a BVH file is read
+(:mod:`engine.formats.bvh`) and retargeted (:mod:`engine.motion.retarget`); a
+VMD dance is played on the MMD rig (:mod:`engine.formats.vmd`). Both raise only
+``InputError`` naming the file.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from engine.errors import InputError
+from engine.formats.bvh import read_bvh
+from engine.formats.vmd import load_vmd_canonical_with_info
+from engine.messages import msg
+from engine.motion.retarget import RetargetInfo, clip_name, retarget_with_info
+from engine.motion.skeleton import Motion
+
+MOTION_SUFFIXES = (".bvh", ".vmd")
+"""What ``library import`` takes: BVH mocap and VMD dances."""
+
+
+def load_canonical(path) -> Motion:
+    """Read a BVH file and retarget it onto the canonical humanoid (metres, Y-up).
+
+    Raises only :class:`InputError`. What reading repaired is lost here: callers
+    that report to a user take :func:`load_canonical_with_info` and show
+    ``info.warnings``.
+    """
+    return load_canonical_with_info(path)[0]
+
+
+def load_canonical_with_info(path) -> tuple[Motion, RetargetInfo]:
+    """:func:`load_canonical` with its :class:`RetargetInfo` (``warnings``: what reading repaired)."""
+    data = read_bvh(path)
+    try:
+        return retarget_with_info(data, path)
+    except InputError:
+        raise
+    except MemoryError:
+        raise InputError(path, msg("retarget.too_large", "too large to retarget in the memory available")) from None
+    except Exception as err:  # a skeleton nobody foresaw: still one line for the user, the cause kept for logs
+        raise InputError(path, msg("retarget.failed", "cannot be retargeted ({error}); please report this file",
+                                   error=f"{type(err).__name__}: {clip_name(str(err), 120)}")) from err
+
+
+def load_take_with_info(path) -> tuple[Motion, RetargetInfo]:
+    """``(Motion, RetargetInfo)`` of a BVH or VMD file (by extension): what library import calls."""
+    if Path(path).suffix.lower() == ".vmd":
+        return load_vmd_canonical_with_info(path)
+    return load_canonical_with_info(path)

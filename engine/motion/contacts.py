@@ -1,0 +1,348 @@
+"""Feet on the floor: foot contacts, two-bone leg IK, foot locking and the floor plane.
+
+- :func:`foot_contacts` finds, per frame and foot, whether the foot is planted:
+  its heel (the ankle joint) or its toe is *low* (within ``CONTACT_ON_HEIGHT`` of
+  its own rest height above the floor y = 0) and *slow* (horizontal speed below
+  ``CONTACT_ON_SPEED``); once planted it stays so until both heel and toe are
+  high or fast (``CONTACT_OFF_*``, hysteresis), and contacts shorter than
+  ``MIN_CONTACT_S`` are dropped. :func:`take_contacts` caches them per take in
+  the library (``store_array``), keyed by the take's content.
+- :func:`lock_feet` runs after time warping and joins: each contact interval of
+  a foot holds the foot where it was at the interval's first frame (horizontal
+  position and heading, the twist about +Y; the heel may still rise and the foot
+  pitch), blended in over ``BLEND_S`` and out over at least that (longer when the
+  held foot stands far from the motion's at the contact's end, so that letting go
+  stays within ``RELEASE_JERK``); then no foot point (ankle, toe) goes below its
+  rest height. The legs reach by analytic two-bone IK (:func:`two_bone_ik`): hip and
+  knee turn, the foot keeps the world orientation asked for.
+
+Canonical motion in, metres, Y up. The engine's one FK
+(``skeleton.forward_kinematics``) is used throughout.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from engine.motion import quat
+from engine.signal1d import gaussian_smooth
+from engine.motion.skeleton import CANONICAL, J, Motion, forward_kinematics
+
+CONTACT_ON_HEIGHT = 0.06  # m above the point's rest height
+CONTACT_OFF_HEIGHT = 0.09
+CONTACT_ON_SPEED = 0.6  # m/s, horizontal
+CONTACT_OFF_SPEED = 1.5
+MIN_CONTACT_S = 0.06
+SPEED_SMOOTH_S = 0.02  # Gaussian sigma on positions before the speed is taken
+BLEND_S = 0.1  # ramp into and out of a lock, seconds
+RELEASE_JERK = 4000.0  # m/s³: a ramp out lets go of the held offset no faster than this
+MERGE_GAP = 2  # frames: contacts this close are one
+SOFT_REACH = 0.97  # share of the leg's length beyond which IK eases toward full extension
+SPAN_MAX = 0.12  # m: a contact across a join whose two sides stand farther apart is two contacts
+HEEL_UP_FROM, HEEL_UP_SPAN = 0.01, 0.03  # heel this far up (m): the toe is the planted point
+CONTACTS_VERSION = 2  # part of the cache key: bump when the detector changes
+
+SIDES = ("Left", "Right")
+_REST = CANONICAL.rest_positions()
+_FLOOR_Y = _REST[:, 1].min() - 0.02  # canonical toe joint stands 2 cm above the floor
+ANKLE_REST_Y = float(_REST[J["LeftFoot"], 1] - _FLOOR_Y)  # 0.07
+TOE_REST_Y = float(_REST[J["LeftToeBase"], 1] - _FLOOR_Y)  # 0.02
+TOE_OFFSET = CANONICAL.offsets[J["LeftToeBase"]]  # toe joint in the foot's frame (same both sides)
+
+
+def _leg(side):
+    return J[f"{side}UpLeg"], J[f"{side}Leg"], J[f"{side}Foot"], J[f"{side}ToeBase"]
+
+
+def _hysteresis(on: np.ndarray, off: np.ndarray) -> np.ndarray:
+    """State per frame: enters where ``on``, leaves where ``off`` (on wins when both)."""
+    out = np.zeros(len(on), dtype=bool)
+    state = False
+    for f in range(len(on)):
+        if on[f]:
+            state = True
+        elif off[f]:
+            state = False
+        out[f] = state
+    return out
+
+
+def intervals(flags: np.ndarray) -> list[tuple[int, int]]:
+    """``[(start, stop_exclusive), ...]`` of the runs of True in a bool array."""
+    f = np.concatenate([[False], np.asarray(flags, dtype=bool), [False]])
+    d = np.diff(f.astype(np.int8))
+    return list(zip(np.nonzero(d == 1)[0].tolist(), np.nonzero(d == -1)[0].tolist()))
+
+
+def foot_contacts(motion: Motion, positions=None) -> np.ndarray:
+    """``(F, 2)`` bool: left and right foot planted, per frame (see the module doc)."""
+    pos = motion.world_positions() if positions is None else positions
+    F, fps = pos.shape[0], float(motion.fps)
+    out = np.zeros((F, 2), dtype=bool)
+    if F < 2:
+        return out
+    sm = gaussian_smooth(pos, SPEED_SMOOTH_S * fps, axis=0) if SPEED_SMOOTH_S * fps > 0.3 else pos
+    min_len = max(1, int(round(MIN_CONTACT_S * fps)))
+    for k, side in enumerate(SIDES):
+        _, _, ankle, toe = _leg(side)
+        h_heel = pos[:, ankle, 1] - ANKLE_REST_Y
+        h_toe = pos[:, toe, 1] - TOE_REST_Y
+        v_heel = np.linalg.norm(np.gradient(sm[:, ankle][:, [0, 2]], axis=0), axis=-1) * fps
+        v_toe = np.linalg.norm(np.gradient(sm[:, toe][:, [0, 2]], axis=0), axis=-1) * fps
+        on = ((h_heel < CONTACT_ON_HEIGHT) & (v_heel < CONTACT_ON_SPEED)) | (
+            (h_toe < CONTACT_ON_HEIGHT) & (v_toe < CONTACT_ON_SPEED))
+        off = ((h_heel > CONTACT_OFF_HEIGHT) | (v_heel > CONTACT_OFF_SPEED)) & (
+            (h_toe > CONTACT_OFF_HEIGHT) | (v_toe > CONTACT_OFF_SPEED))
+        c = _hysteresis(on, off)
+        for a, b in intervals(c):
+            if b - a < min_len:
+                c[a:b] = False
+        out[:, k] = c
+    return out
+
+
+def _settings_key() -> str:
+    """The detector's version and thresholds, so a cached result never outlives them."""
+    vals = (CONTACTS_VERSION, CONTACT_ON_HEIGHT, CONTACT_OFF_HEIGHT, CONTACT_ON_SPEED, CONTACT_OFF_SPEED,
+            MIN_CONTACT_S, SPEED_SMOOTH_S)
+    return "v" + "-".join(f"{v:g}" for v in vals)
+
+
+def take_contacts(library, take_id: int, mirrored: bool = False) -> np.ndarray:
+    """Contacts ``(F, 2)`` of a library take (left/right swapped for its mirror), computed
+    once from the stored take motion and kept in the library's array table."""
+    info = library.take(take_id) if hasattr(library, "take") else None
+    key = f"{getattr(info, 'sha256', take_id)}-{getattr(info, 'n_frames', '')}-{_settings_key()}"
+    c = None
+    if hasattr(library, "load_array"):
+        try:
+            c = library.load_array("foot_contacts", key)
+        except Exception:  # a cache, never a reason to fail
+            c = None
+    if c is None:
+        c = foot_contacts(library.take_motion(take_id)).astype(np.uint8)
+        if hasattr(library, "store_array"):
+            try:
+                library.store_array("foot_contacts", key, c)
+            except Exception:
+                pass
+    c = np.asarray(c, dtype=bool)
+    return c[:, ::-1].copy() if mirrored else c
+
+
+def _norm(v):
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 1e-12, n, 1.0), n[..., 0]
+
+
+def _axis_angle(axis, angle):
+    h = 0.5 * np.asarray(angle)[..., None]
+    return np.concatenate([axis * np.sin(h), np.cos(h)], axis=-1)
+
+
+def two_bone_ik(local_rot: np.ndarray, world_rot: np.ndarray, pos: np.ndarray, side: str, target: np.ndarray,
+                foot_world: np.ndarray | None = None) -> None:
+    """Turn hip and knee of one leg so its ankle reaches ``target (N, 3)``; in place on ``local_rot (N, J, 4)``.
+
+    ``world_rot``/``pos`` ``(N, J, ...)``: the frames' FK before the change. The
+    knee stays in its bend plane (the leg's own, or the knee's forward axis when
+    the leg is straight); a target out of reach is approached along the line
+    from the hip. ``foot_world (N, 4)``: the foot's world rotation to keep
+    (default: the one it had).
+    """
+    hip, knee, ankle, _ = _leg(side)
+    parent = CANONICAL.parents[hip]
+    a, b, c = pos[:, hip], pos[:, knee], pos[:, ankle]
+    a_gr, b_gr = world_rot[:, hip], world_rot[:, knee]
+    if foot_world is None:
+        foot_world = world_rot[:, ankle]
+    lab = np.linalg.norm(b - a, axis=-1)
+    lcb = np.linalg.norm(c - b, axis=-1)
+    _, lat = _norm(target - a)
+    # Soft reach: beyond SOFT_REACH of the leg's length the distance is eased toward
+    # full extension instead of clipped, so a target just out of reach does not snap the knee.
+    full = (lab + lcb) * 0.9995
+    soft = (lab + lcb) * SOFT_REACH
+    over = np.maximum(lat - soft, 0.0)
+    lat = np.where(lat > soft, soft + (full - soft) * (1.0 - np.exp(-over / np.maximum(full - soft, 1e-9))), lat)
+    lat = np.maximum(lat, np.abs(lab - lcb) + 1e-4)
+    ca, _ = _norm(c - a)
+    ba, _ = _norm(b - a)
+    ta, _ = _norm(target - a)
+    ac_ab_0 = np.arccos(np.clip(np.sum(ca * ba, -1), -1, 1))
+    ab_n, _ = _norm(a - b)
+    cb_n, _ = _norm(c - b)
+    ba_bc_0 = np.arccos(np.clip(np.sum(ab_n * cb_n, -1), -1, 1))
+    ac_ab_1 = np.arccos(np.clip((lcb ** 2 - lab ** 2 - lat ** 2) / (-2 * lab * lat), -1, 1))
+    ba_bc_1 = np.arccos(np.clip((lat ** 2 - lab ** 2 - lcb ** 2) / (-2 * lab * lcb), -1, 1))
+    bend, bn = _norm(np.cross(c - a, b - a))
+    fwd = quat.apply(b_gr, np.array([0.0, 0.0, 1.0]))
+    alt, _ = _norm(np.cross(c - a, fwd))
+    axis0 = np.where((bn > 1e-4)[:, None], bend, alt)
+    r0 = _axis_angle(quat.apply(quat.conj(a_gr), axis0), ac_ab_1 - ac_ab_0)
+    r1 = _axis_angle(quat.apply(quat.conj(b_gr), axis0), ba_bc_1 - ba_bc_0)
+    hip_local = quat.mul(local_rot[:, hip], r0)
+    knee_local = quat.normalize(quat.mul(local_rot[:, knee], r1))
+    # Bent to the right length; now turn the whole leg about the hip onto the target.
+    hip_world = quat.mul(world_rot[:, parent], hip_local)
+    knee_world = quat.mul(hip_world, knee_local)
+    c1 = a + quat.apply(hip_world, CANONICAL.offsets[knee]) + quat.apply(knee_world, CANONICAL.offsets[ankle])
+    hip_world = quat.mul(quat.between(c1 - a, target - a), hip_world)
+    local_rot[:, hip] = quat.normalize(quat.mul(quat.conj(world_rot[:, parent]), hip_world))
+    local_rot[:, knee] = knee_local
+    knee_world = quat.mul(hip_world, knee_local)
+    local_rot[:, ankle] = quat.normalize(quat.mul(quat.conj(knee_world), foot_world))
+
+
+def _smoothstep(x):
+    """Quintic smootherstep: flat to the second derivative at 0 and 1 (no jerk spike at a ramp's ends)."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * x * (x * (6 * x - 15) + 10)
+
+
+def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = None, release=None):
+    """Per frame lock weight (F,), the interval each frame belongs to (-1 none), and the
+    intervals ``[(start, stop)]`` of one foot's contacts inside ``[lo, hi)``.
+
+    Inside a contact interval the weight is 1; it ramps to 0 over ``BLEND_S``
+    before and after (smootherstep). Between two contacts closer than two ramps
+    the ramps meet at weight 0 in the middle of the gap: the foot never jumps
+    from one planted place to the next. Contacts with at most ``MERGE_GAP``
+    free frames between them are one contact. ``release``: per contact, the
+    frames of its ramp out (at least ``BLEND_S``); two ramps that meet share
+    the gap in proportion.
+    """
+    F = len(flags)
+    hi = F if hi is None else hi
+    n = max(1, int(round(BLEND_S * fps)))
+    w = np.zeros(F)
+    owner = np.full(F, -1)
+    raw = [(max(a, lo), min(b, hi)) for a, b in intervals(flags) if min(b, hi) > max(a, lo)]
+    ivs = []
+    for a, b in raw:
+        if ivs and a - ivs[-1][1] <= MERGE_GAP:
+            ivs[-1] = (ivs[-1][0], b)
+        else:
+            ivs.append((a, b))
+    for k, (a, b) in enumerate(ivs):
+        # Ramps of n frames just outside the contact; where two contacts are closer than
+        # two ramps, both ramps meet at zero in the middle of the gap (reaching into the
+        # contacts if need be), so the foot passes from one planted place to the next
+        # over 2n frames instead of jumping.
+        out = n if release is None else max(n, int(release[k]))
+        prev = n if release is None or k == 0 else max(n, int(release[k - 1]))
+        if k > 0 and a - ivs[k - 1][1] < prev + n + 1:
+            start = ivs[k - 1][1] + (a - ivs[k - 1][1]) * prev // (prev + n)
+        else:
+            start = max(lo, a - n)
+        if k + 1 < len(ivs) and ivs[k + 1][0] - b < out + n + 1:
+            end = b + (ivs[k + 1][0] - b) * out // (out + n)
+        else:
+            end = min(hi - 1, b + out - 1)
+        idx = np.arange(start, end + 1)
+        up = _smoothstep((idx - start) / n) if start < a else np.ones(len(idx))
+        down = _smoothstep((end - idx) / out) if end >= b else np.ones(len(idx))
+        w[idx] = np.minimum(up, down)
+        owner[idx] = k
+    return w, owner, ivs
+
+
+def _yaw_only(q):
+    """The heading part of world rotations ``q (..., 4)``: their twist about +Y.
+
+    The swing-twist twist (the quaternion's projection on the Y axis) turns
+    smoothly with the foot through any pitch. The heading of the foot's forward
+    axis (``quat.yaw_about_y``) does not: as the toe points straight down, as in
+    a lift-off, it flips by up to 180° within a frame, and with it the held
+    foot, the toe and the planted point during the lock's ramp out (measured:
+    a single toe jerk peak 4.4× the mid-bar reference at a join). The twist is
+    undefined only for a foot turned upside down (identity then).
+    """
+    q = np.asarray(q, dtype=np.float64)
+    t = np.zeros_like(q)
+    t[..., 1], t[..., 3] = q[..., 1], q[..., 3]
+    n = np.linalg.norm(t, axis=-1, keepdims=True)
+    return np.where(n > 1e-9, t / np.where(n > 1e-9, n, 1.0), quat.IDENTITY)
+
+
+def _split_far_joins(flags, ankle_pos, joins, fps):
+    """Clear a short gap at each join inside a contact whose foot stands more than
+    ``SPAN_MAX`` from where it was planted once the join has settled (the next
+    piece stands elsewhere): the foot then steps there over the two ramps
+    instead of dragging the leg for the rest of the contact."""
+    g = max(1, int(round(BLEND_S * fps)))
+    for a, b in intervals(flags):
+        for j in joins:
+            if a < j < b:
+                after = ankle_pos[min(j + g, b - 1), [0, 2]]
+                if np.linalg.norm(after - ankle_pos[a, [0, 2]]) > SPAN_MAX:
+                    flags[max(a, j - g):min(b, j + g)] = False
+    return flags
+
+
+def _held_foot(wrot, ankle, a, frames):
+    """World foot rotations at ``frames`` with the heading held at frame ``a``'s (pitch and roll the take's)."""
+    src = wrot[frames, ankle]
+    return quat.mul(quat.mul(_yaw_only(wrot[a, ankle]), quat.conj(_yaw_only(src))), src)
+
+
+def _planted(pos, foot_world, ankle, toe, a, frames):
+    """Ankle XZ ``(n, 2)`` at ``frames`` of a contact planted at frame ``a``, for the foot
+    turned ``foot_world (n, 4)``: the heel stays put while it is down, the toe (the foot
+    pivoting on it) as the heel rises."""
+    heel_up = _smoothstep((pos[frames, ankle, 1] - ANKLE_REST_Y - HEEL_UP_FROM) / HEEL_UP_SPAN)[:, None]
+    on_toe = pos[a, toe, [0, 2]] - quat.apply(foot_world, TOE_OFFSET)[:, [0, 2]]
+    return (1 - heel_up) * pos[a, ankle, [0, 2]] + heel_up * on_toe
+
+
+def _release_frames(pos, wrot, ankle, toe, a, b, fps):
+    """Frames of a contact's ramp out: long enough that letting go of ``d``, the held
+    ankle's offset from the motion's at the contact's last frame, over a smootherstep
+    (peak third derivative 60·d/T³) stays within ``RELEASE_JERK``."""
+    f = np.array([b - 1])
+    d = float(np.linalg.norm(_planted(pos, _held_foot(wrot, ankle, a, f), ankle, toe, a, f) - pos[f, ankle][:, [0, 2]]))
+    return int(np.ceil((60.0 * d / RELEASE_JERK) ** (1.0 / 3.0) * fps))
+
+
+def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None = None, joins=()) -> Motion:
+    """Hold planted feet still and keep every foot above the floor (see the module doc).
+
+    ``contacts (F, 2)`` bool per frame and foot (left, right) for ``motion``;
+    only frames ``[lo, hi)`` change. ``joins``: frames where two different
+    pieces meet; a contact across one stays where it was planted unless the
+    next piece's foot stands more than ``SPAN_MAX`` away. Returns a new Motion.
+    """
+    F = motion.n_frames
+    hi = F if hi is None else hi
+    root = motion.root_pos.copy()
+    rot = motion.local_rot.copy()
+    pos, wrot = forward_kinematics(CANONICAL, root, rot)
+    for k, side in enumerate(SIDES):
+        _, _, ankle, toe = _leg(side)
+        flags = _split_far_joins(np.asarray(contacts[:, k], dtype=bool).copy(), pos[:, ankle], joins, motion.fps)
+        _, _, ivs = lock_weights(flags, motion.fps, lo, hi)
+        release = [_release_frames(pos, wrot, ankle, toe, a, b, motion.fps) for a, b in ivs]
+        w, owner, ivs = lock_weights(flags, motion.fps, lo, hi, release)
+        target = pos[:, ankle].copy()
+        foot_world = wrot[:, ankle].copy()
+        for i, (a, b) in enumerate(ivs):
+            sel = np.nonzero(owner == i)[0]
+            if len(sel) == 0:
+                continue
+            ww = w[sel]
+            src = wrot[sel, ankle]
+            foot_world[sel] = quat.slerp(src, _held_foot(wrot, ankle, a, sel), ww)
+            planted = _planted(pos, foot_world[sel], ankle, toe, a, sel)
+            target[sel, 0] = (1 - ww) * pos[sel, ankle, 0] + ww * planted[:, 0]
+            target[sel, 2] = (1 - ww) * pos[sel, ankle, 2] + ww * planted[:, 1]
+        # The floor: neither the ankle nor the toe below its rest height.
+        toe_y = target[:, 1] + quat.apply(foot_world, TOE_OFFSET)[:, 1]
+        lift = np.maximum(0.0, np.maximum(ANKLE_REST_Y - target[:, 1], TOE_REST_Y - toe_y))
+        target[:, 1] += lift
+        moved = np.zeros(F, dtype=bool)
+        moved[lo:hi] = (np.linalg.norm(target[lo:hi] - pos[lo:hi, ankle], axis=-1) > 1e-7) | (w[lo:hi] > 0)
+        idx = np.nonzero(moved)[0]
+        if len(idx):
+            sub = rot[idx]
+            two_bone_ik(sub, wrot[idx], pos[idx], side, target[idx], foot_world[idx])
+            rot[idx] = sub
+    return Motion(skeleton=motion.skeleton, root_pos=root, local_rot=rot, fps=motion.fps)

@@ -1,0 +1,856 @@
+"""Relevance-feedback search for one bar (SPEC §4; the paper's eqs. 1, 3, 4).
+
+For the bar ``q``, with ``S_n`` the segments already shown in this session and
+``L`` those the creator marked good, the next candidate is
+
+    m = argmax_{m ∈ U \\ S_n}  ρ·rel(q, m) + (1 − ρ)·Φ(m)
+    Φ(m) = τ·min_{s ∈ S_n} D(m, s) + (1 − τ)·max_{l ∈ L} Sim(m, l)
+    rel(q, m) = 1 − |I_music(q) − I_motion(m)|   (both intensities normalised)
+
+picked greedily, six to a page, each pick joining ``S_n`` before the next. The
+min term is 1 while ``S_n`` is empty and the max term 0 while ``L`` is empty.
+
+Choices this module makes where SPEC leaves room (all deliberate):
+
+- **When k and τ change.** ``k`` counts Search presses. ``first_page()`` is
+  computed with ``k = 0, τ_0 = 1``; each ``search()`` first sets
+  ``k += 1, τ ← 19/20·τ`` and then computes its page, so the page after the
+  first press uses ``τ_1 = 0.95``.
+- **Good marks accumulate.** ``search(good=ids)`` adds ``ids`` to ``L`` (ids
+  already in ``L``, or on any earlier page, are fine); ``unmark=ids`` removes.
+  Any library segment may be marked, shown or not.
+- **Mirrors.** A mirrored segment and its original are distinct candidates,
+  but once one is picked for a page, its twin is barred from that page only.
+- **Exhaustion.** When fewer than ``page_size`` unshown segments remain the
+  page holds what is left; once none remain, pages are empty (``k`` and ``τ``
+  still advance with every press).
+- **Ties** go to the lower library row (what ``np.argmax`` does).
+- **Beyond the paper** (schema 2): ``measure`` chooses ``Sim``
+  (``engine.search.similarity.MEASURES``; the paper's is ``"eros"``); ``focus``
+  (``FOCUSES``) how pages narrow. ``"paper"`` is eq. 1 with the paper's τ
+  schedule; there ``bad`` marks ("Not like this", ``N``) enter Φ as
+  ``(1 − τ)·(max_{l∈L} Sim(m, l) − max_{b∈N} Sim(m, b))``, so they push pages
+  away from those moves. With ``measure="eros"``, ``focus="paper"`` and no bad
+  marks every page is the paper's eq. 1 exactly. The other focuses (the
+  default among them) give *guided* pages (:mod:`engine.search.guided`): each press
+  is read as "the marked move is nearer to what I want than the rest of the
+  page", and the page covers the moves that stay plausible. They keep the
+  same state, marks and JSON; ``min_D`` is still kept for the reasons of
+  eq. 1, and a guided session also keeps its evidence vector ``V``.
+- ``exclude`` ids are never offered (the figure-4 simulation hides its target
+  this way); they are not part of ``S_n``.
+
+Efficiency: the session keeps, per library row, the running
+``min_D (N,)`` against ``S_n`` and ``max_sim_L (N,)`` against ``L``. At the
+next press the previous page's picks are folded into ``min_D`` and that
+press's new good marks into ``max_sim_L``, together: the page's columns
+(``similarity_rows``), and a column for each mark that is not on the page
+(the kernel reads the library once per six columns either way). Within
+a page the greedy step is a *lazy* greedy: the score with last page's
+``min_D`` is an upper bound (adding picks can only lower a minimum), so only
+the rows whose bound reaches the best exact score found are re-scored against
+this page's picks.
+The result is exactly the argmax of eq. 1 over all candidates; a page costs a
+few passes over O(N·K·D) memory and no N×N matrix ever exists.
+
+Most of a press on a large library is ``Sim`` of every row against the page's
+own moves, which depends on nothing but the page. ``prepare_search()``
+computes those columns while the page is on screen (the editor does, on a
+worker), and the press then computes only the columns of marks that are not
+on the page. The page's columns are always computed by the same call, by
+themselves, so a prepared press and a cold one give the same bits.
+
+State is plain JSON (``to_json``/``from_json``); the history of pages and
+marks is kept so a restored session rebuilds bit-identical running vectors
+(by replaying the same folds) and therefore gives the same next page. States
+recently produced by ``to_json`` are restored from an in-memory cache of their
+vectors instead of a replay (same result, no pass over the library).
+"""
+from __future__ import annotations
+
+import json
+import math
+import threading
+import weakref
+from collections import OrderedDict
+
+import numpy as np
+
+from dataclasses import dataclass
+
+from engine.messages import msg
+from engine.errors import InputError
+from engine.search import guided
+from engine.search.similarity import (
+    DEFAULT_MEASURE,
+    KERNEL_ROWS,
+    MEASURES,
+    similarity_matrix,
+    similarity_rows,
+    warm,
+)
+
+TAU_DECAY = 19.0 / 20.0
+FORMAT = "furitsuke-search-session"
+SCHEMA_VERSION = 2  # 2: measure, focus, "Not like this" marks; 1 = Eros, paper focus, no bad marks
+
+
+@dataclass(frozen=True)
+class Focus:
+    """How fast pages narrow from variety to the creator's taste (Settings ▸ Focus).
+
+    ``beta``: None for the paper's eq. 1; otherwise pages are *guided*
+    (:mod:`engine.search.guided`): every Search press is read as "the marked move is
+    nearer to what I want than the others on the page", and ``beta`` is the
+    choice model's sharpness, how firmly each such choice narrows the next
+    pages. ``tau_decay``: τ after
+    ``k`` presses is ``tau_decay ** k`` (τ₀ = 1: the first page is all
+    variety; eq. 1 only). ``music_with_marks``: while anything is marked Good
+    the music weight is ``ρ × music_with_marks`` (1 = the paper's constant ρ;
+    0 = the marks, not the bar's loudness, decide the page).
+    """
+
+    name: str
+    beta: float | None = None
+    tau_decay: float = TAU_DECAY
+    music_with_marks: float = 1.0
+
+    @property
+    def guided(self) -> bool:
+        return self.beta is not None
+
+
+# "paper" is exactly the paper's schedule (τ₀ = 1, ×19/20 per press, ρ as set).
+# The others are guided pages, from gentle to sharp. The default was chosen by
+# ``experiment taste`` on all of ../shared/data/motions (394 segments, 200
+# simulated creators; docs/search.md has the tables): success@5 over seeds
+# 0–2 was 0.92, 0.93 and 0.93 for β = 10, 20 and 40, 0.88 / 0.83 / 0.85 (β 20 /
+# 10 / 40) with the demo's moves added; β = 20 had the best success by search
+# 2. Eq. 1 ("paper", Eros) found the move in 0.30, random pages in 0.34.
+FOCUSES = {
+    "paper": Focus("paper"),
+    "gentle": Focus("gentle", beta=10.0, music_with_marks=0.0),
+    "quick": Focus("quick", beta=20.0, music_with_marks=0.0),
+    "instant": Focus("instant", beta=40.0, music_with_marks=0.0),
+}
+DEFAULT_FOCUS = "quick"
+
+
+def focus_named(name) -> Focus:
+    if name not in FOCUSES:
+        raise ValueError(f"unknown focus {name!r} (one of {', '.join(FOCUSES)})")
+    return FOCUSES[name]
+
+# Rows re-scored exactly in the first round of each lazy greedy step.
+_LAZY_START = 64
+
+# Libraries at least this large are worth a ``prepare_search()`` while a page is
+# on screen (the editor's rule). Below it the page's columns take at most
+# 1.5 ms (numpy: 0.4 ms at 1,000 rows, 1.5 ms at 4,095; a whole press 5-6 ms),
+# which no creator feels, while a preparation costs the editor a worker hop and
+# a session restore and holds a worker thread. From here on the compiled
+# kernel's columns grow with the library: 2 ms at 10,000, 20 ms at 100,000.
+PREPARE_ROWS = KERNEL_ROWS
+
+
+class SearchSession:
+    """One bar's relevance-feedback search over a library.
+
+    ``library``: anything with ``ids (N,) int64`` (row → segment id) and
+    ``features`` having ``intensity_norm (N,)``, ``mirror_row (N,)`` (-1 for
+    none) and what ``measure`` reads (``traj`` for "moves", ``eig_vecs`` and
+    ``eig_vals`` for "eros") — e.g. :class:`engine.library.store.Library`. The session
+    reads the feature arrays once, at construction; after the library changes,
+    rebuild it with ``from_json``.
+
+    ``bar_intensity_norm``: the bar's music intensity normalised to [0, 1].
+
+    Attributes (read-only outside this class): ``k`` Search presses so far,
+    ``tau``, ``rho``, ``measure``, ``focus`` (a :class:`Focus`), ``page_size``,
+    ``shown`` (ids in the order shown), ``good`` and ``bad`` (ids, in the order
+    marked), ``page`` (ids on screen), ``pages`` (every page so far, first page
+    first), ``reasons`` (why each id of ``page`` is there, see :meth:`reason`).
+    """
+
+    def __init__(self, library, bar_intensity_norm: float, *, rho: float = 0.5, page_size: int = 6, exclude=(),
+                 measure: str = DEFAULT_MEASURE, focus: str = DEFAULT_FOCUS):
+        bar = float(bar_intensity_norm)
+        if not math.isfinite(bar):
+            raise ValueError(f"bar intensity must be a finite number, got {bar_intensity_norm!r}")
+        if not 0.0 <= float(rho) <= 1.0:
+            raise ValueError(f"rho must be in [0, 1], got {rho!r}")
+        if int(page_size) < 1:
+            raise ValueError(f"page_size must be at least 1, got {page_size!r}")
+        if measure not in MEASURES:
+            raise ValueError(f"unknown similarity measure {measure!r} (one of {', '.join(MEASURES)})")
+        self.library = library
+        self.bar_intensity_norm = bar
+        self.rho = float(rho)
+        self.measure = measure
+        self.focus = focus_named(focus)
+        self.page_size = int(page_size)
+        self.k = 0
+        self.tau = 1.0
+        self.shown: list[int] = []
+        self.good: list[int] = []
+        self.bad: list[int] = []
+        self.page: list[int] = []
+        self.pages: list[list[int]] = []
+        self.exclude: list[int] = []
+        self.reasons: dict[int, tuple[str, int | None]] = {}
+        # One entry per page: the marks given with the press that made it, and the page.
+        self._history: list[dict] = []
+
+        feats = library.features
+        self._feats = feats
+        self._ids = np.asarray(library.ids, dtype=np.int64).reshape(-1)
+        N = len(self._ids)
+        sig = feats.traj if measure == "moves" else feats.eig_vecs
+        if sig.shape[0] != N or len(feats.intensity_norm) != N:
+            raise ValueError("library features are not aligned with library.ids")
+        self._sorter = np.argsort(self._ids, kind="stable")
+        self._sorted_ids = self._ids[self._sorter]
+        mirror = getattr(feats, "mirror_row", None)
+        self._mirror_row = np.full(N, -1, np.int64) if mirror is None else np.asarray(mirror, np.int64)
+        intensity = np.asarray(feats.intensity_norm, dtype=np.float32)
+        self._rel = (1.0 - np.abs(np.float32(bar) - intensity)).astype(np.float32)
+        self._min_d = np.ones(N, dtype=np.float32)
+        self._max_sim_l = np.zeros(N, dtype=np.float32)
+        self._max_sim_n = np.zeros(N, dtype=np.float32)
+        self._best_l = np.full(N, -1, dtype=np.int64)  # which good id gave max_sim_l
+        self._evidence = np.zeros(N, dtype=np.float32)  # guided pages: V, the sum of every press's comparison
+        self._available = np.ones(N, dtype=bool)
+        self._pending = np.zeros(0, dtype=np.int64)  # rows of S_n not yet folded into _min_d
+        warm(N, measure)  # the compiled kernel, for the presses (the first page does without)
+        if len(exclude):
+            rows = self.rows_of(exclude)
+            self._available[rows] = False
+            self.exclude = [int(i) for i in self._ids[rows]]
+
+    # ----------------------------------------------------------------- rows/ids
+    def __len__(self) -> int:
+        return len(self._ids)
+
+    def rows_of(self, ids) -> np.ndarray:
+        """Library rows of segment ``ids``; ``KeyError`` naming an unknown id."""
+        ids = np.asarray(list(ids) if not isinstance(ids, np.ndarray) else ids, dtype=np.int64).reshape(-1)
+        if len(ids) and len(self._sorted_ids) == 0:
+            raise KeyError(f"segment {int(ids[0])} is not in the library")
+        pos = np.clip(np.searchsorted(self._sorted_ids, ids), 0, max(len(self._sorted_ids) - 1, 0))
+        bad = self._sorted_ids[pos] != ids if len(ids) else np.zeros(0, bool)
+        if np.any(bad):
+            raise KeyError(f"segment {int(ids[np.argmax(bad)])} is not in the library")
+        return self._sorter[pos]
+
+    @property
+    def remaining(self) -> int:
+        """How many segments have not been shown (nor excluded) yet."""
+        return int(self._available.sum())
+
+    def weights(self) -> tuple[float, float]:
+        """``(ρ, τ)`` the next page is scored with: the music weight as the focus
+        sets it for the current marks, and τ."""
+        rho = self.rho * (self.focus.music_with_marks if self.good else 1.0)
+        return rho, self.tau
+
+    def reason(self, seg_id: int) -> tuple[str, int | None]:
+        """Why ``seg_id`` (on the current page) is there: ``("like", good_id)`` when
+        its likeness to a Good mark weighed most in its score, ``("music", None)``
+        when the match to the bar's loudness did, ``("new", None)`` when its
+        difference from everything shown did."""
+        return self.reasons.get(int(seg_id), ("new", None))
+
+    # ------------------------------------------------------------------ search
+    def first_page(self) -> list[int]:
+        """The first page (``k = 0``, ``τ = 1``). Computed once; later calls return it."""
+        if self.pages:
+            return list(self.pages[0])
+        return self._advance({})
+
+    def search(self, good=(), unmark=(), bad=(), unbad=()) -> list[int]:
+        """One Search press: add ``good`` to ``L`` (remove ``unmark``), add ``bad``
+        to ``N`` (remove ``unbad``), ``k += 1``, ``τ ← τ_k``, and return the next
+        page of up to ``page_size`` ids. An id marked and unmarked at once ends
+        unmarked; marking an id Good takes it out of ``N`` and vice versa."""
+        if not self.pages:
+            raise RuntimeError("search() before first_page()")
+        marks = self._changes(good, unmark, bad, unbad)
+        self.k += 1
+        return self._advance(marks)
+
+    def more_like(self, seg_id: int) -> list[int]:
+        """"More like this": a Search press with ``seg_id`` as the only Good mark."""
+        seg_id = int(seg_id)
+        self.rows_of([seg_id])
+        return self.search(good=[seg_id], unmark=[i for i in self.good if i != seg_id])
+
+    def _changes(self, good, unmark, bad, unbad) -> dict:
+        ids = {name: [int(i) for i in self._ids[self.rows_of(v)]]
+               for name, v in (("good", good), ("unmark", unmark), ("bad", bad), ("unbad", unbad))}
+        unmark_set = set(ids["unmark"]) | set(ids["bad"])  # Not like this takes a Good mark away
+        unbad_set = set(ids["unbad"]) | set(ids["good"])
+        in_l, in_n = set(self.good), set(self.bad)
+        added = [i for i in dict.fromkeys(ids["good"]) if i not in in_l and i not in set(ids["unmark"])]
+        added_n = [i for i in dict.fromkeys(ids["bad"]) if i not in in_n and i not in set(ids["unbad"])]
+        removed = sorted(unmark_set & in_l)
+        removed_n = sorted((unbad_set & in_n) - set(added_n))
+        return {k: v for k, v in (("good", added), ("unmark", removed), ("bad", added_n), ("unbad", removed_n)) if v}
+
+    def _advance(self, marks: dict) -> list[int]:
+        self._fold(marks)
+        if self.k:
+            self.tau = self.focus.tau_decay ** self.k
+        rows = self._pick_page()
+        self._record(rows, marks)
+        return list(self.page)
+
+    def _update_marks(self, marks: dict) -> None:
+        gone = set(marks.get("unmark", ()))
+        self.good = [i for i in self.good if i not in gone] + list(marks.get("good", ()))
+        gone = set(marks.get("unbad", ()))
+        self.bad = [i for i in self.bad if i not in gone] + list(marks.get("bad", ()))
+
+    def prepare_search(self) -> bool:
+        """Compute now what the next :meth:`search` needs that depends on the page
+        on screen alone: ``Sim`` of every library row against each of the page's
+        moves (``(N, len(page)) float32``, 24 B a segment for a page of six; the
+        bulk of a press on a large library). The creator looks at a page for
+        seconds before pressing Search; the editor calls this on a worker then,
+        and the press folds these columns instead of computing them.
+
+        The columns are a function of the feature arrays, the measure and the
+        page's rows only, and are kept under exactly that key: a mark, an unmark
+        or a session restored from JSON with the same page use them, anything
+        else (another page, another library) never does. The program keeps one
+        page's columns (preparing another page drops them); a press uses and
+        drops them. A press that arrives while they are being computed waits for
+        them (at most the rest of this computation, which it would otherwise
+        repeat from the start on a machine already busy with it). The press's
+        result is bit-identical with and without this call. Thread-safe; returns
+        whether columns were computed (False: no page, or already prepared)."""
+        rows = self._pending
+        if not len(rows):
+            return False
+        entry = _PREPARED.begin(self._signature(), self.measure, rows)
+        if entry is None:
+            return False
+        sims = None
+        try:
+            sims = similarity_rows(self._feats, rows, self.measure)
+        finally:
+            _PREPARED.finish(entry, sims)  # None (it raised): a waiting press computes them itself
+        return True
+
+    def _signature(self) -> tuple:
+        """The feature arrays ``Sim`` reads under this session's measure."""
+        f = self._feats
+        return (f.traj,) if self.measure == "moves" else (f.eig_vecs, f.eig_vals)
+
+    def _page_columns(self, rows: np.ndarray) -> np.ndarray:
+        """``Sim`` of every library row against ``rows`` (the page being folded):
+        the prepared columns when :meth:`prepare_search` made them, else computed
+        now by the same call, so both ways give the same bits."""
+        sims = _PREPARED.take(self._signature(), self.measure, rows)
+        return similarity_rows(self._feats, rows, self.measure) if sims is None else sims
+
+    def _fold(self, marks: dict) -> None:
+        """Bring ``min_D``, ``max_sim_L``, ``max_sim_N`` and the guided evidence up
+        to date: the previous page's picks and the new marks go through the
+        library in one pass."""
+        self._update_marks(marks)
+        added, added_n = list(marks.get("good", ())), list(marks.get("bad", ()))
+        N = len(self._ids)
+        # A maximum cannot be un-folded: after an unmark it is recomputed over
+        # what is left of the set, in the same pass as everything else.
+        redo_l, redo_n = bool(marks.get("unmark")), bool(marks.get("unbad"))
+        if redo_l:
+            self._max_sim_l = np.zeros(N, dtype=np.float32)
+            self._best_l = np.full(N, -1, dtype=np.int64)
+            added = list(self.good)
+        if redo_n:
+            self._max_sim_n = np.zeros(N, dtype=np.float32)
+            added_n = list(self.bad)
+        pending = self._pending
+        self._pending = np.zeros(0, dtype=np.int64)
+        if self.focus.guided and (redo_l or redo_n):
+            self._evidence = self._past_evidence()
+        # The page's columns (prepare_search may have made them), then one more
+        # column for each mark that is not on the page (a Good mark is usually
+        # one of the page's moves, so usually none).
+        marked = np.concatenate([self.rows_of(added), self.rows_of(added_n)])
+        extra = np.setdiff1d(marked, pending)
+        p, e = len(pending), len(extra)
+        if p + e == 0:
+            return
+        page_sims = self._page_columns(pending) if p else None
+        extra_sims = similarity_rows(self._feats, extra, self.measure) if e else None
+        if not e:
+            sims = page_sims
+        elif not p:
+            sims = extra_sims
+        else:
+            sims = np.empty((N, p + e), dtype=np.float32, order="F")
+            sims[:, :p], sims[:, p:] = page_sims, extra_sims
+        col = {int(r): c for c, r in enumerate(np.concatenate([pending, extra]).tolist())}
+        if p:
+            d = 1.0 - _column_max(sims[:, :p])
+            np.minimum(self._min_d, d, out=self._min_d)
+        if added:
+            arg, best = _first_max(sims[:, [col[int(r)] for r in self.rows_of(added)]])
+            better = best > self._max_sim_l
+            self._max_sim_l[better] = best[better]
+            self._best_l[better] = np.asarray(added, dtype=np.int64)[arg[better]]
+        if added_n:
+            best_n = _column_max(sims[:, [col[int(r)] for r in self.rows_of(added_n)]])
+            np.maximum(self._max_sim_n, best_n, out=self._max_sim_n)
+        if self.focus.guided and p:
+            self._evidence += self._press_evidence(sims, col, pending, self.rows_of(marks.get("good", ())),
+                                                   self.rows_of(marks.get("bad", ())))
+
+    def _press_evidence(self, sims, col, page, good_rows, bad_rows) -> np.ndarray:
+        """One press's comparisons (:mod:`engine.search.guided`): its new Good marks against the
+        page's moves left unmarked, and the page's other moves against its new Not
+        like this marks. ``sims[:, col[row]]`` is ``Sim`` against library ``row``."""
+        good_set = set(self.rows_of(self.good).tolist())
+        bad_set = set(self.rows_of(self.bad).tolist())
+        page = [int(r) for r in page]
+        return self._choices(lambda rows: sims[:, [col[int(r)] for r in rows]], page,
+                             [int(r) for r in good_rows], [int(r) for r in bad_rows], good_set, bad_set)
+
+    def _choices(self, cols, page, good, bad, good_set, bad_set) -> np.ndarray:
+        """The evidence of one press (:func:`engine.search.guided.choice_evidence`), all in
+        library rows: the page on screen, its new Good and Not like this marks,
+        and the Good and Not like this sets right after it."""
+        beta = self.focus.beta
+        v = np.zeros(len(self._ids), dtype=np.float32)
+        if good:
+            options = list(dict.fromkeys([r for r in page if r not in good_set] + good))
+            v += guided.choice_evidence(cols(options), cols(good), beta)
+        if bad:
+            kept = [r for r in page if r not in bad_set]
+            v += guided.choice_evidence(cols(list(dict.fromkeys(kept + bad))), cols(kept), beta, none_option=True)
+        return v
+
+    def _past_evidence(self) -> np.ndarray:
+        """The evidence of every press so far, replayed from the history, keeping
+        only the comparisons whose marks still stand (one pass over the library)."""
+        good_now, bad_now = set(self.good), set(self.bad)
+        presses, L, Nb = [], set(), set()
+        for prev, h in zip(self._history, self._history[1:]):
+            L = (L - set(h["unmark"]) - set(h["bad"])) | set(h["good"])
+            Nb = (Nb - set(h["unbad"]) - set(h["good"])) | set(h["bad"])
+            g = [i for i in h["good"] if i in good_now]
+            b = [i for i in h["bad"] if i in bad_now]
+            if g or b:
+                presses.append((prev["page"], g, b, set(L), set(Nb)))
+        v = np.zeros(len(self._ids), dtype=np.float32)
+        if not presses:
+            return v
+        need = self.rows_of(sorted({i for page, g, b, _, _ in presses for i in (*page, *g, *b)}))
+        sims = similarity_rows(self._feats, need, self.measure)
+        col = {int(r): c for c, r in enumerate(need.tolist())}
+
+        def cols(rows):
+            return sims[:, [col[int(r)] for r in rows]]
+
+        def rows(ids):
+            return [int(r) for r in self.rows_of(ids)]
+
+        for page, g, b, L, Nb in presses:
+            v += self._choices(cols, rows(page), rows(g), rows(b), set(rows(L)), set(rows(Nb)))
+        return v
+
+    def _record(self, rows: np.ndarray, marks: dict) -> None:
+        # The picks join S_n now; their rows are folded into min_D at the next
+        # press, together with that press's marks (one pass instead of two).
+        self._available[rows] = False
+        self._pending = np.asarray(rows, dtype=np.int64)
+        page = [int(i) for i in self._ids[rows]]
+        self.page = page
+        self.pages.append(page)
+        self.shown.extend(page)
+        entry = {"good": [], "unmark": [], "bad": [], "unbad": []}
+        entry.update({k: list(v) for k, v in marks.items()})
+        entry["page"] = page
+        self._history.append(entry)
+
+    def _pick_page(self) -> np.ndarray:
+        if self.focus.guided:
+            return self._pick_guided_page()
+        rho_w, tau_w = self.weights()
+        rho, tau = np.float32(rho_w), np.float32(tau_w)
+        one = np.float32(1.0)
+        coef = (one - rho) * tau
+        taste = (one - rho) * (one - tau) * (self._max_sim_l - self._max_sim_n)
+        base = rho * self._rel + taste
+        page_min = self._min_d.copy()
+        bound = base + coef * page_min  # an upper bound of each row's score from here on
+        avail = self._available.copy()
+        bound[~avail] = -np.inf
+        # fresh[r] == len(picks): bound[r] is row r's exact score given this page's picks so far.
+        fresh = np.zeros(len(bound), dtype=np.int32)
+        picks: list[int] = []
+        for _ in range(self.page_size):
+            if not avail.any():
+                break
+            if not picks:
+                best = int(np.argmax(bound))  # no pick yet on this page: bounds are exact
+            else:
+                best = self._lazy_argmax(bound, base, coef, page_min, avail, fresh, picks)
+            picks.append(best)
+            avail[best] = False
+            bound[best] = -np.inf
+            twin = self._mirror_row[best]
+            if twin >= 0:
+                avail[twin] = False
+                bound[twin] = -np.inf
+        self.reasons = {int(self._ids[r]): self._reason_for(r, float(page_min[r])) for r in picks}
+        return np.asarray(picks, dtype=np.int64)
+
+    def _pick_guided_page(self) -> np.ndarray:
+        """The page that best covers the plausible moves (:mod:`engine.search.guided`)."""
+        rho = self.weights()[0]
+        p = guided.plausibility(self._evidence, self._available)
+        rows, w = guided.population(p, self._available, [self.k, len(self.shown), len(self._ids)])
+        if not len(rows):
+            self.reasons = {}
+            return rows
+        # The first page does not wait for the compiled kernel (similarity.warm).
+        sims = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0)
+        twin_row = self._mirror_row[rows]
+        at = np.clip(np.searchsorted(rows, twin_row), 0, len(rows) - 1)
+        twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
+        rel = self._rel[rows].astype(np.float64)
+        picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
+        self.reasons = {}
+        for i, gain in zip(picks, gains):
+            r = int(rows[i])
+            if rho * rel[i] > (1.0 - rho) * gain:
+                why = ("music", None)
+            elif self.good and self._best_l[r] >= 0:
+                why = ("like", int(self._best_l[r]))
+            else:
+                why = ("new", None)
+            self.reasons[int(self._ids[r])] = why
+        return rows[np.asarray(picks, dtype=np.int64)]
+
+    def _reason_for(self, r: int, page_min: float) -> tuple[str, int | None]:
+        """Which of eq. 1's three terms weighed most in row ``r``'s score."""
+        rho, tau = self.weights()
+        parts = {"music": rho * float(self._rel[r]), "new": (1.0 - rho) * tau * page_min,
+                 "like": (1.0 - rho) * (1.0 - tau) * float(self._max_sim_l[r] - self._max_sim_n[r])
+                 if self.good else -np.inf}
+        kind = max(parts, key=parts.get)
+        return kind, (int(self._best_l[r]) if kind == "like" else None)
+
+    def _lazy_argmax(self, bound, base, coef, page_min, avail, fresh, picks) -> int:
+        """Exact argmax of eq. 1 given this page's ``picks`` so far.
+
+        Re-scores the rows with the best upper bounds; their best exact score
+        ``s*`` then rules out every row whose bound is below it, and the rest
+        (bound ≥ ``s*``) are re-scored too, so the winner is exact (ties to the
+        lower row). Re-scored rows keep their exact score as their bound."""
+        n = len(picks)
+        N = len(bound)
+        if N > _LAZY_START:
+            top = np.argpartition(-bound, _LAZY_START - 1)[:_LAZY_START]
+            top = top[avail[top]]
+        else:
+            top = np.flatnonzero(avail)
+        self._rescore(top, bound, base, coef, page_min, fresh, picks)
+        s_star = bound[top].max()
+        rest = np.flatnonzero(avail & (fresh != n) & (bound >= s_star))
+        if len(rest):
+            self._rescore(rest, bound, base, coef, page_min, fresh, picks)
+        exact = np.where(avail & (fresh == n), bound, -np.inf)
+        return int(np.argmax(exact))
+
+    def _rescore(self, rows, bound, base, coef, page_min, fresh, picks) -> None:
+        first = self.k == 0  # the first page does not wait for the compiled kernel (similarity.warm)
+        if len(rows) > len(bound) // 4:  # many rows: one pass beats gathering them
+            sims = similarity_rows(self._feats, picks, self.measure, compiled=not first)[rows]
+        else:
+            sims = similarity_matrix(self._feats, rows, picks, self.measure, compiled=not first)
+        exact_min = np.minimum(page_min[rows], 1.0 - sims.max(axis=1))
+        page_min[rows] = exact_min
+        bound[rows] = base[rows] + coef * exact_min
+        fresh[rows] = len(picks)
+
+    # -------------------------------------------------------------- JSON state
+    def to_json(self) -> dict:
+        """The whole state as plain JSON (ints, floats, lists).
+
+        The running vectors are also remembered in a small in-memory cache, so
+        that ``from_json`` of this very state (the editor does that on every
+        Search and undo) need not replay the history through the library."""
+        d = {
+            "format": FORMAT,
+            "schema_version": SCHEMA_VERSION,
+            "bar_intensity_norm": self.bar_intensity_norm,
+            "rho": self.rho,
+            "measure": self.measure,
+            "focus": self.focus.name,
+            "page_size": self.page_size,
+            "k": self.k,
+            "tau": self.tau,
+            "shown": list(self.shown),
+            "good": list(self.good),
+            "bad": list(self.bad),
+            "page": list(self.page),
+            "pages": [list(p) for p in self.pages],
+            "exclude": list(self.exclude),
+            "history": [{k: list(h[k]) for k in ("good", "unmark", "bad", "unbad", "page")} for h in self._history],
+            "reasons": [[i, *self.reason(i)] for i in self.page],
+        }
+        _STATE_CACHE.put(self._feats, d, self._vectors())
+        return d
+
+    def _vectors(self):
+        return (self._min_d, self._max_sim_l, self._max_sim_n, self._best_l, self._evidence, self._pending)
+
+    @classmethod
+    def from_json(cls, d: dict, library, *, use_cache: bool = True) -> "SearchSession":
+        """Rebuild a session saved by :meth:`to_json` on ``library``. The running
+        vectors are replayed from the history, so the next page is the same as
+        the saved session's (``use_cache=False`` always replays). A schema-1
+        state (before measures, focus and bad marks) is read as the paper's
+        Eros and focus, which is what made it. ``InputError`` if the data is
+        not a session or names segments the library does not have."""
+        if not isinstance(d, dict) or d.get("format") != FORMAT:
+            raise InputError(None, msg("session.not_session", "search session: not a furitsuke search session"))
+        version = d.get("schema_version")
+        if not isinstance(version, int) or isinstance(version, bool) or version > SCHEMA_VERSION:
+            raise InputError(None, msg("session.newer", "search session: schema version {version} is newer than "
+                                       "this program understands ({ours})", version=repr(version),
+                                       ours=SCHEMA_VERSION))
+        if version < 2:
+            d = dict(d, measure="eros", focus="paper", bad=[])
+        try:
+            s = cls(library, d["bar_intensity_norm"], rho=d["rho"], page_size=d["page_size"],
+                    exclude=d.get("exclude", []), measure=d["measure"], focus=d["focus"])
+            cached = _STATE_CACHE.get(s._feats, d) if use_cache else None
+            for h in d["history"]:
+                marks = {k: [int(i) for i in h.get(k, [])] for k in ("good", "unmark", "bad", "unbad")}
+                marks = {k: v for k, v in marks.items() if v}
+                page = [int(i) for i in h["page"]]
+                if cached is None:
+                    s._fold(marks)
+                else:
+                    s._update_marks(marks)
+                s._record(s.rows_of(page), marks)
+            if cached is not None:
+                s._min_d, s._max_sim_l, s._max_sim_n, s._best_l, s._evidence, s._pending = cached
+            s.k = int(d["k"])
+            s.tau = float(d["tau"])
+            s._restore_reasons(d.get("reasons"))
+        except KeyError as err:
+            raise InputError(None, msg("session.missing", "search session: missing or unknown entry {entry}",
+                                       entry=err)) from None
+        except (TypeError, ValueError) as err:
+            raise InputError(None, msg("session.bad", "search session: {reason}", reason=err)) from None
+        try:
+            consistent = (s.shown == [int(i) for i in d.get("shown", s.shown)]
+                          and s.good == [int(i) for i in d.get("good", s.good)]
+                          and s.bad == [int(i) for i in d.get("bad", s.bad)]
+                          and s.pages == [[int(i) for i in p] for p in d.get("pages", s.pages)])
+        except (TypeError, ValueError):
+            consistent = False
+        if not consistent:
+            raise InputError(None, msg("session.inconsistent", "search session: shown/good/pages disagree with "
+                                   "its history"))
+        return s
+
+    def _restore_reasons(self, saved) -> None:
+        """The current page's reasons after a restore: as saved, when the state has
+        them for this page; else, for eq. 1, recomputed (the last page's picks are
+        still pending, so ``min_D`` is what the page was chosen against, short of
+        the page's own earlier picks, which are added here); else, for a guided
+        page, "like" the nearest Good mark or "new"."""
+        self.reasons = {}
+        if not self.page:
+            return
+        got = _parse_reasons(saved, self.page)
+        if got is not None:
+            self.reasons = got
+            return
+        if self.focus.guided:
+            for r, i in zip(self.rows_of(self.page).tolist(), self.page):
+                like = self.good and self._best_l[r] >= 0
+                self.reasons[int(i)] = ("like", int(self._best_l[r])) if like else ("new", None)
+            return
+        rows = self.rows_of(self.page)
+        sims = similarity_matrix(self._feats, rows, rows, self.measure)
+        for n, r in enumerate(rows):
+            page_min = float(self._min_d[r])
+            if n:
+                page_min = min(page_min, float(1.0 - sims[n, :n].max()))
+            self.reasons[int(self._ids[r])] = self._reason_for(r, page_min)
+
+
+def _first_max(block) -> tuple[np.ndarray, np.ndarray]:
+    """Each row's largest value of ``block (N, g)`` and its column, the first on
+    ties (as ``np.argmax``), a column at a time: for the column-major blocks the
+    compiled kernel returns this is many times faster than ``argmax(axis=1)``."""
+    best = block[:, 0].copy()
+    arg = np.zeros(len(block), dtype=np.int64)
+    for j in range(1, block.shape[1]):
+        np.copyto(arg, j, where=block[:, j] > best)
+        np.maximum(best, block[:, j], out=best)
+    return arg, best
+
+
+def _column_max(block) -> np.ndarray:
+    """Each row's largest value of ``block (N, g)``, a column at a time (see
+    :func:`_first_max`)."""
+    best = block[:, 0].copy()
+    for j in range(1, block.shape[1]):
+        np.maximum(best, block[:, j], out=best)
+    return best
+
+
+def saved_reasons(state: dict) -> dict | None:
+    """The reasons of a saved state's page (``to_json``'s ``"reasons"``) without
+    rebuilding the session: ``{id: (kind, good_id | None)}``, or None when the
+    state does not have them (older states)."""
+    if not isinstance(state, dict):
+        return None
+    return _parse_reasons(state.get("reasons"), state.get("page"))
+
+
+def _parse_reasons(saved, page) -> dict | None:
+    kinds = {"like", "music", "new"}
+    if not isinstance(saved, list) or not isinstance(page, list):
+        return None
+    if [e[0] if isinstance(e, list) and e else None for e in saved] != page:
+        return None
+    if not all(len(e) == 3 and e[1] in kinds and (e[2] is None or isinstance(e[2], int)) for e in saved):
+        return None
+    return {int(i): (kind, None if good is None else int(good)) for i, kind, good in saved}
+
+
+class _StateCache:
+    """The last few sessions' running vectors, keyed by the library's feature
+    arrays and the session's JSON state. Values are private copies, handed out
+    as copies, so a hit restores exactly the vectors a replay would rebuild."""
+
+    def __init__(self, size: int = 16):
+        self.size = size
+        self._entries: OrderedDict = OrderedDict()
+        self._lock = threading.Lock()  # the editor searches on a worker thread
+
+    @staticmethod
+    def _key(feats, d: dict):
+        try:
+            state = json.dumps({k: d.get(k) for k in ("bar_intensity_norm", "rho", "measure", "focus", "page_size",
+                                                      "exclude", "history")},
+                               sort_keys=True)
+        except (TypeError, ValueError):
+            return None
+        return id(feats.eig_vecs), len(feats.eig_vecs), state
+
+    def put(self, feats, d: dict, arrays) -> None:
+        key = self._key(feats, d)
+        if key is None:
+            return
+        value = (weakref.ref(feats.eig_vecs), tuple(a.copy() for a in arrays))
+        with self._lock:
+            self._entries[key] = value
+            self._entries.move_to_end(key)
+            while len(self._entries) > self.size:
+                self._entries.popitem(last=False)
+
+    def get(self, feats, d: dict):
+        key = self._key(feats, d)
+        if key is None:
+            return None
+        with self._lock:
+            entry = self._entries.get(key)
+            if entry is None or entry[0]() is not feats.eig_vecs:
+                return None
+            self._entries.move_to_end(key)
+        return tuple(a.copy() for a in entry[1])
+
+    def clear(self) -> None:
+        with self._lock:
+            self._entries.clear()
+
+
+_STATE_CACHE = _StateCache()
+
+
+class _Prepared:
+    """One page's columns being computed or ready (:class:`_PreparedPage`)."""
+
+    def __init__(self, arrays, measure: str, rows: np.ndarray):
+        self.arrays = tuple(weakref.ref(a) for a in arrays)  # not kept alive by this
+        self.measure = measure
+        self.rows = np.array(rows, dtype=np.int64)
+        self.ready = threading.Event()
+        self.sims = None  # (N, len(rows)) once ready; None when it failed or was taken
+
+    def fits(self, arrays, measure: str, rows) -> bool:
+        return (self.measure == measure and len(self.arrays) == len(arrays)
+                and all(r() is a for r, a in zip(self.arrays, arrays)) and np.array_equal(self.rows, rows))
+
+
+class _PreparedPage:
+    """The one page whose columns ``SearchSession.prepare_search`` computed ahead.
+
+    A single slot for the whole program: only the page on screen is worth
+    preparing, so at most one page's columns (N × 6 float32) exist, whatever
+    the number of sessions. The slot holds an entry from the moment its
+    computation starts (so that a press can wait for it) to the moment a press
+    takes it; its ``sims`` array is only handed out once it is complete."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._entry: _Prepared | None = None
+
+    def begin(self, arrays, measure: str, rows) -> _Prepared | None:
+        """A new entry for these columns, replacing any other page's; None when
+        the slot already holds (or is computing) exactly these."""
+        with self._lock:
+            e = self._entry
+            if e is not None and e.fits(arrays, measure, rows) and (not e.ready.is_set() or e.sims is not None):
+                return None
+            self._entry = _Prepared(arrays, measure, rows)
+            return self._entry
+
+    def finish(self, entry: _Prepared, sims) -> None:
+        with self._lock:
+            if self._entry is entry:
+                entry.sims = sims
+                if sims is None:
+                    self._entry = None
+        entry.ready.set()  # whoever waits looks again: done, failed, or replaced meanwhile
+
+    def take(self, arrays, measure: str, rows):
+        """The prepared columns for ``rows``, dropped from the slot; None when
+        there are none (the caller computes them). Waits for a computation of
+        exactly these columns that is under way."""
+        with self._lock:
+            e = self._entry
+            if e is None or not e.fits(arrays, measure, rows):
+                return None
+        e.ready.wait()
+        with self._lock:
+            if self._entry is not e or e.sims is None:  # failed, replaced or taken by another press
+                return None
+            sims, e.sims, self._entry = e.sims, None, None
+        return sims
+
+    def clear(self) -> None:
+        with self._lock:
+            self._entry = None
+
+    @property
+    def holding(self) -> int:
+        """Bytes of prepared columns held now (tests, bench)."""
+        with self._lock:
+            e = self._entry
+            return 0 if e is None or e.sims is None else int(e.sims.nbytes)
+
+
+_PREPARED = _PreparedPage()
+
+
