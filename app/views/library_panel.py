@@ -1,10 +1,14 @@
 """The Library panel: the library's takes with their tempo, and Fix tempo… for one take.
 
-``LibraryPanel(model, fix)`` lists every take (name, BPM, confidence, segments;
-an uncertain estimate is marked). **Fix tempo…** (or a double click) opens
-``FixTempoDialog``: the take's own beat curve (``engine.library.motion_beats.beat_curve``,
-the beats sit at its dips), its current beats as thin grey ticks, and a
-draggable grid over it. Drag the first line to move the grid, any other line to
+``LibraryPanel(model, fix, curves)`` lists every take (name, BPM, confidence,
+segments; an uncertain estimate is marked). **Fix tempo…** (or a double click)
+opens ``FixTempoDialog``: the take's own beat curve
+(``engine.library.motion_beats.beat_curve``, the beats sit at its dips), its
+current beats as thin grey ticks, and a draggable grid over it. The curve is
+computed on a worker (``curves``, an ``app.models.library_jobs.TakeCurves``): the
+dialog opens at once saying it is computing, the grid works meanwhile, and a
+dialog closed first (or replaced by another take's) cancels its job and never
+draws a late curve. Drag the first line to move the grid, any other line to
 stretch it (that line lands where it is dropped: the tempo follows), or type the
 BPM and first beat. On OK ``fix(take_id, bpm, first_beat)`` is called
 (``DocumentController.fix_tempo``: one undoable command that cuts the take again).
@@ -34,9 +38,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from engine.library.motion_beats import MAX_BPM, MIN_BPM, beat_curve
+from engine.library.motion_beats import MAX_BPM, MIN_BPM
 
 from .. import i18n
+from ..models.library_jobs import TakeCurves
 
 MAX_LINES = 400  # grid lines drawn at most
 GRID_PEN = QColor(255, 170, 60, 200)
@@ -53,10 +58,11 @@ def take_grid(library, take_id: int) -> tuple[float, float]:
 class LibraryPanel(QWidget):
     COLUMNS = ("take", "bpm", "confidence", "segments")
 
-    def __init__(self, model, fix: Callable[[int, float, float], None], parent=None):
+    def __init__(self, model, fix: Callable[[int, float, float], None], curves: TakeCurves, parent=None):
         super().__init__(parent)
         self.model = model
         self.fix = fix
+        self.curves = curves
         self.dialog: Optional[FixTempoDialog] = None
         self.table = QTableWidget(0, len(self.COLUMNS), self)
         self.table.setSelectionBehavior(QAbstractItemView.SelectRows)
@@ -90,6 +96,8 @@ class LibraryPanel(QWidget):
 
     def refresh(self) -> None:
         lib = self.model.library
+        if self.dialog is not None and self.dialog.isVisible() and self.dialog.library is not lib:
+            self.dialog.reject()  # its take belongs to a library no longer open
         takes = list(lib.takes) if lib is not None else []
         keep = self.selected_take()
         self.table.setRowCount(len(takes))
@@ -117,16 +125,24 @@ class LibraryPanel(QWidget):
         return self._take_at(rows[0].row()) if rows else None
 
     def open_fix_tempo(self, take_id: Optional[int]) -> Optional["FixTempoDialog"]:
-        """Open Fix tempo… for a take (window-modal; OK cuts it again)."""
+        """Open Fix tempo… for a take (window-modal; OK cuts it again). The dialog
+        opens at once; the take's curve is computed on a worker and drawn when it arrives."""
         lib = self.model.library
         if lib is None or take_id is None:
             return None
+        if self.dialog is not None and self.dialog.isVisible():
+            self.dialog.reject()  # one Fix tempo at a time: the previous take's curve is dropped
+        take = lib.take(take_id)
         bpm, first = take_grid(lib, take_id)
         current = np.concatenate([s.beat_frames[:-1] / s.fps for s in lib.segments
                                   if s.take_id == take_id and not s.mirrored] or [np.zeros(0)])
-        dlg = FixTempoDialog(lib.take_motion(take_id), bpm, first, current, PurePath(lib.take(take_id).path).stem,
-                             self)
+        dlg = FixTempoDialog((take.n_frames - 1) / take.fps, bpm, first, current, PurePath(take.path).stem, self)
+        dlg.library = lib
         dlg.accepted.connect(lambda: self.fix(int(take_id), *dlg.values()))
+        request = self.curves.start(take_id, dlg.show_curve, dlg.show_error)
+        dlg.finished.connect(lambda _result: request.cancel())
+        dlg.destroyed.connect(lambda *_: request.cancel())  # the panel (and so the dialog) went first
+        dlg.request = request
         self.dialog = dlg
         dlg.open()
         return dlg
@@ -135,21 +151,22 @@ class LibraryPanel(QWidget):
 class FixTempoDialog(QDialog):
     """The take's beat curve under a draggable beat grid; ``values()`` = (bpm, first beat s)."""
 
-    def __init__(self, motion, bpm: float, first_beat: float, current_beats, name: str, parent=None):
+    def __init__(self, duration: float, bpm: float, first_beat: float, current_beats, name: str, parent=None):
         super().__init__(parent)
         self.setWindowTitle(i18n.tr("Fix tempo of {take}", take=name))
         self.resize(900, 420)
-        self.duration = (motion.n_frames - 1) / motion.fps
-        t, speed = beat_curve(motion)
+        self.duration = float(duration)  # seconds from the take's first frame to its last
+        self.library = None  # the library the take is in (set by the panel)
+        self.request = None  # the curve's CurveRequest (set by the panel)
+        self.curve = None  # the beat curve's plot item, once it arrived
         self.plot = pg.PlotWidget(self)
         self.plot.setBackground("#202020")
         self.plot.hideButtons()
         self.plot.setMouseEnabled(x=True, y=False)
-        self.plot.plot(t, speed, pen=pg.mkPen(QColor(120, 200, 255), width=1.5))
         self.plot.getPlotItem().setLabel("bottom", i18n.tr("time (s)"))
-        top = float(np.max(speed)) if len(speed) else 1.0
-        self.plot.setYRange(0.0, top * 1.05, padding=0)
+        self.plot.setYRange(0.0, 1.0, padding=0)
         self.plot.setXRange(0.0, min(self.duration, 12.0), padding=0)
+        self.status = QLabel(i18n.tr("Computing the take's beat curve…"), self)
         for b in np.asarray(current_beats, dtype=np.float64)[:MAX_LINES]:
             tick = pg.InfiniteLine(pos=float(b), angle=90, movable=False, pen=pg.mkPen(CURRENT_PEN, width=1))
             self.plot.addItem(tick)
@@ -184,11 +201,23 @@ class FixTempoDialog(QDialog):
         hint.setWordWrap(True)
         lay = QVBoxLayout(self)
         lay.addWidget(hint)
+        lay.addWidget(self.status)
         lay.addWidget(self.plot, 1)
         lay.addLayout(row)
         self.set_grid(bpm, first_beat)
         self.bpm_box.valueChanged.connect(lambda v: self.set_grid(v, self.first_box.value()))
         self.first_box.valueChanged.connect(lambda v: self.set_grid(self.bpm_box.value(), v))
+
+    def show_curve(self, times: np.ndarray, speed: np.ndarray) -> None:
+        """Draw the take's beat curve ``(times (A,) s, speed (A,))``, which came from the worker."""
+        self.curve = self.plot.plot(times, speed, pen=pg.mkPen(QColor(120, 200, 255), width=1.5))
+        top = float(np.max(speed)) if len(speed) else 1.0
+        self.plot.setYRange(0.0, top * 1.05, padding=0)
+        self.status.hide()
+
+    def show_error(self, message: str) -> None:
+        """The curve could not be computed: say why (one line); the grid still works."""
+        self.status.setText(message)
 
     def values(self) -> tuple[float, float]:
         return float(self.bpm_box.value()), float(self.first_box.value())
@@ -234,7 +263,7 @@ class FixTempoDialog(QDialog):
 def library_dock(window):
     """The panel in a dock of the main window (``window.model``, ``window.document``),
     hidden at first: View ▸ Library shows it (its ``toggleViewAction``)."""
-    dock = window.add_dock(LibraryPanel(window.model, window.document.fix_tempo), lambda: i18n.tr("Library"),
-                           "libraryDock", Qt.RightDockWidgetArea)
+    panel = LibraryPanel(window.model, window.document.fix_tempo, TakeCurves(window.model, window.document.jobs))
+    dock = window.add_dock(panel, lambda: i18n.tr("Library"), "libraryDock", Qt.RightDockWidgetArea)
     dock.hide()
     return dock

@@ -1140,6 +1140,18 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <translation>{take} のテンポを修正</translation>
     </message>
     <message>
+        <source>Computing the take&apos;s beat curve…</source>
+        <translation>テイクの拍の曲線を計算しています…</translation>
+    </message>
+    <message>
+        <source>Reading the beats of {take}</source>
+        <translation>{take} の拍を読み取っています</translation>
+    </message>
+    <message>
+        <source>Cancelled: the beat curve is not drawn; the grid still works.</source>
+        <translation>キャンセルしました。拍の曲線は表示されませんが、グリッドは使えます。</translation>
+    </message>
+    <message>
         <source>time (s)</source>
         <translation>時間（秒）</translation>
     </message>
