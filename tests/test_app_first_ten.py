@@ -396,9 +396,27 @@ def test_help_has_the_workflow_the_shortcuts_and_the_data_folder(qtbot, home):
     assert dlg.tabs.currentWidget() is dlg.pages["shortcuts"]
     assert "Search" in dlg.pages["shortcuts"].toPlainText() and "Ctrl+F" in dlg.pages["shortcuts"].toPlainText()
     steps = dlg.pages["workflow"].toPlainText()
-    for word in ("Open a song", "Click a bar", "Search", "Generate", "Export"):
+    for word in ("Open a song", "Click a bar", "Search", "Generate", "File ▸ Export…"):
         assert word in steps
     assert str(home) in dlg.pages["data"].toPlainText()
+
+
+@pytest.mark.parametrize("language, export", [("en", "File ▸ Export…"), ("ja", "ファイル ▸ 書き出し…")])
+def test_help_names_every_export_format_in_both_languages(qtbot, home, language, export):
+    from PySide6.QtWidgets import QApplication
+
+    from app import i18n
+    from app.views.help_dialog import HelpDialog
+    try:
+        i18n.install(QApplication.instance(), language)
+        dlg = HelpDialog([], tab="workflow")
+        qtbot.addWidget(dlg)
+        steps = dlg.pages["workflow"].toPlainText()
+    finally:
+        i18n.install(QApplication.instance(), "en")
+    assert export in steps and "Export BVH" not in steps
+    for fmt in ("VMD", "VRMA", "GLB", "BVH"):
+        assert fmt in steps, fmt
 
 
 def test_take_short_names_drop_what_a_folder_shares_but_never_a_number():

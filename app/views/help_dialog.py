@@ -27,7 +27,8 @@ def workflow_html() -> str:
            "match the music's loudness."),
         i18n.tr("<b>Watch it</b> (Space plays and pauses; click the waveform or the time ruler to jump there), "
            "lock the bars you like, search the others again, Generate again. Everything can be undone. "
-           "<b>Save</b> the project and <b>Export BVH</b> for your 3D program."),
+           "<b>Save</b> the project, and <b>export</b> the dance with File ▸ Export… for the program it is for: "
+           "VMD for MikuMikuDance, VRMA for VRM avatars, GLB for Blender or Unity, or BVH."),
     ]
     items = "".join(f"<li style='margin-bottom:6px'>{s}</li>" for s in steps)
     return f"<h3>{i18n.tr('Making a dance in five steps')}</h3><ol>{items}</ol>"

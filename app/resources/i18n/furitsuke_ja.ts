@@ -914,8 +914,8 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <translation>&lt;b&gt;「生成」を押す&lt;/b&gt;: ロックしていない小節が、なめらかにつながり曲の強弱に合うモーションで埋まります。</translation>
     </message>
     <message>
-        <source>&lt;b&gt;Watch it&lt;/b&gt; (Space plays and pauses; click the waveform or the time ruler to jump there), lock the bars you like, search the others again, Generate again. Everything can be undone. &lt;b&gt;Save&lt;/b&gt; the project and &lt;b&gt;Export BVH&lt;/b&gt; for your 3D program.</source>
-        <translation>&lt;b&gt;見る&lt;/b&gt;（Space で再生 / 一時停止、波形か時間の目盛りをクリックでその位置へ）。気に入った小節をロックし、ほかを検索し直して、もう一度生成します。どの操作も元に戻せます。プロジェクトを&lt;b&gt;保存&lt;/b&gt;し、3D ソフト用に&lt;b&gt;書き出し&lt;/b&gt;ます。</translation>
+        <source>&lt;b&gt;Watch it&lt;/b&gt; (Space plays and pauses; click the waveform or the time ruler to jump there), lock the bars you like, search the others again, Generate again. Everything can be undone. &lt;b&gt;Save&lt;/b&gt; the project, and &lt;b&gt;export&lt;/b&gt; the dance with File ▸ Export… for the program it is for: VMD for MikuMikuDance, VRMA for VRM avatars, GLB for Blender or Unity, or BVH.</source>
+        <translation>&lt;b&gt;見る&lt;/b&gt;（Space で再生 / 一時停止、波形か時間の目盛りをクリックでその位置へ）。気に入った小節をロックし、ほかを検索し直して、もう一度生成します。どの操作も元に戻せます。プロジェクトを&lt;b&gt;保存&lt;/b&gt;し、ファイル ▸ 書き出し… で使うソフトに合わせてダンスを&lt;b&gt;書き出し&lt;/b&gt;ます: MikuMikuDance には VMD、VRM アバターには VRMA、Blender や Unity には GLB、または BVH。</translation>
     </message>
     <message>
         <source>Select the previous / next bar</source>
