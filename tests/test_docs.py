@@ -363,3 +363,9 @@ def test_the_architecture_states_the_project_schema_the_code_writes():
     stated = [int(n) for n in re.findall(r"`SCHEMA_VERSION = (\d+)`|`schema_version` \((\d+) today\)", text)
               for n in n if n]
     assert stated and set(stated) == {code}, f"ARCHITECTURE.md says project schema {stated}, the code {code}"
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_document_names_what_only_one_machine_has(doc):
+    found = [m.group(0) for m in _MACHINE.finditer(doc.read_text(encoding="utf-8"))]
+    assert not found, f"{doc.relative_to(ROOT)} names temporary paths, commits or load averages: {found}"
