@@ -43,10 +43,10 @@ from .commands import (
     fix_tempo_command,
     mark_good_command,
 )
-from .models import project as project_model
+from .models import engine_jobs
 from .models.project import ProjectModel
 from .recovery import RecoveryStore
-from .wording import generated_message
+from .wording import generated_message, move_label
 from .workers import JobManager
 from . import i18n
 
@@ -282,7 +282,7 @@ class DocumentController(QObject):
             return
         try:
             before, job = m.search_job(bar, more_like=more_like)
-            owner, fit = m.fit_page_job(bar)
+            owner, fit = m.previews.fit_page_job(bar)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(err)
             return
@@ -293,7 +293,7 @@ class DocumentController(QObject):
 
         def done(got):
             after, fitted = got
-            m.put_fitted(owner, fitted)
+            m.previews.put_fitted(owner, fitted)
             if not after["page"]:
                 self.prompter.info(i18n.tr("Every candidate of this bar has been shown."))
             self.push(SearchCommand(m, bar, before, after, more_like=more_like))
@@ -380,7 +380,7 @@ class DocumentController(QObject):
         if not m.ready or bar in self._pages_pending:
             return
         key, job = m.first_entry_job(bar)
-        owner, fit = m.fit_page_job(bar)
+        owner, fit = m.previews.fit_page_job(bar)
         self._pages_pending.add(bar)
 
         def page_and_previews(progress=None):
@@ -391,7 +391,7 @@ class DocumentController(QObject):
         def done(got):
             entry, fitted = got
             self._pages_pending.discard(bar)
-            m.put_fitted(owner, fitted)
+            m.previews.put_fitted(owner, fitted)
             m.put_first_entry(bar, key, entry)
 
         def failed(message):
@@ -423,7 +423,7 @@ class DocumentController(QObject):
         bars = m.selected_bars()
         if seg is None or not bars:
             return
-        label = m.describe_segment(seg)
+        label = move_label(m.library, seg)
         if len(bars) == 1:
             self.push(SetSegmentCommand(m, bars[0], seg, label))
             return
@@ -482,7 +482,7 @@ class DocumentController(QObject):
         if not m.ready:
             self.prompter.show_error(i18n.tr("Open a song and a library with moves before generating."))
             return
-        _, job = project_model.generate_job(m)
+        _, job = engine_jobs.generate_job(m)
 
         def done(dance):
             self.push(GenerateCommand(m, dance))
@@ -533,7 +533,7 @@ class DocumentController(QObject):
             self.prompter.info(i18n.tr("{song}: %n bars at {bpm} BPM", None, self.model.n_bars, song=Path(path).name, bpm=f"{song.tempo:.1f}"))
 
         self.jobs.start(i18n.tr("Analysing {name}", name=Path(path).name),
-                        project_model.song_job(path, app_settings.cache_dir()), done)
+                        engine_jobs.song_job(path, app_settings.cache_dir()), done)
 
     def _open_default_library(self, then=None) -> None:
         """Open the user's own library (where BVH imports go) and install it; then
@@ -576,7 +576,7 @@ class DocumentController(QObject):
             self.model.set_library(lib, lib.path)
             self.imported.emit(report, paths)
 
-        self.jobs.start(i18n.tr("Importing motions"), project_model.import_job(lib, paths), done)
+        self.jobs.start(i18n.tr("Importing motions"), engine_jobs.import_job(lib, paths), done)
 
     def on_demo_library(self) -> bool:
         lp = self.model.library_path
@@ -591,7 +591,7 @@ class DocumentController(QObject):
         from .models import demo_early
 
         data_dir, cache_dir = app_settings.data_dir(), app_settings.cache_dir()
-        job = demo_early.take(data_dir, cache_dir) or project_model.demo_job(data_dir, cache_dir)
+        job = demo_early.take(data_dir, cache_dir) or engine_jobs.demo_job(data_dir, cache_dir)
         preparing = i18n.tr("Preparing the demo…")
         self.preparing.emit(preparing)
 
@@ -706,7 +706,7 @@ class DocumentController(QObject):
             self.prompter.show_error(message)
 
         if song_path:
-            job = project_model.project_song_job(song_path, app_settings.cache_dir(), d["grid"])
+            job = engine_jobs.project_song_job(song_path, app_settings.cache_dir(), d["grid"])
             self.jobs.start(i18n.tr("Opening {name}", name=Path(project_path or song_path).name), job, done,
                             on_error=failed, on_cancel=lambda: self._close_unused(library))
         else:
@@ -747,7 +747,7 @@ class DocumentController(QObject):
         program holds it) or cancel. Cancel, or any other failure, leaves
         everything as it was and does not call ``then``."""
         try:
-            library = project_model.open_library(path)
+            library = engine_jobs.open_library(path)
         except LibraryUnusable as err:
             self._library_unusable(err, path, then)
             return
@@ -790,7 +790,7 @@ class DocumentController(QObject):
             then(library)
 
         self.jobs.start(i18n.tr("Rebuilding {name}", name=Path(path).name),
-                        project_model.rebuild_library_job(path), done,
+                        engine_jobs.rebuild_library_job(path), done,
                         on_cancel=lambda: self.prompter.info(i18n.tr("Rebuild cancelled; the library was left as it was")))
 
     def _rebuild_dance(self, dance_doc: dict) -> None:
@@ -800,7 +800,7 @@ class DocumentController(QObject):
         if not assignments or not m.ready or len(assignments) != m.n_bars:
             return
         fixed = {i: int(s) for i, s in enumerate(assignments)}
-        _, job = project_model.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
+        _, job = engine_jobs.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
         self.jobs.start(i18n.tr("Rebuilding the dance"), job, m.set_dance,
                         valid_while=lambda: m.revision("song", "library"))
 

@@ -1,6 +1,8 @@
 """What the editor says about its results, in a creator's words instead of the engine's numbers."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from . import i18n
@@ -27,3 +29,14 @@ def generated_message(dance) -> str:
     """"Generated 34 bars (joins: smooth)"."""
     return i18n.tr("Generated %n bars (joins: {joins})", None, len(dance.assignments),
                    joins=joins_word(getattr(dance, "join_costs", ())))
+
+
+def move_label(library, seg_id: int) -> str:
+    """A move as the editor names it: its take's file name and its index in the take
+    ("salsa #3", "salsa #3 mirrored"); the bare id when the library lacks it."""
+    try:
+        s = library.segment(int(seg_id))
+    except Exception:
+        return str(seg_id)
+    label = f"{Path(str(s.source_path)).stem} #{s.index}"
+    return i18n.tr("{move} mirrored", move=label) if s.mirrored else label

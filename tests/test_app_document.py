@@ -124,7 +124,7 @@ def test_a_failed_song_leaves_no_job_progress_behind_its_error(win, qtbot, monke
 
     from PySide6.QtWidgets import QMessageBox
 
-    from app.models import project as project_model
+    from app.models import engine_jobs
     from engine.errors import InputError
 
     release = threading.Event()
@@ -140,7 +140,7 @@ def test_a_failed_song_leaves_no_job_progress_behind_its_error(win, qtbot, monke
     def warning(parent, title, text):  # what is on screen while the error is read
         seen.append((text, win.job_progress.isVisible(), win.job_cancel.isVisible(), win.jobs.busy))
 
-    monkeypatch.setattr(project_model, "song_job", song_job)
+    monkeypatch.setattr(engine_jobs, "song_job", song_job)
     monkeypatch.setattr(QMessageBox, "warning", staticmethod(warning))
     win.prompter.interactive = True
     win.document.open_song("/x/broken.wav")

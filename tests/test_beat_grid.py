@@ -53,6 +53,19 @@ def test_tempo_section_from_bar_n_and_halve_double():
     np.testing.assert_allclose(back, BEATS[:-1])  # double after halve: the beats again
 
 
+def test_grid_key_names_what_the_grid_changes():
+    """Equal keys for grids that give the same song (an edit's fields in any order, no
+    edits and empty edits), different keys as soon as an override or an edit differs."""
+    move = {"op": "move", "beat": 5, "time": 3.6}
+    g = {"bpm": 120.0, "first_downbeat": 1.0, "edits": [move]}
+    assert bg.grid_key(g) == bg.grid_key({"edits": [dict(reversed(move.items()))], "first_downbeat": 1.0, "bpm": 120.0})
+    assert bg.grid_key({}) == bg.grid_key({"bpm": None, "edits": []}) == (None, None, None)
+    assert bg.grid_key(g) != bg.grid_key(dict(g, bpm=121.0))
+    assert bg.grid_key(g) != bg.grid_key(dict(g, edits=[dict(move, time=3.7)]))
+    assert bg.grid_key(g) != bg.grid_key(dict(g, edits=[move, move]))
+    hash(bg.grid_key(g))  # a cache key
+
+
 def test_tap_tempo_on_a_click_track(tmp_path):
     """8 taps, a human's timing (±15 ms), on a 123 BPM click track whose grid was given wrong."""
     clicks = beat_times(123, 123, 24.0, 0.8)

@@ -18,6 +18,7 @@ from test_app_support import close_window, demo_paths, make_home  # noqa: F401  
 from PySide6.QtGui import QFont, QFontDatabase, QTextLayout  # noqa: E402
 
 from app.views.main_window import MainWindow  # noqa: E402
+from app.wording import move_label  # noqa: E402
 
 ROOT_NAME = "日本語のフォルダー"
 SONG_NAME = "夜明けのうた（テスト）.wav"
@@ -80,7 +81,7 @@ def test_japanese_song_bvh_folder_library_project_and_export(qtbot, japanese_hom
         # the candidates are named after their takes, in Japanese
         m.set_selection(0)
         assert win.wait_idle(120)
-        names = [m.describe_segment(i) for i in m.page(0)]
+        names = [move_label(m.library, i) for i in m.page(0)]
         assert names and all(n.startswith("踊り") for n in names), names
         label = win.panel.cells[0].label
         tip = label.toolTip()

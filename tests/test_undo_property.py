@@ -52,7 +52,8 @@ from app.commands import (  # noqa: E402
     mark_good_command,
     search_command,
 )
-from app.models.project import ProjectModel, generate_job  # noqa: E402
+from app.models.engine_jobs import generate_job  # noqa: E402
+from app.models.project import ProjectModel  # noqa: E402
 from engine.errors import FuritsukeError  # noqa: E402
 from engine.progress import Progress  # noqa: E402
 

@@ -1,7 +1,7 @@
 """The demo, started before the window exists.
 
 On a start that will open the built-in demo, ``start(data_dir, cache_dir)``
-runs the demo job (:func:`app.models.project.demo_job`: made on first use, opened,
+runs the demo job (:func:`app.models.engine_jobs.demo_job`: made on first use, opened,
 its dance generated) on a plain thread at once, while Qt imports and builds
 the window. The document's Load Demo then calls ``take(data_dir, cache_dir)``
 and gets a job that waits for that run (forwarding its progress, and
@@ -53,7 +53,7 @@ def _key(data_dir, cache_dir) -> tuple[str, str]:
 
 
 def start(data_dir, cache_dir) -> None:
-    from .project import demo_job
+    from .engine_jobs import demo_job
 
     key = _key(data_dir, cache_dir)
     if key not in _early:

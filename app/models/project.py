@@ -13,7 +13,11 @@ bar changes nothing. The first edit of the bar's search (a mark or a Search)
 stores the entry, through an undoable command.
 
 Views read this model and push commands (``app/commands``); commands call the
-setters below. Engine calls happen here, never in views.
+setters below. Engine calls happen here, never in views. Beside the model, not
+in it: the candidates' previews (``app.models.previews.Previews``, kept in
+``model.previews``), the engine jobs the document starts
+(``app.models.engine_jobs``) and the words a move is named by
+(``app.wording.move_label``).
 """
 from __future__ import annotations
 
@@ -27,11 +31,11 @@ from typing import Optional
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from engine.music.beat_grid import apply_grid
+from engine.music.beat_grid import apply_grid, grid_key
 from engine.hashing import array_digest
 
 from .. import project_io
-from .. import i18n
+from .previews import Previews
 
 # "similarity" and "focus": what new searches use (engine.search.similarity.MEASURES,
 # engine.search.session.FOCUSES); a bar's session keeps those it was started with.
@@ -60,50 +64,6 @@ class BarState:
 
 
 EMPTY = BarState()
-
-
-def _grid_key(grid: dict) -> tuple:
-    edits = grid.get("edits") or []
-    return (grid.get("bpm"), grid.get("first_downbeat"), json.dumps(edits, sort_keys=True) if edits else None)
-
-
-def _fit(library, seg_id: int, bar_beats: np.ndarray, fps: float):
-    """A segment's canonical motion fitted onto a bar's beats ``(B,)`` seconds; time 0
-    is the bar's downbeat (worker or GUI thread)."""
-    from engine.dance.compose import fit_segment
-
-    motion, beat_times = library.segment_motion(int(seg_id))
-    return fit_segment(motion, beat_times, bar_beats - bar_beats[0], fps)
-
-
-def _world(motion):
-    """Forward kinematics of a motion: ``(positions, rotations)``, as a preview needs them."""
-    from engine.motion.skeleton import forward_kinematics
-
-    return forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
-
-
-def _worlds(motions: list) -> list:
-    """``_world`` of each motion, those on one skeleton (a page's six, all canonical)
-    in one call over their frames laid end to end: FK is a loop over joints of
-    per-frame products, so one call for six motions of ~60 frames costs about
-    what one costs. Frames are independent: the numbers are the same."""
-    out: list = [None] * len(motions)
-    groups: dict = {}
-    for i, m in enumerate(motions):
-        groups.setdefault(id(m.skeleton), []).append(i)
-    for idx in groups.values():
-        if len(idx) == 1:
-            out[idx[0]] = _world(motions[idx[0]])
-            continue
-        ms = [motions[i] for i in idx]
-        joined = type(ms[0])(ms[0].skeleton, np.concatenate([m.root_pos for m in ms]),
-                             np.concatenate([m.local_rot for m in ms]), ms[0].fps)
-        pos, rot = _world(joined)
-        ends = np.cumsum([m.n_frames for m in ms])[:-1]
-        for i, p, r in zip(idx, np.split(pos, ends), np.split(rot, ends)):
-            out[i] = (p, r)
-    return out
 
 
 def dance_digest(dance) -> Optional[str]:
@@ -149,7 +109,7 @@ class ProjectModel(QObject):
         self.selected_candidate: Optional[int] = None
         self._first_entries: dict[int, dict] = {}  # derived first pages (not state)
         self._reason_cache: dict = {}  # derived: the reasons of the last page asked for
-        self._fitted: dict = {}
+        self.previews = Previews(self, limit=64 + PAGE_SIZE)  # derived: the candidates' fitted motions
         self._is_demo = False
         self._revisions: dict[str, int] = {}  # see revision()
         self._batch_depth = 0
@@ -354,7 +314,7 @@ class ProjectModel(QObject):
         bars' first pages, the fitted candidate motions): one place, so a new
         kind of cache cannot be forgotten by one of the setters."""
         self._first_entries.clear()
-        self._fitted.clear()
+        self.previews.clear()
 
     def reject_grid(self, message: str) -> None:
         """A beat grid the song cannot take was asked for (nothing changed)."""
@@ -400,7 +360,7 @@ class ProjectModel(QObject):
         """The analysed song with the grid overrides applied (cached per grid)."""
         if self._base_song is None:
             return None
-        key = _grid_key(grid)
+        key = grid_key(grid)
         if key not in self._songs_by_grid:
             if key == (None, None, None):
                 self._songs_by_grid[key] = self._base_song
@@ -634,79 +594,6 @@ class ProjectModel(QObject):
 
         return key, job
 
-    # ------------------------------------------------------------------ candidates (engine)
-    def fitted_candidate(self, seg_id: int, bar: int):
-        """The candidate's canonical motion stretched onto the bar's beats; time 0
-        is the bar's downbeat."""
-        return self._fitted_entry(seg_id, bar)[0]
-
-    def fitted_world(self, seg_id: int, bar: int):
-        """``(positions (F, J, 3) metres, rotations (F, J, 4) xyzw)``: the forward
-        kinematics of ``fitted_candidate(seg_id, bar)``, what a preview draws."""
-        entry = self._fitted_entry(seg_id, bar)
-        if entry[1] is None:
-            entry[1] = _world(entry[0])
-        return entry[1]
-
-    def _fit_key(self, seg_id: int, bar: int) -> tuple:
-        return (int(seg_id), int(bar), _grid_key(self.grid), int(self.settings["fps"]))
-
-    def _fitted_entry(self, seg_id: int, bar: int) -> list:
-        key = self._fit_key(seg_id, bar)
-        e = self._fitted.get(key)
-        if e is None:
-            bb = np.asarray(self.song.bar_beats[bar], dtype=np.float64)
-            e = [_fit(self.library, int(seg_id), bb, float(self.settings["fps"])), None]
-            self._keep_fitted({key: e})
-        return e
-
-    def _keep_fitted(self, entries: dict) -> None:
-        if len(self._fitted) + len(entries) > 64 + PAGE_SIZE:
-            self._fitted.clear()
-        self._fitted.update(entries)
-
-    def fit_page_job(self, bar: int):
-        """``(owner, fit)``: ``fit(seg_ids)`` fits those candidates onto ``bar`` and
-        computes their forward kinematics from copies only, on a worker (the
-        library is thread-safe), so a new page's six previews need no engine
-        work on the GUI thread; hand its result to ``put_fitted(owner, result)``.
-        The same numbers ``fitted_candidate`` and ``fitted_world`` compute."""
-        library, song = self.library, self.song
-        bb = np.asarray(song.bar_beats[bar], dtype=np.float64).copy()
-        fps = float(self.settings["fps"])
-        owner = (library, song, _grid_key(self.grid), int(self.settings["fps"]))
-
-        def fit(seg_ids) -> dict:
-            fitted = {}
-            for sid in dict.fromkeys(int(s) for s in seg_ids):
-                try:
-                    fitted[sid] = _fit(library, sid, bb, fps)
-                except Exception:  # the page still comes; the panel fits this one and says why not
-                    continue
-            worlds = _worlds(list(fitted.values()))
-            return {(sid, int(bar), owner[2], owner[3]): [motion, world]
-                    for (sid, motion), world in zip(fitted.items(), worlds)}
-
-        return owner, fit
-
-    def put_fitted(self, owner, fitted: dict) -> None:
-        """Keep the candidates ``fit_page_job``'s job fitted, unless the library,
-        song, grid or frame rate changed since."""
-        library, song, grid_key, fps = owner
-        if (library is not self.library or song is not self.song or grid_key != _grid_key(self.grid)
-                or fps != int(self.settings["fps"])):
-            return
-        self._keep_fitted({k: v for k, v in fitted.items() if k not in self._fitted})
-
-    def describe_segment(self, seg_id: int) -> str:
-        try:
-            s = self.library.segment(int(seg_id))
-        except Exception:
-            return str(seg_id)
-        name = Path(str(s.source_path)).stem
-        label = f"{name} #{s.index}"
-        return i18n.tr("{move} mirrored", move=label) if s.mirrored else label
-
     # ------------------------------------------------------------------ project file
     def to_json(self, project_path=None) -> dict:
         """The whole project document (what the file and the recovery file hold),
@@ -775,103 +662,3 @@ class ProjectModel(QObject):
     def set_project_path(self, path) -> None:
         self.project_path = None if path is None else str(Path(path).resolve())
         self.projectPathChanged.emit()
-
-
-# ---------------------------------------------------------------------- engine jobs
-# Long engine work, packaged as ``job(progress) -> result`` callables for
-# app.workers (they read only what they were given, never the model, so they
-# can run on a worker thread). Views start them; the model applies results.
-def song_job(path, cache_dir):
-    """Analyse the song at ``path`` (cached by content in ``cache_dir``) -> Song."""
-    from engine.music.song import Song
-
-    def job(progress):
-        return Song.load(path, cache_dir=cache_dir, progress=progress)
-
-    return job
-
-
-def project_song_job(path, cache_dir, grid: dict):
-    """Analyse a project's song and check that its saved beat grid fits it
-    (``InputError`` if it does not) -> the analysed Song (the grid is applied
-    when the project is installed)."""
-    base = song_job(path, cache_dir)
-
-    def job(progress):
-        song = base(progress)
-        if grid.get("bpm") is not None or grid.get("first_downbeat") is not None:
-            song.with_grid(bpm=grid.get("bpm"), first_downbeat=grid.get("first_downbeat"))
-        return song
-
-    return job
-
-
-def open_library(path):
-    """Open (or create) the library at ``path`` (fast: features are cached in it)."""
-    from engine.library.store import Library
-
-    return Library.open(path)
-
-
-def rebuild_library_job(path, sources=None):
-    """Make the library at ``path`` again from its BVH files (``engine.library.rebuild.rebuild``;
-    the old file is moved aside, never deleted) -> (Library, ImportReport)."""
-    from engine.library.rebuild import rebuild
-
-    def job(progress):
-        return rebuild(path, sources, progress=progress)
-
-    return job
-
-
-def import_job(library, paths):
-    """Import BVH files/folders into ``library`` -> ImportReport."""
-
-    def job(progress):
-        return library.import_paths([str(p) for p in paths], progress=progress)
-
-    return job
-
-
-def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
-    """The built-in demo, made on first use -> (DemoPaths, Library, Song, Dance):
-    the dance it opens with is generated too (with ``settings``, default the defaults)."""
-    settings = dict(DEFAULT_SETTINGS, **(settings or {}))
-
-    def job(progress):
-        from engine.demo import bundle as demo
-        from engine.library.store import Library
-
-        from ..startup_marks import mark
-
-        mark("demo job")
-        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.75), song_cache_dir=cache_dir,
-                                 aside=True)  # built by another process: the window is built meanwhile
-        mark("demo made")
-        lib = Library.open(paths.library_path)
-        mark("library opened")
-        song = demo.load_song(paths, cache_dir=cache_dir, progress=progress.sub(0.75, 0.9))  # its known beats
-        mark("song loaded")
-        dance = demo.first_dance(lib, song, music_weight=float(settings["music_weight"]), fps=float(settings["fps"]),
-                                 progress=progress.sub(0.9, 1.0), cache_dir=cache_dir)
-        mark("dance generated")
-        return paths, lib, song, dance
-
-    return job
-
-
-def generate_job(model: ProjectModel, fixed: Optional[dict] = None, fps: Optional[int] = None):
-    """``(inputs, job)`` for Generate: ``inputs`` (library, song, locked bars) say
-    what the dance was made from, so the caller can check they still hold;
-    ``fixed`` (bar -> segment) replaces the locked bars (rebuilding a saved dance)."""
-    from engine.dance import compose
-
-    library, song = model.library, model.song
-    locked = dict(model.locked_assignments() if fixed is None else fixed)
-    mw = float(model.settings["music_weight"])
-    fps = int(model.settings["fps"] if fps is None else fps)
-
-    def job(progress):
-        return compose.generate(library, song, locked, music_weight=mw, fps=fps, progress=progress)
-
-    return (library, song, locked), job

@@ -28,6 +28,7 @@ from PySide6.QtWidgets import (
 from ..models.project import ProjectModel
 from .. import i18n
 from .. import engine_text
+from .. import wording
 
 ROWS, COLS = 2, 3
 PREVIEW_FPS = 30
@@ -457,7 +458,7 @@ class CandidatePanel(QWidget):
                 st = model.bar(bar)
                 if st.segment is not None:
                     how = i18n.tr("locked") if st.locked else (i18n.tr("generated") if st.origin == "generated" else i18n.tr("set"))
-                    text += "  ·  " + i18n.tr("now: {move} ({how})", move=model.describe_segment(st.segment), how=how)
+                    text += "  ·  " + i18n.tr("now: {move} ({how})", move=wording.move_label(model.library, st.segment), how=how)
                 if pending:
                     text = where + "  ·  " + i18n.tr("finding candidates…")
                 self.title.setText(text)
@@ -486,7 +487,7 @@ class CandidatePanel(QWidget):
                         try:
                             # fitted on a worker with the page (Document.derive_page, search):
                             # computed here only for a page that came otherwise (an undo)
-                            motion, world = model.fitted_candidate(seg, bar), model.fitted_world(seg, bar)
+                            motion, world = model.previews.fitted_candidate(seg, bar), model.previews.fitted_world(seg, bar)
                         except Exception as err:
                             self.errorOccurred.emit(engine_text.error_text(err))
                     if motion is not None:

@@ -94,7 +94,7 @@ class SkeletonView(QOpenGLWidget):
         """Show ``motion`` (canonical skeleton), or an empty floor for ``None``.
 
         ``world``: its forward kinematics ``(positions (F, J, 3), rotations (F, J, 4))``
-        when already computed (a worker's, see ``ProjectModel.fitted_world``)."""
+        when already computed (a worker's, see ``Previews.fitted_world``)."""
         self._motion = motion
         if motion is None or motion.n_frames == 0:
             self._motion = None

@@ -143,6 +143,13 @@ def apply_edits(beats, first: int, edits, duration: float) -> tuple[np.ndarray, 
     return b, first
 
 
+def grid_key(grid: dict) -> tuple:
+    """A hashable identity of a grid dict: its overrides and its edits (two grids
+    with the same key give the same song through :func:`apply_grid`)."""
+    edits = grid.get("edits") or []
+    return (grid.get("bpm"), grid.get("first_downbeat"), json.dumps(edits, sort_keys=True) if edits else None)
+
+
 def apply_grid(song, grid: dict | None):
     """``song`` with ``grid`` applied (its overrides, then its edits): a new ``Song``.
 

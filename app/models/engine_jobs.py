@@ -1,0 +1,109 @@
+"""The engine jobs the editor starts: each factory packages long engine work as a
+``job(progress) -> result`` callable for ``app.workers``.
+
+A job reads only what it was given, never the model, so it can run on a worker
+thread; the document controller starts it and applies its result on the GUI
+thread (``app.document``). Jobs that read the model's search or preview state are
+built beside that state (the model's search jobs, ``Previews.fit_page_job``).
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+from .project import DEFAULT_SETTINGS, ProjectModel
+
+
+def song_job(path, cache_dir):
+    """Analyse the song at ``path`` (cached by content in ``cache_dir``) -> Song."""
+    from engine.music.song import Song
+
+    def job(progress):
+        return Song.load(path, cache_dir=cache_dir, progress=progress)
+
+    return job
+
+
+def project_song_job(path, cache_dir, grid: dict):
+    """Analyse a project's song and check that its saved beat grid fits it
+    (``InputError`` if it does not) -> the analysed Song (the grid is applied
+    when the project is installed)."""
+    base = song_job(path, cache_dir)
+
+    def job(progress):
+        song = base(progress)
+        if grid.get("bpm") is not None or grid.get("first_downbeat") is not None:
+            song.with_grid(bpm=grid.get("bpm"), first_downbeat=grid.get("first_downbeat"))
+        return song
+
+    return job
+
+
+def open_library(path):
+    """Open (or create) the library at ``path`` (fast: features are cached in it)."""
+    from engine.library.store import Library
+
+    return Library.open(path)
+
+
+def rebuild_library_job(path, sources=None):
+    """Make the library at ``path`` again from its BVH files (``engine.library.rebuild.rebuild``;
+    the old file is moved aside, never deleted) -> (Library, ImportReport)."""
+    from engine.library.rebuild import rebuild
+
+    def job(progress):
+        return rebuild(path, sources, progress=progress)
+
+    return job
+
+
+def import_job(library, paths):
+    """Import BVH files/folders into ``library`` -> ImportReport."""
+
+    def job(progress):
+        return library.import_paths([str(p) for p in paths], progress=progress)
+
+    return job
+
+
+def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
+    """The built-in demo, made on first use -> (DemoPaths, Library, Song, Dance):
+    the dance it opens with is generated too (with ``settings``, default the defaults)."""
+    settings = dict(DEFAULT_SETTINGS, **(settings or {}))
+
+    def job(progress):
+        from engine.demo import bundle as demo
+        from engine.library.store import Library
+
+        from ..startup_marks import mark
+
+        mark("demo job")
+        paths = demo.ensure_demo(data_dir=data_dir, progress=progress.sub(0.0, 0.75), song_cache_dir=cache_dir,
+                                 aside=True)  # built by another process: the window is built meanwhile
+        mark("demo made")
+        lib = Library.open(paths.library_path)
+        mark("library opened")
+        song = demo.load_song(paths, cache_dir=cache_dir, progress=progress.sub(0.75, 0.9))  # its known beats
+        mark("song loaded")
+        dance = demo.first_dance(lib, song, music_weight=float(settings["music_weight"]), fps=float(settings["fps"]),
+                                 progress=progress.sub(0.9, 1.0), cache_dir=cache_dir)
+        mark("dance generated")
+        return paths, lib, song, dance
+
+    return job
+
+
+def generate_job(model: ProjectModel, fixed: Optional[dict] = None, fps: Optional[int] = None):
+    """``(inputs, job)`` for Generate: ``inputs`` (library, song, locked bars) say
+    what the dance was made from, so the caller can check they still hold;
+    ``fixed`` (bar -> segment) replaces the locked bars (rebuilding a saved dance)."""
+    from engine.dance import compose
+
+    library, song = model.library, model.song
+    locked = dict(model.locked_assignments() if fixed is None else fixed)
+    mw = float(model.settings["music_weight"])
+    fps = int(model.settings["fps"] if fps is None else fps)
+
+    def job(progress):
+        return compose.generate(library, song, locked, music_weight=mw, fps=fps, progress=progress)
+
+    return (library, song, locked), job
