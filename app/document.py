@@ -7,11 +7,12 @@ the model; they never replace the document themselves.
 
 **Every way a document arrives** (new, open project, open song, import BVH
 away from the demo, the demo, restore after a crash) goes through
-``_arrive``, which in one order: tells the views (``arriving``: stop playback),
+``arrive``, which in one order: tells the views (``arriving``: stop playback),
 installs the new state in the model, sets the demo flag, empties the undo
 stack, sets the modified mark (``dirty``: changes the file does not have, as
 a restored document or a song found in a new place), writes or removes the
-recovery file to match, and emits ``projectLoaded`` once.
+recovery file to match, and emits ``projectLoaded`` once. The steps before it,
+for a library and a project, are ``app.arrivals``.
 
 **Questions to the user** go through the injected ``Prompter``: the window
 gives one that shows dialogs, tests answer through ``answer_hook`` and
@@ -29,9 +30,10 @@ from typing import Callable, Optional
 from PySide6.QtCore import QEventLoop, QObject, QTimer, Signal
 from PySide6.QtGui import QUndoStack
 
-from engine.errors import FuritsukeError, LibraryUnusable
+from engine.errors import FuritsukeError
 
 from . import crash, engine_text, i18n, project_io, settings as app_settings
+from .arrivals import LibraryArrival, ProjectArrival
 from .commands import (
     BeatGridCommand,
     ClearBarCommand,
@@ -185,6 +187,8 @@ class DocumentController(QObject):
         self._edit_failed = False  # an edit raised half-way (see save_after_crash)
         self._closed = False
         self._pages_pending: set[int] = set()
+        self.libraries = LibraryArrival(self)
+        self.projects = ProjectArrival(self)
         self.undo_stack.cleanChanged.connect(self._emit_modified)
         self.undo_stack.indexChanged.connect(self._autosave)
         self._connect_prepare()
@@ -203,7 +207,7 @@ class DocumentController(QObject):
         if not self._closed:
             self.modifiedChanged.emit(self.is_modified())
 
-    def _arrive(self, install: Callable[[], None], *, demo: bool, dirty: bool) -> None:
+    def arrive(self, install: Callable[[], None], *, demo: bool, dirty: bool) -> None:
         """The one transition every arriving document goes through (see the module doc)."""
         self.arriving.emit()
         with self.model.batch():
@@ -508,7 +512,7 @@ class DocumentController(QObject):
 
     def new_project(self) -> None:
         if self.confirm_discard():
-            self._arrive(self.model.reset, demo=False, dirty=False)
+            self.arrive(self.model.reset, demo=False, dirty=False)
 
     def open_path(self, path) -> None:
         """Open whatever ``path`` is: a project, a song, a BVH file or folder."""
@@ -525,65 +529,20 @@ class DocumentController(QObject):
     def open_song(self, path) -> None:
         """Analyse a song in the background; then the timeline starts over on it."""
         if self.model.library is None:
-            self._open_default_library()
+            self.libraries.open_default()
 
         def done(song):
             # a saved project now has a new timeline that is not on disk yet
-            self._arrive(lambda: self.model.set_song(song), demo=False, dirty=bool(self.model.project_path))
+            self.arrive(lambda: self.model.set_song(song), demo=False, dirty=bool(self.model.project_path))
             self.prompter.info(i18n.tr("{song}: %n bars at {bpm} BPM", None, self.model.n_bars, song=Path(path).name, bpm=f"{song.tempo:.1f}"))
 
         self.jobs.start(i18n.tr("Analysing {name}", name=Path(path).name),
                         engine_jobs.song_job(path, app_settings.cache_dir()), done)
 
-    def _open_default_library(self, then=None) -> None:
-        """Open the user's own library (where BVH imports go) and install it; then
-        ``then()`` (not called when it could not be opened)."""
-        path = app_settings.default_library_path()
-
-        def opened(library):
-            self.model.set_library(library, path)
-            if then is not None:
-                then()
-
-        self._open_library(path, opened)
-
     def import_bvh(self, paths) -> None:
-        """Import BVH files/folders into the project's library in the background."""
-        if self.model.library is None:
-            self._open_default_library(lambda: self._import_into(paths))
-        elif self.on_demo_library():
-            # The demo's library is rebuilt whenever the demo changes: a user's
-            # moves go into their own library, and the timeline starts over.
-            def switched():
-                m = self.model
-                if m.song is not None:
-                    self._arrive(lambda: m.set_song(m.analysed_song, m.grid), demo=False, dirty=bool(m.project_path))
-                else:
-                    m.set_demo(False)
-                self.prompter.info(i18n.tr("Your moves go into your own library: {path}", path=app_settings.default_library_path()))
-                self._import_into(paths)
-
-            self._open_default_library(switched)
-        else:
-            self._import_into(paths)
-
-    def _import_into(self, paths) -> None:
-        lib = self.model.library
-        if lib is None:
-            return
-
-        def done(report):
-            self.model.set_library(lib, lib.path)
-            self.imported.emit(report, paths)
-
-        self.jobs.start(i18n.tr("Importing motions"), engine_jobs.import_job(lib, paths), done)
-
-    def on_demo_library(self) -> bool:
-        lp = self.model.library_path
-        if not lp:
-            return False
-        demo_dir = (app_settings.data_dir() / "demo").resolve()
-        return Path(lp).resolve().parent == demo_dir
+        """Import BVH files/folders into the project's library in the background
+        (the user's own library, when the project is on the demo's)."""
+        self.libraries.import_paths(paths)
 
     def load_demo(self) -> None:
         """The built-in demo song and moves (made on first use), opened with its
@@ -606,7 +565,7 @@ class DocumentController(QObject):
                 GenerateCommand(self.model, dance).redo()  # the demo's starting state, not an edit to undo
                 self.model.set_selection(0)
 
-            self._arrive(install, demo=True, dirty=False)
+            self.arrive(install, demo=True, dirty=False)
 
         def failed(message):
             self.preparing.emit("")
@@ -618,191 +577,10 @@ class DocumentController(QObject):
         self.open_project(doc.get("project_path"), document=doc["project"], restored=True)
 
     def open_project(self, path, *, document: Optional[dict] = None, restored: bool = False) -> None:
-        """Open a project file (or a recovered document for it). The song is
-        analysed and the dance rebuilt in the background.
-
-        A damaged file is refused without being touched, and its last autosave,
-        if there is one, is offered instead. A song or library that moved is asked
-        for (``Prompter.locate_file``); the new place makes the project modified,
-        so that saving records it. Until everything is found and checked the
-        document stays as it was."""
-        try:
-            d = project_io.parse_document(document, path) if document is not None else project_io.read_project(path)
-        except FuritsukeError as err:
-            self._refuse_project(err, path, offer_autosave=document is None)
-            return
-        project_path = None if path is None else str(Path(path).resolve())
-        song_d, lib_d = d["song"] or {}, d["library"] or {}
-        song_path = project_io.resolve_from_project(song_d.get("path"), project_path, song_d.get("abs_path"))
-        lib_path = project_io.resolve_from_project(lib_d.get("path"), project_path, lib_d.get("abs_path"))
-        try:
-            # a missing library: opening would create an empty one and orphan every assignment
-            lib_path, lib_moved = self._locate("library", lib_path, lambda p: i18n.tr(
-                "{path}: the project's motion library was not found", path=p))
-            song_path, song_moved = self._locate("song", song_path, lambda p: i18n.tr(
-                "{path}: the project's song was not found", path=p))
-        except LookupError:
-            return
-        relocated = lib_moved or song_moved
-
-        def with_library(library):
-            self._open_project_with(d, path, project_path, song_path, song_d, library, lib_path,
-                                    restored=restored, relocated=relocated, from_file=document is None)
-
-        if lib_path:
-            self._open_library(lib_path, with_library)
-        else:
-            with_library(None)
-
-    def _locate(self, kind: str, path: Optional[str], missing) -> tuple[Optional[str], bool]:
-        """``(path, relocated)``: the project's song or library (``kind``) where it
-        is, else where the user finds it now; ``LookupError`` when they do not
-        (told ``missing(path)``)."""
-        if not path or os.path.isfile(path):
-            return path, False
-        start_dir = str(Path(self.model.project_path).parent) if self.model.project_path else ""
-        found = self.prompter.locate_file(kind, path, start_dir)
-        if found is None:
-            self.prompter.show_error(missing(path))
-            raise LookupError(path)
-        return found, True
-
-    def _open_project_with(self, d, path, project_path, song_path, song_d, library, lib_path, *,
-                           restored, relocated, from_file) -> None:
-        """The rest of open_project, once the library is open."""
-        emptied = False
-        if library is not None:
-            try:
-                project_io.check_segment_ids(d, library.ids, project_path or path, lib_path)
-            except FuritsukeError as err:
-                # Moves gone from the library (a take cut again by Fix tempo…, a
-                # rebuilt library): the creator may open the project with the bars
-                # that used them emptied, rather than not at all.
-                kept, n = project_io.without_unknown_moves(d, library.ids)
-                answer = self.prompter.ask(
-                    "unknown_moves", i18n.tr("Moves missing from the library"),
-                    i18n.tr("{problem}\n\nOpen the project anyway? The bars on missing moves ({count}) are emptied and a dance using them is dropped; the file is left as it is until you save.", problem=err, count=n),
-                    [("open", i18n.tr("Open, Emptying Those Bars")), ("cancel", i18n.tr("Cancel"))], "cancel")
-                if answer != "open":
-                    self._close_unused(library)
-                    self._refuse_project(err, path, offer_autosave=from_file)
-                    return
-                d, emptied = kept, True
-
-        def done(song):
-            # a song or library found in a new place is a change the file does not have yet
-            self._arrive(lambda: self.model.apply_loaded(d, project_path, song, library, lib_path),
-                         demo=bool(d.get("demo", False)), dirty=restored or relocated or emptied)
-            if song is not None and song_d.get("sha256") and song.sha256 != song_d.get("sha256"):
-                self.prompter.show_error(i18n.tr("The song file {name} has changed since the project was saved; bars may not match the music any more.", name=song_path))
-            if project_path and not restored:
-                app_settings.add_recent_project(project_path)
-            if relocated:
-                self.prompter.info(i18n.tr("Found the moved files; save the project to remember where they are."))
-            self._rebuild_dance(d.get("dance") or {})
-
-        def failed(message):
-            self._close_unused(library)
-            self.prompter.show_error(message)
-
-        if song_path:
-            job = engine_jobs.project_song_job(song_path, app_settings.cache_dir(), d["grid"])
-            self.jobs.start(i18n.tr("Opening {name}", name=Path(project_path or song_path).name), job, done,
-                            on_error=failed, on_cancel=lambda: self._close_unused(library))
-        else:
-            done(None)
-
-    def _close_unused(self, library) -> None:
-        if library is not None and library is not self.model.library:
-            try:
-                library.close()
-            except Exception:
-                pass
-
-    def _refuse_project(self, err, path, *, offer_autosave: bool) -> None:
-        """Say why a project cannot be opened; offer its last autosave if there is
-        one (in the same question, so the user reads one dialog, not two)."""
-        doc = self.recovery.autosave_for(path) if offer_autosave and path is not None else None
-        self.prompter.show_error(err, dialog=doc is None)
-        if doc is None:
-            return
-        try:
-            t = doc.get("time")
-            if isinstance(t, bool) or not isinstance(t, (int, float)):
-                raise TypeError(t)
-            when = time.strftime("%Y-%m-%d %H:%M", time.localtime(t))
-        except (TypeError, ValueError, OverflowError, OSError):  # the file's own word; only shown
-            when = "?"
-        answer = self.prompter.ask("autosave", i18n.tr("Open the last autosave?"),
-                                   i18n.tr("{problem}. Open the project's last autosave ({when}) instead? The damaged file is left as it is.", problem=err, when=when),
-                                   [("yes", i18n.tr("Open the Autosave")), ("no", i18n.tr("Cancel"))], "no")
-        if answer == "yes":
-            self.restore_recovery(doc)
-
-    def _open_library(self, path, then) -> None:
-        """Open the library at ``path`` and call ``then(library)``. A library that
-        cannot be used as it is (damaged, held by another program, from a newer
-        Furitsuke) is explained with an offer: rebuild it from its source files
-        (a background job; opening goes on when it is done), retry (when another
-        program holds it) or cancel. Cancel, or any other failure, leaves
-        everything as it was and does not call ``then``."""
-        try:
-            library = engine_jobs.open_library(path)
-        except LibraryUnusable as err:
-            self._library_unusable(err, path, then)
-            return
-        except FuritsukeError as err:
-            self.prompter.show_error(err)
-            return
-        then(library)
-
-    def _library_unusable(self, err: LibraryUnusable, path, then) -> None:
-        n = len(err.sources)
-        choices = []
-        if err.reason != "locked" and n and not getattr(err, "foreign", False):
-            choices.append(("rebuild", i18n.tr("Rebuild from %n source files", None, n)))
-        if err.reason == "locked":
-            choices.append(("retry", i18n.tr("Retry")))
-        choices.append(("cancel", i18n.tr("Cancel")))
-        text = engine_text.error_text(err).rstrip()
-        if text and text[-1] not in ".!?":
-            text += "."
-        if choices[0][0] == "rebuild":
-            text += " " + i18n.tr("Rebuilding imports its %n BVH files again into a new library; the old file is kept beside it.", None, n)
-        answer = self.prompter.ask("library", i18n.tr("Motion library cannot be opened"), text, choices, "cancel")
-        if answer == "retry":
-            self._open_library(path, then)
-        elif answer == "rebuild":
-            self._rebuild_library(path, then)
-        else:
-            self.prompter.show_error(err, dialog=False)  # already read in the question; kept for the record
-
-    def _rebuild_library(self, path, then) -> None:
-        def done(result):
-            library, report = result
-            msg = i18n.tr("Rebuilt the library {name} from %n files", None, len(report.imported) + len(report.unchanged), name=Path(path).name)
-            if report.moved_aside:
-                msg += i18n.tr("; the old file is kept as {name}", name=Path(report.moved_aside).name)
-            self.prompter.info(msg)
-            if report.refused:
-                first = report.refused[0]
-                self.prompter.show_error(i18n.tr("The rebuilt library lacks %n files, e.g. {example}", None, len(report.refused), example=f"{first[0]}: {engine_text.text(first[1])}"))
-            then(library)
-
-        self.jobs.start(i18n.tr("Rebuilding {name}", name=Path(path).name),
-                        engine_jobs.rebuild_library_job(path), done,
-                        on_cancel=lambda: self.prompter.info(i18n.tr("Rebuild cancelled; the library was left as it was")))
-
-    def _rebuild_dance(self, dance_doc: dict) -> None:
-        """The dance is derived data: rebuild it from the assignments it was made of."""
-        m = self.model
-        assignments = dance_doc.get("assignments") if dance_doc.get("generated") else None
-        if not assignments or not m.ready or len(assignments) != m.n_bars:
-            return
-        fixed = {i: int(s) for i, s in enumerate(assignments)}
-        _, job = engine_jobs.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
-        self.jobs.start(i18n.tr("Rebuilding the dance"), job, m.set_dance,
-                        valid_while=lambda: m.revision("song", "library"))
+        """Open a project file (or a recovered document for it); the song is
+        analysed and the dance rebuilt in the background (``ProjectArrival.open``).
+        Until everything is found and checked the document stays as it was."""
+        self.projects.open(path, document=document, restored=restored)
 
     # ================================================================== saving
     def save(self) -> bool:

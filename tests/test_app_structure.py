@@ -1,6 +1,6 @@
 """The editor's structure, kept by tests rather than by review (STYLE.md):
 
-- **Import layers.** ``app.main → app.views → app.document → app.commands →
+- **Import layers.** ``app.main → app.views → app.document (and app.arrivals) → app.commands →
   app.models → (app's services) → engine``: a module imports only its own
   layer or lower ones, following every import in the file (those inside
   functions too) transitively, and no two editor modules import each other
@@ -23,7 +23,7 @@ APP = ROOT / "app"
 LAYERS = [
     ("entry", ["app.main", "app.launcher", "app.__main__"]),
     ("views", ["app.views"]),
-    ("document", ["app.document"]),
+    ("document", ["app.document", "app.arrivals"]),
     ("commands", ["app.commands"]),
     ("models", ["app.models"]),
     ("services", ["app.workers", "app.playback", "app.recovery", "app.crash", "app.project_io", "app.settings",
