@@ -25,9 +25,6 @@ PENDING = {
     "engine/project.py",
     "engine/formats/table.py",
     "engine/search/pages.py",
-    "app/arrivals.py",
-    "app/models/engine_jobs.py",
-    "app/models/previews.py",
 }
 
 _TOP = r"(?:engine|app|tests|bench|packaging|docs|tools)"
