@@ -29,9 +29,10 @@ from typing import Callable, Optional
 from PySide6.QtCore import QEventLoop, QObject, QTimer, Signal
 from PySide6.QtGui import QUndoStack
 
+from engine import project as project_file
 from engine.errors import FuritsukeError, LibraryUnusable
 
-from . import crash, engine_text, i18n, project_io, settings as app_settings
+from . import crash, engine_text, i18n, settings as app_settings
 from .commands import (
     BeatGridCommand,
     ClearBarCommand,
@@ -53,7 +54,7 @@ from . import i18n
 log = logging.getLogger("furitsuke.app")
 
 AUDIO_SUFFIXES = {".wav", ".flac", ".ogg", ".mp3", ".oga", ".aiff", ".aif", ".m4a"}
-PROJECT_SUFFIXES = {project_io.SUFFIX, ".json"}
+PROJECT_SUFFIXES = {project_file.SUFFIX, ".json"}
 WARM_AFTER_MS = 1000  # a large library left alone this long: its search kernel is warmed (see _connect_prepare)
 
 
@@ -627,14 +628,13 @@ class DocumentController(QObject):
         so that saving records it. Until everything is found and checked the
         document stays as it was."""
         try:
-            d = project_io.parse_document(document, path) if document is not None else project_io.read_project(path)
+            d = project_file.parse_document(document, path) if document is not None else project_file.read_project(path)
         except FuritsukeError as err:
             self._refuse_project(err, path, offer_autosave=document is None)
             return
         project_path = None if path is None else str(Path(path).resolve())
-        song_d, lib_d = d["song"] or {}, d["library"] or {}
-        song_path = project_io.resolve_from_project(song_d.get("path"), project_path, song_d.get("abs_path"))
-        lib_path = project_io.resolve_from_project(lib_d.get("path"), project_path, lib_d.get("abs_path"))
+        song_d = d["song"] or {}
+        song_path, lib_path = project_file.project_files(d, project_path)
         try:
             # a missing library: opening would create an empty one and orphan every assignment
             lib_path, lib_moved = self._locate("library", lib_path, lambda p: i18n.tr(
@@ -673,12 +673,12 @@ class DocumentController(QObject):
         emptied = False
         if library is not None:
             try:
-                project_io.check_segment_ids(d, library.ids, project_path or path, lib_path)
+                project_file.check_segment_ids(d, library.ids, project_path or path, lib_path)
             except FuritsukeError as err:
                 # Moves gone from the library (a take cut again by Fix tempo…, a
                 # rebuilt library): the creator may open the project with the bars
                 # that used them emptied, rather than not at all.
-                kept, n = project_io.without_unknown_moves(d, library.ids)
+                kept, n = project_file.without_unknown_moves(d, library.ids)
                 answer = self.prompter.ask(
                     "unknown_moves", i18n.tr("Moves missing from the library"),
                     i18n.tr("{problem}\n\nOpen the project anyway? The bars on missing moves ({count}) are emptied and a dance using them is dropped; the file is left as it is until you save.", problem=err, count=n),
@@ -699,14 +699,14 @@ class DocumentController(QObject):
                 app_settings.add_recent_project(project_path)
             if relocated:
                 self.prompter.info(i18n.tr("Found the moved files; save the project to remember where they are."))
-            self._rebuild_dance(d.get("dance") or {})
+            self._rebuild_dance(d)
 
         def failed(message):
             self._close_unused(library)
             self.prompter.show_error(message)
 
         if song_path:
-            job = project_model.project_song_job(song_path, app_settings.cache_dir(), d["grid"])
+            job = project_model.project_song_job(song_path, app_settings.cache_dir(), d)
             self.jobs.start(i18n.tr("Opening {name}", name=Path(project_path or song_path).name), job, done,
                             on_error=failed, on_cancel=lambda: self._close_unused(library))
         else:
@@ -793,14 +793,18 @@ class DocumentController(QObject):
                         project_model.rebuild_library_job(path), done,
                         on_cancel=lambda: self.prompter.info(i18n.tr("Rebuild cancelled; the library was left as it was")))
 
-    def _rebuild_dance(self, dance_doc: dict) -> None:
-        """The dance is derived data: rebuild it from the assignments it was made of."""
+    def _rebuild_dance(self, d: dict) -> None:
+        """The dance is derived data: rebuilt from the assignments it was made of, as every
+        command that takes a project rebuilds it (``engine.project.dance_from_project``)."""
         m = self.model
-        assignments = dance_doc.get("assignments") if dance_doc.get("generated") else None
+        assignments = project_file.saved_assignments(d)
         if not assignments or not m.ready or len(assignments) != m.n_bars:
             return
-        fixed = {i: int(s) for i, s in enumerate(assignments)}
-        _, job = project_model.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
+        library, song = m.library, m.song
+
+        def job(progress):
+            return project_file.dance_from_project(d, library, song, progress=progress)
+
         self.jobs.start(i18n.tr("Rebuilding the dance"), job, m.set_dance,
                         valid_while=lambda: m.revision("song", "library"))
 
@@ -811,11 +815,11 @@ class DocumentController(QObject):
         return self.save_project(self.model.project_path)
 
     def save_as(self) -> bool:
-        path = self.prompter.save_path("dance" + project_io.SUFFIX)
+        path = self.prompter.save_path("dance" + project_file.SUFFIX)
         if not path:
             return False
         if not Path(path).suffix:
-            path += project_io.SUFFIX
+            path += project_file.SUFFIX
         return self.save_project(path)
 
     def save_project(self, path) -> bool:
@@ -825,7 +829,7 @@ class DocumentController(QObject):
         m.set_demo(False)  # saved, it is the user's project
         try:
             doc = m.to_json(path)
-            project_io.write_json_atomic(path, doc)
+            project_file.write_json_atomic(path, doc)
         except (FuritsukeError, OSError) as err:
             m.set_demo(was_demo)
             self.prompter.show_error(err)

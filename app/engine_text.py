@@ -7,7 +7,7 @@ sentence for the same code in the current language (``app.i18n``), filled with
 the same params (a param that is itself a Message is translated too). English
 is the engine's own template, so only the other languages are written here.
 
-A test checks that every code the engine and ``app/project_io.py`` use has a
+A test checks that every code the engine uses (project files included) has a
 Japanese sentence here, using only the placeholders its English template has.
 """
 from __future__ import annotations
@@ -208,7 +208,7 @@ JA: dict[str, str] = {
     "session.missing": "検索セッション: 項目 {entry} がないか不明です",
     "session.bad": "検索セッション: {reason}",
     "session.inconsistent": "検索セッション: shown/good/pages が履歴と一致しません",
-    # project files (app/project_io.py)
+    # project files (engine/project.py)
     "project.not_project": "Furitsuke のプロジェクトではありません（format \"furitsuke-project\" がありません）",
     "project.bad_version": "プロジェクトの schema_version {version} が正しくありません",
     "project.newer": "新しい Furitsuke で保存されたプロジェクトです（スキーマバージョン {version}。このバージョンは {ours} まで"
@@ -231,7 +231,10 @@ JA: dict[str, str] = {
     "project.too_deep": "Furitsuke のプロジェクトではありません（入れ子が深すぎます）",
     "project.huge_number": "使える JSON ファイルではありません（何千桁もある数値が入っています）",
     "project.bad_json": "使える JSON ファイルではありません（{error}）",
-    "project.cannot_write": "書き込めません（{reason}）",
+    "project.no_dance": "プロジェクトに生成したダンスがありません（生成してから保存してください）",
+    "project.dance_bars": "保存されたダンスは {saved} 小節ですが、曲は今 {bars} 小節です。エディターで開いてもう一度生成してください",
+    "project.no_library": "プロジェクトのモーションライブラリ {file} が見つかりません",
+    "project.no_song": "プロジェクトの曲 {file} が見つかりません",
     # VMD motions and PMX/PMD models (import and export)
     "vmd.folder": "フォルダーです。VMD ファイルではありません",
     "vmd.too_large": "VMD モーションにしては大きすぎます（1 GiB 超）",

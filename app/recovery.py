@@ -22,9 +22,10 @@ import time
 from pathlib import Path
 from typing import Callable, Optional
 
+from engine import project as project_file
 from engine.errors import FuritsukeError
 
-from . import project_io, settings as app_settings
+from . import settings as app_settings
 
 log = logging.getLogger("furitsuke.app")
 
@@ -54,10 +55,10 @@ class RecoveryStore:
         return doc
 
     def write(self, project: dict, project_path: Optional[str]) -> bool:
-        """Write the recovery document now, through QSaveFile (the previous one stays
-        whole until the new one is complete). Never raises; False when it failed."""
+        """Write the recovery document now, atomically (``engine.project.write_json_atomic``: the
+        previous one stays whole until the new one is complete). Never raises; False when it failed."""
         try:
-            project_io.write_json_atomic(self.path, self.document(project, project_path))
+            project_file.write_json_atomic(self.path, self.document(project, project_path))
         except Exception as err:
             log.warning("autosave failed: %s: %s", type(err).__name__, err)
             return False
@@ -77,7 +78,7 @@ class RecoveryStore:
         the newest ``SAVED_COPIES``. Never raises."""
         try:
             copy = self._saved_copy_path(path)
-            project_io.write_json_atomic(copy, self.document(project, path, saved=True))
+            project_file.write_json_atomic(copy, self.document(project, path, saved=True))
             copies = sorted(copy.parent.glob("*.json"), key=lambda p: p.stat().st_mtime, reverse=True)
             for old in copies[SAVED_COPIES:]:
                 old.unlink(missing_ok=True)
@@ -92,7 +93,7 @@ class RecoveryStore:
         try:
             if not path.is_file():
                 return None
-            if path.stat().st_size > project_io.MAX_PROJECT_BYTES:
+            if path.stat().st_size > project_file.MAX_PROJECT_BYTES:
                 return _set_aside(path, "too large")
             doc = json.loads(path.read_bytes().decode("utf-8"))
         except OSError:
@@ -105,7 +106,7 @@ class RecoveryStore:
         if proj is not None and not (isinstance(proj, str) and proj and "\x00" not in proj):
             return _set_aside(path, "its project path is not a path")
         try:
-            project_io.parse_document(doc["project"], proj)
+            project_file.parse_document(doc["project"], proj)
         except FuritsukeError as err:
             return _set_aside(path, str(err))
         return doc

@@ -10,7 +10,7 @@ from test_app_support import demo_song, make_home, home  # noqa: F401  (sets QT_
 from PySide6.QtCore import QPointF, Qt  # noqa: E402
 from PySide6.QtGui import QUndoStack  # noqa: E402
 
-from app import project_io  # noqa: E402
+from engine import project as project_file  # noqa: E402
 from app.commands import GenerateCommand, LockCommand, SetSegmentCommand  # noqa: E402
 from app.models.project import BarState, ProjectModel  # noqa: E402
 from app.views.beat_grid_editor import BeatGridEditor  # noqa: E402
@@ -115,8 +115,8 @@ def test_grid_edits_are_saved_in_the_project(model, tmp_path):
     assert ed.move_beat(6, float(model.song.beats[6] - 0.05))
     assert ed.tempo_from_bar(4, 95.0)
     path = tmp_path / "p.furitsuke"
-    project_io.write_json_atomic(path, model.to_json(path))
-    d = project_io.read_project(path)
+    project_file.write_json_atomic(path, model.to_json(path))
+    d = project_file.read_project(path)
     assert [e["op"] for e in d["grid"]["edits"]] == ["move", "tempo"]
     other = ProjectModel()
     other.apply_loaded(d, path, demo_song(), model.library, model.library_path)
@@ -129,7 +129,7 @@ def test_grid_edits_are_saved_in_the_project(model, tmp_path):
     raw["grid"]["edits"] = [{"op": "warp"}]
     path.write_text(json.dumps(raw))
     with pytest.raises(Exception) as err:
-        project_io.read_project(path)
+        project_file.read_project(path)
     assert "p.furitsuke" in str(err.value)
 
 

@@ -15,7 +15,7 @@ from test_app_support import demo_paths, demo_song, make_home, home  # noqa: F40
 
 from PySide6.QtGui import QUndoStack  # noqa: E402
 
-from app import project_io  # noqa: E402
+from engine import project as project_file  # noqa: E402
 from app.commands import (  # noqa: E402
     BeatGridCommand,
     ClearBarCommand,
@@ -216,13 +216,13 @@ def test_project_save_and_reopen_gives_identical_state(model, tmp_path):
     stack.push(BeatGridCommand(model, None, float(model.song.bar_beats[0, 0]) + 0.1))
     sub = tmp_path / "projects" / "mine"
     path = sub / "dance.furitsuke"
-    project_io.write_json_atomic(path, model.to_json(path))
-    d = project_io.read_project(path)
-    assert d["format"] == "furitsuke-project" and d["schema_version"] == project_io.SCHEMA_VERSION
+    project_file.write_json_atomic(path, model.to_json(path))
+    d = project_file.read_project(path)
+    assert d["format"] == "furitsuke-project" and d["schema_version"] == project_file.SCHEMA_VERSION
     assert not d["song"]["path"].startswith("/")  # relative to the project file
     assert d["song"]["sha256"] == model.song_sha256
     other = ProjectModel()
-    song_path = project_io.resolve_from_project(d["song"]["path"], path)
+    song_path = project_file.resolve_from_project(d["song"]["path"], path)
     assert song_path == str(model.song.path)
     other.apply_loaded(d, path, demo_song(), model.library, model.library_path)
     assert other.snapshot() == model.snapshot()
@@ -233,9 +233,9 @@ def test_project_save_and_reopen_gives_identical_state(model, tmp_path):
 
 def test_newer_schema_is_refused_with_a_clear_message(tmp_path):
     p = tmp_path / "future.furitsuke"
-    p.write_text(json.dumps({"format": "furitsuke-project", "schema_version": project_io.SCHEMA_VERSION + 1}))
+    p.write_text(json.dumps({"format": "furitsuke-project", "schema_version": project_file.SCHEMA_VERSION + 1}))
     with pytest.raises(InputError) as err:
-        project_io.read_project(p)
+        project_file.read_project(p)
     assert "newer Furitsuke" in str(err.value) and str(p) in str(err.value)
 
 
@@ -243,19 +243,19 @@ def test_bad_project_files_name_the_file(tmp_path):
     p = tmp_path / "broken.furitsuke"
     p.write_text("{not json")
     with pytest.raises(InputError, match="broken.furitsuke: not valid JSON"):
-        project_io.read_project(p)
+        project_file.read_project(p)
     p.write_text(json.dumps({"format": "something-else"}))
     with pytest.raises(InputError, match="not a Furitsuke project"):
-        project_io.read_project(p)
+        project_file.read_project(p)
     with pytest.raises(InputError, match="file not found"):
-        project_io.read_project(tmp_path / "missing.furitsuke")
+        project_file.read_project(tmp_path / "missing.furitsuke")
 
 
 def test_version_1_projects_are_migrated():
     v1 = {"format": "furitsuke-project", "schema_version": 1, "assignments": [5, None, 7],
           "locked": [True, False, False], "origins": ["user", None, "generated"]}
-    d = project_io.migrate(v1)
-    assert d["schema_version"] == project_io.SCHEMA_VERSION
+    d = project_file.migrate(v1)
+    assert d["schema_version"] == project_file.SCHEMA_VERSION
     assert d["bars"] == [{"segment": 5, "locked": True, "origin": "user"},
                          {"segment": None, "locked": False, "origin": None},
                          {"segment": 7, "locked": False, "origin": "generated"}]
@@ -263,9 +263,9 @@ def test_version_1_projects_are_migrated():
 
 def test_atomic_write_keeps_the_old_file_when_the_folder_is_unwritable(tmp_path):
     p = tmp_path / "a.furitsuke"
-    project_io.write_json_atomic(p, {"x": 1})
+    project_file.write_json_atomic(p, {"x": 1})
     assert json.loads(p.read_text()) == {"x": 1}
-    project_io.write_json_atomic(p, {"x": 2})
+    project_file.write_json_atomic(p, {"x": 2})
     assert json.loads(p.read_text()) == {"x": 2}
     assert [f.name for f in tmp_path.iterdir()] == ["a.furitsuke"]  # no temp files left behind
 

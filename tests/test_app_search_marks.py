@@ -14,7 +14,7 @@ from test_search import schema_1_state
 from PySide6.QtCore import Qt  # noqa: E402
 from PySide6.QtGui import QUndoStack  # noqa: E402
 
-from app import project_io  # noqa: E402
+from engine import project as project_file  # noqa: E402
 from app.commands import mark_good_command, search_command  # noqa: E402
 from app.models.project import ProjectModel  # noqa: E402
 from engine.search.session import SearchSession  # noqa: E402
@@ -73,8 +73,8 @@ def test_an_old_project_s_search_goes_on_as_the_paper_s(model, tmp_path):
     doc["sessions"] = {str(bar): {"session": v1, "page": list(s.page), "marks": [s.page[1]]}}
     path = tmp_path / "old.furitsuke"
     path.write_text(json.dumps(doc))
-    parsed = project_io.parse_document(json.loads(path.read_text()), path)
-    assert parsed["schema_version"] == project_io.SCHEMA_VERSION and parsed["sessions"][str(bar)]["bad"] == []
+    parsed = project_file.parse_document(json.loads(path.read_text()), path)
+    assert parsed["schema_version"] == project_file.SCHEMA_VERSION and parsed["sessions"][str(bar)]["bad"] == []
     m2 = ProjectModel()
     m2.apply_loaded(parsed, path, model.song, model.library, demo_paths().library_path)
     stack = QUndoStack()

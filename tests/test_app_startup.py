@@ -87,7 +87,7 @@ def test_first_start_opens_the_demo_with_the_hint_then_the_last_project(home, tm
     assert first["demo"] and first["hint"] and first["bars"] > 8 and first["project"] is None
     # after a project was saved, the next start opens it
     from app import settings
-    from app.project_io import write_json_atomic
+    from engine.project import write_json_atomic
 
     proj = tmp_path / "mine.furitsuke"
     write_json_atomic(proj, {"format": "furitsuke-project", "schema_version": 2,

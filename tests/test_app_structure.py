@@ -26,7 +26,7 @@ LAYERS = [
     ("document", ["app.document"]),
     ("commands", ["app.commands"]),
     ("models", ["app.models"]),
-    ("services", ["app.workers", "app.playback", "app.recovery", "app.crash", "app.project_io", "app.settings",
+    ("services", ["app.workers", "app.playback", "app.recovery", "app.crash", "app.settings",
                   "app"]),
     ("engine", ["engine"]),
 ]

@@ -20,10 +20,10 @@ from engine.errors import InputError
 from engine.messages import Message, format_text, placeholders
 
 REPO = Path(__file__).resolve().parents[1]
-# Where the engine (and the editor's project reader) state problems for users;
+# Where the engine (the project reader included) states problems for users;
 # engine/cli/ speaks only to the command line and stays English.
 SOURCES = sorted(p for p in (REPO / "engine").rglob("*.py")
-                 if p.name != "messages.py" and p.parent.name not in ("cli", "experiments")) + [REPO / "app" / "project_io.py"]
+                 if p.name != "messages.py" and p.parent.name not in ("cli", "experiments"))
 ERRORS = {"InputError", "LibraryUnusable", "CannotWrite"}
 JAPANESE = re.compile(r"[\u3040-\u30ff\u4e00-\u9fff]")
 

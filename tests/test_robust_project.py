@@ -3,12 +3,12 @@
 - a saved version-1 file (tests/data/projects/) is migrated and shows its bars;
 - every file of the bad-project corpus (tests/data/bad/project/, made by its
   make_corpus.py) is refused with a message naming the file and the problem,
-  through ``project_io.read_project`` and through the window, and the file is
+  through ``project_file.read_project`` and through the window, and the file is
   never touched (bytes and mtime); the window keeps what it had;
 - a damaged project whose autosave exists offers it (answered yes and no);
 - a moved song or library is asked for; the answer is used and saved, Cancel
   changes nothing;
-- projects are written through QSaveFile; nothing in engine/ or app/ unpickles,
+- projects are written through ``engine.atomic.replacing``; nothing in engine/ or app/ unpickles,
   evals or yaml-loads;
 - hypothesis fuzzes the loader: only InputError escapes read_project, and the
   window's open path never raises.
@@ -16,7 +16,9 @@
 from __future__ import annotations
 
 import ast
+import contextlib
 import copy
+import errno
 import json
 import os
 import shutil
@@ -30,7 +32,8 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from test_app_support import close_window, demo_paths, home, make_home  # noqa: F401  (sets QT_QPA_PLATFORM)
 
-from app import project_io, recovery, settings as app_settings  # noqa: E402
+from app import recovery, settings as app_settings  # noqa: E402
+from engine import project as project_file  # noqa: E402
 from app.recovery import RecoveryStore  # noqa: E402
 from app.views.main_window import MainWindow  # noqa: E402
 from engine.errors import InputError  # noqa: E402
@@ -127,11 +130,11 @@ V1_BARS = [  # what tests/data/projects/v1_demo.furitsuke holds, as version 2 ba
 def test_version_1_file_is_migrated_by_the_chain():
     raw = json.loads((PROJECTS / "v1_demo.furitsuke").read_text())
     assert raw["schema_version"] == 1 and "bars" not in raw  # really the old layout
-    d = project_io.read_project(PROJECTS / "v1_demo.furitsuke")
-    assert d["schema_version"] == project_io.SCHEMA_VERSION
+    d = project_file.read_project(PROJECTS / "v1_demo.furitsuke")
+    assert d["schema_version"] == project_file.SCHEMA_VERSION
     assert d["bars"] == V1_BARS
     assert d["settings"] == {"rho": 0.4, "music_weight": 1.5, "fps": 30}
-    assert sorted(project_io._MIGRATIONS) == list(range(1, project_io.SCHEMA_VERSION))  # no gap in the chain
+    assert sorted(project_file._MIGRATIONS) == list(range(1, project_file.SCHEMA_VERSION))  # no gap in the chain
 
 
 def test_version_1_project_opens_and_shows_the_right_bars(window, tmp_path):
@@ -157,7 +160,7 @@ def test_version_1_project_opens_and_shows_the_right_bars(window, tmp_path):
     # saving writes the current version, which reopens to the same bars
     out = folder / "v2.furitsuke"
     assert win.save_project(out)
-    assert json.loads(out.read_text())["schema_version"] == project_io.SCHEMA_VERSION
+    assert json.loads(out.read_text())["schema_version"] == project_file.SCHEMA_VERSION
     snap = m.snapshot()
     win.document.open_project(str(out))
     assert win.wait_idle(180)
@@ -184,7 +187,7 @@ def test_bad_project_is_refused_with_a_clear_message(tmp_path, name):
     p = _bad_file(tmp_path, name)
     before = file_state(p)
     with pytest.raises(InputError) as err:
-        project_io.read_project(p)
+        project_file.read_project(p)
     msg = str(err.value)
     assert msg.startswith(f"{p}: ") and ALL_BAD[name][1] in msg, msg
     assert "\n" not in msg and len(msg) < len(str(p)) + 200 and "Traceback" not in msg
@@ -225,7 +228,7 @@ def test_newer_project_is_refused_through_the_window(demo_window, tmp_path):
     win = demo_window
     shown = state(win)
     p = tmp_path / "future.furitsuke"
-    p.write_text(json.dumps(demo_project(schema_version=project_io.SCHEMA_VERSION + 1)))
+    p.write_text(json.dumps(demo_project(schema_version=project_file.SCHEMA_VERSION + 1)))
     before = file_state(p)
     win.document.open_project(str(p))
     assert win.wait_idle(60)
@@ -284,12 +287,12 @@ def test_a_grid_the_song_cannot_take_is_refused(demo_window, tmp_path):
 
 def test_repairs_are_documented_not_refused():
     """An empty bar marked locked is unlocked (nothing to lock); a byte-order mark is accepted."""
-    d = project_io.parse_document(demo_project(bars=[{"segment": None, "locked": True, "origin": "user"}]))
+    d = project_file.parse_document(demo_project(bars=[{"segment": None, "locked": True, "origin": "user"}]))
     assert d["bars"] == [{"segment": None, "locked": False, "origin": None}]
     with tempfile.TemporaryDirectory() as tmp:
         p = Path(tmp) / "bom.furitsuke"
         p.write_bytes(b"\xef\xbb\xbf" + json.dumps(demo_project()).encode())
-        assert project_io.read_project(p)["bars"][0]["segment"] == 3
+        assert project_file.read_project(p)["bars"][0]["segment"] == 3
 
 
 # --------------------------------------------------------------------------- the autosave offer
@@ -509,26 +512,25 @@ def test_locate_env_hook(moved_project, monkeypatch):
 
 
 # --------------------------------------------------------------------------- writing
-def test_projects_are_written_through_qsavefile(demo_window, tmp_path, monkeypatch):
-    from PySide6.QtCore import QSaveFile
+def test_projects_are_written_through_the_engine_s_atomic_replace(demo_window, tmp_path, monkeypatch):
+    from engine import atomic
 
     win = demo_window
     made = []
 
-    class Recording(QSaveFile):
-        def __init__(self, name):
-            super().__init__(name)
-            made.append(name)
+    @contextlib.contextmanager
+    def recording(path, **kw):
+        with atomic.replacing(path, **kw) as tmp:
+            made.append(str(path))
+            yield tmp
 
-    monkeypatch.setattr(project_io, "QSaveFile", Recording)
+    monkeypatch.setattr(project_file, "replacing", recording)
     p = tmp_path / "p.furitsuke"
     assert win.save_project(p)
     assert made == [str(p.resolve()), str(app_settings.saved_copy_path(p))]  # the project, then its spare copy
 
 
 def test_a_write_that_fails_half_way_keeps_the_old_file(demo_window, tmp_path, monkeypatch):
-    from PySide6.QtCore import QSaveFile
-
     win = demo_window
     folder = tmp_path / "projects"
     folder.mkdir()
@@ -537,11 +539,11 @@ def test_a_write_that_fails_half_way_keeps_the_old_file(demo_window, tmp_path, m
     before = file_state(p)
     edit_some_bars(win)
 
-    class HalfWrite(QSaveFile):
-        def write(self, data):
-            return super().write(bytes(data)[: len(data) // 2])  # the disk filled up
+    def disk_full(path, data):
+        Path(path).write_bytes(data[: len(data) // 2])
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(project_io, "QSaveFile", HalfWrite)
+    monkeypatch.setattr(project_file, "_write_all", disk_full)
     assert not win.save_project(p)
     assert win.errors[-1].startswith(str(p.resolve())) and "cannot write" in win.errors[-1]
     assert file_state(p) == before and win.is_modified()
@@ -630,7 +632,7 @@ def _saved_project() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         p = Path(tmp) / "saved.furitsuke"
         p.write_text(json.dumps(json.loads((PROJECTS / "v1_demo.furitsuke").read_text())))
-        d = project_io.read_project(p)
+        d = project_file.read_project(p)
     d["sessions"] = {"1": {"session": {"format": "furitsuke-search-session", "schema_version": 1,
                                        "bar_intensity_norm": 0.5, "rho": 0.5, "page_size": 6, "k": 1, "tau": 0.95,
                                        "shown": [1, 2, 3, 4, 5, 6, 7], "good": [2], "page": [7], "pages": [[1], [7]],
@@ -708,13 +710,13 @@ def _write(folder: Path, text_or_bytes) -> Path:
 def _read_only_input_error(p: Path):
     before = file_state(p)
     try:
-        d = project_io.read_project(p)
+        d = project_file.read_project(p)
     except InputError as err:
         assert str(err).startswith(f"{p}: ") and "\n" not in str(err)
         d = None
     assert file_state(p) == before
     if d is not None:  # what passed is exactly the shape the model reads
-        assert project_io.validate(d) == d
+        assert project_file.validate(d) == d
         json.dumps(d, allow_nan=False)
 
 

@@ -27,10 +27,9 @@ from typing import Optional
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from engine.music.beat_grid import apply_grid
+from engine import project as project_file
 from engine.hashing import array_digest
 
-from .. import project_io
 from .. import i18n
 
 # "similarity" and "focus": what new searches use (engine.search.similarity.MEASURES,
@@ -229,7 +228,7 @@ class ProjectModel(QObject):
         key = (self.library, self.revision("library"))
         if self._library_ids[0] != key:
             self._library_ids = (key, frozenset(int(i) for i in self.library.ids))
-        return e if {int(i) for i in project_io.session_ids(e)} <= self._library_ids[1] else None
+        return e if {int(i) for i in project_file.session_ids(e)} <= self._library_ids[1] else None
 
     def sessions(self) -> dict[int, dict]:
         return copy.deepcopy(self._sessions)
@@ -401,11 +400,8 @@ class ProjectModel(QObject):
         if self._base_song is None:
             return None
         key = _grid_key(grid)
-        if key not in self._songs_by_grid:
-            if key == (None, None, None):
-                self._songs_by_grid[key] = self._base_song
-            else:  # overrides, then the beat-by-beat edits (engine.music.beat_grid; the same as --grid)
-                self._songs_by_grid[key] = apply_grid(self._base_song, grid)
+        if key not in self._songs_by_grid:  # the project's grid, as every command lays the song out on it
+            self._songs_by_grid[key] = project_file.song_on_grid(self._base_song, grid)
         return self._songs_by_grid[key]
 
     def set_song(self, song, grid: Optional[dict] = None, *, keep_bars: Optional[list[BarState]] = None) -> None:
@@ -715,19 +711,19 @@ class ProjectModel(QObject):
         song = None
         if self.song_path:
             song = {
-                "path": project_io.relative_to_project(self.song_path, project_path),
+                "path": project_file.relative_to_project(self.song_path, project_path),
                 "abs_path": str(Path(self.song_path).resolve()),
                 "sha256": self.song_sha256,
             }
         library = None
         if self.library_path:
             library = {
-                "path": project_io.relative_to_project(self.library_path, project_path),
+                "path": project_file.relative_to_project(self.library_path, project_path),
                 "abs_path": self.library_path,
             }
         return {
-            "format": project_io.FORMAT,
-            "schema_version": project_io.SCHEMA_VERSION,
+            "format": project_file.FORMAT,
+            "schema_version": project_file.SCHEMA_VERSION,
             "song": song,
             "library": library,
             "grid": dict(self.grid),
@@ -791,17 +787,13 @@ def song_job(path, cache_dir):
     return job
 
 
-def project_song_job(path, cache_dir, grid: dict):
-    """Analyse a project's song and check that its saved beat grid fits it
-    (``InputError`` if it does not) -> the analysed Song (the grid is applied
-    when the project is installed)."""
-    base = song_job(path, cache_dir)
+def project_song_job(path, cache_dir, d: dict):
+    """Analyse the song of the project document ``d`` and check that its saved beat grid fits it
+    (``InputError`` if it does not) -> the analysed Song (the grid is applied when the project is
+    installed): ``engine.project.load_song``, as the command line loads it."""
 
     def job(progress):
-        song = base(progress)
-        if grid.get("bpm") is not None or grid.get("first_downbeat") is not None:
-            song.with_grid(bpm=grid.get("bpm"), first_downbeat=grid.get("first_downbeat"))
-        return song
+        return project_file.load_song(d, path, cache_dir=cache_dir, progress=progress)
 
     return job
 
@@ -860,16 +852,15 @@ def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
     return job
 
 
-def generate_job(model: ProjectModel, fixed: Optional[dict] = None, fps: Optional[int] = None):
+def generate_job(model: ProjectModel):
     """``(inputs, job)`` for Generate: ``inputs`` (library, song, locked bars) say
-    what the dance was made from, so the caller can check they still hold;
-    ``fixed`` (bar -> segment) replaces the locked bars (rebuilding a saved dance)."""
+    what the dance was made from, so the caller can check they still hold."""
     from engine.dance import compose
 
     library, song = model.library, model.song
-    locked = dict(model.locked_assignments() if fixed is None else fixed)
+    locked = dict(model.locked_assignments())
     mw = float(model.settings["music_weight"])
-    fps = int(model.settings["fps"] if fps is None else fps)
+    fps = int(model.settings["fps"])
 
     def job(progress):
         return compose.generate(library, song, locked, music_weight=mw, fps=fps, progress=progress)

@@ -1,4 +1,7 @@
-"""Project files: versioned JSON, migrated in order, written atomically.
+"""Project files: the one reader and writer of ``*.furitsuke``, and the dance a project keeps.
+
+The editor, its recovery file and every command read a project here, and
+rebuild its dance here (``dance_from_project``), so they cannot drift apart.
 
 A project file is a JSON object with ``format: "furitsuke-project"`` and an
 integer ``schema_version``. Older versions are brought up to date by the
@@ -7,22 +10,28 @@ newer version than this program knows is refused with a message saying so.
 ``validate`` then checks the shape of every field the editor reads (types,
 ranges, sizes) in this one place, so the model never sees a wrong type; a
 damaged file is refused with an ``InputError`` and never written to.
-Nothing here is pickled: a user's file is only ever parsed as JSON.
+Nothing here is pickled: a user's file is only ever parsed as JSON. Files are
+written through ``engine.atomic.replacing`` (a temporary file beside the target,
+flushed to disk, then renamed over it).
+
+The dance is derived data: the file keeps the assignments it was made of
+(``dance.assignments``, one move id per bar) and its frame rate; the motion is
+rendered again from them on the song as the project's beat grid lays it out
+(its overrides, then its beat-by-beat edits) with the project's music weight.
 """
 from __future__ import annotations
 
+import contextlib
 import copy
-
 import json
 import math
 import os
 from pathlib import Path
 
-from PySide6.QtCore import QSaveFile, QIODevice
-
-from engine.music.beat_grid import check_edits
+from engine.atomic import replacing
 from engine.errors import InputError
 from engine.messages import msg
+from engine.music.beat_grid import apply_grid, check_edits
 
 FORMAT = "furitsuke-project"
 SCHEMA_VERSION = 3
@@ -427,19 +436,22 @@ def read_project(path) -> dict:
 
 
 def write_json_atomic(path, d: dict) -> None:
-    """Write ``d`` as JSON through QSaveFile: the old file stays whole until the
-    new one is complete."""
+    """Write ``d`` as JSON (UTF-8, one space indents) through ``engine.atomic.replacing``:
+    the old file stays whole until the new one is complete. Raises ``CannotWrite`` naming ``path``."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    with contextlib.suppress(OSError):  # a folder that cannot be made: ``replacing`` says why
+        path.parent.mkdir(parents=True, exist_ok=True)
     data = (json.dumps(d, indent=1, sort_keys=False) + "\n").encode("utf-8")
-    f = QSaveFile(str(path))
-    if not f.open(QIODevice.WriteOnly):
-        raise InputError(path, msg("project.cannot_write", "cannot write ({reason})", reason=f.errorString()))
-    if f.write(data) != len(data):
-        f.cancelWriting()
-        raise InputError(path, msg("project.cannot_write", "cannot write ({reason})", reason=f.errorString()))
-    if not f.commit():
-        raise InputError(path, msg("project.cannot_write", "cannot write ({reason})", reason=f.errorString()))
+    with replacing(path) as tmp:
+        _write_all(tmp, data)
+
+
+def _write_all(path: Path, data: bytes) -> None:
+    """``data`` into the new file at ``path``, on the disk before it replaces the old one."""
+    with open(path, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
 
 
 def relative_to_project(target, project_path) -> str:
@@ -470,3 +482,94 @@ def resolve_from_project(stored, project_path, fallback=None) -> str | None:
         if os.path.exists(c):
             return os.path.normpath(c)
     return os.path.normpath(candidates[0]) if candidates else None
+
+
+def project_files(d: dict, project_path) -> tuple[str | None, str | None]:
+    """``(song path, library path)`` of the validated document ``d``, each found as
+    ``resolve_from_project`` finds it (None when the project names none)."""
+    song, library = d["song"] or {}, d["library"] or {}
+    return (resolve_from_project(song.get("path"), project_path, song.get("abs_path")),
+            resolve_from_project(library.get("path"), project_path, library.get("abs_path")))
+
+
+# ---------------------------------------------------------------------- the dance
+def load_song(d: dict, song_path, *, cache_dir=None, progress=None):
+    """The project's song analysed (``Song.load``, cached by content in ``cache_dir``), with
+    ``InputError`` when the saved tempo or downbeat does not fit it; the grid itself is put on
+    with ``song_on_grid``."""
+    from engine.music.song import Song
+
+    song = Song.load(song_path, cache_dir=cache_dir, progress=progress)
+    grid = d["grid"]
+    if grid.get("bpm") is not None or grid.get("first_downbeat") is not None:
+        # only a check (InputError when it does not fit): the song is returned as analysed,
+        # since the editor keeps it to lay out again when the grid is edited
+        song.with_grid(bpm=grid.get("bpm"), first_downbeat=grid.get("first_downbeat"))
+    return song
+
+
+def song_on_grid(song, grid: dict):
+    """``song`` laid out on a project's beat grid (``{"bpm", "first_downbeat", "edits"}``): its
+    overrides, then its beat-by-beat edits (``engine.music.beat_grid.apply_grid``); ``song``
+    itself when the grid changes nothing. Raises ``InputError`` when an edit does not fit."""
+    if not grid or (grid.get("bpm") is None and grid.get("first_downbeat") is None and not grid.get("edits")):
+        return song
+    return apply_grid(song, grid)
+
+
+def saved_assignments(d: dict) -> list[int] | None:
+    """The move id of every bar of the dance saved in the validated document ``d``, or None
+    when it keeps no generated dance."""
+    dance = d["dance"]
+    if not dance.get("generated") or not dance.get("assignments"):
+        return None
+    return [int(s) for s in dance["assignments"]]
+
+
+def dance_from_project(d: dict, library, song, *, progress=None, path=None):
+    """The dance saved in the validated document ``d``, rendered again: every bar on the move
+    it was made of, on ``song`` (already on the project's grid: ``song_on_grid``), from
+    ``library``, at the saved frame rate with the project's music weight. The editor's rebuild
+    on open and every command that takes a project come here. Returns an
+    ``engine.dance.compose.Dance``; ``InputError`` naming ``path`` when there is no dance or
+    it no longer has the song's number of bars."""
+    from engine.dance.compose import DEFAULT_MUSIC_WEIGHT, generate
+
+    assignments = saved_assignments(d)
+    if assignments is None:
+        raise _no_dance(path)
+    if len(assignments) != len(song.bar_beats):
+        raise InputError(path, msg("project.dance_bars", "the saved dance has {saved} bars but the song now has "
+                                   "{bars}: open it in the editor and generate again", saved=len(assignments),
+                                   bars=len(song.bar_beats)))
+    weight = float(d["settings"].get("music_weight", DEFAULT_MUSIC_WEIGHT))
+    fps = int(d["dance"]["fps"])  # the editor's Settings offer whole frame rates
+    return generate(library, song, dict(enumerate(assignments)), music_weight=weight, fps=fps, progress=progress)
+
+
+def _no_dance(path) -> InputError:
+    return InputError(path, msg("project.no_dance", "the project has no generated dance (press Generate and save "
+                                "first)"))
+
+
+def load_dance(path, *, cache_dir=None, progress=None):
+    """The dance saved in the project file at ``path``, rebuilt as the editor rebuilds it when
+    it opens the file (read, migrated, validated; song and library found beside the project
+    or where they were; every move checked against the library). Raises ``InputError``."""
+    from engine.library.store import Library
+
+    d = read_project(path)
+    song_path, library_path = project_files(d, path)
+    if saved_assignments(d) is None:
+        raise _no_dance(path)
+    # before Library.open, which would make an empty library where the project's was
+    if not library_path or not os.path.isfile(library_path):
+        raise InputError(path, msg("project.no_library", "the project's motion library {file} was not found",
+                                   file=library_path or "-"))
+    if not song_path or not os.path.isfile(song_path):
+        raise InputError(path, msg("project.no_song", "the project's song {file} was not found",
+                                   file=song_path or "-"))
+    song = song_on_grid(load_song(d, song_path, cache_dir=cache_dir), d["grid"])
+    with Library.open(library_path) as library:
+        check_segment_ids(d, library.ids, path, library_path)
+        return dance_from_project(d, library, song, progress=progress, path=path)
