@@ -4,13 +4,12 @@
 [--model MODEL.pmx] [--arm-angle DEG] [--leg-ik off|baked] [--no-mesh]``
 
 ``--format`` defaults to the one ``--out``'s extension names. A project is
-exported from the dance saved in it (its assignments, rebuilt from its song and
-library, as the editor does on open); a project with no generated dance is refused.
+exported from the dance saved in it, rebuilt by ``engine.project.load_dance`` (the
+editor's own reader and rebuild: migration, validation, the beat grid with its
+edits); a project with no generated dance is refused.
 """
 from __future__ import annotations
 
-import json
-import os
 import sys
 from pathlib import Path
 
@@ -73,61 +72,14 @@ def _export(args) -> int:
 
 
 def load_dance(path):
-    """Canonical motion of a BVH dance, or of the dance saved in a ``.furitsuke`` project."""
+    """Canonical motion of a BVH dance, or of the dance saved in a ``.furitsuke`` project (rebuilt by
+    ``engine.project.load_dance``, exactly as the editor rebuilds it when it opens the project)."""
     from engine.errors import InputError
     from engine.formats.takes import load_canonical
+    from engine.project import SUFFIX, load_dance as project_dance
 
-    if Path(path).suffix.lower() == ".furitsuke":
-        return _project_dance(path)
+    if Path(path).suffix.lower() == SUFFIX:
+        return project_dance(path).motion
     if not Path(path).exists():
         raise InputError(path, "no such file")
     return load_canonical(path)
-
-
-def _project_dance(path):
-    """The project's saved dance, rebuilt from its assignments (song and library resolved as the editor does)."""
-    from engine.dance.compose import DEFAULT_MUSIC_WEIGHT, generate
-    from engine.errors import InputError
-    from engine.library.store import Library
-    from engine.music.song import Song
-
-    try:
-        d = json.loads(Path(path).read_text(encoding="utf-8-sig"))
-    except FileNotFoundError:
-        raise InputError(path, "no such file") from None
-    except (OSError, UnicodeDecodeError, ValueError) as err:
-        raise InputError(path, f"not a readable project ({type(err).__name__})") from None
-    if not isinstance(d, dict) or d.get("format") != "furitsuke-project":
-        raise InputError(path, "not a Furitsuke project")
-    dance = d.get("dance") or {}
-    assignments = dance.get("assignments") if dance.get("generated") else None
-    if not assignments:
-        raise InputError(path, "the project has no generated dance to export (press Generate and save first)")
-    song_path = _resolve(d.get("song"), path)
-    lib_path = _resolve(d.get("library"), path)
-    if not song_path or not lib_path:
-        raise InputError(path, "the project names no song or no library")
-    grid = d.get("grid") or {}
-    settings = d.get("settings") or {}
-    song = Song.load(song_path, bpm=grid.get("bpm"), first_downbeat=grid.get("first_downbeat"))
-    if len(assignments) != len(song.bar_beats):
-        raise InputError(path, f"the saved dance has {len(assignments)} bars but the song now has "
-                               f"{len(song.bar_beats)}: open it in the editor and generate again")
-    with Library.open(lib_path) as lib:
-        fixed = {i: int(s) for i, s in enumerate(assignments)}
-        mw = settings.get("music_weight", DEFAULT_MUSIC_WEIGHT)
-        return generate(lib, song, fixed, music_weight=mw, fps=float(dance.get("fps", 30))).motion
-
-
-def _resolve(ref, project_path):
-    if not isinstance(ref, dict) or not isinstance(ref.get("path"), str):
-        return None
-    stored = ref["path"]
-    candidates = [stored] if os.path.isabs(stored) else [os.path.join(os.path.dirname(os.path.abspath(project_path)),
-                                                                        stored)]
-    if isinstance(ref.get("abs_path"), str):
-        candidates.append(ref["abs_path"])
-    for c in candidates:
-        if os.path.exists(c):
-            return c
-    return candidates[0]
