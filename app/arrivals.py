@@ -22,9 +22,10 @@ import time
 from pathlib import Path
 from typing import Optional
 
+from engine import project as project_file
 from engine.errors import FuritsukeError, LibraryUnusable
 
-from . import engine_text, i18n, project_io, settings as app_settings
+from . import engine_text, i18n, settings as app_settings
 from .models import engine_jobs
 
 
@@ -156,14 +157,13 @@ class ProjectArrival:
         so that saving records it. Until everything is found and checked the
         document stays as it was."""
         try:
-            d = project_io.parse_document(document, path) if document is not None else project_io.read_project(path)
+            d = project_file.parse_document(document, path) if document is not None else project_file.read_project(path)
         except FuritsukeError as err:
             self.refuse(err, path, offer_autosave=document is None)
             return
         project_path = None if path is None else str(Path(path).resolve())
-        song_d, lib_d = d["song"] or {}, d["library"] or {}
-        song_path = project_io.resolve_from_project(song_d.get("path"), project_path, song_d.get("abs_path"))
-        lib_path = project_io.resolve_from_project(lib_d.get("path"), project_path, lib_d.get("abs_path"))
+        song_d = d["song"] or {}
+        song_path, lib_path = project_file.project_files(d, project_path)
         try:
             # a missing library: opening would create an empty one and orphan every assignment
             lib_path, lib_moved = self._locate("library", lib_path, lambda p: i18n.tr(
@@ -201,12 +201,12 @@ class ProjectArrival:
         when some are gone and the user agrees, the document with the bars on them
         emptied; None when the user declines (then the project is refused)."""
         try:
-            project_io.check_segment_ids(d, library.ids, project_path or path, lib_path)
+            project_file.check_segment_ids(d, library.ids, project_path or path, lib_path)
         except FuritsukeError as err:
             # Moves gone from the library (a take cut again by Fix tempo…, a
             # rebuilt library): the creator may open the project with the bars
             # that used them emptied, rather than not at all.
-            kept, n = project_io.without_unknown_moves(d, library.ids)
+            kept, n = project_file.without_unknown_moves(d, library.ids)
             answer = self.doc.prompter.ask(
                 "unknown_moves", i18n.tr("Moves missing from the library"),
                 i18n.tr("{problem}\n\nOpen the project anyway? The bars on missing moves ({count}) are emptied and a dance using them is dropped; the file is left as it is until you save.", problem=err, count=n),
@@ -239,14 +239,14 @@ class ProjectArrival:
                 app_settings.add_recent_project(project_path)
             if relocated:
                 self.doc.prompter.info(i18n.tr("Found the moved files; save the project to remember where they are."))
-            self._rebuild_dance(d.get("dance") or {})
+            self._rebuild_dance(d)
 
         def failed(message):
             self._close_unused(library)
             self.doc.prompter.show_error(message)
 
         if song_path:
-            job = engine_jobs.project_song_job(song_path, app_settings.cache_dir(), d["grid"])
+            job = engine_jobs.project_song_job(song_path, app_settings.cache_dir(), d)
             self.doc.jobs.start(i18n.tr("Opening {name}", name=Path(project_path or song_path).name), job, done,
                                 on_error=failed, on_cancel=lambda: self._close_unused(library))
         else:
@@ -279,13 +279,17 @@ class ProjectArrival:
         if answer == "yes":
             self.doc.restore_recovery(autosave)
 
-    def _rebuild_dance(self, dance_doc: dict) -> None:
-        """The dance is derived data: rebuild it from the assignments it was made of."""
+    def _rebuild_dance(self, d: dict) -> None:
+        """The dance is derived data: rebuilt from the assignments it was made of, as every
+        command that takes a project rebuilds it (``engine.project.dance_from_project``)."""
         m = self.doc.model
-        assignments = dance_doc.get("assignments") if dance_doc.get("generated") else None
+        assignments = project_file.saved_assignments(d)
         if not assignments or not m.ready or len(assignments) != m.n_bars:
             return
-        fixed = {i: int(s) for i, s in enumerate(assignments)}
-        _, job = engine_jobs.generate_job(m, fixed, int(dance_doc.get("fps", m.settings["fps"])))
+        library, song = m.library, m.song
+
+        def job(progress):
+            return project_file.dance_from_project(d, library, song, progress=progress)
+
         self.doc.jobs.start(i18n.tr("Rebuilding the dance"), job, m.set_dance,
                             valid_while=lambda: m.revision("song", "library"))

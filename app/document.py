@@ -30,9 +30,10 @@ from typing import Callable, Optional
 from PySide6.QtCore import QEventLoop, QObject, QTimer, Signal
 from PySide6.QtGui import QUndoStack
 
+from engine import project as project_file
 from engine.errors import FuritsukeError
 
-from . import crash, engine_text, i18n, project_io, settings as app_settings
+from . import crash, engine_text, i18n, settings as app_settings
 from .arrivals import LibraryArrival, ProjectArrival
 from .commands import (
     BeatGridCommand,
@@ -55,7 +56,7 @@ from . import i18n
 log = logging.getLogger("furitsuke.app")
 
 AUDIO_SUFFIXES = {".wav", ".flac", ".ogg", ".mp3", ".oga", ".aiff", ".aif", ".m4a"}
-PROJECT_SUFFIXES = {project_io.SUFFIX, ".json"}
+PROJECT_SUFFIXES = {project_file.SUFFIX, ".json"}
 WARM_AFTER_MS = 1000  # a large library left alone this long: its search kernel is warmed (see _connect_prepare)
 
 
@@ -589,11 +590,11 @@ class DocumentController(QObject):
         return self.save_project(self.model.project_path)
 
     def save_as(self) -> bool:
-        path = self.prompter.save_path("dance" + project_io.SUFFIX)
+        path = self.prompter.save_path("dance" + project_file.SUFFIX)
         if not path:
             return False
         if not Path(path).suffix:
-            path += project_io.SUFFIX
+            path += project_file.SUFFIX
         return self.save_project(path)
 
     def save_project(self, path) -> bool:
@@ -603,7 +604,7 @@ class DocumentController(QObject):
         m.set_demo(False)  # saved, it is the user's project
         try:
             doc = m.to_json(path)
-            project_io.write_json_atomic(path, doc)
+            project_file.write_json_atomic(path, doc)
         except (FuritsukeError, OSError) as err:
             m.set_demo(was_demo)
             self.prompter.show_error(err)

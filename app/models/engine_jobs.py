@@ -23,17 +23,14 @@ def song_job(path, cache_dir):
     return job
 
 
-def project_song_job(path, cache_dir, grid: dict):
-    """Analyse a project's song and check that its saved beat grid fits it
-    (``InputError`` if it does not) -> the analysed Song (the grid is applied
-    when the project is installed)."""
-    base = song_job(path, cache_dir)
+def project_song_job(path, cache_dir, d: dict):
+    """Analyse the song of the project document ``d`` and check that its saved beat grid fits it
+    (``InputError`` if it does not) -> the analysed Song (the grid is applied when the project is
+    installed): ``engine.project.load_song``, as the command line loads it."""
+    from engine import project as project_file
 
     def job(progress):
-        song = base(progress)
-        if grid.get("bpm") is not None or grid.get("first_downbeat") is not None:
-            song.with_grid(bpm=grid.get("bpm"), first_downbeat=grid.get("first_downbeat"))
-        return song
+        return project_file.load_song(d, path, cache_dir=cache_dir, progress=progress)
 
     return job
 
@@ -92,16 +89,15 @@ def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
     return job
 
 
-def generate_job(model: ProjectModel, fixed: Optional[dict] = None, fps: Optional[int] = None):
+def generate_job(model: ProjectModel):
     """``(inputs, job)`` for Generate: ``inputs`` (library, song, locked bars) say
-    what the dance was made from, so the caller can check they still hold;
-    ``fixed`` (bar -> segment) replaces the locked bars (rebuilding a saved dance)."""
+    what the dance was made from, so the caller can check they still hold."""
     from engine.dance import compose
 
     library, song = model.library, model.song
-    locked = dict(model.locked_assignments() if fixed is None else fixed)
+    locked = dict(model.locked_assignments())
     mw = float(model.settings["music_weight"])
-    fps = int(model.settings["fps"] if fps is None else fps)
+    fps = int(model.settings["fps"])
 
     def job(progress):
         return compose.generate(library, song, locked, music_weight=mw, fps=fps, progress=progress)

@@ -31,10 +31,10 @@ from typing import Optional
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from engine.music.beat_grid import apply_grid, grid_key
+from engine import project as project_file
+from engine.music.beat_grid import grid_key
 from engine.hashing import array_digest
 
-from .. import project_io
 from .previews import Previews
 
 # "similarity" and "focus": what new searches use (engine.search.similarity.MEASURES,
@@ -189,7 +189,7 @@ class ProjectModel(QObject):
         key = (self.library, self.revision("library"))
         if self._library_ids[0] != key:
             self._library_ids = (key, frozenset(int(i) for i in self.library.ids))
-        return e if {int(i) for i in project_io.session_ids(e)} <= self._library_ids[1] else None
+        return e if {int(i) for i in project_file.session_ids(e)} <= self._library_ids[1] else None
 
     def sessions(self) -> dict[int, dict]:
         return copy.deepcopy(self._sessions)
@@ -361,11 +361,8 @@ class ProjectModel(QObject):
         if self._base_song is None:
             return None
         key = grid_key(grid)
-        if key not in self._songs_by_grid:
-            if key == (None, None, None):
-                self._songs_by_grid[key] = self._base_song
-            else:  # overrides, then the beat-by-beat edits (engine.music.beat_grid; the same as --grid)
-                self._songs_by_grid[key] = apply_grid(self._base_song, grid)
+        if key not in self._songs_by_grid:  # the project's grid, as every command lays the song out on it
+            self._songs_by_grid[key] = project_file.song_on_grid(self._base_song, grid)
         return self._songs_by_grid[key]
 
     def set_song(self, song, grid: Optional[dict] = None, *, keep_bars: Optional[list[BarState]] = None) -> None:
@@ -602,19 +599,19 @@ class ProjectModel(QObject):
         song = None
         if self.song_path:
             song = {
-                "path": project_io.relative_to_project(self.song_path, project_path),
+                "path": project_file.relative_to_project(self.song_path, project_path),
                 "abs_path": str(Path(self.song_path).resolve()),
                 "sha256": self.song_sha256,
             }
         library = None
         if self.library_path:
             library = {
-                "path": project_io.relative_to_project(self.library_path, project_path),
+                "path": project_file.relative_to_project(self.library_path, project_path),
                 "abs_path": self.library_path,
             }
         return {
-            "format": project_io.FORMAT,
-            "schema_version": project_io.SCHEMA_VERSION,
+            "format": project_file.FORMAT,
+            "schema_version": project_file.SCHEMA_VERSION,
             "song": song,
             "library": library,
             "grid": dict(self.grid),
