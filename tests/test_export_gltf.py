@@ -146,6 +146,73 @@ def test_vrma_rest_is_the_vrm_t_pose(exported):
     assert by_name["leftToes"]["translation"][2] > 0  # toes forward: the figure faces +Z
 
 
+# The parent of every humanoid bone, from the VRM 1.0 humanoid specification
+# (github.com/vrm-c/vrm-specification, specification/VRMC_vrm-1.0/humanoid.md; three-vrm holds the
+# same table as VRMHumanBoneParentMap); fingers and eyes left out (we write none). An optional bone
+# we do not write (upperChest) is skipped over: a bone's node hangs from its nearest written ancestor.
+VRM_PARENT = {"hips": None, "spine": "hips", "chest": "spine", "upperChest": "chest", "neck": "upperChest",
+              "head": "neck", "jaw": "head"}
+for _side in ("left", "right"):
+    VRM_PARENT.update({f"{_side}{bone}": parent if parent in VRM_PARENT else f"{_side}{parent}" for bone, parent in (
+        ("UpperLeg", "hips"), ("LowerLeg", "UpperLeg"), ("Foot", "LowerLeg"), ("Toes", "Foot"),
+        ("Shoulder", "upperChest"), ("UpperArm", "Shoulder"), ("LowerArm", "UpperArm"), ("Hand", "LowerArm"))})
+
+
+def _humanoid(path):
+    """``(doc, {bone: node}, {node: parent node}, {bone: rest world position})`` of a VRMA."""
+    doc, binary = read_glb(path)
+    bones = {b: ref["node"] for b, ref in doc["extensions"][EXTENSION]["humanoid"]["humanBones"].items()}
+    parent = {c: i for i, n in enumerate(doc["nodes"]) for c in n.get("children", [])}
+
+    def world(node):
+        t = np.asarray(doc["nodes"][node].get("translation", [0.0, 0.0, 0.0]))
+        return t + (world(parent[node]) if node in parent else 0.0)
+
+    return doc, binary, bones, parent, {b: world(n) for b, n in bones.items()}
+
+
+def test_every_vrma_bone_hangs_from_its_vrm_parent_and_left_is_at_plus_x(exported):
+    """Each humanoid bone's node is a child of its parent bone's node as the VRM specification
+    has it, and in the rest pose every left bone is at +X (VRM's left), its right twin mirrored."""
+    doc, _, bones, parent, rest = _humanoid(exported["wild.vrma"])
+    for bone, node in bones.items():
+        up = VRM_PARENT[bone]
+        while up is not None and up not in bones:
+            up = VRM_PARENT[up]
+        got = doc["nodes"][parent[node]]["name"] if node in parent else None
+        assert parent.get(node) == (bones[up] if up else None), f"{bone} hangs from {got}, the VRM parent is {up}"
+    sides = [b for b in bones if b.startswith("left")]
+    assert len(sides) == 8
+    for left in sides:
+        right = "right" + left[len("left"):]
+        assert rest[left][0] > 0.02, f"{left} at x = {rest[left][0]:.3f} in the rest pose"
+        np.testing.assert_allclose(rest[right], rest[left] * [-1.0, 1.0, 1.0], atol=1e-6)
+    assert rest["leftFoot"][1] < rest["leftLowerLeg"][1] < rest["leftUpperLeg"][1] < rest["hips"][1]
+    assert rest["leftHand"][0] > rest["leftLowerArm"][0] > rest["leftUpperArm"][0] > rest["leftShoulder"][0]
+
+
+@pytest.mark.parametrize("joint,bone", [("LeftLeg", "leftLowerLeg"), ("RightLeg", "rightLowerLeg"),
+                                        ("LeftForeArm", "leftLowerArm"), ("RightUpLeg", "rightUpperLeg")])
+def test_a_bend_of_one_joint_plays_on_its_vrm_bone(tmp_path, joint, bone):
+    """The left knee bent alone, and nothing else: only leftLowerLeg's rotation channel moves."""
+    from engine.motion import quat
+    from engine.motion.skeleton import J, rest_motion
+
+    m = rest_motion(40, 30.0)
+    m.local_rot[:, J[joint]] = quat.normalize(np.stack([np.linspace(0, 0.5, 40), np.zeros(40), np.zeros(40),
+                                                        np.ones(40)], axis=1))
+    write_vrma(tmp_path / "bend.vrma", m)
+    doc, binary, bones, _, _ = _humanoid(tmp_path / "bend.vrma")
+    anim = doc["animations"][0]
+    moving = set()
+    for c in anim["channels"]:
+        if c["target"]["path"] == "rotation":
+            q = accessor(doc, binary, anim["samplers"][c["sampler"]]["output"])
+            if np.ptp(q, axis=0).max() > 1e-4:
+                moving.add(c["target"]["node"])
+    assert moving == {bones[bone]}, [doc["nodes"][n]["name"] for n in moving]
+
+
 def test_blender_imports_the_glb_as_an_armature_with_our_joint_positions(exported, tmp_path):
     """Blender's bundled glTF importer makes an armature (not empties); its world bone heads
     match our world joint positions within 1 mm at frames 0, 17 and 60."""
