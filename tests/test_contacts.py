@@ -157,6 +157,50 @@ def test_a_contact_spanning_a_join_stays_where_it_was():
     assert np.linalg.norm(unlocked[j + 5, [0, 2]] - unlocked[0, [0, 2]]) > 0.05  # without locking it would
 
 
+def _standing_then_jumping(fps, jump):
+    """Two bars standing on both feet, the second piece's feet ``jump`` (x, z) m away from the
+    first's (another take, another place): ``(assembled motion, bar starts, bar beats, flags,
+    first stance (2,), second stance (2,))`` of the left ankle."""
+    m = rest_motion(120, fps)
+    m.root_pos[:, 1] = CANONICAL_HIP_HEIGHT - 0.03
+    pos, _ = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    feet = {s: pos[:, J[f"{s}Foot"]] * [1, 0, 1] + [0, contacts.ANKLE_REST_Y, 0] for s in contacts.SIDES}
+    a = _pose_feet(m.root_pos, m.local_rot[:, 0], feet, fps)
+    shift = np.array([jump[0], 0.0, jump[1]])
+    b = _pose_feet(m.root_pos + shift, m.local_rot[:, 0], {s: f + shift for s, f in feet.items()}, fps)
+    bar_beats = np.array([[0.0, 0.5, 1.0, 1.5, 2.0], [2.0, 2.5, 3.0, 3.5, 4.0]])
+    pieces = [compose.fit_segment(x, np.linspace(0, 2.0, 5), bb, fps) for x, bb in zip((a, b), bar_beats)]
+    motion, starts = compose.assemble(pieces, bar_beats, 4.0, fps, align=False)
+    flags = [np.ones((p.n_frames, 2), dtype=bool) for p in pieces]
+    stance = feet["Left"][0, [0, 2]]
+    return motion, starts, bar_beats, flags, stance, stance + shift[[0, 2]]
+
+
+def test_a_contact_across_a_jump_between_takes_is_split_and_reaches_the_new_stance():
+    """The next take's foot stands 25 cm away (more than SPAN_MAX): the contact is two, the first
+    held where it was planted, the second where the next piece stands. The same boundary between
+    natural successors (one take played on) is no join: the contact there is one."""
+    fps = 30.0
+    motion, starts, bar_beats, flags, first, second = _standing_then_jumping(fps, (0.15, 0.20))
+    assert np.linalg.norm(second - first) > contacts.SPAN_MAX + 0.1
+    j = int(starts[1])
+    split = compose._plant_feet(motion, flags, bar_beats, fps, natural=[False])
+    p = split.world_positions()[:, J["LeftFoot"], :][:, [0, 2]]
+    assert np.max(np.linalg.norm(p[:j - 10] - first, axis=-1)) < 1e-3  # held before the join
+    settled = p[j + 3 * compose.join_frames(fps):]
+    assert len(settled) > 20
+    # The second contact is planted where the smoothed join has brought the foot BLEND_S after
+    # the join: 2.0 cm short of the new stance here (the join's decay is not over), against 25 cm
+    # for a contact held across.
+    assert np.max(np.linalg.norm(settled - second, axis=-1)) < 0.03, \
+        f"the ankle stays {np.linalg.norm(settled[-1] - second):.3f} m from the new stance"
+    one = compose._plant_feet(motion, flags, bar_beats, fps, natural=[True])
+    q = one.world_positions()[:, J["LeftFoot"], :][:, [0, 2]]
+    # A natural successor: one contact, held throughout (within the leg's soft reach, 4 mm here:
+    # the body has moved 25 cm from the planted foot).
+    assert np.max(np.linalg.norm(q - first, axis=-1)) < 0.01
+
+
 def test_no_foot_below_the_floor():
     fps = 30.0
     m, _ = walk(seconds=3.0, fps=fps)
