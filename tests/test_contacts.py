@@ -85,6 +85,47 @@ def test_contacts_of_a_generated_walk_match_its_steps(fps):
         assert len(contacts.intervals(found[:, k])) == len(contacts.intervals(planted[:, k]))
 
 
+def _left_foot_held(fps, ankle_up, forward, pitch_deg, seconds=2.0):
+    """Standing on the right foot, the left foot held still: its ankle ``ankle_up`` m above the
+    ankle's rest height and ``forward`` m ahead of where it stands, pitched ``pitch_deg``
+    (negative: toe up) with the foot facing +Z."""
+    F = int(round(seconds * fps))
+    m = rest_motion(F, fps)
+    m.root_pos[:, 1] = CANONICAL_HIP_HEIGHT - 0.05
+    for name in ("LeftLeg", "RightLeg"):  # a little knee bend, so the IK has a bend plane
+        m.local_rot[:, J[name]] = quat.normalize(np.array([0.15, 0.0, 0.0, 1.0]))
+    pos, wrot = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    foot = contacts._axis_angle(np.array([1.0, 0.0, 0.0]), np.full(F, np.radians(pitch_deg)))
+    left = pos[:, J["LeftFoot"]] * [1, 0, 1] + [0.0, contacts.ANKLE_REST_Y + ankle_up, forward]
+    contacts.two_bone_ik(m.local_rot, wrot, pos, "Left", left, foot)
+    pos, wrot = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    right = pos[:, J["RightFoot"]] * [1, 0, 1] + [0.0, contacts.ANKLE_REST_Y, 0.0]
+    contacts.two_bone_ik(m.local_rot, wrot, pos, "Right", right, quat.identity(F))
+    return m
+
+
+@pytest.mark.parametrize("fps", [30.0, 60.0, 120.0])
+def test_a_foot_on_its_heel_is_planted_and_a_foot_held_still_in_the_air_is_not(fps):
+    # The heel's own test, apart from the toe's: a heel on the floor with the toe raised 9.5 cm
+    # (above CONTACT_ON_HEIGHT: the toe alone would say "lifted") is planted on every frame;
+    # a foot held still 23 cm up (slow, but high) is planted on none. With the heel's height
+    # test inverted the two answers swap (0 % and 100 % of frames), where the walks above,
+    # whose toes touch down with their heels, still pass.
+    heel = _left_foot_held(fps, 0.0, 0.0, -40.0)
+    p = heel.world_positions()
+    assert abs(p[0, J["LeftFoot"], 1] - contacts.ANKLE_REST_Y) < 1e-6  # the heel on the floor
+    assert p[0, J["LeftToeBase"], 1] - contacts.TOE_REST_Y > contacts.CONTACT_OFF_HEIGHT  # the toe well up
+    found = contacts.foot_contacts(heel)
+    assert found[:, 0].all(), f"a foot on its heel planted on {found[:, 0].mean():.0%} of frames"
+    assert found[:, 1].all()
+    air = _left_foot_held(fps, 0.23, 0.3, 0.0)
+    p = air.world_positions()
+    assert np.ptp(p[:, J["LeftFoot"]], axis=0).max() < 1e-9  # still: only its height says "lifted"
+    found = contacts.foot_contacts(air)
+    assert not found[:, 0].any(), f"a foot held in the air planted on {found[:, 0].mean():.0%} of frames"
+    assert found[:, 1].all()
+
+
 def _sliding(m, planted, amount=0.04, fps=60.0):
     """The same walk with planted feet sliding back and forth (``amount`` m, 4 Hz): capture skating."""
     pos, _ = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
