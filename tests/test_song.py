@@ -106,17 +106,29 @@ CASES = [
 ]
 
 
+# What the tracker achieves on CASES (measured 2026-12-24, every case, each tracked beat against
+# its nearest true beat): within 7.4 ms, but for a beat on the file's very first sample, 23.5 ms
+# late (its onset peak cannot come before the envelope's second frame); the median signed error
+# of a case is -1.7..+2.5 ms. The windows keep a margin over that and no more, so that beats a
+# few tens of ms off are caught (50 ms late: F-measure 0, median 50 ms).
+BEAT_WINDOW = 0.035  # s: 23.5 ms + 11.5 ms
+BEAT_BIAS = 0.006  # s: |median signed error| of a case, 2.5 ms + 3.5 ms
+
+
 @pytest.mark.parametrize("name,kind,b0,b1,swing,pickup,silence", CASES, ids=[c[0] for c in CASES])
 def test_known_beats_and_first_downbeat(tmp_path, name, kind, b0, b1, swing, pickup, silence):
     duration = 24.0 if max(b0, b1) >= 100 else 30.0
     truth = beat_times(b0, b1, duration, silence)
     path = write(tmp_path / f"{name}.wav", render(truth, duration, kind, swing, pickup))
     song = Song.load(path, cache_dir=False)
-    f = mir_eval.beat.f_measure(truth, song.beats, f_measure_threshold=0.07)
-    assert f >= 0.95, f"{name}: beat F-measure {f:.3f}"
-    assert abs(song.bar_beats[0, 0] - truth[pickup]) <= 0.07, \
+    f = mir_eval.beat.f_measure(truth, song.beats, f_measure_threshold=BEAT_WINDOW)
+    assert f >= 0.95, f"{name}: beat F-measure {f:.3f} within {BEAT_WINDOW * 1e3:.0f} ms"
+    err = song.beats - truth[np.argmin(np.abs(song.beats[:, None] - truth[None, :]), axis=1)]
+    bias = float(np.median(err))
+    assert abs(bias) <= BEAT_BIAS, f"{name}: beats {bias * 1e3:+.1f} ms off the truth (median)"
+    assert abs(song.bar_beats[0, 0] - truth[pickup]) <= BEAT_WINDOW, \
         f"{name}: first downbeat {song.bar_beats[0, 0]:.3f} s, truth {truth[pickup]:.3f} s"
-    assert song.bar_beats[0, 0] >= silence - 0.07  # never in the leading silence
+    assert song.bar_beats[0, 0] >= silence - BEAT_WINDOW  # never in the leading silence
     if b0 == b1:
         assert song.tempo == pytest.approx(b0, rel=0.03)
     else:  # a ramp is followed: the local beat period tracks the true one at both ends
