@@ -199,3 +199,44 @@ def test_every_string_goes_through_the_one_helper():
                     and isinstance(node.args[0], ast.Constant) and str(node.args[0].value).startswith("%")):
                 bad.append(where + " .replace('%…')")
     assert bad == []
+
+
+def _plural_calls():
+    """``(where, text, has_n)`` for every ``i18n.tr`` call in app/ whose text is a literal:
+    ``has_n`` when it passes a count (the third positional argument)."""
+    import ast
+
+    for path in sorted((REPO / "app").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            f = getattr(node, "func", None)
+            if not (isinstance(node, ast.Call) and isinstance(f, ast.Attribute) and f.attr == "tr"
+                    and getattr(f.value, "id", None) == "i18n" and node.args
+                    and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)):
+                continue
+            yield f"{path.relative_to(REPO)}:{node.lineno}", node.args[0].value, len(node.args) >= 3
+
+
+def test_every_plural_message_is_given_its_count():
+    """A ``%n`` message called without its count shows "%n" (Qt fills it only from ``n``);
+    a count given to a message with no ``%n`` is shown nowhere."""
+    calls = list(_plural_calls())
+    assert sum(1 for _, text, _ in calls if "%n" in text) >= 8  # the plural messages are seen
+    wrong = [f"{where}: {text!r}" for where, text, has_n in calls if ("%n" in text) != has_n]
+    assert wrong == [], "a plural message and its count go together (i18n.tr(text, None, n))"
+
+
+@pytest.mark.parametrize("language", sorted(i18n.LANGUAGES))
+def test_every_plural_message_shows_its_count(app, language):
+    """Each plural message of the code, through the repository's own translation, says the
+    number it was given, in every plural form the language picks (0, 1, 2, 5, 21, 1000)."""
+    assert i18n.install(app, language) == language
+    plurals = sorted({text for _, text, _ in _plural_calls() if "%n" in text})
+    numerus = {src for src, _, forms in _messages(i18n.ts_path(language)) if len(forms) > 1 or "%n" in src}
+    assert set(plurals) <= numerus, "plural messages missing from the .ts (python -m app.i18n update)"
+    missing = []
+    for text in plurals:
+        for n in (0, 1, 2, 5, 21, 1000):
+            shown = i18n.tr(text, None, n)
+            if str(n) not in shown or "%n" in shown:
+                missing.append(f"{text!r} n={n}: {shown!r}")
+    assert missing == [], f"{language}: plural messages that do not show their count"

@@ -64,6 +64,9 @@ def apply(mutant: Mutant, root: Path) -> None:
 def _pytest(root: Path, tests: list[str]) -> tuple[int, str]:
     env = dict(os.environ, PYTHONPATH=str(root), PYTHONDONTWRITEBYTECODE="1")
     env.setdefault("FURITSUKE_DATA", str((REPO.parent / "shared" / "data").resolve()))
+    # numba's compiled librosa in a cache of the runner's own: one left half-written in
+    # site-packages (two processes compiling at once) segfaults every process that loads it.
+    env.setdefault("NUMBA_CACHE_DIR", str(Path(tempfile.gettempdir()) / "furitsuke-mutants-numba"))
     cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "-n", "0", *tests]
     proc = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True)
     return proc.returncode, (proc.stdout + proc.stderr)[-1500:]
