@@ -1,10 +1,11 @@
 """The monkey: random gestures on the running editor (run by tests/test_monkey.py
 through ``FURITSUKE_TEST_SCRIPT``; ``window`` and ``app`` are given).
 
-Settings (environment): ``FURITSUKE_MONKEY_SEED``, ``FURITSUKE_MONKEY_SECONDS``,
-``FURITSUKE_MONKEY_LOG`` (each gesture is appended, so a failure can be read
-and replayed with the same seed), ``FURITSUKE_MONKEY_FILES`` (JSON: songs,
-BVH files and folders, junk files to drop).
+Settings (environment): ``FURITSUKE_MONKEY_SEED``, ``FURITSUKE_MONKEY_GESTURES``
+(how many gestures: a count, not a time, so that a seed replays the same run on a
+slow machine and a fast one), ``FURITSUKE_MONKEY_LOG`` (each gesture is appended,
+so a failure can be read and replayed with the same seed), ``FURITSUKE_MONKEY_FILES``
+(JSON: songs, BVH files and folders, junk files to drop).
 """
 import json
 import os
@@ -18,7 +19,7 @@ from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QAbstractButton, QApplication, QFileDialog, QWidget
 
 seed = int(os.environ["FURITSUKE_MONKEY_SEED"])
-seconds = float(os.environ.get("FURITSUKE_MONKEY_SECONDS", "20"))
+gestures = int(os.environ.get("FURITSUKE_MONKEY_GESTURES", "150"))
 log_path = Path(os.environ["FURITSUKE_MONKEY_LOG"])
 files = json.loads(os.environ.get("FURITSUKE_MONKEY_FILES", "{}"))
 rng = random.Random(seed)
@@ -27,7 +28,6 @@ window.prompter.interactive = False  # no modal questions: the monkey answers no
 QFileDialog.getOpenFileName = staticmethod(lambda *a, **k: ("", ""))
 QFileDialog.getSaveFileName = staticmethod(lambda *a, **k: ("", ""))
 QFileDialog.getExistingDirectory = staticmethod(lambda *a, **k: "")
-end = time.monotonic() + seconds
 project = str(log_path.with_name("monkey.furitsuke"))
 
 # keys a user presses; not the ones that open a file dialog or quit
@@ -154,9 +154,13 @@ GESTURES = [(click, 30), (click_timeline, 12), (drag, 8), (key, 25), (undo_redo,
 choices = [g for g, w in GESTURES for _ in range(w)]
 
 
+made = 0
+
+
 def step():
-    if time.monotonic() > end:
-        note("done")
+    global made
+    if made >= gestures:
+        note(f"done: {made} gestures")
         window.jobs.cancel_all()
         window.wait_idle(60)
         window.undo_stack.setClean()
@@ -164,8 +168,9 @@ def step():
         QTimer.singleShot(0, app.quit)
         return
     rng.choice(choices)()
+    made += 1
     QTimer.singleShot(rng.choice([5, 20, 60, 150]), step)
 
 
-note(f"seed {seed}, {seconds:.0f} s")
+note(f"seed {seed}, {gestures} gestures")
 QTimer.singleShot(100, step)

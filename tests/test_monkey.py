@@ -2,11 +2,12 @@
 song/BVH/project drops and window resizes on the running editor under Xvfb,
 with faulthandler on. Zero crashes and zero tracebacks.
 
-    FURITSUKE_MONKEY_SECONDS=600 FURITSUKE_MONKEY_SEED=1234 \\
+    FURITSUKE_MONKEY_GESTURES=20000 FURITSUKE_MONKEY_SEED=1234 \\
         xvfb-run -a -s "-screen 0 1600x1000x24" python -m pytest tests/test_monkey.py -s
 
-runs it for ten minutes with that seed (the default is a short run, and a
-seed from the clock, printed so that a failure can be replayed).
+runs one long monkey with that seed. Without them CI runs the same seeds every time
+(``SEEDS``, printed), each for ``GESTURES`` gestures: a count, not a time, so that a
+run is the same on a slow machine and a fast one and a failure replays.
 """
 from __future__ import annotations
 
@@ -15,7 +16,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -24,7 +24,8 @@ from test_app_support import demo_paths, make_home
 from conftest import DATA_DIR, real_data_available
 
 REPO = Path(__file__).resolve().parents[1]
-SECONDS = float(os.environ.get("FURITSUKE_MONKEY_SECONDS", "25"))
+SEEDS = [int(os.environ["FURITSUKE_MONKEY_SEED"])] if os.environ.get("FURITSUKE_MONKEY_SEED") else [1, 2, 3]
+GESTURES = int(os.environ.get("FURITSUKE_MONKEY_GESTURES", "60"))
 
 
 def _files(tmp_path) -> dict:
@@ -44,18 +45,19 @@ def _files(tmp_path) -> dict:
 
 @pytest.mark.skipif(not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")),
                     reason='the monkey needs a display: run under xvfb-run -a -s "-screen 0 1600x1000x24"')
-def test_the_monkey_finds_no_crash_and_no_traceback(tmp_path):
-    seed = int(os.environ.get("FURITSUKE_MONKEY_SEED") or time.time_ns() % 1_000_000)
-    print(f"monkey seed: {seed}  (replay: FURITSUKE_MONKEY_SEED={seed} FURITSUKE_MONKEY_SECONDS={SECONDS:.0f})")
+@pytest.mark.parametrize("seed", SEEDS)
+def test_the_monkey_finds_no_crash_and_no_traceback(tmp_path, seed):
+    print(f"monkey seed: {seed}, {GESTURES} gestures  "
+          f"(replay: FURITSUKE_MONKEY_SEED={seed} FURITSUKE_MONKEY_GESTURES={GESTURES})")
     home = make_home(tmp_path)
     log = tmp_path / "monkey.log"
     env = dict(os.environ, FURITSUKE_HOME=str(home), FURITSUKE_RESTORE="no", PYTHONPATH=str(REPO),
                FURITSUKE_TEST_SCRIPT=str(REPO / "tests" / "monkey_script.py"), FURITSUKE_MONKEY_SEED=str(seed),
-               FURITSUKE_MONKEY_SECONDS=str(SECONDS), FURITSUKE_MONKEY_LOG=str(log),
+               FURITSUKE_MONKEY_GESTURES=str(GESTURES), FURITSUKE_MONKEY_LOG=str(log),
                FURITSUKE_MONKEY_FILES=json.dumps(_files(tmp_path)), PYTHONFAULTHANDLER="1",
                FURITSUKE_NO_AUDIO="1")
     proc = subprocess.run([sys.executable, "-X", "faulthandler", "-m", "app.main", "--demo"], cwd=str(REPO),
-                          env=env, capture_output=True, text=True, timeout=SECONDS + 600)
+                          env=env, capture_output=True, text=True, timeout=600 + 3 * GESTURES)  # a hang
     gestures = log.read_text(encoding="utf-8").splitlines() if log.exists() else []
     tail = "\n".join(gestures[-25:])
     crash_log = home / "crash.log"
@@ -66,5 +68,7 @@ def test_the_monkey_finds_no_crash_and_no_traceback(tmp_path):
     assert proc.returncode == 0, f"exit {proc.returncode}; {where}"
     assert "Traceback" not in proc.stderr, where
     assert crashes == "", f"crash.log:\n{crashes[-3000:]}\n{where}"
-    assert gestures and gestures[-1].endswith("done"), f"the monkey did not finish; {where}"
-    assert len(gestures) > 20, f"only {len(gestures)} gestures in {SECONDS} s"
+    assert gestures and gestures[-1].endswith(f"done: {GESTURES} gestures"), f"the monkey did not finish; {where}"
+    # Every gesture but a few that find nothing to do (no song yet, the Quit button) is logged.
+    acted = len(gestures) - 2
+    assert acted >= 0.8 * GESTURES, f"only {acted} of {GESTURES} gestures did something; {where}"
