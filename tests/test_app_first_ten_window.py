@@ -272,20 +272,36 @@ def test_an_import_of_nothing_says_so_and_stays(qtbot, demo, tmp_path):
     assert demo.import_result.summary.text().startswith("No BVH files found")
 
 
-@pytest.mark.realdata
-def test_an_import_longer_than_a_second_shows_its_progress(qtbot, demo, motions_dir):
+SLOW_READ_S = 0.4  # each file's read, slowed on purpose: 4 files make an import of 1.6 s or more
+
+
+def test_an_import_longer_than_a_second_shows_its_progress(qtbot, demo, monkeypatch):
+    """Four of the demo's moves, each read made 0.4 s slower (the import then takes 1.6 s or
+    more on any machine, where the real files took under a second on a fast one): the
+    progress bar shows while it runs, with what it is doing, and hides after."""
     import time
 
-    from conftest import REAL_BVH
+    from engine.library import store
+    from test_app_support import demo_paths
 
+    read = store.load_take_with_info
+
+    def slow_read(path, *a, **k):
+        time.sleep(SLOW_READ_S)
+        return read(path, *a, **k)
+
+    monkeypatch.setattr(store, "load_take_with_info", slow_read)
+    files = sorted(demo_paths().moves_dir.glob("*.bvh"))[:4]
+    assert len(files) == 4
     seen = []
     demo.jobs.jobProgress.connect(lambda frac, msg: seen.append((demo.job_progress.isVisible(), frac, msg)))
     t0 = time.monotonic()
-    demo.document.import_bvh([str(motions_dir / p) for p in REAL_BVH])
+    demo.document.import_bvh([str(p) for p in files])
     qtbot.waitUntil(lambda: not demo.jobs.busy, timeout=600000)
     took = time.monotonic() - t0
-    if took < 1.0:
-        pytest.skip(f"the import took {took:.2f} s here, too short to need progress")
+    assert took >= len(files) * SLOW_READ_S > 1.0
     late = [s for s in seen if s[0]]
-    assert late, "the progress bar never showed during a long import"
+    assert late, f"the progress bar never showed during a {took:.1f} s import"
     assert any(msg for _, _, msg in late) and not demo.job_progress.isVisible()
+    report, _ = demo.last_import  # and the import was made
+    assert len(report.imported) == len(files) and not report.refused
