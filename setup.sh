@@ -24,6 +24,9 @@ APT_PACKAGES=(
 )
 if [ "$what" = test ]; then
     APT_PACKAGES+=(xvfb xauth pulseaudio pulseaudio-utils)
+    # ffmpeg: the song decoder's fallback for what libsndfile cannot read (AAC, a cut-off FLAC);
+    # without it those tests skip and the fallback goes untested.
+    APT_PACKAGES+=(ffmpeg)
     # Readers we did not write, for the export tests: Blender's glTF importer (about 35 s to
     # install, the test about 5 s). The test runs Blender with the venv's Python first on PATH:
     # Blender 3.4's importer uses np.bool, gone from Debian's numpy 1.24.

@@ -580,14 +580,18 @@ def test_ffmpeg_fallback_for_what_libsndfile_cannot_read(tmp_path):
     import shutil
     import subprocess
 
+    from engine.music.audio import probe
+
     if not (shutil.which("ffmpeg") and shutil.which("ffprobe")):
-        pytest.skip("ffmpeg not installed")
+        pytest.skip("ffmpeg/ffprobe not on PATH, so the decoder's ffmpeg fallback cannot be tested "
+                    "(Debian: apt-get install ffmpeg; ./setup.sh test installs it)")
     truth = beat_times(118, 118, 14.0, 0.5)
     wav = write(tmp_path / "src.wav", np.stack([render(truth, 14.0, "drums", sr=44100)] * 2, axis=1), sr=44100)
     m4a = tmp_path / "song.m4a"
     subprocess.run(["ffmpeg", "-v", "error", "-y", "-i", str(wav), "-c:a", "aac", "-b:a", "128k", str(m4a)], check=True)
     with pytest.raises(Exception):
         sf.info(str(m4a))  # libsndfile cannot: this really goes through ffmpeg
+    assert probe(m4a).decoder == "ffmpeg"
     song = Song.load(m4a, cache_dir=False)
     assert mir_eval.beat.f_measure(truth, song.beats, 0.07) >= 0.95
     samples, sr = song.audio()
