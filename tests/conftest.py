@@ -7,6 +7,7 @@ skip, saying why, when the folder is absent.
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -47,6 +48,69 @@ REAL_BVH = [
     "cmu_salsa_daz_scaled/61_01_scaled.bvh",
 ]
 DATA_DIR = Path(os.environ.get("FURITSUKE_DATA", REPO.parent / "shared" / "data")).resolve()
+
+
+# ---------------------------------------------------------------- real data only under the marker
+# A test that opens, lists or hands a child process anything in DATA_DIR must carry
+# ``@pytest.mark.realdata`` (so ``-m "not realdata"`` is a run on a fresh clone that really reads
+# none of it); one that does without it fails, naming the first path it read. Python's audit hook
+# sees every open(), os.listdir/os.scandir (Path.glob, iterdir) and subprocess start in the test's
+# process, its fixtures' set-up included.
+_DATA_PREFIX = str(DATA_DIR) + os.sep
+_unmarked = {"test": None, "read": []}
+_AUDITED = frozenset({"open", "os.listdir", "os.scandir", "subprocess.Popen"})
+
+
+def _reads_real_data(event: str, args: tuple) -> str | None:
+    if event == "subprocess.Popen":  # (executable, args, cwd, env): a child handed a path in DATA_DIR
+        words = args[1] if isinstance(args[1], (list, tuple)) else [args[1]]
+        return next((str(w) for w in words if isinstance(w, (str, os.PathLike)) and _DATA_PREFIX in str(w)
+                     or str(w) == str(DATA_DIR)), None)
+    path = args[0] if args else None
+    if isinstance(path, (str, os.PathLike)):
+        path = os.path.abspath(os.fspath(path))
+        if path == str(DATA_DIR) or path.startswith(_DATA_PREFIX):
+            return path
+    return None
+
+
+def _audit_real_data(event: str, args: tuple) -> None:
+    if _unmarked["test"] is None or event not in _AUDITED:
+        return
+    try:
+        path = _reads_real_data(event, args)
+    except Exception:  # an audit hook must never break the call it watches
+        return
+    if path is not None:
+        _unmarked["read"].append(f"{event} {path}")
+
+
+sys.addaudithook(_audit_real_data)
+
+
+def _watch_real_data(item):
+    """Around one test phase: record what an unmarked test reads in DATA_DIR; fail it if anything."""
+    if item.get_closest_marker("realdata") is not None:
+        yield
+        return
+    _unmarked["test"], _unmarked["read"] = item.nodeid, []
+    try:
+        yield
+    finally:
+        _unmarked["test"] = None
+    if _unmarked["read"]:
+        pytest.fail(f"reads real data without @pytest.mark.realdata ({len(_unmarked['read'])} reads, "
+                    f"the first: {_unmarked['read'][0]})", pytrace=False)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_setup(item):
+    return (yield from _watch_real_data(item))
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item):
+    return (yield from _watch_real_data(item))
 
 
 def real_data_available() -> bool:

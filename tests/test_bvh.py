@@ -207,6 +207,7 @@ def test_missing_file_is_input_error(tmp_path):
         read_bvh(tmp_path / "nope.bvh")
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("name", REAL)
 def test_real_files_round_trip(motions_dir, tmp_path, name):
     data = read_bvh(motions_dir / name)
@@ -220,6 +221,7 @@ def test_real_files_round_trip(motions_dir, tmp_path, name):
     assert np.abs(back.world_positions() - pos).max() < 1e-4 * height
 
 
+@pytest.mark.realdata
 def test_bandai_root_stays_put_and_child_travels(motions_dir):
     data = read_bvh(motions_dir / REAL[0])
     sk = data.motion.skeleton
@@ -235,6 +237,7 @@ def test_bandai_root_stays_put_and_child_travels(motions_dir):
     assert np.abs(plain[:, hips] - pos[:, hips]).max() > 50.0
 
 
+@pytest.mark.realdata
 def test_real_mixed_orders_in_one_file(motions_dir):
     data = read_bvh(motions_dir / "cmu_cgspeed/94_01.bvh")
     orders = {c[-3:] for c in data.channels}
@@ -309,6 +312,7 @@ def test_an_independent_reader_sees_what_we_write(tmp_path):
             np.testing.assert_allclose(by_name[name], world[f, j], atol=1e-4 * _extent(world))
 
 
+@pytest.mark.realdata
 def test_an_independent_reader_agrees_on_bandai_position_channels(motions_dir):
     path = motions_dir / REAL[0]
     data = read_bvh(path)

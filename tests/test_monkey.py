@@ -43,6 +43,7 @@ def _files(tmp_path) -> dict:
     return {"songs": songs, "bvh": bvh, "junk": [str(p) for p in junk.iterdir()] + [str(junk)]}
 
 
+@pytest.mark.realdata
 @pytest.mark.skipif(not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")),
                     reason='the monkey needs a display: run under xvfb-run -a -s "-screen 0 1600x1000x24"')
 @pytest.mark.parametrize("seed", SEEDS)

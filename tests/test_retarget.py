@@ -281,6 +281,7 @@ def canonical_takes(motions_dir):
     return {name: retarget_with_info(read_bvh(motions_dir / name)) for name in REAL}
 
 
+@pytest.mark.realdata
 @pytest.mark.parametrize("name", REAL)
 def test_real_files_retarget_plausibly(canonical_takes, motions_dir, name):
     out, info = canonical_takes[name]
@@ -315,6 +316,7 @@ def test_real_files_retarget_plausibly(canonical_takes, motions_dir, name):
         assert _angle_deg(s, c).max() < 0.01, (a, b)
 
 
+@pytest.mark.realdata
 def test_two_skeletons_one_take_give_the_same_canonical_motion(canonical_takes):
     """CMU 05_20 exported for MotionBuilder and for Daz: the same dance.
 
@@ -335,6 +337,7 @@ def test_two_skeletons_one_take_give_the_same_canonical_motion(canonical_takes):
     assert _angle_deg(da[:n], body_frame_link_dirs(c)[4:4 + n]).mean() > 2 * mean
 
 
+@pytest.mark.realdata
 def test_salsa_pair_scale_is_metres(canonical_takes):
     _, info = canonical_takes["cmu_salsa_daz_scaled/60_01_scaled.bvh"]
     assert 1.0 < info.scale < 1.6  # already roughly metres (a small figure)

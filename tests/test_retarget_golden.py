@@ -33,6 +33,7 @@ def _files(motions_dir) -> list[Path]:
     return sorted(motions_dir.rglob("*.bvh"))
 
 
+@pytest.mark.realdata
 def test_retarget_output_is_unchanged_on_the_real_data(motions_dir):
     golden = json.loads(GOLDEN.read_text())
     files = _files(motions_dir)

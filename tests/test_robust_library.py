@@ -831,6 +831,7 @@ def _table(db: Path) -> list[tuple]:
         conn.close()
 
 
+@pytest.mark.realdata
 def test_import_killed_at_random_moments(tmp_path):
     """Kill an import with SIGKILL at random moments; the library is always usable and whole."""
     runs = int(os.environ.get("FURITSUKE_KILL_RUNS", "6"))

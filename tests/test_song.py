@@ -556,6 +556,7 @@ def test_cli_bad_file(tmp_path, capsys):
 # ----------------------------------------------------------------------------- real songs
 
 
+@pytest.mark.realdata
 def test_every_real_song_analyses(music_dir, tmp_path):
     songs = sorted(p for p in music_dir.iterdir() if p.suffix.lower() in {".wav", ".flac", ".ogg", ".mp3"})
     assert songs, f"no songs in {music_dir}"

@@ -53,6 +53,7 @@ def test_taste_command_prints_one_json_object(small_lib, capsys):
     assert out["settings"]["measure"] == "moves" and out["settings"]["focus"] == "quick"
 
 
+@pytest.mark.realdata
 def test_marks_find_the_move_on_the_real_library(motions_dir, tmp_path):
     """Issue 12's target, on every take of the shared data: with the default
     settings the simulated creators (whose eye is not ``Sim``) find their move
