@@ -106,17 +106,29 @@ CASES = [
 ]
 
 
+# What the tracker achieves on CASES (measured 2026-12-24, every case, each tracked beat against
+# its nearest true beat): within 7.4 ms, but for a beat on the file's very first sample, 23.5 ms
+# late (its onset peak cannot come before the envelope's second frame); the median signed error
+# of a case is -1.7..+2.5 ms. The windows keep a margin over that and no more, so that beats a
+# few tens of ms off are caught (50 ms late: F-measure 0, median 50 ms).
+BEAT_WINDOW = 0.035  # s: 23.5 ms + 11.5 ms
+BEAT_BIAS = 0.006  # s: |median signed error| of a case, 2.5 ms + 3.5 ms
+
+
 @pytest.mark.parametrize("name,kind,b0,b1,swing,pickup,silence", CASES, ids=[c[0] for c in CASES])
 def test_known_beats_and_first_downbeat(tmp_path, name, kind, b0, b1, swing, pickup, silence):
     duration = 24.0 if max(b0, b1) >= 100 else 30.0
     truth = beat_times(b0, b1, duration, silence)
     path = write(tmp_path / f"{name}.wav", render(truth, duration, kind, swing, pickup))
     song = Song.load(path, cache_dir=False)
-    f = mir_eval.beat.f_measure(truth, song.beats, f_measure_threshold=0.07)
-    assert f >= 0.95, f"{name}: beat F-measure {f:.3f}"
-    assert abs(song.bar_beats[0, 0] - truth[pickup]) <= 0.07, \
+    f = mir_eval.beat.f_measure(truth, song.beats, f_measure_threshold=BEAT_WINDOW)
+    assert f >= 0.95, f"{name}: beat F-measure {f:.3f} within {BEAT_WINDOW * 1e3:.0f} ms"
+    err = song.beats - truth[np.argmin(np.abs(song.beats[:, None] - truth[None, :]), axis=1)]
+    bias = float(np.median(err))
+    assert abs(bias) <= BEAT_BIAS, f"{name}: beats {bias * 1e3:+.1f} ms off the truth (median)"
+    assert abs(song.bar_beats[0, 0] - truth[pickup]) <= BEAT_WINDOW, \
         f"{name}: first downbeat {song.bar_beats[0, 0]:.3f} s, truth {truth[pickup]:.3f} s"
-    assert song.bar_beats[0, 0] >= silence - 0.07  # never in the leading silence
+    assert song.bar_beats[0, 0] >= silence - BEAT_WINDOW  # never in the leading silence
     if b0 == b1:
         assert song.tempo == pytest.approx(b0, rel=0.03)
     else:  # a ramp is followed: the local beat period tracks the true one at both ends
@@ -544,6 +556,7 @@ def test_cli_bad_file(tmp_path, capsys):
 # ----------------------------------------------------------------------------- real songs
 
 
+@pytest.mark.realdata
 def test_every_real_song_analyses(music_dir, tmp_path):
     songs = sorted(p for p in music_dir.iterdir() if p.suffix.lower() in {".wav", ".flac", ".ogg", ".mp3"})
     assert songs, f"no songs in {music_dir}"
@@ -568,14 +581,18 @@ def test_ffmpeg_fallback_for_what_libsndfile_cannot_read(tmp_path):
     import shutil
     import subprocess
 
+    from engine.music.audio import probe
+
     if not (shutil.which("ffmpeg") and shutil.which("ffprobe")):
-        pytest.skip("ffmpeg not installed")
+        pytest.skip("ffmpeg/ffprobe not on PATH, so the decoder's ffmpeg fallback cannot be tested "
+                    "(Debian: apt-get install ffmpeg; ./setup.sh test installs it)")
     truth = beat_times(118, 118, 14.0, 0.5)
     wav = write(tmp_path / "src.wav", np.stack([render(truth, 14.0, "drums", sr=44100)] * 2, axis=1), sr=44100)
     m4a = tmp_path / "song.m4a"
     subprocess.run(["ffmpeg", "-v", "error", "-y", "-i", str(wav), "-c:a", "aac", "-b:a", "128k", str(m4a)], check=True)
     with pytest.raises(Exception):
         sf.info(str(m4a))  # libsndfile cannot: this really goes through ffmpeg
+    assert probe(m4a).decoder == "ffmpeg"
     song = Song.load(m4a, cache_dir=False)
     assert mir_eval.beat.f_measure(truth, song.beats, 0.07) >= 0.95
     samples, sr = song.audio()
