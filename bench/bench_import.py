@@ -28,7 +28,8 @@ sys.path.insert(0, str(REPO))
 from _grow import grow_library  # noqa: E402
 
 from engine.formats.bvh import read_bvh  # noqa: E402
-from engine.library.store import Library, find_bvh_files  # noqa: E402
+from engine.library.importing import find_bvh_files  # noqa: E402
+from engine.library.store import Library  # noqa: E402
 from engine.formats.takes import load_canonical  # noqa: E402
 
 HOUR_FRAMES_120 = 3600 * 120

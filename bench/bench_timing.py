@@ -33,8 +33,10 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from engine.dance import evaluate as ev  # noqa: E402
-from engine.library.store import Library, find_bvh_files  # noqa: E402
-from engine.library.motion_beats import cut_segments, estimate_tempo  # noqa: E402
+from engine.library.importing import find_bvh_files  # noqa: E402
+from engine.library.store import Library  # noqa: E402
+from engine.library.cutting import cut_segments  # noqa: E402
+from engine.library.motion_tempo import estimate_tempo  # noqa: E402
 from engine.formats.takes import load_canonical  # noqa: E402
 from engine.motion.skeleton import Motion  # noqa: E402
 
@@ -65,7 +67,7 @@ def bench_tempo(files):
               f"{'  uncertain' if t.uncertain else ''}  segments {len(cut_segments(t))}", flush=True)
         takes[p.stem] = (m, t)
     try:  # the import's decision: all takes of a folder together (one style; routines share a tempo)
-        from engine.library.motion_beats import estimate_tempi
+        from engine.library.tempo_groups import estimate_tempi
     except ImportError:  # an engine from before issue 15
         estimate_tempi = None
     if estimate_tempi is not None:

@@ -390,7 +390,7 @@ def test_same_dance_same_tempo(real_library):
 
 def test_import_as_one_routine_shares_one_tempo(tmp_path):
     from engine.formats.bvh import write_bvh
-    from engine.library.motion_beats import estimate_tempo
+    from engine.library.motion_tempo import estimate_tempo
     from test_motion_beats import TRIO, routine_dancer
 
     folder = tmp_path / "trio"

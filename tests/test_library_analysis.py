@@ -1,4 +1,4 @@
-"""The take analysis ``add_take`` stores (engine.library.store.analyse_take), with no
+"""The take analysis ``add_take`` stores (engine.library.take_analysis.analyse_take), with no
 database, and the digests of engine.hashing."""
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ import pytest
 from engine.library import features as feat
 from engine.errors import InputError
 from engine.hashing import array_digest, file_sha256
-from engine.library.store import FEATURE_WIDTH, Library, analyse_take
+from engine.library.store import Library
+from engine.library.take_analysis import FEATURE_WIDTH, analyse_take
 from engine.motion.skeleton import mirror
 
 from test_motion_beats import periodic_motion

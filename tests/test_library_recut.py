@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from engine.library.store import Library
-from engine.library.motion_beats import beat_curve
+from engine.library.motion_curves import beat_curve
 
 from test_library import lib  # noqa: F401  (two generated takes: 100 BPM 10 s, 130 BPM 8 s)
 from test_motion_beats import periodic_motion

@@ -1,11 +1,14 @@
-"""Motion tempo from kinematics and 4-count cutting (engine.library.motion_beats)."""
+"""Motion tempo from kinematics and 4-count cutting (engine.library.motion_tempo, motion_beats,
+tempo_groups, cutting, motion_curves)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 from engine.motion import quat
-from engine.library.motion_beats import cut_segments, estimate_tempi, estimate_tempo
+from engine.library.cutting import cut_segments
+from engine.library.motion_tempo import estimate_tempo
+from engine.library.tempo_groups import estimate_tempi
 from engine.motion.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
 
 
@@ -225,7 +228,6 @@ TRIO = [dict(arms=1.0, knees=0.0, offset=0.0, seed=1),
 
 @pytest.mark.parametrize("routine", [None, True])
 def test_trio_of_one_routine_agrees(routine):
-    from engine.library.motion_beats import estimate_tempi
 
     dancers = [routine_dancer(165.0, **d) for d in TRIO]
     alone = [estimate_tempo(m).bpm for m in dancers]
@@ -241,7 +243,6 @@ def test_trio_of_one_routine_agrees(routine):
 
 def test_group_keeps_unrelated_tempi_of_one_style():
     """Takes of one folder at 96–132 BPM are different tempi, not level errors: none moves."""
-    from engine.library.motion_beats import estimate_tempi
 
     bpms = [96.0 + 9 * i for i in range(5)]
     takes = [periodic_motion(b, seconds=10.0 + 4 * (i % 3), seed=10 + i) for i, b in enumerate(bpms)]
@@ -267,7 +268,6 @@ def test_capture_jitter_is_harmless():
 
 @pytest.mark.realdata
 def test_real_routines_agree_and_one_level_per_style(motions_dir):
-    from engine.library.motion_beats import estimate_tempi
 
     salsa = sorted((motions_dir / "cmu_salsa_daz_scaled").glob("*.bvh"))
     tempi = dict(zip([p.stem[:5] for p in salsa], estimate_tempi([_canonical(p) for p in salsa])))
@@ -377,7 +377,7 @@ def test_slow_ending_ends_the_active_part_where_the_dance_stops(seed):
     does): the active part ends where the dance does, whatever the jitter, not at the
     last jitter crossing of one threshold (that moved by half a second between 30 and
     120 fps and dropped two beats)."""
-    from engine.library.motion_beats import STILL_LOW, _active_range
+    from engine.library.motion_curves import STILL_LOW, _active_range
 
     fps = 120.0
     rng = np.random.default_rng(seed)
@@ -394,10 +394,11 @@ def test_group_level_octave_near_tie_goes_to_the_prior():
     """Takes of one style that support a level and its double within 15 % (as the
     salsa takes do, 84 against 165 BPM within 6 %): the prior decides, as it does for
     one take, rather than whichever of the two came out a few percent ahead."""
-    from engine.library.motion_beats import _BPM_GRID, choose_level
+    from engine.library.motion_tempo import BPM_GRID
+    from engine.library.tempo_groups import choose_level
 
     def score(*peaks):
-        return sum(h * np.exp(-0.5 * (np.log(_BPM_GRID / b) / 0.01) ** 2) for b, h in peaks)
+        return sum(h * np.exp(-0.5 * (np.log(BPM_GRID / b) / 0.01) ** 2) for b, h in peaks)
 
     near_tie = [score((84.0, 1.0), (168.0, 0.9)), score((84.0, 1.0), (168.0, 0.95)), score((168.0, 1.0), (84.0, 0.92))]
     assert choose_level(near_tie) == pytest.approx(168.0, rel=0.01)
@@ -410,7 +411,7 @@ def test_every_shared_take_imported_together_cuts_alike_at_120_60_30_fps(motions
     """Every shared take decimated to 60 and 30 fps and imported together, as the
     library does (one ``estimate_tempi``, styles by folder): each take gets the same
     segment count at every rate (issue 15: 60_01 11/11/12, 60_06 and 61_04 10/10/9)."""
-    from engine.library.store import find_bvh_files
+    from engine.library.importing import find_bvh_files
 
     files, _ = find_bvh_files([motions_dir])
     takes = [_canonical(p) for p in files]
@@ -461,7 +462,7 @@ def test_beats_come_back_onto_the_minima_after_a_held_pose():
     the hold. Tracked beat by beat (each within ±15 % of its prediction), the beats
     coasted on at the old phase, a third of a beat off every minimum after it, as
     60_07 did from 11.5 s on."""
-    from engine.library.motion_beats import _track_beats
+    from engine.library.motion_beats import track_beats
 
     period = 100.0 * 60.0 / 165.0  # envelope samples (100 Hz) at 165 BPM
     rng = np.random.default_rng(0)
@@ -470,7 +471,7 @@ def test_beats_come_back_onto_the_minima_after_a_held_pose():
     minima = np.concatenate([before, after])
     x = np.arange(int(after[-1] + 20))
     env = sum(h * np.exp(-0.5 * ((x - c) / 3.0) ** 2) for c, h in zip(minima, rng.uniform(0.4, 1.0, len(minima))))
-    beats = _track_beats(env, period)
+    beats = track_beats(env, period)
     off = np.min(np.abs(beats[:, None] - minima[None, :]), axis=1)
     held = beats[off < 0.1 * period]
     assert len(held) >= len(minima) - 1, (len(held), len(minima))
@@ -482,7 +483,7 @@ def test_every_shared_take_alone_cuts_alike_at_120_60_30_fps(motions_dir):
     """Every shared take decimated to 60 and 30 fps and imported alone (a one-file
     import, ``estimate_tempo``): the same segment count at every rate (issue 15: 60_07
     gave 6, 6 and 5; the takes imported together are tested above)."""
-    from engine.library.store import find_bvh_files
+    from engine.library.importing import find_bvh_files
 
     files, _ = find_bvh_files([motions_dir])
     counts = {}
@@ -545,7 +546,7 @@ def test_dancers_of_one_routine_captured_apart_keep_their_own_beats(offset):
     tempi = estimate_tempi(pair, routine=True)
     assert tempi[0].bpm == tempi[1].bpm
     for m, t in zip(pair, tempi):
-        from engine.library.motion_beats import kinematic_minima
+        from engine.library.motion_curves import kinematic_minima
 
         b = t.beat_frames / t.fps
         off = np.min(np.abs(b[:, None] - kinematic_minima(m)[None, :]), axis=1)

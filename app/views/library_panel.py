@@ -2,7 +2,7 @@
 
 ``LibraryPanel(model, fix)`` lists every take (name, BPM, confidence, segments;
 an uncertain estimate is marked). **Fix tempo…** (or a double click) opens
-``FixTempoDialog``: the take's own beat curve (``engine.library.motion_beats.beat_curve``,
+``FixTempoDialog``: the take's own beat curve (``engine.library.motion_curves.beat_curve``,
 the beats sit at its dips), its current beats as thin grey ticks, and a
 draggable grid over it. Drag the first line to move the grid, any other line to
 stretch it (that line lands where it is dropped: the tempo follows), or type the
@@ -34,7 +34,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from engine.library.motion_beats import MAX_BPM, MIN_BPM, beat_curve
+from engine.library.motion_curves import beat_curve
+from engine.library.motion_tempo import MAX_BPM, MIN_BPM
 
 from .. import i18n
 

@@ -28,7 +28,7 @@ from engine.motion import contacts
 from engine.motion import quat
 from engine.messages import msg
 from engine.errors import InputError
-from engine.library.motion_beats import kinematic_minima
+from engine.library.motion_curves import kinematic_minima
 from engine.motion.skeleton import Motion, mirror
 
 # λ. Measured on four real songs with the test-data library (issue 5, second

@@ -2,8 +2,10 @@
 
 Owns: ``store`` (``Library``, ``Segment``: the SQLite file and its import),
 ``repair`` (file-health checks and the sources manifest), ``rebuild`` (making
-a library again from its files), ``motion_beats`` (a take's own beats, tempo
-and segment boundaries), ``features`` (per-segment features, SPEC §3) and
+a library again from its files), a take's own tempo, beats and segment
+boundaries (``motion_curves``: its kinematic curves; ``motion_tempo``: its tempo;
+``motion_beats``: its beats; ``tempo_groups``: the tempi of one import decided
+together; ``cutting``: where its bars start and its 4-count cuts), ``features`` (per-segment features, SPEC §3) and
 ``signatures`` (the eigen and "moves" signatures stored per segment).
 
 May import: the base modules, ``engine.motion`` and ``engine.formats``.

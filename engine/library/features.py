@@ -184,7 +184,7 @@ def take_features(motion: Motion, spans, positions: np.ndarray | None = None, be
 
     ``spans``: sequence of ``(start_frame, end_frame)`` with ``end`` exclusive.
     ``beats``: per span its 5 beat positions in take frames (``[0] == start``,
-    ``[4] == end``; ``engine.library.motion_beats.cut_segments`` gives them), which the
+    ``[4] == end``; ``engine.library.cutting.cut_segments`` gives them), which the
     "moves" signature samples through; None = beats evenly spaced.
     Returns a dict with the arrays of ``FEATURE_SHAPES``, each with a leading
     ``(n,)`` axis; float32 except ``intensity`` (float64, body heights/s).

@@ -16,7 +16,8 @@ from typing import Optional
 
 from engine.errors import InputError, LibraryUnusable
 from engine.library.repair import MANIFEST_SUFFIX, check_place, known_entries, manifest_path
-from engine.library.store import ImportReport, Library, find_bvh_files
+from engine.library.importing import ImportReport, find_bvh_files
+from engine.library.store import Library
 from engine.messages import msg
 from engine.progress import NULL, Progress
 

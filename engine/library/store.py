@@ -17,7 +17,10 @@ crash mid-import leaves every file fully in or fully out. Segment ids are
 SQLite ``AUTOINCREMENT`` keys: stable across reopen, never reused.
 
 The analysis of a take (tempo, 4-count cuts, features, mirrored twins) is
-the pure ``analyse_take``; ``add_take`` stores what it returns.
+the pure ``analyse_take`` (``engine.library.take_analysis``); ``add_take`` stores
+what it returns. Importing files (``import_paths``, ``ImportReport``) lives in
+``engine.library.importing``, fixing a take's tempo (``recut_take``) in
+``engine.library.recut``; ``Library`` takes those methods from there.
 
 Beside the database, ``<library>.sources.json`` (the *manifest*, written
 atomically after each committed import or removal) lists the BVH files the
@@ -39,16 +42,16 @@ import sqlite3
 import threading
 import time
 import uuid
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Optional
+from typing import Optional
 
 import numpy as np
 
 from engine.library import features as feat
 from engine.atomic import replacing
-from engine.errors import Cancelled, InputError, LibraryUnusable
-from engine.hashing import array_digest, file_sha256
+from engine.errors import InputError, LibraryUnusable
+from engine.hashing import array_digest
 from engine.library.repair import (
     FORMAT,
     MANIFEST_FORMAT,
@@ -64,10 +67,11 @@ from engine.library.repair import (
     remove_stale_temporaries,
     retire_old_manifest,
 )
-from engine.library.motion_beats import MotionTempo, cut_segments, estimate_tempi, estimate_tempo
-from engine.progress import NULL, Progress
+from engine.library.importing import LibraryImport
+from engine.library.motion_tempo import MotionTempo
+from engine.library.recut import TakeRecut
+from engine.library.take_analysis import FEATURE_COLUMNS, FEATURE_WIDTH, analyse_take, pack_features
 from engine.motion.skeleton import CANONICAL, Motion, mirror as mirror_motion
-from engine.formats.takes import MOTION_SUFFIXES, load_take_with_info
 from engine.messages import msg
 
 # 2: the "moves" signature (features.FEATURE_SHAPES["traj"]) joined the feature
@@ -82,14 +86,6 @@ _log = logging.getLogger("furitsuke.engine.library")
 OPEN_TIMEOUT = 2.0
 WRITE_TIMEOUT = 30.0
 
-# Column layout of a take's feature matrix (float32), derived from features.FEATURE_SHAPES.
-_COLUMNS: dict[str, tuple[int, int, tuple[int, ...]]] = {}
-_w = 0
-for _name, _shape in feat.FEATURE_SHAPES.items():
-    _size = int(np.prod(_shape)) if _shape else 1
-    _COLUMNS[_name] = (_w, _w + _size, _shape)
-    _w += _size
-FEATURE_WIDTH = _w
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -184,46 +180,9 @@ class Segment:
         return self.n_frames / self.fps
 
 
-@dataclass
-class ImportReport:
-    imported: list[str] = field(default_factory=list)
-    unchanged: list[str] = field(default_factory=list)
-    refused: list[tuple[str, str]] = field(default_factory=list)
-    warnings: list[str] = field(default_factory=list)
-    moved_aside: Optional[str] = None  # rebuild: where the old library file was moved
-
-    @property
-    def ok(self) -> bool:
-        return not self.refused
 
 
-def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
-    """Expand files and folders (recursive, ``*.bvh`` and ``*.vmd`` in any case) into a sorted file list.
-
-    Returns ``(files, missing)``; ``missing`` holds ``(path, reason)`` for paths that do not exist.
-    """
-    files, missing, seen = [], [], set()
-    for p in paths:
-        p = Path(p)
-        if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() in MOTION_SUFFIXES)
-        elif p.is_file():
-            found = [p]
-        elif p.exists():  # a pipe, a device, a socket: nothing to import, and reading may never end
-            missing.append((str(p), msg("import.not_regular", "not a regular file (a pipe or a device?)")))
-            continue
-        else:
-            missing.append((str(p), msg("import.not_found", "no such file or folder")))
-            continue
-        for q in found:
-            key = str(q.resolve())
-            if key not in seen:
-                seen.add(key)
-                files.append(q)
-    return files, missing
-
-
-class Library:
+class Library(LibraryImport, TakeRecut):
     """A motion library stored in one SQLite file. Use ``Library.open(path)``."""
 
     def __init__(self, path, conn: sqlite3.Connection):
@@ -386,7 +345,7 @@ class Library:
                 fm = feat.mirror_features(f) if any(m for _, m, *_ in segs) else None
                 where = {(i, False): n for n, (i, *_) in enumerate(originals)}
                 where.update({(i, True): n for n, (i, *_) in enumerate(originals)})
-                packed = {False: _pack(f), True: None if fm is None else _pack(fm)}
+                packed = {False: pack_features(f), True: None if fm is None else pack_features(fm)}
                 matrix = np.stack([packed[bool(m)][where[(int(i), bool(m))]] for i, m, *_ in segs])
                 db.execute("UPDATE take_features SET n_segments = ?, width = ?, data = ? WHERE take_id = ?",
                            (len(matrix), FEATURE_WIDTH, matrix.astype(np.float32).tobytes(), take_id))
@@ -464,135 +423,6 @@ class Library:
         if not current and (has_takes or doc is not None):
             self._write_manifest(timeout=0.0)
 
-    # ------------------------------------------------------------------ import
-    def import_paths(
-        self,
-        paths,
-        *,
-        bpm: Optional[float] = None,
-        first_beat: Optional[float] = None,
-        mirror: bool = True,
-        routine: Optional[bool] = None,
-        progress: Optional[Progress] = None,
-    ) -> ImportReport:
-        """Import BVH files and folders (recursive ``*.bvh``, any case).
-
-        Each file is one transaction. A file whose content hash is already in
-        the library is ``unchanged``; a known path with new content replaces
-        its old take. A file that cannot be read or retargeted is ``refused``
-        with the reason and never stops the others. ``bpm``/``first_beat``
-        (seconds) override the motion tempo of every file given. A problem of
-        the library itself (disk full, locked, damaged) raises ``InputError``
-        naming the library; the files committed before it stay in.
-        The files' tempi are decided together (see ``import_files``); ``routine``
-        True imports them as the dancers of one routine (one shared tempo),
-        False never shares, None (default) shares when the takes are equally
-        long and their tempi close.
-        """
-        progress = progress or NULL
-        report = ImportReport()
-        files, missing = find_bvh_files(paths if isinstance(paths, (list, tuple)) else [paths])
-        report.refused.extend(missing)
-        opts = {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}
-        self.import_files([(p, opts, None) for p in files], report, routine=routine, progress=progress)
-        self.refresh_manifest()
-        progress.update(1.0, msg("progress.done", "done"))
-        return report
-
-    def import_files(self, items, report: ImportReport, *, routine=None, progress=NULL) -> dict:
-        """Import ``items`` = ``[(path, {"bpm", "first_beat", "mirror"}, ids | None)]`` into ``report``.
-
-        Two passes: every file is read first, then the tempi of the files without a
-        given tempo are decided together (``motion_beats.estimate_tempi``: one metrical
-        level per style, the style being the file's folder, with the library's takes
-        from that folder as anchors; takes of one routine share a tempo, ``routine``
-        as there), then each file is stored in its own transaction. Returns
-        ``{absolute path: sha256}`` of the files that could be read.
-        """
-
-        loaded, shas = [], {}
-        n = len(items)
-        for i, (path, opts, ids) in enumerate(items):
-            progress.update(0.6 * i / max(n, 1), msg("progress.reading", "reading {name}", name=Path(path).name))
-            spath = os.path.abspath(path)  # takes are known by absolute path
-            try:
-                sha = file_sha256(path)
-            except OSError as err:
-                report.refused.append((spath, msg("file.cannot_read", "cannot read: {reason}",
-                                              reason=err.strerror or err)))
-                continue
-            shas[spath] = sha
-            if self._has_content(sha):
-                report.unchanged.append(spath)
-                continue
-            try:
-                motion, rinfo = load_take_with_info(path)
-            except (Cancelled, KeyboardInterrupt):
-                raise
-            except InputError as err:
-                report.refused.append((spath, err.problem))
-                continue
-            except Exception as err:  # a file the reader did not foresee must not stop the others
-                report.refused.append((spath, msg("import.failed", "cannot import ({error})",
-                                                  error=f"{type(err).__name__}: {err}")))
-                continue
-            loaded.append((spath, sha, motion, rinfo, opts, ids))
-
-        tempi = self._batch_tempi(loaded, routine)
-        for i, (spath, sha, motion, rinfo, opts, ids) in enumerate(loaded):
-            progress.update(0.6 + 0.4 * i / max(len(loaded), 1),
-                            msg("progress.importing", "importing {name}", name=Path(spath).name))
-            try:
-                info = self.add_take(motion, spath, sha256=sha, bpm=opts.get("bpm"), first_beat=opts.get("first_beat"),
-                                     mirror=bool(opts.get("mirror", True)), _ids=ids, _tempo=tempi.get(i))
-            except (Cancelled, KeyboardInterrupt):
-                raise
-            except InputError as err:
-                if err.path == self.path:
-                    raise  # the library itself failed (disk full, locked): not this file's fault
-                report.refused.append((spath, err.problem))
-                continue
-            except sqlite3.Error as err:
-                raise self._error(err) from None
-            except Exception as err:
-                report.refused.append((spath, msg("import.failed", "cannot import ({error})",
-                                                  error=f"{type(err).__name__}: {err}")))
-                continue
-            report.imported.append(spath)
-            report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
-            if info.warning:
-                report.warnings.append(info.warning)
-        return shas
-
-    def import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
-                    ids: Optional[dict] = None) -> Optional[str]:
-        """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
-        shas = self.import_files([(path, {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}, ids)], report)
-        return shas.get(os.path.abspath(path))
-
-    def _batch_tempi(self, loaded, routine) -> dict:
-        """Index in ``loaded`` -> ``MotionTempo`` decided together, for the takes without a given tempo."""
-        idx = [i for i, l in enumerate(loaded) if l[4].get("bpm") is None and l[4].get("first_beat") is None]
-        if not idx:
-            return {}
-        styles = [str(Path(loaded[i][0]).parent) for i in idx]
-        batch = {loaded[i][0] for i in idx}
-        anchors: dict = {}
-        for t in self.takes:
-            style = str(Path(t.path).parent)
-            if style in styles and t.path not in batch:
-                anchors.setdefault(style, []).append(t.bpm)
-        if len(idx) == 1 and not anchors:
-            return {}  # one take alone: estimate_tempo as ever
-        tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx], styles=styles,
-                               routine=routine, anchors=anchors)
-        return dict(zip(idx, tempi))
-
-    def _has_content(self, sha: str) -> bool:
-        """Whether a take with these file bytes is stored (under any path)."""
-        with self._reading() as db:
-            row = db.execute("SELECT 1 FROM takes WHERE sha256 = ? LIMIT 1", (sha,)).fetchone()
-        return row is not None
 
     def add_take(
         self,
@@ -668,76 +498,6 @@ class Library:
         return TakeInfo(take_id, source_path, sha256, float(motion.fps), int(motion.n_frames), float(tempo.bpm),
                         float(tempo.confidence), bool(tempo.uncertain), n_seg, tempo.warning)
 
-    # ------------------------------------------------------------------ fixing a take's tempo
-    def take_cut(self, take_id: int) -> dict:
-        """How a take is cut now, to put back with :meth:`restore_cut` (undo): its tempo
-        fields, its segment rows (ids included) and its feature rows."""
-        take_id = int(take_id)
-        with self._reading() as db:
-            t = db.execute("SELECT bpm, tempo_confidence, tempo_uncertain, tempo_user_given, warning, path, sha256"
-                           " FROM takes WHERE id = ?", (take_id,)).fetchone()
-            if t is None:
-                raise KeyError(f"no take with id {take_id} in {self.path}")
-            segs = db.execute("SELECT id, idx, mirrored, start_frame, end_frame, beat_frames, intensity"
-                              " FROM segments WHERE take_id = ? ORDER BY mirrored, idx", (take_id,)).fetchall()
-            f = db.execute("SELECT n_segments, width, data FROM take_features WHERE take_id = ?",
-                           (take_id,)).fetchone()
-        return {"take_id": take_id, "tempo": tuple(t[:5]), "path": t[5], "sha256": t[6],
-                "segments": [tuple(r) for r in segs], "features": tuple(f),
-                "option": self._options.get((t[5], t[6]))}
-
-    def restore_cut(self, cut: dict) -> None:
-        """Put a take's cut (from :meth:`take_cut` or :meth:`recut_take`) back, ids and all."""
-        take_id = int(cut["take_id"])
-        with self._transaction() as db:
-            db.execute("UPDATE takes SET bpm = ?, tempo_confidence = ?, tempo_uncertain = ?, tempo_user_given = ?,"
-                       " warning = ? WHERE id = ?", (*cut["tempo"], take_id))
-            db.execute("DELETE FROM segments WHERE take_id = ?", (take_id,))
-            db.executemany("INSERT INTO segments (id, take_id, idx, mirrored, start_frame, end_frame, beat_frames,"
-                           " intensity) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                           [(r[0], take_id, *r[1:]) for r in cut["segments"]])
-            db.execute("DELETE FROM take_features WHERE take_id = ?", (take_id,))
-            db.execute("INSERT INTO take_features (take_id, n_segments, width, data) VALUES (?, ?, ?, ?)",
-                       (take_id, *cut["features"]))
-            self._bump_revision()
-        key = (cut["path"], cut["sha256"])
-        if cut.get("option") is None:
-            self._options.pop(key, None)
-        else:
-            self._options[key] = dict(cut["option"])
-        self._write_manifest()
-
-    def recut_take(self, take_id: int, bpm: float, first_beat: float) -> dict:
-        """Cut one take again on the creator's beat grid (``bpm``, ``first_beat`` s from
-        its first frame), in one transaction; returns the new cut (:meth:`take_cut`).
-
-        A segment whose frame range (and mirroring) is the same as before keeps its id
-        (its inner beats follow the new grid); the others get new ids. The tempo is
-        stored as given by the user, so a rebuild cuts the take the same way.
-        """
-        before = self.take_cut(take_id)
-        info = self.take(take_id)
-        mirrored = any(r[2] for r in before["segments"])
-        a = analyse_take(self.take_motion(take_id), bpm=float(bpm), first_beat=float(first_beat),
-                         mirror=mirrored, source=info.path)
-        old_ids = {(bool(r[2]), int(r[3]), int(r[4])): int(r[0]) for r in before["segments"]}
-        with self._reading() as db:
-            top = db.execute("SELECT seq FROM sqlite_sequence WHERE name = 'segments'").fetchone()
-        fresh = max(int(top[0]) if top else 0, max(old_ids.values(), default=0)) + 1
-        rows = []
-        for m in range(2 if mirrored else 1):
-            for i, (s, e, beats) in enumerate(a.cuts):
-                sid = old_ids.get((bool(m), int(s), int(e)))
-                if sid is None:
-                    sid, fresh = fresh, fresh + 1
-                rows.append((sid, i, m, int(s), int(e), np.asarray(beats, dtype=np.float64).tobytes(),
-                             float(a.intensity[m * len(a.cuts) + i])))
-        t = a.tempo
-        after = dict(before, tempo=(float(t.bpm), float(t.confidence), int(t.uncertain), int(t.user_given), t.warning),
-                     segments=rows, features=(len(a.features), FEATURE_WIDTH, a.features.astype(np.float32).tobytes()),
-                     option={"bpm": float(bpm), "first_beat": float(first_beat)})
-        self.restore_cut(after)
-        return after
 
     def continue_ids_after(self, take_id: int, segment_id: int) -> None:
         """New takes and segments get ids above these (``rebuild``: an id not given
@@ -826,7 +586,7 @@ class Library:
         intensity_norm = feat.rank_normalise(intensity)
 
         def col(name):
-            a, b, shape = _COLUMNS[name]
+            a, b, shape = FEATURE_COLUMNS[name]
             return M[:, a:b].reshape((N,) + shape)
 
         self._features = feat.SegmentFeatures(
@@ -1003,60 +763,3 @@ def _reusable_ids(db: sqlite3.Connection, ids: Optional[dict], n_seg: int) -> tu
     if db.execute("SELECT 1 FROM segments WHERE id BETWEEN ? AND ?", (first, first + n - 1)).fetchone():
         return None, None
     return take_id, first
-
-
-@dataclass(frozen=True)
-class TakeAnalysis:
-    """What ``add_take`` stores for one take, before any SQL.
-
-    ``cuts``: ``(start_frame, end_frame, beat_frames (5,))`` per segment;
-    ``features (n, FEATURE_WIDTH) float32`` and ``intensity (n,)``: one row
-    per segment, the originals in ``cuts`` order, then (``mirrored``) their
-    mirrored twins in the same order, so ``n`` is ``len(cuts)`` or twice it.
-    """
-
-    tempo: MotionTempo
-    cuts: list
-    features: np.ndarray
-    intensity: np.ndarray
-    mirrored: bool
-    tempo_seconds: float = 0.0  # time spent on the tempo, for bench/bench_import.py
-
-
-def analyse_take(motion: Motion, *, bpm: Optional[float] = None, first_beat: Optional[float] = None,
-                 mirror: bool = True, source: Optional[str] = None, tempo: Optional[MotionTempo] = None) -> TakeAnalysis:
-    """The tempo, 4-count cuts and features of one canonical take (no database).
-
-    ``bpm``/``first_beat`` (seconds) override the motion tempo; ``mirror`` adds
-    each segment's mirrored twin; ``source`` names the file in messages;
-    ``tempo``: one already decided for this take (an import's shared tempi).
-    Raises ``InputError`` when the take is too short for one 4-beat segment.
-    """
-    t0 = time.perf_counter()
-    pos = motion.world_positions()
-    if tempo is None:
-        tempo = estimate_tempo(motion, bpm=bpm, first_beat=first_beat, source=source, positions=pos)
-    cuts = cut_segments(tempo)
-    t1 = time.perf_counter()
-    if not cuts:
-        raise InputError(
-            source,
-            msg("library.take_too_short", "too short for one 4-beat segment at {bpm:.0f} BPM "
-                "({frames} frames at {fps:g} fps)", bpm=tempo.bpm, frames=motion.n_frames, fps=motion.fps),
-        )
-    spans = [(a, b) for a, b, _ in cuts]
-    parts = [feat.take_features(motion, spans, positions=pos, beats=[b for _, _, b in cuts])]
-    if mirror:
-        parts.append(feat.mirror_features(parts[0]))
-    matrix = np.concatenate([_pack(p) for p in parts], axis=0)
-    intensities = np.concatenate([p["intensity"] for p in parts])
-    return TakeAnalysis(tempo, cuts, matrix, intensities, bool(mirror), t1 - t0)
-
-
-def _pack(parts: dict[str, np.ndarray]) -> np.ndarray:
-    """Features of n segments as one ``(n, FEATURE_WIDTH)`` float32 matrix."""
-    n = len(parts["intensity"])
-    out = np.empty((n, FEATURE_WIDTH), dtype=np.float32)
-    for name, (a, b, _) in _COLUMNS.items():
-        out[:, a:b] = np.asarray(parts[name], dtype=np.float32).reshape(n, b - a)
-    return out

@@ -1,0 +1,194 @@
+"""Importing motion files into a ``Library``: finding them, reading them, deciding their tempi together.
+
+``import_paths`` expands files and folders (``find_bvh_files``), ``import_files``
+reads every file first, decides the tempi of those without a given one together
+(:func:`engine.library.tempo_groups.estimate_tempi`), then stores each in its own
+transaction (``Library.add_take``). What happened to each file is an ``ImportReport``.
+``LibraryImport`` holds these methods of :class:`engine.library.store.Library`.
+"""
+from __future__ import annotations
+
+import os
+import sqlite3
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Optional
+
+from engine.errors import Cancelled, InputError
+from engine.formats.takes import MOTION_SUFFIXES, load_take_with_info
+from engine.hashing import file_sha256
+from engine.library.tempo_groups import estimate_tempi
+from engine.messages import msg
+from engine.progress import NULL, Progress
+
+
+@dataclass
+class ImportReport:
+    imported: list[str] = field(default_factory=list)
+    unchanged: list[str] = field(default_factory=list)
+    refused: list[tuple[str, str]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    moved_aside: Optional[str] = None  # rebuild: where the old library file was moved
+
+    @property
+    def ok(self) -> bool:
+        return not self.refused
+
+
+def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
+    """Expand files and folders (recursive, ``*.bvh`` and ``*.vmd`` in any case) into a sorted file list.
+
+    Returns ``(files, missing)``; ``missing`` holds ``(path, reason)`` for paths that do not exist.
+    """
+    files, missing, seen = [], [], set()
+    for p in paths:
+        p = Path(p)
+        if p.is_dir():
+            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() in MOTION_SUFFIXES)
+        elif p.is_file():
+            found = [p]
+        elif p.exists():  # a pipe, a device, a socket: nothing to import, and reading may never end
+            missing.append((str(p), msg("import.not_regular", "not a regular file (a pipe or a device?)")))
+            continue
+        else:
+            missing.append((str(p), msg("import.not_found", "no such file or folder")))
+            continue
+        for q in found:
+            key = str(q.resolve())
+            if key not in seen:
+                seen.add(key)
+                files.append(q)
+    return files, missing
+
+
+class LibraryImport:
+    """The import methods of :class:`engine.library.store.Library` (which stores each take, ``add_take``)."""
+
+    def import_paths(
+        self,
+        paths,
+        *,
+        bpm: Optional[float] = None,
+        first_beat: Optional[float] = None,
+        mirror: bool = True,
+        routine: Optional[bool] = None,
+        progress: Optional[Progress] = None,
+    ) -> ImportReport:
+        """Import BVH files and folders (recursive ``*.bvh``, any case).
+
+        Each file is one transaction. A file whose content hash is already in
+        the library is ``unchanged``; a known path with new content replaces
+        its old take. A file that cannot be read or retargeted is ``refused``
+        with the reason and never stops the others. ``bpm``/``first_beat``
+        (seconds) override the motion tempo of every file given. A problem of
+        the library itself (disk full, locked, damaged) raises ``InputError``
+        naming the library; the files committed before it stay in.
+        The files' tempi are decided together (see ``import_files``); ``routine``
+        True imports them as the dancers of one routine (one shared tempo),
+        False never shares, None (default) shares when the takes are equally
+        long and their tempi close.
+        """
+        progress = progress or NULL
+        report = ImportReport()
+        files, missing = find_bvh_files(paths if isinstance(paths, (list, tuple)) else [paths])
+        report.refused.extend(missing)
+        opts = {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}
+        self.import_files([(p, opts, None) for p in files], report, routine=routine, progress=progress)
+        self.refresh_manifest()
+        progress.update(1.0, msg("progress.done", "done"))
+        return report
+
+    def import_files(self, items, report: ImportReport, *, routine=None, progress=NULL) -> dict:
+        """Import ``items`` = ``[(path, {"bpm", "first_beat", "mirror"}, ids | None)]`` into ``report``.
+
+        Two passes: every file is read first, then the tempi of the files without a
+        given tempo are decided together (``tempo_groups.estimate_tempi``: one metrical
+        level per style, the style being the file's folder, with the library's takes
+        from that folder as anchors; takes of one routine share a tempo, ``routine``
+        as there), then each file is stored in its own transaction. Returns
+        ``{absolute path: sha256}`` of the files that could be read.
+        """
+
+        loaded, shas = [], {}
+        n = len(items)
+        for i, (path, opts, ids) in enumerate(items):
+            progress.update(0.6 * i / max(n, 1), msg("progress.reading", "reading {name}", name=Path(path).name))
+            spath = os.path.abspath(path)  # takes are known by absolute path
+            try:
+                sha = file_sha256(path)
+            except OSError as err:
+                report.refused.append((spath, msg("file.cannot_read", "cannot read: {reason}",
+                                              reason=err.strerror or err)))
+                continue
+            shas[spath] = sha
+            if self._has_content(sha):
+                report.unchanged.append(spath)
+                continue
+            try:
+                motion, rinfo = load_take_with_info(path)
+            except (Cancelled, KeyboardInterrupt):
+                raise
+            except InputError as err:
+                report.refused.append((spath, err.problem))
+                continue
+            except Exception as err:  # a file the reader did not foresee must not stop the others
+                report.refused.append((spath, msg("import.failed", "cannot import ({error})",
+                                                  error=f"{type(err).__name__}: {err}")))
+                continue
+            loaded.append((spath, sha, motion, rinfo, opts, ids))
+
+        tempi = self._batch_tempi(loaded, routine)
+        for i, (spath, sha, motion, rinfo, opts, ids) in enumerate(loaded):
+            progress.update(0.6 + 0.4 * i / max(len(loaded), 1),
+                            msg("progress.importing", "importing {name}", name=Path(spath).name))
+            try:
+                info = self.add_take(motion, spath, sha256=sha, bpm=opts.get("bpm"), first_beat=opts.get("first_beat"),
+                                     mirror=bool(opts.get("mirror", True)), _ids=ids, _tempo=tempi.get(i))
+            except (Cancelled, KeyboardInterrupt):
+                raise
+            except InputError as err:
+                if err.path == self.path:
+                    raise  # the library itself failed (disk full, locked): not this file's fault
+                report.refused.append((spath, err.problem))
+                continue
+            except sqlite3.Error as err:
+                raise self._error(err) from None
+            except Exception as err:
+                report.refused.append((spath, msg("import.failed", "cannot import ({error})",
+                                                  error=f"{type(err).__name__}: {err}")))
+                continue
+            report.imported.append(spath)
+            report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
+            if info.warning:
+                report.warnings.append(info.warning)
+        return shas
+
+    def import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
+                    ids: Optional[dict] = None) -> Optional[str]:
+        """Import one BVH file into ``report`` (``ids``: see ``add_take``); the file's SHA-256 if it was read."""
+        shas = self.import_files([(path, {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}, ids)], report)
+        return shas.get(os.path.abspath(path))
+
+    def _batch_tempi(self, loaded, routine) -> dict:
+        """Index in ``loaded`` -> ``MotionTempo`` decided together, for the takes without a given tempo."""
+        idx = [i for i, l in enumerate(loaded) if l[4].get("bpm") is None and l[4].get("first_beat") is None]
+        if not idx:
+            return {}
+        styles = [str(Path(loaded[i][0]).parent) for i in idx]
+        batch = {loaded[i][0] for i in idx}
+        anchors: dict = {}
+        for t in self.takes:
+            style = str(Path(t.path).parent)
+            if style in styles and t.path not in batch:
+                anchors.setdefault(style, []).append(t.bpm)
+        if len(idx) == 1 and not anchors:
+            return {}  # one take alone: estimate_tempo as ever
+        tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx], styles=styles,
+                               routine=routine, anchors=anchors)
+        return dict(zip(idx, tempi))
+
+    def _has_content(self, sha: str) -> bool:
+        """Whether a take with these file bytes is stored (under any path)."""
+        with self._reading() as db:
+            row = db.execute("SELECT 1 FROM takes WHERE sha256 = ? LIMIT 1", (sha,)).fetchone()
+        return row is not None
