@@ -29,6 +29,7 @@ from hypothesis import strategies as st
 
 from engine import cli
 from engine.music import song as song_mod
+from engine.music import song_analysis
 from engine.music.audio import MAX_SECONDS
 from engine.errors import InputError
 from engine.music.song import Song
@@ -490,8 +491,8 @@ def test_foreign_cache_entry_is_recomputed(cached, tmp_path, monkeypatch, case):
     trap = tmp_path / "unpickled"
     entry.write_bytes(_foreign(case, arrays, trap))
     calls = []
-    real = song_mod._analyse
-    monkeypatch.setattr(song_mod, "_analyse", lambda *a, **k: calls.append(1) or real(*a, **k))
+    real = song_analysis.analyse
+    monkeypatch.setattr(song_analysis, "analyse", lambda *a, **k: calls.append(1) or real(*a, **k))
     again = Song.load(path, cache_dir=cache)
     assert not trap.exists(), "a pickle in the cache was loaded"
     assert again.to_json() == good and len(calls) == 1

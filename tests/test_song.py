@@ -10,6 +10,7 @@ import pytest
 import soundfile as sf
 
 from engine.music import song as song_mod
+from engine.music import song_analysis
 from engine.music.audio import ENV_BASE, SR, stream_features
 from engine.errors import InputError
 from engine.music.song import Song
@@ -435,8 +436,8 @@ def test_bpm_override_retracks_at_that_tempo(tmp_path):
 def test_cache_hit_is_identical_and_skips_analysis(tmp_path, monkeypatch):
     path = write(tmp_path / "s.wav", render(beat_times(100, 100, 15.0, 0.0), 15.0, "drums"))
     calls = []
-    real = song_mod._analyse
-    monkeypatch.setattr(song_mod, "_analyse", lambda *a, **k: calls.append(1) or real(*a, **k))
+    real = song_analysis.analyse
+    monkeypatch.setattr(song_analysis, "analyse", lambda *a, **k: calls.append(1) or real(*a, **k))
     cache = tmp_path / "cache"
     first = Song.load(path, cache_dir=cache)
     second = Song.load(path, cache_dir=cache)
@@ -469,8 +470,8 @@ def test_corrupt_cache_entry_is_recomputed(tmp_path, monkeypatch):
     good = Song.load(path, cache_dir=cache)
     entry = next((cache / "songs").glob("*.npz"))
     calls = []
-    real = song_mod._analyse
-    monkeypatch.setattr(song_mod, "_analyse", lambda *a, **k: calls.append(1) or real(*a, **k))
+    real = song_analysis.analyse
+    monkeypatch.setattr(song_analysis, "analyse", lambda *a, **k: calls.append(1) or real(*a, **k))
     for junk in (b"garbage", entry.read_bytes()[:200]):
         entry.write_bytes(junk)
         again = Song.load(path, cache_dir=cache)
