@@ -8,7 +8,9 @@ from scipy.spatial.transform import Rotation
 from engine.motion import quat
 from engine.formats.bvh import read_bvh, write_bvh
 from engine.errors import InputError
-from engine.motion.retarget import CANONICAL_LEG, find_key_joints, retarget, retarget_with_info
+from engine.motion.key_joints import find_key_joints
+from engine.motion.retarget import retarget, retarget_with_info
+from engine.motion.rig import CANONICAL_LEG
 from engine.formats.takes import load_canonical
 from engine.motion.skeleton import CANONICAL, J, Motion, Skeleton, forward_kinematics
 
@@ -343,7 +345,7 @@ def test_salsa_pair_scale_is_metres(canonical_takes):
 
 
 def test_continuous_matches_quat_make_continuous():
-    from engine.motion.retarget import _continuous
+    from engine.motion.bone_frames import _continuous
 
     q = Rotation.random(50 * 4, random_state=3).as_quat().reshape(50, 4, 4)
     q *= np.where(np.random.default_rng(1).random((50, 4, 1)) < 0.5, -1.0, 1.0)
@@ -351,7 +353,7 @@ def test_continuous_matches_quat_make_continuous():
 
 
 def test_matrix_to_quat_matches_scipy():
-    from engine.motion.retarget import _matrix_to_quat
+    from engine.motion.bone_frames import _matrix_to_quat
 
     r = Rotation.random(3000, random_state=4)
     mats = np.concatenate([r.as_matrix(), np.stack([np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]),

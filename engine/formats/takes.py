@@ -13,7 +13,8 @@ from engine.errors import InputError
 from engine.formats.bvh import read_bvh
 from engine.formats.vmd import load_vmd_canonical_with_info
 from engine.messages import msg
-from engine.motion.retarget import RetargetInfo, clip_name, retarget_with_info
+from engine.motion.key_joints import clip_name
+from engine.motion.retarget import RetargetInfo, retarget_with_info
 from engine.motion.skeleton import Motion
 
 MOTION_SUFFIXES = (".bvh", ".vmd")

@@ -2,7 +2,8 @@
 
 Owns: ``skeleton`` (``Skeleton``, ``Motion``, the canonical humanoid, forward
 kinematics, mirroring), ``quat`` (xyzw quaternions), ``joint_names`` (the alias
-table), ``retarget`` (any humanoid onto the canonical one) and ``contacts``
+table), ``retarget`` (any humanoid onto the canonical one; its steps in
+``key_joints``, ``rig`` and ``bone_frames``) and ``contacts``
 (foot contacts and the foot lock).
 
 May import: the engine's base modules (``engine.errors``, ``engine.messages``,
