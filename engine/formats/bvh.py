@@ -154,162 +154,198 @@ def _float(tok: str, path, lineno: int, what: str) -> float:
     return v
 
 
+class _Header:
+    """The state of reading a BVH hierarchy, one line at a time (``_parse_header``)."""
+
+    def __init__(self, path):
+        self.path = path
+        self.names: list[str] = []
+        self.parents: list[int] = []
+        self.offsets: list[tuple[float, float, float]] = []
+        self.channels: list[tuple[str, ...]] = []
+        self.end_sites: dict[int, np.ndarray] = {}
+        self.stack: list[int] = []  # open joint blocks; -2 marks an End Site block
+        self.pending: int | None = None  # joint (or -2) declared, waiting for its "{"
+        self.pending_line = 0
+        self.seen_root = False
+        self.end_owner = -1
+
+    def result(self):
+        return self.names, self.parents, self.offsets, self.channels, self.end_sites
+
+    def no_block(self, lineno):
+        if self.pending == -2:
+            return InputError(self.path, msg("bvh.end_site_no_block", "line {line}: End Site has no '{{' block (found "
+                                             "something else on line {other})", line=self.pending_line, other=lineno))
+        return InputError(self.path, msg("bvh.joint_no_block", "line {line}: joint {name} has no '{{' block (found "
+                                         "something else on line {other})", line=self.pending_line,
+                                         name=repr(_clip(self.names[self.pending])), other=lineno))
+
+    def open_block(self, lineno):
+        if self.pending is None:
+            raise InputError(self.path, msg("bvh.brace_without_joint", "line {line}: '{{' without a joint before it",
+                                            line=lineno))
+        self.stack.append(self.pending)
+        self.pending = None
+
+    def peel_braces(self, line: str, lineno: int) -> str:
+        """Braces may share a line with other words (or be 100,000 on one line): apply
+        the leading ones and return what follows them."""
+        k = 0
+        while k < len(line) and line[k] in "{}":
+            if line[k] == "{":
+                self.open_block(lineno)
+            else:
+                if self.pending is not None:
+                    raise self.no_block(lineno)
+                if not self.stack:
+                    raise InputError(self.path, msg("bvh.brace_closes_nothing", "line {line}: '}}' closes nothing",
+                                                    line=lineno))
+                self.stack.pop()
+            k += 1
+            while k < len(line) and line[k].isspace():
+                k += 1
+        return line[k:] if k else line
+
+    def joint(self, up: str, word: str, rest: str, lineno: int) -> None:
+        """A ROOT or JOINT line: a new joint, waiting for its block."""
+        path = self.path
+        if up == "ROOT":
+            if self.seen_root:
+                raise InputError(path, msg("bvh.second_root", "line {line}: a second ROOT (only one skeleton per file "
+                                           "is supported)", line=lineno))
+            self.seen_root = True
+        elif not self.stack:
+            raise InputError(path, msg("bvh.joint_outside", "line {line}: JOINT outside the ROOT block", line=lineno))
+        if not rest:
+            raise InputError(path, msg("bvh.no_name", "line {line}: {word} without a name", line=lineno, word=word))
+        if len(self.names) >= _MAX_JOINTS:
+            raise InputError(path, msg("bvh.too_many_joints", "line {line}: more than {limit:,} joints (a real "
+                                       "skeleton has a few hundred); is this a BVH file?",
+                                       line=lineno, limit=_MAX_JOINTS))
+        parent = -1
+        if self.stack:
+            if self.stack[-1] == -2:
+                raise InputError(path, msg("bvh.joint_in_end_site", "line {line}: JOINT inside an End Site",
+                                           line=lineno))
+            parent = self.stack[-1]
+        self.names.append(rest)
+        self.parents.append(parent)
+        self.offsets.append((0.0, 0.0, 0.0))
+        self.channels.append(())
+        self.pending, self.pending_line = len(self.names) - 1, lineno
+
+    def end_site(self, lineno: int) -> None:
+        if not self.stack or self.stack[-1] == -2:
+            raise InputError(self.path, msg("bvh.end_site_outside", "line {line}: End Site outside a joint",
+                                            line=lineno))
+        self.pending, self.pending_line = -2, lineno
+        self.end_owner = self.stack[-1]
+
+    def _owner(self):
+        """The joint (or -2, an End Site) a line belongs to: the one declared, else the open block."""
+        return self.pending if self.pending is not None else (self.stack[-1] if self.stack else None)
+
+    def offset(self, rest: str, lineno: int) -> None:
+        path = self.path
+        vals = rest.split()
+        if len(vals) != 3:
+            raise InputError(path, msg("bvh.offset_count", "line {line}: OFFSET needs 3 numbers, got {count}",
+                                       line=lineno, count=len(vals)))
+        off = tuple(_float(v, path, lineno, "OFFSET") for v in vals)
+        if max(abs(v) for v in off) > _MAX_ABS:
+            raise InputError(path, msg("bvh.offset_range", "line {line}: OFFSET {value:g} is out of range (beyond "
+                                       "±{limit:g}; is this a BVH file?)", line=lineno,
+                                       value=max(off, key=abs), limit=_MAX_ABS))
+        owner = self._owner()
+        if owner is None:
+            raise InputError(path, msg("bvh.offset_outside", "line {line}: OFFSET outside a joint", line=lineno))
+        if owner == -2:
+            self.end_sites.setdefault(self.end_owner, np.array(off))
+        else:
+            self.offsets[owner] = off
+
+    def channel_list(self, rest: str, lineno: int) -> None:
+        path = self.path
+        vals = rest.split()
+        owner = self._owner()
+        if owner is None or owner == -2:
+            raise InputError(path, msg("bvh.channels_outside", "line {line}: CHANNELS outside a joint",
+                                       line=lineno))
+        if not vals:
+            raise InputError(path, msg("bvh.channels_no_count", "line {line}: CHANNELS without a count",
+                                       line=lineno))
+        try:
+            count = int(vals[0])
+        except ValueError:
+            raise InputError(path, msg("bvh.channels_count_not_int", "line {line}: CHANNELS count {token} is not a "
+                                       "whole number", line=lineno, token=repr(_clip(vals[0])))) from None
+        if not 0 <= count <= 6:
+            raise InputError(path, msg("bvh.channels_count_range", "line {line}: CHANNELS count must be 0 to 6, got "
+                                       "{count}", line=lineno, count=count))
+        if len(vals) - 1 != count:
+            raise InputError(path, msg("bvh.channels_mismatch", "line {line}: CHANNELS says {count} but lists {listed}",
+                                       line=lineno, count=count, listed=len(vals) - 1))
+        chans = []
+        for c in vals[1:]:
+            name = _CHANNEL_NAMES.get(c.lower())
+            if name is None:
+                raise InputError(path, msg("bvh.unknown_channel", "line {line}: unknown channel {token} (known: "
+                                           "Xposition Yposition Zposition Xrotation Yrotation Zrotation)",
+                                           line=lineno, token=repr(_clip(c))))
+            chans.append(name)
+        if len(set(chans)) != len(chans):
+            raise InputError(path, msg("bvh.channel_twice", "line {line}: a channel is listed twice", line=lineno))
+        self.channels[owner] = tuple(chans)
+
+    def motion(self, lineno: int) -> None:
+        """The MOTION line: the hierarchy must be closed and hold a joint."""
+        if self.stack:
+            raise InputError(self.path, msg("bvh.motion_unbalanced", "line {line}: MOTION before the hierarchy is "
+                                            "closed (unbalanced braces)", line=lineno))
+        if not self.names:
+            raise InputError(self.path, msg("bvh.no_root_before_motion", "line {line}: no ROOT joint before MOTION",
+                                            line=lineno))
+
+
 def _parse_header(lines: list[str], path):
     """Returns (names, parents, offsets, channels, end_sites)."""
-    names: list[str] = []
-    parents: list[int] = []
-    offsets: list[tuple[float, float, float]] = []
-    channels: list[tuple[str, ...]] = []
-    end_sites: dict[int, np.ndarray] = {}
-    stack: list[int] = []  # open joint blocks; -2 marks an End Site block
-    pending: int | None = None  # joint (or -2) declared, waiting for its "{"
-    pending_line = 0
-    seen_root = False
-    end_owner = -1
-
-    def no_block(lineno):
-        if pending == -2:
-            return InputError(path, msg("bvh.end_site_no_block", "line {line}: End Site has no '{{' block (found "
-                                        "something else on line {other})", line=pending_line, other=lineno))
-        return InputError(path, msg("bvh.joint_no_block", "line {line}: joint {name} has no '{{' block (found "
-                                    "something else on line {other})", line=pending_line,
-                                    name=repr(_clip(names[pending])), other=lineno))
-
+    h = _Header(path)
     for i, raw in enumerate(lines):
         lineno = i + 1
         line = raw.strip()
         if not line:
             continue
-        # Braces may share a line with other words (or be 100,000 on one line); peel them off.
-        k = 0
-        while k < len(line) and line[k] in "{}":
-            if line[k] == "{":
-                if pending is None:
-                    raise InputError(path, msg("bvh.brace_without_joint", "line {line}: '{{' without a joint before it",
-                                           line=lineno))
-                stack.append(pending)
-                pending = None
-            else:
-                if pending is not None:
-                    raise no_block(lineno)
-                if not stack:
-                    raise InputError(path, msg("bvh.brace_closes_nothing", "line {line}: '}}' closes nothing",
-                                           line=lineno))
-                stack.pop()
-            k += 1
-            while k < len(line) and line[k].isspace():
-                k += 1
-        if k:
-            line = line[k:]
-            if not line:
-                continue
+        line = h.peel_braces(line, lineno)
+        if not line:
+            continue
         opens = line.endswith("{")
         if opens:
             line = line[:-1].strip()
         parts = line.split(None, 1)
         word, rest = parts[0], (parts[1].strip() if len(parts) > 1 else "")
         up = word.upper()
-        if up in ("ROOT", "JOINT", "END", "MOTION") and pending is not None:
-            raise no_block(lineno)
+        if up in ("ROOT", "JOINT", "END", "MOTION") and h.pending is not None:
+            raise h.no_block(lineno)
         if up == "HIERARCHY":
             pass
         elif up in ("ROOT", "JOINT"):
-            if up == "ROOT":
-                if seen_root:
-                    raise InputError(path, msg("bvh.second_root", "line {line}: a second ROOT (only one skeleton per file "
-                                               "is supported)", line=lineno))
-                seen_root = True
-            elif not stack:
-                raise InputError(path, msg("bvh.joint_outside", "line {line}: JOINT outside the ROOT block", line=lineno))
-            if not rest:
-                raise InputError(path, msg("bvh.no_name", "line {line}: {word} without a name", line=lineno, word=word))
-            if len(names) >= _MAX_JOINTS:
-                raise InputError(path, msg("bvh.too_many_joints", "line {line}: more than {limit:,} joints (a real "
-                                           "skeleton has a few hundred); is this a BVH file?",
-                                           line=lineno, limit=_MAX_JOINTS))
-            parent = -1
-            if stack:
-                if stack[-1] == -2:
-                    raise InputError(path, msg("bvh.joint_in_end_site", "line {line}: JOINT inside an End Site",
-                                               line=lineno))
-                parent = stack[-1]
-            names.append(rest)
-            parents.append(parent)
-            offsets.append((0.0, 0.0, 0.0))
-            channels.append(())
-            pending, pending_line = len(names) - 1, lineno
+            h.joint(up, word, rest, lineno)
         elif up == "END":
-            if not stack or stack[-1] == -2:
-                raise InputError(path, msg("bvh.end_site_outside", "line {line}: End Site outside a joint",
-                                           line=lineno))
-            pending, pending_line = -2, lineno
-            end_owner = stack[-1]
+            h.end_site(lineno)
         elif up == "OFFSET":
-            vals = rest.split()
-            if len(vals) != 3:
-                raise InputError(path, msg("bvh.offset_count", "line {line}: OFFSET needs 3 numbers, got {count}",
-                                           line=lineno, count=len(vals)))
-            off = tuple(_float(v, path, lineno, "OFFSET") for v in vals)
-            if max(abs(v) for v in off) > _MAX_ABS:
-                raise InputError(path, msg("bvh.offset_range", "line {line}: OFFSET {value:g} is out of range (beyond "
-                                           "±{limit:g}; is this a BVH file?)", line=lineno,
-                                           value=max(off, key=abs), limit=_MAX_ABS))
-            owner = pending if pending is not None else (stack[-1] if stack else None)
-            if owner is None:
-                raise InputError(path, msg("bvh.offset_outside", "line {line}: OFFSET outside a joint", line=lineno))
-            if owner == -2:
-                end_sites.setdefault(end_owner, np.array(off))
-            else:
-                offsets[owner] = off
+            h.offset(rest, lineno)
         elif up == "CHANNELS":
-            vals = rest.split()
-            owner = pending if pending is not None else (stack[-1] if stack else None)
-            if owner is None or owner == -2:
-                raise InputError(path, msg("bvh.channels_outside", "line {line}: CHANNELS outside a joint",
-                                           line=lineno))
-            if not vals:
-                raise InputError(path, msg("bvh.channels_no_count", "line {line}: CHANNELS without a count",
-                                           line=lineno))
-            try:
-                count = int(vals[0])
-            except ValueError:
-                raise InputError(path, msg("bvh.channels_count_not_int", "line {line}: CHANNELS count {token} is not a "
-                                           "whole number", line=lineno, token=repr(_clip(vals[0])))) from None
-            if not 0 <= count <= 6:
-                raise InputError(path, msg("bvh.channels_count_range", "line {line}: CHANNELS count must be 0 to 6, got "
-                                           "{count}", line=lineno, count=count))
-            if len(vals) - 1 != count:
-                raise InputError(path, msg("bvh.channels_mismatch", "line {line}: CHANNELS says {count} but lists {listed}",
-                                           line=lineno, count=count, listed=len(vals) - 1))
-            chans = []
-            for c in vals[1:]:
-                name = _CHANNEL_NAMES.get(c.lower())
-                if name is None:
-                    raise InputError(path, msg("bvh.unknown_channel", "line {line}: unknown channel {token} (known: "
-                                               "Xposition Yposition Zposition Xrotation Yrotation Zrotation)",
-                                               line=lineno, token=repr(_clip(c))))
-                chans.append(name)
-            if len(set(chans)) != len(chans):
-                raise InputError(path, msg("bvh.channel_twice", "line {line}: a channel is listed twice", line=lineno))
-            channels[owner] = tuple(chans)
+            h.channel_list(rest, lineno)
         elif up == "MOTION":
-            if stack:
-                raise InputError(path, msg("bvh.motion_unbalanced", "line {line}: MOTION before the hierarchy is closed "
-                                           "(unbalanced braces)", line=lineno))
-            if not names:
-                raise InputError(path, msg("bvh.no_root_before_motion", "line {line}: no ROOT joint before MOTION",
-                                           line=lineno))
-            return names, parents, offsets, channels, end_sites
+            h.motion(lineno)
+            return h.result()
         else:
             raise InputError(path, msg("bvh.unexpected", "line {line}: unexpected {token} in the hierarchy",
                                        line=lineno, token=repr(_clip(word))))
         if opens:
-            if pending is None:
-                raise InputError(path, msg("bvh.brace_without_joint", "line {line}: '{{' without a joint before it",
-                                           line=lineno))
-            stack.append(pending)
-            pending = None
-    if not names:
+            h.open_block(lineno)
+    if not h.names:
         raise InputError(path, msg("bvh.no_root", "not a BVH file (no HIERARCHY/ROOT found)"))
     raise InputError(path, msg("bvh.no_motion", "no MOTION section (file truncated?)"))
 
