@@ -2,7 +2,7 @@
 
 ``analyse_take`` is pure (no database); ``Library.add_take`` stores what it returns.
 A take's features are kept as one float32 matrix ``(n, FEATURE_WIDTH)`` per take,
-with the columns of ``FEATUREFEATURE_COLUMNS`` (derived from ``features.FEATURE_SHAPES``):
+with the columns of ``FEATURE_COLUMNS`` (derived from ``features.FEATURE_SHAPES``):
 ``pack_features`` builds it, ``Library`` reads it back column by column.
 """
 from __future__ import annotations
