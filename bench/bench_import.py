@@ -30,7 +30,6 @@ from _grow import grow_library  # noqa: E402
 from engine.formats.bvh import read_bvh  # noqa: E402
 from engine.library.importing import find_bvh_files  # noqa: E402
 from engine.library.store import Library  # noqa: E402
-from engine.formats.takes import load_canonical  # noqa: E402
 
 HOUR_FRAMES_120 = 3600 * 120
 
@@ -55,24 +54,25 @@ def bench_import(folder: Path, tmp: Path):
     # The real import path, timed stage by stage.
     load_time = [0.0]
 
+    import engine.library.importing as importing_mod
+
+    original = importing_mod.load_take_with_info
+
     def timed_load(path):
         t = time.perf_counter()
         try:
-            return load_canonical(path)
+            return original(path)
         finally:
             load_time[0] += time.perf_counter() - t
 
-    import engine.motion.retarget as retarget_mod
-
-    original = retarget_mod.load_canonical
-    retarget_mod.load_canonical = timed_load
+    importing_mod.load_take_with_info = timed_load
     try:
         lib = Library.open(tmp / "import.sqlite")
         t0 = time.perf_counter()
         report = lib.import_paths([folder])
         wall = time.perf_counter() - t0
     finally:
-        retarget_mod.load_canonical = original
+        importing_mod.load_take_with_info = original
     t_retarget = max(load_time[0] - t_parse, 0.0)
     other = wall - load_time[0] - sum(lib.timings.values())
 
