@@ -416,6 +416,7 @@ def test_a_version_1_library_is_migrated_to_the_moves_signature(tmp_path):
 
     from engine.library import features as feat
     from engine.library import store as libmod
+    from engine.library.take_analysis import FEATURE_COLUMNS
     motion = periodic_motion(110.0, seconds=12.0, seed=3)
     fresh_path, old_path = tmp_path / "fresh.sqlite", tmp_path / "old.sqlite"
     with libmod.Library.open(fresh_path) as lib:
@@ -424,7 +425,7 @@ def test_a_version_1_library_is_migrated_to_the_moves_signature(tmp_path):
     # Make the same file as version 1 wrote it: the traj columns cut out.
     import shutil
     shutil.copy(fresh_path, old_path)
-    a, b, _ = libmod._COLUMNS["traj"]
+    a, b, _ = FEATURE_COLUMNS["traj"]
     con = sqlite3.connect(old_path)
     for take_id, n, w, data in con.execute("SELECT take_id, n_segments, width, data FROM take_features").fetchall():
         m = np.frombuffer(data, np.float32).reshape(n, w)
