@@ -1,12 +1,15 @@
 """The motion library: takes cut into one-bar segments, with the features search compares.
 
-Owns: ``store`` (``Library``, ``Segment``: the SQLite file and its import),
-``repair`` (file-health checks and the sources manifest), ``rebuild`` (making
-a library again from its files), a take's own tempo, beats and segment
-boundaries (``motion_curves``: its kinematic curves; ``motion_tempo``: its tempo;
+Owns: ``store`` (``Library``, ``Segment``: the SQLite file), ``importing``
+(reading motion files into it), ``recut`` (a take cut again on the creator's
+grid), ``take_analysis`` (one take's analysis, before any SQL), ``repair``
+(file-health checks and the sources manifest), ``rebuild`` (making a library
+again from its files), a take's own tempo, beats and segment boundaries
+(``motion_curves``: its kinematic curves; ``motion_tempo``: its tempo;
 ``motion_beats``: its beats; ``tempo_groups``: the tempi of one import decided
-together; ``cutting``: where its bars start and its 4-count cuts), ``features`` (per-segment features, SPEC §3) and
-``signatures`` (the eigen and "moves" signatures stored per segment).
+together; ``cutting``: where its bars start and its 4-count cuts),
+``features`` (per-segment features, SPEC §3) and ``signatures`` (the eigen and
+"moves" signatures stored per segment).
 
 May import: the base modules, ``engine.motion`` and ``engine.formats``.
 """
