@@ -42,9 +42,9 @@ VIEW_ENGINE = {
         "call", "exception types: a view catches, shows or raises them (raising builds one)"),
     ("beat_grid_editor.py", "engine.music.beat_grid", "MIN_TAPS"): (
         "data", "an int: the taps the grid needs, said in the hint and checked before the command"),
-    ("library_panel.py", "engine.library.motion_beats", "MIN_BPM"): (
+    ("library_panel.py", "engine.library.motion_tempo", "MIN_BPM"): (
         "data", "a float: the tempo box's lowest value is the engine's lowest candidate tempo"),
-    ("library_panel.py", "engine.library.motion_beats", "MAX_BPM"): (
+    ("library_panel.py", "engine.library.motion_tempo", "MAX_BPM"): (
         "data", "a float: the tempo box's highest value is the engine's highest candidate tempo"),
     ("figure_mesh.py", "engine.motion.skeleton", "Skeleton"): (
         "data", "the type of the skeleton the mesh is laid out for (names, parents, offsets read)"),
@@ -160,10 +160,10 @@ def test_every_allowance_is_used_and_has_a_reason():
 
 
 @pytest.mark.parametrize("source, view, problems", [
-    ("from engine.library.motion_beats import beat_curve\ndef f(m):\n    return beat_curve(m)\n",
+    ("from engine.library.motion_curves import beat_curve\ndef f(m):\n    return beat_curve(m)\n",
      "library_panel.py", 2),  # an unlisted function: its import and its call
-    ("from engine.library.motion_beats import MIN_BPM, MAX_BPM\nx = (MIN_BPM, MAX_BPM)\n", "library_panel.py", 0),
-    ("from engine.library.motion_beats import MIN_BPM\nx = MIN_BPM\n", "timeline_view.py", 1),  # another view
+    ("from engine.library.motion_tempo import MIN_BPM, MAX_BPM\nx = (MIN_BPM, MAX_BPM)\n", "library_panel.py", 0),
+    ("from engine.library.motion_tempo import MIN_BPM\nx = MIN_BPM\n", "timeline_view.py", 1),  # another view
     ("def f():\n    from engine.library.store import Library\n    return Library.open('x')\n", "dialogs.py", 2),
     ("from engine.motion import quat\ny = quat.apply(1, 2)\n", "figure_mesh.py", 0),
     ("from engine.motion import quat\ny = quat.mul(1, 2)\n", "figure_mesh.py", 1),  # quat listed for apply only

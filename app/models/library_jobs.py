@@ -1,7 +1,7 @@
 """The Library panel's long work, on a worker: a take's beat curve for Fix tempo….
 
 Reading a take's motion from the library and analysing it
-(``engine.library.motion_beats.beat_curve``) takes a noticeable moment on a long
+(``engine.library.motion_curves.beat_curve``) takes a noticeable moment on a long
 take, so it never runs on the GUI thread. ``TakeCurves(model, jobs)`` starts it
 on the document's ``JobManager`` (``app.workers``: shown in the status bar like
 every job) and hands the curve to ``on_curve`` on the GUI thread; the request it
@@ -16,7 +16,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from engine.library.motion_beats import beat_curve
+from engine.library.motion_curves import beat_curve
 
 from .. import i18n
 

@@ -3,7 +3,7 @@
 ``LibraryPanel(model, fix, curves)`` lists every take (name, BPM, confidence,
 segments; an uncertain estimate is marked). **Fix tempo…** (or a double click)
 opens ``FixTempoDialog``: the take's own beat curve
-(``engine.library.motion_beats.beat_curve``, the beats sit at its dips), its
+(``engine.library.motion_curves.beat_curve``, the beats sit at its dips), its
 current beats as thin grey ticks, and a draggable grid over it. The curve is
 computed on a worker (``curves``, an ``app.models.library_jobs.TakeCurves``): the
 dialog opens at once saying it is computing, the grid works meanwhile, and a
@@ -38,7 +38,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from engine.library.motion_beats import MAX_BPM, MIN_BPM
+from engine.library.motion_tempo import MAX_BPM, MIN_BPM
 
 from .. import i18n
 from ..models.library_jobs import TakeCurves
