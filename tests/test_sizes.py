@@ -12,8 +12,8 @@ PRODUCT = ("engine", "app")
 MAX_FILE_LINES = 800
 MAX_FUNCTION_LINES = 120
 
-# Being split in issue 22 (helpers "model" and "search"): remove when merged.
-BEING_SPLIT = {"app/document.py", "app/models/project.py", "engine/search/session.py"}
+# Being split in issue 22 (the SearchPages change): remove when merged.
+BEING_SPLIT = {"engine/search/session.py"}
 
 
 def _sources():
