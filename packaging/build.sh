@@ -13,7 +13,7 @@ PYTHON="${PYTHON:-python3}"
 # once on the demo song so librosa's beat tracker ships compiled.
 SEED_TMP="$(mktemp -d)"
 trap 'rm -rf "$SEED_TMP"' EXIT
-"$PYTHON" -c "import sys; from engine import synth; synth.write_demo_song(sys.argv[1])" "$SEED_TMP/song.wav"
+"$PYTHON" -c "import sys; from engine.demo import synth; synth.write_demo_song(sys.argv[1])" "$SEED_TMP/song.wav"
 rm -rf "$ROOT/dist/furitsuke/_internal/numba_cache"
 FURITSUKE_HOME="$SEED_TMP/home" FURITSUKE_NUMBA_CACHE="$ROOT/dist/furitsuke/_internal/numba_cache" \
     "$ROOT/dist/furitsuke/furitsuke" song analyze "$SEED_TMP/song.wav" --no-cache >/dev/null
