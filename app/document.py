@@ -850,12 +850,15 @@ class DocumentController(QObject):
             return Path(m.song_path).stem + "_dance.bvh"
         return "dance.bvh"
 
-    def export_bvh(self, path, units: str = "cm") -> bool:
+    def export_bvh(self, path) -> bool:
+        """Write the dance as BVH now (the smoke test's export): the same writer as File ▸ Export."""
+        from .models import export as export_model
+
         if self.model.dance is None:
             self.prompter.show_error(i18n.tr("Nothing to export yet: press Generate first."))
             return False
         try:
-            self.model.export_bvh(path, units=units)
+            export_model.write_dance(self.model.dance.motion, str(path), "bvh")
         except (FuritsukeError, OSError, ValueError) as err:
             self.prompter.show_error(err)
             return False

@@ -292,6 +292,22 @@ JA: dict[str, str] = {
     "progress.building": "{format}: 作成中",
     "progress.writing": "{format}: 書き出し中",
     "progress.written": "{format} を書き出しました",
+    # the format table (engine/formats/table.py): File ▸ Export's formats, hints and options
+    "format.vmd": "VMD — MikuMikuDance（MMD）",
+    "format.vmd.hint": "MMD では、モデルを選んで ファイル ▸ モーションデータ読込 で開きます。フレーム 0 が曲の先頭です。",
+    "format.vmd.arm_angle": "腕の角度（A スタンス）",
+    "format.vmd.leg_ik": "脚",
+    "format.vmd.leg_ik.off": "脚は FK、IK オフ（既定）",
+    "format.vmd.leg_ik.baked": "IK ターゲットを焼き込む（MMD で足が接地）",
+    "format.vmd.model": "MMD モデル",
+    "format.vmd.model.placeholder": "任意: 基本姿勢と脚の長さを読むモデルの .pmx",
+    "format.vrma": "VRMA — VRM アバター（VRoid、three-vrm）",
+    "format.vrma.hint": "VRM アバター向け: VRM アニメーションとして読み込みます（three-vrm、VRoid のアプリ）。",
+    "format.glb": "GLB — Blender、Unity、Godot、three.js",
+    "format.glb.hint": "Blender では ファイル ▸ インポート ▸ glTF 2.0（シーンは 30 fps）: ダンス付きのアーマチュアになります。",
+    "format.glb.mesh": "簡単な人形のメッシュを入れる",
+    "format.bvh": "BVH — モーションキャプチャーのツール",
+    "format.bvh.hint": "センチメートル単位の BVH。モーションキャプチャーのツール向けです。",
 }
 
 TABLES = {"ja": JA}

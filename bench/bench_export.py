@@ -16,7 +16,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from engine.formats.export import export_motion  # noqa: E402
+from engine.formats.table import export_motion  # noqa: E402
 from engine.motion.skeleton import Motion  # noqa: E402
 from engine.formats.vmd import load_vmd_canonical_with_info  # noqa: E402
 

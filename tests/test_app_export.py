@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from test_app_support import close_window, home  # noqa: F401  (sets QT_QPA_PLATFORM)
@@ -14,6 +15,7 @@ from PySide6.QtWidgets import QDialog  # noqa: E402
 from app import settings as app_settings  # noqa: E402
 from app.views.export_dialog import ExportDialog  # noqa: E402
 from app.views.main_window import MainWindow  # noqa: E402
+from engine.formats import table  # noqa: E402
 from engine.formats.vmd import read_vmd  # noqa: E402
 
 
@@ -38,13 +40,13 @@ def _accepting(monkeypatch, fmt, path, **fields):
         dialog.format.setCurrentIndex(dialog.format.findData(fmt))
         dialog.path.setText(str(path))
         for name, value in fields.items():
-            getattr(dialog, name).setCurrentIndex(getattr(dialog, name).findData(value))
+            dialog.option(name).setCurrentIndex(dialog.option(name).findData(value))
         return QDialog.Accepted
 
     monkeypatch.setattr(ExportDialog, "exec", exec_)
 
 
-@pytest.mark.parametrize("fmt", ["vmd", "vrma", "glb", "bvh"])
+@pytest.mark.parametrize("fmt", [f.name for f in table.writable()])
 def test_file_export_writes_each_format_in_the_background(window, monkeypatch, tmp_path, fmt):
     out = tmp_path / f"dance.{fmt}"
     _accepting(monkeypatch, fmt, out)
@@ -99,11 +101,43 @@ def test_vmd_options_show_only_for_vmd(qtbot, home):  # noqa: F811
     qtbot.addWidget(d)
     d.show()
     d.format.setCurrentIndex(d.format.findData("vmd"))
-    assert d.arm_angle.isVisible() and d.leg_ik.isVisible() and not d.mesh.isVisible()
-    d.leg_ik.setCurrentIndex(d.leg_ik.findData("baked"))
-    d.arm_angle.setValue(30.0)
+    arm_angle, leg_ik, mesh = d.option("arm_angle", "vmd"), d.option("leg_ik", "vmd"), d.option("mesh", "glb")
+    assert arm_angle.isVisible() and leg_ik.isVisible() and not mesh.isVisible()
+    leg_ik.setCurrentIndex(leg_ik.findData("baked"))
+    arm_angle.setValue(30.0)
     c = d.choice()
     assert c.fmt == "vmd" and c.options == {"arm_angle": 30.0, "leg_ik": "baked", "model": None}
     d.format.setCurrentIndex(d.format.findData("glb"))
-    assert not d.arm_angle.isVisible() and d.mesh.isVisible()
+    assert not arm_angle.isVisible() and mesh.isVisible()
     assert d.choice().options == {"mesh": True}
+
+
+def test_the_dialog_lists_every_writable_format_with_its_options_and_hint(qtbot, home):  # noqa: F811
+    d = ExportDialog(app_settings.settings())
+    qtbot.addWidget(d)
+    assert [d.format.itemData(i) for i in range(d.format.count())] == [f.name for f in table.writable()]
+    for f in table.writable():
+        d.format.setCurrentIndex(d.format.findData(f.name))
+        assert d.path.text().endswith(f.suffix) and d.hint.text()
+        assert d.choice().options == f.defaults()  # a fresh dialog offers the table's defaults
+
+
+def test_the_editor_and_the_command_line_write_bvh_in_the_same_unit(window, tmp_path, capsys):
+    """File ▸ Export, the smoke test's export and ``furitsuke export`` share one BVH writer: centimetres."""
+    from engine.cli import main
+    from engine.formats.bvh import read_bvh
+    from engine.motion.skeleton import CANONICAL
+
+    dialog_bvh, smoke_bvh, cli_bvh = tmp_path / "dialog.bvh", tmp_path / "smoke.bvh", tmp_path / "cli.bvh"
+    window.document.export_dance(str(dialog_bvh), "bvh", {})
+    assert window.wait_idle(120)
+    assert window.document.export_bvh(smoke_bvh)
+    assert main(["export", str(dialog_bvh), "--out", str(cli_bvh)]) == 0, capsys.readouterr().err
+    dance = window.model.dance.motion
+    editor, smoke, cli = (read_bvh(p).motion for p in (dialog_bvh, smoke_bvh, cli_bvh))
+    assert dialog_bvh.read_bytes() == smoke_bvh.read_bytes()
+    np.testing.assert_allclose(editor.skeleton.offsets, 100.0 * CANONICAL.offsets, atol=1e-4)
+    np.testing.assert_allclose(editor.root_pos, 100.0 * dance.root_pos, atol=1e-4)
+    # the command line read the editor's file and wrote it again: the same skeleton, the same unit
+    np.testing.assert_allclose(cli.skeleton.offsets, editor.skeleton.offsets, atol=1e-3)
+    np.testing.assert_allclose(cli.root_pos, editor.root_pos, atol=0.5)  # half a centimetre, not a factor 100

@@ -361,25 +361,22 @@ def test_locked_segment_plays_its_own_motion_in_its_bar(library):
     assert np.max(np.abs(np.abs(np.sum(a * b, axis=-1)) - 1)) < 1e-6  # without locking: all of it
 
 
-def test_write_bvh_in_metres_and_centimetres(library, tmp_path):
-    from engine.formats.bvh import read_bvh
+def test_a_dance_bvh_is_in_centimetres_and_reads_back_in_metres(library, tmp_path):
+    """Every BVH the product writes goes through the format table's one BVH writer, in centimetres."""
+    from engine.cli.evaluate import load_dance_motion
+    from engine.formats.bvh import EXPORT_UNIT, read_bvh
+    from engine.formats.table import export_motion
 
     dance = compose.generate(library, fake_song(n_bars=3), {}, fps=30)
-    dance.write_bvh(tmp_path / "m.bvh")
-    dance.write_bvh(tmp_path / "cm.bvh", units="cm")
-    a, b = read_bvh(tmp_path / "m.bvh").motion, read_bvh(tmp_path / "cm.bvh").motion
-    assert a.n_frames == b.n_frames == dance.motion.n_frames
-    assert a.fps == pytest.approx(30.0)
-    np.testing.assert_allclose(b.root_pos, 100 * a.root_pos, atol=1e-3)
-    np.testing.assert_allclose(a.world_positions(), dance.motion.world_positions(), atol=1e-4)
-    with pytest.raises(ValueError):
-        dance.write_bvh(tmp_path / "x.bvh", units="inch")
-    # The evaluate command reads either unit back as metres.
-    from engine.cli.evaluate import load_dance_motion
-
-    for name in ("m.bvh", "cm.bvh"):
-        back = load_dance_motion(tmp_path / name)
-        np.testing.assert_allclose(back.world_positions(), dance.motion.world_positions(), atol=1e-4)
+    export_motion(tmp_path / "d.bvh", dance.motion, "bvh")
+    raw = read_bvh(tmp_path / "d.bvh").motion
+    assert EXPORT_UNIT == "cm"
+    assert raw.n_frames == dance.motion.n_frames and raw.fps == pytest.approx(30.0)
+    np.testing.assert_allclose(raw.root_pos, 100 * dance.motion.root_pos, atol=1e-4)
+    np.testing.assert_allclose(raw.skeleton.offsets, 100 * dance.motion.skeleton.offsets, atol=1e-4)
+    # The evaluate command reads it back as metres.
+    back = load_dance_motion(tmp_path / "d.bvh")
+    np.testing.assert_allclose(back.world_positions(), dance.motion.world_positions(), atol=1e-4)
 
 
 def test_plan_rejects_unknown_segment_and_bar_outside_song(library):

@@ -16,7 +16,7 @@ from hypothesis import given, strategies as st
 
 from engine.demo.moves import MOVES, build_motion
 from engine.errors import CannotWrite, InputError
-from engine.formats.export import export_motion
+from engine.formats.table import export_motion
 from engine.formats.vmd_write import write_vmd
 from engine.formats.vmd import BONE_RECORD, load_vmd_canonical_with_info, parse_vmd, read_vmd
 
@@ -183,7 +183,7 @@ def _cli(*args, cwd):
 CLI_CASES = {
     "export-missing-dance": (["export", "nope.bvh", "--out", "x.vmd"], 1, "nope.bvh: no such file"),
     "export-unknown-extension": (["export", "{bvh}", "--out", "x.fbx"], 2, "cannot tell the format"),
-    "export-model-for-glb": (["export", "{bvh}", "--out", "x.glb", "--model", "m.pmx"], 2, "apply to --format vmd only"),
+    "export-model-for-glb": (["export", "{bvh}", "--out", "x.glb", "--model", "m.pmx"], 2, "applies to --format vmd only"),
     "export-arm-angle-out-of-range": (["export", "{bvh}", "--out", "x.vmd", "--arm-angle", "95"], 2, "outside -10..80"),
     "export-out-missing-folder": (["export", "{bvh}", "--out", "no/x.vmd"], 1, "the folder does not exist"),
     "export-bad-vmd-as-input": (["export", "{vmd}", "--out", "x.glb"], 1, "not a BVH file"),

@@ -747,14 +747,6 @@ class ProjectModel(QObject):
         return {"generated": True, "fps": float(d.fps), "assignments": [int(s) for s in d.assignments],
                 "total_cost": float(d.total_cost)}
 
-    def export_bvh(self, path, units: str = "cm") -> None:
-        """Write the generated dance as a BVH file (atomically). Raises
-        ``FuritsukeError``/``OSError``/``ValueError``; ``ValueError`` too when
-        there is no dance yet."""
-        if self.dance is None:
-            raise ValueError("there is no dance to export yet")
-        self.dance.write_bvh(str(path), units=units)
-
     def apply_loaded(self, d: dict, project_path, song, library, library_path) -> None:
         """Install a parsed (migrated) project document with its song and library
         already opened. The dance is rebuilt afterwards by the caller."""

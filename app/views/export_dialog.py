@@ -1,5 +1,8 @@
-"""File ▸ Export: one dialog for every format (VMD for MMD, VRMA for VRM avatars, GLB for
-Blender/Unity, BVH), remembering the last format, folder and options (QSettings)."""
+"""File ▸ Export: one dialog for every format of the engine's format table
+(``engine.formats.table``, read through ``app.models.formats``: VMD for MMD, VRMA
+for VRM avatars, GLB for Blender/Unity, BVH, ...), with one widget per option of
+the format, remembering the last format, folder and options (QSettings
+``export/<option>``)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -20,15 +23,9 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
     QWidget,
 )
-from .. import i18n
+from .. import engine_text, i18n
+from ..models import formats
 
-# (format, extension, what the user reads in the list)
-FORMATS = [
-    ("vmd", ".vmd", "VMD — MikuMikuDance"),
-    ("vrma", ".vrma", "VRMA — VRM avatars (VRoid, three-vrm)"),
-    ("glb", ".glb", "GLB — Blender, Unity, Godot, three.js"),
-    ("bvh", ".bvh", "BVH — motion capture tools"),
-]
 KEY = "export/"
 
 
@@ -37,6 +34,48 @@ class ExportChoice:
     path: str
     fmt: str
     options: dict = field(default_factory=dict)
+
+
+def _option_widget(parent, option: formats.Option, saved) -> QWidget:
+    """The widget for one option of the table, showing ``saved`` (QSettings' text) or the default."""
+    kind = option.kind
+    if kind == "number":
+        w = QDoubleSpinBox(parent)
+        w.setRange(*option.bounds)
+        w.setSuffix(option.unit)
+        w.setValue(float(option.default if saved is None else saved))
+    elif kind == "choice":
+        w = QComboBox(parent)
+        for c in option.choices:
+            w.addItem(engine_text.text(c.label), c.value)
+        w.setCurrentIndex(max(0, w.findData(option.default if saved is None else str(saved))))
+    elif kind == "file":
+        w = QLineEdit(parent)
+        if option.placeholder is not None:
+            w.setPlaceholderText(engine_text.text(option.placeholder))
+        w.setText(str(saved or ""))
+    else:  # "switch"
+        w = QCheckBox(engine_text.text(option.label), parent)
+        w.setChecked(bool(option.default) if saved is None else str(saved).lower() != "false")
+    return w
+
+
+def _option_value(option: formats.Option, w: QWidget):
+    """What ``w`` says, as the writer's keyword takes it."""
+    if option.kind == "number":
+        return float(w.value())
+    if option.kind == "choice":
+        return w.currentData()
+    if option.kind == "file":
+        return w.text().strip() or None
+    return w.isChecked()
+
+
+def _stored(value) -> object:
+    """An option's value as QSettings keeps it (an ini file keeps text: bools as "true"/"false")."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return "" if value is None else value
 
 
 class ExportDialog(QDialog):
@@ -51,11 +90,10 @@ class ExportDialog(QDialog):
         lay = QVBoxLayout(self)
         form = QFormLayout()
         self.format = QComboBox(self)
-        for fmt, ext, label in FORMATS:
-            self.format.addItem(i18n.tr(label), fmt)
-        names = [f for f, _, _ in FORMATS]
-        last = str(settings.value(KEY + "format", "vmd"))
-        self.format.setCurrentIndex(names.index(last) if last in names else 0)
+        for f in formats.export_formats():
+            self.format.addItem(engine_text.text(f.label), f.name)
+        last = str(settings.value(KEY + "format", formats.export_formats()[0].name))
+        self.format.setCurrentIndex(max(0, self.format.findData(last)))
         form.addRow(i18n.tr("Format"), self.format)
         row = QHBoxLayout()
         self.path = QLineEdit(self)
@@ -71,25 +109,12 @@ class ExportDialog(QDialog):
         holder = QWidget(self)
         holder.setLayout(row)
         form.addRow(i18n.tr("File"), holder)
-        # VMD options
-        self.arm_angle = QDoubleSpinBox(self)
-        self.arm_angle.setRange(-10.0, 80.0)
-        self.arm_angle.setSuffix("°")
-        self.arm_angle.setValue(float(settings.value(KEY + "arm_angle", 37.0)))
-        self.leg_ik = QComboBox(self)
-        self.leg_ik.addItem(i18n.tr("FK legs, IK off (default)"), "off")
-        self.leg_ik.addItem(i18n.tr("Bake IK targets (feet planted in MMD)"), "baked")
-        self.leg_ik.setCurrentIndex(1 if settings.value(KEY + "leg_ik", "off") == "baked" else 0)
-        self.model = QLineEdit(self)
-        self.model.setPlaceholderText(i18n.tr("optional: your model's .pmx for its rest pose and leg length"))
-        self.model.setText(str(settings.value(KEY + "model", "") or ""))
-        self.mesh = QCheckBox(i18n.tr("Include a simple figure mesh"), self)
-        self.mesh.setChecked(str(settings.value(KEY + "mesh", "true")).lower() != "false")
-        self.vmd_rows = [(i18n.tr("Arm angle (A-stance)"), self.arm_angle), (i18n.tr("Legs"), self.leg_ik),
-                         (i18n.tr("MMD model"), self.model)]
-        for label, w in self.vmd_rows:
-            form.addRow(label, w)
-        form.addRow("", self.mesh)
+        self.option_widgets: dict[tuple[str, str], QWidget] = {}
+        for f in formats.export_formats():
+            for o in f.options:
+                w = _option_widget(self, o, settings.value(KEY + o.name, None))
+                self.option_widgets[(f.name, o.name)] = w
+                form.addRow("" if o.kind == "switch" else engine_text.text(o.label), w)
         self.form = form
         lay.addLayout(form)
         self.hint = QLabel(self)
@@ -107,22 +132,20 @@ class ExportDialog(QDialog):
         return self.format.currentData()
 
     def extension(self) -> str:
-        return dict((f, e) for f, e, _ in FORMATS)[self.fmt()]
+        return formats.format_named(self.fmt()).suffix
+
+    def option(self, name: str, fmt: str | None = None) -> QWidget:
+        """The widget of option ``name`` of ``fmt`` (default: the chosen format)."""
+        return self.option_widgets[(fmt or self.fmt(), name)]
 
     def _format_changed(self, *_):
         fmt = self.fmt()
-        for label, w in self.vmd_rows:
-            self.form.setRowVisible(w, fmt == "vmd")
-        self.form.setRowVisible(self.mesh, fmt == "glb")
+        for (owner, _), w in self.option_widgets.items():
+            self.form.setRowVisible(w, owner == fmt)
         p = Path(self.path.text() or "dance")
         if p.suffix.lower() != self.extension():
             self.path.setText(str(p.with_suffix(self.extension())))
-        self.hint.setText({
-            "vmd": i18n.tr("In MMD: select your model, File ▸ Load motion data. Frame 0 is the song's start."),
-            "vrma": i18n.tr("For VRM avatars: load it as a VRM Animation (three-vrm, VRoid apps)."),
-            "glb": i18n.tr("In Blender: File ▸ Import ▸ glTF 2.0 (scene at 30 fps): an armature with the dance."),
-            "bvh": i18n.tr("BVH in centimetres, for motion-capture tools."),
-        }[fmt])
+        self.hint.setText(engine_text.text(formats.format_named(fmt).hint))
 
     def _browse(self):
         ext = self.extension()
@@ -134,24 +157,18 @@ class ExportDialog(QDialog):
             self.path.setText(path)
 
     def choice(self) -> ExportChoice:
-        """What the user chose; also remembered for next time."""
+        """What the user chose; also remembered for next time (every format's options)."""
         fmt = self.fmt()
         path = self.path.text().strip()
         if path and not Path(path).suffix:
             path += self.extension()
-        options = {}
-        if fmt == "vmd":
-            options = {"arm_angle": float(self.arm_angle.value()), "leg_ik": self.leg_ik.currentData(),
-                       "model": self.model.text().strip() or None}
-        elif fmt == "glb":
-            options = {"mesh": self.mesh.isChecked()}
+        options = {o.name: _option_value(o, self.option(o.name)) for o in formats.format_named(fmt).options}
         s = self.settings
         s.setValue(KEY + "format", fmt)
         if path:
             s.setValue(KEY + "folder", str(Path(path).resolve().parent))
-        s.setValue(KEY + "arm_angle", float(self.arm_angle.value()))
-        s.setValue(KEY + "leg_ik", self.leg_ik.currentData())
-        s.setValue(KEY + "model", self.model.text().strip())
-        s.setValue(KEY + "mesh", "true" if self.mesh.isChecked() else "false")
+        for f in formats.export_formats():
+            for o in f.options:
+                s.setValue(KEY + o.name, _stored(_option_value(o, self.option(o.name, f.name))))
         s.sync()
         return ExportChoice(path=path, fmt=fmt, options=options)

@@ -1,7 +1,11 @@
-"""``furitsuke export``: a dance (BVH or a saved project) as VMD, VRMA or GLB.
+"""``furitsuke export``: a dance (BVH or a saved project) in any format of the format table.
 
-``furitsuke export DANCE.bvh|PROJECT.furitsuke --format vmd|vrma|glb|bvh --out FILE
-[--model MODEL.pmx] [--arm-angle DEG] [--leg-ik off|baked] [--no-mesh]``
+``furitsuke export DANCE.bvh|PROJECT.furitsuke --format NAME --out FILE [the formats' options]``
+
+The formats, their suffixes, their options (``--model``, ``--arm-angle``,
+``--leg-ik`` for VMD, ``--no-mesh`` for GLB, ...) and the options' defaults all
+come from :mod:`engine.formats.table`; BVH is written in centimetres
+(``engine.formats.bvh.EXPORT_UNIT``), as ``generate`` and the editor write it.
 
 ``--format`` defaults to the one ``--out``'s extension names. A project is
 exported from the dance saved in it (its assignments, rebuilt from its song and
@@ -14,25 +18,44 @@ import os
 import sys
 from pathlib import Path
 
-from engine.formats.export import FORMATS, format_for
+from engine.formats import table
+
+
+def _written() -> str:
+    return ", ".join(f"{f.name.upper()} ({f.suffix})" for f in table.writable())
 
 
 def add_export_options(p) -> None:
-    """The VMD/GLB options shared by ``export`` and ``generate``."""
-    p.add_argument("--model", default=None, metavar="MODEL.pmx",
-                   help="VMD: read the rest pose and leg length from this PMX/PMD model")
-    p.add_argument("--arm-angle", type=float, default=None, metavar="DEG",
-                   help="VMD: the standard rig's arm angle below horizontal (default 37)")
-    p.add_argument("--leg-ik", choices=("off", "baked"), default="off",
-                   help="VMD: FK legs with IK switched off (default), or IK targets baked")
-    p.add_argument("--no-mesh", action="store_true", help="GLB: skeleton and animation only, no figure mesh")
+    """Every writable format's options as flags (shared by ``export`` and ``generate``).
+
+    Each flag defaults to None (not given) so that a flag for another format is refused;
+    the table's default is said in the help and used when the flag is not given."""
+    for fmt in table.writable():
+        for o in fmt.options:
+            help_ = f"{o.help} (default {_said(o)})"
+            if o.kind == "switch":
+                help_ = f"{o.help} ({'on by default: this flag turns it off' if o.default else 'off by default'})"
+                p.add_argument(o.flag, dest=o.name, action="store_const", const=not o.default, default=None,
+                               help=help_)
+            elif o.kind == "choice":
+                p.add_argument(o.flag, dest=o.name, choices=[c.value for c in o.choices], default=None, help=help_)
+            else:
+                p.add_argument(o.flag, dest=o.name, type=float if o.kind == "number" else str, default=None,
+                               metavar=o.metavar or o.name.upper(), help=help_)
+
+
+def _said(o) -> str:
+    """An option's default as ``--help`` says it."""
+    if o.kind == "number":
+        return f"{o.default:g}{o.unit}"
+    return "none" if o.default is None else str(o.default)
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("export", help="export a dance as VMD (MMD), VRMA (VRM) or GLB (Blender, Unity)")
+    p = subparsers.add_parser("export", help=f"export a dance as {_written()}; BVH in centimetres")
     p.add_argument("dance", metavar="DANCE.bvh|PROJECT.furitsuke", help="a BVH dance or a saved project")
-    p.add_argument("--format", choices=tuple(FORMATS), default=None,
-                   help="output format (default: from --out's extension)")
+    p.add_argument("--format", choices=[f.name for f in table.writable()], default=None,
+                   help="output format (default: from --out's extension); BVH is written in centimetres")
     p.add_argument("--out", required=True, metavar="FILE", help="where to write")
     add_export_options(p)
     p.set_defaults(func=_export)
@@ -43,31 +66,36 @@ def _usage_error(message: str) -> int:
     return 2
 
 
-def export_options(args) -> dict:
-    return {"model": args.model, "arm_angle": args.arm_angle, "leg_ik": args.leg_ik, "mesh": not args.no_mesh}
+def export_options(args, fmt: str) -> dict:
+    """The options of format ``fmt`` given on the command line (the others take the table's defaults)."""
+    return {o.name: getattr(args, o.name) for o in table.by_name(fmt).options if getattr(args, o.name) is not None}
 
 
-def check_options(args, fmt) -> str | None:
-    """A usage error for options that do not fit, or None."""
-    if args.arm_angle is not None and not (-10.0 <= args.arm_angle <= 80.0):
-        return f"--arm-angle {args.arm_angle:g} is outside -10..80 degrees"
-    if fmt != "vmd" and (args.model or args.arm_angle is not None or args.leg_ik != "off"):
-        return "--model, --arm-angle and --leg-ik apply to --format vmd only"
+def check_options(args, fmt: str) -> str | None:
+    """A usage error for options that do not fit format ``fmt``, or None."""
+    for other in table.writable():
+        given = [o.flag for o in other.options if getattr(args, o.name, None) is not None]
+        if other.name != fmt and given:
+            listed = given[0] if len(given) == 1 else ", ".join(given[:-1]) + " and " + given[-1]
+            return f"{listed} appl{'ies' if len(given) == 1 else 'y'} to --format {other.name} only"
+    for o in table.by_name(fmt).options:
+        value = getattr(args, o.name)
+        if value is not None and o.problem(value):
+            return o.problem(value)
     return None
 
 
 def _export(args) -> int:
-    from engine.formats.export import export_motion
-
-    fmt = args.format or format_for(args.out)
+    fmt = args.format or getattr(table.for_path(args.out, table.writable()), "name", None)
     if fmt is None:
         return _usage_error(f"cannot tell the format from {args.out!r}: give --format "
-                            f"({', '.join(FORMATS)}) or an --out ending in {', '.join(FORMATS.values())}")
+                            f"({', '.join(f.name for f in table.writable())}) or an --out ending in "
+                            f"{', '.join(table.writable_suffixes())}")
     problem = check_options(args, fmt)
     if problem:
         return _usage_error(problem)
     motion = load_dance(args.dance)
-    export_motion(args.out, motion, fmt, **export_options(args))
+    table.export_motion(args.out, motion, fmt, **export_options(args, fmt))
     print(f"{args.out}: {fmt.upper()}, {motion.duration:.1f} s")
     return 0
 

@@ -1,11 +1,12 @@
 """``furitsuke generate``: fill a song's bars from a library and write the dance.
 
 ``furitsuke generate --db LIB --song SONG [--set BAR=SEGMENT_ID ...] [--music-weight λ]
-[--fps N] [--seed S] [--units m|cm] [--grid GRID.json] --out DANCE.bvh|.vmd|.vrma|.glb [--json]
-[--model MODEL.pmx] [--arm-angle DEG] [--leg-ik off|baked] [--no-mesh]``
+[--fps N] [--seed S] [--grid GRID.json] --out DANCE.bvh|.vmd|.vrma|.glb|... [--json] [format options]``
 
-The format is chosen by ``--out``'s extension (.bvh, .vmd, .vrma, .glb; ``furitsuke export``
-for the options); a folder is refused as a folder, another extension as a bad argument.
+The format is chosen by ``--out``'s suffix among the format table's
+(:mod:`engine.formats.table`; ``furitsuke export`` takes the same options); a
+folder is refused as a folder, another suffix as a bad argument. BVH is written
+in centimetres, as every BVH Furitsuke writes (``engine.formats.bvh.EXPORT_UNIT``).
 
 Bars count from 0. Bad arguments (malformed ``--set``, an unknown segment id, a
 bar outside the song, a bad frame rate) print one line on stderr and exit 2.
@@ -17,6 +18,7 @@ import sys
 from pathlib import Path
 
 from engine.cli.export import add_export_options, check_options, export_options
+from engine.formats import table
 
 
 def register(subparsers) -> None:
@@ -29,14 +31,15 @@ def register(subparsers) -> None:
                    help="weight of the music-intensity match per bar (0 = the paper's method)")
     p.add_argument("--fps", type=float, default=30.0, help="output frame rate (default 30; 60 offered)")
     p.add_argument("--seed", type=int, default=0, help="breaks ties between equal-cost paths")
-    p.add_argument("--units", choices=("m", "cm"), default="m", help="BVH length unit (default m)")
     p.add_argument("--bpm", type=float, default=None, help="override the song's tempo")
     p.add_argument("--first-downbeat", type=float, default=None, metavar="SECONDS",
                    help="override the song's first downbeat")
     p.add_argument("--grid", default=None, metavar="GRID.json",
                    help="beat-by-beat corrections of the song's grid (as in song analyze --grid)")
     p.add_argument("--out", required=True, metavar="DANCE.bvh",
-                   help="where to write the dance: .bvh, .vmd (MMD), .vrma (VRM) or .glb (Blender, Unity)")
+                   help="where to write the dance, in the format its suffix names: "
+                        + ", ".join(f"{f.suffix} ({f.name.upper()})" for f in table.writable())
+                        + "; BVH in centimetres")
     add_export_options(p)
     p.add_argument("--json", action="store_true",
                    help="print {bars, fps, frames, total_cost, assignments: [{bar, segment, locked}]}")
@@ -68,7 +71,6 @@ def parse_sets(items) -> dict[int, int]:
 def _generate(args) -> int:
     from engine.dance.compose import DEFAULT_MUSIC_WEIGHT, generate
     from engine.errors import InputError
-    from engine.formats.export import FORMATS, export_motion, format_for
     from engine.library.store import Library
     from engine.music.song import Song
     from engine.cli.song import with_grid_file
@@ -78,10 +80,13 @@ def _generate(args) -> int:
     except ValueError as err:
         return _usage_error(str(err))
     if Path(args.out).is_dir():
-        raise InputError(args.out, "is a folder; give a file name for the dance (.bvh, .vmd, .vrma or .glb)")
-    fmt = format_for(args.out)
-    if fmt is None:
-        return _usage_error(f"--out {args.out!r}: the extension must be one of {', '.join(FORMATS.values())}")
+        raise InputError(args.out, "is a folder; give a file name for the dance ("
+                         + ", ".join(table.writable_suffixes()) + ")")
+    found = table.for_path(args.out, table.writable())
+    if found is None:
+        return _usage_error(f"--out {args.out!r}: the extension must be one of "
+                            f"{', '.join(table.writable_suffixes())}")
+    fmt = found.name
     problem = check_options(args, fmt)
     if problem:
         return _usage_error(problem)
@@ -104,10 +109,7 @@ def _generate(args) -> int:
             raise InputError(args.db, "the library has no segments")
         weight = DEFAULT_MUSIC_WEIGHT if args.music_weight is None else args.music_weight
         dance = generate(lib, song, locked, music_weight=weight, fps=args.fps, seed=args.seed)
-    if fmt == "bvh":
-        dance.write_bvh(args.out, units=args.units)
-    else:
-        export_motion(args.out, dance.motion, fmt, **export_options(args))
+    table.export_motion(args.out, dance.motion, fmt, **export_options(args, fmt))
     if args.json:
         d = dance.to_json()
         json.dump({k: d[k] for k in ("bars", "fps", "frames", "total_cost", "assignments")}, sys.stdout)

@@ -551,14 +551,6 @@ class Dance:
     join_costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
     music_weight: float = DEFAULT_MUSIC_WEIGHT
 
-    def write_bvh(self, path, units: str = "m") -> None:
-        """BVH of the canonical skeleton at the dance's frame rate; ``units`` "m" or "cm"."""
-        from engine.formats.bvh import write_bvh
-
-        if units not in ("m", "cm"):
-            raise ValueError(f"units must be 'm' or 'cm', got {units!r}")
-        write_bvh(path, self.motion, scale=100.0 if units == "cm" else 1.0)
-
     def to_json(self) -> dict:
         return {
             "bars": int(len(self.assignments)),

@@ -721,6 +721,23 @@ def write_bvh(path, motion, *, scale: float = 1.0, rotation_order: str = "ZXY", 
     _atomic_write_text(path, "\n".join(out) + "\n", table)
 
 
+EXPORT_UNIT = "cm"
+"""The one length unit of every BVH Furitsuke writes (editor, ``furitsuke export`` and ``generate``):
+centimetres, as motion-capture BVH is (Bandai Namco, CMU, Mixamo, MotionBuilder), so tools that
+assume mocap scale show a person-sized figure. Our own reader takes any unit (retargeting measures
+the legs)."""
+EXPORT_SCALE = 100.0
+"""Metres to :data:`EXPORT_UNIT`."""
+
+
+def write_dance_bvh(path, motion, *, progress=None) -> None:
+    """The product's BVH of a canonical ``motion`` (metres): the same skeleton and frames, lengths in
+    :data:`EXPORT_UNIT`. The one function every BVH export goes through."""
+    if progress:
+        progress.update(0.0, msg("progress.writing", "{format}: writing", format="BVH"))
+    write_bvh(path, motion, scale=EXPORT_SCALE)
+
+
 def _atomic_write_text(path, header: str, table: np.ndarray) -> None:
     with replacing(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
         fh.write(header)

@@ -164,7 +164,11 @@ def _capsules(rest_world: np.ndarray, parents, radius=0.035, sides=8, rings=3):
     return (np.array(P), np.array(N), np.array(Jn), np.array(I))
 
 
-def build_glb(motion, *, mesh: bool = True) -> GltfBuilder:
+DEFAULT_MESH = True
+"""A figure mesh by default: plain viewers show a person, not an invisible armature."""
+
+
+def build_glb(motion, *, mesh: bool = DEFAULT_MESH) -> GltfBuilder:
     m = resample(motion, FPS)
     g = GltfBuilder()
     nodes = g.skeleton_nodes()
@@ -199,7 +203,7 @@ def build_glb(motion, *, mesh: bool = True) -> GltfBuilder:
     return g
 
 
-def write_glb(path, motion, *, mesh: bool = True, progress=None) -> None:
+def write_glb(path, motion, *, mesh: bool = DEFAULT_MESH, progress=None) -> None:
     """Write canonical ``motion`` (any fps; resampled to 30) as a GLB at ``path``."""
     if progress:
         progress.update(0.1, msg("progress.building", "{format}: building", format="GLB"))

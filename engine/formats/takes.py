@@ -2,23 +2,18 @@
 
 ``load_take_with_info(path)`` is what library import calls: a BVH file is read
 (:mod:`engine.formats.bvh`) and retargeted (:mod:`engine.motion.retarget`); a
-VMD dance is played on the MMD rig (:mod:`engine.formats.vmd`). Both raise only
+VMD dance is played on the MMD rig (:mod:`engine.formats.vmd`); the format
+table (:mod:`engine.formats.table`) says which reader a suffix takes. Both raise only
 ``InputError`` naming the file.
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 from engine.errors import InputError
 from engine.formats.bvh import read_bvh
-from engine.formats.vmd import load_vmd_canonical_with_info
+from engine.formats.table import by_name, for_path, readable
 from engine.messages import msg
 from engine.motion.retarget import RetargetInfo, clip_name, retarget_with_info
 from engine.motion.skeleton import Motion
-
-MOTION_SUFFIXES = (".bvh", ".vmd")
-"""What ``library import`` takes: BVH mocap and VMD dances."""
-
 
 def load_canonical(path) -> Motion:
     """Read a BVH file and retarget it onto the canonical humanoid (metres, Y-up).
@@ -45,7 +40,8 @@ def load_canonical_with_info(path) -> tuple[Motion, RetargetInfo]:
 
 
 def load_take_with_info(path) -> tuple[Motion, RetargetInfo]:
-    """``(Motion, RetargetInfo)`` of a BVH or VMD file (by extension): what library import calls."""
-    if Path(path).suffix.lower() == ".vmd":
-        return load_vmd_canonical_with_info(path)
-    return load_canonical_with_info(path)
+    """``(Motion, RetargetInfo)`` of a motion file, read by the format its suffix names
+    (:mod:`engine.formats.table`): what library import calls. A file named with another
+    suffix is read as BVH (mocap BVH is often saved as ``.txt``)."""
+    fmt = for_path(path, readable()) or by_name("bvh")
+    return fmt.reader()(path)

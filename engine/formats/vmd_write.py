@@ -41,6 +41,8 @@ KEYED = [mmd.CENTER, mmd.UPPER, mmd.UPPER2, mmd.LOWER, mmd.NECK, mmd.HEAD] + [
     f"{s}{b}" for s, _ in mmd.SIDES for b in ("肩", "腕", "ひじ", "手首", "足", "ひざ", "足首", "つま先")]
 IK_BONES = [mmd.leg_ik_name("左"), mmd.leg_ik_name("右"), mmd.toe_ik_name("左"), mmd.toe_ik_name("右")]
 LEG_IK_MODES = ("off", "baked")
+DEFAULT_LEG_IK = "off"
+"""FK legs with the IK switched off: what MMD plays as keyed (``baked`` plants the feet by IK)."""
 
 
 def linear_interpolation() -> np.ndarray:
@@ -62,7 +64,7 @@ def rig_for(model=None, arm_angle: float = mmd.DEFAULT_ARM_ANGLE) -> mmd.Rig:
     return mmd.rig_from_model(model) if model is not None else mmd.standard_rig(arm_angle)
 
 
-def vmd_keys(motion, rig: mmd.Rig, *, leg_ik: str = "off"):
+def vmd_keys(motion, rig: mmd.Rig, *, leg_ik: str = DEFAULT_LEG_IK):
     """``(names, frames (N,), pos (N, 3) MMD units, rot (N, 4) MMD xyzw)`` for every key, bone-major."""
     pose = mmd.canonical_to_rig(motion, rig)
     F = pose.n_frames
@@ -99,7 +101,7 @@ def _parent_world(world, rig, j):
     return np.zeros((world.shape[0], 3)) if p < 0 else world[:, p]
 
 
-def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_ANGLE, leg_ik: str = "off",
+def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_ANGLE, leg_ik: str = DEFAULT_LEG_IK,
               model_name: str = "Furitsuke", progress: Progress | None = None) -> None:
     """Write canonical ``motion`` (any fps; resampled to 30) as a VMD at ``path``.
 

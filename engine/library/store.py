@@ -67,7 +67,8 @@ from engine.library.repair import (
 from engine.library.motion_beats import MotionTempo, cut_segments, estimate_tempi, estimate_tempo
 from engine.progress import NULL, Progress
 from engine.motion.skeleton import CANONICAL, Motion, mirror as mirror_motion
-from engine.formats.takes import MOTION_SUFFIXES, load_take_with_info
+from engine.formats.table import motion_suffixes
+from engine.formats.takes import load_take_with_info
 from engine.messages import msg
 
 # 2: the "moves" signature (features.FEATURE_SHAPES["traj"]) joined the feature
@@ -198,15 +199,16 @@ class ImportReport:
 
 
 def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
-    """Expand files and folders (recursive, ``*.bvh`` and ``*.vmd`` in any case) into a sorted file list.
+    """Expand files and folders (recursive, every readable format's suffix in any case) into a sorted file list.
 
     Returns ``(files, missing)``; ``missing`` holds ``(path, reason)`` for paths that do not exist.
     """
     files, missing, seen = [], [], set()
+    suffixes = motion_suffixes()
     for p in paths:
         p = Path(p)
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() in MOTION_SUFFIXES)
+            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() in suffixes)
         elif p.is_file():
             found = [p]
         elif p.exists():  # a pipe, a device, a socket: nothing to import, and reading may never end

@@ -850,52 +850,8 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <translation>ファイル</translation>
     </message>
     <message>
-        <source>FK legs, IK off (default)</source>
-        <translation>脚は FK、IK オフ（既定）</translation>
-    </message>
-    <message>
-        <source>Bake IK targets (feet planted in MMD)</source>
-        <translation>IK ターゲットを焼き込む（MMD で足が接地）</translation>
-    </message>
-    <message>
-        <source>optional: your model&apos;s .pmx for its rest pose and leg length</source>
-        <translation>任意: 基本姿勢と脚の長さを読むモデルの .pmx</translation>
-    </message>
-    <message>
-        <source>Include a simple figure mesh</source>
-        <translation>簡単な人形のメッシュを入れる</translation>
-    </message>
-    <message>
-        <source>Arm angle (A-stance)</source>
-        <translation>腕の角度（A スタンス）</translation>
-    </message>
-    <message>
-        <source>Legs</source>
-        <translation>脚</translation>
-    </message>
-    <message>
-        <source>MMD model</source>
-        <translation>MMD モデル</translation>
-    </message>
-    <message>
         <source>Export</source>
         <translation>書き出し</translation>
-    </message>
-    <message>
-        <source>In MMD: select your model, File ▸ Load motion data. Frame 0 is the song&apos;s start.</source>
-        <translation>MMD では、モデルを選んで ファイル ▸ モーションデータ読込 で開きます。フレーム 0 が曲の先頭です。</translation>
-    </message>
-    <message>
-        <source>For VRM avatars: load it as a VRM Animation (three-vrm, VRoid apps).</source>
-        <translation>VRM アバター向け: VRM アニメーションとして読み込みます（three-vrm、VRoid のアプリ）。</translation>
-    </message>
-    <message>
-        <source>In Blender: File ▸ Import ▸ glTF 2.0 (scene at 30 fps): an armature with the dance.</source>
-        <translation>Blender では ファイル ▸ インポート ▸ glTF 2.0（シーンは 30 fps）: ダンス付きのアーマチュアになります。</translation>
-    </message>
-    <message>
-        <source>BVH in centimetres, for motion-capture tools.</source>
-        <translation>センチメートル単位の BVH。モーションキャプチャーのツール向けです。</translation>
     </message>
     <message>
         <source>&lt;b&gt;Open a song&lt;/b&gt; (File ▸ Open Song…, or drop it on the window). Its beats and 4-beat bars appear on the timeline; Edit ▸ Beat Grid… corrects the tempo or the first downbeat. Drop a folder of BVH files on the window to add your own moves.</source>
