@@ -43,7 +43,7 @@ from .commands import (
     fix_tempo_command,
     mark_good_command,
 )
-from .models import project as project_model
+from .models import formats, project as project_model
 from .models.project import ProjectModel
 from .recovery import RecoveryStore
 from .wording import generated_message
@@ -511,16 +511,18 @@ class DocumentController(QObject):
             self._arrive(self.model.reset, demo=False, dirty=False)
 
     def open_path(self, path) -> None:
-        """Open whatever ``path`` is: a project, a song, a BVH file or folder."""
+        """Open whatever ``path`` is: a project, a song, a motion file (BVH, VMD, ...) or folder."""
         p = Path(path)
-        if p.is_dir() or p.suffix.lower() == ".bvh":
+        if formats.is_motion(p):
             self.import_bvh([str(p)])
         elif p.suffix.lower() in AUDIO_SUFFIXES:
             self.open_song(str(p))
         elif p.suffix.lower() in PROJECT_SUFFIXES:
             self.open_project(str(p))
         else:
-            self.prompter.show_error(i18n.tr("{path}: not a project, song (wav/flac/ogg/mp3) or BVH file/folder", path=p))
+            motions = "/".join(s[1:] for s in formats.import_suffixes())
+            self.prompter.show_error(i18n.tr("{path}: not a project, song (wav/flac/ogg/mp3), motion file ({motions}) "
+                                             "or folder", path=p, motions=motions))
 
     def open_song(self, path) -> None:
         """Analyse a song in the background; then the timeline starts over on it."""
@@ -548,7 +550,8 @@ class DocumentController(QObject):
         self._open_library(path, opened)
 
     def import_bvh(self, paths) -> None:
-        """Import BVH files/folders into the project's library in the background."""
+        """Import motion files (every readable format: BVH, VMD, ...) and folders of them into the
+        project's library in the background."""
         if self.model.library is None:
             self._open_default_library(lambda: self._import_into(paths))
         elif self.on_demo_library():

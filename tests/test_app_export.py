@@ -141,3 +141,44 @@ def test_the_editor_and_the_command_line_write_bvh_in_the_same_unit(window, tmp_
     # the command line read the editor's file and wrote it again: the same skeleton, the same unit
     np.testing.assert_allclose(cli.skeleton.offsets, editor.skeleton.offsets, atol=1e-3)
     np.testing.assert_allclose(cli.root_pos, editor.root_pos, atol=0.5)  # half a centimetre, not a factor 100
+
+
+def test_drops_and_file_import_take_every_suffix_the_library_reads(window, monkeypatch, tmp_path):
+    from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
+    from PySide6.QtGui import QDropEvent
+    from PySide6.QtWidgets import QFileDialog
+
+    files = [tmp_path / f"take{i}{s.upper() if i % 2 else s}" for i, s in enumerate(table.motion_suffixes())]
+    assert {".bvh", ".vmd"} <= set(table.motion_suffixes())
+    for f in files:
+        f.write_bytes(b"")
+    other = tmp_path / "notes.txt"
+    other.write_text("x")
+    imported, opened = [], []
+    monkeypatch.setattr(window.document, "import_bvh", lambda paths: imported.append(list(paths)))
+    monkeypatch.setattr(window.document, "open_path", lambda p: opened.append(p))
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(p)) for p in [*files, tmp_path, other]])
+    window.dropEvent(QDropEvent(QPointF(200, 200), Qt.CopyAction, mime, Qt.LeftButton, Qt.NoModifier))
+    assert imported == [[str(p) for p in [*files, tmp_path]]] and opened == [str(other)]
+    # File ▸ Import Motion Files…: the dialog's filter names every readable suffix
+    asked = []
+
+    def pick(parent, title, folder, file_filter):
+        asked.append(file_filter)
+        return [str(files[0])], file_filter
+
+    monkeypatch.setattr(QFileDialog, "getOpenFileNames", pick)
+    window.act_import_files.trigger()
+    assert all(f"*{s}" in asked[0] for s in table.motion_suffixes())
+    assert imported[-1] == [str(files[0])]
+
+
+def test_a_vmd_opened_is_imported_and_an_unknown_file_names_what_is_read(window, monkeypatch, tmp_path):
+    imported = []
+    monkeypatch.setattr(window.document, "import_bvh", lambda paths: imported.append(list(paths)))
+    (tmp_path / "dance.vmd").write_bytes(b"")
+    window.document.open_path(tmp_path / "dance.vmd")
+    assert imported == [[str(tmp_path / "dance.vmd")]]
+    window.document.open_path(tmp_path / "dance.fbx")
+    assert window.errors and all(s[1:] in window.errors[-1] for s in table.motion_suffixes())

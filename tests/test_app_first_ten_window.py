@@ -269,7 +269,7 @@ def test_an_import_of_nothing_says_so_and_stays(qtbot, demo, tmp_path):
     assert demo.wait_idle(120)
     qtbot.wait(50)
     assert demo.import_result is not None
-    assert demo.import_result.summary.text().startswith("No BVH files found")
+    assert demo.import_result.summary.text().startswith("No motion files (.vmd, .bvh) found")
 
 
 @pytest.mark.realdata

@@ -1,8 +1,9 @@
 """The engine's format table (``engine.formats.table``) as the editor reads it.
 
 Views do not import the engine (tests/test_app_layers.py); File ▸ Export builds
-its list and option widgets from :func:`export_formats`. A format added to the
-table shows up there with no edit here.
+its list and option widgets from :func:`export_formats`, and File ▸ Import,
+Open and drops take what :func:`is_motion` says the library reads. A format
+added to the table shows up in all of them with no edit here.
 
 The table is imported on first use, not with this module: it brings the writers'
 modules that name the options' defaults (MMD's rig among them, ~0.15 s), which the
@@ -10,6 +11,7 @@ editor's start need not wait for.
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -27,3 +29,21 @@ def format_named(name: str) -> Format:
     from engine.formats import table
 
     return table.by_name(name)
+
+
+def import_suffixes() -> tuple[str, ...]:
+    """What the library reads, lower case with the dot: ``(".vmd", ".bvh")``."""
+    from engine.formats import table
+
+    return table.motion_suffixes()
+
+
+def import_patterns() -> str:
+    """The suffixes as a file dialog's patterns: ``"*.vmd *.bvh"``."""
+    return " ".join(f"*{s}" for s in import_suffixes())
+
+
+def is_motion(path) -> bool:
+    """A folder (of motion files), or a file of a format the library reads."""
+    p = Path(path)
+    return p.is_dir() or p.suffix.lower() in import_suffixes()

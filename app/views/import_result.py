@@ -21,6 +21,7 @@ from PySide6.QtWidgets import (
 )
 from .. import i18n
 from .. import engine_text
+from ..models.formats import import_suffixes
 
 
 def nothing_found(report) -> bool:
@@ -36,9 +37,14 @@ def _where(paths) -> str:
     return paths[0] if len(paths) == 1 else i18n.tr("%n places", None, len(paths))
 
 
+def _suffixes() -> str:
+    """What the library reads (the format table), as the user reads it: ``.vmd, .bvh``."""
+    return ", ".join(import_suffixes())
+
+
 def import_summary(report, paths, n_moves: int) -> str:
     if nothing_found(report):
-        return i18n.tr("No BVH files found in {where}", where=_where(paths))
+        return i18n.tr("No motion files ({suffixes}) found in {where}", suffixes=_suffixes(), where=_where(paths))
     text = i18n.tr("Imported {done} of %n files; the library has {moves} moves", None, len(report.imported) + len(report.unchanged) + len(report.refused), done=len(report.imported) + len(report.unchanged), moves=n_moves)
     if report.unchanged:
         text += i18n.tr(" ({count} already there)", count=len(report.unchanged))
@@ -64,8 +70,9 @@ class ImportResultDialog(QDialog):
         self.advice = QLabel(self)
         self.advice.setWordWrap(True)
         if nothing_found(report):
-            self.advice.setText(i18n.tr("Furitsuke imports motion-capture files ending in .bvh, in the folder and "
-                                        "every folder inside it. Pick the folder that holds them."))
+            self.advice.setText(i18n.tr("Furitsuke imports motion files ending in {suffixes} (motion capture, MMD "
+                                        "dances), in the folder and every folder inside it. Pick the folder that "
+                                        "holds them.", suffixes=_suffixes()))
         elif report.refused:
             self.advice.setText(i18n.tr("The refused files were not changed. Each line says why:"))
         lay.addWidget(self.advice)

@@ -14,7 +14,6 @@ demo's Play button and hint are ``play_overlay``; the import's result panel is
 """
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Optional
 
@@ -23,6 +22,7 @@ from PySide6.QtWidgets import QDialog, QDockWidget, QFileDialog, QLabel, QMainWi
 
 from .. import settings as app_settings
 from ..document import DocumentController
+from ..models.formats import import_patterns, is_motion
 from .candidate_panel import CandidatePanel
 from .export_dialog import ExportDialog
 from . import import_result, window_actions, window_layout
@@ -366,9 +366,17 @@ class MainWindow(QMainWindow):
             open_file(path)
 
     def import_dialog(self):
-        path = QFileDialog.getExistingDirectory(self, i18n.tr("Import BVH Folder"))
+        """A folder: every motion file in it, at any depth (the format table's suffixes)."""
+        path = QFileDialog.getExistingDirectory(self, i18n.tr("Import Motion Folder"))
         if path:
             self.document.import_bvh([path])
+
+    def import_files_dialog(self):
+        """Motion files of any format the library reads (BVH, VMD, ...: the format table)."""
+        paths, _ = QFileDialog.getOpenFileNames(self, i18n.tr("Import Motion Files"), "",
+                                                i18n.tr("Motion files ({patterns})", patterns=import_patterns()))
+        if paths:
+            self.document.import_bvh(paths)
 
     def export_dialog(self):
         if self.model.dance is None:
@@ -403,7 +411,7 @@ class MainWindow(QMainWindow):
 
     def dropEvent(self, ev):
         paths = [u.toLocalFile() for u in ev.mimeData().urls() if u.isLocalFile()]
-        motions = [p for p in paths if os.path.isdir(p) or p.lower().endswith(".bvh")]
+        motions = [p for p in paths if is_motion(p)]
         others = [p for p in paths if p not in motions]
         if motions:
             self.document.import_bvh(motions)

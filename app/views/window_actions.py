@@ -60,7 +60,8 @@ ACTIONS = [
     Act("act_save", lambda: i18n.tr("&Save"), lambda w: w.document.save(), QKeySequence.Save, "save"),
     Act("act_save_as", lambda: i18n.tr("Save &As…"), lambda w: w.document.save_as(), QKeySequence.SaveAs),
     Act("act_open_song", lambda: i18n.tr("Open &Song…"), lambda w: w.open_song_dialog(), "Ctrl+Shift+O", "song"),
-    Act("act_import", lambda: i18n.tr("&Import BVH Folder…"), lambda w: w.import_dialog(), "Ctrl+I", "import"),
+    Act("act_import", lambda: i18n.tr("&Import Motion Folder…"), lambda w: w.import_dialog(), "Ctrl+I", "import"),
+    Act("act_import_files", lambda: i18n.tr("Import Motion &Files…"), lambda w: w.import_files_dialog()),
     Act("act_export", lambda: i18n.tr("&Export…"), lambda w: w.export_dialog(), "Ctrl+E", "export"),
     Act("act_quit", lambda: i18n.tr("&Quit"), lambda w: w.close(), QKeySequence.Quit),
     Act("act_clear", lambda: i18n.tr("&Clear Bar"), lambda w: w.document.clear(), QKeySequence.Delete),
@@ -95,7 +96,8 @@ SUBMENUS = [  # (window attribute, title): filled below or by the window
 
 MENUS = [
     ("file_menu", lambda: i18n.tr("&File"), ["act_new", "act_open", "act_save", "act_save_as", "recent_menu", "-",
-                                             "act_open_song", "act_import", "act_export", "-", "act_quit"]),
+                                             "act_open_song", "act_import", "act_import_files", "act_export", "-",
+                                             "act_quit"]),
     ("edit_menu", lambda: i18n.tr("&Edit"), ["act_undo", "act_redo", "-", "act_clear", "act_lock", "act_unlock", "-",
                                              "act_grid", "grid_edits_menu", "act_settings"]),
     ("play_menu", lambda: i18n.tr("&Play"), ["act_play", "act_play_bar", "act_search", "act_more_like", "act_set",

@@ -372,10 +372,6 @@
         <translation>曲を開く(&amp;S)…</translation>
     </message>
     <message>
-        <source>&amp;Import BVH Folder…</source>
-        <translation>BVH フォルダーを取り込む(&amp;I)…</translation>
-    </message>
-    <message>
         <source>&amp;Quit</source>
         <translation>終了(&amp;Q)</translation>
     </message>
@@ -438,6 +434,14 @@
     <message>
         <source>Select Candidate {number}</source>
         <translation>候補 {number} を選ぶ</translation>
+    </message>
+    <message>
+        <source>&amp;Import Motion Folder…</source>
+        <translation>モーションフォルダーを取り込む(&amp;I)…</translation>
+    </message>
+    <message>
+        <source>Import Motion &amp;Files…</source>
+        <translation>モーションファイルを取り込む(&amp;F)…</translation>
     </message>
     <message>
         <source>&amp;More Like This Bar&apos;s Move</source>
@@ -640,8 +644,16 @@
         <translation>音声 (*.wav *.flac *.ogg *.mp3)</translation>
     </message>
     <message>
-        <source>Import BVH Folder</source>
-        <translation>BVH フォルダーを取り込む</translation>
+        <source>Import Motion Folder</source>
+        <translation>モーションフォルダーを取り込む</translation>
+    </message>
+    <message>
+        <source>Import Motion Files</source>
+        <translation>モーションファイルを取り込む</translation>
+    </message>
+    <message>
+        <source>Motion files ({patterns})</source>
+        <translation>モーションファイル ({patterns})</translation>
     </message>
     <message>
         <source>Nothing to export yet: press Generate first.</source>
@@ -654,10 +666,6 @@
     <message>
         <source>Save changes to this project first?</source>
         <translation>先にこのプロジェクトの変更を保存しますか？</translation>
-    </message>
-    <message>
-        <source>{path}: not a project, song (wav/flac/ogg/mp3) or BVH file/folder</source>
-        <translation>{path}: プロジェクト、曲（wav/flac/ogg/mp3）、BVH ファイル・フォルダーのどれでもありません</translation>
     </message>
     <message numerus="yes">
         <source>{song}: %n bars at {bpm} BPM</source>
@@ -724,6 +732,10 @@
     <message>
         <source>Moves missing from the library</source>
         <translation>ライブラリにないモーション</translation>
+    </message>
+    <message>
+        <source>{path}: not a project, song (wav/flac/ogg/mp3), motion file ({motions}) or folder</source>
+        <translation>{path}: プロジェクト、曲（wav/flac/ogg/mp3）、モーションファイル（{motions}）、フォルダーのどれでもありません</translation>
     </message>
     <message>
         <source>{problem}
@@ -960,8 +972,8 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         </translation>
     </message>
     <message>
-        <source>No BVH files found in {where}</source>
-        <translation>{where} に BVH ファイルが見つかりません</translation>
+        <source>No motion files ({suffixes}) found in {where}</source>
+        <translation>{where} にモーションファイル（{suffixes}）が見つかりません</translation>
     </message>
     <message numerus="yes">
         <source>Imported {done} of %n files; the library has {moves} moves</source>
@@ -982,8 +994,8 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <translation>取り込み</translation>
     </message>
     <message>
-        <source>Furitsuke imports motion-capture files ending in .bvh, in the folder and every folder inside it. Pick the folder that holds them.</source>
-        <translation>Furitsuke が取り込むのは、フォルダーとその中のすべてのフォルダーにある .bvh のモーションキャプチャーファイルです。それらが入ったフォルダーを選んでください。</translation>
+        <source>Furitsuke imports motion files ending in {suffixes} (motion capture, MMD dances), in the folder and every folder inside it. Pick the folder that holds them.</source>
+        <translation>Furitsuke が取り込むのは、フォルダーとその中のすべてのフォルダーにある {suffixes} で終わるモーションファイル（モーションキャプチャー、MMD のダンス）です。それらが入ったフォルダーを選んでください。</translation>
     </message>
     <message>
         <source>The refused files were not changed. Each line says why:</source>
