@@ -371,6 +371,27 @@ def test_settings_speak_of_music_and_variety_and_keep_rho(qtbot):
     assert dlg.values()["rho"] == 0.0
 
 
+def test_settings_take_their_defaults_and_the_recommended_mark_from_the_project_model(qtbot, monkeypatch):
+    """The default focus and measure are named once (engine.search); Settings fills what a project lacks
+    with them and marks them recommended: a changed default moves both."""
+    from app.models import project
+    from app.views import dialogs
+    from engine.search.session import DEFAULT_FOCUS
+    from engine.search.similarity import DEFAULT_MEASURE
+
+    dlg = dialogs.SettingsDialog({"rho": 0.8})
+    qtbot.addWidget(dlg)
+    assert dlg.values() == {**project.DEFAULT_SETTINGS, "rho": 0.8}
+    assert dlg.values()["focus"] == DEFAULT_FOCUS and dlg.values()["similarity"] == DEFAULT_MEASURE
+    marked = [k for k, text in dialogs.focus_choices() if text.endswith("(recommended)")]
+    assert marked == [DEFAULT_FOCUS]
+    monkeypatch.setitem(project.DEFAULT_SETTINGS, "focus", "gentle")
+    dlg = dialogs.SettingsDialog({})
+    qtbot.addWidget(dlg)
+    assert dlg.focus.currentData() == "gentle"
+    assert [k for k, text in dialogs.focus_choices() if text.endswith("(recommended)")] == ["gentle"]
+
+
 def test_generate_is_reported_in_words(demo_model):
     from engine.demo import bundle as demo
 

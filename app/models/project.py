@@ -29,13 +29,16 @@ from PySide6.QtCore import QObject, Signal
 
 from engine.music.beat_grid import apply_grid
 from engine.hashing import array_digest
+from engine.search.session import DEFAULT_FOCUS
+from engine.search.similarity import DEFAULT_MEASURE
 
 from .. import project_io
 from .. import i18n
 
 # "similarity" and "focus": what new searches use (engine.search.similarity.MEASURES,
 # engine.search.session.FOCUSES); a bar's session keeps those it was started with.
-DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30, "similarity": "moves", "focus": "quick"}
+# The views read their defaults here too (Settings, the candidate panel's Focus).
+DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30, "similarity": DEFAULT_MEASURE, "focus": DEFAULT_FOCUS}
 PAGE_SIZE = 6
 
 

@@ -25,7 +25,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from ..models.project import ProjectModel
+from ..models.project import DEFAULT_SETTINGS, ProjectModel
 from .. import i18n
 from .. import engine_text
 
@@ -379,7 +379,7 @@ class CandidatePanel(QWidget):
 
         self.focus_label = QLabel(self)
         self.texts.add(self.focus_label.setText, lambda: i18n.tr("Focus"))
-        self.focus = focus_combo(self, model.settings.get("focus", "quick"))
+        self.focus = focus_combo(self, model.settings.get("focus", DEFAULT_SETTINGS["focus"]))
         self.focus.currentIndexChanged.connect(self._focus_changed)
         self.texts.add(lambda: retitle_focus(self.focus))
         buttons.addWidget(self.search_button)
@@ -503,7 +503,7 @@ class CandidatePanel(QWidget):
                 cell.reason.setText(*(reason_text(reasons[seg], label_of) if seg in reasons else ("",)))
                 cell.set_selected(seg is not None and seg == model.selected_candidate)
             self.search_button.setEnabled(ready and bool(page))
-            i = self.focus.findData(model.settings.get("focus", "quick"))
+            i = self.focus.findData(model.settings.get("focus", DEFAULT_SETTINGS["focus"]))
             if i >= 0 and i != self.focus.currentIndex():
                 self.focus.setCurrentIndex(i)
             self.set_button.setEnabled(self.can_set())

@@ -17,6 +17,7 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
 )
 from .. import i18n
+from ..models.project import DEFAULT_SETTINGS
 
 
 class BeatGridDialog(QDialog):
@@ -71,13 +72,14 @@ class SettingsDialog(QDialog):
 
     def __init__(self, settings: dict, parent=None):
         super().__init__(parent)
+        settings = {**DEFAULT_SETTINGS, **settings}
         self.setWindowTitle(i18n.tr("Project Settings"))
         form = QFormLayout(self)
         # ρ, in words: how much Search follows the bar's music, against variety and the marks
         self.search_balance = QSlider(Qt.Horizontal, self)
         self.search_balance.setObjectName("searchBalance")
         self.search_balance.setRange(0, RHO_STEPS)
-        self.search_balance.setValue(round((1.0 - float(settings.get("rho", 0.5))) * RHO_STEPS))
+        self.search_balance.setValue(round((1.0 - float(settings["rho"])) * RHO_STEPS))
         self.search_balance.setToolTip(i18n.tr("Left: Search picks moves whose energy matches the bar's music. "
                                                "Right: Search picks varied moves, like the ones you marked Good."))
         balance = QHBoxLayout()
@@ -87,21 +89,21 @@ class SettingsDialog(QDialog):
         self.music = QDoubleSpinBox(self)
         self.music.setRange(0.0, 100.0)
         self.music.setSingleStep(0.1)
-        self.music.setValue(float(settings.get("music_weight", 1.0)))
+        self.music.setValue(float(settings["music_weight"]))
         self.music.setToolTip(i18n.tr("How strongly Generate picks calm moves for quiet bars and lively ones for loud "
                                       "bars (0: only how well the moves join, the paper's method)"))
         self.fps = QComboBox(self)
         self.fps.addItems(["30", "60"])
-        self.fps.setCurrentText(str(int(settings.get("fps", 30))))
+        self.fps.setCurrentText(str(int(settings["fps"])))
         self.similarity = QComboBox(self)
         self.similarity.setObjectName("similarityChoice")
         for key, text in similarity_choices():
             self.similarity.addItem(text, key)
-        self.similarity.setCurrentIndex(max(0, self.similarity.findData(settings.get("similarity", "moves"))))
+        self.similarity.setCurrentIndex(max(0, self.similarity.findData(settings["similarity"])))
         self.similarity.setToolTip(i18n.tr("How Search tells moves alike. The shape of the move over its bar "
                                            "finds a move again when it is danced again; the paper's measure "
                                            "(eigenvectors of the poses) is kept for comparison."))
-        self.focus = focus_combo(self, settings.get("focus", "quick"))
+        self.focus = focus_combo(self, settings["focus"])
         form.addRow(i18n.tr("Search: music ↔ variety"), balance)
         form.addRow(i18n.tr("Search: moves alike by"), self.similarity)
         form.addRow(i18n.tr("Search: focus"), self.focus)
@@ -118,14 +120,20 @@ class SettingsDialog(QDialog):
                 "similarity": self.similarity.currentData(), "focus": self.focus.currentData()}
 
 
+def _recommending(setting: str, choices: list[tuple[str, str]]) -> list[tuple[str, str]]:
+    """``choices`` with the default of ``setting`` (``DEFAULT_SETTINGS``) marked as recommended."""
+    return [(key, i18n.tr("{choice} (recommended)", choice=text) if key == DEFAULT_SETTINGS[setting] else text)
+            for key, text in choices]
+
+
 def similarity_choices() -> list[tuple[str, str]]:
-    return [("moves", i18n.tr("the move's shape (recommended)")), ("eros", i18n.tr("the paper's (Eros)"))]
+    return _recommending("similarity", [("moves", i18n.tr("the move's shape")), ("eros", i18n.tr("the paper's (Eros)"))])
 
 
 def focus_choices() -> list[tuple[str, str]]:
     """Settings ▸ Focus, in words: how fast pages narrow from variety to what you marked."""
-    return [("paper", i18n.tr("slow (the paper's)")), ("gentle", i18n.tr("gentle")),
-            ("quick", i18n.tr("quick (recommended)")), ("instant", i18n.tr("at once"))]
+    return _recommending("focus", [("paper", i18n.tr("slow (the paper's)")), ("gentle", i18n.tr("gentle")),
+                                   ("quick", i18n.tr("quick")), ("instant", i18n.tr("at once"))])
 
 
 def retitle_focus(box: QComboBox) -> None:

@@ -308,12 +308,16 @@
         <translation>フレームレート</translation>
     </message>
     <message>
-        <source>the move&apos;s shape (recommended)</source>
-        <translation>動きの形（推奨）</translation>
+        <source>{choice} (recommended)</source>
+        <translation>{choice}（推奨）</translation>
     </message>
     <message>
         <source>the paper&apos;s (Eros)</source>
         <translation>論文の尺度（Eros）</translation>
+    </message>
+    <message>
+        <source>the move&apos;s shape</source>
+        <translation>動きの形</translation>
     </message>
     <message>
         <source>slow (the paper&apos;s)</source>
@@ -324,12 +328,12 @@
         <translation>おだやか</translation>
     </message>
     <message>
-        <source>quick (recommended)</source>
-        <translation>すばやく（推奨）</translation>
-    </message>
-    <message>
         <source>at once</source>
         <translation>すぐに</translation>
+    </message>
+    <message>
+        <source>quick</source>
+        <translation>すばやく</translation>
     </message>
     <message>
         <source>How fast pages narrow from variety to the moves you marked Good. Slow is the paper&apos;s schedule; quick found the wanted move most often in our tests.</source>
