@@ -308,6 +308,8 @@ JA: dict[str, str] = {
     "format.glb.mesh": "簡単な人形のメッシュを入れる",
     "format.bvh": "BVH — モーションキャプチャーのツール",
     "format.bvh.hint": "センチメートル単位の BVH。モーションキャプチャーのツール向けです。",
+    "format.csv": "CSV — 解析用の関節位置（pandas、R、表計算）",
+    "format.csv.hint": "1 フレーム 1 行: 秒単位の時刻、続いて各関節の x, y, z（メートル、Y が上）。",
 }
 
 TABLES = {"ja": JA}

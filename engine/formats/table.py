@@ -153,6 +153,9 @@ FORMATS: tuple[Format, ...] = (
     Format("bvh", msg("format.bvh", "BVH — motion capture tools"), (".bvh",),
            msg("format.bvh.hint", "BVH in centimetres, for motion-capture tools."),
            read="engine.formats.takes:load_canonical_with_info", write="engine.formats.bvh:write_dance_bvh"),
+    Format("csv", msg("format.csv", "CSV — joint positions for analysis (pandas, R, spreadsheets)"), (".csv",),
+           msg("format.csv.hint", "One row per frame: time in seconds, then every joint's x, y, z in metres (Y up)."),
+           write="engine.formats.csv_positions:write_csv_positions"),
 )
 """Every format, in the order File ▸ Export lists them (the first is its default)."""
 
