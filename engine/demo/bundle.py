@@ -297,7 +297,7 @@ def _python_child(code: str, *args, stdout=None):
     if getattr(sys, "frozen", False):
         return None
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(Path(__file__).resolve().parents[1])] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
+        [str(Path(__file__).resolve().parents[2])] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
     try:
         return subprocess.Popen([sys.executable, "-c", code, *map(str, args)], env=env, stdin=subprocess.DEVNULL,
                                 stdout=stdout if stdout is not None else subprocess.DEVNULL,
@@ -311,7 +311,7 @@ def _build_aside(folder: Path, progress: Progress, song_cache_dir) -> bool:
     ``progress`` (a cancel stops it); True when it finished without error."""
     import subprocess
 
-    code = "import sys; from engine import demo; demo._build_main(sys.argv[1], sys.argv[2])"
+    code = "import sys; from engine.demo import bundle; bundle._build_main(sys.argv[1], sys.argv[2])"
     child = _python_child(code, folder.parent, "" if song_cache_dir is None else song_cache_dir,
                           stdout=subprocess.PIPE)
     if child is None:
@@ -365,7 +365,7 @@ def _make_song_aside(song_path: Path, cache_dir):
     """Start rendering the demo song to ``song_path`` in another process, and then
     (with a ``cache_dir``) analysing it into that song cache; None where there is
     no Python to start (a frozen build)."""
-    code = "import sys; from engine import demo; demo._song_main(sys.argv[1], sys.argv[2])"
+    code = "import sys; from engine.demo import bundle; bundle._song_main(sys.argv[1], sys.argv[2])"
     return _python_child(code, song_path, "" if cache_dir is None else cache_dir)
 
 
