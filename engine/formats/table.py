@@ -180,7 +180,7 @@ def readable() -> tuple[Format, ...]:
 
 
 def writable_suffixes() -> tuple[str, ...]:
-    """The suffix each writable format writes: ``(".vmd", ".vrma", ".glb", ".bvh")``."""
+    """The suffix each writable format writes, in the table's order: ``(".vmd", ".vrma", ".glb", ...)``."""
     return tuple(f.suffix for f in writable())
 
 
