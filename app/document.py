@@ -46,7 +46,7 @@ from .commands import (
     fix_tempo_command,
     mark_good_command,
 )
-from .models import engine_jobs
+from .models import engine_jobs, formats
 from .models.project import ProjectModel
 from .recovery import RecoveryStore
 from .wording import generated_message, move_label
@@ -516,16 +516,18 @@ class DocumentController(QObject):
             self.arrive(self.model.reset, demo=False, dirty=False)
 
     def open_path(self, path) -> None:
-        """Open whatever ``path`` is: a project, a song, a BVH file or folder."""
+        """Open whatever ``path`` is: a project, a song, a motion file (BVH, VMD, ...) or folder."""
         p = Path(path)
-        if p.is_dir() or p.suffix.lower() == ".bvh":
+        if formats.is_motion(p):
             self.import_bvh([str(p)])
         elif p.suffix.lower() in AUDIO_SUFFIXES:
             self.open_song(str(p))
         elif p.suffix.lower() in PROJECT_SUFFIXES:
             self.open_project(str(p))
         else:
-            self.prompter.show_error(i18n.tr("{path}: not a project, song (wav/flac/ogg/mp3) or BVH file/folder", path=p))
+            motions = "/".join(s[1:] for s in formats.import_suffixes())
+            self.prompter.show_error(i18n.tr("{path}: not a project, song (wav/flac/ogg/mp3), motion file ({motions}) "
+                                             "or folder", path=p, motions=motions))
 
     def open_song(self, path) -> None:
         """Analyse a song in the background; then the timeline starts over on it."""
@@ -541,8 +543,8 @@ class DocumentController(QObject):
                         engine_jobs.song_job(path, app_settings.cache_dir()), done)
 
     def import_bvh(self, paths) -> None:
-        """Import BVH files/folders into the project's library in the background
-        (the user's own library, when the project is on the demo's)."""
+        """Import motion files (every readable format: BVH, VMD, ...) and folders of them into the
+        project's library in the background (the user's own library, when the project is on the demo's)."""
         self.libraries.import_paths(paths)
 
     def load_demo(self) -> None:
@@ -629,12 +631,15 @@ class DocumentController(QObject):
             return Path(m.song_path).stem + "_dance.bvh"
         return "dance.bvh"
 
-    def export_bvh(self, path, units: str = "cm") -> bool:
+    def export_bvh(self, path) -> bool:
+        """Write the dance as BVH now (the smoke test's export): the same writer as File ▸ Export."""
+        from .models import export as export_model
+
         if self.model.dance is None:
             self.prompter.show_error(i18n.tr("Nothing to export yet: press Generate first."))
             return False
         try:
-            self.model.export_bvh(path, units=units)
+            export_model.write_dance(self.model.dance.motion, str(path), "bvh")
         except (FuritsukeError, OSError, ValueError) as err:
             self.prompter.show_error(err)
             return False

@@ -22,7 +22,6 @@ DECISIONS = ROOT / "docs" / "decisions"
 # Modules the docs describe ahead of their code: other branches of issue 22 add them. Whoever merges
 # one removes its entry here (test_pending_names_are_still_missing says when).
 PENDING = {
-    "engine/formats/table.py",
     "engine/search/pages.py",
 }
 

@@ -34,12 +34,15 @@ from PySide6.QtCore import QObject, Signal
 from engine import project as project_file
 from engine.music.beat_grid import grid_key
 from engine.hashing import array_digest
+from engine.search.session import DEFAULT_FOCUS
+from engine.search.similarity import DEFAULT_MEASURE
 
 from .previews import Previews
 
 # "similarity" and "focus": what new searches use (engine.search.similarity.MEASURES,
 # engine.search.session.FOCUSES); a bar's session keeps those it was started with.
-DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30, "similarity": "moves", "focus": "quick"}
+# The views read their defaults here too (Settings, the candidate panel's Focus).
+DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30, "similarity": DEFAULT_MEASURE, "focus": DEFAULT_FOCUS}
 PAGE_SIZE = 6
 
 
@@ -630,14 +633,6 @@ class ProjectModel(QObject):
             return {"generated": False}
         return {"generated": True, "fps": float(d.fps), "assignments": [int(s) for s in d.assignments],
                 "total_cost": float(d.total_cost)}
-
-    def export_bvh(self, path, units: str = "cm") -> None:
-        """Write the generated dance as a BVH file (atomically). Raises
-        ``FuritsukeError``/``OSError``/``ValueError``; ``ValueError`` too when
-        there is no dance yet."""
-        if self.dance is None:
-            raise ValueError("there is no dance to export yet")
-        self.dance.write_bvh(str(path), units=units)
 
     def apply_loaded(self, d: dict, project_path, song, library, library_path) -> None:
         """Install a parsed (migrated) project document with its song and library

@@ -297,7 +297,7 @@ def _python_child(code: str, *args, stdout=None):
     if getattr(sys, "frozen", False):
         return None
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(Path(__file__).resolve().parents[1])] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
+        [str(Path(__file__).resolve().parents[2])] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
     try:
         return subprocess.Popen([sys.executable, "-c", code, *map(str, args)], env=env, stdin=subprocess.DEVNULL,
                                 stdout=stdout if stdout is not None else subprocess.DEVNULL,

@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Iterable, Optional
 
 from engine.errors import Cancelled, InputError
-from engine.formats.takes import MOTION_SUFFIXES, load_take_with_info
+from engine.formats.table import motion_suffixes
+from engine.formats.takes import load_take_with_info
 from engine.hashing import file_sha256
 from engine.library.tempo_groups import estimate_tempi
 from engine.messages import msg
@@ -36,15 +37,16 @@ class ImportReport:
 
 
 def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
-    """Expand files and folders (recursive, ``*.bvh`` and ``*.vmd`` in any case) into a sorted file list.
+    """Expand files and folders (recursive, every readable format's suffix in any case) into a sorted file list.
 
     Returns ``(files, missing)``; ``missing`` holds ``(path, reason)`` for paths that do not exist.
     """
     files, missing, seen = [], [], set()
+    suffixes = motion_suffixes()
     for p in paths:
         p = Path(p)
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() in MOTION_SUFFIXES)
+            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() in suffixes)
         elif p.is_file():
             found = [p]
         elif p.exists():  # a pipe, a device, a socket: nothing to import, and reading may never end

@@ -308,12 +308,16 @@
         <translation>フレームレート</translation>
     </message>
     <message>
-        <source>the move&apos;s shape (recommended)</source>
-        <translation>動きの形（推奨）</translation>
+        <source>{choice} (recommended)</source>
+        <translation>{choice}（推奨）</translation>
     </message>
     <message>
         <source>the paper&apos;s (Eros)</source>
         <translation>論文の尺度（Eros）</translation>
+    </message>
+    <message>
+        <source>the move&apos;s shape</source>
+        <translation>動きの形</translation>
     </message>
     <message>
         <source>slow (the paper&apos;s)</source>
@@ -324,12 +328,12 @@
         <translation>おだやか</translation>
     </message>
     <message>
-        <source>quick (recommended)</source>
-        <translation>すばやく（推奨）</translation>
-    </message>
-    <message>
         <source>at once</source>
         <translation>すぐに</translation>
+    </message>
+    <message>
+        <source>quick</source>
+        <translation>すばやく</translation>
     </message>
     <message>
         <source>How fast pages narrow from variety to the moves you marked Good. Slow is the paper&apos;s schedule; quick found the wanted move most often in our tests.</source>
@@ -370,10 +374,6 @@
     <message>
         <source>Open &amp;Song…</source>
         <translation>曲を開く(&amp;S)…</translation>
-    </message>
-    <message>
-        <source>&amp;Import BVH Folder…</source>
-        <translation>BVH フォルダーを取り込む(&amp;I)…</translation>
     </message>
     <message>
         <source>&amp;Quit</source>
@@ -438,6 +438,14 @@
     <message>
         <source>Select Candidate {number}</source>
         <translation>候補 {number} を選ぶ</translation>
+    </message>
+    <message>
+        <source>&amp;Import Motion Folder…</source>
+        <translation>モーションフォルダーを取り込む(&amp;I)…</translation>
+    </message>
+    <message>
+        <source>Import Motion &amp;Files…</source>
+        <translation>モーションファイルを取り込む(&amp;F)…</translation>
     </message>
     <message>
         <source>&amp;More Like This Bar&apos;s Move</source>
@@ -640,8 +648,16 @@
         <translation>音声 (*.wav *.flac *.ogg *.mp3)</translation>
     </message>
     <message>
-        <source>Import BVH Folder</source>
-        <translation>BVH フォルダーを取り込む</translation>
+        <source>Import Motion Folder</source>
+        <translation>モーションフォルダーを取り込む</translation>
+    </message>
+    <message>
+        <source>Import Motion Files</source>
+        <translation>モーションファイルを取り込む</translation>
+    </message>
+    <message>
+        <source>Motion files ({patterns})</source>
+        <translation>モーションファイル ({patterns})</translation>
     </message>
     <message>
         <source>Nothing to export yet: press Generate first.</source>
@@ -654,10 +670,6 @@
     <message>
         <source>Save changes to this project first?</source>
         <translation>先にこのプロジェクトの変更を保存しますか？</translation>
-    </message>
-    <message>
-        <source>{path}: not a project, song (wav/flac/ogg/mp3) or BVH file/folder</source>
-        <translation>{path}: プロジェクト、曲（wav/flac/ogg/mp3）、BVH ファイル・フォルダーのどれでもありません</translation>
     </message>
     <message numerus="yes">
         <source>{song}: %n bars at {bpm} BPM</source>
@@ -724,6 +736,10 @@
     <message>
         <source>Moves missing from the library</source>
         <translation>ライブラリにないモーション</translation>
+    </message>
+    <message>
+        <source>{path}: not a project, song (wav/flac/ogg/mp3), motion file ({motions}) or folder</source>
+        <translation>{path}: プロジェクト、曲（wav/flac/ogg/mp3）、モーションファイル（{motions}）、フォルダーのどれでもありません</translation>
     </message>
     <message>
         <source>{problem}
@@ -850,52 +866,8 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <translation>ファイル</translation>
     </message>
     <message>
-        <source>FK legs, IK off (default)</source>
-        <translation>脚は FK、IK オフ（既定）</translation>
-    </message>
-    <message>
-        <source>Bake IK targets (feet planted in MMD)</source>
-        <translation>IK ターゲットを焼き込む（MMD で足が接地）</translation>
-    </message>
-    <message>
-        <source>optional: your model&apos;s .pmx for its rest pose and leg length</source>
-        <translation>任意: 基本姿勢と脚の長さを読むモデルの .pmx</translation>
-    </message>
-    <message>
-        <source>Include a simple figure mesh</source>
-        <translation>簡単な人形のメッシュを入れる</translation>
-    </message>
-    <message>
-        <source>Arm angle (A-stance)</source>
-        <translation>腕の角度（A スタンス）</translation>
-    </message>
-    <message>
-        <source>Legs</source>
-        <translation>脚</translation>
-    </message>
-    <message>
-        <source>MMD model</source>
-        <translation>MMD モデル</translation>
-    </message>
-    <message>
         <source>Export</source>
         <translation>書き出し</translation>
-    </message>
-    <message>
-        <source>In MMD: select your model, File ▸ Load motion data. Frame 0 is the song&apos;s start.</source>
-        <translation>MMD では、モデルを選んで ファイル ▸ モーションデータ読込 で開きます。フレーム 0 が曲の先頭です。</translation>
-    </message>
-    <message>
-        <source>For VRM avatars: load it as a VRM Animation (three-vrm, VRoid apps).</source>
-        <translation>VRM アバター向け: VRM アニメーションとして読み込みます（three-vrm、VRoid のアプリ）。</translation>
-    </message>
-    <message>
-        <source>In Blender: File ▸ Import ▸ glTF 2.0 (scene at 30 fps): an armature with the dance.</source>
-        <translation>Blender では ファイル ▸ インポート ▸ glTF 2.0（シーンは 30 fps）: ダンス付きのアーマチュアになります。</translation>
-    </message>
-    <message>
-        <source>BVH in centimetres, for motion-capture tools.</source>
-        <translation>センチメートル単位の BVH。モーションキャプチャーのツール向けです。</translation>
     </message>
     <message>
         <source>&lt;b&gt;Open a song&lt;/b&gt; (File ▸ Open Song…, or drop it on the window). Its beats and 4-beat bars appear on the timeline; Edit ▸ Beat Grid… corrects the tempo or the first downbeat. Drop a folder of BVH files on the window to add your own moves.</source>
@@ -1004,8 +976,8 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         </translation>
     </message>
     <message>
-        <source>No BVH files found in {where}</source>
-        <translation>{where} に BVH ファイルが見つかりません</translation>
+        <source>No motion files ({suffixes}) found in {where}</source>
+        <translation>{where} にモーションファイル（{suffixes}）が見つかりません</translation>
     </message>
     <message numerus="yes">
         <source>Imported {done} of %n files; the library has {moves} moves</source>
@@ -1026,8 +998,8 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <translation>取り込み</translation>
     </message>
     <message>
-        <source>Furitsuke imports motion-capture files ending in .bvh, in the folder and every folder inside it. Pick the folder that holds them.</source>
-        <translation>Furitsuke が取り込むのは、フォルダーとその中のすべてのフォルダーにある .bvh のモーションキャプチャーファイルです。それらが入ったフォルダーを選んでください。</translation>
+        <source>Furitsuke imports motion files ending in {suffixes} (motion capture, MMD dances), in the folder and every folder inside it. Pick the folder that holds them.</source>
+        <translation>Furitsuke が取り込むのは、フォルダーとその中のすべてのフォルダーにある {suffixes} で終わるモーションファイル（モーションキャプチャー、MMD のダンス）です。それらが入ったフォルダーを選んでください。</translation>
     </message>
     <message>
         <source>The refused files were not changed. Each line says why:</source>
