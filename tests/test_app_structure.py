@@ -15,8 +15,8 @@ import ast
 from pathlib import Path
 
 import pytest
+from import_graph import ROOT, imports, module_name
 
-ROOT = Path(__file__).resolve().parents[1]
 APP = ROOT / "app"
 
 # Highest first. A module may import its own layer and the layers below it.
@@ -42,34 +42,7 @@ def _layer(module: str) -> int | None:
     return None if best is None else best[0]
 
 
-def _module_name(path: Path) -> str:
-    rel = path.relative_to(ROOT).with_suffix("")
-    parts = list(rel.parts)
-    if parts[-1] == "__init__":
-        parts = parts[:-1]
-    return ".".join(parts)
-
-
-def _imports(path: Path) -> set[str]:
-    """Every module the file imports, anywhere in it (relative imports resolved)."""
-    name = _module_name(path)
-    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
-    out = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            out |= {a.name for a in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                base = base[: len(base) - (node.level - 1)]
-                mod = ".".join(base + ([node.module] if node.module else []))
-            else:
-                mod = node.module or ""
-            out.add(mod)
-            # ``from . import views`` imports a module, not a name
-            for a in node.names:
-                out.add(f"{mod}.{a.name}")
-    return out
+_module_name, _imports = module_name, imports
 
 
 def _graph() -> dict[str, set[str]]:

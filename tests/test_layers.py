@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from import_graph import imports
+
 ENGINE = Path(__file__).resolve().parents[1] / "engine"
 FORBIDDEN = ("PySide6", "PyQt5", "PyQt6", "qtpy", "shiboken6", "pyqtgraph", "OpenGL", "app")
 
@@ -66,21 +68,7 @@ def _engine_package(module: str) -> str:
 
 
 def _engine_imports(path: Path) -> set[str]:
-    rel = path.relative_to(ENGINE.parent).with_suffix("")
-    package = ".".join(rel.parts[:-1])
-    out = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            out |= {a.name for a in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                mod = ".".join(base[: len(base) - (node.level - 1)] + ([node.module] if node.module else []))
-            else:
-                mod = node.module or ""
-            out.add(mod)
-            out |= {f"{mod}.{a.name}" for a in node.names}
-    return {m for m in out if m == "engine" or m.startswith("engine.")}
+    return {m for m in imports(path) if m == "engine" or m.startswith("engine.")}
 
 
 def _engine_module(path: Path) -> str:

@@ -1,14 +1,9 @@
 """A take's kinematic curves, on clocks that do not depend on its frame rate (SPEC §2).
 
-The first steps of reading a take's tempo and beats (:mod:`engine.library.motion_tempo`
-has the whole method):
-
-1. Every key joint's speed (body heights/s) from lightly smoothed positions of
-   the take seen at ``VIEW_RATE`` (30 Hz: a 120 or 60 fps take's frames on that
-   clock are its 30 fps export's), resampled onto fixed clocks (``ANALYSIS_RATE``,
-   ``ENV_RATE``), so the same take at 120, 60 or 30 fps gives the same numbers.
-2. The *active* part: a leading T-pose calibration frame (a pose jump no body
-   can make in one frame) and leading/trailing stillness are left out.
+Steps 1 and 2 of :mod:`engine.library.motion_tempo`'s method: every key joint's speed
+on fixed clocks (``VIEW_RATE``, ``ANALYSIS_RATE``, ``ENV_RATE``), so the same take at 120,
+60 or 30 fps gives the same numbers, and the take's *active* part (a leading T-pose
+frame and leading/trailing stillness left out).
 
 Also here: the minima envelope the beats are tracked on (``active_envelope``), the
 peak-jerk accent curve bars are started by, the curve shown to a person checking a
