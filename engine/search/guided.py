@@ -40,14 +40,15 @@ once something is marked Good. So the first page spreads over the library
 moves that the choice left likely, which is about a sixth of what was left: a
 creator who keeps picking the nearest move closes in on it page by page.
 
-*Why* (``experiment taste`` on all of ``../shared/data/motions``, 394
-segments, 200 simulated creators whose eye is not ``Sim``; ``docs/search.md``):
-with this rule (Focus quick) the move was found within five searches in
-90–95% of sessions over three seeds (median 2), against 31% without marks and
-34% for random pages; eq. 1 with the paper's Eros in 30%, and the fastest eq. 1
-schedule tried in 70% (median 3, on the 406-segment cut of that time). On
-that cut a first version scored each choice by a hinge,
-``max(0, max_{others} Sim − max_G Sim)``; it reached the same 93% by search 5
+*Why* (``experiment taste`` on all of ``../shared/data/motions``, 376
+segments as cut now, 200 simulated creators whose eye is not ``Sim``;
+``docs/search.md`` has the tables and the commands): with this rule (Focus
+quick) the move was found within five searches in 94–95% of sessions over
+three seeds (median 2), against 28–39% without marks and 31–37% for random
+pages; eq. 1 with the paper's Eros in 31%. On an earlier cut of the same
+folder the fastest eq. 1 schedule tried found it in 70% (median 3), and a
+first version of this rule scored each choice by a hinge,
+``max(0, max_{others} Sim − max_G Sim)``; it reached 93% by search 5
 but only 56% by search 2 (this rule 64%), because a move like *none* of the
 page's moves kept p = 1, so the pages after a mark wandered off to unrelated
 moves (their mean Sim to the mark: 0.66, against 0.72 here).
@@ -59,8 +60,9 @@ without replacement, seeded by the session's press count and what it has
 shown, so a replay draws the same sample), still weighted by ``p``: when
 fewer moves than the sample's size are plausible, the sample must take some
 implausible ones too, and equal weights would let them decide the page
-(measured on the real library with the sample forced to 128 or 256 of 406
-moves: success@5 0.79 with equal weights, 0.93 with ``p``, 0.94 exact; the
+(measured on an earlier cut of the real library with the sample forced to
+128 or 256 of its moves: success@5 0.79 with equal weights, 0.93 with ``p``,
+0.94 exact; the
 sample's size is chosen by that: 256 costs a sixth of a pass over 100,000
 moves). Below that,
 every unshown move takes part.

@@ -122,11 +122,11 @@ class Focus:
 
 # "paper" is exactly the paper's schedule (τ₀ = 1, ×19/20 per press, ρ as set).
 # The others are guided pages, from gentle to sharp. The default was chosen by
-# ``experiment taste`` on all of ../shared/data/motions (394 segments, 200
-# simulated creators; docs/search.md has the tables): success@5 over seeds
-# 0–2 was 0.92, 0.93 and 0.93 for β = 10, 20 and 40, 0.88 / 0.83 / 0.85 (β 20 /
-# 10 / 40) with the demo's moves added; β = 20 had the best success by search
-# 2. Eq. 1 ("paper", Eros) found the move in 0.30, random pages in 0.34.
+# ``experiment taste`` on all of ../shared/data/motions (376 segments as cut
+# now, 200 simulated creators; docs/search.md has the tables and commands):
+# success@5 (seed 0) was 0.92, 0.94 and 0.91 for β = 10, 20 and 40, and 0.92
+# for β = 20 with the demo's moves added (556); by search 2 β = 20 tied with
+# 40 (0.59) and led on earlier cuts. Eq. 1 ("paper", Eros) found the move in 0.31, random pages in 0.31.
 FOCUSES = {
     "paper": Focus("paper"),
     "gentle": Focus("gentle", beta=10.0, music_with_marks=0.0),
