@@ -281,7 +281,7 @@ class DocumentController(QObject):
         if not m.ready:
             return
         try:
-            before, job = m.search_job(bar, more_like=more_like)
+            before, job = m.searches.search_job(bar, more_like=more_like)
             owner, fit = m.fit_page_job(bar)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(err)
@@ -289,12 +289,12 @@ class DocumentController(QObject):
 
         def page_and_previews(progress=None):
             after = job(progress)
-            return after, fit(after["page"])  # the new page's previews, off the GUI thread
+            return after, fit(after.page)  # the new page's previews, off the GUI thread
 
         def done(got):
             after, fitted = got
             m.put_fitted(owner, fitted)
-            if not after["page"]:
+            if not after.page:
                 self.prompter.info(i18n.tr("Every candidate of this bar has been shown."))
             self.push(SearchCommand(m, bar, before, after, more_like=more_like))
 
@@ -341,7 +341,7 @@ class DocumentController(QObject):
     def _library_arrived(self) -> None:
         m = self.model
         # read now: by the time the timer fires the library may be closed or replaced
-        self._warm_for = (len(m.library), m.search_settings()[0]) if m.library is not None else None
+        self._warm_for = (len(m.library), m.searches.measure_and_focus()[0]) if m.library is not None else None
         self._warm_timer.start()
 
     def _warm_search(self) -> None:
@@ -358,7 +358,7 @@ class DocumentController(QObject):
         m = self.model
         if self._closed or self._preparing or m.in_batch:
             return
-        got = m.prepare_search_job(m.selected_bar)
+        got = m.searches.prepare_search_job(m.selected_bar)
         if got is None:
             self._prepared_key = None  # it holds a library: let a replaced one go
             return
@@ -379,20 +379,20 @@ class DocumentController(QObject):
         m = self.model
         if not m.ready or bar in self._pages_pending:
             return
-        key, job = m.first_entry_job(bar)
+        key, job = m.searches.first_entry_job(bar)
         owner, fit = m.fit_page_job(bar)
         self._pages_pending.add(bar)
 
         def page_and_previews(progress=None):
             # the six previews' fitting and FK too: on the GUI thread they were most of a click
             entry = job(progress)
-            return entry, fit(entry["page"])
+            return entry, fit(entry.page)
 
         def done(got):
             entry, fitted = got
             self._pages_pending.discard(bar)
             m.put_fitted(owner, fitted)
-            m.put_first_entry(bar, key, entry)
+            m.searches.put_first_entry(bar, key, entry)
 
         def failed(message):
             self._pages_pending.discard(bar)

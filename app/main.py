@@ -142,12 +142,12 @@ def smoke_test(app, win, failures: crash.Failures) -> int:
             raise RuntimeError(f"demo not ready: {win.errors or 'no song or library'}")
         m.set_selection(0)
         app.processEvents()
-        first = m.page(0)
+        first = m.searches.page(0)
         win.search()
         win.wait_idle(120)
-        if m.page(0) == first or not m.page(0):
+        if m.searches.page(0) == first or not m.searches.page(0):
             raise RuntimeError("Search did not show a new page")
-        m.set_selected_candidate(m.page(0)[0])
+        m.set_selected_candidate(m.searches.page(0)[0])
         document.set_candidate()
         document.generate()
         if not win.wait_idle(600):

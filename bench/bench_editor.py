@@ -164,10 +164,10 @@ def main(argv=None) -> int:
         for _ in range(n):
             win.wait_idle(60)
             spin(300)
-            before = m.page(bar)
+            before = m.searches.page(bar)
             t0 = time.perf_counter()
             win.search()
-            while m.page(bar) == before and time.perf_counter() - t0 < 60:
+            while m.searches.page(bar) == before and time.perf_counter() - t0 < 60:
                 spin(1)
             out.append((time.perf_counter() - t0) * 1000)
         win.wait_idle(60)

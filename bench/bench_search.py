@@ -8,8 +8,10 @@ a few hundred "move" signatures, eigenvalues summing to 1, rank-normalised
 intensities, mirror twins in pairs. Prints, per library size, the median time
 of: building a session, its first page, a Search with 1 good mark and one with
 2 good marks; restoring that session (2 Searches in) from its JSON by replaying
-its history, and from the in-memory cache; and the memory of the feature arrays and of a session's
-per-segment state (both linear in N). Then the same Search with 1 good mark
+its history (what opening a project costs a bar, once), and ``SearchSession.copy()``
+(what the editor does before each press, to keep the state an undo puts back);
+and the memory of the feature arrays and of a session's per-segment state (both
+linear in N). Then the same Search with 1 good mark
 made after ``SearchSession.prepare_search()`` (what the editor computes while
 the page is on screen), and that preparation's own time. Target: < 50 ms per
 page at 100,000; issue 12: at most 2.5 passes for "moves".
@@ -28,7 +30,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from engine.library.features import POSE_DIM  # noqa: E402
-from engine.search.session import _STATE_CACHE, SearchSession  # noqa: E402
+from engine.search.session import SearchSession  # noqa: E402
 from engine.search import kernel as moves_kernel  # noqa: E402
 from engine.library.signatures import DEFAULT_K, TRAJ_DIM  # noqa: E402
 
@@ -91,7 +93,7 @@ def bench(n: int, repeats: int, measure: str = "eros", focus: str = "paper") -> 
     build, first, one, two = [], [], [], []
     cpu_first, cpu_one, cpu_two = [], [], []
     prep, prepped, cpu_prepped = [], [], []
-    replay, cached = [], []
+    replay, copied = [], []
     session_bytes = 0
     for r in range(repeats):
         bar = float(rng.random())
@@ -118,19 +120,17 @@ def bench(n: int, repeats: int, measure: str = "eros", focus: str = "paper") -> 
         t, page = _ms(lambda: s.search(good=[page[1], page[3]]))
         two.append(t)
         cpu_two.append(_CPU[-1])
-        # The editor's pattern: restore the bar's saved state, then Search.
+        # A project opened: the bar's saved state restored by a replay. A press in
+        # the editor: a copy of the live session, pressed (the original is the undo).
         saved = s.to_json()
-        _STATE_CACHE.clear()
         t, restored = _ms(lambda: SearchSession.from_json(saved, lib))
         replay.append(t)
-        saved = s.to_json()
-        t, restored = _ms(lambda: SearchSession.from_json(saved, lib))
-        cached.append(t)
-        session_bytes = sum(a.nbytes for a in (s._rel, s._min_d, s._max_sim_l, s._evidence, s._available, s._ids,
-                                                s._sorter, s._sorted_ids, s._mirror_row))
+        t, twin = _ms(s.copy)
+        copied.append(t)
+        session_bytes = s.nbytes
     med = lambda xs: float(np.median(xs))  # noqa: E731
     return dict(n=n, measure=measure, focus=focus, plain=med(plain), cpu_plain=med(cpu_plain), build=med(build), first=med(first), one=med(one), two=med(two),
-                replay=med(replay), cached=med(cached), cpu_first=med(cpu_first), cpu_one=med(cpu_one), cpu_two=med(cpu_two),
+                replay=med(replay), copied=med(copied), cpu_first=med(cpu_first), cpu_one=med(cpu_one), cpu_two=med(cpu_two),
                 prep=med(prep), prepped=med(prepped), cpu_prepped=med(cpu_prepped),
                 feat_mb=feat_bytes / 1e6, feat_per_seg=feat_bytes / n,
                 session_mb=session_bytes / 1e6, session_per_seg=session_bytes / n)
@@ -157,7 +157,7 @@ def main(argv=None) -> int:
     print("call's own time (not part of the press). The two presses give the same page (checked).")
     print(f"{'Sim/focus':>12} {'segments':>9} {'pass ms':>7} {'session ms':>10} {'first page ms':>15} {'search+1 ms':>15}"
           f" {'passes':>6} {'CPU passes':>10} {'search+2 ms':>15}"
-          f" {'restore ms':>10} {'(cached)':>8} {'features MB':>11} {'B/segment':>9} {'session MB':>10} {'B/segment':>9}"
+          f" {'restore ms':>10} {'copy ms':>8} {'features MB':>11} {'B/segment':>9} {'session MB':>10} {'B/segment':>9}"
           f" {'prepare ms':>10} {'prepared search+1 ms':>20} {'passes':>6} {'CPU passes':>10}")
     for measure, focus in (("eros", "paper"), ("moves", "quick")):
       for n in args.sizes:
@@ -166,7 +166,7 @@ def main(argv=None) -> int:
         name = f"{measure}/{focus}"
         print(f"{name:>12} {r['n']:>9} {r['plain']:>7.1f} {r['build']:>10.1f} {cols[0]:>15} {cols[1]:>15}"
               f" {r['one'] / r['plain']:>6.1f} {r['cpu_one'] / max(r['cpu_plain'], 1e-9):>10.1f} {cols[2]:>15}"
-              f" {r['replay']:>10.1f} {r['cached']:>8.1f}"
+              f" {r['replay']:>10.1f} {r['copied']:>8.1f}"
               f" {r['feat_mb']:>11.1f} {r['feat_per_seg']:>9.0f} {r['session_mb']:>10.2f} {r['session_per_seg']:>9.0f}"
               f" {r['prep']:>10.1f} {r['prepped']:>10.1f} ({r['cpu_prepped']:.1f}){'':>3} {r['prepped'] / r['plain']:>6.1f}"
               f" {r['cpu_prepped'] / max(r['cpu_plain'], 1e-9):>10.1f}")

@@ -20,11 +20,11 @@ m = win.model
 m.set_selection(14)
 qapp.processEvents()
 win.search()
-page = m.page(14)
+page = m.searches.page(14)
 if page:
     win.document.mark(page[1], True)
     win.search()
-    m.set_selected_candidate(m.page(14)[0])
+    m.set_selected_candidate(m.searches.page(14)[0])
     win.document.set_candidate()
 win.document.generate()
 win.wait_idle(300)

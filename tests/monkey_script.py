@@ -139,14 +139,14 @@ def search_set_generate():
     if what == "search":
         window.search()
     elif what == "set":
-        page = m.page(m.selected_bar) if m.selected_bar is not None and m.ready else []
+        page = m.searches.page(m.selected_bar) if m.selected_bar is not None and m.ready else []
         if page:
             m.set_selected_candidate(rng.choice(page))
         window.document.set_candidate()
     elif what == "generate":
         window.document.generate()
-    elif m.selected_bar is not None and m.ready and m.page(m.selected_bar):
-        window.document.mark(rng.choice(m.page(m.selected_bar)), rng.random() < 0.7)
+    elif m.selected_bar is not None and m.ready and m.searches.page(m.selected_bar):
+        window.document.mark(rng.choice(m.searches.page(m.selected_bar)), rng.random() < 0.7)
 
 
 GESTURES = [(click, 30), (click_timeline, 12), (drag, 8), (key, 25), (undo_redo, 8), (drop, 3),

@@ -43,7 +43,7 @@ def _edit(win):
     """One undoable edit (a candidate set on bar 1), so there is something to lose."""
     m = win.model
     m.set_selection(0)
-    m.set_selected_candidate(m.page(0)[0])
+    m.set_selected_candidate(m.searches.page(0)[0])
     win.document.set_candidate()
     assert win.undo_stack.count() == 1 and win.is_modified()
 
@@ -275,7 +275,7 @@ def test_the_model_revisions_change_with_what_they_name(win):
     _edit(win)  # a Set locks the bar
     assert m.revision("locks") != locks
     s2 = m.revision("session:2")
-    m.set_session(3, m.first_entry(3))
+    m.set_session(3, m.searches.first_entry(3))
     assert m.revision("session:2") == s2 != m.revision("session:3")
     song = m.revision("song", "session:2")
     m.set_song(m.analysed_song)  # a new timeline: every bar's search goes

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import threading
 
+import numpy as np
 import pytest
 
 from test_app_support import demo_paths, demo_song, make_home, home  # noqa: F401  (sets QT_QPA_PLATFORM)
@@ -90,37 +91,37 @@ def test_empty_bar_cannot_be_locked(model):
 def test_selecting_a_bar_changes_no_state_and_first_page_is_stable(model):
     before = model.snapshot()
     model.set_selection(4)
-    page = model.page(4)
+    page = model.searches.page(4)
     assert len(page) == 6 and len(set(page)) == 6
     assert model.snapshot() == before
     # a second model on the same library and song derives the same first page
     other = ProjectModel()
     other.set_library(model.library, model.library_path)
     other.set_song(model.song)
-    assert other.page(4) == page
+    assert other.searches.page(4) == page
 
 
 def test_mark_and_search_round_trip_without_searching_again(model, monkeypatch):
     stack = QUndoStack()
     bar = 5
-    first = model.page(bar)
+    first = model.searches.page(bar)
     snaps = run_stack(stack, model, [
         lambda: mark_good_command(model, bar, first[1], True),
         lambda: mark_good_command(model, bar, first[3], True),
         lambda: mark_good_command(model, bar, first[1], False),
         lambda: search_command(model, bar),
-        lambda: mark_good_command(model, bar, model.page(bar)[0], True),
+        lambda: mark_good_command(model, bar, model.searches.page(bar)[0], True),
         lambda: search_command(model, bar),
     ])
     pages = [s["sessions"].get(str(bar), {}).get("page") for s in snaps]
     assert pages[0] is None  # nothing stored until the first edit
     assert pages[1] == first
-    assert model.marks(bar) == []
+    assert model.searches.marks(bar) == []
     second, third = pages[4], pages[6]
     assert second != first and third != second
     assert not set(first) & set(second) and not set(third) & (set(first) | set(second))
-    sess = model.session_entry(bar)["session"]
-    assert sess["k"] == 2 and sess["good"] == [first[3], second[0]]
+    entry = model.session_entry(bar)
+    assert entry.k == 2 and entry.good == [first[3], second[0]]
     # Redo re-applies stored pages: make any new search fail, then undo/redo it all.
     from engine.search import session as search_mod
 
@@ -133,7 +134,7 @@ def test_mark_and_search_round_trip_without_searching_again(model, monkeypatch):
     stack.undo()  # back to the marked second page
     model.set_selection(0)
     model.set_selection(bar)
-    assert model.page(bar) == second and model.marks(bar) == [second[0]]
+    assert model.searches.page(bar) == second and model.searches.marks(bar) == [second[0]]
 
 
 def test_generate_round_trip_keeps_locked_bars(model):
@@ -177,7 +178,7 @@ def test_beat_grid_change_of_bar_count_restores_bars_on_undo(model):
     n0 = model.n_bars
     seg = int(model.library.ids[3])
     stack.push(SetSegmentCommand(model, n0 - 1, seg))  # the last bar: gone when the bars get longer
-    stack.push(mark_good_command(model, n0 - 2, model.page(n0 - 2)[0], True))
+    stack.push(mark_good_command(model, n0 - 2, model.searches.page(n0 - 2)[0], True))
     before = model.snapshot()
     tempo = float(model.song.tempo)
     stack.push(BeatGridCommand(model, tempo / 2.0, None))  # half tempo: bars twice as long
@@ -211,7 +212,7 @@ def test_settings_command_round_trip(model):
 def test_project_save_and_reopen_gives_identical_state(model, tmp_path):
     stack = QUndoStack()
     stack.push(SetSegmentCommand(model, 2, int(model.library.ids[4])))
-    stack.push(mark_good_command(model, 6, model.page(6)[2], True))
+    stack.push(mark_good_command(model, 6, model.searches.page(6)[2], True))
     stack.push(search_command(model, 6))
     stack.push(BeatGridCommand(model, None, float(model.song.bar_beats[0, 0]) + 0.1))
     sub = tmp_path / "projects" / "mine"
@@ -226,9 +227,12 @@ def test_project_save_and_reopen_gives_identical_state(model, tmp_path):
     assert song_path == str(model.song.path)
     other.apply_loaded(d, path, demo_song(), model.library, model.library_path)
     assert other.snapshot() == model.snapshot()
-    assert other.page(6) == model.page(6)
+    assert other.searches.page(6) == model.searches.page(6)
     # the reopened session continues exactly as the original would
-    assert search_command(other, 6).after == search_command(model, 6).after
+    mine, theirs = search_command(model, 6).after, search_command(other, 6).after
+    assert theirs.to_json() == mine.to_json()
+    for name, v in mine.session(model.library).running_vectors().items():  # bit for bit
+        np.testing.assert_array_equal(theirs.session(other.library).running_vectors()[name], v, err_msg=name)
 
 
 def test_newer_schema_is_refused_with_a_clear_message(tmp_path):

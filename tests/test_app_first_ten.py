@@ -91,7 +91,7 @@ def test_good_is_unmistakable_and_does_not_change_width(qtbot, demo_model):
     panel.show()
     qtbot.waitExposed(panel)
     demo_model.set_selection(0)
-    demo_model.put_first_entry(0, *_first_entry(demo_model, 0))
+    demo_model.searches.put_first_entry(0, *_first_entry(demo_model, 0))
     good = panel.cells[0].good
     w0 = good.width()
     assert good.text() == "☆ Good" and not good.isChecked()
@@ -108,7 +108,7 @@ def test_good_is_unmistakable_and_does_not_change_width(qtbot, demo_model):
 
 
 def _first_entry(model, bar):
-    key, job = model.first_entry_job(bar)
+    key, job = model.searches.first_entry_job(bar)
     return key, job()
 
 
@@ -116,8 +116,8 @@ def test_set_is_enabled_only_for_a_candidate_on_the_shown_page(qtbot, demo_model
     panel = CandidatePanel(demo_model, view_factory=_flat_view_factory)
     qtbot.addWidget(panel)
     demo_model.set_selection(0)
-    demo_model.put_first_entry(0, *_first_entry(demo_model, 0))
-    page = demo_model.cached_page(0)
+    demo_model.searches.put_first_entry(0, *_first_entry(demo_model, 0))
+    page = demo_model.searches.cached_page(0)
     demo_model.set_selected_candidate(page[0])
     assert panel.can_set() and panel.set_button.isEnabled()
     others = [int(i) for i in demo_model.library.ids if int(i) not in page]
@@ -134,7 +134,7 @@ def test_the_header_never_wraps_and_keeps_its_height(qtbot, demo_model):
     panel.show()
     h0 = panel.title.sizeHint().height()
     demo_model.set_selection(0)
-    demo_model.put_first_entry(0, *_first_entry(demo_model, 0))
+    demo_model.searches.put_first_entry(0, *_first_entry(demo_model, 0))
     long = "Bar 1  ·  first page  ·  0 marked good  ·  now: dataset-1_dance-short_normal_001 #12 mirrored (generated)"
     panel.title.setText(long)
     qtbot.wait(10)

@@ -182,12 +182,12 @@ def test_set_agrees_between_toolbar_and_panel_after_undoing_a_search(qtbot, demo
     m = demo.model
     demo.search()
     assert demo.wait_idle(120)
-    m.set_selected_candidate(m.page(0)[0])
+    m.set_selected_candidate(m.searches.page(0)[0])
     assert demo.act_set.isEnabled() and demo.panel.set_button.isEnabled()
     demo.undo_stack.undo()  # back to the first page: the selected candidate is not on it
     qtbot.wait(20)
     assert demo.act_set.isEnabled() == demo.panel.set_button.isEnabled()
-    assert demo.act_set.isEnabled() == (m.selected_candidate in m.page(0))
+    assert demo.act_set.isEnabled() == (m.selected_candidate in m.searches.page(0))
 
 
 def test_the_play_button_keeps_its_width(qtbot, demo):

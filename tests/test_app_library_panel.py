@@ -160,18 +160,19 @@ def test_a_search_naming_cut_away_moves_is_set_aside_and_an_undo_brings_it_back(
     there, and undoing the re-cut brings that bar's search back."""
     stack = QUndoStack()
     lib = model.library
-    model.set_session(0, model.search_job(0)[1]())
+    model.set_session(0, model.searches.search_job(0)[1]())
     stored = model.sessions()[0]
+    shown = stored.to_json()["session"]["shown"]
     take_of = {s.id: s.take_id for s in lib.segments}
-    take = lib.take(take_of[stored["session"]["shown"][0]])
+    take = lib.take(take_of[shown[0]])
     bpm, first = take_grid(lib, take.id)
     stack.push(fix_tempo_command(model, take.id, bpm, first + 60.0 / bpm))  # one beat later: all new
     present = {int(i) for i in lib.ids}
-    assert not set(stored["session"]["shown"]) <= present
-    assert model.session_entry(0) is None and set(model.page(0)) <= present
-    assert model.sessions()[0] == stored  # kept for the undo
-    assert set(model.search_job(0)[1]()["page"]) <= present
-    before, marked = model.entry_with_mark(0, model.page(0)[0], True)
-    assert before == stored and marked["marks"] == [model.page(0)[0]]
+    assert not set(shown) <= present
+    assert model.session_entry(0) is None and set(model.searches.page(0)) <= present
+    assert model.sessions()[0] is stored  # kept for the undo
+    assert set(model.searches.search_job(0)[1]().page) <= present
+    before, marked = model.searches.entry_with_mark(0, model.searches.page(0)[0], True)
+    assert before is stored and marked.marks == [model.searches.page(0)[0]]
     stack.undo()
-    assert model.session_entry(0) == stored and model.page(0) == stored["page"]
+    assert model.session_entry(0) is stored and model.searches.page(0) == stored.page

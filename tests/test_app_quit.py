@@ -35,7 +35,7 @@ m = window.model
 if how == "save":
     assert window.save_project(os.environ["QUIT_PROJECT"]), window.errors
 m.set_selection(0)
-m.set_selected_candidate(m.page(0)[0])
+m.set_selected_candidate(m.searches.page(0)[0])
 window.document.set_candidate()
 assert window.isWindowModified()
 report = {"asked": []}

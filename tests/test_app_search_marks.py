@@ -23,39 +23,39 @@ from engine.search.session import SearchSession  # noqa: E402
 def test_not_like_this_is_undoable_given_at_search_and_excludes_good(model):
     stack = QUndoStack()
     bar = 4
-    page = model.page(bar)
+    page = model.searches.page(bar)
     snaps = [model.snapshot()]
     stack.push(mark_good_command(model, bar, page[0], True))
     stack.push(mark_good_command(model, bar, page[1], True, "bad"))
-    assert model.marks(bar) == [page[0]] and model.bad_marks(bar) == [page[1]]
+    assert model.searches.marks(bar) == [page[0]] and model.searches.bad_marks(bar) == [page[1]]
     stack.push(mark_good_command(model, bar, page[0], True, "bad"))  # Not like this takes the Good mark away
-    assert model.marks(bar) == [] and model.bad_marks(bar) == [page[1], page[0]]
+    assert model.searches.marks(bar) == [] and model.searches.bad_marks(bar) == [page[1], page[0]]
     snaps.append(model.snapshot())
     stack.push(search_command(model, bar))
-    session = model.session_entry(bar)["session"]
-    assert session["bad"] == [page[1], page[0]] and model.bad_marks(bar) == []
+    session = model.session_entry(bar).to_json()["session"]
+    assert session["bad"] == [page[1], page[0]] and model.searches.bad_marks(bar) == []
     assert "Not like this" not in stack.command(1).text() and "not like this" in stack.command(1).text()
     # the same press, made by the engine directly on the same state, gives the same page
-    s = SearchSession.from_json(snaps[0]["sessions"].get(str(bar)) or model.first_entry(bar)["session"],
-                                model.library, use_cache=False)
-    assert s.search(bad=[page[1], page[0]]) == model.page(bar)
+    s = SearchSession.from_json(snaps[0]["sessions"].get(str(bar)) or model.searches.first_entry(bar).to_json()["session"],
+                                model.library)
+    assert s.search(bad=[page[1], page[0]]) == model.searches.page(bar)
     for _ in range(4):
         stack.undo()
     assert model.snapshot() == snaps[0]
     for _ in range(4):
         stack.redo()
-    assert model.session_entry(bar)["session"]["bad"] == [page[1], page[0]]
+    assert model.session_entry(bar).to_json()["session"]["bad"] == [page[1], page[0]]
 
 
 def test_reasons_say_why_each_candidate_is_there(model):
     bar = 2
-    page = model.page(bar)
-    assert set(model.reasons(bar)) == set(page)
-    assert {k for k, _ in model.reasons(bar).values()} <= {"music", "new"}
+    page = model.searches.page(bar)
+    assert set(model.searches.reasons(bar)) == set(page)
+    assert {k for k, _ in model.searches.reasons(bar).values()} <= {"music", "new"}
     stack = QUndoStack()
     stack.push(mark_good_command(model, bar, page[0], True))
     stack.push(search_command(model, bar))
-    kinds = model.reasons(bar)
+    kinds = model.searches.reasons(bar)
     assert ("like", page[0]) in kinds.values()
 
 
@@ -79,9 +79,9 @@ def test_an_old_project_s_search_goes_on_as_the_paper_s(model, tmp_path):
     m2.apply_loaded(parsed, path, model.song, model.library, demo_paths().library_path)
     stack = QUndoStack()
     stack.push(search_command(m2, bar))
-    assert m2.page(bar) == s.search(good=[s.page[1]])
-    assert m2.session_entry(bar)["session"]["measure"] == "eros"
-    assert m2.first_entry(bar + 1)["session"]["measure"] == "moves"
+    assert m2.searches.page(bar) == s.search(good=[s.page[1]])
+    assert m2.session_entry(bar).measure == "eros"
+    assert m2.searches.first_entry(bar + 1).measure == "moves"
 
 
 @pytest.fixture
@@ -116,8 +116,8 @@ def test_more_like_this_from_candidate_timeline_and_viewport_gives_one_page(qtbo
         assert win.wait_idle(60)
         assert m.selected_bar == bar
         entry = m.session_entry(bar)
-        assert entry["session"]["good"][-1:] == [move] and entry["session"]["good"].count(move) == 1
-        pages.append(m.page(bar))
+        assert entry.good[-1:] == [move] and entry.good.count(move) == 1
+        pages.append(m.searches.page(bar))
         assert "More like" in win.undo_stack.command(win.undo_stack.index() - 1).text()
         win.undo_stack.undo()
         assert m.snapshot() == start
@@ -133,7 +133,7 @@ def test_panel_not_like_this_reason_line_and_focus(qtbot, demo_window):
     assert all(c.reason.text() for c in cells if c.seg_id is not None)  # "fits this bar's loudness" / "something new"
     seg = cells[1].seg_id
     qtbot.mouseClick(cells[1].bad, Qt.LeftButton)
-    assert m.bad_marks(2) == [seg] and cells[1].bad.isChecked()
+    assert m.searches.bad_marks(2) == [seg] and cells[1].bad.isChecked()
     assert "0 marked good" in win.panel.title.text()
     qtbot.mouseClick(cells[0].good, Qt.LeftButton)
     assert "1 marked good" in win.panel.title.text()
@@ -145,12 +145,12 @@ def test_panel_not_like_this_reason_line_and_focus(qtbot, demo_window):
     win.undo_stack.undo()  # the search
     win.undo_stack.undo()  # the Good mark
     win.undo_stack.undo()  # Not like this
-    assert m.bad_marks(2) == [] and not cells[1].bad.isChecked()
+    assert m.searches.bad_marks(2) == [] and not cells[1].bad.isChecked()
     # Focus on the panel is the project's setting, undoable
     box = win.panel.focus
     box.setCurrentIndex(box.findData("paper"))
     assert m.settings["focus"] == "paper"
-    assert m.first_entry(7)["session"]["focus"] == "paper"
+    assert m.searches.first_entry(7).to_json()["session"]["focus"] == "paper"
     win.undo_stack.undo()
     assert m.settings["focus"] == "quick" and box.currentData() == "quick"
 
@@ -173,14 +173,15 @@ def test_the_next_press_is_prepared_off_the_gui_thread_and_gives_the_same_page(q
     # kept for the arrays they were computed from, so these never touch them.
     copies = SimpleNamespace(ids=np.array(m.library.ids), features=SimpleNamespace(
         **{k: np.array(getattr(f, k)) for k in ("traj", "eig_vecs", "eig_vals", "intensity_norm", "mirror_row")}))
-    search._PREPARED.clear()
+    slot = m.searches.pages.columns  # the one slot the editor's bars share
+    slot.clear()
     m.set_selection(2)
     assert win.wait_idle(60)
-    assert len(m.library) < search.PREPARE_ROWS and m.prepare_search_job(2) is None
-    assert search._PREPARED.holding == 0
+    assert len(m.library) < search.PREPARE_ROWS and m.searches.prepare_search_job(2) is None
+    assert slot.holding == 0
     monkeypatch.setattr(search, "PREPARE_ROWS", 0)  # as on a large library
     on_gui, used = [], []
-    real_prepare, real_take = search.SearchSession.prepare_search, search._PREPARED.take
+    real_prepare, real_take = search.SearchSession.prepare_search, slot.take
 
     def prepare(session):
         on_gui.append(threading.current_thread() is threading.main_thread())
@@ -193,37 +194,37 @@ def test_the_next_press_is_prepared_off_the_gui_thread_and_gives_the_same_page(q
         return got
 
     monkeypatch.setattr(search.SearchSession, "prepare_search", prepare)
-    monkeypatch.setattr(search._PREPARED, "take", take)
+    monkeypatch.setattr(slot, "take", take)
     bar = 3
     m.set_selection(bar)
     assert win.wait_idle(60)
-    page = m.page(bar)
-    assert len(on_gui) == 1 and search._PREPARED.holding == len(m.library) * len(page) * 4
+    page = m.searches.page(bar)
+    assert len(on_gui) == 1 and slot.holding == len(m.library) * len(page) * 4
     win.document.mark(page[1], True)
     assert win.wait_idle(60)
     assert len(on_gui) == 1  # a mark changes no column: nothing prepared again
-    start = m.session_entry(bar)["session"]
-    cold = SearchSession.from_json(start, copies, use_cache=False).search(good=[page[1]])
+    start = m.session_entry(bar).to_json()["session"]
+    cold = SearchSession.from_json(start, copies).search(good=[page[1]])
     win.act_search.trigger()
     assert win.wait_idle(60)
-    assert used == [True] and m.page(bar) == cold
+    assert used == [True] and m.searches.page(bar) == cold
     after = m.session_entry(bar)
-    assert len(on_gui) == 2 and search._PREPARED.holding > 0  # the new page's next press
-    cold_next = SearchSession.from_json(after["session"], copies, use_cache=False).search(good=[cold[0]])
+    assert len(on_gui) == 2 and slot.holding > 0  # the new page's next press
+    cold_next = SearchSession.from_json(after.to_json()["session"], copies).search(good=[cold[0]])
     win.undo_stack.undo()  # the mark's page again, prepared again
     assert win.wait_idle(60)
-    assert m.page(bar) == page and len(on_gui) == 3
+    assert m.searches.page(bar) == page and len(on_gui) == 3
     win.act_search.trigger()  # its press again, through what was just prepared
     assert win.wait_idle(60)
-    assert used == [True, True] and m.page(bar) == cold
+    assert used == [True, True] and m.searches.page(bar) == cold
     win.undo_stack.undo()
     win.undo_stack.redo()
     assert win.wait_idle(60)
-    assert m.page(bar) == cold
+    assert m.searches.page(bar) == cold
     win.document.mark(cold[0], True)
     win.act_search.trigger()
     assert win.wait_idle(60)
-    assert used[-1] is True and m.page(bar) == cold_next
+    assert used[-1] is True and m.searches.page(bar) == cold_next
     assert not any(on_gui)  # never on the GUI thread
 
 
@@ -261,7 +262,7 @@ def test_a_bar_s_previews_are_fitted_off_the_gui_thread(qtbot, demo_window, monk
             m.set_selection(int(step.split()[1]))
         assert win.wait_idle(60)
         bar = m.selected_bar
-        page = m.page(bar)
+        page = m.searches.page(bar)
         assert win.panel.page_ids() == page and len(page) == 6
         bb = np.asarray(m.song.bar_beats[bar], dtype=np.float64)
         for cell in win.panel.cells:
@@ -315,5 +316,5 @@ def test_a_library_s_search_kernel_is_warmed_before_the_first_click(qtbot, demo_
     m.set_library(m.library, m.library_path)
     assert calls == []  # not at once: the library's arrival has its own work to show
     qtbot.waitUntil(lambda: bool(calls), timeout=5000)
-    assert calls == [(len(m.library), m.search_settings()[0])]
+    assert calls == [(len(m.library), m.searches.measure_and_focus()[0])]
     assert m.selected_bar is None

@@ -108,17 +108,17 @@ def test_whole_workflow_on_real_data(qtbot, window, music_dir, motions_dir, tmp_
     # select a bar on the timeline: six candidates appear (found on a worker), nothing is an edit yet
     click_bar(qtbot, win, 4)
     assert m.selection() == (4, 4)
-    page0 = m.page(4)
+    page0 = m.searches.page(4)
     assert win.panel.page_ids() == page0 and m.snapshot() == snaps[0]
     # mark good, Search twice
     step(lambda: qtbot.mouseClick(win.panel.cells[2].good, Qt.LeftButton))
-    assert m.marks(4) == [page0[2]]
+    assert m.searches.marks(4) == [page0[2]]
     assert win.isWindowModified()
     step(lambda: (qtbot.mouseClick(win.panel.search_button, Qt.LeftButton), win.wait_idle(60)))
-    page1 = m.page(4)
+    page1 = m.searches.page(4)
     assert win.panel.page_ids() == page1 and not set(page0) & set(page1)
     step(lambda: (qtbot.mouseClick(win.panel.search_button, Qt.LeftButton), win.wait_idle(60)))
-    page2 = m.page(4)
+    page2 = m.searches.page(4)
     assert not set(page2) & (set(page0) | set(page1))
     # select a candidate by clicking its preview, Set it
     qtbot.mouseClick(win.panel.cells[1].view, Qt.LeftButton)
@@ -166,7 +166,7 @@ def test_whole_workflow_on_real_data(qtbot, window, music_dir, motions_dir, tmp_
     win2.document.open_project(str(path))
     assert win2.wait_idle(300)
     assert win2.model.snapshot() == final, win2.errors
-    assert win2.model.page(4) == page2
+    assert win2.model.searches.page(4) == page2
     win2.close()
 
 
@@ -241,10 +241,10 @@ def test_candidate_marks_and_page_come_back_and_status_follows_undo(qtbot, windo
     qtbot.mouseClick(win.panel.cells[0].good, Qt.LeftButton)
     qtbot.mouseClick(win.panel.search_button, Qt.LeftButton)
     assert win.wait_idle(60)
-    page = m.page(3)
+    page = m.searches.page(3)
     qtbot.mouseClick(win.panel.cells[4].good, Qt.LeftButton)
     click_bar(qtbot, win, 8)
-    assert win.panel.page_ids() == m.page(8) != page
+    assert win.panel.page_ids() == m.searches.page(8) != page
     assert not any(c.good.isChecked() for c in win.panel.cells)
     click_bar(qtbot, win, 3)
     assert win.panel.page_ids() == page
@@ -286,7 +286,7 @@ def test_drop_a_bvh_folder_imports_it_and_a_project_file_opens(qtbot, window, tm
     # a saved project dropped on the window opens
     path = tmp_path / "p.furitsuke"
     m.set_selection(1)
-    win.document.mark(m.page(1)[0], True)
+    win.document.mark(m.searches.page(1)[0], True)
     assert win.save_project(path)
     snap = m.snapshot()
     win.document.new_project()
@@ -304,7 +304,7 @@ def test_importing_onto_the_demo_goes_into_the_users_own_library(qtbot, window, 
     demo_lib = m.library_path
     n_demo = len(m.library)
     m.set_selection(0)
-    win.document.mark(m.page(0)[0], True)
+    win.document.mark(m.searches.page(0)[0], True)
     moves = sorted(demo_paths().moves_dir.glob("*.bvh"))[:2]
     win.document.import_bvh([str(p) for p in moves])
     assert win.wait_idle(300)
@@ -317,18 +317,18 @@ def test_a_bars_first_page_is_found_off_the_gui_thread(qtbot, window):
     win, m = window, window.model
     open_demo(win)
     m.set_selection(9)
-    assert m.cached_page(9) is None and win.panel.page_ids() == [None] * 6
+    assert m.searches.cached_page(9) is None and win.panel.page_ids() == [None] * 6
     assert "finding candidates" in win.panel.title.text()
     assert win.wait_idle(60)
-    assert win.panel.page_ids() == m.cached_page(9) == m.page(9)
+    assert win.panel.page_ids() == m.searches.cached_page(9) == m.searches.page(9)
     # a page found for an older library is not kept
-    key, job = m.first_entry_job(11)
+    key, job = m.searches.first_entry_job(11)
     entry = job()
     m.set_library(m.library, m.library_path)  # same file, caches dropped: still the same object
-    m.put_first_entry(11, ("stale", None, 0.5, "moves", "quick"), entry)
-    assert m.cached_page(11) is None
-    m.put_first_entry(11, key, entry)
-    assert m.cached_page(11) == entry["page"]
+    m.searches.put_first_entry(11, ("stale", None, 0.5, "moves", "quick"), entry)
+    assert m.searches.cached_page(11) is None
+    m.searches.put_first_entry(11, key, entry)
+    assert m.searches.cached_page(11) == entry.page
 
 
 def test_search_result_is_dropped_if_the_bar_changed_meanwhile(qtbot, window):
@@ -338,7 +338,7 @@ def test_search_result_is_dropped_if_the_bar_changed_meanwhile(qtbot, window):
     win.search()
     win.search()  # a double press: both computed from the same state
     assert win.wait_idle(60)
-    assert win.undo_stack.count() == 1 and m.session_entry(2)["session"]["k"] == 1
+    assert win.undo_stack.count() == 1 and m.session_entry(2).k == 1
 
 
 def test_cancel_a_generate_leaves_the_project_as_it_was(qtbot, window):
@@ -398,7 +398,7 @@ def test_play_selected_bar_loops_it_and_the_previews_follow_the_song(qtbot, wind
     open_demo(win)
     m.set_selection(5)
     assert win.wait_idle(60)
-    assert win.panel.page_ids() == m.page(5)
+    assert win.panel.page_ids() == m.searches.page(5)
     start, end = m.bar_time(5)
     win.act_play_bar.trigger()
     assert win.playback.is_playing()

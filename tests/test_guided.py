@@ -107,11 +107,11 @@ def test_marks_steer_a_library_larger_than_the_sample(prepared):
             twins[1].search()
             for x, y in zip((marked, plain), twins):
                 assert x.page == y.page
-                np.testing.assert_array_equal(x._evidence, y._evidence)
-                np.testing.assert_array_equal(x._min_d, y._min_d)
+                for name, v in x.running_vectors().items():
+                    np.testing.assert_array_equal(v, y.running_vectors()[name], err_msg=name)
         found_marked.append(in_cluster(marked.page))
         found_plain.append(in_cluster(plain.page))
     assert sum(found_marked) >= sum(found_plain) + 5
     assert found_marked[-1] >= 4  # the pages close in on the wanted move's kind
-    replayed = SearchSession.from_json(json.loads(json.dumps(marked.to_json())), lib, use_cache=False)
+    replayed = SearchSession.from_json(json.loads(json.dumps(marked.to_json())), lib)
     assert replayed.search(good=[marked.page[0]]) == marked.search(good=[marked.page[0]])

@@ -80,7 +80,7 @@ def test_japanese_song_bvh_folder_library_project_and_export(qtbot, japanese_hom
         # the candidates are named after their takes, in Japanese
         m.set_selection(0)
         assert win.wait_idle(120)
-        names = [m.describe_segment(i) for i in m.page(0)]
+        names = [m.describe_segment(i) for i in m.searches.page(0)]
         assert names and all(n.startswith("踊り") for n in names), names
         label = win.panel.cells[0].label
         tip = label.toolTip()

@@ -14,6 +14,7 @@ from engine.search import similarity as simmod
 from engine.errors import InputError
 from engine.experiments.figure4 import simulate_figure4
 from engine.search.session import FOCUSES, TAU_DECAY, SearchSession
+from engine.search.prepared import PreparedColumns
 from engine.search.similarity import similarity_matrix
 
 
@@ -313,10 +314,10 @@ def test_rho_one_ranks_purely_by_intensity_match():
     assert got == order[:18]
 
 
-@pytest.mark.parametrize("replay", [True, False])
-def test_restored_session_continues_identically(replay):
-    from engine.search import session as search
-
+@pytest.mark.parametrize("how", ["json", "copy"])
+def test_restored_session_continues_identically(how):
+    """A session rebuilt from its JSON (a replay of the history) and a copy of
+    it both continue exactly as the original, bit for bit."""
     lib = synthetic_library(400, seed=8, clusters=6, twins=True)
     a = SearchSession(lib, 0.7, rho=0.4, exclude=[int(lib.ids[3])])
     a.first_page()
@@ -324,43 +325,42 @@ def test_restored_session_continues_identically(replay):
     a.search(good=[a.page[0], a.pages[0][2]])
     a.search(good=[a.page[2]], unmark=[a.pages[0][2]])
     saved = json.loads(json.dumps(a.to_json()))  # plain JSON
-    if replay:  # no remembered vectors: rebuilt by replaying the history
-        search._STATE_CACHE.clear()
-    b = SearchSession.from_json(saved, lib)
+    b = SearchSession.from_json(saved, lib) if how == "json" else a.copy()
     assert (b.k, b.tau, b.shown, b.good, b.page, b.pages) == (a.k, a.tau, a.shown, a.good, a.page, a.pages)
     assert b.to_json() == a.to_json()
+    _assert_same_state(a, b)
     for press in range(4):
         mark = [a.page[press % len(a.page)]]
         assert a.search(good=mark) == b.search(good=mark)
-        np.testing.assert_array_equal(a._min_d, b._min_d)
-        np.testing.assert_array_equal(a._max_sim_l, b._max_sim_l)
+        _assert_same_state(a, b)
 
 
-def test_remembered_state_is_not_shared_and_not_used_for_another_library():
-    from engine.search import session as search
-
+def test_a_copy_shares_no_state_and_a_restore_reads_its_own_library():
+    """Pressing a copy leaves the original as it was (and the reverse), and a
+    state restored on another library with the same ids is computed on that
+    library's features, not the first one's."""
     lib = synthetic_library(200, seed=13, clusters=4)
     a = SearchSession(lib, 0.3)
     a.first_page()
     a.search(good=[a.page[0]])
     saved = a.to_json()
-    b = SearchSession.from_json(saved, lib)
-    c = SearchSession.from_json(saved, lib)
-    b.search(good=[b.page[1], b.page[2], b.page[3]])  # must not disturb c's vectors
+    before = a.running_vectors()
+    b, c = a.copy(), a.copy()
+    b.search(good=[b.page[1], b.page[2], b.page[3]])  # must not disturb a's nor c's vectors
+    for name, v in a.running_vectors().items():
+        np.testing.assert_array_equal(v, before[name])
+    assert a.to_json() == saved
     c.search(good=[c.page[4]])
-    search._STATE_CACHE.clear()
     fresh = SearchSession.from_json(saved, lib)
     fresh.search(good=[fresh.page[4]])
-    np.testing.assert_array_equal(c._max_sim_l, fresh._max_sim_l)
-    assert c.page == fresh.page
-    # Same ids, different features: the cache must miss and replay on the new arrays.
+    _assert_same_state(c, fresh)
+    # Same ids, different features: the replay runs on the new arrays.
     other = synthetic_library(200, seed=14, clusters=4)
     other.ids = lib.ids
     d = SearchSession.from_json(saved, other)
-    search._STATE_CACHE.clear()
-    e = SearchSession.from_json(saved, other)
-    np.testing.assert_array_equal(d._min_d, e._min_d)
-    np.testing.assert_array_equal(d._max_sim_l, e._max_sim_l)
+    assert d.built_on(other) and not d.built_on(lib) and a.built_on(lib)
+    assert not np.array_equal(d.running_vectors()["min_d"], a.running_vectors()["min_d"])
+    _assert_same_state(d, SearchSession.from_json(saved, other))
 
 
 def expected_weights(focus, rho, k, good_after):
@@ -388,7 +388,7 @@ def test_unmark_removes_from_good_set():
     assert s.page == ref.page()
     assert shown_before == s.shown[:len(shown_before)]
     # Replayed without the remembered vectors, the restored session continues the same way.
-    fresh = SearchSession.from_json(s.to_json(), lib, use_cache=False)
+    fresh = SearchSession.from_json(s.to_json(), lib)
     assert fresh.search(good=[]) == s.search(good=[])
 
 
@@ -453,7 +453,7 @@ def every_press_against_brute_force(n, measure, focus, prepared=None):
             expected = naive_page(lib, 0.44, rho, tau, shown, good_after, measure=measure, bad=bad_after)
         if prepared is not None:
             on_screen = s.rows_of(s.page)
-            assert s.prepare_search() and search._PREPARED.holding == n * len(on_screen) * 4
+            assert s.prepare_search() and s.columns.holding == n * len(on_screen) * 4
             assert not s.prepare_search()  # already there: not computed twice
             asked = []
             real = search.similarity_rows
@@ -463,10 +463,10 @@ def every_press_against_brute_force(n, measure, focus, prepared=None):
         if prepared is not None:
             prepared.setattr(search, "similarity_rows", real)
             assert on_screen.tolist() not in asked, f"press {press}"  # the page's columns were not computed again
-            assert search._PREPARED.holding == 0  # used once, then dropped
+            assert s.columns.holding == 0  # used once, then dropped
         assert (s.good, s.bad) == (good_after, bad_after), f"press {press}"
         assert got == expected, f"press {press}"
-    replayed = SearchSession.from_json(json.loads(json.dumps(s.to_json())), lib, use_cache=False)
+    replayed = SearchSession.from_json(json.loads(json.dumps(s.to_json())), lib)
     assert replayed.search(good=[s.page[-1]]) == s.search(good=[s.page[-1]])
 
 
@@ -516,7 +516,7 @@ def test_reasons_name_the_mark_a_candidate_is_like():
     s.search(good=[mark])
     kinds = [s.reason(i) for i in s.page]
     assert ("like", mark) in kinds
-    restored = SearchSession.from_json(s.to_json(), lib, use_cache=False)
+    restored = SearchSession.from_json(s.to_json(), lib)
     assert [restored.reason(i) for i in restored.page] == kinds
 
 
@@ -535,7 +535,7 @@ def test_schema_1_state_migrates_as_the_paper_setting():
     s.first_page()
     s.search(good=[s.page[0]])
     v1 = schema_1_state(s)
-    old = SearchSession.from_json(v1, lib, use_cache=False)
+    old = SearchSession.from_json(v1, lib)
     assert (old.measure, old.focus.name, old.bad) == ("eros", "paper", [])
     assert old.search(good=[old.page[1]]) == s.search(good=[s.page[1]])
 
@@ -809,7 +809,7 @@ def test_warming_the_kernel_does_not_wait_for_a_compile_under_way(monkeypatch):
 
 # ------------------------------------------------------------ prepare_search
 def _vectors(s):
-    return [a.copy() for a in (s._min_d, s._max_sim_l, s._max_sim_n, s._best_l, s._evidence)]
+    return list(s.running_vectors().values())
 
 
 def _assert_same_state(a, b):
@@ -924,12 +924,11 @@ def test_prepared_columns_never_serve_another_page_or_library():
     library with the same ids, another page prepared meanwhile. Each press
     equals the same press made cold, and the columns are used exactly when
     they are the page's."""
-    from engine.search import session as search
-
     lib = synthetic_library(300, seed=43, clusters=6, twins=True)
     other = synthetic_library(300, seed=44, clusters=6, twins=True)
     other.ids = lib.ids  # the same ids and states fit it; its features differ
-    s = SearchSession(lib, 0.4)
+    slot = PreparedColumns()  # shared by every session here, as SearchPages shares one
+    s = SearchSession(lib, 0.4, columns=slot)
     s.first_page()
     s.search(good=[s.page[1]])
     before = s.to_json()  # the page an undo goes back to
@@ -938,29 +937,35 @@ def test_prepared_columns_never_serve_another_page_or_library():
 
     def press(state, library=lib):
         """The press with the page's 4th move marked, on ``state`` restored."""
-        c = SearchSession.from_json(state, library)
+        c = SearchSession.from_json(state, library, columns=slot)
         c.search(good=[c.page[3]])
         return c
 
-    search._PREPARED.clear()
+    slot.clear()
     cold = {"before": press(before), "after": press(after), "other": press(after, other)}
-    assert search._PREPARED.holding == 0
+    assert slot.holding == 0
     assert s.prepare_search()  # the page of ``after``
     _assert_same_state(press(before), cold["before"])  # undo: another page
-    assert search._PREPARED.holding > 0  # not used, left for its page
+    assert slot.holding > 0  # not used, left for its page
     _assert_same_state(press(after, other), cold["other"])  # the same rows on another library
-    assert search._PREPARED.holding > 0
+    assert slot.holding > 0
     _assert_same_state(press(after), cold["after"])  # redo: its own page's columns
-    assert search._PREPARED.holding == 0  # used, then dropped
+    assert slot.holding == 0  # used, then dropped
     # Another page prepared meanwhile takes the slot: one page's columns at most.
-    a = SearchSession.from_json(after, lib)
-    b = SearchSession.from_json(before, lib)
+    a = SearchSession.from_json(after, lib, columns=slot)
+    b = SearchSession.from_json(before, lib, columns=slot)
     assert a.prepare_search() and b.prepare_search()
-    assert search._PREPARED.holding == 300 * 6 * 4
+    assert slot.holding == 300 * 6 * 4
     _assert_same_state(press(after), cold["after"])
-    assert search._PREPARED.holding == 300 * 6 * 4  # still b's
+    assert slot.holding == 300 * 6 * 4  # still b's
     _assert_same_state(press(before), cold["before"])
-    assert search._PREPARED.holding == 0
+    assert slot.holding == 0
+    # A session with a slot of its own neither uses nor takes the shared one's columns.
+    assert a.prepare_search()
+    alone = SearchSession.from_json(after, lib)
+    alone.search(good=[alone.page[3]])
+    _assert_same_state(alone, cold["after"])
+    assert slot.holding == 300 * 6 * 4 and alone.columns.holding == 0
 
 
 def test_a_prepare_overtaken_by_another_page_does_not_leave_its_columns(monkeypatch):
@@ -968,12 +973,12 @@ def test_a_prepare_overtaken_by_another_page_does_not_leave_its_columns(monkeypa
     result, when it comes, is thrown away (B's stays), and A's press computes
     its columns and equals the cold press."""
     import threading
-    from engine.search import session as search
 
     lib = synthetic_library(300, seed=45, clusters=6, twins=True)
-    a, b = SearchSession(lib, 0.3), SearchSession(lib, 0.8)
+    slot = PreparedColumns()
+    a, b = SearchSession(lib, 0.3, columns=slot), SearchSession(lib, 0.8, columns=slot)
     a.first_page(), b.first_page()
-    cold = SearchSession.from_json(a.to_json(), lib, use_cache=False)
+    cold = SearchSession.from_json(a.to_json(), lib)
     started, release, _ = _slow_similarity_rows(monkeypatch, "prepare A")
     worker = threading.Thread(target=a.prepare_search, name="prepare A")
     worker.start()
@@ -981,7 +986,10 @@ def test_a_prepare_overtaken_by_another_page_does_not_leave_its_columns(monkeypa
     assert b.prepare_search()
     release.set()
     worker.join(30)
-    assert search._PREPARED.take(b._signature(), b.measure, b.rows_of(b.page)) is not None
-    assert search._PREPARED.holding == 0
+    assert slot.holding == 300 * 6 * 4  # B's columns, not A's
+    b_cold = SearchSession.from_json(b.to_json(), lib)  # a slot of its own: cold
+    b.search(good=[b.page[0]]), b_cold.search(good=[b_cold.page[0]])
+    assert slot.holding == 0  # B's press took its own columns
+    _assert_same_state(b, b_cold)
     a.search(good=[a.page[0]]), cold.search(good=[cold.page[0]])
     _assert_same_state(a, cold)

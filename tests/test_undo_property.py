@@ -122,10 +122,10 @@ def edited_start(demo, dance_cache: dict) -> ProjectModel:
     for b, seg in ((0, ids[3]), (1, ids[40]), (2, ids[41])):
         stack.push(SetSegmentCommand(m, b, seg))
     stack.push(LockCommand(m, [1], False))
-    page = m.page(4)
+    page = m.searches.page(4)
     stack.push(mark_good_command(m, 4, page[2], True))
     stack.push(search_command(m, 4))
-    stack.push(mark_good_command(m, 4, m.page(4)[0], True))
+    stack.push(mark_good_command(m, 4, m.searches.page(4)[0], True))
     if "start" not in dance_cache:
         dance_cache["start"] = generate_job(m)[1](Progress())
     stack.push(GenerateCommand(m, dance_cache["start"]))
@@ -197,7 +197,7 @@ class Harness:
         return self.m.selected_bars()
 
     def _candidate(self, bar, source, pick):
-        ids = self.m.page(bar) if source == "page" else [int(i) for i in self.m.library.ids]
+        ids = self.m.searches.page(bar) if source == "page" else [int(i) for i in self.m.library.ids]
         return ids[pick % len(ids)] if ids else None
 
     def _pushed(self):
@@ -241,7 +241,7 @@ class Harness:
         elif kind == "search":  # do_search on the clicked bar: the worker's job, run here
             self._select(a[0])
             bar = m.selected_bar
-            before_entry, job = m.search_job(bar)
+            before_entry, job = m.searches.search_job(bar)
             after = job(Progress())
             assert m.session_entry(bar) == before_entry
             self.push(SearchCommand(m, bar, before_entry, after))
@@ -322,7 +322,7 @@ class Harness:
         sel = m.selection()
         assert sel is None or (0 <= min(sel) and max(sel) < m.n_bars), f"selection {sel} outside {m.n_bars} bars"
         if m.selected_bar is not None:
-            m.page(m.selected_bar)  # what the candidate panel reads
+            m.searches.page(m.selected_bar)  # what the candidate panel reads
 
 
 _FRESH_PAGES: dict = {}  # (song, library, grid, rho, bar) -> the first page a fresh model derives
@@ -344,8 +344,8 @@ def check_derived(m: ProjectModel) -> None:
                 fresh = ProjectModel()
                 fresh.apply_loaded(m.to_json(), None, m.analysed_song, m.library, m.library_path)
                 assert fresh.grid == m.grid and fresh.n_bars == m.n_bars
-            _FRESH_PAGES[key] = fresh.page(b)
-        assert m.page(b) == _FRESH_PAGES[key], f"bar {b + 1} shows other candidates than a fresh model of the project"
+            _FRESH_PAGES[key] = fresh.searches.page(b)
+        assert m.searches.page(b) == _FRESH_PAGES[key], f"bar {b + 1} shows other candidates than a fresh model of the project"
 
 
 def run(m: ProjectModel, ops) -> Harness:
@@ -416,7 +416,7 @@ def test_a_backward_selection_past_the_new_last_bar_is_dropped_by_a_grid_change(
     m = fresh_model(demo)
     n0 = m.n_bars
     m.set_selection(n0 - 2, 3)
-    m.set_selected_candidate(m.page(n0 - 2)[0])
+    m.set_selected_candidate(m.searches.page(n0 - 2)[0])
     stack = QUndoStack()
     stack.push(BeatGridCommand(m, float(m.song.tempo) / 2.0, None))
     assert m.n_bars < n0 - 2
@@ -442,16 +442,16 @@ def test_a_first_page_found_for_a_replaced_song_is_dropped_even_at_the_same_addr
 
     monkeypatch.setattr(project_module, "id", lambda obj: 0, raising=False)
     m = fresh_model(demo)
-    key, job = m.first_entry_job(3)
+    key, job = m.searches.first_entry_job(3)
     entry = job()
     other = demo.song.with_grid(first_downbeat=float(demo.song.bar_beats[2, 0]))  # another song: other bars
     m.set_song(other)
-    m.put_first_entry(3, key, entry)
-    assert m.cached_page(3) is None, "a page computed for the old song was kept"
+    m.searches.put_first_entry(3, key, entry)
+    assert m.searches.cached_page(3) is None, "a page computed for the old song was kept"
     # a result for the song and library in use is kept
-    key, job = m.first_entry_job(3)
-    m.put_first_entry(3, key, job())
-    assert m.cached_page(3) == m.first_entry(3)["page"]
+    key, job = m.searches.first_entry_job(3)
+    m.searches.put_first_entry(3, key, job())
+    assert m.searches.cached_page(3) == m.searches.first_entry(3).page
 
 
 # --------------------------------------------------------------------------- the window's modified flag

@@ -11,6 +11,7 @@ from typing import Optional
 from PySide6.QtGui import QUndoCommand
 
 from ..models.project import EMPTY, BarState, ProjectModel
+from ..models.search import BarSearch
 from .. import i18n
 
 
@@ -82,7 +83,11 @@ class ClearBarCommand(_BarStatesCommand):
 
 
 class _SessionCommand(QUndoCommand):
-    def __init__(self, model: ProjectModel, bar: int, before: Optional[dict], after: dict, text: str):
+    """A bar's search replaced: ``before`` and ``after`` are immutable
+    ``BarSearch`` values (session, page and marks), so undo and redo put back
+    exactly what was there, running vectors and all, with no JSON and no search."""
+
+    def __init__(self, model: ProjectModel, bar: int, before: Optional[BarSearch], after: BarSearch, text: str):
         super().__init__(text)
         self.model, self.bar, self.before, self.after = model, bar, before, after
 
@@ -97,9 +102,9 @@ class SearchCommand(_SessionCommand):
     """A Search press: the bar's session and page before and after. Redo re-applies
     the stored page; it never searches again."""
 
-    def __init__(self, model: ProjectModel, bar: int, before: Optional[dict], after: dict,
+    def __init__(self, model: ProjectModel, bar: int, before: Optional[BarSearch], after: BarSearch,
                  more_like: Optional[int] = None):
-        n = int(after.get("session", {}).get("k", 0) or 0) if isinstance(after.get("session"), dict) else 0
+        n = after.k
         if more_like is not None:
             text = i18n.tr("More like segment {segment} in bar {bar}", segment=more_like, bar=bar + 1)
         else:
@@ -112,7 +117,7 @@ class SearchCommand(_SessionCommand):
 class MarkGoodCommand(_SessionCommand):
     """A Good or a Not like this mark given or taken away (``kind`` "good" or "bad")."""
 
-    def __init__(self, model: ProjectModel, bar: int, seg_id: int, good: bool, before: Optional[dict], after: dict,
+    def __init__(self, model: ProjectModel, bar: int, seg_id: int, good: bool, before: Optional[BarSearch], after: BarSearch,
                  kind: str = "good"):
         if kind == "bad" and good:
             text = i18n.tr("Mark segment {segment} not like this in bar {bar}", segment=seg_id, bar=bar + 1)
@@ -194,12 +199,12 @@ class BeatGridCommand(QUndoCommand):
 
 # ---------------------------------------------------------------- builders
 def mark_good_command(model: ProjectModel, bar: int, seg_id: int, good: bool, kind: str = "good") -> MarkGoodCommand:
-    before, after = model.entry_with_mark(bar, seg_id, good, kind)
+    before, after = model.searches.entry_with_mark(bar, seg_id, good, kind)
     return MarkGoodCommand(model, bar, seg_id, good, before, after, kind)
 
 
 def search_command(model: ProjectModel, bar: int, more_like: Optional[int] = None) -> SearchCommand:
-    before, after = model.compute_search(bar, more_like=more_like)
+    before, after = model.searches.compute_search(bar, more_like=more_like)
     return SearchCommand(model, bar, before, after, more_like=more_like)
 
 

@@ -2,10 +2,11 @@
 
 State that undo and the project file cover (``snapshot()`` returns all of it):
 the song (path + hash), the library path, the beat-grid overrides, one
-``BarState`` per bar (segment, locked, origin), the search session of each bar
-that has one (``{"session": SearchSession JSON, "page": [ids], "marks": [ids]}``),
-the settings, and the generated dance. The dance is derived data: the file keeps
-the assignments it was built from and the editor rebuilds it on open.
+``BarState`` per bar (segment, locked, origin), the search of each bar that has
+one (an immutable ``engine.search.pages.BarSearch``, kept live in ``searches``,
+:mod:`app.models.search`; only the file and ``snapshot()`` turn it into JSON),
+the settings, and the generated dance. The dance is derived data: the file
+keeps the assignments it was built from and the editor rebuilds it on open.
 
 A bar that was never searched has no session entry: its first page is derived
 from the library and the bar's music (deterministic), so merely selecting a
@@ -18,7 +19,6 @@ setters below. Engine calls happen here, never in views.
 from __future__ import annotations
 
 import contextlib
-import copy
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,14 +29,15 @@ from PySide6.QtCore import QObject, Signal
 
 from engine.music.beat_grid import apply_grid
 from engine.hashing import array_digest
+from engine.search.pages import BarSearch
 
 from .. import project_io
 from .. import i18n
+from .search import PAGE_SIZE, BarSearches
 
 # "similarity" and "focus": what new searches use (engine.search.similarity.MEASURES,
 # engine.search.session.FOCUSES); a bar's session keeps those it was started with.
 DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30, "similarity": "moves", "focus": "quick"}
-PAGE_SIZE = 6
 
 
 @dataclass(frozen=True)
@@ -142,13 +143,10 @@ class ProjectModel(QObject):
         self.grid = {"bpm": None, "first_downbeat": None}
         self.settings = dict(DEFAULT_SETTINGS)
         self._bars: list[BarState] = []
-        self._sessions: dict[int, dict] = {}
-        self._library_ids: tuple = (None, frozenset())  # derived: (library, revision) and its segment ids
+        self.searches = BarSearches(self, DEFAULT_SETTINGS)  # the bars' searches (state) and what is derived from them
         self.dance = None
         self._selection: Optional[tuple[int, int]] = None
         self.selected_candidate: Optional[int] = None
-        self._first_entries: dict[int, dict] = {}  # derived first pages (not state)
-        self._reason_cache: dict = {}  # derived: the reasons of the last page asked for
         self._fitted: dict = {}
         self._is_demo = False
         self._revisions: dict[str, int] = {}  # see revision()
@@ -214,25 +212,14 @@ class ProjectModel(QObject):
     def bars(self) -> list[BarState]:
         return list(self._bars)
 
-    def session_entry(self, bar: int) -> Optional[dict]:
-        """The bar's search (a copy), or None when it has none, or when it names
-        moves the library no longer has (Fix tempo… re-cut their take): the bar
-        then shows a first page again, and an undo of the re-cut brings the search
-        back, because the stored entry itself is kept."""
-        e = self._live_session(bar)
-        return copy.deepcopy(e) if e is not None else None
+    def session_entry(self, bar: int) -> Optional[BarSearch]:
+        """The bar's search (an immutable ``BarSearch``), or None when it has none
+        or when it is set aside (``BarSearches.live``)."""
+        return self.searches.live(bar)
 
-    def _live_session(self, bar: int) -> Optional[dict]:
-        e = self._sessions.get(bar)
-        if e is None or self.library is None:
-            return e
-        key = (self.library, self.revision("library"))
-        if self._library_ids[0] != key:
-            self._library_ids = (key, frozenset(int(i) for i in self.library.ids))
-        return e if {int(i) for i in project_io.session_ids(e)} <= self._library_ids[1] else None
-
-    def sessions(self) -> dict[int, dict]:
-        return copy.deepcopy(self._sessions)
+    def sessions(self) -> dict[int, BarSearch]:
+        """Every bar's stored search, set aside or not."""
+        return self.searches.pages.all()
 
     def locked_assignments(self) -> dict[int, int]:
         return {i: b.segment for i, b in enumerate(self._bars) if b.locked and b.segment is not None}
@@ -273,7 +260,7 @@ class ProjectModel(QObject):
             "grid": dict(self.grid),
             "settings": dict(self.settings),
             "bars": [b.to_json() for b in self._bars],
-            "sessions": {str(k): json.loads(json.dumps(v, sort_keys=True)) for k, v in sorted(self._sessions.items())},
+            "sessions": json.loads(json.dumps(self.searches.pages.to_json(), sort_keys=True)),
             "dance": dance_digest(self.dance),
         }
 
@@ -287,12 +274,10 @@ class ProjectModel(QObject):
         self._bump("bars", *(["locks"] if self.locked_assignments() != locks else []))
         self.barsChanged.emit()
 
-    def set_session(self, bar: int, entry: Optional[dict]) -> None:
+    def set_session(self, bar: int, entry: Optional[BarSearch]) -> None:
+        """Set a bar's search (an immutable ``BarSearch``; None: the bar has none)."""
         self._bump(f"session:{bar}")
-        if entry is None:
-            self._sessions.pop(bar, None)
-        else:
-            self._sessions[bar] = copy.deepcopy(entry)
+        self.searches.pages.put(bar, entry)
         self.sessionChanged.emit(bar)
 
     def set_dance(self, dance) -> None:
@@ -304,14 +289,14 @@ class ProjectModel(QObject):
 
     def grid_state(self) -> dict:
         """Everything a beat-grid change replaces (see BeatGridCommand)."""
-        return {"grid": dict(self.grid), "bars": list(self._bars), "sessions": copy.deepcopy(self._sessions), "dance": self.dance}
+        return {"grid": dict(self.grid), "bars": list(self._bars), "sessions": self.searches.pages.all(), "dance": self.dance}
 
     def set_grid_state(self, state: dict) -> None:
         self._bump(*self._NEW_TIMELINE)
         self.grid = dict(state["grid"])
         self.song = self.song_for_grid(self.grid)
         self._bars = list(state["bars"])
-        self._sessions = copy.deepcopy(state["sessions"])
+        self.searches.pages.replace(state["sessions"])
         self.dance = state["dance"]
         self._invalidate_derived()
         # A selection made backwards (shift-click on an earlier bar) has its
@@ -353,7 +338,7 @@ class ProjectModel(QObject):
         """Forget what is derived from the library, song, grid and settings (the
         bars' first pages, the fitted candidate motions): one place, so a new
         kind of cache cannot be forgotten by one of the setters."""
-        self._first_entries.clear()
+        self.searches.forget_derived()
         self._fitted.clear()
 
     def reject_grid(self, message: str) -> None:
@@ -425,7 +410,7 @@ class ProjectModel(QObject):
             bars = [EMPTY] * n
         self._bars = bars
         if keep_bars is None:
-            self._sessions = {}
+            self.searches.pages.replace({})
         self.dance = None
         self._selection = None
         self._invalidate_derived()
@@ -463,7 +448,7 @@ class ProjectModel(QObject):
         self.grid = {"bpm": None, "first_downbeat": None}
         self.settings = dict(DEFAULT_SETTINGS)
         self._bars = []
-        self._sessions = {}
+        self.searches.pages.replace({})
         self.dance = None
         self._selection = None
         self.set_demo(False)
@@ -474,165 +459,6 @@ class ProjectModel(QObject):
     @property
     def ready(self) -> bool:
         return self.song is not None and self.library is not None and len(self.library) > 0
-
-    # ------------------------------------------------------------------ search (engine)
-    def page(self, bar: int) -> list[int]:
-        """The candidates shown for a bar: its stored page, or the derived first page."""
-        e = self._live_session(bar)
-        if e is not None:
-            return list(e["page"])
-        return list(self.first_entry(bar)["page"])
-
-    def marks(self, bar: int) -> list[int]:
-        e = self._live_session(bar)
-        return list(e["marks"]) if e is not None else []
-
-    def bad_marks(self, bar: int) -> list[int]:
-        """The current page's "Not like this" marks, given at the next Search."""
-        e = self._live_session(bar)
-        return list(e.get("bad", [])) if e is not None else []
-
-    def reasons(self, bar: int) -> dict[int, tuple[str, Optional[int]]]:
-        """Why each candidate of the bar's page is there: ``{id: ("like", good_id) |
-        ("music", None) | ("new", None)}`` (``SearchSession.reason``)."""
-        e = self._live_session(bar) or self._first_entries.get(bar)
-        if e is None or self.library is None:
-            return {}
-        key = (id(e), bar)
-        if self._reason_cache.get("key") != key or self._reason_cache.get("entry") is not e:
-            from engine.search.session import SearchSession, saved_reasons
-
-            got = saved_reasons(e["session"])  # saved with the state since search schema 2
-            if got is None:  # an older state: rebuild the session to ask it
-                try:
-                    s = SearchSession.from_json(e["session"], self.library)
-                    got = {int(i): s.reason(int(i)) for i in e["page"]}
-                except Exception:  # a session the library no longer fits: no reasons, the page still shows
-                    got = {}
-            self._reason_cache = {"key": key, "entry": e, "reasons": got}
-        return dict(self._reason_cache["reasons"])
-
-    def first_entry(self, bar: int) -> dict:
-        """The session entry of a bar showing its first page, unmarked (computed
-        once per bar, library, grid and settings)."""
-        e = self._first_entries.get(bar)
-        if e is None:
-            key, job = self.first_entry_job(bar)
-            e = self._first_entries[bar] = job()
-        return copy.deepcopy(e)
-
-    def cached_page(self, bar: int) -> Optional[list[int]]:
-        """The bar's page if it is known without searching (stored or already derived), else None."""
-        e = self._live_session(bar)
-        if e is not None:
-            return list(e["page"])
-        e = self._first_entries.get(bar)
-        return None if e is None else list(e["page"])
-
-    def first_entry_job(self, bar: int):
-        """``(key, job)``: ``job()`` derives the bar's first page from copies only
-        (worker thread); hand its result to ``put_first_entry(bar, key, entry)``.
-        The one place a bar's first page is derived."""
-        from engine.search.session import SearchSession
-
-        library, intensity, rho = self.library, float(self.song.bar_intensity_norm[bar]), float(self.settings["rho"])
-        measure, focus = self.search_settings()
-        # The key holds the library and song themselves, not their id()s: a
-        # song freed while the job runs can leave its address to the next one.
-        key = (library, self.song, rho, measure, focus)
-
-        def job(progress=None):
-            s = SearchSession(library, intensity, rho=rho, page_size=PAGE_SIZE, measure=measure, focus=focus)
-            page = [int(x) for x in s.first_page()]
-            return {"session": s.to_json(), "page": page, "marks": [], "bad": []}
-
-        return key, job
-
-    def put_first_entry(self, bar: int, key, entry: dict) -> None:
-        """Keep a first page computed by ``first_entry_job`` unless the library,
-        grid or settings changed since."""
-        library, song, rho, measure, focus = key
-        if (library is not self.library or song is not self.song or rho != float(self.settings["rho"])
-                or (measure, focus) != self.search_settings() or bar >= self.n_bars):
-            return
-        self._first_entries.setdefault(bar, entry)
-        self.pageReady.emit(bar)
-
-    def search_settings(self) -> tuple[str, str]:
-        """``(similarity, focus)`` new searches use."""
-        return (str(self.settings.get("similarity", DEFAULT_SETTINGS["similarity"])),
-                str(self.settings.get("focus", DEFAULT_SETTINGS["focus"])))
-
-    def entry_with_mark(self, bar: int, seg_id: int, good: bool, kind: str = "good") -> tuple[Optional[dict], dict]:
-        """(before, after) session entries for marking ``seg_id`` (``kind`` "good", or
-        "bad" for Not like this) or taking the mark away. A move is never both:
-        marking it one way takes the other mark away."""
-        before = copy.deepcopy(self._sessions.get(bar))
-        live = self.session_entry(bar)
-        after = live if live is not None else self.first_entry(bar)
-        seg_id = int(seg_id)
-        after.setdefault("bad", [])
-        mine, other = ("marks", "bad") if kind == "good" else ("bad", "marks")
-        after[mine] = [m for m in after[mine] if m != seg_id] + ([seg_id] if good else [])
-        if good:
-            after[other] = [m for m in after[other] if m != seg_id]
-        return before, after
-
-    def compute_search(self, bar: int, more_like: Optional[int] = None) -> tuple[Optional[dict], dict]:
-        """(before, after) session entries for one Search press on ``bar``: the
-        current page's marks are given as feedback and the next page is drawn."""
-        before, job = self.search_job(bar, more_like=more_like)
-        return before, job()
-
-    def search_job(self, bar: int, more_like: Optional[int] = None):
-        """``(before, job)`` for one Search press: ``before`` is the bar's entry
-        now; ``job()`` computes the entry after the press from copies only, so it
-        can run on a worker thread (the library is thread-safe). The page's Good
-        and Not like this marks are given as feedback; with ``more_like`` the
-        press is "More like this": that move becomes the only Good mark."""
-        from engine.search.session import SearchSession
-
-        before = copy.deepcopy(self._sessions.get(bar))  # what an undo puts back, even a search set aside
-        live = self.session_entry(bar)
-        start = live if live is not None else self.first_entry(bar)
-        library = self.library
-
-        def job(progress=None):
-            session = SearchSession.from_json(start["session"], library)
-            if more_like is not None:
-                page = session.more_like(int(more_like))
-            else:
-                page = session.search(good=list(start["marks"]), bad=list(start.get("bad", [])))
-            return {"session": session.to_json(), "page": [int(s) for s in page], "marks": [], "bad": []}
-
-        return before, job
-
-    def prepare_search_job(self, bar: Optional[int]):
-        """``(key, job)`` computing ahead, on a worker, the part of ``bar``'s next
-        Search press that depends on its page alone (``SearchSession.prepare_search``,
-        kept in the engine until the press uses it); None when nothing is worth
-        it: no page known yet, an empty page, or a library of fewer than
-        ``engine.search.session.PREPARE_ROWS`` segments (there the columns take ~1 ms).
-        ``key`` names what is prepared: the same key, the same columns."""
-        from engine.search import session as search
-
-        if bar is None or not self.ready or not 0 <= bar < self.n_bars or len(self.library) < search.PREPARE_ROWS:
-            return None
-        e = self._live_session(bar) or self._first_entries.get(bar)
-        if e is None or not e.get("page"):
-            return None
-        state = copy.deepcopy(e["session"])  # the job reads copies only
-        library = self.library
-        key = (library, self.revision("library"), state.get("measure"), tuple(int(i) for i in e["page"]))
-
-        def job(progress=None):
-            s = search.SearchSession.from_json(state, library)
-            s.prepare_search()
-            # Remember the restored vectors: after a project was opened this was
-            # a replay of the history, which the press need not do again.
-            s.to_json()
-
-        return key, job
 
     # ------------------------------------------------------------------ candidates (engine)
     def fitted_candidate(self, seg_id: int, bar: int):
@@ -733,7 +559,7 @@ class ProjectModel(QObject):
             "grid": dict(self.grid),
             "settings": dict(self.settings),
             "bars": [b.to_json() for b in self._bars],
-            "sessions": {str(k): v for k, v in sorted(self._sessions.items())},
+            "sessions": self.searches.pages.to_json(),
             "dance": self.dance_document(),
             "demo": self.is_demo,
         }
@@ -761,7 +587,7 @@ class ProjectModel(QObject):
         self.set_library(library, library_path)
         self._bump("sessions", *(f"settings:{k}" for k in set(self.settings) | set(DEFAULT_SETTINGS)))
         bars = [BarState.from_json(b) for b in d.get("bars", [])]
-        self._sessions = {int(k): v for k, v in (d.get("sessions") or {}).items()}
+        self.searches.pages.load_json(d.get("sessions"))
         self.settings = {**DEFAULT_SETTINGS, **(d.get("settings") or {})}
         grid = d.get("grid") or {}
         edits = list(grid.get("edits") or [])

@@ -304,7 +304,7 @@ def _good_so_far(entry, page, marks) -> set[int]:
     """The bar's Good moves: those its search has taken in (marked on earlier pages),
     less the ones unmarked on this page, and this page's marks (a Search moves the
     marks into the search: the count must not fall to 0 then)."""
-    taken = set(entry["session"].get("good", ())) if entry else set()
+    taken = set(entry.good) if entry else set()
     return (taken - (set(page) - set(marks))) | set(marks)
 
 
@@ -431,12 +431,12 @@ class CandidatePanel(QWidget):
         marks: list[int] = []
         pending = False
         if ready:
-            cached = model.cached_page(bar)
+            cached = model.searches.cached_page(bar)
             if cached is None:
                 pending = True  # a large library takes a moment: ask for it, show it when it comes
                 self.pageNeeded.emit(bar)
             else:
-                page, marks = cached, model.marks(bar)
+                page, marks = cached, model.searches.marks(bar)
         self._updating = True
         try:
             new_bar = bar if ready else None
@@ -447,7 +447,7 @@ class CandidatePanel(QWidget):
                 start, end = model.bar_time(bar)
                 self._loop = max(end - start, 1e-3)
                 entry = model.session_entry(bar)
-                k = int(entry["session"].get("k", 0)) if entry else 0
+                k = entry.k if entry else 0
                 sel = model.selection()
                 where = i18n.tr("Bar {bar}", bar=bar + 1)
                 if sel is not None and sel[0] != sel[1]:
@@ -470,8 +470,8 @@ class CandidatePanel(QWidget):
             else:
                 self.title.setText(i18n.tr("Click a bar on the timeline to see candidates."))
             labels = candidate_labels(model.library, page) if page else []
-            bad = model.bad_marks(bar) if ready else []
-            reasons = model.reasons(bar) if ready and page else {}
+            bad = model.searches.bad_marks(bar) if ready else []
+            reasons = model.searches.reasons(bar) if ready and page else {}
 
             def label_of(seg_id):
                 return candidate_labels(model.library, [seg_id])[0][:2]
@@ -523,7 +523,7 @@ class CandidatePanel(QWidget):
         bar = m.selected_bar
         if not m.ready or bar is None or m.selected_candidate is None:
             return False
-        page = m.cached_page(bar)
+        page = m.searches.cached_page(bar)
         return page is not None and m.selected_candidate in page
 
     def _tick(self):

@@ -289,7 +289,7 @@ class MainWindow(QMainWindow):
         """Candidate ``i`` (0-5) of the page marked good, or no longer."""
         seg = self.panel.page_ids()[i] if i < len(self.panel.page_ids()) else None
         if seg is not None and self.model.selected_bar is not None:
-            self.document.mark(seg, seg not in self.model.marks(self.model.selected_bar))
+            self.document.mark(seg, seg not in self.model.searches.marks(self.model.selected_bar))
 
     def pick(self, i: int):
         """Candidate ``i`` (0-5) of the page selected."""

@@ -2,8 +2,10 @@
 
 Owns: ``session`` (``SearchSession``: pages, marks, eq. 1 and its guided
 variants), ``guided`` (the focus and "not like this" weighting), ``similarity``
-(``Sim`` and ``D`` under the "moves" and Eros measures) and ``kernel`` (the
-compiled inner loop of "moves" for large libraries).
+(``Sim`` and ``D`` under the "moves" and Eros measures), ``kernel`` (the
+compiled inner loop of "moves" for large libraries), ``prepared`` (the slot
+where a press's columns wait, computed ahead) and ``pages`` (``SearchPages``:
+the live search of each bar, pressed without JSON, saved on request).
 
 May import: the base modules and ``engine.library`` (the features it compares).
 """

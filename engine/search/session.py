@@ -62,25 +62,25 @@ themselves, so a prepared press and a cold one give the same bits.
 
 State is plain JSON (``to_json``/``from_json``); the history of pages and
 marks is kept so a restored session rebuilds bit-identical running vectors
-(by replaying the same folds) and therefore gives the same next page. States
-recently produced by ``to_json`` are restored from an in-memory cache of their
-vectors instead of a replay (same result, no pass over the library).
+(by replaying the same folds) and therefore gives the same next page. A
+restore is a pass over the library per press of the history, so a program that
+keeps searching keeps the live session instead (``copy()`` is the cheap way
+to keep the state before a press, for an undo):
+:class:`engine.search.pages.SearchPages` does that for an editor's bars and
+serialises only when the project is saved. This module keeps no state of its
+own between sessions.
 """
 from __future__ import annotations
 
-import json
 import math
-import threading
-import weakref
-from collections import OrderedDict
+from dataclasses import dataclass
 
 import numpy as np
-
-from dataclasses import dataclass
 
 from engine.messages import msg
 from engine.errors import InputError
 from engine.search import guided
+from engine.search.prepared import PreparedColumns
 from engine.search.similarity import (
     DEFAULT_MEASURE,
     KERNEL_ROWS,
@@ -165,6 +165,11 @@ class SearchSession:
 
     ``bar_intensity_norm``: the bar's music intensity normalised to [0, 1].
 
+    ``columns``: the :class:`engine.search.prepared.PreparedColumns` slot that
+    :meth:`prepare_search` fills and a press takes from (shared by sessions
+    that should share one page's columns, e.g. an editor's bars); by default
+    the session's own.
+
     Attributes (read-only outside this class): ``k`` Search presses so far,
     ``tau``, ``rho``, ``measure``, ``focus`` (a :class:`Focus`), ``page_size``,
     ``shown`` (ids in the order shown), ``good`` and ``bad`` (ids, in the order
@@ -173,7 +178,7 @@ class SearchSession:
     """
 
     def __init__(self, library, bar_intensity_norm: float, *, rho: float = 0.5, page_size: int = 6, exclude=(),
-                 measure: str = DEFAULT_MEASURE, focus: str = DEFAULT_FOCUS):
+                 measure: str = DEFAULT_MEASURE, focus: str = DEFAULT_FOCUS, columns: PreparedColumns | None = None):
         bar = float(bar_intensity_norm)
         if not math.isfinite(bar):
             raise ValueError(f"bar intensity must be a finite number, got {bar_intensity_norm!r}")
@@ -184,6 +189,7 @@ class SearchSession:
         if measure not in MEASURES:
             raise ValueError(f"unknown similarity measure {measure!r} (one of {', '.join(MEASURES)})")
         self.library = library
+        self.columns = PreparedColumns() if columns is None else columns
         self.bar_intensity_norm = bar
         self.rho = float(rho)
         self.measure = measure
@@ -226,6 +232,54 @@ class SearchSession:
             rows = self.rows_of(exclude)
             self._available[rows] = False
             self.exclude = [int(i) for i in self._ids[rows]]
+
+    # Per-row state a press changes: copied by copy(), replayed by from_json.
+    _RUNNING = ("_min_d", "_max_sim_l", "_max_sim_n", "_best_l", "_evidence", "_available", "_pending")
+
+    def copy(self) -> "SearchSession":
+        """An independent session in the same state: pressing either leaves the
+        other as it was, and both continue bit for bit as this one would. The
+        library, its feature arrays and the ``columns`` slot are shared; the
+        running vectors (~25 B a segment) and the lists are copied. This is how
+        to keep the state before a press (an undo) without a JSON round trip."""
+        twin = object.__new__(type(self))
+        twin.__dict__.update(self.__dict__)
+        for name in ("shown", "good", "bad", "page", "exclude"):
+            setattr(twin, name, list(getattr(self, name)))
+        twin.pages = [list(p) for p in self.pages]
+        twin.reasons = dict(self.reasons)
+        twin._history = [{k: list(v) for k, v in h.items()} for h in self._history]
+        for name in self._RUNNING:
+            setattr(twin, name, getattr(self, name).copy())
+        return twin
+
+    def running_vectors(self) -> dict[str, np.ndarray]:
+        """Copies of the per-row state the next page is computed from, by name
+        (``min_d``, ``max_sim_l``, ``max_sim_n``, ``best_l``, ``evidence``,
+        ``available``, ``pending``): what a restored or copied session must
+        reproduce bit for bit (tests, bench)."""
+        return {name[1:]: getattr(self, name).copy() for name in self._RUNNING}
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the per-segment arrays this session holds (bench): the running
+        vectors (``copy()`` copies them) and the row tables copies share."""
+        return sum(a.nbytes for a in self.__dict__.values() if isinstance(a, np.ndarray))
+
+    def built_on(self, library) -> bool:
+        """Whether this session reads ``library`` as it is now: the same feature
+        arrays (a library re-cut since has new ones; restore the session on it
+        with ``from_json(to_json(), library)``)."""
+        return library is self.library and library.features is self._feats
+
+    def ids_used(self) -> set[int]:
+        """Every segment id the state refers to (shown, marked, excluded, and the
+        marks of the whole history): the session fits a library that has them all."""
+        out = set(self.shown) | set(self.good) | set(self.bad) | set(self.exclude)
+        for h in self._history:
+            for ids in h.values():
+                out.update(ids)
+        return out
 
     # ----------------------------------------------------------------- rows/ids
     def __len__(self) -> int:
@@ -326,19 +380,20 @@ class SearchSession:
         drops them. A press that arrives while they are being computed waits for
         them (at most the rest of this computation, which it would otherwise
         repeat from the start on a machine already busy with it). The press's
-        result is bit-identical with and without this call. Thread-safe; returns
+        result is bit-identical with and without this call. The columns wait in
+        this session's ``columns`` slot. Thread-safe; returns
         whether columns were computed (False: no page, or already prepared)."""
         rows = self._pending
         if not len(rows):
             return False
-        entry = _PREPARED.begin(self._signature(), self.measure, rows)
+        entry = self.columns.begin(self._signature(), self.measure, rows)
         if entry is None:
             return False
         sims = None
         try:
             sims = similarity_rows(self._feats, rows, self.measure)
         finally:
-            _PREPARED.finish(entry, sims)  # None (it raised): a waiting press computes them itself
+            self.columns.finish(entry, sims)  # None (it raised): a waiting press computes them itself
         return True
 
     def _signature(self) -> tuple:
@@ -350,7 +405,7 @@ class SearchSession:
         """``Sim`` of every library row against ``rows`` (the page being folded):
         the prepared columns when :meth:`prepare_search` made them, else computed
         now by the same call, so both ways give the same bits."""
-        sims = _PREPARED.take(self._signature(), self.measure, rows)
+        sims = self.columns.take(self._signature(), self.measure, rows)
         return similarity_rows(self._feats, rows, self.measure) if sims is None else sims
 
     def _fold(self, marks: dict) -> None:
@@ -578,12 +633,9 @@ class SearchSession:
 
     # -------------------------------------------------------------- JSON state
     def to_json(self) -> dict:
-        """The whole state as plain JSON (ints, floats, lists).
-
-        The running vectors are also remembered in a small in-memory cache, so
-        that ``from_json`` of this very state (the editor does that on every
-        Search and undo) need not replay the history through the library."""
-        d = {
+        """The whole state as plain JSON (ints, floats, lists): what a project
+        file keeps of a bar's search (:meth:`from_json` reads it back)."""
+        return {
             "format": FORMAT,
             "schema_version": SCHEMA_VERSION,
             "bar_intensity_norm": self.bar_intensity_norm,
@@ -602,17 +654,13 @@ class SearchSession:
             "history": [{k: list(h[k]) for k in ("good", "unmark", "bad", "unbad", "page")} for h in self._history],
             "reasons": [[i, *self.reason(i)] for i in self.page],
         }
-        _STATE_CACHE.put(self._feats, d, self._vectors())
-        return d
-
-    def _vectors(self):
-        return (self._min_d, self._max_sim_l, self._max_sim_n, self._best_l, self._evidence, self._pending)
 
     @classmethod
-    def from_json(cls, d: dict, library, *, use_cache: bool = True) -> "SearchSession":
-        """Rebuild a session saved by :meth:`to_json` on ``library``. The running
-        vectors are replayed from the history, so the next page is the same as
-        the saved session's (``use_cache=False`` always replays). A schema-1
+    def from_json(cls, d: dict, library, *, columns: PreparedColumns | None = None) -> "SearchSession":
+        """Rebuild a session saved by :meth:`to_json` on ``library`` (``columns``:
+        as for the constructor). The running vectors are replayed from the
+        history (a pass over the library per press), so the next page is the
+        same as the saved session's, bit for bit. A schema-1
         state (before measures, focus and bad marks) is read as the paper's
         Eros and focus, which is what made it. ``InputError`` if the data is
         not a session or names segments the library does not have."""
@@ -627,19 +675,12 @@ class SearchSession:
             d = dict(d, measure="eros", focus="paper", bad=[])
         try:
             s = cls(library, d["bar_intensity_norm"], rho=d["rho"], page_size=d["page_size"],
-                    exclude=d.get("exclude", []), measure=d["measure"], focus=d["focus"])
-            cached = _STATE_CACHE.get(s._feats, d) if use_cache else None
+                    exclude=d.get("exclude", []), measure=d["measure"], focus=d["focus"], columns=columns)
             for h in d["history"]:
                 marks = {k: [int(i) for i in h.get(k, [])] for k in ("good", "unmark", "bad", "unbad")}
                 marks = {k: v for k, v in marks.items() if v}
-                page = [int(i) for i in h["page"]]
-                if cached is None:
-                    s._fold(marks)
-                else:
-                    s._update_marks(marks)
-                s._record(s.rows_of(page), marks)
-            if cached is not None:
-                s._min_d, s._max_sim_l, s._max_sim_n, s._best_l, s._evidence, s._pending = cached
+                s._fold(marks)
+                s._record(s.rows_of([int(i) for i in h["page"]]), marks)
             s.k = int(d["k"])
             s.tau = float(d["tau"])
             s._restore_reasons(d.get("reasons"))
@@ -726,131 +767,3 @@ def _parse_reasons(saved, page) -> dict | None:
     if not all(len(e) == 3 and e[1] in kinds and (e[2] is None or isinstance(e[2], int)) for e in saved):
         return None
     return {int(i): (kind, None if good is None else int(good)) for i, kind, good in saved}
-
-
-class _StateCache:
-    """The last few sessions' running vectors, keyed by the library's feature
-    arrays and the session's JSON state. Values are private copies, handed out
-    as copies, so a hit restores exactly the vectors a replay would rebuild."""
-
-    def __init__(self, size: int = 16):
-        self.size = size
-        self._entries: OrderedDict = OrderedDict()
-        self._lock = threading.Lock()  # the editor searches on a worker thread
-
-    @staticmethod
-    def _key(feats, d: dict):
-        try:
-            state = json.dumps({k: d.get(k) for k in ("bar_intensity_norm", "rho", "measure", "focus", "page_size",
-                                                      "exclude", "history")},
-                               sort_keys=True)
-        except (TypeError, ValueError):
-            return None
-        return id(feats.eig_vecs), len(feats.eig_vecs), state
-
-    def put(self, feats, d: dict, arrays) -> None:
-        key = self._key(feats, d)
-        if key is None:
-            return
-        value = (weakref.ref(feats.eig_vecs), tuple(a.copy() for a in arrays))
-        with self._lock:
-            self._entries[key] = value
-            self._entries.move_to_end(key)
-            while len(self._entries) > self.size:
-                self._entries.popitem(last=False)
-
-    def get(self, feats, d: dict):
-        key = self._key(feats, d)
-        if key is None:
-            return None
-        with self._lock:
-            entry = self._entries.get(key)
-            if entry is None or entry[0]() is not feats.eig_vecs:
-                return None
-            self._entries.move_to_end(key)
-        return tuple(a.copy() for a in entry[1])
-
-    def clear(self) -> None:
-        with self._lock:
-            self._entries.clear()
-
-
-_STATE_CACHE = _StateCache()
-
-
-class _Prepared:
-    """One page's columns being computed or ready (:class:`_PreparedPage`)."""
-
-    def __init__(self, arrays, measure: str, rows: np.ndarray):
-        self.arrays = tuple(weakref.ref(a) for a in arrays)  # not kept alive by this
-        self.measure = measure
-        self.rows = np.array(rows, dtype=np.int64)
-        self.ready = threading.Event()
-        self.sims = None  # (N, len(rows)) once ready; None when it failed or was taken
-
-    def fits(self, arrays, measure: str, rows) -> bool:
-        return (self.measure == measure and len(self.arrays) == len(arrays)
-                and all(r() is a for r, a in zip(self.arrays, arrays)) and np.array_equal(self.rows, rows))
-
-
-class _PreparedPage:
-    """The one page whose columns ``SearchSession.prepare_search`` computed ahead.
-
-    A single slot for the whole program: only the page on screen is worth
-    preparing, so at most one page's columns (N × 6 float32) exist, whatever
-    the number of sessions. The slot holds an entry from the moment its
-    computation starts (so that a press can wait for it) to the moment a press
-    takes it; its ``sims`` array is only handed out once it is complete."""
-
-    def __init__(self):
-        self._lock = threading.Lock()
-        self._entry: _Prepared | None = None
-
-    def begin(self, arrays, measure: str, rows) -> _Prepared | None:
-        """A new entry for these columns, replacing any other page's; None when
-        the slot already holds (or is computing) exactly these."""
-        with self._lock:
-            e = self._entry
-            if e is not None and e.fits(arrays, measure, rows) and (not e.ready.is_set() or e.sims is not None):
-                return None
-            self._entry = _Prepared(arrays, measure, rows)
-            return self._entry
-
-    def finish(self, entry: _Prepared, sims) -> None:
-        with self._lock:
-            if self._entry is entry:
-                entry.sims = sims
-                if sims is None:
-                    self._entry = None
-        entry.ready.set()  # whoever waits looks again: done, failed, or replaced meanwhile
-
-    def take(self, arrays, measure: str, rows):
-        """The prepared columns for ``rows``, dropped from the slot; None when
-        there are none (the caller computes them). Waits for a computation of
-        exactly these columns that is under way."""
-        with self._lock:
-            e = self._entry
-            if e is None or not e.fits(arrays, measure, rows):
-                return None
-        e.ready.wait()
-        with self._lock:
-            if self._entry is not e or e.sims is None:  # failed, replaced or taken by another press
-                return None
-            sims, e.sims, self._entry = e.sims, None, None
-        return sims
-
-    def clear(self) -> None:
-        with self._lock:
-            self._entry = None
-
-    @property
-    def holding(self) -> int:
-        """Bytes of prepared columns held now (tests, bench)."""
-        with self._lock:
-            e = self._entry
-            return 0 if e is None or e.sims is None else int(e.sims.nbytes)
-
-
-_PREPARED = _PreparedPage()
-
-

@@ -1,0 +1,195 @@
+"""The live search of each bar, as an editor (or a script) keeps it.
+
+A :class:`BarSearch` is one bar's search: its :class:`SearchSession`, the page
+on screen and the Good / Not like this marks given on that page so far (the
+next press hands them to the session). It is a value: once made, neither it
+nor its session changes. A press makes a new one from a :meth:`SearchSession.copy`
+of the session, so the value before the press is still whole, and an undo
+puts it back as it was, vectors and all: no JSON, no replay.
+
+:class:`SearchPages` holds the bars' values and the one
+:class:`engine.search.prepared.PreparedColumns` slot their sessions share
+(``prepare()`` fills it while a page is on screen, the press takes it; a
+prepared press gives the same bits as a cold one). It serialises only when
+asked (``to_json``, for a project file) and restores lazily (``from_json``:
+the history is replayed the first time a bar's session is needed, once).
+
+Memory: each value keeps its session's running vectors, ~25 bytes a segment
+(250 kB a press at 10,000 segments), for as long as an undo can reach it.
+"""
+from __future__ import annotations
+
+import copy
+import threading
+from typing import Iterable, Optional
+
+from engine.search.prepared import PreparedColumns
+from engine.search.session import SearchSession, saved_reasons
+
+
+class BarSearch:
+    """One bar's search: a session, its page, and the page's marks not yet given.
+
+    Made by :class:`SearchPages` (a first page, a press) or read from a project
+    file (:meth:`from_json`, the session restored on first use). Read-only:
+    ``page``, ``marks`` (Good), ``bad`` (Not like this) are copies; ``k`` and
+    ``good`` are the session's presses and Good set (the marks already given)."""
+
+    def __init__(self, session: Optional[SearchSession], page: Iterable[int], marks: Iterable[int] = (),
+                 bad: Iterable[int] = (), *, state: Optional[dict] = None):
+        if session is None and state is None:
+            raise ValueError("a bar's search needs a session or its saved state")
+        self._session = session
+        self._state = state  # the session's JSON, once asked for (or as read from a file)
+        self._page = tuple(int(i) for i in page)
+        self._marks = tuple(int(i) for i in marks)
+        self._bad = tuple(int(i) for i in bad)
+        self._lock = threading.Lock()  # a press and a preparation may restore it at once, on workers
+
+    # ------------------------------------------------------------------ reading
+    @property
+    def page(self) -> list[int]:
+        return list(self._page)
+
+    @property
+    def marks(self) -> list[int]:
+        return list(self._marks)
+
+    @property
+    def bad(self) -> list[int]:
+        return list(self._bad)
+
+    @property
+    def k(self) -> int:
+        """Search presses so far (0: the first page)."""
+        return int(self._session.k if self._session is not None else self._state.get("k", 0))
+
+    @property
+    def measure(self) -> str:
+        """The similarity measure the session was started with."""
+        return str(self._session.measure if self._session is not None else self._state.get("measure", "eros"))
+
+    @property
+    def good(self) -> list[int]:
+        """The session's Good set: the marks given with earlier presses."""
+        return [int(i) for i in (self._session.good if self._session is not None else self._state.get("good", []))]
+
+    def ids(self) -> set[int]:
+        """Every segment id this search refers to (page, marks and the session's
+        whole history): it fits a library that has them all."""
+        out = set(self._page) | set(self._marks) | set(self._bad)
+        if self._session is not None:
+            return out | self._session.ids_used()
+        s = self._state
+        lists = [s.get(k, []) for k in ("shown", "good", "bad", "page", "exclude")] + list(s.get("pages", []))
+        lists += [h.get(k, []) for h in s.get("history", []) for k in ("good", "unmark", "bad", "unbad", "page")]
+        return out | {int(i) for lst in lists for i in lst}
+
+    def reasons(self, library=None, columns: Optional[PreparedColumns] = None) -> dict:
+        """Why each move of the page is there (``SearchSession.reason``): from the
+        live session, or as saved with the state; a state saved without them
+        (older files) is restored on ``library`` to ask it."""
+        if self._session is None:
+            got = saved_reasons(self._state)
+            if got is not None or library is None:
+                return got or {}
+        s = self.session(library, columns) if library is not None else self._session
+        return {i: s.reason(i) for i in self._page}
+
+    def with_marks(self, marks: Iterable[int], bad: Iterable[int]) -> "BarSearch":
+        """The same search with the page's marks replaced (the session is shared: neither changes)."""
+        return BarSearch(self._session, self._page, marks, bad, state=self._state)
+
+    # ------------------------------------------------------------------ the session
+    def session(self, library, columns: Optional[PreparedColumns] = None) -> SearchSession:
+        """The live session, read-only (press a :meth:`SearchSession.copy`), built
+        on ``library`` as it is now: restored from the saved state the first time
+        (or when the library was re-cut since), then kept."""
+        with self._lock:
+            s = self._session
+            if s is None or not s.built_on(library):
+                if self._state is None:
+                    self._state = s.to_json()
+                s = self._session = SearchSession.from_json(self._state, library, columns=columns)
+            return s
+
+    # ------------------------------------------------------------------ JSON
+    def to_json(self) -> dict:
+        """``{"session": SearchSession JSON, "page", "marks", "bad"}``, the project
+        file's entry for the bar (the session is serialised once, then remembered)."""
+        with self._lock:
+            if self._state is None:
+                self._state = self._session.to_json()
+            state = copy.deepcopy(self._state)
+        return {"session": state, "page": list(self._page), "marks": list(self._marks), "bad": list(self._bad)}
+
+    @classmethod
+    def from_json(cls, d: dict) -> "BarSearch":
+        """A bar's entry as :meth:`to_json` wrote it (and a project reader
+        validated it); the session itself is restored when first needed."""
+        return cls(None, d["page"], d.get("marks", []), d.get("bad", []), state=copy.deepcopy(d["session"]))
+
+
+class SearchPages:
+    """The search of each bar, by bar number, and the prepared columns they share.
+
+    ``first()``, ``press()`` and ``prepare()`` only read their arguments and the
+    shared slot, so they may run on worker threads; ``get``/``put``/``replace``
+    are for the owner's thread."""
+
+    def __init__(self):
+        self._bars: dict[int, BarSearch] = {}
+        self.columns = PreparedColumns()
+
+    # ------------------------------------------------------------------ the bars
+    def get(self, bar: int) -> Optional[BarSearch]:
+        return self._bars.get(int(bar))
+
+    def put(self, bar: int, entry: Optional[BarSearch]) -> None:
+        """Set a bar's search (None: the bar has none, it shows a first page)."""
+        if entry is None:
+            self._bars.pop(int(bar), None)
+        else:
+            self._bars[int(bar)] = entry
+
+    def all(self) -> dict[int, BarSearch]:
+        """Every bar's search (a new dict; the values are immutable)."""
+        return dict(self._bars)
+
+    def replace(self, entries: dict) -> None:
+        """Every bar's search at once (a beat-grid change, its undo, a project opened)."""
+        self._bars = {int(k): v for k, v in entries.items()}
+
+    # ------------------------------------------------------------------ searching
+    def first(self, library, bar_intensity_norm: float, *, rho: float, page_size: int, measure: str,
+              focus: str) -> BarSearch:
+        """A new search's first page, unmarked."""
+        s = SearchSession(library, bar_intensity_norm, rho=rho, page_size=page_size, measure=measure, focus=focus,
+                          columns=self.columns)
+        return BarSearch(s, s.first_page())
+
+    def press(self, entry: BarSearch, library, *, more_like: Optional[int] = None) -> BarSearch:
+        """One Search press on ``entry`` (left as it is): its page's Good and Not
+        like this marks are given, or with ``more_like`` that move becomes the
+        only Good mark; the next page comes unmarked."""
+        s = entry.session(library, self.columns).copy()
+        if more_like is not None:
+            page = s.more_like(int(more_like))
+        else:
+            page = s.search(good=entry.marks, bad=entry.bad)
+        return BarSearch(s, page)
+
+    def prepare(self, entry: BarSearch, library) -> bool:
+        """Compute ahead what the next press on ``entry`` needs of its page alone
+        (``SearchSession.prepare_search``); whether anything was computed."""
+        return entry.session(library, self.columns).prepare_search()
+
+    # ------------------------------------------------------------------ JSON
+    def to_json(self) -> dict:
+        """``{"<bar>": BarSearch JSON}``, sorted by bar: what a project file keeps."""
+        return {str(k): self._bars[k].to_json() for k in sorted(self._bars)}
+
+    def load_json(self, d: Optional[dict]) -> None:
+        """Every bar's search from ``to_json``'s output (validated); the sessions
+        are restored when first used."""
+        self.replace({int(k): BarSearch.from_json(v) for k, v in (d or {}).items()})
