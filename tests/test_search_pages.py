@@ -109,3 +109,35 @@ def test_put_replace_and_all_hold_values():
     assert pages.get(1) is a and pages.get(2) is b
     pages.replace({})
     assert pages.all() == {} and pages.to_json() == {}
+
+
+def test_only_the_last_values_out_of_the_table_stay_live_and_a_released_one_presses_the_same():
+    lib = _lib(200, seed=53)
+    pages = SearchPages(keep_live=2)
+    e0 = pages.first(lib, 0.5, **SETTINGS)
+    pages.put(3, e0.with_marks([e0.page[0]], []))
+    history = [pages.get(3)]
+    for press in range(4):  # each press replaces bar 3's value, as the Search command does
+        pages.put(3, pages.press(pages.get(3).with_marks([pages.get(3).page[1]], []), lib))
+        history.append(pages.get(3))
+    assert pages.get(3).is_live  # the bar's current value
+    assert [e.is_live for e in history[-3:-1]] == [True, True]  # the last keep_live set aside
+    assert not history[0].is_live and not e0.is_live  # older ones: their JSON only
+    # an undo puts a released value back: it continues exactly as it did live
+    old = history[1]
+    assert not old.is_live
+    expected = _cold(old.with_marks([old.page[2]], []), lib).search(good=[old.page[2]])
+    pages.put(3, old)
+    again = pages.press(old.with_marks([old.page[2]], []), lib)
+    assert again.page == expected
+    _assert_same_state(again.session(lib), _cold(again, lib))
+    old.session(lib)
+    assert old.is_live  # restored on use, then kept
+    # a value that is a bar's current one is never released, even when it leaves
+    # the last keep_live set aside
+    back = history[-1]  # set aside by the put above, still live
+    assert back.is_live
+    pages.put(3, back)
+    for _ in range(3):
+        pages.first(lib, 0.2, **SETTINGS)  # first pages are set aside too
+    assert pages.get(3) is back and back.is_live and not old.is_live  # old: set aside, then released

@@ -14,13 +14,19 @@ prepared press gives the same bits as a cold one). It serialises only when
 asked (``to_json``, for a project file) and restores lazily (``from_json``:
 the history is replayed the first time a bar's session is needed, once).
 
-Memory: each value keeps its session's running vectors, ~25 bytes a segment
-(250 kB a press at 10,000 segments), for as long as an undo can reach it.
+Memory: a live session holds its running vectors, ~25 bytes a segment (2.5 MB
+at 100,000 segments). The bars' current values stay live; of the values
+:class:`SearchPages` made or replaced (first pages, the values an undo can put
+back) only the last ``keep_live`` do, the older ones are released to their
+JSON state (:meth:`BarSearch.release`) and restored by a replay if an undo or
+a press needs them again: a first page's in well under a millisecond, a
+search's in a pass over the library per press.
 """
 from __future__ import annotations
 
 import copy
 import threading
+from collections import deque
 from typing import Iterable, Optional
 
 from engine.search.prepared import PreparedColumns
@@ -113,6 +119,20 @@ class BarSearch:
                 s = self._session = SearchSession.from_json(self._state, library, columns=columns)
             return s
 
+    @property
+    def is_live(self) -> bool:
+        """Whether the session is in memory (else it is restored when needed)."""
+        return self._session is not None
+
+    def release(self) -> None:
+        """Drop the live session, keeping its JSON state: the value is unchanged,
+        its session is restored (a replay) when next needed."""
+        with self._lock:
+            if self._session is not None:
+                if self._state is None:
+                    self._state = self._session.to_json()
+                self._session = None
+
     # ------------------------------------------------------------------ JSON
     def to_json(self) -> dict:
         """``{"session": SearchSession JSON, "page", "marks", "bad"}``, the project
@@ -135,11 +155,15 @@ class SearchPages:
 
     ``first()``, ``press()`` and ``prepare()`` only read their arguments and the
     shared slot, so they may run on worker threads; ``get``/``put``/``replace``
-    are for the owner's thread."""
+    are for the owner's thread. ``keep_live``: how many values out of the
+    table (first pages, values replaced) keep their sessions live."""
 
-    def __init__(self):
+    def __init__(self, keep_live: int = 16):
         self._bars: dict[int, BarSearch] = {}
         self.columns = PreparedColumns()
+        self.keep_live = int(keep_live)
+        self._out: deque = deque()  # values made or replaced, oldest first: released beyond keep_live
+        self._out_lock = threading.Lock()  # first() runs on workers
 
     # ------------------------------------------------------------------ the bars
     def get(self, bar: int) -> Optional[BarSearch]:
@@ -147,10 +171,23 @@ class SearchPages:
 
     def put(self, bar: int, entry: Optional[BarSearch]) -> None:
         """Set a bar's search (None: the bar has none, it shows a first page)."""
-        if entry is None:
-            self._bars.pop(int(bar), None)
-        else:
+        old = self._bars.pop(int(bar), None)
+        if entry is not None:
             self._bars[int(bar)] = entry
+        if old is not None and old is not entry:
+            self._set_aside(old)
+
+    def _set_aside(self, entry: BarSearch) -> None:
+        """``entry`` left the table or was made outside it: keep its session live
+        while it is among the last ``keep_live`` such values, then release it
+        (unless it is a bar's current value again by then)."""
+        with self._out_lock:
+            self._out.append(entry)
+            old = [self._out.popleft() for _ in range(max(0, len(self._out) - self.keep_live))]
+        current = {id(e) for e in tuple(self._bars.values())}  # one C call: safe against the owner's put
+        for e in old:
+            if id(e) not in current:
+                e.release()
 
     def all(self) -> dict[int, BarSearch]:
         """Every bar's search (a new dict; the values are immutable)."""
@@ -166,7 +203,9 @@ class SearchPages:
         """A new search's first page, unmarked."""
         s = SearchSession(library, bar_intensity_norm, rho=rho, page_size=page_size, measure=measure, focus=focus,
                           columns=self.columns)
-        return BarSearch(s, s.first_page())
+        entry = BarSearch(s, s.first_page())
+        self._set_aside(entry)
+        return entry
 
     def press(self, entry: BarSearch, library, *, more_like: Optional[int] = None) -> BarSearch:
         """One Search press on ``entry`` (left as it is): its page's Good and Not
