@@ -956,7 +956,9 @@ def test_prepared_columns_never_serve_another_page_or_library():
     b = SearchSession.from_json(before, lib, columns=slot)
     assert a.prepare_search() and b.prepare_search()
     assert slot.holding == 300 * 6 * 4
-    _assert_same_state(press(after), cold["after"])
+    a_next = a.copy()  # live, as the editor presses (a replay of ``after`` folds b's page on its way)
+    a_next.search(good=[a_next.page[3]])
+    _assert_same_state(a_next, cold["after"])
     assert slot.holding == 300 * 6 * 4  # still b's
     _assert_same_state(press(before), cold["before"])
     assert slot.holding == 0
