@@ -46,7 +46,8 @@ def doc(qapp, home):  # noqa: F811
     d.jobs.cancel_all()
     d.wait_idle(60)
     d.close()
-    assert set(QApplication.allWidgets()) == widgets  # the controller made no widget
+    # the controller made no widget (earlier tests' widgets may be deleted meanwhile: only new ones count)
+    assert set(QApplication.allWidgets()) - widgets == set()
 
 
 def test_the_controller_opens_edits_and_undoes_without_a_window(doc, tmp_path):

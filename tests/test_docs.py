@@ -19,11 +19,9 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = sorted(ROOT.glob("README*.md")) + sorted((ROOT / "docs").rglob("*.md"))
 DECISIONS = ROOT / "docs" / "decisions"
 
-# Modules the docs describe ahead of their code: other branches of issue 22 add them. Whoever merges
-# one removes its entry here (test_pending_names_are_still_missing says when).
-PENDING = {
-    "engine/search/pages.py",
-}
+# Modules the docs describe ahead of their code, while the branch that adds them is being merged;
+# empty on main. Whoever merges one removes its entry (test_pending_names_are_still_missing says when).
+PENDING: set[str] = set()
 
 _TOP = r"(?:engine|app|tests|bench|packaging|docs|tools)"
 _PATH = re.compile(r"(?<![\w/.~$-])" + _TOP + r"/[\w/.-]*")

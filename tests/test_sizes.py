@@ -12,9 +12,6 @@ PRODUCT = ("engine", "app")
 MAX_FILE_LINES = 800
 MAX_FUNCTION_LINES = 120
 
-# Being split in issue 22 (the SearchPages change): remove when merged.
-BEING_SPLIT = {"engine/search/session.py"}
-
 
 def _sources():
     for top in PRODUCT:
@@ -32,20 +29,14 @@ def _long_functions(source: str):
 
 def test_no_product_file_is_over_800_lines():
     over = [f"{rel}: {n} lines" for rel, src in _sources()
-            if rel not in BEING_SPLIT and (n := len(src.splitlines())) > MAX_FILE_LINES]
+            if (n := len(src.splitlines())) > MAX_FILE_LINES]
     assert not over, f"files over {MAX_FILE_LINES} lines (split them by concept):\n" + "\n".join(over)
 
 
 def test_no_product_function_is_over_120_lines():
-    over = [f"{rel}:{line} {name}: {n} lines" for rel, src in _sources() if rel not in BEING_SPLIT
+    over = [f"{rel}:{line} {name}: {n} lines" for rel, src in _sources()
             for line, name, n in _long_functions(src)]
     assert not over, f"functions over {MAX_FUNCTION_LINES} lines (give their steps names):\n" + "\n".join(over)
-
-
-def test_the_allowlist_names_only_files_that_exist():
-    # A stale entry would hide nothing today but could hide a new file of the same name later.
-    missing = sorted(rel for rel in BEING_SPLIT if not (ROOT / rel).exists())
-    assert not missing, missing
 
 
 def test_the_measures_count_what_they_say():
