@@ -281,16 +281,16 @@ def test_an_import_longer_than_a_second_shows_its_progress(qtbot, demo, monkeypa
     progress bar shows while it runs, with what it is doing, and hides after."""
     import time
 
-    from engine.library import store
+    from engine.library import importing
     from test_app_support import demo_paths
 
-    read = store.load_take_with_info
+    read = importing.load_take_with_info
 
     def slow_read(path, *a, **k):
         time.sleep(SLOW_READ_S)
         return read(path, *a, **k)
 
-    monkeypatch.setattr(store, "load_take_with_info", slow_read)
+    monkeypatch.setattr(importing, "load_take_with_info", slow_read)
     files = sorted(demo_paths().moves_dir.glob("*.bvh"))[:4]
     assert len(files) == 4
     seen = []
