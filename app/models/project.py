@@ -35,7 +35,8 @@ from engine import project as project_file
 from engine.music.beat_grid import grid_key
 from engine.hashing import array_digest
 from engine.search.pages import BarSearch
-from engine.search.session import DEFAULT_FOCUS
+from engine.dance.compose import DEFAULT_FPS, DEFAULT_MUSIC_WEIGHT
+from engine.search.session import DEFAULT_FOCUS, DEFAULT_RHO
 from engine.search.similarity import DEFAULT_MEASURE
 
 from .previews import Previews
@@ -44,7 +45,8 @@ from .search import PAGE_SIZE, BarSearches
 # "similarity" and "focus": what new searches use (engine.search.similarity.MEASURES,
 # engine.search.session.FOCUSES); a bar's session keeps those it was started with.
 # The views read their defaults here too (Settings, the candidate panel's Focus).
-DEFAULT_SETTINGS = {"rho": 0.5, "music_weight": 1.0, "fps": 30, "similarity": DEFAULT_MEASURE, "focus": DEFAULT_FOCUS}
+DEFAULT_SETTINGS = {"rho": DEFAULT_RHO, "music_weight": DEFAULT_MUSIC_WEIGHT, "fps": DEFAULT_FPS,
+                    "similarity": DEFAULT_MEASURE, "focus": DEFAULT_FOCUS}
 
 
 @dataclass(frozen=True)

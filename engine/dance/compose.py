@@ -38,6 +38,7 @@ from engine.motion.skeleton import Motion, mirror
 # λ = 2 correlates better (0.88) but lost the beat margin on two songs. λ = 0
 # is the paper exactly.
 DEFAULT_MUSIC_WEIGHT = 1.0
+DEFAULT_FPS = 30  # a dance's frames per second unless asked otherwise (the editor's and generate's default)
 # Libraries up to this many segments get the exact dense programme (N×N joins);
 # above it the successor table (measured loss below).
 EXACT_LIMIT = 400
@@ -718,7 +719,7 @@ def assemble(pieces: list[Motion], bar_beats, duration: float, fps: float, *, na
     return Motion(skeleton=skel, root_pos=root, local_rot=rot, fps=fps), starts
 
 
-def generate(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, fps=30,
+def generate(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, fps=DEFAULT_FPS,
              seed=0, progress=None, k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT) -> Dance:
     """Fill every bar not in ``locked`` (bar → segment id) and render the dance at ``fps`` (30 or 60)."""
     p = plan(library, song, locked, music_weight=music_weight, seed=seed, k=k, dp_k=dp_k, exact_limit=exact_limit,

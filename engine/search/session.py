@@ -134,6 +134,7 @@ FOCUSES = {
     "instant": Focus("instant", beta=40.0, music_with_marks=0.0),
 }
 DEFAULT_FOCUS = "quick"
+DEFAULT_RHO = 0.5  # eq. 1's weight of the music against the marks, the paper's
 
 
 def focus_named(name) -> Focus:
@@ -177,7 +178,7 @@ class SearchSession:
     first), ``reasons`` (why each id of ``page`` is there, see :meth:`reason`).
     """
 
-    def __init__(self, library, bar_intensity_norm: float, *, rho: float = 0.5, page_size: int = 6, exclude=(),
+    def __init__(self, library, bar_intensity_norm: float, *, rho: float = DEFAULT_RHO, page_size: int = 6, exclude=(),
                  measure: str = DEFAULT_MEASURE, focus: str = DEFAULT_FOCUS, columns: PreparedColumns | None = None):
         bar = float(bar_intensity_norm)
         if not math.isfinite(bar):
