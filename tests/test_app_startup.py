@@ -45,11 +45,12 @@ def test_smoke_test_fails_on_an_exception(home, tmp_path):
     hook = tmp_path / "hook"
     hook.mkdir()
     (hook / "sitecustomize.py").write_text(
-        "import app.models.project as p\n"
+        "import app.models.search as s\n"
+        "assert callable(s.BarSearches.search_job)  # what Search calls: a rename must fail here, not pass\n"
         "def broken(self, bar, more_like=None):\n"
         "    def job(progress=None):\n        raise RuntimeError('search exploded')\n"
         "    return None, job\n"
-        "p.ProjectModel.search_job = broken\n")
+        "s.BarSearches.search_job = broken\n")
     env = _env(home, PYTHONPATH=f"{hook}{os.pathsep}{REPO}")
     r = subprocess.run([sys.executable, "-m", "app.main", "--smoke-test"], cwd=str(REPO), env=env,
                        capture_output=True, text=True, timeout=600)
