@@ -24,6 +24,9 @@ def _why(err: OSError) -> str:
 def replacing(path, *, suffix: str = ".tmp", mode: int = 0o644):
     """Yield a temporary path beside ``path``; when the block ends it replaces ``path`` atomically.
 
+    A file that is replaced keeps its permissions (a project the user made private stays
+    private); a new one gets ``mode``.
+
     If the block raises, the temporary file is removed and ``path`` is untouched,
     so a reader never sees a half-written file. ``suffix`` matters to writers that
     pick a format from the name (matplotlib, ``np.savez``). A failed write (no
@@ -38,6 +41,10 @@ def replacing(path, *, suffix: str = ".tmp", mode: int = 0o644):
     except OSError as err:
         raise CannotWrite(path, _why(err)) from None
     os.close(fd)
+    try:
+        mode = path.stat().st_mode & 0o7777  # what the file being replaced has
+    except OSError:
+        pass  # a new file
     try:
         try:
             os.chmod(tmp, mode)  # mkstemp makes it private; these are the user's ordinary files

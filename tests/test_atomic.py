@@ -62,3 +62,19 @@ def test_disk_full_keeps_the_old_file_and_names_it(tmp_path):
             raise OSError(errno.ENOSPC, "No space left on device")
     assert target.read_text() == "saved before"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dance.bvh"]
+
+
+def test_a_replaced_file_keeps_its_permissions_and_a_new_one_is_ordinary(tmp_path):
+    import os
+    import stat
+
+    private = tmp_path / "mine.furitsuke"
+    private.write_text("old")
+    os.chmod(private, 0o600)
+    with replacing(private) as tmp:
+        tmp.write_text("new")
+    assert private.read_text() == "new" and stat.S_IMODE(private.stat().st_mode) == 0o600
+    fresh = tmp_path / "new.furitsuke"
+    with replacing(fresh) as tmp:
+        tmp.write_text("x")
+    assert stat.S_IMODE(fresh.stat().st_mode) == 0o644
