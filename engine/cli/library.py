@@ -2,7 +2,7 @@
 
 - ``library import PATH... --db LIB.sqlite [--bpm N] [--first-beat SECONDS] [--no-mirror] [--routine|--separate]``
   exit 0 when every file given was imported or already present, 1 when any was refused.
-- ``library info --db LIB.sqlite [--json]``
+- ``library info --db LIB.sqlite [--json]``: each take with its id (what ``export --take`` takes)
 - ``library segments --db LIB.sqlite [--json]``
 - ``library rebuild LIB.sqlite [--from PATH ...]``: make a damaged library again
   from its source BVH files (or the files and folders given); the old file is
@@ -185,7 +185,7 @@ def _info(args) -> int:
         print(f"{info['path']}: {info['takes']} takes, {info['segments']} segments, {info['seconds']:.1f} s of motion")
         for f in info["files"]:
             flag = " (uncertain)" if f["tempo_uncertain"] else ""
-            print(f"  {f['path']}: {f['bpm']:.1f} BPM{flag}, confidence {f['tempo_confidence']:.2f}, {f['segments']} segments")
+            print(f"  take {f['id']}: {f['path']}: {f['bpm']:.1f} BPM{flag}, confidence {f['tempo_confidence']:.2f}, {f['segments']} segments")
     return 0
 
 

@@ -735,6 +735,7 @@ class Library(LibraryImport, TakeRecut):
             "seconds": float(sum(t.duration for t in takes)),
             "files": [
                 {
+                    "id": t.id,  # what ``furitsuke export --db LIB --take ID`` takes
                     "path": t.path,
                     "bpm": round(t.bpm, 2),
                     "tempo_confidence": round(t.tempo_confidence, 3),
