@@ -28,7 +28,7 @@ def demo(tmp_path_factory):
 @pytest.fixture
 def bad(tmp_path):
     """Garbage under every extension a command might be given."""
-    for name in ("g.bvh", "g.wav", "g.sqlite", "g.flac"):
+    for name in ("g.bvh", "g.vmd", "g.wav", "g.sqlite", "g.flac"):
         (tmp_path / name).write_bytes(GARBAGE)
     return tmp_path
 
@@ -63,6 +63,12 @@ CASES = [
     ("generate-out-missing-folder", ["generate", "--db", "{demo_lib}", "--song", "{demo_song}", "--out", "{bad}/no/such/o.bvh"], "o.bvh"),
     ("generate-out-is-folder", ["generate", "--db", "{demo_lib}", "--song", "{demo_song}", "--out", "{bad}"], "{bad}"),
     ("evaluate-garbage-dance", ["evaluate", "{bad}/g.bvh", "--song", "{demo_song}"], "g.bvh"),
+    ("export-garbage-vmd", ["export", "{bad}/g.vmd", "-o", "{bad}/o.vrma"], "g.vmd"),
+    ("export-garbage-bvh", ["export", "{bad}/g.bvh", "-o", "{bad}/o.vmd"], "g.bvh"),
+    ("export-missing-input", ["export", "{bad}/missing.vmd", "-o", "{bad}/o.bvh"], "missing.vmd"),
+    ("export-unknown-take", ["export", "--db", "{demo_lib}", "--take", "nope.bvh", "-o", "{bad}/o.bvh"], "demo.sqlite"),
+    ("export-garbage-library", ["export", "--db", "{bad}/g.sqlite", "--take", "1", "-o", "{bad}/o.bvh"], "g.sqlite"),
+    ("export-missing-library", ["export", "--db", "{bad}/nope.sqlite", "--take", "1", "-o", "{bad}/o.bvh"], "nope.sqlite"),
     ("figure4-garbage-library", ["experiment", "figure4", "--db", "{bad}/g.sqlite", "--song", "{demo_song}"], "g.sqlite"),
     ("connectivity-garbage-song", ["experiment", "connectivity", "--db", "{demo_lib}", "--song", "{bad}/g.wav"], "g.wav"),
 ]

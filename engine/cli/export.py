@@ -190,7 +190,8 @@ def library_take(db, take):
         raise InputError(db, "no such library file" if not Path(db).exists() else "is not a library file")
     with Library.open(db) as lib:
         takes = lib.takes
-        found = [t for t in takes if str(t.id) == str(take).strip()]
+        given = str(take).strip()
+        found = [t for t in takes if given.isdigit() and t.id == int(given)]
         found = found or [t for t in takes if t.path == str(take)]
         found = found or [t for t in takes if Path(t.path).name == Path(str(take)).name]
         see = f"see them with `furitsuke library info --db {shlex.quote(str(db))}`"
