@@ -251,6 +251,26 @@ def test_an_unknown_take_says_which_takes_there_are(demo_library, tmp_path, caps
     assert not (tmp_path / "t.bvh").exists()
 
 
+def test_a_file_name_two_takes_share_asks_for_the_id(tmp_path, capsys):
+    from engine.library.store import Library
+    from test_compose import dance_take
+
+    db = tmp_path / "twins.sqlite"
+    with Library.open(db) as lib:
+        for folder, seed in (("monday", 1), ("tuesday", 2)):
+            lib.add_take(dance_take(seed, seconds=4.0), f"/{folder}/take.bvh", bpm=120.0, first_beat=0.0)
+        ids = sorted(t.id for t in lib.takes)
+    code, _, err = _run(["export", "--db", str(db), "--take", "take.bvh", "-o", str(tmp_path / "t.bvh")], capsys)
+    assert code == 1 and "2 takes come from a file named 'take.bvh'" in err and f"ids {ids[0]}, {ids[1]}" in err, err
+    code, _, err = _run(["export", "--db", str(db), "--take", "/tuesday/take.bvh", "-o", str(tmp_path / "t.bvh")],
+                        capsys)
+    assert code == 0, err
+    with Library.open(db) as lib:
+        tuesday = next(t for t in lib.takes if t.path.startswith("/tuesday")).id
+        np.testing.assert_allclose(load_canonical(tmp_path / "t.bvh").world_positions(),
+                                   lib.take_motion(tuesday).world_positions(), atol=1e-5)
+
+
 def test_a_file_export_cannot_read_is_named_with_the_suffixes_it_reads(demo_library, tmp_path, capsys):
     (tmp_path / "notes.xyz").write_text("a shopping list\n", encoding="utf-8")
     code, _, err = _run(["export", str(tmp_path / "notes.xyz"), "-o", str(tmp_path / "o.vrma")], capsys)

@@ -22,6 +22,7 @@ dance is refused.
 """
 from __future__ import annotations
 
+import shlex
 import sys
 from pathlib import Path
 
@@ -158,8 +159,9 @@ def load_dance(path):
         raise InputError(path, "is a folder, not a motion file")
     if table.for_path(p, table.readable()) is None and not _starts_as_bvh(p):
         if p.suffix.lower() in (".sqlite", ".db"):
-            raise InputError(path, f"is a library, not a motion file: give --db {path} --take TAKE "
-                                   f"(see the takes with `furitsuke library info --db {path}`)")
+            quoted = shlex.quote(str(path))
+            raise InputError(path, f"is a library, not a motion file: give --db {quoted} --take TAKE "
+                                   f"(see the takes with `furitsuke library info --db {quoted}`)")
         said = f"its suffix {p.suffix!r}" if p.suffix else "it has no suffix and"
         raise InputError(path, f"cannot tell its format: {said} is none that export reads "
                                f"({', '.join(table.motion_suffixes() + (SUFFIX,))}), and it is not a BVH file")
@@ -181,8 +183,6 @@ def library_take(db, take):
     """``(Motion, description)`` of one take of the library ``db``, named by its id or its source file
     (the full path ``library info`` prints, or just the file's name when only one take has it).
     Raises ``InputError`` naming the library, with the takes it has, for a take it does not have."""
-    import shlex
-
     from engine.errors import InputError
     from engine.library.store import Library
 
