@@ -93,6 +93,90 @@ def test_glb_has_a_skin_over_all_joints_and_optionally_a_mesh(exported):
     assert "meshes" not in doc and doc["skins"][0]["joints"] == list(range(CANONICAL.n_joints))
 
 
+def _skinned(doc, binary, prim, pose=None) -> np.ndarray:
+    """The figure's vertices as a viewer skins them, read from the file alone: every joint's world
+    matrix from the nodes' rest TRS (``pose``: ``{node: (path, value)}`` overrides, e.g. an
+    animation frame) times its inverse bind matrix, blended by JOINTS_0/WEIGHTS_0."""
+    from engine.motion import quat
+
+    parent = {c: i for i, n in enumerate(doc["nodes"]) for c in n.get("children", [])}
+    pose = pose or {}
+
+    def local(i):
+        n = doc["nodes"][i]
+        t = np.asarray(pose.get((i, "translation"), n.get("translation", [0.0, 0.0, 0.0])), float)
+        r = np.asarray(pose.get((i, "rotation"), n.get("rotation", [0.0, 0.0, 0.0, 1.0])), float)
+        m = np.eye(4)
+        m[:3, :3] = quat.to_matrix(r) * np.asarray(n.get("scale", [1.0, 1.0, 1.0]))
+        m[:3, 3] = t
+        return m
+
+    def world(i):
+        return (world(parent[i]) if i in parent else np.eye(4)) @ local(i)
+
+    skin = doc["skins"][0]
+    ibm = accessor(doc, binary, skin["inverseBindMatrices"]).reshape(-1, 4, 4).transpose(0, 2, 1)
+    joint_m = np.stack([world(n) @ ibm[k] for k, n in enumerate(skin["joints"])])
+    P = accessor(doc, binary, prim["attributes"]["POSITION"]).astype(float)
+    J = accessor(doc, binary, prim["attributes"]["JOINTS_0"]).astype(int)
+    W = accessor(doc, binary, prim["attributes"]["WEIGHTS_0"]).astype(float)
+    M = np.einsum("vk,vkij->vij", W, joint_m[J])
+    return np.einsum("vij,vj->vi", M, np.c_[P, np.ones(len(P))])[:, :3], M
+
+
+def _winding(P, N, tris):
+    """Per triangle: its doubled area, and its (unit) face normal's agreement with the stored
+    vertex normals (cosine), the face normal taken counter-clockwise as glTF's front face is."""
+    a, b, c = P[tris[:, 0]], P[tris[:, 1]], P[tris[:, 2]]
+    face = np.cross(b - a, c - a)
+    area2 = np.linalg.norm(face, axis=1)
+    mean_n = N[tris].mean(axis=1)
+    cos = np.einsum("ij,ij->i", face, mean_n) / np.maximum(area2 * np.linalg.norm(mean_n, axis=1), 1e-30)
+    return area2, cos
+
+
+@pytest.mark.parametrize("name", ["wild.glb", "move.glb"])
+def test_every_figure_triangle_winds_counter_clockwise_about_its_outward_normals(exported, name):
+    """glTF's front faces wind counter-clockwise; viewers culling back faces (three.js, Unity,
+    Godot) hide the rest, and Blender shades them black. Read from the written file: for every
+    triangle, cross(b - a, c - a) points the way its vertices' stored normals do, in the bind
+    pose and in a frame of the dance; and the stored normals point out of the figure's bones."""
+    doc, binary = read_glb(exported[name])
+    (prim,) = doc["meshes"][0]["primitives"]
+    assert prim.get("mode", 4) == 4  # TRIANGLES
+    P = accessor(doc, binary, prim["attributes"]["POSITION"]).astype(float)
+    N = accessor(doc, binary, prim["attributes"]["NORMAL"]).astype(float)
+    tris = accessor(doc, binary, prim["indices"])[:, 0].reshape(-1, 3)
+    area2, cos = _winding(P, N, tris)
+    real = area2 > 1e-12
+    assert real.sum() > 1000
+    against = int(np.sum(cos[real] <= 0.5))  # more than 60 degrees off, or clockwise
+    assert against == 0, f"{against} of {real.sum()} triangles wind against their normals"
+
+    # Outward: each capsule (a connected piece) encloses a positive volume with its triangles
+    # wound as they are, so normals that agree with that winding point out of it.
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    edges = np.r_[tris[:, [0, 1]], tris[:, [1, 2]]]
+    n_parts, part = connected_components(coo_matrix((np.ones(len(edges)), edges.T), shape=(len(P),) * 2))
+    volume = np.einsum("ij,ij->i", P[tris[:, 0]], np.cross(P[tris[:, 1]], P[tris[:, 2]])) / 6
+    by_part = np.bincount(part[tris[:, 0]], volume, minlength=n_parts)
+    assert n_parts > 10 and np.all(by_part > 1e-6), by_part
+
+    skinned, _ = _skinned(doc, binary, prim)
+    np.testing.assert_allclose(skinned, P, atol=1e-5)  # the bind pose is the mesh as stored
+    anim = doc["animations"][0]
+    k = doc["accessors"][anim["samplers"][0]["input"]]["count"] // 2
+    pose = {(c["target"]["node"], c["target"]["path"]):
+            accessor(doc, binary, anim["samplers"][c["sampler"]]["output"])[k] for c in anim["channels"]}
+    posed, M = _skinned(doc, binary, prim, pose)
+    posed_n = np.einsum("vij,vj->vi", M[:, :3, :3], N)
+    assert not np.allclose(posed, P, atol=1e-3)  # the frame is a pose, not the rest
+    area2, cos = _winding(posed, posed_n, tris)
+    assert np.all(cos[area2 > 1e-12] > 0.5)
+
+
 def _vrma_validator():
     jsonschema = pytest.importorskip("jsonschema", reason="pip install jsonschema (in the test extras)")
     from referencing import Registry, Resource

@@ -160,7 +160,9 @@ def _capsules(rest_world: np.ndarray, parents, radius=0.035, sides=8, rings=3):
                 a0 = start + ring * sides + s
                 a1 = start + ring * sides + (s + 1) % sides
                 b0, b1 = a0 + sides, a1 + sides
-                I += [a0, b0, a1, a1, b0, b1]
+                # Counter-clockwise seen from outside (glTF's front face): around the ring
+                # (e2 -> e3) first, then along the bone (e1), as the outward normal has it.
+                I += [a0, a1, b0, a1, b1, b0]
     return (np.array(P), np.array(N), np.array(Jn), np.array(I))
 
 
