@@ -148,10 +148,11 @@ def test_every_figure_triangle_winds_counter_clockwise_about_its_outward_normals
     N = accessor(doc, binary, prim["attributes"]["NORMAL"]).astype(float)
     tris = accessor(doc, binary, prim["indices"])[:, 0].reshape(-1, 3)
     area2, cos = _winding(P, N, tris)
-    real = area2 > 1e-12
-    assert real.sum() > 1000
-    against = int(np.sum(cos[real] <= 0.5))  # more than 60 degrees off, or clockwise
-    assert against == 0, f"{against} of {real.sum()} triangles wind against their normals"
+    assert len(tris) > 1000
+    flat = int(np.sum(area2 <= 1e-12))
+    assert flat == 0, f"{flat} of {len(tris)} triangles have no area, so no facing"
+    against = int(np.sum(cos <= 0.5))  # more than 60 degrees off, or clockwise
+    assert against == 0, f"{against} of {len(tris)} triangles wind against their normals"
 
     # Outward: each capsule (a connected piece) encloses a positive volume with its triangles
     # wound as they are, so normals that agree with that winding point out of it.
@@ -174,7 +175,7 @@ def test_every_figure_triangle_winds_counter_clockwise_about_its_outward_normals
     posed_n = np.einsum("vij,vj->vi", M[:, :3, :3], N)
     assert not np.allclose(posed, P, atol=1e-3)  # the frame is a pose, not the rest
     area2, cos = _winding(posed, posed_n, tris)
-    assert np.all(cos[area2 > 1e-12] > 0.5)
+    assert np.all(area2 > 1e-12) and np.all(cos > 0.5)
 
 
 def _vrma_validator():

@@ -162,7 +162,12 @@ def _capsules(rest_world: np.ndarray, parents, radius=0.035, sides=8, rings=3):
                 b0, b1 = a0 + sides, a1 + sides
                 # Counter-clockwise seen from outside (glTF's front face): around the ring
                 # (e2 -> e3) first, then along the bone (e1), as the outward normal has it.
-                I += [a0, a1, b0, a1, b1, b0]
+                # The first and last rings are the caps' poles, a point: skip the triangle
+                # with two corners there, which has no area (and so no facing).
+                if ring > 0:
+                    I += [a0, a1, b0]
+                if ring < n_rings - 2:
+                    I += [a1, b1, b0]
     return (np.array(P), np.array(N), np.array(Jn), np.array(I))
 
 
