@@ -149,10 +149,10 @@ def test_every_figure_triangle_winds_counter_clockwise_about_its_outward_normals
     tris = accessor(doc, binary, prim["indices"])[:, 0].reshape(-1, 3)
     area2, cos = _winding(P, N, tris)
     assert len(tris) > 1000
+    against = int(np.sum((cos <= 0.5) & (area2 > 1e-12)))  # more than 60 degrees off, or clockwise
+    assert against == 0, f"{against} of {len(tris)} triangles wind against their normals"
     flat = int(np.sum(area2 <= 1e-12))
     assert flat == 0, f"{flat} of {len(tris)} triangles have no area, so no facing"
-    against = int(np.sum(cos <= 0.5))  # more than 60 degrees off, or clockwise
-    assert against == 0, f"{against} of {len(tris)} triangles wind against their normals"
 
     # Outward: each capsule (a connected piece) encloses a positive volume with its triangles
     # wound as they are, so normals that agree with that winding point out of it.
@@ -322,3 +322,37 @@ def test_blender_imports_the_glb_as_an_armature_with_our_joint_positions(exporte
             bx, by, bz = heads[name]
             gl = np.array([bx, bz, -by])  # Blender's Z-up back to glTF's Y-up
             assert np.linalg.norm(gl - ours[f, j]) < 1e-3, (f, name, gl, ours[f, j])
+
+
+def _blender_faces(glb, out, shading, *, venv_numpy: bool) -> dict:
+    """tests/readers/blender_faces.py's JSON. ``venv_numpy``: put this venv's Python first on PATH,
+    so Blender runs with its numpy 2 (Debian's Blender 3.4 runs the python3.11 first on PATH);
+    otherwise take this venv off PATH, so Blender runs as a user's does (Debian: numpy 1.24)."""
+    exe = blender()
+    here = os.path.dirname(sys.executable)
+    path = [d for d in os.environ.get("PATH", "").split(os.pathsep) if d and os.path.abspath(d) != here]
+    env = {**os.environ, "PATH": os.pathsep.join([here, *path] if venv_numpy else path)}
+    r = subprocess.run([exe, "-b", "--factory-startup", "--python", str(READERS / "blender_faces.py"), "--",
+                        str(glb), str(out), shading], capture_output=True, text=True, timeout=600, env=env)
+    assert r.returncode == 0 and Path(out).exists(), r.stdout[-2000:] + r.stderr[-2000:]
+    return json.loads(Path(out).read_text())
+
+
+def test_blender_shades_every_figure_face_from_outside(exported, tmp_path):
+    """Blender's polygon normals follow the winding; the file's normals become its custom split
+    normals. Every polygon agrees with them (none shaded black) and the figure's signed volume is
+    positive: Blender sees its faces from outside."""
+    r = _blender_faces(exported["wild.glb"], tmp_path / "faces.json", "NORMALS", venv_numpy=True)
+    assert r["import"] == ["FINISHED"] and "MESH" in r["types"] and r["custom_normals"], r
+    assert r["facing_away"] == 0 and r["volume"] > 0, r
+
+
+def test_the_readmes_blender_34_workaround_imports_the_figure(exported, tmp_path):
+    """Debian's Blender 3.4.1 glTF importer, with its default Shading "Use Normal Data", fails on any
+    mesh under numpy 1.24 (``np.bool`` in set_poly_smoothing); the README says to pick Shading
+    "Smooth Shading" instead. With Blender's own Python, that imports the armature and the figure,
+    facing outward (Blender then takes the normals from the winding alone)."""
+    r = _blender_faces(exported["wild.glb"], tmp_path / "smooth.json", "SMOOTH", venv_numpy=False)
+    assert r["import"] == ["FINISHED"], r.get("error", r)
+    assert sorted(r["types"]) == ["ARMATURE", "MESH"] and r["polygons"] > 1000, r
+    assert r["facing_away"] == 0 and r["volume"] > 0, r
