@@ -307,10 +307,13 @@ JA: dict[str, str] = {
     "format.vrma": "VRMA — VRM アバター（VRoid、three-vrm）",
     "format.vrma.hint": "VRM アバター向け: VRM アニメーションとして読み込みます（three-vrm、VRoid のアプリ）。",
     "format.glb": "GLB — Blender、Unity、Godot、three.js",
-    "format.glb.hint": "Blender では ファイル ▸ インポート ▸ glTF 2.0（シーンは 30 fps）: ダンス付きのアーマチュアになります。",
+    "format.glb.hint": ("Blender では ファイル ▸ インポート ▸ glTF 2.0（シーンは 30 fps）: ダンス付きのアーマチュアになります。"
+                        "Debian 12 の Blender 3.4 は人形のメッシュで失敗します（numpy has no attribute 'bool'）: "
+                        "その場合はインポート画面の「シェーディング」を「スムーズシェーディング」にしてください。"),
     "format.glb.mesh": "簡単な人形のメッシュを入れる",
     "format.bvh": "BVH — モーションキャプチャーのツール",
-    "format.bvh.hint": "センチメートル単位の BVH。モーションキャプチャーのツール向けです。",
+    "format.bvh.hint": ("センチメートル単位の BVH。モーションキャプチャーのツール向けです。"
+                        "Debian 12 の Blender 3.4 は BVH を読み込めません（invalid mode: 'rU'）: GLB で書き出してください。"),
     "format.csv": "CSV — 解析用の関節位置（pandas、R、表計算）",
     "format.csv.hint": "1 フレーム 1 行: 秒単位の時刻、続いて各関節の x, y, z（メートル、Y が上）。",
 }

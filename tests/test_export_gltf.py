@@ -21,7 +21,8 @@ from engine.motion.skeleton import CANONICAL
 from export_readers import READERS, blender, gltf_validator
 from test_export_vmd import wild_motion
 
-SCHEMAS = Path(__file__).resolve().parent / "data" / "vrma_schema"
+TESTS = Path(__file__).resolve().parent
+SCHEMAS = TESTS / "data" / "vrma_schema"
 
 
 def read_glb(path) -> tuple[dict, bytes]:
@@ -356,3 +357,40 @@ def test_the_readmes_blender_34_workaround_imports_the_figure(exported, tmp_path
     assert r["import"] == ["FINISHED"], r.get("error", r)
     assert sorted(r["types"]) == ["ARMATURE", "MESH"] and r["polygons"] > 1000, r
     assert r["facing_away"] == 0 and r["volume"] > 0, r
+    # The advice names the option and the choice as this Blender's import dialog shows them.
+    from engine.formats.table import by_name
+
+    option, choice = r["shading_option"]["name"], r["shading_option"]["choices"]["SMOOTH"]
+    assert f"set *{option}* to *{choice}*" in (TESTS.parent / "README.md").read_text(encoding="utf-8")
+    glb = by_name("glb")
+    assert f"set {option} to {choice}" in str(glb.hint)
+    assert f"{option}: {choice}" in glb.options[0].help
+
+
+def test_blender_34s_bvh_importer_failure_is_noted_beside_our_bvh_export(tmp_path):
+    """Debian's Blender 3.4 runs Python 3.11, where its BVH importer's ``open(path, 'rU')`` fails.
+    Where this Blender fails so on our BVH, the README and the BVH export's hint say so and point
+    to the GLB; where it reads the file, it makes an armature."""
+    from engine.formats.bvh import write_dance_bvh
+    from engine.formats.table import by_name
+
+    exe = blender()
+    write_dance_bvh(tmp_path / "dance.bvh", wild_motion())
+    script = ("import bpy, json, sys\n"
+              "try:\n    r = sorted(bpy.ops.import_anim.bvh(filepath=sys.argv[-2]))\n"
+              "except Exception as e:\n    r = [str(e)]\n"
+              "r += [o.type for o in bpy.context.scene.objects]\n"
+              "json.dump(r, open(sys.argv[-1], 'w'))\n")
+    r = subprocess.run([exe, "-b", "--factory-startup", "--python-expr", script, "--",
+                        str(tmp_path / "dance.bvh"), str(tmp_path / "bvh.json")],
+                       capture_output=True, text=True, timeout=600)
+    got = json.loads((tmp_path / "bvh.json").read_text())
+    if got[0] == "FINISHED":
+        assert "ARMATURE" in got, got
+        return
+    assert "invalid mode: 'rU'" in got[0], got
+    readme = (TESTS.parent / "README.md").read_text(encoding="utf-8")
+    row = next(line for line in readme.splitlines() if line.startswith("| **BVH**"))
+    assert "Blender 3.4" in row and "`invalid mode: 'rU'`" in row and "GLB" in row
+    hint = str(by_name("bvh").hint)
+    assert "Blender 3.4" in hint and "invalid mode: 'rU'" in hint and "GLB" in hint

@@ -146,12 +146,16 @@ FORMATS: tuple[Format, ...] = (
            write="engine.formats.vrma:write_vrma"),
     Format("glb", msg("format.glb", "GLB — Blender, Unity, Godot, three.js"), (".glb",),
            msg("format.glb.hint",
-               "In Blender: File ▸ Import ▸ glTF 2.0 (scene at 30 fps): an armature with the dance."),
+               "In Blender: File ▸ Import ▸ glTF 2.0 (scene at 30 fps): an armature with the dance. "
+               "Debian 12's Blender 3.4 fails on the figure (numpy has no attribute 'bool'): "
+               "there, set Shading to Smooth Shading in the import dialog."),
            write="engine.formats.gltf:write_glb",
            options=(Option("mesh", "switch", DEFAULT_MESH, msg("format.glb.mesh", "Include a simple figure mesh"),
-                           "GLB: a capsule per bone so that plain viewers show a figure"),)),
+                           "GLB: a capsule per bone so that plain viewers show a figure (Debian 12's Blender 3.4 "
+                           "imports it only with Shading: Smooth Shading)"),)),
     Format("bvh", msg("format.bvh", "BVH — motion capture tools"), (".bvh",),
-           msg("format.bvh.hint", "BVH in centimetres, for motion-capture tools."),
+           msg("format.bvh.hint", "BVH in centimetres, for motion-capture tools. Debian 12's Blender 3.4 "
+               "cannot import BVH (invalid mode: 'rU'): export GLB for it."),
            read="engine.formats.takes:load_canonical_with_info", write="engine.formats.bvh:write_dance_bvh"),
     Format("csv", msg("format.csv", "CSV — joint positions for analysis (pandas, R, spreadsheets)"), (".csv",),
            msg("format.csv.hint", "One row per frame: time in seconds, then every joint's x, y, z in metres (Y up)."),

@@ -3,10 +3,11 @@ which way Blender sees its faces.
 
 blender -b --factory-startup --python blender_faces.py -- IN.glb OUT.json SHADING
 SHADING is the importer's option: NORMALS (its default, the file's normals as custom split
-normals), SMOOTH or FLAT. Written: the importer's result or its error, the objects' types, and for
-the mesh its polygon count, its signed volume (positive when the faces wind counter-clockwise seen
-from outside; Blender's polygon normals follow the winding) and how many polygons face away from
-the custom normals the file brought (those Blender shades black).
+normals), SMOOTH or FLAT. Written: that option's name and choices as the import dialog shows
+them, the importer's result or its error, the objects' types, and for the mesh its polygon count,
+its signed volume (positive when the faces wind counter-clockwise seen from outside; Blender's
+polygon normals follow the winding) and how many polygons face away from the custom normals the
+file brought (those Blender shades black).
 """
 import json
 import sys
@@ -18,6 +19,9 @@ args = sys.argv[sys.argv.index("--") + 1:]
 src, out, shading = args[0], args[1], args[2]
 bpy.ops.wm.read_factory_settings(use_empty=True)
 result = {"shading": shading}
+# The importer's Shading option as its dialog names it, for the test to hold our advice against.
+prop = bpy.ops.import_scene.gltf.get_rna_type().properties["import_shading"]
+result["shading_option"] = {"name": prop.name, "choices": {e.identifier: e.name for e in prop.enum_items}}
 try:
     result["import"] = sorted(bpy.ops.import_scene.gltf(filepath=src, import_shading=shading))
 except Exception as e:  # the importer's own failure is what the test reports
