@@ -21,7 +21,8 @@ from engine.motion.skeleton import CANONICAL
 from export_readers import READERS, blender, gltf_validator
 from test_export_vmd import wild_motion
 
-SCHEMAS = Path(__file__).resolve().parent / "data" / "vrma_schema"
+TESTS = Path(__file__).resolve().parent
+SCHEMAS = TESTS / "data" / "vrma_schema"
 
 
 def read_glb(path) -> tuple[dict, bytes]:
@@ -91,6 +92,91 @@ def test_glb_has_a_skin_over_all_joints_and_optionally_a_mesh(exported):
     assert any("mesh" in n and n.get("skin") == 0 for n in doc["nodes"])
     doc, _ = read_glb(exported["wild-nomesh.glb"])
     assert "meshes" not in doc and doc["skins"][0]["joints"] == list(range(CANONICAL.n_joints))
+
+
+def _skinned(doc, binary, prim, pose=None) -> np.ndarray:
+    """The figure's vertices as a viewer skins them, read from the file alone: every joint's world
+    matrix from the nodes' rest TRS (``pose``: ``{node: (path, value)}`` overrides, e.g. an
+    animation frame) times its inverse bind matrix, blended by JOINTS_0/WEIGHTS_0."""
+    from engine.motion import quat
+
+    parent = {c: i for i, n in enumerate(doc["nodes"]) for c in n.get("children", [])}
+    pose = pose or {}
+
+    def local(i):
+        n = doc["nodes"][i]
+        t = np.asarray(pose.get((i, "translation"), n.get("translation", [0.0, 0.0, 0.0])), float)
+        r = np.asarray(pose.get((i, "rotation"), n.get("rotation", [0.0, 0.0, 0.0, 1.0])), float)
+        m = np.eye(4)
+        m[:3, :3] = quat.to_matrix(r) * np.asarray(n.get("scale", [1.0, 1.0, 1.0]))
+        m[:3, 3] = t
+        return m
+
+    def world(i):
+        return (world(parent[i]) if i in parent else np.eye(4)) @ local(i)
+
+    skin = doc["skins"][0]
+    ibm = accessor(doc, binary, skin["inverseBindMatrices"]).reshape(-1, 4, 4).transpose(0, 2, 1)
+    joint_m = np.stack([world(n) @ ibm[k] for k, n in enumerate(skin["joints"])])
+    P = accessor(doc, binary, prim["attributes"]["POSITION"]).astype(float)
+    J = accessor(doc, binary, prim["attributes"]["JOINTS_0"]).astype(int)
+    W = accessor(doc, binary, prim["attributes"]["WEIGHTS_0"]).astype(float)
+    M = np.einsum("vk,vkij->vij", W, joint_m[J])
+    return np.einsum("vij,vj->vi", M, np.c_[P, np.ones(len(P))])[:, :3], M
+
+
+def _winding(P, N, tris):
+    """Per triangle: its doubled area, and its (unit) face normal's agreement with the stored
+    vertex normals (cosine), the face normal taken counter-clockwise as glTF's front face is."""
+    a, b, c = P[tris[:, 0]], P[tris[:, 1]], P[tris[:, 2]]
+    face = np.cross(b - a, c - a)
+    area2 = np.linalg.norm(face, axis=1)
+    mean_n = N[tris].mean(axis=1)
+    cos = np.einsum("ij,ij->i", face, mean_n) / np.maximum(area2 * np.linalg.norm(mean_n, axis=1), 1e-30)
+    return area2, cos
+
+
+@pytest.mark.parametrize("name", ["wild.glb", "move.glb"])
+def test_every_figure_triangle_winds_counter_clockwise_about_its_outward_normals(exported, name):
+    """glTF's front faces wind counter-clockwise; viewers culling back faces (three.js, Unity,
+    Godot) hide the rest, and Blender shades them black. Read from the written file: for every
+    triangle, cross(b - a, c - a) points the way its vertices' stored normals do, in the bind
+    pose and in a frame of the dance; and the stored normals point out of the figure's bones."""
+    doc, binary = read_glb(exported[name])
+    (prim,) = doc["meshes"][0]["primitives"]
+    assert prim.get("mode", 4) == 4  # TRIANGLES
+    P = accessor(doc, binary, prim["attributes"]["POSITION"]).astype(float)
+    N = accessor(doc, binary, prim["attributes"]["NORMAL"]).astype(float)
+    tris = accessor(doc, binary, prim["indices"])[:, 0].reshape(-1, 3)
+    area2, cos = _winding(P, N, tris)
+    assert len(tris) > 1000
+    against = int(np.sum((cos <= 0.5) & (area2 > 1e-12)))  # more than 60 degrees off, or clockwise
+    assert against == 0, f"{against} of {len(tris)} triangles wind against their normals"
+    flat = int(np.sum(area2 <= 1e-12))
+    assert flat == 0, f"{flat} of {len(tris)} triangles have no area, so no facing"
+
+    # Outward: each capsule (a connected piece) encloses a positive volume with its triangles
+    # wound as they are, so normals that agree with that winding point out of it.
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    edges = np.r_[tris[:, [0, 1]], tris[:, [1, 2]]]
+    n_parts, part = connected_components(coo_matrix((np.ones(len(edges)), edges.T), shape=(len(P),) * 2))
+    volume = np.einsum("ij,ij->i", P[tris[:, 0]], np.cross(P[tris[:, 1]], P[tris[:, 2]])) / 6
+    by_part = np.bincount(part[tris[:, 0]], volume, minlength=n_parts)
+    assert n_parts > 10 and np.all(by_part > 1e-6), by_part
+
+    skinned, _ = _skinned(doc, binary, prim)
+    np.testing.assert_allclose(skinned, P, atol=1e-5)  # the bind pose is the mesh as stored
+    anim = doc["animations"][0]
+    k = doc["accessors"][anim["samplers"][0]["input"]]["count"] // 2
+    pose = {(c["target"]["node"], c["target"]["path"]):
+            accessor(doc, binary, anim["samplers"][c["sampler"]]["output"])[k] for c in anim["channels"]}
+    posed, M = _skinned(doc, binary, prim, pose)
+    posed_n = np.einsum("vij,vj->vi", M[:, :3, :3], N)
+    assert not np.allclose(posed, P, atol=1e-3)  # the frame is a pose, not the rest
+    area2, cos = _winding(posed, posed_n, tris)
+    assert np.all(area2 > 1e-12) and np.all(cos > 0.5)
 
 
 def _vrma_validator():
@@ -237,3 +323,74 @@ def test_blender_imports_the_glb_as_an_armature_with_our_joint_positions(exporte
             bx, by, bz = heads[name]
             gl = np.array([bx, bz, -by])  # Blender's Z-up back to glTF's Y-up
             assert np.linalg.norm(gl - ours[f, j]) < 1e-3, (f, name, gl, ours[f, j])
+
+
+def _blender_faces(glb, out, shading, *, venv_numpy: bool) -> dict:
+    """tests/readers/blender_faces.py's JSON. ``venv_numpy``: put this venv's Python first on PATH,
+    so Blender runs with its numpy 2 (Debian's Blender 3.4 runs the python3.11 first on PATH);
+    otherwise take this venv off PATH, so Blender runs as a user's does (Debian: numpy 1.24)."""
+    exe = blender()
+    here = os.path.dirname(sys.executable)
+    path = [d for d in os.environ.get("PATH", "").split(os.pathsep) if d and os.path.abspath(d) != here]
+    env = {**os.environ, "PATH": os.pathsep.join([here, *path] if venv_numpy else path)}
+    r = subprocess.run([exe, "-b", "--factory-startup", "--python", str(READERS / "blender_faces.py"), "--",
+                        str(glb), str(out), shading], capture_output=True, text=True, timeout=600, env=env)
+    assert r.returncode == 0 and Path(out).exists(), r.stdout[-2000:] + r.stderr[-2000:]
+    return json.loads(Path(out).read_text())
+
+
+def test_blender_shades_every_figure_face_from_outside(exported, tmp_path):
+    """Blender's polygon normals follow the winding; the file's normals become its custom split
+    normals. Every polygon agrees with them (none shaded black) and the figure's signed volume is
+    positive: Blender sees its faces from outside."""
+    r = _blender_faces(exported["wild.glb"], tmp_path / "faces.json", "NORMALS", venv_numpy=True)
+    assert r["import"] == ["FINISHED"] and "MESH" in r["types"] and r["custom_normals"], r
+    assert r["facing_away"] == 0 and r["volume"] > 0, r
+
+
+def test_the_readmes_blender_34_workaround_imports_the_figure(exported, tmp_path):
+    """Debian's Blender 3.4.1 glTF importer, with its default Shading "Use Normal Data", fails on any
+    mesh under numpy 1.24 (``np.bool`` in set_poly_smoothing); the README says to pick Shading
+    "Smooth Shading" instead. With Blender's own Python, that imports the armature and the figure,
+    facing outward (Blender then takes the normals from the winding alone)."""
+    r = _blender_faces(exported["wild.glb"], tmp_path / "smooth.json", "SMOOTH", venv_numpy=False)
+    assert r["import"] == ["FINISHED"], r.get("error", r)
+    assert sorted(r["types"]) == ["ARMATURE", "MESH"] and r["polygons"] > 1000, r
+    assert r["facing_away"] == 0 and r["volume"] > 0, r
+    # The advice names the option and the choice as this Blender's import dialog shows them.
+    from engine.formats.table import by_name
+
+    option, choice = r["shading_option"]["name"], r["shading_option"]["choices"]["SMOOTH"]
+    assert f"set *{option}* to *{choice}*" in (TESTS.parent / "README.md").read_text(encoding="utf-8")
+    glb = by_name("glb")
+    assert f"set {option} to {choice}" in str(glb.hint)
+    assert f"{option}: {choice}" in glb.options[0].help
+
+
+def test_blender_34s_bvh_importer_failure_is_noted_beside_our_bvh_export(tmp_path):
+    """Debian's Blender 3.4 runs Python 3.11, where its BVH importer's ``open(path, 'rU')`` fails.
+    Where this Blender fails so on our BVH, the README and the BVH export's hint say so and point
+    to the GLB; where it reads the file, it makes an armature."""
+    from engine.formats.bvh import write_dance_bvh
+    from engine.formats.table import by_name
+
+    exe = blender()
+    write_dance_bvh(tmp_path / "dance.bvh", wild_motion())
+    script = ("import bpy, json, sys\n"
+              "try:\n    r = sorted(bpy.ops.import_anim.bvh(filepath=sys.argv[-2]))\n"
+              "except Exception as e:\n    r = [str(e)]\n"
+              "r += [o.type for o in bpy.context.scene.objects]\n"
+              "json.dump(r, open(sys.argv[-1], 'w'))\n")
+    r = subprocess.run([exe, "-b", "--factory-startup", "--python-expr", script, "--",
+                        str(tmp_path / "dance.bvh"), str(tmp_path / "bvh.json")],
+                       capture_output=True, text=True, timeout=600)
+    got = json.loads((tmp_path / "bvh.json").read_text())
+    if got[0] == "FINISHED":
+        assert "ARMATURE" in got, got
+        return
+    assert "invalid mode: 'rU'" in got[0], got
+    readme = (TESTS.parent / "README.md").read_text(encoding="utf-8")
+    row = next(line for line in readme.splitlines() if line.startswith("| **BVH**"))
+    assert "Blender 3.4" in row and "`invalid mode: 'rU'`" in row and "GLB" in row
+    hint = str(by_name("bvh").hint)
+    assert "Blender 3.4" in hint and "invalid mode: 'rU'" in hint and "GLB" in hint
