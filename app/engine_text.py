@@ -242,6 +242,7 @@ JA: dict[str, str] = {
     "vmd.cannot_read": "読み込めません: {reason}",
     "vmd.empty": "空のファイルです",
     "vmd.signature": "VMD ファイルではありません（'Vocaloid Motion Data' で始まっていません）",
+    "vmd.version": "未知の VMD バージョン '{version}' です（読めるのは 0002 と、古い 'file' ヘッダーです）",
     "vmd.header_cut": "VMD が途中で切れています: ヘッダーの中で終わっていて、ボーンのキーがありません",
     "vmd.bones_cut": "VMD が途中で切れています: ヘッダーではボーンのキーが {count} 個ですが、ファイルには {room} 個分しかありません",
     "vmd.no_bones": "ボーンのキーがありません（表情・カメラ・照明のモーションで、ダンスではありません）",

@@ -50,6 +50,8 @@ def _set(rec, field, value, index=0):
 CASES = {
     "empty": (lambda g: b"", "the file is empty"),
     "not-vmd": (lambda g: b"PK\x03\x04" + bytes(200), "not a VMD file"),
+    "unknown-version": (lambda g: b"Vocaloid Motion Data 0003".ljust(30, b"\0") + g[30:],
+                        "unknown VMD version '0003' (this reader knows 0002"),
     "header-only": (lambda g: g[:40], "ends inside the header"),
     "truncated-bones": (lambda g: g[:HEADER + 4 + 111 * 10 + 50], "the header counts"),
     "count-too-large": (lambda g: g[:HEADER] + struct.pack("<I", 0xFFFFFFFF) + g[HEADER + 4:], "the header counts"),

@@ -49,6 +49,7 @@ J_HEAD = J["Head"]
 
 SIGNATURE = b"Vocaloid Motion Data 0002"
 SIGNATURE_OLD = b"Vocaloid Motion Data file"
+SIGNATURE_FAMILY = b"Vocaloid Motion Data "
 FPS = 30.0
 MAX_FRAME = int(FPS * 3600 * 2)  # two hours, the longest song Furitsuke takes
 MAX_FILE_BYTES = 1 << 30
@@ -158,6 +159,13 @@ def parse_vmd(data: bytes, path=None) -> VmdData:
         name_len = 20
     elif data[:len(SIGNATURE_OLD)] == SIGNATURE_OLD:
         name_len = 10
+    elif data.startswith(SIGNATURE_FAMILY):
+        # A VMD of another version: say so, rather than "not a VMD file". MMD, mmd_tools and
+        # three.js's mmd-parser all read only 0002 (this reader also takes the older "file" header).
+        raw = data[len(SIGNATURE_FAMILY):30].split(b"\0", 1)[0]
+        version = "".join(chr(b) if 32 <= b < 127 else "?" for b in raw)  # kept on one line
+        raise InputError(path, msg("vmd.version", "unknown VMD version '{version}' (this reader knows 0002 and the "
+                                   "older 'file' header)", version=version))
     else:
         raise InputError(path, msg("vmd.signature", "not a VMD file (it does not start with 'Vocaloid Motion Data')"))
     pos = 30 + name_len
