@@ -924,3 +924,37 @@ def _check_killed_library(db: Path, paths, clean, clean_counts, clean_manifest):
     assert _integrity(db) == "ok"
     leftovers = [p.name for p in folder.iterdir() if p.name.startswith(".")]
     assert leftovers == [], f"temporaries left: {leftovers}"
+
+
+def test_cli_import_refusing_every_file_leaves_no_new_library(healthy, sources, tmp_path, capsys):
+    """A new library whose import refused every file is not left behind (nor its -wal/-shm/-journal),
+    and a deleted library's manifest is where it was; an existing library, even an empty one, stays."""
+    from engine.cli import main
+
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "garbage.bvh").write_text("not a motion\n")
+    (bad / "zip.vmd").write_bytes(b"PK\x03\x04" + bytes(200))
+    (bad / "cut.bvh").write_text(Path(sources[0]).read_text()[:300])
+    lib_dir = tmp_path / "libs"
+    lib_dir.mkdir()
+    path = lib_dir / "motions.sqlite"
+    assert main(["library", "import", str(bad), "--db", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert sorted(p.name for p in lib_dir.iterdir()) == []
+    assert err.count("refused: ") == 3 and "0 imported" in err and "no library was made" in err, err
+
+    # The manifest of a library that was deleted: a new one is made in its place and given up.
+    shutil.copy2(manifest_path(healthy[0]), manifest_path(path))
+    before = _listing(lib_dir)
+    assert main(["library", "import", str(bad), "--db", str(path)]) == 1
+    capsys.readouterr()
+    assert _listing(lib_dir) == before and known_sources(path)
+
+    # An existing library, though empty, is the user's: kept as it was.
+    manifest_path(path).unlink()
+    Library.open(path).close()
+    before = _listing(lib_dir)
+    assert main(["library", "import", str(bad), "--db", str(path)]) == 1
+    assert "library has 0 segments" in capsys.readouterr().err
+    assert _listing(lib_dir) == before

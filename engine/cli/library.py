@@ -1,7 +1,8 @@
 """``furitsuke library …``: import BVH takes into a library and inspect it.
 
 - ``library import PATH... --db LIB.sqlite [--bpm N] [--first-beat SECONDS] [--no-mirror] [--routine|--separate]``
-  exit 0 when every file given was imported or already present, 1 when any was refused.
+  exit 0 when every file given was imported or already present, 1 when any was refused; a library
+  the import created is removed again when every file was refused.
 - ``library info --db LIB.sqlite [--json]``
 - ``library segments --db LIB.sqlite [--json]``
 - ``library rebuild LIB.sqlite [--from PATH ...]``: make a damaged library again
@@ -26,7 +27,7 @@ def register(subparsers) -> None:
 
     imp = sub.add_parser("import", help="import BVH or VMD files, or folders of them (recursive)")
     imp.add_argument("paths", nargs="+", metavar="PATH", help="BVH or VMD files, or folders")
-    imp.add_argument("--db", required=True, metavar="LIB.sqlite", help="library file (created if absent)")
+    imp.add_argument("--db", required=True, metavar="LIB.sqlite", help="library file (created if absent, and not left behind if every file is refused)")
     imp.add_argument("--bpm", type=float, default=None, help="tempo of the given files, overriding the estimate")
     imp.add_argument("--first-beat", type=float, default=None, metavar="SECONDS",
                      help="time of the first downbeat in the given files, seconds")
@@ -156,7 +157,8 @@ def _import(args) -> int:
         print("furitsuke: --bpm must be positive", file=sys.stderr)
         return 2
     bar = _Bar()
-    with Library.open(args.db) as lib:
+    lib = Library.open(args.db)
+    try:
         try:
             report = lib.import_paths(
                 args.paths, bpm=args.bpm, first_beat=args.first_beat, mirror=not args.no_mirror,
@@ -164,15 +166,20 @@ def _import(args) -> int:
             )
         finally:
             bar.finish()
-        for w in report.warnings:
-            print(f"warning: {w}", file=sys.stderr)
-        for path, reason in report.refused:
-            print(f"refused: {path}: {reason}", file=sys.stderr)
-        print(
-            f"{len(report.imported)} imported, {len(report.unchanged)} already present, "
-            f"{len(report.refused)} refused; library has {len(lib)} segments",
-            file=sys.stderr,
-        )
+        n_segments = len(lib)
+    finally:
+        # A library this import made and filled with nothing is not left behind.
+        discarded = lib.close_discarding_if_unused()
+    for w in report.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    for path, reason in report.refused:
+        print(f"refused: {path}: {reason}", file=sys.stderr)
+    outcome = "no library was made" if discarded else f"library has {n_segments} segments"
+    print(
+        f"{len(report.imported)} imported, {len(report.unchanged)} already present, "
+        f"{len(report.refused)} refused; {outcome}",
+        file=sys.stderr,
+    )
     return 1 if report.refused else 0
 
 

@@ -212,19 +212,24 @@ def file_identity(path) -> Optional[tuple[int, int]]:
 
 
 # ---------------------------------------------------------------- manifest
-def retire_old_manifest(path: Path, conn: sqlite3.Connection) -> None:
+def retire_old_manifest(path: Path, conn: sqlite3.Connection) -> Optional[Path]:
     """A new library where another one was (deleted, or lost): keep that one's
-    manifest under another name rather than overwrite its list of sources."""
+    manifest under another name rather than overwrite its list of sources.
+    Returns where it was moved, or None if nothing was."""
     mpath = manifest_path(path)
     doc = read_manifest_doc(mpath)
     if doc is None or not doc["sources"]:
-        return
+        return None
     ours = conn.execute("SELECT value FROM meta WHERE key = 'library_uuid'").fetchone()
     if ours and doc.get("library_uuid") == ours[0]:
-        return
+        return None
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    with contextlib.suppress(OSError):
-        os.replace(mpath, path.with_name(f"{path.name}.previous-{stamp}{MANIFEST_SUFFIX}"))
+    aside = path.with_name(f"{path.name}.previous-{stamp}{MANIFEST_SUFFIX}")
+    try:
+        os.replace(mpath, aside)
+    except OSError:
+        return None
+    return aside
 
 
 def manifest_path(path) -> Path:

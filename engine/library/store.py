@@ -202,6 +202,8 @@ class Library(LibraryImport, TakeRecut):
         self._options: dict[tuple[str, str], dict] = {}
         self.manifest_problem: Optional[str] = None  # why the manifest could not be written, if it could not
         self._identity = file_identity(self.path)  # to notice the file being deleted or replaced while open
+        self.created = False  # whether ``open`` made this library's file (see ``close_discarding_if_unused``)
+        self._retired_manifest: Optional[Path] = None  # where ``open`` moved a deleted library's manifest
 
     # ----------------------------------------------------------------- opening
     @classmethod
@@ -218,7 +220,9 @@ class Library(LibraryImport, TakeRecut):
         """
         path = Path(path)
         check_file(path)
+        existed = os.path.lexists(path)
         conn = None
+        retired = None
         try:
             conn = sqlite3.connect(str(path), isolation_level=None, check_same_thread=False, timeout=OPEN_TIMEOUT)
             conn.execute("PRAGMA foreign_keys = ON")
@@ -236,10 +240,11 @@ class Library(LibraryImport, TakeRecut):
                     f" ('schema_version', '{SCHEMA_VERSION}'), ('library_uuid', '{uuid.uuid4().hex}'), ('revision', '0');\n"
                     "COMMIT;"
                 )
-                retire_old_manifest(path, conn)
+                retired = retire_old_manifest(path, conn)
             else:
                 quick_check(path, conn)
             lib = cls(path, conn)
+            lib.created, lib._retired_manifest = not existed and not tables, retired
             if tables:
                 lib._migrate_features()
             lib._reload()
@@ -263,6 +268,38 @@ class Library(LibraryImport, TakeRecut):
                     for s in ("-wal", "-shm"):
                         with contextlib.suppress(OSError):
                             os.unlink(self.path + s)
+
+    def close_discarding_if_unused(self) -> bool:
+        """Close; and when ``open`` created the file and it still holds no take (an
+        import that refused every file), remove it, its ``-wal``/``-shm``/``-journal``
+        and its manifest, and put back the manifest of a deleted library that
+        ``open`` had moved aside: the folder is left as it was. Kept when another
+        connection has it open (it may be about to store a take). True if removed."""
+        with self._lock:
+            if self._conn is None or not self.created:
+                self.close()
+                return False
+            db = self._conn
+            try:
+                # Leaving WAL needs every other connection gone: SQLite refuses it otherwise.
+                alone = db.execute("PRAGMA journal_mode = DELETE").fetchone()[0].lower() == "delete"
+                empty = alone and db.execute("SELECT 1 FROM takes LIMIT 1").fetchone() is None
+            except sqlite3.Error:
+                empty = False
+            self.close()
+            if not empty:
+                return False
+            for s in ("", "-wal", "-shm", "-journal"):
+                with contextlib.suppress(OSError):
+                    os.unlink(self.path + s)
+            mine = read_manifest_doc(self.manifest_path)
+            if mine is not None and not mine.get("sources"):
+                with contextlib.suppress(OSError):
+                    os.unlink(self.manifest_path)
+            if self._retired_manifest is not None and not self.manifest_path.exists():
+                with contextlib.suppress(OSError):
+                    os.replace(self._retired_manifest, self.manifest_path)
+            return True
 
     def __enter__(self) -> "Library":
         return self
