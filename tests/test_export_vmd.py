@@ -3,6 +3,7 @@ PyPI pypmxvmd) and by geometry whose answer is known."""
 from __future__ import annotations
 
 import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from engine.formats import mmd
 from engine.motion import quat
 from engine.demo.moves import MOVES, build_motion
 from engine.formats.resample import resample
+from engine.formats.table import export_motion
 from engine.formats.vmd_write import IK_BONES, KEYED, linear_interpolation, write_vmd
 from engine.motion.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
 from engine.formats.vmd import load_vmd_canonical_with_info, read_vmd, sample_track
@@ -276,7 +278,7 @@ def test_a_model_gives_the_rest_pose_and_leg_length(tmp_path):
     assert abs(lift - 30.0) < 0.05
 
 
-def _bones_only_pmx(path, *, arm_angle: float, leg_scale: float):
+def _bones_only_pmx(path, *, arm_angle: float, leg_scale: float, name: str = "model", name_en: str = "model"):
     """A PMX 2.0 (UTF-16) with no vertices, faces, textures or materials and the standard bones,
     arms ``arm_angle``° down and legs scaled, laid out by the PMX 2.0 specification (pypmxvmd's
     PMX writer cannot be used: its bone class is abstract in 2.7.2)."""
@@ -288,7 +290,7 @@ def _bones_only_pmx(path, *, arm_angle: float, leg_scale: float):
         return struct.pack("<i", len(raw)) + raw
 
     out = b"PMX " + struct.pack("<fB8B", 2.0, 8, 0, 0, 4, 4, 4, 4, 4, 4)
-    out += text("model") + text("model") + text("") + text("")
+    out += text(name) + text(name_en) + text("") + text("")
     out += struct.pack("<iiii", 0, 0, 0, 0)  # vertices, face indices, textures, materials
     out += struct.pack("<i", rig.n_bones)
     for i, n in enumerate(rig.names):
@@ -302,11 +304,11 @@ def _bones_only_pmx(path, *, arm_angle: float, leg_scale: float):
     return path
 
 
-def _bones_only_pmd(path, *, arm_angle: float):
+def _bones_only_pmd(path, *, arm_angle: float, name: str = "model"):
     """A PMD 1.0 with no vertices, faces or materials and the standard bones (20-byte Shift-JIS
     names, u16 parents with 0xFFFF for none), laid out by the PMD format."""
     rig = mmd.standard_rig(arm_angle)
-    out = b"Pmd" + struct.pack("<f", 1.0) + b"model".ljust(20, b"\0") + bytes(256)
+    out = b"Pmd" + struct.pack("<f", 1.0) + name.encode("cp932").ljust(20, b"\0") + bytes(256)
     out += struct.pack("<III", 0, 0, 0)  # vertices, face indices, materials
     out += struct.pack("<H", rig.n_bones)
     for i, n in enumerate(rig.names):
@@ -322,3 +324,30 @@ def test_a_pmd_model_reads_like_the_rig_it_was_made_from(tmp_path):
     rig, want = mmd.rig_from_model(path), mmd.standard_rig(25.0)
     assert rig.names == want.names and np.array_equal(rig.parents, want.parents)
     assert np.abs(rig.rest - want.rest).max() < 1e-6
+
+
+def _header_model_name(path) -> bytes:
+    return Path(path).read_bytes()[30:50]
+
+
+@pytest.mark.parametrize("name, want", [("初音ミク", "初音ミク"),
+                                        # 25 bytes in Shift-JIS: 19 fit, the 20th is half of テ
+                                        ("aＰＭＸモデル改変版テスト", "aＰＭＸモデル改変版")])
+def test_the_vmd_carries_the_models_name(tmp_path, name, want):
+    """MMD expects a VMD to name the model it was made for: with ``model=`` the header's 20-byte
+    Shift-JIS field holds the PMX's Japanese name (cut at a character, never inside one), as
+    three.js's parser reads it; without a model it stays "Furitsuke"."""
+    pmx_path = _bones_only_pmx(tmp_path / "model.pmx", arm_angle=30.0, leg_scale=1.0, name=name, name_en="Miku")
+    path = tmp_path / "dance.vmd"
+    export_motion(path, build_motion(MOVES[2]), "vmd", model=str(pmx_path))
+    assert _header_model_name(path) == want.encode("cp932").ljust(20, b"\0")
+    assert mmd_parser(path)["metadata"]["name"] == want
+    assert read_vmd(path).model_name == want and not read_vmd(path).warnings
+
+    pmd_path = _bones_only_pmd(tmp_path / "model.pmd", arm_angle=30.0, name="鏡音リン")
+    write_vmd(path, build_motion(MOVES[2]), model=pmd_path)
+    assert _header_model_name(path).rstrip(b"\0").decode("cp932") == "鏡音リン"
+    write_vmd(path, build_motion(MOVES[2]), model=pmd_path, model_name="指定")  # given: it wins
+    assert _header_model_name(path).rstrip(b"\0").decode("cp932") == "指定"
+    write_vmd(path, build_motion(MOVES[2]))
+    assert _header_model_name(path).rstrip(b"\0") == b"Furitsuke"

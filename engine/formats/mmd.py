@@ -128,7 +128,8 @@ class Rig:
 
     ``parents[j] < j`` (-1 for a root). ``grants`` maps a bone to ``(source, ratio)``:
     its rotation is ``ratio`` times the source's (腰キャンセル cancels 腰 with -1).
-    ``source`` is the model file it was read from, or None for the standard rig.
+    ``source`` is the model file it was read from, or None for the standard rig;
+    ``model_name`` that model's name (what a VMD made for it carries in its header).
     """
 
     names: tuple[str, ...]
@@ -137,6 +138,7 @@ class Rig:
     grants: dict[int, tuple[int, float]] = field(default_factory=dict)
     source: str | None = None
     arm_angle: float | None = None
+    model_name: str | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "parents", np.asarray(self.parents, dtype=np.int64))
@@ -224,7 +226,7 @@ def _rot_z(a: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def build_rig(pos: dict, parent: dict, *, grants=None, source=None, arm_angle=None) -> Rig:
+def build_rig(pos: dict, parent: dict, *, grants=None, source=None, arm_angle=None, model_name=None) -> Rig:
     """A :class:`Rig` of the known bones in ``pos`` (name -> rest position, ours, metres).
 
     ``parent`` maps a bone to its parent's name (or None); parents outside the known
@@ -263,16 +265,18 @@ def build_rig(pos: dict, parent: dict, *, grants=None, source=None, arm_angle=No
         if n in idx and src in idx:
             g[idx[n]] = (idx[src], float(ratio))
     return Rig(names=tuple(order), parents=np.array([-1 if par[n] is None else idx[par[n]] for n in order]),
-               rest=np.array([pos[n] for n in order]), grants=g, source=source, arm_angle=arm_angle)
+               rest=np.array([pos[n] for n in order]), grants=g, source=source, arm_angle=arm_angle,
+               model_name=model_name)
 
 
 def rig_from_model(path) -> Rig:
-    """The rig of a PMX or PMD model (its bones' rest positions); raises ``InputError`` naming ``path``."""
+    """The rig of a PMX or PMD model (its bones' rest positions, its name); raises ``InputError`` naming ``path``."""
     from engine.errors import InputError
     from engine.messages import msg
-    from engine.formats.pmx import read_model_bones
+    from engine.formats.pmx import read_model
 
-    bones = read_model_bones(path)
+    model = read_model(path)
+    bones = model.bones
     pos = {b.name: from_mmd_position(b.position) for b in bones}
     parent = {b.name: (bones[b.parent].name if 0 <= b.parent < len(bones) else None) for b in bones}
     grants = {b.name: (bones[b.grant[0]].name, b.grant[1]) for b in bones
@@ -281,7 +285,7 @@ def rig_from_model(path) -> Rig:
     if missing:
         raise InputError(path, msg("model.not_humanoid", "not a humanoid MMD model: it lacks the standard bones "
                                    "{bones}", bones=", ".join(missing)))
-    rig = build_rig(pos, parent, grants=grants, source=str(path))
+    rig = build_rig(pos, parent, grants=grants, source=str(path), model_name=model.name or None)
     if not rig.leg_length() > 1e-6:
         raise InputError(path, msg("model.zero_legs", "the model's legs have zero length (足, ひざ and 足首 coincide)"))
     return rig

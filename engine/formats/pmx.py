@@ -1,6 +1,7 @@
-"""The bones of a PMX or PMD model: names, parents, rest positions (all a VMD export needs).
+"""The name and bones of a PMX or PMD model: names, parents, rest positions (all a VMD export needs).
 
-Only the bone table is read; vertices, faces, textures and materials are
+Only the model's name and the bone table are read (the name goes into the
+exported VMD's header, as MMD expects the model a motion was made for); vertices, faces, textures and materials are
 skipped by their sizes (PMX 2.0/2.1, PMD 1.0). Positions are MMD's own
 (left-handed, units); :func:`engine.formats.mmd.rig_from_model` converts them.
 Bad files raise ``InputError`` naming the file: a model we cannot read
@@ -24,6 +25,12 @@ class ModelBone:
     position: tuple[float, float, float]
     parent: int  # -1: none
     grant: tuple[int, float] | None = None  # rotation grant (付与): source bone, ratio
+
+
+@dataclass
+class Model:
+    name: str  # the model's Japanese name (its English one when that is empty)
+    bones: list[ModelBone]
 
 
 class _Reader:
@@ -52,8 +59,8 @@ class _Reader:
         return n
 
 
-def read_model_bones(path) -> list[ModelBone]:
-    """Bones of the PMX or PMD file at ``path`` (by content, not extension)."""
+def read_model(path) -> Model:
+    """Name and bones of the PMX or PMD file at ``path`` (by content, not extension)."""
     p = Path(path)
     try:
         size = p.stat().st_size
@@ -75,7 +82,7 @@ def read_model_bones(path) -> list[ModelBone]:
     raise InputError(path, msg("model.signature", "not a PMX or PMD model (it starts with neither 'PMX ' nor 'Pmd')"))
 
 
-def _read_pmx(r: _Reader) -> list[ModelBone]:
+def _read_pmx(r: _Reader) -> Model:
     r.skip(4)
     (version,) = r.unpack("f")
     if version not in (2.0, 2.1):
@@ -97,8 +104,8 @@ def _read_pmx(r: _Reader) -> list[ModelBone]:
     def index(size: int) -> int:
         return r.unpack(signed[size])[0]
 
-    for _ in range(4):  # model name (ja, en), comment (ja, en)
-        text()
+    name_ja, name_en = text(), text()
+    text(), text()  # comment (ja, en)
     for _ in range(r.count("vertices", 40)):
         r.skip(32 + 16 * extra_uv)
         (kind,) = r.unpack("B")
@@ -154,12 +161,13 @@ def _read_pmx(r: _Reader) -> list[ModelBone]:
         bones.append(ModelBone(name=_ik_width(name), position=(x, y, z), parent=parent, grant=grant))
     if not bones:
         raise InputError(r.path, msg("model.no_bones", "the model has no bones"))
-    return bones
+    return Model(name=_model_name(name_ja) or _model_name(name_en), bones=bones)
 
 
-def _read_pmd(r: _Reader) -> list[ModelBone]:
-    r.skip(3)
-    r.skip(4 + 20 + 256)  # version, model name, comment
+def _read_pmd(r: _Reader) -> Model:
+    r.skip(3 + 4)  # signature, version
+    model_name = _model_name(r.take(20).split(b"\0", 1)[0].decode("shift_jis", errors="replace"))
+    r.skip(256)  # comment
     (nv,) = r.unpack("I")
     r.skip(38 * nv)
     (nf,) = r.unpack("I")
@@ -176,7 +184,12 @@ def _read_pmd(r: _Reader) -> list[ModelBone]:
         bones.append(ModelBone(name=_ik_width(name), position=(x, y, z), parent=-1 if parent == 0xFFFF else parent))
     if not bones:
         raise InputError(r.path, msg("model.no_bones", "the model has no bones"))
-    return bones
+    return Model(name=model_name, bones=bones)
+
+
+def _model_name(text: str) -> str:
+    """A name as one line: editors leave NULs, line breaks and spaces around names."""
+    return " ".join(text.replace("\0", " ").split())
 
 
 def _ik_width(name: str) -> str:

@@ -137,7 +137,7 @@ FORMATS: tuple[Format, ...] = (
                                Choice("baked", msg("format.vmd.leg_ik.baked",
                                                    "Bake IK targets (feet planted in MMD)")))),
                Option("model", "file", None, msg("format.vmd.model", "MMD model"),
-                      "VMD: read the rest pose and leg length from this PMX/PMD model",
+                      "VMD: read the rest pose, leg length and model name from this PMX/PMD model",
                       metavar="MODEL.pmx", placeholder=msg("format.vmd.model.placeholder",
                                       "optional: your model's .pmx for its rest pose and leg length")),
            )),

@@ -40,6 +40,7 @@ from engine.messages import msg
 KEYED = [mmd.CENTER, mmd.UPPER, mmd.UPPER2, mmd.LOWER, mmd.NECK, mmd.HEAD] + [
     f"{s}{b}" for s, _ in mmd.SIDES for b in ("肩", "腕", "ひじ", "手首", "足", "ひざ", "足首", "つま先")]
 IK_BONES = [mmd.leg_ik_name("左"), mmd.leg_ik_name("右"), mmd.toe_ik_name("左"), mmd.toe_ik_name("右")]
+DEFAULT_MODEL_NAME = "Furitsuke"  # the header's model name when no model is given
 LEG_IK_MODES = ("off", "baked")
 DEFAULT_LEG_IK = "off"
 """FK legs with the IK switched off: what MMD plays as keyed (``baked`` plants the feet by IK)."""
@@ -56,8 +57,15 @@ def linear_interpolation() -> np.ndarray:
 
 
 def _name(text: str, size: int) -> bytes:
-    """Shift-JIS (cp932) bytes of a bone or model name, cut to the field's size."""
-    return text.encode("cp932", errors="replace")[:size]
+    """Shift-JIS (cp932) bytes of a bone or model name, cut to the field's size at a character
+    boundary (half a double-byte character would make the field unreadable)."""
+    out = b""
+    for ch in text:
+        b = ch.encode("cp932", errors="replace")
+        if len(out) + len(b) > size:
+            break
+        out += b
+    return out
 
 
 def rig_for(model=None, arm_angle: float = mmd.DEFAULT_ARM_ANGLE) -> mmd.Rig:
@@ -102,10 +110,12 @@ def _parent_world(world, rig, j):
 
 
 def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_ANGLE, leg_ik: str = DEFAULT_LEG_IK,
-              model_name: str = "Furitsuke", progress: Progress | None = None) -> None:
+              model_name: str | None = None, progress: Progress | None = None) -> None:
     """Write canonical ``motion`` (any fps; resampled to 30) as a VMD at ``path``.
 
-    ``model``: a PMX/PMD whose bones give the rest pose and leg length;
+    ``model``: a PMX/PMD whose bones give the rest pose and leg length, and whose
+    name goes into the header (MMD expects the name of the model the motion is for);
+    ``model_name``: that name, overriding the model's (default: the model's, "Furitsuke" without one);
     ``arm_angle``: the standard rig's A-stance (degrees) when no model is given;
     ``leg_ik``: "off" or "baked". Raises ``CannotWrite`` when ``path`` cannot be written.
     """
@@ -130,6 +140,8 @@ def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_AN
         _name(n, 20).ljust(20, b"\0") + bytes([ik_state]) for n in IK_BONES)
     if progress:
         progress.update(0.8, msg("progress.writing", "{format}: writing", format="VMD"))
+    if model_name is None:
+        model_name = rig.model_name or DEFAULT_MODEL_NAME
     header = SIGNATURE.ljust(30, b"\0") + _name(model_name, 20).ljust(20, b"\0")
     with replacing(path, suffix=".vmd") as tmp:
         with open(tmp, "wb") as f:
