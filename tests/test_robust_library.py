@@ -958,3 +958,18 @@ def test_cli_import_refusing_every_file_leaves_no_new_library(healthy, sources, 
     assert main(["library", "import", str(bad), "--db", str(path)]) == 1
     assert "library has 0 segments" in capsys.readouterr().err
     assert _listing(lib_dir) == before
+
+
+def test_a_new_library_another_connection_holds_is_not_discarded(tmp_path, monkeypatch):
+    """Discarding an unused new library needs it to be alone: another Furitsuke that has it open
+    may be about to store a take in it."""
+    monkeypatch.setattr(L, "OPEN_TIMEOUT", 0.2)
+    path = tmp_path / "motions.sqlite"
+    first = Library.open(path)
+    other = Library.open(path)
+    assert first.created and not other.created
+    assert first.close_discarding_if_unused() is False and path.exists()
+    assert other.close_discarding_if_unused() is False and path.exists()  # it did not make the file
+    again = Library.open(path)
+    assert len(again) == 0 and not again.created
+    again.close()

@@ -281,9 +281,9 @@ class Library(LibraryImport, TakeRecut):
                 return False
             db = self._conn
             try:
+                empty = db.execute("SELECT 1 FROM takes LIMIT 1").fetchone() is None
                 # Leaving WAL needs every other connection gone: SQLite refuses it otherwise.
-                alone = db.execute("PRAGMA journal_mode = DELETE").fetchone()[0].lower() == "delete"
-                empty = alone and db.execute("SELECT 1 FROM takes LIMIT 1").fetchone() is None
+                empty = empty and db.execute("PRAGMA journal_mode = DELETE").fetchone()[0].lower() == "delete"
             except sqlite3.Error:
                 empty = False
             self.close()
