@@ -188,7 +188,7 @@ CLI_CASES = {
     "export-model-for-glb": (["export", "{bvh}", "--out", "x.glb", "--model", "m.pmx"], 2, "applies to --format vmd only"),
     "export-arm-angle-out-of-range": (["export", "{bvh}", "--out", "x.vmd", "--arm-angle", "95"], 2, "outside -10..80"),
     "export-out-missing-folder": (["export", "{bvh}", "--out", "no/x.vmd"], 1, "the folder does not exist"),
-    "export-bad-vmd-as-input": (["export", "{vmd}", "--out", "x.glb"], 1, "not a BVH file"),
+    "export-bad-vmd-as-input": (["export", "{vmd}", "--out", "x.glb"], 1, "not a VMD file"),  # read as a VMD now (export converts any motion), and refused as one
     "export-project-without-dance": (["export", "{project}", "--out", "x.vmd"], 1, "no generated dance"),
 }
 
