@@ -148,6 +148,7 @@ JA: dict[str, str] = {
     "tempo.style_level": "同じスタイルのほかのテイクは約 {bpm:.0f} BPM で踊っています",
     "list": "{a}、{b}",
     # the motion library
+    "import.model_unusable": "モデル {model} では読めません: {problem}",
     "import.not_regular": "通常のファイルではありません（パイプやデバイス？）",
     "import.not_found": "ファイルもフォルダーもありません",
     "import.failed": "取り込めません（{error}）",
@@ -305,6 +306,7 @@ JA: dict[str, str] = {
     "format.vmd.leg_ik.baked": "IK ターゲットを焼き込む（MMD で足が接地）",
     "format.vmd.model": "MMD モデル",
     "format.vmd.model.placeholder": "任意: 基本姿勢と脚の長さを読むモデルの .pmx",
+    "format.vmd.read_model": "このモーションを作ったモデル（PMX/PMD）",
     "format.vrma": "VRMA — VRM アバター（VRoid、three-vrm）",
     "format.vrma.hint": "VRM アバター向け: VRM アニメーションとして読み込みます（three-vrm、VRoid のアプリ）。",
     "format.glb": "GLB — Blender、Unity、Godot、three.js",

@@ -1,6 +1,7 @@
 """``furitsuke library …``: import BVH takes into a library and inspect it.
 
-- ``library import PATH... --db LIB.sqlite [--bpm N] [--first-beat SECONDS] [--no-mirror] [--routine|--separate]``
+- ``library import PATH... --db LIB.sqlite [--bpm N] [--first-beat SECONDS] [--no-mirror] [--routine|--separate]
+  [--model MODEL.pmx]`` (the readers' options, from :func:`engine.formats.table.read_options`)
   exit 0 when every file given was imported or already present, 1 when any was refused; a library
   the import created is removed again when every file was refused.
 - ``library info --db LIB.sqlite [--json]``: each take with its id (what ``export --take`` takes)
@@ -38,6 +39,10 @@ def register(subparsers) -> None:
     routine.add_argument("--separate", dest="routine", action="store_const", const=False,
                          help="never share a tempo between the files (default: shared when the takes are "
                               "equally long and their tempi close)")
+    from engine.formats.table import read_options
+
+    for o in read_options():  # VMD's --model: the rig the dances were made on
+        imp.add_argument(o.flag, dest=o.name, default=None, metavar=o.metavar or o.name.upper(), help=o.help)
     imp.set_defaults(func=_guarded(_import, "db"))
 
     info = sub.add_parser("info", help="summary of a library")
@@ -156,13 +161,16 @@ def _import(args) -> int:
     if args.bpm is not None and args.bpm <= 0:
         print("furitsuke: --bpm must be positive", file=sys.stderr)
         return 2
+    if args.model is not None and not Path(args.model).is_file():
+        print(f"furitsuke: --model {args.model}: no such file", file=sys.stderr)
+        return 2
     bar = _Bar()
     lib = Library.open(args.db)
     try:
         try:
             report = lib.import_paths(
                 args.paths, bpm=args.bpm, first_beat=args.first_beat, mirror=not args.no_mirror,
-                routine=args.routine, progress=Progress(bar),
+                routine=args.routine, model=args.model, progress=Progress(bar),
             )
         finally:
             bar.finish()

@@ -12,8 +12,11 @@ An option's default is named once, in the module it belongs to (the MMD rig's
 arm angle in :mod:`engine.formats.mmd`, ...): the table imports those modules
 (~0.15 s with numpy loaded), the readers and writers only when one is called.
 
-- A reader ``read(path) -> (Motion, RetargetInfo)`` gives the take on the
-  canonical humanoid; it raises only ``InputError`` naming the file.
+- A reader ``read(path, **read_options) -> (Motion, RetargetInfo)`` gives the take
+  on the canonical humanoid; it raises only ``InputError`` naming the file. Its
+  options (``read_options``: VMD's ``model``, the rig the dance was made on) are
+  what ``library import`` offers as flags and the editor asks for on import; a
+  file of a format without an option is read without it (a BVH ignores ``--model``).
 - A writer ``write(path, motion, *, progress=None, **options)`` takes the
   canonical ``motion`` (metres, any fps), writes atomically, and raises
   ``CannotWrite`` naming the target.
@@ -101,6 +104,7 @@ class Format:
     read: str | None = None
     write: str | None = None
     options: tuple[Option, ...] = ()
+    read_options: tuple[Option, ...] = ()
 
     @property
     def suffix(self) -> str:
@@ -114,6 +118,9 @@ class Format:
 
     def defaults(self) -> dict:
         return {o.name: o.default for o in self.options}
+
+    def read_defaults(self) -> dict:
+        return {o.name: o.default for o in self.read_options}
 
 
 def _resolve(ref: str | None):
@@ -140,6 +147,12 @@ FORMATS: tuple[Format, ...] = (
                       "VMD: read the rest pose, leg length and model name from this PMX/PMD model",
                       metavar="MODEL.pmx", placeholder=msg("format.vmd.model.placeholder",
                                       "optional: your model's .pmx for its rest pose and leg length")),
+           ),
+           read_options=(
+               Option("model", "file", None, msg("format.vmd.read_model", "Model (PMX/PMD) the motion was made for"),
+                      "VMD: play every VMD on this PMX/PMD model's rig, not the standard MMD skeleton "
+                      "(recorded with the take, so a rebuild reads it the same way; BVH files ignore it)",
+                      metavar="MODEL.pmx"),
            )),
     Format("vrma", msg("format.vrma", "VRMA — VRM avatars (VRoid, three-vrm)"), (".vrma",),
            msg("format.vrma.hint", "For VRM avatars: load it as a VRM Animation (three-vrm, VRoid apps)."),
@@ -181,6 +194,15 @@ def writable() -> tuple[Format, ...]:
 def readable() -> tuple[Format, ...]:
     """The formats a take can be imported from (library import, the editor's import and drops)."""
     return tuple(f for f in FORMATS if f.read)
+
+
+def read_options() -> tuple[Option, ...]:
+    """Every readable format's read options, each name once (``library import``'s flags)."""
+    seen: dict[str, Option] = {}
+    for f in readable():
+        for o in f.read_options:
+            seen.setdefault(o.name, o)
+    return tuple(seen.values())
 
 
 def writable_suffixes() -> tuple[str, ...]:

@@ -16,8 +16,9 @@ from typing import Iterable, Optional
 
 from engine.errors import Cancelled, InputError
 from engine.formats.table import motion_suffixes
-from engine.formats.takes import load_take_with_info
+from engine.formats.takes import load_take_with_info, options_for
 from engine.hashing import file_sha256
+from engine.library.repair import read_manifest
 from engine.library.tempo_groups import estimate_tempi
 from engine.messages import msg
 from engine.progress import NULL, Progress
@@ -34,6 +35,13 @@ class ImportReport:
     @property
     def ok(self) -> bool:
         return not self.refused
+
+
+def check_model(model) -> None:
+    """Raise ``InputError`` naming ``model`` when it is not a PMX/PMD humanoid the VMD reader can use."""
+    from engine.formats.mmd import rig_from_model
+
+    rig_from_model(model)
 
 
 def find_bvh_files(paths: Iterable) -> tuple[list[Path], list[tuple[str, str]]]:
@@ -74,9 +82,10 @@ class LibraryImport:
         first_beat: Optional[float] = None,
         mirror: bool = True,
         routine: Optional[bool] = None,
+        model=None,
         progress: Optional[Progress] = None,
     ) -> ImportReport:
-        """Import BVH files and folders (recursive ``*.bvh``, any case).
+        """Import motion files and folders (recursive, every readable format's suffix, any case).
 
         Each file is one transaction. A file whose content hash is already in
         the library is ``unchanged``; a known path with new content replaces
@@ -89,19 +98,31 @@ class LibraryImport:
         True imports them as the dancers of one routine (one shared tempo),
         False never shares, None (default) shares when the takes are equally
         long and their tempi close.
+        ``model``: the PMX/PMD the VMD files were made for; every VMD is played on
+        its rig (BVH files ignore it) and its absolute path is recorded with the
+        take, so that a rebuild reads the file the same way. A model that cannot
+        be read raises ``InputError`` naming it, before any file is imported.
         """
         progress = progress or NULL
         report = ImportReport()
         files, missing = find_bvh_files(paths if isinstance(paths, (list, tuple)) else [paths])
         report.refused.extend(missing)
-        opts = {"bpm": bpm, "first_beat": first_beat, "mirror": mirror}
+        if model is not None:
+            model = os.path.abspath(model)
+            if any(options_for(p, {"model": model}) for p in files):
+                check_model(model)
+        opts = {"bpm": bpm, "first_beat": first_beat, "mirror": mirror, "model": model}
         self.import_files([(p, opts, None) for p in files], report, routine=routine, progress=progress)
         self.refresh_manifest()
         progress.update(1.0, msg("progress.done", "done"))
         return report
 
     def import_files(self, items, report: ImportReport, *, routine=None, progress=NULL) -> dict:
-        """Import ``items`` = ``[(path, {"bpm", "first_beat", "mirror"}, ids | None)]`` into ``report``.
+        """Import ``items`` = ``[(path, {"bpm", "first_beat", "mirror", "model"}, ids | None)]`` into ``report``.
+
+        ``model`` (optional): the read option of the VMD reader (see ``import_paths``).
+        A file already in the library is ``unchanged`` only when it was read with the
+        same model: imported again with another, it replaces its old take.
 
         Two passes: every file is read first, then the tempi of the files without a
         given tempo are decided together (``tempo_groups.estimate_tempi``: one metrical
@@ -123,21 +144,26 @@ class LibraryImport:
                                               reason=err.strerror or err)))
                 continue
             shas[spath] = sha
-            if self._has_content(sha):
+            reads = options_for(path, {"model": opts.get("model")})
+            if self._has_content(sha) and self._read_with(spath, sha) == reads:
                 report.unchanged.append(spath)
                 continue
             try:
-                motion, rinfo = load_take_with_info(path)
+                motion, rinfo = load_take_with_info(path, **reads)
             except (Cancelled, KeyboardInterrupt):
                 raise
             except InputError as err:
-                report.refused.append((spath, err.problem))
+                if err.path is not None and os.path.abspath(err.path) != spath:  # its model, not the file
+                    report.refused.append((spath, msg("import.model_unusable", "cannot be read on the model {model}: "
+                                                      "{problem}", model=err.path, problem=err.problem)))
+                else:
+                    report.refused.append((spath, err.problem))
                 continue
             except Exception as err:  # a file the reader did not foresee must not stop the others
                 report.refused.append((spath, msg("import.failed", "cannot import ({error})",
                                                   error=f"{type(err).__name__}: {err}")))
                 continue
-            loaded.append((spath, sha, motion, rinfo, opts, ids))
+            loaded.append((spath, sha, motion, rinfo, dict(opts, model=reads.get("model")), ids))
 
         tempi = self._batch_tempi(loaded, routine)
         for i, (spath, sha, motion, rinfo, opts, ids) in enumerate(loaded):
@@ -145,7 +171,8 @@ class LibraryImport:
                             msg("progress.importing", "importing {name}", name=Path(spath).name))
             try:
                 info = self.add_take(motion, spath, sha256=sha, bpm=opts.get("bpm"), first_beat=opts.get("first_beat"),
-                                     mirror=bool(opts.get("mirror", True)), _ids=ids, _tempo=tempi.get(i))
+                                     mirror=bool(opts.get("mirror", True)), _ids=ids, _tempo=tempi.get(i),
+                                     _read_with={k: opts[k] for k in ("model",) if opts.get(k) is not None})
             except (Cancelled, KeyboardInterrupt):
                 raise
             except InputError as err:
@@ -188,6 +215,16 @@ class LibraryImport:
         tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx], styles=styles,
                                routine=routine, anchors=anchors)
         return dict(zip(idx, tempi))
+
+    def _read_with(self, spath: str, sha: str) -> dict:
+        """The read options (``{"model": ...}`` or ``{}``) the take of ``spath`` with
+        these bytes was read with, as far as this object or the manifest knows;
+        ``{}`` for a file stored under another path."""
+        given = self._options.get((spath, sha))
+        if given is None:
+            old = next((e for e in (read_manifest(self.manifest_path) or []) if e["path"] == spath), None)
+            given = old if old is not None and old.get("sha256") == sha else {}
+        return {k: given[k] for k in ("model",) if given.get(k) is not None}
 
     def _has_content(self, sha: str) -> bool:
         """Whether a take with these file bytes is stored (under any path)."""

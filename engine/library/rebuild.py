@@ -91,7 +91,8 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
 
     ``sources``: files or folders to import (default: the files the library
     was built from, from its manifest or what its takes table still gives).
-    Each known file is imported with the options it was imported with, and
+    Each known file is imported with the options it was imported with (a VMD
+    on the model it was read on), and
     keeps its take and segment ids when its analysis gives the same segments
     (so a project's segment ids still point at the same moves). The new
     library is built beside it under a temporary name; only when that is done
@@ -156,7 +157,7 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
                                                    "again later")))
                 continue
             items.append((p, {"bpm": e.get("bpm"), "first_beat": e.get("first_beat"),
-                              "mirror": bool(e.get("mirror", True))},
+                              "mirror": bool(e.get("mirror", True)), "model": e.get("model")},
                           {k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")}))
         # All at once, so the tempi are decided together as at the first import.
         shas = new.import_files(items, report, progress=progress.sub(0.0, 0.98))

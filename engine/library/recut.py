@@ -80,6 +80,7 @@ class TakeRecut:
         t = a.tempo
         after = dict(before, tempo=(float(t.bpm), float(t.confidence), int(t.uncertain), int(t.user_given), t.warning),
                      segments=rows, features=(len(a.features), FEATURE_WIDTH, a.features.astype(np.float32).tobytes()),
-                     option={"bpm": float(bpm), "first_beat": float(first_beat)})
+                     option={**self._read_with(info.path, before["sha256"]),
+                             "bpm": float(bpm), "first_beat": float(first_beat)})
         self.restore_cut(after)
         return after

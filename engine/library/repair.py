@@ -268,6 +268,7 @@ def read_manifest(mpath) -> Optional[list[dict]]:
                 "first_beat": e["first_beat"] if isinstance(e.get("first_beat"), (int, float))
                 and not isinstance(e.get("first_beat"), bool) and np.isfinite(e["first_beat"]) else None,
                 "mirror": e.get("mirror") if isinstance(e.get("mirror"), bool) else True,
+                "model": e["model"] if isinstance(e.get("model"), str) and e["model"] else None,
                 "take_id": number(e.get("take_id"), int),
                 "first_segment_id": number(e.get("first_segment_id"), int),
                 "n_segments": number(e.get("n_segments"), int),

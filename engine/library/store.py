@@ -23,8 +23,9 @@ what it returns. Importing files (``import_paths``, ``ImportReport``) lives in
 ``engine.library.recut``; ``Library`` takes those methods from there.
 
 Beside the database, ``<library>.sources.json`` (the *manifest*, written
-atomically after each committed import or removal) lists the BVH files the
-library was built from, with their options and ids, so a damaged library can
+atomically after each committed import or removal) lists the motion files the
+library was built from, with their options (tempo, mirroring, the PMX/PMD model a
+VMD was read on) and ids, so a damaged library can
 still say what it was made of and ``rebuild`` can make it again, keeping the
 segment ids a project refers to. ``Library.open`` refuses a file it cannot use
 with ``LibraryUnusable`` (reason ``corrupt``, ``locked`` or ``newer``), never
@@ -424,11 +425,13 @@ class Library(LibraryImport, TakeRecut):
                 for take_id, spath, sha, bpm, user_given, mirrored, first_id, n_seg in rows:
                     entry = {"path": spath, "sha256": sha, "bpm": float(bpm) if user_given else None,
                              "first_beat": None, "mirror": bool(mirrored)}
+                    kept = old[spath] if spath in old and old[spath].get("sha256") == sha else None
                     given = self._options.get((spath, sha)) or (
-                        {k: old[spath].get(k) for k in ("bpm", "first_beat")}
-                        if spath in old and old[spath].get("sha256") == sha else None)
+                        {k: kept.get(k) for k in ("bpm", "first_beat", "model")} if kept else None)
                     if given:
                         entry.update({k: given.get(k) for k in ("bpm", "first_beat")})
+                        if given.get("model"):  # the rig a VMD was read on (only when one was given)
+                            entry["model"] = given["model"]
                     entry.update(take_id=int(take_id), first_segment_id=None if first_id is None else int(first_id),
                                  n_segments=int(n_seg))
                     sources.append(entry)
@@ -472,6 +475,7 @@ class Library(LibraryImport, TakeRecut):
         mirror: bool = True,
         _ids: Optional[dict] = None,
         _tempo: Optional[MotionTempo] = None,
+        _read_with: Optional[dict] = None,
     ) -> TakeInfo:
         """Analyse and store one canonical take in one transaction.
 
@@ -480,7 +484,8 @@ class Library(LibraryImport, TakeRecut):
         Raises ``InputError`` when the take is too short for one 4-beat segment.
         ``_ids`` (``rebuild``): ``{"take_id", "first_segment_id", "n_segments"}``
         the take had before; they are reused when the analysis gives the same
-        number of segments and the ids are free.
+        number of segments and the ids are free. ``_read_with`` (import): the read
+        options the file was read with (``{"model": path}``), kept in the manifest.
         """
         if motion.skeleton is not CANONICAL and motion.skeleton.names != CANONICAL.names:
             raise ValueError("add_take needs a canonical motion (engine.formats.takes.load_canonical)")
@@ -526,7 +531,7 @@ class Library(LibraryImport, TakeRecut):
             )
             self._bump_revision()
         self._motion_cache.clear()
-        self._options[(source_path, sha256)] = {"bpm": bpm, "first_beat": first_beat}
+        self._options[(source_path, sha256)] = {"bpm": bpm, "first_beat": first_beat, **(_read_with or {})}
         self._write_manifest()
         t3 = time.perf_counter()
         self.timings["tempo"] += analysis.tempo_seconds
