@@ -101,10 +101,11 @@ class LibraryArrival:
 
         self.open(path, opened)
 
-    def import_paths(self, paths) -> None:
-        """Import BVH files/folders into the project's library in the background."""
+    def import_paths(self, paths, model=None) -> None:
+        """Import motion files/folders into the project's library in the background
+        (``model``: the PMX/PMD the VMD files were made for, or None: the standard MMD skeleton)."""
         if self.doc.model.library is None:
-            self.open_default(lambda: self._import_into(paths))
+            self.open_default(lambda: self._import_into(paths, model))
         elif self.on_demo_library():
             # The demo's library is rebuilt whenever the demo changes: a user's
             # moves go into their own library, and the timeline starts over.
@@ -115,11 +116,11 @@ class LibraryArrival:
                 else:
                     m.set_demo(False)
                 self.doc.prompter.info(i18n.tr("Your moves go into your own library: {path}", path=app_settings.default_library_path()))
-                self._import_into(paths)
+                self._import_into(paths, model)
 
             self.open_default(switched)
         else:
-            self._import_into(paths)
+            self._import_into(paths, model)
 
     def on_demo_library(self) -> bool:
         """Whether the project's library is the built-in demo's (rebuilt whenever the demo changes)."""
@@ -129,7 +130,7 @@ class LibraryArrival:
         demo_dir = (app_settings.data_dir() / "demo").resolve()
         return Path(lp).resolve().parent == demo_dir
 
-    def _import_into(self, paths) -> None:
+    def _import_into(self, paths, model=None) -> None:
         lib = self.doc.model.library
         if lib is None:
             return
@@ -138,7 +139,7 @@ class LibraryArrival:
             self.doc.model.set_library(lib, lib.path)
             self.doc.imported.emit(report, paths)
 
-        self.doc.jobs.start(i18n.tr("Importing motions"), engine_jobs.import_job(lib, paths), done)
+        self.doc.jobs.start(i18n.tr("Importing motions"), engine_jobs.import_job(lib, paths, model=model), done)
 
 
 class ProjectArrival:

@@ -109,8 +109,9 @@ class Prompter:
 
     def locate_file(self, kind: str, missing: str, start_dir: str = "") -> Optional[str]:
         """Where a project's song or library (``kind``) that is not at ``missing``
-        is now: an existing file's absolute path, or None (Cancel).
-        Hooks: ``locate_hook(kind, missing)``, ``FURITSUKE_LOCATE_SONG|LIBRARY``."""
+        is now, or (``kind`` "model", ``missing`` "") the model VMD files to import were
+        made for: an existing file's absolute path, or None (Cancel).
+        Hooks: ``locate_hook(kind, missing)``, ``FURITSUKE_LOCATE_SONG|LIBRARY|MODEL``."""
         env = f"FURITSUKE_LOCATE_{kind.upper()}"
         if self.locate_hook is not None:
             answer = self.locate_hook(kind, missing)
@@ -127,6 +128,11 @@ class Prompter:
             self.show_error(i18n.tr("{path}: not found (or not a file)", path=answer))
             return None
         return os.path.abspath(answer)
+
+    def motion_model(self, start_dir: str = "") -> Optional[str]:
+        """The PMX/PMD model the VMD files to import were made for, or None: skipped
+        (they are read on the standard MMD skeleton). Hooks as ``locate_file("model", "")``."""
+        return self.locate_file("model", "", start_dir)
 
     def save_path(self, suggested: str) -> Optional[str]:
         """Where to save the project (Save As); None: cancelled."""
@@ -544,8 +550,18 @@ class DocumentController(QObject):
 
     def import_bvh(self, paths) -> None:
         """Import motion files (every readable format: BVH, VMD, ...) and folders of them into the
-        project's library in the background (the user's own library, when the project is on the demo's)."""
-        self.libraries.import_paths(paths)
+        project's library in the background (the user's own library, when the project is on the demo's).
+
+        When a VMD is among them (or in a folder given), the user is asked for the model
+        (PMX/PMD) it was made for (``Prompter.motion_model``): every VMD is read on that
+        model's rig; skipped, on the standard MMD skeleton."""
+        model = None
+        if formats.read_on_a_model(paths):
+            first = Path(next(iter(paths)))
+            model = self.prompter.motion_model(str(first if first.is_dir() else first.parent))
+            if model is None:
+                self.prompter.info(i18n.tr("No model given: the VMD files are read on the standard MMD skeleton"))
+        self.libraries.import_paths(paths, model=model)
 
     def load_demo(self) -> None:
         """The built-in demo song and moves (made on first use), opened with its

@@ -15,7 +15,7 @@ Test hooks (environment): ``FURITSUKE_RESTORE=yes|no`` answers the restore
 offer; ``FURITSUKE_TEST_SCRIPT=file.py`` runs that file (with ``window`` and
 ``app`` in its globals) once start-up has finished loading (the one ``exec``
 in the program, for tests only); the window's own questions are answered by
-``FURITSUKE_ANSWER_<KEY>`` and ``FURITSUKE_LOCATE_SONG|LIBRARY`` (see
+``FURITSUKE_ANSWER_<KEY>`` and ``FURITSUKE_LOCATE_SONG|LIBRARY|MODEL`` (see
 ``app.document.Prompter``).
 """
 from __future__ import annotations

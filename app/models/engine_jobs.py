@@ -53,11 +53,12 @@ def rebuild_library_job(path, sources=None):
     return job
 
 
-def import_job(library, paths):
-    """Import BVH files/folders into ``library`` -> ImportReport."""
+def import_job(library, paths, model=None):
+    """Import motion files/folders into ``library`` -> ImportReport (``model``: the PMX/PMD
+    every VMD among them is read on, or None: the standard MMD skeleton)."""
 
     def job(progress):
-        return library.import_paths([str(p) for p in paths], progress=progress)
+        return library.import_paths([str(p) for p in paths], model=model, progress=progress)
 
     return job
 

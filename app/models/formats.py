@@ -43,6 +43,21 @@ def import_patterns() -> str:
     return " ".join(f"*{s}" for s in import_suffixes())
 
 
+def read_on_a_model(paths) -> bool:
+    """Whether any file among ``paths`` (folders searched, recursively) is of a format whose
+    reader takes the model it was made for (VMD's ``model`` read option)."""
+    from engine.formats import table
+
+    suffixes = {s for f in table.readable() if "model" in f.read_defaults() for s in f.suffixes}
+    for p in map(Path, paths):
+        if p.is_dir():
+            if any(q.suffix.lower() in suffixes and q.is_file() for q in p.rglob("*")):
+                return True
+        elif p.suffix.lower() in suffixes:
+            return True
+    return False
+
+
 def is_motion(path) -> bool:
     """A folder (of motion files), or a file of a format the library reads."""
     p = Path(path)

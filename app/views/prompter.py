@@ -38,6 +38,10 @@ class WindowPrompter(Prompter):
     def dialog_locate(self, kind, missing, start_dir) -> Optional[str]:
         w = self.window
         name = Path(missing).name
+        if kind == "model":  # Cancel: the VMD files are read on the standard MMD skeleton
+            answer, _ = QFileDialog.getOpenFileName(w, i18n.tr("Model (PMX/PMD) the motion was made for"), start_dir,
+                                                    i18n.tr("MMD models (*.pmx *.pmd);;All files (*)"))
+            return answer or None
         filt = (i18n.tr("Audio (*.wav *.flac *.ogg *.mp3 *.oga *.aiff *.aif *.m4a);;All files (*)") if kind == "song"
                 else i18n.tr("Motion libraries (*.sqlite *.db);;All files (*)"))
         answer, _ = QFileDialog.getOpenFileName(w, i18n.tr("Locate {name}…", name=name), start_dir, filt)

@@ -592,6 +592,18 @@
         <translation>モーションライブラリ (*.sqlite *.db);;すべてのファイル (*)</translation>
     </message>
     <message>
+        <source>Model (PMX/PMD) the motion was made for</source>
+        <translation>このモーションを作ったモデル（PMX/PMD）</translation>
+    </message>
+    <message>
+        <source>MMD models (*.pmx *.pmd);;All files (*)</source>
+        <translation>MMD モデル (*.pmx *.pmd);;すべてのファイル (*)</translation>
+    </message>
+    <message>
+        <source>No model given: the VMD files are read on the standard MMD skeleton</source>
+        <translation>モデルの指定なし: VMD ファイルは標準の MMD 骨格で読み込みます</translation>
+    </message>
+    <message>
         <source>Locate {name}…</source>
         <translation>{name} の場所を指定…</translation>
     </message>
