@@ -91,7 +91,7 @@ def test_the_model_is_recorded_so_a_recut_and_a_rebuild_read_the_vmd_the_same_wa
     assert sorted(_manifest_models(db), key=str) == [os.path.abspath(model), None]
 
 
-def test_importing_again_with_the_model_replaces_the_take_read_without_it(made_for_a_model, tmp_path):
+def test_importing_again_with_the_model_replaces_the_take_read_without_it(made_for_a_model, tmp_path, capsys):
     d, bvh, model, vmd = made_for_a_model
     db = tmp_path / "lib.sqlite"
     assert main(["library", "import", "--db", str(db), str(vmd), "--bpm", "120"]) == 0
@@ -103,6 +103,11 @@ def test_importing_again_with_the_model_replaces_the_take_read_without_it(made_f
         assert len(lib.takes) == 1
         err = _error(lib, load_canonical(bvh))
         assert err.max() < 0.001 and not np.allclose(lib.take_motion(lib.takes[0].id).world_positions(), before)
+    assert _manifest_models(db) == [os.path.abspath(model)]
+    # Its folder imported again without a model (for new files): it stays read on its model.
+    capsys.readouterr()
+    assert main(["library", "import", "--db", str(db), str(vmd), "--bpm", "120"]) == 0
+    assert "0 imported, 1 already present" in capsys.readouterr().err
     assert _manifest_models(db) == [os.path.abspath(model)]
 
 

@@ -121,8 +121,8 @@ class LibraryImport:
         """Import ``items`` = ``[(path, {"bpm", "first_beat", "mirror", "model"}, ids | None)]`` into ``report``.
 
         ``model`` (optional): the read option of the VMD reader (see ``import_paths``).
-        A file already in the library is ``unchanged`` only when it was read with the
-        same model: imported again with another, it replaces its old take.
+        A file already in the library is ``unchanged`` when no model is given for it or
+        it was read on the same one: imported again with another, it replaces its old take.
 
         Two passes: every file is read first, then the tempi of the files without a
         given tempo are decided together (``tempo_groups.estimate_tempi``: one metrical
@@ -133,6 +133,7 @@ class LibraryImport:
         """
 
         loaded, shas = [], {}
+        manifest = None  # its entries by path, read on first need
         n = len(items)
         for i, (path, opts, ids) in enumerate(items):
             progress.update(0.6 * i / max(n, 1), msg("progress.reading", "reading {name}", name=Path(path).name))
@@ -145,7 +146,13 @@ class LibraryImport:
                 continue
             shas[spath] = sha
             reads = options_for(path, {"model": opts.get("model")})
-            if self._has_content(sha) and self._read_with(spath, sha) == reads:
+            # Given no model, a file already in is left as it was read (a folder imported again
+            # for its new files must not re-read its VMDs off their models); given one, it is
+            # unchanged only when it was read on that model.
+            present = self._has_content(sha)
+            if present and reads and manifest is None:
+                manifest = self._manifest_entries()  # once per import, not once per file
+            if present and (not reads or self._read_with(spath, sha, manifest) == reads):
                 report.unchanged.append(spath)
                 continue
             try:
@@ -216,15 +223,22 @@ class LibraryImport:
                                routine=routine, anchors=anchors)
         return dict(zip(idx, tempi))
 
-    def _read_with(self, spath: str, sha: str) -> dict:
+    def _read_with(self, spath: str, sha: str, manifest: Optional[dict] = None) -> dict:
         """The read options (``{"model": ...}`` or ``{}``) the take of ``spath`` with
         these bytes was read with, as far as this object or the manifest knows;
-        ``{}`` for a file stored under another path."""
+        ``{}`` for a file stored under another path. ``manifest``: the manifest's
+        entries by path (``_manifest_entries``), when the caller has read them."""
         given = self._options.get((spath, sha))
         if given is None:
-            old = next((e for e in (read_manifest(self.manifest_path) or []) if e["path"] == spath), None)
+            if manifest is None:
+                manifest = self._manifest_entries()
+            old = manifest.get(spath)
             given = old if old is not None and old.get("sha256") == sha else {}
         return {k: given[k] for k in ("model",) if given.get(k) is not None}
+
+    def _manifest_entries(self) -> dict:
+        """The manifest's source entries by path (``{}`` without a manifest)."""
+        return {e["path"]: e for e in (read_manifest(self.manifest_path) or [])}
 
     def _has_content(self, sha: str) -> bool:
         """Whether a take with these file bytes is stored (under any path)."""
