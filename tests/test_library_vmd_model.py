@@ -129,3 +129,16 @@ def test_import_help_says_bvh_ignores_the_model(capsys):
         main(["library", "import", "--help"])
     out = " ".join(capsys.readouterr().out.split())
     assert "--model MODEL.pmx" in out and "BVH files ignore it" in out
+
+
+def test_a_rebuild_whose_model_is_gone_refuses_the_vmd_naming_the_model(made_for_a_model, tmp_path):
+    d, bvh, model, vmd = made_for_a_model
+    moved = tmp_path / "model.pmx"
+    moved.write_bytes(model.read_bytes())
+    db = tmp_path / "lib.sqlite"
+    assert main(["library", "import", "--db", str(db), "--model", str(moved), str(vmd), "--bpm", "120"]) == 0
+    moved.unlink()
+    lib, report = rebuild(db)
+    lib.close()
+    ((path, reason),) = report.refused
+    assert path == os.path.abspath(vmd) and str(moved) in reason and "model" in reason, reason
