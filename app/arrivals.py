@@ -104,8 +104,8 @@ class LibraryArrival:
     def import_paths(self, paths, model=None) -> None:
         """Import motion files/folders into the project's library in the background
         (``model``: the PMX/PMD the VMD files were made for, or None: the standard MMD skeleton)."""
-        if self.doc.model.library is None:
-            self.open_default(lambda: self._import_into(paths, model))
+        if self.doc.model.library is None:  # a library made for this import goes again if it gets nothing
+            self.open_default(lambda: self._import_into(paths, model, discard_if_empty=True))
         elif self.on_demo_library():
             # The demo's library is rebuilt whenever the demo changes: a user's
             # moves go into their own library, and the timeline starts over.
@@ -130,13 +130,18 @@ class LibraryArrival:
         demo_dir = (app_settings.data_dir() / "demo").resolve()
         return Path(lp).resolve().parent == demo_dir
 
-    def _import_into(self, paths, model=None) -> None:
+    def _import_into(self, paths, model=None, *, discard_if_empty: bool = False) -> None:
         lib = self.doc.model.library
         if lib is None:
             return
 
         def done(report):
-            self.doc.model.set_library(lib, lib.path)
+            if discard_if_empty and lib.created and len(lib) == 0:
+                # every file refused: the library opened for this import is not left behind empty
+                self.doc.model.set_library(None)
+                lib.close_discarding_if_unused()
+            else:
+                self.doc.model.set_library(lib, lib.path)
             self.doc.imported.emit(report, paths)
 
         self.doc.jobs.start(i18n.tr("Importing motions"), engine_jobs.import_job(lib, paths, model=model), done)

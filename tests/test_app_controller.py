@@ -100,6 +100,34 @@ def test_the_controller_opens_edits_and_undoes_without_a_window(doc, tmp_path):
     assert stack.count() == 0 and not doc.is_modified() and loaded == [True] * 3
 
 
+def test_an_import_that_refuses_every_file_leaves_no_library_behind(doc, tmp_path):
+    """With no library yet, an import opens the user's own: when it refuses every file, that new,
+    empty library is not left behind (the command line's import does the same)."""
+    from app import settings as app_settings
+
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "a.bvh").write_text("not a BVH")
+    (bad / "b.vmd").write_bytes(b"garbage")
+    reports = []
+    doc.imported.connect(lambda report, paths: reports.append(report))
+    assert doc.model.library is None
+    doc.import_bvh([str(bad)])
+    assert doc.wait_idle(120)
+    (report,) = reports
+    assert len(report.refused) == 2 and not report.imported
+    lib_path = Path(app_settings.default_library_path())
+    assert doc.model.library is None
+    assert not [p.name for p in lib_path.parent.glob(lib_path.name + "*")], "an empty library was left behind"
+    good = tmp_path / "good"
+    good.mkdir()
+    src = sorted(demo_paths().moves_dir.glob("*.bvh"))[0]
+    (good / src.name).write_bytes(src.read_bytes())
+    doc.import_bvh([str(good)])  # a good file afterwards: the library is made and kept
+    assert doc.wait_idle(300)
+    assert doc.model.library is not None and len(doc.model.library) > 0 and lib_path.exists()
+
+
 def test_previews_fitted_on_a_worker_are_the_ones_fitted_on_demand(doc, tmp_path):
     m = doc.model
     doc.open_song(str(demo_paths().song_path))
