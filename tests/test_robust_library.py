@@ -29,7 +29,7 @@ import engine.library.store as L
 from engine.formats.bvh import write_bvh
 from engine.errors import Cancelled, InputError, LibraryUnusable
 from engine.library.store import SCHEMA_VERSION, Library
-from engine.library.repair import known_sources, manifest_path
+from engine.library.repair import known_sources, manifest_path, read_manifest
 from engine.library.rebuild import rebuild
 from engine.progress import Progress
 
@@ -304,7 +304,7 @@ def test_rebuild_damaged_library_keeps_ids_and_options(healthy, sources, tmp_pat
     assert aside.read_bytes() == damaged  # the user's file, kept as it was
     assert manifest_path(aside).read_bytes() == manifest_path(src).read_bytes()  # what it was made of
     assert _integrity(path) == "ok"
-    assert [e["path"] for e in L.read_manifest(manifest_path(path))] == sources
+    assert [e["path"] for e in read_manifest(manifest_path(path))] == sources
     assert messages and messages[-1][0] == 1.0
     assert not list(tmp_path.glob(".motions.sqlite*"))  # no temporaries left
 
@@ -734,7 +734,7 @@ def test_cli_subprocess_garbage_library_no_traceback(tmp_path):
 _KILL_CHILD = """
 import contextlib, sys, time
 sys.path.insert(0, {repo!r})
-import engine.library.store as L
+import engine.library.manifest as L  # where the manifest is written (engine.atomic.replacing)
 from engine.library.store import Library
 from engine.progress import Progress
 
@@ -893,7 +893,7 @@ def _check_killed_library(db: Path, paths, clean, clean_counts, clean_manifest):
     else:
         table = None
     # The manifest is never ahead of the takes table, and at most the last commit behind it.
-    manifest = L.read_manifest(manifest_path(db)) if manifest_path(db).exists() else []
+    manifest = read_manifest(manifest_path(db)) if manifest_path(db).exists() else []
     assert manifest is not None, "the manifest is unreadable"
     with Library.open(db) as lib:  # no LibraryUnusable
         takes = lib.takes
@@ -912,7 +912,7 @@ def _check_killed_library(db: Path, paths, clean, clean_counts, clean_manifest):
             assert rows.sum() == t.n_segments and f.mirrored[rows].sum() * 2 == t.n_segments
             assert lib.take_motion(t.id).n_frames == t.n_frames
         # After open, the manifest has caught up (there is none before the first commit).
-        caught = L.read_manifest(manifest_path(db)) if manifest_path(db).exists() else []
+        caught = read_manifest(manifest_path(db)) if manifest_path(db).exists() else []
         assert caught is not None and [(e["path"], e["sha256"]) for e in caught] == in_table
     assert _integrity(db) == "ok"
     # Importing again gives exactly the clean library (ids, features and manifest included).

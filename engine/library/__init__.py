@@ -3,7 +3,8 @@
 Owns: ``store`` (``Library``, ``Segment``: the SQLite file), ``importing``
 (reading motion files into it), ``recut`` (a take cut again on the creator's
 grid), ``take_analysis`` (one take's analysis, before any SQL), ``repair``
-(file-health checks and the sources manifest), ``rebuild`` (making a library
+(file-health checks and the manifest file), ``manifest`` (the sources manifest
+the library keeps beside itself), ``rebuild`` (making a library
 again from its files), a take's own tempo, beats and segment boundaries
 (``motion_curves``: its kinematic curves; ``motion_tempo``: its tempo;
 ``motion_beats``: its beats; ``tempo_groups``: the tempi of one import decided
