@@ -1,7 +1,6 @@
-"""Every mutant of tools/mutants/ still applies to the code as it is (its text found exactly once
-in its file) and names tests that exist, so a file moved or renamed turns up here and not as a
-"broken" mutant the next time a maintainer runs them (running them is `python tools/mutants/all.py`)."""
-import importlib
+"""Every mutant of tools/mutants/mutants.json still applies to the code as it is (its text found
+exactly once in its file) and names tests that exist, so a file moved or renamed turns up here and
+not as a "broken" mutant the next time a maintainer runs them (`python tools/mutants/run.py`)."""
 import sys
 from pathlib import Path
 
@@ -9,28 +8,24 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 MUTANTS = ROOT / "tools" / "mutants"
-NAMES = sorted(p.stem for p in MUTANTS.glob("[a-z]*.py") if p.stem != "all")
+sys.path.insert(0, str(MUTANTS))
+from _mutant import load  # noqa: E402
 
-
-def _mutant(name):
-    sys.path.insert(0, str(MUTANTS))
-    try:
-        return importlib.import_module(name).MUTANT
-    finally:
-        sys.path.remove(str(MUTANTS))
+CATALOGUE = load()
 
 
 def test_there_are_mutants():
-    assert len(NAMES) >= 6, NAMES
+    assert len(CATALOGUE) >= 6, list(CATALOGUE)
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", list(CATALOGUE))
 def test_the_mutant_applies_to_today_s_code(name):
-    m = _mutant(name)
-    assert m.name == name
+    m = CATALOGUE[name]
+    assert m.why and m.about, f"{name}: say what the bug is"
     path = ROOT / m.file
     assert path.is_file(), f"{name}: {m.file} does not exist"
     assert path.read_text(encoding="utf-8").count(m.old) == 1, f"{name}: its text is not found once in {m.file}"
+    assert m.old != m.new, name
     assert m.tests, f"{name} names no tests"
     for node in m.tests:
         file, _, test = node.partition("::")

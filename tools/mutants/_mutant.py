@@ -1,6 +1,7 @@
-"""One injected bug and the tests that must catch it (see tools/mutants/README.md).
+"""Injected bugs and the tests that must catch them (see tools/mutants/README.md).
 
-A ``Mutant`` is a small text substitution in one file of the tree. ``check`` copies the
+A ``Mutant`` is a small text substitution in one file of the tree; ``mutants.json`` lists them
+(``load()``). ``check`` copies the
 working tree (the files git knows, tracked or not ignored) to a temporary folder, applies
 the substitution there, runs the mutant's tests in that copy and says ``caught`` (a test
 failed), ``MISSED`` (every test passed: the hole is back) or ``broken`` (pytest could not
@@ -8,6 +9,7 @@ run them: a collection error or no tests). The repository itself is never touche
 """
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -18,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
+CATALOGUE = Path(__file__).resolve().parent / "mutants.json"
 
 
 @dataclass(frozen=True)
@@ -28,6 +31,13 @@ class Mutant:
     old: str  # must occur exactly once in ``file``
     new: str
     tests: list[str] = field(default_factory=list)  # pytest node ids, relative to the repository
+    about: str = ""  # what the bug does to a user, in a sentence
+
+
+def load(path: Path = CATALOGUE) -> dict[str, Mutant]:
+    """Every mutant of the catalogue, by name, in its order."""
+    doc = json.loads(path.read_text(encoding="utf-8"))
+    return {name: Mutant(name=name, **entry) for name, entry in doc["mutants"].items()}
 
 
 @dataclass(frozen=True)
@@ -88,10 +98,21 @@ def check(mutant: Mutant, *, baseline: bool = False) -> Result:
     return Result(mutant, verdict, time.monotonic() - t0, tail)
 
 
-def main(mutant: Mutant) -> None:
-    """``python tools/mutants/NAME.py [--baseline] [-v]``: check one mutant, exit 1 unless caught."""
-    result = check(mutant, baseline="--baseline" in sys.argv)
-    print(f"{result.verdict:8} {mutant.name} ({result.seconds:.0f} s): {mutant.why}")
-    if result.verdict != "caught" or "-v" in sys.argv:
-        print(result.tail)
-    sys.exit(0 if result.verdict == "caught" else 1)
+def main(argv: list[str]) -> int:
+    """``python tools/mutants/run.py [NAME ...] [--baseline] [-v]``: check the named mutants (all
+    without names), one line each; 0 only when every one is caught."""
+    mutants = load()
+    names = [a for a in argv if not a.startswith("-")] or list(mutants)
+    unknown = [n for n in names if n not in mutants]
+    if unknown:
+        print(f"no mutant {', '.join(unknown)} in {CATALOGUE.name}; there are: {', '.join(mutants)}")
+        return 2
+    missed = 0
+    for name in names:
+        result = check(mutants[name], baseline="--baseline" in argv)
+        print(f"{result.verdict:11} {name} ({result.seconds:.0f} s): {result.mutant.why}", flush=True)
+        if result.verdict != "caught" or "-v" in argv:
+            print(result.tail)
+        missed += result.verdict != "caught"
+    print(f"{len(names) - missed} of {len(names)} caught")
+    return 1 if missed else 0
