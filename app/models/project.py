@@ -35,7 +35,7 @@ from engine import project as project_file
 from engine.music.beat_grid import grid_key
 from engine.hashing import array_digest
 from engine.search.pages import BarSearch
-from engine.dance.compose import DEFAULT_FPS, DEFAULT_MUSIC_WEIGHT
+from engine.dance import DEFAULT_FPS, DEFAULT_MUSIC_WEIGHT
 from engine.search.session import DEFAULT_FOCUS, DEFAULT_RHO
 from engine.search.similarity import DEFAULT_MEASURE
 

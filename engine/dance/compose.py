@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine.dance import connect
+from engine.dance import DEFAULT_FPS, DEFAULT_MUSIC_WEIGHT, connect  # the defaults: engine/dance/__init__.py
 from engine.motion import contacts
 from engine.motion import quat
 from engine.messages import msg
@@ -31,14 +31,6 @@ from engine.errors import InputError
 from engine.library.motion_curves import kinematic_minima
 from engine.motion.skeleton import Motion, mirror
 
-# λ. Measured on four real songs with the test-data library (issue 5, second
-# round, after the motion-tempo estimates changed): λ = 1 kept every song's
-# beat-align margin over its control ≥ 0.15 (mean 0.20) and every join ratio
-# ≤ 1.23, while raising the intensity correlation from −0.10 (λ = 0) to 0.63;
-# λ = 2 correlates better (0.88) but lost the beat margin on two songs. λ = 0
-# is the paper exactly.
-DEFAULT_MUSIC_WEIGHT = 1.0
-DEFAULT_FPS = 30  # a dance's frames per second unless asked otherwise (the editor's and generate's default)
 # Libraries up to this many segments get the exact dense programme (N×N joins);
 # above it the successor table (measured loss below).
 EXACT_LIMIT = 400
