@@ -39,7 +39,7 @@ if command -v dpkg >/dev/null 2>&1; then
         dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
     done
 fi
-# node + npm run three.js's MMD parser and Khronos's glTF validator (tests/package.json).
+# node + npm run three.js's MMD parser and player (r160) and Khronos's glTF validator (tests/package.json).
 if [ "$what" = test ] && ! command -v npm >/dev/null 2>&1; then missing+=("nodejs" "npm"); fi
 # Debian's system Python needs python3-venv for "python3 -m venv" (a pyenv or python.org build has it).
 python3 -c "import ensurepip, venv" >/dev/null 2>&1 || missing+=("python3-venv")

@@ -2,7 +2,6 @@
 PyPI pypmxvmd) and by geometry whose answer is known."""
 from __future__ import annotations
 
-import struct
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +18,7 @@ from engine.motion.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
 from engine.formats.vmd import load_vmd_canonical_with_info, read_vmd, sample_track
 
 from export_readers import mmd_parser
+from mmd_models import bones_only_pmd as _bones_only_pmd, bones_only_pmx as _bones_only_pmx
 
 
 def wild_motion(n=90, fps=30.0, seed=1, amplitude=60.0) -> Motion:
@@ -276,47 +276,6 @@ def test_a_model_gives_the_rest_pose_and_leg_length(tmp_path):
     keys = {(n, f): r for n, f, p, r, _ in mmd_parser(path)["motions"]}
     lift = 2 * np.degrees(np.arccos(min(1.0, abs(keys[("左腕", 0)][3]))))
     assert abs(lift - 30.0) < 0.05
-
-
-def _bones_only_pmx(path, *, arm_angle: float, leg_scale: float, name: str = "model", name_en: str = "model"):
-    """A PMX 2.0 (UTF-16) with no vertices, faces, textures or materials and the standard bones,
-    arms ``arm_angle``° down and legs scaled, laid out by the PMX 2.0 specification (pypmxvmd's
-    PMX writer cannot be used: its bone class is abstract in 2.7.2)."""
-    rig = mmd.standard_rig(arm_angle)
-    legs = {n for n in rig.names if any(k in n for k in ("足", "ひざ", "つま先", "腰キャンセル"))}
-
-    def text(t: str) -> bytes:
-        raw = t.encode("utf-16-le")
-        return struct.pack("<i", len(raw)) + raw
-
-    out = b"PMX " + struct.pack("<fB8B", 2.0, 8, 0, 0, 4, 4, 4, 4, 4, 4)
-    out += text(name) + text(name_en) + text("") + text("")
-    out += struct.pack("<iiii", 0, 0, 0, 0)  # vertices, face indices, textures, materials
-    out += struct.pack("<i", rig.n_bones)
-    for i, n in enumerate(rig.names):
-        p = rig.rest[i].copy()
-        if n in legs:
-            p[1] *= leg_scale
-        p = mmd.to_mmd_position(p)
-        flags = 0x0002 | 0x0008 | 0x0010  # rotatable, visible, enabled; tail as an offset
-        out += text(n) + text(n) + struct.pack("<3fiiH3f", *p, int(rig.parents[i]), 0, flags, 0, 0, 0)
-    path.write_bytes(out)
-    return path
-
-
-def _bones_only_pmd(path, *, arm_angle: float, name: str = "model"):
-    """A PMD 1.0 with no vertices, faces or materials and the standard bones (20-byte Shift-JIS
-    names, u16 parents with 0xFFFF for none), laid out by the PMD format."""
-    rig = mmd.standard_rig(arm_angle)
-    out = b"Pmd" + struct.pack("<f", 1.0) + name.encode("cp932").ljust(20, b"\0") + bytes(256)
-    out += struct.pack("<III", 0, 0, 0)  # vertices, face indices, materials
-    out += struct.pack("<H", rig.n_bones)
-    for i, n in enumerate(rig.names):
-        parent = 0xFFFF if rig.parents[i] < 0 else int(rig.parents[i])
-        out += n.encode("cp932").ljust(20, b"\0") + struct.pack("<HHBH3f", parent, 0, 0, 0,
-                                                                 *mmd.to_mmd_position(rig.rest[i]))
-    path.write_bytes(out)
-    return path
 
 
 def test_a_pmd_model_reads_like_the_rig_it_was_made_from(tmp_path):
