@@ -15,11 +15,15 @@ What is written, and why (the pitfalls users of music-to-dance tools report):
   the user's PMX/PMD model, so the arms are not too high or too low.
 - **Root**: the hips' travel goes on センター as an offset from its rest,
   scaled by the rig's leg length over ours.
-- **Legs**: ``leg_ik="off"`` (default) keys FK and writes an IK record at
-  frame 0 switching 左足ＩＫ, 右足ＩＫ, 左つま先ＩＫ and 右つま先ＩＫ off, so MMD's
-  solver does not pull the feet to the IK bones' rest. ``"baked"`` also
-  keys 足ＩＫ and つま先ＩＫ where the FK ankles and toes are and leaves IK on,
-  so feet stay planted under MMD's own solver.
+- **Legs**: ``leg_ik="baked"`` (default) keys the legs FK and also keys
+  左足ＩＫ, 右足ＩＫ, 左つま先ＩＫ and 右つま先ＩＫ where the FK ankles and toes
+  are, with IK left on (an IK record at frame 0 says so): every player's solver
+  then reaches feet that are already there, so the file plays the same
+  whether the player reads the IK record or not. ``"off"`` keys FK only and
+  writes an IK record switching those four off: MMD, MikuMikuMoving, babylon-mmd
+  and Blender's mmd_tools read that record and play it as keyed, but three.js's
+  MMDLoader never reads it and pulls the feet to the unkeyed 足ＩＫ (issue 24;
+  docs/three-mmd-quirks.md), so it is an option, not the default.
 - **Other sections**: morph, camera, light and shadow counts are written (0),
   then the IK records.
 """
@@ -42,8 +46,9 @@ KEYED = [mmd.CENTER, mmd.UPPER, mmd.UPPER2, mmd.LOWER, mmd.NECK, mmd.HEAD] + [
 IK_BONES = [mmd.leg_ik_name("左"), mmd.leg_ik_name("右"), mmd.toe_ik_name("左"), mmd.toe_ik_name("右")]
 DEFAULT_MODEL_NAME = "Furitsuke"  # the header's model name when no model is given
 LEG_IK_MODES = ("off", "baked")
-DEFAULT_LEG_IK = "off"
-"""FK legs with the IK switched off: what MMD plays as keyed (``baked`` plants the feet by IK)."""
+DEFAULT_LEG_IK = "baked"
+"""FK legs plus 足ＩＫ/つま先ＩＫ keyed where the feet are: plays alike in MMD and in three.js, which
+ignores the IK record that ``off`` relies on."""
 
 
 def linear_interpolation() -> np.ndarray:
