@@ -352,7 +352,7 @@ def test_a_folder_without_bvh_says_nothing_was_found_and_what_is_looked_for(qtbo
     dlg = ImportResultDialog(report, [folder], 0)
     qtbot.addWidget(dlg)
     dlg.show()
-    assert dlg.summary.text().startswith("No motion files (.vmd, .bvh) found in") and str(folder) in dlg.summary.text()
+    assert dlg.summary.text().startswith("No motion files (BVH, VMD) in") and str(folder) in dlg.summary.text()
     assert ".bvh" in dlg.advice.text() and not dlg.table.isVisible()
 
 

@@ -171,11 +171,35 @@ def test_lock_is_one_toggle(qtbot, demo):
     a = demo.act_lock
     assert a.isCheckable() and a.isEnabled() and not a.isChecked() and "Lock" in a.text().replace("&", "")
     a.trigger()
-    assert m.bar(3).locked and a.isChecked() and a.isEnabled() and a.text().replace("&", "") == "Unlock Bar"
+    # the toolbar's button says what it does; the menu keeps "Lock Bar", checked
+    assert m.bar(3).locked and a.isChecked() and a.isEnabled() and a.iconText() == "Unlock Bar"
+    assert a.text().replace("&", "") == "Lock Bar"
     a.trigger()
-    assert not m.bar(3).locked and not a.isChecked() and a.text().replace("&", "") == "Lock Bar"
+    assert not m.bar(3).locked and not a.isChecked() and a.iconText() == "Lock Bar"
     demo.undo_stack.undo()
     assert m.bar(3).locked and a.isChecked()
+
+
+def _entries(menu):
+    return [a.text().replace("&", "") for a in menu.actions() if a.isVisible() and not a.isSeparator()]
+
+
+@pytest.mark.parametrize("lang", ["en", "ja"])
+def test_a_locked_bar_offers_unlock_once_in_each_menu(qtbot, demo, lang):
+    from app import i18n
+    m = demo.model
+    m.set_selection(3)
+    demo.act_lock.trigger()
+    assert m.bar(3).locked
+    i18n.switch(lang)
+    try:
+        unlock = demo.act_unlock.text().replace("&", "")
+        for menu in (demo.edit_menu, demo.bar_menu()):
+            entries = _entries(menu)
+            assert entries.count(unlock) == 1, (lang, entries)
+            assert len(set(entries)) == len(entries), (lang, entries)
+    finally:
+        i18n.switch("en")
 
 
 def test_set_agrees_between_toolbar_and_panel_after_undoing_a_search(qtbot, demo):
@@ -269,7 +293,7 @@ def test_an_import_of_nothing_says_so_and_stays(qtbot, demo, tmp_path):
     assert demo.wait_idle(120)
     qtbot.wait(50)
     assert demo.import_result is not None
-    assert demo.import_result.summary.text().startswith("No motion files (.vmd, .bvh) found")
+    assert demo.import_result.summary.text().startswith("No motion files (BVH, VMD) in")
 
 
 SLOW_READ_S = 0.4  # each file's read, slowed on purpose: 4 files make an import of 1.6 s or more

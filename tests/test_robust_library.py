@@ -973,3 +973,20 @@ def test_a_new_library_another_connection_holds_is_not_discarded(tmp_path, monke
     again = Library.open(path)
     assert len(again) == 0 and not again.created
     again.close()
+
+
+def test_an_empty_folder_is_refused_by_the_cli_as_the_editor_says_it(tmp_path, capsys):
+    """`library import EMPTYDIR --db NEW` says what the editor says, exits non-zero and makes nothing
+    (it used to print "0 imported" and exit 0); a folder of other files is the same."""
+    from engine.cli import main
+
+    for name, files in (("empty", []), ("others", ["notes.txt", "song.ogg"])):
+        folder = tmp_path / name
+        folder.mkdir()
+        for f in files:
+            (folder / f).write_text("x")
+        db = tmp_path / f"{name}.sqlite"
+        assert main(["library", "import", str(folder), "--db", str(db)]) == 1
+        err = capsys.readouterr().err
+        assert err.strip() == f"furitsuke: no motion files (BVH, VMD) in {folder}", err
+        assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["empty", "others"][: 1 + (name == "others")])

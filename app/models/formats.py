@@ -38,6 +38,13 @@ def import_suffixes() -> tuple[str, ...]:
     return table.motion_suffixes()
 
 
+def import_kinds() -> str:
+    """The formats the library reads as a user names them: ``"BVH, VMD"``."""
+    from engine.formats import table
+
+    return table.motion_kinds()
+
+
 def import_patterns() -> str:
     """The suffixes as a file dialog's patterns: ``"*.vmd *.bvh"``."""
     return " ".join(f"*{s}" for s in import_suffixes())

@@ -21,7 +21,7 @@ from PySide6.QtWidgets import (
 )
 from .. import i18n
 from .. import engine_text
-from ..models.formats import import_suffixes
+from ..models.formats import import_kinds, import_suffixes
 
 
 def nothing_found(report) -> bool:
@@ -44,7 +44,7 @@ def _suffixes() -> str:
 
 def import_summary(report, paths, n_moves: int) -> str:
     if nothing_found(report):
-        return i18n.tr("No motion files ({suffixes}) found in {where}", suffixes=_suffixes(), where=_where(paths))
+        return i18n.tr("No motion files ({kinds}) in {where}", kinds=import_kinds(), where=_where(paths))
     text = i18n.tr("Imported {done} of %n files; the library has {moves} moves", None, len(report.imported) + len(report.unchanged) + len(report.refused), done=len(report.imported) + len(report.unchanged), moves=n_moves)
     if report.unchanged:
         text += i18n.tr(" ({count} already there)", count=len(report.unchanged))

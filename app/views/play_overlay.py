@@ -100,7 +100,7 @@ class Hint(QLabel):
         self.setStyleSheet("#hint { background: #2d4b6e; color: white; padding: 8px; font-size: 13px; }")
         texts = i18n.Texts(self)
         texts.add(self.setText, lambda: i18n.tr(
-            "Click a bar, press Search. Drop your own BVH folder and song onto the window to use your own."))
+            "Click a bar, press Search. To use your own, drop motion files (BVH, VMD) or a folder of them, and a song, onto the window."))
         texts.add(self.setToolTip, lambda: i18n.tr("Click to hide"))
         self.hide()
 

@@ -274,24 +274,26 @@ def update_actions(win) -> None:
     locked = bool(with_move) and all(m.bar(b).locked for b in with_move)
     win.act_lock.setEnabled(bool(with_move))
     win.act_lock.setChecked(locked)
-    _set_words(win.act_lock, i18n.tr("Un&lock Bar") if locked else i18n.tr("&Lock Bar"),
+    # The menu keeps "Lock Bar" with its check mark (Edit ▸ Unlock Bar is the other entry); the
+    # toolbar's button, which shows no check mark, says what pressing it does.
+    _set_words(win.act_lock, i18n.tr("&Lock Bar"), i18n.tr("Unlock Bar") if locked else i18n.tr("Lock Bar"),
                "unlock" if locked else "lock")
     win.act_unlock.setEnabled(any(m.bar(b).locked for b in bars))
     win.act_grid.setEnabled(m.song is not None)
 
 
-def _set_words(action: QAction, text: str, icon_name: str) -> None:
-    if (action.text() == text and action.iconText() == i18n.without_mnemonic(text)
-            and action.property("furitsukeIcon") == icon_name):
+def _set_words(action: QAction, text: str, button: str, icon_name: str) -> None:
+    if action.text() == text and action.iconText() == button and action.property("furitsukeIcon") == icon_name:
         return  # every selection asks (Lock's words): an SVG icon read again costs ~5 ms
     action.setText(text)
-    action.setIconText(i18n.without_mnemonic(text))
+    action.setIconText(button)
     action.setIcon(icon(icon_name))
     action.setProperty("furitsukeIcon", icon_name)
 
 
 def show_play_state(win, playing: bool) -> None:
-    _set_words(win.act_play, i18n.tr("&Pause") if playing else i18n.tr("&Play"), "pause" if playing else "play")
+    words = i18n.tr("&Pause") if playing else i18n.tr("&Play")
+    _set_words(win.act_play, words, i18n.without_mnemonic(words), "pause" if playing else "play")
 
 
 def steady_play_width(win) -> None:

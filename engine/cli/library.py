@@ -164,6 +164,10 @@ def _import(args) -> int:
     if args.model is not None and not Path(args.model).is_file():
         print(f"furitsuke: --model {args.model}: no such file", file=sys.stderr)
         return 2
+    empty = _without_motion_files(args.paths)
+    if empty:
+        print(f"furitsuke: {empty}", file=sys.stderr)
+        return 1
     bar = _Bar()
     lib = Library.open(args.db)
     try:
@@ -189,6 +193,19 @@ def _import(args) -> int:
         file=sys.stderr,
     )
     return 1 if report.refused else 0
+
+
+def _without_motion_files(paths) -> str:
+    """What to say when ``paths`` (all of them existing) hold no file the library reads, else ""."""
+    from engine.formats.table import motion_kinds
+    from engine.library.importing import find_bvh_files
+
+    files, missing = find_bvh_files(paths)
+    if files or missing:
+        return ""
+    kinds = motion_kinds()
+    where = str(paths[0]) if len(paths) == 1 else f"{len(paths)} places"
+    return f"no motion files ({kinds}) in {where}"
 
 
 def _info(args) -> int:

@@ -215,6 +215,11 @@ def motion_suffixes() -> tuple[str, ...]:
     return tuple(s for f in readable() for s in f.suffixes)
 
 
+def motion_kinds() -> str:
+    """The readable formats as a user names them, for messages: ``"BVH, VMD"``."""
+    return ", ".join(sorted(s.lstrip(".").upper() for s in motion_suffixes()))
+
+
 def for_path(path, formats=None) -> Format | None:
     """The format (among ``formats``, default all) whose suffix ``path`` ends in, or None."""
     ext = Path(path).suffix.lower()

@@ -340,8 +340,8 @@
         <translation>候補が多様なものから「良い」を付けたモーションへどれだけ早く絞り込まれるか。ゆっくりは論文の方式、すばやくは私たちのテストで目的のモーションを最もよく見つけました。</translation>
     </message>
     <message>
-        <source>Click a bar, press Search. Drop your own BVH folder and song onto the window to use your own.</source>
-        <translation>小節をクリックして「検索」を押してください。自分の BVH フォルダーや曲をウィンドウにドロップすると、それを使えます。</translation>
+        <source>Click a bar, press Search. To use your own, drop motion files (BVH, VMD) or a folder of them, and a song, onto the window.</source>
+        <translation>小節をクリックして「検索」を押してください。自分のモーション（BVH・VMD のファイルかそのフォルダー）と曲をウィンドウにドロップすると、それを使えます。</translation>
     </message>
     <message>
         <source>Click to hide</source>
@@ -406,6 +406,14 @@
     <message>
         <source>&amp;Lock Bar</source>
         <translation>小節をロック(&amp;L)</translation>
+    </message>
+    <message>
+        <source>Lock Bar</source>
+        <translation>小節をロック</translation>
+    </message>
+    <message>
+        <source>Unlock Bar</source>
+        <translation>小節のロックを解除</translation>
     </message>
     <message>
         <source>U&amp;nlock Bar</source>
@@ -538,10 +546,6 @@
     <message>
         <source>Untitled</source>
         <translation>無題</translation>
-    </message>
-    <message>
-        <source>Un&amp;lock Bar</source>
-        <translation>小節のロックを解除(&amp;L)</translation>
     </message>
     <message>
         <source>Press Generate to see the whole dance</source>
@@ -988,8 +992,8 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         </translation>
     </message>
     <message>
-        <source>No motion files ({suffixes}) found in {where}</source>
-        <translation>{where} にモーションファイル（{suffixes}）が見つかりません</translation>
+        <source>No motion files ({kinds}) in {where}</source>
+        <translation>{where} にモーションファイル（{kinds}）がありません</translation>
     </message>
     <message numerus="yes">
         <source>Imported {done} of %n files; the library has {moves} moves</source>
