@@ -662,3 +662,60 @@ def test_entry_point_prints_one_line(tmp_path, case):
     assert child.returncode == 1 and child.stdout == ""
     lines = child.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"furitsuke: {path}: ") and "Traceback" not in child.stderr
+
+
+def _damaged_mp3(tmp_path, seconds=24.0):
+    """An MP3 of clicks at 120 BPM with bursts of garbage through it (libmpg123 "resyncs" at each)."""
+    sr = 22050
+    t = np.arange(int(seconds * sr)) / sr
+    y = (0.05 * np.sin(2 * np.pi * 220 * t)).astype(np.float32)
+    for b in np.arange(0.0, seconds, 0.5):
+        i = int(b * sr)
+        y[i:i + 400] += np.hanning(400).astype(np.float32) * 0.8
+    good = tmp_path / "good.mp3"
+    sf.write(str(good), y, sr, format="MP3")
+    data = bytearray(good.read_bytes())
+    rng = np.random.default_rng(1)
+    for i in range(len(data) // 6, len(data), 3000):
+        data[i:i + 200] = rng.integers(0, 256, 200, dtype=np.uint8).tobytes()
+    bad = tmp_path / "damaged.mp3"
+    bad.write_bytes(bytes(data))
+    return bad, seconds
+
+
+def test_a_damaged_mp3_is_analysed_without_the_decoders_notes(tmp_path):
+    """libmpg123 printed "Note: Illegal Audio-MPEG-Header ..." lines on fd 2 (below Python) and then stopped
+    where the damage began, without an error, so the song came out "too short". Now fd 2 carries none of its
+    notes, and ffmpeg decodes past the damage."""
+    if "MP3" not in sf.available_formats():
+        pytest.skip("this libsndfile writes no MP3")
+    path, seconds = _damaged_mp3(tmp_path)
+    child = subprocess.run([sys.executable, "-m", "engine", "song", "analyze", str(path)],
+                           cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert "Note:" not in child.stderr and "mpg123" not in child.stderr and "Illegal" not in child.stderr, child.stderr
+    if shutil.which("ffmpeg") is None:
+        pytest.skip("no ffmpeg: the damaged part cannot be decoded past (the notes are still silenced)")
+    assert child.returncode == 0 and child.stderr == "", child.stderr
+    duration = float(child.stdout.split("duration")[1].split()[0])
+    assert duration > 0.8 * seconds, child.stdout
+
+
+def test_other_writes_to_fd2_pass_while_the_decoder_is_quiet():
+    from engine.music.quiet import decoder_chatter, decoder_quiet
+
+    assert decoder_chatter(b"Note: Illegal Audio-MPEG-Header 0x0a15222b at offset 26039.\n")
+    assert decoder_chatter(b"[src/libmpg123/id3.c:INT123_parse_new_id3():934] warning: ID3v2: ...\n")
+    assert not decoder_chatter(b"furitsuke: song.mp3: cannot be decoded\n")
+    r, w = os.pipe()
+    saved = os.dup(2)
+    os.dup2(w, 2)
+    try:
+        with decoder_quiet():
+            os.write(2, b"Note: Trying to resync...\n")
+            os.write(2, b"a message of our own\n")
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(w)
+    assert os.read(r, 1000) == b"a message of our own\n"
+    os.close(r)

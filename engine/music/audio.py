@@ -36,6 +36,7 @@ import numpy as np
 from engine.messages import msg
 from engine.errors import InputError
 from engine.progress import NULL, Progress
+from engine.music.quiet import decoder_quiet
 
 SR = 22050  # analysis sample rate (Hz), mono
 HOP = 512  # analysis hop (samples at SR) -> one frame = 23.2 ms
@@ -86,6 +87,9 @@ MIN_RATE, MAX_RATE = 4000, 768000  # Hz; outside this a header is damaged (1 Hz 
 MAX_SECONDS = 2 * 3600  # longest song analysed: the per-frame arrays grow ~150 MB an hour
 SAMPLE_LIMIT = 1e6  # float files: |samples| beyond this (120 dB over full scale) are clipped (float32 power overflows near 1e15)
 _BLOCK_BYTES = 4 << 20  # decoded bytes per block at most, whatever the channel count
+# libsndfile's MP3 reader stops at damage without an error: a file that ends before this share of its
+# header's length goes to ffmpeg (when there is one: a VBR file's length may be only an estimate).
+SILENT_STOP = 0.8
 _TRUSTED_LENGTH = {"WAV", "WAVEX", "RF64", "W64", "AIFF"}  # libsndfile formats whose frame count comes from the data size
 
 
@@ -119,7 +123,8 @@ def probe(path: Path) -> AudioInfo:
 
     path = Path(path)
     try:
-        i = sf.info(str(path))
+        with decoder_quiet():
+            i = sf.info(str(path))
         info = AudioInfo(int(i.samplerate), int(i.channels), "soundfile")
     except Exception as err:  # libsndfile's errors are not one class across versions
         info = _ffprobe(path)
@@ -272,17 +277,23 @@ def _sf_blocks(path: Path, info: AudioInfo):
 
     read, total = 0, None
     try:
-        with sf.SoundFile(str(path)) as f:
+        with decoder_quiet():
+            f = sf.SoundFile(str(path))
+        with f:
             total = f.frames / info.sample_rate if 0 < f.frames < 2**62 else None
             size, ch = _block_frames(f.channels), f.channels
             while True:
                 try:
                     # into a buffer of our own: read() alone stops where the header says the file ends
-                    block = f.read(size, dtype="float32", always_2d=True, out=np.empty((size, ch), np.float32))
+                    with decoder_quiet():  # per read: a generator must not hold fd 2 while its caller works
+                        block = f.read(size, dtype="float32", always_2d=True, out=np.empty((size, ch), np.float32))
                 except _SF_ERRORS:
                     read = _reached(f, read)
                     raise
                 if not len(block):
+                    if total and read < SILENT_STOP * total * info.sample_rate and _ffmpeg():
+                        # libmpg123 gives up at damage without an error; ffmpeg decodes past it
+                        raise _DecodeStopped(read / info.sample_rate, total)
                     return
                 read += len(block)
                 yield block.mean(axis=1, dtype=np.float32) if block.shape[1] > 1 else block[:, 0]
@@ -350,6 +361,11 @@ def decode_full(path: Path, info: AudioInfo | None = None) -> tuple[np.ndarray, 
 
 
 def _sf_full(path: Path, info: AudioInfo) -> np.ndarray:
+    with decoder_quiet():
+        return _sf_full_read(path, info)
+
+
+def _sf_full_read(path: Path, info: AudioInfo) -> np.ndarray:
     import soundfile as sf
 
     read, total = 0, None
@@ -372,6 +388,8 @@ def _sf_full(path: Path, info: AudioInfo) -> np.ndarray:
                     read = _reached(f, read)
                     raise
                 if not len(got):
+                    if total and read < SILENT_STOP * f.frames and _ffmpeg():
+                        raise _DecodeStopped(read / info.sample_rate, total)  # as _sf_blocks
                     break
                 if not np.all(np.isfinite(got)):
                     np.nan_to_num(got, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
@@ -619,7 +637,8 @@ def _stream_features(path: Path, info: AudioInfo, progress: Progress) -> Feature
         import soundfile as sf
 
         try:
-            i = sf.info(str(path))
+            with decoder_quiet():
+                i = sf.info(str(path))
             total = i.frames if 0 < i.frames < 2**62 else None
             if total and i.format in _TRUSTED_LENGTH and total > MAX_SECONDS * info.sample_rate:
                 raise _too_long(path, total / info.sample_rate)
