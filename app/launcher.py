@@ -46,7 +46,22 @@ def help_text() -> str:
     commands = commands.replace("positional arguments:", "sub-commands (furitsuke COMMAND --help for each):", 1)
     # the sub-commands' own -h line is already in the editor's part
     commands = commands.split("\noptions:")[0].rstrip()
-    return f"{text}\n\n{commands}\n"
+    return f"{text}\n\n{commands}\n\n{where_data_lives()}\n"
+
+
+def where_data_lives() -> str:
+    """The user data folder and what the editor keeps there (``--help``; nothing is created)."""
+    from engine.paths import cache_dir, user_data_dir
+
+    data = user_data_dir(create=False)
+    return ("where your data lives ($FURITSUKE_HOME moves it):\n"
+            f"  {data}\n"
+            f"    crash.log                   what went wrong, if the editor ever stopped on an error\n"
+            f"    recovery.furitsuke.json     the unsaved work offered back after a crash\n"
+            f"    library.sqlite              the default motion library\n"
+            f"    demo/                       the built-in demo's song and library\n"
+            f"  {cache_dir()}\n"
+            f"                                song analyses (safe to delete)")
 
 
 def _has_display(argv) -> bool:

@@ -47,6 +47,10 @@ def test_help_lists_the_editors_arguments_and_the_sub_commands(tmp_path):
     for word in ("PATH", "--demo", "--smoke-test", "--version", "library", "song", "generate", "evaluate",
                  "experiment"):
         assert word in r.stdout, word
+    # where crash.log and the data live (issue 27 item 15), and asking does not make the folder
+    home = tmp_path / "home"
+    assert f"\n  {home}\n" in r.stdout and "crash.log" in r.stdout and "library.sqlite" in r.stdout, r.stdout
+    assert str(home / "cache") in r.stdout and not home.exists()
     # the sub-commands keep their own help
     sub = _run(["library", "--help"], _env(tmp_path))
     assert sub.returncode == 0 and "import" in sub.stdout
