@@ -61,15 +61,40 @@ if [ "${#missing[@]}" -gt 0 ]; then
 fi
 
 if [ ! -x .venv/bin/python ]; then
+    echo "setup: making the virtual environment .venv"
     python3 -m venv .venv
 fi
 . .venv/bin/activate
 export PIP_DISABLE_PIP_VERSION_CHECK=1
+
+# The Python packages are installed again only when pyproject.toml (or the extras asked for) changed
+# since the last install, or the install is gone: a stamp in .venv holds what was installed.
+extras="$([ "$what" = test ] && echo '[test]' || echo '')"
+stamp=".venv/furitsuke-install${extras:+-test}.stamp"
+want="$(sha256sum < pyproject.toml | cut -d' ' -f1) $extras $(python -c 'import sys; print(sys.version.split()[0])')"
+have="$(cat "$stamp" 2>/dev/null || true)"
+if [ "$have" != "$want" ] || ! python -c "import importlib.metadata as m; m.version('furitsuke')" >/dev/null 2>&1; then
+    if [ -z "$have" ]; then
+        echo "setup: installing Furitsuke and its Python packages into .venv (the first time takes a few minutes)"
+    else
+        echo "setup: pyproject.toml changed since the last install: installing again"
+    fi
+    # pip's own lines (what it collects, builds and installs), without the ones for what is already there
+    set +e
+    pip install -e ".$extras" 2>&1 | grep --line-buffered -v -e '^Requirement already satisfied' -e '^  Using cached'
+    rc=${PIPESTATUS[0]}
+    set -e
+    [ "$rc" -eq 0 ] || { echo "setup: pip install failed (exit $rc, see above)" >&2; exit 1; }
+    echo "$want" > "$stamp"
+fi
 if [ "$what" = test ]; then
-    pip install -q -e '.[test]'
-    # The npm readers, pinned by tests/package-lock.json.
-    (cd tests && npm ci --no-audit --no-fund --loglevel=error)
+    # The npm readers, pinned by tests/package-lock.json, installed again when the lock file changed.
+    lock="$(sha256sum tests/package-lock.json | cut -d' ' -f1)"
+    if [ "$(cat tests/node_modules/.furitsuke-lock 2>/dev/null || true)" != "$lock" ]; then
+        echo "setup: installing the npm readers the export tests use (tests/package.json)"
+        (cd tests && npm ci --no-audit --no-fund --loglevel=error)
+        echo "$lock" > tests/node_modules/.furitsuke-lock
+    fi
     exec xvfb-run -a -s "-screen 0 1600x1000x24" python -m pytest -n 2 "$@"
 fi
-pip install -q -e .
 exec furitsuke --demo "$@"

@@ -86,7 +86,8 @@ def test_ci_runs_the_readme_test_command():
     assert cmd == "./setup.sh test"
     # what that command does: the apt packages the tests need, the venv and package, the whole suite
     setup = (ROOT / "setup.sh").read_text(encoding="utf-8")
-    assert "pip install -q -e '.[test]'" in setup and "python -m pytest" in setup and "xvfb-run" in setup
+    assert 'pip install -e ".$extras"' in setup and "extras=\"$([ \"$what\" = test ] && echo '[test]'" in setup
+    assert "python -m pytest" in setup and "xvfb-run" in setup
     for pkg in ("xvfb", "libxcb-cursor0", "libportaudio2", "pulseaudio"):
         assert pkg in setup
     assert "sudo" in setup and "apt-get install" in setup
@@ -120,6 +121,51 @@ def test_the_setup_script_installs_only_what_is_missing():
         assert "-s pulseaudio" in asked and "-s libxcb-cursor0" in asked
         assert not (bin_dir / "apt").exists(), "installed packages that were there"
         assert r.returncode != 0  # no real venv here: it stops at the venv step, after the system check
+
+
+def test_a_second_start_installs_nothing_and_a_changed_pyproject_installs_again():
+    """./setup.sh start reinstalled on every start (about 10 s of black screen, issue 27 item 2); now a stamp
+    of pyproject.toml in .venv skips pip when nothing changed. Run with stubs: dpkg says "installed", the
+    venv's pip logs its calls, the venv's furitsuke prints its arguments."""
+    import os
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        stubs = d / "bin"
+        stubs.mkdir()
+        (stubs / "dpkg").write_text("#!/bin/sh\nexit 0\n")
+        (stubs / "python3").write_text("#!/bin/sh\nexit 0\n")
+        clone = d / "clone"
+        venv_bin = clone / ".venv" / "bin"
+        venv_bin.mkdir(parents=True)
+        (venv_bin / "activate").write_text(f'PATH="{venv_bin}:$PATH"\n')
+        (venv_bin / "python").write_text("#!/bin/sh\ncase \"$*\" in *sys.version*) echo 3.11.2;; esac\nexit 0\n")
+        (venv_bin / "pip").write_text(f"#!/bin/sh\necho \"$@\" >> {d}/pip\necho Collecting numpy\nexit 0\n")
+        (venv_bin / "furitsuke").write_text("#!/bin/sh\necho started \"$@\"\n")
+        for f in [*stubs.iterdir(), *venv_bin.iterdir()]:
+            os.chmod(f, 0o755)
+        (clone / "setup.sh").write_text((ROOT / "setup.sh").read_text(encoding="utf-8"))
+        (clone / "pyproject.toml").write_text("[project]\nname = 'furitsuke'\n")
+        env = dict(os.environ, PATH=f"{stubs}:/usr/bin:/bin")
+
+        def start():
+            r = subprocess.run(["bash", str(clone / "setup.sh"), "start", "--x"], cwd=clone, env=env,
+                               capture_output=True, text=True, timeout=60)
+            assert r.returncode == 0, r.stderr
+            assert r.stdout.splitlines()[-1] == "started --demo --x", r.stdout
+            pip = d / "pip"
+            calls = pip.read_text().splitlines() if pip.exists() else []
+            pip.unlink(missing_ok=True)
+            return calls, r.stdout
+
+        calls, out = start()
+        assert calls == ["install -e ."] and "setup: installing Furitsuke" in out and "Collecting numpy" in out
+        calls, out = start()
+        assert calls == [] and out.strip() == "started --demo --x", out  # nothing changed: straight to the editor
+        (clone / "pyproject.toml").write_text("[project]\nname = 'furitsuke'\nversion = '2'\n")
+        calls, out = start()
+        assert calls == ["install -e ."] and "pyproject.toml changed" in out
 
 
 def test_readme_documents_every_sub_command():
