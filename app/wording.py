@@ -1,11 +1,15 @@
 """What the editor says about its results, in a creator's words instead of the engine's numbers."""
 from __future__ import annotations
 
-from pathlib import Path
+import functools
+import re
+from pathlib import PurePath
 
 import numpy as np
 
 from . import i18n
+
+MIRRORED = "⇋"  # the mark of a mirrored copy in a move's label
 
 # Join cost C = 1 / S with S = S_pose + S_move in [0, 2] (engine/dance/connect.py):
 # S >= 1 (C <= 1) the two poses and movements agree well; S < 0.5 (C > 2) they clearly do not.
@@ -38,5 +42,46 @@ def move_label(library, seg_id: int) -> str:
         s = library.segment(int(seg_id))
     except Exception:
         return str(seg_id)
-    label = f"{Path(str(s.source_path)).stem} #{s.index}"
-    return i18n.tr("{move} mirrored", move=label) if s.mirrored else label
+    # the candidate cards' words: "61_07 #3", "61_07 #3 ⇋"
+    return f"{take_name(library, s.source_path)} #{s.index}" + (f" {MIRRORED}" if s.mirrored else "")
+
+
+def take_short_names(paths) -> dict[str, str]:
+    """Each take's short name: its file name without extension, less the words
+    every take of its folder shares at the start or the end, numbers excepted
+    (``60_01_scaled`` and ``61_01_scaled`` are ``60_01`` and ``61_01``), so what
+    tells takes apart is what stays in view."""
+    by_folder: dict[str, list[str]] = {}
+    for p in paths:
+        by_folder.setdefault(str(PurePath(str(p)).parent), []).append(str(p))
+    out = {}
+    for folder, members in by_folder.items():
+        words = [re.split(r"([_\- ])", PurePath(m).stem) for m in members]
+        lead = trail = 0
+        if len(members) > 1:
+            shortest = min(len(w) for w in words)
+            # shared words, and never a number (a take's number is what names it: 60_01, 61_01)
+            while lead < shortest - 1 and len({tuple(w[:lead + 2]) for w in words}) == 1 \
+                    and not any(ch.isdigit() for ch in words[0][lead]):
+                lead += 2  # a word and its separator
+            while trail < shortest - lead - 1 and len({tuple(w[len(w) - trail - 2:]) for w in words}) == 1 \
+                    and not any(ch.isdigit() for ch in words[0][len(words[0]) - trail - 1]):
+                trail += 2
+        for m, w in zip(members, words):
+            core = "".join(w[lead: len(w) - trail if trail else None]).strip("_- ")
+            out[m] = core or PurePath(m).stem
+    return out
+
+
+@functools.lru_cache(maxsize=4)
+def _short_names(paths: tuple) -> dict[str, str]:
+    """``take_short_names`` once per library contents: every refresh of the panel asks
+    (about 15 ms for 1,600 takes, and it grows with the library)."""
+    return take_short_names(paths)
+
+
+def take_name(library, path) -> str:
+    """A take as the editor names it everywhere (cards, header, Library panel, messages, undo):
+    its short name among the library's takes (``take_short_names``), else its file name."""
+    short = _short_names(tuple(str(t.path) for t in getattr(library, "takes", None) or []))
+    return short.get(str(path), PurePath(str(path)).stem)

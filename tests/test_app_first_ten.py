@@ -450,6 +450,25 @@ def test_take_short_names_drop_what_a_folder_shares_but_never_a_number():
     assert names["/m/one/take_7.bvh"] == "take_7"  # alone in its folder: nothing is shared
 
 
+def test_a_take_has_one_name_on_the_cards_the_header_and_the_library_panel():
+    """A card said "61_07 #0" and the header "61_07_scaled #10" (issue 27 item 14): every place that names a
+    move or a take now uses the cards' short name and tag."""
+    from types import SimpleNamespace
+
+    from app import wording
+    from app.views.candidate_panel import candidate_labels
+
+    paths = ["/m/salsa/60_07_scaled.bvh", "/m/salsa/61_07_scaled.bvh"]
+    segs = {1: SimpleNamespace(source_path=paths[1], index=10, mirrored=False, start_frame=0, end_frame=99),
+            2: SimpleNamespace(source_path=paths[1], index=3, mirrored=True, start_frame=0, end_frame=99)}
+    lib = SimpleNamespace(takes=[SimpleNamespace(path=p) for p in paths], segment=lambda i: segs[i])
+    for sid in segs:
+        name, tag, _ = candidate_labels(lib, [sid])[0]
+        assert wording.move_label(lib, sid) == name + tag
+    assert wording.move_label(lib, 1) == "61_07 #10" and wording.move_label(lib, 2) == "61_07 #3 ⇋"
+    assert wording.take_name(lib, paths[0]) == "60_07"
+
+
 def test_a_narrow_cell_gives_the_reason_in_its_short_form(qtbot, demo_model):
     """At 800×550 a reason line has room for a few characters: it shows the short
     form (★ and the move, ♪ loudness, ✦ new) instead of the first word of the

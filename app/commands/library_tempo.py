@@ -13,11 +13,10 @@ the new cut with those moves.
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import PurePath
 
 from PySide6.QtGui import QUndoCommand
 
-from .. import i18n
+from .. import i18n, wording
 
 
 def successors(before: dict, after: dict) -> dict[int, int]:
@@ -68,4 +67,4 @@ def fix_tempo_command(model, take_id: int, bpm: float, first_beat: float) -> Fix
         new_dance = model.dance_on(model.song, [moved.get(int(s), int(s)) for s in model.dance.assignments]) \
             or model.dance
     return FixTempoCommand(model, before, after, (old_bars, new_bars), (model.dance, new_dance),
-                           PurePath(before["path"]).stem)
+                           wording.take_name(model.library, before["path"]))

@@ -11,14 +11,13 @@ another library was opened is dropped too (``valid_while``), whoever asked for i
 """
 from __future__ import annotations
 
-from pathlib import PurePath
 from typing import Callable, Optional
 
 import numpy as np
 
 from engine.library.motion_curves import beat_curve
 
-from .. import i18n
+from .. import i18n, wording
 
 
 def beat_curve_job(library, take_id: int):
@@ -81,7 +80,7 @@ class TakeCurves:
         def stale():  # another library was opened meanwhile: the take is not the one asked for
             request.done = True
 
-        name = PurePath(library.take(take_id).path).stem
+        name = wording.take_name(library, library.take(take_id).path)
         # id: the library asked of is alive in this closure, so no other can take its id meanwhile
         request.job = self.jobs.start(i18n.tr("Reading the beats of {take}", take=name),
                                       beat_curve_job(library, take_id), arrived, on_error=failed,

@@ -8,8 +8,6 @@ candidate. The panel only emits requests; the window turns them into commands.
 """
 from __future__ import annotations
 
-import functools
-import re
 from pathlib import PurePath
 from typing import Optional
 
@@ -29,52 +27,18 @@ from ..models.project import DEFAULT_SETTINGS, ProjectModel
 from .. import i18n
 from .. import engine_text
 from .. import wording
+from ..wording import MIRRORED, take_short_names  # noqa: F401  (the cards' names; tests import it from here)
 
 ROWS, COLS = 2, 3
 PREVIEW_FPS = 30
 PREVIEW_MIN_W, PREVIEW_MIN_H = 72, 60  # small windows: the previews shrink, Search and Set stay in view
 COMPACT_CELL_WIDTH = 170  # narrower cells show the Good star without its word
 SMALL_BUTTON_PAD = 12  # ≈, ✕ and a lone ☆: the glyph and this much room
-MIRRORED = "⇋"  # the mark of a mirrored copy in a candidate's label
 GOOD_COLOR = "#ffc83d"
 BAD_STYLE = ("#bad:checked { background: #c0392b; color: white; font-weight: bold; "
              "border: 1px solid #7b241c; border-radius: 3px; }")
 GOOD_STYLE = (f"#good:checked {{ background: {GOOD_COLOR}; color: #1d1d1d; font-weight: bold; "
               f"border: 1px solid #b58900; border-radius: 3px; padding: 2px 6px; }}")
-
-
-def take_short_names(paths) -> dict[str, str]:
-    """Each take's short name: its file name without extension, less the words
-    every take of its folder shares at the start or the end, numbers excepted
-    (``60_01_scaled`` and ``61_01_scaled`` are ``60_01`` and ``61_01``), so what
-    tells takes apart is what stays in view."""
-    by_folder: dict[str, list[str]] = {}
-    for p in paths:
-        by_folder.setdefault(str(PurePath(str(p)).parent), []).append(str(p))
-    out = {}
-    for folder, members in by_folder.items():
-        words = [re.split(r"([_\- ])", PurePath(m).stem) for m in members]
-        lead = trail = 0
-        if len(members) > 1:
-            shortest = min(len(w) for w in words)
-            # shared words, and never a number (a take's number is what names it: 60_01, 61_01)
-            while lead < shortest - 1 and len({tuple(w[:lead + 2]) for w in words}) == 1 \
-                    and not any(ch.isdigit() for ch in words[0][lead]):
-                lead += 2  # a word and its separator
-            while trail < shortest - lead - 1 and len({tuple(w[len(w) - trail - 2:]) for w in words}) == 1 \
-                    and not any(ch.isdigit() for ch in words[0][len(words[0]) - trail - 1]):
-                trail += 2
-        for m, w in zip(members, words):
-            core = "".join(w[lead: len(w) - trail if trail else None]).strip("_- ")
-            out[m] = core or PurePath(m).stem
-    return out
-
-
-@functools.lru_cache(maxsize=4)
-def _short_names(paths: tuple) -> dict[str, str]:
-    """``take_short_names`` once per library contents: every refresh of the panel asks
-    (about 15 ms for 1,600 takes, and it grows with the library)."""
-    return take_short_names(paths)
 
 
 def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
@@ -88,8 +52,7 @@ def candidate_labels(library, seg_ids) -> list[tuple[str, str, str]]:
             segs.append(library.segment(int(sid)))
         except Exception:
             segs.append(None)
-    short = _short_names(tuple(str(t.path) for t in getattr(library, "takes", [])))
-    stems = [short.get(str(s.source_path), PurePath(str(s.source_path)).stem) if s is not None else "" for s in segs]
+    stems = [wording.take_name(library, s.source_path) if s is not None else "" for s in segs]
     out = []
     for s, sid, stem in zip(segs, seg_ids, stems):
         if s is None:

@@ -15,7 +15,6 @@ BPM and first beat. On OK ``fix(take_id, bpm, first_beat)`` is called
 """
 from __future__ import annotations
 
-from pathlib import PurePath
 from typing import Callable, Optional
 
 import numpy as np
@@ -40,7 +39,7 @@ from PySide6.QtWidgets import (
 
 from engine.library.motion_tempo import MAX_BPM, MIN_BPM
 
-from .. import i18n
+from .. import i18n, wording
 from ..models.library_jobs import TakeCurves
 
 MAX_LINES = 400  # grid lines drawn at most
@@ -102,7 +101,7 @@ class LibraryPanel(QWidget):
         keep = self.selected_take()
         self.table.setRowCount(len(takes))
         for r, t in enumerate(takes):
-            name = QTableWidgetItem(PurePath(t.path).stem)
+            name = QTableWidgetItem(wording.take_name(lib, t.path))
             name.setData(Qt.UserRole, int(t.id))
             name.setToolTip(t.path + (f"\n{t.warning}" if t.warning else ""))
             bpm = QTableWidgetItem(f"{t.bpm:.1f}" + (" ?" if t.tempo_uncertain else ""))
@@ -136,7 +135,7 @@ class LibraryPanel(QWidget):
         bpm, first = take_grid(lib, take_id)
         current = np.concatenate([s.beat_frames[:-1] / s.fps for s in lib.segments
                                   if s.take_id == take_id and not s.mirrored] or [np.zeros(0)])
-        dlg = FixTempoDialog((take.n_frames - 1) / take.fps, bpm, first, current, PurePath(take.path).stem, self)
+        dlg = FixTempoDialog((take.n_frames - 1) / take.fps, bpm, first, current, wording.take_name(self.model.library, take.path), self)
         dlg.library = lib
         dlg.accepted.connect(lambda: self.fix(int(take_id), *dlg.values()))
         request = self.curves.start(take_id, dlg.show_curve, dlg.show_error)

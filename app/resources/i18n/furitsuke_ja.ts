@@ -862,10 +862,6 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <translation>決定・ロックなし</translation>
     </message>
     <message>
-        <source>{move} mirrored</source>
-        <translation>{move} 左右反転</translation>
-    </message>
-    <message>
         <source>Export Dance</source>
         <translation>ダンスを書き出す</translation>
     </message>
