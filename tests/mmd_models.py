@@ -30,34 +30,32 @@ def _text(t: str) -> bytes:
     return struct.pack("<i", len(raw)) + raw
 
 
-def _bones(arm_angle: float, leg_scale: float, ik_parents: bool, shoulder_p: bool):
-    """``[(name, position (ours, metres), parent name, grant (source, ratio) or None)]``, parents first."""
+def _bones(arm_angle: float, leg_scale: float, ik_parents: bool, shoulder_p: bool, shoulder_c: bool = True):
+    """``[(name, position (ours, metres), parent name, grant (source, ratio) or None)]``, parents first.
+
+    The standard rig carries 足IK親 (under 全ての親, on the floor below the ankle) and 肩P/肩C (at the
+    shoulder and the arm, 肩C granted -1 of 肩P); the ones not asked for are left out, their children
+    re-parented to the bone above, as on a model that never had them."""
     rig = mmd.standard_rig(arm_angle)
     legs = {n for n in rig.names if any(k in n for k in ("足", "ひざ", "つま先", "腰キャンセル"))}
+    drop = set()
+    for s, _ in mmd.SIDES:
+        drop |= set() if ik_parents else {mmd.leg_ik_parent_name(s)}
+        drop |= set() if shoulder_p else {mmd.shoulder_p_name(s), mmd.shoulder_c_name(s)}
+        drop |= set() if shoulder_c else {mmd.shoulder_c_name(s)}
     out = []
     for i, n in enumerate(rig.names):
+        if n in drop:
+            continue
         p = rig.rest[i].copy()
         if n in legs:
             p[1] *= leg_scale
-        parent = rig.names[rig.parents[i]] if rig.parents[i] >= 0 else None
+        j = rig.parents[i]
+        while j >= 0 and rig.names[j] in drop:
+            j = rig.parents[j]
+        parent = rig.names[j] if j >= 0 else None
         grant = (rig.names[rig.grants[i][0]], rig.grants[i][1]) if i in rig.grants else None
         out.append([n, p, parent, grant])
-    by_name = {b[0]: b for b in out}
-
-    def insert_before(name, bone):
-        out.insert(next(k for k, b in enumerate(out) if b[0] == name), bone)
-
-    for s, _ in mmd.SIDES:
-        if ik_parents:  # 足IK親 sits under the ankle on the floor, between 全ての親 and 足ＩＫ
-            ik = by_name[mmd.leg_ik_name(s)]
-            insert_before(ik[0], [f"{s}足IK親", ik[1] * np.array([1.0, 0.0, 1.0]), ik[2], None])
-            ik[2] = f"{s}足IK親"
-        if shoulder_p:  # 肩P at the shoulder, 肩C at the arm, cancelling 肩P for the arm below
-            sh, arm = by_name[f"{s}肩"], by_name[f"{s}腕"]
-            insert_before(sh[0], [f"{s}肩P", sh[1].copy(), sh[2], None])
-            sh[2] = f"{s}肩P"
-            insert_before(arm[0], [f"{s}肩C", arm[1].copy(), sh[0], (f"{s}肩P", -1.0)])
-            arm[2] = f"{s}肩C"
     return out
 
 
@@ -72,11 +70,13 @@ def _ik_block(index, target: str, loops: int, step: float, links) -> bytes:
 
 
 def bones_only_pmx(path, *, arm_angle: float = mmd.DEFAULT_ARM_ANGLE, leg_scale: float = 1.0, name: str = "model",
-                   name_en: str = "model", ik_parents: bool = False, shoulder_p: bool = False):
+                   name_en: str = "model", ik_parents: bool = False, shoulder_p: bool = False,
+                   shoulder_c: bool = True):
     """A PMX 2.0 (UTF-16, 4-byte indices) with no vertices, faces, textures or materials: the standard
     bones, arms ``arm_angle``° down and legs scaled by ``leg_scale``, leg IK as real models define it;
-    ``ik_parents`` adds 足IK親, ``shoulder_p`` adds 肩P and 肩C. Returns ``path``."""
-    bones = _bones(arm_angle, leg_scale, ik_parents, shoulder_p)
+    ``ik_parents`` adds 足IK親, ``shoulder_p`` adds 肩P and 肩C (without 肩C if not ``shoulder_c``);
+    with both, every bone of :func:`engine.formats.mmd.standard_rig`. Returns ``path``."""
+    bones = _bones(arm_angle, leg_scale, ik_parents, shoulder_p, shoulder_c)
     index = {b[0]: i for i, b in enumerate(bones)}
     out = b"PMX " + struct.pack("<fB8B", 2.0, 8, 0, 0, 4, 4, 4, 4, 4, 4)
     out += _text(name) + _text(name_en) + _text("") + _text("")

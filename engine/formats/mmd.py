@@ -22,6 +22,17 @@ scaled to a typical MMD model's leg length, arms lowered into MMD's
 A-stance by ``arm_angle``), or :func:`rig_from_model` (the bone positions of
 a PMX or PMD file the user points to, see :mod:`engine.formats.pmx`).
 
+**Semi-standard bones.** Dances key bones that common models add to the
+standard set, and a keyed one moves the figure: 足IK親 is 足ＩＫ's parent
+(under 全ての親, on the floor below the foot), so the IK target is 足IK親's
+transform composed with 足ＩＫ's key; 肩P is 肩's parent, and 肩C between 肩
+and 腕 takes -1 × 肩P's rotation (a grant, 付与), so the arm turns by
+``R_P · R_肩 · R_P⁻¹`` (on a model without 肩C it just follows 肩P). The
+standard rig carries both, placed as common models place them. A model's
+rig keeps its own bones above the standard ones and its grants, whatever
+they are named. Keys on bones a rig lacks are ignored, as MMD ignores them
+on a model without those bones (the import warns, naming them).
+
 **Pose mapping.** A canonical joint ``c`` and its MMD bone ``j`` point the
 same way in the world when ``R_mmd[j] = R_canon[c] · A_j⁻¹``, where ``A_j``
 turns the canonical rest direction of the bone into the rig's rest direction
@@ -66,6 +77,27 @@ def toe_ik_name(side: str) -> str:
     return f"{side}つま先ＩＫ"
 
 
+def leg_ik_parent_name(side: str) -> str:
+    """足IK親 (semi-standard): the parent of 足ＩＫ, on the floor under it."""
+    return f"{side}足IK親"
+
+
+def spelled_as_standard(name: str) -> str:
+    """A bone name as the rig spells it. Models and files write 足ＩＫ and つま先ＩＫ with a plain
+    or a full-width "IK"; we use the full-width form, and 足IK親's plain one (as models name them)."""
+    return name.replace("IK", "ＩＫ").replace("ＩＫ親", "IK親")
+
+
+def shoulder_p_name(side: str) -> str:
+    """肩P (semi-standard): the parent of 肩, at its pivot; 肩C under 肩 turns back by it."""
+    return f"{side}肩P"
+
+
+def shoulder_c_name(side: str) -> str:
+    """肩C: between 肩 and 腕, granted -1 × 肩P's rotation, so 腕 gets ``R_P · R_肩 · R_P⁻¹``."""
+    return f"{side}肩C"
+
+
 # MMD bone -> canonical joint: the bones a VMD export keys.
 BONE_TO_CANONICAL = {LOWER: "Hips", UPPER: "Spine", UPPER2: "Chest", NECK: "Neck", HEAD: "Head"}
 for _s, _c in SIDES:
@@ -75,12 +107,16 @@ for _s, _c in SIDES:
     })
 CANONICAL_TO_BONE = {c: b for b, c in BONE_TO_CANONICAL.items()}
 
-# Every bone the rig knows, parent first. Keys on other bones (fingers, eyes, skirts) are ignored.
-KNOWN_BONES = [ROOT, CENTER, GROOVE, WAIST, UPPER, UPPER2, NECK, HEAD, LOWER]
+UPPER3 = "上半身3"  # some models' third spine bone, between 上半身2 and the neck and shoulders
+
+# Every bone the rig knows by name, parent first. A model's rig also keeps every bone above
+# these in its hierarchy and every grant source (see build_rig); keys on other bones
+# (fingers, eyes, skirts) are ignored, with a warning on the import.
+KNOWN_BONES = [ROOT, CENTER, GROOVE, WAIST, UPPER, UPPER2, UPPER3, NECK, HEAD, LOWER]
 for _s, _ in SIDES:
-    KNOWN_BONES += [f"{_s}肩", f"{_s}腕", f"{_s}腕捩", f"{_s}ひじ", f"{_s}手捩", f"{_s}手首",
-                    f"腰キャンセル{_s}", f"{_s}足", f"{_s}ひざ", f"{_s}足首", f"{_s}つま先",
-                    leg_ik_name(_s), toe_ik_name(_s)]
+    KNOWN_BONES += [shoulder_p_name(_s), f"{_s}肩", shoulder_c_name(_s), f"{_s}腕", f"{_s}腕捩", f"{_s}ひじ",
+                    f"{_s}手捩", f"{_s}手首", f"腰キャンセル{_s}", f"{_s}足", f"{_s}ひざ", f"{_s}足首", f"{_s}つま先",
+                    leg_ik_parent_name(_s), leg_ik_name(_s), toe_ik_name(_s)]
 
 # Canonical joint whose rest direction from joint c (to that child) defines A_j; None = identity.
 _DIRECTION_CHILD = {"Spine": "Chest", "Chest": "Neck", "Neck": "Head"}
@@ -203,8 +239,11 @@ def standard_rig(arm_angle: float = DEFAULT_ARM_ANGLE, leg_units: float = STANDA
         arm = P[f"{c}Arm"]
         elbow = arm + quat.apply(down, P[f"{c}ForeArm"] - arm)
         wrist = arm + quat.apply(down, P[f"{c}Hand"] - arm)
-        add(f"{s_ja}肩", P[f"{c}Shoulder"], UPPER2)
-        add(f"{s_ja}腕", arm, f"{s_ja}肩")
+        # 肩P at the shoulder's pivot, 肩C at the arm's, as the semi-standard bones sit on common models.
+        add(shoulder_p_name(s_ja), P[f"{c}Shoulder"], UPPER2)
+        add(f"{s_ja}肩", P[f"{c}Shoulder"], shoulder_p_name(s_ja))
+        add(shoulder_c_name(s_ja), arm, f"{s_ja}肩")
+        add(f"{s_ja}腕", arm, shoulder_c_name(s_ja))
         add(f"{s_ja}腕捩", 0.5 * (arm + elbow), f"{s_ja}腕")
         add(f"{s_ja}ひじ", elbow, f"{s_ja}腕捩")
         add(f"{s_ja}手捩", 0.5 * (elbow + wrist), f"{s_ja}ひじ")
@@ -215,10 +254,13 @@ def standard_rig(arm_angle: float = DEFAULT_ARM_ANGLE, leg_units: float = STANDA
         add(f"{s_ja}ひざ", P[f"{c}Leg"], f"{s_ja}足")
         add(f"{s_ja}足首", P[f"{c}Foot"], f"{s_ja}ひざ")
         add(f"{s_ja}つま先", P[f"{c}ToeBase"], f"{s_ja}足首")
-        add(leg_ik_name(s_ja), P[f"{c}Foot"], ROOT)
+        ankle = P[f"{c}Foot"]
+        add(leg_ik_parent_name(s_ja), (ankle[0], 0.0, ankle[2]), ROOT)  # the foot target, on the floor
+        add(leg_ik_name(s_ja), ankle, leg_ik_parent_name(s_ja))
         add(toe_ik_name(s_ja), P[f"{c}ToeBase"], leg_ik_name(s_ja))
-    return build_rig(pos, parent, grants={f"腰キャンセル{s}": (WAIST, -1.0) for s, _ in SIDES},
-                     arm_angle=arm_angle)
+    grants = {f"腰キャンセル{s}": (WAIST, -1.0) for s, _ in SIDES}
+    grants.update({shoulder_c_name(s): (shoulder_p_name(s), -1.0) for s, _ in SIDES})
+    return build_rig(pos, parent, grants=grants, arm_angle=arm_angle)
 
 
 def _rot_z(a: float) -> np.ndarray:
@@ -227,13 +269,24 @@ def _rot_z(a: float) -> np.ndarray:
 
 
 def build_rig(pos: dict, parent: dict, *, grants=None, source=None, arm_angle=None, model_name=None) -> Rig:
-    """A :class:`Rig` of the known bones in ``pos`` (name -> rest position, ours, metres).
+    """A :class:`Rig` of the known bones in ``pos`` (name -> rest position, ours, metres), every
+    bone above them in ``parent`` (name -> parent's name or None) and every source of a
+    grant among them (``grants``: name -> (source, ratio)), with theirs in turn.
 
-    ``parent`` maps a bone to its parent's name (or None); parents outside the known
-    set are skipped up to the nearest known ancestor, so a model's extra bones
-    (肩P, 足D, fingers) drop out without changing the chain.
+    So a model's own bones in the chain (上半身3, a second センター, whatever its
+    maker named them) move the figure when a VMD keys them, as they do in MMD;
+    bones off the chain (fingers, skirts, 足D) drop out, and cannot move a kept bone.
     """
-    keep = [n for n in KNOWN_BONES if n in pos]
+    grants = grants or {}
+    keep_set: set[str] = set()
+    todo = [n for n in KNOWN_BONES if n in pos]
+    while todo:
+        n = todo.pop()
+        if n in keep_set or n not in pos:
+            continue
+        keep_set.add(n)
+        todo += [m for m in (parent.get(n), grants.get(n, (None,))[0]) if m is not None]
+    keep = [n for n in KNOWN_BONES if n in keep_set] + [n for n in pos if n in keep_set and n not in KNOWN_BONES]
 
     def known_parent(n):
         seen = set()
@@ -261,7 +314,7 @@ def build_rig(pos: dict, parent: dict, *, grants=None, source=None, arm_angle=No
             par[todo[0]] = None
     idx = {n: i for i, n in enumerate(order)}
     g = {}
-    for n, (src, ratio) in (grants or {}).items():
+    for n, (src, ratio) in grants.items():
         if n in idx and src in idx:
             g[idx[n]] = (idx[src], float(ratio))
     return Rig(names=tuple(order), parents=np.array([-1 if par[n] is None else idx[par[n]] for n in order]),
@@ -277,9 +330,10 @@ def rig_from_model(path) -> Rig:
 
     model = read_model(path)
     bones = model.bones
-    pos = {b.name: from_mmd_position(b.position) for b in bones}
-    parent = {b.name: (bones[b.parent].name if 0 <= b.parent < len(bones) else None) for b in bones}
-    grants = {b.name: (bones[b.grant[0]].name, b.grant[1]) for b in bones
+    names = [spelled_as_standard(b.name) for b in bones]
+    pos = {n: from_mmd_position(b.position) for n, b in zip(names, bones)}
+    parent = {n: (names[b.parent] if 0 <= b.parent < len(bones) else None) for n, b in zip(names, bones)}
+    grants = {n: (names[b.grant[0]], b.grant[1]) for n, b in zip(names, bones)
               if b.grant is not None and 0 <= b.grant[0] < len(bones)}
     missing = [n for n in REQUIRED_BONES if n not in pos]
     if missing:

@@ -21,7 +21,7 @@ MAX_MODEL_BYTES = 1 << 30
 
 @dataclass
 class ModelBone:
-    name: str
+    name: str  # as the file spells it (:func:`engine.formats.mmd.rig_from_model` normalises 足ＩＫ's "IK")
     position: tuple[float, float, float]
     parent: int  # -1: none
     grant: tuple[int, float] | None = None  # rotation grant (付与): source bone, ratio
@@ -158,7 +158,7 @@ def _read_pmx(r: _Reader) -> Model:
                 (limited,) = r.unpack("B")
                 if limited:
                     r.skip(24)
-        bones.append(ModelBone(name=_ik_width(name), position=(x, y, z), parent=parent, grant=grant))
+        bones.append(ModelBone(name=name, position=(x, y, z), parent=parent, grant=grant))
     if not bones:
         raise InputError(r.path, msg("model.no_bones", "the model has no bones"))
     return Model(name=_model_name(name_ja) or _model_name(name_en), bones=bones)
@@ -181,7 +181,7 @@ def _read_pmd(r: _Reader) -> Model:
         name = raw.split(b"\0", 1)[0].decode("shift_jis", errors="replace")
         parent, _tail, kind, _ik = r.unpack("HHBH")
         x, y, z = r.unpack("3f")
-        bones.append(ModelBone(name=_ik_width(name), position=(x, y, z), parent=-1 if parent == 0xFFFF else parent))
+        bones.append(ModelBone(name=name, position=(x, y, z), parent=-1 if parent == 0xFFFF else parent))
     if not bones:
         raise InputError(r.path, msg("model.no_bones", "the model has no bones"))
     return Model(name=model_name, bones=bones)
@@ -190,8 +190,3 @@ def _read_pmd(r: _Reader) -> Model:
 def _model_name(text: str) -> str:
     """A name as one line: editors leave NULs, line breaks and spaces around names."""
     return " ".join(text.replace("\0", " ").split())
-
-
-def _ik_width(name: str) -> str:
-    """Models spell 足ＩＫ with full-width or plain "IK"; we use the full-width form."""
-    return name.replace("IK", "ＩＫ")

@@ -19,14 +19,17 @@ key the last.
 
 Import (:func:`load_vmd_canonical_with_info`): the keys are sampled onto a
 :class:`engine.formats.mmd.Rig` (the standard MMD skeleton, or a PMX/PMD model's),
-leg IK is solved where the file drives the legs by 足ＩＫ (keys on 足ＩＫ and
-IK not switched off; a file with no 足ＩＫ key is FK, as such files are
-meant), and each canonical joint takes the world rotation of its MMD bone
+leg IK is solved where the file drives the legs by 足ＩＫ (keys on 足ＩＫ or on
+its parent 足IK親, and IK not switched off; a file with neither is FK, as such
+files are meant), and each canonical joint takes the world rotation of its MMD bone
 (:func:`engine.formats.mmd.rig_to_canonical`, the exact inverse of the export), root
 travel scaled by the leg lengths. This is the retarget for MMD's skeleton:
 the general BVH retargeter (:mod:`engine.motion.retarget`), which rebuilds the torso
 from joint positions, was measured 9 cm off on the chest of a round trip,
-where this mapping is exact.
+where this mapping is exact. Keys on bones the rig lacks are ignored, as MMD
+ignores them on a model without those bones, and named in one warning line
+(:func:`dropped_keys_warning`); the semi-standard 足IK親 and 肩P are on every
+rig that can carry them (:mod:`engine.formats.mmd`).
 
 Bad files raise ``InputError`` naming the file (the table is
 ``docs/robustness/vmd.md``); a repair (a name not in Shift-JIS, a zero
@@ -113,12 +116,32 @@ class VmdData:
         leg_on, toe_on = {}, {}
         for side, _ in mmd.SIDES:
             leg = mmd.leg_ik_name(side)
-            if leg in self.tracks and rig.has(leg):
+            # A file moving the foot target by 足IK親 alone drives the legs by IK too.
+            keyed = leg in self.tracks or (mmd.leg_ik_parent_name(side) in self.tracks
+                                           and rig.has(mmd.leg_ik_parent_name(side)))
+            if keyed and rig.has(leg):
                 leg_on[side] = self.ik_enabled(leg, F)
                 toe_on[side] = self.ik_enabled(mmd.toe_ik_name(side), F)
         if leg_on:
             pose = mmd.solve_leg_ik(pose, leg_on, toe_on)
         return pose
+
+    def dropped_keys(self, rig: mmd.Rig) -> dict[str, int]:
+        """Keys per bone the file keys but ``rig`` lacks (ignored, as MMD ignores them), most keys first."""
+        out = {n: len(t.frames) for n, t in self.tracks.items() if not rig.has(n)}
+        return dict(sorted(out.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+def dropped_keys_warning(path, dropped: dict[str, int], shown: int = 12):
+    """One line naming the bones whose keys were ignored and how many keys (None when none were)."""
+    if not dropped:
+        return None
+    names = [f"{n} ({k})" for n, k in list(dropped.items())[:shown]]
+    if len(dropped) > shown:
+        names.append(msg("vmd.dropped_more", "{count} more", count=len(dropped) - shown))
+    return msg("vmd.dropped_bones", "{path}: {keys} key(s) on {count} bone(s) the skeleton it is played on lacks "
+               "were ignored, as MMD ignores keys for bones a model lacks: {bones}", path=path,
+               keys=sum(dropped.values()), count=len(dropped), bones=", ".join(names))
 
 
 # ---------------------------------------------------------------------------
@@ -238,8 +261,7 @@ def _ik_section(data: bytes, pos: int, path):
     return out, pos
 
 
-def _ik_width(name: str) -> str:
-    return name.replace("IK", "ＩＫ")
+_ik_width = mmd.spelled_as_standard
 
 
 def _tracks(rec: np.ndarray, path, warnings) -> dict[str, BoneTrack]:
@@ -351,9 +373,15 @@ def sample_track(track: BoneTrack, n_frames: int):
 # Import
 # ---------------------------------------------------------------------------
 def vmd_pose(path, model=None, *, arm_angle: float = mmd.DEFAULT_ARM_ANGLE):
-    """``(RigPose, VmdData)``: the VMD file at ``path`` played on the standard rig or ``model``'s."""
+    """``(RigPose, VmdData)``: the VMD file at ``path`` played on the standard rig or ``model``'s.
+
+    ``data.warnings`` gains one line naming the keyed bones the rig lacks (their keys are ignored).
+    """
     data = read_vmd(path)
     rig = mmd.rig_from_model(model) if model is not None else mmd.standard_rig(arm_angle)
+    warning = dropped_keys_warning(path, data.dropped_keys(rig))
+    if warning:
+        data.warnings.append(warning)
     return data.pose(rig), data
 
 

@@ -1,0 +1,190 @@
+"""足IK親 and 肩P, the semi-standard bones real dances key, act on a VMD import, with a model
+and on the standard rig; keys for bones the rig lacks are ignored with one warning.
+
+The expected positions are worked out here, in MMD's own axes and units with scipy, from
+the rest positions and the keys written into the file: what MMD does with a bone hierarchy
+(a child at ``parent position + R_parent · rest offset``), not our forward kinematics.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from engine.formats import mmd
+from engine.formats.vmd import load_vmd_canonical_with_info, read_vmd
+from engine.motion.skeleton import J
+
+from mmd_models import bones_only_pmx, hand_vmd
+
+ZERO, IDENT = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)
+N = 31  # frames 0..30: rest at 0, the keyed pose at 30, linear between
+
+
+def _rest_mmd(rig: mmd.Rig) -> dict[str, np.ndarray]:
+    return {n: mmd.to_mmd_position(rig.rest[i]) for i, n in enumerate(rig.names)}
+
+
+def _canonical(motion, joint: str) -> np.ndarray:
+    return motion.world_positions()[:, J[joint]]
+
+
+def _to_canonical(rig: mmd.Rig, p_mmd) -> np.ndarray:
+    """MMD units -> our metres, scaled onto the canonical figure (the rig is the standard one's shape)."""
+    return mmd.from_mmd_position(p_mmd) * (mmd.CANONICAL_LEG / rig.leg_length())
+
+
+def _ramp(key_rot: Rotation, key_pos, t: np.ndarray):
+    """The linear curve from rest at frame 0 to the key at frame 30: slerp and lerp by ``t``."""
+    rots = Rotation.from_rotvec(np.outer(t, key_rot.as_rotvec()))
+    return rots, np.outer(t, key_pos)
+
+
+# 足IK親: moved 2 units up and 3 back (MMD's +Z is behind a model facing -Z), tilted 20° about X,
+# and turned 25° about Y: the foot target lifts, steps back and swings about the floor point.
+IK_PARENT_POS = np.array([0.0, 2.0, 3.0])
+IK_PARENT_ROT = Rotation.from_euler("YX", [25.0, 20.0], degrees=True)
+SHOULDER_P_ROT = Rotation.from_euler("Z", 30.0, degrees=True)  # the left shoulder raised 30°
+
+
+def _dance(path, side: str = "左"):
+    """A VMD keying 足IK親 and 肩P of ``side`` (rest at frame 0, the pose at 30), 足ＩＫ at rest."""
+    keys = []
+    for s, _ in mmd.SIDES:
+        keys += [(mmd.leg_ik_name(s), f, ZERO, IDENT) for f in (0, 30)]
+    keys += [(f"{side}足IK親", 0, ZERO, IDENT),
+             (f"{side}足IK親", 30, tuple(IK_PARENT_POS), tuple(IK_PARENT_ROT.as_quat())),
+             (f"{side}肩P", 0, ZERO, IDENT),
+             (f"{side}肩P", 30, ZERO, tuple(SHOULDER_P_ROT.as_quat()))]
+    return hand_vmd(path, keys)
+
+
+def _expected_foot(rig: mmd.Rig, side: str):
+    """Where MMD puts the ankle (on 足ＩＫ, which 足IK親 carries) and the toe (pointing at
+    つま先ＩＫ, carried the same way), per frame, MMD units."""
+    r = _rest_mmd(rig)
+    t = np.arange(N) / 30.0
+    R, T = _ramp(IK_PARENT_ROT, IK_PARENT_POS, np.minimum(t, 1.0))
+    P = r[mmd.leg_ik_name(side)] * np.array([1.0, 0.0, 1.0])  # 足IK親: on the floor below 足ＩＫ
+    ankle = P + T + R.apply(r[mmd.leg_ik_name(side)] - P)
+    toe_target = P + T + R.apply(r[mmd.toe_ik_name(side)] - P)
+    toe_len = np.linalg.norm(r[f"{side}つま先"] - r[f"{side}足首"])
+    d = toe_target - ankle
+    return ankle, ankle + toe_len * d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def _expected_arm(rig: mmd.Rig, side: str, shoulder_c: bool = True):
+    """腕 and 手首 per frame, MMD units: 肩P turns 肩 about its pivot; with 肩C (-1 × 肩P) the arm
+    keeps its world orientation and only its root moves; without 肩C the whole arm turns."""
+    r = _rest_mmd(rig)
+    t = np.arange(N) / 30.0
+    R, _ = _ramp(SHOULDER_P_ROT, ZERO, t)
+    sh, arm, wrist = r[f"{side}肩"], r[f"{side}腕"], r[f"{side}手首"]
+    arm_now = sh + R.apply(arm - sh)
+    wrist_now = arm_now + (wrist - arm) if shoulder_c else sh + R.apply(wrist - sh)
+    return arm_now, wrist_now
+
+
+def _check(rig, motion, side: str, *, shoulder_c: bool = True, tol: float = 1e-4):
+    c = "Left" if side == "左" else "Right"
+    ankle, toe = _expected_foot(rig, side)
+    arm, wrist = _expected_arm(rig, side, shoulder_c)
+    worst = {}
+    for joint, want in ((f"{c}Foot", ankle), (f"{c}ToeBase", toe), (f"{c}Arm", arm), (f"{c}Hand", wrist)):
+        worst[joint] = float(np.linalg.norm(_canonical(motion, joint) - _to_canonical(rig, want), axis=1).max())
+    assert max(worst.values()) < tol, worst  # metres, the worst frame of each joint
+    # The keyed movement is large, so following it is not an accident of small numbers.
+    moved = np.linalg.norm(_canonical(motion, f"{c}Foot")[30] - _canonical(motion, f"{c}Foot")[0])
+    assert moved > 0.2, moved
+
+
+@pytest.mark.parametrize("side", ["左", "右"])
+def test_ik_parent_and_shoulder_p_act_on_the_standard_rig(tmp_path, side):
+    """No model: the standard rig carries 足IK親 (under 全ての親, on the floor below the ankle) and
+    肩P/肩C, so the ankle lands on the target 足IK親 carries and the arm's root rides the shoulder."""
+    rig = mmd.standard_rig()
+    motion, info = load_vmd_canonical_with_info(_dance(tmp_path / "d.vmd", side))
+    assert motion.n_frames == N
+    _check(rig, motion, side)
+    assert not [w for w in info.warnings if "ignored" in w], info.warnings
+
+
+def test_ik_parent_and_shoulder_p_act_on_a_model_that_has_them(tmp_path):
+    """A PMX with 足IK親 and 肩P/肩C (肩C granted -1 × 肩P, read from the file's grant data)."""
+    pmx = bones_only_pmx(tmp_path / "m.pmx", ik_parents=True, shoulder_p=True)
+    rig = mmd.rig_from_model(pmx)
+    motion, info = load_vmd_canonical_with_info(_dance(tmp_path / "d.vmd"), model=pmx)
+    _check(rig, motion, "左")
+    assert rig.grants[rig.index("左肩C")] == (rig.index("左肩P"), -1.0)
+    assert not [w for w in info.warnings if "ignored" in w], info.warnings
+
+
+def test_on_a_model_with_shoulder_p_but_no_shoulder_c_the_arm_follows(tmp_path):
+    pmx = bones_only_pmx(tmp_path / "m.pmx", ik_parents=True, shoulder_p=True, shoulder_c=False)
+    rig = mmd.rig_from_model(pmx)
+    motion, _ = load_vmd_canonical_with_info(_dance(tmp_path / "d.vmd"), model=pmx)
+    _check(rig, motion, "左", shoulder_c=False)
+    assert not rig.has("左肩C")
+
+
+def test_a_model_without_them_ignores_their_keys_and_says_so(tmp_path):
+    """As MMD does on such a model: the feet stay on the unmoved 足ＩＫ, the arm stays; one warning
+    names the two bones and their keys."""
+    pmx = bones_only_pmx(tmp_path / "m.pmx", ik_parents=False, shoulder_p=False)
+    rig = mmd.rig_from_model(pmx)
+    assert not rig.has("左足IK親") and not rig.has("左肩P")
+    motion, info = load_vmd_canonical_with_info(_dance(tmp_path / "d.vmd"), model=pmx)
+    foot = _canonical(motion, "LeftFoot")
+    assert np.abs(foot - foot[0]).max() < 1e-6
+    (warning,) = [w for w in info.warnings if w.code == "vmd.dropped_bones"]
+    assert warning.params["keys"] == 4 and warning.params["count"] == 2
+    assert "左足IK親 (2)" in warning and "左肩P (2)" in warning
+
+
+def test_keys_for_bones_the_rig_lacks_are_named_in_one_warning(tmp_path):
+    keys = [("センター", 0, ZERO, IDENT)]
+    keys += [("左親指０", f, ZERO, IDENT) for f in range(5)]
+    keys += [("上半身3", f, ZERO, IDENT) for f in range(3)]
+    keys += [("操作中心", 0, ZERO, IDENT)]
+    path = hand_vmd(tmp_path / "d.vmd", keys)
+    _, info = load_vmd_canonical_with_info(path)
+    (warning,) = [w for w in info.warnings if w.code == "vmd.dropped_bones"]
+    assert warning.params == {"path": path, "keys": 9, "count": 3,
+                              "bones": "左親指０ (5), 上半身3 (3), 操作中心 (1)"}
+    assert str(path) in warning
+
+
+def test_library_import_prints_the_dropped_keys_warning(tmp_path, capsys):
+    from engine.cli import main
+
+    keys = [("センター", f, (0.0, 0.0, -0.1 * f), IDENT) for f in range(0, 121, 10)]
+    keys += [("上半身3", f, ZERO, IDENT) for f in range(0, 121, 40)]
+    path = hand_vmd(tmp_path / "d.vmd", keys)
+    assert main(["library", "import", "--db", str(tmp_path / "lib.sqlite"), str(path), "--bpm", "120"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("were ignored") == 1 and "上半身3 (4)" in err, err
+
+
+def test_a_models_own_bone_in_the_chain_is_kept_and_plays(tmp_path):
+    """A model with 上半身3 between 上半身2 and the neck and shoulders (as some models have): a key
+    on it turns the head about its pivot; the rig keeps it (and any bone above a standard one)."""
+    std = mmd.standard_rig()
+    pos = {n: std.rest[i] for i, n in enumerate(std.names)}
+    parent = {n: (std.names[std.parents[i]] if std.parents[i] >= 0 else None) for i, n in enumerate(std.names)}
+    pos["上半身3"], parent["上半身3"] = 0.5 * (pos["上半身2"] + pos["首"]), "上半身2"
+    pos["センター2"], parent["センター2"] = pos["センター"], "センター"  # a maker's own name
+    parent["グルーブ"] = "センター2"
+    for child in ("首", "左肩P", "右肩P"):
+        parent[child] = "上半身3"
+    rig = mmd.build_rig(pos, parent, grants={std.names[j]: (std.names[s], r) for j, (s, r) in std.grants.items()})
+    assert rig.has("上半身3") and rig.has("センター2")
+    turn = Rotation.from_euler("Z", 40.0, degrees=True)
+    path = hand_vmd(tmp_path / "d.vmd", [("上半身3", 0, ZERO, tuple(turn.as_quat())),
+                                         ("センター2", 0, (0.0, 0.0, -5.0), IDENT)])
+    data = read_vmd(path)
+    pose = data.pose(rig)
+    world, _ = mmd.rig_fk(pose)
+    r = _rest_mmd(rig)
+    want_head = r["上半身3"] + turn.apply(r["頭"] - r["上半身3"]) + np.array([0.0, 0.0, -5.0])
+    assert np.allclose(mmd.to_mmd_position(world[0, rig.index("頭")]), want_head, atol=1e-6)
+    assert data.dropped_keys(rig) == {}
