@@ -188,3 +188,67 @@ def test_a_models_own_bone_in_the_chain_is_kept_and_plays(tmp_path):
     want_head = r["上半身3"] + turn.apply(r["頭"] - r["上半身3"]) + np.array([0.0, 0.0, -5.0])
     assert np.allclose(mmd.to_mmd_position(world[0, rig.index("頭")]), want_head, atol=1e-6)
     assert data.dropped_keys(rig) == {}
+
+
+# ---------------------------------------------------------------------------
+# Against an independent player: three.js r160 (MMDLoader, CCDIKSolver, grants) in node
+# ---------------------------------------------------------------------------
+ENDS = {"左足首": "LeftFoot", "右足首": "RightFoot", "左手首": "LeftHand", "右手首": "RightHand"}
+
+
+def _random_dance(path, seed: int = 7, seconds: int = 6):
+    """A dance keying what real ones key, every 10 frames (linear curves): センター travelling and
+    bobbing, both 足ＩＫ stepping, both 足IK親 carrying the foot targets (up to 28 cm, turned up to
+    30° about Y and 12° about X), both 肩P turning up to 25°, the arms and the upper body turning.
+
+    Kept where any correct IK solver lands on the target: the hips 13-19 cm down, so every target
+    is within 85% of the leg's reach (three.js's CCD, its knee clamped to X by Euler angles, stops
+    short of targets nearer full stretch: 3.8 cm at 90% with the hips 8 cm higher, where the
+    analytic solve is exact), and 腰 unkeyed (three.js solves IK before its
+    grants, so a keyed 腰 would move 腰キャンセル's legs off their targets: docs/three-mmd-quirks.md)."""
+    rng = np.random.default_rng(seed)
+    frames = range(0, 30 * seconds + 1, 10)
+    keys = []
+
+    def rot(*degrees_xyz):
+        return tuple(Rotation.from_euler("XYZ", degrees_xyz, degrees=True).as_quat())
+
+    for f in frames:
+        u = lambda a: float(rng.uniform(-a, a))  # noqa: E731
+        keys.append(("センター", f, (u(0.6), -2.0 + u(0.4), u(0.6)), IDENT))
+        keys.append(("上半身", f, ZERO, rot(u(10), u(15), u(8))))
+        for s in ("左", "右"):
+            keys.append((mmd.leg_ik_name(s), f, (u(0.8), abs(u(1.0)), u(0.8)), rot(0, u(15), 0)))
+            keys.append((f"{s}足IK親", f, (u(1.5), abs(u(1.2)), u(3.0)), rot(u(12), u(30), 0)))
+            keys.append((f"{s}肩P", f, ZERO, rot(u(10), u(10), u(25))))
+            keys.append((f"{s}腕", f, ZERO, rot(u(30), u(30), u(40))))
+            keys.append((f"{s}ひじ", f, ZERO, rot(0, u(60), 0)))
+    return hand_vmd(path, keys)
+
+
+def _against_three(pmx, vmd, model=None):
+    """Per-frame distance, metres, of our imported canonical ankles and wrists (scaled back to the
+    rig's size) from three.js's, ``{bone: (F,)}``; prints the median, p95 and max in cm."""
+    from export_readers import three_bone_positions
+
+    motion, _ = load_vmd_canonical_with_info(vmd, model=model)
+    rig = mmd.rig_from_model(model) if model is not None else mmd.standard_rig()
+    played = three_bone_positions(pmx, vmd, list(ENDS), motion.n_frames)
+    ours = motion.world_positions() * (rig.leg_length() / mmd.CANONICAL_LEG)
+    err = {b: np.linalg.norm(ours[:, J[c]] - played[b], axis=1) for b, c in ENDS.items()}
+    for group, bones in (("ankles", ("左足首", "右足首")), ("wrists", ("左手首", "右手首"))):
+        e = np.concatenate([err[b] for b in bones]) * 100
+        print(f"{'with' if model is not None else 'without'} the model, {group} vs three.js: median "
+              f"{np.median(e):.2f} cm, p95 {np.percentile(e, 95):.2f} cm, max {e.max():.2f} cm")
+    return err
+
+
+@pytest.mark.parametrize("with_model", [True, False], ids=["with-model", "standard-rig"])
+def test_ik_parent_and_shoulder_p_play_as_three_js_plays_them(tmp_path, with_model):
+    """Within 1 cm at every frame. With the model: a PMX with 足IK親 and 肩P/肩C (arms 30° down),
+    read by us as the model; without: our standard rig (three.js plays it on a PMX built from it)."""
+    pmx = bones_only_pmx(tmp_path / "m.pmx", arm_angle=30.0 if with_model else mmd.DEFAULT_ARM_ANGLE,
+                         ik_parents=True, shoulder_p=True)
+    err = _against_three(pmx, _random_dance(tmp_path / "d.vmd"), model=pmx if with_model else None)
+    worst = {b: (float(e.max()), int(e.argmax())) for b, e in err.items()}
+    assert max(w for w, _ in worst.values()) < 0.01, worst
