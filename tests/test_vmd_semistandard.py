@@ -154,6 +154,44 @@ def test_keys_for_bones_the_rig_lacks_are_named_in_one_warning(tmp_path):
     assert str(path) in warning
 
 
+def test_twist_bones_and_the_waist_cancel_act_on_the_standard_rig(tmp_path):
+    """The other semi-standard bones dances key and the standard rig carries: 腕捩 twists the
+    bent forearm about the upper arm's axis (a fixed-axis bone: dances key it about that axis),
+    手捩 the hand about the forearm's, 腰キャンセル turns the (FK) leg about the hip."""
+    from engine.motion import quat
+    from engine.motion.skeleton import forward_kinematics
+
+    rig = mmd.standard_rig()
+    r = _rest_mmd(rig)
+    bend = Rotation.from_euler("Y", 60.0, degrees=True)
+    arm_twist = Rotation.from_rotvec(np.radians(40.0) * _unit(r["左ひじ"] - r["左腕"]))
+    hand_twist = Rotation.from_rotvec(np.radians(50.0) * _unit(r["右手首"] - r["右ひじ"]))
+    hip = Rotation.from_euler("XZ", [20.0, 35.0], degrees=True)
+    path = hand_vmd(tmp_path / "d.vmd", [("左ひじ", 0, ZERO, tuple(bend.as_quat())),
+                                         ("左腕捩", 0, ZERO, tuple(arm_twist.as_quat())),
+                                         ("右手捩", 0, ZERO, tuple(hand_twist.as_quat())),
+                                         ("腰キャンセル左", 0, ZERO, tuple(hip.as_quat()))])
+    motion, info = load_vmd_canonical_with_info(path)
+    wrist = r["左ひじ"] + (arm_twist * bend).apply(r["左手首"] - r["左ひじ"])
+    ankle = r["左足"] + hip.apply(r["左足首"] - r["左足"])
+    for joint, want in (("LeftHand", wrist), ("LeftFoot", ankle)):
+        assert np.linalg.norm(_canonical(motion, joint)[0] - _to_canonical(rig, want)) < 1e-6, joint
+    moved = np.linalg.norm(_canonical(motion, "LeftHand")[0] - _to_canonical(rig, r["左ひじ"] + bend.apply(
+        r["左手首"] - r["左ひじ"])))
+    assert moved > 0.05, moved  # the twist, not the bend alone, put the wrist there
+    # The hand's world rotation is the twist (in our axes), times its rest correction.
+    _, wrot = forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
+    hand_rest = mmd.rest_corrections(rig)["右手首"]
+    got = quat.mul(wrot[0, J["RightHand"]], quat.conj(hand_rest))
+    want_q = mmd.from_mmd_rotation(hand_twist.as_quat())
+    assert abs(np.dot(got, want_q)) > 1 - 1e-9
+    assert not [w for w in info.warnings if w.code == "vmd.dropped_bones"]
+
+
+def _unit(v):
+    return v / np.linalg.norm(v)
+
+
 def test_library_import_prints_the_dropped_keys_warning(tmp_path, capsys):
     from engine.cli import main
 

@@ -139,8 +139,9 @@ def dropped_keys_warning(path, dropped: dict[str, int], shown: int = 12):
     names = [f"{n} ({k})" for n, k in list(dropped.items())[:shown]]
     if len(dropped) > shown:
         names.append(msg("vmd.dropped_more", "{count} more", count=len(dropped) - shown))
-    return msg("vmd.dropped_bones", "{path}: {keys} key(s) on {count} bone(s) the skeleton it is played on lacks "
-               "were ignored, as MMD ignores keys for bones a model lacks: {bones}", path=path,
+    return msg("vmd.dropped_bones", "{path}: {keys} key(s) on {count} bone(s) outside the skeleton it is read on "
+               "were ignored (MMD ignores keys for bones a model lacks; fingers, eyes and hair are not part of "
+               "the figure): {bones}", path=path,
                keys=sum(dropped.values()), count=len(dropped), bones=", ".join(names))
 
 
