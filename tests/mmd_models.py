@@ -3,8 +3,9 @@
 
 The PMX carries what real models carry and players act on: 足ＩＫ and つま先ＩＫ with their IK
 definitions (target, iterations, angle limit, links, the knee's angle limit, as in common models),
-腰キャンセル granted -1 of 腰, and optionally 足IK親 above each 足ＩＫ and 肩P/肩C around each 肩
-(肩C: a rotation grant of -1 of 肩P, so 肩P moves the shoulder and not the arm below it).
+腰キャンセル granted -1 of 腰, and (unless left out, for a model without them) 足IK親 above each
+足ＩＫ and 肩P/肩C around each 肩 (肩C: a rotation grant of -1 of 肩P, so 肩P moves the shoulder
+and not the arm below it): by default the PMX is our standard rig, bone for bone.
 """
 from __future__ import annotations
 
@@ -70,12 +71,12 @@ def _ik_block(index, target: str, loops: int, step: float, links) -> bytes:
 
 
 def bones_only_pmx(path, *, arm_angle: float = mmd.DEFAULT_ARM_ANGLE, leg_scale: float = 1.0, name: str = "model",
-                   name_en: str = "model", ik_parents: bool = False, shoulder_p: bool = False,
+                   name_en: str = "model", ik_parents: bool = True, shoulder_p: bool = True,
                    shoulder_c: bool = True):
     """A PMX 2.0 (UTF-16, 4-byte indices) with no vertices, faces, textures or materials: the standard
     bones, arms ``arm_angle``° down and legs scaled by ``leg_scale``, leg IK as real models define it;
-    ``ik_parents`` adds 足IK親, ``shoulder_p`` adds 肩P and 肩C (without 肩C if not ``shoulder_c``);
-    with both, every bone of :func:`engine.formats.mmd.standard_rig`. Returns ``path``."""
+    ``ik_parents`` 足IK親, ``shoulder_p`` 肩P and 肩C (without 肩C if not ``shoulder_c``): by default
+    every bone of :func:`engine.formats.mmd.standard_rig`; False for a model without them. Returns ``path``."""
     bones = _bones(arm_angle, leg_scale, ik_parents, shoulder_p, shoulder_c)
     index = {b[0]: i for i, b in enumerate(bones)}
     out = b"PMX " + struct.pack("<fB8B", 2.0, 8, 0, 0, 4, 4, 4, 4, 4, 4)
