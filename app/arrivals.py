@@ -108,19 +108,31 @@ class LibraryArrival:
             self.open_default(lambda: self._import_into(paths, model, discard_if_empty=True))
         elif self.on_demo_library():
             # The demo's library is rebuilt whenever the demo changes: a user's
-            # moves go into their own library, and the timeline starts over.
-            def switched():
-                m = self.doc.model
-                if m.song is not None:
-                    self.doc.arrive(lambda: m.set_song(m.analysed_song, m.grid), demo=False, dirty=bool(m.project_path))
-                else:
-                    m.set_demo(False)
-                self.doc.prompter.info(i18n.tr("Your moves go into your own library: {path}", path=app_settings.default_library_path()))
-                self._import_into(paths, model)
-
-            self.open_default(switched)
+            # moves go into their own library, and the timeline starts over, but
+            # only once the import brought something: one that refuses every file
+            # leaves the demo as it was and no new library behind.
+            self.open(app_settings.default_library_path(), lambda library: self._import_beside_demo(library, paths, model))
         else:
             self._import_into(paths, model)
+
+    def _import_beside_demo(self, library, paths, model) -> None:
+        path = app_settings.default_library_path()
+
+        def done(report):
+            if not (report.imported or report.unchanged):
+                library.close_discarding_if_unused()  # a library made for this import goes again; one that was there stays
+                self.doc.imported.emit(report, paths)
+                return
+            m = self.doc.model
+            m.set_library(library, path)
+            if m.song is not None:
+                self.doc.arrive(lambda: m.set_song(m.analysed_song, m.grid), demo=False, dirty=bool(m.project_path))
+            else:
+                m.set_demo(False)
+            self.doc.prompter.info(i18n.tr("Your moves go into your own library: {path}", path=path))
+            self.doc.imported.emit(report, paths)
+
+        self.doc.jobs.start(i18n.tr("Importing motions"), engine_jobs.import_job(library, paths, model=model), done)
 
     def on_demo_library(self) -> bool:
         """Whether the project's library is the built-in demo's (rebuilt whenever the demo changes)."""

@@ -128,6 +128,33 @@ def test_an_import_that_refuses_every_file_leaves_no_library_behind(doc, tmp_pat
     assert doc.model.library is not None and len(doc.model.library) > 0 and lib_path.exists()
 
 
+def test_an_import_on_the_demo_that_refuses_every_file_keeps_the_demo(doc, tmp_path):
+    """On the demo, an import goes into the user's own library and the timeline starts over: it did so
+    before the import had brought anything, so an import that refused every file left the user on a new,
+    empty library, with the demo's dance gone. Now the demo stays as it was and no library is left behind;
+    a good import afterwards switches as before."""
+    from app import settings as app_settings
+
+    m = doc.model
+    doc.load_demo()
+    assert doc.wait_idle(300) and m.is_demo and m.dance is not None
+    demo_library, demo_dance = m.library_path, m.dance
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "a.bvh").write_text("not a BVH")
+    reports = []
+    doc.imported.connect(lambda report, paths: reports.append(report))
+    doc.import_bvh([str(bad)])
+    assert doc.wait_idle(120)
+    assert len(reports) == 1 and reports[0].refused and not reports[0].imported
+    assert m.is_demo and m.library_path == demo_library and m.dance is demo_dance
+    lib_path = Path(app_settings.default_library_path())
+    assert not [p.name for p in lib_path.parent.glob(lib_path.name + "*")], "an empty library was left behind"
+    doc.import_bvh([str(_a_few_moves(tmp_path, 1))])
+    assert doc.wait_idle(300)
+    assert not m.is_demo and Path(m.library_path) == lib_path and len(m.library) > 0
+
+
 def test_previews_fitted_on_a_worker_are_the_ones_fitted_on_demand(doc, tmp_path):
     m = doc.model
     doc.open_song(str(demo_paths().song_path))
