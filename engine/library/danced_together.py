@@ -14,7 +14,8 @@ the same tempo but not the same instants: over a take their phases drift.
    are read from, :class:`engine.library.motion_curves.TakeCurves`) on one clock from
    the file's first frame, cut into ``PAIR_WINDOW_S`` windows; the score is the mean,
    over the windows, of their normalised cross-correlation at one lag, the best within
-   ``±(PAIR_LAG_S + the length difference)``. Windowed, so a stretch where the two
+   ``±PAIR_LAG_S`` of what trimming the longer take's extra frames off its start or end
+   explains. Windowed, so a stretch where the two
    drift in and out of phase counts as much as it lasts; at one small lag, so two
    takes of one tempo cannot line up by choosing their own phase (within ±0.1 s
    cross pairs of the salsa takes reach 0.42, within ±0.05 s 0.30; danced together 0.44-0.67).
@@ -80,23 +81,29 @@ def files_match(a: TakeCurves, b: TakeCurves) -> bool:
 
 def pair_score(a: TakeCurves, b: TakeCurves, max_lag: Optional[float] = None) -> tuple[float, float]:
     """``(score, lag s)`` of step 2: the mean windowed normalised cross-correlation of the two
-    takes' log speeds at the best common lag (``b`` later by ``lag``) within ``±max_lag`` s
-    (default ``PAIR_LAG_S`` plus the difference of their durations); ``(-1, 0)`` when they
-    overlap by less than one window."""
+    takes' log speeds at the best common lag (one instant is ``lag`` s later in ``b``'s file
+    than in ``a``'s). The lag is searched within ``±max_lag`` s when given; by default within
+    ``±PAIR_LAG_S`` of the lags a trim explains: when ``b`` is ``D`` s shorter, its first
+    ``0..D`` s may have been cut off (an instant then comes ``0..D`` s earlier in its file),
+    and the same with ``a``. ``(-1, 0)`` when they overlap by less than one window."""
     x, ox = speed_on_clock(a)
     y, oy = speed_on_clock(b)
-    shift = int(round((oy - ox) * ENV_RATE))  # sample i of x and i - shift of y are one instant
+    shift = int(round((oy - ox) * ENV_RATE))  # sample i of x and i - shift of y are one file time
     if max_lag is None:
-        max_lag = PAIR_LAG_S + abs(a.n_frames / a.fps - b.n_frames / b.fps)
-    reach = int(round(max_lag * ENV_RATE))
+        trim = int(round((a.n_frames / a.fps - b.n_frames / b.fps) * ENV_RATE))  # > 0: b shorter
+        pad = int(round(PAIR_LAG_S * ENV_RATE))
+        k_lo, k_hi = min(0, -trim) - pad, max(0, -trim) + pad
+    else:
+        k_hi = int(round(max_lag * ENV_RATE))
+        k_lo = -k_hi
     w = int(round(PAIR_WINDOW_S * ENV_RATE))
-    lo, hi = max(0, shift) + reach, min(len(x), len(y) + shift) - reach
+    lo, hi = max(0, shift - k_lo, shift - k_hi), min(len(x), len(y) + shift - k_hi, len(y) + shift - k_lo)
     starts = np.arange(lo, hi - w + 1, max(1, w // 2))
     if len(starts) == 0:
         return -1.0, 0.0
     xs = _standardised(np.stack([x[s:s + w] for s in starts]))
     best, lag = -np.inf, 0
-    for k in range(-reach, reach + 1):  # y shifted by k samples
+    for k in range(k_lo, k_hi + 1):  # y index s - shift + k for x index s
         ys = _standardised(np.stack([y[s - shift + k:s - shift + k + w] for s in starts]))
         c = float(np.mean(np.sum(xs * ys, axis=1)))
         if c > best:

@@ -109,15 +109,20 @@ def _place_beats(env: np.ndarray, path: np.ndarray, period: float) -> np.ndarray
     return np.asarray(beats[a:z])
 
 
-def routine_sequence(analyses: list, bpm: float) -> Optional[np.ndarray]:
-    """One beat sequence (times, s from the takes' first frame) for the dancers of one
-    routine: :func:`_beat_sequence` on their envelopes pooled on one clock (each scaled
-    to its own deepest minimum), so they count the same beats; each dancer's beats are
+def routine_sequence(analyses: list, bpm: float, weights=None, offsets=None) -> Optional[np.ndarray]:
+    """One beat sequence (times, s from the takes' first frame; with ``offsets``, s on the
+    clock where take i's time t is ``t + offsets[i]``: a trimmed capture's files start at
+    other instants) for the dancers of one routine: :func:`_beat_sequence` on their envelopes pooled on one clock (each scaled
+    to its own deepest minimum, averaged with ``weights``, default equal: a calm dancer's
+    jitter-made minima weigh less), so they count the same beats; each dancer's beats are
     then placed on its own minima. Decided take by take, two exports of one capture
     (05_20) took different paths through a stretch of weak, irregular minima and their
     first bars began 19 frames apart."""
-    envs = [active_envelope(an) for an in analyses]
-    envs = [(e, o) for e, o in envs if e is not None and float(e.max()) > 0]
+    w = np.ones(len(analyses)) if weights is None else np.asarray(weights, dtype=np.float64)
+    shifts = np.zeros(len(analyses)) if offsets is None else np.asarray(offsets, dtype=np.float64)
+    envs = [(active_envelope(an), wi, d) for an, wi, d in zip(analyses, w, shifts)]
+    w = np.array([wi for (e, _), wi, _ in envs if e is not None and float(e.max()) > 0])
+    envs = [(e, o + d) for (e, o), _, d in envs if e is not None and float(e.max()) > 0]
     if not envs:
         return None
     origin = min(o for _, o in envs)
@@ -132,7 +137,8 @@ def routine_sequence(analyses: list, bpm: float) -> Optional[np.ndarray]:
     reach = int(round(2 * IMPULSE_SIGMA_S * ENV_RATE))
     if any(abs(_best_lag(on_clock[0], e, int(0.5 * period))) > reach for e in on_clock[1:]):
         return None
-    return origin + _beat_sequence(np.mean(on_clock, axis=0), period) / ENV_RATE
+    pooled = np.average(on_clock, axis=0, weights=w) if w.sum() > 0 else np.mean(on_clock, axis=0)
+    return origin + _beat_sequence(pooled, period) / ENV_RATE
 
 
 def _best_lag(a: np.ndarray, b: np.ndarray, max_lag: int) -> int:

@@ -98,6 +98,7 @@ class MotionTempo:
     periodicity_curve: Optional[np.ndarray] = field(default=None, repr=False)
     score: Optional[np.ndarray] = field(default=None, repr=False)
     shared_with: int = 1  # takes whose pooled periodicity gave this tempo (1 = this take alone)
+    danced_with: tuple = ()  # sources of the takes found danced together with this one
 
 
 def _joint_periodicity(speeds: np.ndarray, fps: float) -> np.ndarray:

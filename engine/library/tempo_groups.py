@@ -10,6 +10,7 @@ from typing import Optional
 import numpy as np
 
 from engine.library.cutting import align_downbeats, calm_downbeats
+from engine.library.danced_together import find_danced_together, pair_score
 from engine.library.motion_beats import routine_sequence
 from engine.library.motion_curves import analyse_curves
 from engine.library.motion_tempo import (
@@ -39,11 +40,9 @@ LEVEL_MIN_SUPPORT = 0.5
 # LEVEL_RATIO_TOL, of the style's level is moved to it.
 LEVEL_RATIOS = (0.5, 2.0 / 3.0, 0.75, 1.0, 4.0 / 3.0, 1.5, 2.0)
 LEVEL_RATIO_TOL = LEVEL_WINDOW
-# Takes of one routine (danced together: same length, tempi close) share one tempo
-# from their pooled periodicity when their own estimates lie within ROUTINE_CLOSE
-# of each other and their durations within ROUTINE_LENGTH.
+# Takes of one routine (imported as one, or found danced together) share one tempo from
+# their pooled periodicity: the best within ROUTINE_CLOSE of the most periodic take's own.
 ROUTINE_CLOSE = 0.08
-ROUTINE_LENGTH = 0.005
 
 
 def _normalised(score):
@@ -109,15 +108,16 @@ def estimate_tempi(
       each take's own best within ±``LEVEL_WINDOW`` of it, unless its evidence
       there is below ``LEVEL_MIN_SUPPORT`` of its best (then it keeps its own,
       and its warning says so).
-    - **One tempo per routine.** ``routine=True``: all the takes are dancers of
-      one routine and share one tempo from their pooled periodicity (each
-      take's beats still follow its own minima). ``None`` (default): takes of
-      one style whose durations agree within ``ROUTINE_LENGTH`` and whose
-      tempi (after the level choice) agree within ``ROUTINE_CLOSE`` are treated
-      so automatically. ``False``: never. The dancers of a routine also count the
-      same beats when they were captured together: one beat sequence from their
-      pooled envelopes (:func:`routine_sequence`), each beat placed on the take's
-      own minimum.
+    - **One beat sequence per routine.** ``routine=True``: all the takes are
+      dancers of one routine. ``None`` (default): the takes found danced together
+      (one capture: same frame rate, lengths within a few frames, speed curves
+      lined up at a small lag, CMU-style names as support;
+      :mod:`engine.library.danced_together`), whatever their own tempo estimates
+      and folders. ``False``: never. A routine's takes share one tempo from their
+      pooled periodicity, weighted by each take's periodicity strength, and one
+      beat sequence from their pooled envelopes (:func:`routine_sequence`), each
+      beat placed on the take's own minimum (:func:`_share_one_beat_sequence`);
+      each take's ``danced_with`` names the others.
 
     ``anchors``: style key -> tempi of takes of that style decided before (see
     :func:`choose_level`); they are not changed.
@@ -153,24 +153,9 @@ def estimate_tempi(
                 t.uncertain = True
                 t.warning = tempo_warning(sources[i], t.bpm, msg("tempo.style_level", "the other takes of its style "
                                                              "dance at about {bpm:.0f} BPM", bpm=level))
-    groups = [] if routine is False else _routines(out, analyses, styles, forced=bool(routine))
+    groups = [] if routine is False else _routines(out, analyses, sources, forced=bool(routine))
     for group in groups:
-        curves = [out[i].periodicity_curve for i in group]
-        m = min(len(c) for c in curves)
-        pooled = np.mean([c[:m] for c in curves], axis=0)
-        _, _, score = score_grid(pooled)
-        shared = float(BPM_GRID[int(np.argmax(score))])
-        if routine is None:  # keep the group's level: pooled evidence near the takes' own tempi
-            shared = float(BPM_GRID[best_near(score, float(np.median([out[i].bpm for i in group])), ROUTINE_CLOSE)])
-        for i in group:
-            out[i] = estimate_from_curves(analyses[i], source=sources[i], near=(shared, 0.001), curve=pooled,
-                               shared_with=len(group))
-        sequence = routine_sequence([analyses[i] for i in group], float(np.median([out[i].bpm for i in group])))
-        if sequence is not None:
-            for i in group:
-                out[i] = estimate_from_curves(analyses[i], source=sources[i], near=(shared, 0.001), curve=pooled,
-                                   shared_with=len(group), sequence=sequence)
-        align_downbeats([out[i] for i in group])
+        _share_one_beat_sequence(out, analyses, sources, group)
     grouped = {i for g in groups for i in g}
     for grid in groups + [[i] for i in range(n) if i not in grouped]:
         calm_downbeats([out[i] for i in grid], [analyses[i] for i in grid])
@@ -186,20 +171,48 @@ def _metrical_ratio(q: float) -> Optional[float]:
     return k if abs(np.log(q / k)) <= np.log(1 + LEVEL_RATIO_TOL) else None
 
 
-def _routines(tempi, analyses, styles, forced) -> list[list[int]]:
-    """Groups of takes (indices) that share one tempo; see :func:`estimate_tempi`."""
+def _routines(tempi, analyses, sources, forced) -> list[list[int]]:
+    """Groups of takes (indices) that share one beat sequence: all of them when ``forced``
+    (imported as one routine), else the takes found danced together from their files and
+    motion (:func:`engine.library.danced_together.find_danced_together`), whatever their
+    own tempo estimates say and whichever folder they are in."""
     ok = [i for i, t in enumerate(tempi) if t.periodicity_curve is not None]
     if forced:
         return [ok] if len(ok) > 1 else []
-    groups, used = [], set()
-    for i in ok:
-        if i in used:
-            continue
-        di = analyses[i].n_frames / analyses[i].fps
-        g = [i] + [j for j in ok if j > i and j not in used and styles[j] == styles[i]
-                   and abs(analyses[j].n_frames / analyses[j].fps - di) <= ROUTINE_LENGTH * di
-                   and abs(np.log(tempi[j].bpm / tempi[i].bpm)) <= np.log(1 + ROUTINE_CLOSE)]
-        if len(g) > 1:
-            groups.append(g)
-            used.update(g)
-    return groups
+    return find_danced_together(analyses, sources, candidates=ok)
+
+
+def _share_one_beat_sequence(out: list, analyses: list, sources: list, group: list) -> None:
+    """The takes ``group`` of ``out`` (replaced in place) get one tempo and one beat sequence.
+
+    **Tempo.** Their periodicity curves pooled, each weighted by its own periodicity strength
+    (the metrical periodicity at its best tempo), so a calm dancer, whose movement repeats less
+    clearly, does not drag the others; the level is the most periodic take's (the pooled
+    evidence's best within ±``ROUTINE_CLOSE`` of its own estimate): a calm dancer's own
+    estimate, maybe at another level, decides nothing.
+    **Beats.** One sequence on their pooled minima envelopes (same weights,
+    :func:`routine_sequence`), each take's beats on its own minima; "1" on the same beat
+    (:func:`align_downbeats`). ``danced_with``: the other takes' sources.
+    """
+    weights = np.array([_periodicity_strength(out[i]) for i in group])
+    if not np.any(weights > 0):
+        weights = np.ones(len(group))
+    curves = [out[i].periodicity_curve for i in group]
+    m = min(len(c) for c in curves)
+    pooled = np.average([c[:m] for c in curves], axis=0, weights=weights)
+    _, _, score = score_grid(pooled)
+    lead = group[int(np.argmax(weights))]
+    shared = float(BPM_GRID[best_near(score, out[lead].bpm, ROUTINE_CLOSE)])
+    # The lead's clock: an instant is ``lag`` s later in take i's file (a trimmed capture).
+    offsets = np.array([0.0 if i == lead else -pair_score(analyses[lead], analyses[i])[1] for i in group])
+    sequence = routine_sequence([analyses[i] for i in group], shared, weights=weights, offsets=offsets)
+    for i, d in zip(group, offsets):
+        out[i] = estimate_from_curves(analyses[i], source=sources[i], near=(shared, 0.001), curve=pooled,
+                           shared_with=len(group), sequence=None if sequence is None else sequence - d)
+        out[i].danced_with = tuple(str(sources[j]) for j in group if j != i and sources[j] is not None)
+    align_downbeats([out[i] for i in group])
+
+
+def _periodicity_strength(t: MotionTempo) -> float:
+    """How clearly a take's movement repeats: its metrical periodicity at its own best tempo."""
+    return max(0.0, float(t.candidates.get("periodicity", 0.0)))
