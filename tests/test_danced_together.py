@@ -136,3 +136,41 @@ def test_the_seven_salsa_pairs_are_found_whatever_they_are_imported_with(motions
         assert a.bpm == b.bpm
     assert found["05_20-mb.bvh"] == ["05_20-daz.bvh"]
     assert found["94_01.bvh"] == [] and found["dataset-1_dance-short_normal_001.bvh"] == []
+
+
+def _cuts(lib, path):
+    take = next(t for t in lib.takes if t.path == str(path))
+    segs = sorted((s for s in lib.segments if s.take_id == take.id and not s.mirrored), key=lambda s: s.index)
+    return take, [(s.id, s.start_frame, s.end_frame) for s in segs]
+
+
+def test_new_take_joins_its_partner_already_in_the_library(tmp_path):
+    """The lead imported first (its own folder), its trimmed partner later (another folder):
+    the partner is found danced with the library take and counts its beats (its tempo, its
+    bars on the capture's clock); the library take is not re-cut (same segments, same ids).
+    Imported with ``--separate`` the partner keeps its own cut."""
+    from engine.formats.bvh import write_bvh
+    from engine.library.store import Library
+
+    a, b = tmp_path / "lead" / "lead.bvh", tmp_path / "partner" / "partner.bvh"
+    for path, m in ((a, lead()), (b, partner())):
+        path.parent.mkdir()
+        write_bvh(path, m)
+    with Library.open(tmp_path / "lib.sqlite") as lib:
+        lib.import_paths([a])
+        before = _cuts(lib, a)
+        lib.import_paths([b])
+        ta, cuts_a = _cuts(lib, a)
+        tb, cuts_b = _cuts(lib, b)
+    assert (ta, cuts_a) == before  # the library take is as it was
+    assert tb.bpm == ta.bpm
+    sa = np.array([s for _, s, _ in cuts_a]) / ta.fps
+    sb = (np.array([s for _, s, _ in cuts_b]) + 8) / tb.fps  # the partner's file starts 8 frames later
+    n = min(len(sa), len(sb))
+    assert n >= 4
+    np.testing.assert_allclose(sb[:n], sa[:n], atol=0.05)
+    with Library.open(tmp_path / "lib2.sqlite") as lib:
+        lib.import_paths([a])
+        lib.import_paths([b], routine=False)
+        alone = estimate_tempo(partner())
+        assert _cuts(lib, b)[0].bpm == pytest.approx(alone.bpm, rel=1e-6)

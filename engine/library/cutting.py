@@ -22,16 +22,18 @@ CALM_MARGIN = 0.9
 CALM_TIE = 0.05
 
 
-def align_downbeats(tempi: list) -> None:
+def align_downbeats(tempi: list, ref=None) -> None:
     """The dancers of one routine count "1" on the same beat: each take's beats
     are shifted by whole beats (see :func:`_start_bars_at`) so that its downbeats
-    fall on the bar grid of the take whose beats start first. Without this two
+    fall on the bar grid of the take whose beats start first (or of ``ref``, one of
+    ``tempi`` left as it is: a take already cut in the library). Without this two
     exports of one take were cut a beat apart, so segment i of one was not segment
     i of the other."""
     counted = [t for t in tempi if len(t.beat_frames) >= 2]
-    if len(counted) < 2:
+    if len(counted) < 2 or (ref is not None and not any(t is ref for t in counted)):
         return
-    ref = min(counted, key=lambda t: float(t.beat_frames[0]) / t.fps)  # the take whose beats start first
+    if ref is None:
+        ref = min(counted, key=lambda t: float(t.beat_frames[0]) / t.fps)  # the take whose beats start first
     rb = np.asarray(ref.beat_frames, dtype=np.float64)
     for t in counted:
         if t is ref:

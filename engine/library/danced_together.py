@@ -31,12 +31,14 @@ The thresholds and the figures they came from: docs/decisions/015-takes-danced-t
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
 
 from engine.library.motion_curves import ANALYSIS_RATE, ENV_RATE, TakeCurves
+from engine.motion.skeleton import Motion
 
 # Files (step 1): durations within PAIR_LENGTH_S (12 frames at 120 fps, 4 at 40, 3 at 30).
 PAIR_LENGTH_S = 0.1
@@ -52,6 +54,19 @@ PAIR_MIN_SCORE = 0.35
 PAIR_NAME_BONUS = 0.05
 SPEED_FLOOR = 0.02  # body heights/s added before the log: stillness is not -inf
 _TAKE_NAME = re.compile(r"^(?P<subject>[A-Za-z0-9]+)[_-](?P<take>\d+)")
+
+
+@dataclass(frozen=True)
+class LibraryPartner:
+    """A take already in the library that a take being imported may have been danced with:
+    its stored ``motion``, ``source`` path, ``bpm`` and ``beat_frames (B,)`` (its cut: the
+    first is a downbeat). A new take found danced with it joins its beat sequence; it is
+    not re-cut (docs/decisions/015-takes-danced-together.md)."""
+
+    motion: Motion
+    source: str
+    bpm: float
+    beat_frames: np.ndarray
 
 
 def speed_on_clock(an: TakeCurves) -> tuple[np.ndarray, float]:
@@ -73,10 +88,10 @@ def same_take_names(a: Optional[str], b: Optional[str]) -> bool:
     return bool(ma and mb and ma["subject"] != mb["subject"] and int(ma["take"]) == int(mb["take"]))
 
 
-def files_match(a: TakeCurves, b: TakeCurves) -> bool:
+def files_match(fps_a: float, frames_a: int, fps_b: float, frames_b: int) -> bool:
     """Step 1: the same frame rate and durations within ``PAIR_LENGTH_S``."""
-    return (abs(a.fps - b.fps) <= 1e-6 * max(a.fps, b.fps)
-            and abs(a.n_frames / a.fps - b.n_frames / b.fps) <= PAIR_LENGTH_S + 1e-9)
+    return (abs(fps_a - fps_b) <= 1e-6 * max(fps_a, fps_b)
+            and abs(frames_a / fps_a - frames_b / fps_b) <= PAIR_LENGTH_S + 1e-9)
 
 
 def pair_score(a: TakeCurves, b: TakeCurves, max_lag: Optional[float] = None) -> tuple[float, float]:
@@ -121,7 +136,7 @@ def _standardised(rows: np.ndarray) -> np.ndarray:
 def danced_together(a: TakeCurves, b: TakeCurves, name_a: Optional[str] = None,
                     name_b: Optional[str] = None) -> bool:
     """Whether two takes are dancers of one capture (steps 1-3 above)."""
-    if not files_match(a, b):
+    if not files_match(a.fps, a.n_frames, b.fps, b.n_frames):
         return False
     need = PAIR_MIN_SCORE - (PAIR_NAME_BONUS if same_take_names(name_a, name_b) else 0.0)
     return pair_score(a, b)[0] >= need

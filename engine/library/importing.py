@@ -14,10 +14,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Optional
 
+import numpy as np
+
 from engine.errors import Cancelled, InputError
 from engine.formats.table import motion_suffixes
 from engine.formats.takes import load_take_with_info, options_for
 from engine.hashing import file_sha256
+from engine.library.danced_together import LibraryPartner, files_match
 from engine.library.repair import read_manifest
 from engine.library.tempo_groups import estimate_tempi
 from engine.messages import msg
@@ -217,11 +220,27 @@ class LibraryImport:
             style = str(Path(t.path).parent)
             if style in styles and t.path not in batch:
                 anchors.setdefault(style, []).append(t.bpm)
-        if len(idx) == 1 and not anchors:
+        partners = self._library_partners([loaded[i][2] for i in idx], batch) if routine is not False else []
+        if len(idx) == 1 and not anchors and not partners:
             return {}  # one take alone: estimate_tempo as ever
         tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx], styles=styles,
-                               routine=routine, anchors=anchors)
+                               routine=routine, anchors=anchors, partners=partners)
         return dict(zip(idx, tempi))
+
+    def _library_partners(self, motions, batch) -> list:
+        """The library's takes (not re-imported now) that one of ``motions`` may have been
+        danced with, by their files (``danced_together.files_match``: frame rate, length), as
+        ``LibraryPartner``; the motion decides in ``estimate_tempi``."""
+        out = []
+        for t in self.takes:
+            if t.path in batch or not any(files_match(t.fps, t.n_frames, m.fps, m.n_frames) for m in motions):
+                continue
+            segs = sorted((s for s in self.segments if s.take_id == t.id and not s.mirrored), key=lambda s: s.index)
+            if not segs:
+                continue
+            beats = np.concatenate([s.beat_frames[:-1] for s in segs] + [segs[-1].beat_frames[-1:]])
+            out.append(LibraryPartner(self.take_motion(t.id), t.path, t.bpm, beats))
+        return out
 
     def _read_with(self, spath: str, sha: str, manifest: Optional[dict] = None) -> dict:
         """The read options (``{"model": ...}`` or ``{}``) the take of ``spath`` with

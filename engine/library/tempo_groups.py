@@ -10,7 +10,7 @@ from typing import Optional
 import numpy as np
 
 from engine.library.cutting import align_downbeats, calm_downbeats
-from engine.library.danced_together import find_danced_together, pair_score
+from engine.library.danced_together import danced_together, find_danced_together, pair_score
 from engine.library.motion_beats import routine_sequence
 from engine.library.motion_curves import analyse_curves
 from engine.library.motion_tempo import (
@@ -100,6 +100,7 @@ def estimate_tempi(
     routine: Optional[bool] = None,
     positions: Optional[list] = None,
     anchors: Optional[dict] = None,
+    partners: Optional[list] = None,
 ) -> list[MotionTempo]:
     """Tempi of several takes decided together (one import).
 
@@ -121,6 +122,10 @@ def estimate_tempi(
 
     ``anchors``: style key -> tempi of takes of that style decided before (see
     :func:`choose_level`); they are not changed.
+    ``partners``: takes already in the library that the new ones may have been danced
+    with (:class:`engine.library.danced_together.LibraryPartner`); a new take (with its
+    routine) found danced with one joins that take's tempo, beat sequence and bars, and
+    the library take is not changed (:func:`_join_library_partner`).
 
     **Where bars start.** Each take's bars (a routine's: all its takes together,
     after :func:`align_downbeats`) start on its calmest beat phase
@@ -154,9 +159,14 @@ def estimate_tempi(
                 t.warning = tempo_warning(sources[i], t.bpm, msg("tempo.style_level", "the other takes of its style "
                                                              "dance at about {bpm:.0f} BPM", bpm=level))
     groups = [] if routine is False else _routines(out, analyses, sources, forced=bool(routine))
+    joined = [] if routine is False or not partners else _library_partners(out, analyses, sources, partners, groups)
+    for members, partner, p_an in joined:
+        _join_library_partner(out, analyses, sources, members, partner, p_an)
+    taken = {i for members, _, _ in joined for i in members}
+    groups = [g for g in groups if not taken.intersection(g)]
     for group in groups:
         _share_one_beat_sequence(out, analyses, sources, group)
-    grouped = {i for g in groups for i in g}
+    grouped = {i for g in groups for i in g} | taken  # a library partner's bars are kept as they are
     for grid in groups + [[i] for i in range(n) if i not in grouped]:
         calm_downbeats([out[i] for i in grid], [analyses[i] for i in grid])
     return out
@@ -216,3 +226,46 @@ def _share_one_beat_sequence(out: list, analyses: list, sources: list, group: li
 def _periodicity_strength(t: MotionTempo) -> float:
     """How clearly a take's movement repeats: its metrical periodicity at its own best tempo."""
     return max(0.0, float(t.candidates.get("periodicity", 0.0)))
+
+
+def _library_partners(out, analyses, sources, partners, groups) -> list:
+    """``[(members, partner, partner's curves)]``: the new takes (a routine found or imported
+    together joins as a whole) danced with a library take, the first one each is found with."""
+    p_an = [analyse_curves(p.motion.world_positions(), float(p.motion.fps)) for p in partners]
+    found = {}
+    for i, t in enumerate(out):
+        if t.periodicity_curve is None:
+            continue
+        k = next((k for k, (p, a) in enumerate(zip(partners, p_an))
+                  if danced_together(a, analyses[i], p.source, sources[i])), None)
+        if k is not None:
+            found[i] = k
+    joined, done = [], set()
+    for i, k in found.items():
+        if i in done:
+            continue
+        members = next((g for g in groups if i in g), [i])
+        done.update(members)
+        joined.append((list(members), partners[k], p_an[k]))
+    return joined
+
+
+def _join_library_partner(out, analyses, sources, members, partner, p_an) -> None:
+    """The new takes ``members`` count the library take ``partner``'s beats: its tempo, its
+    beat sequence moved onto each take's clock (the lag their motion lines up at), each beat
+    on the take's own minimum, and "1" on its downbeats (:func:`align_downbeats` with it as
+    the reference, so it is not changed)."""
+    bpm = float(partner.bpm)
+    fps = float(partner.motion.fps)
+    beats_s = np.asarray(partner.beat_frames, dtype=np.float64) / fps
+    n_frames = int(partner.motion.n_frames)
+    ref = MotionTempo(bpm=bpm, confidence=1.0, uncertain=False, beat_frames=np.asarray(partner.beat_frames, float),
+                      warning=None, fps=fps, n_frames=n_frames, active=(0, n_frames))
+    for i in members:
+        lag = pair_score(p_an, analyses[i])[1]  # an instant is lag s later in take i's file
+        t = estimate_from_curves(analyses[i], source=sources[i], near=(bpm, 0.001), sequence=beats_s + lag,
+                                 shared_with=len(members) + 1)
+        t.bpm = bpm  # the library take's, not its nearest grid step
+        t.danced_with = (partner.source,) + tuple(str(sources[j]) for j in members if j != i and sources[j])
+        out[i] = t
+    align_downbeats([ref] + [out[i] for i in members], ref=ref)
