@@ -8,7 +8,8 @@ ignored: every take against every other, on their overlap, at a lag within ``PAI
 as if they were equally long), the seven true pairs
 (j = k) against the best cross pair (j ≠ k), on the tune half (takes 01-03) and the
 hold-out half (04-07), and whether ``find_danced_together`` finds exactly the seven
-pairs. ``--step N``: every N-th frame (120 fps -> 60, 30 fps), a re-export's figures.
+pairs. ``--step N``: every N-th frame (120 fps -> 60, 30 fps), a re-export's figures;
+``--lag S``: the lag searched (± seconds, default ``PAIR_LAG_S``).
 """
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("motions", nargs="?", default=str(data / "motions"))
     ap.add_argument("--step", type=int, default=1)
+    ap.add_argument("--lag", type=float, default=PAIR_LAG_S, help="the lag searched, ± seconds")
     args = ap.parse_args()
     files = sorted((Path(args.motions) / "cmu_salsa_daz_scaled").glob("*.bvh"))
     an = {}
@@ -38,12 +40,12 @@ def main() -> None:
         an[p.stem[:5]] = analyse_curves(m.world_positions()[::args.step], float(m.fps) / args.step)
     halves = {"tune 01-03": range(1, 4), "hold-out 04-07": range(4, 8)}
     for name, ks in halves.items():
-        true = {k: pair_score(an[f"60_0{k}"], an[f"61_0{k}"]) for k in ks}
-        cross = [(pair_score(an[f"60_0{k}"], an[f"61_0{j}"], PAIR_LAG_S)[0], f"60_0{k}/61_0{j}") for k in ks for j in ks if j != k]
+        true = {k: pair_score(an[f"60_0{k}"], an[f"61_0{k}"], args.lag) for k in ks}
+        cross = [(pair_score(an[f"60_0{k}"], an[f"61_0{j}"], args.lag)[0], f"60_0{k}/61_0{j}") for k in ks for j in ks if j != k]
         best = max(cross)
         print(f"{name}: danced together", {f"0{k}": (round(s, 3), round(lag, 3)) for k, (s, lag) in true.items()},
               f"min {min(s for s, _ in true.values()):.3f}; best cross pair {best[0]:.3f} ({best[1]})")
-    every = [(pair_score(an[f"60_0{k}"], an[f"61_0{j}"], PAIR_LAG_S)[0], f"60_0{k}/61_0{j}")
+    every = [(pair_score(an[f"60_0{k}"], an[f"61_0{j}"], args.lag)[0], f"60_0{k}/61_0{j}")
              for k in range(1, 8) for j in range(1, 8) if j != k]
     print(f"all 42 cross pairs: best {max(every)[0]:.3f} ({max(every)[1]}); threshold {PAIR_MIN_SCORE}")
     keys = sorted(an)

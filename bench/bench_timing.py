@@ -47,10 +47,10 @@ def data_dir() -> Path:
 
 def _engine_digest() -> str:
     h = hashlib.sha256()
-    for name in ("motion_beats.py", "library.py", "features.py", "retarget.py", "contacts.py"):
-        p = REPO / "engine" / name
-        if p.exists():
-            h.update(p.read_bytes())
+    # Every module a take's cut and features come from (engine/motion_beats.py and the others
+    # named here before moved into engine/library/ and engine/motion/: the digest hashed nothing).
+    for p in sorted((REPO / "engine").glob("library/*.py")) + sorted((REPO / "engine").glob("motion/*.py")):
+        h.update(p.read_bytes())
     return h.hexdigest()[:12]
 
 
