@@ -174,3 +174,27 @@ def test_new_take_joins_its_partner_already_in_the_library(tmp_path):
         lib.import_paths([b], routine=False)
         alone = estimate_tempo(partner())
         assert _cuts(lib, b)[0].bpm == pytest.approx(alone.bpm, rel=1e-6)
+
+
+@pytest.mark.realdata
+def test_salsa_takes_of_other_pairs_cut_to_the_same_length_are_not_paired(motions_dir):
+    """Every lead ``60_k`` against every follower ``61_j`` (j ≠ k), the longer one cut to the
+    other's length (so the files agree, and only the motion can tell; the names give no
+    support): none is danced together; every true pair is (its follower 3 frames shorter)."""
+    from engine.library.danced_together import danced_together
+
+    folder = motions_dir / "cmu_salsa_daz_scaled"
+    takes = {(s, k): _canonical(folder / f"6{s}_0{k}_scaled.bvh") for s in (0, 1) for k in range(1, 8)}
+    curves = {key: _curves(m) for key, m in takes.items()}
+    paired = []
+    for k in range(1, 8):
+        for j in range(1, 8):
+            a, b = takes[(0, k)], takes[(1, j)]
+            extra = 3 if j == k else 0  # the true pair: the follower 3 frames shorter
+            if b.n_frames >= a.n_frames:  # only the longer one is cut: a file cannot grow
+                ca, cb = curves[(0, k)], _curves(_trimmed(b, 0, b.n_frames - a.n_frames + extra))
+            else:
+                ca, cb = _curves(_trimmed(a, 0, a.n_frames - b.n_frames)), curves[(1, j)]
+            if danced_together(ca, cb, f"60_0{k}", "x"):
+                paired.append((k, j))
+    assert sorted(paired) == [(k, k) for k in range(1, 8)], paired
