@@ -10,7 +10,7 @@ from typing import Optional
 import numpy as np
 
 from engine.library.cutting import align_downbeats, calm_downbeats
-from engine.library.danced_together import danced_together, find_danced_together, pair_score
+from engine.library.danced_together import danced_together, files_match, find_danced_together, pair_score
 from engine.library.motion_beats import routine_sequence
 from engine.library.motion_curves import analyse_curves
 from engine.library.motion_tempo import (
@@ -213,8 +213,12 @@ def _share_one_beat_sequence(out: list, analyses: list, sources: list, group: li
     _, _, score = score_grid(pooled)
     lead = group[int(np.argmax(weights))]
     shared = float(BPM_GRID[best_near(score, out[lead].bpm, ROUTINE_CLOSE)])
-    # The lead's clock: an instant is ``lag`` s later in take i's file (a trimmed capture).
-    offsets = np.array([0.0 if i == lead else -pair_score(analyses[lead], analyses[i])[1] for i in group])
+    # The lead's clock: an instant is ``lag`` s later in take i's file (a capture trimmed by a few
+    # frames). Takes whose files do not agree (a routine imported as one, captured apart) keep
+    # their own clocks: a lag searched over their length difference would be any whole beat.
+    offsets = np.array([0.0 if i == lead or not files_match(analyses[lead].fps, analyses[lead].n_frames,
+                                                            analyses[i].fps, analyses[i].n_frames)
+                        else -pair_score(analyses[lead], analyses[i])[1] for i in group])
     sequence = routine_sequence([analyses[i] for i in group], shared, weights=weights, offsets=offsets)
     for i, d in zip(group, offsets):
         out[i] = estimate_from_curves(analyses[i], source=sources[i], near=(shared, 0.001), curve=pooled,
