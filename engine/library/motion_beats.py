@@ -110,12 +110,12 @@ def _place_beats(env: np.ndarray, path: np.ndarray, period: float) -> np.ndarray
 
 
 def routine_sequence(analyses: list, bpm: float, weights=None, offsets=None) -> Optional[np.ndarray]:
-    """One beat sequence (times, s from the takes' first frame; with ``offsets``, s on the
-    clock where take i's time t is ``t + offsets[i]``: a trimmed capture's files start at
-    other instants) for the dancers of one routine: :func:`_beat_sequence` on their envelopes pooled on one clock (each scaled
-    to its own deepest minimum, averaged with ``weights``, default equal: a calm dancer's
-    jitter-made minima weigh less), so they count the same beats; each dancer's beats are
-    then placed on its own minima. Decided take by take, two exports of one capture
+    """One beat sequence for the dancers of one routine: :func:`_beat_sequence` on their
+    envelopes pooled on one clock (each scaled to its own deepest minimum, averaged with
+    ``weights``, default equal: a calm dancer's jitter-made minima weigh less), so they count
+    the same beats; each dancer's beats are then placed on its own minima. Times in s from
+    the takes' first frame; with ``offsets``, on the clock where take i's time t is
+    ``t + offsets[i]`` (the files of a trimmed capture start at other instants). Decided take by take, two exports of one capture
     (05_20) took different paths through a stretch of weak, irregular minima and their
     first bars began 19 frames apart."""
     w = np.ones(len(analyses)) if weights is None else np.asarray(weights, dtype=np.float64)

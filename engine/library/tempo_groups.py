@@ -266,7 +266,10 @@ def _join_library_partner(out, analyses, sources, members, partner, p_an) -> Non
     ref = MotionTempo(bpm=bpm, confidence=1.0, uncertain=False, beat_frames=np.asarray(partner.beat_frames, float),
                       warning=None, fps=fps, n_frames=n_frames, active=(0, n_frames))
     for i in members:
-        lag = pair_score(p_an, analyses[i])[1]  # an instant is lag s later in take i's file
+        # An instant is ``lag`` s later in take i's file; a member of a routine imported as one
+        # whose file does not agree with the partner's keeps the partner's clock.
+        matched = files_match(p_an.fps, p_an.n_frames, analyses[i].fps, analyses[i].n_frames)
+        lag = pair_score(p_an, analyses[i])[1] if matched else 0.0
         t = estimate_from_curves(analyses[i], source=sources[i], near=(bpm, 0.001), sequence=beats_s + lag,
                                  shared_with=len(members) + 1)
         t.bpm = bpm  # the library take's, not its nearest grid step
