@@ -198,3 +198,26 @@ def test_salsa_takes_of_other_pairs_cut_to_the_same_length_are_not_paired(motion
             if danced_together(ca, cb, f"60_0{k}", "x"):
                 paired.append((k, j))
     assert sorted(paired) == [(k, k) for k in range(1, 8)], paired
+
+
+@pytest.mark.realdata
+def test_salsa_follower_imported_later_joins_its_lead_in_the_library(motions_dir, tmp_path):
+    """60_03 imported first, 61_03 later: the follower is found danced with the library's lead,
+    takes its tempo and bars (segments start together), and the lead keeps its cut."""
+    from engine.library.store import Library
+
+    folder = motions_dir / "cmu_salsa_daz_scaled"
+    a, b = folder / "60_03_scaled.bvh", folder / "61_03_scaled.bvh"
+    with Library.open(tmp_path / "lib.sqlite") as lib:
+        lib.import_paths([a])
+        before = _cuts(lib, a)
+        lib.import_paths([b])
+        ta, cuts_a = _cuts(lib, a)
+        tb, cuts_b = _cuts(lib, b)
+    assert (ta, cuts_a) == before
+    assert tb.bpm == ta.bpm
+    sa, sb = (np.array([s for _, s, _ in c]) / ta.fps for c in (cuts_a, cuts_b))
+    print(ta.bpm, np.round(sa, 2), np.round(sb, 2))
+    n = min(len(sa), len(sb))
+    assert n >= 4 and abs(len(sa) - len(sb)) <= 1
+    np.testing.assert_allclose(sb[:n], sa[:n], atol=0.05)
