@@ -116,13 +116,36 @@ def test_more_like_this_from_candidate_timeline_and_viewport_gives_one_page(qtbo
         assert win.wait_idle(60)
         assert m.selected_bar == bar
         entry = m.session_entry(bar)
-        assert entry.good[-1:] == [move] and entry.good.count(move) == 1
+        assert move not in entry.good  # a temporary focus, not a mark
         pages.append(m.searches.page(bar))
         assert "More like" in win.undo_stack.command(win.undo_stack.index() - 1).text()
         win.undo_stack.undo()
         assert m.snapshot() == start
     assert pages[0] == pages[1] == pages[2]
     assert move not in pages[0]  # shown already, so never again; its neighbours instead
+
+
+def test_more_like_this_keeps_the_good_marks_and_undo_puts_them_back(qtbot, demo_window):
+    """With marks on a page, ≈ left "1 marked good" (issue 27 item 4): the marks stay now, the page's own
+    join them, and undo restores them exactly."""
+    win, m = demo_window, demo_window.model
+    m.set_selection(5)
+    assert win.wait_idle(60)
+    cells = win.panel.cells
+    qtbot.mouseClick(cells[0].good, Qt.LeftButton)
+    win.search()
+    assert win.wait_idle(60)
+    marked = [cells[1].seg_id, cells[3].seg_id]
+    for i in (1, 3):
+        qtbot.mouseClick(cells[i].good, Qt.LeftButton)
+    assert "3 marked good" in win.panel.title.text()
+    before = m.session_entry(5).to_json()
+    qtbot.mouseClick(cells[2].more, Qt.LeftButton)
+    assert win.wait_idle(60)
+    entry = m.session_entry(5)
+    assert entry.good[-2:] == marked and len(entry.good) == 3 and "3 marked good" in win.panel.title.text()
+    win.undo_stack.undo()
+    assert m.session_entry(5).to_json() == before and "3 marked good" in win.panel.title.text()
 
 
 def test_panel_not_like_this_reason_line_and_focus(qtbot, demo_window):

@@ -494,17 +494,26 @@ def test_not_like_this_pushes_the_marked_moves_neighbours_down(focus):
     assert b.bad == [target]
 
 
-def test_more_like_this_is_a_search_with_that_move_as_the_only_good_mark():
+@pytest.mark.parametrize("focus", ["paper", "quick"])
+def test_more_like_this_shows_a_search_with_that_one_mark_and_keeps_the_marks(focus):
+    """≈ used to make its move the only Good mark, throwing the bar's marks away (5 marked → "1 marked
+    good"). Now its page is the page a Search with that one mark shows, the marks stay (and the page's own
+    marks join them), and the next Search ranks with all of them, as if the ≈ page had been a Search's;
+    a restored session continues the same."""
     lib = synthetic_library(200, seed=22, clusters=5)
-    a = SearchSession(lib, 0.3)
-    b = SearchSession(lib, 0.3)
+    a, b = SearchSession(lib, 0.3, focus=focus), SearchSession(lib, 0.3, focus=focus)
     a.first_page(), b.first_page()
     a.search(good=[a.page[0], a.page[1]])
     b.search(good=[b.page[0], b.page[1]])
+    marked, page_mark, page_bad = list(a.good), a.page[0], a.page[1]
     move = int(lib.ids[7])
-    got = a.more_like(move)
-    assert a.good == [move]
-    assert got == b.search(good=[move], unmark=[i for i in b.good if i != move])
+    probe = b.copy()
+    want = probe.search(good=[move], unmark=[i for i in probe.good if i != move], bad=[page_bad])
+    got = a.more_like(move, good=[page_mark], bad=[page_bad])
+    assert got == want
+    assert a.good == marked + [page_mark] and a.bad == [page_bad] and move not in a.good
+    restored = SearchSession.from_json(a.to_json(), lib)
+    assert restored.search() == a.search() and restored.good == a.good
 
 
 def test_reasons_name_the_mark_a_candidate_is_like():

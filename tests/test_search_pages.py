@@ -39,9 +39,10 @@ def test_a_press_leaves_the_entry_before_it_whole_and_equals_a_cold_press():
     again = pages.press(marked, lib)
     assert again.page == after.page and again.to_json() == after.to_json()
     _assert_same_state(again.session(lib), after.session(lib))
-    # More like this: that move becomes the only Good mark
-    more = pages.press(after, lib, more_like=after.page[2])
-    assert more.good[-1:] == [after.page[2]] and more.k == 2
+    # More like this: that move is the page's temporary focus; the marks stay, the page's own join them
+    liked = after.with_marks([after.page[0]], [])
+    more = pages.press(liked, lib, more_like=after.page[2])
+    assert more.good == [first.page[1], after.page[0]] and more.k == 2 and after.page[2] not in more.good
 
 
 def test_saved_and_loaded_pages_continue_bit_for_bit_and_restore_once():

@@ -67,3 +67,6 @@ def test_marks_find_the_move_on_the_real_library(motions_dir, tmp_path):
     assert arms["marks"] >= 0.85, arms
     assert arms["marks"] >= max(arms["no_marks"], arms["random"]) + 0.25, arms
     assert out["arms"]["marks"]["median_searches"] <= 2
+    # ≈ on the nearest candidate ranks as a Search with that one mark does (issue 27 item 4): well above
+    # no marks, and within a few sessions of marking (which also keeps the earlier pages' marks)
+    assert arms["more_like"] >= max(arms["no_marks"], arms["random"]) + 0.25, arms

@@ -7,8 +7,9 @@ Simulated creators, each with a hidden target move, mark Good on every page
 the candidate nearest it *by their own eye* (a pose-trajectory distance, not
 the search's ``Sim``; ``engine.experiments.taste``). Prints ``success@k`` (the
 target or one of its nearest few has been on a page by search k) and the
-median number of searches to success, for three arms on the same targets
-and bars: marks, Search with no marks, and random unseen pages.
+median number of searches to success, for four arms on the same targets
+and bars: marks, ≈ (More like this) on that candidate instead of a mark,
+Search with no marks, and random unseen pages.
 """
 from __future__ import annotations
 

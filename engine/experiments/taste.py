@@ -52,7 +52,7 @@ EYE_JOINTS = ("Head", "LeftForeArm", "RightForeArm", "LeftHand", "RightHand", "L
 EYE_SAMPLES = 32
 EYE_MAX_SHIFT = 3
 NEAREST = 3
-ARMS = ("marks", "no_marks", "random")
+ARMS = ("marks", "more_like", "no_marks", "random")
 _SKELETON_TAG = re.compile(r"[-_](mb|daz|cmu|mixamo)$", re.IGNORECASE)
 
 
@@ -133,7 +133,7 @@ class Eye:
 def run_taste(library, *, sessions: int = 200, searches: int = 5, seed: int = 0, rho: float = 0.5,
               measure: str = DEFAULT_MEASURE, focus: str = DEFAULT_FOCUS, page_size: int = 6, eye: Eye | None = None,
               progress=NULL) -> dict:
-    """Run the three arms on ``sessions`` random (target, bar loudness) pairs.
+    """Run the arms (``ARMS``) on ``sessions`` random (target, bar loudness) pairs.
 
     Returns ``{"arms": {arm: {"success_at": [s@0..s@K], "median_searches": m | None}},
     "settings": {...}}``; ``median_searches`` is None when fewer than half the
@@ -194,5 +194,8 @@ def _pages(arm, library, ids, bar, target, eye, searches, rho, measure, focus, p
         if arm == "marks":
             best = rows[int(np.argmin(eye.dist[target, rows]))]
             page = s.search(good=[int(ids[best])])
+        elif arm == "more_like":  # ≈ on the nearest candidate instead of a Good mark
+            best = rows[int(np.argmin(eye.dist[target, rows]))]
+            page = s.more_like(int(ids[best]))
         else:
             page = s.search()

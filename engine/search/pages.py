@@ -209,11 +209,12 @@ class SearchPages:
 
     def press(self, entry: BarSearch, library, *, more_like: Optional[int] = None) -> BarSearch:
         """One Search press on ``entry`` (left as it is): its page's Good and Not
-        like this marks are given, or with ``more_like`` that move becomes the
-        only Good mark; the next page comes unmarked."""
+        like this marks are given; with ``more_like`` that move is the next page's
+        temporary focus (``SearchSession.more_like``: the marks stay); the next
+        page comes unmarked."""
         s = entry.session(library, self.columns).copy()
         if more_like is not None:
-            page = s.more_like(int(more_like))
+            page = s.more_like(int(more_like), good=entry.marks, bad=entry.bad)
         else:
             page = s.search(good=entry.marks, bad=entry.bad)
         return BarSearch(s, page)

@@ -333,11 +333,25 @@ class SearchSession:
         self.k += 1
         return self._advance(marks)
 
-    def more_like(self, seg_id: int) -> list[int]:
-        """"More like this": a Search press with ``seg_id`` as the only Good mark."""
+    def more_like(self, seg_id: int, good=(), bad=()) -> list[int]:
+        """"More like this": one press whose page is ranked with ``seg_id`` as a
+        temporary focus, the only Good mark (the page a Search with that one mark
+        would show), while the session's marks stay as they are: ``good`` and
+        ``bad`` (the page's marks, as for :meth:`search`) join them, and the next
+        Search ranks with all of them again. ``seg_id`` itself is not marked."""
+        if not self.pages:
+            raise RuntimeError("more_like() before first_page()")
         seg_id = int(seg_id)
         self.rows_of([seg_id])
-        return self.search(good=[seg_id], unmark=[i for i in self.good if i != seg_id])
+        marks = self._changes(good, (), bad, ())
+        probe = self.copy()  # the page's Not like this marks count for the focus's page too
+        focus_page = probe.search(good=[seg_id], unmark=[i for i in probe.good if i != seg_id], bad=bad)
+        self.k += 1
+        self._fold(marks)
+        self.tau = self.focus.tau_decay ** self.k
+        self._record(self.rows_of(focus_page), marks)
+        self.reasons = dict(probe.reasons)
+        return list(self.page)
 
     def _changes(self, good, unmark, bad, unbad) -> dict:
         ids = {name: [int(i) for i in self._ids[self.rows_of(v)]]
