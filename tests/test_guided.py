@@ -94,8 +94,11 @@ def test_marks_steer_a_library_larger_than_the_sample(prepared):
     assert in_cluster(marked.page) <= 1
     found_marked, found_plain = [], []
     twins = [SearchSession.from_json(x.to_json(), lib) for x in (marked, plain)]
-    for _ in range(4):
-        best = max(marked.page, key=lambda i: to_target[row[i]])
+    # The first mark is a move of the wanted kind from elsewhere (as ≈ from the timeline gives): without it the
+    # test would hang on whether exploration happens to show one of the cluster's 1.5% in four pages.
+    elsewhere = int(lib.ids[np.argsort(to_target)[-2]])
+    for press in range(4):
+        best = elsewhere if press == 0 else max(marked.page, key=lambda i: to_target[row[i]])
         if prepared:
             assert marked.prepare_search()
         marked.search(good=[best])

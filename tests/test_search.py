@@ -161,6 +161,7 @@ class NaiveGuided:
         row, f = self.row, self.lib.features
         self.sim(0, 0)
         seen = {row[i] for i in self.shown}
+        seen |= {int(f.mirror_row[r]) for r in seen if f.mirror_row[r] >= 0}  # a shown move's twin counts as seen
         avail = [m for m in range(len(self.lib.ids)) if m not in seen]
         beta = self.beta
 
@@ -268,7 +269,7 @@ def test_first_page_uses_tau0_then_tau_decays_by_19_20():
 
 def test_no_segment_shown_twice_until_exhaustion():
     lib = synthetic_library(50, seed=4, twins=True)
-    s = SearchSession(lib, 0.2)
+    s = SearchSession(lib, 0.2, focus="paper")  # eq. 1: a twin stays a candidate for later pages
     pages = [s.first_page()]
     for i in range(10):
         pages.append(s.search(good=[pages[-1][0]] if pages[-1] else []))
@@ -288,20 +289,35 @@ def test_no_segment_shown_twice_until_exhaustion():
     assert s.remaining == 0
 
 
-def test_mirrored_twin_never_on_the_same_page():
+@pytest.mark.parametrize("focus", ["paper", "quick"])
+def test_mirrored_twin_never_on_the_same_page(focus):
     # rho = 1 ranks by intensity alone and twins share it: without the rule
     # every page would hold both halves of pairs.
     lib = synthetic_library(40, seed=5, twins=True)
-    s = SearchSession(lib, 0.9, rho=1.0)
+    s = SearchSession(lib, 0.9, rho=1.0, focus=focus)
     row = {int(i): r for r, i in enumerate(lib.ids)}
     pages = [s.first_page()] + [s.search() for _ in range(6)]
     seen_twin_later = False
     for n, page in enumerate(pages):
         rows = {row[i] for i in page}
         assert all(int(lib.features.mirror_row[r]) not in rows for r in rows)
-        if n and any(int(lib.features.mirror_row[row[i]]) in {row[j] for j in pages[n - 1]} for i in page):
+        earlier = {row[j] for p in pages[:n] for j in p}
+        if any(int(lib.features.mirror_row[row[i]]) in earlier for i in page):
             seen_twin_later = True
-    assert seen_twin_later  # twins remain candidates, only not side by side
+    # eq. 1: twins remain candidates, only not side by side; guided pages count a twin as seen (issue 27
+    # item 5: marking 60_03 #4 ⇋ brought back 60_03 #4 on the next page)
+    assert seen_twin_later == (focus == "paper")
+
+
+def test_a_marked_mirror_does_not_bring_back_its_original():
+    lib = synthetic_library(60, seed=8, clusters=3, twins=True)
+    s = SearchSession(lib, 0.5)
+    row = {int(i): r for r, i in enumerate(lib.ids)}
+    page = s.first_page()
+    for _ in range(5):
+        twins = {int(lib.ids[lib.features.mirror_row[row[i]]]) for i in page}
+        page = s.search(good=[page[0]])
+        assert not twins & set(page), (twins, page)
 
 
 def test_rho_one_ranks_purely_by_intensity_match():
@@ -418,9 +434,15 @@ def every_press_against_brute_force(n, measure, focus, prepared=None):
     every press after ``prepare_search()`` and check it used the columns."""
     from engine.search import session as search
 
-    lib = synthetic_library(n, seed=n + len(focus), clusters=5, twins=True)
-    s = SearchSession(lib, 0.44, rho=0.5, measure=measure, focus=focus)
     f = FOCUSES[focus]
+    # guided pages count a shown move's twin as seen: twice the moves keep six presses' pages full (within
+    # one population, which the reference scores whole)
+    from engine.search import guided
+
+    seed = n + len(focus)
+    n = 2 * n if f.guided and 2 * n <= guided.POPULATION else n
+    lib = synthetic_library(n, seed=seed, clusters=5, twins=True)
+    s = SearchSession(lib, 0.44, rho=0.5, measure=measure, focus=focus)
     s.first_page()
     ref = NaiveGuided(lib, 0.44, 0.5, f.beta, measure) if f.guided else None
     assert s.page == (ref.page() if ref else naive_page(lib, 0.44, 0.5, 1.0, [], [], measure=measure))
@@ -649,14 +671,19 @@ def test_session_on_a_real_library(small_real_library):
     for _ in range(3):
         pages.append(s.search(good=[pages[-1][0]]))
     flat = [i for p in pages for i in p]
-    assert len(flat) == len(set(flat)) == 24
-    assert set(flat) <= {int(i) for i in lib.ids}
+    assert len(flat) == len(set(flat)) and set(flat) <= {int(i) for i in lib.ids}
+    # a shown move's mirror twin counts as seen: never on a later page either
+    twin_of = {int(seg.id): seg.mirror_of for seg in (lib.segment(i) for i in flat) if seg.mirror_of is not None}
+    assert not any(t in flat for t in twin_of.values())
+    classes = len({min(int(i), int(lib.segment(i).mirror_of or i)) for i in lib.ids})
+    assert len(flat) == min(24, classes)
     for page in pages:
         segs = [lib.segment(i) for i in page]
         for a in segs:
             assert not any(a.mirror_of == b.id or b.mirror_of == a.id for b in segs)
     restored = SearchSession.from_json(json.loads(json.dumps(s.to_json())), lib)
-    assert restored.search(good=[pages[-1][1]]) == s.search(good=[pages[-1][1]])
+    mark = next(p for p in reversed(pages) if p)[0]
+    assert restored.search(good=[mark]) == s.search(good=[mark])
 
 
 # ------------------------------------------------------------- the CLI command

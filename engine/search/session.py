@@ -20,7 +20,11 @@ Choices this module makes where SPEC leaves room (all deliberate):
   already in ``L``, or on any earlier page, are fine); ``unmark=ids`` removes.
   Any library segment may be marked, shown or not.
 - **Mirrors.** A mirrored segment and its original are distinct candidates,
-  but once one is picked for a page, its twin is barred from that page only.
+  but once one is picked for a page, its twin is barred from that page; on
+  guided pages (every focus but ``"paper"``) from every later page too, as if
+  it had been shown: a creator who saw a move does not need a slot spent on
+  its mirror image (a Good mark on either still finds the other's neighbours).
+  ``"paper"`` keeps eq. 1's shown set as it is.
 - **Exhaustion.** When fewer than ``page_size`` unshown segments remain the
   page holds what is left; once none remain, pages are empty (``k`` and ``τ``
   still advance with every press).
@@ -534,6 +538,9 @@ class SearchSession:
         # The picks join S_n now; their rows are folded into min_D at the next
         # press, together with that press's marks (one pass instead of two).
         self._available[rows] = False
+        if self.focus.guided:  # a mirrored twin counts as seen (see Mirrors above)
+            twins = self._mirror_row[np.asarray(rows, dtype=np.int64)]
+            self._available[twins[twins >= 0]] = False
         self._pending = np.asarray(rows, dtype=np.int64)
         page = [int(i) for i in self._ids[rows]]
         self.page = page
