@@ -400,11 +400,16 @@ def test_import_as_one_routine_shares_one_tempo(tmp_path):
         write_bvh(folder / f"dancer{i}.bvh", m, scale=100.0)
     alone = [estimate_tempo(m).bpm for m in dancers]
     assert max(alone) / min(alone) > 1.5  # each dancer alone: 165 or 82.5
-    for routine in (True, None, False):  # one routine; automatic; one style (one level) anyway
+    for routine in (True, None):  # one routine; automatic
         with Library.open(tmp_path / f"lib-{routine}.sqlite") as lib:
             lib.import_paths([folder], routine=routine)
             shared = [t.bpm for t in lib.takes]
         assert max(shared) / min(shared) < 1.03, (routine, shared)
+    # Separate takes: each its own (its folder no longer votes for one level, docs/decisions/014).
+    with Library.open(tmp_path / "lib-separate.sqlite") as lib:
+        lib.import_paths([folder], routine=False)
+        own = {Path(t.path).name: t.bpm for t in lib.takes}
+    assert [own[f"dancer{i}.bvh"] for i in range(3)] == pytest.approx(alone, rel=1e-9)
 
 
 def test_a_version_1_library_is_migrated_to_the_moves_signature(tmp_path):

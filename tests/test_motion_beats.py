@@ -365,7 +365,9 @@ def test_captured_pair_is_cut_alike_at_120_60_and_30_fps(seed):
         starts.append([np.array([a for a, _, _ in cut_segments(t)]) / t.fps for t in tempi])
     for k in range(2):
         counts = [len(s[k]) for s in starts]
-        assert len(set(counts)) == 1 and counts[0] >= 6, counts
+        # 82.5 BPM (knees) alone and together: no feet step, and the other take no longer
+        # votes for 165 (docs/decisions/014); 4-5 segments of 14.5 s.
+        assert len(set(counts)) == 1 and counts[0] >= 4, counts
         assert starts[0][k][0] > 1.0  # after the lead-in
         for s in starts[1:]:
             np.testing.assert_allclose(s[k], starts[0][k], atol=1 / 30)
@@ -388,22 +390,6 @@ def test_slow_ending_ends_the_active_part_where_the_dance_stops(seed):
     start, stop = _active_range(speed, 0, fps)
     assert start == 0
     assert abs(stop / fps - 12.0) < 0.2, stop / fps
-
-
-def test_group_level_octave_near_tie_goes_to_the_prior():
-    """Takes of one style that support a level and its double within 15 % (as the
-    salsa takes do, 84 against 165 BPM within 6 %): the prior decides, as it does for
-    one take, rather than whichever of the two came out a few percent ahead."""
-    from engine.library.motion_tempo import BPM_GRID
-    from engine.library.tempo_groups import choose_level
-
-    def score(*peaks):
-        return sum(h * np.exp(-0.5 * (np.log(BPM_GRID / b) / 0.01) ** 2) for b, h in peaks)
-
-    near_tie = [score((84.0, 1.0), (168.0, 0.9)), score((84.0, 1.0), (168.0, 0.95)), score((168.0, 1.0), (84.0, 0.92))]
-    assert choose_level(near_tie) == pytest.approx(168.0, rel=0.01)
-    clear = [score((84.0, 1.0), (168.0, 0.5)), score((84.0, 1.0), (168.0, 0.6)), score((84.0, 1.0))]
-    assert choose_level(clear) == pytest.approx(84.0, rel=0.01)  # a clear winner keeps its level
 
 
 @pytest.mark.realdata

@@ -125,10 +125,10 @@ class LibraryImport:
         it was read on the same one: imported again with another, it replaces its old take.
 
         Two passes: every file is read first, then the tempi of the files without a
-        given tempo are decided together (``tempo_groups.estimate_tempi``: one metrical
-        level per style, the style being the file's folder, with the library's takes
-        from that folder as anchors; takes of one routine share a tempo, ``routine``
-        as there), then each file is stored in its own transaction. Returns
+        given tempo are decided (``tempo_groups.estimate_tempi``: each take's level
+        from its own body, whatever else is imported or in the library; takes of one
+        routine share a tempo, ``routine`` as there), then each file is stored in its
+        own transaction. Returns
         ``{absolute path: sha256}`` of the files that could be read.
         """
 
@@ -210,17 +210,12 @@ class LibraryImport:
         idx = [i for i, l in enumerate(loaded) if l[4].get("bpm") is None and l[4].get("first_beat") is None]
         if not idx:
             return {}
-        styles = [str(Path(loaded[i][0]).parent) for i in idx]
-        batch = {loaded[i][0] for i in idx}
-        anchors: dict = {}
-        for t in self.takes:
-            style = str(Path(t.path).parent)
-            if style in styles and t.path not in batch:
-                anchors.setdefault(style, []).append(t.bpm)
-        if len(idx) == 1 and not anchors:
-            return {}  # one take alone: estimate_tempo as ever
-        tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx], styles=styles,
-                               routine=routine, anchors=anchors)
+        # Every take's level is its own (docs/decisions/014): neither its folder nor the
+        # library's takes decide it, and one take alone goes the same way as in a batch
+        # (its bars started on its calm phase too), so its cut never depends on the others.
+        # The folder only says which takes may be one routine (danced together).
+        tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx],
+                               styles=[str(Path(loaded[i][0]).parent) for i in idx], routine=routine)
         return dict(zip(idx, tempi))
 
     def _read_with(self, spath: str, sha: str, manifest: Optional[dict] = None) -> dict:

@@ -12,13 +12,14 @@ take's beats (``beat_curve``) and the kinematic minima a dance lands on
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
 
 from engine.library.features import JOINT_WEIGHTS
 from engine.signal1d import find_peaks, gaussian_smooth, relative_minima
+from engine.motion.contacts import intervals, planted_feet
 from engine.motion.skeleton import CANONICAL_HEIGHT, Motion
 
 
@@ -150,6 +151,13 @@ class TakeCurves:
     start: int  # active part, analysis frames [start, stop)
     stop: int
     accent: Optional[np.ndarray] = None  # peak jerk over the joints on the ACCENT_FPS clock from source time 0
+    # Steps: times (s from the take's first frame) at which a foot plants again after
+    # lifting (:func:`_foot_plants`), both feet, sorted; the body's count (motion_tempo).
+    plants: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def steps_within(self, a: float, b: float) -> int:
+        """Steps (foot plants) between ``a`` and ``b`` seconds from the take's first frame."""
+        return int(np.count_nonzero((self.plants >= a) & (self.plants < b)))
 
     def to_source(self, a):
         """Analysis frame(s) -> fractional source frame(s)."""
@@ -217,7 +225,20 @@ def analyse_curves(pos: np.ndarray, fps: float) -> TakeCurves:
     speed = joint_speeds @ JOINT_WEIGHTS
     start, stop = _active_range(speed, 0, ANALYSIS_RATE) if n else (0, 0)
     return TakeCurves(fps=float(fps), n_frames=F, t0=t0, joint_speeds=joint_speeds, speed=speed,
-                     start=int(start), stop=int(stop), accent=_accent(view, VIEW_RATE))
+                     start=int(start), stop=int(stop), accent=_accent(view, VIEW_RATE),
+                     plants=_foot_plants(view[first:], VIEW_RATE) + t0)
+
+
+def _foot_plants(view: np.ndarray, rate: float) -> np.ndarray:
+    """Times (s from ``view``'s sample 0) of the steps of positions ``(V, J, 3)`` at ``rate``:
+    every contact of a foot (``contacts.planted_feet``) that follows a lift of that foot,
+    both feet, sorted. Seen at ``VIEW_RATE`` like every other curve, so a take's steps are
+    the same at 120, 60 and 30 fps."""
+    if view.shape[0] < 4:
+        return np.zeros(0)
+    flags = planted_feet(view, rate)
+    starts = [a for k in range(flags.shape[1]) for a, _ in intervals(flags[:, k]) if a > 0]
+    return np.sort(np.asarray(starts, dtype=np.float64)) / rate
 
 
 def _accent(pos: np.ndarray, fps: float) -> np.ndarray:

@@ -70,6 +70,23 @@ OCTAVE_TIE = 0.85  # second octave scoring above this fraction of the best: unce
 MIN_PERIODICITY = 0.06
 FULL_PERIODICITY = 0.3
 BPM_GRID = np.exp(np.linspace(np.log(MIN_BPM), np.log(MAX_BPM), 3000))  # 0.07% steps
+# The metrical level from the body (:func:`_body_level`): a beat is what a dancer counts,
+# about one count per step (salsa: 6 steps in 8 counts, and the feet also plant on the
+# taps). Of the take's periodicity peaks at the simple ratios BODY_RATIOS of its best
+# (each its own best within ±LEVEL_WINDOW, scoring at least LEVEL_MIN_SUPPORT of the
+# best and not at the window's edge), the one whose steps per beat come nearest
+# COUNT_STEPS_PER_BEAT wins, when nearer by BODY_MARGIN (log) than the best's. The feet
+# say something only with MIN_STEPS steps at MIN_STEP_RATE per second or more; else
+# (few steps, arms only, a calm dancer) the periodicity and the prior decide.
+# Measured (bench/bench_levels.py): the shared salsa steps 1.1-1.2 times per beat at
+# its ~165 BPM level (2.2 at ~82, 1.5 at ~125), the Bandai take and 94_01 0.76-0.77.
+COUNT_STEPS_PER_BEAT = 1.0
+BODY_RATIOS = (0.5, 2.0 / 3.0, 0.75, 4.0 / 3.0, 1.5, 2.0)  # salsa's 3 steps in 4 make 3:4 errors
+BODY_MARGIN = float(np.log(1.3))
+LEVEL_WINDOW = 0.12
+LEVEL_MIN_SUPPORT = 0.5
+MIN_STEPS = 12
+MIN_STEP_RATE = 1.0  # steps/s
 
 
 @dataclass
@@ -98,6 +115,7 @@ class MotionTempo:
     periodicity_curve: Optional[np.ndarray] = field(default=None, repr=False)
     score: Optional[np.ndarray] = field(default=None, repr=False)
     shared_with: int = 1  # takes whose pooled periodicity gave this tempo (1 = this take alone)
+    steps_per_beat: Optional[float] = None  # feet steps per beat at the chosen level (the body's evidence)
 
 
 def _joint_periodicity(speeds: np.ndarray, fps: float) -> np.ndarray:
@@ -184,6 +202,40 @@ def best_near(score: np.ndarray, target: float, rel: float) -> int:
     return int(sel[np.argmax(score[sel])])
 
 
+def _step_rate(an: TakeCurves) -> Optional[float]:
+    """Steps per second over the take's active part, or None when the feet say too little
+    (fewer than ``MIN_STEPS``, or slower than ``MIN_STEP_RATE``)."""
+    a = an.t0 + an.start / ANALYSIS_RATE
+    b = an.t0 + an.stop / ANALYSIS_RATE
+    n = an.steps_within(a, b)
+    if b <= a or n < MIN_STEPS or n / (b - a) < MIN_STEP_RATE:
+        return None
+    return n / (b - a)
+
+
+def _count_distance(rate: float, bpm: float) -> float:
+    """How far (log) ``rate`` steps/s at ``bpm`` are from one count per step."""
+    return abs(float(np.log(rate * 60.0 / bpm / COUNT_STEPS_PER_BEAT)))
+
+
+def _body_level(score: np.ndarray, best: int, rate: float) -> tuple[int, bool]:
+    """Index on ``BPM_GRID`` of the level the body counts (see ``COUNT_STEPS_PER_BEAT``), and
+    whether the feet settle the octave (the other octave is BODY_MARGIN farther from one
+    count per step). ``best``: the periodicity's own best; ``rate``: steps/s."""
+    top = float(score[best])
+    chosen = best
+    for k in BODY_RATIOS:
+        target = float(BPM_GRID[best]) * k
+        j = best_near(score, target, LEVEL_WINDOW)
+        inner = abs(np.log(BPM_GRID[j] / target)) < 0.9 * np.log(1 + LEVEL_WINDOW)
+        if (inner and score[j] >= LEVEL_MIN_SUPPORT * top
+                and _count_distance(rate, BPM_GRID[j]) < _count_distance(rate, BPM_GRID[chosen]) - BODY_MARGIN):
+            chosen = j
+    here = _count_distance(rate, BPM_GRID[chosen])
+    octaves = min(_count_distance(rate, BPM_GRID[chosen] * k) for k in (0.5, 2.0))
+    return chosen, octaves - here >= BODY_MARGIN
+
+
 def estimate_tempo(
     motion: Motion,
     *,
@@ -214,7 +266,7 @@ def estimate_from_curves(an: TakeCurves, *, bpm=None, first_beat=None, source=No
     take's own (a routine's); ``sequence``: the routine's beat sequence (s, :func:`routine_sequence`)."""
     fps, F = an.fps, an.n_frames
     start, stop = an.start, an.stop
-    est_bpm, periodicity, octave_ratio, candidates = None, 1.0, 0.0, {}
+    est_bpm, periodicity, octave_ratio, candidates, steps_per_beat = None, 1.0, 0.0, {}, None
     r = score = None
     env, env_origin = active_envelope(an)
     if bpm is None:
@@ -225,13 +277,19 @@ def estimate_from_curves(an: TakeCurves, *, bpm=None, first_beat=None, source=No
             r = _joint_periodicity(an.joint_speeds[start:stop], ANALYSIS_RATE) if curve is None else curve
             bpms, per, score = score_grid(r)
             i = int(np.argmax(score)) if near is None else best_near(score, *near)
+            rate = _step_rate(an)
+            settled = False
+            if rate is not None and near is None:
+                i, settled = _body_level(score, i, rate)
             est_bpm = float(bpms[i])
             periodicity = float(max(per[i], 0.0))
             best = float(score[i])
             others = {"half": _local_best(bpms, score, est_bpm / 2), "double": _local_best(bpms, score, est_bpm * 2)}
             octave_ratio = max(others.values()) / best if best > 0 else 1.0
-            if near is not None:  # the group chose the level: the other octave is not this take's call
+            if near is not None or settled:  # the group or the feet chose the level: not an octave tie
                 octave_ratio = min(octave_ratio, OCTAVE_TIE)
+            if rate is not None:
+                steps_per_beat = rate * 60.0 / est_bpm
             candidates = {"bpm": est_bpm, "periodicity": periodicity, **{k: v / best if best > 0 else 0.0 for k, v in others.items()}}
         tempo_bpm = est_bpm
     else:
@@ -292,4 +350,5 @@ def estimate_from_curves(an: TakeCurves, *, bpm=None, first_beat=None, source=No
         periodicity_curve=r,
         score=score,
         shared_with=shared_with,
+        steps_per_beat=steps_per_beat,
     )

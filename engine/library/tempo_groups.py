@@ -1,4 +1,4 @@
-"""The tempi of several takes decided together (one import): one level per style, one tempo per routine.
+"""The tempi of several takes of one import: each its own, one tempo per routine (takes danced together).
 
 See :func:`estimate_tempi`. A take's own estimate is :mod:`engine.library.motion_tempo`'s;
 where the bars start afterwards is :mod:`engine.library.cutting`'s.
@@ -12,85 +12,13 @@ import numpy as np
 from engine.library.cutting import align_downbeats, calm_downbeats
 from engine.library.motion_beats import routine_sequence
 from engine.library.motion_curves import analyse_curves
-from engine.library.motion_tempo import (
-    BPM_GRID,
-    MAX_BPM,
-    MIN_BPM,
-    MIN_PERIODICITY,
-    OCTAVE_TIE,
-    PRIOR_CENTER_BPM,
-    MotionTempo,
-    best_near,
-    estimate_from_curves,
-    score_grid,
-    tempo_warning,
-)
-from engine.messages import msg
+from engine.library.motion_tempo import BPM_GRID, MotionTempo, best_near, estimate_from_curves, score_grid
 
-# Group estimates (:func:`estimate_tempi`). Takes of one style may dance faster or
-# slower than each other, but not at another metrical level: within one style
-# group, every take's tempo is its own best within ±LEVEL_WINDOW of the level that
-# the group's takes together support best. A take whose own evidence there is below
-# LEVEL_MIN_SUPPORT of its best keeps its own estimate.
-LEVEL_WINDOW = 0.12
-LEVEL_MIN_SUPPORT = 0.5
-# Metrical relations between a take's level and its style's (salsa's 3 steps in 4
-# beats make 3:4 errors, 125 BPM for 165): a take at one of these ratios, within
-# LEVEL_RATIO_TOL, of the style's level is moved to it.
-LEVEL_RATIOS = (0.5, 2.0 / 3.0, 0.75, 1.0, 4.0 / 3.0, 1.5, 2.0)
-LEVEL_RATIO_TOL = LEVEL_WINDOW
 # Takes of one routine (danced together: same length, tempi close) share one tempo
 # from their pooled periodicity when their own estimates lie within ROUTINE_CLOSE
 # of each other and their durations within ROUTINE_LENGTH.
 ROUTINE_CLOSE = 0.08
 ROUTINE_LENGTH = 0.005
-
-
-def _normalised(score):
-    m = float(np.max(score)) if score is not None and len(score) else 0.0
-    return score / m if m > 0 else None
-
-
-def choose_level(scores: list, anchors=()) -> Optional[float]:
-    """The tempo level a group of takes of one style supports best, or None.
-
-    Each take's normalised score (best = 1) supports a level ``H`` by its best
-    value within ±``LEVEL_WINDOW`` of ``H``; candidate levels are every take's own
-    best times the simple metrical ratios (½, ⅔, 1, 3⁄2, 2). The level with the
-    largest total support wins; ties go to the one nearest the prior's centre.
-    **The other octave.** When the best level's double or half (the best-supported
-    candidate within ±``LEVEL_WINDOW`` of it) is supported within ``OCTAVE_TIE`` of
-    it, the group cannot tell the two apart any more than a take alone can, and
-    the prior decides as it does for a take: the one nearer its centre wins. (The
-    salsa takes support ~165 and ~84 BPM within 6-7 %: which of the two came out
-    on top turned on the first second of stillness being analysed or not.)
-    ``anchors``: tempi (BPM) of takes of the style already decided (e.g. in the
-    library); each supports the levels within the window around it fully.
-    """
-    norm = [n for n in (_normalised(s) for s in scores) if n is not None]
-    anchors = [float(a) for a in anchors]
-    if len(norm) + len(anchors) < 2 or not norm:
-        return None
-    cands = sorted({float(BPM_GRID[int(np.argmax(n))]) * k for n in norm for k in LEVEL_RATIOS} | set(anchors))
-    cands = [c for c in cands if MIN_BPM <= c <= MAX_BPM]
-
-    def support(h):
-        near = sum(1.0 for a in anchors if abs(np.log(a / h)) <= np.log(1 + LEVEL_WINDOW))
-        return near + sum(float(n[best_near(n, h, LEVEL_WINDOW)]) for n in norm)
-
-    sup = {h: round(support(h), 6) for h in cands}
-
-    def rank(h):  # more support first; on a tie, nearer the prior's centre
-        return sup[h], -abs(np.log(h / PRIOR_CENTER_BPM))
-
-    best = max(cands, key=rank)
-    for k in (0.5, 2.0):
-        octave = [h for h in cands if abs(np.log(h / (k * best))) <= np.log(1 + LEVEL_WINDOW)]
-        if octave:
-            other = max(octave, key=rank)
-            if sup[other] >= OCTAVE_TIE * sup[best] and rank(other)[1] > rank(best)[1]:
-                return other
-    return best
 
 
 def estimate_tempi(
@@ -100,27 +28,24 @@ def estimate_tempi(
     styles: Optional[list] = None,
     routine: Optional[bool] = None,
     positions: Optional[list] = None,
-    anchors: Optional[dict] = None,
 ) -> list[MotionTempo]:
     """Tempi of several takes decided together (one import).
 
-    - **One level per style.** Takes with the same ``styles`` key (default: all
-      one style) get their tempo at one metrical level (:func:`choose_level`):
-      each take's own best within ±``LEVEL_WINDOW`` of it, unless its evidence
-      there is below ``LEVEL_MIN_SUPPORT`` of its best (then it keeps its own,
-      and its warning says so).
+    - **Each take's level is its own** (:func:`estimate_from_curves`: the level its
+      feet count, see ``motion_tempo.COUNT_STEPS_PER_BEAT``): the other takes of an
+      import, or of the library, never move it (docs/decisions/014). Only takes found
+      danced together (below) share anything.
     - **One tempo per routine.** ``routine=True``: all the takes are dancers of
       one routine and share one tempo from their pooled periodicity (each
       take's beats still follow its own minima). ``None`` (default): takes of
       one style whose durations agree within ``ROUTINE_LENGTH`` and whose
-      tempi (after the level choice) agree within ``ROUTINE_CLOSE`` are treated
+      tempi agree within ``ROUTINE_CLOSE`` (or at an octave of it) are treated
       so automatically. ``False``: never. The dancers of a routine also count the
       same beats when they were captured together: one beat sequence from their
       pooled envelopes (:func:`routine_sequence`), each beat placed on the take's
       own minimum.
 
-    ``anchors``: style key -> tempi of takes of that style decided before (see
-    :func:`choose_level`); they are not changed.
+    ``styles``: a key per take; only takes with the same key can be one routine.
 
     **Where bars start.** Each take's bars (a routine's: all its takes together,
     after :func:`align_downbeats`) start on its calmest beat phase
@@ -133,26 +58,6 @@ def estimate_tempi(
     analyses = [analyse_curves(motions[i].world_positions() if positions is None or positions[i] is None
                          else positions[i], float(motions[i].fps)) for i in range(n)]
     out = [estimate_from_curves(a, source=s) for a, s in zip(analyses, sources)]
-    for style in dict.fromkeys(styles):
-        idx = [i for i in range(n) if styles[i] == style and out[i].score is not None]
-        # Only takes with a clear periodicity of their own vote for the level.
-        voters = [i for i in idx if out[i].candidates.get("periodicity", 0.0) >= MIN_PERIODICITY]
-        level = choose_level([out[i].score for i in voters], (anchors or {}).get(style, ()))
-        if level is None:
-            continue
-        for i in idx:
-            if _metrical_ratio(out[i].bpm / level) in (None, 1.0):
-                continue  # at the level already, or a tempo of its own (not a level error)
-            norm = _normalised(out[i].score)
-            j = best_near(norm, level, LEVEL_WINDOW)
-            inner = abs(np.log(BPM_GRID[j] / level)) < 0.9 * np.log(1 + LEVEL_WINDOW)
-            if norm[j] >= LEVEL_MIN_SUPPORT and inner:  # a peak of its own near the level, not the window's edge
-                out[i] = estimate_from_curves(analyses[i], source=sources[i], near=(level, LEVEL_WINDOW))
-            else:
-                t = out[i]
-                t.uncertain = True
-                t.warning = tempo_warning(sources[i], t.bpm, msg("tempo.style_level", "the other takes of its style "
-                                                             "dance at about {bpm:.0f} BPM", bpm=level))
     groups = [] if routine is False else _routines(out, analyses, styles, forced=bool(routine))
     for group in groups:
         curves = [out[i].periodicity_curve for i in group]
@@ -160,8 +65,11 @@ def estimate_tempi(
         pooled = np.mean([c[:m] for c in curves], axis=0)
         _, _, score = score_grid(pooled)
         shared = float(BPM_GRID[int(np.argmax(score))])
-        if routine is None:  # keep the group's level: pooled evidence near the takes' own tempi
-            shared = float(BPM_GRID[best_near(score, float(np.median([out[i].bpm for i in group])), ROUTINE_CLOSE)])
+        # The routine's level is what its dancers' feet count (each take's own level, when
+        # its feet said something); without such evidence the pooled periodicity decides.
+        counted = [out[i].bpm for i in group if out[i].steps_per_beat is not None]
+        if counted:
+            shared = float(BPM_GRID[best_near(score, float(np.median(counted)), ROUTINE_CLOSE)])
         for i in group:
             out[i] = estimate_from_curves(analyses[i], source=sources[i], near=(shared, 0.001), curve=pooled,
                                shared_with=len(group))
@@ -177,15 +85,6 @@ def estimate_tempi(
     return out
 
 
-def _metrical_ratio(q: float) -> Optional[float]:
-    """The simple metrical ratio (``LEVEL_RATIOS``) nearest ``q`` if within ``LEVEL_RATIO_TOL``
-    (1.0 within ``LEVEL_WINDOW``: tempo variation inside one level), else None."""
-    if abs(np.log(q)) <= np.log(1 + LEVEL_WINDOW):
-        return 1.0
-    k = min(LEVEL_RATIOS, key=lambda k: abs(np.log(q / k)))
-    return k if abs(np.log(q / k)) <= np.log(1 + LEVEL_RATIO_TOL) else None
-
-
 def _routines(tempi, analyses, styles, forced) -> list[list[int]]:
     """Groups of takes (indices) that share one tempo; see :func:`estimate_tempi`."""
     ok = [i for i, t in enumerate(tempi) if t.periodicity_curve is not None]
@@ -198,8 +97,14 @@ def _routines(tempi, analyses, styles, forced) -> list[list[int]]:
         di = analyses[i].n_frames / analyses[i].fps
         g = [i] + [j for j in ok if j > i and j not in used and styles[j] == styles[i]
                    and abs(analyses[j].n_frames / analyses[j].fps - di) <= ROUTINE_LENGTH * di
-                   and abs(np.log(tempi[j].bpm / tempi[i].bpm)) <= np.log(1 + ROUTINE_CLOSE)]
+                   and _same_tempo_any_octave(tempi[j].bpm, tempi[i].bpm)]
         if len(g) > 1:
             groups.append(g)
             used.update(g)
     return groups
+
+
+def _same_tempo_any_octave(a: float, b: float) -> bool:
+    """Tempi within ``ROUTINE_CLOSE`` of each other, or of each other's double or half: dancers
+    of one routine each counted alone may count every beat or every other one (a calm dancer)."""
+    return min(abs(np.log(a / b) - k) for k in (-np.log(2.0), 0.0, np.log(2.0))) <= np.log(1 + ROUTINE_CLOSE)

@@ -76,7 +76,12 @@ def intervals(flags: np.ndarray) -> list[tuple[int, int]]:
 def foot_contacts(motion: Motion, positions=None) -> np.ndarray:
     """``(F, 2)`` bool: left and right foot planted, per frame (see the module doc)."""
     pos = motion.world_positions() if positions is None else positions
-    F, fps = pos.shape[0], float(motion.fps)
+    return planted_feet(pos, float(motion.fps))
+
+
+def planted_feet(pos: np.ndarray, fps: float) -> np.ndarray:
+    """:func:`foot_contacts` of canonical world positions ``(F, J, 3)`` metres at ``fps``."""
+    F = pos.shape[0]
     out = np.zeros((F, 2), dtype=bool)
     if F < 2:
         return out
