@@ -537,3 +537,52 @@ def test_dancers_of_one_routine_captured_apart_keep_their_own_beats(offset):
         b = t.beat_frames / t.fps
         off = np.min(np.abs(b[:, None] - kinematic_minima(m)[None, :]), axis=1)
         assert np.median(off) < 0.02, np.round(off, 3)
+
+
+# --------------------------------------------- the level a dancer counts (the feet)
+def stepping_dancer(bpm=180.0, *, seconds=16.0, fps=120.0, seed=0, arms=1.0):
+    """A dancer who steps once per beat at ``bpm`` (each foot lifts for one beat and plants
+    for the next, the feet in turn) while the arms swing with a pose every other beat: the
+    periodicity of every joint repeats every two beats, so its strongest peak is at
+    ``bpm / 2``, but a dancer counts one count per step, ``bpm``."""
+    rng = np.random.default_rng(seed)
+    F = int(round(seconds * fps))
+    t = np.arange(F) / fps
+    f = bpm / 60.0
+    lift = np.sin(np.pi * f * t)
+    rot = _swing_and_bend(F, 0.8 * arms * np.cos(np.pi * f * t / 2.0), np.zeros(F))
+    for side, knee in (("Left", np.maximum(lift, 0.0)), ("Right", np.maximum(-lift, 0.0))):
+        rot[:, J[f"{side}Leg"]] = _rot((1.0, 0.0, 0.0), 1.6 * knee)
+        rot[:, J[f"{side}UpLeg"]] = _rot((1.0, 0.0, 0.0), -0.9 * knee)
+    rot[:, 0] = quat.from_yaw(0.15 * t)
+    rot = quat.normalize(rot + rng.normal(0.0, 0.0005, rot.shape))
+    root = np.zeros((F, 3))
+    root[:, 1] = CANONICAL_HIP_HEIGHT
+    return Motion(skeleton=CANONICAL, root_pos=root, local_rot=rot, fps=fps)
+
+
+@pytest.mark.parametrize("bpm", [168.0, 180.0])
+def test_the_level_is_the_one_the_feet_count_alone_and_in_any_batch(bpm):
+    """The periodicity's strongest peak is at half the counted tempo (every joint repeats
+    every two steps); the feet step once per beat, so the take is cut at ``bpm``, alone and
+    whatever it is imported with (other takes at the half level voted it down before)."""
+    from engine.library.motion_tempo import BPM_GRID
+
+    m = stepping_dancer(bpm, seed=1)
+    t = estimate_tempi([m])[0]
+    assert float(BPM_GRID[int(np.argmax(t.score))]) == pytest.approx(bpm / 2, rel=0.03)  # the case is real
+    assert t.bpm == pytest.approx(bpm, rel=0.02), t.bpm
+    assert t.steps_per_beat == pytest.approx(1.0, rel=0.15)
+    others = [periodic_motion(bpm / 2, seconds=11.0 + i, seed=20 + i) for i in range(3)]
+    for k in (0, 3, 1):
+        got = estimate_tempi(others[:k] + [m] + others[k:])[k]
+        assert got.bpm == t.bpm
+        np.testing.assert_array_equal(got.beat_frames, t.beat_frames)
+
+
+def test_without_steps_the_prior_keeps_its_level():
+    """Arms only (the feet stay planted): the feet say nothing and the periodicity and the
+    prior decide, as before (``steps_per_beat`` None)."""
+    t = estimate_tempi([periodic_motion(128.0, seed=2)])[0]
+    assert t.steps_per_beat is None
+    assert t.bpm == pytest.approx(128.0, rel=0.02)
