@@ -13,7 +13,7 @@ re-exported at other frame rates and skeletons, and under capture jitter (issue 
   whole folder: BPM and segment count, and whether the segment boundaries are frame-exact alike
   (``routine=False``: each take separately; the salsa pairs are one routine otherwise).
 - **jitter**: each take's BPM under ``--jitter-seeds`` draws of 1° joint and 5 mm root jitter
-  (``jittered``), and the largest relative change.
+  (``engine.motion.jitter.capture_jitter``), and the largest relative change.
 """
 from __future__ import annotations
 
@@ -34,28 +34,11 @@ from engine.formats.takes import load_canonical  # noqa: E402
 from engine.library.cutting import cut_segments  # noqa: E402
 from engine.library.importing import find_bvh_files  # noqa: E402
 from engine.library.tempo_groups import estimate_tempi  # noqa: E402
-from engine.motion import quat  # noqa: E402
+from engine.motion.jitter import JOINT_JITTER_DEG, ROOT_JITTER_M, capture_jitter  # noqa: E402
 from engine.motion.skeleton import Motion  # noqa: E402
 
 TUNE = ("60_01", "61_01", "60_02", "61_02", "60_03", "61_03")  # and the two 05_20 exports
 HOLD_OUT = ("60_04", "61_04", "60_05", "61_05", "60_06", "61_06", "60_07", "61_07")
-JOINT_JITTER_DEG = 1.0
-ROOT_JITTER_M = 0.005
-
-
-def jittered(motion: Motion, seed: int, joint_deg: float = JOINT_JITTER_DEG, root_m: float = ROOT_JITTER_M) -> Motion:
-    """``motion`` with capture jitter: every joint's local rotation turned, per frame, about a random
-    axis by a rotation vector of ``joint_deg`` degrees RMS angle, and the root moved by ``root_m``
-    metres (standard deviation per axis), independent per frame; seeded."""
-    rng = np.random.default_rng(seed)
-    F, J = motion.local_rot.shape[:2]
-    v = rng.normal(0.0, np.radians(joint_deg) / np.sqrt(3.0), (F, J, 3))
-    a = np.linalg.norm(v, axis=-1, keepdims=True)
-    turn = np.concatenate([np.sinc(a / (2 * np.pi)) * v / 2.0, np.cos(a / 2.0)], axis=-1)
-    return Motion(motion.skeleton, motion.root_pos + rng.normal(0.0, root_m, motion.root_pos.shape),
-                  quat.mul(motion.local_rot, turn), motion.fps)
-
-
 def data_files():
     root = Path(os.environ.get("FURITSUKE_DATA", REPO.parent / "shared" / "data")) / "motions"
     files, _ = find_bvh_files([root])
@@ -148,7 +131,7 @@ def bench_jitter(files, motions, seeds):
     worst_all = 0.0
     for p in files:
         ref = alone(motions[p]).bpm
-        b = [alone(jittered(motions[p], s)).bpm for s in range(seeds)]
+        b = [alone(capture_jitter(motions[p], s)).bpm for s in range(seeds)]
         worst = max(abs(x / ref - 1.0) for x in b)
         worst_all = max(worst_all, worst)
         print(f"jitter {short(p):10s} {ref:6.1f} BPM -> " + " ".join(f"{x:6.1f}" for x in b)

@@ -87,6 +87,12 @@ LEVEL_WINDOW = 0.12
 LEVEL_MIN_SUPPORT = 0.5
 MIN_STEPS = 12
 MIN_STEP_RATE = 1.0  # steps/s
+# Capture jitter (:func:`_joint_periodicity`, :func:`_peak_centre`): the deceleration curve
+# is taken from the speed smoothed over DECEL_SMOOTH_S, and a tempo is the centre of its
+# score's peak (the grid points within PEAK_FLAT of its top), not the one grid point on
+# top: a weakly periodic take's peak is flat, and jitter moved its top by 3 %.
+DECEL_SMOOTH_S = 0.05
+PEAK_FLAT = 0.95
 
 
 @dataclass
@@ -132,7 +138,12 @@ def _joint_periodicity(speeds: np.ndarray, fps: float) -> np.ndarray:
     t_env = np.arange(int(np.floor(t_src[-1] * ENV_RATE)) + 1) / ENV_RATE
     joints = np.nonzero(JOINT_WEIGHTS)[0]
     s = np.stack([np.interp(t_env, t_src, speeds[:, j]) for j in joints])  # (Jk, n)
-    decel = gaussian_filter1d(np.maximum(0.0, -np.gradient(s, axis=1)), IMPULSE_SIGMA_S * ENV_RATE, axis=1)
+    # The deceleration is the speed's derivative: taken from the speed as it is, it doubles
+    # the capture jitter the speed already carries, and 1 deg / 5 mm of it moved 94_01's
+    # weak periodicity from 183 to 207 BPM. Taken from the speed smoothed over
+    # DECEL_SMOOTH_S it does not (docs/decisions/014).
+    smooth = gaussian_filter1d(s, DECEL_SMOOTH_S * ENV_RATE, axis=1, mode="nearest")
+    decel = gaussian_filter1d(np.maximum(0.0, -np.gradient(smooth, axis=1)), IMPULSE_SIGMA_S * ENV_RATE, axis=1)
     ac = _autocorrelation(np.concatenate([s, decel]))  # one batched FFT
     k = len(joints)
     r = JOINT_WEIGHTS[joints] @ (0.5 * (ac[:k] + ac[k:]))
@@ -200,6 +211,22 @@ def best_near(score: np.ndarray, target: float, rel: float) -> int:
     if len(sel) == 0:
         return int(np.argmin(np.abs(np.log(BPM_GRID / target))))
     return int(sel[np.argmax(score[sel])])
+
+
+def _peak_centre(score: np.ndarray, i: int) -> int:
+    """The grid index at the (score-weighted, log-BPM) centre of the run of grid points
+    around ``i`` scoring at least ``PEAK_FLAT`` of ``score[i]``."""
+    top = float(score[i])
+    if top <= 0:
+        return i
+    a, b = i, i
+    while a > 0 and score[a - 1] >= PEAK_FLAT * top:
+        a -= 1
+    while b < len(score) - 1 and score[b + 1] >= PEAK_FLAT * top:
+        b += 1
+    w = score[a:b + 1] - PEAK_FLAT * top + 1e-12
+    centre = float(np.sum(w * np.log(BPM_GRID[a:b + 1])) / np.sum(w))
+    return int(np.argmin(np.abs(np.log(BPM_GRID) - centre)))
 
 
 def _step_rate(an: TakeCurves) -> Optional[float]:
@@ -281,6 +308,8 @@ def estimate_from_curves(an: TakeCurves, *, bpm=None, first_beat=None, source=No
             settled = False
             if rate is not None and near is None:
                 i, settled = _body_level(score, i, rate)
+            if near is None:
+                i = _peak_centre(score, i)
             est_bpm = float(bpms[i])
             periodicity = float(max(per[i], 0.0))
             best = float(score[i])
