@@ -145,7 +145,6 @@ JA: dict[str, str] = {
                        "違う場合は --bpm N --first-beat 秒 で指定してください。",
     "tempo.uncertain_take": "このテイク: モーションのテンポが不確かです（{reason}）。{bpm:.1f} BPM として扱います。"
                             "違う場合は --bpm N --first-beat 秒 で指定してください。",
-    "tempo.style_level": "同じスタイルのほかのテイクは約 {bpm:.0f} BPM で踊っています",
     "list": "{a}、{b}",
     # the motion library
     "import.model_unusable": "モデル {model} では読めません: {problem}",
