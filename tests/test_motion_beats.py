@@ -365,7 +365,9 @@ def test_captured_pair_is_cut_alike_at_120_60_and_30_fps(seed):
         starts.append([np.array([a for a, _, _ in cut_segments(t)]) / t.fps for t in tempi])
     for k in range(2):
         counts = [len(s[k]) for s in starts]
-        assert len(set(counts)) == 1 and counts[0] >= 6, counts
+        # 82.5 BPM (knees) alone and together: no feet step, and the other take no longer
+        # votes for 165 (docs/decisions/014); 4-5 segments of 14.5 s.
+        assert len(set(counts)) == 1 and counts[0] >= 4, counts
         assert starts[0][k][0] > 1.0  # after the lead-in
         for s in starts[1:]:
             np.testing.assert_allclose(s[k], starts[0][k], atol=1 / 30)
@@ -388,22 +390,6 @@ def test_slow_ending_ends_the_active_part_where_the_dance_stops(seed):
     start, stop = _active_range(speed, 0, fps)
     assert start == 0
     assert abs(stop / fps - 12.0) < 0.2, stop / fps
-
-
-def test_group_level_octave_near_tie_goes_to_the_prior():
-    """Takes of one style that support a level and its double within 15 % (as the
-    salsa takes do, 84 against 165 BPM within 6 %): the prior decides, as it does for
-    one take, rather than whichever of the two came out a few percent ahead."""
-    from engine.library.motion_tempo import BPM_GRID
-    from engine.library.tempo_groups import choose_level
-
-    def score(*peaks):
-        return sum(h * np.exp(-0.5 * (np.log(BPM_GRID / b) / 0.01) ** 2) for b, h in peaks)
-
-    near_tie = [score((84.0, 1.0), (168.0, 0.9)), score((84.0, 1.0), (168.0, 0.95)), score((168.0, 1.0), (84.0, 0.92))]
-    assert choose_level(near_tie) == pytest.approx(168.0, rel=0.01)
-    clear = [score((84.0, 1.0), (168.0, 0.5)), score((84.0, 1.0), (168.0, 0.6)), score((84.0, 1.0))]
-    assert choose_level(clear) == pytest.approx(84.0, rel=0.01)  # a clear winner keeps its level
 
 
 @pytest.mark.realdata
@@ -551,3 +537,52 @@ def test_dancers_of_one_routine_captured_apart_keep_their_own_beats(offset):
         b = t.beat_frames / t.fps
         off = np.min(np.abs(b[:, None] - kinematic_minima(m)[None, :]), axis=1)
         assert np.median(off) < 0.02, np.round(off, 3)
+
+
+# --------------------------------------------- the level a dancer counts (the feet)
+def stepping_dancer(bpm=180.0, *, seconds=16.0, fps=120.0, seed=0, arms=1.0):
+    """A dancer who steps once per beat at ``bpm`` (each foot lifts for one beat and plants
+    for the next, the feet in turn) while the arms swing with a pose every other beat: the
+    periodicity of every joint repeats every two beats, so its strongest peak is at
+    ``bpm / 2``, but a dancer counts one count per step, ``bpm``."""
+    rng = np.random.default_rng(seed)
+    F = int(round(seconds * fps))
+    t = np.arange(F) / fps
+    f = bpm / 60.0
+    lift = np.sin(np.pi * f * t)
+    rot = _swing_and_bend(F, 0.8 * arms * np.cos(np.pi * f * t / 2.0), np.zeros(F))
+    for side, knee in (("Left", np.maximum(lift, 0.0)), ("Right", np.maximum(-lift, 0.0))):
+        rot[:, J[f"{side}Leg"]] = _rot((1.0, 0.0, 0.0), 1.6 * knee)
+        rot[:, J[f"{side}UpLeg"]] = _rot((1.0, 0.0, 0.0), -0.9 * knee)
+    rot[:, 0] = quat.from_yaw(0.15 * t)
+    rot = quat.normalize(rot + rng.normal(0.0, 0.0005, rot.shape))
+    root = np.zeros((F, 3))
+    root[:, 1] = CANONICAL_HIP_HEIGHT
+    return Motion(skeleton=CANONICAL, root_pos=root, local_rot=rot, fps=fps)
+
+
+@pytest.mark.parametrize("bpm", [168.0, 180.0])
+def test_the_level_is_the_one_the_feet_count_alone_and_in_any_batch(bpm):
+    """The periodicity's strongest peak is at half the counted tempo (every joint repeats
+    every two steps); the feet step once per beat, so the take is cut at ``bpm``, alone and
+    whatever it is imported with (other takes at the half level voted it down before)."""
+    from engine.library.motion_tempo import BPM_GRID
+
+    m = stepping_dancer(bpm, seed=1)
+    t = estimate_tempi([m])[0]
+    assert float(BPM_GRID[int(np.argmax(t.score))]) == pytest.approx(bpm / 2, rel=0.03)  # the case is real
+    assert t.bpm == pytest.approx(bpm, rel=0.02), t.bpm
+    assert t.steps_per_beat == pytest.approx(1.0, rel=0.15)
+    others = [periodic_motion(bpm / 2, seconds=11.0 + i, seed=20 + i) for i in range(3)]
+    for k in (0, 3, 1):
+        got = estimate_tempi(others[:k] + [m] + others[k:])[k]
+        assert got.bpm == t.bpm
+        np.testing.assert_array_equal(got.beat_frames, t.beat_frames)
+
+
+def test_without_steps_the_prior_keeps_its_level():
+    """Arms only (the feet stay planted): the feet say nothing and the periodicity and the
+    prior decide, as before (``steps_per_beat`` None)."""
+    t = estimate_tempi([periodic_motion(128.0, seed=2)])[0]
+    assert t.steps_per_beat is None
+    assert t.bpm == pytest.approx(128.0, rel=0.02)
