@@ -149,6 +149,15 @@ JA: dict[str, str] = {
     "list": "{a}、{b}",
     # the motion library
     "import.model_unusable": "モデル {model} では読めません: {problem}",
+    "song_take.no_bar": "曲 {song} の小節がひとつもこのテイクに収まりません（オフセット {offset:.3f} 秒）。"
+                        "正しいオフセットを --offset 秒 で指定してください",
+    "song_take.ambiguous": "曲の中の位置は {offset:.3f} 秒で合い、{rival:.3f} 秒でもほぼ同じくらい合います",
+    "song_take.no_fit": "曲の中のどの位置も動きに合いません",
+    "song_take.uncertain": "{path}: {reason}。{offset:.3f} 秒として扱います。違う場合は --offset 秒 で指定してください。",
+    "song_take.poor_fit": "{path}: いちばん合う位置（{offset:.3f} 秒）でも、動きの拍のうち曲の拍に合うのは "
+                          "{share:.0%} だけです。曲は合っていますか？",
+    "song_take.changed": "{path}: 曲 {song} が取り込んだ後に変わっています（新しい曲の拍を使います）",
+    "song_take.song_unusable": "曲 {song} が使えません: {problem}",
     "import.not_regular": "通常のファイルではありません（パイプやデバイス？）",
     "import.not_found": "ファイルもフォルダーもありません",
     "import.failed": "取り込めません（{error}）",

@@ -46,7 +46,7 @@ ENGINE_MAY_IMPORT = {
     "motion": {BASE},
     "music": {BASE},
     "formats": {BASE, "motion"},
-    "library": {BASE, "motion", "formats"},
+    "library": {BASE, "motion", "formats", "music"},
     "search": {BASE, "library"},
     "dance": {BASE, "motion", "formats", "music", "library", "search"},
     "project": {BASE, "motion", "formats", "music", "library", "search", "dance"},

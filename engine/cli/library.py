@@ -1,10 +1,13 @@
 """``furitsuke library …``: import BVH takes into a library and inspect it.
 
 - ``library import PATH... --db LIB.sqlite [--bpm N] [--first-beat SECONDS] [--no-mirror] [--routine|--separate]
-  [--model MODEL.pmx]`` (the readers' options, from :func:`engine.formats.table.read_options`)
+  [--model MODEL.pmx] [--song SONG [--offset SECONDS]]`` (the readers' options, from
+  :func:`engine.formats.table.read_options`; ``--song``: the takes are cut on that song's bars,
+  ``engine.library.song_take``) lists every take with what was guessed for it, and
   exit 0 when every file given was imported or already present, 1 when any was refused; a library
   the import created is removed again when every file was refused.
 - ``library info --db LIB.sqlite [--json]``: each take with its id (what ``export --take`` takes)
+  and what was guessed for it, as the import listed it
 - ``library segments --db LIB.sqlite [--json]``
 - ``library rebuild LIB.sqlite [--from PATH ...]``: make a damaged library again
   from its source BVH files (or the files and folders given); the old file is
@@ -20,6 +23,8 @@ import json
 import shlex
 import sys
 from pathlib import Path
+
+from engine.library.take_listing import take_lines
 
 
 def register(subparsers) -> None:
@@ -43,6 +48,10 @@ def register(subparsers) -> None:
 
     for o in read_options():  # VMD's --model: the rig the dances were made on
         imp.add_argument(o.flag, dest=o.name, default=None, metavar=o.metavar or o.name.upper(), help=o.help)
+    imp.add_argument("--song", default=None, metavar="SONG",
+                     help="the song the takes were danced to: cut them on its bars (its beats, not the motion's)")
+    imp.add_argument("--offset", type=float, default=None, metavar="SECONDS",
+                     help="with --song: the song time at the take's first frame (default: found from the motion)")
     imp.set_defaults(func=_guarded(_import, "db"))
 
     info = sub.add_parser("info", help="summary of a library")
@@ -164,13 +173,20 @@ def _import(args) -> int:
     if args.model is not None and not Path(args.model).is_file():
         print(f"furitsuke: --model {args.model}: no such file", file=sys.stderr)
         return 2
+    if args.offset is not None and args.song is None:
+        print("furitsuke: --offset needs --song (the song the offset is in)", file=sys.stderr)
+        return 2
+    if args.song is not None:
+        from engine.library.song_take import load_song_grid
+
+        load_song_grid(args.song)  # a bad song: one line naming it, before the library is even opened
     bar = _Bar()
     lib = Library.open(args.db)
     try:
         try:
             report = lib.import_paths(
                 args.paths, bpm=args.bpm, first_beat=args.first_beat, mirror=not args.no_mirror,
-                routine=args.routine, model=args.model, progress=Progress(bar),
+                routine=args.routine, model=args.model, song=args.song, offset=args.offset, progress=Progress(bar),
             )
         finally:
             bar.finish()
@@ -182,6 +198,8 @@ def _import(args) -> int:
         print(f"warning: {w}", file=sys.stderr)
     for path, reason in report.refused:
         print(f"refused: {path}: {reason}", file=sys.stderr)
+    for line in take_lines(report.takes):
+        print(line, file=sys.stderr)
     outcome = "no library was made" if discarded else f"library has {n_segments} segments"
     print(
         f"{len(report.imported)} imported, {len(report.unchanged)} already present, "
@@ -198,9 +216,9 @@ def _info(args) -> int:
         print(json.dumps(info))
     else:
         print(f"{info['path']}: {info['takes']} takes, {info['segments']} segments, {info['seconds']:.1f} s of motion")
-        for f in info["files"]:
-            flag = " (uncertain)" if f["tempo_uncertain"] else ""
-            print(f"  take {f['id']}: {f['path']}: {f['bpm']:.1f} BPM{flag}, confidence {f['tempo_confidence']:.2f}, {f['segments']} segments")
+        # What was guessed for each take, as the import listed it (engine.library.take_listing).
+        for f, line in zip(info["files"], take_lines([f["guessed"] for f in info["files"]])):
+            print(f"{line}, confidence {f['tempo_confidence']:.2f}")
     return 0
 
 

@@ -12,5 +12,6 @@ together; ``cutting``: where its bars start and its 4-count cuts),
 ``features`` (per-segment features, SPEC §3) and ``signatures`` (the eigen and
 "moves" signatures stored per segment).
 
-May import: the base modules, ``engine.motion`` and ``engine.formats``.
+May import: the base modules, ``engine.motion``, ``engine.formats`` and ``engine.music`` (a take
+that comes with its song is cut on the song's bars: ``song_take``).
 """

@@ -18,7 +18,9 @@ from engine.errors import Cancelled, InputError
 from engine.formats.table import motion_suffixes
 from engine.formats.takes import load_take_with_info, options_for
 from engine.hashing import file_sha256
+from engine.library.motion_curves import kinematic_minima
 from engine.library.repair import read_manifest
+from engine.library.song_take import SONG_KEYS, SongOffset, find_offset, load_song_grid, same_song, song_tempo
 from engine.library.tempo_groups import estimate_tempi
 from engine.messages import msg
 from engine.progress import NULL, Progress
@@ -31,6 +33,9 @@ class ImportReport:
     refused: list[tuple[str, str]] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     moved_aside: Optional[str] = None  # rebuild: where the old library file was moved
+    # Every take of the import (imported or already there), what was guessed for it:
+    # ``take_listing.take_entry`` dicts (tempo, level, uncertain, danced with, song offset).
+    takes: list[dict] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -83,6 +88,8 @@ class LibraryImport:
         mirror: bool = True,
         routine: Optional[bool] = None,
         model=None,
+        song=None,
+        offset: Optional[float] = None,
         progress: Optional[Progress] = None,
     ) -> ImportReport:
         """Import motion files and folders (recursive, every readable format's suffix, any case).
@@ -102,6 +109,11 @@ class LibraryImport:
         its rig (BVH files ignore it) and its absolute path is recorded with the
         take, so that a rebuild reads the file the same way. A model that cannot
         be read raises ``InputError`` naming it, before any file is imported.
+        ``song``: the song the takes were danced to (``engine.library.song_take``): the
+        takes are cut on its bars, each at its ``offset`` (s, the song time at the take's
+        first frame; None: found from the motion). The song's path, hash and the offset
+        are recorded with each take, so a rebuild cuts it the same way. A song that
+        cannot be read raises ``InputError`` naming it, before any file is imported.
         """
         progress = progress or NULL
         report = ImportReport()
@@ -112,12 +124,17 @@ class LibraryImport:
             if any(options_for(p, {"model": model}) for p in files):
                 check_model(model)
         opts = {"bpm": bpm, "first_beat": first_beat, "mirror": mirror, "model": model}
-        self.import_files([(p, opts, None) for p in files], report, routine=routine, progress=progress)
+        grids = {}
+        if song is not None:
+            song = os.path.abspath(song)
+            grids[song] = load_song_grid(song)  # a bad song stops the import here, naming it
+            opts.update(song=song, offset=None if offset is None else float(offset), offset_given=offset is not None)
+        self.import_files([(p, opts, None) for p in files], report, routine=routine, progress=progress, songs=grids)
         self.refresh_manifest()
         progress.update(1.0, msg("progress.done", "done"))
         return report
 
-    def import_files(self, items, report: ImportReport, *, routine=None, progress=NULL) -> dict:
+    def import_files(self, items, report: ImportReport, *, routine=None, progress=NULL, songs=None) -> dict:
         """Import ``items`` = ``[(path, {"bpm", "first_beat", "mirror", "model"}, ids | None)]`` into ``report``.
 
         ``model`` (optional): the read option of the VMD reader (see ``import_paths``).
@@ -130,6 +147,8 @@ class LibraryImport:
         from that folder as anchors; takes of one routine share a tempo, ``routine``
         as there), then each file is stored in its own transaction. Returns
         ``{absolute path: sha256}`` of the files that could be read.
+        ``song``/``offset`` (optional, see ``import_paths``): the take is cut on that song's
+        bars; ``songs``: the songs already analysed, ``{absolute path: SongGrid}``.
         """
 
         loaded, shas = [], {}
@@ -152,7 +171,10 @@ class LibraryImport:
             present = self._has_content(sha)
             if present and reads and manifest is None:
                 manifest = self._manifest_entries()  # once per import, not once per file
-            if present and (not reads or self._read_with(spath, sha, manifest) == reads):
+            if present and opts.get("song") and manifest is None:
+                manifest = self._manifest_entries()
+            if present and (not reads or self._read_with(spath, sha, manifest) == reads) and (
+                    not opts.get("song") or same_song(self._read_with(spath, sha, manifest, SONG_KEYS), opts)):
                 report.unchanged.append(spath)
                 continue
             try:
@@ -172,14 +194,19 @@ class LibraryImport:
                 continue
             loaded.append((spath, sha, motion, rinfo, dict(opts, model=reads.get("model")), ids))
 
+        listed = []  # take ids for the report's listing
         tempi = self._batch_tempi(loaded, routine)
+        tempi.update(self._song_tempi(loaded, report, {} if songs is None else songs))
         for i, (spath, sha, motion, rinfo, opts, ids) in enumerate(loaded):
+            if i in tempi and tempi[i] is None:
+                continue  # refused: its song could not cut it
             progress.update(0.6 + 0.4 * i / max(len(loaded), 1),
                             msg("progress.importing", "importing {name}", name=Path(spath).name))
             try:
                 info = self.add_take(motion, spath, sha256=sha, bpm=opts.get("bpm"), first_beat=opts.get("first_beat"),
                                      mirror=bool(opts.get("mirror", True)), _ids=ids, _tempo=tempi.get(i),
-                                     _read_with={k: opts[k] for k in ("model",) if opts.get(k) is not None})
+                                     _read_with={k: opts[k] for k in ("model",) + SONG_KEYS
+                                                 if opts.get(k) is not None})
             except (Cancelled, KeyboardInterrupt):
                 raise
             except InputError as err:
@@ -194,9 +221,13 @@ class LibraryImport:
                                                   error=f"{type(err).__name__}: {err}")))
                 continue
             report.imported.append(spath)
+            listed.append(info.id)
             report.warnings.extend(rinfo.warnings)  # what reading repaired, e.g. more frames than the header said
             if info.warning:
                 report.warnings.append(info.warning)
+        if listed or report.unchanged:
+            ids = set(listed) | {t.id for t in self.takes if t.path in set(report.unchanged)}
+            report.takes.extend(self.listing(ids))
         return shas
 
     def import_file(self, path, report: ImportReport, *, bpm=None, first_beat=None, mirror=True,
@@ -207,7 +238,8 @@ class LibraryImport:
 
     def _batch_tempi(self, loaded, routine) -> dict:
         """Index in ``loaded`` -> ``MotionTempo`` decided together, for the takes without a given tempo."""
-        idx = [i for i, l in enumerate(loaded) if l[4].get("bpm") is None and l[4].get("first_beat") is None]
+        idx = [i for i, l in enumerate(loaded) if l[4].get("bpm") is None and l[4].get("first_beat") is None
+               and l[4].get("song") is None]  # a take with its song is cut on the song's bars
         if not idx:
             return {}
         styles = [str(Path(loaded[i][0]).parent) for i in idx]
@@ -223,7 +255,41 @@ class LibraryImport:
                                routine=routine, anchors=anchors)
         return dict(zip(idx, tempi))
 
-    def _read_with(self, spath: str, sha: str, manifest: Optional[dict] = None) -> dict:
+    def _song_tempi(self, loaded, report: ImportReport, grids: dict) -> dict:
+        """Index in ``loaded`` -> ``MotionTempo`` on the song's bars, for the takes given a song
+        (``song_take``); the offset found from the motion is written into their options. A take
+        whose song cannot be read (a rebuild's song moved) or has no bar within it is refused."""
+        out = {}
+        for i, (spath, sha, motion, rinfo, opts, ids) in enumerate(loaded):
+            if opts.get("song") is None or opts.get("bpm") is not None:
+                continue
+            try:
+                grid = grids.get(opts["song"])
+                if grid is None:
+                    grid = grids[opts["song"]] = load_song_grid(opts["song"])
+                if opts.get("song_sha256") and opts["song_sha256"] != grid.sha256:
+                    report.warnings.append(msg("song_take.changed", "{path}: its song {song} changed since it was "
+                                               "imported (the new song's beats are used)", path=spath,
+                                               song=opts["song"]))
+                if opts.get("offset") is not None:
+                    given = bool(opts.get("offset_given", True))  # a rebuild's: the offset found at import
+                    rival = None if given else opts.get("offset_rival")
+                    where = SongOffset(float(opts["offset"]), 1.0 if given else float(opts.get("offset_fit") or 0.0),
+                                       ambiguous=rival is not None, rival=rival, given=given)
+                else:
+                    where = find_offset(kinematic_minima(motion), motion.duration, grid)
+                out[i] = song_tempo(grid, where, motion.fps, motion.n_frames, source=spath)
+            except InputError as err:
+                report.refused.append((spath, err.problem if err.path in (None, spath) else msg(
+                    "song_take.song_unusable", "its song {song} cannot be used: {problem}", song=err.path,
+                    problem=err.problem)))
+                out[i] = None
+                continue
+            opts.update(song_sha256=grid.sha256, offset=where.offset, offset_given=where.given,
+                        offset_fit=where.fit, offset_rival=where.rival if where.ambiguous else None)
+        return out
+
+    def _read_with(self, spath: str, sha: str, manifest: Optional[dict] = None, keys=("model",)) -> dict:
         """The read options (``{"model": ...}`` or ``{}``) the take of ``spath`` with
         these bytes was read with, as far as this object or the manifest knows;
         ``{}`` for a file stored under another path. ``manifest``: the manifest's
@@ -234,7 +300,7 @@ class LibraryImport:
                 manifest = self._manifest_entries()
             old = manifest.get(spath)
             given = old if old is not None and old.get("sha256") == sha else {}
-        return {k: given[k] for k in ("model",) if given.get(k) is not None}
+        return {k: given[k] for k in keys if given.get(k) is not None}
 
     def _manifest_entries(self) -> dict:
         """The manifest's source entries by path (``{}`` without a manifest)."""

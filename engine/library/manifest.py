@@ -1,6 +1,6 @@
 """The sources manifest of a ``Library`` (``<library>.sources.json``): the files its takes came
 from, with what each was read with (tempo given, first beat, mirror, the model a VMD was made
-for), kept beside the database so a damaged library can be rebuilt from them
+for, the song a take was cut on and its offset in it), kept beside the database so a damaged library can be rebuilt from them
 (``engine.library.rebuild``).
 """
 from __future__ import annotations
@@ -11,6 +11,7 @@ from typing import Optional
 
 from engine.atomic import replacing
 from engine.errors import InputError
+from engine.library.song_take import SONG_KEYS
 from engine.library.repair import (
     MANIFEST_FORMAT,
     manifest_path,
@@ -48,11 +49,13 @@ class LibraryManifest:
                              "first_beat": None, "mirror": bool(mirrored)}
                     kept = old[spath] if spath in old and old[spath].get("sha256") == sha else None
                     given = self._options.get((spath, sha)) or (
-                        {k: kept.get(k) for k in ("bpm", "first_beat", "model")} if kept else None)
+                        {k: kept.get(k) for k in ("bpm", "first_beat", "model") + SONG_KEYS} if kept else None)
                     if given:
                         entry.update({k: given.get(k) for k in ("bpm", "first_beat")})
                         if given.get("model"):  # the rig a VMD was read on (only when one was given)
                             entry["model"] = given["model"]
+                        if given.get("song"):  # the song it was cut on, and where in it the take sits
+                            entry.update({k: given.get(k) for k in SONG_KEYS})
                     entry.update(take_id=int(take_id), first_segment_id=None if first_id is None else int(first_id),
                                  n_segments=int(n_seg))
                     sources.append(entry)

@@ -17,6 +17,7 @@ from typing import Optional
 from engine.errors import InputError, LibraryUnusable
 from engine.library.repair import MANIFEST_SUFFIX, check_place, known_entries, manifest_path
 from engine.library.importing import ImportReport, find_bvh_files
+from engine.library.song_take import SONG_KEYS
 from engine.library.store import Library
 from engine.messages import msg
 from engine.progress import NULL, Progress
@@ -157,7 +158,8 @@ def rebuild(path, sources=None, *, progress: Optional[Progress] = None) -> tuple
                                                    "again later")))
                 continue
             items.append((p, {"bpm": e.get("bpm"), "first_beat": e.get("first_beat"),
-                              "mirror": bool(e.get("mirror", True)), "model": e.get("model")},
+                              "mirror": bool(e.get("mirror", True)), "model": e.get("model"),
+                              **{k: e.get(k) for k in SONG_KEYS if e.get("song")}},
                           {k: e.get(k) for k in ("take_id", "first_segment_id", "n_segments")}))
         # All at once, so the tempi are decided together as at the first import.
         shas = new.import_files(items, report, progress=progress.sub(0.0, 0.98))

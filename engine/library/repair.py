@@ -269,11 +269,24 @@ def read_manifest(mpath) -> Optional[list[dict]]:
                 and not isinstance(e.get("first_beat"), bool) and np.isfinite(e["first_beat"]) else None,
                 "mirror": e.get("mirror") if isinstance(e.get("mirror"), bool) else True,
                 "model": e["model"] if isinstance(e.get("model"), str) and e["model"] else None,
+                **_song_entry(e),
                 "take_id": number(e.get("take_id"), int),
                 "first_segment_id": number(e.get("first_segment_id"), int),
                 "n_segments": number(e.get("n_segments"), int),
             })
     return out
+
+
+def _song_entry(e: dict) -> dict:
+    """The song fields of a manifest entry (``song_take.SONG_KEYS``), those of the wrong type dropped."""
+    def real(v):
+        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) else None
+
+    if not (isinstance(e.get("song"), str) and e["song"]):
+        return {}
+    return {"song": e["song"], "song_sha256": e.get("song_sha256") if isinstance(e.get("song_sha256"), str) else None,
+            "offset": real(e.get("offset")), "offset_given": e.get("offset_given") is True,
+            "offset_fit": real(e.get("offset_fit")), "offset_rival": real(e.get("offset_rival"))}
 
 
 def remove_stale_temporaries(mpath: Path) -> None:

@@ -66,6 +66,7 @@ from engine.library.importing import LibraryImport
 from engine.library.manifest import LibraryManifest
 from engine.library.motion_tempo import MotionTempo
 from engine.library.recut import TakeRecut
+from engine.library.take_listing import NOTES_TABLE, read_notes, take_entry, tempo_notes, write_notes
 from engine.library.take_analysis import FEATURE_COLUMNS, FEATURE_WIDTH, analyse_take, pack_features
 from engine.motion.skeleton import CANONICAL, Motion, mirror as mirror_motion
 from engine.messages import msg
@@ -127,7 +128,7 @@ CREATE TABLE IF NOT EXISTS arrays (
     data BLOB NOT NULL,
     PRIMARY KEY (name, key)
 );
-"""
+""" + NOTES_TABLE
 
 
 @dataclass(frozen=True)
@@ -461,6 +462,7 @@ class Library(LibraryImport, TakeRecut, LibraryManifest):
                 "INSERT INTO take_features (take_id, n_segments, width, data) VALUES (?, ?, ?, ?)",
                 (take_id, n_seg, FEATURE_WIDTH, matrix.astype(np.float32).tobytes()),
             )
+            write_notes(db, take_id, tempo_notes(tempo, _read_with))  # what was guessed, for the listing
             self._bump_revision()
         self._motion_cache.clear()
         self._options[(source_path, sha256)] = {"bpm": bpm, "first_beat": first_beat, **(_read_with or {})}
@@ -699,9 +701,20 @@ class Library(LibraryImport, TakeRecut, LibraryManifest):
         return np.frombuffer(data, dtype=np.dtype(dtype)).reshape(shape).copy()
 
     # --------------------------------------------------------------- summaries
+    def take_notes(self) -> dict[int, dict]:
+        """What was guessed for each take at its import, ``{take id: notes}`` (``take_listing``)."""
+        with self._reading() as db:
+            return read_notes(db)
+
+    def listing(self, take_ids=None) -> list[dict]:
+        """Every take (or those of ``take_ids``) with what was guessed for it (``take_listing.take_entry``)."""
+        notes = self.take_notes()
+        return [take_entry(t, notes.get(t.id)) for t in self.takes if take_ids is None or t.id in take_ids]
+
     def info(self) -> dict:
-        """The ``library info --json`` object."""
+        """The ``library info --json`` object; ``takes_listed``: each take with what was guessed for it."""
         takes = self.takes
+        notes = self.take_notes()
         return {
             "path": self.path,
             "takes": len(takes),
@@ -717,6 +730,7 @@ class Library(LibraryImport, TakeRecut, LibraryManifest):
                     "segments": t.n_segments,
                     "fps": t.fps,
                     "frames": t.n_frames,
+                    "guessed": take_entry(t, notes.get(t.id)),
                 }
                 for t in takes
             ],
