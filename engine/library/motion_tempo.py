@@ -98,6 +98,8 @@ class MotionTempo:
     periodicity_curve: Optional[np.ndarray] = field(default=None, repr=False)
     score: Optional[np.ndarray] = field(default=None, repr=False)
     shared_with: int = 1  # takes whose pooled periodicity gave this tempo (1 = this take alone)
+    steps_per_beat: Optional[float] = None  # feet steps per beat at the chosen level (the body's evidence)
+    danced_with: tuple = ()  # sources of the takes found danced together with this one
 
 
 def _joint_periodicity(speeds: np.ndarray, fps: float) -> np.ndarray:

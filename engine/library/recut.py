@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.library.take_analysis import FEATURE_WIDTH, analyse_take
+from engine.library.take_listing import read_notes, tempo_notes, write_notes
 
 
 class TakeRecut:
@@ -16,7 +17,7 @@ class TakeRecut:
 
     def take_cut(self, take_id: int) -> dict:
         """How a take is cut now, to put back with :meth:`restore_cut` (undo): its tempo
-        fields, its segment rows (ids included) and its feature rows."""
+        fields, its segment rows (ids included), its feature rows and its notes (``take_listing``)."""
         take_id = int(take_id)
         with self._reading() as db:
             t = db.execute("SELECT bpm, tempo_confidence, tempo_uncertain, tempo_user_given, warning, path, sha256"
@@ -27,9 +28,10 @@ class TakeRecut:
                               " FROM segments WHERE take_id = ? ORDER BY mirrored, idx", (take_id,)).fetchall()
             f = db.execute("SELECT n_segments, width, data FROM take_features WHERE take_id = ?",
                            (take_id,)).fetchone()
+            notes = read_notes(db).get(take_id)
         return {"take_id": take_id, "tempo": tuple(t[:5]), "path": t[5], "sha256": t[6],
                 "segments": [tuple(r) for r in segs], "features": tuple(f),
-                "option": self._options.get((t[5], t[6]))}
+                "option": self._options.get((t[5], t[6])), "notes": notes}
 
     def restore_cut(self, cut: dict) -> None:
         """Put a take's cut (from :meth:`take_cut` or :meth:`recut_take`) back, ids and all."""
@@ -44,6 +46,7 @@ class TakeRecut:
             db.execute("DELETE FROM take_features WHERE take_id = ?", (take_id,))
             db.execute("INSERT INTO take_features (take_id, n_segments, width, data) VALUES (?, ?, ?, ?)",
                        (take_id, *cut["features"]))
+            write_notes(db, take_id, cut.get("notes"))  # what the listing says of its tempo goes back too
             self._bump_revision()
         key = (cut["path"], cut["sha256"])
         if cut.get("option") is None:
@@ -81,6 +84,7 @@ class TakeRecut:
         after = dict(before, tempo=(float(t.bpm), float(t.confidence), int(t.uncertain), int(t.user_given), t.warning),
                      segments=rows, features=(len(a.features), FEATURE_WIDTH, a.features.astype(np.float32).tobytes()),
                      option={**self._read_with(info.path, before["sha256"]),
-                             "bpm": float(bpm), "first_beat": float(first_beat)})
+                             "bpm": float(bpm), "first_beat": float(first_beat)},
+                     notes=tempo_notes(t))
         self.restore_cut(after)
         return after
