@@ -101,11 +101,12 @@ class LibraryArrival:
 
         self.open(path, opened)
 
-    def import_paths(self, paths, model=None) -> None:
+    def import_paths(self, paths, model=None, song=None, offset=None) -> None:
         """Import motion files/folders into the project's library in the background
-        (``model``: the PMX/PMD the VMD files were made for, or None: the standard MMD skeleton)."""
+        (``model``: the PMX/PMD the VMD files were made for, or None: the standard MMD skeleton;
+        ``song``/``offset``: the song they were danced to, ``DocumentController.import_bvh``)."""
         if self.doc.model.library is None:  # a library made for this import goes again if it gets nothing
-            self.open_default(lambda: self._import_into(paths, model, discard_if_empty=True))
+            self.open_default(lambda: self._import_into(paths, model, song, offset, discard_if_empty=True))
         elif self.on_demo_library():
             # The demo's library is rebuilt whenever the demo changes: a user's
             # moves go into their own library, and the timeline starts over.
@@ -116,11 +117,11 @@ class LibraryArrival:
                 else:
                     m.set_demo(False)
                 self.doc.prompter.info(i18n.tr("Your moves go into your own library: {path}", path=app_settings.default_library_path()))
-                self._import_into(paths, model)
+                self._import_into(paths, model, song, offset)
 
             self.open_default(switched)
         else:
-            self._import_into(paths, model)
+            self._import_into(paths, model, song, offset)
 
     def on_demo_library(self) -> bool:
         """Whether the project's library is the built-in demo's (rebuilt whenever the demo changes)."""
@@ -130,21 +131,29 @@ class LibraryArrival:
         demo_dir = (app_settings.data_dir() / "demo").resolve()
         return Path(lp).resolve().parent == demo_dir
 
-    def _import_into(self, paths, model=None, *, discard_if_empty: bool = False) -> None:
+    def _import_into(self, paths, model=None, song=None, offset=None, *, discard_if_empty: bool = False) -> None:
         lib = self.doc.model.library
         if lib is None:
             return
 
-        def done(report):
+        def keep_or_discard() -> None:
             if discard_if_empty and lib.created and len(lib) == 0:
                 # every file refused: the library opened for this import is not left behind empty
                 self.doc.model.set_library(None)
                 lib.close_discarding_if_unused()
             else:
                 self.doc.model.set_library(lib, lib.path)
+
+        def done(report):
+            keep_or_discard()
             self.doc.imported.emit(report, paths)
 
-        self.doc.jobs.start(i18n.tr("Importing motions"), engine_jobs.import_job(lib, paths, model=model), done)
+        def failed(message):  # the song could not be read, say: nothing was imported
+            keep_or_discard()
+            self.doc.prompter.show_error(message)
+
+        self.doc.jobs.start(i18n.tr("Importing motions"),
+                            engine_jobs.import_job(lib, paths, model=model, song=song, offset=offset), done, failed)
 
 
 class ProjectArrival:

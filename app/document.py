@@ -548,20 +548,22 @@ class DocumentController(QObject):
         self.jobs.start(i18n.tr("Analysing {name}", name=Path(path).name),
                         engine_jobs.song_job(path, app_settings.cache_dir()), done)
 
-    def import_bvh(self, paths) -> None:
+    def import_bvh(self, paths, song=None, offset=None) -> None:
         """Import motion files (every readable format: BVH, VMD, ...) and folders of them into the
         project's library in the background (the user's own library, when the project is on the demo's).
 
         When a VMD is among them (or in a folder given), the user is asked for the model
         (PMX/PMD) it was made for (``Prompter.motion_model``): every VMD is read on that
-        model's rig; skipped, on the standard MMD skeleton."""
+        model's rig; skipped, on the standard MMD skeleton. ``song`` (File ▸ Import Motion with
+        Its Song…): the song the takes were danced to; they are cut on its bars, each at
+        ``offset`` s into it (None: found from the motion), as ``library import --song``."""
         model = None
         if formats.read_on_a_model(paths):
             first = Path(next(iter(paths)))
             model = self.prompter.motion_model(str(first if first.is_dir() else first.parent))
             if model is None:
                 self.prompter.info(i18n.tr("No model given: the VMD files are read on the standard MMD skeleton"))
-        self.libraries.import_paths(paths, model=model)
+        self.libraries.import_paths(paths, model=model, song=song, offset=offset)
 
     def load_demo(self) -> None:
         """The built-in demo song and moves (made on first use), opened with its

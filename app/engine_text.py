@@ -347,6 +347,13 @@ def text(message, language: str | None = None) -> str:
     return format_text(template, **params)
 
 
+def stored_text(stored, language: str | None = None) -> str:
+    """A message kept as JSON with a take (``engine.library.take_listing``), in ``language``."""
+    from engine.library.take_listing import message_from_json
+
+    return text(message_from_json(stored), language)
+
+
 def error_text(err: BaseException, language: str | None = None) -> str:
     """An engine error as one sentence for the user: ``path: problem`` (or the
     problem alone), the problem in the editor's language."""

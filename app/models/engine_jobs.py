@@ -53,12 +53,14 @@ def rebuild_library_job(path, sources=None):
     return job
 
 
-def import_job(library, paths, model=None):
+def import_job(library, paths, model=None, song=None, offset=None):
     """Import motion files/folders into ``library`` -> ImportReport (``model``: the PMX/PMD
-    every VMD among them is read on, or None: the standard MMD skeleton)."""
+    every VMD among them is read on, or None: the standard MMD skeleton; ``song``: the song
+    they were danced to, cut on its bars at ``offset`` s, None: found from the motion)."""
 
     def job(progress):
-        return library.import_paths([str(p) for p in paths], model=model, progress=progress)
+        return library.import_paths([str(p) for p in paths], model=model, song=song, offset=offset,
+                                    progress=progress)
 
     return job
 

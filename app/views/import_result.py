@@ -1,20 +1,26 @@
 """What an import did, in a panel that stays until it is closed: how many files
-came in, which were refused and why, or that nothing was found.
+came in, which were refused and why, or that nothing was found, and every take
+with what was guessed for it (tempo, level, whether it was uncertain, the takes
+danced together with it, its song: ``ImportReport.takes``, from
+``engine.library.take_listing``). An uncertain take has a **Check tempo…** button
+(``checkTempo(take_id)``) that opens the Library's Fix tempo… on it.
 
 ``import_summary(report, paths, n_moves)`` is the one line for the status bar;
 ``needs_attention(report)`` says when the dialog is shown as well (something
-refused, or nothing found at all).
+refused, nothing found at all, or a take uncertain); any other import with takes
+opens it too, to list them.
 """
 from __future__ import annotations
 
 import os
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QDialog,
     QDialogButtonBox,
     QHeaderView,
     QLabel,
+    QPushButton,
     QTreeWidget,
     QTreeWidgetItem,
     QVBoxLayout,
@@ -28,8 +34,12 @@ def nothing_found(report) -> bool:
     return not (report.imported or report.unchanged or report.refused)
 
 
+def uncertain_takes(report) -> list[dict]:
+    return [e for e in getattr(report, "takes", []) if e.get("uncertain")]
+
+
 def needs_attention(report) -> bool:
-    return bool(report.refused) or nothing_found(report)
+    return bool(report.refused) or nothing_found(report) or bool(uncertain_takes(report))
 
 
 def _where(paths) -> str:
@@ -50,11 +60,83 @@ def import_summary(report, paths, n_moves: int) -> str:
         text += i18n.tr(" ({count} already there)", count=len(report.unchanged))
     if report.refused:
         text += i18n.tr("; {count} refused", count=len(report.refused))
+    if uncertain_takes(report):
+        text += i18n.tr("; the tempo of {count} is uncertain: check it", count=len(uncertain_takes(report)))
     return text
 
 
+def level_text(e: dict) -> str:
+    """The take's metrical level, ``≈0.75 steps per beat``, or '' when the estimate does not say."""
+    s = e.get("steps_per_beat")
+    return "" if s is None else i18n.tr("≈{steps} steps per beat", steps=f"{s:.2f}")
+
+
+def danced_with_text(e: dict) -> str:
+    if e.get("danced_with"):
+        return ", ".join(os.path.basename(p) for p in e["danced_with"])
+    others = int(e.get("shared_with") or 1) - 1
+    return i18n.tr("tempo shared with %n other takes", None, others) if others > 0 else ""
+
+
+def tempo_text(e: dict) -> str:
+    text = i18n.tr("{bpm} BPM", bpm=f"{e['bpm']:.1f}")
+    if e.get("user_given"):
+        text += i18n.tr(" (given)")
+    if e.get("song"):
+        how = i18n.tr("given") if e.get("offset_given") else i18n.tr("found")
+        text += i18n.tr(", on its song {song} at {offset} s ({how})", song=os.path.basename(e["song"]),
+                        offset=f"{e.get('offset') or 0.0:.3f}", how=how)
+    return text
+
+
+def uncertain_text(e: dict) -> str:
+    if not e.get("uncertain"):
+        return ""
+    reason = e.get("reason")
+    return engine_text.stored_text(reason) if reason else i18n.tr("uncertain")
+
+
+class TakesTable(QTreeWidget):
+    """Every take of the import: Take, Tempo, Level, Uncertain, Danced with, and a
+    Check tempo… button on each uncertain take (``checkTempo(take_id)``)."""
+
+    checkTempo = Signal(int)
+    COLUMNS = ("take", "tempo", "level", "uncertain", "danced_with", "check")
+
+    def __init__(self, entries: list[dict], parent=None):
+        super().__init__(parent)
+        self.setObjectName("importTakes")
+        self.setColumnCount(len(self.COLUMNS))
+        self.setHeaderLabels([i18n.tr("Take"), i18n.tr("Tempo"), i18n.tr("Level"), i18n.tr("Uncertain"),
+                              i18n.tr("Danced with"), ""])
+        self.setRootIsDecorated(False)
+        self.header().setSectionResizeMode(QHeaderView.ResizeToContents)
+        self.buttons: dict[int, QPushButton] = {}
+        for e in entries:
+            why = uncertain_text(e)
+            item = QTreeWidgetItem([os.path.basename(e["path"]) or e["path"], tempo_text(e), level_text(e), why,
+                                    danced_with_text(e), ""])
+            item.setData(0, Qt.UserRole, int(e["id"]))
+            item.setToolTip(0, e["path"])
+            item.setToolTip(3, why)
+            self.addTopLevelItem(item)
+            if e.get("uncertain"):
+                button = QPushButton(i18n.tr("Check tempo…"), self)
+                button.setToolTip(i18n.tr("Open Fix tempo… on this take: its own beats under a grid you can drag"))
+                button.clicked.connect(lambda _=False, tid=int(e["id"]): self.checkTempo.emit(tid))
+                self.setItemWidget(item, len(self.COLUMNS) - 1, button)
+                self.buttons[int(e["id"])] = button
+
+    def rows(self) -> list[tuple[str, ...]]:
+        return [tuple(self.topLevelItem(i).text(c) for c in range(len(self.COLUMNS) - 1))
+                for i in range(self.topLevelItemCount())]
+
+
 class ImportResultDialog(QDialog):
-    """Non-modal: the editor stays usable while the list is read."""
+    """Non-modal: the editor stays usable while the list is read. ``checkTempo(take_id)``:
+    a take's Check tempo… was pressed."""
+
+    checkTempo = Signal(int)
 
     def __init__(self, report, paths, n_moves: int, parent=None):
         super().__init__(parent)
@@ -91,6 +173,14 @@ class ImportResultDialog(QDialog):
             self.table.addTopLevelItem(item)
         self.table.setVisible(bool(report.refused))
         lay.addWidget(self.table, 1)
+        entries = list(getattr(report, "takes", []))
+        self.takes_label = QLabel(i18n.tr("What was guessed for each take (check the uncertain ones):"), self)
+        self.takes_label.setVisible(bool(entries))
+        lay.addWidget(self.takes_label)
+        self.takes = TakesTable(entries, self)
+        self.takes.checkTempo.connect(self.checkTempo)
+        self.takes.setVisible(bool(entries))
+        lay.addWidget(self.takes, 2)
         box = QDialogButtonBox(QDialogButtonBox.Close, self)
         box.rejected.connect(self.close)
         lay.addWidget(box)
@@ -106,7 +196,7 @@ def present(report, paths, n_moves: int, prompter, shown: "ImportResultDialog | 
     attention, a new panel in place of ``shown`` (the panel now open, if any).
     Returns the panel that is open afterwards."""
     prompter.info(import_summary(report, paths, n_moves))
-    if not needs_attention(report):
+    if not needs_attention(report) and not getattr(report, "takes", None):
         return shown
     if report.refused:
         prompter.errors.append(import_summary(report, paths, n_moves))

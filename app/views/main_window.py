@@ -32,6 +32,7 @@ from .job_status import JobStatus
 from .play_overlay import Hint, PlayOverlay
 from .prompter import WindowPrompter
 from .library_panel import library_dock
+from .import_song_dialog import ImportWithSongDialog
 from .timeline_view import TimelineView
 from .. import i18n
 
@@ -378,6 +379,13 @@ class MainWindow(QMainWindow):
         if paths:
             self.document.import_bvh(paths)
 
+    def import_with_song_dialog(self):
+        """Motion files with the song they were danced to (and, optionally, the offset): cut on its bars."""
+        dialog = ImportWithSongDialog(import_patterns(), self)
+        if self.prompter.interactive and dialog.exec() == QDialog.Accepted:
+            paths, song, offset = dialog.choice()
+            self.document.import_bvh(paths, song=song, offset=offset)
+
     def export_dialog(self):
         if self.model.dance is None:
             self.show_error(i18n.tr("Nothing to export yet: press Generate first."))
@@ -399,7 +407,16 @@ class MainWindow(QMainWindow):
         was found, a panel that stays lists the files and why."""
         n = len(self.model.library) if self.model.library is not None else 0
         self.last_import = (report, [str(p) for p in paths])
+        shown = self.import_result
         self.import_result = import_result.present(report, paths, n, self.prompter, self.import_result, self)
+        if self.import_result is not None and self.import_result is not shown:
+            self.import_result.checkTempo.connect(self.check_tempo)
+
+    def check_tempo(self, take_id: int):
+        """An import's Check tempo…: the Library (View ▸ Library) shown, Fix tempo… open on the take."""
+        self.library_dock.show()
+        self.library_dock.raise_()
+        return self.library_dock.widget().open_fix_tempo(int(take_id))
 
     def _fill_recent(self):
         window_actions.fill_recent(self.recent_menu, self.document)

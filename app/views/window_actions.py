@@ -62,6 +62,7 @@ ACTIONS = [
     Act("act_open_song", lambda: i18n.tr("Open &Song…"), lambda w: w.open_song_dialog(), "Ctrl+Shift+O", "song"),
     Act("act_import", lambda: i18n.tr("&Import Motion Folder…"), lambda w: w.import_dialog(), "Ctrl+I", "import"),
     Act("act_import_files", lambda: i18n.tr("Import Motion &Files…"), lambda w: w.import_files_dialog()),
+    Act("act_import_with_song", lambda: i18n.tr("Import Motion with Its So&ng…"), lambda w: w.import_with_song_dialog()),
     Act("act_export", lambda: i18n.tr("&Export…"), lambda w: w.export_dialog(), "Ctrl+E", "export"),
     Act("act_quit", lambda: i18n.tr("&Quit"), lambda w: w.close(), QKeySequence.Quit),
     Act("act_clear", lambda: i18n.tr("&Clear Bar"), lambda w: w.document.clear(), QKeySequence.Delete),
@@ -96,7 +97,8 @@ SUBMENUS = [  # (window attribute, title): filled below or by the window
 
 MENUS = [
     ("file_menu", lambda: i18n.tr("&File"), ["act_new", "act_open", "act_save", "act_save_as", "recent_menu", "-",
-                                             "act_open_song", "act_import", "act_import_files", "act_export", "-",
+                                             "act_open_song", "act_import", "act_import_files", "act_import_with_song",
+                                             "act_export", "-",
                                              "act_quit"]),
     ("edit_menu", lambda: i18n.tr("&Edit"), ["act_undo", "act_redo", "-", "act_clear", "act_lock", "act_unlock", "-",
                                              "act_grid", "grid_edits_menu", "act_settings"]),

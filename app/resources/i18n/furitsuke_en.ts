@@ -53,6 +53,13 @@
         </translation>
     </message>
     <message numerus="yes">
+        <source>tempo shared with %n other takes</source>
+        <translation>
+            <numerusform>tempo shared with %n other take</numerusform>
+            <numerusform>tempo shared with %n other takes</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
         <source>Generated %n bars (joins: {joins})</source>
         <translation>
             <numerusform>Generated %n bar (joins: {joins})</numerusform>

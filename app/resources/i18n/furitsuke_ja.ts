@@ -448,6 +448,10 @@
         <translation>モーションファイルを取り込む(&amp;F)…</translation>
     </message>
     <message>
+        <source>Import Motion with Its So&amp;ng…</source>
+        <translation>曲付きでモーションを取り込む(&amp;N)…</translation>
+    </message>
+    <message>
         <source>&amp;More Like This Bar&apos;s Move</source>
         <translation>この小節のモーションに似たものを検索(&amp;M)</translation>
     </message>
@@ -662,6 +666,42 @@
     <message>
         <source>Import Motion Folder</source>
         <translation>モーションフォルダーを取り込む</translation>
+    </message>
+    <message>
+        <source>Import Motion with Its Song</source>
+        <translation>曲付きでモーションを取り込む</translation>
+    </message>
+    <message>
+        <source>Motion files</source>
+        <translation>モーションファイル</translation>
+    </message>
+    <message>
+        <source>Song the motion was danced to</source>
+        <translation>このモーションを踊った曲</translation>
+    </message>
+    <message>
+        <source>Find the offset from the motion</source>
+        <translation>オフセットをモーションから見つける</translation>
+    </message>
+    <message>
+        <source> s</source>
+        <translation> 秒</translation>
+    </message>
+    <message>
+        <source>The time in the song at the take&apos;s first frame</source>
+        <translation>テイクの最初のフレームが曲の何秒目か</translation>
+    </message>
+    <message>
+        <source>Offset</source>
+        <translation>オフセット</translation>
+    </message>
+    <message>
+        <source>The takes are cut on the song&apos;s bars instead of the beats guessed from the body.</source>
+        <translation>テイクは体の動きから推定した拍ではなく、曲の小節で区切ります。</translation>
+    </message>
+    <message>
+        <source>Choose…</source>
+        <translation>選択…</translation>
     </message>
     <message>
         <source>Import Motion Files</source>
@@ -1006,6 +1046,64 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <translation>。{count} 個は取り込めませんでした</translation>
     </message>
     <message>
+        <source>; the tempo of {count} is uncertain: check it</source>
+        <translation>。{count} 個のテイクはテンポが不確かです: 確認してください</translation>
+    </message>
+    <message>
+        <source>≈{steps} steps per beat</source>
+        <translation>1 拍あたり約 {steps} 歩</translation>
+    </message>
+    <message numerus="yes">
+        <source>tempo shared with %n other takes</source>
+        <translation>
+            <numerusform>ほかの %n 個のテイクとテンポを共有</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source> (given)</source>
+        <translation>（指定）</translation>
+    </message>
+    <message>
+        <source>given</source>
+        <translation>指定</translation>
+    </message>
+    <message>
+        <source>found</source>
+        <translation>推定</translation>
+    </message>
+    <message>
+        <source>, on its song {song} at {offset} s ({how})</source>
+        <translation>、曲 {song} の {offset} 秒から（{how}）</translation>
+    </message>
+    <message>
+        <source>uncertain</source>
+        <translation>不確か</translation>
+    </message>
+    <message>
+        <source>Tempo</source>
+        <translation>テンポ</translation>
+    </message>
+    <message>
+        <source>Level</source>
+        <translation>拍の単位</translation>
+    </message>
+    <message>
+        <source>Uncertain</source>
+        <translation>不確か</translation>
+    </message>
+    <message>
+        <source>Danced with</source>
+        <translation>一緒に踊ったテイク</translation>
+    </message>
+    <message>
+        <source>Check tempo…</source>
+        <translation>テンポを確認…</translation>
+    </message>
+    <message>
+        <source>Open Fix tempo… on this take: its own beats under a grid you can drag</source>
+        <translation>このテイクで「テンポを修正…」を開きます: テイク自身の拍の上に、ドラッグできるグリッドを重ねます</translation>
+    </message>
+    <message>
         <source>Import</source>
         <translation>取り込み</translation>
     </message>
@@ -1020,6 +1118,10 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
     <message>
         <source>Why it was refused</source>
         <translation>取り込めなかった理由</translation>
+    </message>
+    <message>
+        <source>What was guessed for each take (check the uncertain ones):</source>
+        <translation>テイクごとに推定した内容（不確かなものは確認してください）:</translation>
     </message>
     <message>
         <source>OpenGL unavailable: {reason}</source>
