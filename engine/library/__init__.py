@@ -9,8 +9,9 @@ again from its files), a take's own tempo, beats and segment boundaries
 (``motion_curves``: its kinematic curves; ``motion_tempo``: its tempo;
 ``motion_beats``: its beats; ``tempo_groups``: the tempi of one import decided
 together; ``cutting``: where its bars start and its 4-count cuts),
-``features`` (per-segment features, SPEC §3) and ``signatures`` (the eigen and
-"moves" signatures stored per segment).
+``features`` (per-segment features, SPEC §3), ``signatures`` (the eigen and
+"moves" signatures stored per segment), ``song_take`` (a take cut on the bars of the
+song it comes with) and ``take_listing`` (what was guessed for each take, kept with it).
 
 May import: the base modules, ``engine.motion``, ``engine.formats`` and ``engine.music`` (a take
 that comes with its song is cut on the song's bars: ``song_take``).

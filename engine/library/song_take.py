@@ -31,7 +31,7 @@ from engine.errors import InputError
 from engine.library.motion_tempo import MotionTempo
 from engine.messages import msg
 
-BEAT_SIGMA_S = 0.02  # a minimum 20 ms off a beat counts 0.61, 40 ms off 0.14
+BEAT_SIGMA_S = 0.03  # a minimum 30 ms off a beat counts 0.61, 60 ms off 0.14 (decision 016: 20, 30, 40 ms tried)
 COARSE_STEP_S = 0.01
 FINE_STEP_S = 0.001
 AMBIGUOUS_RATIO = 0.9
