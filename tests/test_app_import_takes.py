@@ -150,3 +150,23 @@ def test_a_bad_song_is_one_error_naming_it_and_no_library_is_left(doc, tmp_path,
     assert doc.wait_idle(300)
     assert len(doc.prompter.errors) == 1 and "song.wav" in doc.prompter.errors[0], doc.prompter.errors
     assert doc.model.library is None or len(doc.model.library) == 0
+
+
+def test_the_listing_reads_in_japanese(qtbot, tmp_path, takes):
+    from PySide6.QtWidgets import QApplication
+
+    from app import i18n
+
+    report = _report(tmp_path, takes)
+    assert i18n.install(QApplication.instance(), "ja") == "ja"
+    try:
+        dlg = ImportResultDialog(report, takes, 10)
+        qtbot.addWidget(dlg)
+        assert dlg.takes.headerItem().text(1) == "テンポ"
+        rows = {r[0]: r for r in dlg.takes.rows()}
+        assert rows["wander.bvh"][3] == "動きにはっきりした周期がありません"
+        (button,) = dlg.takes.buttons.values()
+        assert button.text() == "テンポを確認…"
+        assert "不確か" in dlg.summary.text()
+    finally:
+        i18n.install(QApplication.instance(), "en")
