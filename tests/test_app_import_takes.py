@@ -89,6 +89,14 @@ def test_check_tempo_in_the_window_opens_fix_tempo_on_that_take(qtbot, home, tmp
         dlg = win.library_dock.widget().dialog
         assert dlg is not None and dlg.isVisible() and "wander" in dlg.windowTitle()
         dlg.reject()
+        # Another library opened since: the button says so instead of opening a take it does not have.
+        other = Library.open(tmp_path / "other.sqlite")
+        win.model.set_library(other, other.path)
+        infos = []
+        win.prompter.info = infos.append
+        qtbot.mouseClick(shown.takes.buttons[take_id], Qt.LeftButton)
+        assert infos == ["That take is not in the library open now"]
+        other.close()
     finally:
         close_window(win)
         lib.close()

@@ -414,6 +414,10 @@ class MainWindow(QMainWindow):
 
     def check_tempo(self, take_id: int):
         """An import's Check tempo…: the Library (View ▸ Library) shown, Fix tempo… open on the take."""
+        lib = self.model.library
+        if lib is None or int(take_id) not in {t.id for t in lib.takes}:  # another library was opened since
+            self.prompter.info(i18n.tr("That take is not in the library open now"))
+            return None
         self.library_dock.show()
         self.library_dock.raise_()
         return self.library_dock.widget().open_fix_tempo(int(take_id))

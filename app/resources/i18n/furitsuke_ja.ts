@@ -668,6 +668,10 @@
         <translation>モーションフォルダーを取り込む</translation>
     </message>
     <message>
+        <source>That take is not in the library open now</source>
+        <translation>そのテイクは、いま開いているライブラリにはありません</translation>
+    </message>
+    <message>
         <source>Import Motion with Its Song</source>
         <translation>曲付きでモーションを取り込む</translation>
     </message>
