@@ -79,7 +79,7 @@ def test_the_level_and_takes_danced_together_are_listed_and_kept(tmp_path, capsy
     assert "≈0.75 steps per beat" in later and "danced with partner.bvh" in later, later
 
 
-def test_a_routine_says_its_takes_share_a_tempo(tmp_path, capsys):
+def test_a_routine_lists_the_takes_each_was_danced_with(tmp_path, capsys):
     from test_motion_beats import TRIO, routine_dancer
 
     folder = tmp_path / "trio"
@@ -89,7 +89,12 @@ def test_a_routine_says_its_takes_share_a_tempo(tmp_path, capsys):
     db = str(tmp_path / "lib.sqlite")
     assert main(["library", "import", str(folder), "--routine", "--db", db]) == 0
     listed = _take_lines(capsys.readouterr().err)
-    assert len(listed) == 3 and all("tempo shared with 2 other takes" in line for line in listed), listed
+    assert len(listed) == 3, listed
+    for i, line in enumerate(listed):  # each names the other two dancers (MotionTempo.danced_with)
+        others = ", ".join(f"dancer{j}.bvh" for j in range(3) if j != i)
+        assert f"dancer{i}.bvh: " in line and f"danced with {others}" in line, line
+    assert main(["library", "info", "--db", db]) == 0
+    assert [line.rsplit(", confidence", 1)[0] for line in _take_lines(capsys.readouterr().out)] == listed
 
 
 def test_a_take_fixed_by_hand_is_listed_as_given(tmp_path):

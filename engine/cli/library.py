@@ -176,6 +176,10 @@ def _import(args) -> int:
     if args.offset is not None and args.song is None:
         print("furitsuke: --offset needs --song (the song the offset is in)", file=sys.stderr)
         return 2
+    empty = _without_motion_files(args.paths)
+    if empty:
+        print(f"furitsuke: {empty}", file=sys.stderr)
+        return 1
     if args.song is not None:
         from engine.library.song_take import load_song_grid
 
@@ -207,6 +211,19 @@ def _import(args) -> int:
         file=sys.stderr,
     )
     return 1 if report.refused else 0
+
+
+def _without_motion_files(paths) -> str:
+    """What to say when ``paths`` (all of them existing) hold no file the library reads, else ""."""
+    from engine.formats.table import motion_kinds
+    from engine.library.importing import find_bvh_files
+
+    files, missing = find_bvh_files(paths)
+    if files or missing:
+        return ""
+    kinds = motion_kinds()
+    where = str(paths[0]) if len(paths) == 1 else f"{len(paths)} places"
+    return f"no motion files ({kinds}) in {where}"
 
 
 def _info(args) -> int:

@@ -139,10 +139,12 @@ FORMATS: tuple[Format, ...] = (
                       msg("format.vmd.arm_angle", "Arm angle (A-stance)"),
                       "VMD: the standard rig's arm angle below horizontal, degrees", bounds=(-10.0, 80.0), unit="°", metavar="DEG"),
                Option("leg_ik", "choice", DEFAULT_LEG_IK, msg("format.vmd.leg_ik", "Legs"),
-                      "VMD: FK legs with IK switched off, or IK targets baked",
-                      choices=(Choice("off", msg("format.vmd.leg_ik.off", "FK legs, IK off (default)")),
+                      "VMD: baked keys 足ＩＫ/つま先ＩＫ where the FK feet are (plays alike in MMD, three.js, "
+                      "babylon-mmd, mmd_tools); off switches leg IK off by the IK record, which three.js ignores",
+                      choices=(Choice("off", msg("format.vmd.leg_ik.off",
+                                                 "FK legs, IK switched off (not for three.js)")),
                                Choice("baked", msg("format.vmd.leg_ik.baked",
-                                                   "Bake IK targets (feet planted in MMD)")))),
+                                                   "Bake IK targets where the feet are (default; every player)")))),
                Option("model", "file", None, msg("format.vmd.model", "MMD model"),
                       "VMD: read the rest pose, leg length and model name from this PMX/PMD model",
                       metavar="MODEL.pmx", placeholder=msg("format.vmd.model.placeholder",
@@ -213,6 +215,11 @@ def writable_suffixes() -> tuple[str, ...]:
 def motion_suffixes() -> tuple[str, ...]:
     """The suffixes of every readable format (lower case, with the dot): ``(".vmd", ".bvh")``."""
     return tuple(s for f in readable() for s in f.suffixes)
+
+
+def motion_kinds() -> str:
+    """The readable formats as a user names them, for messages: ``"BVH, VMD"``."""
+    return ", ".join(sorted(s.lstrip(".").upper() for s in motion_suffixes()))
 
 
 def for_path(path, formats=None) -> Format | None:
