@@ -10,7 +10,6 @@ import pytest
 
 from engine.cli import main
 from engine.formats.bvh import write_bvh
-from engine.library import take_analysis
 from engine.library.store import Library
 from engine.motion import quat
 from engine.motion.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
@@ -60,20 +59,23 @@ def test_import_lists_every_take_and_info_prints_the_same(tmp_path, capsys):
 
 
 def test_the_level_and_takes_danced_together_are_listed_and_kept(tmp_path, capsys, monkeypatch):
-    real = take_analysis.estimate_tempo
+    from engine.library import importing
 
-    def with_evidence(motion, **kw):  # what the level and routine estimates give (MotionTempo's contract)
-        t = real(motion, **kw)
-        t.steps_per_beat, t.danced_with = 0.75, (str(tmp_path / "partner.bvh"),)
-        return t
+    real = importing.estimate_tempi
 
-    monkeypatch.setattr(take_analysis, "estimate_tempo", with_evidence)
+    def with_evidence(motions, **kw):  # what the level and routine estimates give (MotionTempo's contract)
+        out = real(motions, **kw)
+        for t in out:
+            t.steps_per_beat, t.danced_with = 0.75, (str(tmp_path / "partner.bvh"),)
+        return out
+
+    monkeypatch.setattr(importing, "estimate_tempi", with_evidence)
     a = _write_take(tmp_path / "a.bvh", 120.0, seed=4)
     db = str(tmp_path / "lib.sqlite")
     assert main(["library", "import", str(a), "--db", db]) == 0
     (line,) = _take_lines(capsys.readouterr().err)
     assert "≈0.75 steps per beat" in line and "danced with partner.bvh" in line, line
-    monkeypatch.setattr(take_analysis, "estimate_tempo", real)
+    monkeypatch.setattr(importing, "estimate_tempi", real)
     assert main(["library", "info", "--db", db]) == 0  # later, from what was stored with the take
     (later,) = _take_lines(capsys.readouterr().out)
     assert "≈0.75 steps per beat" in later and "danced with partner.bvh" in later, later
