@@ -13,7 +13,9 @@ Beat tracking (``track_beats``)
        patterns at fast tempi, where the slow reading puts beats on the snare);
     2. a local tempo every 0.5 s (best autocorrelation lag in 4 s windows under a
        prior held within about ±25 % of the global tempo), median-smoothed over 6 s;
-    3. librosa.beat.beat_track(bpm=curve); beats the DP leaves out at the ends
+    3. the dynamic programme of librosa.beat.beat_track(bpm=curve), ported to numpy
+       (:mod:`engine.music.beat_dp`: librosa's numba kernels cost seconds to compile
+       in every new process); beats the DP leaves out at the ends
        are recovered by stepping one beat period outwards while an onset peak is
        found there; each beat is refined to the onset peak within ±2 frames
        (parabolic, sub-frame) and moved earlier by ONSET_LAG, the onset
@@ -31,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.music.audio import HOP, SR
+from engine.music.beat_dp import beat_frames
 
 ONSET_LAG = 0.023  # s the onset-envelope peak lags the true onset (median over generated click/drum tracks, 70-180 BPM)
 FRAME = HOP / SR  # seconds per analysis frame
@@ -82,8 +85,6 @@ def _global_tempo(onset: np.ndarray, onset_low: np.ndarray | None = None,
     falls between the tracked beats, so they sit on the snare of a fast tempo; an
     off-beat bass line under a kick on the beat stays below that).
     """
-    import librosa
-
     cands = np.arange(60.0, 200.01, 0.5)
     score = _metrical_salience(onset, cands)
     if onset_low is not None and np.any(onset_low > 0):
@@ -91,7 +92,7 @@ def _global_tempo(onset: np.ndarray, onset_low: np.ndarray | None = None,
     score *= np.exp(-0.5 * np.log2(cands / 120.0) ** 2)
     tempo = float(cands[int(np.argmax(score))])
     if tempo * 2 <= 200:
-        _, bf = librosa.beat.beat_track(onset_envelope=onset, sr=SR, hop_length=HOP, bpm=tempo, units="frames")
+        bf = beat_frames(onset, tempo, 1.0 / FRAME)
         if len(bf) >= 8:
             mids = ((bf[:-1] + bf[1:]) // 2).astype(int)
             bf = bf[:-1]
@@ -169,16 +170,12 @@ def track_beats(onset: np.ndarray, onset_low: np.ndarray | None = None,
 
     With ``bpm`` the tempo curve is held within about ±10 % of it instead of being estimated.
     """
-    import librosa
-
     if len(onset) < 8 or not np.any(onset > 0):
         return np.zeros(0), 0.0
     center = float(bpm) if bpm else _global_tempo(onset, onset_low, low_energy)
     spread = 0.05 if bpm else 0.12
     curve = _tempo_curve(onset, center, spread)
-    _, frames = librosa.beat.beat_track(onset_envelope=onset, sr=SR, hop_length=HOP, bpm=curve,
-                                        units="frames", trim=True)
-    frames = _extend_edges(np.asarray(frames, dtype=int), onset)
+    frames = _extend_edges(beat_frames(onset, curve, 1.0 / FRAME, trim=True), onset)
     if len(frames) == 0:
         return np.zeros(0), center
     return _refine(frames, onset), center
