@@ -281,6 +281,7 @@ JA: dict[str, str] = {
     # progress of long jobs
     "progress.decoding": "デコード中",
     "progress.beats": "拍を検出中",
+    "progress.bars": "小節を検出中",
     "progress.reading": "{name} を読み込み中",
     "progress.importing": "{name} を取り込み中",
     "progress.replacing": "ライブラリを置き換えています",

@@ -37,18 +37,21 @@ class _Signals(QObject):
 class _SignalProgress(Progress):
     """A Progress that forwards updates as a Qt signal, at most ~4 per second: each
     value shown repaints the window at once (QProgressBar.setValue), tens of ms
-    with the GL views on a software renderer, time a first start needs."""
+    with the GL views on a software renderer, time a first start needs. A new stage
+    (a new message) is forwarded at once: dropped, the bar kept the last stage's name
+    through the next one (a song stuck at "decoding 75 %" while its beats were tracked)."""
 
     def __init__(self, signals: _Signals):
         super().__init__()
         self._signals = signals
         self._last = 0.0
+        self._shown = None  # the message last forwarded
 
     def update(self, fraction: float, message: str = "") -> None:
         super().update(fraction, message)
         now = time.monotonic()
-        if now - self._last > 0.25 or self.fraction >= 1.0:
-            self._last = now
+        if now - self._last > 0.25 or self.fraction >= 1.0 or self.message != self._shown:
+            self._last, self._shown = now, self.message
             # said here, in the editor's language: a signal carries plain text
             self._signals.progress.emit(self.fraction, engine_text.text(self.message))
 

@@ -234,6 +234,31 @@ def test_a_result_that_no_longer_fits_is_dropped_by_the_job_manager(qtbot):
     assert done == ["result"] and stale == [True]
 
 
+def test_each_stage_of_a_job_reaches_the_status_bar_at_once(qtbot):
+    """Progress is forwarded at most 4 times a second, but never a new stage's name:
+    dropped, the bar showed the last decoding figure while the beats were tracked."""
+    from engine.messages import msg
+
+    from app.workers import JobManager
+
+    jobs = JobManager()
+    seen = []
+    jobs.jobProgress.connect(lambda f, m: seen.append((f, m)))
+
+    def job(progress):
+        for i in range(40):
+            progress.update(0.96 * i / 40, msg("progress.decoding", "decoding"))
+        progress.update(0.96, msg("progress.beats", "tracking beats"))
+        progress.update(0.99, msg("progress.bars", "finding the bars"))
+        return "song"
+
+    jobs.start("Opening a song", job)
+    assert jobs.wait_idle(60)
+    qtbot.waitUntil(lambda: seen and seen[-1][0] == 0.99, timeout=5000)
+    assert [m for _, m in seen][-2:] == ["tracking beats", "finding the bars"]
+    assert len(seen) <= 4  # the decoding figures themselves are still thinned out
+
+
 def test_a_quiet_job_is_not_shown_not_cancelled_and_its_failure_only_logged(qtbot, caplog):
     """start_quietly (the next press, prepared ahead): no status-bar job, not
     busy, Cancel leaves it alone, wait_idle waits for it, a bug is logged and

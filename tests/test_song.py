@@ -14,6 +14,7 @@ from engine.music import song_analysis
 from engine.music.audio import ENV_BASE, SR, stream_features
 from engine.errors import InputError
 from engine.music.song import Song
+from engine.progress import Progress
 
 # ----------------------------------------------------------------------------- generated signals
 
@@ -599,11 +600,34 @@ def test_ffmpeg_fallback_for_what_libsndfile_cannot_read(tmp_path):
     samples, sr = song.audio()
     assert sr == 44100 and samples.shape[1] == 2
     assert samples.shape[0] == pytest.approx(14.0 * 44100, rel=0.01)
+    seen = []
+    Song.load(m4a, cache_dir=False, progress=Progress(lambda f, m: seen.append((f, m))))
+    decoding = [f for f, m in seen if m == "decoding"]
+    assert max(decoding) > 0.8 and len(set(decoding)) >= 5  # its length from ffprobe: not stuck half way
+
+
+def _stages(seen):
+    """The messages in the order they first appear, and the fractions shown while decoding."""
+    names = [m for i, (_, m) in enumerate(seen) if i == 0 or m != seen[i - 1][1]]
+    return names, [f for f, m in seen if m == "decoding"]
+
+
+def test_progress_moves_with_the_work_and_names_each_stage(tmp_path):
+    """Decoding (with its spectra) is nearly all of an analysis: it fills the bar block by
+    block; then the beats and the bars, each under its own name (issue 27: the editor's
+    bar stayed at "decoding 75 %" while librosa compiled)."""
+    path = write(tmp_path / "p.wav", render(beat_times(120, 120, 60.0, 0.0), 60.0, "clicks", sr=44100), sr=44100)
+    seen = []
+    Song.load(path, cache_dir=False, progress=Progress(lambda f, m: seen.append((f, m))))
+    names, decoding = _stages(seen)
+    assert names == ["decoding", "tracking beats", "finding the bars", "done"]
+    assert [f for f, _ in seen] == sorted(f for f, _ in seen)
+    assert decoding[0] == 0.0 and decoding[-1] >= 0.95 and len(decoding) >= 30
+    assert max(np.diff(decoding)) <= 0.05  # one step a block (64k samples), no jump over the work
 
 
 def test_progress_reaches_one_and_cancel_stops(tmp_path):
     from engine.errors import Cancelled
-    from engine.progress import Progress
 
     path = write(tmp_path / "p.wav", render(beat_times(120, 120, 60.0, 0.0), 60.0, "clicks"))
     seen = []

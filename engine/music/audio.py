@@ -55,6 +55,7 @@ class AudioInfo:
     sample_rate: int
     channels: int
     decoder: str  # "soundfile" or "ffmpeg"
+    seconds: float | None = None  # what ffprobe says the file lasts (for progress only; never trusted for limits)
 
 
 @dataclass
@@ -142,17 +143,27 @@ def _ffprobe(path: Path) -> AudioInfo | None:
     try:
         out = subprocess.run(
             [probe_bin, "-v", "error", "-select_streams", "a:0", "-show_entries",
-             "stream=sample_rate,channels", "-of", "json", _ff_input(path)],
+             "stream=sample_rate,channels:format=duration", "-of", "json", _ff_input(path)],
             capture_output=True, timeout=60, check=False, stdin=subprocess.DEVNULL,
         )
         streams = json.loads(out.stdout or b"{}").get("streams") or []
         if out.returncode != 0 or not streams:
             return None
-        info = AudioInfo(int(streams[0]["sample_rate"]), int(streams[0]["channels"]), "ffmpeg")
+        info = AudioInfo(int(streams[0]["sample_rate"]), int(streams[0]["channels"]), "ffmpeg",
+                         _seconds((json.loads(out.stdout).get("format") or {}).get("duration")))
         # ffprobe guesses a stream in some garbage (0 Hz, 0 channels): that is no audio
         return info if info.sample_rate > 0 and info.channels > 0 else None
     except (ValueError, KeyError, TypeError, AttributeError, IndexError, subprocess.SubprocessError, OSError):
         return None
+
+
+def _seconds(text) -> float | None:
+    """ffprobe's duration ("61.500000", or "N/A") as seconds, None when it gives none."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        return None
+    return value if 0 < value < 1e7 else None
 
 
 def _check_format(path: Path, info: AudioInfo) -> None:
@@ -646,6 +657,9 @@ def _stream_features(path: Path, info: AudioInfo, progress: Progress) -> Feature
             raise
         except Exception:
             total = None
+    elif info.seconds:
+        total = int(info.seconds * info.sample_rate)
+    progress.update(0.0, msg("progress.decoding", "decoding"))
     acc = _Accumulator()
     rs = None if info.sample_rate == SR else soxr.ResampleStream(info.sample_rate, SR, 1, dtype="float32")
     blocks = _sf_blocks(path, info) if info.decoder == "soundfile" else _ff_blocks(path, info)
@@ -660,8 +674,9 @@ def _stream_features(path: Path, info: AudioInfo, progress: Progress) -> Feature
                 bad += int(np.count_nonzero(~np.isfinite(block)))
             block = clean
             acc.feed(block if rs is None else rs.resample_chunk(block))
-            if i % 8 == 0:
-                progress.update(0.9 * min(1.0, read / total) if total else 0.5, msg("progress.decoding", "decoding"))
+            # the decoded share of the file (decoding and its spectra are nearly all of an analysis's work);
+            # a file of unknown length stays at half way
+            progress.update(min(1.0, read / total) if total else 0.5, msg("progress.decoding", "decoding"))
     finally:
         blocks.close()  # stops ffmpeg at once when we stop early
     if read == 0 and info.decoder == "soundfile":

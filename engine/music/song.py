@@ -180,6 +180,7 @@ class Song:
                                            "computer's memory")) from None
             if cpath:
                 save_cache(cpath, analysis, sha)
+        progress.update(0.99, msg("progress.bars", "finding the bars"))
         song = cls._from_analysis(path, sha, analysis, bpm, first_downbeat)
         progress.update(1.0, msg("progress.done", "done"))
         return song

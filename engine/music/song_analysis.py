@@ -191,9 +191,10 @@ def _analysis_from_entry(z, sha256: str) -> SongAnalysis:
 def analyse(path: Path, progress: Progress, known_beats=None) -> SongAnalysis:
     """Decode and analyse ``path`` (the slow part; cached). ``known_beats``:
     ``(beat times, tempo)`` of a song whose beats are known, instead of tracking them."""
-    feats = _audio.stream_features(path, progress.sub(0.0, 0.85))
+    # shares of the work (CPU, a one-minute song): decoding with its spectra about 97 %, the beats 2 %
+    feats = _audio.stream_features(path, progress.sub(0.0, 0.96))
     if known_beats is None:
-        progress.update(0.9, msg("progress.beats", "tracking beats"))
+        progress.update(0.96, msg("progress.beats", "tracking beats"))
         beats, tempo = track_beats(feats.onset, feats.onset_low, feats.low_energy)
     else:
         beats = np.asarray(known_beats[0], dtype=np.float64)
