@@ -152,12 +152,13 @@ _CHILD = textwrap.dedent("""
     from engine.music.song import Song
     s = Song.load({path!r}, cache_dir=False)
     print(json.dumps({{"bars": len(s.bars), "modules": sorted(m for m in sys.modules
-                      if m.split(".")[0] in ("librosa", "numba"))}}))
+                      if m.split(".")[0] in ("librosa", "numba", "scipy"))}}))
 """)
 
 
-def test_a_song_is_analysed_without_importing_librosa_or_numba(tmp_path):
-    """The cause of a 7-38 s first song: librosa's numba kernels compiled in every new process."""
+def test_a_song_is_analysed_without_importing_librosa_numba_or_scipy(tmp_path):
+    """The cause of a 7-38 s first song: librosa's numba kernels compiled in every new process;
+    and scipy.fft's import alone was a third of what is left (0.35 s of CPU)."""
     t = np.arange(int(12.0 * 44100)) / 44100
     y = np.zeros_like(t)
     for b in np.arange(0.5, 11.5, 0.5):

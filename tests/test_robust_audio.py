@@ -348,7 +348,7 @@ def test_odd_signal_analyses(tmp_path, case):
 _LONG_CHILD = textwrap.dedent("""
     import json, sys, time
     sys.path.insert(0, {repo!r})
-    import librosa, numba, scipy.signal, soxr  # imports first: their memory is not the analysis's
+    import soundfile, soxr  # imports first: their memory is not the analysis's
     from engine.music.song import Song
 
     def peak_kb():  # VmHWM: this process's peak resident set (ru_maxrss survives exec)

@@ -493,19 +493,33 @@ def chroma_filters(sr: int = SR, n_fft: int = N_FFT, n_chroma: int = 12) -> np.n
     return np.ascontiguousarray(wts[:, : int(1 + n_fft / 2)], dtype=np.float32)
 
 
+def _bands(basis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A filter bank (M, bins) whose rows are each one run of non-zero weights, as
+    ``(bins, weights, starts)``: ``np.add.reduceat(power[:, bins] * weights, starts, axis=1)``
+    is ``power @ basis.T``."""
+    bins, weights, starts = [], [], []
+    for row in basis:
+        nz = np.flatnonzero(row)
+        if not len(nz) or not np.all(np.diff(nz) == 1):
+            raise ValueError("each filter must be one run of non-zero weights")
+        starts.append(len(bins))
+        bins.extend(nz)
+        weights.extend(row[nz])
+    return np.asarray(bins), np.asarray(weights, np.float32), np.asarray(starts)
+
+
 class _Accumulator:
     """Turns a stream of mono SR samples into the per-frame arrays of ``Features``."""
 
     def __init__(self):
-        import scipy.sparse
-
-        # the mel filters are sparse; a sparse product avoids BLAS threads on a busy machine
-        self.mel_basis = scipy.sparse.csr_matrix(mel_filters())
+        # the mel filters are sparse (each band a run of a few bins): their product is a
+        # gather and a segmented sum, no BLAS threads on a busy machine and no scipy.sparse
+        self.mel_bins, self.mel_weights, self.mel_starts = _bands(mel_filters())
         self.chroma_basis = chroma_filters().T  # (bins, 12)
         self.chromas: list[np.ndarray] = []
         freqs = mel_frequencies(N_MELS + 2, fmax=SR / 2)[1:-1]
         self.n_low = max(2, int(np.sum(freqs < LOW_HZ)))
-        self.window = np.hanning(N_FFT + 1)[:-1].astype(np.float32)  # periodic Hann, as librosa
+        self.window64 = np.hanning(N_FFT + 1)[:-1].astype(np.float32).astype(np.float64)  # periodic Hann, as librosa
         self.frame_buf = np.zeros(N_FFT // 2, np.float32)  # centre padding, as librosa (constant)
         self.raw_buf = np.zeros(0, np.float32)
         self.mels: list[np.ndarray] = []
@@ -518,13 +532,14 @@ class _Accumulator:
     def _frames(self, buf: np.ndarray) -> int:
         n = 1 + (len(buf) - N_FFT) // HOP if len(buf) >= N_FFT else 0
         if n:
-            import scipy.fft
-
-            frames = np.lib.stride_tricks.sliding_window_view(buf, N_FFT)[::HOP][:n] * self.window
-            spec = scipy.fft.rfft(frames, axis=1, workers=1)
-            power = spec.real**2 + spec.imag**2
-            self.mels.append(np.asarray((self.mel_basis @ power.T).T, dtype=np.float32))
-            self.chromas.append(power.astype(np.float32) @ self.chroma_basis)
+            # numpy's FFT, not scipy's: importing scipy.fft costs a new process 0.35 s of CPU,
+            # a third of a one-minute song's analysis; in float64, where numpy's is the fastest
+            frames = np.lib.stride_tricks.sliding_window_view(buf, N_FFT)[::HOP][:n] * self.window64
+            spec = np.fft.rfft(frames, axis=1)
+            power = (spec.real**2 + spec.imag**2).astype(np.float32)
+            mel = np.add.reduceat(power[:, self.mel_bins] * self.mel_weights, self.mel_starts, axis=1)
+            self.mels.append(mel.astype(np.float32, copy=False))
+            self.chromas.append(power @ self.chroma_basis)
         return n
 
     def feed(self, x: np.ndarray) -> None:

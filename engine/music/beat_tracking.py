@@ -49,13 +49,11 @@ def _local_autocorr(onset: np.ndarray, win: int, step: int) -> tuple[np.ndarray,
     """Autocorrelation of Hann-windowed stretches of the onset envelope, normalised to 1
     at lag 0: ``(ac (W, win), centres (W,) frames)`` — librosa's tempogram, but only
     every ``step`` frames, so a 30-minute song needs a few MB, not hundreds."""
-    import scipy.fft
-
     x = np.pad(onset.astype(np.float64), win // 2)
     centres = np.arange(0, len(onset), step)
     frames = np.lib.stride_tricks.sliding_window_view(x, win)[centres] * np.hanning(win)
-    spec = scipy.fft.rfft(frames, n=2 * win, axis=1)
-    ac = scipy.fft.irfft(spec.real ** 2 + spec.imag ** 2, n=2 * win, axis=1)[:, :win]
+    spec = np.fft.rfft(frames, n=2 * win, axis=1)  # numpy's: no scipy import for a song (0.35 s of CPU)
+    ac = np.fft.irfft(spec.real ** 2 + spec.imag ** 2, n=2 * win, axis=1)[:, :win]
     ac /= np.maximum(ac[:, :1], 1e-12)
     return ac, centres
 
@@ -111,16 +109,14 @@ def _global_tempo(onset: np.ndarray, onset_low: np.ndarray | None = None,
 def _tempo_curve(onset: np.ndarray, center_bpm: float, spread: float) -> np.ndarray:
     """Per-frame tempo (BPM) held near ``center_bpm``: the best lag of the local
     autocorrelation (4 s windows every 0.5 s) times a log-normal prior (sigma ``spread``),
-    median-smoothed over ~6 s, clipped to ±2 sigma and interpolated to every frame."""
-    import scipy.ndimage
-
+    median-smoothed over ~6 s (13 values, the ends repeated), clipped to ±2 sigma and interpolated to every frame."""
     win = int(round(4.0 / FRAME))
     ac, centres = _local_autocorr(onset, win, int(round(0.5 / FRAME)))
     lags = np.arange(1, win)
     bpms = 60.0 / (FRAME * lags)
     prior = np.exp(-0.5 * (np.log(bpms / center_bpm) / spread) ** 2)
     local = bpms[np.argmax(ac[:, 1:] * prior[None, :], axis=1)]
-    local = scipy.ndimage.median_filter(local, size=13, mode="nearest")
+    local = np.median(np.lib.stride_tricks.sliding_window_view(np.pad(local, 6, mode="edge"), 13), axis=1)
     local = np.clip(local, center_bpm * np.exp(-2 * spread), center_bpm * np.exp(2 * spread))
     return np.interp(np.arange(len(onset)), centres, local)
 
