@@ -1,4 +1,4 @@
-"""Furitsuke's engine: pure numpy/scipy/librosa, no Qt; usable from scripts, the CLI and tests.
+"""Furitsuke's engine: pure numpy/scipy (numba for the search kernel), no Qt; for scripts, the CLI and tests.
 
 The public API is small and named for the domain; import from here:
 ``Song``, ``Library``, ``Segment``, ``SearchSession``, ``Dance`` (see docs/ARCHITECTURE.md).

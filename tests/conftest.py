@@ -152,31 +152,27 @@ def _isolated_user_folders(tmp_path_factory):
 def pytest_configure(config):
     """Compile librosa's numba code once, in the controller, before xdist starts workers.
 
-    numba compiles the beat tracker on first use and caches it beside librosa
-    (site-packages). In a fresh environment, two workers compiling at once
-    leave a cache that later segfaults every process that loads it.
+    librosa is the tests' reference for the beat tracker and the onset envelope (the
+    engine uses neither librosa nor numba). numba compiles librosa's kernels on first
+    use and caches them beside librosa (site-packages); in a fresh environment two
+    workers compiling at once leave a cache that later segfaults every process that
+    loads it.
     """
     if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
         return
-    import tempfile
-    import wave
-
     import numpy as np
 
-    from engine.music.song import Song
-
-    sr, bpm = 22050, 120.0
+    try:
+        import librosa
+    except ImportError:  # the reference tests skip
+        return
+    sr = 22050
     t = np.arange(int(12 * sr)) / sr
     clicks = np.zeros_like(t)
-    for beat in np.arange(0.5, 11.5, 60.0 / bpm):
+    for beat in np.arange(0.5, 11.5, 0.5):
         i = int(beat * sr)
         n = min(2000, len(t) - i)
         clicks[i : i + n] += np.sin(2 * np.pi * 80 * t[:n]) * np.exp(-t[:n] / 0.05)
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "clicks.wav"
-        with wave.open(str(path), "wb") as w:
-            w.setnchannels(1)
-            w.setsampwidth(2)
-            w.setframerate(sr)
-            w.writeframes((clicks / np.abs(clicks).max() * 20000).astype("<i2").tobytes())
-        Song.load(path, cache_dir=False)  # compile only; write nothing to the user's cache
+    env = librosa.onset.onset_strength(y=clicks.astype(np.float32), sr=sr)
+    for bpm in (120.0, np.full(len(env), 120.0)):  # the constant and the per-frame tempo kernels
+        librosa.beat.beat_track(onset_envelope=env, sr=sr, bpm=bpm)

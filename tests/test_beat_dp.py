@@ -59,7 +59,8 @@ def test_a_constant_tempo_gives_librosas_beats(seed):
 def test_a_tempo_curve_gives_librosas_beats(seed):
     """One tempo a frame (the tracker follows a drift): the per-frame windows and predecessors."""
     onset = pulses(90, 150, 45.0, seed, jitter=0.015)
-    curve = np.interp(np.arange(len(onset)), [0, len(onset) - 1], [90.0, 150.0]) * (1 + 0.05 * np.sin(seed + np.arange(len(onset)) / 200))
+    frames = np.arange(len(onset))
+    curve = np.interp(frames, [0, len(onset) - 1], [90.0, 150.0]) * (1 + 0.05 * np.sin(seed + frames / 200))
     np.testing.assert_array_equal(beat_frames(onset, curve, FRAME_RATE), librosas(onset, curve))
     rough = 60 + 140 * np.random.default_rng(seed).random(len(onset))  # a tempo jumping every frame
     np.testing.assert_array_equal(beat_frames(onset, rough, FRAME_RATE), librosas(onset, rough))
