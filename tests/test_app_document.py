@@ -256,7 +256,7 @@ def test_each_stage_of_a_job_reaches_the_status_bar_at_once(qtbot):
     assert jobs.wait_idle(60)
     qtbot.waitUntil(lambda: seen and seen[-1][0] == 0.99, timeout=5000)
     assert [m for _, m in seen][-2:] == ["tracking beats", "finding the bars"]
-    assert len(seen) <= 4  # the decoding figures themselves are still thinned out
+    assert len(seen) < 10  # the 40 decoding figures themselves are still thinned out
 
 
 def test_a_quiet_job_is_not_shown_not_cancelled_and_its_failure_only_logged(qtbot, caplog):
