@@ -172,3 +172,14 @@ def test_a_song_is_analysed_without_importing_librosa_numba_or_scipy(tmp_path):
     got = json.loads(out.stdout.strip().splitlines()[-1])
     assert got["bars"] >= 4
     assert got["modules"] == []
+
+
+def test_the_song_cache_is_keyed_by_this_code_too(tmp_path, monkeypatch):
+    """A song cached by another version of the programme is analysed again."""
+    from engine.music import beat_dp, song_analysis
+
+    before = song_analysis._source_digest()
+    changed = tmp_path / "beat_dp.py"
+    changed.write_text(Path(beat_dp.__file__).read_text() + "\n# another version\n")
+    monkeypatch.setattr(beat_dp, "__file__", str(changed))
+    assert song_analysis._source_digest() != before

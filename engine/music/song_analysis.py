@@ -29,7 +29,7 @@ from engine import paths
 from engine.atomic import replacing
 from engine.messages import msg
 from engine.music import audio as _audio
-from engine.music import beat_tracking
+from engine.music import beat_dp, beat_tracking
 from engine.music.audio import HOP, SR
 from engine.music.beat_tracking import track_beats
 from engine.progress import Progress
@@ -38,12 +38,12 @@ CODE_VERSION = 2  # bump when the analysis changes (the source digest below also
 
 
 def _source_digest() -> str:
-    """Hash of the analysis code (this module, engine/music/beat_tracking.py and engine/music/audio.py), so that a cache
-    written by another version of the tracker is never reused; "" when frozen
+    """Hash of the analysis code (this module, engine/music/beat_tracking.py, beat_dp.py and audio.py), so that a
+    cache written by another version of the tracker is never reused; "" when frozen
     without sources (then CODE_VERSION alone keys it)."""
     h = hashlib.sha256()
     try:
-        for mod in (__file__, beat_tracking.__file__, _audio.__file__):
+        for mod in (__file__, beat_tracking.__file__, beat_dp.__file__, _audio.__file__):
             with open(mod, "rb") as f:
                 h.update(f.read())
     except (OSError, TypeError):
