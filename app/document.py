@@ -41,10 +41,12 @@ from .commands import (
     GenerateCommand,
     LockCommand,
     SearchCommand,
+    SetBarsCommand,
     SetSegmentCommand,
     SettingsCommand,
     fix_tempo_command,
     mark_good_command,
+    say_again,
 )
 from .models import engine_jobs, formats
 from .models.project import ProjectModel
@@ -198,6 +200,8 @@ class DocumentController(QObject):
         self.projects = ProjectArrival(self)
         self.undo_stack.cleanChanged.connect(self._emit_modified)
         self.undo_stack.indexChanged.connect(self._autosave)
+        # connected before any window's texts: the Undo and Redo actions then read the new words
+        i18n.notifier().languageChanged.connect(self._say_again)
         self._connect_prepare()
 
     # ================================================================== state
@@ -209,6 +213,10 @@ class DocumentController(QObject):
         self.undo_stack.setClean()
         self._dirty = False
         self._emit_modified()
+
+    def _say_again(self, *_):
+        if not self._closed:
+            say_again(self.undo_stack)
 
     def _emit_modified(self, *_):
         if not self._closed:
@@ -438,14 +446,7 @@ class DocumentController(QObject):
         if len(bars) == 1:
             self.push(SetSegmentCommand(m, bars[0], seg, label))
             return
-        self.undo_stack.beginMacro(i18n.tr("Set bars {first}–{last} to {move}", first=bars[0] + 1, last=bars[-1] + 1, move=label))
-        try:
-            for b in bars:
-                self.push(SetSegmentCommand(m, b, seg, label))
-        finally:
-            # never leave the stack inside an open macro: later edits would vanish
-            # into it and the autosave (on indexChanged) would stop
-            self.undo_stack.endMacro()
+        self.push(SetBarsCommand(m, bars, seg, label))
 
     def lock(self, locked: bool) -> None:
         cmd = LockCommand(self.model, self.model.selected_bars(), locked)

@@ -244,23 +244,22 @@ def test_a_repeating_failure_shows_one_dialog_and_logs_each(hooked, qtbot, monke
 
 @pytest.mark.qt_no_exception_capture
 def test_exception_in_the_middle_of_an_edit_keeps_the_edit(hooked, qtbot, monkeypatch):
-    """The model fails half-way through a range Set (a macro of three commands):
-    the recovery file has what the model holds, and the undo stack is not left
-    inside the half-done macro (later edits are still recorded and autosaved)."""
+    """The model fails half-way through a range Set (one command over three bars):
+    the recovery file has what the model holds, and the undo stack still records
+    later edits (they are autosaved)."""
     win, failures = hooked
     home = app_settings.data_dir()
     m = win.model
     _set(win, 1, 5)
     real = m.set_bar_states
-    calls = []
 
-    def fails_on_the_second(changes):
-        calls.append(changes)
-        real(changes)
-        if len(calls) == 2:
+    def fails_half_way(changes):
+        done = dict(sorted(changes.items())[:2])
+        real(done)
+        if len(done) < len(changes):
             raise RuntimeError("the model failed half-way")
 
-    monkeypatch.setattr(m, "set_bar_states", fails_on_the_second)
+    monkeypatch.setattr(m, "set_bar_states", fails_half_way)
     six = m.bar(6).segment  # as the demo opened
     m.set_selection(4, 6)
     m.set_selected_candidate(9)
@@ -272,7 +271,7 @@ def test_exception_in_the_middle_of_an_edit_keeps_the_edit(hooked, qtbot, monkey
     _check_report(win, home, "the model failed half-way")
     n = win.undo_stack.count()
     _set(win, 10, 13)
-    assert win.undo_stack.count() == n + 1  # a new entry, not swallowed by an open macro
+    assert win.undo_stack.count() == n + 1  # a new entry, recorded
     assert _recovered_bars(home)[10]["segment"] == 13
 
 

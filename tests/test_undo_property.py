@@ -47,6 +47,7 @@ from app.commands import (  # noqa: E402
     GenerateCommand,
     LockCommand,
     SearchCommand,
+    SetBarsCommand,
     SetSegmentCommand,
     SettingsCommand,
     mark_good_command,
@@ -214,20 +215,16 @@ class Harness:
 
     def apply(self, op):
         kind, *a = op
-        m, stack = self.m, self.stack
+        m = self.m
         before = state(m)
-        if kind == "set":  # MainWindow.do_set: one bar, or a macro over a range
+        if kind == "set":  # DocumentController.set_candidate: one bar, or one command over a range
             bars = self._select(a[0], a[1])
             seg = self._candidate(m.selected_bar, a[2], a[3])  # picked from the clicked bar's page
             m.set_selected_candidate(seg)
             if len(bars) == 1:
                 self.push(SetSegmentCommand(m, bars[0], seg))
             else:
-                stack.beginMacro(f"Set bars {bars[0] + 1}–{bars[-1] + 1}")
-                for b in bars:
-                    stack.push(SetSegmentCommand(m, b, seg))
-                stack.endMacro()
-                self._pushed()
+                self.push(SetBarsCommand(m, bars, seg))
         elif kind in ("lock", "clear"):  # do_lock / do_clear push only a change
             bars = self._select(a[0], a[1])
             cmd = LockCommand(m, bars, a[2]) if kind == "lock" else ClearBarCommand(m, bars)

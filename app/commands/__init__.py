@@ -2,6 +2,8 @@
 calls ProjectModel setters: redo() applies the new, undo() restores the old.
 Nothing is recomputed in redo(): a Search or a Generate is computed once,
 before the command is pushed, and the command carries the result.
+Each command keeps the function that words it (``said``), so that its undo
+entry is worded again after a language switch (``say_again``).
 """
 from .edits import (
     BeatGridCommand,
@@ -10,12 +12,14 @@ from .edits import (
     LockCommand,
     MarkGoodCommand,
     SearchCommand,
+    SetBarsCommand,
     SetSegmentCommand,
     SettingsCommand,
     mark_good_command,
     search_command,
 )
 from .library_tempo import FixTempoCommand, fix_tempo_command
+from .said import said, say_again
 
 __all__ = [
     "BeatGridCommand",
@@ -25,9 +29,12 @@ __all__ = [
     "LockCommand",
     "MarkGoodCommand",
     "SearchCommand",
+    "SetBarsCommand",
     "SetSegmentCommand",
     "SettingsCommand",
     "mark_good_command",
     "search_command",
     "fix_tempo_command",
+    "said",
+    "say_again",
 ]

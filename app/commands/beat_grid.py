@@ -39,9 +39,9 @@ def grid_edit_command(model, edit: dict) -> BeatGridCommand:
     plan, problem = model.plan_grid_edit(edit)
     if problem is not None:
         raise ValueError(problem)
-    grid = model.grid
+    grid, done = model.grid, plan["edit"]
     return BeatGridCommand(model, grid.get("bpm"), grid.get("first_downbeat"), edits=plan["edits"],
-                           dance=plan["dance"], text=_describe(plan["edit"]))
+                           dance=plan["dance"], say=lambda: _describe(done))
 
 
 def try_grid_edit(model, push, edit: dict) -> Optional[str]:

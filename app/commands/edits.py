@@ -6,13 +6,14 @@ result on the one QUndoStack.
 """
 from __future__ import annotations
 
-from typing import Optional
+from typing import Callable, Optional
 
 from PySide6.QtGui import QUndoCommand
 
 from ..models.project import EMPTY, BarState, ProjectModel
 from ..models.search import BarSearch
 from .. import i18n
+from .said import said
 
 
 def _bars_label(bars) -> str:
@@ -25,8 +26,10 @@ def _bars_label(bars) -> str:
 class _BarStatesCommand(QUndoCommand):
     """Replace some bars' states; undo puts the old ones back."""
 
-    def __init__(self, model: ProjectModel, old: dict[int, BarState], new: dict[int, BarState], text: str, parent=None):
-        super().__init__(text, parent)
+    def __init__(self, model: ProjectModel, old: dict[int, BarState], new: dict[int, BarState],
+                 say: Callable[[], str], parent=None):
+        super().__init__(parent)
+        said(self, say)
         self.model, self.old, self.new = model, dict(old), dict(new)
 
     def redo(self):
@@ -42,8 +45,20 @@ class SetSegmentCommand(_BarStatesCommand):
     def __init__(self, model: ProjectModel, bar: int, seg_id: int, label: Optional[str] = None):
         old = {bar: model.bar(bar)}
         new = {bar: BarState(segment=int(seg_id), locked=True, origin="user")}
-        text = i18n.tr("Set bar {bar} to segment {segment}", bar=bar + 1, segment=label or str(seg_id))
-        super().__init__(model, old, new, text)
+        super().__init__(model, old, new, lambda: i18n.tr("Set bar {bar} to segment {segment}", bar=bar + 1,
+                                                          segment=label or str(seg_id)))
+
+
+class SetBarsCommand(_BarStatesCommand):
+    """The Set button on several selected bars: each gets the move and is locked, in one
+    step (one command rather than a Qt macro, whose words could not be said again)."""
+
+    def __init__(self, model: ProjectModel, bars, seg_id: int, label: Optional[str] = None):
+        bars = sorted(bars)
+        old = {b: model.bar(b) for b in bars}
+        new = {b: BarState(segment=int(seg_id), locked=True, origin="user") for b in bars}
+        super().__init__(model, old, new, lambda: i18n.tr("Set bars {first}–{last} to {move}", first=bars[0] + 1,
+                                                          last=bars[-1] + 1, move=label or str(seg_id)))
 
 
 class LockCommand(_BarStatesCommand):
@@ -59,9 +74,11 @@ class LockCommand(_BarStatesCommand):
             if st.locked != locked:
                 old[b] = st
                 new[b] = BarState(segment=st.segment, locked=locked, origin=st.origin)
-        label = _bars_label(bars) if bars else ""
-        text = i18n.tr("Lock {bars}", bars=label) if locked else i18n.tr("Unlock {bars}", bars=label)
-        super().__init__(model, old, new, text)
+        def say():
+            label = _bars_label(bars) if bars else ""
+            return i18n.tr("Lock {bars}", bars=label) if locked else i18n.tr("Unlock {bars}", bars=label)
+
+        super().__init__(model, old, new, say)
 
     @property
     def changes_anything(self) -> bool:
@@ -75,7 +92,7 @@ class ClearBarCommand(_BarStatesCommand):
         bars = sorted(bars)
         old = {b: model.bar(b) for b in bars if model.bar(b) != EMPTY}
         new = {b: EMPTY for b in old}
-        super().__init__(model, old, new, i18n.tr("Clear {bars}", bars=_bars_label(bars) if bars else ""))
+        super().__init__(model, old, new, lambda: i18n.tr("Clear {bars}", bars=_bars_label(bars) if bars else ""))
 
     @property
     def changes_anything(self) -> bool:
@@ -87,8 +104,10 @@ class _SessionCommand(QUndoCommand):
     ``BarSearch`` values (session, page and marks), so undo and redo put back
     exactly what was there, running vectors and all, with no JSON and no search."""
 
-    def __init__(self, model: ProjectModel, bar: int, before: Optional[BarSearch], after: BarSearch, text: str):
-        super().__init__(text)
+    def __init__(self, model: ProjectModel, bar: int, before: Optional[BarSearch], after: BarSearch,
+                 say: Callable[[], str]):
+        super().__init__()
+        said(self, say)
         self.model, self.bar, self.before, self.after = model, bar, before, after
 
     def redo(self):
@@ -105,13 +124,14 @@ class SearchCommand(_SessionCommand):
     def __init__(self, model: ProjectModel, bar: int, before: Optional[BarSearch], after: BarSearch,
                  more_like: Optional[int] = None):
         n = after.k
-        if more_like is not None:
-            text = i18n.tr("More like segment {segment} in bar {bar}", segment=more_like, bar=bar + 1)
-        else:
+
+        def say():
+            if more_like is not None:
+                return i18n.tr("More like segment {segment} in bar {bar}", segment=more_like, bar=bar + 1)
             text = i18n.tr("Search bar {bar}", bar=bar + 1)
-            if n:
-                text += " " + i18n.tr("(search {number})", number=n)
-        super().__init__(model, bar, before, after, text)
+            return text + " " + i18n.tr("(search {number})", number=n) if n else text
+
+        super().__init__(model, bar, before, after, say)
 
 
 class MarkGoodCommand(_SessionCommand):
@@ -119,15 +139,17 @@ class MarkGoodCommand(_SessionCommand):
 
     def __init__(self, model: ProjectModel, bar: int, seg_id: int, good: bool, before: Optional[BarSearch], after: BarSearch,
                  kind: str = "good"):
-        if kind == "bad" and good:
-            text = i18n.tr("Mark segment {segment} not like this in bar {bar}", segment=seg_id, bar=bar + 1)
-        elif kind == "bad":
-            text = i18n.tr("Take back not like this on segment {segment} in bar {bar}", segment=seg_id, bar=bar + 1)
-        elif good:
-            text = i18n.tr("Mark segment {segment} good in bar {bar}", segment=seg_id, bar=bar + 1)
-        else:
-            text = i18n.tr("Unmark segment {segment} in bar {bar}", segment=seg_id, bar=bar + 1)
-        super().__init__(model, bar, before, after, text)
+        def say():
+            if kind == "bad" and good:
+                return i18n.tr("Mark segment {segment} not like this in bar {bar}", segment=seg_id, bar=bar + 1)
+            if kind == "bad":
+                return i18n.tr("Take back not like this on segment {segment} in bar {bar}", segment=seg_id,
+                               bar=bar + 1)
+            if good:
+                return i18n.tr("Mark segment {segment} good in bar {bar}", segment=seg_id, bar=bar + 1)
+            return i18n.tr("Unmark segment {segment} in bar {bar}", segment=seg_id, bar=bar + 1)
+
+        super().__init__(model, bar, before, after, say)
         self.seg_id, self.good = seg_id, good
 
 
@@ -135,7 +157,8 @@ class GenerateCommand(QUndoCommand):
     """Generate: the unlocked bars' old and new assignments and the old and new dance."""
 
     def __init__(self, model: ProjectModel, dance):
-        super().__init__(i18n.tr("Generate dance"))
+        super().__init__()
+        said(self, lambda: i18n.tr("Generate dance"))
         self.model = model
         self.old_dance, self.new_dance = model.dance, dance
         self.old, self.new = {}, {}
@@ -161,8 +184,8 @@ class BeatGridCommand(QUndoCommand):
     grid state (grid, bars, sessions, dance) is kept before and after."""
 
     def __init__(self, model: ProjectModel, bpm: Optional[float], first_downbeat: Optional[float],
-                 edits: Optional[list] = None, dance=None, text: Optional[str] = None):
-        super().__init__(i18n.tr("Change beat grid"))
+                 edits: Optional[list] = None, dance=None, say: Optional[Callable[[], str]] = None):
+        super().__init__()
         self.model = model
         self.before = model.grid_state()
         # ``edits``: the beat-by-beat edits (engine.music.beat_grid); None keeps the current ones.
@@ -179,22 +202,23 @@ class BeatGridCommand(QUndoCommand):
         # the dance is the one given (re-rendered on the new grid by the caller,
         # app.views.beat_grid_editor), else regenerated by the next Generate.
         self.after = {"grid": grid, "bars": bars, "sessions": sessions, "dance": dance}
-        if text:
-            self.setText(text)
-            return
-        parts = []
-        if bpm is not None:
-            parts.append(i18n.tr("{bpm} BPM", bpm=f"{bpm:g}"))
-        if first_downbeat is not None:
-            parts.append(i18n.tr("first downbeat {seconds} s", seconds=f"{first_downbeat:.3f}"))
-        if parts:
-            self.setText(i18n.tr("Change beat grid ({change})", change=", ".join(parts)))
+        said(self, say or (lambda: _grid_change(bpm, first_downbeat)))
 
     def redo(self):
         self.model.set_grid_state(self.after)
 
     def undo(self):
         self.model.set_grid_state(self.before)
+
+
+def _grid_change(bpm: Optional[float], first_downbeat: Optional[float]) -> str:
+    """Edit ▸ Beat Grid…'s change, in words."""
+    parts = []
+    if bpm is not None:
+        parts.append(i18n.tr("{bpm} BPM", bpm=f"{bpm:g}"))
+    if first_downbeat is not None:
+        parts.append(i18n.tr("first downbeat {seconds} s", seconds=f"{first_downbeat:.3f}"))
+    return i18n.tr("Change beat grid ({change})", change=", ".join(parts)) if parts else i18n.tr("Change beat grid")
 
 
 # ---------------------------------------------------------------- builders
@@ -212,7 +236,8 @@ class SettingsCommand(QUndoCommand):
     """Change the project's search/generation settings."""
 
     def __init__(self, model: ProjectModel, settings: dict):
-        super().__init__(i18n.tr("Change settings"))
+        super().__init__()
+        said(self, lambda: i18n.tr("Change settings"))
         self.model, self.old, self.new = model, dict(model.settings), dict(settings)
 
     def redo(self):

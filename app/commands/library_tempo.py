@@ -17,6 +17,7 @@ from dataclasses import replace
 from PySide6.QtGui import QUndoCommand
 
 from .. import i18n, wording
+from .said import said
 
 
 def successors(before: dict, after: dict) -> dict[int, int]:
@@ -36,7 +37,8 @@ def successors(before: dict, after: dict) -> dict[int, int]:
 
 class FixTempoCommand(QUndoCommand):
     def __init__(self, model, before: dict, after: dict, bars: tuple[dict, dict], dances: tuple, name: str):
-        super().__init__(i18n.tr("Fix tempo of {take} ({bpm} BPM)", take=name, bpm=f"{after['tempo'][0]:.1f}"))
+        super().__init__()
+        said(self, lambda: i18n.tr("Fix tempo of {take} ({bpm} BPM)", take=name, bpm=f"{after['tempo'][0]:.1f}"))
         self.model = model
         self.before, self.after = before, after
         self.old_bars, self.new_bars = bars

@@ -275,8 +275,11 @@ class BeatGridEditor(QObject):
             self.tempo_from_bar(bar, bpm)
 
     def _make_actions(self) -> list:
+        texts = i18n.Texts(self)  # the words again after a language switch
+
         def act(text, slot, keys=None):
-            a = QAction(text, self)
+            a = QAction(self)
+            texts.add(a.setText, text)
             a.triggered.connect(lambda *_: slot())
             if keys:
                 a.setShortcut(QKeySequence(keys))
@@ -284,11 +287,11 @@ class BeatGridEditor(QObject):
             return a
 
         return [
-            act(i18n.tr("&Tap Tempo"), self.tap, "T"),
-            act(i18n.tr("Finish Ta&pping"), self.finish_taps, "Shift+T"),
-            act(i18n.tr("&Insert Beat at Play Head"), self.insert_beat, "Shift+I"),
-            act(i18n.tr("&Delete Beat at Play Head"), self.delete_beat, "Shift+Del"),
-            act(i18n.tr("Tempo from Selected &Bar…"), self._ask_tempo_from_bar),
-            act(i18n.tr("&Halve Tempo"), lambda: self.scale(0.5)),
-            act(i18n.tr("D&ouble Tempo"), lambda: self.scale(2.0)),
+            act(lambda: i18n.tr("&Tap Tempo"), self.tap, "T"),
+            act(lambda: i18n.tr("Finish Ta&pping"), self.finish_taps, "Shift+T"),
+            act(lambda: i18n.tr("&Insert Beat at Play Head"), self.insert_beat, "Shift+I"),
+            act(lambda: i18n.tr("&Delete Beat at Play Head"), self.delete_beat, "Shift+Del"),
+            act(lambda: i18n.tr("Tempo from Selected &Bar…"), self._ask_tempo_from_bar),
+            act(lambda: i18n.tr("&Halve Tempo"), lambda: self.scale(0.5)),
+            act(lambda: i18n.tr("D&ouble Tempo"), lambda: self.scale(2.0)),
         ]

@@ -137,19 +137,22 @@ def focus_choices() -> list[tuple[str, str]]:
 
 
 def retitle_focus(box: QComboBox) -> None:
-    """The Focus box's words again (after a language switch)."""
+    """The Focus box's words again (after a language switch); the box is as wide as its new words."""
     words = dict(focus_choices())
     for i in range(box.count()):
         box.setItemText(i, words.get(box.itemData(i), box.itemText(i)))
+    box.setToolTip(i18n.tr("How fast pages narrow from variety to the moves you marked Good. "
+                           "Slow is the paper's schedule; quick found the wanted move most often in our tests."))
 
 
 def focus_combo(parent, current: str) -> QComboBox:
     """The Focus choice (Settings and the candidate panel show the same one)."""
     box = QComboBox(parent)
     box.setObjectName("focusChoice")
+    # Qt's default sizes the box once, at its first show: English words cut to the Japanese width
+    box.setSizeAdjustPolicy(QComboBox.AdjustToContents)
     for key, text in focus_choices():
         box.addItem(text, key)
     box.setCurrentIndex(max(0, box.findData(current)))
-    box.setToolTip(i18n.tr("How fast pages narrow from variety to the moves you marked Good. "
-                           "Slow is the paper's schedule; quick found the wanted move most often in our tests."))
+    retitle_focus(box)
     return box

@@ -1,6 +1,13 @@
 """The Help menu's one dialog: the five-step workflow, the keyboard shortcuts
 (read from the window's own actions, so they cannot drift), and where
-Furitsuke keeps the user's data (from :mod:`app.settings`)."""
+Furitsuke keeps the user's data (from :mod:`app.settings`).
+
+Each heading is its own ``i18n.tr`` call outside the f-string: lupdate does
+not read a call inside an f-string's braces, so such a heading never reached
+the ``.ts``. The dialog stays open across a language switch and says
+everything again. Its title is "Help" alone: the platform adds the
+application's name (" — Furitsuke") to every window title that does not end
+with it."""
 from __future__ import annotations
 
 import html
@@ -31,25 +38,34 @@ def workflow_html() -> str:
            "VMD for MikuMikuDance, VRMA for VRM avatars, GLB for Blender or Unity, or BVH."),
     ]
     items = "".join(f"<li style='margin-bottom:6px'>{s}</li>" for s in steps)
-    return f"<h3>{i18n.tr('Making a dance in five steps')}</h3><ol>{items}</ol>"
+    heading = i18n.tr("Making a dance in five steps")
+    return f"<h3>{html.escape(heading)}</h3><ol>{items}</ol>"
+
+
+def shortcut_text(action) -> str:
+    """The action's primary shortcut as it is typed ("Ctrl+Z"), or "": not the platform's
+    alternates (X11 gives Undo F14 and the keyboard's Undo key too), nor Qt's
+    translated key names (a Japanese "Undo" key name would read like the action)."""
+    return action.shortcut().toString(QKeySequence.PortableText)
 
 
 def shortcuts_html(actions) -> str:
     rows = []
     for a in actions:
-        keys = [k.toString(QKeySequence.NativeText) for k in a.shortcuts() if not k.isEmpty()]
+        keys = shortcut_text(a)
         if not keys:
             continue
-        name = a.text().replace("&&", "\x00").replace("&", "").replace("\x00", "&").rstrip("…").strip()
+        name = i18n.without_mnemonic(a.text())
         rows.append(f"<tr><td style='padding-right:18px'>{html.escape(name)}</td>"
-                    f"<td><b>{html.escape(', '.join(keys))}</b></td></tr>")
+                    f"<td><b>{html.escape(keys)}</b></td></tr>")
     extra = [(i18n.tr("Select the previous / next bar"), i18n.tr("← / → on the timeline")),
              (i18n.tr("Extend the selection"), i18n.tr("Shift+click or Shift+← / →")),
              (i18n.tr("Zoom the timeline"), i18n.tr("+ / − or the mouse wheel")),
              (i18n.tr("Frame the dancer"), i18n.tr("F or double-click in the view"))]
     rows += [f"<tr><td style='padding-right:18px'>{html.escape(a)}</td><td><b>{html.escape(b)}</b></td></tr>"
              for a, b in extra]
-    return f"<h3>{i18n.tr('Keyboard shortcuts')}</h3><table>{''.join(rows)}</table>"
+    heading = i18n.tr("Keyboard shortcuts")
+    return f"<h3>{html.escape(heading)}</h3><table>{''.join(rows)}</table>"
 
 
 def data_html() -> str:
@@ -67,29 +83,38 @@ def data_html() -> str:
                    f"<td>{html.escape(t)}</td></tr>" for p, t in items)
     note = i18n.tr("Projects (.furitsuke) and exported dances go wherever you save them. Deleting the data folder "
               "resets Furitsuke; the demo comes back on the next start.")
-    return f"<h3>{i18n.tr('Where your data lives')}</h3><table>{rows}</table><p>{html.escape(note)}</p>"
+    heading = i18n.tr("Where your data lives")
+    return f"<h3>{html.escape(heading)}</h3><table>{rows}</table><p>{html.escape(note)}</p>"
 
 
 class HelpDialog(QDialog):
     def __init__(self, actions, parent=None, tab: str = "workflow"):
         super().__init__(parent)
         self.setObjectName("helpDialog")
-        self.setWindowTitle(i18n.tr("Furitsuke Help"))
+        self.actions_shown = list(actions)
         self.resize(640, 480)
         lay = QVBoxLayout(self)
         self.tabs = QTabWidget(self)
         self.pages = {}
-        for key, title, text in (("workflow", i18n.tr("Workflow"), workflow_html()),
-                                 ("shortcuts", i18n.tr("Shortcuts"), shortcuts_html(actions)),
-                                 ("data", i18n.tr("Your data"), data_html())):
+        for key in TABS:
             page = QTextBrowser(self)
             page.setOpenExternalLinks(False)
-            page.setHtml(text)
             self.pages[key] = page
-            self.tabs.addTab(page, title)
+            self.tabs.addTab(page, "")
         self.tabs.setCurrentIndex(TABS.index(tab) if tab in TABS else 0)
         lay.addWidget(self.tabs)
         box = QDialogButtonBox(QDialogButtonBox.Close, self)
         box.rejected.connect(self.reject)
         box.accepted.connect(self.accept)
         lay.addWidget(box)
+        i18n.Texts(self).add(self.say)
+
+    def say(self) -> None:
+        """The title, the tabs and the pages in the current language."""
+        self.setWindowTitle(i18n.tr("Help"))
+        for i, (key, title, text) in enumerate((
+                ("workflow", i18n.tr("Workflow"), workflow_html()),
+                ("shortcuts", i18n.tr("Shortcuts"), shortcuts_html(self.actions_shown)),
+                ("data", i18n.tr("Your data"), data_html()))):
+            self.pages[key].setHtml(text)
+            self.tabs.setTabText(i, title)

@@ -56,3 +56,4 @@ class JobStatus(QObject):
         if not self.jobs.busy:
             for w in self.widgets:
                 w.hide()
+            self.label.clear()  # a finished job's title, in the language of its time

@@ -151,6 +151,13 @@ class MainWindow(QMainWindow):
         self.time_label = QLabel(self)
         sb.addPermanentWidget(self.audio_label)
         sb.addPermanentWidget(self.time_label)
+        self._audio_reason = None  # why there is no audio output, once said
+        # After a switch: the play head's bar and the audio notice said again; a passing
+        # message (said in the old language about something already done) is taken away.
+        self.texts.add(lambda: self._show_time(self.playback.position()) if self.time_label.text() else None)
+        self.texts.add(lambda: self._audio_unavailable(self._audio_reason) if self._audio_reason else None)
+        self.texts.add(sb.clearMessage)
+        self.texts.add(self._import_result_again)
 
     def _connect(self):
         m, d = self.model, self.document
@@ -242,6 +249,10 @@ class MainWindow(QMainWindow):
             return
         self.timeline.set_play_position(t)
         self.viewport.set_time(t)
+        self._show_time(t)
+
+    def _show_time(self, t: float):
+        """The status bar's clock: the play head's time and bar."""
         bar = self.model.bar_at_time(t)
         self.time_label.setText(f"{int(t // 60)}:{t % 60:05.2f}" + (i18n.tr("  bar {bar}", bar=bar + 1) if bar is not None else ""))
 
@@ -252,6 +263,7 @@ class MainWindow(QMainWindow):
 
     def _audio_unavailable(self, reason: str):
         # said once, and kept visible at the right of the status bar
+        self._audio_reason = reason
         self.audio_label.setText(i18n.tr("No audio output: playing on a silent clock"))
         self.audio_label.setToolTip(reason)
 
@@ -400,6 +412,19 @@ class MainWindow(QMainWindow):
         n = len(self.model.library) if self.model.library is not None else 0
         self.last_import = (report, [str(p) for p in paths])
         self.import_result = import_result.present(report, paths, n, self.prompter, self.import_result, self)
+
+    def _import_result_again(self):
+        """The last import's panel, if one is open, said again (after a language switch)."""
+        old = self.import_result
+        if old is None or self.last_import is None:
+            return
+        n = len(self.model.library) if self.model.library is not None else 0
+        self.import_result = import_result.ImportResultDialog(*self.last_import, n, self)
+        if old.isVisible():
+            self.import_result.setGeometry(old.geometry())
+            self.import_result.show()
+        old.close()
+        old.deleteLater()
 
     def _fill_recent(self):
         window_actions.fill_recent(self.recent_menu, self.document)

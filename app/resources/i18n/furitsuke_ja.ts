@@ -966,8 +966,20 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <translation>プロジェクト（.furitsuke）と書き出したダンスは、保存した場所に置かれます。データフォルダーを消すと Furitsuke は初期状態に戻り、デモは次の起動で作り直されます。</translation>
     </message>
     <message>
-        <source>Furitsuke Help</source>
-        <translation>Furitsuke ヘルプ</translation>
+        <source>Help</source>
+        <translation>ヘルプ</translation>
+    </message>
+    <message>
+        <source>Making a dance in five steps</source>
+        <translation>ダンスを作る 5 つのステップ</translation>
+    </message>
+    <message>
+        <source>Keyboard shortcuts</source>
+        <translation>キーボードショートカット</translation>
+    </message>
+    <message>
+        <source>Where your data lives</source>
+        <translation>データの保存場所</translation>
     </message>
     <message>
         <source>Workflow</source>
