@@ -4,7 +4,7 @@
 ``visible_texts(win)`` walks the window and what it owns: every widget's words
 (labels, buttons, combo-box items, tab and header titles, tooltips, window
 titles, a text browser's lines), every action and menu (submenus, the bar
-menu), the undo stack's entries and the status bar. Each text comes with
+menu), the undo stack's entries, the status bar and the viewport's painted label. Each text comes with
 where it was found, so a failure names the widget.
 
 ``english_left(texts)``: the texts that are still an English source of the
@@ -118,6 +118,7 @@ def visible_texts(win) -> list[tuple[str, str]]:
     out += [(f"undo entry {i}", stack.command(i).text()) for i in range(stack.count())]
     out += _lines("undo", stack.undoText()) + _lines("redo", stack.redoText())
     out += _lines("status bar", win.statusBar().currentMessage())
+    out += _lines("viewport's painted label", win.viewport.label())
     return [(where, text) for where, text in out if text]
 
 

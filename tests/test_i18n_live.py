@@ -40,7 +40,7 @@ def window(qtbot, home):
 
 def _edit_a_little(win):
     """The demo with a few edits on the undo stack (a mark, a Search, a Set on one bar and on
-    two, an unlock, a grid edit), the last one undone."""
+    two, an unlock, two grid edits), the last one undone."""
     win.document.load_demo()
     assert win.wait_idle(300) and win.model.ready, win.errors
     m = win.model
@@ -57,9 +57,11 @@ def _edit_a_little(win):
     assert win.wait_idle(60)
     m.set_selected_candidate(m.searches.page(3)[0])
     win.document.set_candidate()  # two bars, one entry
-    win.beat_grid_editor.scale(2.0)
-    assert win.undo_stack.count() >= 6
+    win.beat_grid_editor.scale(2.0)  # twice the bars: the dance is gone, the viewport says Press Generate
+    win.beat_grid_editor.scale(0.5)
+    assert win.undo_stack.count() >= 7
     win.undo_stack.undo()  # a redo entry too
+    assert win.model.dance is None and win.viewport.label() == "Press Generate to see the whole dance"
     _say_where_and_what(win)
     assert win.time_label.text().endswith("bar 2"), win.time_label.text()
 
@@ -128,7 +130,7 @@ def test_a_switch_each_way_leaves_no_text_of_the_other_language(qtbot, window):
     qtbot.wait(10)
     dialogs = _modal_dialogs(win)
     japanese_after = japanese_left(visible_texts(win), NAMED_IN_ITS_OWN_LANGUAGE)
-    english_bits = [win.time_label.text().endswith("bar 2"), win.act_redo.text() == "&Redo Double tempo",
+    english_bits = [win.time_label.text().endswith("bar 2"), win.act_redo.text() == "&Redo Halve tempo",
                     _focus_fits(win.panel.focus)]
     _close(dialogs)
     assert english_after == [] and japanese_after == [], (

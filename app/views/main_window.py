@@ -158,6 +158,7 @@ class MainWindow(QMainWindow):
         self.texts.add(lambda: self._audio_unavailable(self._audio_reason) if self._audio_reason else None)
         self.texts.add(sb.clearMessage)
         self.texts.add(self._import_result_again)
+        self.texts.add(self._say_press_generate)
 
     def _connect(self):
         m, d = self.model, self.document
@@ -241,6 +242,11 @@ class MainWindow(QMainWindow):
                                 else i18n.tr("Press Generate to see the whole dance"))
         self.viewport.set_time(self.playback.position())
         self._update_actions()
+
+    def _say_press_generate(self):
+        """The viewport's painted hint again (after a language switch), when it is showing."""
+        if self.model.dance is None and self.model.ready:
+            self.viewport.set_label(i18n.tr("Press Generate to see the whole dance"))
 
     def _position_changed(self, t: float):
         loop = self._loop_bars
