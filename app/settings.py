@@ -88,3 +88,23 @@ def add_recent_project(path: str) -> list[str]:
 def last_project() -> str | None:
     value = settings().value("lastProject", "")
     return str(value) if value else None
+
+
+def start_folder(kind: str, project_path=None) -> str:
+    """Where a file dialog for ``kind`` ("project", "song", "motion", ...) opens: the folder
+    last used for that kind, else the project's folder, else the home folder; never the
+    folder the program happened to be started from."""
+    last = settings().value(f"folders/{kind}", "")
+    for candidate in (str(last or ""), str(Path(project_path).parent) if project_path else ""):
+        if candidate and Path(candidate).is_dir():
+            return candidate
+    return str(Path.home())
+
+
+def remember_folder(kind: str, chosen) -> None:
+    """Remember where the user found ``chosen`` (a file: its folder; a folder: the one holding it,
+    so that its neighbours are in view next time) for ``kind``'s next dialog."""
+    chosen = Path(str(chosen))
+    s = settings()
+    s.setValue(f"folders/{kind}", str(chosen.parent))
+    s.sync()

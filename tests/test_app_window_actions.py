@@ -65,3 +65,52 @@ def test_each_dock_added_in_the_window_gets_its_view_menu_toggle(qtbot, home):
         assert [a.text() for a in view[:4]] == ["Candidates", "Extra", "Timeline", "Library"]
     finally:
         close_window(win)
+
+
+def test_file_dialogs_open_where_that_kind_of_file_was_last_found(qtbot, home, tmp_path, monkeypatch):
+    """Every file dialog opened in the folder the program was started from (issue 27 item 13). Now each kind
+    opens where its last file was found, else in the project's folder, else the home folder."""
+    import os
+    from pathlib import Path
+
+    from app.views import main_window as mw
+
+    asked = []
+
+    def open_name(parent, title, start, filt):
+        asked.append(("file", start))
+        return answers.pop(0), ""
+
+    def open_names(parent, title, start, filt):
+        asked.append(("files", start))
+        return [answers.pop(0)], ""
+
+    def folder(parent, title, start):
+        asked.append(("folder", start))
+        return answers.pop(0)
+
+    monkeypatch.setattr(mw.QFileDialog, "getOpenFileName", open_name)
+    monkeypatch.setattr(mw.QFileDialog, "getOpenFileNames", open_names)
+    monkeypatch.setattr(mw.QFileDialog, "getExistingDirectory", folder)
+    songs, moves, elsewhere = tmp_path / "songs", tmp_path / "moves" / "salsa", tmp_path / "launched_here"
+    for d in (songs, moves, elsewhere):
+        d.mkdir(parents=True)
+    monkeypatch.chdir(elsewhere)
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    try:
+        opened = []
+        monkeypatch.setattr(win.document, "open_song", lambda p: opened.append(p))
+        monkeypatch.setattr(win.document, "import_bvh", lambda paths, **kw: opened.append(paths))
+        monkeypatch.setattr(win.document, "confirm_discard", lambda: True)
+        answers = [str(songs / "a.ogg"), str(moves), str(moves / "x.bvh")]
+        win.open_song_dialog()  # nothing remembered, no project: the home folder, not where it was started
+        win.import_dialog()
+        win.import_files_dialog()  # the folder holding the last folder imported
+        answers = [str(songs / "b.ogg")]
+        win.open_song_dialog()  # where the last song was found
+        assert asked == [("file", str(Path.home())), ("folder", str(Path.home())), ("files", str(moves.parent)),
+                         ("file", str(songs))], asked
+        assert os.getcwd() == str(elsewhere) and all(start != str(elsewhere) for _, start in asked)
+    finally:
+        close_window(win)

@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
 )
 
 from .. import i18n
+from .. import settings as app_settings
 
 
 
@@ -73,13 +74,14 @@ class ImportWithSongDialog(QDialog):
         return w
 
     def choose_motions(self) -> None:
-        paths, _ = QFileDialog.getOpenFileNames(self, i18n.tr("Import Motion Files"), "",
+        paths, _ = QFileDialog.getOpenFileNames(self, i18n.tr("Import Motion Files"), app_settings.start_folder("motion"),
                                                 i18n.tr("Motion files ({patterns})", patterns=self.motion_patterns))
         if paths:
+            app_settings.remember_folder("motion", paths[0])
             self.set_motions(paths)
 
     def choose_song(self) -> None:
-        start = os.path.dirname(self.paths[0]) if self.paths else ""
+        start = os.path.dirname(self.paths[0]) if self.paths else app_settings.start_folder("song")
         path, _ = QFileDialog.getOpenFileName(self, i18n.tr("Song the motion was danced to"), start,
                                               i18n.tr("Audio (*.wav *.flac *.ogg *.mp3 *.oga *.aiff *.aif *.m4a);;All files (*)"))
         if path:

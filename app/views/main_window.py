@@ -370,31 +370,39 @@ class MainWindow(QMainWindow):
             self.document.set_settings(dlg.values())
 
     def open_project_dialog(self):
-        self._open_in_place(i18n.tr("Open Project"), i18n.tr("Furitsuke projects (*.furitsuke *.json)"),
+        self._open_in_place("project", i18n.tr("Open Project"), i18n.tr("Furitsuke projects (*.furitsuke *.json)"),
                             self.document.open_project)
 
     def open_song_dialog(self):
-        self._open_in_place(i18n.tr("Open Song"), i18n.tr("Audio (*.wav *.flac *.ogg *.mp3)"), self.document.open_song)
+        self._open_in_place("song", i18n.tr("Open Song"), i18n.tr("Audio (*.wav *.flac *.ogg *.mp3)"),
+                            self.document.open_song)
 
-    def _open_in_place(self, title: str, file_filter: str, open_file):
-        """Ask for a file to replace this document (after asking to save it)."""
+    def _open_in_place(self, kind: str, title: str, file_filter: str, open_file):
+        """Ask for a file to replace this document (after asking to save it); the dialog opens
+        where the last file of that ``kind`` was found (``app_settings.start_folder``)."""
         if not self.document.confirm_discard():
             return
-        path, _ = QFileDialog.getOpenFileName(self, title, "", file_filter)
+        path, _ = QFileDialog.getOpenFileName(self, title, self._start(kind), file_filter)
         if path:
+            app_settings.remember_folder(kind, path)
             open_file(path)
+
+    def _start(self, kind: str) -> str:
+        return app_settings.start_folder(kind, self.model.project_path)
 
     def import_dialog(self):
         """A folder: every motion file in it, at any depth (the format table's suffixes)."""
-        path = QFileDialog.getExistingDirectory(self, i18n.tr("Import Motion Folder"))
+        path = QFileDialog.getExistingDirectory(self, i18n.tr("Import Motion Folder"), self._start("motion"))
         if path:
+            app_settings.remember_folder("motion", path)
             self.document.import_bvh([path])
 
     def import_files_dialog(self):
         """Motion files of any format the library reads (BVH, VMD, ...: the format table)."""
-        paths, _ = QFileDialog.getOpenFileNames(self, i18n.tr("Import Motion Files"), "",
+        paths, _ = QFileDialog.getOpenFileNames(self, i18n.tr("Import Motion Files"), self._start("motion"),
                                                 i18n.tr("Motion files ({patterns})", patterns=import_patterns()))
         if paths:
+            app_settings.remember_folder("motion", paths[0])
             self.document.import_bvh(paths)
 
     def import_with_song_dialog(self):
