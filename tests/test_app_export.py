@@ -182,3 +182,17 @@ def test_a_vmd_opened_is_imported_and_an_unknown_file_names_what_is_read(window,
     assert imported == [[str(tmp_path / "dance.vmd")]]
     window.document.open_path(tmp_path / "dance.fbx")
     assert window.errors and all(s[1:] in window.errors[-1] for s in table.motion_suffixes())
+
+
+def test_the_file_label_sits_level_with_its_field(qtbot, home):  # noqa: F811
+    """"File" was top-aligned beside its field (issue 27 item 15): a holder widget's margins."""
+    d = ExportDialog(app_settings.settings())
+    qtbot.addWidget(d)
+    d.show()
+    qtbot.waitExposed(d)
+    from PySide6.QtWidgets import QLabel
+
+    (file_label,) = [w for w in d.findChildren(QLabel) if w.text().replace("&", "") == "File"]
+    label = file_label.mapTo(d, file_label.rect().center()).y()
+    field = d.path.mapTo(d, d.path.rect().center()).y()
+    assert abs(label - field) <= 2, (label, field)

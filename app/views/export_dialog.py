@@ -106,9 +106,8 @@ class ExportDialog(QDialog):
         browse.clicked.connect(self._browse)
         row.addWidget(self.path, 1)
         row.addWidget(browse)
-        holder = QWidget(self)
-        holder.setLayout(row)
-        form.addRow(i18n.tr("File"), holder)
+        # the row itself, not a widget holding it: a holder's own margins put "File" at its top
+        form.addRow(i18n.tr("File"), row)
         self.option_widgets: dict[tuple[str, str], QWidget] = {}
         for f in formats.export_formats():
             for o in f.options:
