@@ -52,6 +52,8 @@ class _BarsItem(pg.GraphicsObject):
         self._picture = QPicture()
         self._rect = QRectF()
         self._locked: list[QRectF] = []  # strip rectangles of locked bars, in data units
+        self.keep_clear = None  # callable -> scene rects no padlock may cover (the bar numbers shown)
+        self._padlocks: list[QRectF] = []  # scene rects of the padlocks last painted
 
     def set_bars(self, bar_beats: Optional[np.ndarray], states, selection):
         self.prepareGeometryChange()
@@ -100,15 +102,26 @@ class _BarsItem(pg.GraphicsObject):
 
     def paint(self, painter, *args):
         painter.drawPicture(0, 0, self._picture)
+        self._padlocks = []
         if self._locked:
             self._paint_padlocks(painter)
+
+    def padlocks(self) -> list[QRectF]:
+        """The scene rectangles of the padlocks as last painted (the bar numbers' are
+        ``TextItem.sceneBoundingRect()``: the two never intersect)."""
+        return list(self._padlocks)
 
     def _paint_padlocks(self, painter):
         """A small padlock in the corner of each locked bar, so the state does not rest on colour alone.
 
         Drawn in device pixels (the view stretches data units very differently in x and y).
+        Where it would cover a bar number (a narrow window: bars of ~20 px hold
+        little more than their number), it is left out: the colour has to do.
         """
         to_device = painter.transform()
+        to_scene = to_device.inverted()[0] * self.sceneTransform()
+        from_scene = self.sceneTransform().inverted()[0] * to_device
+        clear = [from_scene.mapRect(r) for r in (self.keep_clear() if self.keep_clear else [])]
         painter.save()
         painter.resetTransform()
         painter.setRenderHint(QPainter.Antialiasing, True)
@@ -119,6 +132,9 @@ class _BarsItem(pg.GraphicsObject):
                 continue  # too narrow at this zoom: the colour has to do
             x = dev.right() - 12.0
             y = dev.center().y() - 1.0
+            box = QRectF(x, y - 6.0, 8.0, 11.0)  # shackle top to body bottom
+            if any(box.intersects(c) for c in clear):
+                continue
             pen = QPen(ink)
             pen.setWidthF(1.6)
             painter.setPen(pen)
@@ -127,6 +143,7 @@ class _BarsItem(pg.GraphicsObject):
             painter.setPen(Qt.NoPen)
             painter.setBrush(QBrush(ink))
             painter.drawRoundedRect(QRectF(x, y - 1.5, 8.0, 6.5), 1.2, 1.2)  # body
+            self._padlocks.append(to_scene.mapRect(box))
         painter.restore()
 
     def boundingRect(self):
@@ -197,6 +214,7 @@ class TimelineView(QWidget):
         self.bars_item = _BarsItem()
         self.plot.addItem(self.bars_item)
         self.labels: list[pg.TextItem] = []
+        self.bars_item.keep_clear = lambda: [t.sceneBoundingRect() for t in self.labels if t.isVisible()]
         self._picked_labels: set[int] = set()
 
         self.downbeat = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(QColor(255, 220, 80), width=2, style=Qt.DashLine),
@@ -318,9 +336,13 @@ class TimelineView(QWidget):
         for b in picked:
             shown[np.abs(starts - starts[b]) < need] = False  # no number overlaps a selected one
         shown[picked] = True
+        changed = False
         for i, t in enumerate(self.labels):
             if t.isVisible() != bool(shown[i]):  # called on every scroll: change only what changes
                 t.setVisible(bool(shown[i]))
+                changed = True
+        if changed:
+            self.bars_item.update()  # the padlocks keep clear of the numbers now shown
         for i in set(picked) ^ self._picked_labels:
             self.labels[i].setColor(LABEL_SELECTED if i in picked else LABEL_COLOR)
         self._picked_labels = set(picked)
