@@ -313,6 +313,7 @@ class CandidatePanel(QWidget):
         outer.addWidget(self.title)
         grid = QGridLayout()
         grid.setSpacing(4)
+        self._grid = grid
         self.cells: list[_Cell] = []
         for i in range(ROWS * COLS):
             cell = _Cell(i, view_factory, self)
@@ -376,6 +377,12 @@ class CandidatePanel(QWidget):
         # a document arriving changes song, library, bars and selection at once: one refresh at its end
         self._stale = False
         model.batchEnded.connect(lambda: self.refresh() if self._stale else None)
+
+    def width_for_words(self) -> int:
+        """The panel's width (px) at which every card is wide enough to show its
+        "Good" word beside the star (cells of ``COMPACT_CELL_WIDTH`` or more)."""
+        m = self.layout().contentsMargins()
+        return COLS * COMPACT_CELL_WIDTH + (COLS - 1) * self._grid.spacing() + m.left() + m.right() + COLS
 
     # ------------------------------------------------------------------ model -> view
     def set_waiting(self, text: str = ""):

@@ -481,7 +481,7 @@ class MainWindow(QMainWindow):
 
     def resizeEvent(self, ev):
         super().resizeEvent(ev)
-        window_layout.relayout(self)
+        window_layout.relayout(self, ev.oldSize())
 
     def closeEvent(self, ev):
         if not self.document.confirm_discard():

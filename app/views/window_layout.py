@@ -2,15 +2,22 @@
 docks that go back to figure 3's proportions once there is room again (a
 window made small and large again must not stay squashed), a toolbar that
 drops its words before any button goes into the overflow, and a saved layout
-that is only restored when it is usable.
+that is only saved, and only restored, when it is sane for the window's size.
+
+Sane (``sane(win)``): no dock pressed to its minimum while there is room for
+more, the viewport not cramped by a wide panel, and the candidate cards wide
+enough for their "Good" word whenever the default layout at this size gives
+them that. Docks still at the default proportions of the old size follow the
+window (a window made larger gets larger cards, not a larger viewport only).
 
 The window calls ``apply_minimums(win)`` once, ``default_docks(win)`` for the
 first layout, ``restore_layout(win, geometry, state)`` on start,
-``save_layout(win)`` on close and ``relayout(win)`` from its resize event.
+``save_layout(win)`` on close and ``relayout(win, old_size)`` from its resize
+event (the first one, at show, drops a restored layout that is not sane).
 """
 from __future__ import annotations
 
-from PySide6.QtCore import QByteArray, Qt
+from PySide6.QtCore import QByteArray, QSize, Qt
 from PySide6.QtWidgets import QToolBar
 
 MIN_WIDTH, MIN_HEIGHT = 800, 550
@@ -26,9 +33,19 @@ def apply_minimums(win) -> None:
     win.timeline.setMinimumHeight(TIMELINE_MIN_HEIGHT)
 
 
-def _preferred(win) -> tuple[int, int]:
-    return (min(PANEL_WIDTH, int(PANEL_SHARE * win.width())),
-            min(TIMELINE_HEIGHT, int(TIMELINE_SHARE * win.height())))
+FOLLOW_SLACK = 4  # px: docks this close to the old size's defaults were laid out by us, not by hand
+
+
+def _preferred(win, size: QSize | None = None) -> tuple[int, int]:
+    """The default panel width and timeline height (px) for the window's size (or ``size``)."""
+    size = win.size() if size is None else size
+    return (min(PANEL_WIDTH, int(PANEL_SHARE * size.width())),
+            min(TIMELINE_HEIGHT, int(TIMELINE_SHARE * size.height())))
+
+
+def _docked(dock) -> bool:
+    # isVisibleTo, not isVisible: at the first resize event the window is not shown yet
+    return dock.isVisibleTo(dock.parentWidget()) and not dock.isFloating()
 
 
 def default_docks(win) -> None:
@@ -40,9 +57,9 @@ def default_docks(win) -> None:
 def squashed(win) -> bool:
     """A dock pressed to its minimum while the window has room for more."""
     panel, timeline = _preferred(win)
-    narrow = win.panel_dock.isVisible() and not win.panel_dock.isFloating() and \
+    narrow = _docked(win.panel_dock) and \
         win.panel_dock.width() <= win.panel_dock.minimumSizeHint().width() + 4 and panel > PANEL_MIN_WIDTH + 40
-    low = win.timeline_dock.isVisible() and not win.timeline_dock.isFloating() and \
+    low = _docked(win.timeline_dock) and \
         win.timeline_dock.height() <= win.timeline_dock.minimumSizeHint().height() + 4 and \
         timeline > TIMELINE_MIN_HEIGHT + 30
     view = win.centralWidget()
@@ -51,8 +68,30 @@ def squashed(win) -> bool:
     return narrow or low or cramped
 
 
-def relayout(win) -> None:
-    if squashed(win):
+def cards_too_narrow(win) -> bool:
+    """The candidate cards show the star alone although the default panel at this
+    size would give them room for the word (a panel left narrow by a smaller window)."""
+    words = win.panel.width_for_words()
+    return _docked(win.panel_dock) and _preferred(win)[0] >= words and win.panel_dock.width() < words
+
+
+def sane(win) -> bool:
+    """The layout is usable at the window's current size (see the module's docstring)."""
+    return not squashed(win) and not cards_too_narrow(win)
+
+
+def following(win, old: QSize | None) -> bool:
+    """The docks are where ``default_docks`` put them for the window's old size."""
+    if old is None or not old.isValid() or old == win.size():
+        return False
+    panel, timeline = _preferred(win, old)
+    return (not _docked(win.panel_dock) or abs(win.panel_dock.width() - panel) <= FOLLOW_SLACK) and \
+        (not _docked(win.timeline_dock) or abs(win.timeline_dock.height() - timeline) <= FOLLOW_SLACK)
+
+
+def relayout(win, old: QSize | None = None) -> None:
+    """From the window's resize event (``old``: its size before)."""
+    if following(win, old) or not sane(win):
         default_docks(win)
     fit_toolbar(win)
 
@@ -89,7 +128,7 @@ def steady_width(tb: QToolBar, action, texts) -> None:
 
 
 def save_layout(win, settings) -> None:
-    if win.width() < MIN_WIDTH or win.height() < MIN_HEIGHT or squashed(win):
+    if win.width() < MIN_WIDTH or win.height() < MIN_HEIGHT or not sane(win):
         return  # keep the last good one
     settings.setValue("window/geometry", win.saveGeometry())
     settings.setValue("window/state", win.saveState(LAYOUT_VERSION))
@@ -101,4 +140,6 @@ def restore_layout(win, geometry, state) -> None:
         if win.width() < MIN_WIDTH or win.height() < MIN_HEIGHT:
             win.resize(max(win.width(), MIN_WIDTH), max(win.height(), MIN_HEIGHT))
     if isinstance(state, QByteArray):
-        win.restoreState(state, LAYOUT_VERSION)  # another version: ignored, the defaults stay
+        # another version is ignored and the defaults stay; one that is not sane for
+        # the window's size is replaced by the defaults at the first resize event (at show)
+        win.restoreState(state, LAYOUT_VERSION)
