@@ -9,13 +9,18 @@ danced together with it, its song: ``ImportReport.takes``, from
 ``needs_attention(report)`` says when the dialog is shown as well (something
 refused, nothing found at all, or a take uncertain); any other import with takes
 opens it too, to list them.
+
+The panel is as large as what it says: each list as tall as its rows (up to
+``MAX_ROWS``, then it scrolls) and as wide as its columns, the text at a
+reading width, no empty rows or lines (``ImportResultDialog.sizeHint``).
 """
 from __future__ import annotations
 
 import os
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QSize, Qt, Signal
 from PySide6.QtWidgets import (
+    QApplication,
     QDialog,
     QDialogButtonBox,
     QHeaderView,
@@ -28,6 +33,9 @@ from PySide6.QtWidgets import (
 from .. import i18n
 from .. import engine_text
 from ..models.formats import import_kinds, import_suffixes
+
+MAX_ROWS = 12  # a list longer than this scrolls rather than growing past the screen
+READING_CHARS = 64  # the summary and the advice wrap at about this many characters
 
 
 def nothing_found(report) -> bool:
@@ -96,7 +104,38 @@ def uncertain_text(e: dict) -> str:
     return engine_text.stored_text(reason) if reason else i18n.tr("uncertain")
 
 
-class TakesTable(QTreeWidget):
+class FittedTree(QTreeWidget):
+    """A list whose size hint is its contents: its columns' width, and its header
+    and rows' height (``MAX_ROWS`` at most; a longer list scrolls)."""
+
+    def sizeHint(self) -> QSize:
+        header = self.header()
+        widths = [max(self.sizeHintForColumn(c), header.sectionSizeHint(c)) for c in range(self.columnCount())
+                  if not self.isColumnHidden(c)]
+        if widths and header.stretchLastSection():
+            widths[-1] = max(widths[-1], header.defaultSectionSize())  # a stretched section is never narrower
+        width = sum(widths)
+        rows = self.topLevelItemCount()
+        height = header.sizeHint().height() + sum(self.sizeHintForRow(i) for i in range(min(rows, MAX_ROWS)))
+        if rows > MAX_ROWS:
+            width += self.verticalScrollBar().sizeHint().width()
+        frame = 2 * self.frameWidth()
+        return QSize(width + frame, height + frame)
+
+    def showEvent(self, ev):
+        # A short list is never shorter than its rows (minimumSizeHint), so it needs no vertical
+        # bar; one left on from the list's first, tiny layout would take room and bring a
+        # horizontal bar with it, and the two keep each other on.
+        self.setVerticalScrollBarPolicy(Qt.ScrollBarAlwaysOff if self.topLevelItemCount() <= MAX_ROWS
+                                        else Qt.ScrollBarAsNeeded)
+        super().showEvent(ev)
+
+    def minimumSizeHint(self) -> QSize:
+        hint = self.sizeHint()
+        return QSize(min(hint.width(), 160), hint.height() if self.topLevelItemCount() <= MAX_ROWS else 120)
+
+
+class TakesTable(FittedTree):
     """Every take of the import: Take, Tempo, Level, Uncertain, Danced with, and a
     Check tempo… button on each uncertain take (``checkTempo(take_id)``)."""
 
@@ -111,6 +150,7 @@ class TakesTable(QTreeWidget):
                               i18n.tr("Danced with"), ""])
         self.setRootIsDecorated(False)
         self.header().setSectionResizeMode(QHeaderView.ResizeToContents)
+        self.header().setStretchLastSection(False)  # a stretched last section keeps 100 px: wider than its contents
         self.buttons: dict[int, QPushButton] = {}
         for e in entries:
             why = uncertain_text(e)
@@ -143,7 +183,6 @@ class ImportResultDialog(QDialog):
         self.setObjectName("importResult")
         self.setWindowTitle(i18n.tr("Import"))
         self.setModal(False)
-        self.resize(620, 320)
         lay = QVBoxLayout(self)
         self.summary = QLabel(import_summary(report, paths, n_moves), self)
         self.summary.setObjectName("importSummary")
@@ -157,8 +196,9 @@ class ImportResultDialog(QDialog):
                                         "holds them.", suffixes=_suffixes()))
         elif report.refused:
             self.advice.setText(i18n.tr("The refused files were not changed. Each line says why:"))
+        self.advice.setVisible(bool(self.advice.text()))  # no empty line under the summary
         lay.addWidget(self.advice)
-        self.table = QTreeWidget(self)
+        self.table = FittedTree(self)
         self.table.setObjectName("importRefused")
         self.table.setColumnCount(2)
         self.table.setHeaderLabels([i18n.tr("File"), i18n.tr("Why it was refused")])
@@ -185,6 +225,21 @@ class ImportResultDialog(QDialog):
         box.rejected.connect(self.close)
         lay.addWidget(box)
         self.setAttribute(Qt.WA_DeleteOnClose, False)
+        self.resize(self.sizeHint())
+
+    def sizeHint(self) -> QSize:
+        """The lists' own size, the words at a reading width, within the screen."""
+        hint = super().sizeHint()
+        fm = self.fontMetrics()
+        lay = self.layout()
+        m = lay.contentsMargins()
+        words = max([fm.horizontalAdvance(label.text()) for label in (self.summary, self.advice)
+                     if label.isVisibleTo(self)] + [0])
+        width = max(hint.width(), min(words, READING_CHARS * fm.averageCharWidth()) + m.left() + m.right())
+        screen = (self.screen() or QApplication.primaryScreen()).availableGeometry()
+        width = min(width, int(0.9 * screen.width()))
+        height = lay.totalHeightForWidth(width) if lay.hasHeightForWidth() else hint.height()
+        return QSize(width, min(height, int(0.9 * screen.height())))
 
     def refused_rows(self) -> list[tuple[str, str]]:
         return [(self.table.topLevelItem(i).text(0), self.table.topLevelItem(i).text(1))
