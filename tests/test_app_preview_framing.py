@@ -130,3 +130,55 @@ def test_real_segments_are_framed_at_one_scale(preview, motions_dir, tmp_path):
     assert abs(s1 - s2) <= 0.1 * max(s1, s2), scales
     for name, cx in centres.items():
         assert abs(cx - SIZE[0] / 2) <= 0.1 * SIZE[0], (name, cx)
+
+
+# Issue 27 item 6: the candidate cards take many shapes (198×202 at 1400×900, 198×101
+# at 1000×700, 107×284 after growing the window, 72×60 at the smallest).
+CARD_SHAPES = ((220, 200), (198, 101), (107, 284), (80, 70), (300, 120))
+
+
+def _joints_px(view, motion):
+    """Every frame's joints ``(F, J, 2)`` through the view's own camera matrices."""
+    pos = motion.world_positions()
+    return np.stack([view.project(pos[f]) for f in range(motion.n_frames)])
+
+
+def _shown(view, motion):
+    view.set_loop(0.0, motion.duration)  # first, as the candidate panel does
+    view.set_motion(motion)
+
+
+@pytest.mark.parametrize("shape", CARD_SHAPES)
+def test_a_move_travelling_two_metres_sideways_stays_in_view_at_every_frame(preview, qtbot, shape):
+    """61_06 #4 (2.1 m of travel) was cut at the right edge: the joints must stay
+    inside with room for the limbs' thickness (a head's radius) at every frame, and
+    no drawn pixel of the figure may touch the border."""
+    from app.views.figure_mesh import HEAD_RADIUS
+
+    preview.resize(*shape)
+    qtbot.waitUntil(lambda: (preview.width(), preview.height()) == (max(shape[0], 80), max(shape[1], 70)))
+    w, h = preview.width(), preview.height()
+    m = _stepping(60, 2.0)
+    _shown(preview, m)
+    xy = _joints_px(preview, m)
+    target = preview.camera_target()
+    a, b = preview.project(np.array([target, target + [0.0, HEAD_RADIUS, 0.0]]))
+    room = abs(a[1] - b[1])
+    assert xy[..., 0].min() >= room and xy[..., 0].max() <= w - room, (shape, xy[..., 0].min(), xy[..., 0].max(), room)
+    assert xy[..., 1].min() >= room and xy[..., 1].max() <= h - room, (shape, xy[..., 1].min(), xy[..., 1].max(), room)
+    for t in (0.0, m.duration * 0.5, m.duration - 1e-3):
+        y0, y1, x0, x1 = _figure_box(preview, m, t=t)
+        assert x0 > 1 and x1 < w - 2 and y0 > 1 and y1 < h - 2, (shape, t, (x0, x1, y0, y1))
+
+
+@pytest.mark.parametrize("shape", CARD_SHAPES)
+def test_a_small_move_is_not_tiny_in_any_card_shape(preview, qtbot, shape):
+    """A move that hardly travels fills nearly half of its card's height (45 %) at every
+    frame, in a tall narrow card too (it was a quarter: the scale was fitted to the
+    narrower side)."""
+    preview.resize(*shape)
+    qtbot.waitUntil(lambda: (preview.width(), preview.height()) == (max(shape[0], 80), max(shape[1], 70)))
+    m = _stepping(60, 0.15)
+    _shown(preview, m)
+    share = np.ptp(_joints_px(preview, m)[..., 1], axis=1).min() / preview.height()
+    assert share >= 0.45, (shape, round(float(share), 2))

@@ -27,7 +27,7 @@ def perspective(fovy_deg: float, aspect: float, near: float, far: float) -> np.n
 def _cross(a, b) -> np.ndarray:
     """``np.cross`` of two 3-vectors, the same products in the same order (so the same
     bits), without its axis handling: ~50 times faster, and a preview's framing
-    asks for up to 40 view matrices (``SkeletonView._back_off_until_in_view``)."""
+    asks for several view matrices (``SkeletonView._fit_loop_in_view``)."""
     a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
     b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])

@@ -36,7 +36,8 @@ HIGHLIGHT_BORDER = (0.35, 0.65, 1.0)
 FLOOR_EXTENT = 14.0  # metres from the camera target to where the floor has faded out
 PREVIEW_FLOOR_EXTENT = 7.0
 VIEWPORT_RADIUS = 1.05
-PREVIEW_HEIGHT_RADIUS = 0.62  # preview framing radius, in standing heights  # the viewport frames at least a standing figure (metres)
+PREVIEW_FILL = 0.72  # a preview's standing figure fills this share of its height (room for a raised arm or a jump)
+PREVIEW_LIMB_MARGIN = 0.11  # metres kept clear around the key points: the head's radius (0.105) and the limbs' thickness
 
 
 class SkeletonView(QOpenGLWidget):
@@ -221,10 +222,12 @@ class SkeletonView(QOpenGLWidget):
         self._pan = np.zeros(3)
         aspect = self._aspect()
         if self.mode == "preview":
-            centre, radius = self._preview_frame()
+            centre, height = self._preview_frame()
             self.camera.target = centre
-            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.0)
-            self._back_off_until_in_view()
+            half_v = math.radians(self.camera.fovy) / 2.0
+            # the scale is the standing height's, fitted to the view's height whatever its shape
+            self.camera.distance = height / (PREVIEW_FILL * 2.0 * math.tan(half_v))
+            self._fit_loop_in_view()
         else:
             centre, radius = self._viewport_frame()
             self.camera.target = centre
@@ -234,36 +237,47 @@ class SkeletonView(QOpenGLWidget):
         self.update()
 
     def _preview_frame(self) -> tuple[np.ndarray, float]:
-        """Target and radius of a preview: centred on the loop's own bounding box, at
-        a scale set by the skeleton's standing height (so every preview shows its
-        figure the same size); only a move that travels further than a figure is
-        tall is shown smaller, to stay in view."""
+        """Target and scale height (metres) of a preview: centred on the loop's own
+        bounding box, at a scale set by the skeleton's standing height, so that every
+        preview shows its figure the same size; ``_fit_loop_in_view`` then shows a
+        move that travels or reaches wide smaller, only as much as it needs."""
         pts = self._range_points()
         if pts is None:
-            return np.array([0.0, 0.9, 0.0]), 1.0
+            return np.array([0.0, 0.9, 0.0]), 1.7
         lo, hi = pts.min(axis=(0, 1)).astype(np.float64), pts.max(axis=(0, 1)).astype(np.float64)
         floor = min(float(lo[1]), 0.0)  # keep the floor contact in view
         height = self._standing_height()
         top = max(float(hi[1]), floor + height)
         centre = np.array([(lo[0] + hi[0]) / 2.0, (floor + top) / 2.0, (lo[2] + hi[2]) / 2.0])
-        # the standing figure fills about four fifths of the height: room for a raised arm or a jump
-        return centre, max(PREVIEW_HEIGHT_RADIUS * height, 0.3)
+        return centre, max(height, 0.5)
 
-    def _back_off_until_in_view(self, margin_px: float = 3.0) -> None:
-        """Preview: move the camera back only as far as the loop needs to stay in
-        view (a move that travels, or reaches wide); otherwise every figure keeps
-        the scale of its standing height."""
+    def _fit_loop_in_view(self) -> None:
+        """Preview: keep every frame of the loop inside the view, with room for the
+        limbs' thickness, seen through the view's own matrices. A move that fits at
+        the standing height's scale keeps it; one that travels (or reaches wide) is
+        re-centred on its projected box and the camera backs off just enough. The old
+        code backed off in coarse steps from a sphere fitted to the narrower side,
+        which left a travelling move a pixel from the edge and a tall card's figure tiny."""
         pts = self._range_points()
-        if pts is None or self.width() < 8 or self.height() < 8:
-            return
-        sample = pts[:: max(1, len(pts) // 24)].reshape(-1, 3)
         w, h = self.width(), self.height()
-        for _ in range(40):
+        if pts is None or w < 8 or h < 8:
+            return
+        sample = pts[:: max(1, len(pts) // 60)].reshape(-1, 3).astype(np.float64)
+        half_v = math.radians(self.camera.fovy) / 2.0
+        for _ in range(8):
+            px_per_m = h / (2.0 * self.camera.distance * math.tan(half_v))
+            m = 2.0 + PREVIEW_LIMB_MARGIN * px_per_m
             xy = project(sample, self.view_matrix(), self.projection_matrix(), w, h)
-            if (xy[:, 0].min() >= margin_px and xy[:, 0].max() <= w - margin_px
-                    and xy[:, 1].min() >= margin_px and xy[:, 1].max() <= h - margin_px):
+            x0, y0 = xy.min(axis=0)
+            x1, y1 = xy.max(axis=0)
+            if x0 >= m and x1 <= w - m and y0 >= m and y1 <= h - m:
                 return
-            self.camera.distance *= 1.05
+            # centre the projected box, then back off by the share it overflows
+            right, up = self.camera.pan_vectors()
+            dx, dy = (x0 + x1) / 2.0 - w / 2.0, (y0 + y1) / 2.0 - h / 2.0
+            self.camera.target = np.asarray(self.camera.target, dtype=np.float64) + (dx * right - dy * up) / px_per_m
+            need = max((x1 - x0) / max(w - 2.0 * m, 1.0), (y1 - y0) / max(h - 2.0 * m, 1.0))
+            self.camera.distance *= max(need, 1.0) * 1.01
 
     def _standing_height(self) -> float:
         """Height of the figure standing in its rest pose (metres), cached per skeleton."""
