@@ -182,3 +182,31 @@ def test_a_small_move_is_not_tiny_in_any_card_shape(preview, qtbot, shape):
     _shown(preview, m)
     share = np.ptp(_joints_px(preview, m)[..., 1], axis=1).min() / preview.height()
     assert share >= 0.45, (shape, round(float(share), 2))
+
+
+def test_in_place_shows_a_travelling_move_large_on_the_spot_with_its_arrow(preview, qtbot):
+    """The setting's other way (issue 27 item 6): a move that travels 2 m sideways in a
+    tall card dances on the spot as large as a still one, and an arrow tells where it
+    goes (on screen, pointing right for a move to +x seen from the front-right)."""
+    preview.resize(107, 284)
+    qtbot.waitUntil(lambda: (preview.width(), preview.height()) == (107, 284))
+    m = _stepping(60, 2.0)
+    preview.set_in_place(True)
+    _shown(preview, m)
+    shares, xs = [], []
+    for f in range(m.n_frames):
+        preview.set_time(f / m.fps)
+        xy = preview.project(preview.pose_points())
+        shares.append(np.ptp(xy[:, 1]) / preview.height())
+        xs.append(xy[:, 0])
+    xs = np.concatenate(xs)
+    assert min(shares) >= 0.45, min(shares)
+    assert xs.min() > 0 and xs.max() < preview.width()
+    np.testing.assert_allclose(preview.travel(), [2.0, 0.0], atol=1e-6)
+    dx, dy = preview.travel_arrow()
+    assert dx > 0.9 and abs(dy) < 0.4
+    # the arrow is drawn: the label corner differs from the same view framed on the travel
+    corner = grab(preview)[:20, :60].astype(float)
+    preview.set_in_place(False)
+    assert preview.travel_arrow() is None and not preview.travel().any()
+    assert np.abs(corner - grab(preview)[:20, :60]).sum(axis=-1).max() > 150

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 from PySide6.QtCore import QPointF, QRect, QRectF, QSize, Qt, Signal
-from PySide6.QtGui import QColor, QFont, QFontMetrics, QImage, QPainter, QRegion
+from PySide6.QtGui import QColor, QFont, QFontMetrics, QImage, QPainter, QPen, QPolygonF, QRegion
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
 
 from engine.motion.skeleton import CANONICAL, Motion, forward_kinematics, rest_motion
@@ -37,6 +37,7 @@ FLOOR_EXTENT = 14.0  # metres from the camera target to where the floor has fade
 PREVIEW_FLOOR_EXTENT = 7.0
 VIEWPORT_RADIUS = 1.05
 PREVIEW_FILL = 0.72  # a preview's standing figure fills this share of its height (room for a raised arm or a jump)
+TRAVEL_ARROW_MIN = 0.15  # metres: a preview in place shows an arrow for a move that travels further
 PREVIEW_LIMB_MARGIN = 0.11  # metres kept clear around the key points: the head's radius (0.105) and the limbs' thickness
 
 
@@ -53,7 +54,10 @@ class SkeletonView(QOpenGLWidget):
         self.mode = mode
         self._motion: Motion | None = None
         self._geometry: FigureGeometry | None = None
-        self._points: np.ndarray | None = None  # (F, P, 3) float32
+        self._points: np.ndarray | None = None  # (F, P, 3) float32, as drawn
+        self._raw_points: np.ndarray | None = None  # (F, P, 3) the motion's own (before set_in_place)
+        self._in_place = False
+        self._travel = np.zeros(2)  # (x, z) metres the loop travels, taken away in place (the arrow)
         self._time = 0.0
         self._loop: tuple[float, float] | None = None
         self._frame = 0
@@ -99,14 +103,15 @@ class SkeletonView(QOpenGLWidget):
         self._motion = motion
         if motion is None or motion.n_frames == 0:
             self._motion = None
-            self._points = None
+            self._raw_points = None
             self._pose = None
         else:
             if self._geometry is None or self._geometry.skeleton is not motion.skeleton:
                 self._geometry = FigureGeometry(motion.skeleton, "high" if self.mode == "viewport" else "low")
             pos, rot = world if world is not None else forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
             # A broken frame (NaN from a bad file) must not poison the camera framing.
-            self._points = np.nan_to_num(self._geometry.points(pos, rot), nan=0.0, posinf=0.0, neginf=0.0)
+            self._raw_points = np.nan_to_num(self._geometry.points(pos, rot), nan=0.0, posinf=0.0, neginf=0.0)
+        self._place()
         self._apply_time()
         # Previews always frame their motion; the viewport reframes on a new
         # dance until the user moves the camera. No motion keeps the camera, so
@@ -137,6 +142,7 @@ class SkeletonView(QOpenGLWidget):
         if loop == self._loop and self.mode == "preview":
             return  # a preview's framing follows its motion and loop alone: nothing to redo
         self._loop = loop
+        self._place()
         self._apply_time()
         if self.mode == "preview" and self._pose is not None:
             self.frame_figure()
@@ -168,6 +174,28 @@ class SkeletonView(QOpenGLWidget):
 
     def label(self) -> str:
         return self._label
+
+    def set_in_place(self, on: bool) -> None:
+        """Preview: show a move that travels on the spot, its net travel over the loop
+        taken away (a straight line from the loop's first hips to its last; sway and
+        turns stay), with an arrow and the distance in the corner instead. Off (the
+        default), the camera frames the whole travel."""
+        on = bool(on)
+        if on == self._in_place:
+            return
+        self._in_place = on
+        self._place()
+        self._apply_time()
+        if self.mode == "preview" and self._pose is not None:
+            self.frame_figure()
+        self.update()
+
+    def in_place(self) -> bool:
+        return self._in_place
+
+    def travel(self) -> np.ndarray:
+        """``(x, z)`` metres the loop travels and the preview does not show (in place), else zeros."""
+        return self._travel.copy()
 
     def set_follow(self, on: bool) -> None:
         """Viewport: keep the camera target above the dancer's hips (horizontally)."""
@@ -228,6 +256,7 @@ class SkeletonView(QOpenGLWidget):
             # the scale is the standing height's, fitted to the view's height whatever its shape
             self.camera.distance = height / (PREVIEW_FILL * 2.0 * math.tan(half_v))
             self._fit_loop_in_view()
+            self._label_dirty = self._label_dirty or self._shows_travel()
         else:
             centre, radius = self._viewport_frame()
             self.camera.target = centre
@@ -430,17 +459,39 @@ class SkeletonView(QOpenGLWidget):
         self._follow_xz = np.array([pose[0, 0], pose[0, 2]], dtype=np.float64)
         return changed
 
+    def _range_frames(self) -> tuple[int, int]:
+        """First and last frame a preview can show (the loop's, or all)."""
+        last = self._motion.n_frames - 1
+        if self._loop is None:
+            return 0, last
+        fps = self._motion.fps
+        a = min(max(int(math.floor(self._loop[0] * fps)), 0), last)
+        b = min(max(int(math.ceil(self._loop[1] * fps)), a), last)
+        return a, b
+
     def _range_points(self) -> np.ndarray | None:
         """Points of the frames a preview can show (the loop's, or all)."""
         if self._points is None:
             return None
-        if self._loop is None:
-            return self._points
-        fps = self._motion.fps
-        last = self._motion.n_frames - 1
-        a = min(max(int(math.floor(self._loop[0] * fps)), 0), last)
-        b = min(max(int(math.ceil(self._loop[1] * fps)), a), last)
+        a, b = self._range_frames()
         return self._points[a: b + 1]
+
+    def _place(self) -> None:
+        """The drawn points from the motion's: as they are, or (a preview in place)
+        without the loop's net travel, spread evenly over its frames."""
+        travel = np.zeros(2)
+        pts = self._raw_points
+        if pts is not None and self._in_place and self.mode == "preview":
+            a, b = self._range_frames()
+            travel = (pts[b, 0, [0, 2]] - pts[a, 0, [0, 2]]).astype(np.float64)
+            share = (np.arange(len(pts)) - a) / max(b - a, 1)
+            pts = pts.copy()
+            pts[:, :, 0] -= (share * travel[0]).astype(np.float32)[:, None]
+            pts[:, :, 2] -= (share * travel[1]).astype(np.float32)[:, None]
+        if not np.array_equal(travel, self._travel):
+            self._label_dirty = True
+        self._travel = travel
+        self._points = pts
 
     # ------------------------------------------------------------------ GL
     def initializeGL(self) -> None:
@@ -511,19 +562,42 @@ class SkeletonView(QOpenGLWidget):
         fb_w, fb_h = int(round(self.width() * dpr)), int(round(self.height() * dpr))
         if self._highlight:
             r.draw_border(fb_w, fb_h, max(2, int(round(3 * dpr))), HIGHLIGHT_BORDER)
-        if self._label_dirty or (self._label and r.label_size is None):
-            r.set_label_image(self._label_image(dpr) if self._label else None)
+        overlay = bool(self._label) or self._shows_travel()
+        if self._label_dirty or (overlay and r.label_size is None):
+            r.set_label_image(self._label_image(dpr) if overlay else None)
             self._label_dirty = False
-        if self._label:
+        if overlay:
             r.draw_label(fb_w, fb_h, int(round(5 * dpr)), int(round(5 * dpr)))
         r.end()
 
+    def _shows_travel(self) -> bool:
+        """In place, a move that travels more than a step shows its arrow."""
+        return self.mode == "preview" and self._in_place and float(np.hypot(*self._travel)) >= TRAVEL_ARROW_MIN
+
+    def travel_arrow(self) -> tuple[float, float] | None:
+        """The arrow's direction on screen ``(dx, dy)`` (unit, y down) and what it stands for:
+        the loop's travel seen through this camera; None when no arrow is shown."""
+        if not self._shows_travel():
+            return None
+        target = self.camera_target()
+        a, b = self.project(np.array([target, target + [self._travel[0], 0.0, self._travel[1]]]))
+        d = b - a
+        n = float(np.hypot(*d))
+        return (float(d[0] / n), float(d[1] / n)) if n > 1e-6 else (0.0, 0.0)
+
     def _label_image(self, dpr: float) -> np.ndarray:
-        """The label as premultiplied RGBA ``(h, w, 4)`` uint8 in device pixels: text on a dark rounded box."""
+        """The label, then (in place) the travel arrow and its distance, as premultiplied
+        RGBA ``(h, w, 4)`` uint8 in device pixels: on a dark rounded box."""
         font = QFont(self.font())
         font.setPointSizeF(max(7.5, font.pointSizeF() * 0.9))
         fm = QFontMetrics(font)
-        w, h = fm.horizontalAdvance(self._label) + 10, fm.height() + 4
+        arrow = self.travel_arrow()
+        text = self._label
+        if arrow is not None:
+            text = (text + "  " if text else "") + f"{float(np.hypot(*self._travel)):.1f} m"
+        side = fm.height()  # the arrow's square, before the text
+        lead = side + 4 if arrow is not None else 0
+        w, h = fm.horizontalAdvance(text) + 10 + lead, fm.height() + 4
         img = QImage(int(math.ceil(w * dpr)), int(math.ceil(h * dpr)), QImage.Format_RGBA8888_Premultiplied)
         img.setDevicePixelRatio(dpr)
         img.fill(Qt.transparent)
@@ -534,8 +608,11 @@ class SkeletonView(QOpenGLWidget):
         p.setPen(Qt.NoPen)
         p.setBrush(QColor(0, 0, 0, 120))
         p.drawRoundedRect(QRectF(0, 0, w, h), 3, 3)
-        p.setPen(QColor(235, 238, 245))
-        p.drawText(QPointF(5, 2 + fm.ascent()), self._label)
+        colour = QColor(235, 238, 245)
+        if arrow is not None:
+            _draw_arrow(p, QPointF(5 + side / 2.0, h / 2.0), arrow, side * 0.42, colour)
+        p.setPen(colour)
+        p.drawText(QPointF(5 + lead, 2 + fm.ascent()), text)
         p.end()
         ptr = img.constBits()
         arr = np.frombuffer(ptr, dtype=np.uint8, count=img.sizeInBytes()).reshape(img.height(), img.bytesPerLine())
@@ -600,6 +677,22 @@ class SkeletonView(QOpenGLWidget):
             event.accept()
             return
         super().keyPressEvent(event)
+
+
+def _draw_arrow(p: QPainter, centre: QPointF, direction, half: float, colour: QColor) -> None:
+    """An arrow of length ``2 * half`` pixels through ``centre``, pointing along ``direction`` (unit, y down)."""
+    dx, dy = direction
+    tip = QPointF(centre.x() + dx * half, centre.y() + dy * half)
+    tail = QPointF(centre.x() - dx * half, centre.y() - dy * half)
+    pen = QPen(colour, max(1.5, half * 0.28))
+    pen.setCapStyle(Qt.RoundCap)
+    p.setPen(pen)
+    p.drawLine(tail, tip)
+    p.setPen(Qt.NoPen)
+    p.setBrush(colour)
+    back = QPointF(tip.x() - dx * half * 0.9, tip.y() - dy * half * 0.9)
+    side = QPointF(-dy * half * 0.55, dx * half * 0.55)
+    p.drawPolygon(QPolygonF([tip, back + side, back - side]))
 
 
 def _one_line(exc: BaseException) -> str:
