@@ -101,6 +101,18 @@ def start_folder(kind: str, project_path=None) -> str:
     return str(Path.home())
 
 
+def previews_in_place() -> bool:
+    """View ▸ Candidates Dance in Place: the previews show a travelling move on the
+    spot with an arrow (True), or frame its whole travel (False, the default)."""
+    return str(settings().value("previews/inPlace", "false")).lower() in ("true", "1")
+
+
+def set_previews_in_place(on: bool) -> None:
+    s = settings()
+    s.setValue("previews/inPlace", bool(on))
+    s.sync()
+
+
 def remember_folder(kind: str, chosen) -> None:
     """Remember where the user found ``chosen`` (a file: its folder; a folder: the one holding it,
     so that its neighbours are in view next time) for ``kind``'s next dialog."""

@@ -210,3 +210,24 @@ def test_in_place_shows_a_travelling_move_large_on_the_spot_with_its_arrow(previ
     preview.set_in_place(False)
     assert preview.travel_arrow() is None and not preview.travel().any()
     assert np.abs(corner - grab(preview)[:20, :60]).sum(axis=-1).max() > 150
+
+
+def test_view_menu_puts_every_preview_in_place_and_the_next_start_remembers(qtbot, monkeypatch, tmp_path):
+    from test_app_support import close_window, make_home
+
+    from app.views.main_window import MainWindow
+
+    monkeypatch.setenv("FURITSUKE_HOME", str(make_home(tmp_path)))
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    assert win.act_in_place in win.view_menu.actions() and win.act_in_place.isCheckable()
+    assert not win.act_in_place.isChecked() and not any(c.view.in_place() for c in win.panel.cells)
+    win.act_in_place.trigger()
+    assert win.act_in_place.isChecked() and all(c.view.in_place() for c in win.panel.cells)
+    close_window(win)
+    again = MainWindow(interactive=False)
+    qtbot.addWidget(again)
+    assert again.act_in_place.isChecked() and all(c.view.in_place() for c in again.panel.cells)
+    again.act_in_place.trigger()
+    assert not any(c.view.in_place() for c in again.panel.cells)
+    close_window(again)

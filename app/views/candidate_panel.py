@@ -359,6 +359,7 @@ class CandidatePanel(QWidget):
         self.music_clock = None  # callable -> seconds, or None when not playing
         self._bar: Optional[int] = None
         self._loop = 1.0
+        self.in_place = False  # set_in_place
         self.clock = QElapsedTimer()
         self.clock.start()
         self.timer = QTimer(self)
@@ -378,6 +379,14 @@ class CandidatePanel(QWidget):
         model.batchEnded.connect(lambda: self.refresh() if self._stale else None)
 
     # ------------------------------------------------------------------ model -> view
+    def set_in_place(self, on: bool) -> None:
+        """Every preview shows a travelling move on the spot with an arrow (True), or
+        frames its whole travel (False); see ``SkeletonView.set_in_place``."""
+        self.in_place = bool(on)
+        for cell in self.cells:
+            if hasattr(cell.view, "set_in_place"):
+                cell.view.set_in_place(self.in_place)
+
     def set_waiting(self, text: str = ""):
         """Say what is being prepared (until ``set_waiting("")``), instead of advice
         that would contradict it ("Open a song to start." while the demo loads)."""

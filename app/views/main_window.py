@@ -95,6 +95,8 @@ class MainWindow(QMainWindow):
             self.addAction(a)  # shortcuts work wherever the focus is
 
         window_actions.build(self)
+        self.act_in_place.setChecked(app_settings.previews_in_place())
+        self.panel.set_in_place(self.act_in_place.isChecked())
         self.viewport.addAction(self.act_more_like_here)
         self._build_status_bar()
         self._connect()
@@ -136,6 +138,12 @@ class MainWindow(QMainWindow):
 
     def save_after_crash(self) -> Optional[bool]:
         return self.document.save_after_crash()
+
+    def set_previews_in_place(self, on: bool):
+        """View ▸ Candidates Dance in Place, kept for the next start."""
+        self.act_in_place.setChecked(bool(on))
+        self.panel.set_in_place(on)
+        app_settings.set_previews_in_place(on)
 
     # ================================================================== construction
     def set_language(self, language: str):

@@ -580,6 +580,10 @@
         <translation>言語(&amp;L)</translation>
     </message>
     <message>
+        <source>Candidates Dance in &amp;Place</source>
+        <translation>候補をその場で踊らせる(&amp;P)</translation>
+    </message>
+    <message>
         <source>No audio output: playing on a silent clock</source>
         <translation>音声を出力できません: 音なしで再生しています</translation>
     </message>
