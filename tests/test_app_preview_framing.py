@@ -231,3 +231,50 @@ def test_view_menu_puts_every_preview_in_place_and_the_next_start_remembers(qtbo
     again.act_in_place.trigger()
     assert not any(c.view.in_place() for c in again.panel.cells)
     close_window(again)
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize("shape", ((198, 202), (107, 284)))
+def test_the_issue_s_travelling_salsa_moves_stay_in_view(preview, qtbot, motions_dir, tmp_path, shape):
+    """61_06 #4 (2.1 m of travel) was cut at the right edge and 61_05 #5 (1.4 m) small:
+    fitted onto a 130 BPM bar, as a card shows them, every frame's joints stay a head's
+    radius inside the card; in place, each is shown larger (nearly half a square card)."""
+    from app.views.figure_mesh import HEAD_RADIUS
+    from engine.dance.compose import fit_segment
+    from engine.library.store import Library
+
+    salsa = motions_dir / "cmu_salsa_daz_scaled"
+    want = {("61_06_scaled.bvh", 4), ("61_05_scaled.bvh", 5)}
+    bar = np.arange(5) * 60.0 / 130.0
+    with Library.open(tmp_path / "lib.sqlite") as lib:
+        lib.import_paths([salsa / "61_06_scaled.bvh", salsa / "61_05_scaled.bvh"], mirror=False)
+        moves = {}
+        for i in lib.ids:
+            s = lib.segment(int(i))
+            if (os.path.basename(s.source_path), s.index) in want:
+                motion, beats = lib.segment_motion(int(i))
+                moves[s.index] = fit_segment(motion, beats, bar, 30.0)
+    assert sorted(moves) == [4, 5]
+    preview.resize(*shape)
+    qtbot.waitUntil(lambda: (preview.width(), preview.height()) == shape)
+    w, h = shape
+    for index, m in moves.items():
+        preview.set_loop(0.0, bar[-1])
+        preview.set_motion(m)
+        xy = _joints_px(preview, m)
+        target = preview.camera_target()
+        a, b = preview.project(np.array([target, target + [0.0, HEAD_RADIUS, 0.0]]))
+        room = abs(a[1] - b[1])
+        assert room <= xy[..., 0].min() and xy[..., 0].max() <= w - room, (index, xy[..., 0].min(), xy[..., 0].max(), room)
+        assert room <= xy[..., 1].min() and xy[..., 1].max() <= h - room, (index, xy[..., 1].min(), xy[..., 1].max(), room)
+        framed = np.ptp(xy[..., 1], axis=1).min() / h
+        preview.set_in_place(True)
+        shares = []
+        for f in range(m.n_frames):
+            preview.set_time(f / m.fps)
+            shares.append(np.ptp(preview.project(preview.pose_points())[:, 1]) / h)
+        preview.set_in_place(False)
+        # a tall card: framing 2 m of travel in 107 px leaves the figure a seventh of it
+        tall = h > 1.5 * w
+        assert min(shares) >= (0.3 if tall else 0.45), (index, min(shares), framed)
+        assert not tall or min(shares) >= 1.6 * framed, (index, min(shares), framed)

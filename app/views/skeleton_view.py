@@ -37,6 +37,7 @@ FLOOR_EXTENT = 14.0  # metres from the camera target to where the floor has fade
 PREVIEW_FLOOR_EXTENT = 7.0
 VIEWPORT_RADIUS = 1.05
 PREVIEW_FILL = 0.72  # a preview's standing figure fills this share of its height (room for a raised arm or a jump)
+IN_PLACE_SMOOTH_S = 0.2  # seconds: in place, the hips' path smoothed this much is taken away
 TRAVEL_ARROW_MIN = 0.15  # metres: a preview in place shows an arrow for a move that travels further
 PREVIEW_LIMB_MARGIN = 0.11  # metres kept clear around the key points: the head's radius (0.105) and the limbs' thickness
 
@@ -292,21 +293,44 @@ class SkeletonView(QOpenGLWidget):
         if pts is None or w < 8 or h < 8:
             return
         sample = pts[:: max(1, len(pts) // 60)].reshape(-1, 3).astype(np.float64)
-        half_v = math.radians(self.camera.fovy) / 2.0
-        for _ in range(8):
-            px_per_m = h / (2.0 * self.camera.distance * math.tan(half_v))
+        tan_v = math.tan(math.radians(self.camera.fovy) / 2.0)
+        centre = np.asarray(self.camera.target, dtype=np.float64)
+
+        def fits(distance: float) -> tuple[bool, float]:
+            """Place the camera at ``distance``, its projected box centred (when it
+            overflows); whether the loop is inside, and by how much its box overflows."""
+            self.camera.distance, self.camera.target = distance, centre
+            px_per_m = h / (2.0 * distance * tan_v)
             m = 2.0 + PREVIEW_LIMB_MARGIN * px_per_m
-            xy = project(sample, self.view_matrix(), self.projection_matrix(), w, h)
-            x0, y0 = xy.min(axis=0)
-            x1, y1 = xy.max(axis=0)
-            if x0 >= m and x1 <= w - m and y0 >= m and y1 <= h - m:
-                return
-            # centre the projected box, then back off by the share it overflows
-            right, up = self.camera.pan_vectors()
-            dx, dy = (x0 + x1) / 2.0 - w / 2.0, (y0 + y1) / 2.0 - h / 2.0
-            self.camera.target = np.asarray(self.camera.target, dtype=np.float64) + (dx * right - dy * up) / px_per_m
-            need = max((x1 - x0) / max(w - 2.0 * m, 1.0), (y1 - y0) / max(h - 2.0 * m, 1.0))
-            self.camera.distance *= max(need, 1.0) * 1.01
+            for centring in range(3):
+                xy = project(sample, self.view_matrix(), self.projection_matrix(), w, h)
+                (x0, y0), (x1, y1) = xy.min(axis=0), xy.max(axis=0)
+                if x0 >= m and x1 <= w - m and y0 >= m and y1 <= h - m:
+                    return True, 1.0
+                if centring == 2:
+                    break
+                right, up = self.camera.pan_vectors()
+                dx, dy = (x0 + x1) / 2.0 - w / 2.0, (y0 + y1) / 2.0 - h / 2.0
+                self.camera.target = self.camera.target + (dx * right - dy * up) / px_per_m
+            return False, max((x1 - x0) / max(w - 2.0 * m, 1.0), (y1 - y0) / max(h - 2.0 * m, 1.0), 1.01)
+
+        near = self.camera.distance
+        ok, need = fits(near)
+        if ok:
+            return
+        far = near * need
+        for _ in range(12):  # the farthest needed, then halve the gap: just far enough
+            ok, need = fits(far)
+            if ok:
+                break
+            near, far = far, far * need
+        for _ in range(10):
+            mid = (near + far) / 2.0
+            if fits(mid)[0]:
+                far = mid
+            else:
+                near = mid
+        fits(far)
 
     def _standing_height(self) -> float:
         """Height of the figure standing in its rest pose (metres), cached per skeleton."""
@@ -478,16 +502,20 @@ class SkeletonView(QOpenGLWidget):
 
     def _place(self) -> None:
         """The drawn points from the motion's: as they are, or (a preview in place)
-        without the loop's net travel, spread evenly over its frames."""
+        without the hips' wandering over the floor, which is their path smoothed over
+        about a beat (Gaussian, sigma ``IN_PLACE_SMOOTH_S``): the steps' sway stays, the
+        travel goes, and the arrow shows the loop's net travel (first hips to last)."""
         travel = np.zeros(2)
         pts = self._raw_points
         if pts is not None and self._in_place and self.mode == "preview":
             a, b = self._range_frames()
-            travel = (pts[b, 0, [0, 2]] - pts[a, 0, [0, 2]]).astype(np.float64)
-            share = (np.arange(len(pts)) - a) / max(b - a, 1)
+            hips = pts[:, 0, [0, 2]].astype(np.float64)
+            travel = hips[b] - hips[a]
+            path = _smoothed(hips, IN_PLACE_SMOOTH_S * self._motion.fps)
+            shift = (path - path[a]).astype(np.float32)
             pts = pts.copy()
-            pts[:, :, 0] -= (share * travel[0]).astype(np.float32)[:, None]
-            pts[:, :, 2] -= (share * travel[1]).astype(np.float32)[:, None]
+            pts[:, :, 0] -= shift[:, None, 0]
+            pts[:, :, 2] -= shift[:, None, 1]
         if not np.array_equal(travel, self._travel):
             self._label_dirty = True
         self._travel = travel
@@ -677,6 +705,17 @@ class SkeletonView(QOpenGLWidget):
             event.accept()
             return
         super().keyPressEvent(event)
+
+
+def _smoothed(x: np.ndarray, sigma: float) -> np.ndarray:
+    """``x (F, D)`` smoothed along frames by a Gaussian of ``sigma`` frames (edges held)."""
+    r = int(math.ceil(3.0 * sigma))
+    if r < 1 or len(x) < 2:
+        return x.copy()
+    k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
+    k /= k.sum()
+    padded = np.concatenate([np.repeat(x[:1], r, axis=0), x, np.repeat(x[-1:], r, axis=0)])
+    return np.stack([np.convolve(padded[:, d], k, mode="valid") for d in range(x.shape[1])], axis=1)
 
 
 def _draw_arrow(p: QPainter, centre: QPointF, direction, half: float, colour: QColor) -> None:
