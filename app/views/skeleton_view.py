@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 from PySide6.QtCore import QPointF, QRect, QRectF, QSize, Qt, Signal
-from PySide6.QtGui import QColor, QFont, QFontMetrics, QImage, QPainter, QRegion
+from PySide6.QtGui import QColor, QFont, QFontMetrics, QImage, QPainter, QPen, QPolygonF, QRegion
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
 
 from engine.motion.skeleton import CANONICAL, Motion, forward_kinematics, rest_motion
@@ -36,7 +36,10 @@ HIGHLIGHT_BORDER = (0.35, 0.65, 1.0)
 FLOOR_EXTENT = 14.0  # metres from the camera target to where the floor has faded out
 PREVIEW_FLOOR_EXTENT = 7.0
 VIEWPORT_RADIUS = 1.05
-PREVIEW_HEIGHT_RADIUS = 0.62  # preview framing radius, in standing heights  # the viewport frames at least a standing figure (metres)
+PREVIEW_FILL = 0.72  # a preview's standing figure fills this share of its height (room for a raised arm or a jump)
+IN_PLACE_SMOOTH_S = 0.2  # seconds: in place, the hips' path smoothed this much is taken away
+TRAVEL_ARROW_MIN = 0.15  # metres: a preview in place shows an arrow for a move that travels further
+PREVIEW_LIMB_MARGIN = 0.11  # metres kept clear around the key points: the head's radius (0.105) and the limbs' thickness
 
 
 class SkeletonView(QOpenGLWidget):
@@ -52,7 +55,10 @@ class SkeletonView(QOpenGLWidget):
         self.mode = mode
         self._motion: Motion | None = None
         self._geometry: FigureGeometry | None = None
-        self._points: np.ndarray | None = None  # (F, P, 3) float32
+        self._points: np.ndarray | None = None  # (F, P, 3) float32, as drawn
+        self._raw_points: np.ndarray | None = None  # (F, P, 3) the motion's own (before set_in_place)
+        self._in_place = False
+        self._travel = np.zeros(2)  # (x, z) metres the loop travels, taken away in place (the arrow)
         self._time = 0.0
         self._loop: tuple[float, float] | None = None
         self._frame = 0
@@ -98,14 +104,15 @@ class SkeletonView(QOpenGLWidget):
         self._motion = motion
         if motion is None or motion.n_frames == 0:
             self._motion = None
-            self._points = None
+            self._raw_points = None
             self._pose = None
         else:
             if self._geometry is None or self._geometry.skeleton is not motion.skeleton:
                 self._geometry = FigureGeometry(motion.skeleton, "high" if self.mode == "viewport" else "low")
             pos, rot = world if world is not None else forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
             # A broken frame (NaN from a bad file) must not poison the camera framing.
-            self._points = np.nan_to_num(self._geometry.points(pos, rot), nan=0.0, posinf=0.0, neginf=0.0)
+            self._raw_points = np.nan_to_num(self._geometry.points(pos, rot), nan=0.0, posinf=0.0, neginf=0.0)
+        self._place()
         self._apply_time()
         # Previews always frame their motion; the viewport reframes on a new
         # dance until the user moves the camera. No motion keeps the camera, so
@@ -136,6 +143,7 @@ class SkeletonView(QOpenGLWidget):
         if loop == self._loop and self.mode == "preview":
             return  # a preview's framing follows its motion and loop alone: nothing to redo
         self._loop = loop
+        self._place()
         self._apply_time()
         if self.mode == "preview" and self._pose is not None:
             self.frame_figure()
@@ -167,6 +175,28 @@ class SkeletonView(QOpenGLWidget):
 
     def label(self) -> str:
         return self._label
+
+    def set_in_place(self, on: bool) -> None:
+        """Preview: show a move that travels on the spot, its net travel over the loop
+        taken away (a straight line from the loop's first hips to its last; sway and
+        turns stay), with an arrow and the distance in the corner instead. Off (the
+        default), the camera frames the whole travel."""
+        on = bool(on)
+        if on == self._in_place:
+            return
+        self._in_place = on
+        self._place()
+        self._apply_time()
+        if self.mode == "preview" and self._pose is not None:
+            self.frame_figure()
+        self.update()
+
+    def in_place(self) -> bool:
+        return self._in_place
+
+    def travel(self) -> np.ndarray:
+        """``(x, z)`` metres the loop travels and the preview does not show (in place), else zeros."""
+        return self._travel.copy()
 
     def set_follow(self, on: bool) -> None:
         """Viewport: keep the camera target above the dancer's hips (horizontally)."""
@@ -221,10 +251,13 @@ class SkeletonView(QOpenGLWidget):
         self._pan = np.zeros(3)
         aspect = self._aspect()
         if self.mode == "preview":
-            centre, radius = self._preview_frame()
+            centre, height = self._preview_frame()
             self.camera.target = centre
-            self.camera.distance = self.camera.fit_distance(radius, aspect, margin=1.0)
-            self._back_off_until_in_view()
+            half_v = math.radians(self.camera.fovy) / 2.0
+            # the scale is the standing height's, fitted to the view's height whatever its shape
+            self.camera.distance = height / (PREVIEW_FILL * 2.0 * math.tan(half_v))
+            self._fit_loop_in_view()
+            self._label_dirty = self._label_dirty or self._shows_travel()
         else:
             centre, radius = self._viewport_frame()
             self.camera.target = centre
@@ -234,36 +267,70 @@ class SkeletonView(QOpenGLWidget):
         self.update()
 
     def _preview_frame(self) -> tuple[np.ndarray, float]:
-        """Target and radius of a preview: centred on the loop's own bounding box, at
-        a scale set by the skeleton's standing height (so every preview shows its
-        figure the same size); only a move that travels further than a figure is
-        tall is shown smaller, to stay in view."""
+        """Target and scale height (metres) of a preview: centred on the loop's own
+        bounding box, at a scale set by the skeleton's standing height, so that every
+        preview shows its figure the same size; ``_fit_loop_in_view`` then shows a
+        move that travels or reaches wide smaller, only as much as it needs."""
         pts = self._range_points()
         if pts is None:
-            return np.array([0.0, 0.9, 0.0]), 1.0
+            return np.array([0.0, 0.9, 0.0]), 1.7
         lo, hi = pts.min(axis=(0, 1)).astype(np.float64), pts.max(axis=(0, 1)).astype(np.float64)
         floor = min(float(lo[1]), 0.0)  # keep the floor contact in view
         height = self._standing_height()
         top = max(float(hi[1]), floor + height)
         centre = np.array([(lo[0] + hi[0]) / 2.0, (floor + top) / 2.0, (lo[2] + hi[2]) / 2.0])
-        # the standing figure fills about four fifths of the height: room for a raised arm or a jump
-        return centre, max(PREVIEW_HEIGHT_RADIUS * height, 0.3)
+        return centre, max(height, 0.5)
 
-    def _back_off_until_in_view(self, margin_px: float = 3.0) -> None:
-        """Preview: move the camera back only as far as the loop needs to stay in
-        view (a move that travels, or reaches wide); otherwise every figure keeps
-        the scale of its standing height."""
+    def _fit_loop_in_view(self) -> None:
+        """Preview: keep every frame of the loop inside the view, with room for the
+        limbs' thickness, seen through the view's own matrices. A move that fits at
+        the standing height's scale keeps it; one that travels (or reaches wide) is
+        re-centred on its projected box and the camera backs off just enough. The old
+        code backed off in coarse steps from a sphere fitted to the narrower side,
+        which left a travelling move a pixel from the edge and a tall card's figure tiny."""
         pts = self._range_points()
-        if pts is None or self.width() < 8 or self.height() < 8:
-            return
-        sample = pts[:: max(1, len(pts) // 24)].reshape(-1, 3)
         w, h = self.width(), self.height()
-        for _ in range(40):
-            xy = project(sample, self.view_matrix(), self.projection_matrix(), w, h)
-            if (xy[:, 0].min() >= margin_px and xy[:, 0].max() <= w - margin_px
-                    and xy[:, 1].min() >= margin_px and xy[:, 1].max() <= h - margin_px):
-                return
-            self.camera.distance *= 1.05
+        if pts is None or w < 8 or h < 8:
+            return
+        sample = pts[:: max(1, len(pts) // 60)].reshape(-1, 3).astype(np.float64)
+        tan_v = math.tan(math.radians(self.camera.fovy) / 2.0)
+        centre = np.asarray(self.camera.target, dtype=np.float64)
+
+        def fits(distance: float) -> tuple[bool, float]:
+            """Place the camera at ``distance``, its projected box centred (when it
+            overflows); whether the loop is inside, and by how much its box overflows."""
+            self.camera.distance, self.camera.target = distance, centre
+            px_per_m = h / (2.0 * distance * tan_v)
+            m = 2.0 + PREVIEW_LIMB_MARGIN * px_per_m
+            for centring in range(3):
+                xy = project(sample, self.view_matrix(), self.projection_matrix(), w, h)
+                (x0, y0), (x1, y1) = xy.min(axis=0), xy.max(axis=0)
+                if x0 >= m and x1 <= w - m and y0 >= m and y1 <= h - m:
+                    return True, 1.0
+                if centring == 2:
+                    break
+                right, up = self.camera.pan_vectors()
+                dx, dy = (x0 + x1) / 2.0 - w / 2.0, (y0 + y1) / 2.0 - h / 2.0
+                self.camera.target = self.camera.target + (dx * right - dy * up) / px_per_m
+            return False, max((x1 - x0) / max(w - 2.0 * m, 1.0), (y1 - y0) / max(h - 2.0 * m, 1.0), 1.01)
+
+        near = self.camera.distance
+        ok, need = fits(near)
+        if ok:
+            return
+        far = near * need
+        for _ in range(12):  # the farthest needed, then halve the gap: just far enough
+            ok, need = fits(far)
+            if ok:
+                break
+            near, far = far, far * need
+        for _ in range(10):
+            mid = (near + far) / 2.0
+            if fits(mid)[0]:
+                far = mid
+            else:
+                near = mid
+        fits(far)
 
     def _standing_height(self) -> float:
         """Height of the figure standing in its rest pose (metres), cached per skeleton."""
@@ -416,17 +483,43 @@ class SkeletonView(QOpenGLWidget):
         self._follow_xz = np.array([pose[0, 0], pose[0, 2]], dtype=np.float64)
         return changed
 
+    def _range_frames(self) -> tuple[int, int]:
+        """First and last frame a preview can show (the loop's, or all)."""
+        last = self._motion.n_frames - 1
+        if self._loop is None:
+            return 0, last
+        fps = self._motion.fps
+        a = min(max(int(math.floor(self._loop[0] * fps)), 0), last)
+        b = min(max(int(math.ceil(self._loop[1] * fps)), a), last)
+        return a, b
+
     def _range_points(self) -> np.ndarray | None:
         """Points of the frames a preview can show (the loop's, or all)."""
         if self._points is None:
             return None
-        if self._loop is None:
-            return self._points
-        fps = self._motion.fps
-        last = self._motion.n_frames - 1
-        a = min(max(int(math.floor(self._loop[0] * fps)), 0), last)
-        b = min(max(int(math.ceil(self._loop[1] * fps)), a), last)
+        a, b = self._range_frames()
         return self._points[a: b + 1]
+
+    def _place(self) -> None:
+        """The drawn points from the motion's: as they are, or (a preview in place)
+        without the hips' wandering over the floor, which is their path smoothed over
+        about a beat (Gaussian, sigma ``IN_PLACE_SMOOTH_S``): the steps' sway stays, the
+        travel goes, and the arrow shows the loop's net travel (first hips to last)."""
+        travel = np.zeros(2)
+        pts = self._raw_points
+        if pts is not None and self._in_place and self.mode == "preview":
+            a, b = self._range_frames()
+            hips = pts[:, 0, [0, 2]].astype(np.float64)
+            travel = hips[b] - hips[a]
+            path = _smoothed(hips, IN_PLACE_SMOOTH_S * self._motion.fps)
+            shift = (path - path[a]).astype(np.float32)
+            pts = pts.copy()
+            pts[:, :, 0] -= shift[:, None, 0]
+            pts[:, :, 2] -= shift[:, None, 1]
+        if not np.array_equal(travel, self._travel):
+            self._label_dirty = True
+        self._travel = travel
+        self._points = pts
 
     # ------------------------------------------------------------------ GL
     def initializeGL(self) -> None:
@@ -497,19 +590,42 @@ class SkeletonView(QOpenGLWidget):
         fb_w, fb_h = int(round(self.width() * dpr)), int(round(self.height() * dpr))
         if self._highlight:
             r.draw_border(fb_w, fb_h, max(2, int(round(3 * dpr))), HIGHLIGHT_BORDER)
-        if self._label_dirty or (self._label and r.label_size is None):
-            r.set_label_image(self._label_image(dpr) if self._label else None)
+        overlay = bool(self._label) or self._shows_travel()
+        if self._label_dirty or (overlay and r.label_size is None):
+            r.set_label_image(self._label_image(dpr) if overlay else None)
             self._label_dirty = False
-        if self._label:
+        if overlay:
             r.draw_label(fb_w, fb_h, int(round(5 * dpr)), int(round(5 * dpr)))
         r.end()
 
+    def _shows_travel(self) -> bool:
+        """In place, a move that travels more than a step shows its arrow."""
+        return self.mode == "preview" and self._in_place and float(np.hypot(*self._travel)) >= TRAVEL_ARROW_MIN
+
+    def travel_arrow(self) -> tuple[float, float] | None:
+        """The arrow's direction on screen ``(dx, dy)`` (unit, y down) and what it stands for:
+        the loop's travel seen through this camera; None when no arrow is shown."""
+        if not self._shows_travel():
+            return None
+        target = self.camera_target()
+        a, b = self.project(np.array([target, target + [self._travel[0], 0.0, self._travel[1]]]))
+        d = b - a
+        n = float(np.hypot(*d))
+        return (float(d[0] / n), float(d[1] / n)) if n > 1e-6 else (0.0, 0.0)
+
     def _label_image(self, dpr: float) -> np.ndarray:
-        """The label as premultiplied RGBA ``(h, w, 4)`` uint8 in device pixels: text on a dark rounded box."""
+        """The label, then (in place) the travel arrow and its distance, as premultiplied
+        RGBA ``(h, w, 4)`` uint8 in device pixels: on a dark rounded box."""
         font = QFont(self.font())
         font.setPointSizeF(max(7.5, font.pointSizeF() * 0.9))
         fm = QFontMetrics(font)
-        w, h = fm.horizontalAdvance(self._label) + 10, fm.height() + 4
+        arrow = self.travel_arrow()
+        text = self._label
+        if arrow is not None:
+            text = (text + "  " if text else "") + f"{float(np.hypot(*self._travel)):.1f} m"
+        side = fm.height()  # the arrow's square, before the text
+        lead = side + 4 if arrow is not None else 0
+        w, h = fm.horizontalAdvance(text) + 10 + lead, fm.height() + 4
         img = QImage(int(math.ceil(w * dpr)), int(math.ceil(h * dpr)), QImage.Format_RGBA8888_Premultiplied)
         img.setDevicePixelRatio(dpr)
         img.fill(Qt.transparent)
@@ -520,8 +636,11 @@ class SkeletonView(QOpenGLWidget):
         p.setPen(Qt.NoPen)
         p.setBrush(QColor(0, 0, 0, 120))
         p.drawRoundedRect(QRectF(0, 0, w, h), 3, 3)
-        p.setPen(QColor(235, 238, 245))
-        p.drawText(QPointF(5, 2 + fm.ascent()), self._label)
+        colour = QColor(235, 238, 245)
+        if arrow is not None:
+            _draw_arrow(p, QPointF(5 + side / 2.0, h / 2.0), arrow, side * 0.42, colour)
+        p.setPen(colour)
+        p.drawText(QPointF(5 + lead, 2 + fm.ascent()), text)
         p.end()
         ptr = img.constBits()
         arr = np.frombuffer(ptr, dtype=np.uint8, count=img.sizeInBytes()).reshape(img.height(), img.bytesPerLine())
@@ -586,6 +705,33 @@ class SkeletonView(QOpenGLWidget):
             event.accept()
             return
         super().keyPressEvent(event)
+
+
+def _smoothed(x: np.ndarray, sigma: float) -> np.ndarray:
+    """``x (F, D)`` smoothed along frames by a Gaussian of ``sigma`` frames (edges held)."""
+    r = int(math.ceil(3.0 * sigma))
+    if r < 1 or len(x) < 2:
+        return x.copy()
+    k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
+    k /= k.sum()
+    padded = np.concatenate([np.repeat(x[:1], r, axis=0), x, np.repeat(x[-1:], r, axis=0)])
+    return np.stack([np.convolve(padded[:, d], k, mode="valid") for d in range(x.shape[1])], axis=1)
+
+
+def _draw_arrow(p: QPainter, centre: QPointF, direction, half: float, colour: QColor) -> None:
+    """An arrow of length ``2 * half`` pixels through ``centre``, pointing along ``direction`` (unit, y down)."""
+    dx, dy = direction
+    tip = QPointF(centre.x() + dx * half, centre.y() + dy * half)
+    tail = QPointF(centre.x() - dx * half, centre.y() - dy * half)
+    pen = QPen(colour, max(1.5, half * 0.28))
+    pen.setCapStyle(Qt.RoundCap)
+    p.setPen(pen)
+    p.drawLine(tail, tip)
+    p.setPen(Qt.NoPen)
+    p.setBrush(colour)
+    back = QPointF(tip.x() - dx * half * 0.9, tip.y() - dy * half * 0.9)
+    side = QPointF(-dy * half * 0.55, dx * half * 0.55)
+    p.drawPolygon(QPolygonF([tip, back + side, back - side]))
 
 
 def _one_line(exc: BaseException) -> str:
