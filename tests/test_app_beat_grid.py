@@ -195,3 +195,45 @@ def test_beat_lines_on_the_timeline_drag_a_beat(qtbot, model):
     tl.resize(1200, 300)
     tl.plot.getViewBox().setXRange(2.0, 10.0, padding=0)
     qtbot.waitUntil(lambda: len(ed.lines.index) == len(visible))
+
+
+def _tapped(model, bpm, first=None, count=9):
+    """Taps at ``bpm`` from ``first`` s (default the first downbeat)."""
+    first = float(model.song.bar_beats[0, 0]) if first is None else first
+    return first + 60.0 / bpm * np.arange(count)
+
+
+@pytest.mark.parametrize("factor", [1.08, 0.93])  # more bars, fewer bars
+def test_a_grid_with_another_bar_count_keeps_the_dance_refitted(model, factor):
+    """Issue 27 item 3: tap tempo took 32 bars to 30 and the dance was dropped while every
+    bar stayed "generated". Now the dance is re-fitted: the bars that still exist keep their
+    moves, bars the grid added are filled (and "generated"), and the bars, the dance and
+    Export agree; undo restores everything exactly."""
+    from engine.dance import compose
+
+    stack = QUndoStack()
+    dance = compose.generate(model.library, model.song, {}, fps=30)
+    stack.push(GenerateCommand(model, dance))
+    n0 = model.n_bars
+    before = model.snapshot()
+    ed = _editor(model, stack)
+    for t in _tapped(model, float(model.song.tempo) * factor):
+        ed.tap(float(t))
+    assert ed.finish_taps()
+    n1 = model.n_bars
+    assert n1 != n0 and (n1 > n0) == (factor > 1)
+    d = model.dance
+    assert d is not None and len(d.assignments) == n1
+    assert d.motion.n_frames == round(model.song.duration * d.fps)
+    kept = min(n0, n1)
+    assert list(d.assignments[:kept]) == list(dance.assignments[:kept])
+    for b in range(n1):  # every "generated" bar holds the move the dance dances there
+        st = model.bar(b)
+        assert st.origin == "generated" and st.segment == int(d.assignments[b]), b
+    frames = np.ceil(model.song.bar_beats[:, 0] * 30 - 1e-6).astype(int)
+    np.testing.assert_array_equal(d.bar_start_frames, frames)
+    after = model.snapshot()
+    stack.undo()
+    assert model.snapshot() == before and model.dance is dance
+    stack.redo()
+    assert model.snapshot() == after

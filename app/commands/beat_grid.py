@@ -3,8 +3,8 @@
 Each edit (an ``engine.music.beat_grid`` edit dict) becomes one ``BeatGridCommand``
 whose grid is the current one with the edit appended, so it is saved in the
 project (``grid.edits``) and undone like any other grid change. Bars keep
-their moves by index (a locked bar keeps its move); when the bar count is
-unchanged the dance follows at once: its moves re-rendered on the new beats.
+their moves by index (a locked bar keeps its move) and the dance follows at
+once, whatever the bar count (``BeatGridCommand``).
 """
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ def grid_edit_command(model, edit: dict) -> BeatGridCommand:
         raise ValueError(problem)
     grid, done = model.grid, plan["edit"]
     return BeatGridCommand(model, grid.get("bpm"), grid.get("first_downbeat"), edits=plan["edits"],
-                           dance=plan["dance"], say=lambda: _describe(done))
+                           say=lambda: _describe(done))
 
 
 def try_grid_edit(model, push, edit: dict) -> Optional[str]:

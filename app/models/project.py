@@ -312,38 +312,46 @@ class ProjectModel(QObject):
 
     # ------------------------------------------------------------------ song and library
     def plan_grid_edit(self, edit: dict) -> tuple[Optional[dict], Optional[str]]:
-        """``({"edit", "edits", "dance"}, None)`` for one beat-grid edit appended to the
-        grid (checked by ``engine.music.beat_grid.check_edits``, the song re-gridded, the
-        dance re-rendered on it), or ``(None, problem)`` when it does not fit."""
+        """``({"edit", "edits"}, None)`` for one beat-grid edit appended to the grid
+        (checked by ``engine.music.beat_grid.check_edits``, the song re-gridded on it), or
+        ``(None, problem)`` when it does not fit. The dance follows in ``BeatGridCommand``."""
         from engine.music.beat_grid import check_edits
         from engine.errors import FuritsukeError
 
         try:
             edit = check_edits([edit])[0]
             edits = list(self.grid.get("edits") or []) + [edit]
-            new_song = self.song_for_grid({"bpm": self.grid.get("bpm"),
-                                           "first_downbeat": self.grid.get("first_downbeat"), "edits": edits})
+            self.song_for_grid({"bpm": self.grid.get("bpm"), "first_downbeat": self.grid.get("first_downbeat"),
+                                "edits": edits})
         except (ValueError, FuritsukeError) as err:
             return None, str(err)
-        return {"edit": edit, "edits": edits, "dance": self.dance_on(new_song)}, None
+        return {"edit": edit, "edits": edits}, None
 
     def dance_on(self, song, assignments=None):
         """The dance re-rendered on ``song``'s beats (with these ``assignments``, segment
-        ids per bar, if given), or None (no dance, the bar count changed, a move is gone)."""
+        ids per bar, if given), or None (no dance, or a move is gone).
+
+        ``song`` may have another bar count (a new grid: tap tempo, halve, Beat Grid…):
+        the bars that still exist keep their moves, bars the grid added are filled as
+        Generate fills unlocked bars (``engine.dance.compose.kept_plan``)."""
         dance = self.dance
-        if dance is None or song is None or self.library is None or len(dance.assignments) != len(song.bar_beats):
+        if dance is None or song is None or self.library is None:
             return None
         from engine.dance import compose
+        from engine.errors import FuritsukeError
 
         lib = self.library
         assignments = np.asarray(dance.assignments if assignments is None else assignments)
         try:
-            rows = np.array([lib.row(int(s)) for s in assignments], dtype=np.int64)
-        except (KeyError, ValueError, IndexError):
+            if len(assignments) != len(song.bar_beats):
+                plan = compose.kept_plan(lib, song, assignments, dance.locked, music_weight=dance.music_weight)
+            else:
+                rows = np.array([lib.row(int(s)) for s in assignments], dtype=np.int64)
+                plan = compose.Plan(rows=rows, assignments=assignments, locked=np.asarray(dance.locked),
+                                    total_cost=dance.total_cost, join_costs=np.asarray(dance.join_costs),
+                                    music_weight=dance.music_weight, exact=True)
+        except (KeyError, ValueError, IndexError, FuritsukeError):
             return None
-        plan = compose.Plan(rows=rows, assignments=assignments, locked=np.asarray(dance.locked),
-                            total_cost=dance.total_cost, join_costs=np.asarray(dance.join_costs),
-                            music_weight=dance.music_weight, exact=True)
         return compose.render(lib, song, plan, fps=dance.fps)
 
     def song_for_grid(self, grid: dict):

@@ -367,6 +367,32 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
                 exact=successors is None)
 
 
+def kept_plan(library, song, assignments, locked=None, *, music_weight=DEFAULT_MUSIC_WEIGHT) -> Plan:
+    """A dance's moves kept on a new grid of its song: bar ``b`` of ``song`` keeps
+    ``assignments[b]`` (segment ids) wherever the dance had that bar; bars past
+    them (the grid grew) are filled as :func:`plan` fills unlocked bars, the kept
+    ones held. ``locked`` (bools per old bar) carries over; costs are exact on
+    ``song``'s music. A tempo change then re-fits the dance rather than dropping it."""
+    n_bars = len(song.bar_beats)
+    kept = [int(s) for s in list(assignments)[:n_bars]]
+    mask = np.zeros(n_bars, dtype=bool)
+    old = np.asarray(locked if locked is not None else np.zeros(len(kept)), dtype=bool)[:n_bars]
+    mask[:len(old)] = old
+    if len(kept) < n_bars:
+        rows = plan(library, song, dict(enumerate(kept)), music_weight=music_weight).rows
+    else:
+        try:
+            rows = np.array([library.row(s) for s in kept], dtype=np.int64)
+        except (KeyError, ValueError, IndexError):
+            raise InputError(getattr(library, "path", None), msg("compose.unknown_segment", "unknown segment id {id}",
+                                                                 id=kept)) from None
+    feats = library.features
+    held = {b: int(rows[b]) for b in range(len(kept))}
+    total = path_cost(feats, song.bar_intensity_norm, rows, held, music_weight=music_weight)
+    return Plan(rows=rows, assignments=np.asarray(library.ids)[rows], locked=mask, total_cost=total,
+                join_costs=_join_costs(feats, rows, held), music_weight=float(music_weight), exact=True)
+
+
 # ---------------------------------------------------------------------------
 # Joins (SPEC §5.4)
 # ---------------------------------------------------------------------------
