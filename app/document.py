@@ -417,10 +417,16 @@ class DocumentController(QObject):
             self._pages_pending.discard(bar)
             self.prompter.show_error(message)
 
+        def stale():
+            # A new grid (or library, or balance) came while it ran: the panel's ask for the
+            # new page found this one pending and waits for it, so the page is derived again.
+            self._pages_pending.discard(bar)
+            if bar == m.selected_bar and bar < m.n_bars and m.searches.cached_page(bar) is None:
+                self.derive_page(bar)
+
         self.jobs.start(i18n.tr("Finding candidates"), page_and_previews, done, on_error=failed,
                         on_cancel=lambda: self._pages_pending.discard(bar),
-                        valid_while=lambda: m.revision("song", "library", "settings:rho"),
-                        on_stale=lambda: self._pages_pending.discard(bar))
+                        valid_while=lambda: m.revision("song", "library", "settings:rho"), on_stale=stale)
 
     def mark(self, seg_id: int, good: bool, kind: str = "good") -> None:
         """Mark a candidate of the selected bar Good (``kind`` "good") or Not like

@@ -57,11 +57,12 @@ def _edit_a_little(win):
     assert win.wait_idle(60)
     m.set_selected_candidate(m.searches.page(3)[0])
     win.document.set_candidate()  # two bars, one entry
-    win.beat_grid_editor.scale(2.0)  # twice the bars: the dance is gone, the viewport says Press Generate
+    win.beat_grid_editor.scale(2.0)  # twice the bars (the dance follows them)
     win.beat_grid_editor.scale(0.5)
     assert win.undo_stack.count() >= 7
     win.undo_stack.undo()  # a redo entry too
-    assert win.model.dance is None and win.viewport.label() == "Press Generate to see the whole dance"
+    win.model.set_dance(None)  # no dance: the viewport says Press Generate, and that is walked too
+    assert win.viewport.label() == "Press Generate to see the whole dance"
     _say_where_and_what(win)
     assert win.time_label.text().endswith("bar 2"), win.time_label.text()
 
@@ -83,7 +84,7 @@ def _modal_dialogs(win):
     is used); close them with ``_close`` before the next switch."""
     m = win.model
     return [ExportDialog(app_settings.settings(), win.export_suggestion(), win),
-            BeatGridDialog(120.0, None, float(m.song.bar_beats[0, 0]), None, float(m.song.duration), win),
+            BeatGridDialog(m.grid_origin(), None, float(m.song.bar_beats[0, 0]), None, float(m.song.duration), win),
             SettingsDialog(m.settings, win)]
 
 

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from typing import Optional
 
-
-
 from .. import i18n
 from .edits import BeatGridCommand
 

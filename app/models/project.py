@@ -32,7 +32,7 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from engine import project as project_file
-from engine.music.beat_grid import grid_key
+from engine.music.beat_grid import grid_key, tap_tempo
 from engine.hashing import array_digest
 from engine.search.pages import BarSearch
 from engine.dance import DEFAULT_FPS, DEFAULT_MUSIC_WEIGHT
@@ -70,6 +70,15 @@ class BarState:
 
 
 EMPTY = BarState()
+
+
+def tap_bpm(times) -> Optional[float]:
+    """The tempo (BPM) a run of taps (s) gives so far, as the grid will follow it
+    (``engine.music.beat_grid.tap_tempo``); None before two taps at different times."""
+    try:
+        return float(tap_tempo(times)[0]) if len(times) >= 2 else None
+    except ValueError:
+        return None
 
 
 def dance_digest(dance) -> Optional[str]:
@@ -353,6 +362,23 @@ class ProjectModel(QObject):
         except (KeyError, ValueError, IndexError, FuritsukeError):
             return None
         return compose.render(lib, song, plan, fps=dance.fps)
+
+    def grid_origin(self) -> dict:
+        """Where the grid in force comes from, for Edit ▸ Beat Grid…: ``{"tempo"}`` (BPM of the
+        song as it is now laid out), ``{"detected"}`` (the analysed tempo), ``{"edits"}`` (how
+        many beat-by-beat edits), and after a tap tempo ``{"taps", "tap_bpm", "tap_from"}``
+        (its tap count, the tempo they gave, the first tap in seconds) and ``{"edits_after"}``
+        (edits made since); ``{}`` with no song."""
+        if self.song is None:
+            return {}
+        edits = list(self.grid.get("edits") or [])
+        out = {"tempo": float(self.song.tempo), "detected": float(self._base_song.tempo), "edits": len(edits)}
+        last = max((i for i, e in enumerate(edits) if e.get("op") == "taps"), default=None)
+        if last is not None:
+            times = [float(t) for t in edits[last]["times"]]
+            out.update(taps=len(times), tap_bpm=tap_bpm(times), tap_from=min(times),
+                       edits_after=len(edits) - last - 1)
+        return out
 
     def song_for_grid(self, grid: dict):
         """The analysed song with the grid overrides applied (cached per grid)."""

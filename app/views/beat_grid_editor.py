@@ -6,7 +6,9 @@ every beat of the timeline (``timeline.plot``, one :class:`BeatLines` item) and 
 every edit becomes one undoable command (``app.commands.beat_grid``) saved in the
 project. ``position()`` gives the play head's time (s): Insert, Delete and Tap
 act there. Tap: press T in time with the music; after ``MIN_TAPS`` taps and a
-pause of ``TAP_PAUSE_S`` (or Enter) the grid follows the taps' tempo and phase.
+pause of ``TAP_PAUSE_S`` (or Finish Tapping) the grid follows the taps' tempo and phase.
+While tapping, the count and the tempo so far show on the timeline (``readout``)
+and go out as ``tapping(text)`` (the window's status bar); then the result.
 The lines are drawn for the visible part of the song only (a long song at full
 zoom would need thousands).
 """
@@ -18,14 +20,16 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QLineF, QObject, QRectF, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QColor, QKeySequence, QPainterPath
-from PySide6.QtWidgets import QInputDialog
+from PySide6.QtWidgets import QInputDialog, QLabel
 
 from engine.music.beat_grid import MIN_TAPS
 
 from .. import i18n
 from ..commands.beat_grid import try_grid_edit
+from ..models.project import tap_bpm
 
 TAP_PAUSE_S = 2.0  # a pause this long ends a run of taps
+TAP_RESULT_MS = 4000  # the tapped tempo stays on the timeline this long
 MAX_LINES = 400  # beat lines drawn at most (zoom in to drag beats of a long song)
 MIN_BEAT_PX = 6.0  # closer than this the lines are a grey comb over the waveform, and none can be grabbed
 BEAT_PEN = QColor(255, 255, 255, 90)
@@ -151,6 +155,7 @@ class BeatLines(pg.GraphicsObject):
 
 class BeatGridEditor(QObject):
     tapsChanged = Signal(int)  # taps so far in the current run
+    tapping = Signal(str)  # the taps so far, or the tempo they gave, in words (the status bar)
     editFailed = Signal(str)
 
     def __init__(self, model, push: Callable, timeline=None, position: Optional[Callable[[], float]] = None,
@@ -164,8 +169,19 @@ class BeatGridEditor(QObject):
         self._tap_timer = QTimer(self)
         self._tap_timer.setSingleShot(True)
         self._tap_timer.timeout.connect(self.finish_taps)
+        self._said = None  # what the readout says, as a function (said again after a language switch)
         self.actions = self._make_actions()
+        self.readout = None
         if timeline is not None:
+            self.readout = QLabel(timeline.plot)
+            self.readout.setObjectName("tapReadout")
+            self.readout.setStyleSheet("QLabel#tapReadout { background: rgba(20, 20, 24, 210); color: #ffd24a; "
+                                       "border: 1px solid #ffd24a; border-radius: 4px; padding: 4px 8px; "
+                                       "font-weight: bold; }")
+            self.readout.hide()
+            self._readout_timer = QTimer(self)
+            self._readout_timer.setSingleShot(True)
+            self._readout_timer.timeout.connect(self._end_readout)
             self.lines = BeatLines(self._line_moved)
             timeline.plot.addItem(self.lines)
             # a new song, a rejected edit, a scroll or zoom (every frame while the play head is
@@ -212,11 +228,15 @@ class BeatGridEditor(QObject):
 
     def tap(self, t: Optional[float] = None) -> int:
         """One tap at ``t`` (default: the play head); returns the taps in this run."""
+        if self.model.song is None:
+            return 0
         t = float(self.position() if t is None else t)
         if self._taps and (t - self._taps[-1] > TAP_PAUSE_S or t <= self._taps[-1]):
             self._taps = []
         self._taps.append(t)
         self._tap_timer.start(int(TAP_PAUSE_S * 1000))
+        taps = list(self._taps)
+        self._say(lambda: tap_progress_text(taps), None)
         self.tapsChanged.emit(len(self._taps))
         return len(self._taps)
 
@@ -226,11 +246,50 @@ class BeatGridEditor(QObject):
         taps, self._taps = self._taps, []
         self.tapsChanged.emit(0)
         if len(taps) < MIN_TAPS:
+            self._end_readout()
             if taps:
                 self.editFailed.emit(i18n.tr("Tap at least {needed} beats in time with the music (you tapped {count}).",
                                              needed=MIN_TAPS, count=len(taps)))
             return False
-        return self._edit({"op": "taps", "times": taps})
+        if not self._edit({"op": "taps", "times": taps}):
+            self._end_readout()
+            return False
+        bpm, bars = tap_bpm(taps), self.model.n_bars
+        self._say(lambda: i18n.tr("Tap tempo: {bpm} BPM from {count} taps · {bars} bars", bpm=f"{bpm:.1f}",
+                                  count=len(taps), bars=bars), TAP_RESULT_MS)
+        return True
+
+    def tap_text(self) -> str:
+        """What the readout says now ("" when it is hidden)."""
+        return self._said() if self._said is not None else ""
+
+    def _say(self, text: Callable[[], str], ms: Optional[int]) -> None:
+        """Show ``text()`` on the timeline (for ``ms``, else until the taps end) and in ``tapping``."""
+        self._said = text
+        self._show_readout()
+        if self.readout is not None:
+            if ms is None:
+                self._readout_timer.stop()
+            else:
+                self._readout_timer.start(ms)
+
+    def _show_readout(self) -> None:
+        if self._said is None:
+            return
+        text = self._said()
+        if self.readout is not None:
+            self.readout.setText(text)
+            self.readout.adjustSize()
+            self.readout.move(12, 8)
+            self.readout.raise_()
+            self.readout.show()
+        self.tapping.emit(text)
+
+    def _end_readout(self) -> None:
+        self._said = None
+        if self.readout is not None:
+            self._readout_timer.stop()
+            self.readout.hide()
 
     # ------------------------------------------------------------------ the view
     def refresh_lines(self) -> None:
@@ -276,6 +335,7 @@ class BeatGridEditor(QObject):
 
     def _make_actions(self) -> list:
         texts = i18n.Texts(self)  # the words again after a language switch
+        texts.add(self._show_readout)
 
         def act(text, slot, keys=None):
             a = QAction(self)
@@ -295,3 +355,15 @@ class BeatGridEditor(QObject):
             act(lambda: i18n.tr("&Halve Tempo"), lambda: self.scale(0.5)),
             act(lambda: i18n.tr("D&ouble Tempo"), lambda: self.scale(2.0)),
         ]
+
+
+def tap_progress_text(taps) -> str:
+    """The readout while tapping: the taps so far, the tempo they give, what is left to do."""
+    count, bpm = len(taps), tap_bpm(taps)
+    if bpm is None:
+        return i18n.tr("Tap tempo: {count} of {needed} taps · keep tapping on the beat", count=count, needed=MIN_TAPS)
+    if count < MIN_TAPS:
+        return i18n.tr("Tap tempo: {count} of {needed} taps · {bpm} BPM", count=count, needed=MIN_TAPS,
+                       bpm=f"{bpm:.1f}")
+    return i18n.tr("Tap tempo: {count} taps · {bpm} BPM · pause or press Shift+T to apply", count=count,
+                   bpm=f"{bpm:.1f}")

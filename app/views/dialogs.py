@@ -21,22 +21,30 @@ from ..models.project import DEFAULT_SETTINGS
 
 
 class BeatGridDialog(QDialog):
-    """Tempo and first downbeat, each either detected or set by hand."""
+    """Tempo and first downbeat, each either as the grid has it now or set by hand.
 
-    def __init__(self, detected_bpm: float, current_bpm: Optional[float], first_downbeat: float,
+    ``origin`` is ``ProjectModel.grid_origin()``: the tempo shown is the grid's in
+    force (a tapped one too), and a line says where it came from (taps, beat edits,
+    or the analysis)."""
+
+    def __init__(self, origin: dict, current_bpm: Optional[float], first_downbeat: float,
                  override_downbeat: Optional[float], duration: float, parent=None):
         super().__init__(parent)
         self.setWindowTitle(i18n.tr("Beat Grid"))
         lay = QVBoxLayout(self)
         lay.addWidget(QLabel(i18n.tr("Correct the bar grid when the detected beats are off. "
                                      "Bars then follow the new grid (undoable)."), self))
+        self.origin = QLabel(grid_origin_text(origin), self)
+        self.origin.setObjectName("gridOrigin")
+        self.origin.setWordWrap(True)
+        lay.addWidget(self.origin)
         form = QFormLayout()
         self.bpm_override = QCheckBox(i18n.tr("Set tempo by hand"), self)
         self.bpm = QDoubleSpinBox(self)
         self.bpm.setRange(20.0, 400.0)
         self.bpm.setDecimals(2)
         self.bpm.setSuffix(" BPM")
-        self.bpm.setValue(current_bpm if current_bpm is not None else detected_bpm)
+        self.bpm.setValue(current_bpm if current_bpm is not None else origin.get("tempo", 120.0))
         self.bpm_override.setChecked(current_bpm is not None)
         self.down_override = QCheckBox(i18n.tr("Set first downbeat by hand"), self)
         self.downbeat = QDoubleSpinBox(self)
@@ -62,6 +70,24 @@ class BeatGridDialog(QDialog):
         bpm = float(self.bpm.value()) if self.bpm_override.isChecked() else None
         down = float(self.downbeat.value()) if self.down_override.isChecked() else None
         return bpm, down
+
+
+def grid_origin_text(origin: dict) -> str:
+    """Where the beat grid in force came from, in words (see ``ProjectModel.grid_origin``)."""
+    if not origin:
+        return ""
+    tempo, detected = f"{origin['tempo']:.2f}", f"{origin['detected']:.2f}"
+    if "taps" in origin:
+        text = i18n.tr("Now {bpm} BPM: the grid follows your {count} taps ({tapped} BPM) from {seconds} s "
+                       "(Tap Tempo).", bpm=tempo, count=origin["taps"], tapped=f"{origin['tap_bpm']:.2f}",
+                       seconds=f"{origin['tap_from']:.2f}")
+        if origin["edits_after"]:
+            text += " " + i18n.tr("Beat edits since: {count}.", count=origin["edits_after"])
+        return text + " " + i18n.tr("Detected: {bpm} BPM.", bpm=detected)
+    if origin["edits"]:
+        return (i18n.tr("Now {bpm} BPM, with {count} beat-by-beat edits.", bpm=tempo, count=origin["edits"])
+                + " " + i18n.tr("Detected: {bpm} BPM.", bpm=detected))
+    return i18n.tr("Now {bpm} BPM.", bpm=tempo) + " " + i18n.tr("Detected: {bpm} BPM.", bpm=detected)
 
 
 RHO_STEPS = 20  # the Search balance slider moves in steps of 0.05

@@ -91,6 +91,7 @@ class MainWindow(QMainWindow):
         self.beat_grid_editor = BeatGridEditor(self.model, self.document.push, self.timeline,
                                                self.playback.position, self)
         self.beat_grid_editor.editFailed.connect(lambda msg: self.statusBar().showMessage(msg, 8000))
+        self.beat_grid_editor.tapping.connect(lambda text: self.statusBar().showMessage(text, 8000))
         for a in self.beat_grid_editor.actions:
             self.addAction(a)  # shortcuts work wherever the focus is
 
@@ -356,8 +357,7 @@ class MainWindow(QMainWindow):
         m = self.model
         if m.song is None:
             return
-        base = m.analysed_song
-        dlg = BeatGridDialog(float(base.tempo), m.grid.get("bpm"), float(m.song.bar_beats[0, 0]),
+        dlg = BeatGridDialog(m.grid_origin(), m.grid.get("bpm"), float(m.song.bar_beats[0, 0]),
                              m.grid.get("first_downbeat"), float(m.song.duration), self)
         if dlg.exec():
             bpm, down = dlg.values()

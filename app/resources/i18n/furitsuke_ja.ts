@@ -1190,6 +1190,42 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <translation>タップを終える(&amp;P)</translation>
     </message>
     <message>
+        <source>Tap tempo: {count} of {needed} taps · keep tapping on the beat</source>
+        <translation>タップテンポ：{count} / {needed} 回 · 拍に合わせてタップを続けてください</translation>
+    </message>
+    <message>
+        <source>Tap tempo: {count} of {needed} taps · {bpm} BPM</source>
+        <translation>タップテンポ：{count} / {needed} 回 · {bpm} BPM</translation>
+    </message>
+    <message>
+        <source>Tap tempo: {count} taps · {bpm} BPM · pause or press Shift+T to apply</source>
+        <translation>タップテンポ：{count} 回 · {bpm} BPM · 手を止めるか Shift+T で適用</translation>
+    </message>
+    <message>
+        <source>Tap tempo: {bpm} BPM from {count} taps · {bars} bars</source>
+        <translation>タップテンポ：{count} 回のタップから {bpm} BPM · {bars} 小節</translation>
+    </message>
+    <message>
+        <source>Now {bpm} BPM: the grid follows your {count} taps ({tapped} BPM) from {seconds} s (Tap Tempo).</source>
+        <translation>現在 {bpm} BPM：グリッドは {seconds} 秒からの {count} 回のタップ（{tapped} BPM）に合わせています（タップテンポ）。</translation>
+    </message>
+    <message>
+        <source>Beat edits since: {count}.</source>
+        <translation>その後の拍の編集：{count} 件。</translation>
+    </message>
+    <message>
+        <source>Detected: {bpm} BPM.</source>
+        <translation>検出値：{bpm} BPM。</translation>
+    </message>
+    <message>
+        <source>Now {bpm} BPM, with {count} beat-by-beat edits.</source>
+        <translation>現在 {bpm} BPM（拍ごとの編集 {count} 件）。</translation>
+    </message>
+    <message>
+        <source>Now {bpm} BPM.</source>
+        <translation>現在 {bpm} BPM。</translation>
+    </message>
+    <message>
         <source>&amp;Insert Beat at Play Head</source>
         <translation>再生位置に拍を挿入(&amp;I)</translation>
     </message>
