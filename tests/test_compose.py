@@ -612,3 +612,35 @@ def test_landing_puts_the_motions_own_beats_on_the_music(tmp_path):
     lib.close()
     print("margin without / with landing", margins)
     assert margins[1] > margins[0] + 0.1
+
+
+def test_kept_plan_keeps_the_bars_that_remain_and_fills_the_new_ones():
+    """A dance carried onto a new grid of its song (tap tempo, halve, Beat Grid…): the bars
+    that remain keep their moves, new bars get what Generate gives with the kept ones
+    locked, and the costs are the exact costs on the new song (issue 27 item 3)."""
+    from test_app_support import demo_paths, demo_song
+
+    from engine.dance.compose import kept_plan, path_cost, plan
+    from engine.library.store import Library
+    from engine.music.beat_grid import apply_grid
+
+    song = demo_song()
+    with Library.open(demo_paths().library_path) as lib:
+        first = plan(lib, song, {0: int(lib.ids[3])}, music_weight=0.4)
+        n0 = len(first.assignments)
+        for factor in (0.9, 1.1):  # fewer bars, more bars
+            taps = float(song.bar_beats[0, 0]) + 60.0 / (float(song.tempo) * factor) * np.arange(9)
+            other = apply_grid(song, {"edits": [{"op": "taps", "times": [float(t) for t in taps]}]})
+            n = len(other.bar_beats)
+            assert n != n0
+            kp = kept_plan(lib, other, first.assignments, first.locked, music_weight=0.4)
+            kept = min(n, n0)
+            assert len(kp.assignments) == n
+            np.testing.assert_array_equal(kp.assignments[:kept], first.assignments[:kept])
+            assert kp.locked[0] and not kp.locked[1:].any()
+            held = {b: int(kp.rows[b]) for b in range(kept)}
+            assert kp.total_cost == pytest.approx(path_cost(lib.features, other.bar_intensity_norm, kp.rows, held,
+                                                            music_weight=0.4))
+            if n > n0:
+                again = plan(lib, other, dict(enumerate(int(s) for s in first.assignments)), music_weight=0.4)
+                np.testing.assert_array_equal(kp.assignments, again.assignments)
