@@ -237,3 +237,23 @@ def test_a_grid_with_another_bar_count_keeps_the_dance_refitted(model, factor):
     assert model.snapshot() == before and model.dance is dance
     stack.redo()
     assert model.snapshot() == after
+
+
+def test_when_the_dance_cannot_follow_a_grid_no_bar_stays_generated(model, monkeypatch):
+    """Should the dance not fit the new grid (``dance_on`` gives None: the library cannot fill
+    the new bars), the bars only it had given are emptied with it; set bars stay; undo
+    brings both back."""
+    from engine.dance import compose
+
+    stack = QUndoStack()
+    seg = int(model.library.ids[5])
+    stack.push(SetSegmentCommand(model, 2, seg))
+    stack.push(GenerateCommand(model, compose.generate(model.library, model.song, model.locked_assignments(), fps=30)))
+    before = model.snapshot()
+    monkeypatch.setattr(model, "dance_on", lambda song, assignments=None: None)
+    assert _editor(model, stack).scale(2.0)
+    assert model.dance is None
+    assert [b.origin for b in model.bars()].count("generated") == 0
+    assert model.bar(2) == BarState(seg, True, "user")
+    stack.undo()
+    assert model.snapshot() == before

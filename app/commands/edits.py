@@ -209,6 +209,10 @@ class BeatGridCommand(QUndoCommand):
         if dance is not None:
             for b in range(min(model.n_bars, n), n):
                 bars[b] = BarState(segment=int(dance.assignments[b]), locked=False, origin="generated")
+        elif model.dance is not None:
+            # The dance could not follow (no way to fill the new bars): the moves only it had
+            # given go with it, so no bar says "generated" beside "Press Generate".
+            bars = [EMPTY if (b.origin == "generated" and not b.locked) else b for b in bars]
         self.after = {"grid": grid, "bars": bars, "sessions": sessions, "dance": dance}
         said(self, say or (lambda: _grid_change(bpm, first_downbeat)))
 
