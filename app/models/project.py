@@ -32,7 +32,7 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from engine import project as project_file
-from engine.music.beat_grid import grid_key
+from engine.music.beat_grid import grid_key, tap_tempo
 from engine.hashing import array_digest
 from engine.search.pages import BarSearch
 from engine.dance import DEFAULT_FPS, DEFAULT_MUSIC_WEIGHT
@@ -70,6 +70,15 @@ class BarState:
 
 
 EMPTY = BarState()
+
+
+def tap_bpm(times) -> Optional[float]:
+    """The tempo (BPM) a run of taps (s) gives so far, as the grid will follow it
+    (``engine.music.beat_grid.tap_tempo``); None before two taps at different times."""
+    try:
+        return float(tap_tempo(times)[0]) if len(times) >= 2 else None
+    except ValueError:
+        return None
 
 
 def dance_digest(dance) -> Optional[str]:
@@ -312,39 +321,64 @@ class ProjectModel(QObject):
 
     # ------------------------------------------------------------------ song and library
     def plan_grid_edit(self, edit: dict) -> tuple[Optional[dict], Optional[str]]:
-        """``({"edit", "edits", "dance"}, None)`` for one beat-grid edit appended to the
-        grid (checked by ``engine.music.beat_grid.check_edits``, the song re-gridded, the
-        dance re-rendered on it), or ``(None, problem)`` when it does not fit."""
+        """``({"edit", "edits"}, None)`` for one beat-grid edit appended to the grid
+        (checked by ``engine.music.beat_grid.check_edits``, the song re-gridded on it), or
+        ``(None, problem)`` when it does not fit. The dance follows in ``BeatGridCommand``."""
         from engine.music.beat_grid import check_edits
         from engine.errors import FuritsukeError
 
         try:
             edit = check_edits([edit])[0]
             edits = list(self.grid.get("edits") or []) + [edit]
-            new_song = self.song_for_grid({"bpm": self.grid.get("bpm"),
-                                           "first_downbeat": self.grid.get("first_downbeat"), "edits": edits})
+            self.song_for_grid({"bpm": self.grid.get("bpm"), "first_downbeat": self.grid.get("first_downbeat"),
+                                "edits": edits})
         except (ValueError, FuritsukeError) as err:
             return None, str(err)
-        return {"edit": edit, "edits": edits, "dance": self.dance_on(new_song)}, None
+        return {"edit": edit, "edits": edits}, None
 
     def dance_on(self, song, assignments=None):
         """The dance re-rendered on ``song``'s beats (with these ``assignments``, segment
-        ids per bar, if given), or None (no dance, the bar count changed, a move is gone)."""
+        ids per bar, if given), or None (no dance, or a move is gone).
+
+        ``song`` may have another bar count (a new grid: tap tempo, halve, Beat Grid…):
+        the bars that still exist keep their moves, bars the grid added are filled as
+        Generate fills unlocked bars (``engine.dance.compose.kept_plan``)."""
         dance = self.dance
-        if dance is None or song is None or self.library is None or len(dance.assignments) != len(song.bar_beats):
+        if dance is None or song is None or self.library is None:
             return None
         from engine.dance import compose
+        from engine.errors import FuritsukeError
 
         lib = self.library
         assignments = np.asarray(dance.assignments if assignments is None else assignments)
         try:
-            rows = np.array([lib.row(int(s)) for s in assignments], dtype=np.int64)
-        except (KeyError, ValueError, IndexError):
+            if len(assignments) != len(song.bar_beats):
+                plan = compose.kept_plan(lib, song, assignments, dance.locked, music_weight=dance.music_weight)
+            else:
+                rows = np.array([lib.row(int(s)) for s in assignments], dtype=np.int64)
+                plan = compose.Plan(rows=rows, assignments=assignments, locked=np.asarray(dance.locked),
+                                    total_cost=dance.total_cost, join_costs=np.asarray(dance.join_costs),
+                                    music_weight=dance.music_weight, exact=True)
+        except (KeyError, ValueError, IndexError, FuritsukeError):
             return None
-        plan = compose.Plan(rows=rows, assignments=assignments, locked=np.asarray(dance.locked),
-                            total_cost=dance.total_cost, join_costs=np.asarray(dance.join_costs),
-                            music_weight=dance.music_weight, exact=True)
         return compose.render(lib, song, plan, fps=dance.fps)
+
+    def grid_origin(self) -> dict:
+        """Where the grid in force comes from, for Edit ▸ Beat Grid…: ``{"tempo"}`` (BPM of the
+        song as it is now laid out), ``{"detected"}`` (the analysed tempo), ``{"edits"}`` (how
+        many beat-by-beat edits), and after a tap tempo ``{"taps", "tap_bpm", "tap_from"}``
+        (its tap count, the tempo they gave, the first tap in seconds) and ``{"edits_after"}``
+        (edits made since); ``{}`` with no song."""
+        if self.song is None:
+            return {}
+        edits = list(self.grid.get("edits") or [])
+        out = {"tempo": float(self.song.tempo), "detected": float(self._base_song.tempo), "edits": len(edits)}
+        last = max((i for i, e in enumerate(edits) if e.get("op") == "taps"), default=None)
+        if last is not None:
+            times = [float(t) for t in edits[last]["times"]]
+            out.update(taps=len(times), tap_bpm=tap_bpm(times), tap_from=min(times),
+                       edits_after=len(edits) - last - 1)
+        return out
 
     def song_for_grid(self, grid: dict):
         """The analysed song with the grid overrides applied (cached per grid)."""
