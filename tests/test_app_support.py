@@ -69,6 +69,18 @@ def home(tmp_path, monkeypatch):
     return h
 
 
+def shown_window(qtbot, size=(1400, 900)):
+    """A main window of the given size, shown and exposed, that pytest-qt closes after the test."""
+    from app.views.main_window import MainWindow
+
+    win = MainWindow(interactive=False)
+    qtbot.addWidget(win)
+    win.resize(*size)
+    win.show()
+    qtbot.waitExposed(win)
+    return win
+
+
 def close_window(win) -> None:
     """End a test's main window without a question: no modal dialog left open,
     jobs stopped, nothing counted as unsaved."""

@@ -13,14 +13,13 @@ import os
 import numpy as np
 import pytest
 
-from test_app_support import close_window, home  # noqa: F401  (sets QT_QPA_PLATFORM; a fresh $FURITSUKE_HOME)
+from test_app_support import close_window, home, shown_window  # noqa: F401  (sets QT_QPA_PLATFORM; a fresh $FURITSUKE_HOME)
 
 from PySide6.QtCore import QTimer  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
 from app import i18n  # noqa: E402
 from app.views.dialogs import BeatGridDialog  # noqa: E402
-from app.views.main_window import MainWindow  # noqa: E402
 from app.views.timeline_view import COLOR_GENERATED, bar_color  # noqa: E402
 
 SHOTS = os.environ.get("FURITSUKE_TAP_SHOTS")
@@ -29,11 +28,7 @@ SHOTS = os.environ.get("FURITSUKE_TAP_SHOTS")
 @pytest.fixture
 def window(qtbot, home):
     i18n.install(QApplication.instance(), "en")
-    win = MainWindow(interactive=False)
-    qtbot.addWidget(win)
-    win.resize(1400, 900)
-    win.show()
-    qtbot.waitExposed(win)
+    win = shown_window(qtbot)
     win.document.load_demo()
     assert win.wait_idle(300) and win.model.ready and win.model.dance is not None, win.errors
     win.model.set_selection(1)

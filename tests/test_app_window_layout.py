@@ -6,25 +6,19 @@ from __future__ import annotations
 
 import pytest
 
-from test_app_support import close_window, home  # noqa: F401  (sets QT_QPA_PLATFORM)
+from test_app_support import close_window, home, shown_window  # noqa: F401  (sets QT_QPA_PLATFORM)
 
 from PySide6.QtCore import Qt  # noqa: E402
 
 from app import settings as app_settings  # noqa: E402
 from app.views.candidate_panel import COMPACT_CELL_WIDTH  # noqa: E402
-from app.views.main_window import MainWindow  # noqa: E402
 from app.views.window_layout import LAYOUT_VERSION, MIN_HEIGHT, MIN_WIDTH  # noqa: E402
 
 SEQUENCE = ((MIN_WIDTH, MIN_HEIGHT), (1000, 700), (1400, 900))  # the order the issue found it in
 
 
 def _window(qtbot, size=(1400, 900)):
-    win = MainWindow(interactive=False)
-    qtbot.addWidget(win)
-    win.resize(*size)
-    win.show()
-    qtbot.waitExposed(win)
-    return win
+    return shown_window(qtbot, size)
 
 
 def _demo(qtbot, size=(1400, 900)):

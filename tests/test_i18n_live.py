@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 from shiboken6 import Shiboken
 
-from test_app_support import close_window, home  # noqa: F401  (sets QT_QPA_PLATFORM; a fresh $FURITSUKE_HOME)
+from test_app_support import close_window, home, shown_window  # noqa: F401  (sets QT_QPA_PLATFORM; a fresh $FURITSUKE_HOME)
 
 from PySide6.QtWidgets import QApplication, QComboBox  # noqa: E402
 
@@ -28,11 +28,7 @@ NAMED_IN_ITS_OWN_LANGUAGE = {"日本語"}  # View ▸ Language names each langua
 @pytest.fixture
 def window(qtbot, home):
     i18n.install(QApplication.instance(), "en")
-    win = MainWindow(interactive=False)
-    qtbot.addWidget(win)
-    win.resize(1400, 900)
-    win.show()
-    qtbot.waitExposed(win)
+    win = shown_window(qtbot)
     yield win
     close_window(win)
     i18n.install(QApplication.instance(), "en")
