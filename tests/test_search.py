@@ -142,6 +142,7 @@ class NaiveGuided:
         self.row = {int(i): r for r, i in enumerate(lib.ids)}
         self.L, self.N, self.shown, self.on_screen, self.presses = [], [], [], [], []
         self.S = None
+        self.pages = 0
 
     def sim(self, a, b):
         if self.S is None:  # every pair once, by the reference Sim
@@ -157,7 +158,7 @@ class NaiveGuided:
         self.N = [i for i in self.N if i not in set(unbad) | set(good)] + added_b
         self.presses.append((list(self.on_screen), added_g, added_b, set(self.L), set(self.N)))
 
-    def page(self):
+    def page(self, different=False):
         row, f = self.row, self.lib.features
         self.sim(0, 0)
         seen = {row[i] for i in self.shown}
@@ -186,6 +187,12 @@ class NaiveGuided:
             V[m] = v
         low = min(V.values(), default=0.0)
         p = np.array([math.exp(-(V[m] - low)) for m in avail])
+        pages, self.pages = self.pages, self.pages + 1
+        if not self.L or different:
+            page = self.variety_page(avail, p, pages, different)
+            self.shown += page
+            self.on_screen = page
+            return page
         rho = self.rho * (0.0 if self.L else 1.0)
         dist = 1.0 - self.S[np.ix_(avail, avail)] if avail else np.zeros((0, 0))
         cover = np.ones(len(avail))
@@ -208,6 +215,49 @@ class NaiveGuided:
         self.shown += page
         self.on_screen = page
         return page
+
+
+    def variety_page(self, avail, p, pages, different):
+        """Nothing marked Good, or Something different: the pool (the best music
+        fits, or the far half), then picks: of those at least the pool's median
+        nearest-neighbour distance from all shown and picked, the best coverage;
+        when none is, the farthest."""
+        f = self.lib.features
+        shown = [self.row[i] for i in self.shown]
+        far = {m: min([1.0] + [1.0 - self.sim(m, s) for s in shown]) for m in avail}
+        weight = dict(zip(avail, p))
+        pool = list(avail)
+        if len(pool) > self.size:
+            if different:
+                cut = float(np.median([far[m] for m in pool]))
+                pool = [m for m in pool if far[m] >= cut]
+            else:
+                keep = max(self.size, math.ceil(len(pool) * (1.0 - self.rho / 4.0 ** pages)))
+                fit = {m: 1.0 - abs(self.bar - float(f.intensity_norm[m])) for m in pool}
+                pool = sorted(sorted(pool, key=lambda m: (-fit[m], m))[:keep])
+        radius = float(np.median([min(1.0 - self.sim(a, b) for b in pool if b != a) for a in pool])) \
+            if len(pool) > 1 else 1.0
+        w = np.array([weight[m] for m in pool])
+        cover = np.array([far[m] for m in pool])
+        picks = []
+        for _ in range(self.size):
+            barred = {int(f.mirror_row[x]) for x in picks}
+            best, best_score = None, -math.inf
+            for c in pool:
+                if c in picks or c in barred:
+                    continue
+                d = np.array([1.0 - self.sim(x, c) for x in pool])
+                gain = float(np.sum(w * np.maximum(cover - d, 0.0)) / w.sum())
+                # a new region (at least the radius from all shown and picked) by its coverage, else the farthest
+                score = 2.0 + gain if far[c] >= radius - 1e-6 else far[c]
+                if score > best_score:
+                    best, best_score = c, score
+            if best is None:
+                break
+            picks.append(best)
+            cover = np.minimum(cover, [1.0 - self.sim(x, best) for x in pool])
+            far = {m: min(far[m], 1.0 - self.sim(m, best)) for m in far}
+        return [int(self.lib.ids[r]) for r in picks]
 
 
 @pytest.mark.parametrize("seed,rho", [(0, 0.5), (1, 0.3), (2, 0.8)])
@@ -447,7 +497,6 @@ def every_press_against_brute_force(n, measure, focus, prepared=None):
     ref = NaiveGuided(lib, 0.44, 0.5, f.beta, measure) if f.guided else None
     assert s.page == (ref.page() if ref else naive_page(lib, 0.44, 0.5, 1.0, [], [], measure=measure))
     rng = np.random.default_rng(n)
-    never_shown = int(lib.ids[-1]) if int(lib.ids[-1]) not in s.shown else int(lib.ids[-2])
     for press in range(1, 6):
         page = s.page
         good, unmark, bad, unbad = [page[0]], [], [], []
@@ -458,8 +507,9 @@ def every_press_against_brute_force(n, measure, focus, prepared=None):
         if press == 4:
             unbad = list(s.bad)
             bad = [int(rng.choice(page[1:]))]
-        if press == 4:
-            good = [page[0], never_shown]  # a move from elsewhere (More like this from the timeline)
+        if press == 4:  # a move from elsewhere (More like this from the timeline), still unshown now
+            never_shown = next(int(i) for i in lib.ids[::-1] if int(i) not in s.shown)
+            good = [page[0], never_shown]
         if press == 5:
             unmark = list(s.good)
             good = []

@@ -69,9 +69,15 @@ every unshown move takes part.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 POPULATION = 256
+# A variety page's radius is a median nearest-neighbour distance, so some
+# candidate is often exactly that far, to float32 rounding (its Sim comes from
+# two different computations): it counts as far enough.
+RADIUS_TOLERANCE = 1e-6
 
 
 def choice_evidence(sims_all, sims_kept, beta: float, none_option: bool = False) -> np.ndarray:
@@ -133,6 +139,84 @@ def population(p, available, seed) -> tuple[np.ndarray, np.ndarray]:
         keys = np.log(u) / p[rows]  # -inf where p underflowed to 0
     keep = np.sort(np.argpartition(-keys, POPULATION - 1)[:POPULATION])
     return rows[keep], p[rows[keep]]
+
+
+def variety_pool(rel, min_d, p, available, rho: float, pages: int, different: bool, page_size: int, seed):
+    """The candidate rows (ascending) and weights of a *variety* page: the first
+    page, a Search while nothing is marked Good, or Something different.
+
+    ``rel (N,)`` the music fit, ``min_d (N,)`` each row's distance to the nearest
+    move shown so far (1 when none), ``p (N,)`` the plausibility (below 1 only
+    for moves like a Not like this mark), ``pages`` how many pages were shown.
+
+    - Variety: the rows that fit the bar's loudness best, the top fraction
+      ``1 − ρ / 4^pages`` of the unshown ones (ρ = 0.5: half on the first
+      page, 7/8 on the next, then nearly all). The music decides *which* moves
+      may come, the spread (:func:`spread_page`, away from ``min_d``) which of them
+      do, so the page spreads over regions instead of following the loudness,
+      and a creator who keeps pressing Search with nothing marked soon sees
+      moves of every loudness.
+    - Something different: the unshown rows at least as far from everything
+      shown as the median unshown row is, whatever their loudness.
+
+    At most ``POPULATION`` rows: a sample drawn ∝ ``p`` (:func:`population`)."""
+    pool = np.asarray(available, dtype=bool).copy()
+    rows = np.flatnonzero(pool)
+    if len(rows) > page_size:
+        if different:
+            pool &= min_d >= np.median(min_d[rows])
+        else:
+            keep = max(page_size, int(math.ceil(len(rows) * (1.0 - rho / 4.0 ** pages))))
+            if keep < len(rows):
+                fit = rows[np.argsort(-rel[rows], kind="stable")[:keep]]
+                pool[:] = False
+                pool[fit] = True
+    return population(p, pool, seed)
+
+
+def spread_page(sims, weights, min_d, page_size: int, twin) -> list[int]:
+    """A variety page over one population: greedy picks; of the candidates at
+    least a radius away from everything shown (``min_d (M,)``) and picked so
+    far, the one that covers most of the population (the weighted coverage
+    gain of :func:`pick_page`, ``weights (M,)``); when none is that far, the
+    farthest. Ties to the lower index.
+
+    *Why a radius:* pure farthest-point picks (k-centre) go to the sparsest
+    moves, so a style whose moves differ among themselves filled the first
+    page (5 of 6 Bandai moves in a library where they are 17%); coverage alone
+    (k-medoids) puts several picks in the densest region (page 0 held pairs
+    of salsa moves nearer than the library's median nearest-neighbour
+    distance). The radius, the population's median nearest-neighbour distance,
+    is what "far enough to be another region" means (twice that gave pages of
+    mostly Bandai moves again: precision after seen 0.79 instead of 0.87 in
+    ``bench/bench_variety.py``).
+    ``sims (M, M)`` and ``twin (M,)`` as for :func:`pick_page`."""
+    M = len(weights)
+    w = np.asarray(weights, dtype=np.float64)
+    w = w / w.sum() if w.sum() > 0 else np.full(M, 1.0 / max(M, 1))
+    dist = 1.0 - np.asarray(sims, dtype=np.float64)
+    far = np.minimum(1.0, np.asarray(min_d, dtype=np.float64))
+    cover = far.copy()
+    off = dist + np.eye(M) * 2.0
+    radius = float(np.median(off.min(axis=1))) if M > 1 else 1.0
+    open_ = np.ones(M, dtype=bool)
+    picks = []
+    for _ in range(min(page_size, M)):
+        if not open_.any():
+            break
+        new = open_ & (far >= radius - RADIUS_TOLERANCE)
+        if new.any():
+            gain = np.maximum(cover[None, :] - dist, 0.0) @ w
+            best = int(np.argmax(np.where(new, gain, -np.inf)))
+        else:
+            best = int(np.argmax(np.where(open_, far, -np.inf)))
+        picks.append(best)
+        open_[best] = False
+        if twin[best] >= 0:
+            open_[twin[best]] = False
+        np.minimum(far, dist[best], out=far)
+        np.minimum(cover, dist[best], out=cover)
+    return picks
 
 
 def pick_page(sims, weights, rel, rho: float, page_size: int, twin) -> tuple[list[int], list[float]]:

@@ -207,13 +207,20 @@ class SearchPages:
         self._set_aside(entry)
         return entry
 
-    def press(self, entry: BarSearch, library, *, more_like: Optional[int] = None) -> BarSearch:
+    def press(self, entry: BarSearch, library, *, more_like: Optional[int] = None,
+              different: bool = False) -> BarSearch:
         """One Search press on ``entry`` (left as it is): its page's Good and Not
         like this marks are given; with ``more_like`` that move is the next page's
-        temporary focus (``SearchSession.more_like``: the marks stay); the next
-        page comes unmarked."""
+        temporary focus (``SearchSession.more_like``: the marks stay); with
+        ``different`` the next page is far from everything shown for the bar
+        (``SearchSession.something_different``: the marks stay); the next page
+        comes unmarked."""
+        if different and more_like is not None:
+            raise ValueError("a press is either More like this or Something different")
         s = entry.session(library, self.columns).copy()
-        if more_like is not None:
+        if different:
+            page = s.something_different(good=entry.marks, bad=entry.bad)
+        elif more_like is not None:
             page = s.more_like(int(more_like), good=entry.marks, bad=entry.bad)
         else:
             page = s.search(good=entry.marks, bad=entry.bad)

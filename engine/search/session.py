@@ -89,6 +89,8 @@ from engine.search.similarity import (
     DEFAULT_MEASURE,
     KERNEL_ROWS,
     MEASURES,
+    column_max,
+    first_max,
     similarity_matrix,
     similarity_rows,
     warm,
@@ -208,6 +210,7 @@ class SearchSession:
         self.page: list[int] = []
         self.pages: list[list[int]] = []
         self.exclude: list[int] = []
+        self._different = False  # True while something_different() picks its page
         self.reasons: dict[int, tuple[str, int | None]] = {}
         # One entry per page: the marks given with the press that made it, and the page.
         self._history: list[dict] = []
@@ -309,8 +312,9 @@ class SearchSession:
     def weights(self) -> tuple[float, float]:
         """``(ρ, τ)`` the next page is scored with: the music weight as the focus
         sets it for the current marks, and τ."""
-        rho = self.rho * (self.focus.music_with_marks if self.good else 1.0)
-        return rho, self.tau
+        if self._different:  # Something different: eq. 1's difference term alone
+            return 0.0, 1.0
+        return self.rho * (self.focus.music_with_marks if self.good else 1.0), self.tau
 
     def reason(self, seg_id: int) -> tuple[str, int | None]:
         """Why ``seg_id`` (on the current page) is there: ``("like", good_id)`` when
@@ -356,6 +360,21 @@ class SearchSession:
         self._record(self.rows_of(focus_page), marks)
         self.reasons = dict(probe.reasons)
         return list(self.page)
+
+    def something_different(self, good=(), bad=()) -> list[int]:
+        """"Something different": a press whose page is far from all shown for this bar
+        (:func:`engine.search.guided.variety_pool`; ``"paper"``: eq. 1 with ρ = 0, τ = 1),
+        whatever the marks say. The marks stay: ``good``, ``bad`` (the page's) join
+        them. Recorded like a press (``from_json`` replays it)."""
+        if not self.pages:
+            raise RuntimeError("something_different() before first_page()")
+        marks = self._changes(good, (), bad, ())
+        self.k += 1
+        self._different = True
+        try:
+            return self._advance(marks)
+        finally:
+            self._different = False
 
     def _changes(self, good, unmark, bad, unbad) -> dict:
         ids = {name: [int(i) for i in self._ids[self.rows_of(v)]]
@@ -467,15 +486,15 @@ class SearchSession:
             sims[:, :p], sims[:, p:] = page_sims, extra_sims
         col = {int(r): c for c, r in enumerate(np.concatenate([pending, extra]).tolist())}
         if p:
-            d = 1.0 - _column_max(sims[:, :p])
+            d = 1.0 - column_max(sims[:, :p])
             np.minimum(self._min_d, d, out=self._min_d)
         if added:
-            arg, best = _first_max(sims[:, [col[int(r)] for r in self.rows_of(added)]])
+            arg, best = first_max(sims[:, [col[int(r)] for r in self.rows_of(added)]])
             better = best > self._max_sim_l
             self._max_sim_l[better] = best[better]
             self._best_l[better] = np.asarray(added, dtype=np.int64)[arg[better]]
         if added_n:
-            best_n = _column_max(sims[:, [col[int(r)] for r in self.rows_of(added_n)]])
+            best_n = column_max(sims[:, [col[int(r)] for r in self.rows_of(added_n)]])
             np.maximum(self._max_sim_n, best_n, out=self._max_sim_n)
         if self.focus.guided and p:
             self._evidence += self._press_evidence(sims, col, pending, self.rows_of(marks.get("good", ())),
@@ -585,10 +604,17 @@ class SearchSession:
         return np.asarray(picks, dtype=np.int64)
 
     def _pick_guided_page(self) -> np.ndarray:
-        """The page that best covers the plausible moves (:mod:`engine.search.guided`)."""
+        """The page that best covers the plausible moves (:mod:`engine.search.guided`);
+        with nothing marked Good, or for Something different, a variety page."""
         rho = self.weights()[0]
         p = guided.plausibility(self._evidence, self._available)
-        rows, w = guided.population(p, self._available, [self.k, len(self.shown), len(self._ids)])
+        seed = [self.k, len(self.shown), len(self._ids)]
+        variety = self._different or not self.good
+        if variety:
+            rows, w = guided.variety_pool(self._rel, self._min_d, p, self._available, rho, len(self.pages),
+                                          self._different, self.page_size, seed)
+        else:
+            rows, w = guided.population(p, self._available, seed)
         if not len(rows):
             self.reasons = {}
             return rows
@@ -598,6 +624,10 @@ class SearchSession:
         at = np.clip(np.searchsorted(rows, twin_row), 0, len(rows) - 1)
         twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
         rel = self._rel[rows].astype(np.float64)
+        if variety:  # the music chose the pool; the page spreads over it, away from what was shown
+            picks = rows[np.asarray(guided.spread_page(sims, w, self._min_d[rows], self.page_size, twin), np.int64)]
+            self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
+            return picks
         picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
         self.reasons = {}
         for i, gain in zip(picks, gains):
@@ -748,27 +778,6 @@ class SearchSession:
             if n:
                 page_min = min(page_min, float(1.0 - sims[n, :n].max()))
             self.reasons[int(self._ids[r])] = self._reason_for(r, page_min)
-
-
-def _first_max(block) -> tuple[np.ndarray, np.ndarray]:
-    """Each row's largest value of ``block (N, g)`` and its column, the first on
-    ties (as ``np.argmax``), a column at a time: for the column-major blocks the
-    compiled kernel returns this is many times faster than ``argmax(axis=1)``."""
-    best = block[:, 0].copy()
-    arg = np.zeros(len(block), dtype=np.int64)
-    for j in range(1, block.shape[1]):
-        np.copyto(arg, j, where=block[:, j] > best)
-        np.maximum(best, block[:, j], out=best)
-    return arg, best
-
-
-def _column_max(block) -> np.ndarray:
-    """Each row's largest value of ``block (N, g)``, a column at a time (see
-    :func:`_first_max`)."""
-    best = block[:, 0].copy()
-    for j in range(1, block.shape[1]):
-        np.maximum(best, block[:, j], out=best)
-    return best
 
 
 def saved_reasons(state: dict) -> dict | None:

@@ -256,6 +256,27 @@ def mean_pairwise_dissimilarity(feats, rows, measure: str = "eros") -> float:
 
 
 # ---------------------------------------------------------------- choosing one
+def first_max(block) -> tuple[np.ndarray, np.ndarray]:
+    """Each row's largest value of ``block (N, g)`` and its column, the first on
+    ties (as ``np.argmax``), a column at a time: for the column-major blocks the
+    compiled kernel returns this is many times faster than ``argmax(axis=1)``."""
+    best = block[:, 0].copy()
+    arg = np.zeros(len(block), dtype=np.int64)
+    for j in range(1, block.shape[1]):
+        np.copyto(arg, j, where=block[:, j] > best)
+        np.maximum(best, block[:, j], out=best)
+    return arg, best
+
+
+def column_max(block) -> np.ndarray:
+    """Each row's largest value of ``block (N, g)``, a column at a time (see
+    :func:`first_max`)."""
+    best = block[:, 0].copy()
+    for j in range(1, block.shape[1]):
+        np.maximum(best, block[:, j], out=best)
+    return best
+
+
 MEASURES = ("moves", "eros")
 DEFAULT_MEASURE = "moves"
 
