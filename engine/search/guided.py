@@ -167,10 +167,14 @@ def variety_pool(rel, min_d, p, available, rho: float, pages: int, different: bo
             pool &= min_d >= np.median(min_d[rows])
         else:
             keep = max(page_size, int(math.ceil(len(rows) * (1.0 - rho / 4.0 ** pages))))
-            if keep < len(rows):
-                fit = rows[np.argsort(-rel[rows], kind="stable")[:keep]]
+            if keep < len(rows):  # the ``keep`` best fits, ties to the lower row (O(N), no sort)
+                r = rel[rows]
+                cut = np.partition(r, len(r) - keep)[len(r) - keep]
+                above = r > cut
+                at = np.flatnonzero(r == cut)[:keep - int(above.sum())]
                 pool[:] = False
-                pool[fit] = True
+                pool[rows[above]] = True
+                pool[rows[at]] = True
     return population(p, pool, seed)
 
 
