@@ -282,6 +282,13 @@ class DocumentController(QObject):
         if bar is not None:
             self._search(bar)
 
+    def something_different(self) -> None:
+        """"Something different": a press of the selected bar whose page is far
+        from every move shown for it so far; the marks stay (undoable like Search)."""
+        bar = self.model.selected_bar
+        if bar is not None:
+            self._search(bar, different=True)
+
     def more_like(self, seg_id: int, bar: Optional[int] = None) -> None:
         """"More like this": a Search of ``bar`` (default the selected one) with
         ``seg_id`` as the only Good mark. The candidate panel, the timeline's bar
@@ -295,12 +302,12 @@ class DocumentController(QObject):
             m.set_selection(bar)
         self._search(int(bar), more_like=int(seg_id))
 
-    def _search(self, bar: int, more_like: Optional[int] = None) -> None:
+    def _search(self, bar: int, more_like: Optional[int] = None, different: bool = False) -> None:
         m = self.model
         if not m.ready:
             return
         try:
-            before, job = m.searches.search_job(bar, more_like=more_like)
+            before, job = m.searches.search_job(bar, more_like=more_like, different=different)
             owner, fit = m.previews.fit_page_job(bar)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(err)
@@ -315,7 +322,7 @@ class DocumentController(QObject):
             m.previews.put_fitted(owner, fitted)
             if not after.page:
                 self.prompter.info(i18n.tr("Every candidate of this bar has been shown."))
-            self.push(SearchCommand(m, bar, before, after, more_like=more_like))
+            self.push(SearchCommand(m, bar, before, after, more_like=more_like, different=different))
 
         def ended():
             # The press took the page's prepared columns: should it have come to

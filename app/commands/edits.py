@@ -122,10 +122,12 @@ class SearchCommand(_SessionCommand):
     the stored page; it never searches again."""
 
     def __init__(self, model: ProjectModel, bar: int, before: Optional[BarSearch], after: BarSearch,
-                 more_like: Optional[int] = None):
+                 more_like: Optional[int] = None, different: bool = False):
         n = after.k
 
         def say():
+            if different:
+                return i18n.tr("Something different in bar {bar}", bar=bar + 1)
             if more_like is not None:
                 return i18n.tr("More like segment {segment} in bar {bar}", segment=more_like, bar=bar + 1)
             text = i18n.tr("Search bar {bar}", bar=bar + 1)
@@ -227,9 +229,10 @@ def mark_good_command(model: ProjectModel, bar: int, seg_id: int, good: bool, ki
     return MarkGoodCommand(model, bar, seg_id, good, before, after, kind)
 
 
-def search_command(model: ProjectModel, bar: int, more_like: Optional[int] = None) -> SearchCommand:
-    before, after = model.searches.compute_search(bar, more_like=more_like)
-    return SearchCommand(model, bar, before, after, more_like=more_like)
+def search_command(model: ProjectModel, bar: int, more_like: Optional[int] = None,
+                   different: bool = False) -> SearchCommand:
+    before, after = model.searches.compute_search(bar, more_like=more_like, different=different)
+    return SearchCommand(model, bar, before, after, more_like=more_like, different=different)
 
 
 class SettingsCommand(QUndoCommand):

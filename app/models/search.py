@@ -144,25 +144,27 @@ class BarSearches:
             lists[other] = [m for m in lists[other] if m != seg_id]
         return before, start.with_marks(lists["good"], lists["bad"])
 
-    def compute_search(self, bar: int, more_like: Optional[int] = None) -> tuple[Optional[BarSearch], BarSearch]:
+    def compute_search(self, bar: int, more_like: Optional[int] = None,
+                       different: bool = False) -> tuple[Optional[BarSearch], BarSearch]:
         """(before, after) searches for one Search press on ``bar``: the current
         page's marks are given as feedback and the next page is drawn."""
-        before, job = self.search_job(bar, more_like=more_like)
+        before, job = self.search_job(bar, more_like=more_like, different=different)
         return before, job()
 
-    def search_job(self, bar: int, more_like: Optional[int] = None):
+    def search_job(self, bar: int, more_like: Optional[int] = None, different: bool = False):
         """``(before, job)`` for one Search press: ``before`` is the bar's search
         now (what an undo puts back, even a search set aside); ``job()`` makes
         the search after the press from a copy of the live session, so it can
         run on a worker thread (the library is thread-safe). The page's Good and
         Not like this marks are given as feedback; with ``more_like`` the press
-        is "More like this": that move becomes the only Good mark."""
+        is "More like this": that move becomes the only Good mark; with
+        ``different``, "Something different": a page far from all shown."""
         before = self.pages.get(bar)
         start = self.live(bar) or self.first_entry(bar)
         library, pages = self.model.library, self.pages
 
         def job(progress=None):
-            return pages.press(start, library, more_like=more_like)
+            return pages.press(start, library, more_like=more_like, different=different)
 
         return before, job
 

@@ -292,6 +292,7 @@ class CandidatePanel(QWidget):
     moreLikeRequested = Signal(int)  # segment id
     focusRequested = Signal(str)  # a Focus name (engine.search.session.FOCUSES)
     searchRequested = Signal()
+    differentRequested = Signal()  # Something different
     setRequested = Signal()
     errorOccurred = Signal(str)
     pageNeeded = Signal(int)  # a bar's first page must be derived (in the background)
@@ -330,14 +331,20 @@ class CandidatePanel(QWidget):
         self.texts.add(self.search_button.setText, lambda: i18n.tr("Search"))
         self.texts.add(self.search_button.setToolTip,
                        lambda: i18n.tr("Show six new candidates, chosen from the ones you marked good"))
+        self.different_button = QPushButton(self)
+        self.different_button.setObjectName("differentButton")
+        self.texts.add(self.different_button.setText, lambda: i18n.tr("Something different"))
+        self.texts.add(self.different_button.setToolTip,
+                       lambda: i18n.tr("Show six candidates unlike every one shown for this bar; your marks stay"))
         self.set_button = QPushButton(self)
         self.set_button.setObjectName("setButton")
         self.texts.add(self.set_button.setText, lambda: i18n.tr("Set"))
         self.texts.add(self.set_button.setToolTip,
                        lambda: i18n.tr("Assign the selected candidate to the selected bar and lock it"))
-        for b in (self.search_button, self.set_button):
+        for b in (self.search_button, self.different_button, self.set_button):
             b.setFocusPolicy(Qt.TabFocus)
         self.search_button.clicked.connect(self.searchRequested)
+        self.different_button.clicked.connect(self.differentRequested)
         self.set_button.clicked.connect(self.setRequested)
         from .dialogs import focus_combo, retitle_focus
 
@@ -347,6 +354,7 @@ class CandidatePanel(QWidget):
         self.focus.currentIndexChanged.connect(self._focus_changed)
         self.texts.add(lambda: retitle_focus(self.focus))
         buttons.addWidget(self.search_button)
+        buttons.addWidget(self.different_button)
         buttons.addWidget(self.set_button)
         buttons.addWidget(self.focus_label)
         buttons.addWidget(self.focus)
@@ -467,6 +475,7 @@ class CandidatePanel(QWidget):
                 cell.reason.setText(*(reason_text(reasons[seg], label_of) if seg in reasons else ("",)))
                 cell.set_selected(seg is not None and seg == model.selected_candidate)
             self.search_button.setEnabled(ready and bool(page))
+            self.different_button.setEnabled(ready and bool(page))
             i = self.focus.findData(model.settings.get("focus", DEFAULT_SETTINGS["focus"]))
             if i >= 0 and i != self.focus.currentIndex():
                 self.focus.setCurrentIndex(i)

@@ -184,6 +184,7 @@ class MainWindow(QMainWindow):
         self.panel.focusRequested.connect(d.set_focus)
         self.panel.pageNeeded.connect(d.derive_page)
         self.panel.searchRequested.connect(self.search)
+        self.panel.differentRequested.connect(self.something_different)
         self.panel.setRequested.connect(d.set_candidate)
         self.panel.errorOccurred.connect(lambda msg: self.statusBar().showMessage(msg, 8000))
         self.recent_menu.aboutToShow.connect(self._fill_recent)
@@ -278,6 +279,10 @@ class MainWindow(QMainWindow):
     def search(self):
         self.hint.hide()
         self.document.search()
+
+    def something_different(self):
+        self.hint.hide()
+        self.document.something_different()
 
     def more_like(self, seg_id: int, bar=None):
         self.hint.hide()

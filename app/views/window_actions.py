@@ -80,6 +80,7 @@ ACTIONS = [
     Act("act_more_like", lambda: i18n.tr("&More Like This Bar's Move"), lambda w: w.more_like_bar(), "Ctrl+M"),
     Act("act_more_like_here", lambda: i18n.tr("More Like the Move &Playing Now"), lambda w: w.more_like_playing()),
     Act("act_search", lambda: i18n.tr("&Search"), lambda w: w.search(), "Ctrl+F", "search"),
+    Act("act_different", lambda: i18n.tr("Something &Different"), lambda w: w.something_different(), "Ctrl+D"),
     Act("act_set", lambda: i18n.tr("S&et"), lambda w: w.document.set_candidate(), "Ctrl+Return", "set"),
     Act("act_generate", lambda: i18n.tr("&Generate"), lambda w: w.document.generate(), "Ctrl+G", "generate"),
     Act("act_cancel", lambda: i18n.tr("Cancel Job"), lambda w: w.jobs.cancel_all(), Qt.Key_Escape),
@@ -102,7 +103,7 @@ MENUS = [
                                              "act_quit"]),
     ("edit_menu", lambda: i18n.tr("&Edit"), ["act_undo", "act_redo", "-", "act_clear", "act_lock", "act_unlock", "-",
                                              "act_grid", "grid_edits_menu", "act_settings"]),
-    ("play_menu", lambda: i18n.tr("&Play"), ["act_play", "act_play_bar", "act_search", "act_more_like", "act_set",
+    ("play_menu", lambda: i18n.tr("&Play"), ["act_play", "act_play_bar", "act_search", "act_different", "act_more_like", "act_set",
                                              "act_generate", "candidates_menu"]),
     ("view_menu", lambda: i18n.tr("&View"), ["dock_toggles", "language_menu", "toolbar_toggle"]),
     ("help_menu", lambda: i18n.tr("&Help"), ["act_help", "act_help_keys", "act_help_data"]),
@@ -263,6 +264,7 @@ def update_actions(win) -> None:
     has_sel = m.selection() is not None
     bars = m.selected_bars()
     win.act_search.setEnabled(m.ready and has_sel)
+    win.act_different.setEnabled(m.ready and m.selected_bar is not None)
     win.act_more_like.setEnabled(m.ready and m.selected_bar is not None
                                  and m.bar(m.selected_bar).segment is not None)
     win.act_more_like_here.setEnabled(m.ready and m.dance is not None)

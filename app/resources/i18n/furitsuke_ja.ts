@@ -24,6 +24,10 @@
         <translation>{bars}をクリア</translation>
     </message>
     <message>
+        <source>Something different in bar {bar}</source>
+        <translation>{bar} 小節目で違う動きを表示</translation>
+    </message>
+    <message>
         <source>Search bar {bar}</source>
         <translation>{bar} 小節目を検索</translation>
     </message>
@@ -182,6 +186,14 @@
     <message>
         <source>Show six new candidates, chosen from the ones you marked good</source>
         <translation>「良い」を付けたモーションをもとに、新しい候補を 6 つ表示します</translation>
+    </message>
+    <message>
+        <source>Something different</source>
+        <translation>違う動き</translation>
+    </message>
+    <message>
+        <source>Show six candidates unlike every one shown for this bar; your marks stay</source>
+        <translation>この小節でこれまでに表示したどれとも違う候補を 6 つ表示します（付けた印はそのまま残ります）</translation>
     </message>
     <message>
         <source>Set</source>
@@ -470,6 +482,10 @@
     <message>
         <source>&amp;Search</source>
         <translation>検索(&amp;S)</translation>
+    </message>
+    <message>
+        <source>Something &amp;Different</source>
+        <translation>違う動き(&amp;D)</translation>
     </message>
     <message>
         <source>S&amp;et</source>
