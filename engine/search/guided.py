@@ -35,10 +35,15 @@ most to the weighted coverage
 
 (a greedy weighted k-medoids over the unshown moves), scored with the music as
 in eq. 1: ``ρ'·rel(q, c) + (1 − ρ')·gain(c)``, with ``ρ' = ρ × music_with_marks``
-once something is marked Good. So the first page spreads over the library
-(where the loudness allows); after a mark the next page spreads over the
+once something is marked Good. After a mark the next page spreads over the
 moves that the choice left likely, which is about a sixth of what was left: a
 creator who keeps picking the nearest move closes in on it page by page.
+While nothing is marked Good (and for Something different) the page is a
+*variety* page instead (:func:`variety_pool`, :func:`spread_page`): the music
+only chooses which moves may come, and the page spreads over them away from
+everything shown (scored as above, the music outweighed the coverage, so the
+first page followed the loudness and an unmarked Search showed the same
+region again: ``bench/bench_variety.py``).
 
 *Why* (``experiment taste`` on all of ``../shared/data/motions``, 376
 segments as cut now, 200 simulated creators whose eye is not ``Sim``;
