@@ -47,7 +47,7 @@ def test_smoke_test_fails_on_an_exception(home, tmp_path):
     (hook / "sitecustomize.py").write_text(
         "import app.models.search as s\n"
         "assert callable(s.BarSearches.search_job)  # what Search calls: a rename must fail here, not pass\n"
-        "def broken(self, bar, more_like=None):\n"
+        "def broken(self, bar, **press):\n"
         "    def job(progress=None):\n        raise RuntimeError('search exploded')\n"
         "    return None, job\n"
         "s.BarSearches.search_job = broken\n")
