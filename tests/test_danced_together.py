@@ -138,6 +138,17 @@ def test_the_seven_salsa_pairs_are_found_whatever_they_are_imported_with(motions
     assert found["94_01.bvh"] == [] and found["dataset-1_dance-short_normal_001.bvh"] == []
 
 
+def _partner_later(db, a, b):
+    """Import ``a``, then ``b`` into the same library: ``a``'s cut before, then both cuts after."""
+    from engine.library.store import Library
+
+    with Library.open(db) as lib:
+        lib.import_paths([a])
+        before = _cuts(lib, a)
+        lib.import_paths([b])
+        return before, _cuts(lib, a), _cuts(lib, b)
+
+
 def _cuts(lib, path):
     take = next(t for t in lib.takes if t.path == str(path))
     segs = sorted((s for s in lib.segments if s.take_id == take.id and not s.mirrored), key=lambda s: s.index)
@@ -156,12 +167,7 @@ def test_new_take_joins_its_partner_already_in_the_library(tmp_path):
     for path, m in ((a, lead()), (b, partner())):
         path.parent.mkdir()
         write_bvh(path, m)
-    with Library.open(tmp_path / "lib.sqlite") as lib:
-        lib.import_paths([a])
-        before = _cuts(lib, a)
-        lib.import_paths([b])
-        ta, cuts_a = _cuts(lib, a)
-        tb, cuts_b = _cuts(lib, b)
+    before, (ta, cuts_a), (tb, cuts_b) = _partner_later(tmp_path / "lib.sqlite", a, b)
     assert (ta, cuts_a) == before  # the library take is as it was
     assert tb.bpm == ta.bpm
     sa = np.array([s for _, s, _ in cuts_a]) / ta.fps
@@ -204,16 +210,9 @@ def test_salsa_takes_of_other_pairs_cut_to_the_same_length_are_not_paired(motion
 def test_salsa_follower_imported_later_joins_its_lead_in_the_library(motions_dir, tmp_path):
     """60_03 imported first, 61_03 later: the follower is found danced with the library's lead,
     takes its tempo and bars (segments start together), and the lead keeps its cut."""
-    from engine.library.store import Library
-
     folder = motions_dir / "cmu_salsa_daz_scaled"
     a, b = folder / "60_03_scaled.bvh", folder / "61_03_scaled.bvh"
-    with Library.open(tmp_path / "lib.sqlite") as lib:
-        lib.import_paths([a])
-        before = _cuts(lib, a)
-        lib.import_paths([b])
-        ta, cuts_a = _cuts(lib, a)
-        tb, cuts_b = _cuts(lib, b)
+    before, (ta, cuts_a), (tb, cuts_b) = _partner_later(tmp_path / "lib.sqlite", a, b)
     assert (ta, cuts_a) == before
     assert tb.bpm == ta.bpm
     sa, sb = (np.array([s for _, s, _ in c]) / ta.fps for c in (cuts_a, cuts_b))

@@ -150,18 +150,23 @@ def test_user_first_beat_alone_keeps_the_estimated_tempo():
     np.testing.assert_allclose(np.diff(tempo.beat_frames), 60.0 / tempo.bpm * m.fps)
 
 
-def test_motion_without_periodicity_is_uncertain_with_a_warning():
-    rng = np.random.default_rng(7)
-    F, fps = 2400, 120.0
+def wandering_motion(seed: int = 7) -> Motion:
+    """20 s of smoothed random joint angles: movement without periodicity."""
     from scipy.ndimage import gaussian_filter1d
 
+    rng = np.random.default_rng(seed)
+    F, fps = 2400, 120.0
     angles = gaussian_filter1d(rng.normal(0, 1, (F, 4)), sigma=fps * 0.25, axis=0) * 8
     angles += np.cumsum(rng.normal(0, 0.02, (F, 4)), axis=0)
     rot = np.tile(quat.IDENTITY, (F, CANONICAL.n_joints, 1))
     for k, name in enumerate(("LeftArm", "RightArm", "LeftLeg", "RightForeArm")):
         rot[:, J[name]] = _rot((0.0, 0.0, 1.0), angles[:, k])
     root = np.tile([0.0, CANONICAL_HIP_HEIGHT, 0.0], (F, 1))
-    m = Motion(CANONICAL, root, rot, fps)
+    return Motion(CANONICAL, root, rot, fps)
+
+
+def test_motion_without_periodicity_is_uncertain_with_a_warning():
+    m = wandering_motion()
     tempo = estimate_tempo(m, source="wander.bvh")
     assert tempo.uncertain
     assert "wander.bvh" in tempo.warning and "--bpm" in tempo.warning and "--first-beat" in tempo.warning

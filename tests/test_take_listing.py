@@ -5,32 +5,20 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
 from engine.cli import main
 from engine.formats.bvh import write_bvh
 from engine.library.store import Library
-from engine.motion import quat
-from engine.motion.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, J, Motion
 
 from test_library import _write_take
-from test_motion_beats import _rot
 
 
 def wandering_take(path, seed=7):
     """A take without periodicity: its tempo is uncertain."""
-    from scipy.ndimage import gaussian_filter1d
+    from test_motion_beats import wandering_motion
 
-    rng = np.random.default_rng(seed)
-    F, fps = 2400, 120.0
-    angles = gaussian_filter1d(rng.normal(0, 1, (F, 4)), sigma=fps * 0.25, axis=0) * 8
-    angles += np.cumsum(rng.normal(0, 0.02, (F, 4)), axis=0)
-    rot = np.tile(quat.IDENTITY, (F, CANONICAL.n_joints, 1))
-    for k, name in enumerate(("LeftArm", "RightArm", "LeftLeg", "RightForeArm")):
-        rot[:, J[name]] = _rot((0.0, 0.0, 1.0), angles[:, k])
-    root = np.tile([0.0, CANONICAL_HIP_HEIGHT, 0.0], (F, 1))
-    write_bvh(path, Motion(CANONICAL, root, rot, fps), scale=100.0)
+    write_bvh(path, wandering_motion(seed), scale=100.0)
     return path
 
 
