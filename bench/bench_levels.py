@@ -112,7 +112,7 @@ def bench_cut(files, motions, seed):
     for group in folders.values():
         for p, t in zip(group, estimate_tempi([motions[p] for p in group], routine=False)):
             whole[p] = t
-        for p, t in zip(group, estimate_tempi([motions[p] for p in group], styles=[p.parent for p in group])):
+        for p, t in zip(group, estimate_tempi([motions[p] for p in group])):
             imported[p] = t  # as an import decides it: takes found danced together share one tempo
     same = 0
     for p in names:

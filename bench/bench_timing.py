@@ -72,8 +72,7 @@ def bench_tempo(files):
         estimate_tempi = None
     if estimate_tempi is not None:
         names = list(takes)
-        styles = [str(p.parent) for p in files]
-        group = estimate_tempi([takes[n][0] for n in names], sources=names, styles=styles)
+        group = estimate_tempi([takes[n][0] for n in names], sources=names)
         for n, t in zip(names, group):
             print(f"import {n:36s} {t.bpm:7.1f} BPM  confidence {t.confidence:.2f}"
                   f"{'  uncertain' if t.uncertain else ''}  shared by {t.shared_with}  segments {len(cut_segments(t))}")
@@ -100,15 +99,13 @@ def at_rate(motion: Motion, fps: float) -> Motion:
 
 def bench_rates(files, motions, estimate_tempi, rates=(120.0, 60.0, 30.0)):
     """Segment count of every take at each rate, alone (``estimate_tempo``) and as an
-    import of all of them together decides it (``estimate_tempi``, styles by folder)."""
+    import of all of them together decides it (``estimate_tempi``)."""
     names = [p.stem for p in files]
-    styles = [str(p.parent) for p in files]
     alone = {n: [len(cut_segments(estimate_tempo(at_rate(motions[n], r)))) for r in rates] for n in names}
     imported = {n: [] for n in names}
     if estimate_tempi is not None:
         for r in rates:
-            for n, t in zip(names, estimate_tempi([at_rate(motions[n], r) for n in names], sources=names,
-                                                  styles=styles)):
+            for n, t in zip(names, estimate_tempi([at_rate(motions[n], r) for n in names], sources=names)):
                 imported[n].append(len(cut_segments(t)))
     label = "/".join(f"{r:g}" for r in rates)
     differ = []

@@ -39,7 +39,7 @@ def partner(seconds=16.0):
 def test_pair_trimmed_by_a_few_frames_shares_one_beat_sequence():
     a, b = lead(), partner()
     assert a.n_frames - b.n_frames == 11
-    ta, tb = estimate_tempi([a, b], sources=["x/lead.bvh", "y/partner.bvh"], styles=["x", "y"])
+    ta, tb = estimate_tempi([a, b], sources=["x/lead.bvh", "y/partner.bvh"])
     assert ta.shared_with == tb.shared_with == 2
     assert ta.bpm == tb.bpm
     assert ta.danced_with == ("y/partner.bvh",) and tb.danced_with == ("x/lead.bvh",)
@@ -64,7 +64,7 @@ def test_calm_dancer_of_a_trio_is_found_and_does_not_drag_the_tempo():
     alone = [estimate_tempo(m).bpm for m in trio]
     print("alone", [round(b, 1) for b in alone])
     assert alone[2] / alone[0] > 1.5  # the case is a real one: alone the calm dancer disagrees
-    tempi = estimate_tempi(trio, sources=["a/1.bvh", "b/2.bvh", "c/3.bvh"], styles=["a", "b", "c"])
+    tempi = estimate_tempi(trio, sources=["a/1.bvh", "b/2.bvh", "c/3.bvh"])
     print("together", [round(t.bpm, 1) for t in tempi])
     assert all(t.shared_with == 3 for t in tempi)
     assert len({t.bpm for t in tempi}) == 1
@@ -120,13 +120,12 @@ def test_forced_and_never_as_before():
 
 @pytest.mark.realdata
 def test_the_seven_salsa_pairs_are_found_whatever_they_are_imported_with(motions_dir):
-    """Every shared take imported together (styles by folder): each salsa take is found danced
+    """Every shared take imported together: each salsa take is found danced
     with its partner (60_k with 61_k) and no other take; the two exports of 05_20 are one capture."""
     from engine.library.importing import find_bvh_files
 
     files, _ = find_bvh_files([motions_dir])
-    tempi = estimate_tempi([_canonical(p) for p in files], sources=[str(p) for p in files],
-                           styles=[str(p.parent) for p in files])
+    tempi = estimate_tempi([_canonical(p) for p in files], sources=[str(p) for p in files])
     found = {p.name: sorted(os.path.basename(s) for s in t.danced_with) for p, t in zip(files, tempi)}
     print(found)
     for k in range(1, 8):

@@ -400,18 +400,17 @@ def test_slow_ending_ends_the_active_part_where_the_dance_stops(seed):
 @pytest.mark.realdata
 def test_every_shared_take_imported_together_cuts_alike_at_120_60_30_fps(motions_dir):
     """Every shared take decimated to 60 and 30 fps and imported together, as the
-    library does (one ``estimate_tempi``, styles by folder): each take gets the same
+    library does (one ``estimate_tempi``): each take gets the same
     segment count at every rate (issue 15: 60_01 11/11/12, 60_06 and 61_04 10/10/9)."""
     from engine.library.importing import find_bvh_files
 
     files, _ = find_bvh_files([motions_dir])
     takes = [_canonical(p) for p in files]
-    styles = [str(p.parent) for p in files]
     counts = {}
     for step in (1, 2, 4):
         # the 120 fps takes at 120, 60 and 30 fps; the 30 fps one (Bandai Namco) as it is
         tempi = estimate_tempi([decimate(m, max(1, round(m.fps / (120 / step)))) for m in takes],
-                               sources=[p.stem for p in files], styles=styles)
+                               sources=[p.stem for p in files])
         for p, t in zip(files, tempi):
             counts.setdefault(p.stem, []).append(len(cut_segments(t)))
     print(counts)

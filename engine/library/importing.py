@@ -252,8 +252,7 @@ class LibraryImport:
         # or in the library (``partners``: a new take joins their beats; they are not re-cut).
         batch = {loaded[i][0] for i in idx}
         partners = self._library_partners([loaded[i][2] for i in idx], batch) if routine is not False else []
-        tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx],
-                               styles=[str(Path(loaded[i][0]).parent) for i in idx], routine=routine,
+        tempi = estimate_tempi([loaded[i][2] for i in idx], sources=[loaded[i][0] for i in idx], routine=routine,
                                partners=partners)
         return dict(zip(idx, tempi))
 

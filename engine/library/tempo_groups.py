@@ -24,7 +24,6 @@ def estimate_tempi(
     motions: list,
     *,
     sources: Optional[list] = None,
-    styles: Optional[list] = None,
     routine: Optional[bool] = None,
     positions: Optional[list] = None,
     partners: Optional[list] = None,
@@ -46,7 +45,6 @@ def estimate_tempi(
       beat placed on the take's own minimum (:func:`_share_one_beat_sequence`);
       each take's ``danced_with`` names the others.
 
-    ``styles``: a key per take (the folder); kept for the callers, no longer deciding anything.
     ``partners``: takes already in the library that the new ones may have been danced
     with (:class:`engine.library.danced_together.LibraryPartner`); a new take (with its
     routine) found danced with one joins that take's tempo, beat sequence and bars, and
@@ -59,7 +57,6 @@ def estimate_tempi(
     """
     n = len(motions)
     sources = list(sources) if sources is not None else [None] * n
-    styles = list(styles) if styles is not None else [0] * n
     analyses = [analyse_curves(motions[i].world_positions() if positions is None or positions[i] is None
                          else positions[i], float(motions[i].fps)) for i in range(n)]
     out = [estimate_from_curves(a, source=s) for a, s in zip(analyses, sources)]
