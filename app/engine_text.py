@@ -351,7 +351,7 @@ def text(message, language: str | None = None) -> str:
 
 def stored_text(stored, language: str | None = None) -> str:
     """A message kept as JSON with a take (``engine.library.take_listing``), in ``language``."""
-    from engine.library.take_listing import message_from_json
+    from engine.messages import message_from_json
 
     return text(message_from_json(stored), language)
 

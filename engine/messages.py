@@ -68,4 +68,19 @@ def message_from_parts(code: str, template: str, params: dict) -> Message:
     return _rebuild(code, template, params)
 
 
+def message_to_json(m):
+    """A ``Message`` (its parameters maybe messages too) as plain JSON, for a child process's
+    progress line or a library's stored notes; other values as they are."""
+    if isinstance(m, Message):
+        return {"code": m.code, "template": m.template, "params": {k: message_to_json(v) for k, v in m.params.items()}}
+    return m
+
+
+def message_from_json(m):
+    """``message_to_json``'s output made a ``Message`` again; other values as they are."""
+    if isinstance(m, dict) and {"code", "template", "params"} <= m.keys():
+        return message_from_parts(m["code"], m["template"], {k: message_from_json(v) for k, v in m["params"].items()})
+    return m
+
+
 msg = Message

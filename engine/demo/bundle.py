@@ -36,7 +36,7 @@ from engine.paths import user_data_dir
 from engine.progress import NULL, Progress
 from engine.atomic import replacing
 from engine.hashing import file_sha256
-from engine.messages import Message, message_from_parts, msg
+from engine.messages import message_from_json, message_to_json, msg
 
 # Bump whenever the song, the moves or the way they are imported change.
 DEMO_VERSION = "1"
@@ -322,7 +322,7 @@ def _build_aside(folder: Path, progress: Progress, song_cache_dir) -> bool:
                 fraction, message = json.loads(line)
             except ValueError:
                 continue
-            progress.update(float(fraction), _message_from_json(message))
+            progress.update(float(fraction), message_from_json(message))
         return child.wait() == 0
     finally:
         if child.poll() is None:  # cancelled: stop it, and free the demo it was building
@@ -342,23 +342,10 @@ def _build_main(data_dir: str, song_cache_dir: str) -> None:
     import sys
 
     def report(fraction, message):
-        sys.stdout.write(json.dumps([fraction, _message_to_json(message)], default=str) + "\n")
+        sys.stdout.write(json.dumps([fraction, message_to_json(message)], default=str) + "\n")
         sys.stdout.flush()
 
     ensure_demo(data_dir, progress=Progress(report), song_cache_dir=song_cache_dir or None)
-
-
-def _message_to_json(m):
-    """A progress message (a ``Message``, its parameters maybe messages too) as plain JSON."""
-    if isinstance(m, Message):
-        return {"code": m.code, "template": m.template, "params": {k: _message_to_json(v) for k, v in m.params.items()}}
-    return m
-
-
-def _message_from_json(m):
-    if isinstance(m, dict) and {"code", "template", "params"} <= m.keys():
-        return message_from_parts(m["code"], m["template"], {k: _message_from_json(v) for k, v in m["params"].items()})
-    return m
 
 
 def _make_song_aside(song_path: Path, cache_dir):

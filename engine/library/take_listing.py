@@ -21,25 +21,12 @@ import os
 import sqlite3
 from typing import Optional
 
-from engine.messages import Message, message_from_parts
+from engine.messages import Message, message_from_json, message_to_json
 
 NOTES_TABLE = """CREATE TABLE IF NOT EXISTS take_notes (
     take_id INTEGER PRIMARY KEY REFERENCES takes (id) ON DELETE CASCADE,
     data TEXT NOT NULL
 );"""
-
-
-def message_to_json(m):
-    """A ``Message`` (its parameters maybe messages too) as plain JSON; other values as they are."""
-    if isinstance(m, Message):
-        return {"code": m.code, "template": m.template, "params": {k: message_to_json(v) for k, v in m.params.items()}}
-    return m
-
-
-def message_from_json(m):
-    if isinstance(m, dict) and {"code", "template", "params"} <= m.keys():
-        return message_from_parts(m["code"], m["template"], {k: message_from_json(v) for k, v in m["params"].items()})
-    return m
 
 
 def tempo_notes(tempo, read_with: Optional[dict] = None) -> dict:
