@@ -279,6 +279,14 @@ def _reached(f, read: int) -> int:
         return read
 
 
+def _check_silent_stop(read: int, frames: int, info: AudioInfo, total) -> None:
+    """``_DecodeStopped`` when libsndfile ended at ``read`` frames, short of ``SILENT_STOP`` of the
+    header's ``frames``, and ffmpeg is there: libmpg123 gives up at damage without an error,
+    ffmpeg decodes past it."""
+    if total and read < SILENT_STOP * frames and _ffmpeg():
+        raise _DecodeStopped(read / info.sample_rate, total)
+
+
 def _sf_blocks(path: Path, info: AudioInfo):
     """Yield float32 mono blocks at the file's own rate, read by libsndfile until it
     returns no more (``SoundFile.blocks`` trusts the header's length and repeats its
@@ -302,9 +310,7 @@ def _sf_blocks(path: Path, info: AudioInfo):
                     read = _reached(f, read)
                     raise
                 if not len(block):
-                    if total and read < SILENT_STOP * total * info.sample_rate and _ffmpeg():
-                        # libmpg123 gives up at damage without an error; ffmpeg decodes past it
-                        raise _DecodeStopped(read / info.sample_rate, total)
+                    _check_silent_stop(read, f.frames, info, total)
                     return
                 read += len(block)
                 yield block.mean(axis=1, dtype=np.float32) if block.shape[1] > 1 else block[:, 0]
@@ -399,8 +405,7 @@ def _sf_full_read(path: Path, info: AudioInfo) -> np.ndarray:
                     read = _reached(f, read)
                     raise
                 if not len(got):
-                    if total and read < SILENT_STOP * f.frames and _ffmpeg():
-                        raise _DecodeStopped(read / info.sample_rate, total)  # as _sf_blocks
+                    _check_silent_stop(read, f.frames, info, total)
                     break
                 if not np.all(np.isfinite(got)):
                     np.nan_to_num(got, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
