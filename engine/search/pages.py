@@ -30,7 +30,8 @@ from collections import deque
 from typing import Iterable, Optional
 
 from engine.search.prepared import PreparedColumns
-from engine.search.session import SearchSession, saved_reasons
+from engine.search.session import SearchSession
+from engine.search.session_state import saved_reasons
 
 
 class BarSearch:
