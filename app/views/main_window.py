@@ -34,7 +34,8 @@ from .prompter import WindowPrompter
 from .library_panel import library_dock
 from .import_song_dialog import ImportWithSongDialog
 from .timeline_view import TimelineView
-from .. import i18n
+from .. import i18n, wording
+from engine.errors import FuritsukeError
 
 
 class MainWindow(QMainWindow):
@@ -50,6 +51,7 @@ class MainWindow(QMainWindow):
         self._playback_song = None  # the analysed song the player has loaded
         self.import_result = None  # the panel of the last import that needed attention
         self.last_import = None  # (report, paths) of the last import
+        self._shown_take = None  # the take the viewport shows while there is no dance (show_take)
         self.help_dialog = None
         self.docks: list[QDockWidget] = []  # in the View menu's order
         self.setObjectName("MainWindow")
@@ -248,16 +250,52 @@ class MainWindow(QMainWindow):
 
     def _dance_changed(self):
         d = self.model.dance
-        self.viewport.set_motion(None if d is None else d.motion)
-        self.viewport.set_label("" if d is not None or not self.model.ready
-                                else i18n.tr("Press Generate to see the whole dance"))
+        take = None if d is not None else self._take_on_show()
+        if take is None:
+            self._shown_take = None
+            self.viewport.set_loop(None)
+            self.viewport.set_motion(None if d is None else d.motion)
+        self._say_press_generate()
+        if d is not None:
+            self.viewport.set_label("")
         self.viewport.set_time(self.playback.position())
         self._update_actions()
 
+    def _take_on_show(self):
+        """The take the viewport shows while there is no dance (the first one an import
+        brought), when it is still in the library open now."""
+        lib = self.model.library
+        if self._shown_take is None or lib is None:
+            return None
+        return next((t for t in lib.takes if t.id == self._shown_take), None)
+
+    def show_take(self, take_id: int) -> None:
+        """Until a dance is generated, the viewport plays a take as it was imported (looped on the
+        play head's time), so a creator's own mocap is seen at once, not an empty stage."""
+        lib = self.model.library
+        if lib is None or self.model.dance is not None:
+            return
+        try:
+            motion = lib.take_motion(int(take_id))
+        except (KeyError, FuritsukeError):
+            return
+        self._shown_take = int(take_id)
+        self.viewport.set_motion(motion)
+        self.viewport.set_loop(0.0, motion.n_frames / motion.fps)
+        self.viewport.set_time(self.playback.position())
+        self._say_press_generate()
+
     def _say_press_generate(self):
-        """The viewport's painted hint again (after a language switch), when it is showing."""
-        if self.model.dance is None and self.model.ready:
+        """The viewport's painted hint (again after a language switch), when it is showing: with no
+        dance, "Press Generate"; over an imported take, which take it is."""
+        if self.model.dance is not None or not self.model.ready:
+            return
+        take = self._take_on_show()
+        if take is None:
             self.viewport.set_label(i18n.tr("Press Generate to see the whole dance"))
+        else:
+            self.viewport.set_label(i18n.tr("{take}, as imported: press Generate to dance your moves to the song",
+                                            take=wording.take_name(self.model.library, take.path)))
 
     def _position_changed(self, t: float):
         loop = self._loop_bars
@@ -446,10 +484,24 @@ class MainWindow(QMainWindow):
         was found, a panel that stays lists the files and why."""
         n = len(self.model.library) if self.model.library is not None else 0
         self.last_import = (report, [str(p) for p in paths])
+        self._show_first_imported(report)
         shown = self.import_result
         self.import_result = import_result.present(report, paths, n, self.prompter, self.import_result, self)
         if self.import_result is not None and self.import_result is not shown:
             self.import_result.checkTempo.connect(self.check_tempo)
+
+    def _show_first_imported(self, report) -> None:
+        """The first take the import brought, in the viewport, while there is no dance; and bar 1
+        selected when no bar is, so the candidate cards show the new library's moves."""
+        lib = self.model.library
+        if lib is None or self.model.dance is not None or not report.imported:
+            return
+        wanted = {str(Path(p).resolve()) for p in report.imported}
+        take = next((t for t in lib.takes if str(Path(t.path).resolve()) in wanted), None)
+        if take is not None:
+            self.show_take(take.id)
+        if self.model.ready and self.model.n_bars and self.model.selection() is None:
+            self.timeline.select_bar(0)  # the candidates show the new moves at once, as the demo's do
 
     def check_tempo(self, take_id: int):
         """An import's Check tempo…: the Library (View ▸ Library) shown, Fix tempo… open on the take."""

@@ -1329,5 +1329,9 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>Library</source>
         <translation>ライブラリ</translation>
     </message>
+    <message>
+        <source>{take}, as imported: press Generate to dance your moves to the song</source>
+        <translation>{take}（読み込んだまま）：「生成」を押すと、あなたの動きで曲に合わせて踊ります</translation>
+    </message>
 </context>
 </TS>
