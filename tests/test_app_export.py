@@ -196,3 +196,22 @@ def test_the_file_label_sits_level_with_its_field(qtbot, home):  # noqa: F811
     label = file_label.mapTo(d, file_label.rect().center()).y()
     field = d.path.mapTo(d, d.path.rect().center()).y()
     assert abs(label - field) <= 2, (label, field)
+
+
+def test_a_remembered_old_default_follows_the_new_default_but_a_choice_stays(qtbot, home):  # noqa: F811
+    """Before VMD's legs were baked by default, the dialog remembered "off" for everyone who
+    exported, chosen or not: that value (noted by no default) now opens as today's default.
+    A value chosen against the default of its day stays chosen."""
+    s = app_settings.settings()
+    s.setValue("export/leg_ik", "off")  # what an earlier version left behind
+    s.sync()
+    d = ExportDialog(s)
+    qtbot.addWidget(d)
+    assert d.option("leg_ik", "vmd").currentData() == "baked"
+    d.format.setCurrentIndex(d.format.findData("vmd"))
+    leg_ik = d.option("leg_ik", "vmd")
+    leg_ik.setCurrentIndex(leg_ik.findData("off"))  # now chosen, with baked the default
+    d.choice()
+    again = ExportDialog(s)
+    qtbot.addWidget(again)
+    assert again.option("leg_ik", "vmd").currentData() == "off"

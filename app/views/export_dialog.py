@@ -27,6 +27,19 @@ from .. import engine_text, i18n
 from ..models import formats
 
 KEY = "export/"
+DEFAULT_KEY = KEY + "default/"  # each option's default when its value was remembered
+
+
+def _remembered(settings, option: formats.Option):
+    """The value remembered for ``option`` (QSettings' text), or None for its default: a value that was
+    only the default of its day (noted beside it, or one of the table's ``former_defaults`` from before
+    that was noted) follows today's default, so a changed default reaches those who never chose."""
+    saved = settings.value(KEY + option.name, None)
+    if saved is None:
+        return None
+    then = settings.value(DEFAULT_KEY + option.name, None)
+    left = str(saved) == str(then) if then is not None else str(saved) in {_stored(v) for v in option.former_defaults}
+    return None if left else saved
 
 
 @dataclass
@@ -111,7 +124,7 @@ class ExportDialog(QDialog):
         self.option_widgets: dict[tuple[str, str], QWidget] = {}
         for f in formats.export_formats():
             for o in f.options:
-                w = _option_widget(self, o, settings.value(KEY + o.name, None))
+                w = _option_widget(self, o, _remembered(settings, o))
                 self.option_widgets[(f.name, o.name)] = w
                 form.addRow("" if o.kind == "switch" else engine_text.text(o.label), w)
         self.form = form
@@ -169,5 +182,6 @@ class ExportDialog(QDialog):
         for f in formats.export_formats():
             for o in f.options:
                 s.setValue(KEY + o.name, _stored(_option_value(o, self.option(o.name, f.name))))
+                s.setValue(DEFAULT_KEY + o.name, _stored(o.default))
         s.sync()
         return ExportChoice(path=path, fmt=fmt, options=options)

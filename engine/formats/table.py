@@ -54,6 +54,9 @@ class Option:
     ``kind``: "number" (a float within ``bounds``, shown with ``unit``), "choice"
     (one of ``choices``), "file" (a path or None) or "switch" (a bool).
     ``label`` is what the dialog shows, ``help`` and ``metavar`` what ``--help`` prints.
+    ``former_defaults``: values that were this option's default in an earlier version; a
+    dialog that remembered one of them (without noting it was the default then) reads it
+    as "left at the default" and offers today's default.
     """
 
     name: str
@@ -66,6 +69,7 @@ class Option:
     unit: str = ""
     placeholder: Message | None = None
     metavar: str = ""
+    former_defaults: tuple = ()
 
     def __post_init__(self):
         # A row that the CLI or the dialog could not show is refused when the table is built.
@@ -144,7 +148,8 @@ FORMATS: tuple[Format, ...] = (
                       choices=(Choice("off", msg("format.vmd.leg_ik.off",
                                                  "FK legs, IK switched off (not for three.js)")),
                                Choice("baked", msg("format.vmd.leg_ik.baked",
-                                                   "Bake IK targets where the feet are (default; every player)")))),
+                                                   "Bake IK targets where the feet are (default; every player)"))),
+                      former_defaults=("off",)),
                Option("model", "file", None, msg("format.vmd.model", "MMD model"),
                       "VMD: read the rest pose, leg length and model name from this PMX/PMD model",
                       metavar="MODEL.pmx", placeholder=msg("format.vmd.model.placeholder",
