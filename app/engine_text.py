@@ -265,7 +265,7 @@ JA: dict[str, str] = {
     "vmd.key_late": "ボーンのキー {key}（{bone}）がフレーム {frame} にあります。30 fps で 2 時間（フレーム {limit}）を超えています",
     "vmd.zero_rotation": "{path}: 回転が 0 のボーンのキーが {count} 個あります。回転なしとして読みました",
     "vmd.bone_names": "{path}: Shift-JIS でないボーン名が {count} 個あります。読めない文字は置き換えました",
-    "vmd.dropped_bones": "{path}: 読み込む骨格の外にある {count} 個のボーンのキー {keys} 個は無視しました（MMD もモデルにないボーンのキーは無視します。指・目・髪はフィギュアにありません）: {bones}",
+    "vmd.dropped_bones": "{path}: 読み込む骨格にない体のボーン {count} 個のキー {keys} 個は無視しました（MMD もモデルにないボーンのキーは無視します）: {bones}",
     "vmd.dropped_more": "ほか {count} 個",
     "vmd.too_large_memory": "大きすぎて、使えるメモリーでは取り込めません",
     "vmd.degenerate": "取り込めません: モーションが退化しています（有限でない値があります）",

@@ -141,17 +141,25 @@ def test_a_model_without_them_ignores_their_keys_and_says_so(tmp_path):
     assert "左足IK親 (2)" in warning and "左肩P (2)" in warning
 
 
-def test_keys_for_bones_the_rig_lacks_are_named_in_one_warning(tmp_path):
+def test_keys_for_body_bones_the_rig_lacks_are_named_in_one_warning(tmp_path):
+    """Fingers, eyes, hair and the like are what most real dances key for a model's extras: ignored
+    without a word. A body bone the rig lacks (上半身3, 腰キャンセル on a rig without it) is named."""
     keys = [("センター", 0, ZERO, IDENT)]
     keys += [("左親指０", f, ZERO, IDENT) for f in range(5)]
     keys += [("上半身3", f, ZERO, IDENT) for f in range(3)]
-    keys += [("操作中心", 0, ZERO, IDENT)]
+    keys += [("操作中心", 0, ZERO, IDENT), ("両目", 0, ZERO, IDENT), ("前髪1", 0, ZERO, IDENT)]
     path = hand_vmd(tmp_path / "d.vmd", keys)
     _, info = load_vmd_canonical_with_info(path)
     (warning,) = [w for w in info.warnings if w.code == "vmd.dropped_bones"]
-    assert warning.params == {"path": path, "keys": 9, "count": 3,
-                              "bones": "左親指０ (5), 上半身3 (3), 操作中心 (1)"}
+    assert warning.params == {"path": path, "keys": 3, "count": 1, "bones": "上半身3 (3)"}
     assert str(path) in warning
+
+
+def test_a_dance_keying_only_extras_the_rig_lacks_warns_of_nothing(tmp_path):
+    keys = [("センター", 0, ZERO, IDENT), ("左中指１", 0, ZERO, IDENT), ("右目", 3, ZERO, IDENT),
+            ("髪_1", 2, ZERO, IDENT), ("スカート前", 1, ZERO, IDENT), ("ネクタイ", 0, ZERO, IDENT)]
+    _, info = load_vmd_canonical_with_info(hand_vmd(tmp_path / "d.vmd", keys))
+    assert not [w for w in info.warnings if w.code == "vmd.dropped_bones"]
 
 
 def test_twist_bones_and_the_waist_cancel_act_on_the_standard_rig(tmp_path):

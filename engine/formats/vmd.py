@@ -27,8 +27,8 @@ travel scaled by the leg lengths. This is the retarget for MMD's skeleton:
 the general BVH retargeter (:mod:`engine.motion.retarget`), which rebuilds the torso
 from joint positions, was measured 9 cm off on the chest of a round trip,
 where this mapping is exact. Keys on bones the rig lacks are ignored, as MMD
-ignores them on a model without those bones, and named in one warning line
-(:func:`dropped_keys_warning`); the semi-standard 足IK親 and 肩P are on every
+ignores them on a model without those bones; those on body bones are named in one
+warning line (:func:`dropped_keys_warning`; fingers, eyes, hair and other extras are not); the semi-standard 足IK親 and 肩P are on every
 rig that can carry them (:mod:`engine.formats.mmd`).
 
 Bad files raise ``InputError`` naming the file (the table is
@@ -132,16 +132,30 @@ class VmdData:
         return dict(sorted(out.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
+# Stems of the names of the bones that move an MMD humanoid's body (standard and semi-standard:
+# 上半身3, 腰キャンセル, 腕捩, 手捩, 足D...). Keys on other bones a rig lacks (fingers 指, eyes 目,
+# hair 髪, skirts, physics, 操作中心) are what most dances carry for a model's extras: ignored, as
+# MMD ignores them, without a warning.
+BODY_STEMS = ("全ての親", "センター", "グルーブ", "腰", "上半身", "下半身", "首", "頭", "肩", "腕", "ひじ",
+              "手首", "手捩", "足", "ひざ", "つま先")
+
+
+def is_body_bone(name: str) -> bool:
+    """Whether a bone name is one of the body's (``BODY_STEMS``; a finger 指 never is)."""
+    return "指" not in name and any(stem in name for stem in BODY_STEMS)
+
+
 def dropped_keys_warning(path, dropped: dict[str, int], shown: int = 12):
-    """One line naming the bones whose keys were ignored and how many keys (None when none were)."""
+    """One line naming the body bones whose keys were ignored and how many keys (None when none
+    were: keys on fingers, eyes, hair and other extras are ignored without a word)."""
+    dropped = {n: k for n, k in dropped.items() if is_body_bone(n)}
     if not dropped:
         return None
     names = [f"{n} ({k})" for n, k in list(dropped.items())[:shown]]
     if len(dropped) > shown:
         names.append(msg("vmd.dropped_more", "{count} more", count=len(dropped) - shown))
-    return msg("vmd.dropped_bones", "{path}: {keys} key(s) on {count} bone(s) outside the skeleton it is read on "
-               "were ignored (MMD ignores keys for bones a model lacks; fingers, eyes and hair are not part of "
-               "the figure): {bones}", path=path,
+    return msg("vmd.dropped_bones", "{path}: {keys} key(s) on {count} body bone(s) that the skeleton it is read on "
+               "lacks were ignored (as MMD ignores keys for bones a model lacks): {bones}", path=path,
                keys=sum(dropped.values()), count=len(dropped), bones=", ".join(names))
 
 
