@@ -359,3 +359,35 @@ def test_a_curve_of_a_library_no_longer_open_is_dropped(qtbot, model, jobs, monk
         assert len(got) == 1 and errors == []  # the same path with the open library: handed on
     finally:
         other.close()
+
+
+def test_fix_tempo_on_a_take_cut_on_its_song_says_what_ok_does(qtbot, home, tmp_path, jobs):  # noqa: F811
+    """A take imported with its song is cut on the song's bars: Fix tempo… says so, and that OK cuts
+    it on the grid instead (no longer tied to the song); a take without a song gets no such line."""
+    from engine.formats.bvh import write_bvh
+    from engine.music.song import Song
+    from test_song_take import click_song, take_on_beats
+
+    song_path = click_song(tmp_path / "song.wav")
+    take = tmp_path / "dance.bvh"
+    write_bvh(take, take_on_beats(Song.load(song_path).beats, 3.217, 6.0, 20.0), scale=100.0)
+    m = ProjectModel()
+    lib = Library.open(tmp_path / "song_lib.sqlite")
+    try:
+        lib.import_paths([take], song=str(song_path))
+        lib.add_take(periodic_motion(100.0, seconds=14.0, seed=1), "takes/slow.bvh")
+        m.set_library(lib, lib.path)
+        panel = _panel(qtbot, m, jobs)
+        on_song, plain = sorted(lib.takes, key=lambda t: t.path != str(take))
+        dlg = panel.open_fix_tempo(on_song.id)
+        note = dlg.song_note
+        assert not note.isHidden() and "song.wav" in note.text() and "3.2" in note.text(), note.text()
+        assert "no longer tied to the song" in note.text()
+        dlg.reject()
+        dlg = panel.open_fix_tempo(plain.id)
+        assert dlg.song_note.isHidden() and dlg.song_note.text() == ""
+        dlg.reject()
+    finally:
+        jobs.cancel_all()
+        jobs.wait_idle()
+        lib.close()

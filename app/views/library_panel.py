@@ -15,6 +15,7 @@ BPM and first beat. On OK ``fix(take_id, bpm, first_beat)`` is called
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Callable, Optional
 
 import numpy as np
@@ -135,7 +136,8 @@ class LibraryPanel(QWidget):
         bpm, first = take_grid(lib, take_id)
         current = np.concatenate([s.beat_frames[:-1] / s.fps for s in lib.segments
                                   if s.take_id == take_id and not s.mirrored] or [np.zeros(0)])
-        dlg = FixTempoDialog((take.n_frames - 1) / take.fps, bpm, first, current, wording.take_name(self.model.library, take.path), self)
+        dlg = FixTempoDialog((take.n_frames - 1) / take.fps, bpm, first, current, wording.take_name(self.model.library, take.path), self,
+                             song_note=_song_note(lib, take_id))
         dlg.library = lib
         dlg.accepted.connect(lambda: self.fix(int(take_id), *dlg.values()))
         request = self.curves.start(take_id, dlg.show_curve, dlg.show_error)
@@ -147,10 +149,28 @@ class LibraryPanel(QWidget):
         return dlg
 
 
-class FixTempoDialog(QDialog):
-    """The take's beat curve under a draggable beat grid; ``values()`` = (bpm, first beat s)."""
+def _song_note(lib, take_id: int) -> str:
+    """What Fix tempo… does to a take cut on its song's bars (``take_listing``'s notes), or ''."""
+    notes = lib.take_notes().get(int(take_id)) or {}
+    if not notes.get("song"):
+        return ""
+    song = Path(str(notes["song"])).name
+    if notes.get("offset") is None:
+        where = i18n.tr("This take is cut on the bars of its song, {song}.", song=song)
+    else:
+        where = i18n.tr("This take is cut on the bars of its song, {song}, which it starts {offset:.3f} s into.",
+                        song=song, offset=float(notes["offset"]))
+    return where + " " + i18n.tr("OK cuts it on the grid below instead, and it is no longer tied to the song; "
+                                 "to keep the song and change where the take sits in it, import it again with "
+                                 "its song and an offset.")
 
-    def __init__(self, duration: float, bpm: float, first_beat: float, current_beats, name: str, parent=None):
+
+class FixTempoDialog(QDialog):
+    """The take's beat curve under a draggable beat grid; ``values()`` = (bpm, first beat s).
+    ``song_note``: said above the curve when the take is cut on its song's bars."""
+
+    def __init__(self, duration: float, bpm: float, first_beat: float, current_beats, name: str, parent=None, *,
+                 song_note: str = ""):
         super().__init__(parent)
         self.setWindowTitle(i18n.tr("Fix tempo of {take}", take=name))
         self.resize(900, 420)
@@ -200,6 +220,12 @@ class FixTempoDialog(QDialog):
         hint.setWordWrap(True)
         lay = QVBoxLayout(self)
         lay.addWidget(hint)
+        self.song_note = QLabel(song_note, self)
+        self.song_note.setObjectName("songNote")
+        self.song_note.setWordWrap(True)
+        self.song_note.setStyleSheet("color: #e0a040;")
+        self.song_note.setVisible(bool(song_note))
+        lay.addWidget(self.song_note)
         lay.addWidget(self.status)
         lay.addWidget(self.plot, 1)
         lay.addLayout(row)

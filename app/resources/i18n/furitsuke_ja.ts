@@ -1333,5 +1333,17 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>{take}, as imported: press Generate to dance your moves to the song</source>
         <translation>{take}（読み込んだまま）：「生成」を押すと、あなたの動きで曲に合わせて踊ります</translation>
     </message>
+    <message>
+        <source>This take is cut on the bars of its song, {song}.</source>
+        <translation>このテイクは、一緒に読み込んだ曲 {song} の小節で切られています。</translation>
+    </message>
+    <message>
+        <source>This take is cut on the bars of its song, {song}, which it starts {offset:.3f} s into.</source>
+        <translation>このテイクは、一緒に読み込んだ曲 {song} の小節で切られています（曲の {offset:.3f} 秒から始まります）。</translation>
+    </message>
+    <message>
+        <source>OK cuts it on the grid below instead, and it is no longer tied to the song; to keep the song and change where the take sits in it, import it again with its song and an offset.</source>
+        <translation>OK を押すと下のグリッドで切り直し、曲との結び付きはなくなります。曲のまま位置だけ変えるには、曲とオフセットを指定してもう一度読み込んでください。</translation>
+    </message>
 </context>
 </TS>
