@@ -394,3 +394,72 @@ def test_blender_34s_bvh_importer_failure_is_noted_beside_our_bvh_export(tmp_pat
     assert "Blender 3.4" in row and "`invalid mode: 'rU'`" in row and "GLB" in row
     hint = str(by_name("bvh").hint)
     assert "Blender 3.4" in hint and "invalid mode: 'rU'" in hint and "GLB" in hint
+
+
+def _dancers(n=3):
+    """``n`` dancers a metre and a half apart, each on its own move, turned its own way."""
+    from engine.motion import quat
+    from engine.motion.skeleton import Motion
+
+    out = []
+    for i in range(n):
+        m = wild_motion(n=90 + 10 * i)
+        turn = quat.from_yaw(0.4 * i)
+        rot = m.local_rot.copy()
+        rot[:, 0] = quat.mul(np.broadcast_to(turn, rot[:, 0].shape), rot[:, 0])
+        root = quat.apply(turn, m.root_pos) + np.array([1.5 * (i - 1), 0.0, -0.5 * i])
+        out.append(Motion(skeleton=m.skeleton, root_pos=root, local_rot=rot, fps=m.fps))
+    return out
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory):
+    from engine.formats.gltf import write_glb_scene
+
+    path = tmp_path_factory.mktemp("scene") / "group.glb"
+    motions = _dancers()
+    write_glb_scene(path, motions, ["Aoi", "Ben", "Chika"], ["#e69f00", "#56b4e9", "#009e73"])
+    return path, motions
+
+
+def test_a_group_scene_is_valid_glb_with_one_armature_and_figure_per_dancer(scene):
+    path, motions = scene
+    report = gltf_validator(path)[str(path)]
+    assert report["errors"] == 0 and report["warnings"] == 0, report["messages"]
+    doc, _ = read_glb(path)
+    assert len(doc["skins"]) == 3 and len(doc["meshes"]) == 3 and len(doc["animations"]) == 1
+    roots = [doc["nodes"][n] for n in doc["scenes"][0]["nodes"]]
+    assert [n["name"] for n in roots if "mesh" not in n] == ["Aoi", "Ben", "Chika"]  # each holds an armature
+    assert [n["name"] for n in roots if "mesh" in n] == ["Aoi", "Ben", "Chika"]  # and a figure
+    colours = [m["pbrMetallicRoughness"]["baseColorFactor"][:3] for m in doc["materials"]]
+    assert len({tuple(c) for c in colours}) == 3
+    driven = {c["target"]["node"] for c in doc["animations"][0]["channels"]}
+    assert driven == {j for s in doc["skins"] for j in s["joints"]}  # one animation plays every dancer
+
+
+def test_blender_imports_each_dancer_at_its_place_on_the_stage(scene, tmp_path):
+    """Blender's glTF importer makes three armatures; every bone head of each, at frames 0, 17 and
+    60, is where that dancer's joint is (the shortest dancer sets the scene's length)."""
+    path, motions = scene
+    exe = blender()
+    out = tmp_path / "heads.json"
+    frames = [0, 17, 60]
+    env = {**os.environ, "PATH": os.pathsep.join([os.path.dirname(sys.executable), os.environ.get("PATH", "")])}
+    r = subprocess.run([exe, "-b", "--factory-startup", "--python", str(READERS / "blender_heads.py"), "--",
+                        str(path), str(out), *map(str, frames)], capture_output=True, text=True, timeout=600, env=env)
+    assert r.returncode == 0 and out.exists(), r.stdout[-2000:] + r.stderr[-2000:]
+    result = json.loads(out.read_text())
+    assert len(result["armatures"]) == 3, result["armatures"]
+    hips = CANONICAL.names[0]
+    found = {}
+    for arm, by_frame in result["by_armature"].items():
+        bx, by, bz = by_frame["0"][hips]
+        found[arm] = np.array([bx, bz, -by])
+    worlds = [resample(m, 30).world_positions() for m in motions]
+    for i, world in enumerate(worlds):
+        (arm,) = [a for a, p in found.items() if np.linalg.norm(p - world[0, 0]) < 1e-3]
+        for f in frames:
+            heads = result["by_armature"][arm][str(f)]
+            for j, name in enumerate(CANONICAL.names):
+                bx, by, bz = heads[name]
+                assert np.linalg.norm(np.array([bx, bz, -by]) - world[f, j]) < 1e-3, (i, f, name)

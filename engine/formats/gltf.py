@@ -23,7 +23,7 @@ import numpy as np
 
 from engine.motion import quat
 from engine.atomic import replacing
-from engine.motion.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT
+from engine.motion.skeleton import CANONICAL, CANONICAL_HIP_HEIGHT, Motion
 from engine.formats.resample import resample
 from engine.messages import msg
 
@@ -68,8 +68,9 @@ class GltfBuilder:
         self.doc["accessors"].append(acc)
         return len(self.doc["accessors"]) - 1
 
-    def skeleton_nodes(self, names=None) -> list[int]:
-        """One node per canonical joint (rest offsets, T-pose), hips at its rest height; node indices."""
+    def skeleton_nodes(self, names=None, parent: int | None = None) -> list[int]:
+        """One node per canonical joint (rest offsets, T-pose), hips at its rest height; node indices.
+        The hips hang from the scene, or from the node ``parent``."""
         names = names or CANONICAL.names
         base = len(self.doc["nodes"])
         for j, name in enumerate(CANONICAL.names):
@@ -79,12 +80,20 @@ class GltfBuilder:
             if kids:
                 node["children"] = [base + c for c in kids]
             self.doc["nodes"].append(node)
-        self.doc["scenes"][0]["nodes"].append(base)
+        if parent is None:
+            self.doc["scenes"][0]["nodes"].append(base)
+        else:
+            self.doc["nodes"][parent].setdefault("children", []).append(base)
         return list(range(base, base + CANONICAL.n_joints))
 
     def animation(self, motion, joint_nodes: list[int], name: str = "dance") -> None:
         """Rotation channels for every joint, translation for the root; ``motion`` at 30 fps."""
-        F = motion.n_frames
+        self.animations([(motion, joint_nodes)], name)
+
+    def animations(self, figures, name: str = "dance") -> None:
+        """One animation driving several figures together: ``figures`` = ``[(motion, joint_nodes)]``,
+        every motion at 30 fps and as long as the first (one time accessor for all)."""
+        F = figures[0][0].n_frames
         times = np.arange(F, dtype=np.float64) / FPS
         t_acc = self.accessor(times.astype(np.float32))
         samplers, channels = [], []
@@ -93,10 +102,13 @@ class GltfBuilder:
             samplers.append({"input": t_acc, "output": self.accessor(values), "interpolation": "LINEAR"})
             channels.append({"sampler": len(samplers) - 1, "target": {"node": node, "path": path}})
 
-        channel(joint_nodes[0], "translation", motion.root_pos)
-        rot = quat.make_continuous(quat.normalize(motion.local_rot), axis=0)
-        for j, node in enumerate(joint_nodes):
-            channel(node, "rotation", quat.normalize(rot[:, j].astype(np.float32).astype(np.float64)))
+        for motion, joint_nodes in figures:
+            if motion.n_frames != F:
+                raise ValueError(f"the figures of one animation have {F} and {motion.n_frames} frames")
+            channel(joint_nodes[0], "translation", motion.root_pos)
+            rot = quat.make_continuous(quat.normalize(motion.local_rot), axis=0)
+            for j, node in enumerate(joint_nodes):
+                channel(node, "rotation", quat.normalize(rot[:, j].astype(np.float32).astype(np.float64)))
         self.doc.setdefault("animations", []).append({"name": name, "samplers": samplers, "channels": channels})
 
     def glb(self) -> bytes:
@@ -175,23 +187,34 @@ DEFAULT_MESH = True
 """A figure mesh by default: plain viewers show a person, not an invisible armature."""
 
 
-def build_glb(motion, *, mesh: bool = DEFAULT_MESH) -> GltfBuilder:
-    m = resample(motion, FPS)
-    g = GltfBuilder()
-    nodes = g.skeleton_nodes()
+FIGURE_RGBA = [0.85, 0.55, 0.35, 1.0]  # the one-figure GLB's figure (linear base colour)
+
+
+def _rgba(colour: str) -> list[float]:
+    """``"#rrggbb"`` as glTF's linear base colour factor (sRGB decoded), opaque."""
+    srgb = np.array([int(colour[i:i + 2], 16) for i in (1, 3, 5)]) / 255.0
+    linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    return [round(float(v), 4) for v in linear] + [1.0]
+
+
+def _add_figure(g: GltfBuilder, *, mesh: bool, name: str, rgba: list, parent: int | None) -> list[int]:
+    """One figure: its joints (under ``parent``, or the scene), its skin and, with ``mesh``, its
+    capsule mesh in the linear colour ``rgba`` (at the scene's root); the joint nodes."""
+    nodes = g.skeleton_nodes(parent=parent)
     rest_world = CANONICAL.rest_positions() + np.array([0.0, CANONICAL_HIP_HEIGHT, 0.0])
     ibm = np.tile(np.eye(4), (CANONICAL.n_joints, 1, 1))
     ibm[:, :3, 3] = -rest_world
     # glTF matrices are column-major: the transpose of each row-major matrix, flattened.
-    skin = {"joints": nodes, "skeleton": nodes[0],
-            "inverseBindMatrices": g.accessor(np.transpose(ibm, (0, 2, 1)).reshape(-1, 16), minmax=False)}
-    g.doc["skins"] = [skin]
+    skins = g.doc.setdefault("skins", [])
+    skins.append({"joints": nodes, "skeleton": nodes[0],
+                  "inverseBindMatrices": g.accessor(np.transpose(ibm, (0, 2, 1)).reshape(-1, 16), minmax=False)})
     if mesh:
         P, N, Jn, I = _capsules(rest_world, CANONICAL.parents)
         joints = np.zeros((len(P), 4), np.uint8)
         joints[:, 0] = Jn
         weights = np.zeros((len(P), 4), np.float32)
         weights[:, 0] = 1.0
+        materials, meshes = g.doc.setdefault("materials", []), g.doc.setdefault("meshes", [])
         prim = {"attributes": {
             "POSITION": g.accessor(P.astype(np.float32), target=ARRAY_BUFFER),
             "NORMAL": g.accessor(N.astype(np.float32), target=ARRAY_BUFFER, minmax=False),
@@ -200,14 +223,50 @@ def build_glb(motion, *, mesh: bool = DEFAULT_MESH) -> GltfBuilder:
             "indices": g.accessor(I.astype(np.uint16 if len(P) < 65535 else np.uint32),
                                   component=USHORT if len(P) < 65535 else UINT,
                                   target=ELEMENT_ARRAY_BUFFER, minmax=False),
-            "material": 0}
-        g.doc["materials"] = [{"name": "figure", "pbrMetallicRoughness": {
-            "baseColorFactor": [0.85, 0.55, 0.35, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.8}}]
-        g.doc["meshes"] = [{"name": "figure", "primitives": [prim]}]
-        g.doc["nodes"].append({"name": "figure", "mesh": 0, "skin": 0})
+            "material": len(materials)}
+        materials.append({"name": name, "pbrMetallicRoughness": {
+            "baseColorFactor": rgba, "metallicFactor": 0.0, "roughnessFactor": 0.8}})
+        meshes.append({"name": name, "primitives": [prim]})
+        # at the scene's root: a skinned mesh follows its joints, never a parent's transform
+        g.doc["nodes"].append({"name": name, "mesh": len(meshes) - 1, "skin": len(skins) - 1})
         g.doc["scenes"][0]["nodes"].append(len(g.doc["nodes"]) - 1)
-    g.animation(m, nodes)
+    return nodes
+
+
+def build_glb(motion, *, mesh: bool = DEFAULT_MESH) -> GltfBuilder:
+    g = GltfBuilder()
+    nodes = _add_figure(g, mesh=mesh, name="figure", rgba=FIGURE_RGBA, parent=None)
+    g.animation(resample(motion, FPS), nodes)
     return g
+
+
+def build_glb_scene(motions, names, colours, *, mesh: bool = DEFAULT_MESH) -> GltfBuilder:
+    """Several figures on one stage (a group's dancers, each already placed): one node per dancer,
+    named by it, holding its armature, and its figure in its colour; one animation drives them all."""
+    if not (len(motions) == len(names) == len(colours)) or not motions:
+        raise ValueError("a scene needs one name and one colour per motion, and at least one motion")
+    g = GltfBuilder()
+    figures = []
+    for motion, name, colour in zip(motions, names, colours):
+        g.doc["nodes"].append({"name": str(name), "children": []})
+        holder = len(g.doc["nodes"]) - 1
+        g.doc["scenes"][0]["nodes"].append(holder)
+        figures.append((resample(motion, FPS), _add_figure(g, mesh=mesh, name=str(name), rgba=_rgba(colour),
+                                                             parent=holder)))
+    frames = min(m.n_frames for m, _ in figures)
+    g.animations([(_first_frames(m, frames), nodes) for m, nodes in figures])
+    return g
+
+
+def _first_frames(motion, n: int):
+    if motion.n_frames == n:
+        return motion
+    return Motion(skeleton=motion.skeleton, root_pos=motion.root_pos[:n], local_rot=motion.local_rot[:n], fps=motion.fps)
+
+
+def write_glb_scene(path, motions, names, colours, *, mesh: bool = DEFAULT_MESH) -> None:
+    """Write a group's placed dancers as one GLB scene at ``path`` (:func:`build_glb_scene`)."""
+    build_glb_scene(motions, names, colours, mesh=mesh).write(path, ".glb")
 
 
 def write_glb(path, motion, *, mesh: bool = DEFAULT_MESH, progress=None) -> None:

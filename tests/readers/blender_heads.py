@@ -1,5 +1,6 @@
 """Run inside Blender: import a GLB with Blender's own glTF importer, and write JSON with the
-armatures found and the world-space head of every pose bone at the frames asked for.
+armatures found and the world-space head of every pose bone at the frames asked for (the first
+armature's in "frames", every armature's, by name, in "by_armature").
 
 blender -b --factory-startup --python blender_heads.py -- IN.glb OUT.json FRAME [FRAME ...]
 Positions are Blender's (Z up); the test converts them back to glTF's Y-up axes.
@@ -20,6 +21,8 @@ result = {"armatures": [a.name for a in arms], "empties": sum(o.type == "EMPTY" 
           "meshes": sum(o.type == "MESH" for o in scene.objects), "frames": {}}
 actions = [a.name for a in bpy.data.actions]
 result["actions"] = actions
+result["by_armature"] = {a.name: {} for a in arms}
+result["parents"] = {a.name: (a.parent.name if a.parent else None) for a in arms}
 if arms:
     arm = arms[0]
     result["frame_range"] = list(arm.animation_data.action.frame_range) if arm.animation_data and arm.animation_data.action else None
@@ -27,5 +30,7 @@ if arms:
         scene.frame_set(f)
         bpy.context.view_layer.update()
         result["frames"][str(f)] = {pb.name: list(arm.matrix_world @ pb.head) for pb in arm.pose.bones}
+        for a in arms:
+            result["by_armature"][a.name][str(f)] = {pb.name: list(a.matrix_world @ pb.head) for pb in a.pose.bones}
 with open(out, "w") as fh:
     json.dump(result, fh)
