@@ -89,3 +89,54 @@ def test_the_default_export_of_real_takes_plays_in_three_js_as_in_furitsuke(tmp_
     model = bones_only_pmx(tmp_path / "model.pmx", arm_angle=30.0, leg_scale=1.15)
     err = playback_errors(load_canonical(motions_dir / take), model, tmp_path / "take.vmd")
     assert max(e.max() for e in err.values()) < TOLERANCE
+
+
+def _on_a_moving_stage(motion):
+    """``(placed motion, (xz, yaw))``: ``motion`` carried round a 3 m circle and turned half round."""
+    from dataclasses import replace
+
+    from engine.motion import quat
+
+    t = np.arange(motion.n_frames) / motion.fps
+    yaw = np.pi * t / t[-1]
+    xz = np.stack([3.0 + np.cos(yaw), -2.0 + np.sin(yaw)], axis=1)
+    q = quat.from_yaw(yaw)
+    root = quat.apply(q, motion.root_pos) + np.stack([xz[:, 0], np.zeros(len(t)), xz[:, 1]], axis=1)
+    rot = motion.local_rot.copy()
+    rot[:, 0] = quat.mul(q, rot[:, 0])
+    return replace(motion, root_pos=root, local_rot=rot), (xz, yaw)
+
+
+@pytest.mark.parametrize("fps", [30.0, 60.0])
+def test_a_stage_place_on_all_parents_plays_in_three_js_where_it_stands(tmp_path, fps):
+    """A group dancer's place goes on 全ての親 (the motion written relative to it): three.js puts
+    全ての親 on the stage track and the centre, hips and ankles where the rig has them, within
+    1 cm; our own reader reads the turn back."""
+    from engine.formats.vmd import load_vmd_canonical_with_info, read_vmd
+
+    motion = resample(wild_motion(), fps)
+    placed, stage = _on_a_moving_stage(motion)
+    vmd, model = tmp_path / "stage.vmd", bones_only_pmx(tmp_path / "standard.pmx")
+    write_vmd(vmd, placed, stage=stage)
+    assert mmd.ROOT in read_vmd(vmd).tracks  # the place is on 全ての親, not folded into センター
+    from engine.formats.vmd_write import off_stage, stage_at_30
+    from engine.motion import quat
+
+    rig = mmd.standard_rig()
+    m30 = resample(placed, 30)
+    xz, yaw = stage_at_30(stage, placed)
+    # ours: the motion off its place on the rig (センター's travel scaled to the rig's legs), then the place
+    local, _ = mmd.rig_fk(mmd.canonical_to_rig(off_stage(m30, xz, yaw), rig))
+    ours = quat.apply(quat.from_yaw(yaw)[:, None], local) + np.stack([xz[:, 0], 0 * xz[:, 0], xz[:, 1]], 1)[:, None]
+    bones = [mmd.ROOT, "センター", "下半身", "左足首", "右足首"]
+    theirs = three_bone_positions(model, vmd, bones, m30.n_frames)
+    worst = {b: float(np.linalg.norm(theirs[b] - ours[:, rig.index(b)], axis=1).max()) for b in bones}
+    assert max(worst.values()) < TOLERANCE, {b: round(w * 100, 2) for b, w in worst.items()}
+    # the place itself is exact metres, whatever the legs: 全ての親 stands on the stage track
+    spot = np.linalg.norm(theirs[mmd.ROOT][:, [0, 2]] - xz, axis=1)
+    assert spot.max() < TOLERANCE, spot.max()
+    # our reader (library import) folds 全ての親 into the hips: the turn comes back exactly (its
+    # travel is scaled to our legs with the rest, as a dance's travel on 全ての親 is)
+    back, _ = load_vmd_canonical_with_info(vmd)
+    turn = np.abs(np.sum(back.local_rot[:, 0] * m30.local_rot[:, 0], axis=1))
+    assert turn.min() > 1 - 1e-6, turn.min()

@@ -24,12 +24,17 @@ What is written, and why (the pitfalls users of music-to-dance tools report):
   and Blender's mmd_tools read that record and play it as keyed, but three.js's
   MMDLoader never reads it and pulls the feet to the unkeyed 足ＩＫ (issue 24;
   docs/three-mmd-quirks.md), so it is an option, not the default.
+- **Stage** (a group's dancer, ``stage=``): the dancer's place on the stage, per frame,
+  goes on 全ての親 (position on the floor, turn about the vertical), and the motion
+  is written relative to it, so loading N models with their N files puts each where
+  it stands; without 全ての親 in the rig (a model without it), it stays in センター.
 - **Other sections**: morph, camera, light and shadow counts are written (0),
   then the IK records.
 """
 from __future__ import annotations
 
 import struct
+from dataclasses import replace
 
 import numpy as np
 
@@ -38,7 +43,7 @@ from engine.motion import quat
 from engine.atomic import replacing
 from engine.progress import Progress
 from engine.formats.vmd import BONE_RECORD, FPS, LINEAR_CURVE, SIGNATURE
-from engine.formats.resample import resample
+from engine.formats.resample import frame_weights, lerp_frames, resample
 from engine.messages import msg
 
 KEYED = [mmd.CENTER, mmd.UPPER, mmd.UPPER2, mmd.LOWER, mmd.NECK, mmd.HEAD] + [
@@ -114,15 +119,37 @@ def _parent_world(world, rig, j):
     return np.zeros((world.shape[0], 3)) if p < 0 else world[:, p]
 
 
+def stage_at_30(stage, motion):
+    """``(xz (F30, 2) m, yaw (F30,) rad)``: a stage track given at ``motion``'s frames, retimed to VMD's 30 fps."""
+    xz, yaw = (np.asarray(a, dtype=np.float64) for a in stage)
+    if len(xz) != motion.n_frames or len(yaw) != motion.n_frames:
+        raise ValueError(f"the stage track has {len(xz)} frames for a motion of {motion.n_frames}")
+    if abs(motion.fps - FPS) < 1e-9:
+        return xz, yaw
+    i0, i1, w = frame_weights(motion.n_frames, motion.fps, FPS)
+    return lerp_frames(xz, i0, i1, w), lerp_frames(np.unwrap(yaw), i0, i1, w)
+
+
+def off_stage(motion, xz, yaw):
+    """``motion`` in its stage place's own frame: turned back by ``yaw`` and moved back by ``xz``."""
+    q = quat.from_yaw(-yaw)
+    root = quat.apply(q, motion.root_pos - np.stack([xz[:, 0], np.zeros(len(xz)), xz[:, 1]], axis=1))
+    rot = motion.local_rot.copy()
+    rot[:, 0] = quat.mul(q, rot[:, 0])
+    return replace(motion, root_pos=root, local_rot=rot)
+
+
 def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_ANGLE, leg_ik: str = DEFAULT_LEG_IK,
-              model_name: str | None = None, progress: Progress | None = None) -> None:
+              model_name: str | None = None, stage=None, progress: Progress | None = None) -> None:
     """Write canonical ``motion`` (any fps; resampled to 30) as a VMD at ``path``.
 
     ``model``: a PMX/PMD whose bones give the rest pose and leg length, and whose
     name goes into the header (MMD expects the name of the model the motion is for);
     ``model_name``: that name, overriding the model's (default: the model's, "Furitsuke" without one);
     ``arm_angle``: the standard rig's A-stance (degrees) when no model is given;
-    ``leg_ik``: "off" or "baked". Raises ``CannotWrite`` when ``path`` cannot be written.
+    ``leg_ik``: "off" or "baked"; ``stage``: ``(xz (F, 2) m, yaw (F,) rad)`` at the motion's frames,
+    the dancer's place on a group's stage, keyed on 全ての親 (the motion written relative to it).
+    Raises ``CannotWrite`` when ``path`` cannot be written.
     """
     if leg_ik not in LEG_IK_MODES:
         raise ValueError(f"leg_ik must be one of {LEG_IK_MODES}, got {leg_ik!r}")
@@ -132,8 +159,17 @@ def write_vmd(path, motion, *, model=None, arm_angle: float = mmd.DEFAULT_ARM_AN
     rig = rig_for(model, arm_angle)
     if progress:
         progress.update(0.3, msg("progress.vmd_mapping", "VMD: mapping onto the MMD skeleton"))
+    on_root = stage is not None and rig.index(mmd.ROOT) is not None
+    if on_root:
+        xz, yaw = stage_at_30(stage, motion)
+        m30 = off_stage(m30, xz, yaw)
     names, frames, pos, rot = vmd_keys(m30, rig, leg_ik=leg_ik)
     F = m30.n_frames
+    if on_root:  # 全ての親 carries the place: on the floor, turned about the vertical
+        names = names + [mmd.ROOT]
+        frames = np.tile(np.arange(F), len(names))
+        pos = np.concatenate([pos, mmd.to_mmd_position(np.stack([xz[:, 0], np.zeros(F), xz[:, 1]], axis=1))])
+        rot = np.concatenate([rot, mmd.to_mmd_rotation(quat.from_yaw(yaw))])
     rec = np.zeros(len(frames), dtype=BONE_RECORD)
     rec["name"] = np.repeat([_name(n, 15) for n in names], F)
     rec["frame"] = frames
