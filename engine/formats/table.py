@@ -99,7 +99,9 @@ class Option:
 
 @dataclass(frozen=True)
 class Format:
-    """A motion file format. ``suffixes[0]`` is the one written; ``read``/``write`` name functions."""
+    """A motion file format. ``suffixes[0]`` is the one written; ``read``/``write`` name functions.
+    ``stage``: the writer takes a group dancer's place on the stage apart from its motion
+    (``stage=(xz, yaw)``, VMD's 全ての親); other writers write the placed motion as it is."""
 
     name: str
     label: Message
@@ -109,6 +111,7 @@ class Format:
     write: str | None = None
     options: tuple[Option, ...] = ()
     read_options: tuple[Option, ...] = ()
+    stage: bool = False
 
     @property
     def suffix(self) -> str:
@@ -137,7 +140,7 @@ def _resolve(ref: str | None):
 FORMATS: tuple[Format, ...] = (
     Format("vmd", msg("format.vmd", "VMD — MikuMikuDance"), (".vmd",),
            msg("format.vmd.hint", "In MMD: select your model, File ▸ Load motion data. Frame 0 is the song's start."),
-           read="engine.formats.vmd:load_vmd_canonical_with_info", write="engine.formats.vmd_write:write_vmd",
+           read="engine.formats.vmd:load_vmd_canonical_with_info", write="engine.formats.vmd_write:write_vmd", stage=True,
            options=(
                Option("arm_angle", "number", DEFAULT_ARM_ANGLE,
                       msg("format.vmd.arm_angle", "Arm angle (A-stance)"),
@@ -233,8 +236,10 @@ def for_path(path, formats=None) -> Format | None:
     return next((f for f in (formats or FORMATS) if ext in f.suffixes), None)
 
 
-def export_motion(path, motion, fmt: str, *, progress=None, **options) -> None:
+def export_motion(path, motion, fmt: str, *, progress=None, stage=None, **options) -> None:
     """Write canonical ``motion`` to ``path`` as format ``fmt``; ``options`` not given take the table's defaults.
+    ``stage``: ``(xz (F, 2) m, yaw (F,))``, the place on a group's stage ``motion`` is already on,
+    given to a writer that keeps it apart (``Format.stage``), else not needed.
 
     An option the format does not have raises ``ValueError``; a target that cannot be written,
     ``CannotWrite``; a bad model, ``InputError``.
@@ -245,6 +250,7 @@ def export_motion(path, motion, fmt: str, *, progress=None, **options) -> None:
     unknown = sorted(set(options) - set(f.defaults()))
     if unknown:
         raise ValueError(f"{fmt} has no option {', '.join(unknown)} (it has: {', '.join(f.defaults()) or 'none'})")
-    f.writer()(path, motion, progress=progress, **{**f.defaults(), **options})
+    extra = {"stage": stage} if stage is not None and f.stage else {}
+    f.writer()(path, motion, progress=progress, **{**f.defaults(), **options}, **extra)
     if progress:
         progress.update(1.0, msg("progress.written", "{format} written", format=fmt.upper()))
