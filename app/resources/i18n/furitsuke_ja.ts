@@ -1345,5 +1345,33 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>OK cuts it on the grid below instead, and it is no longer tied to the song; to keep the song and change where the take sits in it, import it again with its song and an offset.</source>
         <translation>OK を押すと下のグリッドで切り直し、曲との結び付きはなくなります。曲のまま位置だけ変えるには、曲とオフセットを指定してもう一度読み込んでください。</translation>
     </message>
+    <message>
+        <source>Line</source>
+        <translation>横一列</translation>
+    </message>
+    <message>
+        <source>V</source>
+        <translation>V字</translation>
+    </message>
+    <message>
+        <source>Diagonal</source>
+        <translation>斜め一列</translation>
+    </message>
+    <message>
+        <source>Circle</source>
+        <translation>円</translation>
+    </message>
+    <message>
+        <source>Two rows</source>
+        <translation>二列</translation>
+    </message>
+    <message>
+        <source>Formation</source>
+        <translation>フォーメーション</translation>
+    </message>
+    <message>
+        <source>front (audience)</source>
+        <translation>正面（客席）</translation>
+    </message>
 </context>
 </TS>

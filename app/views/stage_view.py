@@ -1,0 +1,182 @@
+"""The stage seen from above (issue 26): a metre grid, the front edge towards the audience marked,
+and one dot per dancer in its colour, with a tick for its facing and its name.
+
+The view shows spots it is given (``set_spots``: the dancers' places at the play head, or a
+formation keyframe's) and says what the creator did: dragging a dot emits ``spotMoved(dancer, x,
+z)`` on release, the place snapped to ``SNAP_M``; the presets menu (right click) emits
+``presetChosen(name)``. The document turns both into undoable commands; the view keeps no
+state of the project.
+
+Stage axes (``engine.group``): metres on the floor, x to the audience's right, z towards the
+audience, facing 0 towards the audience. On screen the audience is at the bottom: x grows to
+the right, z downwards.
+"""
+from __future__ import annotations
+
+import math
+
+from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
+from PySide6.QtGui import QColor, QFont, QPainter, QPen, QPolygonF
+from PySide6.QtWidgets import QMenu, QSizePolicy, QWidget
+
+from .. import i18n
+
+SNAP_M = 0.25  # a dragged spot lands on this grid
+DOT_RADIUS_PX = 9
+MARGIN_PX = 22
+BACKGROUND, FLOOR, GRID, FRONT = QColor(28, 30, 34), QColor(44, 47, 54), QColor(70, 74, 84), QColor(240, 200, 80)
+PRESETS = ("line", "v", "diagonal", "circle", "rows")
+
+
+def preset_label(name: str) -> str:
+    return {"line": i18n.tr("Line"), "v": i18n.tr("V"), "diagonal": i18n.tr("Diagonal"),
+            "circle": i18n.tr("Circle"), "rows": i18n.tr("Two rows")}[name]
+
+
+class StageView(QWidget):
+    spotMoved = Signal(int, float, float)  # dancer, x m, z m (snapped), on release
+    presetChosen = Signal(str)  # a name of PRESETS
+
+    def __init__(self, parent=None, width_m: float = 10.0, depth_m: float = 8.0):
+        super().__init__(parent)
+        self.setObjectName("stageView")
+        self.setMinimumSize(220, 180)
+        self.setSizePolicy(QSizePolicy.Expanding, QSizePolicy.Expanding)
+        self.setMouseTracking(True)
+        self.width_m, self.depth_m = float(width_m), float(depth_m)
+        self.names: list[str] = []
+        self.colours: list[str] = []
+        self.spots: list[tuple[float, float, float]] = []  # (x, z, facing degrees) per dancer
+        self.current = -1  # the dancer whose row is current: drawn with a ring
+        self.dragging = -1
+        self._drag_at: QPointF | None = None
+
+    def sizeHint(self) -> QSize:
+        return QSize(360, 300)
+
+    # ------------------------------------------------------------------ state
+    def set_stage(self, width_m: float, depth_m: float) -> None:
+        self.width_m, self.depth_m = float(width_m), float(depth_m)
+        self.update()
+
+    def set_dancers(self, names, colours) -> None:
+        self.names, self.colours = [str(n) for n in names], [str(c) for c in colours]
+        self.update()
+
+    def set_spots(self, spots) -> None:
+        """The places to draw, ``[(x, z, facing_deg)]`` one per dancer (a drag in progress keeps its dot)."""
+        self.spots = [(float(x), float(z), float(f)) for x, z, f in spots]
+        self.update()
+
+    def set_current(self, dancer: int) -> None:
+        self.current = int(dancer)
+        self.update()
+
+    # --------------------------------------------------------------- geometry
+    def _scale(self) -> float:
+        """Pixels per metre, the whole stage in view with a margin."""
+        w, h = max(self.width() - 2 * MARGIN_PX, 10), max(self.height() - 2 * MARGIN_PX, 10)
+        return min(w / self.width_m, h / self.depth_m)
+
+    def to_pixel(self, x: float, z: float) -> QPointF:
+        s = self._scale()
+        return QPointF(self.width() / 2 + x * s, self.height() / 2 + z * s)
+
+    def to_stage(self, p: QPointF) -> tuple[float, float]:
+        s = self._scale()
+        return (p.x() - self.width() / 2) / s, (p.y() - self.height() / 2) / s
+
+    def snapped(self, p: QPointF) -> tuple[float, float]:
+        """The stage place under ``p``, on the ``SNAP_M`` grid and kept on the stage."""
+        x, z = self.to_stage(p)
+        x = min(max(round(x / SNAP_M) * SNAP_M, -self.width_m / 2), self.width_m / 2)
+        z = min(max(round(z / SNAP_M) * SNAP_M, -self.depth_m / 2), self.depth_m / 2)
+        return float(x), float(z)
+
+    def dancer_at(self, p: QPointF) -> int:
+        """The dancer whose dot is under ``p`` (the nearest within the dot), or -1."""
+        best, found = (DOT_RADIUS_PX + 3) ** 2, -1
+        for i, (x, z, _) in enumerate(self.spots):
+            q = self.to_pixel(x, z)
+            d = (q.x() - p.x()) ** 2 + (q.y() - p.y()) ** 2
+            if d <= best:
+                best, found = d, i
+        return found
+
+    # ------------------------------------------------------------------ mouse
+    def mousePressEvent(self, ev) -> None:
+        if ev.button() == Qt.LeftButton:
+            self.dragging = self.dancer_at(ev.position())
+            self._drag_at = ev.position() if self.dragging >= 0 else None
+        super().mousePressEvent(ev)
+
+    def mouseMoveEvent(self, ev) -> None:
+        if self.dragging >= 0:
+            self._drag_at = ev.position()
+            self.update()
+        else:
+            i = self.dancer_at(ev.position())
+            self.setCursor(Qt.OpenHandCursor if i >= 0 else Qt.ArrowCursor)
+            self.setToolTip(self.names[i] if 0 <= i < len(self.names) else "")
+        super().mouseMoveEvent(ev)
+
+    def mouseReleaseEvent(self, ev) -> None:
+        if ev.button() == Qt.LeftButton and self.dragging >= 0:
+            i, self.dragging, self._drag_at = self.dragging, -1, None
+            x, z = self.snapped(ev.position())
+            old = self.spots[i]
+            self.update()
+            if (x, z) != (old[0], old[1]):
+                self.spotMoved.emit(i, x, z)
+        super().mouseReleaseEvent(ev)
+
+    def contextMenuEvent(self, ev) -> None:
+        self.presets_menu().exec(ev.globalPos())
+
+    def presets_menu(self) -> QMenu:
+        """Formation presets for the selected bar: each emits ``presetChosen``."""
+        menu = QMenu(i18n.tr("Formation"), self)
+        for name in PRESETS:
+            menu.addAction(preset_label(name), lambda n=name: self.presetChosen.emit(n))
+        return menu
+
+    # ---------------------------------------------------------------- drawing
+    def paintEvent(self, _ev) -> None:
+        p = QPainter(self)
+        p.setRenderHint(QPainter.Antialiasing)
+        p.fillRect(self.rect(), BACKGROUND)
+        top_left = self.to_pixel(-self.width_m / 2, -self.depth_m / 2)
+        bottom_right = self.to_pixel(self.width_m / 2, self.depth_m / 2)
+        p.fillRect(QRectF(top_left, bottom_right), FLOOR)
+        p.setPen(QPen(GRID, 1))
+        for k in range(int(math.floor(-self.width_m / 2)), int(math.ceil(self.width_m / 2)) + 1):
+            p.drawLine(self.to_pixel(k, -self.depth_m / 2), self.to_pixel(k, self.depth_m / 2))
+        for k in range(int(math.floor(-self.depth_m / 2)), int(math.ceil(self.depth_m / 2)) + 1):
+            p.drawLine(self.to_pixel(-self.width_m / 2, k), self.to_pixel(self.width_m / 2, k))
+        p.setPen(QPen(FRONT, 3))
+        p.drawLine(self.to_pixel(-self.width_m / 2, self.depth_m / 2), self.to_pixel(self.width_m / 2, self.depth_m / 2))
+        p.setFont(QFont(self.font().family(), 8))
+        p.drawText(QRectF(0, bottom_right.y() + 3, self.width(), MARGIN_PX - 3), Qt.AlignHCenter | Qt.AlignTop,
+                   i18n.tr("front (audience)"))
+        for i, (x, z, facing) in enumerate(self.spots):
+            if i == self.dragging and self._drag_at is not None:
+                x, z = self.snapped(self._drag_at)
+            self._draw_dancer(p, i, self.to_pixel(x, z), facing)
+        p.end()
+
+    def _draw_dancer(self, p: QPainter, i: int, c: QPointF, facing_deg: float) -> None:
+        colour = QColor(self.colours[i]) if i < len(self.colours) else QColor(200, 200, 200)
+        a = math.radians(facing_deg)  # 0 = towards the audience (down the screen), turning from +z to +x
+        tip = QPointF(c.x() + math.sin(a) * DOT_RADIUS_PX * 1.9, c.y() + math.cos(a) * DOT_RADIUS_PX * 1.9)
+        side = QPointF(math.cos(a) * DOT_RADIUS_PX * 0.7, -math.sin(a) * DOT_RADIUS_PX * 0.7)
+        p.setPen(Qt.NoPen)
+        p.setBrush(colour)
+        p.drawPolygon(QPolygonF([tip, c + side, c - side]))
+        p.drawEllipse(c, DOT_RADIUS_PX, DOT_RADIUS_PX)
+        if i == self.current:
+            p.setPen(QPen(QColor(255, 255, 255), 2))
+            p.setBrush(Qt.NoBrush)
+            p.drawEllipse(c, DOT_RADIUS_PX + 4, DOT_RADIUS_PX + 4)
+        if i < len(self.names):
+            p.setPen(QColor(230, 230, 230))
+            p.drawText(QRectF(c.x() - 60, c.y() - DOT_RADIUS_PX - 18, 120, 14), Qt.AlignCenter, self.names[i])
