@@ -3,12 +3,15 @@
 Run under Xvfb (Mesa llvmpipe) at the editor's default window size:
 
     xvfb-run -a -s "-screen 0 1600x1000x24" python bench/bench_viewport.py [--seconds 4] [--repeat 3] [--bvh FILE]
+        [--dancers 6]
 
 A 1400x900 window holds the viewport and a 2x3 grid of 220x200 previews (the
 main window's default layout); a timer sets every visible view to the playing
 time as fast as the event loop allows and counts the frames each view draws.
 Prints the GL renderer, frames per second per phase, and the CPU cost of
-building one figure's mesh. Target: >= 30 fps with all seven views.
+building one figure's mesh. Target: >= 30 fps with all seven views. ``--dancers N`` adds a phase:
+the viewport alone with a group of N (the dance N times, 1.5 m apart, each in its colour; issue
+26's target: >= 30 fps with 6 dancers at 1400x900).
 """
 from __future__ import annotations
 
@@ -68,6 +71,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=4.0, help="measuring time per phase")
     ap.add_argument("--bvh", help="a BVH file to play instead of the procedural dance")
+    ap.add_argument("--dancers", type=int, default=6, help="dancers in the group phase (1: no group phase)")
     ap.add_argument("--repeat", type=int, default=3,
                     help="runs per phase; the best is reported (other processes share the CPU)")
     args = ap.parse_args(argv)
@@ -174,8 +178,29 @@ def main(argv=None) -> int:
     print(f"editor setting, 60 Hz clock: {paced[0]:5.1f} fps (viewport), previews "
           f"{min(paced[1:]):.1f}-{max(paced[1:]):.1f} fps (at most the motion's {motion.fps:g} fps"
           f"{' on software GL' if not viewport.interpolating() else ''})")
+    if args.dancers > 1:
+        group_phase(viewport, motion, args.dancers, best_of)
     window.close()
     return 0
+
+
+def group_phase(viewport, motion, n: int, best_of) -> None:
+    """The viewport with ``n`` dancers (the dance beside itself, 1.5 m apart), blending every tick."""
+    from dataclasses import replace
+
+    colours = ["#e69f00", "#56b4e9", "#009e73", "#f0e442", "#cc79a7", "#d55e00"]
+    others = []
+    for i in range(1, n):
+        root = motion.root_pos.copy()
+        root[:, 0] += 1.5 * i
+        others.append(replace(motion, root_pos=root))
+    viewport.set_companions(others, [colours[i % 6] for i in range(1, n)], tint=colours[0])
+    viewport.set_follow(False)
+    viewport.camera.distance *= 2.0
+    viewport.set_interpolate(True)
+    rates, cpu_ms, runs = best_of([viewport])
+    print(f"viewport, {n} dancers:     {rates[0]:6.1f} fps   ({cpu_ms:.1f} ms CPU per frame; runs {runs}); "
+          f"target >= 30 fps: {'met' if rates[0] >= 30 else 'NOT met'}")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from PySide6.QtOpenGLWidgets import QOpenGLWidget
 
 from engine.motion.skeleton import CANONICAL, Motion, forward_kinematics, rest_motion
 
+from .companions import Companions, tint_of
 from .figure_mesh import FigureGeometry
 from .gl_camera import OrbitCamera, project
 from .gl_renderer import GLRenderer, surface_format
@@ -62,7 +63,10 @@ class SkeletonView(QOpenGLWidget):
         self._time = 0.0
         self._loop: tuple[float, float] | None = None
         self._frame = 0
+        self._frac = 0.0  # how far between ``_frame`` and the next the drawn pose is
         self._pose: np.ndarray | None = None  # (P, 3) drawn pose (interpolated)
+        self.companions = Companions()  # a group's other dancers, drawn beside this motion
+        self._tint = (1.0, 1.0, 1.0)  # the main figure's (a group's first dancer's colour)
         self._highlight = False
         self._label = ""
         self._label_dirty = False  # the label picture must be (re)uploaded to the context
@@ -119,6 +123,19 @@ class SkeletonView(QOpenGLWidget):
         # an empty view compares pixel for pixel with the figure's.
         if self._pose is not None and (self.mode == "preview" or not self._user_camera):
             self.frame_figure()
+        self.update()
+
+    def set_companions(self, motions, colours, tint: str | None = None) -> None:
+        """A group: ``motions`` (canonical, on the main motion's frames) drawn beside it, each in its
+        ``colours`` entry, and the main figure in ``tint`` (None: its own colours); ``[]`` for one dancer."""
+        points = []
+        for m in motions:
+            if self._geometry is None or self._geometry.skeleton is not m.skeleton:
+                self._geometry = FigureGeometry(m.skeleton, "high" if self.mode == "viewport" else "low")
+            pos, rot = forward_kinematics(m.skeleton, m.root_pos, m.local_rot)
+            points.append(self._geometry.points(pos, rot))
+        self.companions.set(points, list(colours))
+        self._tint = (1.0, 1.0, 1.0) if tint is None or not motions else tint_of(tint)
         self.update()
 
     def set_time(self, seconds: float) -> None:
@@ -478,7 +495,7 @@ class SkeletonView(QOpenGLWidget):
         else:
             pose = self._points[i0] * (1.0 - frac) + self._points[i0 + 1] * frac
         changed = self._pose is None or self._frame != i0 or frac > 1e-4 or not np.array_equal(pose, self._pose)
-        self._frame = i0
+        self._frame, self._frac = i0, frac
         self._pose = pose
         self._follow_xz = np.array([pose[0, 0], pose[0, 2]], dtype=np.float64)
         return changed
@@ -584,7 +601,9 @@ class SkeletonView(QOpenGLWidget):
         r.draw_floor(mvp, (float(target[0]), float(target[2])), extent, background, FLOOR, shadow)
         if self._pose is not None:
             vertices = self._geometry.build(self._pose)
-            r.draw_figure(mvp, view, vertices, self._geometry.indices)
+            r.draw_figure(mvp, view, vertices, self._geometry.indices, tint=self._tint)
+            for pose, tint in self.companions.poses(self._frame, self._frac):
+                r.draw_figure(mvp, view, self._geometry.build(pose), self._geometry.indices, tint=tint)
         # Overlays in GL too: a QPainter pass per preview per frame costs more than the 3D scene.
         dpr = self.devicePixelRatioF()
         fb_w, fb_h = int(round(self.width() * dpr)), int(round(self.height() * dpr))
