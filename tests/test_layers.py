@@ -49,10 +49,12 @@ ENGINE_MAY_IMPORT = {
     "library": {BASE, "motion", "formats", "music"},
     "search": {BASE, "library"},
     "dance": {BASE, "motion", "formats", "music", "library", "search"},
+    "group": {BASE, "motion", "formats", "music", "library", "search", "dance"},
     "project": {BASE, "motion", "formats", "music", "library", "search", "dance"},
     "demo": {BASE, "motion", "formats", "music", "library", "search", "dance", "project"},
     "experiments": {BASE, "motion", "formats", "music", "library", "search", "dance", "project"},
-    "cli": {BASE, "motion", "formats", "music", "library", "search", "dance", "project", "demo", "experiments"},
+    "cli": {BASE, "motion", "formats", "music", "library", "search", "dance", "group", "project", "demo",
+            "experiments"},
 }
 # Top-level modules that sit above the domains rather than under them.
 ENGINE_TOP = {"engine.project": "project", "engine.__main__": "cli", "engine": "cli"}

@@ -42,6 +42,10 @@ EXACT_LIMIT = 400
 # benchmark library 32 cost 0.6 % more than 64 at 10,000, and 16 cost 1.6 %
 # more than 64 at 100,000.
 DP_EDGE_BUDGET = 320_000
+# What choosing a move another dancer of the group dances in the same bar costs (``avoid``):
+# several times a poor join (C = 1/S is 1-3 for most joins), so it is chosen only when the
+# library has nothing else that joins.
+AVOID_COST = 10.0
 DP_K_MIN = 16
 # Frames blended on each side of a join (paper §3.2.2: 5 + 5 at 30 fps); the
 # window is defined in time (1/6 s), e.g. 10 frames at 60 fps, 20 at 120.
@@ -238,7 +242,7 @@ def _transition(feats, t, locked, weights):
 
 
 def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=DEFAULT_MUSIC_WEIGHT,
-               successors=None, dense_cost=None, weights=None, seed=0, progress=None):
+               successors=None, dense_cost=None, weights=None, seed=0, progress=None, avoid=None):
     """Cheapest rows for every bar: ``(rows (T,), total_cost)``.
 
     ``feats`` as in :mod:`engine.dance.connect` plus ``intensity_norm (N,)``;
@@ -248,7 +252,9 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
     :class:`engine.dance.connect.SuccessorGraph` or a ``(rows (N, K), costs (N, K))``
     table) unlocked-to-unlocked joins are limited to the table, while joins
     into and out of locked bars stay exact. ``seed`` breaks exact ties only (a
-    perturbation below 1e-9). The returned cost is recomputed exactly.
+    perturbation below 1e-9). ``avoid``: bar → rows that cost ``AVOID_COST`` more there
+    (another dancer's moves, so each dancer of a group gets its own); the returned cost is
+    recomputed exactly, without it.
     """
     music_norm = np.asarray(music_norm, dtype=np.float64)
     T = len(music_norm)
@@ -264,6 +270,9 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
 
     def unary(t):
         u = music_weight * np.abs(music_norm[t] - motion_norm) + jitter
+        if avoid and t in avoid:
+            u = u.copy()
+            u[np.asarray(avoid[t], dtype=np.int64)] += AVOID_COST
         if t in locked_rows:
             v = np.full(N, np.inf)
             v[locked_rows[t]] = u[locked_rows[t]]
@@ -331,8 +340,11 @@ def _join_costs(feats, rows, locked_rows=(), weights=None) -> np.ndarray:
 
 
 def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, seed=0,
-         k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT, progress=None) -> Plan:
-    """Choose a segment for every bar of ``song``; ``locked`` maps bar → segment id."""
+         k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT, progress=None, avoid=None,
+         dense_cost=None) -> Plan:
+    """Choose a segment for every bar of ``song``; ``locked`` maps bar → segment id; ``avoid``
+    bar → segment ids to choose only when nothing else is near (see :func:`solve_path`);
+    ``dense_cost``: the library's N×N join costs when the caller plans several dances."""
     locked = dict(locked or {})
     n_bars = len(song.bar_beats)
     locked_rows = {}
@@ -353,8 +365,10 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
         successors = connect.successor_graph(library, k, dp_k=dp_k,
                                              progress=progress.sub(0.0, 0.8) if progress else None)
     try:
+        avoid_rows = {int(b): [library.row(int(i)) for i in ids] for b, ids in (avoid or {}).items()}
         rows, total = solve_path(feats, song.bar_intensity_norm, locked_rows, music_weight=music_weight,
-                                 successors=successors, seed=seed,
+                                 successors=successors, seed=seed, avoid=avoid_rows,
+                                 dense_cost=dense_cost if successors is None else None,
                                  progress=progress.sub(0.8, 1.0) if progress else None)
     except ValueError as err:
         raise InputError(getattr(library, "path", None), msg("compose.no_path", "{reason}",

@@ -1,0 +1,136 @@
+"""A group's cost and figures (issue 26): generating for N dancers against one, and the group evaluation.
+
+Times (CPU seconds, so a busy machine changes both sides alike) ``compose.generate`` for one
+dancer and ``generate_group`` for N dancers on each song, and prints the ratio (target ≤ 3 for
+6 dancers on a 3-minute song). Then, for every formation preset and mode, the group figures of
+``engine.group.evaluate.evaluate_group``: intersection frames (target 0), the smallest
+clearance, the formation error at keyframes (target ≤ 5 cm), unison synchrony (≤ 1 frame),
+skating during travel against half the source takes'. The formation changes every
+``--every`` bars between the preset and the preset with the dancers' order reversed (everyone
+crosses: the hard case), travelling over the bar before each change.
+
+    python bench/bench_group.py --db LIB.sqlite --songs SONG [SONG ...] [--dancers 3 6]
+        [--presets line v diagonal circle rows] [--modes own unison mirror canon:2] [--json OUT]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from engine.dance import compose  # noqa: E402
+from engine.group import evaluate as gev  # noqa: E402
+from engine.group import stage as st  # noqa: E402
+from engine.group.group import generate_group  # noqa: E402
+from engine.library.store import Library  # noqa: E402
+from engine.music.song import Song  # noqa: E402
+
+
+def changing_formations(name: str, n: int, n_bars: int, every: int) -> list:
+    spots = st.preset(name, n)
+    return [st.Formation(b, spots if (b // every) % 2 == 0 else tuple(reversed(spots)))
+            for b in range(0, n_bars, every)]
+
+
+def grid_song(minutes: float, bpm: float = 120.0, seed: int = 1):
+    """A song's bar grid and intensities without audio: ``minutes`` at ``bpm`` (the shared songs
+    are at most 133 s; the cost target is for three minutes)."""
+    beat = 60.0 / bpm
+    n_bars = int(minutes * 60 / (4 * beat))
+    beats = 0.5 + beat * np.arange(4 * n_bars + 1)
+    inten = np.random.default_rng(seed).random(n_bars)
+    norm = np.argsort(np.argsort(inten)) / max(n_bars - 1, 1)
+    return SimpleNamespace(path=f"grid-{minutes:g}min-{bpm:g}bpm", beats=beats,
+                           bar_beats=np.stack([beats[4 * i:4 * i + 5] for i in range(n_bars)]),
+                           duration=float(beats[-1] + 1.0), bar_intensity=inten, bar_intensity_norm=norm)
+
+
+def cpu(fn):
+    c0 = time.process_time()
+    out = fn()
+    return out, time.process_time() - c0
+
+
+def bench_cost(lib, song, n, every, modes):
+    compose.generate(lib, song, {})  # the library's features and arrays loaded once, as in the editor
+    _, one = cpu(lambda: compose.generate(lib, song, {}))
+    forms = changing_formations("line", n, len(song.bar_beats), every)
+    rows = []
+    for mode in modes:
+        _, group = cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode))
+        print(f"{Path(song.path).name}: {song.duration:.0f} s, {len(song.bar_beats)} bars; one dancer {one:.2f} s "
+              f"CPU, {n} dancers ({mode}, formation changing every {every} bars) {group:.2f} s CPU: "
+              f"{group / one:.2f}×", flush=True)
+        rows.append({"song": Path(song.path).name, "dancers": n, "mode": mode, "one_cpu_s": one,
+                     "group_cpu_s": group, "ratio": group / one})
+    return rows
+
+
+def bench_figures(lib, song, n, preset, mode, every):
+    forms = changing_formations(preset, n, len(song.bar_beats), every)
+    g, secs = cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode))
+    r = gev.evaluate_group(g, song, library=lib, one_dancer=False)
+    source = r["source_skating_ratio"]
+    sync = [s["synchrony_frames"] for s in r["spans"] if s["synchrony_frames"] is not None]
+    row = {"song": Path(song.path).name, "dancers": n, "preset": preset, "mode": mode, "cpu_s": secs,
+           "intersection_frames": r["intersection_frames"], "min_clearance_m": r["min_clearance_m"],
+           "formation_error_m": r["formation_error_m"], "synchrony_frames": max(sync) if sync else None,
+           "travel_skating_ratio": r["travel_skating_ratio"], "source_skating_ratio": source,
+           "actions": len(r["solve"]["actions"]), "unsolved": len(r["solve"]["unsolved"]),
+           "kinds": sorted({a["kind"] for a in r["solve"]["actions"]})}
+
+    def f(v, spec):
+        return "-" if v is None else format(v, spec)
+
+    print(f"{row['song'][:24]:24s} n={n} {preset:8s} {mode:8s} overlap {row['intersection_frames']:4d}  "
+          f"clear {f(row['min_clearance_m'], '.3f')} m  form {f(row['formation_error_m'], '.3f')} m  "
+          f"sync {f(row['synchrony_frames'], '.1f')} fr  travel skate {f(row['travel_skating_ratio'], '.3f')} "
+          f"(source {f(source, '.3f')})  fixes {row['actions']} {','.join(row['kinds'])}  unsolved {row['unsolved']}  "
+          f"{secs:.1f} s", flush=True)
+    for u in r["solve"]["unsolved"]:
+        print("    unsolved:", u["text"], flush=True)
+    return row
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--db", required=True)
+    ap.add_argument("--songs", nargs="*", default=[])
+    ap.add_argument("--dancers", nargs="+", type=int, default=[3, 6])
+    ap.add_argument("--presets", nargs="+", default=list(st.PRESETS))
+    ap.add_argument("--modes", nargs="+", default=["own", "unison", "mirror", "canon:2"])
+    ap.add_argument("--every", type=int, default=8, help="bars between formation changes")
+    ap.add_argument("--cache", default=None, help="song analysis cache folder")
+    ap.add_argument("--no-cost", action="store_true", help="skip the timing")
+    ap.add_argument("--minutes", type=float, default=3.0, help="the timed song's length (a 120 BPM grid)")
+    ap.add_argument("--json", default=None)
+    a = ap.parse_args(argv)
+    lib = Library.open(a.db)
+    out = {"cost": [], "figures": []}
+    if not a.no_cost:
+        out["cost"] += bench_cost(lib, grid_song(a.minutes), max(a.dancers), a.every, a.modes)
+    for path in a.songs:
+        song = Song.load(path, cache_dir=a.cache) if a.cache else Song.load(path)
+        for n in a.dancers:
+            for preset in a.presets:
+                for mode in a.modes:
+                    out["figures"].append(bench_figures(lib, song, n, preset, mode, a.every))
+    rows = out["figures"]
+    if rows:
+        print(f"overall: overlap frames {sum(r['intersection_frames'] for r in rows)} in {len(rows)} runs; "
+              f"formation error ≤ {max(r['formation_error_m'] for r in rows):.3f} m; "
+              f"travel skating ≤ {np.nanmax([r['travel_skating_ratio'] or np.nan for r in rows]):.3f}", flush=True)
+    if a.json:
+        Path(a.json).write_text(json.dumps(out, indent=1))
+    lib.close()
+
+
+if __name__ == "__main__":
+    main()

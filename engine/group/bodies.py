@@ -1,0 +1,206 @@
+"""Bodies as capsules: the clearance between two dancers and the frames in which they overlap.
+
+A body is :data:`CAPSULES`: a segment between two canonical joints swept by a sphere of a
+radius in metres — pelvis, torso, shoulder girdle, head, upper and lower arms, thighs and
+shins (hands and feet are left out: a hand brushing a partner is not a body passing through
+one). The radii are adult girths for the canonical 1.70 m humanoid
+(docs/decisions/017-group-stage-and-bodies.md says where each comes from).
+
+The surface distance of two capsules is the distance of their segments minus both radii
+(negative: they overlap). The segment distance is the closest-points construction of
+Ericson, *Real-Time Collision Detection* §5.1.9, vectorised over frames and every capsule
+pair. :func:`clearance` is the smallest over all pairs per frame; :func:`overlap_frames`
+first drops the frames in which the two bodies' bounding spheres are apart (most frames of a
+formation), so the exact test runs only where bodies are near.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.motion import quat
+from engine.motion.skeleton import CANONICAL, Motion, forward_kinematics
+
+# (name, first joint, second joint, radius m). "HeadTop" is the Head joint's end site.
+CAPSULES = (
+    ("pelvis", "LeftUpLeg", "RightUpLeg", 0.09),
+    ("torso", "Hips", "Neck", 0.12),
+    ("shoulders", "LeftArm", "RightArm", 0.06),
+    ("head", "Head", "HeadTop", 0.095),
+    ("left_upper_arm", "LeftArm", "LeftForeArm", 0.045),
+    ("left_forearm", "LeftForeArm", "LeftHand", 0.038),
+    ("right_upper_arm", "RightArm", "RightForeArm", 0.045),
+    ("right_forearm", "RightForeArm", "RightHand", 0.038),
+    ("left_thigh", "LeftUpLeg", "LeftLeg", 0.075),
+    ("left_shin", "LeftLeg", "LeftFoot", 0.05),
+    ("right_thigh", "RightUpLeg", "RightLeg", 0.075),
+    ("right_shin", "RightLeg", "RightFoot", 0.05),
+)
+RADII = np.array([c[3] for c in CAPSULES])
+# The head capsule's axis runs from the Head joint up half the head's end site (with its
+# radius, the capsule then reaches the top of the head).
+_HEAD_TOP_SHARE = 0.5
+CHUNK_FRAMES = 1024  # frames per batch of the exact test (memory: CHUNK x P x P x 3 floats)
+
+
+@dataclass
+class Body:
+    """A body's capsules per frame: axis ends ``a``, ``b`` ``(F, P, 3)`` m and ``radius (P,)`` m,
+    and a bounding sphere per frame (``centre (F, 3)``, ``reach (F,)``) around all of them."""
+
+    a: np.ndarray
+    b: np.ndarray
+    radius: np.ndarray
+    centre: np.ndarray
+    reach: np.ndarray
+
+    @property
+    def n_frames(self) -> int:
+        return self.a.shape[0]
+
+
+def _joint_index(name: str) -> int:
+    return CANONICAL.index("Head" if name == "HeadTop" else name)
+
+
+def frames_of(b: Body, frames) -> Body:
+    """The body at these frames only."""
+    return Body(a=b.a[frames], b=b.b[frames], radius=b.radius, centre=b.centre[frames], reach=b.reach[frames])
+
+
+def body_from_points(a: np.ndarray, b: np.ndarray, radius=RADII) -> Body:
+    """A :class:`Body` from capsule axis ends ``(F, P, 3)``; the bounding sphere is computed."""
+    radius = np.asarray(radius, dtype=np.float64)
+    ends = np.concatenate([a, b], axis=1)
+    centre = 0.5 * (ends.min(axis=1) + ends.max(axis=1))
+    r = np.concatenate([radius, radius])
+    reach = (np.linalg.norm(ends - centre[:, None], axis=-1) + r).max(axis=1)
+    return Body(a=a, b=b, radius=radius, centre=centre, reach=reach)
+
+
+def body(motion: Motion) -> Body:
+    """The capsules of a canonical ``motion`` in its own world frame."""
+    pos, rot = forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
+    head = CANONICAL.index("Head")
+    top = pos[:, head] + quat.apply(rot[:, head], _HEAD_TOP_SHARE * CANONICAL.end_sites[head])
+    ends = []
+    for _, ja, jb, _ in CAPSULES:
+        pa = top if ja == "HeadTop" else pos[:, _joint_index(ja)]
+        pb = top if jb == "HeadTop" else pos[:, _joint_index(jb)]
+        ends.append((pa, pb))
+    a = np.stack([e[0] for e in ends], axis=1)
+    b = np.stack([e[1] for e in ends], axis=1)
+    return body_from_points(a, b)
+
+
+def moved(local: Body, yaw: np.ndarray, shift_xz: np.ndarray) -> Body:
+    """``local`` turned by ``yaw (F,)`` radians about +Y, then moved by ``shift_xz (F, 2)`` m:
+    a body placed on the stage without another forward kinematics pass."""
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+
+    def turn(p):
+        out = np.empty_like(p)
+        out[..., 0] = c * p[..., 0] + s * p[..., 2] + shift_xz[:, None, 0]
+        out[..., 1] = p[..., 1]
+        out[..., 2] = -s * p[..., 0] + c * p[..., 2] + shift_xz[:, None, 1]
+        return out
+
+    centre = turn(local.centre[:, None])[:, 0]
+    return Body(a=turn(local.a), b=turn(local.b), radius=local.radius, centre=centre, reach=local.reach)
+
+
+def segment_distance(p1, q1, p2, q2) -> np.ndarray:
+    """Distance between segments ``p1q1`` and ``p2q2`` (broadcast ``(..., 3)``), metres."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+
+    def dot(u, v):
+        return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1] + u[..., 2] * v[..., 2]
+
+    a, e, f, c, b = dot(d1, d1), dot(d2, d2), dot(d2, r), dot(d1, r), dot(d1, d2)
+    a = np.maximum(a, 1e-12)
+    e = np.maximum(e, 1e-12)
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 1e-12, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+    t = (b * s + f) / e
+    s = np.where(t < 0.0, np.clip(-c / a, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / a, 0.0, 1.0), s))
+    t = np.clip(t, 0.0, 1.0)
+    gap = (r + d1 * s[..., None]) - d2 * t[..., None]
+    return np.sqrt(dot(gap, gap))
+
+
+def clearance(a: Body, b: Body, frames=None) -> np.ndarray:
+    """Smallest surface distance between two bodies' capsules per frame ``(F,)`` m
+    (negative: overlap by that much); ``frames`` (indices) restricts it to those frames."""
+    idx = np.arange(a.n_frames) if frames is None else np.asarray(frames, dtype=np.int64)
+    out = np.empty(len(idx))
+    rr = a.radius[:, None] + b.radius[None, :]
+    for k in range(0, len(idx), CHUNK_FRAMES):
+        f = idx[k:k + CHUNK_FRAMES]
+        d = segment_distance(a.a[f][:, :, None], a.b[f][:, :, None], b.a[f][:, None], b.b[f][:, None])
+        out[k:k + len(f)] = (d - rr).min(axis=(1, 2))
+    return out
+
+
+def near_frames(a: Body, b: Body, margin: float = 0.0) -> np.ndarray:
+    """Frames (indices) in which the bounding spheres come within ``margin`` m of each other."""
+    gap = np.linalg.norm(a.centre - b.centre, axis=-1) - a.reach - b.reach
+    return np.nonzero(gap < margin)[0]
+
+
+def _capsule_spheres(body: Body, f):
+    """Each capsule's bounding sphere at frames ``f``: centres ``(n, P, 3)``, radii ``(n, P)``."""
+    a, b = body.a[f], body.b[f]
+    return 0.5 * (a + b), 0.5 * np.linalg.norm(b - a, axis=-1) + body.radius
+
+
+def overlap_frames(a: Body, b: Body) -> np.ndarray:
+    """Frames (indices) in which any capsule of ``a`` overlaps one of ``b``. Two culls before the
+    exact test: the bodies' bounding spheres per frame, then each capsule pair's."""
+    near = near_frames(a, b)
+    hits = np.zeros(len(near), dtype=bool)
+    for k in range(0, len(near), CHUNK_FRAMES):
+        f = near[k:k + CHUNK_FRAMES]
+        ca, ra = _capsule_spheres(a, f)
+        cb, rb = _capsule_spheres(b, f)
+        gap = np.linalg.norm(ca[:, :, None] - cb[:, None], axis=-1) - ra[:, :, None] - rb[:, None]
+        fi, pi, qi = np.nonzero(gap < 0.0)
+        if len(fi) == 0:
+            continue
+        d = segment_distance(a.a[f][fi, pi], a.b[f][fi, pi], b.a[f][fi, qi], b.b[f][fi, qi])
+        touching = d - a.radius[pi] - b.radius[qi] < 0.0
+        hits[k + np.unique(fi[touching])] = True
+    return near[hits]
+
+
+def min_clearance(a: Body, b: Body) -> float:
+    """The smallest clearance over all frames, m: exact where the bounding spheres say it could
+    be smallest (a frame whose sphere gap exceeds the best clearance found cannot beat it)."""
+    gap = np.linalg.norm(a.centre - b.centre, axis=-1) - a.reach - b.reach
+    order = np.argsort(gap)
+    best = np.inf
+    for k in range(0, len(order), CHUNK_FRAMES):
+        f = order[k:k + CHUNK_FRAMES]
+        if gap[f[0]] > best:
+            break
+        best = min(best, float(clearance(a, b, f).min()))
+    return best
+
+
+def pair_key(i: int, j: int) -> tuple[int, int]:
+    return (i, j) if i < j else (j, i)
+
+
+def intersection_frames(motions, contacts=(), bodies=None) -> dict[tuple[int, int], int]:
+    """Frames in which two dancers' capsules overlap, per pair ``(i, j)``, ``i < j``; pairs in
+    ``contacts`` (allowed to touch: a partner hold) are left out. ``motions``: placed canonical
+    motions of one length (or ``bodies``, their :func:`body`)."""
+    bodies = [body(m) for m in motions] if bodies is None else list(bodies)
+    allowed = {pair_key(int(i), int(j)) for i, j in contacts}
+    out = {}
+    for i in range(len(bodies)):
+        for j in range(i + 1, len(bodies)):
+            if (i, j) not in allowed:
+                out[(i, j)] = int(len(overlap_frames(bodies[i], bodies[j])))
+    return out

@@ -1,0 +1,129 @@
+"""A group's figures, as the field measures groups, beside each dancer's own (SPEC §7).
+
+Per pair: ``intersection_frames`` (capsule overlap, :mod:`engine.group.bodies`; counted for
+every pair, and required 0 where contact is not allowed) and ``min_clearance_m``. Per dancer:
+``formation_error_m`` (the largest distance, over the keyframes, between the dancer's root on
+the floor and its spot when it should stand there), ``travel_skating_ratio`` (the foot-skating
+ratio of :func:`engine.dance.evaluate.foot_skating_ratio` over each travel's frames, weighted by
+their frames), and the one-dancer figures (:func:`engine.dance.evaluate.evaluate`). Per unison
+or mirror span: ``synchrony_frames``, for each follower the median distance from each of the
+leader's kinematic beats (AIST++ speed minima of the pose, the root taken out so travel does not
+move them) to the follower's nearest, in the dance's frames; the span's figure is the worst
+follower's. ``source_skating_ratio``: the same skating ratio over the takes the dancers' moves
+come from, the reference the travel figure is held to (at most half of it).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from engine.dance import evaluate as ev
+from engine.group import bodies as bd
+from engine.group.stage import arrival_frames
+
+
+def _pair_figures(group) -> list[dict]:
+    bodies = [bd.body(m) for m in group.motions]
+    allowed = {bd.pair_key(int(i), int(j)) for i, j in group.contacts}
+    out = []
+    for i in range(len(bodies)):
+        for j in range(i + 1, len(bodies)):
+            out.append({"dancers": [i, j], "contact_allowed": (i, j) in allowed,
+                        "intersection_frames": int(len(bd.overlap_frames(bodies[i], bodies[j]))),
+                        "min_clearance_m": bd.min_clearance(bodies[i], bodies[j])})
+    return out
+
+
+def formation_errors(group) -> list[float]:
+    """Per dancer, the largest root-to-spot distance on the floor at its keyframe arrivals, m."""
+    forms = sorted(group.formations, key=lambda f: f.bar)
+    out = []
+    for d, m in enumerate(group.motions):
+        arr = arrival_frames(forms, group.travels, d, m.n_frames, group.fps)
+        err = [float(np.hypot(m.root_pos[a, 0] - f.spots[d].x, m.root_pos[a, 2] - f.spots[d].z))
+               for a, f in zip(arr, forms)]
+        out.append(max(err))
+    return out
+
+
+def travel_skating(group, dancer: int) -> float | None:
+    """Foot-skating ratio over the frames in which ``dancer`` travels (None: it never moves)."""
+    m = group.motions[dancer]
+    pos = m.world_positions()
+    ratios, weights = [], []
+    for tr in group.travels:
+        if tr.dancer != dancer or (tr.start.x, tr.start.z) == (tr.end.x, tr.end.z):
+            continue
+        ratios.append(ev.foot_skating_ratio(pos, m.fps, m.skeleton.names, span=(tr.t0, tr.t1)))
+        weights.append(tr.t1 - tr.t0)
+    return float(np.average(ratios, weights=weights)) if ratios else None
+
+
+def _pose_beats(motion, first: int, stop: int) -> np.ndarray:
+    """Kinematic beats of the pose (root taken out) in frames ``[first, stop)``, in the motion's frames."""
+    pos = motion.world_positions()[first:stop]
+    pos = pos - pos[:, :1]
+    p60 = ev.resample_positions(pos, motion.fps, ev.ANALYSIS_FPS)
+    return ev.kinematic_beats_aist(p60) * motion.fps / ev.ANALYSIS_FPS + first
+
+
+def synchrony_frames(leader, follower, first: int, stop: int) -> float | None:
+    """Median distance (frames) from each leader kinematic beat to the follower's nearest."""
+    a, b = _pose_beats(leader, first, stop), _pose_beats(follower, first, stop)
+    if len(a) == 0 or len(b) == 0:
+        return None
+    return float(np.median(np.abs(a[:, None] - b[None, :]).min(axis=1)))
+
+
+def _span_figures(group, song) -> list[dict]:
+    out = []
+    bb = np.asarray(song.bar_beats)
+    for s in group.spans:
+        if s.mode not in ("unison", "mirror"):
+            continue
+        first = int(np.ceil(bb[s.first, 0] * group.fps - 1e-6))
+        stop = int(np.ceil(bb[s.last, 4] * group.fps - 1e-6))
+        lead = group.motions[s.leader]
+        per = {d: synchrony_frames(lead, group.motions[d], first, stop) for d in s.followers()}
+        known = [v for v in per.values() if v is not None]
+        out.append({"mode": s.mode, "first": s.first, "last": s.last, "leader": s.leader,
+                    "synchrony_frames": max(known) if known else None,
+                    "per_dancer": {str(d): v for d, v in per.items()}})
+    return out
+
+
+def source_skating(library, group) -> float | None:
+    """Mean foot-skating ratio of the takes the group's moves come from."""
+    takes = {library.segment(int(s)).take_id for d in group.dancers for s in d.dance.assignments}
+    ratios = []
+    for t in sorted(takes):
+        m = library.take_motion(t)
+        ratios.append(ev.foot_skating_ratio(m.world_positions(), m.fps, m.skeleton.names))
+    return float(np.mean(ratios)) if ratios else None
+
+
+def evaluate_group(group, song, *, library=None, one_dancer=True) -> dict:
+    """All the group's figures (see the module doc); ``library`` adds ``source_skating_ratio``;
+    ``one_dancer=False`` leaves out each dancer's SPEC §7 figures (the slow part)."""
+    pairs = _pair_figures(group)
+    errors = formation_errors(group)
+    dancers = []
+    for d, dancer in enumerate(group.dancers):
+        row = {"name": dancer.name, "formation_error_m": errors[d], "travel_skating_ratio": travel_skating(group, d)}
+        if one_dancer:
+            row["figures"] = {k: v for k, v in ev.evaluate(dancer.motion, song).items() if k != "settings"}
+        dancers.append(row)
+    banned = [p for p in pairs if not p["contact_allowed"]]
+    skating = [r["travel_skating_ratio"] for r in dancers if r["travel_skating_ratio"] is not None]
+    out = {
+        "dancers": dancers,
+        "pairs": pairs,
+        "spans": _span_figures(group, song),
+        "intersection_frames": int(sum(p["intersection_frames"] for p in banned)),
+        "min_clearance_m": min((p["min_clearance_m"] for p in banned), default=None),
+        "formation_error_m": max(errors),
+        "travel_skating_ratio": max(skating) if skating else None,
+        "solve": group.solved.report(),
+    }
+    if library is not None:
+        out["source_skating_ratio"] = source_skating(library, group)
+    return out

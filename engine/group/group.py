@@ -1,0 +1,102 @@
+"""A group's dance: every dancer's moves, placed on the stage, bodies kept apart.
+
+:func:`generate_group` = plan each dancer (:func:`engine.group.modes.plan_group`: leaders
+first, spans locked, own bars distinct), render (dancers on the same moves share one render),
+apply the canons, then place everyone on the formations and solve overlaps
+(:func:`engine.group.solve.solve`). The result is a :class:`GroupDance`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from engine.dance import DEFAULT_FPS, DEFAULT_MUSIC_WEIGHT
+from engine.group import DANCER_COLOURS, MAX_DANCERS
+from engine.group import modes as md
+from engine.group import stage as st
+from engine.group.solve import Solved, solve
+from engine.motion.skeleton import Motion
+
+
+@dataclass
+class GroupDancer:
+    """One dancer: ``name``, ``colour`` (#rrggbb), its ``dance`` (:class:`engine.dance.compose.Dance`,
+    in its own frame) and ``motion``: that dance with the modes applied, placed on the stage."""
+
+    name: str
+    colour: str
+    dance: object
+    motion: Motion
+
+
+@dataclass
+class GroupDance:
+    """``dancers`` in timeline order, the ``spans`` (modes), the ``formations`` and ``travels``
+    the solver settled on, the pairs allowed ``contacts``, and the solver's ``solved`` record
+    (``solved.report()``: what was done, what could not be)."""
+
+    dancers: list
+    spans: list
+    formations: list
+    travels: list
+    contacts: tuple
+    solved: Solved
+    fps: float
+    hold_on_spot: bool = False
+
+    @property
+    def motions(self) -> list:
+        return [d.motion for d in self.dancers]
+
+    def to_json(self) -> dict:
+        return {
+            "fps": float(self.fps),
+            "dancers": [{"name": d.name, "colour": d.colour, "dance": d.dance.to_json()} for d in self.dancers],
+            "modes": [{"first": s.first, "last": s.last, "dancers": list(s.dancers), "mode": s.mode,
+                       "leader": s.leader, "mirrored": list(s.mirrored), "canon_counts": s.canon_counts}
+                      for s in self.spans],
+            "formations": [{"bar": f.bar, "spots": [[s.x, s.z, s.facing_deg] for s in f.spots],
+                            "travel_counts": f.travel_counts} for f in self.formations],
+            "contacts": [list(p) for p in self.contacts],
+            "hold_on_spot": bool(self.hold_on_spot),
+            "solve": self.solved.report(),
+        }
+
+
+def default_names(n: int) -> list[str]:
+    return [f"Dancer {i + 1}" for i in range(n)]
+
+
+def generate_group(library, song, n_dancers: int, *, formation="line", mode="own", spacing=st.DEFAULT_SPACING,
+                   formations=None, spans=None, locked=None, contacts=(), hold_on_spot=False, names=None,
+                   colours=None, music_weight=DEFAULT_MUSIC_WEIGHT, fps=DEFAULT_FPS, seed=0,
+                   stage: st.Stage | None = None) -> GroupDance:
+    """A dance for ``n_dancers`` (1..6) on ``song`` from ``library``.
+
+    ``formation``: a preset (:data:`engine.group.stage.PRESETS`) held all song, unless
+    ``formations`` (a list of :class:`engine.group.stage.Formation`) is given; ``mode``: ``own``,
+    ``unison``, ``mirror`` or ``canon:K`` over the whole song, unless ``spans`` (a list of
+    :class:`engine.group.modes.ModeSpan`) is given; ``locked[d]``: dancer ``d``'s set bars (bar →
+    segment id); ``contacts``: pairs allowed to touch.
+    """
+    if not 1 <= n_dancers <= MAX_DANCERS:
+        raise ValueError(f"a group has 1 to {MAX_DANCERS} dancers, not {n_dancers}")
+    n_bars = len(song.bar_beats)
+    spans = list(spans) if spans is not None else [md.whole_song(mode, n_dancers, n_bars)]
+    if formations is None:
+        formations = [st.Formation(0, st.preset(formation, n_dancers, spacing))]
+    for f in formations:
+        if len(f.spots) != n_dancers:
+            raise ValueError(f"the formation at bar {f.bar} has {len(f.spots)} spots for {n_dancers} dancers")
+    plans = md.plan_group(library, song, n_dancers, spans, locked=locked, music_weight=music_weight, seed=seed)
+    dances = md.render_group(library, song, plans, fps=fps)
+    motions = md.mode_motions(dances, spans, song, fps)
+    solved = solve(motions, formations, song.bar_beats, fps, contacts=contacts, hold_on_spot=hold_on_spot,
+                   stage=stage)
+    names = list(names) if names is not None else default_names(n_dancers)
+    colours = list(colours) if colours is not None else [DANCER_COLOURS[i % len(DANCER_COLOURS)]
+                                                         for i in range(n_dancers)]
+    dancers = [GroupDancer(name=names[i], colour=colours[i], dance=dances[i], motion=solved.motions[i])
+               for i in range(n_dancers)]
+    return GroupDance(dancers=dancers, spans=spans, formations=solved.formations, travels=solved.travels,
+                      contacts=tuple(tuple(p) for p in contacts), solved=solved, fps=float(fps),
+                      hold_on_spot=hold_on_spot)

@@ -1,0 +1,212 @@
+"""Group modes over a span of bars: each dancer's moves, and the canon's delayed motion.
+
+A :class:`ModeSpan` covers bars ``first..last`` for some ``dancers``, one of them the ``leader``:
+
+- **own**: every dancer has its own search and its own moves. Planned one dancer after the
+  other, each with the others' moves (and their mirrored twins) in the same bar made dear
+  (``compose.plan(avoid=...)``), so the path of one dancer is not the next one's too;
+- **unison**: every dancer's bars are locked to the leader's moves;
+- **mirror**: the ``mirrored`` dancers' bars to the mirrored twins of the leader's moves (the
+  library's twin rows, ``Segment.mirror_of``), the others' to the leader's;
+- **canon**: dancer ``r`` of the span (the leader is 0, then the others in order) dances the
+  leader's rendered motion ``r × canon_counts`` counts later. The delayed motion starts at the
+  span's first bar with the leader's frames from that many counts *before* it (at the song's
+  start, the leader's held first pose), so the fill is the leader's own material and each edge
+  of the span is one join like any other: the delayed piece is turned and moved to continue
+  the dancer's heading and position there, the rest of the dance continues from its end, and
+  both seams are blended as bar joins are (``compose.smooth_join``, C2 over 1/6 s). Its bars
+  are planned as unison (the leader's moves), which the document shows.
+
+Leaders are planned first, so a span's follower can be locked to its leader's moves.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.dance import compose, connect
+from engine.motion import quat
+from engine.motion.skeleton import Motion
+
+MODES = ("own", "unison", "mirror", "canon")
+CANON_COUNTS = (1, 2, 4)
+
+
+@dataclass(frozen=True)
+class ModeSpan:
+    """``mode`` over bars ``first..last`` (inclusive) for ``dancers`` (indices), led by ``leader``."""
+
+    first: int
+    last: int
+    dancers: tuple
+    mode: str
+    leader: int = 0
+    mirrored: tuple = ()
+    canon_counts: int = 1
+
+    def __post_init__(self):
+        if self.mode not in MODES:
+            raise ValueError(f"unknown mode {self.mode!r} (one of {', '.join(MODES)})")
+        if self.mode == "canon" and self.canon_counts not in CANON_COUNTS:
+            raise ValueError(f"a canon is by 1, 2 or 4 counts, not {self.canon_counts}")
+        if self.mode != "own" and self.leader not in self.dancers:
+            raise ValueError("the leader must dance in the span")
+        object.__setattr__(self, "dancers", tuple(int(d) for d in self.dancers))
+        object.__setattr__(self, "mirrored", tuple(int(d) for d in self.mirrored))
+
+    def bars(self) -> range:
+        return range(self.first, self.last + 1)
+
+    def followers(self) -> tuple:
+        """The dancers after the leader, in the span's order (canon: 1 count-step each)."""
+        return tuple(d for d in self.dancers if d != self.leader)
+
+
+def whole_song(mode: str, n_dancers: int, n_bars: int) -> ModeSpan:
+    """One span over the whole song from a command-line mode: ``own``, ``unison``, ``mirror``
+    (every second dancer mirrored) or ``canon:K`` (K = 1, 2 or 4; ``canon`` is 1)."""
+    name, _, k = mode.partition(":")
+    dancers = tuple(range(n_dancers))
+    mirrored = tuple(range(1, n_dancers, 2)) if name == "mirror" else ()
+    return ModeSpan(first=0, last=n_bars - 1, dancers=dancers, mode=name, leader=0, mirrored=mirrored,
+                    canon_counts=int(k) if k else 1)
+
+
+def twin_id(library, seg_id: int) -> int:
+    """The mirrored twin of a segment (the original of a mirrored one)."""
+    twin = library.segment(int(seg_id)).mirror_of
+    if twin is None:
+        raise ValueError(f"segment {seg_id} has no mirrored twin (its take was imported without mirroring)")
+    return int(twin)
+
+
+def planning_order(n_dancers: int, spans) -> list[int]:
+    """Leaders first (in index order), then everyone else."""
+    leaders = sorted({s.leader for s in spans if s.mode != "own"})
+    return leaders + [d for d in range(n_dancers) if d not in leaders]
+
+
+def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
+    """Bar → segment id the spans lock for ``dancer``, from the leaders' ``plans`` (already made)."""
+    out = {}
+    for s in spans:
+        if s.mode == "own" or dancer not in s.dancers or dancer == s.leader:
+            continue
+        leader = plans[s.leader].assignments
+        for b in s.bars():
+            seg = int(leader[b])
+            out[b] = twin_id(library, seg) if s.mode == "mirror" and dancer in s.mirrored else seg
+    return out
+
+
+def _avoided(library, dancer: int, bars, plans) -> dict[int, list[int]]:
+    """Bar → the moves (and their twins) other dancers already dance there."""
+    out: dict[int, list[int]] = {}
+    for other, p in enumerate(plans):
+        if p is None or other == dancer:
+            continue
+        for b in bars:
+            seg = int(p.assignments[b])
+            twin = library.segment(seg).mirror_of
+            out.setdefault(b, []).extend([seg] + ([int(twin)] if twin is not None else []))
+    return out
+
+
+def plan_group(library, song, n_dancers: int, spans, *, locked=None, music_weight=compose.DEFAULT_MUSIC_WEIGHT,
+               seed=0) -> list:
+    """One :class:`engine.dance.compose.Plan` per dancer: ``locked[d]`` (bar → segment id, the
+    dancer's own set bars) kept, the spans' locks applied, own bars distinct from the others'."""
+    locked = locked or [{} for _ in range(n_dancers)]
+    plans = [None] * n_dancers
+    n_bars = len(song.bar_beats)
+    # The exact programme's N×N join costs, once for every dancer (large libraries use the
+    # successor table, which the library keeps anyway).
+    dense = connect.join_cost(library.features) if len(library) <= compose.EXACT_LIMIT and n_dancers > 1 else None
+    for d in planning_order(n_dancers, spans):
+        lk = dict(locked[d])
+        lk.update(locked_by_spans(library, d, spans, plans))
+        free = [b for b in range(n_bars) if b not in lk]
+        plans[d] = compose.plan(library, song, lk, music_weight=music_weight, seed=seed,
+                                avoid=_avoided(library, d, free, plans), dense_cost=dense)
+    return plans
+
+
+def render_group(library, song, plans, *, fps=compose.DEFAULT_FPS) -> list:
+    """Each dancer's :class:`engine.dance.compose.Dance`; dancers on the same moves share one render."""
+    done: dict = {}
+    out = []
+    for p in plans:
+        key = tuple(int(i) for i in p.assignments)
+        if key not in done:
+            done[key] = compose.render(library, song, p, fps=fps)
+        out.append(done[key])
+    return out
+
+
+def _heading(motion: Motion, f: int) -> float:
+    return float(quat.yaw_about_y(motion.local_rot[f, 0]))
+
+
+def _continue_from(root, rot, at: int, src_root, src_rot, src_from: int):
+    """Write ``src`` frames (from ``src_from``) into ``root``/``rot`` from frame ``at`` on, turned
+    and moved so they continue the heading and position of frame ``at - 1`` (in place)."""
+    n = min(len(root) - at, len(src_root) - src_from)
+    if n <= 0:
+        return
+    seg_root = src_root[src_from:src_from + n].copy()
+    seg_rot = src_rot[src_from:src_from + n].copy()
+    prev = max(at - 1, 0)
+    angle = float(quat.yaw_about_y(rot[prev, 0]) - quat.yaw_about_y(seg_rot[0, 0]))
+    q = quat.from_yaw(angle)
+    rel = seg_root - seg_root[0]
+    rel[:, 1] = 0.0
+    moved = quat.apply(q, rel)
+    root[at:at + n, 0] = root[prev, 0] + moved[:, 0]
+    root[at:at + n, 2] = root[prev, 2] + moved[:, 2]
+    root[at:at + n, 1] = seg_root[:, 1]
+    seg_rot[:, 0] = quat.mul(q, seg_rot[:, 0])
+    rot[at:at + n] = seg_rot
+
+
+def canon_motion(own: Motion, leader: Motion, first: int, stop: int, delay: int) -> Motion:
+    """``own`` with frames ``[first, stop)`` replaced by ``leader``'s from ``first - delay`` on
+    (frame 0 held before the leader's start), joined smoothly at both ends (see the module doc)."""
+    if delay <= 0 or first >= stop:
+        return own
+    fps = own.fps
+    root, rot = own.root_pos.copy(), own.local_rot.copy()
+    src = np.clip(np.arange(first - delay, stop - delay), 0, leader.n_frames - 1)
+    _continue_from(root, rot, first, leader.root_pos[src], leader.local_rot[src], 0)
+    if stop < own.n_frames:
+        _continue_from(root, rot, stop, own.root_pos, own.local_rot, stop)
+    n = compose.join_frames(fps)
+    for j in (first, stop):
+        if 0 < j < own.n_frames:
+            compose.smooth_join(root, rot, j, 0, own.n_frames, n=n)
+    return Motion(skeleton=own.skeleton, root_pos=root, local_rot=rot, fps=fps)
+
+
+def canon_delay_frames(song, span: ModeSpan, rank: int, fps: float) -> int:
+    """Frames by which the ``rank``-th dancer of a canon span is late: ``rank × k`` counts from the
+    span's first downbeat on the song's beats."""
+    from engine.group.stage import song_beats
+
+    beats = song_beats(song.bar_beats)
+    i0 = 4 * span.first
+    i1 = min(i0 + rank * span.canon_counts, len(beats) - 1)
+    return int(compose.frame_ceil(beats[i1], fps) - compose.frame_ceil(beats[i0], fps))
+
+
+def mode_motions(dances, spans, song, fps: float) -> list[Motion]:
+    """Each dancer's motion once the canons are applied (others: the dance's own motion)."""
+    motions = [d.motion for d in dances]
+    for s in spans:
+        if s.mode != "canon":
+            continue
+        first = int(compose.frame_ceil(song.bar_beats[s.first][0], fps))
+        stop = int(compose.frame_ceil(song.bar_beats[s.last][4], fps))
+        for rank, d in enumerate(s.followers(), start=1):
+            delay = canon_delay_frames(song, s, rank, fps)
+            motions[d] = canon_motion(motions[d], dances[s.leader].motion, first, stop, delay)
+    return motions

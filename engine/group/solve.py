@@ -1,0 +1,359 @@
+"""No one passes through anyone: placed bodies that overlap are moved apart, and what was done is said.
+
+:func:`solve` places every dancer's motion on its spot track (:mod:`engine.group.stage`),
+finds the earliest overlap of two dancers not allowed to touch (:mod:`engine.group.bodies`),
+and names its period: a *travel* (either dancer travelling into keyframe ``k``) or a *hold*
+(both on the spots of keyframe ``k``). It then tries, in this order, and keeps the first fix
+that leaves no overlap of either dancer with anyone in that period:
+
+1. **stagger** (travels): one of the two goes in the first 60 % of the counts, the other in
+   the last 60 % (both orders tried);
+2. **curve** (travels): the paths bent sideways by a half sine, 0.4 to 1.4 m at the middle,
+   both dancers or one, each side;
+3. **widen** (travels and holds): the keyframe's spots spread about their centre by 1.25 to
+   2.5 times, while they stay on the stage.
+
+A conflict no fix clears is reported as :class:`Unsolved` (bar, pair, reason) and left as it
+is; every fix kept is an :class:`Action`. Records are plain (codes, numbers, an English
+``text``) so the editor can show them in its own words. Bodies are computed once per dancer
+in the dance's own frame; each candidate only turns and moves them (``bodies.moved``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from engine.dance.compose import frame_ceil
+from engine.group import bodies as bd
+from engine.group import stage as st
+
+STAGGER_SHARE = 0.6  # each staggered travel takes this share of the counts
+BENDS_M = (0.4, 0.7, 1.0, 1.4)
+WIDEN_FACTORS = (1.25, 1.5, 2.0, 2.5)
+CHECK_PAD_S = 0.25  # a period is checked this much beyond its ends
+SAME_SPOT_M = 0.05  # two spots closer than this cannot be widened apart
+MAX_ROUNDS = 200
+
+
+@dataclass(frozen=True)
+class Action:
+    """A fix kept: ``kind`` ``"stagger"`` | ``"curve"`` | ``"widen"``, at ``bar`` for ``pair``
+    (keyframe ``keyframe``), ``frames_before`` overlapping frames in the period, 0 after;
+    ``params`` the fix's figures (who goes first, bends in m, the spread factor)."""
+
+    kind: str
+    bar: int
+    pair: tuple
+    keyframe: int
+    frames_before: int
+    params: dict = field(default_factory=dict)
+
+    @property
+    def text(self) -> str:
+        i, j = self.pair
+        p = self.params
+        if self.kind == "stagger":
+            how = f"dancer {p['first'] + 1} travels first, dancer {p['second'] + 1} after"
+        elif self.kind == "curve":
+            how = "paths curved by " + ", ".join(f"dancer {d + 1} {b:+.1f} m" for d, b in p["bends_m"].items())
+        else:
+            how = f"the formation spread {p['factor']:.2f}×"
+        return f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} overlapped in {self.frames_before} frames; {how}"
+
+    def to_json(self) -> dict:
+        params = dict(self.params)
+        if "bends_m" in params:
+            params["bends_m"] = {str(d): float(b) for d, b in params["bends_m"].items()}
+        return {"kind": self.kind, "bar": int(self.bar), "dancers": [int(d) for d in self.pair],
+                "keyframe": int(self.keyframe), "frames_before": int(self.frames_before), "params": params,
+                "text": self.text}
+
+
+REASONS = {
+    "same_spot": "the two dancers are given one spot",
+    "stage_too_small": "they overlap even at the widest spacing the stage allows",
+    "no_fix": "no staggered start, curved path or wider spacing keeps them apart",
+}
+
+
+@dataclass(frozen=True)
+class Unsolved:
+    """A conflict left as it is: ``bar`` (the first overlapping frame's), ``pair``, ``reason``
+    (a key of :data:`REASONS`), ``frames`` overlapping in its period."""
+
+    bar: int
+    pair: tuple
+    keyframe: int
+    period: str
+    reason: str
+    frames: int
+
+    @property
+    def text(self) -> str:
+        i, j = self.pair
+        return f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} overlap in {self.frames} frames: {REASONS[self.reason]}"
+
+    def to_json(self) -> dict:
+        return {"bar": int(self.bar), "dancers": [int(d) for d in self.pair], "keyframe": int(self.keyframe),
+                "period": self.period, "reason": self.reason, "frames": int(self.frames), "text": self.text}
+
+
+@dataclass
+class Solved:
+    """What :func:`solve` settled on: the placed ``motions``, the ``formations`` (possibly
+    spread) and ``travels`` (possibly staggered or curved) that place them, each dancer's
+    ``tracks`` and ``arrivals``, the ``actions`` kept and what stayed ``unsolved``."""
+
+    motions: list
+    formations: list
+    travels: list
+    tracks: list
+    arrivals: list
+    actions: list
+    unsolved: list
+
+    def report(self) -> dict:
+        return {"actions": [a.to_json() for a in self.actions], "unsolved": [u.to_json() for u in self.unsolved]}
+
+
+@dataclass
+class _Layout:
+    """The mutable state of the solver: formations and travels, with the placed bodies they give."""
+
+    formations: list
+    travels: list
+    local: list  # Body per dancer, in the dance's own frame
+    roots: list  # (F, 2) root xz per dancer
+    n_frames: int
+    fps: float
+    hold_on_spot: bool
+
+    def placed(self, dancers=None, frames=None):
+        """Placed bodies by dancer (all, or ``dancers``), at every frame or at ``frames`` only."""
+        dancers = list(range(len(self.local))) if dancers is None else list(dancers)
+        tracks = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=dancers,
+                                frames=frames)
+        out = {}
+        for d in dancers:
+            arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
+            root = self.roots[d]
+            yaw, shift = st.placement(tracks[d], root if frames is None else root[frames], arr,
+                                      hold_on_spot=self.hold_on_spot, root_at=None if frames is None else root)
+            local = self.local[d] if frames is None else bd.frames_of(self.local[d], frames)
+            out[d] = bd.moved(local, yaw, shift)
+        return out
+
+
+@dataclass(frozen=True)
+class _Periods:
+    """Each frame's period: ``travel (F,)`` bool, ``keyframe (F,)`` int, ``first``/``stop (F,)`` its frames.
+    Travel windows are the keyframes' counts, the same for every dancer, and no fix moves them."""
+
+    travel: np.ndarray
+    keyframe: np.ndarray
+    first: np.ndarray
+    stop: np.ndarray
+
+    def at(self, f: int):
+        return ("travel" if self.travel[f] else "hold"), int(self.keyframe[f]), (int(self.first[f]), int(self.stop[f]))
+
+
+def _periods(layout: _Layout) -> _Periods:
+    n = layout.n_frames
+    windows = sorted({(tr.keyframe, tr.window) for tr in layout.travels})
+    travel = np.zeros(n, dtype=bool)
+    key = np.zeros(n, dtype=np.int64)
+    first = np.zeros(n, dtype=np.int64)
+    stop = np.full(n, n, dtype=np.int64)
+    hold_from, hold_key = 0, 0
+    for k, (t0, t1) in windows:
+        a, b = (int(v) for v in np.clip(frame_ceil(np.array([t0, t1]), layout.fps), 0, n))
+        key[hold_from:a], first[hold_from:a], stop[hold_from:a] = hold_key, hold_from, a
+        travel[a:b], key[a:b], first[a:b], stop[a:b] = True, k, a, b
+        hold_from, hold_key = b, k
+    key[hold_from:], first[hold_from:], stop[hold_from:] = hold_key, hold_from, n
+    return _Periods(travel=travel, keyframe=key, first=first, stop=stop)
+
+
+def _overlaps(placed: dict, pairs) -> int:
+    """Overlapping frames summed over ``pairs`` of placed bodies."""
+    return sum(len(bd.overlap_frames(placed[i], placed[j])) for i, j in pairs)
+
+
+def _check_frames(layout: _Layout, span) -> np.ndarray:
+    pad = int(round(CHECK_PAD_S * layout.fps))
+    return np.arange(max(span[0] - pad, 0), min(span[1] + pad, layout.n_frames))
+
+
+def _pairs_with(dancers, n, allowed):
+    return [(i, j) for i in range(n) for j in range(i + 1, n)
+            if (i in dancers or j in dancers) and (i, j) not in allowed]
+
+
+def _clears(layout: _Layout, dancers, span, allowed) -> bool:
+    frames = _check_frames(layout, span)
+    pairs = _pairs_with(set(dancers), len(layout.local), allowed)
+    involved = sorted({d for p in pairs for d in p})
+    return _overlaps(layout.placed(involved, frames), pairs) == 0
+
+
+def _swap_travels(layout: _Layout, new: dict) -> list:
+    return [new.get((tr.dancer, tr.keyframe), tr) for tr in layout.travels]
+
+
+def _try_stagger(layout, pair, k, span, allowed):
+    i, j = pair
+    trs = {tr.dancer: tr for tr in layout.travels if tr.keyframe == k and tr.dancer in pair}
+    if len(trs) < 2:
+        return None
+    w0, w1 = trs[i].window
+    cut = STAGGER_SHARE * (w1 - w0)
+    for first, second in ((i, j), (j, i)):
+        new = {(first, k): replace(trs[first], t0=w0, t1=w0 + cut),
+               (second, k): replace(trs[second], t0=w1 - cut, t1=w1)}
+        trial = replace(layout, travels=_swap_travels(layout, new))
+        if _clears(trial, pair, span, allowed):
+            return trial, {"first": first, "second": second}
+    return None
+
+
+def _try_curve(layout, pair, k, span, allowed):
+    i, j = pair
+    trs = {tr.dancer: tr for tr in layout.travels if tr.keyframe == k and tr.dancer in pair}
+    for b in BENDS_M:
+        for bi, bj in ((b, b), (b, -b), (-b, b), (-b, -b), (b, 0), (-b, 0), (0, b), (0, -b)):
+            bends = {d: bend for d, bend in ((i, bi), (j, bj)) if bend and d in trs}
+            if not bends:
+                continue
+            new = {(d, k): replace(trs[d], bend_m=trs[d].bend_m + bend) for d, bend in bends.items()}
+            trial = replace(layout, travels=_swap_travels(layout, new))
+            if _clears(trial, pair, span, allowed):
+                return trial, {"bends_m": bends}
+    return None
+
+
+def _spread(layout: _Layout, k: int, factor: float, stage: st.Stage):
+    forms = sorted(layout.formations, key=lambda f: f.bar)
+    spots = st.widened(forms[k].spots, factor)
+    if not stage.holds(spots):
+        return None
+    forms[k] = replace(forms[k], spots=spots)
+    trs = []
+    for tr in layout.travels:
+        if tr.keyframe == k:
+            tr = replace(tr, end=spots[tr.dancer])
+        elif tr.keyframe == k + 1:
+            tr = replace(tr, start=spots[tr.dancer])
+        trs.append(tr)
+    return replace(layout, formations=forms, travels=trs)
+
+
+def _try_widen(layout, pair, k, span, allowed, stage):
+    """``(layout, params)``, or ``(None, reason)`` when no spread within the stage clears it."""
+    forms = sorted(layout.formations, key=lambda f: f.bar)
+    a, b = forms[k].spots[pair[0]], forms[k].spots[pair[1]]
+    if np.hypot(a.x - b.x, a.z - b.z) < SAME_SPOT_M:
+        return None, "same_spot"
+    everyone = range(len(layout.local))
+    for factor in WIDEN_FACTORS:
+        trial = _spread(layout, k, factor, stage)
+        if trial is None:
+            return None, "stage_too_small"
+        if _clears(trial, everyone, span, allowed):
+            return trial, {"factor": factor}
+    return None, "stage_too_small"
+
+
+def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty):
+    """The earliest overlap not given up on: ``(frame, pair, kind, keyframe, span, frames in span)``.
+    ``cache`` holds each pair's overlapping frames; pairs with a ``dirty`` dancer are measured again."""
+    n = len(layout.local)
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in allowed]
+    stale = [p for p in pairs if p not in cache or p[0] in dirty or p[1] in dirty]
+    if stale:
+        placed = layout.placed(sorted({d for p in stale for d in p}))
+        for i, j in stale:
+            cache[(i, j)] = bd.overlap_frames(placed[i], placed[j])
+    best = None
+    for pair in pairs:
+        frames = cache[pair]
+        if len(frames) == 0:
+            continue
+        kinds = np.where(periods.travel[frames], "travel", "hold")
+        open_ = np.array([(pair, kd, int(k)) not in given_up for kd, k in zip(kinds, periods.keyframe[frames])])
+        if not open_.any():
+            continue
+        f = int(frames[np.argmax(open_)])
+        if best is None or f < best[0]:
+            kind, k, span = periods.at(f)
+            count = int(np.sum((frames >= span[0]) & (frames < span[1])))
+            best = (f, pair, kind, k, span, count)
+    return best
+
+
+def _still_unsolved(layout: _Layout, periods: _Periods, unsolved) -> list:
+    """The conflicts given up on that a later fix did not clear, with their frames counted again."""
+    if not unsolved:
+        return []
+    placed = layout.placed()
+    out = []
+    for u in unsolved:
+        i, j = u.pair
+        frames = bd.overlap_frames(placed[i], placed[j])
+        same = (periods.travel[frames] == (u.period == "travel")) & (periods.keyframe[frames] == u.keyframe)
+        if same.any():
+            out.append(replace(u, frames=int(same.sum())))
+    return out
+
+
+def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_spot=False,
+          stage: st.Stage | None = None) -> Solved:
+    """Place ``motions`` (canonical, one per dancer, the song's frames) on ``formations`` over the
+    song's ``bar_beats (N, 5)`` and keep bodies apart (see the module doc). ``contacts``: pairs
+    allowed to touch."""
+    stage = stage or st.Stage()
+    forms = sorted(formations, key=lambda f: f.bar)
+    n_frames = motions[0].n_frames
+    layout = _Layout(formations=forms, travels=st.travels(forms, bar_beats), local=[bd.body(m) for m in motions],
+                     roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
+                     hold_on_spot=hold_on_spot)
+    starts = frame_ceil(np.asarray(bar_beats)[:, 0], fps)
+    allowed = {bd.pair_key(int(i), int(j)) for i, j in contacts}
+    periods = _periods(layout)
+    actions, unsolved, given_up, cache, dirty = [], [], set(), {}, set(range(len(motions)))
+    for _ in range(MAX_ROUNDS):
+        c = _first_conflict(layout, periods, allowed, given_up, cache, dirty)
+        dirty = set()
+        if c is None:
+            break
+        frame, pair, kind, k, span, count = c
+        bar = int(np.clip(np.searchsorted(starts, frame, side="right") - 1, 0, len(starts) - 1))
+        fixed, params, kind_done, reason = None, None, None, "no_fix"
+        if kind == "travel":
+            for name, attempt in (("stagger", _try_stagger), ("curve", _try_curve)):
+                got = attempt(layout, pair, k, span, allowed)
+                if got is not None:
+                    (fixed, params), kind_done = got, name
+                    break
+        if fixed is None:
+            trial, out = _try_widen(layout, pair, k, span, allowed, stage)
+            if trial is not None:
+                fixed, params, kind_done = trial, out, "widen"
+            elif kind == "hold":
+                reason = out
+            elif out == "same_spot":
+                reason = out
+        if fixed is None:
+            given_up.add((pair, kind, k))
+            unsolved.append(Unsolved(bar=bar, pair=pair, keyframe=k, period=kind, reason=reason, frames=count))
+            continue
+        layout = fixed
+        dirty = set(range(len(motions))) if kind_done == "widen" else set(pair)
+        actions.append(Action(kind=kind_done, bar=bar, pair=pair, keyframe=k, frames_before=count, params=params))
+    unsolved = _still_unsolved(layout, periods, unsolved)
+    tracks = st.spot_tracks(layout.formations, layout.travels, n_frames, fps)
+    arrivals = [st.arrival_frames(layout.formations, layout.travels, d, n_frames, fps) for d in range(len(motions))]
+    placed = [st.place(m, tracks[d], arrivals[d], hold_on_spot=hold_on_spot) for d, m in enumerate(motions)]
+    return Solved(motions=placed, formations=layout.formations, travels=layout.travels, tracks=tracks,
+                  arrivals=arrivals, actions=actions, unsolved=unsolved)
