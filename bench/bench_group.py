@@ -61,15 +61,16 @@ def cpu(fn):
 def bench_cost(lib, song, n, every, modes):
     compose.generate(lib, song, {})  # the library's features and arrays loaded once, as in the editor
     _, one = cpu(lambda: compose.generate(lib, song, {}))
-    forms = changing_formations("line", n, len(song.bar_beats), every)
     rows = []
-    for mode in modes:
-        _, group = cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode))
-        print(f"{Path(song.path).name}: {song.duration:.0f} s, {len(song.bar_beats)} bars; one dancer {one:.2f} s "
-              f"CPU, {n} dancers ({mode}, formation changing every {every} bars) {group:.2f} s CPU: "
-              f"{group / one:.2f}×", flush=True)
-        rows.append({"song": Path(song.path).name, "dancers": n, "mode": mode, "one_cpu_s": one,
-                     "group_cpu_s": group, "ratio": group / one})
+    for changes in (False, True):
+        forms = changing_formations("line", n, len(song.bar_beats), every if changes else 10 ** 6)
+        how = f"the line reversed every {every} bars" if changes else "one line"
+        for mode in modes:
+            _, group = cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode))
+            print(f"{Path(song.path).name}: {song.duration:.0f} s, {len(song.bar_beats)} bars; one dancer {one:.2f} s "
+                  f"CPU, {n} dancers ({mode}, {how}) {group:.2f} s CPU: {group / one:.2f}×", flush=True)
+            rows.append({"song": Path(song.path).name, "dancers": n, "mode": mode, "formation_changes": changes,
+                         "one_cpu_s": one, "group_cpu_s": group, "ratio": group / one})
     return rows
 
 
