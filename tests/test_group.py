@@ -361,3 +361,31 @@ def test_evaluate_counts_overlap_only_where_contact_is_not_allowed():
     assert pairs[0]["contact_allowed"] and pairs[0]["intersection_frames"] == n
     # the shoulder girdles' axes overlap along x: distance 0, less both radii
     assert pairs[0]["min_clearance_m"] == pytest.approx(-0.12, abs=1e-9)
+
+
+# ---------------------------------------------------------------------------------------------- steps
+def test_planted_feet_step_through_a_travel_instead_of_sliding():
+    from engine.dance import evaluate as ev
+    from engine.group.steps import step_during_travel, travel_windows
+
+    bb = grid(6)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    own = standing(n)
+    own.root_pos[:, 1] -= 0.01  # the feet on the floor
+    forms = [st.Formation(0, (st.Spot(-1.5, 0.0),)), st.Formation(3, (st.Spot(1.5, 0.0),))]
+    trs = st.travels(forms, bb)
+    track = st.spot_tracks(forms, trs, n, FPS)[0]
+    placed = st.place(own, track, st.arrival_frames(forms, trs, 0, n, FPS))
+    windows = travel_windows(trs, 0, FPS, n)
+    (a, b), = windows
+    stepped = step_during_travel(placed, own, windows)
+    span = (a / FPS, b / FPS)
+    slid = ev.foot_skating_ratio(placed.world_positions(), FPS, span=span)
+    walked = ev.foot_skating_ratio(stepped.world_positions(), FPS, span=span)
+    assert slid > 0.5 and walked < 0.2
+    assert np.allclose(stepped.root_pos, placed.root_pos)  # the body travels as placed
+    pos, ref = stepped.world_positions(), placed.world_positions()
+    ankle = CANONICAL.index("LeftFoot")
+    assert np.allclose(pos[:a], ref[:a]) and np.allclose(pos[b + 10:], ref[b + 10:], atol=1e-6)
+    assert pos[a:b, ankle, 1].max() > ref[a:b, ankle, 1].max() + 0.05  # the feet lift to step
+    assert not stepped.local_rot[a:b].tolist() == placed.local_rot[a:b].tolist()

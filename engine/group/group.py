@@ -3,7 +3,8 @@
 :func:`generate_group` = plan each dancer (:func:`engine.group.modes.plan_group`: leaders
 first, spans locked, own bars distinct), render (dancers on the same moves share one render),
 apply the canons, then place everyone on the formations and solve overlaps
-(:func:`engine.group.solve.solve`). The result is a :class:`GroupDance`.
+(:func:`engine.group.solve.solve`), and let planted feet step through the travels
+(:func:`engine.group.steps.step_during_travel`). The result is a :class:`GroupDance`.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from engine.group import DANCER_COLOURS, MAX_DANCERS
 from engine.group import modes as md
 from engine.group import stage as st
 from engine.group.solve import Solved, solve
+from engine.group.steps import keep_apart, step_during_travel, travel_windows
 from engine.motion.skeleton import Motion
 
 
@@ -69,14 +71,15 @@ def default_names(n: int) -> list[str]:
 def generate_group(library, song, n_dancers: int, *, formation="line", mode="own", spacing=st.DEFAULT_SPACING,
                    formations=None, spans=None, locked=None, contacts=(), hold_on_spot=False, names=None,
                    colours=None, music_weight=DEFAULT_MUSIC_WEIGHT, fps=DEFAULT_FPS, seed=0,
-                   stage: st.Stage | None = None) -> GroupDance:
+                   stage: st.Stage | None = None, steps=True) -> GroupDance:
     """A dance for ``n_dancers`` (1..6) on ``song`` from ``library``.
 
     ``formation``: a preset (:data:`engine.group.stage.PRESETS`) held all song, unless
     ``formations`` (a list of :class:`engine.group.stage.Formation`) is given; ``mode``: ``own``,
     ``unison``, ``mirror`` or ``canon:K`` over the whole song, unless ``spans`` (a list of
     :class:`engine.group.modes.ModeSpan`) is given; ``locked[d]``: dancer ``d``'s set bars (bar →
-    segment id); ``contacts``: pairs allowed to touch.
+    segment id); ``contacts``: pairs allowed to touch; ``steps``: planted feet step through the
+    travels (:mod:`engine.group.steps`) instead of sliding with the body.
     """
     if not 1 <= n_dancers <= MAX_DANCERS:
         raise ValueError(f"a group has 1 to {MAX_DANCERS} dancers, not {n_dancers}")
@@ -92,10 +95,15 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
     motions = md.mode_motions(dances, spans, song, fps)
     solved = solve(motions, formations, song.bar_beats, fps, contacts=contacts, hold_on_spot=hold_on_spot,
                    stage=stage)
+    placed = solved.motions
+    if steps:
+        windows = [travel_windows(solved.travels, d, fps, m.n_frames) for d, m in enumerate(placed)]
+        stepped = [step_during_travel(m, motions[d], windows[d]) for d, m in enumerate(placed)]
+        placed = keep_apart(stepped, placed, windows, contacts)
     names = list(names) if names is not None else default_names(n_dancers)
     colours = list(colours) if colours is not None else [DANCER_COLOURS[i % len(DANCER_COLOURS)]
                                                          for i in range(n_dancers)]
-    dancers = [GroupDancer(name=names[i], colour=colours[i], dance=dances[i], motion=solved.motions[i])
+    dancers = [GroupDancer(name=names[i], colour=colours[i], dance=dances[i], motion=placed[i])
                for i in range(n_dancers)]
     return GroupDance(dancers=dancers, spans=spans, formations=solved.formations, travels=solved.travels,
                       contacts=tuple(tuple(p) for p in contacts), solved=solved, fps=float(fps),
