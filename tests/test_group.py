@@ -383,9 +383,15 @@ def test_planted_feet_step_through_a_travel_instead_of_sliding():
     slid = ev.foot_skating_ratio(placed.world_positions(), FPS, span=span)
     walked = ev.foot_skating_ratio(stepped.world_positions(), FPS, span=span)
     assert slid > 0.5 and walked < 0.2
-    assert np.allclose(stepped.root_pos, placed.root_pos)  # the body travels as placed
+    # the body travels as placed, its hips a little lower while it does
+    assert np.allclose(stepped.root_pos[:, [0, 2]], placed.root_pos[:, [0, 2]])
+    dip = placed.root_pos[:, 1] - stepped.root_pos[:, 1]
+    assert dip.max() == pytest.approx(0.03) and dip[:a - 10].max() == 0 and np.all(dip >= 0)
     pos, ref = stepped.world_positions(), placed.world_positions()
     ankle = CANONICAL.index("LeftFoot")
-    assert np.allclose(pos[:a], ref[:a]) and np.allclose(pos[b + 10:], ref[b + 10:], atol=1e-6)
+    assert np.allclose(pos[:a - 10], ref[:a - 10]) and np.allclose(pos[b + 20:], ref[b + 20:], atol=1e-6)
+    feet = [CANONICAL.index(n) for n in ("LeftFoot", "RightFoot")]
+    # the feet stay (within the IK's soft reach) while the hips dip
+    assert np.abs(pos[a - 10:a, feet] - ref[a - 10:a, feet]).max() < 0.01
     assert pos[a:b, ankle, 1].max() > ref[a:b, ankle, 1].max() + 0.05  # the feet lift to step
     assert not stepped.local_rot[a:b].tolist() == placed.local_rot[a:b].tolist()

@@ -6,8 +6,8 @@ so they slide (the foot-skating ratio during travel was 0.8-0.9 against the sour
 has planted (:func:`engine.motion.contacts.planted_feet` of the dance in its own frame) is held
 where it stood; once the carried foot is ``STRIDE_M`` away from it — or the dance lifts it, or
 the travel is about to end — it steps, over ``STEP_S``, to where the carried foot will be when
-the step ends, horizontally by smootherstep (slow where it is low) and lifted by a half sine of
-``LIFT_M``.
+the step ends, lifted by a half sine of ``LIFT_M`` and moved across by smootherstep only between
+its first and last ``STEP_FLAT`` (a foot near the floor does not slide).
 A foot the dance has in the air is left as it is. The legs reach by the engine's two-bone IK
 (:func:`engine.motion.contacts.two_bone_ik`), the foot keeping its world rotation; each step
 ends on the carried foot, so the last frame of a travel is the placed dance's own.
@@ -22,8 +22,11 @@ from engine.motion.skeleton import CANONICAL, J, Motion, forward_kinematics
 
 STRIDE_M = 0.25  # a held foot steps once the body has carried it this far
 STEP_S = 0.22  # one step's duration
-LIFT_M = 0.10  # a step's height at its middle
+LIFT_M = 0.12  # a step's height at its middle
+STEP_FLAT = 0.2  # the share of a step at each end in which the foot only rises or sinks
 LAND_M = 0.02  # a held foot this close to the carried one needs no last step
+DIP_M = 0.03  # the hips lower this much while travelling: a straight leg reaches ±0.2 m
+DIP_RAMP_S = 0.2
 
 
 def travel_windows(travels, dancer: int, fps: float, n_frames: int) -> list[tuple[int, int]]:
@@ -38,6 +41,20 @@ def travel_windows(travels, dancer: int, fps: float, n_frames: int) -> list[tupl
     return out
 
 
+def _landing(carried, f: int, n_step: int, b: int, *, ahead: bool) -> np.ndarray:
+    """Where a step begun at frame ``f`` lands (x, z): the carried foot at the step's end, half a
+    stride further along the way it is carried (so the held foot is never more than half a
+    stride from under the body), or exactly on it for the travel's last step."""
+    end = min(f + n_step, len(carried) - 1)
+    land = carried[end, [0, 2]].copy()
+    if ahead:
+        v = carried[min(end + 1, len(carried) - 1), [0, 2]] - carried[max(end - 1, 0), [0, 2]]
+        speed = float(np.hypot(*v))
+        if speed > 1e-9:
+            land += 0.5 * STRIDE_M * v / speed
+    return land
+
+
 def _foot_targets(carried, planted, windows, n_step):
     """Ankle targets ``(F, 3)`` and the frames they change, for one foot (see the module doc)."""
     target = carried.copy()
@@ -49,13 +66,14 @@ def _foot_targets(carried, planted, windows, n_step):
             c = carried[f]
             if step is not None:
                 s = (f - step[0]) / n_step
-                land = carried[min(step[0] + n_step, last)][[0, 2]]  # where the carried foot will be
+                land = step[2]
                 if s >= 1.0:
                     held, step = c[[0, 2]].copy(), None
                     if f >= b:
                         break
                     continue
-                u = s * s * s * (s * (6 * s - 15) + 10)
+                h = np.clip((s - STEP_FLAT) / (1.0 - 2 * STEP_FLAT), 0.0, 1.0)  # moves only once lifted
+                u = h * h * h * (h * (6 * h - 15) + 10)
                 xz = step[1] + u * (land - step[1])
                 target[f] = [xz[0], c[1] + LIFT_M * np.sin(np.pi * s), xz[1]]
                 touched[f] = True
@@ -65,7 +83,7 @@ def _foot_targets(carried, planted, windows, n_step):
             far = np.inf if held is None else float(np.hypot(*(c[[0, 2]] - held)))
             if not planted[f]:
                 if held is not None and far > LAND_M:
-                    step = (f, held.copy())
+                    step = (f, held.copy(), _landing(carried, f, n_step, b, ahead=False))
                     target[f] = [held[0], c[1], held[1]]
                     touched[f] = True
                 else:
@@ -74,8 +92,9 @@ def _foot_targets(carried, planted, windows, n_step):
             if held is None:
                 held = c[[0, 2]].copy()
                 continue
-            if far > STRIDE_M or (f >= b - n_step and far > LAND_M):
-                step = (f, held.copy())
+            ending = f >= b - 2 * n_step
+            if far > STRIDE_M or (ending and far > LAND_M):
+                step = (f, held.copy(), _landing(carried, f, n_step, b, ahead=not ending))
             target[f] = [held[0], c[1], held[1]]
             touched[f] = True
     return target, touched
@@ -87,19 +106,29 @@ def step_during_travel(placed: Motion, own: Motion, windows) -> Motion:
     if not windows:
         return placed
     fps = placed.fps
-    pos, wrot = forward_kinematics(CANONICAL, placed.root_pos, placed.local_rot)
+    ref = forward_kinematics(CANONICAL, placed.root_pos, placed.local_rot)[0]
     planted = contacts.planted_feet(own.world_positions(), fps)
     rot = placed.local_rot.copy()
     n_step = max(2, int(round(STEP_S * fps)))
+    # The hips dip DIP_M through the travel, eased in and out, so a straight leg can reach a held foot.
+    root = placed.root_pos.copy()
+    t = np.arange(placed.n_frames)
+    ramp = max(1, int(round(DIP_RAMP_S * fps)))
+    for a, b in windows:
+        w = np.clip(np.minimum(t - a + ramp, b + 2 * n_step - t) / ramp, 0.0, 1.0)
+        root[:, 1] -= DIP_M * (w * w * w * (w * (6 * w - 15) + 10))
+    pos, wrot = forward_kinematics(CANONICAL, root, placed.local_rot)
     for k, side in enumerate(contacts.SIDES):
         ankle = J[f"{side}Foot"]
-        target, touched = _foot_targets(pos[:, ankle], planted[:, k], windows, n_step)
+        target, touched = _foot_targets(ref[:, ankle], planted[:, k], windows, n_step)
+        dipped = np.nonzero(np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0)[0]
+        touched[dipped] = True  # the feet stay where they were while the hips dip
         idx = np.nonzero(touched)[0]
         if len(idx):
             sub = rot[idx]
             contacts.two_bone_ik(sub, wrot[idx], pos[idx], side, target[idx], wrot[idx, ankle])
             rot[idx, :] = sub
-    return Motion(skeleton=placed.skeleton, root_pos=placed.root_pos, local_rot=rot, fps=fps)
+    return Motion(skeleton=placed.skeleton, root_pos=root, local_rot=rot, fps=fps)
 
 
 def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=()) -> list:
@@ -134,5 +163,9 @@ def _restore(m: Motion, original: Motion, a: int, b: int) -> Motion:
     rot = m.local_rot.copy()
     rot[a:b] = original.local_rot[a:b]
     n_step = max(2, int(round(STEP_S * m.fps)))
-    rot[b:b + n_step] = original.local_rot[b:b + n_step]  # a last step may land after the window
-    return Motion(skeleton=m.skeleton, root_pos=m.root_pos, local_rot=rot, fps=m.fps)
+    rot[b:b + 2 * n_step] = original.local_rot[b:b + 2 * n_step]  # a last step may land after the window
+    root = m.root_pos.copy()
+    lo = max(a - int(round(DIP_RAMP_S * m.fps)), 0)
+    root[lo:b + 2 * n_step] = original.root_pos[lo:b + 2 * n_step]
+    rot[lo:a] = original.local_rot[lo:a]
+    return Motion(skeleton=m.skeleton, root_pos=root, local_rot=rot, fps=m.fps)
