@@ -7,7 +7,8 @@ dancer and ``generate_group`` for N dancers on each song, and prints the ratio (
 clearance, the formation error at keyframes (target ≤ 5 cm), unison synchrony (≤ 1 frame),
 skating during travel against half the source takes'. The formation changes every
 ``--every`` bars between the preset and the preset with the dancers' order reversed (everyone
-crosses: the hard case), travelling over the bar before each change.
+crosses: the hard case), travelling over the ``--counts`` before each change (default 8: the
+outer dancers of a line of six cross 7.5 m).
 
     python bench/bench_group.py --db LIB.sqlite --songs SONG [SONG ...] [--dancers 3 6]
         [--presets line v diagonal circle rows] [--modes own unison mirror canon:2] [--json OUT]
@@ -33,9 +34,9 @@ from engine.library.store import Library  # noqa: E402
 from engine.music.song import Song  # noqa: E402
 
 
-def changing_formations(name: str, n: int, n_bars: int, every: int) -> list:
+def changing_formations(name: str, n: int, n_bars: int, every: int, counts=None) -> list:
     spots = st.preset(name, n)
-    return [st.Formation(b, spots if (b // every) % 2 == 0 else tuple(reversed(spots)))
+    return [st.Formation(b, spots if (b // every) % 2 == 0 else tuple(reversed(spots)), travel_counts=counts)
             for b in range(0, n_bars, every)]
 
 
@@ -74,8 +75,8 @@ def bench_cost(lib, song, n, every, modes):
     return rows
 
 
-def bench_figures(lib, song, n, preset, mode, every):
-    forms = changing_formations(preset, n, len(song.bar_beats), every)
+def bench_figures(lib, song, n, preset, mode, every, counts):
+    forms = changing_formations(preset, n, len(song.bar_beats), every, counts)
     g, secs = cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode))
     r = gev.evaluate_group(g, song, library=lib, one_dancer=False)
     source = r["source_skating_ratio"]
@@ -108,6 +109,7 @@ def main(argv=None):
     ap.add_argument("--presets", nargs="+", default=list(st.PRESETS))
     ap.add_argument("--modes", nargs="+", default=["own", "unison", "mirror", "canon:2"])
     ap.add_argument("--every", type=int, default=8, help="bars between formation changes")
+    ap.add_argument("--counts", type=int, default=8, help="counts each travel takes (the editor's default is 4)")
     ap.add_argument("--cache", default=None, help="song analysis cache folder")
     ap.add_argument("--no-cost", action="store_true", help="skip the timing")
     ap.add_argument("--minutes", type=float, default=3.0, help="the timed song's length (a 120 BPM grid)")
@@ -122,7 +124,7 @@ def main(argv=None):
         for n in a.dancers:
             for preset in a.presets:
                 for mode in a.modes:
-                    out["figures"].append(bench_figures(lib, song, n, preset, mode, a.every))
+                    out["figures"].append(bench_figures(lib, song, n, preset, mode, a.every, a.counts))
     rows = out["figures"]
     if rows:
         print(f"overall: overlap frames {sum(r['intersection_frames'] for r in rows)} in {len(rows)} runs; "

@@ -8,10 +8,13 @@ that leaves no overlap of either dancer with anyone in that period:
 
 1. **stagger** (travels): one of the two goes in the first 60 % of the counts, the other in
    the last 60 % (both orders tried);
-2. **curve** (travels): the paths bent sideways by a half sine, 0.4 to 1.4 m at the middle,
-   both dancers or one, each side;
+2. **curve** (travels): the paths bent sideways by a half sine, 0.4 to 2.2 m at the middle,
+   both dancers or one, each side, on the travels' own timing and then staggered;
 3. **widen** (travels and holds): the keyframe's spots spread about their centre by 1.25 to
-   2.5 times, while they stay on the stage.
+   2.5 times, while they stay on the stage; when the stage is too small for that, only the
+   two dancers' spots moved 0.25 to 1.5 m further apart;
+4. **tether** (travels and holds): the two held nearer their spots — 50, 75 or 100 % of their
+   dances' own root travel taken out over the period, let go again over the next travel.
 
 A conflict no fix clears is reported as :class:`Unsolved` (bar, pair, reason) and left as it
 is; every fix kept is an :class:`Action`. Records are plain (codes, numbers, an English
@@ -29,7 +32,9 @@ from engine.group import bodies as bd
 from engine.group import stage as st
 
 STAGGER_SHARE = 0.6  # each staggered travel takes this share of the counts
-BENDS_M = (0.4, 0.7, 1.0, 1.4)
+BENDS_M = (0.4, 0.7, 1.0, 1.4, 1.8, 2.2)
+APART_M = (0.25, 0.5, 0.75, 1.0, 1.5)  # how far a pair's spots may be moved apart (each half of it)
+TETHER_SHARES = (0.5, 0.75, 1.0)  # how much of the pair's own travel a tether takes out
 WIDEN_FACTORS = (1.25, 1.5, 2.0, 2.5)
 CHECK_PAD_S = 0.25  # a period is checked this much beyond its ends
 SAME_SPOT_M = 0.05  # two spots closer than this cannot be widened apart
@@ -38,9 +43,9 @@ MAX_ROUNDS = 200
 
 @dataclass(frozen=True)
 class Action:
-    """A fix kept: ``kind`` ``"stagger"`` | ``"curve"`` | ``"widen"``, at ``bar`` for ``pair``
+    """A fix kept: ``kind`` ``"stagger"`` | ``"curve"`` | ``"widen"`` | ``"tether"``, at ``bar`` for ``pair``
     (keyframe ``keyframe``), ``frames_before`` overlapping frames in the period, 0 after;
-    ``params`` the fix's figures (who goes first, bends in m, the spread factor)."""
+    ``params`` the fix's figures (who goes first, bends in m, the spread factor or metres apart, the tether share)."""
 
     kind: str
     bar: int
@@ -57,8 +62,14 @@ class Action:
             how = f"dancer {p['first'] + 1} travels first, dancer {p['second'] + 1} after"
         elif self.kind == "curve":
             how = "paths curved by " + ", ".join(f"dancer {d + 1} {b:+.1f} m" for d, b in p["bends_m"].items())
-        else:
+            if "first" in p:
+                how += f", dancer {p['first'] + 1} travelling first"
+        elif self.kind == "tether":
+            how = f"both held nearer their spots ({100 * p['share']:.0f} % of their own travel taken out)"
+        elif "factor" in p:
             how = f"the formation spread {p['factor']:.2f}×"
+        else:
+            how = f"their spots moved {p['apart_m']:.2f} m further apart"
         return f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} overlapped in {self.frames_before} frames; {how}"
 
     def to_json(self) -> dict:
@@ -112,6 +123,7 @@ class Solved:
     arrivals: list
     actions: list
     unsolved: list
+    tethers: list = field(default_factory=list)
 
     def report(self) -> dict:
         return {"actions": [a.to_json() for a in self.actions], "unsolved": [u.to_json() for u in self.unsolved]}
@@ -128,6 +140,7 @@ class _Layout:
     n_frames: int
     fps: float
     hold_on_spot: bool
+    tethers: list  # (F,) per dancer: the share of its own travel taken out (see stage.placement)
 
     def placed(self, dancers=None, frames=None):
         """Placed bodies by dancer (all, or ``dancers``), at every frame or at ``frames`` only."""
@@ -139,7 +152,8 @@ class _Layout:
             arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
             root = self.roots[d]
             yaw, shift = st.placement(tracks[d], root if frames is None else root[frames], arr,
-                                      hold_on_spot=self.hold_on_spot, root_at=None if frames is None else root)
+                                      hold_on_spot=self.hold_on_spot, root_at=None if frames is None else root,
+                                      tether=self.tethers[d] if frames is None else self.tethers[d][frames])
             local = self.local[d] if frames is None else bd.frames_of(self.local[d], frames)
             out[d] = bd.moved(local, yaw, shift)
         return out
@@ -191,11 +205,21 @@ def _pairs_with(dancers, n, allowed):
             if (i in dancers or j in dancers) and (i, j) not in allowed]
 
 
-def _clears(layout: _Layout, dancers, span, allowed) -> bool:
-    frames = _check_frames(layout, span)
-    pairs = _pairs_with(set(dancers), len(layout.local), allowed)
+def _clears(trial: _Layout, base: _Layout, pair, dancers, span, allowed) -> bool:
+    """Whether ``trial`` leaves ``pair`` apart over the period ``span`` without making any other
+    pair among ``dancers`` overlap in more of its frames than ``base`` did."""
+    frames = _check_frames(trial, span)
+    pairs = _pairs_with(set(dancers), len(trial.local), allowed)
     involved = sorted({d for p in pairs for d in p})
-    return _overlaps(layout.placed(involved, frames), pairs) == 0
+    placed = trial.placed(involved, frames)
+    if len(bd.overlap_frames(placed[pair[0]], placed[pair[1]])):
+        return False
+    others = [p for p in pairs if p != tuple(pair)]
+    now = {p: len(bd.overlap_frames(placed[p[0]], placed[p[1]])) for p in others}
+    if not any(now.values()):
+        return True
+    was = base.placed(involved, frames)
+    return all(n <= len(bd.overlap_frames(was[p[0]], was[p[1]])) for p, n in now.items())
 
 
 def _swap_travels(layout: _Layout, new: dict) -> list:
@@ -213,23 +237,42 @@ def _try_stagger(layout, pair, k, span, allowed):
         new = {(first, k): replace(trs[first], t0=w0, t1=w0 + cut),
                (second, k): replace(trs[second], t0=w1 - cut, t1=w1)}
         trial = replace(layout, travels=_swap_travels(layout, new))
-        if _clears(trial, pair, span, allowed):
+        if _clears(trial, layout, pair, pair, span, allowed):
             return trial, {"first": first, "second": second}
     return None
 
 
-def _try_curve(layout, pair, k, span, allowed):
+def _timings(layout, pair, k):
+    """The pair's travels as they are, then staggered each way: ``[(travels by dancer, first)]``."""
     i, j = pair
     trs = {tr.dancer: tr for tr in layout.travels if tr.keyframe == k and tr.dancer in pair}
+    out = [(trs, None)]
+    if len(trs) == 2:
+        w0, w1 = trs[i].window
+        cut = STAGGER_SHARE * (w1 - w0)
+        for first, second in ((i, j), (j, i)):
+            out.append(({first: replace(trs[first], t0=w0, t1=w0 + cut),
+                         second: replace(trs[second], t0=w1 - cut, t1=w1)}, first))
+    return out
+
+
+def _try_curve(layout, pair, k, span, allowed):
+    """Bend one or both paths (each side, growing bulges), on the travels' own timing first and
+    then staggered: ``(layout, params)`` or None."""
+    i, j = pair
     for b in BENDS_M:
-        for bi, bj in ((b, b), (b, -b), (-b, b), (-b, -b), (b, 0), (-b, 0), (0, b), (0, -b)):
-            bends = {d: bend for d, bend in ((i, bi), (j, bj)) if bend and d in trs}
-            if not bends:
-                continue
-            new = {(d, k): replace(trs[d], bend_m=trs[d].bend_m + bend) for d, bend in bends.items()}
-            trial = replace(layout, travels=_swap_travels(layout, new))
-            if _clears(trial, pair, span, allowed):
-                return trial, {"bends_m": bends}
+        for trs, first in _timings(layout, pair, k):
+            for bi, bj in ((b, b), (b, -b), (-b, b), (-b, -b), (b, 0), (-b, 0), (0, b), (0, -b)):
+                bends = {d: bend for d, bend in ((i, bi), (j, bj)) if bend and d in trs}
+                if not bends:
+                    continue
+                new = {(d, k): replace(tr, bend_m=tr.bend_m + bends.get(d, 0.0)) for d, tr in trs.items()}
+                trial = replace(layout, travels=_swap_travels(layout, new))
+                if _clears(trial, layout, pair, pair, span, allowed):
+                    params = {"bends_m": bends}
+                    if first is not None:
+                        params.update(first=first, second=j if first == i else i)
+                    return trial, params
     return None
 
 
@@ -238,6 +281,11 @@ def _spread(layout: _Layout, k: int, factor: float, stage: st.Stage):
     spots = st.widened(forms[k].spots, factor)
     if not stage.holds(spots):
         return None
+    return _with_spots(layout, forms, k, spots)
+
+
+def _with_spots(layout: _Layout, forms, k: int, spots):
+    forms = list(forms)
     forms[k] = replace(forms[k], spots=spots)
     trs = []
     for tr in layout.travels:
@@ -259,10 +307,58 @@ def _try_widen(layout, pair, k, span, allowed, stage):
     for factor in WIDEN_FACTORS:
         trial = _spread(layout, k, factor, stage)
         if trial is None:
-            return None, "stage_too_small"
-        if _clears(trial, everyone, span, allowed):
+            break
+        if _clears(trial, layout, pair, everyone, span, allowed):
             return trial, {"factor": factor}
+    for apart in APART_M:  # the formation cannot spread further: only these two move apart
+        trial = _apart(layout, k, pair, apart, stage)
+        if trial is None:
+            break
+        if _clears(trial, layout, pair, everyone, span, allowed):
+            return trial, {"apart_m": apart}
     return None, "stage_too_small"
+
+
+def _apart(layout: _Layout, k: int, pair, distance: float, stage: st.Stage):
+    """The layout with the pair's spots of keyframe ``k`` moved ``distance`` m further apart."""
+    forms = sorted(layout.formations, key=lambda f: f.bar)
+    spots = list(forms[k].spots)
+    a, b = spots[pair[0]], spots[pair[1]]
+    v = np.array([b.x - a.x, b.z - a.z])
+    v = 0.5 * distance * v / np.hypot(*v)
+    spots[pair[0]] = replace(a, x=float(a.x - v[0]), z=float(a.z - v[1]))
+    spots[pair[1]] = replace(b, x=float(b.x + v[0]), z=float(b.z + v[1]))
+    if not stage.holds(spots):
+        return None
+    return _with_spots(layout, forms, k, tuple(spots))
+
+
+def _tethered(layout: _Layout, pair, span, share: float, periods) -> _Layout:
+    """The pair held ``share`` nearer their spots over ``span`` (a period), let go over the next
+    travel (the offset is 0 again at its arrival, so nothing jumps)."""
+    a, b = span
+    after = b
+    while after < layout.n_frames and periods.travel[after]:
+        after += 1
+    tethers = list(layout.tethers)
+    for d in pair:
+        w = tethers[d].copy()
+        w[a:b] = np.maximum(w[a:b], share)
+        if after > b:
+            u = (np.arange(b, after) - b + 1) / (after - b + 1)
+            fade = share * (1 - u * u * u * (u * (6 * u - 15) + 10))
+            w[b:after] = np.maximum(w[b:after], fade)
+        tethers[d] = w
+    return replace(layout, tethers=tethers)
+
+
+def _try_tether(layout, pair, span, allowed, periods):
+    everyone = range(len(layout.local))
+    for share in TETHER_SHARES:
+        trial = _tethered(layout, pair, span, share, periods)
+        if _clears(trial, layout, pair, everyone, span, allowed):
+            return trial, {"share": share}
+    return None
 
 
 def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty):
@@ -317,7 +413,7 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     n_frames = motions[0].n_frames
     layout = _Layout(formations=forms, travels=st.travels(forms, bar_beats), local=[bd.body(m) for m in motions],
                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
-                     hold_on_spot=hold_on_spot)
+                     hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions])
     starts = frame_ceil(np.asarray(bar_beats)[:, 0], fps)
     allowed = {bd.pair_key(int(i), int(j)) for i, j in contacts}
     periods = _periods(layout)
@@ -344,6 +440,10 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
                 reason = out
             elif out == "same_spot":
                 reason = out
+        if fixed is None and not hold_on_spot:
+            got = _try_tether(layout, pair, span, allowed, periods)
+            if got is not None:
+                (fixed, params), kind_done = got, "tether"
         if fixed is None:
             given_up.add((pair, kind, k))
             unsolved.append(Unsolved(bar=bar, pair=pair, keyframe=k, period=kind, reason=reason, frames=count))
@@ -354,6 +454,7 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     unsolved = _still_unsolved(layout, periods, unsolved)
     tracks = st.spot_tracks(layout.formations, layout.travels, n_frames, fps)
     arrivals = [st.arrival_frames(layout.formations, layout.travels, d, n_frames, fps) for d in range(len(motions))]
-    placed = [st.place(m, tracks[d], arrivals[d], hold_on_spot=hold_on_spot) for d, m in enumerate(motions)]
+    placed = [st.place(m, tracks[d], arrivals[d], hold_on_spot=hold_on_spot, tether=layout.tethers[d])
+              for d, m in enumerate(motions)]
     return Solved(motions=placed, formations=layout.formations, travels=layout.travels, tracks=tracks,
-                  arrivals=arrivals, actions=actions, unsolved=unsolved)
+                  arrivals=arrivals, actions=actions, unsolved=unsolved, tethers=layout.tethers)

@@ -213,11 +213,13 @@ def arrival_frames(formations, the_travels, dancer: int, n_frames: int, fps: flo
     return np.clip(out, 0, max(n_frames - 1, 0))
 
 
-def placement(track: SpotTrack, root_xz: np.ndarray, arrivals: np.ndarray, *, hold_on_spot=False, root_at=None):
+def placement(track: SpotTrack, root_xz: np.ndarray, arrivals: np.ndarray, *, hold_on_spot=False, root_at=None,
+              tether=None):
     """The rigid move of each frame that puts a motion on its track: ``(yaw (F,), shift (F, 2))``
     with ``placed = R_y(yaw) · p + shift`` for every point ``p`` of the motion (metres).
     ``root_xz`` is the root on the track's frames; ``root_at`` the whole song's, when the
-    track holds only some frames (the anchors are read from it)."""
+    track holds only some frames (the anchors are read from it). ``tether (F,)`` in [0, 1]:
+    how much of the motion's own travel is taken out there (1: held on the spot)."""
     if hold_on_spot:
         centre = root_xz
     else:
@@ -226,6 +228,8 @@ def placement(track: SpotTrack, root_xz: np.ndarray, arrivals: np.ndarray, *, ho
         nxt = np.minimum(k + 1, len(anchors) - 1)
         w = (track.phase - k)[:, None]
         centre = anchors[k] * (1 - w) + anchors[nxt] * w
+        if tether is not None:
+            centre = centre + np.asarray(tether)[:, None] * (root_xz - centre)
     c, s = np.cos(track.yaw), np.sin(track.yaw)
     turned = np.stack([c * centre[:, 0] + s * centre[:, 1], -s * centre[:, 0] + c * centre[:, 1]], axis=1)
     return track.yaw, track.xz - turned
@@ -242,12 +246,13 @@ def apply_placement(motion: Motion, yaw: np.ndarray, shift: np.ndarray) -> Motio
     return replace(motion, root_pos=root, local_rot=rot)
 
 
-def place(motion: Motion, track: SpotTrack, arrivals=None, *, hold_on_spot=False) -> Motion:
+def place(motion: Motion, track: SpotTrack, arrivals=None, *, hold_on_spot=False, tether=None) -> Motion:
     """``motion`` (canonical, the track's frames) danced on its ``track`` (see the module doc);
-    ``arrivals``: :func:`arrival_frames` (default: every keyframe reached at frame 0)."""
+    ``arrivals``: :func:`arrival_frames` (default: every keyframe reached at frame 0);
+    ``tether``: as in :func:`placement`."""
     if motion.n_frames != len(track.yaw):
         raise ValueError(f"the motion has {motion.n_frames} frames, its track {len(track.yaw)}")
     k = int(np.floor(track.phase.max())) + 2 if len(track.phase) else 1
     arrivals = np.zeros(k, dtype=np.int64) if arrivals is None else np.asarray(arrivals, dtype=np.int64)
-    yaw, shift = placement(track, motion.root_pos[:, [0, 2]], arrivals, hold_on_spot=hold_on_spot)
+    yaw, shift = placement(track, motion.root_pos[:, [0, 2]], arrivals, hold_on_spot=hold_on_spot, tether=tether)
     return apply_placement(motion, yaw, shift)
