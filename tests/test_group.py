@@ -219,6 +219,21 @@ def test_dancers_too_close_on_their_spots_are_spread():
     assert min(abs(spots[i].x - spots[i + 1].x) for i in range(2)) >= 0.48
 
 
+def test_dancers_drifting_into_each_other_on_a_narrow_stage_are_tethered():
+    bb = grid(4)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    a, b = standing(n), standing(n)
+    drift = np.linspace(0.0, 0.8, n)  # their dances walk towards each other
+    a.root_pos[:, 0] += drift
+    b.root_pos[:, 0] -= drift
+    forms = [st.Formation(0, (st.Spot(-0.8, 0.0), st.Spot(0.8, 0.0)))]
+    out = solve([a, b], forms, bb, FPS, stage=st.Stage(width=1.8, depth=2.0))
+    assert bd.intersection_frames(out.motions) == {(0, 1): 0} and out.unsolved == []
+    assert [x.kind for x in out.actions] == ["tether"] and "held nearer" in out.actions[0].text
+    share = out.actions[0].params["share"]
+    assert out.motions[0].root_pos[-1, 0] == pytest.approx(-0.8 + (1 - share) * 0.8, abs=1e-9)
+
+
 def test_what_cannot_be_solved_is_reported_with_bar_pair_and_reason():
     bb = grid(4)
     n = int(round((bb[-1, 4] + 1) * FPS))
