@@ -64,6 +64,11 @@ def _joint_index(name: str) -> int:
     return CANONICAL.index("Head" if name == "HeadTop" else name)
 
 
+def _length(v: np.ndarray) -> np.ndarray:
+    """Euclidean length over the last axis (faster than ``np.linalg.norm`` on small vectors)."""
+    return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
+
+
 def frames_of(b: Body, frames) -> Body:
     """The body at these frames only."""
     return Body(a=b.a[frames], b=b.b[frames], radius=b.radius, centre=b.centre[frames], reach=b.reach[frames])
@@ -75,7 +80,7 @@ def body_from_points(a: np.ndarray, b: np.ndarray, radius=RADII) -> Body:
     ends = np.concatenate([a, b], axis=1)
     centre = 0.5 * (ends.min(axis=1) + ends.max(axis=1))
     r = np.concatenate([radius, radius])
-    reach = (np.linalg.norm(ends - centre[:, None], axis=-1) + r).max(axis=1)
+    reach = (_length(ends - centre[:, None]) + r).max(axis=1)
     return Body(a=a, b=b, radius=radius, centre=centre, reach=reach)
 
 
@@ -145,14 +150,14 @@ def clearance(a: Body, b: Body, frames=None) -> np.ndarray:
 
 def near_frames(a: Body, b: Body, margin: float = 0.0) -> np.ndarray:
     """Frames (indices) in which the bounding spheres come within ``margin`` m of each other."""
-    gap = np.linalg.norm(a.centre - b.centre, axis=-1) - a.reach - b.reach
+    gap = _length(a.centre - b.centre) - a.reach - b.reach
     return np.nonzero(gap < margin)[0]
 
 
 def _capsule_spheres(body: Body, f):
     """Each capsule's bounding sphere at frames ``f``: centres ``(n, P, 3)``, radii ``(n, P)``."""
     a, b = body.a[f], body.b[f]
-    return 0.5 * (a + b), 0.5 * np.linalg.norm(b - a, axis=-1) + body.radius
+    return 0.5 * (a + b), 0.5 * _length(b - a) + body.radius
 
 
 def overlap_frames(a: Body, b: Body) -> np.ndarray:
@@ -164,7 +169,7 @@ def overlap_frames(a: Body, b: Body) -> np.ndarray:
         f = near[k:k + CHUNK_FRAMES]
         ca, ra = _capsule_spheres(a, f)
         cb, rb = _capsule_spheres(b, f)
-        gap = np.linalg.norm(ca[:, :, None] - cb[:, None], axis=-1) - ra[:, :, None] - rb[:, None]
+        gap = _length(ca[:, :, None] - cb[:, None]) - ra[:, :, None] - rb[:, None]
         fi, pi, qi = np.nonzero(gap < 0.0)
         if len(fi) == 0:
             continue
@@ -177,7 +182,7 @@ def overlap_frames(a: Body, b: Body) -> np.ndarray:
 def min_clearance(a: Body, b: Body) -> float:
     """The smallest clearance over all frames, m: exact where the bounding spheres say it could
     be smallest (a frame whose sphere gap exceeds the best clearance found cannot beat it)."""
-    gap = np.linalg.norm(a.centre - b.centre, axis=-1) - a.reach - b.reach
+    gap = _length(a.centre - b.centre) - a.reach - b.reach
     order = np.argsort(gap)
     best = np.inf
     for k in range(0, len(order), CHUNK_FRAMES):

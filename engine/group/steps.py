@@ -137,11 +137,14 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=()) 
     from engine.group import bodies as bd
 
     out = list(stepped)
+    if all(s is p for s, p in zip(stepped, placed)):
+        return out
     allowed = {bd.pair_key(int(i), int(j)) for i, j in contacts_allowed}
-    before = {p: set(bd.overlap_frames(*(bd.body(placed[d]) for d in p)).tolist())
+    unstepped = [bd.body(m) for m in placed]
+    before = {p: set(bd.overlap_frames(unstepped[p[0]], unstepped[p[1]]).tolist())
               for p in _pairs(len(placed), allowed)}
+    bodies = [bd.body(m) if m is not p else unstepped[d] for d, (m, p) in enumerate(zip(out, placed))]
     for _ in range(len(windows) * 2 + 1):
-        bodies = [bd.body(m) for m in out]
         changed = False
         for i, j in _pairs(len(out), allowed):
             new = set(bd.overlap_frames(bodies[i], bodies[j]).tolist()) - before[(i, j)]
@@ -149,6 +152,7 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=()) 
                 for a, b in windows[d]:
                     if out[d] is not placed[d] and any(a <= f < b for f in new):
                         out[d] = _restore(out[d], placed[d], a, b)
+                        bodies[d] = bd.body(out[d])
                         changed = True
         if not changed:
             break
