@@ -150,7 +150,8 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=()) 
             new = set(bd.overlap_frames(bodies[i], bodies[j]).tolist()) - before[(i, j)]
             for d in (i, j):
                 for a, b in windows[d]:
-                    if out[d] is not placed[d] and any(a <= f < b for f in new):
+                    lo, hi = _reach(a, b, out[d].fps)
+                    if out[d] is not placed[d] and any(lo <= f < hi for f in new):
                         out[d] = _restore(out[d], placed[d], a, b)
                         bodies[d] = bd.body(out[d])
                         changed = True
@@ -163,13 +164,14 @@ def _pairs(n, allowed):
     return [(i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in allowed]
 
 
+def _reach(a: int, b: int, fps: float) -> tuple[int, int]:
+    """The frames a travel's steps may change: the hips' dip before it, a last step after it."""
+    return max(a - int(round(DIP_RAMP_S * fps)), 0), b + 2 * max(2, int(round(STEP_S * fps)))
+
+
 def _restore(m: Motion, original: Motion, a: int, b: int) -> Motion:
-    rot = m.local_rot.copy()
-    rot[a:b] = original.local_rot[a:b]
-    n_step = max(2, int(round(STEP_S * m.fps)))
-    rot[b:b + 2 * n_step] = original.local_rot[b:b + 2 * n_step]  # a last step may land after the window
-    root = m.root_pos.copy()
-    lo = max(a - int(round(DIP_RAMP_S * m.fps)), 0)
-    root[lo:b + 2 * n_step] = original.root_pos[lo:b + 2 * n_step]
-    rot[lo:a] = original.local_rot[lo:a]
+    lo, hi = _reach(a, b, m.fps)
+    rot, root = m.local_rot.copy(), m.root_pos.copy()
+    rot[lo:hi] = original.local_rot[lo:hi]
+    root[lo:hi] = original.root_pos[lo:hi]
     return Motion(skeleton=m.skeleton, root_pos=root, local_rot=rot, fps=m.fps)
