@@ -1,5 +1,10 @@
 """``furitsuke evaluate DANCE.bvh --song SONG [--grid GRID.json] [--json]``: the SPEC §7 measures of a dance.
 
+``furitsuke evaluate PROJECT.furitsuke [--json]``: a project's dance or group, on its own song
+and library, with the group's figures per dancer and per pair (``intersection_frames``,
+``min_clearance_m``, ``formation_error_m``, synchrony, skating during travel;
+:func:`engine.cli.group.evaluate_project`).
+
 Among them, under the names the closing notes use: ``beat_align_aist`` and its
 half-beat ``beat_align_control``, ``foot_skating_ratio``,
 ``floor_penetration_frames``, ``join_jerk_ratio`` and ``intensity_correlation``.
@@ -16,8 +21,9 @@ import sys
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("evaluate", help="measure a dance against its song (beat alignment, joins, feet)")
-    p.add_argument("dance", metavar="DANCE.bvh")
-    p.add_argument("--song", required=True, metavar="SONG", help="audio file the dance was made for")
+    p.add_argument("dance", metavar="DANCE.bvh|PROJECT.furitsuke")
+    p.add_argument("--song", default=None, metavar="SONG",
+                   help="audio file the dance was made for (a BVH needs it; a project names its own)")
     p.add_argument("--bpm", type=float, default=None, help="override the song's tempo")
     p.add_argument("--first-downbeat", type=float, default=None, metavar="SECONDS")
     p.add_argument("--grid", default=None, metavar="GRID.json", help="the beat-grid corrections the dance was made with")
@@ -44,8 +50,16 @@ def load_dance_motion(path):
 
 
 def _evaluate(args) -> int:
+    from engine.cli.group import evaluate_project, is_project_path
     from engine.dance.evaluate import evaluate
     from engine.music.song import Song
+
+    if is_project_path(args.dance):
+        return evaluate_project(args.dance, as_json=args.json)
+    if args.song is None:
+        print("furitsuke evaluate: error: a BVH dance needs --song SONG (the audio it was made for)",
+              file=sys.stderr)
+        return 2
 
     motion = load_dance_motion(args.dance)
     from engine.cli.song import with_grid_file

@@ -87,6 +87,9 @@ def register(subparsers) -> None:
     p.add_argument("--format", choices=[f.name for f in table.writable()], default=None,
                    help="output format (default: from --out's extension); BVH is written in centimetres")
     p.add_argument("-o", "--out", required=True, metavar="FILE", help="where to write")
+    p.add_argument("--dancer", default=None, metavar="NAME|all",
+                   help="a project's dancer, placed on the stage; 'all': a folder --out of one file per "
+                        "dancer, named by dancer (a group project needs it)")
     add_export_options(p)
     p.set_defaults(func=_export)
 
@@ -132,12 +135,52 @@ def _export(args) -> int:
     problem = check_options(args, fmt)
     if problem:
         return _usage_error(problem)
+    if args.dancer is not None or (args.dance is not None and _is_group(args.dance)):
+        return _export_dancers(args, fmt)
     if args.db is not None:
         motion, what = library_take(args.db, args.take)
     else:
         motion, what = load_dance(args.dance), args.dance
     table.export_motion(args.out, motion, fmt, **export_options(args, fmt))
     print(f"{args.out}: {fmt.upper()}, {motion.duration:.1f} s, from {what}")
+    return 0
+
+
+def _is_group(path) -> bool:
+    """Whether ``path`` is a project of more than one dancer (read as the editor reads it)."""
+    from engine.project import SUFFIX, read_project
+
+    return Path(path).suffix.lower() == SUFFIX and len(read_project(path)["dancers"]) > 1
+
+
+def _export_dancers(args, fmt: str) -> int:
+    """``--dancer NAME``: that dancer placed on the stage, into ``--out``; ``--dancer all``: every
+    dancer into the folder ``--out``, one file each, named by dancer."""
+    from engine.cli.group import file_name, is_project_path, placed_motions
+
+    if args.dance is None or not is_project_path(args.dance):
+        return _usage_error("--dancer is for a project (.furitsuke) INPUT")
+    if args.dancer is None:
+        return _usage_error(f"{args.dance} holds a group: give --dancer NAME, or --dancer all for a folder of "
+                            "one file per dancer")
+    options = export_options(args, fmt)
+    if args.dancer != "all":
+        ((name, motion),) = placed_motions(args.dance, args.dancer)
+        table.export_motion(args.out, motion, fmt, **options)
+        print(f"{args.out}: {fmt.upper()}, {motion.duration:.1f} s, dancer {name} of {args.dance}")
+        return 0
+    if fmt == "glb":
+        return _usage_error("--dancer all writes one file per dancer, and one GLB scene of every dancer is not "
+                            "written yet: export each dancer (--dancer NAME) or another format")
+    folder = Path(args.out)
+    if folder.exists() and not folder.is_dir():
+        return _usage_error(f"--dancer all writes a folder of files: {args.out} is a file")
+    suffix = table.by_name(fmt).suffix
+    dancers = placed_motions(args.dance, "all")
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, motion in dancers:
+        table.export_motion(folder / (file_name(name) + suffix), motion, fmt, **options)
+    print(f"{folder}: {len(dancers)} {fmt.upper()} file(s), one per dancer of {args.dance}")
     return 0
 
 

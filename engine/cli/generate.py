@@ -3,6 +3,11 @@
 ``furitsuke generate --db LIB --song SONG [--set BAR=SEGMENT_ID ...] [--music-weight λ]
 [--fps N] [--seed S] [--grid GRID.json] --out DANCE.bvh|.vmd|.vrma|.glb|... [--json] [format options]``
 
+``--out DANCE.furitsuke`` writes a project the editor opens and ``evaluate`` and ``export``
+read; with ``--dancers N`` (2 to 6) it holds a group, placed in ``--formation`` (line, v,
+diagonal, circle, rows; ``--spacing`` metres) and danced in ``--mode`` (own, unison, mirror,
+canon:K) over the whole song (:mod:`engine.cli.group`). A group is only written as a project.
+
 The format is chosen by ``--out``'s suffix among the format table's
 (:mod:`engine.formats.table`; ``furitsuke export`` takes the same options); a
 folder is refused as a folder, another suffix as a bad argument. BVH is written
@@ -18,6 +23,7 @@ import sys
 from pathlib import Path
 
 from engine.cli.export import add_export_options, check_options, export_options
+from engine.cli.group import add_group_options, check_group_options, is_project_path, write_project
 from engine.formats import table
 
 
@@ -41,6 +47,7 @@ def register(subparsers) -> None:
                         + ", ".join(f"{f.suffix} ({f.name.upper()})" for f in table.writable())
                         + "; BVH in centimetres")
     add_export_options(p)
+    add_group_options(p)
     p.add_argument("--json", action="store_true",
                    help="print {bars, fps, frames, total_cost, assignments: [{bar, segment, locked}]}")
     p.set_defaults(func=_generate)
@@ -82,12 +89,16 @@ def _generate(args) -> int:
     if Path(args.out).is_dir():
         raise InputError(args.out, "is a folder; give a file name for the dance ("
                          + ", ".join(table.writable_suffixes()) + ")")
-    found = table.for_path(args.out, table.writable())
-    if found is None:
+    problem = check_group_options(args)
+    if problem:
+        return _usage_error(problem)
+    project = is_project_path(args.out)
+    found = None if project else table.for_path(args.out, table.writable())
+    if found is None and not project:
         return _usage_error(f"--out {args.out!r}: the extension must be one of "
-                            f"{', '.join(table.writable_suffixes())}")
-    fmt = found.name
-    problem = check_options(args, fmt)
+                            f"{', '.join(table.writable_suffixes())} or .furitsuke (a project)")
+    fmt = None if project else found.name
+    problem = None if project else check_options(args, fmt)
     if problem:
         return _usage_error(problem)
     if not (1.0 <= args.fps <= 240.0):
@@ -108,6 +119,8 @@ def _generate(args) -> int:
         if len(lib) == 0:
             raise InputError(args.db, "the library has no segments")
         weight = DEFAULT_MUSIC_WEIGHT if args.music_weight is None else args.music_weight
+        if project:
+            return write_project(args, lib, song, locked, weight)
         dance = generate(lib, song, locked, music_weight=weight, fps=args.fps, seed=args.seed)
     table.export_motion(args.out, dance.motion, fmt, **export_options(args, fmt))
     if args.json:

@@ -1,0 +1,101 @@
+"""A group in a project file (schema 4): what a :class:`engine.group.group.GroupDance` keeps, and
+the group rebuilt from a project.
+
+The project keeps what the creator decided: each dancer's name, colour and moves (its bars, one
+move id each, and its generated dance's assignments), the mode spans, the formation keyframes *as
+asked* and the pairs allowed contact. Everything the solver settled on (widened spots, staggered
+or curved travels, the steps) is derived data: :func:`group_from_project` plans nothing again
+(every bar is locked to its saved move) and places and solves the bodies afresh, so the editor,
+``evaluate`` and ``export`` all see the same group, as a one-dancer project's dance is rendered
+again from its assignments (``engine.project.dance_from_project``).
+"""
+from __future__ import annotations
+
+from engine.errors import InputError
+from engine.group import stage as st
+from engine.group.modes import ModeSpan
+from engine.messages import msg
+
+
+def spans_to_json(spans) -> list[dict]:
+    return [{"first": s.first, "last": s.last, "dancers": list(s.dancers), "mode": s.mode, "leader": s.leader,
+             "mirrored": list(s.mirrored), "canon_counts": s.canon_counts} for s in spans]
+
+
+def formations_to_json(formations) -> list[dict]:
+    return [{"bar": f.bar, "spots": [[float(p.x), float(p.z), float(p.facing_deg)] for p in f.spots],
+             "travel_counts": f.travel_counts} for f in formations]
+
+
+def group_settings(group, formations) -> dict:
+    """The ``group`` entry of a project for ``group`` (a ``GroupDance``) made on ``formations``
+    (the keyframes as the creator asked for them, before the solver widened any)."""
+    return {"modes": spans_to_json(group.spans), "formations": formations_to_json(formations),
+            "contacts": [list(p) for p in group.contacts], "hold_on_spot": bool(group.hold_on_spot),
+            "stage_channel": "all_parents"}
+
+
+def dancer_entry(dancer) -> dict:
+    """One ``dancers`` entry: name, colour, every bar on its move (generated), the dance's assignments."""
+    dance = dancer.dance
+    ids = [int(s) for s in dance.assignments]
+    return {"name": dancer.name, "colour": dancer.colour,
+            "bars": [{"segment": s, "locked": False, "origin": "generated"} for s in ids],
+            "sessions": {},
+            "dance": {"generated": True, "assignments": ids, "fps": float(dance.fps),
+                      "total_cost": float(dance.total_cost)}}
+
+
+def group_document(group, formations, *, song: dict, library: dict, grid: dict, settings: dict) -> dict:
+    """A whole project document (schema 4) holding ``group``; ``song`` and ``library`` are the file
+    references (``{"path", "sha256"}``) as the project reader wants them."""
+    from engine.project import FORMAT, SCHEMA_VERSION
+
+    return {"format": FORMAT, "schema_version": SCHEMA_VERSION, "song": song, "library": library, "grid": grid,
+            "settings": settings, "dancers": [dancer_entry(d) for d in group.dancers],
+            "group": group_settings(group, formations), "demo": False}
+
+
+def _spans(g: dict, n_dancers: int, n_bars: int) -> list[ModeSpan]:
+    spans = [ModeSpan(first=int(s["first"]), last=int(s["last"]), dancers=tuple(s["dancers"]), mode=s["mode"],
+                      leader=int(s.get("leader", 0)), mirrored=tuple(s.get("mirrored", ())),
+                      canon_counts=int(s.get("canon_counts") or 1)) for s in g.get("modes") or []]
+    return spans or [ModeSpan(first=0, last=n_bars - 1, dancers=tuple(range(n_dancers)), mode="own")]
+
+
+def _formations(g: dict, n_dancers: int) -> list[st.Formation]:
+    forms = [st.Formation(int(f["bar"]), tuple(st.Spot(*map(float, p)) for p in f["spots"]), f.get("travel_counts"))
+             for f in g.get("formations") or []]
+    return forms or [st.Formation(0, st.preset("line", n_dancers))]
+
+
+def group_from_project(d: dict, library, song, *, path=None, steps=True):
+    """The group of the validated schema-4 document ``d``, rebuilt on ``song`` (already on the
+    project's grid) from ``library``: every dancer's bars locked to its saved dance's moves, the
+    modes, formations and contacts as saved, bodies placed and kept apart again. ``InputError``
+    naming ``path`` when a dancer has no generated dance or not the song's number of bars."""
+    from engine.dance.compose import DEFAULT_MUSIC_WEIGHT
+    from engine.group.group import generate_group
+
+    dancers = d["dancers"]
+    n_bars = len(song.bar_beats)
+    locked = []
+    for i, e in enumerate(dancers):
+        dance = e.get("dance") or {}
+        ids = dance.get("assignments") if dance.get("generated") else None
+        if not ids:
+            raise InputError(path, msg("project.group_no_dance", "dancer {name} has no generated dance (press "
+                                       "Generate and save first)", name=e["name"]))
+        if len(ids) != n_bars:
+            raise InputError(path, msg("project.dance_bars", "the saved dance has {saved} bars but the song now "
+                                       "has {bars}: open it in the editor and generate again", saved=len(ids),
+                                       bars=n_bars))
+        locked.append({b: int(s) for b, s in enumerate(ids)})
+    g = d.get("group") or {}
+    fps = float((dancers[0].get("dance") or {}).get("fps", 30))
+    weight = float(d.get("settings", {}).get("music_weight", DEFAULT_MUSIC_WEIGHT))
+    return generate_group(library, song, len(dancers), spans=_spans(g, len(dancers), n_bars),
+                          formations=_formations(g, len(dancers)), locked=locked,
+                          contacts=tuple(tuple(p) for p in g.get("contacts") or ()),
+                          hold_on_spot=bool(g.get("hold_on_spot", False)), names=[e["name"] for e in dancers],
+                          colours=[e["colour"] for e in dancers], music_weight=weight, fps=fps, steps=steps)
