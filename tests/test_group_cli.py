@@ -69,6 +69,14 @@ def test_export_writes_each_dancer_on_its_spot(library, click_song, cli_env, tmp
     for i, spot in enumerate(spots):
         root = read_bvh(folder / f"Dancer {i + 1}.bvh").motion.root_pos[0] / 100.0  # BVH in centimetres
         assert np.hypot(root[0] - spot.x, root[2] - spot.z) < 0.05, (i, root, spot)
+    scene = tmp_path / "stage.glb"
+    code, _, err = _run(["export", str(out), "--dancer", "all", "-o", str(scene)], capsys)
+    assert code == 0, err
+    from test_export_gltf import read_glb
+
+    doc, _ = read_glb(scene)
+    assert len(doc["skins"]) == 3 and [doc["nodes"][n]["name"] for n in doc["scenes"][0]["nodes"]
+                                       if "mesh" in doc["nodes"][n]] == ["Dancer 1", "Dancer 2", "Dancer 3"]
     one = tmp_path / "two.bvh"
     code, _, err = _run(["export", str(out), "--dancer", "Dancer 2", "-o", str(one)], capsys)
     assert code == 0, err
@@ -80,7 +88,6 @@ def test_group_mistakes_are_one_line_each(library, click_song, cli_env, tmp_path
     for argv, code_wanted, said in [
         (["export", str(out), "-o", str(tmp_path / "x.vmd")], 2, "give --dancer NAME"),
         (["export", str(out), "--dancer", "Nobody", "-o", str(tmp_path / "x.vmd")], 1, "Dancer 1, Dancer 2"),
-        (["export", str(out), "--dancer", "all", "--format", "glb", "-o", str(tmp_path / "f")], 2, "GLB scene"),
         (["generate", "--db", str(library.path), "--song", str(click_song), "--dancers", "3", "--out",
           str(tmp_path / "g.bvh")], 2, "written as a project"),
         (["generate", "--db", str(library.path), "--song", str(click_song), "--dancers", "7", "--out",

@@ -89,7 +89,7 @@ def register(subparsers) -> None:
     p.add_argument("-o", "--out", required=True, metavar="FILE", help="where to write")
     p.add_argument("--dancer", default=None, metavar="NAME|all",
                    help="a project's dancer, placed on the stage; 'all': a folder --out of one file per "
-                        "dancer, named by dancer (a group project needs it)")
+                        "dancer, named by dancer, or one GLB scene of them all (a group project needs it)")
     add_export_options(p)
     p.set_defaults(func=_export)
 
@@ -155,7 +155,8 @@ def _is_group(path) -> bool:
 
 def _export_dancers(args, fmt: str) -> int:
     """``--dancer NAME``: that dancer placed on the stage, into ``--out``; ``--dancer all``: every
-    dancer into the folder ``--out``, one file each, named by dancer."""
+    dancer into the folder ``--out``, one file each, named by dancer (BVH, VMD, VRMA), or one GLB
+    scene of them all."""
     from engine.cli.group import file_name, is_project_path, placed_motions
 
     if args.dance is None or not is_project_path(args.dance):
@@ -169,9 +170,14 @@ def _export_dancers(args, fmt: str) -> int:
         table.export_motion(args.out, motion, fmt, **options)
         print(f"{args.out}: {fmt.upper()}, {motion.duration:.1f} s, dancer {name} of {args.dance}")
         return 0
-    if fmt == "glb":
-        return _usage_error("--dancer all writes one file per dancer, and one GLB scene of every dancer is not "
-                            "written yet: export each dancer (--dancer NAME) or another format")
+    if fmt == "glb":  # one scene: every dancer's armature and figure, placed on the stage
+        from engine.formats.gltf import write_glb_scene
+
+        dancers = placed_motions(args.dance, "all", colours=True)
+        write_glb_scene(args.out, [m for _, m, _ in dancers], [n for n, _, _ in dancers], [c for _, _, c in dancers],
+                        **options)
+        print(f"{args.out}: a GLB scene of {len(dancers)} dancers of {args.dance}")
+        return 0
     folder = Path(args.out)
     if folder.exists() and not folder.is_dir():
         return _usage_error(f"--dancer all writes a folder of files: {args.out} is a file")

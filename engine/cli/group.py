@@ -120,9 +120,10 @@ def open_group(path):
     return d, song, library
 
 
-def placed_motions(path, dancer: str) -> list[tuple[str, object]]:
-    """``[(name, Motion)]``: the dancer named ``dancer`` (or every one, for ``all``) of the project at
-    ``path`` as placed on the stage, the group rebuilt as ``evaluate`` rebuilds it."""
+def placed_motions(path, dancer: str, *, colours: bool = False) -> list[tuple]:
+    """``[(name, Motion)]`` (``colours``: ``[(name, Motion, "#rrggbb")]``): the dancer named
+    ``dancer`` (or every one, for ``all``) of the project at ``path`` as placed on the stage, the
+    group rebuilt as ``evaluate`` rebuilds it."""
     from engine.errors import InputError
     from engine.group.project import group_from_project
 
@@ -132,7 +133,8 @@ def placed_motions(path, dancer: str) -> list[tuple[str, object]]:
         if dancer != "all" and dancer not in names:
             raise InputError(path, f"has no dancer {dancer!r}: its dancers are {', '.join(names)}")
         group = group_from_project(d, library, song, path=path)
-    return [(x.name, x.motion) for x in group.dancers if dancer in ("all", x.name)]
+    return [(x.name, x.motion, x.colour) if colours else (x.name, x.motion) for x in group.dancers
+            if dancer in ("all", x.name)]
 
 
 def file_name(name: str) -> str:
