@@ -166,16 +166,16 @@ def _export_dancers(args, fmt: str) -> int:
                             "one file per dancer")
     options = export_options(args, fmt)
     if args.dancer != "all":
-        ((name, motion),) = placed_motions(args.dance, args.dancer)
-        table.export_motion(args.out, motion, fmt, **options)
-        print(f"{args.out}: {fmt.upper()}, {motion.duration:.1f} s, dancer {name} of {args.dance}")
+        (one,) = placed_motions(args.dance, args.dancer)
+        table.export_motion(args.out, one.motion, fmt, stage=one.stage, **options)
+        print(f"{args.out}: {fmt.upper()}, {one.motion.duration:.1f} s, dancer {one.name} of {args.dance}")
         return 0
     if fmt == "glb":  # one scene: every dancer's armature and figure, placed on the stage
         from engine.formats.gltf import write_glb_scene
 
-        dancers = placed_motions(args.dance, "all", colours=True)
-        write_glb_scene(args.out, [m for _, m, _ in dancers], [n for n, _, _ in dancers], [c for _, _, c in dancers],
-                        **options)
+        dancers = placed_motions(args.dance, "all")
+        write_glb_scene(args.out, [x.motion for x in dancers], [x.name for x in dancers],
+                        [x.colour for x in dancers], **options)
         print(f"{args.out}: a GLB scene of {len(dancers)} dancers of {args.dance}")
         return 0
     folder = Path(args.out)
@@ -184,8 +184,8 @@ def _export_dancers(args, fmt: str) -> int:
     suffix = table.by_name(fmt).suffix
     dancers = placed_motions(args.dance, "all")
     folder.mkdir(parents=True, exist_ok=True)
-    for name, motion in dancers:
-        table.export_motion(folder / (file_name(name) + suffix), motion, fmt, **options)
+    for x in dancers:
+        table.export_motion(folder / (file_name(x.name) + suffix), x.motion, fmt, stage=x.stage, **options)
     print(f"{folder}: {len(dancers)} {fmt.upper()} file(s), one per dancer of {args.dance}")
     return 0
 
