@@ -313,16 +313,27 @@ class ProjectArrival:
             self.doc.restore_recovery(autosave)
 
     def _rebuild_dance(self, d: dict) -> None:
-        """The dance is derived data: rebuilt from the assignments it was made of, as every
-        command that takes a project rebuilds it (``engine.project.dance_from_project``)."""
+        """The dances are derived data: each dancer's rebuilt from the assignments it was made
+        of, as every command that takes a project rebuilds it (``engine.project.dance_from_project``
+        on the dancer's ``dancer_document``)."""
         m = self.doc.model
-        assignments = project_file.saved_assignments(d)
-        if not assignments or not m.ready or len(assignments) != m.n_bars:
+        if not m.ready:
+            return
+        views = [project_file.dancer_document(d, k) for k in range(len(d["dancers"]))]
+        todo = [(k, one) for k, one in enumerate(views)
+                if (project_file.saved_assignments(one) or []) and len(project_file.saved_assignments(one)) == m.n_bars]
+        if not todo or len(views) != m.n_dancers:
             return
         library, song = m.library, m.song
 
         def job(progress):
-            return project_file.dance_from_project(d, library, song, progress=progress)
+            n = len(todo)
+            return [(k, project_file.dance_from_project(one, library, song, progress=progress.sub(j / n, (j + 1) / n)))
+                    for j, (k, one) in enumerate(todo)]
 
-        self.doc.jobs.start(i18n.tr("Rebuilding the dance"), job, m.set_dance,
-                            valid_while=lambda: m.revision("song", "library"))
+        def done(dances):
+            for k, dance in dances:
+                m.set_dance(dance, k)
+
+        self.doc.jobs.start(i18n.tr("Rebuilding the dance"), job, done,
+                            valid_while=lambda: m.revision("song", "library", "dance"))

@@ -35,6 +35,7 @@ from engine.errors import FuritsukeError
 
 from . import crash, engine_text, i18n, settings as app_settings
 from .arrivals import LibraryArrival, ProjectArrival
+from .dancer_edits import DancerEdits
 from .commands import (
     BeatGridCommand,
     ClearBarCommand,
@@ -198,6 +199,7 @@ class DocumentController(QObject):
         self._pages_pending: set[int] = set()
         self.libraries = LibraryArrival(self)
         self.projects = ProjectArrival(self)
+        self.dancers = DancerEdits(self)  # add, remove, rename, move a dancer
         self.undo_stack.cleanChanged.connect(self._emit_modified)
         self.undo_stack.indexChanged.connect(self._autosave)
         # connected before any window's texts: the Undo and Redo actions then read the new words
@@ -306,6 +308,7 @@ class DocumentController(QObject):
         m = self.model
         if not m.ready:
             return
+        dancer = m.current_dancer  # the press lands on this dancer's bar, whichever is current by then
         try:
             before, job = m.searches.search_job(bar, more_like=more_like, different=different)
             owner, fit = m.previews.fit_page_job(bar)
@@ -322,7 +325,7 @@ class DocumentController(QObject):
             m.previews.put_fitted(owner, fitted)
             if not after.page:
                 self.prompter.info(i18n.tr("Every candidate of this bar has been shown."))
-            self.push(SearchCommand(m, bar, before, after, more_like=more_like, different=different))
+            self.push(SearchCommand(m, bar, before, after, more_like=more_like, different=different, dancer=dancer))
 
         def ended():
             # The press took the page's prepared columns: should it have come to
@@ -509,9 +512,9 @@ class DocumentController(QObject):
             return
         _, job = engine_jobs.generate_job(m)
 
-        def done(dance):
-            self.push(GenerateCommand(m, dance))
-            self.prompter.info(generated_message(dance))
+        def done(dances):
+            self.push(GenerateCommand(m, dances))
+            self.prompter.info(generated_message(dances[m.current_dancer]))
 
         # the dance would not be what the bars and Settings say if these changed meanwhile
         self.jobs.start(i18n.tr("Generating"), job, done,

@@ -229,6 +229,8 @@ JA: dict[str, str] = {
     "project.where_bar": "小節 {bar}",
     "project.where_search": "小節 {bar} の検索",
     "project.where_dance": "ダンス",
+    "project.where_dancer": "{dancer}: {where}",
+    "project.no_dancer": "プロジェクトにダンサー {dancer} はいません（いるのは {names}）",
     "project.folder": "フォルダーです。プロジェクトファイルではありません",
     "project.too_large": "{size:.0f} MB あり、Furitsuke のプロジェクトにしては大きすぎます",
     "project.cannot_read": "読み込めません（{reason}）",

@@ -14,6 +14,13 @@ Nothing here is pickled: a user's file is only ever parsed as JSON. Files are
 written through ``engine.atomic.replacing`` (a temporary file beside the target,
 flushed to disk, then renamed over it).
 
+Schema 4 holds a group: ``dancers`` (1 to ``MAX_DANCERS``, in timeline order,
+index 0 the default leader), each with its ``name``, ``colour`` and its own
+``bars``, ``sessions`` and ``dance`` (what schema 3 kept at the top level), and
+the ``group`` settings (modes over bars, formations, contacts; ``{}`` =
+defaults). The song, library, grid and settings are shared. Readers that work
+on one dancer take ``dancer_document(d, i)``, a schema-3-shaped view of it.
+
 The dance is derived data: the file keeps the assignments it was made of
 (``dance.assignments``, one move id per bar) and its frame rate; the motion is
 rendered again from them on the song as the project's beat grid lays it out
@@ -24,7 +31,6 @@ from __future__ import annotations
 import contextlib
 import copy
 import json
-import math
 import os
 from pathlib import Path
 
@@ -32,9 +38,12 @@ from engine.atomic import replacing
 from engine.errors import InputError
 from engine.messages import msg
 from engine.music.beat_grid import apply_grid, check_edits
+from engine.project_group import check_group
+from engine.shape import ShapeError as _Bad, is_int as _is_int, is_number as _is_number, kind as _kind, \
+    number as _number, obj as _obj, short as _short
 
 FORMAT = "furitsuke-project"
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 SUFFIX = ".furitsuke"
 
 
@@ -72,8 +81,33 @@ def _v2_to_v3(d: dict) -> dict:
     return d
 
 
+# A new dancer's colour: the first of these no other dancer has (readable on the
+# timeline's dark rows and in the viewport; colour-blind-safe order, Okabe-Ito).
+DANCER_COLOURS = ("#e69f00", "#56b4e9", "#009e73", "#f0e442", "#cc79a7", "#d55e00")
+MAX_DANCERS = 6
+MAX_NAME = 40
+
+
+def default_dancer_name(i: int) -> str:
+    """The name a dancer gets when nobody named it: "Dancer 1" for index 0."""
+    return f"Dancer {i + 1}"
+
+
+def _v3_to_v4(d: dict) -> dict:
+    """Version 4 holds a group: the one body of version 3 (its top-level
+    ``bars``, ``sessions`` and ``dance``) becomes the first dancer, with the
+    default name and the first colour, and the group settings are the defaults."""
+    dancer = {"name": default_dancer_name(0), "colour": DANCER_COLOURS[0]}
+    for key in ("bars", "sessions", "dance"):
+        if key in d:
+            dancer[key] = d.pop(key)
+    d["dancers"] = [dancer]
+    d["group"] = {}
+    return d
+
+
 # schema_version n -> the function that turns an n document into an n + 1 one.
-_MIGRATIONS = {1: _v1_to_v2, 2: _v2_to_v3}
+_MIGRATIONS = {1: _v1_to_v2, 2: _v2_to_v3, 3: _v3_to_v4}
 
 
 def migrate(d: dict, path=None) -> dict:
@@ -113,35 +147,6 @@ MAX_PATH = 4096
 SESSION_FORMAT = "furitsuke-search-session"
 
 
-class _Bad(Exception):
-    """A shape problem, turned into one InputError by ``validate``."""
-
-
-def _is_int(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_number(v) -> bool:
-    """A finite JSON number (true/false are not numbers here)."""
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        return False
-    return abs(v) < 10 ** 300 if isinstance(v, int) else math.isfinite(v)
-
-
-def _kind(v) -> str:
-    if v is None:
-        return "null"
-    return {bool: "true/false", int: "a number", float: "a number", str: "text", list: "a list",
-            dict: "an object"}.get(type(v), type(v).__name__)
-
-
-def _short(v) -> str:
-    text = json.dumps(v) if isinstance(v, (str, int, float, bool, type(None))) else _kind(v)
-    if isinstance(v, int) and not isinstance(v, bool) and abs(v) > 10 ** 15:
-        text = f"a {len(str(abs(v)))}-digit number"
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
 def _id(v, where: str) -> int:
     if not _is_int(v) or not 0 <= v <= MAX_ID:
         raise _Bad(f"{where} must be a move id (a whole number from 0), not {_short(v)}")
@@ -154,18 +159,6 @@ def _ids(v, where: str, limit: int = MAX_BARS) -> list[int]:
     if len(v) > limit:
         raise _Bad(f"{where} has {len(v)} entries (at most {limit})")
     return [_id(x, f"{where} entry {i + 1}") for i, x in enumerate(v)]
-
-
-def _number(v, where: str, lo: float, hi: float) -> float:
-    if not _is_number(v) or not lo <= float(v) <= hi:
-        raise _Bad(f"{where} must be a number from {lo:g} to {hi:g}, not {_short(v)}")
-    return float(v)
-
-
-def _obj(v, where: str) -> dict:
-    if not isinstance(v, dict):
-        raise _Bad(f"{where} must be an object, not {_kind(v)}")
-    return v
 
 
 def _text(v, where: str, optional: bool = False):
@@ -302,6 +295,44 @@ def _dance(v) -> dict:
     return out
 
 
+def _name(v, i: int, taken: set) -> str:
+    where = f"dancer {i + 1}'s name"
+    if not isinstance(v, str) or not v.strip():
+        raise _Bad(f"{where} must be text, not {_short(v)}")
+    if len(v) > MAX_NAME or any(ord(c) < 32 for c in v):
+        raise _Bad(f"{where} must be 1 to {MAX_NAME} printable characters, not {_short(v)}")
+    if v in taken:
+        raise _Bad(f"{where} {_short(v)} is another dancer's too (names must differ)")
+    taken.add(v)
+    return v
+
+
+def is_colour(v) -> bool:
+    """Whether ``v`` is a colour as a project keeps it: ``"#rrggbb"``."""
+    return (isinstance(v, str) and len(v) == 7 and v[0] == "#"
+            and all(c in "0123456789abcdefABCDEF" for c in v[1:]))
+
+
+def _dancers(v) -> list[dict]:
+    if not isinstance(v, list):
+        raise _Bad(f"'dancers' must be a list, not {_kind(v)}")
+    if not 1 <= len(v) <= MAX_DANCERS:
+        raise _Bad(f"it has {len(v)} dancers (1 to {MAX_DANCERS})")
+    out, taken = [], set()
+    for i, e in enumerate(v):
+        e = _obj(e, f"dancer {i + 1}")
+        name = _name(e.get("name"), i, taken)
+        colour = e.get("colour")
+        if not is_colour(colour):
+            raise _Bad(f"dancer {i + 1}'s colour must be \"#rrggbb\", not {_short(colour)}")
+        try:
+            out.append({"name": name, "colour": colour.lower(), "bars": _bars(e.get("bars")),
+                        "sessions": _sessions(e.get("sessions")), "dance": _dance(e.get("dance"))})
+        except _Bad as err:  # a one-dancer project says what it said before groups
+            raise (_Bad(f"dancer {i + 1} ({name}): {err}") if len(v) > 1 else err) from None
+    return out
+
+
 def validate(d: dict, path=None) -> dict:
     """The migrated document ``d`` checked and normalised: every field the
     editor reads, with the right type and a sane value (unknown keys dropped).
@@ -310,6 +341,9 @@ def validate(d: dict, path=None) -> dict:
         demo = d.get("demo", False)
         if not isinstance(demo, bool):
             raise _Bad(f"'demo' must be true or false, not {_short(demo)}")
+        if "dancers" not in d:
+            raise _Bad("it has no dancers")
+        dancers = _dancers(d["dancers"])
         return {
             "format": FORMAT,
             "schema_version": SCHEMA_VERSION,
@@ -317,9 +351,8 @@ def validate(d: dict, path=None) -> dict:
             "library": _file_ref(d.get("library"), "library"),
             "grid": _grid(d.get("grid")),
             "settings": _settings(d.get("settings")),
-            "bars": _bars(d.get("bars")),
-            "sessions": _sessions(d.get("sessions")),
-            "dance": _dance(d.get("dance")),
+            "dancers": dancers,
+            "group": check_group(d.get("group"), len(dancers), max(len(x["bars"]) for x in dancers)),
             "demo": demo,
         }
     except _Bad as err:
@@ -331,14 +364,52 @@ def parse_document(d, path=None) -> dict:
     return validate(migrate(d, path), path)
 
 
+SHARED_KEYS = ("format", "schema_version", "song", "library", "grid", "settings", "demo")
+DANCER_KEYS = ("bars", "sessions", "dance")
+
+
+def dancer_document(d: dict, i: int) -> dict:
+    """Dancer ``i`` of the validated document ``d`` as one body's project (the
+    shape schema 3 had): the shared keys plus that dancer's ``bars``,
+    ``sessions`` and ``dance``, and its ``name`` and ``colour``. What
+    ``saved_assignments``, ``dance_from_project`` and the editor's per-dancer
+    readers take. Raises IndexError for a dancer the project does not have."""
+    dancers = d["dancers"]
+    if not 0 <= i < len(dancers):
+        raise IndexError(f"the project has {len(dancers)} dancers, not a dancer {i + 1}")
+    one = dancers[i]
+    return {**{k: d[k] for k in SHARED_KEYS if k in d}, **{k: one[k] for k in DANCER_KEYS},
+            "name": one["name"], "colour": one["colour"]}
+
+
+def dancer_index(d: dict, dancer, path=None) -> int:
+    """The index of ``dancer`` (an index from 0, or a name) in the validated document ``d``;
+    ``InputError`` naming ``path`` when it has no such dancer."""
+    names = [x["name"] for x in d["dancers"]]
+    if _is_int(dancer) and 0 <= dancer < len(names):
+        return int(dancer)
+    if isinstance(dancer, str) and dancer in names:
+        return names.index(dancer)
+    raise InputError(path, msg("project.no_dancer", "the project has no dancer {dancer} (it has {names})",
+                               dancer=_short(dancer), names=", ".join(names)))
+
+
 def segment_ids(d: dict) -> list[tuple[str, int]]:
-    """Every move id a validated document refers to, with where it is used."""
-    out = [(msg("project.where_bar", "bar {bar}", bar=i + 1), b["segment"])
-           for i, b in enumerate(d["bars"]) if b["segment"] is not None]
-    for key, e in sorted(d["sessions"].items(), key=lambda kv: int(kv[0])):
-        where = msg("project.where_search", "the search of bar {bar}", bar=int(key) + 1)
-        out += [(where, i) for i in session_ids(e)]
-    out += [(msg("project.where_dance", "the dance"), i) for i in d["dance"].get("assignments", [])]
+    """Every move id a validated document refers to, with where it is used (every dancer's)."""
+    group = len(d["dancers"]) > 1
+    out = []
+    for i in range(len(d["dancers"])):
+        one = dancer_document(d, i)
+        where = [(msg("project.where_bar", "bar {bar}", bar=k + 1), b["segment"])
+                 for k, b in enumerate(one["bars"]) if b["segment"] is not None]
+        for key, e in sorted(one["sessions"].items(), key=lambda kv: int(kv[0])):
+            text = msg("project.where_search", "the search of bar {bar}", bar=int(key) + 1)
+            where += [(text, m) for m in session_ids(e)]
+        where += [(msg("project.where_dance", "the dance"), m) for m in one["dance"].get("assignments", [])]
+        if group:
+            where = [(msg("project.where_dancer", "{dancer}: {where}", dancer=one["name"], where=w), m)
+                     for w, m in where]
+        out += where
     return out
 
 
@@ -355,23 +426,27 @@ def session_ids(e: dict) -> list:
 
 def without_unknown_moves(d: dict, library_ids) -> tuple[dict, int]:
     """A copy of the validated document ``d`` that uses only moves the library
-    has, and how many bars it changed: a bar on an unknown move is emptied
-    (unlocked), a search naming one is dropped (its bar starts from a first page
-    again), and a dance using one is dropped (Generate makes a new one)."""
+    has, and how many bars it changed (over every dancer): a bar on an unknown
+    move is emptied (unlocked), a search naming one is dropped (its bar starts
+    from a first page again), and a dance using one is dropped (Generate makes a
+    new one)."""
     known = {int(i) for i in library_ids}
     out = copy.deepcopy(d)
-    changed = set()
-    for i, b in enumerate(out["bars"]):
-        if b["segment"] is not None and int(b["segment"]) not in known:
-            out["bars"][i] = dict(b, segment=None, locked=False, origin=None)
-            changed.add(i)
-    for key in list(out["sessions"]):
-        if not all(int(i) in known for i in session_ids(out["sessions"][key])):
-            del out["sessions"][key]
-            changed.add(int(key))
-    if not all(int(i) in known for i in out["dance"].get("assignments", [])):
-        out["dance"] = {}
-    return out, len(changed)
+    n_changed = 0
+    for one in out["dancers"]:
+        changed = set()
+        for i, b in enumerate(one["bars"]):
+            if b["segment"] is not None and int(b["segment"]) not in known:
+                one["bars"][i] = dict(b, segment=None, locked=False, origin=None)
+                changed.add(i)
+        for key in list(one["sessions"]):
+            if not all(int(i) in known for i in session_ids(one["sessions"][key])):
+                del one["sessions"][key]
+                changed.add(int(key))
+        if not all(int(i) in known for i in one["dance"].get("assignments", [])):
+            one["dance"] = {}
+        n_changed += len(changed)
+    return out, n_changed
 
 
 def check_segment_ids(d: dict, library_ids, path=None, library_path=None) -> None:
@@ -518,8 +593,8 @@ def song_on_grid(song, grid: dict):
 
 
 def saved_assignments(d: dict) -> list[int] | None:
-    """The move id of every bar of the dance saved in the validated document ``d``, or None
-    when it keeps no generated dance."""
+    """The move id of every bar of the dance saved for one dancer (``d``: its
+    ``dancer_document``), or None when it keeps no generated dance."""
     dance = d["dance"]
     if not dance.get("generated") or not dance.get("assignments"):
         return None
@@ -527,7 +602,7 @@ def saved_assignments(d: dict) -> list[int] | None:
 
 
 def dance_from_project(d: dict, library, song, *, progress=None, path=None):
-    """The dance saved in the validated document ``d``, rendered again: every bar on the move
+    """The dance saved for one dancer (``d``: its ``dancer_document``), rendered again: every bar on the move
     it was made of, on ``song`` (already on the project's grid: ``song_on_grid``), from
     ``library``, at the saved frame rate with the project's music weight. The editor's rebuild
     on open and every command that takes a project come here. Returns an
@@ -552,15 +627,17 @@ def _no_dance(path) -> InputError:
                                 "first)"))
 
 
-def load_dance(path, *, cache_dir=None, progress=None):
-    """The dance saved in the project file at ``path``, rebuilt as the editor rebuilds it when
-    it opens the file (read, migrated, validated; song and library found beside the project
-    or where they were; every move checked against the library). Raises ``InputError``."""
+def load_dance(path, *, dancer=0, cache_dir=None, progress=None):
+    """The dance saved for ``dancer`` (an index, or a name; default the first) in the project
+    file at ``path``, rebuilt as the editor rebuilds it when it opens the file (read,
+    migrated, validated; song and library found beside the project or where they were; every
+    move checked against the library). Raises ``InputError``."""
     from engine.library.store import Library
 
     d = read_project(path)
+    one = dancer_document(d, dancer_index(d, dancer, path))
     song_path, library_path = project_files(d, path)
-    if saved_assignments(d) is None:
+    if saved_assignments(one) is None:
         raise _no_dance(path)
     # before Library.open, which would make an empty library where the project's was
     if not library_path or not os.path.isfile(library_path):
@@ -572,4 +649,4 @@ def load_dance(path, *, cache_dir=None, progress=None):
     song = song_on_grid(load_song(d, song_path, cache_dir=cache_dir), d["grid"])
     with Library.open(library_path) as library:
         check_segment_ids(d, library.ids, path, library_path)
-        return dance_from_project(d, library, song, progress=progress, path=path)
+        return dance_from_project(one, library, song, progress=progress, path=path)

@@ -5,7 +5,8 @@ Settings (environment): ``FURITSUKE_MONKEY_SEED``, ``FURITSUKE_MONKEY_GESTURES``
 (how many gestures: a count, not a time, so that a seed replays the same run on a
 slow machine and a fast one), ``FURITSUKE_MONKEY_LOG`` (each gesture is appended,
 so a failure can be read and replayed with the same seed), ``FURITSUKE_MONKEY_FILES``
-(JSON: songs, BVH files and folders, junk files to drop).
+(JSON: songs, BVH files and folders, junk files to drop). Among the gestures:
+adding, removing and moving dancers and clicking their timeline rows (issue 26).
 """
 import json
 import os
@@ -149,8 +150,27 @@ def search_set_generate():
         window.document.mark(rng.choice(m.searches.page(m.selected_bar)), rng.random() < 0.7)
 
 
+def dancers():
+    """Edit ▸ Dancers: add, remove or move one (up to six, never none), or click another dancer's row."""
+    m = window.model
+    what = rng.choice(["add", "add", "remove", "up", "down", "row"])
+    note(f"dancers {what} ({m.n_dancers}, current {m.current_dancer})")
+    if what == "row":
+        if m.song is None:
+            return
+        tl = window.timeline
+        row = rng.randrange(m.n_dancers)
+        target = tl.plot.viewport()
+        QTest.mouseClick(target, Qt.LeftButton, Qt.NoModifier,
+                         target.mapFrom(tl, tl.strip_point(rng.uniform(0.0, float(m.song.duration)), row)))
+        return
+    action = {"add": window.act_add_dancer, "remove": window.act_remove_dancer, "up": window.act_dancer_up,
+              "down": window.act_dancer_down}[what]
+    action.trigger()  # a disabled action does nothing, as in the menu
+
+
 GESTURES = [(click, 30), (click_timeline, 12), (drag, 8), (key, 25), (undo_redo, 8), (drop, 3),
-            (resize, 3), (save, 2), (search_set_generate, 9)]
+            (resize, 3), (save, 2), (search_set_generate, 9), (dancers, 6)]
 choices = [g for g, w in GESTURES for _ in range(w)]
 
 

@@ -250,7 +250,7 @@ def test_when_the_dance_cannot_follow_a_grid_no_bar_stays_generated(model, monke
     stack.push(SetSegmentCommand(model, 2, seg))
     stack.push(GenerateCommand(model, compose.generate(model.library, model.song, model.locked_assignments(), fps=30)))
     before = model.snapshot()
-    monkeypatch.setattr(model, "dance_on", lambda song, assignments=None: None)
+    monkeypatch.setattr(model, "dance_on", lambda song, assignments=None, dancer=None: None)
     assert _editor(model, stack).scale(2.0)
     assert model.dance is None
     assert [b.origin for b in model.bars()].count("generated") == 0

@@ -91,7 +91,7 @@ def test_the_controller_opens_edits_and_undoes_without_a_window(doc, tmp_path):
     # saved, emptied, and opened again: the same state, the dance rebuilt from its assignments
     path = tmp_path / "alone.furitsuke"
     assert doc.save_project(path) and not doc.is_modified()
-    assert json.loads(path.read_text())["bars"][0] == set_on.to_json()
+    assert json.loads(path.read_text())["dancers"][0]["bars"][0] == set_on.to_json()
     doc.new_project()
     assert m.song is None and m.n_bars == 0
     doc.open_project(str(path))

@@ -76,8 +76,8 @@ def test_set_lock_unlock_clear_round_trip(model):
     ])
     assert model.bar(2) == EMPTY
     assert model.bar(3) == BarState(seg_b, True, "user")
-    assert snaps[1]["bars"][2] == {"segment": seg_a, "locked": True, "origin": "user"}
-    assert snaps[3]["bars"][3]["locked"] is False
+    assert snaps[1]["dancers"][0]["bars"][2] == {"segment": seg_a, "locked": True, "origin": "user"}
+    assert snaps[3]["dancers"][0]["bars"][3]["locked"] is False
     assert "Set bar 3" in stack.command(0).text()
     assert stack.command(2).text().startswith("Unlock bars 3")
     check_round_trip(stack, model, snaps)
@@ -113,7 +113,7 @@ def test_mark_and_search_round_trip_without_searching_again(model, monkeypatch):
         lambda: mark_good_command(model, bar, model.searches.page(bar)[0], True),
         lambda: search_command(model, bar),
     ])
-    pages = [s["sessions"].get(str(bar), {}).get("page") for s in snaps]
+    pages = [s["dancers"][0]["sessions"].get(str(bar), {}).get("page") for s in snaps]
     assert pages[0] is None  # nothing stored until the first edit
     assert pages[1] == first
     assert model.searches.marks(bar) == []
@@ -158,7 +158,7 @@ def test_generate_round_trip_keeps_locked_bars(model):
     dance2 = compose.generate(model.library, model.song, model.locked_assignments(), fps=30, seed=1)
     stack.push(GenerateCommand(model, dance2))
     snaps.append(model.snapshot())
-    assert snaps[1]["dance"] == dance_digest(dance) and snaps[0]["dance"] is None
+    assert snaps[1]["dancers"][0]["dance"] == dance_digest(dance) and snaps[0]["dancers"][0]["dance"] is None
     assert stack.command(2).text() == "Generate dance"
     stack.undo()
     assert model.dance is dance
@@ -185,8 +185,8 @@ def test_beat_grid_change_of_bar_count_restores_bars_on_undo(model):
     after = model.snapshot()
     assert model.n_bars < n0
     assert after["grid"]["bpm"] == pytest.approx(tempo / 2.0)
-    assert len(after["bars"]) == model.n_bars
-    assert all(int(k) < model.n_bars for k in after["sessions"])
+    assert len(after["dancers"][0]["bars"]) == model.n_bars
+    assert all(int(k) < model.n_bars for k in after["dancers"][0]["sessions"])
     stack.undo()
     assert model.n_bars == n0
     assert model.snapshot() == before
@@ -260,7 +260,7 @@ def test_version_1_projects_are_migrated():
           "locked": [True, False, False], "origins": ["user", None, "generated"]}
     d = project_file.migrate(v1)
     assert d["schema_version"] == project_file.SCHEMA_VERSION
-    assert d["bars"] == [{"segment": 5, "locked": True, "origin": "user"},
+    assert d["dancers"][0]["bars"] == [{"segment": 5, "locked": True, "origin": "user"},
                          {"segment": None, "locked": False, "origin": None},
                          {"segment": 7, "locked": False, "origin": "generated"}]
 

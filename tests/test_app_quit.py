@@ -86,4 +86,4 @@ def test_quitting_each_way_leaves_an_empty_crash_log(tmp_path, how):
     assert not (home / "recovery.furitsuke.json").exists()  # discarded, saved, or clean at the end
     if how == "save":
         saved = json.loads(project.read_text())
-        assert saved["bars"][0]["segment"] is not None
+        assert saved["dancers"][0]["bars"][0]["segment"] is not None

@@ -135,7 +135,7 @@ def test_declining_the_restore_starts_clean(crashed, tmp_path):
     after = json.loads(after_path.read_text())
     assert after["demo"] and not after["modified"]
     # the demo as it opens: every bar generated, nothing set or locked by hand
-    assert all(b["origin"] == "generated" and not b["locked"] for b in after["snapshot"]["bars"])
+    assert all(b["origin"] == "generated" and not b["locked"] for b in after["snapshot"]["dancers"][0]["bars"])
     assert not (home / "recovery.furitsuke.json").exists()
 
 
@@ -176,7 +176,7 @@ def _set(win, bar, seg):
 def _recovered_bars(home: Path):
     doc = json.loads((home / "recovery.furitsuke.json").read_text())
     assert doc["format"] == "furitsuke-recovery"
-    return doc["project"]["bars"]
+    return doc["project"]["dancers"][0]["bars"]
 
 
 def _check_report(win, home, what):
@@ -253,9 +253,9 @@ def test_exception_in_the_middle_of_an_edit_keeps_the_edit(hooked, qtbot, monkey
     _set(win, 1, 5)
     real = m.set_bar_states
 
-    def fails_half_way(changes):
+    def fails_half_way(changes, dancer=None):
         done = dict(sorted(changes.items())[:2])
-        real(done)
+        real(done, dancer)
         if len(done) < len(changes):
             raise RuntimeError("the model failed half-way")
 
@@ -382,8 +382,8 @@ def test_uncaught_exceptions_in_the_running_editor_then_sigkill_restore(tmp_path
     proc.wait(240)
     assert proc.returncode == 0, proc.stdout.read().decode(errors="replace")[-3000:]
     after = json.loads(after_path.read_text())
-    assert after["snapshot"]["bars"] == seen["snapshot"]["bars"]
-    assert [after["snapshot"]["bars"][b]["segment"] for b in (2, 6, 11)] == [9, 14, 30]
+    assert after["snapshot"]["dancers"][0]["bars"] == seen["snapshot"]["dancers"][0]["bars"]
+    assert [after["snapshot"]["dancers"][0]["bars"][b]["segment"] for b in (2, 6, 11)] == [9, 14, 30]
 
 
 # --------------------------------------------------------------------------- SIGKILL at a random moment
@@ -475,8 +475,8 @@ def test_sigkill_at_a_random_moment_restores_a_prefix_of_the_edits(tmp_path, qtb
         ref.model.set_bar_states(dict(enumerate(opening_bars)))
         ref.model.set_dance(opening_dance)
         ref.undo_stack.clear()
-        seen = [ref.model.snapshot()["bars"]]
-        drive_edits(ref, seed, upto, lambda k: seen.append(ref.model.snapshot()["bars"]))
+        seen = [ref.model.snapshot()["dancers"][0]["bars"]]
+        drive_edits(ref, seed, upto, lambda k: seen.append(ref.model.snapshot()["dancers"][0]["bars"]))
         return seen
 
     results = []
@@ -517,7 +517,7 @@ def test_sigkill_at_a_random_moment_restores_a_prefix_of_the_edits(tmp_path, qtb
                     proc.wait(30)
             lines = [ln for ln in log.read_text(errors="replace").split() if ln.isdigit()]
             last = int(lines[-1])
-            saved = json.loads((home / "recovery.furitsuke.json").read_text())["project"]["bars"]
+            saved = json.loads((home / "recovery.furitsuke.json").read_text())["project"]["dancers"][0]["bars"]
             after_path = tmp_path / f"run{run}.after.json"
             proc = _start(home, dump, after_path, "yes")
             try:
@@ -529,11 +529,12 @@ def test_sigkill_at_a_random_moment_restores_a_prefix_of_the_edits(tmp_path, qtb
             after = json.loads(after_path.read_text())
             assert after["errors"] == [] and after["modified"]
             restored = after["snapshot"]
-            assert restored["bars"] == saved
-            unchanged = lambda snap: {k: v for k, v in snap.items() if k not in ("bars", "song_path", "library_path")}  # noqa: E731
+            assert restored["dancers"][0]["bars"] == saved
+            unchanged = lambda snap: {**{k: v for k, v in snap.items() if k not in ("dancers", "song_path", "library_path")},  # noqa: E731
+                                      "dancers": [{k: v for k, v in d.items() if k != "bars"} for d in snap["dancers"]]}
             assert unchanged(restored) == unchanged(initial)  # only bars were edited
             expected = states(seed, last + 1)
-            matches = [k for k in (last, last + 1) if expected[k] == restored["bars"]]
+            matches = [k for k in (last, last + 1) if expected[k] == restored["dancers"][0]["bars"]]
             assert matches, f"seed {seed}: the restored bars are not the state after edit {last} or {last + 1}"
             results.append((seed, last, matches[0], reads))
     finally:

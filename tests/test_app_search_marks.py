@@ -36,7 +36,7 @@ def test_not_like_this_is_undoable_given_at_search_and_excludes_good(model):
     assert session["bad"] == [page[1], page[0]] and model.searches.bad_marks(bar) == []
     assert "Not like this" not in stack.command(1).text() and "not like this" in stack.command(1).text()
     # the same press, made by the engine directly on the same state, gives the same page
-    s = SearchSession.from_json(snaps[0]["sessions"].get(str(bar)) or model.searches.first_entry(bar).to_json()["session"],
+    s = SearchSession.from_json(snaps[0]["dancers"][0]["sessions"].get(str(bar)) or model.searches.first_entry(bar).to_json()["session"],
                                 model.library)
     assert s.search(bad=[page[1], page[0]]) == model.searches.page(bar)
     for _ in range(4):
@@ -69,12 +69,14 @@ def test_an_old_project_s_search_goes_on_as_the_paper_s(model, tmp_path):
     s.search(good=[s.page[0]])
     v1 = schema_1_state(s)
     doc = model.to_json()
-    doc["schema_version"] = 2
+    one = doc.pop("dancers")[0]  # written as version 2 was: one body's bars at the top level
+    del doc["group"]
+    doc.update(schema_version=2, bars=one["bars"], dance=one["dance"])
     doc["sessions"] = {str(bar): {"session": v1, "page": list(s.page), "marks": [s.page[1]]}}
     path = tmp_path / "old.furitsuke"
     path.write_text(json.dumps(doc))
     parsed = project_file.parse_document(json.loads(path.read_text()), path)
-    assert parsed["schema_version"] == project_file.SCHEMA_VERSION and parsed["sessions"][str(bar)]["bad"] == []
+    assert parsed["schema_version"] == project_file.SCHEMA_VERSION and parsed["dancers"][0]["sessions"][str(bar)]["bad"] == []
     m2 = ProjectModel()
     m2.apply_loaded(parsed, path, model.song, model.library, demo_paths().library_path)
     stack = QUndoStack()

@@ -54,7 +54,7 @@ def test_the_dance_follows_the_project_s_beat_grid_edits(library, click_song, fr
     # the same document, read and rebuilt step by step, gives the same frames
     d = project_file.read_project(edited_path)
     on_grid = project_file.song_on_grid(project_file.load_song(d, click_song), d["grid"])
-    again = project_file.dance_from_project(d, library, on_grid, path=edited_path)
+    again = project_file.dance_from_project(project_file.dancer_document(d, 0), library, on_grid, path=edited_path)
     assert np.array_equal(again.motion.root_pos, edited.motion.root_pos)
     assert np.array_equal(again.motion.local_rot, edited.motion.local_rot)
 
@@ -92,7 +92,8 @@ def test_the_files_are_found_relative_to_the_project_then_where_they_were(librar
     d = {"format": "furitsuke-project", "schema_version": project_file.SCHEMA_VERSION,
          "song": {"path": os.path.relpath(click_song, folder)},  # found beside the project
          "library": {"path": "moved/lib.sqlite", "abs_path": str(library.path)},  # found where it was
-         "dance": {"generated": True, "assignments": assignments, "fps": 30}}
+         "dancers": [{"name": "Dancer 1", "colour": "#e69f00",
+                      "dance": {"generated": True, "assignments": assignments, "fps": 30}}]}
     project_file.write_json_atomic(folder / "p.furitsuke", d)
     assert [f.name for f in folder.iterdir()] == ["p.furitsuke"]  # no temporary file left beside it
     dance = project_file.load_dance(folder / "p.furitsuke")

@@ -45,8 +45,8 @@ def _project_with_everything(win, path, edits):
     assert win.wait_idle(120) and m.dance is not None, win.errors
     assert win.save_project(path), win.errors
     d = json.loads(path.read_text())
-    assert len(d["grid"]["edits"]) == len(edits) and d["bars"][3]["locked"] and d["sessions"]["3"]["session"]["history"]
-    assert d["dance"]["generated"]
+    assert len(d["grid"]["edits"]) == len(edits) and d["dancers"][0]["bars"][3]["locked"] and d["dancers"][0]["sessions"]["3"]["session"]["history"]
+    assert d["dancers"][0]["dance"]["generated"]
 
 
 def _difference(a, b) -> str:

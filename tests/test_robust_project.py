@@ -132,7 +132,7 @@ def test_version_1_file_is_migrated_by_the_chain():
     assert raw["schema_version"] == 1 and "bars" not in raw  # really the old layout
     d = project_file.read_project(PROJECTS / "v1_demo.furitsuke")
     assert d["schema_version"] == project_file.SCHEMA_VERSION
-    assert d["bars"] == V1_BARS
+    assert d["dancers"][0]["bars"] == V1_BARS
     assert d["settings"] == {"rho": 0.4, "music_weight": 1.5, "fps": 30}
     assert sorted(project_file._MIGRATIONS) == list(range(1, project_file.SCHEMA_VERSION))  # no gap in the chain
 
@@ -164,7 +164,7 @@ def test_version_1_project_opens_and_shows_the_right_bars(window, tmp_path):
     snap = m.snapshot()
     win.document.open_project(str(out))
     assert win.wait_idle(180)
-    assert m.snapshot()["bars"] == snap["bars"]
+    assert m.snapshot()["dancers"][0]["bars"] == snap["dancers"][0]["bars"]
 
 
 # --------------------------------------------------------------------------- the corpus
@@ -288,11 +288,11 @@ def test_a_grid_the_song_cannot_take_is_refused(demo_window, tmp_path):
 def test_repairs_are_documented_not_refused():
     """An empty bar marked locked is unlocked (nothing to lock); a byte-order mark is accepted."""
     d = project_file.parse_document(demo_project(bars=[{"segment": None, "locked": True, "origin": "user"}]))
-    assert d["bars"] == [{"segment": None, "locked": False, "origin": None}]
+    assert d["dancers"][0]["bars"] == [{"segment": None, "locked": False, "origin": None}]
     with tempfile.TemporaryDirectory() as tmp:
         p = Path(tmp) / "bom.furitsuke"
         p.write_bytes(b"\xef\xbb\xbf" + json.dumps(demo_project()).encode())
-        assert project_file.read_project(p)["bars"][0]["segment"] == 3
+        assert project_file.read_project(p)["dancers"][0]["bars"][0]["segment"] == 3
 
 
 # --------------------------------------------------------------------------- the autosave offer
@@ -329,7 +329,7 @@ def test_damaged_project_offers_the_last_autosave(damaged_with_autosave, answer)
     assert proj.name in asked[0][1] and "\n" not in asked[0][1]
     assert file_state(proj) == before  # refused without touching the file, either way
     if answer == "yes":
-        assert win.model.snapshot()["bars"] == edited["bars"]
+        assert win.model.snapshot()["dancers"][0]["bars"] == edited["dancers"][0]["bars"]
         assert win.model.project_path == str(proj.resolve()) and win.is_modified()
         assert len(win.errors) == 1
     else:
@@ -357,9 +357,9 @@ def test_a_project_damaged_after_a_clean_save_offers_its_last_save(demo_window, 
     assert win.wait_idle(180)
     assert asked == ["autosave"]
     assert file_state(proj) == before  # still untouched until the user saves
-    assert win.model.snapshot()["bars"] == saved["bars"] and win.is_modified()
+    assert win.model.snapshot()["dancers"][0]["bars"] == saved["dancers"][0]["bars"] and win.is_modified()
     assert win.save_project(proj)  # saving puts the good project back in its place
-    assert json.loads(proj.read_text(encoding="utf-8"))["bars"] == json.loads(data)["bars"]
+    assert json.loads(proj.read_text(encoding="utf-8"))["dancers"][0]["bars"] == json.loads(data)["dancers"][0]["bars"]
 
 
 def test_only_the_newest_saved_copies_are_kept(demo_window, tmp_path, monkeypatch):
@@ -383,7 +383,7 @@ def test_autosave_offer_with_a_nonsense_time(damaged_with_autosave):
     win.document.open_project(str(proj))
     assert win.wait_idle(180)
     assert len(asked) == 1 and "last autosave (?)" in asked[0]
-    assert win.model.snapshot()["bars"] == edited["bars"]
+    assert win.model.snapshot()["dancers"][0]["bars"] == edited["dancers"][0]["bars"]
 
 
 def test_no_autosave_offer_for_another_projects_autosave(damaged_with_autosave, tmp_path):
@@ -429,7 +429,7 @@ def moved_project(demo_window, tmp_path):
     edit_some_bars(win)
     proj = a / "dance.furitsuke"
     assert win.save_project(proj)
-    saved_bars = win.model.snapshot()["bars"]
+    saved_bars = win.model.snapshot()["dancers"][0]["bars"]
     win.document.load_demo()
     assert win.wait_idle(120)
     library.close()
@@ -457,7 +457,7 @@ def test_a_moved_song_and_library_are_asked_for_and_saved(moved_project, tmp_pat
     assert win.wait_idle(180)
     assert asked == [("library", "my_moves.sqlite"), ("song", "my_song.wav")]
     m = win.model
-    assert win.errors == [] and m.snapshot()["bars"] == saved_bars
+    assert win.errors == [] and m.snapshot()["dancers"][0]["bars"] == saved_bars
     assert Path(m.song_path) == new_song and Path(m.library_path) == new_lib.resolve()
     assert win.is_modified() and win.isWindowModified()  # the new places are not saved yet
     assert file_state(proj) == before
@@ -467,7 +467,7 @@ def test_a_moved_song_and_library_are_asked_for_and_saved(moved_project, tmp_pat
     assert (proj.parent / d["library"]["path"]).resolve() == new_lib.resolve()
     win.prompter.locate_hook = lambda kind, missing: pytest.fail("asked again after saving the new places")
     win.document.open_project(str(proj))
-    assert win.wait_idle(180) and m.snapshot()["bars"] == saved_bars and not win.is_modified()
+    assert win.wait_idle(180) and m.snapshot()["dancers"][0]["bars"] == saved_bars and not win.is_modified()
 
 
 @pytest.mark.parametrize("cancel_at", ["library", "song"])
@@ -508,7 +508,7 @@ def test_locate_env_hook(moved_project, monkeypatch):
     monkeypatch.setenv("FURITSUKE_LOCATE_LIBRARY", str(new_lib))
     monkeypatch.setenv("FURITSUKE_LOCATE_SONG", str(new_song))
     win.document.open_project(str(proj))
-    assert win.wait_idle(180) and win.errors == [] and win.model.snapshot()["bars"] == saved_bars
+    assert win.wait_idle(180) and win.errors == [] and win.model.snapshot()["dancers"][0]["bars"] == saved_bars
 
 
 # --------------------------------------------------------------------------- writing
@@ -618,11 +618,13 @@ JSON = st.recursive(
     max_leaves=30,
 )
 KEYS = ["format", "schema_version", "song", "library", "grid", "settings", "bars", "sessions", "dance", "demo",
+        "dancers", "group", "name", "colour", "modes", "formations", "contacts", "spots", "first", "last", "mode",
+        "leader", "mirrored", "canon_counts", "bar", "travel_counts", "hold_on_spot", "stage_channel",
         "assignments", "locked", "origins", "path", "abs_path", "sha256", "segment", "origin", "bpm",
         "first_downbeat", "rho", "music_weight", "fps", "generated", "session", "page", "marks", "history"]
 # documents that look like projects, so the fuzzer gets past the first checks
 PROJECTISH = st.fixed_dictionaries(
-    {"format": st.just("furitsuke-project"), "schema_version": st.sampled_from([1, 2]) | JSON},
+    {"format": st.just("furitsuke-project"), "schema_version": st.sampled_from([1, 2, 3, 4]) | JSON},
     optional={k: JSON for k in KEYS if k not in ("format", "schema_version")},
 )
 
@@ -633,12 +635,13 @@ def _saved_project() -> dict:
         p = Path(tmp) / "saved.furitsuke"
         p.write_text(json.dumps(json.loads((PROJECTS / "v1_demo.furitsuke").read_text())))
         d = project_file.read_project(p)
-    d["sessions"] = {"1": {"session": {"format": "furitsuke-search-session", "schema_version": 1,
-                                       "bar_intensity_norm": 0.5, "rho": 0.5, "page_size": 6, "k": 1, "tau": 0.95,
-                                       "shown": [1, 2, 3, 4, 5, 6, 7], "good": [2], "page": [7], "pages": [[1], [7]],
-                                       "exclude": [], "history": [{"good": [2], "unmark": [], "page": [7]}]},
-                           "page": [7], "marks": []}}
-    d["dance"] = {"generated": True, "fps": 30.0, "assignments": list(range(1, 35)), "total_cost": 12.5}
+    one = d["dancers"][0]
+    one["sessions"] = {"1": {"session": {"format": "furitsuke-search-session", "schema_version": 1,
+                                         "bar_intensity_norm": 0.5, "rho": 0.5, "page_size": 6, "k": 1, "tau": 0.95,
+                                         "shown": [1, 2, 3, 4, 5, 6, 7], "good": [2], "page": [7], "pages": [[1], [7]],
+                                         "exclude": [], "history": [{"good": [2], "unmark": [], "page": [7]}]},
+                             "page": [7], "marks": []}}
+    one["dance"] = {"generated": True, "fps": 30.0, "assignments": list(range(1, 35)), "total_cost": 12.5}
     d["song"] = {"path": str(demo_paths().song_path), "abs_path": None, "sha256": None}
     d["library"] = {"path": str(demo_paths().library_path), "abs_path": None}
     return d

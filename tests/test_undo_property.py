@@ -6,15 +6,19 @@ sets the undo stack clean (S0), applies a random list of operations the way
 the main window does (``do_set``/``do_lock``/``do_clear``/``do_mark``/
 ``do_search``/``do_generate``/``do_beat_grid``/settings: the same commands and
 the same model functions; the engine's Search and Generate run synchronously
-here instead of on a worker), and checks after every step:
+here instead of on a worker; and the dancer edits of issue 26: add, remove,
+rename and move a dancer, and another dancer made current, which is no edit),
+and checks after every step:
 
 - the undo stack's count/index/clean flag agree with a reference history of
   states (a push discards the redo branch; a discarded clean state is never
   clean again);
 - an undo step gives exactly the state before that edit, a redo step exactly
   the state after it; selecting bars changes no state;
-- the state is consistent (one bar per bar of the song, sessions only for
-  existing bars, a locked bar has a segment, the selection lies on the bars).
+- the state is consistent (one bar per bar of the song for every dancer,
+  sessions only for existing bars, a locked bar has a segment, the selection
+  lies on the bars, 1 to 6 dancers with different names, one formation spot
+  per dancer).
 
 At the end: undo everything gives S0 exactly, redo everything the final state
 exactly (every intermediate state on the way), and replaying the same list
@@ -42,10 +46,14 @@ from test_app_support import demo_paths, demo_song  # noqa: F401  (sets QT_QPA_P
 from PySide6.QtGui import QUndoStack  # noqa: E402
 
 from app.commands import (  # noqa: E402
+    AddDancerCommand,
     BeatGridCommand,
     ClearBarCommand,
     GenerateCommand,
     LockCommand,
+    MoveDancerCommand,
+    RemoveDancerCommand,
+    RenameDancerCommand,
     SearchCommand,
     SetBarsCommand,
     SetSegmentCommand,
@@ -53,6 +61,7 @@ from app.commands import (  # noqa: E402
     mark_good_command,
     search_command,
 )
+from app.models.dancers import MAX_DANCERS, usable_name  # noqa: E402
 from app.models.engine_jobs import generate_job  # noqa: E402
 from app.models.project import ProjectModel  # noqa: E402
 from engine.errors import FuritsukeError  # noqa: E402
@@ -132,6 +141,8 @@ def edited_start(demo, dance_cache: dict) -> ProjectModel:
         dance_cache["start"] = generate_job(m)[1](Progress())
     stack.push(GenerateCommand(m, dance_cache["start"]))
     stack.push(LockCommand(m, [6, 7], True))
+    # a formation keyframe: its spots follow the dancers added, removed and moved
+    m.group = dict(m.group, formations=[{"bar": 2, "spots": [[0.0, 0.0, 0.0]], "travel_counts": None}])
     stack.clear()  # as if the project had just been opened
     return m
 
@@ -166,6 +177,7 @@ OP = st.one_of(
     st.tuples(st.just("settings"), st.sampled_from([0.5, 0.2, 1.0]), st.sampled_from([1.0, 0.0, 0.5]),
               st.sampled_from([30, 60])),
     st.tuples(st.just("select"), BAR, TO),
+    st.tuples(st.just("dancer"), st.sampled_from(["add", "add", "remove", "rename", "move", "current"]), PICK),
     st.tuples(st.just("undo"), st.integers(1, 4)),
     st.tuples(st.just("redo"), st.integers(1, 4)),
 )
@@ -243,11 +255,13 @@ class Harness:
             after = job(Progress())
             assert m.session_entry(bar) == before_entry
             self.push(SearchCommand(m, bar, before_entry, after))
-        elif kind == "generate":  # do_generate
+        elif kind == "generate":  # do_generate: every dancer's free bars
             (_lib, _song, locked), job = generate_job(m)
-            dance = job(Progress())
-            assert m.locked_assignments() == locked
-            self.push(GenerateCommand(m, dance))
+            dances = job(Progress())
+            assert [m.locked_assignments(k) for k in range(m.n_dancers)] == locked
+            self.push(GenerateCommand(m, dances))
+        elif kind == "dancer":  # Edit ▸ Dancers, the row's menu, a click on a row
+            self._dancer(a[0], a[1], before)
         elif kind == "grid":  # do_beat_grid; an out-of-range value is refused, nothing pushed
             bpm, down = self._grid_values(*a)
             try:
@@ -274,6 +288,23 @@ class Harness:
         self.check()
         check_derived(m)  # once per operation (an undo of 3 steps included)
         self.trace.append(state(m))
+
+    def _dancer(self, what: str, pick: int, before) -> None:
+        """DancerEdits: add (at most six), remove (never the last), rename (a usable name
+        only), move (to another place), or make another dancer current (no edit)."""
+        m = self.m
+        n, i = m.n_dancers, pick % m.n_dancers
+        if what == "add" and n < MAX_DANCERS:
+            self.push(AddDancerCommand(m))
+        elif what == "remove" and n > 1:
+            self.push(RemoveDancerCommand(m, i))
+        elif what == "rename" and usable_name(f"Dancer {pick % 9}", m.dancers(), i) not in (None, m.dancer(i).name):
+            self.push(RenameDancerCommand(m, i, f"Dancer {pick % 9}"))
+        elif what == "move" and (pick // 7) % n != i:
+            self.push(MoveDancerCommand(m, i, (pick // 7) % n))
+        elif what == "current":
+            m.set_current_dancer(i)
+            assert state(m) == before, "making another dancer current changed the project"
 
     def undo(self) -> bool:
         """One undo step, checked against the history; False when there is none."""
@@ -313,10 +344,15 @@ class Harness:
         assert s.count() == len(self.hist) - 1 and s.index() == self.idx
         assert s.isClean() == (self.idx == self.clean), "the stack's clean flag disagrees with the history"
         assert m.n_bars == len(m.song.bars)
-        assert all(0 <= b < m.n_bars for b in m.sessions()), "a session outlived its bar"
-        for b in m.bars():
-            assert (b.segment is None) == (b.origin is None), b
-            assert b.segment is not None or not b.locked, b
+        assert 1 <= m.n_dancers <= MAX_DANCERS and 0 <= m.current_dancer < m.n_dancers
+        assert len(set(m.dancer_names())) == m.n_dancers, m.dancer_names()
+        assert all(len(f["spots"]) == m.n_dancers for f in m.group["formations"])
+        for k in range(m.n_dancers):
+            assert len(m.bars(k)) == m.n_bars, f"dancer {k + 1} has another bar count"
+            assert all(0 <= b < m.n_bars for b in m.dancer(k).pages.all()), "a session outlived its bar"
+            for b in m.bars(k):
+                assert (b.segment is None) == (b.origin is None), b
+                assert b.segment is not None or not b.locked, b
         sel = m.selection()
         assert sel is None or (0 <= min(sel) and max(sel) < m.n_bars), f"selection {sel} outside {m.n_bars} bars"
         if m.selected_bar is not None:

@@ -5,6 +5,7 @@ before the command is pushed, and the command carries the result.
 Each command keeps the function that words it (``said``), so that its undo
 entry is worded again after a language switch (``say_again``).
 """
+from .dancers import AddDancerCommand, MoveDancerCommand, RemoveDancerCommand, RenameDancerCommand
 from .edits import (
     BeatGridCommand,
     ClearBarCommand,
@@ -22,6 +23,10 @@ from .library_tempo import FixTempoCommand, fix_tempo_command
 from .said import said, say_again
 
 __all__ = [
+    "AddDancerCommand",
+    "MoveDancerCommand",
+    "RemoveDancerCommand",
+    "RenameDancerCommand",
     "BeatGridCommand",
     "FixTempoCommand",
     "ClearBarCommand",

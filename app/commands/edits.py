@@ -24,19 +24,20 @@ def _bars_label(bars) -> str:
 
 
 class _BarStatesCommand(QUndoCommand):
-    """Replace some bars' states; undo puts the old ones back."""
+    """Replace some bars' states of the dancer current when it was made; undo puts the old ones back."""
 
     def __init__(self, model: ProjectModel, old: dict[int, BarState], new: dict[int, BarState],
                  say: Callable[[], str], parent=None):
         super().__init__(parent)
         said(self, say)
         self.model, self.old, self.new = model, dict(old), dict(new)
+        self.dancer = model.current_dancer
 
     def redo(self):
-        self.model.set_bar_states(self.new)
+        self.model.set_bar_states(self.new, self.dancer)
 
     def undo(self):
-        self.model.set_bar_states(self.old)
+        self.model.set_bar_states(self.old, self.dancer)
 
 
 class SetSegmentCommand(_BarStatesCommand):
@@ -105,16 +106,18 @@ class _SessionCommand(QUndoCommand):
     exactly what was there, running vectors and all, with no JSON and no search."""
 
     def __init__(self, model: ProjectModel, bar: int, before: Optional[BarSearch], after: BarSearch,
-                 say: Callable[[], str]):
+                 say: Callable[[], str], dancer: Optional[int] = None):
         super().__init__()
         said(self, say)
         self.model, self.bar, self.before, self.after = model, bar, before, after
+        # a Search computed on a worker lands on the dancer it was asked for
+        self.dancer = model.current_dancer if dancer is None else int(dancer)
 
     def redo(self):
-        self.model.set_session(self.bar, self.after)
+        self.model.set_session(self.bar, self.after, self.dancer)
 
     def undo(self):
-        self.model.set_session(self.bar, self.before)
+        self.model.set_session(self.bar, self.before, self.dancer)
 
 
 class SearchCommand(_SessionCommand):
@@ -122,7 +125,7 @@ class SearchCommand(_SessionCommand):
     the stored page; it never searches again."""
 
     def __init__(self, model: ProjectModel, bar: int, before: Optional[BarSearch], after: BarSearch,
-                 more_like: Optional[int] = None, different: bool = False):
+                 more_like: Optional[int] = None, different: bool = False, dancer: Optional[int] = None):
         n = after.k
 
         def say():
@@ -133,7 +136,7 @@ class SearchCommand(_SessionCommand):
             text = i18n.tr("Search bar {bar}", bar=bar + 1)
             return text + " " + i18n.tr("(search {number})", number=n) if n else text
 
-        super().__init__(model, bar, before, after, say)
+        super().__init__(model, bar, before, after, say, dancer)
 
 
 class MarkGoodCommand(_SessionCommand):
@@ -156,29 +159,41 @@ class MarkGoodCommand(_SessionCommand):
 
 
 class GenerateCommand(QUndoCommand):
-    """Generate: the unlocked bars' old and new assignments and the old and new dance."""
+    """Generate: the unlocked bars' old and new assignments and the old and new dance of
+    every dancer (``dances``: one per dancer, in order), or of the current dancer (one
+    ``Dance``)."""
 
-    def __init__(self, model: ProjectModel, dance):
+    def __init__(self, model: ProjectModel, dances):
         super().__init__()
         said(self, lambda: i18n.tr("Generate dance"))
         self.model = model
-        self.old_dance, self.new_dance = model.dance, dance
-        self.old, self.new = {}, {}
-        for b, seg in enumerate(dance.assignments):
-            st = model.bar(b)
-            if st.locked:
-                continue
-            new = BarState(segment=int(seg), locked=False, origin="generated")
-            if new != st:
-                self.old[b], self.new[b] = st, new
+        if isinstance(dances, (list, tuple)):
+            if len(dances) != model.n_dancers:
+                raise ValueError(f"{len(dances)} dances for {model.n_dancers} dancers")
+            pairs = list(enumerate(dances))
+        else:
+            pairs = [(model.current_dancer, dances)]
+        self.steps = []  # (dancer, old bars, new bars, old dance, new dance)
+        for k, dance in pairs:
+            old, new = {}, {}
+            for b, seg in enumerate(dance.assignments):
+                st = model.bar(b, k)
+                if st.locked:
+                    continue
+                state = BarState(segment=int(seg), locked=False, origin="generated")
+                if state != st:
+                    old[b], new[b] = st, state
+            self.steps.append((k, old, new, model.dancer(k).dance, dance))
 
     def redo(self):
-        self.model.set_bar_states(self.new)
-        self.model.set_dance(self.new_dance)
+        for k, _old, new, _old_dance, dance in self.steps:
+            self.model.set_bar_states(new, k)
+            self.model.set_dance(dance, k)
 
     def undo(self):
-        self.model.set_bar_states(self.old)
-        self.model.set_dance(self.old_dance)
+        for k, old, _new, dance, _new_dance in reversed(self.steps):
+            self.model.set_bar_states(old, k)
+            self.model.set_dance(dance, k)
 
 
 class BeatGridCommand(QUndoCommand):
@@ -202,20 +217,7 @@ class BeatGridCommand(QUndoCommand):
         if edits:
             grid["edits"] = edits
         new_song = model.song_for_grid(grid)
-        n = len(new_song.bars)
-        bars = model.bars()[:n] + [EMPTY] * max(0, n - model.n_bars)
-        # The bars now cover other stretches of music: their sessions' music
-        # term is stale. Sessions keep their marks and pages (the user's work).
-        sessions = {b: e for b, e in model.sessions().items() if b < n}
-        dance = model.dance_on(new_song)
-        if dance is not None:
-            for b in range(min(model.n_bars, n), n):
-                bars[b] = BarState(segment=int(dance.assignments[b]), locked=False, origin="generated")
-        elif model.dance is not None:
-            # The dance could not follow (no way to fill the new bars): the moves only it had
-            # given go with it, so no bar says "generated" beside "Press Generate".
-            bars = [EMPTY if (b.origin == "generated" and not b.locked) else b for b in bars]
-        self.after = {"grid": grid, "bars": bars, "sessions": sessions, "dance": dance}
+        self.after = {"grid": grid, "dancers": [_dancer_on_grid(model, k, new_song) for k in range(model.n_dancers)]}
         said(self, say or (lambda: _grid_change(bpm, first_downbeat)))
 
     def redo(self):
@@ -223,6 +225,24 @@ class BeatGridCommand(QUndoCommand):
 
     def undo(self):
         self.model.set_grid_state(self.before)
+
+
+def _dancer_on_grid(model: ProjectModel, k: int, new_song) -> dict:
+    """Dancer ``k``'s bars, searches and dance on a new grid (``new_song``'s bars)."""
+    n, before = len(new_song.bars), model.n_bars
+    bars = model.bars(k)[:n] + [EMPTY] * max(0, n - before)
+    # The bars now cover other stretches of music: their sessions' music
+    # term is stale. Sessions keep their marks and pages (the user's work).
+    sessions = {b: e for b, e in model.dancer(k).pages.all().items() if b < n}
+    dance = model.dance_on(new_song, dancer=k)
+    if dance is not None:
+        for b in range(min(before, n), n):
+            bars[b] = BarState(segment=int(dance.assignments[b]), locked=False, origin="generated")
+    elif model.dancer(k).dance is not None:
+        # The dance could not follow (no way to fill the new bars): the moves only it had
+        # given go with it, so no bar says "generated" beside "Press Generate".
+        bars = [EMPTY if (b.origin == "generated" and not b.locked) else b for b in bars]
+    return {"bars": bars, "sessions": sessions, "dance": dance}
 
 
 def _grid_change(bpm: Optional[float], first_downbeat: Optional[float]) -> str:

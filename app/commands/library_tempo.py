@@ -36,37 +36,50 @@ def successors(before: dict, after: dict) -> dict[int, int]:
 
 
 class FixTempoCommand(QUndoCommand):
-    def __init__(self, model, before: dict, after: dict, bars: tuple[dict, dict], dances: tuple, name: str):
+    """``bars``: (old, new) bar states, ``dances``: (old, new) dances, each one per dancer."""
+
+    def __init__(self, model, before: dict, after: dict, bars: tuple[list, list], dances: tuple[list, list],
+                 name: str):
         super().__init__()
         said(self, lambda: i18n.tr("Fix tempo of {take} ({bpm} BPM)", take=name, bpm=f"{after['tempo'][0]:.1f}"))
         self.model = model
         self.before, self.after = before, after
         self.old_bars, self.new_bars = bars
-        self.old_dance, self.new_dance = dances
+        self.old_dances, self.new_dances = dances
 
     def redo(self):
-        self.model.apply_take_cut(self.after, self.new_dance)
-        self.model.set_bar_states(self.new_bars)
+        self.model.apply_take_cut(self.after, self.new_dances)
+        for k, changes in enumerate(self.new_bars):
+            self.model.set_bar_states(changes, k)
 
     def undo(self):
-        self.model.apply_take_cut(self.before, self.old_dance)
-        self.model.set_bar_states(self.old_bars)
+        self.model.apply_take_cut(self.before, self.old_dances)
+        for k, changes in enumerate(self.old_bars):
+            self.model.set_bar_states(changes, k)
 
 
 def fix_tempo_command(model, take_id: int, bpm: float, first_beat: float) -> FixTempoCommand:
     """The command for one take cut on ``bpm`` from ``first_beat`` (s). The cut is
-    computed here (the library then holds it; ``redo`` writes the same rows again)."""
+    computed here (the library then holds it; ``redo`` writes the same rows again).
+    Every dancer's bars and dance follow the new cut."""
     lib = model.library
     before = lib.take_cut(take_id)
     after = lib.recut_take(take_id, bpm, first_beat)
     moved = successors(before, after)
-    old_bars, new_bars = {}, {}
-    for b, st in enumerate(model.bars()):
-        if st.segment is not None and int(st.segment) in moved:
-            old_bars[b], new_bars[b] = st, replace(st, segment=moved[int(st.segment)])
-    new_dance = model.dance
-    if model.dance is not None:
-        new_dance = model.dance_on(model.song, [moved.get(int(s), int(s)) for s in model.dance.assignments]) \
-            or model.dance
-    return FixTempoCommand(model, before, after, (old_bars, new_bars), (model.dance, new_dance),
+    old_bars, new_bars, old_dances, new_dances = [], [], [], []
+    for k in range(model.n_dancers):
+        old, new = {}, {}
+        for b, st in enumerate(model.bars(k)):
+            if st.segment is not None and int(st.segment) in moved:
+                old[b], new[b] = st, replace(st, segment=moved[int(st.segment)])
+        old_bars.append(old)
+        new_bars.append(new)
+        dance = model.dancer(k).dance
+        new_dance = dance
+        if dance is not None:
+            new_dance = model.dance_on(model.song, [moved.get(int(s), int(s)) for s in dance.assignments],
+                                       dancer=k) or dance
+        old_dances.append(dance)
+        new_dances.append(new_dance)
+    return FixTempoCommand(model, before, after, (old_bars, new_bars), (old_dances, new_dances),
                            wording.take_name(model.library, before["path"]))

@@ -93,16 +93,27 @@ def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
 
 
 def generate_job(model: ProjectModel):
-    """``(inputs, job)`` for Generate: ``inputs`` (library, song, locked bars) say
-    what the dance was made from, so the caller can check they still hold."""
+    """``(inputs, job)`` for Generate: ``job(progress)`` fills every dancer's free bars ->
+    one Dance per dancer, in dancer order. Each dancer gets its own moves: in a bar it
+    has free, none of those the dancers before it dance there (``compose.generate``'s
+    ``avoid``), so a group is not six clones. ``inputs`` (library, song, each dancer's
+    locked bars) say what the dances were made from, so the caller can check they still hold."""
     from engine.dance import compose
 
     library, song = model.library, model.song
-    locked = dict(model.locked_assignments())
+    locked = [dict(model.locked_assignments(k)) for k in range(model.n_dancers)]
     mw = float(model.settings["music_weight"])
     fps = int(model.settings["fps"])
 
     def job(progress):
-        return compose.generate(library, song, locked, music_weight=mw, fps=fps, progress=progress)
+        dances, taken = [], {}
+        n = len(locked)
+        for k, mine in enumerate(locked):
+            dance = compose.generate(library, song, mine, music_weight=mw, fps=fps, avoid=dict(taken),
+                                     progress=progress.sub(k / n, (k + 1) / n))
+            dances.append(dance)
+            for b, seg in enumerate(dance.assignments):
+                taken.setdefault(b, set()).add(int(seg))
+        return dances
 
     return (library, song, locked), job

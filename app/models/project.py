@@ -1,12 +1,19 @@
 """ProjectModel: everything a Furitsuke project is, with signals when it changes.
 
 State that undo and the project file cover (``snapshot()`` returns all of it):
-the song (path + hash), the library path, the beat-grid overrides, one
-``BarState`` per bar (segment, locked, origin), the search of each bar that has
-one (an immutable ``engine.search.pages.BarSearch``, kept live in ``searches``,
-:mod:`app.models.search`; only the file and ``snapshot()`` turn it into JSON),
-the settings, and the generated dance. The dance is derived data: the file
-keeps the assignments it was built from and the editor rebuilds it on open.
+the song (path + hash), the library path, the beat-grid overrides, the
+settings, the group settings, and the dancers (``app.models.dancers``), each
+with its name, colour, one ``BarState`` per bar (segment, locked, origin), the
+search of each bar that has one (an immutable ``engine.search.pages.BarSearch``,
+kept live in ``searches`` for the current dancer, :mod:`app.models.search`;
+only the file and ``snapshot()`` turn it into JSON), and its generated dance.
+The dance is derived data: the file keeps the assignments it was built from
+and the editor rebuilds it on open.
+
+The bars, searches and dance the methods below read and set are the
+*current* dancer's (``current_dancer``, chosen on the timeline; not an edit),
+unless a ``dancer`` index is given: a command keeps the dancer it was made
+for, so its undo lands there whichever dancer is current by then.
 
 A bar that was never searched has no session entry: its first page is derived
 from the library and the bar's music (deterministic), so merely selecting a
@@ -32,13 +39,15 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from engine import project as project_file
+from engine import project_group
 from engine.music.beat_grid import grid_key, tap_tempo
 from engine.hashing import array_digest
-from engine.search.pages import BarSearch
+from engine.search.pages import BarSearch, SearchPages
 from engine.dance import DEFAULT_FPS, DEFAULT_MUSIC_WEIGHT
 from engine.search.session import DEFAULT_FOCUS, DEFAULT_RHO
 from engine.search.similarity import DEFAULT_MEASURE
 
+from .dancers import Dancer, new_dancer
 from .previews import Previews
 from .search import PAGE_SIZE, BarSearches
 
@@ -81,6 +90,12 @@ def tap_bpm(times) -> Optional[float]:
         return None
 
 
+def empty_group(n_dancers: int) -> dict:
+    """The group settings of ``n_dancers`` dancers nobody has set: the defaults, as a
+    project file's ``group`` reads (``engine.project_group.check_group``)."""
+    return project_group.check_group({}, n_dancers, 0)
+
+
 def dance_digest(dance) -> Optional[str]:
     """A hash of a dance's motion and assignments (exact state comparison in tests)."""
     if dance is None:
@@ -103,6 +118,8 @@ class ProjectModel(QObject):
     demoChanged = Signal(bool)
     gridRejected = Signal(str)  # a beat grid the song cannot take; views show the grid in force again
     batchEnded = Signal()  # the end of :meth:`batch`: views that waited draw once
+    dancersChanged = Signal()  # a dancer added, removed, renamed or moved
+    currentDancerChanged = Signal(int)  # another dancer is the one edited (its index)
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -116,9 +133,11 @@ class ProjectModel(QObject):
         self.library_path: Optional[str] = None
         self.grid = {"bpm": None, "first_downbeat": None}
         self.settings = dict(DEFAULT_SETTINGS)
-        self._bars: list[BarState] = []
         self.searches = BarSearches(self, DEFAULT_SETTINGS)  # the bars' searches (state) and what is derived from them
-        self.dance = None
+        self._dancers: list[Dancer] = []
+        self._current = 0
+        self._one_dancer()
+        self.group = empty_group(1)
         self._selection: Optional[tuple[int, int]] = None
         self.selected_candidate: Optional[int] = None
         self.previews = Previews(self, limit=64 + PAGE_SIZE)  # derived: the candidates' fitted motions
@@ -160,6 +179,125 @@ class ProjectModel(QObject):
 
     _NEW_TIMELINE = ("song", "bars", "locks", "sessions", "dance")
 
+    # ------------------------------------------------------------------ the dancers
+    def _one_dancer(self) -> None:
+        """The dancers of a new project: one, with the default name and colour."""
+        pages = self.searches.pages
+        pages.replace({})
+        self._dancers = [Dancer(project_file.default_dancer_name(0), project_file.DANCER_COLOURS[0], [], pages)]
+        self._current = 0
+
+    @property
+    def _bars(self) -> list[BarState]:
+        return self._dancers[self._current].bars
+
+    @_bars.setter
+    def _bars(self, bars) -> None:
+        self._dancers[self._current].bars = bars
+
+    @property
+    def dance(self):
+        """The current dancer's generated dance (``engine.dance.compose.Dance``), or None."""
+        return self._dancers[self._current].dance
+
+    @dance.setter
+    def dance(self, dance) -> None:
+        self._dancers[self._current].dance = dance
+
+    @property
+    def n_dancers(self) -> int:
+        return len(self._dancers)
+
+    @property
+    def current_dancer(self) -> int:
+        """The index of the dancer the bars, searches and dance are read from and edited."""
+        return self._current
+
+    def dancer(self, i: int) -> Dancer:
+        """Dancer ``i`` (read it; change it only through the setters)."""
+        return self._dancers[i]
+
+    def dancers(self) -> list[Dancer]:
+        return list(self._dancers)
+
+    def dancer_names(self) -> list[str]:
+        return [d.name for d in self._dancers]
+
+    def _which(self, dancer: Optional[int]) -> Dancer:
+        return self._dancers[self._current if dancer is None else dancer]
+
+    def set_current_dancer(self, i: int) -> None:
+        """Edit dancer ``i`` from now on (the timeline row clicked). Not an edit: nothing
+        of the document changes, the views show that dancer's bars, searches and dance."""
+        i = int(i)
+        if i == self._current or not 0 <= i < len(self._dancers):
+            return
+        self._current = i
+        self.searches.pages = self._dancers[i].pages
+        self.selected_candidate = None
+        self.currentDancerChanged.emit(i)
+        self.barsChanged.emit()
+        self.danceChanged.emit()
+        self.selectionChanged.emit()
+
+    def new_dancer(self) -> Dancer:
+        """A dancer that Add would add (not added): the next free name and colour, empty bars."""
+        return new_dancer(self._dancers, self.n_bars, EMPTY)
+
+    def _dancers_replaced(self, dancers: list[Dancer], group: dict, current: int) -> None:
+        self._bump(*self._NEW_TIMELINE[1:])
+        self._dancers = list(dancers)
+        self.group = group
+        self._current = max(0, min(int(current), len(self._dancers) - 1))
+        self.searches.pages = self._dancers[self._current].pages
+        self.selected_candidate = None
+        self.dancersChanged.emit()
+        self.currentDancerChanged.emit(self._current)
+        self.barsChanged.emit()
+        self.danceChanged.emit()
+        self.selectionChanged.emit()
+
+    def group_with_dancer(self, i: int) -> dict:
+        """The group settings once a dancer is inserted at ``i`` (``engine.project_group``)."""
+        return project_group.group_with_dancer(self.group, i)
+
+    def group_without_dancer(self, i: int) -> dict:
+        """The group settings once dancer ``i`` is removed."""
+        return project_group.group_without_dancer(self.group, i)
+
+    def group_reordered(self, order) -> dict:
+        """The group settings for the dancers in a new ``order`` (``order[k]``: old index)."""
+        return project_group.group_reordered(self.group, order)
+
+    def insert_dancer(self, i: int, dancer: Dancer, group: dict) -> None:
+        """Put ``dancer`` at index ``i`` (it becomes the current one) with the group settings
+        for the new dancers (``engine.project_group.group_with_dancer``)."""
+        dancers = list(self._dancers)
+        dancers.insert(i, dancer)
+        self._dancers_replaced(dancers, group, i)
+
+    def remove_dancer(self, i: int, group: dict) -> None:
+        """Take dancer ``i`` out (never the last one), with the group settings without it;
+        the current dancer stays current, or the one now at its place when it was ``i``."""
+        if len(self._dancers) < 2:
+            raise ValueError("a project keeps at least one dancer")
+        dancers = list(self._dancers)
+        del dancers[i]
+        current = self._current - 1 if self._current > i else min(self._current, len(dancers) - 1)
+        self._dancers_replaced(dancers, group, current)
+
+    def reorder_dancers(self, order, group: dict) -> None:
+        """The dancers in a new order (``order[k]``: the old index of the dancer now at
+        ``k``) with the group settings for it; the current dancer stays current."""
+        order = [int(k) for k in order]
+        if sorted(order) != list(range(len(self._dancers))):
+            raise ValueError(f"{order} is not an order of {len(self._dancers)} dancers")
+        self._dancers_replaced([self._dancers[k] for k in order], group, order.index(self._current))
+
+    def rename_dancer(self, i: int, name: str) -> None:
+        self._dancers[i].name = str(name)
+        self.dancersChanged.emit()
+
     @property
     def is_demo(self) -> bool:
         """Whether this is the built-in demo (not a project of the user's yet)."""
@@ -180,11 +318,11 @@ class ProjectModel(QObject):
     def n_bars(self) -> int:
         return len(self._bars)
 
-    def bar(self, i: int) -> BarState:
-        return self._bars[i]
+    def bar(self, i: int, dancer: Optional[int] = None) -> BarState:
+        return self._which(dancer).bars[i]
 
-    def bars(self) -> list[BarState]:
-        return list(self._bars)
+    def bars(self, dancer: Optional[int] = None) -> list[BarState]:
+        return list(self._which(dancer).bars)
 
     def session_entry(self, bar: int) -> Optional[BarSearch]:
         """The bar's search (an immutable ``BarSearch``), or None when it has none
@@ -195,8 +333,8 @@ class ProjectModel(QObject):
         """Every bar's stored search, set aside or not."""
         return self.searches.pages.all()
 
-    def locked_assignments(self) -> dict[int, int]:
-        return {i: b.segment for i, b in enumerate(self._bars) if b.locked and b.segment is not None}
+    def locked_assignments(self, dancer: Optional[int] = None) -> dict[int, int]:
+        return {i: b.segment for i, b in enumerate(self._which(dancer).bars) if b.locked and b.segment is not None}
 
     def selection(self) -> Optional[tuple[int, int]]:
         return self._selection
@@ -233,45 +371,51 @@ class ProjectModel(QObject):
             "library_path": self.library_path,
             "grid": dict(self.grid),
             "settings": dict(self.settings),
-            "bars": [b.to_json() for b in self._bars],
-            "sessions": json.loads(json.dumps(self.searches.pages.to_json(), sort_keys=True)),
-            "dance": dance_digest(self.dance),
+            "dancers": [{"name": d.name, "colour": d.colour, "bars": [b.to_json() for b in d.bars],
+                         "sessions": json.loads(json.dumps(d.pages.to_json(), sort_keys=True)),
+                         "dance": dance_digest(d.dance)} for d in self._dancers],
+            "group": json.loads(json.dumps(self.group)),
         }
 
     # ------------------------------------------------------------------ setters (used by commands)
-    def set_bar_states(self, changes: dict[int, BarState]) -> None:
+    def set_bar_states(self, changes: dict[int, BarState], dancer: Optional[int] = None) -> None:
         if not changes:
             return
-        locks = self.locked_assignments()
+        bars = self._which(dancer).bars
+        locks = self.locked_assignments(dancer)
         for i, st in changes.items():
-            self._bars[i] = st
-        self._bump("bars", *(["locks"] if self.locked_assignments() != locks else []))
+            bars[i] = st
+        self._bump("bars", *(["locks"] if self.locked_assignments(dancer) != locks else []))
         self.barsChanged.emit()
 
-    def set_session(self, bar: int, entry: Optional[BarSearch]) -> None:
+    def set_session(self, bar: int, entry: Optional[BarSearch], dancer: Optional[int] = None) -> None:
         """Set a bar's search (an immutable ``BarSearch``; None: the bar has none)."""
         self._bump(f"session:{bar}")
-        self.searches.pages.put(bar, entry)
+        self._which(dancer).pages.put(bar, entry)
         self.sessionChanged.emit(bar)
 
-    def set_dance(self, dance) -> None:
-        if dance is self.dance:
+    def set_dance(self, dance, dancer: Optional[int] = None) -> None:
+        one = self._which(dancer)
+        if dance is one.dance:
             return
-        self.dance = dance
+        one.dance = dance
         self._bump("dance")
         self.danceChanged.emit()
 
     def grid_state(self) -> dict:
-        """Everything a beat-grid change replaces (see BeatGridCommand)."""
-        return {"grid": dict(self.grid), "bars": list(self._bars), "sessions": self.searches.pages.all(), "dance": self.dance}
+        """Everything a beat-grid change replaces (see BeatGridCommand): the grid, and every
+        dancer's bars, searches and dance (``"dancers"``, in dancer order)."""
+        return {"grid": dict(self.grid), "dancers": [{"bars": list(d.bars), "sessions": d.pages.all(),
+                                                       "dance": d.dance} for d in self._dancers]}
 
     def set_grid_state(self, state: dict) -> None:
         self._bump(*self._NEW_TIMELINE)
         self.grid = dict(state["grid"])
         self.song = self.song_for_grid(self.grid)
-        self._bars = list(state["bars"])
-        self.searches.pages.replace(state["sessions"])
-        self.dance = state["dance"]
+        for d, kept in zip(self._dancers, state["dancers"], strict=True):
+            d.bars = list(kept["bars"])
+            d.pages.replace(kept["sessions"])
+            d.dance = kept["dance"]
         self._invalidate_derived()
         # A selection made backwards (shift-click on an earlier bar) has its
         # larger end first: check both ends, or bar 30 of (30, 5) outlives a grid
@@ -336,14 +480,14 @@ class ProjectModel(QObject):
             return None, str(err)
         return {"edit": edit, "edits": edits}, None
 
-    def dance_on(self, song, assignments=None):
+    def dance_on(self, song, assignments=None, dancer: Optional[int] = None):
         """The dance re-rendered on ``song``'s beats (with these ``assignments``, segment
         ids per bar, if given), or None (no dance, or a move is gone).
 
         ``song`` may have another bar count (a new grid: tap tempo, halve, Beat Grid…):
         the bars that still exist keep their moves, bars the grid added are filled as
         Generate fills unlocked bars (``engine.dance.compose.kept_plan``)."""
-        dance = self.dance
+        dance = self._which(dancer).dance
         if dance is None or song is None or self.library is None:
             return None
         from engine.dance import compose
@@ -389,9 +533,11 @@ class ProjectModel(QObject):
             self._songs_by_grid[key] = project_file.song_on_grid(self._base_song, grid)
         return self._songs_by_grid[key]
 
-    def set_song(self, song, grid: Optional[dict] = None, *, keep_bars: Optional[list[BarState]] = None) -> None:
-        """Install an analysed song. Resets the bars unless ``keep_bars`` (from a
-        project file) is given. Not undoable: it starts a new timeline."""
+    def set_song(self, song, grid: Optional[dict] = None, *, keep_bars: bool = False) -> None:
+        """Install an analysed song. Empties every dancer's bars and searches unless
+        ``keep_bars`` (a project file's, installed by ``apply_loaded``): then each keeps
+        its bars, cut or padded to the song's. Every dance goes (it is rebuilt). Not
+        undoable: it starts a new timeline."""
         self._bump(*self._NEW_TIMELINE)
         self._base_song = song
         self._songs_by_grid = {}
@@ -400,14 +546,11 @@ class ProjectModel(QObject):
         self.song_path = str(song.path)
         self.song_sha256 = song.sha256
         n = len(self.song.bars)
-        if keep_bars is not None:
-            bars = list(keep_bars[:n]) + [EMPTY] * max(0, n - len(keep_bars))
-        else:
-            bars = [EMPTY] * n
-        self._bars = bars
-        if keep_bars is None:
-            self.searches.pages.replace({})
-        self.dance = None
+        for d in self._dancers:
+            d.bars = list(d.bars[:n]) + [EMPTY] * max(0, n - len(d.bars)) if keep_bars else [EMPTY] * n
+            if not keep_bars:
+                d.pages.replace({})
+            d.dance = None
         self._selection = None
         self._invalidate_derived()
         self.songChanged.emit()
@@ -424,13 +567,14 @@ class ProjectModel(QObject):
         self._invalidate_derived()
         self.libraryChanged.emit()
 
-    def apply_take_cut(self, cut: dict, dance) -> None:
+    def apply_take_cut(self, cut: dict, dances: list) -> None:
         """Put a take's cut into the library (Fix tempo…, and its undo: see
-        ``Library.restore_cut``) with the dance that goes with it."""
+        ``Library.restore_cut``) with the dances that go with it (one per dancer)."""
         self.library.restore_cut(cut)
         self._bump("library")
         self._invalidate_derived()
-        self.set_dance(dance)
+        for k, dance in enumerate(dances):
+            self.set_dance(dance, k)
         self.libraryChanged.emit()
 
     def reset(self) -> None:
@@ -443,13 +587,13 @@ class ProjectModel(QObject):
         self.song_path = self.song_sha256 = None
         self.grid = {"bpm": None, "first_downbeat": None}
         self.settings = dict(DEFAULT_SETTINGS)
-        self._bars = []
-        self.searches.pages.replace({})
-        self.dance = None
+        self._one_dancer()
+        self.group = empty_group(1)
         self._selection = None
         self.set_demo(False)
         self._invalidate_derived()
-        for sig in (self.songChanged, self.barsChanged, self.danceChanged, self.selectionChanged, self.settingsChanged, self.projectPathChanged):
+        for sig in (self.songChanged, self.dancersChanged, self.barsChanged, self.danceChanged, self.selectionChanged,
+                    self.settingsChanged, self.projectPathChanged):
             sig.emit()
 
     @property
@@ -482,35 +626,46 @@ class ProjectModel(QObject):
             "library": library,
             "grid": dict(self.grid),
             "settings": dict(self.settings),
-            "bars": [b.to_json() for b in self._bars],
-            "sessions": self.searches.pages.to_json(),
-            "dance": self.dance_document(),
+            "dancers": [{"name": d.name, "colour": d.colour, "bars": [b.to_json() for b in d.bars],
+                         "sessions": d.pages.to_json(), "dance": self.dance_document(i)}
+                        for i, d in enumerate(self._dancers)],
+            "group": json.loads(json.dumps(self.group)),
             "demo": self.is_demo,
         }
 
-    def dance_document(self) -> dict:
+    def dance_document(self, dancer: Optional[int] = None) -> dict:
         """The dance as the file keeps it: the assignments it was made of (it is
         rebuilt from them on open), not its motion."""
-        d = self.dance
+        d = self._which(dancer).dance
         if d is None:
             return {"generated": False}
         return {"generated": True, "fps": float(d.fps), "assignments": [int(s) for s in d.assignments],
                 "total_cost": float(d.total_cost)}
 
     def apply_loaded(self, d: dict, project_path, song, library, library_path) -> None:
-        """Install a parsed (migrated) project document with its song and library
-        already opened. The dance is rebuilt afterwards by the caller."""
+        """Install a parsed (migrated, validated) project document with its song and library
+        already opened; the first dancer is the current one. The dances are rebuilt
+        afterwards by the caller."""
         self.set_library(library, library_path)
         self._bump("sessions", *(f"settings:{k}" for k in set(self.settings) | set(DEFAULT_SETTINGS)))
-        bars = [BarState.from_json(b) for b in d.get("bars", [])]
-        self.searches.pages.load_json(d.get("sessions"))
+        self._selection, self.selected_candidate = None, None  # the bars selected may be gone
+        self._one_dancer()
+        dancers = []
+        for k, one in enumerate(d["dancers"]):
+            pages = self.searches.pages if k == 0 else SearchPages()
+            pages.load_json(one.get("sessions"))
+            bars = [BarState.from_json(b) for b in one.get("bars", [])] if song is not None else []
+            dancers.append(Dancer(one["name"], one["colour"], bars, pages))
+        self._dancers = dancers
+        self.group = json.loads(json.dumps(d.get("group") or empty_group(len(dancers))))
         self.settings = {**DEFAULT_SETTINGS, **(d.get("settings") or {})}
         grid = d.get("grid") or {}
         edits = list(grid.get("edits") or [])
         grid = {"bpm": grid.get("bpm"), "first_downbeat": grid.get("first_downbeat"), **({"edits": edits} if edits else {})}
         if song is not None:
-            self.set_song(song, grid, keep_bars=bars)
+            self.set_song(song, grid, keep_bars=True)
         self.project_path = None if project_path is None else str(project_path)
+        self.dancersChanged.emit()
         self.settingsChanged.emit()
         self.projectPathChanged.emit()
 

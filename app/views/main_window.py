@@ -366,6 +366,20 @@ class MainWindow(QMainWindow):
             self.help_dialog.show()
         return self.help_dialog
 
+    def rename_dancer_dialog(self):
+        """Edit ▸ Dancers ▸ Rename Dancer…: a new name for the current dancer (asked only when
+        the window may show dialogs)."""
+        from PySide6.QtWidgets import QInputDialog
+
+        m = self.model
+        if not self.prompter.interactive:
+            return
+        i = m.current_dancer
+        name, ok = QInputDialog.getText(self, i18n.tr("Rename Dancer"), i18n.tr("Name of {name}:", name=m.dancer(i).name),
+                                        text=m.dancer(i).name)
+        if ok:
+            self.document.dancers.rename(i, name)
+
     def beat_grid_dialog(self):
         m = self.model
         if m.song is None:

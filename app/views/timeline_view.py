@@ -1,5 +1,11 @@
 """The bar timeline: waveform, bars coloured by state, play head, selection.
 
+One row of bars per dancer, top to bottom in the dancers' order; with more than
+one, each row carries its dancer's colour and name, and a click on a row makes
+that dancer the current one (the candidate panel then searches for it); the
+other rows are drawn dimmer. A project of one dancer shows one row, as before
+groups.
+
 Reads the ProjectModel; selection goes to the model (it is not an edit). A
 click on the bar strip selects bars; a click on the waveform or the time ruler
 (or a dragged play head) asks for a seek; a dragged first downbeat asks for a
@@ -29,9 +35,28 @@ COLOR_USER_UNLOCKED = QColor(150, 120, 210)
 COLOR_SELECTION = QColor(255, 255, 255, 50)
 WAVE_COLOR = QColor(150, 200, 160)
 
-STRIP_TOP, STRIP_BOTTOM = -1.15, -1.75  # bar strip, in the plot's y units (waveform is -1..1)
+STRIP_TOP, STRIP_BOTTOM = -1.15, -1.75  # the first bar strip, in the plot's y units (waveform is -1..1)
+ROW_PITCH = 0.7  # one dancer's row below the one before it (a strip and a gap)
+ROW_BAND = 0.08  # the dancer's colour along the bottom of its row (more than one dancer)
+DIM_OTHERS = 150  # the alpha of the rows of the dancers not being edited
 LABEL_COLOR, LABEL_SELECTED = QColor(230, 230, 230), QColor(255, 210, 74)  # bar numbers; the selected bars'
 LABEL_GAP_PX = 6  # room between two bar numbers
+
+
+def row_top(row: int) -> float:
+    """The top of dancer ``row``'s strip, in the plot's y units (its bottom is ``STRIP_H`` lower)."""
+    return STRIP_TOP - row * ROW_PITCH
+
+
+STRIP_H = STRIP_TOP - STRIP_BOTTOM
+
+
+def row_at(y: float, n_rows: int):
+    """The row whose strip holds ``y`` (plot units), or None (the waveform, a gap, below the rows)."""
+    if y > STRIP_TOP:
+        return None
+    row = int((STRIP_TOP - y) // ROW_PITCH)
+    return row if row < n_rows and y >= row_top(row) - STRIP_H else None
 
 
 def bar_color(st) -> QColor:
@@ -56,26 +81,20 @@ class _BarsItem(pg.GraphicsObject):
         self._padlocks: list[QRectF] = []  # scene rects of the padlocks last painted
 
     def set_bars(self, bar_beats: Optional[np.ndarray], states, selection):
+        """One row of bars (one dancer)."""
+        self.set_rows(bar_beats, [(states, None)], 0, selection)
+
+    def set_rows(self, bar_beats: Optional[np.ndarray], rows, current: int, selection):
+        """``rows``: ``(states, colour)`` per dancer (colour "#rrggbb", None for a lone dancer);
+        ``current``: the row edited, drawn in full colour and outlined where selected."""
         self.prepareGeometryChange()
         pic = QPicture()
         p = QPainter(pic)
         self._locked = []
         if bar_beats is not None and len(bar_beats):
-            h = STRIP_BOTTOM - STRIP_TOP
-            for i, st in enumerate(states):
-                x0, x1 = float(bar_beats[i, 0]), float(bar_beats[i, 4])
-                p.setPen(Qt.NoPen)
-                p.setBrush(QBrush(bar_color(st)))
-                p.drawRect(QRectF(x0, STRIP_TOP, x1 - x0, h))
-                if st.locked and st.segment is not None:
-                    self._locked.append(QRectF(x0, STRIP_TOP, x1 - x0, h))
-            pen = QPen(QColor(20, 20, 24))
-            pen.setCosmetic(True)
-            pen.setWidth(1)
-            p.setPen(pen)
-            for i in range(len(states)):
-                x = float(bar_beats[i, 0])
-                p.drawLine(QPointF(x, STRIP_TOP), QPointF(x, STRIP_BOTTOM))
+            for row, (states, colour) in enumerate(rows):
+                self._paint_row(p, bar_beats, states, row, colour, dim=len(rows) > 1 and row != current)
+            bottom = row_top(len(rows) - 1) - STRIP_H
             grid = QPen(QColor(255, 255, 255, 40))
             grid.setCosmetic(True)
             p.setPen(grid)
@@ -86,19 +105,45 @@ class _BarsItem(pg.GraphicsObject):
                 x0, x1 = float(bar_beats[a, 0]), float(bar_beats[b, 4])
                 p.setPen(Qt.NoPen)
                 p.setBrush(QBrush(COLOR_SELECTION))
-                p.drawRect(QRectF(x0, STRIP_BOTTOM, x1 - x0, 1.0 - STRIP_BOTTOM))
+                p.drawRect(QRectF(x0, bottom, x1 - x0, 1.0 - bottom))
                 sel = QPen(QColor(255, 255, 255))
                 sel.setCosmetic(True)
                 sel.setWidth(2)
                 p.setPen(sel)
                 p.setBrush(Qt.NoBrush)
-                p.drawRect(QRectF(x0, STRIP_BOTTOM, x1 - x0, STRIP_TOP - STRIP_BOTTOM))
-            self._rect = QRectF(float(bar_beats[0, 0]), STRIP_BOTTOM, float(bar_beats[-1, 4] - bar_beats[0, 0]), 1.0 - STRIP_BOTTOM)
+                top = row_top(current)
+                p.drawRect(QRectF(x0, top - STRIP_H, x1 - x0, STRIP_H))
+            self._rect = QRectF(float(bar_beats[0, 0]), bottom, float(bar_beats[-1, 4] - bar_beats[0, 0]), 1.0 - bottom)
         else:
             self._rect = QRectF()
         p.end()
         self._picture = pic
         self.update()
+
+    def _paint_row(self, p: QPainter, bar_beats, states, row: int, colour, dim: bool) -> None:
+        top = row_top(row)
+        bottom = top - STRIP_H
+        for i, st in enumerate(states):
+            x0, x1 = float(bar_beats[i, 0]), float(bar_beats[i, 4])
+            c = QColor(bar_color(st))
+            if dim:
+                c.setAlpha(DIM_OTHERS)
+            p.setPen(Qt.NoPen)
+            p.setBrush(QBrush(c))
+            p.drawRect(QRectF(x0, bottom, x1 - x0, STRIP_H))
+            if st.locked and st.segment is not None:
+                self._locked.append(QRectF(x0, bottom, x1 - x0, STRIP_H))
+        if colour is not None and len(states):
+            p.setBrush(QBrush(QColor(colour)))
+            x_end = float(bar_beats[len(states) - 1, 4])
+            p.drawRect(QRectF(float(bar_beats[0, 0]), bottom, x_end - float(bar_beats[0, 0]), ROW_BAND))
+        pen = QPen(QColor(20, 20, 24))
+        pen.setCosmetic(True)
+        pen.setWidth(1)
+        p.setPen(pen)
+        for i in range(len(states)):
+            x = float(bar_beats[i, 0])
+            p.drawLine(QPointF(x, top), QPointF(x, bottom))
 
     def paint(self, painter, *args):
         painter.drawPicture(0, 0, self._picture)
@@ -170,7 +215,7 @@ class TimelineView(QWidget):
         self.plot.setMinimumHeight(120)
         vb = self.plot.getViewBox()
         vb.setMouseEnabled(x=True, y=False)
-        vb.setYRange(STRIP_BOTTOM - 0.05, 1.05, padding=0)
+        self._fit_rows()
         self.plot.hideButtons()  # pyqtgraph's auto-range "A": "Fit song" does that, in words
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
@@ -214,8 +259,9 @@ class TimelineView(QWidget):
         self.bars_item = _BarsItem()
         self.plot.addItem(self.bars_item)
         self.labels: list[pg.TextItem] = []
-        self.bars_item.keep_clear = lambda: [t.sceneBoundingRect() for t in self.labels if t.isVisible()]
+        self.bars_item.keep_clear = lambda: [t.sceneBoundingRect() for t in self.labels + self.names if t.isVisible()]
         self._picked_labels: set[int] = set()
+        self.names: list[pg.TextItem] = []  # the dancers' names at the left of their rows (two dancers or more)
 
         self.downbeat = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(QColor(255, 220, 80), width=2, style=Qt.DashLine),
                                         hoverPen=pg.mkPen(QColor(255, 240, 150), width=3))
@@ -240,6 +286,9 @@ class TimelineView(QWidget):
         model.gridRejected.connect(self._song_changed)  # show the grid in force again
         model.barsChanged.connect(self._bars_changed)
         model.selectionChanged.connect(self._bars_changed)
+        model.dancersChanged.connect(self._dancers_changed)
+        model.currentDancerChanged.connect(lambda _i: self._place_labels())
+        self._dancers_changed()
         self._song_changed()
 
     def _legend_html(self) -> str:
@@ -249,6 +298,51 @@ class TimelineView(QWidget):
         return "&nbsp;&nbsp;&nbsp;".join(swatch.format(c.name(), t) for c, t in items)
 
     # ------------------------------------------------------------------ model -> view
+    def _fit_rows(self):
+        """Room for every dancer's row under the waveform (the plot grows a little with each)."""
+        n = self.model.n_dancers
+        self.plot.getViewBox().setYRange(row_top(n - 1) - STRIP_H - 0.05, 1.05, padding=0)
+        self.plot.setMinimumHeight(120 + 28 * (n - 1))
+
+    def _dancers_changed(self):
+        """A dancer added, removed, renamed or moved: the rows, their names and colours again."""
+        for t in self.names:
+            self.plot.removeItem(t)
+        self.names = []
+        dancers = self.model.dancers()
+        if len(dancers) > 1:
+            for row, d in enumerate(dancers):
+                t = pg.TextItem(d.name, color=QColor(d.colour), anchor=(0, 0.5), fill=pg.mkBrush(30, 30, 34))
+                t.setZValue(6)
+                self.plot.addItem(t)
+                self.names.append(t)
+        self._fit_rows()
+        self._place_labels()
+        self._bars_changed()
+        self._place_names()
+
+    def _place_names(self):
+        """Each dancer's name at the left edge of the view, on its row (it stays as the view scrolls)."""
+        if not self.names:
+            return
+        (x0, _x1), _ = self.plot.getViewBox().viewRange()
+        current = self.model.current_dancer
+        for row, t in enumerate(self.names):
+            t.setPos(float(x0), row_top(row) - STRIP_H / 2)
+            font = t.textItem.font()
+            if font.bold() != (row == current):
+                font.setBold(row == current)
+                t.setFont(font)
+
+    def _place_labels(self):
+        """The bar numbers on the current dancer's row."""
+        y = row_top(self.model.current_dancer) - STRIP_H / 2
+        song = self.model.song
+        if song is not None:
+            for i, t in enumerate(self.labels):
+                t.setPos(float(song.bar_beats[i, 0]), y)
+        self._place_names()
+
     def _song_changed(self):
         song = self.model.song
         for t in self.labels:
@@ -277,7 +371,7 @@ class TimelineView(QWidget):
         bb = song.bar_beats
         for i in range(len(bb)):
             t = pg.TextItem(str(i + 1), color=LABEL_COLOR, anchor=(0, 0.5))
-            t.setPos(float(bb[i, 0]), (STRIP_TOP + STRIP_BOTTOM) / 2)
+            t.setPos(float(bb[i, 0]), row_top(self.model.current_dancer) - STRIP_H / 2)
             t.setZValue(5)
             self.plot.addItem(t)
             self.labels.append(t)
@@ -297,8 +391,12 @@ class TimelineView(QWidget):
         song = self.model.song
         if song is None:
             return
-        self.bars_item.set_bars(song.bar_beats, self.model.bars(), self.model.selection())
+        m = self.model
+        lone = m.n_dancers == 1
+        rows = [(d.bars, None if lone else d.colour) for d in m.dancers()]
+        self.bars_item.set_rows(song.bar_beats, rows, m.current_dancer, m.selection())
         self._label_bars()
+        self._place_names()
 
     def _update_view_dependent(self):
         """Waveform at the pyramid level that fits the visible range; bar numbers
@@ -310,6 +408,7 @@ class TimelineView(QWidget):
         width_px = max(100, self.plot.width())
         self._draw_wave(song, max(0.0, x0), min(float(song.duration), x1), width_px)
         self._label_bars()
+        self._place_names()
 
     def _label_bars(self):
         """Which bar numbers are shown: every bar where each number fits in its bar,
@@ -427,9 +526,11 @@ class TimelineView(QWidget):
             if ev.button() == Qt.LeftButton:
                 self.seekRequested.emit(min(max(0.0, t), float(self.model.song.duration)))
             return
+        row = row_at(float(pos.y()), self.model.n_dancers)
         bar = self.model.bar_at_time(t)
-        if bar is None:
+        if bar is None or row is None:
             return
+        self.model.set_current_dancer(row)  # the row clicked is the dancer edited from now
         sel = self.model.selection()
         if ev.button() == Qt.RightButton:
             if bar not in self.model.selected_bars():
@@ -445,9 +546,11 @@ class TimelineView(QWidget):
             self.seekRequested.emit(self.model.bar_time(bar)[0])
         self.plot.setFocus()
 
-    def strip_point(self, t: float):
-        """Widget coordinates of time ``t`` on the bar strip (tests, the monkey test)."""
-        return self._to_widget(t, (STRIP_TOP + STRIP_BOTTOM) / 2)
+    def strip_point(self, t: float, row: Optional[int] = None):
+        """Widget coordinates of time ``t`` on dancer ``row``'s bar strip (default the
+        current dancer's; tests, the monkey test)."""
+        row = self.model.current_dancer if row is None else int(row)
+        return self._to_widget(t, row_top(row) - STRIP_H / 2)
 
     def wave_point(self, t: float):
         """Widget coordinates of time ``t`` on the waveform."""

@@ -24,6 +24,7 @@ from PySide6.QtWidgets import QMenu, QToolBar
 
 from .. import i18n
 from .. import settings as app_settings
+from ..models.dancers import MAX_DANCERS
 from . import window_layout
 
 
@@ -71,6 +72,13 @@ ACTIONS = [
     Act("act_unlock", lambda: i18n.tr("U&nlock Bar"), lambda w: w.document.lock(False), "Ctrl+Shift+L", "unlock"),
     Act("act_grid", lambda: i18n.tr("&Beat Grid…"), lambda w: w.beat_grid_dialog(), "Ctrl+B"),
     Act("act_settings", lambda: i18n.tr("Project &Settings…"), lambda w: w.settings_dialog()),
+    Act("act_add_dancer", lambda: i18n.tr("&Add Dancer"), lambda w: w.document.dancers.add()),
+    Act("act_remove_dancer", lambda: i18n.tr("&Remove Dancer"), lambda w: w.document.dancers.remove()),
+    Act("act_rename_dancer", lambda: i18n.tr("Re&name Dancer…"), lambda w: w.rename_dancer_dialog()),
+    Act("act_dancer_up", lambda: i18n.tr("Move Dancer &Up"),
+        lambda w: w.document.dancers.move(w.model.current_dancer, w.model.current_dancer - 1)),
+    Act("act_dancer_down", lambda: i18n.tr("Move Dancer &Down"),
+        lambda w: w.document.dancers.move(w.model.current_dancer, w.model.current_dancer + 1)),
     Act("act_play", lambda: i18n.tr("&Play / Pause"), lambda w: w.toggle_play(), Qt.Key_Space, "play"),
     Act("act_play_bar", lambda: i18n.tr("Play Selected &Bars in a Loop"), lambda w: w.toggle_play_bars(),
         "Shift+Space", "play"),
@@ -96,6 +104,7 @@ SUBMENUS = [  # (window attribute, title): filled below or by the window
     ("grid_edits_menu", lambda: i18n.tr("Beat Grid &Edits")),
     ("candidates_menu", lambda: i18n.tr("&Candidates")),
     ("language_menu", lambda: i18n.tr("&Language")),
+    ("dancers_menu", lambda: i18n.tr("&Dancers")),
 ]
 
 MENUS = [
@@ -104,7 +113,7 @@ MENUS = [
                                              "act_export", "-",
                                              "act_quit"]),
     ("edit_menu", lambda: i18n.tr("&Edit"), ["act_undo", "act_redo", "-", "act_clear", "act_lock", "act_unlock", "-",
-                                             "act_grid", "grid_edits_menu", "act_settings"]),
+                                             "act_grid", "grid_edits_menu", "act_settings", "-", "dancers_menu"]),
     ("play_menu", lambda: i18n.tr("&Play"), ["act_play", "act_play_bar", "act_search", "act_different", "act_more_like", "act_set",
                                              "act_generate", "candidates_menu"]),
     ("view_menu", lambda: i18n.tr("&View"), ["dock_toggles", "act_in_place", "language_menu", "toolbar_toggle"]),
@@ -114,7 +123,9 @@ MENUS = [
 TOOLBAR = ["act_open_song", "act_import", "-", "act_undo", "act_redo", "-", "act_play", "act_play_bar", "act_search",
            "act_set", "act_lock", "act_generate", "-", "act_export"]
 
-BAR_MENU = ["act_play_bar", "act_more_like", "-", "act_lock", "act_unlock", "act_clear", "-", "act_grid"]
+BAR_MENU = ["act_play_bar", "act_more_like", "-", "act_lock", "act_unlock", "act_clear", "-", "act_grid", "-",
+            "dancers_menu"]
+DANCERS_MENU = ["act_add_dancer", "act_remove_dancer", "act_rename_dancer", "-", "act_dancer_up", "act_dancer_down"]
 
 
 def build(win) -> None:
@@ -203,6 +214,7 @@ def _menus(win) -> None:
         setattr(win, name, menu)
     win.grid_edits_menu.addActions(win.beat_grid_editor.actions)
     win.candidates_menu.addActions(win.act_marks + win.act_picks)
+    _fill(win.dancers_menu, win, DANCERS_MENU)
     _language_menu(win)
     win.dock_toggles = [d.toggleViewAction() for d in win.docks]
     bar = win.menuBar()
@@ -287,6 +299,11 @@ def update_actions(win) -> None:
                "unlock" if locked else "lock")
     win.act_unlock.setEnabled(any(m.bar(b).locked for b in bars))
     win.act_grid.setEnabled(m.song is not None)
+    n, cur = m.n_dancers, m.current_dancer
+    win.act_add_dancer.setEnabled(n < MAX_DANCERS)
+    win.act_remove_dancer.setEnabled(n > 1)
+    win.act_dancer_up.setEnabled(cur > 0)
+    win.act_dancer_down.setEnabled(cur < n - 1)
 
 
 def _set_words(action: QAction, text: str, button: str, icon_name: str) -> None:

@@ -238,7 +238,7 @@ def _transition(feats, t, locked, weights):
 
 
 def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=DEFAULT_MUSIC_WEIGHT,
-               successors=None, dense_cost=None, weights=None, seed=0, progress=None):
+               successors=None, dense_cost=None, weights=None, seed=0, avoid_rows=None, progress=None):
     """Cheapest rows for every bar: ``(rows (T,), total_cost)``.
 
     ``feats`` as in :mod:`engine.dance.connect` plus ``intensity_norm (N,)``;
@@ -248,7 +248,9 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
     :class:`engine.dance.connect.SuccessorGraph` or a ``(rows (N, K), costs (N, K))``
     table) unlocked-to-unlocked joins are limited to the table, while joins
     into and out of locked bars stay exact. ``seed`` breaks exact ties only (a
-    perturbation below 1e-9). The returned cost is recomputed exactly.
+    perturbation below 1e-9). ``avoid_rows`` (bar → rows) are not chosen for that
+    bar unless it is locked on one (another dancer dances them there). The returned
+    cost is recomputed exactly.
     """
     music_norm = np.asarray(music_norm, dtype=np.float64)
     T = len(music_norm)
@@ -264,6 +266,8 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
 
     def unary(t):
         u = music_weight * np.abs(music_norm[t] - motion_norm) + jitter
+        if avoid_rows and t in avoid_rows and t not in locked_rows:
+            u[np.asarray(list(avoid_rows[t]), dtype=np.int64)] = np.inf
         if t in locked_rows:
             v = np.full(N, np.inf)
             v[locked_rows[t]] = u[locked_rows[t]]
@@ -331,8 +335,10 @@ def _join_costs(feats, rows, locked_rows=(), weights=None) -> np.ndarray:
 
 
 def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, seed=0,
-         k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT, progress=None) -> Plan:
-    """Choose a segment for every bar of ``song``; ``locked`` maps bar → segment id."""
+         k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT, avoid=None, progress=None) -> Plan:
+    """Choose a segment for every bar of ``song``; ``locked`` maps bar → segment id; ``avoid``
+    maps bar → segment ids not to choose there (those other dancers dance), when any other way
+    exists: with every way through the bars avoided, they are allowed again."""
     locked = dict(locked or {})
     n_bars = len(song.bar_beats)
     locked_rows = {}
@@ -352,10 +358,18 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
         dp_k = dp_successors(n, k) if dp_k is None else min(int(dp_k), k)
         successors = connect.successor_graph(library, k, dp_k=dp_k,
                                              progress=progress.sub(0.0, 0.8) if progress else None)
+    row_of = {int(s): r for r, s in enumerate(library.ids)} if avoid else {}
+    avoid_rows = {int(b): [row_of[int(s)] for s in ids if int(s) in row_of] for b, ids in (avoid or {}).items()}
     try:
-        rows, total = solve_path(feats, song.bar_intensity_norm, locked_rows, music_weight=music_weight,
-                                 successors=successors, seed=seed,
-                                 progress=progress.sub(0.8, 1.0) if progress else None)
+        try:
+            rows, total = solve_path(feats, song.bar_intensity_norm, locked_rows, music_weight=music_weight,
+                                     successors=successors, seed=seed, avoid_rows=avoid_rows,
+                                     progress=progress.sub(0.8, 1.0) if progress else None)
+        except ValueError:
+            if not avoid_rows:
+                raise
+            rows, total = solve_path(feats, song.bar_intensity_norm, locked_rows, music_weight=music_weight,
+                                     successors=successors, seed=seed)
     except ValueError as err:
         raise InputError(getattr(library, "path", None), msg("compose.no_path", "{reason}",
                                                              reason=str(err))) from None
@@ -738,8 +752,9 @@ def assemble(pieces: list[Motion], bar_beats, duration: float, fps: float, *, na
 
 
 def generate(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, fps=DEFAULT_FPS,
-             seed=0, progress=None, k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT) -> Dance:
-    """Fill every bar not in ``locked`` (bar → segment id) and render the dance at ``fps`` (30 or 60)."""
+             seed=0, progress=None, k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT, avoid=None) -> Dance:
+    """Fill every bar not in ``locked`` (bar → segment id), not on the moves ``avoid`` names for
+    it (bar → segment ids, see ``plan``), and render the dance at ``fps`` (30 or 60)."""
     p = plan(library, song, locked, music_weight=music_weight, seed=seed, k=k, dp_k=dp_k, exact_limit=exact_limit,
-             progress=progress.sub(0.0, 0.6) if progress else None)
+             avoid=avoid, progress=progress.sub(0.0, 0.6) if progress else None)
     return render(library, song, p, fps=fps, progress=progress.sub(0.6, 1.0) if progress else None)

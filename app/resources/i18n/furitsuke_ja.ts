@@ -1329,5 +1329,61 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>Library</source>
         <translation>ライブラリ</translation>
     </message>
+    <message>
+        <source>Add dancer {name}</source>
+        <translation>ダンサー {name} を追加</translation>
+    </message>
+    <message>
+        <source>Remove dancer {name}</source>
+        <translation>ダンサー {name} を削除</translation>
+    </message>
+    <message>
+        <source>Rename dancer {old} to {new}</source>
+        <translation>ダンサー {old} の名前を {new} に変更</translation>
+    </message>
+    <message>
+        <source>Move dancer {name} to place {place}</source>
+        <translation>ダンサー {name} を {place} 番目に移動</translation>
+    </message>
+    <message>
+        <source>A project has at most {count} dancers.</source>
+        <translation>プロジェクトのダンサーは {count} 人までです。</translation>
+    </message>
+    <message>
+        <source>“{name}” cannot be a dancer&apos;s name: it must be 1 to {count} characters and not another dancer&apos;s.</source>
+        <translation>「{name}」はダンサーの名前にできません。1〜{count} 文字で、ほかのダンサーと違う名前にしてください。</translation>
+    </message>
+    <message>
+        <source>Rename Dancer</source>
+        <translation>ダンサーの名前を変更</translation>
+    </message>
+    <message>
+        <source>Name of {name}:</source>
+        <translation>{name} の名前:</translation>
+    </message>
+    <message>
+        <source>&amp;Add Dancer</source>
+        <translation>ダンサーを追加(&amp;A)</translation>
+    </message>
+    <message>
+        <source>&amp;Remove Dancer</source>
+        <translation>ダンサーを削除(&amp;R)</translation>
+    </message>
+    <message>
+        <source>Re&amp;name Dancer…</source>
+        <translation>ダンサーの名前を変更(&amp;N)…</translation>
+    </message>
+    <message>
+        <source>Move Dancer &amp;Up</source>
+        <translation>ダンサーを上へ(&amp;U)</translation>
+    </message>
+    <message>
+        <source>Move Dancer &amp;Down</source>
+        <translation>ダンサーを下へ(&amp;D)</translation>
+    </message>
+    <message>
+        <source>&amp;Dancers</source>
+        <translation>ダンサー(&amp;D)</translation>
+    </message>
 </context>
 </TS>

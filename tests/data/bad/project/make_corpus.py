@@ -26,6 +26,23 @@ def project(**fields) -> dict:
     return d
 
 
+def group_project(n: int = 2, **fields) -> dict:
+    """A small, valid version-4 project of ``n`` dancers (two bars each) with ``fields`` replaced."""
+    d = project(schema_version=4)
+    bars, sessions, dance = d.pop("bars"), d.pop("sessions"), d.pop("dance")
+    d["dancers"] = [{"name": f"D{i + 1}", "colour": "#e69f00", "bars": bars, "sessions": sessions, "dance": dance}
+                    for i in range(n)]
+    d["group"] = {}
+    d.update(fields)
+    return d
+
+
+def dancers(*changes) -> list:
+    """The two dancers of ``group_project`` with ``changes`` (one dict per dancer) made to them."""
+    base = group_project()["dancers"]
+    return [dict(x, **c) for x, c in zip(base, changes + ({},) * (len(base) - len(changes)))]
+
+
 def js(d) -> bytes:
     return (json.dumps(d, indent=1) + "\n").encode("utf-8")
 
@@ -86,6 +103,47 @@ CASES: dict[str, tuple[bytes, str]] = {
     "dance_assignments_nulls.furitsuke": (js(project(dance={"generated": True, "assignments": [1, None]})),
                                           "the dance's assignments entry 2 must be a move id"),
     "demo_text.furitsuke": (js(project(demo="yes")), "'demo' must be true or false"),
+    # schema 4: the dancers and the group
+    "v4_no_dancers.furitsuke": (js(project(schema_version=4)), "it has no dancers"),
+    "dancers_text.furitsuke": (js(group_project(dancers="D1")), "'dancers' must be a list"),
+    "dancers_none.furitsuke": (js(group_project(dancers=[])), "it has 0 dancers (1 to 6)"),
+    "dancers_seven.furitsuke": (js(group_project(7)), "it has 7 dancers (1 to 6)"),
+    "dancer_not_object.furitsuke": (js(group_project(dancers=["D1"])), "dancer 1 must be an object"),
+    "dancer_name_empty.furitsuke": (js(group_project(dancers=dancers({"name": " "}))), "dancer 1's name must be text"),
+    "dancer_name_long.furitsuke": (js(group_project(dancers=dancers({}, {"name": "x" * 41}))),
+                                   "dancer 2's name must be 1 to 40 printable characters"),
+    "dancer_names_twice.furitsuke": (js(group_project(dancers=dancers({}, {"name": "D1"}))),
+                                     "dancer 2's name \"D1\" is another dancer's too"),
+    "dancer_colour_word.furitsuke": (js(group_project(dancers=dancers({"colour": "red"}))),
+                                     "dancer 1's colour must be \"#rrggbb\""),
+    "dancer_bar_text.furitsuke": (js(group_project(dancers=dancers({}, {"bars": [{"segment": "abc"}]}))),
+                                  "dancer 2 (D2): bar 1's segment must be a move id"),
+    "group_list.furitsuke": (js(group_project(group=[])), "'group' must be an object"),
+    "group_mode_outside.furitsuke": (js(group_project(group={"modes": [{"first": 0, "last": 2, "mode": "unison"}]})),
+                                     "the group's mode 1's last bar must be a bar of the song (0 to 1)"),
+    "group_mode_backwards.furitsuke": (js(group_project(group={"modes": [{"first": 1, "last": 0, "mode": "own"}]})),
+                                       "ends (bar 1) before it starts (bar 2)"),
+    "group_mode_unknown.furitsuke": (js(group_project(group={"modes": [{"first": 0, "last": 1, "mode": "solo"}]})),
+                                     "must be one of own, unison, mirror, canon"),
+    "group_mode_dancer.furitsuke": (js(group_project(group={"modes": [{"first": 0, "last": 1, "mode": "unison",
+                                                                       "dancers": [0, 2]}]})),
+                                    "dancers entry 2 must be a dancer's index (0 to 1)"),
+    "group_canon_counts.furitsuke": (js(group_project(group={"modes": [{"first": 0, "last": 1, "mode": "canon",
+                                                                        "canon_counts": 3}]})),
+                                     "canon_counts must be 1, 2 or 4"),
+    "group_mirror_outsider.furitsuke": (js(group_project(3, group={"modes": [{"first": 0, "last": 1, "mode": "mirror",
+                                                                              "dancers": [0, 1], "mirrored": [2]}]})),
+                                        "mirrors a dancer it does not have"),
+    "group_formation_spots.furitsuke": (js(group_project(group={"formations": [{"bar": 0, "spots": [[0, 0, 0]]}]})),
+                                        "must have one spot per dancer (2), not 1"),
+    "group_formation_far.furitsuke": (js(group_project(group={"formations": [{"bar": 0, "spots": [[0, 0, 0],
+                                                                                                 [500, 0, 0]]}]})),
+                                      "spot 2 x must be a number from -100 to 100"),
+    "group_formations_one_bar.furitsuke": (js(group_project(group={"formations": [{"bar": 1, "spots": [[0, 0, 0]] * 2}]
+                                                                   * 2})), "two formations on one bar"),
+    "group_contact_self.furitsuke": (js(group_project(group={"contacts": [[1, 1]]})), "names a dancer twice"),
+    "group_stage_channel.furitsuke": (js(group_project(group={"stage_channel": "hips"})),
+                                      "stage_channel must be one of all_parents, center"),
 }
 
 # Made in memory only (too big to keep in the repository).
