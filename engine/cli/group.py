@@ -76,17 +76,18 @@ def _ref(path, out, **more) -> dict:
 def write_project(args, library, song, locked: dict, music_weight: float) -> int:
     """Generate the group (one dancer too) and write it to ``args.out`` as a project."""
     from engine.group.group import generate_group
-    from engine.group.project import group_document
+    from engine.group.project import group_entries
     from engine.group.stage import Formation, preset
-    from engine.project import parse_document, write_json_atomic
+    from engine.project import FORMAT, SCHEMA_VERSION, parse_document, write_json_atomic
 
     formations = [Formation(0, preset(args.formation, args.dancers, args.spacing))]
     group = generate_group(library, song, args.dancers, formations=formations, mode=args.mode,
                            locked=[dict(locked)] + [{} for _ in range(args.dancers - 1)], music_weight=music_weight, fps=args.fps,
                            seed=args.seed)
     settings = {"music_weight": float(music_weight), "fps": int(round(args.fps))}
-    d = group_document(group, formations, song=_ref(args.song, args.out, sha256=song.sha256),
-                       library=_ref(args.db, args.out), grid=_grid(args), settings=settings)
+    d = {"format": FORMAT, "schema_version": SCHEMA_VERSION, "song": _ref(args.song, args.out, sha256=song.sha256),
+         "library": _ref(args.db, args.out), "grid": _grid(args), "settings": settings,
+         **group_entries(group, formations), "demo": False}
     parse_document(json.loads(json.dumps(d)), args.out)  # what the editor will read, checked before writing
     write_json_atomic(args.out, d)
     report = group.solved.report()

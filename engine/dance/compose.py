@@ -752,8 +752,9 @@ def assemble(pieces: list[Motion], bar_beats, duration: float, fps: float, *, na
 
 
 def generate(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, fps=DEFAULT_FPS,
-             seed=0, progress=None, k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT) -> Dance:
-    """Fill every bar not in ``locked`` (bar → segment id) and render the dance at ``fps`` (30 or 60)."""
+             seed=0, progress=None, k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT, avoid=None) -> Dance:
+    """Fill every bar not in ``locked`` (bar → segment id), each move ``avoid`` names for a bar (bar →
+    segment ids: other dancers' there, see ``plan``) costing more, and render the dance at ``fps``."""
     p = plan(library, song, locked, music_weight=music_weight, seed=seed, k=k, dp_k=dp_k, exact_limit=exact_limit,
-             progress=progress.sub(0.0, 0.6) if progress else None)
+             avoid=avoid, progress=progress.sub(0.0, 0.6) if progress else None)
     return render(library, song, p, fps=fps, progress=progress.sub(0.6, 1.0) if progress else None)

@@ -46,14 +46,10 @@ def dancer_entry(dancer) -> dict:
                       "total_cost": float(dance.total_cost)}}
 
 
-def group_document(group, formations, *, song: dict, library: dict, grid: dict, settings: dict) -> dict:
-    """A whole project document (schema 4) holding ``group``; ``song`` and ``library`` are the file
-    references (``{"path", "sha256"}``) as the project reader wants them."""
-    from engine.project import FORMAT, SCHEMA_VERSION
-
-    return {"format": FORMAT, "schema_version": SCHEMA_VERSION, "song": song, "library": library, "grid": grid,
-            "settings": settings, "dancers": [dancer_entry(d) for d in group.dancers],
-            "group": group_settings(group, formations), "demo": False}
+def group_entries(group, formations) -> dict:
+    """The entries of a project document (schema 4) that hold ``group``: ``dancers`` and ``group``
+    (the caller adds the song, library, grid and settings: ``engine.cli.group``)."""
+    return {"dancers": [dancer_entry(d) for d in group.dancers], "group": group_settings(group, formations)}
 
 
 def _spans(g: dict, n_dancers: int, n_bars: int) -> list[ModeSpan]:
