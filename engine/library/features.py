@@ -71,6 +71,19 @@ for _name in ("Hips", "Spine", "Chest", "Neck", "LeftArm", "RightArm", "LeftUpLe
 N_LINKS = len(LINKS)
 POSE_DIM = 3 * N_LINKS
 
+# The body parts a Good or Not like this mark can be on (issue 25): the whole
+# body, the arms and upper body (spine, neck, head, shoulder girdle and arms:
+# everything above the hips), or the legs and hips (the pelvis links that carry
+# the hips' roll and twist, and the legs). The two parts split the links.
+WHOLE_BODY = "whole"
+BODY_PARTS = (WHOLE_BODY, "upper", "lower")
+_LEG_LINK_ENDS = {"LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg", "RightFoot"}
+PART_LINKS: dict[str, np.ndarray] = {
+    WHOLE_BODY: np.arange(len(LINKS)),
+    "upper": np.array([i for i, (_, b) in enumerate(LINKS) if b not in _LEG_LINK_ENDS]),
+    "lower": np.array([i for i, (_, b) in enumerate(LINKS) if b in _LEG_LINK_ENDS]),
+}
+
 # Names of the per-segment arrays, in the order they are stored, and the
 # per-segment shape of each (K = DEFAULT_K eigen directions, L links).
 FEATURE_SHAPES: dict[str, tuple[int, ...]] = {

@@ -81,7 +81,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine.library.features import WHOLE_BODY
 from engine.search import guided, session_state
+from engine.search.mark_columns import MarkColumns, by_part, check_parts
 from engine.search.prepared import PreparedColumns
 from engine.search.similarity import (
     DEFAULT_MEASURE,
@@ -203,6 +205,7 @@ class SearchSession:
         self.shown: list[int] = []
         self.good: list[int] = []
         self.bad: list[int] = []
+        self.parts: dict[int, str] = {}  # the body part of each Good / Not like this mark not on the whole body
         self.page: list[int] = []
         self.pages: list[list[int]] = []
         self.exclude: list[int] = []
@@ -252,7 +255,8 @@ class SearchSession:
             setattr(twin, name, list(getattr(self, name)))
         twin.pages = [list(p) for p in self.pages]
         twin.reasons = dict(self.reasons)
-        twin._history = [{k: list(v) for k, v in h.items()} for h in self._history]
+        twin.parts = dict(self.parts)
+        twin._history = [{k: type(v)(v) for k, v in h.items()} for h in self._history]  # lists, and the parts dict
         for name in self._RUNNING:
             setattr(twin, name, getattr(self, name).copy())
         return twin
@@ -326,30 +330,37 @@ class SearchSession:
             return list(self.pages[0])
         return self._advance({})
 
-    def search(self, good=(), unmark=(), bad=(), unbad=()) -> list[int]:
+    def search(self, good=(), unmark=(), bad=(), unbad=(), parts=None) -> list[int]:
         """One Search press: add ``good`` to ``L`` (remove ``unmark``), add ``bad``
         to ``N`` (remove ``unbad``), ``k += 1``, ``τ ← τ_k``, and return the next
         page of up to ``page_size`` ids. An id marked and unmarked at once ends
-        unmarked; marking an id Good takes it out of ``N`` and vice versa."""
+        unmarked; marking an id Good takes it out of ``N`` and vice versa.
+
+        ``parts``: ``{id: part}`` (``engine.library.features.BODY_PARTS``) for
+        marks of this press on one body part: that mark's ``Sim`` is then on the
+        part's links only, in eq. 1's terms and in the guided comparisons alike.
+        An id not named is on the whole body; marking an id already marked again
+        with another part changes its part."""
         if not self.pages:
             raise RuntimeError("search() before first_page()")
-        marks = self._changes(good, unmark, bad, unbad)
+        marks = self._changes(good, unmark, bad, unbad, parts)
         self.k += 1
         return self._advance(marks)
 
-    def more_like(self, seg_id: int, good=(), bad=()) -> list[int]:
+    def more_like(self, seg_id: int, good=(), bad=(), parts=None) -> list[int]:
         """"More like this": one press whose page is ranked with ``seg_id`` as a
         temporary focus, the only Good mark (the page a Search with that one mark
         would show), while the session's marks stay as they are: ``good`` and
         ``bad`` (the page's marks, as for :meth:`search`) join them, and the next
-        Search ranks with all of them again. ``seg_id`` itself is not marked."""
+        Search ranks with all of them again. ``seg_id`` itself is not marked
+        (``parts`` may name its part for the focus, as the marks')."""
         if not self.pages:
             raise RuntimeError("more_like() before first_page()")
         seg_id = int(seg_id)
         self.rows_of([seg_id])
-        marks = self._changes(good, (), bad, ())
+        marks = self._changes(good, (), bad, (), parts)
         probe = self.copy()  # the page's Not like this marks count for the focus's page too
-        focus_page = probe.search(good=[seg_id], unmark=[i for i in probe.good if i != seg_id], bad=bad)
+        focus_page = probe.search(good=[seg_id], unmark=[i for i in probe.good if i != seg_id], bad=bad, parts=parts)
         self.k += 1
         self._fold(marks)
         self.tau = self.focus.tau_decay ** self.k
@@ -357,14 +368,14 @@ class SearchSession:
         self.reasons = dict(probe.reasons)
         return list(self.page)
 
-    def something_different(self, good=(), bad=()) -> list[int]:
+    def something_different(self, good=(), bad=(), parts=None) -> list[int]:
         """"Something different": a press whose page is far from all shown for this bar
         (:func:`engine.search.guided.variety_pool`; ``"paper"``: eq. 1 with ρ = 0, τ = 1),
         whatever the marks say. The marks stay: ``good``, ``bad`` (the page's) join
-        them. Recorded like a press (``from_json`` replays it)."""
+        them (``parts`` as for :meth:`search`). Recorded like a press (``from_json`` replays it)."""
         if not self.pages:
             raise RuntimeError("something_different() before first_page()")
-        marks = self._changes(good, (), bad, ())
+        marks = self._changes(good, (), bad, (), parts)
         self.k += 1
         self._different = True
         try:
@@ -372,17 +383,28 @@ class SearchSession:
         finally:
             self._different = False
 
-    def _changes(self, good, unmark, bad, unbad) -> dict:
+    def _changes(self, good, unmark, bad, unbad, parts=None) -> dict:
         ids = {name: [int(i) for i in self._ids[self.rows_of(v)]]
                for name, v in (("good", good), ("unmark", unmark), ("bad", bad), ("unbad", unbad))}
+        want = check_parts(parts)
+        self.rows_of(list(want))
         unmark_set = set(ids["unmark"]) | set(ids["bad"])  # Not like this takes a Good mark away
         unbad_set = set(ids["unbad"]) | set(ids["good"])
         in_l, in_n = set(self.good), set(self.bad)
-        added = [i for i in dict.fromkeys(ids["good"]) if i not in in_l and i not in set(ids["unmark"])]
-        added_n = [i for i in dict.fromkeys(ids["bad"]) if i not in in_n and i not in set(ids["unbad"])]
-        removed = sorted(unmark_set & in_l)
-        removed_n = sorted((unbad_set & in_n) - set(added_n))
-        return {k: v for k, v in (("good", added), ("unmark", removed), ("bad", added_n), ("unbad", removed_n)) if v}
+
+        def moved(i):  # marked again, on another part: taken out and marked anew
+            return want.get(i, WHOLE_BODY) != self.parts.get(i, WHOLE_BODY)
+        repart = {i for i in ids["good"] if i in in_l and moved(i)} - set(ids["unmark"])
+        repart_n = {i for i in ids["bad"] if i in in_n and moved(i)} - set(ids["unbad"])
+        added = [i for i in dict.fromkeys(ids["good"])
+                 if (i not in in_l or i in repart) and i not in set(ids["unmark"])]
+        added_n = [i for i in dict.fromkeys(ids["bad"])
+                   if (i not in in_n or i in repart_n) and i not in set(ids["unbad"])]
+        removed = sorted((unmark_set & in_l) | repart)
+        removed_n = sorted(((unbad_set & in_n) - set(added_n)) | repart_n)
+        on_part = {i: want[i] for i in added + added_n if i in want}
+        return {k: v for k, v in (("good", added), ("unmark", removed), ("bad", added_n), ("unbad", removed_n),
+                                  ("parts", on_part)) if v}
 
     def _advance(self, marks: dict) -> list[int]:
         self._fold(marks)
@@ -397,6 +419,17 @@ class SearchSession:
         self.good = [i for i in self.good if i not in gone] + list(marks.get("good", ()))
         gone = set(marks.get("unbad", ()))
         self.bad = [i for i in self.bad if i not in gone] + list(marks.get("bad", ()))
+        fresh = set(marks.get("good", ())) | set(marks.get("bad", ()))
+        marked = set(self.good) | set(self.bad)
+        self.parts = {i: p for i, p in self.parts.items() if i in marked and i not in fresh}
+        self.parts.update(marks.get("parts", {}))
+
+    def _part_of_rows(self, ids, parts=None) -> dict[int, str]:
+        """``{row: part}`` of the marks ``ids`` not on the whole body (``parts``:
+        ``{id: part}``, the session's current parts by default)."""
+        parts = self.parts if parts is None else parts
+        on = [i for i in ids if i in parts]
+        return {int(r): parts[i] for r, i in zip(self.rows_of(on).tolist(), on)}
 
     def prepare_search(self) -> bool:
         """Compute now what the next :meth:`search` needs that depends on the page
@@ -445,7 +478,7 @@ class SearchSession:
     def _fold(self, marks: dict) -> None:
         """Bring ``min_D``, ``max_sim_L``, ``max_sim_N`` and the guided evidence up
         to date: the previous page's picks and the new marks go through the
-        library in one pass."""
+        library in one pass (and one more per body part the press's marks are on)."""
         self._update_marks(marks)
         added, added_n = list(marks.get("good", ())), list(marks.get("bad", ()))
         N = len(self._ids)
@@ -463,66 +496,88 @@ class SearchSession:
         self._pending = np.zeros(0, dtype=np.int64)
         if self.focus.guided and (redo_l or redo_n):
             self._evidence = self._past_evidence()
-        # The page's columns (prepare_search may have made them), then one more
-        # column for each mark that is not on the page (a Good mark is usually
-        # one of the page's moves, so usually none).
-        marked = np.concatenate([self.rows_of(added), self.rows_of(added_n)])
-        extra = np.setdiff1d(marked, pending)
-        p, e = len(pending), len(extra)
-        if p + e == 0:
+        part_of = self._part_of_rows(added + added_n)
+        press_parts = set(self._part_of_rows(list(marks.get("good", ())) + list(marks.get("bad", ()))).values())
+        cols = self._press_columns(pending, self.rows_of(added), self.rows_of(added_n), part_of,
+                                   press_parts if self.focus.guided else set())
+        if cols is None:
             return
-        page_sims = self._page_columns(pending) if p else None
-        extra_sims = similarity_rows(self._feats, extra, self.measure) if e else None
-        if not e:
-            sims = page_sims
-        elif not p:
-            sims = extra_sims
-        else:
-            sims = np.empty((N, p + e), dtype=np.float32, order="F")
-            sims[:, :p], sims[:, p:] = page_sims, extra_sims
-        col = {int(r): c for c, r in enumerate(np.concatenate([pending, extra]).tolist())}
+        p = len(pending)
         if p:
-            d = 1.0 - column_max(sims[:, :p])
+            d = 1.0 - column_max(cols(pending))
             np.minimum(self._min_d, d, out=self._min_d)
         if added:
-            arg, best = first_max(sims[:, [col[int(r)] for r in self.rows_of(added)]])
+            arg, best = first_max(cols.pairs([(r, part_of.get(r, WHOLE_BODY)) for r in self.rows_of(added).tolist()]))
             better = best > self._max_sim_l
             self._max_sim_l[better] = best[better]
             self._best_l[better] = np.asarray(added, dtype=np.int64)[arg[better]]
         if added_n:
-            best_n = column_max(sims[:, [col[int(r)] for r in self.rows_of(added_n)]])
+            best_n = column_max(cols.pairs([(r, part_of.get(r, WHOLE_BODY)) for r in self.rows_of(added_n).tolist()]))
             np.maximum(self._max_sim_n, best_n, out=self._max_sim_n)
         if self.focus.guided and p:
-            self._evidence += self._press_evidence(sims, col, pending, self.rows_of(marks.get("good", ())),
-                                                   self.rows_of(marks.get("bad", ())))
+            self._evidence += self._press_evidence(cols, pending, self.rows_of(marks.get("good", ())),
+                                                   self.rows_of(marks.get("bad", ())), part_of)
 
-    def _press_evidence(self, sims, col, page, good_rows, bad_rows) -> np.ndarray:
+    def _press_columns(self, pending, good_rows, bad_rows, part_of, press_parts) -> MarkColumns | None:
+        """The columns a fold needs: the page's (``prepare_search`` may have made
+        them), one more for each whole-body mark that is not on the page (a Good
+        mark is usually one of the page's moves, so usually none), and per body
+        part that marks are on, the part's columns of those marks, and of the
+        page's moves too for a part in ``press_parts`` (the press's guided
+        comparisons are made on the part). None when nothing is needed."""
+        marked = np.concatenate([good_rows, bad_rows]).astype(np.int64)
+        whole = np.array([r for r in marked.tolist() if r not in part_of], dtype=np.int64)
+        extra = np.setdiff1d(whole, pending)
+        p, e = len(pending), len(extra)
+        on_part = {}
+        for r in marked.tolist():
+            if r in part_of:
+                on_part.setdefault(part_of[r], set()).add(r)
+        for part in press_parts - {WHOLE_BODY}:
+            on_part.setdefault(part, set()).update(pending.tolist())
+        if p + e == 0 and not on_part:
+            return None
+        cols = MarkColumns(len(self._ids))
+        if p:
+            cols.put(pending, WHOLE_BODY, self._page_columns(pending))
+        if e:
+            cols.put(extra, WHOLE_BODY, similarity_rows(self._feats, extra, self.measure))
+        for part, rows in on_part.items():
+            rows = np.array(sorted(rows), dtype=np.int64)
+            cols.put(rows, part, similarity_rows(self._feats, rows, self.measure, part=part))
+        return cols
+
+    def _press_evidence(self, cols, page, good_rows, bad_rows, part_of) -> np.ndarray:
         """One press's comparisons (:mod:`engine.search.guided`): its new Good marks against the
         page's moves left unmarked, and the page's other moves against its new Not
-        like this marks. ``sims[:, col[row]]`` is ``Sim`` against library ``row``."""
+        like this marks. ``cols(rows, part)``: ``Sim`` on ``part`` against library ``rows``."""
         good_set = set(self.rows_of(self.good).tolist())
         bad_set = set(self.rows_of(self.bad).tolist())
         page = [int(r) for r in page]
-        return self._choices(lambda rows: sims[:, [col[int(r)] for r in rows]], page,
-                             [int(r) for r in good_rows], [int(r) for r in bad_rows], good_set, bad_set)
+        return self._choices(cols, page, [int(r) for r in good_rows], [int(r) for r in bad_rows], good_set, bad_set,
+                             part_of)
 
-    def _choices(self, cols, page, good, bad, good_set, bad_set) -> np.ndarray:
+    def _choices(self, cols, page, good, bad, good_set, bad_set, part_of) -> np.ndarray:
         """The evidence of one press (:func:`engine.search.guided.choice_evidence`), all in
         library rows: the page on screen, its new Good and Not like this marks,
-        and the Good and Not like this sets right after it."""
+        and the Good and Not like this sets right after it. The marks on one
+        body part (``part_of[row]``; the whole body when absent) make one
+        comparison, on that part's ``Sim``."""
         beta = self.focus.beta
         v = np.zeros(len(self._ids), dtype=np.float32)
-        if good:
-            options = list(dict.fromkeys([r for r in page if r not in good_set] + good))
-            v += guided.choice_evidence(cols(options), cols(good), beta)
-        if bad:
+        for part, g in by_part(good, part_of):
+            options = list(dict.fromkeys([r for r in page if r not in good_set] + g))
+            v += guided.choice_evidence(cols(options, part), cols(g, part), beta)
+        for part, b in by_part(bad, part_of):
             kept = [r for r in page if r not in bad_set]
-            v += guided.choice_evidence(cols(list(dict.fromkeys(kept + bad))), cols(kept), beta, none_option=True)
+            v += guided.choice_evidence(cols(list(dict.fromkeys(kept + b)), part), cols(kept, part), beta,
+                                        none_option=True)
         return v
 
     def _past_evidence(self) -> np.ndarray:
         """The evidence of every press so far, replayed from the history, keeping
-        only the comparisons whose marks still stand (one pass over the library)."""
+        only the comparisons whose marks still stand (one pass over the library,
+        and one more per body part the marks were on)."""
         good_now, bad_now = set(self.good), set(self.bad)
         presses, L, Nb = [], set(), set()
         for prev, h in zip(self._history, self._history[1:]):
@@ -531,22 +586,27 @@ class SearchSession:
             g = [i for i in h["good"] if i in good_now]
             b = [i for i in h["bad"] if i in bad_now]
             if g or b:
-                presses.append((prev["page"], g, b, set(L), set(Nb)))
+                presses.append((prev["page"], g, b, set(L), set(Nb), self._part_of_rows(g + b, h.get("parts", {}))))
         v = np.zeros(len(self._ids), dtype=np.float32)
         if not presses:
             return v
-        need = self.rows_of(sorted({i for page, g, b, _, _ in presses for i in (*page, *g, *b)}))
-        sims = similarity_rows(self._feats, need, self.measure)
-        col = {int(r): c for c, r in enumerate(need.tolist())}
-
-        def cols(rows):
-            return sims[:, [col[int(r)] for r in rows]]
+        need = self.rows_of(sorted({i for page, g, b, *_ in presses for i in (*page, *g, *b)}))
+        cols = MarkColumns(len(self._ids))
+        cols.put(need, WHOLE_BODY, similarity_rows(self._feats, need, self.measure))
+        on_part: dict[str, set] = {}
+        for page, g, b, _, _, part_of in presses:
+            for part in set(part_of.values()):
+                on_part.setdefault(part, set()).update(self.rows_of(page).tolist(),
+                                                       [r for r, q in part_of.items() if q == part])
+        for part, rows in on_part.items():
+            rows = np.array(sorted(rows), dtype=np.int64)
+            cols.put(rows, part, similarity_rows(self._feats, rows, self.measure, part=part))
 
         def rows(ids):
             return [int(r) for r in self.rows_of(ids)]
 
-        for page, g, b, L, Nb in presses:
-            v += self._choices(cols, rows(page), rows(g), rows(b), set(rows(L)), set(rows(Nb)))
+        for page, g, b, L, Nb, part_of in presses:
+            v += self._choices(cols, rows(page), rows(g), rows(b), set(rows(L)), set(rows(Nb)), part_of)
         return v
 
     def _record(self, rows: np.ndarray, marks: dict) -> None:
@@ -561,8 +621,8 @@ class SearchSession:
         self.page = page
         self.pages.append(page)
         self.shown.extend(page)
-        entry = {"good": [], "unmark": [], "bad": [], "unbad": []}
-        entry.update({k: list(v) for k, v in marks.items()})
+        entry = {"good": [], "unmark": [], "bad": [], "unbad": [], "parts": {}}
+        entry.update({k: type(v)(v) for k, v in marks.items()})  # lists, and the parts dict
         entry["page"] = page
         self._history.append(entry)
 

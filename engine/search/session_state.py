@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from engine.errors import InputError
 from engine.messages import msg
+from engine.search.mark_columns import check_parts, parts_to_json
 from engine.search.similarity import similarity_matrix
 
 FORMAT = "furitsuke-search-session"
@@ -36,9 +37,18 @@ def state_to_json(self) -> dict:
         "page": list(self.page),
         "pages": [list(p) for p in self.pages],
         "exclude": list(self.exclude),
-        "history": [{k: list(h[k]) for k in ("good", "unmark", "bad", "unbad", "page")} for h in self._history],
+        "history": [_history_entry(h) for h in self._history],
         "reasons": [[i, *self.reason(i)] for i in self.page],
+        # Marks on one body part, [[id, part], ...]: none in a state written before them (all whole-body).
+        "parts": parts_to_json(self.parts),
     }
+
+
+def _history_entry(h: dict) -> dict:
+    out = {k: list(h[k]) for k in ("good", "unmark", "bad", "unbad", "page")}
+    if h.get("parts"):  # the press's marks on one body part (written only when there are any)
+        out["parts"] = parts_to_json(h["parts"])
+    return out
 
 
 def session_from_json(cls, d: dict, library, *, columns=None):
@@ -64,6 +74,9 @@ def session_from_json(cls, d: dict, library, *, columns=None):
         for h in d["history"]:
             marks = {k: [int(i) for i in h.get(k, [])] for k in ("good", "unmark", "bad", "unbad")}
             marks = {k: v for k, v in marks.items() if v}
+            parts = check_parts(h.get("parts"))
+            if parts:
+                marks["parts"] = parts
             s._fold(marks)
             s._record(s.rows_of([int(i) for i in h["page"]]), marks)
         s.k = int(d["k"])
@@ -78,6 +91,7 @@ def session_from_json(cls, d: dict, library, *, columns=None):
         consistent = (s.shown == [int(i) for i in d.get("shown", s.shown)]
                       and s.good == [int(i) for i in d.get("good", s.good)]
                       and s.bad == [int(i) for i in d.get("bad", s.bad)]
+                      and s.parts == check_parts(d.get("parts", parts_to_json(s.parts)))
                       and s.pages == [[int(i) for i in p] for p in d.get("pages", s.pages)])
     except (TypeError, ValueError):
         consistent = False

@@ -64,9 +64,13 @@ of :mod:`engine.search.kernel` (about twice numpy's speed there; ``docs/search.m
 """
 from __future__ import annotations
 
+import threading
+import weakref
+
 import numpy as np
 
-from engine.library.signatures import TRAJ_HARMONICS, TRAJ_POSE_DIM, TRAJ_SAMPLES
+from engine.library.features import BODY_PARTS, PART_LINKS, WHOLE_BODY
+from engine.library.signatures import TRAJ_DIM, TRAJ_HARMONICS, TRAJ_POSE_DIM, TRAJ_SAMPLES
 from engine.search import kernel as moves_kernel
 
 MOVES_SIGMA = 0.3  # c = 1 - 0.03 (same take, another skeleton) gives Sim 0.9
@@ -98,19 +102,85 @@ def warm(n_rows: int, measure: str) -> None:
         moves_kernel.warm()
 
 
-def _moves(feats, rows_a, rows_b, compiled: bool = True) -> np.ndarray:
+def _moves(feats, rows_a, rows_b, compiled: bool = True, part: str = WHOLE_BODY) -> np.ndarray:
     """"moves" Sim of library rows ``rows_a`` (None: every row) against ``rows_b``:
-    ``(A, B) float32`` in (0, 1]. ``compiled=False``: numpy whatever the size."""
+    ``(A, B) float32`` in (0, 1]. ``compiled=False``: numpy whatever the size.
+    ``part``: on that body part's links only (:func:`_moves_part`)."""
+    if part != WHOLE_BODY:
+        return _moves_part(feats, rows_a, rows_b, compiled, part)
     traj = feats.traj
     T = traj if rows_a is None else traj[rows_a]
-    if compiled and len(traj) >= KERNEL_ROWS and len(rows_b) and moves_kernel.available():
+    if _use_kernel(traj, rows_b, compiled):
         symmetric = rows_a is not None and np.array_equal(rows_a, rows_b)
         # Column by column, as the kernel wrote it.
         return np.exp(moves_kernel.log_sims(T, None if symmetric else traj[rows_b], MOVES_SIGMA, KERNEL_TRIG, symmetric))
     return _moves_numpy(T, traj[rows_b])
 
 
-def _moves_numpy(T, Q) -> np.ndarray:
+def _use_kernel(traj, rows_b, compiled: bool) -> bool:
+    return compiled and len(traj) >= KERNEL_ROWS and len(rows_b) > 0 and moves_kernel.available()
+
+
+def _moves_part(feats, rows_a, rows_b, compiled: bool, part: str) -> np.ndarray:
+    """"moves" Sim on one body part's links: the same measure, with each
+    signature cut to the part's links and scaled to unit length again,
+
+        c_P(a, b) = max_s ⟨t_a|P, shift_s t_b|P⟩ / (|t_a|P| |t_b|P|).
+
+    A shift turns each harmonic of every link alike, so it keeps the cut and
+    the lengths: the query is cut and scaled here, the library row is divided
+    by its part's length after the shift maximum (:func:`part_lengths`,
+    computed once per library), and the pass over the library is the same
+    one-pass product as the whole body's, compiled or not. ``(A, B) float32``."""
+    traj = feats.traj
+    lengths = part_lengths(feats, part)
+    T = traj if rows_a is None else traj[rows_a]
+    Q = traj[rows_b] * _PART_MASK[part]
+    q_len = lengths[rows_b]
+    np.divide(Q, q_len[:, None], out=Q, where=q_len[:, None] > 0)
+    if _use_kernel(traj, rows_b, compiled):
+        c = moves_kernel.log_sims(T, Q, 1.0, KERNEL_TRIG)  # σ = 1: c - 1
+    else:
+        c = _moves_numpy(T, Q, sigma=1.0, log=True)
+    c += 1.0
+    t_len = (lengths if rows_a is None else lengths[rows_a])[:, None]
+    np.divide(c, t_len, out=c, where=t_len > 0)
+    if np.any(t_len <= 0):  # a part whose signature is all zeros: like nothing
+        c[np.flatnonzero(t_len[:, 0] <= 0)] = 0.0
+    np.minimum(c, 1.0, out=c)
+    c -= 1.0
+    c *= 1.0 / MOVES_SIGMA
+    return np.exp(c, out=c)
+
+
+# Per body part, the 0/1 mask of its links' numbers in a "moves" signature
+# (every block of the signature is 16 links × 3).
+_PART_MASK = {p: np.tile(np.isin(np.arange(TRAJ_POSE_DIM) // 3, PART_LINKS[p]), TRAJ_DIM // TRAJ_POSE_DIM)
+              .astype(np.float32) for p in BODY_PARTS}
+_lengths_lock = threading.Lock()
+_lengths: dict = {}  # id(feature array) -> (weakref to it, {part: lengths})
+
+
+def part_lengths(feats, part: str) -> np.ndarray:
+    """The length of each library row's signature cut to ``part``'s links:
+    ``(N,) float32`` ("moves": of ``traj``; "eros" does not use it). Computed
+    once per feature array (a pass over it) and kept while the array lives."""
+    traj = feats.traj
+    with _lengths_lock:
+        ref, per_part = _lengths.get(id(traj), (None, None))
+        if ref is None or ref() is not traj:
+            per_part = {}
+            _lengths[id(traj)] = (weakref.ref(traj, lambda _r, k=id(traj): _lengths.pop(k, None)), per_part)
+        got = per_part.get(part)
+    if got is None:
+        mask = _PART_MASK[part].astype(bool)
+        got = np.sqrt(np.einsum("nd,nd->n", traj[:, mask], traj[:, mask], dtype=np.float64)).astype(np.float32)
+        with _lengths_lock:
+            per_part[part] = got
+    return got
+
+
+def _moves_numpy(T, Q, sigma: float = MOVES_SIGMA, log: bool = False) -> np.ndarray:
     """:func:`_moves` with numpy and BLAS.
 
     A shift by ``s`` turns harmonic ``h`` of the query by the angle
@@ -149,8 +219,11 @@ def _moves_numpy(T, Q) -> np.ndarray:
         c += t[:, :P] @ QdcT
         np.minimum(c, 1.0, out=c)
         c -= 1.0
-        c *= 1.0 / MOVES_SIGMA
-        np.exp(c, out=out[:, a:b].T)
+        c *= 1.0 / sigma
+        if log:  # (min(c, 1) - 1) / σ, as the compiled kernel returns it
+            out[:, a:b] = c.T
+        else:
+            np.exp(c, out=out[:, a:b].T)
     return out.T
 
 
@@ -197,21 +270,45 @@ def _eros(V, W, P, Wp) -> np.ndarray:
     return out
 
 
-def similarity_rows(feats, rows, measure: str = "eros", *, compiled: bool = True) -> np.ndarray:
+def _eros_part(feats, part: str) -> tuple[np.ndarray, np.ndarray]:
+    """Eros signatures cut to ``part``'s links: each eigen direction cut to the
+    part and scaled to unit length, its weight ``λ̂_k |u_k|P|²`` (the part's
+    share of that direction's variance) normalised to sum 1 again: ``V (N, K,
+    D_P)``, ``W (N, K)``. *Our approximation:* the exact Eros of the part would
+    need the covariance of the part's own pose vectors, which is not stored;
+    for the paper's measure on a small library this is close (the part's top
+    directions are where the cut directions keep most variance). A pass over
+    the eigen data per call."""
+    cols = np.isin(np.arange(feats.eig_vecs.shape[2]) // 3, PART_LINKS[part])
+    V = feats.eig_vecs[:, :, cols]
+    energy = np.einsum("nkd,nkd->nk", V, V)
+    length = np.sqrt(energy)
+    V = np.divide(V, length[:, :, None], out=np.zeros_like(V), where=length[:, :, None] > 0)
+    W = feats.eig_vals * energy
+    total = W.sum(axis=1, keepdims=True)
+    W = np.divide(W, total, out=np.zeros_like(W), where=total > 0)
+    return V.astype(np.float32), W.astype(np.float32)
+
+
+def similarity_rows(feats, rows, measure: str = "eros", *, compiled: bool = True,
+                    part: str = WHOLE_BODY) -> np.ndarray:
     """``Sim`` of every library segment against each of ``rows``: ``(N, R) float32``.
 
     A single pass over the feature memory for all ``R`` rows together; this is
     what the search uses to fold a page of picks and new good marks into its
     running minimum and maximum. ``compiled`` as for :func:`similarity_matrix`.
+    ``part`` (``BODY_PARTS``): ``Sim`` on that body part's links only (a mark
+    on the arms and upper body, or on the legs and hips).
     """
     rows = np.asarray(rows, dtype=np.int64).reshape(-1)
     n = len(feats.traj) if _check(measure) == "moves" else len(feats.eig_vecs)
+    _check_part(part)
     if len(rows) == 0:
         return np.zeros((n, 0), dtype=np.float32)
     if measure == "moves":
-        out = _moves(feats, None, rows, compiled)  # in (0, 1] by construction
+        out = _moves(feats, None, rows, compiled, part)  # in (0, 1] by construction
     else:
-        V, W = feats.eig_vecs, feats.eig_vals
+        V, W = (feats.eig_vecs, feats.eig_vals) if part == WHOLE_BODY else _eros_part(feats, part)
         out = _eros(V, W, V[rows], W[rows])
         np.clip(out, 0.0, 1.0, out=out)
     out[rows, np.arange(len(rows))] = 1.0
@@ -279,6 +376,12 @@ def column_max(block) -> np.ndarray:
 
 MEASURES = ("moves", "eros")
 DEFAULT_MEASURE = "moves"
+
+
+def _check_part(part: str) -> str:
+    if part not in BODY_PARTS:
+        raise ValueError(f"unknown body part {part!r} (one of {', '.join(BODY_PARTS)})")
+    return part
 
 
 def _check(measure: str) -> str:

@@ -1,0 +1,193 @@
+"""Marks by body part (issue 25 item 4): a Good or Not like this mark on the arms and
+upper body, or on the legs and hips, weighs ``Sim`` on that part's links only."""
+from __future__ import annotations
+
+import json
+import re
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from engine.errors import InputError
+from engine.library.features import BODY_PARTS, LINKS, PART_LINKS
+from engine.search import similarity as simmod
+from engine.search.session import SearchSession
+from test_search import synthetic_library
+
+
+def arms_legs_move(arms: int, legs: int, seed: int, seconds=8.0, fps=30.0, bpm=120.0):
+    """A canonical take whose arms do figure ``arms`` and whose legs do figure
+    ``legs`` (three of each), with a little per-take amplitude and phase."""
+    from engine.motion.skeleton import CANONICAL, J, Motion
+
+    rng = np.random.default_rng(seed)
+    n = int(seconds * fps)
+    t = np.arange(n) / fps
+    w = 2 * np.pi * bpm / 60.0 / 2
+    amp, ph = 1.0 + 0.1 * rng.standard_normal(), 0.2 * rng.standard_normal()
+    s, bend = np.sin(w * t + ph), (1 + np.sin(2 * w * t + ph)) / 2
+    turn: dict[str, np.ndarray] = {}
+
+    def put(joint, axis, angle):
+        turn[joint] = turn.get(joint, 0) + np.outer(np.broadcast_to(angle, t.shape), axis)
+
+    if arms == 0:  # arms up and down at the sides
+        put("LeftArm", [0, 0, 1], amp * (-1.0 + 0.7 * s))
+        put("RightArm", [0, 0, 1], amp * (1.0 - 0.7 * s))
+    elif arms == 1:  # arms out, forearms bending
+        put("LeftArm", [0, 0, 1], -1.3)
+        put("RightArm", [0, 0, 1], 1.3)
+        put("LeftForeArm", [0, 1, 0], 1.8 * amp * bend)
+        put("RightForeArm", [0, 1, 0], -1.8 * amp * bend)
+    else:  # arms swinging forward and back
+        put("LeftArm", [1, 0, 0], 0.9 * amp * s)
+        put("RightArm", [1, 0, 0], -0.9 * amp * s)
+    if legs == 0:  # knee bends
+        for side in ("Left", "Right"):
+            put(side + "UpLeg", [1, 0, 0], -0.6 * amp * bend)
+            put(side + "Leg", [1, 0, 0], 1.0 * amp * bend)
+    elif legs == 1:  # steps, one leg then the other
+        for side, sign in (("Left", 1), ("Right", -1)):
+            lift = np.clip(sign * s, 0, None)
+            put(side + "UpLeg", [1, 0, 0], -0.8 * amp * lift)
+            put(side + "Leg", [1, 0, 0], 1.1 * amp * lift)
+    else:  # legs lifted sideways
+        put("LeftUpLeg", [0, 0, 1], -0.5 * amp * np.clip(s, 0, None))
+        put("RightUpLeg", [0, 0, 1], 0.5 * amp * np.clip(-s, 0, None))
+    rot = np.zeros((n, CANONICAL.n_joints, 4))
+    rot[..., 3] = 1.0
+    for joint, v in turn.items():
+        rot[:, J[joint]] = Rotation.from_rotvec(v).as_quat()
+    root = np.zeros((n, 3))
+    root[:, 1] = 0.95 + 0.03 * np.sin(2 * w * t)
+    return Motion(CANONICAL, root, rot, fps)
+
+
+@pytest.fixture(scope="module")
+def arms_legs_library(tmp_path_factory):
+    """Nine figures (3 arm figures × 3 leg figures), two takes each: ``(lib, kind)``
+    with ``kind[row] = (arms, legs)``."""
+    from engine.library.store import Library
+
+    lib = Library.open(tmp_path_factory.mktemp("parts") / "lib.sqlite")
+    for a in range(3):
+        for leg in range(3):
+            for rep in range(2):
+                lib.add_take(arms_legs_move(a, leg, seed=10 * a + 3 * leg + rep), f"/gen/a{a}-l{leg}-{rep}.bvh",
+                             bpm=120.0, first_beat=0.0, mirror=False)
+    kind = [tuple(int(x) for x in re.search(r"a(\d)-l(\d)", s.source_path).groups()) for s in lib.segments]
+    yield lib, kind
+    lib.close()
+
+
+def _mean_by(values, kind, want):
+    return float(np.mean([v for v, k in zip(values, kind) if want(k)]))
+
+
+def test_the_parts_split_the_links():
+    upper, lower = set(PART_LINKS["upper"].tolist()), set(PART_LINKS["lower"].tolist())
+    assert upper | lower == set(range(len(LINKS))) and not upper & lower
+    assert {LINKS[i][1] for i in lower} == {"LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg", "RightFoot"}
+    assert "LeftHand" in {LINKS[i][1] for i in upper} and "Head" in {LINKS[i][1] for i in upper}
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+@pytest.mark.parametrize("part", ["upper", "lower"])
+def test_part_sim_is_sim_of_the_signatures_cut_to_the_part(part, compiled, monkeypatch):
+    """Sim on a part equals the whole-body measure of the signatures cut to the
+    part's links and scaled to unit length, numpy and compiled kernel alike."""
+    if compiled:
+        monkeypatch.setattr(simmod, "KERNEL_ROWS", 64)
+    lib = synthetic_library(300, seed=3, clusters=4)
+    f = lib.features
+    links = np.arange(simmod.TRAJ_DIM) % simmod.TRAJ_POSE_DIM // 3
+    cut = np.where(np.isin(links, PART_LINKS[part]), f.traj, 0.0)
+    cut = SimpleNamespace(traj=(cut / np.linalg.norm(cut, axis=1, keepdims=True)).astype(np.float32))
+    rows = [0, 7, 150, 299]
+    got = simmod.similarity_rows(f, rows, "moves", part=part, compiled=compiled)
+    want = simmod.similarity_rows(cut, rows, "moves", compiled=compiled)
+    np.testing.assert_allclose(got, want, atol=2e-6)
+    assert np.all(got[rows, np.arange(len(rows))] == 1.0)
+    whole = simmod.similarity_rows(f, rows, "moves", part="whole", compiled=compiled)
+    np.testing.assert_array_equal(whole, simmod.similarity_rows(f, rows, "moves", compiled=compiled))
+    eros = simmod.similarity_rows(f, rows, "eros", part=part)
+    assert eros.shape == (300, 4) and eros.min() >= 0.0 and eros.max() <= 1.0
+    with pytest.raises(ValueError):
+        simmod.similarity_rows(f, rows, "moves", part="feet")
+
+
+@pytest.mark.parametrize("focus", ["paper", "quick"])
+def test_a_part_mark_ranks_by_that_part(arms_legs_library, focus):
+    """Two moves that share their arms but differ in their legs: a mark on the
+    upper body ranks the same arms first, one on the legs the same legs."""
+    lib, kind = arms_legs_library
+    ids = np.asarray(lib.ids)
+    mark = next(r for r, k in enumerate(kind) if k == (0, 0))
+    same_arms = lambda k: k[0] == 0 and k[1] != 0  # noqa: E731
+    same_legs = lambda k: k[1] == 0 and k[0] != 0  # noqa: E731
+    scores = {}
+    for part in BODY_PARTS:
+        s = SearchSession(lib, 0.5, focus=focus)
+        s.first_page()
+        page = s.search(good=[int(ids[mark])], parts={int(ids[mark]): part})
+        v = s.running_vectors()
+        # the score that ranks the next page: eq. 1's max Sim to the Good marks, or the guided plausibility
+        score = v["max_sim_l"] if focus == "paper" else -v["evidence"]
+        scores[part] = (_mean_by(score, kind, same_arms), _mean_by(score, kind, same_legs))
+        if focus == "paper":
+            np.testing.assert_array_equal(
+                v["max_sim_l"], simmod.similarity_rows(lib.features, [mark], "moves", part=part)[:, 0])
+        if part == "upper" and focus == "quick":
+            assert all(kind[r][0] == 0 for r in s.rows_of(page)), [kind[r] for r in s.rows_of(page)]
+        assert s.parts == ({} if part == "whole" else {int(ids[mark]): part})
+    assert scores["upper"][0] > scores["upper"][1]
+    assert scores["lower"][1] > scores["lower"][0]
+
+
+@pytest.mark.parametrize("focus", ["paper", "quick"])
+def test_part_marks_survive_json_and_a_state_without_them_reads_as_whole_body(focus):
+    lib = synthetic_library(400, seed=5, clusters=6)
+    s = SearchSession(lib, 0.4, focus=focus)
+    p0 = s.first_page()
+    p1 = s.search(good=[p0[0], p0[1]], bad=[p0[2]], parts={p0[0]: "upper", p0[2]: "lower"})
+    s.search(good=[p1[0]], unmark=[p0[1]], parts={p1[0]: "lower"})
+    state = json.loads(json.dumps(s.to_json()))
+    assert sorted(map(tuple, state["parts"])) == sorted([(p0[0], "upper"), (p0[2], "lower"), (p1[0], "lower")])
+    back = SearchSession.from_json(state, lib)
+    assert back.parts == s.parts
+    for name, v in s.running_vectors().items():
+        np.testing.assert_array_equal(v, back.running_vectors()[name], err_msg=name)
+    assert back.search() == s.copy().search()
+    # A state of a program before body parts has no "parts" anywhere: every mark on the whole body.
+    whole = SearchSession(lib, 0.4, focus=focus)
+    q0 = whole.first_page()
+    q1 = whole.search(good=[q0[0], q0[1]], bad=[q0[2]])
+    whole.search(good=[q1[0]], unmark=[q0[1]])
+    old = json.loads(json.dumps(whole.to_json()))
+    assert old.pop("parts") == [] and not any("parts" in h for h in old["history"])
+    again = SearchSession.from_json(old, lib)
+    assert again.parts == {}
+    for name, v in whole.running_vectors().items():
+        np.testing.assert_array_equal(v, again.running_vectors()[name], err_msg=name)
+    bad = json.loads(json.dumps(state))
+    bad["history"][1]["parts"] = [[p0[0], "feet"]]
+    with pytest.raises(InputError):
+        SearchSession.from_json(bad, lib)
+
+
+def test_marking_a_move_again_on_another_part_changes_its_part():
+    lib = synthetic_library(300, seed=2, clusters=5)
+    s = SearchSession(lib, 0.5, focus="paper")
+    p0 = s.first_page()
+    s.search(good=[p0[0]], parts={p0[0]: "upper"})
+    s.search(good=[p0[0]], parts={p0[0]: "lower"})
+    assert s.good == [p0[0]] and s.parts == {p0[0]: "lower"}
+    row = s.rows_of([p0[0]])
+    np.testing.assert_array_equal(s.running_vectors()["max_sim_l"],
+                                  simmod.similarity_rows(lib.features, row, "moves", part="lower")[:, 0])
+    s.search(good=[p0[0]])  # back on the whole body
+    assert s.parts == {}
+    np.testing.assert_array_equal(s.running_vectors()["max_sim_l"],
+                                  simmod.similarity_rows(lib.features, row, "moves")[:, 0])
