@@ -46,6 +46,7 @@ from .commands import (
     SettingsCommand,
     fix_tempo_command,
     mark_good_command,
+    mark_part_command,
     say_again,
 )
 from .models import engine_jobs, formats
@@ -443,6 +444,19 @@ class DocumentController(QObject):
             return
         try:
             cmd = mark_good_command(self.model, bar, int(seg_id), bool(good), kind)
+        except (FuritsukeError, KeyError, ValueError) as err:
+            self.prompter.show_error(err)
+            return
+        self.push(cmd)
+
+    def mark_part(self, seg_id: int, part: str) -> None:
+        """Put the mark of a candidate of the selected bar on ``part`` (the whole
+        body, the arms and upper body, the legs and hips): one undoable command."""
+        bar = self.model.selected_bar
+        if bar is None or not self.model.ready or self.model.searches.part(bar, seg_id) == part:
+            return
+        try:
+            cmd = mark_part_command(self.model, bar, int(seg_id), part)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(err)
             return

@@ -32,6 +32,7 @@ from engine.atomic import replacing
 from engine.errors import InputError
 from engine.messages import msg
 from engine.music.beat_grid import apply_grid, check_edits
+from engine.search.mark_columns import check_parts, parts_to_json
 
 FORMAT = "furitsuke-project"
 SCHEMA_VERSION = 3
@@ -284,7 +285,18 @@ def _sessions(v) -> dict:
                               "page": _ids(entry.get("page"), f"{where}'s page", 1000),
                               "marks": _ids(entry.get("marks", []), f"{where}'s marks", 1000),
                               "bad": _ids(entry.get("bad", []), f"{where}'s Not like this marks", 1000)}
+        if entry.get("parts"):  # the page's marks on one body part; none in older files
+            out[str(int(key))]["parts"] = _mark_parts(entry["parts"], where)
     return out
+
+
+def _mark_parts(v, where: str) -> list:
+    if not isinstance(v, list) or len(v) > 1000:
+        raise _Bad(f"{where}'s body parts must be a list")
+    try:
+        return parts_to_json(check_parts(v))
+    except (TypeError, ValueError) as err:
+        raise _Bad(f"{where}'s body parts: {err}") from None
 
 
 def _dance(v) -> dict:

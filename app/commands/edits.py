@@ -155,6 +155,20 @@ class MarkGoodCommand(_SessionCommand):
         self.seg_id, self.good = seg_id, good
 
 
+class MarkPartCommand(_SessionCommand):
+    """A candidate's mark put on the whole body, the arms and upper body, or the legs and hips."""
+
+    def __init__(self, model: ProjectModel, bar: int, seg_id: int, part: str, before: Optional[BarSearch],
+                 after: BarSearch):
+        def say():
+            where = {"upper": i18n.tr("the arms and upper body"), "lower": i18n.tr("the legs and hips")}
+            return i18n.tr("Judge segment {segment} in bar {bar} on {part}", segment=seg_id, bar=bar + 1,
+                           part=where.get(part, i18n.tr("the whole body")))
+
+        super().__init__(model, bar, before, after, say)
+        self.seg_id, self.part = seg_id, part
+
+
 class GenerateCommand(QUndoCommand):
     """Generate: the unlocked bars' old and new assignments and the old and new dance."""
 
@@ -239,6 +253,11 @@ def _grid_change(bpm: Optional[float], first_downbeat: Optional[float]) -> str:
 def mark_good_command(model: ProjectModel, bar: int, seg_id: int, good: bool, kind: str = "good") -> MarkGoodCommand:
     before, after = model.searches.entry_with_mark(bar, seg_id, good, kind)
     return MarkGoodCommand(model, bar, seg_id, good, before, after, kind)
+
+
+def mark_part_command(model: ProjectModel, bar: int, seg_id: int, part: str) -> MarkPartCommand:
+    before, after = model.searches.entry_with_part(bar, seg_id, part)
+    return MarkPartCommand(model, bar, seg_id, part, before, after)
 
 
 def search_command(model: ProjectModel, bar: int, more_like: Optional[int] = None,

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from typing import Optional
 
+from engine.library.features import BODY_PARTS, WHOLE_BODY
 from engine.search.pages import BarSearch, SearchPages
 from engine.search import session as search_session
 
@@ -65,6 +66,12 @@ class BarSearches:
         """The current page's "Not like this" marks, given at the next Search."""
         e = self.live(bar)
         return e.bad if e is not None else []
+
+    def part(self, bar: int, seg_id: int) -> str:
+        """The body part the bar's candidate ``seg_id`` is marked on
+        (``engine.library.features.BODY_PARTS``; "whole" unless the creator chose one)."""
+        e = self.live(bar)
+        return e.part(seg_id) if e is not None else WHOLE_BODY
 
     def reasons(self, bar: int) -> dict[int, tuple[str, Optional[int]]]:
         """Why each candidate of the bar's page is there: ``{id: ("like", good_id) |
@@ -143,6 +150,16 @@ class BarSearches:
         if good:
             lists[other] = [m for m in lists[other] if m != seg_id]
         return before, start.with_marks(lists["good"], lists["bad"])
+
+    def entry_with_part(self, bar: int, seg_id: int, part: str) -> tuple[Optional[BarSearch], BarSearch]:
+        """(before, after) searches for putting candidate ``seg_id``'s mark on
+        ``part`` (the whole body, the arms and upper body, or the legs and hips):
+        the next Search weighs ``Sim`` on that part for its Good or ✕ mark."""
+        if part not in BODY_PARTS:
+            raise ValueError(f"unknown body part {part!r}")
+        before = self.pages.get(bar)
+        start = self.live(bar) or self.first_entry(bar)
+        return before, start.with_part(int(seg_id), part)
 
     def compute_search(self, bar: int, more_like: Optional[int] = None,
                        different: bool = False) -> tuple[Optional[BarSearch], BarSearch]:

@@ -37,6 +37,9 @@ SMALL_BUTTON_PAD = 12  # ≈, ✕ and a lone ☆: the glyph and this much room
 GOOD_COLOR = "#ffc83d"
 BAD_STYLE = ("#bad:checked { background: #c0392b; color: white; font-weight: bold; "
              "border: 1px solid #7b241c; border-radius: 3px; }")
+PART_ORDER = ("whole", "upper", "lower")  # the part toggle's cycle (engine.library.features.BODY_PARTS)
+PART_STYLE = ("#part[part=\"upper\"], #part[part=\"lower\"] { background: #2f6f9f; color: white; "
+              "border: 1px solid #1d4b6d; border-radius: 3px; }")
 GOOD_STYLE = (f"#good:checked {{ background: {GOOD_COLOR}; color: #1d1d1d; font-weight: bold; "
               f"border: 1px solid #b58900; border-radius: 3px; padding: 2px 6px; }}")
 
@@ -152,7 +155,16 @@ class _Cell(QFrame):
         self.more.setObjectName(f"moreLikeButton{index}")
         self.more.setFixedWidth(self.more.fontMetrics().horizontalAdvance("≈") + SMALL_BUTTON_PAD)
         self.texts.add(self.more.setToolTip, lambda: i18n.tr("More like this: six moves like this one, now"))
-        for b in (self.bad, self.more):
+        # The body part the mark is on: a click goes whole body -> arms and upper body -> legs and hips.
+        self.part = QPushButton(self)
+        self.part.setObjectName(f"partButton{index}")
+        self.part.setStyleSheet(PART_STYLE.replace("#part", f"#partButton{index}"))
+        self.part_name = "whole"
+        self.texts.add(self.set_part)  # the words and their width, again after a language switch
+        self.texts.add(self.part.setToolTip, lambda: i18n.tr(
+            "Which part of this move your Good or ✕ mark is about: the whole body, the arms and upper body, "
+            "or the legs and hips. Click to change."))
+        for b in (self.bad, self.more, self.part):
             b.setFocusPolicy(Qt.TabFocus)
         # The name on a row of its own (never crowded by the buttons), then the
         # reason, elided, with the three buttons small at its right.
@@ -163,6 +175,7 @@ class _Cell(QFrame):
         self.reason.setMinimumWidth(0)
         row.setSpacing(2)
         row.addWidget(self.reason, 1)
+        row.addWidget(self.part)
         row.addWidget(self.more)
         row.addWidget(self.bad)
         row.addWidget(self.good)
@@ -207,6 +220,22 @@ class _Cell(QFrame):
         """The marked state, unmistakable: a filled star, the accent colour and the word."""
         self.good.setChecked(on)
         self.good.setText(self._good_text(on))
+
+    @staticmethod
+    def part_text(part: str) -> str:
+        return {"upper": i18n.tr("Upper"), "lower": i18n.tr("Legs")}.get(part, i18n.tr("Whole"))
+
+    def set_part(self, part: Optional[str] = None):
+        """Show the body part the candidate's mark is on (None: the one shown, in the current language)."""
+        part = self.part_name if part is None else part
+        self.part_name = part
+        fm = self.part.fontMetrics()
+        self.part.setFixedWidth(max(fm.horizontalAdvance(self.part_text(p)) for p in PART_ORDER) + SMALL_BUTTON_PAD)
+        self.part.setText(self.part_text(part))
+        if self.part.property("part") != part:
+            self.part.setProperty("part", part)
+            self.part.style().unpolish(self.part)  # the style sheet's [part=...] selectors read it again
+            self.part.style().polish(self.part)
 
     def set_selected(self, on: bool):
         if hasattr(self.view, "set_highlight"):
@@ -290,6 +319,7 @@ class CandidatePanel(QWidget):
     markRequested = Signal(int, bool)  # segment id, good
     badRequested = Signal(int, bool)  # segment id, "Not like this" on/off
     moreLikeRequested = Signal(int)  # segment id
+    partRequested = Signal(int, str)  # segment id, the body part its mark is on (PART_ORDER)
     focusRequested = Signal(str)  # a Focus name (engine.search.session.FOCUSES)
     searchRequested = Signal()
     differentRequested = Signal()  # Something different
@@ -322,6 +352,7 @@ class CandidatePanel(QWidget):
             cell.good.toggled.connect(lambda on, i=i: self._toggled(self.markRequested, i, on))
             cell.bad.toggled.connect(lambda on, i=i: self._toggled(self.badRequested, i, on))
             cell.more.clicked.connect(lambda _=False, i=i: self._more_clicked(i))
+            cell.part.clicked.connect(lambda _=False, i=i: self._part_clicked(i))
             grid.addWidget(cell, i // COLS, i % COLS)
             self.cells.append(cell)
         outer.addLayout(grid, 1)
@@ -485,8 +516,9 @@ class CandidatePanel(QWidget):
                 cell.set_name(*(labels[i] if seg is not None else ("", "", "")))
                 cell.good.setEnabled(seg is not None)
                 cell.set_good(seg is not None and seg in marks)
-                for b in (cell.bad, cell.more):
+                for b in (cell.bad, cell.more, cell.part):
                     b.setEnabled(seg is not None)
+                cell.set_part(model.searches.part(bar, seg) if seg is not None and ready else "whole")
                 cell.bad.setChecked(seg is not None and seg in bad)
                 cell.reason.setText(*(reason_text(reasons[seg], label_of) if seg in reasons else ("",)))
                 cell.set_selected(seg is not None and seg == model.selected_candidate)
@@ -543,6 +575,13 @@ class CandidatePanel(QWidget):
         seg = self.cells[i].seg_id
         if seg is not None:
             self.moreLikeRequested.emit(seg)
+
+    def _part_clicked(self, i: int):
+        """The next body part in the toggle's cycle, for the candidate's mark."""
+        seg = self.cells[i].seg_id
+        if seg is not None:
+            current = self.cells[i].part_name
+            self.partRequested.emit(seg, PART_ORDER[(PART_ORDER.index(current) + 1) % len(PART_ORDER)])
 
     def _focus_changed(self, _index: int):
         if self._updating:

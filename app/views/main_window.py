@@ -190,6 +190,7 @@ class MainWindow(QMainWindow):
         self.panel.markRequested.connect(d.mark)
         self.panel.badRequested.connect(lambda seg, on: d.mark(seg, on, "bad"))
         self.panel.moreLikeRequested.connect(self.more_like)
+        self.panel.partRequested.connect(d.mark_part)
         self.panel.focusRequested.connect(d.set_focus)
         self.panel.pageNeeded.connect(d.derive_page)
         self.panel.searchRequested.connect(self.search)

@@ -29,6 +29,8 @@ import threading
 from collections import deque
 from typing import Iterable, Optional
 
+from engine.library.features import WHOLE_BODY
+from engine.search.mark_columns import check_parts, parts_to_json
 from engine.search.prepared import PreparedColumns
 from engine.search.session import SearchSession
 from engine.search.session_state import saved_reasons
@@ -40,10 +42,12 @@ class BarSearch:
     Made by :class:`SearchPages` (a first page, a press) or read from a project
     file (:meth:`from_json`, the session restored on first use). Read-only:
     ``page``, ``marks`` (Good), ``bad`` (Not like this) are copies; ``k`` and
-    ``good`` are the session's presses and Good set (the marks already given)."""
+    ``good`` are the session's presses and Good set (the marks already given).
+    ``parts``: the body part (``engine.library.features.BODY_PARTS``) each of
+    the page's candidates is set to, for its mark, when not the whole body."""
 
     def __init__(self, session: Optional[SearchSession], page: Iterable[int], marks: Iterable[int] = (),
-                 bad: Iterable[int] = (), *, state: Optional[dict] = None):
+                 bad: Iterable[int] = (), *, state: Optional[dict] = None, parts=None):
         if session is None and state is None:
             raise ValueError("a bar's search needs a session or its saved state")
         self._session = session
@@ -51,6 +55,7 @@ class BarSearch:
         self._page = tuple(int(i) for i in page)
         self._marks = tuple(int(i) for i in marks)
         self._bad = tuple(int(i) for i in bad)
+        self._parts = tuple(check_parts(parts).items())  # ((id, part), ...), whole-body ones left out
         self._lock = threading.Lock()  # a press and a preparation may restore it at once, on workers
 
     # ------------------------------------------------------------------ reading
@@ -65,6 +70,15 @@ class BarSearch:
     @property
     def bad(self) -> list[int]:
         return list(self._bad)
+
+    @property
+    def parts(self) -> dict[int, str]:
+        """``{id: part}`` of the page's candidates whose mark is on one body part."""
+        return dict(self._parts)
+
+    def part(self, seg_id: int) -> str:
+        """The body part ``seg_id``'s mark is on (the whole body unless set)."""
+        return dict(self._parts).get(int(seg_id), WHOLE_BODY)
 
     @property
     def k(self) -> int:
@@ -105,7 +119,19 @@ class BarSearch:
 
     def with_marks(self, marks: Iterable[int], bad: Iterable[int]) -> "BarSearch":
         """The same search with the page's marks replaced (the session is shared: neither changes)."""
-        return BarSearch(self._session, self._page, marks, bad, state=self._state)
+        return BarSearch(self._session, self._page, marks, bad, state=self._state, parts=self._parts)
+
+    def with_part(self, seg_id: int, part: str) -> "BarSearch":
+        """The same search with candidate ``seg_id``'s mark on ``part`` (the session is shared)."""
+        parts = dict(self._parts)
+        parts[int(seg_id)] = part
+        return BarSearch(self._session, self._page, self._marks, self._bad, state=self._state,
+                         parts=check_parts(parts))
+
+    def given_parts(self) -> dict[int, str]:
+        """The parts of the page's marks, as a press gives them (candidates not marked are left out)."""
+        marked = set(self._marks) | set(self._bad)
+        return {i: p for i, p in self._parts if i in marked}
 
     # ------------------------------------------------------------------ the session
     def session(self, library, columns: Optional[PreparedColumns] = None) -> SearchSession:
@@ -142,13 +168,17 @@ class BarSearch:
             if self._state is None:
                 self._state = self._session.to_json()
             state = copy.deepcopy(self._state)
-        return {"session": state, "page": list(self._page), "marks": list(self._marks), "bad": list(self._bad)}
+        out = {"session": state, "page": list(self._page), "marks": list(self._marks), "bad": list(self._bad)}
+        if self._parts:  # written only when set: a file without it reads as all whole body
+            out["parts"] = parts_to_json(dict(self._parts))
+        return out
 
     @classmethod
     def from_json(cls, d: dict) -> "BarSearch":
         """A bar's entry as :meth:`to_json` wrote it (and a project reader
         validated it); the session itself is restored when first needed."""
-        return cls(None, d["page"], d.get("marks", []), d.get("bad", []), state=copy.deepcopy(d["session"]))
+        return cls(None, d["page"], d.get("marks", []), d.get("bad", []), state=copy.deepcopy(d["session"]),
+                   parts=d.get("parts"))
 
 
 class SearchPages:
@@ -219,12 +249,15 @@ class SearchPages:
         if different and more_like is not None:
             raise ValueError("a press is either More like this or Something different")
         s = entry.session(library, self.columns).copy()
+        parts = entry.given_parts()
         if different:
-            page = s.something_different(good=entry.marks, bad=entry.bad)
+            page = s.something_different(good=entry.marks, bad=entry.bad, parts=parts)
         elif more_like is not None:
-            page = s.more_like(int(more_like), good=entry.marks, bad=entry.bad)
+            if entry.part(more_like) != WHOLE_BODY:
+                parts[int(more_like)] = entry.part(more_like)
+            page = s.more_like(int(more_like), good=entry.marks, bad=entry.bad, parts=parts)
         else:
-            page = s.search(good=entry.marks, bad=entry.bad)
+            page = s.search(good=entry.marks, bad=entry.bad, parts=parts)
         return BarSearch(s, page)
 
     def prepare(self, entry: BarSearch, library) -> bool:

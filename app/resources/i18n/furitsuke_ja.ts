@@ -1329,5 +1329,37 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>Library</source>
         <translation>ライブラリ</translation>
     </message>
+    <message>
+        <source>Whole</source>
+        <translation>全身</translation>
+    </message>
+    <message>
+        <source>Upper</source>
+        <translation>上半身</translation>
+    </message>
+    <message>
+        <source>Legs</source>
+        <translation>下半身</translation>
+    </message>
+    <message>
+        <source>Which part of this move your Good or ✕ mark is about: the whole body, the arms and upper body, or the legs and hips. Click to change.</source>
+        <translation>「良い」や ✕ の印が、このモーションのどの部分についてかを選びます：全身、腕と上半身、脚と腰。クリックで切り替えます。</translation>
+    </message>
+    <message>
+        <source>the arms and upper body</source>
+        <translation>腕と上半身</translation>
+    </message>
+    <message>
+        <source>the legs and hips</source>
+        <translation>脚と腰</translation>
+    </message>
+    <message>
+        <source>the whole body</source>
+        <translation>全身</translation>
+    </message>
+    <message>
+        <source>Judge segment {segment} in bar {bar} on {part}</source>
+        <translation>{bar} 小節目のモーション {segment} を{part}で判断する</translation>
+    </message>
 </context>
 </TS>
