@@ -112,7 +112,11 @@ def test_part_sim_is_sim_of_the_signatures_cut_to_the_part(part, compiled, monke
     assert np.all(got[rows, np.arange(len(rows))] == 1.0)
     whole = simmod.similarity_rows(f, rows, "moves", part="whole", compiled=compiled)
     np.testing.assert_array_equal(whole, simmod.similarity_rows(f, rows, "moves", compiled=compiled))
+    np.testing.assert_allclose(simmod.similarity_matrix(f, [5, 150], rows, "moves", part=part, compiled=compiled),
+                               got[[5, 150]], atol=2e-6)
     eros = simmod.similarity_rows(f, rows, "eros", part=part)
+    np.testing.assert_allclose(simmod.similarity_matrix(f, [5, 150], rows, "eros", part=part), eros[[5, 150]],
+                               atol=2e-6)
     assert eros.shape == (300, 4) and eros.min() >= 0.0 and eros.max() <= 1.0
     with pytest.raises(ValueError):
         simmod.similarity_rows(f, rows, "moves", part="feet")
@@ -191,3 +195,24 @@ def test_marking_a_move_again_on_another_part_changes_its_part():
     assert s.parts == {}
     np.testing.assert_array_equal(s.running_vectors()["max_sim_l"],
                                   simmod.similarity_rows(lib.features, row, "moves")[:, 0])
+
+
+def test_the_upper_body_creator_judges_only_the_arms_and_upper_body(arms_legs_library):
+    """``experiment taste``'s upper-body eye: moves with the same arms and other legs
+    look alike to it, not to the whole-body eye; its arms report like the others."""
+    from engine.experiments.taste import EYE_JOINTS, UPPER_BODY_ARMS, UPPER_EYE_JOINTS, Eye, run_taste
+
+    lib, kind = arms_legs_library
+    assert not {"LeftLeg", "RightLeg", "LeftFoot", "RightFoot"} & set(UPPER_EYE_JOINTS)
+    whole, upper = Eye(lib), Eye(lib, joints=UPPER_EYE_JOINTS)
+    assert whole.joints == EYE_JOINTS
+    a = next(r for r, k in enumerate(kind) if k == (0, 0))
+    same_arms = [r for r, k in enumerate(kind) if k[0] == 0 and k[1] != 0]
+    other_arms = [r for r, k in enumerate(kind) if k[0] != 0 and k[1] == 0]
+    assert upper.dist[a, same_arms].max() < upper.dist[a, other_arms].min()
+    assert whole.dist[a, same_arms].mean() > 4 * upper.dist[a, same_arms].mean()  # the legs differ: the whole eye sees it
+    out = run_taste(lib, sessions=6, searches=2, seed=1, eye=whole, upper_eye=upper)
+    assert tuple(out["upper_body"]) == UPPER_BODY_ARMS
+    for arm in out["upper_body"].values():
+        assert len(arm["success_at"]) == 3 and all(x <= y for x, y in zip(arm["success_at"], arm["success_at"][1:]))
+    assert "upper_body" not in run_taste(lib, sessions=2, searches=1, eye=whole, upper_body=False)

@@ -1,7 +1,7 @@
 """``furitsuke experiment taste``: do the marks find the move a creator has in mind? (SPEC §4)
 
     furitsuke experiment taste --db LIB.sqlite [--sessions N] [--searches K] [--seed S]
-        [--rho R] [--similarity moves|eros] [--focus NAME] [--json] [--plot FIG.png]
+        [--rho R] [--similarity moves|eros] [--focus NAME] [--no-upper-body] [--json] [--plot FIG.png]
 
 Simulated creators, each with a hidden target move, mark Good on every page
 the candidate nearest it *by their own eye* (a pose-trajectory distance, not
@@ -9,7 +9,9 @@ the search's ``Sim``; ``engine.experiments.taste``). Prints ``success@k`` (the
 target or one of its nearest few has been on a page by search k) and the
 median number of searches to success, for four arms on the same targets
 and bars: marks, ≈ (More like this) on that candidate instead of a mark,
-Search with no marks, and random unseen pages.
+Search with no marks, and random unseen pages. Then, unless
+``--no-upper-body``, a creator whose eye judges only the arms and upper body,
+on the same targets: whole-body marks, marks on the upper body, random pages.
 """
 from __future__ import annotations
 
@@ -28,6 +30,8 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     p.add_argument("--rho", type=float, default=0.5, metavar="R", help="music weight, eq. 1 (default 0.5)")
     add_search_options(p, default_measure=DEFAULT_MEASURE, default_focus=DEFAULT_FOCUS)
+    p.add_argument("--no-upper-body", dest="upper_body", action="store_false",
+                   help="leave out the upper-body creator (eye on the arms and upper body; marks on the upper body)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FIG.png", default=None, help="also draw success@k per arm (matplotlib)")
     p.set_defaults(func=run)
@@ -45,7 +49,7 @@ def run(args) -> int:
         if len(lib) < 7:
             raise InputError(args.db, f"the library has {len(lib)} segment(s); the experiment needs at least 7")
         result = run_taste(lib, sessions=args.sessions, searches=args.searches, seed=args.seed, rho=args.rho,
-                           measure=args.similarity, focus=args.focus)
+                           measure=args.similarity, focus=args.focus, upper_body=args.upper_body)
     result["settings"]["db"] = str(args.db)
     if plt is not None:
         _draw(plt, result, args.plot)
@@ -57,17 +61,24 @@ def run(args) -> int:
           f"focus {s['focus']}, rho {s['rho']}, seed {s['seed']}")
     print(f"success: {s['success']}; loudness {s['loudness']}")
     K = s["searches"]
-    print("arm        " + " ".join(f"  @{k}" for k in range(K + 1)) + "  median searches")
-    for arm, a in result["arms"].items():
-        med = "-" if a["median_searches"] is None else f"{a['median_searches']:g}"
-        print(f"{arm:10s} " + " ".join(f"{v:4.2f}" for v in a["success_at"]) + f"  {med}")
+    for who, title in (("arms", None), ("upper_body", "upper-body eye: " + s.get("upper_body_eye", ""))):
+        if who not in result:
+            continue
+        if title:
+            print(title)
+        print("arm         " + " ".join(f"  @{k}" for k in range(K + 1)) + "  median searches")
+        for arm, a in result[who].items():
+            med = "-" if a["median_searches"] is None else f"{a['median_searches']:g}"
+            print(f"{arm:11s} " + " ".join(f"{v:4.2f}" for v in a["success_at"]) + f"  {med}")
     return 0
 
 
 def _draw(plt, result, path) -> None:
     fig, ax = plt.subplots(figsize=(5, 3.6), dpi=120)
-    for arm, a in result["arms"].items():
-        ax.plot(range(len(a["success_at"])), a["success_at"], marker="o", label=arm.replace("_", " "))
+    for who, a_ in (("", "arms"), ("upper eye: ", "upper_body")):
+        for arm, a in result.get(a_, {}).items():
+            ax.plot(range(len(a["success_at"])), a["success_at"], marker="o" if not who else "s",
+                    linestyle="-" if not who else "--", label=who + arm.replace("_", " "))
     s = result["settings"]
     ax.set_xlabel("number of searches k")
     ax.set_ylabel("success@k")

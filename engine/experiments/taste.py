@@ -24,6 +24,16 @@ to be the same move count as the same: one take exported on two skeletons
 (file names that differ only by a skeleton tag such as ``-mb``/``-daz``, same
 segment and mirroring).
 
+**The upper-body arms** (issue 25): a second creator on the same targets and
+bars whose eye sees only the arms and upper body (``UPPER_EYE_JOINTS``: the
+head, shoulders, elbows and hands, relative to the hips as above; the legs and
+feet do not count) judges both what to mark and what counts as found. Two
+arms: ``marks`` (whole-body Good marks, as above) and ``upper_marks`` (the same
+candidate marked Good *on the upper body*: the search weighs ``Sim`` on the
+arms and upper body only, ``SearchSession.search(parts=...)``); ``random``
+beside them. The eye is still its own judgement: joint positions, not the
+search's link-direction harmonics.
+
 A session *succeeds by search k* when the target, one of its
 ``NEAREST`` nearest segments by the eye, or a known twin has been on any page
 0..k (page 0 is the first page, before any Search). Reported per arm:
@@ -49,17 +59,21 @@ from engine.motion.skeleton import J
 
 EYE_JOINTS = ("Head", "LeftForeArm", "RightForeArm", "LeftHand", "RightHand", "LeftLeg", "RightLeg",
               "LeftFoot", "RightFoot")
+# The upper-body creator's eye (issue 25): the head, the shoulders (they carry
+# the torso's lean and twist), the elbows and the hands.
+UPPER_EYE_JOINTS = ("Head", "LeftArm", "RightArm", "LeftForeArm", "RightForeArm", "LeftHand", "RightHand")
 EYE_SAMPLES = 32
 EYE_MAX_SHIFT = 3
 NEAREST = 3
 ARMS = ("marks", "more_like", "no_marks", "random")
+UPPER_BODY_ARMS = ("marks", "upper_marks", "random")  # with the upper-body eye
 _SKELETON_TAG = re.compile(r"[-_](mb|daz|cmu|mixamo)$", re.IGNORECASE)
 
 
-def eye_trajectories(library) -> np.ndarray:
-    """What the creator sees of each segment: ``(N, EYE_SAMPLES, len(EYE_JOINTS), 3)`` metres,
+def eye_trajectories(library, joint_names=EYE_JOINTS) -> np.ndarray:
+    """What the creator sees of each segment: ``(N, EYE_SAMPLES, len(joint_names), 3)`` metres,
     joints relative to the hips, heading removed, sampled evenly in beats."""
-    joints = np.array([J[n] for n in EYE_JOINTS])
+    joints = np.array([J[n] for n in joint_names])
     out = np.zeros((len(library.ids), EYE_SAMPLES, len(joints), 3))
     u = np.arange(EYE_SAMPLES) * (4.0 / EYE_SAMPLES)
     for r, seg_id in enumerate(library.ids):
@@ -123,8 +137,9 @@ def acceptable_sets(dist, twins, nearest: int = NEAREST) -> list[np.ndarray]:
 class Eye:
     """The simulated creator's judgement of a library (precomputed once, reused by every run)."""
 
-    def __init__(self, library, nearest: int = NEAREST):
-        self.dist = eye_distance(eye_trajectories(library))
+    def __init__(self, library, nearest: int = NEAREST, joints=EYE_JOINTS):
+        self.joints = tuple(joints)
+        self.dist = eye_distance(eye_trajectories(library, self.joints))
         self.twins = known_twins(library)
         self.acceptable = acceptable_sets(self.dist, self.twins, nearest)
         self.nearest = nearest
@@ -132,49 +147,60 @@ class Eye:
 
 def run_taste(library, *, sessions: int = 200, searches: int = 5, seed: int = 0, rho: float = 0.5,
               measure: str = DEFAULT_MEASURE, focus: str = DEFAULT_FOCUS, page_size: int = 6, eye: Eye | None = None,
-              progress=NULL) -> dict:
-    """Run the arms (``ARMS``) on ``sessions`` random (target, bar loudness) pairs.
+              upper_body: bool = True, upper_eye: Eye | None = None, progress=NULL) -> dict:
+    """Run the arms (``ARMS``) on ``sessions`` random (target, bar loudness) pairs,
+    and with ``upper_body`` the upper-body creator's arms (``UPPER_BODY_ARMS``,
+    ``upper_eye`` by default an :class:`Eye` on ``UPPER_EYE_JOINTS``) on the same pairs.
 
     Returns ``{"arms": {arm: {"success_at": [s@0..s@K], "median_searches": m | None}},
-    "settings": {...}}``; ``median_searches`` is None when fewer than half the
-    sessions ever succeed.
+    "upper_body": {arm: ...} (with ``upper_body``), "settings": {...}}``;
+    ``median_searches`` is None when fewer than half the sessions ever succeed.
     """
     ids = np.asarray(library.ids, dtype=np.int64)
     N = len(ids)
     if N < page_size + 1:
         raise ValueError(f"the library needs more than {page_size} segments, it has {N}")
     eye = eye or Eye(library)
+    if upper_body:
+        upper_eye = upper_eye or Eye(library, joints=UPPER_EYE_JOINTS)
     rng = np.random.default_rng(seed)
     targets = rng.integers(N, size=sessions)
     loudness = rng.random(sessions)
-    first_hit = {arm: np.full(sessions, np.inf) for arm in ARMS}
+    creators = [("arms", eye, ARMS)] + ([("upper_body", upper_eye, UPPER_BODY_ARMS)] if upper_body else [])
+    first_hit = {(who, arm): np.full(sessions, np.inf) for who, _, arms in creators for arm in arms}
     for n in range(sessions):
         t, bar = int(targets[n]), float(loudness[n])
-        ok = set(eye.acceptable[t].tolist())
-        for arm in ARMS:
-            pages = _pages(arm, library, ids, bar, t, eye, searches, rho, measure, focus, page_size,
-                           np.random.default_rng([seed, n]))
-            for k, rows in enumerate(pages):
-                if ok.intersection(rows):
-                    first_hit[arm][n] = k
-                    break
+        for who, judge, arms in creators:
+            ok = set(judge.acceptable[t].tolist())
+            for arm in arms:
+                pages = _pages(arm, library, ids, bar, t, judge, searches, rho, measure, focus, page_size,
+                               np.random.default_rng([seed, n]))
+                for k, rows in enumerate(pages):
+                    if ok.intersection(rows):
+                        first_hit[who, arm][n] = k
+                        break
         progress.update((n + 1) / sessions, f"session {n + 1}/{sessions}")
-    arms = {}
-    for arm in ARMS:
-        hits = first_hit[arm]
-        med = float(np.median(hits))
-        arms[arm] = {"success_at": [round(float(np.mean(hits <= k)), 4) for k in range(searches + 1)],
-                     "median_searches": None if not np.isfinite(med) else med}
+    out = {"experiment": "taste"}
+    for who, _, arms in creators:
+        out[who] = {arm: _summary(first_hit[who, arm], searches) for arm in arms}
     return {
-        "experiment": "taste",
-        "arms": arms,
+        **out,
         "settings": {"sessions": sessions, "searches": searches, "seed": seed, "rho": rho, "measure": measure,
                      "focus": focus, "page_size": page_size, "library_segments": int(N),
                      "eye": f"{len(EYE_JOINTS)} joints relative to the hips, {EYE_SAMPLES} samples per bar, "
                             f"shifts up to {EYE_MAX_SHIFT} samples",
                      "success": f"the target, its {eye.nearest} nearest by the eye, or a known twin on a page",
-                     "loudness": "uniform, independent of the target"},
+                     "loudness": "uniform, independent of the target",
+                     **({"upper_body_eye": f"{', '.join(UPPER_EYE_JOINTS)} relative to the hips; marks: whole "
+                                           "body (marks) or the arms and upper body (upper_marks)"}
+                        if upper_body else {})},
     }
+
+
+def _summary(hits, searches: int) -> dict:
+    med = float(np.median(hits))
+    return {"success_at": [round(float(np.mean(hits <= k)), 4) for k in range(searches + 1)],
+            "median_searches": None if not np.isfinite(med) else med}
 
 
 def _pages(arm, library, ids, bar, target, eye, searches, rho, measure, focus, page_size, rng):
@@ -191,9 +217,9 @@ def _pages(arm, library, ids, bar, target, eye, searches, rho, measure, focus, p
         yield rows
         if k == searches or not rows:
             return
-        if arm == "marks":
-            best = rows[int(np.argmin(eye.dist[target, rows]))]
-            page = s.search(good=[int(ids[best])])
+        if arm in ("marks", "upper_marks"):
+            best = int(ids[rows[int(np.argmin(eye.dist[target, rows]))]])
+            page = s.search(good=[best], parts={best: "upper"} if arm == "upper_marks" else None)
         elif arm == "more_like":  # ≈ on the nearest candidate instead of a Good mark
             best = rows[int(np.argmin(eye.dist[target, rows]))]
             page = s.more_like(int(ids[best]))

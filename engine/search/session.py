@@ -81,7 +81,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.library.features import WHOLE_BODY
+from engine.library.features import BODY_PARTS, WHOLE_BODY
 from engine.search import guided, session_state
 from engine.search.mark_columns import MarkColumns, by_part, check_parts
 from engine.search.prepared import PreparedColumns
@@ -91,6 +91,7 @@ from engine.search.similarity import (
     MEASURES,
     column_max,
     first_max,
+    part_lengths,
     similarity_matrix,
     similarity_rows,
     warm,
@@ -461,6 +462,9 @@ class SearchSession:
             sims = similarity_rows(self._feats, rows, self.measure)
         finally:
             self.columns.finish(entry, sims)  # None (it raised): a waiting press computes them itself
+        if self.measure == "moves":  # what a mark on one body part needs, once per library, here rather than at a press
+            for part in BODY_PARTS[1:]:
+                part_lengths(self._feats, part)
         return True
 
     def _signature(self) -> tuple:

@@ -270,7 +270,7 @@ def _eros(V, W, P, Wp) -> np.ndarray:
     return out
 
 
-def _eros_part(feats, part: str) -> tuple[np.ndarray, np.ndarray]:
+def _eros_part(feats, part: str, rows=None) -> tuple[np.ndarray, np.ndarray]:
     """Eros signatures cut to ``part``'s links: each eigen direction cut to the
     part and scaled to unit length, its weight ``λ̂_k |u_k|P|²`` (the part's
     share of that direction's variance) normalised to sum 1 again: ``V (N, K,
@@ -278,13 +278,14 @@ def _eros_part(feats, part: str) -> tuple[np.ndarray, np.ndarray]:
     need the covariance of the part's own pose vectors, which is not stored;
     for the paper's measure on a small library this is close (the part's top
     directions are where the cut directions keep most variance). A pass over
-    the eigen data per call."""
+    the eigen data per call (of ``rows`` only, when given)."""
     cols = np.isin(np.arange(feats.eig_vecs.shape[2]) // 3, PART_LINKS[part])
-    V = feats.eig_vecs[:, :, cols]
+    V = feats.eig_vecs[:, :, cols] if rows is None else feats.eig_vecs[rows][:, :, cols]
+    vals = feats.eig_vals if rows is None else feats.eig_vals[rows]
     energy = np.einsum("nkd,nkd->nk", V, V)
     length = np.sqrt(energy)
     V = np.divide(V, length[:, :, None], out=np.zeros_like(V), where=length[:, :, None] > 0)
-    W = feats.eig_vals * energy
+    W = vals * energy
     total = W.sum(axis=1, keepdims=True)
     W = np.divide(W, total, out=np.zeros_like(W), where=total > 0)
     return V.astype(np.float32), W.astype(np.float32)
@@ -315,19 +316,25 @@ def similarity_rows(feats, rows, measure: str = "eros", *, compiled: bool = True
     return out
 
 
-def similarity_matrix(feats, rows_a, rows_b, measure: str = "eros", *, compiled: bool = True) -> np.ndarray:
+def similarity_matrix(feats, rows_a, rows_b, measure: str = "eros", *, compiled: bool = True,
+                      part: str = WHOLE_BODY) -> np.ndarray:
     """``Sim`` between two sets of segments: ``(A, B) float32`` in [0, 1].
 
     ``compiled=False`` keeps "moves" to numpy even on a large library, for a
     caller that must not wait for the kernel's first compile (a session's
-    first page: ``SearchSession`` passes ``k > 0``)."""
+    first page: ``SearchSession`` passes ``k > 0``). ``part`` as for
+    :func:`similarity_rows`."""
     rows_a = np.asarray(rows_a, dtype=np.int64).reshape(-1)
     rows_b = np.asarray(rows_b, dtype=np.int64).reshape(-1)
+    _check_part(part)
     if _check(measure) == "moves":
-        sim = _moves(feats, rows_a, rows_b, compiled)
-    else:
+        sim = _moves(feats, rows_a, rows_b, compiled, part)
+    elif part == WHOLE_BODY:
         V, W = feats.eig_vecs, feats.eig_vals
         sim = _eros(V[rows_a], W[rows_a], V[rows_b], W[rows_b])
+    else:
+        (Va, Wa), (Vb, Wb) = _eros_part(feats, part, rows_a), _eros_part(feats, part, rows_b)
+        sim = _eros(Va, Wa, Vb, Wb)
     np.clip(sim, 0.0, 1.0, out=sim)
     sim[rows_a[:, None] == rows_b[None, :]] = 1.0
     return sim
