@@ -166,6 +166,8 @@ def part_lengths(feats, part: str) -> np.ndarray:
     ``(N,) float32`` ("moves": of ``traj``; "eros" does not use it). Computed
     once per feature array (a pass over it) and kept while the array lives."""
     traj = feats.traj
+    if _check_part(part) == WHOLE_BODY:
+        return np.linalg.norm(traj, axis=1).astype(np.float32)
     with _lengths_lock:
         ref, per_part = _lengths.get(id(traj), (None, None))
         if ref is None or ref() is not traj:
@@ -173,10 +175,18 @@ def part_lengths(feats, part: str) -> np.ndarray:
             _lengths[id(traj)] = (weakref.ref(traj, lambda _r, k=id(traj): _lengths.pop(k, None)), per_part)
         got = per_part.get(part)
     if got is None:
-        mask = _PART_MASK[part].astype(bool)
-        got = np.sqrt(np.einsum("nd,nd->n", traj[:, mask], traj[:, mask], dtype=np.float64)).astype(np.float32)
+        # Every part at once, a block of rows at a time: one pass over the array.
+        names = [p for p in BODY_PARTS if p != WHOLE_BODY]
+        masks = np.stack([_PART_MASK[p] for p in names], axis=1)  # (TRAJ_DIM, parts)
+        sq = np.empty((len(traj), len(names)), dtype=np.float32)
+        for a in range(0, len(traj), 8192):
+            block = traj[a:a + 8192]
+            np.matmul(block * block, masks, out=sq[a:a + 8192])
+        lengths = np.sqrt(np.maximum(sq, 0.0))
         with _lengths_lock:
-            per_part[part] = got
+            for j, p in enumerate(names):
+                per_part[p] = np.ascontiguousarray(lengths[:, j])
+            got = per_part[part]
     return got
 
 
