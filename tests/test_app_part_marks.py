@@ -42,7 +42,7 @@ def test_the_part_toggle_is_undoable_saved_reopened_and_given_at_search(qtbot, d
     qtbot.mouseClick(cell.part, Qt.LeftButton)
     assert m.searches.part(bar, seg) == "lower" and cell.part.text() == "Legs"
     marked = m.snapshot()
-    assert marked["sessions"][str(bar)]["parts"] == [[seg, "lower"]]
+    assert marked["dancers"][0]["sessions"][str(bar)]["parts"] == [[seg, "lower"]]
     # undo puts back exactly the state before each step, redo the one after
     win.undo_stack.undo()
     assert m.searches.part(bar, seg) == "upper" and cell.part.text() == "Upper"
@@ -86,20 +86,20 @@ def test_a_part_mark_press_is_the_engine_s_press_and_old_projects_read_as_whole_
     assert model.searches.page(bar) == s.search(good=[page[1]], parts={page[1]: "upper"})
     # a project written before body parts: no "parts" in the entry nor in its session
     doc = json.loads(json.dumps(model.to_json()))
-    entry = doc["sessions"][str(bar)]
+    entry = doc["dancers"][0]["sessions"][str(bar)]
     entry["session"].pop("parts")
     for h in entry["session"]["history"]:
         h.pop("parts", None)
     path = tmp_path / "old.furitsuke"
     path.write_text(json.dumps(doc))
     parsed = project_file.parse_document(json.loads(path.read_text()), path)
-    assert "parts" not in parsed["sessions"][str(bar)]
+    assert "parts" not in parsed["dancers"][0]["sessions"][str(bar)]
     m2 = ProjectModel()
     m2.apply_loaded(parsed, path, model.song, model.library, demo_paths().library_path)
     assert m2.searches.part(bar, page[1]) == "whole"
     assert m2.session_entry(bar).session(model.library).parts == {}
     bad = json.loads(json.dumps(model.to_json()))
-    bad["sessions"][str(bar)]["parts"] = [[page[0], "feet"]]
+    bad["dancers"][0]["sessions"][str(bar)]["parts"] = [[page[0], "feet"]]
     with pytest.raises(Exception, match="body part"):
         project_file.parse_document(bad, path)
 
