@@ -29,6 +29,7 @@ import threading
 from collections import deque
 from typing import Iterable, Optional
 
+from engine.search.filters import SearchFilter
 from engine.search.prepared import PreparedColumns
 from engine.search.session import SearchSession
 from engine.search.session_state import saved_reasons
@@ -75,6 +76,13 @@ class BarSearch:
     def measure(self) -> str:
         """The similarity measure the session was started with."""
         return str(self._session.measure if self._session is not None else self._state.get("measure", "eros"))
+
+    @property
+    def filter(self) -> SearchFilter:
+        """The filter the bar's next pages are drawn under (``SearchFilter()``: none)."""
+        if self._session is not None:
+            return self._session.filter
+        return SearchFilter.from_json(self._state.get("filter"))
 
     @property
     def good(self) -> list[int]:
@@ -200,25 +208,31 @@ class SearchPages:
 
     # ------------------------------------------------------------------ searching
     def first(self, library, bar_intensity_norm: float, *, rho: float, page_size: int, measure: str,
-              focus: str) -> BarSearch:
-        """A new search's first page, unmarked."""
+              focus: str, filter: Optional[SearchFilter] = None) -> BarSearch:
+        """A new search's first page, unmarked (drawn under ``filter``, if given)."""
         s = SearchSession(library, bar_intensity_norm, rho=rho, page_size=page_size, measure=measure, focus=focus,
-                          columns=self.columns)
+                          columns=self.columns, filter=filter)
         entry = BarSearch(s, s.first_page())
         self._set_aside(entry)
         return entry
 
     def press(self, entry: BarSearch, library, *, more_like: Optional[int] = None,
-              different: bool = False) -> BarSearch:
+              different: bool = False, filter: Optional[SearchFilter] = None) -> BarSearch:
         """One Search press on ``entry`` (left as it is): its page's Good and Not
         like this marks are given; with ``more_like`` that move is the next page's
         temporary focus (``SearchSession.more_like``: the marks stay); with
         ``different`` the next page is far from everything shown for the bar
         (``SearchSession.something_different``: the marks stay); the next page
-        comes unmarked."""
+        comes unmarked. With ``filter`` the press first sets the bar's filter
+        (``SearchSession.set_filter``; ``SearchFilter()`` clears it; None keeps
+        the one it has): the next page and those after come from what it lets
+        through. The move map restricts a press to its selection with
+        ``filter=SearchFilter.only_segments(ids)``."""
         if different and more_like is not None:
             raise ValueError("a press is either More like this or Something different")
         s = entry.session(library, self.columns).copy()
+        if filter is not None:
+            s.set_filter(filter)
         if different:
             page = s.something_different(good=entry.marks, bad=entry.bad)
         elif more_like is not None:

@@ -43,6 +43,9 @@ Choices this module makes where SPEC leaves room (all deliberate):
   eq. 1, and a guided session also keeps its evidence vector ``V``.
 - ``exclude`` ids are never offered (the figure-4 simulation hides its target
   this way); they are not part of ``S_n``.
+- ``filter`` (a :class:`engine.search.filters.SearchFilter`, ``set_filter``):
+  pages come only from the segments it lets through; marks, ``S_n`` and the
+  evidence are unchanged by it (see that module).
 
 Efficiency: the session keeps, per library row, the running
 ``min_D (N,)`` against ``S_n`` and ``max_sim_L (N,)`` against ``L``. At the
@@ -82,6 +85,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.search import guided, session_state
+from engine.search.filters import SearchFilter
 from engine.search.prepared import PreparedColumns
 from engine.search.similarity import (
     DEFAULT_MEASURE,
@@ -181,7 +185,8 @@ class SearchSession:
     """
 
     def __init__(self, library, bar_intensity_norm: float, *, rho: float = DEFAULT_RHO, page_size: int = 6, exclude=(),
-                 measure: str = DEFAULT_MEASURE, focus: str = DEFAULT_FOCUS, columns: PreparedColumns | None = None):
+                 measure: str = DEFAULT_MEASURE, focus: str = DEFAULT_FOCUS, columns: PreparedColumns | None = None,
+                 filter: SearchFilter | None = None):
         bar = float(bar_intensity_norm)
         if not math.isfinite(bar):
             raise ValueError(f"bar intensity must be a finite number, got {bar_intensity_norm!r}")
@@ -236,6 +241,7 @@ class SearchSession:
             rows = self.rows_of(exclude)
             self._available[rows] = False
             self.exclude = [int(i) for i in self._ids[rows]]
+        self.set_filter(filter)
 
     # Per-row state a press changes: copied by copy(), replayed by from_json.
     _RUNNING = ("_min_d", "_max_sim_l", "_max_sim_n", "_best_l", "_evidence", "_available", "_pending")
@@ -304,6 +310,23 @@ class SearchSession:
     def remaining(self) -> int:
         """How many segments have not been shown (nor excluded) yet."""
         return int(self._available.sum())
+
+    def set_filter(self, f: SearchFilter | None) -> None:
+        """Pages from now on come only from what ``f`` lets through (None or
+        ``SearchFilter()``: the whole library). Not a press: the page on screen,
+        the marks and what was shown stay."""
+        self.filter = f if f is not None else SearchFilter()
+        self._allowed = self.filter.mask(self.library) if self.filter.restricts else np.ones(len(self._ids), bool)
+
+    @property
+    def filter_matches(self) -> int:
+        """How many library segments the filter lets through, shown or not."""
+        return int(self._allowed.sum())
+
+    @property
+    def filter_remaining(self) -> int:
+        """How many of those are left to show (0: the next page is empty)."""
+        return int((self._available & self._allowed).sum())
 
     def weights(self) -> tuple[float, float]:
         """``(ρ, τ)`` the next page is scored with: the music weight as the focus
@@ -577,7 +600,7 @@ class SearchSession:
         base = rho * self._rel + taste
         page_min = self._min_d.copy()
         bound = base + coef * page_min  # an upper bound of each row's score from here on
-        avail = self._available.copy()
+        avail = self._available & self._allowed
         bound[~avail] = -np.inf
         # fresh[r] == len(picks): bound[r] is row r's exact score given this page's picks so far.
         fresh = np.zeros(len(bound), dtype=np.int32)
@@ -603,14 +626,15 @@ class SearchSession:
         """The page that best covers the plausible moves (:mod:`engine.search.guided`);
         with nothing marked Good, or for Something different, a variety page."""
         rho = self.weights()[0]
-        p = guided.plausibility(self._evidence, self._available)
+        avail = self._available & self._allowed
+        p = guided.plausibility(self._evidence, avail)
         seed = [self.k, len(self.shown), len(self._ids)]
         variety = self._different or not self.good
         if variety:
-            rows, w = guided.variety_pool(self._rel, self._min_d, p, self._available, rho, len(self.pages),
+            rows, w = guided.variety_pool(self._rel, self._min_d, p, avail, rho, len(self.pages),
                                           self._different, self.page_size, seed)
         else:
-            rows, w = guided.population(p, self._available, seed)
+            rows, w = guided.population(p, avail, seed)
         if not len(rows):
             self.reasons = {}
             return rows

@@ -11,10 +11,13 @@ from __future__ import annotations
 
 from engine.errors import InputError
 from engine.messages import msg
+from engine.search.filters import SearchFilter
 from engine.search.similarity import similarity_matrix
 
 FORMAT = "furitsuke-search-session"
 SCHEMA_VERSION = 2  # 2: measure, focus, "Not like this" marks; 1 = Eros, paper focus, no bad marks
+# Keys added within schema 2, each read with a default so older states still load:
+# "filter" (engine.search.filters.SearchFilter JSON; absent or null: no filter).
 
 
 def state_to_json(self) -> dict:
@@ -38,6 +41,7 @@ def state_to_json(self) -> dict:
         "exclude": list(self.exclude),
         "history": [{k: list(h[k]) for k in ("good", "unmark", "bad", "unbad", "page")} for h in self._history],
         "reasons": [[i, *self.reason(i)] for i in self.page],
+        "filter": self.filter.to_json(),
     }
 
 
@@ -60,7 +64,8 @@ def session_from_json(cls, d: dict, library, *, columns=None):
         d = dict(d, measure="eros", focus="paper", bad=[])
     try:
         s = cls(library, d["bar_intensity_norm"], rho=d["rho"], page_size=d["page_size"],
-                exclude=d.get("exclude", []), measure=d["measure"], focus=d["focus"], columns=columns)
+                exclude=d.get("exclude", []), measure=d["measure"], focus=d["focus"], columns=columns,
+                filter=SearchFilter.from_json(d.get("filter")))
         for h in d["history"]:
             marks = {k: [int(i) for i in h.get(k, [])] for k in ("good", "unmark", "bad", "unbad")}
             marks = {k: v for k, v in marks.items() if v}
