@@ -4,7 +4,7 @@
         [--library salsa+bandai|all|generated] [--db PATH]
 
 A simulated creator wants moves of one *style* (the minority of a two-style
-library). Their judgement is the style label, which take folder a segment
+library; the creator is ``experiment style``'s, ``engine.experiments.style``). Their judgement is the style label, which take folder a segment
 comes from, not the search's ``Sim``. On every page they mark Good the
 minority candidates (at most 3) and press Search; on a page with none they
 press Search with nothing marked (arm ``search``), or Something different
@@ -36,11 +36,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from engine.experiments.style import creator_pages  # noqa: E402
 from engine.search.session import DEFAULT_FOCUS, SearchSession  # noqa: E402
 from engine.search.similarity import similarity_matrix  # noqa: E402
 
 PAGE = 6
-MAX_MARKS = 3
 
 
 def real_library(db: Path, which: str):
@@ -77,25 +77,8 @@ def generated_library(seed: int = 0, n: int = 400, share: float = 0.25, dim: int
 
 
 def run_session(lib, minority, bar, arm, pages, focus, rng):
-    """The rows of pages 0..pages−1 one simulated creator sees."""
-    ids = np.asarray(lib.ids)
-    if arm == "random":
-        order = rng.permutation(len(ids))
-        return [order[k * PAGE:(k + 1) * PAGE].tolist() for k in range(pages)]
-    s = SearchSession(lib, bar, page_size=PAGE, measure="moves", focus=focus)
-    page = s.first_page()
-    out = []
-    for k in range(pages):
-        rows = s.rows_of(page).tolist()
-        out.append(rows)
-        if k == pages - 1:
-            break
-        good = [int(ids[r]) for r in rows if minority[r]][:MAX_MARKS]
-        if good or arm == "search":
-            page = s.search(good=good)
-        else:
-            page = s.something_different()
-    return out
+    """The rows of pages 0..pages−1 one simulated creator sees (``experiment style``'s creator)."""
+    return creator_pages(lib, minority, bar, arm, pages, focus=focus, measure="moves", page_size=PAGE, rng=rng)
 
 
 def unmarked_pages(lib, bar, arm, focus):
