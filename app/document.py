@@ -40,6 +40,7 @@ from .commands import (
     ClearBarCommand,
     GenerateCommand,
     LockCommand,
+    FilterCommand,
     SearchCommand,
     SetBarsCommand,
     SetSegmentCommand,
@@ -302,12 +303,38 @@ class DocumentController(QObject):
             m.set_selection(bar)
         self._search(int(bar), more_like=int(seg_id))
 
-    def _search(self, bar: int, more_like: Optional[int] = None, different: bool = False) -> None:
+    def filter_search(self, takes=None, *, whole_routines: bool = False, bpm_min: Optional[float] = None,
+                      bpm_max: Optional[float] = None, mirrored: Optional[bool] = None) -> None:
+        """Restrict the selected bar's search (the Library panel's "Search only
+        these"): to ``takes`` (ids; none: every take), widened to their whole
+        routines, a tempo range and a mirror choice; nothing chosen clears the
+        filter. A press on a worker, pushed as one undoable FilterCommand."""
+        m = self.model
+        bar = m.selected_bar
+        if bar is None or not m.ready:
+            return
+        try:
+            f = m.searches.make_filter(takes, whole_routines=whole_routines, bpm_min=bpm_min, bpm_max=bpm_max,
+                                       mirrored=mirrored)
+        except ValueError:  # the one choice the panel lets through that no filter can hold
+            self.prompter.show_error(i18n.tr("The tempo range is empty: {low} BPM is above {high} BPM.",
+                                             low=f"{bpm_min:g}", high=f"{bpm_max:g}"))
+            return
+        self._search(bar, search_filter=f)
+
+    def clear_filter(self) -> None:
+        """The selected bar's search over the whole library again (undoable)."""
+        bar = self.model.selected_bar
+        if bar is not None and self.model.ready and self.model.searches.filter(bar).restricts:
+            self._search(bar, search_filter=self.model.searches.make_filter())
+
+    def _search(self, bar: int, more_like: Optional[int] = None, different: bool = False,
+                search_filter=None) -> None:
         m = self.model
         if not m.ready:
             return
         try:
-            before, job = m.searches.search_job(bar, more_like=more_like, different=different)
+            before, job = m.searches.search_job(bar, more_like=more_like, different=different, filter=search_filter)
             owner, fit = m.previews.fit_page_job(bar)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(err)
@@ -320,9 +347,14 @@ class DocumentController(QObject):
         def done(got):
             after, fitted = got
             m.previews.put_fitted(owner, fitted)
-            if not after.page:
+            if not after.page and after.filter.restricts:
+                self.prompter.info(i18n.tr("No move left that the filter lets through: change or clear the filter."))
+            elif not after.page:
                 self.prompter.info(i18n.tr("Every candidate of this bar has been shown."))
-            self.push(SearchCommand(m, bar, before, after, more_like=more_like, different=different))
+            if search_filter is not None:
+                self.push(FilterCommand(m, bar, before, after))
+            else:
+                self.push(SearchCommand(m, bar, before, after, more_like=more_like, different=different))
 
         def ended():
             # The press took the page's prepared columns: should it have come to

@@ -8,6 +8,7 @@ entry is worded again after a language switch (``say_again``).
 from .edits import (
     BeatGridCommand,
     ClearBarCommand,
+    FilterCommand,
     GenerateCommand,
     LockCommand,
     MarkGoodCommand,
@@ -15,6 +16,7 @@ from .edits import (
     SetBarsCommand,
     SetSegmentCommand,
     SettingsCommand,
+    filter_command,
     mark_good_command,
     search_command,
 )
@@ -25,6 +27,7 @@ __all__ = [
     "BeatGridCommand",
     "FixTempoCommand",
     "ClearBarCommand",
+    "FilterCommand",
     "GenerateCommand",
     "LockCommand",
     "MarkGoodCommand",
@@ -34,6 +37,7 @@ __all__ = [
     "SettingsCommand",
     "mark_good_command",
     "search_command",
+    "filter_command",
     "fix_tempo_command",
     "said",
     "say_again",

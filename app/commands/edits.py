@@ -260,3 +260,23 @@ class SettingsCommand(QUndoCommand):
 
     def undo(self):
         self.model.set_settings(self.old)
+
+
+class FilterCommand(_SessionCommand):
+    """The bar's search filter set or cleared (issue 25): a press whose page is the
+    first drawn under the new filter; undo puts back the search as it was."""
+
+    def __init__(self, model: ProjectModel, bar: int, before: Optional[BarSearch], after: BarSearch):
+        cleared = not after.filter.restricts
+
+        def say():
+            if cleared:
+                return i18n.tr("Clear the filter of bar {bar}", bar=bar + 1)
+            return i18n.tr("Filter the search of bar {bar}", bar=bar + 1)
+
+        super().__init__(model, bar, before, after, say)
+
+
+def filter_command(model: ProjectModel, bar: int, search_filter) -> FilterCommand:
+    before, after = model.searches.compute_search(bar, filter=search_filter)
+    return FilterCommand(model, bar, before, after)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from typing import Optional
 
+from engine.search.filters import SearchFilter, routines
 from engine.search.pages import BarSearch, SearchPages
 from engine.search import session as search_session
 
@@ -32,6 +33,8 @@ class BarSearches:
         self._first: dict[int, BarSearch] = {}  # derived first pages (not state)
         self._reasons: tuple = (None, {})  # the entry whose reasons were asked for last, and them
         self._library_ids: tuple = (None, frozenset())  # (library, revision) and its segment ids
+        self._routines: tuple = (None, [])  # (library, revision) and its routines
+        self._matches: tuple = (None, 0)  # (library, revision, filter) and how many segments it lets through
 
     def forget_derived(self) -> None:
         """The library, song, grid or settings changed: first pages are derived again."""
@@ -144,27 +147,30 @@ class BarSearches:
             lists[other] = [m for m in lists[other] if m != seg_id]
         return before, start.with_marks(lists["good"], lists["bad"])
 
-    def compute_search(self, bar: int, more_like: Optional[int] = None,
-                       different: bool = False) -> tuple[Optional[BarSearch], BarSearch]:
+    def compute_search(self, bar: int, more_like: Optional[int] = None, different: bool = False,
+                       filter: Optional[SearchFilter] = None) -> tuple[Optional[BarSearch], BarSearch]:
         """(before, after) searches for one Search press on ``bar``: the current
         page's marks are given as feedback and the next page is drawn."""
-        before, job = self.search_job(bar, more_like=more_like, different=different)
+        before, job = self.search_job(bar, more_like=more_like, different=different, filter=filter)
         return before, job()
 
-    def search_job(self, bar: int, more_like: Optional[int] = None, different: bool = False):
+    def search_job(self, bar: int, more_like: Optional[int] = None, different: bool = False,
+                   filter: Optional[SearchFilter] = None):
         """``(before, job)`` for one Search press: ``before`` is the bar's search
         now (what an undo puts back, even a search set aside); ``job()`` makes
         the search after the press from a copy of the live session, so it can
         run on a worker thread (the library is thread-safe). The page's Good and
         Not like this marks are given as feedback; with ``more_like`` the press
         is "More like this": that move becomes the only Good mark; with
-        ``different``, "Something different": a page far from all shown."""
+        ``different``, "Something different": a page far from all shown; with
+        ``filter`` the press sets the bar's filter first (``SearchFilter()``
+        clears it), and its page is the first drawn under it."""
         before = self.pages.get(bar)
         start = self.live(bar) or self.first_entry(bar)
         library, pages = self.model.library, self.pages
 
         def job(progress=None):
-            return pages.press(start, library, more_like=more_like, different=different)
+            return pages.press(start, library, more_like=more_like, different=different, filter=filter)
 
         return before, job
 
@@ -191,3 +197,57 @@ class BarSearches:
             pages.prepare(e, library)
 
         return key, job
+
+    # ------------------------------------------------------------------ filters
+    def filter(self, bar: Optional[int]) -> SearchFilter:
+        """The filter the bar's pages are drawn under (``SearchFilter()``: none)."""
+        e = self.live(bar) if bar is not None else None
+        return e.filter if e is not None else SearchFilter()
+
+    def routines(self) -> list[tuple[int, ...]]:
+        """The library's routines (take ids danced together; a take alone is its own)."""
+        library = self.model.library
+        if library is None:
+            return []
+        key = (library, self.model.revision("library"))
+        if self._routines[0] != key:
+            self._routines = (key, routines(library))
+        return list(self._routines[1])
+
+    def make_filter(self, takes=None, *, whole_routines: bool = False, bpm_min: Optional[float] = None,
+                    bpm_max: Optional[float] = None, mirrored: Optional[bool] = None) -> SearchFilter:
+        """The filter of the Library panel's choices: ``takes`` (ids; None or empty:
+        every take), widened to their whole routines, a tempo range (BPM, either
+        end open) and a mirror choice (None: both). ``ValueError`` for an empty range."""
+        chosen = None
+        if takes:
+            chosen = {int(t) for t in takes}
+            if whole_routines:
+                chosen = set().union(*[set(g) for g in self.routines() if chosen & set(g)], chosen)
+        return SearchFilter(takes=chosen, bpm_min=bpm_min, bpm_max=bpm_max, mirrored=mirrored)
+
+    def filter_matches(self, f: SearchFilter) -> int:
+        """How many of the library's segments ``f`` lets through."""
+        library = self.model.library
+        if library is None:
+            return 0
+        if not f.restricts:
+            return len(library)
+        key = (library, self.model.revision("library"), f)
+        if self._matches[0] != key:
+            self._matches = (key, int(f.mask(library).sum()))
+        return self._matches[1]
+
+    def filter_summary(self, bar: Optional[int]) -> Optional[dict]:
+        """What the bar's filter keeps, in plain values for the views to word, or
+        None when the bar has none: ``{"takes": [take paths] | None, "bpm_min",
+        "bpm_max", "mirrored", "segments": count | None, "matches": segments it
+        lets through}``."""
+        f = self.filter(bar)
+        library = self.model.library
+        if not f.restricts or library is None:
+            return None
+        paths = {t.id: t.path for t in library.takes}
+        return {"takes": None if f.takes is None else [paths[t] for t in sorted(f.takes) if t in paths],
+                "bpm_min": f.bpm_min, "bpm_max": f.bpm_max, "mirrored": f.mirrored,
+                "segments": None if f.segments is None else len(f.segments), "matches": self.filter_matches(f)}

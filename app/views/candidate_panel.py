@@ -27,6 +27,7 @@ from ..models.project import DEFAULT_SETTINGS, ProjectModel
 from .. import i18n
 from .. import engine_text
 from .. import wording
+from .filter_line import FilterLine, empty_page_text
 from ..wording import MIRRORED, take_short_names  # noqa: F401  (the cards' names; tests import it from here)
 
 ROWS, COLS = 2, 3
@@ -293,6 +294,7 @@ class CandidatePanel(QWidget):
     focusRequested = Signal(str)  # a Focus name (engine.search.session.FOCUSES)
     searchRequested = Signal()
     differentRequested = Signal()  # Something different
+    clearFilterRequested = Signal()  # the bar's search over the whole library again
     setRequested = Signal()
     errorOccurred = Signal(str)
     pageNeeded = Signal(int)  # a bar's first page must be derived (in the background)
@@ -312,6 +314,9 @@ class CandidatePanel(QWidget):
         self.title = _ElidedLabel(self)
         self.title.setObjectName("candidateTitle")
         outer.addWidget(self.title)
+        self.filter_line = FilterLine(self)  # the bar's search filter, when it has one, and Clear
+        self.filter_line.clearRequested.connect(self.clearFilterRequested)
+        outer.addWidget(self.filter_line)
         grid = QGridLayout()
         grid.setSpacing(4)
         self._grid = grid
@@ -431,6 +436,7 @@ class CandidatePanel(QWidget):
             if new_bar != self._bar:
                 self.clock.restart()
             self._bar = new_bar
+            summary = None  # the bar's search filter (plain values), when it has one
             if ready:
                 start, end = model.bar_time(bar)
                 self._loop = max(end - start, 1e-3)
@@ -446,8 +452,11 @@ class CandidatePanel(QWidget):
                 if st.segment is not None:
                     how = i18n.tr("locked") if st.locked else (i18n.tr("generated") if st.origin == "generated" else i18n.tr("set"))
                     text += "  ·  " + i18n.tr("now: {move} ({how})", move=wording.move_label(model.library, st.segment), how=how)
+                summary = model.searches.filter_summary(bar)
                 if pending:
                     text = where + "  ·  " + i18n.tr("finding candidates…")
+                elif not page:  # say why, rather than show six empty cells
+                    text = where + "  ·  " + empty_page_text(summary)
                 self.title.setText(text)
             elif self._waiting:
                 self.title.setText(self._waiting)
@@ -457,6 +466,7 @@ class CandidatePanel(QWidget):
                 self.title.setText(i18n.tr("Import a BVH folder to get candidate moves."))
             else:
                 self.title.setText(i18n.tr("Click a bar on the timeline to see candidates."))
+            self.filter_line.show_summary(summary, model.library)
             labels = candidate_labels(model.library, page) if page else []
             bad = model.searches.bad_marks(bar) if ready else []
             reasons = model.searches.reasons(bar) if ready and page else {}

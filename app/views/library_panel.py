@@ -12,6 +12,13 @@ draws a late curve. Drag the first line to move the grid, any other line to
 stretch it (that line lands where it is dropped: the tempo follows), or type the
 BPM and first beat. On OK ``fix(take_id, bpm, first_beat)`` is called
 (``DocumentController.fix_tempo``: one undoable command that cuts the take again).
+
+Below the takes, the selected bar's search filter (issue 25): select takes
+(several, with Ctrl or Shift) and **Search only these**; *their whole routines*
+widens them to the takes danced with them; a tempo range and a mirror choice
+apply too (with no take selected, to every take). **Clear filter** searches the
+whole library again. Both call the window's document (``filter_search``,
+``clear_filter``): one undoable command each, shown on the candidate panel.
 """
 from __future__ import annotations
 
@@ -23,10 +30,13 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (
     QAbstractItemView,
+    QCheckBox,
+    QComboBox,
     QDialog,
     QDialogButtonBox,
     QDoubleSpinBox,
     QFormLayout,
+    QGroupBox,
     QHBoxLayout,
     QHeaderView,
     QLabel,
@@ -57,7 +67,8 @@ def take_grid(library, take_id: int) -> tuple[float, float]:
 class LibraryPanel(QWidget):
     COLUMNS = ("take", "bpm", "confidence", "segments")
 
-    def __init__(self, model, fix: Callable[[int, float, float], None], curves: TakeCurves, parent=None):
+    def __init__(self, model, fix: Callable[[int, float, float], None], curves: TakeCurves, parent=None, *,
+                 search_filter: Optional[Callable] = None, clear_filter: Optional[Callable[[], None]] = None):
         super().__init__(parent)
         self.model = model
         self.fix = fix
@@ -65,7 +76,7 @@ class LibraryPanel(QWidget):
         self.dialog: Optional[FixTempoDialog] = None
         self.table = QTableWidget(0, len(self.COLUMNS), self)
         self.table.setSelectionBehavior(QAbstractItemView.SelectRows)
-        self.table.setSelectionMode(QAbstractItemView.SingleSelection)
+        self.table.setSelectionMode(QAbstractItemView.ExtendedSelection)  # several takes: Search only these
         self.table.setEditTriggers(QAbstractItemView.NoEditTriggers)
         self.table.verticalHeader().hide()
         head = self.table.horizontalHeader()
@@ -82,6 +93,8 @@ class LibraryPanel(QWidget):
         lay.addWidget(self.table, 1)
         lay.addWidget(self.fix_button)
         self.texts = i18n.Texts(self)
+        self.filter_box = FilterControls(model, self.selected_takes, search_filter, clear_filter, self)
+        lay.addWidget(self.filter_box)
         self.texts.add(self.fix_button.setText, lambda: i18n.tr("Fix tempo…"))
         self.texts.add(self.fix_button.setToolTip, lambda: i18n.tr(
             "Show the take's own beats under a grid you can drag, and cut the take again on it"))
@@ -120,8 +133,17 @@ class LibraryPanel(QWidget):
         return None if item is None else int(item.data(Qt.UserRole))
 
     def selected_take(self) -> Optional[int]:
+        """The take Fix tempo… opens: the current row when it is selected, else the first selected."""
         rows = self.table.selectionModel().selectedRows() if self.table.selectionModel() else []
+        current = self.table.currentRow()
+        if any(r.row() == current for r in rows):
+            return self._take_at(current)
         return self._take_at(rows[0].row()) if rows else None
+
+    def selected_takes(self) -> list[int]:
+        """Every selected take's id, in the table's order."""
+        rows = self.table.selectionModel().selectedRows() if self.table.selectionModel() else []
+        return [t for t in (self._take_at(r.row()) for r in sorted(rows, key=lambda r: r.row())) if t is not None]
 
     def open_fix_tempo(self, take_id: Optional[int]) -> Optional["FixTempoDialog"]:
         """Open Fix tempo… for a take (window-modal; OK cuts it again). The dialog
@@ -259,10 +281,98 @@ class FixTempoDialog(QDialog):
             self.set_grid(bpm, first)  # dropped before the first beat: put it back
 
 
+class FilterControls(QGroupBox):
+    """The selected bar's search filter: Search only these (the selected takes, or
+    all), their whole routines, a tempo range, a mirror choice, and Clear filter."""
+
+    MIRROR = (None, False, True)  # the combo's order: both, originals only, mirrored only
+
+    def __init__(self, model, takes: Callable[[], list], search_filter, clear_filter, parent=None):
+        super().__init__(parent)
+        self.model, self._takes = model, takes
+        self._search_filter, self._clear_filter = search_filter, clear_filter
+        self.routines = QCheckBox(self)
+        self.tempo = QCheckBox(self)
+        self.bpm_min, self.bpm_max = QDoubleSpinBox(self), QDoubleSpinBox(self)
+        for box, v in ((self.bpm_min, 90.0), (self.bpm_max, 140.0)):
+            box.setRange(MIN_BPM, MAX_BPM)
+            box.setDecimals(1)
+            box.setValue(v)
+            box.setSuffix(" BPM")
+            box.setEnabled(False)
+        self.tempo.toggled.connect(lambda on: [b.setEnabled(on) for b in (self.bpm_min, self.bpm_max)])
+        self.mirror = QComboBox(self)
+        self.mirror.addItems(["", "", ""])
+        self.only_button, self.clear_button = QPushButton(self), QPushButton(self)
+        self.only_button.setObjectName("searchOnlyTheseButton")
+        self.clear_button.setObjectName("clearFilterButton")
+        self.only_button.clicked.connect(self.apply)
+        self.clear_button.clicked.connect(lambda: self._clear_filter and self._clear_filter())
+        tempo_row = QHBoxLayout()
+        tempo_row.addWidget(self.tempo)
+        tempo_row.addWidget(self.bpm_min)
+        self.to_label = QLabel(self)
+        tempo_row.addWidget(self.to_label)
+        tempo_row.addWidget(self.bpm_max)
+        tempo_row.addStretch(1)
+        buttons = QHBoxLayout()
+        buttons.addWidget(self.only_button)
+        buttons.addWidget(self.clear_button)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(4, 4, 4, 4)
+        lay.addWidget(self.routines)
+        lay.addLayout(tempo_row)
+        lay.addWidget(self.mirror)
+        lay.addLayout(buttons)
+        self.texts = i18n.Texts(self)
+        self.texts.add(self.setTitle, lambda: i18n.tr("Filter the bar's search"))
+        self.texts.add(self.routines.setText, lambda: i18n.tr("With their whole routines"))
+        self.texts.add(self.routines.setToolTip, lambda: i18n.tr("Also the takes danced together with the selected ones"))
+        self.texts.add(self.tempo.setText, lambda: i18n.tr("Tempo from"))
+        self.texts.add(self.to_label.setText, lambda: i18n.tr("to"))
+        self.texts.add(self._name_mirror_choices)
+        self.texts.add(self.only_button.setText, lambda: i18n.tr("Search only these"))
+        self.texts.add(self.only_button.setToolTip, lambda: i18n.tr(
+            "Search the selected bar among the selected takes only (every take when none is selected), "
+            "with the tempo range and mirror choice above"))
+        self.texts.add(self.clear_button.setText, lambda: i18n.tr("Clear filter"))
+        self.texts.add(self.clear_button.setToolTip,
+                       lambda: i18n.tr("Search the selected bar over the whole library again"))
+        for signal in (model.selectionChanged, model.libraryChanged, model.sessionChanged):
+            signal.connect(self.update_buttons)
+        self.update_buttons()
+
+    def _name_mirror_choices(self) -> None:
+        for i, text in enumerate((i18n.tr("Mirrored and original moves"), i18n.tr("Original moves only"),
+                                  i18n.tr("Mirrored moves only"))):
+            self.mirror.setItemText(i, text)
+
+    def choices(self) -> dict:
+        """What the controls say, as ``filter_search``'s keyword arguments (``takes`` too)."""
+        tempo = self.tempo.isChecked()
+        return {"takes": self._takes(), "whole_routines": self.routines.isChecked(),
+                "bpm_min": self.bpm_min.value() if tempo else None, "bpm_max": self.bpm_max.value() if tempo else None,
+                "mirrored": self.MIRROR[max(self.mirror.currentIndex(), 0)]}
+
+    def apply(self) -> None:
+        if self._search_filter is None:
+            return
+        c = self.choices()
+        self._search_filter(c.pop("takes"), **c)
+
+    def update_buttons(self, *_) -> None:
+        m = self.model
+        bar = m.selected_bar
+        ready = bool(m.ready and bar is not None)
+        self.only_button.setEnabled(ready and self._search_filter is not None)
+        self.clear_button.setEnabled(ready and self._clear_filter is not None and m.searches.filter(bar).restricts)
+
+
 def library_dock(window):
     """The panel in a dock of the main window (``window.model``, ``window.document``),
     hidden at first: View ▸ Library shows it (its ``toggleViewAction``)."""
-    panel = LibraryPanel(window.model, window.document.fix_tempo, TakeCurves(window.model, window.document.jobs))
+    panel = LibraryPanel(window.model, window.document.fix_tempo, TakeCurves(window.model, window.document.jobs),
+                         search_filter=window.document.filter_search, clear_filter=window.document.clear_filter)
     dock = window.add_dock(panel, lambda: i18n.tr("Library"), "libraryDock", Qt.RightDockWidgetArea)
     dock.hide()
     return dock

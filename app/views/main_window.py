@@ -194,6 +194,7 @@ class MainWindow(QMainWindow):
         self.panel.pageNeeded.connect(d.derive_page)
         self.panel.searchRequested.connect(self.search)
         self.panel.differentRequested.connect(self.something_different)
+        self.panel.clearFilterRequested.connect(d.clear_filter)
         self.panel.setRequested.connect(d.set_candidate)
         self.panel.errorOccurred.connect(lambda msg: self.statusBar().showMessage(msg, 8000))
         self.recent_menu.aboutToShow.connect(self._fill_recent)

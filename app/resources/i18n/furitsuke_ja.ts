@@ -1329,5 +1329,129 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>Library</source>
         <translation>ライブラリ</translation>
     </message>
+    <message>
+        <source>No move left that the filter lets through: change or clear the filter.</source>
+        <translation>フィルターに合うモーションが残っていません。フィルターを変えるか解除してください。</translation>
+    </message>
+    <message>
+        <source>The tempo range is empty: {low} BPM is above {high} BPM.</source>
+        <translation>テンポの範囲が空です。{low} BPM が {high} BPM より上です。</translation>
+    </message>
+    <message>
+        <source>Clear the filter of bar {bar}</source>
+        <translation>小節 {bar} のフィルターを解除</translation>
+    </message>
+    <message>
+        <source>Filter the search of bar {bar}</source>
+        <translation>小節 {bar} の検索にフィルターをかける</translation>
+    </message>
+    <message>
+        <source>takes: {names}</source>
+        <translation>テイク: {names}</translation>
+    </message>
+    <message>
+        <source>no take</source>
+        <translation>テイクなし</translation>
+    </message>
+    <message>
+        <source>{count} takes</source>
+        <translation>{count} テイク</translation>
+    </message>
+    <message>
+        <source>{low}–{high} BPM</source>
+        <translation>{low}～{high} BPM</translation>
+    </message>
+    <message>
+        <source>from {low} BPM</source>
+        <translation>{low} BPM 以上</translation>
+    </message>
+    <message>
+        <source>up to {high} BPM</source>
+        <translation>{high} BPM 以下</translation>
+    </message>
+    <message>
+        <source>mirrored only</source>
+        <translation>左右反転のみ</translation>
+    </message>
+    <message>
+        <source>unmirrored only</source>
+        <translation>反転なしのみ</translation>
+    </message>
+    <message>
+        <source>{count} moves chosen</source>
+        <translation>選んだ {count} モーション</translation>
+    </message>
+    <message>
+        <source>Clear filter</source>
+        <translation>フィルターを解除</translation>
+    </message>
+    <message>
+        <source>Search this bar over the whole library again (undoable)</source>
+        <translation>この小節をもう一度ライブラリ全体から検索します（元に戻せます）</translation>
+    </message>
+    <message>
+        <source>Filter: {conditions}</source>
+        <translation>フィルター: {conditions}</translation>
+    </message>
+    <message>
+        <source>({count} moves)</source>
+        <translation>（{count} モーション）</translation>
+    </message>
+    <message>
+        <source>no move matches the filter</source>
+        <translation>フィルターに合うモーションがありません</translation>
+    </message>
+    <message>
+        <source>every move the filter lets through has been shown</source>
+        <translation>フィルターに合うモーションはすべて表示しました</translation>
+    </message>
+    <message>
+        <source>every candidate has been shown</source>
+        <translation>候補はすべて表示しました</translation>
+    </message>
+    <message>
+        <source>Filter the bar&apos;s search</source>
+        <translation>小節の検索のフィルター</translation>
+    </message>
+    <message>
+        <source>With their whole routines</source>
+        <translation>一緒に踊ったテイクも含める</translation>
+    </message>
+    <message>
+        <source>Also the takes danced together with the selected ones</source>
+        <translation>選んだテイクと一緒に踊られたテイクも対象にします</translation>
+    </message>
+    <message>
+        <source>Tempo from</source>
+        <translation>テンポ</translation>
+    </message>
+    <message>
+        <source>to</source>
+        <translation>～</translation>
+    </message>
+    <message>
+        <source>Mirrored and original moves</source>
+        <translation>左右反転と元のモーション</translation>
+    </message>
+    <message>
+        <source>Original moves only</source>
+        <translation>元のモーションだけ</translation>
+    </message>
+    <message>
+        <source>Mirrored moves only</source>
+        <translation>左右反転したモーションだけ</translation>
+    </message>
+    <message>
+        <source>Search only these</source>
+        <translation>これだけで検索</translation>
+    </message>
+    <message>
+        <source>Search the selected bar among the selected takes only (every take when none is selected), with the tempo range and mirror choice above</source>
+        <translation>選んだ小節を、選んだテイクの中だけで検索します（テイクを選んでいなければ全テイク）。上のテンポの範囲と左右反転の選択も使います</translation>
+    </message>
+    <message>
+        <source>Search the selected bar over the whole library again</source>
+        <translation>選んだ小節をもう一度ライブラリ全体から検索します</translation>
+    </message>
 </context>
 </TS>
