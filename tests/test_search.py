@@ -10,6 +10,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from engine.library import signatures
+from engine.search import guided
 from engine.search import similarity as simmod
 from engine.errors import InputError
 from engine.experiments.figure4 import simulate_figure4
@@ -180,8 +181,8 @@ class NaiveGuided:
                 b = [row[i] for i in b if i in self.N]
                 others = [row[i] for i in page if i not in L]
                 kept = [row[i] for i in page if i not in Nb]
-                if g and others:
-                    v += max(0.0, surprise(m, set(others) | set(g), g))
+                if g and others:  # n Good marks on one page weigh n^SEVERAL_MARKS_POWER
+                    v += max(0.0, surprise(m, set(others) | set(g), g)) * len(g) ** guided.SEVERAL_MARKS_POWER
                 if b:
                     v += max(0.0, surprise(m, set(kept) | set(b), kept, none_option=True))
             V[m] = v

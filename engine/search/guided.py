@@ -28,6 +28,21 @@ least contradicted unshown move, which has p = 1). ``β`` is the Focus's
 sharpness: how firmly one choice narrows the pages. A comparison whose mark
 has since been taken back is dropped.
 
+*Several Good marks on one page* weigh more than one: the evidence of a press
+that adds ``n`` Good marks is ``v_j × n^SEVERAL_MARKS_POWER``
+(:func:`marks_weight`; 1 for one mark, so a creator who marks one move a page,
+as ``experiment taste``'s does, sees exactly the pages as before). Read as one
+choice of the set ``G_j``, a page with three of six marked says only
+``log 2`` against a move like none of them, so moves unlike everything shown
+kept half their weight and filled the pages of a creator who wants a whole
+category (``experiment style``). Tuned on half the categories (the generated
+two-style library of ``tests/test_style.py``, the Bandai routine and the
+cmu_cgspeed folder; 40-50 creators each), precision after seen went from
+0.69 / 0.77 / 0.69 with power 0 to 0.84 / 0.79 / 0.71 with power 1 and
+0.98 / 0.77 / 0.73 with power 2; on the other half (94_01, the salsa folder, a
+generated routine of the demo's moves) from 0.53 / 0.90 / 0.73 to 0.60 / 0.96
+/ 0.78 with power 2 (``docs/search.md``).
+
 The page then *covers* the plausible moves: six picks, greedily, each adding
 most to the weighted coverage
 
@@ -79,6 +94,7 @@ import math
 import numpy as np
 
 POPULATION = 256
+SEVERAL_MARKS_POWER = 2  # a press's evidence × (its new Good marks)^this (see *Several Good marks*)
 # A variety page's radius is a median nearest-neighbour distance, so some
 # candidate is often exactly that far, to float32 rounding (its Sim comes from
 # two different computations): it counts as far enough.
@@ -104,6 +120,11 @@ def choice_evidence(sims_all, sims_kept, beta: float, none_option: bool = False)
     beta = np.float32(beta)
     lse = lambda s: _logsumexp(beta * np.asarray(s, dtype=np.float32), none_option)  # noqa: E731
     return np.maximum(lse(sims_all) - lse(sims_kept), 0.0).astype(np.float32)
+
+
+def marks_weight(n_good: int) -> np.float32:
+    """The weight of a press's choice evidence when it adds ``n_good`` Good marks: ``n^SEVERAL_MARKS_POWER``."""
+    return np.float32(max(int(n_good), 1) ** SEVERAL_MARKS_POWER)
 
 
 def _logsumexp(x, none_option: bool) -> np.ndarray:

@@ -537,7 +537,7 @@ class SearchSession:
         v = np.zeros(len(self._ids), dtype=np.float32)
         if good:
             options = list(dict.fromkeys([r for r in page if r not in good_set] + good))
-            v += guided.choice_evidence(cols(options), cols(good), beta)
+            v += guided.choice_evidence(cols(options), cols(good), beta) * guided.marks_weight(len(good))
         if bad:
             kept = [r for r in page if r not in bad_set]
             v += guided.choice_evidence(cols(list(dict.fromkeys(kept + bad))), cols(kept), beta, none_option=True)
