@@ -117,8 +117,20 @@ def test_the_generated_routine_is_added_to_a_copy_only(folder_lib, capsys):
     with Library.open(folder_lib) as lib:
         before = len(lib)
     assert main(["experiment", "style", "--db", str(folder_lib), "--generated-routine", "--category",
-                 "generated_routine/*", "--sessions", "2", "--json"]) == 0
+                 "*/generated_routine/*", "--sessions", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["categories"][0]["segments"] > 0 and out["settings"]["library_segments"] > before
     with Library.open(folder_lib) as lib:
         assert len(lib) == before
+
+
+def test_the_generated_routine_is_one_routine_of_its_own_style(tmp_path):
+    from engine.demo.routine import FOLDER, add_routine
+    from engine.search.filters import routines
+
+    with Library.open(tmp_path / "lib.sqlite") as lib:
+        other = lib.add_take(periodic_motion(100.0, seconds=20.0), "elsewhere/solo.bvh", bpm=100.0).id
+        ids = add_routine(lib, tmp_path / FOLDER)
+        assert len(ids) == 3 and routines(lib) == [(other,), tuple(ids)]  # found danced together: one routine
+        cats = default_categories(lib, min_share=0.0)
+        assert [c.name for c in cats] == ["solo", "dancer1+dancer2+dancer3"]  # each folder: the same category

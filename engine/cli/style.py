@@ -63,9 +63,9 @@ def run(args) -> int:
             db = copy
         with Library.open(db) as lib:
             if args.generated_routine:
-                from engine.demo.routine import add_routine
+                from engine.demo.routine import FOLDER, add_routine
 
-                add_routine(lib)
+                add_routine(lib, Path(tmp) / FOLDER)
             if len(lib) < 7:
                 raise InputError(args.db, f"the library has {len(lib)} segment(s); the experiment needs at least 7")
             result = _run(lib, args)

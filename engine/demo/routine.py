@@ -39,12 +39,21 @@ def dancer_take(dancer: int, *, bars_per_move: int = 2, moves=ROUTINE_MOVES) -> 
     return Motion(skeleton, np.concatenate(roots), np.concatenate(rots), mv.FPS)
 
 
-def add_routine(library, *, dancers: int = 3, bars_per_move: int = 2, folder: str = FOLDER) -> list[int]:
-    """Add the routine's takes to ``library`` (``folder/dancerK.bvh``), cut on the
-    demo's clock; their take ids."""
-    ids = []
+def add_routine(library, folder, *, dancers: int = 3, bars_per_move: int = 2) -> list[int]:
+    """Write the routine's takes as BVH files in ``folder`` (``dancerK.bvh``, a
+    folder named ``FOLDER`` is the usual choice: it names the category) and import
+    them into ``library`` as the dancers of one routine (one tempo, found danced
+    together); the new take ids."""
+    from pathlib import Path
+
+    from engine.formats.bvh import write_bvh
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
     for d in range(dancers):
-        info = library.add_take(dancer_take(d, bars_per_move=bars_per_move), f"{folder}/dancer{d + 1}.bvh",
-                                bpm=mv.BPM, first_beat=mv.FIRST_BEAT)
-        ids.append(int(info.id))
-    return ids
+        paths.append(folder / f"dancer{d + 1}.bvh")
+        write_bvh(paths[-1], dancer_take(d, bars_per_move=bars_per_move), scale=100.0)
+    before = {int(t.id) for t in library.takes}
+    library.import_paths(paths, routine=True)
+    return sorted(int(t.id) for t in library.takes if int(t.id) not in before)
