@@ -70,8 +70,9 @@ def test_on_a_library_of_two_known_styles_the_marks_find_and_keep_the_minority()
     rnd, search = row["arms"]["random"], row["arms"]["search"]
     assert search["seen_at_5"] >= 0.9 and rnd["seen_at_5"] >= 0.9
     assert abs(rnd["precision_after_seen"] - 0.25) < 0.1
-    assert search["precision_after_seen"] >= rnd["precision_after_seen"] + 0.35
+    assert search["precision_after_seen"] >= 0.8  # 0.69 before several marks weighed more (guided.marks_weight)
     assert out["summary"]["search"]["seen_at_5_min"] == search["seen_at_5"]
+    assert row["neighbours_in_category"] > 0.9  # the two styles are apart under Sim too
 
 
 @pytest.fixture(scope="module")

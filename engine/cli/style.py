@@ -95,18 +95,20 @@ def print_table(result) -> None:
           f"{s['measure']}, focus {s['focus']}, rho {s['rho']}, seed {s['seed']}")
     print(f"seen@5: {s['seen']}; precision: {s['precision']}")
     arms = list(result["summary"])
-    print(f"{'category':44s} {'share':>5s}  " + "  ".join(f"{a + ' seen/prec':>20s}" for a in arms))
+    print(f"{'category':44s} {'share':>5s} {'nbrs':>5s}  " + "  ".join(f"{a + ' seen/prec':>20s}" for a in arms))
     for c in result["categories"]:
         cells = []
         for a in arms:
             v = c["arms"][a]
             prec = "-" if v["precision_after_seen"] is None else f"{v['precision_after_seen']:.2f}"
             cells.append(f"{v['seen_at_5']:.2f} / {prec}".rjust(20))
-        print(f"{(c['name'] + ' (' + c['kind'] + ')')[:44]:44s} {c['share']:5.2f}  " + "  ".join(cells))
+        nbrs = "-" if c.get("neighbours_in_category") is None else f"{c['neighbours_in_category']:.2f}"
+        print(f"{(c['name'] + ' (' + c['kind'] + ')')[:44]:44s} {c['share']:5.2f} {nbrs:>5s}  " + "  ".join(cells))
     cells = []
     for a in arms:
         m = result["summary"][a]
         prec = "-" if m["precision_after_seen_min"] is None else f"{m['precision_after_seen_min']:.2f}"
         seen = "-" if m["seen_at_5_min"] is None else f"{m['seen_at_5_min']:.2f}"
         cells.append(f"{seen} / {prec}".rjust(20))
-    print(f"{'lowest':44s} {'':5s}  " + "  ".join(cells))
+    print(f"{'lowest':44s} {'':11s}  " + "  ".join(cells))
+    print("nbrs: the share of each move's 10 nearest under Sim that are of its category")

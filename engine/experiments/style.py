@@ -17,7 +17,13 @@ Reported per category and arm:
 - ``precision_after_seen``: over the sessions that saw one, the mean share of
   the category among the ``AFTER`` pages that follow the first page showing
   it (a fixed window, so every such session counts alike);
-- and the category's share of the library, beside them.
+- and the category's share of the library, beside them;
+- ``neighbours_in_category``: how far ``Sim`` itself tells the category
+  apart, the mean share of each of its moves' ``NEIGHBOURS`` nearest moves
+  (under the search's measure) that are in the category too. A search steered
+  by ``Sim`` cannot keep a category on the pages much better than its moves'
+  neighbourhoods do: the salsa routines of the shared library (couples dancing
+  the same steps) score about 0.2, the salsa folder 1.0.
 
 The default categories (:func:`default_categories`) are every routine and
 every folder of takes, each kept once (a folder that is one routine is one
@@ -36,12 +42,13 @@ import numpy as np
 from engine.progress import NULL
 from engine.search.filters import routines
 from engine.search.session import DEFAULT_FOCUS, SearchSession
-from engine.search.similarity import DEFAULT_MEASURE
+from engine.search.similarity import DEFAULT_MEASURE, similarity_matrix
 
 MAX_MARKS = 3
 SEEN_PAGES = 6  # seen@5: pages 0..5
 AFTER = 3  # pages after the first hit that precision reads
 MIN_SHARE = 0.05
+NEIGHBOURS = 10
 ARMS = ("search", "different", "random")
 
 
@@ -139,13 +146,25 @@ def score_pages(wanted, sessions_pages, seen_pages: int = SEEN_PAGES, after: int
             "precision_after_seen": round(float(np.mean(prec)), 4) if prec else None}
 
 
+def neighbours_in_category(library, categories, measure: str = DEFAULT_MEASURE, k: int = NEIGHBOURS) -> list:
+    """Per category, the mean share of its moves' ``k`` nearest moves under ``Sim``
+    that are in it too (O(N²): for libraries of a few thousand moves)."""
+    N = len(library.ids)
+    rows = np.arange(N)
+    sim = similarity_matrix(library.features, rows, rows, measure)
+    np.fill_diagonal(sim, -np.inf)
+    k = min(k, N - 1)
+    near = np.argpartition(-sim, k - 1, axis=1)[:, :k] if k > 0 else np.zeros((N, 0), np.int64)
+    return [round(float(c.rows[near[c.rows]].mean()), 4) if c.rows.any() and k > 0 else None for c in categories]
+
+
 def run_style(library, categories=None, *, sessions: int = 100, seed: int = 0, focus: str = DEFAULT_FOCUS,
               measure: str = DEFAULT_MEASURE, rho: float = 0.5, page_size: int = 6, arms=ARMS,
               progress=NULL) -> dict:
     """Every arm on every category (default: :func:`default_categories`), ``sessions``
     creators each (the same bars for every arm and category).
 
-    Returns ``{"categories": [{"name", "kind", "share", "segments", "arms": {arm:
+    Returns ``{"categories": [{"name", "kind", "share", "segments", "neighbours_in_category", "arms": {arm:
     {"seen_at_5", "precision_after_seen"}}}], "summary": {arm: {"seen_at_5_min",
     "precision_after_seen_min"}}, "settings": {...}}``."""
     N = len(library.ids)
@@ -155,9 +174,10 @@ def run_style(library, categories=None, *, sessions: int = 100, seed: int = 0, f
     bars = np.random.default_rng(seed).random(sessions)
     pages = SEEN_PAGES + AFTER
     table = []
+    purity = neighbours_in_category(library, cats, measure)
     for c_i, cat in enumerate(cats):
         row = {"name": cat.name, "kind": cat.kind, "share": round(cat.share, 4), "segments": int(cat.rows.sum()),
-               "arms": {}}
+               "neighbours_in_category": purity[c_i], "arms": {}}
         for arm in arms:
             got = [creator_pages(library, cat.rows, float(bar), arm, pages, focus=focus, measure=measure, rho=rho,
                                  page_size=page_size, rng=np.random.default_rng([seed, n]))
