@@ -12,10 +12,13 @@ from __future__ import annotations
 from engine.errors import InputError
 from engine.messages import msg
 from engine.search.mark_columns import check_parts, parts_to_json
+from engine.search.filters import SearchFilter
 from engine.search.similarity import similarity_matrix
 
 FORMAT = "furitsuke-search-session"
 SCHEMA_VERSION = 2  # 2: measure, focus, "Not like this" marks; 1 = Eros, paper focus, no bad marks
+# Keys added within schema 2, each read with a default so older states still load:
+# "filter" (engine.search.filters.SearchFilter JSON; absent or null: no filter).
 
 
 def state_to_json(self) -> dict:
@@ -41,6 +44,7 @@ def state_to_json(self) -> dict:
         "reasons": [[i, *self.reason(i)] for i in self.page],
         # Marks on one body part, [[id, part], ...]: none in a state written before them (all whole-body).
         "parts": parts_to_json(self.parts),
+        "filter": self.filter.to_json(),
     }
 
 
@@ -70,7 +74,8 @@ def session_from_json(cls, d: dict, library, *, columns=None):
         d = dict(d, measure="eros", focus="paper", bad=[])
     try:
         s = cls(library, d["bar_intensity_norm"], rho=d["rho"], page_size=d["page_size"],
-                exclude=d.get("exclude", []), measure=d["measure"], focus=d["focus"], columns=columns)
+                exclude=d.get("exclude", []), measure=d["measure"], focus=d["focus"], columns=columns,
+                filter=SearchFilter.from_json(d.get("filter")))
         for h in d["history"]:
             marks = {k: [int(i) for i in h.get(k, [])] for k in ("good", "unmark", "bad", "unbad")}
             marks = {k: v for k, v in marks.items() if v}
