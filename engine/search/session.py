@@ -81,7 +81,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.search import guided, session_state
+from engine.search import guided, map_press, session_state
 from engine.search.prepared import PreparedColumns
 from engine.search.similarity import (
     DEFAULT_MEASURE,
@@ -371,6 +371,17 @@ class SearchSession:
             return self._advance(marks)
         finally:
             self._different = False
+
+    def region_page(self, seg_ids, good=(), bad=()) -> list[int]:
+        """A page from a region of the move map (``seg_ids``, a click's or a lasso's
+        moves): a press whose page is spread over the region, the marks kept
+        (``good``, ``bad`` join them; :mod:`engine.search.map_press`)."""
+        return map_press.region_page(self, seg_ids, good=good, bad=bad)
+
+    def preference(self) -> np.ndarray:
+        """The score that ranks the next page, per library row: ``(N,) float32`` in
+        [0, 1], 0 for moves shown already (:func:`engine.search.map_press.preference`)."""
+        return map_press.preference(self)
 
     def _changes(self, good, unmark, bad, unbad) -> dict:
         ids = {name: [int(i) for i in self._ids[self.rows_of(v)]]

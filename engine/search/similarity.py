@@ -285,3 +285,23 @@ def _check(measure: str) -> str:
     if measure not in MEASURES:
         raise ValueError(f"unknown similarity measure {measure!r} (one of {', '.join(MEASURES)})")
     return measure
+
+
+def pair_similarity(feats, rows_a, rows_b) -> np.ndarray:
+    """"moves" ``Sim`` of the pairs ``(rows_a[i], rows_b[i])``: ``(P,) float32`` in (0, 1]
+    (the move map's neighbour lists; the same shifts as :func:`similarity_matrix`,
+    without computing the ``A × B`` block of which only the diagonal is wanted)."""
+    rows_a = np.asarray(rows_a, dtype=np.int64).reshape(-1)
+    rows_b = np.asarray(rows_b, dtype=np.int64).reshape(-1)
+    P, H = TRAJ_POSE_DIM, TRAJ_HARMONICS
+    out = np.empty(len(rows_a), dtype=np.float32)
+    step = 1 << 15
+    for a in range(0, len(rows_a), step):
+        ta, tb = feats.traj[rows_a[a:a + step]], feats.traj[rows_b[a:a + step]]
+        ha, hb = ta[:, P:].reshape(-1, H, 2, P), tb[:, P:].reshape(-1, H, 2, P)
+        A = np.einsum("nhp,nhp->nh", ha[:, :, 0], hb[:, :, 0]) + np.einsum("nhp,nhp->nh", ha[:, :, 1], hb[:, :, 1])
+        B = np.einsum("nhp,nhp->nh", ha[:, :, 1], hb[:, :, 0]) - np.einsum("nhp,nhp->nh", ha[:, :, 0], hb[:, :, 1])
+        c = (A @ _SHIFT_COS.T + B @ _SHIFT_SIN.T).max(axis=1) + np.einsum("np,np->n", ta[:, :P], tb[:, :P])
+        out[a:a + step] = np.exp((np.minimum(c, 1.0) - 1.0) / MOVES_SIGMA)
+    out[rows_a == rows_b] = 1.0
+    return out

@@ -1,0 +1,109 @@
+"""Each segment's nearest moves under the "moves" ``Sim``, for the move map (:mod:`engine.search.move_map`).
+
+The map is laid out from every segment's ``MAP_NEIGHBOURS`` nearest moves, and
+measured by how many of them stay nearest on the plane. Exact lists would cost
+one pass over the library per segment (N² shifted cosines: about 15 minutes at
+100,000 segments on two cores); instead:
+
+1. *Candidates* by the plain cosine of the signatures (no time shift), on their
+   first ``PROJECTION_DIM`` principal axes: one matrix product per block of
+   rows, the ``CANDIDATES`` best kept per row.
+2. *Re-ranked* by the exact ``Sim`` of each (row, candidate) pair
+   (:func:`engine.search.similarity.pair_similarity`), the best ``k`` kept.
+
+``Sim`` is the best cosine over shifts of up to ½ beat, and the unshifted
+cosine is its largest term for most near pairs, so the true nearest moves are
+nearly always among the candidates: on the shared library (376 segments) the
+lists agree with the exact ones for 0.98 of the neighbours (``bench/bench_move_map.py``).
+
+:func:`exact_neighbours` gives the exact lists of a few query rows (one pass
+over the library per six queries): what the measure of a layout is taken against.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from engine.progress import NULL, Progress
+from engine.search.similarity import pair_similarity, similarity_rows
+
+MAP_NEIGHBOURS = 10  # the neighbours a layout keeps near, and is measured on
+CANDIDATES = 40  # plain-cosine candidates per row (at least 2k), re-ranked by Sim
+PROJECTION_DIM = 64  # principal axes the candidate search runs on
+_BLOCK = 512  # rows per candidate block: (512 × N) float32, 200 MB at 100,000
+
+
+def projected_signatures(traj, dim: int = PROJECTION_DIM, basis=None):
+    """``(Y (N, dim) float32, basis (432, dim) float32)``: the signatures on their
+    first ``dim`` principal axes through the origin (the cosine is about the
+    origin, not the mean). ``basis`` given: the same projection (new takes
+    placed on an old map)."""
+    T = np.asarray(traj, dtype=np.float32)
+    if basis is None:
+        step = max(1, len(T) // 20000)  # 20,000 rows decide the axes
+        sample = T[::step].astype(np.float64)
+        _, _, vt = np.linalg.svd(sample, full_matrices=False)
+        basis = np.ascontiguousarray(vt[:min(dim, vt.shape[0])].T, dtype=np.float32)
+    return T @ basis, basis
+
+
+def sim_neighbours(feats, k: int = MAP_NEIGHBOURS, *, rows=None, among=None,
+                   progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Each of ``rows`` (default all)'s ``k`` nearest moves among ``among``
+    (default all; itself excluded): ``(idx (n, k) int64 library rows, sim (n, k)
+    float32)``, nearest first, by the two steps of the module docstring."""
+    progress = progress or NULL
+    T = feats.traj
+    N = len(T)
+    rows = np.arange(N) if rows is None else np.asarray(rows, dtype=np.int64)
+    among = np.arange(N) if among is None else np.asarray(among, dtype=np.int64)
+    Y, _ = projected_signatures(T)
+    Ya = np.ascontiguousarray(Y[among])
+    c = min(max(CANDIDATES, 2 * k), len(among) - 1)
+    kk = min(k, c)
+    idx = np.zeros((len(rows), kk), dtype=np.int64)
+    sim = np.zeros((len(rows), kk), dtype=np.float32)
+    if kk == 0:
+        return idx, sim
+    for a in range(0, len(rows), _BLOCK):
+        progress.check()
+        b = min(len(rows), a + _BLOCK)
+        block = Y[rows[a:b]] @ Ya.T  # (m, M) plain cosines (of the projections)
+        block[rows[a:b, None] == among[None, :]] = -np.inf  # not itself
+        cand = np.argpartition(-block, c - 1, axis=1)[:, :c]  # (m, c) positions in ``among``
+        q = np.repeat(rows[a:b], c)
+        s = pair_similarity(feats, q, among[cand.reshape(-1)]).reshape(b - a, c)
+        best = np.argsort(-s, axis=1, kind="stable")[:, :kk]
+        idx[a:b] = among[np.take_along_axis(cand, best, axis=1)]
+        sim[a:b] = np.take_along_axis(s, best, axis=1)
+        progress.update(b / len(rows))
+    return idx, sim
+
+
+def exact_neighbours(feats, rows, k: int = MAP_NEIGHBOURS) -> np.ndarray:
+    """The exact ``k`` nearest moves under ``Sim`` of each of ``rows`` (itself
+    excluded): ``(n, k) int64`` library rows, nearest first (ties to the lower row)."""
+    rows = np.asarray(rows, dtype=np.int64)
+    out = np.zeros((len(rows), k), dtype=np.int64)
+    for a in range(0, len(rows), 6):
+        cols = similarity_rows(feats, rows[a:a + 6], "moves")  # (N, ≤6), Sim(row, row) == 1
+        for j, r in enumerate(rows[a:a + 6]):
+            s = cols[:, j].copy()
+            s[r] = -np.inf
+            top = np.argpartition(-s, k - 1)[:k]
+            out[a + j] = top[np.lexsort((top, -s[top]))]
+    return out
+
+
+def neighbour_agreement(xy, truth, rows, k: int = MAP_NEIGHBOURS) -> float:
+    """The share of each query row's ``k`` nearest points on the plane (``xy
+    (N, 2)``, itself excluded) that are among its ``k`` nearest moves ``truth
+    (n, k)`` (:func:`exact_neighbours`), averaged over ``rows``: 1 for a map that
+    keeps every neighbour, about ``k / N`` for a random one."""
+    xy = np.asarray(xy, dtype=np.float64)
+    hits = 0
+    for r, t in zip(np.asarray(rows, dtype=np.int64), truth):
+        d = ((xy - xy[r]) ** 2).sum(axis=1)
+        d[r] = np.inf
+        near = np.argpartition(d, k - 1)[:k]
+        hits += len(set(near.tolist()) & set(t[:k].tolist()))
+    return hits / (k * max(len(truth), 1))

@@ -1,0 +1,295 @@
+"""The move map: every segment of a library as a point on a plane, moves that
+the "moves" ``Sim`` finds alike near each other (issue 25, the editor's Move Map).
+
+**Layout.** t-SNE (van der Maaten and Hinton 2008) on each segment's
+``LAYOUT_NEIGHBOURS`` nearest moves under ``Sim``
+(:func:`engine.search.map_neighbours.sim_neighbours`), the distance between
+two moves ``−log Sim = (1 − c)/σ``, perplexity ``PERPLEXITY``, started from
+the signatures' first two principal axes (so the same library gives the same
+map, and a map made again from an old one's positions moves little). The
+optimisation is openTSNE's (FFT-interpolated gradients: 0.7 s for the shared
+library, about N/200 s at N segments on two cores); without openTSNE
+installed, scikit-learn's Barnes–Hut t-SNE on the same neighbour distances
+(scikit-learn comes with librosa; same objective, slower).
+
+*Why t-SNE* (``bench/bench_move_map.py``; the share of each point's 10
+nearest points on the map that are among its 10 nearest moves under ``Sim``):
+on the shared library (376 segments) t-SNE keeps 0.43, UMAP (umap-learn, on
+the same neighbour lists) 0.35, the first two principal axes 0.12, a random
+layout 0.03; on 20,000 varied moves 0.57, 0.35, 0.02 and 0.001. UMAP also
+costs a numba compile of tens of seconds on its first use.
+
+**New takes** (:func:`update_map`): the points already on the map stay where
+they are (they move by exactly 0), and each new segment is placed at the
+median of its nearest old moves' positions and moved by the t-SNE gradient
+with the old points held (openTSNE's ``transform``, on its
+``PLACE_NEIGHBOURS`` nearest old moves; :func:`place_new`). Without
+openTSNE: the weighted mean of its ``MAP_NEIGHBOURS`` nearest old moves'
+positions (weights ``exp(−(d − d₁)/h)``, ``d = −log Sim``, ``d₁`` the
+nearest, ``h`` the spread of the three nearest), relaxed against its new
+neighbours as well. Holding out the last 3 of the shared library's 18 takes
+(54 segments) and placing them so: their neighbour agreement is 0.35 (the
+fallback: 0.29), against 0.45 when the whole library is laid out at once. When more than
+``RELAYOUT_SHARE`` of the library is new, the whole map is laid out again,
+started from the old positions and the new ones so placed
+(``MoveMap.relaid``).
+
+**Stored with the library** (``Library.store_array``, names ``move_map_*``,
+key ``"latest"``): the segment ids, their positions and the library revision
+they were made for. :func:`move_map` returns the stored map when the
+revision is the library's, else updates it and stores the result.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.progress import NULL, Progress
+from engine.search.map_neighbours import MAP_NEIGHBOURS, projected_signatures, sim_neighbours
+
+log = logging.getLogger(__name__)
+
+LAYOUT_NEIGHBOURS = 60  # neighbours per segment the layout is fitted on (3 × perplexity + 1 for scikit-learn)
+PERPLEXITY = 19.0
+EARLY_ITERATIONS, ITERATIONS = 250, 500  # exaggerated, then free
+EXAGGERATION = 12.0
+RELAYOUT_SHARE = 0.5  # new segments beyond this share of the library: the map is laid out again
+RELAX_ROUNDS = 10  # without openTSNE: relaxation rounds of new points among themselves (old points held)
+PLACE_NEIGHBOURS, PLACE_PERPLEXITY, PLACE_ITERATIONS = 25, 5.0, 250  # openTSNE's transform defaults
+STORE_KEY = "latest"
+
+
+@dataclass(frozen=True, eq=False)
+class MoveMap:
+    """A library's move map: ``ids (N,) int64`` segment ids in library row order,
+    ``xy (N, 2) float32`` their positions (the unit is the layout's own),
+    ``revision`` the library revision it was made for, ``placed`` how many of
+    the points were placed against an older layout since it was last laid out
+    whole, ``relaid`` whether this update laid it out whole again."""
+    ids: np.ndarray
+    xy: np.ndarray
+    revision: str
+    placed: int = 0
+    relaid: bool = False
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def rows_near(self, point, count: int) -> np.ndarray:
+        """The ``count`` rows nearest ``point (x, y)`` on the map, nearest first."""
+        d = ((self.xy - np.asarray(point, dtype=np.float32)) ** 2).sum(axis=1)
+        count = min(int(count), len(d))
+        if count <= 0:
+            return np.zeros(0, dtype=np.int64)
+        near = np.argpartition(d, count - 1)[:count]
+        return near[np.lexsort((near, d[near]))]
+
+    def rows_in(self, polygon) -> np.ndarray:
+        """The rows inside ``polygon (V, 2)`` (a lasso; even–odd rule), ascending."""
+        poly = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
+        if len(poly) < 3:
+            return np.zeros(0, dtype=np.int64)
+        x, y = self.xy[:, 0].astype(np.float64), self.xy[:, 1].astype(np.float64)
+        inside = np.zeros(len(x), dtype=bool)
+        x0, y0 = poly[:, 0], poly[:, 1]
+        x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
+        lo, hi = poly.min(axis=0), poly.max(axis=0)
+        box = np.flatnonzero((x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1]))
+        bx, by = x[box], y[box]
+        for ax, ay, bx1, by1 in zip(x0, y0, x1, y1):  # one edge at a time over the points in the box
+            cross = (ay > by) != (by1 > by)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                at = ax + (by - ay) * (bx1 - ax) / (by1 - ay)
+            inside[box[cross & (bx < at)]] ^= True
+        return np.flatnonzero(inside)
+
+
+# ---------------------------------------------------------------- layout
+def lay_out(feats, *, init=None, seed: int = 0, progress: Progress | None = None) -> np.ndarray:
+    """Every row of ``feats`` (anything with ``traj (N, 432)``) on the plane: ``(N, 2) float32``
+    (see the module docstring). ``init (N, 2)``: start from these positions
+    (a map made again), else from the signatures' first two principal axes."""
+    progress = progress or NULL
+    N = len(feats.traj)
+    if N < 4:  # too few for t-SNE: a row of points
+        return np.stack([np.arange(N, dtype=np.float32), np.zeros(N, dtype=np.float32)], axis=1)
+    idx, sim = sim_neighbours(feats, min(LAYOUT_NEIGHBOURS, N - 1), progress=progress.sub(0.0, 0.4))
+    dist = -np.log(np.maximum(sim.astype(np.float64), 1e-12))
+    perplexity = min(PERPLEXITY, (idx.shape[1] - 1) / 3.0)
+    if init is None:
+        init = projected_signatures(feats.traj, 2)[0].astype(np.float64)
+    start = np.asarray(init, dtype=np.float64)
+    start = start - start.mean(axis=0)
+    scale = start[:, 0].std()
+    start = start / (scale if scale > 0 else 1.0) * 1e-4  # t-SNE's usual start: tiny, the shape kept
+    progress.check()
+    try:
+        import openTSNE  # noqa: F401
+    except ImportError:
+        xy = _sklearn_tsne(idx, dist, perplexity, start, seed)
+    else:
+        xy = _open_tsne(idx, dist, perplexity, start, seed, progress.sub(0.4, 1.0))
+    progress.update(1.0)
+    return np.ascontiguousarray(xy, dtype=np.float32)
+
+
+def _open_tsne(idx, dist, perplexity, start, seed, progress) -> np.ndarray:
+    from openTSNE import TSNEEmbedding
+    from openTSNE.affinity import PrecomputedAffinities, joint_probabilities_nn
+
+    P = joint_probabilities_nn(idx, dist, [perplexity], symmetrize=True)
+    emb = TSNEEmbedding(start, PrecomputedAffinities(P), random_state=seed, n_jobs=1, verbose=False)
+    # In chunks, to report and to cancel between them (the optimiser keeps its
+    # state across calls; openTSNE's callbacks would compute the KL divergence).
+    done, total = 0, EARLY_ITERATIONS + ITERATIONS
+    for n, params in ((EARLY_ITERATIONS, dict(exaggeration=EXAGGERATION, momentum=0.5)),
+                      (ITERATIONS, dict(momentum=0.8))):
+        for a in range(0, n, 50):
+            progress.check()
+            emb.optimize(min(50, n - a), inplace=True, **params)
+            done += min(50, n - a)
+            progress.update(done / total)
+    return np.asarray(emb)
+
+
+def _sklearn_tsne(idx, dist, perplexity, start, seed) -> np.ndarray:
+    import scipy.sparse as sp
+    from sklearn.manifold import TSNE
+
+    n, k = idx.shape
+    D = sp.csr_matrix((dist.ravel() + 1e-9, idx.ravel(), np.arange(0, n * k + 1, k)), shape=(n, n))
+    tsne = TSNE(2, perplexity=min(perplexity, (k - 2) / 3.0), metric="precomputed", init=start.astype(np.float32),
+                random_state=seed, early_exaggeration=EXAGGERATION, max_iter=EARLY_ITERATIONS + ITERATIONS)
+    return tsne.fit_transform(D)
+
+
+def place_new(feats, xy_old, old_rows, new_rows, *, progress: Progress | None = None) -> np.ndarray:
+    """Positions ``(len(new_rows), 2) float32`` for ``new_rows`` on a map where
+    ``old_rows`` sit at ``xy_old``, which stay put (see the module docstring)."""
+    old_rows = np.asarray(old_rows, dtype=np.int64)
+    new_rows = np.asarray(new_rows, dtype=np.int64)
+    xy_old = np.asarray(xy_old, dtype=np.float64)
+    if not len(new_rows):
+        return np.zeros((0, 2), dtype=np.float32)
+    if not len(old_rows):
+        raise ValueError("place_new needs points already on the map")
+    progress = progress or NULL
+    at = np.full(len(feats.traj), -1, dtype=np.int64)
+    at[old_rows] = np.arange(len(old_rows))
+    try:
+        import openTSNE  # noqa: F401
+    except ImportError:
+        return _relaxed_means(feats, xy_old, old_rows, new_rows, at, progress)
+    nb, sim = sim_neighbours(feats, PLACE_NEIGHBOURS, rows=new_rows, among=old_rows, progress=progress)
+    return _open_tsne_place(at[nb], sim, xy_old)
+
+
+def _open_tsne_place(nb, sim, xy_old) -> np.ndarray:
+    """openTSNE's way of adding points (its ``transform``): started at the median
+    of their nearest old points, moved by the t-SNE gradient with the old points held."""
+    import scipy.sparse as sp
+    from openTSNE import PartialTSNEEmbedding, TSNEEmbedding
+    from openTSNE.affinity import PrecomputedAffinities, joint_probabilities_nn
+
+    dist = -np.log(np.maximum(sim.astype(np.float64), 1e-12))
+    P = joint_probabilities_nn(nb, dist, [PLACE_PERPLEXITY], symmetrize=False, normalization="point-wise",
+                               n_reference_samples=len(xy_old))
+    ref = TSNEEmbedding(np.array(xy_old, dtype=np.float64), PrecomputedAffinities(sp.eye(len(xy_old), format="csr")),
+                        n_jobs=1, verbose=False)
+    centre = (ref.max(axis=0) + ref.min(axis=0)) / 2  # openTSNE's grid wants the map centred
+    ref -= centre
+    init = np.median(np.asarray(ref)[nb[:, :MAP_NEIGHBOURS]], axis=1)
+    emb = PartialTSNEEmbedding(init, ref, P, **ref.gradient_descent_params)
+    emb.optimize(n_iter=PLACE_ITERATIONS, learning_rate=0.1, exaggeration=1.5, momentum=0.8, inplace=True,
+                 max_grad_norm=0.25)
+    return (np.asarray(emb) + centre).astype(np.float32)
+
+
+def _relaxed_means(feats, xy_old, old_rows, new_rows, at, progress) -> np.ndarray:
+    """Without openTSNE: each new point at the weighted mean of its nearest old
+    points, then relaxed against its new neighbours too (old points held), so
+    that new moves like each other end near each other."""
+    nb, sim = sim_neighbours(feats, MAP_NEIGHBOURS, rows=new_rows, among=old_rows, progress=progress.sub(0, 0.5))
+    xy = _weighted_mean(xy_old[at[nb]], sim)
+    everything = np.concatenate([old_rows, new_rows])
+    nb2, sim2 = sim_neighbours(feats, MAP_NEIGHBOURS, rows=new_rows, among=everything, progress=progress.sub(0.5, 1))
+    where = np.full(len(feats.traj), -1, dtype=np.int64)
+    where[new_rows] = np.arange(len(new_rows))
+    is_new = where[nb2] >= 0
+    for _ in range(RELAX_ROUNDS):
+        pos = np.where(is_new[..., None], xy[np.maximum(where[nb2], 0)], xy_old[np.maximum(at[nb2], 0)])
+        xy = _weighted_mean(pos, sim2)
+    return xy.astype(np.float32)
+
+
+def _weighted_mean(pos, sim) -> np.ndarray:
+    """``pos (n, k, 2)`` averaged with weights ``exp(−(d − d₁)/h)`` per row."""
+    d = -np.log(np.maximum(sim.astype(np.float64), 1e-12))
+    h = np.maximum(d[:, min(2, d.shape[1] - 1)] - d[:, 0], 1e-3)[:, None]
+    w = np.exp(-(d - d[:, :1]) / h)
+    return (pos * w[..., None]).sum(axis=1) / w.sum(axis=1, keepdims=True)
+
+
+def update_map(feats, ids, old: MoveMap | None, revision: str, *, seed: int = 0,
+               progress: Progress | None = None) -> MoveMap:
+    """The map of a library whose rows are ``ids`` (``feats`` aligned with them),
+    from ``old`` (None: laid out whole): old points kept, new ones placed,
+    points of segments gone dropped; laid out whole when more than
+    ``RELAYOUT_SHARE`` is new."""
+    ids = np.asarray(ids, dtype=np.int64)
+    N = len(ids)
+    if old is not None and len(old):
+        pos = dict(zip(old.ids.tolist(), range(len(old.ids))))
+        at = np.array([pos.get(int(i), -1) for i in ids], dtype=np.int64)
+        kept = np.flatnonzero(at >= 0)
+        new = np.flatnonzero(at < 0)
+        if len(kept) >= 4 and len(new) <= RELAYOUT_SHARE * N:
+            xy = np.empty((N, 2), dtype=np.float32)
+            xy[kept] = old.xy[at[kept]]
+            xy[new] = place_new(feats, old.xy[at[kept]], kept, new, progress=progress)
+            return MoveMap(ids, xy, revision, placed=int(old.placed + len(new)))
+        if len(kept) >= 4:  # laid out again, from where the old points were
+            init = np.empty((N, 2), dtype=np.float64)
+            init[kept] = old.xy[at[kept]]
+            init[new] = place_new(feats, old.xy[at[kept]], kept, new)
+            return MoveMap(ids, lay_out(feats, init=init, seed=seed, progress=progress), revision, relaid=True)
+    return MoveMap(ids, lay_out(feats, seed=seed, progress=progress), revision, relaid=old is not None)
+
+
+# ---------------------------------------------------------------- stored with the library
+def stored_map(library) -> MoveMap | None:
+    """The map last stored with ``library`` (any revision), or None."""
+    ids = library.load_array("move_map_ids", STORE_KEY)
+    xy = library.load_array("move_map_xy", STORE_KEY)
+    rev = library.load_array("move_map_revision", STORE_KEY)
+    placed = library.load_array("move_map_placed", STORE_KEY)
+    if ids is None or xy is None or rev is None or xy.shape != (len(ids), 2):
+        return None
+    return MoveMap(ids.astype(np.int64), xy.astype(np.float32), bytes(rev.astype(np.uint8)).decode("utf-8"),
+                   placed=int(placed[0]) if placed is not None and len(placed) else 0)
+
+
+def move_map(library, *, seed: int = 0, progress: Progress | None = None) -> MoveMap:
+    """``library``'s move map for its current revision: the stored one, or the
+    stored one updated with the takes added since (see :func:`update_map`) and
+    stored again. A library that cannot be written to keeps nothing (the map
+    is returned all the same)."""
+    revision = library.revision
+    old = stored_map(library)
+    ids = np.asarray(library.ids, dtype=np.int64)
+    if old is not None and old.revision == revision and np.array_equal(old.ids, ids):
+        return old
+    if old is not None and np.array_equal(old.ids, ids):  # a revision with the same segments
+        m = MoveMap(ids, old.xy, revision, placed=old.placed)
+    else:
+        m = update_map(library.features, ids, old, revision, seed=seed, progress=progress)
+    try:
+        library.store_array("move_map_ids", STORE_KEY, m.ids)
+        library.store_array("move_map_xy", STORE_KEY, m.xy)
+        library.store_array("move_map_placed", STORE_KEY, np.array([m.placed], dtype=np.int64))
+        library.store_array("move_map_revision", STORE_KEY, np.frombuffer(revision.encode("utf-8"), np.uint8))
+    except Exception as err:  # a read-only library: the map is made again next time
+        log.warning("move map not stored with the library: %s", err)
+    return m

@@ -1,0 +1,183 @@
+"""The move map (engine/search/move_map.py): a layout that keeps Sim's neighbours near,
+the same every time, stored with the library and updated when takes are added."""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from engine.library.signatures import TRAJ_DIM
+from engine.search import move_map as mm
+from engine.search.map_neighbours import exact_neighbours, neighbour_agreement, sim_neighbours
+from engine.search.similarity import pair_similarity, similarity_matrix
+
+
+def varied_moves(n: int, seed: int = 0, moves: int = 12) -> SimpleNamespace:
+    """``n`` signatures around ``moves`` centres, each varied along two directions
+    of its own (a move danced bigger or smaller, with more or less of a second
+    move): neighbourhoods with a low-dimensional shape a plane can keep."""
+    rng = np.random.default_rng(seed)
+    centres = rng.normal(size=(moves, TRAJ_DIM))
+    dirs = rng.normal(size=(moves, 2, TRAJ_DIM)) * 0.5
+    which = rng.integers(moves, size=n)
+    coef = rng.uniform(-1, 1, size=(n, 2))
+    t = centres[which] + np.einsum("nk,nkd->nd", coef, dirs[which]) + 0.02 * rng.normal(size=(n, TRAJ_DIM))
+    t = (t / np.linalg.norm(t, axis=1, keepdims=True)).astype(np.float32)
+    return SimpleNamespace(traj=t, take=which)
+
+
+def test_pair_similarity_is_the_diagonal_of_the_matrix():
+    f = varied_moves(60, seed=3)
+    a, b = np.arange(60), np.roll(np.arange(60), 5)
+    want = np.diag(similarity_matrix(f, a, b, "moves", compiled=False))
+    assert np.allclose(pair_similarity(f, a, b), want, atol=1e-5)
+    assert np.all(pair_similarity(f, a, a) == 1.0)
+
+
+def test_neighbour_lists_find_the_exact_nearest_moves():
+    f = varied_moves(400, seed=1)
+    rows = np.arange(0, 400, 7)
+    idx, sim = sim_neighbours(f, 10)
+    exact = exact_neighbours(f, rows)
+    share = np.mean([len(set(idx[r]) & set(e)) / 10 for r, e in zip(rows, exact)])
+    assert share >= 0.9
+    assert np.all(np.diff(sim, axis=1) <= 0)  # nearest first
+    assert not np.any(idx == np.arange(400)[:, None])  # never itself
+
+
+def test_layout_is_deterministic_and_keeps_neighbours_far_better_than_random():
+    f = varied_moves(300, seed=2)
+    xy = mm.lay_out(f)
+    assert xy.shape == (300, 2) and xy.dtype == np.float32 and np.isfinite(xy).all()
+    assert np.array_equal(xy, mm.lay_out(f))
+    rows = np.arange(0, 300, 3)
+    truth = exact_neighbours(f, rows)
+    got = neighbour_agreement(xy, truth, rows)
+    chance = neighbour_agreement(np.random.default_rng(0).random((300, 2)), truth, rows)
+    assert chance < 0.1
+    assert got >= 0.4 and got > 5 * chance
+
+
+def test_placing_new_moves_keeps_the_old_points_and_puts_the_new_near_their_like():
+    f = varied_moves(320, seed=4)
+    old = np.flatnonzero(f.take != 0)
+    new = np.flatnonzero(f.take == 0)  # a move the old map has never seen ...
+    near = np.flatnonzero(f.take == 1)[:10]
+    f.traj[new[:10]] = f.traj[near] * 0.98 + 0.02 * f.traj[new[:10]]  # ... but ten copies of one it has
+    f.traj[new[:10]] /= np.linalg.norm(f.traj[new[:10]], axis=1, keepdims=True)
+    xy_old = mm.lay_out(SimpleNamespace(traj=f.traj[old]))
+    placed = mm.place_new(f, xy_old, old, new)
+    at = {int(r): i for i, r in enumerate(old)}
+    # the ten near-copies land by the moves they copy (within a tenth of the map's size) ...
+    size = np.ptp(xy_old, axis=0).max()
+    gaps = np.linalg.norm(placed[:10] - xy_old[[at[int(r)] for r in near]], axis=1)
+    assert np.median(gaps) < 0.1 * size
+    # ... and the new move's other segments keep each other as neighbours more than chance does
+    full = np.empty((len(f.traj), 2), np.float32)
+    full[old], full[new] = xy_old, placed
+    rows = new[10:]
+    truth = exact_neighbours(f, rows)
+    assert neighbour_agreement(full, truth, rows) > 5 * neighbour_agreement(np.random.default_rng(1).random(full.shape),
+                                                                            truth, rows)
+
+
+def test_update_keeps_old_points_exactly_and_relays_when_most_is_new():
+    f = varied_moves(300, seed=5)
+    ids = np.arange(100, 400)
+    first = mm.update_map(SimpleNamespace(traj=f.traj[:240]), ids[:240], None, "r1")
+    assert first.placed == 0
+    grown = mm.update_map(f, ids, first, "r2")
+    assert grown.placed == 60 and not grown.relaid
+    assert np.array_equal(grown.xy[:240], first.xy)  # old points move by exactly 0
+    # segments gone are dropped, the others keep their places
+    fewer = mm.update_map(SimpleNamespace(traj=f.traj[50:]), ids[50:], grown, "r3")
+    assert np.array_equal(fewer.xy, grown.xy[50:])
+    small = mm.update_map(SimpleNamespace(traj=f.traj[:100]), ids[:100], None, "s")
+    relaid = mm.update_map(f, ids, small, "s2")
+    assert relaid.relaid and relaid.placed == 0
+
+
+def test_regions_of_the_map():
+    m = mm.MoveMap(np.arange(5), np.array([[0, 0], [1, 0], [0, 1], [5, 5], [0.4, 0.4]], np.float32), "r")
+    assert m.rows_near((0.1, 0.1), 2).tolist() == [0, 4]
+    assert m.rows_in([(-0.5, -0.5), (2, -0.5), (-0.5, 2)]).tolist() == [0, 1, 2, 4]
+    assert m.rows_in([(2, 2), (6, 2), (6, 6), (2, 6)]).tolist() == [3]
+    assert m.rows_in([(0, 0), (1, 1)]).tolist() == []
+
+
+@pytest.fixture
+def library(tmp_path):
+    from engine.library.store import Library
+    from test_motion_beats import periodic_motion
+
+    lib = Library.open(tmp_path / "lib.sqlite")
+    for i in range(4):
+        lib.add_take(periodic_motion(100.0 + 10 * i, seconds=12.0, fps=60.0, seed=i), f"/generated/t{i}.bvh",
+                     bpm=100.0 + 10 * i)
+    yield lib
+    lib.close()
+
+
+def test_the_map_is_stored_with_the_library_and_updated_when_a_take_is_added(library, monkeypatch):
+    from test_motion_beats import periodic_motion
+
+    first = mm.move_map(library)
+    assert np.array_equal(first.ids, library.ids) and first.revision == library.revision
+
+    def no_layout(*a, **k):
+        raise AssertionError("laid out again")
+
+    monkeypatch.setattr(mm, "lay_out", no_layout)
+    again = mm.move_map(library)  # read back, not computed
+    assert np.array_equal(again.xy, first.xy)
+    n = len(library)
+    library.add_take(periodic_motion(140.0, seconds=8.0, fps=60.0, seed=9), "/generated/new.bvh", bpm=140.0)
+    grown = mm.move_map(library)  # placed against the old map, never laid out whole
+    assert len(grown) == len(library) > n and grown.placed == len(library) - n
+    assert np.array_equal(grown.xy[:n], first.xy)
+    assert mm.stored_map(library).revision == library.revision
+
+
+# ---------------------------------------------------------------- the search's side
+@pytest.mark.parametrize("focus", ["quick", "paper"])
+def test_a_page_from_a_region_is_a_press_that_keeps_the_marks_and_replays(focus):
+    from engine.search.session import SearchSession
+    from test_search import synthetic_library
+
+    lib = synthetic_library(400, seed=3, clusters=8, twins=True)
+    s = SearchSession(lib, 0.4, focus=focus, measure="moves")
+    page = s.first_page()
+    region = [int(i) for i in lib.ids[100:160]]
+    got = s.region_page(region, good=[page[0]], bad=[page[1]])
+    assert len(got) == 6 and set(got) <= set(region) and s.k == 1
+    assert s.good == [page[0]] and s.bad == [page[1]]
+    assert not set(got) & set(page)
+    again = SearchSession.from_json(s.to_json(), lib)
+    assert again.search() == s.copy().search()  # the replay gives the same next page
+    # a region smaller than a page: all of it, shown moves included (the creator asked for there)
+    small = [got[0], int(lib.ids[300])]
+    assert set(s.region_page(small)) == set(small)
+    with pytest.raises(ValueError):
+        s.region_page([])
+
+
+def test_the_preference_follows_the_good_mark_and_is_zero_for_shown_moves():
+    from engine.search.session import SearchSession
+    from engine.search.similarity import similarity_rows
+    from test_search import synthetic_library
+
+    lib = synthetic_library(400, seed=4, clusters=8)
+    s = SearchSession(lib, 0.5, focus="quick", measure="moves")
+    page = s.first_page()
+    s.search(good=[page[0]])
+    pref = s.preference()
+    assert pref.shape == (400,) and pref.dtype == np.float32
+    assert pref.min() >= 0 and pref.max() == 1.0
+    shown = s.rows_of(s.shown)
+    assert np.all(pref[shown] == 0)
+    sim = similarity_rows(lib.features, s.rows_of([page[0]]), "moves")[:, 0]
+    unshown = np.setdiff1d(np.arange(400), shown)
+    near = unshown[sim[unshown] >= np.quantile(sim[unshown], 0.9)]
+    far = unshown[sim[unshown] <= np.quantile(sim[unshown], 0.5)]
+    assert pref[near].mean() > pref[far].mean() + 0.2
