@@ -302,12 +302,20 @@ class DocumentController(QObject):
             m.set_selection(bar)
         self._search(int(bar), more_like=int(seg_id))
 
-    def _search(self, bar: int, more_like: Optional[int] = None, different: bool = False) -> None:
+    def from_map(self, seg_ids) -> None:
+        """A page of the selected bar from a region of the move map (``seg_ids``: the
+        moves near a click, or inside a lasso); the marks stay (undoable like Search)."""
+        bar = self.model.selected_bar
+        ids = [int(i) for i in seg_ids]
+        if bar is not None and ids:
+            self._search(bar, region=ids)
+
+    def _search(self, bar: int, more_like: Optional[int] = None, different: bool = False, region=None) -> None:
         m = self.model
         if not m.ready:
             return
         try:
-            before, job = m.searches.search_job(bar, more_like=more_like, different=different)
+            before, job = m.searches.search_job(bar, more_like=more_like, different=different, region=region)
             owner, fit = m.previews.fit_page_job(bar)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(err)
@@ -322,7 +330,8 @@ class DocumentController(QObject):
             m.previews.put_fitted(owner, fitted)
             if not after.page:
                 self.prompter.info(i18n.tr("Every candidate of this bar has been shown."))
-            self.push(SearchCommand(m, bar, before, after, more_like=more_like, different=different))
+            self.push(SearchCommand(m, bar, before, after, more_like=more_like, different=different,
+                                    from_map=region is not None))
 
         def ended():
             # The press took the page's prepared columns: should it have come to

@@ -122,10 +122,12 @@ class SearchCommand(_SessionCommand):
     the stored page; it never searches again."""
 
     def __init__(self, model: ProjectModel, bar: int, before: Optional[BarSearch], after: BarSearch,
-                 more_like: Optional[int] = None, different: bool = False):
+                 more_like: Optional[int] = None, different: bool = False, from_map: bool = False):
         n = after.k
 
         def say():
+            if from_map:
+                return i18n.tr("Moves from the map in bar {bar}", bar=bar + 1)
             if different:
                 return i18n.tr("Something different in bar {bar}", bar=bar + 1)
             if more_like is not None:

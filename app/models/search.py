@@ -151,20 +151,21 @@ class BarSearches:
         before, job = self.search_job(bar, more_like=more_like, different=different)
         return before, job()
 
-    def search_job(self, bar: int, more_like: Optional[int] = None, different: bool = False):
+    def search_job(self, bar: int, more_like: Optional[int] = None, different: bool = False, region=None):
         """``(before, job)`` for one Search press: ``before`` is the bar's search
         now (what an undo puts back, even a search set aside); ``job()`` makes
         the search after the press from a copy of the live session, so it can
         run on a worker thread (the library is thread-safe). The page's Good and
         Not like this marks are given as feedback; with ``more_like`` the press
         is "More like this": that move becomes the only Good mark; with
-        ``different``, "Something different": a page far from all shown."""
+        ``different``, "Something different": a page far from all shown; with
+        ``region`` (segment ids, from the move map), a page from those moves."""
         before = self.pages.get(bar)
         start = self.live(bar) or self.first_entry(bar)
         library, pages = self.model.library, self.pages
 
         def job(progress=None):
-            return pages.press(start, library, more_like=more_like, different=different)
+            return pages.press(start, library, more_like=more_like, different=different, region=region)
 
         return before, job
 

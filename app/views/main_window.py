@@ -32,6 +32,7 @@ from .job_status import JobStatus
 from .play_overlay import Hint, PlayOverlay
 from .prompter import WindowPrompter
 from .library_panel import library_dock
+from .move_map_panel import move_map_dock
 from .import_song_dialog import ImportWithSongDialog
 from .timeline_view import TimelineView
 from .. import i18n
@@ -84,6 +85,7 @@ class MainWindow(QMainWindow):
         self.timeline_dock = self.add_dock(self.timeline, lambda: i18n.tr("Timeline"), "timelineDock",
                                            Qt.BottomDockWidgetArea)
         self.library_dock = library_dock(self)  # the takes, their tempo, Fix tempo… (View ▸ Library)
+        self.move_map_dock = move_map_dock(self)  # every move on a plane (View ▸ Move Map)
         self.setCorner(Qt.BottomLeftCorner, Qt.BottomDockWidgetArea)
         self.setCorner(Qt.BottomRightCorner, Qt.BottomDockWidgetArea)
         # Beat-by-beat grid edits on the timeline (drag, insert/delete, tempo from a bar,

@@ -209,17 +209,21 @@ class SearchPages:
         return entry
 
     def press(self, entry: BarSearch, library, *, more_like: Optional[int] = None,
-              different: bool = False) -> BarSearch:
+              different: bool = False, region: Optional[Iterable[int]] = None) -> BarSearch:
         """One Search press on ``entry`` (left as it is): its page's Good and Not
         like this marks are given; with ``more_like`` that move is the next page's
         temporary focus (``SearchSession.more_like``: the marks stay); with
         ``different`` the next page is far from everything shown for the bar
-        (``SearchSession.something_different``: the marks stay); the next page
-        comes unmarked."""
-        if different and more_like is not None:
-            raise ValueError("a press is either More like this or Something different")
+        (``SearchSession.something_different``: the marks stay); with ``region``
+        (segment ids: a click or a lasso on the move map) the next page is spread
+        over those moves (``SearchSession.region_page``: the marks stay); the next
+        page comes unmarked."""
+        if (different, more_like is not None, region is not None).count(True) > 1:
+            raise ValueError("a press is one of More like this, Something different or a page from the map")
         s = entry.session(library, self.columns).copy()
-        if different:
+        if region is not None:
+            page = s.region_page(list(region), good=entry.marks, bad=entry.bad)
+        elif different:
             page = s.something_different(good=entry.marks, bad=entry.bad)
         elif more_like is not None:
             page = s.more_like(int(more_like), good=entry.marks, bad=entry.bad)

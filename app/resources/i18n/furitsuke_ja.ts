@@ -1329,5 +1329,65 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>Library</source>
         <translation>ライブラリ</translation>
     </message>
+    <message>
+        <source>Routine</source>
+        <translation>ルーティン</translation>
+    </message>
+    <message>
+        <source>Loudness</source>
+        <translation>音の大きさ</translation>
+    </message>
+    <message>
+        <source>quiet</source>
+        <translation>静か</translation>
+    </message>
+    <message>
+        <source>loud</source>
+        <translation>激しい</translation>
+    </message>
+    <message>
+        <source>Laying out the move map</source>
+        <translation>動きの地図を作成中</translation>
+    </message>
+    <message>
+        <source>Colour by</source>
+        <translation>色分け</translation>
+    </message>
+    <message>
+        <source>Lasso</source>
+        <translation>投げ縄</translation>
+    </message>
+    <message>
+        <source>Drag round moves to get a page of them (or Shift+drag)</source>
+        <translation>動きを囲むようにドラッグすると、その中から候補が出ます（Shift+ドラッグでも可）</translation>
+    </message>
+    <message>
+        <source>Import moves to see the map.</source>
+        <translation>動きを読み込むと地図が表示されます。</translation>
+    </message>
+    <message>
+        <source>Laying out the map of {count} moves…</source>
+        <translation>{count} 個の動きの地図を作成中…</translation>
+    </message>
+    <message>
+        <source>{count} moves</source>
+        <translation>{count} 個の動き</translation>
+    </message>
+    <message>
+        <source>select a bar, then click the map for moves from there</source>
+        <translation>小節を選んでから地図をクリックすると、その辺りの動きが候補になります</translation>
+    </message>
+    <message>
+        <source>click or lasso for a page of bar {bar}</source>
+        <translation>クリックか投げ縄で小節 {bar} の候補を表示</translation>
+    </message>
+    <message>
+        <source>Move Map</source>
+        <translation>動きの地図</translation>
+    </message>
+    <message>
+        <source>Moves from the map in bar {bar}</source>
+        <translation>小節 {bar} に地図から候補</translation>
+    </message>
 </context>
 </TS>
