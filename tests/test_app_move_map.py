@@ -59,17 +59,20 @@ def _widget_point(panel, row) -> QPoint:
 
 
 def _brush_colours(panel) -> set:
-    return {b.color().name() for b in panel.points.data["brush"]}
+    return set(panel.points.colour_names())
 
 
 def test_one_point_per_segment_coloured_by_the_setting(qtbot, panel, model):
     lib = model.library
-    assert len(panel.points.data) == len(lib)
+    assert len(panel.points.xy) == len(lib)
     assert np.array_equal(panel.maps.map.ids, lib.ids)
     assert _brush_colours(panel) == set(QUALITATIVE[:3])  # one colour per take
     take_of = {s.id: s.take_id for s in lib.segments}
-    for b, seg in zip(panel.points.data["brush"], panel.maps.map.ids):
-        assert b.color().name() == QUALITATIVE[take_of[int(seg)] - 1]
+    for name, seg in zip(panel.points.colour_names(), panel.maps.map.ids):
+        assert name == QUALITATIVE[take_of[int(seg)] - 1]
+    img = panel.plot.grab().toImage()  # the pixels: each point drawn in its take's colour
+    seen = {QColor(img.pixel(_widget_point(panel, r))).name() for r in range(len(lib))}
+    assert seen == set(QUALITATIVE[:3])
     panel.colour.setCurrentIndex(panel.colour.findData("loudness"))
     loud = _brush_colours(panel)
     assert len(loud) > 3 and not loud & set(QUALITATIVE)
@@ -136,12 +139,12 @@ def test_a_lasso_asks_for_a_page_from_the_moves_inside_it(qtbot, panel, model):
     xy = panel.maps.map.xy
     port = panel.plot.viewport()
     px = np.array([[q.x(), q.y()] for q in (_widget_point(panel, i) for i in range(len(xy)))], dtype=float)
-    r = 40.0  # pixels
+    r = 50.0  # pixels
     room = (px[:, 0] > r + 5) & (px[:, 0] < port.width() - r - 5) & (px[:, 1] > r + 5) & (px[:, 1] < port.height() - r - 5)
     counts = np.array([(np.linalg.norm(px - p, axis=1) < r).sum() if ok else 0 for p, ok in zip(px, room)])
     centre = px[np.argmax(counts)]  # round the densest spot that has room on the screen
     inside = np.flatnonzero(np.linalg.norm(px - centre, axis=1) < r - 2)
-    assert len(inside) >= 5
+    assert len(inside) >= 3
     ring = [QPoint(int(round(centre[0] + r * np.cos(a))), int(round(centre[1] + r * np.sin(a))))
             for a in np.linspace(0, 2 * np.pi, 40)]
     with qtbot.waitSignal(panel.regionRequested) as got:

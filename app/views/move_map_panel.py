@@ -21,18 +21,19 @@ from typing import Optional
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, Qt, QTimer, Signal
-from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen
+from PySide6.QtGui import QColor, QPainterPath
 from PySide6.QtWidgets import (QComboBox, QGraphicsPathItem, QHBoxLayout, QLabel, QPushButton, QVBoxLayout,
                                QWidget)
 
 from .. import i18n, settings as app_settings, wording
 from ..models.move_map import COLOURINGS, MoveMapModel, colour_names, heat_image
+from .point_cloud import PointCloud
 
 CLICK_REGION = 24  # moves around a click a page is drawn from
 HOVER_PIXELS = 8  # a point this near the pointer is hovered
 HOVER_DELAY_MS = 120
 PREVIEW_SIZE = 150
-POINT_SIZE = 4
+POINT_SIZE = 3  # pixels a side
 # Twelve colours told apart easily (Tableau's), repeated for more takes.
 QUALITATIVE = ["#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7",
                "#9c755f", "#bab0ac", "#86bcb6", "#d37295"]
@@ -118,7 +119,6 @@ class MoveMapPanel(QWidget):
         super().__init__(parent)
         self.maps = maps
         self.model = model
-        self._brushes: dict = {}
         self._hover_seg: Optional[int] = None
         self._hover_at = None
         lay = QVBoxLayout(self)
@@ -158,7 +158,7 @@ class MoveMapPanel(QWidget):
         self.heat.setLookupTable(heat_lut())
         self.heat.setZValue(-10)
         self.box.addItem(self.heat)
-        self.points = _Points(size=POINT_SIZE, pen=None, pxMode=True, antialias=False)
+        self.points = PointCloud(POINT_SIZE)
         self.box.addItem(self.points)
         self.overlays = {
             "dance": _Points(size=9, symbol="d", pen=pg.mkPen("#37d7ff", width=1.5), brush=None),
@@ -234,22 +234,16 @@ class MoveMapPanel(QWidget):
         if self.maps.map is not None:
             self.box.autoRange(padding=0.02)
 
-    def _brush(self, colour: QColor) -> QBrush:
-        key = colour.rgba()
-        if key not in self._brushes:  # one QBrush per colour: pyqtgraph draws each style once
-            self._brushes[key] = QBrush(colour)
-        return self._brushes[key]
-
     def _palette(self, n: int) -> list[QColor]:
         if self.kind() in ("take", "routine"):
             return [QColor(QUALITATIVE[i % len(QUALITATIVE)]) for i in range(n)]
         return ramp(n)
 
-    def point_brushes(self) -> list[QBrush]:
-        """The brush of every point under the current colouring."""
+    def point_colours(self) -> np.ndarray:
+        """Every point's colour under the current colouring, ``(N,) uint32`` 0xAARRGGBB."""
         codes, n, _ = self.maps.colours(self.kind())
-        brushes = [self._brush(c) for c in self._palette(n)]
-        return [brushes[c] for c in codes.tolist()]
+        palette = np.array([c.rgba() for c in self._palette(n)], dtype=np.uint32)
+        return palette[codes]
 
     def _draw_legend(self):
         """The colours' meaning: each take's or routine's name in its colour (the
@@ -277,7 +271,7 @@ class MoveMapPanel(QWidget):
             self._draw_legend()
             self.refresh()
             return
-        self.points.setData(pos=m.xy, brush=self.point_brushes(), size=POINT_SIZE, pen=None)
+        self.points.set_points(m.xy, self.point_colours())
         self._draw_legend()
         self.refresh()
 

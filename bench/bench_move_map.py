@@ -1,0 +1,225 @@
+"""The move map (issue 25 item 1): layout time and memory, neighbour agreement, new takes placed, and
+the panel's pan/zoom frame rate.
+
+    python bench/bench_move_map.py [--size 100000] [--queries 300] [--db LIB.sqlite] [--no-fps]
+        [--relayout] [--umap]
+
+Libraries (the "moves" signatures and the loudness are all a map reads):
+
+- ``shared``: the library ``--db`` names (the shared takes imported), when given;
+- ``varied N``: ``N`` signatures grown from a small library's, as a large library of
+  variations of the same moves would be: each a move of the small library blended
+  with up to half of one of its 8 nearest, its movement (the harmonics) scaled by
+  0.7–1.3, shifted in time by up to ¼ beat, plus a little noise (σ 0.01 per
+  dimension), unit length. The small library is ``--db``'s, else 400 signatures
+  clustered like ``bench/bench_search.py``'s (300 centres).
+
+Reported: the layout's time and the process's peak memory growth (``ru_maxrss``); the
+*neighbour agreement* (the share of each of ``--queries`` points' 10 nearest points on
+the map that are among its 10 nearest moves under the exact ``Sim``) of the map, of
+the first two principal axes, of a random layout (and of UMAP with ``--umap``, when
+umap-learn is installed); then *new takes*: the last 5% of the library left out,
+the rest laid out, the 5% placed against it (``place_new``): the time, the agreement
+of the placed points and how far the old ones moved (nothing, by construction), and
+with ``--relayout`` the whole map laid out again from those positions (what happens
+beyond ``RELAYOUT_SHARE``) and how far the old points then moved (median, as a share
+of the map's size). Last, under Xvfb, the Move Map panel with every point drawn:
+frames per second while panning and while zooming (target ≥ 30).
+"""
+from __future__ import annotations
+
+import argparse
+import resource
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from engine.library.signatures import TRAJ_DIM, TRAJ_HARMONICS, TRAJ_POSE_DIM, TRAJ_SAMPLES  # noqa: E402
+from engine.search import move_map as mm  # noqa: E402
+from engine.search.map_neighbours import (exact_neighbours, neighbour_agreement, projected_signatures,  # noqa: E402
+                                          sim_neighbours)
+
+
+def clustered_signatures(n: int = 400, seed: int = 0, moves: int = 300) -> np.ndarray:
+    """Unit signatures around ``moves`` centres (as ``bench/bench_search.py`` makes them)."""
+    rng = np.random.default_rng(seed)
+    centres = rng.normal(size=(moves, TRAJ_DIM))
+    t = centres[rng.integers(moves, size=n)] + 0.6 * rng.normal(size=(n, TRAJ_DIM))
+    return (t / np.linalg.norm(t, axis=1, keepdims=True)).astype(np.float32)
+
+
+def varied_library(base_traj, n: int, seed: int = 0, take_size: int = 20) -> SimpleNamespace:
+    """``n`` variations of ``base_traj``'s moves (the module docstring), in takes of ``take_size``."""
+    rng = np.random.default_rng(seed)
+    B = np.asarray(base_traj, np.float32)
+    nb, _ = sim_neighbours(SimpleNamespace(traj=B), 8)
+    P, H = TRAJ_POSE_DIM, TRAJ_HARMONICS
+    traj = np.empty((n, TRAJ_DIM), np.float32)
+    for a in range(0, n, 20000):
+        m = min(n, a + 20000) - a
+        i = rng.integers(len(B), size=m)
+        j = nb[i, rng.integers(nb.shape[1], size=m)]
+        w = rng.uniform(0, 0.5, size=(m, 1)).astype(np.float32)
+        t = (1 - w) * B[i] + w * B[j]
+        t[:, P:] *= rng.uniform(0.7, 1.3, size=(m, 1)).astype(np.float32)
+        ang = 2 * np.pi * np.arange(1, H + 1)[None, :] * rng.uniform(-1, 1, size=m)[:, None] / TRAJ_SAMPLES
+        h = t[:, P:].reshape(m, H, 2, P)
+        c, s = np.cos(ang)[..., None].astype(np.float32), np.sin(ang)[..., None].astype(np.float32)
+        re, im = h[:, :, 0].copy(), h[:, :, 1].copy()
+        h[:, :, 0], h[:, :, 1] = re * c - im * s, re * s + im * c
+        t[:, P:] = h.reshape(m, -1)
+        t += 0.01 * rng.normal(size=t.shape).astype(np.float32)
+        traj[a:a + m] = t / np.linalg.norm(t, axis=1, keepdims=True)
+    intensity = np.argsort(np.argsort(rng.random(n))) / max(n - 1, 1)
+    return SimpleNamespace(traj=traj, intensity_norm=intensity, mirror_row=np.full(n, -1, np.int64),
+                           take=np.arange(n) // take_size)
+
+
+def _peak_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def measure(name: str, feats, queries: int, umap: bool, relayout: bool, seed: int = 0):
+    """``(figures, the map)`` of one library."""
+    N = len(feats.traj)
+    rows = np.sort(np.random.default_rng(seed).choice(N, min(queries, N), replace=False))
+    t = time.perf_counter()
+    truth = exact_neighbours(feats, rows)
+    t_truth = time.perf_counter() - t
+    before = _peak_mb()
+    t = time.perf_counter()
+    xy = mm.lay_out(feats, seed=seed)
+    t_layout = time.perf_counter() - t
+    out = {"library": name, "segments": N, "layout_s": round(t_layout, 1),
+           "peak_growth_mb": round(_peak_mb() - before), "truth_s": round(t_truth, 1),
+           "agreement": round(neighbour_agreement(xy, truth, rows), 3),
+           "pca": round(neighbour_agreement(projected_signatures(feats.traj, 2)[0], truth, rows), 3),
+           "random": round(neighbour_agreement(np.random.default_rng(1).random((N, 2)), truth, rows), 3)}
+    if umap:
+        out["umap"] = round(_umap_agreement(feats, truth, rows, seed), 3)
+    out.update(_new_takes(feats, truth, rows, xy, relayout, seed))
+    return out, xy
+
+
+def _umap_agreement(feats, truth, rows, seed) -> float:
+    import umap
+
+    idx, sim = sim_neighbours(feats, 30)
+    ii = np.concatenate([np.arange(len(idx))[:, None], idx], axis=1)
+    dd = np.concatenate([np.zeros((len(idx), 1)), 1.0 - sim], axis=1)
+    xy = umap.UMAP(n_neighbors=ii.shape[1], precomputed_knn=(ii, dd, None), random_state=seed,
+                   metric="cosine").fit_transform(feats.traj)
+    return neighbour_agreement(xy, truth, rows)
+
+
+def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int) -> dict:
+    take = np.asarray(feats.take)
+    last = np.unique(take)[-max(1, int(0.05 * len(np.unique(take)))):]
+    new = np.flatnonzero(np.isin(take, last))
+    old = np.flatnonzero(~np.isin(take, last))
+    xy_old = mm.lay_out(SimpleNamespace(traj=feats.traj[old]), seed=seed)
+    t = time.perf_counter()
+    placed = mm.place_new(feats, xy_old, old, new)
+    t_place = time.perf_counter() - t
+    full = np.empty((len(feats.traj), 2), np.float32)
+    full[old], full[new] = xy_old, placed
+    q_new = new[np.linspace(0, len(new) - 1, min(len(new), len(rows))).astype(int)]
+    truth_new = exact_neighbours(feats, q_new)
+    out = {"new_segments": len(new), "place_s": round(t_place, 1),
+           "placed_agreement": round(neighbour_agreement(full, truth_new, q_new), 3),
+           "placed_if_laid_out_whole": round(neighbour_agreement(xy_full, truth_new, q_new), 3),
+           "old_moved": 0.0}
+    if relayout:
+        again = mm.lay_out(feats, init=full, seed=seed)
+        size = np.ptp(xy_old, axis=0).max()
+        # the new layout's scale is its own: compare after the best similarity transform (Procrustes)
+        a, b = xy_old - xy_old.mean(0), again[old] - again[old].mean(0)
+        u, s, vt = np.linalg.svd(b.T @ a)
+        fit = (b @ (u @ vt)) * (s.sum() / (b ** 2).sum())
+        out["relaid_old_moved_median"] = round(float(np.median(np.linalg.norm(fit - a, axis=1)) / size), 3)
+        out["relaid_agreement"] = round(neighbour_agreement(again, truth, rows), 3)
+    return out
+
+
+def panel_fps(xy, seconds: float = 3.0) -> dict:
+    """Frames per second of the Move Map panel drawing every point of ``xy``, panning and zooming."""
+    from PySide6.QtWidgets import QApplication, QWidget
+
+    app = QApplication.instance() or QApplication([])
+    from app.models.move_map import MoveMapModel
+    from app.models.project import ProjectModel
+    from app.views.move_map_panel import MoveMapPanel
+    from app.workers import JobManager
+
+    model = ProjectModel()
+    maps = MoveMapModel(model, JobManager())
+    n = len(xy)
+    maps.map = mm.MoveMap(np.arange(1, n + 1), np.asarray(xy, np.float32), "bench")
+    codes = (np.arange(n) // 20) % 12
+    maps.colours = lambda kind: (codes, 12, [str(i) for i in range(12)])
+    maps.ensure = lambda: None
+    panel = MoveMapPanel(maps, model, view_factory=QWidget)
+    panel.resize(900, 700)
+    panel.show()
+    maps.mapChanged.emit()
+    for _ in range(5):
+        app.processEvents()
+    painted = []
+    draw = panel.points.paint
+    panel.points.paint = lambda *a: (painted.append(1), draw(*a))  # frames drawn, not steps asked for
+    out = {}
+    for what in ("pan", "zoom"):
+        steps, t0 = 0, time.perf_counter()
+        painted.clear()
+        while time.perf_counter() - t0 < seconds:
+            if what == "pan":
+                panel.box.translateBy(x=np.ptp(xy[:, 0]) * 0.01 * (1 if steps % 100 < 50 else -1))
+            else:
+                f = 0.97 if steps % 60 < 30 else 1 / 0.97
+                panel.box.scaleBy((f, f))
+            app.processEvents()  # the view redraws once per step, as it does under a dragging hand
+            steps += 1
+        out[f"{what}_fps"] = round(len(painted) / (time.perf_counter() - t0), 1)
+        out[f"{what}_steps"] = steps
+    panel.close()
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--size", type=int, default=100_000)
+    ap.add_argument("--queries", type=int, default=300)
+    ap.add_argument("--db", type=Path, help="a library (e.g. the shared takes imported): measured, and grown")
+    ap.add_argument("--no-fps", action="store_true")
+    ap.add_argument("--relayout", action="store_true")
+    ap.add_argument("--umap", action="store_true")
+    args = ap.parse_args(argv)
+    try:
+        import openTSNE  # noqa: F401
+        print("t-SNE: openTSNE")
+    except ImportError:
+        print("t-SNE: scikit-learn (openTSNE is not installed)")
+    base = clustered_signatures()
+    if args.db is not None:
+        from engine.library.store import Library
+
+        lib = Library.open(args.db)
+        f = lib.features
+        shared = SimpleNamespace(traj=np.asarray(f.traj), intensity_norm=f.intensity_norm, take=np.asarray(f.take))
+        print(measure("shared", shared, args.queries, args.umap, args.relayout)[0], flush=True)
+        base = shared.traj
+    big = varied_library(base, args.size)
+    res, xy = measure(f"varied {args.size}", big, args.queries, args.umap, args.relayout)
+    print(res, flush=True)
+    if not args.no_fps:
+        print(panel_fps(xy), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
