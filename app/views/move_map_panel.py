@@ -33,7 +33,12 @@ CLICK_REGION = 24  # moves around a click a page is drawn from
 HOVER_PIXELS = 8  # a point this near the pointer is hovered
 HOVER_DELAY_MS = 120
 PREVIEW_SIZE = 150
-POINT_SIZE = 3  # pixels a side
+
+
+def point_size(n: int) -> int:
+    """Pixels a side of a point on a map of ``n``: large while few, small when many would hide each other."""
+    return 7 if n < 2000 else 5 if n < 20000 else 3
+
 # Twelve colours told apart easily (Tableau's), repeated for more takes.
 QUALITATIVE = ["#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f", "#edc948", "#b07aa1", "#ff9da7",
                "#9c755f", "#bab0ac", "#86bcb6", "#d37295"]
@@ -158,7 +163,7 @@ class MoveMapPanel(QWidget):
         self.heat.setLookupTable(heat_lut())
         self.heat.setZValue(-10)
         self.box.addItem(self.heat)
-        self.points = PointCloud(POINT_SIZE)
+        self.points = PointCloud()
         self.box.addItem(self.points)
         self.overlays = {
             "dance": _Points(size=9, symbol="d", pen=pg.mkPen("#37d7ff", width=1.5), brush=None),
@@ -271,6 +276,7 @@ class MoveMapPanel(QWidget):
             self._draw_legend()
             self.refresh()
             return
+        self.points.size = point_size(len(m))
         self.points.set_points(m.xy, self.point_colours())
         self._draw_legend()
         self.refresh()
