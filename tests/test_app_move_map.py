@@ -216,3 +216,15 @@ def test_the_legend_names_the_takes_in_their_colours(qtbot, panel, model):
         assert colour in text and name in text
     panel.colour.setCurrentIndex(panel.colour.findData("loudness"))
     assert "quiet" in panel.legend.text() and "loud" in panel.legend.text()
+
+
+def test_an_import_places_the_new_moves_and_keeps_the_old_ones_where_they_were(qtbot, panel, model):
+    old = panel.maps.map
+    lib = model.library
+    lib.add_take(periodic_motion(145.0, seconds=8.0, fps=60.0, seed=7), "takes/new.bvh", bpm=145.0)
+    model.set_library(lib, lib.path)  # what an import into the open library does
+    qtbot.waitUntil(lambda: panel.maps.map is not None and len(panel.maps.map) == len(lib), timeout=120_000)
+    new = panel.maps.map
+    assert new.placed == len(lib) - len(old) > 0 and not new.relaid
+    assert np.array_equal(new.xy[:len(old)], old.xy) and np.array_equal(new.ids[:len(old)], old.ids)
+    assert len(panel.points.xy) == len(lib)
