@@ -330,14 +330,23 @@ class DocumentController(QObject):
         if bar is not None and self.model.ready and self.model.searches.filter(bar).restricts:
             self._search(bar, search_filter=self.model.searches.make_filter())
 
+    def from_map(self, seg_ids) -> None:
+        """A page of the selected bar from a region of the move map (``seg_ids``: the
+        moves near a click, or inside a lasso); the marks stay (undoable like Search)."""
+        bar = self.model.selected_bar
+        ids = [int(i) for i in seg_ids]
+        if bar is not None and ids:
+            self._search(bar, region=ids)
+
     def _search(self, bar: int, more_like: Optional[int] = None, different: bool = False,
-                search_filter=None) -> None:
+                search_filter=None, region=None) -> None:
         m = self.model
         if not m.ready:
             return
         dancer = m.current_dancer  # the press lands on this dancer's bar, whichever is current by then
         try:
-            before, job = m.searches.search_job(bar, more_like=more_like, different=different, filter=search_filter)
+            before, job = m.searches.search_job(bar, more_like=more_like, different=different, filter=search_filter,
+                                                region=region)
             owner, fit = m.previews.fit_page_job(bar)
         except (FuritsukeError, KeyError, ValueError) as err:
             self.prompter.show_error(err)
@@ -357,7 +366,8 @@ class DocumentController(QObject):
             if search_filter is not None:
                 self.push(FilterCommand(m, bar, before, after, dancer=dancer))
             else:
-                self.push(SearchCommand(m, bar, before, after, more_like=more_like, different=different, dancer=dancer))
+                self.push(SearchCommand(m, bar, before, after, more_like=more_like, different=different, dancer=dancer,
+                                        from_map=region is not None))
 
         def ended():
             # The press took the page's prepared columns: should it have come to

@@ -172,7 +172,7 @@ class BarSearches:
         return before, job()
 
     def search_job(self, bar: int, more_like: Optional[int] = None, different: bool = False,
-                   filter: Optional[SearchFilter] = None):
+                   filter: Optional[SearchFilter] = None, region=None):
         """``(before, job)`` for one Search press: ``before`` is the bar's search
         now (what an undo puts back, even a search set aside); ``job()`` makes
         the search after the press from a copy of the live session, so it can
@@ -181,13 +181,15 @@ class BarSearches:
         is "More like this": that move becomes the only Good mark; with
         ``different``, "Something different": a page far from all shown; with
         ``filter`` the press sets the bar's filter first (``SearchFilter()``
-        clears it), and its page is the first drawn under it."""
+        clears it), and its page is the first drawn under it.; with ``region``
+        (segment ids, from the move map), a page from those moves."""
         before = self.pages.get(bar)
         start = self.live(bar) or self.first_entry(bar)
         library, pages = self.model.library, self.pages
 
         def job(progress=None):
-            return pages.press(start, library, more_like=more_like, different=different, filter=filter)
+            return pages.press(start, library, more_like=more_like, different=different, filter=filter,
+                               region=region)
 
         return before, job
 

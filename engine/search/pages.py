@@ -247,24 +247,29 @@ class SearchPages:
         return entry
 
     def press(self, entry: BarSearch, library, *, more_like: Optional[int] = None,
-              different: bool = False, filter: Optional[SearchFilter] = None) -> BarSearch:
+              different: bool = False, filter: Optional[SearchFilter] = None,
+              region: Optional[Iterable[int]] = None) -> BarSearch:
         """One Search press on ``entry`` (left as it is): its page's Good and Not
         like this marks are given; with ``more_like`` that move is the next page's
         temporary focus (``SearchSession.more_like``: the marks stay); with
         ``different`` the next page is far from everything shown for the bar
-        (``SearchSession.something_different``: the marks stay); the next page
-        comes unmarked. With ``filter`` the press first sets the bar's filter
+        (``SearchSession.something_different``: the marks stay); with ``region``
+        (segment ids: a click or a lasso on the move map) the next page is spread
+        over those moves (``SearchSession.region_page``: the marks stay); the next
+        page comes unmarked. With ``filter`` the press first sets the bar's filter
         (``SearchSession.set_filter``; ``SearchFilter()`` clears it; None keeps
         the one it has): the next page and those after come from what it lets
         through. The move map restricts a press to its selection with
         ``filter=SearchFilter.only_segments(ids)``."""
-        if different and more_like is not None:
-            raise ValueError("a press is either More like this or Something different")
+        if (different, more_like is not None, region is not None).count(True) > 1:
+            raise ValueError("a press is one of More like this, Something different or a page from the map")
         s = entry.session(library, self.columns).copy()
         parts = entry.given_parts()
         if filter is not None:
             s.set_filter(filter)
-        if different:
+        if region is not None:
+            page = s.region_page(list(region), good=entry.marks, bad=entry.bad, parts=parts)
+        elif different:
             page = s.something_different(good=entry.marks, bad=entry.bad, parts=parts)
         elif more_like is not None:
             if entry.part(more_like) != WHOLE_BODY:

@@ -85,7 +85,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.library.features import BODY_PARTS, WHOLE_BODY
-from engine.search import guided, session_state
+from engine.search import guided, map_press, session_state
 from engine.search.mark_columns import MarkColumns, by_part, check_parts
 from engine.search.filters import SearchFilter
 from engine.search.prepared import PreparedColumns
@@ -406,6 +406,17 @@ class SearchSession:
             return self._advance(marks)
         finally:
             self._different = False
+
+    def region_page(self, seg_ids, good=(), bad=(), parts=None) -> list[int]:
+        """A page from a region of the move map (``seg_ids``, a click's or a lasso's
+        moves): a press whose page is spread over the region, the marks kept
+        (``good``, ``bad`` join them, ``parts`` as for :meth:`search`; :mod:`engine.search.map_press`)."""
+        return map_press.region_page(self, seg_ids, good=good, bad=bad, parts=parts)
+
+    def preference(self) -> np.ndarray:
+        """The score that ranks the next page, per library row: ``(N,) float32`` in
+        [0, 1], 0 for moves shown already (:func:`engine.search.map_press.preference`)."""
+        return map_press.preference(self)
 
     def _changes(self, good, unmark, bad, unbad, parts=None) -> dict:
         ids = {name: [int(i) for i in self._ids[self.rows_of(v)]]
