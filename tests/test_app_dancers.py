@@ -230,6 +230,13 @@ def test_the_timeline_draws_a_row_per_dancer_and_a_click_makes_it_current(demo_w
     assert win.act_dancer_up.isEnabled() and win.act_dancer_down.isEnabled()
     # the bar numbers sit on the current row
     assert tl.labels[0].pos().y() == pytest.approx(row_top(1) - STRIP_H / 2)
+    # a right-click on a row: that dancer is current, and its menu (with the dancers' submenu) is asked for
+    asked = []
+    tl.menuRequested.disconnect()
+    tl.menuRequested.connect(asked.append)
+    _click_row(qtbot, win, t, 2, Qt.RightButton)
+    assert m.current_dancer == 2 and len(asked) == 1
+    _click_row(qtbot, win, t, 1)
     win.act_dancer_up.trigger()
     assert m.dancer_names() == ["Dancer 2", "Dancer 1", "Dancer 3"] and m.current_dancer == 0
     assert [t.toPlainText() for t in tl.names] == m.dancer_names()
