@@ -514,7 +514,11 @@ class DocumentController(QObject):
 
         def done(dances):
             self.push(GenerateCommand(m, dances))
-            self.prompter.info(generated_message(dances[m.current_dancer]))
+            text = generated_message(dances[m.current_dancer])
+            if len(dances) > 1:  # a group: each dancer got its bars
+                text = i18n.tr("{count} dancers generated; {dancer}: {message}", count=len(dances),
+                               dancer=m.dancer(m.current_dancer).name, message=text)
+            self.prompter.info(text)
 
         # the dance would not be what the bars and Settings say if these changed meanwhile
         self.jobs.start(i18n.tr("Generating"), job, done,

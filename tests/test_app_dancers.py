@@ -249,9 +249,12 @@ def test_the_timeline_draws_a_row_per_dancer_and_a_click_makes_it_current(demo_w
     assert win.dancers_menu.menuAction() in win.edit_menu.actions()
     assert win.dancers_menu.menuAction() in win.bar_menu().actions()
     # the demo's dance belongs to the first dancer; Generate then fills the new ones
+    said = []
+    win.prompter.info = said.append
     win.document.generate()
     assert win.wait_idle(120) and win.errors == []
     assert all(b.segment is not None for k in range(3) for b in m.bars(k))
+    assert said[-1].startswith(f"3 dancers generated; {m.dancer(m.current_dancer).name}: Generated 34 bars"), said
 
 
 def test_save_open_and_recovery_keep_all_dancers(demo_window, tmp_path):

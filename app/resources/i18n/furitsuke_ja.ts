@@ -1385,5 +1385,9 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>&amp;Dancers</source>
         <translation>ダンサー(&amp;D)</translation>
     </message>
+    <message>
+        <source>{count} dancers generated; {dancer}: {message}</source>
+        <translation>{count} 人のダンサーを生成しました。{dancer}: {message}</translation>
+    </message>
 </context>
 </TS>
