@@ -156,10 +156,15 @@ def test_generate_fills_every_dancer_with_its_own_moves_and_undoes_at_once(model
     assert all(s is not None for r in rows for s in r)
     assert rows[2][0] == seg and m.bar(0, 2).locked
     assert [list(d.assignments) for d in dances] == rows
-    # not clones: in every bar none of dancers 2 and 3 dances a move a dancer before it dances there
+    # not clones: in every bar none of dancers 2 and 3 dances a move a dancer before it dances there,
+    # nor that move mirrored
+    def move(seg):
+        s = m.library.segment(seg)
+        return {seg, s.mirror_of} - {None}
+
     for b in range(m.n_bars):
-        assert rows[1][b] != rows[0][b]
-        assert b == 0 or rows[2][b] not in (rows[0][b], rows[1][b])
+        assert rows[1][b] not in move(rows[0][b])
+        assert b == 0 or rows[2][b] not in move(rows[0][b]) | move(rows[1][b])
     assert m.dancer(1).dance is dances[1] and m.dance is dances[2]
     stack.undo()
     assert m.snapshot() == start

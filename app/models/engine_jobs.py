@@ -95,8 +95,8 @@ def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
 def generate_job(model: ProjectModel):
     """``(inputs, job)`` for Generate: ``job(progress)`` fills every dancer's free bars ->
     one Dance per dancer, in dancer order. Each dancer gets its own moves: in a bar it
-    has free, none of those the dancers before it dance there (``compose.generate``'s
-    ``avoid``), so a group is not six clones. ``inputs`` (library, song, each dancer's
+    has free, none of those the dancers before it dance there, nor their mirrored
+    twins (``compose.generate``'s ``avoid``), so a group is not six clones. ``inputs`` (library, song, each dancer's
     locked bars) say what the dances were made from, so the caller can check they still hold."""
     from engine.dance import compose
 
@@ -113,7 +113,8 @@ def generate_job(model: ProjectModel):
                                      progress=progress.sub(k / n, (k + 1) / n))
             dances.append(dance)
             for b, seg in enumerate(dance.assignments):
-                taken.setdefault(b, set()).add(int(seg))
+                twin = library.segment(int(seg)).mirror_of  # a move mirrored is still that move
+                taken.setdefault(b, set()).update([int(seg)] + ([int(twin)] if twin is not None else []))
         return dances
 
     return (library, song, locked), job
