@@ -320,3 +320,22 @@ def test_each_row_is_painted_in_its_dancer_s_colour_and_the_others_dimmer(qtbot)
         body = pixel(row_top(row) - STRIP_H / 2)
         assert np.abs(body[2::-1].astype(int) - COLOR_GENERATED.getRgb()[:3]).max() <= 2  # rounding at alpha 150
         assert body[3] == (255 if row == 1 else 150)  # the current row opaque, the others dimmer
+
+
+def test_six_dancers_rows_all_fit_in_the_window_s_timeline(demo_window, qtbot):
+    """Found on the 6-dancer screenshot: a minimum plot height growing with the dancers
+    pushed the last rows out of the timeline's dock, under the status bar."""
+    from PySide6.QtCore import QPoint
+
+    win = demo_window
+    for _ in range(5):
+        win.act_add_dancer.trigger()
+    assert win.model.n_dancers == 6 and not win.act_add_dancer.isEnabled()
+    qtbot.wait(50)
+    tl = win.timeline
+    (_x, (y0, _y1)) = tl.plot.getViewBox().viewRange()
+    assert y0 <= row_top(5) - STRIP_H  # the view holds the last row
+    bottom = tl.plot.mapTo(win, QPoint(0, tl.plot.height())).y()
+    assert bottom <= win.statusBar().geometry().top(), (bottom, win.statusBar().geometry())
+    last = tl.strip_point(float(sum(win.model.bar_time(2))) / 2, 5)
+    assert tl.plot.geometry().contains(last)  # the sixth row's strip is on screen, and a click reaches it

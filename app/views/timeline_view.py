@@ -299,10 +299,10 @@ class TimelineView(QWidget):
 
     # ------------------------------------------------------------------ model -> view
     def _fit_rows(self):
-        """Room for every dancer's row under the waveform (the plot grows a little with each)."""
+        """Room for every dancer's row under the waveform, in the height the plot has (a
+        taller minimum would push the last rows out of a dock the window keeps small)."""
         n = self.model.n_dancers
         self.plot.getViewBox().setYRange(row_top(n - 1) - STRIP_H - 0.05, 1.05, padding=0)
-        self.plot.setMinimumHeight(120 + 28 * (n - 1))
 
     def _dancers_changed(self):
         """A dancer added, removed, renamed or moved: the rows, their names and colours again."""
