@@ -156,10 +156,15 @@ def test_generate_fills_every_dancer_with_its_own_moves_and_undoes_at_once(model
     assert all(s is not None for r in rows for s in r)
     assert rows[2][0] == seg and m.bar(0, 2).locked
     assert [list(d.assignments) for d in dances] == rows
-    # not clones: in every bar none of dancers 2 and 3 dances a move a dancer before it dances there
+    # not clones: in every bar none of dancers 2 and 3 dances a move a dancer before it dances there,
+    # nor that move mirrored
+    def move(seg):
+        s = m.library.segment(seg)
+        return {seg, s.mirror_of} - {None}
+
     for b in range(m.n_bars):
-        assert rows[1][b] != rows[0][b]
-        assert b == 0 or rows[2][b] not in (rows[0][b], rows[1][b])
+        assert rows[1][b] not in move(rows[0][b])
+        assert b == 0 or rows[2][b] not in move(rows[0][b]) | move(rows[1][b])
     assert m.dancer(1).dance is dances[1] and m.dance is dances[2]
     stack.undo()
     assert m.snapshot() == start
@@ -230,6 +235,13 @@ def test_the_timeline_draws_a_row_per_dancer_and_a_click_makes_it_current(demo_w
     assert win.act_dancer_up.isEnabled() and win.act_dancer_down.isEnabled()
     # the bar numbers sit on the current row
     assert tl.labels[0].pos().y() == pytest.approx(row_top(1) - STRIP_H / 2)
+    # a right-click on a row: that dancer is current, and its menu (with the dancers' submenu) is asked for
+    asked = []
+    tl.menuRequested.disconnect()
+    tl.menuRequested.connect(asked.append)
+    _click_row(qtbot, win, t, 2, Qt.RightButton)
+    assert m.current_dancer == 2 and len(asked) == 1
+    _click_row(qtbot, win, t, 1)
     win.act_dancer_up.trigger()
     assert m.dancer_names() == ["Dancer 2", "Dancer 1", "Dancer 3"] and m.current_dancer == 0
     assert [t.toPlainText() for t in tl.names] == m.dancer_names()
@@ -242,9 +254,12 @@ def test_the_timeline_draws_a_row_per_dancer_and_a_click_makes_it_current(demo_w
     assert win.dancers_menu.menuAction() in win.edit_menu.actions()
     assert win.dancers_menu.menuAction() in win.bar_menu().actions()
     # the demo's dance belongs to the first dancer; Generate then fills the new ones
+    said = []
+    win.prompter.info = said.append
     win.document.generate()
     assert win.wait_idle(120) and win.errors == []
     assert all(b.segment is not None for k in range(3) for b in m.bars(k))
+    assert said[-1].startswith(f"3 dancers generated; {m.dancer(m.current_dancer).name}: Generated 34 bars"), said
 
 
 def test_save_open_and_recovery_keep_all_dancers(demo_window, tmp_path):
@@ -305,3 +320,22 @@ def test_each_row_is_painted_in_its_dancer_s_colour_and_the_others_dimmer(qtbot)
         body = pixel(row_top(row) - STRIP_H / 2)
         assert np.abs(body[2::-1].astype(int) - COLOR_GENERATED.getRgb()[:3]).max() <= 2  # rounding at alpha 150
         assert body[3] == (255 if row == 1 else 150)  # the current row opaque, the others dimmer
+
+
+def test_six_dancers_rows_all_fit_in_the_window_s_timeline(demo_window, qtbot):
+    """Found on the 6-dancer screenshot: a minimum plot height growing with the dancers
+    pushed the last rows out of the timeline's dock, under the status bar."""
+    from PySide6.QtCore import QPoint
+
+    win = demo_window
+    for _ in range(5):
+        win.act_add_dancer.trigger()
+    assert win.model.n_dancers == 6 and not win.act_add_dancer.isEnabled()
+    qtbot.wait(50)
+    tl = win.timeline
+    (_x, (y0, _y1)) = tl.plot.getViewBox().viewRange()
+    assert y0 <= row_top(5) - STRIP_H  # the view holds the last row
+    bottom = tl.plot.mapTo(win, QPoint(0, tl.plot.height())).y()
+    assert bottom <= win.statusBar().geometry().top(), (bottom, win.statusBar().geometry())
+    last = tl.strip_point(float(sum(win.model.bar_time(2))) / 2, 5)
+    assert tl.plot.geometry().contains(last)  # the sixth row's strip is on screen, and a click reaches it

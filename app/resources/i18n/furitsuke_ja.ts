@@ -1645,5 +1645,9 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>Moves from the map in bar {bar}</source>
         <translation>小節 {bar} に地図から候補</translation>
     </message>
+    <message>
+        <source>{count} dancers generated; {dancer}: {message}</source>
+        <translation>{count} 人のダンサーを生成しました。{dancer}: {message}</translation>
+    </message>
 </context>
 </TS>
