@@ -4,8 +4,8 @@
 
 On the synthetic libraries of ``bench/bench_search.py`` (measure "moves", Focus
 quick), per size: one plain pass over the ``traj`` array (the memory floor),
-then a prepared Search press (``prepare_search`` first, as the editor does while
-the page is on screen) with one Good mark on the whole body, the same press with
+then a prepared Search press (``prepare_search(parts=...)`` first, as the editor does
+while the page is on screen, with the body parts of the page's marks) with one Good mark on the whole body, the same press with
 the mark on the arms and upper body, and the same as Something different. Each
 press is given in ms and in passes (press / plain pass). The part's row lengths
 (``similarity.part_lengths``, a pass once per library) are computed before
@@ -48,9 +48,9 @@ def bench(n: int, repeats: int) -> dict:
         page = base.first_page()
         for name in ("whole", "upper", "upper, something different"):
             s = base.copy()
-            s.prepare_search()
-            rows["plain"].append(_ms(lambda: arr @ ones))
             parts = {page[0]: "upper"} if name != "whole" else None
+            s.prepare_search(parts=set((parts or {}).values()))  # as the editor does, with the page's toggles
+            rows["plain"].append(_ms(lambda: arr @ ones))
             if name.endswith("different"):
                 rows[name].append(_ms(lambda: s.something_different(good=[page[0]], parts=parts)))
             else:

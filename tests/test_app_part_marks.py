@@ -74,12 +74,19 @@ def test_the_part_toggle_is_undoable_saved_reopened_and_given_at_search(qtbot, d
     assert m.snapshot() == marked and cell.part.text() == "Legs"
 
 
-def test_a_part_mark_press_is_the_engine_s_press_and_old_projects_read_as_whole_body(model, tmp_path):
+def test_a_part_mark_press_is_the_engine_s_press_and_old_projects_read_as_whole_body(model, tmp_path, monkeypatch):
+    from engine.search import session as search
+
+    monkeypatch.setattr(search, "PREPARE_ROWS", 0)  # as on a large library: the next press is prepared
     bar = 3
     stack = QUndoStack()
     page = model.searches.page(bar)
     stack.push(mark_good_command(model, bar, page[1], True))
+    key = model.searches.prepare_search_job(bar)[0]
     stack.push(mark_part_command(model, bar, page[1], "upper"))
+    key2, job = model.searches.prepare_search_job(bar)
+    assert key2 != key and key2[-1] == ("upper",)  # the part's columns of the page are prepared too
+    job()
     start = model.searches.live(bar)
     s = start.session(model.library).copy()
     stack.push(search_command(model, bar))

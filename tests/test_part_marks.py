@@ -216,3 +216,31 @@ def test_the_upper_body_creator_judges_only_the_arms_and_upper_body(arms_legs_li
     for arm in out["upper_body"].values():
         assert len(arm["success_at"]) == 3 and all(x <= y for x, y in zip(arm["success_at"], arm["success_at"][1:]))
     assert "upper_body" not in run_taste(lib, sessions=2, searches=1, eye=whole, upper_body=False)
+
+
+@pytest.mark.parametrize("kernel", [False, True])
+def test_a_prepared_part_press_is_bit_identical_and_folds_no_page_column_itself(kernel, monkeypatch):
+    """``prepare_search(parts=...)`` computes the page's columns on the parts its
+    marks are on; the press then computes none of them, and gives the cold press's bits."""
+    from engine.search import session as search
+
+    if kernel:
+        monkeypatch.setattr(simmod, "KERNEL_ROWS", 64)
+    lib = synthetic_library(500, seed=4, clusters=6)
+    cold = SearchSession(lib, 0.3, focus="quick")
+    page = cold.first_page()
+    warm = cold.copy()
+    warm.columns = type(cold.columns)()  # a slot of its own: the cold press must not find these
+    assert warm.prepare_search(parts={"upper"})
+    assert not warm.prepare_search(parts={"upper"})  # already there
+    real, asked = search.similarity_rows, []
+    monkeypatch.setattr(search, "similarity_rows",
+                        lambda f, rows, *a, **k: asked.append((list(rows), k.get("part"))) or real(f, rows, *a, **k))
+    marks = dict(good=[page[0]], bad=[page[1]], parts={page[0]: "upper"})
+    got = warm.search(**marks)
+    assert asked == []  # every column the press folds was prepared
+    assert cold.search(**marks) == got
+    assert ([int(r) for r in cold.rows_of(page)], "upper") in [([int(r) for r in rows], part) for rows, part in asked]
+    for name, v in cold.running_vectors().items():
+        np.testing.assert_array_equal(v, warm.running_vectors()[name], err_msg=name)
+    assert warm.columns.holding == 0

@@ -200,7 +200,9 @@ class BarSearches:
         if e is None or not e.page:
             return None
         library, pages = m.library, self.pages
-        key = (library, m.revision("library"), e.measure, tuple(e.page))
+        # the body parts the page's marks are on: their columns are prepared too (guided pages)
+        parts = tuple(sorted(set(e.given_parts().values())))
+        key = (library, m.revision("library"), e.measure, tuple(e.page), parts)
 
         def job(progress=None):
             # After a project was opened this also restores the bar's session

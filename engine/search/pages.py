@@ -263,7 +263,9 @@ class SearchPages:
     def prepare(self, entry: BarSearch, library) -> bool:
         """Compute ahead what the next press on ``entry`` needs of its page alone
         (``SearchSession.prepare_search``); whether anything was computed."""
-        return entry.session(library, self.columns).prepare_search()
+        s = entry.session(library, self.columns)
+        parts = set(entry.given_parts().values())  # the body parts the page's marks are on
+        return s.prepare_search(parts=parts) if parts else s.prepare_search()
 
     # ------------------------------------------------------------------ JSON
     def to_json(self) -> dict:

@@ -432,7 +432,7 @@ class SearchSession:
         on = [i for i in ids if i in parts]
         return {int(r): parts[i] for r, i in zip(self.rows_of(on).tolist(), on)}
 
-    def prepare_search(self) -> bool:
+    def prepare_search(self, parts=()) -> bool:
         """Compute now what the next :meth:`search` needs that depends on the page
         on screen alone: ``Sim`` of every library row against each of the page's
         moves (``(N, len(page)) float32``, 24 B a segment for a page of six; the
@@ -450,34 +450,42 @@ class SearchSession:
         repeat from the start on a machine already busy with it). The press's
         result is bit-identical with and without this call. The columns wait in
         this session's ``columns`` slot. Thread-safe; returns
-        whether columns were computed (False: no page, or already prepared)."""
+        whether columns were computed (False: no page, or already prepared).
+
+        ``parts``: body parts the page's marks are on (the editor's toggles):
+        on guided pages a press with such a mark also folds the page's columns
+        on that part, which are then prepared the same way."""
         rows = self._pending
         if not len(rows):
             return False
-        entry = self.columns.begin(self._signature(), self.measure, rows)
-        if entry is None:
-            return False
-        sims = None
-        try:
-            sims = similarity_rows(self._feats, rows, self.measure)
-        finally:
-            self.columns.finish(entry, sims)  # None (it raised): a waiting press computes them itself
+        wanted = [WHOLE_BODY] + (sorted(set(parts) - {WHOLE_BODY}) if self.focus.guided else [])
+        done = False
+        for part in wanted:
+            entry = self.columns.begin(self._signature(), self.measure, rows, part)
+            if entry is None:
+                continue
+            sims = None
+            try:
+                sims = similarity_rows(self._feats, rows, self.measure, part=part)
+            finally:
+                self.columns.finish(entry, sims)  # None (it raised): a waiting press computes them itself
+            done = True
         if self.measure == "moves":  # what a mark on one body part needs, once per library, here rather than at a press
             for part in BODY_PARTS[1:]:
                 part_lengths(self._feats, part)
-        return True
+        return done
 
     def _signature(self) -> tuple:
         """The feature arrays ``Sim`` reads under this session's measure."""
         f = self._feats
         return (f.traj,) if self.measure == "moves" else (f.eig_vecs, f.eig_vals)
 
-    def _page_columns(self, rows: np.ndarray) -> np.ndarray:
+    def _page_columns(self, rows: np.ndarray, part: str = WHOLE_BODY) -> np.ndarray:
         """``Sim`` of every library row against ``rows`` (the page being folded):
         the prepared columns when :meth:`prepare_search` made them, else computed
         now by the same call, so both ways give the same bits."""
-        sims = self.columns.take(self._signature(), self.measure, rows)
-        return similarity_rows(self._feats, rows, self.measure) if sims is None else sims
+        sims = self.columns.take(self._signature(), self.measure, rows, part)
+        return similarity_rows(self._feats, rows, self.measure, part=part) if sims is None else sims
 
     def _fold(self, marks: dict) -> None:
         """Bring ``min_D``, ``max_sim_L``, ``max_sim_N`` and the guided evidence up
@@ -537,8 +545,7 @@ class SearchSession:
         for r in marked.tolist():
             if r in part_of:
                 on_part.setdefault(part_of[r], set()).add(r)
-        for part in press_parts - {WHOLE_BODY}:
-            on_part.setdefault(part, set()).update(pending.tolist())
+        page_parts = sorted(press_parts - {WHOLE_BODY}) if p else []
         if p + e == 0 and not on_part:
             return None
         cols = MarkColumns(len(self._ids))
@@ -546,9 +553,12 @@ class SearchSession:
             cols.put(pending, WHOLE_BODY, self._page_columns(pending))
         if e:
             cols.put(extra, WHOLE_BODY, similarity_rows(self._feats, extra, self.measure))
+        for part in page_parts:  # the page's own columns on the part, by themselves (prepare_search may have made them)
+            cols.put(pending, part, self._page_columns(pending, part))
         for part, rows in on_part.items():
-            rows = np.array(sorted(rows), dtype=np.int64)
-            cols.put(rows, part, similarity_rows(self._feats, rows, self.measure, part=part))
+            rest = np.array(sorted(r for r in rows if not cols.has(r, part)), dtype=np.int64)
+            if len(rest):
+                cols.put(rest, part, similarity_rows(self._feats, rest, self.measure, part=part))
         return cols
 
     def _press_evidence(self, cols, page, good_rows, bad_rows, part_of) -> np.ndarray:
