@@ -269,6 +269,13 @@ def _session(v, where: str) -> dict:
         h = _obj(h, f"{where}'s history entry {j + 1}")
         for key in ("good", "unmark", "bad", "unbad", "page"):
             _ids(h.get(key, []), f"{where}'s history entry {j + 1}")
+    if v.get("filter") is not None:
+        from engine.search.filters import SearchFilter
+
+        try:
+            SearchFilter.from_json(v["filter"])
+        except ValueError as err:
+            raise _Bad(f"{where}'s filter: {err}") from None
     return v
 
 

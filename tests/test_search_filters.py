@@ -188,3 +188,16 @@ def test_routines_join_the_takes_danced_together():
              4: {"danced_with": ["/m/b.bvh"]}, 6: {"danced_with": ["/m/b.bvh", "/m/gone.bvh"]}}
     fake = SimpleNamespace(takes=takes, take_notes=lambda: notes)
     assert routines(fake) == [(1, 2), (3,), (4, 5, 6)]
+
+
+def test_a_project_with_a_damaged_filter_is_refused_naming_the_bar():
+    from engine import project
+    from engine.errors import InputError
+
+    session = {"format": "furitsuke-search-session", "schema_version": 2, "filter": {"bpm_min": "fast"}}
+    d = {"format": project.FORMAT, "schema_version": project.SCHEMA_VERSION,
+         "sessions": {"2": {"session": session, "page": [], "marks": []}}}
+    with pytest.raises(InputError, match="bar 3's filter"):
+        project.validate(d)
+    session["filter"] = {"takes": [1, 2], "mirrored": True}
+    assert project.validate(d)["sessions"]["2"]["session"]["filter"] == session["filter"]
