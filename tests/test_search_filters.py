@@ -201,3 +201,31 @@ def test_a_project_with_a_damaged_filter_is_refused_naming_the_bar():
         project.validate(d)
     session["filter"] = {"takes": [1, 2], "mirrored": True}
     assert project.validate(d)["sessions"]["2"]["session"]["filter"] == session["filter"]
+
+
+def test_the_command_line_searches_a_bar_with_a_filter_marks_and_a_clear(lib, tmp_path, capsys):
+    from engine.cli import main
+
+    db, state = str(lib.path), tmp_path / "bar.json"
+    take = lib.takes[1]
+    segs = {s.id: s for s in lib.segments}
+    assert main(["search", "--db", db, "--state", str(state), "--loudness", "0.3", "--take", "take1.bvh",
+                 "--unmirrored", "--json"]) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["k"] == 0 and first["filter"] == {"takes": [take.id], "mirrored": False}
+    assert first["page"] and all(segs[m["id"]].take_id == take.id and not m["mirrored"] for m in first["page"])
+    good = first["page"][0]["id"]
+    assert main(["search", "--db", db, "--state", str(state), "--good", str(good), "--json"]) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert second["k"] == 1 and second["good"] == [good] and second["filter"] == first["filter"]
+    assert all(segs[m["id"]].take_id == take.id for m in second["page"])
+    assert main(["search", "--db", db, "--state", str(state), "--clear-filter", "--different"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("search 2") and "filter" not in text.splitlines()[0]
+    saved = json.loads(state.read_text())
+    assert saved["filter"] is None and saved["good"] == [good]
+    assert main(["search", "--db", db, "--state", str(tmp_path / "none.json"), "--bpm-min", "500",
+                 "--json"]) == 0
+    empty = json.loads(capsys.readouterr().out)
+    assert empty["page"] == [] and empty["empty"] == "no move matches the filter"
+    assert main(["search", "--db", db, "--state", str(state), "--clear-filter", "--mirrored"]) == 2
