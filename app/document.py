@@ -322,6 +322,13 @@ class DocumentController(QObject):
             return
         self._search(bar, search_filter=f)
 
+    def filter_to_moves(self, seg_ids) -> None:
+        """Restrict the selected bar's search to these moves as well (the move map's
+        region or lasso; the bar's other filter conditions stay): an undoable press."""
+        bar = self.model.selected_bar
+        if bar is not None and self.model.ready:
+            self._search(bar, search_filter=self.model.searches.filter(bar).with_segments(seg_ids))
+
     def clear_filter(self) -> None:
         """The selected bar's search over the whole library again (undoable)."""
         bar = self.model.selected_bar

@@ -101,3 +101,17 @@ def test_filters_speak_japanese(qtbot, demo_window):
     finally:
         win.set_language("en")
     assert box.only_button.text() == "Search only these"
+
+
+def test_the_move_maps_call_restricts_the_bar_to_those_moves(qtbot, demo_window):
+    win, m = demo_window, demo_window.model
+    m.set_selection(BAR)
+    assert win.wait_idle(60)
+    chosen = [int(i) for i in m.library.ids[::7][:9]]
+    win.document.filter_to_moves(chosen)
+    assert win.wait_idle(60)
+    entry = m.session_entry(BAR)
+    assert entry.page and set(entry.page) <= set(chosen) and entry.filter.segments == frozenset(chosen)
+    assert "9 moves chosen" in win.panel.filter_line.label.text()
+    win.undo_stack.undo()
+    assert m.session_entry(BAR) is None or not m.session_entry(BAR).filter.restricts
