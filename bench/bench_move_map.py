@@ -2,7 +2,7 @@
 the panel's pan/zoom frame rate.
 
     python bench/bench_move_map.py [--size 100000] [--queries 300] [--db LIB.sqlite] [--no-fps]
-        [--relayout] [--umap]
+        [--relayout] [--umap] [--no-new-takes]
 
 Libraries (the "moves" signatures and the loudness are all a map reads):
 
@@ -60,9 +60,11 @@ def varied_library(base_traj, n: int, seed: int = 0, take_size: int = 20) -> Sim
     nb, _ = sim_neighbours(SimpleNamespace(traj=B), 8)
     P, H = TRAJ_POSE_DIM, TRAJ_HARMONICS
     traj = np.empty((n, TRAJ_DIM), np.float32)
+    base_of = np.empty(n, np.int64)  # the small library's move each one varies
     for a in range(0, n, 20000):
         m = min(n, a + 20000) - a
         i = rng.integers(len(B), size=m)
+        base_of[a:a + m] = i
         j = nb[i, rng.integers(nb.shape[1], size=m)]
         w = rng.uniform(0, 0.5, size=(m, 1)).astype(np.float32)
         t = (1 - w) * B[i] + w * B[j]
@@ -77,14 +79,14 @@ def varied_library(base_traj, n: int, seed: int = 0, take_size: int = 20) -> Sim
         traj[a:a + m] = t / np.linalg.norm(t, axis=1, keepdims=True)
     intensity = np.argsort(np.argsort(rng.random(n))) / max(n - 1, 1)
     return SimpleNamespace(traj=traj, intensity_norm=intensity, mirror_row=np.full(n, -1, np.int64),
-                           take=np.arange(n) // take_size)
+                           take=np.arange(n) // take_size, base=base_of)
 
 
 def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def measure(name: str, feats, queries: int, umap: bool, relayout: bool, seed: int = 0):
+def measure(name: str, feats, queries: int, umap: bool, relayout: bool, new_takes: bool = True, seed: int = 0):
     """``(figures, the map)`` of one library."""
     N = len(feats.traj)
     rows = np.sort(np.random.default_rng(seed).choice(N, min(queries, N), replace=False))
@@ -102,7 +104,8 @@ def measure(name: str, feats, queries: int, umap: bool, relayout: bool, seed: in
            "random": round(neighbour_agreement(np.random.default_rng(1).random((N, 2)), truth, rows), 3)}
     if umap:
         out["umap"] = round(_umap_agreement(feats, truth, rows, seed), 3)
-    out.update(_new_takes(feats, truth, rows, xy, relayout, seed))
+    if new_takes:
+        out.update(_new_takes(feats, truth, rows, xy, relayout, seed))
     return out, xy
 
 
@@ -146,8 +149,9 @@ def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int) -> dict:
     return out
 
 
-def panel_fps(xy, seconds: float = 3.0) -> dict:
-    """Frames per second of the Move Map panel drawing every point of ``xy``, panning and zooming."""
+def panel_fps(xy, seconds: float = 3.0, screenshot: Path | None = None, codes=None) -> dict:
+    """Frames per second of the Move Map panel drawing every point of ``xy``, panning and zooming
+    (``codes``: each point's colour, default one per 20 points); ``screenshot``: the panel saved there first."""
     from PySide6.QtWidgets import QApplication, QWidget
 
     app = QApplication.instance() or QApplication([])
@@ -160,7 +164,7 @@ def panel_fps(xy, seconds: float = 3.0) -> dict:
     maps = MoveMapModel(model, JobManager())
     n = len(xy)
     maps.map = mm.MoveMap(np.arange(1, n + 1), np.asarray(xy, np.float32), "bench")
-    codes = (np.arange(n) // 20) % 12
+    codes = (np.arange(n) // 20) % 12 if codes is None else np.asarray(codes) % 12
     maps.colours = lambda kind: (codes, 12, [str(i) for i in range(12)])
     maps.ensure = lambda: None
     panel = MoveMapPanel(maps, model, view_factory=QWidget)
@@ -169,6 +173,8 @@ def panel_fps(xy, seconds: float = 3.0) -> dict:
     maps.mapChanged.emit()
     for _ in range(5):
         app.processEvents()
+    if screenshot is not None:
+        panel.grab().save(str(screenshot))
     painted = []
     draw = panel.points.paint
     panel.points.paint = lambda *a: (painted.append(1), draw(*a))  # frames drawn, not steps asked for
@@ -178,7 +184,7 @@ def panel_fps(xy, seconds: float = 3.0) -> dict:
         painted.clear()
         while time.perf_counter() - t0 < seconds:
             if what == "pan":
-                panel.box.translateBy(x=np.ptp(xy[:, 0]) * 0.01 * (1 if steps % 100 < 50 else -1))
+                panel.box.translateBy(x=float(np.ptp(xy[:, 0])) * 0.01 * (1 if steps % 100 < 50 else -1))
             else:
                 f = 0.97 if steps % 60 < 30 else 1 / 0.97
                 panel.box.scaleBy((f, f))
@@ -198,6 +204,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-fps", action="store_true")
     ap.add_argument("--relayout", action="store_true")
     ap.add_argument("--umap", action="store_true")
+    ap.add_argument("--no-new-takes", action="store_true", help="skip the new-takes part (a second layout)")
+    ap.add_argument("--screenshot", type=Path, help="save the panel showing the large library's map here (PNG)")
     args = ap.parse_args(argv)
     try:
         import openTSNE  # noqa: F401
@@ -212,12 +220,14 @@ def main(argv=None) -> int:
         f = lib.features
         shared = SimpleNamespace(traj=np.asarray(f.traj), intensity_norm=f.intensity_norm, take=np.asarray(f.take))
         print(measure("shared", shared, args.queries, args.umap, args.relayout)[0], flush=True)
+        if args.size <= 0:
+            return 0
         base = shared.traj
     big = varied_library(base, args.size)
-    res, xy = measure(f"varied {args.size}", big, args.queries, args.umap, args.relayout)
+    res, xy = measure(f"varied {args.size}", big, args.queries, args.umap, args.relayout, not args.no_new_takes)
     print(res, flush=True)
     if not args.no_fps:
-        print(panel_fps(xy), flush=True)
+        print(panel_fps(xy, screenshot=args.screenshot, codes=big.base), flush=True)
     return 0
 
 
