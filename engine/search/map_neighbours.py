@@ -1,9 +1,9 @@
 """Each segment's nearest moves under the "moves" ``Sim``, for the move map (:mod:`engine.search.move_map`).
 
-The map is laid out from every segment's ``MAP_NEIGHBOURS`` nearest moves, and
-measured by how many of them stay nearest on the plane. Exact lists would cost
-one pass over the library per segment (N² shifted cosines: about 15 minutes at
-100,000 segments on two cores); instead:
+The map is laid out from every segment's nearest moves, and measured by how many of
+its ``MAP_NEIGHBOURS`` nearest stay nearest on the plane. Exact lists would cost
+a pass over the library per six segments (N² shifted cosines: 16,700 passes at
+100,000 segments); instead:
 
 1. *Candidates* by the plain cosine of the signatures (no time shift), on their
    first ``PROJECTION_DIM`` principal axes: one matrix product per block of
@@ -13,8 +13,9 @@ one pass over the library per segment (N² shifted cosines: about 15 minutes at
 
 ``Sim`` is the best cosine over shifts of up to ½ beat, and the unshifted
 cosine is its largest term for most near pairs, so the true nearest moves are
-nearly always among the candidates: on the shared library (376 segments) the
-lists agree with the exact ones for 0.98 of the neighbours (``bench/bench_move_map.py``).
+usually among the candidates: on the shared library (376 segments) the 10-neighbour
+lists agree with the exact ones for 0.94 of the neighbours; on ``bench/bench_search.py``'s
+synthetic clusters (isotropic noise, where many moves are about equally near) for 0.78.
 
 :func:`exact_neighbours` gives the exact lists of a few query rows (one pass
 over the library per six queries): what the measure of a layout is taken against.
