@@ -30,7 +30,7 @@ from engine.search.similarity import pair_similarity, similarity_rows
 MAP_NEIGHBOURS = 10  # the neighbours a layout keeps near, and is measured on
 CANDIDATES = 40  # plain-cosine candidates per row (at least 2k), re-ranked by Sim
 PROJECTION_DIM = 64  # principal axes the candidate search runs on
-_BLOCK = 512  # rows per candidate block: (512 × N) float32, 200 MB at 100,000
+_BLOCK = 256  # rows per candidate block: (256 × N) float32 and its int64 ranks, 300 MB at 100,000
 
 
 def projected_signatures(traj, dim: int = PROJECTION_DIM, basis=None):

@@ -7,17 +7,22 @@ the "moves" ``Sim`` finds alike near each other (issue 25, the editor's Move Map
 two moves ``−log Sim = (1 − c)/σ``, perplexity ``PERPLEXITY``, started from
 the signatures' first two principal axes (so the same library gives the same
 map, and a map made again from an old one's positions moves little). The
-optimisation is openTSNE's (FFT-interpolated gradients: 0.7 s for the shared
-library, about N/200 s at N segments on two cores); without openTSNE
-installed, scikit-learn's Barnes–Hut t-SNE on the same neighbour distances
-(scikit-learn comes with librosa; same objective, slower).
+optimisation is openTSNE's (Barnes–Hut below 10,000 points, FFT-interpolated
+gradients above, one thread); without openTSNE installed, scikit-learn's
+Barnes–Hut t-SNE on the same neighbour distances (scikit-learn comes with
+librosa; same objective, slower). Measured on a shared two-core machine under
+a load of about 10 (``bench/bench_move_map.py``): 5–6 s for the shared library,
+17.5 minutes and 1.3 GB at 100,000 segments (once per library: stored).
 
 *Why t-SNE* (``bench/bench_move_map.py``; the share of each point's 10
 nearest points on the map that are among its 10 nearest moves under ``Sim``):
-on the shared library (376 segments) t-SNE keeps 0.43, UMAP (umap-learn, on
-the same neighbour lists) 0.35, the first two principal axes 0.12, a random
-layout 0.03; on 20,000 varied moves 0.57, 0.35, 0.02 and 0.001. UMAP also
-costs a numba compile of tens of seconds on its first use.
+on the shared library (376 segments) t-SNE keeps 0.43 (scikit-learn's, the
+fallback: 0.43), UMAP (umap-learn, on the same neighbour lists) 0.35, the first
+two principal axes 0.13, a random layout 0.03; on 20,000 varied moves (the
+bench's library) 0.57, 0.35, 0.02 and 0.001; on 100,000 of them 0.39, PCA 0.01,
+random 0.00. UMAP also costs a numba compile of tens of seconds on its first
+use. The neighbours and perplexity were chosen on the shared library (k 30–90,
+perplexity 3–30: 0.36–0.44) and checked on the varied ones.
 
 **New takes** (:func:`update_map`): the points already on the map stay where
 they are (they move by exactly 0), and each new segment is placed at the
