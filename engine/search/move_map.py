@@ -10,9 +10,9 @@ map, and a map made again from an old one's positions moves little). The
 optimisation is openTSNE's (Barnes–Hut below 10,000 points, FFT-interpolated
 gradients above, one thread); without openTSNE installed, scikit-learn's
 Barnes–Hut t-SNE on the same neighbour distances (scikit-learn comes with
-librosa; same objective, slower). Measured on a shared two-core machine under
-a load of about 10 (``bench/bench_move_map.py``): 5–6 s for the shared library,
-17.5 minutes and 1.3 GB at 100,000 segments (once per library: stored).
+librosa; same objective, slower). Measured on a shared two-core machine
+(``bench/bench_move_map.py``, load about 4): 6 s for the shared library, 6.6
+minutes and 0.7 GB of peak memory at 100,000 segments (once per library: stored).
 
 *Why t-SNE* (``bench/bench_move_map.py``; the share of each point's 10
 nearest points on the map that are among its 10 nearest moves under ``Sim``):
