@@ -27,6 +27,7 @@ STEP_FLAT = 0.2  # the share of a step at each end in which the foot only rises 
 LAND_M = 0.02  # a held foot this close to the carried one needs no last step
 DIP_M = 0.03  # the hips lower this much while travelling: a straight leg reaches ±0.2 m
 DIP_RAMP_S = 0.2
+LOW_M = 0.05  # a foot this near its rest height is stepped whether the dance has it planted or not
 
 
 def travel_windows(travels, dancer: int, fps: float, n_frames: int) -> list[tuple[int, int]]:
@@ -107,7 +108,13 @@ def step_during_travel(placed: Motion, own: Motion, windows) -> Motion:
         return placed
     fps = placed.fps
     ref = forward_kinematics(CANONICAL, placed.root_pos, placed.local_rot)[0]
-    planted = contacts.planted_feet(own.world_positions(), fps)
+    own_pos = own.world_positions()
+    planted = contacts.planted_feet(own_pos, fps)
+    # A foot near the floor is stepped too, planted or not: carried along low, it would slide.
+    for k, side in enumerate(contacts.SIDES):
+        low_heel = own_pos[:, J[f"{side}Foot"], 1] - contacts.ANKLE_REST_Y < LOW_M
+        low_toe = own_pos[:, J[f"{side}ToeBase"], 1] - contacts.TOE_REST_Y < LOW_M
+        planted[:, k] |= low_heel | low_toe
     rot = placed.local_rot.copy()
     n_step = max(2, int(round(STEP_S * fps)))
     # The hips dip DIP_M through the travel, eased in and out, so a straight leg can reach a held foot.
@@ -144,17 +151,21 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=()) 
     before = {p: set(bd.overlap_frames(unstepped[p[0]], unstepped[p[1]]).tolist())
               for p in _pairs(len(placed), allowed)}
     bodies = [bd.body(m) if m is not p else unstepped[d] for d, (m, p) in enumerate(zip(out, placed))]
-    for _ in range(len(windows) * 2 + 1):
+    for _ in range(2 * sum(len(w) for w in windows) + 1):
         changed = False
         for i, j in _pairs(len(out), allowed):
             new = set(bd.overlap_frames(bodies[i], bodies[j]).tolist()) - before[(i, j)]
-            for d in (i, j):
-                for a, b in windows[d]:
-                    lo, hi = _reach(a, b, out[d].fps)
-                    if out[d] is not placed[d] and any(lo <= f < hi for f in new):
+            # One dancer's steps at a time: often the other's alone keep them apart.
+            for d in (j, i):
+                hit = [(a, b) for a, b in windows[d]
+                       if any(_reach(a, b, out[d].fps)[0] <= f < _reach(a, b, out[d].fps)[1] for f in new)
+                       and not np.array_equal(out[d].local_rot[a:b], placed[d].local_rot[a:b])]
+                if hit:
+                    for a, b in hit:
                         out[d] = _restore(out[d], placed[d], a, b)
-                        bodies[d] = bd.body(out[d])
-                        changed = True
+                    bodies[d] = bd.body(out[d])
+                    changed = True
+                    break
         if not changed:
             break
     return out
