@@ -11,7 +11,7 @@ crosses: the hard case), travelling over the ``--counts`` before each change (de
 outer dancers of a line of six cross 7.5 m).
 
     python bench/bench_group.py --db LIB.sqlite --songs SONG [SONG ...] [--dancers 3 6]
-        [--presets line v diagonal circle rows] [--modes own unison mirror canon:2] [--json OUT]
+        [--presets line v diagonal circle rows] [--modes own unison mirror canon:2] [--fps 30] [--json OUT]
 """
 from __future__ import annotations
 
@@ -75,13 +75,13 @@ def bench_cost(lib, song, n, every, modes):
     return rows
 
 
-def bench_figures(lib, song, n, preset, mode, every, counts):
+def bench_figures(lib, song, n, preset, mode, every, counts, fps=30):
     forms = changing_formations(preset, n, len(song.bar_beats), every, counts)
-    g, secs = cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode))
+    g, secs = cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode, fps=fps))
     r = gev.evaluate_group(g, song, library=lib, one_dancer=False)
     source = r["source_skating_ratio"]
     sync = [s["synchrony_frames"] for s in r["spans"] if s["synchrony_frames"] is not None]
-    row = {"song": Path(song.path).name, "dancers": n, "preset": preset, "mode": mode, "cpu_s": secs,
+    row = {"song": Path(song.path).name, "dancers": n, "preset": preset, "mode": mode, "fps": fps, "cpu_s": secs,
            "intersection_frames": r["intersection_frames"], "min_clearance_m": r["min_clearance_m"],
            "formation_error_m": r["formation_error_m"], "synchrony_frames": max(sync) if sync else None,
            "travel_skating_ratio": r["travel_skating_ratio"], "source_skating_ratio": source,
@@ -110,6 +110,7 @@ def main(argv=None):
     ap.add_argument("--modes", nargs="+", default=["own", "unison", "mirror", "canon:2"])
     ap.add_argument("--every", type=int, default=8, help="bars between formation changes")
     ap.add_argument("--counts", type=int, default=8, help="counts each travel takes (the editor's default is 4)")
+    ap.add_argument("--fps", type=int, default=30, help="the dances' frame rate (figures only)")
     ap.add_argument("--cache", default=None, help="song analysis cache folder")
     ap.add_argument("--no-cost", action="store_true", help="skip the timing")
     ap.add_argument("--minutes", type=float, default=3.0, help="the timed song's length (a 120 BPM grid)")
@@ -124,7 +125,7 @@ def main(argv=None):
         for n in a.dancers:
             for preset in a.presets:
                 for mode in a.modes:
-                    out["figures"].append(bench_figures(lib, song, n, preset, mode, a.every, a.counts))
+                    out["figures"].append(bench_figures(lib, song, n, preset, mode, a.every, a.counts, a.fps))
     rows = out["figures"]
     if rows:
         print(f"overall: overlap frames {sum(r['intersection_frames'] for r in rows)} in {len(rows)} runs; "
