@@ -14,7 +14,8 @@ that leaves no overlap of either dancer with anyone in that period:
    2.5 times, while they stay on the stage; when the stage is too small for that, only the
    two dancers' spots moved 0.25 to 1.5 m further apart;
 4. **tether** (travels and holds): the two held nearer their spots — 50, 75 or 100 % of their
-   dances' own root travel taken out over the period, let go again over the next travel.
+   dances' own root travel taken out over the period, let go again over the next travel — alone,
+   then with the keyframe spread as in 3.
 
 A conflict no fix clears is reported as :class:`Unsolved` (bar, pair, reason) and left as it
 is; every fix kept is an :class:`Action`. Records are plain (codes, numbers, an English
@@ -66,6 +67,8 @@ class Action:
                 how += f", dancer {p['first'] + 1} travelling first"
         elif self.kind == "tether":
             how = f"both held nearer their spots ({100 * p['share']:.0f} % of their own travel taken out)"
+            if "factor" in p:
+                how += f" and the formation spread {p['factor']:.2f}×"
         elif "factor" in p:
             how = f"the formation spread {p['factor']:.2f}×"
         else:
@@ -352,12 +355,21 @@ def _tethered(layout: _Layout, pair, span, share: float, periods) -> _Layout:
     return replace(layout, tethers=tethers)
 
 
-def _try_tether(layout, pair, span, allowed, periods):
+def _try_tether(layout, pair, k, span, allowed, periods, stage):
+    """Tether the pair, alone and then with the keyframe spread as in :func:`_try_widen`."""
     everyone = range(len(layout.local))
     for share in TETHER_SHARES:
         trial = _tethered(layout, pair, span, share, periods)
         if _clears(trial, layout, pair, everyone, span, allowed):
             return trial, {"share": share}
+    for share in TETHER_SHARES:
+        for factor in WIDEN_FACTORS:
+            spread = _spread(layout, k, factor, stage)
+            if spread is None:
+                break
+            trial = _tethered(spread, pair, span, share, periods)
+            if _clears(trial, layout, pair, everyone, span, allowed):
+                return trial, {"share": share, "factor": factor}
     return None
 
 
@@ -441,7 +453,7 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
             elif out == "same_spot":
                 reason = out
         if fixed is None and not hold_on_spot:
-            got = _try_tether(layout, pair, span, allowed, periods)
+            got = _try_tether(layout, pair, k, span, allowed, periods, stage)
             if got is not None:
                 (fixed, params), kind_done = got, "tether"
         if fixed is None:
