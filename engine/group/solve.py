@@ -461,7 +461,8 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
             unsolved.append(Unsolved(bar=bar, pair=pair, keyframe=k, period=kind, reason=reason, frames=count))
             continue
         layout = fixed
-        dirty = set(range(len(motions))) if kind_done == "widen" else set(pair)
+        spread = kind_done == "widen" or "factor" in params  # every dancer's spot may have moved
+        dirty = set(range(len(motions))) if spread else set(pair)
         actions.append(Action(kind=kind_done, bar=bar, pair=pair, keyframe=k, frames_before=count, params=params))
     unsolved = _still_unsolved(layout, periods, unsolved)
     tracks = st.spot_tracks(layout.formations, layout.travels, n_frames, fps)
