@@ -243,6 +243,7 @@ JA: dict[str, str] = {
     "project.huge_number": "使える JSON ファイルではありません（何千桁もある数値が入っています）",
     "project.bad_json": "使える JSON ファイルではありません（{error}）",
     "project.no_dance": "プロジェクトに生成したダンスがありません（生成してから保存してください）",
+    "project.group_no_dance": "ダンサー {name} には生成したダンスがありません（生成してから保存してください）",
     "project.dance_bars": "保存されたダンスは {saved} 小節ですが、曲は今 {bars} 小節です。エディターで開いてもう一度生成してください",
     "project.no_library": "プロジェクトのモーションライブラリ {file} が見つかりません",
     "project.no_song": "プロジェクトの曲 {file} が見つかりません",

@@ -36,6 +36,7 @@ from pathlib import Path
 
 from engine.atomic import replacing
 from engine.errors import InputError
+from engine.group import DANCER_COLOURS, MAX_DANCERS  # noqa: F401  (the project's dancers, re-exported)
 from engine.messages import msg
 from engine.music.beat_grid import apply_grid, check_edits
 from engine.project_group import check_group
@@ -82,10 +83,8 @@ def _v2_to_v3(d: dict) -> dict:
     return d
 
 
-# A new dancer's colour: the first of these no other dancer has (readable on the
-# timeline's dark rows and in the viewport; colour-blind-safe order, Okabe-Ito).
-DANCER_COLOURS = ("#e69f00", "#56b4e9", "#009e73", "#f0e442", "#cc79a7", "#d55e00")
-MAX_DANCERS = 6
+# A new dancer's colour: the first of DANCER_COLOURS no other dancer has; at most MAX_DANCERS
+# (both engine.group's, the one place they are written).
 MAX_NAME = 40
 
 

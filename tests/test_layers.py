@@ -50,7 +50,7 @@ ENGINE_MAY_IMPORT = {
     "search": {BASE, "library"},
     "dance": {BASE, "motion", "formats", "music", "library", "search"},
     "group": {BASE, "motion", "formats", "music", "library", "search", "dance"},
-    "project": {BASE, "motion", "formats", "music", "library", "search", "dance"},
+    "project": {BASE, "motion", "formats", "music", "library", "search", "dance", "group"},
     "demo": {BASE, "motion", "formats", "music", "library", "search", "dance", "project"},
     "experiments": {BASE, "motion", "formats", "music", "library", "search", "dance", "project"},
     "cli": {BASE, "motion", "formats", "music", "library", "search", "dance", "group", "project", "demo",

@@ -34,6 +34,7 @@ ROWS, COLS = 2, 3
 PREVIEW_FPS = 30
 PREVIEW_MIN_W, PREVIEW_MIN_H = 72, 60  # small windows: the previews shrink, Search and Set stay in view
 COMPACT_CELL_WIDTH = 170  # narrower cells show the Good star without its word
+TINY_CELL_WIDTH = 112  # narrower still, the body-part toggle steps aside (the mark keeps its part)
 SMALL_BUTTON_PAD = 12  # ≈, ✕ and a lone ☆: the glyph and this much room
 GOOD_COLOR = "#ffc83d"
 BAD_STYLE = ("#bad:checked { background: #c0392b; color: white; font-weight: bold; "
@@ -206,6 +207,8 @@ class _Cell(QFrame):
         if compact != self._compact:
             self._compact = compact
             self._fit_good()
+            self.set_part()
+        self.part.setVisible(self.width() >= TINY_CELL_WIDTH)
 
     def _good_text(self, on: bool) -> str:
         if self._compact:
@@ -223,7 +226,10 @@ class _Cell(QFrame):
         self.good.setText(self._good_text(on))
 
     @staticmethod
-    def part_text(part: str) -> str:
+    def part_text(part: str, compact: bool = False) -> str:
+        """The toggle's word; in a narrow cell an arrow (↕ whole, ↑ upper body, ↓ legs; the tooltip says)."""
+        if compact:
+            return {"upper": "↑", "lower": "↓"}.get(part, "↕")
         return {"upper": i18n.tr("Upper"), "lower": i18n.tr("Legs")}.get(part, i18n.tr("Whole"))
 
     def set_part(self, part: Optional[str] = None):
@@ -231,8 +237,9 @@ class _Cell(QFrame):
         part = self.part_name if part is None else part
         self.part_name = part
         fm = self.part.fontMetrics()
-        self.part.setFixedWidth(max(fm.horizontalAdvance(self.part_text(p)) for p in PART_ORDER) + SMALL_BUTTON_PAD)
-        self.part.setText(self.part_text(part))
+        c = self._compact
+        self.part.setFixedWidth(max(fm.horizontalAdvance(self.part_text(p, c)) for p in PART_ORDER) + SMALL_BUTTON_PAD)
+        self.part.setText(self.part_text(part, c))
         if self.part.property("part") != part:
             self.part.setProperty("part", part)
             self.part.style().unpolish(self.part)  # the style sheet's [part=...] selectors read it again

@@ -16,5 +16,5 @@ May import: the base modules, ``engine.motion``, ``engine.formats``, ``engine.mu
 # At most this many dancers in a group (issue 26).
 MAX_DANCERS = 6
 # Each dancer's colour in a new group, in timeline order (the Okabe–Ito palette, told apart
-# with colour-blind eyes too; the same list as the project file's new dancers).
+# with colour-blind eyes too; engine.project gives new dancers these).
 DANCER_COLOURS = ("#e69f00", "#56b4e9", "#009e73", "#f0e442", "#cc79a7", "#d55e00")
