@@ -30,18 +30,9 @@ from app.models.project import ProjectModel  # noqa: E402
 from app.views.timeline_view import STRIP_H, row_top  # noqa: E402
 from engine import project as project_file  # noqa: E402
 from engine.progress import Progress  # noqa: E402
+from test_app_editor import model  # noqa: E402,F401  (the demo's library and song in a model)
 
 
-@pytest.fixture
-def model(qtbot, home):  # noqa: F811
-    from engine.library.store import Library
-
-    m = ProjectModel()
-    lib_path = demo_paths().library_path
-    m.set_library(Library.open(lib_path), lib_path)
-    m.set_song(demo_song())
-    yield m
-    m.library.close()
 
 
 def _three(m: ProjectModel, stack: QUndoStack) -> None:
