@@ -9,7 +9,7 @@ import json
 
 import pytest
 
-from test_app_support import close_window, demo_paths, demo_song, home, shown_window  # noqa: F401
+from test_app_support import close_window, home, shown_window  # noqa: F401
 
 from PySide6.QtCore import Qt  # noqa: E402
 from PySide6.QtGui import QUndoStack  # noqa: E402
