@@ -196,11 +196,12 @@ def test_a_project_with_a_damaged_filter_is_refused_naming_the_bar():
 
     session = {"format": "furitsuke-search-session", "schema_version": 2, "filter": {"bpm_min": "fast"}}
     d = {"format": project.FORMAT, "schema_version": project.SCHEMA_VERSION,
-         "sessions": {"2": {"session": session, "page": [], "marks": []}}}
+         "dancers": [{"name": "Dancer 1", "colour": "#e69f00",
+                      "sessions": {"2": {"session": session, "page": [], "marks": []}}}]}
     with pytest.raises(InputError, match="bar 3's filter"):
         project.validate(d)
     session["filter"] = {"takes": [1, 2], "mirrored": True}
-    assert project.validate(d)["sessions"]["2"]["session"]["filter"] == session["filter"]
+    assert project.validate(d)["dancers"][0]["sessions"]["2"]["session"]["filter"] == session["filter"]
 
 
 def test_the_command_line_searches_a_bar_with_a_filter_marks_and_a_clear(lib, tmp_path, capsys):
