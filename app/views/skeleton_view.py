@@ -160,11 +160,7 @@ class SkeletonView(QOpenGLWidget):
         if loop == self._loop and self.mode == "preview":
             return  # a preview's framing follows its motion and loop alone: nothing to redo
         self._loop = loop
-        self._place()
-        self._apply_time()
-        if self.mode == "preview" and self._pose is not None:
-            self.frame_figure()
-        self.update()
+        self._points_changed()
 
     def loop(self) -> tuple[float, float] | None:
         return self._loop
@@ -202,6 +198,11 @@ class SkeletonView(QOpenGLWidget):
         if on == self._in_place:
             return
         self._in_place = on
+        self._points_changed()
+
+    def _points_changed(self) -> None:
+        """The drawn points again after the loop or in-place changed: placed, posed at the
+        time shown, a preview reframed on them."""
         self._place()
         self._apply_time()
         if self.mode == "preview" and self._pose is not None:
