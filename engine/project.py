@@ -628,16 +628,33 @@ def dance_from_project(d: dict, library, song, *, progress=None, path=None):
     it no longer has the song's number of bars."""
     from engine.dance.compose import DEFAULT_MUSIC_WEIGHT, generate
 
-    assignments = saved_assignments(d)
-    if assignments is None:
-        raise _no_dance(path)
-    if len(assignments) != len(song.bar_beats):
-        raise InputError(path, msg("project.dance_bars", "the saved dance has {saved} bars but the song now has "
-                                   "{bars}: open it in the editor and generate again", saved=len(assignments),
-                                   bars=len(song.bar_beats)))
+    assignments = checked_assignments(d, len(song.bar_beats), path)
     weight = float(d["settings"].get("music_weight", DEFAULT_MUSIC_WEIGHT))
     fps = int(d["dance"]["fps"])  # the editor's Settings offer whole frame rates
     return generate(library, song, dict(enumerate(assignments)), music_weight=weight, fps=fps, progress=progress)
+
+
+def checked_assignments(d: dict, n_bars: int, path=None, *, name: str | None = None) -> list[int]:
+    """The move of every bar of one dancer's saved dance (``d``: its ``dancer_document``), for a song
+    of ``n_bars`` bars; ``InputError`` naming ``path`` (and the dancer ``name``, in a group) when it
+    has no generated dance or no longer the song's number of bars."""
+    assignments = saved_assignments(d)
+    if assignments is None:
+        raise _no_dance(path) if name is None else InputError(path, msg(
+            "project.group_no_dance", "dancer {name} has no generated dance (press Generate and save first)",
+            name=name))
+    if len(assignments) != n_bars:
+        raise InputError(path, msg("project.dance_bars", "the saved dance has {saved} bars but the song now has "
+                                   "{bars}: open it in the editor and generate again", saved=len(assignments),
+                                   bars=n_bars))
+    return assignments
+
+
+def group_assignments(d: dict, n_bars: int, path=None) -> list[list[int]]:
+    """Every dancer's saved moves (:func:`checked_assignments`), in timeline order."""
+    named = len(d["dancers"]) > 1
+    return [checked_assignments(dancer_document(d, i), n_bars, path, name=e["name"] if named else None)
+            for i, e in enumerate(d["dancers"])]
 
 
 def _no_dance(path) -> InputError:

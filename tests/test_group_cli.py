@@ -107,3 +107,12 @@ def test_one_dancer_project_exports_as_before(library, click_song, cli_env, tmp_
     assert code == 0, err
     code, stdout, err = _run(["evaluate", str(out), "--json"], capsys)
     assert code == 0 and json.loads(stdout)["pairs"] == [], err
+
+
+def test_a_dancer_without_a_dance_is_named(library, click_song, cli_env, tmp_path, capsys):  # noqa: F811
+    out, _ = _generate(library, click_song, tmp_path, capsys, "--dancers", "2")
+    d = json.loads(out.read_text())
+    d["dancers"][1]["dance"] = {"generated": False}
+    out.write_text(json.dumps(d))
+    code, _, err = _run(["evaluate", str(out)], capsys)
+    assert code == 1 and "dancer Dancer 2 has no generated dance" in err and err.count("\n") == 1, err

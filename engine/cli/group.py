@@ -105,21 +105,24 @@ def write_project(args, library, song, locked: dict, music_weight: float) -> int
 
 
 def open_group(path):
-    """``(document, song, library)`` of the project at ``path``, its song on the project's grid and
-    its library open (the caller closes it), every move checked against it."""
+    """``(document, song, library, assignments)`` of the project at ``path``: its song on the
+    project's grid, its library open (the caller closes it), every move checked against it, and
+    every dancer's saved moves (``engine.project.group_assignments``)."""
     from engine.library.store import Library
-    from engine.project import check_segment_ids, found_files, load_song, read_project, song_on_grid
+    from engine.project import check_segment_ids, found_files, group_assignments, load_song, read_project, \
+        song_on_grid
 
     d = read_project(path)
     song_path, library_path = found_files(d, path)
     song = song_on_grid(load_song(d, song_path), d["grid"])
+    assignments = group_assignments(d, len(song.bar_beats), path)
     library = Library.open(library_path)
     try:
         check_segment_ids(d, library.ids, path, library_path)
     except BaseException:
         library.close()
         raise
-    return d, song, library
+    return d, song, library, assignments
 
 
 def placed_motions(path, dancer: str) -> list:
@@ -129,12 +132,12 @@ def placed_motions(path, dancer: str) -> list:
     from engine.group.project import group_from_project
     from engine.group.stage import spot_tracks
 
-    d, song, library = open_group(path)
+    d, song, library, assignments = open_group(path)
     with library:
         names = [e["name"] for e in d["dancers"]]
         if dancer != "all" and dancer not in names:
             raise InputError(path, f"has no dancer {dancer!r}: its dancers are {', '.join(names)}")
-        group = group_from_project(d, library, song, path=path)
+        group = group_from_project(d, library, song, assignments)
     on_root = (d.get("group") or {}).get("stage_channel", "all_parents") == "all_parents"
     n = group.dancers[0].motion.n_frames
     tracks = spot_tracks(group.formations, group.travels, n, group.fps)
@@ -166,9 +169,9 @@ def evaluate_project(path, *, as_json: bool) -> int:
     from engine.group.evaluate import evaluate_group
     from engine.group.project import group_from_project
 
-    d, song, library = open_group(path)
+    d, song, library, assignments = open_group(path)
     with library:
-        group = group_from_project(d, library, song, path=path)
+        group = group_from_project(d, library, song, assignments)
         out = evaluate_group(group, song, library=library)
     if as_json:
         json.dump(out, sys.stdout)

@@ -11,10 +11,8 @@ again from its assignments (``engine.project.dance_from_project``).
 """
 from __future__ import annotations
 
-from engine.errors import InputError
 from engine.group import stage as st
 from engine.group.modes import ModeSpan
-from engine.messages import msg
 
 
 def spans_to_json(spans) -> list[dict]:
@@ -65,28 +63,17 @@ def _formations(g: dict, n_dancers: int) -> list[st.Formation]:
     return forms or [st.Formation(0, st.preset("line", n_dancers))]
 
 
-def group_from_project(d: dict, library, song, *, path=None, steps=True):
+def group_from_project(d: dict, library, song, assignments, *, steps=True):
     """The group of the validated schema-4 document ``d``, rebuilt on ``song`` (already on the
-    project's grid) from ``library``: every dancer's bars locked to its saved dance's moves, the
-    modes, formations and contacts as saved, bodies placed and kept apart again. ``InputError``
-    naming ``path`` when a dancer has no generated dance or not the song's number of bars."""
+    project's grid) from ``library``: every dancer's bars locked to its saved moves
+    (``assignments``, one list per dancer: ``engine.project.group_assignments``), the modes,
+    formations and contacts as saved, bodies placed and kept apart again."""
     from engine.dance.compose import DEFAULT_MUSIC_WEIGHT
     from engine.group.group import generate_group
 
     dancers = d["dancers"]
     n_bars = len(song.bar_beats)
-    locked = []
-    for i, e in enumerate(dancers):
-        dance = e.get("dance") or {}
-        ids = dance.get("assignments") if dance.get("generated") else None
-        if not ids:
-            raise InputError(path, msg("project.group_no_dance", "dancer {name} has no generated dance (press "
-                                       "Generate and save first)", name=e["name"]))
-        if len(ids) != n_bars:
-            raise InputError(path, msg("project.dance_bars", "the saved dance has {saved} bars but the song now "
-                                       "has {bars}: open it in the editor and generate again", saved=len(ids),
-                                       bars=n_bars))
-        locked.append({b: int(s) for b, s in enumerate(ids)})
+    locked = [{b: int(s) for b, s in enumerate(ids)} for ids in assignments]
     g = d.get("group") or {}
     fps = float((dancers[0].get("dance") or {}).get("fps", 30))
     weight = float(d.get("settings", {}).get("music_weight", DEFAULT_MUSIC_WEIGHT))
