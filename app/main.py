@@ -16,7 +16,7 @@ offer; ``FURITSUKE_TEST_SCRIPT=file.py`` runs that file (with ``window`` and
 ``app`` in its globals) once start-up has finished loading (the one ``exec``
 in the program, for tests only); the window's own questions are answered by
 ``FURITSUKE_ANSWER_<KEY>`` and ``FURITSUKE_LOCATE_SONG|LIBRARY|MODEL`` (see
-``app.document.Prompter``).
+``app.prompter.Prompter``).
 """
 from __future__ import annotations
 

@@ -20,7 +20,8 @@ import pytest
 
 from test_app_support import demo_paths, home  # noqa: F401  (sets QT_QPA_PLATFORM)
 
-from app.document import DocumentController, Prompter  # noqa: E402
+from app.document import DocumentController
+from app.prompter import Prompter  # noqa: E402
 from app.models.project import EMPTY, BarState  # noqa: E402
 from app.wording import move_label  # noqa: E402
 

@@ -10,7 +10,8 @@ import pytest
 from test_app_support import home  # noqa: F401  (sets QT_QPA_PLATFORM)
 from test_library_vmd_model import _error, _manifest_models, made_for_a_model  # noqa: F401 (fixture)
 
-from app.document import DocumentController, Prompter  # noqa: E402
+from app.document import DocumentController
+from app.prompter import Prompter  # noqa: E402
 from engine.formats.takes import load_canonical  # noqa: E402
 
 

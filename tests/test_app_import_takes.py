@@ -14,7 +14,8 @@ from test_app_support import close_window, home  # noqa: F401  (sets QT_QPA_PLAT
 from PySide6.QtCore import Qt  # noqa: E402
 from PySide6.QtWidgets import QDialogButtonBox  # noqa: E402
 
-from app.document import DocumentController, Prompter  # noqa: E402
+from app.document import DocumentController
+from app.prompter import Prompter  # noqa: E402
 from app.views.import_result import ImportResultDialog, needs_attention  # noqa: E402
 from app.views.import_song_dialog import ImportWithSongDialog  # noqa: E402
 from engine.library.store import Library  # noqa: E402

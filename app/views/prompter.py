@@ -6,7 +6,7 @@ from typing import Optional
 
 from PySide6.QtWidgets import QFileDialog, QMessageBox
 
-from ..document import Prompter
+from ..prompter import Prompter
 from .. import i18n
 
 
