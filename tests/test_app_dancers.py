@@ -330,3 +330,24 @@ def test_six_dancers_rows_all_fit_in_the_window_s_timeline(demo_window, qtbot):
     assert bottom <= win.statusBar().geometry().top(), (bottom, win.statusBar().geometry())
     last = tl.strip_point(float(sum(win.model.bar_time(2))) / 2, 5)
     assert tl.plot.geometry().contains(last)  # the sixth row's strip is on screen, and a click reaches it
+
+
+def test_set_group_replaces_the_group_settings_checked_against_the_dancers(model, qtbot):
+    """``ProjectModel.set_group`` (what the group commands call): the settings are checked
+    against the dancers and bars (a spot too few is refused, nothing changed), and a change
+    bumps the ``group`` revision and emits ``groupChanged``."""
+    from engine.shape import ShapeError
+
+    m = model
+    stack = QUndoStack()
+    _three(m, stack)
+    before = json.loads(json.dumps(m.group))
+    rev = m.revision("group")
+    with pytest.raises(ShapeError):
+        m.set_group({**before, "formations": [{"bar": 0, "spots": [[0, 0, 0], [1, 0, 0]]}]})
+    assert m.group == before and m.revision("group") == rev
+    g = {**before, "formations": [{"bar": 0, "spots": [[-1, 0, 0], [0, 0, 0], [1, 0, 0]]}]}
+    with qtbot.waitSignal(m.groupChanged, timeout=1000):
+        m.set_group(g)
+    assert [s[:2] for s in m.group["formations"][0]["spots"]] == [[-1, 0], [0, 0], [1, 0]]
+    assert m.revision("group") != rev

@@ -120,6 +120,7 @@ class ProjectModel(QObject):
     batchEnded = Signal()  # the end of :meth:`batch`: views that waited draw once
     dancersChanged = Signal()  # a dancer added, removed, renamed or moved
     currentDancerChanged = Signal(int)  # another dancer is the one edited (its index)
+    groupChanged = Signal()  # the group settings (modes, formations, contacts, hold on spot) were replaced
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -137,7 +138,7 @@ class ProjectModel(QObject):
         self._dancers: list[Dancer] = []
         self._current = 0
         self._one_dancer()
-        self.group = empty_group(1)
+        self.group = empty_group(1)  # see set_group
         self._selection: Optional[tuple[int, int]] = None
         self.selected_candidate: Optional[int] = None
         self.previews = Previews(self, limit=64 + PAGE_SIZE)  # derived: the candidates' fitted motions
@@ -168,7 +169,7 @@ class ProjectModel(QObject):
         job to tell whether its result still fits (``JobManager.start(...,
         valid_while=...)``): ``"song"`` (the song or its grid), ``"library"``,
         ``"bars"``, ``"locks"`` (the locked assignments), ``"dance"``,
-        ``"settings:<key>"``, ``"session:<bar>"`` (that bar's search; also
+        ``"settings:<key>"``, ``"group"`` (modes, formations, contacts), ``"session:<bar>"`` (that bar's search; also
         changed when every bar's is replaced)."""
         r = self._revisions
         return tuple((r.get("sessions", 0), r.get(a, 0)) if a.startswith("session:") else r.get(a, 0) for a in aspects)
@@ -247,7 +248,7 @@ class ProjectModel(QObject):
     def _dancers_replaced(self, dancers: list[Dancer], group: dict, current: int) -> None:
         self._bump(*self._NEW_TIMELINE[1:])
         self._dancers = list(dancers)
-        self.group = group
+        self._set_group(group)
         self._current = max(0, min(int(current), len(self._dancers) - 1))
         self.searches.pages = self._dancers[self._current].pages
         self.selected_candidate = None
@@ -293,6 +294,16 @@ class ProjectModel(QObject):
         if sorted(order) != list(range(len(self._dancers))):
             raise ValueError(f"{order} is not an order of {len(self._dancers)} dancers")
         self._dancers_replaced([self._dancers[k] for k in order], group, order.index(self._current))
+
+    def _set_group(self, group: dict) -> None:
+        self._bump("group")
+        self.group = group
+        self.groupChanged.emit()
+
+    def set_group(self, group: dict) -> None:
+        """Replace the group settings (``engine.project_group``'s shape, checked against the
+        dancers and bars here, so a command can never leave a group the file would refuse)."""
+        self._set_group(project_group.check_group(json.loads(json.dumps(group)), self.n_dancers, self.n_bars))
 
     def rename_dancer(self, i: int, name: str) -> None:
         self._dancers[i].name = str(name)
@@ -588,7 +599,7 @@ class ProjectModel(QObject):
         self.grid = {"bpm": None, "first_downbeat": None}
         self.settings = dict(DEFAULT_SETTINGS)
         self._one_dancer()
-        self.group = empty_group(1)
+        self._set_group(empty_group(1))
         self._selection = None
         self.set_demo(False)
         self._invalidate_derived()
@@ -657,7 +668,7 @@ class ProjectModel(QObject):
             bars = [BarState.from_json(b) for b in one.get("bars", [])] if song is not None else []
             dancers.append(Dancer(one["name"], one["colour"], bars, pages))
         self._dancers = dancers
-        self.group = json.loads(json.dumps(d.get("group") or empty_group(len(dancers))))
+        self._set_group(json.loads(json.dumps(d.get("group") or empty_group(len(dancers)))))
         self.settings = {**DEFAULT_SETTINGS, **(d.get("settings") or {})}
         grid = d.get("grid") or {}
         edits = list(grid.get("edits") or [])
