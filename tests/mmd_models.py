@@ -105,16 +105,24 @@ def bones_only_pmx(path, *, arm_angle: float = mmd.DEFAULT_ARM_ANGLE, leg_scale:
     return path
 
 
-def bones_only_pmd(path, *, arm_angle: float, name: str = "model"):
+def bones_only_pmd(path, *, arm_angle: float, name: str = "model", grants=None):
     """A PMD 1.0 with no vertices, faces or materials and the standard bones (20-byte Shift-JIS
-    names, u16 parents with 0xFFFF for none), laid out by the PMD format."""
+    names, u16 parents with 0xFFFF for none), laid out by the PMD format. ``grants`` (bone name ->
+    (source name, ratio)): those bones turn with their source as PMD says it, ratio 1 as kind 5
+    (回転影響下, the source in the IK field), any other as kind 9 (回転連動, the source in the tail
+    field, the ratio in percent in the IK field)."""
     rig = mmd.standard_rig(arm_angle)
+    index = {n: i for i, n in enumerate(rig.names)}
     out = b"Pmd" + struct.pack("<f", 1.0) + name.encode("cp932").ljust(20, b"\0") + bytes(256)
     out += struct.pack("<III", 0, 0, 0)  # vertices, face indices, materials
     out += struct.pack("<H", rig.n_bones)
     for i, n in enumerate(rig.names):
         parent = 0xFFFF if rig.parents[i] < 0 else int(rig.parents[i])
-        out += n.encode("cp932").ljust(20, b"\0") + struct.pack("<HHBH3f", parent, 0, 0, 0,
+        kind, tail, ik = 0, 0, 0
+        if n in (grants or {}):
+            src, ratio = grants[n]
+            kind, tail, ik = (5, 0, index[src]) if ratio == 1.0 else (9, index[src], round(100 * ratio))
+        out += n.encode("cp932").ljust(20, b"\0") + struct.pack("<HHBH3f", parent, tail, kind, ik,
                                                                  *mmd.to_mmd_position(rig.rest[i]))
     path.write_bytes(out)
     return path

@@ -285,6 +285,25 @@ def test_a_pmd_model_reads_like_the_rig_it_was_made_from(tmp_path):
     assert np.abs(rig.rest - want.rest).max() < 1e-6
 
 
+def test_a_pmd_models_rotation_grants_are_read_as_pmx_writes_them(tmp_path):
+    """PMD keeps a grant in the bone's kind: 5 (回転影響下) turns with the bone in its IK field, 9
+    (回転連動) with the one in its tail field by the IK field's percent. A bone in the figure's chain
+    granted so moves with its source, as in MMD; before, a PMD model had no grants at all."""
+    from engine.formats.pmx import read_model
+
+    path = _bones_only_pmd(tmp_path / "model.pmd", arm_angle=25.0,
+                           grants={"上半身2": ("上半身", 1.0), "右ひじ": ("右腕", 0.5)})
+    bones = {b.name: b for b in read_model(path).bones}
+    names = [b.name for b in read_model(path).bones]
+    assert bones["上半身2"].grant == (names.index("上半身"), 1.0)
+    assert bones["右ひじ"].grant == (names.index("右腕"), 0.5)
+    assert bones["左ひじ"].grant is None
+    rig = mmd.rig_from_model(path)
+    at = {n: i for i, n in enumerate(rig.names)}
+    assert rig.grants[at["上半身2"]] == (at["上半身"], 1.0)
+    assert rig.grants[at["右ひじ"]] == (at["右腕"], 0.5)
+
+
 def _header_model_name(path) -> bytes:
     return Path(path).read_bytes()[30:50]
 

@@ -1,4 +1,4 @@
-"""The name and bones of a PMX or PMD model: names, parents, rest positions (all a VMD export needs).
+"""The name and bones of a PMX or PMD model: names, parents, rest positions and rotation grants (付与).
 
 Only the model's name and the bone table are read (the name goes into the
 exported VMD's header, as MMD expects the model a motion was made for); vertices, faces, textures and materials are
@@ -179,12 +179,24 @@ def _read_pmd(r: _Reader) -> Model:
     for _ in range(nb):
         raw = r.take(20)
         name = raw.split(b"\0", 1)[0].decode("shift_jis", errors="replace")
-        parent, _tail, kind, _ik = r.unpack("HHBH")
+        parent, tail, kind, ik = r.unpack("HHBH")
         x, y, z = r.unpack("3f")
-        bones.append(ModelBone(name=name, position=(x, y, z), parent=-1 if parent == 0xFFFF else parent))
+        bones.append(ModelBone(name=name, position=(x, y, z), parent=-1 if parent == 0xFFFF else parent,
+                               grant=_pmd_grant(kind, tail, ik)))
     if not bones:
         raise InputError(r.path, msg("model.no_bones", "the model has no bones"))
     return Model(name=model_name, bones=bones)
+
+
+def _pmd_grant(kind: int, tail: int, ik: int) -> tuple[int, float] | None:
+    """A PMD bone's rotation grant, as PMX writes it: kind 5 (回転影響下) turns with the bone in its
+    IK field, fully; kind 9 (回転連動) with the bone in its tail field, by the IK field's value in
+    percent (how PMD editors and mmd_tools' PMD-to-PMX conversion read them). Other kinds: none."""
+    if kind == 5 and ik != 0xFFFF:
+        return ik, 1.0
+    if kind == 9 and tail != 0xFFFF:
+        return tail, ik / 100.0
+    return None
 
 
 def _model_name(text: str) -> str:
