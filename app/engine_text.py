@@ -32,6 +32,7 @@ JA: dict[str, str] = {
     "write.permission": "書き込めません: アクセス権がありません",
     "write.folder": "書き込めません: フォルダーです",
     "write.other": "書き込めません: {reason}",
+    "write.not_a_folder": "ダンサーごとのファイルを書き込めません: フォルダーではなくファイルです",
     # songs
     "audio.bad_channels": "デコードできません: ヘッダーのチャンネル数が {channels} になっています（ファイルが壊れていませんか？）",
     "audio.bad_rate": "使えません: ヘッダーのサンプリングレートが {rate} Hz になっています"

@@ -157,7 +157,8 @@ def _export_dancers(args, fmt: str) -> int:
     """``--dancer NAME``: that dancer placed on the stage, into ``--out``; ``--dancer all``: every
     dancer into the folder ``--out``, one file each, named by dancer (BVH, VMD, VRMA), or one GLB
     scene of them all."""
-    from engine.cli.group import file_name, is_project_path, placed_motions
+    from engine.cli.group import is_project_path, placed_motions
+    from engine.group.export import write_dancers
 
     if args.dance is None or not is_project_path(args.dance):
         return _usage_error("--dancer is for a project (.furitsuke) INPUT")
@@ -165,28 +166,17 @@ def _export_dancers(args, fmt: str) -> int:
         return _usage_error(f"{args.dance} holds a group: give --dancer NAME, or --dancer all for a folder of "
                             "one file per dancer")
     options = export_options(args, fmt)
-    if args.dancer != "all":
-        (one,) = placed_motions(args.dance, args.dancer)
-        table.export_motion(args.out, one.motion, fmt, stage=one.stage, **options)
-        print(f"{args.out}: {fmt.upper()}, {one.motion.duration:.1f} s, dancer {one.name} of {args.dance}")
-        return 0
-    if fmt == "glb":  # one scene: every dancer's armature and figure, placed on the stage
-        from engine.formats.gltf import write_glb_scene
-
-        dancers = placed_motions(args.dance, "all")
-        write_glb_scene(args.out, [x.motion for x in dancers], [x.name for x in dancers],
-                        [x.colour for x in dancers], **options)
-        print(f"{args.out}: a GLB scene of {len(dancers)} dancers of {args.dance}")
-        return 0
-    folder = Path(args.out)
-    if folder.exists() and not folder.is_dir():
+    every = args.dancer == "all"
+    if every and fmt != "glb" and Path(args.out).exists() and not Path(args.out).is_dir():
         return _usage_error(f"--dancer all writes a folder of files: {args.out} is a file")
-    suffix = table.by_name(fmt).suffix
-    dancers = placed_motions(args.dance, "all")
-    folder.mkdir(parents=True, exist_ok=True)
-    for x in dancers:
-        table.export_motion(folder / (file_name(x.name) + suffix), x.motion, fmt, stage=x.stage, **options)
-    print(f"{folder}: {len(dancers)} {fmt.upper()} file(s), one per dancer of {args.dance}")
+    dancers = placed_motions(args.dance, args.dancer)
+    write_dancers(dancers, args.out, fmt, options, every=every)
+    if not every:
+        print(f"{args.out}: {fmt.upper()}, {dancers[0].motion.duration:.1f} s, dancer {dancers[0].name} of {args.dance}")
+    elif fmt == "glb":
+        print(f"{args.out}: a GLB scene of {len(dancers)} dancers of {args.dance}")
+    else:
+        print(f"{args.out}: {len(dancers)} {fmt.upper()} file(s), one per dancer of {args.dance}")
     return 0
 
 

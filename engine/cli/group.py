@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 
 from engine.group import MAX_DANCERS
@@ -129,8 +128,8 @@ def placed_motions(path, dancer: str) -> list:
     """``[PlacedDancer]``: the dancer named ``dancer`` (or every one, for ``all``) of the project at
     ``path`` as placed on the stage, the group rebuilt as ``evaluate`` rebuilds it."""
     from engine.errors import InputError
+    from engine.group.export import placed_dancers
     from engine.group.project import group_from_project
-    from engine.group.stage import spot_tracks
 
     d, song, library, assignments = open_group(path)
     with library:
@@ -138,29 +137,7 @@ def placed_motions(path, dancer: str) -> list:
         if dancer != "all" and dancer not in names:
             raise InputError(path, f"has no dancer {dancer!r}: its dancers are {', '.join(names)}")
         group = group_from_project(d, library, song, assignments)
-    on_root = (d.get("group") or {}).get("stage_channel", "all_parents") == "all_parents"
-    n = group.dancers[0].motion.n_frames
-    tracks = spot_tracks(group.formations, group.travels, n, group.fps)
-    return [PlacedDancer(x.name, x.colour, x.motion, (tracks[i].xz, tracks[i].yaw) if on_root else None)
-            for i, x in enumerate(group.dancers) if dancer in ("all", x.name)]
-
-
-@dataclass
-class PlacedDancer:
-    """A dancer of a group project, ready to write: ``motion`` placed on the stage, and ``stage``,
-    its place per frame ``(xz, yaw)`` for a writer that keeps it apart (None: the project keeps the
-    stage in センター, in the motion alone)."""
-
-    name: str
-    colour: str
-    motion: object
-    stage: tuple | None
-
-
-def file_name(name: str) -> str:
-    """A dancer's name as a file name: the characters no file system takes replaced by ``_``."""
-    safe = "".join("_" if c in '<>:"/\\|?*' or ord(c) < 32 else c for c in name).strip(" .")
-    return safe or "dancer"
+    return placed_dancers(group, (d.get("group") or {}).get("stage_channel", "all_parents"), dancer)
 
 
 def evaluate_project(path, *, as_json: bool) -> int:

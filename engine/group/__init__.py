@@ -4,7 +4,7 @@ Owns ``bodies`` (each body as capsules; clearance and intersection frames betwee
 ``stage`` (spots, formation presets and keyframes, each dancer's spot track, placing a motion
 on it), ``solve`` (staggered travel, curved paths, wider spacing when bodies overlap, and the
 report of what was done and what could not be), ``modes`` (unison, mirror, canon, each their
-own over a span of bars), ``evaluate`` (the group figures) and ``group`` (``GroupDance``,
+own over a span of bars), ``evaluate`` (the group figures), ``export`` (each dancer's file, or one scene) and ``group`` (``GroupDance``,
 ``generate_group``). Stage coordinates: metres on the floor, x to the audience's right, z
 towards the audience (the front edge at z = +depth/2), facing 0 = facing the audience (+Z,
 the canonical humanoid's rest heading), positive facing turning about +Y (from +Z towards +X).

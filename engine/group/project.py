@@ -50,17 +50,43 @@ def group_entries(group, formations) -> dict:
     return {"dancers": [dancer_entry(d) for d in group.dancers], "group": group_settings(group, formations)}
 
 
-def _spans(g: dict, n_dancers: int, n_bars: int) -> list[ModeSpan]:
+def spans_from_json(g: dict, n_dancers: int, n_bars: int) -> list[ModeSpan]:
+    """The mode spans of the checked group settings ``g`` (``engine.project_group.check_group``);
+    none saved: every dancer its own moves all song."""
     spans = [ModeSpan(first=int(s["first"]), last=int(s["last"]), dancers=tuple(s["dancers"]), mode=s["mode"],
                       leader=int(s.get("leader", 0)), mirrored=tuple(s.get("mirrored", ())),
                       canon_counts=int(s.get("canon_counts") or 1)) for s in g.get("modes") or []]
     return spans or [ModeSpan(first=0, last=n_bars - 1, dancers=tuple(range(n_dancers)), mode="own")]
 
 
-def _formations(g: dict, n_dancers: int) -> list[st.Formation]:
+def formations_from_json(g: dict, n_dancers: int) -> list[st.Formation]:
+    """The formation keyframes of the checked group settings ``g``; none saved: a line all song."""
     forms = [st.Formation(int(f["bar"]), tuple(st.Spot(*map(float, p)) for p in f["spots"]), f.get("travel_counts"))
              for f in g.get("formations") or []]
     return forms or [st.Formation(0, st.preset("line", n_dancers))]
+
+
+def group_options(g: dict, n_dancers: int, n_bars: int) -> dict:
+    """The keywords of :func:`engine.group.group.generate_group` the group settings ``g`` give:
+    ``spans``, ``formations``, ``contacts`` and ``hold_on_spot`` (the editor's Generate, and
+    :func:`group_from_settings`)."""
+    return {"spans": spans_from_json(g, n_dancers, n_bars), "formations": formations_from_json(g, n_dancers),
+            "contacts": tuple(tuple(p) for p in g.get("contacts") or ()),
+            "hold_on_spot": bool(g.get("hold_on_spot", False))}
+
+
+def group_from_settings(g: dict, library, song, assignments, names, colours, *, music_weight: float, fps: float,
+                        steps=True):
+    """The group of the group settings ``g`` whose dancers (``names``, ``colours``) dance
+    ``assignments`` (one list of move ids per dancer, one per bar of ``song``): nothing planned
+    again (every bar locked to its move), the bodies placed and kept apart afresh. The editor
+    stages its dances with it; :func:`group_from_project` rebuilds a saved one."""
+    from engine.group.group import generate_group
+
+    locked = [{b: int(s) for b, s in enumerate(ids)} for ids in assignments]
+    return generate_group(library, song, len(locked), **group_options(g, len(locked), len(song.bar_beats)),
+                          locked=locked, names=list(names), colours=list(colours), music_weight=music_weight,
+                          fps=fps, steps=steps)
 
 
 def group_from_project(d: dict, library, song, assignments, *, steps=True):
@@ -69,16 +95,9 @@ def group_from_project(d: dict, library, song, assignments, *, steps=True):
     (``assignments``, one list per dancer: ``engine.project.group_assignments``), the modes,
     formations and contacts as saved, bodies placed and kept apart again."""
     from engine.dance.compose import DEFAULT_MUSIC_WEIGHT
-    from engine.group.group import generate_group
 
     dancers = d["dancers"]
-    n_bars = len(song.bar_beats)
-    locked = [{b: int(s) for b, s in enumerate(ids)} for ids in assignments]
-    g = d.get("group") or {}
     fps = float((dancers[0].get("dance") or {}).get("fps", 30))
     weight = float(d.get("settings", {}).get("music_weight", DEFAULT_MUSIC_WEIGHT))
-    return generate_group(library, song, len(dancers), spans=_spans(g, len(dancers), n_bars),
-                          formations=_formations(g, len(dancers)), locked=locked,
-                          contacts=tuple(tuple(p) for p in g.get("contacts") or ()),
-                          hold_on_spot=bool(g.get("hold_on_spot", False)), names=[e["name"] for e in dancers],
-                          colours=[e["colour"] for e in dancers], music_weight=weight, fps=fps, steps=steps)
+    return group_from_settings(d.get("group") or {}, library, song, assignments, [e["name"] for e in dancers],
+                               [e["colour"] for e in dancers], music_weight=weight, fps=fps, steps=steps)
