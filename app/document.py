@@ -35,6 +35,7 @@ from engine.errors import FuritsukeError
 from . import crash, engine_text, i18n, settings as app_settings
 from .arrivals import LibraryArrival, ProjectArrival
 from .dancer_edits import DancerEdits
+from .group_play import GroupPlay
 from .commands import (
     BeatGridCommand,
     ClearBarCommand,
@@ -86,6 +87,7 @@ class DocumentController(QObject):
         self.libraries = LibraryArrival(self)
         self.projects = ProjectArrival(self)
         self.dancers = DancerEdits(self)  # add, remove, rename, move a dancer
+        self.group_play = GroupPlay(self)  # the dancers' dances placed on the stage (model.staged)
         self.undo_stack.cleanChanged.connect(self._emit_modified)
         self.undo_stack.indexChanged.connect(self._autosave)
         # connected before any window's texts: the Undo and Redo actions then read the new words
@@ -124,10 +126,10 @@ class DocumentController(QObject):
 
     def wait_idle(self, timeout_s: float = 300.0) -> bool:
         """Spin the event loop until every job's callback ran, the next press's
-        preparation (scheduled or running) included (tests, smoke test, quit)."""
+        preparation (scheduled or running) and a group's staging included (tests, smoke test, quit)."""
         deadline = time.monotonic() + timeout_s
         while self.jobs.wait_idle(max(0.0, deadline - time.monotonic())):
-            if not self._prepare_timer.isActive():
+            if not self._prepare_timer.isActive() and not self.group_play.pending:
                 return True
             if time.monotonic() > deadline:
                 break
@@ -459,18 +461,21 @@ class DocumentController(QObject):
             return
         _, job = engine_jobs.generate_job(m)
 
-        def done(dances):
+        def done(result):
+            group = None if isinstance(result, list) else result  # a group's GroupDance
+            dances = result if group is None else [x.dance for x in group.dancers]
             self.push(GenerateCommand(m, dances))
             text = generated_message(dances[m.current_dancer])
             if len(dances) > 1:  # a group: each dancer got its bars
                 text = i18n.tr("{count} dancers generated; {dancer}: {message}", count=len(dances),
                                dancer=m.dancer(m.current_dancer).name, message=text)
-            self.prompter.info(text)
+            solver = self.group_play.generated(group) if group is not None else ""  # staged as made
+            self.prompter.info(text + (i18n.tr("; ") + solver if solver else ""))
 
         # the dance would not be what the bars and Settings say if these changed meanwhile
         self.jobs.start(i18n.tr("Generating"), job, done,
                         on_cancel=lambda: self.prompter.info(i18n.tr("Generate cancelled")),
-                        valid_while=lambda: m.revision("song", "library", "locks", "settings:music_weight",
+                        valid_while=lambda: m.revision("song", "library", "locks", "group", "settings:music_weight",
                                                        "settings:fps"),
                         on_stale=lambda: self.prompter.info(
                             i18n.tr("The bars or settings changed while generating; press Generate again.")))
@@ -632,15 +637,25 @@ class DocumentController(QObject):
         self.prompter.info(i18n.tr("Exported {path}", path=path))
         return True
 
-    def export_dance(self, path: str, fmt: str, options: dict) -> None:
+    def export_dance(self, path: str, fmt: str, options: dict, dancer: Optional[str] = None) -> None:
         """Write the dance as ``fmt`` (vmd, vrma, glb, bvh) in the background; progress in the
-        status bar, a target that cannot be written as one line."""
+        status bar, a target that cannot be written as one line. A group (``dancer``
+        ``"current"`` or ``"all"``): the current dancer placed on the stage, or every one
+        (``app.models.export.group_export_job``: a folder of files, or one GLB scene)."""
         from .models import export as export_model
 
         if self.model.dance is None:
             self.prompter.show_error(i18n.tr("Nothing to export yet: press Generate first."))
             return
-        job = export_model.export_job(self.model.dance.motion, path, fmt, options)
+        if self.model.n_dancers > 1 and dancer is not None:
+            placed = self.group_play.placed("all" if dancer == "all" else self.model.dancer(self.model.current_dancer).name)
+            if placed is None:
+                self.prompter.show_error(i18n.tr("The dancers are not on the stage yet: give every dancer a dance "
+                                                 "(Generate) and wait for them to be placed."))
+                return
+            job = export_model.group_export_job(placed, path, fmt, options, every=dancer == "all")
+        else:
+            job = export_model.export_job(self.model.dance.motion, path, fmt, options)
         self.jobs.start(i18n.tr("Exporting {name}", name=Path(path).name), job,
                         lambda p: self.prompter.info(i18n.tr("Exported {path}", path=p)),
                         lambda msg, *rest: self.prompter.show_error(msg))

@@ -113,6 +113,17 @@ def set_previews_in_place(on: bool) -> None:
     s.sync()
 
 
+def dancer_names_shown() -> bool:
+    """View ▸ Dancer Names: a group's dancers carry their names in the viewport (the default)."""
+    return str(settings().value("viewport/dancerNames", "true")).lower() in ("true", "1")
+
+
+def set_dancer_names_shown(on: bool) -> None:
+    s = settings()
+    s.setValue("viewport/dancerNames", bool(on))
+    s.sync()
+
+
 def remember_folder(kind: str, chosen) -> None:
     """Remember where the user found ``chosen`` (a file: its folder; a folder: the one holding it,
     so that its neighbours are in view next time) for ``kind``'s next dialog."""

@@ -141,7 +141,9 @@ def test_generate_fills_every_dancer_with_its_own_moves_and_undoes_at_once(model
     start = m.snapshot()
     (_lib, _song, locked), job = generate_job(m)
     assert locked == [{}, {}, {0: seg}]
-    dances = job(Progress())
+    group = job(Progress())  # a group: engine.group.group.generate_group's GroupDance
+    dances = [x.dance for x in group.dancers]
+    assert [x.name for x in group.dancers] == m.dancer_names()
     stack.push(GenerateCommand(m, dances))
     rows = [[b.segment for b in m.bars(k)] for k in range(3)]
     assert all(s is not None for r in rows for s in r)

@@ -93,28 +93,38 @@ def demo_job(data_dir, cache_dir, settings: Optional[dict] = None):
 
 
 def generate_job(model: ProjectModel):
-    """``(inputs, job)`` for Generate: ``job(progress)`` fills every dancer's free bars ->
-    one Dance per dancer, in dancer order. Each dancer gets its own moves: in a bar it
-    has free, none of those the dancers before it dance there, nor their mirrored
-    twins (``compose.generate``'s ``avoid``), so a group is not six clones. ``inputs`` (library, song, each dancer's
-    locked bars) say what the dances were made from, so the caller can check they still hold."""
+    """``(inputs, job)`` for Generate: ``job(progress)`` fills every dancer's free bars. One
+    dancer -> ``[Dance]``; a group -> its ``engine.group.group.GroupDance``
+    (``engine.group.group.generate_group``: the model's modes, formations, contacts and hold on
+    spot, each dancer's locked bars kept; each dancer's ``Dance`` in ``.dancers[i].dance``).
+    ``inputs`` (library, song, each dancer's locked bars) say what the dances were made from,
+    so the caller can check they still hold."""
     from engine.dance import compose
 
     library, song = model.library, model.song
     locked = [dict(model.locked_assignments(k)) for k in range(model.n_dancers)]
     mw = float(model.settings["music_weight"])
     fps = int(model.settings["fps"])
+    if len(locked) > 1:
+        return (library, song, locked), _group_job(model, library, song, locked, mw, fps)
 
     def job(progress):
-        dances, taken = [], {}
-        n = len(locked)
-        for k, mine in enumerate(locked):
-            dance = compose.generate(library, song, mine, music_weight=mw, fps=fps, avoid=dict(taken),
-                                     progress=progress.sub(k / n, (k + 1) / n))
-            dances.append(dance)
-            for b, seg in enumerate(dance.assignments):
-                twin = library.segment(int(seg)).mirror_of  # a move mirrored is still that move
-                taken.setdefault(b, set()).update([int(seg)] + ([int(twin)] if twin is not None else []))
-        return dances
+        return [compose.generate(library, song, locked[0], music_weight=mw, fps=fps, progress=progress)]
 
     return (library, song, locked), job
+
+
+def _group_job(model: ProjectModel, library, song, locked, music_weight: float, fps: int):
+    from engine.group.group import generate_group
+    from engine.group.project import group_options
+
+    options = group_options(model.group, len(locked), len(song.bar_beats))
+    names, colours = model.dancer_names(), [d.colour for d in model.dancers()]
+
+    def job(progress):
+        group = generate_group(library, song, len(locked), **options, locked=locked, names=names, colours=colours,
+                               music_weight=music_weight, fps=fps)
+        progress.check()
+        return group
+
+    return job

@@ -121,6 +121,7 @@ class ProjectModel(QObject):
     dancersChanged = Signal()  # a dancer added, removed, renamed or moved
     currentDancerChanged = Signal(int)  # another dancer is the one edited (its index)
     groupChanged = Signal()  # the group settings (modes, formations, contacts, hold on spot) were replaced
+    stagedChanged = Signal()  # the staged group (``staged``) was replaced
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -139,6 +140,7 @@ class ProjectModel(QObject):
         self._current = 0
         self._one_dancer()
         self.group = empty_group(1)  # see set_group
+        self.staged = None  # derived: the dancers' dances placed on the stage, see set_staged
         self._selection: Optional[tuple[int, int]] = None
         self.selected_candidate: Optional[int] = None
         self.previews = Previews(self, limit=64 + PAGE_SIZE)  # derived: the candidates' fitted motions
@@ -304,6 +306,15 @@ class ProjectModel(QObject):
         """Replace the group settings (``engine.project_group``'s shape, checked against the
         dancers and bars here, so a command can never leave a group the file would refuse)."""
         self._set_group(project_group.check_group(json.loads(json.dumps(group)), self.n_dancers, self.n_bars))
+
+    def set_staged(self, group) -> None:
+        """The group the dancers' dances make on the stage (``engine.group.group.GroupDance``: placed,
+        overlaps solved), or None (one dancer, a dancer without a dance, not staged yet). Derived
+        data, never in the file nor the undo history: ``app.group_play`` stages it again when the
+        group settings or a dance change."""
+        if group is not self.staged:
+            self.staged = group
+            self.stagedChanged.emit()
 
     def rename_dancer(self, i: int, name: str) -> None:
         self._dancers[i].name = str(name)

@@ -9,7 +9,10 @@ song), interpolated as the main one is.
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtGui import QColor
+from PySide6.QtCore import QPointF, QRectF, Qt
+from PySide6.QtGui import QColor, QFont, QFontMetrics, QPainter
+
+NAME_ABOVE_M = 0.22  # a name's box sits this far above its figure's highest point
 
 
 def tint_of(colour: str) -> tuple[float, float, float]:
@@ -48,9 +51,48 @@ class Companions:
             out.append((pose, tint))
         return out
 
+    def framing(self, main: np.ndarray, radius_min: float) -> tuple[np.ndarray, float]:
+        """Target and radius (metres) that keep the whole group in view over the dance: every
+        figure's points (``main`` the main figure's ``(F, P, 3)``, and the companions'), the
+        2nd to 98th percentiles of the frames' extents, so one wild frame does not shrink them."""
+        pts = np.concatenate([main[::4]] + [p[::4] for p in self.points], axis=1).astype(np.float64)
+        lo = np.percentile(pts.min(axis=1), 2, axis=0)
+        hi = np.percentile(pts.max(axis=1), 98, axis=0)
+        lo[1] = min(lo[1], 0.0)
+        centre = (lo + hi) / 2.0
+        radius = float(np.percentile(np.linalg.norm(pts - centre, axis=-1).max(axis=1), 98))
+        return centre, max(radius, radius_min)
+
     def bounds_xz(self, frame: int) -> np.ndarray | None:
         """``(2, 2)`` the floor rectangle (min, max of x and z) every figure's hips are in at ``frame``."""
         if not self.points:
             return None
         hips = np.array([p[min(frame, len(p) - 1), 0, [0, 2]] for p in self.points])
         return np.stack([hips.min(axis=0), hips.max(axis=0)])
+
+
+def name_anchors(poses) -> np.ndarray:
+    """``(N, 3)`` world points a name is drawn at: above each pose's highest point, over its hips."""
+    return np.array([[p[0, 0], float(p[:, 1].max()) + NAME_ABOVE_M, p[0, 2]] for p in poses], dtype=np.float64)
+
+
+def paint_names(widget, names, at_px) -> None:
+    """Each ``(name, colour)`` of ``names`` on a dark box centred on its point of ``at_px``
+    (``(N, 2)`` widget pixels), in its dancer's colour: the viewport's name labels, painted over
+    the GL scene (one QPainter pass for the one viewport)."""
+    font = QFont(widget.font())
+    font.setBold(True)
+    fm = QFontMetrics(font)
+    p = QPainter(widget)
+    p.setRenderHint(QPainter.Antialiasing)
+    p.setRenderHint(QPainter.TextAntialiasing)
+    p.setFont(font)
+    for (text, colour), (x, y) in zip(names, at_px):
+        w, h = fm.horizontalAdvance(text) + 10, fm.height() + 4
+        box = QRectF(float(x) - w / 2.0, float(y) - h, w, h)
+        p.setPen(Qt.NoPen)
+        p.setBrush(QColor(0, 0, 0, 150))
+        p.drawRoundedRect(box, 3, 3)
+        p.setPen(QColor.fromRgbF(*tint_of(colour)))
+        p.drawText(QPointF(box.left() + 5, box.top() + 2 + fm.ascent()), text)
+    p.end()

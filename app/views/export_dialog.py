@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
 )
 from .. import engine_text, i18n
 from ..models import formats
+from ..models.export import group_folder
 
 KEY = "export/"
 DEFAULT_KEY = KEY + "default/"  # each option's default when its value was remembered
@@ -47,6 +48,7 @@ class ExportChoice:
     path: str
     fmt: str
     options: dict = field(default_factory=dict)
+    dancer: str | None = None  # a group's: "current" or "all"; None for one dancer
 
 
 def _option_widget(parent, option: formats.Option, saved) -> QWidget:
@@ -94,9 +96,10 @@ def _stored(value) -> object:
 class ExportDialog(QDialog):
     """Format, file and the format's options. ``choice()`` after ``exec()`` (or ``accept()`` in tests)."""
 
-    def __init__(self, settings, suggestion: str = "dance.bvh", parent=None):
+    def __init__(self, settings, suggestion: str = "dance.bvh", parent=None, *, current_dancer: str | None = None):
         """``suggestion``: the window's proposed file (its name is kept; its folder is used
-        until the user has exported somewhere, then the last folder is)."""
+        until the user has exported somewhere, then the last folder is); ``current_dancer``: a
+        group's current dancer (the choice of it or every dancer is offered), None for one."""
         super().__init__(parent)
         self.settings = settings
         self.setWindowTitle(i18n.tr("Export Dance"))
@@ -108,6 +111,13 @@ class ExportDialog(QDialog):
         last = str(settings.value(KEY + "format", formats.export_formats()[0].name))
         self.format.setCurrentIndex(max(0, self.format.findData(last)))
         form.addRow(i18n.tr("Format"), self.format)
+        self.dancer = None
+        if current_dancer is not None:
+            self.dancer = QComboBox(self)
+            self.dancer.addItem(current_dancer, "current")
+            self.dancer.addItem(i18n.tr("Every dancer"), "all")
+            self.dancer.setCurrentIndex(max(0, self.dancer.findData(str(settings.value(KEY + "dancer", "current")))))
+            form.addRow(i18n.tr("Dancers"), self.dancer)
         row = QHBoxLayout()
         self.path = QLineEdit(self)
         self.path.setMinimumWidth(380)
@@ -138,6 +148,9 @@ class ExportDialog(QDialog):
         box.rejected.connect(self.reject)
         lay.addWidget(box)
         self.format.currentIndexChanged.connect(self._format_changed)
+        if self.dancer is not None:
+            self.dancer.currentIndexChanged.connect(self._format_changed)
+            self.path.textChanged.connect(self._format_changed)
         self._format_changed()
 
     def fmt(self) -> str:
@@ -157,7 +170,13 @@ class ExportDialog(QDialog):
         p = Path(self.path.text() or "dance")
         if p.suffix.lower() != self.extension():
             self.path.setText(str(p.with_suffix(self.extension())))
-        self.hint.setText(engine_text.text(formats.format_named(fmt).hint))
+        hint = engine_text.text(formats.format_named(fmt).hint)
+        if self.dancer is not None and self.dancer.currentData() == "all":
+            hint += "\n" + (i18n.tr("Every dancer on the stage, in one scene.") if fmt == "glb" else
+                            i18n.tr("One file per dancer, named by dancer, in the folder {folder}.",
+                                    folder=group_folder(self.path.text().strip() or "dance")))
+        if self.hint.text() != hint:
+            self.hint.setText(hint)
 
     def _browse(self):
         ext = self.extension()
@@ -177,6 +196,9 @@ class ExportDialog(QDialog):
         options = {o.name: _option_value(o, self.option(o.name)) for o in formats.format_named(fmt).options}
         s = self.settings
         s.setValue(KEY + "format", fmt)
+        dancer = None if self.dancer is None else self.dancer.currentData()
+        if dancer is not None:
+            s.setValue(KEY + "dancer", dancer)
         if path:
             s.setValue(KEY + "folder", str(Path(path).resolve().parent))
         for f in formats.export_formats():
@@ -184,4 +206,4 @@ class ExportDialog(QDialog):
                 s.setValue(KEY + o.name, _stored(_option_value(o, self.option(o.name, f.name))))
                 s.setValue(DEFAULT_KEY + o.name, _stored(o.default))
         s.sync()
-        return ExportChoice(path=path, fmt=fmt, options=options)
+        return ExportChoice(path=path, fmt=fmt, options=options, dancer=dancer)

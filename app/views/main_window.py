@@ -25,7 +25,7 @@ from ..document import DocumentController
 from ..models.formats import import_patterns, is_motion
 from .candidate_panel import CandidatePanel
 from .export_dialog import ExportDialog
-from . import import_result, window_actions, window_layout
+from . import group_figures, import_result, window_actions, window_layout
 from .beat_grid_editor import BeatGridEditor
 from .dialogs import BeatGridDialog, SettingsDialog
 from .job_status import JobStatus
@@ -101,6 +101,7 @@ class MainWindow(QMainWindow):
 
         window_actions.build(self)
         self.act_in_place.setChecked(app_settings.previews_in_place())
+        self.act_dancer_names.setChecked(app_settings.dancer_names_shown())
         self.panel.set_in_place(self.act_in_place.isChecked())
         self.viewport.addAction(self.act_more_like_here)
         self._build_status_bar()
@@ -151,6 +152,12 @@ class MainWindow(QMainWindow):
         app_settings.set_previews_in_place(on)
 
     # ================================================================== construction
+    def set_dancer_names(self, on: bool):
+        """View ▸ Dancer Names: a group's names over its figures in the viewport (remembered)."""
+        app_settings.set_dancer_names_shown(on)
+        self.act_dancer_names.setChecked(bool(on))
+        self._dance_changed()
+
     def set_language(self, language: str):
         """Switch the editor's language now (every open window follows) and keep it for the next start."""
         i18n.switch(language)
@@ -184,6 +191,7 @@ class MainWindow(QMainWindow):
         self.undo_stack.indexChanged.connect(self._update_actions)
         m.songChanged.connect(self._song_changed)
         m.danceChanged.connect(self._dance_changed)
+        m.stagedChanged.connect(self._dance_changed)  # the group placed on the stage: every dancer in the viewport
         m.selectionChanged.connect(self._update_actions)
         m.selectionChanged.connect(self._selection_changed)
         m.barsChanged.connect(self._update_actions)
@@ -258,7 +266,7 @@ class MainWindow(QMainWindow):
         if take is None:
             self._shown_take = None
             self.viewport.set_loop(None)
-            self.viewport.set_motion(None if d is None else d.motion)
+            group_figures.show(self.viewport, self.model, d, names=self.act_dancer_names.isChecked())
         self._say_press_generate()
         if d is not None:
             self.viewport.set_label("")
@@ -485,14 +493,16 @@ class MainWindow(QMainWindow):
         if self.model.dance is None:
             self.show_error(i18n.tr("Nothing to export yet: press Generate first."))
             return
-        dialog = ExportDialog(app_settings.settings(), self.export_suggestion(), self)
+        m = self.model
+        current = m.dancer(m.current_dancer).name if m.n_dancers > 1 else None
+        dialog = ExportDialog(app_settings.settings(), self.export_suggestion(), self, current_dancer=current)
         if self.prompter.interactive and dialog.exec() == QDialog.Accepted:
             c = dialog.choice()
-            self.export_dance(c.path, c.fmt, c.options)
+            self.export_dance(c.path, c.fmt, c.options, c.dancer)
 
-    def export_dance(self, path: str, fmt: str, options: dict):
+    def export_dance(self, path: str, fmt: str, options: dict, dancer=None):
         """File ▸ Export's work, done by the document (also what tests call)."""
-        self.document.export_dance(path, fmt, options)
+        self.document.export_dance(path, fmt, options, dancer)
 
     def export_suggestion(self) -> str:
         return self.document.export_suggestion()

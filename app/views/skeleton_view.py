@@ -24,7 +24,7 @@ from PySide6.QtOpenGLWidgets import QOpenGLWidget
 
 from engine.motion.skeleton import CANONICAL, Motion, forward_kinematics, rest_motion
 
-from .companions import Companions, tint_of
+from .companions import Companions, name_anchors, paint_names, tint_of
 from .figure_mesh import FigureGeometry
 from .gl_camera import OrbitCamera, project
 from .gl_renderer import GLRenderer, surface_format
@@ -67,6 +67,7 @@ class SkeletonView(QOpenGLWidget):
         self._pose: np.ndarray | None = None  # (P, 3) drawn pose (interpolated)
         self.companions = Companions()  # a group's other dancers, drawn beside this motion
         self._tint = (1.0, 1.0, 1.0)  # the main figure's (a group's first dancer's colour)
+        self._names: list[tuple[str, str]] = []  # (name, colour) of the main figure then each companion
         self._highlight = False
         self._label = ""
         self._label_dirty = False  # the label picture must be (re)uploaded to the context
@@ -136,7 +137,17 @@ class SkeletonView(QOpenGLWidget):
             points.append(self._geometry.points(pos, rot))
         self.companions.set(points, list(colours))
         self._tint = (1.0, 1.0, 1.0) if tint is None or not motions else tint_of(tint)
+        if self.mode == "viewport" and self._pose is not None and not self._user_camera:
+            self.frame_figure()  # the whole group in view (see _viewport_frame)
         self.update()
+
+    def set_names(self, names) -> None:
+        """A label over each figure: ``(name, colour)`` for the main one, then each companion; ``[]``: none."""
+        self._names = [(str(n), str(c)) for n, c in names]
+        self.update()
+
+    def names(self) -> list[tuple[str, str]]:
+        return list(self._names)
 
     def set_time(self, seconds: float) -> None:
         """Show the frame at ``seconds`` of the motion (clamped; previews and loops wrap)."""
@@ -372,6 +383,8 @@ class SkeletonView(QOpenGLWidget):
         """Target and radius framing the figure: over the whole dance relative to the hips when following."""
         if self._pose is None:
             return np.array([self._follow_xz[0], 0.9, self._follow_xz[1]]), VIEWPORT_RADIUS
+        if len(self.companions):  # a group: the camera stays on the whole group, following nobody
+            return self.companions.framing(self._points, VIEWPORT_RADIUS)
         if self._follow:
             # The figure as the following camera sees it: hips fixed horizontally.
             # Percentiles over frames keep one wild frame from shrinking the dancer.
@@ -416,7 +429,7 @@ class SkeletonView(QOpenGLWidget):
 
     def camera_target(self) -> np.ndarray:
         t = np.asarray(self.camera.target, dtype=np.float64) + self._pan
-        if self.mode == "viewport" and self._follow:
+        if self.mode == "viewport" and self._follow and not len(self.companions):
             t[0] = self._follow_xz[0] + self._follow_offset[0] + self._pan[0]
             t[2] = self._follow_xz[1] + self._follow_offset[1] + self._pan[2]
         return t
@@ -617,6 +630,9 @@ class SkeletonView(QOpenGLWidget):
         if overlay:
             r.draw_label(fb_w, fb_h, int(round(5 * dpr)), int(round(5 * dpr)))
         r.end()
+        if self._names and self._pose is not None:
+            poses = [self._pose] + [pose for pose, _ in self.companions.poses(self._frame, self._frac)]
+            paint_names(self, self._names, self.project(name_anchors(poses[: len(self._names)])) / dpr)
 
     def _shows_travel(self) -> bool:
         """In place, a move that travels more than a step shows its arrow."""

@@ -26,6 +26,7 @@ from PySide6.QtWidgets import (QGraphicsPathItem, QHBoxLayout, QLabel, QScrollBa
 
 from ..models.project import ProjectModel
 from .. import i18n
+from .timeline_marks import UnsolvedMarks
 
 # Bar strip colours by state.
 COLOR_EMPTY = QColor(70, 70, 78)
@@ -290,6 +291,7 @@ class TimelineView(QWidget):
         model.currentDancerChanged.connect(lambda _i: self._place_labels())
         self._dancers_changed()
         self._song_changed()
+        self.unsolved = UnsolvedMarks(self, row_top, STRIP_H)  # a group's overlaps left: red bars
 
     def _legend_html(self) -> str:
         items = [(COLOR_EMPTY, i18n.tr("empty")), (COLOR_LOCKED, i18n.tr("set and locked")),

@@ -94,6 +94,8 @@ ACTIONS = [
     Act("act_cancel", lambda: i18n.tr("Cancel Job"), lambda w: w.jobs.cancel_all(), Qt.Key_Escape),
     Act("act_in_place", lambda: i18n.tr("Candidates Dance in &Place"),
         lambda w: w.set_previews_in_place(w.act_in_place.isChecked())),
+    Act("act_dancer_names", lambda: i18n.tr("Dancer &Names in the Viewport"),
+        lambda w: w.set_dancer_names(w.act_dancer_names.isChecked())),
     Act("act_help", lambda: i18n.tr("&Getting Started"), lambda w: w.show_help("workflow"), QKeySequence.HelpContents),
     Act("act_help_keys", lambda: i18n.tr("&Keyboard Shortcuts"), lambda w: w.show_help("shortcuts")),
     Act("act_help_data", lambda: i18n.tr("&Where Your Data Lives"), lambda w: w.show_help("data")),
@@ -116,7 +118,8 @@ MENUS = [
                                              "act_grid", "grid_edits_menu", "act_settings", "-", "dancers_menu"]),
     ("play_menu", lambda: i18n.tr("&Play"), ["act_play", "act_play_bar", "act_search", "act_different", "act_more_like", "act_set",
                                              "act_generate", "candidates_menu"]),
-    ("view_menu", lambda: i18n.tr("&View"), ["dock_toggles", "act_in_place", "language_menu", "toolbar_toggle"]),
+    ("view_menu", lambda: i18n.tr("&View"), ["dock_toggles", "act_in_place", "act_dancer_names", "language_menu",
+                                             "toolbar_toggle"]),
     ("help_menu", lambda: i18n.tr("&Help"), ["act_help", "act_help_keys", "act_help_data"]),
 ]
 
@@ -140,6 +143,7 @@ def build(win) -> None:
             setattr(win, a.name, action)
     win.act_lock.setCheckable(True)
     win.act_in_place.setCheckable(True)
+    win.act_dancer_names.setCheckable(True)
     win.act_play.setShortcutContext(Qt.WindowShortcut)
     win.texts.add(win.act_play_bar.setIconText, lambda: i18n.tr("Loop Bar"))
     _undo_actions(win)

@@ -66,5 +66,12 @@
             <numerusform>Generated %n bars (joins: {joins})</numerusform>
         </translation>
     </message>
+    <message numerus="yes">
+        <source>%n overlaps left, red on the timeline</source>
+        <translation>
+            <numerusform>%n overlap left, red on the timeline</numerusform>
+            <numerusform>%n overlaps left, red on the timeline</numerusform>
+        </translation>
+    </message>
 </context>
 </TS>

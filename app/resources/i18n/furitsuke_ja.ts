@@ -1649,5 +1649,83 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>{count} dancers generated; {dancer}: {message}</source>
         <translation>{count} 人のダンサーを生成しました。{dancer}: {message}</translation>
     </message>
+    <message>
+        <source>{count} staggered</source>
+        <translation>開始をずらして {count} 件</translation>
+    </message>
+    <message>
+        <source>{count} curved</source>
+        <translation>経路を曲げて {count} 件</translation>
+    </message>
+    <message>
+        <source>{count} widened</source>
+        <translation>間隔を広げて {count} 件</translation>
+    </message>
+    <message>
+        <source>{count} tethered</source>
+        <translation>立ち位置に寄せて {count} 件</translation>
+    </message>
+    <message>
+        <source>the two dancers are given one spot</source>
+        <translation>2 人のダンサーが同じ立ち位置になっています</translation>
+    </message>
+    <message>
+        <source>they overlap even at the widest spacing the stage allows</source>
+        <translation>ステージで取れるいちばん広い間隔でも重なります</translation>
+    </message>
+    <message>
+        <source>no staggered start, curved path or wider spacing keeps them apart</source>
+        <translation>開始をずらしても、経路を曲げても、間隔を広げても離せません</translation>
+    </message>
+    <message>
+        <source>Bar {bar}: {a} and {b} overlap in {frames} frames: {reason}</source>
+        <translation>小節 {bar}: {a} と {b} が {frames} フレーム重なっています: {reason}</translation>
+    </message>
+    <message>
+        <source>Dancers kept apart: {actions}</source>
+        <translation>ダンサー同士がぶつからないようにしました: {actions}</translation>
+    </message>
+    <message>
+        <source>, </source>
+        <translation>、</translation>
+    </message>
+    <message>
+        <source>; </source>
+        <translation>。</translation>
+    </message>
+    <message>
+        <source>Placing the dancers on the stage</source>
+        <translation>ダンサーをステージに配置しています</translation>
+    </message>
+    <message>
+        <source>The dancers are not on the stage yet: give every dancer a dance (Generate) and wait for them to be placed.</source>
+        <translation>ダンサーがまだステージに配置されていません。全員のダンスを生成して、配置が終わるまでお待ちください。</translation>
+    </message>
+    <message>
+        <source>Every dancer</source>
+        <translation>ダンサー全員</translation>
+    </message>
+    <message>
+        <source>Dancers</source>
+        <translation>ダンサー</translation>
+    </message>
+    <message>
+        <source>Every dancer on the stage, in one scene.</source>
+        <translation>ステージ上のダンサー全員を 1 つのシーンに書き出します。</translation>
+    </message>
+    <message>
+        <source>One file per dancer, named by dancer, in the folder {folder}.</source>
+        <translation>ダンサーごとに 1 ファイル（ダンサー名）をフォルダー {folder} に書き出します。</translation>
+    </message>
+    <message>
+        <source>Dancer &amp;Names in the Viewport</source>
+        <translation>ビューポートにダンサー名を表示(&amp;N)</translation>
+    </message>
+    <message numerus="yes">
+        <source>%n overlaps left, red on the timeline</source>
+        <translation>
+            <numerusform>%n 件の重なりが残っています（タイムラインに赤で表示）</numerusform>
+        </translation>
+    </message>
 </context>
 </TS>
