@@ -630,9 +630,16 @@ class SkeletonView(QOpenGLWidget):
         if overlay:
             r.draw_label(fb_w, fb_h, int(round(5 * dpr)), int(round(5 * dpr)))
         r.end()
-        if self._names and self._pose is not None:
-            poses = [self._pose] + [pose for pose, _ in self.companions.poses(self._frame, self._frac)]
-            paint_names(self, self._names, self.project(name_anchors(poses[: len(self._names)])) / dpr)
+        at = self.name_points()
+        if at is not None:
+            paint_names(self, self._names, at)
+
+    def name_points(self) -> np.ndarray | None:
+        """Where the names are drawn: ``(N, 2)`` widget pixels, each label's bottom centre; None: no names."""
+        if not self._names or self._pose is None:
+            return None
+        poses = [self._pose] + [pose for pose, _ in self.companions.poses(self._frame, self._frac)]
+        return self.project(name_anchors(poses[: len(self._names)])) / self.devicePixelRatioF()
 
     def _shows_travel(self) -> bool:
         """In place, a move that travels more than a step shows its arrow."""
