@@ -21,6 +21,14 @@ inside the bars, one spot per dancer. When a dancer is added, removed or moved,
 the indices follow: ``group_with_dancer``, ``group_without_dancer``,
 ``group_reordered`` (each returns a new dict; the editor keeps the old one for
 its undo).
+
+The edits (the editor's group commands and the command line build on them, each
+returning a new dict): ``group_with_mode`` sets a mode on bars and dancers, cutting
+the spans there before so that no dancer is ever in two spans on one bar, and
+joining spans that follow each other unchanged (``merged_spans``);
+``group_with_formation`` / ``group_with_spot`` / ``group_without_formation`` set,
+move a dancer in, or remove a keyframe; ``group_with_contact`` allows a pair to
+touch; ``group_on_bars`` cuts the group to a shorter song (a new beat grid).
 """
 from __future__ import annotations
 
@@ -175,4 +183,149 @@ def group_reordered(g: dict, order) -> dict:
     out = _mapped(g, new_of.get)
     for f in out.get("formations", []):
         f["spots"] = [f["spots"][old] for old in order]
+    return out
+
+
+# ---------------------------------------------------------------------------------- the group's edits
+# Each takes a validated group (``check_group``'s) and returns a new dict; the editor's commands keep
+# the old one for their undo, and the command line builds its group with the same functions.
+
+_SPAN_KEYS = ("dancers", "mode", "leader", "mirrored", "canon_counts")
+
+
+def _span(first: int, last: int, like: dict) -> dict:
+    return {"first": int(first), "last": int(last), **{k: copy.deepcopy(like[k]) for k in _SPAN_KEYS}}
+
+
+def _less(span: dict, gone: set) -> dict | None:
+    """``span`` without the dancers ``gone``, or None when fewer than two are left (one dancer
+    alone dances its own moves: a span of one says nothing)."""
+    dancers = [d for d in span["dancers"] if d not in gone]
+    if len(dancers) < 2:
+        return None
+    leader = span["leader"] if span["leader"] in dancers else dancers[0]
+    return dict(span, dancers=dancers, leader=leader, mirrored=[d for d in span["mirrored"] if d in dancers])
+
+
+def merged_spans(spans) -> list[dict]:
+    """``spans`` in order of their first bar, two that follow each other bar for bar with the same
+    dancers, mode, leader, mirrored dancers and canon counts joined into one."""
+    out: list[dict] = []
+    for s in sorted(spans, key=lambda s: (s["first"], s["last"], s["dancers"])):
+        same = next((o for o in out if o["last"] + 1 == s["first"] and all(o[k] == s[k] for k in _SPAN_KEYS)), None)
+        if same is not None:
+            same["last"] = s["last"]
+        else:
+            out.append(dict(s))
+    return out
+
+
+def mode_dancers(mode: str, dancers, leader: int, mirrored=None) -> dict:
+    """A span's ``dancers``, ``leader`` and ``mirrored`` for ``mode``: the dancers in index order
+    with the leader first (the canon's order: the leader, then one step later each); ``mirrored``
+    None: every other dancer from the leader (the ones an odd number of places away)."""
+    others = sorted(int(d) for d in set(dancers) if d != leader)
+    order = [int(leader)] + others
+    if mode != "mirror":
+        mirrored = []
+    elif mirrored is None:
+        mirrored = [d for d in order if (d - leader) % 2 == 1]
+    return {"dancers": order, "leader": int(leader), "mirrored": sorted(int(d) for d in mirrored if d in order)}
+
+
+def group_with_mode(g: dict, first: int, last: int, dancers, mode: str, leader: int | None = None,
+                    mirrored=None, canon_counts: int = 1) -> dict:
+    """``g`` with bars ``first..last`` of ``dancers`` in ``mode`` (``own``: each their own again).
+
+    The spans there before lose those dancers on those bars: a span is cut into the part
+    before, the part over the bars (without the dancers, dropped when fewer than two are left)
+    and the part after, so no dancer is ever in two spans on one bar. Then spans that follow
+    each other unchanged are joined (``merged_spans``). ``leader`` (default the first dancer)
+    and ``mirrored`` as in :func:`mode_dancers`."""
+    first, last = sorted((int(first), int(last)))
+    dancers = sorted({int(d) for d in dancers})
+    if mode not in GROUP_MODES:
+        raise ValueError(f"unknown mode {mode!r} (one of {', '.join(GROUP_MODES)})")
+    leader = dancers[0] if leader is None or int(leader) not in dancers else int(leader)
+    gone = set(dancers)
+    spans = []
+    for s in g.get("modes", []):
+        if s["last"] < first or s["first"] > last or not gone & set(s["dancers"]):
+            spans.append(dict(s))
+            continue
+        if s["first"] < first:
+            spans.append(_span(s["first"], first - 1, s))
+        inside = _less(_span(max(s["first"], first), min(s["last"], last), s), gone)
+        if inside is not None:
+            spans.append(inside)
+        if s["last"] > last:
+            spans.append(_span(last + 1, s["last"], s))
+    if mode != "own" and len(dancers) >= 2:
+        spans.append({"first": first, "last": last, **mode_dancers(mode, dancers, leader, mirrored),
+                      "mode": mode, "canon_counts": int(canon_counts) if mode == "canon" else 1})
+    return dict(copy.deepcopy(g), modes=merged_spans(spans))
+
+
+def mode_at(g: dict, bar: int, dancer: int) -> dict | None:
+    """The span ``dancer`` is in on ``bar``, or None (its own moves)."""
+    return next((s for s in g.get("modes", []) if s["first"] <= bar <= s["last"] and dancer in s["dancers"]), None)
+
+
+def formation_at(g: dict, bar: int) -> dict | None:
+    """The formation keyframe on ``bar``, or None."""
+    return next((f for f in g.get("formations", []) if f["bar"] == bar), None)
+
+
+def spots_in_force(g: dict, bar: int) -> list | None:
+    """Where the dancers stand at ``bar``'s downbeat by the keyframes: the spots of the last
+    keyframe on or before it (the first keyframe's before that), or None with no keyframe."""
+    forms = sorted(g.get("formations", []), key=lambda f: f["bar"])
+    if not forms:
+        return None
+    at = [f for f in forms if f["bar"] <= bar]
+    return copy.deepcopy((at[-1] if at else forms[0])["spots"])
+
+
+def group_with_formation(g: dict, bar: int, spots, travel_counts=...) -> dict:
+    """``g`` with the keyframe on ``bar`` set to ``spots`` (``[x, z, facing]`` per dancer); its
+    travel counts kept unless given (a new keyframe's: null, the bar before it)."""
+    out = copy.deepcopy(g)
+    old = formation_at(out, bar)
+    counts = (old["travel_counts"] if old is not None else None) if travel_counts is ... else travel_counts
+    forms = [f for f in out.get("formations", []) if f["bar"] != bar]
+    forms.append({"bar": int(bar), "spots": [[float(x), float(z), float(f)] for x, z, f in spots],
+                  "travel_counts": counts})
+    out["formations"] = sorted(forms, key=lambda f: f["bar"])
+    return out
+
+
+def group_with_spot(g: dict, bar: int, dancer: int, x: float, z: float, base) -> dict:
+    """``g`` with ``dancer`` standing at ``(x, z)`` in the keyframe on ``bar`` (its facing kept).
+    With no keyframe there, one is made from ``base`` (the spots the dancers have at that bar)."""
+    old = formation_at(g, bar)
+    spots = copy.deepcopy(old["spots"] if old is not None else base)
+    spots[dancer] = [float(x), float(z), float(spots[dancer][2])]
+    return group_with_formation(g, bar, spots)
+
+
+def group_without_formation(g: dict, bar: int) -> dict:
+    """``g`` without the keyframe on ``bar``."""
+    return dict(copy.deepcopy(g), formations=[copy.deepcopy(f) for f in g.get("formations", []) if f["bar"] != bar])
+
+
+def group_with_contact(g: dict, a: int, b: int, allowed: bool = True) -> dict:
+    """``g`` with dancers ``a`` and ``b`` allowed to touch (a partner hold), or no longer."""
+    pair = sorted((int(a), int(b)))
+    if pair[0] == pair[1]:
+        raise ValueError("a contact is between two dancers")
+    contacts = [p for p in g.get("contacts", []) if sorted(p) != pair] + ([pair] if allowed else [])
+    return dict(copy.deepcopy(g), contacts=sorted(contacts))
+
+
+def group_on_bars(g: dict, n_bars: int) -> dict:
+    """``g`` for a song of ``n_bars`` bars (a new beat grid): spans cut at the last bar (those
+    beyond it go), keyframes beyond it go."""
+    out = copy.deepcopy(g)
+    out["modes"] = [dict(s, last=min(s["last"], n_bars - 1)) for s in out.get("modes", []) if s["first"] < n_bars]
+    out["formations"] = [f for f in out.get("formations", []) if f["bar"] < max(n_bars, 1)]
     return out
