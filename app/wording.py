@@ -85,3 +85,23 @@ def take_name(library, path) -> str:
     its short name among the library's takes (``take_short_names``), else its file name."""
     short = _short_names(tuple(str(t.path) for t in getattr(library, "takes", None) or []))
     return short.get(str(path), PurePath(str(path)).stem)
+
+
+def preset_label(name: str) -> str:
+    """A formation preset (``engine.group.stage.PRESETS``) as the menus name it."""
+    return {"line": i18n.tr("Line"), "v": i18n.tr("V"), "diagonal": i18n.tr("Diagonal"),
+            "circle": i18n.tr("Circle"), "rows": i18n.tr("Two rows")}[name]
+
+
+def mode_name(mode: str, canon_counts: int = 1) -> str:
+    """A group mode (``engine.project_group.GROUP_MODES``) as the menus and the undo history name it."""
+    if mode == "canon":
+        return i18n.tr("Canon by %n counts", None, int(canon_counts))
+    return {"own": i18n.tr("Each their own"), "unison": i18n.tr("Unison"), "mirror": i18n.tr("Mirror")}[mode]
+
+
+def mode_abbreviation(mode: str, canon_counts: int = 1) -> str:
+    """The few letters the timeline's mode band shows."""
+    if mode == "canon":
+        return i18n.tr("Canon ×{counts}", counts=int(canon_counts))
+    return mode_name(mode, canon_counts)

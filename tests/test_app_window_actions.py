@@ -59,9 +59,10 @@ def test_each_dock_added_in_the_window_gets_its_view_menu_toggle(qtbot, home):
     win = WithOneMore(interactive=False)
     qtbot.addWidget(win)
     try:
-        assert win.docks == [win.panel_dock, win.extra_dock, win.timeline_dock, win.library_dock, win.move_map_dock]
+        assert win.docks == [win.panel_dock, win.extra_dock, win.timeline_dock, win.library_dock, win.move_map_dock,
+                             win.stage_dock]
         view = win.view_menu.actions()
-        assert view[:5] == [d.toggleViewAction() for d in win.docks]
+        assert view[:len(win.docks)] == [d.toggleViewAction() for d in win.docks]
         assert [a.text() for a in view[:5]] == ["Candidates", "Extra", "Timeline", "Library", "Move Map"]
     finally:
         close_window(win)

@@ -6,6 +6,7 @@ Each command keeps the function that words it (``said``), so that its undo
 entry is worded again after a language switch (``say_again``).
 """
 from .dancers import AddDancerCommand, MoveDancerCommand, RemoveDancerCommand, RenameDancerCommand
+from .group import GroupCommand
 from .edits import (
     BeatGridCommand,
     ClearBarCommand,
@@ -32,6 +33,7 @@ __all__ = [
     "RemoveDancerCommand",
     "RenameDancerCommand",
     "BeatGridCommand",
+    "GroupCommand",
     "FixTempoCommand",
     "ClearBarCommand",
     "FilterCommand",

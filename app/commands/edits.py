@@ -234,7 +234,8 @@ class BeatGridCommand(QUndoCommand):
         if edits:
             grid["edits"] = edits
         new_song = model.song_for_grid(grid)
-        self.after = {"grid": grid, "dancers": [_dancer_on_grid(model, k, new_song) for k in range(model.n_dancers)]}
+        self.after = {"grid": grid, "dancers": [_dancer_on_grid(model, k, new_song) for k in range(model.n_dancers)],
+                      "group": model.group_on_bars(len(new_song.bars))}
         said(self, say or (lambda: _grid_change(bpm, first_downbeat)))
 
     def redo(self):

@@ -266,6 +266,10 @@ class ProjectModel(QObject):
         """The group settings once dancer ``i`` is removed."""
         return project_group.group_without_dancer(self.group, i)
 
+    def group_on_bars(self, n_bars: int) -> dict:
+        """The group settings for a song of ``n_bars`` bars (a new beat grid)."""
+        return project_group.group_on_bars(self.group, n_bars)
+
     def group_reordered(self, order) -> dict:
         """The group settings for the dancers in a new ``order`` (``order[k]``: old index)."""
         return project_group.group_reordered(self.group, order)
@@ -417,7 +421,8 @@ class ProjectModel(QObject):
         """Everything a beat-grid change replaces (see BeatGridCommand): the grid, and every
         dancer's bars, searches and dance (``"dancers"``, in dancer order)."""
         return {"grid": dict(self.grid), "dancers": [{"bars": list(d.bars), "sessions": d.pages.all(),
-                                                       "dance": d.dance} for d in self._dancers]}
+                                                       "dance": d.dance} for d in self._dancers],
+                "group": self.group}
 
     def set_grid_state(self, state: dict) -> None:
         self._bump(*self._NEW_TIMELINE)
@@ -427,6 +432,8 @@ class ProjectModel(QObject):
             d.bars = list(kept["bars"])
             d.pages.replace(kept["sessions"])
             d.dance = kept["dance"]
+        if "group" in state:  # cut to the bars the grid leaves (engine.project_group.group_on_bars)
+            self._set_group(state["group"])
         self._invalidate_derived()
         # A selection made backwards (shift-click on an earlier bar) has its
         # larger end first: check both ends, or bar 30 of (30, 5) outlives a grid
@@ -562,6 +569,8 @@ class ProjectModel(QObject):
             if not keep_bars:
                 d.pages.replace({})
             d.dance = None
+        if n:  # keyframes and spans past the new song's last bar go
+            self._set_group(project_group.group_on_bars(self.group, n))
         self._selection = None
         self._invalidate_derived()
         self.songChanged.emit()

@@ -33,7 +33,9 @@ from .play_overlay import Hint, PlayOverlay
 from .prompter import WindowPrompter
 from .library_panel import library_dock
 from .move_map_panel import move_map_dock
+from .stage_dock import stage_dock
 from .import_song_dialog import ImportWithSongDialog
+from .timeline_modes import ModesLayer
 from .timeline_view import TimelineView
 from .. import i18n, wording
 from engine.errors import FuritsukeError
@@ -84,10 +86,13 @@ class MainWindow(QMainWindow):
         self.panel_dock = self.add_dock(self.panel, lambda: i18n.tr("Candidates"), "candidatesDock",
                                         Qt.LeftDockWidgetArea)
         self.timeline = TimelineView(self.model, self)
+        self.timeline.modes = ModesLayer(self.timeline)  # the group's mode bands and formation ticks
         self.timeline_dock = self.add_dock(self.timeline, lambda: i18n.tr("Timeline"), "timelineDock",
                                            Qt.BottomDockWidgetArea)
         self.library_dock = library_dock(self)  # the takes, their tempo, Fix tempo… (View ▸ Library)
         self.move_map_dock = move_map_dock(self)  # every move on a plane (View ▸ Move Map)
+        self.stage_dock = stage_dock(self)  # the dancers on the stage, seen from above (View ▸ Stage)
+        self.document.group.clock = self.playback.position  # a formation edit with no bar selected: the play head's
         self.setCorner(Qt.BottomLeftCorner, Qt.BottomDockWidgetArea)
         self.setCorner(Qt.BottomRightCorner, Qt.BottomDockWidgetArea)
         # Beat-by-beat grid edits on the timeline (drag, insert/delete, tempo from a bar,

@@ -4,8 +4,11 @@ and one dot per dancer in its colour, with a tick for its facing and its name.
 The view shows spots it is given (``set_spots``: the dancers' places at the play head, or a
 formation keyframe's) and says what the creator did: dragging a dot emits ``spotMoved(dancer, x,
 z)`` on release, the place snapped to ``SNAP_M``; the presets menu (right click) emits
-``presetChosen(name)``. The document turns both into undoable commands; the view keeps no
-state of the project.
+``presetChosen(name)``; a right click on a dot also offers contact with each other dancer
+(``contactToggled(a, b, allowed)``). The pairs allowed to touch are drawn as a line between
+their dots (``set_contacts``), and a caption says what is shown (``set_caption``: the bar, and
+whether it holds a keyframe). The document turns the gestures into undoable commands; the view
+keeps no state of the project.
 
 Stage axes (``engine.group``): metres on the floor, x to the audience's right, z towards the
 audience, facing 0 towards the audience. On screen the audience is at the bottom: x grows to
@@ -20,22 +23,20 @@ from PySide6.QtGui import QColor, QFont, QPainter, QPen, QPolygonF
 from PySide6.QtWidgets import QMenu, QSizePolicy, QWidget
 
 from .. import i18n
+from ..wording import preset_label
 
 SNAP_M = 0.25  # a dragged spot lands on this grid
 DOT_RADIUS_PX = 9
 MARGIN_PX = 22
 BACKGROUND, FLOOR, GRID, FRONT = QColor(28, 30, 34), QColor(44, 47, 54), QColor(70, 74, 84), QColor(240, 200, 80)
+CONTACT = QColor(255, 120, 200)  # the line between two dancers allowed to touch
 PRESETS = ("line", "v", "diagonal", "circle", "rows")
-
-
-def preset_label(name: str) -> str:
-    return {"line": i18n.tr("Line"), "v": i18n.tr("V"), "diagonal": i18n.tr("Diagonal"),
-            "circle": i18n.tr("Circle"), "rows": i18n.tr("Two rows")}[name]
 
 
 class StageView(QWidget):
     spotMoved = Signal(int, float, float)  # dancer, x m, z m (snapped), on release
     presetChosen = Signal(str)  # a name of PRESETS
+    contactToggled = Signal(int, int, bool)  # dancer, other dancer, allowed to touch
 
     def __init__(self, parent=None, width_m: float = 10.0, depth_m: float = 8.0):
         super().__init__(parent)
@@ -48,6 +49,8 @@ class StageView(QWidget):
         self.colours: list[str] = []
         self.spots: list[tuple[float, float, float]] = []  # (x, z, facing degrees) per dancer
         self.current = -1  # the dancer whose row is current: drawn with a ring
+        self.contacts: list[tuple[int, int]] = []  # pairs allowed to touch: a line between their dots
+        self.caption = ""
         self.dragging = -1
         self._drag_at: QPointF | None = None
 
@@ -70,6 +73,14 @@ class StageView(QWidget):
 
     def set_current(self, dancer: int) -> None:
         self.current = int(dancer)
+        self.update()
+
+    def set_contacts(self, pairs) -> None:
+        self.contacts = [tuple(sorted((int(a), int(b)))) for a, b in pairs]
+        self.update()
+
+    def set_caption(self, text: str) -> None:
+        self.caption = str(text)
         self.update()
 
     # --------------------------------------------------------------- geometry
@@ -131,7 +142,21 @@ class StageView(QWidget):
         super().mouseReleaseEvent(ev)
 
     def contextMenuEvent(self, ev) -> None:
-        self.presets_menu().exec(ev.globalPos())
+        self.menu_at(self.dancer_at(QPointF(ev.pos()))).exec(ev.globalPos())
+
+    def menu_at(self, dancer: int) -> QMenu:
+        """The right click's menu: the presets, and on a dot, contact with each other dancer."""
+        menu = self.presets_menu()
+        if 0 <= dancer < len(self.names):
+            menu.addSeparator()
+            for j, name in enumerate(self.names):
+                if j == dancer:
+                    continue
+                a = menu.addAction(i18n.tr("Allow contact between {a} and {b}", a=self.names[dancer], b=name))
+                a.setCheckable(True)
+                a.setChecked(tuple(sorted((dancer, j))) in self.contacts)
+                a.toggled.connect(lambda on, j=j: self.contactToggled.emit(dancer, j, bool(on)))
+        return menu
 
     def presets_menu(self) -> QMenu:
         """Formation presets for the selected bar: each emits ``presetChosen``."""
@@ -158,11 +183,25 @@ class StageView(QWidget):
         p.setFont(QFont(self.font().family(), 8))
         p.drawText(QRectF(0, bottom_right.y() + 3, self.width(), MARGIN_PX - 3), Qt.AlignHCenter | Qt.AlignTop,
                    i18n.tr("front (audience)"))
-        for i, (x, z, facing) in enumerate(self.spots):
-            if i == self.dragging and self._drag_at is not None:
-                x, z = self.snapped(self._drag_at)
-            self._draw_dancer(p, i, self.to_pixel(x, z), facing)
+        places = [self.to_pixel(*self._drawn_at(i)) for i in range(len(self.spots))]
+        pen = QPen(CONTACT, 3)
+        pen.setStyle(Qt.DashLine)
+        p.setPen(pen)
+        for a, b in self.contacts:
+            if a < len(places) and b < len(places):
+                p.drawLine(places[a], places[b])
+        for i, (_, _, facing) in enumerate(self.spots):
+            self._draw_dancer(p, i, places[i], facing)
+        if self.caption:
+            p.setPen(QColor(230, 230, 230))
+            p.drawText(QRectF(6, 2, self.width() - 12, MARGIN_PX - 4), Qt.AlignLeft | Qt.AlignVCenter, self.caption)
         p.end()
+
+    def _drawn_at(self, i: int) -> tuple[float, float]:
+        """Where dot ``i`` is drawn (a dragged one under the mouse, snapped), stage metres."""
+        if i == self.dragging and self._drag_at is not None:
+            return self.snapped(self._drag_at)
+        return self.spots[i][0], self.spots[i][1]
 
     def _draw_dancer(self, p: QPainter, i: int, c: QPointF, facing_deg: float) -> None:
         colour = QColor(self.colours[i]) if i < len(self.colours) else QColor(200, 200, 200)

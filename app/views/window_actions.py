@@ -25,7 +25,7 @@ from PySide6.QtWidgets import QMenu, QToolBar
 from .. import i18n
 from .. import settings as app_settings
 from ..models.dancers import MAX_DANCERS
-from . import window_layout
+from . import group_menu, window_layout
 
 
 def icon(name: str) -> QIcon:
@@ -113,7 +113,8 @@ MENUS = [
                                              "act_export", "-",
                                              "act_quit"]),
     ("edit_menu", lambda: i18n.tr("&Edit"), ["act_undo", "act_redo", "-", "act_clear", "act_lock", "act_unlock", "-",
-                                             "act_grid", "grid_edits_menu", "act_settings", "-", "dancers_menu"]),
+                                             "act_grid", "grid_edits_menu", "act_settings", "-", "dancers_menu",
+                                             "group_menu"]),
     ("play_menu", lambda: i18n.tr("&Play"), ["act_play", "act_play_bar", "act_search", "act_different", "act_more_like", "act_set",
                                              "act_generate", "candidates_menu"]),
     ("view_menu", lambda: i18n.tr("&View"), ["dock_toggles", "act_in_place", "language_menu", "toolbar_toggle"]),
@@ -124,7 +125,7 @@ TOOLBAR = ["act_open_song", "act_import", "-", "act_undo", "act_redo", "-", "act
            "act_set", "act_lock", "act_generate", "-", "act_export"]
 
 BAR_MENU = ["act_play_bar", "act_more_like", "-", "act_lock", "act_unlock", "act_clear", "-", "act_grid", "-",
-            "dancers_menu"]
+            "dancers_menu", "group_menu"]
 DANCERS_MENU = ["act_add_dancer", "act_remove_dancer", "act_rename_dancer", "-", "act_dancer_up", "act_dancer_down"]
 
 
@@ -215,6 +216,7 @@ def _menus(win) -> None:
     win.grid_edits_menu.addActions(win.beat_grid_editor.actions)
     win.candidates_menu.addActions(win.act_marks + win.act_picks)
     _fill(win.dancers_menu, win, DANCERS_MENU)
+    group_menu.build(win)  # Edit ▸ Group: formations, modes, contacts (its own table)
     _language_menu(win)
     win.dock_toggles = [d.toggleViewAction() for d in win.docks]
     bar = win.menuBar()
@@ -304,6 +306,7 @@ def update_actions(win) -> None:
     win.act_remove_dancer.setEnabled(n > 1)
     win.act_dancer_up.setEnabled(cur > 0)
     win.act_dancer_down.setEnabled(cur < n - 1)
+    group_menu.update(win)
 
 
 def _set_words(action: QAction, text: str, button: str, icon_name: str) -> None:

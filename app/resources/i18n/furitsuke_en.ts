@@ -66,5 +66,26 @@
             <numerusform>Generated %n bars (joins: {joins})</numerusform>
         </translation>
     </message>
+    <message numerus="yes">
+        <source>Canon by %n counts</source>
+        <translation>
+            <numerusform>Canon by %n count</numerusform>
+            <numerusform>Canon by %n counts</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>Travel over %n counts into bar {bar}</source>
+        <translation>
+            <numerusform>Travel over %n count into bar {bar}</numerusform>
+            <numerusform>Travel over %n counts into bar {bar}</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>Over %n counts</source>
+        <translation>
+            <numerusform>Over %n count</numerusform>
+            <numerusform>Over %n counts</numerusform>
+        </translation>
+    </message>
 </context>
 </TS>

@@ -1649,5 +1649,127 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>{count} dancers generated; {dancer}: {message}</source>
         <translation>{count} 人のダンサーを生成しました。{dancer}: {message}</translation>
     </message>
+    <message>
+        <source>Each their own</source>
+        <translation>各自</translation>
+    </message>
+    <message>
+        <source>Unison</source>
+        <translation>ユニゾン</translation>
+    </message>
+    <message>
+        <source>Mirror</source>
+        <translation>ミラー</translation>
+    </message>
+    <message>
+        <source>Canon ×{counts}</source>
+        <translation>カノン ×{counts}</translation>
+    </message>
+    <message>
+        <source>Move {name} on the stage at bar {bar}</source>
+        <translation>小節 {bar} で {name} の立ち位置を移動</translation>
+    </message>
+    <message>
+        <source>Formation {name} at bar {bar}</source>
+        <translation>小節 {bar} のフォーメーションを{name}に</translation>
+    </message>
+    <message>
+        <source>Remove the formation at bar {bar}</source>
+        <translation>小節 {bar} のフォーメーションを削除</translation>
+    </message>
+    <message>
+        <source>Travel over the bar before bar {bar}</source>
+        <translation>小節 {bar} の前の小節で移動</translation>
+    </message>
+    <message>
+        <source>Hold the dancers on their spots</source>
+        <translation>ダンサーを立ち位置に固定</translation>
+    </message>
+    <message>
+        <source>Let the dancers travel with their moves</source>
+        <translation>ダンサーを動きに合わせて移動させる</translation>
+    </message>
+    <message>
+        <source>Add a dancer first: a mode is for two dancers or more.</source>
+        <translation>先にダンサーを追加してください。モードは2人以上のダンサーに使います。</translation>
+    </message>
+    <message>
+        <source>{mode} on bars {bars}</source>
+        <translation>小節 {bars} を{mode}に</translation>
+    </message>
+    <message>
+        <source>Allow contact between {a} and {b}</source>
+        <translation>{a} と {b} の接触を許可</translation>
+    </message>
+    <message>
+        <source>No contact between {a} and {b}</source>
+        <translation>{a} と {b} の接触を許可しない</translation>
+    </message>
+    <message>
+        <source>Over the Bar Before It</source>
+        <translation>直前の小節で</translation>
+    </message>
+    <message>
+        <source>&amp;Group</source>
+        <translation>グループ(&amp;G)</translation>
+    </message>
+    <message>
+        <source>&amp;Formation</source>
+        <translation>フォーメーション(&amp;F)</translation>
+    </message>
+    <message>
+        <source>&amp;Remove Formation Keyframe</source>
+        <translation>フォーメーションのキーフレームを削除(&amp;R)</translation>
+    </message>
+    <message>
+        <source>&amp;Travel Into the Keyframe</source>
+        <translation>キーフレームへの移動(&amp;T)</translation>
+    </message>
+    <message>
+        <source>&amp;Hold Dancers on Their Spots</source>
+        <translation>ダンサーを立ち位置に固定(&amp;H)</translation>
+    </message>
+    <message>
+        <source>&amp;Mode on the Selected Bars</source>
+        <translation>選択した小節のモード(&amp;M)</translation>
+    </message>
+    <message>
+        <source>Allow &amp;Contact</source>
+        <translation>接触を許可(&amp;C)</translation>
+    </message>
+    <message>
+        <source>{a} and {b}</source>
+        <translation>{a} と {b}</translation>
+    </message>
+    <message>
+        <source>(add a dancer first)</source>
+        <translation>(先にダンサーを追加してください)</translation>
+    </message>
+    <message>
+        <source>Bar {bar}: formation keyframe</source>
+        <translation>小節 {bar}: フォーメーションのキーフレーム</translation>
+    </message>
+    <message>
+        <source>Stage</source>
+        <translation>ステージ</translation>
+    </message>
+    <message numerus="yes">
+        <source>Canon by %n counts</source>
+        <translation>
+            <numerusform>%n カウントずらしのカノン</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>Travel over %n counts into bar {bar}</source>
+        <translation>
+            <numerusform>小節 {bar} まで %n カウントで移動</numerusform>
+        </translation>
+    </message>
+    <message numerus="yes">
+        <source>Over %n counts</source>
+        <translation>
+            <numerusform>%n カウントで</numerusform>
+        </translation>
+    </message>
 </context>
 </TS>

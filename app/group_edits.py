@@ -1,0 +1,130 @@
+"""The group edits the views ask for (the stage view, Edit ▸ Group, the timeline's bar menu), as undo commands.
+
+``GroupEdits`` works for a ``DocumentController`` (its ``model``, ``prompter`` and
+``push``). Each edit works out the new group settings with ``engine.project_group``
+and pushes one ``GroupCommand`` holding the group before and after (nothing when
+nothing would change).
+
+Which bar a formation edit is on: the selected bar (the first of a range), else the bar
+at the play head (``clock``, the window's playback position; 0 s without one). Which
+bars and dancers a mode is on: the selected bars, for every dancer, led by the current
+one (the timeline row last clicked); mirror mirrors every other dancer from the leader.
+"""
+from __future__ import annotations
+
+from typing import Callable, Optional
+
+from engine import project_group
+
+from . import i18n
+from .commands import GroupCommand
+from .models import stage
+from .wording import mode_name, preset_label
+
+
+class GroupEdits:
+    """Formation keyframes, presets, travel counts, hold on spot, modes and contacts."""
+
+    def __init__(self, doc):
+        self.doc = doc  # the DocumentController
+        self.clock: Callable[[], float] = lambda: 0.0  # the play head (s): the window gives its playback's
+
+    # ------------------------------------------------------------------ where
+    def target_bar(self) -> Optional[int]:
+        """The bar a formation edit is on: the selected one, else the one at the play head."""
+        m = self.doc.model
+        if m.song is None or not m.n_bars:
+            return None
+        if m.selected_bar is not None:
+            return min(m.selected_bars())
+        bar = m.bar_at_time(float(self.clock()))
+        return 0 if bar is None else bar
+
+    def keyframe(self, bar: Optional[int] = None) -> Optional[dict]:
+        """The formation keyframe on ``bar`` (default the target bar), or None."""
+        bar = self.target_bar() if bar is None else bar
+        return None if bar is None else project_group.formation_at(self.doc.model.group, bar)
+
+    def _push(self, after: dict, say: Callable[[], str]) -> bool:
+        m = self.doc.model
+        cmd = GroupCommand(m, m.group, after, say)
+        if not cmd.changes_anything:
+            return False
+        self.doc.push(cmd)
+        return True
+
+    # ------------------------------------------------------------------ formations
+    def move_spot(self, dancer: int, x: float, z: float, bar: Optional[int] = None) -> bool:
+        """Dancer ``dancer`` to ``(x, z)`` m in the keyframe on ``bar`` (default the target bar;
+        made from the spots in force there when it has none)."""
+        m = self.doc.model
+        bar = self.target_bar() if bar is None else int(bar)
+        if bar is None or not 0 <= dancer < m.n_dancers:
+            return False
+        after = project_group.group_with_spot(m.group, bar, int(dancer), x, z, stage.spots_at_bar(m, bar))
+        name = m.dancer(dancer).name
+        return self._push(after, lambda: i18n.tr("Move {name} on the stage at bar {bar}", name=name, bar=bar + 1))
+
+    def preset(self, name: str, bar: Optional[int] = None) -> bool:
+        """The keyframe on ``bar`` (default the target bar) set to the preset ``name``."""
+        m = self.doc.model
+        bar = self.target_bar() if bar is None else int(bar)
+        if bar is None:
+            return False
+        after = project_group.group_with_formation(m.group, bar, stage.preset_spots(name, m.n_dancers))
+        return self._push(after, lambda: i18n.tr("Formation {name} at bar {bar}", name=preset_label(name), bar=bar + 1))
+
+    def remove_keyframe(self, bar: Optional[int] = None) -> bool:
+        m = self.doc.model
+        bar = self.target_bar() if bar is None else int(bar)
+        if bar is None or project_group.formation_at(m.group, bar) is None:
+            return False
+        after = project_group.group_without_formation(m.group, bar)
+        return self._push(after, lambda: i18n.tr("Remove the formation at bar {bar}", bar=bar + 1))
+
+    def set_travel_counts(self, counts: Optional[int], bar: Optional[int] = None) -> bool:
+        """The counts the dancers travel over into the keyframe on ``bar`` (None: the bar before it)."""
+        m = self.doc.model
+        bar = self.target_bar() if bar is None else int(bar)
+        kf = None if bar is None else project_group.formation_at(m.group, bar)
+        if kf is None:
+            return False
+        after = project_group.group_with_formation(m.group, bar, kf["spots"], travel_counts=counts)
+        if counts is None:
+            return self._push(after, lambda: i18n.tr("Travel over the bar before bar {bar}", bar=bar + 1))
+        return self._push(after, lambda: i18n.tr("Travel over %n counts into bar {bar}", None, int(counts), bar=bar + 1))
+
+    def set_hold_on_spot(self, on: bool) -> bool:
+        m = self.doc.model
+        after = dict(m.group, hold_on_spot=bool(on))
+        return self._push(after, (lambda: i18n.tr("Hold the dancers on their spots")) if on
+                          else (lambda: i18n.tr("Let the dancers travel with their moves")))
+
+    # ------------------------------------------------------------------ modes and contacts
+    def set_mode(self, mode: str, canon_counts: int = 1) -> bool:
+        """``mode`` on the selected bars for every dancer, led by the current one."""
+        m = self.doc.model
+        bars = m.selected_bars()
+        if not bars or m.n_dancers < 2:
+            if m.n_dancers < 2:
+                self.doc.prompter.info(i18n.tr("Add a dancer first: a mode is for two dancers or more."))
+            return False
+        first, last = bars[0], bars[-1]
+        after = project_group.group_with_mode(m.group, first, last, range(m.n_dancers), mode,
+                                              leader=m.current_dancer, canon_counts=canon_counts)
+        span = f"{first + 1}" if first == last else f"{first + 1}–{last + 1}"
+        return self._push(after, lambda: i18n.tr("{mode} on bars {bars}", mode=mode_name(mode, canon_counts), bars=span))
+
+    def set_contact(self, a: int, b: int, allowed: bool = True) -> bool:
+        """Dancers ``a`` and ``b`` allowed to touch (a partner hold), or no longer."""
+        m = self.doc.model
+        if a == b or not (0 <= a < m.n_dancers and 0 <= b < m.n_dancers):
+            return False
+        after = project_group.group_with_contact(m.group, a, b, allowed)
+        one, two = m.dancer(a).name, m.dancer(b).name
+        if allowed:
+            return self._push(after, lambda: i18n.tr("Allow contact between {a} and {b}", a=one, b=two))
+        return self._push(after, lambda: i18n.tr("No contact between {a} and {b}", a=one, b=two))
+
+    def contact_allowed(self, a: int, b: int) -> bool:
+        return sorted((int(a), int(b))) in self.doc.model.group.get("contacts", [])
