@@ -26,6 +26,7 @@ class StageFollower(QObject):
     def __init__(self, win, view: StageView):
         super().__init__(view)
         self.win, self.view = win, view
+        self.play_head = win.playback.position()  # s, as the playback last said
         m, edits = win.model, win.document.group
         view.spotMoved.connect(lambda i, x, z: edits.move_spot(i, x, z))
         view.presetChosen.connect(lambda name: edits.preset(name))
@@ -41,7 +42,8 @@ class StageFollower(QObject):
         win.texts.add(self.refresh)
         self.refresh()
 
-    def _played(self, _t: float) -> None:
+    def _played(self, t: float) -> None:
+        self.play_head = float(t)
         if self.view.isVisible() and self.view.dragging < 0:
             self.refresh()
 
@@ -57,7 +59,7 @@ class StageFollower(QObject):
         v.set_dancers(m.dancer_names(), [d.colour for d in m.dancers()])
         bar = self.shown_bar()
         if bar is None:
-            t = self.win.playback.position()
+            t = self.play_head
             v.set_spots(stage.spots_at_time(m, t))
             bar = m.bar_at_time(t)
         else:

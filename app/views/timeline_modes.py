@@ -23,7 +23,8 @@ from .timeline_view import STRIP_TOP, row_top, STRIP_H
 MODE_COLOURS = {"unison": QColor(80, 200, 200), "mirror": QColor(220, 110, 220), "canon": QColor(240, 170, 60)}
 KEYFRAME = QColor(255, 210, 74)
 BAND_H = 0.12  # plot units: a fifth of a row
-TICK_Y = (STRIP_TOP + -1.0) / 2  # the gap between the waveform (down to -1) and the first row
+TICK_Y = -1.0 - 0.2 * (-1.0 - STRIP_TOP)  # in the triangle, near its base: the gap between the waveform
+# (down to -1) and the first row
 TICK_PX = 7  # half the triangle's width
 
 
@@ -65,7 +66,7 @@ class _ModesItem(pg.GraphicsObject):
         painter.save()
         painter.resetTransform()
         painter.setRenderHint(QPainter.Antialiasing, True)
-        painter.setPen(QPen(QColor(20, 20, 24), 1))
+        painter.setPen(Qt.NoPen)
         painter.setBrush(QBrush(KEYFRAME))
         for x in self.tick_xs:
             top = to_device.map(QPointF(x, -1.0))
