@@ -7,7 +7,10 @@ the main window does (``do_set``/``do_lock``/``do_clear``/``do_mark``/
 ``do_search``/``do_generate``/``do_beat_grid``/settings: the same commands and
 the same model functions; the engine's Search and Generate run synchronously
 here instead of on a worker; and the dancer edits of issue 26: add, remove,
-rename and move a dancer, and another dancer made current, which is no edit),
+rename and move a dancer, and another dancer made current, which is no edit; and the
+group edits, through ``app.group_edits.GroupEdits`` as the stage view and Edit ▸ Group
+call it: a dragged formation dot, a preset, a removed keyframe, travel counts, hold on
+spot, a mode on a few bars led by one dancer, a contact allowed or taken back),
 and checks after every step:
 
 - the undo stack's count/index/clean flag agree with a reference history of
@@ -18,7 +21,8 @@ and checks after every step:
 - the state is consistent (one bar per bar of the song for every dancer,
   sessions only for existing bars, a locked bar has a segment, the selection
   lies on the bars, 1 to 6 dancers with different names, one formation spot
-  per dancer).
+  per dancer, a group the file reader takes, no dancer in two mode spans on
+  one bar).
 
 At the end: undo everything gives S0 exactly, redo everything the final state
 exactly (every intermediate state on the way), and replaying the same list
@@ -36,6 +40,7 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import pytest
 from hypothesis import event, given, note, settings
@@ -61,9 +66,11 @@ from app.commands import (  # noqa: E402
     mark_good_command,
     search_command,
 )
+from app.group_edits import GroupEdits  # noqa: E402
 from app.models.dancers import MAX_DANCERS, usable_name  # noqa: E402
 from app.models.engine_jobs import generate_job  # noqa: E402
 from app.models.project import ProjectModel  # noqa: E402
+from engine import project_group  # noqa: E402
 from engine.errors import FuritsukeError  # noqa: E402
 from engine.progress import Progress  # noqa: E402
 
@@ -178,6 +185,8 @@ OP = st.one_of(
               st.sampled_from([30, 60])),
     st.tuples(st.just("select"), BAR, TO),
     st.tuples(st.just("dancer"), st.sampled_from(["add", "add", "remove", "rename", "move", "current"]), PICK),
+    st.tuples(st.just("group"), st.sampled_from(["drag", "drag", "preset", "remove", "travel", "hold", "mode",
+                                                  "mode", "contact"]), BAR, PICK),
     st.tuples(st.just("undo"), st.integers(1, 4)),
     st.tuples(st.just("redo"), st.integers(1, 4)),
 )
@@ -262,6 +271,11 @@ class Harness:
             self.push(GenerateCommand(m, dances))
         elif kind == "dancer":  # Edit ▸ Dancers, the row's menu, a click on a row
             self._dancer(a[0], a[1], before)
+        elif kind == "group":  # the stage view, Edit ▸ Group, the bar menu's Group
+            pushes = self.pushes
+            self._group(a[0], a[1], a[2])
+            if self.pushes == pushes:
+                assert state(m) == before, "a group edit that pushed nothing changed the project"
         elif kind == "grid":  # do_beat_grid; an out-of-range value is refused, nothing pushed
             bpm, down = self._grid_values(*a)
             try:
@@ -306,6 +320,32 @@ class Harness:
             m.set_current_dancer(i)
             assert state(m) == before, "making another dancer current changed the project"
 
+    def _group(self, what: str, bar: int, pick: int) -> None:
+        """GroupEdits on the clicked bar (the target of a formation edit), as the views call it;
+        a mode over a few bars from it, led by one dancer; it pushes only a change."""
+        m = self.m
+        edits = GroupEdits(SimpleNamespace(model=m, push=self.push, prompter=SimpleNamespace(info=lambda *_: None)))
+        n = m.n_dancers
+        self._select(bar, pick % 4 if what == "mode" else None)
+        if what == "drag":
+            edits.move_spot(pick % n, ((pick // 3) % 17 - 8) * 0.25, ((pick // 5) % 9 - 4) * 0.5)
+        elif what == "preset":
+            edits.preset(("line", "v", "diagonal", "circle", "rows")[pick % 5])
+        elif what == "remove":
+            edits.remove_keyframe()
+        elif what == "travel":
+            edits.set_travel_counts((None, 1, 2, 4, 8)[pick % 5])
+        elif what == "hold":
+            edits.set_hold_on_spot(not m.group["hold_on_spot"])
+        elif what == "mode":
+            m.set_current_dancer(pick % n)  # the leader (no edit)
+            mode, k = (("own", 1), ("unison", 1), ("mirror", 1), ("canon", 1), ("canon", 2), ("canon", 4))[pick % 6]
+            edits.set_mode(mode, k)
+        elif what == "contact" and n > 1:
+            a, b = pick % n, (pick // 7) % n
+            if a != b:
+                edits.set_contact(a, b, not edits.contact_allowed(a, b))
+
     def undo(self) -> bool:
         """One undo step, checked against the history; False when there is none."""
         if not self.stack.canUndo():
@@ -347,6 +387,11 @@ class Harness:
         assert 1 <= m.n_dancers <= MAX_DANCERS and 0 <= m.current_dancer < m.n_dancers
         assert len(set(m.dancer_names())) == m.n_dancers, m.dancer_names()
         assert all(len(f["spots"]) == m.n_dancers for f in m.group["formations"])
+        assert project_group.check_group(m.group, m.n_dancers, m.n_bars) == m.group, "a group the file refuses"
+        for b in range(m.n_bars):
+            for d in range(m.n_dancers):
+                spans = [sp for sp in m.group["modes"] if sp["first"] <= b <= sp["last"] and d in sp["dancers"]]
+                assert len(spans) <= 1, f"dancer {d + 1} is in two mode spans on bar {b + 1}"
         for k in range(m.n_dancers):
             assert len(m.bars(k)) == m.n_bars, f"dancer {k + 1} has another bar count"
             assert all(0 <= b < m.n_bars for b in m.dancer(k).pages.all()), "a session outlived its bar"
@@ -547,3 +592,24 @@ def test_the_window_is_modified_exactly_when_the_stack_is_off_its_clean_state(wi
         h.check()
         assert win.isWindowModified() == modified == win.is_modified(), f"after {op[0]}"
         assert app_settings.recovery_path().exists() == modified, f"recovery file after {op[0]}"
+
+
+def test_group_edits_among_dancer_edits_are_exact_undo_steps(demo):
+    """A fixed run of the group edits the property draws (so each is surely reached): a dragged
+    dot, a preset, a mode, a contact, travel counts and hold on spot, with dancers added,
+    removed and moved between them (the group's indices follow); undo all, redo all, exactly."""
+    ops = [("dancer", "add", 0), ("dancer", "add", 0), ("group", "drag", 3, 5), ("group", "preset", 3, 3),
+           ("group", "mode", 2, 7), ("group", "contact", 0, 1), ("group", "mode", 3, 2), ("dancer", "move", 8),
+           ("group", "travel", 3, 3), ("group", "hold", 0, 0), ("dancer", "remove", 1), ("undo", 3), ("redo", 2),
+           ("group", "remove", 3, 0), ("group", "drag", 9, 11)]
+    h = run(fresh_model(demo), ops)
+    m = h.m
+    assert h.pushes == 13, h.pushes  # the removal of a dancer undone, and its redo branch dropped
+    assert [f["bar"] for f in m.group["formations"]] == [9] and m.n_dancers == 3
+    s0, s1 = h.hist[0], h.hist[-1]
+    while h.undo():
+        pass
+    assert state(m) == s0
+    while h.redo():
+        pass
+    assert state(m) == s1
