@@ -187,6 +187,12 @@ def fit_segment(motion: Motion, beat_times, bar_beats, fps: float, *, before=Non
     if np.any(np.diff(bar_beats) <= 0) or np.any(np.diff(beat_times) <= 0):
         raise ValueError("beat times must increase")
     src = warp_source_frames(beat_times, bar_beats, fps, motion.fps, before=before, after=after)
+    return sample_frames(motion, src, fps)
+
+
+def sample_frames(motion: Motion, src: np.ndarray, fps: float) -> Motion:
+    """``motion`` read at the fractional source frames ``src (F,)``, one output frame at ``fps``
+    each: rotations by slerp, positions linear, frames up to ``motion.n_frames`` (see below)."""
     t = src  # one output frame per entry
     F = motion.n_frames
     if F == 1:
