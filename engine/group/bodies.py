@@ -197,6 +197,31 @@ def pair_key(i: int, j: int) -> tuple[int, int]:
     return (i, j) if i < j else (j, i)
 
 
+class Allowed(frozenset):
+    """Who may touch whom: the pairs ``(i, j)``, ``i < j``, allowed all song (``pair in allowed``),
+    and ``windows``: pair → song frames ``[(first, stop), ...]`` where it may touch only there
+    (the members of a group move, :mod:`engine.group.routine`)."""
+
+    def __new__(cls, pairs=(), windows=None):
+        out = super().__new__(cls, (pair_key(int(i), int(j)) for i, j in pairs))
+        out.windows = {pair_key(int(i), int(j)): tuple((int(a), int(b)) for a, b in w)
+                       for (i, j), w in (windows or {}).items()}
+        return out
+
+    def banned(self, pair, overlapping, frames=None) -> np.ndarray:
+        """The ``overlapping`` frames (:func:`overlap_frames` of the pair's bodies, indices into
+        ``frames`` when the bodies hold only those song frames) outside the pair's windows."""
+        overlapping = np.asarray(overlapping, dtype=np.int64)
+        w = self.windows.get(pair_key(*pair))
+        if not w or not len(overlapping):
+            return overlapping
+        at = overlapping if frames is None else np.asarray(frames)[overlapping]
+        inside = np.zeros(len(at), dtype=bool)
+        for a, b in w:
+            inside |= (at >= a) & (at < b)
+        return overlapping[~inside]
+
+
 def intersection_frames(motions, contacts=(), bodies=None) -> dict[tuple[int, int], int]:
     """Frames in which two dancers' capsules overlap, per pair ``(i, j)``, ``i < j``; pairs in
     ``contacts`` (allowed to touch: a partner hold) are left out. ``motions``: placed canonical

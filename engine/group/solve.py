@@ -215,14 +215,14 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, allowed) -> bool
     pairs = _pairs_with(set(dancers), len(trial.local), allowed)
     involved = sorted({d for p in pairs for d in p})
     placed = trial.placed(involved, frames)
-    if len(bd.overlap_frames(placed[pair[0]], placed[pair[1]])):
+    if len(allowed.banned(pair, bd.overlap_frames(placed[pair[0]], placed[pair[1]]), frames)):
         return False
     others = [p for p in pairs if p != tuple(pair)]
-    now = {p: len(bd.overlap_frames(placed[p[0]], placed[p[1]])) for p in others}
+    now = {p: len(allowed.banned(p, bd.overlap_frames(placed[p[0]], placed[p[1]]), frames)) for p in others}
     if not any(now.values()):
         return True
     was = base.placed(involved, frames)
-    return all(n <= len(bd.overlap_frames(was[p[0]], was[p[1]])) for p, n in now.items())
+    return all(n <= len(allowed.banned(p, bd.overlap_frames(was[p[0]], was[p[1]]), frames)) for p, n in now.items())
 
 
 def _swap_travels(layout: _Layout, new: dict) -> list:
@@ -382,7 +382,7 @@ def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache
     if stale:
         placed = layout.placed(sorted({d for p in stale for d in p}))
         for i, j in stale:
-            cache[(i, j)] = bd.overlap_frames(placed[i], placed[j])
+            cache[(i, j)] = allowed.banned((i, j), bd.overlap_frames(placed[i], placed[j]))
     best = None
     for pair in pairs:
         frames = cache[pair]
@@ -400,7 +400,7 @@ def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache
     return best
 
 
-def _still_unsolved(layout: _Layout, periods: _Periods, unsolved) -> list:
+def _still_unsolved(layout: _Layout, periods: _Periods, unsolved, allowed) -> list:
     """The conflicts given up on that a later fix did not clear, with their frames counted again."""
     if not unsolved:
         return []
@@ -408,7 +408,7 @@ def _still_unsolved(layout: _Layout, periods: _Periods, unsolved) -> list:
     out = []
     for u in unsolved:
         i, j = u.pair
-        frames = bd.overlap_frames(placed[i], placed[j])
+        frames = allowed.banned((i, j), bd.overlap_frames(placed[i], placed[j]))
         same = (periods.travel[frames] == (u.period == "travel")) & (periods.keyframe[frames] == u.keyframe)
         if same.any():
             out.append(replace(u, frames=int(same.sum())))
@@ -416,10 +416,10 @@ def _still_unsolved(layout: _Layout, periods: _Periods, unsolved) -> list:
 
 
 def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_spot=False,
-          stage: st.Stage | None = None) -> Solved:
+          stage: st.Stage | None = None, contact_windows=None) -> Solved:
     """Place ``motions`` (canonical, one per dancer, the song's frames) on ``formations`` over the
     song's ``bar_beats (N, 5)`` and keep bodies apart (see the module doc). ``contacts``: pairs
-    allowed to touch."""
+    allowed to touch; ``contact_windows``: pair → frames ``[(first, stop)]`` it may touch in only."""
     stage = stage or st.Stage()
     forms = sorted(formations, key=lambda f: f.bar)
     n_frames = motions[0].n_frames
@@ -427,7 +427,7 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
                      hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions])
     starts = frame_ceil(np.asarray(bar_beats)[:, 0], fps)
-    allowed = {bd.pair_key(int(i), int(j)) for i, j in contacts}
+    allowed = bd.Allowed(contacts, contact_windows)
     periods = _periods(layout)
     actions, unsolved, given_up, cache, dirty = [], [], set(), {}, set(range(len(motions)))
     for _ in range(MAX_ROUNDS):
@@ -464,7 +464,7 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
         spread = kind_done == "widen" or "factor" in params  # every dancer's spot may have moved
         dirty = set(range(len(motions))) if spread else set(pair)
         actions.append(Action(kind=kind_done, bar=bar, pair=pair, keyframe=k, frames_before=count, params=params))
-    unsolved = _still_unsolved(layout, periods, unsolved)
+    unsolved = _still_unsolved(layout, periods, unsolved, allowed)
     tracks = st.spot_tracks(layout.formations, layout.travels, n_frames, fps)
     arrivals = [st.arrival_frames(layout.formations, layout.travels, d, n_frames, fps) for d in range(len(motions))]
     placed = [st.place(m, tracks[d], arrivals[d], hold_on_spot=hold_on_spot, tether=layout.tethers[d])
