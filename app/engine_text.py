@@ -230,6 +230,7 @@ JA: dict[str, str] = {
     "project.where_search": "小節 {bar} の検索",
     "project.where_dance": "ダンス",
     "project.where_dancer": "{dancer}: {where}",
+    "project.where_group_move": "小節 {first}〜{last} のグループムーブ",
     "project.no_dancer": "プロジェクトにダンサー {dancer} はいません（いるのは {names}）",
     "project.folder": "フォルダーです。プロジェクトファイルではありません",
     "project.too_large": "{size:.0f} MB あり、Furitsuke のプロジェクトにしては大きすぎます",

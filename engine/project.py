@@ -428,6 +428,10 @@ def segment_ids(d: dict) -> list[tuple[str, int]]:
             where = [(msg("project.where_dancer", "{dancer}: {where}", dancer=one["name"], where=w), m)
                      for w, m in where]
         out += where
+    for m in (d.get("group") or {}).get("modes", []):
+        where = msg("project.where_group_move", "the group move of bars {first}–{last}", first=m["first"] + 1,
+                    last=m["last"] + 1)
+        out += [(where, int(s)) for s in m.get("members", [])]
     return out
 
 

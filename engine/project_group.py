@@ -5,8 +5,11 @@
 - ``modes``: spans of bars ``first..last`` (bar indices, inclusive) where some
   ``dancers`` (indices into the project's ``dancers``) dance ``own`` moves, in
   ``unison`` with the ``leader``, ``mirror`` (the ``mirrored`` ones dance the
-  leader's move mirrored) or in ``canon`` (dancer *i* of the span ``i ×
-  canon_counts`` counts later, 1, 2 or 4);
+  leader's move mirrored), in ``canon`` (dancer *i* of the span ``i ×
+  canon_counts`` counts later, 1, 2 or 4) or a ``routine``: a group move, takes
+  captured together (``engine.group.routine``), ``members`` naming for each of
+  the span's dancers (in order) the move it dances at bar ``first`` (a move id,
+  as the bars' are; the next bars play on through its take);
 - ``formations``: keyframes on a bar, one spot ``[x, z, facing]`` per dancer,
   in metres on the stage floor (x to the audience's right, z towards the
   audience, the front edge at z = +depth/2; facing in degrees, 0 = facing the
@@ -31,7 +34,7 @@ from engine.shape import ShapeError, is_int, kind, number, obj, short
 MAX_ENTRIES = 100_000  # modes, formations or contacts (a song has fewer bars)
 
 
-GROUP_MODES = ("own", "unison", "mirror", "canon")
+GROUP_MODES = ("own", "unison", "mirror", "canon", "routine")
 CANON_COUNTS = (1, 2, 4)
 STAGE_CHANNELS = ("all_parents", "center")
 MAX_STAGE_M = 100.0  # a spot further than this from the centre is no stage
@@ -75,8 +78,20 @@ def _mode(v, j: int, n: int, n_bars: int) -> dict:
     counts = v.get("canon_counts", 1)
     if counts not in CANON_COUNTS or isinstance(counts, bool):
         raise ShapeError(f"{where}'s canon_counts must be 1, 2 or 4, not {short(counts)}")
-    return {"first": first, "last": last, "dancers": dancers, "mode": mode, "leader": leader,
-            "mirrored": mirrored, "canon_counts": int(counts)}
+    out = {"first": first, "last": last, "dancers": dancers, "mode": mode, "leader": leader,
+           "mirrored": mirrored, "canon_counts": int(counts)}
+    members = v.get("members")
+    if mode == "routine":
+        if not isinstance(members, list) or len(members) != len(dancers) or len(dancers) < 2 or \
+                not all(is_int(s) and s >= 0 for s in members):
+            raise ShapeError(f"{where} is a group move: its members must be one move id per dancer of it "
+                             f"(at least two), not {short(members)}")
+        if leader != dancers[0]:
+            raise ShapeError(f"{where} is a group move: it is led by its first dancer")
+        out["members"] = [int(s) for s in members]
+    elif members is not None:
+        raise ShapeError(f"{where} is not a group move, yet names members")
+    return out
 
 
 def _formation(v, j: int, n: int, n_bars: int) -> dict:
@@ -133,6 +148,13 @@ def _mapped(g: dict, new_of) -> dict:
     out = copy.deepcopy(g)
     modes = []
     for m in out.get("modes", []):
+        if "members" in m:  # a group move: each dancer keeps its member (or goes with it)
+            kept = [(new_of(i), s) for i, s in zip(m["dancers"], m["members"]) if new_of(i) is not None]
+            if len(kept) < 2:
+                continue  # one member left is no group move
+            m = dict(m, dancers=[i for i, _ in kept], members=[s for _, s in kept], leader=kept[0][0])
+            modes.append(dict(m, mirrored=[]))
+            continue
         dancers = [new_of(i) for i in m["dancers"] if new_of(i) is not None]
         if not dancers:
             continue  # a span of nobody says nothing

@@ -10,7 +10,10 @@ or mirror span: ``synchrony_frames``, for each follower the median distance from
 leader's kinematic beats (AIST++ speed minima of the pose, the root taken out so travel does not
 move them) to the follower's nearest, in the dance's frames; the span's figure is the worst
 follower's. ``source_skating_ratio``: the same skating ratio over the takes the dancers' moves
-come from, the reference the travel figure is held to (at most half of it).
+come from, the reference the travel figure is held to (at most half of it). A group move's
+members may touch inside its frames (``contact_windows``): there their overlap is
+``contact_frames``, and ``intersection_frames`` and ``min_clearance_m`` are the frames outside;
+``group_moves`` (with ``library``): :func:`engine.group.routine.figures`.
 """
 from __future__ import annotations
 
@@ -18,18 +21,27 @@ import numpy as np
 
 from engine.dance import evaluate as ev
 from engine.group import bodies as bd
+from engine.group import routine
 from engine.group.stage import arrival_frames
 
 
 def _pair_figures(group) -> list[dict]:
     bodies = [bd.body(m) for m in group.motions]
-    allowed = {bd.pair_key(int(i), int(j)) for i, j in group.contacts}
+    allowed = bd.Allowed(group.contacts, getattr(group, "contact_windows", None))
     out = []
     for i in range(len(bodies)):
         for j in range(i + 1, len(bodies)):
-            out.append({"dancers": [i, j], "contact_allowed": (i, j) in allowed,
-                        "intersection_frames": int(len(bd.overlap_frames(bodies[i], bodies[j]))),
-                        "min_clearance_m": bd.min_clearance(bodies[i], bodies[j])})
+            every = bd.overlap_frames(bodies[i], bodies[j])
+            banned = allowed.banned((i, j), every)
+            row = {"dancers": [i, j], "contact_allowed": (i, j) in allowed,
+                   "intersection_frames": int(len(banned)), "min_clearance_m": bd.min_clearance(bodies[i], bodies[j])}
+            windows = allowed.windows.get((i, j))
+            if windows:  # a group move's members: touching inside its frames, kept apart outside
+                outside = allowed.banned((i, j), np.arange(bodies[i].n_frames))
+                row.update(contact_windows=[list(w) for w in windows], contact_frames=int(len(every) - len(banned)),
+                           min_clearance_m=bd.min_clearance(bd.frames_of(bodies[i], outside),
+                                                            bd.frames_of(bodies[j], outside)) if len(outside) else None)
+            out.append(row)
     return out
 
 
@@ -113,17 +125,19 @@ def evaluate_group(group, song, *, library=None, one_dancer=True) -> dict:
             row["figures"] = {k: v for k, v in ev.evaluate(dancer.motion, song).items() if k != "settings"}
         dancers.append(row)
     banned = [p for p in pairs if not p["contact_allowed"]]
+    kept = [p["min_clearance_m"] for p in banned if p["min_clearance_m"] is not None]
     skating = [r["travel_skating_ratio"] for r in dancers if r["travel_skating_ratio"] is not None]
     out = {
         "dancers": dancers,
         "pairs": pairs,
         "spans": _span_figures(group, song),
         "intersection_frames": int(sum(p["intersection_frames"] for p in banned)),
-        "min_clearance_m": min((p["min_clearance_m"] for p in banned), default=None),
+        "min_clearance_m": min(kept, default=None),
         "formation_error_m": max(errors),
         "travel_skating_ratio": max(skating) if skating else None,
         "solve": group.solved.report(),
     }
     if library is not None:
         out["source_skating_ratio"] = source_skating(library, group)
+        out["group_moves"] = routine.figures(group, song, library)
     return out

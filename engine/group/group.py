@@ -2,18 +2,19 @@
 
 :func:`generate_group` = plan each dancer (:func:`engine.group.modes.plan_group`: leaders
 first, spans locked, own bars distinct), render (dancers on the same moves share one render),
-apply the canons, then place everyone on the formations and solve overlaps
+apply the canons and the group moves (:func:`engine.group.routine.group_moves`), then place everyone on the formations and solve overlaps
 (:func:`engine.group.solve.solve`), and let planted feet step through the travels
 (:func:`engine.group.steps.step_during_travel`). The result is a :class:`GroupDance`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from engine.dance import DEFAULT_FPS, DEFAULT_MUSIC_WEIGHT
 from engine.group import DANCER_COLOURS, MAX_DANCERS
 from engine.group import modes as md
 from engine.group import stage as st
+from engine.group.routine import group_moves
 from engine.group.solve import Solved, solve
 from engine.group.steps import keep_apart, step_during_travel, travel_windows
 from engine.motion.skeleton import Motion
@@ -33,7 +34,8 @@ class GroupDancer:
 @dataclass
 class GroupDance:
     """``dancers`` in timeline order, the ``spans`` (modes), the ``formations`` and ``travels``
-    the solver settled on, the pairs allowed ``contacts``, and the solver's ``solved`` record
+    the solver settled on, the pairs allowed ``contacts`` (all song) and ``contact_windows`` (pair →
+    song frames ``[(first, stop)]``: a group move's members), and the solver's ``solved`` record
     (``solved.report()``: what was done, what could not be)."""
 
     dancers: list
@@ -44,6 +46,7 @@ class GroupDance:
     solved: Solved
     fps: float
     hold_on_spot: bool = False
+    contact_windows: dict = field(default_factory=dict)
 
     @property
     def motions(self) -> list:
@@ -53,12 +56,11 @@ class GroupDance:
         return {
             "fps": float(self.fps),
             "dancers": [{"name": d.name, "colour": d.colour, "dance": d.dance.to_json()} for d in self.dancers],
-            "modes": [{"first": s.first, "last": s.last, "dancers": list(s.dancers), "mode": s.mode,
-                       "leader": s.leader, "mirrored": list(s.mirrored), "canon_counts": s.canon_counts}
-                      for s in self.spans],
-            "formations": [{"bar": f.bar, "spots": [[s.x, s.z, s.facing_deg] for s in f.spots],
-                            "travel_counts": f.travel_counts} for f in self.formations],
+            "modes": [s.to_json() for s in self.spans],
+            "formations": [f.to_json() for f in self.formations],
             "contacts": [list(p) for p in self.contacts],
+            "contact_windows": [{"dancers": list(p), "frames": [list(w) for w in ws]}
+                                for p, ws in sorted(self.contact_windows.items())],
             "hold_on_spot": bool(self.hold_on_spot),
             "solve": self.solved.report(),
         }
@@ -77,7 +79,7 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
     ``formation``: a preset (:data:`engine.group.stage.PRESETS`) held all song, unless
     ``formations`` (a list of :class:`engine.group.stage.Formation`) is given; ``mode``: ``own``,
     ``unison``, ``mirror`` or ``canon:K`` over the whole song, unless ``spans`` (a list of
-    :class:`engine.group.modes.ModeSpan`) is given; ``locked[d]``: dancer ``d``'s set bars (bar →
+    :class:`engine.group.modes.ModeSpan`, a ``routine`` one a group move) is given; ``locked[d]``: dancer ``d``'s set bars (bar →
     segment id); ``contacts``: pairs allowed to touch; ``steps``: planted feet step through the
     travels (:mod:`engine.group.steps`) instead of sliding with the body.
     """
@@ -93,8 +95,9 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
     plans = md.plan_group(library, song, n_dancers, spans, locked=locked, music_weight=music_weight, seed=seed)
     dances = md.render_group(library, song, plans, fps=fps)
     motions = md.mode_motions(dances, spans, song, fps)
+    motions, formations, touching = group_moves(library, song, motions, spans, formations, fps)
     solved = solve(motions, formations, song.bar_beats, fps, contacts=contacts, hold_on_spot=hold_on_spot,
-                   stage=stage)
+                   stage=stage, contact_windows=touching)
     placed = solved.motions
     if steps:
         windows = [travel_windows(solved.travels, d, fps, m.n_frames) for d, m in enumerate(placed)]
@@ -107,4 +110,4 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
                for i in range(n_dancers)]
     return GroupDance(dancers=dancers, spans=spans, formations=solved.formations, travels=solved.travels,
                       contacts=tuple(tuple(p) for p in contacts), solved=solved, fps=float(fps),
-                      hold_on_spot=hold_on_spot)
+                      hold_on_spot=hold_on_spot, contact_windows=touching)

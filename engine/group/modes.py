@@ -15,7 +15,10 @@ A :class:`ModeSpan` covers bars ``first..last`` for some ``dancers``, one of the
   of the span is one join like any other: the delayed piece is turned and moved to continue
   the dancer's heading and position there, the rest of the dance continues from its end, and
   both seams are blended as bar joins are (``compose.smooth_join``, C2 over 1/6 s). Its bars
-  are planned as unison (the leader's moves), which the document shows.
+  are planned as unison (the leader's moves), which the document shows;
+- **routine**: a group move (:mod:`engine.group.routine`): each dancer dances one member of takes
+  captured together, ``members[i]`` the segment of ``dancers[i]`` at the span's first bar, its
+  natural successors after it; the members stay at their captured places relative to each other.
 
 Leaders are planned first, so a span's follower can be locked to its leader's moves.
 """
@@ -29,13 +32,14 @@ from engine.dance import compose, connect
 from engine.motion import quat
 from engine.motion.skeleton import Motion
 
-MODES = ("own", "unison", "mirror", "canon")
+MODES = ("own", "unison", "mirror", "canon", "routine")
 CANON_COUNTS = (1, 2, 4)
 
 
 @dataclass(frozen=True)
 class ModeSpan:
-    """``mode`` over bars ``first..last`` (inclusive) for ``dancers`` (indices), led by ``leader``."""
+    """``mode`` over bars ``first..last`` (inclusive) for ``dancers`` (indices), led by ``leader``;
+    ``members`` (routine only): the segment id each of ``dancers`` dances at bar ``first``."""
 
     first: int
     last: int
@@ -44,6 +48,7 @@ class ModeSpan:
     leader: int = 0
     mirrored: tuple = ()
     canon_counts: int = 1
+    members: tuple = ()
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -54,9 +59,18 @@ class ModeSpan:
             raise ValueError("the leader must dance in the span")
         object.__setattr__(self, "dancers", tuple(int(d) for d in self.dancers))
         object.__setattr__(self, "mirrored", tuple(int(d) for d in self.mirrored))
+        object.__setattr__(self, "members", tuple(int(s) for s in self.members))
+        if (self.mode == "routine") != bool(self.members) or len(self.members) not in (0, len(self.dancers)):
+            raise ValueError("a group move names one member's segment per dancer, and only a group move does")
 
     def bars(self) -> range:
         return range(self.first, self.last + 1)
+
+    def to_json(self) -> dict:
+        """A project's ``modes`` entry (a group move's ``members`` only on it, so others read as before)."""
+        return {"first": self.first, "last": self.last, "dancers": list(self.dancers), "mode": self.mode,
+                "leader": self.leader, "mirrored": list(self.mirrored), "canon_counts": self.canon_counts} \
+            | ({"members": list(self.members)} if self.mode == "routine" else {})
 
     def followers(self) -> tuple:
         """The dancers after the leader, in the span's order (canon: 1 count-step each)."""
@@ -91,6 +105,9 @@ def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
     """Bar → segment id the spans lock for ``dancer``, from the leaders' ``plans`` (already made)."""
     out = {}
     for s in spans:
+        if s.mode == "routine" and dancer in s.dancers:
+            out.update(member_bars(library, s, dancer))
+            continue
         if s.mode == "own" or dancer not in s.dancers or dancer == s.leader:
             continue
         leader = plans[s.leader].assignments
@@ -98,6 +115,24 @@ def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
             seg = int(leader[b])
             out[b] = twin_id(library, seg) if s.mode == "mirror" and dancer in s.mirrored else seg
     return out
+
+
+def member_chain(library, seg_id: int, n: int) -> list[int]:
+    """``seg_id`` and its natural successors, ``n`` segments; ``ValueError`` when the take ends first."""
+    out = [int(seg_id)]
+    while len(out) < n:
+        nxt = library.segment(out[-1]).next_id
+        if nxt is None:
+            raise ValueError(f"the take of segment {seg_id} ends {n - len(out)} bar(s) before the group move does")
+        out.append(int(nxt))
+    return out
+
+
+def member_bars(library, span: ModeSpan, dancer: int) -> dict[int, int]:
+    """Bar → segment id the group move ``span`` gives ``dancer`` (one of its dancers): its
+    member's segment at the first bar and that take's next ones."""
+    seg = span.members[span.dancers.index(dancer)]
+    return dict(zip(span.bars(), member_chain(library, seg, span.last - span.first + 1)))
 
 
 def _avoided(library, dancer: int, bars, plans) -> dict[int, list[int]]:
@@ -148,12 +183,12 @@ def _heading(motion: Motion, f: int) -> float:
     return float(quat.yaw_about_y(motion.local_rot[f, 0]))
 
 
-def _continue_from(root, rot, at: int, src_root, src_rot, src_from: int):
+def _continue_from(root, rot, at: int, src_root, src_rot, src_from: int) -> float:
     """Write ``src`` frames (from ``src_from``) into ``root``/``rot`` from frame ``at`` on, turned
-    and moved so they continue the heading and position of frame ``at - 1`` (in place)."""
+    and moved so they continue the heading and position of frame ``at - 1`` (in place); the turn, rad."""
     n = min(len(root) - at, len(src_root) - src_from)
     if n <= 0:
-        return
+        return 0.0
     seg_root = src_root[src_from:src_from + n].copy()
     seg_rot = src_rot[src_from:src_from + n].copy()
     prev = max(at - 1, 0)
@@ -167,6 +202,24 @@ def _continue_from(root, rot, at: int, src_root, src_rot, src_from: int):
     root[at:at + n, 1] = seg_root[:, 1]
     seg_rot[:, 0] = quat.mul(q, seg_rot[:, 0])
     rot[at:at + n] = seg_rot
+    return angle
+
+
+def splice(own: Motion, src_root, src_rot, first: int, stop: int) -> tuple[Motion, float]:
+    """``own`` with frames ``[first, stop)`` replaced by ``src`` (``(stop - first, 3)`` roots and
+    ``(stop - first, J, 4)`` rotations), turned and moved to continue ``own`` at ``first``, the rest
+    of ``own`` continuing from its end, both seams blended as bar joins are (``compose.smooth_join``);
+    and the turn given to ``src``, rad (about +Y)."""
+    fps = own.fps
+    root, rot = own.root_pos.copy(), own.local_rot.copy()
+    angle = _continue_from(root, rot, first, src_root, src_rot, 0)
+    if stop < own.n_frames:
+        _continue_from(root, rot, stop, own.root_pos, own.local_rot, stop)
+    n = compose.join_frames(fps)
+    for j in (first, stop):
+        if 0 < j < own.n_frames:
+            compose.smooth_join(root, rot, j, 0, own.n_frames, n=n)
+    return Motion(skeleton=own.skeleton, root_pos=root, local_rot=rot, fps=fps), angle
 
 
 def canon_motion(own: Motion, leader: Motion, first: int, stop: int, delay: int) -> Motion:
@@ -174,17 +227,8 @@ def canon_motion(own: Motion, leader: Motion, first: int, stop: int, delay: int)
     (frame 0 held before the leader's start), joined smoothly at both ends (see the module doc)."""
     if delay <= 0 or first >= stop:
         return own
-    fps = own.fps
-    root, rot = own.root_pos.copy(), own.local_rot.copy()
     src = np.clip(np.arange(first - delay, stop - delay), 0, leader.n_frames - 1)
-    _continue_from(root, rot, first, leader.root_pos[src], leader.local_rot[src], 0)
-    if stop < own.n_frames:
-        _continue_from(root, rot, stop, own.root_pos, own.local_rot, stop)
-    n = compose.join_frames(fps)
-    for j in (first, stop):
-        if 0 < j < own.n_frames:
-            compose.smooth_join(root, rot, j, 0, own.n_frames, n=n)
-    return Motion(skeleton=own.skeleton, root_pos=root, local_rot=rot, fps=fps)
+    return splice(own, leader.root_pos[src], leader.local_rot[src], first, stop)[0]
 
 
 def canon_delay_frames(song, span: ModeSpan, rank: int, fps: float) -> int:

@@ -16,13 +16,11 @@ from engine.group.modes import ModeSpan
 
 
 def spans_to_json(spans) -> list[dict]:
-    return [{"first": s.first, "last": s.last, "dancers": list(s.dancers), "mode": s.mode, "leader": s.leader,
-             "mirrored": list(s.mirrored), "canon_counts": s.canon_counts} for s in spans]
+    return [s.to_json() for s in spans]
 
 
 def formations_to_json(formations) -> list[dict]:
-    return [{"bar": f.bar, "spots": [[float(p.x), float(p.z), float(p.facing_deg)] for p in f.spots],
-             "travel_counts": f.travel_counts} for f in formations]
+    return [f.to_json() for f in formations]
 
 
 def group_settings(group, formations) -> dict:
@@ -53,7 +51,8 @@ def group_entries(group, formations) -> dict:
 def _spans(g: dict, n_dancers: int, n_bars: int) -> list[ModeSpan]:
     spans = [ModeSpan(first=int(s["first"]), last=int(s["last"]), dancers=tuple(s["dancers"]), mode=s["mode"],
                       leader=int(s.get("leader", 0)), mirrored=tuple(s.get("mirrored", ())),
-                      canon_counts=int(s.get("canon_counts") or 1)) for s in g.get("modes") or []]
+                      canon_counts=int(s.get("canon_counts") or 1), members=tuple(s.get("members") or ()))
+             for s in g.get("modes") or []]
     return spans or [ModeSpan(first=0, last=n_bars - 1, dancers=tuple(range(n_dancers)), mode="own")]
 
 

@@ -64,6 +64,11 @@ class Formation:
     def __post_init__(self):
         object.__setattr__(self, "spots", tuple(self.spots))
 
+    def to_json(self) -> dict:
+        """A project's ``formations`` entry: ``spots`` as ``[x, z, facing]``."""
+        return {"bar": self.bar, "spots": [[float(p.x), float(p.z), float(p.facing_deg)] for p in self.spots],
+                "travel_counts": self.travel_counts}
+
 
 @dataclass(frozen=True)
 class Travel:
