@@ -1,5 +1,7 @@
 """The group half of ``furitsuke generate``: ``--dancers N --formation F --mode M [--spacing S]``,
-and ``--out DANCE.furitsuke``, a project the editor opens and ``evaluate`` and ``export`` read.
+``--group-move ROUTINE:FIRST-LAST`` (takes captured together danced by the first dancers on those
+bars, :mod:`engine.group.routine`), and ``--out DANCE.furitsuke``, a project the editor opens and
+``evaluate`` and ``export`` read.
 
 A project is written through the project reader's own writer (``engine.project.write_json_atomic``,
 a temporary file renamed over the target), and read back through ``engine.project.parse_document``
@@ -29,6 +31,10 @@ def add_group_options(p) -> None:
     p.add_argument("--mode", default="own", metavar="own|unison|mirror|canon:K",
                    help="how the dancers dance over the whole song: each their own moves, the leader's "
                         "(unison), every second one mirrored, or a canon K = 1, 2 or 4 counts apart")
+    p.add_argument("--group-move", action="append", default=[], metavar="ROUTINE:FIRST-LAST",
+                   help="a group move: the routine of the take whose file is named ROUTINE (its stem, e.g. "
+                        "60_01_scaled) danced from its start on bars FIRST to LAST (from 0) by the first dancers, "
+                        "one member each, at their captured places; repeatable")
 
 
 def is_project_path(path) -> bool:
@@ -47,10 +53,59 @@ def check_group_options(args) -> str | None:
                 f"{', '.join(str(c) for c in CANON_COUNTS)})")
     if not 0.5 <= args.spacing <= 10.0:
         return f"--spacing {args.spacing:g} is outside 0.5-10 metres"
+    try:
+        moves = parse_group_moves(args.group_move)
+    except ValueError as err:
+        return str(err)
+    if moves and args.dancers < 2:
+        return "--group-move needs a group: give --dancers (at least the routine's members)"
     if args.dancers > 1 and not is_project_path(args.out):
         return (f"--out {args.out!r}: a group of {args.dancers} is written as a project (.furitsuke); "
                 f"export its dancers with furitsuke export")
     return None
+
+
+def parse_group_moves(items) -> list[tuple[str, int, int]]:
+    """``["60_01_scaled:2-5", ...]`` → ``[("60_01_scaled", 2, 5)]``; ValueError naming the item otherwise."""
+    out = []
+    for item in items:
+        stem, sep, bars = item.rpartition(":")
+        first, dash, last = bars.partition("-")
+        if not (sep and stem and dash and first.strip().isdigit() and last.strip().isdigit()) \
+                or int(first) > int(last):
+            raise ValueError(f"--group-move {item!r} is not ROUTINE:FIRST-LAST (a take's file stem, then two bars "
+                             f"from 0, the first not after the last)")
+        out.append((stem, int(first), int(last)))
+    ranges = sorted((a, b) for _, a, b in out)
+    for (a0, b0), (a1, b1) in zip(ranges, ranges[1:]):
+        if a1 <= b0:
+            raise ValueError(f"--group-move: bars {a0}-{b0} and {a1}-{b1} overlap")
+    return out
+
+
+def group_move_spans(moves, library, n_dancers: int, n_bars: int) -> list:
+    """The group moves ``moves`` (:func:`parse_group_moves`) as routine spans on ``library``:
+    each from its take's first move that every partner has too (``routine.first_moment``), on the
+    first dancers; ValueError saying what does not fit."""
+    from engine.group.routine import first_moment, group_move
+
+    stems = {Path(t.path).stem: t for t in library.takes}
+    out = []
+    for stem, first, last in moves:
+        take = stems.get(stem)
+        if take is None:
+            raise ValueError(f"--group-move {stem}: no take of the library has that file name")
+        if last >= n_bars:
+            raise ValueError(f"--group-move {stem}:{first}-{last}: the song has bars 0-{n_bars - 1}")
+        try:
+            span = group_move(library, first_moment(library, take.id), first, last)
+        except ValueError as err:
+            raise ValueError(f"--group-move {stem}:{first}-{last}: {err}") from None
+        if len(span.dancers) > n_dancers:
+            raise ValueError(f"--group-move {stem}: its routine has {len(span.dancers)} members, "
+                             f"the group {n_dancers} dancers")
+        out.append(span)
+    return out
 
 
 def _grid(args) -> dict:
@@ -76,12 +131,20 @@ def _ref(path, out, **more) -> dict:
 def write_project(args, library, song, locked: dict, music_weight: float) -> int:
     """Generate the group (one dancer too) and write it to ``args.out`` as a project."""
     from engine.group.group import generate_group
+    from engine.group.modes import whole_song
     from engine.group.project import group_entries
     from engine.group.stage import Formation, preset
     from engine.project import FORMAT, SCHEMA_VERSION, parse_document, write_json_atomic
 
+    n_bars = len(song.bar_beats)
+    try:
+        moves = group_move_spans(parse_group_moves(args.group_move), library, args.dancers, n_bars)
+    except ValueError as err:
+        print(f"furitsuke generate: error: {err}", file=sys.stderr)
+        return 2
     formations = [Formation(0, preset(args.formation, args.dancers, args.spacing))]
-    group = generate_group(library, song, args.dancers, formations=formations, mode=args.mode,
+    group = generate_group(library, song, args.dancers, formations=formations,
+                           spans=[whole_song(args.mode, args.dancers, n_bars)] + moves,
                            locked=[dict(locked)] + [{} for _ in range(args.dancers - 1)], music_weight=music_weight, fps=args.fps,
                            seed=args.seed)
     settings = {"music_weight": float(music_weight), "fps": int(round(args.fps))}
@@ -183,7 +246,13 @@ def evaluate_project(path, *, as_json: bool) -> int:
     for pair in out["pairs"]:
         a, b = (out["dancers"][i]["name"] for i in pair["dancers"])
         print(f"{a} / {b}: {pair['intersection_frames']} overlapping frame(s), clearance "
-              f"{pair['min_clearance_m']:.3f} m" + (" (contact allowed)" if pair["contact_allowed"] else ""))
+              f"{_num(pair['min_clearance_m'])} m" + (" (contact allowed)" if pair["contact_allowed"] else "")
+              + (f" ({pair['contact_frames']} touching in a group move)" if "contact_frames" in pair else ""))
+    for move in out.get("group_moves", []):
+        err = move["formation_error_m"]
+        print(f"group move, bars {move['first']}-{move['last']}: places as captured within {100 * err['mean']:.1f} cm "
+              f"(max {100 * err['max']:.1f} cm), facings {move['facing_error_deg']:.1f}°, join accel ratio "
+              f"{_num(move['join_accel_ratio'])}")
     print(f"intersection_frames {out['intersection_frames']}, formation_error_m {out['formation_error_m']:.3f}")
     return 0
 
