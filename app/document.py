@@ -35,6 +35,7 @@ from engine.errors import FuritsukeError
 from . import crash, engine_text, i18n, settings as app_settings
 from .arrivals import LibraryArrival, ProjectArrival
 from .dancer_edits import DancerEdits
+from .group_moves import GroupMoveEdits
 from .commands import (
     BeatGridCommand,
     ClearBarCommand,
@@ -86,6 +87,7 @@ class DocumentController(QObject):
         self.libraries = LibraryArrival(self)
         self.projects = ProjectArrival(self)
         self.dancers = DancerEdits(self)  # add, remove, rename, move a dancer
+        self.group_moves = GroupMoveEdits(self)  # a routine on the selected bars, one member per dancer
         self.undo_stack.cleanChanged.connect(self._emit_modified)
         self.undo_stack.indexChanged.connect(self._autosave)
         # connected before any window's texts: the Undo and Redo actions then read the new words

@@ -23,7 +23,7 @@ APP = ROOT / "app"
 LAYERS = [
     ("entry", ["app.main", "app.launcher", "app.__main__"]),
     ("views", ["app.views"]),
-    ("document", ["app.document", "app.arrivals", "app.dancer_edits"]),
+    ("document", ["app.document", "app.arrivals", "app.dancer_edits", "app.group_moves"]),
     ("commands", ["app.commands"]),
     ("models", ["app.models"]),
     ("services", ["app.workers", "app.playback", "app.recovery", "app.crash", "app.settings",

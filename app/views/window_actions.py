@@ -79,6 +79,8 @@ ACTIONS = [
         lambda w: w.document.dancers.move(w.model.current_dancer, w.model.current_dancer - 1)),
     Act("act_dancer_down", lambda: i18n.tr("Move Dancer &Down"),
         lambda w: w.document.dancers.move(w.model.current_dancer, w.model.current_dancer + 1)),
+    Act("act_group_move", lambda: i18n.tr("Set &Group Move from Routine"),
+        lambda w: w.document.group_moves.set_from_routine()),
     Act("act_play", lambda: i18n.tr("&Play / Pause"), lambda w: w.toggle_play(), Qt.Key_Space, "play"),
     Act("act_play_bar", lambda: i18n.tr("Play Selected &Bars in a Loop"), lambda w: w.toggle_play_bars(),
         "Shift+Space", "play"),
@@ -113,7 +115,8 @@ MENUS = [
                                              "act_export", "-",
                                              "act_quit"]),
     ("edit_menu", lambda: i18n.tr("&Edit"), ["act_undo", "act_redo", "-", "act_clear", "act_lock", "act_unlock", "-",
-                                             "act_grid", "grid_edits_menu", "act_settings", "-", "dancers_menu"]),
+                                             "act_grid", "grid_edits_menu", "act_settings", "-", "dancers_menu",
+                                             "act_group_move"]),
     ("play_menu", lambda: i18n.tr("&Play"), ["act_play", "act_play_bar", "act_search", "act_different", "act_more_like", "act_set",
                                              "act_generate", "candidates_menu"]),
     ("view_menu", lambda: i18n.tr("&View"), ["dock_toggles", "act_in_place", "language_menu", "toolbar_toggle"]),
@@ -304,6 +307,7 @@ def update_actions(win) -> None:
     win.act_remove_dancer.setEnabled(n > 1)
     win.act_dancer_up.setEnabled(cur > 0)
     win.act_dancer_down.setEnabled(cur < n - 1)
+    win.act_group_move.setEnabled(win.document.group_moves.can_set())
 
 
 def _set_words(action: QAction, text: str, button: str, icon_name: str) -> None:

@@ -1649,5 +1649,25 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>{count} dancers generated; {dancer}: {message}</source>
         <translation>{count} 人のダンサーを生成しました。{dancer}: {message}</translation>
     </message>
+    <message>
+        <source>Set &amp;Group Move from Routine</source>
+        <translation>ルーティンからグループムーブを設定(&amp;G)</translation>
+    </message>
+    <message>
+        <source>Set a group move of {count} dancers on bars {first}–{last}</source>
+        <translation>小節 {first}〜{last} に {count} 人のグループムーブを設定</translation>
+    </message>
+    <message>
+        <source>Select the bars of a dancer whose first bar has a move of a take danced together with others.</source>
+        <translation>ほかのダンサーと一緒に踊ったテイクのモーションが最初の小節にあるダンサーの小節を選んでください。</translation>
+    </message>
+    <message>
+        <source>No group move from this bar's move: {reason}</source>
+        <translation>この小節のモーションからはグループムーブを作れません: {reason}</translation>
+    </message>
+    <message>
+        <source>The routine has {count} dancers: from {name} on the project has only {have}. Add dancers first.</source>
+        <translation>このルーティンは {count} 人で踊ります。{name} から後ろには {have} 人しかいません。先にダンサーを追加してください。</translation>
+    </message>
 </context>
 </TS>
