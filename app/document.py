@@ -37,6 +37,7 @@ from .arrivals import LibraryArrival, ProjectArrival
 from .dancer_edits import DancerEdits
 from .group_play import GroupPlay
 from .group_edits import GroupEdits
+from .group_moves import GroupMoveEdits
 from .commands import (
     BeatGridCommand,
     ClearBarCommand,
@@ -90,6 +91,7 @@ class DocumentController(QObject):
         self.dancers = DancerEdits(self)  # add, remove, rename, move a dancer
         self.group_play = GroupPlay(self)  # the dancers' dances placed on the stage (model.staged)
         self.group = GroupEdits(self)  # formations, modes, contacts, hold on spot
+        self.group_moves = GroupMoveEdits(self)  # a routine on the selected bars, one member per dancer
         self.undo_stack.cleanChanged.connect(self._emit_modified)
         self.undo_stack.indexChanged.connect(self._autosave)
         # connected before any window's texts: the Undo and Redo actions then read the new words
