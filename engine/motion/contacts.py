@@ -285,27 +285,32 @@ def _split_far_joins(flags, ankle_pos, joins, fps):
 
 
 def _held_foot(wrot, ankle, a, frames):
-    """World foot rotations at ``frames`` with the heading held at frame ``a``'s (pitch and roll the take's)."""
+    """World foot rotations at ``frames`` with the heading held at frame ``a``'s (pitch and roll the take's);
+    ``a`` is one frame or one per frame of ``frames`` (each frame's contact start)."""
     src = wrot[frames, ankle]
     return quat.mul(quat.mul(_yaw_only(wrot[a, ankle]), quat.conj(_yaw_only(src))), src)
 
 
 def _planted(pos, foot_world, ankle, toe, a, frames):
-    """Ankle XZ ``(n, 2)`` at ``frames`` of a contact planted at frame ``a``, for the foot
-    turned ``foot_world (n, 4)``: the heel stays put while it is down, the toe (the foot
-    pivoting on it) as the heel rises."""
+    """Ankle XZ ``(n, 2)`` at ``frames`` of a contact planted at frame ``a`` (one, or one per frame),
+    for the foot turned ``foot_world (n, 4)``: the heel stays put while it is down, the toe (the
+    foot pivoting on it) as the heel rises."""
     heel_up = _smoothstep((pos[frames, ankle, 1] - ANKLE_REST_Y - HEEL_UP_FROM) / HEEL_UP_SPAN)[:, None]
-    on_toe = pos[a, toe, [0, 2]] - quat.apply(foot_world, TOE_OFFSET)[:, [0, 2]]
-    return (1 - heel_up) * pos[a, ankle, [0, 2]] + heel_up * on_toe
+    on_toe = pos[a, toe][..., [0, 2]] - quat.apply(foot_world, TOE_OFFSET)[:, [0, 2]]
+    return (1 - heel_up) * pos[a, ankle][..., [0, 2]] + heel_up * on_toe
 
 
-def _release_frames(pos, wrot, ankle, toe, a, b, fps):
-    """Frames of a contact's ramp out: long enough that letting go of ``d``, the held
-    ankle's offset from the motion's at the contact's last frame, over a smootherstep
-    (peak third derivative 60·d/T³) stays within ``RELEASE_JERK``."""
-    f = np.array([b - 1])
-    d = float(np.linalg.norm(_planted(pos, _held_foot(wrot, ankle, a, f), ankle, toe, a, f) - pos[f, ankle][:, [0, 2]]))
-    return int(np.ceil((60.0 * d / RELEASE_JERK) ** (1.0 / 3.0) * fps))
+def _release_frames(pos, wrot, ankle, toe, ivs, fps) -> np.ndarray:
+    """Frames of each contact's ramp out ``(len(ivs),)``: long enough that letting go of ``d``,
+    the held ankle's offset from the motion's at the contact's last frame, over a smootherstep
+    (peak third derivative 60·d/T³) stays within ``RELEASE_JERK``. All contacts at once."""
+    if not ivs:
+        return np.zeros(0, dtype=np.int64)
+    a = np.array([iv[0] for iv in ivs], dtype=np.int64)
+    f = np.array([iv[1] for iv in ivs], dtype=np.int64) - 1
+    held = _planted(pos, _held_foot(wrot, ankle, a, f), ankle, toe, a, f)
+    d = np.linalg.norm(held - pos[f, ankle][:, [0, 2]], axis=-1)
+    return np.ceil((60.0 * d / RELEASE_JERK) ** (1.0 / 3.0) * fps).astype(np.int64)
 
 
 def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None = None, joins=()) -> Motion:
@@ -325,17 +330,16 @@ def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None 
         _, _, ankle, toe = _leg(side)
         flags = _split_far_joins(np.asarray(contacts[:, k], dtype=bool).copy(), pos[:, ankle], joins, motion.fps)
         _, _, ivs = lock_weights(flags, motion.fps, lo, hi)
-        release = [_release_frames(pos, wrot, ankle, toe, a, b, motion.fps) for a, b in ivs]
+        release = _release_frames(pos, wrot, ankle, toe, ivs, motion.fps)
         w, owner, ivs = lock_weights(flags, motion.fps, lo, hi, release)
         target = pos[:, ankle].copy()
         foot_world = wrot[:, ankle].copy()
-        for i, (a, b) in enumerate(ivs):
-            sel = np.nonzero(owner == i)[0]
-            if len(sel) == 0:
-                continue
+        # Every frame a contact owns at once, each held at its own contact's first frame.
+        sel = np.nonzero(owner >= 0)[0]
+        if len(sel):
+            a = np.array([iv[0] for iv in ivs], dtype=np.int64)[owner[sel]]
             ww = w[sel]
-            src = wrot[sel, ankle]
-            foot_world[sel] = quat.slerp(src, _held_foot(wrot, ankle, a, sel), ww)
+            foot_world[sel] = quat.slerp(wrot[sel, ankle], _held_foot(wrot, ankle, a, sel), ww)
             planted = _planted(pos, foot_world[sel], ankle, toe, a, sel)
             target[sel, 0] = (1 - ww) * pos[sel, ankle, 0] + ww * planted[:, 0]
             target[sel, 2] = (1 - ww) * pos[sel, ankle, 2] + ww * planted[:, 1]
