@@ -24,6 +24,7 @@ in the dance's own frame; each candidate only turns and moves them (``bodies.mov
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -40,6 +41,7 @@ WIDEN_FACTORS = (1.25, 1.5, 2.0, 2.5)
 CHECK_PAD_S = 0.25  # a period is checked this much beyond its ends
 SAME_SPOT_M = 0.05  # two spots closer than this cannot be widened apart
 MAX_ROUNDS = 200
+MEMO_ENTRIES = 64  # whole-song bodies and pair overlaps a solve keeps (a body of 3 min at 30 fps: 3 MB)
 
 
 @dataclass(frozen=True)
@@ -145,20 +147,67 @@ class _Layout:
     hold_on_spot: bool
     tethers: list  # (F,) per dancer: the share of its own travel taken out (see stage.placement)
 
+    # Whole-song placed bodies and pair overlaps, shared by every layout of one solve and keyed by
+    # what places a dancer (see ``key``): a trial re-places only the dancers it changed.
+    memo: OrderedDict = field(default_factory=OrderedDict, repr=False, compare=False)
+
+    def key(self, d: int) -> tuple:
+        """What places dancer ``d``: its first spot, its travels and its tether."""
+        first = min(self.formations, key=lambda f: f.bar).spots[d]
+        return d, first, tuple(tr for tr in self.travels if tr.dancer == d), self.tethers[d].tobytes()
+
+    def _remember(self, key, value):
+        self.memo[key] = value
+        self.memo.move_to_end(key)
+        while len(self.memo) > MEMO_ENTRIES:
+            self.memo.popitem(last=False)
+        return value
+
+    def body(self, d: int) -> bd.Body:
+        """Dancer ``d``'s placed body over the whole song."""
+        k = ("body", self.key(d))
+        got = self.memo.get(k)
+        return got if got is not None else self._remember(k, self._place(d, None, None))
+
+    def pair_overlaps(self, i: int, j: int) -> np.ndarray:
+        """Frames in which dancers ``i`` and ``j`` overlap over the whole song."""
+        k = ("pair", self.key(i), self.key(j))
+        got = self.memo.get(k)
+        if got is None:
+            got = self._remember(k, bd.overlap_frames(self.body(i), self.body(j)))
+        return got
+
+    def _place(self, d: int, track, frames):
+        if track is None:
+            track = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=[d],
+                                   frames=frames)[d]
+        arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
+        root = self.roots[d]
+        yaw, shift = st.placement(track, root if frames is None else root[frames], arr,
+                                  hold_on_spot=self.hold_on_spot, root_at=None if frames is None else root,
+                                  tether=self.tethers[d] if frames is None else self.tethers[d][frames])
+        local = self.local[d] if frames is None else bd.frames_of(self.local[d], frames)
+        return bd.moved(local, yaw, shift)
+
     def placed(self, dancers=None, frames=None):
-        """Placed bodies by dancer (all, or ``dancers``), at every frame or at ``frames`` only."""
+        """Placed bodies by dancer (all, or ``dancers``), at every frame or at the contiguous
+        ``frames`` only (a dancer already placed over the song in ``memo`` is cut from it)."""
         dancers = list(range(len(self.local))) if dancers is None else list(dancers)
-        tracks = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=dancers,
-                                frames=frames)
-        out = {}
+        if frames is None:
+            return {d: self.body(d) for d in dancers}
+        cut = slice(int(frames[0]), int(frames[-1]) + 1)
+        out, todo = {}, []
         for d in dancers:
-            arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
-            root = self.roots[d]
-            yaw, shift = st.placement(tracks[d], root if frames is None else root[frames], arr,
-                                      hold_on_spot=self.hold_on_spot, root_at=None if frames is None else root,
-                                      tether=self.tethers[d] if frames is None else self.tethers[d][frames])
-            local = self.local[d] if frames is None else bd.frames_of(self.local[d], frames)
-            out[d] = bd.moved(local, yaw, shift)
+            whole = self.memo.get(("body", self.key(d)))
+            if whole is not None:
+                out[d] = bd.frames_of(whole, cut)
+            else:
+                todo.append(d)
+        if todo:
+            tracks = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=todo,
+                                    frames=frames)
+            for d in todo:
+                out[d] = self._place(d, tracks[d], frames)
         return out
 
 
@@ -193,11 +242,6 @@ def _periods(layout: _Layout) -> _Periods:
     return _Periods(travel=travel, keyframe=key, first=first, stop=stop)
 
 
-def _overlaps(placed: dict, pairs) -> int:
-    """Overlapping frames summed over ``pairs`` of placed bodies."""
-    return sum(len(bd.overlap_frames(placed[i], placed[j])) for i, j in pairs)
-
-
 def _check_frames(layout: _Layout, span) -> np.ndarray:
     pad = int(round(CHECK_PAD_S * layout.fps))
     return np.arange(max(span[0] - pad, 0), min(span[1] + pad, layout.n_frames))
@@ -210,19 +254,28 @@ def _pairs_with(dancers, n, allowed):
 
 def _clears(trial: _Layout, base: _Layout, pair, dancers, span, allowed) -> bool:
     """Whether ``trial`` leaves ``pair`` apart over the period ``span`` without making any other
-    pair among ``dancers`` overlap in more of its frames than ``base`` did."""
+    pair among ``dancers`` overlap in more of its frames than ``base`` did. A pair of dancers the
+    trial did not move overlaps as in ``base``, so only pairs with a moved dancer are measured."""
     frames = _check_frames(trial, span)
     pairs = _pairs_with(set(dancers), len(trial.local), allowed)
-    involved = sorted({d for p in pairs for d in p})
+    involved = sorted({d for p in pairs for d in p} | set(pair))
+    moved = {d for d in involved if trial.key(d) != base.key(d)}
+    for d in set(involved) - moved:
+        base.body(d)  # placed once over the song, then cut for every trial
     placed = trial.placed(involved, frames)
     if len(bd.overlap_frames(placed[pair[0]], placed[pair[1]])):
         return False
-    others = [p for p in pairs if p != tuple(pair)]
+    others = [p for p in pairs if p != tuple(pair) and (p[0] in moved or p[1] in moved)]
     now = {p: len(bd.overlap_frames(placed[p[0]], placed[p[1]])) for p in others}
     if not any(now.values()):
         return True
-    was = base.placed(involved, frames)
-    return all(n <= len(bd.overlap_frames(was[p[0]], was[p[1]])) for p, n in now.items())
+    lo, hi = int(frames[0]), int(frames[-1]) + 1
+
+    def was(p):
+        f = base.pair_overlaps(*p)
+        return int(np.count_nonzero((f >= lo) & (f < hi)))
+
+    return all(n <= was(p) for p, n in now.items())
 
 
 def _swap_travels(layout: _Layout, new: dict) -> list:
@@ -379,10 +432,8 @@ def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache
     n = len(layout.local)
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in allowed]
     stale = [p for p in pairs if p not in cache or p[0] in dirty or p[1] in dirty]
-    if stale:
-        placed = layout.placed(sorted({d for p in stale for d in p}))
-        for i, j in stale:
-            cache[(i, j)] = bd.overlap_frames(placed[i], placed[j])
+    for i, j in stale:
+        cache[(i, j)] = layout.pair_overlaps(i, j)
     best = None
     for pair in pairs:
         frames = cache[pair]
@@ -404,11 +455,9 @@ def _still_unsolved(layout: _Layout, periods: _Periods, unsolved) -> list:
     """The conflicts given up on that a later fix did not clear, with their frames counted again."""
     if not unsolved:
         return []
-    placed = layout.placed()
     out = []
     for u in unsolved:
-        i, j = u.pair
-        frames = bd.overlap_frames(placed[i], placed[j])
+        frames = layout.pair_overlaps(*u.pair)
         same = (periods.travel[frames] == (u.period == "travel")) & (periods.keyframe[frames] == u.keyframe)
         if same.any():
             out.append(replace(u, frames=int(same.sum())))
