@@ -41,7 +41,8 @@ WIDEN_FACTORS = (1.25, 1.5, 2.0, 2.5)
 CHECK_PAD_S = 0.25  # a period is checked this much beyond its ends
 SAME_SPOT_M = 0.05  # two spots closer than this cannot be widened apart
 MAX_ROUNDS = 200
-MEMO_ENTRIES = 64  # whole-song bodies and pair overlaps a solve keeps (a body of 3 min at 30 fps: 3 MB)
+MEMO_PLACEMENTS = 256  # whole-song placements a solve keeps (3 min at 30 fps: 130 kB each)
+MEMO_PAIRS = 4096
 
 
 @dataclass(frozen=True)
@@ -147,68 +148,121 @@ class _Layout:
     hold_on_spot: bool
     tethers: list  # (F,) per dancer: the share of its own travel taken out (see stage.placement)
 
-    # Whole-song placed bodies and pair overlaps, shared by every layout of one solve and keyed by
-    # what places a dancer (see ``key``): a trial re-places only the dancers it changed.
-    memo: OrderedDict = field(default_factory=OrderedDict, repr=False, compare=False)
+    # Whole-song placements and pair overlaps, shared by every layout of one solve and keyed by
+    # what places a dancer (``key``): a trial places again only the dancers it changed.
+    memo: dict = field(default_factory=dict, repr=False, compare=False)
+    _keys: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _bodies: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
-    def key(self, d: int) -> tuple:
+    def key(self, d: int) -> "_Key":
         """What places dancer ``d``: its first spot, its travels and its tether."""
-        first = min(self.formations, key=lambda f: f.bar).spots[d]
-        return d, first, tuple(tr for tr in self.travels if tr.dancer == d), self.tethers[d].tobytes()
+        if not self._keys:  # every dancer's at once: one pass over the travels
+            first = min(self.formations, key=lambda f: f.bar).spots
+            trs = [[] for _ in self.local]
+            for tr in self.travels:
+                trs[tr.dancer].append((tr.keyframe, tr.start, tr.end, tr.t0, tr.t1, tr.bend_m))
+            for i in range(len(self.local)):
+                self._keys[i] = _Key((i, first[i], tuple(trs[i]), self.tethers[i].tobytes()))
+        return self._keys[d]
 
-    def _remember(self, key, value):
-        self.memo[key] = value
-        self.memo.move_to_end(key)
-        while len(self.memo) > MEMO_ENTRIES:
-            self.memo.popitem(last=False)
+    def _remember(self, kind: str, key, value, limit: int):
+        store = self.memo.setdefault(kind, OrderedDict())
+        store[key] = value
+        while len(store) > limit:
+            store.popitem(last=False)
         return value
 
-    def body(self, d: int) -> bd.Body:
-        """Dancer ``d``'s placed body over the whole song."""
-        k = ("body", self.key(d))
-        got = self.memo.get(k)
-        return got if got is not None else self._remember(k, self._place(d, None, None))
-
-    def pair_overlaps(self, i: int, j: int) -> np.ndarray:
-        """Frames in which dancers ``i`` and ``j`` overlap over the whole song."""
-        k = ("pair", self.key(i), self.key(j))
-        got = self.memo.get(k)
+    def placement(self, d: int):
+        """Dancer ``d``'s rigid move per frame over the whole song: ``(yaw (F,), shift (F, 2))``."""
+        k = self.key(d)
+        got = self.memo.get("place", {}).get(k)
         if got is None:
-            got = self._remember(k, bd.overlap_frames(self.body(i), self.body(j)))
+            track = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=[d])[d]
+            arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
+            got = st.placement(track, self.roots[d], arr, hold_on_spot=self.hold_on_spot, tether=self.tethers[d])
+            self._remember("place", k, got, MEMO_PLACEMENTS)
         return got
 
-    def _place(self, d: int, track, frames):
-        if track is None:
-            track = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=[d],
-                                   frames=frames)[d]
+    def _place_at(self, d: int, track, frames):
+        """Dancer ``d``'s body at ``frames`` (indices) from its track there, not remembered."""
         arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
         root = self.roots[d]
-        yaw, shift = st.placement(track, root if frames is None else root[frames], arr,
-                                  hold_on_spot=self.hold_on_spot, root_at=None if frames is None else root,
-                                  tether=self.tethers[d] if frames is None else self.tethers[d][frames])
-        local = self.local[d] if frames is None else bd.frames_of(self.local[d], frames)
-        return bd.moved(local, yaw, shift)
+        yaw, shift = st.placement(track, root[frames], arr, hold_on_spot=self.hold_on_spot, root_at=root,
+                                  tether=self.tethers[d][frames])
+        return bd.moved(bd.frames_of(self.local[d], frames), yaw, shift)
 
     def placed(self, dancers=None, frames=None):
-        """Placed bodies by dancer (all, or ``dancers``), at every frame or at the contiguous
-        ``frames`` only (a dancer already placed over the song in ``memo`` is cut from it)."""
+        """Placed bodies by dancer (all, or ``dancers``), at every frame or at ``frames`` (indices)
+        only. A dancer whose whole-song placement is remembered is cut from it; the others are
+        placed at those frames alone."""
         dancers = list(range(len(self.local))) if dancers is None else list(dancers)
         if frames is None:
-            return {d: self.body(d) for d in dancers}
-        cut = slice(int(frames[0]), int(frames[-1]) + 1)
+            for d in dancers:
+                if d not in self._bodies:
+                    yaw, shift = self.placement(d)
+                    self._bodies[d] = bd.moved(self.local[d], yaw, shift)
+            return {d: self._bodies[d] for d in dancers}
+        frames = np.asarray(frames, dtype=np.int64)
+        cut = slice(int(frames[0]), int(frames[-1]) + 1) if _contiguous(frames) else frames
         out, todo = {}, []
         for d in dancers:
-            whole = self.memo.get(("body", self.key(d)))
-            if whole is not None:
-                out[d] = bd.frames_of(whole, cut)
+            got = self.memo.get("place", {}).get(self.key(d))
+            if got is not None:
+                out[d] = bd.moved(bd.frames_of(self.local[d], cut), got[0][cut], got[1][cut])
             else:
                 todo.append(d)
         if todo:
             tracks = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=todo,
                                     frames=frames)
             for d in todo:
-                out[d] = self._place(d, tracks[d], frames)
+                out[d] = self._place_at(d, tracks[d], frames)
         return out
+
+    def changed_frames(self, d: int, other: "_Layout") -> np.ndarray:
+        """``(F,)`` bool: the frames in which dancer ``d`` stands otherwise than in ``other``."""
+        if self.key(d) == other.key(d):
+            return np.zeros(self.n_frames, dtype=bool)
+        (y0, s0), (y1, s1) = other.placement(d), self.placement(d)
+        return (y0 != y1) | np.any(s0 != s1, axis=1)
+
+    def pair_overlaps(self, i: int, j: int, since: "_Layout | None" = None, before=None) -> np.ndarray:
+        """Frames in which dancers ``i`` and ``j`` overlap over the whole song. ``since``: an
+        earlier layout in which they overlapped in ``before``: only the frames in which either
+        dancer stands otherwise are measured again (bodies overlap frame by frame)."""
+        k = (self.key(i), self.key(j))
+        got = self.memo.get("pair", {}).get(k)
+        if got is not None:
+            return got
+        if since is None or before is None:
+            placed = self.placed([i, j])
+            got = bd.overlap_frames(placed[i], placed[j])
+        else:
+            changed = self.changed_frames(i, since) | self.changed_frames(j, since)
+            got = before[~changed[before]]
+            idx = np.nonzero(changed)[0]
+            if len(idx):
+                placed = self.placed([i, j], idx)
+                got = np.union1d(got, idx[bd.overlap_frames(placed[i], placed[j])])
+        return self._remember("pair", k, got, MEMO_PAIRS)
+
+
+class _Key:
+    """A dictionary key over a tuple whose hash is computed once (the travels of a dancer)."""
+
+    __slots__ = ("value", "_hash")
+
+    def __init__(self, value: tuple):
+        self.value, self._hash = value, hash(value)
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, _Key) and self._hash == other._hash and self.value == other.value
+
+
+def _contiguous(frames: np.ndarray) -> bool:
+    return len(frames) > 0 and int(frames[-1]) - int(frames[0]) + 1 == len(frames)
 
 
 @dataclass(frozen=True)
@@ -261,10 +315,11 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, allowed) -> bool
     involved = sorted({d for p in pairs for d in p} | set(pair))
     moved = {d for d in involved if trial.key(d) != base.key(d)}
     for d in set(involved) - moved:
-        base.body(d)  # placed once over the song, then cut for every trial
-    placed = trial.placed(involved, frames)
+        base.placement(d)  # placed once over the song, then cut for every trial
+    placed = trial.placed(pair, frames)  # most trials fail here: the others are placed after
     if len(bd.overlap_frames(placed[pair[0]], placed[pair[1]])):
         return False
+    placed.update(trial.placed([d for d in involved if d not in pair], frames))
     others = [p for p in pairs if p != tuple(pair) and (p[0] in moved or p[1] in moved)]
     now = {p: len(bd.overlap_frames(placed[p[0]], placed[p[1]])) for p in others}
     if not any(now.values()):
@@ -426,14 +481,15 @@ def _try_tether(layout, pair, k, span, allowed, periods, stage):
     return None
 
 
-def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty):
+def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty, previous=None):
     """The earliest overlap not given up on: ``(frame, pair, kind, keyframe, span, frames in span)``.
-    ``cache`` holds each pair's overlapping frames; pairs with a ``dirty`` dancer are measured again."""
+    ``cache`` holds each pair's overlapping frames; pairs with a ``dirty`` dancer are measured
+    again, where their placement changed since the ``previous`` layout."""
     n = len(layout.local)
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in allowed]
     stale = [p for p in pairs if p not in cache or p[0] in dirty or p[1] in dirty]
     for i, j in stale:
-        cache[(i, j)] = layout.pair_overlaps(i, j)
+        cache[(i, j)] = layout.pair_overlaps(i, j, since=previous, before=cache.get((i, j)))
     best = None
     for pair in pairs:
         frames = cache[pair]
@@ -479,9 +535,10 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     allowed = {bd.pair_key(int(i), int(j)) for i, j in contacts}
     periods = _periods(layout)
     actions, unsolved, given_up, cache, dirty = [], [], set(), {}, set(range(len(motions)))
+    previous = None
     for _ in range(MAX_ROUNDS):
-        c = _first_conflict(layout, periods, allowed, given_up, cache, dirty)
-        dirty = set()
+        c = _first_conflict(layout, periods, allowed, given_up, cache, dirty, previous)
+        dirty, previous = set(), layout
         if c is None:
             break
         frame, pair, kind, k, span, count = c

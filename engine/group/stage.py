@@ -185,7 +185,8 @@ def spot_tracks(formations, the_travels, n_frames: int, fps: float, dancers=None
         xz = np.tile([s0.x, s0.z], (n_frames, 1)).astype(np.float64)
         yaw = np.full(n_frames, np.radians(s0.facing_deg))
         phase = np.zeros(n_frames)
-        for tr in sorted((tr for tr in the_travels if tr.dancer == d), key=lambda tr: tr.keyframe):
+        mine = sorted((tr for tr in the_travels if tr.dancer == d), key=lambda tr: tr.keyframe)
+        for tr in _travels_reaching(mine, t):
             u = smootherstep((t - tr.t0) / max(tr.t1 - tr.t0, 1e-9))
             on = t >= tr.t0
             a = np.array([tr.start.x, tr.start.z])
@@ -200,6 +201,18 @@ def spot_tracks(formations, the_travels, n_frames: int, fps: float, dancers=None
             phase[on] = tr.keyframe - 1 + u[on]
         out.append(SpotTrack(xz=xz, yaw=yaw, phase=phase))
     return out
+
+
+def _travels_reaching(trs: list, t: np.ndarray) -> list:
+    """The travels (in keyframe order) that set some of the times ``t``: each travel sets every
+    time from its start on, so one that a later travel starts before all of ``t`` is overwritten
+    everywhere, and one that starts after them sets none (the solver checks short periods)."""
+    t0s = [tr.t0 for tr in trs]
+    if len(t) == 0 or any(a > b for a, b in zip(t0s, t0s[1:])):
+        return trs
+    first, last = float(t.min()), float(t.max())
+    lo = max((i for i, v in enumerate(t0s) if v <= first), default=0)
+    return [tr for tr in trs[lo:] if tr.t0 <= last]
 
 
 def arrival_frames(formations, the_travels, dancer: int, n_frames: int, fps: float) -> np.ndarray:
