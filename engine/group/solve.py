@@ -31,6 +31,7 @@ import numpy as np
 
 from engine.dance.compose import frame_ceil
 from engine.group import bodies as bd
+from engine.group import lanes as ln
 from engine.group import stage as st
 
 STAGGER_SHARE = 0.6  # each staggered travel takes this share of the counts
@@ -76,6 +77,9 @@ class Action:
             how = f"the formation spread {p['factor']:.2f}×"
         else:
             how = f"their spots moved {p['apart_m']:.2f} m further apart"
+        if "lane_m" in p:
+            return (f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} would pass within {p['lane_m']:.1f} m "
+                    f"({self.frames_before} frames); {how}")
         return f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} overlapped in {self.frames_before} frames; {how}"
 
     def to_json(self) -> dict:
@@ -520,21 +524,36 @@ def _still_unsolved(layout: _Layout, periods: _Periods, unsolved) -> list:
     return out
 
 
+def _lanes(forms, bar_beats, fps: float):
+    """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an :class:`Action`."""
+    travels, lanes = ln.plan_lanes(st.travels(forms, bar_beats), fps)
+    starts = np.asarray(bar_beats)[:, 0]
+    actions = []
+    for k, pair, params, (frames, first_s) in lanes:
+        bar = int(np.clip(np.searchsorted(starts, first_s, side="right") - 1, 0, len(starts) - 1))
+        kind = "curve" if "bends_m" in params else "stagger"
+        actions.append(Action(kind=kind, bar=bar, pair=pair, keyframe=k, frames_before=frames,
+                              params={**params, "lane_m": ln.LANE_M}))
+    return travels, actions
+
+
 def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_spot=False,
-          stage: st.Stage | None = None) -> Solved:
+          stage: st.Stage | None = None, lanes=True) -> Solved:
     """Place ``motions`` (canonical, one per dancer, the song's frames) on ``formations`` over the
     song's ``bar_beats (N, 5)`` and keep bodies apart (see the module doc). ``contacts``: pairs
-    allowed to touch."""
+    allowed to touch; ``lanes``: plan each formation change's paths on the dots first
+    (:mod:`engine.group.lanes`)."""
     stage = stage or st.Stage()
     forms = sorted(formations, key=lambda f: f.bar)
     n_frames = motions[0].n_frames
-    layout = _Layout(formations=forms, travels=st.travels(forms, bar_beats), local=[bd.body(m) for m in motions],
+    travels, lane_actions = _lanes(forms, bar_beats, fps) if lanes else (st.travels(forms, bar_beats), [])
+    layout = _Layout(formations=forms, travels=travels, local=[bd.body(m) for m in motions],
                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
                      hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions])
     starts = frame_ceil(np.asarray(bar_beats)[:, 0], fps)
     allowed = {bd.pair_key(int(i), int(j)) for i, j in contacts}
     periods = _periods(layout)
-    actions, unsolved, given_up, cache, dirty = [], [], set(), {}, set(range(len(motions)))
+    actions, unsolved, given_up, cache, dirty = lane_actions, [], set(), {}, set(range(len(motions)))
     previous = None
     for _ in range(MAX_ROUNDS):
         c = _first_conflict(layout, periods, allowed, given_up, cache, dirty, previous)

@@ -1,0 +1,126 @@
+"""Lanes: the travels of one formation change planned on the stage's dots before bodies are checked.
+
+When a whole formation changes at once (a line reversed: six dancers crossing the centre
+together), the body solver (:mod:`engine.group.solve`) meets one pair at a time, and a fix for
+the first pair can leave the next with nowhere to go. Before it runs, :func:`plan_lanes` looks
+at each keyframe's travels as dots on the floor (the spots' paths, as
+:func:`engine.group.stage.spot_tracks` eases them): a pair whose dots pass closer than
+``LANE_M`` (or than they stand at the travel's ends, when that is less) is given a lane, with
+the body solver's own moves in its order — one of the two staggered (60 % of the counts each),
+then the paths curved by a half sine (0.4 to 2.2 m, both or one, each side, on their own timing
+and then staggered). A lane is kept when the pair's dots are clear and no other pair's dots
+come closer than they did, or than its own need; the pair with the least room is served first.
+Dots that stay apart keep the creator's straight, simultaneous paths, and what a lane cannot
+clear is left to the body solver. Checking dots is one array operation per candidate, so a
+six-dancer crossing costs milliseconds, not the bodies' seconds.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from engine.dance.compose import frame_ceil
+
+LANE_M = 1.0  # dots of two travelling dancers stay this far apart (shoulder to shoulder, arms in)
+STAGGER_SHARE = 0.6  # as the body solver's
+BENDS_M = (0.4, 0.7, 1.0, 1.4, 1.8, 2.2)
+MAX_LANES = 30  # fixes per keyframe (six dancers have 15 pairs)
+
+
+def dot_paths(trs: list, t: np.ndarray) -> np.ndarray:
+    """Each travel's spot on the floor at song times ``t``: ``(len(trs), len(t), 2)`` m, eased
+    and bent as :func:`engine.group.stage.spot_tracks` does (the start before, the end after)."""
+    out = np.empty((len(trs), len(t), 2))
+    for i, tr in enumerate(trs):
+        u = np.clip((t - tr.t0) / max(tr.t1 - tr.t0, 1e-9), 0.0, 1.0)
+        u = u * u * u * (u * (6 * u - 15) + 10)
+        a = np.array([tr.start.x, tr.start.z])
+        path = np.array([tr.end.x, tr.end.z]) - a
+        length = float(np.hypot(*path))
+        left = np.array([path[1], -path[0]]) / length if length > 1e-9 else np.zeros(2)
+        out[i] = a + u[:, None] * path + (tr.bend_m * np.sin(np.pi * u))[:, None] * left
+    return out
+
+
+def _closest(paths: np.ndarray) -> np.ndarray:
+    """``(n, n)`` the closest two dots come over the frames (the diagonal: inf)."""
+    d = paths[:, None] - paths[None, :]
+    near = np.sqrt((d * d).sum(axis=-1)).min(axis=2)
+    np.fill_diagonal(near, np.inf)
+    return near
+
+
+def _candidates(trs: dict, i: int, j: int):
+    """The pair's travels as the body solver would try them: ``[(new travels by dancer, params)]``."""
+    w0, w1 = trs[i].window
+    cut = STAGGER_SHARE * (w1 - w0)
+    timings = [({i: trs[i], j: trs[j]}, None)]
+    for first, second in ((i, j), (j, i)):
+        timings.append(({first: replace(trs[first], t0=w0, t1=w0 + cut),
+                         second: replace(trs[second], t0=w1 - cut, t1=w1)}, first))
+    for new, first in timings[1:]:
+        yield new, {"first": first, "second": j if first == i else i}
+    for b in BENDS_M:
+        for new, first in timings:
+            for bi, bj in ((b, b), (b, -b), (-b, b), (-b, -b), (b, 0), (-b, 0), (0, b), (0, -b)):
+                bends = {d: bend for d, bend in ((i, bi), (j, bj)) if bend}
+                params = {"bends_m": bends}
+                if first is not None:
+                    params.update(first=first, second=j if first == i else i)
+                yield {d: replace(tr, bend_m=tr.bend_m + bends.get(d, 0.0)) for d, tr in new.items()}, params
+
+
+def _keyframe_lanes(trs: dict, fps: float, lane_m: float):
+    """Lanes for one keyframe's travels (dancer → :class:`Travel`): ``(travels, [(pair, params,
+    (frames closer than the lane, the first such time s))])``."""
+    dancers = sorted(trs)
+    w0, w1 = next(iter(trs.values())).window
+    t = np.arange(*frame_ceil(np.array([w0, w1]), fps)) / fps
+    if len(t) < 2:
+        return trs, []
+    paths = dot_paths([trs[d] for d in dancers], t)
+    ends = np.stack([paths[:, 0], paths[:, -1]])
+    apart = np.sqrt(((ends[:, :, None] - ends[:, None]) ** 2).sum(axis=-1)).min(axis=0)
+    need = np.minimum(lane_m, apart - 1e-3)
+    near = _closest(paths)
+    done, given_up = [], np.zeros(near.shape, dtype=bool)
+    for _ in range(MAX_LANES):
+        room = np.where(given_up, np.inf, near - need)
+        a, b = (int(v) for v in np.unravel_index(np.argmin(room), room.shape))
+        if room[a, b] >= 0:
+            break
+        i, j = dancers[min(a, b)], dancers[max(a, b)]
+        close = np.hypot(*(paths[a] - paths[b]).T) < need[a, b]
+        before = (int(close.sum()), float(t[int(np.argmax(close))]))
+        for new, params in _candidates(trs, i, j):
+            trial = paths.copy()
+            for d, tr in new.items():
+                trial[dancers.index(d)] = dot_paths([tr], t)[0]
+            got = _closest(trial)
+            if got[a, b] >= need[a, b] and np.all(got >= np.minimum(near, need)):
+                trs = {**trs, **new}
+                paths, near = trial, got
+                done.append(((i, j), params, before))
+                break
+        else:
+            given_up[a, b] = given_up[b, a] = True
+    return trs, done
+
+
+def plan_lanes(travels: list, fps: float, lane_m: float = LANE_M):
+    """``travels`` with lanes given where dots pass too close (see the module doc):
+    ``(travels, [(keyframe, pair, params, (frames closer than the lane before, the first s))])``."""
+    by_key: dict = {}
+    for tr in travels:
+        by_key.setdefault(tr.keyframe, {})[tr.dancer] = tr
+    new, lanes = {}, []
+    for k, trs in sorted(by_key.items()):
+        moving = {d: tr for d, tr in trs.items()
+                  if (tr.start.x, tr.start.z) != (tr.end.x, tr.end.z) or tr.bend_m != 0.0}
+        if len(moving) < 1 or len(trs) < 2:
+            continue
+        got, done = _keyframe_lanes(trs, fps, lane_m)
+        new.update({(d, k): tr for d, tr in got.items()})
+        lanes += [(k, pair, params, frames) for pair, params, frames in done]
+    return [new.get((tr.dancer, tr.keyframe), tr) for tr in travels], lanes
