@@ -24,12 +24,14 @@ in the dance's own frame; each candidate only turns and moves them (``bodies.mov
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from engine.dance.compose import frame_ceil
 from engine.group import bodies as bd
+from engine.group import lanes as ln
 from engine.group import stage as st
 
 STAGGER_SHARE = 0.6  # each staggered travel takes this share of the counts
@@ -40,6 +42,8 @@ WIDEN_FACTORS = (1.25, 1.5, 2.0, 2.5)
 CHECK_PAD_S = 0.25  # a period is checked this much beyond its ends
 SAME_SPOT_M = 0.05  # two spots closer than this cannot be widened apart
 MAX_ROUNDS = 200
+MEMO_PLACEMENTS = 256  # whole-song placements a solve keeps (3 min at 30 fps: 130 kB each)
+MEMO_PAIRS = 4096
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,9 @@ class Action:
             how = f"the formation spread {p['factor']:.2f}×"
         else:
             how = f"their spots moved {p['apart_m']:.2f} m further apart"
+        if "lane_m" in p:
+            return (f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} would pass within {p['lane_m']:.1f} m "
+                    f"({self.frames_before} frames); {how}")
         return f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} overlapped in {self.frames_before} frames; {how}"
 
     def to_json(self) -> dict:
@@ -145,21 +152,121 @@ class _Layout:
     hold_on_spot: bool
     tethers: list  # (F,) per dancer: the share of its own travel taken out (see stage.placement)
 
-    def placed(self, dancers=None, frames=None):
-        """Placed bodies by dancer (all, or ``dancers``), at every frame or at ``frames`` only."""
-        dancers = list(range(len(self.local))) if dancers is None else list(dancers)
-        tracks = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=dancers,
-                                frames=frames)
-        out = {}
-        for d in dancers:
+    # Whole-song placements and pair overlaps, shared by every layout of one solve and keyed by
+    # what places a dancer (``key``): a trial places again only the dancers it changed.
+    memo: dict = field(default_factory=dict, repr=False, compare=False)
+    _keys: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _bodies: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def key(self, d: int) -> "_Key":
+        """What places dancer ``d``: its first spot, its travels and its tether."""
+        if not self._keys:  # every dancer's at once: one pass over the travels
+            first = min(self.formations, key=lambda f: f.bar).spots
+            trs = [[] for _ in self.local]
+            for tr in self.travels:
+                trs[tr.dancer].append((tr.keyframe, tr.start, tr.end, tr.t0, tr.t1, tr.bend_m))
+            for i in range(len(self.local)):
+                self._keys[i] = _Key((i, first[i], tuple(trs[i]), self.tethers[i].tobytes()))
+        return self._keys[d]
+
+    def _remember(self, kind: str, key, value, limit: int):
+        store = self.memo.setdefault(kind, OrderedDict())
+        store[key] = value
+        while len(store) > limit:
+            store.popitem(last=False)
+        return value
+
+    def placement(self, d: int):
+        """Dancer ``d``'s rigid move per frame over the whole song: ``(yaw (F,), shift (F, 2))``."""
+        k = self.key(d)
+        got = self.memo.get("place", {}).get(k)
+        if got is None:
+            track = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=[d])[d]
             arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
-            root = self.roots[d]
-            yaw, shift = st.placement(tracks[d], root if frames is None else root[frames], arr,
-                                      hold_on_spot=self.hold_on_spot, root_at=None if frames is None else root,
-                                      tether=self.tethers[d] if frames is None else self.tethers[d][frames])
-            local = self.local[d] if frames is None else bd.frames_of(self.local[d], frames)
-            out[d] = bd.moved(local, yaw, shift)
+            got = st.placement(track, self.roots[d], arr, hold_on_spot=self.hold_on_spot, tether=self.tethers[d])
+            self._remember("place", k, got, MEMO_PLACEMENTS)
+        return got
+
+    def _place_at(self, d: int, track, frames):
+        """Dancer ``d``'s body at ``frames`` (indices) from its track there, not remembered."""
+        arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
+        root = self.roots[d]
+        yaw, shift = st.placement(track, root[frames], arr, hold_on_spot=self.hold_on_spot, root_at=root,
+                                  tether=self.tethers[d][frames])
+        return bd.moved(bd.frames_of(self.local[d], frames), yaw, shift)
+
+    def placed(self, dancers=None, frames=None):
+        """Placed bodies by dancer (all, or ``dancers``), at every frame or at ``frames`` (indices)
+        only. A dancer whose whole-song placement is remembered is cut from it; the others are
+        placed at those frames alone."""
+        dancers = list(range(len(self.local))) if dancers is None else list(dancers)
+        if frames is None:
+            for d in dancers:
+                if d not in self._bodies:
+                    yaw, shift = self.placement(d)
+                    self._bodies[d] = bd.moved(self.local[d], yaw, shift)
+            return {d: self._bodies[d] for d in dancers}
+        frames = np.asarray(frames, dtype=np.int64)
+        cut = slice(int(frames[0]), int(frames[-1]) + 1) if _contiguous(frames) else frames
+        out, todo = {}, []
+        for d in dancers:
+            got = self.memo.get("place", {}).get(self.key(d))
+            if got is not None:
+                out[d] = bd.moved(bd.frames_of(self.local[d], cut), got[0][cut], got[1][cut])
+            else:
+                todo.append(d)
+        if todo:
+            tracks = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=todo,
+                                    frames=frames)
+            for d in todo:
+                out[d] = self._place_at(d, tracks[d], frames)
         return out
+
+    def changed_frames(self, d: int, other: "_Layout") -> np.ndarray:
+        """``(F,)`` bool: the frames in which dancer ``d`` stands otherwise than in ``other``."""
+        if self.key(d) == other.key(d):
+            return np.zeros(self.n_frames, dtype=bool)
+        (y0, s0), (y1, s1) = other.placement(d), self.placement(d)
+        return (y0 != y1) | np.any(s0 != s1, axis=1)
+
+    def pair_overlaps(self, i: int, j: int, since: "_Layout | None" = None, before=None) -> np.ndarray:
+        """Frames in which dancers ``i`` and ``j`` overlap over the whole song. ``since``: an
+        earlier layout in which they overlapped in ``before``: only the frames in which either
+        dancer stands otherwise are measured again (bodies overlap frame by frame)."""
+        k = (self.key(i), self.key(j))
+        got = self.memo.get("pair", {}).get(k)
+        if got is not None:
+            return got
+        if since is None or before is None:
+            placed = self.placed([i, j])
+            got = bd.overlap_frames(placed[i], placed[j])
+        else:
+            changed = self.changed_frames(i, since) | self.changed_frames(j, since)
+            got = before[~changed[before]]
+            idx = np.nonzero(changed)[0]
+            if len(idx):
+                placed = self.placed([i, j], idx)
+                got = np.union1d(got, idx[bd.overlap_frames(placed[i], placed[j])])
+        return self._remember("pair", k, got, MEMO_PAIRS)
+
+
+class _Key:
+    """A dictionary key over a tuple whose hash is computed once (the travels of a dancer)."""
+
+    __slots__ = ("value", "_hash")
+
+    def __init__(self, value: tuple):
+        self.value, self._hash = value, hash(value)
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, _Key) and self._hash == other._hash and self.value == other.value
+
+
+def _contiguous(frames: np.ndarray) -> bool:
+    return len(frames) > 0 and int(frames[-1]) - int(frames[0]) + 1 == len(frames)
 
 
 @dataclass(frozen=True)
@@ -193,11 +300,6 @@ def _periods(layout: _Layout) -> _Periods:
     return _Periods(travel=travel, keyframe=key, first=first, stop=stop)
 
 
-def _overlaps(placed: dict, pairs) -> int:
-    """Overlapping frames summed over ``pairs`` of placed bodies."""
-    return sum(len(bd.overlap_frames(placed[i], placed[j])) for i, j in pairs)
-
-
 def _check_frames(layout: _Layout, span) -> np.ndarray:
     pad = int(round(CHECK_PAD_S * layout.fps))
     return np.arange(max(span[0] - pad, 0), min(span[1] + pad, layout.n_frames))
@@ -210,19 +312,29 @@ def _pairs_with(dancers, n, allowed):
 
 def _clears(trial: _Layout, base: _Layout, pair, dancers, span, allowed) -> bool:
     """Whether ``trial`` leaves ``pair`` apart over the period ``span`` without making any other
-    pair among ``dancers`` overlap in more of its frames than ``base`` did."""
+    pair among ``dancers`` overlap in more of its frames than ``base`` did. A pair of dancers the
+    trial did not move overlaps as in ``base``, so only pairs with a moved dancer are measured."""
     frames = _check_frames(trial, span)
     pairs = _pairs_with(set(dancers), len(trial.local), allowed)
-    involved = sorted({d for p in pairs for d in p})
-    placed = trial.placed(involved, frames)
+    involved = sorted({d for p in pairs for d in p} | set(pair))
+    moved = {d for d in involved if trial.key(d) != base.key(d)}
+    for d in set(involved) - moved:
+        base.placement(d)  # placed once over the song, then cut for every trial
+    placed = trial.placed(pair, frames)  # most trials fail here: the others are placed after
     if len(allowed.banned(pair, bd.overlap_frames(placed[pair[0]], placed[pair[1]]), frames)):
         return False
-    others = [p for p in pairs if p != tuple(pair)]
+    placed.update(trial.placed([d for d in involved if d not in pair], frames))
+    others = [p for p in pairs if p != tuple(pair) and (p[0] in moved or p[1] in moved)]
     now = {p: len(allowed.banned(p, bd.overlap_frames(placed[p[0]], placed[p[1]]), frames)) for p in others}
     if not any(now.values()):
         return True
-    was = base.placed(involved, frames)
-    return all(n <= len(allowed.banned(p, bd.overlap_frames(was[p[0]], was[p[1]]), frames)) for p, n in now.items())
+    lo, hi = int(frames[0]), int(frames[-1]) + 1
+
+    def was(p):
+        f = allowed.banned(p, base.pair_overlaps(*p))
+        return int(np.count_nonzero((f >= lo) & (f < hi)))
+
+    return all(n <= was(p) for p, n in now.items())
 
 
 def _swap_travels(layout: _Layout, new: dict) -> list:
@@ -373,16 +485,15 @@ def _try_tether(layout, pair, k, span, allowed, periods, stage):
     return None
 
 
-def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty):
+def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty, previous=None):
     """The earliest overlap not given up on: ``(frame, pair, kind, keyframe, span, frames in span)``.
-    ``cache`` holds each pair's overlapping frames; pairs with a ``dirty`` dancer are measured again."""
+    ``cache`` holds each pair's overlapping frames; pairs with a ``dirty`` dancer are measured
+    again, where their placement changed since the ``previous`` layout."""
     n = len(layout.local)
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in allowed]
     stale = [p for p in pairs if p not in cache or p[0] in dirty or p[1] in dirty]
-    if stale:
-        placed = layout.placed(sorted({d for p in stale for d in p}))
-        for i, j in stale:
-            cache[(i, j)] = allowed.banned((i, j), bd.overlap_frames(placed[i], placed[j]))
+    for i, j in stale:
+        cache[(i, j)] = allowed.banned((i, j), layout.pair_overlaps(i, j, since=previous, before=cache.get((i, j))))
     best = None
     for pair in pairs:
         frames = cache[pair]
@@ -404,35 +515,50 @@ def _still_unsolved(layout: _Layout, periods: _Periods, unsolved, allowed) -> li
     """The conflicts given up on that a later fix did not clear, with their frames counted again."""
     if not unsolved:
         return []
-    placed = layout.placed()
     out = []
     for u in unsolved:
-        i, j = u.pair
-        frames = allowed.banned((i, j), bd.overlap_frames(placed[i], placed[j]))
+        frames = allowed.banned(u.pair, layout.pair_overlaps(*u.pair))
         same = (periods.travel[frames] == (u.period == "travel")) & (periods.keyframe[frames] == u.keyframe)
         if same.any():
             out.append(replace(u, frames=int(same.sum())))
     return out
 
 
+def _lanes(forms, bar_beats, fps: float):
+    """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an :class:`Action`."""
+    travels, lanes = ln.plan_lanes(st.travels(forms, bar_beats), fps)
+    starts = np.asarray(bar_beats)[:, 0]
+    actions = []
+    for k, pair, params, (frames, first_s) in lanes:
+        bar = int(np.clip(np.searchsorted(starts, first_s, side="right") - 1, 0, len(starts) - 1))
+        kind = "curve" if "bends_m" in params else "stagger"
+        actions.append(Action(kind=kind, bar=bar, pair=pair, keyframe=k, frames_before=frames,
+                              params={**params, "lane_m": ln.LANE_M}))
+    return travels, actions
+
+
 def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_spot=False,
-          stage: st.Stage | None = None, contact_windows=None) -> Solved:
+          stage: st.Stage | None = None, lanes=True, contact_windows=None) -> Solved:
     """Place ``motions`` (canonical, one per dancer, the song's frames) on ``formations`` over the
     song's ``bar_beats (N, 5)`` and keep bodies apart (see the module doc). ``contacts``: pairs
-    allowed to touch; ``contact_windows``: pair → frames ``[(first, stop)]`` it may touch in only."""
+    allowed to touch; ``contact_windows``: pair → frames ``[(first, stop)]`` it may touch in only;
+    ``lanes``: plan each formation change's paths on the dots first
+    (:mod:`engine.group.lanes`)."""
     stage = stage or st.Stage()
     forms = sorted(formations, key=lambda f: f.bar)
     n_frames = motions[0].n_frames
-    layout = _Layout(formations=forms, travels=st.travels(forms, bar_beats), local=[bd.body(m) for m in motions],
+    travels, lane_actions = _lanes(forms, bar_beats, fps) if lanes else (st.travels(forms, bar_beats), [])
+    layout = _Layout(formations=forms, travels=travels, local=[bd.body(m) for m in motions],
                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
                      hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions])
     starts = frame_ceil(np.asarray(bar_beats)[:, 0], fps)
     allowed = bd.Allowed(contacts, contact_windows)
     periods = _periods(layout)
-    actions, unsolved, given_up, cache, dirty = [], [], set(), {}, set(range(len(motions)))
+    actions, unsolved, given_up, cache, dirty = lane_actions, [], set(), {}, set(range(len(motions)))
+    previous = None
     for _ in range(MAX_ROUNDS):
-        c = _first_conflict(layout, periods, allowed, given_up, cache, dirty)
-        dirty = set()
+        c = _first_conflict(layout, periods, allowed, given_up, cache, dirty, previous)
+        dirty, previous = set(), layout
         if c is None:
             break
         frame, pair, kind, k, span, count = c
