@@ -3,6 +3,9 @@ on screen and the marks drawn on it, the search's preference as a heat, a click 
 lasso giving a page from there (one press, undoable), hovering playing the move."""
 from __future__ import annotations
 
+import threading
+import time
+
 import numpy as np
 import pytest
 
@@ -228,3 +231,70 @@ def test_an_import_places_the_new_moves_and_keeps_the_old_ones_where_they_were(q
     assert new.placed == len(lib) - len(old) > 0 and not new.relaid
     assert np.array_equal(new.xy[:len(old)], old.xy) and np.array_equal(new.ids[:len(old)], old.ids)
     assert len(panel.points.xy) == len(lib)
+
+
+def _slow_map_job(started):
+    """A layout that runs until it is cancelled (``started`` set once it runs)."""
+    def make(library):
+        def job(progress):
+            started.set()
+            while True:
+                progress.check()
+                time.sleep(0.01)
+        return job
+    return make
+
+
+def test_a_cancelled_layout_says_so_and_lays_out_again(qtbot, model, monkeypatch):
+    """The defect: Cancel left "Laying out…" in the panel until the dock was shown again."""
+    import app.models.move_map as move_map_model
+
+    real, started = move_map_model.map_job, threading.Event()
+    monkeypatch.setattr(move_map_model, "map_job", _slow_map_job(started))
+    jobs = JobManager()
+    maps = MoveMapModel(model, jobs)
+    p = MoveMapPanel(maps, model)
+    qtbot.addWidget(p)
+    p.show()
+    assert started.wait(10)
+    assert "Laying out" in p.status.text()
+    with qtbot.waitSignal(jobs.jobEnded, timeout=10_000):
+        jobs.cancel_all()
+    assert "Laying out" not in p.status.text()
+    assert p.status.text() == "The map's layout was cancelled."
+    assert maps.cancelled and maps.stopped() and maps.map is None
+    assert p.again.isVisible() and p.again.text() == "Lay out again"
+    model.selectionChanged.emit()  # a later refresh (another bar selected) keeps saying so
+    assert p.status.text() == "The map's layout was cancelled."
+    monkeypatch.setattr(move_map_model, "map_job", real)
+    with qtbot.waitSignal(maps.mapChanged, timeout=180_000):
+        qtbot.mouseClick(p.again, Qt.LeftButton)
+    assert maps.map is not None and not maps.stopped()
+    assert not p.again.isVisible()
+    assert p.status.text().startswith(f"{len(model.library)} moves")
+    assert jobs.wait_idle()
+
+
+def test_a_failed_layout_says_why_and_offers_to_lay_out_again(qtbot, model, monkeypatch):
+    import app.models.move_map as move_map_model
+    from engine.errors import InputError
+
+    def broken(library):
+        def job(progress):
+            raise InputError(None, "the library's signatures are unreadable")
+        return job
+
+    monkeypatch.setattr(move_map_model, "map_job", broken)
+    jobs = JobManager()
+    maps = MoveMapModel(model, jobs)
+    p = MoveMapPanel(maps, model)
+    qtbot.addWidget(p)
+    with qtbot.waitSignal(maps.layoutStateChanged, timeout=10_000):
+        p.show()
+    assert "the library's signatures are unreadable" in p.status.text()
+    assert "Laying out" not in p.status.text() and p.again.isVisible()
+    qtbot.mouseClick(p.again, Qt.LeftButton)  # asked again: "Laying out…", then it fails again and says so
+    assert "Laying out" in p.status.text() and not p.again.isVisible()
+    qtbot.waitUntil(lambda: "the library's signatures are unreadable" in p.status.text(), timeout=10_000)
+    assert p.again.isVisible()
+    assert jobs.wait_idle()

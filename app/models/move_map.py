@@ -6,8 +6,11 @@ are coloured by, what is marked on it, and the search's preference as a heat.
 stored with the library, new takes placed against the old layout), computed on
 a worker when a view asks for it (``ensure()``), dropped when another library
 arrives, asked for again when the library's segments change (an import), and
-announced by ``mapChanged``. Everything else is read from the model when a
-view asks: nothing here is project state.
+announced by ``mapChanged``. A layout cancelled or failed is announced by
+``layoutStateChanged`` (``cancelled``, ``error``), so that the view says so
+instead of "Laying out…"; ``ensure()`` asks again (and announces it).
+Everything else is read from the model when a view asks: nothing here is
+project state.
 """
 from __future__ import annotations
 
@@ -64,6 +67,7 @@ class MoveMapModel(QObject):
 
     mapChanged = Signal()
     failed = Signal(str)
+    layoutStateChanged = Signal()  # a layout was asked for, or ended without a map (cancelled, failed)
 
     def __init__(self, model, jobs, parent=None):
         super().__init__(parent)
@@ -73,6 +77,8 @@ class MoveMapModel(QObject):
         self._made_for = None  # (library, revision) the map is for
         self._asked = None  # (library, revision) a job is computing
         self._wanted = False  # a view is showing the map: keep it up to date
+        self.cancelled = False  # the last layout asked for was cancelled (no map until asked again)
+        self.error: Optional[str] = None  # the last layout asked for failed with this message
         self._codes: dict = {}
         model.libraryChanged.connect(self._library_changed)
 
@@ -95,19 +101,35 @@ class MoveMapModel(QObject):
         if key is None or self.ready() or self._asked == key:
             return
         self._asked = key
+        was_stopped = self.stopped()
+        self.cancelled, self.error = False, None
+        if was_stopped:
+            self.layoutStateChanged.emit()  # "Laying out…" again
         library = key[0]
 
         def done(m: MoveMap):
             if self._key() == key:
                 self._set(m, key)
 
+        def stopped(cancelled: bool, message: Optional[str] = None):
+            if self._key() == key and not self.ready():
+                self.cancelled, self.error = cancelled, message
+                if message is not None:
+                    self.failed.emit(message)
+                self.layoutStateChanged.emit()
+
         def ended():
             if self._asked == key:
                 self._asked = None
 
         self.jobs.start(i18n.tr("Laying out the move map"), map_job(library), done,
-                        on_error=lambda message: self.failed.emit(message), on_end=ended,
-                        valid_while=lambda: self.model.revision("library"))
+                        on_error=lambda message: stopped(False, message), on_cancel=lambda: stopped(True),
+                        on_end=ended, valid_while=lambda: self.model.revision("library"))
+
+    def stopped(self) -> bool:
+        """Whether the layout last asked for ended without a map (cancelled or
+        failed) and has not been asked for again."""
+        return self.map is None and (self.cancelled or self.error is not None)
 
     def set_map(self, m: MoveMap) -> None:
         """Use ``m`` as the current library's map (tests; a map computed elsewhere)."""

@@ -132,6 +132,11 @@ class MoveMapPanel(QWidget):
         self.status = QLabel(self)
         self.status.setObjectName("mapStatus")
         top.addWidget(self.status, 1)
+        self.again = QPushButton(self)  # a layout cancelled or failed: ask for it again
+        self.again.setObjectName("mapLayOutAgain")
+        self.again.hide()
+        self.again.clicked.connect(lambda: self.maps.ensure())
+        top.addWidget(self.again)
         self.colour_label = QLabel(self)
         top.addWidget(self.colour_label)
         self.colour = QComboBox(self)
@@ -203,6 +208,7 @@ class MoveMapPanel(QWidget):
 
         self.texts = i18n.Texts(self)
         self.texts.add(self.colour_label.setText, lambda: i18n.tr("Colour by"))
+        self.texts.add(self.again.setText, lambda: i18n.tr("Lay out again"))
         self.texts.add(self.lasso.setText, lambda: i18n.tr("Lasso"))
         self.texts.add(self.lasso.setToolTip,
                        lambda: i18n.tr("Drag round moves to get a page of them (or Shift+drag)"))
@@ -211,7 +217,7 @@ class MoveMapPanel(QWidget):
         self.texts.add(self.refresh)
 
         maps.mapChanged.connect(self._map_changed)
-        maps.failed.connect(lambda message: self.status.setText(message))
+        maps.layoutStateChanged.connect(self.refresh)
         for signal in (model.selectionChanged, model.barsChanged, model.sessionChanged, model.pageReady,
                        model.batchEnded):
             signal.connect(self._marks_changed)
@@ -311,6 +317,9 @@ class MoveMapPanel(QWidget):
         lib = self.model.library
         if lib is None or len(lib) == 0:
             text = i18n.tr("Import moves to see the map.")
+        elif m is None and self.maps.stopped():
+            text = i18n.tr("The map's layout was cancelled.") if self.maps.cancelled else \
+                i18n.tr("The map could not be laid out: {error}", error=self.maps.error)
         elif m is None:
             text = i18n.tr("Laying out the map of {count} moves…", count=len(lib))
         else:
@@ -320,6 +329,7 @@ class MoveMapPanel(QWidget):
             else:
                 text += "  ·  " + i18n.tr("click or lasso for a page of bar {bar}", bar=self.model.selected_bar + 1)
         self.status.setText(text)
+        self.again.setVisible(lib is not None and len(lib) > 0 and m is None and self.maps.stopped())
 
     # ------------------------------------------------------------------ gestures
     def _clicked(self, x: float, y: float):

@@ -1649,5 +1649,17 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>{count} dancers generated; {dancer}: {message}</source>
         <translation>{count} 人のダンサーを生成しました。{dancer}: {message}</translation>
     </message>
+    <message>
+        <source>Lay out again</source>
+        <translation>地図を作り直す</translation>
+    </message>
+    <message>
+        <source>The map&apos;s layout was cancelled.</source>
+        <translation>地図の作成を取り消しました。</translation>
+    </message>
+    <message>
+        <source>The map could not be laid out: {error}</source>
+        <translation>地図を作成できませんでした: {error}</translation>
+    </message>
 </context>
 </TS>
