@@ -1869,5 +1869,17 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>The routine has {count} dancers: from {name} on the project has only {have}. Add dancers first.</source>
         <translation>このルーティンは {count} 人で踊ります。{name} から後ろには {have} 人しかいません。先にダンサーを追加してください。</translation>
     </message>
+    <message>
+        <source>Lay out again</source>
+        <translation>地図を作り直す</translation>
+    </message>
+    <message>
+        <source>The map&apos;s layout was cancelled.</source>
+        <translation>地図の作成を取り消しました。</translation>
+    </message>
+    <message>
+        <source>The map could not be laid out: {error}</source>
+        <translation>地図を作成できませんでした: {error}</translation>
+    </message>
 </context>
 </TS>
