@@ -11,7 +11,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from engine.errors import InputError
-from engine.library.features import BODY_PARTS, LINKS, PART_LINKS
+from engine.library.features import BODY_PARTS, LINKS, PART_LINKS, PART_POSITIONS
 from engine.search import similarity as simmod
 from engine.search.session import SearchSession
 from test_search import synthetic_library
@@ -95,19 +95,26 @@ def test_the_parts_split_the_links():
 
 @pytest.mark.parametrize("compiled", [False, True])
 @pytest.mark.parametrize("part", ["upper", "lower"])
-def test_part_sim_is_sim_of_the_signatures_cut_to_the_part(part, compiled, monkeypatch):
-    """Sim on a part equals the whole-body measure of the signatures cut to the
-    part's links and scaled to unit length, numpy and compiled kernel alike."""
+def test_part_sim_is_sim_of_the_part_joint_positions(part, compiled, monkeypatch):
+    """Sim on a part equals the "moves" measure (at ``PART_SIGMA``) of the
+    signatures mapped to the part's joint positions relative to the hips and
+    scaled to unit length, numpy and compiled kernel alike; only the part's
+    links enter it."""
     if compiled:
         monkeypatch.setattr(simmod, "KERNEL_ROWS", 64)
     lib = synthetic_library(300, seed=3, clusters=4)
     f = lib.features
-    links = np.arange(simmod.TRAJ_DIM) % simmod.TRAJ_POSE_DIM // 3
-    cut = np.where(np.isin(links, PART_LINKS[part]), f.traj, 0.0)
-    cut = SimpleNamespace(traj=(cut / np.linalg.norm(cut, axis=1, keepdims=True)).astype(np.float32))
+    m = PART_POSITIONS[part]
+    assert not m[:, np.isin(np.arange(m.shape[1]) // 3, PART_LINKS[part], invert=True)].any()
+    pos = (f.traj.reshape(300, -1, simmod.TRAJ_POSE_DIM) @ m.T).reshape(300, -1)
+    pos /= np.linalg.norm(pos, axis=1, keepdims=True)
+    cut = SimpleNamespace(traj=np.zeros((300, simmod.TRAJ_DIM), np.float32))  # each block padded to 48 numbers
+    blocks = pos.reshape(300, -1, len(m))
+    cut.traj.reshape(300, -1, simmod.TRAJ_POSE_DIM)[:, :, :len(m)] = blocks
     rows = [0, 7, 150, 299]
+    # exp(-(1 - c) / σ) at the part's σ
+    want = simmod.similarity_rows(cut, rows, "moves", compiled=compiled) ** (simmod.MOVES_SIGMA / simmod.PART_SIGMA)
     got = simmod.similarity_rows(f, rows, "moves", part=part, compiled=compiled)
-    want = simmod.similarity_rows(cut, rows, "moves", compiled=compiled)
     np.testing.assert_allclose(got, want, atol=2e-6)
     assert np.all(got[rows, np.arange(len(rows))] == 1.0)
     whole = simmod.similarity_rows(f, rows, "moves", part="whole", compiled=compiled)
@@ -120,6 +127,26 @@ def test_part_sim_is_sim_of_the_signatures_cut_to_the_part(part, compiled, monke
     assert eros.shape == (300, 4) and eros.min() >= 0.0 and eros.max() <= 1.0
     with pytest.raises(ValueError):
         simmod.similarity_rows(f, rows, "moves", part="feet")
+
+
+def test_a_hand_is_where_its_chain_puts_it():
+    """The upper part's position map puts a hand where the hips-to-hand chain of
+    bones puts it on the canonical figure at rest (up to the map's one scale)."""
+    from engine.library.features import LINK_WEIGHTS, N_LINKS, body_frame_link_dirs
+    from engine.motion.skeleton import CANONICAL, J, Motion
+
+    rest = CANONICAL.rest_positions()
+    m = PART_POSITIONS["upper"]
+    ends = [LINKS[i][1] for i in PART_LINKS["upper"]]
+    rot = np.zeros((1, CANONICAL.n_joints, 4))
+    rot[..., 3] = 1.0
+    dirs = body_frame_link_dirs(Motion(CANONICAL, np.zeros((1, 3)), rot, 30.0))[0]  # (L, 3) unit
+    block = (dirs * np.sqrt(LINK_WEIGHTS)[:, None]).reshape(3 * N_LINKS)
+    got = (m @ block).reshape(len(ends), 3)
+    want = np.array([rest[J[e]] - rest[J["Hips"]] for e in ends])
+    scale = np.linalg.norm(got) / np.linalg.norm(want)
+    np.testing.assert_allclose(got, want * scale, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(m, 2), 1.0)
 
 
 @pytest.mark.parametrize("focus", ["paper", "quick"])
@@ -244,3 +271,31 @@ def test_a_prepared_part_press_is_bit_identical_and_folds_no_page_column_itself(
     for name, v in cold.running_vectors().items():
         np.testing.assert_array_equal(v, warm.running_vectors()[name], err_msg=name)
     assert warm.columns.holding == 0
+
+
+def test_a_page_after_marks_on_one_part_covers_on_that_part(arms_legs_library, monkeypatch):
+    """Guided pages cover the plausible moves on the part every Good mark is on;
+    with marks on two parts, or none, on the whole body."""
+    from engine.search import session as sessmod
+    from engine.search.mark_columns import cover_part
+
+    assert cover_part([1, 2], {1: "upper", 2: "upper"}) == "upper"
+    assert cover_part([1, 2], {1: "upper"}) == "whole"
+    assert cover_part([1, 2], {1: "upper", 2: "lower"}) == "whole"
+    assert cover_part([], {}) == "whole"
+    lib, _ = arms_legs_library
+    seen = []
+    real = sessmod.similarity_matrix
+
+    def spy(feats, a, b, measure="eros", *, compiled=True, part="whole"):
+        seen.append(part)
+        return real(feats, a, b, measure, compiled=compiled, part=part)
+
+    monkeypatch.setattr(sessmod, "similarity_matrix", spy)
+    s = SearchSession(lib, 0.5)
+    page = s.first_page()
+    s.search(good=[page[0]], parts={page[0]: "upper"})
+    s.search(good=[s.page[0]], parts={s.page[0]: "upper"})
+    s.search(good=[s.page[0]])  # now one whole-body mark among the upper ones
+    s.something_different()
+    assert seen == ["whole", "upper", "upper", "whole", "whole"]

@@ -84,6 +84,32 @@ PART_LINKS: dict[str, np.ndarray] = {
     "lower": np.array([i for i, (_, b) in enumerate(LINKS) if b in _LEG_LINK_ENDS]),
 }
 
+
+def _part_positions(part: str) -> np.ndarray:
+    """``(3·J_P, POSE_DIM)``: from one pose block of a "moves" signature (link
+    directions × ``sqrt(β_l)``) to the positions relative to the hips of the
+    joints ``part``'s links end at, on the canonical figure (each joint the sum
+    of its chain's link directions × bone lengths; every chain from the hips
+    stays inside its part). Scaled so its largest singular value is 1."""
+    rest = CANONICAL.rest_positions()
+    ends = {b: (i, a) for i, (a, b) in enumerate(LINKS)}
+    rows = []
+    for link in PART_LINKS[part]:
+        row, joint = np.zeros(N_LINKS), LINKS[link][1]
+        while joint in ends:
+            i, joint = ends[joint]
+            row[i] = np.linalg.norm(rest[J[LINKS[i][1]]] - rest[J[LINKS[i][0]]]) / np.sqrt(LINK_WEIGHTS[i])
+        rows.append(row)
+    m = np.kron(np.array(rows), np.eye(3))
+    return m / np.linalg.norm(m, 2)
+
+
+# A mark on a part compares what a viewer sees of that part: where its joints
+# are (head, shoulders, elbows, hands; knees, feet) relative to the hips, not
+# its links' directions one by one, so the chest's lean moves every joint above
+# it (``engine.search.similarity``; docs/decisions/018-part-marks-compare-positions.md).
+PART_POSITIONS: dict[str, np.ndarray] = {p: _part_positions(p) for p in BODY_PARTS if p != WHOLE_BODY}
+
 # Names of the per-segment arrays, in the order they are stored, and the
 # per-segment shape of each (K = DEFAULT_K eigen directions, L links).
 FEATURE_SHAPES: dict[str, tuple[int, ...]] = {

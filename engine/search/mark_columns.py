@@ -54,6 +54,16 @@ def by_part(rows, part_of) -> list[tuple[str, list[int]]]:
     return [(p, groups[p]) for p in BODY_PARTS if p in groups]
 
 
+def cover_part(good, parts) -> str:
+    """The part a guided page covers the plausible moves on: the one every Good
+    mark (``good``, ids) is on when they share one (``parts``: ``{id: part}``,
+    whole body when absent), else the whole body. A creator who marked only
+    arms asks for arms: a page spread over the legs of the moves with those
+    arms spends its picks on what they do not judge."""
+    on = {parts.get(int(i), WHOLE_BODY) for i in good}
+    return on.pop() if len(on) == 1 else WHOLE_BODY
+
+
 def check_parts(parts) -> dict[int, str]:
     """``{segment id: part}`` from a mapping or ``[[id, part], ...]`` (JSON), the
     whole-body entries left out (no entry means the whole body). ``ValueError``

@@ -86,7 +86,7 @@ import numpy as np
 
 from engine.library.features import BODY_PARTS, WHOLE_BODY
 from engine.search import guided, map_press, session_state
-from engine.search.mark_columns import MarkColumns, by_part, check_parts
+from engine.search.mark_columns import MarkColumns, by_part, check_parts, cover_part
 from engine.search.filters import SearchFilter
 from engine.search.prepared import PreparedColumns
 from engine.search.similarity import (
@@ -720,11 +720,12 @@ class SearchSession:
                                           self._different, self.page_size, seed)
         else:
             rows, w = guided.population(p, avail, seed)
+        self.reasons = {}
         if not len(rows):
-            self.reasons = {}
             return rows
-        # The first page does not wait for the compiled kernel (similarity.warm).
-        sims = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0)
+        # The first page does not wait for the compiled kernel (similarity.warm); marks all on one part cover on it.
+        sims = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0,
+                                 part=WHOLE_BODY if variety else cover_part(self.good, self.parts))
         twin_row = self._mirror_row[rows]
         at = np.clip(np.searchsorted(rows, twin_row), 0, len(rows) - 1)
         twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
@@ -734,7 +735,6 @@ class SearchSession:
             self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
             return picks
         picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
-        self.reasons = {}
         for i, gain in zip(picks, gains):
             r = int(rows[i])
             if rho * rel[i] > (1.0 - rho) * gain:

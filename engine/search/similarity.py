@@ -69,11 +69,14 @@ import weakref
 
 import numpy as np
 
-from engine.library.features import BODY_PARTS, PART_LINKS, WHOLE_BODY
+from engine.library.features import BODY_PARTS, PART_LINKS, PART_POSITIONS, WHOLE_BODY
 from engine.library.signatures import TRAJ_DIM, TRAJ_HARMONICS, TRAJ_POSE_DIM, TRAJ_SAMPLES
 from engine.search import kernel as moves_kernel
 
 MOVES_SIGMA = 0.3  # c = 1 - 0.03 (same take, another skeleton) gives Sim 0.9
+# On a part's joint positions the mean pose weighs more (the head is always above the hips) and cosines
+# crowd near 1: a narrower σ gives them the whole body's spread (docs/decisions/018-part-marks-compare-positions.md).
+PART_SIGMA = MOVES_SIGMA / 2
 
 # Circular shifts tried, in samples (⅛ beat steps up to ±½ beat).
 _SHIFTS = np.arange(-2.0, 2.0001, 0.5)
@@ -122,20 +125,24 @@ def _use_kernel(traj, rows_b, compiled: bool) -> bool:
 
 
 def _moves_part(feats, rows_a, rows_b, compiled: bool, part: str) -> np.ndarray:
-    """"moves" Sim on one body part's links: the same measure, with each
-    signature cut to the part's links and scaled to unit length again,
+    """"moves" Sim on one body part: the same measure on where the part's
+    joints are relative to the hips (``PART_POSITIONS[part]``, ``M``, applied
+    to every pose block of the signature) instead of its links' directions,
 
-        c_P(a, b) = max_s ⟨t_a|P, shift_s t_b|P⟩ / (|t_a|P| |t_b|P|).
+        c_P(a, b) = max_s ⟨M t_a, shift_s M t_b⟩ / (|M t_a| |M t_b|),   Sim = exp(−(1 − c_P) / PART_SIGMA).
 
-    A shift turns each harmonic of every link alike, so it keeps the cut and
-    the lengths: the query is cut and scaled here, the library row is divided
-    by its part's length after the shift maximum (:func:`part_lengths`,
-    computed once per library), and the pass over the library is the same
-    one-pass product as the whole body's, compiled or not. ``(A, B) float32``."""
+    A shift turns each harmonic of every link alike, so it commutes with ``M``:
+    ``⟨M t, shift M q⟩ = ⟨t, shift G q⟩`` with ``G = MᵀM``. The query is turned
+    by ``G`` and scaled here, the library row divided by its part's length after
+    the shift maximum (:func:`part_lengths`, computed once per library), and the
+    pass over the library is the same one-pass product as the whole body's,
+    compiled or not (``M``'s largest singular value is 1, so the cosine before
+    that division is at most 1 and the kernel's clip at 1 never bites).
+    ``(A, B) float32``."""
     traj = feats.traj
     lengths = part_lengths(feats, part)
     T = traj if rows_a is None else traj[rows_a]
-    Q = traj[rows_b] * _PART_MASK[part]
+    Q = (traj[rows_b].reshape(len(rows_b), -1, TRAJ_POSE_DIM) @ _PART_GRAM[part]).reshape(len(rows_b), -1)
     q_len = lengths[rows_b]
     np.divide(Q, q_len[:, None], out=Q, where=q_len[:, None] > 0)
     if _use_kernel(traj, rows_b, compiled):
@@ -149,22 +156,21 @@ def _moves_part(feats, rows_a, rows_b, compiled: bool, part: str) -> np.ndarray:
         c[np.flatnonzero(t_len[:, 0] <= 0)] = 0.0
     np.minimum(c, 1.0, out=c)
     c -= 1.0
-    c *= 1.0 / MOVES_SIGMA
+    c *= 1.0 / PART_SIGMA
     return np.exp(c, out=c)
 
 
-# Per body part, the 0/1 mask of its links' numbers in a "moves" signature
-# (every block of the signature is 16 links × 3).
-_PART_MASK = {p: np.tile(np.isin(np.arange(TRAJ_POSE_DIM) // 3, PART_LINKS[p]), TRAJ_DIM // TRAJ_POSE_DIM)
-              .astype(np.float32) for p in BODY_PARTS}
+# Per body part, ``G = MᵀM`` of its joint-position map, for one pose block of a signature.
+_PART_GRAM = {p: (m.T @ m).astype(np.float32) for p, m in PART_POSITIONS.items()}
 _lengths_lock = threading.Lock()
 _lengths: dict = {}  # id(feature array) -> (weakref to it, {part: lengths})
 
 
 def part_lengths(feats, part: str) -> np.ndarray:
-    """The length of each library row's signature cut to ``part``'s links:
-    ``(N,) float32`` ("moves": of ``traj``; "eros" does not use it). Computed
-    once per feature array (a pass over it) and kept while the array lives."""
+    """The length of each library row's signature mapped to ``part``'s joint
+    positions, ``|M t|``: ``(N,) float32`` ("moves": of ``traj``; "eros" does
+    not use it). Computed once per feature array (a pass over it) and kept
+    while the array lives."""
     traj = feats.traj
     if _check_part(part) == WHOLE_BODY:
         return np.linalg.norm(traj, axis=1).astype(np.float32)
@@ -176,12 +182,15 @@ def part_lengths(feats, part: str) -> np.ndarray:
         got = per_part.get(part)
     if got is None:
         # Every part at once, a block of rows at a time: one pass over the array.
-        names = [p for p in BODY_PARTS if p != WHOLE_BODY]
-        masks = np.stack([_PART_MASK[p] for p in names], axis=1)  # (TRAJ_DIM, parts)
+        names = list(PART_POSITIONS)
+        maps = np.concatenate([PART_POSITIONS[p] for p in names]).T.astype(np.float32)  # (POSE_DIM, Σ 3·J_P)
+        split = np.cumsum([len(PART_POSITIONS[p]) for p in names])[:-1]
         sq = np.empty((len(traj), len(names)), dtype=np.float32)
         for a in range(0, len(traj), 8192):
             block = traj[a:a + 8192]
-            np.matmul(block * block, masks, out=sq[a:a + 8192])
+            pos = block.reshape(len(block), -1, TRAJ_POSE_DIM) @ maps  # (n, blocks, Σ 3·J_P)
+            pos *= pos
+            sq[a:a + 8192] = np.stack([x.sum(axis=(1, 2)) for x in np.split(pos, split, axis=2)], axis=1)
         lengths = np.sqrt(np.maximum(sq, 0.0))
         with _lengths_lock:
             for j, p in enumerate(names):
