@@ -464,7 +464,7 @@ class DocumentController(QObject):
         def done(result):
             group = None if isinstance(result, list) else result  # a group's GroupDance
             dances = result if group is None else [x.dance for x in group.dancers]
-            self.push(GenerateCommand(m, dances))
+            self.push(GenerateCommand(m, result))
             text = generated_message(dances[m.current_dancer])
             if len(dances) > 1:  # a group: each dancer got its bars
                 text = i18n.tr("{count} dancers generated; {dancer}: {message}", count=len(dances),

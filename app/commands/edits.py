@@ -177,13 +177,15 @@ class MarkPartCommand(_SessionCommand):
 
 class GenerateCommand(QUndoCommand):
     """Generate: the unlocked bars' old and new assignments and the old and new dance of
-    every dancer (``dances``: one per dancer, in order), or of the current dancer (one
-    ``Dance``)."""
+    every dancer (``dances``: one per dancer, in order, or a group's ``GroupDance``, whose
+    dancers' dances they are), or of the current dancer (one ``Dance``)."""
 
     def __init__(self, model: ProjectModel, dances):
         super().__init__()
         said(self, lambda: i18n.tr("Generate dance"))
         self.model = model
+        if hasattr(dances, "dancers"):  # engine.group.group.GroupDance
+            dances = [x.dance for x in dances.dancers]
         if isinstance(dances, (list, tuple)):
             if len(dances) != model.n_dancers:
                 raise ValueError(f"{len(dances)} dances for {model.n_dancers} dancers")
