@@ -108,3 +108,28 @@ def test_each_dancer_carries_its_name_in_its_colour(view):
         want = np.array(tint_of(dancer.colour))
         share = np.mean(np.abs(text / text.sum(axis=1, keepdims=True) - want / want.sum()).sum(axis=1) < 0.12)
         assert len(text) > 20 and share > 0.5, (dancer.name, len(text), share)
+
+
+def test_a_label_shown_before_leaves_the_names_as_drawn_on_a_fresh_view(qtbot):
+    """The viewport's own label ("Preparing the demo…") is uploaded with GL's unpack alignment at 1;
+    left so, QPainter's glyphs came out sheared ("Ranser 1"): the names must not depend on it."""
+    g = trio()
+    shots = []
+    for label_first in (False, True):
+        v = SkeletonView(mode="viewport")
+        v.resize(800, 480)
+        qtbot.addWidget(v)
+        v.show()
+        qtbot.waitExposed(v)
+        if label_first:
+            v.set_label("Preparing the demo…")
+            grab(v)
+            v.set_label("")
+        group_figures.show(v, _model(g, 0), g.dancers[0].dance, names=True)
+        v.set_time(2.0)
+        shots.append((grab(v), v.name_points() * v.devicePixelRatioF()))
+    (fresh, at), (after, _) = shots
+    for x, y in at:
+        x0, y0 = int(round(x)) - 40, int(round(y)) - 20
+        diff = np.abs(fresh[y0:y0 + 20, x0:x0 + 80].astype(int) - after[y0:y0 + 20, x0:x0 + 80].astype(int))
+        assert diff.max() < 30, (x, y, diff.max())
