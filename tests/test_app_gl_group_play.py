@@ -23,7 +23,7 @@ from app.views import group_figures  # noqa: E402
 from app.views.companions import tint_of  # noqa: E402
 from app.views.skeleton_view import SkeletonView  # noqa: E402
 from engine.motion.skeleton import J  # noqa: E402
-from test_app_gl_group import _hue_share  # noqa: E402
+from test_app_gl_group import _hue_share, view  # noqa: E402,F401  (view: a shown viewport)
 from test_app_gl_view import grab  # noqa: E402
 from test_app_support import demo_paths, demo_song  # noqa: E402
 
@@ -38,16 +38,6 @@ def trio():
     with Library.open(demo_paths().library_path) as lib:
         return generate_group(lib, demo_song(), 3, formations=[st.Formation(0, st.preset("line", 3, 1.8)),
                                                                st.Formation(8, st.preset("v", 3, 1.8))])
-
-
-@pytest.fixture
-def view(qtbot):
-    v = SkeletonView(mode="viewport")
-    v.resize(800, 480)
-    qtbot.addWidget(v)
-    v.show()
-    qtbot.waitExposed(v)
-    return v
 
 
 def _model(group, current):

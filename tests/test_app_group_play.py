@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from test_app_support import close_window, home, shown_window  # noqa: F401
+from test_app_support import home  # noqa: F401
 
 from PySide6.QtGui import QUndoStack  # noqa: E402
 
@@ -19,6 +19,7 @@ from app.models.engine_jobs import generate_job  # noqa: E402
 from engine.group.group import GroupDance  # noqa: E402
 from engine.progress import Progress  # noqa: E402
 from test_app_editor import model  # noqa: E402,F401  (the demo's library and song in a model)
+from test_app_dancers import demo_window  # noqa: E402,F401  (the demo in a shown window)
 
 
 def _line(n, spacing=1.6):
@@ -55,15 +56,6 @@ def test_generate_of_a_group_follows_the_modes_formations_and_locked_bars(model)
     assert hips[0][after, 2] < hips[1][after, 2] - 1.0  # dancer 1 went upstage (-z), the others to the front
 
 
-@pytest.fixture
-def window(qtbot, home):  # noqa: F811
-    win = shown_window(qtbot, (1400, 900))
-    win.document.load_demo()
-    assert win.wait_idle(300) and win.model.ready, win.errors
-    yield win
-    close_window(win)
-
-
 def _generated_trio(win):
     win.document.dancers.add()
     win.document.dancers.add()
@@ -72,8 +64,8 @@ def _generated_trio(win):
     return win.model
 
 
-def test_generate_stages_the_group_and_the_viewport_plays_every_dancer(window):
-    win = window
+def test_generate_stages_the_group_and_the_viewport_plays_every_dancer(demo_window):
+    win = demo_window
     said = []
     win.prompter.info = said.append
     m = _generated_trio(win)
@@ -98,8 +90,8 @@ def test_generate_stages_the_group_and_the_viewport_plays_every_dancer(window):
     assert win.wait_idle(60) and m.staged is None and len(v.companions) == 0
 
 
-def test_a_formation_change_stages_again_on_the_same_moves_and_stale_stagings_are_dropped(window, qtbot):
-    win = window
+def test_a_formation_change_stages_again_on_the_same_moves_and_stale_stagings_are_dropped(demo_window, qtbot):
+    win = demo_window
     m = _generated_trio(win)
     first, edits = m.staged, win.undo_stack.count()
     moves = [[int(s) for s in m.dancer(k).dance.assignments] for k in range(3)]
@@ -120,16 +112,16 @@ def test_a_formation_change_stages_again_on_the_same_moves_and_stale_stagings_ar
     assert win.undo_stack.count() == edits  # staging is no edit
 
 
-def test_one_dancer_is_not_staged_and_plays_as_before(window):
-    win = window
+def test_one_dancer_is_not_staged_and_plays_as_before(demo_window):
+    win = demo_window
     win.document.generate()
     assert win.wait_idle(120)
     assert win.model.staged is None and len(win.viewport.companions) == 0
     assert win.viewport.motion() is win.model.dance.motion
 
 
-def test_a_saved_group_opens_staged(window, tmp_path):
-    win = window
+def test_a_saved_group_opens_staged(demo_window, tmp_path):
+    win = demo_window
     m = _generated_trio(win)
     path = tmp_path / "trio.furitsuke"
     assert win.save_project(path)
@@ -141,13 +133,16 @@ def test_a_saved_group_opens_staged(window, tmp_path):
     assert len(win.viewport.companions) == 2
 
 
-def test_an_overlap_left_is_red_in_both_rows_with_its_reason_in_the_language(window):
-    win = window
+def test_an_overlap_left_is_red_in_both_rows_with_its_reason_in_the_language(demo_window):
+    win = demo_window
     m = _generated_trio(win)
     assert win.timeline.unsolved.items == []
     same = {"formations": [{"bar": 0, "spots": [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [2.0, 0.0, 0.0]]}]}
+    said = []
+    win.prompter.info = said.append
     m.set_group(same)  # dancers 1 and 2 given one spot: nothing keeps them apart
     assert win.wait_idle(120) and win.errors == []
+    assert said and said[-1].endswith("left, red on the timeline"), said  # the re-staging says what stayed
     unsolved = m.staged.solved.unsolved
     assert unsolved and {tuple(u.pair) for u in unsolved} == {(0, 1)} and unsolved[0].reason == "same_spot"
     marks = win.timeline.unsolved.marks()
@@ -169,10 +164,10 @@ def _files(folder):
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
 
 
-def test_export_writes_the_current_dancer_or_every_one_as_the_command_line_does(window, tmp_path, capsys):
+def test_export_writes_the_current_dancer_or_every_one_as_the_command_line_does(demo_window, tmp_path, capsys):
     from engine.cli import main as cli_main
 
-    win = window
+    win = demo_window
     m = _generated_trio(win)
     project = tmp_path / "trio.furitsuke"
     assert win.save_project(project)
@@ -199,11 +194,11 @@ def test_export_writes_the_current_dancer_or_every_one_as_the_command_line_does(
     assert (tmp_path / "taken").read_text() == "a file"
 
 
-def test_the_export_dialog_offers_the_current_dancer_or_every_one(window):
+def test_the_export_dialog_offers_the_current_dancer_or_every_one(demo_window):
     from app import settings as app_settings
     from app.views.export_dialog import ExportDialog
 
-    win = window
+    win = demo_window
     solo = ExportDialog(app_settings.settings(), "/tmp/x/dance.vmd", win)
     assert solo.dancer is None and solo.choice().dancer is None
     m = _generated_trio(win)
