@@ -23,7 +23,7 @@ from app.views import group_figures  # noqa: E402
 from app.views.companions import tint_of  # noqa: E402
 from app.views.skeleton_view import SkeletonView  # noqa: E402
 from engine.motion.skeleton import J  # noqa: E402
-from test_app_gl_group import _hue_share  # noqa: E402
+from test_app_gl_group import _hue_share, view  # noqa: E402,F401  (view: a shown viewport)
 from test_app_gl_view import grab  # noqa: E402
 from test_app_support import demo_paths, demo_song  # noqa: E402
 
@@ -38,16 +38,6 @@ def trio():
     with Library.open(demo_paths().library_path) as lib:
         return generate_group(lib, demo_song(), 3, formations=[st.Formation(0, st.preset("line", 3, 1.8)),
                                                                st.Formation(8, st.preset("v", 3, 1.8))])
-
-
-@pytest.fixture
-def view(qtbot):
-    v = SkeletonView(mode="viewport")
-    v.resize(800, 480)
-    qtbot.addWidget(v)
-    v.show()
-    qtbot.waitExposed(v)
-    return v
 
 
 def _model(group, current):
@@ -108,3 +98,28 @@ def test_each_dancer_carries_its_name_in_its_colour(view):
         want = np.array(tint_of(dancer.colour))
         share = np.mean(np.abs(text / text.sum(axis=1, keepdims=True) - want / want.sum()).sum(axis=1) < 0.12)
         assert len(text) > 20 and share > 0.5, (dancer.name, len(text), share)
+
+
+def test_a_label_shown_before_leaves_the_names_as_drawn_on_a_fresh_view(qtbot):
+    """The viewport's own label ("Preparing the demo…") is uploaded with GL's unpack alignment at 1;
+    left so, QPainter's glyphs came out sheared ("Ranser 1"): the names must not depend on it."""
+    g = trio()
+    shots = []
+    for label_first in (False, True):
+        v = SkeletonView(mode="viewport")
+        v.resize(800, 480)
+        qtbot.addWidget(v)
+        v.show()
+        qtbot.waitExposed(v)
+        if label_first:
+            v.set_label("Preparing the demo…")
+            grab(v)
+            v.set_label("")
+        group_figures.show(v, _model(g, 0), g.dancers[0].dance, names=True)
+        v.set_time(2.0)
+        shots.append((grab(v), v.name_points() * v.devicePixelRatioF()))
+    (fresh, at), (after, _) = shots
+    for x, y in at:
+        x0, y0 = int(round(x)) - 40, int(round(y)) - 20
+        diff = np.abs(fresh[y0:y0 + 20, x0:x0 + 80].astype(int) - after[y0:y0 + 20, x0:x0 + 80].astype(int))
+        assert diff.max() < 30, (x, y, diff.max())
