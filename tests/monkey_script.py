@@ -6,7 +6,8 @@ Settings (environment): ``FURITSUKE_MONKEY_SEED``, ``FURITSUKE_MONKEY_GESTURES``
 slow machine and a fast one), ``FURITSUKE_MONKEY_LOG`` (each gesture is appended,
 so a failure can be read and replayed with the same seed), ``FURITSUKE_MONKEY_FILES``
 (JSON: songs, BVH files and folders, junk files to drop). Among the gestures:
-adding, removing and moving dancers and clicking their timeline rows (issue 26).
+adding, removing and moving dancers and clicking their timeline rows, and on View ▸ Stage
+dragging formation dots and picking Edit ▸ Group's entries (issue 26).
 """
 import json
 import os
@@ -169,8 +170,34 @@ def dancers():
     action.trigger()  # a disabled action does nothing, as in the menu
 
 
+def stage():
+    """View ▸ Stage (shown the first time): a formation dot dragged somewhere, or one of Edit ▸
+    Group's entries (a preset, a mode, travel counts, hold on spot, remove the keyframe)."""
+    dock, view = window.stage_dock, window.stage_view
+    if not dock.isVisible():
+        note("stage show")
+        dock.show()
+        QApplication.processEvents()
+    if rng.random() < 0.2:
+        acts = window.act_presets + window.act_modes + window.act_travel + [window.act_hold_on_spot,
+                                                                           window.act_remove_keyframe]
+        a = rng.choice(acts)
+        note(f"stage menu {a.text()} (enabled {a.isEnabled()})")
+        a.trigger()  # a disabled action does nothing, as in the menu
+        return
+    if not view.spots or not view.isVisible():
+        return
+    i = rng.randrange(len(view.spots))
+    a, b = view.to_pixel(*view.spots[i][:2]).toPoint(), random_point(view)
+    note(f"stage drag dancer {i} {a.x()},{a.y()} -> {b.x()},{b.y()}")
+    QTest.mousePress(view, Qt.LeftButton, Qt.NoModifier, a)
+    for k in range(1, 4):
+        QTest.mouseMove(view, a + (b - a) * k / 3)
+    QTest.mouseRelease(view, Qt.LeftButton, Qt.NoModifier, b)
+
+
 GESTURES = [(click, 30), (click_timeline, 12), (drag, 8), (key, 25), (undo_redo, 8), (drop, 3),
-            (resize, 3), (save, 2), (search_set_generate, 9), (dancers, 6)]
+            (resize, 3), (save, 2), (search_set_generate, 9), (dancers, 6), (stage, 8)]
 choices = [g for g, w in GESTURES for _ in range(w)]
 
 

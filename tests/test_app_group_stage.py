@@ -181,6 +181,11 @@ def test_modes_on_the_selected_bars_are_bands_on_the_rows_and_keyframes_ticks(tr
     assert _pixel(tl, img, inside(2), row_top(1) - BAND_H / 2) == MODE_COLOURS["mirror"]
     assert _pixel(tl, img, inside(3), row_top(1) - BAND_H / 2) != MODE_COLOURS["mirror"]
     assert _pixel(tl, img, m.bar_time(6)[0], TICK_Y, dx=2) == KEYFRAME  # beside the bar's line
+    # the last dancer, current, removed: its bands go with it (the group was replaced with the
+    # dancers already in place: a redraw on the old current index read past the list)
+    m.set_current_dancer(2)
+    win.act_remove_dancer.trigger()
+    assert m.n_dancers == 2 and sorted({b[0] for b in tl.modes.bands()}) == [0, 1]
     while stack.canUndo():
         stack.undo()
     assert tl.modes.bands() == [] and tl.modes.ticks() == [] and tl.modes.tags == []

@@ -75,3 +75,4 @@ def test_the_monkey_finds_no_crash_and_no_traceback(tmp_path, seed):
     assert acted >= 0.8 * GESTURES, f"only {acted} of {GESTURES} gestures did something; {where}"
     # the dancers were edited too (add, remove, move, another row): issue 26
     assert any(" dancers " in g for g in gestures), f"no dancer gesture; {where}"
+    assert any(" stage drag " in g for g in gestures), f"no formation dot dragged; {where}"

@@ -248,9 +248,9 @@ class ProjectModel(QObject):
     def _dancers_replaced(self, dancers: list[Dancer], group: dict, current: int) -> None:
         self._bump(*self._NEW_TIMELINE[1:])
         self._dancers = list(dancers)
-        self._set_group(group)
         self._current = max(0, min(int(current), len(self._dancers) - 1))
         self.searches.pages = self._dancers[self._current].pages
+        self._set_group(group)  # its listeners read the dancers: they are all in place now
         self.selected_candidate = None
         self.dancersChanged.emit()
         self.currentDancerChanged.emit(self._current)
