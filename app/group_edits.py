@@ -8,7 +8,8 @@ nothing would change).
 Which bar a formation edit is on: the selected bar (the first of a range), else the bar
 at the play head (``clock``, the window's playback position; 0 s without one). Which
 bars and dancers a mode is on: the selected bars, for every dancer, led by the current
-one (the timeline row last clicked); mirror mirrors every other dancer from the leader.
+one (the timeline row last clicked); mirror mirrors every other dancer from the leader, or
+the ones chosen (``set_mirrored``).
 """
 from __future__ import annotations
 
@@ -20,6 +21,10 @@ from . import i18n
 from .commands import GroupCommand
 from .models import stage
 from .wording import mode_name, preset_label
+
+
+def _bars_words(bars) -> str:
+    return f"{bars[0] + 1}" if len(bars) == 1 else f"{bars[0] + 1}–{bars[-1] + 1}"
 
 
 class GroupEdits:
@@ -112,8 +117,32 @@ class GroupEdits:
         first, last = bars[0], bars[-1]
         after = project_group.group_with_mode(m.group, first, last, range(m.n_dancers), mode,
                                               leader=m.current_dancer, canon_counts=canon_counts)
-        span = f"{first + 1}" if first == last else f"{first + 1}–{last + 1}"
+        span = _bars_words(bars)
         return self._push(after, lambda: i18n.tr("{mode} on bars {bars}", mode=mode_name(mode, canon_counts), bars=span))
+
+    def mirrored(self) -> list[int]:
+        """The dancers mirrored on the first selected bar in a mirror led by the current dancer."""
+        m = self.doc.model
+        bars = m.selected_bars()
+        span = project_group.mode_at(m.group, bars[0], m.current_dancer) if bars else None
+        ok = span is not None and span["mode"] == "mirror" and span["leader"] == m.current_dancer
+        return list(span["mirrored"]) if ok else []
+
+    def set_mirrored(self, dancer: int, on: bool) -> bool:
+        """A mirror on the selected bars, led by the current dancer, with ``dancer`` mirrored or
+        not (the others as the mirror there says: the chosen ones instead of every other)."""
+        m = self.doc.model
+        bars = m.selected_bars()
+        if not bars or m.n_dancers < 2 or dancer == m.current_dancer or not 0 <= dancer < m.n_dancers:
+            return False
+        chosen = set(self.mirrored())
+        chosen = chosen | {int(dancer)} if on else chosen - {int(dancer)}
+        after = project_group.group_with_mode(m.group, bars[0], bars[-1], range(m.n_dancers), "mirror",
+                                              leader=m.current_dancer, mirrored=sorted(chosen))
+        name, span = m.dancer(dancer).name, _bars_words(bars)
+        if on:
+            return self._push(after, lambda: i18n.tr("Mirror {name} on bars {bars}", name=name, bars=span))
+        return self._push(after, lambda: i18n.tr("Do not mirror {name} on bars {bars}", name=name, bars=span))
 
     def set_contact(self, a: int, b: int, allowed: bool = True) -> bool:
         """Dancers ``a`` and ``b`` allowed to touch (a partner hold), or no longer."""

@@ -231,3 +231,25 @@ def test_a_grid_that_leaves_fewer_bars_cuts_the_group_and_its_undo_gives_it_back
     project_file.validate(m.to_json())  # the file reader takes it
     stack.undo()
     assert m.group == before
+
+
+def test_mirror_of_the_chosen_dancers_and_a_click_on_a_dot_makes_its_dancer_current(trio, qtbot):
+    win = trio
+    m, view, stack = win.model, win.stage_view, win.undo_stack
+    QTest.mouseClick(view, Qt.LeftButton, Qt.NoModifier, view.to_pixel(*view.spots[0][:2]).toPoint())
+    assert m.current_dancer == 0 and view.current == 0 and stack.count() == 0  # no edit
+    m.set_selection(4, 7)
+    group_menu.fill_mirrored(win)
+    entries = win.mirrored_menu.actions()
+    assert [a.text() for a in entries] == ["Dancer 2", "Dancer 3"] and not any(a.isChecked() for a in entries)
+    entries[1].trigger()  # Dancer 3 only (every other would have been Dancer 2)
+    (span,) = m.group["modes"]
+    assert (span["mode"], span["leader"], span["mirrored"], span["first"], span["last"]) == ("mirror", 0, [2], 4, 7)
+    assert stack.undoText() == "Mirror Dancer 3 on bars 5–8"
+    group_menu.fill_mirrored(win)
+    assert [a.isChecked() for a in win.mirrored_menu.actions()] == [False, True]
+    win.mirrored_menu.actions()[0].trigger()
+    assert m.group["modes"][0]["mirrored"] == [1, 2]
+    win.mirrored_menu.actions()[1].setChecked(True)  # as the menu shows it now
+    win.mirrored_menu.actions()[1].trigger()  # unchecks Dancer 3
+    assert m.group["modes"][0]["mirrored"] == [1] and stack.undoText() == "Do not mirror Dancer 3 on bars 5–8"

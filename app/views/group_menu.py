@@ -9,7 +9,8 @@ command each:
   counts: checked as the keyframe says;
 - *Hold Dancers on Their Spots*: checked as the group says;
 - *Mode on the Selected Bars* ▸ Each Their Own, Unison, Mirror, Canon by 1, 2 or 4 counts:
-  for every dancer, led by the current one (mirror: every other dancer from the leader);
+  for every dancer, led by the current one (mirror: every other dancer from the leader), and
+  *Mirror These Dancers* ▸ each other dancer, checkable (a mirror of the chosen ones);
 - *Allow Contact* ▸ one checkable entry per pair of dancers (filled as it opens).
 
 ``build(win)`` makes the menu (``win.group_menu``) before the menu bar is filled;
@@ -75,11 +76,29 @@ def build(win) -> QMenu:
     modes = _submenu(win, menu, lambda: i18n.tr("&Mode on the Selected Bars"))
     win.act_modes = [_action(win, modes, lambda m=mode, k=k: mode_name(m, k),
                              lambda _c, m=mode, k=k: edits.set_mode(m, k)) for mode, k in MODES]
+    modes.addSeparator()
+    win.mirrored_menu = _submenu(win, modes, lambda: i18n.tr("Mirror &These Dancers"))
+    win.mirrored_menu.aboutToShow.connect(lambda: fill_mirrored(win))
     win.contacts_menu = _submenu(win, menu, lambda: i18n.tr("Allow &Contact"))
     win.contacts_menu.aboutToShow.connect(lambda: fill_contacts(win))
     menu.aboutToShow.connect(lambda: update(win))  # the play head may have moved the target bar
     win.group_menu = menu
     return menu
+
+
+def fill_mirrored(win) -> None:
+    """Mode ▸ Mirror These Dancers ▸ each dancer but the current one (the leader), checked when
+    mirrored on the selected bars: a mirror of the chosen ones instead of every other."""
+    menu, m, edits = win.mirrored_menu, win.model, win.document.group
+    menu.clear()
+    chosen = edits.mirrored()
+    for i, name in enumerate(m.dancer_names()):
+        if i == m.current_dancer:
+            continue
+        act = menu.addAction(name)
+        act.setCheckable(True)
+        act.setChecked(i in chosen)
+        act.triggered.connect(lambda on, i=i: edits.set_mirrored(i, bool(on)))
 
 
 def fill_contacts(win) -> None:
@@ -114,4 +133,5 @@ def update(win) -> None:
     win.act_hold_on_spot.setEnabled(m.n_dancers > 1 or bool(m.group.get("hold_on_spot")))
     for a in win.act_modes:
         a.setEnabled(m.n_dancers > 1 and bool(m.selected_bars()))
+    win.mirrored_menu.setEnabled(m.n_dancers > 1 and bool(m.selected_bars()))
     win.contacts_menu.setEnabled(m.n_dancers > 1)

@@ -7,7 +7,8 @@ bar (``spots_at_bar``), the ones a drag or a preset there edits. The current dan
 timeline row last clicked) has a ring; the caption names the bar and says when a keyframe is
 on it; contacts are lines between the dots.
 
-What it does: a dragged dot, a preset and a contact go to the document's group edits
+What it does: a dot clicked makes its dancer the current one (as a click on its timeline
+row does); a dragged dot, a preset and a contact go to the document's group edits
 (``DocumentController.group``), one undoable command each.
 """
 from __future__ import annotations
@@ -31,6 +32,7 @@ class StageFollower(QObject):
         view.spotMoved.connect(lambda i, x, z: edits.move_spot(i, x, z))
         view.presetChosen.connect(lambda name: edits.preset(name))
         view.contactToggled.connect(lambda a, b, on: edits.set_contact(a, b, on))
+        view.dancerClicked.connect(win.document.dancers.select)  # that dancer is the one edited now
         for sig in (m.groupChanged, m.dancersChanged, m.selectionChanged, m.songChanged, m.batchEnded):
             sig.connect(self.refresh)
         m.currentDancerChanged.connect(lambda _i: self.refresh())

@@ -4,8 +4,8 @@ and one dot per dancer in its colour, with a tick for its facing and its name.
 The view shows spots it is given (``set_spots``: the dancers' places at the play head, or a
 formation keyframe's) and says what the creator did: dragging a dot emits ``spotMoved(dancer, x,
 z)`` on release, the place snapped to ``SNAP_M``; the presets menu (right click) emits
-``presetChosen(name)``; a right click on a dot also offers contact with each other dancer
-(``contactToggled(a, b, allowed)``). The pairs allowed to touch are drawn as a line between
+``presetChosen(name)``; a dot clicked without moving emits ``dancerClicked(i)``; a right
+click on a dot also offers contact with each other dancer (``contactToggled(a, b, allowed)``). The pairs allowed to touch are drawn as a line between
 their dots (``set_contacts``), and a caption says what is shown (``set_caption``: the bar, and
 whether it holds a keyframe). The document turns the gestures into undoable commands; the view
 keeps no state of the project.
@@ -37,6 +37,7 @@ class StageView(QWidget):
     spotMoved = Signal(int, float, float)  # dancer, x m, z m (snapped), on release
     presetChosen = Signal(str)  # a name of PRESETS
     contactToggled = Signal(int, int, bool)  # dancer, other dancer, allowed to touch
+    dancerClicked = Signal(int)  # a dot pressed and let go where it was: that dancer
 
     def __init__(self, parent=None, width_m: float = 10.0, depth_m: float = 8.0):
         super().__init__(parent)
@@ -139,6 +140,8 @@ class StageView(QWidget):
             self.update()
             if (x, z) != (old[0], old[1]):
                 self.spotMoved.emit(i, x, z)
+            else:
+                self.dancerClicked.emit(i)
         super().mouseReleaseEvent(ev)
 
     def contextMenuEvent(self, ev) -> None:

@@ -1771,5 +1771,17 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
             <numerusform>%n カウントで</numerusform>
         </translation>
     </message>
+    <message>
+        <source>Mirror {name} on bars {bars}</source>
+        <translation>小節 {bars} で {name} をミラー</translation>
+    </message>
+    <message>
+        <source>Do not mirror {name} on bars {bars}</source>
+        <translation>小節 {bars} で {name} をミラーしない</translation>
+    </message>
+    <message>
+        <source>Mirror &amp;These Dancers</source>
+        <translation>ミラーするダンサー(&amp;T)</translation>
+    </message>
 </context>
 </TS>
