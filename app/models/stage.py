@@ -22,6 +22,12 @@ from engine.group import stage as st
 from engine.motion import quat
 
 
+def stage_size() -> tuple[float, float]:
+    """The stage floor's width and depth, metres (``engine.group.stage.Stage``: what the solver keeps to)."""
+    floor = st.Stage()
+    return float(floor.width), float(floor.depth)
+
+
 def preset_spots(name: str, n: int) -> list[list[float]]:
     """The spots of preset ``name`` (``engine.group.stage.PRESETS``) for ``n`` dancers."""
     return [[s.x, s.z, s.facing_deg] for s in st.preset(name, n)]

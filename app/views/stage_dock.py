@@ -29,6 +29,7 @@ class StageFollower(QObject):
         self.win, self.view = win, view
         self.play_head = win.playback.position()  # s, as the playback last said
         m, edits = win.model, win.document.group
+        view.set_stage(*stage.stage_size())
         view.spotMoved.connect(lambda i, x, z: edits.move_spot(i, x, z))
         view.presetChosen.connect(lambda name: edits.preset(name))
         view.contactToggled.connect(lambda a, b, on: edits.set_contact(a, b, on))
