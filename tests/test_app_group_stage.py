@@ -253,3 +253,28 @@ def test_mirror_of_the_chosen_dancers_and_a_click_on_a_dot_makes_its_dancer_curr
     win.mirrored_menu.actions()[1].setChecked(True)  # as the menu shows it now
     win.mirrored_menu.actions()[1].trigger()  # unchecks Dancer 3
     assert m.group["modes"][0]["mirrored"] == [1] and stack.undoText() == "Do not mirror Dancer 3 on bars 5–8"
+
+
+def test_a_staged_group_puts_each_dot_on_its_placed_root_facing_its_heading(model):
+    """Once the group is staged (``model.staged``: the placed motions), the stage view's places at
+    a time are the roots of the placed motions at that frame, facing their heading; without it,
+    the keyframes' places."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from engine.motion import quat
+    from engine.motion.skeleton import CANONICAL, Motion
+
+    m = model
+    m.set_group({**m.group, "formations": [{"bar": 0, "spots": [[2.0, -1.0, 45.0]]}]})
+    assert stage.spots_at_time(m, 3.0) == [[2.0, -1.0, 45.0]]
+    fps, n = 30.0, 200
+    root = np.zeros((n, 3))
+    root[:, 0] = np.arange(n) * 0.01  # walking to the audience's right
+    rot = np.tile(np.array([0.0, 0.0, 0.0, 1.0]), (n, CANONICAL.n_joints, 1))
+    rot[:, 0] = quat.from_yaw(np.full(n, np.radians(90.0)))
+    m.staged = SimpleNamespace(dancers=[SimpleNamespace(motion=Motion(CANONICAL, root, rot, fps))])
+    (x, z, facing), = stage.spots_at_time(m, 2.0)
+    assert x == pytest.approx(0.6) and z == 0.0 and facing == pytest.approx(90.0)
+    assert stage.spots_at_time(m, 100.0)[0][0] == pytest.approx(1.99)  # past its end: its last frame
