@@ -181,6 +181,11 @@ def test_modes_on_the_selected_bars_are_bands_on_the_rows_and_keyframes_ticks(tr
     assert _pixel(tl, img, inside(2), row_top(1) - BAND_H / 2) == MODE_COLOURS["mirror"]
     assert _pixel(tl, img, inside(3), row_top(1) - BAND_H / 2) != MODE_COLOURS["mirror"]
     assert _pixel(tl, img, m.bar_time(6)[0], TICK_Y, dx=2) == KEYFRAME  # beside the bar's line
+    # the last dancer, current, removed: its bands go with it (the group was replaced with the
+    # dancers already in place: a redraw on the old current index read past the list)
+    m.set_current_dancer(2)
+    win.act_remove_dancer.trigger()
+    assert m.n_dancers == 2 and sorted({b[0] for b in tl.modes.bands()}) == [0, 1]
     while stack.canUndo():
         stack.undo()
     assert tl.modes.bands() == [] and tl.modes.ticks() == [] and tl.modes.tags == []
@@ -226,3 +231,50 @@ def test_a_grid_that_leaves_fewer_bars_cuts_the_group_and_its_undo_gives_it_back
     project_file.validate(m.to_json())  # the file reader takes it
     stack.undo()
     assert m.group == before
+
+
+def test_mirror_of_the_chosen_dancers_and_a_click_on_a_dot_makes_its_dancer_current(trio, qtbot):
+    win = trio
+    m, view, stack = win.model, win.stage_view, win.undo_stack
+    QTest.mouseClick(view, Qt.LeftButton, Qt.NoModifier, view.to_pixel(*view.spots[0][:2]).toPoint())
+    assert m.current_dancer == 0 and view.current == 0 and stack.count() == 0  # no edit
+    m.set_selection(4, 7)
+    group_menu.fill_mirrored(win)
+    entries = win.mirrored_menu.actions()
+    assert [a.text() for a in entries] == ["Dancer 2", "Dancer 3"] and not any(a.isChecked() for a in entries)
+    entries[1].trigger()  # Dancer 3 only (every other would have been Dancer 2)
+    (span,) = m.group["modes"]
+    assert (span["mode"], span["leader"], span["mirrored"], span["first"], span["last"]) == ("mirror", 0, [2], 4, 7)
+    assert stack.undoText() == "Mirror Dancer 3 on bars 5–8"
+    group_menu.fill_mirrored(win)
+    assert [a.isChecked() for a in win.mirrored_menu.actions()] == [False, True]
+    win.mirrored_menu.actions()[0].trigger()
+    assert m.group["modes"][0]["mirrored"] == [1, 2]
+    win.mirrored_menu.actions()[1].setChecked(True)  # as the menu shows it now
+    win.mirrored_menu.actions()[1].trigger()  # unchecks Dancer 3
+    assert m.group["modes"][0]["mirrored"] == [1] and stack.undoText() == "Do not mirror Dancer 3 on bars 5–8"
+
+
+def test_a_staged_group_puts_each_dot_on_its_placed_root_facing_its_heading(model):
+    """Once the group is staged (``model.staged``: the placed motions), the stage view's places at
+    a time are the roots of the placed motions at that frame, facing their heading; without it,
+    the keyframes' places."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from engine.motion import quat
+    from engine.motion.skeleton import CANONICAL, Motion
+
+    m = model
+    m.set_group({**m.group, "formations": [{"bar": 0, "spots": [[2.0, -1.0, 45.0]]}]})
+    assert stage.spots_at_time(m, 3.0) == [[2.0, -1.0, 45.0]]
+    fps, n = 30.0, 200
+    root = np.zeros((n, 3))
+    root[:, 0] = np.arange(n) * 0.01  # walking to the audience's right
+    rot = np.tile(np.array([0.0, 0.0, 0.0, 1.0]), (n, CANONICAL.n_joints, 1))
+    rot[:, 0] = quat.from_yaw(np.full(n, np.radians(90.0)))
+    m.staged = SimpleNamespace(dancers=[SimpleNamespace(motion=Motion(CANONICAL, root, rot, fps))])
+    (x, z, facing), = stage.spots_at_time(m, 2.0)
+    assert x == pytest.approx(0.6) and z == 0.0 and facing == pytest.approx(90.0)
+    assert stage.spots_at_time(m, 100.0)[0][0] == pytest.approx(1.99)  # past its end: its last frame
