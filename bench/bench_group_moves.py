@@ -12,14 +12,18 @@ a group), a group of ``--dancers`` (the members first, any others dancing their 
   one dancer (``own clocks``): what one clock for all members saves;
 - intersection frames outside allowed contact (target 0) and the members' touching frames inside
   it (a hold touches);
+- with ``--plain``, the same error when each dancer's bars are only set to its member's moves (a
+  dance of its own each, aligned bar by bar as one dancer's is): the drift a group move prevents;
 - the join smoothness at the range's two edges (``join_accel_ratio``, ``join_jerk_ratio``: the peak
   against the range's own mid-bars, the worst member).
 
+``--takes-fps F`` re-exports the salsa takes at ``F`` fps first (read on the canonical skeleton,
+resampled, written as BVH), as a re-export at another rate and on another skeleton would come.
 ``--window range`` allows the members contact over the range's own frames only, instead of from the
 travel into it to the travel out of it (the decision record compares the two).
 
     python bench/bench_group_moves.py [--data $FURITSUKE_DATA] [--pairs 1 2 3] [--trio] [--fps 30]
-        [--dancers 2] [--window travels|range]
+        [--dancers 2] [--window travels|range] [--takes-fps 24]
 """
 from __future__ import annotations
 
@@ -60,6 +64,18 @@ def own_clock_error(lib, song, span, fps) -> float:
     return float(np.linalg.norm(rel(one) - rel(own), axis=-1).max())
 
 
+def reexported(path: Path, fps: float, folder: Path) -> Path:
+    """The take at ``path`` read on the canonical skeleton and written again at ``fps``."""
+    from engine.formats.bvh import write_bvh
+    from engine.formats.takes import load_canonical
+
+    m = load_canonical(path)
+    n = int(np.floor((m.n_frames - 1) / m.fps * fps)) + 1
+    out = folder / path.name
+    write_bvh(out, compose.sample_frames(m, np.arange(n) * m.fps / fps, fps), scale=100.0)
+    return out
+
+
 def run(lib, name, take_path, song, args):
     take = next(t for t in lib.takes if Path(t.path).stem == take_path)
     span = rt.group_move(lib, rt.first_moment(lib, take.id), args.first, args.first + args.bars - 1)
@@ -80,6 +96,16 @@ def run(lib, name, take_path, song, args):
                 for d in span.dancers)
     inside = sum(p.get("contact_frames", 0) for p in r["pairs"])
     err = move["formation_error_m"]
+    if args.plain:
+        from types import SimpleNamespace
+
+        from engine.group.modes import member_bars
+
+        locked = [member_bars(lib, span, d) if d in span.dancers else {} for d in range(n)]
+        plain = generate_group(lib, song, n, formations=forms, locked=locked, fps=args.fps)
+        drift = rt.figures(SimpleNamespace(spans=[span], motions=plain.motions, fps=plain.fps), song, lib)[0]
+        print(f"{name}: bars set alone: formation error mean {100 * drift['formation_error_m']['mean']:.1f} cm, "
+              f"max {100 * drift['formation_error_m']['max']:.1f} cm, facings max {drift['facing_error_deg']:.1f}°")
     print(f"{name}: formation error mean {100 * err['mean']:.2f} cm, max {100 * err['max']:.2f} cm "
           f"(own clocks: max {100 * own_clock_error(lib, song, span, args.fps):.1f} cm), facings max "
           f"{move['facing_error_deg']:.2f}°; intersection frames outside contact {r['intersection_frames']}, "
@@ -100,13 +126,18 @@ def main(argv=None):
     ap.add_argument("--first", type=int, default=2, help="the group move's first bar (from 0)")
     ap.add_argument("--bars", type=int, default=4)
     ap.add_argument("--window", choices=("travels", "range"), default="travels")
+    ap.add_argument("--plain", action="store_true", help="also the members' bars set alone, without the group move")
+    ap.add_argument("--takes-fps", type=float, default=None, help="re-export the salsa takes at this rate first")
     args = ap.parse_args(argv)
     song = grid_song(0.5)
     folder = Path(args.data) / "motions" / "cmu_salsa_daz_scaled"
     with tempfile.TemporaryDirectory() as tmp:
         for k in args.pairs:
             with Library.open(Path(tmp) / f"pair{k}.sqlite") as lib:
-                lib.import_paths([folder / f"{s}_{k:02d}_scaled.bvh" for s in (60, 61)])
+                paths = [folder / f"{s}_{k:02d}_scaled.bvh" for s in (60, 61)]
+                if args.takes_fps:
+                    paths = [reexported(p, args.takes_fps, Path(tmp)) for p in paths]
+                lib.import_paths(paths)
                 run(lib, f"pair {k:02d}", f"60_{k:02d}_scaled", song, args)
         if args.trio:
             from engine.demo.routine import TRIO_SPOTS, add_routine
