@@ -97,6 +97,22 @@ def test_one_turn_for_all_members_is_what_keeps_them_together(trio, song, trio_m
     assert drift > 0.3 > 0.02 > kept
 
 
+@pytest.mark.parametrize("first, last, mirrored", [(0, 5, False), (0, 2, False), (3, 5, False), (1, 3, True)])
+def test_a_group_move_at_the_songs_ends_and_mirrored(trio, first, last, mirrored):
+    """From the first bar (no travel into it), to the last (no way back), the whole song, and the
+    mirrored twins (the whole capture mirrored: its places mirrored alike)."""
+    song = fake_song(n_bars=6, bpm=120.0)
+    seg = next(s for s in trio.lib.segments if s.take_id == trio.takes[0] and s.mirrored == mirrored and s.index == 1)
+    span = rt.group_move(trio.lib, seg.id, first, last)
+    assert all(trio.lib.segment(s).mirrored == mirrored for s in span.members)
+    g = generate_group(trio.lib, song, 3, spans=[span], formations=[st.Formation(0, st.preset("line", 3, 2.0))])
+    r = gev.evaluate_group(g, song, library=trio.lib, one_dancer=False)
+    move, = r["group_moves"]
+    assert move["formation_error_m"]["max"] < 0.02 and move["facing_error_deg"] < 1.0
+    assert r["intersection_frames"] == 0
+    assert (last + 2 < 6) == any(f.bar == last + 2 for f in g.formations), "back to the line when the song has room"
+
+
 def test_contact_is_allowed_around_the_group_move_only():
     allowed = bd.Allowed([(2, 0)], {(1, 0): [(10, 20)]})
     assert (0, 2) in allowed and (0, 1) not in allowed
