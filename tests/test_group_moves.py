@@ -113,6 +113,20 @@ def test_a_group_move_at_the_songs_ends_and_mirrored(trio, first, last, mirrored
     assert (last + 2 < 6) == any(f.bar == last + 2 for f in g.formations), "back to the line when the song has room"
 
 
+def test_a_group_move_wins_over_a_span_listed_after_it(trio, song, trio_move):
+    """The members dance their members' moves (and the file says so) though a unison over the whole
+    song, listed after the group move, would give them the leader's."""
+    from engine.group.modes import ModeSpan
+
+    unison = ModeSpan(first=0, last=len(song.bar_beats) - 1, dancers=(0, 1, 2), mode="unison")
+    g = generate_group(trio.lib, song, 3, spans=[trio_move, unison],
+                       formations=[st.Formation(0, st.preset("line", 3, 2.0))])
+    for d, take in enumerate(trio.takes):
+        inside = g.dancers[d].dance.assignments[FIRST:LAST + 1]
+        assert {trio.lib.segment(int(s)).take_id for s in inside} == {take}
+    assert list(g.dancers[1].dance.assignments[:FIRST]) == list(g.dancers[0].dance.assignments[:FIRST])
+
+
 def test_contact_is_allowed_around_the_group_move_only():
     allowed = bd.Allowed([(2, 0)], {(1, 0): [(10, 20)]})
     assert (0, 2) in allowed and (0, 1) not in allowed

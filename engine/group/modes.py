@@ -102,18 +102,19 @@ def planning_order(n_dancers: int, spans) -> list[int]:
 
 
 def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
-    """Bar → segment id the spans lock for ``dancer``, from the leaders' ``plans`` (already made)."""
+    """Bar → segment id the spans lock for ``dancer``, from the leaders' ``plans`` (already made);
+    a group move's bars last, over any other span's (its members dance them whatever the others say)."""
     out = {}
     for s in spans:
-        if s.mode == "routine" and dancer in s.dancers:
-            out.update(member_bars(library, s, dancer))
-            continue
-        if s.mode == "own" or dancer not in s.dancers or dancer == s.leader:
+        if s.mode in ("own", "routine") or dancer not in s.dancers or dancer == s.leader:
             continue
         leader = plans[s.leader].assignments
         for b in s.bars():
             seg = int(leader[b])
             out[b] = twin_id(library, seg) if s.mode == "mirror" and dancer in s.mirrored else seg
+    for s in spans:
+        if s.mode == "routine" and dancer in s.dancers:
+            out.update(member_bars(library, s, dancer))
     return out
 
 
