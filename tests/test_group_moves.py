@@ -136,14 +136,18 @@ def test_contact_is_allowed_around_the_group_move_only():
     assert list(allowed.banned((1, 2), np.array([3]))) == [3]
 
 
-def test_the_others_are_still_kept_apart_from_the_members(trio, song, trio_move):
+@pytest.mark.parametrize("where", ["corner", "circle"])
+def test_the_others_are_still_kept_apart_from_the_members(trio, song, trio_move, where):
     """Four dancers: the trio's group move on the first three, the fourth standing where the
-    triangle's corner would be; the solver moves someone, and nobody passes through anybody."""
-    move = rt.group_move(trio.lib, trio_move.members[0], FIRST, LAST, dancers=(0, 1, 2))
-    spots = (st.Spot(-3.0, 0.0), st.Spot(-1.0, 0.0), st.Spot(1.0, 0.0), st.Spot(-1.0, 0.7))
-    g = generate_group(trio.lib, song, 4, spans=[move], formations=[st.Formation(0, spots)])
+    triangle's corner would be, or all four in a circle. The solver moves the fourth (the members'
+    spots are held: ``Formation.held``), nobody passes through anybody, and the trio stays as
+    captured (spread with the others, it was 24-95 cm off)."""
+    spots = (st.Spot(-3.0, 0.0), st.Spot(-1.0, 0.0), st.Spot(1.0, 0.0), st.Spot(-1.0, 0.7)) if where == "corner" \
+        else st.preset("circle", 4, 1.5)
+    g = generate_group(trio.lib, song, 4, spans=[trio_move], formations=[st.Formation(0, spots)])
     r = gev.evaluate_group(g, song, library=trio.lib, one_dancer=False)
-    assert r["intersection_frames"] == 0
+    assert r["intersection_frames"] == 0 and r["solve"]["actions"], "the fourth was in the way"
+    assert r["group_moves"][0]["formation_error_m"]["max"] < 0.02
     outsiders = [p for p in r["pairs"] if 3 in p["dancers"]]
     assert all("contact_windows" not in p for p in outsiders)
 

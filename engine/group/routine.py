@@ -214,7 +214,8 @@ def _staged(span, pieces, turns, motions, forms, bar_beats, fps: float, a: int):
             elif f.bar in added and not (d in span.dancers and f.bar == back):
                 arrival = st.arrival_frames(new, travels, d, n, fps)[k]
                 spots[d] = _placed_at(motions[d], forms, bar_beats, d, arrival, fps)
-        out.append(replace(f, spots=tuple(spots)))
+        held = tuple(span.dancers) if span.first <= f.bar <= span.last + 1 else ()
+        out.append(replace(f, spots=tuple(spots), held=tuple(sorted(set(f.held) | set(held)))))
     k_first = [f.bar for f in out].index(span.first)
     k_back = [f.bar for f in out].index(back) if back < n_bars else None
     t0 = [tr.t0 for tr in travels if tr.keyframe == k_first][:1]

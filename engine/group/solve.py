@@ -225,6 +225,11 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, allowed) -> bool
     return all(n <= len(allowed.banned(p, bd.overlap_frames(was[p[0]], was[p[1]]), frames)) for p, n in now.items())
 
 
+def _held(layout: _Layout, k: int) -> tuple:
+    """The dancers keyframe ``k`` holds on their spots (``Formation.held``)."""
+    return sorted(layout.formations, key=lambda f: f.bar)[k].held
+
+
 def _swap_travels(layout: _Layout, new: dict) -> list:
     return [new.get((tr.dancer, tr.keyframe), tr) for tr in layout.travels]
 
@@ -237,6 +242,8 @@ def _try_stagger(layout, pair, k, span, allowed):
     w0, w1 = trs[i].window
     cut = STAGGER_SHARE * (w1 - w0)
     for first, second in ((i, j), (j, i)):
+        if first in _held(layout, k):  # arriving early would move its anchor (Formation.held)
+            continue
         new = {(first, k): replace(trs[first], t0=w0, t1=w0 + cut),
                (second, k): replace(trs[second], t0=w1 - cut, t1=w1)}
         trial = replace(layout, travels=_swap_travels(layout, new))
@@ -254,6 +261,8 @@ def _timings(layout, pair, k):
         w0, w1 = trs[i].window
         cut = STAGGER_SHARE * (w1 - w0)
         for first, second in ((i, j), (j, i)):
+            if first in _held(layout, k):
+                continue
             out.append(({first: replace(trs[first], t0=w0, t1=w0 + cut),
                          second: replace(trs[second], t0=w1 - cut, t1=w1)}, first))
     return out
@@ -281,7 +290,7 @@ def _try_curve(layout, pair, k, span, allowed):
 
 def _spread(layout: _Layout, k: int, factor: float, stage: st.Stage):
     forms = sorted(layout.formations, key=lambda f: f.bar)
-    spots = st.widened(forms[k].spots, factor)
+    spots = st.widened(forms[k].spots, factor, held=forms[k].held)
     if not stage.holds(spots):
         return None
     return _with_spots(layout, forms, k, spots)
@@ -327,10 +336,15 @@ def _apart(layout: _Layout, k: int, pair, distance: float, stage: st.Stage):
     forms = sorted(layout.formations, key=lambda f: f.bar)
     spots = list(forms[k].spots)
     a, b = spots[pair[0]], spots[pair[1]]
+    held = [d in forms[k].held for d in pair]
+    if all(held):
+        return None
     v = np.array([b.x - a.x, b.z - a.z])
-    v = 0.5 * distance * v / np.hypot(*v)
-    spots[pair[0]] = replace(a, x=float(a.x - v[0]), z=float(a.z - v[1]))
-    spots[pair[1]] = replace(b, x=float(b.x + v[0]), z=float(b.z + v[1]))
+    v = distance * v / np.hypot(*v) / (1 if any(held) else 2)  # a held spot stays: the other goes all the way
+    if not held[0]:
+        spots[pair[0]] = replace(a, x=float(a.x - v[0]), z=float(a.z - v[1]))
+    if not held[1]:
+        spots[pair[1]] = replace(b, x=float(b.x + v[0]), z=float(b.z + v[1]))
     if not stage.holds(spots):
         return None
     return _with_spots(layout, forms, k, tuple(spots))
@@ -344,7 +358,10 @@ def _tethered(layout: _Layout, pair, span, share: float, periods) -> _Layout:
     while after < layout.n_frames and periods.travel[after]:
         after += 1
     tethers = list(layout.tethers)
+    held = () if periods.travel[a] else _held(layout, int(periods.keyframe[a]))
     for d in pair:
+        if d in held:  # a group move's member dances its capture's own travel
+            continue
         w = tethers[d].copy()
         w[a:b] = np.maximum(w[a:b], share)
         if after > b:

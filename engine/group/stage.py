@@ -55,14 +55,18 @@ class Stage:
 @dataclass(frozen=True)
 class Formation:
     """A keyframe: from ``bar`` on, dancer ``i`` stands on ``spots[i]``; the travel into it takes
-    ``travel_counts`` beats before the bar's downbeat (None: :data:`DEFAULT_TRAVEL_COUNTS`)."""
+    ``travel_counts`` beats before the bar's downbeat (None: :data:`DEFAULT_TRAVEL_COUNTS`);
+    ``held``: dancers whose spots here the solver leaves as they are (a group move's members, who
+    stand where their capture has them), nor starts them early into it, nor tethers them on it."""
 
     bar: int
     spots: tuple
     travel_counts: int | None = None
+    held: tuple = ()
 
     def __post_init__(self):
         object.__setattr__(self, "spots", tuple(self.spots))
+        object.__setattr__(self, "held", tuple(int(d) for d in self.held))
 
     def to_json(self) -> dict:
         """A project's ``formations`` entry: ``spots`` as ``[x, z, facing]``."""
@@ -135,12 +139,13 @@ def preset(name: str, n: int, spacing: float = DEFAULT_SPACING) -> list[Spot]:
     return _centred(pts)
 
 
-def widened(spots, factor: float) -> tuple:
-    """The spots spread by ``factor`` about their centre (facings kept)."""
+def widened(spots, factor: float, held=()) -> tuple:
+    """The spots spread by ``factor`` about their centre (facings kept), the ``held`` ones kept."""
     p = np.array([[s.x, s.z] for s in spots])
     c = 0.5 * (p.min(axis=0) + p.max(axis=0))
     q = c + (p - c) * factor
-    return tuple(Spot(float(x), float(z), s.facing_deg) for (x, z), s in zip(q, spots))
+    return tuple(s if d in held else Spot(float(x), float(z), s.facing_deg)
+                 for d, ((x, z), s) in enumerate(zip(q, spots)))
 
 
 def song_beats(bar_beats) -> np.ndarray:
