@@ -97,6 +97,36 @@ def test_one_turn_for_all_members_is_what_keeps_them_together(trio, song, trio_m
     assert drift > 0.3 > 0.02 > kept
 
 
+@pytest.mark.parametrize("first, last, mirrored", [(0, 5, False), (0, 2, False), (3, 5, False), (1, 3, True)])
+def test_a_group_move_at_the_songs_ends_and_mirrored(trio, first, last, mirrored):
+    """From the first bar (no travel into it), to the last (no way back), the whole song, and the
+    mirrored twins (the whole capture mirrored: its places mirrored alike)."""
+    song = fake_song(n_bars=6, bpm=120.0)
+    seg = next(s for s in trio.lib.segments if s.take_id == trio.takes[0] and s.mirrored == mirrored and s.index == 1)
+    span = rt.group_move(trio.lib, seg.id, first, last)
+    assert all(trio.lib.segment(s).mirrored == mirrored for s in span.members)
+    g = generate_group(trio.lib, song, 3, spans=[span], formations=[st.Formation(0, st.preset("line", 3, 2.0))])
+    r = gev.evaluate_group(g, song, library=trio.lib, one_dancer=False)
+    move, = r["group_moves"]
+    assert move["formation_error_m"]["max"] < 0.02 and move["facing_error_deg"] < 1.0
+    assert r["intersection_frames"] == 0
+    assert (last + 2 < 6) == any(f.bar == last + 2 for f in g.formations), "back to the line when the song has room"
+
+
+def test_a_group_move_wins_over_a_span_listed_after_it(trio, song, trio_move):
+    """The members dance their members' moves (and the file says so) though a unison over the whole
+    song, listed after the group move, would give them the leader's."""
+    from engine.group.modes import ModeSpan
+
+    unison = ModeSpan(first=0, last=len(song.bar_beats) - 1, dancers=(0, 1, 2), mode="unison")
+    g = generate_group(trio.lib, song, 3, spans=[trio_move, unison],
+                       formations=[st.Formation(0, st.preset("line", 3, 2.0))])
+    for d, take in enumerate(trio.takes):
+        inside = g.dancers[d].dance.assignments[FIRST:LAST + 1]
+        assert {trio.lib.segment(int(s)).take_id for s in inside} == {take}
+    assert list(g.dancers[1].dance.assignments[:FIRST]) == list(g.dancers[0].dance.assignments[:FIRST])
+
+
 def test_contact_is_allowed_around_the_group_move_only():
     allowed = bd.Allowed([(2, 0)], {(1, 0): [(10, 20)]})
     assert (0, 2) in allowed and (0, 1) not in allowed
@@ -106,14 +136,18 @@ def test_contact_is_allowed_around_the_group_move_only():
     assert list(allowed.banned((1, 2), np.array([3]))) == [3]
 
 
-def test_the_others_are_still_kept_apart_from_the_members(trio, song, trio_move):
+@pytest.mark.parametrize("where", ["corner", "circle"])
+def test_the_others_are_still_kept_apart_from_the_members(trio, song, trio_move, where):
     """Four dancers: the trio's group move on the first three, the fourth standing where the
-    triangle's corner would be; the solver moves someone, and nobody passes through anybody."""
-    move = rt.group_move(trio.lib, trio_move.members[0], FIRST, LAST, dancers=(0, 1, 2))
-    spots = (st.Spot(-3.0, 0.0), st.Spot(-1.0, 0.0), st.Spot(1.0, 0.0), st.Spot(-1.0, 0.7))
-    g = generate_group(trio.lib, song, 4, spans=[move], formations=[st.Formation(0, spots)])
+    triangle's corner would be, or all four in a circle. The solver moves the fourth (the members'
+    spots are held: ``Formation.held``), nobody passes through anybody, and the trio stays as
+    captured (spread with the others, it was 24-95 cm off)."""
+    spots = (st.Spot(-3.0, 0.0), st.Spot(-1.0, 0.0), st.Spot(1.0, 0.0), st.Spot(-1.0, 0.7)) if where == "corner" \
+        else st.preset("circle", 4, 1.5)
+    g = generate_group(trio.lib, song, 4, spans=[trio_move], formations=[st.Formation(0, spots)])
     r = gev.evaluate_group(g, song, library=trio.lib, one_dancer=False)
-    assert r["intersection_frames"] == 0
+    assert r["intersection_frames"] == 0 and r["solve"]["actions"], "the fourth was in the way"
+    assert r["group_moves"][0]["formation_error_m"]["max"] < 0.02
     outsiders = [p for p in r["pairs"] if 3 in p["dancers"]]
     assert all("contact_windows" not in p for p in outsiders)
 
