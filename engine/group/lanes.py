@@ -25,6 +25,7 @@ from engine.dance.compose import frame_ceil
 LANE_M = 1.0  # dots of two travelling dancers stay this far apart (shoulder to shoulder, arms in)
 STAGGER_SHARE = 0.6  # as the body solver's
 BENDS_M = (0.4, 0.7, 1.0, 1.4, 1.8, 2.2)
+REACH_PERCENTILE = 75
 MAX_LANES = 30  # fixes per keyframe (six dancers have 15 pairs)
 
 
@@ -71,9 +72,18 @@ def _candidates(trs: dict, i: int, j: int):
                 yield {d: replace(tr, bend_m=tr.bend_m + bends.get(d, 0.0)) for d, tr in new.items()}, params
 
 
-def _keyframe_lanes(trs: dict, fps: float, lane_m: float):
+def body_reach(local, root_xz: np.ndarray) -> np.ndarray:
+    """How far a body reaches on the floor from its root per frame ``(F,)`` m: the farthest
+    capsule end's horizontal distance plus its radius (``local``: a :class:`engine.group.bodies.Body`
+    in the dance's own frame, ``root_xz (F, 2)``)."""
+    ends = np.concatenate([local.a, local.b], axis=1)[..., [0, 2]] - root_xz[:, None]
+    r = np.concatenate([local.radius, local.radius])
+    return (np.sqrt((ends * ends).sum(axis=-1)) + r).max(axis=1)
+
+
+def _keyframe_lanes(trs: dict, fps: float, lane_m, reach=None):
     """Lanes for one keyframe's travels (dancer → :class:`Travel`): ``(travels, [(pair, params,
-    (frames closer than the lane, the first such time s))])``."""
+    (frames closer than the lane, the first such time s, the lane m))])``."""
     dancers = sorted(trs)
     w0, w1 = next(iter(trs.values())).window
     t = np.arange(*frame_ceil(np.array([w0, w1]), fps)) / fps
@@ -82,6 +92,10 @@ def _keyframe_lanes(trs: dict, fps: float, lane_m: float):
     paths = dot_paths([trs[d] for d in dancers], t)
     ends = np.stack([paths[:, 0], paths[:, -1]])
     apart = np.sqrt(((ends[:, :, None] - ends[:, None]) ** 2).sum(axis=-1)).min(axis=0)
+    if reach is not None:  # each pair: the two bodies' reach over the travel (REACH_SHARE of its frames)
+        f = np.clip(np.round(t * fps).astype(np.int64), 0, reach.shape[1] - 1)
+        r = np.percentile(reach[dancers][:, f], REACH_PERCENTILE, axis=1)
+        lane_m = np.maximum(lane_m, r[:, None] + r[None, :])
     need = np.minimum(lane_m, apart - 1e-3)
     near = _closest(paths)
     done, given_up = [], np.zeros(near.shape, dtype=bool)
@@ -92,7 +106,7 @@ def _keyframe_lanes(trs: dict, fps: float, lane_m: float):
             break
         i, j = dancers[min(a, b)], dancers[max(a, b)]
         close = np.hypot(*(paths[a] - paths[b]).T) < need[a, b]
-        before = (int(close.sum()), float(t[int(np.argmax(close))]))
+        before = (int(close.sum()), float(t[int(np.argmax(close))]), float(need[a, b]))
         for new, params in _candidates(trs, i, j):
             trial = paths.copy()
             for d, tr in new.items():
@@ -108,9 +122,9 @@ def _keyframe_lanes(trs: dict, fps: float, lane_m: float):
     return trs, done
 
 
-def plan_lanes(travels: list, fps: float, lane_m: float = LANE_M):
+def plan_lanes(travels: list, fps: float, lane_m: float = LANE_M, reach=None):
     """``travels`` with lanes given where dots pass too close (see the module doc):
-    ``(travels, [(keyframe, pair, params, (frames closer than the lane before, the first s))])``."""
+    ``(travels, [(keyframe, pair, params, (frames closer than the lane before, the first s, the lane m))])``."""
     by_key: dict = {}
     for tr in travels:
         by_key.setdefault(tr.keyframe, {})[tr.dancer] = tr
@@ -120,7 +134,7 @@ def plan_lanes(travels: list, fps: float, lane_m: float = LANE_M):
                   if (tr.start.x, tr.start.z) != (tr.end.x, tr.end.z) or tr.bend_m != 0.0}
         if len(moving) < 1 or len(trs) < 2:
             continue
-        got, done = _keyframe_lanes(trs, fps, lane_m)
+        got, done = _keyframe_lanes(trs, fps, lane_m, reach)
         new.update({(d, k): tr for d, tr in got.items()})
         lanes += [(k, pair, params, frames) for pair, params, frames in done]
     return [new.get((tr.dancer, tr.keyframe), tr) for tr in travels], lanes

@@ -310,12 +310,14 @@ def _pairs_with(dancers, n, allowed):
             if (i in dancers or j in dancers) and (i, j) not in allowed]
 
 
-def _clears(trial: _Layout, base: _Layout, pair, dancers, span, allowed) -> bool:
+def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     """Whether ``trial`` leaves ``pair`` apart over the period ``span`` without making any other
-    pair among ``dancers`` overlap in more of its frames than ``base`` did. A pair of dancers the
-    trial did not move overlaps as in ``base``, so only pairs with a moved dancer are measured."""
+    pair among ``dancers`` overlap in more of its frames than ``base`` did (or, where ``rule``
+    allows a trade, with fewer overlap frames there in all).
+    A pair of dancers the trial did not move overlaps as in ``base``, so only pairs with a moved
+    dancer are measured."""
     frames = _check_frames(trial, span)
-    pairs = _pairs_with(set(dancers), len(trial.local), allowed)
+    pairs = _pairs_with(set(dancers), len(trial.local), rule.allowed)
     involved = sorted({d for p in pairs for d in p} | set(pair))
     moved = {d for d in involved if trial.key(d) != base.key(d)}
     for d in set(involved) - moved:
@@ -334,14 +336,19 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, allowed) -> bool
         f = base.pair_overlaps(*p)
         return int(np.count_nonzero((f >= lo) & (f < hi)))
 
-    return all(n <= was(p) for p, n in now.items())
+    before = {p: was(p) for p in now}
+    if all(n <= before[p] for p, n in now.items()):
+        return True
+    # A trade: other pairs may overlap more (or newly) if the period's overlap frames, the
+    # pair's own included, come down: each trade lowers that count, so trading ends.
+    return rule.trade and sum(now.values()) < sum(before.values()) + was(tuple(pair))
 
 
 def _swap_travels(layout: _Layout, new: dict) -> list:
     return [new.get((tr.dancer, tr.keyframe), tr) for tr in layout.travels]
 
 
-def _try_stagger(layout, pair, k, span, allowed):
+def _try_stagger(layout, pair, k, span, rule):
     i, j = pair
     trs = {tr.dancer: tr for tr in layout.travels if tr.keyframe == k and tr.dancer in pair}
     if len(trs) < 2:
@@ -352,7 +359,7 @@ def _try_stagger(layout, pair, k, span, allowed):
         new = {(first, k): replace(trs[first], t0=w0, t1=w0 + cut),
                (second, k): replace(trs[second], t0=w1 - cut, t1=w1)}
         trial = replace(layout, travels=_swap_travels(layout, new))
-        if _clears(trial, layout, pair, pair, span, allowed):
+        if _clears(trial, layout, pair, pair, span, rule):
             return trial, {"first": first, "second": second}
     return None
 
@@ -371,7 +378,7 @@ def _timings(layout, pair, k):
     return out
 
 
-def _try_curve(layout, pair, k, span, allowed):
+def _try_curve(layout, pair, k, span, rule):
     """Bend one or both paths (each side, growing bulges), on the travels' own timing first and
     then staggered: ``(layout, params)`` or None."""
     i, j = pair
@@ -383,7 +390,7 @@ def _try_curve(layout, pair, k, span, allowed):
                     continue
                 new = {(d, k): replace(tr, bend_m=tr.bend_m + bends.get(d, 0.0)) for d, tr in trs.items()}
                 trial = replace(layout, travels=_swap_travels(layout, new))
-                if _clears(trial, layout, pair, pair, span, allowed):
+                if _clears(trial, layout, pair, pair, span, rule):
                     params = {"bends_m": bends}
                     if first is not None:
                         params.update(first=first, second=j if first == i else i)
@@ -412,7 +419,7 @@ def _with_spots(layout: _Layout, forms, k: int, spots):
     return replace(layout, formations=forms, travels=trs)
 
 
-def _try_widen(layout, pair, k, span, allowed, stage):
+def _try_widen(layout, pair, k, span, rule, stage):
     """``(layout, params)``, or ``(None, reason)`` when no spread within the stage clears it."""
     forms = sorted(layout.formations, key=lambda f: f.bar)
     a, b = forms[k].spots[pair[0]], forms[k].spots[pair[1]]
@@ -423,13 +430,13 @@ def _try_widen(layout, pair, k, span, allowed, stage):
         trial = _spread(layout, k, factor, stage)
         if trial is None:
             break
-        if _clears(trial, layout, pair, everyone, span, allowed):
+        if _clears(trial, layout, pair, everyone, span, rule):
             return trial, {"factor": factor}
     for apart in APART_M:  # the formation cannot spread further: only these two move apart
         trial = _apart(layout, k, pair, apart, stage)
         if trial is None:
             break
-        if _clears(trial, layout, pair, everyone, span, allowed):
+        if _clears(trial, layout, pair, everyone, span, rule):
             return trial, {"apart_m": apart}
     return None, "stage_too_small"
 
@@ -467,12 +474,12 @@ def _tethered(layout: _Layout, pair, span, share: float, periods) -> _Layout:
     return replace(layout, tethers=tethers)
 
 
-def _try_tether(layout, pair, k, span, allowed, periods, stage):
+def _try_tether(layout, pair, k, span, rule, periods, stage):
     """Tether the pair, alone and then with the keyframe spread as in :func:`_try_widen`."""
     everyone = range(len(layout.local))
     for share in TETHER_SHARES:
         trial = _tethered(layout, pair, span, share, periods)
-        if _clears(trial, layout, pair, everyone, span, allowed):
+        if _clears(trial, layout, pair, everyone, span, rule):
             return trial, {"share": share}
     for share in TETHER_SHARES:
         for factor in WIDEN_FACTORS:
@@ -480,9 +487,39 @@ def _try_tether(layout, pair, k, span, allowed, periods, stage):
             if spread is None:
                 break
             trial = _tethered(spread, pair, span, share, periods)
-            if _clears(trial, layout, pair, everyone, span, allowed):
+            if _clears(trial, layout, pair, everyone, span, rule):
                 return trial, {"share": share, "factor": factor}
     return None
+
+
+@dataclass(frozen=True)
+class _Rule:
+    """What a fix must respect: the pairs ``allowed`` to touch, and whether it may ``trade``
+    (see :func:`_clears`)."""
+
+    allowed: set
+    trade: bool
+
+
+def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
+    """The first fix in the solver's order (see the module doc): ``(layout, params, kind, reason)``,
+    the layout None when nothing clears the pair."""
+    fixed, params, kind_done, reason = None, None, None, "no_fix"
+    if kind == "travel":
+        for name, attempt in (("stagger", _try_stagger), ("curve", _try_curve)):
+            got = attempt(layout, pair, k, span, rule)
+            if got is not None:
+                return got[0], got[1], name, None
+    trial, out = _try_widen(layout, pair, k, span, rule, stage)
+    if trial is not None:
+        return trial, out, "widen", None
+    if kind == "hold" or out == "same_spot":
+        reason = out
+    if not hold_on_spot:
+        got = _try_tether(layout, pair, k, span, rule, periods, stage)
+        if got is not None:
+            return got[0], got[1], "tether", None
+    return fixed, params, kind_done, reason
 
 
 def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty, previous=None):
@@ -524,16 +561,16 @@ def _still_unsolved(layout: _Layout, periods: _Periods, unsolved) -> list:
     return out
 
 
-def _lanes(forms, bar_beats, fps: float):
+def _lanes(forms, bar_beats, fps: float, reach=None):
     """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an :class:`Action`."""
-    travels, lanes = ln.plan_lanes(st.travels(forms, bar_beats), fps)
+    travels, lanes = ln.plan_lanes(st.travels(forms, bar_beats), fps, reach=reach)
     starts = np.asarray(bar_beats)[:, 0]
     actions = []
-    for k, pair, params, (frames, first_s) in lanes:
+    for k, pair, params, (frames, first_s, lane_m) in lanes:
         bar = int(np.clip(np.searchsorted(starts, first_s, side="right") - 1, 0, len(starts) - 1))
         kind = "curve" if "bends_m" in params else "stagger"
         actions.append(Action(kind=kind, bar=bar, pair=pair, keyframe=k, frames_before=frames,
-                              params={**params, "lane_m": ln.LANE_M}))
+                              params={**params, "lane_m": round(lane_m, 2)}))
     return travels, actions
 
 
@@ -546,8 +583,10 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     stage = stage or st.Stage()
     forms = sorted(formations, key=lambda f: f.bar)
     n_frames = motions[0].n_frames
-    travels, lane_actions = _lanes(forms, bar_beats, fps) if lanes else (st.travels(forms, bar_beats), [])
-    layout = _Layout(formations=forms, travels=travels, local=[bd.body(m) for m in motions],
+    local = [bd.body(m) for m in motions]
+    reach = np.stack([ln.body_reach(b, m.root_pos[:, [0, 2]]) for b, m in zip(local, motions)])
+    travels, lane_actions = _lanes(forms, bar_beats, fps, reach) if lanes else (st.travels(forms, bar_beats), [])
+    layout = _Layout(formations=forms, travels=travels, local=local,
                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
                      hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions])
     starts = frame_ceil(np.asarray(bar_beats)[:, 0], fps)
@@ -562,25 +601,11 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
             break
         frame, pair, kind, k, span, count = c
         bar = int(np.clip(np.searchsorted(starts, frame, side="right") - 1, 0, len(starts) - 1))
-        fixed, params, kind_done, reason = None, None, None, "no_fix"
-        if kind == "travel":
-            for name, attempt in (("stagger", _try_stagger), ("curve", _try_curve)):
-                got = attempt(layout, pair, k, span, allowed)
-                if got is not None:
-                    (fixed, params), kind_done = got, name
-                    break
-        if fixed is None:
-            trial, out = _try_widen(layout, pair, k, span, allowed, stage)
-            if trial is not None:
-                fixed, params, kind_done = trial, out, "widen"
-            elif kind == "hold":
-                reason = out
-            elif out == "same_spot":
-                reason = out
-        if fixed is None and not hold_on_spot:
-            got = _try_tether(layout, pair, k, span, allowed, periods, stage)
-            if got is not None:
-                (fixed, params), kind_done = got, "tether"
+        fixed, params, kind_done, reason = _fix(layout, pair, kind, k, span, _Rule(allowed, False), periods, stage,
+                                                hold_on_spot)
+        if fixed is None:  # two pairs in each other's way: let one gain what the other loses
+            fixed, params, kind_done, _ = _fix(layout, pair, kind, k, span, _Rule(allowed, True), periods, stage,
+                                               hold_on_spot)
         if fixed is None:
             given_up.add((pair, kind, k))
             unsolved.append(Unsolved(bar=bar, pair=pair, keyframe=k, period=kind, reason=reason, frames=count))
