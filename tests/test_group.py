@@ -7,6 +7,7 @@ import pytest
 from engine.dance import compose
 from engine.group import bodies as bd
 from engine.group import evaluate as gev
+from engine.group import lanes as ln
 from engine.group import modes as md
 from engine.group import stage as st
 from engine.group.group import generate_group
@@ -195,9 +196,9 @@ def test_two_dancers_swapping_places_are_curved_apart_and_the_report_says_so():
 def test_crossing_paths_are_staggered_first():
     bb = grid(6)
     n = int(round((bb[-1, 4] + 1) * FPS))
-    a = (st.Spot(-1.5, -1.5), st.Spot(1.5, -1.5))
-    b = (st.Spot(1.5, 1.5), st.Spot(-1.5, 1.5))  # an X: the paths cross at the centre
-    forms = [st.Formation(0, a), st.Formation(3, b)]
+    a = (st.Spot(-1.0, -1.0), st.Spot(1.0, -1.0))
+    b = (st.Spot(1.0, 1.0), st.Spot(-1.0, 1.0))  # an X: the paths cross at the centre
+    forms = [st.Formation(0, a), st.Formation(3, b, travel_counts=8)]  # 2.8 m in 4 s: a stagger is a walk
     motions = [standing(n), standing(n)]
     assert _unsolved_frames(motions, forms, bb)[(0, 1)] > 0
     out = solve(motions, forms, bb, FPS)
@@ -206,6 +207,20 @@ def test_crossing_paths_are_staggered_first():
     first, second = out.actions[0].params["first"], out.actions[0].params["second"]
     trs = {tr.dancer: tr for tr in out.travels}
     assert trs[first].t0 < trs[second].t0 and trs[first].t1 < trs[second].t1
+
+
+def test_a_stagger_that_would_make_a_dancer_sprint_is_not_tried():
+    bb = grid(6)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    a = (st.Spot(-1.5, -1.5), st.Spot(1.5, -1.5))
+    b = (st.Spot(1.5, 1.5), st.Spot(-1.5, 1.5))  # 4.2 m in 2 s: 4 m/s at its fastest, 6.6 staggered
+    forms = [st.Formation(0, a), st.Formation(3, b)]
+    trs = st.travels(forms, bb)
+    assert max(ln.peak_speed(tr) for tr in trs) > ln.SPEED_CAP
+    out = solve([standing(n), standing(n)], forms, bb, FPS)
+    assert bd.intersection_frames(out.motions) == {(0, 1): 0}
+    assert [x.kind for x in out.actions] == ["curve"] and "first" not in out.actions[0].params
+    assert all(tr.t0 == tr.window[0] and tr.t1 == tr.window[1] for tr in out.travels)
 
 
 def test_dancers_too_close_on_their_spots_are_spread():

@@ -26,6 +26,9 @@ LANE_M = 1.0  # dots of two travelling dancers stay this far apart (shoulder to 
 STAGGER_SHARE = 0.6  # as the body solver's
 BENDS_M = (0.4, 0.7, 1.0, 1.4, 1.8, 2.2)
 REACH_PERCENTILE = 75
+SPEED_CAP = 3.0  # m/s at its fastest: a stagger that would make a travel faster than this (or
+# than it already was) is not tried; the feet cannot step after a body sprinting across (a
+# staggered 8 m diagonal reached 8 m/s and skated in 0.6 of its foot contacts)
 MAX_LANES = 30  # fixes per keyframe (six dancers have 15 pairs)
 
 
@@ -44,6 +47,17 @@ def dot_paths(trs: list, t: np.ndarray) -> np.ndarray:
     return out
 
 
+def peak_speed(tr) -> float:
+    """A travel's fastest spot speed, m/s (the smootherstep's peak slope is 15/8; a bend ignored)."""
+    return 1.875 * float(np.hypot(tr.end.x - tr.start.x, tr.end.z - tr.start.z)) / max(tr.t1 - tr.t0, 1e-9)
+
+
+def too_fast(old: dict, new: dict) -> bool:
+    """Whether a re-timing ``new`` (dancer → travel) makes any travel faster than :data:`SPEED_CAP`
+    and than it was in ``old``."""
+    return any(peak_speed(tr) > max(SPEED_CAP, peak_speed(old[d])) for d, tr in new.items())
+
+
 def _closest(paths: np.ndarray) -> np.ndarray:
     """``(n, n)`` the closest two dots come over the frames (the diagonal: inf)."""
     d = paths[:, None] - paths[None, :]
@@ -58,8 +72,9 @@ def _candidates(trs: dict, i: int, j: int):
     cut = STAGGER_SHARE * (w1 - w0)
     timings = [({i: trs[i], j: trs[j]}, None)]
     for first, second in ((i, j), (j, i)):
-        timings.append(({first: replace(trs[first], t0=w0, t1=w0 + cut),
-                         second: replace(trs[second], t0=w1 - cut, t1=w1)}, first))
+        new = {first: replace(trs[first], t0=w0, t1=w0 + cut), second: replace(trs[second], t0=w1 - cut, t1=w1)}
+        if not too_fast(trs, new):
+            timings.append((new, first))
     for new, first in timings[1:]:
         yield new, {"first": first, "second": j if first == i else i}
     for b in BENDS_M:

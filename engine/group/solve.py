@@ -7,7 +7,8 @@ and names its period: a *travel* (either dancer travelling into keyframe ``k``) 
 that leaves no overlap of either dancer with anyone in that period:
 
 1. **stagger** (travels): one of the two goes in the first 60 % of the counts, the other in
-   the last 60 % (both orders tried);
+   the last 60 % (both orders tried), unless that makes a travel faster than
+   :data:`engine.group.lanes.SPEED_CAP` (and than it was);
 2. **curve** (travels): the paths bent sideways by a half sine, 0.4 to 2.2 m at the middle,
    both dancers or one, each side, on the travels' own timing and then staggered;
 3. **widen** (travels and holds): the keyframe's spots spread about their centre by 1.25 to
@@ -358,6 +359,8 @@ def _try_stagger(layout, pair, k, span, rule):
     for first, second in ((i, j), (j, i)):
         new = {(first, k): replace(trs[first], t0=w0, t1=w0 + cut),
                (second, k): replace(trs[second], t0=w1 - cut, t1=w1)}
+        if ln.too_fast(trs, {d: tr for (d, _), tr in new.items()}):
+            continue
         trial = replace(layout, travels=_swap_travels(layout, new))
         if _clears(trial, layout, pair, pair, span, rule):
             return trial, {"first": first, "second": second}
@@ -373,8 +376,9 @@ def _timings(layout, pair, k):
         w0, w1 = trs[i].window
         cut = STAGGER_SHARE * (w1 - w0)
         for first, second in ((i, j), (j, i)):
-            out.append(({first: replace(trs[first], t0=w0, t1=w0 + cut),
-                         second: replace(trs[second], t0=w1 - cut, t1=w1)}, first))
+            new = {first: replace(trs[first], t0=w0, t1=w0 + cut), second: replace(trs[second], t0=w1 - cut, t1=w1)}
+            if not ln.too_fast(trs, new):
+                out.append((new, first))
     return out
 
 

@@ -28,6 +28,7 @@ LAND_M = 0.02  # a held foot this close to the carried one needs no last step
 DIP_M = 0.03  # the hips lower this much while travelling: a straight leg reaches ±0.2 m
 DIP_RAMP_S = 0.2
 LOW_M = 0.05  # a foot this near its rest height is stepped whether the dance has it planted or not
+NARROW_STRIDES_M = (0.15, 0.08)  # strides tried, legs nearer under the body, before steps are given up
 
 
 def travel_windows(travels, dancer: int, fps: float, n_frames: int) -> list[tuple[int, int]]:
@@ -42,7 +43,7 @@ def travel_windows(travels, dancer: int, fps: float, n_frames: int) -> list[tupl
     return out
 
 
-def _landing(carried, f: int, n_step: int, b: int, *, ahead: bool) -> np.ndarray:
+def _landing(carried, f: int, n_step: int, b: int, *, ahead: bool, stride: float = STRIDE_M) -> np.ndarray:
     """Where a step begun at frame ``f`` lands (x, z): the carried foot at the step's end, half a
     stride further along the way it is carried (so the held foot is never more than half a
     stride from under the body), or exactly on it for the travel's last step."""
@@ -52,11 +53,11 @@ def _landing(carried, f: int, n_step: int, b: int, *, ahead: bool) -> np.ndarray
         v = carried[min(end + 1, len(carried) - 1), [0, 2]] - carried[max(end - 1, 0), [0, 2]]
         speed = float(np.hypot(*v))
         if speed > 1e-9:
-            land += 0.5 * STRIDE_M * v / speed
+            land += 0.5 * stride * v / speed
     return land
 
 
-def _foot_targets(carried, planted, windows, n_step):
+def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M):
     """Ankle targets ``(F, 3)`` and the frames they change, for one foot (see the module doc)."""
     target = carried.copy()
     touched = np.zeros(len(carried), dtype=bool)
@@ -94,16 +95,17 @@ def _foot_targets(carried, planted, windows, n_step):
                 held = c[[0, 2]].copy()
                 continue
             ending = f >= b - 2 * n_step
-            if far > STRIDE_M or (ending and far > LAND_M):
-                step = (f, held.copy(), _landing(carried, f, n_step, b, ahead=not ending))
+            if far > stride or (ending and far > LAND_M):
+                step = (f, held.copy(), _landing(carried, f, n_step, b, ahead=not ending, stride=stride))
             target[f] = [held[0], c[1], held[1]]
             touched[f] = True
     return target, touched
 
 
-def step_during_travel(placed: Motion, own: Motion, windows) -> Motion:
+def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STRIDE_M) -> Motion:
     """``placed`` with its planted feet stepping through the travel ``windows`` (frames ``[a, b)``);
-    ``own`` is the same dance before placing (its planted feet are read there)."""
+    ``own`` is the same dance before placing (its planted feet are read there); ``stride``: how
+    far the body carries a held foot before it steps (m)."""
     if not windows:
         return placed
     fps = placed.fps
@@ -127,7 +129,7 @@ def step_during_travel(placed: Motion, own: Motion, windows) -> Motion:
     pos, wrot = forward_kinematics(CANONICAL, root, placed.local_rot)
     for k, side in enumerate(contacts.SIDES):
         ankle = J[f"{side}Foot"]
-        target, touched = _foot_targets(ref[:, ankle], planted[:, k], windows, n_step)
+        target, touched = _foot_targets(ref[:, ankle], planted[:, k], windows, n_step, stride)
         dipped = np.nonzero(np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0)[0]
         touched[dipped] = True  # the feet stay where they were while the hips dip
         idx = np.nonzero(touched)[0]
@@ -138,9 +140,11 @@ def step_during_travel(placed: Motion, own: Motion, windows) -> Motion:
     return Motion(skeleton=placed.skeleton, root_pos=root, local_rot=rot, fps=fps)
 
 
-def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=()) -> list:
-    """``stepped`` motions, with a dancer's travel put back to its unstepped ``placed`` frames
-    wherever its stepping legs would overlap another dancer the unstepped ones did not."""
+def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), own=None) -> list:
+    """``stepped`` motions, with a dancer's travel stepped again with shorter strides
+    (:data:`NARROW_STRIDES_M`, when ``own``, the dances before placing, are given) — the legs
+    nearer under the body — and at last put back to its unstepped ``placed`` frames, wherever its
+    stepping legs would overlap another dancer the unstepped ones did not."""
     from engine.group import bodies as bd
 
     out = list(stepped)
@@ -151,7 +155,9 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=()) 
     before = {p: set(bd.overlap_frames(unstepped[p[0]], unstepped[p[1]]).tolist())
               for p in _pairs(len(placed), allowed)}
     bodies = [bd.body(m) if m is not p else unstepped[d] for d, (m, p) in enumerate(zip(out, placed))]
-    for _ in range(2 * sum(len(w) for w in windows) + 1):
+    strides = {}  # (dancer, window) → the index in NARROW_STRIDES_M tried last
+    narrow = () if own is None else NARROW_STRIDES_M
+    for _ in range(2 * (len(narrow) + 1) * sum(len(w) for w in windows) + 1):
         changed = False
         for i, j in _pairs(len(out), allowed):
             new = set(bd.overlap_frames(bodies[i], bodies[j]).tolist()) - before[(i, j)]
@@ -162,7 +168,13 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=()) 
                        and not np.array_equal(out[d].local_rot[a:b], placed[d].local_rot[a:b])]
                 if hit:
                     for a, b in hit:
-                        out[d] = _restore(out[d], placed[d], a, b)
+                        k = strides.get((d, a, b), -1) + 1
+                        strides[(d, a, b)] = k
+                        if k < len(narrow):
+                            again = step_during_travel(placed[d], own[d], [(a, b)], stride=narrow[k])
+                            out[d] = _restore(out[d], again, a, b)
+                        else:
+                            out[d] = _restore(out[d], placed[d], a, b)
                     bodies[d] = bd.body(out[d])
                     changed = True
                     break
