@@ -629,8 +629,12 @@ def _plant_feet(motion: Motion, piece_contacts, bar_beats, fps, natural=None) ->
     return out
 
 
-def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, land=True, progress=None) -> Dance:
+def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, land=True, progress=None,
+           shared=None) -> Dance:
     """Turn a plan into motion: fit, align, join; exactly ``round(song.duration * fps)`` frames.
+    ``shared``: a dict kept by a caller that renders several dances from one library (a group),
+    in which the per-take work (mirrored takes, kinematic beats, foot contacts, segments) is
+    done once for all of them.
 
     A run of natural successors (consecutive segments of one take) is played
     from the take itself, so the source runs on seamlessly across the join.
@@ -645,8 +649,13 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, lan
     nxt = np.asarray(getattr(feats, "next_row", np.full(len(library), -1)))
     rows = the_plan.rows
     natural = [bool(nxt[rows[b - 1]] == rows[b]) for b in range(1, len(ids))]
-    segs = [library.segment(i) for i in ids]
-    takes: dict = {}
+    shared = {} if shared is None else shared
+    seg_of = shared.setdefault("segments", {})
+    for i in ids:
+        if i not in seg_of:
+            seg_of[i] = library.segment(i)
+    segs = [seg_of[i] for i in ids]
+    takes: dict = shared.setdefault("takes", {})
 
     def take_motion(seg):
         key = (seg.take_id, bool(seg.mirrored))
@@ -655,12 +664,20 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, lan
             takes[key] = mirror(m) if seg.mirrored else m
         return takes[key]
 
-    minima: dict = {}
+    minima: dict = shared.setdefault("minima", {})
 
     def take_minima(seg):  # kinematic beats of a take, in take seconds
         if seg.take_id not in minima:
             minima[seg.take_id] = kinematic_minima(library.take_motion(seg.take_id))
         return minima[seg.take_id]
+
+    foot: dict = shared.setdefault("contacts", {})
+
+    def take_contacts(seg):
+        key = (seg.take_id, bool(seg.mirrored))
+        if key not in foot:
+            foot[key] = contacts.take_contacts(library, seg.take_id, bool(seg.mirrored))
+        return foot[key]
 
     # Each segment's beats in take frames, landed on the motion's own minima first, so
     # that neighbours in a natural run agree on the beats they share as warp knots.
@@ -691,7 +708,7 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, lan
             before = after = None
         pieces.append(fit_segment(source, beats, bar_beats[b], fps, before=before, after=after))
         if feet:
-            c = contacts.take_contacts(library, seg.take_id, bool(seg.mirrored))
+            c = take_contacts(seg)
             src = warp_source_frames(beats, bar_beats[b], fps, source.fps, before=before, after=after)
             piece_contacts.append(c[np.clip(np.round(src).astype(np.int64) + first, 0, len(c) - 1)])
         if progress is not None and b % 8 == 0:

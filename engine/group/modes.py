@@ -136,10 +136,11 @@ def render_group(library, song, plans, *, fps=compose.DEFAULT_FPS) -> list:
     """Each dancer's :class:`engine.dance.compose.Dance`; dancers on the same moves share one render."""
     done: dict = {}
     out = []
+    shared: dict = {}  # per-take work, once for every dancer
     for p in plans:
         key = tuple(int(i) for i in p.assignments)
         if key not in done:
-            done[key] = compose.render(library, song, p, fps=fps)
+            done[key] = compose.render(library, song, p, fps=fps, shared=shared)
         out.append(done[key])
     return out
 

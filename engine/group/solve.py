@@ -157,7 +157,6 @@ class _Layout:
     # what places a dancer (``key``): a trial places again only the dancers it changed.
     memo: dict = field(default_factory=dict, repr=False, compare=False)
     _keys: dict = field(default_factory=dict, init=False, repr=False, compare=False)
-    _bodies: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def key(self, d: int) -> "_Key":
         """What places dancer ``d``: its first spot, its travels and its tether."""
@@ -196,17 +195,9 @@ class _Layout:
                                   tether=self.tethers[d][frames])
         return bd.moved(bd.frames_of(self.local[d], frames), yaw, shift)
 
-    def placed(self, dancers=None, frames=None):
-        """Placed bodies by dancer (all, or ``dancers``), at every frame or at ``frames`` (indices)
-        only. A dancer whose whole-song placement is remembered is cut from it; the others are
-        placed at those frames alone."""
-        dancers = list(range(len(self.local))) if dancers is None else list(dancers)
-        if frames is None:
-            for d in dancers:
-                if d not in self._bodies:
-                    yaw, shift = self.placement(d)
-                    self._bodies[d] = bd.moved(self.local[d], yaw, shift)
-            return {d: self._bodies[d] for d in dancers}
+    def placed(self, dancers, frames):
+        """Placed bodies of ``dancers`` at ``frames`` (indices) only. A dancer whose whole-song
+        placement is remembered is cut from it; the others are placed at those frames alone."""
         frames = np.asarray(frames, dtype=np.int64)
         cut = slice(int(frames[0]), int(frames[-1]) + 1) if _contiguous(frames) else frames
         out, todo = {}, []
@@ -239,16 +230,31 @@ class _Layout:
         if got is not None:
             return got
         if since is None or before is None:
-            placed = self.placed([i, j])
-            got = bd.overlap_frames(placed[i], placed[j])
+            got = self._overlaps_at(i, j, np.arange(self.n_frames))
         else:
             changed = self.changed_frames(i, since) | self.changed_frames(j, since)
-            got = before[~changed[before]]
-            idx = np.nonzero(changed)[0]
-            if len(idx):
-                placed = self.placed([i, j], idx)
-                got = np.union1d(got, idx[bd.overlap_frames(placed[i], placed[j])])
+            got = np.union1d(before[~changed[before]], self._overlaps_at(i, j, np.nonzero(changed)[0]))
         return self._remember("pair", k, got, MEMO_PAIRS)
+
+    def _overlaps_at(self, i: int, j: int, frames: np.ndarray) -> np.ndarray:
+        """The ``frames`` in which ``i`` and ``j`` overlap: the bodies' bounding spheres placed
+        first (a point each), the capsules only where the spheres meet."""
+        if len(frames) == 0:
+            return frames
+        (yi, si), (yj, sj) = self.placement(i), self.placement(j)
+
+        def centre(d, yaw, shift):
+            c = self.local[d].centre[frames]
+            cs, sn = np.cos(yaw[frames]), np.sin(yaw[frames])
+            return np.stack([cs * c[:, 0] + sn * c[:, 2] + shift[frames, 0], c[:, 1],
+                             -sn * c[:, 0] + cs * c[:, 2] + shift[frames, 1]], axis=1)
+
+        gap = np.linalg.norm(centre(i, yi, si) - centre(j, yj, sj), axis=1)
+        near = frames[gap < self.local[i].reach[frames] + self.local[j].reach[frames]]
+        if len(near) == 0:
+            return near
+        placed = self.placed([i, j], near)
+        return near[bd.overlap_frames(placed[i], placed[j])]
 
 
 class _Key:
