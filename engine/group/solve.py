@@ -7,7 +7,8 @@ and names its period: a *travel* (either dancer travelling into keyframe ``k``) 
 that leaves no overlap of either dancer with anyone in that period:
 
 1. **stagger** (travels): one of the two goes in the first 60 % of the counts, the other in
-   the last 60 % (both orders tried);
+   the last 60 % (both orders tried), unless that makes a travel faster than
+   :data:`engine.group.lanes.SPEED_CAP` (and than it was);
 2. **curve** (travels): the paths bent sideways by a half sine, 0.4 to 2.2 m at the middle,
    both dancers or one, each side, on the travels' own timing and then staggered;
 3. **widen** (travels and holds): the keyframe's spots spread about their centre by 1.25 to
@@ -156,7 +157,6 @@ class _Layout:
     # what places a dancer (``key``): a trial places again only the dancers it changed.
     memo: dict = field(default_factory=dict, repr=False, compare=False)
     _keys: dict = field(default_factory=dict, init=False, repr=False, compare=False)
-    _bodies: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def key(self, d: int) -> "_Key":
         """What places dancer ``d``: its first spot, its travels and its tether."""
@@ -195,17 +195,9 @@ class _Layout:
                                   tether=self.tethers[d][frames])
         return bd.moved(bd.frames_of(self.local[d], frames), yaw, shift)
 
-    def placed(self, dancers=None, frames=None):
-        """Placed bodies by dancer (all, or ``dancers``), at every frame or at ``frames`` (indices)
-        only. A dancer whose whole-song placement is remembered is cut from it; the others are
-        placed at those frames alone."""
-        dancers = list(range(len(self.local))) if dancers is None else list(dancers)
-        if frames is None:
-            for d in dancers:
-                if d not in self._bodies:
-                    yaw, shift = self.placement(d)
-                    self._bodies[d] = bd.moved(self.local[d], yaw, shift)
-            return {d: self._bodies[d] for d in dancers}
+    def placed(self, dancers, frames):
+        """Placed bodies of ``dancers`` at ``frames`` (indices) only. A dancer whose whole-song
+        placement is remembered is cut from it; the others are placed at those frames alone."""
         frames = np.asarray(frames, dtype=np.int64)
         cut = slice(int(frames[0]), int(frames[-1]) + 1) if _contiguous(frames) else frames
         out, todo = {}, []
@@ -238,16 +230,31 @@ class _Layout:
         if got is not None:
             return got
         if since is None or before is None:
-            placed = self.placed([i, j])
-            got = bd.overlap_frames(placed[i], placed[j])
+            got = self._overlaps_at(i, j, np.arange(self.n_frames))
         else:
             changed = self.changed_frames(i, since) | self.changed_frames(j, since)
-            got = before[~changed[before]]
-            idx = np.nonzero(changed)[0]
-            if len(idx):
-                placed = self.placed([i, j], idx)
-                got = np.union1d(got, idx[bd.overlap_frames(placed[i], placed[j])])
+            got = np.union1d(before[~changed[before]], self._overlaps_at(i, j, np.nonzero(changed)[0]))
         return self._remember("pair", k, got, MEMO_PAIRS)
+
+    def _overlaps_at(self, i: int, j: int, frames: np.ndarray) -> np.ndarray:
+        """The ``frames`` in which ``i`` and ``j`` overlap: the bodies' bounding spheres placed
+        first (a point each), the capsules only where the spheres meet."""
+        if len(frames) == 0:
+            return frames
+        (yi, si), (yj, sj) = self.placement(i), self.placement(j)
+
+        def centre(d, yaw, shift):
+            c = self.local[d].centre[frames]
+            cs, sn = np.cos(yaw[frames]), np.sin(yaw[frames])
+            return np.stack([cs * c[:, 0] + sn * c[:, 2] + shift[frames, 0], c[:, 1],
+                             -sn * c[:, 0] + cs * c[:, 2] + shift[frames, 1]], axis=1)
+
+        gap = np.linalg.norm(centre(i, yi, si) - centre(j, yj, sj), axis=1)
+        near = frames[gap < self.local[i].reach[frames] + self.local[j].reach[frames]]
+        if len(near) == 0:
+            return near
+        placed = self.placed([i, j], near)
+        return near[bd.overlap_frames(placed[i], placed[j])]
 
 
 class _Key:
@@ -310,31 +317,38 @@ def _pairs_with(dancers, n, allowed):
             if (i in dancers or j in dancers) and (i, j) not in allowed]
 
 
-def _clears(trial: _Layout, base: _Layout, pair, dancers, span, allowed) -> bool:
+def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     """Whether ``trial`` leaves ``pair`` apart over the period ``span`` without making any other
-    pair among ``dancers`` overlap in more of its frames than ``base`` did. A pair of dancers the
-    trial did not move overlaps as in ``base``, so only pairs with a moved dancer are measured."""
+    pair among ``dancers`` overlap in more of its frames than ``base`` did (or, where ``rule``
+    allows a trade, with fewer overlap frames there in all).
+    A pair of dancers the trial did not move overlaps as in ``base``, so only pairs with a moved
+    dancer are measured."""
     frames = _check_frames(trial, span)
-    pairs = _pairs_with(set(dancers), len(trial.local), allowed)
+    pairs = _pairs_with(set(dancers), len(trial.local), rule.allowed)
     involved = sorted({d for p in pairs for d in p} | set(pair))
     moved = {d for d in involved if trial.key(d) != base.key(d)}
     for d in set(involved) - moved:
         base.placement(d)  # placed once over the song, then cut for every trial
     placed = trial.placed(pair, frames)  # most trials fail here: the others are placed after
-    if len(allowed.banned(pair, bd.overlap_frames(placed[pair[0]], placed[pair[1]]), frames)):
+    if len(rule.allowed.banned(pair, bd.overlap_frames(placed[pair[0]], placed[pair[1]]), frames)):
         return False
     placed.update(trial.placed([d for d in involved if d not in pair], frames))
     others = [p for p in pairs if p != tuple(pair) and (p[0] in moved or p[1] in moved)]
-    now = {p: len(allowed.banned(p, bd.overlap_frames(placed[p[0]], placed[p[1]]), frames)) for p in others}
+    now = {p: len(rule.allowed.banned(p, bd.overlap_frames(placed[p[0]], placed[p[1]]), frames)) for p in others}
     if not any(now.values()):
         return True
     lo, hi = int(frames[0]), int(frames[-1]) + 1
 
     def was(p):
-        f = allowed.banned(p, base.pair_overlaps(*p))
+        f = rule.allowed.banned(p, base.pair_overlaps(*p))
         return int(np.count_nonzero((f >= lo) & (f < hi)))
 
-    return all(n <= was(p) for p, n in now.items())
+    before = {p: was(p) for p in now}
+    if all(n <= before[p] for p, n in now.items()):
+        return True
+    # A trade: other pairs may overlap more (or newly) if the period's overlap frames, the
+    # pair's own included, come down: each trade lowers that count, so trading ends.
+    return rule.trade and sum(now.values()) < sum(before.values()) + was(tuple(pair))
 
 
 def _held(layout: _Layout, k: int) -> tuple:
@@ -346,7 +360,7 @@ def _swap_travels(layout: _Layout, new: dict) -> list:
     return [new.get((tr.dancer, tr.keyframe), tr) for tr in layout.travels]
 
 
-def _try_stagger(layout, pair, k, span, allowed):
+def _try_stagger(layout, pair, k, span, rule):
     i, j = pair
     trs = {tr.dancer: tr for tr in layout.travels if tr.keyframe == k and tr.dancer in pair}
     if len(trs) < 2:
@@ -358,8 +372,10 @@ def _try_stagger(layout, pair, k, span, allowed):
             continue
         new = {(first, k): replace(trs[first], t0=w0, t1=w0 + cut),
                (second, k): replace(trs[second], t0=w1 - cut, t1=w1)}
+        if ln.too_fast(trs, {d: tr for (d, _), tr in new.items()}):
+            continue
         trial = replace(layout, travels=_swap_travels(layout, new))
-        if _clears(trial, layout, pair, pair, span, allowed):
+        if _clears(trial, layout, pair, pair, span, rule):
             return trial, {"first": first, "second": second}
     return None
 
@@ -375,12 +391,13 @@ def _timings(layout, pair, k):
         for first, second in ((i, j), (j, i)):
             if first in _held(layout, k):
                 continue
-            out.append(({first: replace(trs[first], t0=w0, t1=w0 + cut),
-                         second: replace(trs[second], t0=w1 - cut, t1=w1)}, first))
+            new = {first: replace(trs[first], t0=w0, t1=w0 + cut), second: replace(trs[second], t0=w1 - cut, t1=w1)}
+            if not ln.too_fast(trs, new):
+                out.append((new, first))
     return out
 
 
-def _try_curve(layout, pair, k, span, allowed):
+def _try_curve(layout, pair, k, span, rule):
     """Bend one or both paths (each side, growing bulges), on the travels' own timing first and
     then staggered: ``(layout, params)`` or None."""
     i, j = pair
@@ -392,7 +409,7 @@ def _try_curve(layout, pair, k, span, allowed):
                     continue
                 new = {(d, k): replace(tr, bend_m=tr.bend_m + bends.get(d, 0.0)) for d, tr in trs.items()}
                 trial = replace(layout, travels=_swap_travels(layout, new))
-                if _clears(trial, layout, pair, pair, span, allowed):
+                if _clears(trial, layout, pair, pair, span, rule):
                     params = {"bends_m": bends}
                     if first is not None:
                         params.update(first=first, second=j if first == i else i)
@@ -421,7 +438,7 @@ def _with_spots(layout: _Layout, forms, k: int, spots):
     return replace(layout, formations=forms, travels=trs)
 
 
-def _try_widen(layout, pair, k, span, allowed, stage):
+def _try_widen(layout, pair, k, span, rule, stage):
     """``(layout, params)``, or ``(None, reason)`` when no spread within the stage clears it."""
     forms = sorted(layout.formations, key=lambda f: f.bar)
     a, b = forms[k].spots[pair[0]], forms[k].spots[pair[1]]
@@ -432,13 +449,13 @@ def _try_widen(layout, pair, k, span, allowed, stage):
         trial = _spread(layout, k, factor, stage)
         if trial is None:
             break
-        if _clears(trial, layout, pair, everyone, span, allowed):
+        if _clears(trial, layout, pair, everyone, span, rule):
             return trial, {"factor": factor}
     for apart in APART_M:  # the formation cannot spread further: only these two move apart
         trial = _apart(layout, k, pair, apart, stage)
         if trial is None:
             break
-        if _clears(trial, layout, pair, everyone, span, allowed):
+        if _clears(trial, layout, pair, everyone, span, rule):
             return trial, {"apart_m": apart}
     return None, "stage_too_small"
 
@@ -484,12 +501,12 @@ def _tethered(layout: _Layout, pair, span, share: float, periods) -> _Layout:
     return replace(layout, tethers=tethers)
 
 
-def _try_tether(layout, pair, k, span, allowed, periods, stage):
+def _try_tether(layout, pair, k, span, rule, periods, stage):
     """Tether the pair, alone and then with the keyframe spread as in :func:`_try_widen`."""
     everyone = range(len(layout.local))
     for share in TETHER_SHARES:
         trial = _tethered(layout, pair, span, share, periods)
-        if _clears(trial, layout, pair, everyone, span, allowed):
+        if _clears(trial, layout, pair, everyone, span, rule):
             return trial, {"share": share}
     for share in TETHER_SHARES:
         for factor in WIDEN_FACTORS:
@@ -497,9 +514,39 @@ def _try_tether(layout, pair, k, span, allowed, periods, stage):
             if spread is None:
                 break
             trial = _tethered(spread, pair, span, share, periods)
-            if _clears(trial, layout, pair, everyone, span, allowed):
+            if _clears(trial, layout, pair, everyone, span, rule):
                 return trial, {"share": share, "factor": factor}
     return None
+
+
+@dataclass(frozen=True)
+class _Rule:
+    """What a fix must respect: the pairs ``allowed`` to touch, and whether it may ``trade``
+    (see :func:`_clears`)."""
+
+    allowed: set
+    trade: bool
+
+
+def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
+    """The first fix in the solver's order (see the module doc): ``(layout, params, kind, reason)``,
+    the layout None when nothing clears the pair."""
+    fixed, params, kind_done, reason = None, None, None, "no_fix"
+    if kind == "travel":
+        for name, attempt in (("stagger", _try_stagger), ("curve", _try_curve)):
+            got = attempt(layout, pair, k, span, rule)
+            if got is not None:
+                return got[0], got[1], name, None
+    trial, out = _try_widen(layout, pair, k, span, rule, stage)
+    if trial is not None:
+        return trial, out, "widen", None
+    if kind == "hold" or out == "same_spot":
+        reason = out
+    if not hold_on_spot:
+        got = _try_tether(layout, pair, k, span, rule, periods, stage)
+        if got is not None:
+            return got[0], got[1], "tether", None
+    return fixed, params, kind_done, reason
 
 
 def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty, previous=None):
@@ -541,16 +588,20 @@ def _still_unsolved(layout: _Layout, periods: _Periods, unsolved, allowed) -> li
     return out
 
 
-def _lanes(forms, bar_beats, fps: float):
-    """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an :class:`Action`."""
-    travels, lanes = ln.plan_lanes(st.travels(forms, bar_beats), fps)
+def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset()):
+    """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an
+    :class:`Action`; a keyframe's held dancers keep their travels, pairs ``allowed`` to touch (all
+    song or in a window: a group move's members) are left to the body solver."""
+    skip = set(allowed) | set(getattr(allowed, "windows", {}))
+    travels, lanes = ln.plan_lanes(st.travels(forms, bar_beats), fps, reach=reach,
+                                   held={k: f.held for k, f in enumerate(forms)}, skip=skip)
     starts = np.asarray(bar_beats)[:, 0]
     actions = []
-    for k, pair, params, (frames, first_s) in lanes:
+    for k, pair, params, (frames, first_s, lane_m) in lanes:
         bar = int(np.clip(np.searchsorted(starts, first_s, side="right") - 1, 0, len(starts) - 1))
         kind = "curve" if "bends_m" in params else "stagger"
         actions.append(Action(kind=kind, bar=bar, pair=pair, keyframe=k, frames_before=frames,
-                              params={**params, "lane_m": ln.LANE_M}))
+                              params={**params, "lane_m": round(lane_m, 2)}))
     return travels, actions
 
 
@@ -564,12 +615,14 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     stage = stage or st.Stage()
     forms = sorted(formations, key=lambda f: f.bar)
     n_frames = motions[0].n_frames
-    travels, lane_actions = _lanes(forms, bar_beats, fps) if lanes else (st.travels(forms, bar_beats), [])
-    layout = _Layout(formations=forms, travels=travels, local=[bd.body(m) for m in motions],
+    local = [bd.body(m) for m in motions]
+    reach = np.stack([ln.body_reach(b, m.root_pos[:, [0, 2]]) for b, m in zip(local, motions)])
+    allowed = bd.Allowed(contacts, contact_windows)
+    travels, lane_actions = _lanes(forms, bar_beats, fps, reach, allowed) if lanes else (st.travels(forms, bar_beats), [])
+    layout = _Layout(formations=forms, travels=travels, local=local,
                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
                      hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions])
     starts = frame_ceil(np.asarray(bar_beats)[:, 0], fps)
-    allowed = bd.Allowed(contacts, contact_windows)
     periods = _periods(layout)
     actions, unsolved, given_up, cache, dirty = lane_actions, [], set(), {}, set(range(len(motions)))
     previous = None
@@ -580,25 +633,11 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
             break
         frame, pair, kind, k, span, count = c
         bar = int(np.clip(np.searchsorted(starts, frame, side="right") - 1, 0, len(starts) - 1))
-        fixed, params, kind_done, reason = None, None, None, "no_fix"
-        if kind == "travel":
-            for name, attempt in (("stagger", _try_stagger), ("curve", _try_curve)):
-                got = attempt(layout, pair, k, span, allowed)
-                if got is not None:
-                    (fixed, params), kind_done = got, name
-                    break
-        if fixed is None:
-            trial, out = _try_widen(layout, pair, k, span, allowed, stage)
-            if trial is not None:
-                fixed, params, kind_done = trial, out, "widen"
-            elif kind == "hold":
-                reason = out
-            elif out == "same_spot":
-                reason = out
-        if fixed is None and not hold_on_spot:
-            got = _try_tether(layout, pair, k, span, allowed, periods, stage)
-            if got is not None:
-                (fixed, params), kind_done = got, "tether"
+        fixed, params, kind_done, reason = _fix(layout, pair, kind, k, span, _Rule(allowed, False), periods, stage,
+                                                hold_on_spot)
+        if fixed is None:  # two pairs in each other's way: let one gain what the other loses
+            fixed, params, kind_done, _ = _fix(layout, pair, kind, k, span, _Rule(allowed, True), periods, stage,
+                                               hold_on_spot)
         if fixed is None:
             given_up.add((pair, kind, k))
             unsolved.append(Unsolved(bar=bar, pair=pair, keyframe=k, period=kind, reason=reason, frames=count))
