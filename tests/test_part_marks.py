@@ -276,7 +276,7 @@ def test_a_prepared_part_press_is_bit_identical_and_folds_no_page_column_itself(
 def test_a_page_after_marks_on_one_part_covers_on_that_part(arms_legs_library, monkeypatch):
     """Guided pages cover the plausible moves on the part every Good mark is on;
     with marks on two parts, or none, on the whole body."""
-    from engine.search import session as sessmod
+    from engine.search import guided_page
     from engine.search.mark_columns import cover_part
 
     assert cover_part([1, 2], {1: "upper", 2: "upper"}) == "upper"
@@ -285,13 +285,13 @@ def test_a_page_after_marks_on_one_part_covers_on_that_part(arms_legs_library, m
     assert cover_part([], {}) == "whole"
     lib, _ = arms_legs_library
     seen = []
-    real = sessmod.similarity_matrix
+    real = guided_page.similarity_matrix
 
     def spy(feats, a, b, measure="eros", *, compiled=True, part="whole"):
         seen.append(part)
         return real(feats, a, b, measure, compiled=compiled, part=part)
 
-    monkeypatch.setattr(sessmod, "similarity_matrix", spy)
+    monkeypatch.setattr(guided_page, "similarity_matrix", spy)
     s = SearchSession(lib, 0.5)
     page = s.first_page()
     s.search(good=[page[0]], parts={page[0]: "upper"})

@@ -161,8 +161,8 @@ def population(p, available, seed) -> tuple[np.ndarray, np.ndarray]:
     if len(rows) <= POPULATION:
         return rows, p[rows]
     u = np.random.default_rng(seed).random(len(rows))
-    with np.errstate(divide="ignore"):
-        keys = np.log(u) / p[rows]  # -inf where p underflowed to 0
+    with np.errstate(divide="ignore", over="ignore"):
+        keys = np.log(u) / p[rows]  # -inf where p underflowed to 0 (or nearly)
     keep = np.sort(np.argpartition(-keys, POPULATION - 1)[:POPULATION])
     return rows[keep], p[rows[keep]]
 

@@ -85,8 +85,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.library.features import BODY_PARTS, WHOLE_BODY
-from engine.search import guided, map_press, session_state
-from engine.search.mark_columns import MarkColumns, by_part, check_parts, cover_part
+from engine.search import guided, guided_page, map_press, session_state
+from engine.search.mark_columns import MarkColumns, by_part, check_parts
 from engine.search.filters import SearchFilter
 from engine.search.prepared import PreparedColumns
 from engine.search.similarity import (
@@ -708,43 +708,8 @@ class SearchSession:
         return np.asarray(picks, dtype=np.int64)
 
     def _pick_guided_page(self) -> np.ndarray:
-        """The page that best covers the plausible moves (:mod:`engine.search.guided`);
-        with nothing marked Good, or for Something different, a variety page."""
-        rho = self.weights()[0]
-        avail = self._available & self._allowed
-        p = guided.plausibility(self._evidence, avail)
-        seed = [self.k, len(self.shown), len(self._ids)]
-        variety = self._different or not self.good
-        if variety:
-            rows, w = guided.variety_pool(self._rel, self._min_d, p, avail, rho, len(self.pages),
-                                          self._different, self.page_size, seed)
-        else:
-            rows, w = guided.population(p, avail, seed)
-        self.reasons = {}
-        if not len(rows):
-            return rows
-        # The first page does not wait for the compiled kernel (similarity.warm); marks all on one part cover on it.
-        sims = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0,
-                                 part=WHOLE_BODY if variety else cover_part(self.good, self.parts))
-        twin_row = self._mirror_row[rows]
-        at = np.clip(np.searchsorted(rows, twin_row), 0, len(rows) - 1)
-        twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
-        rel = self._rel[rows].astype(np.float64)
-        if variety:  # the music chose the pool; the page spreads over it, away from what was shown
-            picks = rows[np.asarray(guided.spread_page(sims, w, self._min_d[rows], self.page_size, twin), np.int64)]
-            self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
-            return picks
-        picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
-        for i, gain in zip(picks, gains):
-            r = int(rows[i])
-            if rho * rel[i] > (1.0 - rho) * gain:
-                why = ("music", None)
-            elif self.good and self._best_l[r] >= 0:
-                why = ("like", int(self._best_l[r]))
-            else:
-                why = ("new", None)
-            self.reasons[int(self._ids[r])] = why
-        return rows[np.asarray(picks, dtype=np.int64)]
+        """The page that best covers the plausible moves (:func:`engine.search.guided_page.pick_guided_page`)."""
+        return guided_page.pick_guided_page(self)
 
     def _reason_for(self, r: int, page_min: float) -> tuple[str, int | None]:
         """Which of eq. 1's three terms weighed most in row ``r``'s score."""

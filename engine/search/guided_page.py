@@ -1,0 +1,84 @@
+"""How a guided session picks its next page (``SearchSession._pick_guided_page`` delegates
+here; the function takes the session as its first argument, as the method it backs, like
+:mod:`engine.search.map_press`).
+
+The rule is :mod:`engine.search.guided`'s: the page covers the moves the
+presses' choices leave plausible, or, while nothing is marked Good (and for
+Something different), spreads over the moves that fit the bar's loudness, far
+from what was shown. Two things are read from the marks here:
+
+- *Marks all on one body part* (:func:`engine.search.mark_columns.cover_part`):
+  the page covers the plausible moves on that part's ``Sim``, not the whole
+  body's.
+- *The tempo* (:mod:`engine.search.tempo_feedback`): when the Good marks'
+  choices are best explained by a tempo they share, a weight ``γ`` learned from
+  them adds a tempo term to the evidence, and the coverage's similarity takes
+  the same weight, ``Sim · exp(−γ (1 − a) / β)`` (``a`` the tempo affinity,
+  ``β`` the focus's sharpness: the tempo in the choice model's own units), so
+  that the picks, not only the plausibility, stay at that tempo.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from engine.library.features import WHOLE_BODY
+from engine.search import guided, tempo_feedback
+from engine.search.mark_columns import cover_part
+from engine.search.similarity import similarity_matrix
+
+
+def tempo_term(self) -> tuple[np.ndarray | None, float, np.ndarray | None]:
+    """The session's learned tempo evidence ``(N,) float32``, its weight ``γ`` and
+    the rows' ln tempi (``None, 0.0, None`` while fewer than ``MIN_MARKS`` Good
+    marks stand, or when the library does not know its takes' tempi)."""
+    if len(self.good) < tempo_feedback.MIN_MARKS:
+        return None, 0.0, None
+    z = tempo_feedback.row_tempi(self.library)
+    if z is None:
+        return None, 0.0, None
+    history = [{"good": self.rows_of(h["good"]).tolist(), "page": self.rows_of(h["page"]).tolist()}
+               for h in self._history]
+    v, gamma = tempo_feedback.tempo_evidence(z, tempo_feedback.choices(history, set(self.rows_of(self.good).tolist())))
+    return (v if gamma > 0 else None), gamma, z
+
+
+def pick_guided_page(self) -> np.ndarray:
+    """The rows of the next guided page (:mod:`engine.search.guided`); sets ``self.reasons``."""
+    rho = self.weights()[0]
+    avail = self._available & self._allowed
+    seed = [self.k, len(self.shown), len(self._ids)]
+    variety = self._different or not self.good
+    tempo, gamma, z = (None, 0.0, None) if variety else tempo_term(self)
+    p = guided.plausibility(self._evidence if tempo is None else self._evidence + tempo, avail)
+    if variety:
+        rows, w = guided.variety_pool(self._rel, self._min_d, p, avail, rho, len(self.pages),
+                                      self._different, self.page_size, seed)
+    else:
+        rows, w = guided.population(p, avail, seed)
+    self.reasons = {}
+    if not len(rows):
+        return rows
+    # The first page does not wait for the compiled kernel (similarity.warm); marks all on one part cover on it.
+    sims = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0,
+                             part=WHOLE_BODY if variety else cover_part(self.good, self.parts))
+    if gamma > 0:
+        sims = sims * np.exp(-gamma / self.focus.beta * (1.0 - tempo_feedback.affinity(z, rows, rows)))
+    twin_row = self._mirror_row[rows]
+    at = np.clip(np.searchsorted(rows, twin_row), 0, len(rows) - 1)
+    twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
+    rel = self._rel[rows].astype(np.float64)
+    if variety:  # the music chose the pool; the page spreads over it, away from what was shown
+        picks = rows[np.asarray(guided.spread_page(sims, w, self._min_d[rows], self.page_size, twin), np.int64)]
+        self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
+        return picks
+    picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
+    for i, gain in zip(picks, gains):
+        r = int(rows[i])
+        if rho * rel[i] > (1.0 - rho) * gain:
+            why = ("music", None)
+        elif self.good and self._best_l[r] >= 0:
+            why = ("like", int(self._best_l[r]))
+        else:
+            why = ("new", None)
+        self.reasons[int(self._ids[r])] = why
+    return rows[np.asarray(picks, dtype=np.int64)]

@@ -1,0 +1,82 @@
+"""Relevance feedback on the tempo (issue 25): a weight learned per session from the Good marks."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.search import tempo_feedback as tf
+from engine.search.session import SearchSession
+from test_part_marks import arms_legs_move
+
+SLOW, FAST = 120.0, 150.0
+
+
+def test_the_weight_is_learned_only_when_the_marks_share_a_tempo_the_passed_over_moves_do_not():
+    z = np.log(np.array([120.0] * 6 + [150.0] * 6))  # rows 0-5 at 120 BPM, 6-11 at 150
+    # Two presses, each choosing 120-BPM moves over 150-BPM ones.
+    routine = [([0, 1, 6, 7, 8, 9], [0, 1]), ([2, 3, 10, 11, 6, 7], [2, 3])]
+    assert tf.learned_weight(z, routine) > 0
+    v, gamma = tf.tempo_evidence(z, routine)
+    assert gamma > 0 and np.all(v[:6] == 0) and np.all(v[6:] > 5)
+    # The same marks, but the moves passed over were at their tempo too: the tempo explains nothing.
+    anything = [([0, 1, 4, 5, 6, 7], [0, 6]), ([2, 3, 8, 9, 10, 11], [3, 9])]
+    assert tf.learned_weight(z, anything) == 0.0
+    assert not tf.tempo_evidence(z, anything)[0].any()
+    assert tf.learned_weight(z, routine[:1]) > 0  # two marks in one press already say it
+    assert tf.learned_weight(z, [([0, 6, 7, 8, 9, 10], [0])]) == 0.0  # one mark cannot
+
+
+@pytest.fixture(scope="module")
+def two_tempo_library(tmp_path_factory):
+    """The same nine figures danced at two tempi, one take each: ``Sim`` cannot tell
+    the tempi apart (moves are compared in their own beats). ``(lib, fast)``, ``fast[row]``."""
+    from engine.library.store import Library
+
+    lib = Library.open(tmp_path_factory.mktemp("tempo") / "lib.sqlite")
+    for a in range(3):
+        for leg in range(3):
+            for bpm in (SLOW, FAST):
+                lib.add_take(arms_legs_move(a, leg, seed=10 * a + 3 * leg + int(bpm), bpm=bpm),
+                             f"/gen/a{a}-l{leg}-{int(bpm)}.bvh", bpm=bpm, first_beat=0.0, mirror=False)
+    fast = np.array([abs(lib.takes[[t.id for t in lib.takes].index(s.take_id)].bpm - FAST) < 1 for s in lib.segments])
+    yield lib, fast
+    lib.close()
+
+
+def _share_after_marks(lib, fast, presses=4, bars=(0.2, 0.5, 0.8)):
+    """A creator who wants the fast takes: marks up to three fast moves a page and presses
+    Search. The fast share of the pages after the second press with marks."""
+    ids = np.asarray(lib.ids)
+    shares = []
+    for bar in bars:
+        s = SearchSession(lib, bar)
+        page, marked = s.first_page(), 0
+        for _ in range(presses):
+            rows = s.rows_of(page)
+            if marked >= 2:
+                shares.append(float(fast[rows].mean()))
+            good = [int(ids[r]) for r in rows if fast[r]][:3]
+            marked += bool(good)
+            page = s.search(good=good)
+    return float(np.mean(shares))
+
+
+def test_a_creator_who_marks_one_tempo_gets_pages_at_that_tempo(two_tempo_library, monkeypatch):
+    lib, fast = two_tempo_library
+    assert 0.4 < fast.mean() < 0.7
+    with_feedback = _share_after_marks(lib, fast)
+    monkeypatch.setattr(tf, "MIN_MARKS", 10 ** 9)  # no tempo term: Sim alone
+    without = _share_after_marks(lib, fast)
+    assert with_feedback >= 0.85, (with_feedback, without)
+    assert with_feedback > without + 0.2, (with_feedback, without)
+
+
+def test_a_library_without_tempi_has_no_tempo_term():
+    from types import SimpleNamespace
+
+    lib = SimpleNamespace(features=SimpleNamespace(take=np.array([1, 1, 2])))
+    assert tf.row_tempi(lib) is None
+    lib.takes = [SimpleNamespace(id=1, bpm=120.0), SimpleNamespace(id=2, bpm=0.0)]
+    assert tf.row_tempi(lib) is None
+    lib.takes[1].bpm = 150.0
+    np.testing.assert_allclose(np.exp(tf.row_tempi(lib)), [120.0, 120.0, 150.0])
