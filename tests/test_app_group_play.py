@@ -80,7 +80,8 @@ def test_generate_stages_the_group_and_the_viewport_plays_every_dancer(demo_wind
     assert v.names() == [(g.dancers[k].name, g.dancers[k].colour) for k in (2, 0, 1)]
     m.set_current_dancer(0)
     assert v.motion() is g.dancers[0].motion and [n for n, _ in v.names()] == ["Dancer 1", "Dancer 2", "Dancer 3"]
-    win.set_dancer_names(False)
+    assert win.act_dancer_names in win.view_menu.actions() and win.act_dancer_names.isChecked()
+    win.act_dancer_names.trigger()  # View ▸ Dancer Names off
     assert v.names() == [] and len(v.companions) == 2
     from app import settings as app_settings
 
