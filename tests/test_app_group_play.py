@@ -237,3 +237,25 @@ def test_the_solvers_records_are_said_from_their_codes(qtbot):
         assert "Aoi" in unsolved_text(left[0], names) and "frames" not in unsolved_text(left[0], names)
     finally:
         i18n.switch("en")
+
+
+def test_generate_says_what_the_solver_did_and_a_group_change_meanwhile_voids_it(demo_window, qtbot):
+    win = demo_window
+    m = win.model
+    win.document.dancers.add()
+    win.document.dancers.add()
+    line = _line(3, 1.8)
+    swapped = {"formations": [{"bar": 0, "spots": line}, {"bar": 8, "spots": line[::-1], "travel_counts": 4}]}
+    said = []
+    win.prompter.info = said.append
+    edits = win.undo_stack.count()
+    win.document.generate()
+    m.set_group(swapped)  # while it generates: its result no longer fits the group
+    assert win.wait_idle(300) and win.errors == []
+    assert win.undo_stack.count() == edits and "press Generate again" in said[-1], said
+    win.document.generate()
+    assert win.wait_idle(300) and win.errors == []
+    kinds = {a.kind for a in m.staged.solved.actions}
+    assert kinds, "dancers 1 and 3 trade places through dancer 2: the solver has work"
+    words = {"stagger": "staggered", "curve": "curved", "widen": "widened", "tether": "tethered"}
+    assert "Dancers kept apart: " in said[-1] and all(words[k] in said[-1] for k in kinds), said[-1]
