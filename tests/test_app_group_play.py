@@ -80,7 +80,8 @@ def test_generate_stages_the_group_and_the_viewport_plays_every_dancer(demo_wind
     assert v.names() == [(g.dancers[k].name, g.dancers[k].colour) for k in (2, 0, 1)]
     m.set_current_dancer(0)
     assert v.motion() is g.dancers[0].motion and [n for n, _ in v.names()] == ["Dancer 1", "Dancer 2", "Dancer 3"]
-    win.set_dancer_names(False)
+    assert win.act_dancer_names in win.view_menu.actions() and win.act_dancer_names.isChecked()
+    win.act_dancer_names.trigger()  # View ▸ Dancer Names off
     assert v.names() == [] and len(v.companions) == 2
     from app import settings as app_settings
 
@@ -236,3 +237,25 @@ def test_the_solvers_records_are_said_from_their_codes(qtbot):
         assert "Aoi" in unsolved_text(left[0], names) and "frames" not in unsolved_text(left[0], names)
     finally:
         i18n.switch("en")
+
+
+def test_generate_says_what_the_solver_did_and_a_group_change_meanwhile_voids_it(demo_window, qtbot):
+    win = demo_window
+    m = win.model
+    win.document.dancers.add()
+    win.document.dancers.add()
+    line = _line(3, 1.8)
+    swapped = {"formations": [{"bar": 0, "spots": line}, {"bar": 8, "spots": line[::-1], "travel_counts": 4}]}
+    said = []
+    win.prompter.info = said.append
+    edits = win.undo_stack.count()
+    win.document.generate()
+    m.set_group(swapped)  # while it generates: its result no longer fits the group
+    assert win.wait_idle(300) and win.errors == []
+    assert win.undo_stack.count() == edits and "press Generate again" in said[-1], said
+    win.document.generate()
+    assert win.wait_idle(300) and win.errors == []
+    kinds = {a.kind for a in m.staged.solved.actions}
+    assert kinds, "dancers 1 and 3 trade places through dancer 2: the solver has work"
+    words = {"stagger": "staggered", "curve": "curved", "widen": "widened", "tether": "tethered"}
+    assert "Dancers kept apart: " in said[-1] and all(words[k] in said[-1] for k in kinds), said[-1]
