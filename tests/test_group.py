@@ -223,6 +223,42 @@ def test_a_stagger_that_would_make_a_dancer_sprint_is_not_tried():
     assert all(tr.t0 == tr.window[0] and tr.t1 == tr.window[1] for tr in out.travels)
 
 
+def test_six_dancers_crossing_at_once_are_kept_apart():
+    """Six dancers with their arms out (1.7 m across) in two rows, reversed and back over 8 counts
+    each: met one pair at a time, the solver left 4 frames overlapping (2 conflicts unsolved); with
+    lanes planned on the dots first every body stays clear and everyone arrives on its spot."""
+    bb = grid(12)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    spots = st.preset("rows", 6, spacing=1.8)
+    forms = [st.Formation(0, spots), st.Formation(4, tuple(reversed(spots)), travel_counts=8),
+             st.Formation(8, spots, travel_counts=8)]
+    out = solve([rest_motion(n, FPS) for _ in range(6)], forms, bb, FPS)
+    assert sum(bd.intersection_frames(out.motions).values()) == 0 and out.unsolved == []
+    lanes = [a for a in out.actions if "lane_m" in a.params]
+    assert lanes and all("would pass within" in a.text for a in lanes)
+    assert all(a.params["lane_m"] >= ln.LANE_M for a in lanes)
+    for d in range(6):
+        for k, f in enumerate(out.arrivals[d]):
+            s = out.formations[k].spots[d]
+            assert out.motions[d].root_pos[f, [0, 2]] == pytest.approx([s.x, s.z], abs=1e-9)
+
+
+def test_lanes_leave_dots_that_stay_apart_alone_and_part_those_that_meet():
+    bb = grid(6)
+    spots = st.preset("line", 3, spacing=1.5)
+    swap = (spots[2], spots[1], spots[0])  # the outer two swap through the middle one
+    trs = st.travels([st.Formation(0, spots), st.Formation(3, swap, travel_counts=8)], bb)
+    new, lanes = ln.plan_lanes(trs, FPS)
+    assert new[1] == trs[1]  # the middle dancer stands: its straight path kept
+    assert lanes and all(params for _, _, params, _ in lanes)
+    t = np.arange(*compose.frame_ceil(np.array(trs[0].window), FPS)) / FPS
+    paths = ln.dot_paths(new, t)
+    gaps = np.linalg.norm(paths[:, None] - paths[None, :], axis=-1).min(axis=2)
+    assert gaps[0, 2] >= ln.LANE_M and gaps[0, 1] >= ln.LANE_M - 1e-3 and gaps[1, 2] >= ln.LANE_M - 1e-3
+    held = st.travels([st.Formation(0, spots), st.Formation(3, spots)], bb)
+    assert ln.plan_lanes(held, FPS) == (held, [])
+
+
 def test_dancers_too_close_on_their_spots_are_spread():
     bb = grid(4)
     n = int(round((bb[-1, 4] + 1) * FPS))

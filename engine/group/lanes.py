@@ -70,6 +70,7 @@ def _candidates(trs: dict, i: int, j: int):
     """The pair's travels as the body solver would try them: ``[(new travels by dancer, params)]``."""
     w0, w1 = trs[i].window
     cut = STAGGER_SHARE * (w1 - w0)
+    moving = {d for d in (i, j) if (trs[d].start.x, trs[d].start.z) != (trs[d].end.x, trs[d].end.z)}
     timings = [({i: trs[i], j: trs[j]}, None)]
     for first, second in ((i, j), (j, i)):
         new = {first: replace(trs[first], t0=w0, t1=w0 + cut), second: replace(trs[second], t0=w1 - cut, t1=w1)}
@@ -80,7 +81,9 @@ def _candidates(trs: dict, i: int, j: int):
     for b in BENDS_M:
         for new, first in timings:
             for bi, bj in ((b, b), (b, -b), (-b, b), (-b, -b), (b, 0), (-b, 0), (0, b), (0, -b)):
-                bends = {d: bend for d, bend in ((i, bi), (j, bj)) if bend}
+                bends = {d: bend for d, bend in ((i, bi), (j, bj)) if bend and d in moving}
+                if len(bends) < sum(1 for v in (bi, bj) if v):
+                    continue  # a dancer standing still has no path to bend
                 params = {"bends_m": bends}
                 if first is not None:
                     params.update(first=first, second=j if first == i else i)
