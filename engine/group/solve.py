@@ -484,13 +484,15 @@ def _tethered(layout: _Layout, pair, span, share: float, periods) -> _Layout:
     return replace(layout, tethers=tethers)
 
 
-def _try_tether(layout, pair, k, span, rule, periods, stage):
-    """Tether the pair, alone and then with the keyframe spread as in :func:`_try_widen`."""
+def _try_tether(layout, pair, k, span, rule, periods, stage, spread=True):
+    """Tether the pair, alone and then (``spread``) with the keyframe spread as in :func:`_try_widen`."""
     everyone = range(len(layout.local))
     for share in TETHER_SHARES:
         trial = _tethered(layout, pair, span, share, periods)
         if _clears(trial, layout, pair, everyone, span, rule):
             return trial, {"share": share}
+    if not spread:
+        return None
     for share in TETHER_SHARES:
         for factor in WIDEN_FACTORS:
             spread = _spread(layout, k, factor, stage)
@@ -520,6 +522,10 @@ def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
             got = attempt(layout, pair, k, span, rule)
             if got is not None:
                 return got[0], got[1], name, None
+    if kind == "hold" and not hold_on_spot:  # dances drifting into each other on their spots
+        got = _try_tether(layout, pair, k, span, rule, periods, stage, spread=False)
+        if got is not None:
+            return got[0], got[1], "tether", None
     trial, out = _try_widen(layout, pair, k, span, rule, stage)
     if trial is not None:
         return trial, out, "widen", None
