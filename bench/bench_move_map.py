@@ -2,7 +2,7 @@
 the panel's pan/zoom frame rate.
 
     python bench/bench_move_map.py [--size 100000] [--queries 300] [--db LIB.sqlite] [--no-fps]
-        [--relayout] [--umap] [--no-new-takes]
+        [--relayout] [--umap] [--no-new-takes] [--seed N] [--screenshot PNG]
 
 Libraries (the "moves" signatures and the loudness are all a map reads):
 
@@ -205,6 +205,7 @@ def main(argv=None) -> int:
     ap.add_argument("--relayout", action="store_true")
     ap.add_argument("--umap", action="store_true")
     ap.add_argument("--no-new-takes", action="store_true", help="skip the new-takes part (a second layout)")
+    ap.add_argument("--seed", type=int, default=0, help="the varied library's seed (another seed: another library)")
     ap.add_argument("--screenshot", type=Path, help="save the panel showing the large library's map here (PNG)")
     args = ap.parse_args(argv)
     try:
@@ -223,8 +224,8 @@ def main(argv=None) -> int:
         if args.size <= 0:
             return 0
         base = shared.traj
-    big = varied_library(base, args.size)
-    res, xy = measure(f"varied {args.size}", big, args.queries, args.umap, args.relayout, not args.no_new_takes)
+    big = varied_library(base, args.size, seed=args.seed)
+    res, xy = measure(f"varied {args.size} seed {args.seed}", big, args.queries, args.umap, args.relayout, not args.no_new_takes)
     print(res, flush=True)
     if not args.no_fps:
         print(panel_fps(xy, screenshot=args.screenshot, codes=big.base), flush=True)

@@ -7,7 +7,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from engine.library.signatures import TRAJ_DIM
+from engine.library.signatures import TRAJ_DIM, TRAJ_HARMONICS, TRAJ_POSE_DIM, TRAJ_SAMPLES
+from engine.search import map_neighbours
 from engine.search import move_map as mm
 from engine.search.map_neighbours import exact_neighbours, neighbour_agreement, sim_neighbours
 from engine.search.similarity import pair_similarity, similarity_matrix
@@ -44,6 +45,51 @@ def test_neighbour_lists_find_the_exact_nearest_moves():
     assert share >= 0.9
     assert np.all(np.diff(sim, axis=1) <= 0)  # nearest first
     assert not np.any(idx == np.arange(400)[:, None])  # never itself
+
+
+def shifted_moves(n: int, seed: int = 0, moves: int = 40) -> SimpleNamespace:
+    """``n`` signatures around ``moves`` centres, each shifted in time by up to
+    3/8 beat: their plain cosine (the candidate step) misses many of the moves
+    ``Sim`` (the best over shifts) finds nearest."""
+    rng = np.random.default_rng(seed)
+    P, H = TRAJ_POSE_DIM, TRAJ_HARMONICS
+    c = rng.normal(size=(moves, TRAJ_DIM))
+    c[:, :P] *= 0.3
+    t = c[rng.integers(moves, size=n)] + 0.25 * rng.normal(size=(n, TRAJ_DIM))
+    ang = 2 * np.pi * np.arange(1, H + 1)[None, :] * rng.uniform(-1.5, 1.5, size=n)[:, None] / TRAJ_SAMPLES
+    h = t[:, P:].reshape(n, H, 2, P)
+    co, si = np.cos(ang)[..., None], np.sin(ang)[..., None]
+    re, im = h[:, :, 0].copy(), h[:, :, 1].copy()
+    h[:, :, 0], h[:, :, 1] = re * co - im * si, re * si + im * co
+    t[:, P:] = h.reshape(n, -1)
+    return SimpleNamespace(traj=(t / np.linalg.norm(t, axis=1, keepdims=True)).astype(np.float32))
+
+
+def test_the_neighbour_join_finds_the_moves_the_plain_cosine_missed(monkeypatch):
+    f = shifted_moves(1500)
+    rows = np.arange(0, 1500, 10)
+    exact = exact_neighbours(f, rows)
+
+    def found(idx):
+        return np.mean([len(set(idx[r]) & set(e)) / 10 for r, e in zip(rows, exact)])
+
+    monkeypatch.setattr(map_neighbours, "JOIN_ROUNDS", 0)
+    alone, _ = sim_neighbours(f, 10)
+    monkeypatch.setattr(map_neighbours, "JOIN_ROUNDS", 2)
+    idx, sim = sim_neighbours(f, 10)
+    assert found(alone) < 0.85  # (0.75)
+    assert found(idx) >= 0.97  # (0.997)
+    assert np.all(np.diff(sim, axis=1) <= 0) and not np.any(idx == np.arange(1500)[:, None])
+    assert all(len(set(r)) == 10 for r in idx.tolist())  # each neighbour once
+    assert np.allclose(sim, pair_similarity(f, np.repeat(np.arange(1500), 10), idx.ravel()).reshape(-1, 10))
+
+
+def test_uniform_affinities_are_the_symmetrised_neighbour_lists():
+    idx = np.array([[1, 2], [0, 2], [0, 1], [0, 2]])
+    P = mm.uniform_affinities(idx).toarray()
+    assert np.isclose(P.sum(), 1.0) and np.allclose(P, P.T)
+    assert np.isclose(P[3, 0], P[3, 2]) and np.isclose(P[0, 3], P[3, 0]) and P[3, 1] == 0
+    assert np.isclose(P[0, 1], 2 * P[3, 0])  # 0 and 1 list each other: twice the weight of a one-way link
 
 
 def test_layout_is_deterministic_and_keeps_neighbours_far_better_than_random():

@@ -10,12 +10,19 @@ a pass over the library per six segments (N² shifted cosines: 16,700 passes at
    rows, the ``CANDIDATES`` best kept per row.
 2. *Re-ranked* by the exact ``Sim`` of each (row, candidate) pair
    (:func:`engine.search.similarity.pair_similarity`), the best ``k`` kept.
+3. *Joined* (the local join of NN-descent, Dong, Moses and Li 2011), when the
+   lists are the whole library's among itself: ``JOIN_ROUNDS`` times, each row's
+   ``JOIN_WIDTH`` nearest moves' own ``JOIN_WIDTH`` nearest are re-ranked with its
+   list by the exact ``Sim`` (a neighbour's neighbour is likely a neighbour).
 
 ``Sim`` is the best cosine over shifts of up to ½ beat, and the unshifted
 cosine is its largest term for most near pairs, so the true nearest moves are
-usually among the candidates: on the shared library (376 segments) the 10-neighbour
-lists agree with the exact ones for 0.94 of the neighbours; on ``bench/bench_search.py``'s
-synthetic clusters (isotropic noise, where many moves are about equally near) for 0.78.
+usually among the candidates, but not always: moves much alike once shifted
+(the bench's variations are shifted by up to ¼ beat) fall out. Share of the
+exact 10 nearest found (``bench/bench_move_map.py``'s libraries, 300 rows):
+steps 1–2 alone with 40 candidates 0.81 on a 20,000-segment library, and 0.84
+with 180 candidates at 100,000; with the two joins 0.99 at 20,000 (one join
+0.96), for about as many ``Sim`` pairs as 120 candidates alone would cost.
 
 :func:`exact_neighbours` gives the exact lists of a few query rows (one pass
 over the library per six queries): what the measure of a layout is taken against.
@@ -30,6 +37,7 @@ from engine.search.similarity import pair_similarity, similarity_rows
 MAP_NEIGHBOURS = 10  # the neighbours a layout keeps near, and is measured on
 CANDIDATES = 40  # plain-cosine candidates per row (at least 2k), re-ranked by Sim
 PROJECTION_DIM = 64  # principal axes the candidate search runs on
+JOIN_ROUNDS, JOIN_WIDTH = 2, 10  # neighbour-of-neighbour joins, and the list heads each one reads
 _BLOCK = 256  # rows per candidate block: (256 × N) float32 and its int64 ranks, 300 MB at 100,000
 
 
@@ -51,8 +59,16 @@ def sim_neighbours(feats, k: int = MAP_NEIGHBOURS, *, rows=None, among=None,
                    progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Each of ``rows`` (default all)'s ``k`` nearest moves among ``among``
     (default all; itself excluded): ``(idx (n, k) int64 library rows, sim (n, k)
-    float32)``, nearest first, by the two steps of the module docstring."""
+    float32)``, nearest first, by the steps of the module docstring (the joins
+    only for the whole library among itself)."""
     progress = progress or NULL
+    if rows is None and among is None and len(feats.traj) > k + 1 and JOIN_ROUNDS:
+        idx, sim = sim_neighbours(feats, k, rows=np.arange(len(feats.traj)), progress=progress.sub(0.0, 0.6))
+        for n in range(JOIN_ROUNDS):
+            progress.check()
+            idx, sim = joined_neighbours(feats, idx, sim)
+            progress.update(0.6 + 0.4 * (n + 1) / JOIN_ROUNDS)
+        return idx, sim
     T = feats.traj
     N = len(T)
     rows = np.arange(N) if rows is None else np.asarray(rows, dtype=np.int64)
@@ -78,6 +94,36 @@ def sim_neighbours(feats, k: int = MAP_NEIGHBOURS, *, rows=None, among=None,
         sim[a:b] = np.take_along_axis(s, best, axis=1)
         progress.update(b / len(rows))
     return idx, sim
+
+
+def joined_neighbours(feats, idx, sim, width: int = JOIN_WIDTH) -> tuple[np.ndarray, np.ndarray]:
+    """One local join: each row's list ``idx (N, k)`` (with ``sim``) re-ranked together
+    with its ``width`` nearest moves' ``width`` nearest, by the exact ``Sim``; the
+    best ``k`` kept, nearest first (ties to the lower row)."""
+    N, k = idx.shape
+    w = min(width, k)
+    out_idx, out_sim = np.empty_like(idx), np.empty_like(sim)
+    step = max(1, (1 << 21) // (k + w * w))  # rows per block: ~2 million candidate pairs
+    for a in range(0, N, step):
+        b = min(N, a + step)
+        own = idx[a:b]
+        cand = np.concatenate([own, idx[own[:, :w], :w].reshape(b - a, w * w)], axis=1)
+        cs = np.concatenate([sim[a:b], np.full((b - a, w * w), -1.0, np.float32)], axis=1)
+        # each candidate once (its own list's Sim kept), itself left out
+        order = np.argsort(cand, axis=1, kind="stable")
+        cand = np.take_along_axis(cand, order, axis=1)
+        cs = np.take_along_axis(cs, order, axis=1)
+        repeat = np.zeros(cand.shape, dtype=bool)
+        repeat[:, 1:] = cand[:, 1:] == cand[:, :-1]
+        repeat |= cand == np.arange(a, b)[:, None]
+        todo = ~repeat & (cs < 0)
+        q = np.broadcast_to(np.arange(a, b)[:, None], cand.shape)
+        cs[todo] = pair_similarity(feats, q[todo], cand[todo])
+        cs[repeat] = -np.inf
+        best = np.lexsort((cand, -cs), axis=1)[:, :k]
+        out_idx[a:b] = np.take_along_axis(cand, best, axis=1)
+        out_sim[a:b] = np.take_along_axis(cs, best, axis=1)
+    return out_idx, out_sim
 
 
 def exact_neighbours(feats, rows, k: int = MAP_NEIGHBOURS) -> np.ndarray:

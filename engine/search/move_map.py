@@ -56,8 +56,8 @@ from engine.search.map_neighbours import MAP_NEIGHBOURS, projected_signatures, s
 
 log = logging.getLogger(__name__)
 
-LAYOUT_NEIGHBOURS = 60  # neighbours per segment the layout is fitted on (3 × perplexity + 1 for scikit-learn)
-PERPLEXITY = 19.0
+LAYOUT_NEIGHBOURS = MAP_NEIGHBOURS  # openTSNE: uniform affinities on each segment's 10 nearest moves
+FALLBACK_NEIGHBOURS, PERPLEXITY = 60, 19.0  # scikit-learn's t-SNE: perplexity-based (3 × perplexity + 1 neighbours)
 EARLY_ITERATIONS, ITERATIONS = 250, 500  # exaggerated, then free
 EXAGGERATION = 12.0
 RELAYOUT_SHARE = 0.5  # new segments beyond this share of the library: the map is laid out again
@@ -120,9 +120,12 @@ def lay_out(feats, *, init=None, seed: int = 0, progress: Progress | None = None
     N = len(feats.traj)
     if N < 4:  # too few for t-SNE: a row of points
         return np.stack([np.arange(N, dtype=np.float32), np.zeros(N, dtype=np.float32)], axis=1)
-    idx, sim = sim_neighbours(feats, min(LAYOUT_NEIGHBOURS, N - 1), progress=progress.sub(0.0, 0.4))
-    dist = -np.log(np.maximum(sim.astype(np.float64), 1e-12))
-    perplexity = min(PERPLEXITY, (idx.shape[1] - 1) / 3.0)
+    try:
+        import openTSNE  # noqa: F401
+    except ImportError:
+        openTSNE = None
+    k = LAYOUT_NEIGHBOURS if openTSNE is not None else FALLBACK_NEIGHBOURS
+    idx, sim = sim_neighbours(feats, min(k, N - 1), progress=progress.sub(0.0, 0.4))
     # Made again from an old map: no exaggerated phase, which would shuffle the old clusters
     # (half the shared library's takes new: old points moved by a median 0.09 of the map's
     # size without it, 0.19 with it, the agreement 0.43 both ways).
@@ -134,22 +137,32 @@ def lay_out(feats, *, init=None, seed: int = 0, progress: Progress | None = None
     scale = start[:, 0].std()
     start = start / (scale if scale > 0 else 1.0) * 1e-4  # t-SNE's usual start: tiny, the shape kept
     progress.check()
-    try:
-        import openTSNE  # noqa: F401
-    except ImportError:
-        xy = _sklearn_tsne(idx, dist, perplexity, start, seed, early)
+    if openTSNE is None:
+        dist = -np.log(np.maximum(sim.astype(np.float64), 1e-12))
+        xy = _sklearn_tsne(idx, dist, min(PERPLEXITY, (idx.shape[1] - 1) / 3.0), start, seed, early)
     else:
-        xy = _open_tsne(idx, dist, perplexity, start, seed, early, progress.sub(0.4, 1.0))
+        xy = _open_tsne(idx, start, seed, early, progress.sub(0.4, 1.0))
     progress.update(1.0)
     return np.ascontiguousarray(xy, dtype=np.float32)
 
 
-def _open_tsne(idx, dist, perplexity, start, seed, early, progress) -> np.ndarray:
-    from openTSNE import TSNEEmbedding
-    from openTSNE.affinity import PrecomputedAffinities, joint_probabilities_nn
+def uniform_affinities(idx):
+    """t-SNE's joint affinities ``P (N, N)`` sparse from neighbour lists ``idx (N, k)``:
+    ``p_j|i = 1/k`` for each of ``i``'s ``k`` nearest moves, ``P = (p_j|i + p_i|j) / 2N``."""
+    import scipy.sparse as sp
 
-    P = joint_probabilities_nn(idx, dist, [perplexity], symmetrize=True)
-    emb = TSNEEmbedding(start, PrecomputedAffinities(P), random_state=seed, n_jobs=1, verbose=False)
+    n, k = idx.shape
+    P = sp.csr_matrix((np.full(n * k, 1.0 / k), (np.repeat(np.arange(n), k), idx.ravel())), shape=(n, n))
+    P = P + P.T
+    return P / P.sum()
+
+
+def _open_tsne(idx, start, seed, early, progress) -> np.ndarray:
+    from openTSNE import TSNEEmbedding
+    from openTSNE.affinity import PrecomputedAffinities
+
+    emb = TSNEEmbedding(start, PrecomputedAffinities(uniform_affinities(idx)), random_state=seed, n_jobs=1,
+                        verbose=False)
     # In chunks, to report and to cancel between them (the optimiser keeps its
     # state across calls; openTSNE's callbacks would compute the KL divergence).
     done, total = 0, early + ITERATIONS
