@@ -22,8 +22,8 @@ def test_the_weight_is_learned_only_when_the_marks_share_a_tempo_the_passed_over
     anything = [([0, 1, 4, 5, 6, 7], [0, 6]), ([2, 3, 8, 9, 10, 11], [3, 9])]
     assert tf.learned_weight(z, anything) == 0.0
     assert not tf.tempo_evidence(z, anything)[0].any()
-    assert tf.learned_weight(z, routine[:1]) > 0  # two marks in one press already say it
-    assert tf.learned_weight(z, [([0, 6, 7, 8, 9, 10], [0])]) == 0.0  # one mark cannot
+    assert tf.learned_weight(z, [([0, 1, 2, 6, 7, 8], [0, 1, 2])]) > 0  # three marks in one press say it
+    assert tf.learned_weight(z, routine[:1]) == 0.0  # two do not (below MIN_MARKS)
 
 
 @pytest.fixture(scope="module")
@@ -43,21 +43,21 @@ def two_tempo_library(tmp_path_factory):
     lib.close()
 
 
-def _share_after_marks(lib, fast, presses=4, bars=(0.2, 0.5, 0.8)):
+def _share_after_marks(lib, fast, presses=5, bars=(0.2, 0.5, 0.8)):
     """A creator who wants the fast takes: marks up to three fast moves a page and presses
-    Search. The fast share of the pages after the second press with marks."""
+    Search. The fast share of the pages picked once ``MIN_MARKS`` Good marks stood."""
     ids = np.asarray(lib.ids)
     shares = []
     for bar in bars:
         s = SearchSession(lib, bar)
-        page, marked = s.first_page(), 0
+        page = s.first_page()
         for _ in range(presses):
             rows = s.rows_of(page)
-            if marked >= 2:
-                shares.append(float(fast[rows].mean()))
             good = [int(ids[r]) for r in rows if fast[r]][:3]
-            marked += bool(good)
+            enough = len(s.good) + len(good) >= 3
             page = s.search(good=good)
+            if enough:
+                shares.append(float(fast[s.rows_of(page)].mean()))
     return float(np.mean(shares))
 
 

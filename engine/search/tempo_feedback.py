@@ -24,13 +24,13 @@ weights, Rui et al. 1998). Here the group is the take's tempo:
   per press and weighed as the press's Good marks are
   (:func:`engine.search.guided.marks_weight`), as the choices' own evidence is.
 
-*Why* (``experiment style``, tuned on half the categories; docs/decisions/018):
+*Why* (``experiment style``, tuned on half the categories; docs/decisions/019):
 with the choice model's own form of the evidence (``log Σ_C e^{γa} − log Σ_G
 e^{γa}``) a move at another tempo than every option gets only ``log |C|/|G|``,
 and the pages barely moved; the distance form is what keeps them at the tempo.
 
 Cost: no pass over the feature memory; ``O(N × Good marks)`` exponentials per
-press once two Good marks stand.
+press once ``MIN_MARKS`` Good marks stand.
 """
 from __future__ import annotations
 
@@ -41,7 +41,9 @@ from engine.search.guided import marks_weight
 TEMPO_WIDTH = 0.01  # ln-tempo scale of the affinity
 WEIGHTS = (0.0, 2.0, 5.0, 10.0, 20.0)  # γ tried
 EVIDENCE_MARGIN = 1.92  # log-likelihood a γ > 0 must gain over γ = 0 (χ²₁ at 5%, halved)
-MIN_MARKS = 2  # Good marks before a weight can be learned (one mark cannot show what marks share)
+# Good marks before a weight is learned: two marks from one take pass the test by coincidence (a creator
+# after one move often marks two of its own take), three rarely (docs/decisions/019).
+MIN_MARKS = 3
 
 
 def row_tempi(library) -> np.ndarray | None:
