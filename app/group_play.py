@@ -94,9 +94,15 @@ class GroupPlay(QObject):
     def generated(self, group) -> str:
         """Generate's ``GroupDance``, its dances just set on the dancers: staged as it is; what
         the solver did, in words for the status line ("" for nothing)."""
+        from engine.group.evaluate import overlap_bars
+
         self._timer.stop()
         self._from = self._inputs()
-        self.doc.model.set_staged(group if self._from is not None else None)
+        m = self.doc.model
+        if self._from is None:
+            m.set_staged(None)
+        else:  # the overlaps' bars here: only pairs left overlapping, ~60 ms each (a rare case)
+            m.set_staged(group, overlap_bars(group, m.song.bar_beats))
         return solved_summary(group.solved)
 
     def restage(self) -> None:
@@ -117,12 +123,15 @@ class GroupPlay(QObject):
         weight, fps = float(m.settings["music_weight"]), float(dancers[0][2].fps)
 
         def job(progress):
-            return group_from_settings(g, library, song, assignments, names, colours, music_weight=weight, fps=fps)
+            from engine.group.evaluate import overlap_bars
 
-        def done(group):
+            group = group_from_settings(g, library, song, assignments, names, colours, music_weight=weight, fps=fps)
+            return group, overlap_bars(group, song.bar_beats)
+
+        def done(result):
             self._from = now
-            m.set_staged(group)
-            self._say(group)
+            m.set_staged(*result)
+            self._say(result[0])
 
         def ended():
             self._running = False

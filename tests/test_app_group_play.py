@@ -148,7 +148,16 @@ def test_an_overlap_left_is_red_in_both_rows_with_its_reason_in_the_language(dem
     assert unsolved and {tuple(u.pair) for u in unsolved} == {(0, 1)} and unsolved[0].reason == "same_spot"
     marks = win.timeline.unsolved.marks()
     assert {d for d, _b, _t in marks} == {0, 1}
-    assert {b for _d, b, _t in marks} == {u.bar for u in unsolved}
+    # red wherever their bodies touch, measured here on the staged motions, frame by frame
+    import numpy as np
+    from engine.group import bodies as bd
+
+    g = m.staged
+    frames = bd.overlap_frames(bd.body(g.dancers[0].motion), bd.body(g.dancers[1].motion))
+    touching = set((np.searchsorted(m.song.bar_beats[:, 0], frames / g.fps, side="right") - 1).tolist()) - {-1}
+    red = {b for _d, b, _t in marks}
+    assert red == touching | {u.bar for u in unsolved} and len(red) > 10, (sorted(red), sorted(touching))
+    assert {b for d, b, _t in marks if d == 0} == {b for d, b, _t in marks if d == 1} == red
     items = win.timeline.unsolved.items
     assert len(items) == len(marks) and all(it.brush().color().red() > 200 for it in items)
     tip = items[0].toolTip()

@@ -141,6 +141,7 @@ class ProjectModel(QObject):
         self._one_dancer()
         self.group = empty_group(1)  # see set_group
         self.staged = None  # derived: the dancers' dances placed on the stage, see set_staged
+        self.staged_overlaps: dict = {}  # (i, j) -> the bars the pair's bodies overlap in
         self._selection: Optional[tuple[int, int]] = None
         self.selected_candidate: Optional[int] = None
         self.previews = Previews(self, limit=64 + PAGE_SIZE)  # derived: the candidates' fitted motions
@@ -307,13 +308,15 @@ class ProjectModel(QObject):
         dancers and bars here, so a command can never leave a group the file would refuse)."""
         self._set_group(project_group.check_group(json.loads(json.dumps(group)), self.n_dancers, self.n_bars))
 
-    def set_staged(self, group) -> None:
+    def set_staged(self, group, overlaps=None) -> None:
         """The group the dancers' dances make on the stage (``engine.group.group.GroupDance``: placed,
-        overlaps solved), or None (one dancer, a dancer without a dance, not staged yet). Derived
-        data, never in the file nor the undo history: ``app.group_play`` stages it again when the
-        group settings or a dance change."""
+        overlaps solved), or None (one dancer, a dancer without a dance, not staged yet), with the
+        bars its overlaps left cover (``staged_overlaps``: ``engine.group.evaluate.overlap_bars``).
+        Derived data, never in the file nor the undo history: ``app.group_play`` stages it again
+        when the group settings or a dance change."""
         if group is not self.staged:
             self.staged = group
+            self.staged_overlaps = dict(overlaps or {}) if group is not None else {}
             self.stagedChanged.emit()
 
     def rename_dancer(self, i: int, name: str) -> None:

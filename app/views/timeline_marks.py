@@ -1,7 +1,7 @@
 """The staged group's unsolved overlaps on the timeline (issue 26): a red bar in both dancers' rows.
 
-Where the solver (``engine.group.solve``) could not keep two dancers apart, the bar of the first
-overlapping frame turns red in the rows of the two dancers, and its tooltip says who overlaps,
+Where the solver (``engine.group.solve``) could not keep two dancers apart, every bar in which their
+bodies touch turns red in the rows of the two dancers, and its tooltip says who overlaps,
 how long and why, in the editor's language (``app.group_words``, from the record's codes and
 numbers). Read from ``model.staged``; drawn again whenever it, the song, the dancers or the language
 change.
@@ -34,17 +34,25 @@ class UnsolvedMarks(QObject):
         self.update()
 
     def marks(self) -> list[tuple[int, int, str]]:
-        """``(dancer, bar, tooltip)`` of every red bar: the staged group's overlaps left, each in
-        the rows of its two dancers (a bar two overlaps share says both)."""
+        """``(dancer, bar, tooltip)`` of every red bar: each bar in which a pair the solver left
+        overlapping touches (``model.staged_overlaps``; at least the bar each overlap starts in),
+        in the rows of its two dancers, said by the overlap of that pair that began last at or
+        before it (a bar two pairs share says both)."""
         m, group = self.model, self.model.staged
         if group is None or m.song is None or len(group.dancers) != m.n_dancers:
             return []
         names = [x.name for x in group.dancers]
+        by_pair: dict[tuple[int, int], list] = {}
+        for u in sorted(group.solved.unsolved, key=lambda u: u.bar):
+            by_pair.setdefault(tuple(sorted(int(d) for d in u.pair)), []).append(u)
         said: dict[tuple[int, int], list[str]] = {}
-        for u in group.solved.unsolved:
-            if 0 <= u.bar < m.n_bars:
-                for d in u.pair:
-                    said.setdefault((int(d), int(u.bar)), []).append(unsolved_text(u, names))
+        for pair, records in by_pair.items():
+            for b in sorted(set(m.staged_overlaps.get(pair, [])) | {int(u.bar) for u in records}):
+                if not 0 <= b < m.n_bars:
+                    continue
+                u = next((u for u in reversed(records) if u.bar <= b), records[0])
+                for d in pair:
+                    said.setdefault((d, b), []).append(unsolved_text(u, names))
         return [(d, b, "\n".join(texts)) for (d, b), texts in sorted(said.items())]
 
     def update(self, *_) -> None:

@@ -10,7 +10,8 @@ or mirror span: ``synchrony_frames``, for each follower the median distance from
 leader's kinematic beats (AIST++ speed minima of the pose, the root taken out so travel does not
 move them) to the follower's nearest, in the dance's frames; the span's figure is the worst
 follower's. ``source_skating_ratio``: the same skating ratio over the takes the dancers' moves
-come from, the reference the travel figure is held to (at most half of it).
+come from, the reference the travel figure is held to (at most half of it). ``overlap_bars``: the
+bars in which the pairs the solver left overlapping touch, for the editor's red bars.
 """
 from __future__ import annotations
 
@@ -30,6 +31,20 @@ def _pair_figures(group) -> list[dict]:
             out.append({"dancers": [i, j], "contact_allowed": (i, j) in allowed,
                         "intersection_frames": int(len(bd.overlap_frames(bodies[i], bodies[j]))),
                         "min_clearance_m": bd.min_clearance(bodies[i], bodies[j])})
+    return out
+
+
+def overlap_bars(group, bar_beats) -> dict[tuple[int, int], list[int]]:
+    """``{(i, j): [bar, ...]}``: for each pair the solver left overlapping (``group.solved.unsolved``),
+    the bars (indices into ``bar_beats``, ``(B, 5)`` s) in which their placed bodies overlap in
+    at least one frame (the dances' frames are the song's, frame 0 at 0 s)."""
+    pairs = sorted({bd.pair_key(int(u.pair[0]), int(u.pair[1])) for u in group.solved.unsolved})
+    bodies = {d: bd.body(group.dancers[d].motion) for d in sorted({d for p in pairs for d in p})}
+    starts = np.asarray(bar_beats, dtype=np.float64)[:, 0]
+    out = {}
+    for i, j in pairs:
+        bars = np.searchsorted(starts, bd.overlap_frames(bodies[i], bodies[j]) / group.fps, side="right") - 1
+        out[(i, j)] = sorted({int(b) for b in bars if 0 <= b < len(starts)})
     return out
 
 
