@@ -217,6 +217,8 @@ def test_the_export_dialog_offers_the_current_dancer_or_every_one(demo_window):
     d.format.setCurrentIndex(d.format.findData("vmd"))
     d.dancer.setCurrentIndex(1)
     assert "One file per dancer" in d.hint.text() and "dance" in d.hint.text()
+    d.path.setText("/tmp/x/trio")  # typing: the folder in the hint follows, the text is left as typed
+    assert d.path.text() == "/tmp/x/trio" and "/tmp/x/trio." in d.hint.text()
     c = d.choice()
     assert c.dancer == "all" and c.fmt == "vmd"
     again = ExportDialog(app_settings.settings(), "/tmp/x/dance.vmd", win, current_dancer="Dancer 3")

@@ -148,9 +148,9 @@ class ExportDialog(QDialog):
         box.rejected.connect(self.reject)
         lay.addWidget(box)
         self.format.currentIndexChanged.connect(self._format_changed)
-        if self.dancer is not None:
-            self.dancer.currentIndexChanged.connect(self._format_changed)
-            self.path.textChanged.connect(self._format_changed)
+        if self.dancer is not None:  # the hint names the folder every dancer's file goes in
+            self.dancer.currentIndexChanged.connect(self._say_hint)
+            self.path.textChanged.connect(self._say_hint)
         self._format_changed()
 
     def fmt(self) -> str:
@@ -170,6 +170,10 @@ class ExportDialog(QDialog):
         p = Path(self.path.text() or "dance")
         if p.suffix.lower() != self.extension():
             self.path.setText(str(p.with_suffix(self.extension())))
+        self._say_hint()
+
+    def _say_hint(self, *_):
+        fmt = self.fmt()
         hint = engine_text.text(formats.format_named(fmt).hint)
         if self.dancer is not None and self.dancer.currentData() == "all":
             hint += "\n" + (i18n.tr("Every dancer on the stage, in one scene.") if fmt == "glb" else
