@@ -13,7 +13,8 @@ follower's. ``source_skating_ratio``: the same skating ratio over the takes the 
 come from, the reference the travel figure is held to (at most half of it). A group move's
 members may touch inside its frames (``contact_windows``): there their overlap is
 ``contact_frames``, and ``intersection_frames`` and ``min_clearance_m`` are the frames outside;
-``group_moves`` (with ``library``): :func:`engine.group.routine.figures`.
+``group_moves`` (with ``library``): :func:`engine.group.routine.figures`. ``overlap_bars``: the
+bars in which the pairs the solver left overlapping touch, for the editor's red bars.
 """
 from __future__ import annotations
 
@@ -42,6 +43,22 @@ def _pair_figures(group) -> list[dict]:
                            min_clearance_m=bd.min_clearance(bd.frames_of(bodies[i], outside),
                                                             bd.frames_of(bodies[j], outside)) if len(outside) else None)
             out.append(row)
+    return out
+
+
+def overlap_bars(group, bar_beats) -> dict[tuple[int, int], list[int]]:
+    """``{(i, j): [bar, ...]}``: for each pair the solver left overlapping (``group.solved.unsolved``),
+    the bars (indices into ``bar_beats``, ``(B, 5)`` s) in which their placed bodies overlap in
+    at least one frame outside their allowed contact (the dances' frames are the song's, frame 0 at 0 s)."""
+    allowed = bd.Allowed(group.contacts, getattr(group, "contact_windows", None))
+    pairs = sorted({bd.pair_key(int(u.pair[0]), int(u.pair[1])) for u in group.solved.unsolved})
+    bodies = {d: bd.body(group.dancers[d].motion) for d in sorted({d for p in pairs for d in p})}
+    starts = np.asarray(bar_beats, dtype=np.float64)[:, 0]
+    out = {}
+    for i, j in pairs:
+        frames = allowed.banned((i, j), bd.overlap_frames(bodies[i], bodies[j]))
+        bars = np.searchsorted(starts, frames / group.fps, side="right") - 1
+        out[(i, j)] = sorted({int(b) for b in bars if 0 <= b < len(starts)})
     return out
 
 
