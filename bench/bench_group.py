@@ -1,8 +1,8 @@
 """A group's cost and figures (issue 26): generating for N dancers against one, and the group evaluation.
 
 Times (CPU seconds, so a busy machine changes both sides alike) ``compose.generate`` for one
-dancer and ``generate_group`` for N dancers on each song, and prints the ratio (target ≤ 3 for
-6 dancers on a 3-minute song). Then, for every formation preset and mode, the group figures of
+dancer (the least of three runs) and ``generate_group`` for N dancers on each song, and prints
+the ratio (target ≤ 3 for 6 dancers on a 3-minute song). Then, for every formation preset and mode, the group figures of
 ``engine.group.evaluate.evaluate_group``: intersection frames (target 0), the smallest
 clearance, the formation error at keyframes (target ≤ 5 cm), unison synchrony (≤ 1 frame),
 skating during travel against half the source takes'. The formation changes every
@@ -59,9 +59,12 @@ def cpu(fn):
     return out, time.process_time() - c0
 
 
+SOLO_RUNS = 3  # one dancer's time: the least of these (a busy machine only adds)
+
+
 def bench_cost(lib, song, n, every, modes):
     compose.generate(lib, song, {})  # the library's features and arrays loaded once, as in the editor
-    _, one = cpu(lambda: compose.generate(lib, song, {}))
+    one = min(cpu(lambda: compose.generate(lib, song, {}))[1] for _ in range(SOLO_RUNS))
     rows = []
     for changes in (False, True):
         forms = changing_formations("line", n, len(song.bar_beats), every if changes else 10 ** 6)

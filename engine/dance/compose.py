@@ -171,14 +171,15 @@ def _end_slope(h0: float, h1: float, m0: float, m1: float) -> float:
     return d
 
 
-def fit_segment(motion: Motion, beat_times, bar_beats, fps: float, *, before=None, after=None) -> Motion:
+def fit_segment(motion: Motion, beat_times, bar_beats, fps: float, *, before=None, after=None, warp=None) -> Motion:
     """Warp a segment so its 4 beats and end land on a bar's 4 beats and end.
 
     ``beat_times (5,)`` seconds from the segment's first frame (its 4 beats
     and its end), ``bar_beats (5,)`` song seconds (the bar's 4 beats and the
     next downbeat). The time warp is :func:`warp_source_frames` (``before``,
     ``after`` as there); the output holds the frames ``f`` with ``f / fps`` in ``[bar_beats[0],
-    bar_beats[4])``, rotations by slerp, positions linear. Any bar length works.
+    bar_beats[4])``, rotations by slerp, positions linear. Any bar length works. ``warp``: that
+    warp when the caller has it already.
     """
     beat_times = np.asarray(beat_times, dtype=np.float64)
     bar_beats = np.asarray(bar_beats, dtype=np.float64)
@@ -186,7 +187,8 @@ def fit_segment(motion: Motion, beat_times, bar_beats, fps: float, *, before=Non
         raise ValueError("beat_times and bar_beats must both be (5,)")
     if np.any(np.diff(bar_beats) <= 0) or np.any(np.diff(beat_times) <= 0):
         raise ValueError("beat times must increase")
-    src = warp_source_frames(beat_times, bar_beats, fps, motion.fps, before=before, after=after)
+    src = warp_source_frames(beat_times, bar_beats, fps, motion.fps, before=before, after=after) if warp is None \
+        else np.asarray(warp, dtype=np.float64)
     t = src  # one output frame per entry
     F = motion.n_frames
     if F == 1:
@@ -706,10 +708,10 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, lan
             (source, _), first = library.segment_motion(seg.id), int(seg.start_frame)
             beats = (f - first) / seg.fps  # seconds from the segment's first frame
             before = after = None
-        pieces.append(fit_segment(source, beats, bar_beats[b], fps, before=before, after=after))
+        src = warp_source_frames(beats, bar_beats[b], fps, source.fps, before=before, after=after)
+        pieces.append(fit_segment(source, beats, bar_beats[b], fps, before=before, after=after, warp=src))
         if feet:
             c = take_contacts(seg)
-            src = warp_source_frames(beats, bar_beats[b], fps, source.fps, before=before, after=after)
             piece_contacts.append(c[np.clip(np.round(src).astype(np.int64) + first, 0, len(c) - 1)])
         if progress is not None and b % 8 == 0:
             progress.update(b / max(len(ids), 1), msg("progress.rendering", "rendering"))

@@ -100,15 +100,19 @@ def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
     return out
 
 
-def _avoided(library, dancer: int, bars, plans) -> dict[int, list[int]]:
-    """Bar → the moves (and their twins) other dancers already dance there."""
+def _avoided(library, dancer: int, bars, plans, twins=None) -> dict[int, list[int]]:
+    """Bar → the moves (and their twins) other dancers already dance there; ``twins``: a dict of
+    each segment's twin already looked up (filled in here)."""
+    twins = {} if twins is None else twins
     out: dict[int, list[int]] = {}
     for other, p in enumerate(plans):
         if p is None or other == dancer:
             continue
         for b in bars:
             seg = int(p.assignments[b])
-            twin = library.segment(seg).mirror_of
+            if seg not in twins:
+                twins[seg] = library.segment(seg).mirror_of
+            twin = twins[seg]
             out.setdefault(b, []).extend([seg] + ([int(twin)] if twin is not None else []))
     return out
 
@@ -123,12 +127,13 @@ def plan_group(library, song, n_dancers: int, spans, *, locked=None, music_weigh
     # The exact programme's N×N join costs, once for every dancer (large libraries use the
     # successor table, which the library keeps anyway).
     dense = connect.join_cost(library.features) if len(library) <= compose.EXACT_LIMIT and n_dancers > 1 else None
+    twins: dict = {}
     for d in planning_order(n_dancers, spans):
         lk = dict(locked[d])
         lk.update(locked_by_spans(library, d, spans, plans))
         free = [b for b in range(n_bars) if b not in lk]
         plans[d] = compose.plan(library, song, lk, music_weight=music_weight, seed=seed,
-                                avoid=_avoided(library, d, free, plans), dense_cost=dense)
+                                avoid=_avoided(library, d, free, plans, twins), dense_cost=dense)
     return plans
 
 
