@@ -228,6 +228,7 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
             ivs[-1] = (ivs[-1][0], b)
         else:
             ivs.append((a, b))
+    spans = []  # (start, end, a, b, out) per contact
     for k, (a, b) in enumerate(ivs):
         # Ramps of n frames just outside the contact; where two contacts are closer than
         # two ramps, both ramps meet at zero in the middle of the gap (reaching into the
@@ -243,11 +244,18 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
             end = b + (ivs[k + 1][0] - b) * out // (out + n)
         else:
             end = min(hi - 1, b + out - 1)
-        idx = np.arange(start, end + 1)
-        up = _smoothstep((idx - start) / n) if start < a else np.ones(len(idx))
-        down = _smoothstep((end - idx) / out) if end >= b else np.ones(len(idx))
-        w[idx] = np.minimum(up, down)
-        owner[idx] = k
+        spans.append((start, end, a, b, out))
+    if spans:  # every contact's frames at once
+        start, end, a, b, out = (np.array(v, dtype=np.int64) for v in zip(*spans))
+        lens = np.maximum(end - start + 1, 0)
+        k = np.repeat(np.arange(len(spans)), lens)
+        idx = start[k] + np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens)
+        up = np.where(start[k] < a[k], _smoothstep((idx - start[k]) / n), 1.0)
+        down = np.where(end[k] >= b[k], _smoothstep((end[k] - idx) / out[k]), 1.0)
+        _, first_from_end = np.unique(idx[::-1], return_index=True)
+        last = len(idx) - 1 - first_from_end  # where two contacts meet, the later one's frame
+        w[idx[last]] = np.minimum(up, down)[last]
+        owner[idx[last]] = k[last]
     return w, owner, ivs
 
 
