@@ -187,32 +187,50 @@ class _Layout:
             self._remember("place", k, got, MEMO_PLACEMENTS)
         return got
 
-    def _place_at(self, d: int, track, frames):
-        """Dancer ``d``'s body at ``frames`` (indices) from its track there, not remembered."""
-        arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
-        root = self.roots[d]
-        yaw, shift = st.placement(track, root[frames], arr, hold_on_spot=self.hold_on_spot, root_at=root,
-                                  tether=self.tethers[d][frames])
-        return bd.moved(bd.frames_of(self.local[d], frames), yaw, shift)
-
-    def placed(self, dancers, frames):
-        """Placed bodies of ``dancers`` at ``frames`` (indices) only. A dancer whose whole-song
-        placement is remembered is cut from it; the others are placed at those frames alone."""
+    def rigid(self, dancers, frames) -> dict:
+        """Each dancer's rigid move at ``frames`` (indices): ``{d: (yaw (n,), shift (n, 2))}``, cut
+        from its remembered whole-song placement, or computed at those frames alone."""
         frames = np.asarray(frames, dtype=np.int64)
         cut = slice(int(frames[0]), int(frames[-1]) + 1) if _contiguous(frames) else frames
         out, todo = {}, []
         for d in dancers:
             got = self.memo.get("place", {}).get(self.key(d))
             if got is not None:
-                out[d] = bd.moved(bd.frames_of(self.local[d], cut), got[0][cut], got[1][cut])
+                out[d] = (got[0][cut], got[1][cut])
             else:
                 todo.append(d)
         if todo:
             tracks = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=todo,
                                     frames=frames)
             for d in todo:
-                out[d] = self._place_at(d, tracks[d], frames)
+                arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
+                root = self.roots[d]
+                out[d] = st.placement(tracks[d], root[frames], arr, hold_on_spot=self.hold_on_spot, root_at=root,
+                                      tether=self.tethers[d][frames])
         return out
+
+    def overlaps_in(self, i: int, j: int, frames, rigid: dict) -> np.ndarray:
+        """The ``frames`` (indices) in which ``i`` and ``j``, moved by ``rigid`` (:meth:`rigid` at
+        those frames), overlap: the bodies' bounding spheres placed first (a point each), the
+        capsules only where the spheres meet."""
+        frames = np.asarray(frames, dtype=np.int64)
+        if len(frames) == 0:
+            return frames
+
+        def centre(d):
+            c = self.local[d].centre[frames]
+            yaw, shift = rigid[d]
+            cs, sn = np.cos(yaw), np.sin(yaw)
+            return np.stack([cs * c[:, 0] + sn * c[:, 2] + shift[:, 0], c[:, 1],
+                             -sn * c[:, 0] + cs * c[:, 2] + shift[:, 1]], axis=1)
+
+        gap = np.linalg.norm(centre(i) - centre(j), axis=1)
+        near = np.nonzero(gap < self.local[i].reach[frames] + self.local[j].reach[frames])[0]
+        if len(near) == 0:
+            return frames[near]
+        bi = bd.moved(bd.frames_of(self.local[i], frames[near]), rigid[i][0][near], rigid[i][1][near])
+        bj = bd.moved(bd.frames_of(self.local[j], frames[near]), rigid[j][0][near], rigid[j][1][near])
+        return frames[near[bd.overlap_frames(bi, bj)]]
 
     def changed_frames(self, d: int, other: "_Layout") -> np.ndarray:
         """``(F,)`` bool: the frames in which dancer ``d`` stands otherwise than in ``other``."""
@@ -237,24 +255,11 @@ class _Layout:
         return self._remember("pair", k, got, MEMO_PAIRS)
 
     def _overlaps_at(self, i: int, j: int, frames: np.ndarray) -> np.ndarray:
-        """The ``frames`` in which ``i`` and ``j`` overlap: the bodies' bounding spheres placed
-        first (a point each), the capsules only where the spheres meet."""
+        """The ``frames`` in which ``i`` and ``j`` overlap, from their whole-song placements."""
         if len(frames) == 0:
             return frames
-        (yi, si), (yj, sj) = self.placement(i), self.placement(j)
-
-        def centre(d, yaw, shift):
-            c = self.local[d].centre[frames]
-            cs, sn = np.cos(yaw[frames]), np.sin(yaw[frames])
-            return np.stack([cs * c[:, 0] + sn * c[:, 2] + shift[frames, 0], c[:, 1],
-                             -sn * c[:, 0] + cs * c[:, 2] + shift[frames, 1]], axis=1)
-
-        gap = np.linalg.norm(centre(i, yi, si) - centre(j, yj, sj), axis=1)
-        near = frames[gap < self.local[i].reach[frames] + self.local[j].reach[frames]]
-        if len(near) == 0:
-            return near
-        placed = self.placed([i, j], near)
-        return near[bd.overlap_frames(placed[i], placed[j])]
+        self.placement(i), self.placement(j)
+        return self.overlaps_in(i, j, frames, self.rigid([i, j], frames))
 
 
 class _Key:
@@ -329,12 +334,12 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     moved = {d for d in involved if trial.key(d) != base.key(d)}
     for d in set(involved) - moved:
         base.placement(d)  # placed once over the song, then cut for every trial
-    placed = trial.placed(pair, frames)  # most trials fail here: the others are placed after
-    if len(bd.overlap_frames(placed[pair[0]], placed[pair[1]])):
+    rigid = trial.rigid(pair, frames)  # most trials fail here: the others are placed after
+    if len(trial.overlaps_in(pair[0], pair[1], frames, rigid)):
         return False
-    placed.update(trial.placed([d for d in involved if d not in pair], frames))
+    rigid.update(trial.rigid([d for d in involved if d not in pair], frames))
     others = [p for p in pairs if p != tuple(pair) and (p[0] in moved or p[1] in moved)]
-    now = {p: len(bd.overlap_frames(placed[p[0]], placed[p[1]])) for p in others}
+    now = {p: len(trial.overlaps_in(p[0], p[1], frames, rigid)) for p in others}
     if not any(now.values()):
         return True
     lo, hi = int(frames[0]), int(frames[-1]) + 1
