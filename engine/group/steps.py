@@ -157,10 +157,13 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
     bodies = [bd.body(m) if m is not p else unstepped[d] for d, (m, p) in enumerate(zip(out, placed))]
     strides = {}  # (dancer, window) → the index in NARROW_STRIDES_M tried last
     narrow = () if own is None else NARROW_STRIDES_M
+    now: dict = {}  # each pair's overlap frames, measured again once one of the two changes
     for _ in range(2 * (len(narrow) + 1) * sum(len(w) for w in windows) + 1):
         changed = False
         for i, j in _pairs(len(out), allowed):
-            new = set(bd.overlap_frames(bodies[i], bodies[j]).tolist()) - before[(i, j)]
+            if (i, j) not in now:
+                now[(i, j)] = set(bd.overlap_frames(bodies[i], bodies[j]).tolist())
+            new = now[(i, j)] - before[(i, j)]
             # One dancer's steps at a time: often the other's alone keep them apart.
             for d in (j, i):
                 hit = [(a, b) for a, b in windows[d]
@@ -176,6 +179,7 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
                         else:
                             out[d] = _restore(out[d], placed[d], a, b)
                     bodies[d] = bd.body(out[d])
+                    now = {p: f for p, f in now.items() if d not in p}
                     changed = True
                     break
         if not changed:
