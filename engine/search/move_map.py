@@ -1,28 +1,34 @@
 """The move map: every segment of a library as a point on a plane, moves that
 the "moves" ``Sim`` finds alike near each other (issue 25, the editor's Move Map).
 
-**Layout.** t-SNE (van der Maaten and Hinton 2008) on each segment's
-``LAYOUT_NEIGHBOURS`` nearest moves under ``Sim``
-(:func:`engine.search.map_neighbours.sim_neighbours`), the distance between
-two moves ``−log Sim = (1 − c)/σ``, perplexity ``PERPLEXITY``, started from
-the signatures' first two principal axes (so the same library gives the same
-map, and a map made again from an old one's positions moves little). The
-optimisation is openTSNE's (Barnes–Hut below 10,000 points, FFT-interpolated
-gradients above, one thread); without openTSNE installed, scikit-learn's
-Barnes–Hut t-SNE on the same neighbour distances (scikit-learn comes with
-librosa; same objective, slower). Measured on a shared two-core machine
-(``bench/bench_move_map.py``, load about 4): 6 s for the shared library, 6.6
-minutes and 0.7 GB of peak memory at 100,000 segments (once per library: stored).
+**Layout.** t-SNE (van der Maaten and Hinton 2008) with *uniform* affinities on
+each segment's ``LAYOUT_NEIGHBOURS`` (10) nearest moves under ``Sim``
+(:func:`engine.search.map_neighbours.sim_neighbours`; :func:`uniform_affinities`:
+``p_j|i = 1/10`` on the list, symmetrised), started from the signatures' first two
+principal axes (so the same library gives the same map, and a map made again from
+an old one's positions moves little). The optimisation is openTSNE's (Barnes–Hut
+below 10,000 points, FFT-interpolated gradients above, one thread); without
+openTSNE installed, scikit-learn's Barnes–Hut t-SNE on 60 neighbours, distance
+``−log Sim = (1 − c)/σ``, perplexity 19 (scikit-learn comes with librosa; slower).
+Layout at 100,000 segments: 0.65 GB of peak memory; 6.6 minutes on a machine at
+load 4, 29 minutes at load 12 (``bench/bench_move_map.py``; once per library: stored).
 
-*Why t-SNE* (``bench/bench_move_map.py``; the share of each point's 10
-nearest points on the map that are among its 10 nearest moves under ``Sim``):
-on the shared library (376 segments) t-SNE keeps 0.43 (scikit-learn's, the
-fallback: 0.43), UMAP (umap-learn, on the same neighbour lists) 0.35, the first
-two principal axes 0.13, a random layout 0.03; on 20,000 varied moves (the
-bench's library) 0.57, 0.35, 0.02 and 0.001; on 100,000 of them 0.39, PCA 0.01,
-random 0.00. UMAP also costs a numba compile of tens of seconds on its first
-use. The neighbours and perplexity were chosen on the shared library (k 30–90,
-perplexity 3–30: 0.36–0.44) and checked on the varied ones.
+*Why these settings* (``bench/bench_move_map.py``; the share of each point's 10
+nearest points on the map that are among its 10 nearest moves under ``Sim``, 300
+rows; chosen on the shared library and a 20,000-segment varied library, judged on
+another seed's 20,000 and on 100,000): the 10-neighbour uniform affinities against
+the earlier 60 neighbours at perplexity 19: shared library (376 segments) 0.47
+(0.48 over every row) against 0.43; 20,000 0.61 against 0.60 (same lists); 100,000
+0.41 against 0.39; a random layout 0.025, 0.001, 0.000. Tried and dropped (shared
+library, every row; 20,000): 5–20 uniform neighbours (0.44–0.46), perplexity 3–30
+on 10–90 neighbours (0.38–0.43), degrees of freedom 0.3–0.8 (0.47–0.48; 0.41 at
+20,000), late exaggeration 0.3–2 (0.23–0.42), 1,500–2,000 iterations (0.48),
+a spectral start (0.48), rank-weighted and two-scale affinities (0.43–0.46),
+exact gradients (0.46), local scaling against hubs (0.45), the misses' affinities
+raised after a first layout (0.30–0.44), a precision-weighted (NeRV) refinement
+(0.48–0.49). UMAP (umap-learn, same lists) 0.35 on the shared library and at
+20,000, and a numba compile of tens of seconds on its first use; the first two
+principal axes 0.13, 0.02, 0.01.
 
 **New takes** (:func:`update_map`): the points already on the map stay where
 they are (they move by exactly 0), and each new segment is placed at the
@@ -34,10 +40,13 @@ positions (weights ``exp(−(d − d₁)/h)``, ``d = −log Sim``, ``d₁`` the
 nearest, ``h`` the spread of the three nearest), relaxed against its new
 neighbours as well. Holding out the last 3 of the shared library's 18 takes
 (54 segments) and placing them so: their neighbour agreement is 0.35 (the
-fallback: 0.29), against 0.45 when the whole library is laid out at once. When more than
+fallback: 0.29), against 0.45 when the whole library is laid out at once
+(session 18's 60-neighbour layout; the bench's last 5% of the shared takes, on
+the 10-neighbour layout: 0.35 placed, 0.39 laid out whole). When more than
 ``RELAYOUT_SHARE`` of the library is new, the whole map is laid out again,
 started from the old positions and the new ones so placed
-(``MoveMap.relaid``).
+(``MoveMap.relaid``): the old points then move a median 0.05 of the map's size
+(after the best similarity transform; 0.04 with 60 neighbours), the agreement 0.47.
 
 **Stored with the library** (``Library.store_array``, names ``move_map_*``,
 key ``"latest"``): the segment ids, their positions and the library revision
