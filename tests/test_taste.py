@@ -45,6 +45,24 @@ def test_arms_report_monotone_success_and_twins_count(small_lib):
         assert all(x <= y for x, y in zip(s, s[1:]))  # success by search k can only grow
 
 
+def test_two_halves_of_the_targets_split_one_run(small_lib):
+    """``targets_from``: the sessions whose target is in the mask, of the same draws;
+    two complementary masks together give the whole run's success counts."""
+    with Library.open(small_lib) as lib:
+        eye = Eye(lib)
+        kw = dict(sessions=16, searches=2, seed=1, eye=eye, upper_body=False)
+        whole = run_taste(lib, **kw)
+        half = np.asarray(lib.features.take) % 2 == 0
+        a, b = run_taste(lib, targets_from=half, **kw), run_taste(lib, targets_from=~half, **kw)
+        with pytest.raises(ValueError):
+            run_taste(lib, targets_from=np.zeros(len(half), bool), **kw)
+    na, nb = a["settings"]["sessions"], b["settings"]["sessions"]
+    assert na + nb == 16 and na and nb
+    for arm in ARMS:
+        got = np.array(a["arms"][arm]["success_at"]) * na + np.array(b["arms"][arm]["success_at"]) * nb
+        np.testing.assert_allclose(got, np.array(whole["arms"][arm]["success_at"]) * 16, atol=1e-3)
+
+
 def test_taste_command_prints_one_json_object(small_lib, capsys):
     from engine.cli import main
 

@@ -147,7 +147,7 @@ class Eye:
 
 def run_taste(library, *, sessions: int = 200, searches: int = 5, seed: int = 0, rho: float = 0.5,
               measure: str = DEFAULT_MEASURE, focus: str = DEFAULT_FOCUS, page_size: int = 6, eye: Eye | None = None,
-              upper_body: bool = True, upper_eye: Eye | None = None, progress=NULL) -> dict:
+              upper_body: bool = True, upper_eye: Eye | None = None, targets_from=None, progress=NULL) -> dict:
     """Run the arms (``ARMS``) on ``sessions`` random (target, bar loudness) pairs,
     and with ``upper_body`` the upper-body creator's arms (``UPPER_BODY_ARMS``,
     ``upper_eye`` by default an :class:`Eye` on ``UPPER_EYE_JOINTS``) on the same pairs.
@@ -155,6 +155,9 @@ def run_taste(library, *, sessions: int = 200, searches: int = 5, seed: int = 0,
     Returns ``{"arms": {arm: {"success_at": [s@0..s@K], "median_searches": m | None}},
     "upper_body": {arm: ...} (with ``upper_body``), "settings": {...}}``;
     ``median_searches`` is None when fewer than half the sessions ever succeed.
+    ``targets_from`` (``(N,) bool``, optional): only the sessions whose target is
+    one of these rows run (the same draws, so two disjoint masks split one run,
+    e.g. to tune on half the takes and report the other half).
     """
     ids = np.asarray(library.ids, dtype=np.int64)
     N = len(ids)
@@ -168,8 +171,13 @@ def run_taste(library, *, sessions: int = 200, searches: int = 5, seed: int = 0,
     loudness = rng.random(sessions)
     creators = [("arms", eye, ARMS)] + ([("upper_body", upper_eye, UPPER_BODY_ARMS)] if upper_body else [])
     first_hit = {(who, arm): np.full(sessions, np.inf) for who, _, arms in creators for arm in arms}
+    runs = np.ones(sessions, bool) if targets_from is None else np.asarray(targets_from, bool)[targets]
+    if not runs.any():
+        raise ValueError("no session's target is among targets_from")
     for n in range(sessions):
         t, bar = int(targets[n]), float(loudness[n])
+        if not runs[n]:
+            continue
         for who, judge, arms in creators:
             ok = set(judge.acceptable[t].tolist())
             for arm in arms:
@@ -182,10 +190,10 @@ def run_taste(library, *, sessions: int = 200, searches: int = 5, seed: int = 0,
         progress.update((n + 1) / sessions, f"session {n + 1}/{sessions}")
     out = {"experiment": "taste"}
     for who, _, arms in creators:
-        out[who] = {arm: _summary(first_hit[who, arm], searches) for arm in arms}
+        out[who] = {arm: _summary(first_hit[who, arm][runs], searches) for arm in arms}
     return {
         **out,
-        "settings": {"sessions": sessions, "searches": searches, "seed": seed, "rho": rho, "measure": measure,
+        "settings": {"sessions": int(runs.sum()), "searches": searches, "seed": seed, "rho": rho, "measure": measure,
                      "focus": focus, "page_size": page_size, "library_segments": int(N),
                      "eye": f"{len(EYE_JOINTS)} joints relative to the hips, {EYE_SAMPLES} samples per bar, "
                             f"shifts up to {EYE_MAX_SHIFT} samples",
