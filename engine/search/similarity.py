@@ -184,13 +184,14 @@ def part_lengths(feats, part: str) -> np.ndarray:
         # Every part at once, a block of rows at a time: one pass over the array.
         names = list(PART_POSITIONS)
         maps = np.concatenate([PART_POSITIONS[p] for p in names]).T.astype(np.float32)  # (POSE_DIM, Σ 3·J_P)
-        split = np.cumsum([len(PART_POSITIONS[p]) for p in names])[:-1]
+        owner = np.repeat(np.arange(len(names)), [len(PART_POSITIONS[p]) for p in names])
+        which = (owner[:, None] == np.arange(len(names))[None, :]).astype(np.float32)  # (Σ 3·J_P, parts)
         sq = np.empty((len(traj), len(names)), dtype=np.float32)
         for a in range(0, len(traj), 8192):
             block = traj[a:a + 8192]
-            pos = block.reshape(len(block), -1, TRAJ_POSE_DIM) @ maps  # (n, blocks, Σ 3·J_P)
+            pos = block.reshape(-1, TRAJ_POSE_DIM) @ maps  # every pose block a row: one 2-D product, not a batch
             pos *= pos
-            sq[a:a + 8192] = np.stack([x.sum(axis=(1, 2)) for x in np.split(pos, split, axis=2)], axis=1)
+            sq[a:a + 8192] = pos.reshape(len(block), -1, maps.shape[1]).sum(axis=1) @ which
         lengths = np.sqrt(np.maximum(sq, 0.0))
         with _lengths_lock:
             for j, p in enumerate(names):
