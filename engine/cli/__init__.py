@@ -16,7 +16,7 @@ import sys
 
 # (top-level command, module under engine.cli). Modules for "experiment"
 # add sub-commands to the shared "experiment" parser.
-_COMMANDS = ["library", "song", "search", "generate", "export", "evaluate"]
+_COMMANDS = ["library", "song", "search", "generate", "group", "export", "evaluate"]
 _EXPERIMENTS = ["figure4", "taste", "style", "connectivity"]
 COMMAND_NAMES = tuple(_COMMANDS) + ("experiment",)
 

@@ -4,9 +4,12 @@
 [--fps N] [--seed S] [--grid GRID.json] --out DANCE.bvh|.vmd|.vrma|.glb|... [--json] [format options]``
 
 ``--out DANCE.furitsuke`` writes a project the editor opens and ``evaluate`` and ``export``
-read; with ``--dancers N`` (2 to 6) it holds a group, placed in ``--formation`` (line, v,
-diagonal, circle, rows; ``--spacing`` metres) and danced in ``--mode`` (own, unison, mirror,
-canon:K) over the whole song (:mod:`engine.cli.group`). A group is only written as a project.
+read; with ``--dancers N`` (2 to 6; ``--names A,B,C``) it holds a group, set up with the
+editor's group edits made in the order given (:mod:`engine.cli.group_edits`): ``--mode
+MODE[:K][@FIRST-LAST][/DANCERS]``, ``--formation PRESET[@BAR]`` (line, v, diagonal, circle,
+rows; ``--spacing`` metres), ``--travel-counts N@BAR``, ``--contact A,B``, ``--hold-on-spot``,
+``--stage-channel``, and ``--group-move`` (:mod:`engine.cli.group`). A group is only written as
+a project; ``furitsuke group`` edits a saved one.
 
 The format is chosen by ``--out``'s suffix among the format table's
 (:mod:`engine.formats.table`; ``furitsuke export`` takes the same options); a

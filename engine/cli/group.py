@@ -1,12 +1,22 @@
-"""The group half of ``furitsuke generate``: ``--dancers N --formation F --mode M [--spacing S]``,
-``--group-move ROUTINE:FIRST-LAST`` (takes captured together danced by the first dancers on those
-bars, :mod:`engine.group.routine`), and ``--out DANCE.furitsuke``, a project the editor opens and
-``evaluate`` and ``export`` read.
+"""The group half of ``furitsuke generate`` and the ``furitsuke group`` command.
+
+``generate --dancers N [--names A,B,C] [--spacing S] [edits] [--group-move ROUTINE:FIRST-LAST]
+--out DANCE.furitsuke`` writes a new group, a project the editor opens and ``evaluate`` and
+``export`` read: it starts as the editor's new group does (a line keyframe on bar 0, every dancer
+its own moves), the edits (:mod:`engine.cli.group_edits`: ``--mode``, ``--formation``,
+``--travel-counts``, ``--contact``, ``--hold-on-spot``, ``--stage-channel``, ...) are made in
+order, the group moves (takes captured together danced by the first dancers on those bars,
+:mod:`engine.group.routine`) are added, and every dancer is generated. ``--set`` locks the first
+dancer's bars.
+
+``group PROJECT.furitsuke [edits] [--out OTHER.furitsuke]`` edits a saved project's group the
+same way and then does what the editor's Generate does: every dancer's locked bars kept, its
+free bars filled again under the new modes and formations (:func:`edit_project`).
 
 A project is written through the project reader's own writer (``engine.project.write_json_atomic``,
 a temporary file renamed over the target), and read back through ``engine.project.parse_document``
-before it is, so a file this command writes is one the editor accepts. ``--set`` locks the first
-dancer's bars (the leader of the whole-song mode).
+before it is, so a file these commands write is one the editor accepts, and a refused edit writes
+nothing.
 """
 from __future__ import annotations
 
@@ -15,21 +25,18 @@ import os
 import sys
 from pathlib import Path
 
+from engine.cli.group_edits import BARS_NOTE, add_edit_options, apply_edits, parse_edits, parse_names
 from engine.group import MAX_DANCERS
-from engine.group.modes import CANON_COUNTS, MODES
-from engine.group.stage import DEFAULT_SPACING, PRESETS
+from engine.group.stage import DEFAULT_SPACING
 
 
 def add_group_options(p) -> None:
-    p.add_argument("--dancers", type=int, default=1, metavar="N",
-                   help=f"dancers in the group, 1 to {MAX_DANCERS} (more than 1: --out must be a .furitsuke project)")
-    p.add_argument("--formation", default="line", choices=tuple(PRESETS),
-                   help="where the dancers stand, all song (default line)")
+    p.add_argument("--dancers", type=int, default=None, metavar="N",
+                   help=f"dancers in the group, 1 to {MAX_DANCERS} (default: as many as --names, else 1; more "
+                        f"than 1: --out must be a .furitsuke project)")
     p.add_argument("--spacing", type=float, default=DEFAULT_SPACING, metavar="METRES",
-                   help=f"metres between neighbours in the formation (default {DEFAULT_SPACING:g})")
-    p.add_argument("--mode", default="own", metavar="own|unison|mirror|canon:K",
-                   help="how the dancers dance over the whole song: each their own moves, the leader's "
-                        "(unison), every second one mirrored, or a canon K = 1, 2 or 4 counts apart")
+                   help=f"metres between neighbours in the formations' presets (default {DEFAULT_SPACING:g})")
+    add_edit_options(p, new_group=True)
     p.add_argument("--group-move", action="append", default=[], metavar="ROUTINE:FIRST-LAST",
                    help="a group move: the routine of the take whose file is named ROUTINE (its stem, e.g. "
                         "60_01_scaled) danced from its start on bars FIRST to LAST (from 0) by the first dancers, "
@@ -42,25 +49,35 @@ def is_project_path(path) -> bool:
     return Path(path).suffix.lower() == SUFFIX
 
 
+def group_size(args) -> int:
+    """The group's size: ``--dancers``, else as many as ``--names``, else 1."""
+    names = parse_names(args.names)
+    return args.dancers if args.dancers is not None else (len(names) if names else 1)
+
+
 def check_group_options(args) -> str | None:
-    """The problem with the group options, as one line, or None."""
-    if not 1 <= args.dancers <= MAX_DANCERS:
-        return f"--dancers {args.dancers}: a group has 1 to {MAX_DANCERS} dancers"
-    name, _, k = args.mode.partition(":")
-    if name not in MODES or (k and (name != "canon" or not k.isdigit() or int(k) not in CANON_COUNTS)):
-        return (f"--mode {args.mode!r} is not one of own, unison, mirror, canon:K (K = "
-                f"{', '.join(str(c) for c in CANON_COUNTS)})")
-    if not 0.5 <= args.spacing <= 10.0:
-        return f"--spacing {args.spacing:g} is outside 0.5-10 metres"
+    """The problem with the group options, as one line, or None (nothing read or written yet)."""
     try:
+        names = parse_names(args.names)
+        edits = parse_edits(args.group_edits)
         moves = parse_group_moves(args.group_move)
     except ValueError as err:
         return str(err)
-    if moves and args.dancers < 2:
+    n = group_size(args)
+    if not 1 <= n <= MAX_DANCERS:
+        return f"--dancers {n}: a group has 1 to {MAX_DANCERS} dancers"
+    if names is not None and len(names) != n:
+        return f"--names {args.names}: {len(names)} name(s) for {n} dancers"
+    if not 0.5 <= args.spacing <= 10.0:
+        return f"--spacing {args.spacing:g} is outside 0.5-10 metres"
+    if moves and n < 2:
         return "--group-move needs a group: give --dancers (at least the routine's members)"
-    if args.dancers > 1 and not is_project_path(args.out):
-        return (f"--out {args.out!r}: a group of {args.dancers} is written as a project (.furitsuke); "
+    if n > 1 and not is_project_path(args.out):
+        return (f"--out {args.out!r}: a group of {n} is written as a project (.furitsuke); "
                 f"export its dancers with furitsuke export")
+    if (edits or names) and not is_project_path(args.out):
+        said = edits[0].option if edits else "--names"
+        return f"{said}: a group's settings are written in a project: give --out DANCE.furitsuke"
     return None
 
 
@@ -127,43 +144,137 @@ def _ref(path, out, **more) -> dict:
     return {"path": relative_to_project(path, out), "abs_path": os.path.abspath(path), **more}
 
 
-def write_project(args, library, song, locked: dict, music_weight: float) -> int:
-    """Generate the group (one dancer too) and write it to ``args.out`` as a project."""
-    from engine.group.group import generate_group
-    from engine.group.modes import whole_song
-    from engine.group.project import group_entries
-    from engine.group.stage import Formation, preset
-    from engine.project import FORMAT, SCHEMA_VERSION, parse_document, write_json_atomic
+def _error(prog: str, message: str, code: int = 2) -> int:
+    print(f"furitsuke {prog}: error: {message}", file=sys.stderr)
+    return code
 
-    n_bars = len(song.bar_beats)
+
+def write_project(args, library, song, locked: dict, music_weight: float) -> int:
+    """Generate a new group (one dancer too) and write it to ``args.out`` as a project: a line on
+    bar 0 (the editor's new group), then the edits in order, then the group moves."""
+    from engine.group.group import default_names
+    from engine.project import FORMAT, SCHEMA_VERSION
+    from engine.project_group import check_group
+
+    n, n_bars = group_size(args), len(song.bar_beats)
+    names = parse_names(args.names) or default_names(n)
     try:
-        moves = group_move_spans(parse_group_moves(args.group_move), library, args.dancers, n_bars)
+        edits = parse_edits([("--formation", "line")] + list(args.group_edits))
+        g = apply_edits(check_group(None, n, n_bars), edits, names, n_bars, args.spacing)
+        moves = group_move_spans(parse_group_moves(args.group_move), library, n, n_bars)
     except ValueError as err:
-        print(f"furitsuke generate: error: {err}", file=sys.stderr)
-        return 2
-    formations = [Formation(0, preset(args.formation, args.dancers, args.spacing))]
-    group = generate_group(library, song, args.dancers, formations=formations,
-                           spans=[whole_song(args.mode, args.dancers, n_bars)] + moves,
-                           locked=[dict(locked)] + [{} for _ in range(args.dancers - 1)], music_weight=music_weight, fps=args.fps,
-                           seed=args.seed)
-    settings = {"music_weight": float(music_weight), "fps": int(round(args.fps))}
+        return _error("generate", str(err))
+    g = dict(g, modes=g["modes"] + [m.to_json() for m in moves])
+    first = {"bars": [{"segment": int(locked[b]), "locked": True, "origin": "user"} if b in locked else
+                      {"segment": None, "locked": False, "origin": None} for b in range(n_bars)], "sessions": {}}
     d = {"format": FORMAT, "schema_version": SCHEMA_VERSION, "song": _ref(args.song, args.out, sha256=song.sha256),
-         "library": _ref(args.db, args.out), "grid": _grid(args), "settings": settings,
-         **group_entries(group, formations), "demo": False}
+         "library": _ref(args.db, args.out), "grid": _grid(args),
+         "settings": {"music_weight": float(music_weight), "fps": int(round(args.fps))}, "demo": False}
+    return _generate_and_write("generate", d, g, [first] + [None] * (n - 1), library, song, args,
+                               names=names, colours=None, music_weight=music_weight, fps=args.fps)
+
+
+def generated_entry(dancer, entry: dict | None) -> dict:
+    """The ``dancers`` entry of ``dancer`` (a ``GroupDancer``) once Generate made its dance, as the
+    editor's Generate leaves it: the bars ``entry`` (the dancer's saved entry; None: a new one)
+    locks kept as they are, every other bar on its new move ("generated"), the new dance."""
+    from engine.group.project import dancer_entry
+
+    new = dancer_entry(dancer)
+    if entry is None:
+        return new
+    old = entry.get("bars") or []
+    bars = [old[b] if b < len(old) and old[b]["locked"] else bar for b, bar in enumerate(new["bars"])]
+    return dict(entry, name=new["name"], colour=new["colour"], bars=bars, dance=new["dance"])
+
+
+def _generate_and_write(prog, d, g, entries, library, song, args, *, names, colours, music_weight, fps) -> int:
+    """Every dancer generated on the group settings ``g`` (its locked bars in ``entries`` kept), the
+    project ``d`` with them and ``g`` checked as the editor reads it, then written to ``args.out``."""
+    from engine.group.group import generate_group
+    from engine.group.project import group_options
+    from engine.project import parse_document, write_json_atomic
+
+    n, n_bars = len(names), len(song.bar_beats)
+    locked = [{b: int(x["segment"]) for b, x in enumerate((e or {}).get("bars", [])[:n_bars]) if x["locked"]}
+              for e in entries]
+    try:
+        group = generate_group(library, song, n, **group_options(g, n, n_bars), locked=locked, names=names,
+                               colours=colours, music_weight=music_weight, fps=fps, seed=args.seed)
+    except ValueError as err:  # e.g. a mirror on moves whose takes were imported without their twins
+        return _error(prog, str(err), 1)
+    d = dict(d, dancers=[generated_entry(x, e) for x, e in zip(group.dancers, entries)], group=g)
     parse_document(json.loads(json.dumps(d)), args.out)  # what the editor will read, checked before writing
     write_json_atomic(args.out, d)
     report = group.solved.report()
     if args.json:
-        json.dump({"project": str(args.out), "bars": len(song.bar_beats), "fps": float(group.fps),
+        json.dump({"project": str(args.out), "bars": n_bars, "fps": float(group.fps),
                    "dancers": [{"name": x.name, "colour": x.colour, "total_cost": float(x.dance.total_cost),
                                 "assignments": [int(s) for s in x.dance.assignments]} for x in group.dancers],
-                   "solve": report}, sys.stdout)
+                   "group": g, "solve": report}, sys.stdout)
         sys.stdout.write("\n")
     else:
-        print(f"{args.out}: {args.dancers} dancer(s) in a {args.formation}, {args.mode}, "
-              f"{len(song.bar_beats)} bars at {group.fps:g} fps; the solver made {len(report['actions'])} "
+        print(f"{args.out}: {n} dancer(s), {len(g['modes'])} mode span(s), {len(g['formations'])} formation "
+              f"keyframe(s), {n_bars} bars at {group.fps:g} fps; the solver made {len(report['actions'])} "
               f"change(s), {len(report['unsolved'])} overlap(s) left")
     return 0
+
+
+# ---------------------------------------------------------------------------------- furitsuke group
+def register(subparsers) -> None:
+    p = subparsers.add_parser("group", help="edit a project's group (modes, formations, contacts) and generate it",
+                              description="Edit the group of a saved project as the editor's Edit > Group does, "
+                                          "then generate it as the editor's Generate does: every dancer's locked "
+                                          "bars kept, its free bars filled again. " + BARS_NOTE[0].upper()
+                                          + BARS_NOTE[1:] + "; dancers are named, or numbered from 1.")
+    p.add_argument("project", metavar="PROJECT.furitsuke")
+    add_edit_options(p, new_group=False)
+    p.add_argument("--spacing", type=float, default=DEFAULT_SPACING, metavar="METRES",
+                   help=f"metres between neighbours in --formation's presets (default {DEFAULT_SPACING:g})")
+    p.add_argument("--seed", type=int, default=0, help="breaks ties between equal-cost paths")
+    p.add_argument("--out", default=None, metavar="OTHER.furitsuke",
+                   help="where to write the edited project (default: over PROJECT, atomically)")
+    p.add_argument("--json", action="store_true", help="print {project, bars, fps, dancers, group, solve}")
+    p.set_defaults(func=edit_project)
+
+
+def edit_project(args) -> int:
+    """``furitsuke group PROJECT [edits] [--out OTHER]`` (see the module doc)."""
+    from engine.dance.compose import DEFAULT_MUSIC_WEIGHT
+    from engine.library.store import Library
+    from engine.project import check_segment_ids, found_files, load_song, read_project, song_on_grid
+    from engine.project_group import group_on_bars
+
+    args.out = args.out or args.project
+    for key, path in (("PROJECT", args.project), ("--out", args.out)):
+        if not is_project_path(path):
+            return _error("group", f"{key} {path!r}: a project's name ends in .furitsuke")
+    if not 0.5 <= args.spacing <= 10.0:
+        return _error("group", f"--spacing {args.spacing:g} is outside 0.5-10 metres")
+    try:
+        edits = parse_edits(args.group_edits)
+        renamed = parse_names(args.names)
+    except ValueError as err:
+        return _error("group", str(err))
+    d = read_project(args.project)
+    song_path, library_path = found_files(d, args.project)
+    song = song_on_grid(load_song(d, song_path), d["grid"])
+    n, n_bars = len(d["dancers"]), len(song.bar_beats)
+    names = renamed or [e["name"] for e in d["dancers"]]
+    try:
+        if len(names) != n:
+            raise ValueError(f"--names {args.names}: {len(names)} name(s) for the project's {n} dancers")
+        g = apply_edits(group_on_bars(d["group"], n_bars), edits, names, n_bars, args.spacing)
+    except ValueError as err:
+        return _error("group", str(err))
+    fps = float((d["dancers"][0]["dance"] or {}).get("fps") or d["settings"].get("fps", 30))
+    weight = float(d["settings"].get("music_weight", DEFAULT_MUSIC_WEIGHT))
+    refs = {key: _ref(path, args.out, **{k: v for k, v in (d[key] or {}).items() if k not in ("path", "abs_path")})
+            for key, path in (("song", song_path), ("library", library_path))}
+    with Library.open(library_path) as library:
+        check_segment_ids(d, library.ids, args.project, library_path)
+        return _generate_and_write("group", dict(d, **refs), g, d["dancers"], library, song, args, names=names,
+                                   colours=[e["colour"] for e in d["dancers"]], music_weight=weight, fps=fps)
 
 
 def open_group(path):
@@ -225,6 +336,15 @@ def evaluate_project(path, *, as_json: bool) -> int:
         print(f"{a} / {b}: {pair['intersection_frames']} overlapping frame(s), clearance "
               f"{_num(pair['min_clearance_m'])} m" + (" (contact allowed)" if pair["contact_allowed"] else "")
               + (f" ({pair['contact_frames']} touching in a group move)" if "contact_frames" in pair else ""))
+    names = [row["name"] for row in out["dancers"]]
+    for span in out["spans"]:
+        mode = f"canon:{span['canon_counts']}" if span["mode"] == "canon" else span["mode"]
+        print(f"{mode} on bars {span['first']}-{span['last']} led by {names[span['leader']]}: synchrony "
+              f"{_num(span['synchrony_frames'])} frame(s) (the worst follower's)")
+    for kf in out["keyframes"]:
+        counts = "the bar before" if kf["travel_counts"] is None else f"{kf['travel_counts']} counts"
+        print(f"formation on bar {kf['bar']} (travelled into over {counts}): every dancer within "
+              f"{100 * kf['formation_error_m']:.1f} cm of its spot")
     for move in out.get("group_moves", []):
         err = move["formation_error_m"]
         print(f"group move, bars {move['first']}-{move['last']}: places as captured within {100 * err['mean']:.1f} cm "

@@ -5,11 +5,13 @@ every pair, and required 0 where contact is not allowed) and ``min_clearance_m``
 ``formation_error_m`` (the largest distance, over the keyframes, between the dancer's root on
 the floor and its spot when it should stand there), ``travel_skating_ratio`` (the foot-skating
 ratio of :func:`engine.dance.evaluate.foot_skating_ratio` over each travel's frames, weighted by
-their frames), and the one-dancer figures (:func:`engine.dance.evaluate.evaluate`). Per unison
-or mirror span: ``synchrony_frames``, for each follower the median distance from each of the
+their frames), and the one-dancer figures (:func:`engine.dance.evaluate.evaluate`). Per unison,
+mirror or canon span: ``synchrony_frames``, for each follower the median distance from each of the
 leader's kinematic beats (AIST++ speed minima of the pose, the root taken out so travel does not
 move them) to the follower's nearest, in the dance's frames; the span's figure is the worst
-follower's. ``source_skating_ratio``: the same skating ratio over the takes the dancers' moves
+follower's (a canon's likewise, each follower against the leader's beats as late as it is).
+Per keyframe (``keyframes``): its bar, travel counts and every dancer's distance from its spot
+on arriving. ``source_skating_ratio``: the same skating ratio over the takes the dancers' moves
 come from, the reference the travel figure is held to (at most half of it). A group move's
 members may touch inside its frames (``contact_windows``): there their overlap is
 ``contact_frames``, and ``intersection_frames`` and ``min_clearance_m`` are the frames outside;
@@ -21,6 +23,7 @@ import numpy as np
 
 from engine.dance import evaluate as ev
 from engine.group import bodies as bd
+from engine.group import modes as md
 from engine.group import routine
 from engine.group.stage import arrival_frames
 
@@ -45,16 +48,30 @@ def _pair_figures(group) -> list[dict]:
     return out
 
 
-def formation_errors(group) -> list[float]:
-    """Per dancer, the largest root-to-spot distance on the floor at its keyframe arrivals, m."""
+def keyframe_errors(group) -> np.ndarray:
+    """``(K, D)``: per keyframe (in bar order) and dancer, the root-to-spot distance on the floor
+    at the dancer's arrival on it, m."""
     forms = sorted(group.formations, key=lambda f: f.bar)
-    out = []
+    out = np.zeros((len(forms), len(group.motions)))
     for d, m in enumerate(group.motions):
         arr = arrival_frames(forms, group.travels, d, m.n_frames, group.fps)
-        err = [float(np.hypot(m.root_pos[a, 0] - f.spots[d].x, m.root_pos[a, 2] - f.spots[d].z))
-               for a, f in zip(arr, forms)]
-        out.append(max(err))
+        out[:, d] = [np.hypot(m.root_pos[a, 0] - f.spots[d].x, m.root_pos[a, 2] - f.spots[d].z)
+                     for a, f in zip(arr, forms)]
     return out
+
+
+def formation_errors(group) -> list[float]:
+    """Per dancer, the largest root-to-spot distance on the floor at its keyframe arrivals, m."""
+    return [float(e) for e in keyframe_errors(group).max(axis=0)]
+
+
+def _keyframe_figures(group) -> list[dict]:
+    """Per keyframe the solver placed (the creator's, widened where it had to, and a group move's):
+    its bar, travel counts and each dancer's error at arrival."""
+    errors = keyframe_errors(group)
+    return [{"bar": int(f.bar), "travel_counts": f.travel_counts, "formation_error_m": float(e.max()),
+             "per_dancer": [float(x) for x in e]}
+            for f, e in zip(sorted(group.formations, key=lambda f: f.bar), errors)]
 
 
 def travel_skating(group, dancer: int) -> float | None:
@@ -78,9 +95,11 @@ def _pose_beats(motion, first: int, stop: int) -> np.ndarray:
     return ev.kinematic_beats_aist(p60) * motion.fps / ev.ANALYSIS_FPS + first
 
 
-def synchrony_frames(leader, follower, first: int, stop: int) -> float | None:
-    """Median distance (frames) from each leader kinematic beat to the follower's nearest."""
-    a, b = _pose_beats(leader, first, stop), _pose_beats(follower, first, stop)
+def synchrony_frames(leader, follower, first: int, stop: int, delay: int = 0) -> float | None:
+    """Median distance (frames) from each leader kinematic beat to the follower's nearest; a
+    canon's follower ``delay`` frames late is measured against the leader's beats that late."""
+    a = _pose_beats(leader, first, max(stop - delay, first)) + delay
+    b = _pose_beats(follower, min(first + delay, stop), stop)
     if len(a) == 0 or len(b) == 0:
         return None
     return float(np.median(np.abs(a[:, None] - b[None, :]).min(axis=1)))
@@ -90,14 +109,17 @@ def _span_figures(group, song) -> list[dict]:
     out = []
     bb = np.asarray(song.bar_beats)
     for s in group.spans:
-        if s.mode not in ("unison", "mirror"):
+        if s.mode not in ("unison", "mirror", "canon"):
             continue
         first = int(np.ceil(bb[s.first, 0] * group.fps - 1e-6))
         stop = int(np.ceil(bb[s.last, 4] * group.fps - 1e-6))
         lead = group.motions[s.leader]
-        per = {d: synchrony_frames(lead, group.motions[d], first, stop) for d in s.followers()}
+        delays = {d: md.canon_delay_frames(song, s, rank, group.fps) if s.mode == "canon" else 0
+                  for rank, d in enumerate(s.followers(), start=1)}
+        per = {d: synchrony_frames(lead, group.motions[d], first, stop, delays[d]) for d in s.followers()}
         known = [v for v in per.values() if v is not None]
         out.append({"mode": s.mode, "first": s.first, "last": s.last, "leader": s.leader,
+                    "dancers": list(s.dancers), "canon_counts": s.canon_counts,
                     "synchrony_frames": max(known) if known else None,
                     "per_dancer": {str(d): v for d, v in per.items()}})
     return out
@@ -131,6 +153,7 @@ def evaluate_group(group, song, *, library=None, one_dancer=True) -> dict:
         "dancers": dancers,
         "pairs": pairs,
         "spans": _span_figures(group, song),
+        "keyframes": _keyframe_figures(group),
         "intersection_frames": int(sum(p["intersection_frames"] for p in banned)),
         "min_clearance_m": min(kept, default=None),
         "formation_error_m": max(errors),
