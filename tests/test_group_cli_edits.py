@@ -12,6 +12,7 @@ import pytest
 
 from test_compose import _run, cli_env, click_song, library  # noqa: F401 (fixtures)
 from test_group_cli import _generate
+from test_group_moves import trio  # noqa: F401 (fixture)
 
 from engine import project_group as pg
 from engine.group.stage import Formation, preset
@@ -156,3 +157,25 @@ def test_every_bad_value_is_one_line_naming_the_option_and_nothing_is_written(li
         assert code == 2 and said in err and err.count("\n") == 1, (argv, code, err)
     assert not new.exists() and not (tmp_path / "one.bvh").exists() and not (tmp_path / "x.json").exists()
     assert src.read_bytes() == before
+
+
+def test_group_sets_a_group_move_on_a_saved_project(trio, click_song, cli_env, tmp_path, capsys):  # noqa: F811
+    src = tmp_path / "trio.furitsuke"
+    code, _, err = _run(["generate", "--db", str(trio.lib.path), "--song", str(click_song), "--out", str(src),
+                         "--dancers", "3", "--mode", "unison@0-4"], capsys)
+    assert code == 0, err
+    code, _, err = _run(["group", str(src), "--group-move", "dancer1:1-3"], capsys)
+    assert code == 0, err
+    d = read_project(src)
+    routine = [m for m in d["group"]["modes"] if m["mode"] == "routine"]
+    assert [(m["first"], m["last"], m["dancers"]) for m in routine] == [(1, 3, [0, 1, 2])]
+    assert [trio.lib.segment(s).take_id for s in routine[0]["members"]] == trio.takes
+    for dancer, take in zip(d["dancers"], trio.takes):  # each dances its member's take on those bars
+        assert {trio.lib.segment(s).take_id for s in dancer["dance"]["assignments"][1:4]} == {take}
+    code, _, err = _run(["group", str(src), "--group-move", "dancer1:2-4"], capsys)
+    assert code == 0, err
+    again = read_project(src)["group"]["modes"]
+    assert [(m["first"], m["last"]) for m in again if m["mode"] == "routine"] == [(2, 4)], "the old one gave way"
+    code, stdout, err = _run(["evaluate", str(src), "--json"], capsys)
+    assert code == 0, err
+    assert [(m["first"], m["last"]) for m in json.loads(stdout)["group_moves"]] == [(2, 4)]

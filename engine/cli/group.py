@@ -37,10 +37,15 @@ def add_group_options(p) -> None:
     p.add_argument("--spacing", type=float, default=DEFAULT_SPACING, metavar="METRES",
                    help=f"metres between neighbours in the formations' presets (default {DEFAULT_SPACING:g})")
     add_edit_options(p, new_group=True)
+    add_group_move_option(p)
+
+
+def add_group_move_option(p) -> None:
     p.add_argument("--group-move", action="append", default=[], metavar="ROUTINE:FIRST-LAST",
                    help="a group move: the routine of the take whose file is named ROUTINE (its stem, e.g. "
                         "60_01_scaled) danced from its start on bars FIRST to LAST (from 0) by the first dancers, "
-                        "one member each, at their captured places; repeatable")
+                        "one member each, at their captured places (after the other edits; a saved group move "
+                        "on those bars and dancers gives way to it); repeatable")
 
 
 def is_project_path(path) -> bool:
@@ -164,7 +169,7 @@ def write_project(args, library, song, locked: dict, music_weight: float) -> int
         moves = group_move_spans(parse_group_moves(args.group_move), library, n, n_bars)
     except ValueError as err:
         return _error("generate", str(err))
-    g = dict(g, modes=g["modes"] + [m.to_json() for m in moves])
+    g = with_group_moves(g, moves)
     first = {"bars": [{"segment": int(locked[b]), "locked": True, "origin": "user"} if b in locked else
                       {"segment": None, "locked": False, "origin": None} for b in range(n_bars)], "sessions": {}}
     d = {"format": FORMAT, "schema_version": SCHEMA_VERSION, "song": _ref(args.song, args.out, sha256=song.sha256),
@@ -172,6 +177,15 @@ def write_project(args, library, song, locked: dict, music_weight: float) -> int
          "settings": {"music_weight": float(music_weight), "fps": int(round(args.fps))}, "demo": False}
     return _generate_and_write("generate", d, g, [first] + [None] * (n - 1), library, song, args,
                                names=names, colours=None, music_weight=music_weight, fps=args.fps)
+
+
+def with_group_moves(g: dict, spans) -> dict:
+    """``g`` with the group moves ``spans`` (:func:`group_move_spans`) set, one after the other."""
+    from engine.project_group import group_with_group_move
+
+    for span in spans:
+        g = group_with_group_move(g, span.to_json())
+    return g
 
 
 def generated_entry(dancer, entry: dict | None) -> dict:
@@ -229,6 +243,7 @@ def register(subparsers) -> None:
                                           + BARS_NOTE[1:] + "; dancers are named, or numbered from 1.")
     p.add_argument("project", metavar="PROJECT.furitsuke")
     add_edit_options(p, new_group=False)
+    add_group_move_option(p)
     p.add_argument("--spacing", type=float, default=DEFAULT_SPACING, metavar="METRES",
                    help=f"metres between neighbours in --formation's presets (default {DEFAULT_SPACING:g})")
     p.add_argument("--seed", type=int, default=0, help="breaks ties between equal-cost paths")
@@ -254,6 +269,7 @@ def edit_project(args) -> int:
     try:
         edits = parse_edits(args.group_edits)
         renamed = parse_names(args.names)
+        moves = parse_group_moves(args.group_move)
     except ValueError as err:
         return _error("group", str(err))
     d = read_project(args.project)
@@ -273,6 +289,10 @@ def edit_project(args) -> int:
             for key, path in (("song", song_path), ("library", library_path))}
     with Library.open(library_path) as library:
         check_segment_ids(d, library.ids, args.project, library_path)
+        try:
+            g = with_group_moves(g, group_move_spans(moves, library, n, n_bars))
+        except ValueError as err:
+            return _error("group", str(err))
         return _generate_and_write("group", dict(d, **refs), g, d["dancers"], library, song, args, names=names,
                                    colours=[e["colour"] for e in d["dancers"]], music_weight=weight, fps=fps)
 
