@@ -179,3 +179,19 @@ def test_group_sets_a_group_move_on_a_saved_project(trio, click_song, cli_env, t
     code, stdout, err = _run(["evaluate", str(src), "--json"], capsys)
     assert code == 0, err
     assert [(m["first"], m["last"]) for m in json.loads(stdout)["group_moves"]] == [(2, 4)]
+
+
+def test_an_edit_cut_short_leaves_the_project_whole(library, click_song, cli_env, tmp_path, capsys,  # noqa: F811
+                                                    monkeypatch):
+    src, _ = _generate(library, click_song, tmp_path, capsys, "--dancers", "2", name="whole.furitsuke")
+    before, files = src.read_bytes(), sorted(p.name for p in tmp_path.iterdir())
+    import engine.project as project
+
+    def disk_full(path, data):  # half the new file written, then the disk is full
+        path.write_bytes(data[: len(data) // 2])
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(project, "_write_all", disk_full)
+    code, _, err = _run(["group", str(src), "--mode", "unison", "--formation", "circle@2"], capsys)
+    assert code == 1 and "No space left" in err and err.count("\n") == 1, err
+    assert src.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == files
