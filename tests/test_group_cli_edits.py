@@ -195,3 +195,16 @@ def test_an_edit_cut_short_leaves_the_project_whole(library, click_song, cli_env
     code, _, err = _run(["group", str(src), "--mode", "unison", "--formation", "circle@2"], capsys)
     assert code == 1 and "No space left" in err and err.count("\n") == 1, err
     assert src.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == files
+
+
+def test_a_leader_who_follows_another_leader_on_other_bars(library, click_song, cli_env, tmp_path,  # noqa: F811
+                                                            capsys):
+    """Dancer 1 leads bars 0-1 and follows Dancer 2 on bars 2-4, who follows it on bars 0-1: each
+    dances the other's moves where it follows (the planner made Dancer 1's plan before its leader's)."""
+    out, made = _generate(library, click_song, tmp_path, capsys, "--dancers", "3", "--mode", "unison@0-1/1,2",
+                          "--mode", "mirror@2-4/2,1,3")
+    a, b, c = (x["assignments"] for x in made["dancers"])
+    assert a[:2] == b[:2]
+    # every other dancer from the leader (Dancer 2) mirrored: Dancers 1 and 3
+    assert a[2:5] == [library.segment(s).mirror_of for s in b[2:5]] and c[2:5] == a[2:5]
+    assert [x["dance"]["assignments"] for x in read_project(out)["dancers"]] == [a, b, c]

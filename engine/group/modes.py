@@ -20,7 +20,9 @@ A :class:`ModeSpan` covers bars ``first..last`` for some ``dancers``, one of the
   captured together, ``members[i]`` the segment of ``dancers[i]`` at the span's first bar, its
   natural successors after it; the members stay at their captured places relative to each other.
 
-Leaders are planned first, so a span's follower can be locked to its leader's moves.
+Leaders are planned first, so a span's follower can be locked to its leader's moves; a leader that
+follows another leader on other bars, planned before it, is planned again once every leader is, the
+bars it leads kept (its own followers were locked to them).
 """
 from __future__ import annotations
 
@@ -101,12 +103,17 @@ def planning_order(n_dancers: int, spans) -> list[int]:
     return leaders + [d for d in range(n_dancers) if d not in leaders]
 
 
+def _follows(dancer: int, s: ModeSpan) -> bool:
+    return s.mode not in ("own", "routine") and dancer in s.dancers and dancer != s.leader
+
+
 def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
-    """Bar → segment id the spans lock for ``dancer``, from the leaders' ``plans`` (already made);
-    a group move's bars last, over any other span's (its members dance them whatever the others say)."""
+    """Bar → segment id the spans lock for ``dancer``, from the leaders' ``plans`` (those not made
+    yet are passed over: :func:`plan_group` plans the dancer again once they are); a group move's
+    bars last, over any other span's (its members dance them whatever the others say)."""
     out = {}
     for s in spans:
-        if s.mode in ("own", "routine") or dancer not in s.dancers or dancer == s.leader:
+        if not _follows(dancer, s) or plans[s.leader] is None:
             continue
         leader = plans[s.leader].assignments
         for b in s.bars():
@@ -155,17 +162,31 @@ def plan_group(library, song, n_dancers: int, spans, *, locked=None, music_weigh
     dancer's own set bars) kept, the spans' locks applied, own bars distinct from the others'."""
     locked = locked or [{} for _ in range(n_dancers)]
     plans = [None] * n_dancers
-    n_bars = len(song.bar_beats)
     # The exact programme's N×N join costs, once for every dancer (large libraries use the
     # successor table, which the library keeps anyway).
     dense = connect.join_cost(library.features) if len(library) <= compose.EXACT_LIMIT and n_dancers > 1 else None
+    # A leader may follow another leader on other bars (Ren leads bars 4-11, Aoi leads 12-15, each
+    # following the other there): whoever was planned before its leader is planned again once every
+    # leader is, its bars it leads kept as they were (its followers were locked to them).
+    early = []
     for d in planning_order(n_dancers, spans):
-        lk = dict(locked[d])
-        lk.update(locked_by_spans(library, d, spans, plans))
-        free = [b for b in range(n_bars) if b not in lk]
-        plans[d] = compose.plan(library, song, lk, music_weight=music_weight, seed=seed,
-                                avoid=_avoided(library, d, free, plans), dense_cost=dense)
+        if any(_follows(d, s) and plans[s.leader] is None for s in spans):
+            early.append(d)
+        plans[d] = _plan_one(library, song, d, locked[d], spans, plans, music_weight, seed, dense)
+    for d in early:
+        led = {b: int(plans[d].assignments[b]) for s in spans if s.mode not in ("own", "routine") and s.leader == d
+               for b in s.bars()}
+        plans[d] = _plan_one(library, song, d, led | dict(locked[d]), spans, plans, music_weight, seed, dense)
     return plans
+
+
+def _plan_one(library, song, d: int, locked: dict, spans, plans, music_weight, seed, dense):
+    """Dancer ``d``'s plan: ``locked`` kept, the spans' locks from the leaders planned so far."""
+    lk = dict(locked)
+    lk.update(locked_by_spans(library, d, spans, plans))
+    free = [b for b in range(len(song.bar_beats)) if b not in lk]
+    return compose.plan(library, song, lk, music_weight=music_weight, seed=seed,
+                        avoid=_avoided(library, d, free, plans), dense_cost=dense)
 
 
 def render_group(library, song, plans, *, fps=compose.DEFAULT_FPS) -> list:
