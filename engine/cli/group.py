@@ -361,9 +361,10 @@ def evaluate_project(path, *, as_json: bool) -> int:
         mode = f"canon:{span['canon_counts']}" if span["mode"] == "canon" else span["mode"]
         print(f"{mode} on bars {span['first']}-{span['last']} led by {names[span['leader']]}: synchrony "
               f"{_num(span['synchrony_frames'])} frame(s) (the worst follower's)")
-    for kf in out["keyframes"]:
+    for j, kf in enumerate(out["keyframes"]):
         counts = "the bar before" if kf["travel_counts"] is None else f"{kf['travel_counts']} counts"
-        print(f"formation on bar {kf['bar']} (travelled into over {counts}): every dancer within "
+        into = "from the start" if j == 0 else f"travelled into over {counts}"
+        print(f"formation on bar {kf['bar']} ({into}): every dancer within "
               f"{100 * kf['formation_error_m']:.1f} cm of its spot")
     for move in out.get("group_moves", []):
         err = move["formation_error_m"]
