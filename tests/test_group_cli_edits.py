@@ -208,3 +208,17 @@ def test_a_leader_who_follows_another_leader_on_other_bars(library, click_song, 
     # every other dancer from the leader (Dancer 2) mirrored: Dancers 1 and 3
     assert a[2:5] == [library.segment(s).mirror_of for s in b[2:5]] and c[2:5] == a[2:5]
     assert [x["dance"]["assignments"] for x in read_project(out)["dancers"]] == [a, b, c]
+
+
+def test_a_mirror_of_the_chosen_dancers(library, click_song, cli_env, tmp_path, capsys):  # noqa: F811
+    """``mirror@1-3/2,1*,3``: the editor's Mirror These Dancers, led by Dancer 2, Dancer 1 mirrored only."""
+    out, made = _generate(library, click_song, tmp_path, capsys, "--dancers", "3", "--mode", "mirror@1-3/2,1*,3")
+    a, b, c = (x["assignments"] for x in made["dancers"])
+    assert a[1:4] == [library.segment(s).mirror_of for s in b[1:4]] and c[1:4] == b[1:4]
+    g = pg.group_with_mode(pg.check_group(None, 3, len(a)), 1, 3, [1, 0, 2], "mirror", leader=1, mirrored=[0])
+    assert read_project(out)["group"]["modes"] == g["modes"]
+    for bad in ("unison@1-3/2,1*", "mirror@1-3/2*,1"):
+        code, _, err = _run(["generate", "--db", str(library.path), "--song", str(click_song), "--dancers", "3",
+                             "--mode", bad, "--out", str(tmp_path / "no.furitsuke")], capsys)
+        assert code == 2 and "a * marks a dancer mirrored in a mirror" in err and err.count("\n") == 1, err
+    assert not (tmp_path / "no.furitsuke").exists()

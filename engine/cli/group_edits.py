@@ -11,6 +11,8 @@ replaces a keyframe, ...), so a command line and the same clicks in the editor m
   from the leader mirrored) or ``canon:K`` (K = 1, 2, 4) on bars FIRST to LAST (one bar: ``@B``;
   none: the whole song), for DANCERS (comma separated, each a name or a number from 1 in the
   editor's row order; none: every dancer), led by the first named (the others follow in row order).
+  In a mirror, a ``*`` after a dancer mirrors that one (the editor's Mirror These Dancers), the
+  others dancing the leader's moves as they are; no ``*``: every other dancer from the leader.
 - ``--formation PRESET[@BAR]`` (no bar: bar 0), ``--remove-formation BAR``,
   ``--travel-counts N@BAR`` (the counts travelled into the keyframe on BAR; ``bar``: the bar
   before it), ``--contact A,B`` / ``--no-contact A,B``, ``--hold-on-spot`` / ``--no-hold-on-spot``,
@@ -54,9 +56,10 @@ def add_edit_options(p, *, new_group: bool) -> None:
         else:
             p.add_argument(flag, action=_InOrder, metavar=metavar, help=help_)
 
-    edit("--mode", "how the dancers dance: own moves, the leader's (unison), every other one mirrored, or a canon "
-                   "K = 1, 2 or 4 counts apart, on bars FIRST to LAST (none: the whole song) for DANCERS (names "
-                   "or numbers from 1, comma separated; none: all), led by the first one; " + BARS_NOTE
+    edit("--mode", "how the dancers dance: own moves, the leader's (unison), mirrored, or a canon K = 1, 2 or 4 "
+                   "counts apart, on bars FIRST to LAST (none: the whole song) for DANCERS (names or numbers from "
+                   "1, comma separated; none: all), led by the first one (a mirror mirrors those marked NAME*, "
+                   "none marked: every other one); " + BARS_NOTE
                    + "; repeatable, applied in order (a later mode cuts an earlier one's bars)",
          "own|unison|mirror|canon:K[@FIRST-LAST][/DANCERS]")
     edit("--formation", "a formation keyframe: the preset from bar BAR on (none: bar 0"
@@ -194,12 +197,18 @@ def _with_mode(g, edit, names, n_bars):
     mode, counts, bars, who = edit.value
     first, last = bars if bars is not None else (0, n_bars - 1)
     _in_song(edit, (first, last), n_bars)
-    dancers = list(range(len(names))) if who is None else [dancer_of(t, names, edit) for t in who]
+    who = [str(k + 1) for k in range(len(names))] if who is None else who
+    starred = [t.endswith("*") and t not in names for t in who]
+    dancers = [dancer_of(t[:-1] if star else t, names, edit) for t, star in zip(who, starred)]
     if len(set(dancers)) != len(dancers):
         raise edit.problem("names a dancer twice")
     if mode != "own" and len(dancers) < 2:
         raise edit.problem("a mode is for two dancers or more" + (" (give --dancers)" if len(names) < 2 else ""))
-    return pg.group_with_mode(g, first, last, dancers, mode, leader=dancers[0], canon_counts=counts)
+    mirrored = [d for d, star in zip(dancers, starred) if star] or None  # none starred: every other one
+    if mirrored and (mode != "mirror" or dancers[0] in mirrored):
+        raise edit.problem("a * marks a dancer mirrored in a mirror, the leader (the first) dancing its own moves")
+    return pg.group_with_mode(g, first, last, dancers, mode, leader=dancers[0], mirrored=mirrored,
+                              canon_counts=counts)
 
 
 def _with_formation(g, edit, names, n_bars, spacing):
