@@ -190,7 +190,7 @@ def dancer_of(token: str, names, edit: Edit) -> int:
 
 def _in_song(edit: Edit, bars, n_bars: int) -> None:
     if max(bars) >= n_bars:
-        raise edit.problem(f"the song has bars 0-{n_bars - 1} ({BARS_NOTE})")
+        raise edit.problem(f"the song has bars 0-{n_bars - 1} (counted from 0: the editor's bar 1 is bar 0)")
 
 
 def _with_mode(g, edit, names, n_bars):
