@@ -222,3 +222,18 @@ def test_a_mirror_of_the_chosen_dancers(library, click_song, cli_env, tmp_path, 
                              "--mode", bad, "--out", str(tmp_path / "no.furitsuke")], capsys)
         assert code == 2 and "a * marks a dancer mirrored in a mirror" in err and err.count("\n") == 1, err
     assert not (tmp_path / "no.furitsuke").exists()
+
+
+def test_travel_counts_and_their_default_again():
+    from engine.cli.group_edits import apply_edits, parse_edits
+
+    def made(*pairs):
+        return apply_edits(pg.check_group(None, 2, 8), parse_edits(pairs), ["A", "B"], 8)
+
+    four = made(("--formation", "v@3"), ("--travel-counts", "4@3"))
+    assert pg.formation_at(four, 3)["travel_counts"] == 4
+    assert pg.formation_at(made(("--formation", "v@3"), ("--travel-counts", "4@3"), ("--formation", "rows@3")),
+                           3)["travel_counts"] == 4, "a preset on a keyframe keeps its travel counts, as in the editor"
+    again = made(("--formation", "v@3"), ("--travel-counts", "4@3"), ("--travel-counts", "bar@3"))
+    assert pg.formation_at(again, 3)["travel_counts"] is None
+    assert made(("--formation", "v@3"), ("--remove-formation", "3"))["formations"] == []
