@@ -80,3 +80,20 @@ def test_a_library_without_tempi_has_no_tempo_term():
     assert tf.row_tempi(lib) is None
     lib.takes[1].bpm = 150.0
     np.testing.assert_allclose(np.exp(tf.row_tempi(lib)), [120.0, 120.0, 150.0])
+
+
+def test_a_restored_session_gives_the_same_page_with_the_tempo_term(two_tempo_library):
+    """The tempo term is read from the history, so a session restored from JSON (or
+    copied) picks the same next page as the live one."""
+    lib, fast = two_tempo_library
+    ids = np.asarray(lib.ids)
+    s = SearchSession(lib, 0.5)
+    page = s.first_page()
+    for _ in range(3):
+        page = s.search(good=[int(ids[r]) for r in s.rows_of(page) if fast[r]][:3])
+    from engine.search.guided_page import tempo_term
+
+    assert len(s.good) >= tf.MIN_MARKS and tempo_term(s)[1] > 0  # the term is on
+    good = [int(ids[r]) for r in s.rows_of(page) if fast[r]][:3]
+    twin, copy = SearchSession.from_json(s.to_json(), lib), s.copy()
+    assert twin.search(good=good) == copy.search(good=good) == s.search(good=good)
