@@ -1,4 +1,4 @@
-"""The tuned and held-out halves behind records 018 and 019 (issue 25): ``experiment taste``
+"""The tuned and held-out halves behind records 020 and 021 (issue 25): ``experiment taste``
 split by the targets' takes, ``experiment style`` split by category.
 
     python bench/bench_feedback_split.py --db LIB.sqlite [--seeds 0 1 2] [--sessions 200] [--style-sessions 100]

@@ -107,7 +107,7 @@ def _part_positions(part: str) -> np.ndarray:
 # A mark on a part compares what a viewer sees of that part: where its joints
 # are (head, shoulders, elbows, hands; knees, feet) relative to the hips, not
 # its links' directions one by one, so the chest's lean moves every joint above
-# it (``engine.search.similarity``; docs/decisions/018-part-marks-compare-positions.md).
+# it (``engine.search.similarity``; docs/decisions/020-part-marks-compare-positions.md).
 PART_POSITIONS: dict[str, np.ndarray] = {p: _part_positions(p) for p in BODY_PARTS if p != WHOLE_BODY}
 
 # Names of the per-segment arrays, in the order they are stored, and the

@@ -75,7 +75,7 @@ from engine.search import kernel as moves_kernel
 
 MOVES_SIGMA = 0.3  # c = 1 - 0.03 (same take, another skeleton) gives Sim 0.9
 # On a part's joint positions the mean pose weighs more (the head is always above the hips) and cosines
-# crowd near 1: a narrower σ gives them the whole body's spread (docs/decisions/018-part-marks-compare-positions.md).
+# crowd near 1: a narrower σ gives them the whole body's spread (docs/decisions/020-part-marks-compare-positions.md).
 PART_SIGMA = MOVES_SIGMA / 2
 
 # Circular shifts tried, in samples (⅛ beat steps up to ±½ beat).

@@ -24,7 +24,7 @@ weights, Rui et al. 1998). Here the group is the take's tempo:
   per press and weighed as the press's Good marks are
   (:func:`engine.search.guided.marks_weight`), as the choices' own evidence is.
 
-*Why* (``experiment style``, tuned on half the categories; docs/decisions/019):
+*Why* (``experiment style``, tuned on half the categories; docs/decisions/021):
 with the choice model's own form of the evidence (``log Σ_C e^{γa} − log Σ_G
 e^{γa}``) a move at another tempo than every option gets only ``log |C|/|G|``,
 and the pages barely moved; the distance form is what keeps them at the tempo.
@@ -42,7 +42,7 @@ TEMPO_WIDTH = 0.01  # ln-tempo scale of the affinity
 WEIGHTS = (0.0, 2.0, 5.0, 10.0, 20.0)  # γ tried
 EVIDENCE_MARGIN = 1.92  # log-likelihood a γ > 0 must gain over γ = 0 (χ²₁ at 5%, halved)
 # Good marks before a weight is learned: two marks from one take pass the test by coincidence (a creator
-# after one move often marks two of its own take), three rarely (docs/decisions/019).
+# after one move often marks two of its own take), three rarely (docs/decisions/021).
 MIN_MARKS = 3
 
 
