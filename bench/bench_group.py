@@ -1,8 +1,9 @@
 """A group's cost and figures (issue 26): generating for N dancers against one, and the group evaluation.
 
 Times (CPU seconds, so a busy machine changes both sides alike) ``compose.generate`` for one
-dancer (the least of three runs) and ``generate_group`` for N dancers on each song, and prints
-the ratio (target ≤ 3 for 6 dancers on a 3-minute song). Then, for every formation preset and mode, the group figures of
+dancer (the least of ``--solo-runs``) and ``generate_group`` for N dancers (the least of
+``--group-runs``) on each song, and prints the ratio (target ≤ 3 for 6 dancers on a 3-minute
+song). Then, for every formation preset and mode, the group figures of
 ``engine.group.evaluate.evaluate_group``: intersection frames (target 0), the smallest
 clearance, the formation error at keyframes (target ≤ 5 cm), unison synchrony (≤ 1 frame),
 skating during travel against half the source takes'. The formation changes every
@@ -59,18 +60,20 @@ def cpu(fn):
     return out, time.process_time() - c0
 
 
-SOLO_RUNS = 3  # one dancer's time: the least of these (a busy machine only adds)
+def least_cpu(fn, runs: int) -> float:
+    """The least CPU seconds of ``runs`` calls (a busy machine only adds)."""
+    return min(cpu(fn)[1] for _ in range(max(1, runs)))
 
 
-def bench_cost(lib, song, n, every, modes):
+def bench_cost(lib, song, n, every, modes, solo_runs=3, group_runs=1):
     compose.generate(lib, song, {})  # the library's features and arrays loaded once, as in the editor
-    one = min(cpu(lambda: compose.generate(lib, song, {}))[1] for _ in range(SOLO_RUNS))
+    one = least_cpu(lambda: compose.generate(lib, song, {}), solo_runs)
     rows = []
     for changes in (False, True):
         forms = changing_formations("line", n, len(song.bar_beats), every if changes else 10 ** 6)
         how = f"the line reversed every {every} bars" if changes else "one line"
         for mode in modes:
-            _, group = cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode))
+            group = least_cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode), group_runs)
             print(f"{Path(song.path).name}: {song.duration:.0f} s, {len(song.bar_beats)} bars; one dancer {one:.2f} s "
                   f"CPU, {n} dancers ({mode}, {how}) {group:.2f} s CPU: {group / one:.2f}×", flush=True)
             rows.append({"song": Path(song.path).name, "dancers": n, "mode": mode, "formation_changes": changes,
@@ -117,12 +120,15 @@ def main(argv=None):
     ap.add_argument("--cache", default=None, help="song analysis cache folder")
     ap.add_argument("--no-cost", action="store_true", help="skip the timing")
     ap.add_argument("--minutes", type=float, default=3.0, help="the timed song's length (a 120 BPM grid)")
+    ap.add_argument("--solo-runs", type=int, default=3, help="one dancer's time: the least of these runs")
+    ap.add_argument("--group-runs", type=int, default=1, help="the group's time: the least of these runs")
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
     lib = Library.open(a.db)
     out = {"cost": [], "figures": []}
     if not a.no_cost:
-        out["cost"] += bench_cost(lib, grid_song(a.minutes), max(a.dancers), a.every, a.modes)
+        out["cost"] += bench_cost(lib, grid_song(a.minutes), max(a.dancers), a.every, a.modes, a.solo_runs,
+                                  a.group_runs)
     for path in a.songs:
         song = Song.load(path, cache_dir=a.cache) if a.cache else Song.load(path)
         for n in a.dancers:
