@@ -285,6 +285,22 @@ def test_dancers_drifting_into_each_other_on_a_narrow_stage_are_tethered():
     assert out.motions[0].root_pos[-1, 0] == pytest.approx(-0.8 + (1 - share) * 0.8, abs=1e-9)
 
 
+def test_dances_drifting_into_each_other_on_their_spots_are_tethered_before_the_formation_moves():
+    """On a stage wide enough to spread them, the pair is still held nearer its spots first: pushing
+    spots apart squeezed the next pair (main spread the formation here)."""
+    bb = grid(4)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    a, b = standing(n), standing(n)
+    drift = np.linspace(0.0, 0.8, n)
+    a.root_pos[:, 0] += drift
+    b.root_pos[:, 0] -= drift
+    forms = [st.Formation(0, (st.Spot(-0.8, 0.0), st.Spot(0.8, 0.0)))]
+    out = solve([a, b], forms, bb, FPS)
+    assert bd.intersection_frames(out.motions) == {(0, 1): 0} and out.unsolved == []
+    assert [x.kind for x in out.actions] == ["tether"]
+    assert out.formations[0].spots == forms[0].spots
+
+
 def test_what_cannot_be_solved_is_reported_with_bar_pair_and_reason():
     bb = grid(4)
     n = int(round((bb[-1, 4] + 1) * FPS))
