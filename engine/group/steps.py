@@ -63,7 +63,6 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M):
     touched = np.zeros(len(carried), dtype=bool)
     for a, b in windows:
         held, step = None, None  # held (x, z); step: (first frame, from (x, z))
-        last = len(carried) - 1
         for f in range(a, len(carried)):
             c = carried[f]
             if step is not None:
