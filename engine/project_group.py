@@ -28,7 +28,10 @@ its undo).
 The edits (the editor's group commands and the command line build on them, each
 returning a new dict): ``group_with_mode`` sets a mode on bars and dancers, cutting
 the spans there before so that no dancer is ever in two spans on one bar, and
-joining spans that follow each other unchanged (``merged_spans``);
+joining spans that follow each other unchanged (``merged_spans``); ``group_with_group_move``
+sets a group move likewise. A group move cut in parts keeps valid ``members`` for each part
+(the moves its dancers dance at the part's first bar: the caller's ``chain``, the take's next
+moves, ``engine.group.modes.successor``); a part left with fewer than two dancers goes;
 ``group_with_formation`` / ``group_with_spot`` / ``group_without_formation`` set,
 move a dancer in, or remove a keyframe; ``group_with_contact`` allows a pair to
 touch; ``group_on_bars`` cuts the group to a shorter song (a new beat grid).
@@ -215,30 +218,66 @@ def group_reordered(g: dict, order) -> dict:
 _SPAN_KEYS = ("dancers", "mode", "leader", "mirrored", "canon_counts")
 
 
-def _span(first: int, last: int, like: dict) -> dict:
-    return {"first": int(first), "last": int(last), **{k: copy.deepcopy(like[k]) for k in _SPAN_KEYS}}
+def _span(first: int, last: int, like: dict, chain=None) -> dict | None:
+    """Bars ``first..last`` of the span ``like``. A group move's part keeps ``members`` valid:
+    the moves its dancers dance at the part's first bar, ``chain(move, k)`` (the move ``k``
+    bars on in its take, None past its end) from the span's own; None (the part goes) when
+    ``chain`` cannot say (none given, or a take ends first)."""
+    out = {"first": int(first), "last": int(last), **{k: copy.deepcopy(like[k]) for k in _SPAN_KEYS}}
+    if "members" in like:
+        k = int(first) - int(like["first"])
+        members = list(like["members"]) if k == 0 else [None] if chain is None else \
+            [chain(int(s), k) for s in like["members"]]
+        if None in members:
+            return None
+        out["members"] = [int(s) for s in members]
+    return out
 
 
 def _less(span: dict, gone: set) -> dict | None:
     """``span`` without the dancers ``gone``, or None when fewer than two are left (one dancer
-    alone dances its own moves: a span of one says nothing)."""
-    dancers = [d for d in span["dancers"] if d not in gone]
+    alone dances its own moves: a span of one says nothing). A group move's members go with
+    their dancers, and it is led by its first dancer left."""
+    keep = [j for j, d in enumerate(span["dancers"]) if d not in gone]
+    dancers = [span["dancers"][j] for j in keep]
     if len(dancers) < 2:
         return None
     leader = span["leader"] if span["leader"] in dancers else dancers[0]
-    return dict(span, dancers=dancers, leader=leader, mirrored=[d for d in span["mirrored"] if d in dancers])
+    out = dict(span, dancers=dancers, leader=leader, mirrored=[d for d in span["mirrored"] if d in dancers])
+    if "members" in span:
+        out.update(members=[span["members"][j] for j in keep], leader=dancers[0])
+    return out
 
 
 def merged_spans(spans) -> list[dict]:
     """``spans`` in order of their first bar, two that follow each other bar for bar with the same
-    dancers, mode, leader, mirrored dancers and canon counts joined into one."""
+    dancers, mode, leader, mirrored dancers and canon counts joined into one (never two group
+    moves: the second's members are a moment of its own)."""
     out: list[dict] = []
     for s in sorted(spans, key=lambda s: (s["first"], s["last"], s["dancers"])):
-        same = next((o for o in out if o["last"] + 1 == s["first"] and all(o[k] == s[k] for k in _SPAN_KEYS)), None)
+        same = next((o for o in out if o["last"] + 1 == s["first"] and "members" not in s
+                     and all(o[k] == s[k] for k in _SPAN_KEYS)), None)
         if same is not None:
             same["last"] = s["last"]
         else:
             out.append(dict(s))
+    return out
+
+
+def _cut(spans, first: int, last: int, gone: set, chain=None) -> list[dict]:
+    """``spans`` without the dancers ``gone`` on bars ``first..last``: each span there is cut into
+    the part before, the part over the bars (without them; gone when fewer than two are left) and
+    the part after (a group move's parts as :func:`_span` makes them)."""
+    out = []
+    for s in spans:
+        if s["last"] < first or s["first"] > last or not gone & set(s["dancers"]):
+            out.append(dict(s))
+            continue
+        parts = [_span(s["first"], first - 1, s, chain) if s["first"] < first else None]
+        inside = _span(max(s["first"], first), min(s["last"], last), s, chain)
+        parts.append(None if inside is None else _less(inside, gone))
+        parts.append(_span(last + 1, s["last"], s, chain) if s["last"] > last else None)
+        out.extend(p for p in parts if p is not None)
     return out
 
 
@@ -256,36 +295,36 @@ def mode_dancers(mode: str, dancers, leader: int, mirrored=None) -> dict:
 
 
 def group_with_mode(g: dict, first: int, last: int, dancers, mode: str, leader: int | None = None,
-                    mirrored=None, canon_counts: int = 1) -> dict:
+                    mirrored=None, canon_counts: int = 1, chain=None) -> dict:
     """``g`` with bars ``first..last`` of ``dancers`` in ``mode`` (``own``: each their own again).
 
     The spans there before lose those dancers on those bars: a span is cut into the part
     before, the part over the bars (without the dancers, dropped when fewer than two are left)
     and the part after, so no dancer is ever in two spans on one bar. Then spans that follow
     each other unchanged are joined (``merged_spans``). ``leader`` (default the first dancer)
-    and ``mirrored`` as in :func:`mode_dancers`."""
+    and ``mirrored`` as in :func:`mode_dancers`. A group move cut so is as :func:`_span` says:
+    ``chain(move, k)`` gives the members of a part that starts ``k`` bars into it (without
+    ``chain``, such a part goes)."""
     first, last = sorted((int(first), int(last)))
     dancers = sorted({int(d) for d in dancers})
-    if mode not in GROUP_MODES:
-        raise ValueError(f"unknown mode {mode!r} (one of {', '.join(GROUP_MODES)})")
+    if mode not in GROUP_MODES or mode == "routine":
+        raise ValueError(f"unknown mode {mode!r} (one of {', '.join(GROUP_MODES[:-1])}; a group move: "
+                         "group_with_group_move)")
     leader = dancers[0] if leader is None or int(leader) not in dancers else int(leader)
-    gone = set(dancers)
-    spans = []
-    for s in g.get("modes", []):
-        if s["last"] < first or s["first"] > last or not gone & set(s["dancers"]):
-            spans.append(dict(s))
-            continue
-        if s["first"] < first:
-            spans.append(_span(s["first"], first - 1, s))
-        inside = _less(_span(max(s["first"], first), min(s["last"], last), s), gone)
-        if inside is not None:
-            spans.append(inside)
-        if s["last"] > last:
-            spans.append(_span(last + 1, s["last"], s))
+    spans = _cut(g.get("modes", []), first, last, set(dancers), chain)
     if mode != "own" and len(dancers) >= 2:
         spans.append({"first": first, "last": last, **mode_dancers(mode, dancers, leader, mirrored),
                       "mode": mode, "canon_counts": int(canon_counts) if mode == "canon" else 1})
     return dict(copy.deepcopy(g), modes=merged_spans(spans))
+
+
+def group_with_group_move(g: dict, span: dict, chain=None) -> dict:
+    """``g`` with the group move ``span`` (a ``routine`` mode entry with its ``members``): the
+    spans there before lose its dancers on its bars, as :func:`group_with_mode` cuts them (a
+    group move there before too: its parts before and after are kept, ``chain`` as there)."""
+    first, last = int(span["first"]), int(span["last"])
+    spans = _cut(g.get("modes", []), first, last, {int(d) for d in span["dancers"]}, chain)
+    return dict(copy.deepcopy(g), modes=merged_spans(spans + [copy.deepcopy(dict(span))]))
 
 
 def mode_at(g: dict, bar: int, dancer: int) -> dict | None:

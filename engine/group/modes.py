@@ -129,6 +129,16 @@ def member_chain(library, seg_id: int, n: int) -> list[int]:
     return out
 
 
+def successor(library, seg_id: int, k: int) -> int | None:
+    """The move ``k`` bars after ``seg_id`` in its take (its ``k``-th natural successor), or None
+    when the take ends first: the ``chain`` a group move cut in parts reads its members with
+    (``engine.project_group``)."""
+    try:
+        return member_chain(library, seg_id, int(k) + 1)[-1]
+    except ValueError:
+        return None
+
+
 def member_bars(library, span: ModeSpan, dancer: int) -> dict[int, int]:
     """Bar → segment id the group move ``span`` gives ``dancer`` (one of its dancers): its
     member's segment at the first bar and that take's next ones."""
