@@ -23,6 +23,15 @@ from .models import stage
 from .wording import mode_name, preset_label
 
 
+def takes_chain(model):
+    """``chain(move, k)`` for ``engine.project_group``'s edits: the move ``k`` bars on in its take
+    in the model's library (a group move cut in parts reads its later parts' members with it)."""
+    from engine.group.modes import successor
+
+    library = model.library
+    return None if library is None else (lambda seg, k: successor(library, seg, k))
+
+
 def _bars_words(bars) -> str:
     return f"{bars[0] + 1}" if len(bars) == 1 else f"{bars[0] + 1}–{bars[-1] + 1}"
 
@@ -116,7 +125,8 @@ class GroupEdits:
             return False
         first, last = bars[0], bars[-1]
         after = project_group.group_with_mode(m.group, first, last, range(m.n_dancers), mode,
-                                              leader=m.current_dancer, canon_counts=canon_counts)
+                                              leader=m.current_dancer, canon_counts=canon_counts,
+                                              chain=takes_chain(m))
         span = _bars_words(bars)
         return self._push(after, lambda: i18n.tr("{mode} on bars {bars}", mode=mode_name(mode, canon_counts), bars=span))
 
@@ -138,7 +148,7 @@ class GroupEdits:
         chosen = set(self.mirrored())
         chosen = chosen | {int(dancer)} if on else chosen - {int(dancer)}
         after = project_group.group_with_mode(m.group, bars[0], bars[-1], range(m.n_dancers), "mirror",
-                                              leader=m.current_dancer, mirrored=sorted(chosen))
+                                              leader=m.current_dancer, mirrored=sorted(chosen), chain=takes_chain(m))
         name, span = m.dancer(dancer).name, _bars_words(bars)
         if on:
             return self._push(after, lambda: i18n.tr("Mirror {name} on bars {bars}", name=name, bars=span))

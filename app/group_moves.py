@@ -4,16 +4,19 @@ on the selected bars, one member per dancer from the current one on, as one undo
 ``GroupMoveEdits`` works for a ``DocumentController`` (its ``model``, ``prompter`` and
 ``push``). The move on the first selected bar of the current dancer names the routine and the
 moment of it (``engine.group.routine.group_move``); the current dancer dances that take, the
-next dancers its partners in the routine's order. A group move already on any of those bars for
-any of those dancers gives way to the new one.
+next dancers its partners in the routine's order. The spans already on those bars lose those
+dancers there (``engine.project_group.group_with_group_move``): a mode or another group move
+over more bars keeps its parts before and after, so no dancer is in two spans on one bar.
 """
 from __future__ import annotations
 
 from engine.group.modes import member_bars
 from engine.group.routine import group_move
+from engine.project_group import group_with_group_move
 
 from . import i18n
 from .commands.group_moves import SetGroupMoveCommand
+from .group_edits import takes_chain
 
 
 class GroupMoveEdits:
@@ -49,14 +52,8 @@ class GroupMoveEdits:
                                            have=m.n_dancers - cur))
             return False
         span = group_move(m.library, m.bar(first).segment, first, last, dancers=range(cur, cur + n))
-        modes = [s for s in m.group.get("modes", []) if not _covered(s, span)]
-        group = dict(m.group, modes=modes + [span.to_json()])
+        group = group_with_group_move(m.group, span.to_json(), chain=takes_chain(m))
         rows = {d: member_bars(m.library, span, d) for d in span.dancers}
         self.doc.push(SetGroupMoveCommand(m, group, rows, first, last))
         return True
 
-
-def _covered(mode: dict, span) -> bool:
-    """Whether a saved group move shares bars and dancers with ``span`` (and so gives way to it)."""
-    return (mode.get("mode") == "routine" and mode["first"] <= span.last and span.first <= mode["last"]
-            and bool(set(mode["dancers"]) & set(span.dancers)))

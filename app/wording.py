@@ -97,7 +97,8 @@ def mode_name(mode: str, canon_counts: int = 1) -> str:
     """A group mode (``engine.project_group.GROUP_MODES``) as the menus and the undo history name it."""
     if mode == "canon":
         return i18n.tr("Canon by %n counts", None, int(canon_counts))
-    return {"own": i18n.tr("Each their own"), "unison": i18n.tr("Unison"), "mirror": i18n.tr("Mirror")}[mode]
+    return {"own": i18n.tr("Each their own"), "unison": i18n.tr("Unison"), "mirror": i18n.tr("Mirror"),
+            "routine": i18n.tr("Group move")}[mode]
 
 
 def mode_abbreviation(mode: str, canon_counts: int = 1) -> str:

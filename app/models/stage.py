@@ -11,6 +11,11 @@ Two answers, one per question:
   or a preset on that bar starts from). With no keyframe at all, the dancers stand in a line,
   as ``engine.group.project`` places a group with no formations.
 
+- ``shown_spots_at_bar(model, bar)``: what the stage shows for a selected bar: inside a group
+  move (``group_move_dancers``) with a staged group, the staged places at the bar's downbeat
+  (the members stand where their capture puts them, which no keyframe says); else
+  ``spots_at_bar``.
+
 Spots are ``[x, z, facing_deg]`` in the stage's metres (``engine.project_group``).
 """
 from __future__ import annotations
@@ -44,6 +49,24 @@ def spots_at_bar(model, bar: int) -> list[list[float]]:
     """The keyframe spots in force at ``bar`` (see the module doc)."""
     spots = project_group.spots_in_force(model.group, int(bar))
     return spots if spots is not None else preset_spots("line", model.n_dancers)
+
+
+def group_move_dancers(model, bar) -> list[int]:
+    """The dancers in a group move (a ``routine`` span) on ``bar``; [] for none (or no bar)."""
+    if bar is None:
+        return []
+    return sorted(d for s in model.group.get("modes", []) if s["mode"] == "routine" and s["first"] <= bar <= s["last"]
+                  for d in s["dancers"] if d < model.n_dancers)
+
+
+def shown_spots_at_bar(model, bar: int) -> list[list[float]]:
+    """The spots the stage shows for ``bar`` selected (see the module doc)."""
+    staged = getattr(model, "staged", None)
+    if group_move_dancers(model, bar) and staged is not None and len(staged.dancers) == model.n_dancers:
+        spots = _staged_spots(staged, float(model.bar_time(int(bar))[0]))
+        if spots is not None:
+            return spots
+    return spots_at_bar(model, bar)
 
 
 def _staged_spots(staged, t: float) -> list[list[float]] | None:

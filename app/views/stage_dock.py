@@ -3,7 +3,9 @@
 What it shows: while the song plays, or when no bar is selected, the dancers' places at the
 play head (``app.models.stage.spots_at_time``: the staged group's placed roots, or the
 formation keyframes' tracks); paused with a bar selected, the keyframe spots in force at that
-bar (``spots_at_bar``), the ones a drag or a preset there edits. The current dancer (the
+bar (``spots_at_bar``), the ones a drag or a preset there edits, except in a group move once
+staged: there the members' staged (captured) places at the bar's downbeat
+(``shown_spots_at_bar``). A group move's dancers are ringed in its colour and the caption says so. The current dancer (the
 timeline row last clicked) has a ring; the caption names the bar and says when a keyframe is
 on it; contacts are lines between the dots.
 
@@ -66,12 +68,18 @@ class StageFollower(QObject):
             v.set_spots(stage.spots_at_time(m, t))
             bar = m.bar_at_time(t)
         else:
-            v.set_spots(stage.spots_at_bar(m, bar))
+            v.set_spots(stage.shown_spots_at_bar(m, bar))
         v.set_current(m.current_dancer)
         v.set_contacts(m.group.get("contacts", []))
+        moving = stage.group_move_dancers(m, bar)
+        v.set_group_move(moving)
         keyframe = bar is not None and self.win.document.group.keyframe(bar) is not None
         if bar is None:
             v.set_caption("")
+        elif keyframe and moving:
+            v.set_caption(i18n.tr("Bar {bar}: formation keyframe, group move", bar=bar + 1))
+        elif moving:
+            v.set_caption(i18n.tr("Bar {bar}: group move", bar=bar + 1))
         elif keyframe:
             v.set_caption(i18n.tr("Bar {bar}: formation keyframe", bar=bar + 1))
         else:

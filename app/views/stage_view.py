@@ -6,7 +6,7 @@ formation keyframe's) and says what the creator did: dragging a dot emits ``spot
 z)`` on release, the place snapped to ``SNAP_M``; the presets menu (right click) emits
 ``presetChosen(name)``; a dot clicked without moving emits ``dancerClicked(i)``; a right
 click on a dot also offers contact with each other dancer (``contactToggled(a, b, allowed)``). The pairs allowed to touch are drawn as a line between
-their dots (``set_contacts``), and a caption says what is shown (``set_caption``: the bar, and
+their dots (``set_contacts``), a group move's dancers ringed in its colour (``set_group_move``), and a caption says what is shown (``set_caption``: the bar, and
 whether it holds a keyframe). The document turns the gestures into undoable commands; the view
 keeps no state of the project.
 
@@ -24,6 +24,7 @@ from PySide6.QtWidgets import QMenu, QSizePolicy, QWidget
 
 from .. import i18n
 from ..wording import preset_label
+from .timeline_modes import MODE_COLOURS
 
 SNAP_M = 0.25  # a dragged spot lands on this grid
 DOT_RADIUS_PX = 9
@@ -31,6 +32,7 @@ MARGIN_PX = 22
 BACKGROUND, FLOOR, GRID, FRONT = QColor(28, 30, 34), QColor(44, 47, 54), QColor(70, 74, 84), QColor(240, 200, 80)
 CONTACT = QColor(255, 120, 200)  # the line between two dancers allowed to touch
 PRESETS = ("line", "v", "diagonal", "circle", "rows")
+GROUP_MOVE = MODE_COLOURS["routine"]  # the ring round a group move's dancers, as its band on the timeline
 
 
 class StageView(QWidget):
@@ -51,6 +53,7 @@ class StageView(QWidget):
         self.spots: list[tuple[float, float, float]] = []  # (x, z, facing degrees) per dancer
         self.current = -1  # the dancer whose row is current: drawn with a ring
         self.contacts: list[tuple[int, int]] = []  # pairs allowed to touch: a line between their dots
+        self.group_move: list[int] = []  # the dancers in a group move here: ringed in its colour
         self.caption = ""
         self.dragging = -1
         self._drag_at: QPointF | None = None
@@ -78,6 +81,10 @@ class StageView(QWidget):
 
     def set_contacts(self, pairs) -> None:
         self.contacts = [tuple(sorted((int(a), int(b)))) for a, b in pairs]
+        self.update()
+
+    def set_group_move(self, dancers) -> None:
+        self.group_move = sorted(int(d) for d in dancers)
         self.update()
 
     def set_caption(self, text: str) -> None:
@@ -215,6 +222,10 @@ class StageView(QWidget):
         p.setBrush(colour)
         p.drawPolygon(QPolygonF([tip, c + side, c - side]))
         p.drawEllipse(c, DOT_RADIUS_PX, DOT_RADIUS_PX)
+        if i in self.group_move:
+            p.setPen(QPen(GROUP_MOVE, 3))
+            p.setBrush(Qt.NoBrush)
+            p.drawEllipse(c, DOT_RADIUS_PX + 8, DOT_RADIUS_PX + 8)
         if i == self.current:
             p.setPen(QPen(QColor(255, 255, 255), 2))
             p.setBrush(Qt.NoBrush)

@@ -3,7 +3,7 @@ and each formation keyframe as a tick on the bar ruler.
 
 A span (``model.group["modes"]``) draws, on the row of every dancer in it, a band along the
 top of the row over its bars, in its mode's colour, and once (on its topmost row) a tag with
-the mode's name (``wording.mode_abbreviation``: Unison, Mirror, Canon ×2…); a mirrored dancer's
+the mode's name (``wording.mode_abbreviation``: Unison, Mirror, Canon ×2, Group move…); a mirrored dancer's
 band is hatched. A keyframe (``model.group["formations"]``) draws a gold triangle in the gap
 between the waveform and the first row at its bar's downbeat, and a thin line down the rows.
 
@@ -20,7 +20,8 @@ from .. import i18n
 from ..wording import mode_abbreviation
 from .timeline_view import STRIP_TOP, row_top, STRIP_H
 
-MODE_COLOURS = {"unison": QColor(80, 200, 200), "mirror": QColor(220, 110, 220), "canon": QColor(240, 170, 60)}
+MODE_COLOURS = {"unison": QColor(80, 200, 200), "mirror": QColor(220, 110, 220), "canon": QColor(240, 170, 60),
+                "routine": QColor(130, 210, 90)}  # routine: a group move (takes captured together)
 KEYFRAME = QColor(255, 210, 74)
 BAND_H = 0.12  # plot units: a fifth of a row
 TICK_Y = -1.0 - 0.2 * (-1.0 - STRIP_TOP)  # in the triangle, near its base: the gap between the waveform

@@ -1893,5 +1893,17 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>Mirror &amp;These Dancers</source>
         <translation>ミラーするダンサー(&amp;T)</translation>
     </message>
+    <message>
+        <source>Group move</source>
+        <translation>グループムーブ</translation>
+    </message>
+    <message>
+        <source>Bar {bar}: group move</source>
+        <translation>小節 {bar}: グループムーブ</translation>
+    </message>
+    <message>
+        <source>Bar {bar}: formation keyframe, group move</source>
+        <translation>小節 {bar}: フォーメーションのキーフレーム、グループムーブ</translation>
+    </message>
 </context>
 </TS>
