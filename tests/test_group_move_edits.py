@@ -126,31 +126,59 @@ def test_any_edits_keep_every_group_move_bar_on_the_move_it_gave(edits):
             assert move is not None and given_moves[key] == move, f"dancer {key[0]} on bar {key[1]}"
 
 
-def test_the_trio_s_own_takes_give_the_later_part_its_members(tmp_path):
-    """The chain the editor gives: the generated trio's next moves (``engine.group.modes.successor``)."""
+@pytest.fixture(scope="module")
+def trio(tmp_path_factory):
+    """The generated trio (``engine.demo.routine``) imported as one routine: ``(library, take ids)``."""
     from engine.demo.routine import TRIO_SPOTS, add_routine
+    from engine.library.store import Library
+
+    folder = tmp_path_factory.mktemp("trio")
+    lib = Library.open(folder / "trio.sqlite")
+    takes = add_routine(lib, folder / "generated_routine", spots=TRIO_SPOTS)
+    yield lib, takes
+    lib.close()
+
+
+def test_the_trio_s_own_takes_give_the_later_part_its_members(trio):
+    """The chain the editor gives: the generated trio's next moves (``engine.group.modes.successor``)."""
     from engine.group.modes import member_bars, successor
     from engine.group.project import spans_from_json
     from engine.group.routine import group_move
-    from engine.library.store import Library
 
-    lib = Library.open(tmp_path / "trio.sqlite")
-    try:
-        takes = add_routine(lib, tmp_path / "generated_routine", spots=TRIO_SPOTS)
-        lead = next(s for s in lib.segments if s.take_id == takes[0] and not s.mirrored and s.index == 1)
-        span = group_move(lib, lead.id, 2, 9, dancers=(0, 1, 2))
-        g = pg.group_with_group_move(pg.check_group({}, 3, N_BARS), span.to_json())
-        chain = lambda s, k: successor(lib, s, k)  # noqa: E731
-        cut = pg.check_group(pg.group_with_mode(g, 4, 5, range(3), "mirror", chain=chain), 3, N_BARS)
-        whole = {d: member_bars(lib, span, d) for d in span.dancers}
-        parts = [s for s in spans_from_json(cut, 3, N_BARS) if s.mode == "routine"]
-        assert [(s.first, s.last) for s in parts] == [(2, 3), (6, 9)]
-        for part in parts:
-            for d in part.dancers:
-                assert member_bars(lib, part, d) == {b: whole[d][b] for b in part.bars()}
-        assert successor(lib, lead.id, 10_000) is None
-    finally:
-        lib.close()
+    lib, takes = trio
+    lead = next(s for s in lib.segments if s.take_id == takes[0] and not s.mirrored and s.index == 1)
+    span = group_move(lib, lead.id, 2, 9, dancers=(0, 1, 2))
+    g = pg.group_with_group_move(pg.check_group({}, 3, N_BARS), span.to_json())
+    chain = lambda s, k: successor(lib, s, k)  # noqa: E731
+    cut = pg.check_group(pg.group_with_mode(g, 4, 5, range(3), "mirror", chain=chain), 3, N_BARS)
+    whole = {d: member_bars(lib, span, d) for d in span.dancers}
+    parts = [s for s in spans_from_json(cut, 3, N_BARS) if s.mode == "routine"]
+    assert [(s.first, s.last) for s in parts] == [(2, 3), (6, 9)]
+    for part in parts:
+        for d in part.dancers:
+            assert member_bars(lib, part, d) == {b: whole[d][b] for b in part.bars()}
+    assert successor(lib, lead.id, 10_000) is None
+
+
+def test_two_dancers_leading_each_other_on_other_bars_are_both_followed(trio):
+    """Found by the undo property with group moves: a unison led by dancer 2 that dancer 1 is in,
+    and one led by dancer 1 that dancer 2 is in (the editor leads a mode by the current dancer),
+    and Generate planned dancer 1 before its leader and failed (no plan to copy)."""
+    from test_compose import fake_song
+
+    from engine.group import modes as md
+
+    lib, _ = trio
+    song = fake_song(n_bars=10, bpm=120.0)
+    spans = [md.ModeSpan(1, 2, (1, 0), "unison", leader=1), md.ModeSpan(5, 6, (0, 1, 2), "unison", leader=0),
+             md.ModeSpan(3, 4, (0, 1, 2), "routine", leader=0,
+                         members=[s.id for s in lib.segments if s.index == 3 and not s.mirrored][:3])]
+    order = md.planning_order(3, spans)
+    assert order.index(1) < order.index(2), "dancer 3 follows dancer 2 only"
+    plans = md.plan_group(lib, song, 3, spans)
+    rows = [list(p.assignments) for p in plans]
+    assert rows[0][1:3] == rows[1][1:3] and rows[1][5:7] == rows[0][5:7] == rows[2][5:7]
+    assert [rows[d][3:5] for d in range(3)] == [list(md.member_bars(lib, spans[2], d).values()) for d in range(3)]
 
 
 def test_setting_a_group_move_is_not_a_mode_edit():

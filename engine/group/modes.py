@@ -95,18 +95,33 @@ def twin_id(library, seg_id: int) -> int:
     return int(twin)
 
 
+def _follows(spans, dancer: int) -> set:
+    """The leaders whose moves ``dancer`` dances somewhere (unison, mirror, canon; a group move's
+    bars come from its takes, not from a plan)."""
+    return {s.leader for s in spans if s.mode not in ("own", "routine") and dancer in s.dancers and dancer != s.leader}
+
+
 def planning_order(n_dancers: int, spans) -> list[int]:
-    """Leaders first (in index order), then everyone else."""
-    leaders = sorted({s.leader for s in spans if s.mode != "own"})
-    return leaders + [d for d in range(n_dancers) if d not in leaders]
+    """Every dancer after the leaders it follows; of those ready, leaders first (in index order),
+    then everyone else. Two dancers who each follow the other somewhere (a unison led by one, a
+    mirror by the other) are a loop: the first of them left is planned first, and again at the end
+    (:func:`plan_group`)."""
+    leaders = {s.leader for s in spans if s.mode not in ("own", "routine")}
+    order: list[int] = []
+    while len(order) < n_dancers:
+        left = [d for d in range(n_dancers) if d not in order]
+        ready = [d for d in left if _follows(spans, d) <= set(order)] or left[:1]
+        order.append(min(ready, key=lambda d: (d not in leaders, d)))
+    return order
 
 
 def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
-    """Bar → segment id the spans lock for ``dancer``, from the leaders' ``plans`` (already made);
-    a group move's bars last, over any other span's (its members dance them whatever the others say)."""
+    """Bar → segment id the spans lock for ``dancer``, from the leaders' ``plans`` (those not made
+    yet lock nothing); a group move's bars last, over any other span's (its members dance them
+    whatever the others say)."""
     out = {}
     for s in spans:
-        if s.mode in ("own", "routine") or dancer not in s.dancers or dancer == s.leader:
+        if s.mode in ("own", "routine") or dancer not in s.dancers or dancer == s.leader or plans[s.leader] is None:
             continue
         leader = plans[s.leader].assignments
         for b in s.bars():
@@ -116,6 +131,12 @@ def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
         if s.mode == "routine" and dancer in s.dancers:
             out.update(member_bars(library, s, dancer))
     return out
+
+
+def _led_bars(spans, dancer: int, plan) -> dict[int, int]:
+    """Bar → the move ``dancer``'s ``plan`` has on the bars it leads (what its followers copied)."""
+    return {b: int(plan.assignments[b]) for s in spans if s.mode not in ("own", "routine") and s.leader == dancer
+            for b in s.bars()}
 
 
 def member_chain(library, seg_id: int, n: int) -> list[int]:
@@ -169,9 +190,17 @@ def plan_group(library, song, n_dancers: int, spans, *, locked=None, music_weigh
     # The exact programme's N×N join costs, once for every dancer (large libraries use the
     # successor table, which the library keeps anyway).
     dense = connect.join_cost(library.features) if len(library) <= compose.EXACT_LIMIT and n_dancers > 1 else None
+    early = []  # dancers planned before a leader they follow (a loop): planned again at the end
     for d in planning_order(n_dancers, spans):
+        if any(plans[leader] is None for leader in _follows(spans, d)):
+            early.append(d)
         lk = dict(locked[d])
         lk.update(locked_by_spans(library, d, spans, plans))
+        free = [b for b in range(n_bars) if b not in lk]
+        plans[d] = compose.plan(library, song, lk, music_weight=music_weight, seed=seed,
+                                avoid=_avoided(library, d, free, plans), dense_cost=dense)
+    for d in early:  # its followers copied its led bars: those kept, its own follows now locked
+        lk = {**_led_bars(spans, d, plans[d]), **locked[d], **locked_by_spans(library, d, spans, plans)}
         free = [b for b in range(n_bars) if b not in lk]
         plans[d] = compose.plan(library, song, lk, music_weight=music_weight, seed=seed,
                                 avoid=_avoided(library, d, free, plans), dense_cost=dense)
