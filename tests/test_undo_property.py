@@ -10,8 +10,9 @@ here instead of on a worker; and the dancer edits of issue 26: add, remove,
 rename and move a dancer, and another dancer made current, which is no edit; and the
 group edits, through ``app.group_edits.GroupEdits`` as the stage view and Edit ▸ Group
 call it: a dragged formation dot, a preset, a removed keyframe, travel counts, hold on
-spot, a mode on a few bars led by one dancer, a contact allowed or taken back),
-and checks after every step:
+spot, a mode on a few bars led by one dancer, a contact allowed or taken back; and, on a
+library holding a routine (the generated trio), Edit ▸ Set Group Move from Routine on a few
+bars, its modes cut by the others' and the others' by it), and checks after every step:
 
 - the undo stack's count/index/clean flag agree with a reference history of
   states (a push discards the redo branch; a discarded clean state is never
@@ -67,6 +68,7 @@ from app.commands import (  # noqa: E402
     search_command,
 )
 from app.group_edits import GroupEdits  # noqa: E402
+from app.group_moves import GroupMoveEdits  # noqa: E402
 from app.models.dancers import MAX_DANCERS, usable_name  # noqa: E402
 from app.models.engine_jobs import generate_job  # noqa: E402
 from app.models.project import ProjectModel  # noqa: E402
@@ -144,9 +146,10 @@ def edited_start(demo, dance_cache: dict) -> ProjectModel:
     stack.push(mark_good_command(m, 4, page[2], True))
     stack.push(search_command(m, 4))
     stack.push(mark_good_command(m, 4, m.searches.page(4)[0], True))
-    if "start" not in dance_cache:
-        dance_cache["start"] = generate_job(m)[1](Progress())
-    stack.push(GenerateCommand(m, dance_cache["start"]))
+    key = ("start", str(demo.library_path))  # the dance of this library's moves
+    if key not in dance_cache:
+        dance_cache[key] = generate_job(m)[1](Progress())
+    stack.push(GenerateCommand(m, dance_cache[key]))
     stack.push(LockCommand(m, [6, 7], True))
     # a formation keyframe: its spots follow the dancers added, removed and moved
     m.group = dict(m.group, formations=[{"bar": 2, "spots": [[0.0, 0.0, 0.0]], "travel_counts": None}])
@@ -205,6 +208,7 @@ class Harness:
     clean: int | None = 0
     trace: list = field(default_factory=list)  # the state after each operation
     pushes: int = 0
+    group_moves: int = 0  # group moves set (Set Group Move from Routine)
 
     def __post_init__(self):
         self.stack.setClean()
@@ -276,6 +280,8 @@ class Harness:
             self._group(a[0], a[1], a[2])
             if self.pushes == pushes:
                 assert state(m) == before, "a group edit that pushed nothing changed the project"
+        elif kind == "groupmove":  # a move of a routine set on a bar, then Edit ▸ Set Group Move
+            self._group_move(*a)
         elif kind == "grid":  # do_beat_grid; an out-of-range value is refused, nothing pushed
             bpm, down = self._grid_values(*a)
             try:
@@ -345,6 +351,34 @@ class Harness:
             a, b = pick % n, (pick // 7) % n
             if a != b:
                 edits.set_contact(a, b, not edits.contact_allowed(a, b))
+
+    def _group_move(self, bar: int, length: int, pick: int) -> None:
+        """The creator adds the dancers the routine needs (one command each), sets a move of one of
+        its takes on a bar of a dancer (the current one from now), selects a few bars from it and
+        sets the group move (``GroupMoveEdits``, as Edit ▸ Set Group Move from Routine does); one
+        that cannot be (the take ends before the bars do) pushes nothing and says why."""
+        from engine.search.filters import routines
+
+        m = self.m
+        takes = next((g for g in routines(m.library) if len(g) > 1), None)
+        if takes is None:
+            return
+        while m.n_dancers < len(takes):
+            self.push(AddDancerCommand(m))
+        cur = pick % (m.n_dancers - len(takes) + 1)
+        take = takes[pick % len(takes)]
+        moves = sorted((x for x in m.library.segments if x.take_id == take and not x.mirrored), key=lambda x: x.index)
+        first = bar % m.n_bars
+        m.set_current_dancer(cur)
+        self.push(SetSegmentCommand(m, first, moves[(pick // 3) % max(1, len(moves) - 5)].id, cur))  # 5 bars on
+        self._select(first, length)
+        said = []
+        doc = SimpleNamespace(model=m, push=self.push, prompter=SimpleNamespace(info=said.append))
+        before, pushes = state(m), self.pushes
+        if not GroupMoveEdits(doc).set_from_routine():
+            assert said and self.pushes == pushes and state(m) == before, said
+        else:
+            self.group_moves += 1
 
     def undo(self) -> bool:
         """One undo step, checked against the history; False when there is none."""
@@ -444,12 +478,18 @@ _dances: dict = {}
 @settings(max_examples=max(1, settings.default.max_examples * 5 // 12))
 @given(start=STARTS, ops=OPS)
 def test_undo_all_restores_the_start_and_redo_all_the_end(demo, start, ops):
+    undo_all_redo_all_replay(demo, start, ops)
+
+
+def undo_all_redo_all_replay(demo, start, ops) -> None:
+    """The property: ``ops`` from ``start``, then undo all, redo all (twice) and a replay (see the module doc)."""
     m = fresh_model(demo) if start == "empty" else edited_start(demo, _dances)
     h = run(m, ops)
     note(f"{h.pushes} commands pushed, stack index {h.idx} of {h.stack.count()}")
     for op in ops:
         event(f"op {op[0]}")
     event(f"pushes {h.pushes}")
+    event(f"group moves set {min(h.group_moves, 2)}")
     s0, s1 = h.hist[0], h.hist[-1]
     for _round in range(2):  # from wherever the sequence left the stack, and again from the end
         while h.undo():
@@ -466,6 +506,56 @@ def test_undo_all_restores_the_start_and_redo_all_the_end(demo, start, ops):
     m.set_selection(None)  # as the first run began
     again = run(m, ops)
     assert again.trace == h.trace, "replaying the edits after undoing them gave other results"
+
+
+@pytest.fixture(scope="module")
+def routine_demo(qapp, tmp_path_factory):
+    """The demo library (a copy) with the generated trio imported as one routine, and the demo song."""
+    import shutil
+
+    from engine.demo.routine import TRIO_SPOTS, add_routine
+    from engine.library.store import Library
+
+    folder = tmp_path_factory.mktemp("routine-demo")
+    d = Demo.__new__(Demo)
+    d.song, d.library_path = demo_song(), folder / "demo.sqlite"
+    shutil.copyfile(demo_paths().library_path, d.library_path)
+    d.library = Library.open(d.library_path)
+    add_routine(d.library, folder / "generated_routine", spots=TRIO_SPOTS)
+    yield d
+    d.library.close()
+
+
+# The group move among every other edit, drawn about one step in five.
+GROUP_MOVE = st.tuples(st.just("groupmove"), BAR, st.integers(0, 4), PICK)
+MOVE_OPS = st.lists(st.integers(0, 4).flatmap(lambda k: GROUP_MOVE if k == 0 else OP), min_size=6, max_size=12)
+
+
+@settings(max_examples=max(1, settings.default.max_examples * 5 // 24))
+@given(start=STARTS, ops=MOVE_OPS)
+def test_group_moves_among_the_edits_undo_exactly(routine_demo, start, ops):
+    """The property above on a library holding a routine, with Set Group Move among the edits."""
+    undo_all_redo_all_replay(routine_demo, start, ops)
+
+
+def test_a_group_move_among_modes_dancers_and_generate_is_exact_undo_steps(routine_demo):
+    """A fixed run (so each is surely reached): a unison, a group move over part of it (three dancers
+    added for it), a mirror over its middle, Generate, a dancer moved and one removed; undo all, redo all."""
+    ops = [("dancer", "add", 0), ("group", "mode", 1, 7), ("groupmove", 3, 4, 3), ("group", "mode", 5, 8),
+           ("generate",), ("dancer", "move", 8), ("dancer", "remove", 1), ("undo", 2), ("redo", 1)]
+    h = run(fresh_model(routine_demo), ops)
+    m = h.m
+    moves = [x for x in h.hist[5]["group"]["modes"] if x["mode"] == "routine"]
+    assert [(x["first"], x["last"]) for x in moves] == [(3, 7)], h.hist[5]["group"]
+    parts = [x for x in m.group["modes"] if x["mode"] == "routine"]
+    assert [(x["first"], x["last"]) for x in parts] == [(3, 4), (6, 7)], m.group
+    s0, s1 = h.hist[0], h.hist[-1]
+    while h.undo():
+        pass
+    assert state(m) == s0
+    while h.redo():
+        pass
+    assert state(m) == s1
 
 
 SELECTION_OPS = st.lists(st.one_of(
