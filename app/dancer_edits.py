@@ -32,7 +32,14 @@ class DancerEdits:
         i = m.current_dancer if i is None else int(i)
         if m.n_dancers < 2 or not 0 <= i < m.n_dancers:
             return
-        self.doc.push(RemoveDancerCommand(m, i))
+        cmd = RemoveDancerCommand(m, i)
+        gone = [s for s in m.group.get("modes", []) if s["mode"] == "routine" and i in s["dancers"]
+                and len(s["dancers"]) < 3]  # a pair's group move: one member left is no group move
+        self.doc.push(cmd)
+        for s in gone:
+            self.doc.prompter.info(i18n.tr("The group move on bars {first}–{last} went with {name}: a group move "
+                                           "needs two dancers. Their bars keep their moves.",
+                                           first=s["first"] + 1, last=s["last"] + 1, name=cmd.dancer.name))
 
     def rename(self, i: int, name: str) -> bool:
         """Name dancer ``i`` ``name``; False (and why, in the status bar) when it cannot be a name."""

@@ -178,3 +178,20 @@ def test_the_timeline_and_the_stage_show_the_group_move(trio_window, qtbot):
     assert np.allclose([s[:2] for s in view.spots],
                        [[x.motion.root_pos[f, 0], x.motion.root_pos[f, 2]] for x in staged.dancers], atol=1e-6)
     assert view.caption == "Bar 5: group move"
+
+
+def test_a_group_move_left_with_one_dancer_goes_and_the_editor_says_so(doc):
+    m, stack = doc.model, doc.undo_stack
+    doc.dancers.add()
+    doc.dancers.add()
+    _set_group_move(doc, 1, 3)
+    bars = [[m.bar(b, d).segment for b in range(1, 4)] for d in range(3)]
+    said = len(doc.prompter.said)
+    doc.dancers.remove(2)
+    assert _moves(m) == [(1, 3, (0, 1), tuple(bars[d][0] for d in range(2)))] and len(doc.prompter.said) == said
+    doc.dancers.remove(1)
+    _check(m)
+    assert _moves(m) == [] and [m.bar(b, 0).segment for b in range(1, 4)] == bars[0], "the bars keep their moves"
+    assert doc.prompter.said[-1].startswith("The group move on bars 2–4 went with Dancer 2"), doc.prompter.said
+    stack.undo()
+    assert _moves(m) == [(1, 3, (0, 1), tuple(bars[d][0] for d in range(2)))]

@@ -1905,5 +1905,9 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>Bar {bar}: formation keyframe, group move</source>
         <translation>小節 {bar}: フォーメーションのキーフレーム、グループムーブ</translation>
     </message>
+    <message>
+        <source>The group move on bars {first}–{last} went with {name}: a group move needs two dancers. Their bars keep their moves.</source>
+        <translation>小節 {first}〜{last} のグループムーブは {name} とともになくなりました: グループムーブには 2 人以上のダンサーが必要です。各小節のムーブはそのまま残ります。</translation>
+    </message>
 </context>
 </TS>
