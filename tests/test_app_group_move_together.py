@@ -17,7 +17,7 @@ from PySide6.QtGui import QColor  # noqa: E402
 from app import i18n  # noqa: E402
 from app.commands import SetSegmentCommand  # noqa: E402
 from engine import project_group  # noqa: E402
-from test_app_group_moves import Said, _lead_move, doc  # noqa: E402,F401  (the trio's library in a document)
+from test_app_group_moves import _lead_move, doc  # noqa: E402,F401  (the trio's library in a document)
 
 
 def _check(m):

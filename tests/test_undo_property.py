@@ -508,6 +508,17 @@ def undo_all_redo_all_replay(demo, start, ops) -> None:
     assert again.trace == h.trace, "replaying the edits after undoing them gave other results"
 
 
+def undo_all_redo_all(h: Harness) -> None:
+    """Undo every step (the first state exactly), then redo every one (the last state exactly)."""
+    s0, s1 = h.hist[0], h.hist[-1]
+    while h.undo():
+        pass
+    assert state(h.m) == s0
+    while h.redo():
+        pass
+    assert state(h.m) == s1
+
+
 @pytest.fixture(scope="module")
 def routine_demo(qapp, tmp_path_factory):
     """The demo library (a copy) with the generated trio imported as one routine, and the demo song."""
@@ -549,13 +560,7 @@ def test_a_group_move_among_modes_dancers_and_generate_is_exact_undo_steps(routi
     assert [(x["first"], x["last"]) for x in moves] == [(3, 7)], h.hist[5]["group"]
     parts = [x for x in m.group["modes"] if x["mode"] == "routine"]
     assert [(x["first"], x["last"]) for x in parts] == [(3, 4), (6, 7)], m.group
-    s0, s1 = h.hist[0], h.hist[-1]
-    while h.undo():
-        pass
-    assert state(m) == s0
-    while h.redo():
-        pass
-    assert state(m) == s1
+    undo_all_redo_all(h)
 
 
 SELECTION_OPS = st.lists(st.one_of(
@@ -696,10 +701,4 @@ def test_group_edits_among_dancer_edits_are_exact_undo_steps(demo):
     m = h.m
     assert h.pushes == 13, h.pushes  # the removal of a dancer undone, and its redo branch dropped
     assert [f["bar"] for f in m.group["formations"]] == [9] and m.n_dancers == 3
-    s0, s1 = h.hist[0], h.hist[-1]
-    while h.undo():
-        pass
-    assert state(m) == s0
-    while h.redo():
-        pass
-    assert state(m) == s1
+    undo_all_redo_all(h)
