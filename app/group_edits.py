@@ -70,10 +70,20 @@ class GroupEdits:
     # ------------------------------------------------------------------ formations
     def move_spot(self, dancer: int, x: float, z: float, bar: Optional[int] = None) -> bool:
         """Dancer ``dancer`` to ``(x, z)`` m in the keyframe on ``bar`` (default the target bar;
-        made from the spots in force there when it has none)."""
+        made from the spots in force there when it has none). Not a member of a group move on a bar
+        after its first (up to the one after its last, where it arrives back): there the capture
+        places it (``engine.group.routine``), and the editor says so instead."""
         m = self.doc.model
         bar = self.target_bar() if bar is None else int(bar)
         if bar is None or not 0 <= dancer < m.n_dancers:
+            return False
+        move = next((s for s in m.group.get("modes", []) if s["mode"] == "routine" and dancer in s["dancers"]
+                     and s["first"] < bar <= s["last"] + 1), None)
+        if move is not None:  # the capture places its members there: a keyframe would change nothing
+            self.doc.prompter.info(i18n.tr("{name} is in a group move on bar {bar}: its dancers stand where their "
+                                           "capture puts them. Drag them on its first bar ({first}) to move the "
+                                           "whole group.", name=m.dancer(dancer).name, bar=bar + 1,
+                                           first=move["first"] + 1))
             return False
         after = project_group.group_with_spot(m.group, bar, int(dancer), x, z, stage.spots_at_bar(m, bar))
         name = m.dancer(dancer).name

@@ -195,3 +195,18 @@ def test_a_group_move_left_with_one_dancer_goes_and_the_editor_says_so(doc):
     assert doc.prompter.said[-1].startswith("The group move on bars 2–4 went with Dancer 2"), doc.prompter.said
     stack.undo()
     assert _moves(m) == [(1, 3, (0, 1), tuple(bars[d][0] for d in range(2)))]
+
+
+def test_a_members_dot_dragged_inside_a_group_move_says_where_to_drag_it(doc):
+    m, stack = doc.model, doc.undo_stack
+    doc.dancers.add()
+    doc.dancers.add()
+    doc.dancers.add()
+    _set_group_move(doc, 2, 4)
+    count = stack.count()
+    for bar in (3, 5):  # inside, and the bar after it (where the members arrive back from the capture)
+        assert not doc.group.move_spot(1, 1.5, -1.0, bar=bar)
+        assert stack.count() == count and "first bar (3)" in doc.prompter.said[-1], doc.prompter.said
+    assert doc.group.move_spot(3, 1.5, -1.0, bar=3), "a dancer outside the group move is placed as ever"
+    assert doc.group.move_spot(1, 1.5, -1.0, bar=2) and doc.group.move_spot(1, 0.5, -1.0, bar=6)
+    assert stack.count() == count + 3

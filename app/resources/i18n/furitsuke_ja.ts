@@ -1909,5 +1909,9 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>The group move on bars {first}–{last} went with {name}: a group move needs two dancers. Their bars keep their moves.</source>
         <translation>小節 {first}〜{last} のグループムーブは {name} とともになくなりました: グループムーブには 2 人以上のダンサーが必要です。各小節のムーブはそのまま残ります。</translation>
     </message>
+    <message>
+        <source>{name} is in a group move on bar {bar}: its dancers stand where their capture puts them. Drag them on its first bar ({first}) to move the whole group.</source>
+        <translation>{name} は小節 {bar} でグループムーブの中にいます: そのダンサーはキャプチャの位置に立ちます。グループ全体を動かすには、最初の小節 ({first}) でドラッグしてください。</translation>
+    </message>
 </context>
 </TS>
