@@ -23,6 +23,15 @@ from .models import stage
 from .wording import mode_name, preset_label
 
 
+def takes_chain(model):
+    """``chain(move, k)`` for ``engine.project_group``'s edits: the move ``k`` bars on in its take
+    in the model's library (a group move cut in parts reads its later parts' members with it)."""
+    from engine.group.modes import successor
+
+    library = model.library
+    return None if library is None else (lambda seg, k: successor(library, seg, k))
+
+
 def _bars_words(bars) -> str:
     return f"{bars[0] + 1}" if len(bars) == 1 else f"{bars[0] + 1}–{bars[-1] + 1}"
 
@@ -61,10 +70,20 @@ class GroupEdits:
     # ------------------------------------------------------------------ formations
     def move_spot(self, dancer: int, x: float, z: float, bar: Optional[int] = None) -> bool:
         """Dancer ``dancer`` to ``(x, z)`` m in the keyframe on ``bar`` (default the target bar;
-        made from the spots in force there when it has none)."""
+        made from the spots in force there when it has none). Not a member of a group move on a bar
+        after its first (up to the one after its last, where it arrives back): there the capture
+        places it (``engine.group.routine``), and the editor says so instead."""
         m = self.doc.model
         bar = self.target_bar() if bar is None else int(bar)
         if bar is None or not 0 <= dancer < m.n_dancers:
+            return False
+        move = next((s for s in m.group.get("modes", []) if s["mode"] == "routine" and dancer in s["dancers"]
+                     and s["first"] < bar <= s["last"] + 1), None)
+        if move is not None:  # the capture places its members there: a keyframe would change nothing
+            self.doc.prompter.info(i18n.tr("{name} is in a group move on bar {bar}: its dancers stand where their "
+                                           "capture puts them. Drag them on its first bar ({first}) to move the "
+                                           "whole group.", name=m.dancer(dancer).name, bar=bar + 1,
+                                           first=move["first"] + 1))
             return False
         after = project_group.group_with_spot(m.group, bar, int(dancer), x, z, stage.spots_at_bar(m, bar))
         name = m.dancer(dancer).name
@@ -116,7 +135,8 @@ class GroupEdits:
             return False
         first, last = bars[0], bars[-1]
         after = project_group.group_with_mode(m.group, first, last, range(m.n_dancers), mode,
-                                              leader=m.current_dancer, canon_counts=canon_counts)
+                                              leader=m.current_dancer, canon_counts=canon_counts,
+                                              chain=takes_chain(m))
         span = _bars_words(bars)
         return self._push(after, lambda: i18n.tr("{mode} on bars {bars}", mode=mode_name(mode, canon_counts), bars=span))
 
@@ -138,7 +158,7 @@ class GroupEdits:
         chosen = set(self.mirrored())
         chosen = chosen | {int(dancer)} if on else chosen - {int(dancer)}
         after = project_group.group_with_mode(m.group, bars[0], bars[-1], range(m.n_dancers), "mirror",
-                                              leader=m.current_dancer, mirrored=sorted(chosen))
+                                              leader=m.current_dancer, mirrored=sorted(chosen), chain=takes_chain(m))
         name, span = m.dancer(dancer).name, _bars_words(bars)
         if on:
             return self._push(after, lambda: i18n.tr("Mirror {name} on bars {bars}", name=name, bars=span))

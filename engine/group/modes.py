@@ -97,23 +97,33 @@ def twin_id(library, seg_id: int) -> int:
     return int(twin)
 
 
+def _follows(spans, dancer: int) -> set:
+    """The leaders whose moves ``dancer`` dances somewhere (unison, mirror, canon; a group move's
+    bars come from its takes, not from a plan)."""
+    return {s.leader for s in spans if s.mode not in ("own", "routine") and dancer in s.dancers and dancer != s.leader}
+
+
 def planning_order(n_dancers: int, spans) -> list[int]:
-    """Leaders first (in index order), then everyone else."""
-    leaders = sorted({s.leader for s in spans if s.mode != "own"})
-    return leaders + [d for d in range(n_dancers) if d not in leaders]
-
-
-def _follows(dancer: int, s: ModeSpan) -> bool:
-    return s.mode not in ("own", "routine") and dancer in s.dancers and dancer != s.leader
+    """Every dancer after the leaders it follows; of those ready, leaders first (in index order),
+    then everyone else. Two dancers who each follow the other somewhere (a unison led by one, a
+    mirror by the other) are a loop: the first of them left is planned first, and again at the end
+    (:func:`plan_group`)."""
+    leaders = {s.leader for s in spans if s.mode not in ("own", "routine")}
+    order: list[int] = []
+    while len(order) < n_dancers:
+        left = [d for d in range(n_dancers) if d not in order]
+        ready = [d for d in left if _follows(spans, d) <= set(order)] or left[:1]
+        order.append(min(ready, key=lambda d: (d not in leaders, d)))
+    return order
 
 
 def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
     """Bar → segment id the spans lock for ``dancer``, from the leaders' ``plans`` (those not made
-    yet are passed over: :func:`plan_group` plans the dancer again once they are); a group move's
-    bars last, over any other span's (its members dance them whatever the others say)."""
+    yet lock nothing); a group move's bars last, over any other span's (its members dance them
+    whatever the others say)."""
     out = {}
     for s in spans:
-        if not _follows(dancer, s) or plans[s.leader] is None:
+        if s.mode in ("own", "routine") or dancer not in s.dancers or dancer == s.leader or plans[s.leader] is None:
             continue
         leader = plans[s.leader].assignments
         for b in s.bars():
@@ -125,6 +135,12 @@ def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
     return out
 
 
+def _led_bars(spans, dancer: int, plan) -> dict[int, int]:
+    """Bar → the move ``dancer``'s ``plan`` has on the bars it leads (what its followers copied)."""
+    return {b: int(plan.assignments[b]) for s in spans if s.mode not in ("own", "routine") and s.leader == dancer
+            for b in s.bars()}
+
+
 def member_chain(library, seg_id: int, n: int) -> list[int]:
     """``seg_id`` and its natural successors, ``n`` segments; ``ValueError`` when the take ends first."""
     out = [int(seg_id)]
@@ -134,6 +150,16 @@ def member_chain(library, seg_id: int, n: int) -> list[int]:
             raise ValueError(f"the take of segment {seg_id} ends {n - len(out)} bar(s) before the group move does")
         out.append(int(nxt))
     return out
+
+
+def successor(library, seg_id: int, k: int) -> int | None:
+    """The move ``k`` bars after ``seg_id`` in its take (its ``k``-th natural successor), or None
+    when the take ends first: the ``chain`` a group move cut in parts reads its members with
+    (``engine.project_group``)."""
+    try:
+        return member_chain(library, seg_id, int(k) + 1)[-1]
+    except ValueError:
+        return None
 
 
 def member_bars(library, span: ModeSpan, dancer: int) -> dict[int, int]:
@@ -170,18 +196,14 @@ def plan_group(library, song, n_dancers: int, spans, *, locked=None, music_weigh
     # successor table, which the library keeps anyway).
     dense = connect.join_cost(library.features) if len(library) <= compose.EXACT_LIMIT and n_dancers > 1 else None
     twins: dict = {}
-    # A leader may follow another leader on other bars (Ren leads bars 4-11, Aoi leads 12-15, each
-    # following the other there): whoever was planned before its leader is planned again once every
-    # leader is, its bars it leads kept as they were (its followers were locked to them).
-    early = []
+    early = []  # dancers planned before a leader they follow (a loop): planned again at the end
     for d in planning_order(n_dancers, spans):
-        if any(_follows(d, s) and plans[s.leader] is None for s in spans):
+        if any(plans[leader] is None for leader in _follows(spans, d)):
             early.append(d)
         plans[d] = _plan_one(library, song, d, locked[d], spans, plans, music_weight, seed, dense, twins)
-    for d in early:
-        led = {b: int(plans[d].assignments[b]) for s in spans if s.mode not in ("own", "routine") and s.leader == d
-               for b in s.bars()}
-        plans[d] = _plan_one(library, song, d, led | dict(locked[d]), spans, plans, music_weight, seed, dense, twins)
+    for d in early:  # its followers copied its led bars: those kept, its own follows now locked
+        plans[d] = _plan_one(library, song, d, {**_led_bars(spans, d, plans[d]), **locked[d]}, spans, plans,
+                             music_weight, seed, dense, twins)
     return plans
 
 

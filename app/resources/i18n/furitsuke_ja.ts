@@ -1893,5 +1893,25 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>Mirror &amp;These Dancers</source>
         <translation>ミラーするダンサー(&amp;T)</translation>
     </message>
+    <message>
+        <source>Group move</source>
+        <translation>グループムーブ</translation>
+    </message>
+    <message>
+        <source>Bar {bar}: group move</source>
+        <translation>小節 {bar}: グループムーブ</translation>
+    </message>
+    <message>
+        <source>Bar {bar}: formation keyframe, group move</source>
+        <translation>小節 {bar}: フォーメーションのキーフレーム、グループムーブ</translation>
+    </message>
+    <message>
+        <source>The group move on bars {first}–{last} went with {name}: a group move needs two dancers. Their bars keep their moves.</source>
+        <translation>小節 {first}〜{last} のグループムーブは {name} とともになくなりました: グループムーブには 2 人以上のダンサーが必要です。各小節のムーブはそのまま残ります。</translation>
+    </message>
+    <message>
+        <source>{name} is in a group move on bar {bar}: its dancers stand where their capture puts them. Drag them on its first bar ({first}) to move the whole group.</source>
+        <translation>{name} は小節 {bar} でグループムーブの中にいます: そのダンサーはキャプチャの位置に立ちます。グループ全体を動かすには、最初の小節 ({first}) でドラッグしてください。</translation>
+    </message>
 </context>
 </TS>
