@@ -34,7 +34,7 @@ sets a group move likewise. A group move cut in parts keeps valid ``members`` fo
 moves, ``engine.group.modes.successor``); a part left with fewer than two dancers goes;
 ``group_with_formation`` / ``group_with_spot`` / ``group_without_formation`` set,
 move a dancer in, or remove a keyframe; ``group_with_contact`` allows a pair to
-touch; ``group_with_group_move`` sets a group move (a routine span); ``group_on_bars``
+touch; ``group_on_bars``
 cuts the group to a shorter song (a new beat grid).
 """
 from __future__ import annotations
@@ -382,17 +382,6 @@ def group_with_contact(g: dict, a: int, b: int, allowed: bool = True) -> dict:
         raise ValueError("a contact is between two dancers")
     contacts = [p for p in g.get("contacts", []) if sorted(p) != pair] + ([pair] if allowed else [])
     return dict(copy.deepcopy(g), contacts=sorted(contacts))
-
-
-def group_with_group_move(g: dict, span: dict) -> dict:
-    """``g`` with the group move ``span`` (a ``routine`` mode's entry) set; a saved group move that
-    shares bars and dancers with it gives way to it, as in the editor's Set Group Move from Routine."""
-    def covered(m):
-        return (m["mode"] == "routine" and m["first"] <= span["last"] and span["first"] <= m["last"]
-                and bool(set(m["dancers"]) & set(span["dancers"])))
-
-    return dict(copy.deepcopy(g), modes=[copy.deepcopy(m) for m in g.get("modes", []) if not covered(m)]
-                + [copy.deepcopy(span)])
 
 
 def group_on_bars(g: dict, n_bars: int) -> dict:

@@ -175,10 +175,11 @@ def test_group_sets_a_group_move_on_a_saved_project(trio, click_song, cli_env, t
     code, _, err = _run(["group", str(src), "--group-move", "dancer1:2-4"], capsys)
     assert code == 0, err
     again = read_project(src)["group"]["modes"]
-    assert [(m["first"], m["last"]) for m in again if m["mode"] == "routine"] == [(2, 4)], "the old one gave way"
+    # as the editor's Set Group Move: the old one gives way on the new one's bars, its bar before stays
+    assert [(m["first"], m["last"]) for m in again if m["mode"] == "routine"] == [(1, 1), (2, 4)]
     code, stdout, err = _run(["evaluate", str(src), "--json"], capsys)
     assert code == 0, err
-    assert [(m["first"], m["last"]) for m in json.loads(stdout)["group_moves"]] == [(2, 4)]
+    assert [(m["first"], m["last"]) for m in json.loads(stdout)["group_moves"]] == [(1, 1), (2, 4)]
 
 
 def test_an_edit_cut_short_leaves_the_project_whole(library, click_song, cli_env, tmp_path, capsys,  # noqa: F811

@@ -169,7 +169,7 @@ def write_project(args, library, song, locked: dict, music_weight: float) -> int
         moves = group_move_spans(parse_group_moves(args.group_move), library, n, n_bars)
     except ValueError as err:
         return _error("generate", str(err))
-    g = with_group_moves(g, moves)
+    g = with_group_moves(g, moves, library)
     first = {"bars": [{"segment": int(locked[b]), "locked": True, "origin": "user"} if b in locked else
                       {"segment": None, "locked": False, "origin": None} for b in range(n_bars)], "sessions": {}}
     d = {"format": FORMAT, "schema_version": SCHEMA_VERSION, "song": _ref(args.song, args.out, sha256=song.sha256),
@@ -179,12 +179,15 @@ def write_project(args, library, song, locked: dict, music_weight: float) -> int
                                names=names, colours=None, music_weight=music_weight, fps=args.fps)
 
 
-def with_group_moves(g: dict, spans) -> dict:
-    """``g`` with the group moves ``spans`` (:func:`group_move_spans`) set, one after the other."""
+def with_group_moves(g: dict, spans, library) -> dict:
+    """``g`` with the group moves ``spans`` (:func:`group_move_spans`) set, one after the other, as
+    the editor's Set Group Move sets one: the spans under it cut (a group move cut keeps its parts,
+    their members read on in their takes from ``library``)."""
+    from engine.group.modes import successor
     from engine.project_group import group_with_group_move
 
     for span in spans:
-        g = group_with_group_move(g, span.to_json())
+        g = group_with_group_move(g, span.to_json(), chain=lambda seg, k: successor(library, seg, k))
     return g
 
 
@@ -290,7 +293,7 @@ def edit_project(args) -> int:
     with Library.open(library_path) as library:
         check_segment_ids(d, library.ids, args.project, library_path)
         try:
-            g = with_group_moves(g, group_move_spans(moves, library, n, n_bars))
+            g = with_group_moves(g, group_move_spans(moves, library, n, n_bars), library)
         except ValueError as err:
             return _error("group", str(err))
         return _generate_and_write("group", dict(d, **refs), g, d["dancers"], library, song, args, names=names,
