@@ -20,9 +20,12 @@ cosine is its largest term for most near pairs, so the true nearest moves are
 usually among the candidates, but not always: moves much alike once shifted
 (the bench's variations are shifted by up to ¼ beat) fall out. Share of the
 exact 10 nearest found (``bench/bench_move_map.py``'s libraries, 300 rows):
-steps 1–2 alone with 40 candidates 0.81 on a 20,000-segment library, and 0.84
-with 180 candidates at 100,000; with the two joins 0.99 at 20,000 (one join
-0.96), for about as many ``Sim`` pairs as 120 candidates alone would cost.
+steps 1–2 alone: 0.94 on the shared library; with 40 candidates 0.81 at 20,000
+segments, with 180 candidates 0.97–0.99 at 20,000 and 0.84 at 100,000. With 40
+candidates and the two joins: 0.98 on the shared library, 0.99 at 20,000 (one
+join 0.96), but only 0.80 at 100,000, for about as many ``Sim`` pairs as 120
+candidates alone would cost (t-SNE on the 100,000 lists: 0.41 either way, the
+layout, not the lists, is what falls short there).
 
 :func:`exact_neighbours` gives the exact lists of a few query rows (one pass
 over the library per six queries): what the measure of a layout is taken against.
