@@ -17,9 +17,11 @@ load 4, 29 minutes at load 12 (``bench/bench_move_map.py``; once per library: st
 nearest points on the map that are among its 10 nearest moves under ``Sim``, 300
 rows; chosen on the shared library and a 20,000-segment varied library, judged on
 another seed's 20,000 and on 100,000): the 10-neighbour uniform affinities against
-the earlier 60 neighbours at perplexity 19: shared library (376 segments) 0.47
-(0.48 over every row) against 0.43; 20,000 0.61 against 0.60 (same lists); 100,000
-0.41 against 0.39; a random layout 0.025, 0.001, 0.000. Tried and dropped (shared
+the earlier 60 neighbours at perplexity 19 (and the lists before the joins):
+shared library (376 segments) 0.47 (0.48 over every row) against 0.43; 20,000
+0.61 against 0.57, and 0.62 on another seed's 20,000; 100,000 0.41 against 0.39
+(0.386, 0.399, 0.411 after 500, 750 and 1,000 iterations: more would help there,
+at about 60 s of CPU per 250); a random layout 0.025, 0.001, 0.000. Tried and dropped (shared
 library, every row; 20,000): 5–20 uniform neighbours (0.44–0.46), perplexity 3–30
 on 10–90 neighbours (0.38–0.43), degrees of freedom 0.3–0.8 (0.47–0.48; 0.41 at
 20,000), late exaggeration 0.3–2 (0.23–0.42), 1,500–2,000 iterations (0.48),
@@ -47,6 +49,8 @@ the 10-neighbour layout: 0.35 placed, 0.39 laid out whole). When more than
 started from the old positions and the new ones so placed
 (``MoveMap.relaid``): the old points then move a median 0.05 of the map's size
 (after the best similarity transform; 0.04 with 60 neighbours), the agreement 0.47.
+At 20,000 (the last 5% of the takes new): placed 0.55 against 0.62 laid out
+whole; laid out again, the old points move a median 0.008 of the map, agreement 0.61.
 
 **Stored with the library** (``Library.store_array``, names ``move_map_*``,
 key ``"latest"``): the segment ids, their positions and the library revision
