@@ -227,3 +227,16 @@ def test_the_preference_follows_the_good_mark_and_is_zero_for_shown_moves():
     near = unshown[sim[unshown] >= np.quantile(sim[unshown], 0.9)]
     far = unshown[sim[unshown] <= np.quantile(sim[unshown], 0.5)]
     assert pref[near].mean() > pref[far].mean() + 0.2
+
+
+def test_without_opentsne_scikit_learns_t_sne_lays_it_out(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "openTSNE", None)  # ``import openTSNE`` raises ImportError
+    f = varied_moves(300, seed=2)
+    xy = mm.lay_out(f)
+    assert xy.shape == (300, 2) and np.isfinite(xy).all()
+    rows = np.arange(0, 300, 3)
+    truth = exact_neighbours(f, rows)
+    chance = neighbour_agreement(np.random.default_rng(0).random((300, 2)), truth, rows)
+    assert neighbour_agreement(xy, truth, rows) > 5 * chance
