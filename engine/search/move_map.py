@@ -20,8 +20,9 @@ another seed's 20,000 and on 100,000): the 10-neighbour uniform affinities again
 the earlier 60 neighbours at perplexity 19 (and the lists before the joins):
 shared library (376 segments) 0.47 (0.48 over every row) against 0.43; 20,000
 0.61 against 0.57, and 0.62 on another seed's 20,000; 100,000 0.41 against 0.39
-(0.386, 0.399, 0.411 after 500, 750 and 1,000 iterations: more would help there,
-at about 60 s of CPU per 250); a random layout 0.025, 0.001, 0.000. Tried and dropped (shared
+(0.386, 0.399, 0.411, 0.415, 0.420 after 500, 750, 1,000, 1,250 and 1,500
+iterations, each 250 costing 60–130 s of CPU more: not kept, the time is the
+limit there); a random layout 0.025, 0.001, 0.000. Tried and dropped (shared
 library, every row; 20,000): 5–20 uniform neighbours (0.44–0.46), perplexity 3–30
 on 10–90 neighbours (0.38–0.43), degrees of freedom 0.3–0.8 (0.47–0.48; 0.41 at
 20,000), late exaggeration 0.3–2 (0.23–0.42), 1,500–2,000 iterations (0.48),
