@@ -353,3 +353,62 @@ def test_set_group_replaces_the_group_settings_checked_against_the_dancers(model
         m.set_group(g)
     assert [s[:2] for s in m.group["formations"][0]["spots"]] == [[-1, 0], [0, 0], [1, 0]]
     assert m.revision("group") != rev
+
+
+def test_six_dancers_rows_are_readable_at_the_default_window_size(demo_window, qtbot):
+    """Six dancers in a 1400×900 window: the dock grows so that every row is at least as high as
+    its dancer's name, each name sits inside its own row and inside the visible plot, the names do
+    not overlap, the waveform keeps its height, the bars are painted in every row, and a click on
+    the last row reaches it. Before, the rows shared a 230 px dock: 15 px rows under 25 px names."""
+    from PySide6.QtCore import QRect
+
+    from app.views.timeline_view import WAVE_MIN_PX
+
+    win = demo_window
+    for _ in range(5):
+        win.act_add_dancer.trigger()
+    qtbot.wait(50)
+    m, tl = win.model, win.timeline
+    assert m.n_dancers == 6
+    t = float(sum(m.bar_time(5))) / 2
+    visible = QRect(tl.plot.mapTo(tl, tl.plot.rect().topLeft()), tl.plot.size())
+    visible.setBottom(tl._to_widget(t, -100.0).y())  # the view box's bottom (the time axis under it)
+    visible.setTop(tl._to_widget(t, 100.0).y())
+    assert tl.plot.mapTo(win, tl.plot.rect().bottomLeft()).y() <= win.statusBar().geometry().top()
+    assert tl._to_widget(t, -1.0).y() - tl._to_widget(t, 1.0).y() >= WAVE_MIN_PX
+    img = tl.grab().toImage()
+    names = []
+    for row, name in enumerate(tl.names):
+        top, bottom = tl._to_widget(t, row_top(row)).y(), tl._to_widget(t, row_top(row) - STRIP_H).y()
+        assert bottom - top >= tl.row_min_px() - 1, (row, top, bottom)
+        rect = tl.plot.mapTo(tl, tl.plot.mapFromScene(name.sceneBoundingRect()).boundingRect().topLeft())
+        label = QRect(rect, tl.plot.mapFromScene(name.sceneBoundingRect()).boundingRect().size())
+        assert visible.contains(label), (row, label, visible)
+        assert top - 1 <= label.top() and label.bottom() <= bottom + 1, (row, label, top, bottom)
+        assert all(not label.intersects(other) for other in names), row
+        names.append(label)
+        centre = tl.strip_point(t, row)
+        assert visible.contains(centre)
+        assert img.pixelColor(centre).name() != tl.plot.backgroundBrush().color().name()  # a bar painted there
+    _click_row(qtbot, win, t, 5)
+    assert m.current_dancer == 5 and m.selected_bar == 5
+    # a unison band on every row and a red mark on the last row: both on screen, in their colours
+    from app.views import group_menu
+    from app.views.timeline_modes import BAND_H, MODE_COLOURS
+
+    m.set_selection(2, 5)
+    group_menu.update(win)
+    win.act_modes[1].trigger()
+    assert sorted(b[0] for b in tl.modes.bands()) == list(range(6)) and tl.modes.bands()[0][3] == "unison"
+    tl.unsolved.marks = lambda: [(5, 8, "overlap")]
+    tl.unsolved.update()
+    qtbot.wait(50)
+    img = tl.grab().toImage()
+    t0, t1 = m.bar_time(3)
+    for row in range(6):
+        band = tl._to_widget(t0 + 0.37 * (t1 - t0), row_top(row) - BAND_H / 2)
+        assert visible.contains(band) and img.pixelColor(band) == MODE_COLOURS["unison"], row
+    t0, t1 = m.bar_time(8)
+    red = tl._to_widget(t0 + 0.37 * (t1 - t0), row_top(5) - STRIP_H * 0.6)
+    assert visible.contains(red) and img.pixelColor(red) != img.pixelColor(tl.strip_point(t0 + 0.37 * (t1 - t0), 4))
+    assert img.pixelColor(red).red() > 150 > img.pixelColor(red).green(), img.pixelColor(red).name()  # the red mark

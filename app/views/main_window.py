@@ -89,6 +89,7 @@ class MainWindow(QMainWindow):
         self.timeline.modes = ModesLayer(self.timeline)  # the group's mode bands and formation ticks
         self.timeline_dock = self.add_dock(self.timeline, lambda: i18n.tr("Timeline"), "timelineDock",
                                            Qt.BottomDockWidgetArea)
+        self.model.dancersChanged.connect(lambda: window_layout.fit_timeline(self))  # after the timeline's rows
         self.library_dock = library_dock(self)  # the takes, their tempo, Fix tempo… (View ▸ Library)
         self.move_map_dock = move_map_dock(self)  # every move on a plane (View ▸ Move Map)
         self.stage_dock = stage_dock(self)  # the dancers on the stage, seen from above (View ▸ Stage)

@@ -4,7 +4,9 @@ One row of bars per dancer, top to bottom in the dancers' order; with more than
 one, each row carries its dancer's colour and name, and a click on a row makes
 that dancer the current one (the candidate panel then searches for it); the
 other rows are drawn dimmer. A project of one dancer shows one row, as before
-groups.
+groups. Each row is at least as high as its dancer's name and the waveform keeps
+``WAVE_MIN_PX``: the plot's least height grows with the dancers and the window
+grows the timeline's dock to it (``window_layout.fit_timeline``).
 
 Reads the ProjectModel; selection goes to the model (it is not an edit). A
 click on the bar strip selects bars; a click on the waveform or the time ruler
@@ -42,6 +44,9 @@ ROW_BAND = 0.08  # the dancer's colour along the bottom of its row (more than on
 DIM_OTHERS = 150  # the alpha of the rows of the dancers not being edited
 LABEL_COLOR, LABEL_SELECTED = QColor(230, 230, 230), QColor(255, 210, 74)  # bar numbers; the selected bars'
 LABEL_GAP_PX = 6  # room between two bar numbers
+WAVE_MIN_PX = 48  # the waveform's height (-1..1) at the least, whatever the number of dancers
+NAME_MARGIN_PX = 1  # around a dancer's name (Qt's default 4 px made the label taller than a row)
+PLOT_MIN_PX = 120  # the plot of one dancer's timeline, as before groups
 
 
 def row_top(row: int) -> float:
@@ -58,6 +63,14 @@ def row_at(y: float, n_rows: int):
         return None
     row = int((STRIP_TOP - y) // ROW_PITCH)
     return row if row < n_rows and y >= row_top(row) - STRIP_H else None
+
+
+def view_bottom(n_rows: int) -> float:
+    """The lowest y (plot units) the view shows: under the last of ``n_rows`` rows."""
+    return row_top(n_rows - 1) - STRIP_H - 0.05
+
+
+VIEW_TOP = 1.05  # over the waveform's peak
 
 
 def bar_color(st) -> QColor:
@@ -301,10 +314,28 @@ class TimelineView(QWidget):
 
     # ------------------------------------------------------------------ model -> view
     def _fit_rows(self):
-        """Room for every dancer's row under the waveform, in the height the plot has (a
-        taller minimum would push the last rows out of a dock the window keeps small)."""
+        """Every dancer's row under the waveform, sharing the height the plot has; the plot's
+        least height grows with the dancers (``plot_min_height``) and the window grows the
+        dock to it (a taller minimum alone pushed the last rows out of a dock kept small)."""
         n = self.model.n_dancers
-        self.plot.getViewBox().setYRange(row_top(n - 1) - STRIP_H - 0.05, 1.05, padding=0)
+        self.plot.getViewBox().setYRange(view_bottom(n), VIEW_TOP, padding=0)
+        self.plot.setMinimumHeight(self.plot_min_height())
+
+    def row_min_px(self) -> int:
+        """The least height (px) of a dancer's strip: its name, in the names' font, fits in it."""
+        font = self.names[0].textItem.font() if self.names else self.font()
+        return QFontMetrics(font).height() + 2 * NAME_MARGIN_PX + 2
+
+    def plot_min_height(self) -> int:
+        """The plot's least height (px): every row ``row_min_px`` high and the waveform
+        ``WAVE_MIN_PX``, at the view's one scale, plus the time axis; one dancer: as before.
+        The dock grows to it (``window_layout.fit_timeline``), so no row is ever squeezed."""
+        n = self.model.n_dancers
+        if n <= 1:
+            return PLOT_MIN_PX
+        px_per_unit = max(self.row_min_px() / STRIP_H, WAVE_MIN_PX / 2.0)
+        axis = self.plot.getPlotItem().getAxis("bottom")
+        return int(np.ceil(px_per_unit * (VIEW_TOP - view_bottom(n)))) + int(axis.minimumHeight()) + 4
 
     def _dancers_changed(self):
         """A dancer added, removed, renamed or moved: the rows, their names and colours again."""
@@ -315,6 +346,7 @@ class TimelineView(QWidget):
         if len(dancers) > 1:
             for row, d in enumerate(dancers):
                 t = pg.TextItem(d.name, color=QColor(d.colour), anchor=(0, 0.5), fill=pg.mkBrush(30, 30, 34))
+                t.textItem.document().setDocumentMargin(NAME_MARGIN_PX)
                 t.setZValue(6)
                 self.plot.addItem(t)
                 self.names.append(t)

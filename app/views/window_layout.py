@@ -12,8 +12,10 @@ window (a window made larger gets larger cards, not a larger viewport only).
 
 The window calls ``apply_minimums(win)`` once, ``default_docks(win)`` for the
 first layout, ``restore_layout(win, geometry, state)`` on start,
-``save_layout(win)`` on close and ``relayout(win, old_size)`` from its resize
-event (the first one, at show, drops a restored layout that is not sane).
+``save_layout(win)`` on close, ``relayout(win, old_size)`` from its resize
+event (the first one, at show, drops a restored layout that is not sane) and
+``fit_timeline(win)`` when the dancers change: the timeline's rows keep a least
+height each (``TimelineView.plot_min_height``) and the dock grows to hold them.
 """
 from __future__ import annotations
 
@@ -40,7 +42,26 @@ def _preferred(win, size: QSize | None = None) -> tuple[int, int]:
     """The default panel width and timeline height (px) for the window's size (or ``size``)."""
     size = win.size() if size is None else size
     return (min(PANEL_WIDTH, int(PANEL_SHARE * size.width())),
-            min(TIMELINE_HEIGHT, int(TIMELINE_SHARE * size.height())))
+            max(min(TIMELINE_HEIGHT, int(TIMELINE_SHARE * size.height())), _rows_height(win)))
+
+
+ROWS_SLACK = 12  # px over the timeline's least height: the dock at the default is not "pressed to its minimum"
+
+
+def _rows_height(win) -> int:
+    """The timeline dock's height that gives every dancer's row its least height (two dancers or more)."""
+    if win.model.n_dancers <= 1:
+        return 0
+    tl = win.timeline  # under the dock's title: the legend, the plot at its least height, the scrollbar
+    return tl.y() + tl.layout().itemAt(0).sizeHint().height() + tl.plot.minimumHeight() + \
+        tl.scrollbar.sizeHint().height() + ROWS_SLACK
+
+
+def fit_timeline(win) -> None:
+    """Dancers added (or removed): a docked timeline lower than its rows need grows to the default
+    height for them; a taller one (the creator's, or one of fewer dancers) stays as it is."""
+    if _docked(win.timeline_dock) and win.timeline_dock.height() < _rows_height(win):
+        win.resizeDocks([win.timeline_dock], [_preferred(win)[1]], Qt.Vertical)
 
 
 def _docked(dock) -> bool:
