@@ -412,3 +412,33 @@ def test_six_dancers_rows_are_readable_at_the_default_window_size(demo_window, q
     red = tl._to_widget(t0 + 0.37 * (t1 - t0), row_top(5) - STRIP_H * 0.6)
     assert visible.contains(red) and img.pixelColor(red) != img.pixelColor(tl.strip_point(t0 + 0.37 * (t1 - t0), 4))
     assert img.pixelColor(red).red() > 150 > img.pixelColor(red).green(), img.pixelColor(red).name()  # the red mark
+
+
+def test_six_dancers_in_the_smallest_window_scroll_their_rows_never_squeeze_them(qtbot, home):  # noqa: F811
+    """At 800×550 the dock cannot grow enough: the rows keep their least height and a vertical
+    scrollbar brings each one into view (the current dancer's at once), where a click reaches it."""
+    from PySide6.QtCore import QRect
+
+    win = shown_window(qtbot, (800, 550))
+    try:
+        win.document.load_demo()
+        assert win.wait_idle(300) and win.model.ready, win.errors
+        for _ in range(5):
+            win.act_add_dancer.trigger()
+        qtbot.wait(50)
+        m, tl = win.model, win.timeline
+        assert tl.rows_scrollbar.isVisible() and m.current_dancer == 5
+        t = float(sum(m.bar_time(4))) / 2
+        for row in (5, 0, 3):
+            if row != m.current_dancer:
+                tl.show_row(row)
+            qtbot.wait(20)
+            visible = QRect(tl.plot.mapTo(tl, tl.plot.rect().topLeft()), tl.plot.size())
+            visible.setTop(tl._to_widget(t, 100.0).y())
+            visible.setBottom(tl._to_widget(t, -100.0).y())
+            top, bottom = tl._to_widget(t, row_top(row)).y(), tl._to_widget(t, row_top(row) - STRIP_H).y()
+            assert bottom - top >= tl.row_min_px() - 1 and visible.top() <= top and bottom <= visible.bottom(), row
+            _click_row(qtbot, win, t, row)
+            assert m.current_dancer == row and m.selected_bar == 4
+    finally:
+        close_window(win)

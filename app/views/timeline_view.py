@@ -5,8 +5,8 @@ one, each row carries its dancer's colour and name, and a click on a row makes
 that dancer the current one (the candidate panel then searches for it); the
 other rows are drawn dimmer. A project of one dancer shows one row, as before
 groups. Each row is at least as high as its dancer's name and the waveform keeps
-``WAVE_MIN_PX``: the plot's least height grows with the dancers and the window
-grows the timeline's dock to it (``window_layout.fit_timeline``).
+``WAVE_MIN_PX``: the window grows the timeline's dock for the rows
+(``window_layout.fit_timeline``), and where it cannot, the rows scroll vertically.
 
 Reads the ProjectModel; selection goes to the model (it is not an edit). A
 click on the bar strip selects bars; a click on the waveform or the time ruler
@@ -47,6 +47,7 @@ LABEL_GAP_PX = 6  # room between two bar numbers
 WAVE_MIN_PX = 48  # the waveform's height (-1..1) at the least, whatever the number of dancers
 NAME_MARGIN_PX = 1  # around a dancer's name (Qt's default 4 px made the label taller than a row)
 PLOT_MIN_PX = 120  # the plot of one dancer's timeline, as before groups
+ROWS_SCROLL_UNITS = 1000  # the rows scrollbar's steps per plot unit
 
 
 def row_top(row: int) -> float:
@@ -226,10 +227,9 @@ class TimelineView(QWidget):
         self.texts = i18n.Texts(self)
         self.texts.add(self.plot.getPlotItem().getAxis("bottom").setToolTip,
                        lambda: i18n.tr("time (s): click to move the play head"))
-        self.plot.setMinimumHeight(120)
+        self.plot.setMinimumHeight(PLOT_MIN_PX)
         vb = self.plot.getViewBox()
         vb.setMouseEnabled(x=True, y=False)
-        self._fit_rows()
         self.plot.hideButtons()  # pyqtgraph's auto-range "A": "Fit song" does that, in words
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
@@ -253,7 +253,17 @@ class TimelineView(QWidget):
         top.addWidget(self.legend, 1)
         top.addWidget(self.fit_button)
         layout.addLayout(top)
-        layout.addWidget(self.plot, 1)
+        body = QHBoxLayout()
+        body.setContentsMargins(0, 0, 0, 0)
+        body.setSpacing(0)
+        body.addWidget(self.plot, 1)
+        # rows that do not fit a dock the window cannot grow (a small window): scrolled, never squeezed
+        self.rows_scrollbar = QScrollBar(Qt.Vertical, self)
+        self.rows_scrollbar.setObjectName("timelineRowsScrollBar")
+        self.rows_scrollbar.hide()
+        self.rows_scrollbar.valueChanged.connect(lambda _v: self._fit_rows())
+        body.addWidget(self.rows_scrollbar)
+        layout.addLayout(body, 1)
         self.scrollbar = QScrollBar(Qt.Horizontal, self)
         self.scrollbar.setObjectName("timelineScrollBar")
         self.scrollbar.valueChanged.connect(self._scrolled)
@@ -294,6 +304,7 @@ class TimelineView(QWidget):
         vb.sigXRangeChanged.connect(lambda *_: self._sync_scrollbar())
         # A narrower window with the same seconds in view: the numbers must thin out again.
         vb.sigResized.connect(lambda *_: self._update_view_dependent())
+        vb.sigResized.connect(lambda *_: self._fit_rows())
         self.plot.keyPressEvent = self._key  # keys go to the plot, which has focus after a click
 
         model.songChanged.connect(self._song_changed)
@@ -302,6 +313,7 @@ class TimelineView(QWidget):
         model.selectionChanged.connect(self._bars_changed)
         model.dancersChanged.connect(self._dancers_changed)
         model.currentDancerChanged.connect(lambda _i: self._place_labels())
+        model.currentDancerChanged.connect(self.show_row)
         self._dancers_changed()
         self._song_changed()
         self.unsolved = UnsolvedMarks(self, row_top, STRIP_H)  # a group's overlaps left: red bars
@@ -314,28 +326,55 @@ class TimelineView(QWidget):
 
     # ------------------------------------------------------------------ model -> view
     def _fit_rows(self):
-        """Every dancer's row under the waveform, sharing the height the plot has; the plot's
-        least height grows with the dancers (``plot_min_height``) and the window grows the
-        dock to it (a taller minimum alone pushed the last rows out of a dock kept small)."""
+        """Every dancer's row under the waveform, sharing the height the plot has, but never
+        smaller than the least scale (``_px_per_unit``): then the rows scroll under the
+        vertical scrollbar. The window grows the dock to ``plot_height_for_rows`` where it
+        can (a taller minimum height instead pushed the last rows out of a dock kept small)."""
         n = self.model.n_dancers
-        self.plot.getViewBox().setYRange(view_bottom(n), VIEW_TOP, padding=0)
-        self.plot.setMinimumHeight(self.plot_min_height())
+        vb = self.plot.getViewBox()
+        span = VIEW_TOP - view_bottom(n)
+        shown = span if n <= 1 else min(span, vb.height() / self._px_per_unit())  # plot units the view holds
+        sb = self.rows_scrollbar
+        sb.blockSignals(True)
+        sb.setRange(0, int(round((span - shown) * ROWS_SCROLL_UNITS)))
+        sb.setPageStep(max(1, int(round(shown * ROWS_SCROLL_UNITS))))
+        sb.setSingleStep(int(ROW_PITCH * ROWS_SCROLL_UNITS))
+        sb.blockSignals(False)
+        sb.setVisible(sb.maximum() > 0)
+        top = VIEW_TOP - sb.value() / ROWS_SCROLL_UNITS
+        vb.setYRange(top - shown, top, padding=0)
+
+    def show_row(self, row: int) -> None:
+        """Scroll the rows (when they do not all fit) so that dancer ``row``'s is in view."""
+        sb = self.rows_scrollbar
+        if not sb.isVisible():
+            return
+        shown = sb.pageStep() / ROWS_SCROLL_UNITS
+        top = VIEW_TOP - sb.value() / ROWS_SCROLL_UNITS
+        hi, lo = row_top(row) + 0.05, row_top(row) - STRIP_H - 0.05
+        if hi > top:
+            sb.setValue(int(round((VIEW_TOP - hi) * ROWS_SCROLL_UNITS)))
+        elif lo < top - shown:
+            sb.setValue(int(round((VIEW_TOP - lo - shown) * ROWS_SCROLL_UNITS)))
 
     def row_min_px(self) -> int:
         """The least height (px) of a dancer's strip: its name, in the names' font, fits in it."""
         font = self.names[0].textItem.font() if self.names else self.font()
         return QFontMetrics(font).height() + 2 * NAME_MARGIN_PX + 2
 
-    def plot_min_height(self) -> int:
-        """The plot's least height (px): every row ``row_min_px`` high and the waveform
-        ``WAVE_MIN_PX``, at the view's one scale, plus the time axis; one dancer: as before.
-        The dock grows to it (``window_layout.fit_timeline``), so no row is ever squeezed."""
+    def _px_per_unit(self) -> float:
+        """The view's least scale (px per plot unit): a row ``row_min_px`` high, the waveform ``WAVE_MIN_PX``."""
+        return max(self.row_min_px() / STRIP_H, WAVE_MIN_PX / 2.0)
+
+    def plot_height_for_rows(self) -> int:
+        """The plot's height (px) that shows every row at the least scale, with the time axis;
+        one dancer: its minimum, as before. The window grows the dock to it where it can
+        (``window_layout.fit_timeline``); a lower plot scrolls its rows (``rows_scrollbar``)."""
         n = self.model.n_dancers
         if n <= 1:
             return PLOT_MIN_PX
-        px_per_unit = max(self.row_min_px() / STRIP_H, WAVE_MIN_PX / 2.0)
         axis = self.plot.getPlotItem().getAxis("bottom")
-        return int(np.ceil(px_per_unit * (VIEW_TOP - view_bottom(n)))) + int(axis.minimumHeight()) + 4
+        return int(np.ceil(self._px_per_unit() * (VIEW_TOP - view_bottom(n)))) + int(axis.minimumHeight()) + 4
 
     def _dancers_changed(self):
         """A dancer added, removed, renamed or moved: the rows, their names and colours again."""
@@ -351,6 +390,7 @@ class TimelineView(QWidget):
                 self.plot.addItem(t)
                 self.names.append(t)
         self._fit_rows()
+        self.show_row(self.model.current_dancer)
         self._place_labels()
         self._bars_changed()
         self._place_names()

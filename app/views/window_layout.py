@@ -15,7 +15,7 @@ first layout, ``restore_layout(win, geometry, state)`` on start,
 ``save_layout(win)`` on close, ``relayout(win, old_size)`` from its resize
 event (the first one, at show, drops a restored layout that is not sane) and
 ``fit_timeline(win)`` when the dancers change: the timeline's rows keep a least
-height each (``TimelineView.plot_min_height``) and the dock grows to hold them.
+height each (``TimelineView.plot_height_for_rows``) and the dock grows to hold them.
 """
 from __future__ import annotations
 
@@ -53,7 +53,7 @@ def _rows_height(win) -> int:
     if win.model.n_dancers <= 1:
         return 0
     tl = win.timeline  # under the dock's title: the legend, the plot at its least height, the scrollbar
-    return tl.y() + tl.layout().itemAt(0).sizeHint().height() + tl.plot.minimumHeight() + \
+    return tl.y() + tl.layout().itemAt(0).sizeHint().height() + tl.plot_height_for_rows() + \
         tl.scrollbar.sizeHint().height() + ROWS_SLACK
 
 
