@@ -365,11 +365,12 @@ def test_six_dancers_rows_are_readable_at_the_default_window_size(demo_window, q
     from app.views.timeline_view import WAVE_MIN_PX
 
     win = demo_window
+    before = win.timeline_dock.height()
     for _ in range(5):
         win.act_add_dancer.trigger()
     qtbot.wait(50)
     m, tl = win.model, win.timeline
-    assert m.n_dancers == 6
+    assert m.n_dancers == 6 and win.timeline_dock.height() > before
     t = float(sum(m.bar_time(5))) / 2
     visible = QRect(tl.plot.mapTo(tl, tl.plot.rect().topLeft()), tl.plot.size())
     visible.setBottom(tl._to_widget(t, -100.0).y())  # the view box's bottom (the time axis under it)
@@ -412,6 +413,11 @@ def test_six_dancers_rows_are_readable_at_the_default_window_size(demo_window, q
     red = tl._to_widget(t0 + 0.37 * (t1 - t0), row_top(5) - STRIP_H * 0.6)
     assert visible.contains(red) and img.pixelColor(red) != img.pixelColor(tl.strip_point(t0 + 0.37 * (t1 - t0), 4))
     assert img.pixelColor(red).red() > 150 > img.pixelColor(red).green(), img.pixelColor(red).name()  # the red mark
+    # back to one dancer: the dock grown for six goes back to its height of before
+    for _ in range(5):
+        win.act_remove_dancer.trigger()
+    qtbot.wait(50)
+    assert m.n_dancers == 1 and win.timeline_dock.height() == before
 
 
 def test_six_dancers_in_the_smallest_window_scroll_their_rows_never_squeeze_them(qtbot, home):  # noqa: F811

@@ -58,10 +58,19 @@ def _rows_height(win) -> int:
 
 
 def fit_timeline(win) -> None:
-    """Dancers added (or removed): a docked timeline lower than its rows need grows to the default
-    height for them; a taller one (the creator's, or one of fewer dancers) stays as it is."""
-    if _docked(win.timeline_dock) and win.timeline_dock.height() < _rows_height(win):
-        win.resizeDocks([win.timeline_dock], [_preferred(win)[1]], Qt.Vertical)
+    """Dancers added or removed: a docked timeline lower than its rows need grows to the default
+    height for them; one still at the height grown for more dancers goes back to the default
+    (one dancer again: as before); one the creator made taller stays as it is."""
+    dock = win.timeline_dock
+    if not _docked(dock):
+        return
+    # the heights fit_timeline gave it (a Qt property, not our attribute): several, as dancers removed
+    # one after the other in one go see the dock's height before the layout applied the last one
+    grown = dock.property("grownHeights") or []
+    if dock.height() < _rows_height(win) or any(abs(dock.height() - h) <= FOLLOW_SLACK for h in grown):
+        height = _preferred(win)[1]
+        win.resizeDocks([dock], [height], Qt.Vertical)
+        dock.setProperty("grownHeights", [*grown[-5:], height] if _rows_height(win) else None)
 
 
 def _docked(dock) -> bool:
