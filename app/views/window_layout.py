@@ -12,8 +12,10 @@ window (a window made larger gets larger cards, not a larger viewport only).
 
 The window calls ``apply_minimums(win)`` once, ``default_docks(win)`` for the
 first layout, ``restore_layout(win, geometry, state)`` on start,
-``save_layout(win)`` on close and ``relayout(win, old_size)`` from its resize
-event (the first one, at show, drops a restored layout that is not sane).
+``save_layout(win)`` on close, ``relayout(win, old_size)`` from its resize
+event (the first one, at show, drops a restored layout that is not sane) and
+``fit_timeline(win)`` when the dancers change: the timeline's rows keep a least
+height each (``TimelineView.plot_height_for_rows``) and the dock grows to hold them.
 """
 from __future__ import annotations
 
@@ -40,7 +42,35 @@ def _preferred(win, size: QSize | None = None) -> tuple[int, int]:
     """The default panel width and timeline height (px) for the window's size (or ``size``)."""
     size = win.size() if size is None else size
     return (min(PANEL_WIDTH, int(PANEL_SHARE * size.width())),
-            min(TIMELINE_HEIGHT, int(TIMELINE_SHARE * size.height())))
+            max(min(TIMELINE_HEIGHT, int(TIMELINE_SHARE * size.height())), _rows_height(win)))
+
+
+ROWS_SLACK = 12  # px over the timeline's least height: the dock at the default is not "pressed to its minimum"
+
+
+def _rows_height(win) -> int:
+    """The timeline dock's height that gives every dancer's row its least height (two dancers or more)."""
+    if win.model.n_dancers <= 1:
+        return 0
+    tl = win.timeline  # under the dock's title: the legend, the plot at its least height, the scrollbar
+    return tl.y() + tl.layout().itemAt(0).sizeHint().height() + tl.plot_height_for_rows() + \
+        tl.scrollbar.sizeHint().height() + ROWS_SLACK
+
+
+def fit_timeline(win) -> None:
+    """Dancers added or removed: a docked timeline lower than its rows need grows to the default
+    height for them; one still at the height grown for more dancers goes back to the default
+    (one dancer again: as before); one the creator made taller stays as it is."""
+    dock = win.timeline_dock
+    if not _docked(dock):
+        return
+    # the heights fit_timeline gave it (a Qt property, not our attribute): several, as dancers removed
+    # one after the other in one go see the dock's height before the layout applied the last one
+    grown = dock.property("grownHeights") or []
+    if dock.height() < _rows_height(win) or any(abs(dock.height() - h) <= FOLLOW_SLACK for h in grown):
+        height = _preferred(win)[1]
+        win.resizeDocks([dock], [height], Qt.Vertical)
+        dock.setProperty("grownHeights", [*grown[-5:], height] if _rows_height(win) else None)
 
 
 def _docked(dock) -> bool:
