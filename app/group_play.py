@@ -125,7 +125,8 @@ class GroupPlay(QObject):
         def job(progress):
             from engine.group.evaluate import overlap_bars
 
-            group = group_from_settings(g, library, song, assignments, names, colours, music_weight=weight, fps=fps)
+            group = group_from_settings(g, library, song, assignments, names, colours, music_weight=weight, fps=fps,
+                                        progress=progress)
             return group, overlap_bars(group, song.bar_beats)
 
         def done(result):

@@ -123,8 +123,7 @@ def _group_job(model: ProjectModel, library, song, locked, music_weight: float, 
 
     def job(progress):
         group = generate_group(library, song, len(locked), **options, locked=locked, names=names, colours=colours,
-                               music_weight=music_weight, fps=fps)
-        progress.check()
+                               music_weight=music_weight, fps=fps, progress=progress)
         return group
 
     return job

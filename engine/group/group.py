@@ -17,7 +17,12 @@ from engine.group import stage as st
 from engine.group.routine import group_moves
 from engine.group.solve import Solved, solve
 from engine.group.steps import keep_apart, step_during_travel, travel_windows
+from engine.messages import msg
 from engine.motion.skeleton import Motion
+from engine.progress import NULL
+
+# where generate_group's stages end on its progress: planning, rendering, placing and solving
+PLANNED, RENDERED, SOLVED = 0.5, 0.8, 0.95
 
 
 @dataclass
@@ -73,7 +78,7 @@ def default_names(n: int) -> list[str]:
 def generate_group(library, song, n_dancers: int, *, formation="line", mode="own", spacing=st.DEFAULT_SPACING,
                    formations=None, spans=None, locked=None, contacts=(), hold_on_spot=False, names=None,
                    colours=None, music_weight=DEFAULT_MUSIC_WEIGHT, fps=DEFAULT_FPS, seed=0,
-                   stage: st.Stage | None = None, steps=True) -> GroupDance:
+                   stage: st.Stage | None = None, steps=True, progress=None) -> GroupDance:
     """A dance for ``n_dancers`` (1..6) on ``song`` from ``library``.
 
     ``formation``: a preset (:data:`engine.group.stage.PRESETS`) held all song, unless
@@ -81,7 +86,9 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
     ``unison``, ``mirror`` or ``canon:K`` over the whole song, unless ``spans`` (a list of
     :class:`engine.group.modes.ModeSpan`, a ``routine`` one a group move) is given; ``locked[d]``: dancer ``d``'s set bars (bar →
     segment id); ``contacts``: pairs allowed to touch; ``steps``: planted feet step through the
-    travels (:mod:`engine.group.steps`) instead of sliding with the body.
+    travels (:mod:`engine.group.steps`) instead of sliding with the body; ``progress``
+    (:class:`engine.progress.Progress`): planning each dancer, rendering, placing and solving,
+    stepping, cancelled between those stages and dancers.
     """
     if not 1 <= n_dancers <= MAX_DANCERS:
         raise ValueError(f"a group has 1 to {MAX_DANCERS} dancers, not {n_dancers}")
@@ -92,14 +99,18 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
     for f in formations:
         if len(f.spots) != n_dancers:
             raise ValueError(f"the formation at bar {f.bar} has {len(f.spots)} spots for {n_dancers} dancers")
-    plans = md.plan_group(library, song, n_dancers, spans, locked=locked, music_weight=music_weight, seed=seed)
-    dances = md.render_group(library, song, plans, fps=fps)
+    progress = progress or NULL
+    plans = md.plan_group(library, song, n_dancers, spans, locked=locked, music_weight=music_weight, seed=seed,
+                          progress=progress.sub(0.0, PLANNED))
+    dances = md.render_group(library, song, plans, fps=fps, progress=progress.sub(PLANNED, RENDERED))
     motions = md.mode_motions(dances, spans, song, fps)
     motions, formations, touching = group_moves(library, song, motions, spans, formations, fps)
+    progress.update(RENDERED, msg("progress.placing", "placing the dancers on the stage"))
     solved = solve(motions, formations, song.bar_beats, fps, contacts=contacts, hold_on_spot=hold_on_spot,
-                   stage=stage, contact_windows=touching)
+                   stage=stage, contact_windows=touching, progress=progress)
     placed = solved.motions
     if steps:
+        progress.update(SOLVED, msg("progress.stepping", "stepping through the travels"))
         windows = [travel_windows(solved.travels, d, fps, m.n_frames) for d, m in enumerate(placed)]
         stepped = [step_during_travel(m, motions[d], windows[d]) for d, m in enumerate(placed)]
         placed = keep_apart(stepped, placed, windows, contacts, own=motions)
@@ -108,6 +119,7 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
                                                          for i in range(n_dancers)]
     dancers = [GroupDancer(name=names[i], colour=colours[i], dance=dances[i], motion=placed[i])
                for i in range(n_dancers)]
+    progress.update(1.0)
     return GroupDance(dancers=dancers, spans=spans, formations=solved.formations, travels=solved.travels,
                       contacts=tuple(tuple(p) for p in contacts), solved=solved, fps=float(fps),
                       hold_on_spot=hold_on_spot, contact_windows=touching)

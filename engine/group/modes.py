@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.dance import compose, connect
+from engine.messages import msg
 from engine.motion import quat
 from engine.motion.skeleton import Motion
 
@@ -187,45 +188,67 @@ def _avoided(library, dancer: int, bars, plans, twins=None) -> dict[int, list[in
 
 
 def plan_group(library, song, n_dancers: int, spans, *, locked=None, music_weight=compose.DEFAULT_MUSIC_WEIGHT,
-               seed=0) -> list:
+               seed=0, progress=None) -> list:
     """One :class:`engine.dance.compose.Plan` per dancer: ``locked[d]`` (bar → segment id, the
-    dancer's own set bars) kept, the spans' locks applied, own bars distinct from the others'."""
+    dancer's own set bars) kept, the spans' locks applied, own bars distinct from the others'.
+    ``progress`` (:class:`engine.progress.Progress`): one equal share per plan made, cancelled
+    between dancers and inside each plan."""
     locked = locked or [{} for _ in range(n_dancers)]
     plans = [None] * n_dancers
     # The exact programme's N×N join costs, once for every dancer (large libraries use the
     # successor table, which the library keeps anyway).
     dense = connect.join_cost(library.features) if len(library) <= compose.EXACT_LIMIT and n_dancers > 1 else None
     twins: dict = {}
-    early = []  # dancers planned before a leader they follow (a loop): planned again at the end
-    for d in planning_order(n_dancers, spans):
-        if any(plans[leader] is None for leader in _follows(spans, d)):
-            early.append(d)
-        plans[d] = _plan_one(library, song, d, locked[d], spans, plans, music_weight, seed, dense, twins)
+    order = planning_order(n_dancers, spans)
+    early = [d for i, d in enumerate(order)  # planned before a leader they follow (a loop): again at the end
+             if any(leader not in order[:i] for leader in _follows(spans, d))]
+    shares = _shares(progress, len(order) + len(early), n_dancers)
+    for d in order:
+        plans[d] = _plan_one(library, song, d, locked[d], spans, plans, music_weight, seed, dense, twins,
+                             next(shares)(d))
     for d in early:  # its followers copied its led bars: those kept, its own follows now locked
         plans[d] = _plan_one(library, song, d, {**_led_bars(spans, d, plans[d]), **locked[d]}, spans, plans,
-                             music_weight, seed, dense, twins)
+                             music_weight, seed, dense, twins, next(shares)(d))
     return plans
 
 
-def _plan_one(library, song, d: int, locked: dict, spans, plans, music_weight, seed, dense, twins=None):
+def _shares(progress, n: int, n_dancers: int):
+    """``n`` equal sub-ranges of ``progress`` in turn, each a function of the dancer it plans for
+    that starts it (a cancellation point between dancers); None each without ``progress``."""
+    for i in range(n):
+        def start(d, i=i):
+            if progress is None:
+                return None
+            share = progress.sub(i / n, (i + 1) / n)
+            share.update(0.0, msg("progress.planning_dancer", "planning dancer {number} of {count}",
+                                  number=d + 1, count=n_dancers))
+            return share
+        yield start
+
+
+def _plan_one(library, song, d: int, locked: dict, spans, plans, music_weight, seed, dense, twins=None,
+              progress=None):
     """Dancer ``d``'s plan: ``locked`` kept, the spans' locks from the leaders planned so far
     (``twins``: each segment's twin looked up already, filled in)."""
     lk = dict(locked)
     lk.update(locked_by_spans(library, d, spans, plans))
     free = [b for b in range(len(song.bar_beats)) if b not in lk]
     return compose.plan(library, song, lk, music_weight=music_weight, seed=seed,
-                        avoid=_avoided(library, d, free, plans, twins), dense_cost=dense)
+                        avoid=_avoided(library, d, free, plans, twins), dense_cost=dense, progress=progress)
 
 
-def render_group(library, song, plans, *, fps=compose.DEFAULT_FPS) -> list:
-    """Each dancer's :class:`engine.dance.compose.Dance`; dancers on the same moves share one render."""
+def render_group(library, song, plans, *, fps=compose.DEFAULT_FPS, progress=None) -> list:
+    """Each dancer's :class:`engine.dance.compose.Dance`; dancers on the same moves share one render
+    (``progress``: one equal share per render, cancelled between and inside them)."""
     done: dict = {}
     out = []
     shared: dict = {}  # per-take work, once for every dancer
+    n = len({tuple(int(i) for i in p.assignments) for p in plans})
     for p in plans:
         key = tuple(int(i) for i in p.assignments)
         if key not in done:
-            done[key] = compose.render(library, song, p, fps=fps, shared=shared)
+            share = progress.sub(len(done) / n, (len(done) + 1) / n) if progress is not None else None
+            done[key] = compose.render(library, song, p, fps=fps, shared=shared, progress=share)
         out.append(done[key])
     return out
 

@@ -617,12 +617,12 @@ def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset()):
 
 
 def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_spot=False,
-          stage: st.Stage | None = None, lanes=True, contact_windows=None) -> Solved:
+          stage: st.Stage | None = None, lanes=True, contact_windows=None, progress=None) -> Solved:
     """Place ``motions`` (canonical, one per dancer, the song's frames) on ``formations`` over the
     song's ``bar_beats (N, 5)`` and keep bodies apart (see the module doc). ``contacts``: pairs
     allowed to touch; ``contact_windows``: pair → frames ``[(first, stop)]`` it may touch in only;
     ``lanes``: plan each formation change's paths on the dots first
-    (:mod:`engine.group.lanes`)."""
+    (:mod:`engine.group.lanes`); ``progress``: cancelled between the overlaps it fixes."""
     stage = stage or st.Stage()
     forms = sorted(formations, key=lambda f: f.bar)
     n_frames = motions[0].n_frames
@@ -638,6 +638,8 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     actions, unsolved, given_up, cache, dirty = lane_actions, [], set(), {}, set(range(len(motions)))
     previous = None
     for _ in range(MAX_ROUNDS):
+        if progress is not None:
+            progress.check()
         c = _first_conflict(layout, periods, allowed, given_up, cache, dirty, previous)
         dirty, previous = set(), layout
         if c is None:

@@ -1,0 +1,45 @@
+"""A group's jobs behave like every other job (issue 26; pytest-qt, on the built-in demo):
+Generate of a group moves the progress bar and stops when cancelled, not only drops its result
+at the end; an export asked while the dancers are being placed waits for them; the bars a
+Generate left overlapping are measured in the job, not on the GUI thread.
+"""
+from __future__ import annotations
+
+import pytest
+
+from test_app_support import home  # noqa: F401
+
+from app.models.engine_jobs import generate_job  # noqa: E402
+from engine.errors import Cancelled  # noqa: E402
+from engine.progress import Progress  # noqa: E402
+from test_app_editor import model  # noqa: E402,F401  (the demo's library and song in a model)
+from test_app_dancers import demo_window  # noqa: E402,F401  (the demo in a shown window)
+from test_app_group_play import _three  # noqa: E402
+
+
+def test_cancel_stops_a_group_generate_between_its_dancers(model):
+    _three(model)
+    _inputs, job = generate_job(model)
+    codes = []
+
+    def seen(fraction, message):
+        codes.append(getattr(message, "code", message))
+        if codes.count("progress.planning_dancer") == 2:
+            progress.cancel()  # what the status bar's Cancel does, from the GUI thread
+
+    progress = Progress(seen)
+    with pytest.raises(Cancelled):
+        job(progress)
+    assert codes.count("progress.planning_dancer") == 2 and "progress.placing" not in codes
+
+
+def test_the_progress_bar_moves_while_a_group_generates(demo_window):
+    win = demo_window
+    win.document.dancers.add()
+    win.document.dancers.add()
+    fractions = []
+    win.document.jobs.jobProgress.connect(lambda f, _m: fractions.append(f))
+    win.document.generate()
+    assert win.wait_idle(300) and win.errors == []
+    assert len(set(fractions)) >= 4 and fractions[-1] == 1.0, fractions
+    assert any(0.0 < f < 0.5 for f in fractions) and any(0.5 < f < 1.0 for f in fractions)
