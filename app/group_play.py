@@ -92,17 +92,13 @@ class GroupPlay(QObject):
         self.restage()
 
     def generated(self, group) -> str:
-        """Generate's ``GroupDance``, its dances just set on the dancers: staged as it is; what
-        the solver did, in words for the status line ("" for nothing)."""
-        from engine.group.evaluate import overlap_bars
-
+        """Generate's ``GroupDance``, its dances just set on the dancers, its overlaps' bars
+        measured in the job (``generate_job``): staged as it is; what the solver did, in words
+        for the status line ("" for nothing)."""
         self._timer.stop()
         self._from = self._inputs()
         m = self.doc.model
-        if self._from is None:
-            m.set_staged(None)
-        else:  # the overlaps' bars here: only pairs left overlapping, ~60 ms each (a rare case)
-            m.set_staged(group, overlap_bars(group, m.song.bar_beats))
+        m.set_staged(None if self._from is None else group, group.overlaps)
         return solved_summary(group.solved)
 
     def restage(self) -> None:
@@ -123,16 +119,13 @@ class GroupPlay(QObject):
         weight, fps = float(m.settings["music_weight"]), float(dancers[0][2].fps)
 
         def job(progress):
-            from engine.group.evaluate import overlap_bars
+            return group_from_settings(g, library, song, assignments, names, colours, music_weight=weight, fps=fps,
+                                       progress=progress, overlaps=True)
 
-            group = group_from_settings(g, library, song, assignments, names, colours, music_weight=weight, fps=fps,
-                                        progress=progress)
-            return group, overlap_bars(group, song.bar_beats)
-
-        def done(result):
+        def done(group):
             self._from = now
-            m.set_staged(*result)
-            self._say(result[0])
+            m.set_staged(group, group.overlaps)
+            self._say(group)
 
         def ended():
             self._running = False

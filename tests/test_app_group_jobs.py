@@ -43,3 +43,31 @@ def test_the_progress_bar_moves_while_a_group_generates(demo_window):
     assert win.wait_idle(300) and win.errors == []
     assert len(set(fractions)) >= 4 and fractions[-1] == 1.0, fractions
     assert any(0.0 < f < 0.5 for f in fractions) and any(0.5 < f < 1.0 for f in fractions)
+
+
+def test_the_bars_a_generate_left_overlapping_are_measured_in_the_job(demo_window, monkeypatch):
+    import threading
+
+    from engine.group import evaluate
+
+    win = demo_window
+    win.document.dancers.add()
+    win.document.dancers.add()
+    assert win.wait_idle(120)
+    m = win.model
+    m.set_group({"formations": [{"bar": 0, "spots": [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [2.0, 0.0, 0.0]]}]})
+    assert win.wait_idle(120)
+    measured = []
+    real = evaluate.overlap_bars
+
+    def on_which_thread(group, bar_beats):
+        measured.append(threading.current_thread() is threading.main_thread())
+        return real(group, bar_beats)
+
+    monkeypatch.setattr(evaluate, "overlap_bars", on_which_thread)
+    win.document.generate()  # dancers 1 and 2 on one spot: an overlap left, its bars red
+    assert win.wait_idle(300) and win.errors == []
+    assert m.staged is not None and m.staged.solved.unsolved
+    assert measured and not any(measured), measured  # never on the GUI thread
+    assert m.staged_overlaps == m.staged.overlaps and m.staged_overlaps[(0, 1)]
+    assert win.timeline.unsolved.marks()

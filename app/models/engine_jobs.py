@@ -96,7 +96,8 @@ def generate_job(model: ProjectModel):
     """``(inputs, job)`` for Generate: ``job(progress)`` fills every dancer's free bars. One
     dancer -> ``[Dance]``; a group -> its ``engine.group.group.GroupDance``
     (``engine.group.group.generate_group``: the model's modes, formations, contacts and hold on
-    spot, each dancer's locked bars kept; each dancer's ``Dance`` in ``.dancers[i].dance``).
+    spot, each dancer's locked bars kept; each dancer's ``Dance`` in ``.dancers[i].dance``; the bars
+    its overlaps left cover measured here, off the GUI thread, in ``.overlaps``).
     ``inputs`` (library, song, each dancer's locked bars) say what the dances were made from,
     so the caller can check they still hold."""
     from engine.dance import compose
@@ -123,7 +124,7 @@ def _group_job(model: ProjectModel, library, song, locked, music_weight: float, 
 
     def job(progress):
         group = generate_group(library, song, len(locked), **options, locked=locked, names=names, colours=colours,
-                               music_weight=music_weight, fps=fps, progress=progress)
+                               music_weight=music_weight, fps=fps, progress=progress, overlaps=True)
         return group
 
     return job

@@ -41,7 +41,9 @@ class GroupDance:
     """``dancers`` in timeline order, the ``spans`` (modes), the ``formations`` and ``travels``
     the solver settled on, the pairs allowed ``contacts`` (all song) and ``contact_windows`` (pair →
     song frames ``[(first, stop)]``: a group move's members), and the solver's ``solved`` record
-    (``solved.report()``: what was done, what could not be)."""
+    (``solved.report()``: what was done, what could not be); ``overlaps``: the bars each pair the
+    solver left overlapping covers (:func:`engine.group.evaluate.overlap_bars`), when the maker
+    measured them (``generate_group(..., overlaps=True)``), else None."""
 
     dancers: list
     spans: list
@@ -52,6 +54,7 @@ class GroupDance:
     fps: float
     hold_on_spot: bool = False
     contact_windows: dict = field(default_factory=dict)
+    overlaps: dict | None = None
 
     @property
     def motions(self) -> list:
@@ -78,7 +81,7 @@ def default_names(n: int) -> list[str]:
 def generate_group(library, song, n_dancers: int, *, formation="line", mode="own", spacing=st.DEFAULT_SPACING,
                    formations=None, spans=None, locked=None, contacts=(), hold_on_spot=False, names=None,
                    colours=None, music_weight=DEFAULT_MUSIC_WEIGHT, fps=DEFAULT_FPS, seed=0,
-                   stage: st.Stage | None = None, steps=True, progress=None) -> GroupDance:
+                   stage: st.Stage | None = None, steps=True, progress=None, overlaps=False) -> GroupDance:
     """A dance for ``n_dancers`` (1..6) on ``song`` from ``library``.
 
     ``formation``: a preset (:data:`engine.group.stage.PRESETS`) held all song, unless
@@ -88,7 +91,8 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
     segment id); ``contacts``: pairs allowed to touch; ``steps``: planted feet step through the
     travels (:mod:`engine.group.steps`) instead of sliding with the body; ``progress``
     (:class:`engine.progress.Progress`): planning each dancer, rendering, placing and solving,
-    stepping, cancelled between those stages and dancers.
+    stepping, cancelled between those stages and dancers; ``overlaps``: measure the bars the
+    overlaps left cover too (``GroupDance.overlaps``; ~60 ms a pair left overlapping, none else).
     """
     if not 1 <= n_dancers <= MAX_DANCERS:
         raise ValueError(f"a group has 1 to {MAX_DANCERS} dancers, not {n_dancers}")
@@ -119,7 +123,13 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
                                                          for i in range(n_dancers)]
     dancers = [GroupDancer(name=names[i], colour=colours[i], dance=dances[i], motion=placed[i])
                for i in range(n_dancers)]
+    group = GroupDance(dancers=dancers, spans=spans, formations=solved.formations, travels=solved.travels,
+                       contacts=tuple(tuple(p) for p in contacts), solved=solved, fps=float(fps),
+                       hold_on_spot=hold_on_spot, contact_windows=touching)
+    if overlaps:
+        from engine.group import evaluate  # it reads a GroupDance's fields
+
+        progress.check()
+        group.overlaps = evaluate.overlap_bars(group, song.bar_beats)
     progress.update(1.0)
-    return GroupDance(dancers=dancers, spans=spans, formations=solved.formations, travels=solved.travels,
-                      contacts=tuple(tuple(p) for p in contacts), solved=solved, fps=float(fps),
-                      hold_on_spot=hold_on_spot, contact_windows=touching)
+    return group

@@ -75,18 +75,18 @@ def group_options(g: dict, n_dancers: int, n_bars: int) -> dict:
 
 
 def group_from_settings(g: dict, library, song, assignments, names, colours, *, music_weight: float, fps: float,
-                        steps=True, progress=None):
+                        steps=True, progress=None, overlaps=False):
     """The group of the group settings ``g`` whose dancers (``names``, ``colours``) dance
     ``assignments`` (one list of move ids per dancer, one per bar of ``song``): nothing planned
     again (every bar locked to its move), the bodies placed and kept apart afresh. The editor
-    stages its dances with it (``progress``: :func:`engine.group.group.generate_group`'s);
+    stages its dances with it (``progress`` and ``overlaps``: :func:`engine.group.group.generate_group`'s);
     :func:`group_from_project` rebuilds a saved one."""
     from engine.group.group import generate_group
 
     locked = [{b: int(s) for b, s in enumerate(ids)} for ids in assignments]
     return generate_group(library, song, len(locked), **group_options(g, len(locked), len(song.bar_beats)),
                           locked=locked, names=list(names), colours=list(colours), music_weight=music_weight,
-                          fps=fps, steps=steps, progress=progress)
+                          fps=fps, steps=steps, progress=progress, overlaps=overlaps)
 
 
 def group_from_project(d: dict, library, song, assignments, *, steps=True):
