@@ -653,6 +653,10 @@ class DocumentController(QObject):
             return
         if self.model.n_dancers > 1 and dancer is not None:
             placed = self.group_play.placed("all" if dancer == "all" else self.model.dancer(self.model.current_dancer).name)
+            if placed is None and self.group_play.staging:  # the editor is placing them: export once it has
+                self.prompter.info(i18n.tr("Exporting once the dancers are placed on the stage…"))
+                self.group_play.when_staged(lambda: self.export_dance(path, fmt, options, dancer))
+                return
             if placed is None:
                 self.prompter.show_error(i18n.tr("The dancers are not on the stage yet: give every dancer a dance "
                                                  "(Generate) and wait for them to be placed."))

@@ -11,6 +11,8 @@ the dancers' dances, derived data like a dance's motion.
   every bar on its dance's moves (``engine.group.project.group_from_settings``, as ``furitsuke
   evaluate`` and ``export`` rebuild a saved group), the bodies placed and solved afresh. One
   staging at a time; a result the document moved past meanwhile is dropped and staged again.
+- What needs the staged group (File ▸ Export of a group) while a staging runs or is asked
+  for waits for it (``when_staged``), as a desktop editor finishes what it is doing first.
 - A group that no longer fits (another song, library or number of dancers, a dancer without a
   dance) is taken away as soon as the change is over (the views check the dancer count meanwhile).
 
@@ -33,6 +35,7 @@ class GroupPlay(QObject):
         self._from = None  # what the staged group was made of (see _inputs)
         self._running = False
         self._again = False
+        self._waiting = []  # when_staged's callbacks
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.setInterval(RESTAGE_AFTER_MS)
@@ -74,6 +77,24 @@ class GroupPlay(QObject):
         """A staging is asked for and not started yet (``DocumentController.wait_idle`` waits for it)."""
         return self._timer.isActive()
 
+    @property
+    def staging(self) -> bool:
+        """A staging is running or asked for: ``model.staged`` is about to be the document's."""
+        return self._running or self._timer.isActive()
+
+    def when_staged(self, fn) -> None:
+        """``fn()`` once no staging runs nor is asked for (at once when none is): an export
+        asked for while the dancers are being placed waits for them."""
+        self._waiting.append(fn)
+        self._idle()
+
+    def _idle(self) -> None:
+        if self.staging:
+            return
+        waiting, self._waiting = self._waiting, []
+        for fn in waiting:
+            fn()
+
     def is_current(self) -> bool:
         """Whether ``model.staged`` is the group of the document as it is now."""
         return self.doc.model.staged is not None and self._same(self._from, self._inputs())
@@ -90,6 +111,7 @@ class GroupPlay(QObject):
             self._from = None
             self.doc.model.set_staged(None)
         self.restage()
+        self._idle()  # nothing to stage again: what waited goes on
 
     def generated(self, group) -> str:
         """Generate's ``GroupDance``, its dances just set on the dancers, its overlaps' bars
@@ -132,6 +154,7 @@ class GroupPlay(QObject):
             if self._again:
                 self._again = False
                 self._timer.start()
+            self._idle()
 
         def stale():
             self._again = True  # the document moved on: stage what it is now

@@ -71,3 +71,26 @@ def test_the_bars_a_generate_left_overlapping_are_measured_in_the_job(demo_windo
     assert measured and not any(measured), measured  # never on the GUI thread
     assert m.staged_overlaps == m.staged.overlaps and m.staged_overlaps[(0, 1)]
     assert win.timeline.unsolved.marks()
+
+
+def test_an_export_asked_while_the_dancers_are_placed_waits_for_them(demo_window, tmp_path):
+    from test_app_group_play import _generated_trio, _line
+
+    win = demo_window
+    m = _generated_trio(win)
+    said = []
+    win.prompter.info = said.append
+    m.set_group({"formations": [{"bar": 0, "spots": _line(3, spacing=2.4)}]})  # a staging asked for
+    assert not win.document.group_play.is_current()
+    win.export_dance(str(tmp_path / "dance.vmd"), "vmd", {}, "all")  # before the dancers are placed again
+    assert win.wait_idle(300) and win.errors == [], win.errors
+    assert said[0] == "Exporting once the dancers are placed on the stage…", said
+    assert said[-1] == f"Exported {tmp_path / 'dance'}", said
+    assert sorted(p.name for p in (tmp_path / "dance").iterdir()) == ["Dancer 1.vmd", "Dancer 2.vmd", "Dancer 3.vmd"]
+    ours = {p.name: p.read_bytes() for p in (tmp_path / "dance").iterdir()}
+    from engine.cli import main as cli_main
+
+    assert win.save_project(tmp_path / "trio.furitsuke")  # the new formation's, as furitsuke export writes it
+    assert cli_main(["export", str(tmp_path / "trio.furitsuke"), "--dancer", "all", "--format", "vmd",
+                     "--out", str(tmp_path / "cli")]) == 0
+    assert ours == {p.name: p.read_bytes() for p in (tmp_path / "cli").iterdir()}

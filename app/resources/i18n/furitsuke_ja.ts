@@ -1913,5 +1913,9 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>{name} is in a group move on bar {bar}: its dancers stand where their capture puts them. Drag them on its first bar ({first}) to move the whole group.</source>
         <translation>{name} は小節 {bar} でグループムーブの中にいます: そのダンサーはキャプチャの位置に立ちます。グループ全体を動かすには、最初の小節 ({first}) でドラッグしてください。</translation>
     </message>
+    <message>
+        <source>Exporting once the dancers are placed on the stage…</source>
+        <translation>ダンサーをステージに配置し終えたら書き出します…</translation>
+    </message>
 </context>
 </TS>
