@@ -6,23 +6,7 @@ from engine.group.group import PLANNED, RENDERED, generate_group
 from engine.group.project import group_from_settings
 from engine.progress import Progress
 
-from test_compose import dance_take, fake_song
-
-
-@pytest.fixture(scope="module")
-def library(tmp_path_factory):
-    from engine.library.store import Library
-
-    lib = Library.open(tmp_path_factory.mktemp("grouplib") / "lib.sqlite")
-    for seed in range(4):
-        lib.add_take(dance_take(seed, seconds=16.0), f"take{seed}.bvh", bpm=120.0, first_beat=0.0)
-    yield lib
-    lib.close()
-
-
-@pytest.fixture(scope="module")
-def song():
-    return fake_song(n_bars=8, bpm=120.0)
+from test_group import WIDE, library, song  # noqa: F401  (four generated takes, an 8-bar song)
 
 
 def _recorder(stop_when=None):
@@ -39,7 +23,7 @@ def _recorder(stop_when=None):
 
 def test_generate_group_moves_the_bar_through_every_stage(library, song):
     progress, seen = _recorder()
-    generate_group(library, song, 3, mode="own", spacing=4.0, progress=progress)
+    generate_group(library, song, 3, mode="own", spacing=WIDE, progress=progress)
     fractions = [f for f, _ in seen]
     codes = [c for _, c in seen]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0
@@ -54,7 +38,7 @@ def test_generate_group_moves_the_bar_through_every_stage(library, song):
 def test_cancel_between_dancers_stops_the_planning(library, song):
     progress, seen = _recorder(lambda f, code: code == "progress.planning_dancer" and f > 0.0)  # the second
     with pytest.raises(Cancelled):
-        generate_group(library, song, 3, mode="own", spacing=4.0, progress=progress)
+        generate_group(library, song, 3, mode="own", spacing=WIDE, progress=progress)
     codes = [c for _, c in seen]
     assert codes.count("progress.planning_dancer") == 2 and "progress.rendering" not in codes
 
@@ -62,12 +46,12 @@ def test_cancel_between_dancers_stops_the_planning(library, song):
 def test_cancel_while_rendering_stops_before_the_stage(library, song):
     progress, seen = _recorder(lambda f, code: code == "progress.rendering")
     with pytest.raises(Cancelled):
-        generate_group(library, song, 2, mode="own", spacing=4.0, progress=progress)
+        generate_group(library, song, 2, mode="own", spacing=WIDE, progress=progress)
     assert "progress.placing" not in [c for _, c in seen]
 
 
 def test_a_restaging_takes_the_progress_too(library, song):
-    made = generate_group(library, song, 2, mode="own", spacing=4.0)
+    made = generate_group(library, song, 2, mode="own", spacing=WIDE)
     assignments = [[int(s) for s in d.dance.assignments] for d in made.dancers]
     progress, seen = _recorder(lambda f, code: code == "progress.placing")
     with pytest.raises(Cancelled):
