@@ -21,6 +21,7 @@ from dataclasses import replace
 import numpy as np
 
 from engine.dance.compose import frame_ceil
+from engine.group import stage as st
 
 LANE_M = 1.0  # dots of two travelling dancers stay this far apart (shoulder to shoulder, arms in)
 STAGGER_SHARE = 0.6  # as the body solver's
@@ -37,13 +38,7 @@ def dot_paths(trs: list, t: np.ndarray) -> np.ndarray:
     and bent as :func:`engine.group.stage.spot_tracks` does (the start before, the end after)."""
     out = np.empty((len(trs), len(t), 2))
     for i, tr in enumerate(trs):
-        u = np.clip((t - tr.t0) / max(tr.t1 - tr.t0, 1e-9), 0.0, 1.0)
-        u = u * u * u * (u * (6 * u - 15) + 10)
-        a = np.array([tr.start.x, tr.start.z])
-        path = np.array([tr.end.x, tr.end.z]) - a
-        length = float(np.hypot(*path))
-        left = np.array([path[1], -path[0]]) / length if length > 1e-9 else np.zeros(2)
-        out[i] = a + u[:, None] * path + (tr.bend_m * np.sin(np.pi * u))[:, None] * left
+        out[i] = st.travel_points(tr, st.travel_progress(tr, t))
     return out
 
 

@@ -179,6 +179,21 @@ def _wrap(a):
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
+def travel_progress(tr: Travel, t: np.ndarray) -> np.ndarray:
+    """How far along ``tr`` its dancer is at song times ``t``: 0 before it, 1 after, eased between."""
+    return smootherstep((t - tr.t0) / max(tr.t1 - tr.t0, 1e-9))
+
+
+def travel_points(tr: Travel, u: np.ndarray) -> np.ndarray:
+    """``(len(u), 2)`` m: the spot on the floor at progress ``u`` (:func:`travel_progress`) along
+    ``tr``'s path from start to end, bent sideways by its ``bend_m`` as a half sine."""
+    a = np.array([tr.start.x, tr.start.z])
+    path = np.array([tr.end.x, tr.end.z]) - a
+    length = float(np.hypot(*path))
+    left = np.array([path[1], -path[0]]) / length if length > 1e-9 else np.zeros(2)
+    return a + u[:, None] * path + (tr.bend_m * np.sin(np.pi * u))[:, None] * left
+
+
 def spot_tracks(formations, the_travels, n_frames: int, fps: float, dancers=None, frames=None) -> list:
     """Each dancer's :class:`SpotTrack` over ``n_frames`` song frames at ``fps``: the first
     keyframe's spot until its travels, each :class:`Travel` eased, the last spot after.
@@ -197,15 +212,9 @@ def spot_tracks(formations, the_travels, n_frames: int, fps: float, dancers=None
         phase = np.zeros(n_frames)
         mine = sorted((tr for tr in the_travels if tr.dancer == d), key=lambda tr: tr.keyframe)
         for tr in _travels_reaching(mine, t):
-            u = smootherstep((t - tr.t0) / max(tr.t1 - tr.t0, 1e-9))
+            u = travel_progress(tr, t)
             on = t >= tr.t0
-            a = np.array([tr.start.x, tr.start.z])
-            b = np.array([tr.end.x, tr.end.z])
-            path = b - a
-            length = float(np.hypot(*path))
-            left = np.array([path[1], -path[0]]) / length if length > 1e-9 else np.zeros(2)
-            bulge = tr.bend_m * np.sin(np.pi * u)
-            xz[on] = a + u[on, None] * path + bulge[on, None] * left
+            xz[on] = travel_points(tr, u[on])
             y0 = np.radians(tr.start.facing_deg)
             yaw[on] = y0 + u[on] * _wrap(np.radians(tr.end.facing_deg) - y0)
             phase[on] = tr.keyframe - 1 + u[on]
