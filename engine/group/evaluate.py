@@ -77,15 +77,16 @@ def keyframe_errors(group) -> np.ndarray:
     return out
 
 
-def formation_errors(group) -> list[float]:
-    """Per dancer, the largest root-to-spot distance on the floor at its keyframe arrivals, m."""
-    return [float(e) for e in keyframe_errors(group).max(axis=0)]
+def formation_errors(group, errors=None) -> list[float]:
+    """Per dancer, the largest root-to-spot distance on the floor at its keyframe arrivals, m
+    (``errors``: :func:`keyframe_errors` of ``group`` when the caller has them)."""
+    errors = keyframe_errors(group) if errors is None else errors
+    return [float(e) for e in errors.max(axis=0)]
 
 
-def _keyframe_figures(group) -> list[dict]:
+def _keyframe_figures(group, errors) -> list[dict]:
     """Per keyframe the solver placed (the creator's, widened where it had to, and a group move's):
-    its bar, travel counts and each dancer's error at arrival."""
-    errors = keyframe_errors(group)
+    its bar, travel counts and each dancer's error at arrival (``errors``: :func:`keyframe_errors`)."""
     return [{"bar": int(f.bar), "travel_counts": f.travel_counts, "formation_error_m": float(e.max()),
              "per_dancer": [float(x) for x in e]}
             for f, e in zip(sorted(group.formations, key=lambda f: f.bar), errors)]
@@ -156,7 +157,8 @@ def evaluate_group(group, song, *, library=None, one_dancer=True) -> dict:
     """All the group's figures (see the module doc); ``library`` adds ``source_skating_ratio``;
     ``one_dancer=False`` leaves out each dancer's SPEC §7 figures (the slow part)."""
     pairs = _pair_figures(group)
-    errors = formation_errors(group)
+    at_keyframes = keyframe_errors(group)
+    errors = formation_errors(group, at_keyframes)
     dancers = []
     for d, dancer in enumerate(group.dancers):
         row = {"name": dancer.name, "formation_error_m": errors[d], "travel_skating_ratio": travel_skating(group, d)}
@@ -170,7 +172,7 @@ def evaluate_group(group, song, *, library=None, one_dancer=True) -> dict:
         "dancers": dancers,
         "pairs": pairs,
         "spans": _span_figures(group, song),
-        "keyframes": _keyframe_figures(group),
+        "keyframes": _keyframe_figures(group, at_keyframes),
         "intersection_frames": int(sum(p["intersection_frames"] for p in banned)),
         "min_clearance_m": min(kept, default=None),
         "formation_error_m": max(errors),
