@@ -10,6 +10,8 @@ over more bars keeps its parts before and after, so no dancer is in two spans on
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from engine.group.modes import member_bars
 from engine.group.routine import group_move
 from engine.project_group import group_with_group_move
@@ -51,7 +53,7 @@ class GroupMoveEdits:
                                            "{have}. Add dancers first.", count=n, name=m.dancer(cur).name,
                                            have=m.n_dancers - cur))
             return False
-        span = group_move(m.library, m.bar(first).segment, first, last, dancers=range(cur, cur + n))
+        span = replace(span, dancers=tuple(range(cur, cur + n)), leader=cur)  # the same members, from the current dancer on
         group = group_with_group_move(m.group, span.to_json(), chain=takes_chain(m))
         rows = {d: member_bars(m.library, span, d) for d in span.dancers}
         self.doc.push(SetGroupMoveCommand(m, group, rows, first, last))
