@@ -227,7 +227,7 @@ def intersection_frames(motions, contacts=(), bodies=None) -> dict[tuple[int, in
     ``contacts`` (allowed to touch: a partner hold) are left out. ``motions``: placed canonical
     motions of one length (or ``bodies``, their :func:`body`)."""
     bodies = [body(m) for m in motions] if bodies is None else list(bodies)
-    allowed = {pair_key(int(i), int(j)) for i, j in contacts}
+    allowed = Allowed(contacts)
     out = {}
     for i in range(len(bodies)):
         for j in range(i + 1, len(bodies)):
