@@ -120,7 +120,7 @@ class GroupPlay(QObject):
         self._timer.stop()
         self._from = self._inputs()
         m = self.doc.model
-        m.set_staged(None if self._from is None else group, group.overlaps)
+        m.set_staged(None if self._from is None else group)
         return solved_summary(group.solved)
 
     def restage(self) -> None:
@@ -146,7 +146,7 @@ class GroupPlay(QObject):
 
         def done(group):
             self._from = now
-            m.set_staged(group, group.overlaps)
+            m.set_staged(group)
             self._say(group)
 
         def ended():

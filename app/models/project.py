@@ -141,7 +141,6 @@ class ProjectModel(QObject):
         self._one_dancer()
         self.group = empty_group(1)  # see set_group
         self.staged = None  # derived: the dancers' dances placed on the stage, see set_staged
-        self.staged_overlaps: dict = {}  # (i, j) -> the bars the pair's bodies overlap in
         self._selection: Optional[tuple[int, int]] = None
         self.selected_candidate: Optional[int] = None
         self.previews = Previews(self, limit=64 + PAGE_SIZE)  # derived: the candidates' fitted motions
@@ -312,16 +311,20 @@ class ProjectModel(QObject):
         dancers and bars here, so a command can never leave a group the file would refuse)."""
         self._set_group(project_group.check_group(json.loads(json.dumps(group)), self.n_dancers, self.n_bars))
 
-    def set_staged(self, group, overlaps=None) -> None:
+    def set_staged(self, group) -> None:
         """The group the dancers' dances make on the stage (``engine.group.group.GroupDance``: placed,
-        overlaps solved), or None (one dancer, a dancer without a dance, not staged yet), with the
-        bars its overlaps left cover (``staged_overlaps``: ``engine.group.evaluate.overlap_bars``).
+        overlaps solved), or None (one dancer, a dancer without a dance, not staged yet).
         Derived data, never in the file nor the undo history: ``app.group_play`` stages it again
         when the group settings or a dance change."""
         if group is not self.staged:
             self.staged = group
-            self.staged_overlaps = dict(overlaps or {}) if group is not None else {}
             self.stagedChanged.emit()
+
+    @property
+    def staged_overlaps(self) -> dict:
+        """``(i, j)`` -> the bars the staged pair's bodies overlap in, as the job measured them
+        (``GroupDance.overlaps``: ``engine.group.evaluate.overlap_bars``); {} with none."""
+        return (self.staged.overlaps if self.staged is not None else None) or {}
 
     def rename_dancer(self, i: int, name: str) -> None:
         self._dancers[i].name = str(name)
