@@ -234,6 +234,7 @@ def test_the_solvers_records_are_said_from_their_codes(qtbot):
             Action("curve", 7, (0, 2), 3, 8, {"bends_m": {0: 0.4}}),
             Action("widen", 9, (0, 1), 4, 2, {"factor": 1.5})]
     left = [Unsolved(bar=10, pair=(0, 2), keyframe=4, period="hold", reason="no_fix", frames=9)]
+    i18n.switch("en")  # the English translator (its plurals) installed, whatever this process ran before
     solved = Solved(motions=[], formations=[], travels=[], tracks=[], arrivals=[], actions=acts, unsolved=left)
     text = solved_summary(solved)
     assert text == "Dancers kept apart: 2 staggered, 1 curved, 1 widened; 1 overlap left, red on the timeline"
