@@ -24,6 +24,7 @@ import numpy as np
 
 from engine import project_group
 from engine.group import stage as st
+from engine.group.project import formations_from_json
 from engine.motion import quat
 
 
@@ -36,13 +37,6 @@ def stage_size() -> tuple[float, float]:
 def preset_spots(name: str, n: int) -> list[list[float]]:
     """The spots of preset ``name`` (``engine.group.stage.PRESETS``) for ``n`` dancers."""
     return [[s.x, s.z, s.facing_deg] for s in st.preset(name, n)]
-
-
-def formations(group: dict, n: int) -> list:
-    """The group's keyframes as ``engine.group.stage.Formation``s (a line on bar 0 when none)."""
-    forms = [st.Formation(int(f["bar"]), tuple(st.Spot(*map(float, p)) for p in f["spots"]), f.get("travel_counts"))
-             for f in group.get("formations") or []]
-    return forms or [st.Formation(0, st.preset("line", n))]
 
 
 def spots_at_bar(model, bar: int) -> list[list[float]]:
@@ -91,7 +85,7 @@ def spots_at_time(model, t: float) -> list[list[float]]:
     song = model.song
     if song is None or not model.n_bars:
         return spots_at_bar(model, 0)
-    forms = formations(model.group, model.n_dancers)
+    forms = formations_from_json(model.group, model.n_dancers)
     fps = 100.0  # any frame grid: the tracks are sampled at one time
     tracks = st.spot_tracks(forms, st.travels(forms, song.bar_beats), 1, fps, frames=[t * fps])
     return [[float(tr.xz[0, 0]), float(tr.xz[0, 1]), float(np.degrees(tr.yaw[0]))] for tr in tracks]
