@@ -182,6 +182,24 @@ def test_group_sets_a_group_move_on_a_saved_project(trio, click_song, cli_env, t
     assert [(m["first"], m["last"]) for m in json.loads(stdout)["group_moves"]] == [(1, 1), (2, 4)]
 
 
+def test_a_mode_over_part_of_a_group_move_keeps_its_later_part_as_in_the_editor(trio, click_song, cli_env, tmp_path,  # noqa: F811
+                                                                               capsys):
+    """``furitsuke group --mode`` cuts a group move as the editor's Edit ▸ Group ▸ Mode does: the part
+    after the mode keeps its members, the moves its dancers dance on its first bar (read on in their
+    takes); before, the command line had no takes to read them in and dropped that part."""
+    src = tmp_path / "trio.furitsuke"
+    code, _, err = _run(["generate", "--db", str(trio.lib.path), "--song", str(click_song), "--out", str(src),
+                         "--dancers", "3", "--group-move", "dancer1:1-3"], capsys)
+    assert code == 0, err
+    members = [m for m in read_project(src)["group"]["modes"] if m["mode"] == "routine"][0]["members"]
+    code, _, err = _run(["group", str(src), "--mode", "unison@2-2"], capsys)
+    assert code == 0, err
+    routine = [m for m in read_project(src)["group"]["modes"] if m["mode"] == "routine"]
+    assert [(m["first"], m["last"]) for m in routine] == [(1, 1), (3, 3)]
+    assert routine[0]["members"] == members
+    assert routine[1]["members"] == [trio.lib.segment(trio.lib.segment(s).next_id).next_id for s in members]
+
+
 def test_an_edit_cut_short_leaves_the_project_whole(library, click_song, cli_env, tmp_path, capsys,  # noqa: F811
                                                     monkeypatch):
     src, _ = _generate(library, click_song, tmp_path, capsys, "--dancers", "2", name="whole.furitsuke")

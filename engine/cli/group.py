@@ -259,6 +259,7 @@ def register(subparsers) -> None:
 def edit_project(args) -> int:
     """``furitsuke group PROJECT [edits] [--out OTHER]`` (see the module doc)."""
     from engine.dance.compose import DEFAULT_MUSIC_WEIGHT
+    from engine.group.modes import successor
     from engine.library.store import Library
     from engine.project import check_segment_ids, found_files, load_song, read_project, song_on_grid
     from engine.project_group import group_on_bars
@@ -280,12 +281,8 @@ def edit_project(args) -> int:
     song = song_on_grid(load_song(d, song_path), d["grid"])
     n, n_bars = len(d["dancers"]), len(song.bar_beats)
     names = renamed or [e["name"] for e in d["dancers"]]
-    try:
-        if len(names) != n:
-            raise ValueError(f"--names {args.names}: {len(names)} name(s) for the project's {n} dancers")
-        g = apply_edits(group_on_bars(d["group"], n_bars), edits, names, n_bars, args.spacing)
-    except ValueError as err:
-        return _error("group", str(err))
+    if len(names) != n:
+        return _error("group", f"--names {args.names}: {len(names)} name(s) for the project's {n} dancers")
     fps = float((d["dancers"][0]["dance"] or {}).get("fps") or d["settings"].get("fps", 30))
     weight = float(d["settings"].get("music_weight", DEFAULT_MUSIC_WEIGHT))
     refs = {key: _ref(path, args.out, **{k: v for k, v in (d[key] or {}).items() if k not in ("path", "abs_path")})
@@ -293,6 +290,8 @@ def edit_project(args) -> int:
     with Library.open(library_path) as library:
         check_segment_ids(d, library.ids, args.project, library_path)
         try:
+            g = apply_edits(group_on_bars(d["group"], n_bars), edits, names, n_bars, args.spacing,
+                            chain=lambda seg, k: successor(library, seg, k))
             g = with_group_moves(g, group_move_spans(moves, library, n, n_bars), library)
         except ValueError as err:
             return _error("group", str(err))

@@ -193,7 +193,7 @@ def _in_song(edit: Edit, bars, n_bars: int) -> None:
         raise edit.problem(f"the song has bars 0-{n_bars - 1} (counted from 0: the editor's bar 1 is bar 0)")
 
 
-def _with_mode(g, edit, names, n_bars):
+def _with_mode(g, edit, names, n_bars, chain):
     mode, counts, bars, who = edit.value
     first, last = bars if bars is not None else (0, n_bars - 1)
     _in_song(edit, (first, last), n_bars)
@@ -208,7 +208,7 @@ def _with_mode(g, edit, names, n_bars):
     if mirrored and (mode != "mirror" or dancers[0] in mirrored):
         raise edit.problem("a * marks a dancer mirrored in a mirror, the leader (the first) dancing its own moves")
     return pg.group_with_mode(g, first, last, dancers, mode, leader=dancers[0], mirrored=mirrored,
-                              canon_counts=counts)
+                              canon_counts=counts, chain=chain)
 
 
 def _with_formation(g, edit, names, n_bars, spacing):
@@ -237,13 +237,15 @@ def _with_contact(g, edit, names):
     return pg.group_with_contact(g, a, b, allowed=edit.option == "--contact")
 
 
-def apply_edits(g: dict, edits, names, n_bars: int, spacing: float = DEFAULT_SPACING) -> dict:
+def apply_edits(g: dict, edits, names, n_bars: int, spacing: float = DEFAULT_SPACING, chain=None) -> dict:
     """The checked group settings ``g`` (``engine.project_group.check_group``'s) with ``edits``
     made in order, for the dancers ``names`` on a song of ``n_bars`` bars (presets ``spacing``
-    metres apart), checked again; ``ValueError`` naming the first edit that does not fit."""
+    metres apart), checked again; ``ValueError`` naming the first edit that does not fit.
+    ``chain``: as :func:`engine.project_group.group_with_mode`'s (a group move a mode cuts keeps
+    its later parts, their members read on in their takes, as in the editor)."""
     for edit in edits:
         if edit.option == "--mode":
-            g = _with_mode(g, edit, names, n_bars)
+            g = _with_mode(g, edit, names, n_bars, chain)
         elif edit.option == "--formation":
             g = _with_formation(g, edit, names, n_bars, spacing)
         elif edit.option in ("--travel-counts", "--remove-formation"):
