@@ -41,7 +41,7 @@ def brute_force(feats, music, locked, lam, beta):
     return best
 
 
-@pytest.mark.parametrize("locked", [{}, {1: 3}, {0: 2, 3: 2}, {2: 0, 3: 0}])
+@pytest.mark.parametrize("locked", [{}, {1: 3}, {0: 2, 3: 2}, {2: 0, 3: 0}, {0: 1, 1: 3, 2: 3, 3: 0}])
 @pytest.mark.parametrize("lam", [0.0, 1.0])
 def test_path_equals_brute_force(locked, lam):
     feats = random_feats(5, seed=11)
@@ -387,6 +387,22 @@ def test_plan_rejects_unknown_segment_and_bar_outside_song(library):
         compose.plan(library, song, {0: 10 ** 9})
     with pytest.raises(InputError, match="outside the song"):
         compose.plan(library, song, {3: int(library.ids[0])})
+
+
+def test_plan_with_every_bar_locked_keeps_them_at_their_exact_cost(library):
+    """A group's follower locks every bar: the plan is those bars, priced as the free plan prices
+    the same path, and an unknown id among many is still named."""
+    from engine.errors import InputError
+
+    song = fake_song(n_bars=6)
+    free = compose.plan(library, song, {})
+    held = compose.plan(library, song, dict(enumerate(int(s) for s in free.assignments)))
+    assert np.array_equal(held.rows, free.rows) and held.locked.all()
+    assert held.total_cost == pytest.approx(free.total_cost, abs=1e-12)
+    assert np.array_equal(held.join_costs, free.join_costs)
+    assert library.rows(free.assignments) == [int(r) for r in free.rows]
+    with pytest.raises(InputError, match="unknown segment id 1000000000"):
+        compose.plan(library, song, {**dict(enumerate(int(s) for s in free.assignments)), 4: 10 ** 9})
 
 
 def test_sparse_plan_on_library_close_to_exact(library):

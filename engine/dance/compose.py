@@ -270,6 +270,11 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
     _check_locked(locked_rows, T, N)
     if T == 0:
         return np.zeros(0, dtype=np.int64), 0.0
+    if len(locked_rows) == T:  # nothing to choose (a group's follower): the programme's one path
+        rows = np.array([locked_rows[t] for t in range(T)], dtype=np.int64)
+        if T > 1 and not np.all(np.isfinite(connect.pair_cost(feats, rows[:-1], rows[1:], weights=weights))):
+            raise ValueError("no path satisfies the locked bars")
+        return rows, path_cost(feats, music_norm, rows, locked_rows, music_weight=music_weight, weights=weights)
     motion_norm = np.asarray(feats.intensity_norm, dtype=np.float64)
     free_needed = any(t not in locked_rows for t in range(T))
     if free_needed and N < 2 and T > 1:
@@ -290,6 +295,9 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
     dense = successors is None
     if dense and dense_cost is None:
         dense_cost = connect.join_cost(feats, weights=weights)
+    # into[j, i] = C(i → j): each state's incoming joins contiguous, so the minimum over
+    # them is a row's (a column's argmin over the N×N costs is ~15× slower); same picks.
+    into = np.ascontiguousarray(np.asarray(dense_cost).T) if dense else None
     graph = None
     if not dense:
         graph = successors if isinstance(successors, connect.SuccessorGraph) else connect.SuccessorGraph(*successors)
@@ -309,9 +317,9 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
             back[cur_set] = np.asarray(prev_set)[arg]
             history.append(("exact", back))
         elif dense:
-            tot = cost[:, None] + dense_cost
-            back = np.argmin(tot, axis=0)
-            new = tot[back, np.arange(N)]
+            tot = into + cost[None, :]
+            back = np.argmin(tot, axis=1)
+            new = tot[np.arange(N), back]
             history.append(("exact", back))
         else:
             new = graph.relax(cost)
@@ -347,24 +355,47 @@ def _join_costs(feats, rows, locked_rows=(), weights=None) -> np.ndarray:
     return out
 
 
+def _locked_rows(library, song, locked: dict) -> dict[int, int]:
+    """Bar → library row of each ``locked`` bar (bar → segment id), the rows looked up at once
+    (a group's follower locks every bar); a bar outside the song or an unknown id raises
+    ``InputError`` for the first such entry."""
+    n_bars = len(song.bar_beats)
+    if all(0 <= int(bar) < n_bars for bar in locked):
+        try:
+            return dict(zip((int(b) for b in locked), (int(r) for r in library.rows(locked.values()))))
+        except (KeyError, ValueError, IndexError):
+            pass  # said below, entry by entry, as before
+    out = {}
+    for bar, seg_id in locked.items():
+        if not (0 <= int(bar) < n_bars):
+            raise InputError(getattr(song, "path", None), msg("compose.bar_outside", "bar {bar} is outside the song "
+                                                                   "(bars 0..{last})", bar=bar, last=n_bars - 1))
+        try:
+            out[int(bar)] = int(library.row(int(seg_id)))
+        except (KeyError, ValueError, IndexError):
+            raise InputError(getattr(library, "path", None), msg("compose.unknown_segment", "unknown segment id {id}",
+                                                                         id=seg_id)) from None
+    return out
+
+
+def _avoid_rows(library, avoid: dict) -> dict[int, list[int]]:
+    """Bar → library rows of ``avoid`` (bar → segment ids), looked up in one go."""
+    flat = library.rows([i for ids in avoid.values() for i in ids])
+    out, at = {}, 0
+    for b, ids in avoid.items():
+        out[int(b)] = flat[at:at + len(ids)]
+        at += len(ids)
+    return out
+
+
 def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, seed=0,
          k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT, progress=None, avoid=None,
          dense_cost=None) -> Plan:
     """Choose a segment for every bar of ``song``; ``locked`` maps bar → segment id; ``avoid``
     bar → segment ids to choose only when nothing else is near (see :func:`solve_path`);
     ``dense_cost``: the library's N×N join costs when the caller plans several dances."""
-    locked = dict(locked or {})
+    locked_rows = _locked_rows(library, song, dict(locked or {}))
     n_bars = len(song.bar_beats)
-    locked_rows = {}
-    for bar, seg_id in locked.items():
-        if not (0 <= int(bar) < n_bars):
-            raise InputError(getattr(song, "path", None), msg("compose.bar_outside", "bar {bar} is outside the song "
-                                                                   "(bars 0..{last})", bar=bar, last=n_bars - 1))
-        try:
-            locked_rows[int(bar)] = int(library.row(int(seg_id)))
-        except (KeyError, ValueError, IndexError):
-            raise InputError(getattr(library, "path", None), msg("compose.unknown_segment", "unknown segment id {id}",
-                                                                         id=seg_id)) from None
     feats = library.features
     n = len(library)
     successors = None
@@ -373,7 +404,7 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
         successors = connect.successor_graph(library, k, dp_k=dp_k,
                                              progress=progress.sub(0.0, 0.8) if progress else None)
     try:
-        avoid_rows = {int(b): [library.row(int(i)) for i in ids] for b, ids in (avoid or {}).items()}
+        avoid_rows = _avoid_rows(library, avoid or {})
         rows, total = solve_path(feats, song.bar_intensity_norm, locked_rows, music_weight=music_weight,
                                  successors=successors, seed=seed, avoid=avoid_rows,
                                  dense_cost=dense_cost if successors is None else None,

@@ -90,9 +90,13 @@ def whole_song(mode: str, n_dancers: int, n_bars: int) -> ModeSpan:
                     canon_counts=int(k) if k else 1)
 
 
-def twin_id(library, seg_id: int) -> int:
-    """The mirrored twin of a segment (the original of a mirrored one)."""
-    twin = library.segment(int(seg_id)).mirror_of
+def twin_id(library, seg_id: int, twins: dict | None = None) -> int:
+    """The mirrored twin of a segment (the original of a mirrored one); ``twins``: each segment's
+    ``mirror_of`` looked up already (filled in here)."""
+    seg_id, twins = int(seg_id), {} if twins is None else twins
+    if seg_id not in twins:
+        twins[seg_id] = library.segment(seg_id).mirror_of
+    twin = twins[seg_id]
     if twin is None:
         raise ValueError(f"segment {seg_id} has no mirrored twin (its take was imported without mirroring)")
     return int(twin)
@@ -118,10 +122,10 @@ def planning_order(n_dancers: int, spans) -> list[int]:
     return order
 
 
-def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
+def locked_by_spans(library, dancer: int, spans, plans, twins: dict | None = None) -> dict[int, int]:
     """Bar → segment id the spans lock for ``dancer``, from the leaders' ``plans`` (those not made
     yet lock nothing); a group move's bars last, over any other span's (its members dance them
-    whatever the others say)."""
+    whatever the others say). ``twins`` as in :func:`twin_id`."""
     out = {}
     for s in spans:
         if s.mode in ("own", "routine") or dancer not in s.dancers or dancer == s.leader or plans[s.leader] is None:
@@ -129,7 +133,7 @@ def locked_by_spans(library, dancer: int, spans, plans) -> dict[int, int]:
         leader = plans[s.leader].assignments
         for b in s.bars():
             seg = int(leader[b])
-            out[b] = twin_id(library, seg) if s.mode == "mirror" and dancer in s.mirrored else seg
+            out[b] = twin_id(library, seg, twins) if s.mode == "mirror" and dancer in s.mirrored else seg
     for s in spans:
         if s.mode == "routine" and dancer in s.dancers:
             out.update(member_bars(library, s, dancer))
@@ -231,7 +235,7 @@ def _plan_one(library, song, d: int, locked: dict, spans, plans, music_weight, s
     """Dancer ``d``'s plan: ``locked`` kept, the spans' locks from the leaders planned so far
     (``twins``: each segment's twin looked up already, filled in)."""
     lk = dict(locked)
-    lk.update(locked_by_spans(library, d, spans, plans))
+    lk.update(locked_by_spans(library, d, spans, plans, twins))
     free = [b for b in range(len(song.bar_beats)) if b not in lk]
     return compose.plan(library, song, lk, music_weight=music_weight, seed=seed,
                         avoid=_avoided(library, d, free, plans, twins), dense_cost=dense, progress=progress)

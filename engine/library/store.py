@@ -626,6 +626,15 @@ class Library(LibraryImport, TakeRecut, LibraryManifest):
         except KeyError:
             raise KeyError(f"no segment with id {seg_id} in {self.path}") from None
 
+    def rows(self, seg_ids) -> list[int]:
+        """:meth:`row` of each of ``seg_ids``, the library's revision read once (a plan looks up
+        hundreds: each :meth:`row` asks the file whether it changed)."""
+        self._refresh()
+        try:
+            return [self._row[int(i)] for i in seg_ids]
+        except KeyError as err:
+            raise KeyError(f"no segment with id {err.args[0]} in {self.path}") from None
+
     def segment(self, seg_id: int) -> Segment:
         return self.segments[self.row(seg_id)]
 
