@@ -680,14 +680,15 @@ def found_files(d: dict, path) -> tuple[str, str]:
     return song_path, library_path
 
 
-def load_dance(path, *, dancer=0, cache_dir=None, progress=None):
+def load_dance(path, *, dancer=0, cache_dir=None, progress=None, document=None):
     """The dance saved for ``dancer`` (an index, or a name; default the first) in the project
     file at ``path``, rebuilt as the editor rebuilds it when it opens the file (read,
     migrated, validated; song and library found beside the project or where they were; every
-    move checked against the library). Raises ``InputError``."""
+    move checked against the library; ``document``: the file as ``read_project`` read it
+    already). Raises ``InputError``."""
     from engine.library.store import Library
 
-    d = read_project(path)
+    d = read_project(path) if document is None else document
     one = dancer_document(d, dancer_index(d, dancer, path))
     if saved_assignments(one) is None:
         raise _no_dance(path)

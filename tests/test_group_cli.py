@@ -83,6 +83,22 @@ def test_export_writes_each_dancer_on_its_spot(library, click_song, cli_env, tmp
     assert np.allclose(read_bvh(one).motion.root_pos, read_bvh(folder / "Dancer 2.bvh").motion.root_pos)
 
 
+def test_export_reads_the_project_once(library, click_song, cli_env, tmp_path, capsys, monkeypatch):  # noqa: F811
+    import engine.project as project_file
+
+    group, _ = _generate(library, click_song, tmp_path, capsys, "--dancers", "2")
+    one, _ = _generate(library, click_song, tmp_path, capsys, name="one.furitsuke")
+    reads = []
+    real = project_file.read_project
+    monkeypatch.setattr(project_file, "read_project", lambda path: reads.append(path) or real(path))
+    for argv in (["export", str(group), "--dancer", "all", "--format", "bvh", "-o", str(tmp_path / "all")],
+                 ["export", str(group), "--dancer", "Dancer 1", "-o", str(tmp_path / "d1.bvh")],
+                 ["export", str(one), "-o", str(tmp_path / "one.bvh")]):
+        reads.clear()
+        code, _, err = _run(argv, capsys)
+        assert code == 0 and len(reads) == 1, (argv, err, reads)
+
+
 def test_group_mistakes_are_one_line_each(library, click_song, cli_env, tmp_path, capsys):  # noqa: F811
     out, _ = _generate(library, click_song, tmp_path, capsys, "--dancers", "2")
     for argv, code_wanted, said in [

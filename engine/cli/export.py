@@ -135,25 +135,27 @@ def _export(args) -> int:
     problem = check_options(args, fmt)
     if problem:
         return _usage_error(problem)
-    if args.dancer is not None or (args.dance is not None and _is_group(args.dance)):
-        return _export_dancers(args, fmt)
+    document = _project(args.dance)  # read once, for what it holds and then to rebuild it
+    if args.dancer is not None or (document is not None and len(document["dancers"]) > 1):
+        return _export_dancers(args, fmt, document)
     if args.db is not None:
         motion, what = library_take(args.db, args.take)
     else:
-        motion, what = load_dance(args.dance), args.dance
+        motion, what = load_dance(args.dance, document), args.dance
     table.export_motion(args.out, motion, fmt, **export_options(args, fmt))
     print(f"{args.out}: {fmt.upper()}, {motion.duration:.1f} s, from {what}")
     return 0
 
 
-def _is_group(path) -> bool:
-    """Whether ``path`` is a project of more than one dancer (read as the editor reads it)."""
+def _project(path):
+    """The project document at ``path`` (read as the editor reads it), or None when ``path`` is
+    not a project (a motion file, or no INPUT)."""
     from engine.project import SUFFIX, read_project
 
-    return Path(path).suffix.lower() == SUFFIX and len(read_project(path)["dancers"]) > 1
+    return read_project(path) if path is not None and Path(path).suffix.lower() == SUFFIX else None
 
 
-def _export_dancers(args, fmt: str) -> int:
+def _export_dancers(args, fmt: str, document=None) -> int:
     """``--dancer NAME``: that dancer placed on the stage, into ``--out``; ``--dancer all``: every
     dancer into the folder ``--out``, one file each, named by dancer (BVH, VMD, VRMA), or one GLB
     scene of them all."""
@@ -169,7 +171,7 @@ def _export_dancers(args, fmt: str) -> int:
     every = args.dancer == "all"
     if every and fmt != "glb" and Path(args.out).exists() and not Path(args.out).is_dir():
         return _usage_error(f"--dancer all writes a folder of files: {args.out} is a file")
-    dancers = placed_motions(args.dance, args.dancer)
+    dancers = placed_motions(args.dance, args.dancer, document)
     write_dancers(dancers, args.out, fmt, options, every=every)
     if not every:
         print(f"{args.out}: {fmt.upper()}, {dancers[0].motion.duration:.1f} s, dancer {dancers[0].name} of {args.dance}")
@@ -180,7 +182,7 @@ def _export_dancers(args, fmt: str) -> int:
     return 0
 
 
-def load_dance(path):
+def load_dance(path, document=None):
     """Canonical motion of any motion file the product reads (BVH, VMD: by the format table's
     suffixes, read as library import reads them) or of the dance saved in a ``.furitsuke`` project
     (rebuilt by ``engine.project.load_dance``, exactly as the editor rebuilds it when it opens the
@@ -190,7 +192,7 @@ def load_dance(path):
     from engine.project import SUFFIX, load_dance as project_dance
 
     if Path(path).suffix.lower() == SUFFIX:
-        return project_dance(path).motion
+        return project_dance(path, document=document).motion
     p = Path(path)
     if not p.exists():
         raise InputError(path, "no such file")

@@ -299,15 +299,16 @@ def edit_project(args) -> int:
                                    colours=[e["colour"] for e in d["dancers"]], music_weight=weight, fps=fps)
 
 
-def open_group(path):
+def open_group(path, document=None):
     """``(document, song, library, assignments)`` of the project at ``path``: its song on the
     project's grid, its library open (the caller closes it), every move checked against it, and
-    every dancer's saved moves (``engine.project.group_assignments``)."""
+    every dancer's saved moves (``engine.project.group_assignments``); ``document``: the file
+    already read (``read_project``), not read again."""
     from engine.library.store import Library
     from engine.project import check_segment_ids, found_files, group_assignments, load_song, read_project, \
         song_on_grid
 
-    d = read_project(path)
+    d = read_project(path) if document is None else document
     song_path, library_path = found_files(d, path)
     song = song_on_grid(load_song(d, song_path), d["grid"])
     assignments = group_assignments(d, len(song.bar_beats), path)
@@ -320,14 +321,15 @@ def open_group(path):
     return d, song, library, assignments
 
 
-def placed_motions(path, dancer: str) -> list:
+def placed_motions(path, dancer: str, document=None) -> list:
     """``[PlacedDancer]``: the dancer named ``dancer`` (or every one, for ``all``) of the project at
-    ``path`` as placed on the stage, the group rebuilt as ``evaluate`` rebuilds it."""
+    ``path`` (``document``: already read) as placed on the stage, the group rebuilt as ``evaluate``
+    rebuilds it."""
     from engine.errors import InputError
     from engine.group.export import placed_dancers
     from engine.group.project import group_from_project
 
-    d, song, library, assignments = open_group(path)
+    d, song, library, assignments = open_group(path, document)
     with library:
         names = [e["name"] for e in d["dancers"]]
         if dancer != "all" and dancer not in names:
