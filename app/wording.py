@@ -106,3 +106,22 @@ def mode_abbreviation(mode: str, canon_counts: int = 1) -> str:
     if mode == "canon":
         return i18n.tr("Canon ×{counts}", counts=int(canon_counts))
     return mode_name(mode, canon_counts)
+
+
+def danced_how(model, dancer: int, bar: int):
+    """Why ``dancer`` dances what it does on ``bar`` when a mode decides it (``model.danced``):
+    "unison with Ana", "Ana's, mirrored", "Ana's, 2 counts late", "group move"; None for its own move."""
+    move, src, _src_bar, mode = model.danced()[dancer][bar]
+    if mode in ("own", "unison", "mirror", "canon") and src == dancer:
+        return None  # its own move (a span's leader: the others follow it)
+    if mode == "routine":
+        return i18n.tr("group move")
+    span = next((s for s in model.group.get("modes", []) if s["first"] <= bar <= s["last"] and dancer in s["dancers"]),
+                None)
+    name = model.dancer(span["leader"] if span is not None else src).name
+    if mode == "mirror" and span is not None and dancer in span["mirrored"]:
+        return i18n.tr("{name}'s, mirrored", name=name)
+    if mode == "canon" and span is not None:
+        rank = [d for d in span["dancers"] if d != span["leader"]].index(dancer) + 1
+        return i18n.tr("{name}'s, %n counts late", None, rank * int(span["canon_counts"]), name=name)
+    return i18n.tr("unison with {name}", name=name)

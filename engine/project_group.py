@@ -391,3 +391,55 @@ def group_on_bars(g: dict, n_bars: int) -> dict:
     out["modes"] = [dict(s, last=min(s["last"], n_bars - 1)) for s in out.get("modes", []) if s["first"] < n_bars]
     out["formations"] = [f for f in out.get("formations", []) if f["bar"] < max(n_bars, 1)]
     return out
+
+
+# ---------------------------------------------------------------------------------- what each dancer dances
+COUNTS_PER_BAR = 4  # a bar's beats (the song's grid: ``bar_beats`` rows of 4 beats and the next downbeat)
+
+
+def danced_moves(g: dict, moves, twin, chain) -> list[list[tuple]]:
+    """What each dancer dances on each bar once the modes ``g`` apply to the dancers' own
+    ``moves`` (``moves[d][b]``: dancer ``d``'s move id on bar ``b``, or None): per dancer, per
+    bar, ``(move, dancer, bar, mode)``, the move danced (None: none) and the dancer and bar whose
+    own move it is (the bar the creator sets to change it), ``mode`` the span's (``own`` outside
+    any). The rule is the staging's (``engine.group.modes``: ``locked_by_spans``, ``mode_motions``):
+
+    - *unison*: the leader's move on the bar; *mirror*: its mirrored twin (``twin(move)``, None
+      without one) for the mirrored dancers;
+    - *canon*: dancer ``r`` of the span (the leader 0) dances the leader's dance ``r × k`` counts
+      later: the leader's move (as planned: a follower's of the leader's own leader, unshifted)
+      on the bar that fills most of the dancer's bar (the later of two halves), on the song's
+      first bar before the song starts; the bars after the span are the dancer's own again;
+    - *group move*: the member's move at the span's first bar, then ``chain(move, k)`` (the
+      move ``k`` bars on in its take, None past its end): the dancer's own bar says nothing."""
+    n_dancers, n_bars = len(moves), len(moves[0]) if moves else 0
+    spans = [[None] * n_bars for _ in range(n_dancers)]
+    for s in g.get("modes", []):
+        for d in s["dancers"]:
+            for b in range(s["first"], min(s["last"], n_bars - 1) + 1):
+                spans[d][b] = s
+
+    def planned(d: int, b: int) -> tuple:
+        s = spans[d][b]
+        if s is None or s["mode"] == "own" or (s["mode"] != "routine" and d == s["leader"]):
+            return moves[d][b], d, b, "own" if s is None or d != s["leader"] else s["mode"]
+        if s["mode"] == "routine":
+            start = s["members"][s["dancers"].index(d)]
+            k = b - s["first"]
+            return (start if k == 0 else chain(start, k)), d, b, "routine"
+        move, src, bar, _ = planned(s["leader"], b)  # the leader leads here: its own move, or a member's
+        if s["mode"] == "mirror" and d in s["mirrored"] and move is not None:
+            move = twin(move)
+        return move, src, bar, s["mode"]
+
+    def danced(d: int, b: int) -> tuple:
+        s = spans[d][b]
+        if s is None or s["mode"] != "canon" or d == s["leader"]:
+            return planned(d, b)
+        rank = [x for x in s["dancers"] if x != s["leader"]].index(d) + 1
+        shift = rank * int(s["canon_counts"])
+        at = max((COUNTS_PER_BAR * b + COUNTS_PER_BAR // 2 - shift) // COUNTS_PER_BAR, 0)
+        move, src, bar, _ = planned(s["leader"], at)
+        return move, src, bar, "canon"
+
+    return [[danced(d, b) for b in range(n_bars)] for d in range(n_dancers)]

@@ -356,6 +356,37 @@ class ProjectModel(QObject):
     def bars(self, dancer: Optional[int] = None) -> list[BarState]:
         return list(self._which(dancer).bars)
 
+    def danced(self) -> list[list[tuple]]:
+        """What every dancer dances on every bar, the group's modes applied to the bars' moves
+        (``engine.project_group.danced_moves``: ``(move, dancer, bar, mode)``, the dancer and bar
+        whose own move it is): a follower's bar in unison holds the leader's move, mirrored its
+        twin, in canon the one it dances late, in a group move its member's, as the staged
+        group dances them; one dancer, or no library: each bar's own move."""
+        moves = [[b.segment for b in d.bars] for d in self._dancers]
+        if self.library is None or self.n_dancers < 2 or not self.group.get("modes"):
+            return [[(m, d, b, "own") for b, m in enumerate(row)] for d, row in enumerate(moves)]
+        from engine.group.modes import successor
+
+        lib = self.library
+        return project_group.danced_moves(self.group, moves, lambda s: lib.segment(int(s)).mirror_of,
+                                          lambda s, k: successor(lib, s, k))
+
+    def danced_bars(self) -> list[list[BarState]]:
+        """Each dancer's bars as the timeline shows them: the move it dances there (``danced``),
+        locked and set or generated as the bar it comes from is (a move only a group move gives,
+        on a bar of no move of its own: generated)."""
+        out = []
+        for row in self.danced():
+            states = []
+            for move, src, bar, _mode in row:
+                st = self._dancers[src].bars[bar]
+                if move != st.segment:
+                    st = BarState(segment=move, locked=st.locked and move is not None,
+                                  origin=None if move is None else st.origin or "generated")
+                states.append(st)
+            out.append(states)
+        return out
+
     def session_entry(self, bar: int) -> Optional[BarSearch]:
         """The bar's search (an immutable ``BarSearch``), or None when it has none
         or when it is set aside (``BarSearches.live``)."""

@@ -423,6 +423,7 @@ class CandidatePanel(QWidget):
         model.pageReady.connect(lambda bar: self.refresh() if bar == self.model.selected_bar else None)
         model.libraryChanged.connect(self.refresh)
         model.barsChanged.connect(self.refresh)
+        model.groupChanged.connect(self.refresh)  # a mode: the bar's move is its leader's
         model.songChanged.connect(self.refresh)
         model.settingsChanged.connect(self.refresh)
         self.texts.add(self.refresh)  # the header and the names again after a language switch
@@ -486,9 +487,10 @@ class CandidatePanel(QWidget):
                     where = i18n.tr("Bars {first}–{last}", first=min(sel) + 1, last=max(sel) + 1)
                 text = (where + "  ·  " + (i18n.tr("first page") if k == 0 else i18n.tr("search {number}", number=k))
                         + "  ·  " + i18n.tr("{count} marked good", count=len(_good_so_far(entry, page, marks))))
-                st = model.bar(bar)
+                st = model.danced_bars()[model.current_dancer][bar]  # a mode's: the move it dances
                 if st.segment is not None:
-                    how = i18n.tr("locked") if st.locked else (i18n.tr("generated") if st.origin == "generated" else i18n.tr("set"))
+                    how = wording.danced_how(model, model.current_dancer, bar) or (
+                        i18n.tr("locked") if st.locked else (i18n.tr("generated") if st.origin == "generated" else i18n.tr("set")))
                     text += "  ·  " + i18n.tr("now: {move} ({how})", move=wording.move_label(model.library, st.segment), how=how)
                 summary = model.searches.filter_summary(bar)
                 if pending:

@@ -94,6 +94,7 @@ class _BarsItem(pg.GraphicsObject):
         self._locked: list[QRectF] = []  # strip rectangles of locked bars, in data units
         self.keep_clear = None  # callable -> scene rects no padlock may cover (the bar numbers shown)
         self._padlocks: list[QRectF] = []  # scene rects of the padlocks last painted
+        self.rows: list[list] = []
 
     def set_bars(self, bar_beats: Optional[np.ndarray], states, selection):
         """One row of bars (one dancer)."""
@@ -103,6 +104,7 @@ class _BarsItem(pg.GraphicsObject):
         """``rows``: ``(states, colour)`` per dancer (colour "#rrggbb", None for a lone dancer);
         ``current``: the row edited, drawn in full colour and outlined where selected."""
         self.prepareGeometryChange()
+        self.rows = [list(states) for states, _ in rows]  # the bar states drawn, per row (tests read them)
         pic = QPicture()
         p = QPainter(pic)
         self._locked = []
@@ -285,6 +287,7 @@ class TimelineView(QWidget):
         self.labels: list[pg.TextItem] = []
         self.bars_item.keep_clear = lambda: [t.sceneBoundingRect() for t in self.labels + self.names if t.isVisible()]
         self._picked_labels: set[int] = set()
+        self._nudged: set[int] = set()  # bars whose number stands right of the current dancer's name
         self.names: list[pg.TextItem] = []  # the dancers' names at the left of their rows (two dancers or more)
 
         self.downbeat = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(QColor(255, 220, 80), width=2, style=Qt.DashLine),
@@ -310,6 +313,7 @@ class TimelineView(QWidget):
         model.songChanged.connect(self._song_changed)
         model.gridRejected.connect(self._song_changed)  # show the grid in force again
         model.barsChanged.connect(self._bars_changed)
+        model.groupChanged.connect(self._bars_changed)  # a mode's followers dance their leader's moves
         model.selectionChanged.connect(self._bars_changed)
         model.dancersChanged.connect(self._dancers_changed)
         model.currentDancerChanged.connect(lambda _i: self._place_labels())
@@ -415,7 +419,9 @@ class TimelineView(QWidget):
         if song is not None:
             for i, t in enumerate(self.labels):
                 t.setPos(float(song.bar_beats[i, 0]), y)
+            self._nudged = set()
         self._place_names()
+        self._label_bars()  # the numbers beside the name on this row
 
     def _song_changed(self):
         song = self.model.song
@@ -423,6 +429,7 @@ class TimelineView(QWidget):
             self.plot.removeItem(t)
         self.labels = []
         self._picked_labels = set()  # bars whose number is in the selection's colour
+        self._nudged = set()
         has = song is not None
         self.downbeat.setVisible(has and self.model.n_bars > 0)
         self.playhead.setVisible(has)
@@ -467,10 +474,11 @@ class TimelineView(QWidget):
             return
         m = self.model
         lone = m.n_dancers == 1
-        rows = [(d.bars, None if lone else d.colour) for d in m.dancers()]
+        # what each dancer dances: a follower's bars in a mode show the leader's moves (model.danced)
+        rows = [(bars, None if lone else d.colour) for d, bars in zip(m.dancers(), m.danced_bars())]
         self.bars_item.set_rows(song.bar_beats, rows, m.current_dancer, m.selection())
-        self._label_bars()
         self._place_names()
+        self._label_bars()
 
     def _update_view_dependent(self):
         """Waveform at the pyramid level that fits the visible range; bar numbers
@@ -481,8 +489,8 @@ class TimelineView(QWidget):
         (x0, x1), _ = self.plot.getViewBox().viewRange()
         width_px = max(100, self.plot.width())
         self._draw_wave(song, max(0.0, x0), min(float(song.duration), x1), width_px)
-        self._label_bars()
         self._place_names()
+        self._label_bars()
 
     def _label_bars(self):
         """Which bar numbers are shown: every bar where each number fits in its bar,
@@ -490,8 +498,8 @@ class TimelineView(QWidget):
         are kept the longest), and the selected bars always, in the selection's
         colour, with the numbers they would overlap hidden."""
         song = self.model.song
-        if song is None or not self.labels:
-            return
+        if song is None or len(self.labels) != len(song.bar_beats):
+            return  # none, or a new grid's numbers not made yet (its songChanged comes next)
         (x0, x1), _ = self.plot.getViewBox().viewRange()
         px_per_s = max(100, self.plot.width()) / max(1e-6, x1 - x0)
         starts = np.asarray(song.bar_beats[: len(self.labels), 0], dtype=np.float64) * px_per_s
@@ -509,6 +517,7 @@ class TimelineView(QWidget):
         for b in picked:
             shown[np.abs(starts - starts[b]) < need] = False  # no number overlaps a selected one
         shown[picked] = True
+        self._clear_of_name(shown)
         changed = False
         for i, t in enumerate(self.labels):
             if t.isVisible() != bool(shown[i]):  # called on every scroll: change only what changes
@@ -519,6 +528,29 @@ class TimelineView(QWidget):
         for i in set(picked) ^ self._picked_labels:
             self.labels[i].setColor(LABEL_SELECTED if i in picked else LABEL_COLOR)
         self._picked_labels = set(picked)
+
+    def _clear_of_name(self, shown) -> None:
+        """The bar numbers the current dancer's name (at the view's left edge, on the same row)
+        would cover start right after it instead, inside their own bar; one that no longer fits
+        there is hidden (``shown``, changed in place). The others stand on their bar's downbeat."""
+        song, vb = self.model.song, self.plot.getViewBox()
+        (x0, _x1), _ = vb.viewRange()
+        s_per_px = vb.viewPixelSize()[0]
+        clear = -np.inf
+        if len(self.names) == self.model.n_dancers > 1 and s_per_px > 0:
+            name = self.names[self.model.current_dancer]
+            clear = float(x0) + (name.textItem.boundingRect().width() + LABEL_GAP_PX / 2) * s_per_px
+        bb = song.bar_beats
+        y = row_top(self.model.current_dancer) - STRIP_H / 2
+        for i in list(self._nudged) + [int(i) for i in np.flatnonzero(bb[: len(self.labels), 0] < clear)]:
+            t = self.labels[i]
+            x = max(float(bb[i, 0]), clear)
+            if x > bb[i, 0] and x + t.textItem.boundingRect().width() * s_per_px > bb[i, 4]:
+                shown[i] = False  # no room left in its bar beside the name
+            t.setPos(x, y)
+            self._nudged.discard(i)
+            if x > bb[i, 0]:
+                self._nudged.add(i)
 
     def _draw_wave(self, song, t0: float, t1: float, width_px: int):
         env = song.envelope

@@ -94,5 +94,12 @@
             <numerusform>Over %n counts</numerusform>
         </translation>
     </message>
+    <message numerus="yes">
+        <source>{name}'s, %n counts late</source>
+        <translation>
+            <numerusform>{name}'s, %n count late</numerusform>
+            <numerusform>{name}'s, %n counts late</numerusform>
+        </translation>
+    </message>
 </context>
 </TS>

@@ -1917,5 +1917,23 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>Exporting once the dancers are placed on the stage…</source>
         <translation>ダンサーをステージに配置し終えたら書き出します…</translation>
     </message>
+    <message>
+        <source>group move</source>
+        <translation>グループムーブ</translation>
+    </message>
+    <message>
+        <source>{name}'s, mirrored</source>
+        <translation>{name} のムーブの鏡像</translation>
+    </message>
+    <message numerus="yes">
+        <source>{name}'s, %n counts late</source>
+        <translation>
+            <numerusform>{name} のムーブを %n カウント遅れで</numerusform>
+        </translation>
+    </message>
+    <message>
+        <source>unison with {name}</source>
+        <translation>{name} とユニゾン</translation>
+    </message>
 </context>
 </TS>

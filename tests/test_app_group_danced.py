@@ -1,0 +1,98 @@
+"""The timeline shows what each dancer dances (issue 26, editor leftovers; pytest-qt, on the
+built-in demo): right after a mode is set, a follower's bars hold its leader's moves (mirrored
+twins, or the moves it dances late in a canon), the candidate panel says so, and the group
+staged on a worker dances the same moves, before any new Generate.
+"""
+from __future__ import annotations
+
+from test_app_support import home  # noqa: F401
+
+from test_app_dancers import demo_window  # noqa: E402,F401  (the demo in a shown window)
+
+
+def _generated_trio(win):
+    win.document.dancers.add()
+    win.document.dancers.add()
+    win.document.generate()
+    assert win.wait_idle(300) and win.errors == []
+    return win.model
+
+
+def _moves(rows):
+    return [[st.segment for st in row] for row in rows]
+
+
+def test_a_mode_set_shows_the_leaders_moves_on_the_followers_rows_at_once(demo_window):
+    win = demo_window
+    m = _generated_trio(win)
+    own = _moves(m.dancers()[k].bars for k in range(3))
+    assert own[1][2:6] != own[0][2:6]  # each their own before
+    m.set_current_dancer(0)
+    m.set_selection(2, 5)
+    assert win.document.group.set_mode("unison")
+    shown = _moves(win.timeline.bars_item.rows)
+    assert shown[1][2:6] == own[0][2:6] and shown[2][2:6] == own[0][2:6]  # the leader's, at once
+    assert shown[1][6:] == own[1][6:] and shown[1][:2] == own[1][:2]  # outside the span: its own
+    m.set_current_dancer(1)
+    m.set_selection(3, 3)
+    assert win.wait_idle(300) and win.errors == []
+    assert "unison with " + m.dancer(0).name in win.panel.title.text()
+    staged = [[int(s) for s in x.dance.assignments] for x in m.staged.dancers]
+    assert staged == shown  # the viewport's group dances what the timeline shows
+
+    m.set_current_dancer(0)
+    m.set_selection(2, 5)
+    assert win.document.group.set_mode("mirror")  # dancer 2 (one place from the leader) mirrored
+    shown = _moves(win.timeline.bars_item.rows)
+    twins = [m.library.segment(s).mirror_of for s in own[0][2:6]]
+    assert shown[1][2:6] == twins and shown[2][2:6] == own[0][2:6]
+    m.set_current_dancer(1)
+    m.set_selection(2, 2)
+    assert win.wait_idle(300) and win.errors == []
+    assert m.dancer(0).name + "'s, mirrored" in win.panel.title.text()
+    assert [[int(s) for s in x.dance.assignments] for x in m.staged.dancers] == shown
+
+    m.set_current_dancer(0)
+    m.set_selection(2, 5)
+    assert win.document.group.set_mode("canon", 4)  # a bar late each: dancer 2 one, dancer 3 two
+    shown = _moves(win.timeline.bars_item.rows)
+    assert shown[1][2:6] == own[0][1:5] and shown[2][2:6] == own[0][0:4]
+    assert shown[1][6:] == own[1][6:]
+    m.set_current_dancer(2)
+    m.set_selection(4, 4)
+    assert win.wait_idle(300) and win.errors == []
+    assert m.dancer(0).name + "'s, 8 counts late" in win.panel.title.text()
+
+
+def _overlapping(tl) -> list[str]:
+    """The bar numbers shown whose box meets the current dancer's name (scene geometry)."""
+    name = tl.names[tl.model.current_dancer].sceneBoundingRect()
+    return [t.toPlainText() for t in tl.labels if t.isVisible() and t.sceneBoundingRect().intersects(name)]
+
+
+def test_the_first_bar_number_stands_clear_of_the_dancers_name(demo_window, qtbot, tmp_path):
+    import os
+
+    win = demo_window
+    m, tl = win.model, win.timeline
+    win.document.dancers.add()
+    win.document.dancers.add()
+    m.dancer(0)  # three rows, names at the left edge
+    tl.zoom(8.0)  # bars wide enough for a number beside a name
+    tl.plot.getViewBox().setXRange(float(m.bar_time(0)[0]) - 0.2, float(m.bar_time(6)[0]), padding=0)
+    for k in (2, 0, 1):
+        m.set_current_dancer(k)
+        qtbot.wait(20)
+        assert _overlapping(tl) == [], k
+        assert tl.labels[0].isVisible()  # bar 1's number moved right of the name, in its bar
+        first = tl.labels[0].sceneBoundingRect()
+        assert first.left() >= tl.names[k].sceneBoundingRect().right()
+        assert tl.labels[0].pos().x() < m.bar_time(0)[1]
+    shot = os.environ.get("FURITSUKE_SHOT")
+    if shot:
+        tl.grab().save(shot)
+    # scrolled on, the number stands on its bar's downbeat again
+    tl.plot.getViewBox().setXRange(float(m.bar_time(3)[0]) - 5.0, float(m.bar_time(9)[0]), padding=0)
+    qtbot.wait(20)
+    assert _overlapping(tl) == []
+    assert tl.labels[8].pos().x() == m.bar_time(8)[0]
