@@ -306,6 +306,11 @@ JA: dict[str, str] = {
     "progress.planning_dancer": "ダンサー {number}/{count} のモーションを選んでいます",
     "progress.placing": "ダンサーをステージに配置しています",
     "progress.stepping": "移動中のステップを付けています",
+    # group moves (engine/group/routine.py): why a routine cannot start on a bar
+    "routine.alone": "{take} は一人で踊られたテイクです: どのルーティンにも入っていません",
+    "routine.no_partner_move": "{take} と一緒に踊られた {partner} には、このモーションが始まるテイクの {seconds:.2f} 秒にモーションがありません",
+    "routine.member_count": "ルーティンのダンサーは {members} 人で、{dancers} 人ではありません",
+    "routine.take_ends": "{take} はグループムーブより {bars} 小節早く終わります",
     "progress.demo_song": "デモの曲を作成中",
     "progress.demo_moves": "デモのモーションを作成中",
     "progress.demo_move": "モーション {name} を作成しました",

@@ -16,7 +16,7 @@ from engine.group.modes import member_bars
 from engine.group.routine import group_move
 from engine.project_group import group_with_group_move
 
-from . import i18n
+from . import engine_text, i18n
 from .commands.group_moves import SetGroupMoveCommand
 from .group_edits import takes_chain
 
@@ -45,7 +45,9 @@ class GroupMoveEdits:
         try:
             span = group_move(m.library, m.bar(first).segment, first, last)
         except ValueError as err:
-            self.doc.prompter.info(i18n.tr("No group move from this bar's move: {reason}", reason=str(err)))
+            # the engine's reason by its code (engine.messages), in the editor's language
+            self.doc.prompter.info(i18n.tr("No group move from this bar's move: {reason}",
+                                           reason=engine_text.text(err.args[0] if err.args else str(err))))
             return False
         n = len(span.members)
         if cur + n > m.n_dancers:

@@ -86,3 +86,26 @@ def test_a_group_move_needs_enough_dancers_and_a_routine(doc):
     m.set_selection(3, 3)  # a bar with no move
     assert not doc.group_moves.can_set() and not doc.group_moves.set_from_routine()
     assert stack.count() == count
+
+
+def test_why_a_group_move_cannot_start_is_said_in_the_editors_language(doc):
+    from PySide6.QtWidgets import QApplication
+
+    from app import i18n
+
+    m = doc.model
+    doc.dancers.add()
+    doc.dancers.add()
+    doc.dancers.select(0)
+    doc.push(SetSegmentCommand(m, 1, _lead_move(doc).id))
+    m.set_selection(1, m.n_bars - 1)  # longer than the take
+    try:
+        i18n.install(QApplication.instance(), "ja")
+        assert not doc.group_moves.set_from_routine()
+        said = doc.prompter.said[-1]
+        assert "小節早く終わります" in said and "group move" not in said, said
+        i18n.install(QApplication.instance(), "en")
+        assert not doc.group_moves.set_from_routine()
+        assert doc.prompter.said[-1].endswith("bar(s) before the group move does"), doc.prompter.said[-1]
+    finally:
+        i18n.install(QApplication.instance(), "en")

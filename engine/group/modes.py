@@ -27,6 +27,7 @@ bars it leads kept (its own followers were locked to them).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -148,7 +149,8 @@ def member_chain(library, seg_id: int, n: int) -> list[int]:
     while len(out) < n:
         nxt = library.segment(out[-1]).next_id
         if nxt is None:
-            raise ValueError(f"the take of segment {seg_id} ends {n - len(out)} bar(s) before the group move does")
+            raise ValueError(msg("routine.take_ends", "{take} ends {bars} bar(s) before the group move does",
+                                 take=Path(str(library.segment(int(seg_id)).source_path)).stem, bars=n - len(out)))
         out.append(int(nxt))
     return out
 

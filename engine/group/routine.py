@@ -40,6 +40,7 @@ range's edges (:func:`engine.dance.evaluate.join_figures` against the range's mi
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -47,6 +48,7 @@ from engine.dance import compose
 from engine.group import modes as md
 from engine.group import stage as st
 from engine.group.modes import member_bars, member_chain
+from engine.messages import msg
 from engine.motion import quat
 from engine.motion.skeleton import Motion, mirror
 
@@ -65,6 +67,11 @@ def routine_of(library, take_id: int) -> tuple[int, ...]:
     return next((g for g in routines(library) if int(take_id) in g), (int(take_id),))
 
 
+def _take_name(seg) -> str:
+    """A take as a reason names it: its file's name without the folder and suffix."""
+    return Path(str(seg.source_path)).stem
+
+
 def members_at(library, seg_id: int) -> tuple[int, ...]:
     """The segments of one moment of a routine: ``seg_id`` first, then, for every other take of
     its routine (in the routine's order), its segment of the same mirroring starting nearest in
@@ -72,7 +79,7 @@ def members_at(library, seg_id: int) -> tuple[int, ...]:
     seg = library.segment(int(seg_id))
     takes = routine_of(library, seg.take_id)
     if len(takes) < MIN_MEMBERS:
-        raise ValueError(f"segment {seg_id}'s take was danced alone: it is in no routine")
+        raise ValueError(msg("routine.alone", "{take} was danced alone: it is in no routine", take=_take_name(seg)))
     t0 = seg.start_frame / seg.fps
     beat = float(seg.beat_frames[1] - seg.beat_frames[0]) / seg.fps
     others = {}
@@ -85,7 +92,10 @@ def members_at(library, seg_id: int) -> tuple[int, ...]:
             continue
         best = min(others.get(t, []), key=lambda s: abs(s.start_frame / s.fps - t0), default=None)
         if best is None or abs(best.start_frame / best.fps - t0) > SAME_MOMENT_BEATS * beat:
-            raise ValueError(f"take {t} of the routine has no segment at {t0:.2f} s, where segment {seg_id} starts")
+            partner = next((s for s in library.segments if s.take_id == t), None)
+            raise ValueError(msg("routine.no_partner_move", "{partner}, danced with {take}, has no move at {seconds:.2f} s "
+                                 "of the take, where this move starts", take=_take_name(seg), seconds=t0,
+                                 partner=_take_name(partner) if partner is not None else f"take {t}"))
         out.append(int(best.id))
     return tuple(out)
 
@@ -101,7 +111,7 @@ def first_moment(library, take_id: int) -> int:
             members_at(library, s.id)
             return int(s.id)
         except ValueError as err:
-            problem = str(err)
+            problem = err.args[0]  # the code and words kept (engine.messages)
     raise ValueError(problem)
 
 
@@ -112,7 +122,8 @@ def group_move(library, seg_id: int, first: int, last: int, dancers=None):
     members = members_at(library, seg_id)
     dancers = tuple(range(len(members))) if dancers is None else tuple(int(d) for d in dancers)
     if len(dancers) != len(members):
-        raise ValueError(f"the routine has {len(members)} members, not {len(dancers)}")
+        raise ValueError(msg("routine.member_count", "the routine has {members} dancers, not {dancers}",
+                             members=len(members), dancers=len(dancers)))
     span = md.ModeSpan(first=int(first), last=int(last), dancers=dancers, mode="routine", leader=dancers[0],
                        members=members)
     for d in dancers:
