@@ -12,6 +12,7 @@ from engine.search import map_neighbours
 from engine.search import move_map as mm
 from engine.search.map_neighbours import exact_neighbours, neighbour_agreement, sim_neighbours
 from engine.search.similarity import pair_similarity, similarity_matrix
+from test_tempo_feedback import two_tempo_library  # noqa: F401  (a fixture: the same figures at two tempi)
 
 
 def varied_moves(n: int, seed: int = 0, moves: int = 12) -> SimpleNamespace:
@@ -227,6 +228,33 @@ def test_the_preference_follows_the_good_mark_and_is_zero_for_shown_moves():
     near = unshown[sim[unshown] >= np.quantile(sim[unshown], 0.9)]
     far = unshown[sim[unshown] <= np.quantile(sim[unshown], 0.5)]
     assert pref[near].mean() > pref[far].mean() + 0.2
+
+
+def test_the_preference_is_the_next_pages_score_with_the_learned_tempo_and_the_filter(two_tempo_library):
+    """The heat is the score that ranks the next page: once the Good marks have taught the
+    session a tempo (engine.search.tempo_feedback), the moves at that tempo are hotter than
+    their twins at the other, which ``Sim`` alone cannot tell apart; moves the filter keeps
+    out are as cold as shown ones (the next page cannot come from them)."""
+    from engine.search.filters import SearchFilter
+    from engine.search.guided_page import tempo_term
+    from engine.search.session import SearchSession
+
+    lib, fast = two_tempo_library
+    ids = np.asarray(lib.ids)
+    s = SearchSession(lib, 0.5)
+    page = s.first_page()
+    for _ in range(3):
+        page = s.search(good=[int(ids[r]) for r in s.rows_of(page) if fast[r]][:3])
+    assert tempo_term(s)[1] > 0  # the tempo term is on
+    pref = s.preference()
+    unshown = np.setdiff1d(np.arange(len(ids)), s.rows_of(s.shown))
+    hot_fast, hot_slow = pref[unshown[fast[unshown]]].mean(), pref[unshown[~fast[unshown]]].mean()
+    assert hot_fast > 0.02 and hot_fast > 10 * hot_slow, (hot_fast, hot_slow)
+    takes = sorted({int(t) for t in np.asarray(lib.features.take)[unshown]})
+    s.set_filter(SearchFilter(takes=tuple(takes[:2])))
+    pref = s.preference()
+    kept_out = ~s._allowed
+    assert kept_out.any() and np.all(pref[kept_out] == 0) and pref.max() == 1.0
 
 
 def test_without_opentsne_scikit_learns_t_sne_lays_it_out(monkeypatch):

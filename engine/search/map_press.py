@@ -13,17 +13,22 @@ Moves of the region not shown yet come first; when fewer than a page are left
 the region's shown moves fill it (the creator asked for that region).
 
 *The preference* (the map's soft heat): the score that ranks the next page,
-per library row, rescaled to [0, 1] over the moves not shown yet (shown ones:
-0). Eq. 1 (focus "paper"): ``ρ·rel + (1 − ρ)·(τ·min_D + (1 − τ)·(max Sim_L −
-max Sim_N))``. Guided focuses: ``ρ'·rel + (1 − ρ')·p``, ``p`` the plausibility
-of :mod:`engine.search.guided`; while nothing is marked Good (a variety page,
-which goes far from what was shown) ``p·min_D`` takes ``p``'s place.
+per library row, rescaled to [0, 1] over the moves the next page can come from
+(not shown yet, and let through by the search's filter; the others: 0). Eq. 1
+(focus "paper"): ``ρ·rel + (1 − ρ)·(τ·min_D + (1 − τ)·(max Sim_L − max Sim_N))``.
+Guided focuses: ``ρ'·rel + (1 − ρ')·p``, ``p`` the plausibility of
+:mod:`engine.search.guided` from the same evidence the next page is picked with
+(:func:`engine.search.guided_page.pick_guided_page`: the marks' choices plus the
+tempo term learned from them, :mod:`engine.search.tempo_feedback`); while
+nothing is marked Good (a variety page, which goes far from what was shown)
+``p·min_D`` takes ``p``'s place.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from engine.search import guided
+from engine.search.guided_page import tempo_term
 from engine.search.similarity import similarity_matrix
 
 
@@ -69,14 +74,15 @@ def preference(self) -> np.ndarray:
     rho, tau = self.weights()
     min_d = np.minimum(self._min_d, 1.0).astype(np.float64)
     rel = self._rel.astype(np.float64)
+    avail = self._available & self._allowed  # what the next page can come from
     if self.focus.guided:
-        p = guided.plausibility(self._evidence, self._available)
+        tempo = tempo_term(self)[0] if self.good else None  # the page's own evidence (guided_page)
+        p = guided.plausibility(self._evidence if tempo is None else self._evidence + tempo, avail)
         score = rho * rel + (1.0 - rho) * (p if self.good else p * min_d)
     else:
         taste = self._max_sim_l.astype(np.float64) - self._max_sim_n
         score = rho * rel + (1.0 - rho) * (tau * min_d + (1.0 - tau) * taste)
     out = np.zeros(len(score), dtype=np.float32)
-    avail = self._available
     if avail.any():
         s = score[avail]
         lo, hi = s.min(), s.max()

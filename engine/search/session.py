@@ -415,7 +415,8 @@ class SearchSession:
 
     def preference(self) -> np.ndarray:
         """The score that ranks the next page, per library row: ``(N,) float32`` in
-        [0, 1], 0 for moves shown already (:func:`engine.search.map_press.preference`)."""
+        [0, 1], 0 for moves shown already or kept out by the filter
+        (:func:`engine.search.map_press.preference`)."""
         return map_press.preference(self)
 
     def _changes(self, good, unmark, bad, unbad, parts=None) -> dict:
