@@ -3,11 +3,13 @@
 Placing a dance on a travelling spot carries the whole body along the path, planted feet too,
 so they slide (the foot-skating ratio during travel was 0.8-0.9 against the source takes' 0.36).
 :func:`step_during_travel` walks the feet instead, over each travel's frames: a foot the dance
-has planted (:func:`engine.motion.contacts.planted_feet` of the dance in its own frame) is held
-where it stood; once the carried foot is ``STRIDE_M`` away from it — or the dance lifts it, or
-the travel is about to end — it steps, over ``STEP_S``, to where the carried foot will be when
-the step ends, lifted by a half sine of ``LIFT_M`` and moved across by smootherstep only between
-its first and last ``STEP_FLAT`` (a foot near the floor does not slide).
+has planted (:func:`engine.motion.contacts.planted_feet` of the dance in its own frame), or has
+near its floor, is held where it stood — on its ball: the toe joint stays, the heel turns about
+it as the dance turns the foot; once the carried foot is ``STRIDE_M`` away from it — or the
+dance lifts it, or the travel is about to end — it steps, over ``STEP_S``, to half a stride
+ahead of where the carried foot will be when the step ends (the last step: onto it), lifted by
+a half sine of ``LIFT_M`` and moved across by smootherstep only between its first and last
+``STEP_FLAT`` (a foot near the floor does not slide), and stays where it landed.
 A foot the dance has in the air is left as it is. The legs reach by the engine's two-bone IK
 (:func:`engine.motion.contacts.two_bone_ik`), the foot keeping its world rotation; each step
 ends on the carried foot, so the last frame of a travel is the placed dance's own.
@@ -17,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.dance.compose import frame_ceil
-from engine.motion import contacts
+from engine.motion import contacts, quat
 from engine.motion.skeleton import CANONICAL, J, Motion, forward_kinematics
 
 STRIDE_M = 0.25  # a held foot steps once the body has carried it this far
@@ -27,8 +29,12 @@ STEP_FLAT = 0.2  # the share of a step at each end in which the foot only rises 
 LAND_M = 0.02  # a held foot this close to the carried one needs no last step
 DIP_M = 0.03  # the hips lower this much while travelling: a straight leg reaches ±0.2 m
 DIP_RAMP_S = 0.2
-LOW_M = 0.05  # a foot this near its rest height is stepped whether the dance has it planted or not
+LOW_M = 0.05  # a foot this near its rest height (or its toe this near the dance's floor) is stepped
+# whether the dance has it planted or not
+FLOOR_PERCENTILE = 1  # a travel's floor: its toes' lowest, glitches aside (as the skating figure's)
 NARROW_STRIDES_M = (0.15, 0.08)  # strides tried, legs nearer under the body, before steps are given up
+GIVE_BACK_STEPS = (1, 3)  # then the slide given back only around the frames that meet, this many steps
+# either side, before the whole travel's steps are
 
 
 def travel_windows(travels, dancer: int, fps: float, n_frames: int) -> list[tuple[int, int]]:
@@ -68,17 +74,16 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M):
             if step is not None:
                 s = (f - step[0]) / n_step
                 land = step[2]
-                if s >= 1.0:
-                    held, step = c[[0, 2]].copy(), None
-                    if f >= b:
-                        break
+                if s < 1.0:
+                    h = np.clip((s - STEP_FLAT) / (1.0 - 2 * STEP_FLAT), 0.0, 1.0)  # moves only once lifted
+                    u = h * h * h * (h * (6 * h - 15) + 10)
+                    xz = step[1] + u * (land - step[1])
+                    target[f] = [xz[0], c[1] + LIFT_M * np.sin(np.pi * s), xz[1]]
+                    touched[f] = True
                     continue
-                h = np.clip((s - STEP_FLAT) / (1.0 - 2 * STEP_FLAT), 0.0, 1.0)  # moves only once lifted
-                u = h * h * h * (h * (6 * h - 15) + 10)
-                xz = step[1] + u * (land - step[1])
-                target[f] = [xz[0], c[1] + LIFT_M * np.sin(np.pi * s), xz[1]]
-                touched[f] = True
-                continue
+                held, step = land.copy(), None  # landed: it stays where it landed (the last step: on the carried foot)
+                if f >= b:
+                    break
             if f >= b:
                 break
             far = np.inf if held is None else float(np.hypot(*(c[[0, 2]] - held)))
@@ -112,9 +117,15 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
     own_pos = own.world_positions()
     planted = contacts.planted_feet(own_pos, fps)
     # A foot near the floor is stepped too, planted or not: carried along low, it would slide.
+    # The floor is the dance's own in each travel (its toes' lowest, as the skating figure reads
+    # it), at least the rest height: a take standing higher has its feet low higher up.
+    toe_floor = np.full(placed.n_frames, contacts.TOE_REST_Y)
+    toes = [J[f"{side}ToeBase"] for side in contacts.SIDES]
+    for a, b in windows:
+        toe_floor[a:b] = max(contacts.TOE_REST_Y, float(np.percentile(own_pos[a:b][:, toes, 1], FLOOR_PERCENTILE)))
     for k, side in enumerate(contacts.SIDES):
         low_heel = own_pos[:, J[f"{side}Foot"], 1] - contacts.ANKLE_REST_Y < LOW_M
-        low_toe = own_pos[:, J[f"{side}ToeBase"], 1] - contacts.TOE_REST_Y < LOW_M
+        low_toe = own_pos[:, J[f"{side}ToeBase"], 1] - toe_floor < LOW_M
         planted[:, k] |= low_heel | low_toe
     rot = placed.local_rot.copy()
     n_step = max(2, int(round(STEP_S * fps)))
@@ -128,7 +139,11 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
     pos, wrot = forward_kinematics(CANONICAL, root, placed.local_rot)
     for k, side in enumerate(contacts.SIDES):
         ankle = J[f"{side}Foot"]
-        target, touched = _foot_targets(ref[:, ankle], planted[:, k], windows, n_step, stride)
+        # A held foot pivots on its ball: the steps are planned for the toe joint's point on the
+        # floor (the ankle's height kept), and the ankle follows the foot's own turn about it.
+        toe = quat.apply(wrot[:, ankle], contacts.TOE_OFFSET) * [1.0, 0.0, 1.0]
+        target, touched = _foot_targets(ref[:, ankle] + toe, planted[:, k], windows, n_step, stride)
+        target -= toe
         dipped = np.nonzero(np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0)[0]
         touched[dipped] = True  # the feet stay where they were while the hips dip
         idx = np.nonzero(touched)[0]
@@ -157,17 +172,20 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
     strides = {}  # (dancer, window) → the index in NARROW_STRIDES_M tried last
     narrow = () if own is None else NARROW_STRIDES_M
     now: dict = {}  # each pair's overlap frames, measured again once one of the two changes
-    for _ in range(2 * (len(narrow) + 1) * sum(len(w) for w in windows) + 1):
+    for _ in range(2 * (len(narrow) + len(GIVE_BACK_STEPS) + 1) * sum(len(w) for w in windows) + 1):
         changed = False
         for i, j in _pairs(len(out), allowed):
             if (i, j) not in now:
                 now[(i, j)] = set(bd.overlap_frames(bodies[i], bodies[j]).tolist())
             new = now[(i, j)] - before[(i, j)]
-            # One dancer's steps at a time: often the other's alone keep them apart.
-            for d in (j, i):
-                hit = [(a, b) for a, b in windows[d]
-                       if any(_reach(a, b, out[d].fps)[0] <= f < _reach(a, b, out[d].fps)[1] for f in new)
-                       and not np.array_equal(out[d].local_rot[a:b], placed[d].local_rot[a:b])]
+            # One dancer's steps at a time: often the other's alone keep them apart. The one
+            # tried less so far goes first, so neither loses all its steps for the other's legs.
+            hits = {d: [(a, b) for a, b in windows[d]
+                        if any(_reach(a, b, out[d].fps)[0] <= f < _reach(a, b, out[d].fps)[1] for f in new)
+                        and not np.array_equal(out[d].local_rot[a:b], placed[d].local_rot[a:b])] for d in (j, i)}
+            tried = {d: max((strides.get((d, a, b), -1) for a, b in hit), default=-1) for d, hit in hits.items()}
+            for d in sorted(hits, key=lambda d: (tried[d], d != j)):
+                hit = hits[d]
                 if hit:
                     for a, b in hit:
                         k = strides.get((d, a, b), -1) + 1
@@ -175,6 +193,11 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
                         if k < len(narrow):
                             again = step_during_travel(placed[d], own[d], [(a, b)], stride=narrow[k])
                             out[d] = _restore(out[d], again, a, b)
+                        elif k < len(narrow) + len(GIVE_BACK_STEPS):
+                            lo, hi = _reach(a, b, out[d].fps)
+                            meet = sorted(f for f in new if lo <= f < hi)
+                            out[d] = _give_back(out[d], placed[d], meet[0], meet[-1] + 1, (lo, hi),
+                                                GIVE_BACK_STEPS[k - len(narrow)])
                         else:
                             out[d] = _restore(out[d], placed[d], a, b)
                     bodies[d] = bd.body(out[d])
@@ -193,6 +216,23 @@ def _pairs(n, allowed):
 def _reach(a: int, b: int, fps: float) -> tuple[int, int]:
     """The frames a travel's steps may change: the hips' dip before it, a last step after it."""
     return max(a - int(round(DIP_RAMP_S * fps)), 0), b + 2 * max(2, int(round(STEP_S * fps)))
+
+
+def _give_back(m: Motion, original: Motion, first: int, stop: int, reach: tuple, steps: int) -> Motion:
+    """``m`` with ``original``'s frames over ``[first, stop)`` and ``steps`` steps' time either side
+    (within ``reach``), blended in and out over one step's time, so the feet slide there only."""
+    n_step = max(2, int(round(STEP_S * m.fps)))
+    t = np.arange(m.n_frames)
+    lo, hi = first - steps * n_step, stop + steps * n_step
+    w = np.clip(np.minimum(t - lo + n_step, hi + n_step - t) / n_step, 0.0, 1.0)
+    w[:reach[0]] = 0.0
+    w[reach[1]:] = 0.0
+    w = w * w * w * (w * (6 * w - 15) + 10)
+    idx = np.nonzero(w > 0)[0]
+    rot, root = m.local_rot.copy(), m.root_pos.copy()
+    rot[idx] = quat.slerp(m.local_rot[idx], original.local_rot[idx], w[idx, None])
+    root[idx] += w[idx, None] * (original.root_pos[idx] - m.root_pos[idx])
+    return Motion(skeleton=m.skeleton, root_pos=root, local_rot=rot, fps=m.fps)
 
 
 def _restore(m: Motion, original: Motion, a: int, b: int) -> Motion:

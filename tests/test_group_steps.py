@@ -1,0 +1,76 @@
+"""Steps through a group's travels (issue 26, record 023): feet that land stay, a held foot pivots
+on its ball, and a foot low on the dance's own floor steps."""
+import numpy as np
+
+from engine.dance import evaluate as ev
+from engine.group import stage as st
+from engine.group.steps import step_during_travel, travel_windows
+from engine.motion import quat
+from engine.motion.skeleton import CANONICAL
+
+from test_group import FPS, grid, standing
+
+TOES = [CANONICAL.index("LeftToeBase"), CANONICAL.index("RightToeBase")]
+
+
+def _travel(own, metres, counts):
+    """``own`` placed on a travel of ``metres`` along x over ``counts``, and stepped: ``(placed,
+    stepped, (first, stop) frames)``."""
+    bb = grid(6)
+    n = own.n_frames
+    forms = [st.Formation(0, (st.Spot(-metres / 2, 0.0),)),
+             st.Formation(3, (st.Spot(metres / 2, 0.0),), travel_counts=counts)]
+    trs = st.travels(forms, bb)
+    track = st.spot_tracks(forms, trs, n, FPS)[0]
+    placed = st.place(own, track, st.arrival_frames(forms, trs, 0, n, FPS))
+    windows = travel_windows(trs, 0, FPS, n)
+    return placed, step_during_travel(placed, own, windows), windows[0]
+
+
+def _frames():
+    bb = grid(6)
+    return int(round((bb[-1, 4] + 1) * FPS))
+
+
+def _skating(m, window):
+    a, b = window
+    return ev.foot_skating_ratio(m.world_positions(), FPS, span=(a / FPS, b / FPS))
+
+
+def test_a_foot_that_lands_stays_where_it_landed():
+    """A step lands half a stride ahead of the carried foot; it used to be held, from the next
+    frame, on the carried foot instead: 12 cm back in one frame, after every step (a 6 m run in
+    8 counts skated in 0.12 of its contact frames)."""
+    own = standing(_frames())
+    own.root_pos[:, 1] -= 0.01  # the feet on the floor
+    for metres, counts in ((3.0, 4), (6.0, 8)):
+        placed, stepped, window = _travel(own, metres, counts)
+        assert _skating(placed, window) > 0.5
+        assert _skating(stepped, window) < 0.02
+        a, b = window
+        toe = stepped.world_positions()[a:b][:, TOES]
+        jump = np.linalg.norm(np.diff(toe[..., [0, 2]], axis=0), axis=-1)
+        low = (toe[1:, :, 1] < ev.CONTACT_HEIGHT) & (toe[:-1, :, 1] < ev.CONTACT_HEIGHT)  # on the floor
+        assert jump[low].max() < ev.SKATE_SPEED / FPS  # it was 0.125 m in one frame
+
+
+def test_a_held_foot_pivots_on_its_ball():
+    """A dance swaying ±30° on its spot while it travels: the held ankle stayed put and the toe
+    swung round it, skating; the toe is held now and the heel turns about it."""
+    own = standing(_frames())
+    own.root_pos[:, 1] -= 0.01
+    yaw = np.radians(30.0) * np.sin(2 * np.pi * np.arange(own.n_frames) / FPS)
+    own.local_rot[:, 0] = quat.mul(quat.from_yaw(yaw), own.local_rot[:, 0])
+    placed, stepped, window = _travel(own, 3.0, 8)
+    assert _skating(placed, window) > 0.5
+    assert _skating(stepped, window) < 0.02
+
+
+def test_a_foot_low_on_the_dances_own_floor_steps():
+    """A take standing 6 cm above the rest height (its toes at 8 cm, its heels at 13): its feet
+    were read as in the air and slid with the body; the floor is the dance's own now."""
+    own = standing(_frames())
+    own.root_pos[:, 1] += 0.06
+    placed, stepped, window = _travel(own, 3.0, 8)
+    assert _skating(placed, window) > 0.5
+    assert _skating(stepped, window) < 0.02
