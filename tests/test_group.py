@@ -59,6 +59,22 @@ def test_clearance_of_two_standing_bodies_is_their_gap():
     assert len(bd.overlap_frames(a, b)) == 0
 
 
+def test_overlap_frames_are_the_frames_whose_exact_clearance_is_negative():
+    """The culls before the exact test drop only capsule pairs that cannot touch: the frames are
+    those of the uncut all-pairs clearance, for two dances passing at every distance, face to
+    face and side by side, and one body standing inside the other (centres together)."""
+    a, b = dance_take(1, seconds=6.0), dance_take(2, seconds=6.0)
+    n = a.n_frames
+    yaw = np.linspace(0.0, 3.0, n)
+    shift = np.stack([np.linspace(-1.5, 1.5, n), 0.3 * np.sin(np.linspace(0, 9, n))], axis=1)
+    here = bd.body(a)
+    passing = (bd.moved(bd.body(b), yaw, shift), bd.moved(bd.body(b), -yaw, shift[:, ::-1]))
+    for placed, some in zip(passing + (bd.body(a),), (True, True, False)):
+        exact = np.nonzero(bd.clearance(here, placed) < 0.0)[0]
+        assert (0 < len(exact) < n) if some else len(exact) == n
+        assert np.array_equal(bd.overlap_frames(here, placed), exact)
+
+
 def test_a_body_walking_through_another_overlaps_unless_contact_is_allowed():
     n = 60
     still = standing(n)

@@ -11,7 +11,8 @@ The surface distance of two capsules is the distance of their segments minus bot
 Ericson, *Real-Time Collision Detection* §5.1.9, vectorised over frames and every capsule
 pair. :func:`clearance` is the smallest over all pairs per frame; :func:`overlap_frames`
 first drops the frames in which the two bodies' bounding spheres are apart (most frames of a
-formation), so the exact test runs only where bodies are near.
+formation), then the capsule pairs that cannot reach each other, so the exact test runs only
+where capsules are near.
 """
 from __future__ import annotations
 
@@ -62,6 +63,11 @@ class Body:
 
 def _joint_index(name: str) -> int:
     return CANONICAL.index("Head" if name == "HeadTop" else name)
+
+
+def _dot(v: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Dot product over the last axis (broadcast)."""
+    return v[..., 0] * w[..., 0] + v[..., 1] * w[..., 1] + v[..., 2] * w[..., 2]
 
 
 def _length(v: np.ndarray) -> np.ndarray:
@@ -154,26 +160,33 @@ def near_frames(a: Body, b: Body, margin: float = 0.0) -> np.ndarray:
     return np.nonzero(gap < margin)[0]
 
 
-def _capsule_spheres(body: Body, f):
-    """Each capsule's bounding sphere at frames ``f``: centres ``(n, P, 3)``, radii ``(n, P)``."""
-    a, b = body.a[f], body.b[f]
-    return 0.5 * (a + b), 0.5 * _length(b - a) + body.radius
-
-
 def overlap_frames(a: Body, b: Body) -> np.ndarray:
-    """Frames (indices) in which any capsule of ``a`` overlaps one of ``b``. Two culls before the
-    exact test: the bodies' bounding spheres per frame, then each capsule pair's."""
+    """Frames (indices) in which any capsule of ``a`` overlaps one of ``b``. Three culls before
+    the exact test, each only dropping capsule pairs that cannot touch: the bodies' bounding
+    spheres per frame; along the line from ``a``'s centre to ``b``'s, a capsule of ``a`` that ends
+    before one of ``b`` begins (two bodies side by side meet only where they reach towards each
+    other); then each remaining capsule pair's bounding spheres."""
     near = near_frames(a, b)
     hits = np.zeros(len(near), dtype=bool)
     for k in range(0, len(near), CHUNK_FRAMES):
         f = near[k:k + CHUNK_FRAMES]
-        ca, ra = _capsule_spheres(a, f)
-        cb, rb = _capsule_spheres(b, f)
-        gap = _length(ca[:, :, None] - cb[:, None]) - ra[:, :, None] - rb[:, None]
-        fi, pi, qi = np.nonzero(gap < 0.0)
+        a0, a1, b0, b1 = a.a[f], a.b[f], b.a[f], b.b[f]
+        u = b.centre[f] - a.centre[f]
+        size = _length(u)[:, None]
+        u = np.divide(u, size, out=np.zeros_like(u), where=size > 0.0)[:, None]
+        ahead = np.maximum(_dot(a0, u), _dot(a1, u)) + a.radius  # (n, P): how far each capsule reaches along u
+        behind = np.minimum(_dot(b0, u), _dot(b1, u)) - b.radius
+        keep = np.nonzero((ahead.max(axis=1) > behind.min(axis=1)))[0]
+        fi, pi, qi = np.nonzero(ahead[keep][:, :, None] > behind[keep][:, None, :])
+        fi = keep[fi]
+        ca, cb = 0.5 * (a0[fi, pi] + a1[fi, pi]), 0.5 * (b0[fi, qi] + b1[fi, qi])
+        ra = 0.5 * _length(a1[fi, pi] - a0[fi, pi]) + a.radius[pi]
+        rb = 0.5 * _length(b1[fi, qi] - b0[fi, qi]) + b.radius[qi]
+        close = _length(ca - cb) - ra - rb < 0.0
+        fi, pi, qi = fi[close], pi[close], qi[close]
         if len(fi) == 0:
             continue
-        d = segment_distance(a.a[f][fi, pi], a.b[f][fi, pi], b.a[f][fi, qi], b.b[f][fi, qi])
+        d = segment_distance(a0[fi, pi], a1[fi, pi], b0[fi, qi], b1[fi, qi])
         touching = d - a.radius[pi] - b.radius[qi] < 0.0
         hits[k + np.unique(fi[touching])] = True
     return near[hits]
