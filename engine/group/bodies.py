@@ -83,10 +83,8 @@ def frames_of(b: Body, frames) -> Body:
 def body_from_points(a: np.ndarray, b: np.ndarray, radius=RADII) -> Body:
     """A :class:`Body` from capsule axis ends ``(F, P, 3)``; the bounding sphere is computed."""
     radius = np.asarray(radius, dtype=np.float64)
-    ends = np.concatenate([a, b], axis=1)
-    centre = 0.5 * (ends.min(axis=1) + ends.max(axis=1))
-    r = np.concatenate([radius, radius])
-    reach = (_length(ends - centre[:, None]) + r).max(axis=1)
+    centre = 0.5 * (np.minimum(a, b).min(axis=1) + np.maximum(a, b).max(axis=1))
+    reach = (np.maximum(_length(a - centre[:, None]), _length(b - centre[:, None])) + radius).max(axis=1)
     return Body(a=a, b=b, radius=radius, centre=centre, reach=reach)
 
 
@@ -103,6 +101,19 @@ def body(motion: Motion) -> Body:
     a = np.stack([e[0] for e in ends], axis=1)
     b = np.stack([e[1] for e in ends], axis=1)
     return body_from_points(a, b)
+
+
+def body_with(old: Body, motion: Motion, lo: int, hi: int) -> Body:
+    """``old`` (the body of a motion) with frames ``[lo, hi)`` those of ``motion``'s body: a body
+    is frame by frame, so only the frames a change touched are computed again."""
+    lo, hi = max(int(lo), 0), min(int(hi), motion.n_frames)
+    if hi <= lo:
+        return old
+    part = body(motion.slice(lo, hi))
+    out = Body(a=old.a.copy(), b=old.b.copy(), radius=old.radius, centre=old.centre.copy(), reach=old.reach.copy())
+    for name in ("a", "b", "centre", "reach"):
+        getattr(out, name)[lo:hi] = getattr(part, name)
+    return out
 
 
 def moved(local: Body, yaw: np.ndarray, shift_xz: np.ndarray) -> Body:
