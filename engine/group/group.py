@@ -116,8 +116,8 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
     if steps:
         progress.update(SOLVED, msg("progress.stepping", "stepping through the travels"))
         windows = [travel_windows(solved.travels, d, fps, m.n_frames) for d, m in enumerate(placed)]
-        stepped = [step_during_travel(m, motions[d], windows[d]) for d, m in enumerate(placed)]
-        placed = keep_apart(stepped, placed, windows, contacts, own=motions)
+        stepped = [step_during_travel(m, motions[d], windows[d], progress=progress) for d, m in enumerate(placed)]
+        placed = keep_apart(stepped, placed, windows, contacts, own=motions, progress=progress)
     names = list(names) if names is not None else default_names(n_dancers)
     colours = list(colours) if colours is not None else [DANCER_COLOURS[i % len(DANCER_COLOURS)]
                                                          for i in range(n_dancers)]

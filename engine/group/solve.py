@@ -328,6 +328,8 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     allows a trade, with fewer overlap frames there in all).
     A pair of dancers the trial did not move overlaps as in ``base``, so only pairs with a moved
     dancer are measured."""
+    if rule.progress is not None:
+        rule.progress.check()
     frames = _check_frames(trial, span)
     pairs = _pairs_with(set(dancers), len(trial.local), rule.allowed)
     involved = sorted({d for p in pairs for d in p} | set(pair))
@@ -533,6 +535,7 @@ class _Rule:
 
     allowed: set
     trade: bool
+    progress: object = None  # cancelled before every trial (engine.progress)
 
 
 def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
@@ -560,14 +563,18 @@ def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
     return fixed, params, kind_done, reason
 
 
-def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty, previous=None):
+def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty, previous=None,
+                    progress=None):
     """The earliest overlap not given up on: ``(frame, pair, kind, keyframe, span, frames in span)``.
     ``cache`` holds each pair's overlapping frames; pairs with a ``dirty`` dancer are measured
-    again, where their placement changed since the ``previous`` layout."""
+    again, where their placement changed since the ``previous`` layout (``progress``: cancelled
+    before each)."""
     n = len(layout.local)
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in allowed]
     stale = [p for p in pairs if p not in cache or p[0] in dirty or p[1] in dirty]
     for i, j in stale:
+        if progress is not None:
+            progress.check()
         cache[(i, j)] = allowed.banned((i, j), layout.pair_overlaps(i, j, since=previous, before=cache.get((i, j))))
     best = None
     for pair in pairs:
@@ -599,13 +606,20 @@ def _still_unsolved(layout: _Layout, periods: _Periods, unsolved, allowed) -> li
     return out
 
 
-def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset()):
+def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset(), progress=None):
     """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an
     :class:`Action`; a keyframe's held dancers keep their travels, pairs ``allowed`` to touch (all
-    song or in a window: a group move's members) are left to the body solver."""
+    song or in a window: a group move's members) are left to the body solver. Planned one
+    keyframe at a time (each keyframe's lanes are its own), ``progress`` cancelled between them."""
     skip = set(allowed) | set(getattr(allowed, "windows", {}))
-    travels, lanes = ln.plan_lanes(st.travels(forms, bar_beats), fps, reach=reach,
-                                   held={k: f.held for k, f in enumerate(forms)}, skip=skip)
+    held = {k: f.held for k, f in enumerate(forms)}
+    travels, lanes = st.travels(forms, bar_beats), []
+    for k in sorted({tr.keyframe for tr in travels}):
+        if progress is not None:
+            progress.check()
+        got, more = ln.plan_lanes([tr for tr in travels if tr.keyframe == k], fps, reach=reach, held=held, skip=skip)
+        new = {(tr.dancer, tr.keyframe): tr for tr in got}
+        travels, lanes = [new.get((tr.dancer, tr.keyframe), tr) for tr in travels], lanes + more
     starts = np.asarray(bar_beats)[:, 0]
     actions = []
     for k, pair, params, (frames, first_s, lane_m) in lanes:
@@ -624,12 +638,15 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     ``lanes``: plan each formation change's paths on the dots first
     (:mod:`engine.group.lanes`); ``progress``: cancelled between the overlaps it fixes."""
     stage = stage or st.Stage()
+    check = progress.check if progress is not None else (lambda: None)
     forms = sorted(formations, key=lambda f: f.bar)
     n_frames = motions[0].n_frames
-    local = [bd.body(m) for m in motions]
-    reach = np.stack([ln.body_reach(b, m.root_pos[:, [0, 2]]) for b, m in zip(local, motions)])
+    local = [check() or bd.body(m) for m in motions]
+    reach = np.stack([check() or ln.body_reach(b, m.root_pos[:, [0, 2]]) for b, m in zip(local, motions)])
     allowed = bd.Allowed(contacts, contact_windows)
-    travels, lane_actions = _lanes(forms, bar_beats, fps, reach, allowed) if lanes else (st.travels(forms, bar_beats), [])
+    check()
+    travels, lane_actions = _lanes(forms, bar_beats, fps, reach, allowed, progress) if lanes else \
+        (st.travels(forms, bar_beats), [])
     layout = _Layout(formations=forms, travels=travels, local=local,
                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
                      hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions])
@@ -638,18 +655,17 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     actions, unsolved, given_up, cache, dirty = lane_actions, [], set(), {}, set(range(len(motions)))
     previous = None
     for _ in range(MAX_ROUNDS):
-        if progress is not None:
-            progress.check()
-        c = _first_conflict(layout, periods, allowed, given_up, cache, dirty, previous)
+        check()
+        c = _first_conflict(layout, periods, allowed, given_up, cache, dirty, previous, progress)
         dirty, previous = set(), layout
         if c is None:
             break
         frame, pair, kind, k, span, count = c
         bar = int(np.clip(np.searchsorted(starts, frame, side="right") - 1, 0, len(starts) - 1))
-        fixed, params, kind_done, reason = _fix(layout, pair, kind, k, span, _Rule(allowed, False), periods, stage,
+        fixed, params, kind_done, reason = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress), periods, stage,
                                                 hold_on_spot)
         if fixed is None:  # two pairs in each other's way: let one gain what the other loses
-            fixed, params, kind_done, _ = _fix(layout, pair, kind, k, span, _Rule(allowed, True), periods, stage,
+            fixed, params, kind_done, _ = _fix(layout, pair, kind, k, span, _Rule(allowed, True, progress), periods, stage,
                                                hold_on_spot)
         if fixed is None:
             given_up.add((pair, kind, k))
@@ -659,10 +675,12 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
         spread = kind_done == "widen" or "factor" in params  # every dancer's spot may have moved
         dirty = set(range(len(motions))) if spread else set(pair)
         actions.append(Action(kind=kind_done, bar=bar, pair=pair, keyframe=k, frames_before=count, params=params))
+    check()
     unsolved = _still_unsolved(layout, periods, unsolved, allowed)
+    check()
     tracks = st.spot_tracks(layout.formations, layout.travels, n_frames, fps)
     arrivals = [st.arrival_frames(layout.formations, layout.travels, d, n_frames, fps) for d in range(len(motions))]
-    placed = [st.place(m, tracks[d], arrivals[d], hold_on_spot=hold_on_spot, tether=layout.tethers[d])
+    placed = [check() or st.place(m, tracks[d], arrivals[d], hold_on_spot=hold_on_spot, tether=layout.tethers[d])
               for d, m in enumerate(motions)]
     return Solved(motions=placed, formations=layout.formations, travels=layout.travels, tracks=tracks,
                   arrivals=arrivals, actions=actions, unsolved=unsolved, tethers=layout.tethers)

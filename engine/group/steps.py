@@ -101,10 +101,12 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M):
     return target, touched
 
 
-def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STRIDE_M) -> Motion:
+def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STRIDE_M, progress=None) -> Motion:
     """``placed`` with its planted feet stepping through the travel ``windows`` (frames ``[a, b)``);
     ``own`` is the same dance before placing (its planted feet are read there); ``stride``: how
-    far the body carries a held foot before it steps (m)."""
+    far the body carries a held foot before it steps (m); ``progress``: cancelled before each foot."""
+    if progress is not None:
+        progress.check()
     if not windows:
         return placed
     fps = placed.fps
@@ -127,6 +129,8 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
         root[:, 1] -= DIP_M * (w * w * w * (w * (6 * w - 15) + 10))
     pos, wrot = forward_kinematics(CANONICAL, root, placed.local_rot)
     for k, side in enumerate(contacts.SIDES):
+        if progress is not None:
+            progress.check()
         ankle = J[f"{side}Foot"]
         target, touched = _foot_targets(ref[:, ankle], planted[:, k], windows, n_step, stride)
         dipped = np.nonzero(np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0)[0]
@@ -139,21 +143,27 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
     return Motion(skeleton=placed.skeleton, root_pos=root, local_rot=rot, fps=fps)
 
 
-def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), own=None) -> list:
+def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), own=None, progress=None) -> list:
     """``stepped`` motions, with a dancer's travel stepped again with shorter strides
     (:data:`NARROW_STRIDES_M`, when ``own``, the dances before placing, are given) — the legs
     nearer under the body — and at last put back to its unstepped ``placed`` frames, wherever its
-    stepping legs would overlap another dancer the unstepped ones did not."""
+    stepping legs would overlap another dancer the unstepped ones did not. ``progress``:
+    cancelled between the bodies and pairs it measures."""
     from engine.group import bodies as bd
+
+    def check(x=None):
+        if progress is not None:
+            progress.check()
+        return x
 
     out = list(stepped)
     if all(s is p for s, p in zip(stepped, placed)):
         return out
     allowed = {bd.pair_key(int(i), int(j)) for i, j in contacts_allowed}
-    unstepped = [bd.body(m) for m in placed]
-    before = {p: set(bd.overlap_frames(unstepped[p[0]], unstepped[p[1]]).tolist())
+    unstepped = [check(bd.body(m)) for m in placed]
+    before = {p: check(set(bd.overlap_frames(unstepped[p[0]], unstepped[p[1]]).tolist()))
               for p in _pairs(len(placed), allowed)}
-    bodies = [bd.body(m) if m is not p else unstepped[d] for d, (m, p) in enumerate(zip(out, placed))]
+    bodies = [check(bd.body(m)) if m is not p else unstepped[d] for d, (m, p) in enumerate(zip(out, placed))]
     strides = {}  # (dancer, window) → the index in NARROW_STRIDES_M tried last
     narrow = () if own is None else NARROW_STRIDES_M
     now: dict = {}  # each pair's overlap frames, measured again once one of the two changes
@@ -161,7 +171,7 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
         changed = False
         for i, j in _pairs(len(out), allowed):
             if (i, j) not in now:
-                now[(i, j)] = set(bd.overlap_frames(bodies[i], bodies[j]).tolist())
+                now[(i, j)] = check(set(bd.overlap_frames(bodies[i], bodies[j]).tolist()))
             new = now[(i, j)] - before[(i, j)]
             # One dancer's steps at a time: often the other's alone keep them apart.
             for d in (j, i):
@@ -173,7 +183,8 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
                         k = strides.get((d, a, b), -1) + 1
                         strides[(d, a, b)] = k
                         if k < len(narrow):
-                            again = step_during_travel(placed[d], own[d], [(a, b)], stride=narrow[k])
+                            again = step_during_travel(placed[d], own[d], [(a, b)], stride=narrow[k],
+                                                       progress=progress)
                             out[d] = _restore(out[d], again, a, b)
                         else:
                             out[d] = _restore(out[d], placed[d], a, b)
