@@ -215,3 +215,57 @@ def test_a_salsa_pair_dances_its_hold_as_captured(motions_dir, tmp_path, k):
     assert fig["formation_error_m"]["max"] < 0.05 and fig["formation_error_m"]["mean"] < 0.005
     assert r["intersection_frames"] == 0, "touching only around the group move"
     assert r["pairs"][0]["contact_frames"] > 0, "the partners' hold touches, as captured"
+
+
+def _cut_danced(trio, cut_dancers):
+    """A group move of dancers 0-2 over bars 1-9 of a 4-dancer project, cut by a unison on bars
+    4-5 of ``cut_dancers`` (``engine.project_group``'s cut, as the editor and the command line make it)."""
+    from engine.group import modes as md
+    from engine.group.project import spans_from_json
+    from engine.project_group import group_with_mode
+
+    lib = trio.lib
+    first = [s for s in lib.segments if s.take_id == trio.takes[0] and not s.mirrored and s.index == 0][0]
+    whole = rt.group_move(lib, first.id, 1, 9)
+    g = group_with_mode(check_group({"modes": [whole.to_json()]}, 4, 12), 4, 5, cut_dancers, "unison", leader=3,
+                        chain=lambda s, k: md.successor(lib, s, k))
+    song = fake_song(n_bars=12, bpm=120.0)
+    spans = spans_from_json(g, 4, 12)
+    danced = generate_group(lib, song, 4, spans=spans, formations=[st.Formation(0, st.preset("line", 4, 2.0))])
+    return whole, spans, song, danced
+
+
+def _pair_error(danced, song, lib, first, last, members):
+    from engine.group import modes as md
+
+    pair = md.ModeSpan(first=first, last=last, dancers=(0, 1), mode="routine", leader=0, members=members)
+    return rt.figures(SimpleNamespace(spans=[pair], motions=danced.motions, fps=danced.fps), song, lib)[0]
+
+
+def test_a_group_move_cut_around_some_of_its_dancers_stays_one_rigid_move(trio):
+    """A unison of dancer 3 and the trio's dancer 2 on bars 4-5 leaves dancers 0 and 1 in the group
+    move there: three parts, placed as one move (before, each part was placed afresh, the pair off
+    its capture by up to 12 cm)."""
+    whole, spans, song, danced = _cut_danced(trio, [2, 3])
+    assert [(s.first, s.last, s.dancers) for s in spans if s.mode == "routine"] == \
+        [(1, 3, (0, 1, 2)), (4, 5, (0, 1)), (6, 9, (0, 1, 2))]
+    err = _pair_error(danced, song, trio.lib, 1, 9, whole.members[:2])["formation_error_m"]
+    assert err["max"] < 0.02 and err["mean"] < 0.002, err
+
+
+def test_a_group_move_cut_for_all_its_dancers_carries_on_where_it_left_them(trio):
+    """A unison of everyone on bars 4-5 cuts the group move in two: the members dance the unison
+    on the formation, then the later part starts where the first left them, turned as it was
+    (before, it started again on the formation's centre, 65 cm away)."""
+    whole, spans, song, danced = _cut_danced(trio, [0, 1, 2, 3])
+    parts = [s for s in spans if s.mode == "routine"]
+    assert [(s.first, s.last) for s in parts] == [(1, 3), (6, 9)]
+    for part in parts:
+        err = _pair_error(danced, song, trio.lib, part.first, part.last, part.members[:2])["formation_error_m"]
+        assert err["max"] < 0.02, (part, err)
+    frame = [int(np.ceil(song.bar_beats[b, 0] * danced.fps - 1e-6)) for b in (4, 6)]
+    centre = [np.mean([danced.motions[d].root_pos[f, [0, 2]] for d in (0, 1)], axis=0) for f in (frame[0] - 1, frame[1])]
+    assert np.linalg.norm(centre[1] - centre[0]) < 0.1
+    heading = [np.arctan2(*(danced.motions[1].root_pos[f, [0, 2]] - danced.motions[0].root_pos[f, [0, 2]]))
+               for f in (frame[0] - 1, frame[1])]
+    assert abs((heading[1] - heading[0] + np.pi) % (2 * np.pi) - np.pi) < np.radians(10)

@@ -27,6 +27,14 @@ for each of its ``dancers``, the segment of one member's take at bar ``first`` (
   (:func:`_staged`). A keyframe on bar ``last + 2`` (added unless the creator set one there)
   takes them back to the creator's formation over bar ``last + 1``; the other dancers' spots on
   the keyframes added are where they would stand anyway.
+- **A cut group move.** A mode set over part of a group move cuts it in parts
+  (``engine.project_group``), each a routine span whose members read on through their takes. A
+  later part takes the turn ``G`` and shift of the last part before it that shares a dancer on the
+  same takes (:func:`_continued`), so the parts are one rigid move: right after that part, the very
+  same (the members carry on as if never cut); after bars in another mode, shifted so the shared
+  members' centroid starts where that part left it (they dance the mode on the formation, then
+  travel back over the bar before to where they were). A dancer who left the move for those bars
+  comes back to where the move has it.
 - **Contact.** The members may touch from the start of the travel into the range to the end of
   the travel out of it (a hold is taken and let go while they travel): ``contact_windows``,
   pair → song frames, which the solver and the figures read (:class:`engine.group.bodies.Allowed`).
@@ -196,18 +204,26 @@ def _with_keyframes(forms, bars) -> list:
     return sorted(out, key=lambda f: f.bar)
 
 
-def _staged(span, pieces, turns, motions, forms, bar_beats, fps: float, a: int):
-    """The formations that place the span's dancers as captured (see the module doc), and the
-    frames ``(first, stop)`` in which they may touch."""
+def _capture_map(span, pieces, forms):
+    """``(g, o)``: the one turn ``g`` (rad about +Y) and shift ``o`` (m) that put the capture's
+    floor positions on the stage, ``o + turn(xz, g)``, for a group move starting afresh: its
+    first member facing its spot's facing, the members' centroid on their spots' (see the module doc)."""
+    start = _in_effect(forms, span.first).spots
+    centre = np.mean([[start[d].x, start[d].z] for d in span.dancers], axis=0)
+    g = np.radians(start[span.dancers[0]].facing_deg) - float(quat.yaw_about_y(pieces[0].local_rot[0, 0]))
+    captured_c = np.mean([p.root_pos[0, [0, 2]] for p in pieces], axis=0)
+    return g, centre - _turn(captured_c, g)
+
+
+def _staged(span, pieces, turns, motions, forms, bar_beats, fps: float, a: int, mapping):
+    """The formations that place the span's dancers as captured by ``mapping`` (``(g, o)``, see
+    :func:`_capture_map`), and the frames ``(first, stop)`` in which they may touch."""
     n_bars, n = len(bar_beats), motions[0].n_frames
     back = span.last + 2
     new = _with_keyframes(forms, [span.first] + ([back] if back < n_bars else []))
     added = {f.bar for f in new} - {f.bar for f in forms}
     travels = st.travels(new, bar_beats)
-    start = _in_effect(forms, span.first).spots
-    centre = np.mean([[start[d].x, start[d].z] for d in span.dancers], axis=0)
-    g = np.radians(start[span.dancers[0]].facing_deg) - float(quat.yaw_about_y(pieces[0].local_rot[0, 0]))
-    captured_c = np.mean([p.root_pos[0, [0, 2]] for p in pieces], axis=0)
+    g, o = mapping
     # A frame past the first seam's blend: there the dancer's own frames are the capture's, exactly.
     fm = min(a + compose.join_frames(fps), a + pieces[0].n_frames - 1)
     out = []
@@ -219,7 +235,7 @@ def _staged(span, pieces, turns, motions, forms, bar_beats, fps: float, a: int):
                 yaw = g - turns[d]
                 arrival = st.arrival_frames(new, travels, d, n, fps)[k]
                 own = motions[d].root_pos[:, [0, 2]]
-                at = centre + _turn(pieces[i].root_pos[fm - a, [0, 2]] - captured_c, g)
+                at = o + _turn(pieces[i].root_pos[fm - a, [0, 2]], g)
                 xz = at + _turn(own[arrival] - own[fm], yaw)
                 spots[d] = st.Spot(float(xz[0]), float(xz[1]), _wrap_deg(np.degrees(yaw)))
             elif f.bar in added and not (d in span.dancers and f.bar == back):
@@ -245,18 +261,42 @@ def group_moves(library, song, motions, spans, formations, fps: float):
     motions = list(motions)
     forms = sorted(formations, key=lambda f: f.bar)
     windows: dict = {}
-    for span in spans:
-        if span.mode != "routine":
-            continue
+    done = []  # (span, its capture map, its pieces): the parts staged so far
+    for span in sorted((s for s in spans if s.mode == "routine"), key=lambda s: s.first):
         a, b, pieces = capture(library, song, span, fps)
         turns = {}
         for d, piece in zip(span.dancers, pieces):
             motions[d], turns[d] = md.splice(motions[d], piece.root_pos, piece.local_rot, a, b)
-        forms, window = _staged(span, pieces, turns, motions, forms, song.bar_beats, fps, a)
+        mapping = _continued(library, span, pieces, done) or _capture_map(span, pieces, forms)
+        done.append((span, mapping, pieces))
+        forms, window = _staged(span, pieces, turns, motions, forms, song.bar_beats, fps, a, mapping)
         for x, i in enumerate(span.dancers):
             for j in span.dancers[x + 1:]:
                 windows.setdefault((min(i, j), max(i, j)), []).append(window)
     return motions, forms, windows
+
+
+def _continued(library, span, pieces, done):
+    """The capture map of ``span`` when it is a later part of a group move cut by a mode (the
+    parts ``engine.project_group`` keeps): the last part staged before it that shares a dancer
+    dancing on through the same take (its member ``span.first - part.first`` moves on) lends its
+    turn, so the parts are one rigid move. Right after that part, its very map (the members carry
+    on as if never cut); after other bars, shifted so the shared members' centroid starts where
+    that part left it (they come back over the bar before to where they were). None: a group move
+    of its own."""
+    for part, (g, o), before in reversed(done):
+        shared = [d for d in span.dancers if d in part.dancers]
+        k = span.first - part.first
+        if part.last >= span.first or not shared or any(
+                md.successor(library, part.members[part.dancers.index(d)], k) != span.members[span.dancers.index(d)]
+                for d in shared):
+            continue
+        if span.first == part.last + 1:
+            return g, o
+        left = np.mean([before[part.dancers.index(d)].root_pos[-1, [0, 2]] for d in shared], axis=0)
+        now = np.mean([pieces[span.dancers.index(d)].root_pos[0, [0, 2]] for d in shared], axis=0)
+        return g, o + _turn(left - now, g)
+    return None
 
 
 def _relative(xz: np.ndarray) -> np.ndarray:
