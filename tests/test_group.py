@@ -493,3 +493,23 @@ def test_planted_feet_step_through_a_travel_instead_of_sliding():
     assert np.abs(pos[a - 10:a, feet] - ref[a - 10:a, feet]).max() < 0.01
     assert pos[a:b, ankle, 1].max() > ref[a:b, ankle, 1].max() + 0.05  # the feet lift to step
     assert not stepped.local_rot[a:b].tolist() == placed.local_rot[a:b].tolist()
+    # what a stepping reads off the two dances, kept by a caller stepping again, steps the same
+    from engine.group.steps import feet_read
+
+    again = step_during_travel(placed, own, windows, stride=0.15, read=feet_read(placed, own))
+    alone = step_during_travel(placed, own, windows, stride=0.15)
+    assert np.array_equal(again.local_rot, alone.local_rot) and np.array_equal(again.root_pos, alone.root_pos)
+
+
+def test_a_body_computed_again_over_some_frames_is_the_whole_motions_body():
+    """keep_apart measures a dancer again after a travel is stepped anew: only the frames the
+    change touched are computed, and the body is the one of the whole changed motion, bit for bit."""
+    m = dance_take(3, seconds=4.0)
+    old = bd.body(m)
+    changed = m.slice(0, m.n_frames)
+    changed.local_rot[30:50] = quat.normalize(changed.local_rot[30:50] + 0.1)
+    changed.root_pos[30:50, 0] += 0.2
+    got, whole = bd.body_with(old, changed, 30, 50), bd.body(changed)
+    for name in ("a", "b", "centre", "reach"):
+        assert np.array_equal(getattr(got, name), getattr(whole, name))
+    assert not np.array_equal(got.a, old.a) and np.array_equal(old.a, bd.body(m).a)

@@ -210,14 +210,19 @@ def spot_tracks(formations, the_travels, n_frames: int, fps: float, dancers=None
         xz = np.tile([s0.x, s0.z], (n_frames, 1)).astype(np.float64)
         yaw = np.full(n_frames, np.radians(s0.facing_deg))
         phase = np.zeros(n_frames)
-        mine = sorted((tr for tr in the_travels if tr.dancer == d), key=lambda tr: tr.keyframe)
-        for tr in _travels_reaching(mine, t):
-            u = travel_progress(tr, t)
+        mine = _travels_reaching(sorted((tr for tr in the_travels if tr.dancer == d), key=lambda tr: tr.keyframe), t)
+        # Each travel sets every time from its start on; when they start in order, the next one
+        # overwrites all from its own start, so each is evaluated only until then.
+        ordered = all(a.t0 <= b.t0 for a, b in zip(mine, mine[1:]))
+        for i, tr in enumerate(mine):
             on = t >= tr.t0
-            xz[on] = travel_points(tr, u[on])
+            if ordered and i + 1 < len(mine):
+                on &= t < mine[i + 1].t0
+            u = travel_progress(tr, t[on])
+            xz[on] = travel_points(tr, u)
             y0 = np.radians(tr.start.facing_deg)
-            yaw[on] = y0 + u[on] * _wrap(np.radians(tr.end.facing_deg) - y0)
-            phase[on] = tr.keyframe - 1 + u[on]
+            yaw[on] = y0 + u * _wrap(np.radians(tr.end.facing_deg) - y0)
+            phase[on] = tr.keyframe - 1 + u
         out.append(SpotTrack(xz=xz, yaw=yaw, phase=phase))
     return out
 

@@ -101,21 +101,30 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M):
     return target, touched
 
 
-def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STRIDE_M) -> Motion:
-    """``placed`` with its planted feet stepping through the travel ``windows`` (frames ``[a, b)``);
-    ``own`` is the same dance before placing (its planted feet are read there); ``stride``: how
-    far the body carries a held foot before it steps (m)."""
-    if not windows:
-        return placed
-    fps = placed.fps
+def feet_read(placed: Motion, own: Motion) -> tuple:
+    """What :func:`step_during_travel` reads off ``placed`` and ``own`` whatever the windows: the
+    placed joints' world positions and the feet to step ``(F, 2)`` (a caller stepping one dance
+    again keeps it)."""
     ref = forward_kinematics(CANONICAL, placed.root_pos, placed.local_rot)[0]
     own_pos = own.world_positions()
-    planted = contacts.planted_feet(own_pos, fps)
+    planted = contacts.planted_feet(own_pos, placed.fps)
     # A foot near the floor is stepped too, planted or not: carried along low, it would slide.
     for k, side in enumerate(contacts.SIDES):
         low_heel = own_pos[:, J[f"{side}Foot"], 1] - contacts.ANKLE_REST_Y < LOW_M
         low_toe = own_pos[:, J[f"{side}ToeBase"], 1] - contacts.TOE_REST_Y < LOW_M
         planted[:, k] |= low_heel | low_toe
+    return ref, planted
+
+
+def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STRIDE_M, read=None) -> Motion:
+    """``placed`` with its planted feet stepping through the travel ``windows`` (frames ``[a, b)``);
+    ``own`` is the same dance before placing (its planted feet are read there); ``stride``: how
+    far the body carries a held foot before it steps (m); ``read``: :func:`feet_read` of the two
+    when the caller has it."""
+    if not windows:
+        return placed
+    fps = placed.fps
+    ref, planted = feet_read(placed, own) if read is None else read
     rot = placed.local_rot.copy()
     n_step = max(2, int(round(STEP_S * fps)))
     # The hips dip DIP_M through the travel, eased in and out, so a straight leg can reach a held foot.
@@ -157,6 +166,7 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
     strides = {}  # (dancer, window) → the index in NARROW_STRIDES_M tried last
     narrow = () if own is None else NARROW_STRIDES_M
     now: dict = {}  # each pair's overlap frames, measured again once one of the two changes
+    reads: dict = {}  # dancer → feet_read of its placed and own dance
     for _ in range(2 * (len(narrow) + 1) * sum(len(w) for w in windows) + 1):
         changed = False
         for i, j in _pairs(len(out), allowed):
@@ -173,11 +183,13 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
                         k = strides.get((d, a, b), -1) + 1
                         strides[(d, a, b)] = k
                         if k < len(narrow):
-                            again = step_during_travel(placed[d], own[d], [(a, b)], stride=narrow[k])
+                            if d not in reads:
+                                reads[d] = feet_read(placed[d], own[d])
+                            again = step_during_travel(placed[d], own[d], [(a, b)], stride=narrow[k], read=reads[d])
                             out[d] = _restore(out[d], again, a, b)
                         else:
                             out[d] = _restore(out[d], placed[d], a, b)
-                    bodies[d] = bd.body(out[d])
+                        bodies[d] = bd.body_with(bodies[d], out[d], *_reach(a, b, out[d].fps))
                     now = {p: f for p, f in now.items() if d not in p}
                     changed = True
                     break
