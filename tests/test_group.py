@@ -259,6 +259,18 @@ def test_six_dancers_crossing_at_once_are_kept_apart():
             assert out.motions[d].root_pos[f, [0, 2]] == pytest.approx([s.x, s.z], abs=1e-9)
 
 
+def test_dots_measured_again_only_for_the_moved_dancers_are_the_whole_measure():
+    """A lane candidate moves one or two dancers' dots: only their pairs are measured again, and
+    the closest approaches are the whole measure's, bit for bit."""
+    rng = np.random.default_rng(5)
+    paths = rng.normal(size=(6, 40, 2))
+    before = ln._closest(paths)
+    trial = paths.copy()
+    trial[[1, 4]] = rng.normal(size=(2, 40, 2))
+    got = ln._closest(trial, before, [1, 4])
+    assert np.array_equal(got, ln._closest(trial)) and not np.array_equal(got, before)
+
+
 def test_lanes_leave_dots_that_stay_apart_alone_and_part_those_that_meet():
     bb = grid(6)
     spots = st.preset("line", 3, spacing=1.5)

@@ -53,8 +53,16 @@ def too_fast(old: dict, new: dict) -> bool:
     return any(peak_speed(tr) > max(SPEED_CAP, peak_speed(old[d])) for d, tr in new.items())
 
 
-def _closest(paths: np.ndarray) -> np.ndarray:
-    """``(n, n)`` the closest two dots come over the frames (the diagonal: inf)."""
+def _closest(paths: np.ndarray, before=None, moved=()) -> np.ndarray:
+    """``(n, n)`` the closest two dots come over the frames (the diagonal: inf); ``before``: that
+    of paths that differ only in the rows ``moved``, whose pairs alone are measured again."""
+    if before is not None:
+        near = before.copy()
+        for m in moved:
+            d = paths[m][None] - paths
+            near[m] = near[:, m] = np.sqrt((d * d).sum(axis=-1)).min(axis=1)
+            near[m, m] = np.inf
+        return near
     d = paths[:, None] - paths[None, :]
     near = np.sqrt((d * d).sum(axis=-1)).min(axis=2)
     np.fill_diagonal(near, np.inf)
@@ -114,6 +122,7 @@ def _keyframe_lanes(trs: dict, fps: float, lane_m, reach=None, held=(), skip=())
     need = np.minimum(lane_m, apart - 1e-3)
     near = _closest(paths)
     done, given_up = [], np.zeros(near.shape, dtype=bool)
+    seen: dict = {}  # travel → its dots
     for i, j in skip:
         if i in dancers and j in dancers:
             given_up[dancers.index(i), dancers.index(j)] = given_up[dancers.index(j), dancers.index(i)] = True
@@ -130,8 +139,10 @@ def _keyframe_lanes(trs: dict, fps: float, lane_m, reach=None, held=(), skip=())
                 continue
             trial = paths.copy()
             for d, tr in new.items():
-                trial[dancers.index(d)] = dot_paths([tr], t)[0]
-            got = _closest(trial)
+                if tr not in seen:  # a candidate's travels recur (each timing under every bend)
+                    seen[tr] = dot_paths([tr], t)[0]
+                trial[dancers.index(d)] = seen[tr]
+            got = _closest(trial, near, [dancers.index(d) for d in new])
             if got[a, b] >= need[a, b] and np.all(got >= np.minimum(near, need)):
                 trs = {**trs, **new}
                 paths, near = trial, got
