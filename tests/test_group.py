@@ -259,6 +259,18 @@ def test_six_dancers_crossing_at_once_are_kept_apart():
             assert out.motions[d].root_pos[f, [0, 2]] == pytest.approx([s.x, s.z], abs=1e-9)
 
 
+def test_dots_measured_again_only_for_the_moved_dancers_are_the_whole_measure():
+    """A lane candidate moves one or two dancers' dots: only their pairs are measured again, and
+    the closest approaches are the whole measure's, bit for bit."""
+    rng = np.random.default_rng(5)
+    paths = rng.normal(size=(6, 40, 2))
+    before = ln._closest(paths)
+    trial = paths.copy()
+    trial[[1, 4]] = rng.normal(size=(2, 40, 2))
+    got = ln._closest(trial, before, [1, 4])
+    assert np.array_equal(got, ln._closest(trial)) and not np.array_equal(got, before)
+
+
 def test_lanes_leave_dots_that_stay_apart_alone_and_part_those_that_meet():
     bb = grid(6)
     spots = st.preset("line", 3, spacing=1.5)
@@ -493,3 +505,23 @@ def test_planted_feet_step_through_a_travel_instead_of_sliding():
     assert np.abs(pos[a - 10:a, feet] - ref[a - 10:a, feet]).max() < 0.01
     assert pos[a:b, ankle, 1].max() > ref[a:b, ankle, 1].max() + 0.05  # the feet lift to step
     assert not stepped.local_rot[a:b].tolist() == placed.local_rot[a:b].tolist()
+    # what a stepping reads off the two dances, kept by a caller stepping again, steps the same
+    from engine.group.steps import feet_read
+
+    again = step_during_travel(placed, own, windows, stride=0.15, read=feet_read(placed, own))
+    alone = step_during_travel(placed, own, windows, stride=0.15)
+    assert np.array_equal(again.local_rot, alone.local_rot) and np.array_equal(again.root_pos, alone.root_pos)
+
+
+def test_a_body_computed_again_over_some_frames_is_the_whole_motions_body():
+    """keep_apart measures a dancer again after a travel is stepped anew: only the frames the
+    change touched are computed, and the body is the one of the whole changed motion, bit for bit."""
+    m = dance_take(3, seconds=4.0)
+    old = bd.body(m)
+    changed = m.slice(0, m.n_frames)
+    changed.local_rot[30:50] = quat.normalize(changed.local_rot[30:50] + 0.1)
+    changed.root_pos[30:50, 0] += 0.2
+    got, whole = bd.body_with(old, changed, 30, 50), bd.body(changed)
+    for name in ("a", "b", "centre", "reach"):
+        assert np.array_equal(getattr(got, name), getattr(whole, name))
+    assert not np.array_equal(got.a, old.a) and np.array_equal(old.a, bd.body(m).a)
