@@ -8,14 +8,7 @@ from __future__ import annotations
 from test_app_support import home  # noqa: F401
 
 from test_app_dancers import demo_window  # noqa: E402,F401  (the demo in a shown window)
-
-
-def _generated_trio(win):
-    win.document.dancers.add()
-    win.document.dancers.add()
-    win.document.generate()
-    assert win.wait_idle(300) and win.errors == []
-    return win.model
+from test_app_group_play import _generated_trio  # noqa: E402  (three dancers, generated)
 
 
 def _moves(rows):
