@@ -415,6 +415,8 @@ def danced_moves(g: dict, moves, twin, chain) -> list[list[tuple]]:
     n_dancers, n_bars = len(moves), len(moves[0]) if moves else 0
     spans = [[None] * n_bars for _ in range(n_dancers)]
     for s in g.get("modes", []):
+        if max(s["dancers"] + [s["leader"]]) >= n_dancers:
+            continue  # a group of other dancers (the dancers being changed): says nothing of these
         for d in s["dancers"]:
             for b in range(s["first"], min(s["last"], n_bars - 1) + 1):
                 spans[d][b] = s

@@ -56,3 +56,8 @@ def test_a_group_move_reads_its_members_on_and_a_canon_leader_is_followed_as_pla
     got = _danced(g)
     assert got[1][1:4] == [7, 1007, 2007] and got[2][1:4] == [8, 1008, 2008]
     assert got[0][4:7] == [2007, 104, 105]  # one bar late: bar 3 of its leader, a member's move
+
+
+def test_a_span_of_dancers_the_moves_lack_says_nothing():
+    g = pg.check_group({"modes": [{"first": 0, "last": 3, "dancers": [0, 2], "mode": "unison"}]}, 3, N_BARS)
+    assert [[x[0] for x in row] for row in pg.danced_moves(g, _moves(2), _twin, _chain)] == _moves(2)
