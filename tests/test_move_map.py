@@ -85,6 +85,27 @@ def test_the_neighbour_join_finds_the_moves_the_plain_cosine_missed(monkeypatch)
     assert np.allclose(sim, pair_similarity(f, np.repeat(np.arange(1500), 10), idx.ravel()).reshape(-1, 10))
 
 
+def test_reverse_heads_are_the_rows_that_list_a_row():
+    idx = np.array([[1, 2], [2, 0], [1, 3], [1, 0]])
+    got = map_neighbours.reverse_heads(idx, 2)
+    assert got.tolist() == [[1, 3], [0, 2], [0, 1], [2, -1]]
+    assert map_neighbours.reverse_heads(idx, 1).tolist() == [[-1], [0], [1], [-1]]  # read from the lists' first entries
+
+
+def test_joins_through_the_rows_that_list_a_move_find_large_groups_of_shifted_moves():
+    """Groups of 150 moves alike once shifted, whose plain cosine finds a quarter of
+    the nearest: the joins read each list's heads and the rows that list the move
+    (NN-descent's reverse lists), until the lists settle (forward joins alone, two
+    rounds: 0.51)."""
+    f = shifted_moves(3000, moves=20)
+    rows = np.arange(0, 3000, 10)
+    exact = exact_neighbours(f, rows)
+    idx, sim = sim_neighbours(f, 10)
+    found = np.mean([len(set(idx[r]) & set(e)) / 10 for r, e in zip(rows, exact)])
+    assert found >= 0.85, found  # (0.89)
+    assert np.allclose(sim, pair_similarity(f, np.repeat(np.arange(3000), 10), idx.ravel()).reshape(-1, 10))
+
+
 def test_uniform_affinities_are_the_symmetrised_neighbour_lists():
     idx = np.array([[1, 2], [0, 2], [0, 1], [0, 2]])
     P = mm.uniform_affinities(idx).toarray()

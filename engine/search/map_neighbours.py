@@ -11,21 +11,25 @@ a pass over the library per six segments (N² shifted cosines: 16,700 passes at
 2. *Re-ranked* by the exact ``Sim`` of each (row, candidate) pair
    (:func:`engine.search.similarity.pair_similarity`), the best ``k`` kept.
 3. *Joined* (the local join of NN-descent, Dong, Moses and Li 2011), when the
-   lists are the whole library's among itself: ``JOIN_ROUNDS`` times, each row's
-   ``JOIN_WIDTH`` nearest moves' own ``JOIN_WIDTH`` nearest are re-ranked with its
-   list by the exact ``Sim`` (a neighbour's neighbour is likely a neighbour).
+   lists are the whole library's among itself: up to ``JOIN_ROUNDS`` times, each
+   row's list is re-ranked by the exact ``Sim`` together with its ``JOIN_WIDTH``
+   nearest moves' own ``JOIN_WIDTH`` nearest and with the rows that list it among
+   their ``JOIN_WIDTH`` nearest (the *reverse* lists) and theirs (a neighbour's
+   neighbour is likely a neighbour); the joins stop once a round changes fewer
+   than ``JOIN_SETTLED`` of the lists' entries.
 
 ``Sim`` is the best cosine over shifts of up to ½ beat, and the unshifted
 cosine is its largest term for most near pairs, so the true nearest moves are
 usually among the candidates, but not always: moves much alike once shifted
 (the bench's variations are shifted by up to ¼ beat) fall out. Share of the
-exact 10 nearest found (``bench/bench_move_map.py``'s libraries, 300 rows):
-steps 1–2 alone: 0.94 on the shared library; with 40 candidates 0.81 at 20,000
-segments, with 180 candidates 0.97–0.99 at 20,000 and 0.84 at 100,000. With 40
-candidates and the two joins: 0.98 on the shared library, 0.99 at 20,000 (one
-join 0.96), but only 0.80 at 100,000, for about as many ``Sim`` pairs as 120
-candidates alone would cost (t-SNE on the 100,000 lists: 0.41 either way, the
-layout, not the lists, is what falls short there).
+exact 10 nearest found (``bench/bench_move_map.py``'s libraries, 300 rows;
+docs/decisions/024): the 40 candidates alone 0.94 on the shared library, 0.84
+at 20,000 segments, 0.55 at 100,000. Forward joins only (session 19): two rounds
+0.98, 0.99 and 0.82 (five rounds 0.88 at 100,000: they stall, a move's true
+neighbours listing it while it does not list them). With the reverse lists:
+0.99 on the shared library, 0.998 at 20,000 (three rounds, then settled), and
+0.77, 0.90, 0.956, 0.969, 0.973 after one to five rounds at 100,000, each round
+10–17 s of CPU there (the candidates: 100 s).
 
 :func:`exact_neighbours` gives the exact lists of a few query rows (one pass
 over the library per six queries): what the measure of a layout is taken against.
@@ -40,7 +44,8 @@ from engine.search.similarity import pair_similarity, similarity_rows
 MAP_NEIGHBOURS = 10  # the neighbours a layout keeps near, and is measured on
 CANDIDATES = 40  # plain-cosine candidates per row (at least 2k), re-ranked by Sim
 PROJECTION_DIM = 64  # principal axes the candidate search runs on
-JOIN_ROUNDS, JOIN_WIDTH = 2, 10  # neighbour-of-neighbour joins, and the list heads each one reads
+JOIN_ROUNDS, JOIN_WIDTH = 5, 10  # neighbour-of-neighbour joins at most, and the list heads each one reads
+JOIN_SETTLED = 0.005  # joins stop once a round changes fewer than this share of the lists' entries
 _BLOCK = 256  # rows per candidate block: (256 × N) float32 and its int64 ranks, 300 MB at 100,000
 
 
@@ -69,8 +74,11 @@ def sim_neighbours(feats, k: int = MAP_NEIGHBOURS, *, rows=None, among=None,
         idx, sim = sim_neighbours(feats, k, rows=np.arange(len(feats.traj)), progress=progress.sub(0.0, 0.6))
         for n in range(JOIN_ROUNDS):
             progress.check()
+            before = idx
             idx, sim = joined_neighbours(feats, idx, sim)
             progress.update(0.6 + 0.4 * (n + 1) / JOIN_ROUNDS)
+            if _changed(before, idx) < JOIN_SETTLED:
+                break
         return idx, sim
     T = feats.traj
     N = len(T)
@@ -99,26 +107,51 @@ def sim_neighbours(feats, k: int = MAP_NEIGHBOURS, *, rows=None, among=None,
     return idx, sim
 
 
+def reverse_heads(idx, width: int = JOIN_WIDTH) -> np.ndarray:
+    """``(N, width) int64``: for each row, up to ``width`` rows that have it among
+    the first ``width`` of their lists ``idx (N, k)`` (lowest rows first), ``-1`` padded."""
+    N = len(idx)
+    w = min(width, idx.shape[1])
+    src = np.repeat(np.arange(N), w)
+    dst = idx[:, :w].ravel()
+    order = np.argsort(dst, kind="stable")
+    src, dst = src[order], dst[order]
+    pos = np.arange(len(dst)) - np.searchsorted(dst, np.arange(N))[dst]
+    keep = pos < width
+    out = np.full((N, width), -1, dtype=np.int64)
+    out[dst[keep], pos[keep]] = src[keep]
+    return out
+
+
+def _changed(before, after) -> float:
+    """The share of list entries of ``after`` not in the same row of ``before``."""
+    new = ~(after[:, :, None] == before[:, None, :]).any(axis=2)
+    return float(new.mean())
+
+
 def joined_neighbours(feats, idx, sim, width: int = JOIN_WIDTH) -> tuple[np.ndarray, np.ndarray]:
     """One local join: each row's list ``idx (N, k)`` (with ``sim``) re-ranked together
-    with its ``width`` nearest moves' ``width`` nearest, by the exact ``Sim``; the
-    best ``k`` kept, nearest first (ties to the lower row)."""
+    with its ``width`` nearest moves' ``width`` nearest, and with the rows that list
+    it among their ``width`` nearest (:func:`reverse_heads`) and their ``width``
+    nearest, by the exact ``Sim``; the best ``k`` kept, nearest first (ties to the lower row)."""
     N, k = idx.shape
     w = min(width, k)
+    rev = reverse_heads(idx, w)
     out_idx, out_sim = np.empty_like(idx), np.empty_like(sim)
-    step = max(1, (1 << 21) // (k + w * w))  # rows per block: ~2 million candidate pairs
+    step = max(1, (1 << 21) // (k + 2 * (w * w + w)))  # rows per block: ~2 million candidate pairs
     for a in range(0, N, step):
         b = min(N, a + step)
-        own = idx[a:b]
-        cand = np.concatenate([own, idx[own[:, :w], :w].reshape(b - a, w * w)], axis=1)
-        cs = np.concatenate([sim[a:b], np.full((b - a, w * w), -1.0, np.float32)], axis=1)
-        # each candidate once (its own list's Sim kept), itself left out
+        own, r = idx[a:b], rev[a:b]
+        r_heads = np.where(r[..., None] >= 0, idx[np.maximum(r, 0), :w], -1).reshape(b - a, w * w)
+        cand = np.concatenate([own, idx[own[:, :w], :w].reshape(b - a, w * w), r, r_heads], axis=1)
+        cs = np.concatenate([sim[a:b], np.full((b - a, cand.shape[1] - k), -1.0, np.float32)], axis=1)
+        # each candidate once (its own list's Sim kept), itself and the padding left out
         order = np.argsort(cand, axis=1, kind="stable")
         cand = np.take_along_axis(cand, order, axis=1)
         cs = np.take_along_axis(cs, order, axis=1)
         repeat = np.zeros(cand.shape, dtype=bool)
         repeat[:, 1:] = cand[:, 1:] == cand[:, :-1]
-        repeat |= cand == np.arange(a, b)[:, None]
+        repeat |= (cand == np.arange(a, b)[:, None]) | (cand < 0)
         todo = ~repeat & (cs < 0)
         q = np.broadcast_to(np.arange(a, b)[:, None], cand.shape)
         cs[todo] = pair_similarity(feats, q[todo], cand[todo])
