@@ -43,6 +43,8 @@ WIDEN_FACTORS = (1.25, 1.5, 2.0, 2.5)
 CHECK_PAD_S = 0.25  # a period is checked this much beyond its ends
 SAME_SPOT_M = 0.05  # two spots closer than this cannot be widened apart
 MAX_ROUNDS = 200
+CHAIN_TRIES = 6  # fixes that clear a pair alone tried as a chain's first step (see _chain)
+CHAIN_PAIRS = 2  # pairs such a fix may put in the way, each then fixed in turn
 MEMO_PLACEMENTS = 256  # whole-song placements a solve keeps (3 min at 30 fps: 130 kB each)
 MEMO_PAIRS = 4096
 
@@ -337,6 +339,8 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     rigid = trial.rigid(pair, frames)  # most trials fail here: the others are placed after
     if len(rule.allowed.banned(pair, trial.overlaps_in(pair[0], pair[1], frames, rigid))):
         return False
+    if rule.alone is not None:
+        return rule.alone.take()
     rigid.update(trial.rigid([d for d in involved if d not in pair], frames))
     others = [p for p in pairs if p != tuple(pair) and (p[0] in moved or p[1] in moved)]
     now = {p: len(rule.allowed.banned(p, trial.overlaps_in(p[0], p[1], frames, rigid))) for p in others}
@@ -529,10 +533,23 @@ def _try_tether(layout, pair, k, span, rule, periods, stage, spread=True):
 @dataclass(frozen=True)
 class _Rule:
     """What a fix must respect: the pairs ``allowed`` to touch, and whether it may ``trade``
-    (see :func:`_clears`)."""
+    (see :func:`_clears`); ``alone``: a :class:`_Pass`, when only the pair itself must come
+    clear (the first step of a chain, :func:`_chain`)."""
 
     allowed: set
     trade: bool
+    alone: "_Pass | None" = None
+
+
+class _Pass:
+    """Passes over the first ``n`` trials that clear the pair alone: :func:`_fix` then returns the next."""
+
+    def __init__(self, n: int):
+        self.n = n
+
+    def take(self) -> bool:
+        self.n -= 1
+        return self.n < 0
 
 
 def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
@@ -558,6 +575,47 @@ def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
         if got is not None:
             return got[0], got[1], "tether", None
     return fixed, params, kind_done, reason
+
+
+def _period_overlaps(layout: _Layout, span, allowed) -> dict:
+    """Each pair's overlap frames (not allowed to touch) in the period ``span``, checked as a fix is."""
+    frames = _check_frames(layout, span)
+    lo, hi = int(frames[0]), int(frames[-1]) + 1
+    n = len(layout.local)
+    out = {}
+    for p in ((i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in allowed):
+        f = allowed.banned(p, layout.pair_overlaps(*p))
+        out[p] = int(np.count_nonzero((f >= lo) & (f < hi)))
+    return out
+
+
+def _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot):
+    """Two pairs in each other's way, where no one fix clears the pair without another pair
+    overlapping more: a fix that clears the pair alone (the solver's order, the first
+    :data:`CHAIN_TRIES`), then a fix of each pair it made overlap more (at most
+    :data:`CHAIN_PAIRS`), each kept only if the period's overlap frames come down in all.
+    ``(layout, [(kind, pair, params, frames before)])`` or None."""
+    before = _period_overlaps(layout, span, allowed)
+    for n in range(CHAIN_TRIES):
+        first = _fix(layout, pair, kind, k, span, _Rule(allowed, False, _Pass(n)), periods, stage, hold_on_spot)
+        if first[0] is None:
+            return None  # fewer trials clear the pair alone than n
+        trial, done = first[0], [(first[2], pair, first[1], before[tuple(pair)])]
+        now = _period_overlaps(trial, span, allowed)
+        worse = sorted((p for p in now if now[p] > before[p]), key=lambda p: -now[p])
+        if len(worse) > CHAIN_PAIRS:
+            continue
+        for q in worse:
+            got = _fix(trial, q, kind, k, span, _Rule(allowed, False), periods, stage, hold_on_spot)
+            if got[0] is None:
+                break
+            done.append((got[2], q, got[1], now[q]))
+            trial = got[0]
+            now = _period_overlaps(trial, span, allowed)
+        else:
+            if sum(now.values()) < sum(before.values()):
+                return trial, done
+    return None
 
 
 def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty, previous=None):
@@ -651,6 +709,14 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
         if fixed is None:  # two pairs in each other's way: let one gain what the other loses
             fixed, params, kind_done, _ = _fix(layout, pair, kind, k, span, _Rule(allowed, True), periods, stage,
                                                hold_on_spot)
+        if fixed is None:  # a fix that clears the pair, then one of the pair it puts in the way
+            chained = _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot)
+            if chained is not None:
+                layout = chained[0]
+                dirty = set(range(len(motions)))
+                actions += [Action(kind=kd, bar=bar, pair=p, keyframe=k, frames_before=fb, params=pr)
+                            for kd, p, pr, fb in chained[1]]
+                continue
         if fixed is None:
             given_up.add((pair, kind, k))
             unsolved.append(Unsolved(bar=bar, pair=pair, keyframe=k, period=kind, reason=reason, frames=count))
