@@ -508,7 +508,7 @@ def test_planted_feet_step_through_a_travel_instead_of_sliding():
     # what a stepping reads off the two dances, kept by a caller stepping again, steps the same
     from engine.group.steps import feet_read
 
-    again = step_during_travel(placed, own, windows, stride=0.15, read=feet_read(placed, own))
+    again = step_during_travel(placed, own, windows, stride=0.15, read=feet_read(placed, own, windows))
     alone = step_during_travel(placed, own, windows, stride=0.15)
     assert np.array_equal(again.local_rot, alone.local_rot) and np.array_equal(again.root_pos, alone.root_pos)
 
