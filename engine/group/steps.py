@@ -134,16 +134,21 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
     for a, b in windows:
         w = np.clip(np.minimum(t - a + ramp, b + 2 * n_step - t) / ramp, 0.0, 1.0)
         root[:, 1] -= DIP_M * (w * w * w * (w * (6 * w - 15) + 10))
-    pos, wrot = forward_kinematics(CANONICAL, root, placed.local_rot)
+    dipped = np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0
+    feet = []
     for k, side in enumerate(contacts.SIDES):
-        ankle = J[f"{side}Foot"]
-        target, touched = _foot_targets(ref[:, ankle], planted[:, k], windows, n_step, stride)
-        dipped = np.nonzero(np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0)[0]
-        touched[dipped] = True  # the feet stay where they were while the hips dip
-        idx = np.nonzero(touched)[0]
+        target, touched = _foot_targets(ref[:, J[f"{side}Foot"]], planted[:, k], windows, n_step, stride)
+        touched |= dipped  # the feet stay where they were while the hips dip
+        feet.append((side, target, np.nonzero(touched)[0]))
+    # The joints' world frames only where a foot moves (frame by frame: the same there as over the song).
+    at = np.union1d(feet[0][2], feet[1][2])
+    if len(at):
+        pos, wrot = forward_kinematics(CANONICAL, root[at], placed.local_rot[at])
+    for side, target, idx in feet:
         if len(idx):
+            r = np.searchsorted(at, idx)
             sub = rot[idx]
-            contacts.two_bone_ik(sub, wrot[idx], pos[idx], side, target[idx], wrot[idx, ankle])
+            contacts.two_bone_ik(sub, wrot[r], pos[r], side, target[idx], wrot[r, J[f"{side}Foot"]])
             rot[idx, :] = sub
     return Motion(skeleton=placed.skeleton, root_pos=root, local_rot=rot, fps=fps)
 
