@@ -402,6 +402,12 @@ def test_mirror_dances_the_mirrored_twins(library, song):
     mid = slice(*compose.frame_ceil(np.array([song.bar_beats[1, 0], song.bar_beats[6, 4]]), FPS))
     ang = 2 * np.arccos(np.clip(np.abs(np.sum(a.local_rot[mid, 1:] * b.local_rot[mid, 1:], axis=-1)), 0, 1))
     assert np.degrees(np.median(ang)) < 3.0
+    # ... bit for bit: the group mirrors the leader's render (modes.mirrored_render) instead of
+    # rendering the twins, and that is the twins' own render
+    plans = md.plan_group(library, song, 3, [md.whole_song("mirror", 3, len(song.bar_beats))])
+    twins_render = compose.render(library, song, plans[1])
+    assert np.array_equal(twins_render.motion.local_rot, b.local_rot)
+    assert np.array_equal(twins_render.motion.root_pos, b.root_pos)
 
 
 @pytest.mark.parametrize("k", md.CANON_COUNTS)

@@ -33,7 +33,7 @@ import numpy as np
 from engine.dance import compose, connect
 from engine.messages import msg
 from engine.motion import quat
-from engine.motion.skeleton import Motion
+from engine.motion.skeleton import Motion, mirror
 
 MODES = ("own", "unison", "mirror", "canon", "routine")
 CANON_COUNTS = (1, 2, 4)
@@ -242,19 +242,59 @@ def _plan_one(library, song, d: int, locked: dict, spans, plans, music_weight, s
 
 
 def render_group(library, song, plans, *, fps=compose.DEFAULT_FPS, progress=None) -> list:
-    """Each dancer's :class:`engine.dance.compose.Dance`; dancers on the same moves share one render
-    (``progress``: one equal share per render, cancelled between and inside them)."""
+    """Each dancer's :class:`engine.dance.compose.Dance`; dancers on the same moves share one render,
+    and dancers on the mirrored twins of rendered moves dance that render mirrored
+    (:func:`mirrored_render`) (``progress``: one equal share per render, cancelled between and inside them)."""
     done: dict = {}
     out = []
     shared: dict = {}  # per-take work, once for every dancer
+    twins: dict = {}
     n = len({tuple(int(i) for i in p.assignments) for p in plans})
     for p in plans:
         key = tuple(int(i) for i in p.assignments)
         if key not in done:
             share = progress.sub(len(done) / n, (len(done) + 1) / n) if progress is not None else None
-            done[key] = compose.render(library, song, p, fps=fps, shared=shared, progress=share)
+            twin = _twin_key(library, key, twins)
+            done[key] = mirrored_render(library, done[twin], p) if twin in done and \
+                _mirrors(library, key, twin) else compose.render(library, song, p, fps=fps, shared=shared,
+                                                                 progress=share)
         out.append(done[key])
     return out
+
+
+def _twin_key(library, key: tuple, twins: dict):
+    """The twins of the moves ``key`` (segment ids), None when one has none."""
+    try:
+        return tuple(twin_id(library, s, twins) for s in key)
+    except ValueError:
+        return None
+
+
+def _mirrors(library, key: tuple, twin: tuple) -> bool:
+    """Whether moves ``key`` are danced as their twins ``twin`` mirrored: each twin cut on the
+    same frames and beats of the same take, and the same bars natural successors."""
+    segs = library.segments
+    rows, other = library.rows(key), library.rows(twin)
+    for r, o in zip(rows, other):
+        a, b = segs[r], segs[o]
+        if (a.take_id, a.start_frame, a.end_frame, a.fps, a.mirrored) != (b.take_id, b.start_frame, b.end_frame,
+                                                                           b.fps, not b.mirrored) \
+                or not np.array_equal(a.beat_frames, b.beat_frames):
+            return False
+    nxt = np.asarray(library.features.next_row)
+    return all((nxt[rows[b - 1]] == rows[b]) == (nxt[other[b - 1]] == other[b]) for b in range(1, len(rows)))
+
+
+def mirrored_render(library, dance, the_plan) -> compose.Dance:
+    """``the_plan``'s dance when its moves are the mirrored twins of ``dance``'s (:func:`_mirrors`):
+    ``dance``'s motion mirrored. Every step of a render treats left and right alike (the twins
+    are the takes mirrored, the beats and contacts theirs), so this is the render of
+    ``the_plan`` itself, bit for bit (``tests/test_group.py`` holds the two together), for the
+    cost of one mirroring."""
+    return compose.Dance(motion=mirror(dance.motion), fps=dance.fps, assignments=np.asarray(the_plan.assignments),
+                         locked=np.asarray(the_plan.locked), bar_start_frames=dance.bar_start_frames,
+                         total_cost=the_plan.total_cost, join_costs=the_plan.join_costs,
+                         music_weight=the_plan.music_weight)
 
 
 def _heading(motion: Motion, f: int) -> float:
