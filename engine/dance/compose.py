@@ -295,8 +295,7 @@ def solve_path(feats, music_norm, locked_rows: dict[int, int], *, music_weight=D
     dense = successors is None
     if dense and dense_cost is None:
         dense_cost = connect.join_cost(feats, weights=weights)
-    # into[j, i] = C(i → j): each state's incoming joins contiguous, so the minimum over
-    # them is a row's (a column's argmin over the N×N costs is ~15× slower); same picks.
+    # into[j, i] = C(i → j): a state's incoming joins in a row (a column's argmin is ~15× slower)
     into = np.ascontiguousarray(np.asarray(dense_cost).T) if dense else None
     graph = None
     if not dense:
@@ -355,47 +354,27 @@ def _join_costs(feats, rows, locked_rows=(), weights=None) -> np.ndarray:
     return out
 
 
-def _locked_rows(library, song, locked: dict) -> dict[int, int]:
-    """Bar → library row of each ``locked`` bar (bar → segment id), the rows looked up at once
-    (a group's follower locks every bar); a bar outside the song or an unknown id raises
-    ``InputError`` for the first such entry."""
-    n_bars = len(song.bar_beats)
-    if all(0 <= int(bar) < n_bars for bar in locked):
-        try:
-            return dict(zip((int(b) for b in locked), (int(r) for r in library.rows(locked.values()))))
-        except (KeyError, ValueError, IndexError):
-            pass  # said below, entry by entry, as before
-    out = {}
-    for bar, seg_id in locked.items():
-        if not (0 <= int(bar) < n_bars):
-            raise InputError(getattr(song, "path", None), msg("compose.bar_outside", "bar {bar} is outside the song "
-                                                                   "(bars 0..{last})", bar=bar, last=n_bars - 1))
-        try:
-            out[int(bar)] = int(library.row(int(seg_id)))
-        except (KeyError, ValueError, IndexError):
-            raise InputError(getattr(library, "path", None), msg("compose.unknown_segment", "unknown segment id {id}",
-                                                                         id=seg_id)) from None
-    return out
-
-
-def _avoid_rows(library, avoid: dict) -> dict[int, list[int]]:
-    """Bar → library rows of ``avoid`` (bar → segment ids), looked up in one go."""
-    flat = library.rows([i for ids in avoid.values() for i in ids])
-    out, at = {}, 0
-    for b, ids in avoid.items():
-        out[int(b)] = flat[at:at + len(ids)]
-        at += len(ids)
-    return out
-
-
 def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DEFAULT_MUSIC_WEIGHT, seed=0,
          k=connect.DEFAULT_K, dp_k=None, exact_limit=EXACT_LIMIT, progress=None, avoid=None,
          dense_cost=None) -> Plan:
     """Choose a segment for every bar of ``song``; ``locked`` maps bar → segment id; ``avoid``
     bar → segment ids to choose only when nothing else is near (see :func:`solve_path`);
     ``dense_cost``: the library's N×N join costs when the caller plans several dances."""
-    locked_rows = _locked_rows(library, song, dict(locked or {}))
-    n_bars = len(song.bar_beats)
+    locked = dict(locked or {})
+    try:  # every row at once (a group's follower locks every bar); the first bad entry is said below
+        rows = library.rows(locked.values())
+    except (KeyError, ValueError, IndexError):
+        rows = None
+    n_bars, locked_rows = len(song.bar_beats), {}
+    for e, (bar, seg_id) in enumerate(locked.items()):
+        if not (0 <= int(bar) < n_bars):
+            raise InputError(getattr(song, "path", None), msg("compose.bar_outside", "bar {bar} is outside the song "
+                                                                   "(bars 0..{last})", bar=bar, last=n_bars - 1))
+        try:
+            locked_rows[int(bar)] = int(rows[e] if rows is not None else library.row(int(seg_id)))
+        except (KeyError, ValueError, IndexError):
+            raise InputError(getattr(library, "path", None), msg("compose.unknown_segment", "unknown segment id {id}",
+                                                                         id=seg_id)) from None
     feats = library.features
     n = len(library)
     successors = None
@@ -404,7 +383,10 @@ def plan(library, song, locked: dict[int, int] | None = None, *, music_weight=DE
         successors = connect.successor_graph(library, k, dp_k=dp_k,
                                              progress=progress.sub(0.0, 0.8) if progress else None)
     try:
-        avoid_rows = _avoid_rows(library, avoid or {})
+        avoid = avoid or {}  # every row at once
+        flat = library.rows([i for v in avoid.values() for i in v])
+        ends = np.cumsum([0] + [len(v) for v in avoid.values()])
+        avoid_rows = {int(b): flat[ends[e]:ends[e + 1]] for e, b in enumerate(avoid)}
         rows, total = solve_path(feats, song.bar_intensity_norm, locked_rows, music_weight=music_weight,
                                  successors=successors, seed=seed, avoid=avoid_rows,
                                  dense_cost=dense_cost if successors is None else None,
