@@ -2,8 +2,8 @@
 
 Times (CPU seconds, so a busy machine changes both sides alike) ``compose.generate`` for one
 dancer (the least of ``--solo-runs``) and ``generate_group`` for N dancers (the least of
-``--group-runs``) on each song, and prints the ratio (target ≤ 3 for 6 dancers on a 3-minute
-song). Then, for every formation preset and mode, the group figures of
+``--group-runs``), the two in turn for each mode, and prints the ratio (target ≤ 3 for 6
+dancers on a 3-minute song). Then, for every formation preset and mode, the group figures of
 ``engine.group.evaluate.evaluate_group``: intersection frames (target 0), the smallest
 clearance, the formation error at keyframes (target ≤ 5 cm), unison synchrony (≤ 1 frame),
 skating during travel against half the source takes'. The formation changes every
@@ -60,20 +60,24 @@ def cpu(fn):
     return out, time.process_time() - c0
 
 
-def least_cpu(fn, runs: int) -> float:
-    """The least CPU seconds of ``runs`` calls (a busy machine only adds)."""
-    return min(cpu(fn)[1] for _ in range(max(1, runs)))
-
-
 def bench_cost(lib, song, n, every, modes, solo_runs=3, group_runs=1):
-    compose.generate(lib, song, {})  # the library's features and arrays loaded once, as in the editor
-    one = least_cpu(lambda: compose.generate(lib, song, {}), solo_runs)
+    """Each group's least CPU of ``group_runs`` against one dancer's least of ``solo_runs`` timed
+    in turn with them (solo, group, solo, group, ...), so that a machine whose load drifts during
+    the run weighs on both sides of the ratio alike."""
+    solo = lambda: compose.generate(lib, song, {})  # noqa: E731
+    solo()  # the library's features and arrays loaded once, as in the editor
     rows = []
     for changes in (False, True):
         forms = changing_formations("line", n, len(song.bar_beats), every if changes else 10 ** 6)
         how = f"the line reversed every {every} bars" if changes else "one line"
         for mode in modes:
-            group = least_cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode), group_runs)
+            solos, groups = [], []
+            for i in range(max(solo_runs, group_runs)):
+                if i < solo_runs:
+                    solos.append(cpu(solo)[1])
+                if i < group_runs:
+                    groups.append(cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode))[1])
+            one, group = min(solos), min(groups)
             print(f"{Path(song.path).name}: {song.duration:.0f} s, {len(song.bar_beats)} bars; one dancer {one:.2f} s "
                   f"CPU, {n} dancers ({mode}, {how}) {group:.2f} s CPU: {group / one:.2f}×", flush=True)
             rows.append({"song": Path(song.path).name, "dancers": n, "mode": mode, "formation_changes": changes,
