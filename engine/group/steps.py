@@ -148,22 +148,30 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
     for a, b in windows:
         w = np.clip(np.minimum(t - a + ramp, b + 2 * n_step - t) / ramp, 0.0, 1.0)
         root[:, 1] -= DIP_M * (w * w * w * (w * (6 * w - 15) + 10))
-    pos, wrot = forward_kinematics(CANONICAL, root, placed.local_rot)
+    # The joints' world frames only near the travels, where a foot may move (frame by frame: the
+    # same there as over the song): from the hips' dip before each to its last step after it.
+    near = np.zeros(placed.n_frames, dtype=bool)
+    for a, b in windows:
+        near[max(a - ramp, 0):b + 2 * n_step + 2] = True
+    at = np.nonzero(near)[0]
+    pos, wrot = forward_kinematics(CANONICAL, root[at], placed.local_rot[at])
+    dipped = np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0
     for k, side in enumerate(contacts.SIDES):
         if progress is not None:
             progress.check()
         ankle = J[f"{side}Foot"]
         # A held foot pivots on its ball: the steps are planned for the toe joint's point on the
         # floor (the ankle's height kept), and the ankle follows the foot's own turn about it.
-        toe = quat.apply(wrot[:, ankle], contacts.TOE_OFFSET) * [1.0, 0.0, 1.0]
+        toe = np.zeros((placed.n_frames, 3))
+        toe[at] = quat.apply(wrot[:, ankle], contacts.TOE_OFFSET) * [1.0, 0.0, 1.0]
         target, touched = _foot_targets(ref[:, ankle] + toe, planted[:, k], windows, n_step, stride)
         target -= toe
-        dipped = np.nonzero(np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0)[0]
-        touched[dipped] = True  # the feet stay where they were while the hips dip
+        touched |= dipped  # the feet stay where they were while the hips dip
         idx = np.nonzero(touched)[0]
         if len(idx):
+            r = np.searchsorted(at, idx)
             sub = rot[idx]
-            contacts.two_bone_ik(sub, wrot[idx], pos[idx], side, target[idx], wrot[idx, ankle])
+            contacts.two_bone_ik(sub, wrot[r], pos[r], side, target[idx], wrot[r, ankle])
             rot[idx, :] = sub
     return Motion(skeleton=placed.skeleton, root_pos=root, local_rot=rot, fps=fps)
 
