@@ -31,12 +31,7 @@ class GroupMoveEdits:
         """Whether the current dancer's first selected bar holds a move to start a group move from."""
         m = self.doc.model
         bars = m.selected_bars()
-        return bool(m.ready and m.n_dancers > 1 and bars and self._move(bars[0]) is not None)
-
-    def _move(self, bar: int):
-        """The move the current dancer dances on ``bar``, as the timeline shows it (a mode's: its leader's)."""
-        m = self.doc.model
-        return m.danced_bars()[m.current_dancer][bar].segment
+        return bool(m.ready and m.n_dancers > 1 and bars and m.bar(bars[0]).segment is not None)
 
     def set_from_routine(self) -> bool:
         """Set it (see the module doc); False, and why in a message, when it cannot be."""
@@ -48,7 +43,7 @@ class GroupMoveEdits:
             return False
         first, last, cur = bars[0], bars[-1], m.current_dancer
         try:
-            span = group_move(m.library, self._move(first), first, last)
+            span = group_move(m.library, m.bar(first).segment, first, last)
         except ValueError as err:
             # the engine's reason by its code (engine.messages), in the editor's language
             self.doc.prompter.info(i18n.tr("No group move from this bar's move: {reason}",

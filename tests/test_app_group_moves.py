@@ -109,20 +109,3 @@ def test_why_a_group_move_cannot_start_is_said_in_the_editors_language(doc):
         assert doc.prompter.said[-1].endswith("bar(s) before the group move does"), doc.prompter.said[-1]
     finally:
         i18n.install(QApplication.instance(), "en")
-
-
-def test_a_group_move_starts_from_the_move_the_bar_shows(doc):
-    """A follower's bar in a unison shows its leader's move: Set Group Move starts from that one."""
-    m = doc.model
-    for _ in range(3):
-        doc.dancers.add()
-    doc.dancers.select(0)
-    doc.push(SetSegmentCommand(m, 2, _lead_move(doc).id))
-    m.set_selection(2, 3)
-    assert doc.group.set_mode("unison")
-    doc.dancers.select(1)  # its own bar 3 has no move
-    m.set_selection(2, 3)
-    assert m.bar(2).segment is None and m.danced_bars()[1][2].segment == _lead_move(doc).id
-    assert doc.group_moves.can_set() and doc.group_moves.set_from_routine()
-    mode, = [x for x in m.group["modes"] if x["mode"] == "routine"]
-    assert mode["dancers"] == [1, 2, 3] and mode["members"][0] == _lead_move(doc).id
