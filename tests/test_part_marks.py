@@ -298,4 +298,34 @@ def test_a_page_after_marks_on_one_part_covers_on_that_part(arms_legs_library, m
     s.search(good=[s.page[0]], parts={s.page[0]: "upper"})
     s.search(good=[s.page[0]])  # now one whole-body mark among the upper ones
     s.something_different()
-    assert seen == ["whole", "upper", "upper", "whole", "whole"]
+    # a page after upper marks also compares its candidates with what was shown, on the part (engine.search.near_page)
+    assert seen == ["whole", "upper", "upper", "upper", "upper", "whole", "whole"]
+
+
+def test_only_pages_after_marks_on_one_part_pick_by_the_nearest(arms_legs_library, monkeypatch):
+    """Marks all on one part: the page is :func:`engine.search.near_page.pick_near_page`'s, against
+    every move shown so far; whole-body marks (and marks on two parts) keep the guided coverage."""
+    from engine.search import guided, near_page
+
+    lib, _ = arms_legs_library
+    used = []
+    real_near, real_cover = near_page.pick_near_page, guided.pick_page
+
+    def near(sims, shown, *a, **k):
+        used.append(("near", shown.shape[1]))
+        return real_near(sims, shown, *a, **k)
+
+    def cover(*a, **k):
+        used.append(("cover", None))
+        return real_cover(*a, **k)
+
+    monkeypatch.setattr(near_page, "pick_near_page", near)
+    monkeypatch.setattr(guided, "pick_page", cover)
+    s = SearchSession(lib, 0.5)
+    page = s.first_page()
+    s.search(good=[page[0]], parts={page[0]: "upper"})
+    s.search(good=[s.page[1]], parts={s.page[1]: "upper"})
+    s.search(good=[s.page[0]], parts={s.page[0]: "lower"})
+    w = SearchSession(lib, 0.5)
+    w.search(good=[w.first_page()[0]])
+    assert used == [("near", 6), ("near", 12), ("cover", None), ("cover", None)]

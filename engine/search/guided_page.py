@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.library.features import WHOLE_BODY
-from engine.search import guided, tempo_feedback
+from engine.search import guided, near_page, tempo_feedback
 from engine.search.mark_columns import cover_part
 from engine.search.similarity import similarity_matrix
 
@@ -59,8 +59,8 @@ def pick_guided_page(self) -> np.ndarray:
     if not len(rows):
         return rows
     # The first page does not wait for the compiled kernel (similarity.warm); marks all on one part cover on it.
-    sims = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0,
-                             part=WHOLE_BODY if variety else cover_part(self.good, self.parts))
+    part = WHOLE_BODY if variety else cover_part(self.good, self.parts)
+    sims = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0, part=part)
     if gamma > 0:
         sims = sims * np.exp(-gamma / self.focus.beta * (1.0 - tempo_feedback.affinity(z, rows, rows)))
     twin_row = self._mirror_row[rows]
@@ -71,7 +71,14 @@ def pick_guided_page(self) -> np.ndarray:
         picks = rows[np.asarray(guided.spread_page(sims, w, self._min_d[rows], self.page_size, twin), np.int64)]
         self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
         return picks
-    picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
+    if part == WHOLE_BODY:
+        picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
+    else:  # marks on one part: the page most likely to hold a near move of the wanted one, on the part
+        shown = self.rows_of(self.shown)
+        near = similarity_matrix(self._feats, rows, shown, self.measure, compiled=True, part=part)
+        if gamma > 0:
+            near = near * np.exp(-gamma / self.focus.beta * (1.0 - tempo_feedback.affinity(z, rows, shown)))
+        picks, gains = near_page.pick_near_page(sims, near, w, rel, rho, self.page_size, twin)
     for i, gain in zip(picks, gains):
         r = int(rows[i])
         if rho * rel[i] > (1.0 - rho) * gain:
