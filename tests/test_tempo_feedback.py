@@ -97,3 +97,26 @@ def test_a_restored_session_gives_the_same_page_with_the_tempo_term(two_tempo_li
     good = [int(ids[r]) for r in s.rows_of(page) if fast[r]][:3]
     twin, copy = SearchSession.from_json(s.to_json(), lib), s.copy()
     assert twin.search(good=good) == copy.search(good=good) == s.search(good=good)
+
+
+def test_the_press_that_brings_the_marks_to_min_marks_already_keeps_to_their_tempo(two_tempo_library):
+    """The marks of the press being answered count for the tempo at once. On main the
+    press was recorded only with the page it got, so its own marks joined the tempo's
+    evidence one press later: the page of the press that brought the Good marks to
+    ``MIN_MARKS`` was ``Sim``'s alone (on the shared salsa routines, pages 1 2 2 6 of a
+    routine after its first move instead of 1 2 6 6, docs/decisions/026)."""
+    lib, fast = two_tempo_library
+    ids = np.asarray(lib.ids)
+    shares = []
+    for bar in np.linspace(0.1, 0.9, 9):
+        s = SearchSession(lib, float(bar))
+        page = s.first_page()
+        for _ in range(8):
+            good = [int(ids[r]) for r in s.rows_of(page) if fast[r]][:3]
+            reaches = len(s.good) < tf.MIN_MARKS <= len(s.good) + len(good)
+            page = s.search(good=good)
+            if reaches:
+                shares.append(float(fast[s.rows_of(page)].mean()))
+                break
+    assert len(shares) >= 6, shares
+    assert np.mean(shares) >= 0.85, shares

@@ -38,8 +38,21 @@ def tempo_term(self) -> tuple[np.ndarray | None, float, np.ndarray | None]:
         return None, 0.0, None
     history = [{"good": self.rows_of(h["good"]).tolist(), "page": self.rows_of(h["page"]).tolist()}
                for h in self._history]
+    # The press being answered is not in the history yet (it is recorded with the page it gets): its
+    # new Good marks were chosen from the last page shown, and they count now, not one press later.
+    recorded = {r for h in history for r in h["good"]}
+    now = [r for r in self.rows_of(self.good).tolist() if r not in recorded]
+    if now:
+        history.append({"good": now, "page": []})
     v, gamma = tempo_feedback.tempo_evidence(z, tempo_feedback.choices(history, set(self.rows_of(self.good).tolist())))
     return (v if gamma > 0 else None), gamma, z
+
+
+def variety_seed(self, seed) -> list[int]:
+    """The seed a variety page is drawn with: the press count and what was shown (``seed``),
+    the bar's loudness and the moves shown so far, so that creators at other bars, or with
+    other pages behind them, draw other pages, and a replay of this session the same."""
+    return [int(v) for v in seed] + [int(round(min(max(self.bar_intensity_norm, 0.0), 1.0) * 2 ** 20))] + [int(i) for i in self.shown]
 
 
 def pick_guided_page(self) -> np.ndarray:
@@ -68,7 +81,8 @@ def pick_guided_page(self) -> np.ndarray:
     twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
     rel = self._rel[rows].astype(np.float64)
     if variety:  # the music chose the pool; the page spreads over it, away from what was shown
-        picks = rows[np.asarray(guided.spread_page(sims, w, self._min_d[rows], self.page_size, twin), np.int64)]
+        picks = rows[np.asarray(guided.spread_page(sims, w, self._min_d[rows], self.page_size, twin,
+                                                   np.random.default_rng(variety_seed(self, seed))), np.int64)]
         self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
         return picks
     picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
