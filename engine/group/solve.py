@@ -626,8 +626,13 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     stage = stage or st.Stage()
     forms = sorted(formations, key=lambda f: f.bar)
     n_frames = motions[0].n_frames
-    local = [bd.body(m) for m in motions]
-    reach = np.stack([ln.body_reach(b, m.root_pos[:, [0, 2]]) for b, m in zip(local, motions)])
+    once: dict = {}  # dancers on one render (unison, mirror) share its motion: measured once
+    for m in motions:
+        if id(m) not in once:
+            b = bd.body(m)
+            once[id(m)] = b, ln.body_reach(b, m.root_pos[:, [0, 2]])
+    local = [once[id(m)][0] for m in motions]
+    reach = np.stack([once[id(m)][1] for m in motions])
     allowed = bd.Allowed(contacts, contact_windows)
     travels, lane_actions = _lanes(forms, bar_beats, fps, reach, allowed) if lanes else (st.travels(forms, bar_beats), [])
     layout = _Layout(formations=forms, travels=travels, local=local,
