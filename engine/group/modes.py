@@ -178,14 +178,14 @@ def _avoided(library, dancer: int, bars, plans, twins=None) -> dict[int, list[in
     """Bar → the moves (and their twins) other dancers already dance there; ``twins``: a dict of
     each segment's twin already looked up (filled in here)."""
     twins = {} if twins is None else twins
+    others = [p for other, p in enumerate(plans) if p is not None and other != dancer]
+    new = sorted({int(p.assignments[b]) for p in others for b in bars} - twins.keys())
+    segments = library.segments
+    twins.update({s: segments[r].mirror_of for s, r in zip(new, library.rows(new))})  # one lookup
     out: dict[int, list[int]] = {}
-    for other, p in enumerate(plans):
-        if p is None or other == dancer:
-            continue
+    for p in others:
         for b in bars:
             seg = int(p.assignments[b])
-            if seg not in twins:
-                twins[seg] = library.segment(seg).mirror_of
             twin = twins[seg]
             out.setdefault(b, []).extend([seg] + ([int(twin)] if twin is not None else []))
     return out
