@@ -8,8 +8,10 @@ Something different), spreads over the moves that fit the bar's loudness, far
 from what was shown. Two things are read from the marks here:
 
 - *Marks all on one body part* (:func:`engine.search.mark_columns.cover_part`):
-  the page covers the plausible moves on that part's ``Sim``, not the whole
-  body's.
+  the page is chosen on that part's ``Sim``, not the whole body's, and by
+  :func:`engine.search.near_page.pick_near_page`: the six most likely to hold
+  one of the wanted move's nearest, a move beside one already shown weighing
+  little (docs/decisions/025).
 - *The tempo* (:mod:`engine.search.tempo_feedback`): when the Good marks'
   choices are best explained by a tempo they share, a weight ``γ`` learned from
   them adds a tempo term to the evidence, and the coverage's similarity takes
