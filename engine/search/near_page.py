@@ -35,8 +35,8 @@ from __future__ import annotations
 
 import numpy as np
 
-# The rank scale of "near" (the nearest has q = 1 − ... : 1, 0.72, 0.51, 0.37 for ranks 0–3). Tuned on the
-# even takes of seeds 0, 1, 3–9 of experiment taste (2, 3, 4, 6: s@2 0.82, 0.82, 0.82, 0.80); docs/decisions/025.
+# The rank scale of "near": q = 1, 0.72, 0.51, 0.37 for ranks 0–3. Tuned on the even takes of seeds 0, 1, 3–9
+# of experiment taste, upper-body marks (reach 2, 3, 4: s@2 0.80, 0.80, 0.795; docs/decisions/025).
 NEAR_REACH = 3.0
 
 
