@@ -264,19 +264,31 @@ def pick_page(sims, weights, rel, rho: float, page_size: int, twin) -> tuple[lis
         w, total = np.ones(M), float(M)
     dist = 1.0 - np.asarray(sims, dtype=np.float64)
     cover = np.ones(M)
+
+    def take(best):
+        np.minimum(cover, dist[best], out=cover)
+    return greedy_page(lambda: np.maximum(cover[None, :] - dist, 0.0) @ w / total, take, rel, rho, page_size, twin)
+
+
+def greedy_page(gain, take, rel, rho: float, page_size: int, twin) -> tuple[list[int], list[float]]:
+    """Six picks (``page_size``), greedily: each the open candidate of the best
+    ``rho·rel + (1 − rho)·gain()`` (``gain() (M,)``, recomputed after every pick),
+    ties to the lower index; ``take(best)`` updates what ``gain`` reads, and a
+    pick's mirror twin (``twin (M,)``, an index or -1) leaves the page. Returns
+    the picks and each pick's gain."""
+    rel = np.asarray(rel, dtype=np.float64)
+    M = len(rel)
     open_ = np.ones(M, dtype=bool)
     picks, gains = [], []
-    rel = np.asarray(rel, dtype=np.float64)
     for _ in range(min(page_size, M)):
         if not open_.any():
             break
-        gain = np.maximum(cover[None, :] - dist, 0.0) @ w / total
-        score = np.where(open_, rho * rel + (1.0 - rho) * gain, -np.inf)
-        best = int(np.argmax(score))
+        g = gain()
+        best = int(np.argmax(np.where(open_, rho * rel + (1.0 - rho) * g, -np.inf)))
         picks.append(best)
-        gains.append(float(gain[best]))
+        gains.append(float(g[best]))
         open_[best] = False
         if twin[best] >= 0:
             open_[twin[best]] = False
-        np.minimum(cover, dist[best], out=cover)
+        take(best)
     return picks, gains

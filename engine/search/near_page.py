@@ -35,6 +35,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from engine.search import guided
+
 # The rank scale of "near": q = 1, 0.72, 0.51, 0.37 for ranks 0–3. Tuned on the even takes of seeds 0, 1, 3–9
 # of experiment taste, upper-body marks (reach 2, 3, 4: s@2 0.80, 0.80, 0.795; docs/decisions/025).
 NEAR_REACH = 3.0
@@ -84,19 +86,7 @@ def pick_near_page(sims, sims_shown, weights, rel, rho: float, page_size: int, t
     if total <= 0.0:
         w, total = np.ones(M), float(M)
     miss = np.ones(M)
-    open_ = np.ones(M, dtype=bool)
-    rel = np.asarray(rel, dtype=np.float64)
-    picks, gains = [], []
-    for _ in range(min(page_size, M)):
-        if not open_.any():
-            break
-        gain = (w * miss) @ q_cand / total
-        score = np.where(open_, rho * rel + (1.0 - rho) * gain, -np.inf)
-        best = int(np.argmax(score))
-        picks.append(best)
-        gains.append(float(gain[best]))
-        open_[best] = False
-        if twin[best] >= 0:
-            open_[twin[best]] = False
-        miss *= 1.0 - q_cand[:, best]
-    return picks, gains
+
+    def take(best):
+        miss[:] *= 1.0 - q_cand[:, best]
+    return guided.greedy_page(lambda: (w * miss) @ q_cand / total, take, rel, rho, page_size, twin)
