@@ -227,20 +227,27 @@ def test_six_dancers_crossing_at_once_are_kept_apart():
     """Six dancers with their arms out (1.7 m across) in two rows, reversed and back over 8 counts
     each: met one pair at a time, the solver left 4 frames overlapping (2 conflicts unsolved); with
     lanes planned on the dots first every body stays clear and everyone arrives on its spot."""
-    bb = grid(12)
-    n = int(round((bb[-1, 4] + 1) * FPS))
-    spots = st.preset("rows", 6, spacing=1.8)
-    forms = [st.Formation(0, spots), st.Formation(4, tuple(reversed(spots)), travel_counts=8),
-             st.Formation(8, spots, travel_counts=8)]
-    out = solve([rest_motion(n, FPS) for _ in range(6)], forms, bb, FPS)
-    assert sum(bd.intersection_frames(out.motions).values()) == 0 and out.unsolved == []
+    out = rows_reversed_and_back(6, 1.8)
     lanes = [a for a in out.actions if "lane_m" in a.params]
     assert lanes and all("would pass within" in a.text for a in lanes)
     assert all(a.params["lane_m"] >= ln.LANE_M for a in lanes)
-    for d in range(6):
+
+
+def rows_reversed_and_back(n_dancers, spacing):
+    """Arms-out dancers in two rows ``spacing`` m apart, reversed and back over 8 counts each, solved;
+    checked clear, nothing unsolved, everyone on its spot at each arrival: the :class:`Solved`."""
+    bb = grid(12)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    spots = st.preset("rows", n_dancers, spacing=spacing)
+    forms = [st.Formation(0, spots), st.Formation(4, tuple(reversed(spots)), travel_counts=8),
+             st.Formation(8, spots, travel_counts=8)]
+    out = solve([rest_motion(n, FPS) for _ in range(n_dancers)], forms, bb, FPS)
+    assert sum(bd.intersection_frames(out.motions).values()) == 0 and out.unsolved == []
+    for d in range(n_dancers):
         for k, f in enumerate(out.arrivals[d]):
             s = out.formations[k].spots[d]
             assert out.motions[d].root_pos[f, [0, 2]] == pytest.approx([s.x, s.z], abs=1e-9)
+    return out
 
 
 def test_lanes_leave_dots_that_stay_apart_alone_and_part_those_that_meet():
