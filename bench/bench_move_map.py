@@ -14,7 +14,8 @@ Libraries (the "moves" signatures and the loudness are all a map reads):
   dimension), unit length. The small library is ``--db``'s, else 400 signatures
   clustered like ``bench/bench_search.py``'s (300 centres).
 
-Reported: the layout's time and the process's peak memory growth (``ru_maxrss``); the
+Reported: the layout's time (wall and the process's CPU seconds: the machine may be shared)
+and the process's peak memory and its growth during the layout (``ru_maxrss``); the
 *neighbour agreement* (the share of each of ``--queries`` points' 10 nearest points on
 the map that are among its 10 nearest moves under the exact ``Sim``) of the map, of
 the first two principal axes, of a random layout (and of UMAP with ``--umap``, when
@@ -94,11 +95,11 @@ def measure(name: str, feats, queries: int, umap: bool, relayout: bool, new_take
     truth = exact_neighbours(feats, rows)
     t_truth = time.perf_counter() - t
     before = _peak_mb()
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     xy = mm.lay_out(feats, seed=seed)
-    t_layout = time.perf_counter() - t
-    out = {"library": name, "segments": N, "layout_s": round(t_layout, 1),
-           "peak_growth_mb": round(_peak_mb() - before), "truth_s": round(t_truth, 1),
+    t_layout, cpu_layout = time.perf_counter() - t, time.process_time() - cpu
+    out = {"library": name, "segments": N, "layout_s": round(t_layout, 1), "layout_cpu_s": round(cpu_layout, 1),
+           "peak_growth_mb": round(_peak_mb() - before), "peak_mb": round(_peak_mb()), "truth_s": round(t_truth, 1),
            "agreement": round(neighbour_agreement(xy, truth, rows), 3),
            "pca": round(neighbour_agreement(projected_signatures(feats.traj, 2)[0], truth, rows), 3),
            "random": round(neighbour_agreement(np.random.default_rng(1).random((N, 2)), truth, rows), 3)}

@@ -48,6 +48,7 @@ def panel(qtbot, model):
         p.show()  # showing the panel asks for the map, laid out on a worker
     qtbot.waitExposed(p)
     yield p
+    p.close()  # before the library closes: a hover still pending would read it
     jobs.cancel_all()
     assert jobs.wait_idle()
 

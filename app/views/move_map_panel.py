@@ -228,6 +228,10 @@ class MoveMapPanel(QWidget):
         super().showEvent(ev)
         self.maps.ensure()  # the map is laid out (or read) only once someone looks at it
 
+    def hideEvent(self, ev):
+        self._hover_timer.stop()  # a hidden map previews nothing (the pointer's last rest is moot)
+        super().hideEvent(ev)
+
     def kind(self) -> str:
         return str(self.colour.currentData())
 

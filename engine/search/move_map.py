@@ -10,28 +10,33 @@ an old one's positions moves little). The optimisation is openTSNE's (Barnes–H
 below 10,000 points, FFT-interpolated gradients above, one thread); without
 openTSNE installed, scikit-learn's Barnes–Hut t-SNE on 60 neighbours, distance
 ``−log Sim = (1 − c)/σ``, perplexity 19 (scikit-learn comes with librosa; slower).
-Layout at 100,000 segments: 0.65 GB of peak memory; 6.6 minutes on a machine at
-load 4, 29 minutes at load 12 (``bench/bench_move_map.py``; once per library: stored).
+Layout at 100,000 segments: 0.65 GB of peak memory; about 175 s of CPU for the
+t-SNE and 150 s for the lists (``bench/bench_move_map.py``, docs/decisions/024;
+once per library revision, on a worker: stored).
 
 *Why these settings* (``bench/bench_move_map.py``; the share of each point's 10
 nearest points on the map that are among its 10 nearest moves under ``Sim``, 300
 rows; chosen on the shared library and a 20,000-segment varied library, judged on
-another seed's 20,000 and on 100,000): the 10-neighbour uniform affinities against
-the earlier 60 neighbours at perplexity 19 (and the lists before the joins):
-shared library (376 segments) 0.47 (0.48 over every row) against 0.43; 20,000
-0.61 against 0.57, and 0.62 on another seed's 20,000; 100,000 0.41 against 0.39
-(0.386, 0.399, 0.411, 0.415, 0.420 after 500, 750, 1,000, 1,250 and 1,500
-iterations, each 250 costing 60–130 s of CPU more: not kept, the time is the
-limit there); a random layout 0.025, 0.001, 0.000. Tried and dropped (shared
-library, every row; 20,000): 5–20 uniform neighbours (0.44–0.46), perplexity 3–30
-on 10–90 neighbours (0.38–0.43), degrees of freedom 0.3–0.8 (0.47–0.48; 0.41 at
-20,000), late exaggeration 0.3–2 (0.23–0.42), 1,500–2,000 iterations (0.48),
-a spectral start (0.48), rank-weighted and two-scale affinities (0.43–0.46),
-exact gradients (0.46), local scaling against hubs (0.45), the misses' affinities
-raised after a first layout (0.30–0.44), a precision-weighted (NeRV) refinement
-(0.48–0.49). UMAP (umap-learn, same lists) 0.35 on the shared library and at
-20,000, and a numba compile of tens of seconds on its first use; the first two
-principal axes 0.13, 0.02, 0.01.
+another seed's 20,000 and on 100,000; docs/decisions/024): the 10-neighbour uniform
+affinities against the earlier 60 neighbours at perplexity 19: shared library
+(376 segments) 0.47 against 0.43; 20,000 0.61 against 0.57, and 0.62 on another
+seed's 20,000; 100,000 0.41 against 0.39 with the lists joined forward only
+(0.82 of the exact 10 nearest there), 0.43 with the reverse lists too (0.97;
+:mod:`engine.search.map_neighbours`); a random layout 0.025, 0.002, 0.000. Tried
+and dropped (shared library, every row; 20,000): 5–20 uniform neighbours
+(0.44–0.46), perplexity 3–30 on 10–90 neighbours (0.38–0.43), degrees of freedom
+0.3–0.8 (0.47–0.48; 0.41 at 20,000), late exaggeration 0.3–2 (0.23–0.42), early
+exaggeration 4–24 for 100–500 iterations (0.47–0.48), learning rates N/2–N/20
+(0.48), 1,000–2,000 iterations (0.47–0.48), spectral and random starts
+(0.47–0.49), rank-weighted and two-scale affinities (0.43–0.46), exact gradients
+(0.46), local scaling against hubs (0.45), the misses' affinities raised after a
+first layout (0.30–0.44), a precision-weighted (NeRV) refinement (0.48–0.49), a
+refinement pulling each row's listed moves inside its 10th map neighbour (it
+only lowered the agreement). The shared library stays below 0.5: its near moves
+are nearly equally near (the median ``Sim`` of the 10th and 11th nearest differ
+by 0.002), and even a 3-D t-SNE keeps only 0.52. UMAP (umap-learn, same lists)
+0.35 on the shared library and at 20,000, and a numba compile of tens of seconds
+on its first use; the first two principal axes 0.13, 0.02, 0.01.
 
 **New takes** (:func:`update_map`): the points already on the map stay where
 they are (they move by exactly 0), and each new segment is placed at the
