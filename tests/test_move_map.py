@@ -261,14 +261,13 @@ def test_the_preference_is_the_next_pages_score_with_the_learned_tempo_and_the_f
     from engine.search.session import SearchSession
 
     lib, fast = two_tempo_library
-    ids = np.asarray(lib.ids)
     s = SearchSession(lib, 0.5)
-    page = s.first_page()
-    for _ in range(3):
-        page = s.search(good=[int(ids[r]) for r in s.rows_of(page) if fast[r]][:3])
+    s.first_page()
+    for _ in range(3):  # each page's fast moves marked Good, three at most
+        s.search(good=[i for i in s.page if fast[s.rows_of([i])[0]]][:3])
     assert tempo_term(s)[1] > 0  # the tempo term is on
     pref = s.preference()
-    unshown = np.setdiff1d(np.arange(len(ids)), s.rows_of(s.shown))
+    unshown = np.setdiff1d(np.arange(len(fast)), s.rows_of(s.shown))
     hot_fast, hot_slow = pref[unshown[fast[unshown]]].mean(), pref[unshown[~fast[unshown]]].mean()
     assert hot_fast > 0.02 and hot_fast > 10 * hot_slow, (hot_fast, hot_slow)
     takes = sorted({int(t) for t in np.asarray(lib.features.take)[unshown]})
