@@ -10,7 +10,7 @@ an old one's positions moves little). The optimisation is openTSNE's (Barnes–H
 below 10,000 points, FFT-interpolated gradients above, one thread); without
 openTSNE installed, scikit-learn's Barnes–Hut t-SNE on 60 neighbours, distance
 ``−log Sim = (1 − c)/σ``, perplexity 19 (scikit-learn comes with librosa; slower).
-Layout at 100,000 segments: 0.65 GB of peak memory; about 175 s of CPU for the
+Layout at 100,000 segments: 0.65 GB of peak memory; 85–175 s of CPU for the
 t-SNE and 150 s for the lists (``bench/bench_move_map.py``, docs/decisions/024;
 once per library revision, on a worker: stored).
 
