@@ -481,7 +481,8 @@ class ProjectModel(QObject):
             d.pages.replace(kept["sessions"])
             d.dance = kept["dance"]
         if "group" in state:  # cut to the bars the grid leaves (engine.project_group.group_on_bars)
-            self._set_group(state["group"])
+            self._bump("group")
+            self.group = state["group"]  # said once the selection fits the bars too (below)
         self._invalidate_derived()
         # A selection made backwards (shift-click on an earlier bar) has its
         # larger end first: check both ends, or bar 30 of (30, 5) outlives a grid
@@ -493,6 +494,8 @@ class ProjectModel(QObject):
         self.barsChanged.emit()
         self.danceChanged.emit()
         self.selectionChanged.emit()
+        if "group" in state:
+            self.groupChanged.emit()
 
     def set_settings(self, settings: dict) -> None:
         self._bump(*(f"settings:{k}" for k in set(settings) | set(self.settings)
@@ -617,9 +620,9 @@ class ProjectModel(QObject):
             if not keep_bars:
                 d.pages.replace({})
             d.dance = None
+        self._selection = None  # before the group is said: its listeners read the selected bars
         if n:  # keyframes and spans past the new song's last bar go
             self._set_group(project_group.group_on_bars(self.group, n))
-        self._selection = None
         self._invalidate_derived()
         self.songChanged.emit()
         self.barsChanged.emit()

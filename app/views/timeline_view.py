@@ -107,6 +107,14 @@ class _BarsItem(pg.GraphicsObject):
         self.rows = [list(states) for states, _ in rows]  # the bar states drawn, per row (tests read them)
         pic = QPicture()
         p = QPainter(pic)
+        try:
+            self._draw_rows(p, bar_beats, rows, current, selection)
+        finally:
+            p.end()  # never a painter left open on the picture (Qt aborts on its destruction)
+        self._picture = pic
+        self.update()
+
+    def _draw_rows(self, p: QPainter, bar_beats, rows, current: int, selection) -> None:
         self._locked = []
         if bar_beats is not None and len(bar_beats):
             for row, (states, colour) in enumerate(rows):
@@ -133,9 +141,6 @@ class _BarsItem(pg.GraphicsObject):
             self._rect = QRectF(float(bar_beats[0, 0]), bottom, float(bar_beats[-1, 4] - bar_beats[0, 0]), 1.0 - bottom)
         else:
             self._rect = QRectF()
-        p.end()
-        self._picture = pic
-        self.update()
 
     def _paint_row(self, p: QPainter, bar_beats, states, row: int, colour, dim: bool) -> None:
         top = row_top(row)
@@ -473,6 +478,8 @@ class TimelineView(QWidget):
         if song is None:
             return
         m = self.model
+        if any(len(d.bars) != len(song.bar_beats) for d in m.dancers()):
+            return  # a project arriving: its dancers before its song (whose change draws them)
         lone = m.n_dancers == 1
         # what each dancer dances: a follower's bars in a mode show the leader's moves (model.danced)
         rows = [(bars, None if lone else d.colour) for d, bars in zip(m.dancers(), m.danced_bars())]
