@@ -5,7 +5,9 @@ here; the function takes the session as its first argument, as the method it bac
 The rule is :mod:`engine.search.guided`'s: the page covers the moves the
 presses' choices leave plausible, or, while nothing is marked Good (and for
 Something different), spreads over the moves that fit the bar's loudness, far
-from what was shown. Two things are read from the marks here:
+from what was shown, drawn with a seed of the bar and what this session showed
+(:func:`variety_seed`: each creator draws other variety pages, a replay the
+same; docs/decisions/026). Two things are read from the marks here:
 
 - *Marks all on one body part* (:func:`engine.search.mark_columns.cover_part`):
   the page covers the plausible moves on that part's ``Sim``, not the whole
