@@ -118,22 +118,3 @@ def test_search_pages_press_different_leaves_the_entry_whole():
     assert marked.k == 0 and marked.page == entry.page  # the value before the press (an undo) is whole
     with pytest.raises(ValueError):
         pages.press(marked, lib, different=True, more_like=entry.page[0])
-
-
-def test_unmarked_searches_show_a_category_sim_cannot_tell_from_the_rest():
-    """A category of moves danced like the others (10% of the library drawn at random:
-    ``Sim`` does not tell it apart, as with the shared salsa routines) is seen within
-    6 pages of Search with nothing marked, at every loudness, as it would be on random
-    pages. On main a variety page took the best coverers, the same moves for every
-    creator at one loudness, and some such categories were never shown."""
-    lib, _ = two_styles()
-    n = len(lib.ids)
-    rng = np.random.default_rng(3)
-    cats = [rng.random(n) < 0.1 for _ in range(6)]
-    bars = np.linspace(0.0, 1.0, 12)
-    seen = np.zeros(len(cats))
-    for bar in bars:
-        s = SearchSession(lib, float(bar), measure="moves")
-        rows = np.concatenate([s.rows_of(p) for p in [s.first_page()] + [s.search() for _ in range(5)]])
-        seen += [c[rows].any() for c in cats]
-    assert (seen / len(bars)).min() >= 0.9, seen / len(bars)

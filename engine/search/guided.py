@@ -99,11 +99,6 @@ SEVERAL_MARKS_POWER = 2  # a press's evidence × (its new Good marks)^this (see 
 # candidate is often exactly that far, to float32 rounding (its Sim comes from
 # two different computations): it counts as far enough.
 RADIUS_TOLERANCE = 1e-6
-# A drawn variety page (``spread_page`` with ``rng``) keeps its moves a radius apart from each other but
-# only this share of it from the moves shown on earlier pages: with the whole radius, a routine whose moves
-# are near-duplicates of other routines' (the shared salsa routine 06: 75% of its moves within the radius of
-# another move) stayed off the pages once its look-alikes had been shown (docs/decisions/026).
-SHOWN_RADIUS_SHARE = 0.5
 
 
 def choice_evidence(sims_all, sims_kept, beta: float, none_option: bool = False) -> np.ndarray:
@@ -209,7 +204,7 @@ def variety_pool(rel, min_d, p, available, rho: float, pages: int, different: bo
     return population(p, pool, seed)
 
 
-def spread_page(sims, weights, min_d, page_size: int, twin, rng=None) -> list[int]:
+def spread_page(sims, weights, min_d, page_size: int, twin) -> list[int]:
     """A variety page over one population: greedy picks; of the candidates at
     least a radius away from everything shown (``min_d (M,)``) and picked so
     far, the one that covers most of the population (the weighted coverage
@@ -225,15 +220,6 @@ def spread_page(sims, weights, min_d, page_size: int, twin, rng=None) -> list[in
     is what "far enough to be another region" means (twice that gave pages of
     mostly Bandai moves again: precision after seen 0.79 instead of 0.87 in
     ``bench/bench_variety.py``).
-
-    *Drawn* (``rng`` given: a session's variety pages): each pick is drawn with
-    probability ∝ ``weights`` among the candidates a radius from this page's
-    picks and ``SHOWN_RADIUS_SHARE`` of it from everything shown, instead of
-    the best coverer. The greedy argmax is the same for every creator at a
-    given loudness, so the same few dozen moves filled every session's first
-    pages (on the shared library 59 of 264 salsa moves were ever shown over 40
-    sessions, one of routine 07's 48: seen@5 0.02); drawn, a page is a sample
-    of the library's moves in their proportions, thinned of near-duplicates.
     ``sims (M, M)`` and ``twin (M,)`` as for :func:`pick_page`."""
     M = len(weights)
     w = np.asarray(weights, dtype=np.float64)
@@ -243,18 +229,13 @@ def spread_page(sims, weights, min_d, page_size: int, twin, rng=None) -> list[in
     cover = far.copy()
     off = dist + np.eye(M) * 2.0
     radius = float(np.median(off.min(axis=1))) if M > 1 else 1.0
-    shown_ok = far >= radius * (SHOWN_RADIUS_SHARE if rng is not None else 1.0) - RADIUS_TOLERANCE
-    page_far = np.ones(M)
     open_ = np.ones(M, dtype=bool)
     picks = []
     for _ in range(min(page_size, M)):
         if not open_.any():
             break
-        new = open_ & shown_ok & (page_far >= radius - RADIUS_TOLERANCE)
-        if new.any() and rng is not None:
-            q = np.where(new, w, 0.0)
-            best = int(rng.choice(M, p=q / q.sum())) if q.sum() > 0 else int(rng.choice(np.flatnonzero(new)))
-        elif new.any():
+        new = open_ & (far >= radius - RADIUS_TOLERANCE)
+        if new.any():
             gain = np.maximum(cover[None, :] - dist, 0.0) @ w
             best = int(np.argmax(np.where(new, gain, -np.inf)))
         else:
@@ -264,7 +245,6 @@ def spread_page(sims, weights, min_d, page_size: int, twin, rng=None) -> list[in
         if twin[best] >= 0:
             open_[twin[best]] = False
         np.minimum(far, dist[best], out=far)
-        np.minimum(page_far, dist[best], out=page_far)
         np.minimum(cover, dist[best], out=cover)
     return picks
 

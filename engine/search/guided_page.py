@@ -5,9 +5,7 @@ here; the function takes the session as its first argument, as the method it bac
 The rule is :mod:`engine.search.guided`'s: the page covers the moves the
 presses' choices leave plausible, or, while nothing is marked Good (and for
 Something different), spreads over the moves that fit the bar's loudness, far
-from what was shown, drawn with a seed of the bar and what this session showed
-(:func:`variety_seed`: each creator draws other variety pages, a replay the
-same; docs/decisions/026). Two things are read from the marks here:
+from what was shown. Two things are read from the marks here:
 
 - *Marks all on one body part* (:func:`engine.search.mark_columns.cover_part`):
   the page covers the plausible moves on that part's ``Sim``, not the whole
@@ -50,13 +48,6 @@ def tempo_term(self) -> tuple[np.ndarray | None, float, np.ndarray | None]:
     return (v if gamma > 0 else None), gamma, z
 
 
-def variety_seed(self, seed) -> list[int]:
-    """The seed a variety page is drawn with: the press count and what was shown (``seed``),
-    the bar's loudness and the moves shown so far, so that creators at other bars, or with
-    other pages behind them, draw other pages, and a replay of this session the same."""
-    return [int(v) for v in seed] + [int(round(min(max(self.bar_intensity_norm, 0.0), 1.0) * 2 ** 20))] + [int(i) for i in self.shown]
-
-
 def pick_guided_page(self) -> np.ndarray:
     """The rows of the next guided page (:mod:`engine.search.guided`); sets ``self.reasons``."""
     rho = self.weights()[0]
@@ -83,8 +74,7 @@ def pick_guided_page(self) -> np.ndarray:
     twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
     rel = self._rel[rows].astype(np.float64)
     if variety:  # the music chose the pool; the page spreads over it, away from what was shown
-        picks = rows[np.asarray(guided.spread_page(sims, w, self._min_d[rows], self.page_size, twin,
-                                                   np.random.default_rng(variety_seed(self, seed))), np.int64)]
+        picks = rows[np.asarray(guided.spread_page(sims, w, self._min_d[rows], self.page_size, twin), np.int64)]
         self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
         return picks
     picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
