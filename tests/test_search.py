@@ -589,6 +589,42 @@ def test_more_like_this_shows_a_search_with_that_one_mark_and_keeps_the_marks(fo
     assert restored.search() == a.search() and restored.good == a.good
 
 
+@pytest.mark.parametrize("focus", ["paper", "quick"])
+@pytest.mark.parametrize("prepared", [False, True])
+def test_more_like_this_folds_the_page_columns_once(focus, prepared, monkeypatch):
+    """≈ folds the page on screen twice, once for its focus page and once for the session it
+    continues: the page's ``Sim`` columns (the bulk of a press) were computed twice, or once more
+    after ``prepare_search`` had made them. Now once (none after a prepare), with the same pages:
+    the focus page a Search with that one mark shows, the state a restored session replays."""
+    import engine.search.session as session_mod
+
+    lib = synthetic_library(200, seed=22, clusters=5)
+    a = SearchSession(lib, 0.3, focus=focus)
+    a.first_page()
+    a.search(good=[a.page[0]])
+    page_rows = a.rows_of(a.page).tolist()
+    move, page_mark, page_bad = int(lib.ids[7]), a.page[1], a.page[2]
+    probe = a.copy()
+    want = probe.search(good=[move], unmark=[i for i in probe.good if i != move], bad=[page_bad])
+    if prepared:
+        assert a.prepare_search()
+    calls = []
+    real = session_mod.similarity_rows
+
+    def counting(feats, rows, measure, **kw):
+        calls.append((np.asarray(rows).tolist(), kw.get("part", "whole")))
+        return real(feats, rows, measure, **kw)
+    monkeypatch.setattr(session_mod, "similarity_rows", counting)
+    got = a.more_like(move, good=[page_mark], bad=[page_bad])
+    monkeypatch.setattr(session_mod, "similarity_rows", real)
+    assert got == want
+    assert [c for c in calls if c[0] == page_rows] == ([] if prepared else [(page_rows, "whole")])
+    restored = SearchSession.from_json(a.to_json(), lib)
+    mine, theirs = a.running_vectors(), restored.running_vectors()
+    assert all(np.array_equal(mine[k], theirs[k]) for k in mine)
+    assert restored.search() == a.search()
+
+
 def test_reasons_name_the_mark_a_candidate_is_like():
     lib = synthetic_library(200, seed=23, clusters=5, spread=0.15)
     s = SearchSession(lib, 0.5)

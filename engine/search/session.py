@@ -249,6 +249,8 @@ class SearchSession:
 
     # Per-row state a press changes: copied by copy(), replayed by from_json.
     _RUNNING = ("_min_d", "_max_sim_l", "_max_sim_n", "_best_l", "_evidence", "_available", "_pending")
+    # During more_like: the page's columns, computed once, shared with its probe (a copy; same page).
+    _held_columns: dict | None = None
 
     def copy(self) -> "SearchSession":
         """An independent session in the same state: pressing either leaves the
@@ -383,10 +385,15 @@ class SearchSession:
         seg_id = int(seg_id)
         self.rows_of([seg_id])
         marks = self._changes(good, (), bad, (), parts)
-        probe = self.copy()  # the page's Not like this marks count for the focus's page too
-        focus_page = probe.search(good=[seg_id], unmark=[i for i in probe.good if i != seg_id], bad=bad, parts=parts)
-        self.k += 1
-        self._fold(marks)
+        self._held_columns = {}  # both folds below fold the same page: its columns once, for both
+        try:
+            probe = self.copy()  # the page's Not like this marks count for the focus's page too
+            focus_page = probe.search(good=[seg_id], unmark=[i for i in probe.good if i != seg_id], bad=bad,
+                                      parts=parts)
+            self.k += 1
+            self._fold(marks)
+        finally:
+            del self._held_columns
         self.tau = self.focus.tau_decay ** self.k
         self._record(self.rows_of(focus_page), marks)
         self.reasons = dict(probe.reasons)
@@ -519,8 +526,15 @@ class SearchSession:
         """``Sim`` of every library row against ``rows`` (the page being folded):
         the prepared columns when :meth:`prepare_search` made them, else computed
         now by the same call, so both ways give the same bits."""
+        held, key = self._held_columns, (part, np.asarray(rows, dtype=np.int64).tobytes())
+        if held is not None and key in held:
+            return held[key]
         sims = self.columns.take(self._signature(), self.measure, rows, part)
-        return similarity_rows(self._feats, rows, self.measure, part=part) if sims is None else sims
+        if sims is None:
+            sims = similarity_rows(self._feats, rows, self.measure, part=part)
+        if held is not None:
+            held[key] = sims
+        return sims
 
     def _fold(self, marks: dict) -> None:
         """Bring ``min_D``, ``max_sim_L``, ``max_sim_N`` and the guided evidence up
