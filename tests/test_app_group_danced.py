@@ -5,6 +5,8 @@ staged on a worker dances the same moves, before any new Generate.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from test_app_support import home  # noqa: F401
 
 from test_app_dancers import demo_window  # noqa: E402,F401  (the demo in a shown window)
@@ -89,3 +91,64 @@ def test_the_first_bar_number_stands_clear_of_the_dancers_name(demo_window, qtbo
     qtbot.wait(20)
     assert _overlapping(tl) == []
     assert tl.labels[8].pos().x() == m.bar_time(8)[0]
+
+
+def _in_unison(win):
+    """A generated trio with bars 3-6 in unison (dancer 1 leads); dancer 2 current on bar 4.
+    Returns the model and each dancer's own moves."""
+    m = _generated_trio(win)
+    own = _moves(m.dancers()[k].bars for k in range(3))
+    m.set_current_dancer(0)
+    m.set_selection(2, 5)
+    assert win.document.group.set_mode("unison")
+    m.set_current_dancer(1)
+    m.set_selection(3, 3)
+    assert win.wait_idle(300) and win.errors == []
+    assert own[1][3] != own[0][3]  # the follower's own move is not the one it dances
+    return m, own
+
+
+def test_more_like_this_bars_move_starts_from_the_move_the_dancer_dances(demo_window, monkeypatch):
+    """A follower in unison: "More like this bar's move" (timeline) and "More like the move playing
+    now" (viewport) start from the leader's move it dances there, not from its own bar's move."""
+    win = demo_window
+    m, own = _in_unison(win)
+    asked = []
+    monkeypatch.setattr(win.document, "more_like", lambda seg, bar=None: asked.append((seg, bar)))
+    win._update_actions()
+    assert win.act_more_like.isEnabled()
+    win.act_more_like.trigger()
+    monkeypatch.setattr(win.playback, "position", lambda: float(sum(m.bar_time(4))) / 2)
+    win.more_like_playing()
+    assert asked == [(own[0][3], 3), (own[0][4], 4)]
+
+
+def test_more_like_this_bars_move_searches_from_the_leaders_move(demo_window):
+    win = demo_window
+    m, own = _in_unison(win)
+    win.act_more_like.trigger()
+    assert win.wait_idle(300) and win.errors == []
+    assert win.undo_stack.undoText() == f"More like segment {own[0][3]} in bar 4"
+    assert m.searches.pages is m.dancer(1).pages and m.session_entry(3).k == 1  # the follower's search
+
+
+def test_the_move_map_marks_the_moves_the_current_dancer_dances(demo_window, qtbot):
+    """The map's "moves already set in the dance" are those the current dancer dances: in unison,
+    the leader's moves on the span, its own elsewhere; drawn as soon as the mode is set."""
+    win = demo_window
+    win.move_map_dock.show()
+    panel = win.move_map_dock.widget()
+    qtbot.waitUntil(lambda: panel.maps.map is not None, timeout=180_000)
+    m, own = _in_unison(win)
+    danced = own[1][:2] + own[0][2:6] + own[1][6:]
+    want = set(panel.maps.rows_of(sorted({s for s in danced if s is not None})).tolist())
+    assert set(own[0][2:6]) - set(own[1])  # a leader's move the follower has on no bar of its own
+    assert set(panel.maps.marked(3)["dance"].tolist()) == want
+    drawn = np.stack([panel.overlays["dance"].data["x"], panel.overlays["dance"].data["y"]], axis=1)
+    xy = panel.maps.map.xy[sorted(want)]
+    assert np.allclose(np.sort(drawn, axis=0), np.sort(xy, axis=0))
+    m.set_current_dancer(0)  # the leader: its own moves
+    qtbot.wait(10)
+    lead = set(panel.maps.rows_of(sorted({s for s in own[0] if s is not None})).tolist())
+    assert set(panel.maps.marked(3)["dance"].tolist()) == lead
+    assert len(panel.overlays["dance"].data) == len(lead)

@@ -221,12 +221,13 @@ class MoveMapModel(QObject):
 
     def marked(self, bar: Optional[int]) -> dict[str, np.ndarray]:
         """Map rows of what the panel marks: ``"page"`` (the six on screen), ``"good"``,
-        ``"bad"`` (the bar's marks), ``"dance"`` (every move set in the dance)."""
+        ``"bad"`` (the bar's marks), ``"dance"`` (every move the current dancer dances)."""
         m = self.model
         out = {k: np.zeros(0, dtype=np.int64) for k in ("page", "good", "bad", "dance")}
         if self.map is None:
             return out
-        out["dance"] = self.rows_of(sorted({b.segment for b in m.bars() if b.segment is not None}))
+        danced = m.danced_bars()[m.current_dancer]  # in a group mode: the leader's moves, as danced
+        out["dance"] = self.rows_of(sorted({b.segment for b in danced if b.segment is not None}))
         if bar is not None and m.ready:
             out["page"] = self.rows_of(m.searches.cached_page(bar) or [])
             out["good"] = self.rows_of(m.searches.marks(bar))

@@ -387,6 +387,12 @@ class ProjectModel(QObject):
             out.append(states)
         return out
 
+    def danced_move(self, bar: int, dancer: Optional[int] = None) -> Optional[int]:
+        """The move ``dancer`` (default the current one) dances on ``bar`` (``danced_bars``): in a
+        group mode its leader's (mirrored, late...), not its own bar's; what "More like this bar's
+        move" starts from."""
+        return self.danced_bars()[self._current if dancer is None else dancer][bar].segment
+
     def session_entry(self, bar: int) -> Optional[BarSearch]:
         """The bar's search (an immutable ``BarSearch``), or None when it has none
         or when it is set aside (``BarSearches.live``)."""

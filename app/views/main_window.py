@@ -354,11 +354,12 @@ class MainWindow(QMainWindow):
         self.document.more_like(seg_id, bar)
 
     def more_like_bar(self):
-        """Timeline: more like the move the selected bar has."""
+        """Timeline: more like the move the selected bar has (the one the dancer dances there)."""
         m = self.model
         bar = m.selected_bar
-        if bar is not None and m.bar(bar).segment is not None:
-            self.more_like(m.bar(bar).segment, bar)
+        move = None if bar is None else m.danced_move(bar)
+        if move is not None:
+            self.more_like(move, bar)
 
     def more_like_playing(self):
         """Viewport: more like the move at the play head, for its bar."""
@@ -366,8 +367,9 @@ class MainWindow(QMainWindow):
         if m.song is None:
             return
         bar = m.song.bar_at(self.playback.position())
-        if bar is not None and m.bar(bar).segment is not None:
-            self.more_like(m.bar(bar).segment, bar)
+        move = None if bar is None else m.danced_move(bar)
+        if move is not None:
+            self.more_like(move, bar)
 
     def lock_toggled(self):
         # the action has already flipped its check mark: it says what the bars are to become

@@ -219,7 +219,7 @@ class MoveMapPanel(QWidget):
         maps.mapChanged.connect(self._map_changed)
         maps.layoutStateChanged.connect(self.refresh)
         for signal in (model.selectionChanged, model.barsChanged, model.sessionChanged, model.pageReady,
-                       model.batchEnded):
+                       model.batchEnded, model.groupChanged, model.currentDancerChanged, model.dancersChanged):
             signal.connect(self._marks_changed)
         self._map_changed()
 

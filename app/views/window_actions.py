@@ -289,7 +289,7 @@ def update_actions(win) -> None:
     win.act_search.setEnabled(m.ready and has_sel)
     win.act_different.setEnabled(m.ready and m.selected_bar is not None)
     win.act_more_like.setEnabled(m.ready and m.selected_bar is not None
-                                 and m.bar(m.selected_bar).segment is not None)
+                                 and m.danced_move(m.selected_bar) is not None)
     win.act_more_like_here.setEnabled(m.ready and m.dance is not None)
     win.act_set.setEnabled(win.panel.can_set())  # the panel's Set says the same
     win.act_generate.setEnabled(m.ready)
