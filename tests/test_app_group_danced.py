@@ -121,6 +121,11 @@ def test_more_like_this_bars_move_starts_from_the_move_the_dancer_dances(demo_wi
     monkeypatch.setattr(win.playback, "position", lambda: float(sum(m.bar_time(4))) / 2)
     win.more_like_playing()
     assert asked == [(own[0][3], 3), (own[0][4], 4)]
+    win.document.clear()  # the follower's own bar now holds no move; it still dances the leader's
+    assert m.bar(3).segment is None and m.danced_move(3) == own[0][3]
+    assert win.act_more_like.isEnabled()
+    win.act_more_like.trigger()
+    assert asked[-1] == (own[0][3], 3)
 
 
 def test_more_like_this_bars_move_searches_from_the_leaders_move(demo_window):
