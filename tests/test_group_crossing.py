@@ -1,5 +1,10 @@
 """Crossings the group solver keeps apart (issue 26, record 023): two pairs in each other's way."""
-from test_group import rows_reversed_and_back
+import numpy as np
+
+from engine.group import bodies as bd
+from engine.group import stage as st
+from engine.group.solve import solve
+from test_group import FPS, grid, rows_reversed_and_back, standing
 
 
 def test_a_fix_that_puts_another_pair_in_the_way_is_followed_by_its_fix():
@@ -9,3 +14,25 @@ def test_a_fix_that_puts_another_pair_in_the_way_is_followed_by_its_fix():
     of the pair it put in the way, and kept when the period's overlap frames come down in all."""
     out = rows_reversed_and_back(5, 1.5)
     assert any(a.frames_before > 0 and "lane_m" not in a.params for a in out.actions)
+
+
+def test_a_pair_no_one_fix_clears_even_alone_is_fixed_in_two_steps():
+    """One dancer crosses 4 m through the spot of another, whose own dance steps 1.6 m towards the
+    crosser's new spot late in the travel (as the middle dancer of Let's Go Fishin's diagonal,
+    canon:2, did). A bend clears the pass but not the arrival, a wider spacing or a tether the
+    arrival but not the pass, and a stagger would make the crosser sprint: no one fix cleared the
+    pair even alone, and 18 overlap frames were left. A fix that leaves the pair fewer frames is
+    now followed by a fix of the pair itself, from there. Lanes are left out: the body solver's rule."""
+    bb = grid(6)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    forms = [st.Formation(0, (st.Spot(-2.0, 0.0), st.Spot(0.0, 0.0))),
+             st.Formation(3, (st.Spot(2.0, 0.0), st.Spot(0.0, 0.0)), travel_counts=8)]
+    w0, w1 = st.travels(forms, bb)[0].window
+    u = (np.arange(n) / FPS - w0) / (w1 - w0)
+    stepping = standing(n)
+    stepping.root_pos[:, 0] += 1.6 * np.sin(np.pi * np.clip((u - 0.84) / 0.16, 0, 1)) ** 2  # out at 92 %, back
+    motions = [standing(n), stepping]
+    out = solve(motions, forms, bb, FPS, lanes=False)
+    assert bd.intersection_frames(out.motions) == {(0, 1): 0} and out.unsolved == []
+    fixes = [a for a in out.actions if a.pair == (0, 1)]
+    assert len(fixes) == 2 and fixes[0].frames_before > fixes[1].frames_before > 0

@@ -339,10 +339,11 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     for d in set(involved) - moved:
         base.placement(d)  # placed once over the song, then cut for every trial
     rigid = trial.rigid(pair, frames)  # most trials fail here: the others are placed after
-    if len(rule.allowed.banned(pair, trial.overlaps_in(pair[0], pair[1], frames, rigid))):
-        return False
+    hits = len(rule.allowed.banned(pair, trial.overlaps_in(pair[0], pair[1], frames, rigid)))
     if rule.alone is not None:
-        return rule.alone.take()
+        return hits < rule.alone.fewer and rule.alone.take()
+    if hits:
+        return False
     rigid.update(trial.rigid([d for d in involved if d not in pair], frames))
     others = [p for p in pairs if p != tuple(pair) and (p[0] in moved or p[1] in moved)]
     now = {p: len(rule.allowed.banned(p, trial.overlaps_in(p[0], p[1], frames, rigid))) for p in others}
@@ -545,10 +546,11 @@ class _Rule:
 
 
 class _Pass:
-    """Passes over the first ``n`` trials that clear the pair alone: :func:`_fix` then returns the next."""
+    """Passes over the first ``n`` trials that leave the pair alone fewer than ``fewer`` overlap
+    frames in the period (1: clear): :func:`_fix` then returns the next."""
 
-    def __init__(self, n: int):
-        self.n = n
+    def __init__(self, n: int, fewer: int = 1):
+        self.n, self.fewer = n, fewer
 
     def take(self) -> bool:
         self.n -= 1
@@ -597,28 +599,44 @@ def _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, p
     overlapping more: a fix that clears the pair alone (the solver's order, the first
     :data:`CHAIN_TRIES`), then a fix of each pair it made overlap more (at most
     :data:`CHAIN_PAIRS`), each kept only if the period's overlap frames come down in all.
-    ``(layout, [(kind, pair, params, frames before)])`` or None."""
+    When no one fix clears the pair even alone (a dancer's own dance stands in the other's
+    path: a bend clears the pass but not the arrival, a tether the arrival but not the pass),
+    the first step is a fix that leaves the pair fewer frames, and the pair itself is fixed
+    next, from there. ``(layout, [(kind, pair, params, frames before)])`` or None."""
     before = _period_overlaps(layout, span, allowed)
-    for n in range(CHAIN_TRIES):
-        first = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress, _Pass(n)), periods, stage, hold_on_spot)
-        if first[0] is None:
-            return None  # fewer trials clear the pair alone than n
-        trial, done = first[0], [(first[2], pair, first[1], before[tuple(pair)])]
-        now = _period_overlaps(trial, span, allowed)
-        worse = sorted((p for p in now if now[p] > before[p]), key=lambda p: -now[p])
-        if len(worse) > CHAIN_PAIRS:
-            continue
-        for q in worse:
-            got = _fix(trial, q, kind, k, span, _Rule(allowed, False, progress), periods, stage, hold_on_spot)
-            if got[0] is None:
-                break
-            done.append((got[2], q, got[1], now[q]))
-            trial = got[0]
-            now = _period_overlaps(trial, span, allowed)
-        else:
-            if sum(now.values()) < sum(before.values()):
-                return trial, done
+    own = before[tuple(pair)]
+    for fewer in (1, own):
+        for n in range(CHAIN_TRIES):
+            rule = _Rule(allowed, False, progress, _Pass(n, fewer))
+            first = _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot)
+            if first[0] is None:
+                break  # fewer trials than n leave the pair so few frames
+            got = _chained(first, layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress,
+                           before)
+            if got is not None:
+                return got
     return None
+
+
+def _chained(first, layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress, before):
+    """A chain from its first step ``first`` (a :func:`_fix` answer): the pair itself fixed
+    again when it still overlaps, then each pair the steps made overlap more, with the usual
+    rule; the chain when the period's overlap frames come down in all, else None."""
+    trial, done = first[0], [(first[2], pair, first[1], before[tuple(pair)])]
+    now = _period_overlaps(trial, span, allowed)
+    worse = sorted((p for p in now if now[p] > before[p]), key=lambda p: -now[p])
+    if len(worse) > CHAIN_PAIRS:
+        return None
+    for q in ([tuple(pair)] if now[tuple(pair)] else []) + worse:
+        if not now[q]:  # cleared on the way by an earlier step
+            continue
+        got = _fix(trial, q, kind, k, span, _Rule(allowed, False, progress), periods, stage, hold_on_spot)
+        if got[0] is None:
+            return None
+        done.append((got[2], q, got[1], now[q]))
+        trial = got[0]
+        now = _period_overlaps(trial, span, allowed)
+    return (trial, done) if sum(now.values()) < sum(before.values()) else None
 
 
 def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty, previous=None,
