@@ -21,8 +21,9 @@ def test_a_pair_no_one_fix_clears_even_alone_is_fixed_in_two_steps():
     crosser's new spot late in the travel (as the middle dancer of Let's Go Fishin's diagonal,
     canon:2, did). A bend clears the pass but not the arrival, a wider spacing or a tether the
     arrival but not the pass, and a stagger would make the crosser sprint: no one fix cleared the
-    pair even alone, and 18 overlap frames were left. A fix that leaves the pair fewer frames is
-    now followed by a fix of the pair itself, from there. Lanes are left out: the body solver's rule."""
+    pair even alone, and 18 overlap frames were left. The trial that leaves the period fewest
+    overlap frames is now kept, and the pair met again from there. Lanes are left out: the body
+    solver's rule."""
     bb = grid(6)
     n = int(round((bb[-1, 4] + 1) * FPS))
     forms = [st.Formation(0, (st.Spot(-2.0, 0.0), st.Spot(0.0, 0.0))),
@@ -36,3 +37,4 @@ def test_a_pair_no_one_fix_clears_even_alone_is_fixed_in_two_steps():
     assert bd.intersection_frames(out.motions) == {(0, 1): 0} and out.unsolved == []
     fixes = [a for a in out.actions if a.pair == (0, 1)]
     assert len(fixes) == 2 and fixes[0].frames_before > fixes[1].frames_before > 0
+    assert fixes[0].params["frames_left"] == fixes[1].frames_before and "left there" in fixes[0].text

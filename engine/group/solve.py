@@ -18,8 +18,11 @@ that leaves no overlap of either dancer with anyone in that period:
    dances' own root travel taken out over the period, let go again over the next travel — alone,
    then with the keyframe spread as in 3.
 
-A conflict no fix clears is reported as :class:`Unsolved` (bar, pair, reason) and left as it
-is; every fix kept is an :class:`Action`. Records are plain (codes, numbers, an English
+When no fix clears the pair (nor a trade or a chain, see :func:`_chain`), the trial that leaves
+the period fewest overlap frames in all is kept if that is fewer than now, and the pair is met
+again from there (a bend clears a crosser's pass, then a wider spacing its arrival); each such
+step lowers the count, so it ends. A conflict nothing lowers is reported as :class:`Unsolved`
+(bar, pair, reason) and left as it is; every fix kept is an :class:`Action`. Records are plain (codes, numbers, an English
 ``text``) so the editor can show them in its own words. Bodies are computed once per dancer
 in the dance's own frame; each candidate only turns and moves them (``bodies.moved``).
 """
@@ -34,6 +37,7 @@ from engine.dance.compose import frame_ceil
 from engine.group import bodies as bd
 from engine.group import lanes as ln
 from engine.group import stage as st
+from engine.group.solved import REASONS, Action, Solved, Unsolved  # noqa: F401 (REASONS: the editor's codes)
 
 STAGGER_SHARE = 0.6  # each staggered travel takes this share of the counts
 BENDS_M = (0.4, 0.7, 1.0, 1.4, 1.8, 2.2)
@@ -47,99 +51,6 @@ CHAIN_TRIES = 6  # fixes that clear a pair alone tried as a chain's first step (
 CHAIN_PAIRS = 2  # pairs such a fix may put in the way, each then fixed in turn
 MEMO_PLACEMENTS = 256  # whole-song placements a solve keeps (3 min at 30 fps: 130 kB each)
 MEMO_PAIRS = 4096
-
-
-@dataclass(frozen=True)
-class Action:
-    """A fix kept: ``kind`` ``"stagger"`` | ``"curve"`` | ``"widen"`` | ``"tether"``, at ``bar`` for ``pair``
-    (keyframe ``keyframe``), ``frames_before`` overlapping frames in the period, 0 after;
-    ``params`` the fix's figures (who goes first, bends in m, the spread factor or metres apart, the tether share)."""
-
-    kind: str
-    bar: int
-    pair: tuple
-    keyframe: int
-    frames_before: int
-    params: dict = field(default_factory=dict)
-
-    @property
-    def text(self) -> str:
-        i, j = self.pair
-        p = self.params
-        if self.kind == "stagger":
-            how = f"dancer {p['first'] + 1} travels first, dancer {p['second'] + 1} after"
-        elif self.kind == "curve":
-            how = "paths curved by " + ", ".join(f"dancer {d + 1} {b:+.1f} m" for d, b in p["bends_m"].items())
-            if "first" in p:
-                how += f", dancer {p['first'] + 1} travelling first"
-        elif self.kind == "tether":
-            how = f"both held nearer their spots ({100 * p['share']:.0f} % of their own travel taken out)"
-            if "factor" in p:
-                how += f" and the formation spread {p['factor']:.2f}×"
-        elif "factor" in p:
-            how = f"the formation spread {p['factor']:.2f}×"
-        else:
-            how = f"their spots moved {p['apart_m']:.2f} m further apart"
-        if "lane_m" in p:
-            return (f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} would pass within {p['lane_m']:.1f} m "
-                    f"({self.frames_before} frames); {how}")
-        return f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} overlapped in {self.frames_before} frames; {how}"
-
-    def to_json(self) -> dict:
-        params = dict(self.params)
-        if "bends_m" in params:
-            params["bends_m"] = {str(d): float(b) for d, b in params["bends_m"].items()}
-        return {"kind": self.kind, "bar": int(self.bar), "dancers": [int(d) for d in self.pair],
-                "keyframe": int(self.keyframe), "frames_before": int(self.frames_before), "params": params,
-                "text": self.text}
-
-
-REASONS = {
-    "same_spot": "the two dancers are given one spot",
-    "stage_too_small": "they overlap even at the widest spacing the stage allows",
-    "no_fix": "no staggered start, curved path or wider spacing keeps them apart",
-}
-
-
-@dataclass(frozen=True)
-class Unsolved:
-    """A conflict left as it is: ``bar`` (the first overlapping frame's), ``pair``, ``reason``
-    (a key of :data:`REASONS`), ``frames`` overlapping in its period."""
-
-    bar: int
-    pair: tuple
-    keyframe: int
-    period: str
-    reason: str
-    frames: int
-
-    @property
-    def text(self) -> str:
-        i, j = self.pair
-        return f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} overlap in {self.frames} frames: {REASONS[self.reason]}"
-
-    def to_json(self) -> dict:
-        return {"bar": int(self.bar), "dancers": [int(d) for d in self.pair], "keyframe": int(self.keyframe),
-                "period": self.period, "reason": self.reason, "frames": int(self.frames), "text": self.text}
-
-
-@dataclass
-class Solved:
-    """What :func:`solve` settled on: the placed ``motions``, the ``formations`` (possibly
-    spread) and ``travels`` (possibly staggered or curved) that place them, each dancer's
-    ``tracks`` and ``arrivals``, the ``actions`` kept and what stayed ``unsolved``."""
-
-    motions: list
-    formations: list
-    travels: list
-    tracks: list
-    arrivals: list
-    actions: list
-    unsolved: list
-    tethers: list = field(default_factory=list)
-
-    def report(self) -> dict:
-        return {"actions": [a.to_json() for a in self.actions], "unsolved": [u.to_json() for u in self.unsolved]}
 
 
 @dataclass
@@ -341,7 +252,7 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     rigid = trial.rigid(pair, frames)  # most trials fail here: the others are placed after
     hits = len(rule.allowed.banned(pair, trial.overlaps_in(pair[0], pair[1], frames, rigid)))
     if rule.alone is not None:
-        return hits < rule.alone.fewer and rule.alone.take()
+        return rule.alone.take(trial, hits)
     if hits:
         return False
     rigid.update(trial.rigid([d for d in involved if d not in pair], frames))
@@ -546,15 +457,66 @@ class _Rule:
 
 
 class _Pass:
-    """Passes over the first ``n`` trials that leave the pair alone fewer than ``fewer`` overlap
-    frames in the period (1: clear): :func:`_fix` then returns the next."""
+    """Passes over the first ``n`` trials that clear the pair alone: :func:`_fix` then returns the next."""
 
-    def __init__(self, n: int, fewer: int = 1):
-        self.n, self.fewer = n, fewer
+    def __init__(self, n: int):
+        self.n = n
 
-    def take(self) -> bool:
+    def take(self, trial, hits: int) -> bool:
+        if hits:
+            return False
         self.n -= 1
         return self.n < 0
+
+
+class _Lowest:
+    """Counts every trial's overlap frames in the period (every pair's), none taken: ``best`` the
+    index of the trial with the fewest (the first of equals) and ``frames`` its count."""
+
+    def __init__(self, span, allowed):
+        self.span, self.allowed, self.seen, self.best, self.frames = span, allowed, 0, None, None
+
+    def take(self, trial, hits: int) -> bool:
+        total = _period_total(trial, self.span, self.allowed)
+        if self.frames is None or total < self.frames:
+            self.best, self.frames = self.seen, total
+        self.seen += 1
+        return False
+
+
+class _Nth:
+    """Takes the ``n``-th trial (0 the first)."""
+
+    def __init__(self, n: int):
+        self.n = n
+
+    def take(self, trial, hits: int) -> bool:
+        self.n -= 1
+        return self.n < 0
+
+
+def _period_total(layout: _Layout, span, allowed) -> int:
+    """Every pair's overlap frames (not allowed to touch) in the period ``span``, all together:
+    :func:`_period_overlaps` summed, measured at the period's frames alone."""
+    frames = _check_frames(layout, span)
+    n = len(layout.local)
+    rigid = layout.rigid(range(n), frames)
+    return sum(len(allowed.banned((i, j), layout.overlaps_in(i, j, frames, rigid)))
+               for i in range(n) for j in range(i + 1, n) if (i, j) not in allowed)
+
+
+def _lower(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress=None):
+    """Where nothing clears the pair, the trial that leaves the period fewest overlap frames in all
+    (every pair's), when that is fewer than now: ``(layout, params, kind, frames after)`` or None.
+    Each such step lowers the count, so meeting the pair again ends."""
+    now = _period_total(layout, span, allowed)
+    seen = _Lowest(span, allowed)
+    _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress, seen), periods, stage, hold_on_spot)
+    if seen.frames is None or seen.frames >= now:
+        return None
+    got = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress, _Nth(seen.best)), periods, stage,
+               hold_on_spot)
+    return got[0], got[1], got[2], seen.frames
 
 
 def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
@@ -599,44 +561,28 @@ def _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, p
     overlapping more: a fix that clears the pair alone (the solver's order, the first
     :data:`CHAIN_TRIES`), then a fix of each pair it made overlap more (at most
     :data:`CHAIN_PAIRS`), each kept only if the period's overlap frames come down in all.
-    When no one fix clears the pair even alone (a dancer's own dance stands in the other's
-    path: a bend clears the pass but not the arrival, a tether the arrival but not the pass),
-    the first step is a fix that leaves the pair fewer frames, and the pair itself is fixed
-    next, from there. ``(layout, [(kind, pair, params, frames before)])`` or None."""
+    ``(layout, [(kind, pair, params, frames before)])`` or None."""
     before = _period_overlaps(layout, span, allowed)
-    own = before[tuple(pair)]
-    for fewer in (1, own):
-        for n in range(CHAIN_TRIES):
-            rule = _Rule(allowed, False, progress, _Pass(n, fewer))
-            first = _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot)
-            if first[0] is None:
-                break  # fewer trials than n leave the pair so few frames
-            got = _chained(first, layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress,
-                           before)
-            if got is not None:
-                return got
-    return None
-
-
-def _chained(first, layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress, before):
-    """A chain from its first step ``first`` (a :func:`_fix` answer): the pair itself fixed
-    again when it still overlaps, then each pair the steps made overlap more, with the usual
-    rule; the chain when the period's overlap frames come down in all, else None."""
-    trial, done = first[0], [(first[2], pair, first[1], before[tuple(pair)])]
-    now = _period_overlaps(trial, span, allowed)
-    worse = sorted((p for p in now if now[p] > before[p]), key=lambda p: -now[p])
-    if len(worse) > CHAIN_PAIRS:
-        return None
-    for q in ([tuple(pair)] if now[tuple(pair)] else []) + worse:
-        if not now[q]:  # cleared on the way by an earlier step
-            continue
-        got = _fix(trial, q, kind, k, span, _Rule(allowed, False, progress), periods, stage, hold_on_spot)
-        if got[0] is None:
-            return None
-        done.append((got[2], q, got[1], now[q]))
-        trial = got[0]
+    for n in range(CHAIN_TRIES):
+        first = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress, _Pass(n)), periods, stage, hold_on_spot)
+        if first[0] is None:
+            return None  # fewer trials clear the pair alone than n
+        trial, done = first[0], [(first[2], pair, first[1], before[tuple(pair)])]
         now = _period_overlaps(trial, span, allowed)
-    return (trial, done) if sum(now.values()) < sum(before.values()) else None
+        worse = sorted((p for p in now if now[p] > before[p]), key=lambda p: -now[p])
+        if len(worse) > CHAIN_PAIRS:
+            continue
+        for q in worse:
+            got = _fix(trial, q, kind, k, span, _Rule(allowed, False, progress), periods, stage, hold_on_spot)
+            if got[0] is None:
+                break
+            done.append((got[2], q, got[1], now[q]))
+            trial = got[0]
+            now = _period_overlaps(trial, span, allowed)
+        else:
+            if sum(now.values()) < sum(before.values()):
+                return trial, done
+    return None
 
 
 def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty, previous=None,
@@ -757,6 +703,10 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
                 actions += [Action(kind=kd, bar=bar, pair=p, keyframe=k, frames_before=fb, params=pr)
                             for kd, p, pr, fb in chained[1]]
                 continue
+        if fixed is None:  # no fix clears it: the one that leaves fewest frames, the pair met again
+            lowered = _lower(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress)
+            if lowered is not None:
+                fixed, params, kind_done = lowered[0], {**lowered[1], "frames_left": lowered[3]}, lowered[2]
         if fixed is None:
             given_up.add((pair, kind, k))
             unsolved.append(Unsolved(bar=bar, pair=pair, keyframe=k, period=kind, reason=reason, frames=count))
