@@ -61,3 +61,87 @@ def test_a_group_move_reads_its_members_on_and_a_canon_leader_is_followed_as_pla
 def test_a_span_of_dancers_the_moves_lack_says_nothing():
     g = pg.check_group({"modes": [{"first": 0, "last": 3, "dancers": [0, 2], "mode": "unison"}]}, 3, N_BARS)
     assert [[x[0] for x in row] for row in pg.danced_moves(g, _moves(2), _twin, _chain)] == _moves(2)
+
+
+# The staging's side (engine.group.modes): each dancer's plan locked by the spans, rendered one
+# marked bar after the other, the canons delayed on the motions; the move each dancer's staged bar
+# shows most is the one the timeline says it dances.
+FPS, BAR_S = 30.0, 2.0
+
+
+class _Library:
+    """Segments by id: a twin 10 000 on (and back), a take's next move 1 000 on, for two moves."""
+
+    def segment(self, s):
+        from types import SimpleNamespace
+
+        own = s % 10_000
+        return SimpleNamespace(mirror_of=s + 10_000 if s < 10_000 else s - 10_000,
+                               next_id=s + 1_000 if own < 2_000 else None, source_path=f"take{s}.bvh")
+
+
+def _marked(ids):
+    """A two-joint motion whose second joint turns by the bar's move id (in 1/10 000 rad) all bar."""
+    import numpy as np
+
+    from engine.motion import quat
+    from engine.motion.skeleton import Motion, Skeleton
+
+    per_bar = int(FPS * BAR_S)
+    yaw = np.repeat(np.asarray(ids, dtype=np.float64) * 1e-4, per_bar)
+    rot = np.zeros((len(yaw), 2, 4))
+    rot[:, 0, 3] = 1.0
+    rot[:, 1] = quat.from_yaw(yaw)
+    skel = Skeleton(names=("root", "chest"), parents=np.array([-1, 0]), offsets=np.zeros((2, 3)))
+    return Motion(skeleton=skel, root_pos=np.zeros((len(yaw), 3)), local_rot=rot, fps=FPS)
+
+
+def _most(ids: list) -> int:
+    """The id on most of ``ids``; of two on as many, the later (a canon's half bars: the later half)."""
+    return int(max(set(ids), key=lambda i: (ids.count(i), len(ids) - ids[::-1].index(i))))
+
+
+def _staged(g, n=3):
+    """Per dancer, per bar: the move id the staged motion shows on most of the bar's frames (:func:`_most`), but those near its ends (a span's joins are blended)."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from engine.dance import compose
+    from engine.group import modes as md
+    from engine.group.project import spans_from_json
+    from engine.motion import quat
+
+    spans, lib, own = spans_from_json(g, n, N_BARS), _Library(), _moves(n)
+    plans = [None] * n
+    for d in md.planning_order(n, spans):
+        row = list(own[d])
+        for b, seg in md.locked_by_spans(lib, d, spans, plans).items():
+            row[b] = seg
+        plans[d] = SimpleNamespace(assignments=np.array(row))
+    song = SimpleNamespace(bar_beats=[[BAR_S * b + BAR_S / 4 * i for i in range(5)] for b in range(N_BARS)])
+    dances = [SimpleNamespace(motion=_marked(p.assignments)) for p in plans]
+    per_bar, seam = int(FPS * BAR_S), 2 * compose.join_frames(FPS)  # a bar's ends left out: the blended joins
+    out = []
+    for m in md.mode_motions(dances, spans, song, FPS):
+        ids = np.rint(quat.yaw_about_y(m.local_rot[:, 1]) * 1e4).astype(int)
+        out.append([_most(list(ids[b * per_bar + seam:(b + 1) * per_bar - seam])) for b in range(N_BARS)])
+    return out
+
+
+def test_the_staged_group_dances_what_the_timeline_shows_in_every_mode():
+    base = pg.check_group({}, 3, N_BARS)
+    cases = [pg.group_with_mode(base, 2, 5, [0, 1, 2], "unison", leader=1),
+             pg.group_with_mode(base, 2, 5, [0, 1, 2], "mirror", leader=0, mirrored=[1])]
+    for k in (1, 2, 4):
+        cases.append(pg.group_with_mode(base, 2, 5, [0, 1, 2], "canon", canon_counts=k))
+        cases.append(pg.group_with_mode(base, 0, 6, [0, 1, 2], "canon", leader=1, canon_counts=k))
+        # a canon led by a dancer who, the bar before, dances another's move (unison led by 2)
+        led = pg.group_with_mode(base, 0, 1, [0, 1, 2], "unison", leader=2)
+        cases.append(pg.group_with_mode(led, 2, 6, [0, 1], "canon", canon_counts=k))
+    trio = {"first": 1, "last": 3, "dancers": [0, 2], "mode": "routine", "leader": 0, "mirrored": [],
+            "canon_counts": 1, "members": [500, 600]}
+    cases.append(pg.group_with_group_move(base, trio))
+    for g in cases:
+        g = pg.check_group(g, 3, N_BARS)
+        assert _staged(g) == _danced(g), g["modes"]
