@@ -209,6 +209,23 @@ def test_two_dancers_swapping_places_are_curved_apart_and_the_report_says_so():
         assert out.motions[d].root_pos[f, [0, 2]] == pytest.approx([s.x, s.z], abs=1e-9)
 
 
+def test_a_dancer_standing_still_is_not_bent_nor_said_to_be():
+    """Dancer 2 walks through dancer 1, who stays on its spot: the body solver (no lanes first)
+    curves the walker's path only; a bend given to one who goes nowhere moves nothing, so it is
+    neither tried nor written in the record."""
+    bb = grid(6)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    forms = [st.Formation(0, (st.Spot(0.0, 0.0), st.Spot(-1.5, 0.0))),
+             st.Formation(3, (st.Spot(0.0, 0.0), st.Spot(1.5, 0.0)), travel_counts=8)]
+    out = solve([standing(n), standing(n)], forms, bb, FPS, lanes=False)
+    assert bd.intersection_frames(out.motions) == {(0, 1): 0}
+    assert [(a.kind, a.pair) for a in out.actions] == [("curve", (0, 1))]
+    assert list(out.actions[0].params["bends_m"]) == [1]
+    assert "curved by dancer 2 " in out.actions[0].text and "dancer 1 +" not in out.actions[0].text
+    assert [tr.bend_m != 0.0 for tr in sorted(out.travels, key=lambda tr: tr.dancer)] == [False, True]
+    assert np.abs(out.motions[0].root_pos[:, [0, 2]]).max() < 1e-9  # on its spot all song
+
+
 def test_crossing_paths_are_staggered_first():
     bb = grid(6)
     n = int(round((bb[-1, 4] + 1) * FPS))

@@ -73,7 +73,7 @@ def _candidates(trs: dict, i: int, j: int):
     """The pair's travels as the body solver would try them: ``[(new travels by dancer, params)]``."""
     w0, w1 = trs[i].window
     cut = STAGGER_SHARE * (w1 - w0)
-    moving = {d for d in (i, j) if (trs[d].start.x, trs[d].start.z) != (trs[d].end.x, trs[d].end.z)}
+    moving = {d for d in (i, j) if trs[d].changes_spot}
     timings = [({i: trs[i], j: trs[j]}, None)]
     for first, second in ((i, j), (j, i)):
         new = {first: replace(trs[first], t0=w0, t1=w0 + cut), second: replace(trs[second], t0=w1 - cut, t1=w1)}

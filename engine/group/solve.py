@@ -327,9 +327,9 @@ def _try_curve(layout, pair, k, span, rule):
     for b in BENDS_M:
         for trs, first in _timings(layout, pair, k):
             for bi, bj in ((b, b), (b, -b), (-b, b), (-b, -b), (b, 0), (-b, 0), (0, b), (0, -b)):
-                bends = {d: bend for d, bend in ((i, bi), (j, bj)) if bend and d in trs}
-                if not bends:
-                    continue
+                bends = {d: bend for d, bend in ((i, bi), (j, bj)) if bend and d in trs and trs[d].changes_spot}
+                if len(bends) < sum(1 for v in (bi, bj) if v):
+                    continue  # a dancer standing still has no path to bend (the same trial without it is tried)
                 new = {(d, k): replace(tr, bend_m=tr.bend_m + bends.get(d, 0.0)) for d, tr in trs.items()}
                 trial = replace(layout, travels=_swap_travels(layout, new))
                 if _clears(trial, layout, pair, pair, span, rule):

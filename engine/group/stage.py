@@ -90,6 +90,11 @@ class Travel:
     window: tuple
     bend_m: float = 0.0
 
+    @property
+    def changes_spot(self) -> bool:
+        """Whether the dancer goes anywhere (its end spot is not its start): a path to bend."""
+        return (self.start.x, self.start.z) != (self.end.x, self.end.z)
+
 
 @dataclass
 class SpotTrack:
