@@ -98,7 +98,7 @@ def travel_skating(group, dancer: int) -> float | None:
     pos = m.world_positions()
     ratios, weights = [], []
     for tr in group.travels:
-        if tr.dancer != dancer or (tr.start.x, tr.start.z) == (tr.end.x, tr.end.z):
+        if tr.dancer != dancer or not tr.changes_spot:
             continue
         ratios.append(ev.foot_skating_ratio(pos, m.fps, m.skeleton.names, span=(tr.t0, tr.t1)))
         weights.append(tr.t1 - tr.t0)

@@ -161,8 +161,7 @@ def plan_lanes(travels: list, fps: float, lane_m: float = LANE_M, reach=None, he
         by_key.setdefault(tr.keyframe, {})[tr.dancer] = tr
     new, lanes = {}, []
     for k, trs in sorted(by_key.items()):
-        moving = {d: tr for d, tr in trs.items()
-                  if (tr.start.x, tr.start.z) != (tr.end.x, tr.end.z) or tr.bend_m != 0.0}
+        moving = {d: tr for d, tr in trs.items() if tr.changes_spot or tr.bend_m != 0.0}
         if len(moving) < 1 or len(trs) < 2:
             continue
         got, done = _keyframe_lanes(trs, fps, lane_m, reach, (held or {}).get(k, ()), skip)

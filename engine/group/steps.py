@@ -41,7 +41,7 @@ def travel_windows(travels, dancer: int, fps: float, n_frames: int) -> list[tupl
     """Frames ``[a, b)`` of each travel of ``dancer`` that moves it (a spot that changes or a bend)."""
     out = []
     for tr in travels:
-        moves = (tr.start.x, tr.start.z) != (tr.end.x, tr.end.z) or tr.bend_m != 0.0
+        moves = tr.changes_spot or tr.bend_m != 0.0
         if tr.dancer == dancer and moves:
             a, b = (int(v) for v in np.clip(frame_ceil(np.array([tr.t0, tr.t1]), fps), 0, n_frames))
             if b > a:
