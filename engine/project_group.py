@@ -397,7 +397,7 @@ def group_on_bars(g: dict, n_bars: int) -> dict:
 COUNTS_PER_BAR = 4  # a bar's beats (the song's grid: ``bar_beats`` rows of 4 beats and the next downbeat)
 
 
-def danced_moves(g: dict, moves, twin, chain) -> list[list[tuple]]:
+def danced_moves(g: dict, moves, twin, chain, late_bar=None) -> list[list[tuple]]:
     """What each dancer dances on each bar once the modes ``g`` apply to the dancers' own
     ``moves`` (``moves[d][b]``: dancer ``d``'s move id on bar ``b``, or None): per dancer, per
     bar, ``(move, dancer, bar, mode)``, the move danced (None: none) and the dancer and bar whose
@@ -409,7 +409,10 @@ def danced_moves(g: dict, moves, twin, chain) -> list[list[tuple]]:
     - *canon*: dancer ``r`` of the span (the leader 0) dances the leader's dance ``r × k`` counts
       later: the leader's move (as planned: a follower's of the leader's own leader, unshifted)
       on the bar that fills most of the dancer's bar (the later of two halves), on the song's
-      first bar before the song starts; the bars after the span are the dancer's own again;
+      first bar before the song starts; the bars after the span are the dancer's own again.
+      ``late_bar(first, counts, bar)`` gives that bar on the song's own beats and frames
+      (``engine.group.modes.canon_late_bar``: the staged delay is the span's first counts, so
+      after a change of tempo it can be another); None: on the counts, as at a steady tempo;
     - *group move*: the member's move at the span's first bar, then ``chain(move, k)`` (the
       move ``k`` bars on in its take, None past its end): the dancer's own bar says nothing."""
     n_dancers, n_bars = len(moves), len(moves[0]) if moves else 0
@@ -440,7 +443,10 @@ def danced_moves(g: dict, moves, twin, chain) -> list[list[tuple]]:
             return planned(d, b)
         rank = [x for x in s["dancers"] if x != s["leader"]].index(d) + 1
         shift = rank * int(s["canon_counts"])
-        at = max((COUNTS_PER_BAR * b + COUNTS_PER_BAR // 2 - shift) // COUNTS_PER_BAR, 0)
+        if late_bar is None:
+            at = max((COUNTS_PER_BAR * b + COUNTS_PER_BAR // 2 - shift) // COUNTS_PER_BAR, 0)
+        else:
+            at = late_bar(s["first"], shift, b)
         move, src, bar, _ = planned(s["leader"], at)
         return move, src, bar, "canon"
 

@@ -21,8 +21,9 @@ def _chain(s, k):
     return s + 1_000 * k if k < 3 else None
 
 
-def _danced(g, n=3):
-    return [[x[0] for x in row] for row in pg.danced_moves(pg.check_group(g, n, N_BARS), _moves(n), _twin, _chain)]
+def _danced(g, n=3, late_bar=None):
+    return [[x[0] for x in row]
+            for row in pg.danced_moves(pg.check_group(g, n, N_BARS), _moves(n), _twin, _chain, late_bar)]
 
 
 def test_unison_and_mirror_dance_the_leaders_move_on_the_bar():
@@ -66,7 +67,8 @@ def test_a_span_of_dancers_the_moves_lack_says_nothing():
 # The staging's side (engine.group.modes): each dancer's plan locked by the spans, rendered one
 # marked bar after the other, the canons delayed on the motions; the move each dancer's staged bar
 # shows most is the one the timeline says it dances.
-FPS, BAR_S = 30.0, 2.0
+FPS = 30.0
+STEADY = [2.0] * N_BARS  # each bar's length, s: 120 BPM
 
 
 class _Library:
@@ -80,15 +82,15 @@ class _Library:
                                next_id=s + 1_000 if own < 2_000 else None, source_path=f"take{s}.bvh")
 
 
-def _marked(ids):
-    """A two-joint motion whose second joint turns by the bar's move id (in 1/10 000 rad) all bar."""
+def _marked(ids, starts):
+    """A two-joint motion whose second joint turns by the bar's move id (in 1/10 000 rad) from
+    the bar's first frame (``starts``, then the song's last) to the next's."""
     import numpy as np
 
     from engine.motion import quat
     from engine.motion.skeleton import Motion, Skeleton
 
-    per_bar = int(FPS * BAR_S)
-    yaw = np.repeat(np.asarray(ids, dtype=np.float64) * 1e-4, per_bar)
+    yaw = np.repeat(np.asarray(ids, dtype=np.float64) * 1e-4, np.diff(starts))
     rot = np.zeros((len(yaw), 2, 4))
     rot[:, 0, 3] = 1.0
     rot[:, 1] = quat.from_yaw(yaw)
@@ -101,8 +103,9 @@ def _most(ids: list) -> int:
     return int(max(set(ids), key=lambda i: (ids.count(i), len(ids) - ids[::-1].index(i))))
 
 
-def _staged(g, n=3):
-    """Per dancer, per bar: the move id the staged motion shows on most of the bar's frames (:func:`_most`), but those near its ends (a span's joins are blended)."""
+def _staged(g, n=3, bar_s=STEADY):
+    """Per dancer, per bar (``bar_s`` long, s): the move id the staged motion shows on most of
+    the bar's frames (:func:`_most`), but those near its ends (a span's joins are blended)."""
     from types import SimpleNamespace
 
     import numpy as np
@@ -119,13 +122,14 @@ def _staged(g, n=3):
         for b, seg in md.locked_by_spans(lib, d, spans, plans).items():
             row[b] = seg
         plans[d] = SimpleNamespace(assignments=np.array(row))
-    song = SimpleNamespace(bar_beats=[[BAR_S * b + BAR_S / 4 * i for i in range(5)] for b in range(N_BARS)])
-    dances = [SimpleNamespace(motion=_marked(p.assignments)) for p in plans]
-    per_bar, seam = int(FPS * BAR_S), 2 * compose.join_frames(FPS)  # a bar's ends left out: the blended joins
+    song = SimpleNamespace(bar_beats=_grid(bar_s))
+    starts = compose.frame_ceil(np.append(song.bar_beats[:, 0], song.bar_beats[-1, 4]), FPS).astype(int)
+    dances = [SimpleNamespace(motion=_marked(p.assignments, starts)) for p in plans]
+    seam = 2 * compose.join_frames(FPS)  # a bar's ends left out: the blended joins
     out = []
     for m in md.mode_motions(dances, spans, song, FPS):
         ids = np.rint(quat.yaw_about_y(m.local_rot[:, 1]) * 1e4).astype(int)
-        out.append([_most(list(ids[b * per_bar + seam:(b + 1) * per_bar - seam])) for b in range(N_BARS)])
+        out.append([_most(list(ids[starts[b] + seam:starts[b + 1] - seam])) for b in range(N_BARS)])
     return out
 
 
@@ -145,3 +149,30 @@ def test_the_staged_group_dances_what_the_timeline_shows_in_every_mode():
     for g in cases:
         g = pg.check_group(g, 3, N_BARS)
         assert _staged(g) == _danced(g), g["modes"]
+
+
+def _grid(bar_s):
+    """The bar grid ``(N, 5)`` of bars ``bar_s`` long (s) from 0 s, 4 even counts each."""
+    import numpy as np
+
+    t0 = np.concatenate([[0.0], np.cumsum(bar_s)])
+    return np.array([[t0[b] + bar_s[b] / 4 * i for i in range(5)] for b in range(len(bar_s))])
+
+
+def test_a_canon_over_a_change_of_tempo_dances_what_the_timeline_shows_on_the_songs_beats():
+    """The staged delay is the span's first counts long, in frames: after the tempo drops from 120
+    to 80 BPM and slower, a dancer two bars late is less late in counts; the timeline reads the
+    late bar so (``late_bar``: ``engine.group.modes.canon_late_bar``), on the counts it would not."""
+    from engine.group.modes import canon_late_bar
+
+    base = pg.check_group({}, 3, N_BARS)
+    for k in (1, 2, 4):
+        g = pg.check_group(pg.group_with_mode(base, 2, 7, [0, 1, 2], "canon", canon_counts=k), 3, N_BARS)
+        steady = _grid(STEADY)
+        assert _danced(g, late_bar=lambda f, c, b: canon_late_bar(steady, f, c, b, FPS)) == _danced(g)
+        for slow in (2.6, 3.0, 4.0):
+            bar_s = [2.0] * 4 + [slow] * 4
+            grid = _grid(bar_s)
+            late = _danced(g, late_bar=lambda f, c, b: canon_late_bar(grid, f, c, b, FPS))
+            assert _staged(g, bar_s=bar_s) == late, (k, slow)
+    assert late != _danced(g)  # by 4 counts at 60 BPM: the counts say the third dancer is later

@@ -365,11 +365,13 @@ class ProjectModel(QObject):
         moves = [[b.segment for b in d.bars] for d in self._dancers]
         if self.library is None or self.n_dancers < 2 or not self.group.get("modes"):
             return [[(m, d, b, "own") for b, m in enumerate(row)] for d, row in enumerate(moves)]
-        from engine.group.modes import successor
+        from engine.group.modes import canon_late_bar, successor
 
-        lib = self.library
+        lib, song, fps = self.library, self.song, float(self.settings["fps"])
+        late = None if song is None else (
+            lambda first, counts, b: canon_late_bar(song.bar_beats, first, counts, b, fps))  # as staged
         return project_group.danced_moves(self.group, moves, lambda s: lib.segment(int(s)).mirror_of,
-                                          lambda s, k: successor(lib, s, k))
+                                          lambda s, k: successor(lib, s, k), late)
 
     def danced_bars(self) -> list[list[BarState]]:
         """Each dancer's bars as the timeline shows them: the move it dances there (``danced``),

@@ -354,12 +354,31 @@ def canon_motion(own: Motion, leader: Motion, first: int, stop: int, delay: int)
 def canon_delay_frames(song, span: ModeSpan, rank: int, fps: float) -> int:
     """Frames by which the ``rank``-th dancer of a canon span is late: ``rank × k`` counts from the
     span's first downbeat on the song's beats."""
+    return _late_frames(song.bar_beats, span.first, rank * span.canon_counts, fps)
+
+
+def _late_frames(bar_beats, first: int, counts: int, fps: float) -> int:
     from engine.group.stage import song_beats
 
-    beats = song_beats(song.bar_beats)
-    i0 = 4 * span.first
-    i1 = min(i0 + rank * span.canon_counts, len(beats) - 1)
+    beats = song_beats(bar_beats)
+    i0 = 4 * first
+    i1 = min(i0 + counts, len(beats) - 1)
     return int(compose.frame_ceil(beats[i1], fps) - compose.frame_ceil(beats[i0], fps))
+
+
+def canon_late_bar(bar_beats, first: int, counts: int, bar: int, fps: float) -> int:
+    """The leader's bar a canon's dancer ``counts`` counts late (in a span from bar ``first``)
+    dances on most of its ``bar``'s frames, as :func:`mode_motions` stages it (the delay is the
+    span's first counts, in frames; of two bars on as many frames, the later; before the song's
+    first bar, that bar): what the timeline shows (``engine.project_group.danced_moves``)."""
+    bb = np.asarray(bar_beats, dtype=np.float64)
+    starts = compose.frame_ceil(np.append(bb[:, 0], bb[-1, 4]), fps).astype(np.int64)
+    late = _late_frames(bb, first, counts, fps)
+    a, b = starts[bar] - late, starts[bar + 1] - late
+    lo, hi = starts[:-1].copy(), starts[1:]
+    lo[0] = min(lo[0], a)  # the leader's first pose held before the song
+    shared = np.clip(np.minimum(hi, b) - np.maximum(lo, a), 0, None)
+    return int(len(shared) - 1 - np.argmax(shared[::-1]))
 
 
 def mode_motions(dances, spans, song, fps: float) -> list[Motion]:
