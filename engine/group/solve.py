@@ -51,6 +51,7 @@ CHAIN_TRIES = 6  # fixes that clear a pair alone tried as a chain's first step (
 CHAIN_PAIRS = 2  # pairs such a fix may put in the way, each then fixed in turn
 MEMO_PLACEMENTS = 256  # whole-song placements a solve keeps (3 min at 30 fps: 130 kB each)
 MEMO_PAIRS = 4096
+ENVELOPE_MARGIN_M = 1e-6  # two envelopes this much farther apart than the reaches are culled
 
 
 @dataclass
@@ -79,8 +80,18 @@ class _Layout:
             for tr in self.travels:
                 trs[tr.dancer].append((tr.keyframe, tr.start, tr.end, tr.t0, tr.t1, tr.bend_m))
             for i in range(len(self.local)):
-                self._keys[i] = _Key((i, first[i], tuple(trs[i]), self.tethers[i].tobytes()))
+                self._keys[i] = _Key((i, first[i], tuple(trs[i]), self._tether_bytes(i)))
         return self._keys[d]
+
+    def _tether_bytes(self, d: int) -> bytes:
+        """Dancer ``d``'s tether as bytes, once per array: a trial shares the arrays of the
+        dancers it does not tether (:func:`_tethered` copies, never writes in place), so its key
+        reuses their bytes (and their hash, which bytes keep) instead of copying 43 kB a dancer."""
+        w = self.tethers[d]
+        got = self.memo.get("tether", {}).get(id(w))
+        if got is not None and got[0] is w:
+            return got[1]
+        return self._remember("tether", id(w), (w, w.tobytes()), MEMO_PLACEMENTS)[1]
 
     def _remember(self, kind: str, key, value, limit: int):
         store = self.memo.setdefault(kind, OrderedDict())
@@ -105,11 +116,12 @@ class _Layout:
         from its remembered whole-song placement, or computed at those frames alone."""
         frames = np.asarray(frames, dtype=np.int64)
         cut = slice(int(frames[0]), int(frames[-1]) + 1) if _contiguous(frames) else frames
-        out, todo = {}, []
+        out, todo = _Rigid(), []
         for d in dancers:
             got = self.memo.get("place", {}).get(self.key(d))
             if got is not None:
                 out[d] = (got[0][cut], got[1][cut])
+                out.whole[d] = cut
             else:
                 todo.append(d)
         if todo:
@@ -129,13 +141,14 @@ class _Layout:
         frames = np.asarray(frames, dtype=np.int64)
         if len(frames) == 0:
             return frames
+        whole = getattr(rigid, "whole", {})
+        if i in whole and j in whole and self._apart_all_song(i, j):
+            return frames[:0]
 
         def centre(d):
-            c = self.local[d].centre[frames]
-            yaw, shift = rigid[d]
-            cs, sn = np.cos(yaw), np.sin(yaw)
-            return np.stack([cs * c[:, 0] + sn * c[:, 2] + shift[:, 0], c[:, 1],
-                             -sn * c[:, 0] + cs * c[:, 2] + shift[:, 1]], axis=1)
+            if d in whole:  # cut from the dancer's placed centres over the song, computed once
+                return self.placed_centres(d)[whole[d]]
+            return _placed_centres(self.local[d].centre[frames], *rigid[d])
 
         gap = np.linalg.norm(centre(i) - centre(j), axis=1)
         near = np.nonzero(gap < self.local[i].reach[frames] + self.local[j].reach[frames])[0]
@@ -144,6 +157,36 @@ class _Layout:
         bi = bd.moved(bd.frames_of(self.local[i], frames[near]), rigid[i][0][near], rigid[i][1][near])
         bj = bd.moved(bd.frames_of(self.local[j], frames[near]), rigid[j][0][near], rigid[j][1][near])
         return frames[near[bd.overlap_frames(bi, bj)]]
+
+    def placed_centres(self, d: int) -> np.ndarray:
+        """Dancer ``d``'s bounding-sphere centres placed on the stage over the whole song ``(F, 3)``
+        m (by :meth:`placement`), once per placement: each pair it is in cuts them."""
+        k = self.key(d)
+        got = self.memo.get("centre", {}).get(k)
+        if got is None:
+            got = _placed_centres(self.local[d].centre, *self.placement(d))
+            self._remember("centre", k, got, MEMO_PLACEMENTS)
+        return got
+
+    def envelope(self, d: int) -> tuple:
+        """Where dancer ``d``'s body can be over the whole song: ``(lo (2,), hi (2,), reach)``, the
+        floor box of its placed centres and its largest reach, m."""
+        k = self.key(d)
+        got = self.memo.get("envelope", {}).get(k)
+        if got is None:
+            c = self.placed_centres(d)[:, [0, 2]]
+            got = (c.min(axis=0), c.max(axis=0), float(self.local[d].reach.max()))
+            self._remember("envelope", k, got, MEMO_PLACEMENTS)
+        return got
+
+    def _apart_all_song(self, i: int, j: int) -> bool:
+        """Whether ``i`` and ``j`` can never touch: their envelopes' boxes are farther apart than
+        the two largest reaches (a frame's centres are in the boxes, so their distance is at least
+        the boxes', and the bounding spheres then never meet). ``ENVELOPE_MARGIN_M`` keeps
+        rounding on the uncut side."""
+        (lo_i, hi_i, r_i), (lo_j, hi_j, r_j) = self.envelope(i), self.envelope(j)
+        gap = np.maximum(np.maximum(lo_j - hi_i, lo_i - hi_j), 0.0)
+        return float(np.hypot(gap[0], gap[1])) > r_i + r_j + ENVELOPE_MARGIN_M
 
     def changed_frames(self, d: int, other: "_Layout") -> np.ndarray:
         """``(F,)`` bool: the frames in which dancer ``d`` stands otherwise than in ``other``."""
@@ -173,6 +216,30 @@ class _Layout:
             return frames
         self.placement(i), self.placement(j)
         return self.overlaps_in(i, j, frames, self.rigid([i, j], frames))
+
+
+def _placed_centres(c: np.ndarray, yaw: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """Centres ``c (n, 3)`` in a dance's own frame turned by ``yaw (n,)`` and moved by ``shift (n, 2)``
+    (as :func:`engine.group.bodies.moved` turns a body), frame by frame."""
+    cs, sn = np.cos(yaw), np.sin(yaw)
+    return np.stack([cs * c[:, 0] + sn * c[:, 2] + shift[:, 0], c[:, 1],
+                     -sn * c[:, 0] + cs * c[:, 2] + shift[:, 1]], axis=1)
+
+
+class _Rigid(dict):
+    """:meth:`_Layout.rigid`'s answer, dancer → ``(yaw (n,), shift (n, 2))``; ``whole``: the dancers
+    cut from their whole-song placement, each with its cut (a slice or the frames), whose placed
+    centres and envelope are then read from the layout's memo."""
+
+    def __init__(self):
+        super().__init__()
+        self.whole = {}
+
+    def update(self, other):
+        super().update(other)
+        for d in other:
+            self.whole.pop(d, None)
+        self.whole.update(getattr(other, "whole", {}))
 
 
 class _Key:

@@ -1,0 +1,134 @@
+"""The group's shortcuts (record 027) against the uncut computations they stand for."""
+import numpy as np
+
+from engine.group import bodies as bd
+from engine.group import solve as sv
+from engine.group import stage as st
+from test_group import FPS, grid, standing
+
+
+def _layout(motions, forms, bb):
+    """The solver's state for ``motions`` on ``forms``, as :func:`engine.group.solve.solve` builds it."""
+    n = motions[0].n_frames
+    forms = sorted(forms, key=lambda f: f.bar)
+    return sv._Layout(formations=forms, travels=st.travels(forms, bb), local=[bd.body(m) for m in motions],
+                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n, fps=FPS, hold_on_spot=False,
+                      tethers=[np.zeros(n) for _ in motions])
+
+
+def _uncut(layout, i, j):
+    """The frames in which ``i`` and ``j`` overlap, their whole bodies placed and compared frame by frame."""
+    bi = bd.moved(layout.local[i], *layout.placement(i))
+    bj = bd.moved(layout.local[j], *layout.placement(j))
+    return np.arange(layout.n_frames)[bd.overlap_frames(bi, bj)]
+
+
+def _drifting_four():
+    """Four dancers on a line: 1 walks into 0 and back, 2 stands next to them, 3 stands far off
+    but steps for one frame to within a body of 2 (its envelope then reaches 2's)."""
+    bb = grid(4)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    motions = [standing(n) for _ in range(4)]
+    motions[1].root_pos[:, 0] -= 0.6 * np.sin(np.linspace(0.0, np.pi, n))
+    motions[3].root_pos[n // 2, 0] -= 2.55
+    spots = (st.Spot(-0.7, 0.0), st.Spot(0.0, 0.0), st.Spot(0.9, 0.0), st.Spot(3.9, 0.0))
+    return _layout(motions, [st.Formation(0, spots)], bb)
+
+
+def test_overlaps_from_the_placed_centres_and_envelopes_are_the_uncut_frames():
+    """Every pair's overlap frames, read off each dancer's placed centres (once per placement) with
+    pairs whose envelopes never meet culled, are those of the bodies placed and compared whole, and
+    those of the per-pair centres (a plain rigid, no memo); the cull is exercised both ways."""
+    layout = _drifting_four()
+    frames = np.arange(layout.n_frames)
+    for i in range(4):
+        for j in range(i + 1, 4):
+            got = layout.pair_overlaps(i, j)
+            plain = dict(layout.rigid([i, j], frames))  # a plain dict: the centres computed per pair
+            assert np.array_equal(got, _uncut(layout, i, j)), (i, j)
+            assert np.array_equal(got, layout.overlaps_in(i, j, frames, plain)), (i, j)
+    assert len(layout.pair_overlaps(0, 1)) > 0 and len(layout.pair_overlaps(2, 3)) > 0
+    assert layout._apart_all_song(0, 3)  # culled: never near
+    assert not layout._apart_all_song(2, 3)  # one frame's step brings 3 within reach of 2
+    assert not layout._apart_all_song(0, 1)
+
+
+def test_a_pair_near_only_in_some_frames_is_measured_there_through_the_envelope():
+    """Frames cut out of the song (as a fix's period is): the memo's answer is the uncut one's
+    at those frames, the far pair culled, the one-frame step of dancer 3 found."""
+    layout = _drifting_four()
+    n = layout.n_frames
+    for frames in (np.arange(n // 2 - 5, n // 2 + 5), np.array([3, n // 2, n - 2])):
+        rigid = layout.rigid(range(4), frames)
+        for i, j in ((2, 3), (0, 3), (0, 1)):
+            want = np.intersect1d(_uncut(layout, i, j), frames)
+            assert np.array_equal(layout.overlaps_in(i, j, frames, rigid), want), (i, j, frames)
+    assert n // 2 in layout.overlaps_in(2, 3, np.array([n // 2]), layout.rigid([2, 3], np.array([n // 2])))
+
+
+def test_placed_centres_are_remembered_per_placement_not_per_dancer():
+    """A trial that tethers two dancers shares the base layout's memo: its placed centres for them
+    are computed again (their key changed) and equal a fresh computation, while the others' are
+    the base's own arrays; a memo keyed on the dancer alone would hand the trial the base's."""
+    layout = _drifting_four()
+    base = [layout.placed_centres(d) for d in range(4)]
+    periods = sv._periods(layout)
+    trial = sv._tethered(layout, (1, 2), (0, layout.n_frames), 0.75, periods)
+    for d in range(4):
+        fresh = sv._placed_centres(trial.local[d].centre, *trial.placement(d))
+        assert np.array_equal(trial.placed_centres(d), fresh)
+        if d in (1, 2):
+            assert trial.key(d) != layout.key(d)
+        else:
+            assert trial.key(d) == layout.key(d) and trial.placed_centres(d) is base[d]
+    assert not np.array_equal(trial.placed_centres(1), base[1])  # its walk is mostly taken out
+    assert np.array_equal(trial.pair_overlaps(0, 1), _uncut(trial, 0, 1))
+
+
+def test_a_dancers_key_reads_its_tether_by_content():
+    """The tether's bytes are kept per array, but a key is still its content: a copy of a tether
+    gives an equal key, a changed one a different key."""
+    layout = _drifting_four()
+    k0 = layout.key(2)
+    tethers = list(layout.tethers)
+    tethers[2] = tethers[2].copy()
+    same = sv.replace(layout, tethers=tethers)
+    assert same.key(2) == k0 and same.key(2).value[3] is not k0.value[3]
+    changed = list(tethers)
+    changed[2] = tethers[2].copy()
+    changed[2][10] = 0.5
+    assert sv.replace(layout, tethers=changed).key(2) != k0
+
+
+def _near(layout, i, j):
+    """Frames in which the two placed bodies' bounding spheres meet (the uncut first stage)."""
+    ci, cj = layout.placed_centres(i), layout.placed_centres(j)
+    gap = np.linalg.norm(ci - cj, axis=1)
+    return np.nonzero(gap < layout.local[i].reach + layout.local[j].reach)[0]
+
+
+def test_the_envelope_cull_holds_at_its_edge_where_the_reach_is_widest():
+    """Dancer 1 stands far from 0 but for one frame, in which it also lifts its arms (its reach is
+    widest then), it steps to 1 cm inside the two bodies' reach: the cull must not fire (its bound
+    is the largest reach, not a typical one); 2 cm outside it, it fires and no sphere meets."""
+    bb = grid(2)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    step = n // 2
+
+    def layout(gap_m):
+        a, b = standing(n), standing(n)
+        b.local_rot[step] = 0.0
+        b.local_rot[step, :, 3] = 1.0  # arms out (the T-pose): a wider reach in that frame only
+        lay = _layout([a, b], [st.Formation(0, (st.Spot(0.0, 0.0), st.Spot(3.0, 0.0)))], bb)
+        rim = lay.local[0].reach[step] + lay.local[1].reach[step]
+        now = np.linalg.norm(lay.placed_centres(1)[step] - lay.placed_centres(0)[step])
+        b.root_pos[step, 0] -= now - (rim + gap_m)
+        return _layout([a, b], [st.Formation(0, (st.Spot(0.0, 0.0), st.Spot(3.0, 0.0)))], bb)
+
+    inside = layout(-0.01)
+    assert inside.local[1].reach[step] > inside.local[1].reach[0] + 0.05
+    assert list(_near(inside, 0, 1)) == [step] and not inside._apart_all_song(0, 1)
+    outside = layout(0.02)
+    assert len(_near(outside, 0, 1)) == 0 and outside._apart_all_song(0, 1)
+    for lay in (inside, outside):
+        assert np.array_equal(lay.pair_overlaps(0, 1), _uncut(lay, 0, 1))
