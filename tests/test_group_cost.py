@@ -132,3 +132,54 @@ def test_the_envelope_cull_holds_at_its_edge_where_the_reach_is_widest():
     assert len(_near(outside, 0, 1)) == 0 and outside._apart_all_song(0, 1)
     for lay in (inside, outside):
         assert np.array_equal(lay.pair_overlaps(0, 1), _uncut(lay, 0, 1))
+
+
+def _lock_weights_loop(flags, fps, lo=0, hi=None, release=None):
+    """Record 019's lock weights, contact by contact in Python: the reference for the arrays."""
+    from engine.motion import contacts as ct
+
+    F = len(flags)
+    hi = F if hi is None else hi
+    n = max(1, int(round(ct.BLEND_S * fps)))
+    w, owner = np.zeros(F), np.full(F, -1)
+    ivs = []
+    for a, b in [(max(a, lo), min(b, hi)) for a, b in ct.intervals(flags) if min(b, hi) > max(a, lo)]:
+        if ivs and a - ivs[-1][1] <= ct.MERGE_GAP:
+            ivs[-1] = (ivs[-1][0], b)
+        else:
+            ivs.append((a, b))
+    for k, (a, b) in enumerate(ivs):
+        out = n if release is None else max(n, int(release[k]))
+        prev = n if release is None or k == 0 else max(n, int(release[k - 1]))
+        start = ivs[k - 1][1] + (a - ivs[k - 1][1]) * prev // (prev + n) \
+            if k > 0 and a - ivs[k - 1][1] < prev + n + 1 else max(lo, a - n)
+        end = b + (ivs[k + 1][0] - b) * out // (out + n) \
+            if k + 1 < len(ivs) and ivs[k + 1][0] - b < out + n + 1 else min(hi - 1, b + out - 1)
+        for f in range(start, end + 1):  # a later contact's frame wins where two meet
+            up = ct._smoothstep((f - start) / n) if start < a else 1.0
+            down = ct._smoothstep((end - f) / out) if end >= b else 1.0
+            w[f], owner[f] = min(up, down), k
+    return w, owner, ivs
+
+
+def test_lock_weights_at_once_are_the_contact_by_contact_loop():
+    """The contacts merged, cut and ramped as arrays give the loop's weights, owners and contacts,
+    bit for bit: runs touching the ends, gaps of 1..MERGE_GAP+1 frames, ramps that meet, releases."""
+    from engine.motion import contacts as ct
+
+    rng = np.random.default_rng(7)
+    for trial in range(60):
+        F = int(rng.integers(1, 400))
+        flags = rng.random(F) < rng.uniform(0.2, 0.9)
+        flags[rng.random(F) < 0.1] ^= True
+        lo = int(rng.integers(0, max(F // 4, 1)))
+        hi = int(rng.integers(max(lo, 3 * F // 4), F + 1))
+        fps = float(rng.choice([24.0, 30.0, 60.0, 120.0]))
+        want = _lock_weights_loop(flags, fps, lo, hi)
+        got = ct.lock_weights(flags, fps, lo, hi)
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1]) and got[2] == want[2], trial
+        release = rng.integers(0, 12, len(want[2]))
+        want = _lock_weights_loop(flags, fps, lo, hi, release)
+        got = ct.lock_weights(flags, fps, lo, hi, release)
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1]) and got[2] == want[2], trial
+    assert ct.lock_weights(np.zeros(10, dtype=bool), 30.0)[2] == []

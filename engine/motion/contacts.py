@@ -221,34 +221,12 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
     n = max(1, int(round(BLEND_S * fps)))
     w = np.zeros(F)
     owner = np.full(F, -1)
-    raw = [(max(a, lo), min(b, hi)) for a, b in intervals(flags) if min(b, hi) > max(a, lo)]
-    ivs = []
-    for a, b in raw:
-        if ivs and a - ivs[-1][1] <= MERGE_GAP:
-            ivs[-1] = (ivs[-1][0], b)
-        else:
-            ivs.append((a, b))
-    spans = []  # (start, end, a, b, out) per contact
-    for k, (a, b) in enumerate(ivs):
-        # Ramps of n frames just outside the contact; where two contacts are closer than
-        # two ramps, both ramps meet at zero in the middle of the gap (reaching into the
-        # contacts if need be), so the foot passes from one planted place to the next
-        # over 2n frames instead of jumping.
-        out = n if release is None else max(n, int(release[k]))
-        prev = n if release is None or k == 0 else max(n, int(release[k - 1]))
-        if k > 0 and a - ivs[k - 1][1] < prev + n + 1:
-            start = ivs[k - 1][1] + (a - ivs[k - 1][1]) * prev // (prev + n)
-        else:
-            start = max(lo, a - n)
-        if k + 1 < len(ivs) and ivs[k + 1][0] - b < out + n + 1:
-            end = b + (ivs[k + 1][0] - b) * out // (out + n)
-        else:
-            end = min(hi - 1, b + out - 1)
-        spans.append((start, end, a, b, out))
-    if spans:  # every contact's frames at once
-        start, end, a, b, out = (np.array(v, dtype=np.int64) for v in zip(*spans))
+    a, b = _merged_contacts(flags, lo, hi)
+    spans = _ramps(a, b, n, lo, hi, release)
+    if len(a):  # every contact's frames at once
+        start, end, out = spans
         lens = np.maximum(end - start + 1, 0)
-        k = np.repeat(np.arange(len(spans)), lens)
+        k = np.repeat(np.arange(len(a)), lens)
         idx = start[k] + np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens)
         up = np.where(start[k] < a[k], _smoothstep((idx - start[k]) / n), 1.0)
         down = np.where(end[k] >= b[k], _smoothstep((end[k] - idx) / out[k]), 1.0)
@@ -256,7 +234,41 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
         last = len(idx) - 1 - first_from_end  # where two contacts meet, the later one's frame
         w[idx[last]] = np.minimum(up, down)[last]
         owner[idx[last]] = k[last]
-    return w, owner, ivs
+    return w, owner, list(zip(a.tolist(), b.tolist()))
+
+
+def _merged_contacts(flags, lo: int, hi: int):
+    """The contacts' ``(starts, stops)`` (int arrays): the runs of True in ``flags`` cut to
+    ``[lo, hi)``, those with at most ``MERGE_GAP`` free frames between them one contact."""
+    f = np.concatenate([[False], np.asarray(flags, dtype=bool), [False]])
+    d = np.diff(f.astype(np.int8))
+    a = np.maximum(np.nonzero(d == 1)[0], lo)
+    b = np.minimum(np.nonzero(d == -1)[0], hi)
+    keep = b > a
+    a, b = a[keep], b[keep]
+    first = np.ones(len(a), dtype=bool)  # each merged contact's first run
+    first[1:] = a[1:] - b[:-1] > MERGE_GAP
+    last = np.append(first[1:], True)[:len(a)]  # each merged contact's last run
+    return a[first], b[last]
+
+
+def _ramps(a, b, n: int, lo: int, hi: int, release=None):
+    """Each contact's lock ``(start, end, out)`` (int arrays): ``n`` frames of ramp before it and
+    ``out`` (its ``release``, at least ``n``) after it, or, where two contacts are closer than two
+    ramps, both ramps meeting at zero in the gap in proportion (reaching into the contacts if
+    need be)."""
+    out = np.full(len(a), n, dtype=np.int64) if release is None else \
+        np.maximum(n, np.asarray(release, dtype=np.int64))
+    prev = np.concatenate([[n], out[:-1]]).astype(np.int64)  # the ramp out of the contact before
+    before = np.concatenate([[np.iinfo(np.int64).max], a[1:] - b[:-1]])  # free frames before each
+    after = np.append(before[1:], np.iinfo(np.int64).max)
+    b_prev = np.concatenate([[0], b[:-1]])
+    a_next = np.append(a[1:], 0)
+    meet_in = before < prev + n + 1
+    meet_out = after < out + n + 1
+    start = np.where(meet_in, b_prev + np.where(meet_in, before, 0) * prev // (prev + n), np.maximum(lo, a - n))
+    end = np.where(meet_out, b + np.where(meet_out, a_next - b, 0) * out // (out + n), np.minimum(hi - 1, b + out - 1))
+    return start.astype(np.int64), end.astype(np.int64), out
 
 
 def _yaw_only(q):
