@@ -183,3 +183,42 @@ def test_lock_weights_at_once_are_the_contact_by_contact_loop():
         got = ct.lock_weights(flags, fps, lo, hi, release)
         assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1]) and got[2] == want[2], trial
     assert ct.lock_weights(np.zeros(10, dtype=bool), 30.0)[2] == []
+
+
+def _normalize_main(q):
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    return q / np.where(n > 0, n, 1.0)
+
+
+def _slerp_main(a, b, t):
+    """Record 026's ``quat.slerp``, with ``np.linalg.norm`` and ``np.clip``."""
+    a, b = _normalize_main(a), _normalize_main(b)
+    t = np.asarray(t, dtype=np.float64)[..., None]
+    d = np.sum(a * b, axis=-1, keepdims=True)
+    b = np.where(d < 0, -b, b)
+    d = np.abs(d)
+    theta = np.arccos(np.clip(d, -1.0, 1.0))
+    s = np.sin(theta)
+    small = s < 1e-6
+    s_safe = np.where(small, 1.0, s)
+    wa = np.where(small, 1.0 - t, np.sin((1.0 - t) * theta) / s_safe)
+    wb = np.where(small, t, np.sin(t * theta) / s_safe)
+    return _normalize_main(wa * a + wb * b)
+
+
+def test_normalize_and_slerp_without_the_dispatch_are_the_same_bits():
+    """``quat.normalize`` sums as ``np.linalg.norm`` does and ``slerp`` bounds its cosine with
+    ``minimum`` (it is never negative there): the same bits as the library calls, any shape."""
+    from engine.motion import quat
+
+    rng = np.random.default_rng(3)
+    for shape in ((4,), (7, 4), (5, 21, 4), (2, 3, 5, 4)):
+        q = rng.normal(size=shape) * rng.choice([1e-3, 1.0, 1e3])
+        assert np.array_equal(quat.normalize(q), _normalize_main(q))
+        a, b = rng.normal(size=shape), rng.normal(size=shape)
+        if b.ndim > 1:
+            b[0] = a[0]  # equal rotations: the small-angle branch
+            b[-1] = -a[-1]  # opposite signs: the same rotation the short way
+        t = rng.random(shape[:-1])
+        assert np.array_equal(quat.slerp(a, b, t), _slerp_main(a, b, t))
+    assert np.array_equal(quat.normalize(np.zeros(4)), np.zeros(4))

@@ -100,7 +100,7 @@ def land_on_beats(beat_times, minima) -> np.ndarray:
         if abs(minima[i] - beat_times[k]) <= reach:
             lo_t = out[k - 1] + 0.25 * (beat_times[k] - beat_times[k - 1])
             hi_t = beat_times[k + 1] - 0.25 * (beat_times[k + 1] - beat_times[k])
-            out[k] = float(np.clip(minima[i], lo_t, hi_t))
+            out[k] = min(max(float(minima[i]), lo_t), hi_t)  # np.clip's order, on floats
     return out
 
 
@@ -204,8 +204,8 @@ def sample_frames(motion: Motion, src: np.ndarray, fps: float) -> Motion:
     # which this segment does not hold: extrapolate through it from the last two
     # frames (w up to 2) rather than hold frame F-1, which would stall the
     # motion for a frame before every join.
-    src = np.clip(src, 0.0, float(F))
-    i0 = np.clip(np.floor(src).astype(np.int64), 0, F - 2)
+    src = np.minimum(np.maximum(src, 0.0), float(F))  # np.clip, without its dispatch
+    i0 = np.minimum(np.maximum(np.floor(src).astype(np.int64), 0), F - 2)
     i1 = i0 + 1
     w = src - i0
     root = motion.root_pos[i0] * (1.0 - w[:, None]) + motion.root_pos[i1] * w[:, None]
@@ -731,7 +731,7 @@ def render(library, song, the_plan: Plan, *, fps=30, smooth=True, feet=True, lan
         pieces.append(fit_segment(source, beats, bar_beats[b], fps, before=before, after=after, warp=src))
         if feet:
             c = take_contacts(seg)
-            piece_contacts.append(c[np.clip(np.round(src).astype(np.int64) + first, 0, len(c) - 1)])
+            piece_contacts.append(c[np.minimum(np.maximum(np.round(src).astype(np.int64) + first, 0), len(c) - 1)])
         if progress is not None and b % 8 == 0:
             progress.update(b / max(len(ids), 1), msg("progress.rendering", "rendering"))
     motion, starts = assemble(pieces, bar_beats, song.duration, fps, natural=natural, smooth=smooth)

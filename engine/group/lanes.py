@@ -90,7 +90,13 @@ def _candidates(trs: dict, i: int, j: int):
                 params = {"bends_m": bends}
                 if first is not None:
                     params.update(first=first, second=j if first == i else i)
-                yield {d: replace(tr, bend_m=tr.bend_m + bends.get(d, 0.0)) for d, tr in new.items()}, params
+                yield {d: _bent(tr, bends.get(d, 0.0)) for d, tr in new.items()}, params
+
+
+def _bent(tr: st.Travel, bend: float) -> st.Travel:
+    """``tr`` bent ``bend`` m more (``replace(tr, bend_m=...)``, built directly: the candidates make thousands)."""
+    return st.Travel(dancer=tr.dancer, keyframe=tr.keyframe, start=tr.start, end=tr.end, t0=tr.t0, t1=tr.t1,
+                     window=tr.window, bend_m=tr.bend_m + bend)
 
 
 def body_reach(local, root_xz: np.ndarray) -> np.ndarray:

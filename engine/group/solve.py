@@ -77,10 +77,10 @@ class _Layout:
         if not self._keys:  # every dancer's at once: one pass over the travels
             first = min(self.formations, key=lambda f: f.bar).spots
             trs = [[] for _ in self.local]
-            for tr in self.travels:
-                trs[tr.dancer].append((tr.keyframe, tr.start, tr.end, tr.t0, tr.t1, tr.bend_m))
+            for tr in self.travels:  # spots as their numbers: equal as the Spots are, hashed in C
+                trs[tr.dancer].append((tr.keyframe, _spot(tr.start), _spot(tr.end), tr.t0, tr.t1, tr.bend_m))
             for i in range(len(self.local)):
-                self._keys[i] = _Key((i, first[i], tuple(trs[i]), self._tether_bytes(i)))
+                self._keys[i] = _Key((i, _spot(first[i]), tuple(trs[i]), self._tether_bytes(i)))
         return self._keys[d]
 
     def _tether_bytes(self, d: int) -> bytes:
@@ -216,6 +216,10 @@ class _Layout:
             return frames
         self.placement(i), self.placement(j)
         return self.overlaps_in(i, j, frames, self.rigid([i, j], frames))
+
+
+def _spot(s: st.Spot) -> tuple:
+    return (s.x, s.z, s.facing_deg)
 
 
 def _placed_centres(c: np.ndarray, yaw: np.ndarray, shift: np.ndarray) -> np.ndarray:

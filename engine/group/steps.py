@@ -75,7 +75,7 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M):
                 s = (f - step[0]) / n_step
                 land = step[2]
                 if s < 1.0:
-                    h = np.clip((s - STEP_FLAT) / (1.0 - 2 * STEP_FLAT), 0.0, 1.0)  # moves only once lifted
+                    h = min(max((s - STEP_FLAT) / (1.0 - 2 * STEP_FLAT), 0.0), 1.0)  # moves only once lifted
                     u = h * h * h * (h * (6 * h - 15) + 10)
                     xz = step[1] + u * (land - step[1])
                     target[f] = [xz[0], c[1] + LIFT_M * np.sin(np.pi * s), xz[1]]

@@ -58,7 +58,8 @@ def apply(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def normalize(q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=np.float64)
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    # np.linalg.norm's own sum (its special case for one axis), without its checks: the same bits
+    n = np.sqrt(np.add.reduce(q * q, axis=-1, keepdims=True))
     return q / np.where(n > 0, n, 1.0)
 
 
@@ -85,7 +86,7 @@ def slerp(a: np.ndarray, b: np.ndarray, t) -> np.ndarray:
     d = np.sum(a * b, axis=-1, keepdims=True)
     b = np.where(d < 0, -b, b)
     d = np.abs(d)
-    theta = np.arccos(np.clip(d, -1.0, 1.0))
+    theta = np.arccos(np.minimum(d, 1.0))  # d >= 0 here: the clip's upper bound alone
     s = np.sin(theta)
     small = s < 1e-6
     s_safe = np.where(small, 1.0, s)
