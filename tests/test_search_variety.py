@@ -118,3 +118,64 @@ def test_search_pages_press_different_leaves_the_entry_whole():
     assert marked.k == 0 and marked.page == entry.page  # the value before the press (an undo) is whole
     with pytest.raises(ValueError):
         pages.press(marked, lib, different=True, more_like=entry.page[0])
+
+
+def takes_library(seed=0, per_take=12, dim=96):
+    """Eight takes of ``per_take`` moves: takes 0-3 danced in one style (their moves one
+    cloud that ``Sim`` cannot split by take), 4-6 of moves unlike each other, and 7 of
+    the first four's style but the quietest of the library (from a loud bar the first
+    page's music term never picks it)."""
+    rng = np.random.default_rng(seed)
+    centres = rng.normal(size=(6, dim))
+    traj, loud = [], []
+    for t in range(8):
+        sparse = t in (4, 5, 6)
+        traj.append(rng.normal(size=(per_take, dim)) if sparse
+                    else centres[rng.integers(6, size=per_take)] + 0.6 * rng.normal(size=(per_take, dim)))
+        loud.append(0.1 * rng.random(per_take) if t == 7 else 0.3 + 0.7 * rng.random(per_take))
+    traj = np.concatenate(traj).astype(np.float32)
+    traj /= np.linalg.norm(traj, axis=1, keepdims=True)
+    loud = np.concatenate(loud)
+    n = len(loud)
+    feats = SimpleNamespace(traj=traj, intensity_norm=(np.argsort(np.argsort(loud)) / (n - 1)).astype(np.float32),
+                            mirror_row=np.full(n, -1, np.int64), take=np.repeat(np.arange(20, 28), per_take))
+    return SimpleNamespace(ids=np.arange(3, n + 3, dtype=np.int64), features=feats)
+
+
+def without_takes(lib):
+    feats = SimpleNamespace(**{k: v for k, v in vars(lib.features).items() if k != "take"})
+    return SimpleNamespace(ids=lib.ids, features=feats)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_unmarked_pages_after_the_first_reach_every_take_and_never_repeat(seed):
+    """Pressing Search with nothing marked, the pages after the first come from the
+    takes shown least: all eight are on pages 0-2, the quiet one (never on a loud
+    bar's first page) among them, and no move comes twice. On main the coverage
+    alone picked the same moves for every creator: over these five libraries and
+    three bars, six pages never showed the quiet take, and missed one to three
+    takes each time (docs/decisions/032)."""
+    lib = takes_library(seed)
+    take = lib.features.take
+    for bar in (0.7, 0.85, 1.0):
+        s = SearchSession(lib, bar, measure="moves")
+        s.first_page()
+        for _ in range(5):
+            s.search()
+        rows = [s.rows_of(p) for p in s.pages]
+        assert not (take[rows[0]] == 27).any()  # the first page keeps to the loudness
+        assert set(take[np.concatenate(rows[:3])].tolist()) == set(range(20, 28)), bar
+        assert len(s.shown) == len(set(s.shown)) == 36
+
+
+def test_the_first_page_and_the_pages_after_a_mark_do_not_read_the_takes():
+    """Only the later unmarked pages do: the first page, and the guided pages once
+    something is marked Good, are the same without the takes known."""
+    lib = takes_library(1)
+    for bar in (0.2, 0.9):
+        a, b = SearchSession(lib, bar, measure="moves"), SearchSession(without_takes(lib), bar, measure="moves")
+        assert a.first_page() == b.first_page()
+        for k in range(3):
+            mark = [a.page[k]]
+            assert a.search(good=mark) == b.search(good=mark)
+        assert a.search() == b.search()  # nothing new marked, but the marks stand: a guided page

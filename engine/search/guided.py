@@ -204,7 +204,7 @@ def variety_pool(rel, min_d, p, available, rho: float, pages: int, different: bo
     return population(p, pool, seed)
 
 
-def spread_page(sims, weights, min_d, page_size: int, twin) -> list[int]:
+def spread_page(sims, weights, min_d, page_size: int, twin, take=None, take_shown=None) -> list[int]:
     """A variety page over one population: greedy picks; of the candidates at
     least a radius away from everything shown (``min_d (M,)``) and picked so
     far, the one that covers most of the population (the weighted coverage
@@ -220,6 +220,16 @@ def spread_page(sims, weights, min_d, page_size: int, twin) -> list[int]:
     is what "far enough to be another region" means (twice that gave pages of
     mostly Bandai moves again: precision after seen 0.79 instead of 0.87 in
     ``bench/bench_variety.py``).
+
+    *The takes* (``take (M,)``: each candidate's take as an index into
+    ``take_shown (T,)``, the moves of each take shown for the bar so far; both
+    None: not used): of the candidates far enough, only those of the takes
+    shown least (the page's own picks counting) may come. The later unmarked
+    pages pass them (:func:`engine.search.guided_page.pick_guided_page`): the
+    coverage alone is the same for every creator and favours sparse styles, so
+    in the shared library six pages showed 13 of its 18 takes, one routine's
+    moves to 1 creator in 50, though most of them were a radius from
+    everything shown (docs/decisions/032).
     ``sims (M, M)`` and ``twin (M,)`` as for :func:`pick_page`."""
     M = len(weights)
     w = np.asarray(weights, dtype=np.float64)
@@ -229,6 +239,7 @@ def spread_page(sims, weights, min_d, page_size: int, twin) -> list[int]:
     cover = far.copy()
     off = dist + np.eye(M) * 2.0
     radius = float(np.median(off.min(axis=1))) if M > 1 else 1.0
+    counts = None if take is None else np.asarray(take_shown, dtype=np.int64).copy()
     open_ = np.ones(M, dtype=bool)
     picks = []
     for _ in range(min(page_size, M)):
@@ -236,6 +247,9 @@ def spread_page(sims, weights, min_d, page_size: int, twin) -> list[int]:
             break
         new = open_ & (far >= radius - RADIUS_TOLERANCE)
         if new.any():
+            if counts is not None:  # of the far enough, the takes shown least
+                seen = counts[take]
+                new &= seen == seen[new].min()
             gain = np.maximum(cover[None, :] - dist, 0.0) @ w
             best = int(np.argmax(np.where(new, gain, -np.inf)))
         else:
@@ -244,6 +258,8 @@ def spread_page(sims, weights, min_d, page_size: int, twin) -> list[int]:
         open_[best] = False
         if twin[best] >= 0:
             open_[twin[best]] = False
+        if counts is not None:
+            counts[take[best]] += 1
         np.minimum(far, dist[best], out=far)
         np.minimum(cover, dist[best], out=cover)
     return picks

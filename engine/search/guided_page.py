@@ -50,6 +50,19 @@ def tempo_term(self) -> tuple[np.ndarray | None, float, np.ndarray | None]:
     return (v if gamma > 0 else None), gamma, z
 
 
+def shown_takes(self, rows) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Each of ``rows``' take as an index into the counts of moves shown for the bar
+    per take, ``(M,) int64`` and ``(T,) int64`` (:func:`engine.search.guided.spread_page`);
+    ``None, None`` when the library does not say which take a row is of."""
+    take_of = getattr(self._feats, "take", None)
+    if take_of is None or len(take_of) != len(self._ids):
+        return None, None
+    take_of = np.asarray(take_of, dtype=np.int64)
+    shown = take_of[self.rows_of(self.shown)]
+    names, label = np.unique(np.concatenate([take_of[rows], shown]), return_inverse=True)
+    return label[:len(rows)], np.bincount(label[len(rows):], minlength=len(names))
+
+
 def pick_guided_page(self) -> np.ndarray:
     """The rows of the next guided page (:mod:`engine.search.guided`); sets ``self.reasons``."""
     rho = self.weights()[0]
@@ -76,7 +89,9 @@ def pick_guided_page(self) -> np.ndarray:
     twin = np.where((twin_row >= 0) & (rows[at] == twin_row), at, -1)
     rel = self._rel[rows].astype(np.float64)
     if variety:  # the music chose the pool; the page spreads over it, away from what was shown
-        picks = rows[np.asarray(guided.spread_page(sims, w, self._min_d[rows], self.page_size, twin), np.int64)]
+        take, take_shown = shown_takes(self, rows) if self.pages else (None, None)  # the first page: coverage alone
+        picks = guided.spread_page(sims, w, self._min_d[rows], self.page_size, twin, take, take_shown)
+        picks = rows[np.asarray(picks, np.int64)]
         self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
         return picks
     if part == WHOLE_BODY:
