@@ -35,6 +35,9 @@ from engine.search import kernel as moves_kernel  # noqa: E402
 from engine.library.signatures import DEFAULT_K, TRAJ_DIM  # noqa: E402
 
 
+TAKE_SEGMENTS = 40
+
+
 def synthetic_library(n: int, seed: int = 0, k: int = DEFAULT_K, d: int = POSE_DIM, moves: int = 300):
     rng = np.random.default_rng(seed)
     centres = rng.normal(size=(moves, k, d)).astype(np.float32)
@@ -57,8 +60,10 @@ def synthetic_library(n: int, seed: int = 0, k: int = DEFAULT_K, d: int = POSE_D
         b = min(n, a + step)
         t = tc[rng.integers(moves, size=b - a)] + 0.6 * rng.normal(size=(b - a, TRAJ_DIM)).astype(np.float32)
         traj[a:b] = t / np.linalg.norm(t, axis=1, keepdims=True)
+    # Takes of TAKE_SEGMENTS consecutive rows (a twin beside its original, in its take), as a library
+    # imported take by take: the later unmarked pages read them (engine.search.guided.spread_page).
     feats = SimpleNamespace(eig_vecs=vecs, eig_vals=np.ascontiguousarray(vals), intensity_norm=intensity,
-                            mirror_row=mirror, traj=traj)
+                            mirror_row=mirror, traj=traj, take=np.arange(n, dtype=np.int64) // TAKE_SEGMENTS)
     return SimpleNamespace(ids=np.arange(1, n + 1, dtype=np.int64), features=feats)
 
 

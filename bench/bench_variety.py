@@ -2,6 +2,7 @@
 
     FURITSUKE_DATA=../shared/data python bench/bench_variety.py [--sessions 200] [--pages 6]
         [--library salsa+bandai|all|generated] [--db PATH]
+    python bench/bench_variety.py --press-sizes 100000 [--repeats 5]
 
 A simulated creator wants moves of one *style* (the minority of a two-style
 library; the creator is ``experiment style``'s, ``engine.experiments.style``). Their judgement is the style label, which take folder a segment
@@ -17,6 +18,13 @@ of page 1's six are among page 0's nearest (the first two pages "sharing" a
 region: a page-1 move whose nearest shown move under ``Sim`` is nearer than
 the median nearest-neighbour distance of the library).
 
+``--press-sizes N ...`` instead times the unmarked presses on the synthetic
+libraries of ``bench/bench_search.py`` (takes of 40 segments): page 1 and page
+5 of Search with nothing marked, and Something different, each prepared as
+the editor does (``prepare_search`` while the page is on screen), in ms and in
+feature passes (press / one plain pass over ``traj`` in the same process; the
+median of ``--repeats`` bars).
+
 Libraries: ``salsa+bandai`` (the shared salsa takes and the Bandai routine:
 the routine is the minority), ``all`` (every shared take; minority: every
 take that is not salsa), ``generated`` (synthetic "moves" features: two
@@ -29,12 +37,14 @@ import json
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from engine.experiments.style import creator_pages  # noqa: E402
 from engine.search.session import DEFAULT_FOCUS, SearchSession  # noqa: E402
@@ -117,6 +127,36 @@ def run(lib, minority, sessions, pages, focus, seed=0, arms=("search", "differen
     return table
 
 
+def _ms(fn) -> float:
+    t = time.perf_counter()
+    fn()
+    return (time.perf_counter() - t) * 1e3
+
+
+def press_cost(n: int, repeats: int, focus: str = DEFAULT_FOCUS) -> dict:
+    """Median ms of one plain pass and of each unmarked press at ``n`` segments."""
+    from bench_search import synthetic_library
+
+    lib = synthetic_library(n)
+    arr = lib.features.traj
+    ones = np.ones(arr.shape[1], dtype=np.float32)
+    rows = {"plain": [], "search, page 1": [], "search, page 5": [], "something different, page 1": []}
+    rng = np.random.default_rng(1)
+    for _ in range(repeats):
+        s = SearchSession(lib, float(rng.random()), measure="moves", focus=focus)
+        s.first_page()
+        d = s.copy()
+        for k in range(1, 6):
+            s.prepare_search()
+            rows["plain"].append(_ms(lambda: arr @ ones))
+            t = _ms(s.search)
+            if k in (1, 5):
+                rows[f"search, page {k}"].append(t)
+        d.prepare_search()
+        rows["something different, page 1"].append(_ms(d.something_different))
+    return {"n": n, **{k: float(np.median(v)) for k, v in rows.items()}}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sessions", type=int, default=200)
@@ -125,7 +165,15 @@ def main(argv=None) -> int:
     p.add_argument("--db", type=Path, help="library file to build or reuse (default: a temporary one)")
     p.add_argument("--focus", default=DEFAULT_FOCUS)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--press-sizes", type=int, nargs="+", metavar="N", help="time the unmarked presses instead")
+    p.add_argument("--repeats", type=int, default=5)
     a = p.parse_args(argv)
+    if a.press_sizes:
+        for n in a.press_sizes:
+            r = press_cost(n, a.repeats, a.focus)
+            print(f"{n:>7d} segments: plain pass {r['plain']:.1f} ms; " + "; ".join(
+                f"{k} {v:.1f} ms = {v / r['plain']:.2f} passes" for k, v in r.items() if k not in ("n", "plain")))
+        return 0
     if a.library == "generated":
         lib, minority = generated_library(a.seed)
         table = run(lib, minority, a.sessions, a.pages, a.focus, a.seed)
