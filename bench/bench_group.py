@@ -6,7 +6,8 @@ dancer (the least of ``--solo-runs``) and ``generate_group`` for N dancers (the 
 dancers on a 3-minute song). Then, for every formation preset and mode, the group figures of
 ``engine.group.evaluate.evaluate_group``: intersection frames (target 0), the smallest
 clearance, the formation error at keyframes (target ≤ 5 cm), unison synchrony (≤ 1 frame),
-skating during travel against half the source takes'. The formation changes every
+skating during travel against half the source takes', and that skating by the travel's speed
+(:func:`skating_by_speed`: the spot's speed at each contact frame, in :data:`SPEED_BANDS`). The formation changes every
 ``--every`` bars between the preset and the preset with the dancers' order reversed (everyone
 crosses: the hard case), travelling over the ``--counts`` before each change (default 8: the
 outer dancers of a line of six cross 7.5 m).
@@ -28,11 +29,45 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from engine.dance import compose  # noqa: E402
+from engine.dance import evaluate as ev  # noqa: E402
 from engine.group import evaluate as gev  # noqa: E402
 from engine.group import stage as st  # noqa: E402
 from engine.group.group import generate_group  # noqa: E402
 from engine.library.store import Library  # noqa: E402
 from engine.music.song import Song  # noqa: E402
+
+
+SPEED_BANDS = (0.0, 1.0, 2.0, 3.0, 4.0)  # m/s, a band's lower edge (the last open above)
+
+
+def skating_by_speed(group, bands=SPEED_BANDS) -> np.ndarray:
+    """``(len(bands), 2)`` foot-frames: skating and in contact during every dancer's travels (as
+    ``engine.group.evaluate.travel_skating`` counts them: each travel's own floor), by the speed
+    of the travelling spot at that frame (the dancer's path, not its dance's own steps)."""
+    out = np.zeros((len(bands), 2), dtype=np.int64)
+    for d, m in enumerate(group.motions):
+        pos = m.world_positions()
+        toes = [list(m.skeleton.names).index(f"{side}ToeBase") for side in ("Left", "Right")]
+        for tr in group.travels:
+            if tr.dancer != d or not tr.changes_spot:
+                continue
+            frames = slice(*(int(v) for v in np.clip(np.ceil(np.array([tr.t0, tr.t1]) * m.fps - 1e-6), 0, len(pos))))
+            p = pos[frames][:, toes]
+            if len(p) < 3:
+                continue
+            contact = p[..., 1] - np.percentile(p[..., 1], 1) < ev.CONTACT_HEIGHT
+            skate = contact & (np.linalg.norm(np.gradient(p[..., [0, 2]], axis=0), axis=-1) * m.fps > ev.SKATE_SPEED)
+            dots = st.travel_points(tr, st.travel_progress(tr, np.arange(frames.start, frames.stop) / m.fps))
+            speed = np.linalg.norm(np.gradient(dots, axis=0), axis=-1) * m.fps
+            band = np.searchsorted(bands, speed, side="right") - 1
+            np.add.at(out[:, 0], band, skate.sum(axis=1))
+            np.add.at(out[:, 1], band, contact.sum(axis=1))
+    return out
+
+
+def band_text(counts, bands=SPEED_BANDS) -> str:
+    names = [f"{lo:g}-{hi:g}" for lo, hi in zip(bands, bands[1:])] + [f">{bands[-1]:g}"]
+    return "  ".join(f"{n} {s / c:.3f} ({c})" if c else f"{n} -" for n, (s, c) in zip(names, counts))
 
 
 def changing_formations(name: str, n: int, n_bars: int, every: int, counts=None) -> list:
@@ -96,7 +131,8 @@ def bench_figures(lib, song, n, preset, mode, every, counts, fps=30):
            "formation_error_m": r["formation_error_m"], "synchrony_frames": max(sync) if sync else None,
            "travel_skating_ratio": r["travel_skating_ratio"], "source_skating_ratio": source,
            "actions": len(r["solve"]["actions"]), "unsolved": len(r["solve"]["unsolved"]),
-           "kinds": sorted({a["kind"] for a in r["solve"]["actions"]})}
+           "kinds": sorted({a["kind"] for a in r["solve"]["actions"]}),
+           "skating_by_speed": skating_by_speed(g).tolist()}
 
     def f(v, spec):
         return "-" if v is None else format(v, spec)
@@ -106,6 +142,7 @@ def bench_figures(lib, song, n, preset, mode, every, counts, fps=30):
           f"sync {f(row['synchrony_frames'], '.1f')} fr  travel skate {f(row['travel_skating_ratio'], '.3f')} "
           f"(source {f(source, '.3f')})  fixes {row['actions']} {','.join(row['kinds'])}  unsolved {row['unsolved']}  "
           f"{secs:.1f} s", flush=True)
+    print(f"    skating by travel speed, m/s (contact frames): {band_text(row['skating_by_speed'])}", flush=True)
     for u in r["solve"]["unsolved"]:
         print("    unsolved:", u["text"], flush=True)
     return row
@@ -144,6 +181,12 @@ def main(argv=None):
         print(f"overall: overlap frames {sum(r['intersection_frames'] for r in rows)} in {len(rows)} runs; "
               f"formation error ≤ {max(r['formation_error_m'] for r in rows):.3f} m; "
               f"travel skating ≤ {np.nanmax([r['travel_skating_ratio'] or np.nan for r in rows]):.3f}", flush=True)
+        for n in sorted({r["dancers"] for r in rows}):
+            some = [r for r in rows if r["dancers"] == n]
+            skating = sorted(r["travel_skating_ratio"] for r in some if r["travel_skating_ratio"] is not None)
+            print(f"{n} dancers: runs at 0 overlap {sum(r['intersection_frames'] == 0 for r in some)}/{len(some)}; "
+                  f"travel skating median {np.median(skating):.3f}, worst {skating[-1]:.3f}; by speed: "
+                  f"{band_text(np.sum([r['skating_by_speed'] for r in some], axis=0))}", flush=True)
     if a.json:
         Path(a.json).write_text(json.dumps(out, indent=1))
     lib.close()

@@ -105,3 +105,36 @@ def test_steps_that_meet_another_body_give_the_slide_back_only_around_where_they
     half = (a + b) // 2  # the travel's second half steps (with shorter strides, tried first)
     assert not np.allclose(out[0].local_rot[half:b], placed[0].local_rot[half:b])
     assert _skating(out[0], (half, b)) < 0.05
+
+
+def test_only_the_leg_that_meets_another_body_slides():
+    """As above, the held rear foot meets the low body behind the start: around those frames
+    both feet were given back to the slide (record 029: fast travels skated in 0.5-0.7 of their
+    contact frames where one shin met a passer's). Now only the leg that meets slides there;
+    the other keeps stepping."""
+    from engine.group import bodies as bd
+    from engine.group.steps import keep_apart
+
+    bb = grid(6)
+    n = _frames()
+    own = [standing(n), standing(n)]
+    own[0].root_pos[:, 1] -= 0.01
+    own[1].root_pos[:, 1] -= 0.8
+    forms = [st.Formation(0, (st.Spot(-1.5, 0.0), st.Spot(-1.8, 0.0))),
+             st.Formation(3, (st.Spot(1.5, 0.0), st.Spot(-1.8, 0.0)), travel_counts=8)]
+    trs = st.travels(forms, bb)
+    tracks = st.spot_tracks(forms, trs, n, FPS)
+    placed = [st.place(own[d], tracks[d], st.arrival_frames(forms, trs, d, n, FPS)) for d in range(2)]
+    windows = [travel_windows(trs, d, FPS, n) for d in range(2)]
+    stepped = [step_during_travel(placed[d], own[d], windows[d]) for d in range(2)]
+    out = keep_apart(stepped, placed, windows, own=own)
+    unstepped = set(bd.overlap_frames(bd.body(placed[0]), bd.body(placed[1])).tolist())
+    assert set(bd.overlap_frames(bd.body(out[0]), bd.body(out[1])).tolist()) <= unstepped
+    (a, b), = windows[0]
+    toe = out[0].world_positions()[:, TOES]
+    front = int(np.argmax(toe[a, :, 0]))  # the foot ahead along +x: its leg never meets the low body
+    speed = np.linalg.norm(np.gradient(toe[..., [0, 2]], axis=0), axis=-1) * FPS
+    low = toe[..., 1] < ev.CONTACT_HEIGHT + 0.02
+    slid = np.nonzero(low[a:b, 1 - front] & (speed[a:b, 1 - front] > ev.SKATE_SPEED))[0] + a
+    assert len(slid) > 3  # the rear foot is given back to the slide somewhere
+    assert (low[slid, front] & (speed[slid, front] > ev.SKATE_SPEED)).mean() < 0.1  # the front one steps on

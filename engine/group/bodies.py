@@ -203,6 +203,17 @@ def overlap_frames(a: Body, b: Body) -> np.ndarray:
     return near[hits]
 
 
+def meeting_capsules(a: Body, b: Body, frames) -> set[int]:
+    """Indices into :data:`CAPSULES` of ``a``'s capsules that overlap one of ``b``'s in any of
+    ``frames`` (a few: every capsule pair is measured there)."""
+    f = np.asarray(frames, dtype=np.int64)
+    if not len(f):
+        return set()
+    d = segment_distance(a.a[f][:, :, None], a.b[f][:, :, None], b.a[f][:, None], b.b[f][:, None])
+    touching = d - a.radius[None, :, None] - b.radius[None, None, :] < 0.0
+    return {int(p) for p in np.nonzero(touching.any(axis=(0, 2)))[0]}
+
+
 def min_clearance(a: Body, b: Body) -> float:
     """The smallest clearance over all frames, m: exact where the bounding spheres say it could
     be smallest (a frame whose sphere gap exceeds the best clearance found cannot beat it)."""

@@ -34,7 +34,8 @@ LOW_M = 0.05  # a foot this near its rest height (or its toe this near the dance
 FLOOR_PERCENTILE = 1  # a travel's floor: its toes' lowest, glitches aside (as the skating figure's)
 NARROW_STRIDES_M = (0.15, 0.08)  # strides tried, legs nearer under the body, before steps are given up
 GIVE_BACK_STEPS = (1, 3)  # then the slide given back only around the frames that meet, this many steps
-# either side, before the whole travel's steps are
+# either side, before the whole travel's steps are; there only to the legs that meet when nothing else does
+LEG_CAPSULES = {"Left": ("left_thigh", "left_shin"), "Right": ("right_thigh", "right_shin")}  # bodies.CAPSULES'
 
 
 def travel_windows(travels, dancer: int, fps: float, n_frames: int) -> list[tuple[int, int]]:
@@ -179,8 +180,10 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
 def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), own=None, progress=None) -> list:
     """``stepped`` motions, with a dancer's travel stepped again with shorter strides
     (:data:`NARROW_STRIDES_M`, when ``own``, the dances before placing, are given) — the legs
-    nearer under the body — and at last put back to its unstepped ``placed`` frames, wherever its
-    stepping legs would overlap another dancer the unstepped ones did not. ``progress``:
+    nearer under the body — then given back to the slide around the frames that meet (only the
+    legs that meet, when nothing else of it does: the other foot steps on), and at last put back
+    to its unstepped ``placed`` frames, wherever its stepping legs would overlap another dancer
+    the unstepped ones did not. ``progress``:
     cancelled between the bodies and pairs it measures."""
     from engine.group import bodies as bd
 
@@ -228,7 +231,17 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
                         elif k < len(narrow) + len(GIVE_BACK_STEPS):
                             lo, hi = _reach(a, b, out[d].fps)
                             meet = sorted(f for f in new if lo <= f < hi)
-                            out[d] = _give_back(out[d], placed[d], meet[0], meet[-1] + 1, (lo, hi),
+                            legs = _meeting_legs(bodies[d], bodies[i if d == j else j], meet)
+                            slid = placed[d]
+                            if legs and own is not None:  # only the legs that meet slide; the others step on
+                                if (d, a, b) not in reads:
+                                    reads[(d, a, b)] = feet_read(placed[d], own[d], [(a, b)])
+                                ref, planted = reads[(d, a, b)]
+                                planted = planted.copy()
+                                planted[:, legs] = False
+                                slid = step_during_travel(placed[d], own[d], [(a, b)], stride=narrow[-1],
+                                                          progress=progress, read=(ref, planted))
+                            out[d] = _give_back(out[d], slid, meet[0], meet[-1] + 1, (lo, hi),
                                                 GIVE_BACK_STEPS[k - len(narrow)])
                         else:
                             out[d] = _restore(out[d], placed[d], a, b)
@@ -239,6 +252,16 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
         if not changed:
             break
     return out
+
+
+def _meeting_legs(body, other, frames) -> list[int]:
+    """The feet (indices into :data:`engine.motion.contacts.SIDES`) whose legs are all of
+    ``body`` that meets ``other`` in ``frames``; empty when anything else of it meets too."""
+    from engine.group import bodies as bd
+
+    names = [bd.CAPSULES[c][0] for c in bd.meeting_capsules(body, other, frames)]
+    legs = {k for k, side in enumerate(contacts.SIDES) for n in names if n in LEG_CAPSULES[side]}
+    return sorted(legs) if names and all(any(n in LEG_CAPSULES[s] for s in contacts.SIDES) for n in names) else []
 
 
 def _pairs(n, allowed):
