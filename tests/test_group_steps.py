@@ -138,3 +138,18 @@ def test_only_the_leg_that_meets_another_body_slides():
     slid = np.nonzero(low[a:b, 1 - front] & (speed[a:b, 1 - front] > ev.SKATE_SPEED))[0] + a
     assert len(slid) > 3  # the rear foot is given back to the slide somewhere
     assert (low[slid, front] & (speed[slid, front] > ev.SKATE_SPEED)).mean() < 0.1  # the front one steps on
+
+
+def test_a_held_foot_steps_before_the_leg_cannot_reach_it():
+    """A held foot stepped only once the carried foot was a stride from it, however far that
+    left it from the hip: at 3.5 m/s its toe on the floor was dragged at up to 0.32 m/s (the leg
+    straight, the IK short of the target), at 5.6 m/s it skated in 0.037 of the contact frames.
+    It now steps before the leg would straighten past REACH_SHARE, and lands within reach."""
+    own = standing(_frames())
+    own.root_pos[:, 1] -= 0.01
+    for metres, counts, worst in ((7.5, 8, 0.0), (6.0, 4, 0.0)):  # peaks of 3.5 and 5.6 m/s
+        placed, stepped, (a, b) = _travel(own, metres, counts)
+        assert _skating(stepped, (a, b)) <= worst
+        toe = stepped.world_positions()[a:b][:, TOES]
+        speed = np.linalg.norm(np.gradient(toe[..., [0, 2]], axis=0), axis=-1) * FPS
+        assert speed[toe[..., 1] < ev.CONTACT_HEIGHT].max() < 0.1

@@ -6,8 +6,10 @@ so they slide (the foot-skating ratio during travel was 0.8-0.9 against the sour
 has planted (:func:`engine.motion.contacts.planted_feet` of the dance in its own frame), or has
 near its floor, is held where it stood — on its ball: the toe joint stays, the heel turns about
 it as the dance turns the foot; once the carried foot is ``STRIDE_M`` away from it — or the
-dance lifts it, or the travel is about to end — it steps, over ``STEP_S``, to half a stride
-ahead of where the carried foot will be when the step ends (the last step: onto it), lifted by
+leg, from the hip joint, would have to straighten past ``REACH_SHARE`` of its length to hold it
+by the time the step lifts it (at speed: a run's short stance), or the dance lifts it, or the
+travel is about to end — it steps, over ``STEP_S``, to half a stride ahead of where the carried
+foot will be when the step ends, within the leg's reach there (the last step: onto it), lifted by
 a half sine of ``LIFT_M`` and moved across by smootherstep only between its first and last
 ``STEP_FLAT`` (a foot near the floor does not slide), and stays where it landed.
 A foot the dance has in the air is left as it is. The legs reach by the engine's two-bone IK
@@ -29,6 +31,9 @@ STEP_FLAT = 0.2  # the share of a step at each end in which the foot only rises 
 LAND_M = 0.02  # a held foot this close to the carried one needs no last step
 DIP_M = 0.03  # the hips lower this much while travelling: a straight leg reaches ±0.2 m
 DIP_RAMP_S = 0.2
+REACH_SHARE = 0.99  # a held ankle stays within this share of the leg's length from the hip joint (the
+# IK eases past 0.97 and misses by 4 mm here; beyond it the held foot drags with the body)
+LEG_M = float(np.linalg.norm(CANONICAL.offsets[J["LeftLeg"]]) + np.linalg.norm(CANONICAL.offsets[J["LeftFoot"]]))
 LOW_M = 0.05  # a foot this near its rest height (or its toe this near the dance's floor) is stepped
 # whether the dance has it planted or not
 FLOOR_PERCENTILE = 1  # a travel's floor: its toes' lowest, glitches aside (as the skating figure's)
@@ -50,10 +55,12 @@ def travel_windows(travels, dancer: int, fps: float, n_frames: int) -> list[tupl
     return out
 
 
-def _landing(carried, f: int, n_step: int, b: int, *, ahead: bool, stride: float = STRIDE_M) -> np.ndarray:
+def _landing(carried, f: int, n_step: int, b: int, *, ahead: bool, stride: float = STRIDE_M,
+             reach=None) -> np.ndarray:
     """Where a step begun at frame ``f`` lands (x, z): the carried foot at the step's end, half a
     stride further along the way it is carried (so the held foot is never more than half a
-    stride from under the body), or exactly on it for the travel's last step."""
+    stride from under the body) but within the leg's ``reach`` there (:func:`_reach_of`), or
+    exactly on it for the travel's last step."""
     end = min(f + n_step, len(carried) - 1)
     land = carried[end, [0, 2]].copy()
     if ahead:
@@ -61,11 +68,34 @@ def _landing(carried, f: int, n_step: int, b: int, *, ahead: bool, stride: float
         speed = float(np.hypot(*v))
         if speed > 1e-9:
             land += 0.5 * stride * v / speed
+        if reach is not None:
+            hip, r = reach[0][end], reach[1][end]
+            off = float(np.hypot(*(land - hip)))
+            if off > r:
+                land = hip + (land - hip) * (r / off)
     return land
 
 
-def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M):
-    """Ankle targets ``(F, 3)`` and the frames they change, for one foot (see the module doc)."""
+def _reach_of(hip: np.ndarray, ankle_y: np.ndarray) -> np.ndarray:
+    """How far ``(F,)`` m on the floor from under the hip joint ``hip (F, 3)`` the leg holds its
+    ankle at height ``ankle_y (F,)`` without straightening past :data:`REACH_SHARE` of its length."""
+    leg = REACH_SHARE * LEG_M
+    dy = hip[:, 1] - ankle_y
+    return np.sqrt(np.maximum(leg * leg - dy * dy, 0.0))
+
+
+def _out_of_reach(reach, held, f: int) -> bool:
+    if reach is None:
+        return False
+    f = min(f, len(reach[1]) - 1)
+    return float(np.hypot(*(held - reach[0][f]))) > reach[1][f]
+
+
+def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None):
+    """Ankle targets ``(F, 3)`` and the frames they change, for one foot (see the module doc);
+    ``reach``: ``(hip (F, 2), metres (F,))``, where on the floor the leg reaches from (the hip
+    joint, moved as the target is: by the foot's toe) and how far."""
+    flat = int(STEP_FLAT * n_step)  # frames a step's foot stays down before it moves
     target = carried.copy()
     touched = np.zeros(len(carried), dtype=bool)
     for a, b in windows:
@@ -100,8 +130,9 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M):
                 held = c[[0, 2]].copy()
                 continue
             ending = f >= b - 2 * n_step
-            if far > stride or (ending and far > LAND_M):
-                step = (f, held.copy(), _landing(carried, f, n_step, b, ahead=not ending, stride=stride))
+            if far > stride or (ending and far > LAND_M) or _out_of_reach(reach, held, f + flat):
+                step = (f, held.copy(), _landing(carried, f, n_step, b, ahead=not ending, stride=stride,
+                                                 reach=reach))
             target[f] = [held[0], c[1], held[1]]
             touched[f] = True
     return target, touched
@@ -165,7 +196,13 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
         # floor (the ankle's height kept), and the ankle follows the foot's own turn about it.
         toe = np.zeros((placed.n_frames, 3))
         toe[at] = quat.apply(wrot[:, ankle], contacts.TOE_OFFSET) * [1.0, 0.0, 1.0]
-        target, touched = _foot_targets(ref[:, ankle] + toe, planted[:, k], windows, n_step, stride)
+        # It steps before the leg would have to straighten to hold it (a run's short stance at speed).
+        hip = np.zeros((placed.n_frames, 2))
+        hip[at] = pos[:, J[f"{side}UpLeg"], [0, 2]]
+        metres = np.full(placed.n_frames, np.inf)
+        metres[at] = _reach_of(pos[:, J[f"{side}UpLeg"]], ref[at, ankle, 1])
+        target, touched = _foot_targets(ref[:, ankle] + toe, planted[:, k], windows, n_step, stride,
+                                        reach=(hip + toe[:, [0, 2]], metres))
         target -= toe
         touched |= dipped  # the feet stay where they were while the hips dip
         idx = np.nonzero(touched)[0]
