@@ -6,7 +6,8 @@ dancer (the least of ``--solo-runs``) and ``generate_group`` for N dancers (the 
 dancers on a 3-minute song). Then, for every formation preset and mode, the group figures of
 ``engine.group.evaluate.evaluate_group``: intersection frames (target 0), the smallest
 clearance, the formation error at keyframes (target ≤ 5 cm), unison synchrony (≤ 1 frame),
-skating during travel against half the source takes'. The formation changes every
+skating during travel against half the source takes', the furthest a root went past the stage's
+edges (``off_stage_m``, target 0). The formation changes every
 ``--every`` bars between the preset and the preset with the dancers' order reversed (everyone
 crosses: the hard case), travelling over the ``--counts`` before each change (default 8: the
 outer dancers of a line of six cross 7.5 m).
@@ -93,7 +94,8 @@ def bench_figures(lib, song, n, preset, mode, every, counts, fps=30):
     sync = [s["synchrony_frames"] for s in r["spans"] if s["synchrony_frames"] is not None]
     row = {"song": Path(song.path).name, "dancers": n, "preset": preset, "mode": mode, "fps": fps, "cpu_s": secs,
            "intersection_frames": r["intersection_frames"], "min_clearance_m": r["min_clearance_m"],
-           "formation_error_m": r["formation_error_m"], "synchrony_frames": max(sync) if sync else None,
+           "formation_error_m": r["formation_error_m"], "off_stage_m": r["off_stage_m"],
+           "synchrony_frames": max(sync) if sync else None,
            "travel_skating_ratio": r["travel_skating_ratio"], "source_skating_ratio": source,
            "actions": len(r["solve"]["actions"]), "unsolved": len(r["solve"]["unsolved"]),
            "kinds": sorted({a["kind"] for a in r["solve"]["actions"]})}
@@ -103,6 +105,7 @@ def bench_figures(lib, song, n, preset, mode, every, counts, fps=30):
 
     print(f"{row['song'][:24]:24s} n={n} {preset:8s} {mode:8s} overlap {row['intersection_frames']:4d}  "
           f"clear {f(row['min_clearance_m'], '.3f')} m  form {f(row['formation_error_m'], '.3f')} m  "
+          f"off {row['off_stage_m']:.2f} m  "
           f"sync {f(row['synchrony_frames'], '.1f')} fr  travel skate {f(row['travel_skating_ratio'], '.3f')} "
           f"(source {f(source, '.3f')})  fixes {row['actions']} {','.join(row['kinds'])}  unsolved {row['unsolved']}  "
           f"{secs:.1f} s", flush=True)
@@ -143,6 +146,7 @@ def main(argv=None):
     if rows:
         print(f"overall: overlap frames {sum(r['intersection_frames'] for r in rows)} in {len(rows)} runs; "
               f"formation error ≤ {max(r['formation_error_m'] for r in rows):.3f} m; "
+              f"off the stage ≤ {max(r['off_stage_m'] for r in rows):.2f} m; "
               f"travel skating ≤ {np.nanmax([r['travel_skating_ratio'] or np.nan for r in rows]):.3f}", flush=True)
     if a.json:
         Path(a.json).write_text(json.dumps(out, indent=1))

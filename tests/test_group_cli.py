@@ -40,6 +40,7 @@ def test_a_group_project_is_written_read_back_and_evaluated_alike(library, click
     ev = json.loads(stdout)
     assert ev["intersection_frames"] == 0 and ev["formation_error_m"] <= 0.05
     assert len(ev["dancers"]) == 3 and len(ev["pairs"]) == 3
+    assert ev["off_stage_m"] == 0.0 and [r["off_stage_m"] for r in ev["dancers"]] == [0.0] * 3  # a V mid-stage
     assert all(p["min_clearance_m"] > 0 for p in ev["pairs"])
     assert ev["solve"] == made["solve"]  # the group rebuilt from the file is the one generated
 

@@ -2,7 +2,7 @@
 
 ``furitsuke evaluate PROJECT.furitsuke [--json]``: a project's dance or group, on its own song
 and library, with the group's figures per dancer and per pair (``intersection_frames``,
-``min_clearance_m``, ``formation_error_m``, synchrony, skating during travel;
+``min_clearance_m``, ``formation_error_m``, ``off_stage_m``, synchrony, skating during travel;
 :func:`engine.cli.group.evaluate_project`).
 
 Among them, under the names the closing notes use: ``beat_align_aist`` and its

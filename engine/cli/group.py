@@ -353,8 +353,8 @@ def evaluate_project(path, *, as_json: bool) -> int:
         sys.stdout.write("\n")
         return 0
     for row in out["dancers"]:
-        print(f"{row['name']:16s} formation error {row['formation_error_m']:.3f} m, travel skating "
-              f"{_num(row['travel_skating_ratio'])}")
+        print(f"{row['name']:16s} formation error {row['formation_error_m']:.3f} m, off the stage by "
+              f"{row['off_stage_m']:.3f} m at most, travel skating {_num(row['travel_skating_ratio'])}")
     for pair in out["pairs"]:
         a, b = (out["dancers"][i]["name"] for i in pair["dancers"])
         print(f"{a} / {b}: {pair['intersection_frames']} overlapping frame(s), clearance "

@@ -3,7 +3,9 @@
 Per pair: ``intersection_frames`` (capsule overlap, :mod:`engine.group.bodies`; counted for
 every pair, and required 0 where contact is not allowed) and ``min_clearance_m``. Per dancer:
 ``formation_error_m`` (the largest distance, over the keyframes, between the dancer's root on
-the floor and its spot when it should stand there), ``travel_skating_ratio`` (the foot-skating
+the floor and its spot when it should stand there), ``off_stage_m`` (the furthest its root on the
+floor went past the stage's edges, :meth:`engine.group.stage.Stage.beyond`; 0.0 on the stage),
+``travel_skating_ratio`` (the foot-skating
 ratio of :func:`engine.dance.evaluate.foot_skating_ratio` over each travel's frames, weighted by
 their frames), and the one-dancer figures (:func:`engine.dance.evaluate.evaluate`). Per unison,
 mirror or canon span: ``synchrony_frames``, for each follower the median distance from each of the
@@ -26,7 +28,7 @@ from engine.dance import evaluate as ev
 from engine.group import bodies as bd
 from engine.group import modes as md
 from engine.group import routine
-from engine.group.stage import arrival_frames
+from engine.group.stage import Stage, arrival_frames
 
 
 def _pair_figures(group) -> list[dict]:
@@ -92,6 +94,13 @@ def _keyframe_figures(group, errors) -> list[dict]:
             for f, e in zip(sorted(group.formations, key=lambda f: f.bar), errors)]
 
 
+def off_stage(group, stage: Stage | None = None) -> list[float]:
+    """Per dancer, the furthest its root on the floor went past ``stage``'s edges (default: the
+    12 × 8 m stage the solver keeps it on), m; 0.0 for a dancer who stayed on it."""
+    stage = stage or Stage()
+    return [float(stage.beyond(m.root_pos[:, [0, 2]]).max(initial=0.0)) for m in group.motions]
+
+
 def travel_skating(group, dancer: int) -> float | None:
     """Foot-skating ratio over the frames in which ``dancer`` travels (None: it never moves)."""
     m = group.motions[dancer]
@@ -153,15 +162,18 @@ def source_skating(library, group) -> float | None:
     return float(np.mean(ratios)) if ratios else None
 
 
-def evaluate_group(group, song, *, library=None, one_dancer=True) -> dict:
+def evaluate_group(group, song, *, library=None, one_dancer=True, stage: Stage | None = None) -> dict:
     """All the group's figures (see the module doc); ``library`` adds ``source_skating_ratio``;
-    ``one_dancer=False`` leaves out each dancer's SPEC §7 figures (the slow part)."""
+    ``one_dancer=False`` leaves out each dancer's SPEC §7 figures (the slow part); ``stage``: the
+    one ``off_stage_m`` is measured against (default :class:`engine.group.stage.Stage`)."""
     pairs = _pair_figures(group)
     at_keyframes = keyframe_errors(group)
     errors = formation_errors(group, at_keyframes)
+    outside = off_stage(group, stage)
     dancers = []
     for d, dancer in enumerate(group.dancers):
-        row = {"name": dancer.name, "formation_error_m": errors[d], "travel_skating_ratio": travel_skating(group, d)}
+        row = {"name": dancer.name, "formation_error_m": errors[d], "off_stage_m": outside[d],
+               "travel_skating_ratio": travel_skating(group, d)}
         if one_dancer:
             row["figures"] = {k: v for k, v in ev.evaluate(dancer.motion, song).items() if k != "settings"}
         dancers.append(row)
@@ -176,6 +188,7 @@ def evaluate_group(group, song, *, library=None, one_dancer=True) -> dict:
         "intersection_frames": int(sum(p["intersection_frames"] for p in banned)),
         "min_clearance_m": min(kept, default=None),
         "formation_error_m": max(errors),
+        "off_stage_m": max(outside, default=0.0),
         "travel_skating_ratio": max(skating) if skating else None,
         "solve": group.solved.report(),
     }

@@ -11,12 +11,15 @@ then the paths curved by a half sine (0.4 to 2.2 m, both or one, each side, on t
 and then staggered). A lane is kept when the pair's dots are clear and no other pair's dots
 come closer than they did, or than its own need; the pair with the least room is served first.
 Dots that stay apart keep the creator's straight, simultaneous paths, and what a lane cannot
-clear is left to the body solver. Checking dots is one array operation per candidate, so a
+clear is left to the body solver. Given an :class:`Edge`, no lane takes a dancer's root (its dot
+plus its dance's own travel about it) further past the stage's edges, less
+:data:`engine.group.stage.EDGE_MARGIN_M`, than the creator's paths had it: a bend off the stage is
+refused and the next candidate (the other side, one dancer alone, a larger bulge) tried. Checking dots is one array operation per candidate, so a
 six-dancer crossing costs milliseconds, not the bodies' seconds.
 """
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -31,6 +34,15 @@ SPEED_CAP = 3.0  # m/s at its fastest: a stagger that would make a travel faster
 # than it already was) is not tried; the feet cannot step after a body sprinting across (a
 # staggered 8 m diagonal reached 8 m/s and skated in 0.6 of its foot contacts)
 MAX_LANES = 30  # fixes per keyframe (six dancers have 15 pairs)
+
+
+@dataclass(frozen=True)
+class Edge:
+    """The ``stage``, and each dancer's own root travel about its dot ``offsets (D, F, 2)`` m over
+    the song's frames (the root on the floor is the dot plus it)."""
+
+    stage: st.Stage
+    offsets: np.ndarray
 
 
 def dot_paths(trs: list, t: np.ndarray) -> np.ndarray:
@@ -102,11 +114,11 @@ def body_reach(local, root_xz: np.ndarray) -> np.ndarray:
     return (np.sqrt((ends * ends).sum(axis=-1)) + r).max(axis=1)
 
 
-def _keyframe_lanes(trs: dict, fps: float, lane_m, reach=None, held=(), skip=()):
+def _keyframe_lanes(trs: dict, fps: float, lane_m, reach=None, held=(), skip=(), edge=None):
     """Lanes for one keyframe's travels (dancer → :class:`Travel`): ``(travels, [(pair, params,
     (frames closer than the lane, the first such time s, the lane m))])``. ``held``: dancers whose
     travels stay as they are (a group move's members, ``Formation.held``); ``skip``: pairs left to
-    the body solver (allowed to touch)."""
+    the body solver (allowed to touch); ``edge``: an :class:`Edge`, the stage no lane leaves."""
     dancers = sorted(trs)
     w0, w1 = next(iter(trs.values())).window
     t = np.arange(*frame_ceil(np.array([w0, w1]), fps)) / fps
@@ -115,9 +127,12 @@ def _keyframe_lanes(trs: dict, fps: float, lane_m, reach=None, held=(), skip=())
     paths = dot_paths([trs[d] for d in dancers], t)
     ends = np.stack([paths[:, 0], paths[:, -1]])
     apart = np.sqrt(((ends[:, :, None] - ends[:, None]) ** 2).sum(axis=-1)).min(axis=0)
+    f = np.round(t * fps).astype(np.int64)
+    if edge is not None:  # the roots on the creator's paths: no lane goes further out
+        own = edge.offsets[dancers][:, np.clip(f, 0, edge.offsets.shape[1] - 1)]
+        roots = paths + own
     if reach is not None:  # each pair: the two bodies' reach over the travel (REACH_SHARE of its frames)
-        f = np.clip(np.round(t * fps).astype(np.int64), 0, reach.shape[1] - 1)
-        r = np.percentile(reach[dancers][:, f], REACH_PERCENTILE, axis=1)
+        r = np.percentile(reach[dancers][:, np.clip(f, 0, reach.shape[1] - 1)], REACH_PERCENTILE, axis=1)
         lane_m = np.maximum(lane_m, r[:, None] + r[None, :])
     need = np.minimum(lane_m, apart - 1e-3)
     near = _closest(paths)
@@ -142,8 +157,10 @@ def _keyframe_lanes(trs: dict, fps: float, lane_m, reach=None, held=(), skip=())
                 if tr not in seen:  # a candidate's travels recur (each timing under every bend)
                     seen[tr] = dot_paths([tr], t)[0]
                 trial[dancers.index(d)] = seen[tr]
-            got = _closest(trial, near, [dancers.index(d) for d in new])
-            if got[a, b] >= need[a, b] and np.all(got >= np.minimum(near, need)):
+            rows = [dancers.index(d) for d in new]
+            got = _closest(trial, near, rows)
+            if got[a, b] >= need[a, b] and np.all(got >= np.minimum(near, need)) and not (
+                    edge is not None and any(edge.stage.pushed_out(roots[m], trial[m] + own[m]) for m in rows)):
                 trs = {**trs, **new}
                 paths, near = trial, got
                 done.append(((i, j), params, before))
@@ -153,8 +170,9 @@ def _keyframe_lanes(trs: dict, fps: float, lane_m, reach=None, held=(), skip=())
     return trs, done
 
 
-def plan_lanes(travels: list, fps: float, lane_m: float = LANE_M, reach=None, held=None, skip=()):
-    """``travels`` with lanes given where dots pass too close (see the module doc):
+def plan_lanes(travels: list, fps: float, lane_m: float = LANE_M, reach=None, held=None, skip=(), edge=None):
+    """``travels`` with lanes given where dots pass too close (see the module doc; ``edge``: an
+    :class:`Edge`, the stage no lane takes a root further off):
     ``(travels, [(keyframe, pair, params, (frames closer than the lane before, the first s, the lane m))])``."""
     by_key: dict = {}
     for tr in travels:
@@ -164,7 +182,7 @@ def plan_lanes(travels: list, fps: float, lane_m: float = LANE_M, reach=None, he
         moving = {d: tr for d, tr in trs.items() if tr.changes_spot or tr.bend_m != 0.0}
         if len(moving) < 1 or len(trs) < 2:
             continue
-        got, done = _keyframe_lanes(trs, fps, lane_m, reach, (held or {}).get(k, ()), skip)
+        got, done = _keyframe_lanes(trs, fps, lane_m, reach, (held or {}).get(k, ()), skip, edge)
         new.update({(d, k): tr for d, tr in got.items()})
         lanes += [(k, pair, params, frames) for pair, params, frames in done]
     return [new.get((tr.dancer, tr.keyframe), tr) for tr in travels], lanes

@@ -65,6 +65,10 @@ class _Layout:
     fps: float
     hold_on_spot: bool
     tethers: list  # (F,) per dancer: the share of its own travel taken out (see stage.placement)
+    stage: st.Stage = field(default_factory=st.Stage)
+    # Pairs a trial cleared but was refused for taking a dancer off the stage (:func:`_clears`),
+    # shared by every layout of one solve and emptied for each conflict: its reason if it is left.
+    refused: set = field(default_factory=set, repr=False, compare=False)
 
     # Whole-song placements and pair overlaps, shared by every layout of one solve and keyed by
     # what places a dancer (``key``): a trial places again only the dancers it changed.
@@ -98,6 +102,17 @@ class _Layout:
             arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
             got = st.placement(track, self.roots[d], arr, hold_on_spot=self.hold_on_spot, tether=self.tethers[d])
             self._remember("place", k, got, MEMO_PLACEMENTS)
+        return got
+
+    def root_path(self, d: int) -> np.ndarray:
+        """Dancer ``d``'s placed root on the floor over the whole song ``(F, 2)`` m."""
+        k = self.key(d)
+        got = self.memo.get("root", {}).get(k)
+        if got is None:
+            yaw, shift = self.placement(d)
+            r, c, s = self.roots[d], np.cos(yaw), np.sin(yaw)
+            got = np.stack([c * r[:, 0] + s * r[:, 1], -s * r[:, 0] + c * r[:, 1]], axis=1) + shift
+            self._remember("root", k, got, MEMO_PLACEMENTS)
         return got
 
     def rigid(self, dancers, frames) -> dict:
@@ -235,12 +250,29 @@ def _pairs_with(dancers, n, allowed):
             if (i in dancers or j in dancers) and (i, j) not in allowed]
 
 
+def _leaves_stage(trial: _Layout, base: _Layout, dancers, frames) -> bool:
+    """Whether ``trial`` takes one of ``dancers`` further past the stage's edges (less
+    :data:`engine.group.stage.EDGE_MARGIN_M`) than ``base`` had it (:meth:`engine.group.stage.Stage.pushed_out`):
+    the frames it places that dancer otherwise, against ``base`` over those and the period's
+    ``frames`` (its spots are there: a dancer the creator stood near an edge may stay as near)."""
+    for d in dancers:
+        changed = trial.changed_frames(d, base)
+        if not changed.any():
+            continue
+        was = changed.copy()
+        was[frames] = True
+        if trial.stage.pushed_out(base.root_path(d)[was], trial.root_path(d)[changed]):
+            return True
+    return False
+
+
 def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     """Whether ``trial`` leaves ``pair`` apart over the period ``span`` without making any other
     pair among ``dancers`` overlap in more of its frames than ``base`` did (or, where ``rule``
-    allows a trade, with fewer overlap frames there in all).
-    A pair of dancers the trial did not move overlaps as in ``base``, so only pairs with a moved
-    dancer are measured."""
+    allows a trade, with fewer overlap frames there in all), and without taking anyone further
+    off the stage (:func:`_leaves_stage`; a trial that cleared the pair but would is noted in
+    ``trial.refused``). A pair of dancers the trial did not move overlaps as in ``base``, so only
+    pairs with a moved dancer are measured."""
     if rule.progress is not None:
         rule.progress.check()
     frames = _check_frames(trial, span)
@@ -251,10 +283,14 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
         base.placement(d)  # placed once over the song, then cut for every trial
     rigid = trial.rigid(pair, frames)  # most trials fail here: the others are placed after
     hits = len(rule.allowed.banned(pair, trial.overlaps_in(pair[0], pair[1], frames, rigid)))
+    if hits and rule.alone is None:
+        return False
+    if _leaves_stage(trial, base, sorted(moved), frames):
+        if not hits:
+            trial.refused.add(tuple(pair))
+        return False
     if rule.alone is not None:
         return rule.alone.take(trial, hits)
-    if hits:
-        return False
     rigid.update(trial.rigid([d for d in involved if d not in pair], frames))
     others = [p for p in pairs if p != tuple(pair) and (p[0] in moved or p[1] in moved)]
     now = {p: len(rule.allowed.banned(p, trial.overlaps_in(p[0], p[1], frames, rigid))) for p in others}
@@ -628,18 +664,28 @@ def _still_unsolved(layout: _Layout, periods: _Periods, unsolved, allowed) -> li
     return out
 
 
-def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset(), progress=None):
+def _own_travel(layout: _Layout) -> ln.Edge:
+    """The stage and each dancer's own root travel about its dot ``(D, F, 2)`` m, on the creator's
+    travels: the root path is the dot plus it, and a bend moves only the dot (a stagger retimes it
+    too, a little: lanes read the straight timing's)."""
+    tracks = st.spot_tracks(layout.formations, layout.travels, layout.n_frames, layout.fps)
+    return ln.Edge(layout.stage, np.stack([layout.root_path(d) - tracks[d].xz for d in range(len(layout.local))]))
+
+
+def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset(), progress=None, edge=None):
     """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an
     :class:`Action`; a keyframe's held dancers keep their travels, pairs ``allowed`` to touch (all
-    song or in a window: a group move's members) are left to the body solver. Planned one
-    keyframe at a time (each keyframe's lanes are its own), ``progress`` cancelled between them."""
+    song or in a window: a group move's members) are left to the body solver, and no lane takes a
+    root further off ``edge``'s stage (:class:`engine.group.lanes.Edge`). Planned one keyframe at
+    a time (each keyframe's lanes are its own), ``progress`` cancelled between them."""
     skip = set(allowed) | set(getattr(allowed, "windows", {}))
     held = {k: f.held for k, f in enumerate(forms)}
     travels, lanes = st.travels(forms, bar_beats), []
     for k in sorted({tr.keyframe for tr in travels}):
         if progress is not None:
             progress.check()
-        got, more = ln.plan_lanes([tr for tr in travels if tr.keyframe == k], fps, reach=reach, held=held, skip=skip)
+        got, more = ln.plan_lanes([tr for tr in travels if tr.keyframe == k], fps, reach=reach, held=held, skip=skip,
+                                  edge=edge)
         new = {(tr.dancer, tr.keyframe): tr for tr in got}
         travels, lanes = [new.get((tr.dancer, tr.keyframe), tr) for tr in travels], lanes + more
     starts = np.asarray(bar_beats)[:, 0]
@@ -673,11 +719,14 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     reach = np.stack([once[id(m)][1] for m in motions])
     allowed = bd.Allowed(contacts, contact_windows)
     check()
-    travels, lane_actions = _lanes(forms, bar_beats, fps, reach, allowed, progress) if lanes else \
-        (st.travels(forms, bar_beats), [])
-    layout = _Layout(formations=forms, travels=travels, local=local,
+    layout = _Layout(formations=forms, travels=st.travels(forms, bar_beats), local=local,
                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
-                     hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions])
+                     hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions], stage=stage)
+    if lanes:
+        travels, lane_actions = _lanes(forms, bar_beats, fps, reach, allowed, progress, edge=_own_travel(layout))
+        layout = replace(layout, travels=travels)
+    else:
+        lane_actions = []
     starts = frame_ceil(np.asarray(bar_beats)[:, 0], fps)
     periods = _periods(layout)
     actions, unsolved, given_up, cache, dirty = lane_actions, [], set(), {}, set(range(len(motions)))
@@ -690,6 +739,7 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
             break
         frame, pair, kind, k, span, count = c
         bar = int(np.clip(np.searchsorted(starts, frame, side="right") - 1, 0, len(starts) - 1))
+        layout.refused.clear()
         fixed, params, kind_done, reason = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress), periods, stage,
                                                 hold_on_spot)
         if fixed is None:  # two pairs in each other's way: let one gain what the other loses
@@ -708,6 +758,8 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
             if lowered is not None:
                 fixed, params, kind_done = lowered[0], {**lowered[1], "frames_left": lowered[3]}, lowered[2]
         if fixed is None:
+            if tuple(pair) in layout.refused and reason != "same_spot":
+                reason = "off_stage"  # what would have kept them apart leaves the stage
             given_up.add((pair, kind, k))
             unsolved.append(Unsolved(bar=bar, pair=pair, keyframe=k, period=kind, reason=reason, frames=count))
             continue

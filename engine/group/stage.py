@@ -41,6 +41,12 @@ class Spot:
     facing_deg: float = 0.0
 
 
+EDGE_MARGIN_M = 0.25  # the solver keeps a root this far inside the edges: half a standing body's
+# width (shoulder joints 0.18 m from the root, with the shoulder capsule's 0.06 m radius), so the
+# torso and lowered arms stay over the floor
+EDGE_SLACK_M = 1e-3  # how much further out than before a path may go (rounding, not a step)
+
+
 @dataclass(frozen=True)
 class Stage:
     """The floor the dancers may use, metres, centred on the origin (the front edge at z = +depth/2)."""
@@ -50,6 +56,21 @@ class Stage:
 
     def holds(self, spots) -> bool:
         return all(abs(s.x) <= self.width / 2 and abs(s.z) <= self.depth / 2 for s in spots)
+
+    def beyond(self, xz, margin: float = 0.0) -> np.ndarray:
+        """How far each point ``xz (..., 2)`` m lies outside the stage shrunk by ``margin`` m on
+        every side: its distance to that rectangle, 0 inside, m ``(...)``."""
+        xz = np.asarray(xz, dtype=np.float64)
+        half = np.array([self.width / 2 - margin, self.depth / 2 - margin])
+        out = np.maximum(np.abs(xz) - np.maximum(half, 0.0), 0.0)
+        return np.sqrt((out * out).sum(axis=-1))
+
+    def pushed_out(self, before, after, margin: float = EDGE_MARGIN_M) -> bool:
+        """Whether the root path ``after (n, 2)`` m goes further past the stage's edges, less
+        ``margin``, than ``before`` (the same frames) did, by more than :data:`EDGE_SLACK_M`: a
+        creator's spot near an edge stays allowed as it is, a fix may not push a dancer further out."""
+        now = float(self.beyond(after, margin).max(initial=0.0))
+        return now > EDGE_SLACK_M + float(self.beyond(before, margin).max(initial=0.0))
 
 
 @dataclass(frozen=True)
