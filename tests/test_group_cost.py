@@ -222,3 +222,26 @@ def test_normalize_and_slerp_without_the_dispatch_are_the_same_bits():
         t = rng.random(shape[:-1])
         assert np.array_equal(quat.slerp(a, b, t), _slerp_main(a, b, t))
     assert np.array_equal(quat.normalize(np.zeros(4)), np.zeros(4))
+
+
+def test_the_ab_bench_loads_a_checkout_as_its_own_package(tmp_path, monkeypatch):
+    """``bench/bench_group_ab.py`` times two checkouts in one process: each ``engine`` copied under
+    its own name, every absolute import renamed, so neither reaches the other's modules."""
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    monkeypatch.syspath_prepend(str(root))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    from bench.bench_group_ab import load_engine
+
+    name = "engine_ab_check"
+    try:
+        compose, group, store = load_engine(root, name, tmp_path)
+        assert Path(compose.__file__).is_relative_to(tmp_path)
+        assert group.md.__name__ == f"{name}.group.modes" and group.solve.__module__ == f"{name}.group.solve"
+        assert compose.connect.__name__ == f"{name}.dance.connect"
+        assert store.Library.__module__ == f"{name}.library.store"
+    finally:
+        for m in [m for m in sys.modules if m == name or m.startswith(name + ".")]:
+            del sys.modules[m]
