@@ -39,6 +39,19 @@ def load_engine(root: Path, name: str, into: Path):
     return tuple(importlib.import_module(f"{name}.{m}") for m in ("dance.compose", "group.group", "library.store"))
 
 
+def leaks(name: str) -> list[str]:
+    """The names in package ``name``'s modules bound to the plain ``engine`` (an import not renamed)."""
+    out = []
+    for mod_name, mod in list(sys.modules.items()):
+        if mod is None or not (mod_name == name or mod_name.startswith(name + ".")):
+            continue
+        for attr, value in vars(mod).items():
+            home = value.__name__ if isinstance(value, type(sys)) else getattr(value, "__module__", None)
+            if isinstance(home, str) and (home == "engine" or home.startswith("engine.")):
+                out.append(f"{mod_name}.{attr}")
+    return out
+
+
 def _cpu(fn) -> float:
     c0 = time.process_time()
     fn()
@@ -63,7 +76,8 @@ def main(argv=None):
             lib = store.Library.open(a.db)
             compose.generate(lib, song, {})  # the library's arrays loaded once, as in the editor
             sides[label] = (compose, group, lib)
-        assert not any(m == "engine" or m.startswith("engine.") for m in sys.modules), "an import was not renamed"
+        bad = [x for label in sides for x in leaks(f"engine_ab_{label}")]
+        assert not bad, f"imports not renamed: {bad[:5]}"
         for changes in (False, True):
             forms = changing_formations("line", a.dancers, len(song.bar_beats), a.every if changes else 10 ** 6)
             how = f"the line reversed every {a.every} bars" if changes else "one line"

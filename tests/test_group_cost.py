@@ -233,7 +233,7 @@ def test_the_ab_bench_loads_a_checkout_as_its_own_package(tmp_path, monkeypatch)
     root = Path(__file__).resolve().parents[1]
     monkeypatch.syspath_prepend(str(root))
     monkeypatch.syspath_prepend(str(tmp_path))
-    from bench.bench_group_ab import load_engine
+    from bench.bench_group_ab import leaks, load_engine
 
     name = "engine_ab_check"
     try:
@@ -242,6 +242,7 @@ def test_the_ab_bench_loads_a_checkout_as_its_own_package(tmp_path, monkeypatch)
         assert group.md.__name__ == f"{name}.group.modes" and group.solve.__module__ == f"{name}.group.solve"
         assert compose.connect.__name__ == f"{name}.dance.connect"
         assert store.Library.__module__ == f"{name}.library.store"
+        assert leaks(name) == [] and leaks("engine")  # the plain engine's own modules are all its own
     finally:
         for m in [m for m in sys.modules if m == name or m.startswith(name + ".")]:
             del sys.modules[m]
