@@ -135,7 +135,7 @@ def test_the_envelope_cull_holds_at_its_edge_where_the_reach_is_widest():
 
 
 def _lock_weights_loop(flags, fps, lo=0, hi=None, release=None):
-    """Record 019's lock weights, contact by contact in Python: the reference for the arrays."""
+    """The lock weights as they were, contact by contact in Python: the reference for the arrays."""
     from engine.motion import contacts as ct
 
     F = len(flags)
@@ -191,7 +191,7 @@ def _normalize_main(q):
 
 
 def _slerp_main(a, b, t):
-    """Record 026's ``quat.slerp``, with ``np.linalg.norm`` and ``np.clip``."""
+    """``quat.slerp`` as it was, with ``np.linalg.norm`` and ``np.clip``."""
     a, b = _normalize_main(a), _normalize_main(b)
     t = np.asarray(t, dtype=np.float64)[..., None]
     d = np.sum(a * b, axis=-1, keepdims=True)
