@@ -153,14 +153,13 @@ def _moves_part(feats, rows_a, rows_b, compiled: bool, part: str) -> np.ndarray:
         c = moves_kernel.log_sims(T, Q, 1.0, KERNEL_TRIG)  # σ = 1: ⟨M t, shift M q⟩ − 1
     else:
         c = _moves_numpy(T, Q, sigma=1.0, log=True)
-    # −|M t − shift M q|² = 2 (c + 1) − |M t|² − |M q|² = 2c − (|M t|² − 1) − (|M q|² − 1)
+    # −½ |M t − shift M q|² = (c + 1) − ½ |M t|² − ½ |M q|² = c − (|M t|² − 1) / 2 − (|M q|² − 1) / 2
     t_sq = (lengths if rows_a is None else lengths[rows_a]).astype(np.float32) ** 2
     q_sq = lengths[rows_b].astype(np.float32) ** 2
-    c *= 2.0
-    c -= (t_sq - 1.0)[:, None]
-    c -= (q_sq - 1.0)[None, :]
+    c -= ((t_sq - 1.0) * 0.5)[:, None]
+    c -= ((q_sq - 1.0) * 0.5)[None, :]
     np.minimum(c, 0.0, out=c)
-    c *= _PART_METRES2[part]
+    c *= 2.0 * _PART_METRES2[part]
     return np.exp(c, out=c)
 
 
