@@ -93,45 +93,29 @@ def test_the_parts_split_the_links():
     assert "LeftHand" in {LINKS[i][1] for i in upper} and "Head" in {LINKS[i][1] for i in upper}
 
 
-def _shifted_distance(pa, pb):
-    """``min_s |pa − shift_s pb|²`` over the "moves" shifts, by brute force: each
-    signature block by block (mean, then (re, im) per harmonic), a shift turning
-    harmonic ``h`` by ``2π h s / TRAJ_SAMPLES``."""
-    H = simmod.TRAJ_HARMONICS
-    dc_a, dc_b = pa[0], pb[0]
-    best = np.inf
-    for shift in simmod._SHIFTS:
-        d = np.sum((dc_a - dc_b) ** 2)
-        for h in range(1, H + 1):
-            th = 2 * np.pi * h * shift / simmod.TRAJ_SAMPLES
-            re, im = pb[2 * h - 1], pb[2 * h]
-            d += np.sum((pa[2 * h - 1] - (re * np.cos(th) - im * np.sin(th))) ** 2)
-            d += np.sum((pa[2 * h] - (re * np.sin(th) + im * np.cos(th))) ** 2)
-        best = min(best, d)
-    return best
-
-
 @pytest.mark.parametrize("compiled", [False, True])
 @pytest.mark.parametrize("part", ["upper", "lower"])
-def test_part_sim_is_the_displacement_of_the_part_joints(part, compiled, monkeypatch):
-    """Sim on a part is ``exp(−d / PART_REACH²)``, ``d`` the mean square, over
-    the part's joints and the bar, of how far the joints (relative to the hips,
-    in metres) are apart at the best of the "moves" shifts, numpy and compiled
-    kernel alike; only the part's links enter it (record 030)."""
-    from engine.library.features import PART_POSITION_SCALE
-
+def test_part_sim_is_sim_of_the_part_joint_positions(part, compiled, monkeypatch):
+    """Sim on a part equals the "moves" measure (at ``PART_SIGMA``) of the
+    signatures mapped to the part's joint positions relative to the hips and
+    scaled to unit length, numpy and compiled kernel alike; only the part's
+    links enter it."""
     if compiled:
         monkeypatch.setattr(simmod, "KERNEL_ROWS", 64)
     lib = synthetic_library(300, seed=3, clusters=4)
     f = lib.features
     m = PART_POSITIONS[part]
     assert not m[:, np.isin(np.arange(m.shape[1]) // 3, PART_LINKS[part], invert=True)].any()
-    pos = f.traj.reshape(300, -1, simmod.TRAJ_POSE_DIM).astype(np.float64) @ m.T * PART_POSITION_SCALE[part]
+    pos = (f.traj.reshape(300, -1, simmod.TRAJ_POSE_DIM) @ m.T).reshape(300, -1)
+    pos /= np.linalg.norm(pos, axis=1, keepdims=True)
+    cut = SimpleNamespace(traj=np.zeros((300, simmod.TRAJ_DIM), np.float32))  # each block padded to 48 numbers
+    blocks = pos.reshape(300, -1, len(m))
+    cut.traj.reshape(300, -1, simmod.TRAJ_POSE_DIM)[:, :, :len(m)] = blocks
     rows = [0, 7, 150, 299]
+    # exp(-(1 - c) / σ) at the part's σ
+    want = simmod.similarity_rows(cut, rows, "moves", compiled=compiled) ** (simmod.MOVES_SIGMA / simmod.PART_SIGMA)
     got = simmod.similarity_rows(f, rows, "moves", part=part, compiled=compiled)
-    want = np.array([[np.exp(-_shifted_distance(pos[a], pos[b]) / (len(m) // 3) / simmod.PART_REACH ** 2)
-                      for b in rows] for a in range(300)])
-    np.testing.assert_allclose(got, want, atol=2e-5)
+    np.testing.assert_allclose(got, want, atol=2e-6)
     assert np.all(got[rows, np.arange(len(rows))] == 1.0)
     whole = simmod.similarity_rows(f, rows, "moves", part="whole", compiled=compiled)
     np.testing.assert_array_equal(whole, simmod.similarity_rows(f, rows, "moves", compiled=compiled))
@@ -143,46 +127,6 @@ def test_part_sim_is_the_displacement_of_the_part_joints(part, compiled, monkeyp
     assert eros.shape == (300, 4) and eros.min() >= 0.0 and eros.max() <= 1.0
     with pytest.raises(ValueError):
         simmod.similarity_rows(f, rows, "moves", part="feet")
-
-
-def _arms_held(lift: float, forward: float, fps=30.0, seconds=2.0):
-    """A canonical figure holding both arms out from the T pose, raised by
-    ``lift`` and swung forward by ``forward`` radians at the shoulders, knees
-    bending alike in every take (so that no take is still)."""
-    from engine.motion.skeleton import CANONICAL, J, Motion
-
-    n = int(seconds * fps)
-    bend = 0.3 * (1 + np.sin(2 * np.pi * np.arange(n) / fps)) / 2
-    rot = np.zeros((n, CANONICAL.n_joints, 4))
-    rot[..., 3] = 1.0
-    for side, sign in (("Left", 1.0), ("Right", -1.0)):
-        rot[:, J[side + "Arm"]] = Rotation.from_rotvec([0.0, -sign * forward, sign * lift]).as_quat()
-        rot[:, J[side + "Leg"]] = Rotation.from_rotvec(np.outer(bend, [1.0, 0.0, 0.0])).as_quat()
-    root = np.zeros((n, 3))
-    root[:, 1] = 0.95
-    return Motion(CANONICAL, root, rot, fps)
-
-
-def test_arms_raised_are_as_far_as_arms_swung_forward_by_as_much():
-    """The arms held out (the T pose), raised by 45°, or swung forward by 45°:
-    the hands and elbows move as far either way, and a viewer of the arms sees
-    two moves equally far from the first. On the part's joints' displacement
-    they are (record 030); a cosine of the positions from the hips (record 020)
-    found the raised arms nearer, the pose vector being mostly the torso's
-    height above the hips, along which raising the arms moves them."""
-    from engine.library.features import segment_features
-    from engine.motion.skeleton import J
-
-    motions = [_arms_held(0.0, 0.0), _arms_held(np.pi / 4, 0.0), _arms_held(0.0, np.pi / 4)]
-    beats = np.linspace(0, motions[0].n_frames, 5)
-    traj = np.stack([segment_features(mo, 0, mo.n_frames, beats=beats)["traj"] for mo in motions])
-    sim = simmod.similarity_matrix(SimpleNamespace(traj=traj), [0], [1, 2], "moves", part="upper")[0]
-    np.testing.assert_allclose(sim[0], sim[1], atol=1e-4)
-    # How far: elbows and hands each moved by the chord of 45° about the shoulder, the other 6 joints not at all.
-    p0, p1 = (mo.world_positions()[0] for mo in motions[:2])
-    moved = [J[side + end] for side in ("Left", "Right") for end in ("ForeArm", "Hand")]
-    d = np.sum((p1[moved] - p0[moved]) ** 2) / 10
-    np.testing.assert_allclose(sim[0], np.exp(-d / simmod.PART_REACH ** 2), rtol=1e-3)
 
 
 def test_a_hand_is_where_its_chain_puts_it():

@@ -85,13 +85,12 @@ PART_LINKS: dict[str, np.ndarray] = {
 }
 
 
-def _part_positions(part: str) -> tuple[np.ndarray, float]:
+def _part_positions(part: str) -> np.ndarray:
     """``(3·J_P, POSE_DIM)``: from one pose block of a "moves" signature (link
     directions × ``sqrt(β_l)``) to the positions relative to the hips of the
     joints ``part``'s links end at, on the canonical figure (each joint the sum
     of its chain's link directions × bone lengths; every chain from the hips
-    stays inside its part). Scaled so its largest singular value is 1; returned
-    with that scale (metres per unit of the scaled map)."""
+    stays inside its part). Scaled so its largest singular value is 1."""
     rest = CANONICAL.rest_positions()
     ends = {b: (i, a) for i, (a, b) in enumerate(LINKS)}
     rows = []
@@ -102,20 +101,14 @@ def _part_positions(part: str) -> tuple[np.ndarray, float]:
             row[i] = np.linalg.norm(rest[J[LINKS[i][1]]] - rest[J[LINKS[i][0]]]) / np.sqrt(LINK_WEIGHTS[i])
         rows.append(row)
     m = np.kron(np.array(rows), np.eye(3))
-    scale = float(np.linalg.norm(m, 2))
-    return m / scale, scale
+    return m / np.linalg.norm(m, 2)
 
 
 # A mark on a part compares what a viewer sees of that part: where its joints
 # are (head, shoulders, elbows, hands; knees, feet) relative to the hips, not
 # its links' directions one by one, so the chest's lean moves every joint above
 # it (``engine.search.similarity``; docs/decisions/020-part-marks-compare-positions.md).
-# ``PART_POSITION_SCALE[part]``: metres per unit of ``PART_POSITIONS[part]``'s
-# positions (a signature is unit length: about one RMS link direction), so that
-# a part's ``Sim`` can read its joints' displacement in metres (record 030).
-_PART_MAPS = {p: _part_positions(p) for p in BODY_PARTS if p != WHOLE_BODY}
-PART_POSITIONS: dict[str, np.ndarray] = {p: m for p, (m, _) in _PART_MAPS.items()}
-PART_POSITION_SCALE: dict[str, float] = {p: s for p, (_, s) in _PART_MAPS.items()}
+PART_POSITIONS: dict[str, np.ndarray] = {p: _part_positions(p) for p in BODY_PARTS if p != WHOLE_BODY}
 
 # Names of the per-segment arrays, in the order they are stored, and the
 # per-segment shape of each (K = DEFAULT_K eigen directions, L links).

@@ -69,11 +69,14 @@ import weakref
 
 import numpy as np
 
-from engine.library.features import BODY_PARTS, PART_LINKS, PART_POSITION_SCALE, PART_POSITIONS, WHOLE_BODY
+from engine.library.features import BODY_PARTS, PART_LINKS, PART_POSITIONS, WHOLE_BODY
 from engine.library.signatures import TRAJ_DIM, TRAJ_HARMONICS, TRAJ_POSE_DIM, TRAJ_SAMPLES
 from engine.search import kernel as moves_kernel
 
 MOVES_SIGMA = 0.3  # c = 1 - 0.03 (same take, another skeleton) gives Sim 0.9
+# On a part's joint positions the mean pose weighs more (the head is always above the hips) and cosines
+# crowd near 1: a narrower σ gives them the whole body's spread (docs/decisions/020-part-marks-compare-positions.md).
+PART_SIGMA = MOVES_SIGMA / 2
 
 # Circular shifts tried, in samples (⅛ beat steps up to ±½ beat).
 _SHIFTS = np.arange(-2.0, 2.0001, 0.5)
@@ -122,55 +125,43 @@ def _use_kernel(traj, rows_b, compiled: bool) -> bool:
 
 
 def _moves_part(feats, rows_a, rows_b, compiled: bool, part: str) -> np.ndarray:
-    """"moves" Sim on one body part: how far apart the part's joints are,
-    relative to the hips (``PART_POSITIONS[part]``, ``M``, applied to every pose
-    block of the signature, in metres by ``PART_POSITION_SCALE``), at the best
-    of the same shifts,
+    """"moves" Sim on one body part: the same measure on where the part's
+    joints are relative to the hips (``PART_POSITIONS[part]``, ``M``, applied
+    to every pose block of the signature) instead of its links' directions,
 
-        d_P(a, b) = min_s |M t_a − shift_s M t_b|² / J_P,   Sim = exp(−d_P / PART_REACH²),
-
-    ``d_P`` the mean square over the part's ``J_P`` joints and over the bar (the
-    signature's length is its RMS, by Parseval) of the joints' displacement
-    between the two moves: the whole body's ``1 − c = ½ |t_a − shift t_b|²`` on
-    the part's joints, kept at their own scale instead of scaled to unit length
-    again (record 030: a cosine of positions from the hips is blind along the
-    pose vector itself, which the torso's height above the hips dominates, so
-    arms raised or lowered counted less than arms moved sideways).
+        c_P(a, b) = max_s ⟨M t_a, shift_s M t_b⟩ / (|M t_a| |M t_b|),   Sim = exp(−(1 − c_P) / PART_SIGMA).
 
     A shift turns each harmonic of every link alike, so it commutes with ``M``:
-    ``⟨M t, shift M q⟩ = ⟨t, shift G q⟩`` with ``G = MᵀM``, and
-    ``|M t − shift M q|² = |M t|² + |M q|² − 2 ⟨t, shift G q⟩``. The query is
-    turned by ``G``, the lengths ``|M t|`` are the library's (:func:`part_lengths`,
-    computed once per library), and the pass over the library is the same
-    one-pass product as the whole body's, compiled or not (``M``'s largest
-    singular value is 1 and ``|t| = 1``, so the product is at most 1 and the
-    kernel's clip at 1 never bites). ``(A, B) float32``."""
+    ``⟨M t, shift M q⟩ = ⟨t, shift G q⟩`` with ``G = MᵀM``. The query is turned
+    by ``G`` and scaled here, the library row divided by its part's length after
+    the shift maximum (:func:`part_lengths`, computed once per library), and the
+    pass over the library is the same one-pass product as the whole body's,
+    compiled or not (``M``'s largest singular value is 1, so the cosine before
+    that division is at most 1 and the kernel's clip at 1 never bites).
+    ``(A, B) float32``."""
     traj = feats.traj
     lengths = part_lengths(feats, part)
     T = traj if rows_a is None else traj[rows_a]
     Q = (traj[rows_b].reshape(len(rows_b), -1, TRAJ_POSE_DIM) @ _PART_GRAM[part]).reshape(len(rows_b), -1)
+    q_len = lengths[rows_b]
+    np.divide(Q, q_len[:, None], out=Q, where=q_len[:, None] > 0)
     if _use_kernel(traj, rows_b, compiled):
-        c = moves_kernel.log_sims(T, Q, 1.0, KERNEL_TRIG)  # σ = 1: ⟨M t, shift M q⟩ − 1
+        c = moves_kernel.log_sims(T, Q, 1.0, KERNEL_TRIG)  # σ = 1: c - 1
     else:
         c = _moves_numpy(T, Q, sigma=1.0, log=True)
-    # −½ |M t − shift M q|² = (c + 1) − ½ |M t|² − ½ |M q|² = c − (|M t|² − 1) / 2 − (|M q|² − 1) / 2
-    t_sq = (lengths if rows_a is None else lengths[rows_a]).astype(np.float32) ** 2
-    q_sq = lengths[rows_b].astype(np.float32) ** 2
-    c -= ((t_sq - 1.0) * 0.5)[:, None]
-    c -= ((q_sq - 1.0) * 0.5)[None, :]
-    np.minimum(c, 0.0, out=c)
-    c *= 2.0 * _PART_METRES2[part]
+    c += 1.0
+    t_len = (lengths if rows_a is None else lengths[rows_a])[:, None]
+    np.divide(c, t_len, out=c, where=t_len > 0)
+    if np.any(t_len <= 0):  # a part whose signature is all zeros: like nothing
+        c[np.flatnonzero(t_len[:, 0] <= 0)] = 0.0
+    np.minimum(c, 1.0, out=c)
+    c -= 1.0
+    c *= 1.0 / PART_SIGMA
     return np.exp(c, out=c)
 
 
-# A part's joints' RMS displacement (metres, over the joints and the bar) at which its Sim is 1/e: the
-# arms 17 cm apart on average (docs/decisions/030-part-sim-by-displacement.md).
-PART_REACH = 0.17
 # Per body part, ``G = MᵀM`` of its joint-position map, for one pose block of a signature.
 _PART_GRAM = {p: (m.T @ m).astype(np.float32) for p, m in PART_POSITIONS.items()}
-# Per body part, from the squared length of the map's positions to minus ``d_P / PART_REACH²``'s scale.
-_PART_METRES2 = {p: np.float32(PART_POSITION_SCALE[p] ** 2 / (len(m) // 3) / PART_REACH ** 2)
-                 for p, m in PART_POSITIONS.items()}
 _lengths_lock = threading.Lock()
 _lengths: dict = {}  # id(feature array) -> (weakref to it, {part: lengths})
 
