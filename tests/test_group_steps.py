@@ -153,3 +153,21 @@ def test_a_held_foot_steps_before_the_leg_cannot_reach_it():
         toe = stepped.world_positions()[a:b][:, TOES]
         speed = np.linalg.norm(np.gradient(toe[..., [0, 2]], axis=0), axis=-1) * FPS
         assert speed[toe[..., 1] < ev.CONTACT_HEIGHT].max() < 0.1
+
+
+def test_a_foot_the_dance_lifts_lands_where_the_dance_sets_it_down():
+    """A dance lifting its left knee for 12 frames in every 30 (the toe 16 cm up) while it
+    travels: the held foot stepped onto the carried one in a step's time, then flew along with
+    the body and came down at its speed, skating as it touched (0.029 of the contact frames
+    over 3 m in 8 counts, 0.016 over 6 m). The step now lasts until the dance sets it down."""
+    own = standing(_frames())
+    own.root_pos[:, 1] -= 0.01
+    lift = (np.arange(own.n_frames) % 30) < 12
+    for joint, deg in (("LeftUpLeg", -50.0), ("LeftLeg", 80.0)):  # the thigh forward, the shin back
+        a = np.radians(deg) / 2
+        j = CANONICAL.index(joint)
+        own.local_rot[lift, j] = quat.mul(own.local_rot[lift, j], np.array([np.sin(a), 0.0, 0.0, np.cos(a)]))
+    for metres in (3.0, 6.0):
+        placed, stepped, window = _travel(own, metres, 8)
+        assert _skating(placed, window) > 0.5
+        assert _skating(stepped, window) < 0.005

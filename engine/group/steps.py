@@ -11,8 +11,9 @@ by the time the step lifts it (at speed: a run's short stance), or the dance lif
 travel is about to end — it steps, over ``STEP_S``, to half a stride ahead of where the carried
 foot will be when the step ends, within the leg's reach there (the last step: onto it), lifted by
 a half sine of ``LIFT_M`` and moved across by smootherstep only between its first and last
-``STEP_FLAT`` (a foot near the floor does not slide), and stays where it landed.
-A foot the dance has in the air is left as it is. The legs reach by the engine's two-bone IK
+``STEP_FLAT`` (a foot near the floor does not slide), and stays where it landed. A held foot
+the dance lifts steps so too, onto where the carried foot is when the dance sets it down again
+(no sooner than a step). A foot the dance has in the air is otherwise left as it is. The legs reach by the engine's two-bone IK
 (:func:`engine.motion.contacts.two_bone_ik`), the foot keeping its world rotation; each step
 ends on the carried foot, so the last frame of a travel is the placed dance's own.
 """
@@ -99,11 +100,11 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None
     target = carried.copy()
     touched = np.zeros(len(carried), dtype=bool)
     for a, b in windows:
-        held, step = None, None  # held (x, z); step: (first frame, from (x, z))
+        held, step = None, None  # held (x, z); step: (first frame, from (x, z), to (x, z), frames)
         for f in range(a, len(carried)):
             c = carried[f]
             if step is not None:
-                s = (f - step[0]) / n_step
+                s = (f - step[0]) / step[3]
                 land = step[2]
                 if s < 1.0:
                     h = np.clip((s - STEP_FLAT) / (1.0 - 2 * STEP_FLAT), 0.0, 1.0)  # moves only once lifted
@@ -120,7 +121,11 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None
             far = np.inf if held is None else float(np.hypot(*(c[[0, 2]] - held)))
             if not planted[f]:
                 if held is not None and far > LAND_M:
-                    step = (f, held.copy(), _landing(carried, f, n_step, b, ahead=False))
+                    # It lands where the dance sets it down again, no sooner than a step: carried
+                    # in the air at the body's speed, it came down sliding.
+                    down = np.nonzero(planted[f:b])[0]
+                    n_air = max(n_step, int(down[0]) if len(down) else 0)
+                    step = (f, held.copy(), _landing(carried, f, n_air, b, ahead=False), n_air)
                     target[f] = [held[0], c[1], held[1]]
                     touched[f] = True
                 else:
@@ -132,7 +137,7 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None
             ending = f >= b - 2 * n_step
             if far > stride or (ending and far > LAND_M) or _out_of_reach(reach, held, f + flat):
                 step = (f, held.copy(), _landing(carried, f, n_step, b, ahead=not ending, stride=stride,
-                                                 reach=reach))
+                                                 reach=reach), n_step)
             target[f] = [held[0], c[1], held[1]]
             touched[f] = True
     return target, touched
