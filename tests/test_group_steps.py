@@ -76,14 +76,9 @@ def test_a_foot_low_on_the_dances_own_floor_steps():
     assert _skating(stepped, window) < 0.02
 
 
-def test_steps_that_meet_another_body_give_the_slide_back_only_around_where_they_meet():
-    """A low body (1 m across, its head at knee height) just behind a dancer's start: the held
-    rear foot meets it for a few frames after the body leaves, the sliding one would not. The
-    whole travel's steps were given back for those frames (skating 0.64); now only a step's time
-    around them is, blended in and out, and the rest of the travel still steps."""
-    from engine.group import bodies as bd
-    from engine.group.steps import keep_apart
-
+def _low_body_behind():
+    """A dancer travelling 3 m along +x past a low body (its head at knee height) standing just
+    behind its start: ``(own, placed, windows, stepped)`` of the two."""
     bb = grid(6)
     n = _frames()
     own = [standing(n), standing(n)]
@@ -95,7 +90,18 @@ def test_steps_that_meet_another_body_give_the_slide_back_only_around_where_they
     tracks = st.spot_tracks(forms, trs, n, FPS)
     placed = [st.place(own[d], tracks[d], st.arrival_frames(forms, trs, d, n, FPS)) for d in range(2)]
     windows = [travel_windows(trs, d, FPS, n) for d in range(2)]
-    stepped = [step_during_travel(placed[d], own[d], windows[d]) for d in range(2)]
+    return own, placed, windows, [step_during_travel(placed[d], own[d], windows[d]) for d in range(2)]
+
+
+def test_steps_that_meet_another_body_give_the_slide_back_only_around_where_they_meet():
+    """A low body (1 m across, its head at knee height) just behind a dancer's start: the held
+    rear foot meets it for a few frames after the body leaves, the sliding one would not. The
+    whole travel's steps were given back for those frames (skating 0.64); now only a step's time
+    around them is, blended in and out, and the rest of the travel still steps."""
+    from engine.group import bodies as bd
+    from engine.group.steps import keep_apart
+
+    own, placed, windows, stepped = _low_body_behind()
     unstepped = set(bd.overlap_frames(bd.body(placed[0]), bd.body(placed[1])).tolist())
     assert set(bd.overlap_frames(bd.body(stepped[0]), bd.body(stepped[1])).tolist()) - unstepped
     out = keep_apart(stepped, placed, windows, own=own)
@@ -115,18 +121,7 @@ def test_only_the_leg_that_meets_another_body_slides():
     from engine.group import bodies as bd
     from engine.group.steps import keep_apart
 
-    bb = grid(6)
-    n = _frames()
-    own = [standing(n), standing(n)]
-    own[0].root_pos[:, 1] -= 0.01
-    own[1].root_pos[:, 1] -= 0.8
-    forms = [st.Formation(0, (st.Spot(-1.5, 0.0), st.Spot(-1.8, 0.0))),
-             st.Formation(3, (st.Spot(1.5, 0.0), st.Spot(-1.8, 0.0)), travel_counts=8)]
-    trs = st.travels(forms, bb)
-    tracks = st.spot_tracks(forms, trs, n, FPS)
-    placed = [st.place(own[d], tracks[d], st.arrival_frames(forms, trs, d, n, FPS)) for d in range(2)]
-    windows = [travel_windows(trs, d, FPS, n) for d in range(2)]
-    stepped = [step_during_travel(placed[d], own[d], windows[d]) for d in range(2)]
+    own, placed, windows, stepped = _low_body_behind()
     out = keep_apart(stepped, placed, windows, own=own)
     unstepped = set(bd.overlap_frames(bd.body(placed[0]), bd.body(placed[1])).tolist())
     assert set(bd.overlap_frames(bd.body(out[0]), bd.body(out[1])).tolist()) <= unstepped
