@@ -39,8 +39,10 @@ LOW_M = 0.05  # a foot this near its rest height (or its toe this near the dance
 # whether the dance has it planted or not
 FLOOR_PERCENTILE = 1  # a travel's floor: its toes' lowest, glitches aside (as the skating figure's)
 NARROW_STRIDES_M = (0.15, 0.08)  # strides tried, legs nearer under the body, before steps are given up
-GIVE_BACK_STEPS = (1, 3)  # then the slide given back only around the frames that meet, this many steps
-# either side, before the whole travel's steps are; there only to the legs that meet when nothing else does
+GIVE_BACK_STEPS = (1, 3, 1, 3)  # then the slide given back only around the frames that meet, this many
+# steps either side, before the whole travel's steps are; in the first two only to the legs that meet
+# when nothing else does, then to the whole body (a leg given back alone still bends to the dipped hips)
+LEGS_ONLY = 2
 LEG_CAPSULES = {"Left": ("left_thigh", "left_shin"), "Right": ("right_thigh", "right_shin")}  # bodies.CAPSULES'
 
 
@@ -273,7 +275,8 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
                         elif k < len(narrow) + len(GIVE_BACK_STEPS):
                             lo, hi = _reach(a, b, out[d].fps)
                             meet = sorted(f for f in new if lo <= f < hi)
-                            legs = _meeting_legs(bodies[d], bodies[i if d == j else j], meet)
+                            legs = _meeting_legs(bodies[d], bodies[i if d == j else j], meet) \
+                                if k - len(narrow) < LEGS_ONLY else []
                             slid = placed[d]
                             if legs and own is not None:  # only the legs that meet slide; the others step on
                                 if (d, a, b) not in reads:
