@@ -224,8 +224,8 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
 def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), own=None, progress=None) -> list:
     """``stepped`` motions, with a dancer's travel stepped again with shorter strides
     (:data:`NARROW_STRIDES_M`, when ``own``, the dances before placing, are given) — the legs
-    nearer under the body — then given back to the slide around the frames that meet (only the
-    legs that meet, when nothing else of it does: the other foot steps on), and at last put back
+    nearer under the body — then given back to the slide around the frames that meet (first only
+    the legs that meet, when nothing else of it does: the other foot steps on), and at last put back
     to its unstepped ``placed`` frames, wherever its stepping legs would overlap another dancer
     the unstepped ones did not. ``progress``:
     cancelled between the bodies and pairs it measures."""
