@@ -72,6 +72,7 @@ import numpy as np
 
 from engine.progress import NULL, Progress
 from engine.search.map_neighbours import MAP_NEIGHBOURS, projected_signatures, sim_neighbours
+from engine.search.map_refine import refined_layout
 
 log = logging.getLogger(__name__)
 
@@ -160,7 +161,8 @@ def lay_out(feats, *, init=None, seed: int = 0, progress: Progress | None = None
         dist = -np.log(np.maximum(sim.astype(np.float64), 1e-12))
         xy = _sklearn_tsne(idx, dist, min(PERPLEXITY, (idx.shape[1] - 1) / 3.0), start, seed, early)
     else:
-        xy = _open_tsne(idx, start, seed, early, progress.sub(0.4, 1.0))
+        xy = _open_tsne(idx, start, seed, early, progress.sub(0.4, 0.8))
+    xy = refined_layout(xy, idx[:, :MAP_NEIGHBOURS], seed=seed, progress=progress.sub(0.8, 1.0))
     progress.update(1.0)
     return np.ascontiguousarray(xy, dtype=np.float32)
 
