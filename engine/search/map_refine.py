@@ -1,5 +1,5 @@
-"""The move map's last step: points moved, one at a time, to where more of the
-map's ``k`` nearest points are among their ``k`` nearest moves (:mod:`engine.search.move_map`).
+"""The move map's last step: points moved to where more of the map's ``k``
+nearest points are among their ``k`` nearest moves (:mod:`engine.search.move_map`).
 
 t-SNE keeps a point's neighbours near it, but not *the* ``k`` nearest: at 100,000
 segments a t-SNE map keeps 0.44 of its own lists' 10 nearest among the map's
@@ -18,8 +18,9 @@ it leaves or enters:
 - ``p`` was not, and ``|x − q|`` is inside ``q``'s ``k``-th: ``p`` comes in, the
   ``k``-th leaves: ``[p ∈ L_q] − [k-th ∈ L_q]``.
 
-The gain is exact (ties aside) for the points ``q`` among the ``NEAR`` nearest to
-``x`` (a point farther than that whose ``k``-th reaches ``x`` is missed).
+The gain is exact (ties aside; every point ``p`` leaves is counted, and of those it
+may enter, the ``NEAR`` nearest to ``x``: a point farther than that whose ``k``-th
+reaches ``x`` is missed).
 
 **Where a point may go.** Beside each of its ``k`` listed moves (twice, at a random
 angle, ``JITTER`` and half of it times that move's own nearest distance on the map)
@@ -43,7 +44,7 @@ SETTLED = 0.005  # a sweep moving fewer than this share of the points is the las
 BATCHES = 20  # a sweep's points in this many batches, each weighed on the same map
 CHUNK = 500  # points weighed at once (memory: about 30 kB a point)
 NEAR = 30  # the points around a place whose lists a move there may enter
-JITTER = 0.3  # a place beside a listed move: this many times that move's nearest distance on the map
+JITTER = 1.0  # a place beside a listed move: this many times that move's nearest distance on the map
 
 
 def map_hits(xy, lists) -> np.ndarray:
