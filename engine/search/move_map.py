@@ -6,15 +6,25 @@ each segment's ``LAYOUT_NEIGHBOURS`` (10) nearest moves under ``Sim``
 (:func:`engine.search.map_neighbours.sim_neighbours`; :func:`uniform_affinities`:
 ``p_j|i = 1/10`` on the list, symmetrised), started from the signatures' first two
 principal axes (so the same library gives the same map, and a map made again from
-an old one's positions moves little). The optimisation is openTSNE's (Barnes–Hut
+an old one's positions moves little); then each point moved to where more of its
+10 nearest points on the map are its 10 listed moves
+(:func:`engine.search.map_refine.refined_layout`: t-SNE keeps a move's group
+near it, not its 10 nearest; docs/decisions/031). The optimisation is openTSNE's (Barnes–Hut
 below 10,000 points, FFT-interpolated gradients above, one thread); without
 openTSNE installed, scikit-learn's Barnes–Hut t-SNE on 60 neighbours, distance
 ``−log Sim = (1 − c)/σ``, perplexity 19 (scikit-learn comes with librosa; slower).
 Layout at 100,000 segments: 0.65 GB of peak memory; 85–175 s of CPU for the
-t-SNE and 150 s for the lists (``bench/bench_move_map.py``, docs/decisions/024;
-once per library revision, on a worker: stored).
+t-SNE, 150 s for the lists and 158 s for the last step (``bench/bench_move_map.py``,
+docs/decisions/024 and 031; once per library revision, on a worker: stored).
 
-*Why these settings* (``bench/bench_move_map.py``; the share of each point's 10
+*The last step* (docs/decisions/031; tuned on the shared library and 20,000 seed 1,
+judged on 20,000 seed 2 and 100,000): the agreement of the t-SNE alone and with the
+step, shared 0.474 → 0.521, 20,000 seed 1 0.620 → 0.676, seed 2 0.625 → 0.685,
+100,000 0.428 → 0.515. Aimed at the exact 10 nearest of every shared segment
+instead of the found lists, the step reaches 0.523: the plane can keep more than the
+t-SNE variants below did.
+
+*Why these t-SNE settings* (``bench/bench_move_map.py``; the share of each point's 10
 nearest points on the map that are among its 10 nearest moves under ``Sim``, 300
 rows; chosen on the shared library and a 20,000-segment varied library, judged on
 another seed's 20,000 and on 100,000; docs/decisions/024): the 10-neighbour uniform
