@@ -60,11 +60,13 @@ neighbours as well. Holding out the last 3 of the shared library's 18 takes
 (54 segments) and placing them so: their neighbour agreement is 0.35 (the
 fallback: 0.29), against 0.45 when the whole library is laid out at once
 (session 18's 60-neighbour layout; the bench's last 5% of the shared takes, on
-the 10-neighbour layout: 0.35 placed, 0.39 laid out whole). When more than
+the 10-neighbour layout: 0.35 placed, 0.39 laid out whole; with the last step,
+record 031: 0.346 placed, not refined, against 0.483 laid out whole). When more than
 ``RELAYOUT_SHARE`` of the library is new, the whole map is laid out again,
 started from the old positions and the new ones so placed
 (``MoveMap.relaid``): the old points then move a median 0.05 of the map's size
-(after the best similarity transform; 0.04 with 60 neighbours), the agreement 0.47.
+(after the best similarity transform; 0.04 with 60 neighbours), the agreement 0.47
+(with the last step: moved 0.039, agreement 0.524).
 At 20,000 (the last 5% of the takes new): placed 0.55 against 0.62 laid out
 whole; laid out again, the old points move a median 0.008 of the map, agreement 0.61.
 
