@@ -127,6 +127,20 @@ def test_layout_is_deterministic_and_keeps_neighbours_far_better_than_random():
     assert got >= 0.4 and got > 5 * chance
 
 
+def test_the_layouts_last_step_keeps_more_of_each_moves_nearest_than_the_t_sne_alone(monkeypatch):
+    from engine.search.map_refine import map_hits
+
+    f = varied_moves(300, seed=3)
+    idx, _ = sim_neighbours(f, 10)
+    xy = mm.lay_out(f)
+    monkeypatch.setattr(mm, "refined_layout", lambda xy, lists, **kw: np.asarray(xy, dtype=np.float64))
+    alone = mm.lay_out(f)
+    assert map_hits(xy, idx).mean() > map_hits(alone, idx).mean() + 0.2  # of 10 (here 9.56 against 9.17)
+    rows = np.arange(0, 300, 3)
+    truth = exact_neighbours(f, rows)
+    assert neighbour_agreement(xy, truth, rows) > neighbour_agreement(alone, truth, rows) + 0.02  # 0.962, 0.927
+
+
 def test_placing_new_moves_keeps_the_old_points_and_puts_the_new_near_their_like():
     f = varied_moves(320, seed=4)
     old = np.flatnonzero(f.take != 0)
