@@ -6,15 +6,25 @@ each segment's ``LAYOUT_NEIGHBOURS`` (10) nearest moves under ``Sim``
 (:func:`engine.search.map_neighbours.sim_neighbours`; :func:`uniform_affinities`:
 ``p_j|i = 1/10`` on the list, symmetrised), started from the signatures' first two
 principal axes (so the same library gives the same map, and a map made again from
-an old one's positions moves little). The optimisation is openTSNE's (Barnes–Hut
+an old one's positions moves little); then each point moved to where more of its
+10 nearest points on the map are its 10 listed moves
+(:func:`engine.search.map_refine.refined_layout`: t-SNE keeps a move's group
+near it, not its 10 nearest; docs/decisions/031). The optimisation is openTSNE's (Barnes–Hut
 below 10,000 points, FFT-interpolated gradients above, one thread); without
 openTSNE installed, scikit-learn's Barnes–Hut t-SNE on 60 neighbours, distance
 ``−log Sim = (1 − c)/σ``, perplexity 19 (scikit-learn comes with librosa; slower).
 Layout at 100,000 segments: 0.65 GB of peak memory; 85–175 s of CPU for the
-t-SNE and 150 s for the lists (``bench/bench_move_map.py``, docs/decisions/024;
-once per library revision, on a worker: stored).
+t-SNE, 150 s for the lists and 158 s for the last step (``bench/bench_move_map.py``,
+docs/decisions/024 and 031; once per library revision, on a worker: stored).
 
-*Why these settings* (``bench/bench_move_map.py``; the share of each point's 10
+*The last step* (docs/decisions/031; tuned on the shared library and 20,000 seed 1,
+judged on 20,000 seed 2 and 100,000): the agreement of the t-SNE alone and with the
+step, shared 0.474 → 0.521, 20,000 seed 1 0.620 → 0.676, seed 2 0.625 → 0.685,
+100,000 0.428 → 0.515. Aimed at the exact 10 nearest of every shared segment
+instead of the found lists, the step reaches 0.523: the plane can keep more than the
+t-SNE variants below did.
+
+*Why these t-SNE settings* (``bench/bench_move_map.py``; the share of each point's 10
 nearest points on the map that are among its 10 nearest moves under ``Sim``, 300
 rows; chosen on the shared library and a 20,000-segment varied library, judged on
 another seed's 20,000 and on 100,000; docs/decisions/024): the 10-neighbour uniform
@@ -50,11 +60,13 @@ neighbours as well. Holding out the last 3 of the shared library's 18 takes
 (54 segments) and placing them so: their neighbour agreement is 0.35 (the
 fallback: 0.29), against 0.45 when the whole library is laid out at once
 (session 18's 60-neighbour layout; the bench's last 5% of the shared takes, on
-the 10-neighbour layout: 0.35 placed, 0.39 laid out whole). When more than
+the 10-neighbour layout: 0.35 placed, 0.39 laid out whole; with the last step,
+record 031: 0.346 placed, not refined, against 0.483 laid out whole). When more than
 ``RELAYOUT_SHARE`` of the library is new, the whole map is laid out again,
 started from the old positions and the new ones so placed
 (``MoveMap.relaid``): the old points then move a median 0.05 of the map's size
-(after the best similarity transform; 0.04 with 60 neighbours), the agreement 0.47.
+(after the best similarity transform; 0.04 with 60 neighbours), the agreement 0.47
+(with the last step: moved 0.039, agreement 0.524).
 At 20,000 (the last 5% of the takes new): placed 0.55 against 0.62 laid out
 whole; laid out again, the old points move a median 0.008 of the map, agreement 0.61.
 
@@ -72,6 +84,7 @@ import numpy as np
 
 from engine.progress import NULL, Progress
 from engine.search.map_neighbours import MAP_NEIGHBOURS, projected_signatures, sim_neighbours
+from engine.search.map_refine import refined_layout
 
 log = logging.getLogger(__name__)
 
@@ -160,7 +173,8 @@ def lay_out(feats, *, init=None, seed: int = 0, progress: Progress | None = None
         dist = -np.log(np.maximum(sim.astype(np.float64), 1e-12))
         xy = _sklearn_tsne(idx, dist, min(PERPLEXITY, (idx.shape[1] - 1) / 3.0), start, seed, early)
     else:
-        xy = _open_tsne(idx, start, seed, early, progress.sub(0.4, 1.0))
+        xy = _open_tsne(idx, start, seed, early, progress.sub(0.4, 0.8))
+    xy = refined_layout(xy, idx[:, :MAP_NEIGHBOURS], seed=seed, progress=progress.sub(0.8, 1.0))
     progress.update(1.0)
     return np.ascontiguousarray(xy, dtype=np.float32)
 
