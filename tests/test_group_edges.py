@@ -74,5 +74,24 @@ def test_evaluate_reports_how_far_each_root_went_past_the_edge():
     out_front.root_pos[:, 2] += np.linspace(0.0, 1.4, n)  # walks to 0.4 m past the front edge
     out_side.root_pos[:, 0] -= np.linspace(0.0, 4.25, n)  # to 0.25 m past the left edge
     group = SimpleNamespace(motions=[inside, out_front, out_side])
-    assert gev.off_stage(group) == pytest.approx([0.0, 0.4, 0.25])
-    assert gev.off_stage(group, st.Stage(width=20.0, depth=20.0)) == [0.0, 0.0, 0.0]
+    assert gev.beyond_stage(group) == pytest.approx([0.0, 0.4, 0.25])
+    assert gev.beyond_stage(group, st.Stage(width=20.0, depth=20.0)) == [0.0, 0.0, 0.0]
+
+
+def test_a_dance_that_walks_off_the_stage_is_held_nearer_its_spot():
+    """A dancer 1 m from the right edge whose dance walks 1.5 m to the right: placed on its spot,
+    its root went 0.5 m past the edge. It is now tethered before any pair is met, with the least
+    share of its own travel taken out that keeps it inside the margin's line; its partner, whose
+    dance stands, is left alone."""
+    bb = grid(4)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    walker = standing(n)
+    walker.root_pos[:, 0] += np.linspace(0.0, 1.5, n)
+    forms = [st.Formation(0, (st.Spot(-5.0, 0.0), st.Spot(5.0, 0.0)))]
+    out = solve([standing(n), walker], forms, bb, FPS)
+    assert _furthest_out(out.motions, 0.25) == pytest.approx([0.0, 0.0], abs=1e-3)
+    assert [(a.kind, a.pair, a.params["share"]) for a in out.actions] == [("tether", (1,), 0.5)]
+    assert out.actions[0].params["past_edge_m"] == 0.5 and "dancer 2's own travel took it 0.50 m past" in \
+        out.actions[0].text and out.actions[0].to_json()["dancers"] == [1]
+    assert out.motions[1].root_pos[-1, 0] == pytest.approx(5.75)  # half its walk taken out
+    assert np.abs(out.motions[0].root_pos[:, 0] + 5.0).max() < 1e-9

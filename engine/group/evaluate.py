@@ -94,7 +94,7 @@ def _keyframe_figures(group, errors) -> list[dict]:
             for f, e in zip(sorted(group.formations, key=lambda f: f.bar), errors)]
 
 
-def off_stage(group, stage: Stage | None = None) -> list[float]:
+def beyond_stage(group, stage: Stage | None = None) -> list[float]:
     """Per dancer, the furthest its root on the floor went past ``stage``'s edges (default: the
     12 × 8 m stage the solver keeps it on), m; 0.0 for a dancer who stayed on it."""
     stage = stage or Stage()
@@ -169,7 +169,7 @@ def evaluate_group(group, song, *, library=None, one_dancer=True, stage: Stage |
     pairs = _pair_figures(group)
     at_keyframes = keyframe_errors(group)
     errors = formation_errors(group, at_keyframes)
-    outside = off_stage(group, stage)
+    outside = beyond_stage(group, stage)
     dancers = []
     for d, dancer in enumerate(group.dancers):
         row = {"name": dancer.name, "formation_error_m": errors[d], "off_stage_m": outside[d],

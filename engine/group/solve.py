@@ -18,6 +18,8 @@ that leaves no overlap of either dancer with anyone in that period:
    dances' own root travel taken out over the period, let go again over the next travel — alone,
    then with the keyframe spread as in 3.
 
+No fix may take a dancer's root further past the stage's edges than it was, and before any
+pair is met a dancer whose own dance carries it off is tethered (:mod:`engine.group.edges`).
 When no fix clears the pair (nor a trade or a chain, see :func:`_chain`), the trial that leaves
 the period fewest overlap frames in all is kept if that is fewer than now, and the pair is met
 again from there (a bend clears a crosser's pass, then a wider spacing its arrival); each such
@@ -35,6 +37,7 @@ import numpy as np
 
 from engine.dance.compose import frame_ceil
 from engine.group import bodies as bd
+from engine.group import edges as eg
 from engine.group import lanes as ln
 from engine.group import stage as st
 from engine.group.solved import REASONS, Action, Solved, Unsolved  # noqa: F401 (REASONS: the editor's codes)
@@ -250,27 +253,11 @@ def _pairs_with(dancers, n, allowed):
             if (i in dancers or j in dancers) and (i, j) not in allowed]
 
 
-def _leaves_stage(trial: _Layout, base: _Layout, dancers, frames) -> bool:
-    """Whether ``trial`` takes one of ``dancers`` further past the stage's edges (less
-    :data:`engine.group.stage.EDGE_MARGIN_M`) than ``base`` had it (:meth:`engine.group.stage.Stage.pushed_out`):
-    the frames it places that dancer otherwise, against ``base`` over those and the period's
-    ``frames`` (its spots are there: a dancer the creator stood near an edge may stay as near)."""
-    for d in dancers:
-        changed = trial.changed_frames(d, base)
-        if not changed.any():
-            continue
-        was = changed.copy()
-        was[frames] = True
-        if trial.stage.pushed_out(base.root_path(d)[was], trial.root_path(d)[changed]):
-            return True
-    return False
-
-
 def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     """Whether ``trial`` leaves ``pair`` apart over the period ``span`` without making any other
     pair among ``dancers`` overlap in more of its frames than ``base`` did (or, where ``rule``
     allows a trade, with fewer overlap frames there in all), and without taking anyone further
-    off the stage (:func:`_leaves_stage`; a trial that cleared the pair but would is noted in
+    off the stage (:func:`engine.group.edges.leaves_stage`; a trial that cleared the pair but would is noted in
     ``trial.refused``). A pair of dancers the trial did not move overlaps as in ``base``, so only
     pairs with a moved dancer are measured."""
     if rule.progress is not None:
@@ -285,7 +272,7 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     hits = len(rule.allowed.banned(pair, trial.overlaps_in(pair[0], pair[1], frames, rigid)))
     if hits and rule.alone is None:
         return False
-    if _leaves_stage(trial, base, sorted(moved), frames):
+    if eg.leaves_stage(trial, base, sorted(moved), frames):
         if not hits:
             trial.refused.add(tuple(pair))
         return False
@@ -664,14 +651,6 @@ def _still_unsolved(layout: _Layout, periods: _Periods, unsolved, allowed) -> li
     return out
 
 
-def _own_travel(layout: _Layout) -> ln.Edge:
-    """The stage and each dancer's own root travel about its dot ``(D, F, 2)`` m, on the creator's
-    travels: the root path is the dot plus it, and a bend moves only the dot (a stagger retimes it
-    too, a little: lanes read the straight timing's)."""
-    tracks = st.spot_tracks(layout.formations, layout.travels, layout.n_frames, layout.fps)
-    return ln.Edge(layout.stage, np.stack([layout.root_path(d) - tracks[d].xz for d in range(len(layout.local))]))
-
-
 def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset(), progress=None, edge=None):
     """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an
     :class:`Action`; a keyframe's held dancers keep their travels, pairs ``allowed`` to touch (all
@@ -722,14 +701,13 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     layout = _Layout(formations=forms, travels=st.travels(forms, bar_beats), local=local,
                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
                      hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions], stage=stage)
-    if lanes:
-        travels, lane_actions = _lanes(forms, bar_beats, fps, reach, allowed, progress, edge=_own_travel(layout))
-        layout = replace(layout, travels=travels)
-    else:
-        lane_actions = []
     starts = frame_ceil(np.asarray(bar_beats)[:, 0], fps)
-    periods = _periods(layout)
-    actions, unsolved, given_up, cache, dirty = lane_actions, [], set(), {}, set(range(len(motions)))
+    periods = _periods(layout)  # the keyframes' counts: no lane nor fix moves them
+    layout, actions = eg.onto_stage(layout, periods, _tethered, TETHER_SHARES, starts)
+    if lanes:
+        travels, lane_actions = _lanes(forms, bar_beats, fps, reach, allowed, progress, edge=eg.own_travel(layout))
+        layout, actions = replace(layout, travels=travels), actions + lane_actions
+    unsolved, given_up, cache, dirty = [], set(), {}, set(range(len(motions)))
     previous = None
     for _ in range(MAX_ROUNDS):
         check()

@@ -10,7 +10,10 @@ from dataclasses import dataclass, field
 @dataclass(frozen=True)
 class Action:
     """A fix kept: ``kind`` ``"stagger"`` | ``"curve"`` | ``"widen"`` | ``"tether"``, at ``bar`` for ``pair``
-    (keyframe ``keyframe``), ``frames_before`` overlapping frames in the period, 0 after;
+    (keyframe ``keyframe``), ``frames_before`` overlapping frames in the period, 0 after (a
+    ``pair`` of one dancer: a tether that keeps its dance on the stage, :mod:`engine.group.edges`,
+    ``frames_before`` the frames its root went further out than its spot, ``params`` with
+    ``past_edge_m`` and ``margin_m``);
     ``params`` the fix's figures (who goes first, bends in m, the spread factor or metres apart, the tether share;
     ``frames_left``: the period's overlap frames a fix that only lowered them left, for the next)."""
 
@@ -23,8 +26,14 @@ class Action:
 
     @property
     def text(self) -> str:
-        i, j = self.pair
         p = self.params
+        if len(self.pair) == 1:
+            where = (f"{p['past_edge_m']:.2f} m past the stage's edge" if p["past_edge_m"] > 0
+                     else f"within {p['margin_m']:.2f} m of the stage's edge")
+            return (f"bar {self.bar + 1}: dancer {self.pair[0] + 1}'s own travel took it {where} "
+                    f"({self.frames_before} frames); held nearer its spot ({100 * p['share']:.0f} % of its own "
+                    "travel taken out)")
+        i, j = self.pair
         if self.kind == "stagger":
             how = f"dancer {p['first'] + 1} travels first, dancer {p['second'] + 1} after"
         elif self.kind == "curve":
