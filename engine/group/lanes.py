@@ -14,8 +14,9 @@ Dots that stay apart keep the creator's straight, simultaneous paths, and what a
 clear is left to the body solver. Given an :class:`Edge`, no lane takes a dancer's root (its dot
 plus its dance's own travel about it) further past the stage's edges, less
 :data:`engine.group.stage.EDGE_MARGIN_M`, than the creator's paths had it: a bend off the stage is
-refused and the next candidate (the other side, one dancer alone, a larger bulge) tried. Checking dots is one array operation per candidate, so a
-six-dancer crossing costs milliseconds, not the bodies' seconds.
+refused and the next candidate (the other side, one dancer alone, a larger bulge) tried.
+Checking dots is one array operation per candidate, so a six-dancer crossing costs
+milliseconds, not the bodies' seconds.
 """
 from __future__ import annotations
 

@@ -257,9 +257,9 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     """Whether ``trial`` leaves ``pair`` apart over the period ``span`` without making any other
     pair among ``dancers`` overlap in more of its frames than ``base`` did (or, where ``rule``
     allows a trade, with fewer overlap frames there in all), and without taking anyone further
-    off the stage (:func:`engine.group.edges.leaves_stage`; a trial that cleared the pair but would is noted in
-    ``trial.refused``). A pair of dancers the trial did not move overlaps as in ``base``, so only
-    pairs with a moved dancer are measured."""
+    off the stage (:func:`engine.group.edges.leaves_stage`; a trial that cleared the pair but
+    would is noted in ``trial.refused``). A pair of dancers the trial did not move overlaps as in
+    ``base``, so only pairs with a moved dancer are measured."""
     if rule.progress is not None:
         rule.progress.check()
     frames = _check_frames(trial, span)
