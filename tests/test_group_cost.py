@@ -2,6 +2,7 @@
 import numpy as np
 
 from engine.group import bodies as bd
+from engine.group import layout as gl
 from engine.group import solve as sv
 from engine.group import stage as st
 from test_group import FPS, grid, standing
@@ -11,7 +12,7 @@ def _layout(motions, forms, bb):
     """The solver's state for ``motions`` on ``forms``, as :func:`engine.group.solve.solve` builds it."""
     n = motions[0].n_frames
     forms = sorted(forms, key=lambda f: f.bar)
-    return sv._Layout(formations=forms, travels=st.travels(forms, bb), local=[bd.body(m) for m in motions],
+    return gl.Layout(formations=forms, travels=st.travels(forms, bb), local=[bd.body(m) for m in motions],
                       roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n, fps=FPS, hold_on_spot=False,
                       tethers=[np.zeros(n) for _ in motions])
 
@@ -72,10 +73,10 @@ def test_placed_centres_are_remembered_per_placement_not_per_dancer():
     the base's own arrays; a memo keyed on the dancer alone would hand the trial the base's."""
     layout = _drifting_four()
     base = [layout.placed_centres(d) for d in range(4)]
-    periods = sv._periods(layout)
+    periods = gl.periods_of(layout)
     trial = sv._tethered(layout, (1, 2), (0, layout.n_frames), 0.75, periods)
     for d in range(4):
-        fresh = sv._placed_centres(trial.local[d].centre, *trial.placement(d))
+        fresh = gl.placed_centres(trial.local[d].centre, *trial.placement(d))
         assert np.array_equal(trial.placed_centres(d), fresh)
         if d in (1, 2):
             assert trial.key(d) != layout.key(d)

@@ -32,7 +32,7 @@ def leaves_stage(trial, base, dancers, frames) -> bool:
     """Whether layout ``trial`` takes one of ``dancers`` further past the stage's edges than
     ``base`` had it: over the frames it places that dancer otherwise, against ``base`` over
     those and the period's ``frames`` (the period's spots are there). Layouts as
-    :class:`engine.group.solve._Layout` (``changed_frames``, ``root_path``, ``stage``)."""
+    :class:`engine.group.layout.Layout` (``changed_frames``, ``root_path``, ``stage``)."""
     for d in dancers:
         changed = trial.changed_frames(d, base)
         if not changed.any():

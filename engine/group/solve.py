@@ -30,8 +30,7 @@ in the dance's own frame; each candidate only turns and moves them (``bodies.mov
 """
 from __future__ import annotations
 
-from collections import OrderedDict
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -39,6 +38,7 @@ from engine.dance.compose import frame_ceil
 from engine.group import bodies as bd
 from engine.group import edges as eg
 from engine.group import lanes as ln
+from engine.group.layout import Layout, Periods, periods_of
 from engine.group import stage as st
 from engine.group.solved import REASONS, Action, Solved, Unsolved  # noqa: F401 (REASONS: the editor's codes)
 
@@ -52,269 +52,9 @@ SAME_SPOT_M = 0.05  # two spots closer than this cannot be widened apart
 MAX_ROUNDS = 200
 CHAIN_TRIES = 6  # fixes that clear a pair alone tried as a chain's first step (see _chain)
 CHAIN_PAIRS = 2  # pairs such a fix may put in the way, each then fixed in turn
-MEMO_PLACEMENTS = 256  # whole-song placements a solve keeps (3 min at 30 fps: 130 kB each)
-MEMO_PAIRS = 4096
-ENVELOPE_MARGIN_M = 1e-6  # two envelopes this much farther apart than the reaches are culled
 
 
-@dataclass
-class _Layout:
-    """The mutable state of the solver: formations and travels, with the placed bodies they give."""
-
-    formations: list
-    travels: list
-    local: list  # Body per dancer, in the dance's own frame
-    roots: list  # (F, 2) root xz per dancer
-    n_frames: int
-    fps: float
-    hold_on_spot: bool
-    tethers: list  # (F,) per dancer: the share of its own travel taken out (see stage.placement)
-    stage: st.Stage = field(default_factory=st.Stage)
-    # Pairs a trial cleared but was refused for taking a dancer off the stage (:func:`_clears`),
-    # shared by every layout of one solve and emptied for each conflict: its reason if it is left.
-    refused: set = field(default_factory=set, repr=False, compare=False)
-
-    # Whole-song placements and pair overlaps, shared by every layout of one solve and keyed by
-    # what places a dancer (``key``): a trial places again only the dancers it changed.
-    memo: dict = field(default_factory=dict, repr=False, compare=False)
-    _keys: dict = field(default_factory=dict, init=False, repr=False, compare=False)
-
-    def key(self, d: int) -> "_Key":
-        """What places dancer ``d``: its first spot, its travels and its tether."""
-        if not self._keys:  # every dancer's at once: one pass over the travels
-            first = min(self.formations, key=lambda f: f.bar).spots
-            trs = [[] for _ in self.local]
-            for tr in self.travels:  # spots as their numbers: equal as the Spots are, hashed in C
-                trs[tr.dancer].append((tr.keyframe, _spot(tr.start), _spot(tr.end), tr.t0, tr.t1, tr.bend_m))
-            for i in range(len(self.local)):
-                self._keys[i] = _Key((i, _spot(first[i]), tuple(trs[i]), self._tether_bytes(i)))
-        return self._keys[d]
-
-    def _tether_bytes(self, d: int) -> bytes:
-        """Dancer ``d``'s tether as bytes, once per array: a trial shares the arrays of the
-        dancers it does not tether (:func:`_tethered` copies, never writes in place), so its key
-        reuses their bytes (and their hash, which bytes keep) instead of copying 43 kB a dancer."""
-        w = self.tethers[d]
-        got = self.memo.get("tether", {}).get(id(w))
-        if got is not None and got[0] is w:
-            return got[1]
-        return self._remember("tether", id(w), (w, w.tobytes()), MEMO_PLACEMENTS)[1]
-
-    def _remember(self, kind: str, key, value, limit: int):
-        store = self.memo.setdefault(kind, OrderedDict())
-        store[key] = value
-        while len(store) > limit:
-            store.popitem(last=False)
-        return value
-
-    def placement(self, d: int):
-        """Dancer ``d``'s rigid move per frame over the whole song: ``(yaw (F,), shift (F, 2))``."""
-        k = self.key(d)
-        got = self.memo.get("place", {}).get(k)
-        if got is None:
-            track = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=[d])[d]
-            arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
-            got = st.placement(track, self.roots[d], arr, hold_on_spot=self.hold_on_spot, tether=self.tethers[d])
-            self._remember("place", k, got, MEMO_PLACEMENTS)
-        return got
-
-    def root_path(self, d: int) -> np.ndarray:
-        """Dancer ``d``'s placed root on the floor over the whole song ``(F, 2)`` m."""
-        k = self.key(d)
-        got = self.memo.get("root", {}).get(k)
-        if got is None:
-            yaw, shift = self.placement(d)
-            r, c, s = self.roots[d], np.cos(yaw), np.sin(yaw)
-            got = np.stack([c * r[:, 0] + s * r[:, 1], -s * r[:, 0] + c * r[:, 1]], axis=1) + shift
-            self._remember("root", k, got, MEMO_PLACEMENTS)
-        return got
-
-    def rigid(self, dancers, frames) -> dict:
-        """Each dancer's rigid move at ``frames`` (indices): ``{d: (yaw (n,), shift (n, 2))}``, cut
-        from its remembered whole-song placement, or computed at those frames alone."""
-        frames = np.asarray(frames, dtype=np.int64)
-        cut = slice(int(frames[0]), int(frames[-1]) + 1) if _contiguous(frames) else frames
-        out, todo = _Rigid(), []
-        for d in dancers:
-            got = self.memo.get("place", {}).get(self.key(d))
-            if got is not None:
-                out[d] = (got[0][cut], got[1][cut])
-                out.whole[d] = cut
-            else:
-                todo.append(d)
-        if todo:
-            tracks = st.spot_tracks(self.formations, self.travels, self.n_frames, self.fps, dancers=todo,
-                                    frames=frames)
-            for d in todo:
-                arr = st.arrival_frames(self.formations, self.travels, d, self.n_frames, self.fps)
-                root = self.roots[d]
-                out[d] = st.placement(tracks[d], root[frames], arr, hold_on_spot=self.hold_on_spot, root_at=root,
-                                      tether=self.tethers[d][frames])
-        return out
-
-    def overlaps_in(self, i: int, j: int, frames, rigid: dict) -> np.ndarray:
-        """The ``frames`` (indices) in which ``i`` and ``j``, moved by ``rigid`` (:meth:`rigid` at
-        those frames), overlap: the bodies' bounding spheres placed first (a point each), the
-        capsules only where the spheres meet."""
-        frames = np.asarray(frames, dtype=np.int64)
-        if len(frames) == 0:
-            return frames
-        whole = getattr(rigid, "whole", {})
-        if i in whole and j in whole and self._apart_all_song(i, j):
-            return frames[:0]
-
-        def centre(d):
-            if d in whole:  # cut from the dancer's placed centres over the song, computed once
-                return self.placed_centres(d)[whole[d]]
-            return _placed_centres(self.local[d].centre[frames], *rigid[d])
-
-        gap = np.linalg.norm(centre(i) - centre(j), axis=1)
-        near = np.nonzero(gap < self.local[i].reach[frames] + self.local[j].reach[frames])[0]
-        if len(near) == 0:
-            return frames[near]
-        bi = bd.moved(bd.frames_of(self.local[i], frames[near]), rigid[i][0][near], rigid[i][1][near])
-        bj = bd.moved(bd.frames_of(self.local[j], frames[near]), rigid[j][0][near], rigid[j][1][near])
-        return frames[near[bd.overlap_frames(bi, bj)]]
-
-    def placed_centres(self, d: int) -> np.ndarray:
-        """Dancer ``d``'s bounding-sphere centres placed on the stage over the whole song ``(F, 3)``
-        m (by :meth:`placement`), once per placement: each pair it is in cuts them."""
-        k = self.key(d)
-        got = self.memo.get("centre", {}).get(k)
-        if got is None:
-            got = _placed_centres(self.local[d].centre, *self.placement(d))
-            self._remember("centre", k, got, MEMO_PLACEMENTS)
-        return got
-
-    def envelope(self, d: int) -> tuple:
-        """Where dancer ``d``'s body can be over the whole song: ``(lo (2,), hi (2,), reach)``, the
-        floor box of its placed centres and its largest reach, m."""
-        k = self.key(d)
-        got = self.memo.get("envelope", {}).get(k)
-        if got is None:
-            c = self.placed_centres(d)[:, [0, 2]]
-            got = (c.min(axis=0), c.max(axis=0), float(self.local[d].reach.max()))
-            self._remember("envelope", k, got, MEMO_PLACEMENTS)
-        return got
-
-    def _apart_all_song(self, i: int, j: int) -> bool:
-        """Whether ``i`` and ``j`` can never touch: their envelopes' boxes are farther apart than
-        the two largest reaches (a frame's centres are in the boxes, so their distance is at least
-        the boxes', and the bounding spheres then never meet). ``ENVELOPE_MARGIN_M`` keeps
-        rounding on the uncut side."""
-        (lo_i, hi_i, r_i), (lo_j, hi_j, r_j) = self.envelope(i), self.envelope(j)
-        gap = np.maximum(np.maximum(lo_j - hi_i, lo_i - hi_j), 0.0)
-        return float(np.hypot(gap[0], gap[1])) > r_i + r_j + ENVELOPE_MARGIN_M
-
-    def changed_frames(self, d: int, other: "_Layout") -> np.ndarray:
-        """``(F,)`` bool: the frames in which dancer ``d`` stands otherwise than in ``other``."""
-        if self.key(d) == other.key(d):
-            return np.zeros(self.n_frames, dtype=bool)
-        (y0, s0), (y1, s1) = other.placement(d), self.placement(d)
-        return (y0 != y1) | np.any(s0 != s1, axis=1)
-
-    def pair_overlaps(self, i: int, j: int, since: "_Layout | None" = None, before=None) -> np.ndarray:
-        """Frames in which dancers ``i`` and ``j`` overlap over the whole song. ``since``: an
-        earlier layout in which they overlapped in ``before``: only the frames in which either
-        dancer stands otherwise are measured again (bodies overlap frame by frame)."""
-        k = (self.key(i), self.key(j))
-        got = self.memo.get("pair", {}).get(k)
-        if got is not None:
-            return got
-        if since is None or before is None:
-            got = self._overlaps_at(i, j, np.arange(self.n_frames))
-        else:
-            changed = self.changed_frames(i, since) | self.changed_frames(j, since)
-            got = np.union1d(before[~changed[before]], self._overlaps_at(i, j, np.nonzero(changed)[0]))
-        return self._remember("pair", k, got, MEMO_PAIRS)
-
-    def _overlaps_at(self, i: int, j: int, frames: np.ndarray) -> np.ndarray:
-        """The ``frames`` in which ``i`` and ``j`` overlap, from their whole-song placements."""
-        if len(frames) == 0:
-            return frames
-        self.placement(i), self.placement(j)
-        return self.overlaps_in(i, j, frames, self.rigid([i, j], frames))
-
-
-def _spot(s: st.Spot) -> tuple:
-    return (s.x, s.z, s.facing_deg)
-
-
-def _placed_centres(c: np.ndarray, yaw: np.ndarray, shift: np.ndarray) -> np.ndarray:
-    """Centres ``c (n, 3)`` in a dance's own frame turned by ``yaw (n,)`` and moved by ``shift (n, 2)``
-    (as :func:`engine.group.bodies.moved` turns a body), frame by frame."""
-    cs, sn = np.cos(yaw), np.sin(yaw)
-    return np.stack([cs * c[:, 0] + sn * c[:, 2] + shift[:, 0], c[:, 1],
-                     -sn * c[:, 0] + cs * c[:, 2] + shift[:, 1]], axis=1)
-
-
-class _Rigid(dict):
-    """:meth:`_Layout.rigid`'s answer, dancer → ``(yaw (n,), shift (n, 2))``; ``whole``: the dancers
-    cut from their whole-song placement, each with its cut (a slice or the frames), whose placed
-    centres and envelope are then read from the layout's memo."""
-
-    def __init__(self):
-        super().__init__()
-        self.whole = {}
-
-    def update(self, other):
-        super().update(other)
-        for d in other:
-            self.whole.pop(d, None)
-        self.whole.update(getattr(other, "whole", {}))
-
-
-class _Key:
-    """A dictionary key over a tuple whose hash is computed once (the travels of a dancer)."""
-
-    __slots__ = ("value", "_hash")
-
-    def __init__(self, value: tuple):
-        self.value, self._hash = value, hash(value)
-
-    def __hash__(self) -> int:
-        return self._hash
-
-    def __eq__(self, other) -> bool:
-        return isinstance(other, _Key) and self._hash == other._hash and self.value == other.value
-
-
-def _contiguous(frames: np.ndarray) -> bool:
-    return len(frames) > 0 and int(frames[-1]) - int(frames[0]) + 1 == len(frames)
-
-
-@dataclass(frozen=True)
-class _Periods:
-    """Each frame's period: ``travel (F,)`` bool, ``keyframe (F,)`` int, ``first``/``stop (F,)`` its frames.
-    Travel windows are the keyframes' counts, the same for every dancer, and no fix moves them."""
-
-    travel: np.ndarray
-    keyframe: np.ndarray
-    first: np.ndarray
-    stop: np.ndarray
-
-    def at(self, f: int):
-        return ("travel" if self.travel[f] else "hold"), int(self.keyframe[f]), (int(self.first[f]), int(self.stop[f]))
-
-
-def _periods(layout: _Layout) -> _Periods:
-    n = layout.n_frames
-    windows = sorted({(tr.keyframe, tr.window) for tr in layout.travels})
-    travel = np.zeros(n, dtype=bool)
-    key = np.zeros(n, dtype=np.int64)
-    first = np.zeros(n, dtype=np.int64)
-    stop = np.full(n, n, dtype=np.int64)
-    hold_from, hold_key = 0, 0
-    for k, (t0, t1) in windows:
-        a, b = (int(v) for v in np.clip(frame_ceil(np.array([t0, t1]), layout.fps), 0, n))
-        key[hold_from:a], first[hold_from:a], stop[hold_from:a] = hold_key, hold_from, a
-        travel[a:b], key[a:b], first[a:b], stop[a:b] = True, k, a, b
-        hold_from, hold_key = b, k
-    key[hold_from:], first[hold_from:], stop[hold_from:] = hold_key, hold_from, n
-    return _Periods(travel=travel, keyframe=key, first=first, stop=stop)
-
-
-def _check_frames(layout: _Layout, span) -> np.ndarray:
+def _check_frames(layout: Layout, span) -> np.ndarray:
     pad = int(round(CHECK_PAD_S * layout.fps))
     return np.arange(max(span[0] - pad, 0), min(span[1] + pad, layout.n_frames))
 
@@ -324,7 +64,7 @@ def _pairs_with(dancers, n, allowed):
             if (i in dancers or j in dancers) and (i, j) not in allowed]
 
 
-def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
+def _clears(trial: Layout, base: Layout, pair, dancers, span, rule) -> bool:
     """Whether ``trial`` leaves ``pair`` apart over the period ``span`` without making any other
     pair among ``dancers`` overlap in more of its frames than ``base`` did (or, where ``rule``
     allows a trade, with fewer overlap frames there in all), and without taking anyone further
@@ -368,12 +108,12 @@ def _clears(trial: _Layout, base: _Layout, pair, dancers, span, rule) -> bool:
     return rule.trade and sum(now.values()) < sum(before.values()) + was(tuple(pair))
 
 
-def _held(layout: _Layout, k: int) -> tuple:
+def _held(layout: Layout, k: int) -> tuple:
     """The dancers keyframe ``k`` holds on their spots (``Formation.held``)."""
     return sorted(layout.formations, key=lambda f: f.bar)[k].held
 
 
-def _swap_travels(layout: _Layout, new: dict) -> list:
+def _swap_travels(layout: Layout, new: dict) -> list:
     return [new.get((tr.dancer, tr.keyframe), tr) for tr in layout.travels]
 
 
@@ -434,7 +174,7 @@ def _try_curve(layout, pair, k, span, rule):
     return None
 
 
-def _spread(layout: _Layout, k: int, factor: float, stage: st.Stage):
+def _spread(layout: Layout, k: int, factor: float, stage: st.Stage):
     forms = sorted(layout.formations, key=lambda f: f.bar)
     spots = st.widened(forms[k].spots, factor, held=forms[k].held)
     if not stage.holds(spots):
@@ -442,7 +182,7 @@ def _spread(layout: _Layout, k: int, factor: float, stage: st.Stage):
     return _with_spots(layout, forms, k, spots)
 
 
-def _with_spots(layout: _Layout, forms, k: int, spots):
+def _with_spots(layout: Layout, forms, k: int, spots):
     forms = list(forms)
     forms[k] = replace(forms[k], spots=spots)
     trs = []
@@ -477,7 +217,7 @@ def _try_widen(layout, pair, k, span, rule, stage):
     return None, "stage_too_small"
 
 
-def _apart(layout: _Layout, k: int, pair, distance: float, stage: st.Stage):
+def _apart(layout: Layout, k: int, pair, distance: float, stage: st.Stage):
     """The layout with the pair's spots of keyframe ``k`` moved ``distance`` m further apart."""
     forms = sorted(layout.formations, key=lambda f: f.bar)
     spots = list(forms[k].spots)
@@ -496,7 +236,7 @@ def _apart(layout: _Layout, k: int, pair, distance: float, stage: st.Stage):
     return _with_spots(layout, forms, k, tuple(spots))
 
 
-def _tethered(layout: _Layout, pair, span, share: float, periods) -> _Layout:
+def _tethered(layout: Layout, pair, span, share: float, periods) -> Layout:
     """The pair held ``share`` nearer their spots over ``span`` (a period), let go over the next
     travel (the offset is 0 again at its arrival, so nothing jumps)."""
     a, b = span
@@ -589,7 +329,7 @@ class _Nth:
         return self.n < 0
 
 
-def _period_total(layout: _Layout, span, allowed) -> int:
+def _period_total(layout: Layout, span, allowed) -> int:
     """Every pair's overlap frames (not allowed to touch) in the period ``span``, all together:
     :func:`_period_overlaps` summed, measured at the period's frames alone."""
     frames = _check_frames(layout, span)
@@ -638,7 +378,7 @@ def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
     return fixed, params, kind_done, reason
 
 
-def _period_overlaps(layout: _Layout, span, allowed) -> dict:
+def _period_overlaps(layout: Layout, span, allowed) -> dict:
     """Each pair's overlap frames (not allowed to touch) in the period ``span``, checked as a fix is."""
     frames = _check_frames(layout, span)
     lo, hi = int(frames[0]), int(frames[-1]) + 1
@@ -679,7 +419,7 @@ def _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, p
     return None
 
 
-def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache: dict, dirty, previous=None,
+def _first_conflict(layout: Layout, periods: Periods, allowed, given_up, cache: dict, dirty, previous=None,
                     progress=None):
     """The earliest overlap not given up on: ``(frame, pair, kind, keyframe, span, frames in span)``.
     ``cache`` holds each pair's overlapping frames; pairs with a ``dirty`` dancer are measured
@@ -709,7 +449,7 @@ def _first_conflict(layout: _Layout, periods: _Periods, allowed, given_up, cache
     return best
 
 
-def _still_unsolved(layout: _Layout, periods: _Periods, unsolved, allowed) -> list:
+def _still_unsolved(layout: Layout, periods: Periods, unsolved, allowed) -> list:
     """The conflicts given up on that a later fix did not clear, with their frames counted again."""
     if not unsolved:
         return []
@@ -769,11 +509,11 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
     reach = np.stack([once[id(m)][1] for m in motions])
     allowed = bd.Allowed(contacts, contact_windows)
     check()
-    layout = _Layout(formations=forms, travels=st.travels(forms, bar_beats), local=local,
+    layout = Layout(formations=forms, travels=st.travels(forms, bar_beats), local=local,
                      roots=[m.root_pos[:, [0, 2]] for m in motions], n_frames=n_frames, fps=fps,
                      hold_on_spot=hold_on_spot, tethers=[np.zeros(n_frames) for _ in motions], stage=stage)
     starts = frame_ceil(np.asarray(bar_beats)[:, 0], fps)
-    periods = _periods(layout)  # the keyframes' counts: no lane nor fix moves them
+    periods = periods_of(layout)  # the keyframes' counts: no lane nor fix moves them
     layout, actions = eg.onto_stage(layout, periods, _tethered, TETHER_SHARES, starts)
     if lanes:
         travels, lane_actions = _lanes(forms, bar_beats, fps, reach, allowed, progress, edge=eg.own_travel(layout))
