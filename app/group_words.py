@@ -50,6 +50,9 @@ def solved_summary(solved) -> str:
     done = [_kind_count(k, n) for k, n in counts.items() if n]
     if done:
         parts.append(i18n.tr("Dancers kept apart: {actions}", actions=i18n.tr(", ").join(done)))
+    off = sum(bool(a.params.get("off_stage")) for a in solved.actions)
+    if off:
+        parts.append(i18n.tr("%n past the stage's edge (nothing on it kept them apart)", None, off))
     if solved.unsolved:
         parts.append(i18n.tr("%n overlaps left, red on the timeline", None, len(solved.unsolved)))
     return i18n.tr("; ").join(parts)

@@ -54,18 +54,23 @@ def test_a_swap_at_the_front_edge_is_bent_upstage_not_into_the_audience(lanes):
 
 
 @pytest.mark.parametrize("lanes", [True, False])
-def test_a_pair_only_a_bend_off_the_stage_would_clear_is_left_with_that_reason(lanes):
+def test_a_pair_only_a_bend_off_the_stage_would_clear_is_kept_apart_past_the_edge_and_said(lanes):
     """On a stage 1 m deep, two dancers swapping along it can be kept apart only by a bend of 0.4 m
-    or more, which takes a root past the edge: they are left overlapping (the bars red), and the
-    record says why. (Before, the lanes bent one 0.7 m, 0.2 m past the edge, and the body solver
-    alone 0.4 m, 0.15 m past the margin's line, and neither said so.)"""
+    or more, which takes a root past the edge. An overlap is the worse fault: the same fixes are
+    tried with the edges let go, the pair is kept apart, and the fix is marked ``off_stage`` (its
+    text says so, and evaluate says how far), so the creator sees it. (Before record 028, the lanes
+    bent one 0.7 m and the body solver 0.4 m past the edge and said nothing; with 028 alone the pair
+    was left overlapping.)"""
     bb, n, forms = _front_swap(0.0)
     narrow = st.Stage(width=12.0, depth=1.0)
     out = solve([standing(n), standing(n)], forms, bb, FPS, stage=narrow, lanes=lanes)
-    assert _furthest_out(out.motions, 0.25, narrow) == [0.0, 0.0]
-    assert [(u.pair, u.period, u.reason) for u in out.unsolved] == [((0, 1), "travel", "off_stage")]
-    assert out.unsolved[0].frames == bd.intersection_frames(out.motions)[(0, 1)] > 0
-    assert "leaves the stage" in out.unsolved[0].text
+    assert bd.intersection_frames(out.motions) == {(0, 1): 0} and out.unsolved == []
+    off = [a for a in out.actions if a.params.get("off_stage")]
+    assert off and all(len(a.pair) == 2 for a in off) and "past the stage's edge" in off[0].text
+    assert max(_furthest_out(out.motions, 0.25, narrow)) > 0.0  # past the margin's line, as it had to be
+    # on the usual stage the same swap needs no such fix
+    wide = solve([standing(n), standing(n)], forms, bb, FPS, lanes=lanes)
+    assert not any(a.params.get("off_stage") for a in wide.actions) and _furthest_out(wide.motions) == [0.0, 0.0]
 
 
 def test_evaluate_reports_how_far_each_root_went_past_the_edge():

@@ -50,6 +50,9 @@ WIDEN_FACTORS = (1.25, 1.5, 2.0, 2.5)
 CHECK_PAD_S = 0.25  # a period is checked this much beyond its ends
 SAME_SPOT_M = 0.05  # two spots closer than this cannot be widened apart
 MAX_ROUNDS = 200
+# Where no fix on the stage keeps a pair apart, the same fixes are tried with its edges let go: an
+# overlap is worse than a dancer past an edge (the fix is then marked "off_stage", and evaluate says how far).
+OPEN_STAGE = st.Stage(width=1e6, depth=1e6)
 CHAIN_TRIES = 6  # fixes that clear a pair alone tried as a chain's first step (see _chain)
 CHAIN_PAIRS = 2  # pairs such a fix may put in the way, each then fixed in turn
 
@@ -462,6 +465,31 @@ def _still_unsolved(layout: Layout, periods: Periods, unsolved, allowed) -> list
     return out
 
 
+def _meet(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress):
+    """The pair met in the solver's order: a fix, a trade, a chain, a lowering step (see the module
+    doc). ``(layout, params, kind, reason, chained)``: the layout None when nothing clears or lowers
+    it; ``chained``: :func:`_chain`'s answer, when a chain did."""
+    fixed, params, kind_done, reason = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress), periods, stage,
+                                            hold_on_spot)
+    if fixed is None:  # two pairs in each other's way: let one gain what the other loses
+        fixed, params, kind_done, _ = _fix(layout, pair, kind, k, span, _Rule(allowed, True, progress), periods, stage,
+                                           hold_on_spot)
+    if fixed is None:  # a fix that clears the pair, then one of the pair it puts in the way
+        chained = _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress)
+        if chained is not None:
+            return None, None, None, reason, chained
+    if fixed is None:  # no fix clears it: the one that leaves fewest frames, the pair met again
+        lowered = _lower(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress)
+        if lowered is not None:
+            fixed, params, kind_done = lowered[0], {**lowered[1], "frames_left": lowered[3]}, lowered[2]
+    return fixed, params, kind_done, reason, None
+
+
+def _back_on(layout, stage: st.Stage):
+    """``layout`` (or None) on ``stage`` again, after a fix found with the stage's edges let go."""
+    return None if layout is None else replace(layout, stage=stage)
+
+
 def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset(), progress=None, edge=None):
     """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an
     :class:`Action`; a keyframe's held dancers keep their travels, pairs ``allowed`` to touch (all
@@ -529,23 +557,20 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
         frame, pair, kind, k, span, count = c
         bar = int(np.clip(np.searchsorted(starts, frame, side="right") - 1, 0, len(starts) - 1))
         layout.refused.clear()
-        fixed, params, kind_done, reason = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress), periods, stage,
-                                                hold_on_spot)
-        if fixed is None:  # two pairs in each other's way: let one gain what the other loses
-            fixed, params, kind_done, _ = _fix(layout, pair, kind, k, span, _Rule(allowed, True, progress), periods, stage,
-                                               hold_on_spot)
-        if fixed is None:  # a fix that clears the pair, then one of the pair it puts in the way
-            chained = _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress)
-            if chained is not None:
-                layout = chained[0]
-                dirty = set(range(len(motions)))
-                actions += [Action(kind=kd, bar=bar, pair=p, keyframe=k, frames_before=fb, params=pr)
-                            for kd, p, pr, fb in chained[1]]
-                continue
-        if fixed is None:  # no fix clears it: the one that leaves fewest frames, the pair met again
-            lowered = _lower(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress)
-            if lowered is not None:
-                fixed, params, kind_done = lowered[0], {**lowered[1], "frames_left": lowered[3]}, lowered[2]
+        fixed, params, kind_done, reason, chained = _meet(layout, pair, kind, k, span, allowed, periods, stage,
+                                                          hold_on_spot, progress)
+        if fixed is None and chained is None:  # nothing on the stage keeps them apart: let its edges go
+            fixed, params, kind_done, _, chained = _meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span, allowed,
+                                                         periods, stage, hold_on_spot, progress)
+            fixed, chained = _back_on(fixed, layout.stage), chained and (_back_on(chained[0], layout.stage), [
+                (kd, p, {**pr, "off_stage": True}, fb) for kd, p, pr, fb in chained[1]])
+            params = params and {**params, "off_stage": True}
+        if chained is not None:
+            layout = chained[0]
+            dirty = set(range(len(motions)))
+            actions += [Action(kind=kd, bar=bar, pair=p, keyframe=k, frames_before=fb, params=pr)
+                        for kd, p, pr, fb in chained[1]]
+            continue
         if fixed is None:
             if tuple(pair) in layout.refused and reason != "same_spot":
                 reason = "off_stage"  # what would have kept them apart leaves the stage

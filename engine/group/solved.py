@@ -50,6 +50,8 @@ class Action:
             how = f"their spots moved {p['apart_m']:.2f} m further apart"
         if "frames_left" in p:
             how += f" ({p['frames_left']} overlap frames left there for the next fix)"
+        if p.get("off_stage"):
+            how += " (past the stage's edge: nothing on it kept them apart)"
         if "lane_m" in p:
             return (f"bar {self.bar + 1}: dancers {i + 1} and {j + 1} would pass within {p['lane_m']:.1f} m "
                     f"({self.frames_before} frames); {how}")

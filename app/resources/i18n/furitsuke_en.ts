@@ -101,5 +101,12 @@
             <numerusform>{name}'s, %n counts late</numerusform>
         </translation>
     </message>
+    <message numerus="yes">
+        <source>%n past the stage's edge (nothing on it kept them apart)</source>
+        <translation>
+            <numerusform>%n past the stage's edge (nothing on it kept them apart)</numerusform>
+            <numerusform>%n past the stage's edge (nothing on it kept them apart)</numerusform>
+        </translation>
+    </message>
 </context>
 </TS>

@@ -1939,5 +1939,11 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>every path or spacing that keeps them apart leaves the stage</source>
         <translation>離せる経路や間隔はどれもステージからはみ出します</translation>
     </message>
+    <message numerus="yes">
+        <source>%n past the stage's edge (nothing on it kept them apart)</source>
+        <translation>
+            <numerusform>%n 件はステージの端の外へ（ステージ上では離せませんでした）</numerusform>
+        </translation>
+    </message>
 </context>
 </TS>
