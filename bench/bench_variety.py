@@ -3,6 +3,7 @@
     FURITSUKE_DATA=../shared/data python bench/bench_variety.py [--sessions 200] [--pages 6]
         [--library salsa+bandai|all|generated] [--db PATH]
     python bench/bench_variety.py --press-sizes 100000 [--repeats 5]
+    python bench/bench_variety.py --unmarked LIB.sqlite [--sessions 60] [--arm search|different]
 
 A simulated creator wants moves of one *style* (the minority of a two-style
 library; the creator is ``experiment style``'s, ``engine.experiments.style``). Their judgement is the style label, which take folder a segment
@@ -24,6 +25,13 @@ libraries of ``bench/bench_search.py`` (takes of 40 segments): page 1 and page
 the editor does (``prepare_search`` while the page is on screen), in ms and in
 feature passes (press / one plain pass over ``traj`` in the same process; the
 median of ``--repeats`` bars).
+
+``--unmarked LIB`` instead runs creators who never mark (each bar drawn
+uniformly) on a library file: per category of ``experiment style``
+(``default_categories``), the share of creators with one of its moves on page
+0 and on pages 0–5, the takes shown on pages 0–5, the share of the library
+within the median nearest-move distance of a shown move, and the mean distance
+to the nearest shown move (``--arm different``: Something different).
 
 Libraries: ``salsa+bandai`` (the shared salsa takes and the Bandai routine:
 the routine is the minority), ``all`` (every shared take; minority: every
@@ -157,6 +165,35 @@ def press_cost(n: int, repeats: int, focus: str = DEFAULT_FOCUS) -> dict:
     return {"n": n, **{k: float(np.median(v)) for k, v in rows.items()}}
 
 
+def unmarked(lib, sessions: int, arm: str, seed: int = 0, focus: str = DEFAULT_FOCUS) -> dict:
+    """Pages 0–5 of creators who never mark (``--unmarked``)."""
+    from engine.experiments.style import default_categories
+
+    cats = default_categories(lib)
+    n = len(lib.ids)
+    d = 1.0 - similarity_matrix(lib.features, np.arange(n), np.arange(n), "moves").astype(np.float64)
+    radius = float(np.median((d + 2.0 * np.eye(n)).min(axis=1)))
+    take = np.asarray(lib.features.take)
+    first, seen, takes, covered, nearest = [], [], [], [], []
+    for bar in np.random.default_rng(seed).random(sessions):
+        s = SearchSession(lib, float(bar), page_size=PAGE, measure="moves", focus=focus)
+        s.first_page()
+        for _ in range(5):
+            s.search() if arm == "search" else s.something_different()
+        page0, rows = s.rows_of(s.pages[0]), s.rows_of(s.shown)
+        first.append([c.rows[page0].any() for c in cats])
+        seen.append([c.rows[rows].any() for c in cats])
+        takes.append(len(set(take[rows].tolist())))
+        near = d[:, rows].min(axis=1)
+        covered.append(float((near <= radius).mean()))
+        nearest.append(float(near.mean()))
+    return {"categories": {c.name: {"page_0": round(float(np.mean([f[i] for f in first])), 3),
+                                    "seen_at_5": round(float(np.mean([v[i] for v in seen])), 3)}
+                           for i, c in enumerate(cats)},
+            "takes_shown": round(float(np.mean(takes)), 2), "takes": int(len(set(take.tolist()))),
+            "covered": round(float(np.mean(covered)), 3), "nearest_shown": round(float(np.mean(nearest)), 3)}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sessions", type=int, default=200)
@@ -167,7 +204,15 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--press-sizes", type=int, nargs="+", metavar="N", help="time the unmarked presses instead")
     p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--unmarked", type=Path, metavar="LIB", help="creators who never mark, on this library file")
+    p.add_argument("--arm", choices=("search", "different"), default="search")
     a = p.parse_args(argv)
+    if a.unmarked:
+        from engine.library.store import Library
+
+        with Library.open(a.unmarked) as lib:
+            print(json.dumps(unmarked(lib, a.sessions, a.arm, a.seed, a.focus)))
+        return 0
     if a.press_sizes:
         for n in a.press_sizes:
             r = press_cost(n, a.repeats, a.focus)
