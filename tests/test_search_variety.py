@@ -179,3 +179,18 @@ def test_the_first_page_and_the_pages_after_a_mark_do_not_read_the_takes():
             mark = [a.page[k]]
             assert a.search(good=mark) == b.search(good=mark)
         assert a.search() == b.search()  # nothing new marked, but the marks stand: a guided page
+
+
+def test_a_page_may_take_several_moves_of_a_take_not_shown_yet():
+    """The counts are the bar's before the page: two far-apart moves of a take not
+    shown yet both come before a cluster of a take shown once that would cover more
+    (a routine's lead and follow, near copies, both on the page that first shows it)."""
+    from engine.search.guided import spread_page
+
+    dist = np.full((5, 5), 0.9)
+    dist[2:, 2:] = 0.3
+    np.fill_diagonal(dist, 0.0)
+    take, shown = np.array([0, 0, 1, 1, 1]), np.array([0, 1])
+    args = (1.0 - dist, np.ones(5), np.ones(5), 2, np.full(5, -1))
+    assert spread_page(*args, take, shown) == [0, 1]
+    assert spread_page(*args) == [2, 0]  # without the takes: the cluster's coverer first

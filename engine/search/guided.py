@@ -222,14 +222,16 @@ def spread_page(sims, weights, min_d, page_size: int, twin, take=None, take_show
     ``bench/bench_variety.py``).
 
     *The takes* (``take (M,)``: each candidate's take as an index into
-    ``take_shown (T,)``, the moves of each take shown for the bar so far; both
-    None: not used): of the candidates far enough, only those of the takes
-    shown least (the page's own picks counting) may come. The later unmarked
-    pages pass them (:func:`engine.search.guided_page.pick_guided_page`): the
-    coverage alone is the same for every creator and favours sparse styles, so
-    in the shared library six pages showed 13 of its 18 takes, one routine's
-    moves to 1 creator in 50, though most of them were a radius from
-    everything shown (docs/decisions/032).
+    ``take_shown (T,)``, the moves of each take shown for the bar before this
+    page; both None: not used): of the candidates far enough, only those of
+    the takes shown least may come. The later unmarked pages pass them
+    (:func:`engine.search.guided_page.pick_guided_page`): the coverage alone is
+    the same for every creator and favours sparse styles, so in the shared
+    library six pages showed 13 of its 18 takes, one routine's moves to 1
+    creator in 50, though most of them were a radius from everything shown.
+    The page's own picks do not count: a routine's lead and follow (two takes,
+    near copies) may then both come on one page, and a creator who wants the
+    routine marks both (docs/decisions/032).
     ``sims (M, M)`` and ``twin (M,)`` as for :func:`pick_page`."""
     M = len(weights)
     w = np.asarray(weights, dtype=np.float64)
@@ -239,7 +241,7 @@ def spread_page(sims, weights, min_d, page_size: int, twin, take=None, take_show
     cover = far.copy()
     off = dist + np.eye(M) * 2.0
     radius = float(np.median(off.min(axis=1))) if M > 1 else 1.0
-    counts = None if take is None else np.asarray(take_shown, dtype=np.int64).copy()
+    counts = None if take is None else np.asarray(take_shown, dtype=np.int64)
     open_ = np.ones(M, dtype=bool)
     picks = []
     for _ in range(min(page_size, M)):
@@ -258,8 +260,6 @@ def spread_page(sims, weights, min_d, page_size: int, twin, take=None, take_show
         open_[best] = False
         if twin[best] >= 0:
             open_[twin[best]] = False
-        if counts is not None:
-            counts[take[best]] += 1
         np.minimum(far, dist[best], out=far)
         np.minimum(cover, dist[best], out=cover)
     return picks
