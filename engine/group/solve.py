@@ -560,8 +560,9 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
         fixed, params, kind_done, reason, chained = _meet(layout, pair, kind, k, span, allowed, periods, stage,
                                                           hold_on_spot, progress)
         if fixed is None and chained is None:  # nothing on the stage keeps them apart: let its edges go
-            fixed, params, kind_done, _, chained = _meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span, allowed,
-                                                         periods, stage, hold_on_spot, progress)
+            layout.refused.clear()  # a trial refused on the stage may fail off it too: the open order says why
+            fixed, params, kind_done, reason, chained = _meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span,
+                                                              allowed, periods, stage, hold_on_spot, progress)
             fixed, chained = _back_on(fixed, layout.stage), chained and (_back_on(chained[0], layout.stage), [
                 (kd, p, {**pr, "off_stage": True}, fb) for kd, p, pr, fb in chained[1]])
             params = params and {**params, "off_stage": True}
