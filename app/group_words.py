@@ -30,8 +30,6 @@ def reason_text(reason: str) -> str:
         return i18n.tr("they overlap even at the widest spacing the stage allows")
     if reason == "no_fix":
         return i18n.tr("no staggered start, curved path or wider spacing keeps them apart")
-    if reason == "off_stage":
-        return i18n.tr("every path or spacing that keeps them apart leaves the stage")
     return reason
 
 

@@ -249,7 +249,7 @@ def test_the_solvers_records_are_said_from_their_codes(qtbot):
         assert "Aoi" in unsolved_text(left[0], names) and "frames" not in unsolved_text(left[0], names)
         from app.group_words import reason_text
         from engine.group.solved import REASONS
-        assert all(reason_text(c) not in (c, english) for c, english in REASONS.items())  # off_stage too
+        assert all(reason_text(c) not in (c, english) for c, english in REASONS.items())
     finally:
         i18n.switch("en")
 

@@ -8,8 +8,8 @@ edges, and each is checked against :class:`engine.group.stage.Stage` less
 
 - **a fix** (a stagger, a bend, a wider spacing, a tether): :func:`leaves_stage` refuses one
   that takes a dancer further out than it was; the solver then tries its next trial (the bend to
-  the other side, one dancer alone, a larger bulge), and a pair only such a trial would clear
-  is left overlapping with the reason ``off_stage``;
+  the other side, one dancer alone, a larger bulge); a pair only such a trial would clear is met
+  again with the edges let go, and the fix kept is marked ``off_stage`` (record 033);
 - **a lane** (:mod:`engine.group.lanes`): given :func:`own_travel`, the same rule on the dots;
 - **the dance's own travel** (a salsa take walks metres from where it starts): before any pair
   is met, :func:`onto_stage` tethers a dancer whose root goes further out than its dot in a

@@ -38,9 +38,6 @@ class Layout:
     hold_on_spot: bool
     tethers: list  # (F,) per dancer: the share of its own travel taken out (see stage.placement)
     stage: st.Stage = field(default_factory=st.Stage)
-    # Pairs a trial cleared but was refused for taking a dancer off the stage (:func:`_clears`),
-    # shared by every layout of one solve and emptied for each conflict: its reason if it is left.
-    refused: set = field(default_factory=set, repr=False, compare=False)
 
     # Whole-song placements and pair overlaps, shared by every layout of one solve and keyed by
     # what places a dancer (``key``): a trial places again only the dancers it changed.

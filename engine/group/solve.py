@@ -71,8 +71,7 @@ def _clears(trial: Layout, base: Layout, pair, dancers, span, rule) -> bool:
     """Whether ``trial`` leaves ``pair`` apart over the period ``span`` without making any other
     pair among ``dancers`` overlap in more of its frames than ``base`` did (or, where ``rule``
     allows a trade, with fewer overlap frames there in all), and without taking anyone further
-    off the stage (:func:`engine.group.edges.leaves_stage`; a trial that cleared the pair but
-    would is noted in ``trial.refused``). A pair of dancers the trial did not move overlaps as in
+    off the stage (:func:`engine.group.edges.leaves_stage`). A pair of dancers the trial did not move overlaps as in
     ``base``, so only pairs with a moved dancer are measured."""
     if rule.progress is not None:
         rule.progress.check()
@@ -87,8 +86,6 @@ def _clears(trial: Layout, base: Layout, pair, dancers, span, rule) -> bool:
     if hits and rule.alone is None:
         return False
     if eg.leaves_stage(trial, base, sorted(moved), frames):
-        if not hits:
-            trial.refused.add(tuple(pair))
         return False
     if rule.alone is not None:
         return rule.alone.take(trial, hits)
@@ -556,11 +553,9 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
             break
         frame, pair, kind, k, span, count = c
         bar = int(np.clip(np.searchsorted(starts, frame, side="right") - 1, 0, len(starts) - 1))
-        layout.refused.clear()
         fixed, params, kind_done, reason, chained = _meet(layout, pair, kind, k, span, allowed, periods, stage,
                                                           hold_on_spot, progress)
         if fixed is None and chained is None:  # nothing on the stage keeps them apart: let its edges go
-            layout.refused.clear()  # a trial refused on the stage may fail off it too: the open order says why
             fixed, params, kind_done, reason, chained = _meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span,
                                                               allowed, periods, stage, hold_on_spot, progress)
             fixed, chained = _back_on(fixed, layout.stage), chained and (_back_on(chained[0], layout.stage), [
@@ -572,9 +567,7 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
             actions += [Action(kind=kd, bar=bar, pair=p, keyframe=k, frames_before=fb, params=pr)
                         for kd, p, pr, fb in chained[1]]
             continue
-        if fixed is None:
-            if tuple(pair) in layout.refused and reason != "same_spot":
-                reason = "off_stage"  # what would have kept them apart leaves the stage
+        if fixed is None:  # the open order's reason: nothing clears the pair, on the stage or off it
             given_up.add((pair, kind, k))
             unsolved.append(Unsolved(bar=bar, pair=pair, keyframe=k, period=kind, reason=reason, frames=count))
             continue

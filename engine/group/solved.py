@@ -70,7 +70,6 @@ REASONS = {
     "same_spot": "the two dancers are given one spot",
     "stage_too_small": "they overlap even at the widest spacing the stage allows",
     "no_fix": "no staggered start, curved path or wider spacing keeps them apart",
-    "off_stage": "every path or spacing that keeps them apart leaves the stage",
 }
 
 

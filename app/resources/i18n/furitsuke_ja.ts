@@ -1935,10 +1935,6 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
         <source>unison with {name}</source>
         <translation>{name} とユニゾン</translation>
     </message>
-    <message>
-        <source>every path or spacing that keeps them apart leaves the stage</source>
-        <translation>離せる経路や間隔はどれもステージからはみ出します</translation>
-    </message>
     <message numerus="yes">
         <source>%n past the stage's edge (nothing on it kept them apart)</source>
         <translation>
