@@ -482,11 +482,6 @@ def _meet(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, pr
     return fixed, params, kind_done, reason, None
 
 
-def _back_on(layout, stage: st.Stage):
-    """``layout`` (or None) on ``stage`` again, after a fix found with the stage's edges let go."""
-    return None if layout is None else replace(layout, stage=stage)
-
-
 def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset(), progress=None, edge=None):
     """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an
     :class:`Action`; a keyframe's held dancers keep their travels, pairs ``allowed`` to touch (all
@@ -558,9 +553,11 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
         if fixed is None and chained is None:  # nothing on the stage keeps them apart: let its edges go
             fixed, params, kind_done, reason, chained = _meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span,
                                                               allowed, periods, stage, hold_on_spot, progress)
-            fixed, chained = _back_on(fixed, layout.stage), chained and (_back_on(chained[0], layout.stage), [
-                (kd, p, {**pr, "off_stage": True}, fb) for kd, p, pr, fb in chained[1]])
-            params = params and {**params, "off_stage": True}
+            if fixed is not None:
+                fixed, params = replace(fixed, stage=layout.stage), {**params, "off_stage": True}
+            if chained is not None:
+                chained = (replace(chained[0], stage=layout.stage),
+                           [(kd, p, {**pr, "off_stage": True}, fb) for kd, p, pr, fb in chained[1]])
         if chained is not None:
             layout = chained[0]
             dirty = set(range(len(motions)))
