@@ -68,9 +68,15 @@ def _hysteresis(on: np.ndarray, off: np.ndarray) -> np.ndarray:
 
 def intervals(flags: np.ndarray) -> list[tuple[int, int]]:
     """``[(start, stop_exclusive), ...]`` of the runs of True in a bool array."""
+    starts, stops = run_bounds(flags)
+    return list(zip(starts.tolist(), stops.tolist()))
+
+
+def run_bounds(flags: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The runs of True in a bool array as int arrays ``(starts, stops_exclusive)``."""
     f = np.concatenate([[False], np.asarray(flags, dtype=bool), [False]])
     d = np.diff(f.astype(np.int8))
-    return list(zip(np.nonzero(d == 1)[0].tolist(), np.nonzero(d == -1)[0].tolist()))
+    return np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]
 
 
 def foot_contacts(motion: Motion, positions=None) -> np.ndarray:
@@ -240,10 +246,8 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
 def _merged_contacts(flags, lo: int, hi: int):
     """The contacts' ``(starts, stops)`` (int arrays): the runs of True in ``flags`` cut to
     ``[lo, hi)``, those with at most ``MERGE_GAP`` free frames between them one contact."""
-    f = np.concatenate([[False], np.asarray(flags, dtype=bool), [False]])
-    d = np.diff(f.astype(np.int8))
-    a = np.maximum(np.nonzero(d == 1)[0], lo)
-    b = np.minimum(np.nonzero(d == -1)[0], hi)
+    starts, stops = run_bounds(flags)
+    a, b = np.maximum(starts, lo), np.minimum(stops, hi)
     keep = b > a
     a, b = a[keep], b[keep]
     first = np.ones(len(a), dtype=bool)  # each merged contact's first run
