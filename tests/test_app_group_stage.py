@@ -278,3 +278,34 @@ def test_a_staged_group_puts_each_dot_on_its_placed_root_facing_its_heading(mode
     (x, z, facing), = stage.spots_at_time(m, 2.0)
     assert x == pytest.approx(0.6) and z == 0.0 and facing == pytest.approx(90.0)
     assert stage.spots_at_time(m, 100.0)[0][0] == pytest.approx(1.99)  # past its end: its last frame
+
+
+def test_a_staged_dancer_past_the_edge_is_marked_on_the_stage_and_named_in_the_caption(trio, qtbot):
+    """Record 033 lets the edges go where nothing on the stage keeps two dancers apart: the stage view
+    then rings that dancer red while its root stands past the edge, and the caption names it."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from engine.motion.skeleton import CANONICAL, Motion
+
+    win = trio
+    m, view = win.model, win.stage_view
+    fps, n = 30.0, 300
+    rot = np.tile(np.array([0.0, 0.0, 0.0, 1.0]), (n, CANONICAL.n_joints, 1))
+    roots = [np.zeros((n, 3)) for _ in range(3)]
+    roots[0][:, 0] = -2.0
+    roots[2][:, 0] = 2.0
+    roots[1][:, 2] = np.linspace(0.0, 5.0, n)  # dancer 2 walks downstage, past the front edge (z 4 m)
+    m.set_selection(None)
+    m.staged = SimpleNamespace(dancers=[SimpleNamespace(motion=Motion(CANONICAL, r, rot, fps), name=name)
+                                        for r, name in zip(roots, m.dancer_names())], actions=[], unsolved=[])
+    try:
+        win.playback.positionChanged.emit(1.0)  # z 1.67 m: on the stage
+        assert view.past_edge == [0.0, 0.0, 0.0] and "past" not in view.caption
+        win.playback.positionChanged.emit(299 / fps)  # z 5 m: 1 m past the front edge
+        assert view.past_edge[1] == pytest.approx(1.0, abs=0.02) and view.past_edge[0] == view.past_edge[2] == 0.0
+        assert view.caption.endswith(f"{m.dancer_names()[1]} past the stage's edge"), view.caption
+    finally:
+        m.staged = None  # the window's other views read a real staged group
+    assert stage.past_edge([[0.0, 4.0, 0.0], [6.5, -4.5, 0.0]]) == [0.0, pytest.approx(np.hypot(0.5, 0.5))]

@@ -12,7 +12,7 @@ from PySide6.QtCore import QPoint, QPointF, Qt  # noqa: E402
 from PySide6.QtGui import QColor  # noqa: E402
 from PySide6.QtTest import QTest  # noqa: E402
 
-from app.views.stage_view import DOT_RADIUS_PX, FRONT, PRESETS, SNAP_M, StageView  # noqa: E402
+from app.views.stage_view import DOT_RADIUS_PX, FRONT, MARGIN_PX, PRESETS, SNAP_M, StageView  # noqa: E402
 
 COLOURS = ["#e69f00", "#56b4e9", "#009e73"]
 
@@ -99,5 +99,30 @@ def test_the_presets_read_in_japanese(qtbot, view):
     try:
         i18n.switch("ja")
         assert [a.text() for a in view.presets_menu().actions()] == ["横一列", "V字", "斜め一列", "円", "二列"]
+    finally:
+        i18n.switch("en")
+
+
+def test_a_dancer_past_the_edge_is_ringed_red_kept_in_sight_and_its_tooltip_says_how_far(view):
+    from app.views.stage_view import PAST_EDGE
+
+    inside = view.to_pixel(0.0, -1.0)
+    ring_at = lambda c: QPointF(c.x() + DOT_RADIUS_PX + 12, c.y())  # noqa: E731  (the dashed ring's right side)
+    img = view.grab().toImage()
+    assert _pixel(img, ring_at(inside)) != PAST_EDGE  # nobody past the edge: no red ring
+    view.set_spots([(-2.0, 0.0, 0.0), (0.0, -1.0, 90.0), (6.4, 1.5, 180.0)])  # Chika 1.4 m past the right edge
+    view.set_past_edge([0.0, 0.0, 1.4])
+    chika = view.to_pixel(6.4, 1.5)
+    assert MARGIN_PX - 1 <= chika.x() + DOT_RADIUS_PX <= view.width() - MARGIN_PX + 1  # the view widened to show her
+    img = view.grab().toImage()
+    assert _pixel(img, ring_at(chika)) == PAST_EDGE
+    assert _pixel(img, ring_at(view.to_pixel(0.0, -1.0))) != PAST_EDGE
+    assert view.tip_for(2) == "Chika: 1.40 m past the stage's edge (nothing on it kept the dancers apart)"
+    assert view.tip_for(1) == "Ben"
+    from app import i18n
+
+    try:
+        i18n.switch("ja")
+        assert view.tip_for(2).startswith("Chika：ステージの端から 1.40 m 外")
     finally:
         i18n.switch("en")

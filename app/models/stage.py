@@ -11,6 +11,9 @@ Two answers, one per question:
   or a preset on that bar starts from). With no keyframe at all, the dancers stand in a line,
   as ``engine.group.project`` places a group with no formations.
 
+- ``past_edge(spots)``: how far each of those places lies past the stage's edges (the solver lets
+  them go only where nothing on the stage keeps two dancers apart), for the view to mark.
+
 - ``shown_spots_at_bar(model, bar)``: what the stage shows for a selected bar: inside a group
   move (``group_move_dancers``) with a staged group, the staged places at the bar's downbeat
   (the members stand where their capture puts them, which no keyframe says); else
@@ -32,6 +35,15 @@ def stage_size() -> tuple[float, float]:
     """The stage floor's width and depth, metres (``engine.group.stage.Stage``: what the solver keeps to)."""
     floor = st.Stage()
     return float(floor.width), float(floor.depth)
+
+
+def past_edge(spots) -> list[float]:
+    """Per spot ``[x, z, facing_deg]``, how far its place lies past the stage's edges, m (0.0 on the
+    stage): ``engine.group.stage.Stage.beyond``, what ``evaluate``'s ``off_stage_m`` reads per frame."""
+    if not len(spots):
+        return []
+    xz = np.array([[s[0], s[1]] for s in spots], dtype=np.float64)
+    return [float(v) for v in st.Stage().beyond(xz)]
 
 
 def preset_spots(name: str, n: int) -> list[list[float]]:

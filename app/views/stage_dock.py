@@ -7,7 +7,8 @@ bar (``spots_at_bar``), the ones a drag or a preset there edits, except in a gro
 staged: there the members' staged (captured) places at the bar's downbeat
 (``shown_spots_at_bar``). A group move's dancers are ringed in its colour and the caption says so. The current dancer (the
 timeline row last clicked) has a ring; the caption names the bar and says when a keyframe is
-on it; contacts are lines between the dots.
+on it; contacts are lines between the dots. A dancer whose place is past the stage's edge
+(``stage.past_edge``) is ringed red, and the caption names it.
 
 What it does: a dot clicked makes its dancer the current one (as a click on its timeline
 row does); a dragged dot, a preset and a contact go to the document's group edits
@@ -65,25 +66,39 @@ class StageFollower(QObject):
         bar = self.shown_bar()
         if bar is None:
             t = self.play_head
-            v.set_spots(stage.spots_at_time(m, t))
+            spots = stage.spots_at_time(m, t)
             bar = m.bar_at_time(t)
         else:
-            v.set_spots(stage.shown_spots_at_bar(m, bar))
+            spots = stage.shown_spots_at_bar(m, bar)
+        past = stage.past_edge(spots)
+        v.set_spots(spots)
+        v.set_past_edge(past)
         v.set_current(m.current_dancer)
         v.set_contacts(m.group.get("contacts", []))
         moving = stage.group_move_dancers(m, bar)
         v.set_group_move(moving)
+        v.set_caption(self._caption(bar, moving, past))
+
+    def _caption(self, bar, moving, past) -> str:
+        """What is shown: the bar, a keyframe or group move on it, and who stands past the edge."""
+        m = self.win.model
         keyframe = bar is not None and self.win.document.group.keyframe(bar) is not None
         if bar is None:
-            v.set_caption("")
+            text = ""
         elif keyframe and moving:
-            v.set_caption(i18n.tr("Bar {bar}: formation keyframe, group move", bar=bar + 1))
+            text = i18n.tr("Bar {bar}: formation keyframe, group move", bar=bar + 1)
         elif moving:
-            v.set_caption(i18n.tr("Bar {bar}: group move", bar=bar + 1))
+            text = i18n.tr("Bar {bar}: group move", bar=bar + 1)
         elif keyframe:
-            v.set_caption(i18n.tr("Bar {bar}: formation keyframe", bar=bar + 1))
+            text = i18n.tr("Bar {bar}: formation keyframe", bar=bar + 1)
         else:
-            v.set_caption(i18n.tr("Bar {bar}", bar=bar + 1))
+            text = i18n.tr("Bar {bar}", bar=bar + 1)
+        names = m.dancer_names()
+        off = [names[i] for i, metres in enumerate(past) if metres > 0.0 and i < len(names)]
+        if off:
+            edge = i18n.tr("{names} past the stage's edge", names=", ".join(off))
+            text = f"{text} · {edge}" if text else edge
+        return text
 
 
 def stage_dock(win) -> QDockWidget:

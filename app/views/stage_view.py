@@ -6,8 +6,11 @@ formation keyframe's) and says what the creator did: dragging a dot emits ``spot
 z)`` on release, the place snapped to ``SNAP_M``; the presets menu (right click) emits
 ``presetChosen(name)``; a dot clicked without moving emits ``dancerClicked(i)``; a right
 click on a dot also offers contact with each other dancer (``contactToggled(a, b, allowed)``). The pairs allowed to touch are drawn as a line between
-their dots (``set_contacts``), a group move's dancers ringed in its colour (``set_group_move``), and a caption says what is shown (``set_caption``: the bar, and
-whether it holds a keyframe). The document turns the gestures into undoable commands; the view
+their dots (``set_contacts``), a group move's dancers ringed in its colour (``set_group_move``), a
+dancer whose root stands past the stage's edge ringed in red, dashed, with how far in its tooltip
+(``set_past_edge``: the solver lets the edges go only where nothing on the stage keeps two dancers
+apart, record 033), the view widened to keep such a dot in sight, and a caption says what is shown
+(``set_caption``: the bar, and whether it holds a keyframe). The document turns the gestures into undoable commands; the view
 keeps no state of the project.
 
 Stage axes (``engine.group``): metres on the floor, x to the audience's right, z towards the
@@ -33,6 +36,7 @@ BACKGROUND, FLOOR, GRID, FRONT = QColor(28, 30, 34), QColor(44, 47, 54), QColor(
 CONTACT = QColor(255, 120, 200)  # the line between two dancers allowed to touch
 PRESETS = ("line", "v", "diagonal", "circle", "rows")
 GROUP_MOVE = MODE_COLOURS["routine"]  # the ring round a group move's dancers, as its band on the timeline
+PAST_EDGE = QColor(235, 60, 60)  # the dashed ring round a dancer standing past the stage's edge
 
 
 class StageView(QWidget):
@@ -54,6 +58,7 @@ class StageView(QWidget):
         self.current = -1  # the dancer whose row is current: drawn with a ring
         self.contacts: list[tuple[int, int]] = []  # pairs allowed to touch: a line between their dots
         self.group_move: list[int] = []  # the dancers in a group move here: ringed in its colour
+        self.past_edge: list[float] = []  # per dancer, how far its root stands past the edge, m (0: on the stage)
         self.caption = ""
         self.dragging = -1
         self._drag_at: QPointF | None = None
@@ -87,15 +92,23 @@ class StageView(QWidget):
         self.group_move = sorted(int(d) for d in dancers)
         self.update()
 
+    def set_past_edge(self, metres) -> None:
+        """Per dancer, how far past the stage's edge it stands, m (0.0 on the stage): ringed red."""
+        self.past_edge = [float(m) for m in metres]
+        self.update()
+
     def set_caption(self, text: str) -> None:
         self.caption = str(text)
         self.update()
 
     # --------------------------------------------------------------- geometry
     def _scale(self) -> float:
-        """Pixels per metre, the whole stage in view with a margin."""
+        """Pixels per metre: the whole stage in view with a margin, and any dot past its edges too."""
         w, h = max(self.width() - 2 * MARGIN_PX, 10), max(self.height() - 2 * MARGIN_PX, 10)
-        return min(w / self.width_m, h / self.depth_m)
+        half_w, half_d = self.width_m / 2, self.depth_m / 2
+        for x, z, _ in self.spots:  # a dancer past an edge stays in sight, half a metre to spare
+            half_w, half_d = max(half_w, abs(x) + 0.5), max(half_d, abs(z) + 0.5)
+        return min(w / (2 * half_w), h / (2 * half_d))
 
     def to_pixel(self, x: float, z: float) -> QPointF:
         s = self._scale()
@@ -136,7 +149,7 @@ class StageView(QWidget):
         else:
             i = self.dancer_at(ev.position())
             self.setCursor(Qt.OpenHandCursor if i >= 0 else Qt.ArrowCursor)
-            self.setToolTip(self.names[i] if 0 <= i < len(self.names) else "")
+            self.setToolTip(self.tip_for(i))
         super().mouseMoveEvent(ev)
 
     def mouseReleaseEvent(self, ev) -> None:
@@ -150,6 +163,16 @@ class StageView(QWidget):
             else:
                 self.dancerClicked.emit(i)
         super().mouseReleaseEvent(ev)
+
+    def tip_for(self, i: int) -> str:
+        """The hover text of dot ``i``: its name, and how far past the edge it stands."""
+        if not 0 <= i < len(self.names):
+            return ""
+        off = self.past_edge[i] if i < len(self.past_edge) else 0.0
+        if off <= 0.0:
+            return self.names[i]
+        return i18n.tr("{name}: {metres} m past the stage's edge (nothing on it kept the dancers apart)",
+                       name=self.names[i], metres=f"{off:.2f}")
 
     def contextMenuEvent(self, ev) -> None:
         self.menu_at(self.dancer_at(QPointF(ev.pos()))).exec(ev.globalPos())
@@ -190,10 +213,11 @@ class StageView(QWidget):
             p.drawLine(self.to_pixel(-self.width_m / 2, k), self.to_pixel(self.width_m / 2, k))
         p.setPen(QPen(FRONT, 3))
         p.drawLine(self.to_pixel(-self.width_m / 2, self.depth_m / 2), self.to_pixel(self.width_m / 2, self.depth_m / 2))
-        p.setFont(QFont(self.font().family(), 8))
-        p.drawText(QRectF(0, bottom_right.y() + 3, self.width(), MARGIN_PX - 3), Qt.AlignHCenter | Qt.AlignTop,
-                   i18n.tr("front (audience)"))
         places = [self.to_pixel(*self._drawn_at(i)) for i in range(len(self.spots))]
+        below = max([bottom_right.y()] + [q.y() + DOT_RADIUS_PX + 12 for q in places if q.y() > bottom_right.y()])
+        p.setFont(QFont(self.font().family(), 8))  # the label under the edge, and under any dot past it
+        p.drawText(QRectF(0, below + 3, self.width(), MARGIN_PX - 3), Qt.AlignHCenter | Qt.AlignTop,
+                   i18n.tr("front (audience)"))
         pen = QPen(CONTACT, 3)
         pen.setStyle(Qt.DashLine)
         p.setPen(pen)
@@ -226,10 +250,18 @@ class StageView(QWidget):
             p.setPen(QPen(GROUP_MOVE, 3))
             p.setBrush(Qt.NoBrush)
             p.drawEllipse(c, DOT_RADIUS_PX + 8, DOT_RADIUS_PX + 8)
+        past = i < len(self.past_edge) and self.past_edge[i] > 0.0
+        if past:
+            pen = QPen(PAST_EDGE, 3)
+            pen.setStyle(Qt.DashLine)
+            p.setPen(pen)
+            p.setBrush(Qt.NoBrush)
+            p.drawEllipse(c, DOT_RADIUS_PX + 12, DOT_RADIUS_PX + 12)
         if i == self.current:
             p.setPen(QPen(QColor(255, 255, 255), 2))
             p.setBrush(Qt.NoBrush)
             p.drawEllipse(c, DOT_RADIUS_PX + 4, DOT_RADIUS_PX + 4)
         if i < len(self.names):
             p.setPen(QColor(230, 230, 230))
-            p.drawText(QRectF(c.x() - 60, c.y() - DOT_RADIUS_PX - 18, 120, 14), Qt.AlignCenter, self.names[i])
+            top = c.y() - DOT_RADIUS_PX - (30 if past else 18)  # above the red ring when there is one
+            p.drawText(QRectF(c.x() - 60, top, 120, 14), Qt.AlignCenter, self.names[i])

@@ -1941,5 +1941,13 @@ Open the project anyway? The bars on missing moves ({count}) are emptied and a d
             <numerusform>%n 件はステージの端の外へ（ステージ上では離せませんでした）</numerusform>
         </translation>
     </message>
+    <message>
+        <source>{name}: {metres} m past the stage's edge (nothing on it kept the dancers apart)</source>
+        <translation>{name}：ステージの端から {metres} m 外（ステージ上ではダンサー同士を離せませんでした）</translation>
+    </message>
+    <message>
+        <source>{names} past the stage's edge</source>
+        <translation>{names} がステージの端の外</translation>
+    </message>
 </context>
 </TS>
