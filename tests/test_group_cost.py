@@ -1,10 +1,11 @@
-"""The group's shortcuts (record 027) against the uncut computations they stand for."""
+"""The group's shortcuts (records 027, 034) against the uncut computations they stand for."""
 import numpy as np
 
 from engine.group import bodies as bd
 from engine.group import layout as gl
 from engine.group import solve as sv
 from engine.group import stage as st
+from test_compose import dance_take
 from test_group import FPS, grid, standing
 
 
@@ -18,10 +19,11 @@ def _layout(motions, forms, bb):
 
 
 def _uncut(layout, i, j):
-    """The frames in which ``i`` and ``j`` overlap, their whole bodies placed and compared frame by frame."""
+    """The frames in which ``i`` and ``j`` overlap, their whole bodies placed and every capsule pair
+    measured in every frame (no cull)."""
     bi = bd.moved(layout.local[i], *layout.placement(i))
     bj = bd.moved(layout.local[j], *layout.placement(j))
-    return np.arange(layout.n_frames)[bd.overlap_frames(bi, bj)]
+    return np.nonzero(bd.clearance(bi, bj) < 0.0)[0]
 
 
 def _drifting_four():
@@ -102,16 +104,17 @@ def test_a_dancers_key_reads_its_tether_by_content():
 
 
 def _near(layout, i, j):
-    """Frames in which the two placed bodies' bounding spheres meet (the uncut first stage)."""
+    """Frames in which the two placed bodies' bounding cylinders meet (the uncut first stage)."""
     ci, cj = layout.placed_centres(i), layout.placed_centres(j)
-    gap = np.linalg.norm(ci - cj, axis=1)
-    return np.nonzero(gap < layout.local[i].reach + layout.local[j].reach)[0]
+    gap = np.hypot(*(ci - cj)[:, [0, 2]].T)
+    return np.nonzero(gap < layout.local[i].reach_xz + layout.local[j].reach_xz)[0]
 
 
 def test_the_envelope_cull_holds_at_its_edge_where_the_reach_is_widest():
-    """Dancer 1 stands far from 0 but for one frame, in which it also lifts its arms (its reach is
-    widest then), it steps to 1 cm inside the two bodies' reach: the cull must not fire (its bound
-    is the largest reach, not a typical one); 2 cm outside it, it fires and no sphere meets."""
+    """Dancer 1 stands far from 0 but for one frame, in which it also lifts its arms (its reach on
+    the floor is widest then), it steps to 1 cm inside the two bodies' floor reach: the cull must
+    not fire (its bound is the largest reach, not a typical one); 2 cm outside it, it fires and no
+    cylinder meets."""
     bb = grid(2)
     n = int(round((bb[-1, 4] + 1) * FPS))
     step = n // 2
@@ -121,18 +124,73 @@ def test_the_envelope_cull_holds_at_its_edge_where_the_reach_is_widest():
         b.local_rot[step] = 0.0
         b.local_rot[step, :, 3] = 1.0  # arms out (the T-pose): a wider reach in that frame only
         lay = _layout([a, b], [st.Formation(0, (st.Spot(0.0, 0.0), st.Spot(3.0, 0.0)))], bb)
-        rim = lay.local[0].reach[step] + lay.local[1].reach[step]
-        now = np.linalg.norm(lay.placed_centres(1)[step] - lay.placed_centres(0)[step])
-        b.root_pos[step, 0] -= now - (rim + gap_m)
+        rim = lay.local[0].reach_xz[step] + lay.local[1].reach_xz[step]
+        c0, c1 = lay.placed_centres(0)[step], lay.placed_centres(1)[step]
+        assert abs(c1[2] - c0[2]) < 1e-9  # side by side on x: moving along x sets the floor gap
+        b.root_pos[step, 0] -= (c1[0] - c0[0]) - (rim + gap_m)
         return _layout([a, b], [st.Formation(0, (st.Spot(0.0, 0.0), st.Spot(3.0, 0.0)))], bb)
 
     inside = layout(-0.01)
-    assert inside.local[1].reach[step] > inside.local[1].reach[0] + 0.05
+    assert inside.local[1].reach_xz[step] > inside.local[1].reach_xz[0] + 0.5
     assert list(_near(inside, 0, 1)) == [step] and not inside._apart_all_song(0, 1)
     outside = layout(0.02)
     assert len(_near(outside, 0, 1)) == 0 and outside._apart_all_song(0, 1)
     for lay in (inside, outside):
         assert np.array_equal(lay.pair_overlaps(0, 1), _uncut(lay, 0, 1))
+    assert list(inside.pair_overlaps(0, 1)) == [step]  # the T-pose's hand on the other's shoulder
+
+
+def _farthest_on_the_floor(body):
+    """Per frame, the floor direction (unit, ``(F, 2)``) from the centre to the capsule end that
+    reaches farthest from the centre's vertical line (its radius included), and that reach."""
+    ends = np.concatenate([body.a, body.b], axis=1)[..., [0, 2]] - body.centre[:, None, [0, 2]]
+    reach = np.linalg.norm(ends, axis=-1) + np.tile(body.radius, 2)
+    k = np.argmax(reach, axis=1)
+    v = ends[np.arange(len(k)), k]
+    return v / np.linalg.norm(v, axis=1, keepdims=True), reach.max(axis=1)
+
+
+def test_the_upright_cylinder_holds_every_capsule_and_touches_the_farthest():
+    """``reach_xz`` is the farthest any capsule reaches from the vertical line through the centre,
+    frame by frame, and a body placed on the stage keeps it (a turn about +Y and a floor move)."""
+    m = dance_take(1, seconds=4.0)
+    local = bd.body(m)
+    assert np.allclose(_farthest_on_the_floor(local)[1], local.reach_xz, rtol=0, atol=1e-12)
+    yaw = np.linspace(0.0, 5.0, m.n_frames)
+    shift = np.stack([np.linspace(-2, 2, m.n_frames), np.linspace(1, -1, m.n_frames)], axis=1)
+    placed = bd.moved(local, yaw, shift)  # its centre the local one moved (not the placed points' box)
+    assert np.allclose(_farthest_on_the_floor(placed)[1], placed.reach_xz, rtol=0, atol=1e-9)
+    assert np.all(local.reach_xz <= local.reach + 1e-12) and np.any(local.reach_xz < local.reach - 0.3)
+
+
+def test_the_cylinder_cull_keeps_a_touch_at_its_rim_and_drops_only_what_is_apart():
+    """A dance and itself turned half round, set frame by frame along the floor direction in which
+    it reaches farthest so that the two farthest capsule ends overlap by 1 mm: every frame is an
+    overlap (a cull without the capsules' radii, or on the sphere's centre but a narrower radius,
+    drops them); 1 mm apart, none is, and the exact clearance agrees frame by frame both ways."""
+    m = dance_take(2, seconds=4.0)
+    local = bd.body(m)
+    d, rho = _farthest_on_the_floor(local)
+    n = m.n_frames
+    turned = np.full(n, np.pi)  # x -> -x, z -> -z: its farthest end now points back along -d
+    for depth, overlapping in ((0.001, True), (-0.001, False)):
+        target = local.centre[:, [0, 2]] + d * (2 * rho - depth)[:, None]
+        other = bd.moved(local, turned, target + local.centre[:, [0, 2]])  # R(pi) c + s = target
+        exact = np.nonzero(bd.clearance(local, other) < 0.0)[0]
+        got = bd.overlap_frames(local, other)
+        assert np.array_equal(got, exact)
+        assert len(got) == (n if overlapping else 0)
+        meet = bd.cylinders_meet(local.centre, other.centre, local.reach_xz, other.reach_xz)
+        assert meet.all() if overlapping else not meet.any()
+
+
+def test_dancers_side_by_side_meet_by_their_spheres_but_not_by_their_cylinders():
+    """Two standing dancers 0.9 m apart: their bounding spheres overlap in every frame, their
+    cylinders in none, so no frame is sent to the capsules; the exact clearance is positive."""
+    a, b = bd.body(standing(5)), bd.body(standing(5, x=0.9))
+    assert np.all(np.linalg.norm(a.centre - b.centre, axis=1) < a.reach + b.reach)
+    assert len(bd.near_frames(a, b)) == 0 and len(bd.overlap_frames(a, b)) == 0
+    assert np.all(bd.clearance(a, b) > 0.0)
 
 
 def _lock_weights_loop(flags, fps, lo=0, hi=None, release=None):

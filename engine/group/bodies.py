@@ -10,9 +10,13 @@ The surface distance of two capsules is the distance of their segments minus bot
 (negative: they overlap). The segment distance is the closest-points construction of
 Ericson, *Real-Time Collision Detection* §5.1.9, vectorised over frames and every capsule
 pair. :func:`clearance` is the smallest over all pairs per frame; :func:`overlap_frames`
-first drops the frames in which the two bodies' bounding spheres are apart (most frames of a
-formation), then the capsule pairs that cannot reach each other, so the exact test runs only
-where capsules are near.
+first drops the frames in which the two bodies' bounding spheres or upright bounding cylinders
+are apart (most frames of a formation), then the capsule pairs that cannot reach each other, so
+the exact test runs only where capsules are near. The cylinder stands on the sphere's centre,
+its radius the farthest any capsule reaches from that vertical line: a turn about +Y and a move
+on the floor keep it, so it is computed once per dance, and two dancers side by side on a
+stage, 1.7 m tall and arms in, meet by their spheres in far more frames than by their
+cylinders (a line of six 1.5 m apart: 15 times as many frames).
 """
 from __future__ import annotations
 
@@ -43,18 +47,24 @@ RADII = np.array([c[3] for c in CAPSULES])
 # radius, the capsule then reaches the top of the head).
 _HEAD_TOP_SHARE = 0.5
 CHUNK_FRAMES = 1024  # frames per batch of the exact test (memory: CHUNK x P x P x 3 floats)
+# The cylinders' test keeps this much slack, so that rounding (their radii are measured in the
+# dance's own frame, the centres placed) never drops a frame the capsules would overlap in.
+CYLINDER_SLACK_M = 1e-6
 
 
 @dataclass
 class Body:
     """A body's capsules per frame: axis ends ``a``, ``b`` ``(F, P, 3)`` m and ``radius (P,)`` m,
-    and a bounding sphere per frame (``centre (F, 3)``, ``reach (F,)``) around all of them."""
+    a bounding sphere per frame (``centre (F, 3)``, ``reach (F,)``) around all of them, and an
+    upright bounding cylinder on the same centre (``reach_xz (F,)``: the farthest any capsule
+    reaches from the vertical line through ``centre``, m)."""
 
     a: np.ndarray
     b: np.ndarray
     radius: np.ndarray
     centre: np.ndarray
     reach: np.ndarray
+    reach_xz: np.ndarray
 
     @property
     def n_frames(self) -> int:
@@ -77,15 +87,25 @@ def _length(v: np.ndarray) -> np.ndarray:
 
 def frames_of(b: Body, frames) -> Body:
     """The body at these frames only."""
-    return Body(a=b.a[frames], b=b.b[frames], radius=b.radius, centre=b.centre[frames], reach=b.reach[frames])
+    return Body(a=b.a[frames], b=b.b[frames], radius=b.radius, centre=b.centre[frames], reach=b.reach[frames],
+                reach_xz=b.reach_xz[frames])
 
 
 def body_from_points(a: np.ndarray, b: np.ndarray, radius=RADII) -> Body:
-    """A :class:`Body` from capsule axis ends ``(F, P, 3)``; the bounding sphere is computed."""
+    """A :class:`Body` from capsule axis ends ``(F, P, 3)``; the bounding sphere and cylinder are
+    computed (a capsule's farthest point from a point or a vertical line is at one of its ends,
+    as both distances are convex along the axis)."""
     radius = np.asarray(radius, dtype=np.float64)
     centre = 0.5 * (np.minimum(a, b).min(axis=1) + np.maximum(a, b).max(axis=1))
     reach = (np.maximum(_length(a - centre[:, None]), _length(b - centre[:, None])) + radius).max(axis=1)
-    return Body(a=a, b=b, radius=radius, centre=centre, reach=reach)
+    return Body(a=a, b=b, radius=radius, centre=centre, reach=reach,
+                reach_xz=(np.maximum(_floor_length(a - centre[:, None]), _floor_length(b - centre[:, None]))
+                          + radius).max(axis=1))
+
+
+def _floor_length(v: np.ndarray) -> np.ndarray:
+    """Length of the floor (x, z) part over the last axis."""
+    return np.sqrt(v[..., 0] * v[..., 0] + v[..., 2] * v[..., 2])
 
 
 def body(motion: Motion) -> Body:
@@ -110,15 +130,17 @@ def body_with(old: Body, motion: Motion, lo: int, hi: int) -> Body:
     if hi <= lo:
         return old
     part = body(motion.slice(lo, hi))
-    out = Body(a=old.a.copy(), b=old.b.copy(), radius=old.radius, centre=old.centre.copy(), reach=old.reach.copy())
-    for name in ("a", "b", "centre", "reach"):
+    out = Body(a=old.a.copy(), b=old.b.copy(), radius=old.radius, centre=old.centre.copy(), reach=old.reach.copy(),
+               reach_xz=old.reach_xz.copy())
+    for name in ("a", "b", "centre", "reach", "reach_xz"):
         getattr(out, name)[lo:hi] = getattr(part, name)
     return out
 
 
 def moved(local: Body, yaw: np.ndarray, shift_xz: np.ndarray) -> Body:
     """``local`` turned by ``yaw (F,)`` radians about +Y, then moved by ``shift_xz (F, 2)`` m:
-    a body placed on the stage without another forward kinematics pass."""
+    a body placed on the stage without another forward kinematics pass (its reaches kept: the
+    move keeps every distance, and the vertical line through the centre stays vertical)."""
     c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
 
     def turn(p):
@@ -129,7 +151,8 @@ def moved(local: Body, yaw: np.ndarray, shift_xz: np.ndarray) -> Body:
         return out
 
     centre = turn(local.centre[:, None])[:, 0]
-    return Body(a=turn(local.a), b=turn(local.b), radius=local.radius, centre=centre, reach=local.reach)
+    return Body(a=turn(local.a), b=turn(local.b), radius=local.radius, centre=centre, reach=local.reach,
+                reach_xz=local.reach_xz)
 
 
 def segment_distance(p1, q1, p2, q2) -> np.ndarray:
@@ -166,9 +189,17 @@ def clearance(a: Body, b: Body, frames=None) -> np.ndarray:
 
 
 def near_frames(a: Body, b: Body, margin: float = 0.0) -> np.ndarray:
-    """Frames (indices) in which the bounding spheres come within ``margin`` m of each other."""
+    """Frames (indices) in which the bounding spheres come within ``margin`` m of each other, and
+    so do the upright cylinders (within ``margin`` and :data:`CYLINDER_SLACK_M`)."""
     gap = _length(a.centre - b.centre) - a.reach - b.reach
-    return np.nonzero(gap < margin)[0]
+    return np.nonzero((gap < margin) & cylinders_meet(a.centre, b.centre, a.reach_xz, b.reach_xz, margin))[0]
+
+
+def cylinders_meet(ca: np.ndarray, cb: np.ndarray, ra: np.ndarray, rb: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """``(F,)`` bool: whether upright cylinders on centres ``ca``, ``cb`` ``(F, 3)`` m with radii
+    ``ra``, ``rb`` ``(F,)`` m come within ``margin`` m of each other on the floor (with
+    :data:`CYLINDER_SLACK_M` to spare): where they do not, no capsule of one can touch the other."""
+    return _floor_length(ca - cb) - ra - rb < margin + CYLINDER_SLACK_M
 
 
 def overlap_frames(a: Body, b: Body) -> np.ndarray:

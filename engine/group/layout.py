@@ -4,8 +4,8 @@
 formations, travels and tether, the bodies in each dance's own frame, and what they give on
 the stage, computed once and remembered by what places a dancer (``Layout.key``), so a trial
 places again only the dancers it changed: the placements, placed roots and bounding-sphere
-centres, each dancer's whole-song envelope (two dancers whose envelopes stay farther apart than
-their reaches are never measured frame by frame) and each pair's overlap frames.
+centres, each dancer's whole-song envelope (two dancers whose envelopes stay farther apart on the
+floor than their reaches there are never measured frame by frame) and each pair's overlap frames.
 :class:`Periods` names each frame's period (a travel into a keyframe, or a hold), which no fix
 moves.
 """
@@ -119,8 +119,8 @@ class Layout:
 
     def overlaps_in(self, i: int, j: int, frames, rigid: dict) -> np.ndarray:
         """The ``frames`` (indices) in which ``i`` and ``j``, moved by ``rigid`` (:meth:`rigid` at
-        those frames), overlap: the bodies' bounding spheres placed first (a point each), the
-        capsules only where the spheres meet."""
+        those frames), overlap: the bodies' bounding spheres and cylinders placed first (a point
+        each), the capsules only where both meet (``bodies.near_frames``)."""
         frames = np.asarray(frames, dtype=np.int64)
         if len(frames) == 0:
             return frames
@@ -133,8 +133,10 @@ class Layout:
                 return self.placed_centres(d)[whole[d]]
             return placed_centres(self.local[d].centre[frames], *rigid[d])
 
-        gap = np.linalg.norm(centre(i) - centre(j), axis=1)
-        near = np.nonzero(gap < self.local[i].reach[frames] + self.local[j].reach[frames])[0]
+        ci, cj, li, lj = centre(i), centre(j), self.local[i], self.local[j]
+        gap = np.linalg.norm(ci - cj, axis=1)
+        near = np.nonzero((gap < li.reach[frames] + lj.reach[frames])
+                          & bd.cylinders_meet(ci, cj, li.reach_xz[frames], lj.reach_xz[frames]))[0]
         if len(near) == 0:
             return frames[near]
         bi = bd.moved(bd.frames_of(self.local[i], frames[near]), rigid[i][0][near], rigid[i][1][near])
@@ -153,20 +155,20 @@ class Layout:
 
     def envelope(self, d: int) -> tuple:
         """Where dancer ``d``'s body can be over the whole song: ``(lo (2,), hi (2,), reach)``, the
-        floor box of its placed centres and its largest reach, m."""
+        floor box of its placed centres and its largest reach on the floor (``Body.reach_xz``), m."""
         k = self.key(d)
         got = self.memo.get("envelope", {}).get(k)
         if got is None:
             c = self.placed_centres(d)[:, [0, 2]]
-            got = (c.min(axis=0), c.max(axis=0), float(self.local[d].reach.max()))
+            got = (c.min(axis=0), c.max(axis=0), float(self.local[d].reach_xz.max()))
             self._remember("envelope", k, got, MEMO_PLACEMENTS)
         return got
 
     def _apart_all_song(self, i: int, j: int) -> bool:
         """Whether ``i`` and ``j`` can never touch: their envelopes' boxes are farther apart than
-        the two largest reaches (a frame's centres are in the boxes, so their distance is at least
-        the boxes', and the bounding spheres then never meet). ``ENVELOPE_MARGIN_M`` keeps
-        rounding on the uncut side."""
+        the two largest reaches on the floor (a frame's centres are in the boxes, so their floor
+        distance is at least the boxes', and the bounding cylinders then never meet).
+        ``ENVELOPE_MARGIN_M`` keeps rounding on the uncut side."""
         (lo_i, hi_i, r_i), (lo_j, hi_j, r_j) = self.envelope(i), self.envelope(j)
         gap = np.maximum(np.maximum(lo_j - hi_i, lo_i - hi_j), 0.0)
         return float(np.hypot(gap[0], gap[1])) > r_i + r_j + ENVELOPE_MARGIN_M
