@@ -103,6 +103,45 @@ def test_a_dancers_key_reads_its_tether_by_content():
     assert sv.replace(layout, tethers=changed).key(2) != k0
 
 
+def test_a_trial_is_asked_first_where_the_pair_overlapped_and_a_yes_there_is_the_periods():
+    """``solve._clears`` asks a trial first at the frames in which the pair overlapped in the base
+    (remembered there): two dancers swapping spots walk through each other mid-travel, asked over
+    frames cut from the song's middle (so a cut of the placements by song frame instead of by
+    place in those frames finds them apart). A yes there is a yes over the frames, the base says
+    yes there, and every trial (both paths bent to the same side of their way) is cleared or not as without that question."""
+    bb = grid(4)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    left, right = st.Spot(-2.0, 0.0), st.Spot(2.0, 0.0)
+    forms = [st.Formation(0, (left, right)), st.Formation(2, (right, left))]
+    layout = _layout([standing(n), standing(n)], forms, bb)
+    pair, allowed = (0, 1), bd.Allowed()
+    assert layout.known_overlaps(*pair) is None
+    overlapping = layout.pair_overlaps(*pair)
+    assert np.array_equal(layout.known_overlaps(*pair), overlapping) and len(overlapping) > 0
+    frames = np.arange(int(overlapping[0]) - 9, n - 3)
+    trs = {tr.dancer: tr for tr in layout.travels if tr.keyframe == 1}
+    trials = [layout] + [sv.replace(layout, travels=sv._swap_travels(layout, {
+        (0, 1): sv.replace(trs[0], bend_m=bend), (1, 1): sv.replace(trs[1], bend_m=bend)}))
+        for bend in (0.1, 0.3, 1.0, 2.0)]
+    answers = []
+    for trial in trials:
+        rigid = trial.rigid(pair, frames)
+        whole = len(trial.overlaps_in(*pair, frames, rigid)) > 0
+        first = sv._meets_where_it_did(trial, layout, pair, frames, rigid, allowed)
+        assert whole or not first
+        answers.append((first, whole))
+    assert answers[0] == (True, True) and (False, False) in answers
+    rule, span = sv._Rule(allowed, False), (int(frames[0]), int(frames[-1]) + 1)
+    asked = [sv._clears(t, layout, pair, pair, span, rule) for t in trials]
+    unasked = gl.Layout.known_overlaps
+    try:
+        gl.Layout.known_overlaps = lambda self, i, j: None
+        assert [sv._clears(t, layout, pair, pair, span, rule) for t in trials] == asked
+    finally:
+        gl.Layout.known_overlaps = unasked
+    assert not asked[0] and any(asked)
+
+
 def _near(layout, i, j):
     """Frames in which the two placed bodies' bounding cylinders meet (the uncut first stage)."""
     ci, cj = layout.placed_centres(i), layout.placed_centres(j)

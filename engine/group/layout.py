@@ -195,6 +195,11 @@ class Layout:
             got = np.union1d(before[~changed[before]], self._overlaps_at(i, j, np.nonzero(changed)[0]))
         return self._remember("pair", k, got, MEMO_PAIRS)
 
+    def known_overlaps(self, i: int, j: int) -> np.ndarray | None:
+        """:meth:`pair_overlaps` when it is remembered (from this layout or one placing both
+        dancers alike), else None: nothing is measured."""
+        return self.memo.get("pair", {}).get((self.key(i), self.key(j)))
+
     def _overlaps_at(self, i: int, j: int, frames: np.ndarray) -> np.ndarray:
         """The ``frames`` in which ``i`` and ``j`` overlap, from their whole-song placements."""
         if len(frames) == 0:

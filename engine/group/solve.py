@@ -82,7 +82,9 @@ def _clears(trial: Layout, base: Layout, pair, dancers, span, rule) -> bool:
     for d in set(involved) - moved:
         base.placement(d)  # placed once over the song, then cut for every trial
     rigid = trial.rigid(pair, frames)  # most trials fail here: the others are placed after
-    hits = len(rule.allowed.banned(pair, trial.overlaps_in(pair[0], pair[1], frames, rigid)))
+    # ... most of them still overlapping where the pair did: those frames first.
+    hits = _meets_where_it_did(trial, base, pair, frames, rigid, rule.allowed) \
+        or len(rule.allowed.banned(pair, trial.overlaps_in(pair[0], pair[1], frames, rigid))) > 0
     if hits and rule.alone is None:
         return False
     if eg.leaves_stage(trial, base, sorted(moved), frames):
@@ -106,6 +108,22 @@ def _clears(trial: Layout, base: Layout, pair, dancers, span, rule) -> bool:
     # A trade: other pairs may overlap more (or newly) if the period's overlap frames, the
     # pair's own included, come down: each trade lowers that count, so trading ends.
     return rule.trade and sum(now.values()) < sum(before.values()) + was(tuple(pair))
+
+
+def _meets_where_it_did(trial: Layout, base: Layout, pair, frames, rigid, allowed) -> bool:
+    """Whether ``trial`` leaves ``pair`` overlapping (where not allowed) in one of the ``frames``
+    (sorted) in which it overlapped in ``base`` (remembered there; none when not), the pair moved
+    by ``rigid`` (at ``frames``). Bodies overlap frame by frame, so these frames answer as the
+    whole of ``frames`` would at them: a yes is its yes."""
+    known = base.known_overlaps(*pair)
+    if known is None:
+        return False
+    at = np.intersect1d(allowed.banned(pair, known), frames, assume_unique=True)
+    if len(at) == 0:
+        return False
+    k = np.searchsorted(frames, at)
+    cut = {d: (rigid[d][0][k], rigid[d][1][k]) for d in pair}  # the placed centres computed at these frames
+    return len(allowed.banned(pair, trial.overlaps_in(pair[0], pair[1], at, cut))) > 0
 
 
 def _held(layout: Layout, k: int) -> tuple:
