@@ -108,7 +108,8 @@ def test_a_trial_is_asked_first_where_the_pair_overlapped_and_a_yes_there_is_the
     (remembered there): two dancers swapping spots walk through each other mid-travel, asked over
     frames cut from the song's middle (so a cut of the placements by song frame instead of by
     place in those frames finds them apart). A yes there is a yes over the frames, the base says
-    yes there, and every trial (both paths bent to the same side of their way) is cleared or not as without that question."""
+    yes there, and every trial (both paths bent to the same side of their way) is cleared or not
+    as without that question."""
     bb = grid(4)
     n = int(round((bb[-1, 4] + 1) * FPS))
     left, right = st.Spot(-2.0, 0.0), st.Spot(2.0, 0.0)
