@@ -97,10 +97,10 @@ def body_from_points(a: np.ndarray, b: np.ndarray, radius=RADII) -> Body:
     as both distances are convex along the axis)."""
     radius = np.asarray(radius, dtype=np.float64)
     centre = 0.5 * (np.minimum(a, b).min(axis=1) + np.maximum(a, b).max(axis=1))
-    reach = (np.maximum(_length(a - centre[:, None]), _length(b - centre[:, None])) + radius).max(axis=1)
-    return Body(a=a, b=b, radius=radius, centre=centre, reach=reach,
-                reach_xz=(np.maximum(_floor_length(a - centre[:, None]), _floor_length(b - centre[:, None]))
-                          + radius).max(axis=1))
+    da, db = a - centre[:, None], b - centre[:, None]
+    reach = (np.maximum(_length(da), _length(db)) + radius).max(axis=1)
+    reach_xz = (np.maximum(_floor_length(da), _floor_length(db)) + radius).max(axis=1)
+    return Body(a=a, b=b, radius=radius, centre=centre, reach=reach, reach_xz=reach_xz)
 
 
 def _floor_length(v: np.ndarray) -> np.ndarray:
