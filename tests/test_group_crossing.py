@@ -4,6 +4,7 @@ import numpy as np
 from engine.group import bodies as bd
 from engine.group import stage as st
 from engine.group.solve import solve
+from engine.motion.skeleton import CANONICAL
 from test_group import FPS, grid, rows_reversed_and_back, standing
 
 
@@ -38,3 +39,26 @@ def test_a_pair_no_one_fix_clears_even_alone_is_fixed_in_two_steps():
     fixes = [a for a in out.actions if a.pair == (0, 1)]
     assert len(fixes) == 2 and fixes[0].frames_before > fixes[1].frames_before > 0
     assert fixes[0].params["frames_left"] == fixes[1].frames_before and "left there" in fixes[0].text
+
+
+def test_an_overlap_as_a_travel_starts_is_met_in_the_period_before():
+    """Two dancers 0.9 m apart on their spots, moving 1 m to the right together over 8 counts; one
+    swings its arms out to the sides in the travel's first 6 frames and reaches the other. A
+    staggered start, a bend or a wider spacing at the travel's end cannot move anyone in its first
+    frames (the paths leave the spots slowly), and there is no own travel to tether: the 6 frames
+    were left, red, ``no_fix`` (as dancers 1 and 2 of Let's Go Fishin', 6 in a line, unison, at bar
+    79, where the one tethered off the edge was caught up by its neighbour). An overlap that starts
+    where the period before is checked too is now met in that period: the spots there spread."""
+    bb = grid(6)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    spots = (st.Spot(0.0, 0.0), st.Spot(0.9, 0.0))
+    forms = [st.Formation(0, spots), st.Formation(3, tuple(st.Spot(s.x + 1.0, s.z) for s in spots), travel_counts=8)]
+    first = int(np.ceil(st.travels(forms, bb)[0].window[0] * FPS))
+    reaching = standing(n)
+    for side in ("Left", "Right"):
+        reaching.local_rot[first + 1:first + 7, CANONICAL.index(f"{side}Arm")] = [0.0, 0.0, 0.0, 1.0]
+    out = solve([reaching, standing(n)], forms, bb, FPS)
+    assert bd.intersection_frames(out.motions) == {(0, 1): 0} and out.unsolved == []
+    (fix,) = [a for a in out.actions if a.pair == (0, 1)]
+    assert fix.kind == "widen" and fix.keyframe == 0 and fix.frames_before == 6
+    assert out.formations[0].spots != spots and out.formations[1].spots == forms[1].spots

@@ -57,8 +57,13 @@ CHAIN_TRIES = 6  # fixes that clear a pair alone tried as a chain's first step (
 CHAIN_PAIRS = 2  # pairs such a fix may put in the way, each then fixed in turn
 
 
+def _pad(layout: Layout) -> int:
+    """The frames a period is checked beyond each of its ends (:data:`CHECK_PAD_S`)."""
+    return int(round(CHECK_PAD_S * layout.fps))
+
+
 def _check_frames(layout: Layout, span) -> np.ndarray:
-    pad = int(round(CHECK_PAD_S * layout.fps))
+    pad = _pad(layout)
     return np.arange(max(span[0] - pad, 0), min(span[1] + pad, layout.n_frames))
 
 
@@ -482,6 +487,23 @@ def _meet(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, pr
     return fixed, params, kind_done, reason, None
 
 
+def _met(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress):
+    """:func:`_meet` on the stage, then, where nothing on it clears or lowers the pair, with its edges
+    let go (:data:`OPEN_STAGE`; the fixes kept marked ``off_stage``, the layout put back on the stage)."""
+    fixed, params, kind_done, reason, chained = _meet(layout, pair, kind, k, span, allowed, periods, stage,
+                                                      hold_on_spot, progress)
+    if fixed is not None or chained is not None:
+        return fixed, params, kind_done, reason, chained
+    fixed, params, kind_done, reason, chained = _meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span,
+                                                      allowed, periods, stage, hold_on_spot, progress)
+    if fixed is not None:
+        fixed, params = replace(fixed, stage=layout.stage), {**params, "off_stage": True}
+    if chained is not None:
+        chained = (replace(chained[0], stage=layout.stage),
+                   [(kd, p, {**pr, "off_stage": True}, fb) for kd, p, pr, fb in chained[1]])
+    return fixed, params, kind_done, reason, chained
+
+
 def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset(), progress=None, edge=None):
     """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an
     :class:`Action`; a keyframe's held dancers keep their travels, pairs ``allowed`` to touch (all
@@ -548,20 +570,19 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
             break
         frame, pair, kind, k, span, count = c
         bar = int(np.clip(np.searchsorted(starts, frame, side="right") - 1, 0, len(starts) - 1))
-        fixed, params, kind_done, reason, chained = _meet(layout, pair, kind, k, span, allowed, periods, stage,
-                                                          hold_on_spot, progress)
-        if fixed is None and chained is None:  # nothing on the stage keeps them apart: let its edges go
-            fixed, params, kind_done, reason, chained = _meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span,
-                                                              allowed, periods, stage, hold_on_spot, progress)
-            if fixed is not None:
-                fixed, params = replace(fixed, stage=layout.stage), {**params, "off_stage": True}
-            if chained is not None:
-                chained = (replace(chained[0], stage=layout.stage),
-                           [(kd, p, {**pr, "off_stage": True}, fb) for kd, p, pr, fb in chained[1]])
+        fixed, params, kind_done, reason, chained = _met(layout, pair, kind, k, span, allowed, periods, stage,
+                                                         hold_on_spot, progress)
+        at = k
+        if fixed is None and chained is None and span[0] > 0 and frame < span[0] + _pad(layout):
+            # The overlap starts where the period before is checked too: what brings them together
+            # may be there (two dancers drifting closer on their spots, who meet as the travel starts).
+            kind_before, at, span_before = periods.at(span[0] - 1)
+            fixed, params, kind_done, _, chained = _met(layout, pair, kind_before, at, span_before, allowed, periods,
+                                                        stage, hold_on_spot, progress)
         if chained is not None:
             layout = chained[0]
             dirty = set(range(len(motions)))
-            actions += [Action(kind=kd, bar=bar, pair=p, keyframe=k, frames_before=fb, params=pr)
+            actions += [Action(kind=kd, bar=bar, pair=p, keyframe=at, frames_before=fb, params=pr)
                         for kd, p, pr, fb in chained[1]]
             continue
         if fixed is None:  # the open order's reason: nothing clears the pair, on the stage or off it
@@ -571,7 +592,7 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
         layout = fixed
         spread = kind_done == "widen" or "factor" in params  # every dancer's spot may have moved
         dirty = set(range(len(motions))) if spread else set(pair)
-        actions.append(Action(kind=kind_done, bar=bar, pair=pair, keyframe=k, frames_before=count, params=params))
+        actions.append(Action(kind=kind_done, bar=bar, pair=pair, keyframe=at, frames_before=count, params=params))
     check()
     unsolved = _still_unsolved(layout, periods, unsolved, allowed)
     check()
