@@ -54,11 +54,17 @@ MAX_ROUNDS = 200
 # overlap is worse than a dancer past an edge (the fix is then marked "off_stage", and evaluate says how far).
 OPEN_STAGE = st.Stage(width=1e6, depth=1e6)
 CHAIN_TRIES = 6  # fixes that clear a pair alone tried as a chain's first step (see _chain)
+CHAIN_TRIES_LAST = 24  # and, where nothing else clears or lowers the pair, up to this many (see solve)
 CHAIN_PAIRS = 2  # pairs such a fix may put in the way, each then fixed in turn
 
 
+def _pad(layout: Layout) -> int:
+    """The frames a period is checked beyond each of its ends (:data:`CHECK_PAD_S`)."""
+    return int(round(CHECK_PAD_S * layout.fps))
+
+
 def _check_frames(layout: Layout, span) -> np.ndarray:
-    pad = int(round(CHECK_PAD_S * layout.fps))
+    pad = _pad(layout)
     return np.arange(max(span[0] - pad, 0), min(span[1] + pad, layout.n_frames))
 
 
@@ -408,14 +414,14 @@ def _period_overlaps(layout: Layout, span, allowed) -> dict:
     return out
 
 
-def _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress=None):
+def _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress=None, tries=None):
     """Two pairs in each other's way, where no one fix clears the pair without another pair
     overlapping more: a fix that clears the pair alone (the solver's order, the first
-    :data:`CHAIN_TRIES`), then a fix of each pair it made overlap more (at most
+    :data:`CHAIN_TRIES`, or those numbered ``tries``), then a fix of each pair it made overlap more (at most
     :data:`CHAIN_PAIRS`), each kept only if the period's overlap frames come down in all.
     ``(layout, [(kind, pair, params, frames before)])`` or None."""
     before = _period_overlaps(layout, span, allowed)
-    for n in range(CHAIN_TRIES):
+    for n in tries if tries is not None else range(CHAIN_TRIES):
         first = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress, _Pass(n)), periods, stage, hold_on_spot)
         if first[0] is None:
             return None  # fewer trials clear the pair alone than n
@@ -500,6 +506,53 @@ def _meet(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, pr
     return fixed, params, kind_done, reason, None
 
 
+def _longer_chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress):
+    """:func:`_chain` from the fixes after its first :data:`CHAIN_TRIES` that clear the pair alone,
+    up to :data:`CHAIN_TRIES_LAST`: ``(None, None, None, None, chained)``, as :func:`_meet` answers."""
+    tries = range(CHAIN_TRIES, CHAIN_TRIES_LAST)
+    return None, None, None, None, _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot,
+                                          progress, tries)
+
+
+def _met(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress, meet=None):
+    """``meet`` (:func:`_meet`, the solver's order) on the stage, then, where nothing on it clears or
+    lowers the pair, with its edges let go (:data:`OPEN_STAGE`; the fixes kept marked ``off_stage``,
+    the layout put back on the stage)."""
+    meet = meet or _meet
+    fixed, params, kind_done, reason, chained = meet(layout, pair, kind, k, span, allowed, periods, stage,
+                                                     hold_on_spot, progress)
+    if fixed is not None or chained is not None:
+        return fixed, params, kind_done, reason, chained
+    fixed, params, kind_done, open_reason, chained = meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span,
+                                                          allowed, periods, stage, hold_on_spot, progress)
+    reason = open_reason or reason  # a pair neither clears keeps the open order's reason
+    if fixed is not None:
+        fixed, params = replace(fixed, stage=layout.stage), {**params, "off_stage": True}
+    if chained is not None:
+        chained = (replace(chained[0], stage=layout.stage),
+                   [(kd, p, {**pr, "off_stage": True}, fb) for kd, p, pr, fb in chained[1]])
+    return fixed, params, kind_done, reason, chained
+
+
+def _resolve(layout, frame, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress):
+    """The conflict first overlapping at ``frame`` met in turn by the solver's order (:func:`_met`, on
+    the stage and off it), in the period before when it starts within that period's checked frames
+    (a travel's fixes cannot move anyone in its first frames: the paths leave the spots slowly), and
+    at last by a longer chain (:func:`_longer_chain`): :func:`_meet`'s answer (the reason its own
+    period's order gave) and the keyframe whose period the fix kept is in."""
+    fixed, params, kind_done, reason, chained = _met(layout, pair, kind, k, span, allowed, periods, stage,
+                                                     hold_on_spot, progress)
+    if fixed is not None or chained is not None:
+        return fixed, params, kind_done, reason, chained, k
+    if span[0] > 0 and frame < span[0] + _pad(layout):
+        kind_before, at, span_before = periods.at(span[0] - 1)
+        got = _met(layout, pair, kind_before, at, span_before, allowed, periods, stage, hold_on_spot, progress)
+        if got[0] is not None or got[4] is not None:
+            return (*got[:3], reason, got[4], at)
+    chained = _met(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress, _longer_chain)[4]
+    return None, None, None, reason, chained, k
+
+
 def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset(), progress=None, edge=None):
     """The travels with lanes planned on the dots (:mod:`engine.group.lanes`), and each lane as an
     :class:`Action`; a keyframe's held dancers keep their travels, pairs ``allowed`` to touch (all
@@ -566,20 +619,12 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
             break
         frame, pair, kind, k, span, count = c
         bar = int(np.clip(np.searchsorted(starts, frame, side="right") - 1, 0, len(starts) - 1))
-        fixed, params, kind_done, reason, chained = _meet(layout, pair, kind, k, span, allowed, periods, stage,
-                                                          hold_on_spot, progress)
-        if fixed is None and chained is None:  # nothing on the stage keeps them apart: let its edges go
-            fixed, params, kind_done, reason, chained = _meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span,
-                                                              allowed, periods, stage, hold_on_spot, progress)
-            if fixed is not None:
-                fixed, params = replace(fixed, stage=layout.stage), {**params, "off_stage": True}
-            if chained is not None:
-                chained = (replace(chained[0], stage=layout.stage),
-                           [(kd, p, {**pr, "off_stage": True}, fb) for kd, p, pr, fb in chained[1]])
+        fixed, params, kind_done, reason, chained, at = _resolve(layout, frame, pair, kind, k, span, allowed, periods,
+                                                                 stage, hold_on_spot, progress)
         if chained is not None:
             layout = chained[0]
             dirty = set(range(len(motions)))
-            actions += [Action(kind=kd, bar=bar, pair=p, keyframe=k, frames_before=fb, params=pr)
+            actions += [Action(kind=kd, bar=bar, pair=p, keyframe=at, frames_before=fb, params=pr)
                         for kd, p, pr, fb in chained[1]]
             continue
         if fixed is None:  # the open order's reason: nothing clears the pair, on the stage or off it
@@ -589,7 +634,7 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
         layout = fixed
         spread = kind_done == "widen" or "factor" in params  # every dancer's spot may have moved
         dirty = set(range(len(motions))) if spread else set(pair)
-        actions.append(Action(kind=kind_done, bar=bar, pair=pair, keyframe=k, frames_before=count, params=params))
+        actions.append(Action(kind=kind_done, bar=bar, pair=pair, keyframe=at, frames_before=count, params=params))
     check()
     unsolved = _still_unsolved(layout, periods, unsolved, allowed)
     check()
