@@ -298,8 +298,10 @@ def test_a_page_after_marks_on_one_part_covers_on_that_part(arms_legs_library, m
     s.search(good=[s.page[0]], parts={s.page[0]: "upper"})
     s.search(good=[s.page[0]])  # now one whole-body mark among the upper ones
     s.something_different()
-    # a page after upper marks also compares its candidates with what was shown, on the part (engine.search.near_page)
-    assert seen == ["whole", "upper", "upper", "upper", "upper", "whole", "whole"]
+    # a page after upper marks also compares its candidates with what was shown, on the part (engine.search.near_page),
+    # and ranks them by the part's choice utility, which weighs the whole body's Sim in weakly (docs/decisions/037)
+    after_upper = ["upper", "upper", "whole", "whole"]
+    assert seen == ["whole", *after_upper, *after_upper, "whole", "whole"]
 
 
 def test_only_pages_after_marks_on_one_part_pick_by_the_nearest(arms_legs_library, monkeypatch):

@@ -24,9 +24,9 @@ from __future__ import annotations
 import numpy as np
 
 from engine.library.features import WHOLE_BODY
-from engine.search import guided, near_page, tempo_feedback
+from engine.search import guided, near_page, part_choice, tempo_feedback
 from engine.search.mark_columns import cover_part
-from engine.search.similarity import similarity_matrix
+from engine.search.similarity import part_lengths, similarity_matrix
 
 
 def tempo_term(self) -> tuple[np.ndarray | None, float, np.ndarray | None]:
@@ -63,6 +63,19 @@ def shown_takes(self, rows) -> tuple[np.ndarray | None, np.ndarray | None]:
     return label[:len(rows)], np.bincount(label[len(rows):], minlength=len(names))
 
 
+def part_near(self, rows, cols, sims_part, part: str, gamma: float, z) -> np.ndarray:
+    """``(len(rows), len(cols)) float32``: how near each of ``cols`` is to each of ``rows`` on
+    ``part`` for the page after part marks, in the choice model's utility
+    (:func:`engine.search.part_choice.part_utility`, ``sims_part`` the part's ``Sim``), less the
+    tempo term ``γ (1 − a)`` when the session learned one: only the ranks are read."""
+    whole = similarity_matrix(self._feats, rows, cols, self.measure, compiled=True)
+    lengths = part_lengths(self._feats, part)
+    u = part_choice.part_utility(sims_part, whole, lengths[rows], lengths[cols], self.focus.beta)
+    if gamma > 0:
+        u -= np.float32(gamma) * (1.0 - tempo_feedback.affinity(z, rows, cols)).astype(np.float32)
+    return u
+
+
 def pick_guided_page(self) -> np.ndarray:
     """The rows of the next guided page (:mod:`engine.search.guided`); sets ``self.reasons``."""
     rho = self.weights()[0]
@@ -81,7 +94,7 @@ def pick_guided_page(self) -> np.ndarray:
         return rows
     # The first page does not wait for the compiled kernel (similarity.warm); marks all on one part cover on it.
     part = WHOLE_BODY if variety else cover_part(self.good, self.parts)
-    sims = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0, part=part)
+    sims = raw = similarity_matrix(self._feats, rows, rows, self.measure, compiled=self.k > 0, part=part)
     if gamma > 0:
         sims = sims * np.exp(-gamma / self.focus.beta * (1.0 - tempo_feedback.affinity(z, rows, rows)))
     twin_row = self._mirror_row[rows]
@@ -99,7 +112,9 @@ def pick_guided_page(self) -> np.ndarray:
     else:  # marks on one part: the page most likely to hold a near move of the wanted one, on the part
         shown = self.rows_of(self.shown)
         near = similarity_matrix(self._feats, rows, shown, self.measure, compiled=True, part=part)
-        if gamma > 0:
+        if self.measure == "moves":  # near by the choice model's own utility on the part (docs/decisions/037)
+            sims, near = (part_near(self, rows, cols, s, part, gamma, z) for cols, s in ((rows, raw), (shown, near)))
+        elif gamma > 0:
             near = near * np.exp(-gamma / self.focus.beta * (1.0 - tempo_feedback.affinity(z, rows, shown)))
         picks, gains = near_page.pick_near_page(sims, near, w, rel, rho, self.page_size, twin)
     for i, gain in zip(picks, gains):

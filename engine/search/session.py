@@ -85,7 +85,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.library.features import BODY_PARTS, WHOLE_BODY
-from engine.search import guided, guided_page, map_press, session_state
+from engine.search import guided, guided_page, map_press, part_choice, session_state
 from engine.search.mark_columns import MarkColumns, by_part, check_parts
 from engine.search.filters import SearchFilter
 from engine.search.prepared import PreparedColumns
@@ -559,8 +559,9 @@ class SearchSession:
             self._evidence = self._past_evidence()
         part_of = self._part_of_rows(added + added_n)
         press_parts = set(self._part_of_rows(list(marks.get("good", ())) + list(marks.get("bad", ()))).values())
+        choosing = self.rows_of(marks.get("good", ())).tolist() if self.focus.guided else []
         cols = self._press_columns(pending, self.rows_of(added), self.rows_of(added_n), part_of,
-                                   press_parts if self.focus.guided else set())
+                                   press_parts if self.focus.guided else set(), choosing)
         if cols is None:
             return
         p = len(pending)
@@ -579,15 +580,19 @@ class SearchSession:
             self._evidence += self._press_evidence(cols, pending, self.rows_of(marks.get("good", ())),
                                                    self.rows_of(marks.get("bad", ())), part_of)
 
-    def _press_columns(self, pending, good_rows, bad_rows, part_of, press_parts) -> MarkColumns | None:
+    def _press_columns(self, pending, good_rows, bad_rows, part_of, press_parts, choosing=()) -> MarkColumns | None:
         """The columns a fold needs: the page's (``prepare_search`` may have made
         them), one more for each whole-body mark that is not on the page (a Good
         mark is usually one of the page's moves, so usually none), and per body
         part that marks are on, the part's columns of those marks, and of the
         page's moves too for a part in ``press_parts`` (the press's guided
-        comparisons are made on the part). None when nothing is needed."""
+        comparisons are made on the part). ``choosing``: the press's new Good marks
+        (rows); one on a part needs its whole-body column too, for the part's choice
+        utility (:mod:`engine.search.part_choice`). None when nothing is needed."""
         marked = np.concatenate([good_rows, bad_rows]).astype(np.int64)
         whole = np.array([r for r in marked.tolist() if r not in part_of], dtype=np.int64)
+        if self.measure == "moves":
+            whole = np.union1d(whole, [r for r in choosing if r in part_of]).astype(np.int64)
         extra = np.setdiff1d(whole, pending)
         p, e = len(pending), len(extra)
         on_part = {}
@@ -630,6 +635,12 @@ class SearchSession:
         v = np.zeros(len(self._ids), dtype=np.float32)
         for part, g in by_part(good, part_of):
             options = list(dict.fromkeys([r for r in page if r not in good_set] + g))
+            if part != WHOLE_BODY and self.measure == "moves":  # the part's own utility (docs/decisions/037)
+                lengths = part_lengths(self._feats, part)
+                u = [part_choice.part_utility(cols(o, part), cols(o, WHOLE_BODY), lengths, lengths[o], beta)
+                     for o in (options, g)]
+                v += guided.choice_evidence(u[0], u[1], 1.0) * guided.marks_weight(len(g))
+                continue
             v += guided.choice_evidence(cols(options, part), cols(g, part), beta) * guided.marks_weight(len(g))
         for part, b in by_part(bad, part_of):
             kept = [r for r in page if r not in bad_set]
