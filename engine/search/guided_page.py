@@ -11,7 +11,9 @@ from what was shown. Two things are read from the marks here:
   the page is chosen on that part's ``Sim``, not the whole body's, and by
   :func:`engine.search.near_page.pick_near_page`: the six most likely to hold
   one of the wanted move's nearest, a move beside one already shown weighing
-  little (docs/decisions/025).
+  little (docs/decisions/025). "Near" is ranked by the choice model's utility on
+  the part (:mod:`engine.search.part_choice`, "moves"), the one the marks'
+  evidence is read with (docs/decisions/037).
 - *The tempo* (:mod:`engine.search.tempo_feedback`): when the Good marks'
   choices are best explained by a tempo they share, a weight ``γ`` learned from
   them adds a tempo term to the evidence, and the coverage's similarity takes

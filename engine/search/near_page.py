@@ -17,6 +17,8 @@ creator would have found it. This rule reads both:
   region's "near" is closer) and are what the part's ``Sim`` gets right: on
   every shared take, the upper-body ``Sim``'s nearest, second and third are
   among the upper-body eye's 3 nearest for 0.91, 0.79 and 0.55 of the moves.
+  The caller may pass any score that ranks alike: after "moves" part marks it
+  is the choice model's utility on the part (docs/decisions/037).
 - *Not found yet*: each candidate's weight ``p(x)`` is multiplied by
   ``Π_s (1 − q(x, s))`` over the moves ``s`` shown so far.
 - *The page* is the six that most likely hold a near move of the wanted one,

@@ -630,7 +630,8 @@ class SearchSession:
         library rows: the page on screen, its new Good and Not like this marks,
         and the Good and Not like this sets right after it. The marks on one
         body part (``part_of[row]``; the whole body when absent) make one
-        comparison, on that part's ``Sim``."""
+        comparison, on that part's ``Sim``; a Good mark's, under "moves", by the
+        part's own utility (:mod:`engine.search.part_choice`)."""
         beta = self.focus.beta
         v = np.zeros(len(self._ids), dtype=np.float32)
         for part, g in by_part(good, part_of):
