@@ -61,3 +61,17 @@ def test_a_part_mark_not_on_the_page_folds_with_its_own_whole_body_column(arms_l
     nxt = s.search(good=[off], parts={off: "upper"})
     assert len(nxt) == s.page_size
     assert np.isfinite(s._evidence).all() and s._evidence.max() > 0.0
+
+
+def test_the_part_utility_is_the_distance_and_the_whole_body_up_to_a_row_constant():
+    """``part_utility`` = β (w_W Sim − w_D d_P) less β w_D |M t_a|², which no choice nor rank reads."""
+    lib = synthetic_library(80, seed=2, clusters=2)
+    f, rows = lib.features, [3, 40, 79]
+    lengths = simmod.part_lengths(f, "upper")
+    sp, sw = simmod.similarity_rows(f, rows, "moves", part="upper"), simmod.similarity_rows(f, rows, "moves")
+    u = part_choice.part_utility(sp, sw, lengths, lengths[rows], 20.0)
+    full = 20.0 * (part_choice.WHOLE_BODY_WEIGHT * sw
+                   - part_choice.DISPLACEMENT_WEIGHT * part_choice.part_displacement(sp, lengths, lengths[rows]))
+    gap = full - u  # the same along each row
+    np.testing.assert_allclose(gap, np.repeat(gap[:, :1], len(rows), axis=1), atol=2e-3)
+    np.testing.assert_allclose(gap[:, 0], -20.0 * part_choice.DISPLACEMENT_WEIGHT * lengths ** 2, rtol=1e-4, atol=2e-3)

@@ -49,9 +49,21 @@ def part_displacement(sims_part, len_a, len_b) -> np.ndarray:
 
 def part_utility(sims_part, sims_whole, len_a, len_b, beta: float) -> np.ndarray:
     """``u (A, B) float32``, the choice model's utility of the module for rows ``a`` against
-    options ``b``: ``sims_part``, ``sims_whole (A, B)`` the part's and the whole body's ``Sim``,
-    ``len_a``, ``len_b`` the rows' part lengths, ``beta`` the Focus's sharpness."""
-    d = part_displacement(sims_part, len_a, len_b)
-    w = np.asarray(sims_whole, dtype=np.float32)
-    return (np.float32(beta) * (np.float32(WHOLE_BODY_WEIGHT) * w - np.float32(DISPLACEMENT_WEIGHT) * d)).astype(
-        np.float32)
+    options ``b``, less ``β · DISPLACEMENT_WEIGHT · |M t_a|²``: a term constant along each row,
+    which neither a choice among options nor a rank of them reads, so it is not computed.
+    ``sims_part``, ``sims_whole (A, B)`` the part's and the whole body's ``Sim``, ``len_a``,
+    ``len_b`` the rows' part lengths, ``beta`` the Focus's sharpness.
+
+    In place on one ``(A, B)`` array (a press computes it for the whole library against
+    the page's options): ``2 w L_a L_b c − w L_b² + v Sim``, with ``c`` from ``Sim_P``."""
+    w, v = np.float32(beta * DISPLACEMENT_WEIGHT), np.float32(beta * WHOLE_BODY_WEIGHT)
+    lb = np.asarray(len_b, dtype=np.float32)
+    u = np.maximum(np.asarray(sims_part, dtype=np.float32), np.float32(1e-30))
+    np.log(u, out=u)
+    u *= np.float32(PART_SIGMA)
+    u += np.float32(1.0)  # c, the part's cosine at the best shift
+    u *= np.asarray(len_a, dtype=np.float32)[:, None]
+    u *= (2.0 * w * lb)[None, :]
+    u -= (w * lb * lb)[None, :]
+    u += v * np.asarray(sims_whole, dtype=np.float32)
+    return u

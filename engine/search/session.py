@@ -638,9 +638,10 @@ class SearchSession:
             options = list(dict.fromkeys([r for r in page if r not in good_set] + g))
             if part != WHOLE_BODY and self.measure == "moves":  # the part's own utility (docs/decisions/037)
                 lengths = part_lengths(self._feats, part)
-                u = [part_choice.part_utility(cols(o, part), cols(o, WHOLE_BODY), lengths, lengths[o], beta)
-                     for o in (options, g)]
-                v += guided.choice_evidence(u[0], u[1], 1.0) * guided.marks_weight(len(g))
+                u = part_choice.part_utility(cols(options, part), cols(options, WHOLE_BODY), lengths,
+                                             lengths[options], beta)
+                chosen = [options.index(r) for r in g]
+                v += guided.choice_evidence(u, u[:, chosen], 1.0) * guided.marks_weight(len(g))
                 continue
             v += guided.choice_evidence(cols(options, part), cols(g, part), beta) * guided.marks_weight(len(g))
         for part, b in by_part(bad, part_of):
