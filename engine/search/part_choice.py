@@ -18,12 +18,12 @@ columns a press already has.
 torso's constant height above the hips, so a cosine barely turns for arms
 raised along it (record 030), and its values crowd near 1, where ``β Sim``
 says little. Fitted by maximum likelihood to the upper-body eye of
-``experiment taste`` on the pages of its sessions (targets in takes of even
-id, seeds 0, 1, 3–5; 95,000 choices), the eye's choice is predicted with
-negative log-likelihood 0.43 by ``β Sim_P`` at its best β (47, with the whole
-body at 12; 0.64 at the β of 20 used before), 0.37 by the distance alone and
-0.369 by the distance and the whole body's ``Sim`` at the weights below
-(β = 20: 680 and 8); on the odd takes, held out, 0.45 / 0.39 / 0.38. The
+``experiment taste`` on the pages of its sessions (``bench/bench_part_choice.py``:
+targets in takes of even id, seeds 0, 1, 3–5; 95,000 choices), the eye's choice
+is predicted with negative log-likelihood 0.47 by ``β Sim_P`` at its best β (52;
+0.66 at the β of 20 used before) and 0.38 by the distance and the whole body's
+``Sim`` at the weights below (β = 20: 680 and 8, the likelihood's 656 and 8.4);
+on the odd takes, held out, 0.48 against 0.39 (best weights 691 and 7). The
 whole body's ``Sim`` enters weakly: a creator who judges the arms still sees
 the rest. The same utility ranks "near" on the part's page
 (:func:`engine.search.near_page.pick_near_page` reads only ranks).
