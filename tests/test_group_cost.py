@@ -345,3 +345,18 @@ def test_the_ab_bench_loads_a_checkout_as_its_own_package(tmp_path, monkeypatch)
     finally:
         for m in [m for m in sys.modules if m == name or m.startswith(name + ".")]:
             del sys.modules[m]
+
+
+def test_the_same_arrays_bench_names_every_array_that_differs(monkeypatch):
+    """``bench/bench_group_same.py`` reports an array whose values, dtype or presence differ, and
+    nothing when all are the same (its 'identical' count is what a record reports)."""
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1]))
+    from bench.bench_group_same import differing
+
+    a = {"x": np.arange(3.0), "y": np.asarray("record"), "z": np.zeros(2)}
+    assert differing(a, dict(a)) == []
+    b = dict(a, x=np.array([0.0, 1.0, 2.0 + 1e-15]), y=np.asarray("record "), z=np.zeros(2, dtype=np.float32))
+    assert differing(a, b) == ["x", "y", "z"]
+    assert differing(a, {k: v for k, v in a.items() if k != "z"}) == ["z"]
