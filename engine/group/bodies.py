@@ -16,7 +16,7 @@ the exact test runs only where capsules are near. The cylinder stands on the sph
 its radius the farthest any capsule reaches from that vertical line: a turn about +Y and a move
 on the floor keep it, so it is computed once per dance, and two dancers side by side on a
 stage, 1.7 m tall and arms in, meet by their spheres in far more frames than by their
-cylinders (a line of six 1.5 m apart: 15 times as many frames).
+cylinders (a line of six 1.5 m apart in the solver: 15 times as many frames, record 034).
 """
 from __future__ import annotations
 
