@@ -23,8 +23,11 @@ pair is met a dancer whose own dance carries it off is tethered (:mod:`engine.gr
 When no fix clears the pair (nor a trade or a chain, see :func:`_chain`), the trial that leaves
 the period fewest overlap frames in all is kept if that is fewer than now, and the pair is met
 again from there (a bend clears a crosser's pass, then a wider spacing its arrival); each such
-step lowers the count, so it ends. A conflict nothing lowers is reported as :class:`Unsolved`
-(bar, pair, reason) and left as it is; every fix kept is an :class:`Action`. Records are plain (codes, numbers, an English
+step lowers the count, so it ends. Where nothing on the stage does any of it, the same order is
+tried with its edges let go (record 033). Where that fails too, an overlap that starts within the
+period before's checked frames is met in that period (a travel's fixes cannot move anyone in its
+first frames; record 035). A conflict nothing lowers is
+reported as :class:`Unsolved` (bar, pair, reason) and left as it is; every fix kept is an :class:`Action`. Records are plain (codes, numbers, an English
 ``text``) so the editor can show them in its own words. Bodies are computed once per dancer
 in the dance's own frame; each candidate only turns and moves them (``bodies.moved``).
 """
@@ -54,7 +57,6 @@ MAX_ROUNDS = 200
 # overlap is worse than a dancer past an edge (the fix is then marked "off_stage", and evaluate says how far).
 OPEN_STAGE = st.Stage(width=1e6, depth=1e6)
 CHAIN_TRIES = 6  # fixes that clear a pair alone tried as a chain's first step (see _chain)
-CHAIN_TRIES_LAST = 24  # and, where nothing else clears or lowers the pair, up to this many (see solve)
 CHAIN_PAIRS = 2  # pairs such a fix may put in the way, each then fixed in turn
 
 
@@ -396,14 +398,14 @@ def _period_overlaps(layout: Layout, span, allowed) -> dict:
     return out
 
 
-def _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress=None, tries=None):
+def _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress=None):
     """Two pairs in each other's way, where no one fix clears the pair without another pair
     overlapping more: a fix that clears the pair alone (the solver's order, the first
-    :data:`CHAIN_TRIES`, or those numbered ``tries``), then a fix of each pair it made overlap more (at most
+    :data:`CHAIN_TRIES`), then a fix of each pair it made overlap more (at most
     :data:`CHAIN_PAIRS`), each kept only if the period's overlap frames come down in all.
     ``(layout, [(kind, pair, params, frames before)])`` or None."""
     before = _period_overlaps(layout, span, allowed)
-    for n in tries if tries is not None else range(CHAIN_TRIES):
+    for n in range(CHAIN_TRIES):
         first = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress, _Pass(n)), periods, stage, hold_on_spot)
         if first[0] is None:
             return None  # fewer trials clear the pair alone than n
@@ -488,24 +490,15 @@ def _meet(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, pr
     return fixed, params, kind_done, reason, None
 
 
-def _longer_chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress):
-    """:func:`_chain` from the fixes after its first :data:`CHAIN_TRIES` that clear the pair alone,
-    up to :data:`CHAIN_TRIES_LAST`: ``(None, None, None, None, chained)``, as :func:`_meet` answers."""
-    tries = range(CHAIN_TRIES, CHAIN_TRIES_LAST)
-    return None, None, None, None, _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot,
-                                          progress, tries)
-
-
-def _met(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress, meet=None):
-    """``meet`` (:func:`_meet`, the solver's order) on the stage, then, where nothing on it clears or
-    lowers the pair, with its edges let go (:data:`OPEN_STAGE`; the fixes kept marked ``off_stage``,
-    the layout put back on the stage)."""
-    meet = meet or _meet
-    fixed, params, kind_done, reason, chained = meet(layout, pair, kind, k, span, allowed, periods, stage,
+def _met(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress):
+    """:func:`_meet` (the solver's order) on the stage, then, where nothing on it clears or lowers the
+    pair, with its edges let go (:data:`OPEN_STAGE`; the fixes kept marked ``off_stage``, the layout
+    put back on the stage)."""
+    fixed, params, kind_done, reason, chained = _meet(layout, pair, kind, k, span, allowed, periods, stage,
                                                      hold_on_spot, progress)
     if fixed is not None or chained is not None:
         return fixed, params, kind_done, reason, chained
-    fixed, params, kind_done, open_reason, chained = meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span,
+    fixed, params, kind_done, open_reason, chained = _meet(replace(layout, stage=OPEN_STAGE), pair, kind, k, span,
                                                           allowed, periods, stage, hold_on_spot, progress)
     reason = open_reason or reason  # a pair neither clears keeps the open order's reason
     if fixed is not None:
@@ -519,9 +512,9 @@ def _met(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, pro
 def _resolve(layout, frame, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress):
     """The conflict first overlapping at ``frame`` met in turn by the solver's order (:func:`_met`, on
     the stage and off it), in the period before when it starts within that period's checked frames
-    (a travel's fixes cannot move anyone in its first frames: the paths leave the spots slowly), and
-    at last by a longer chain (:func:`_longer_chain`): :func:`_meet`'s answer (the reason its own
-    period's order gave) and the keyframe whose period the fix kept is in."""
+    (a travel's fixes cannot move anyone in its first frames: the paths leave the spots slowly):
+    :func:`_meet`'s answer (the reason its own period's order gave) and the keyframe whose period the
+    fix kept is in."""
     fixed, params, kind_done, reason, chained = _met(layout, pair, kind, k, span, allowed, periods, stage,
                                                      hold_on_spot, progress)
     if fixed is not None or chained is not None:
@@ -531,8 +524,7 @@ def _resolve(layout, frame, pair, kind, k, span, allowed, periods, stage, hold_o
         got = _met(layout, pair, kind_before, at, span_before, allowed, periods, stage, hold_on_spot, progress)
         if got[0] is not None or got[4] is not None:
             return (*got[:3], reason, got[4], at)
-    chained = _met(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress, _longer_chain)[4]
-    return None, None, None, reason, chained, k
+    return None, None, None, reason, None, k
 
 
 def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset(), progress=None, edge=None):
