@@ -26,9 +26,9 @@ again from there (a bend clears a crosser's pass, then a wider spacing its arriv
 step lowers the count, so it ends. Where nothing on the stage does any of it, the same order is
 tried with its edges let go (record 033). Where that fails too, an overlap that starts within the
 period before's checked frames is met in that period (a travel's fixes cannot move anyone in its
-first frames; record 035). A conflict nothing lowers is
-reported as :class:`Unsolved` (bar, pair, reason) and left as it is; every fix kept is an :class:`Action`. Records are plain (codes, numbers, an English
-``text``) so the editor can show them in its own words. Bodies are computed once per dancer
+first frames; record 035). A conflict nothing lowers is reported as :class:`Unsolved` (bar, pair,
+reason) and left as it is; every fix kept is an :class:`Action`. Records are plain (codes, numbers,
+an English ``text``) so the editor can show them in its own words. Bodies are computed once per dancer
 in the dance's own frame; each candidate only turns and moves them (``bodies.moved``).
 """
 from __future__ import annotations
