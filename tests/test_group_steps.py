@@ -166,3 +166,36 @@ def test_a_foot_the_dance_lifts_lands_where_the_dance_sets_it_down():
         placed, stepped, window = _travel(own, metres, 8)
         assert _skating(placed, window) > 0.5
         assert _skating(stepped, window) < 0.005
+
+
+def test_where_only_the_dipped_hips_meet_a_body_the_hips_are_given_back_not_the_feet():
+    """A dancer walks 3 m past a low body, its left arm held out 45° with the hand passing 1 cm
+    above the body's head. The steps' hips, 3 cm lower, put the hand into the head; nothing of the
+    legs meets, so the whole body was given back to the slide a step's time either side (skating
+    0.275 over the travel). What the steps change is the legs and the hips' height: now the hips
+    stay up where they meet (the frames alone first), and the feet keep stepping."""
+    from engine.group import bodies as bd
+    from engine.group.steps import keep_apart
+
+    n = _frames()
+    own = [standing(n), standing(n)]
+    own[0].root_pos[:, 1] -= 0.01
+    a = -np.pi / 4  # the left arm out from the side by 45°: the hand at x 0.555 m, 0.995 m up
+    own[0].local_rot[:, CANONICAL.index("LeftArm")] = [0.0, 0.0, np.sin(a / 2), np.cos(a / 2)]
+    own[1].root_pos[:, 1] -= 0.76  # its head top 0.85 m up, under that hand, clear of the legs
+    forms = [st.Formation(0, (st.Spot(0.0, -1.5), st.Spot(0.555, 0.0))),
+             st.Formation(3, (st.Spot(0.0, 1.5), st.Spot(0.555, 0.0)), travel_counts=8)]
+    trs = st.travels(forms, grid(6))
+    tracks = st.spot_tracks(forms, trs, n, FPS)
+    placed = [st.place(own[d], tracks[d], st.arrival_frames(forms, trs, d, n, FPS)) for d in range(2)]
+    windows = [travel_windows(trs, d, FPS, n) for d in range(2)]
+    stepped = [step_during_travel(placed[d], own[d], windows[d]) for d in range(2)]
+    bodies = [bd.body(m) for m in stepped]
+    meet = sorted(set(bd.overlap_frames(*bodies).tolist()))
+    assert meet and not len(bd.overlap_frames(bd.body(placed[0]), bd.body(placed[1])))
+    assert [bd.CAPSULES[c][0] for c in bd.meeting_capsules(*bodies, meet)] == ["left_forearm"]
+    out = keep_apart(stepped, placed, windows, own=own)
+    assert not len(bd.overlap_frames(bd.body(out[0]), bd.body(out[1])))
+    (a, b), = windows[0]
+    assert _skating(placed[0], (a, b)) > 0.5
+    assert _skating(out[0], (a, b)) < 0.06

@@ -19,6 +19,8 @@ ends on the carried foot, so the last frame of a travel is the placed dance's ow
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from engine.dance.compose import frame_ceil
@@ -38,11 +40,14 @@ LEG_M = float(np.linalg.norm(CANONICAL.offsets[J["LeftLeg"]]) + np.linalg.norm(C
 LOW_M = 0.05  # a foot this near its rest height (or its toe this near the dance's floor) is stepped
 # whether the dance has it planted or not
 FLOOR_PERCENTILE = 1  # a travel's floor: its toes' lowest, glitches aside (as the skating figure's)
-NARROW_STRIDES_M = (0.15, 0.08)  # strides tried, legs nearer under the body, before steps are given up
-GIVE_BACK_STEPS = (1, 3, 1, 3)  # then the slide given back only around the frames that meet, this many
+RESTEPS = ((0.15, None), (0.08, None), (STRIDE_M, 0), (STRIDE_M, 1), (0.15, 0), (0.15, 1))  # (stride m, the
+# foot that steps first) of the step plans tried where steps meet another body, before any is given
+# back: the legs nearer under the body, then the feet in turn, each foot leading
+GIVE_BACK_STEPS = (0, 1, 3, 1, 3)  # then the slide given back only around the frames that meet, this many
 # steps either side, before the whole travel's steps are; in the first two only to the legs that meet
 # when nothing else does, then to the whole body (a leg given back alone still bends to the dipped hips)
-LEGS_ONLY = 2
+LEGS_ONLY = 3
+MAX_MENDS = 64  # rounds of keep_apart's fixes, per travel (it ends far sooner; then whatever meets is put back)
 LEG_CAPSULES = {"Left": ("left_thigh", "left_shin"), "Right": ("right_thigh", "right_shin")}  # bodies.CAPSULES'
 
 
@@ -94,15 +99,17 @@ def _out_of_reach(reach, held, f: int) -> bool:
     return float(np.hypot(*(held - reach[0][f]))) > reach[1][f]
 
 
-def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None):
+def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None, first=None):
     """Ankle targets ``(F, 3)`` and the frames they change, for one foot (see the module doc);
     ``reach``: ``(hip (F, 2), metres (F,))``, where on the floor the leg reaches from (the hip
-    joint, moved as the target is: by the foot's toe) and how far."""
+    joint, moved as the target is: by the foot's toe) and how far; ``first``: how far the body
+    carries the foot before its first step in each travel (default ``stride``)."""
     flat = int(STEP_FLAT * n_step)  # frames a step's foot stays down before it moves
     target = carried.copy()
     touched = np.zeros(len(carried), dtype=bool)
     for a, b in windows:
         held, step = None, None  # held (x, z); step: (first frame, from (x, z), to (x, z), frames)
+        limit = stride if first is None else first  # the first step's, then every step's
         for f in range(a, len(carried)):
             c = carried[f]
             if step is not None:
@@ -137,9 +144,10 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None
                 held = c[[0, 2]].copy()
                 continue
             ending = f >= b - 2 * n_step
-            if far > stride or (ending and far > LAND_M) or _out_of_reach(reach, held, f + flat):
+            if far > limit or (ending and far > LAND_M) or _out_of_reach(reach, held, f + flat):
                 step = (f, held.copy(), _landing(carried, f, n_step, b, ahead=not ending, stride=stride,
                                                  reach=reach), n_step)
+                limit = stride
             target[f] = [held[0], c[1], held[1]]
             touched[f] = True
     return target, touched
@@ -167,11 +175,16 @@ def feet_read(placed: Motion, own: Motion, windows) -> tuple:
 
 
 def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STRIDE_M, progress=None,
-                       read=None) -> Motion:
+                       read=None, lead: int | None = None, back=None) -> Motion:
     """``placed`` with its planted feet stepping through the travel ``windows`` (frames ``[a, b)``);
     ``own`` is the same dance before placing (its planted feet are read there); ``stride``: how
     far the body carries a held foot before it steps (m); ``progress``: cancelled before each foot;
-    ``read``: :func:`feet_read` of the two over these windows when the caller has it."""
+    ``read``: :func:`feet_read` of the two over these windows when the caller has it; ``lead``: the
+    foot (an index into :data:`engine.motion.contacts.SIDES`) whose first step in each travel comes
+    after half a stride, so that the feet step in turn (by default both after a whole one);
+    ``back``: ``(level (F,), slide (F, 2))`` weights in [0, 1], per frame: how much of the hips'
+    dip is given back, and of each foot's steps to the slide (the foot then goes where the
+    placed dance has it); the steps are planned as without them."""
     if progress is not None:
         progress.check()
     if not windows:
@@ -195,6 +208,8 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
     at = np.nonzero(near)[0]
     pos, wrot = forward_kinematics(CANONICAL, root[at], placed.local_rot[at])
     dipped = np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0
+    level, slide = (np.zeros(placed.n_frames), np.zeros((placed.n_frames, 2))) if back is None else back
+    rise = (placed.root_pos[:, 1] - root[:, 1]) * level  # the hips back up by this much (m)
     for k, side in enumerate(contacts.SIDES):
         if progress is not None:
             progress.check()
@@ -209,108 +224,206 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
         metres = np.full(placed.n_frames, np.inf)
         metres[at] = _reach_of(pos[:, J[f"{side}UpLeg"]], ref[at, ankle, 1])
         target, touched = _foot_targets(ref[:, ankle] + toe, planted[:, k], windows, n_step, stride,
-                                        reach=(hip + toe[:, [0, 2]], metres))
+                                        reach=(hip + toe[:, [0, 2]], metres),
+                                        first=0.5 * stride if lead == k else None)
         target -= toe
-        touched |= dipped  # the feet stay where they were while the hips dip
+        target += slide[:, k, None] * (ref[:, ankle] - target)
+        touched |= dipped | (slide[:, k] > 0)  # the feet stay where they were while the hips dip
         idx = np.nonzero(touched)[0]
         if len(idx):
             r = np.searchsorted(at, idx)
             sub = rot[idx]
-            contacts.two_bone_ik(sub, wrot[r], pos[r], side, target[idx], wrot[r, ankle])
+            hips = pos[r] + rise[idx, None, None] * [0.0, 1.0, 0.0]  # a root moved up moves every joint
+            contacts.two_bone_ik(sub, wrot[r], hips, side, target[idx], wrot[r, ankle])
             rot[idx, :] = sub
+    root[:, 1] += rise
     return Motion(skeleton=placed.skeleton, root_pos=root, local_rot=rot, fps=fps)
 
 
 def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), own=None, progress=None) -> list:
-    """``stepped`` motions, with a dancer's travel stepped again with shorter strides
-    (:data:`NARROW_STRIDES_M`, when ``own``, the dances before placing, are given) — the legs
-    nearer under the body — then given back to the slide around the frames that meet (first only
-    the legs that meet, when nothing else of it does: the other foot steps on), and at last put back
-    to its unstepped ``placed`` frames, wherever its stepping legs would overlap another dancer
-    the unstepped ones did not. ``progress``:
-    cancelled between the bodies and pairs it measures."""
-    from engine.group import bodies as bd
-
-    def check(x=None):
-        if progress is not None:
-            progress.check()
-        return x
-
+    """``stepped`` motions with, wherever a dancer's stepping legs overlap another dancer where
+    the unstepped ones did not: that travel stepped again by the other plans of
+    :data:`RESTEPS` (when ``own``, the dances before placing, are given; the first that meets no
+    one new is kept, else the one that meets least), then given back to the slide around each
+    place that meets (first only the legs that meet, when nothing else of it does: the other
+    foot steps on; a place that meets again is given back further, as :data:`GIVE_BACK_STEPS`
+    says), and at last put back to its unstepped ``placed`` frames. It never adds an overlap.
+    ``progress``: cancelled between the bodies and pairs it measures."""
     out = list(stepped)
     if all(s is p for s, p in zip(stepped, placed)):
         return out
-    allowed = {bd.pair_key(int(i), int(j)) for i, j in contacts_allowed}
-    unstepped = [check(bd.body(m)) for m in placed]
-    before = {p: check(set(bd.overlap_frames(unstepped[p[0]], unstepped[p[1]]).tolist()))
-              for p in _pairs(len(placed), allowed)}
-    bodies = [check(bd.body(m)) if m is not p else unstepped[d] for d, (m, p) in enumerate(zip(out, placed))]
-    strides = {}  # (dancer, window) → the index in NARROW_STRIDES_M tried last
-    narrow = () if own is None else NARROW_STRIDES_M
-    now: dict = {}  # each pair's overlap frames, measured again once one of the two changes
-    reads: dict = {}  # (dancer, travel) → feet_read of its placed and own dance over that travel
-    for _ in range(2 * (len(narrow) + len(GIVE_BACK_STEPS) + 1) * sum(len(w) for w in windows) + 1):
-        changed = False
-        for i, j in _pairs(len(out), allowed):
-            if (i, j) not in now:
-                now[(i, j)] = check(set(bd.overlap_frames(bodies[i], bodies[j]).tolist()))
-            new = now[(i, j)] - before[(i, j)]
-            # One dancer's steps at a time: often the other's alone keep them apart. The one
-            # tried less so far goes first, so neither loses all its steps for the other's legs.
-            hits = {d: [(a, b) for a, b in windows[d]
-                        if any(_reach(a, b, out[d].fps)[0] <= f < _reach(a, b, out[d].fps)[1] for f in new)
-                        and not np.array_equal(out[d].local_rot[a:b], placed[d].local_rot[a:b])] for d in (j, i)}
-            tried = {d: max((strides.get((d, a, b), -1) for a, b in hit), default=-1) for d, hit in hits.items()}
-            for d in sorted(hits, key=lambda d: (tried[d], d != j)):
-                hit = hits[d]
-                if hit:
-                    for a, b in hit:
-                        k = strides.get((d, a, b), -1) + 1
-                        strides[(d, a, b)] = k
-                        if k < len(narrow):
-                            if (d, a, b) not in reads:
-                                reads[(d, a, b)] = feet_read(placed[d], own[d], [(a, b)])
-                            again = step_during_travel(placed[d], own[d], [(a, b)], stride=narrow[k],
-                                                       progress=progress, read=reads[(d, a, b)])
-                            out[d] = _restore(out[d], again, a, b)
-                        elif k < len(narrow) + len(GIVE_BACK_STEPS):
-                            lo, hi = _reach(a, b, out[d].fps)
-                            meet = sorted(f for f in new if lo <= f < hi)
-                            legs = _meeting_legs(bodies[d], bodies[i if d == j else j], meet) \
-                                if k - len(narrow) < LEGS_ONLY else []
-                            slid = placed[d]
-                            if legs and own is not None:  # only the legs that meet slide; the others step on
-                                if (d, a, b) not in reads:
-                                    reads[(d, a, b)] = feet_read(placed[d], own[d], [(a, b)])
-                                ref, planted = reads[(d, a, b)]
-                                planted = planted.copy()
-                                planted[:, legs] = False
-                                slid = step_during_travel(placed[d], own[d], [(a, b)], stride=narrow[-1],
-                                                          progress=progress, read=(ref, planted))
-                            out[d] = _give_back(out[d], slid, meet[0], meet[-1] + 1, (lo, hi),
-                                                GIVE_BACK_STEPS[k - len(narrow)])
-                        else:
-                            out[d] = _restore(out[d], placed[d], a, b)
-                        bodies[d] = bd.body_with(bodies[d], out[d], *_reach(a, b, out[d].fps))
-                    now = {p: f for p, f in now.items() if d not in p}
-                    changed = True
+    return _Apart(out, placed, windows, contacts_allowed, own, progress).run()
+
+
+@dataclass
+class _Mend:
+    """What :func:`keep_apart` did so far to one dancer's travel: the step ``plan`` it has
+    (stride, leading foot), whether the other plans were tried, each place given back
+    (``[first, stop, index into GIVE_BACK_STEPS]``), how many fixes it took (``fixes``), and where
+    the hips' dip and each foot's steps are given back (``level``, ``slide``)."""
+
+    plan: tuple = (STRIDE_M, None)
+    restepped: bool = False
+    places: list = field(default_factory=list)
+    fixes: int = 0
+    level: np.ndarray | None = None  # step_during_travel's back=(level, slide), once a place is given back
+    slide: np.ndarray | None = None
+
+
+class _Apart:
+    """:func:`keep_apart`'s state: the motions and bodies as they are, and each travel's mends."""
+
+    def __init__(self, out, placed, windows, contacts_allowed, own, progress):
+        from engine.group import bodies as bd
+
+        self.bd, self.out, self.placed, self.windows, self.own, self.progress = bd, out, placed, windows, own, progress
+        allowed = {bd.pair_key(int(i), int(j)) for i, j in contacts_allowed}
+        self.pairs = [(i, j) for i in range(len(out)) for j in range(i + 1, len(out)) if (i, j) not in allowed]
+        unstepped = [self.check(bd.body(m)) for m in placed]
+        self.before = {p: self.check(set(bd.overlap_frames(unstepped[p[0]], unstepped[p[1]]).tolist()))
+                       for p in self.pairs}
+        self.bodies = [self.check(bd.body(m)) if m is not p else unstepped[d] for d, (m, p) in enumerate(zip(out, placed))]
+        self.mends: dict = {}  # (dancer, a, b) → _Mend
+        self.reads: dict = {}  # (dancer, a, b) → feet_read of its placed and own dance over that travel
+        self.now: dict = {}  # each pair's overlap frames, measured again once one of the two changes
+
+    def check(self, x=None):
+        if self.progress is not None:
+            self.progress.check()
+        return x
+
+    def new_frames(self, i: int, j: int) -> set:
+        if (i, j) not in self.now:
+            self.now[(i, j)] = self.check(set(self.bd.overlap_frames(self.bodies[i], self.bodies[j]).tolist()))
+        return self.now[(i, j)] - self.before[(i, j)]
+
+    def hit(self, d: int, new) -> list:
+        """``d``'s travels, not yet put back, whose frames hold some of ``new``."""
+        return [(a, b) for a, b in self.windows[d]
+                if any(_reach(a, b, self.out[d].fps)[0] <= f < _reach(a, b, self.out[d].fps)[1] for f in new)
+                and not np.array_equal(self.out[d].local_rot[a:b], self.placed[d].local_rot[a:b])]
+
+    def run(self) -> list:
+        for _ in range(MAX_MENDS * (sum(len(w) for w in self.windows) + 1)):
+            changed = False
+            for i, j in self.pairs:
+                new = self.new_frames(i, j)
+                if not new:
+                    continue
+                # One dancer's steps at a time: often the other's alone keep them apart. The one
+                # mended less so far goes first, so neither loses all its steps for the other's legs.
+                hits = {d: self.hit(d, new) for d in (j, i)}
+                tried = {d: max((self.mends.get((d, a, b), _Mend()).fixes for a, b in h), default=-1)
+                         for d, h in hits.items()}
+                d = min((d for d in hits if hits[d]), key=lambda d: (tried[d], d != j), default=None)
+                if d is None:
+                    continue
+                for a, b in hits[d]:
+                    self.mend(d, i if d == j else j, a, b, new)
+                changed = True
+            if not changed:
+                break
+        # A guard: whatever still meets is put back to the slide (each pass puts back one travel
+        # or more for good, so it ends).
+        while back := {(d, a, b): None for i, j in self.pairs for d in (i, j)
+                       for a, b in self.hit(d, self.new_frames(i, j))}:
+            for d, a, b in back:
+                self.put(d, a, b, _restore(self.out[d], self.placed[d], a, b))
+        return self.out
+
+    def put(self, d: int, a: int, b: int, motion) -> None:
+        self.out[d] = motion
+        self.bodies[d] = self.bd.body_with(self.bodies[d], motion, *_reach(a, b, motion.fps))
+        self.now = {p: f for p, f in self.now.items() if d not in p}
+
+    def read(self, d: int, a: int, b: int):
+        if (d, a, b) not in self.reads:
+            self.reads[(d, a, b)] = feet_read(self.placed[d], self.own[d], [(a, b)])
+        return self.reads[(d, a, b)]
+
+    def stepped(self, d: int, a: int, b: int, plan, back=None):
+        return step_during_travel(self.placed[d], self.own[d], [(a, b)], stride=plan[0], lead=plan[1],
+                                  progress=self.progress, read=self.read(d, a, b), back=back)
+
+    def meets(self, d: int, motion, lo: int, hi: int) -> int:
+        """How many frames ``motion``'s body over ``[lo, hi)`` overlaps another dancer's that the
+        unstepped bodies did not."""
+        bd = self.bd
+        part, n = bd.body(motion.slice(lo, hi)), 0
+        for i, j in self.pairs:
+            if d in (i, j):
+                other = bd.frames_of(self.bodies[j if d == i else i], slice(lo, hi))
+                n += len(set((bd.overlap_frames(part, other) + lo).tolist()) - self.before[(i, j)])
+        return n
+
+    def mend(self, d: int, other: int, a: int, b: int, new) -> None:
+        """One fix of ``d``'s travel ``[a, b)`` for the frames ``new`` that meet ``other``."""
+        m = self.mends.setdefault((d, a, b), _Mend())
+        m.fixes += 1
+        lo, hi = _reach(a, b, self.out[d].fps)
+        if not m.restepped and self.own is not None:
+            m.restepped = True
+            best = None
+            for plan in RESTEPS:
+                again = _restore(self.out[d], self.stepped(d, a, b, plan), a, b)
+                n = self.check(self.meets(d, again, lo, hi))
+                if best is None or n < best[0]:
+                    best = (n, plan, again)
+                if n == 0:
                     break
-        if not changed:
-            break
-    return out
+            m.plan = best[1]
+            self.put(d, a, b, best[2])
+            return
+        n_step = max(2, int(round(STEP_S * self.out[d].fps)))
+        meet = sorted(f for f in new if lo <= f < hi)
+        for first, stop in _runs(meet, 2 * n_step):
+            place = next((p for p in m.places if first < p[1] + (GIVE_BACK_STEPS[p[2]] + 1) * n_step
+                          and stop > p[0] - (GIVE_BACK_STEPS[p[2]] + 1) * n_step), None)
+            if place is None:
+                place = [first, stop, 0]
+                m.places.append(place)
+            else:  # given back there before, and it meets again: further
+                place[:] = [min(place[0], first), max(place[1], stop), place[2] + 1]
+            if place[2] >= len(GIVE_BACK_STEPS):
+                self.put(d, a, b, _restore(self.out[d], self.placed[d], a, b))
+                return
+            w = _back_weights(self.out[d].n_frames, place[0], place[1], (lo, hi), GIVE_BACK_STEPS[place[2]], n_step)
+            if place[2] < LEGS_ONLY and self.own is not None:
+                # What the steps change is the legs and the hips' height: there the hips do not
+                # dip and only the legs that meet slide; the other foot steps on as it does now.
+                if m.level is None:
+                    m.level, m.slide = np.zeros(len(w)), np.zeros((len(w), 2))
+                np.maximum(m.level, w, out=m.level)
+                for k in _meeting_legs(self.bodies[d], self.bodies[other], list(range(first, stop))):
+                    np.maximum(m.slide[:, k], w, out=m.slide[:, k])
+                motion = self.stepped(d, a, b, m.plan, back=(m.level, m.slide))
+                for p in m.places:  # the whole body given back elsewhere in the travel stays so
+                    if p[2] >= LEGS_ONLY:
+                        motion = _give_back(motion, self.placed[d], p[0], p[1], (lo, hi), GIVE_BACK_STEPS[p[2]])
+                self.put(d, a, b, _restore(self.out[d], motion, a, b))
+            else:
+                self.put(d, a, b, _give_back(self.out[d], self.placed[d], place[0], place[1], (lo, hi),
+                                             GIVE_BACK_STEPS[place[2]]))
+
+
+def _runs(frames, gap: int) -> list[tuple[int, int]]:
+    """Sorted ``frames`` as ``[first, stop)`` runs, split where more than ``gap`` frames apart."""
+    out = []
+    for f in frames:
+        if out and f - out[-1][1] < gap:
+            out[-1][1] = f + 1
+        else:
+            out.append([f, f + 1])
+    return [tuple(r) for r in out]
 
 
 def _meeting_legs(body, other, frames) -> list[int]:
-    """The feet (indices into :data:`engine.motion.contacts.SIDES`) whose legs are all of
-    ``body`` that meets ``other`` in ``frames``; empty when anything else of it meets too."""
+    """The feet (indices into :data:`engine.motion.contacts.SIDES`) whose legs' capsules of
+    ``body`` meet ``other`` in ``frames``."""
     from engine.group import bodies as bd
 
-    names = [bd.CAPSULES[c][0] for c in bd.meeting_capsules(body, other, frames)]
-    legs = {k for k, side in enumerate(contacts.SIDES) for n in names if n in LEG_CAPSULES[side]}
-    return sorted(legs) if names and all(any(n in LEG_CAPSULES[s] for s in contacts.SIDES) for n in names) else []
-
-
-def _pairs(n, allowed):
-    return [(i, j) for i in range(n) for j in range(i + 1, n) if (i, j) not in allowed]
+    names = {bd.CAPSULES[c][0] for c in bd.meeting_capsules(body, other, frames)}
+    return [k for k, side in enumerate(contacts.SIDES) if names & set(LEG_CAPSULES[side])]
 
 
 def _reach(a: int, b: int, fps: float) -> tuple[int, int]:
@@ -321,18 +434,23 @@ def _reach(a: int, b: int, fps: float) -> tuple[int, int]:
 def _give_back(m: Motion, original: Motion, first: int, stop: int, reach: tuple, steps: int) -> Motion:
     """``m`` with ``original``'s frames over ``[first, stop)`` and ``steps`` steps' time either side
     (within ``reach``), blended in and out over one step's time, so the feet slide there only."""
-    n_step = max(2, int(round(STEP_S * m.fps)))
-    t = np.arange(m.n_frames)
-    lo, hi = first - steps * n_step, stop + steps * n_step
-    w = np.clip(np.minimum(t - lo + n_step, hi + n_step - t) / n_step, 0.0, 1.0)
-    w[:reach[0]] = 0.0
-    w[reach[1]:] = 0.0
-    w = w * w * w * (w * (6 * w - 15) + 10)
+    w = _back_weights(m.n_frames, first, stop, reach, steps, max(2, int(round(STEP_S * m.fps))))
     idx = np.nonzero(w > 0)[0]
     rot, root = m.local_rot.copy(), m.root_pos.copy()
     rot[idx] = quat.slerp(m.local_rot[idx], original.local_rot[idx], w[idx, None])
     root[idx] += w[idx, None] * (original.root_pos[idx] - m.root_pos[idx])
     return Motion(skeleton=m.skeleton, root_pos=root, local_rot=rot, fps=m.fps)
+
+
+def _back_weights(n_frames: int, first: int, stop: int, reach: tuple, steps: int, n_step: int) -> np.ndarray:
+    """``(n_frames,)``: 1 over ``[first, stop)`` and ``steps`` steps' time either side, eased to 0
+    over one step's time beyond (smootherstep), 0 outside ``reach``."""
+    t = np.arange(n_frames)
+    lo, hi = first - steps * n_step, stop + steps * n_step
+    w = np.clip(np.minimum(t - lo + n_step, hi + n_step - t) / n_step, 0.0, 1.0)
+    w[:reach[0]] = 0.0
+    w[reach[1]:] = 0.0
+    return w * w * w * (w * (6 * w - 15) + 10)
 
 
 def _restore(m: Motion, original: Motion, a: int, b: int) -> Motion:
