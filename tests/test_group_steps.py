@@ -199,3 +199,25 @@ def test_where_only_the_dipped_hips_meet_a_body_the_hips_are_given_back_not_the_
     (a, b), = windows[0]
     assert _skating(placed[0], (a, b)) > 0.5
     assert _skating(out[0], (a, b)) < 0.06
+
+
+def test_the_source_takes_skating_is_read_at_the_dances_frame_rate():
+    """The travel figure is held to half the source takes' skating. A take captured at 120 fps
+    with 5 mm of marker jitter 'skated' in a fifth of its standing frames at its own rate (the
+    speeds by central differences grow with the rate) and in none at the 30 fps its moves are
+    danced at (cgspeed's 05_20-daz: 0.266 at 120 fps, 0.095 at 30): the reference is the take at
+    the group's rate now."""
+    from types import SimpleNamespace
+
+    from engine.group.evaluate import source_skating
+
+    take = standing(480, fps=120.0)
+    take.root_pos[:, 1] -= 0.01
+    take.root_pos[:, [0, 2]] += np.random.default_rng(0).normal(0.0, 0.005, (480, 2))
+    at_120 = ev.foot_skating_ratio(take.world_positions(), 120.0)
+    library = SimpleNamespace(segment=lambda s: SimpleNamespace(take_id=1), take_motion=lambda t: take)
+    group = SimpleNamespace(dancers=[SimpleNamespace(dance=SimpleNamespace(assignments=np.array([7, 8])))], fps=30.0)
+    assert at_120 > 0.15
+    assert source_skating(library, group) < 0.02
+    group.fps = 120.0
+    assert source_skating(library, group) == at_120

@@ -14,7 +14,7 @@ move them) to the follower's nearest, in the dance's frames; the span's figure i
 follower's (a canon's likewise, each follower against the leader's beats as late as it is).
 Per keyframe (``keyframes``): its bar, travel counts and every dancer's distance from its spot
 on arriving. ``source_skating_ratio``: the same skating ratio over the takes the dancers' moves
-come from, the reference the travel figure is held to (at most half of it). A group move's
+come from, at the dances' frame rate, the reference the travel figure is held to (at most half of it). A group move's
 members may touch inside its frames (``contact_windows``): there their overlap is
 ``contact_frames``, and ``intersection_frames`` and ``min_clearance_m`` are the frames outside;
 ``group_moves`` (with ``library``): :func:`engine.group.routine.figures`. ``overlap_bars``: the
@@ -153,12 +153,15 @@ def _span_figures(group, song) -> list[dict]:
 
 
 def source_skating(library, group) -> float | None:
-    """Mean foot-skating ratio of the takes the group's moves come from."""
+    """Mean foot-skating ratio of the takes the group's moves come from, each seen at the group's
+    frame rate (as its dances are rendered): a take's speeds by central differences grow with its
+    own rate's jitter (a 120 fps cgspeed take skates in 0.266 of its contact frames, 0.095 at 30)."""
     takes = {library.segment(int(s)).take_id for d in group.dancers for s in d.dance.assignments}
     ratios = []
     for t in sorted(takes):
         m = library.take_motion(t)
-        ratios.append(ev.foot_skating_ratio(m.world_positions(), m.fps, m.skeleton.names))
+        pos = ev.resample_positions(m.world_positions(), m.fps, group.fps)
+        ratios.append(ev.foot_skating_ratio(pos, group.fps, m.skeleton.names))
     return float(np.mean(ratios)) if ratios else None
 
 
