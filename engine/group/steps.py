@@ -43,9 +43,10 @@ FLOOR_PERCENTILE = 1  # a travel's floor: its toes' lowest, glitches aside (as t
 RESTEPS = ((0.15, None), (0.08, None), (STRIDE_M, 0), (STRIDE_M, 1), (0.15, 0), (0.15, 1))  # (stride m, the
 # foot that steps first) of the step plans tried where steps meet another body, before any is given
 # back: the legs nearer under the body, then the feet in turn, each foot leading
-GIVE_BACK_STEPS = (0, 1, 3, 1, 3)  # then the slide given back only around the frames that meet, this many
-# steps either side, before the whole travel's steps are; in the first two only to the legs that meet
-# when nothing else does, then to the whole body (a leg given back alone still bends to the dipped hips)
+GIVE_BACK_STEPS = (0, 1, 3, 1, 3)  # then, around each place that meets, the slide given back over its
+# frames and this many steps' time either side (a place that meets again: the next), before the whole
+# travel's steps are; in the first LEGS_ONLY only what the steps changed there, the hips' dip and the legs
+# that meet (the other foot steps on), then the whole body
 LEGS_ONLY = 3
 MAX_MENDS = 64  # rounds of keep_apart's fixes, per travel (it ends far sooner; then whatever meets is put back)
 LEG_CAPSULES = {"Left": ("left_thigh", "left_shin"), "Right": ("right_thigh", "right_shin")}  # bodies.CAPSULES'
