@@ -42,9 +42,14 @@ def test_score_pages_counts_the_first_hit_and_the_pages_after_it():
     never = [[0, 1], [2, 3]] * 5
     late = [[0, 1], [2, 3], [6, 0], [7, 8], [1, 2], [3, 4], [9, 10], [11, 5], [0, 1]]
     got = score_pages(wanted, [never, late], seen_pages=6, after=3)
-    # seen in one of two; after page 2, pages 3-5 hold 2 wanted moves (7, 8) in 6
-    assert got == {"seen_at_5": 0.5, "precision_after_seen": round(2 / 6, 4)}
+    # seen in one of two; after page 2, pages 3-5 hold 2 wanted moves (7, 8) in 6; of the 6 wanted, 5 were
+    # left unshown for those 6 places
+    assert got == {"seen_at_5": 0.5, "precision_after_seen": round(2 / 6, 4), "precision_cap": round(5 / 6, 4)}
     assert score_pages(wanted, [never])["precision_after_seen"] is None
+    # Mirror twins count as shown: wanted 6-11 are three moves and their twins; page 2 showed 6
+    # (and so 7), so two moves are left for the 6 places after it.
+    twin = np.array([-1] * 6 + [7, 6, 9, 8, 11, 10])
+    assert score_pages(wanted, [late], seen_pages=6, after=3, twin=twin)["precision_cap"] == round(2 / 6, 4)
 
 
 def test_the_creator_marks_at_most_three_and_random_pages_are_unseen_moves():

@@ -66,6 +66,7 @@ def test_a_creator_who_marks_one_tempo_gets_pages_at_that_tempo(two_tempo_librar
     assert 0.4 < fast.mean() < 0.7
     with_feedback = _share_after_marks(lib, fast)
     monkeypatch.setattr(tf, "MIN_MARKS", 10 ** 9)  # no tempo term: Sim alone
+    monkeypatch.setattr(tf, "FIRST_MARK_PLACES", 0)
     without = _share_after_marks(lib, fast)
     assert with_feedback >= 0.85, (with_feedback, without)
     assert with_feedback > without + 0.2, (with_feedback, without)
@@ -120,3 +121,50 @@ def test_the_press_that_brings_the_marks_to_min_marks_already_keeps_to_their_tem
                 break
     assert len(shares) >= 6, shares
     assert np.mean(shares) >= 0.75, shares  # main: 0.54; now 0.80
+
+
+def test_only_the_page_after_a_single_mark_keeps_places_at_its_tempo():
+    """With one Good mark no weight can be learned; with two, taste's creators (one mark a page,
+    the move at any tempo) lost more than the routines gained; from ``MIN_MARKS`` the learned
+    weight decides (docs/decisions/038)."""
+    assert [tf.places_at_tempo(n) for n in range(5)] == [0, tf.FIRST_MARK_PLACES, 0, 0, 0]
+    assert 0 < tf.FIRST_MARK_PLACES < 6
+
+
+@pytest.fixture(scope="module")
+def three_tempo_library(tmp_path_factory):
+    """The same nine figures danced at three tempi, one take each (``Sim`` cannot tell
+    them apart): a routine's moves look like the other routines', as the shared salsa
+    routines do. ``(lib, fast)``, ``fast[row]`` the 150-BPM rows."""
+    from engine.library.store import Library
+
+    lib = Library.open(tmp_path_factory.mktemp("tempo3") / "lib.sqlite")
+    for a in range(3):
+        for leg in range(3):
+            for bpm in (SLOW, 135.0, FAST):
+                lib.add_take(arms_legs_move(a, leg, seed=10 * a + 3 * leg + int(bpm), bpm=bpm),
+                             f"/gen/a{a}-l{leg}-{int(bpm)}.bvh", bpm=bpm, first_beat=0.0, mirror=False)
+    bpm = {t.id: t.bpm for t in lib.takes}
+    fast = np.array([abs(bpm[s.take_id] - FAST) < 1 for s in lib.segments])
+    yield lib, fast
+    lib.close()
+
+
+def test_the_page_right_after_a_first_mark_holds_more_moves_at_its_tempo(three_tempo_library):
+    """The page that answers a creator's first Good mark (of a tempo the library holds a
+    third of) is at that tempo for 0.37 of its places without the hedge (``Sim`` alone);
+    with it, 0.6, so a creator who wants the routine can mark two or three of it at once."""
+    lib, fast = three_tempo_library
+    ids = np.asarray(lib.ids)
+    shares = []
+    for bar in np.linspace(0.05, 0.95, 12):
+        s = SearchSession(lib, float(bar))
+        page = s.first_page()
+        for _ in range(6):
+            good = [int(ids[r]) for r in s.rows_of(page) if fast[r]][:1]
+            page = s.search(good=good)
+            if good:
+                shares.append(float(fast[s.rows_of(page)].mean()))
+                break
+    assert len(shares) >= 10, shares
+    assert np.mean(shares) >= 0.5, shares

@@ -101,6 +101,8 @@ def print_table(result) -> None:
         for a in arms:
             v = c["arms"][a]
             prec = "-" if v["precision_after_seen"] is None else f"{v['precision_after_seen']:.2f}"
+            if v.get("precision_cap") is not None and v["precision_cap"] < 1.0:
+                prec += f" ≤{v['precision_cap']:.2f}"
             cells.append(f"{v['seen_at_5']:.2f} / {prec}".rjust(20))
         nbrs = "-" if c.get("neighbours_in_category") is None else f"{c['neighbours_in_category']:.2f}"
         print(f"{(c['name'] + ' (' + c['kind'] + ')')[:44]:44s} {c['share']:5.2f} {nbrs:>5s}  " + "  ".join(cells))
@@ -111,4 +113,5 @@ def print_table(result) -> None:
         seen = "-" if m["seen_at_5_min"] is None else f"{m['seen_at_5_min']:.2f}"
         cells.append(f"{seen} / {prec}".rjust(20))
     print(f"{'lowest':44s} {'':11s}  " + "  ".join(cells))
-    print("nbrs: the share of each move's 10 nearest under Sim that are of its category")
+    print("nbrs: the share of each move's 10 nearest under Sim that are of its category; ≤cap: the most precision "
+          "could be once the category's moves left unshown are too few for the pages after the first hit")

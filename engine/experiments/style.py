@@ -17,6 +17,11 @@ Reported per category and arm:
 - ``precision_after_seen``: over the sessions that saw one, the mean share of
   the category among the ``AFTER`` pages that follow the first page showing
   it (a fixed window, so every such session counts alike);
+- ``precision_cap``: the most ``precision_after_seen`` could be, given what was
+  shown up to the first hit: a move is never shown twice for a bar and its
+  mirror twin counts as shown, so a category with fewer moves left than the
+  ``AFTER`` pages' places cannot fill them (routine 05 of the shared library:
+  15 moves, at most 0.78);
 - and the category's share of the library, beside them;
 - ``neighbours_in_category``: how far ``Sim`` itself tells the category
   apart, the mean share of each of its moves' ``NEIGHBOURS`` nearest moves
@@ -133,17 +138,24 @@ def creator_pages(library, wanted, bar: float, arm: str, pages: int, *, focus: s
     return out
 
 
-def score_pages(wanted, sessions_pages, seen_pages: int = SEEN_PAGES, after: int = AFTER) -> dict:
-    """``{"seen_at_5", "precision_after_seen"}`` of some sessions' pages (rows)."""
-    seen, prec = [], []
+def score_pages(wanted, sessions_pages, seen_pages: int = SEEN_PAGES, after: int = AFTER, twin=None) -> dict:
+    """``{"seen_at_5", "precision_after_seen", "precision_cap"}`` of some sessions' pages
+    (rows); ``twin (N,)``: each row's mirror twin or -1 (None: no twins)."""
+    move = np.arange(len(wanted)) if twin is None else np.where(np.asarray(twin) >= 0, np.minimum(
+        np.arange(len(wanted)), np.asarray(twin)), np.arange(len(wanted)))  # one id per move and its twin
+    seen, prec, cap = [], [], []
     for got in sessions_pages:
         hit = [k for k, rows in enumerate(got[:seen_pages]) if wanted[rows].any()]
         seen.append(bool(hit))
         later = [r for rows in got[hit[0] + 1:hit[0] + 1 + after] for r in rows] if hit else []
         if later:
             prec.append(float(wanted[later].mean()))
+            shown = set(move[[r for rows in got[:hit[0] + 1] for r in rows]].tolist())
+            left = len(set(move[wanted].tolist()) - shown)
+            cap.append(min(left, len(later)) / len(later))
     return {"seen_at_5": round(float(np.mean(seen)), 4),
-            "precision_after_seen": round(float(np.mean(prec)), 4) if prec else None}
+            "precision_after_seen": round(float(np.mean(prec)), 4) if prec else None,
+            "precision_cap": round(float(np.mean(cap)), 4) if cap else None}
 
 
 def neighbours_in_category(library, categories, measure: str = DEFAULT_MEASURE, k: int = NEIGHBOURS) -> list:
@@ -182,7 +194,7 @@ def run_style(library, categories=None, *, sessions: int = 100, seed: int = 0, f
             got = [creator_pages(library, cat.rows, float(bar), arm, pages, focus=focus, measure=measure, rho=rho,
                                  page_size=page_size, rng=np.random.default_rng([seed, n]))
                    for n, bar in enumerate(bars)]
-            row["arms"][arm] = score_pages(cat.rows, got)
+            row["arms"][arm] = score_pages(cat.rows, got, twin=getattr(library.features, "mirror_row", None))
         table.append(row)
         progress.update((c_i + 1) / max(len(cats), 1), f"category {c_i + 1}/{len(cats)}")
     summary = {}

@@ -94,7 +94,15 @@ def pick_guided_page(self) -> np.ndarray:
         picks = rows[np.asarray(picks, np.int64)]
         self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
         return picks
-    if part == WHOLE_BODY:
+    at_tempo = tempo_feedback.places_at_tempo(len(self.good)) if part == WHOLE_BODY and gamma == 0 else 0
+    z = tempo_feedback.row_tempi(self.library) if at_tempo else z
+    if at_tempo and z is not None:  # one Good mark: some places at its tempo (docs/decisions/038)
+        g = tempo_feedback.FIRST_MARK_WEIGHT
+        w_t = w * np.exp(-g * (1.0 - tempo_feedback.affinity(z, rows, self.rows_of(self.good)).max(axis=1)))
+        sims_t = sims * np.exp(-g / self.focus.beta * (1.0 - tempo_feedback.affinity(z, rows, rows)))
+        picks, gains = tempo_feedback.pick_page_at_tempo(sims, sims_t, w, w_t, rel, rho, self.page_size, twin,
+                                                         at_tempo)
+    elif part == WHOLE_BODY:
         picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
     else:  # marks on one part: the page most likely to hold a near move of the wanted one, on the part
         shown = self.rows_of(self.shown)

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.search.guided import marks_weight
+from engine.search.guided import greedy_page, marks_weight
 
 TEMPO_WIDTH = 0.01  # ln-tempo scale of the affinity
 WEIGHTS = (0.0, 2.0, 5.0, 10.0, 20.0)  # γ tried
@@ -44,6 +44,12 @@ EVIDENCE_MARGIN = 1.92  # log-likelihood a γ > 0 must gain over γ = 0 (χ²₁
 # Good marks before a weight is learned: two marks from one take pass the test by coincidence (a creator
 # after one move often marks two of its own take), three rarely (docs/decisions/021).
 MIN_MARKS = 3
+# While one Good mark stands (no weight can be learned from it), this many of the next page's places go
+# to moves at its tempo, the rest to Sim's coverage as before: a creator who wants the mark's routine
+# can mark three more at once and the weight is learned at the next press; one who wants the move at
+# any tempo keeps three places of Sim's (docs/decisions/038: 2 or 3 places, not after two marks).
+FIRST_MARK_PLACES = 3
+FIRST_MARK_WEIGHT = 10.0  # the γ those places are picked under (5 and 20 gave the same pages)
 
 
 def row_tempi(library) -> np.ndarray | None:
@@ -118,3 +124,37 @@ def tempo_evidence(z, presses) -> tuple[np.ndarray, float]:
         near[a:a + 8192] = affinity(z, np.arange(a, min(len(z), a + 8192)), marks).max(axis=1)
     weight = float(sum(marks_weight(len(chosen)) for _, chosen in presses))
     return (weight * gamma * (1.0 - near)).astype(np.float32), gamma
+
+
+def places_at_tempo(n_good: int) -> int:
+    """How many of the next page's places go to the Good marks' tempo (``FIRST_MARK_PLACES``
+    while exactly one Good mark stands, else none: the learned weight's turn)."""
+    return FIRST_MARK_PLACES if n_good == 1 else 0
+
+
+def pick_page_at_tempo(sims, sims_t, w, w_t, rel, rho: float, page_size: int, twin, at_tempo: int):
+    """Greedy weighted coverage (:func:`engine.search.guided.pick_page`) whose last
+    ``at_tempo`` picks cover under the tempo-weighted ``sims_t`` and weights ``w_t``
+    (every pick lowers both coverages). Returns the picks and their gains."""
+    M = len(w)
+    w = np.asarray(w, np.float64)
+    w_t = np.asarray(w_t, np.float64)
+    if w.sum() <= 0.0:
+        w = np.ones(M)
+    if w_t.sum() <= 0.0:
+        w_t = np.ones(M)
+    dist = 1.0 - np.asarray(sims, np.float64)
+    dist_t = 1.0 - np.asarray(sims_t, np.float64)
+    cover, cover_t = np.ones(M), np.ones(M)
+    taken = [0]
+
+    def gain():
+        if taken[0] < page_size - at_tempo:
+            return np.maximum(cover[None, :] - dist, 0.0) @ w / w.sum()
+        return np.maximum(cover_t[None, :] - dist_t, 0.0) @ w_t / w_t.sum()
+
+    def take(best):
+        taken[0] += 1
+        np.minimum(cover, dist[best], out=cover)
+        np.minimum(cover_t, dist_t[best], out=cover_t)
+    return greedy_page(gain, take, rel, rho, page_size, twin)
