@@ -152,8 +152,8 @@ def three_tempo_library(tmp_path_factory):
 
 def test_the_page_right_after_a_first_mark_holds_more_moves_at_its_tempo(three_tempo_library):
     """The page that answers a creator's first Good mark (of a tempo the library holds a
-    third of) is at that tempo for 0.37 of its places without the hedge (``Sim`` alone);
-    with it, 0.6, so a creator who wants the routine can mark two or three of it at once."""
+    third of) was at that tempo for 0.32 of its places on main (``Sim`` alone); now 0.61,
+    so a creator who wants the routine can mark two or three of it at once."""
     lib, fast = three_tempo_library
     ids = np.asarray(lib.ids)
     shares = []
