@@ -66,7 +66,7 @@ def test_a_creator_who_marks_one_tempo_gets_pages_at_that_tempo(two_tempo_librar
     assert 0.4 < fast.mean() < 0.7
     with_feedback = _share_after_marks(lib, fast)
     monkeypatch.setattr(tf, "MIN_MARKS", 10 ** 9)  # no tempo term: Sim alone
-    monkeypatch.setattr(tf, "FIRST_MARK_PLACES", 0)
+    monkeypatch.setattr(tf, "FIRST_MARK_PLACES", 0)  # and no places at the marks' tempo
     without = _share_after_marks(lib, fast)
     assert with_feedback >= 0.85, (with_feedback, without)
     assert with_feedback > without + 0.2, (with_feedback, without)
@@ -123,12 +123,18 @@ def test_the_press_that_brings_the_marks_to_min_marks_already_keeps_to_their_tem
     assert np.mean(shares) >= 0.75, shares  # main: 0.54; now 0.80
 
 
-def test_only_the_page_after_a_single_mark_keeps_places_at_its_tempo():
-    """With one Good mark no weight can be learned; with two, taste's creators (one mark a page,
-    the move at any tempo) lost more than the routines gained; from ``MIN_MARKS`` the learned
-    weight decides (docs/decisions/038)."""
-    assert [tf.places_at_tempo(n) for n in range(5)] == [0, tf.FIRST_MARK_PLACES, 0, 0, 0]
-    assert 0 < tf.FIRST_MARK_PLACES < 6
+def test_places_at_the_tempo_after_one_mark_or_one_press_of_marks_at_one_tempo():
+    """No weight can be learned from one Good mark; after two marks from two presses (taste's
+    creators: one mark a page, the move at any tempo) places at the tempo cost more than the
+    routines gained; a press that marks several at one tempo says it at once, even when the
+    learned weight's test failed (docs/decisions/038)."""
+    z = np.log(np.array([120.0] * 6 + [150.0] * 6))
+    k = tf.FIRST_MARK_PLACES
+    assert 0 < k < 6
+    assert [tf.places_at_tempo(z, n, []) for n in range(5)] == [0, k, 0, 0, 0]
+    assert tf.places_at_tempo(z, 2, [6]) == 0  # two marks, one a press
+    assert tf.places_at_tempo(z, 3, [6, 7, 8]) == k  # one press, one tempo
+    assert tf.places_at_tempo(z, 3, [0, 6]) == 0  # one press, 120 and 150 BPM
 
 
 @pytest.fixture(scope="module")

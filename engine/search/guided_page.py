@@ -42,12 +42,17 @@ def tempo_term(self) -> tuple[np.ndarray | None, float, np.ndarray | None]:
                for h in self._history]
     # The press being answered is not in the history yet (it is recorded with the page it gets): its
     # new Good marks were chosen from the last page shown, and they count now, not one press later.
-    recorded = {r for h in history for r in h["good"]}
-    now = [r for r in self.rows_of(self.good).tolist() if r not in recorded]
+    now = new_good(self)
     if now:
         history.append({"good": now, "page": []})
     v, gamma = tempo_feedback.tempo_evidence(z, tempo_feedback.choices(history, set(self.rows_of(self.good).tolist())))
     return (v if gamma > 0 else None), gamma, z
+
+
+def new_good(self) -> list[int]:
+    """The rows of the Good marks the press being answered adds (not in the history yet)."""
+    recorded = {int(r) for h in self._history for r in self.rows_of(h["good"]).tolist()}
+    return [r for r in self.rows_of(self.good).tolist() if r not in recorded]
 
 
 def shown_takes(self, rows) -> tuple[np.ndarray | None, np.ndarray | None]:
@@ -94,9 +99,9 @@ def pick_guided_page(self) -> np.ndarray:
         picks = rows[np.asarray(picks, np.int64)]
         self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
         return picks
-    at_tempo = tempo_feedback.places_at_tempo(len(self.good)) if part == WHOLE_BODY and gamma == 0 else 0
-    z = tempo_feedback.row_tempi(self.library) if at_tempo else z
-    if at_tempo and z is not None:  # one Good mark: some places at its tempo (docs/decisions/038)
+    z = tempo_feedback.row_tempi(self.library) if part == WHOLE_BODY and gamma == 0 else z
+    at_tempo = 0 if gamma > 0 or z is None else tempo_feedback.places_at_tempo(z, len(self.good), new_good(self))
+    if at_tempo:  # one Good mark, or one press's at one tempo: some places at it (docs/decisions/038)
         g = tempo_feedback.FIRST_MARK_WEIGHT
         w_t = w * np.exp(-g * (1.0 - tempo_feedback.affinity(z, rows, self.rows_of(self.good)).max(axis=1)))
         sims_t = sims * np.exp(-g / self.focus.beta * (1.0 - tempo_feedback.affinity(z, rows, rows)))

@@ -49,6 +49,7 @@ MIN_MARKS = 3
 # can mark three more at once and the weight is learned at the next press; one who wants the move at
 # any tempo keeps three places of Sim's (docs/decisions/038: 2 or 3 places, not after two marks).
 FIRST_MARK_PLACES = 3
+SAME_TEMPO = 0.5  # the least affinity of one press's marks that counts as one tempo (1.2 % apart)
 FIRST_MARK_WEIGHT = 10.0  # the γ those places are picked under (5 and 20 gave the same pages)
 
 
@@ -126,10 +127,17 @@ def tempo_evidence(z, presses) -> tuple[np.ndarray, float]:
     return (weight * gamma * (1.0 - near)).astype(np.float32), gamma
 
 
-def places_at_tempo(n_good: int) -> int:
-    """How many of the next page's places go to the Good marks' tempo (``FIRST_MARK_PLACES``
-    while exactly one Good mark stands, else none: the learned weight's turn)."""
-    return FIRST_MARK_PLACES if n_good == 1 else 0
+def places_at_tempo(z, n_good: int, new) -> int:
+    """How many of the next page's places go to the Good marks' tempo while no weight is
+    learned: ``FIRST_MARK_PLACES`` while exactly one Good mark stands, or when the press
+    being answered marked several Good all at one tempo (``new``, rows; a creator who
+    marks up to three a page may leave a fourth of the routine unmarked, which the
+    learned weight's test reads as passed over); else none."""
+    if n_good == 1:
+        return FIRST_MARK_PLACES
+    if len(new) >= 2 and float(affinity(z, new, new).min()) >= SAME_TEMPO:
+        return FIRST_MARK_PLACES
+    return 0
 
 
 def pick_page_at_tempo(sims, sims_t, w, w_t, rel, rho: float, page_size: int, twin, at_tempo: int):
