@@ -26,19 +26,26 @@ def test_the_weight_is_learned_only_when_the_marks_share_a_tempo_the_passed_over
     assert tf.learned_weight(z, routine[:1]) == 0.0  # two do not (below MIN_MARKS)
 
 
+def _tempo_library(path, tempi):
+    """The same nine figures danced at each of ``tempi``, one take each. ``(lib, fast)``,
+    ``fast[row]``: the row is of a ``FAST`` take."""
+    from engine.library.store import Library
+
+    lib = Library.open(path)
+    for a in range(3):
+        for leg in range(3):
+            for bpm in tempi:
+                lib.add_take(arms_legs_move(a, leg, seed=10 * a + 3 * leg + int(bpm), bpm=bpm),
+                             f"/gen/a{a}-l{leg}-{int(bpm)}.bvh", bpm=bpm, first_beat=0.0, mirror=False)
+    bpm = {t.id: t.bpm for t in lib.takes}
+    return lib, np.array([abs(bpm[s.take_id] - FAST) < 1 for s in lib.segments])
+
+
 @pytest.fixture(scope="module")
 def two_tempo_library(tmp_path_factory):
     """The same nine figures danced at two tempi, one take each: ``Sim`` cannot tell
     the tempi apart (moves are compared in their own beats). ``(lib, fast)``, ``fast[row]``."""
-    from engine.library.store import Library
-
-    lib = Library.open(tmp_path_factory.mktemp("tempo") / "lib.sqlite")
-    for a in range(3):
-        for leg in range(3):
-            for bpm in (SLOW, FAST):
-                lib.add_take(arms_legs_move(a, leg, seed=10 * a + 3 * leg + int(bpm), bpm=bpm),
-                             f"/gen/a{a}-l{leg}-{int(bpm)}.bvh", bpm=bpm, first_beat=0.0, mirror=False)
-    fast = np.array([abs(lib.takes[[t.id for t in lib.takes].index(s.take_id)].bpm - FAST) < 1 for s in lib.segments])
+    lib, fast = _tempo_library(tmp_path_factory.mktemp("tempo") / "lib.sqlite", (SLOW, FAST))
     yield lib, fast
     lib.close()
 
@@ -100,6 +107,25 @@ def test_a_restored_session_gives_the_same_page_with_the_tempo_term(two_tempo_li
     assert twin.search(good=good) == copy.search(good=good) == s.search(good=good)
 
 
+def _fast_share_of_the_answer(lib, fast, bars, most, presses, when) -> list[float]:
+    """A creator who wants the fast takes marks up to ``most`` fast moves a page and presses
+    Search: per bar, the fast share of the page that answers the first press for which
+    ``when(Good marks before it, its new ones)`` holds (within ``presses``)."""
+    ids = np.asarray(lib.ids)
+    shares = []
+    for bar in bars:
+        s = SearchSession(lib, float(bar))
+        page = s.first_page()
+        for _ in range(presses):
+            good = [int(ids[r]) for r in s.rows_of(page) if fast[r]][:most]
+            answer = when(len(s.good), len(good))
+            page = s.search(good=good)
+            if answer:
+                shares.append(float(fast[s.rows_of(page)].mean()))
+                break
+    return shares
+
+
 def test_the_press_that_brings_the_marks_to_min_marks_already_keeps_to_their_tempo(two_tempo_library):
     """The marks of the press being answered count for the tempo at once. On main the
     press was recorded only with the page it got, so its own marks joined the tempo's
@@ -107,18 +133,8 @@ def test_the_press_that_brings_the_marks_to_min_marks_already_keeps_to_their_tem
     ``MIN_MARKS`` was ``Sim``'s alone (on the shared salsa routines, pages 1 2 2 6 of a
     routine after its first move instead of 1 2 6 6, docs/decisions/026)."""
     lib, fast = two_tempo_library
-    ids = np.asarray(lib.ids)
-    shares = []
-    for bar in np.linspace(0.1, 0.9, 9):
-        s = SearchSession(lib, float(bar))
-        page = s.first_page()
-        for _ in range(8):
-            good = [int(ids[r]) for r in s.rows_of(page) if fast[r]][:3]
-            reaches = len(s.good) < tf.MIN_MARKS <= len(s.good) + len(good)
-            page = s.search(good=good)
-            if reaches:
-                shares.append(float(fast[s.rows_of(page)].mean()))
-                break
+    shares = _fast_share_of_the_answer(lib, fast, np.linspace(0.1, 0.9, 9), 3, 8,
+                                       lambda before, new: before < tf.MIN_MARKS <= before + new)
     assert len(shares) >= 6, shares
     assert np.mean(shares) >= 0.75, shares  # main: 0.54; now 0.80
 
@@ -139,19 +155,9 @@ def test_places_at_the_tempo_after_one_mark_or_one_press_of_marks_at_one_tempo()
 
 @pytest.fixture(scope="module")
 def three_tempo_library(tmp_path_factory):
-    """The same nine figures danced at three tempi, one take each (``Sim`` cannot tell
-    them apart): a routine's moves look like the other routines', as the shared salsa
-    routines do. ``(lib, fast)``, ``fast[row]`` the 150-BPM rows."""
-    from engine.library.store import Library
-
-    lib = Library.open(tmp_path_factory.mktemp("tempo3") / "lib.sqlite")
-    for a in range(3):
-        for leg in range(3):
-            for bpm in (SLOW, 135.0, FAST):
-                lib.add_take(arms_legs_move(a, leg, seed=10 * a + 3 * leg + int(bpm), bpm=bpm),
-                             f"/gen/a{a}-l{leg}-{int(bpm)}.bvh", bpm=bpm, first_beat=0.0, mirror=False)
-    bpm = {t.id: t.bpm for t in lib.takes}
-    fast = np.array([abs(bpm[s.take_id] - FAST) < 1 for s in lib.segments])
+    """The same nine figures at three tempi (``Sim`` cannot tell them apart): a routine's
+    moves look like the other routines', as the shared salsa routines do. ``(lib, fast)``."""
+    lib, fast = _tempo_library(tmp_path_factory.mktemp("tempo3") / "lib.sqlite", (SLOW, 135.0, FAST))
     yield lib, fast
     lib.close()
 
@@ -161,16 +167,6 @@ def test_the_page_right_after_a_first_mark_holds_more_moves_at_its_tempo(three_t
     third of) was at that tempo for 0.32 of its places on main (``Sim`` alone); now 0.61,
     so a creator who wants the routine can mark two or three of it at once."""
     lib, fast = three_tempo_library
-    ids = np.asarray(lib.ids)
-    shares = []
-    for bar in np.linspace(0.05, 0.95, 12):
-        s = SearchSession(lib, float(bar))
-        page = s.first_page()
-        for _ in range(6):
-            good = [int(ids[r]) for r in s.rows_of(page) if fast[r]][:1]
-            page = s.search(good=good)
-            if good:
-                shares.append(float(fast[s.rows_of(page)].mean()))
-                break
+    shares = _fast_share_of_the_answer(lib, fast, np.linspace(0.05, 0.95, 12), 1, 6, lambda before, new: new > 0)
     assert len(shares) >= 10, shares
     assert np.mean(shares) >= 0.5, shares
