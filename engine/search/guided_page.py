@@ -101,7 +101,9 @@ def pick_guided_page(self) -> np.ndarray:
         return picks
     z = tempo_feedback.row_tempi(self.library) if part == WHOLE_BODY and gamma == 0 else z
     at_tempo = 0 if gamma > 0 or z is None else tempo_feedback.places_at_tempo(z, len(self.good), new_good(self))
-    if at_tempo:  # one Good mark, or one press's at one tempo: some places at it (docs/decisions/038)
+    # One Good mark, or one press's at one tempo: some places at it (docs/decisions/038), unless every
+    # candidate is at one tempo (the tempo-weighted coverage would be the plain one).
+    if at_tempo and np.ptp(z[rows]) > 0:
         g = tempo_feedback.FIRST_MARK_WEIGHT
         w_t = w * np.exp(-g * (1.0 - tempo_feedback.affinity(z, rows, self.rows_of(self.good)).max(axis=1)))
         sims_t = sims * np.exp(-g / self.focus.beta * (1.0 - tempo_feedback.affinity(z, rows, rows)))
