@@ -21,7 +21,7 @@ Reported per category and arm:
   shown up to the first hit: a move is never shown twice for a bar and its
   mirror twin counts as shown, so a category with fewer moves left than the
   ``AFTER`` pages' places cannot fill them (routine 05 of the shared library:
-  15 moves, at most 0.78);
+  15 moves, at most 0.78, 0.75 on average over its creators);
 - and the category's share of the library, beside them;
 - ``neighbours_in_category``: how far ``Sim`` itself tells the category
   apart, the mean share of each of its moves' ``NEIGHBOURS`` nearest moves

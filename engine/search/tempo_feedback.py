@@ -50,7 +50,7 @@ MIN_MARKS = 3
 # any tempo keeps three places of Sim's (docs/decisions/038: 2 or 3 places, not after two marks).
 FIRST_MARK_PLACES = 3
 SAME_TEMPO = 0.5  # the least affinity of one press's marks that counts as one tempo (1.2 % apart)
-FIRST_MARK_WEIGHT = 10.0  # the γ those places are picked under (5 and 20 gave the same pages)
+FIRST_MARK_WEIGHT = 10.0  # the γ those places are picked under (5 or 20: precision within 0.02)
 
 
 def row_tempi(library) -> np.ndarray | None:
