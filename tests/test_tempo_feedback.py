@@ -26,19 +26,26 @@ def test_the_weight_is_learned_only_when_the_marks_share_a_tempo_the_passed_over
     assert tf.learned_weight(z, routine[:1]) == 0.0  # two do not (below MIN_MARKS)
 
 
+def _tempo_library(path, tempi):
+    """The same nine figures danced at each of ``tempi``, one take each. ``(lib, fast)``,
+    ``fast[row]``: the row is of a ``FAST`` take."""
+    from engine.library.store import Library
+
+    lib = Library.open(path)
+    for a in range(3):
+        for leg in range(3):
+            for bpm in tempi:
+                lib.add_take(arms_legs_move(a, leg, seed=10 * a + 3 * leg + int(bpm), bpm=bpm),
+                             f"/gen/a{a}-l{leg}-{int(bpm)}.bvh", bpm=bpm, first_beat=0.0, mirror=False)
+    bpm = {t.id: t.bpm for t in lib.takes}
+    return lib, np.array([abs(bpm[s.take_id] - FAST) < 1 for s in lib.segments])
+
+
 @pytest.fixture(scope="module")
 def two_tempo_library(tmp_path_factory):
     """The same nine figures danced at two tempi, one take each: ``Sim`` cannot tell
     the tempi apart (moves are compared in their own beats). ``(lib, fast)``, ``fast[row]``."""
-    from engine.library.store import Library
-
-    lib = Library.open(tmp_path_factory.mktemp("tempo") / "lib.sqlite")
-    for a in range(3):
-        for leg in range(3):
-            for bpm in (SLOW, FAST):
-                lib.add_take(arms_legs_move(a, leg, seed=10 * a + 3 * leg + int(bpm), bpm=bpm),
-                             f"/gen/a{a}-l{leg}-{int(bpm)}.bvh", bpm=bpm, first_beat=0.0, mirror=False)
-    fast = np.array([abs(lib.takes[[t.id for t in lib.takes].index(s.take_id)].bpm - FAST) < 1 for s in lib.segments])
+    lib, fast = _tempo_library(tmp_path_factory.mktemp("tempo") / "lib.sqlite", (SLOW, FAST))
     yield lib, fast
     lib.close()
 
@@ -66,6 +73,7 @@ def test_a_creator_who_marks_one_tempo_gets_pages_at_that_tempo(two_tempo_librar
     assert 0.4 < fast.mean() < 0.7
     with_feedback = _share_after_marks(lib, fast)
     monkeypatch.setattr(tf, "MIN_MARKS", 10 ** 9)  # no tempo term: Sim alone
+    monkeypatch.setattr(tf, "FIRST_MARK_PLACES", 0)  # and no places at the marks' tempo
     without = _share_after_marks(lib, fast)
     assert with_feedback >= 0.85, (with_feedback, without)
     assert with_feedback > without + 0.2, (with_feedback, without)
@@ -99,6 +107,25 @@ def test_a_restored_session_gives_the_same_page_with_the_tempo_term(two_tempo_li
     assert twin.search(good=good) == copy.search(good=good) == s.search(good=good)
 
 
+def _fast_share_of_the_answer(lib, fast, bars, most, presses, when) -> list[float]:
+    """A creator who wants the fast takes marks up to ``most`` fast moves a page and presses
+    Search: per bar, the fast share of the page that answers the first press for which
+    ``when(Good marks before it, its new ones)`` holds (within ``presses``)."""
+    ids = np.asarray(lib.ids)
+    shares = []
+    for bar in bars:
+        s = SearchSession(lib, float(bar))
+        page = s.first_page()
+        for _ in range(presses):
+            good = [int(ids[r]) for r in s.rows_of(page) if fast[r]][:most]
+            answer = when(len(s.good), len(good))
+            page = s.search(good=good)
+            if answer:
+                shares.append(float(fast[s.rows_of(page)].mean()))
+                break
+    return shares
+
+
 def test_the_press_that_brings_the_marks_to_min_marks_already_keeps_to_their_tempo(two_tempo_library):
     """The marks of the press being answered count for the tempo at once. On main the
     press was recorded only with the page it got, so its own marks joined the tempo's
@@ -106,17 +133,40 @@ def test_the_press_that_brings_the_marks_to_min_marks_already_keeps_to_their_tem
     ``MIN_MARKS`` was ``Sim``'s alone (on the shared salsa routines, pages 1 2 2 6 of a
     routine after its first move instead of 1 2 6 6, docs/decisions/026)."""
     lib, fast = two_tempo_library
-    ids = np.asarray(lib.ids)
-    shares = []
-    for bar in np.linspace(0.1, 0.9, 9):
-        s = SearchSession(lib, float(bar))
-        page = s.first_page()
-        for _ in range(8):
-            good = [int(ids[r]) for r in s.rows_of(page) if fast[r]][:3]
-            reaches = len(s.good) < tf.MIN_MARKS <= len(s.good) + len(good)
-            page = s.search(good=good)
-            if reaches:
-                shares.append(float(fast[s.rows_of(page)].mean()))
-                break
+    shares = _fast_share_of_the_answer(lib, fast, np.linspace(0.1, 0.9, 9), 3, 8,
+                                       lambda before, new: before < tf.MIN_MARKS <= before + new)
     assert len(shares) >= 6, shares
     assert np.mean(shares) >= 0.75, shares  # main: 0.54; now 0.80
+
+
+def test_places_at_the_tempo_after_one_mark_or_one_press_of_marks_at_one_tempo():
+    """No weight can be learned from one Good mark; after two marks from two presses (taste's
+    creators: one mark a page, the move at any tempo) places at the tempo cost more than the
+    routines gained; a press that marks several at one tempo says it at once, even when the
+    learned weight's test failed (docs/decisions/038)."""
+    z = np.log(np.array([120.0] * 6 + [150.0] * 6))
+    k = tf.FIRST_MARK_PLACES
+    assert 0 < k < 6
+    assert [tf.places_at_tempo(z, n, []) for n in range(5)] == [0, k, 0, 0, 0]
+    assert tf.places_at_tempo(z, 2, [6]) == 0  # two marks, one a press
+    assert tf.places_at_tempo(z, 3, [6, 7, 8]) == k  # one press, one tempo
+    assert tf.places_at_tempo(z, 3, [0, 6]) == 0  # one press, 120 and 150 BPM
+
+
+@pytest.fixture(scope="module")
+def three_tempo_library(tmp_path_factory):
+    """The same nine figures at three tempi (``Sim`` cannot tell them apart): a routine's
+    moves look like the other routines', as the shared salsa routines do. ``(lib, fast)``."""
+    lib, fast = _tempo_library(tmp_path_factory.mktemp("tempo3") / "lib.sqlite", (SLOW, 135.0, FAST))
+    yield lib, fast
+    lib.close()
+
+
+def test_the_page_right_after_a_first_mark_holds_more_moves_at_its_tempo(three_tempo_library):
+    """The page that answers a creator's first Good mark (of a tempo the library holds a
+    third of) was at that tempo for 0.32 of its places on main (``Sim`` alone); now 0.61,
+    so a creator who wants the routine can mark two or three of it at once."""
+    lib, fast = three_tempo_library
+    shares = _fast_share_of_the_answer(lib, fast, np.linspace(0.05, 0.95, 12), 1, 6, lambda before, new: new > 0)
+    assert len(shares) >= 10, shares
+    assert np.mean(shares) >= 0.5, shares

@@ -44,12 +44,17 @@ def tempo_term(self) -> tuple[np.ndarray | None, float, np.ndarray | None]:
                for h in self._history]
     # The press being answered is not in the history yet (it is recorded with the page it gets): its
     # new Good marks were chosen from the last page shown, and they count now, not one press later.
-    recorded = {r for h in history for r in h["good"]}
-    now = [r for r in self.rows_of(self.good).tolist() if r not in recorded]
+    now = new_good(self)
     if now:
         history.append({"good": now, "page": []})
     v, gamma = tempo_feedback.tempo_evidence(z, tempo_feedback.choices(history, set(self.rows_of(self.good).tolist())))
     return (v if gamma > 0 else None), gamma, z
+
+
+def new_good(self) -> list[int]:
+    """The rows of the Good marks the press being answered adds (not in the history yet)."""
+    recorded = {int(r) for h in self._history for r in self.rows_of(h["good"]).tolist()}
+    return [r for r in self.rows_of(self.good).tolist() if r not in recorded]
 
 
 def shown_takes(self, rows) -> tuple[np.ndarray | None, np.ndarray | None]:
@@ -109,7 +114,17 @@ def pick_guided_page(self) -> np.ndarray:
         picks = rows[np.asarray(picks, np.int64)]
         self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
         return picks
-    if part == WHOLE_BODY:
+    z = tempo_feedback.row_tempi(self.library) if part == WHOLE_BODY and gamma == 0 else z
+    at_tempo = 0 if gamma > 0 or z is None else tempo_feedback.places_at_tempo(z, len(self.good), new_good(self))
+    # One Good mark, or one press's at one tempo: some places at it (docs/decisions/038), unless every
+    # candidate is at one tempo (the tempo-weighted coverage would be the plain one).
+    if at_tempo and np.ptp(z[rows]) > 0:
+        g = tempo_feedback.FIRST_MARK_WEIGHT
+        w_t = w * np.exp(-g * (1.0 - tempo_feedback.affinity(z, rows, self.rows_of(self.good)).max(axis=1)))
+        sims_t = sims * np.exp(-g / self.focus.beta * (1.0 - tempo_feedback.affinity(z, rows, rows)))
+        picks, gains = tempo_feedback.pick_page_at_tempo(sims, sims_t, w, w_t, rel, rho, self.page_size, twin,
+                                                         at_tempo)
+    elif part == WHOLE_BODY:
         picks, gains = guided.pick_page(sims, w, rel, rho, self.page_size, twin)
     else:  # marks on one part: the page most likely to hold a near move of the wanted one, on the part
         shown = self.rows_of(self.shown)
