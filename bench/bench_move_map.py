@@ -33,6 +33,7 @@ import argparse
 import resource
 import sys
 import time
+import tracemalloc
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -42,6 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from engine.library.signatures import TRAJ_DIM, TRAJ_HARMONICS, TRAJ_POSE_DIM, TRAJ_SAMPLES  # noqa: E402
 from engine.search import move_map as mm  # noqa: E402
+from engine.search.map_update import refined_update  # noqa: E402
 from engine.search.map_neighbours import (exact_neighbours, neighbour_agreement, projected_signatures,  # noqa: E402
                                           sim_neighbours)
 
@@ -87,7 +89,8 @@ def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def measure(name: str, feats, queries: int, umap: bool, relayout: bool, new_takes: bool = True, seed: int = 0):
+def measure(name: str, feats, queries: int, umap: bool, relayout: bool, new_takes: bool = True, seed: int = 0,
+            new_share: float = 0.05):
     """``(figures, the map)`` of one library."""
     N = len(feats.traj)
     rows = np.sort(np.random.default_rng(seed).choice(N, min(queries, N), replace=False))
@@ -96,17 +99,21 @@ def measure(name: str, feats, queries: int, umap: bool, relayout: bool, new_take
     t_truth = time.perf_counter() - t
     before = _peak_mb()
     t, cpu = time.perf_counter(), time.process_time()
-    xy = mm.lay_out(feats, seed=seed)
+    tracemalloc.start()
+    xy, lists, sims = mm.laid_out(feats, seed=seed)
+    traced = tracemalloc.get_traced_memory()[1] / 2 ** 20
+    tracemalloc.stop()
     t_layout, cpu_layout = time.perf_counter() - t, time.process_time() - cpu
     out = {"library": name, "segments": N, "layout_s": round(t_layout, 1), "layout_cpu_s": round(cpu_layout, 1),
-           "peak_growth_mb": round(_peak_mb() - before), "peak_mb": round(_peak_mb()), "truth_s": round(t_truth, 1),
+           "peak_growth_mb": round(_peak_mb() - before), "peak_mb": round(_peak_mb()), "layout_traced_peak_mb": round(traced),
+           "truth_s": round(t_truth, 1), **stored_size(xy, lists, sims),
            "agreement": round(neighbour_agreement(xy, truth, rows), 3),
            "pca": round(neighbour_agreement(projected_signatures(feats.traj, 2)[0], truth, rows), 3),
            "random": round(neighbour_agreement(np.random.default_rng(1).random((N, 2)), truth, rows), 3)}
     if umap:
         out["umap"] = round(_umap_agreement(feats, truth, rows, seed), 3)
     if new_takes:
-        out.update(_new_takes(feats, truth, rows, xy, relayout, seed))
+        out.update(_new_takes(feats, truth, rows, xy, relayout, seed, new_share))
     return out, xy
 
 
@@ -121,26 +128,44 @@ def _umap_agreement(feats, truth, rows, seed) -> float:
     return neighbour_agreement(xy, truth, rows)
 
 
-def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int) -> dict:
+def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int, share: float = 0.05) -> dict:
     take = np.asarray(feats.take)
-    last = np.unique(take)[-max(1, int(0.05 * len(np.unique(take)))):]
+    last = np.unique(take)[-max(1, int(share * len(np.unique(take)))):]
     new = np.flatnonzero(np.isin(take, last))
     old = np.flatnonzero(~np.isin(take, last))
-    xy_old = mm.lay_out(SimpleNamespace(traj=feats.traj[old]), seed=seed)
-    t = time.perf_counter()
+    xy_old, lists_old, sims_old = mm.laid_out(SimpleNamespace(traj=feats.traj[old]), seed=seed)
+    t, cpu = time.perf_counter(), time.process_time()
+    tracemalloc.start()
     placed = mm.place_new(feats, xy_old, old, new)
-    t_place = time.perf_counter() - t
+    t_place, cpu_place = time.perf_counter() - t, time.process_time() - cpu
     full = np.empty((len(feats.traj), 2), np.float32)
     full[old], full[new] = xy_old, placed
+    at = np.full(len(feats.traj), -1, np.int64)
+    at[old] = np.arange(len(old))
+    grown, lists, _, free = refined_update(feats, full, at, lists_old, sims_old, seed=seed)
+    update_peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
+    tracemalloc.stop()
+    t_update, cpu_update = time.perf_counter() - t, time.process_time() - cpu
     q_new = new[np.linspace(0, len(new) - 1, min(len(new), len(rows))).astype(int)]
     truth_new = exact_neighbours(feats, q_new)
-    out = {"new_segments": len(new), "place_s": round(t_place, 1),
+    size = np.ptp(xy_old, axis=0).max()
+    moved = np.linalg.norm(grown[old] - xy_old, axis=1) / size
+    out = {"new_segments": len(new), "place_s": round(t_place, 1), "place_cpu_s": round(cpu_place, 1),
+           "update_s": round(t_update, 1), "update_cpu_s": round(cpu_update, 1),
+           "update_traced_peak_mb": round(update_peak),
            "placed_agreement": round(neighbour_agreement(full, truth_new, q_new), 3),
+           "updated_agreement": round(neighbour_agreement(grown, truth_new, q_new), 3),
            "placed_if_laid_out_whole": round(neighbour_agreement(xy_full, truth_new, q_new), 3),
-           "old_moved": 0.0}
+           "map_placed_agreement": round(neighbour_agreement(full, truth, rows), 3),
+           "map_updated_agreement": round(neighbour_agreement(grown, truth, rows), 3),
+           "new_lists_recall": round(float(np.mean([len(set(a) & set(b)) / len(b)
+                                                    for a, b in zip(lists[q_new], truth_new)])), 3),
+           "old_free_share": round(float(free[old].mean()), 3), "old_moved_share": round(float((moved > 0).mean()), 3),
+           "old_moved_median_of_moved": round(float(np.median(moved[moved > 0])) if (moved > 0).any() else 0.0, 4),
+           "old_moved_p90_of_moved": round(float(np.quantile(moved[moved > 0], 0.9)) if (moved > 0).any() else 0.0, 4),
+           "old_moved_max": round(float(moved.max()), 4)}
     if relayout:
         again = mm.lay_out(feats, init=full, seed=seed)
-        size = np.ptp(xy_old, axis=0).max()
         # the new layout's scale is its own: compare after the best similarity transform (Procrustes)
         a, b = xy_old - xy_old.mean(0), again[old] - again[old].mean(0)
         u, s, vt = np.linalg.svd(b.T @ a)
@@ -148,6 +173,21 @@ def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int) -> dict:
         out["relaid_old_moved_median"] = round(float(np.median(np.linalg.norm(fit - a, axis=1)) / size), 3)
         out["relaid_agreement"] = round(neighbour_agreement(again, truth, rows), 3)
     return out
+
+
+def stored_size(xy, lists, sims) -> dict:
+    """Bytes the map takes in a library file (an empty library, the map stored in it)."""
+    import tempfile
+
+    from engine.library.store import Library
+
+    with tempfile.TemporaryDirectory() as d:
+        lib = Library.open(Path(d) / "size.sqlite")
+        empty = (Path(d) / "size.sqlite").stat().st_size
+        n = len(xy)
+        mm.store_map(lib, mm.MoveMap(np.arange(1, n + 1), xy, "size", lists=lists, list_sims=sims))
+        lib.close()
+        return {"stored_mb": round(((Path(d) / "size.sqlite").stat().st_size - empty) / 2 ** 20, 1)}
 
 
 def panel_fps(xy, seconds: float = 3.0, screenshot: Path | None = None, codes=None) -> dict:
@@ -206,6 +246,7 @@ def main(argv=None) -> int:
     ap.add_argument("--relayout", action="store_true")
     ap.add_argument("--umap", action="store_true")
     ap.add_argument("--no-new-takes", action="store_true", help="skip the new-takes part (a second layout)")
+    ap.add_argument("--new-share", type=float, default=0.05, help="the share of the takes (the last ones) added as new")
     ap.add_argument("--seed", type=int, default=0, help="the varied library's seed (another seed: another library)")
     ap.add_argument("--screenshot", type=Path, help="save the panel showing the large library's map here (PNG)")
     args = ap.parse_args(argv)
@@ -221,12 +262,13 @@ def main(argv=None) -> int:
         lib = Library.open(args.db)
         f = lib.features
         shared = SimpleNamespace(traj=np.asarray(f.traj), intensity_norm=f.intensity_norm, take=np.asarray(f.take))
-        print(measure("shared", shared, args.queries, args.umap, args.relayout)[0], flush=True)
+        print(measure("shared", shared, args.queries, args.umap, args.relayout, new_share=args.new_share)[0], flush=True)
         if args.size <= 0:
             return 0
         base = shared.traj
     big = varied_library(base, args.size, seed=args.seed)
-    res, xy = measure(f"varied {args.size} seed {args.seed}", big, args.queries, args.umap, args.relayout, not args.no_new_takes)
+    res, xy = measure(f"varied {args.size} seed {args.seed}", big, args.queries, args.umap, args.relayout,
+                      not args.no_new_takes, new_share=args.new_share)
     print(res, flush=True)
     if not args.no_fps:
         print(panel_fps(xy, screenshot=args.screenshot, codes=big.base), flush=True)

@@ -164,17 +164,29 @@ def test_placing_new_moves_keeps_the_old_points_and_puts_the_new_near_their_like
                                                                             truth, rows)
 
 
-def test_update_keeps_old_points_exactly_and_relays_when_most_is_new():
+def test_update_keeps_old_points_near_and_relays_when_most_is_new():
+    from engine.search.map_update import OLD_REACH
+
     f = varied_moves(300, seed=5)
     ids = np.arange(100, 400)
     first = mm.update_map(SimpleNamespace(traj=f.traj[:240]), ids[:240], None, "r1")
-    assert first.placed == 0
+    assert first.placed == 0 and first.lists.shape == (240, 10)
     grown = mm.update_map(f, ids, first, "r2")
     assert grown.placed == 60 and not grown.relaid
-    assert np.array_equal(grown.xy[:240], first.xy)  # old points move by exactly 0
-    # segments gone are dropped, the others keep their places
+    # old points whose lists the new moves did not enter move by exactly 0, the others a little
+    same = (np.sort(grown.lists[:240], axis=1) == np.sort(first.lists, axis=1)).all(axis=1)
+    assert same.any() and not same.all()
+    assert np.array_equal(grown.xy[:240][same], first.xy[same])
+    gap = np.linalg.norm(grown.xy[:240] - first.xy, axis=1)
+    assert gap.max() <= OLD_REACH * np.ptp(first.xy, axis=0).max() * 1.001
+    # segments gone are dropped; the lists that held them are filled again (map rows of the
+    # segments left), and the points whose lists did not change keep their places
     fewer = mm.update_map(SimpleNamespace(traj=f.traj[50:]), ids[50:], grown, "r3")
-    assert np.array_equal(fewer.xy, grown.xy[50:])
+    assert fewer.lists.min() >= 0 and fewer.lists.max() < 250 and fewer.placed == grown.placed
+    lost = (grown.lists[50:] < 50).any(axis=1)
+    same = (np.sort(fewer.lists, axis=1) == np.sort(grown.lists[50:] - 50, axis=1)).all(axis=1)
+    assert lost.any() and not (same & lost).any()
+    assert np.array_equal(fewer.xy[same], grown.xy[50:][same])
     small = mm.update_map(SimpleNamespace(traj=f.traj[:100]), ids[:100], None, "s")
     relaid = mm.update_map(f, ids, small, "s2")
     assert relaid.relaid and relaid.placed == 0
@@ -210,14 +222,15 @@ def test_the_map_is_stored_with_the_library_and_updated_when_a_take_is_added(lib
     def no_layout(*a, **k):
         raise AssertionError("laid out again")
 
-    monkeypatch.setattr(mm, "lay_out", no_layout)
+    monkeypatch.setattr(mm, "laid_out", no_layout)
     again = mm.move_map(library)  # read back, not computed
-    assert np.array_equal(again.xy, first.xy)
+    assert np.array_equal(again.xy, first.xy) and np.array_equal(again.lists, first.lists)
     n = len(library)
     library.add_take(periodic_motion(140.0, seconds=8.0, fps=60.0, seed=9), "/generated/new.bvh", bpm=140.0)
-    grown = mm.move_map(library)  # placed against the old map, never laid out whole
+    grown = mm.move_map(library)  # placed against the old map and refined, never laid out whole
     assert len(grown) == len(library) > n and grown.placed == len(library) - n
-    assert np.array_equal(grown.xy[:n], first.xy)
+    held = (np.sort(grown.lists[:n], axis=1) == np.sort(first.lists, axis=1)).all(axis=1)
+    assert np.array_equal(grown.xy[:n][held], first.xy[held])
     assert mm.stored_map(library).revision == library.revision
 
 

@@ -689,13 +689,17 @@ class Library(LibraryImport, TakeRecut, LibraryManifest):
     # ------------------------------------------------------------ derived data
     def store_array(self, name: str, key: str, array) -> None:
         """Keep a derived array (e.g. a successor table for ``revision``) in the library file."""
-        a = np.ascontiguousarray(array)
-        if a.dtype == object:
+        self.store_arrays(key, {name: array})
+
+    def store_arrays(self, key: str, arrays: dict) -> None:
+        """Keep derived arrays ``{name: array}`` under one ``key``, all or none (one transaction)."""
+        rows = [np.ascontiguousarray(a) for a in arrays.values()]
+        if any(a.dtype == object for a in rows):
             raise ValueError("store_array takes numeric arrays only")
         with self._transaction() as db:
-            db.execute(
+            db.executemany(
                 "INSERT OR REPLACE INTO arrays (name, key, dtype, shape, data) VALUES (?, ?, ?, ?, ?)",
-                (str(name), str(key), a.dtype.str, ",".join(map(str, a.shape)), a.tobytes()),
+                [(str(n), str(key), a.dtype.str, ",".join(map(str, a.shape)), a.tobytes()) for n, a in zip(arrays, rows)],
             )
 
     def load_array(self, name: str, key: str) -> Optional[np.ndarray]:

@@ -80,17 +80,26 @@ def sim_neighbours(feats, k: int = MAP_NEIGHBOURS, *, rows=None, among=None,
             if _changed(before, idx) < JOIN_SETTLED:
                 break
         return idx, sim
-    T = feats.traj
-    N = len(T)
+    N = len(feats.traj)
     rows = np.arange(N) if rows is None else np.asarray(rows, dtype=np.int64)
     among = np.arange(N) if among is None else np.asarray(among, dtype=np.int64)
-    Y, _ = projected_signatures(T)
+    cand, s = ranked_candidates(feats, rows, among, max(CANDIDATES, 2 * k), progress=progress)
+    return cand[:, :min(k, cand.shape[1])], s[:, :min(k, cand.shape[1])]
+
+
+def ranked_candidates(feats, rows, among, count: int = CANDIDATES, *,
+                      progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Each of ``rows``' ``count`` best moves among ``among`` by the plain cosine of the
+    projected signatures (itself excluded), ranked by the exact ``Sim``: ``(idx (n, c)
+    int64 library rows, sim (n, c) float32)``, ``c = min(count, len(among) − 1)``, best first."""
+    progress = progress or NULL
+    rows, among = np.asarray(rows, dtype=np.int64), np.asarray(among, dtype=np.int64)
+    Y, _ = projected_signatures(feats.traj)
     Ya = np.ascontiguousarray(Y[among])
-    c = min(max(CANDIDATES, 2 * k), len(among) - 1)
-    kk = min(k, c)
-    idx = np.zeros((len(rows), kk), dtype=np.int64)
-    sim = np.zeros((len(rows), kk), dtype=np.float32)
-    if kk == 0:
+    c = max(min(count, len(among) - 1), 0)
+    idx = np.zeros((len(rows), c), dtype=np.int64)
+    sim = np.zeros((len(rows), c), dtype=np.float32)
+    if c == 0:
         return idx, sim
     for a in range(0, len(rows), _BLOCK):
         progress.check()
@@ -100,7 +109,7 @@ def sim_neighbours(feats, k: int = MAP_NEIGHBOURS, *, rows=None, among=None,
         cand = np.argpartition(-block, c - 1, axis=1)[:, :c]  # (m, c) positions in ``among``
         q = np.repeat(rows[a:b], c)
         s = pair_similarity(feats, q, among[cand.reshape(-1)]).reshape(b - a, c)
-        best = np.argsort(-s, axis=1, kind="stable")[:, :kk]
+        best = np.argsort(-s, axis=1, kind="stable")
         idx[a:b] = among[np.take_along_axis(cand, best, axis=1)]
         sim[a:b] = np.take_along_axis(s, best, axis=1)
         progress.update(b / len(rows))
@@ -114,6 +123,7 @@ def reverse_heads(idx, width: int = JOIN_WIDTH) -> np.ndarray:
     w = min(width, idx.shape[1])
     src = np.repeat(np.arange(N), w)
     dst = idx[:, :w].ravel()
+    src, dst = src[dst >= 0], dst[dst >= 0]  # a move gone (``-1``) lists no one
     order = np.argsort(dst, kind="stable")
     src, dst = src[order], dst[order]
     pos = np.arange(len(dst)) - np.searchsorted(dst, np.arange(N))[dst]
@@ -129,6 +139,21 @@ def _changed(before, after) -> float:
     return float(new.mean())
 
 
+def join_candidates(idx, rev, rows, width: int = JOIN_WIDTH) -> np.ndarray:
+    """``(n, k + 2(w² + w))`` the moves a local join weighs for ``rows``: their lists
+    ``idx (N, k)``, their first ``w`` listed moves' first ``w``, the rows that list
+    them (``rev``, :func:`reverse_heads`) and those rows' first ``w`` (``-1``: none;
+    entries of ``idx`` may be ``-1`` too, a move gone)."""
+    rows = np.asarray(rows, dtype=np.int64)
+    w = min(width, idx.shape[1])
+    own, r = idx[rows], rev[rows]
+
+    def heads(of):
+        return np.where(of[..., None] >= 0, idx[np.maximum(of, 0), :w], -1).reshape(len(rows), -1)
+
+    return np.concatenate([own, heads(own[:, :w]), r, heads(r)], axis=1)
+
+
 def joined_neighbours(feats, idx, sim, width: int = JOIN_WIDTH) -> tuple[np.ndarray, np.ndarray]:
     """One local join: each row's list ``idx (N, k)`` (with ``sim``) re-ranked together
     with its ``width`` nearest moves' ``width`` nearest, and with the rows that list
@@ -141,9 +166,7 @@ def joined_neighbours(feats, idx, sim, width: int = JOIN_WIDTH) -> tuple[np.ndar
     step = max(1, (1 << 21) // (k + 2 * (w * w + w)))  # rows per block: ~2 million candidate pairs
     for a in range(0, N, step):
         b = min(N, a + step)
-        own, r = idx[a:b], rev[a:b]
-        r_heads = np.where(r[..., None] >= 0, idx[np.maximum(r, 0), :w], -1).reshape(b - a, w * w)
-        cand = np.concatenate([own, idx[own[:, :w], :w].reshape(b - a, w * w), r, r_heads], axis=1)
+        cand = join_candidates(idx, rev, np.arange(a, b), w)
         cs = np.concatenate([sim[a:b], np.full((b - a, cand.shape[1] - k), -1.0, np.float32)], axis=1)
         # each candidate once (its own list's Sim kept), itself and the padding left out
         order = np.argsort(cand, axis=1, kind="stable")
@@ -160,6 +183,49 @@ def joined_neighbours(feats, idx, sim, width: int = JOIN_WIDTH) -> tuple[np.ndar
         out_idx[a:b] = np.take_along_axis(cand, best, axis=1)
         out_sim[a:b] = np.take_along_axis(cs, best, axis=1)
     return out_idx, out_sim
+
+
+def offered_neighbours(idx, sim, to, cand, cand_sim) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Lists ``idx, sim (N, k)`` (``-1`` / ``-inf``: an empty place) with the moves
+    ``cand`` offered to the rows ``to`` (pairs, their ``Sim`` ``cand_sim``) taken in
+    where they are nearer than a row's ``k``-th: ``(idx, sim, changed (N,) bool)``,
+    nearest first (ties to the lower row), each move once, never the row itself."""
+    N, k = idx.shape
+    to, cand = np.asarray(to, dtype=np.int64).ravel(), np.asarray(cand, dtype=np.int64).ravel()
+    cs = np.asarray(cand_sim, dtype=np.float32).ravel()
+    ok = (cand >= 0) & (cand != to) & (cs > sim[np.maximum(to, 0), -1])
+    to, cand, cs = to[ok], cand[ok], cs[ok]
+    idx, sim = idx.copy(), sim.copy()
+    changed = np.zeros(N, dtype=bool)
+    if not len(to):
+        return idx, sim, changed
+    pair = to * N + cand
+    by_pair = np.lexsort((-cs, pair))
+    once = by_pair[np.r_[True, pair[by_pair][1:] != pair[by_pair][:-1]]]  # a move offered twice: its best Sim
+    to, cand, cs = to[once], cand[once], cs[once]
+    order = np.lexsort((cand, -cs, to))  # by row, best first
+    to, cand, cs = to[order], cand[order], cs[order]
+    rows, first = np.unique(to, return_index=True)
+    rank = np.arange(len(to)) - np.repeat(first, np.diff(np.append(first, len(to))))
+    keep = rank < k  # a row takes at most k of the offers (its best)
+    slot = np.searchsorted(rows, to[keep])
+    offer_idx = np.full((len(rows), k), -1, dtype=np.int64)
+    offer_sim = np.full((len(rows), k), -np.inf, dtype=np.float32)
+    offer_idx[slot, rank[keep]], offer_sim[slot, rank[keep]] = cand[keep], cs[keep]
+    both = np.concatenate([idx[rows], offer_idx], axis=1)
+    both_sim = np.concatenate([sim[rows], offer_sim], axis=1)
+    by_move = np.lexsort((-both_sim, both), axis=1)  # each move once: its best Sim first
+    both = np.take_along_axis(both, by_move, axis=1)
+    both_sim = np.take_along_axis(both_sim, by_move, axis=1)
+    repeat = np.zeros(both.shape, dtype=bool)
+    repeat[:, 1:] = (both[:, 1:] == both[:, :-1]) & (both[:, 1:] >= 0)
+    both_sim[repeat] = -np.inf
+    both[repeat] = -1
+    best = np.lexsort((np.where(both < 0, N, both), -both_sim), axis=1)[:, :k]
+    new_idx, new_sim = np.take_along_axis(both, best, axis=1), np.take_along_axis(both_sim, best, axis=1)
+    changed[rows] = (new_idx != idx[rows]).any(axis=1)
+    idx[rows], sim[rows] = new_idx, new_sim
+    return idx, sim, changed
 
 
 def exact_neighbours(feats, rows, k: int = MAP_NEIGHBOURS) -> np.ndarray:

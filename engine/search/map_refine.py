@@ -26,7 +26,8 @@ reaches ``x`` is missed).
 angle, ``JITTER`` and half of it times that move's own nearest distance on the map)
 and at their mean: ``2k + 1`` places; the one with the largest gain is taken
 when the gain is positive. A sweep visits every point once in a random order, in
-``BATCHES`` batches, the gains of a batch's points are computed on the same map (two points of
+``BATCHES`` batches (fewer when only some points may move: a batch is never
+larger than ``N / BATCHES``), the gains of a batch's points are computed on the same map (two points of
 a batch may move on each other's old view: the map's hits are counted after each
 sweep, and a sweep that lowered them is undone). ``SWEEPS`` sweeps at most,
 stopping when one moves fewer than ``SETTLED`` of the points.
@@ -57,15 +58,19 @@ def map_hits(xy, lists) -> np.ndarray:
     return (nn[:, 1:, None] == lists[:, None, :]).any(-1).sum(1)
 
 
-def refined_layout(xy, lists, *, seed: int = 0, held=None, progress: Progress | None = None) -> np.ndarray:
+def refined_layout(xy, lists, *, seed: int = 0, held=None, reach=None,
+                   progress: Progress | None = None) -> np.ndarray:
     """``xy (N, 2)`` with points moved so that more of each point's ``k`` nearest on
     the map are among its ``lists (N, k)`` row (the module docstring):
     ``(N, 2) float64``. ``held (N,) bool``: points that stay where they are
-    (the map's old points when new takes are placed)."""
+    (the map's old points when new takes are placed); ``reach (N,)``: how far
+    each point may end from where it starts (``inf``: anywhere)."""
     from scipy.spatial import cKDTree
 
     progress = progress or NULL
     xy = np.array(xy, dtype=np.float64)
+    origin = xy.copy()
+    reach = np.full(len(xy), np.inf) if reach is None else np.asarray(reach, dtype=np.float64)
     lists = np.asarray(lists, dtype=np.int64)
     N, k = lists.shape
     if N <= k + 2:
@@ -73,17 +78,20 @@ def refined_layout(xy, lists, *, seed: int = 0, held=None, progress: Progress | 
     movable = np.arange(N) if held is None else np.flatnonzero(~np.asarray(held, dtype=bool))
     listed = Listed(lists)
     rng = np.random.default_rng(seed)
+    # a batch as large as a whole map's (N / BATCHES points): a few free points take one map view a sweep
+    batches = int(max(1, min(BATCHES, np.ceil(BATCHES * len(movable) / N))))
     total = map_hits(xy, lists).sum()
     for sweep in range(SWEEPS):
         before, moved = xy.copy(), 0
-        for batch in np.array_split(rng.permutation(movable), BATCHES):
+        for batch in np.array_split(rng.permutation(movable), batches):
             tree = cKDTree(xy)
             nd, nn = tree.query(xy, k + 2)
             view = MapView(xy, tree, nd[:, 1:], nn[:, 1:], listed)
             to = xy.copy()
             for a in range(0, len(batch), CHUNK):
                 progress.check()
-                moved += _best_places(view, batch[a:a + CHUNK], rng, to)
+                P = batch[a:a + CHUNK]
+                moved += _best_places(view, P, rng, to, origin[P], reach[P])
             xy = to
         now = map_hits(xy, lists).sum()
         if now < total:  # the batch's simultaneous moves undid more than they gained
@@ -123,11 +131,13 @@ class MapView:
         self.next_in = listed.has(rows, nn[:, k]).astype(np.int64)  # the (k+1)-th is
 
 
-def _best_places(view, P, rng, to) -> int:
+def _best_places(view, P, rng, to, origin, reach) -> int:
     """Each point of ``P`` given its best place on the map ``view`` in ``to``, its gain
-    weighed with the others where they are. Returns how many moved."""
+    weighed with the others where they are, among the places within ``reach (B,)``
+    of ``origin (B, 2)``. Returns how many moved."""
     places = _places(view.xy, view.listed.lists[P], view.nd, rng)  # (B, C, 2)
     gain = move_gains(view, P, places)
+    gain[np.linalg.norm(places - origin[:, None, :], axis=-1) > reach[:, None]] = 0  # out of reach: not taken
     best = gain.argmax(axis=1)
     go = gain[np.arange(len(P)), best] > 0
     to[P[go]] = places[np.flatnonzero(go), best[go]]

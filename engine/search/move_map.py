@@ -78,13 +78,14 @@ revision is the library's, else updates it and stores the result.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from engine.progress import NULL, Progress
 from engine.search.map_neighbours import MAP_NEIGHBOURS, projected_signatures, sim_neighbours
 from engine.search.map_refine import refined_layout
+from engine.search.map_update import refined_update
 
 log = logging.getLogger(__name__)
 
@@ -96,6 +97,7 @@ RELAYOUT_SHARE = 0.5  # new segments beyond this share of the library: the map i
 RELAX_ROUNDS = 10  # without openTSNE: relaxation rounds of new points among themselves (old points held)
 PLACE_NEIGHBOURS, PLACE_PERPLEXITY, PLACE_ITERATIONS = 25, 5.0, 250  # openTSNE's transform defaults
 STORE_KEY = "latest"
+MAP_FORMAT = 2  # the stored map's arrays: 1 ids, positions, revision, placed; 2 with the lists (record 039)
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,12 +106,17 @@ class MoveMap:
     ``xy (N, 2) float32`` their positions (the unit is the layout's own),
     ``revision`` the library revision it was made for, ``placed`` how many of
     the points were placed against an older layout since it was last laid out
-    whole, ``relaid`` whether this update laid it out whole again."""
+    whole, ``relaid`` whether this update laid it out whole again; ``lists (N, k)
+    int32`` each point's ``k`` nearest moves (map rows, nearest first) and
+    ``list_sims (N, k) float32`` their ``Sim``, what the last step and the next
+    update read (None: a map stored before they were kept, or too small)."""
     ids: np.ndarray
     xy: np.ndarray
     revision: str
     placed: int = 0
     relaid: bool = False
+    lists: np.ndarray | None = None
+    list_sims: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -148,10 +155,16 @@ def lay_out(feats, *, init=None, seed: int = 0, progress: Progress | None = None
     """Every row of ``feats`` (anything with ``traj (N, 432)``) on the plane: ``(N, 2) float32``
     (see the module docstring). ``init (N, 2)``: start from these positions
     (a map made again), else from the signatures' first two principal axes."""
+    return laid_out(feats, init=init, seed=seed, progress=progress)[0]
+
+
+def laid_out(feats, *, init=None, seed: int = 0, progress: Progress | None = None):
+    """``(xy (N, 2) float32, lists (N, k) int64, sims (N, k) float32)``: :func:`lay_out`'s
+    map with the ``MAP_NEIGHBOURS`` nearest moves it was made from (None, None below 4 rows)."""
     progress = progress or NULL
     N = len(feats.traj)
     if N < 4:  # too few for t-SNE: a row of points
-        return np.stack([np.arange(N, dtype=np.float32), np.zeros(N, dtype=np.float32)], axis=1)
+        return np.stack([np.arange(N, dtype=np.float32), np.zeros(N, dtype=np.float32)], axis=1), None, None
     try:
         import openTSNE  # noqa: F401
     except ImportError:
@@ -174,9 +187,10 @@ def lay_out(feats, *, init=None, seed: int = 0, progress: Progress | None = None
         xy = _sklearn_tsne(idx, dist, min(PERPLEXITY, (idx.shape[1] - 1) / 3.0), start, seed, early)
     else:
         xy = _open_tsne(idx, start, seed, early, progress.sub(0.4, 0.8))
-    xy = refined_layout(xy, idx[:, :MAP_NEIGHBOURS], seed=seed, progress=progress.sub(0.8, 1.0))
+    lists, sims = idx[:, :MAP_NEIGHBOURS], sim[:, :MAP_NEIGHBOURS]
+    xy = refined_layout(xy, lists, seed=seed, progress=progress.sub(0.8, 1.0))
     progress.update(1.0)
-    return np.ascontiguousarray(xy, dtype=np.float32)
+    return np.ascontiguousarray(xy, dtype=np.float32), lists, sims
 
 
 def uniform_affinities(idx):
@@ -291,9 +305,12 @@ def _weighted_mean(pos, sim) -> np.ndarray:
 def update_map(feats, ids, old: MoveMap | None, revision: str, *, seed: int = 0,
                progress: Progress | None = None) -> MoveMap:
     """The map of a library whose rows are ``ids`` (``feats`` aligned with them),
-    from ``old`` (None: laid out whole): old points kept, new ones placed,
-    points of segments gone dropped; laid out whole when more than
-    ``RELAYOUT_SHARE`` is new."""
+    from ``old`` (None: laid out whole): new points placed, then refined with the
+    old points whose lists they enter (:mod:`engine.search.map_update`; the other
+    old points stay exactly where they were; an ``old`` map without lists: placed
+    only, every old point held), points of segments gone dropped; laid out whole
+    when more than ``RELAYOUT_SHARE`` is new."""
+    progress = progress or NULL
     ids = np.asarray(ids, dtype=np.int64)
     N = len(ids)
     if old is not None and len(old):
@@ -304,27 +321,65 @@ def update_map(feats, ids, old: MoveMap | None, revision: str, *, seed: int = 0,
         if len(kept) >= 4 and len(new) <= RELAYOUT_SHARE * N:
             xy = np.empty((N, 2), dtype=np.float32)
             xy[kept] = old.xy[at[kept]]
-            xy[new] = place_new(feats, old.xy[at[kept]], kept, new, progress=progress)
-            return MoveMap(ids, xy, revision, placed=int(old.placed + len(new)))
+            xy[new] = place_new(feats, old.xy[at[kept]], kept, new, progress=progress.sub(0.0, 0.3))
+            placed = int(old.placed + len(new))
+            if old.lists is None:  # stored before the lists were (docs/decisions/031): placed only
+                return MoveMap(ids, xy, revision, placed=placed)
+            xy, lists, sims, _ = refined_update(feats, xy, at, old.lists, old.list_sims, seed=seed,
+                                                progress=progress.sub(0.3, 1.0))
+            return MoveMap(ids, xy, revision, placed=placed, lists=lists, list_sims=sims)
         if len(kept) >= 4:  # laid out again, from where the old points were
             init = np.empty((N, 2), dtype=np.float64)
             init[kept] = old.xy[at[kept]]
             init[new] = place_new(feats, old.xy[at[kept]], kept, new)
-            return MoveMap(ids, lay_out(feats, init=init, seed=seed, progress=progress), revision, relaid=True)
-    return MoveMap(ids, lay_out(feats, seed=seed, progress=progress), revision, relaid=old is not None)
+            xy, lists, sims = laid_out(feats, init=init, seed=seed, progress=progress)
+            return MoveMap(ids, xy, revision, relaid=True, lists=lists, list_sims=sims)
+    xy, lists, sims = laid_out(feats, seed=seed, progress=progress)
+    return MoveMap(ids, xy, revision, relaid=old is not None, lists=lists, list_sims=sims)
 
 
 # ---------------------------------------------------------------- stored with the library
+def _text(a) -> str:
+    return bytes(a.astype(np.uint8)).decode("utf-8")
+
+
 def stored_map(library) -> MoveMap | None:
-    """The map last stored with ``library`` (any revision), or None."""
+    """The map last stored with ``library`` (any revision), or None; its lists only
+    when they were stored for the same revision and rows (``MAP_FORMAT`` 2)."""
     ids = library.load_array("move_map_ids", STORE_KEY)
     xy = library.load_array("move_map_xy", STORE_KEY)
     rev = library.load_array("move_map_revision", STORE_KEY)
     placed = library.load_array("move_map_placed", STORE_KEY)
     if ids is None or xy is None or rev is None or xy.shape != (len(ids), 2):
         return None
-    return MoveMap(ids.astype(np.int64), xy.astype(np.float32), bytes(rev.astype(np.uint8)).decode("utf-8"),
-                   placed=int(placed[0]) if placed is not None and len(placed) else 0)
+    m = MoveMap(ids.astype(np.int64), xy.astype(np.float32), _text(rev),
+                placed=int(placed[0]) if placed is not None and len(placed) else 0)
+    fmt = library.load_array("move_map_format", STORE_KEY)
+    if fmt is None or int(fmt[0]) != MAP_FORMAT:  # format 1 (no lists), or a newer program's lists
+        return m
+    lists = library.load_array("move_map_lists", STORE_KEY)
+    sims = library.load_array("move_map_list_sims", STORE_KEY)
+    made_for = library.load_array("move_map_lists_revision", STORE_KEY)
+    shape = (len(ids), MAP_NEIGHBOURS)
+    if (lists is None or sims is None or made_for is None or _text(made_for) != m.revision
+            or lists.shape != shape or sims.shape != shape or lists.min(initial=0) < 0
+            or lists.max(initial=0) >= len(ids)):
+        return m  # an older program stored the map again without them, say: they are another map's
+    return replace(m, lists=lists.astype(np.int64), list_sims=sims.astype(np.float32))
+
+
+def store_map(library, m: MoveMap) -> None:
+    """Keep ``m`` with ``library`` (every array in one transaction; ``MAP_FORMAT``)."""
+    has = m.lists is not None and m.lists.shape[1:] == (MAP_NEIGHBOURS,)
+    revision = np.frombuffer(m.revision.encode("utf-8"), np.uint8)
+    library.store_arrays(STORE_KEY, {
+        "move_map_format": np.array([MAP_FORMAT], dtype=np.int64),
+        "move_map_ids": m.ids, "move_map_xy": m.xy, "move_map_placed": np.array([m.placed], dtype=np.int64),
+        "move_map_revision": revision,
+        # map rows fit in int32: the lists at 100,000 segments are 4 MB, their Sim 4 MB
+        "move_map_lists": m.lists.astype(np.int32) if has else np.zeros((0, MAP_NEIGHBOURS), np.int32),
+        "move_map_list_sims": m.list_sims.astype(np.float32) if has else np.zeros((0, MAP_NEIGHBOURS), np.float32),
+        "move_map_lists_revision": revision if has else np.zeros(0, np.uint8)})
 
 
 def move_map(library, *, seed: int = 0, progress: Progress | None = None) -> MoveMap:
@@ -338,14 +393,11 @@ def move_map(library, *, seed: int = 0, progress: Progress | None = None) -> Mov
     if old is not None and old.revision == revision and np.array_equal(old.ids, ids):
         return old
     if old is not None and np.array_equal(old.ids, ids):  # a revision with the same segments
-        m = MoveMap(ids, old.xy, revision, placed=old.placed)
+        m = replace(old, revision=revision, relaid=False)
     else:
         m = update_map(library.features, ids, old, revision, seed=seed, progress=progress)
     try:
-        library.store_array("move_map_ids", STORE_KEY, m.ids)
-        library.store_array("move_map_xy", STORE_KEY, m.xy)
-        library.store_array("move_map_placed", STORE_KEY, np.array([m.placed], dtype=np.int64))
-        library.store_array("move_map_revision", STORE_KEY, np.frombuffer(revision.encode("utf-8"), np.uint8))
+        store_map(library, m)
     except Exception as err:  # a read-only library: the map is made again next time
         log.warning("move map not stored with the library: %s", err)
     return m
