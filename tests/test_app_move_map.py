@@ -223,15 +223,21 @@ def test_the_legend_names_the_takes_in_their_colours(qtbot, panel, model):
 
 
 def test_an_import_places_the_new_moves_and_keeps_the_old_ones_where_they_were(qtbot, panel, model):
+    from engine.search.map_update import OLD_REACH
+
     old = panel.maps.map
     lib = model.library
     lib.add_take(periodic_motion(145.0, seconds=8.0, fps=60.0, seed=7), "takes/new.bvh", bpm=145.0)
     model.set_library(lib, lib.path)  # what an import into the open library does
     qtbot.waitUntil(lambda: panel.maps.map is not None and len(panel.maps.map) == len(lib), timeout=120_000)
     new = panel.maps.map
-    assert new.placed == len(lib) - len(old) > 0 and not new.relaid
-    assert np.array_equal(new.xy[:len(old)], old.xy) and np.array_equal(new.ids[:len(old)], old.ids)
-    assert len(panel.points.xy) == len(lib)
+    n = len(old)
+    assert new.placed == len(lib) - n > 0 and not new.relaid and np.array_equal(new.ids[:n], old.ids)
+    # the old points whose lists the new moves did not enter stay exactly, the others within reach
+    same = (np.sort(new.lists[:n], axis=1) == np.sort(old.lists, axis=1)).all(axis=1)
+    assert np.array_equal(new.xy[:n][same], old.xy[same])  # (here the new take enters every list)
+    assert np.linalg.norm(new.xy[:n] - old.xy, axis=1).max() <= OLD_REACH * np.ptp(old.xy, axis=0).max() * 1.001
+    assert np.allclose(panel.points.xy, new.xy)  # the panel draws the updated map
 
 
 def _slow_map_job(started):
