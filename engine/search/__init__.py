@@ -8,7 +8,8 @@ where a press's columns wait, computed ahead), ``pages`` (``SearchPages``:
 the live search of each bar, pressed without JSON, saved on request),
 ``move_map`` (every segment on a plane, Sim's neighbours kept near; stored
 with the library), ``map_neighbours`` (each segment's nearest moves, and the
-map's measure) and ``map_press`` (a page from a region of the map, and the
+map's measure), ``map_refine`` (the layout's last step), ``map_update`` (new
+takes on a stored map, refined) and ``map_press`` (a page from a region of the map, and the
 search's preference the map shows).
 
 May import: the base modules and ``engine.library`` (the features it compares).

@@ -48,32 +48,33 @@ by 0.002), and even a 3-D t-SNE keeps only 0.52. UMAP (umap-learn, same lists)
 0.35 on the shared library and at 20,000, and a numba compile of tens of seconds
 on its first use; the first two principal axes 0.13, 0.02, 0.01.
 
-**New takes** (:func:`update_map`): the points already on the map stay where
-they are (they move by exactly 0), and each new segment is placed at the
-median of its nearest old moves' positions and moved by the t-SNE gradient
-with the old points held (openTSNE's ``transform``, on its
-``PLACE_NEIGHBOURS`` nearest old moves; :func:`place_new`). Without
-openTSNE: the weighted mean of its ``MAP_NEIGHBOURS`` nearest old moves'
-positions (weights ``exp(−(d − d₁)/h)``, ``d = −log Sim``, ``d₁`` the
-nearest, ``h`` the spread of the three nearest), relaxed against its new
-neighbours as well. Holding out the last 3 of the shared library's 18 takes
-(54 segments) and placing them so: their neighbour agreement is 0.35 (the
-fallback: 0.29), against 0.45 when the whole library is laid out at once
-(session 18's 60-neighbour layout; the bench's last 5% of the shared takes, on
-the 10-neighbour layout: 0.35 placed, 0.39 laid out whole; with the last step,
-record 031: 0.346 placed, not refined, against 0.483 laid out whole). When more than
-``RELAYOUT_SHARE`` of the library is new, the whole map is laid out again,
-started from the old positions and the new ones so placed
-(``MoveMap.relaid``): the old points then move a median 0.05 of the map's size
-(after the best similarity transform; 0.04 with 60 neighbours), the agreement 0.47
-(with the last step: moved 0.039, agreement 0.524).
-At 20,000 (the last 5% of the takes new): placed 0.55 against 0.62 laid out
-whole; laid out again, the old points move a median 0.008 of the map, agreement 0.61.
+**New takes** (:func:`update_map`; docs/decisions/039): each new segment is
+placed at the median of its nearest old moves' positions and moved by the
+t-SNE gradient with the old points held (openTSNE's ``transform``, on its
+``PLACE_NEIGHBOURS`` nearest old moves; :func:`place_new`; without openTSNE
+the weighted mean of its ``MAP_NEIGHBOURS`` nearest old moves, weights
+``exp(−(d − d₁)/h)``, ``d = −log Sim``, relaxed against its new neighbours).
+Then the stored neighbour lists are grown with the new moves and the last step
+is run on the new points and the old points whose lists changed, an old point
+within ``OLD_REACH`` (5 %) of the map's size of where it was; every other old
+point stays exactly where it was (:mod:`engine.search.map_update`). The bench's
+last 5 % of the shared takes: 0.346 placed, 0.404 placed and refined, 0.483 laid
+out whole; 8 % of the old points move, a median 0.015 of the map's size. A map
+stored without lists (before record 039) is updated by placement only, as
+before. When more than ``RELAYOUT_SHARE`` of the library is new, the whole map
+is laid out again, started from the old positions and the new ones so placed
+(``MoveMap.relaid``): the old points then move a median 0.039 of the map's size
+(after the best similarity transform), the agreement 0.524 (record 031).
 
-**Stored with the library** (``Library.store_array``, names ``move_map_*``,
-key ``"latest"``): the segment ids, their positions and the library revision
-they were made for. :func:`move_map` returns the stored map when the
-revision is the library's, else updates it and stores the result.
+**Stored with the library** (:func:`store_map`, ``Library.store_arrays``, one
+transaction, names ``move_map_*``, key ``"latest"``, ``MAP_FORMAT`` 2): the
+segment ids, their positions, the library revision they were made for, and each
+point's 10 nearest moves (map rows, ``int32``) with their ``Sim`` and the
+revision they were found for (4 + 4 MB at 100,000 segments). Format 1 (no
+lists) is read as a map without lists; lists stored for another revision (an
+older program stored the map again without them) are not read.
+:func:`move_map` returns the stored map when the revision is the library's,
+else updates it and stores the result.
 """
 from __future__ import annotations
 
