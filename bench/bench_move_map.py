@@ -2,7 +2,7 @@
 the panel's pan/zoom frame rate.
 
     python bench/bench_move_map.py [--size 100000] [--queries 300] [--db LIB.sqlite] [--no-fps]
-        [--relayout] [--umap] [--no-new-takes] [--seed N] [--screenshot PNG]
+        [--relayout] [--umap] [--no-new-takes] [--new-share 0.05] [--update-only] [--seed N] [--screenshot PNG]
 
 Libraries (the "moves" signatures and the loudness are all a map reads):
 
@@ -19,10 +19,16 @@ and the process's peak memory and its growth during the layout (``ru_maxrss``); 
 *neighbour agreement* (the share of each of ``--queries`` points' 10 nearest points on
 the map that are among its 10 nearest moves under the exact ``Sim``) of the map, of
 the first two principal axes, of a random layout (and of UMAP with ``--umap``, when
-umap-learn is installed); then *new takes*: the last 5% of the library left out,
-the rest laid out, the 5% placed against it (``place_new``): the time, the agreement
-of the placed points and how far the old ones moved (nothing, by construction), and
-with ``--relayout`` the whole map laid out again from those positions (what happens
+umap-learn is installed) and the bytes the map takes stored in a library; then *new takes*:
+the last 5% (``--new-share``) of the library's takes left out, the rest laid out (its CPU
+seconds and traced peak memory), the 5% placed against it (``place_new``) and the map
+updated (``map_update.refined_update``: the lists grown, the new points and the old ones
+whose lists changed refined; record 039): its CPU seconds and traced peak memory (numpy's
+allocations, ``tracemalloc``), the agreement of the new points placed, updated and laid out
+whole, of the whole map placed and updated, the new rows' lists' share of their exact 10
+nearest, and how far the old points moved (share moved; median, 90th percentile and
+largest move as a share of the map's size). ``--update-only``: the varied library's new
+takes only (no whole layout of it). With ``--relayout`` the whole map laid out again from those positions (what happens
 beyond ``RELAYOUT_SHARE``) and how far the old points then moved (median, as a share
 of the map's size). Last, under Xvfb, the Move Map panel with every point drawn:
 frames per second while panning and while zooming (target ≥ 30).
@@ -90,13 +96,18 @@ def _peak_mb() -> float:
 
 
 def measure(name: str, feats, queries: int, umap: bool, relayout: bool, new_takes: bool = True, seed: int = 0,
-            new_share: float = 0.05):
-    """``(figures, the map)`` of one library."""
+            new_share: float = 0.05, whole: bool = True):
+    """``(figures, the map)`` of one library (``whole=False``: only the new takes' update, on a
+    layout of the old takes; the map returned is the updated one)."""
     N = len(feats.traj)
     rows = np.sort(np.random.default_rng(seed).choice(N, min(queries, N), replace=False))
     t = time.perf_counter()
     truth = exact_neighbours(feats, rows)
     t_truth = time.perf_counter() - t
+    if not whole:
+        out = {"library": name, "segments": N, "truth_s": round(t_truth, 1)}
+        out.update(_new_takes(feats, truth, rows, None, relayout, seed, new_share))
+        return out, out.pop("_map")
     before = _peak_mb()
     t, cpu = time.perf_counter(), time.process_time()
     tracemalloc.start()
@@ -114,6 +125,7 @@ def measure(name: str, feats, queries: int, umap: bool, relayout: bool, new_take
         out["umap"] = round(_umap_agreement(feats, truth, rows, seed), 3)
     if new_takes:
         out.update(_new_takes(feats, truth, rows, xy, relayout, seed, new_share))
+        out.pop("_map")
     return out, xy
 
 
@@ -133,7 +145,12 @@ def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int, share: fl
     last = np.unique(take)[-max(1, int(share * len(np.unique(take)))):]
     new = np.flatnonzero(np.isin(take, last))
     old = np.flatnonzero(~np.isin(take, last))
+    cpu = time.process_time()
+    tracemalloc.start()
     xy_old, lists_old, sims_old = mm.laid_out(SimpleNamespace(traj=feats.traj[old]), seed=seed)
+    old_traced = tracemalloc.get_traced_memory()[1] / 2 ** 20
+    tracemalloc.stop()
+    cpu_old = time.process_time() - cpu
     t, cpu = time.perf_counter(), time.process_time()
     tracemalloc.start()
     placed = mm.place_new(feats, xy_old, old, new)
@@ -142,7 +159,7 @@ def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int, share: fl
     full[old], full[new] = xy_old, placed
     at = np.full(len(feats.traj), -1, np.int64)
     at[old] = np.arange(len(old))
-    grown, lists, _, free = refined_update(feats, full, at, lists_old, sims_old, seed=seed)
+    grown, lists, sims, free = refined_update(feats, full, at, lists_old, sims_old, seed=seed)
     update_peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
     tracemalloc.stop()
     t_update, cpu_update = time.perf_counter() - t, time.process_time() - cpu
@@ -150,12 +167,14 @@ def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int, share: fl
     truth_new = exact_neighbours(feats, q_new)
     size = np.ptp(xy_old, axis=0).max()
     moved = np.linalg.norm(grown[old] - xy_old, axis=1) / size
-    out = {"new_segments": len(new), "place_s": round(t_place, 1), "place_cpu_s": round(cpu_place, 1),
+    out = {"new_segments": len(new), "old_layout_cpu_s": round(cpu_old, 1),
+           "old_layout_traced_peak_mb": round(old_traced), "place_s": round(t_place, 1),
+           "place_cpu_s": round(cpu_place, 1),
            "update_s": round(t_update, 1), "update_cpu_s": round(cpu_update, 1),
            "update_traced_peak_mb": round(update_peak),
            "placed_agreement": round(neighbour_agreement(full, truth_new, q_new), 3),
            "updated_agreement": round(neighbour_agreement(grown, truth_new, q_new), 3),
-           "placed_if_laid_out_whole": round(neighbour_agreement(xy_full, truth_new, q_new), 3),
+           "placed_if_laid_out_whole": None if xy_full is None else round(neighbour_agreement(xy_full, truth_new, q_new), 3),
            "map_placed_agreement": round(neighbour_agreement(full, truth, rows), 3),
            "map_updated_agreement": round(neighbour_agreement(grown, truth, rows), 3),
            "new_lists_recall": round(float(np.mean([len(set(a) & set(b)) / len(b)
@@ -163,7 +182,7 @@ def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int, share: fl
            "old_free_share": round(float(free[old].mean()), 3), "old_moved_share": round(float((moved > 0).mean()), 3),
            "old_moved_median_of_moved": round(float(np.median(moved[moved > 0])) if (moved > 0).any() else 0.0, 4),
            "old_moved_p90_of_moved": round(float(np.quantile(moved[moved > 0], 0.9)) if (moved > 0).any() else 0.0, 4),
-           "old_moved_max": round(float(moved.max()), 4)}
+           "old_moved_max": round(float(moved.max()), 4), **stored_size(grown, lists, sims), "_map": grown}
     if relayout:
         again = mm.lay_out(feats, init=full, seed=seed)
         # the new layout's scale is its own: compare after the best similarity transform (Procrustes)
@@ -246,6 +265,8 @@ def main(argv=None) -> int:
     ap.add_argument("--relayout", action="store_true")
     ap.add_argument("--umap", action="store_true")
     ap.add_argument("--no-new-takes", action="store_true", help="skip the new-takes part (a second layout)")
+    ap.add_argument("--update-only", action="store_true",
+                    help="the varied library: only the new takes' update on a layout of the old ones (no whole layout)")
     ap.add_argument("--new-share", type=float, default=0.05, help="the share of the takes (the last ones) added as new")
     ap.add_argument("--seed", type=int, default=0, help="the varied library's seed (another seed: another library)")
     ap.add_argument("--screenshot", type=Path, help="save the panel showing the large library's map here (PNG)")
@@ -268,7 +289,7 @@ def main(argv=None) -> int:
         base = shared.traj
     big = varied_library(base, args.size, seed=args.seed)
     res, xy = measure(f"varied {args.size} seed {args.seed}", big, args.queries, args.umap, args.relayout,
-                      not args.no_new_takes, new_share=args.new_share)
+                      not args.no_new_takes, new_share=args.new_share, whole=not args.update_only)
     print(res, flush=True)
     if not args.no_fps:
         print(panel_fps(xy, screenshot=args.screenshot, codes=big.base), flush=True)
