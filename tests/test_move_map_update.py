@@ -15,7 +15,7 @@ from engine.search import move_map as mm
 from engine.search.map_neighbours import exact_neighbours, neighbour_agreement, offered_neighbours, sim_neighbours
 from engine.search.similarity import pair_similarity
 from test_motion_beats import periodic_motion
-from test_move_map import varied_moves
+from test_move_map import library, varied_moves  # noqa: F401  (library: four generated takes, a fixture)
 
 V1_NAMES = ("move_map_ids", "move_map_xy", "move_map_revision", "move_map_placed")
 
@@ -62,16 +62,6 @@ def test_the_grown_lists_are_the_whole_librarys_and_the_update_beats_plain_place
     moved = np.linalg.norm(grown.xy[:n_old] - first.xy, axis=1)
     assert 0 < (moved > 0).mean() < 0.3  # most of the old map stays exactly where it was (0.12 moved)
     assert moved.max() <= mu.OLD_REACH * np.ptp(first.xy, axis=0).max() * 1.001
-
-
-@pytest.fixture
-def library(tmp_path):
-    lib = Library.open(tmp_path / "lib.sqlite")
-    for i in range(4):
-        lib.add_take(periodic_motion(100.0 + 10 * i, seconds=12.0, fps=60.0, seed=i), f"/generated/t{i}.bvh",
-                     bpm=100.0 + 10 * i)
-    yield lib
-    lib.close()
 
 
 def _no(what):
