@@ -191,8 +191,16 @@ def clearance(a: Body, b: Body, frames=None) -> np.ndarray:
 def near_frames(a: Body, b: Body, margin: float = 0.0) -> np.ndarray:
     """Frames (indices) in which the bounding spheres come within ``margin`` m of each other, and
     so do the upright cylinders (within ``margin`` and :data:`CYLINDER_SLACK_M`)."""
-    gap = _length(a.centre - b.centre) - a.reach - b.reach
-    return np.nonzero((gap < margin) & cylinders_meet(a.centre, b.centre, a.reach_xz, b.reach_xz, margin))[0]
+    return np.nonzero(bounds_meet(a.centre, b.centre, a, b, margin=margin))[0]
+
+
+def bounds_meet(ca: np.ndarray, cb: np.ndarray, a: Body, b: Body, frames=slice(None),
+                margin: float = 0.0) -> np.ndarray:
+    """``(F,)`` bool: whether the bounding spheres and the upright cylinders of ``a`` and ``b`` at
+    ``frames`` (their reaches), centred on ``ca``, ``cb`` ``(F, 3)`` m (the bodies' own centres, or
+    placed ones), come within ``margin`` m of each other: where they do not, no capsules can touch."""
+    sphere = _length(ca - cb) - a.reach[frames] - b.reach[frames] < margin
+    return sphere & cylinders_meet(ca, cb, a.reach_xz[frames], b.reach_xz[frames], margin)
 
 
 def cylinders_meet(ca: np.ndarray, cb: np.ndarray, ra: np.ndarray, rb: np.ndarray, margin: float = 0.0) -> np.ndarray:

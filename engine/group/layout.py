@@ -133,10 +133,7 @@ class Layout:
                 return self.placed_centres(d)[whole[d]]
             return placed_centres(self.local[d].centre[frames], *rigid[d])
 
-        ci, cj, li, lj = centre(i), centre(j), self.local[i], self.local[j]
-        gap = np.linalg.norm(ci - cj, axis=1)
-        near = np.nonzero((gap < li.reach[frames] + lj.reach[frames])
-                          & bd.cylinders_meet(ci, cj, li.reach_xz[frames], lj.reach_xz[frames]))[0]
+        near = np.nonzero(bd.bounds_meet(centre(i), centre(j), self.local[i], self.local[j], frames))[0]
         if len(near) == 0:
             return frames[near]
         bi = bd.moved(bd.frames_of(self.local[i], frames[near]), rigid[i][0][near], rigid[i][1][near])
