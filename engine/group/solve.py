@@ -322,7 +322,7 @@ class _Pass:
     def __init__(self, n: int):
         self.n = n
 
-    def take(self, trial, hits: int) -> bool:
+    def take(self, trial, hits: bool) -> bool:
         if hits:
             return False
         self.n -= 1
@@ -336,7 +336,7 @@ class _Lowest:
     def __init__(self, span, allowed):
         self.span, self.allowed, self.seen, self.best, self.frames = span, allowed, 0, None, None
 
-    def take(self, trial, hits: int) -> bool:
+    def take(self, trial, hits: bool) -> bool:
         total = _period_total(trial, self.span, self.allowed)
         if self.frames is None or total < self.frames:
             self.best, self.frames = self.seen, total
@@ -350,7 +350,7 @@ class _Nth:
     def __init__(self, n: int):
         self.n = n
 
-    def take(self, trial, hits: int) -> bool:
+    def take(self, trial, hits: bool) -> bool:
         self.n -= 1
         return self.n < 0
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.dance.compose import frame_ceil
+from engine.group.stage import smootherstep
 from engine.motion import contacts, quat
 from engine.motion.skeleton import CANONICAL, J, Motion, forward_kinematics
 
@@ -200,7 +201,7 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
     ramp = max(1, int(round(DIP_RAMP_S * fps)))
     for a, b in windows:
         w = np.clip(np.minimum(t - a + ramp, b + 2 * n_step - t) / ramp, 0.0, 1.0)
-        root[:, 1] -= DIP_M * (w * w * w * (w * (6 * w - 15) + 10))
+        root[:, 1] -= DIP_M * smootherstep(w)
     # The joints' world frames only near the travels, where a foot may move (frame by frame: the
     # same there as over the song): from the hips' dip before each to its last step after it.
     near = np.zeros(placed.n_frames, dtype=bool)
@@ -300,8 +301,8 @@ class _Apart:
 
     def hit(self, d: int, new) -> list:
         """``d``'s travels, not yet put back, whose frames hold some of ``new``."""
-        return [(a, b) for a, b in self.windows[d]
-                if any(_reach(a, b, self.out[d].fps)[0] <= f < _reach(a, b, self.out[d].fps)[1] for f in new)
+        fps = self.out[d].fps
+        return [(a, b) for a, b in self.windows[d] if _holds(_reach(a, b, fps), new)
                 and not np.array_equal(self.out[d].local_rot[a:b], self.placed[d].local_rot[a:b])]
 
     def run(self) -> list:
@@ -407,6 +408,12 @@ class _Apart:
                                              GIVE_BACK_STEPS[place[2]]))
 
 
+def _holds(reach: tuple, frames) -> bool:
+    """Whether any of ``frames`` lies in ``reach``'s ``[lo, hi)``."""
+    lo, hi = reach
+    return any(lo <= f < hi for f in frames)
+
+
 def _runs(frames, gap: int) -> list[tuple[int, int]]:
     """Sorted ``frames`` as ``[first, stop)`` runs, split where more than ``gap`` frames apart."""
     out = []
@@ -451,7 +458,7 @@ def _back_weights(n_frames: int, first: int, stop: int, reach: tuple, steps: int
     w = np.clip(np.minimum(t - lo + n_step, hi + n_step - t) / n_step, 0.0, 1.0)
     w[:reach[0]] = 0.0
     w[reach[1]:] = 0.0
-    return w * w * w * (w * (6 * w - 15) + 10)
+    return smootherstep(w)
 
 
 def _restore(m: Motion, original: Motion, a: int, b: int) -> Motion:
