@@ -273,17 +273,22 @@ def pick_page(sims, weights, rel, rho: float, page_size: int, twin) -> tuple[lis
     into the candidates, or -1. Returns the picks (indices into the
     candidates, in order) and each pick's coverage gain. Ties go to the lower
     index."""
-    M = len(weights)
-    w = np.asarray(weights, dtype=np.float64)
-    total = w.sum()
-    if total <= 0.0:
-        w, total = np.ones(M), float(M)
+    w, total = coverage_weights(weights)
     dist = 1.0 - np.asarray(sims, dtype=np.float64)
-    cover = np.ones(M)
+    cover = np.ones(len(w))
 
     def take(best):
         np.minimum(cover, dist[best], out=cover)
     return greedy_page(lambda: np.maximum(cover[None, :] - dist, 0.0) @ w / total, take, rel, rho, page_size, twin)
+
+
+def coverage_weights(weights) -> tuple[np.ndarray, float]:
+    """A coverage's weights ``(M,) float64`` and their total: every candidate alike when none weighs."""
+    w = np.asarray(weights, dtype=np.float64)
+    total = float(w.sum())
+    if total <= 0.0:
+        return np.ones(len(w)), float(len(w))
+    return w, total
 
 
 def greedy_page(gain, take, rel, rho: float, page_size: int, twin) -> tuple[list[int], list[float]]:

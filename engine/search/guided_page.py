@@ -114,7 +114,7 @@ def pick_guided_page(self) -> np.ndarray:
         picks = rows[np.asarray(picks, np.int64)]
         self.reasons = {int(i): ("new", None) for i in self._ids[picks]}
         return picks
-    z = tempo_feedback.row_tempi(self.library) if part == WHOLE_BODY and gamma == 0 else z
+    z = tempo_feedback.row_tempi(self.library) if part == WHOLE_BODY and z is None else z  # tempo_term's, if read
     at_tempo = 0 if gamma > 0 or z is None else tempo_feedback.places_at_tempo(z, len(self.good), new_good(self))
     # One Good mark, or one press's at one tempo: some places at it (docs/decisions/038), unless every
     # candidate is at one tempo (the tempo-weighted coverage would be the plain one).

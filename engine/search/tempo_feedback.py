@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.search.guided import greedy_page, marks_weight
+from engine.search.guided import coverage_weights, greedy_page, marks_weight
 
 TEMPO_WIDTH = 0.01  # ln-tempo scale of the affinity
 WEIGHTS = (0.0, 2.0, 5.0, 10.0, 20.0)  # γ tried
@@ -144,22 +144,16 @@ def pick_page_at_tempo(sims, sims_t, w, w_t, rel, rho: float, page_size: int, tw
     """Greedy weighted coverage (:func:`engine.search.guided.pick_page`) whose last
     ``at_tempo`` picks cover under the tempo-weighted ``sims_t`` and weights ``w_t``
     (every pick lowers both coverages). Returns the picks and their gains."""
-    M = len(w)
-    w = np.asarray(w, np.float64)
-    w_t = np.asarray(w_t, np.float64)
-    if w.sum() <= 0.0:
-        w = np.ones(M)
-    if w_t.sum() <= 0.0:
-        w_t = np.ones(M)
+    (w, total), (w_t, total_t) = coverage_weights(w), coverage_weights(w_t)
     dist = 1.0 - np.asarray(sims, np.float64)
     dist_t = 1.0 - np.asarray(sims_t, np.float64)
-    cover, cover_t = np.ones(M), np.ones(M)
+    cover, cover_t = np.ones(len(w)), np.ones(len(w))
     taken = [0]
 
     def gain():
         if taken[0] < page_size - at_tempo:
-            return np.maximum(cover[None, :] - dist, 0.0) @ w / w.sum()
-        return np.maximum(cover_t[None, :] - dist_t, 0.0) @ w_t / w_t.sum()
+            return np.maximum(cover[None, :] - dist, 0.0) @ w / total
+        return np.maximum(cover_t[None, :] - dist_t, 0.0) @ w_t / total_t
 
     def take(best):
         taken[0] += 1
