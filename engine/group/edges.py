@@ -25,7 +25,7 @@ import numpy as np
 
 from engine.group import lanes as ln
 from engine.group import stage as st
-from engine.group.solved import Action
+from engine.group.solved import Action, bar_at
 
 
 def leaves_stage(trial, base, dancers, frames) -> bool:
@@ -81,7 +81,7 @@ def onto_stage(layout, periods, tethered, shares, starts):
                 if trial.key(d) == layout.key(d) or not layout.stage.pushed_out(dot[a:b], trial.root_path(d)[a:b]):
                     break
             if trial.key(d) != layout.key(d):
-                bar = int(np.clip(np.searchsorted(starts, f, side="right") - 1, 0, len(starts) - 1))
+                bar = bar_at(starts, f)
                 beyond = layout.stage.beyond(root, st.EDGE_MARGIN_M) > layout.stage.beyond(dot[a:b], st.EDGE_MARGIN_M)
                 actions.append(Action(kind="tether", bar=bar, pair=(d,), keyframe=k, frames_before=int(beyond.sum()),
                                       params={"share": share, "margin_m": st.EDGE_MARGIN_M,

@@ -43,7 +43,7 @@ from engine.group import edges as eg
 from engine.group import lanes as ln
 from engine.group.layout import Layout, Periods, periods_of
 from engine.group import stage as st
-from engine.group.solved import REASONS, Action, Solved, Unsolved  # noqa: F401 (REASONS: the editor's codes)
+from engine.group.solved import REASONS, Action, Solved, Unsolved, bar_at  # noqa: F401 (REASONS: the editor's codes)
 
 STAGGER_SHARE = 0.6  # each staggered travel takes this share of the counts
 BENDS_M = (0.4, 0.7, 1.0, 1.4, 1.8, 2.2)
@@ -564,7 +564,7 @@ def _lanes(forms, bar_beats, fps: float, reach=None, allowed=frozenset(), progre
     starts = np.asarray(bar_beats)[:, 0]
     actions = []
     for k, pair, params, (frames, first_s, lane_m) in lanes:
-        bar = int(np.clip(np.searchsorted(starts, first_s, side="right") - 1, 0, len(starts) - 1))
+        bar = bar_at(starts, first_s)
         kind = "curve" if "bends_m" in params else "stagger"
         actions.append(Action(kind=kind, bar=bar, pair=pair, keyframe=k, frames_before=frames,
                               params={**params, "lane_m": round(lane_m, 2)}))
@@ -610,7 +610,7 @@ def solve(motions, formations, bar_beats, fps: float, *, contacts=(), hold_on_sp
         if c is None:
             break
         frame, pair, kind, k, span, count = c
-        bar = int(np.clip(np.searchsorted(starts, frame, side="right") - 1, 0, len(starts) - 1))
+        bar = bar_at(starts, frame)
         fixed, params, kind_done, reason, chained, at = _resolve(layout, frame, pair, kind, k, span, allowed, periods,
                                                                  stage, hold_on_spot, progress)
         if chained is not None:

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class Action:
@@ -112,3 +114,9 @@ class Solved:
 
     def report(self) -> dict:
         return {"actions": [a.to_json() for a in self.actions], "unsolved": [u.to_json() for u in self.unsolved]}
+
+
+def bar_at(starts, at) -> int:
+    """The bar a record names for ``at``: the last of ``starts`` (each bar's first frame, or
+    second, ascending; ``at`` in the same unit) at or before it, within the bars."""
+    return int(np.clip(np.searchsorted(starts, at, side="right") - 1, 0, len(starts) - 1))
