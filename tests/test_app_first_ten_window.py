@@ -104,10 +104,23 @@ def real_library_path(tmp_path_factory, motions_dir):
     return path
 
 
+def _settle(win):
+    """Let every posted layout pass run: a cell that turns compact on a resize fixes its buttons' widths,
+    and the layout places them one event later (under load, later than a fixed wait)."""
+    from PySide6.QtWidgets import QApplication
+
+    for _ in range(3):
+        QApplication.sendPostedEvents()
+        QApplication.processEvents()
+    for cell in win.panel.cells:
+        cell.layout().activate()
+
+
 def _check_cell_labels(win, where):
     """Every candidate's label shows its whole tag (move number, ⇋) and fits its row; no button covers it."""
     from app.views.candidate_panel import MIRRORED
 
+    _settle(win)
     for cell in win.panel.cells:
         if cell.seg_id is None:
             continue
@@ -146,6 +159,7 @@ def test_candidate_labels_keep_number_and_mirror_in_small_windows(qtbot, demo, r
         demo.resize(*size)
         if narrowest:
             demo.resizeDocks([demo.panel_dock], [1], Qt.Horizontal)
+        qtbot.waitUntil(lambda: (demo.width(), demo.height()) == size, timeout=10000)
         qtbot.wait(120)
         where = f"{size}{' narrowest panel' if narrowest else ''}"
         _check_cell_labels(demo, where + ", the page shown")
