@@ -126,3 +126,34 @@ def test_a_dancer_past_the_edge_is_ringed_red_kept_in_sight_and_its_tooltip_says
         assert view.tip_for(2).startswith("Chika：ステージの端から 1.40 m 外")
     finally:
         i18n.switch("en")
+
+
+def test_names_in_a_narrow_view_never_run_into_each_other_and_keep_the_end_that_tells_them_apart(qtbot, view):
+    """A line of three 1.5 m apart in the stage dock at its narrowest: the middle name goes under its dot,
+    the others are shortened in their middle to the room left, no two boxes meet; in a wide view, and
+    for a dot on another row, the names whole and above their dots."""
+    names = ["Dancer 1", "Dancer 2", "Dancer 3"]
+    view.set_dancers(names, COLOURS)
+    view.set_spots([(-1.5, 0.0, 0.0), (0.0, 0.0, 0.0), (1.5, 0.0, 0.0)])
+    view.resize(view.minimumSize())
+    qtbot.waitUntil(lambda: view.width() == view.minimumWidth())
+    boxes = view.name_boxes()
+    for k, (a, _) in enumerate(boxes):
+        for b, _ in boxes[k + 1:]:
+            assert not a.adjusted(-2, 0, 2, 0).intersects(b), (a, b)
+    for (box, text), name, (x, z, _) in zip(boxes, names, view.spots):
+        assert text.startswith("D") and text.endswith(name[-1]), text
+        assert abs(box.center().x() - view.to_pixel(x, z).x()) < 1
+    assert boxes[1][0].top() > view.to_pixel(0.0, 0.0).y() > boxes[0][0].bottom()  # under, and above
+    assert boxes[0][1] != names[0] and boxes[2][1] != names[2]
+    img = view.grab().toImage()  # nothing drawn in the gap between the two names above
+    gap = QPointF((boxes[0][0].right() + boxes[2][0].left()) / 2, boxes[0][0].center().y())
+    assert _pixel(img, gap).rgb() != QColor(230, 230, 230).rgb()
+
+    view.set_spots([(-2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (2.0, 0.0, 0.0)])  # the middle one a row nearer the front
+    assert [t for _, t in view.name_boxes()] == names
+    view.set_spots([(-1.5, 0.0, 0.0), (0.0, 0.0, 0.0), (1.5, 0.0, 0.0)])
+    view.resize(900, 600)
+    qtbot.waitUntil(lambda: view.width() == 900)
+    wide = view.name_boxes()
+    assert [t for _, t in wide] == names and all(b.bottom() < view.to_pixel(0.0, 0.0).y() for b, _ in wide)

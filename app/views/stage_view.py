@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 
 from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
-from PySide6.QtGui import QColor, QFont, QPainter, QPen, QPolygonF
+from PySide6.QtGui import QColor, QFont, QFontMetrics, QPainter, QPen, QPolygonF
 from PySide6.QtWidgets import QMenu, QSizePolicy, QWidget
 
 from .. import i18n
@@ -37,6 +37,7 @@ CONTACT = QColor(255, 120, 200)  # the line between two dancers allowed to touch
 PRESETS = ("line", "v", "diagonal", "circle", "rows")
 GROUP_MOVE = MODE_COLOURS["routine"]  # the ring round a group move's dancers, as its band on the timeline
 PAST_EDGE = QColor(235, 60, 60)  # the dashed ring round a dancer standing past the stage's edge
+NAME_MAX_PX, NAME_GAP_PX, NAME_H_PX = 120, 6, 14  # a name's widest box, the least gap between two, its height
 
 
 class StageView(QWidget):
@@ -226,6 +227,9 @@ class StageView(QWidget):
                 p.drawLine(places[a], places[b])
         for i, (_, _, facing) in enumerate(self.spots):
             self._draw_dancer(p, i, places[i], facing)
+        p.setPen(QColor(230, 230, 230))
+        for box, text in self.name_boxes(places):
+            p.drawText(box, Qt.AlignCenter, text)
         if self.caption:
             p.setPen(QColor(230, 230, 230))
             p.drawText(QRectF(6, 2, self.width() - 12, MARGIN_PX - 4), Qt.AlignLeft | Qt.AlignVCenter, self.caption)
@@ -261,7 +265,35 @@ class StageView(QWidget):
             p.setPen(QPen(QColor(255, 255, 255), 2))
             p.setBrush(Qt.NoBrush)
             p.drawEllipse(c, DOT_RADIUS_PX + 4, DOT_RADIUS_PX + 4)
-        if i < len(self.names):
-            p.setPen(QColor(230, 230, 230))
-            top = c.y() - DOT_RADIUS_PX - (30 if past else 18)  # above the red ring when there is one
-            p.drawText(QRectF(c.x() - 60, top, 120, 14), Qt.AlignCenter, self.names[i])
+
+    def name_boxes(self, places: list[QPointF] | None = None) -> list[tuple[QRectF, str]]:
+        """Each dancer's name and the box it is drawn in: above its dot (above the red ring when there is
+        one), or below it where the name above would run into a neighbour's (a line 1.5 m apart in a
+        narrow dock: every other name goes under). A name that still has no room is shortened in its
+        middle ("Dan…1": the end that tells "Dancer 1" from "Dancer 2" stays); the tooltip has it whole."""
+        if places is None:
+            places = [self.to_pixel(*self._drawn_at(i)) for i in range(len(self.spots))]
+        places = places[:len(self.names)]
+        metrics = QFontMetrics(QFont(self.font().family(), 8))
+        ring = [12 if i < len(self.past_edge) and self.past_edge[i] > 0.0 else 0 for i in range(len(places))]
+        wanted = [min(metrics.horizontalAdvance(self.names[i]), NAME_MAX_PX) for i in range(len(places))]
+        tops: dict[int, float] = {}
+        for i in sorted(range(len(places)), key=lambda k: places[k].x()):
+            c = places[i]
+            above = c.y() - DOT_RADIUS_PX - 18 - ring[i]
+            below = c.y() + 2 * DOT_RADIUS_PX + 2 + ring[i]  # under the facing tick
+            def free(top):
+                return all(abs(tops[j] - top) >= NAME_H_PX
+                           or abs(places[j].x() - c.x()) >= (wanted[i] + wanted[j]) / 2 + NAME_GAP_PX for j in tops)
+            tops[i] = below if not free(above) and free(below) else above
+        boxes = []
+        for i, c in enumerate(places):
+            room = float(NAME_MAX_PX)
+            for j in range(len(places)):
+                if j != i and abs(tops[j] - tops[i]) < NAME_H_PX:
+                    room = min(room, abs(places[j].x() - c.x()) - NAME_GAP_PX)
+            text = metrics.elidedText(self.names[i], Qt.ElideMiddle, max(int(room), 0))
+            text = "" if text == "…" else text  # no room even for one letter each side: the tooltip names it
+            width = min(float(metrics.horizontalAdvance(text)), max(room, 0.0))
+            boxes.append((QRectF(c.x() - width / 2, tops[i], width, NAME_H_PX), text))
+        return boxes
