@@ -448,3 +448,32 @@ def test_six_dancers_in_the_smallest_window_scroll_their_rows_never_squeeze_them
             assert m.current_dancer == row and m.selected_bar == 4
     finally:
         close_window(win)
+
+
+def test_a_dancers_name_reads_whole_over_the_first_downbeats_line(demo_window, qtbot):
+    """The first downbeat's dashed line, where it crosses a name at the left edge, is drawn under it
+    (it used to cross the name's last letter); the play head still over it."""
+    from PySide6.QtCore import QPointF
+    from PySide6.QtGui import QColor
+
+    win = demo_window
+    tl = win.timeline
+    win.act_add_dancer.trigger()
+    win.act_add_dancer.trigger()
+    qtbot.wait(50)
+    name = tl.names[0]
+    box = name.sceneBoundingRect()
+    vb = tl.plot.getViewBox()
+    across = vb.mapSceneToView(box.center()).x()  # the line moved under the middle of the name
+    tl.downbeat.setValue(across)
+    tl.playhead.setValue(vb.mapSceneToView(box.center() + QPointF(box.width() / 4, 0)).x())
+    qtbot.wait(50)
+    img = tl.plot.grab().toImage()
+    at = tl.plot.mapFromScene(box.center()).x()
+    line = QColor(255, 220, 80).rgb()
+    top, bottom = tl.plot.mapFromScene(box.topLeft()).y(), tl.plot.mapFromScene(box.bottomLeft()).y()
+    column = [img.pixel(x, y) for x in (at - 1, at, at + 1) for y in range(top + 2, bottom - 1)]
+    assert line not in column, "the downbeat's line crosses the name"
+    head = tl.plot.mapFromScene(box.center()).x() + int(box.width() / 4)
+    reds = [QColor(img.pixel(x, y)) for x in (head - 1, head, head + 1) for y in range(top + 2, bottom - 1)]
+    assert any(c.red() > 200 and c.green() < 120 for c in reds), "the play head is hidden by the name"

@@ -86,7 +86,7 @@ class ModesLayer:
     def __init__(self, timeline):
         self.timeline, self.model = timeline, timeline.model
         self.item = _ModesItem()
-        self.item.setZValue(4)  # over the bars, under the bar numbers (5) and the names (6)
+        self.item.setZValue(4)  # over the bars, under the bar numbers (5) and the names
         timeline.plot.addItem(self.item)
         self.tags: list[pg.TextItem] = []
         m = self.model

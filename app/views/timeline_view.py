@@ -46,6 +46,10 @@ LABEL_COLOR, LABEL_SELECTED = QColor(230, 230, 230), QColor(255, 210, 74)  # bar
 LABEL_GAP_PX = 6  # room between two bar numbers
 WAVE_MIN_PX = 48  # the waveform's height (-1..1) at the least, whatever the number of dancers
 NAME_MARGIN_PX = 1  # around a dancer's name (Qt's default 4 px made the label taller than a row)
+# drawing order: bars, marks and modes (4), bar numbers (5), the first downbeat's line, then the dancers'
+# names over it (a name at the left edge stays whole, not crossed by a line that does not move), the play
+# head over everything (it moves on; a creator must always see where it is)
+Z_DOWNBEAT, Z_NAMES, Z_PLAYHEAD = 19, 19.5, 20
 PLOT_MIN_PX = 120  # the plot of one dancer's timeline, as before groups
 ROWS_SCROLL_UNITS = 1000  # the rows scrollbar's steps per plot unit
 
@@ -304,8 +308,8 @@ class TimelineView(QWidget):
                                         hoverPen=pg.mkPen(QColor(255, 150, 150), width=3))
         self.playhead.sigDragged.connect(lambda line: self.seekRequested.emit(max(0.0, float(line.value()))))
         self.plot.addItem(self.playhead)
-        self.playhead.setZValue(20)
-        self.downbeat.setZValue(19)
+        self.playhead.setZValue(Z_PLAYHEAD)
+        self.downbeat.setZValue(Z_DOWNBEAT)
 
         self.plot.scene().sigMouseClicked.connect(self._clicked)
         vb.sigXRangeChanged.connect(lambda *_: self._update_view_dependent())
@@ -395,7 +399,7 @@ class TimelineView(QWidget):
             for row, d in enumerate(dancers):
                 t = pg.TextItem(d.name, color=QColor(d.colour), anchor=(0, 0.5), fill=pg.mkBrush(30, 30, 34))
                 t.textItem.document().setDocumentMargin(NAME_MARGIN_PX)
-                t.setZValue(6)
+                t.setZValue(Z_NAMES)
                 self.plot.addItem(t)
                 self.names.append(t)
         self._fit_rows()
