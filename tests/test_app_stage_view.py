@@ -8,7 +8,7 @@ import pytest
 
 from test_app_support import home  # noqa: F401  (sets QT_QPA_PLATFORM)
 
-from PySide6.QtCore import QPoint, QPointF, Qt  # noqa: E402
+from PySide6.QtCore import QPoint, QPointF, QRectF, Qt  # noqa: E402
 from PySide6.QtGui import QColor  # noqa: E402
 from PySide6.QtTest import QTest  # noqa: E402
 
@@ -128,32 +128,46 @@ def test_a_dancer_past_the_edge_is_ringed_red_kept_in_sight_and_its_tooltip_says
         i18n.switch("en")
 
 
-def test_names_in_a_narrow_view_never_run_into_each_other_and_keep_the_end_that_tells_them_apart(qtbot, view):
-    """A line of three 1.5 m apart in the stage dock at its narrowest: the middle name goes under its dot,
-    the others are shortened in their middle to the room left, no two boxes meet; in a wide view, and
-    for a dot on another row, the names whole and above their dots."""
-    names = ["Dancer 1", "Dancer 2", "Dancer 3"]
-    view.set_dancers(names, COLOURS)
-    view.set_spots([(-1.5, 0.0, 0.0), (0.0, 0.0, 0.0), (1.5, 0.0, 0.0)])
-    view.resize(view.minimumSize())
-    qtbot.waitUntil(lambda: view.width() == view.minimumWidth())
+def _names_apart(view, names):
     boxes = view.name_boxes()
+    dots = [view.to_pixel(x, z) for x, z, _ in view.spots]
     for k, (a, _) in enumerate(boxes):
         for b, _ in boxes[k + 1:]:
             assert not a.adjusted(-2, 0, 2, 0).intersects(b), (a, b)
-    for (box, text), name, (x, z, _) in zip(boxes, names, view.spots):
+        for j, d in enumerate(dots):
+            r = DOT_RADIUS_PX - 1
+            assert j == k or not a.intersects(QRectF(d.x() - r, d.y() - r, 2 * r, 2 * r)), f"name {k} covers dot {j}"
+    for (_, text), name in zip(boxes, names):
         assert text.startswith("D") and text.endswith(name[-1]), text
-        assert abs(box.center().x() - view.to_pixel(x, z).x()) < 1
-    assert boxes[1][0].top() > view.to_pixel(0.0, 0.0).y() > boxes[0][0].bottom()  # under, and above
-    assert boxes[0][1] != names[0] and boxes[2][1] != names[2]
-    img = view.grab().toImage()  # nothing drawn in the gap between the two names above
-    gap = QPointF((boxes[0][0].right() + boxes[2][0].left()) / 2, boxes[0][0].center().y())
-    assert _pixel(img, gap).rgb() != QColor(230, 230, 230).rgb()
+    return boxes
 
-    view.set_spots([(-2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (2.0, 0.0, 0.0)])  # the middle one a row nearer the front
-    assert [t for _, t in view.name_boxes()] == names
+
+def test_names_in_a_narrow_view_never_run_into_each_other_and_keep_the_end_that_tells_them_apart(qtbot, view):
+    """A line 1.5 m apart in the stage dock at its narrowest, and a column of dots: names go under their
+    dots or beside them, never on a name or a dot; where a row still has no room they are shortened in
+    their middle. In a wide view the names are whole and above their dots."""
+    view.resize(view.minimumSize())
+    qtbot.waitUntil(lambda: view.width() == view.minimumWidth())
+    names = ["Dancer 1", "Dancer 2", "Dancer 3"]
+    view.set_dancers(names, COLOURS)
+    view.set_spots([(-1.5, 0.0, 0.0), (0.0, 0.0, 0.0), (1.5, 0.0, 0.0)])
+    boxes = _names_apart(view, names)
+    assert boxes[1][0].top() > view.to_pixel(0.0, 0.0).y() > boxes[0][0].bottom()  # under, and above
+    img = view.grab().toImage()  # nothing drawn between dancer 1's name and the dot beside it
+    gap = QPointF(boxes[0][0].center().x(), boxes[0][0].bottom() + 1)
+    assert _pixel(img, gap).rgb() != QColor(230, 230, 230).rgb()
+    view.set_spots([(-0.5, 1.5, 0.0), (0.0, 0.25, 0.0), (0.75, -0.5, 45.0)])  # a column, as mid-transition
+    _names_apart(view, names)
+
+    six = [f"Dancer {k + 1}" for k in range(6)]
+    view.set_dancers(six, COLOURS * 2)
+    view.set_spots([(-3.75 + 1.5 * k, 0.0, 0.0) for k in range(6)])
+    boxes = _names_apart(view, six)
+    assert any(text != name for (_, text), name in zip(boxes, six))  # shortened, not dropped
+
+    view.set_dancers(names, COLOURS)
     view.set_spots([(-1.5, 0.0, 0.0), (0.0, 0.0, 0.0), (1.5, 0.0, 0.0)])
     view.resize(900, 600)
     qtbot.waitUntil(lambda: view.width() == 900)
-    wide = view.name_boxes()
+    wide = _names_apart(view, names)
     assert [t for _, t in wide] == names and all(b.bottom() < view.to_pixel(0.0, 0.0).y() for b, _ in wide)

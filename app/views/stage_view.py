@@ -268,32 +268,49 @@ class StageView(QWidget):
 
     def name_boxes(self, places: list[QPointF] | None = None) -> list[tuple[QRectF, str]]:
         """Each dancer's name and the box it is drawn in: above its dot (above the red ring when there is
-        one), or below it where the name above would run into a neighbour's (a line 1.5 m apart in a
-        narrow dock: every other name goes under). A name that still has no room is shortened in its
-        middle ("Dan…1": the end that tells "Dancer 1" from "Dancer 2" stays); the tooltip has it whole."""
+        one), or, where that would run into a name placed before or cover another dot, below it, right or
+        left of it, whichever meets least (a line 1.5 m apart in a narrow dock: every other name goes
+        under; a column of dots: names beside them). A name above or below that still has no room beside
+        its row's neighbours is shortened in its middle ("Da… 1": the end that tells "Dancer 1" from
+        "Dancer 2" stays); the tooltip has it whole."""
         if places is None:
             places = [self.to_pixel(*self._drawn_at(i)) for i in range(len(self.spots))]
         places = places[:len(self.names)]
         metrics = QFontMetrics(QFont(self.font().family(), 8))
         ring = [12 if i < len(self.past_edge) and self.past_edge[i] > 0.0 else 0 for i in range(len(places))]
-        wanted = [min(metrics.horizontalAdvance(self.names[i]), NAME_MAX_PX) for i in range(len(places))]
-        tops: dict[int, float] = {}
+        wanted = [float(min(metrics.horizontalAdvance(self.names[i]), NAME_MAX_PX)) for i in range(len(places))]
+        least = [float(metrics.horizontalAdvance(n[:1] + "…" + n[-1:])) for n in self.names[:len(places)]]
+        dots = [QRectF(q.x() - DOT_RADIUS_PX, q.y() - DOT_RADIUS_PX, 2 * DOT_RADIUS_PX, 2 * DOT_RADIUS_PX) for q in places]
+        placed: dict[int, tuple[QRectF, bool]] = {}  # dancer: (its box at full width, centred over or under its dot)
         for i in sorted(range(len(places)), key=lambda k: places[k].x()):
-            c = places[i]
-            above = c.y() - DOT_RADIUS_PX - 18 - ring[i]
-            below = c.y() + 2 * DOT_RADIUS_PX + 2 + ring[i]  # under the facing tick
-            def free(top):
-                return all(abs(tops[j] - top) >= NAME_H_PX
-                           or abs(places[j].x() - c.x()) >= (wanted[i] + wanted[j]) / 2 + NAME_GAP_PX for j in tops)
-            tops[i] = below if not free(above) and free(below) else above
+            c, w, side = places[i], wanted[i], DOT_RADIUS_PX + 4 + ring[i]
+            options = [(QRectF(c.x() - w / 2, c.y() - DOT_RADIUS_PX - 18 - ring[i], w, NAME_H_PX), True),
+                       (QRectF(c.x() - w / 2, c.y() + 2 * DOT_RADIUS_PX + 2 + ring[i], w, NAME_H_PX), True),  # under the tick
+                       (QRectF(c.x() + side, c.y() - NAME_H_PX / 2, w, NAME_H_PX), False),
+                       (QRectF(c.x() - side - w, c.y() - NAME_H_PX / 2, w, NAME_H_PX), False)]
+
+            def clashes(option):  # a name shortened to fit counts half; on a dot, a name or out of sight, one
+                box, centred = option
+                gap = box.adjusted(-NAME_GAP_PX / 2, 0, NAME_GAP_PX / 2, 0)
+                n = sum(box.intersects(d) for j, d in enumerate(dots) if j != i) + (not self.rect().contains(box.toRect()))
+                for j, (other, other_centred) in placed.items():
+                    if gap.intersects(other.adjusted(-NAME_GAP_PX / 2, 0, NAME_GAP_PX / 2, 0)):
+                        shortened = (centred and other_centred and abs(places[j].x() - c.x())
+                                     >= (least[i] + least[j]) / 2 + NAME_GAP_PX)
+                        n += 0.5 if shortened else 1
+                return n
+            placed[i] = min(options, key=clashes)  # the first of the least: above, if it is free
         boxes = []
         for i, c in enumerate(places):
+            box, centred = placed[i]
             room = float(NAME_MAX_PX)
-            for j in range(len(places)):
-                if j != i and abs(tops[j] - tops[i]) < NAME_H_PX:
-                    room = min(room, abs(places[j].x() - c.x()) - NAME_GAP_PX)
+            if centred:
+                for j, (other, other_centred) in placed.items():
+                    if j != i and other_centred and abs(other.top() - box.top()) < NAME_H_PX:
+                        room = min(room, abs(places[j].x() - c.x()) - NAME_GAP_PX)
             text = metrics.elidedText(self.names[i], Qt.ElideMiddle, max(int(room), 0))
             text = "" if text == "…" else text  # no room even for one letter each side: the tooltip names it
             width = min(float(metrics.horizontalAdvance(text)), max(room, 0.0))
-            boxes.append((QRectF(c.x() - width / 2, tops[i], width, NAME_H_PX), text))
+            left = c.x() - width / 2 if centred else (box.left() if box.left() > c.x() else box.right() - width)
+            boxes.append((QRectF(left, box.top(), width, NAME_H_PX), text))
         return boxes
