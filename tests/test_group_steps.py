@@ -221,3 +221,68 @@ def test_the_source_takes_skating_is_read_at_the_dances_frame_rate():
     assert source_skating(library, group) < 0.02
     group.fps = 120.0
     assert source_skating(library, group) == at_120
+
+
+def _bodies_equal(a, b) -> bool:
+    return all(np.array_equal(getattr(a, k), getattr(b, k)) for k in ("a", "b", "radius", "centre", "reach",
+                                                                      "reach_xz"))
+
+
+def test_keep_apart_measures_only_what_the_steps_changed_and_answers_as_measured_whole():
+    """Record 040's exact cuts: the stepped bodies are the unstepped ones computed again only where
+    the steps changed the dance, the placed ones from the joints the steps read, and each pair's
+    overlaps measured again only there (at the start and after each mend): the bodies and overlaps
+    it ends with are those of its motions measured whole, and the motions those without the cuts."""
+    from engine.group import bodies as bd
+    from engine.group.steps import _Apart, feet_whole, keep_apart
+
+    own, placed, windows, stepped = _low_body_behind()
+    wholes = {d: feet_whole(placed[d], own[d]) for d in range(2) if windows[d]}
+    apart = _Apart(list(stepped), placed, windows, (), own, None, wholes)
+    out = apart.run()
+    assert any(m.fixes for m in apart.mends.values())  # it mended: put() measured again
+    for d in range(2):
+        assert _bodies_equal(apart.bodies[d], bd.body(out[d]))
+    assert apart.now[(0, 1)] == set(bd.overlap_frames(bd.body(out[0]), bd.body(out[1])).tolist())
+    plain = keep_apart(stepped, placed, windows, own=own)
+    for m, p in zip(out, plain):
+        assert np.array_equal(m.local_rot, p.local_rot) and np.array_equal(m.root_pos, p.root_pos)
+
+
+def test_a_body_and_its_overlaps_measured_where_the_pose_changed_are_the_whole_ones():
+    """``body_where`` (computed again in the changed frames only) is ``body`` of the changed motion,
+    bit for bit, and ``overlaps_again`` the overlap frames measured whole; a rotation made NaN
+    counts as changed; ``body_of_pose`` is ``body``."""
+    from engine.group import bodies as bd
+    from engine.motion.skeleton import forward_kinematics
+
+    own, placed, _, stepped = _low_body_behind()
+    m = stepped[0]
+    changed = bd.changed_frames(placed[0], m)
+    assert 0 < changed.sum() < m.n_frames
+    old = bd.body(placed[0])
+    assert _bodies_equal(bd.body_where(old, m, changed), bd.body(m))
+    assert _bodies_equal(bd.body_of_pose(*forward_kinematics(m.skeleton, m.root_pos, m.local_rot)), bd.body(m))
+    other = bd.body(placed[1])
+    before = bd.overlap_frames(old, other)
+    again = bd.overlaps_again(bd.body(m), other, before, np.nonzero(changed)[0])
+    assert np.array_equal(again, bd.overlap_frames(bd.body(m), other))
+    assert np.array_equal(bd.overlaps_again(old, other, before, np.zeros(0, dtype=np.int64)), before)
+    nan = m.local_rot.copy()
+    nan[3, 2, 0] = np.nan
+    assert bd.changed_frames(m, type(m)(skeleton=m.skeleton, root_pos=m.root_pos, local_rot=nan, fps=m.fps))[3]
+
+
+def test_feet_read_from_the_whole_read_once_is_the_read_of_each_travel():
+    """``feet_read`` given ``feet_whole`` (read once for a dancer's travels) is the read done alone, and
+    leaves the whole's planted feet as they were."""
+    from engine.group.steps import feet_read, feet_whole
+
+    own, placed, windows, _ = _low_body_behind()
+    whole = feet_whole(placed[0], own[0])
+    kept = whole[2].copy()
+    for w in (windows[0], windows[0][:1], [(windows[0][0][0], windows[0][0][0] + 5)]):
+        ref, planted = feet_read(placed[0], own[0], w, whole=whole)
+        ref0, planted0 = feet_read(placed[0], own[0], w)
+        assert np.array_equal(ref, ref0) and np.array_equal(planted, planted0)
+    assert np.array_equal(whole[2], kept)

@@ -110,7 +110,12 @@ def _floor_length(v: np.ndarray) -> np.ndarray:
 
 def body(motion: Motion) -> Body:
     """The capsules of a canonical ``motion`` in its own world frame."""
-    pos, rot = forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot)
+    return body_of_pose(*forward_kinematics(motion.skeleton, motion.root_pos, motion.local_rot))
+
+
+def body_of_pose(pos: np.ndarray, rot: np.ndarray) -> Body:
+    """The capsules of a canonical motion from its joints' world positions ``(F, J, 3)`` and
+    rotations ``(F, J, 4)`` (its forward kinematics, when the caller has them)."""
     head = CANONICAL.index("Head")
     top = pos[:, head] + quat.apply(rot[:, head], _HEAD_TOP_SHARE * CANONICAL.end_sites[head])
     ends = []
@@ -135,6 +140,39 @@ def body_with(old: Body, motion: Motion, lo: int, hi: int) -> Body:
     for name in ("a", "b", "centre", "reach", "reach_xz"):
         getattr(out, name)[lo:hi] = getattr(part, name)
     return out
+
+
+def changed_frames(before: Motion, motion: Motion) -> np.ndarray:
+    """``(F,)`` bool: the frames in which ``motion`` poses otherwise than ``before`` (its root or
+    any joint's rotation; NaN counts as changed)."""
+    return np.any(motion.root_pos != before.root_pos, axis=1) | np.any(motion.local_rot != before.local_rot,
+                                                                       axis=(1, 2))
+
+
+def body_where(old: Body, motion: Motion, changed: np.ndarray) -> Body:
+    """The body of ``motion`` from ``old``, the body of a motion posed as it is but in the
+    ``changed`` frames (``(F,)`` bool): a body is frame by frame, so only those are computed."""
+    idx = np.nonzero(changed)[0]
+    if len(idx) == 0:
+        return old
+    part = body(Motion(skeleton=motion.skeleton, root_pos=motion.root_pos[idx], local_rot=motion.local_rot[idx],
+                       fps=motion.fps))
+    out = Body(a=old.a.copy(), b=old.b.copy(), radius=old.radius, centre=old.centre.copy(), reach=old.reach.copy(),
+               reach_xz=old.reach_xz.copy())
+    for name in ("a", "b", "centre", "reach", "reach_xz"):
+        getattr(out, name)[idx] = getattr(part, name)
+    return out
+
+
+def overlaps_again(a: Body, b: Body, before: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """:func:`overlap_frames` of ``a`` and ``b``, from ``before`` (those of two bodies posed as
+    they are but in ``frames``, indices): only ``frames`` are measured (bodies overlap frame by frame)."""
+    frames = np.asarray(frames, dtype=np.int64)
+    if len(frames) == 0:
+        return np.asarray(before, dtype=np.int64)
+    again = frames[overlap_frames(frames_of(a, frames), frames_of(b, frames))]
+    keep = np.asarray(before, dtype=np.int64)
+    return np.union1d(keep[~np.isin(keep, frames)], again)
 
 
 def moved(local: Body, yaw: np.ndarray, shift_xz: np.ndarray) -> Body:

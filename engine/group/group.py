@@ -16,7 +16,7 @@ from engine.group import modes as md
 from engine.group import stage as st
 from engine.group.routine import group_moves
 from engine.group.solve import Solved, solve
-from engine.group.steps import keep_apart, step_during_travel, travel_windows
+from engine.group.steps import feet_read, feet_whole, keep_apart, step_during_travel, travel_windows
 from engine.messages import msg
 from engine.motion.skeleton import Motion
 from engine.progress import NULL
@@ -116,8 +116,12 @@ def generate_group(library, song, n_dancers: int, *, formation="line", mode="own
     if steps:
         progress.update(SOLVED, msg("progress.stepping", "stepping through the travels"))
         windows = [travel_windows(solved.travels, d, fps, m.n_frames) for d, m in enumerate(placed)]
-        stepped = [step_during_travel(m, motions[d], windows[d], progress=progress) for d, m in enumerate(placed)]
-        placed = keep_apart(stepped, placed, windows, contacts, own=motions, progress=progress)
+        # each travelling dancer's joints read once, for its steps and for keeping the steps apart
+        wholes = {d: feet_whole(m, motions[d]) for d, m in enumerate(placed) if windows[d]}
+        stepped = [step_during_travel(m, motions[d], windows[d], progress=progress,
+                                      read=feet_read(m, motions[d], windows[d], whole=wholes[d]) if d in wholes else None)
+                   for d, m in enumerate(placed)]
+        placed = keep_apart(stepped, placed, windows, contacts, own=motions, progress=progress, wholes=wholes)
     names = list(names) if names is not None else default_names(n_dancers)
     colours = list(colours) if colours is not None else [DANCER_COLOURS[i % len(DANCER_COLOURS)]
                                                          for i in range(n_dancers)]

@@ -155,13 +155,21 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None
     return target, touched
 
 
-def feet_read(placed: Motion, own: Motion, windows) -> tuple:
+def feet_whole(placed: Motion, own: Motion) -> tuple:
+    """What :func:`feet_read` reads over the whole song whatever the travels: the placed joints'
+    world positions and rotations ``(pos, rot)``, the own dance's joint positions and the feet it
+    plants ``(F, 2)``. A caller reading several travels of one dancer computes it once."""
+    own_pos = own.world_positions()
+    return (forward_kinematics(CANONICAL, placed.root_pos, placed.local_rot), own_pos,
+            contacts.planted_feet(own_pos, placed.fps))
+
+
+def feet_read(placed: Motion, own: Motion, windows, whole=None) -> tuple:
     """What :func:`step_during_travel` reads off ``placed`` and ``own`` for the travel ``windows``:
     the placed joints' world positions and the feet to step ``(F, 2)`` (a caller stepping one
-    travel again keeps it)."""
-    ref = forward_kinematics(CANONICAL, placed.root_pos, placed.local_rot)[0]
-    own_pos = own.world_positions()
-    planted = contacts.planted_feet(own_pos, placed.fps)
+    travel again keeps it). ``whole``: :func:`feet_whole` of the two, when the caller has it."""
+    (ref, _), own_pos, planted = feet_whole(placed, own) if whole is None else whole
+    planted = planted.copy()
     # A foot near the floor is stepped too, planted or not: carried along low, it would slide.
     # The floor is the dance's own in each travel (its toes' lowest, as the skating figure reads
     # it), at least the rest height: a take standing higher has its feet low higher up.
@@ -242,7 +250,8 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
     return Motion(skeleton=placed.skeleton, root_pos=root, local_rot=rot, fps=fps)
 
 
-def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), own=None, progress=None) -> list:
+def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), own=None, progress=None,
+               wholes=None) -> list:
     """``stepped`` motions with, wherever a dancer's stepping legs overlap another dancer where
     the unstepped ones did not: that travel stepped again by the other plans of
     :data:`RESTEPS` (when ``own``, the dances before placing, are given; the first that meets no
@@ -250,11 +259,13 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
     place that meets (first only the legs that meet, when nothing else of it does: the other
     foot steps on; a place that meets again is given back further, as :data:`GIVE_BACK_STEPS`
     says), and at last put back to its unstepped ``placed`` frames. It never adds an overlap.
-    ``progress``: cancelled between the bodies and pairs it measures."""
+    ``progress``: cancelled between the bodies and pairs it measures; ``wholes``: dancer →
+    :func:`feet_whole` of its ``placed`` and ``own`` dance, for those the caller has it (their placed
+    bodies are then built from those joints' world frames, not from another kinematics pass)."""
     out = list(stepped)
     if all(s is p for s, p in zip(stepped, placed)):
         return out
-    return _Apart(out, placed, windows, contacts_allowed, own, progress).run()
+    return _Apart(out, placed, windows, contacts_allowed, own, progress, wholes).run()
 
 
 @dataclass
@@ -275,19 +286,28 @@ class _Mend:
 class _Apart:
     """:func:`keep_apart`'s state: the motions and bodies as they are, and each travel's mends."""
 
-    def __init__(self, out, placed, windows, contacts_allowed, own, progress):
+    def __init__(self, out, placed, windows, contacts_allowed, own, progress, wholes=None):
         from engine.group import bodies as bd
 
         self.bd, self.out, self.placed, self.windows, self.own, self.progress = bd, out, placed, windows, own, progress
+        self.wholes = dict(wholes or {})  # dancer → feet_whole of its placed and own dance
         allowed = {bd.pair_key(int(i), int(j)) for i, j in contacts_allowed}
         self.pairs = [(i, j) for i in range(len(out)) for j in range(i + 1, len(out)) if (i, j) not in allowed]
-        unstepped = [self.check(bd.body(m)) for m in placed]
-        self.before = {p: self.check(set(bd.overlap_frames(unstepped[p[0]], unstepped[p[1]]).tolist()))
-                       for p in self.pairs}
-        self.bodies = [self.check(bd.body(m)) if m is not p else unstepped[d] for d, (m, p) in enumerate(zip(out, placed))]
+        unstepped = [self.check(bd.body_of_pose(*self.wholes[d][0]) if d in self.wholes and m.skeleton is CANONICAL
+                                else bd.body(m))
+                     for d, m in enumerate(placed)]
+        before = {p: self.check(bd.overlap_frames(unstepped[p[0]], unstepped[p[1]])) for p in self.pairs}
+        self.before = {p: set(f.tolist()) for p, f in before.items()}
+        # A stepped body is the unstepped one but where the steps changed the dance (a body is
+        # frame by frame), and so are the pairs' overlaps: only those frames are measured again.
+        changed = [bd.changed_frames(p, m) if m is not p else None for m, p in zip(out, placed)]
+        self.bodies = [self.check(bd.body_where(unstepped[d], m, changed[d])) if changed[d] is not None
+                       else unstepped[d] for d, m in enumerate(out)]
         self.mends: dict = {}  # (dancer, a, b) → _Mend
         self.reads: dict = {}  # (dancer, a, b) → feet_read of its placed and own dance over that travel
-        self.now: dict = {}  # each pair's overlap frames, measured again once one of the two changes
+        # each pair's overlap frames, measured again once one of the two changes
+        self.now: dict = {p: self.check(set(bd.overlaps_again(self.bodies[p[0]], self.bodies[p[1]], before[p],
+                                                              _either(changed, *p)).tolist())) for p in self.pairs}
 
     def check(self, x=None):
         if self.progress is not None:
@@ -334,13 +354,21 @@ class _Apart:
         return self.out
 
     def put(self, d: int, a: int, b: int, motion) -> None:
+        """``d``'s travel ``[a, b)`` now ``motion`` (changed only within the travel's reach): its
+        body and its pairs' overlaps are measured again there only."""
+        lo, hi = _reach(a, b, motion.fps)
         self.out[d] = motion
-        self.bodies[d] = self.bd.body_with(self.bodies[d], motion, *_reach(a, b, motion.fps))
-        self.now = {p: f for p, f in self.now.items() if d not in p}
+        self.bodies[d] = self.bd.body_with(self.bodies[d], motion, lo, hi)
+        there = np.arange(lo, min(hi, motion.n_frames))
+        for p in [p for p in self.now if d in p]:
+            self.now[p] = set(self.bd.overlaps_again(self.bodies[p[0]], self.bodies[p[1]],
+                                                     np.fromiter(self.now[p], dtype=np.int64), there).tolist())
 
     def read(self, d: int, a: int, b: int):
         if (d, a, b) not in self.reads:
-            self.reads[(d, a, b)] = feet_read(self.placed[d], self.own[d], [(a, b)])
+            if d not in self.wholes:
+                self.wholes[d] = feet_whole(self.placed[d], self.own[d])
+            self.reads[(d, a, b)] = feet_read(self.placed[d], self.own[d], [(a, b)], whole=self.wholes[d])
         return self.reads[(d, a, b)]
 
     def stepped(self, d: int, a: int, b: int, plan, back=None):
@@ -406,6 +434,15 @@ class _Apart:
             else:
                 self.put(d, a, b, _give_back(self.out[d], self.placed[d], place[0], place[1], (lo, hi),
                                              GIVE_BACK_STEPS[place[2]]))
+
+
+def _either(changed: list, i: int, j: int) -> np.ndarray:
+    """The frames (indices) in which dancer ``i`` or ``j`` changed (``changed[d]``: ``(F,)`` bool,
+    or None where it did not)."""
+    masks = [changed[d] for d in (i, j) if changed[d] is not None]
+    if not masks:
+        return np.zeros(0, dtype=np.int64)
+    return np.nonzero(np.logical_or.reduce(masks))[0]
 
 
 def _holds(reach: tuple, frames) -> bool:
