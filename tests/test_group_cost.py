@@ -1,4 +1,6 @@
 """The group's shortcuts (records 027, 034) against the uncut computations they stand for."""
+from dataclasses import replace
+
 import numpy as np
 
 from engine.group import bodies as bd
@@ -360,3 +362,31 @@ def test_the_same_arrays_bench_names_every_array_that_differs(monkeypatch):
     b = dict(a, x=np.array([0.0, 1.0, 2.0 + 1e-15]), y=np.asarray("record "), z=np.zeros(2, dtype=np.float32))
     assert differing(a, b) == ["x", "y", "z"]
     assert differing(a, {k: v for k, v in a.items() if k != "z"}) == ["z"]
+
+
+def test_spot_tracks_cut_by_bisection_are_the_comparisons_frame_by_frame():
+    """Record 040: on rising times a travel's frames are found by bisection, a slice; on times in any
+    other order by comparison, a mask. The tracks of every frame, of frames cut where travels start
+    and end (a time equal to a start included), and of the same frames shuffled, agree exactly;
+    so do travels whose starts are out of order (each then sets every time from its start on)."""
+    bb = grid(12)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    spots = (st.Spot(-1.0, 0.0, 10.0), st.Spot(1.0, 0.5, -20.0))
+    forms = [st.Formation(b, spots if (b // 3) % 2 == 0 else spots[::-1], travel_counts=4) for b in (0, 3, 6, 9)]
+    trs = st.travels(forms, bb)
+    trs = [replace(tr, bend_m=0.3 * (tr.keyframe % 2) - 0.1) for tr in trs]
+    late = [replace(tr, t0=tr.t0 + 2.5, t1=tr.t1 + 2.5) if tr.keyframe == 1 else tr for tr in trs]  # starts out of order
+    starts = np.array(sorted({int(round(tr.t0 * FPS)) for tr in trs} | {int(round(tr.t1 * FPS)) for tr in trs}))
+    assert any(np.isclose(f / FPS, tr.t0) for f in starts for tr in trs)  # a frame on a start
+    rng = np.random.default_rng(3)
+    for travels in (trs, late):
+        whole = st.spot_tracks(forms, travels, n, FPS)
+        for frames in (np.arange(n), np.sort(np.r_[starts, starts - 1, starts + 1]).clip(0, n - 1), starts[2:9]):
+            shuffled = rng.permutation(frames)
+            cut = st.spot_tracks(forms, travels, n, FPS, frames=frames)
+            mixed = st.spot_tracks(forms, travels, n, FPS, frames=shuffled)
+            back = np.argsort(shuffled, kind="stable")
+            for d in range(2):
+                for name in ("xz", "yaw", "phase"):
+                    assert np.array_equal(getattr(cut[d], name), getattr(whole[d], name)[frames])
+                    assert np.array_equal(getattr(mixed[d], name)[back], getattr(cut[d], name))

@@ -227,6 +227,7 @@ def spot_tracks(formations, the_travels, n_frames: int, fps: float, dancers=None
     forms = sorted(formations, key=lambda f: f.bar)
     t = (np.arange(n_frames) if frames is None else np.asarray(frames)) / fps
     n_frames = len(t)
+    rising = bool(np.all(t[1:] >= t[:-1])) if frames is not None else True
     out = []
     for d in range(len(forms[0].spots)):
         if dancers is not None and d not in dancers:
@@ -241,9 +242,7 @@ def spot_tracks(formations, the_travels, n_frames: int, fps: float, dancers=None
         # overwrites all from its own start, so each is evaluated only until then.
         ordered = all(a.t0 <= b.t0 for a, b in zip(mine, mine[1:]))
         for i, tr in enumerate(mine):
-            on = t >= tr.t0
-            if ordered and i + 1 < len(mine):
-                on &= t < mine[i + 1].t0
+            on = _from_until(t, tr.t0, mine[i + 1].t0 if ordered and i + 1 < len(mine) else None, rising)
             u = travel_progress(tr, t[on])
             xz[on] = travel_points(tr, u)
             y0 = np.radians(tr.start.facing_deg)
@@ -251,6 +250,18 @@ def spot_tracks(formations, the_travels, n_frames: int, fps: float, dancers=None
             phase[on] = tr.keyframe - 1 + u
         out.append(SpotTrack(xz=xz, yaw=yaw, phase=phase))
     return out
+
+
+def _from_until(t: np.ndarray, t0: float, t1: float | None, rising: bool):
+    """The times ``t >= t0`` (and ``< t1`` unless None): a slice where ``t`` rises (found by bisection,
+    the same times as the comparison's), else the comparison's mask."""
+    if rising:
+        return slice(int(np.searchsorted(t, t0, side="left")),
+                     len(t) if t1 is None else max(int(np.searchsorted(t, t1, side="left")), 0))
+    on = t >= t0
+    if t1 is not None:
+        on &= t < t1
+    return on
 
 
 def _travels_reaching(trs: list, t: np.ndarray) -> list:
