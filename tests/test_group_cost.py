@@ -390,3 +390,23 @@ def test_spot_tracks_cut_by_bisection_are_the_comparisons_frame_by_frame():
                 for name in ("xz", "yaw", "phase"):
                     assert np.array_equal(getattr(cut[d], name), getattr(whole[d], name)[frames])
                     assert np.array_equal(getattr(mixed[d], name)[back], getattr(cut[d], name))
+
+
+def test_frames_not_given_up_asked_per_period_are_the_frame_by_frame_answer():
+    """Record 040: ``_first_conflict`` asks which overlap frames lie in a period not given up once
+    per period the frames cover; it answers as asking each frame (nothing, some and every period
+    given up, for this pair and for another)."""
+    n = 600
+    travel = np.zeros(n, dtype=bool)
+    key = np.zeros(n, dtype=np.int64)
+    for k, (a, b) in enumerate([(100, 160), (300, 340), (500, 560)], start=1):
+        travel[a:b], key[a:] = True, k
+    periods = gl.Periods(travel=travel, keyframe=key, first=np.zeros(n, dtype=np.int64), stop=np.full(n, n))
+    frames = np.sort(np.random.default_rng(5).choice(n, 200, replace=False))
+    pair = (1, 3)
+    every = {(pair, kd, k) for kd in ("travel", "hold") for k in range(4)}
+    for given_up in (set(), {(pair, "travel", 1)}, {(pair, "hold", 2), (pair, "travel", 3), ((0, 1), "hold", 0)},
+                     every, {((0, 1), kd, k) for _, kd, k in every}):
+        loop = np.array([(pair, "travel" if travel[f] else "hold", int(key[f])) not in given_up for f in frames])
+        assert np.array_equal(sv._not_given_up(pair, frames, periods, given_up), loop)
+        assert np.array_equal(sv._not_given_up(pair, frames[:1], periods, given_up), loop[:1])

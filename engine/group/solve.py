@@ -463,8 +463,7 @@ def _first_conflict(layout: Layout, periods: Periods, allowed, given_up, cache: 
         frames = cache[pair]
         if len(frames) == 0:
             continue
-        kinds = np.where(periods.travel[frames], "travel", "hold")
-        open_ = np.array([(pair, kd, int(k)) not in given_up for kd, k in zip(kinds, periods.keyframe[frames])])
+        open_ = _not_given_up(pair, frames, periods, given_up)
         if not open_.any():
             continue
         f = int(frames[np.argmax(open_)])
@@ -473,6 +472,17 @@ def _first_conflict(layout: Layout, periods: Periods, allowed, given_up, cache: 
             count = int(np.sum((frames >= span[0]) & (frames < span[1])))
             best = (f, pair, kind, k, span, count)
     return best
+
+
+def _not_given_up(pair, frames: np.ndarray, periods: Periods, given_up) -> np.ndarray:
+    """``(len(frames),)`` bool: whether each of ``pair``'s overlap ``frames`` lies in a period (its
+    kind and keyframe) not in ``given_up``: asked once per period the frames cover, not per frame."""
+    travel, key = periods.travel[frames], periods.keyframe[frames]
+    if not given_up:
+        return np.ones(len(frames), dtype=bool)
+    found, at = np.unique(np.stack([travel.astype(np.int64), key]), axis=1, return_inverse=True)
+    open_ = np.array([(pair, "travel" if t else "hold", int(k)) not in given_up for t, k in found.T], dtype=bool)
+    return open_[np.ravel(at)]
 
 
 def _still_unsolved(layout: Layout, periods: Periods, unsolved, allowed) -> list:
