@@ -221,3 +221,33 @@ def test_the_source_takes_skating_is_read_at_the_dances_frame_rate():
     assert source_skating(library, group) < 0.02
     group.fps = 120.0
     assert source_skating(library, group) == at_120
+
+
+def _lifting(lift):
+    """A standing dance with its left knee raised (the toe 16 cm up) in the frames ``lift``."""
+    own = standing(_frames())
+    own.root_pos[:, 1] -= 0.01
+    for joint, deg in (("LeftUpLeg", -50.0), ("LeftLeg", 80.0)):  # the thigh forward, the shin back
+        a = np.radians(deg) / 2
+        j = CANONICAL.index(joint)
+        own.local_rot[lift, j] = quat.mul(own.local_rot[lift, j], np.array([np.sin(a), 0.0, 0.0, np.cos(a)]))
+    return own
+
+
+def test_a_foot_up_as_the_travel_begins_or_lifted_under_the_body_lands_still():
+    """A foot the steps did not hold when the dance lifted it (up as the travel began, or lifted
+    while the body was over it) was left to the dance: carried in the air at the body's speed, it
+    touched down at 1.2-1.8 m/s (the frame it lands in skates, the toe 5 cm over the floor).
+    It now steps from where it left the floor to where the dance sets it down, like a held one."""
+    n = _frames()
+    once = np.zeros(n, dtype=bool)
+    once[70:120] = True  # up from before the travel (frames 75-195) to its middle
+    often = (np.arange(n) % 15) < 6  # up 6 frames in 15: lifted, now and then, under the body
+    for lift in (once, often):
+        for metres in (3.0, 6.0):
+            placed, stepped, (a, b) = _travel(_lifting(lift), metres, 8)
+            assert _skating(placed, (a, b)) > 0.5
+            toe = stepped.world_positions()[a:b, TOES[0]]
+            speed = np.linalg.norm(np.gradient(toe[:, [0, 2]], axis=0), axis=-1) * FPS
+            assert speed[toe[:, 1] < ev.CONTACT_HEIGHT].max() < 0.1
+            assert _skating(stepped, (a, b)) == 0.0

@@ -11,11 +11,14 @@ by the time the step lifts it (at speed: a run's short stance), or the dance lif
 travel is about to end — it steps, over ``STEP_S``, to half a stride ahead of where the carried
 foot will be when the step ends, within the leg's reach there (the last step: onto it), lifted by
 a half sine of ``LIFT_M`` and moved across by smootherstep only between its first and last
-``STEP_FLAT`` (a foot near the floor does not slide), and stays where it landed. A held foot
-the dance lifts steps so too, onto where the carried foot is when the dance sets it down again
-(no sooner than a step). A foot the dance has in the air is otherwise left as it is. The legs reach by the engine's two-bone IK
-(:func:`engine.motion.contacts.two_bone_ik`), the foot keeping its world rotation; each step
-ends on the carried foot, so the last frame of a travel is the placed dance's own.
+``STEP_FLAT`` (a foot near the floor does not slide), and stays where it landed. A foot
+the dance lifts steps so too, from where it left the floor (held or not: a foot up as the travel
+begins, or lifted right under the body) onto where the carried foot is when the dance sets it down
+again (no sooner than a step; never set down in the travel: at its end), so it never touches down at
+the body's speed. A foot the dance has up from the travel's start to its end is left as it is.
+The legs reach by the engine's two-bone IK (:func:`engine.motion.contacts.two_bone_ik`), the foot
+keeping its world rotation; each step ends on the carried foot, so the last frame of a travel is
+the placed dance's own.
 """
 from __future__ import annotations
 
@@ -131,16 +134,18 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None
                 break
             far = np.inf if held is None else float(np.hypot(*(c[[0, 2]] - held)))
             if not planted[f]:
-                if held is not None and far > LAND_M:
-                    # It lands where the dance sets it down again, no sooner than a step: carried
-                    # in the air at the body's speed, it came down sliding.
-                    down = np.nonzero(planted[f:b])[0]
-                    n_air = max(n_step, int(down[0]) if len(down) else 0)
-                    step = (f, held.copy(), _landing(carried, f, n_air, b, ahead=False), n_air)
-                    target[f] = [held[0], c[1], held[1]]
-                    touched[f] = True
-                else:
-                    held = None
+                # A foot the dance lifts lands where the dance sets it down again, no sooner than
+                # a step (or, never set down in the travel, on the carried foot at its end): carried
+                # in the air at the body's speed, it came down sliding. Held or not (a foot up as
+                # the travel begins, or lifted right under the body) — it is moving with the body.
+                down = np.nonzero(planted[f:b])[0]
+                if held is None and not len(down):
+                    continue  # up until the travel ends: the dance's own
+                start = c[[0, 2]].copy() if held is None else held.copy()
+                n_air = max(n_step, int(down[0]) if len(down) else b - f)
+                step = (f, start, _landing(carried, f, n_air, b, ahead=False), n_air)
+                target[f] = [start[0], c[1], start[1]]
+                touched[f] = True
                 continue
             if held is None:
                 held = c[[0, 2]].copy()
