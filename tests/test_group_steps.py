@@ -113,11 +113,13 @@ def test_steps_that_meet_another_body_give_the_slide_back_only_around_where_they
     assert _skating(out[0], (half, b)) < 0.05
 
 
-def test_only_the_leg_that_meets_another_body_slides():
+def test_only_the_leg_that_meets_another_body_is_given_back_and_swings_clear():
     """As above, the held rear foot meets the low body behind the start: around those frames
     both feet were given back to the slide (record 029: fast travels skated in 0.5-0.7 of their
-    contact frames where one shin met a passer's). Now only the leg that meets slides there;
-    the other keeps stepping."""
+    contact frames where one shin met a passer's). Now only the leg that meets is given back
+    there; the other keeps stepping. And the leg given back went along the floor at the body's
+    speed, skating (record 043: most of what skated in travel once the touchdowns stopped); it
+    now leaves the floor a step before, goes where the slide has it in the air, and sets down."""
     from engine.group import bodies as bd
     from engine.group.steps import keep_apart
 
@@ -130,9 +132,13 @@ def test_only_the_leg_that_meets_another_body_slides():
     front = int(np.argmax(toe[a, :, 0]))  # the foot ahead along +x: its leg never meets the low body
     speed = np.linalg.norm(np.gradient(toe[..., [0, 2]], axis=0), axis=-1) * FPS
     low = toe[..., 1] < ev.CONTACT_HEIGHT + 0.02
-    slid = np.nonzero(low[a:b, 1 - front] & (speed[a:b, 1 - front] > ev.SKATE_SPEED))[0] + a
-    assert len(slid) > 3  # the rear foot is given back to the slide somewhere
-    assert (low[slid, front] & (speed[slid, front] > ev.SKATE_SPEED)).mean() < 0.1  # the front one steps on
+    back = np.nonzero(np.linalg.norm(out[0].local_rot[a:b] - stepped[0].local_rot[a:b], axis=-1).max(axis=-1)
+                      > 1e-6)[0] + a
+    assert len(back) > 3  # given back somewhere (at first by the other step plans, then to the slide)
+    rear = speed[a:b, 1 - front] > ev.SKATE_SPEED
+    assert rear.sum() > 3  # the rear foot moves with the body somewhere: given back to the slide
+    assert not (low[a:b, 1 - front] & rear).any()  # in the air: it slid on the floor
+    assert (low[back, front] & (speed[back, front] > ev.SKATE_SPEED)).mean() < 0.1  # the front one steps on
 
 
 def test_a_held_foot_steps_before_the_leg_cannot_reach_it():

@@ -215,8 +215,11 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
     at = np.nonzero(near)[0]
     pos, wrot = forward_kinematics(CANONICAL, root[at], placed.local_rot[at])
     dipped = np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0
-    level, slide = (np.zeros(placed.n_frames), np.zeros((placed.n_frames, 2))) if back is None else back
+    if back is None:
+        back = (np.zeros(placed.n_frames), np.zeros((placed.n_frames, 2)))
+    level, slide = back[:2]
     rise = (placed.root_pos[:, 1] - root[:, 1]) * level  # the hips back up by this much (m)
+    swing = _swing(back[2], n_step) * near[:, None] if len(back) > 2 else np.zeros_like(slide)
     for k, side in enumerate(contacts.SIDES):
         if progress is not None:
             progress.check()
@@ -235,7 +238,8 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
                                         first=0.5 * stride if lead == k else None)
         target -= toe
         target += slide[:, k, None] * (ref[:, ankle] - target)
-        touched |= dipped | (slide[:, k] > 0)  # the feet stay where they were while the hips dip
+        target[:, 1] += LIFT_M * swing[:, k]
+        touched |= dipped | (slide[:, k] > 0) | (swing[:, k] > 0)  # the feet stay where they were while the hips dip
         idx = np.nonzero(touched)[0]
         if len(idx):
             r = np.searchsorted(at, idx)
@@ -245,6 +249,20 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
             rot[idx, :] = sub
     root[:, 1] += rise
     return Motion(skeleton=placed.skeleton, root_pos=root, local_rot=rot, fps=fps)
+
+
+def _swing(lift: np.ndarray, n_step: int) -> np.ndarray:
+    """``(F, 2)`` in [0, 1]: how far each foot given back to the slide is lifted, of
+    :data:`LIFT_M` (``lift``: weights as :func:`step_during_travel`'s ``back``): from a
+    step's time before its slide begins to a step's time after it ends, so it leaves the floor where
+    it was held and sets down where its steps go on, instead of sliding along the floor at the
+    body's speed; the right foot not while the left swings (both would be in the air)."""
+    if not lift.any():
+        return np.zeros_like(lift)
+    pad = np.pad(lift, ((n_step, n_step), (0, 0)))
+    up = np.lib.stride_tricks.sliding_window_view(pad, 2 * n_step + 1, axis=0).max(axis=-1)
+    up[:, 1] *= 1.0 - up[:, 0]
+    return up
 
 
 def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), own=None, progress=None) -> list:
@@ -384,13 +402,16 @@ class _Apart:
         n_step = max(2, int(round(STEP_S * self.out[d].fps)))
         meet = sorted(f for f in new if lo <= f < hi)
         for first, stop in _runs(meet, 2 * n_step):
-            place = next((p for p in m.places if first < p[1] + (GIVE_BACK_STEPS[p[2]] + 1) * n_step
-                          and stop > p[0] - (GIVE_BACK_STEPS[p[2]] + 1) * n_step), None)
+            # the frames a place changes: given back, its blend and the swing's step either side
+            place = next((p for p in m.places if first < p[1] + (GIVE_BACK_STEPS[p[2]] + 2) * n_step
+                          and stop > p[0] - (GIVE_BACK_STEPS[p[2]] + 2) * n_step), None)
             if place is None:
-                place = [first, stop, 0]
+                place = [first, stop, 0, True, set()]
                 m.places.append(place)
+            elif place[3] and place[2] < LEGS_ONLY:  # the legs swung clear there meet again: slid
+                place[:] = [min(place[0], first), max(place[1], stop), place[2], False, place[4]]
             else:  # given back there before, and it meets again: further
-                place[:] = [min(place[0], first), max(place[1], stop), place[2] + 1]
+                place[:] = [min(place[0], first), max(place[1], stop), place[2] + 1, True, place[4]]
             if place[2] >= len(GIVE_BACK_STEPS):
                 self.put(d, a, b, _restore(self.out[d], self.placed[d], a, b))
                 return
@@ -401,9 +422,16 @@ class _Apart:
                 if m.level is None:
                     m.level, m.slide = np.zeros(len(w)), np.zeros((len(w), 2))
                 np.maximum(m.level, w, out=m.level)
-                for k in _meeting_legs(self.bodies[d], self.bodies[other], list(range(first, stop))):
+                place[4] |= set(_meeting_legs(self.bodies[d], self.bodies[other], list(range(first, stop))))
+                for k in place[4]:
                     np.maximum(m.slide[:, k], w, out=m.slide[:, k])
-                motion = self.stepped(d, a, b, m.plan, back=(m.level, m.slide))
+                lift = np.zeros_like(m.slide)  # the legs given back that swing clear of the floor
+                for p in m.places:
+                    if p[3] and p[2] < LEGS_ONLY:
+                        wp = _back_weights(len(w), p[0], p[1], (lo, hi), GIVE_BACK_STEPS[p[2]], n_step)
+                        for k in p[4]:
+                            np.maximum(lift[:, k], wp, out=lift[:, k])
+                motion = self.stepped(d, a, b, m.plan, back=(m.level, m.slide, lift))
                 for p in m.places:  # the whole body given back elsewhere in the travel stays so
                     if p[2] >= LEGS_ONLY:
                         motion = _give_back(motion, self.placed[d], p[0], p[1], (lo, hi), GIVE_BACK_STEPS[p[2]])
