@@ -11,11 +11,14 @@ by the time the step lifts it (at speed: a run's short stance), or the dance lif
 travel is about to end — it steps, over ``STEP_S``, to half a stride ahead of where the carried
 foot will be when the step ends, within the leg's reach there (the last step: onto it), lifted by
 a half sine of ``LIFT_M`` and moved across by smootherstep only between its first and last
-``STEP_FLAT`` (a foot near the floor does not slide), and stays where it landed. A held foot
-the dance lifts steps so too, onto where the carried foot is when the dance sets it down again
-(no sooner than a step). A foot the dance has in the air is otherwise left as it is. The legs reach by the engine's two-bone IK
-(:func:`engine.motion.contacts.two_bone_ik`), the foot keeping its world rotation; each step
-ends on the carried foot, so the last frame of a travel is the placed dance's own.
+``STEP_FLAT`` (a foot near the floor does not slide), and stays where it landed. A foot
+the dance lifts steps so too, from where it left the floor (held or not: a foot up as the travel
+begins, or lifted right under the body) onto where the carried foot is when the dance sets it down
+again (no sooner than a step; never set down in the travel: at its end), so it never touches down at
+the body's speed. A foot the dance has up from the travel's start to its end is left as it is.
+The legs reach by the engine's two-bone IK (:func:`engine.motion.contacts.two_bone_ik`), the foot
+keeping its world rotation; each step ends on the carried foot, so the last frame of a travel is
+the placed dance's own.
 """
 from __future__ import annotations
 
@@ -131,16 +134,18 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None
                 break
             far = np.inf if held is None else float(np.hypot(*(c[[0, 2]] - held)))
             if not planted[f]:
-                if held is not None and far > LAND_M:
-                    # It lands where the dance sets it down again, no sooner than a step: carried
-                    # in the air at the body's speed, it came down sliding.
-                    down = np.nonzero(planted[f:b])[0]
-                    n_air = max(n_step, int(down[0]) if len(down) else 0)
-                    step = (f, held.copy(), _landing(carried, f, n_air, b, ahead=False), n_air)
-                    target[f] = [held[0], c[1], held[1]]
-                    touched[f] = True
-                else:
-                    held = None
+                # A foot the dance lifts lands where the dance sets it down again, no sooner than
+                # a step (or, never set down in the travel, on the carried foot at its end): carried
+                # in the air at the body's speed, it came down sliding. Held or not (a foot up as
+                # the travel begins, or lifted right under the body) — it is moving with the body.
+                down = np.nonzero(planted[f:b])[0]
+                if held is None and not len(down):
+                    continue  # up until the travel ends: the dance's own
+                start = c[[0, 2]].copy() if held is None else held.copy()
+                n_air = max(n_step, int(down[0]) if len(down) else b - f)
+                step = (f, start, _landing(carried, f, n_air, b, ahead=False), n_air)
+                target[f] = [start[0], c[1], start[1]]
+                touched[f] = True
                 continue
             if held is None:
                 held = c[[0, 2]].copy()
@@ -218,8 +223,11 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
     at = np.nonzero(near)[0]
     pos, wrot = forward_kinematics(CANONICAL, root[at], placed.local_rot[at])
     dipped = np.abs(root[:, 1] - placed.root_pos[:, 1]) > 0
-    level, slide = (np.zeros(placed.n_frames), np.zeros((placed.n_frames, 2))) if back is None else back
+    if back is None:
+        back = (np.zeros(placed.n_frames), np.zeros((placed.n_frames, 2)))
+    level, slide = back[:2]
     rise = (placed.root_pos[:, 1] - root[:, 1]) * level  # the hips back up by this much (m)
+    swing = _swing(back[2], n_step) * near[:, None] if len(back) > 2 else np.zeros_like(slide)
     for k, side in enumerate(contacts.SIDES):
         if progress is not None:
             progress.check()
@@ -238,7 +246,8 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
                                         first=0.5 * stride if lead == k else None)
         target -= toe
         target += slide[:, k, None] * (ref[:, ankle] - target)
-        touched |= dipped | (slide[:, k] > 0)  # the feet stay where they were while the hips dip
+        target[:, 1] += LIFT_M * swing[:, k]
+        touched |= dipped | (slide[:, k] > 0) | (swing[:, k] > 0)  # the feet stay where they were while the hips dip
         idx = np.nonzero(touched)[0]
         if len(idx):
             r = np.searchsorted(at, idx)
@@ -248,6 +257,20 @@ def step_during_travel(placed: Motion, own: Motion, windows, stride: float = STR
             rot[idx, :] = sub
     root[:, 1] += rise
     return Motion(skeleton=placed.skeleton, root_pos=root, local_rot=rot, fps=fps)
+
+
+def _swing(lift: np.ndarray, n_step: int) -> np.ndarray:
+    """``(F, 2)`` in [0, 1]: how far each foot given back to the slide is lifted, of
+    :data:`LIFT_M` (``lift``: weights as :func:`step_during_travel`'s ``back``): from a
+    step's time before its slide begins to a step's time after it ends, so it leaves the floor where
+    it was held and sets down where its steps go on, instead of sliding along the floor at the
+    body's speed; the right foot not while the left swings (both would be in the air)."""
+    if not lift.any():
+        return np.zeros_like(lift)
+    pad = np.pad(lift, ((n_step, n_step), (0, 0)))
+    up = np.lib.stride_tricks.sliding_window_view(pad, 2 * n_step + 1, axis=0).max(axis=-1)
+    up[:, 1] *= 1.0 - up[:, 0]
+    return up
 
 
 def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), own=None, progress=None,
@@ -407,13 +430,16 @@ class _Apart:
         n_step = max(2, int(round(STEP_S * self.out[d].fps)))
         meet = sorted(f for f in new if lo <= f < hi)
         for first, stop in _runs(meet, 2 * n_step):
-            place = next((p for p in m.places if first < p[1] + (GIVE_BACK_STEPS[p[2]] + 1) * n_step
-                          and stop > p[0] - (GIVE_BACK_STEPS[p[2]] + 1) * n_step), None)
+            # the frames a place changes: given back, its blend and the swing's step either side
+            place = next((p for p in m.places if first < p[1] + (GIVE_BACK_STEPS[p[2]] + 2) * n_step
+                          and stop > p[0] - (GIVE_BACK_STEPS[p[2]] + 2) * n_step), None)
             if place is None:
-                place = [first, stop, 0]
+                place = [first, stop, 0, True, set()]
                 m.places.append(place)
+            elif place[3] and place[2] < LEGS_ONLY:  # the legs swung clear there meet again: slid
+                place[:] = [min(place[0], first), max(place[1], stop), place[2], False, place[4]]
             else:  # given back there before, and it meets again: further
-                place[:] = [min(place[0], first), max(place[1], stop), place[2] + 1]
+                place[:] = [min(place[0], first), max(place[1], stop), place[2] + 1, True, place[4]]
             if place[2] >= len(GIVE_BACK_STEPS):
                 self.put(d, a, b, _restore(self.out[d], self.placed[d], a, b))
                 return
@@ -424,9 +450,16 @@ class _Apart:
                 if m.level is None:
                     m.level, m.slide = np.zeros(len(w)), np.zeros((len(w), 2))
                 np.maximum(m.level, w, out=m.level)
-                for k in _meeting_legs(self.bodies[d], self.bodies[other], list(range(first, stop))):
+                place[4] |= set(_meeting_legs(self.bodies[d], self.bodies[other], list(range(first, stop))))
+                for k in place[4]:
                     np.maximum(m.slide[:, k], w, out=m.slide[:, k])
-                motion = self.stepped(d, a, b, m.plan, back=(m.level, m.slide))
+                lift = np.zeros_like(m.slide)  # the legs given back that swing clear of the floor
+                for p in m.places:
+                    if p[3] and p[2] < LEGS_ONLY:
+                        wp = _back_weights(len(w), p[0], p[1], (lo, hi), GIVE_BACK_STEPS[p[2]], n_step)
+                        for k in p[4]:
+                            np.maximum(lift[:, k], wp, out=lift[:, k])
+                motion = self.stepped(d, a, b, m.plan, back=(m.level, m.slide, lift))
                 for p in m.places:  # the whole body given back elsewhere in the travel stays so
                     if p[2] >= LEGS_ONLY:
                         motion = _give_back(motion, self.placed[d], p[0], p[1], (lo, hi), GIVE_BACK_STEPS[p[2]])
