@@ -368,3 +368,53 @@ def test_a_lock_lets_go_of_a_large_held_offset_no_jerkier_than_release_jerk(fps)
     print(f"{fps:.0f} fps: toe peak jerk after the contact unlocked {free:.0f}, locked {locked_peak:.0f} m/s³")
     assert locked_peak <= free + 1.25 * contacts.RELEASE_JERK
     np.testing.assert_allclose(pos[end + int(0.4 * fps):], src[end + int(0.4 * fps):], atol=1e-6)  # let go
+
+
+def glide_in_walk(raised=0.04, seconds=6.0, fps=30.0, speed=0.6):
+    """:func:`walk`'s steps, each foot coming down early and gliding the swing's last quarter just
+    above the floor (1 cm, slowing to its plant), on a body whose feet all stand ``raised`` metres
+    higher than the canonical rest (Bandai Namco's ankles stand 4 cm up). Returns (motion, planted)."""
+    F = int(round(seconds * fps))
+    t = np.arange(F) / fps
+    cycle = 2 * STEP_S
+    root = np.stack([np.zeros(F), np.full(F, CANONICAL_HIP_HEIGHT - 0.03 + raised), speed * t], axis=1)
+    targets, planted = {}, np.zeros((F, 2), dtype=bool)
+    for k, (side, x, phase) in enumerate((("Left", 0.09, 0.0), ("Right", -0.09, 0.5))):
+        u = ((t / cycle) + phase) % 1.0
+        k_cycle = np.floor((t / cycle) + phase)
+        stance = u < 0.6
+        z_plant = speed * cycle * (k_cycle + 0.3 - phase)
+        swing = np.clip((u - 0.6) / 0.4, 0, 1)
+        z = np.where(stance, z_plant, z_plant + speed * cycle * (0.5 - 0.5 * np.cos(np.pi * swing)))
+        lift = np.where(swing < 0.75, 0.08 * np.sin(np.pi * np.minimum(swing / 0.75, 1.0)), 0.04 * (1 - swing))
+        y = contacts.ANKLE_REST_Y + raised + np.where(stance, 0.0, lift)
+        targets[side] = np.stack([np.full(F, x), y, z], axis=1)
+        planted[:, k] = stance
+    return _pose_feet(root, quat.identity(F), targets, fps), planted
+
+
+@pytest.mark.parametrize("fps", [24.0, 30.0, 50.0])
+def test_a_foot_gliding_in_on_raised_feet_is_held_from_when_it_is_down(fps):
+    """A foot that comes down before it stops, on feet standing 4 cm high: the lock holds it once it
+    is on the floor (within LIFT_M of its own standing height), not only once it is slow, so its
+    ramp in runs in the air. Before, the ramp ran over the glide and the foot slid there."""
+    m, _ = glide_in_walk(fps=fps)
+    pos = m.world_positions()
+    names = m.skeleton.names
+    before = evaluate.foot_skating_ratio(pos, fps, names)
+    assert before > 0.15  # the glide skates by the measure
+    found = contacts.foot_contacts(m, pos)
+    locked = contacts.lock_feet(m, found).world_positions()
+    grow = int(np.ceil(contacts.HOLD_GROW_S * fps - 1e-9))
+    glided = 0
+    for k, side in enumerate(contacts.SIDES):
+        toe = J[f"{side}ToeBase"]
+        for a, b in contacts.intervals(found[:, k])[1:-1]:
+            down = [f for f in range(a - grow, a) if pos[f, toe, 1] < pos[a:b, toe, 1].min() + contacts.LIFT_M]
+            glided += len(down)
+            for f in down:  # on the floor before it stops: already where it is planted
+                assert np.linalg.norm(locked[f, toe, [0, 2]] - locked[a, toe, [0, 2]]) < 0.005, (side, f, a)
+    assert glided >= 8
+    after = evaluate.foot_skating_ratio(locked, fps, names)
+    assert after < 0.75 * before, (before, after)
+    assert evaluate.floor_penetration_frames(locked, fps, names) == 0

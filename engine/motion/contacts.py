@@ -38,6 +38,9 @@ RELEASE_JERK = 4000.0  # m/s³: a ramp out lets go of the held offset no faster 
 MERGE_GAP = 2  # frames: contacts this close are one
 SOFT_REACH = 0.97  # share of the leg's length beyond which IK eases toward full extension
 SPAN_MAX = 0.12  # m: a contact across a join whose two sides stand farther apart is two contacts
+LIFT_M = 0.02  # m: a foot whose heel and toe are both this far above their standing height is in the air
+HOLD_REACH = SPAN_MAX  # m: a held ankle is let go of before the motion's is farther than this
+HOLD_GROW_S = 0.05  # a contact is held at most this much longer on each side (the beats move with the feet)
 HEEL_UP_FROM, HEEL_UP_SPAN = 0.01, 0.03  # heel this far up (m): the toe is the planted point
 CONTACTS_VERSION = 2  # part of the cache key: bump when the detector changes
 
@@ -210,7 +213,7 @@ def _smoothstep(x):
     return x * x * x * (x * (6 * x - 15) + 10)
 
 
-def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = None, release=None):
+def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = None, release=None, hold=None):
     """Per frame lock weight (F,), the interval each frame belongs to (-1 none), and the
     intervals ``[(start, stop)]`` of one foot's contacts inside ``[lo, hi)``.
 
@@ -220,7 +223,8 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
     from one planted place to the next. Contacts with at most ``MERGE_GAP``
     free frames between them are one contact. ``release``: per contact, the
     frames of its ramp out (at least ``BLEND_S``); two ramps that meet share
-    the gap in proportion.
+    the gap in proportion. ``hold``: ``(starts, stops)`` per merged contact, the frames held at
+    full weight (each around its contact; see :func:`held_spans`), the contacts themselves if None.
     """
     F = len(flags)
     hi = F if hi is None else hi
@@ -228,14 +232,15 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
     w = np.zeros(F)
     owner = np.full(F, -1)
     a, b = _merged_contacts(flags, lo, hi)
-    spans = _ramps(a, b, n, lo, hi, release)
+    ha, hb = (a, b) if hold is None else (np.asarray(hold[0], dtype=np.int64), np.asarray(hold[1], dtype=np.int64))
+    spans = _ramps(ha, hb, n, lo, hi, release)
     if len(a):  # every contact's frames at once
         start, end, out = spans
         lens = np.maximum(end - start + 1, 0)
         k = np.repeat(np.arange(len(a)), lens)
         idx = start[k] + np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens)
-        up = np.where(start[k] < a[k], _smoothstep((idx - start[k]) / n), 1.0)
-        down = np.where(end[k] >= b[k], _smoothstep((end[k] - idx) / out[k]), 1.0)
+        up = np.where(start[k] < ha[k], _smoothstep((idx - start[k]) / n), 1.0)
+        down = np.where(end[k] >= hb[k], _smoothstep((end[k] - idx) / out[k]), 1.0)
         _, first_from_end = np.unique(idx[::-1], return_index=True)
         last = len(idx) - 1 - first_from_end  # where two contacts meet, the later one's frame
         w[idx[last]] = np.minimum(up, down)[last]
@@ -324,17 +329,47 @@ def _planted(pos, foot_world, ankle, toe, a, frames):
     return (1 - heel_up) * pos[a, ankle][..., [0, 2]] + heel_up * on_toe
 
 
-def _release_frames(pos, wrot, ankle, toe, ivs, fps) -> np.ndarray:
-    """Frames of each contact's ramp out ``(len(ivs),)``: long enough that letting go of ``d``,
-    the held ankle's offset from the motion's at the contact's last frame, over a smootherstep
-    (peak third derivative 60·d/T³) stays within ``RELEASE_JERK``. All contacts at once."""
-    if not ivs:
+def _release_frames(pos, wrot, ankle, toe, a, f, fps) -> np.ndarray:
+    """Frames of each contact's ramp out ``(len(a),)``: long enough that letting go of ``d``,
+    the ankle held since frame ``a`` away from the motion's at ``f``, the last frame held at full
+    weight, over a smootherstep (peak third derivative 60·d/T³) stays within ``RELEASE_JERK``.
+    All contacts at once."""
+    if not len(a):
         return np.zeros(0, dtype=np.int64)
-    a = np.array([iv[0] for iv in ivs], dtype=np.int64)
-    f = np.array([iv[1] for iv in ivs], dtype=np.int64) - 1
     held = _planted(pos, _held_foot(wrot, ankle, a, f), ankle, toe, a, f)
     d = np.linalg.norm(held - pos[f, ankle][:, [0, 2]], axis=-1)
     return np.ceil((60.0 * d / RELEASE_JERK) ** (1.0 / 3.0) * fps).astype(np.int64)
+
+
+def held_spans(pos, wrot, ankle, toe, a, b, lo: int, hi: int, fps: float):
+    """The frames each contact ``[a, b)`` holds its foot at full weight, ``(starts, stops)`` int
+    arrays: the contact grown on each side by the frames its foot is still on the floor before it
+    goes up in the air, at most ``HOLD_GROW_S``, so that the lock's ramps run in the air rather
+    than with the foot sliding along the floor.
+
+    On the floor: the heel (ankle) or the toe within ``LIFT_M`` of its lowest height in the
+    contact: each take's own standing height, whatever height its skeleton's foot joints stand
+    at. A side grows only if the foot is in the air before the neighbouring contact and before
+    the held ankle lies ``HOLD_REACH`` from the motion's; a foot that slides to its next place
+    keeps its contacts as they were, their ramps meeting in the gap.
+    """
+    ha, hb = a.copy(), b.copy()
+    grow = int(np.ceil(HOLD_GROW_S * fps - 1e-9))
+    for k in range(len(a)):
+        s_heel, s_toe = pos[a[k]:b[k], ankle, 1].min(), pos[a[k]:b[k], toe, 1].min()
+        after = np.arange(b[k], a[k + 1] if k + 1 < len(a) else hi)
+        before = np.arange(a[k] - 1, (hb[k - 1] if k else lo) - 1, -1)  # walking back from the contact
+        for frames, sign in ((after, 1), (before, -1)):
+            held = _planted(pos, _held_foot(wrot, ankle, a[k], frames), ankle, toe, a[k], frames)
+            floor = (pos[frames, ankle, 1] < s_heel + LIFT_M) | (pos[frames, toe, 1] < s_toe + LIFT_M)
+            near = np.linalg.norm(held - pos[frames, ankle][:, [0, 2]], axis=-1) < HOLD_REACH
+            stop = np.nonzero(~(floor & near))[0]
+            if len(stop) and not floor[stop[0]]:  # up in the air first: held until then
+                if sign > 0:
+                    hb[k] = b[k] + min(int(stop[0]), grow)
+                else:
+                    ha[k] = a[k] - min(int(stop[0]), grow)
+    return ha, hb
 
 
 def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None = None, joins=()) -> Motion:
@@ -353,9 +388,10 @@ def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None 
     for k, side in enumerate(SIDES):
         _, _, ankle, toe = _leg(side)
         flags = _split_far_joins(np.asarray(contacts[:, k], dtype=bool).copy(), pos[:, ankle], joins, motion.fps)
-        _, _, ivs = lock_weights(flags, motion.fps, lo, hi)
-        release = _release_frames(pos, wrot, ankle, toe, ivs, motion.fps)
-        w, owner, ivs = lock_weights(flags, motion.fps, lo, hi, release)
+        a, b = _merged_contacts(flags, lo, hi)
+        hold = held_spans(pos, wrot, ankle, toe, a, b, lo, hi, motion.fps)
+        release = _release_frames(pos, wrot, ankle, toe, a, hold[1] - 1, motion.fps)
+        w, owner, ivs = lock_weights(flags, motion.fps, lo, hi, release, hold)
         target = pos[:, ankle].copy()
         foot_world = wrot[:, ankle].copy()
         # Every frame a contact owns at once, each held at its own contact's first frame.
