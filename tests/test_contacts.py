@@ -418,3 +418,27 @@ def test_a_foot_gliding_in_on_raised_feet_is_held_from_when_it_is_down(fps):
     after = evaluate.foot_skating_ratio(locked, fps, names)
     assert after < 0.75 * before, (before, after)
     assert evaluate.floor_penetration_frames(locked, fps, names) == 0
+
+
+def test_a_nearly_straight_leg_bent_by_the_ik_bends_where_its_knee_points():
+    """A straight leg's few degrees of bend turn about freely from frame to frame (the bend plane of a
+    near-straight knee is noise). Asked to reach 12 cm higher, the IK bends it where the knee points
+    (its +Z), the same way in every frame; before, it bent in the noise's plane and the knee swung
+    round the leg (a lock-made 68,000 m/s³ knee peak at a Bandai Namco join, 50 fps)."""
+    F = 24
+    m = rest_motion(F, 30.0)
+    turn = np.linspace(0.0, np.pi, F)  # the 2° bend's axis turns half a circle about the shin
+    axis = np.stack([np.cos(turn), np.zeros(F), np.sin(turn)], axis=1)
+    m.local_rot[:, J["LeftLeg"]] = np.concatenate([axis * np.sin(np.radians(1.0)), np.full((F, 1), np.cos(np.radians(1.0)))], 1)
+    pos, wrot = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
+    target = pos[:, J["LeftFoot"]] + [0.0, 0.12, 0.0]
+    rot = m.local_rot.copy()
+    contacts.two_bone_ik(rot, wrot, pos, "Left", target)
+    out, _ = forward_kinematics(CANONICAL, m.root_pos, rot)
+    assert np.abs(out[:, J["LeftFoot"]] - target).max() < 0.005
+    knee = out[:, J["LeftLeg"]]
+    # The knee follows the ankle's 1.5 cm circle smoothly, not round the leg.
+    assert np.linalg.norm(np.diff(knee, axis=0), axis=1).max() < 0.005
+    knee_fwd = quat.apply(wrot[:, J["LeftLeg"]], np.array([0.0, 0.0, 1.0]))
+    hip = out[:, J["LeftUpLeg"]]
+    assert np.all(np.sum((knee - hip) * knee_fwd, axis=1) > 0.05)  # bent forward, where the knee points

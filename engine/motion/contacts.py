@@ -41,6 +41,7 @@ SPAN_MAX = 0.12  # m: a contact across a join whose two sides stand farther apar
 LIFT_M = 0.02  # m: a foot whose heel and toe are both this far above their standing height is in the air
 HOLD_REACH = SPAN_MAX  # m: a held ankle is let go of before the motion's is farther than this
 HOLD_GROW_S = 0.05  # a contact is held at most this much longer on each side (the beats move with the feet)
+STRAIGHT_SIN, STRAIGHT_SPAN = 0.05, 0.15  # sine of the knee's bend: below, a leg bends where its knee points
 HEEL_UP_FROM, HEEL_UP_SPAN = 0.01, 0.03  # heel this far up (m): the toe is the planted point
 CONTACTS_VERSION = 2  # part of the cache key: bump when the detector changes
 
@@ -165,10 +166,27 @@ def two_bone_ik(local_rot: np.ndarray, world_rot: np.ndarray, pos: np.ndarray, s
     """
     hip, knee, ankle, _ = _leg(side)
     parent = CANONICAL.parents[hip]
-    a, b, c = pos[:, hip], pos[:, knee], pos[:, ankle]
-    a_gr, b_gr = world_rot[:, hip], world_rot[:, knee]
     if foot_world is None:
         foot_world = world_rot[:, ankle]
+    idx = np.nonzero(_bend_leg(local_rot, world_rot, pos, side, target, foot_world))[0]
+    if len(idx):  # bent where the knee points, off the plane it was turned in: once more, from there
+        sub = local_rot[idx]
+        wr, p = world_rot[idx].copy(), pos[idx].copy()
+        wr[:, hip] = quat.mul(world_rot[idx, parent], sub[:, hip])
+        wr[:, knee] = quat.mul(wr[:, hip], sub[:, knee])
+        p[:, knee] = p[:, hip] + quat.apply(wr[:, hip], CANONICAL.offsets[knee])
+        p[:, ankle] = p[:, knee] + quat.apply(wr[:, knee], CANONICAL.offsets[ankle])
+        _bend_leg(sub, wr, p, side, target[idx], foot_world[idx])
+        local_rot[idx] = sub
+
+
+def _bend_leg(local_rot, world_rot, pos, side, target, foot_world) -> np.ndarray:
+    """One pass of :func:`two_bone_ik`, in place; returns ``(N,)`` bool: the frames whose leg was
+    nearly straight and was bent (partly) where its knee points, not exactly in its own plane."""
+    hip, knee, ankle, _ = _leg(side)
+    parent = CANONICAL.parents[hip]
+    a, b, c = pos[:, hip], pos[:, knee], pos[:, ankle]
+    a_gr, b_gr = world_rot[:, hip], world_rot[:, knee]
     lab = np.linalg.norm(b - a, axis=-1)
     lcb = np.linalg.norm(c - b, axis=-1)
     _, lat = _norm(target - a)
@@ -191,7 +209,14 @@ def two_bone_ik(local_rot: np.ndarray, world_rot: np.ndarray, pos: np.ndarray, s
     bend, bn = _norm(np.cross(c - a, b - a))
     fwd = quat.apply(b_gr, np.array([0.0, 0.0, 1.0]))
     alt, _ = _norm(np.cross(c - a, fwd))
-    axis0 = np.where((bn > 1e-4)[:, None], bend, alt)
+    # A leg nearly straight bends where its knee points (the knee's +Z, calibrated on the take's
+    # bent frames), not in the plane of its few degrees of bend, which turns about freely from frame
+    # to frame: a leg the lock bends far from such a pose would swing its knee across (measured: 23 cm
+    # in one frame at 50 fps, 68,000 m/s³ at a join). Blended in between, so the plane never jumps.
+    sin_bend = bn / np.maximum(np.linalg.norm(c - a, axis=-1) * lab, 1e-9)
+    s = _smoothstep((sin_bend - STRAIGHT_SIN) / STRAIGHT_SPAN)[:, None]
+    axis0, an = _norm(s * bend + (1 - s) * alt)
+    axis0 = np.where((an > 1e-6)[:, None] & (bn > 1e-4)[:, None], axis0, alt)
     r0 = _axis_angle(quat.apply(quat.conj(a_gr), axis0), ac_ab_1 - ac_ab_0)
     r1 = _axis_angle(quat.apply(quat.conj(b_gr), axis0), ba_bc_1 - ba_bc_0)
     hip_local = quat.mul(local_rot[:, hip], r0)
@@ -205,6 +230,7 @@ def two_bone_ik(local_rot: np.ndarray, world_rot: np.ndarray, pos: np.ndarray, s
     local_rot[:, knee] = knee_local
     knee_world = quat.mul(hip_world, knee_local)
     local_rot[:, ankle] = quat.normalize(quat.mul(quat.conj(knee_world), foot_world))
+    return s[:, 0] < 1.0
 
 
 def _smoothstep(x):
@@ -213,7 +239,8 @@ def _smoothstep(x):
     return x * x * x * (x * (6 * x - 15) + 10)
 
 
-def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = None, release=None, hold=None):
+def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = None, release=None, hold=None,
+                 take=None):
     """Per frame lock weight (F,), the interval each frame belongs to (-1 none), and the
     intervals ``[(start, stop)]`` of one foot's contacts inside ``[lo, hi)``.
 
@@ -224,7 +251,8 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
     free frames between them are one contact. ``release``: per contact, the
     frames of its ramp out (at least ``BLEND_S``); two ramps that meet share
     the gap in proportion. ``hold``: ``(starts, stops)`` per merged contact, the frames held at
-    full weight (each around its contact; see :func:`held_spans`), the contacts themselves if None.
+    full weight (each around its contact; see :func:`held_spans`), the contacts themselves if None;
+    ``take``: per contact, the frames of its ramp in (at least ``BLEND_S``).
     """
     F = len(flags)
     hi = F if hi is None else hi
@@ -233,13 +261,13 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
     owner = np.full(F, -1)
     a, b = _merged_contacts(flags, lo, hi)
     ha, hb = (a, b) if hold is None else (np.asarray(hold[0], dtype=np.int64), np.asarray(hold[1], dtype=np.int64))
-    spans = _ramps(ha, hb, n, lo, hi, release)
+    spans = _ramps(ha, hb, n, lo, hi, release, take)
     if len(a):  # every contact's frames at once
-        start, end, out = spans
+        start, end, out, n = spans
         lens = np.maximum(end - start + 1, 0)
         k = np.repeat(np.arange(len(a)), lens)
         idx = start[k] + np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens)
-        up = np.where(start[k] < ha[k], _smoothstep((idx - start[k]) / n), 1.0)
+        up = np.where(start[k] < ha[k], _smoothstep((idx - start[k]) / n[k]), 1.0)
         down = np.where(end[k] >= hb[k], _smoothstep((end[k] - idx) / out[k]), 1.0)
         _, first_from_end = np.unique(idx[::-1], return_index=True)
         last = len(idx) - 1 - first_from_end  # where two contacts meet, the later one's frame
@@ -261,23 +289,28 @@ def _merged_contacts(flags, lo: int, hi: int):
     return a[first], b[last]
 
 
-def _ramps(a, b, n: int, lo: int, hi: int, release=None):
-    """Each contact's lock ``(start, end, out)`` (int arrays): ``n`` frames of ramp before it and
-    ``out`` (its ``release``, at least ``n``) after it, or, where two contacts are closer than two
-    ramps, both ramps meeting at zero in the gap in proportion (reaching into the contacts if
-    need be)."""
-    out = np.full(len(a), n, dtype=np.int64) if release is None else \
-        np.maximum(n, np.asarray(release, dtype=np.int64))
+def _ramps(a, b, n: int, lo: int, hi: int, release=None, take=None):
+    """Each contact's lock ``(start, end, out, into)`` (int arrays): ``into`` frames of ramp before it
+    (its ``take``, at least ``n``) and ``out`` (its ``release``, at least ``n``) after it, or, where
+    two contacts are closer than two ramps, both ramps meeting at zero in the gap in proportion
+    (reaching into the contacts if need be)."""
+    def at_least_n(frames):
+        return np.full(len(a), n, dtype=np.int64) if frames is None else \
+            np.maximum(n, np.asarray(frames, dtype=np.int64))
+
+    out, into = at_least_n(release), at_least_n(take)
     prev = np.concatenate([[n], out[:-1]]).astype(np.int64)  # the ramp out of the contact before
+    into_next = np.append(into[1:], n).astype(np.int64)  # the ramp into the contact after
     before = np.concatenate([[np.iinfo(np.int64).max], a[1:] - b[:-1]])  # free frames before each
     after = np.append(before[1:], np.iinfo(np.int64).max)
     b_prev = np.concatenate([[0], b[:-1]])
     a_next = np.append(a[1:], 0)
-    meet_in = before < prev + n + 1
-    meet_out = after < out + n + 1
-    start = np.where(meet_in, b_prev + np.where(meet_in, before, 0) * prev // (prev + n), np.maximum(lo, a - n))
-    end = np.where(meet_out, b + np.where(meet_out, a_next - b, 0) * out // (out + n), np.minimum(hi - 1, b + out - 1))
-    return start.astype(np.int64), end.astype(np.int64), out
+    meet_in = before < prev + into + 1
+    meet_out = after < out + into_next + 1
+    start = np.where(meet_in, b_prev + np.where(meet_in, before, 0) * prev // (prev + into), np.maximum(lo, a - into))
+    end = np.where(meet_out, b + np.where(meet_out, a_next - b, 0) * out // (out + into_next),
+                   np.minimum(hi - 1, b + out - 1))
+    return start.astype(np.int64), end.astype(np.int64), out, into
 
 
 def _yaw_only(q):
@@ -329,16 +362,32 @@ def _planted(pos, foot_world, ankle, toe, a, frames):
     return (1 - heel_up) * pos[a, ankle][..., [0, 2]] + heel_up * on_toe
 
 
+def _jerk_frames(d, fps) -> np.ndarray:
+    """Frames a smootherstep needs to move ``d`` metres (peak third derivative 60·d/T³) within
+    ``RELEASE_JERK``."""
+    return np.ceil((60.0 * np.asarray(d) / RELEASE_JERK) ** (1.0 / 3.0) * fps).astype(np.int64)
+
+
 def _release_frames(pos, wrot, ankle, toe, a, f, fps) -> np.ndarray:
     """Frames of each contact's ramp out ``(len(a),)``: long enough that letting go of ``d``,
     the ankle held since frame ``a`` away from the motion's at ``f``, the last frame held at full
-    weight, over a smootherstep (peak third derivative 60·d/T³) stays within ``RELEASE_JERK``.
-    All contacts at once."""
+    weight, over a smootherstep stays within ``RELEASE_JERK`` (:func:`_jerk_frames`). All
+    contacts at once; :func:`_take_frames` is the same for a ramp in."""
     if not len(a):
         return np.zeros(0, dtype=np.int64)
     held = _planted(pos, _held_foot(wrot, ankle, a, f), ankle, toe, a, f)
-    d = np.linalg.norm(held - pos[f, ankle][:, [0, 2]], axis=-1)
-    return np.ceil((60.0 * d / RELEASE_JERK) ** (1.0 / 3.0) * fps).astype(np.int64)
+    return _jerk_frames(np.linalg.norm(held - pos[f, ankle][:, [0, 2]], axis=-1), fps)
+
+
+def _take_frames(pos, wrot, ankle, toe, a, first, fps) -> np.ndarray:
+    """Frames of each contact's ramp in: long enough that taking hold of the ankle planted at
+    ``a`` from the motion's at ``first - 1``, the frame before the first held at full weight,
+    stays within ``RELEASE_JERK``."""
+    if not len(a):
+        return np.zeros(0, dtype=np.int64)
+    f = np.maximum(first - 1, 0)
+    held = _planted(pos, _held_foot(wrot, ankle, a, f), ankle, toe, a, f)
+    return _jerk_frames(np.linalg.norm(held - pos[f, ankle][:, [0, 2]], axis=-1), fps)
 
 
 def held_spans(pos, wrot, ankle, toe, a, b, lo: int, hi: int, fps: float):
@@ -391,7 +440,8 @@ def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None 
         a, b = _merged_contacts(flags, lo, hi)
         hold = held_spans(pos, wrot, ankle, toe, a, b, lo, hi, motion.fps)
         release = _release_frames(pos, wrot, ankle, toe, a, hold[1] - 1, motion.fps)
-        w, owner, ivs = lock_weights(flags, motion.fps, lo, hi, release, hold)
+        take = _take_frames(pos, wrot, ankle, toe, a, hold[0], motion.fps)
+        w, owner, ivs = lock_weights(flags, motion.fps, lo, hi, release, hold, take)
         target = pos[:, ankle].copy()
         foot_world = wrot[:, ankle].copy()
         # Every frame a contact owns at once, each held at its own contact's first frame.
