@@ -12,7 +12,8 @@ import pytest
 from engine.library.store import Library
 from engine.search import map_update as mu
 from engine.search import move_map as mm
-from engine.search.map_neighbours import exact_neighbours, neighbour_agreement, offered_neighbours, sim_neighbours
+from engine.search.map_neighbours import (exact_neighbours, neighbour_agreement, offered_neighbours, ranked_candidates,
+                                          sim_neighbours)
 from engine.search.similarity import pair_similarity
 from test_motion_beats import periodic_motion
 from test_move_map import library, varied_moves  # noqa: F401  (library: four generated takes, a fixture)
@@ -149,3 +150,53 @@ def test_a_take_cut_again_and_its_undo_keep_the_map_and_its_lists_coherent(libra
     undone = mm.move_map(library)
     _coherent(undone, library)
     assert mm.stored_map(library).revision == library.revision
+
+
+def test_new_points_are_placed_at_their_listed_moves_weighted_by_sim_and_islands_by_their_nearest_old(monkeypatch):
+    monkeypatch.setattr(mu, "SPREAD", 0.0)  # the weighted means themselves
+    f = varied_moves(40, seed=2)
+    traj = f.traj[:8].copy()
+    traj[6], traj[7] = traj[1], traj[2]  # the island's moves: copies of old moves 1 and 2
+    xy = np.zeros((8, 2))
+    xy[:4] = [[0, 0], [10, 0], [0, 10], [10, 10]]
+    idx = np.array([[1, 2, 3]] * 4 + [[0, 1, 5], [4, 3, -1], [7, -1, -1], [6, -1, -1]])
+    sim = np.array([[0.9, 0.8, 0.7]] * 4 + [[0.9, 0.9, 0.5], [0.9, 0.8, -np.inf], [0.9, -np.inf, -np.inf],
+                                           [0.9, -np.inf, -np.inf]], np.float32)
+    got = mu.placed_from_lists(SimpleNamespace(traj=traj), xy, idx, sim, np.arange(8) >= 4)
+    assert np.array_equal(got[:4], xy[:4])  # old points stay
+    assert np.allclose(got[4], (xy[0] + xy[1]) / 2)  # equal Sim, equal weights; row 5 not placed yet: left out
+    assert np.allclose(got[5], xy[3])  # its listed new move not placed when it was: its old one only
+    # 6 and 7 list only each other: each at the weighted mean of its 3 nearest old moves found
+    found, found_sim = ranked_candidates(SimpleNamespace(traj=traj), np.array([6, 7]), np.arange(4), 3)
+    for row, top, s_old in zip((6, 7), found, found_sim):
+        d = -np.log(np.minimum(s_old.astype(np.float64), 1.0))
+        w = np.exp(-(d - d[0]) / (d[2] - d[0]))
+        assert top[0] == row - 5 and np.allclose(got[row], (w[:, None] * xy[top]).sum(0) / w.sum())
+
+
+def test_a_group_of_new_moves_that_list_only_each_other_lands_by_its_nearest_old_moves_not_on_one_spot():
+    f, n_old, ids = _held_out(600, seed=3)
+    N = len(ids)
+    old_traj = f.traj[:n_old]
+    like = 7  # the new takes: variations of one move beside an old one, nearer each other than it
+    rng = np.random.default_rng(0)
+    centre = old_traj[like] + 0.05 * rng.normal(size=old_traj.shape[1]) / np.sqrt(old_traj.shape[1])
+    f.traj[n_old:] = centre + 0.001 * rng.normal(size=(N - n_old, f.traj.shape[1])) / np.sqrt(old_traj.shape[1])
+    f.traj[n_old:] /= np.linalg.norm(f.traj[n_old:], axis=1, keepdims=True)
+    first = mm.update_map(SimpleNamespace(traj=old_traj), ids[:n_old], None, "r1")
+    grown = mm.update_map(f, ids, first, "r2")
+    assert (grown.lists[n_old:] >= n_old).all()  # an island: no new row lists an old move
+    size = np.ptp(first.xy, axis=0).max()
+    assert np.median(np.linalg.norm(grown.xy[n_old:] - first.xy[like], axis=1)) < 0.1 * size
+    assert len(np.unique(np.round(grown.xy[n_old:], 6), axis=0)) == N - n_old  # none on another's spot (main: 58)
+
+
+def test_an_update_with_lists_reads_them_and_runs_no_second_search_nor_opentsnes_transform(monkeypatch):
+    f, n_old, ids = _held_out()
+    first = mm.update_map(SimpleNamespace(traj=f.traj[:n_old]), ids[:n_old], None, "r1")
+    monkeypatch.setattr(mm, "place_new", _no("placed by openTSNE's transform"))
+    monkeypatch.setattr(mm, "sim_neighbours", _no("a second search for the new rows' nearest old moves"))
+    grown = mm.update_map(f, ids, first, "r2")
+    new = np.arange(n_old, len(ids))
+    truth = exact_neighbours(f, new)
+    assert neighbour_agreement(grown.xy, truth, new) >= 0.85  # (0.9; openTSNE's transform and the step 0.92)

@@ -25,12 +25,23 @@ order, with the library revision they were made for, and *grown* here:
    offered both ways; up to ``JOIN_ROUNDS`` rounds, until no list changes.
    Only the changed rows are read: the rest of the library's lists stand.
 
-Then the new points are placed (openTSNE's ``transform`` against the old
-points, :func:`engine.search.move_map.place_new`) and the last step is run with
-every point held except the new ones and the old ones whose lists changed
-(``refined_layout(..., held=...)``). An old point moves only when its own list
-changed, and then only beside the moves it lists: the map a creator knows stays
-where it was (docs/decisions/039 measures how far it moves).
+Then the new points are placed *from their grown lists*
+(:func:`placed_from_lists`): each at the mean of the listed moves already on the
+map, weighted by ``exp(−(d − d₁)/h)`` (``d = −log Sim``, ``h`` the gap from the
+nearest to the 3rd), new moves listing only new moves placed once those are;
+and the last step is run with every point held except the new ones and the old
+ones whose lists changed (``refined_layout(..., held=...)``). An old point moves
+only when its own list changed, and then only beside the moves it lists: the map
+a creator knows stays where it was (docs/decisions/039 measures how far it moves).
+
+The placement reads nothing but the lists the update grows anyway: no second
+search for the new rows' nearest old moves and no t-SNE gradient against the
+old map (openTSNE's ``transform``, which :func:`engine.search.move_map.place_new`
+still runs for a map stored without lists). The last step, which places by the
+map's own hits, makes up for a placement that knows nothing of the plane: on the
+shared library, half its takes added, 0.470 / 0.458 of the new takes' neighbours
+against 0.440 / 0.452 placed by the transform; at 100,000 segments the update
+costs a tenth of what it did (docs/decisions/045).
 """
 from __future__ import annotations
 
@@ -43,6 +54,7 @@ from engine.search.map_refine import refined_layout
 from engine.search.similarity import pair_similarity
 
 OLD_REACH = 0.05  # an old point moves at most this share of the map's size (docs/decisions/039)
+SPREAD = 0.5  # a placed point's random step, in the old map's median nearest distances
 _PAIRS = 1 << 21  # (row, move) pairs weighed at once in a join: about 60 MB
 
 
@@ -115,20 +127,63 @@ def _joined(feats, idx, sim, rows):
     return idx, sim, changed
 
 
+def placed_from_lists(feats, xy, idx, sim, new, *, seed: int = 0) -> np.ndarray:
+    """``xy (N, 2)`` with the ``new (N,) bool`` rows placed from their lists ``idx, sim
+    (N, k)`` (``-1``: a hole): each at the weighted mean of its listed moves already
+    placed (the module docstring), in rounds until every new row is; a new row whose
+    list reaches no old move (a group of new moves that list only each other) at the
+    weighted mean of its ``k`` nearest old moves. Each then a random step of
+    ``SPREAD`` times the old map's median nearest distance, so that moves placed on
+    the same mean do not sit on one spot. ``(N, 2) float64``; the old rows as they were."""
+    xy = np.array(xy, dtype=np.float64)
+    new = np.asarray(new, dtype=bool)
+    placed = ~new
+    old = np.flatnonzero(placed)
+    if not new.any() or not len(old):
+        return xy
+    todo = np.flatnonzero(new)
+    nb, w = idx[todo], _mean_weights(idx[todo], sim[todo])
+    while len(todo):
+        on = w * placed[np.maximum(nb, 0)]
+        go = on.sum(axis=1) > 0
+        if not go.any():  # what is left lists no placed move: its nearest old moves
+            nb, s = ranked_candidates(feats, todo, old, idx.shape[1])
+            w, go = _mean_weights(nb, s), np.ones(len(todo), dtype=bool)
+            on = w
+        xy[todo[go]] = (xy[np.maximum(nb[go], 0)] * on[go][..., None]).sum(axis=1) / on[go].sum(axis=1)[:, None]
+        placed[todo[go]] = True
+        todo, nb, w = todo[~go], nb[~go], w[~go]
+    if len(old) > 1:
+        from scipy.spatial import cKDTree
+
+        gap = np.median(cKDTree(xy[old]).query(xy[old], 2)[0][:, 1])
+        xy[new] += SPREAD * gap * np.random.default_rng(seed).normal(size=(int(new.sum()), 2))
+    return xy
+
+
+def _mean_weights(nb, sim) -> np.ndarray:
+    """``(n, k)`` weights ``exp(−(d − d₁)/h)`` of listed moves ``nb`` (``-1``: none, weight 0)."""
+    d = -np.log(np.maximum(np.where(nb >= 0, sim, 1e-12).astype(np.float64), 1e-12))
+    third = d[:, min(2, d.shape[1] - 1)]
+    return np.exp(-(d - d[:, :1]) / np.maximum(third - d[:, 0], 1e-3)[:, None]) * (nb >= 0)
+
+
 def refined_update(feats, xy, at, lists, sims, *, seed: int = 0,
                    progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A map whose rows sit at ``xy (N, 2)`` (old points where they were, new ones
-    placed), ``at (N,)`` each row's old map position (``-1``: new), ``lists, sims``
-    the old map's lists: ``(xy (N, 2) float32, idx (N, k), sim (N, k), moved (N,) bool)``,
-    the lists grown and the new points and the old ones whose lists changed refined,
-    ``moved`` the points that were free to move."""
+    """A map whose old rows sit at ``xy (N, 2)`` (the new rows' values are not read),
+    ``at (N,)`` each row's old map position (``-1``: new), ``lists, sims`` the old
+    map's lists: ``(xy (N, 2) float32, idx (N, k), sim (N, k), moved (N,) bool)``, the
+    lists grown, the new points placed from them (:func:`placed_from_lists`) and
+    refined with the old ones whose lists changed, ``moved`` the points that were
+    free to move."""
     progress = progress or NULL
+    new = np.asarray(at) < 0
     idx, sim = carried_lists(lists, sims, at)
     idx, sim, changed = grown_neighbours(feats, idx, sim, progress=progress.sub(0, 0.6))
-    free = changed | (np.asarray(at) < 0)
+    xy = placed_from_lists(feats, xy, idx, sim, new, seed=seed)
+    free = changed | new
     if (idx < 0).any():  # a library smaller than a list: nothing to refine against
-        return np.asarray(xy, dtype=np.float32), idx, sim, np.zeros(len(idx), dtype=bool)
-    xy = np.asarray(xy, dtype=np.float64)
+        return xy.astype(np.float32), idx, sim, np.zeros(len(idx), dtype=bool)
     reach = np.where(np.asarray(at) < 0, np.inf, OLD_REACH * np.ptp(xy, axis=0).max())
     out = refined_layout(xy, idx, seed=seed, held=~free, reach=reach, progress=progress.sub(0.6, 1.0))
     return out.astype(np.float32), idx, sim, free

@@ -48,20 +48,21 @@ by 0.002), and even a 3-D t-SNE keeps only 0.52. UMAP (umap-learn, same lists)
 0.35 on the shared library and at 20,000, and a numba compile of tens of seconds
 on its first use; the first two principal axes 0.13, 0.02, 0.01.
 
-**New takes** (:func:`update_map`; docs/decisions/039): each new segment is
-placed at the median of its nearest old moves' positions and moved by the
-t-SNE gradient with the old points held (openTSNE's ``transform``, on its
-``PLACE_NEIGHBOURS`` nearest old moves; :func:`place_new`; without openTSNE
-the weighted mean of its ``MAP_NEIGHBOURS`` nearest old moves, weights
-``exp(−(d − d₁)/h)``, ``d = −log Sim``, relaxed against its new neighbours).
-Then the stored neighbour lists are grown with the new moves and the last step
-is run on the new points and the old points whose lists changed, an old point
+**New takes** (:func:`update_map`; docs/decisions/039 and 045): the stored
+neighbour lists are grown with the new moves, each new segment is placed at the
+weighted mean of the listed moves already on the map (``exp(−(d − d₁)/h)``,
+``d = −log Sim``; :func:`engine.search.map_update.placed_from_lists`), and the last
+step is run on the new points and the old points whose lists changed, an old point
 within ``OLD_REACH`` (5 %) of the map's size of where it was; every other old
-point stays exactly where it was (:mod:`engine.search.map_update`). The bench's
-last 5 % of the shared takes: 0.346 placed, 0.404 placed and refined, 0.483 laid
-out whole; 8 % of the old points move, a median 0.015 of the map's size. A map
+point stays exactly where it was (:mod:`engine.search.map_update`). Half the
+shared takes added (three splits, three seeds): the new takes keep 0.455–0.489 of
+their neighbours (openTSNE's transform then the same step: 0.442–0.493; laid out
+whole 0.50), 8 % of the old points move, a median 0.015 of the map's size. A map
 stored without lists (before record 039) is updated by placement only, as
-before. When more than ``RELAYOUT_SHARE`` of the library is new, the whole map
+before: at the median of its ``PLACE_NEIGHBOURS`` nearest old moves and moved by
+the t-SNE gradient with the old points held (openTSNE's ``transform``;
+:func:`place_new`; without openTSNE the weighted mean of its ``MAP_NEIGHBOURS``
+nearest old moves, relaxed against its new neighbours). When more than ``RELAYOUT_SHARE`` of the library is new, the whole map
 is laid out again, started from the old positions and the new ones so placed
 (``MoveMap.relaid``): the old points then move a median 0.039 of the map's size
 (after the best similarity transform), the agreement 0.524 (record 031).
@@ -320,14 +321,14 @@ def update_map(feats, ids, old: MoveMap | None, revision: str, *, seed: int = 0,
         kept = np.flatnonzero(at >= 0)
         new = np.flatnonzero(at < 0)
         if len(kept) >= 4 and len(new) <= RELAYOUT_SHARE * N:
-            xy = np.empty((N, 2), dtype=np.float32)
+            xy = np.zeros((N, 2), dtype=np.float32)
             xy[kept] = old.xy[at[kept]]
-            xy[new] = place_new(feats, old.xy[at[kept]], kept, new, progress=progress.sub(0.0, 0.3))
             placed = int(old.placed + len(new))
             if old.lists is None:  # stored before the lists were (docs/decisions/031): placed only
+                xy[new] = place_new(feats, old.xy[at[kept]], kept, new, progress=progress)
                 return MoveMap(ids, xy, revision, placed=placed)
-            xy, lists, sims, _ = refined_update(feats, xy, at, old.lists, old.list_sims, seed=seed,
-                                                progress=progress.sub(0.3, 1.0))
+            # placed from the grown lists, not by openTSNE's transform (docs/decisions/045)
+            xy, lists, sims, _ = refined_update(feats, xy, at, old.lists, old.list_sims, seed=seed, progress=progress)
             return MoveMap(ids, xy, revision, placed=placed, lists=lists, list_sims=sims)
         if len(kept) >= 4:  # laid out again, from where the old points were
             init = np.empty((N, 2), dtype=np.float64)
