@@ -2,7 +2,8 @@
 the panel's pan/zoom frame rate.
 
     python bench/bench_move_map.py [--size 100000] [--queries 300] [--db LIB.sqlite] [--no-fps]
-        [--relayout] [--umap] [--no-new-takes] [--new-share 0.05] [--update-only] [--seed N] [--screenshot PNG]
+        [--relayout] [--umap] [--no-new-takes] [--new-share 0.05] [--split S] [--transform] [--update-only]
+        [--seed N] [--screenshot PNG]
 
 Libraries (the "moves" signatures and the loudness are all a map reads):
 
@@ -20,14 +21,17 @@ and the process's peak memory and its growth during the layout (``ru_maxrss``); 
 the map that are among its 10 nearest moves under the exact ``Sim``) of the map, of
 the first two principal axes, of a random layout (and of UMAP with ``--umap``, when
 umap-learn is installed) and the bytes the map takes stored in a library; then *new takes*:
-the last 5% (``--new-share``) of the library's takes left out, the rest laid out (its CPU
-seconds and traced peak memory), the 5% placed against it (``place_new``) and the map
-updated (``map_update.refined_update``: the lists grown, the new points and the old ones
-whose lists changed refined; record 039): its CPU seconds and traced peak memory (numpy's
-allocations, ``tracemalloc``), the agreement of the new points placed, updated and laid out
-whole, of the whole map placed and updated, the new rows' lists' share of their exact 10
-nearest, and how far the old points moved (share moved; median, 90th percentile and
-largest move as a share of the map's size). ``--update-only``: the varied library's new
+the last 5% (``--new-share``) of the library's takes left out (``--split S``: that share drawn
+at random, seed ``S``), the rest laid out (its CPU seconds and traced peak memory), and the map
+updated as ``update_map`` does (``map_update.refined_update``: the lists grown, the new points
+placed from them and refined with the old ones whose lists changed; records 039 and 045): its
+CPU seconds, their share of the old takes' layout, and traced peak memory (numpy's
+allocations, ``tracemalloc``), the agreement of the new points placed, updated, laid out whole
+and laid out at random, of the whole map placed, updated and laid out whole, the new rows'
+lists' share of their exact 10 nearest, and how far the old points moved (share moved;
+median, 90th percentile and largest move as a share of the map's size). ``--transform``:
+record 039's update beside it on the same old layout (openTSNE's ``transform`` placing, then
+the same lists and last step): its CPU seconds and agreement. ``--update-only``: the varied library's new
 takes only (no whole layout of it). With ``--relayout`` the whole map laid out again from those positions (what happens
 beyond ``RELAYOUT_SHARE``) and how far the old points then moved (median, as a share
 of the map's size). Last, under Xvfb, the Move Map panel with every point drawn:
@@ -49,7 +53,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from engine.library.signatures import TRAJ_DIM, TRAJ_HARMONICS, TRAJ_POSE_DIM, TRAJ_SAMPLES  # noqa: E402
 from engine.search import move_map as mm  # noqa: E402
-from engine.search.map_update import refined_update  # noqa: E402
+from engine.search.map_update import (OLD_REACH, carried_lists, grown_neighbours, placed_from_lists,  # noqa: E402
+                                      refined_update)
 from engine.search.map_neighbours import (exact_neighbours, neighbour_agreement, projected_signatures,  # noqa: E402
                                           sim_neighbours)
 
@@ -96,7 +101,7 @@ def _peak_mb() -> float:
 
 
 def measure(name: str, feats, queries: int, umap: bool, relayout: bool, new_takes: bool = True, seed: int = 0,
-            new_share: float = 0.05, whole: bool = True):
+            new_share: float = 0.05, whole: bool = True, split: int | None = None, transform: bool = False):
     """``(figures, the map)`` of one library (``whole=False``: only the new takes' update, on a
     layout of the old takes; the map returned is the updated one)."""
     N = len(feats.traj)
@@ -106,7 +111,8 @@ def measure(name: str, feats, queries: int, umap: bool, relayout: bool, new_take
     t_truth = time.perf_counter() - t
     if not whole:
         out = {"library": name, "segments": N, "truth_s": round(t_truth, 1)}
-        out.update(_new_takes(feats, truth, rows, None, relayout, seed, new_share))
+        out["random"] = round(neighbour_agreement(np.random.default_rng(1).random((N, 2)), truth, rows), 3)
+        out.update(_new_takes(feats, truth, rows, None, relayout, seed, new_share, split, transform))
         return out, out.pop("_map")
     before = _peak_mb()
     t, cpu = time.perf_counter(), time.process_time()
@@ -124,7 +130,7 @@ def measure(name: str, feats, queries: int, umap: bool, relayout: bool, new_take
     if umap:
         out["umap"] = round(_umap_agreement(feats, truth, rows, seed), 3)
     if new_takes:
-        out.update(_new_takes(feats, truth, rows, xy, relayout, seed, new_share))
+        out.update(_new_takes(feats, truth, rows, xy, relayout, seed, new_share, split, transform))
         out.pop("_map")
     return out, xy
 
@@ -140,9 +146,12 @@ def _umap_agreement(feats, truth, rows, seed) -> float:
     return neighbour_agreement(xy, truth, rows)
 
 
-def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int, share: float = 0.05) -> dict:
+def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int, share: float = 0.05,
+               split: int | None = None, transform: bool = False) -> dict:
     take = np.asarray(feats.take)
-    last = np.unique(take)[-max(1, int(share * len(np.unique(take)))):]
+    takes = np.unique(take)
+    count = max(1, int(share * len(takes)))
+    last = takes[-count:] if split is None else np.random.default_rng(split).choice(takes, count, replace=False)
     new = np.flatnonzero(np.isin(take, last))
     old = np.flatnonzero(~np.isin(take, last))
     cpu = time.process_time()
@@ -151,39 +160,43 @@ def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int, share: fl
     old_traced = tracemalloc.get_traced_memory()[1] / 2 ** 20
     tracemalloc.stop()
     cpu_old = time.process_time() - cpu
-    t, cpu = time.perf_counter(), time.process_time()
-    tracemalloc.start()
-    placed = mm.place_new(feats, xy_old, old, new)
-    t_place, cpu_place = time.perf_counter() - t, time.process_time() - cpu
-    full = np.empty((len(feats.traj), 2), np.float32)
-    full[old], full[new] = xy_old, placed
     at = np.full(len(feats.traj), -1, np.int64)
     at[old] = np.arange(len(old))
-    grown, lists, sims, free = refined_update(feats, full, at, lists_old, sims_old, seed=seed)
+    start = np.zeros((len(feats.traj), 2), np.float32)
+    start[old] = xy_old
+    t, cpu = time.perf_counter(), time.process_time()
+    tracemalloc.start()
+    grown, lists, sims, free = refined_update(feats, start, at, lists_old, sims_old, seed=seed)  # as update_map does
     update_peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
     tracemalloc.stop()
     t_update, cpu_update = time.perf_counter() - t, time.process_time() - cpu
+    full = placed_from_lists(feats, start, lists, sims, at < 0, seed=seed)  # the placing alone, for its figure
     q_new = new[np.linspace(0, len(new) - 1, min(len(new), len(rows))).astype(int)]
     truth_new = exact_neighbours(feats, q_new)
     size = np.ptp(xy_old, axis=0).max()
     moved = np.linalg.norm(grown[old] - xy_old, axis=1) / size
     out = {"new_segments": len(new), "old_layout_cpu_s": round(cpu_old, 1),
-           "old_layout_traced_peak_mb": round(old_traced), "place_s": round(t_place, 1),
-           "place_cpu_s": round(cpu_place, 1),
+           "old_layout_traced_peak_mb": round(old_traced),
            "update_s": round(t_update, 1), "update_cpu_s": round(cpu_update, 1),
+           "update_share_of_layout": round(cpu_update / max(cpu_old, 1e-9), 3),
            "update_traced_peak_mb": round(update_peak),
            "placed_agreement": round(neighbour_agreement(full, truth_new, q_new), 3),
            "updated_agreement": round(neighbour_agreement(grown, truth_new, q_new), 3),
            "placed_if_laid_out_whole": None if xy_full is None else round(neighbour_agreement(xy_full, truth_new, q_new), 3),
+           "new_random": round(neighbour_agreement(np.random.default_rng(1).random(full.shape), truth_new, q_new), 3),
            "map_placed_agreement": round(neighbour_agreement(full, truth, rows), 3),
            "map_updated_agreement": round(neighbour_agreement(grown, truth, rows), 3),
+           "map_if_laid_out_whole": None if xy_full is None else round(neighbour_agreement(xy_full, truth, rows), 3),
            "new_lists_recall": round(float(np.mean([len(set(a) & set(b)) / len(b)
                                                     for a, b in zip(lists[q_new], truth_new)])), 3),
            "old_free_share": round(float(free[old].mean()), 3), "old_moved_share": round(float((moved > 0).mean()), 3),
            "old_moved_median_of_moved": round(float(np.median(moved[moved > 0])) if (moved > 0).any() else 0.0, 4),
            "old_moved_p90_of_moved": round(float(np.quantile(moved[moved > 0], 0.9)) if (moved > 0).any() else 0.0, 4),
            "old_moved_max": round(float(moved.max()), 4), **stored_size(grown, lists, sims), "_map": grown}
+    if transform:
+        out.update(_by_transform(feats, xy_old, old, new, start, at, lists_old, sims_old, seed, truth_new, q_new))
     if relayout:
+        full[old], full[new] = xy_old, mm.place_new(feats, xy_old, old, new)
         again = mm.lay_out(feats, init=full, seed=seed)
         # the new layout's scale is its own: compare after the best similarity transform (Procrustes)
         a, b = xy_old - xy_old.mean(0), again[old] - again[old].mean(0)
@@ -192,6 +205,24 @@ def _new_takes(feats, truth, rows, xy_full, relayout: bool, seed: int, share: fl
         out["relaid_old_moved_median"] = round(float(np.median(np.linalg.norm(fit - a, axis=1)) / size), 3)
         out["relaid_agreement"] = round(neighbour_agreement(again, truth, rows), 3)
     return out
+
+
+def _by_transform(feats, xy_old, old, new, start, at, lists_old, sims_old, seed, truth_new, q_new) -> dict:
+    """Record 039's update, measured beside it: the new points placed by openTSNE's transform
+    (its own search for their nearest old moves), then the lists grown and the same last step."""
+    from engine.search.map_refine import refined_layout
+
+    cpu = time.process_time()
+    full = start.copy()
+    full[new] = mm.place_new(feats, xy_old, old, new)
+    cpu_place = time.process_time() - cpu
+    idx, sim = carried_lists(lists_old, sims_old, at)
+    idx, sim, changed = grown_neighbours(feats, idx, sim)
+    reach = np.where(at < 0, np.inf, OLD_REACH * np.ptp(full, axis=0).max())
+    xy = refined_layout(full, idx, seed=seed, held=~(changed | (at < 0)), reach=reach)
+    return {"transform_update_cpu_s": round(time.process_time() - cpu, 1), "transform_place_cpu_s": round(cpu_place, 1),
+            "transform_placed_agreement": round(neighbour_agreement(full, truth_new, q_new), 3),
+            "transform_updated_agreement": round(neighbour_agreement(xy, truth_new, q_new), 3)}
 
 
 def stored_size(xy, lists, sims) -> dict:
@@ -268,6 +299,9 @@ def main(argv=None) -> int:
     ap.add_argument("--update-only", action="store_true",
                     help="the varied library: only the new takes' update on a layout of the old ones (no whole layout)")
     ap.add_argument("--new-share", type=float, default=0.05, help="the share of the takes (the last ones) added as new")
+    ap.add_argument("--split", type=int, help="the new takes drawn at random with this seed (default: the last ones)")
+    ap.add_argument("--transform", action="store_true",
+                    help="also record 039's update (openTSNE's transform placing), on the same old layout")
     ap.add_argument("--seed", type=int, default=0, help="the varied library's seed (another seed: another library)")
     ap.add_argument("--screenshot", type=Path, help="save the panel showing the large library's map here (PNG)")
     args = ap.parse_args(argv)
@@ -283,13 +317,15 @@ def main(argv=None) -> int:
         lib = Library.open(args.db)
         f = lib.features
         shared = SimpleNamespace(traj=np.asarray(f.traj), intensity_norm=f.intensity_norm, take=np.asarray(f.take))
-        print(measure("shared", shared, args.queries, args.umap, args.relayout, new_share=args.new_share)[0], flush=True)
+        print(measure("shared", shared, args.queries, args.umap, args.relayout, new_share=args.new_share,
+                      split=args.split, transform=args.transform)[0], flush=True)
         if args.size <= 0:
             return 0
         base = shared.traj
     big = varied_library(base, args.size, seed=args.seed)
     res, xy = measure(f"varied {args.size} seed {args.seed}", big, args.queries, args.umap, args.relayout,
-                      not args.no_new_takes, new_share=args.new_share, whole=not args.update_only)
+                      not args.no_new_takes, new_share=args.new_share, whole=not args.update_only, split=args.split,
+                      transform=args.transform)
     print(res, flush=True)
     if not args.no_fps:
         print(panel_fps(xy, screenshot=args.screenshot, codes=big.base), flush=True)

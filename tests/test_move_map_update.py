@@ -152,26 +152,29 @@ def test_a_take_cut_again_and_its_undo_keep_the_map_and_its_lists_coherent(libra
     assert mm.stored_map(library).revision == library.revision
 
 
-def test_new_points_are_placed_at_their_listed_moves_weighted_by_sim_and_islands_by_their_nearest_old(monkeypatch):
-    monkeypatch.setattr(mu, "SPREAD", 0.0)  # the weighted means themselves
+def test_new_points_are_placed_by_the_medoid_of_their_listed_moves_and_islands_by_their_nearest_old(monkeypatch):
+    monkeypatch.setattr(mu, "SPREAD", 0.0)  # the medoids themselves
     f = varied_moves(40, seed=2)
     traj = f.traj[:8].copy()
     traj[6], traj[7] = traj[1], traj[2]  # the island's moves: copies of old moves 1 and 2
     xy = np.zeros((8, 2))
-    xy[:4] = [[0, 0], [10, 0], [0, 10], [10, 10]]
-    idx = np.array([[1, 2, 3]] * 4 + [[0, 1, 5], [4, 3, -1], [7, -1, -1], [6, -1, -1]])
-    sim = np.array([[0.9, 0.8, 0.7]] * 4 + [[0.9, 0.9, 0.5], [0.9, 0.8, -np.inf], [0.9, -np.inf, -np.inf],
-                                           [0.9, -np.inf, -np.inf]], np.float32)
+    xy[:4] = [[0, 0], [10, 0], [10, 1], [11, 0]]
+    idx = np.array([[1, 2, 3, -1]] * 4 + [[0, 1, 2, 3], [4, 3, -1, -1], [7, -1, -1, -1], [6, -1, -1, -1]])
+    sim = np.array([[0.9, 0.8, 0.7, -np.inf]] * 4 + [[0.9, 0.89, 0.88, 0.87], [0.9, 0.8, -np.inf, -np.inf]]
+                   + [[0.9, -np.inf, -np.inf, -np.inf]] * 2, np.float32)
     got = mu.placed_from_lists(SimpleNamespace(traj=traj), xy, idx, sim, np.arange(8) >= 4)
     assert np.array_equal(got[:4], xy[:4])  # old points stay
-    assert np.allclose(got[4], (xy[0] + xy[1]) / 2)  # equal Sim, equal weights; row 5 not placed yet: left out
+    # its nearest move alone at (0, 0), three more in a group at x 10–11: it lands in the group, on
+    # the one nearest the others (the weighted mean would put it between, at x = 7.6)
+    assert np.allclose(got[4], xy[1])
     assert np.allclose(got[5], xy[3])  # its listed new move not placed when it was: its old one only
-    # 6 and 7 list only each other: each at the weighted mean of its 3 nearest old moves found
-    found, found_sim = ranked_candidates(SimpleNamespace(traj=traj), np.array([6, 7]), np.arange(4), 3)
+    # 6 and 7 list only each other: each by the medoid of its 3 nearest old moves found
+    found, found_sim = ranked_candidates(SimpleNamespace(traj=traj), np.array([6, 7]), np.arange(4), 4)
     for row, top, s_old in zip((6, 7), found, found_sim):
         d = -np.log(np.minimum(s_old.astype(np.float64), 1.0))
         w = np.exp(-(d - d[0]) / (d[2] - d[0]))
-        assert top[0] == row - 5 and np.allclose(got[row], (w[:, None] * xy[top]).sum(0) / w.sum())
+        cost = [(w * np.linalg.norm(xy[top] - xy[t], axis=1)).sum() for t in top]
+        assert top[0] == row - 5 and np.allclose(got[row], xy[top[int(np.argmin(cost))]])
 
 
 def test_a_group_of_new_moves_that_list_only_each_other_lands_by_its_nearest_old_moves_not_on_one_spot():

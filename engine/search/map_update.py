@@ -26,13 +26,15 @@ order, with the library revision they were made for, and *grown* here:
    Only the changed rows are read: the rest of the library's lists stand.
 
 Then the new points are placed *from their grown lists*
-(:func:`placed_from_lists`): each at the mean of the listed moves already on the
-map, weighted by ``exp(−(d − d₁)/h)`` (``d = −log Sim``, ``h`` the gap from the
-nearest to the 3rd), new moves listing only new moves placed once those are;
-and the last step is run with every point held except the new ones and the old
-ones whose lists changed (``refined_layout(..., held=...)``). An old point moves
-only when its own list changed, and then only beside the moves it lists: the map
-a creator knows stays where it was (docs/decisions/039 measures how far it moves).
+(:func:`placed_from_lists`): each beside the weighted medoid of the listed moves
+already on the map (the one with the least sum of distances to the others,
+weights ``exp(−(d − d₁)/h)``, ``d = −log Sim``, ``h`` the gap from the nearest to the
+3rd: a list that spans two groups lands in the larger, not between them, where a
+mean would), new moves listing only new moves placed once those are; and the last
+step is run with every point held except the new ones and the old ones whose
+lists changed (``refined_layout(..., held=...)``). An old point moves only when
+its own list changed, and then only beside the moves it lists: the map a creator
+knows stays where it was (docs/decisions/039 measures how far it moves).
 
 The placement reads nothing but the lists the update grows anyway: no second
 search for the new rows' nearest old moves and no t-SNE gradient against the
@@ -129,12 +131,12 @@ def _joined(feats, idx, sim, rows):
 
 def placed_from_lists(feats, xy, idx, sim, new, *, seed: int = 0) -> np.ndarray:
     """``xy (N, 2)`` with the ``new (N,) bool`` rows placed from their lists ``idx, sim
-    (N, k)`` (``-1``: a hole): each at the weighted mean of its listed moves already
-    placed (the module docstring), in rounds until every new row is; a new row whose
-    list reaches no old move (a group of new moves that list only each other) at the
-    weighted mean of its ``k`` nearest old moves. Each then a random step of
-    ``SPREAD`` times the old map's median nearest distance, so that moves placed on
-    the same mean do not sit on one spot. ``(N, 2) float64``; the old rows as they were."""
+    (N, k)`` (``-1``: a hole): each beside the weighted medoid of its listed moves
+    already placed (the module docstring), in rounds until every new row is; a new
+    row whose list reaches no old move (a group of new moves that list only each
+    other) by the medoid of its ``k`` nearest old moves. Each then a random step of
+    ``SPREAD`` times the old map's median nearest distance, so that moves placed by
+    the same medoid do not sit on one spot. ``(N, 2) float64``; the old rows as they were."""
     xy = np.array(xy, dtype=np.float64)
     new = np.asarray(new, dtype=bool)
     placed = ~new
@@ -148,9 +150,9 @@ def placed_from_lists(feats, xy, idx, sim, new, *, seed: int = 0) -> np.ndarray:
         go = on.sum(axis=1) > 0
         if not go.any():  # what is left lists no placed move: its nearest old moves
             nb, s = ranked_candidates(feats, todo, old, idx.shape[1])
-            w, go = _mean_weights(nb, s), np.ones(len(todo), dtype=bool)
-            on = w
-        xy[todo[go]] = (xy[np.maximum(nb[go], 0)] * on[go][..., None]).sum(axis=1) / on[go].sum(axis=1)[:, None]
+            w = on = _mean_weights(nb, s)
+            go = np.ones(len(todo), dtype=bool)
+        xy[todo[go]] = _medoids(xy[np.maximum(nb[go], 0)], on[go])
         placed[todo[go]] = True
         todo, nb, w = todo[~go], nb[~go], w[~go]
     if len(old) > 1:
@@ -159,6 +161,14 @@ def placed_from_lists(feats, xy, idx, sim, new, *, seed: int = 0) -> np.ndarray:
         gap = np.median(cKDTree(xy[old]).query(xy[old], 2)[0][:, 1])
         xy[new] += SPREAD * gap * np.random.default_rng(seed).normal(size=(int(new.sum()), 2))
     return xy
+
+
+def _medoids(pos, w) -> np.ndarray:
+    """``(n, 2)``: of each row's points ``pos (n, k, 2)`` with weights ``w (n, k)`` (0:
+    not one of them), the one with the least weighted sum of distances to the others."""
+    gaps = np.linalg.norm(pos[:, :, None] - pos[:, None, :], axis=-1)  # (n, k, k)
+    cost = np.where(w > 0, (gaps * w[:, None, :]).sum(axis=-1), np.inf)
+    return pos[np.arange(len(pos)), cost.argmin(axis=1)]
 
 
 def _mean_weights(nb, sim) -> np.ndarray:
