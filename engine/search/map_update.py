@@ -40,10 +40,11 @@ The placement reads nothing but the lists the update grows anyway: no second
 search for the new rows' nearest old moves and no t-SNE gradient against the
 old map (openTSNE's ``transform``, which :func:`engine.search.move_map.place_new`
 still runs for a map stored without lists). The last step, which places by the
-map's own hits, makes up for a placement that knows nothing of the plane: on the
-shared library, half its takes added, 0.470 / 0.458 of the new takes' neighbours
-against 0.440 / 0.452 placed by the transform; at 100,000 segments the update
-costs a tenth of what it did (docs/decisions/045).
+map's own hits, does the rest: on the shared library the new takes keep what they
+kept placed by the transform (last 5 % of its takes 0.408 against 0.404, 20 %
+0.444 against 0.456, half of them at random 0.445 / 0.458 / 0.499 against
+0.440 / 0.452 / 0.489), and the update no longer pays for a search and a t-SNE
+of its own (docs/decisions/045).
 """
 from __future__ import annotations
 

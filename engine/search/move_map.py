@@ -49,23 +49,26 @@ by 0.002), and even a 3-D t-SNE keeps only 0.52. UMAP (umap-learn, same lists)
 on its first use; the first two principal axes 0.13, 0.02, 0.01.
 
 **New takes** (:func:`update_map`; docs/decisions/039 and 045): the stored
-neighbour lists are grown with the new moves, each new segment is placed at the
-weighted mean of the listed moves already on the map (``exp(−(d − d₁)/h)``,
-``d = −log Sim``; :func:`engine.search.map_update.placed_from_lists`), and the last
-step is run on the new points and the old points whose lists changed, an old point
-within ``OLD_REACH`` (5 %) of the map's size of where it was; every other old
-point stays exactly where it was (:mod:`engine.search.map_update`). Half the
-shared takes added (three splits, three seeds): the new takes keep 0.455–0.489 of
-their neighbours (openTSNE's transform then the same step: 0.442–0.493; laid out
-whole 0.50), 8 % of the old points move, a median 0.015 of the map's size. A map
-stored without lists (before record 039) is updated by placement only, as
-before: at the median of its ``PLACE_NEIGHBOURS`` nearest old moves and moved by
-the t-SNE gradient with the old points held (openTSNE's ``transform``;
-:func:`place_new`; without openTSNE the weighted mean of its ``MAP_NEIGHBOURS``
-nearest old moves, relaxed against its new neighbours). When more than ``RELAYOUT_SHARE`` of the library is new, the whole map
+neighbour lists are grown with the new moves, each new segment is placed beside
+the weighted medoid of its listed moves already on the map
+(:func:`engine.search.map_update.placed_from_lists`), and the last step is run on
+the new points and the old points whose lists changed, an old point within
+``OLD_REACH`` (5 %) of the map's size of where it was; every other old point stays
+exactly where it was (:mod:`engine.search.map_update`). The shared library's last
+5 % / 20 % of takes added: the new takes keep 0.408 / 0.444 of their neighbours
+(openTSNE's transform placing, then the same step: 0.404 / 0.456; laid out whole
+0.483 / 0.528), the whole map 0.516 / 0.502; 6 % / 12 % of the old points move, a
+median 0.02 of the map's size. A map stored without lists (before record 039) is
+updated by placement only, as before: at the median of its ``PLACE_NEIGHBOURS``
+nearest old moves and moved by the t-SNE gradient with the old points held
+(openTSNE's ``transform``; :func:`place_new`; without openTSNE the weighted mean of
+its ``MAP_NEIGHBOURS`` nearest old moves, relaxed against its new neighbours).
+When more than ``RELAYOUT_SHARE`` (half) of the library is new, the whole map
 is laid out again, started from the old positions and the new ones so placed
 (``MoveMap.relaid``): the old points then move a median 0.039 of the map's size
-(after the best similarity transform), the agreement 0.524 (record 031).
+(after the best similarity transform), the agreement 0.524 (record 031). An
+update of 45 % new segments (the shared library, record 045) keeps 0.475 of the
+whole map's neighbours, under 0.5; 14 % (a fifth of its takes) keeps 0.502.
 
 **Stored with the library** (:func:`store_map`, ``Library.store_arrays``, one
 transaction, names ``move_map_*``, key ``"latest"``, ``MAP_FORMAT`` 2): the
