@@ -339,7 +339,7 @@ def _split_far_joins(flags, ankle_pos, joins, fps):
     g = max(1, int(round(BLEND_S * fps)))
     for a, b in intervals(flags):
         for j in joins:
-            if a < j < b:
+            if a <= j < b:  # a contact starting at the join too
                 after = ankle_pos[min(j + g, b - 1), [0, 2]]
                 if np.linalg.norm(after - ankle_pos[a, [0, 2]]) > SPAN_MAX:
                     flags[max(a, j - g):min(b, j + g)] = False
