@@ -442,3 +442,19 @@ def test_a_nearly_straight_leg_bent_by_the_ik_bends_where_its_knee_points():
     knee_fwd = quat.apply(wrot[:, J["LeftLeg"]], np.array([0.0, 0.0, 1.0]))
     hip = out[:, J["LeftUpLeg"]]
     assert np.all(np.sum((knee - hip) * knee_fwd, axis=1) > 0.05)  # bent forward, where the knee points
+
+
+def test_a_contact_that_starts_on_a_join_is_split_when_the_next_piece_stands_far():
+    """The second piece's foot is planted from the join's own frame, where the smoothed join is only
+    halfway to its stance 50 cm off: split at the join as a contact running across it is, so it is
+    planted where the join has brought the foot BLEND_S later (4 cm short of the stance), not 24 cm
+    short of it for the rest of the contact."""
+    fps = 30.0
+    motion, starts, bar_beats, flags, first, second = _standing_then_jumping(fps, (0.3, 0.4))
+    j = int(starts[1])
+    flags[0][:] = False  # the first piece's foot in the air: the contact starts on the join
+    locked = compose._plant_feet(motion, flags, bar_beats, fps, natural=[False])
+    p = locked.world_positions()[:, J["LeftFoot"], :][:, [0, 2]]
+    settled = p[j + 3 * compose.join_frames(fps):]
+    assert np.max(np.linalg.norm(settled - second, axis=-1)) < 0.05, \
+        f"the ankle stays {np.linalg.norm(settled[-1] - second):.3f} m from the new stance"
