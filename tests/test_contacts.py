@@ -458,3 +458,51 @@ def test_a_contact_that_starts_on_a_join_is_split_when_the_next_piece_stands_far
     settled = p[j + 3 * compose.join_frames(fps):]
     assert np.max(np.linalg.norm(settled - second, axis=-1)) < 0.05, \
         f"the ankle stays {np.linalg.norm(settled[-1] - second):.3f} m from the new stance"
+
+
+def _held_spans_walked(pos, wrot, ankle, toe, a, b, lo, hi, fps):
+    """Record 042's held spans as first written: each contact's two sides walked frame by frame."""
+    ha, hb = a.copy(), b.copy()
+    grow = int(np.ceil(contacts.HOLD_GROW_S * fps - 1e-9))
+    for k in range(len(a)):
+        s_heel, s_toe = pos[a[k]:b[k], ankle, 1].min(), pos[a[k]:b[k], toe, 1].min()
+        after = np.arange(b[k], a[k + 1] if k + 1 < len(a) else hi)
+        before = np.arange(a[k] - 1, (hb[k - 1] if k else lo) - 1, -1)
+        for frames, sign in ((after, 1), (before, -1)):
+            held = contacts._planted(pos, contacts._held_foot(wrot, ankle, a[k], frames), ankle, toe, a[k], frames)
+            floor = (pos[frames, ankle, 1] < s_heel + contacts.LIFT_M) | (pos[frames, toe, 1] < s_toe + contacts.LIFT_M)
+            near = np.linalg.norm(held - pos[frames, ankle][:, [0, 2]], axis=-1) < contacts.HOLD_REACH
+            stop = np.nonzero(~(floor & near))[0]
+            if len(stop) and not floor[stop[0]]:
+                if sign > 0:
+                    hb[k] = b[k] + min(int(stop[0]), grow)
+                else:
+                    ha[k] = a[k] - min(int(stop[0]), grow)
+    return ha, hb
+
+
+@pytest.mark.parametrize("fps", [24.0, 30.0, 50.0])
+def test_held_spans_asked_of_every_contact_at_once_are_those_walked_one_by_one(fps):
+    """The held spans, asked of all contacts at once over the frames where a walk ends (and a walk
+    that goes on past them on its own), are those of each contact walked frame by frame: on a glide-in
+    walk, a plain walk, and a walk whose feet stay down between contacts (the walks past the window)."""
+    shuffled = walk(fps=fps)[0]
+    shuffled.local_rot[:, 0] = quat.from_yaw(np.linspace(0.0, 2.0, shuffled.n_frames))  # turning: headings held
+    cases = [glide_in_walk(fps=fps)[0], walk(fps=fps)[0], shuffled]
+    grown = 0
+    for m in cases:
+        pos, wrot = forward_kinematics(m.skeleton, m.root_pos, m.local_rot)
+        found = contacts.foot_contacts(m, pos)
+        for k, side in enumerate(contacts.SIDES):
+            ankle, toe = J[f"{side}Foot"], J[f"{side}ToeBase"]
+            iv = contacts.intervals(found[:, k])
+            a, b = np.array([s for s, _ in iv], dtype=np.int64), np.array([e for _, e in iv], dtype=np.int64)
+            for flat in (False, True):  # and with the feet kept flat on the floor between contacts
+                p = pos.copy()
+                if flat:
+                    p[:, [ankle, toe], 1] = np.minimum(p[:, [ankle, toe], 1], p[:, [ankle, toe], 1].min(axis=0) + 0.005)
+                want = _held_spans_walked(p, wrot, ankle, toe, a, b, 0, m.n_frames, fps)
+                got = contacts.held_spans(p, wrot, ankle, toe, a, b, 0, m.n_frames, fps)
+                assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1]), (side, flat)
+                grown += int((want[1] - b).sum() + (a - want[0]).sum())
+    assert grown > 0  # some contacts did grow

@@ -402,23 +402,61 @@ def held_spans(pos, wrot, ankle, toe, a, b, lo: int, hi: int, fps: float):
     the held ankle lies ``HOLD_REACH`` from the motion's; a foot that slides to its next place
     keeps its contacts as they were, their ramps meeting in the gap.
     """
-    ha, hb = a.copy(), b.copy()
     grow = int(np.ceil(HOLD_GROW_S * fps - 1e-9))
-    for k in range(len(a)):
-        s_heel, s_toe = pos[a[k]:b[k], ankle, 1].min(), pos[a[k]:b[k], toe, 1].min()
-        after = np.arange(b[k], a[k + 1] if k + 1 < len(a) else hi)
-        before = np.arange(a[k] - 1, (hb[k - 1] if k else lo) - 1, -1)  # walking back from the contact
-        for frames, sign in ((after, 1), (before, -1)):
-            held = _planted(pos, _held_foot(wrot, ankle, a[k], frames), ankle, toe, a[k], frames)
-            floor = (pos[frames, ankle, 1] < s_heel + LIFT_M) | (pos[frames, toe, 1] < s_toe + LIFT_M)
-            near = np.linalg.norm(held - pos[frames, ankle][:, [0, 2]], axis=-1) < HOLD_REACH
-            stop = np.nonzero(~(floor & near))[0]
-            if len(stop) and not floor[stop[0]]:  # up in the air first: held until then
-                if sign > 0:
-                    hb[k] = b[k] + min(int(stop[0]), grow)
-                else:
-                    ha[k] = a[k] - min(int(stop[0]), grow)
+    a, b = np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64)
+    lows = np.array([[pos[a[k]:b[k], ankle, 1].min(), pos[a[k]:b[k], toe, 1].min()] for k in range(len(a))])
+    lows = lows.reshape(-1, 2)
+    nxt = np.append(a[1:], hi).astype(np.int64)
+    hb = b + _grown(pos, wrot, ankle, toe, a, b, nxt - b, 1, lows, grow)
+    prev = np.concatenate([[lo], hb[:-1]]).astype(np.int64)  # walking back to the last one's held end
+    ha = a - _grown(pos, wrot, ankle, toe, a, a - 1, a - prev, -1, lows, grow)
     return ha, hb
+
+
+def _grown(pos, wrot, ankle, toe, a, first, length, sign, lows, grow) -> np.ndarray:
+    """How many frames each contact planted at ``a (K,)`` is held longer on one side (:func:`held_spans`):
+    walking from frame ``first`` by ``sign`` over ``length`` free frames, to the first that is not on
+    the floor near the held ankle, if the foot is up in the air there (at most ``grow``). Asked of
+    every contact at once over the first ``grow + 1`` frames, where nearly every walk ends; a walk
+    that goes on past them (the foot on the floor and near all along) is walked whole on its own."""
+    k = len(a)
+    out = np.zeros(k, dtype=np.int64)
+    if not k:
+        return out
+    length = np.maximum(np.asarray(length, dtype=np.int64), 0)
+    window = min(grow + 1, int(length.max()))
+    if window <= 0:
+        return out
+    steps = np.arange(window)
+    valid = steps[None, :] < length[:, None]
+    rows, cols = np.nonzero(valid)
+    frames = first[rows] + sign * cols
+    ok, floor = _on_floor_near(pos, wrot, ankle, toe, a[rows], frames, lows[rows])
+    fail = np.zeros((k, window), dtype=bool)
+    fail[rows, cols] = ~ok
+    on_floor = np.ones((k, window), dtype=bool)
+    on_floor[rows, cols] = floor
+    hit = fail.any(axis=1)
+    at = np.argmax(fail, axis=1)
+    up = hit & ~on_floor[np.arange(k), at]
+    out[up] = np.minimum(at[up], grow)
+    for c in np.nonzero(~hit & (length > window))[0]:  # on the floor and near past the window: walk on
+        frames = first[c] + sign * np.arange(length[c])
+        ok, floor = _on_floor_near(pos, wrot, ankle, toe, np.full(len(frames), a[c]), frames, lows[[c] * len(frames)])
+        stop = np.nonzero(~ok)[0]
+        if len(stop) and not floor[stop[0]]:
+            out[c] = min(int(stop[0]), grow)
+    return out
+
+
+def _on_floor_near(pos, wrot, ankle, toe, a, frames, lows):
+    """Per frame: whether the foot is on the floor (heel or toe within ``LIFT_M`` of its contact's
+    standing heights ``lows (n, 2)``) and its ankle held since ``a`` within ``HOLD_REACH`` of the
+    motion's; and whether it is on the floor."""
+    held = _planted(pos, _held_foot(wrot, ankle, a, frames), ankle, toe, a, frames)
+    floor = (pos[frames, ankle, 1] < lows[:, 0] + LIFT_M) | (pos[frames, toe, 1] < lows[:, 1] + LIFT_M)
+    near = np.linalg.norm(held - pos[frames, ankle][:, [0, 2]], axis=-1) < HOLD_REACH
+    return floor & near, floor
 
 
 def lock_feet(motion: Motion, contacts: np.ndarray, lo: int = 0, hi: int | None = None, joins=()) -> Motion:
