@@ -145,13 +145,13 @@ def placed_from_lists(feats, xy, idx, sim, new, *, seed: int = 0) -> np.ndarray:
     if not new.any() or not len(old):
         return xy
     todo = np.flatnonzero(new)
-    nb, w = idx[todo], _mean_weights(idx[todo], sim[todo])
+    nb, w = idx[todo], list_weights(idx[todo], sim[todo])
     while len(todo):
         on = w * placed[np.maximum(nb, 0)]
         go = on.sum(axis=1) > 0
         if not go.any():  # what is left lists no placed move: its nearest old moves
             nb, s = ranked_candidates(feats, todo, old, idx.shape[1])
-            w = on = _mean_weights(nb, s)
+            w = on = list_weights(nb, s)
             go = np.ones(len(todo), dtype=bool)
         xy[todo[go]] = _medoids(xy[np.maximum(nb[go], 0)], on[go])
         placed[todo[go]] = True
@@ -172,8 +172,9 @@ def _medoids(pos, w) -> np.ndarray:
     return pos[np.arange(len(pos)), cost.argmin(axis=1)]
 
 
-def _mean_weights(nb, sim) -> np.ndarray:
-    """``(n, k)`` weights ``exp(−(d − d₁)/h)`` of listed moves ``nb`` (``-1``: none, weight 0)."""
+def list_weights(nb, sim) -> np.ndarray:
+    """``(n, k)`` weights ``exp(−(d − d₁)/h)`` of listed moves ``nb`` (``-1``: none, weight 0) by their
+    ``sim (n, k)``, nearest first: ``d = −log Sim``, ``h`` the gap from the nearest to the 3rd."""
     d = -np.log(np.maximum(np.where(nb >= 0, sim, 1e-12).astype(np.float64), 1e-12))
     third = d[:, min(2, d.shape[1] - 1)]
     return np.exp(-(d - d[:, :1]) / np.maximum(third - d[:, 0], 1e-3)[:, None]) * (nb >= 0)

@@ -90,7 +90,7 @@ import numpy as np
 from engine.progress import NULL, Progress
 from engine.search.map_neighbours import MAP_NEIGHBOURS, projected_signatures, sim_neighbours
 from engine.search.map_refine import refined_layout
-from engine.search.map_update import refined_update
+from engine.search.map_update import list_weights, refined_update
 
 log = logging.getLogger(__name__)
 
@@ -300,10 +300,8 @@ def _relaxed_means(feats, xy_old, old_rows, new_rows, at, progress) -> np.ndarra
 
 
 def _weighted_mean(pos, sim) -> np.ndarray:
-    """``pos (n, k, 2)`` averaged with weights ``exp(−(d − d₁)/h)`` per row."""
-    d = -np.log(np.maximum(sim.astype(np.float64), 1e-12))
-    h = np.maximum(d[:, min(2, d.shape[1] - 1)] - d[:, 0], 1e-3)[:, None]
-    w = np.exp(-(d - d[:, :1]) / h)
+    """``pos (n, k, 2)`` averaged with weights ``exp(−(d − d₁)/h)`` per row (:func:`list_weights`)."""
+    w = list_weights(np.zeros(sim.shape, dtype=np.int64), sim)
     return (pos * w[..., None]).sum(axis=1) / w.sum(axis=1, keepdims=True)
 
 
