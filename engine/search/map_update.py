@@ -43,8 +43,9 @@ still runs for a map stored without lists). The last step, which places by the
 map's own hits, does the rest: on the shared library the new takes keep what they
 kept placed by the transform (last 5 % of its takes 0.408 against 0.404, 20 %
 0.444 against 0.456, half of them at random 0.445 / 0.458 / 0.499 against
-0.440 / 0.452 / 0.489), and the update no longer pays for a search and a t-SNE
-of its own (docs/decisions/045).
+0.440 / 0.452 / 0.489; a varied 20,000, 5 % added: 0.624 against 0.617), and the
+update no longer pays for a search and a t-SNE of its own (at 20,000: 12.8 CPU s
+against 20.6, 4 % of a layout; docs/decisions/045).
 """
 from __future__ import annotations
 
