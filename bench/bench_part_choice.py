@@ -1,6 +1,6 @@
 """How well choice models predict the upper-body creator's Good mark (record 037).
 
-    python bench/bench_part_choice.py --db LIB.sqlite [--seeds 0 1 3 4 5] [--sessions 200]
+    python bench/bench_part_choice.py --db LIB.sqlite [--seeds 0 1 3 4 5] [--sessions 200] [--not-like]
 
 The pages are those the upper-body arm of ``experiment taste --seed S`` sees
 (upper-body marks, this code). For each page whose session's target is in a
@@ -19,6 +19,13 @@ model's likeliest move is the eye's:
   (:func:`engine.search.part_choice.part_displacement`) and the whole body's
   ``Sim``, the model of :mod:`engine.search.part_choice` (at the code's β 20:
   ``β_D`` = 680, ``β_W`` = 8).
+
+``--not-like`` (record 044): the same pages read as a Not like this mark on
+the part, the page's move *farthest* from ``x`` by the eye, what a creator
+with ``x`` in mind would mark ✕ first. Each model is then a Luce choice of the
+worst, ``P(b | x) ∝ exp(−u(x, b))``: its weights start at the code's negated
+(a ✕ on a part reads ``β Sim_P``, β 20), so a fitted weight has the opposite
+sign of the Good mark's.
 """
 from __future__ import annotations
 
@@ -51,8 +58,9 @@ def session_pages(lib, eye, seeds, sessions) -> list[tuple[int, list[int]]]:
     return out
 
 
-def choice_sets(pages, dist, take, half, rng):
-    """``x (C,)``, the pages ``(C, 6)`` and the eye's choice ``(C,)`` for targets in ``half``."""
+def choice_sets(pages, dist, take, half, rng, worst: bool = False):
+    """``x (C,)``, the pages ``(C, 6)`` and the eye's choice ``(C,)`` for targets in ``half``:
+    the page's move nearest ``x`` by the eye, or with ``worst`` the farthest (a ✕)."""
     xs, ps = [], []
     rows_h = np.flatnonzero(take % 2 == half)
     for t, rows in pages:
@@ -61,7 +69,8 @@ def choice_sets(pages, dist, take, half, rng):
             xs.extend(x.tolist())
             ps.extend([rows] * len(x))
     x, p = np.array(xs), np.array(ps)
-    return x, p, np.argmin(dist[x[:, None], p], axis=1)
+    d = dist[x[:, None], p]
+    return x, p, (np.argmax(d, axis=1) if worst else np.argmin(d, axis=1))
 
 
 def nll(weights, feats, choice) -> float:
@@ -75,6 +84,7 @@ def main() -> int:
     ap.add_argument("--db", required=True, help="library of every shared take")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 3, 4, 5])
     ap.add_argument("--sessions", type=int, default=200)
+    ap.add_argument("--not-like", action="store_true", help="fit the eye's Not like this mark (the farthest) instead")
     args = ap.parse_args()
     beta = FOCUSES[DEFAULT_FOCUS].beta
     with Library.open(args.db) as lib:
@@ -90,9 +100,11 @@ def main() -> int:
                   ("b_P Sim_P + b_W Sim", (sp, sw), [beta, 0.0]),
                   ("-b_D d_P + b_W Sim", (dp, sw), [-beta * part_choice.DISPLACEMENT_WEIGHT,
                                                      beta * part_choice.WHOLE_BODY_WEIGHT]))
+        sign = -1.0 if args.not_like else 1.0
+        models = [(label, mats, [sign * w for w in code]) for label, mats, code in models]
         for name, half in (("even takes (tuned)", 0), ("odd takes (held out)", 1)):
-            x, p, choice = choice_sets(pages, eye.dist, take, half, np.random.default_rng(0))
-            print(f"{name}: {len(x)} choices")
+            x, p, choice = choice_sets(pages, eye.dist, take, half, np.random.default_rng(0), args.not_like)
+            print(f"{name}: {len(x)} {'Not like this marks' if args.not_like else 'choices'}")
             for label, mats, code in models:
                 feats = [m[x[:, None], p] for m in mats]
                 fit = minimize(nll, code, args=(feats, choice), method="Nelder-Mead")
