@@ -27,15 +27,6 @@ on the odd takes, held out, 0.48 against 0.39 (best weights 691 and 7). The
 whole body's ``Sim`` enters weakly: a creator who judges the arms still sees
 the rest. The same utility ranks "near" on the part's page
 (:func:`engine.search.near_page.pick_near_page` reads only ranks).
-
-*Not like this on a part* reads the same utility (docs/decisions/044): the
-choice the other way round (:mod:`engine.search.guided`), the page's other
-moves kept over the ✕, with "none of these" a move at ``NONE_DISTANCE`` (the
-median pair's ``d_P``): :func:`none_utility`. The eye's ✕ (the page's move
-farthest from the one in mind) is predicted with negative log-likelihood 0.46
-by this utility at the Good mark's weights against 0.79 by ``β Sim_P``
-(``bench/bench_part_choice.py --not-like``; the likeliest ✕ is the eye's for
-0.87 against 0.75 of the pages; odd takes, held out: 0.45 against 0.82).
 """
 from __future__ import annotations
 
@@ -45,9 +36,6 @@ from engine.search.similarity import PART_SIGMA
 
 DISPLACEMENT_WEIGHT = 34.0  # × β: the distance d_P in the part lengths' units (a median pair: d_P ≈ 0.047)
 WHOLE_BODY_WEIGHT = 0.4  # × β: the whole body's Sim, weakly
-# "None of these" for a Not like this mark on a part: a move this far (d_P of the median pair of every
-# shared take, 376 segments: quartiles 0.031 / 0.047 / 0.067).
-NONE_DISTANCE = 0.047
 
 
 def part_displacement(sims_part, len_a, len_b) -> np.ndarray:
@@ -79,11 +67,3 @@ def part_utility(sims_part, sims_whole, len_a, len_b, beta: float) -> np.ndarray
     u -= (w * lb * lb)[None, :]
     u += v * np.asarray(sims_whole, dtype=np.float32)
     return u
-
-
-def none_utility(len_a, beta: float) -> np.ndarray:
-    """``(A, 1) float32``: the utility of "none of these" for rows ``a`` (their part lengths
-    ``len_a``), in :func:`part_utility`'s units: a move at ``d_P = NONE_DISTANCE`` with ``Sim`` 0,
-    less the same row constant ``β · DISPLACEMENT_WEIGHT · |M t_a|²``."""
-    la = np.asarray(len_a, dtype=np.float32)
-    return (np.float32(beta * DISPLACEMENT_WEIGHT) * (la * la - np.float32(NONE_DISTANCE)))[:, None]

@@ -588,12 +588,11 @@ class SearchSession:
         page's moves too for a part in ``press_parts`` (the press's guided
         comparisons are made on the part). ``choosing``: the press's new Good marks
         (rows); one on a part needs its whole-body column too, for the part's choice
-        utility (:mod:`engine.search.part_choice`), and so does a Not like this mark on a
-        part (docs/decisions/044). None when nothing is needed."""
+        utility (:mod:`engine.search.part_choice`). None when nothing is needed."""
         marked = np.concatenate([good_rows, bad_rows]).astype(np.int64)
         whole = np.array([r for r in marked.tolist() if r not in part_of], dtype=np.int64)
-        if self.measure == "moves":  # a part's utility reads the whole body too: its Good and ✕ marks' columns
-            whole = np.union1d(whole, [r for r in (*choosing, *bad_rows.tolist()) if r in part_of]).astype(np.int64)
+        if self.measure == "moves":
+            whole = np.union1d(whole, [r for r in choosing if r in part_of]).astype(np.int64)
         extra = np.setdiff1d(whole, pending)
         p, e = len(pending), len(extra)
         on_part = {}
@@ -647,15 +646,8 @@ class SearchSession:
             v += guided.choice_evidence(cols(options, part), cols(g, part), beta) * guided.marks_weight(len(g))
         for part, b in by_part(bad, part_of):
             kept = [r for r in page if r not in bad_set]
-            options = list(dict.fromkeys(kept + b))
-            if part != WHOLE_BODY and self.measure == "moves":  # the part's own utility (docs/decisions/044)
-                lengths = part_lengths(self._feats, part)
-                u = part_choice.part_utility(cols(options, part), cols(options, WHOLE_BODY), lengths,
-                                             lengths[options], beta)
-                none = part_choice.none_utility(lengths, beta)
-                v += guided.choice_evidence(np.hstack([u, none]), np.hstack([u[:, :len(kept)], none]), 1.0)
-                continue
-            v += guided.choice_evidence(cols(options, part), cols(kept, part), beta, none_option=True)
+            v += guided.choice_evidence(cols(list(dict.fromkeys(kept + b)), part), cols(kept, part), beta,
+                                        none_option=True)
         return v
 
     def _past_evidence(self) -> np.ndarray:
