@@ -408,8 +408,10 @@ class _Apart:
             if place is None:
                 place = [first, stop, 0, True, set()]
                 m.places.append(place)
-            elif place[3] and place[2] < LEGS_ONLY:  # the legs swung clear there meet again: slid
-                place[:] = [min(place[0], first), max(place[1], stop), place[2], False, place[4]]
+            elif place[3] and place[2] < LEGS_ONLY:
+                # The legs swung clear there meet again: slid over the same frames, as before the swing.
+                place[3] = False
+                first = stop  # no new frames, no new legs
             else:  # given back there before, and it meets again: further
                 place[:] = [min(place[0], first), max(place[1], stop), place[2] + 1, True, place[4]]
             if place[2] >= len(GIVE_BACK_STEPS):
@@ -422,7 +424,8 @@ class _Apart:
                 if m.level is None:
                     m.level, m.slide = np.zeros(len(w)), np.zeros((len(w), 2))
                 np.maximum(m.level, w, out=m.level)
-                place[4] |= set(_meeting_legs(self.bodies[d], self.bodies[other], list(range(first, stop))))
+                if stop > first:
+                    place[4] |= set(_meeting_legs(self.bodies[d], self.bodies[other], list(range(first, stop))))
                 for k in place[4]:
                     np.maximum(m.slide[:, k], w, out=m.slide[:, k])
                 lift = np.zeros_like(m.slide)  # the legs given back that swing clear of the floor
