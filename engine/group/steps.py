@@ -271,7 +271,8 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
     :data:`RESTEPS` (when ``own``, the dances before placing, are given; the first that meets no
     one new is kept, else the one that meets least), then given back to the slide around each
     place that meets (first only the legs that meet, when nothing else of it does: the other
-    foot steps on; a place that meets again is given back further, as :data:`GIVE_BACK_STEPS`
+    foot steps on, and a leg given back swings clear of the floor (:func:`_swing`), or, where that
+    meets again, slides; a place that meets again is given back further, as :data:`GIVE_BACK_STEPS`
     says), and at last put back to its unstepped ``placed`` frames. It never adds an overlap.
     ``progress``: cancelled between the bodies and pairs it measures."""
     out = list(stepped)
@@ -284,7 +285,8 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
 class _Mend:
     """What :func:`keep_apart` did so far to one dancer's travel: the step ``plan`` it has
     (stride, leading foot), whether the other plans were tried, each place given back
-    (``[first, stop, index into GIVE_BACK_STEPS]``), how many fixes it took (``fixes``), and where
+    (``[first, stop, index into GIVE_BACK_STEPS, whether its legs swing, the legs given back]``),
+    how many fixes it took (``fixes``), and where
     the hips' dip and each foot's steps are given back (``level``, ``slide``)."""
 
     plan: tuple = (STRIDE_M, None)
