@@ -280,7 +280,8 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
     :data:`RESTEPS` (when ``own``, the dances before placing, are given; the first that meets no
     one new is kept, else the one that meets least), then given back to the slide around each
     place that meets (first only the legs that meet, when nothing else of it does: the other
-    foot steps on; a place that meets again is given back further, as :data:`GIVE_BACK_STEPS`
+    foot steps on, and a leg given back swings clear of the floor (:func:`_swing`), or, where that
+    meets again, slides; a place that meets again is given back further, as :data:`GIVE_BACK_STEPS`
     says), and at last put back to its unstepped ``placed`` frames. It never adds an overlap.
     ``progress``: cancelled between the bodies and pairs it measures; ``wholes``: dancer →
     :func:`feet_whole` of its ``placed`` and ``own`` dance, for those the caller has it (their placed
@@ -295,7 +296,8 @@ def keep_apart(stepped: list, placed: list, windows: list, contacts_allowed=(), 
 class _Mend:
     """What :func:`keep_apart` did so far to one dancer's travel: the step ``plan`` it has
     (stride, leading foot), whether the other plans were tried, each place given back
-    (``[first, stop, index into GIVE_BACK_STEPS]``), how many fixes it took (``fixes``), and where
+    (``[first, stop, index into GIVE_BACK_STEPS, whether its legs swing, the legs given back]``),
+    how many fixes it took (``fixes``), and where
     the hips' dip and each foot's steps are given back (``level``, ``slide``)."""
 
     plan: tuple = (STRIDE_M, None)
@@ -436,8 +438,10 @@ class _Apart:
             if place is None:
                 place = [first, stop, 0, True, set()]
                 m.places.append(place)
-            elif place[3] and place[2] < LEGS_ONLY:  # the legs swung clear there meet again: slid
-                place[:] = [min(place[0], first), max(place[1], stop), place[2], False, place[4]]
+            elif place[3] and place[2] < LEGS_ONLY:
+                # The legs swung clear there meet again: slid over the same frames, as before the swing.
+                place[3] = False
+                first = stop  # no new frames, no new legs
             else:  # given back there before, and it meets again: further
                 place[:] = [min(place[0], first), max(place[1], stop), place[2] + 1, True, place[4]]
             if place[2] >= len(GIVE_BACK_STEPS):
@@ -450,7 +454,8 @@ class _Apart:
                 if m.level is None:
                     m.level, m.slide = np.zeros(len(w)), np.zeros((len(w), 2))
                 np.maximum(m.level, w, out=m.level)
-                place[4] |= set(_meeting_legs(self.bodies[d], self.bodies[other], list(range(first, stop))))
+                if stop > first:
+                    place[4] |= set(_meeting_legs(self.bodies[d], self.bodies[other], list(range(first, stop))))
                 for k in place[4]:
                     np.maximum(m.slide[:, k], w, out=m.slide[:, k])
                 lift = np.zeros_like(m.slide)  # the legs given back that swing clear of the floor
