@@ -1,10 +1,11 @@
 """Crossings the group solver keeps apart (issue 26, record 023): two pairs in each other's way."""
 import numpy as np
+import pytest
 
 from engine.group import bodies as bd
 from engine.group import stage as st
 from engine.group.solve import solve
-from engine.motion.skeleton import CANONICAL
+from engine.motion.skeleton import CANONICAL, rest_motion
 from test_group import FPS, grid, rows_reversed_and_back, standing
 
 
@@ -62,3 +63,46 @@ def test_an_overlap_as_a_travel_starts_is_met_in_the_period_before():
     (fix,) = [a for a in out.actions if a.pair == (0, 1)]
     assert fix.kind == "widen" and fix.keyframe == 0 and fix.frames_before == 6
     assert out.formations[0].spots != spots and out.formations[1].spots == forms[1].spots
+
+
+def test_a_chain_may_start_from_any_fix_that_clears_the_pair_alone():
+    """Six arms-out dancers on a diagonal 1.8 m apart, reversed and back over 8 counts: at the
+    second crossing (bar 8) dancers 1 and 5 graze in one frame, mid-crossing, everyone bent about
+    everyone. The first six bends that clear them each push one of them into a neighbour no fix
+    can then move (the chain tried those only: `CHAIN_TRIES`), and the pair was left, `no_fix`,
+    as Let's Go Fishin' at 25 and 50 fps and cgspeed's tech-rave were (record 041). The tenth, a
+    1 m bend of dancer 5 alone, is followed by fixes of the two pairs it puts in the way."""
+    bb = grid(12)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    spots = st.preset("diagonal", 6, spacing=1.8)
+    forms = [st.Formation(0, spots), st.Formation(4, tuple(reversed(spots)), travel_counts=8),
+             st.Formation(8, spots, travel_counts=8)]
+    out = solve([rest_motion(n, FPS) for _ in range(6)], forms, bb, FPS)
+    assert sum(bd.intersection_frames(out.motions).values()) == 0 and out.unsolved == []
+    chained = [a for a in out.actions if a.bar == 7]
+    assert len(chained) == 3 and chained[0].pair == (0, 4) and chained[0].frames_before == 1
+    assert all(4 in a.pair for a in chained[1:])  # the pairs the bend put in the way, fixed in turn
+
+
+def test_a_pair_in_a_line_too_wide_to_spread_is_parted_with_the_dancers_beyond():
+    """Six in a line, 1.6 m apart but the middle two, 0.8 m apart, on a stage with room for 0.6 m
+    more but not for the line spread 1.25×; mid-hold everyone holds the arms out and the middle two
+    reach each other. Moving those two alone far enough apart brings each as much nearer the next
+    dancer, whom they then reach (as `bandai_namco`'s line mirror on Let's Go Fishin' squeezed its
+    neighbours at bar 9): 20 frames were left, `stage_too_small`. The line is now opened between
+    them: every spot beyond each of the two moves with it, so no two spots come nearer."""
+    bb = grid(4)
+    n = int(round((bb[-1, 4] + 1) * FPS))
+    xs = (-3.6, -2.0, -0.4, 0.4, 2.0, 3.6)
+    forms = [st.Formation(0, tuple(st.Spot(x, 0.0) for x in xs))]
+    motions = [standing(n) for _ in xs]
+    for m in motions:
+        for side in ("Left", "Right"):
+            m.local_rot[40:60, CANONICAL.index(f"{side}Arm")] = [0.0, 0.0, 0.0, 1.0]
+    out = solve(motions, forms, bb, FPS, stage=st.Stage(width=8.9, depth=4.0))
+    assert sum(bd.intersection_frames(out.motions).values()) == 0 and out.unsolved == []
+    (fix,) = out.actions
+    assert fix.kind == "widen" and fix.params.get("parted") and "further apart" in fix.text
+    assert not fix.params.get("off_stage")
+    gaps = np.diff([s.x for s in out.formations[0].spots])
+    assert gaps[2] == pytest.approx(0.8 + fix.params["apart_m"]) and gaps[[0, 1, 3, 4]] == pytest.approx(1.6)

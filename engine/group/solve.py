@@ -13,7 +13,8 @@ that leaves no overlap of either dancer with anyone in that period:
    both dancers or one, each side, on the travels' own timing and then staggered;
 3. **widen** (travels and holds): the keyframe's spots spread about their centre by 1.25 to
    2.5 times, while they stay on the stage; when the stage is too small for that, only the
-   two dancers' spots moved 0.25 to 1.5 m further apart;
+   two dancers' spots moved 0.25 to 1.5 m further apart, then the formation opened between
+   them (every spot beyond each of the two moved with it: no two spots come nearer; record 041);
 4. **tether** (travels and holds): the two held nearer their spots — 50, 75 or 100 % of their
    dances' own root travel taken out over the period, let go again over the next travel — alone,
    then with the keyframe spread as in 3.
@@ -56,7 +57,6 @@ MAX_ROUNDS = 200
 # Where no fix on the stage keeps a pair apart, the same fixes are tried with its edges let go: an
 # overlap is worse than a dancer past an edge (the fix is then marked "off_stage", and evaluate says how far).
 OPEN_STAGE = st.Stage(width=1e6, depth=1e6)
-CHAIN_TRIES = 6  # fixes that clear a pair alone tried as a chain's first step (see _chain)
 CHAIN_PAIRS = 2  # pairs such a fix may put in the way, each then fixed in turn
 
 
@@ -234,17 +234,21 @@ def _try_widen(layout, pair, k, span, rule, stage):
             break
         if _clears(trial, layout, pair, everyone, span, rule):
             return trial, {"factor": factor}
-    for apart in APART_M:  # the formation cannot spread further: only these two move apart
-        trial = _apart(layout, k, pair, apart, stage)
-        if trial is None:
-            break
-        if _clears(trial, layout, pair, everyone, span, rule):
-            return trial, {"apart_m": apart}
+    for parted in (False, True):  # the formation cannot spread further: these two move apart, then with those beyond
+        for apart in APART_M:
+            trial = _apart(layout, k, pair, apart, stage, parted)
+            if trial is None:
+                break
+            if _clears(trial, layout, pair, everyone, span, rule):
+                return trial, {"apart_m": apart, **({"parted": True} if parted else {})}
     return None, "stage_too_small"
 
 
-def _apart(layout: Layout, k: int, pair, distance: float, stage: st.Stage):
-    """The layout with the pair's spots of keyframe ``k`` moved ``distance`` m further apart."""
+def _apart(layout: Layout, k: int, pair, distance: float, stage: st.Stage, parted: bool = False):
+    """The layout with the pair's spots of keyframe ``k`` moved ``distance`` m further apart;
+    ``parted``: the formation opened between them, every spot beyond either of the two (along the
+    line through them) moved with it, so no two spots come nearer (the pair's neighbours in a
+    line are not squeezed)."""
     forms = sorted(layout.formations, key=lambda f: f.bar)
     spots = list(forms[k].spots)
     a, b = spots[pair[0]], spots[pair[1]]
@@ -253,10 +257,16 @@ def _apart(layout: Layout, k: int, pair, distance: float, stage: st.Stage):
         return None
     v = np.array([b.x - a.x, b.z - a.z])
     v = distance * v / np.hypot(*v) / (1 if any(held) else 2)  # a held spot stays: the other goes all the way
-    if not held[0]:
-        spots[pair[0]] = replace(a, x=float(a.x - v[0]), z=float(a.z - v[1]))
-    if not held[1]:
-        spots[pair[1]] = replace(b, x=float(b.x + v[0]), z=float(b.z + v[1]))
+    along = np.array([(s.x - a.x) * v[0] + (s.z - a.z) * v[1] for s in spots])
+    beyond_a = along <= 0 if parted else np.arange(len(spots)) == pair[0]
+    beyond_b = along >= along[pair[1]] if parted else np.arange(len(spots)) == pair[1]
+    for d, s in enumerate(spots):
+        if d in forms[k].held:
+            continue
+        if beyond_a[d] and not held[0]:
+            spots[d] = replace(s, x=float(s.x - v[0]), z=float(s.z - v[1]))
+        elif beyond_b[d] and not held[1]:
+            spots[d] = replace(s, x=float(s.x + v[0]), z=float(s.z + v[1]))
     if not stage.holds(spots):
         return None
     return _with_spots(layout, forms, k, tuple(spots))
@@ -307,26 +317,14 @@ def _try_tether(layout, pair, k, span, rule, periods, stage, spread=True):
 @dataclass(frozen=True)
 class _Rule:
     """What a fix must respect: the pairs ``allowed`` to touch, and whether it may ``trade``
-    (see :func:`_clears`); ``alone``: a :class:`_Pass`, when only the pair itself must come
-    clear (the first step of a chain, :func:`_chain`)."""
+    (see :func:`_clears`); ``alone``: when only the pair itself must come clear, what takes
+    such a trial (``take(trial, hits)``: a chain's first step, :class:`_Followed`; a count,
+    :class:`_Lowest`; the n-th, :class:`_Nth`)."""
 
     allowed: set
     trade: bool
     progress: object = None  # cancelled before every trial (engine.progress)
-    alone: "_Pass | None" = None
-
-
-class _Pass:
-    """Passes over the first ``n`` trials that clear the pair alone: :func:`_fix` then returns the next."""
-
-    def __init__(self, n: int):
-        self.n = n
-
-    def take(self, trial, hits: bool) -> bool:
-        if hits:
-            return False
-        self.n -= 1
-        return self.n < 0
+    alone: object = None
 
 
 class _Lowest:
@@ -418,31 +416,48 @@ def _period_overlaps(layout: Layout, span, allowed) -> dict:
 
 def _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress=None):
     """Two pairs in each other's way, where no one fix clears the pair without another pair
-    overlapping more: a fix that clears the pair alone (the solver's order, the first
-    :data:`CHAIN_TRIES`), then a fix of each pair it made overlap more (at most
-    :data:`CHAIN_PAIRS`), each kept only if the period's overlap frames come down in all.
+    overlapping more: a fix that clears the pair alone (each in the solver's order, every one:
+    in a crossing of six the small bends that clear a pair push one of it into a neighbour's
+    lane, and the bend that goes round them may be the 15th; record 041), then a fix of each
+    pair it made overlap more (at most :data:`CHAIN_PAIRS`), each kept only if the period's overlap frames come down in all.
     ``(layout, [(kind, pair, params, frames before)])`` or None."""
-    before = _period_overlaps(layout, span, allowed)
-    for n in range(CHAIN_TRIES):
-        first = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress, _Pass(n)), periods, stage, hold_on_spot)
-        if first[0] is None:
-            return None  # fewer trials clear the pair alone than n
-        trial, done = first[0], [(first[2], pair, first[1], before[tuple(pair)])]
+    followed = _Followed(layout, kind, k, span, allowed, periods, stage, hold_on_spot, progress)
+    first = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress, followed), periods, stage, hold_on_spot)
+    if first[0] is None:
+        return None
+    return followed.layout, [(first[2], pair, first[1], followed.before[tuple(pair)])] + followed.done
+
+
+class _Followed:
+    """:func:`_chain`'s first steps, taken in one pass over the solver's order: each trial that clears
+    the pair alone is followed by fixes of the pairs it put in the way, and the first whose chain
+    lowers the period's overlap frames is taken (``layout`` the chain's end, ``done`` its followers)."""
+
+    def __init__(self, layout, kind, k, span, allowed, periods, stage, hold_on_spot, progress):
+        self.args = kind, k, span, allowed, periods, stage, hold_on_spot, progress
+        self.before = _period_overlaps(layout, span, allowed)
+        self.layout, self.done = None, []
+
+    def take(self, trial, hits: bool) -> bool:
+        if hits:
+            return False
+        kind, k, span, allowed, periods, stage, hold_on_spot, progress = self.args
         now = _period_overlaps(trial, span, allowed)
-        worse = sorted((p for p in now if now[p] > before[p]), key=lambda p: -now[p])
+        worse = sorted((p for p in now if now[p] > self.before[p]), key=lambda p: -now[p])
         if len(worse) > CHAIN_PAIRS:
-            continue
+            return False
+        done = []
         for q in worse:
             got = _fix(trial, q, kind, k, span, _Rule(allowed, False, progress), periods, stage, hold_on_spot)
             if got[0] is None:
-                break
+                return False
             done.append((got[2], q, got[1], now[q]))
             trial = got[0]
             now = _period_overlaps(trial, span, allowed)
-        else:
-            if sum(now.values()) < sum(before.values()):
-                return trial, done
-    return None
+        if sum(now.values()) >= sum(self.before.values()):
+            return False
+        self.layout, self.done = trial, done
+        return True
 
 
 def _first_conflict(layout: Layout, periods: Periods, allowed, given_up, cache: dict, dirty, previous=None,
