@@ -13,11 +13,13 @@ that leaves no overlap of either dancer with anyone in that period:
    both dancers or one, each side, on the travels' own timing and then staggered;
 3. **widen** (travels and holds): the keyframe's spots spread about their centre by 1.25 to
    2.5 times, while they stay on the stage; when the stage is too small for that, only the
-   two dancers' spots moved 0.25 to 1.5 m further apart, then the formation opened between
-   them (every spot beyond each of the two moved with it: no two spots come nearer; record 041);
+   two dancers' spots moved 0.25 to 1.5 m further apart;
 4. **tether** (travels and holds): the two held nearer their spots — 50, 75 or 100 % of their
    dances' own root travel taken out over the period, let go again over the next travel — alone,
-   then with the keyframe spread as in 3.
+   then with the keyframe spread as in 3;
+5. **part** (travels and holds): the formation opened between the two, 0.25 to 1.5 m, every
+   spot beyond each of them moved with it, so no two spots come nearer (an ``Action`` of kind
+   widen, ``parted``; record 041).
 
 No fix may take a dancer's root further past the stage's edges than it was, and before any
 pair is met a dancer whose own dance carries it off is tethered (:mod:`engine.group.edges`).
@@ -234,14 +236,19 @@ def _try_widen(layout, pair, k, span, rule, stage):
             break
         if _clears(trial, layout, pair, everyone, span, rule):
             return trial, {"factor": factor}
-    for parted in (False, True):  # the formation cannot spread further: these two move apart, then with those beyond
-        for apart in APART_M:
-            trial = _apart(layout, k, pair, apart, stage, parted)
-            if trial is None:
-                break
-            if _clears(trial, layout, pair, everyone, span, rule):
-                return trial, {"apart_m": apart, **({"parted": True} if parted else {})}
-    return None, "stage_too_small"
+    got = _try_apart(layout, pair, k, span, rule, stage)  # the formation cannot spread further: only these two
+    return got if got is not None else (None, "stage_too_small")
+
+
+def _try_apart(layout, pair, k, span, rule, stage, parted=False):
+    """The pair's spots moved apart (:func:`_apart`, ``parted`` or not): ``(layout, params)`` or None."""
+    for apart in APART_M:
+        trial = _apart(layout, k, pair, apart, stage, parted)
+        if trial is None:
+            break
+        if _clears(trial, layout, pair, range(len(layout.local)), span, rule):
+            return trial, {"apart_m": apart, **({"parted": True} if parted else {})}
+    return None
 
 
 def _apart(layout: Layout, k: int, pair, distance: float, stage: st.Stage, parted: bool = False):
@@ -399,6 +406,10 @@ def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
         got = _try_tether(layout, pair, k, span, rule, periods, stage)
         if got is not None:
             return got[0], got[1], "tether", None
+    if out != "same_spot":  # last, the formation opened between the two (record 041)
+        got = _try_apart(layout, pair, k, span, rule, stage, parted=True)
+        if got is not None:
+            return got[0], got[1], "widen", None
     return fixed, params, kind_done, reason
 
 
