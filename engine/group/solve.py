@@ -17,9 +17,9 @@ that leaves no overlap of either dancer with anyone in that period:
 4. **tether** (travels and holds): the two held nearer their spots — 50, 75 or 100 % of their
    dances' own root travel taken out over the period, let go again over the next travel — alone,
    then with the keyframe spread as in 3;
-5. **part** (travels and holds): the formation opened between the two, 0.25 to 1.5 m, every
-   spot beyond each of them moved with it, so no two spots come nearer (an ``Action`` of kind
-   widen, ``parted``; record 041).
+5. **part** (travels and holds; after every fix above, and a trade, failed): the formation
+   opened between the two, 0.25 to 1.5 m, every spot beyond each of them moved with it, so no
+   two spots come nearer (an ``Action`` of kind widen, ``parted``; record 041).
 
 No fix may take a dancer's root further past the stage's edges than it was, and before any
 pair is met a dancer whose own dance carries it off is tethered (:mod:`engine.group.edges`).
@@ -263,6 +263,8 @@ def _apart(layout: Layout, k: int, pair, distance: float, stage: st.Stage, parte
     if all(held):
         return None
     v = np.array([b.x - a.x, b.z - a.z])
+    if np.hypot(*v) < SAME_SPOT_M:
+        return None
     v = distance * v / np.hypot(*v) / (1 if any(held) else 2)  # a held spot stays: the other goes all the way
     along = np.array([(s.x - a.x) * v[0] + (s.z - a.z) * v[1] for s in spots])
     beyond_a = along <= 0 if parted else np.arange(len(spots)) == pair[0]
@@ -406,10 +408,6 @@ def _fix(layout, pair, kind, k, span, rule, periods, stage, hold_on_spot):
         got = _try_tether(layout, pair, k, span, rule, periods, stage)
         if got is not None:
             return got[0], got[1], "tether", None
-    if out != "same_spot":  # last, the formation opened between the two (record 041)
-        got = _try_apart(layout, pair, k, span, rule, stage, parted=True)
-        if got is not None:
-            return got[0], got[1], "widen", None
     return fixed, params, kind_done, reason
 
 
@@ -515,7 +513,7 @@ def _still_unsolved(layout: Layout, periods: Periods, unsolved, allowed) -> list
 
 
 def _meet(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress):
-    """The pair met in the solver's order: a fix, a trade, a chain, a lowering step (see the module
+    """The pair met in the solver's order: a fix, a trade, a parting, a chain, a lowering step (see the module
     doc). ``(layout, params, kind, reason, chained)``: the layout None when nothing clears or lowers
     it; ``chained``: :func:`_chain`'s answer, when a chain did."""
     fixed, params, kind_done, reason = _fix(layout, pair, kind, k, span, _Rule(allowed, False, progress), periods, stage,
@@ -523,6 +521,10 @@ def _meet(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, pr
     if fixed is None:  # two pairs in each other's way: let one gain what the other loses
         fixed, params, kind_done, _ = _fix(layout, pair, kind, k, span, _Rule(allowed, True, progress), periods, stage,
                                            hold_on_spot)
+    if fixed is None:  # the formation opened between the two, its neighbours not squeezed (record 041)
+        got = _try_apart(layout, pair, k, span, _Rule(allowed, False, progress), stage, parted=True)
+        if got is not None:
+            fixed, params, kind_done = got[0], got[1], "widen"
     if fixed is None:  # a fix that clears the pair, then one of the pair it puts in the way
         chained = _chain(layout, pair, kind, k, span, allowed, periods, stage, hold_on_spot, progress)
         if chained is not None:
