@@ -4,10 +4,21 @@
 and generating the demo's first dance needs only these two small pieces of
 them. Both give scipy's own numbers (``tests/test_signal1d.py`` holds them to
 ``scipy.signal.argrelextrema`` and ``scipy.ndimage.gaussian_filter1d``).
+
+And the one ramp every blend of the engine eases by (:func:`smootherstep`).
 """
 from __future__ import annotations
 
 import numpy as np
+
+
+def smootherstep(u):
+    """The quintic ramp from 0 to 1 over ``u`` in [0, 1] (clipped outside), flat to the second
+    derivative at both ends, so a blend by it adds no jerk spike where it starts or stops; its
+    peak speed is 15/8 of its mean. Every blend of the engine eases by it (the lock's ramps, a
+    join's drift pull, the steps' dips and give-backs, the tethers' fade)."""
+    u = np.clip(u, 0.0, 1.0)
+    return u * u * u * (u * (6 * u - 15) + 10)
 
 
 def relative_minima(x: np.ndarray, order: int = 1) -> np.ndarray:

@@ -281,7 +281,7 @@ def _toe_pivot(fps, heading=0.3):
     for name in ("LeftLeg", "RightLeg"):  # a little knee bend, so the IK has a bend plane
         m.local_rot[:, J[name]] = quat.normalize(np.array([0.15, 0.0, 0.0, 1.0]))
     pos, wrot = forward_kinematics(CANONICAL, m.root_pos, m.local_rot)
-    pitch = np.radians(35.0 + 75.0 * contacts._smoothstep((t - 0.8) / 0.4))
+    pitch = np.radians(35.0 + 75.0 * contacts.smootherstep((t - 0.8) / 0.4))
     foot = quat.mul(yaw, contacts._axis_angle(np.array([1.0, 0.0, 0.0]), pitch))
     toe = pos[0, J["LeftFoot"]] * [1, 0, 1] + [0, contacts.ANKLE_REST_Y, 0] + quat.apply(yaw[0], contacts.TOE_OFFSET)
     contacts.two_bone_ik(m.local_rot, wrot, pos, "Left", toe - quat.apply(foot, contacts.TOE_OFFSET), foot)
@@ -337,7 +337,7 @@ def _slide_then_step(fps, slide=0.3):
     feet = {s: pos[:, J[f"{s}Foot"]] * [1, 0, 1] + [0, contacts.ANKLE_REST_Y, 0] for s in contacts.SIDES}
     u = np.clip((t - 0.6) / 0.6, 0, 1)
     feet["Left"][:, 2] += slide * u + 0.5 * np.maximum(t - 1.2, 0)  # then on at the same speed
-    feet["Left"][:, 1] += 0.1 * contacts._smoothstep((t - 1.2) / 0.3)
+    feet["Left"][:, 1] += 0.1 * contacts.smootherstep((t - 1.2) / 0.3)
     m = _pose_feet(m.root_pos, m.local_rot[:, 0], feet, fps)
     end = int(round(1.2 * fps))
     flags = np.zeros((F, 2), dtype=bool)

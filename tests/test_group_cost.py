@@ -257,8 +257,8 @@ def _lock_weights_loop(flags, fps, lo=0, hi=None, release=None):
         end = b + (ivs[k + 1][0] - b) * out // (out + n) \
             if k + 1 < len(ivs) and ivs[k + 1][0] - b < out + n + 1 else min(hi - 1, b + out - 1)
         for f in range(start, end + 1):  # a later contact's frame wins where two meet
-            up = ct._smoothstep((f - start) / n) if start < a else 1.0
-            down = ct._smoothstep((end - f) / out) if end >= b else 1.0
+            up = ct.smootherstep((f - start) / n) if start < a else 1.0
+            down = ct.smootherstep((end - f) / out) if end >= b else 1.0
             w[f], owner[f] = min(up, down), k
     return w, owner, ivs
 

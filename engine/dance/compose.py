@@ -30,6 +30,7 @@ from engine.messages import msg
 from engine.errors import InputError
 from engine.library.motion_curves import kinematic_minima
 from engine.motion.skeleton import Motion, mirror
+from engine.signal1d import smootherstep
 
 # Libraries up to this many segments get the exact dense programme (N×N joins);
 # above it the successor table (measured loss below).
@@ -507,7 +508,7 @@ def align_roots(pieces: list[Motion], *, natural=None, drift_radius=DRIFT_RADIUS
             # smootherstep's peak speed is 15/8 of its mean: the cap holds for the peak
             pull = min(dist - drift_radius, drift_speed * m.n_frames / m.fps / 1.875)
             u = np.arange(1, m.n_frames + 1) / m.n_frames
-            ramp = u * u * u * (u * (6 * u - 15) + 10)
+            ramp = smootherstep(u)
             pull_vec = start_xz / dist * pull
             root[:, 0] -= pull_vec[0] * ramp
             root[:, 2] -= pull_vec[1] * ramp

@@ -47,6 +47,7 @@ from engine.group import lanes as ln
 from engine.group.layout import Layout, Periods, periods_of
 from engine.group import stage as st
 from engine.group.solved import REASONS, Action, Solved, Unsolved, bar_at  # noqa: F401 (REASONS: the editor's codes)
+from engine.signal1d import smootherstep
 
 STAGGER_SHARE = 0.6  # each staggered travel takes this share of the counts
 BENDS_M = (0.4, 0.7, 1.0, 1.4, 1.8, 2.2)
@@ -297,7 +298,7 @@ def _tethered(layout: Layout, pair, span, share: float, periods) -> Layout:
         w[a:b] = np.maximum(w[a:b], share)
         if after > b:
             u = (np.arange(b, after) - b + 1) / (after - b + 1)
-            fade = share * (1 - u * u * u * (u * (6 * u - 15) + 10))
+            fade = share * (1 - smootherstep(u))
             w[b:after] = np.maximum(w[b:after], fade)
         tethers[d] = w
     return replace(layout, tethers=tethers)

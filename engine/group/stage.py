@@ -26,6 +26,7 @@ import numpy as np
 from engine.dance.compose import frame_ceil
 from engine.motion import quat
 from engine.motion.skeleton import Motion
+from engine.signal1d import smootherstep
 
 DEFAULT_SPACING = 1.5  # m between neighbours in a preset
 DEFAULT_TRAVEL_COUNTS = 4  # the bar before the keyframe
@@ -194,11 +195,6 @@ def travels(formations, bar_beats) -> list[Travel]:
         for d, (a, b) in enumerate(zip(prev.spots, cur.spots)):
             out.append(Travel(dancer=d, keyframe=k, start=a, end=b, t0=t0, t1=t1, window=(t0, t1)))
     return out
-
-
-def smootherstep(u):
-    u = np.clip(u, 0.0, 1.0)
-    return u * u * u * (u * (6 * u - 15) + 10)
 
 
 def _wrap(a):

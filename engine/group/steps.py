@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.dance.compose import frame_ceil
-from engine.group.stage import smootherstep
+from engine.signal1d import smootherstep
 from engine.motion import contacts, quat
 from engine.motion.skeleton import CANONICAL, J, Motion, forward_kinematics
 
@@ -122,7 +122,7 @@ def _foot_targets(carried, planted, windows, n_step, stride=STRIDE_M, reach=None
                 land = step[2]
                 if s < 1.0:
                     h = min(max((s - STEP_FLAT) / (1.0 - 2 * STEP_FLAT), 0.0), 1.0)  # moves only once lifted
-                    u = h * h * h * (h * (6 * h - 15) + 10)
+                    u = h * h * h * (h * (6 * h - 15) + 10)  # smootherstep of a float, in this per-frame loop
                     xz = step[1] + u * (land - step[1])
                     target[f] = [xz[0], c[1] + LIFT_M * np.sin(np.pi * s), xz[1]]
                     touched[f] = True

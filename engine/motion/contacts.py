@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.motion import quat
-from engine.signal1d import gaussian_smooth
+from engine.signal1d import gaussian_smooth, smootherstep
 from engine.motion.skeleton import CANONICAL, J, Motion, forward_kinematics
 
 CONTACT_ON_HEIGHT = 0.06  # m above the point's rest height
@@ -214,7 +214,7 @@ def _bend_leg(local_rot, world_rot, pos, side, target, foot_world) -> np.ndarray
     # to frame: a leg the lock bends far from such a pose would swing its knee across (measured: 23 cm
     # in one frame at 50 fps, 68,000 m/s³ at a join). Blended in between, so the plane never jumps.
     sin_bend = bn / np.maximum(np.linalg.norm(c - a, axis=-1) * lab, 1e-9)
-    s = _smoothstep((sin_bend - STRAIGHT_SIN) / STRAIGHT_SPAN)[:, None]
+    s = smootherstep((sin_bend - STRAIGHT_SIN) / STRAIGHT_SPAN)[:, None]
     axis0, an = _norm(s * bend + (1 - s) * alt)
     axis0 = np.where((an > 1e-6)[:, None] & (bn > 1e-4)[:, None], axis0, alt)
     r0 = _axis_angle(quat.apply(quat.conj(a_gr), axis0), ac_ab_1 - ac_ab_0)
@@ -231,12 +231,6 @@ def _bend_leg(local_rot, world_rot, pos, side, target, foot_world) -> np.ndarray
     knee_world = quat.mul(hip_world, knee_local)
     local_rot[:, ankle] = quat.normalize(quat.mul(quat.conj(knee_world), foot_world))
     return s[:, 0] < 1.0
-
-
-def _smoothstep(x):
-    """Quintic smootherstep: flat to the second derivative at 0 and 1 (no jerk spike at a ramp's ends)."""
-    x = np.clip(x, 0.0, 1.0)
-    return x * x * x * (x * (6 * x - 15) + 10)
 
 
 def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = None, release=None, hold=None,
@@ -267,8 +261,8 @@ def lock_weights(flags: np.ndarray, fps: float, lo: int = 0, hi: int | None = No
         lens = np.maximum(end - start + 1, 0)
         k = np.repeat(np.arange(len(a)), lens)
         idx = start[k] + np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens)
-        up = np.where(start[k] < ha[k], _smoothstep((idx - start[k]) / n[k]), 1.0)
-        down = np.where(end[k] >= hb[k], _smoothstep((end[k] - idx) / out[k]), 1.0)
+        up = np.where(start[k] < ha[k], smootherstep((idx - start[k]) / n[k]), 1.0)
+        down = np.where(end[k] >= hb[k], smootherstep((end[k] - idx) / out[k]), 1.0)
         _, first_from_end = np.unique(idx[::-1], return_index=True)
         last = len(idx) - 1 - first_from_end  # where two contacts meet, the later one's frame
         w[idx[last]] = np.minimum(up, down)[last]
@@ -357,7 +351,7 @@ def _planted(pos, foot_world, ankle, toe, a, frames):
     """Ankle XZ ``(n, 2)`` at ``frames`` of a contact planted at frame ``a`` (one, or one per frame),
     for the foot turned ``foot_world (n, 4)``: the heel stays put while it is down, the toe (the
     foot pivoting on it) as the heel rises."""
-    heel_up = _smoothstep((pos[frames, ankle, 1] - ANKLE_REST_Y - HEEL_UP_FROM) / HEEL_UP_SPAN)[:, None]
+    heel_up = smootherstep((pos[frames, ankle, 1] - ANKLE_REST_Y - HEEL_UP_FROM) / HEEL_UP_SPAN)[:, None]
     on_toe = pos[a, toe][..., [0, 2]] - quat.apply(foot_world, TOE_OFFSET)[:, [0, 2]]
     return (1 - heel_up) * pos[a, ankle][..., [0, 2]] + heel_up * on_toe
 
