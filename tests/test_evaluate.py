@@ -87,6 +87,29 @@ def test_foot_skating_ratio():
     assert ev.foot_skating_ratio(pos, 30.0, names) == 0.0
 
 
+def _steps(fps, dur=9.6):
+    """Toes held 0.6 s, then gliding 0.3 m in 0.2 s (1.5 m/s, 2 cm up), every 0.8 s, the two
+    feet out of phase: the same motion written at ``fps``."""
+    names = CANONICAL.names
+    t = np.arange(int(round(dur * fps))) / fps
+    pos = np.zeros((len(t), len(names), 3))
+    pos[:, :, 1] = 1.0
+    for k, (side, phase) in enumerate((("Left", 0.0), ("Right", 0.37))):
+        u = np.clip(((t / 0.8 + phase) % 1.0 - 0.75) / 0.25, 0, 1)
+        pos[:, names.index(f"{side}ToeBase")] = np.stack(
+            [0.3 * (np.floor(t / 0.8 + phase) + u), 0.02 + 0.02 * np.sin(np.pi * u), np.full_like(t, 0.3 * k)], -1)
+    return pos
+
+
+def test_foot_skating_ratio_is_the_same_motion_s_at_any_rate():
+    # Record 046: central differences over a motion's own frames span 83 ms at 24 fps and 17 ms at
+    # 120, so the frames beside each glide's start and end read as skating by the rate (0.255-0.290
+    # of this motion over 24-120 fps); read at one rate, a quarter of the time glides at every rate.
+    ratios = [ev.foot_skating_ratio(_steps(fps), fps) for fps in (24, 25, 30, 50, 120)]
+    assert max(ratios) - min(ratios) < 0.005
+    assert np.mean(ratios) == pytest.approx(0.27, abs=0.01)
+
+
 def test_pfc_zero_with_a_planted_foot_positive_when_both_slide():
     pos, names = _feet(90, 30.0, 1.0, 0.0)
     t = np.arange(90) / 30.0

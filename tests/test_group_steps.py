@@ -212,7 +212,8 @@ def test_the_source_takes_skating_is_read_at_the_dances_frame_rate():
     with 5 mm of marker jitter 'skated' in a fifth of its standing frames at its own rate (the
     speeds by central differences grow with the rate) and in none at the 30 fps its moves are
     danced at (cgspeed's 05_20-daz: 0.266 at 120 fps, 0.095 at 30): the reference is the take at
-    the group's rate now."""
+    the group's rate now. The measure reads every motion at 60 fps (record 046), so the take at
+    its own rate is the jitter of every other frame: 0.075, 0.47 read on its 120 frames a second."""
     from types import SimpleNamespace
 
     from engine.group.evaluate import source_skating
@@ -223,7 +224,7 @@ def test_the_source_takes_skating_is_read_at_the_dances_frame_rate():
     at_120 = ev.foot_skating_ratio(take.world_positions(), 120.0)
     library = SimpleNamespace(segment=lambda s: SimpleNamespace(take_id=1), take_motion=lambda t: take)
     group = SimpleNamespace(dancers=[SimpleNamespace(dance=SimpleNamespace(assignments=np.array([7, 8])))], fps=30.0)
-    assert at_120 > 0.15
+    assert at_120 > 0.05
     assert source_skating(library, group) < 0.02
     group.fps = 120.0
     assert source_skating(library, group) == at_120

@@ -39,6 +39,11 @@ JOIN_WINDOW_S = 1.0 / 6.0  # ± seconds around a join (5 frames at 30 fps, 10 at
 JOIN_WINDOW = 5  # ± frames at 30 fps (kept for callers that pass frames)
 CONTACT_HEIGHT = 0.05  # m
 SKATE_SPEED = 0.5  # m/s
+# The skating figure reads every motion at one rate (record 046): a central difference spans two
+# frames, 83 ms at 24 fps and 40 ms at 50, so one motion read at its own rate skated more the fewer
+# its frames, most where a held foot lets go (the same dance read at 24 fps: 0.59 of its takes', at
+# 30: 0.50, at 50: 0.43).
+SKATING_FPS = ANALYSIS_FPS
 PFC_FPS = 30.0
 # Floor penetration: a foot point (ankle, toe joint) more than this far below its
 # rest height above the floor plane y = 0 (where retargeting puts the take's feet).
@@ -52,6 +57,7 @@ SETTINGS = {
     "join_window_s": JOIN_WINDOW_S,
     "contact_height_m": CONTACT_HEIGHT,
     "skate_speed_mps": SKATE_SPEED,
+    "skating_fps": SKATING_FPS,
     "pfc_fps": PFC_FPS,
     "penetration_tol_m": PENETRATION_TOL,
 }
@@ -229,16 +235,20 @@ def foot_skating_ratio(pos, fps, names=CANONICAL.names, *, span=None) -> float:
     Contact: a toe joint (``LeftToeBase``/``RightToeBase``) less than 5 cm above
     the floor, the floor being the lowest toe height of the motion (1st
     percentile, so a glitch frame does not set it). Skating: in contact yet
-    moving horizontally faster than 0.5 m/s (central differences). Returns
-    skating foot-frames / contact foot-frames (0 when never in contact).
+    moving horizontally faster than 0.5 m/s (central differences). Both read
+    on the toes of the frames in ``span`` resampled to ``SKATING_FPS`` (cubic,
+    from the first of them to the last), so a motion's figure is the same at
+    whatever rate it is written. Returns skating foot-frames / contact
+    foot-frames (0 when never in contact).
     """
     toes = [_joint(names, "LeftToeBase"), _joint(names, "RightToeBase")]
     p = np.asarray(pos)[_frame_slice(len(pos), fps, span)][:, toes]
     if len(p) < 3:
         return 0.0
+    p = resample_positions(p, fps, SKATING_FPS)
     floor = np.percentile(p[..., 1], 1)
     contact = p[..., 1] - floor < CONTACT_HEIGHT
-    speed = np.linalg.norm(np.gradient(p[..., [0, 2]], axis=0), axis=-1) * fps
+    speed = np.linalg.norm(np.gradient(p[..., [0, 2]], axis=0), axis=-1) * SKATING_FPS
     n = contact.sum()
     return float((contact & (speed > SKATE_SPEED)).sum() / n) if n else 0.0
 
