@@ -53,13 +53,15 @@ def skating_by_speed(group, bands=SPEED_BANDS) -> np.ndarray:
             if tr.dancer != d or not tr.changes_spot:
                 continue
             frames = slice(*(int(v) for v in np.clip(np.ceil(np.array([tr.t0, tr.t1]) * m.fps - 1e-6), 0, len(pos))))
-            p = pos[frames][:, toes]
-            if len(p) < 3:
+            if frames.stop - frames.start < 3:
                 continue
+            p = ev.resample_positions(pos[frames][:, toes], m.fps, ev.SKATING_FPS)  # as the figure reads
             contact = p[..., 1] - np.percentile(p[..., 1], 1) < ev.CONTACT_HEIGHT
-            skate = contact & (np.linalg.norm(np.gradient(p[..., [0, 2]], axis=0), axis=-1) * m.fps > ev.SKATE_SPEED)
-            dots = st.travel_points(tr, st.travel_progress(tr, np.arange(frames.start, frames.stop) / m.fps))
-            speed = np.linalg.norm(np.gradient(dots, axis=0), axis=-1) * m.fps
+            skate = contact & (np.linalg.norm(np.gradient(p[..., [0, 2]], axis=0), axis=-1) * ev.SKATING_FPS
+                               > ev.SKATE_SPEED)
+            t = frames.start / m.fps + np.arange(len(p)) / ev.SKATING_FPS
+            dots = st.travel_points(tr, st.travel_progress(tr, t))
+            speed = np.linalg.norm(np.gradient(dots, axis=0), axis=-1) * ev.SKATING_FPS
             band = np.searchsorted(bands, speed, side="right") - 1
             np.add.at(out[:, 0], band, skate.sum(axis=1))
             np.add.at(out[:, 1], band, contact.sum(axis=1))
