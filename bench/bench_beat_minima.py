@@ -13,9 +13,8 @@ speed, not the body's.
 """
 from __future__ import annotations
 
-import argparse
 import json
-import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +26,10 @@ from engine.library.store import Library
 from engine.motion import contacts
 from engine.motion.skeleton import J
 from engine.music.song import Song
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bench.bench_foot_lock import bench_args  # noqa: E402
 
 STILL_MPS = 0.05  # m/s horizontally: a heel or toe slower than this stands still
 SMOOTH_FRAMES = 3.0  # Gaussian sigma at 60 fps (50 ms) on the feet's speeds
@@ -68,14 +71,7 @@ def renders(library, song, fps: float) -> dict:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--db", required=True)
-    ap.add_argument("--songs", nargs="+", help="substrings of song file names")
-    ap.add_argument("--fps", type=float, nargs="+", default=[30.0])
-    args = ap.parse_args(argv)
-    music = Path(os.environ.get("FURITSUKE_DATA", "../shared/data")) / "music"
-    songs = sorted(p for p in music.iterdir() if p.suffix in (".ogg", ".mp3")
-                   and any(k.lower() in p.name.lower() for k in args.songs))
+    args, songs = bench_args(argv)
     total: dict = {}
     with Library.open(args.db) as lib:
         for sp in songs:

@@ -47,7 +47,9 @@ def dance_row(library, song, fps: float) -> dict:
             "margin": r["beat_align_aist"] - r["beat_align_control"], "penetration": r["floor_penetration_frames"]}
 
 
-def main(argv=None):
+def bench_args(argv=None):
+    """``--db LIB --songs KEY... --fps FPS...``: the parsed arguments and the shared songs whose file
+    names hold one of the keys (``FURITSUKE_DATA``'s music folder)."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--db", required=True)
     ap.add_argument("--songs", nargs="+", help="substrings of song file names")
@@ -56,6 +58,11 @@ def main(argv=None):
     music = Path(os.environ.get("FURITSUKE_DATA", "../shared/data")) / "music"
     songs = sorted(p for p in music.iterdir() if p.suffix in (".ogg", ".mp3")
                    and any(k.lower() in p.name.lower() for k in args.songs))
+    return args, songs
+
+
+def main(argv=None):
+    args, songs = bench_args(argv)
     rows = []
     with Library.open(args.db) as lib:
         for sp in songs:
