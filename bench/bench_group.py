@@ -3,7 +3,8 @@
 Times (CPU seconds, so a busy machine changes both sides alike) ``compose.generate`` for one
 dancer (the least of ``--solo-runs``) and ``generate_group`` for N dancers (the least of
 ``--group-runs``), the two in turn for each mode, and prints the ratio (target ≤ 3 for 6
-dancers on a 3-minute song). Then, for every formation preset and mode, the group figures of
+dancers on a 3-minute song); the wall seconds too, each the least of the same runs (on a
+busy machine a wall figure says more about the load than the code). Then, for every formation preset and mode, the group figures of
 ``engine.group.evaluate.evaluate_group``: intersection frames (target 0), the smallest
 clearance, the formation error at keyframes (target ≤ 5 cm), unison synchrony (≤ 1 frame),
 skating during travel against half the source takes', that skating by the travel's speed
@@ -96,6 +97,13 @@ def cpu(fn):
     return out, time.process_time() - c0
 
 
+def cpu_wall(fn) -> tuple[float, float]:
+    """``fn()``'s CPU seconds (this process) and wall seconds."""
+    w0 = time.perf_counter()
+    secs = cpu(fn)[1]
+    return secs, time.perf_counter() - w0
+
+
 def bench_cost(lib, song, n, every, modes, solo_runs=3, group_runs=1):
     """Each group's least CPU of ``group_runs`` against one dancer's least of ``solo_runs`` timed
     in turn with them (solo, group, solo, group, ...), so that a machine whose load drifts during
@@ -110,14 +118,17 @@ def bench_cost(lib, song, n, every, modes, solo_runs=3, group_runs=1):
             solos, groups = [], []
             for i in range(max(solo_runs, group_runs)):
                 if i < solo_runs:
-                    solos.append(cpu(solo)[1])
+                    solos.append(cpu_wall(solo))
                 if i < group_runs:
-                    groups.append(cpu(lambda: generate_group(lib, song, n, formations=forms, mode=mode))[1])
-            one, group = min(solos), min(groups)
+                    groups.append(cpu_wall(lambda: generate_group(lib, song, n, formations=forms, mode=mode)))
+            (one, one_wall), (group, group_wall) = np.min(solos, axis=0), np.min(groups, axis=0)
             print(f"{Path(song.path).name}: {song.duration:.0f} s, {len(song.bar_beats)} bars; one dancer {one:.2f} s "
-                  f"CPU, {n} dancers ({mode}, {how}) {group:.2f} s CPU: {group / one:.2f}×", flush=True)
+                  f"CPU, {n} dancers ({mode}, {how}) {group:.2f} s CPU: {group / one:.2f}×; wall {one_wall:.2f} s "
+                  f"and {group_wall:.2f} s: {group_wall / one_wall:.2f}×", flush=True)
             rows.append({"song": Path(song.path).name, "dancers": n, "mode": mode, "formation_changes": changes,
-                         "one_cpu_s": one, "group_cpu_s": group, "ratio": group / one})
+                         "one_cpu_s": float(one), "group_cpu_s": float(group), "ratio": float(group / one),
+                         "one_wall_s": float(one_wall), "group_wall_s": float(group_wall),
+                         "wall_ratio": float(group_wall / one_wall)})
     return rows
 
 

@@ -5,7 +5,7 @@ machine's load moves one run's ratio by up to 1.5×. This loads both checkouts' 
 process (each copied into a temporary folder as its own package, its absolute imports renamed),
 and times, in turn for each, one dancer (``compose.generate``) and the group (``generate_group``)
 on the same 3-minute 120 BPM grid as ``bench_group.py``, ``--runs`` times; each figure is the least
-of its runs (CPU seconds).
+of its runs (CPU seconds; the wall seconds after them, each the least of the same runs).
 
     python bench/bench_group_ab.py --db LIB.sqlite --base OTHER_CHECKOUT [--runs 7] [--dancers 6]
         [--modes own unison mirror canon:2]
@@ -18,12 +18,11 @@ import re
 import shutil
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.bench_group import changing_formations, grid_song  # noqa: E402
+from bench.bench_group import changing_formations, cpu_wall, grid_song  # noqa: E402
 
 _IMPORT = re.compile(r"\b(from|import) engine(?=[. ])")
 _DOTTED = re.compile(r"([\"'])engine\.")
@@ -52,10 +51,6 @@ def leaks(name: str) -> list[str]:
     return out
 
 
-def _cpu(fn) -> float:
-    c0 = time.process_time()
-    fn()
-    return time.process_time() - c0
 
 
 def main(argv=None):
@@ -82,14 +77,15 @@ def main(argv=None):
             forms = changing_formations("line", a.dancers, len(song.bar_beats), a.every if changes else 10 ** 6)
             how = f"the line reversed every {a.every} bars" if changes else "one line"
             for mode in a.modes:
-                best = {label: [float("inf"), float("inf")] for label in sides}
+                best = {label: [float("inf")] * 4 for label in sides}  # one's CPU, wall; the group's CPU, wall
                 for _ in range(a.runs):
                     for label, (compose, group, lib) in sides.items():
-                        one = _cpu(lambda: compose.generate(lib, song, {}))
-                        many = _cpu(lambda: group.generate_group(lib, song, a.dancers, formations=forms, mode=mode))
-                        best[label] = [min(best[label][0], one), min(best[label][1], many)]
+                        one = cpu_wall(lambda: compose.generate(lib, song, {}))
+                        many = cpu_wall(lambda: group.generate_group(lib, song, a.dancers, formations=forms, mode=mode))
+                        best[label] = [min(b, t) for b, t in zip(best[label], one + many)]
                 print(f"{a.dancers} dancers, {mode}, {how}: " + "; ".join(
-                    f"{label} one {s:.3f} s, group {g:.3f} s, {g / s:.2f}×" for label, (s, g) in best.items()), flush=True)
+                    f"{label} one {s:.3f} s, group {g:.3f} s, {g / s:.2f}× (wall {sw:.3f} s, {gw:.3f} s, {gw / sw:.2f}×)"
+                    for label, (s, sw, g, gw) in best.items()), flush=True)
         for _, _, lib in sides.values():
             lib.close()
 
