@@ -131,4 +131,6 @@ def test_block_candidate_search_is_exact():
     a = connect.build_successor_table(feats, k=4, weights=weights(), candidates=8, block=16)
     b = connect.build_successor_table(feats, k=4, weights=weights(), candidates=8, block=1)
     np.testing.assert_array_equal(np.sort(a[0], axis=1), np.sort(b[0], axis=1))
-    np.testing.assert_allclose(a[1], b[1])
+    # the same candidates; their float32 costs to a rounding (the matrix products' blocks differ:
+    # with one BLAS thread they differed by 1 unit in the last place, 1.2e-7)
+    np.testing.assert_allclose(a[1], b[1], rtol=1e-6)
