@@ -102,7 +102,7 @@ def test_a_pair_in_a_line_too_wide_to_spread_is_parted_with_the_dancers_beyond()
     out = solve(motions, forms, bb, FPS, stage=st.Stage(width=8.9, depth=4.0))
     assert sum(bd.intersection_frames(out.motions).values()) == 0 and out.unsolved == []
     (fix,) = out.actions
-    assert fix.kind == "widen" and fix.params.get("parted") and "further apart" in fix.text
+    assert fix.kind == "widen" and fix.params.get("parted") and "opened" in fix.text and "beyond each moved" in fix.text
     assert not fix.params.get("off_stage")
     gaps = np.diff([s.x for s in out.formations[0].spots])
     assert gaps[2] == pytest.approx(0.8 + fix.params["apart_m"]) and gaps[[0, 1, 3, 4]] == pytest.approx(1.6)

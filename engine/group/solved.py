@@ -48,6 +48,9 @@ class Action:
                 how += f" and the formation spread {p['factor']:.2f}×"
         elif "factor" in p:
             how = f"the formation spread {p['factor']:.2f}×"
+        elif p.get("parted"):
+            how = (f"the formation opened {p['apart_m']:.2f} m between them, the dancers beyond each moved "
+                   "along with it")
         else:
             how = f"their spots moved {p['apart_m']:.2f} m further apart"
         if "frames_left" in p:
