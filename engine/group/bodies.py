@@ -134,11 +134,15 @@ def body_with(old: Body, motion: Motion, lo: int, hi: int) -> Body:
     lo, hi = max(int(lo), 0), min(int(hi), motion.n_frames)
     if hi <= lo:
         return old
-    part = body(motion.slice(lo, hi))
+    return _replaced(old, body(motion.slice(lo, hi)), slice(lo, hi))
+
+
+def _replaced(old: Body, part: Body, where) -> Body:
+    """A copy of ``old`` with its frames ``where`` (a slice or indices) those of ``part``."""
     out = Body(a=old.a.copy(), b=old.b.copy(), radius=old.radius, centre=old.centre.copy(), reach=old.reach.copy(),
                reach_xz=old.reach_xz.copy())
     for name in ("a", "b", "centre", "reach", "reach_xz"):
-        getattr(out, name)[lo:hi] = getattr(part, name)
+        getattr(out, name)[where] = getattr(part, name)
     return out
 
 
@@ -157,11 +161,7 @@ def body_where(old: Body, motion: Motion, changed: np.ndarray) -> Body:
         return old
     part = body(Motion(skeleton=motion.skeleton, root_pos=motion.root_pos[idx], local_rot=motion.local_rot[idx],
                        fps=motion.fps))
-    out = Body(a=old.a.copy(), b=old.b.copy(), radius=old.radius, centre=old.centre.copy(), reach=old.reach.copy(),
-               reach_xz=old.reach_xz.copy())
-    for name in ("a", "b", "centre", "reach", "reach_xz"):
-        getattr(out, name)[idx] = getattr(part, name)
-    return out
+    return _replaced(old, part, idx)
 
 
 def overlaps_again(a: Body, b: Body, before: np.ndarray, frames: np.ndarray) -> np.ndarray:

@@ -502,9 +502,9 @@ def _first_conflict(layout: Layout, periods: Periods, allowed, given_up, cache: 
 def _not_given_up(pair, frames: np.ndarray, periods: Periods, given_up) -> np.ndarray:
     """``(len(frames),)`` bool: whether each of ``pair``'s overlap ``frames`` lies in a period (its
     kind and keyframe) not in ``given_up``: asked once per period the frames cover, not per frame."""
-    travel, key = periods.travel[frames], periods.keyframe[frames]
     if not given_up:
         return np.ones(len(frames), dtype=bool)
+    travel, key = periods.travel[frames], periods.keyframe[frames]
     found, at = np.unique(np.stack([travel.astype(np.int64), key]), axis=1, return_inverse=True)
     open_ = np.array([(pair, "travel" if t else "hold", int(k)) not in given_up for t, k in found.T], dtype=bool)
     return open_[np.ravel(at)]
